@@ -1,0 +1,80 @@
+# granpack build. Layout: solver/ (libgpsolver + granpack-solve), scheduler/
+# (libgpsched + granpack), tests/test_*.c (one cmocka binary each), bench/.
+# Every solver/*.c except the program's main goes into the library, so a new
+# module needs no edit here.
+
+CC      ?= gcc
+OPT     ?= -O2
+CFLAGS  ?= $(OPT) -g
+WARN     = -Wall -Wextra -Werror
+STD      = -std=c11 -D_GNU_SOURCE
+PKGS     = sqlite3 libcjson gsl libcurl
+PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS))
+PKG_LIBS   := $(shell pkg-config --libs $(PKGS))
+TEST_LIBS  := $(shell pkg-config --libs cmocka)
+ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(PKG_CFLAGS) -Isolver -Ischeduler -MMD -MP
+
+B = build
+
+SOLVER_MAIN = solver/granpack_solve.c
+SOLVER_SRC  = $(filter-out $(SOLVER_MAIN),$(wildcard solver/*.c))
+SCHED_MAIN  = scheduler/granpack.c
+SCHED_SRC   = $(filter-out $(SCHED_MAIN),$(wildcard scheduler/*.c))
+TEST_SRC    = $(wildcard tests/test_*.c)
+TEST_HELPERS = $(wildcard tests/helpers/*.c)
+TEST_BINS   = $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
+TEST_TOOLS  = $(patsubst tests/tools/%.c,$(B)/tests/tools/%,$(wildcard tests/tools/*.c))
+BENCH_SRC   = $(wildcard bench/*.c)
+BENCH_BINS  = $(patsubst bench/%.c,$(B)/bench/%,$(BENCH_SRC))
+
+SOLVER_OBJ = $(patsubst %.c,$(B)/%.o,$(SOLVER_SRC))
+SCHED_OBJ  = $(patsubst %.c,$(B)/%.o,$(SCHED_SRC))
+HELPER_OBJ = $(patsubst %.c,$(B)/%.o,$(TEST_HELPERS))
+
+PROGRAMS = $(B)/granpack-solve
+ifneq ($(wildcard $(SCHED_MAIN)),)
+PROGRAMS += $(B)/granpack
+endif
+
+.PHONY: all test bench validate clean
+all: $(PROGRAMS)
+
+$(B)/%.o: %.c
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+$(B)/libgpsolver.a: $(SOLVER_OBJ)
+	@rm -f $@; ar rcs $@ $^
+
+$(B)/libgpsched.a: $(SCHED_OBJ)
+	@rm -f $@; ar rcs $@ $^
+
+$(B)/granpack-solve: $(B)/$(SOLVER_MAIN:.c=.o) $(B)/libgpsolver.a
+	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+
+$(B)/granpack: $(B)/$(SCHED_MAIN:.c=.o) $(B)/libgpsched.a $(B)/libgpsolver.a
+	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+
+$(B)/tests/%: $(B)/tests/%.o $(HELPER_OBJ) $(B)/libgpsched.a $(B)/libgpsolver.a
+	$(CC) $(CFLAGS) $^ $(TEST_LIBS) $(PKG_LIBS) -lm -o $@
+
+$(B)/tests/tools/%: $(B)/tests/tools/%.o $(B)/libgpsolver.a
+	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+
+$(B)/bench/%: $(B)/bench/%.o $(B)/libgpsolver.a
+	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+
+# The test command of README.md: every cmocka binary, then one summary line.
+test: all $(TEST_BINS) $(TEST_TOOLS)
+	@tests/run-tests.sh $(TEST_BINS)
+
+bench: all $(BENCH_BINS)
+	@bench/run-bench.sh
+
+validate: all
+	@tests/validation/run-validation.sh
+
+clean:
+	rm -rf $(B)
+
+-include $(shell find $(B) -name '*.d' 2>/dev/null)

@@ -1,0 +1,73 @@
+/* job.h: one packing job (one seed, one parameter point, one protocol), as
+ * read from the job JSON of schemas/job.schema.json.  gp_job_parse fills every
+ * default of PHYSICS.md and validates every field; gp_job_to_json echoes the
+ * job back with its defaults filled in (for the result file). */
+#ifndef GP_JOB_H
+#define GP_JOB_H
+
+#include <stddef.h>
+#include <cjson/cJSON.h>
+
+typedef enum { GP_STRESS_TRI, GP_STRESS_TRI_COUPLE, GP_STRESS_ORTHO, GP_STRESS_ISO } gp_stress_mode;
+typedef enum { GP_METHOD_I, GP_METHOD_II, GP_METHOD_III, GP_METHOD_IV, GP_METHOD_V } gp_method;
+typedef enum { GP_PLACE_NONOVERLAPPING, GP_PLACE_OVERLAPPING } gp_placement;
+typedef enum { GP_KIN_NONE, GP_KIN_ENERGY, GP_KIN_PRESSURE } gp_kinetic_kind;
+
+typedef struct {
+    gp_method method;
+    double pressure;      /* final applied pressure P_a,f (methods I-IV); 0 for V */
+    double p_initial;     /* P_a,0 (II-V); 0 for I */
+    int cycles;           /* III: number of (p_initial, pressure) cycles */
+    int steps;            /* IV: number of pressure steps from p_initial to pressure */
+    double dphi;          /* V: volume-fraction decrement per step (default 0.01) */
+} gp_protocol;
+
+typedef struct {
+    double ke_tol;         /* kinetic energy per particle below ke_tol * P (default 1e-4) */
+    double stress_tol;     /* |P_aa - P| / P below this for every barostatted component (default 1e-2) */
+    double phi_tol;        /* |phi(t) - phi(t - window)| below this (default 1e-4) */
+    double check_interval; /* time (tau) between jamming checks (default 10) */
+    double window;         /* time (tau) over which phi must have settled (default 200) */
+    double max_time;       /* time limit (tau) of one jamming stage (default 2e5) */
+} gp_jamming;
+
+typedef struct {
+    int z_min_frictionless;    /* default 4 (d + 1) */
+    int z_min_frictional;      /* default 2 */
+    double friction_threshold; /* friction above this counts as frictional (default 0.01) */
+} gp_rattler_rule;
+
+typedef struct {
+    int n_particles;
+    unsigned long seed;
+    double friction;           /* mu (xmu of gran/hooke/history) */
+    double pdamp, drag;
+    gp_stress_mode stress;
+    gp_protocol protocol;
+    double dt, phi0, kn, kt, gamma_n, gamma_t;
+    gp_placement placement;
+    gp_kinetic_kind kinetic_kind;
+    double kinetic_value;      /* per-particle KE, or P_kin = 2 KE / (3 V) */
+    gp_jamming jamming;
+    gp_rattler_rule rattlers;
+    int histogram_bins;        /* bins of P(F_s / mu F_n) on [0, 1] (default 20) */
+    char *time_series_path;    /* NULL when not requested */
+    double time_series_interval; /* tau between time-series rows (default 10) */
+    char *final_data_path;     /* LAMMPS data file of each final packing, NULL when not requested */
+} gp_job;
+
+/* Parses and validates the job in `text` (from file `source`, used in
+ * messages).  On success returns 0 and fills *job (free with gp_job_free).
+ * On failure returns -1 and writes one line "SOURCE: JSON.PATH: what is wrong"
+ * (no newline) into err; nothing is allocated. */
+int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
+
+/* The job with every default filled in, as a new cJSON object. */
+cJSON *gp_job_to_json(const gp_job *job);
+
+void gp_job_free(gp_job *job);
+
+const char *gp_stress_mode_name(gp_stress_mode mode);
+const char *gp_method_name(gp_method method);
+
+#endif
