@@ -58,10 +58,10 @@ $(B)/granpack: $(B)/$(SCHED_MAIN:.c=.o) $(B)/libgpsched.a $(B)/libgpsolver.a
 $(B)/tests/%: $(B)/tests/%.o $(HELPER_OBJ) $(B)/libgpsched.a $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $^ $(TEST_LIBS) $(PKG_LIBS) -lm -o $@
 
-$(B)/tests/tools/%: $(B)/tests/tools/%.o $(B)/libgpsolver.a
+$(B)/tests/tools/%: $(B)/tests/tools/%.o $(B)/libgpsched.a $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
 
-$(B)/bench/%: $(B)/bench/%.o $(B)/libgpsolver.a
+$(B)/bench/%: $(B)/bench/%.o $(B)/libgpsched.a $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
 
 # The test command of README.md: every cmocka binary, then one summary line.
