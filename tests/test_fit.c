@@ -1,0 +1,226 @@
+/* test_fit.c: the Method III fits recover known parameters from synthetic
+ * noisy data within their own uncertainties, and refuse degenerate input. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include <math.h>
+#include <string.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+
+#include "fit.h"
+
+#define NPTS 40
+#define NOISE 2e-4        /* per-point noise, a typical seed-mean error of phi */
+#define NOISE_SEED 20240601UL
+#define MAX_SIGMAS 3.0    /* a parameter may miss its true value by this many errors */
+
+typedef double (*law_eval)(const double *params, double n);
+
+/* N = 1..NPTS, phi = law(N) + Gaussian noise from a fixed-seed mt19937. */
+static void synth(law_eval law, const double *truth, double noise, unsigned long seed, double *n, double *phi)
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, seed);
+    for (int i = 0; i < NPTS; i++) {
+        n[i] = i + 1;
+        phi[i] = law(truth, n[i]) + (noise > 0 ? gsl_ran_gaussian(rng, noise) : 0.0);
+    }
+    gsl_rng_free(rng);
+}
+
+static void assert_recovers(const gp_fit_result *r, const double *truth)
+{
+    assert_true(r->converged);
+    assert_int_equal(r->code, GP_FIT_OK);
+    assert_int_equal(r->n_points, NPTS);
+    for (size_t k = 0; k < r->n_params; k++) {
+        double miss = fabs(r->params[k] - truth[k]);
+        print_message("  %-8s fit %.6g +- %.2g, true %.6g (%.2f sigma)\n", gp_fit_param_name(r->model, k),
+                      r->params[k], r->errors[k], truth[k], miss / r->errors[k]);
+        assert_true(isfinite(r->errors[k]) && r->errors[k] > 0.0);
+        assert_true(miss <= MAX_SIGMAS * r->errors[k]);
+    }
+    /* the residual std estimates the noise: with 36 degrees of freedom its
+     * relative spread is about 1/sqrt(72) = 12%, so 30% is a safe band */
+    assert_true(r->residual_std > 0.7 * NOISE && r->residual_std < 1.3 * NOISE);
+}
+
+static void assert_not_fitted(const gp_fit_result *r, gp_fit_code code, const char *reason_word)
+{
+    assert_false(r->converged);
+    assert_int_equal(r->code, code);
+    assert_non_null(strstr(r->status, "not fitted"));
+    assert_non_null(strstr(r->status, reason_word));
+    for (size_t k = 0; k < GP_FIT_MAX_PARAMS; k++) {
+        assert_true(isnan(r->params[k]));
+        assert_true(isnan(r->errors[k]));
+    }
+    assert_true(isnan(r->residual_std));
+    assert_true(isnan(gp_fit_eval(r, 10.0)));
+}
+
+static const double KWW_TRUTH[4] = {0.64, 0.60, 8.0, 0.6};      /* phi_inf, phi_0, alpha, beta */
+static const double LOG_TRUTH[4] = {0.645, 0.045, 0.8, 4.0};    /* phi_f, dphi, B, tau */
+
+static void test_kww_recovers_known_parameters(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS];
+    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE, NOISE_SEED, n, phi);
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
+    print_message("  %s\n", r.status);
+    assert_recovers(&r, KWW_TRUTH);
+    assert_true(fabs(gp_fit_eval(&r, 20.0) - gp_fit_kww_eval(KWW_TRUTH, 20.0)) < 3 * NOISE);
+}
+
+static void test_kww_weighted_by_standard_errors(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS], sigma[NPTS];
+    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE, NOISE_SEED + 1, n, phi);
+    for (int i = 0; i < NPTS; i++) sigma[i] = NOISE;
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, sigma, NPTS, NULL, &r), GP_FIT_OK);
+    assert_recovers(&r, KWW_TRUTH);
+    /* true sigmas given: reduced chi^2 near 1 */
+    assert_true(r.chi2_reduced > 0.5 && r.chi2_reduced < 1.7);
+}
+
+static void test_kww_decreasing_data_and_n_zero(void **state)
+{
+    (void)state;
+    /* loosening under cycling: phi_inf < phi_0, with a point at N = 0 */
+    const double truth[4] = {0.59, 0.62, 3.0, 0.9};
+    double n[NPTS], phi[NPTS];
+    synth(gp_fit_kww_eval, truth, NOISE, NOISE_SEED + 2, n, phi);
+    n[0] = 0.0;
+    phi[0] = truth[1];
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
+    assert_recovers(&r, truth);
+}
+
+static void test_log_recovers_known_parameters(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS];
+    synth(gp_fit_log_eval, LOG_TRUTH, NOISE, NOISE_SEED, n, phi);
+    gp_fit_result r;
+    assert_int_equal(gp_fit_log(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
+    print_message("  %s\n", r.status);
+    assert_recovers(&r, LOG_TRUTH);
+}
+
+static void test_kww_beats_log_on_kww_data(void **state)
+{
+    (void)state;
+    /* the paper's comparison: the true law has the smaller residual std */
+    double n[NPTS], phi[NPTS];
+    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE / 4, NOISE_SEED, n, phi);
+    gp_fit_result k, l;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &k), GP_FIT_OK);
+    int rc = gp_fit_log(n, phi, NULL, NPTS, NULL, &l);
+    print_message("  KWW residual std %.3g; log: %s, residual std %.3g\n", k.residual_std, l.status,
+                  l.residual_std);
+    assert_true(rc != GP_FIT_OK || k.residual_std < l.residual_std);
+}
+
+static void test_two_points_not_fitted(void **state)
+{
+    (void)state;
+    const double n[2] = {1, 2}, phi[2] = {0.60, 0.61};
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, 2, NULL, &r), GP_FIT_EDEGENERATE);
+    assert_not_fitted(&r, GP_FIT_EDEGENERATE, "distinct N");
+    assert_int_equal(gp_fit_log(n, phi, NULL, 2, NULL, &r), GP_FIT_EDEGENERATE);
+    assert_not_fitted(&r, GP_FIT_EDEGENERATE, "distinct N");
+}
+
+static void test_repeated_n_counts_once(void **state)
+{
+    (void)state;
+    /* six points but only three distinct N: four parameters are not fixed */
+    const double n[6] = {1, 1, 2, 2, 3, 3}, phi[6] = {0.60, 0.601, 0.61, 0.611, 0.62, 0.619};
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, 6, NULL, &r), GP_FIT_EDEGENERATE);
+    assert_not_fitted(&r, GP_FIT_EDEGENERATE, "distinct N");
+}
+
+static void test_constant_phi_not_fitted(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS];
+    for (int i = 0; i < NPTS; i++) n[i] = i + 1, phi[i] = 0.62;
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_EDEGENERATE);
+    assert_not_fitted(&r, GP_FIT_EDEGENERATE, "constant");
+    assert_int_equal(gp_fit_log(n, phi, NULL, NPTS, NULL, &r), GP_FIT_EDEGENERATE);
+    assert_not_fitted(&r, GP_FIT_EDEGENERATE, "constant");
+}
+
+static void test_bad_input_not_fitted(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS], sigma[NPTS];
+    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE, NOISE_SEED, n, phi);
+    for (int i = 0; i < NPTS; i++) sigma[i] = NOISE;
+    gp_fit_result r;
+    sigma[5] = 0.0;
+    assert_int_equal(gp_fit_kww(n, phi, sigma, NPTS, NULL, &r), GP_FIT_EINVAL);
+    assert_not_fitted(&r, GP_FIT_EINVAL, "sigma");
+    phi[3] = NAN;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_EINVAL);
+    assert_not_fitted(&r, GP_FIT_EINVAL, "point 3");
+    assert_int_equal(gp_fit_log(NULL, phi, NULL, NPTS, NULL, &r), GP_FIT_EINVAL);
+    assert_not_fitted(&r, GP_FIT_EINVAL, "NULL");
+}
+
+static void test_iteration_limit_reported_not_converged(void **state)
+{
+    (void)state;
+    double n[NPTS], phi[NPTS];
+    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE, NOISE_SEED, n, phi);
+    gp_fit_options o = gp_fit_default_options();
+    o.max_iter = 1;
+    gp_fit_result r;
+    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, &o, &r), GP_FIT_ENOCONV);
+    print_message("  %s\n", r.status);
+    assert_not_fitted(&r, GP_FIT_ENOCONV, "did not converge");
+}
+
+static void test_eval_matches_formulas(void **state)
+{
+    (void)state;
+    /* KWW at N = alpha: phi_inf - (phi_inf - phi_0) / e */
+    assert_float_equal(gp_fit_kww_eval(KWW_TRUTH, 8.0), 0.64 - 0.04 * exp(-1.0), 1e-15);
+    assert_float_equal(gp_fit_kww_eval(KWW_TRUTH, 0.0), 0.60, 1e-15);
+    /* Knight at N = tau (e - 1): phi_f - dphi / (1 + B) */
+    assert_float_equal(gp_fit_log_eval(LOG_TRUTH, 4.0 * (M_E - 1.0)), 0.645 - 0.045 / 1.8, 1e-15);
+    assert_string_equal(gp_fit_param_name(GP_FIT_KWW, GP_KWW_BETA), "beta");
+    assert_string_equal(gp_fit_param_name(GP_FIT_LOG, GP_LOG_TAU), "tau");
+    assert_null(gp_fit_param_name(GP_FIT_LOG, 4));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_kww_recovers_known_parameters),
+        cmocka_unit_test(test_kww_weighted_by_standard_errors),
+        cmocka_unit_test(test_kww_decreasing_data_and_n_zero),
+        cmocka_unit_test(test_log_recovers_known_parameters),
+        cmocka_unit_test(test_kww_beats_log_on_kww_data),
+        cmocka_unit_test(test_two_points_not_fitted),
+        cmocka_unit_test(test_repeated_n_counts_once),
+        cmocka_unit_test(test_constant_phi_not_fitted),
+        cmocka_unit_test(test_bad_input_not_fitted),
+        cmocka_unit_test(test_iteration_limit_reported_not_converged),
+        cmocka_unit_test(test_eval_matches_formulas),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
