@@ -1,0 +1,417 @@
+/* test_job.c: gp_job_parse fills the defaults, echoes every job back to an
+ * equal job byte-identically, and rejects each malformed job with one line
+ * naming the JSON path of the fault. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "job.h"
+
+#define BAROSTAT "\"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}"
+#define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " BAROSTAT
+#define MINIMAL "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}}"
+
+static const char *const FULL_JOB =
+    "{\"n_particles\": 4000, \"seed\": 9007199254740991, \"friction\": 0.30000000000000004,\n"
+    " \"barostat\": {\"pdamp\": 2, \"drag\": 0.1, \"stress\": \"tri-couple\"},\n"
+    " \"protocol\": {\"method\": \"III\", \"pressure\": 1e-4, \"p_initial\": 0.1, \"cycles\": 100},\n"
+    " \"dt\": 0.01, \"phi0\": 0.1, \"kn\": 2, \"kt\": 0.5, \"gamma_n\": 0.25, \"gamma_t\": 0.125,\n"
+    " \"initial\": {\"placement\": \"overlapping\", \"kinetic_pressure\": 9.5e-4},\n"
+    " \"jamming\": {\"ke_tol\": 1e-5, \"stress_tol\": 0.001, \"phi_tol\": 1e-5, \"check_interval\": 5,\n"
+    "             \"window\": 100, \"max_time\": 1e6},\n"
+    " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
+    " \"histogram_bins\": 10000,\n"
+    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\"}}";
+
+static void parse_ok(const char *text, gp_job *job)
+{
+    char err[512];
+    int rc = gp_job_parse(text, "job.json", job, err, sizeof err);
+    if (rc != 0)
+        print_message("unexpected error: %s\n", err);
+    assert_int_equal(rc, 0);
+}
+
+static char *echo(const gp_job *job)
+{
+    cJSON *j = gp_job_to_json(job);
+    assert_non_null(j);
+    char *text = cJSON_PrintUnformatted(j);
+    assert_non_null(text);
+    cJSON_Delete(j);
+    return text;
+}
+
+static void assert_optional_string_equal(const char *a, const char *b)
+{
+    if (a == NULL || b == NULL)
+        assert_ptr_equal(a, b);
+    else
+        assert_string_equal(a, b);
+}
+
+/* Field by field, doubles compared exactly (==). */
+static void assert_jobs_equal(const gp_job *a, const gp_job *b)
+{
+    assert_int_equal(a->n_particles, b->n_particles);
+    assert_true(a->seed == b->seed);
+    assert_true(a->friction == b->friction);
+    assert_true(a->pdamp == b->pdamp && a->drag == b->drag);
+    assert_int_equal(a->stress, b->stress);
+    assert_int_equal(a->protocol.method, b->protocol.method);
+    assert_true(a->protocol.pressure == b->protocol.pressure);
+    assert_true(a->protocol.p_initial == b->protocol.p_initial);
+    assert_int_equal(a->protocol.cycles, b->protocol.cycles);
+    assert_int_equal(a->protocol.steps, b->protocol.steps);
+    assert_true(a->protocol.dphi == b->protocol.dphi);
+    assert_true(a->dt == b->dt && a->phi0 == b->phi0 && a->kn == b->kn && a->kt == b->kt);
+    assert_true(a->gamma_n == b->gamma_n && a->gamma_t == b->gamma_t);
+    assert_int_equal(a->placement, b->placement);
+    assert_int_equal(a->kinetic_kind, b->kinetic_kind);
+    assert_true(a->kinetic_value == b->kinetic_value);
+    assert_memory_equal(&a->jamming, &b->jamming, sizeof a->jamming);
+    assert_int_equal(a->rattlers.z_min_frictionless, b->rattlers.z_min_frictionless);
+    assert_int_equal(a->rattlers.z_min_frictional, b->rattlers.z_min_frictional);
+    assert_true(a->rattlers.friction_threshold == b->rattlers.friction_threshold);
+    assert_int_equal(a->histogram_bins, b->histogram_bins);
+    assert_optional_string_equal(a->time_series_path, b->time_series_path);
+    assert_true(a->time_series_interval == b->time_series_interval);
+    assert_optional_string_equal(a->final_data_path, b->final_data_path);
+}
+
+/* parse -> to_json -> parse gives an equal job, and the second echo is
+ * byte-identical to the first. */
+static void assert_round_trip(const char *text)
+{
+    gp_job a, b;
+    parse_ok(text, &a);
+    char *first = echo(&a);
+    parse_ok(first, &b);
+    assert_jobs_equal(&a, &b);
+    char *second = echo(&b);
+    assert_string_equal(first, second);
+    free(first);
+    free(second);
+    gp_job_free(&a);
+    gp_job_free(&b);
+}
+
+static void test_defaults_are_filled(void **state)
+{
+    (void)state;
+    gp_job job;
+    parse_ok(MINIMAL, &job);
+    assert_int_equal(job.n_particles, 500);
+    assert_true(job.seed == 1);
+    assert_true(job.friction == 0.2);
+    assert_true(job.pdamp == 2.25 && job.drag == 0.0);
+    assert_int_equal(job.stress, GP_STRESS_TRI);
+    assert_int_equal(job.protocol.method, GP_METHOD_I);
+    assert_true(job.protocol.pressure == 1e-3);
+    assert_true(job.protocol.p_initial == 0.0);
+    assert_true(job.dt == 0.02 && job.phi0 == 0.05);
+    assert_true(job.kn == 1.0 && job.kt == 1.0 && job.gamma_n == 0.5 && job.gamma_t == 0.5);
+    assert_int_equal(job.placement, GP_PLACE_NONOVERLAPPING);
+    assert_int_equal(job.kinetic_kind, GP_KIN_NONE);
+    assert_true(job.jamming.ke_tol == 1e-4 && job.jamming.stress_tol == 1e-2 && job.jamming.phi_tol == 1e-4);
+    assert_true(job.jamming.check_interval == 10 && job.jamming.window == 200 && job.jamming.max_time == 2e5);
+    assert_int_equal(job.rattlers.z_min_frictionless, 4);
+    assert_int_equal(job.rattlers.z_min_frictional, 2);
+    assert_true(job.rattlers.friction_threshold == 0.01);
+    assert_int_equal(job.histogram_bins, 20);
+    assert_null(job.time_series_path);
+    assert_null(job.final_data_path);
+    assert_true(job.time_series_interval == 10);
+    gp_job_free(&job);
+}
+
+static void test_method_v_defaults_dphi(void **state)
+{
+    (void)state;
+    gp_job job;
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1}}", &job);
+    assert_int_equal(job.protocol.method, GP_METHOD_V);
+    assert_true(job.protocol.dphi == 0.01);
+    assert_true(job.protocol.pressure == 0.0);
+    assert_true(job.protocol.p_initial == 0.1);
+    gp_job_free(&job);
+}
+
+static void test_full_job_is_read(void **state)
+{
+    (void)state;
+    gp_job job;
+    parse_ok(FULL_JOB, &job);
+    assert_true(job.seed == 9007199254740991UL);
+    assert_true(job.friction == 0.1 + 0.2);
+    assert_int_equal(job.stress, GP_STRESS_TRI_COUPLE);
+    assert_int_equal(job.protocol.method, GP_METHOD_III);
+    assert_int_equal(job.protocol.cycles, 100);
+    assert_int_equal(job.placement, GP_PLACE_OVERLAPPING);
+    assert_int_equal(job.kinetic_kind, GP_KIN_PRESSURE);
+    assert_true(job.kinetic_value == 9.5e-4);
+    assert_int_equal(job.histogram_bins, 10000);
+    assert_string_equal(job.time_series_path, "ts.csv");
+    assert_string_equal(job.final_data_path, "final.data");
+    assert_true(job.time_series_interval == 0.5);
+    gp_job_free(&job);
+}
+
+static void test_every_method_round_trips(void **state)
+{
+    (void)state;
+    assert_round_trip(MINIMAL);
+    assert_round_trip("{" HEAD ", \"protocol\": {\"method\": \"II\", \"pressure\": 1e-4, \"p_initial\": 1e-3}}");
+    assert_round_trip(FULL_JOB);
+    assert_round_trip("{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-4, \"p_initial\": 0.1, "
+                      "\"steps\": 7}, \"initial\": {\"kinetic_energy\": 30}}");
+    assert_round_trip("{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.005}, "
+                      "\"output\": {\"final_data\": \"out/final.data\"}}");
+}
+
+static void test_echo_fills_defaults_in_stable_order(void **state)
+{
+    (void)state;
+    gp_job job;
+    parse_ok(MINIMAL, &job);
+    char *text = echo(&job);
+    assert_string_equal(text,
+                        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
+                        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
+                        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
+                        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
+                        "\"initial\":{\"placement\":\"nonoverlapping\"},"
+                        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"phi_tol\":0.0001,"
+                        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
+                        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
+                        "\"friction_threshold\":0.01},\"histogram_bins\":20}");
+    free(text);
+    gp_job_free(&job);
+}
+
+/* cJSON's own printer would write 0.30000000000000004 as 0.3 and 2^53 - 1
+ * as 9.00719925474099e+15: the echo must not. */
+static void test_numbers_round_trip_exactly(void **state)
+{
+    (void)state;
+    const double values[] = {0.1, 1e-3, 0.1 + 0.2, 1.0 / 3.0, 2.0 / 3.0, 1e-300, 4.9e-324, 1e300, 123456.789e-7};
+    for (size_t i = 0; i < sizeof values / sizeof values[0]; i++) {
+        gp_job a, b;
+        parse_ok(MINIMAL, &a);
+        a.friction = values[i];
+        a.protocol.pressure = values[i];
+        a.seed = 9007199254740991UL;
+        char *text = echo(&a);
+        parse_ok(text, &b);
+        if (b.friction != values[i])
+            print_message("%.17g came back as %.17g from %s\n", values[i], b.friction, text);
+        assert_true(b.friction == values[i]);
+        assert_true(b.protocol.pressure == values[i]);
+        assert_true(b.seed == 9007199254740991UL);
+        free(text);
+        gp_job_free(&a);
+        gp_job_free(&b);
+    }
+}
+
+static void test_names_of_modes_and_methods(void **state)
+{
+    (void)state;
+    assert_string_equal(gp_stress_mode_name(GP_STRESS_TRI), "tri");
+    assert_string_equal(gp_stress_mode_name(GP_STRESS_TRI_COUPLE), "tri-couple");
+    assert_string_equal(gp_stress_mode_name(GP_STRESS_ORTHO), "ortho");
+    assert_string_equal(gp_stress_mode_name(GP_STRESS_ISO), "iso");
+    assert_string_equal(gp_method_name(GP_METHOD_I), "I");
+    assert_string_equal(gp_method_name(GP_METHOD_III), "III");
+    assert_string_equal(gp_method_name(GP_METHOD_V), "V");
+}
+
+/* ---- rejections -------------------------------------------------------- */
+
+typedef struct {
+    const char *name;
+    const char *text;
+    const char *expect; /* must appear in the message, right after "job.json: " */
+} bad_case;
+
+static const bad_case BAD[] = {
+    {"not JSON", "{\"n_particles\": 500,\n \"seed\": 1,\n \"friction\" 0.2}", "not valid JSON near line 3, column 13"},
+    {"truncated", "{" HEAD, "not valid JSON near line 1"},
+    {"trailing text", MINIMAL " x", "not valid JSON near line 1"},
+    {"NaN text", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": NaN}}", "not valid JSON near line 1"},
+    {"Infinity text", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": -Infinity}}",
+     "not valid JSON near line 1"},
+    {"root not an object", "[1, 2]", "$: must be an object, got an array"},
+    {"n_particles a string", "{\"n_particles\": \"500\", \"seed\": 1}", "$.n_particles: must be an integer >= 2"},
+    {"n_particles below 2", "{\"n_particles\": 1, \"seed\": 1}", "$.n_particles: must be an integer >= 2, got 1"},
+    {"n_particles not an integer", "{\"n_particles\": 1.5, \"seed\": 1}", "$.n_particles: must be an integer >= 2"},
+    {"n_particles too large", "{\"n_particles\": 3e9, \"seed\": 1}", "$.n_particles: "},
+    {"missing seed", "{\"n_particles\": 500, \"friction\": 0.2}", "$.seed: missing required key"},
+    {"negative seed", "{\"n_particles\": 500, \"seed\": -1}", "$.seed: must be an integer >= 0, got -1"},
+    {"seed beyond 2^53", "{\"n_particles\": 500, \"seed\": 1e17}", "$.seed: "},
+    {"friction overflows", "{\"n_particles\": 500, \"seed\": 1, \"friction\": 1e400}", "$.friction: "},
+    {"friction true", "{\"n_particles\": 500, \"seed\": 1, \"friction\": true}", "$.friction: must be a number >= 0, got true"},
+    {"missing barostat", "{\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2}", "$.barostat: missing"},
+    {"pdamp zero", "{\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 0}}", "$.barostat.pdamp: must be a number > 0, got 0"},
+    {"unknown stress mode", "{\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 1, "
+     "\"drag\": 0, \"stress\": \"foo\"}}",
+     "$.barostat.stress: unknown stress mode \"foo\" (expected tri, tri-couple, ortho, iso)"},
+    {"unknown key at top", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"temperature\": 1}",
+     "$: unknown key \"temperature\""},
+    {"unknown key nested", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3, \"couple\": 1}}",
+     "$.protocol: unknown key \"couple\""},
+    {"duplicate key", "{" HEAD ", \"seed\": 2, \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}}",
+     "$.seed: duplicate key"},
+    {"missing protocol", "{" HEAD "}", "$.protocol: missing"},
+    {"unknown method", "{" HEAD ", \"protocol\": {\"method\": \"VI\", \"pressure\": 1e-3}}",
+     "$.protocol.method: unknown method \"VI\" (expected I, II, III, IV, V)"},
+    {"negative pressure", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": -1}}",
+     "$.protocol.pressure: must be a number > 0, got -1"},
+    {"missing pressure", "{" HEAD ", \"protocol\": {\"method\": \"II\", \"p_initial\": 1e-3}}",
+     "$.protocol.pressure: missing required key"},
+    {"pressure for method V", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"pressure\": 1e-3, \"p_initial\": 0.1}}",
+     "$.protocol.pressure: not allowed for method V"},
+    {"p_initial for method I", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3, \"p_initial\": 0.1}}",
+     "$.protocol.p_initial: not allowed for method I"},
+    {"missing p_initial", "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-3, \"steps\": 3}}",
+     "$.protocol.p_initial: missing required key"},
+    {"p_initial below pressure", "{" HEAD ", \"protocol\": {\"method\": \"II\", \"pressure\": 1e-3, \"p_initial\": 1e-4}}",
+     "$.protocol.p_initial: must be > pressure (0.001) for method II, got 0.0001"},
+    {"p_initial equal to pressure", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, "
+     "\"p_initial\": 1e-3, \"cycles\": 2}}",
+     "$.protocol.p_initial: must be > pressure"},
+    {"cycles zero", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": 0}}",
+     "$.protocol.cycles: must be an integer >= 1, got 0"},
+    {"missing cycles", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1}}",
+     "$.protocol.cycles: missing required key"},
+    {"cycles for method II", "{" HEAD ", \"protocol\": {\"method\": \"II\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
+     "\"cycles\": 2}}",
+     "$.protocol.cycles: not allowed for method II"},
+    {"steps not an integer", "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
+     "\"steps\": 2.5}}",
+     "$.protocol.steps: must be an integer >= 1"},
+    {"dphi zero", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0}}",
+     "$.protocol.dphi: must be a number > 0 and < 0.5, got 0"},
+    {"dphi one half", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.5}}",
+     "$.protocol.dphi: must be a number > 0 and < 0.5, got 0.5"},
+    {"dphi for method I", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3, \"dphi\": 0.01}}",
+     "$.protocol.dphi: not allowed for method I"},
+    {"phi0 one half", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"phi0\": 0.5}", "$.phi0: "},
+    {"dt zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"dt\": 0}", "$.dt: "},
+    {"both kinetic energy and pressure", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"initial\": {\"kinetic_energy\": 1, \"kinetic_pressure\": 1e-3}}",
+     "$.initial: give at most one of kinetic_energy and kinetic_pressure"},
+    {"unknown placement", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"initial\": {\"placement\": \"lattice\"}}",
+     "$.initial.placement: unknown placement \"lattice\""},
+    {"negative kinetic energy", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"initial\": {\"kinetic_energy\": -1}}",
+     "$.initial.kinetic_energy: must be a number >= 0, got -1"},
+    {"jamming not an object", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"jamming\": 5}",
+     "$.jamming: must be an object, got 5"},
+    {"ke_tol zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"jamming\": {\"ke_tol\": 0}}",
+     "$.jamming.ke_tol: must be a number > 0"},
+    {"z_min not an integer", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"rattlers\": {\"z_min_frictional\": 1.5}}",
+     "$.rattlers.z_min_frictional: must be an integer >= 0"},
+    {"histogram_bins zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"histogram_bins\": 0}",
+     "$.histogram_bins: must be an integer 1..10000, got 0"},
+    {"histogram_bins too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"histogram_bins\": 10001}",
+     "$.histogram_bins: must be an integer 1..10000, got 10001"},
+    {"empty time series path", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"time_series\": \"\"}}",
+     "$.output.time_series: must be a non-empty string"},
+    {"interval without time series", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"final_data\": \"f.data\", \"time_series_interval\": 5}}",
+     "$.output.time_series_interval: given without $.output.time_series"},
+};
+
+static void test_rejects_with_path(void **state)
+{
+    const bad_case *c = *state;
+    gp_job job;
+    char err[512];
+    char want[512];
+    memset(&job, 0x5a, sizeof job);
+    int rc = gp_job_parse(c->text, "job.json", &job, err, sizeof err);
+    if (rc == 0)
+        gp_job_free(&job);
+    assert_int_equal(rc, -1);
+    snprintf(want, sizeof want, "job.json: %s", c->expect);
+    if (strncmp(err, want, strlen(want)) != 0)
+        print_message("case \"%s\"\n  got:  %s\n  want: %s...\n", c->name, err, want);
+    assert_true(strncmp(err, want, strlen(want)) == 0);
+    assert_null(strchr(err, '\n'));
+    assert_null(job.time_series_path); /* *job was cleared: nothing to free */
+    assert_null(job.final_data_path);
+}
+
+static void test_nan_text_is_called_out(void **state)
+{
+    (void)state;
+    gp_job job;
+    char err[512];
+    assert_int_equal(gp_job_parse("{\"friction\": NaN}", "job.json", &job, err, sizeof err), -1);
+    assert_string_equal(err, "job.json: not valid JSON near line 1, column 14: NaN is not a JSON number "
+                             "(JSON has no NaN or Infinity; give a finite number)");
+}
+
+static void test_failure_allocates_nothing(void **state)
+{
+    (void)state;
+    /* Paths are read before the fault (the interval rule comes last). */
+    const char *text = "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"output\": "
+                       "{\"time_series\": \"a.csv\", \"final_data\": \"b.data\", \"time_series_interval\": -1}}";
+    gp_job job;
+    char err[512];
+    assert_int_equal(gp_job_parse(text, "job.json", &job, err, sizeof err), -1);
+    assert_null(job.time_series_path);
+    assert_null(job.final_data_path);
+}
+
+static void test_long_unknown_key_stays_one_line(void **state)
+{
+    (void)state;
+    gp_job job;
+    char err[64];
+    assert_int_equal(gp_job_parse("{\"a\\nb\": 1}", "job.json", &job, err, sizeof err), -1);
+    assert_null(strchr(err, '\n'));
+    assert_true(strncmp(err, "job.json: $: unknown key \"a\\u000ab\"", 35) == 0);
+}
+
+int main(void)
+{
+    static const struct CMUnitTest fixed[] = {
+        cmocka_unit_test(test_defaults_are_filled),
+        cmocka_unit_test(test_method_v_defaults_dphi),
+        cmocka_unit_test(test_full_job_is_read),
+        cmocka_unit_test(test_every_method_round_trips),
+        cmocka_unit_test(test_echo_fills_defaults_in_stable_order),
+        cmocka_unit_test(test_numbers_round_trip_exactly),
+        cmocka_unit_test(test_names_of_modes_and_methods),
+        cmocka_unit_test(test_nan_text_is_called_out),
+        cmocka_unit_test(test_failure_allocates_nothing),
+        cmocka_unit_test(test_long_unknown_key_stays_one_line),
+    };
+    enum { NFIXED = sizeof fixed / sizeof fixed[0], NBAD = sizeof BAD / sizeof BAD[0] };
+    static char names[NBAD][128];
+    static struct CMUnitTest tests[NFIXED + NBAD];
+    memcpy(tests, fixed, sizeof fixed);
+    /* One test per malformed case, named after it: test_rejects_negative_pressure. */
+    for (size_t i = 0; i < NBAD; i++) {
+        snprintf(names[i], sizeof names[i], "test_rejects_%s", BAD[i].name);
+        for (char *p = names[i]; *p; p++)
+            if (*p == ' ' || *p == '^')
+                *p = '_';
+        tests[NFIXED + i] = (struct CMUnitTest){names[i], test_rejects_with_path, NULL, NULL, (void *)&BAD[i]};
+    }
+    return _cmocka_run_group_tests("job", tests, NFIXED + NBAD, NULL, NULL);
+}
