@@ -26,20 +26,26 @@ typedef struct {
 
 /* Iterative rattler removal: a particle whose number of contacts with
  * non-rattlers is below z_min is a rattler; repeat until nothing changes.
- * Writes rattler[i] = 1 / 0 (caller-provided, n entries) and returns the count. */
+ * Writes rattler[i] = 1 / 0 (caller-provided, n entries) and returns the count,
+ * or -1 when out of memory.  O(N + C) (one worklist pass). */
 int gp_analysis_rattlers(int n, const gp_contact_force *c, size_t nc, int z_min, unsigned char *rattler);
 
 /* All contact statistics.  A contact slides when ft >= mu fn (1 - slide_rtol):
  * the solver rescales F_t to exactly mu |F_n| when it slides, so the rescaled
- * value equals the limit up to roundoff. */
-void gp_analysis_contacts(int n, const gp_contact_force *c, size_t nc, double mu, int z_min,
-                          double slide_rtol, gp_contact_stats *out);
+ * value equals the limit up to roundoff.  With mu == 0 nothing slides
+ * (f_slide = 0).  Returns 0, or -1 when out of memory (*out then holds only
+ * n_contacts, n_sliding, f_slide and z_all). */
+int gp_analysis_contacts(int n, const gp_contact_force *c, size_t nc, double mu, int z_min,
+                         double slide_rtol, gp_contact_stats *out);
 
-/* Histogram of F_s / (mu F_n) over [0, 1] in nbins equal bins (values at 1
- * fall in the last bin), normalised to sum 1; all zeros when nc == 0 or mu == 0. */
+/* Histogram of F_s / (mu F_n) over [0, 1] in nbins equal bins [k/nbins,
+ * (k+1)/nbins) (values at or above 1, from roundoff, fall in the last bin),
+ * normalised to sum 1 over the contacts with mu F_n > 0; all zeros when no
+ * contact has mu F_n > 0 (nc == 0 or mu == 0). */
 void gp_analysis_force_histogram(const gp_contact_force *c, size_t nc, double mu, int nbins, double *prob);
 
-/* phi = N pi d^3 / (6 V) generalised to any radii: sum (4/3) pi R^3 / V. */
+/* phi = N pi d^3 / (6 V) generalised to any radii: sum (4/3) pi R^3 / V
+ * (NaN unless volume > 0). */
 double gp_analysis_phi(const double *radius, int n, double volume);
 
 #endif
