@@ -1,0 +1,322 @@
+/* contacts.c: neighbour list build and history transfer (see contacts.h). */
+#include "contacts.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int grow(void **ptr, size_t count, size_t size)
+{
+    void *q = realloc(*ptr, count * size);
+    if (!q)
+        return -1;
+    *ptr = q;
+    return 0;
+}
+
+static int reserve_pairs(gp_contacts *c, int need)
+{
+    if (need <= c->capacity)
+        return 0;
+    int cap = c->capacity ? c->capacity : 1024;
+    while (cap < need)
+        cap *= 2;
+    size_t n = (size_t)cap;
+    if (grow((void **)&c->i, n, sizeof(int)) || grow((void **)&c->j, n, sizeof(int)) ||
+        grow((void **)&c->image, n, 1) || grow((void **)&c->sx, n, sizeof(double)) ||
+        grow((void **)&c->sy, n, sizeof(double)) || grow((void **)&c->sz, n, sizeof(double)) ||
+        grow((void **)&c->touch, n, 1) || grow((void **)&c->fn, n, sizeof(double)) ||
+        grow((void **)&c->ft, n, sizeof(double)))
+        return -1;
+    c->capacity = cap;
+    return 0;
+}
+
+static int reserve_old(gp_contacts *c, int need)
+{
+    if (need <= c->old_capacity)
+        return 0;
+    size_t n = (size_t)(need > 1024 ? need : 1024);
+    if (grow((void **)&c->old_j, n, sizeof(int)) || grow((void **)&c->old_sx, n, sizeof(double)) ||
+        grow((void **)&c->old_sy, n, sizeof(double)) || grow((void **)&c->old_sz, n, sizeof(double)) ||
+        grow((void **)&c->old_touch, n, 1))
+        return -1;
+    c->old_capacity = (int)n;
+    return 0;
+}
+
+int gp_contacts_init(gp_contacts *c, int n, double r_max, double skin)
+{
+    memset(c, 0, sizeof *c);
+    c->n = n;
+    c->skin = skin;
+    c->contact_cut = 2.0 * r_max;
+    c->list_cut = 2.0 * r_max + skin;
+    c->row = calloc((size_t)n + 1, sizeof(int));
+    c->old_row = calloc((size_t)n + 1, sizeof(int));
+    c->cell_next = calloc((size_t)n, sizeof(int));
+    c->sfrac = calloc(3 * (size_t)n, sizeof(double));
+    if (!c->row || !c->old_row || !c->cell_next || !c->sfrac || reserve_pairs(c, 1024) ||
+        reserve_old(c, 1024)) {
+        gp_contacts_free(c);
+        return -1;
+    }
+    return 0;
+}
+
+void gp_contacts_free(gp_contacts *c)
+{
+    void *all[] = {c->i, c->j, c->image, c->sx, c->sy, c->sz, c->touch, c->fn, c->ft,
+                   c->row, c->old_j, c->old_row, c->old_sx, c->old_sy, c->old_sz,
+                   c->old_touch, c->cell_head, c->cell_next, c->sfrac};
+    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
+        free(all[k]);
+    memset(c, 0, sizeof *c);
+}
+
+void gp_contacts_image_shifts(const gp_box *box, double shift[GP_IMAGE_CODES][3])
+{
+    /* The same sums LAMMPS uses for the positions of ghost atoms. */
+    const double *h = box->h;
+    for (int code = 0; code < GP_IMAGE_CODES; code++) {
+        int n0 = code / 9 - 1, n1 = (code / 3) % 3 - 1, n2 = code % 3 - 1;
+        shift[code][0] = n0 * h[0] + n1 * h[5] + n2 * h[4];
+        shift[code][1] = n1 * h[1] + n2 * h[3];
+        shift[code][2] = n2 * h[2];
+    }
+}
+
+/* Image code of j nearest i, from fractional coordinates (both wrapped). */
+static int image_code(const double *si, const double *sj)
+{
+    int code = 0;
+    for (int a = 0; a < 3; a++) {
+        double ds = si[a] - sj[a];
+        int n = ds > 0.5 ? 1 : (ds < -0.5 ? -1 : 0); /* j + n is nearest i */
+        code = code * 3 + (n + 1);
+    }
+    return code;
+}
+
+/* Appends pair (i, j) when j's nearest image is within the list cutoff. */
+static int consider_pair(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
+                         int i, int j)
+{
+    int code = image_code(&c->sfrac[3 * i], &c->sfrac[3 * j]);
+    double dx = p->x[i] - (p->x[j] + shift[code][0]);
+    double dy = p->y[i] - (p->y[j] + shift[code][1]);
+    double dz = p->z[i] - (p->z[j] + shift[code][2]);
+    double cut = c->list_cut;
+    if (dx * dx + dy * dy + dz * dz >= cut * cut)
+        return 0;
+    if (reserve_pairs(c, c->n_pairs + 1))
+        return -1;
+    c->i[c->n_pairs] = i;
+    c->j[c->n_pairs] = j;
+    c->image[c->n_pairs] = (unsigned char)code;
+    c->n_pairs++;
+    return 0;
+}
+
+static void sort_row(gp_contacts *c, int start, int end)
+{
+    for (int a = start + 1; a < end; a++) {
+        int j = c->j[a];
+        unsigned char im = c->image[a];
+        int b = a - 1;
+        while (b >= start && c->j[b] > j) {
+            c->j[b + 1] = c->j[b];
+            c->image[b + 1] = c->image[b];
+            b--;
+        }
+        c->j[b + 1] = j;
+        c->image[b + 1] = im;
+    }
+}
+
+/* Bins along each fractional axis, each at least one list cutoff wide. */
+static void cell_grid(const gp_contacts *c, const gp_box *box, int nb[3])
+{
+    double w[3];
+    gp_box_widths(box, w);
+    for (int a = 0; a < 3; a++) {
+        nb[a] = (int)floor(w[a] / c->list_cut);
+        if (nb[a] > 1024)
+            nb[a] = 1024;
+    }
+}
+
+static int cell_of(const double *s, const int nb[3])
+{
+    int k[3];
+    for (int a = 0; a < 3; a++) {
+        k[a] = (int)(s[a] * nb[a]);
+        if (k[a] >= nb[a])
+            k[a] = nb[a] - 1;
+        if (k[a] < 0)
+            k[a] = 0;
+    }
+    return (k[2] * nb[1] + k[1]) * nb[0] + k[0];
+}
+
+static int build_rows_binned(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
+                             const int nb[3])
+{
+    int ncell = nb[0] * nb[1] * nb[2];
+    if (ncell > c->n_cells_cap) {
+        if (grow((void **)&c->cell_head, (size_t)ncell, sizeof(int)))
+            return -1;
+        c->n_cells_cap = ncell;
+    }
+    for (int k = 0; k < ncell; k++)
+        c->cell_head[k] = -1;
+    /* Push in reverse so each cell lists its particles in index order. */
+    for (int i = c->n - 1; i >= 0; i--) {
+        int k = cell_of(&c->sfrac[3 * i], nb);
+        c->cell_next[i] = c->cell_head[k];
+        c->cell_head[k] = i;
+    }
+    for (int i = 0; i < c->n; i++) {
+        c->row[i] = c->n_pairs;
+        int k = cell_of(&c->sfrac[3 * i], nb);
+        int kx = k % nb[0], ky = (k / nb[0]) % nb[1], kz = k / (nb[0] * nb[1]);
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int cx = (kx + dx + nb[0]) % nb[0], cy = (ky + dy + nb[1]) % nb[1];
+                    int cz = (kz + dz + nb[2]) % nb[2];
+                    for (int j = c->cell_head[(cz * nb[1] + cy) * nb[0] + cx]; j >= 0; j = c->cell_next[j])
+                        if (j > i && consider_pair(c, p, shift, i, j))
+                            return -1;
+                }
+        sort_row(c, c->row[i], c->n_pairs);
+    }
+    c->row[c->n] = c->n_pairs;
+    return 0;
+}
+
+static int build_rows_all_pairs(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3])
+{
+    for (int i = 0; i < c->n; i++) {
+        c->row[i] = c->n_pairs;
+        for (int j = i + 1; j < c->n; j++)
+            if (consider_pair(c, p, shift, i, j))
+                return -1;
+    }
+    c->row[c->n] = c->n_pairs;
+    return 0;
+}
+
+/* Moves the current list into the old slots, keeping only its histories. */
+static int save_old_list(gp_contacts *c)
+{
+    if (reserve_old(c, c->n_pairs))
+        return -1;
+    c->old_n_pairs = c->n_pairs;
+    memcpy(c->old_row, c->row, ((size_t)c->n + 1) * sizeof(int));
+    memcpy(c->old_j, c->j, (size_t)c->n_pairs * sizeof(int));
+    memcpy(c->old_sx, c->sx, (size_t)c->n_pairs * sizeof(double));
+    memcpy(c->old_sy, c->sy, (size_t)c->n_pairs * sizeof(double));
+    memcpy(c->old_sz, c->sz, (size_t)c->n_pairs * sizeof(double));
+    memcpy(c->old_touch, c->touch, (size_t)c->n_pairs);
+    return 0;
+}
+
+/* Merges each new row with the old one (both sorted by j). */
+static void transfer_histories(gp_contacts *c)
+{
+    for (int i = 0; i < c->n; i++) {
+        int a = c->old_row[i], a_end = c->old_row[i + 1];
+        for (int q = c->row[i]; q < c->row[i + 1]; q++) {
+            c->i[q] = i;
+            while (a < a_end && c->old_j[a] < c->j[q])
+                a++;
+            if (a < a_end && c->old_j[a] == c->j[q]) {
+                c->sx[q] = c->old_sx[a];
+                c->sy[q] = c->old_sy[a];
+                c->sz[q] = c->old_sz[a];
+                c->touch[q] = c->old_touch[a];
+            } else {
+                c->sx[q] = c->sy[q] = c->sz[q] = 0.0;
+                c->touch[q] = 0;
+            }
+        }
+    }
+}
+
+int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
+{
+    double w[3];
+    gp_box_widths(box, w);
+    if (fmin(w[0], fmin(w[1], w[2])) <= 2.0 * c->list_cut)
+        return -2;
+    if (c->builds == 0)
+        c->n_pairs = 0, memset(c->row, 0, ((size_t)c->n + 1) * sizeof(int));
+    if (save_old_list(c))
+        return -1;
+    for (int i = 0; i < c->n; i++) {
+        double x[3] = {p->x[i], p->y[i], p->z[i]};
+        gp_box_to_frac(box, x, &c->sfrac[3 * i]);
+        p->x0[i] = p->x[i];
+        p->y0[i] = p->y[i];
+        p->z0[i] = p->z[i];
+    }
+    double shift[GP_IMAGE_CODES][3];
+    gp_contacts_image_shifts(box, shift);
+    int nb[3];
+    cell_grid(c, box, nb);
+    c->n_pairs = 0;
+    int rc = (nb[0] >= 3 && nb[1] >= 3 && nb[2] >= 3) ? build_rows_binned(c, p, shift, nb)
+                                                      : build_rows_all_pairs(c, p, shift);
+    if (rc)
+        return -1;
+    transfer_histories(c);
+    c->box_at_build = *box;
+    c->builds++;
+    return 0;
+}
+
+/* M = h_now h_build^-1 (upper triangular), as a full 3x3 row-major matrix. */
+static void deformation(const gp_box *now, const gp_box *then, double m[3][3])
+{
+    const double *h = now->h, *g = then->h_inv;
+    double hn[3][3] = {{h[0], h[5], h[4]}, {0, h[1], h[3]}, {0, 0, h[2]}};
+    double gi[3][3] = {{g[0], g[5], g[4]}, {0, g[1], g[3]}, {0, 0, g[2]}};
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++) {
+            m[r][k] = 0.0;
+            for (int q = 0; q < 3; q++)
+                m[r][k] += hn[r][q] * gi[q][k];
+        }
+}
+
+int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box)
+{
+    if (c->builds == 0)
+        return 1;
+    const gp_box *b0 = &c->box_at_build;
+    double m[3][3], dev = 0.0;
+    deformation(box, b0, m);
+    for (int r = 0; r < 3; r++)
+        for (int k = 0; k < 3; k++) {
+            double d = m[r][k] - (r == k);
+            dev += d * d;
+        }
+    /* A pair at distance >= list_cut at the build is now at least
+     * (1 - |M - I|) list_cut - 2 u_max apart, u the non-affine displacement. */
+    double reach = (1.0 - sqrt(dev)) * c->list_cut - c->contact_cut;
+    if (reach <= 0.0)
+        return 1;
+    double limit = 0.25 * reach * reach, umax2 = 0.0;
+    for (int i = 0; i < p->n; i++) {
+        double d0 = p->x0[i] - b0->lo[0], d1 = p->y0[i] - b0->lo[1], d2 = p->z0[i] - b0->lo[2];
+        double ax = m[0][0] * d0 + m[0][1] * d1 + m[0][2] * d2 + box->lo[0];
+        double ay = m[1][1] * d1 + m[1][2] * d2 + box->lo[1];
+        double az = m[2][2] * d2 + box->lo[2];
+        double ux = p->x[i] - ax, uy = p->y[i] - ay, uz = p->z[i] - az;
+        double u2 = ux * ux + uy * uy + uz * uz;
+        if (u2 > umax2)
+            umax2 = u2;
+    }
+    return umax2 >= limit;
+}

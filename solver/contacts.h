@@ -1,0 +1,59 @@
+/* contacts.h: the half neighbour list (cell list + Verlet skin) and the
+ * tangential (shear) history of every touching pair.
+ *
+ * Pairs are stored in CSR form by their first index i < j, rows sorted by j,
+ * with the periodic image of j that is nearest i coded in one byte.  The
+ * shear displacement s of a pair is the one of r_ij = x_i - x_j'; because a
+ * pair always keeps the orientation i < j, histories need no sign flips and
+ * survive rebuilds and box flips by matching (i, j) between the old and new
+ * lists.  Invariant: every pair closer than 2 R_max is in the list as long
+ * as gp_contacts_need_rebuild says no. */
+#ifndef GP_CONTACTS_H
+#define GP_CONTACTS_H
+
+#include "box.h"
+#include "particles.h"
+
+enum { GP_IMAGE_CODES = 27 }; /* images n with every |n_k| <= 1 */
+
+typedef struct {
+    int n_pairs, capacity;
+    int *i, *j;
+    unsigned char *image;        /* code (n0+1)*9 + (n1+1)*3 + (n2+1) */
+    double *sx, *sy, *sz;        /* shear history */
+    unsigned char *touch;        /* 1 while the pair overlaps */
+    double *fn, *ft;             /* |F_n|, |F_t| of the last recording force call */
+    int *row;                    /* n + 1 row starts */
+    /* previous list, kept for the history transfer of the next build */
+    int old_n_pairs, old_capacity;
+    int *old_j, *old_row;
+    double *old_sx, *old_sy, *old_sz;
+    unsigned char *old_touch;
+    /* cell list */
+    int *cell_head, *cell_next, n_cells_cap;
+    double *sfrac;               /* 3 n fractional coordinates at build */
+    int n;                       /* particles */
+    double skin, contact_cut, list_cut;
+    gp_box box_at_build;
+    long builds;
+} gp_contacts;
+
+/* Prepares an empty list for n particles of largest radius r_max.
+ * Returns 0, or -1 if out of memory. */
+int gp_contacts_init(gp_contacts *c, int n, double r_max, double skin);
+void gp_contacts_free(gp_contacts *c);
+
+/* Rebuilds the list for wrapped positions, carrying every history over.
+ * Returns 0; -1 if out of memory; -2 if the box is thinner than twice the
+ * list cutoff (then the nearest image is not unique). */
+int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
+
+/* Nonzero when some pair not in the list could now touch: the worst
+ * non-affine displacement since the build and the box deformation together
+ * may have used up the skin. */
+int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box);
+
+/* The 27 lattice shifts h n of the image codes, for the current box. */
+void gp_contacts_image_shifts(const gp_box *box, double shift[GP_IMAGE_CODES][3]);
+
+#endif

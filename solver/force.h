@@ -1,0 +1,30 @@
+/* force.h: the gran/hooke/history contact law (PHYSICS.md section 1):
+ * Hookean normal spring with velocity damping, tangential spring with
+ * history and damping, Coulomb slider; forces, torques and the virial. */
+#ifndef GP_FORCE_H
+#define GP_FORCE_H
+
+#include "box.h"
+#include "contacts.h"
+#include "particles.h"
+
+typedef struct {
+    double kn, kt;           /* normal and tangential stiffness */
+    double gamma_n, gamma_t; /* damping rates (dampflag 1) */
+    double mu;               /* Coulomb friction coefficient (xmu) */
+    double dt;               /* time step, for the shear increment */
+} gp_contact_law;
+
+typedef enum {
+    GP_FORCE_SETUP = 0,      /* no shear increment: LAMMPS's setup force call */
+    GP_FORCE_STEP = 1,       /* a time step: shear history advances by v_t dt */
+} gp_force_mode;
+
+/* Zeroes and recomputes forces and torques of all particles from the pair
+ * list, updating shear histories as `mode` says, and writes the virial
+ * W_ab = sum r_ij,a F_ij,b in order xx, yy, zz, xy, xz, yz.  With `record`
+ * set, also stores |F_n| and |F_t| of every pair in c->fn, c->ft. */
+void gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
+                      gp_force_mode mode, int record, double virial[6]);
+
+#endif

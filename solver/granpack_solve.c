@@ -1,0 +1,30 @@
+/* granpack_solve.c: main of granpack-solve.  Dispatches between the job
+ * mode (one job JSON in, one result JSON out) and the validation mode
+ * (a LAMMPS data file in, dump and thermo out). */
+#include <stdio.h>
+#include <string.h>
+
+#include "validate_run.h"
+
+static void usage(FILE *out)
+{
+    fprintf(out,
+            "usage: granpack-solve JOB.json [-o RESULT.json] [--checkpoint FILE]\n"
+            "       granpack-solve --data FILE --steps N [options]   (validation mode)\n"
+            "       granpack-solve --help | --version\n\n");
+    gp_validate_usage(out);
+}
+
+int main(int argc, char **argv)
+{
+    for (int k = 1; k < argc; k++) {
+        if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
+            usage(stdout);
+            return 0;
+        }
+        if (strcmp(argv[k], "--data") == 0)
+            return gp_validate_main(argc, argv);
+    }
+    usage(stderr);
+    return 2;
+}

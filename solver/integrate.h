@@ -1,0 +1,56 @@
+/* integrate.h: a simulation (box, particles, contacts, barostat) and its
+ * velocity-Verlet time step in exactly the order of PHYSICS.md section 2.
+ * Everything is allocated by gp_sim_setup; gp_sim_step allocates nothing
+ * except when a neighbour rebuild outgrows the pair arrays. */
+#ifndef GP_INTEGRATE_H
+#define GP_INTEGRATE_H
+
+#include "barostat.h"
+#include "box.h"
+#include "contacts.h"
+#include "force.h"
+#include "particles.h"
+
+typedef struct {
+    gp_box box;
+    gp_particles p;
+    gp_contacts contacts;
+    gp_contact_law law;
+    gp_barostat baro;
+    int barostat_on;          /* 0: fixed box (validation of the contact law) */
+    double skin;              /* Verlet skin of the neighbour list */
+    double virial[6];         /* of the last force evaluation */
+    int record_forces;        /* force evaluations store |F_n|, |F_t| per pair: set it for
+                                 the step whose contacts are to be measured */
+    long step;
+    double time;
+    long flips, rebuilds;
+} gp_sim;
+
+typedef enum {
+    GP_SIM_OK = 0,
+    GP_SIM_NOMEM = -1,
+    GP_SIM_BOX_TOO_SMALL = -2, /* cell thinner than twice the neighbour cutoff */
+    GP_SIM_NOT_FINITE = -3,    /* the box or a position became NaN/Inf */
+} gp_sim_status;
+
+/* Builds the neighbour list for the particles and box already in *s
+ * (law, skin, barostat set by the caller) and evaluates the initial forces
+ * without advancing shear histories, as LAMMPS's run setup does. */
+gp_sim_status gp_sim_setup(gp_sim *s);
+
+/* One time step n -> n + 1. */
+gp_sim_status gp_sim_step(gp_sim *s);
+
+/* Maps every particle into the primary cell through fractional coordinates. */
+void gp_sim_wrap(gp_sim *s);
+
+/* Flips the box if a tilt is past its limit, wraps and rebuilds the list. */
+gp_sim_status gp_sim_rebuild(gp_sim *s);
+
+void gp_sim_free(gp_sim *s);
+
+/* Message for a status code. */
+const char *gp_sim_status_text(gp_sim_status st);
+
+#endif

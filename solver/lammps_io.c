@@ -1,0 +1,317 @@
+/* lammps_io.c: LAMMPS data files and dump frames (see lammps_io.h). */
+#include "lammps_io.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+
+typedef struct {
+    const char *path;
+    int line;
+    char *err;
+    size_t errlen;
+} reader;
+
+static int fail(reader *r, const char *fmt, ...)
+{
+    char msg[256];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    if (r->line > 0)
+        snprintf(r->err, r->errlen, "%s:%d: %s", r->path, r->line, msg);
+    else
+        snprintf(r->err, r->errlen, "%s: %s", r->path, msg);
+    return -1;
+}
+
+/* Strips a '#' comment and trailing blanks; returns the first non-blank. */
+static char *trim(char *s)
+{
+    char *hash = strchr(s, '#');
+    if (hash)
+        *hash = '\0';
+    size_t n = strlen(s);
+    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\n' || s[n - 1] == '\r'))
+        s[--n] = '\0';
+    while (*s == ' ' || *s == '\t')
+        s++;
+    return s;
+}
+
+/* Parses exactly `count` numbers from s (an optional tail of `optional` more
+ * is allowed); returns how many were read or -1. */
+static int parse_numbers(const char *s, double *out, int count, int optional)
+{
+    int k = 0;
+    char *end;
+    while (k < count + optional) {
+        while (*s == ' ' || *s == '\t')
+            s++;
+        if (*s == '\0')
+            break;
+        double v = strtod(s, &end);
+        if (end == s || (*end != '\0' && *end != ' ' && *end != '\t'))
+            return -1;
+        if (!isfinite(v))
+            return -1;
+        out[k++] = v;
+        s = end;
+    }
+    while (*s == ' ' || *s == '\t')
+        s++;
+    if (*s != '\0' || k < count)
+        return -1;
+    return k;
+}
+
+typedef struct {
+    long natoms;
+    int have_x, have_y, have_z, have_tilt;
+    double lo[3], hi[3], tilt[3];
+} data_header;
+
+static int header_line(reader *r, char *s, data_header *h)
+{
+    double v[3];
+    char *end;
+    long n = strtol(s, &end, 10);
+    if (end != s && strcmp(trim(end), "atoms") == 0) {
+        if (n < 1)
+            return fail(r, "number of atoms must be positive, got %ld", n);
+        h->natoms = n;
+        return 0;
+    }
+    if (end != s && strcmp(trim(end), "atom types") == 0)
+        return 0;
+    static const char *axis_kw[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
+    for (int a = 0; a < 3; a++) {
+        size_t kl = strlen(axis_kw[a]), sl = strlen(s);
+        if (sl > kl && strcmp(s + sl - kl, axis_kw[a]) == 0) {
+            s[sl - kl] = '\0';
+            if (parse_numbers(s, v, 2, 0) != 2 || !(v[1] > v[0]))
+                return fail(r, "expected two numbers lo < hi before '%s'", axis_kw[a]);
+            h->lo[a] = v[0];
+            h->hi[a] = v[1];
+            int *have[3] = {&h->have_x, &h->have_y, &h->have_z};
+            *have[a] = 1;
+            return 0;
+        }
+    }
+    size_t sl = strlen(s);
+    if (sl > 8 && strcmp(s + sl - 8, "xy xz yz") == 0) {
+        s[sl - 8] = '\0';
+        if (parse_numbers(s, v, 3, 0) != 3)
+            return fail(r, "expected three tilt factors before 'xy xz yz'");
+        memcpy(h->tilt, v, sizeof v);
+        h->have_tilt = 1;
+        return 0;
+    }
+    return fail(r, "unsupported header line '%s' (granpack reads atom_style sphere data files)", s);
+}
+
+static int find_atom(const gp_particles *p, long id)
+{
+    /* Atoms are kept sorted by id, so binary search. */
+    int lo = 0, hi = p->n - 1;
+    while (lo <= hi) {
+        int mid = (lo + hi) / 2;
+        if (p->id[mid] == id)
+            return mid;
+        if (p->id[mid] < id)
+            lo = mid + 1;
+        else
+            hi = mid - 1;
+    }
+    return -1;
+}
+
+typedef struct {
+    long id;
+    double diameter, density, x[3];
+} atom_row;
+
+static int cmp_row(const void *a, const void *b)
+{
+    long x = ((const atom_row *)a)->id, y = ((const atom_row *)b)->id;
+    return (x > y) - (x < y);
+}
+
+static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
+{
+    char buf[1024];
+    long k = 0;
+    while (k < natoms && fgets(buf, sizeof buf, f)) {
+        r->line++;
+        char *s = trim(buf);
+        if (*s == '\0')
+            continue;
+        double v[9];
+        int got = parse_numbers(s, v, 7, 3);
+        if (got != 7 && got != 10)
+            return fail(r, "atom line needs 'id type diameter density x y z [ix iy iz]'");
+        if (v[0] < 1 || v[0] != floor(v[0]))
+            return fail(r, "atom id must be a positive integer");
+        if (!(v[2] > 0.0))
+            return fail(r, "diameter must be > 0, got %g", v[2]);
+        if (!(v[3] > 0.0))
+            return fail(r, "density must be > 0, got %g", v[3]);
+        rows[k].id = (long)v[0];
+        rows[k].diameter = v[2];
+        rows[k].density = v[3];
+        rows[k].x[0] = v[4];
+        rows[k].x[1] = v[5];
+        rows[k].x[2] = v[6];
+        k++;
+    }
+    if (k < natoms)
+        return fail(r, "Atoms section ends after %ld of %ld atoms", k, natoms);
+    return 0;
+}
+
+static int read_velocities(reader *r, FILE *f, gp_particles *p)
+{
+    char buf[1024];
+    long k = 0;
+    while (k < p->n && fgets(buf, sizeof buf, f)) {
+        r->line++;
+        char *s = trim(buf);
+        if (*s == '\0')
+            continue;
+        double v[7];
+        if (parse_numbers(s, v, 7, 0) != 7)
+            return fail(r, "velocity line needs 'id vx vy vz wx wy wz'");
+        int i = find_atom(p, (long)v[0]);
+        if (i < 0)
+            return fail(r, "velocity for unknown atom id %ld", (long)v[0]);
+        p->vx[i] = v[1];
+        p->vy[i] = v[2];
+        p->vz[i] = v[3];
+        p->wx[i] = v[4];
+        p->wy[i] = v[5];
+        p->wz[i] = v[6];
+        k++;
+    }
+    if (k < p->n)
+        return fail(r, "Velocities section ends after %ld of %d atoms", k, p->n);
+    return 0;
+}
+
+static int fill_particles(reader *r, atom_row *rows, long natoms, gp_particles *p)
+{
+    qsort(rows, (size_t)natoms, sizeof *rows, cmp_row);
+    for (long k = 1; k < natoms; k++)
+        if (rows[k].id == rows[k - 1].id)
+            return fail(r, "atom id %ld appears twice", rows[k].id);
+    if (gp_particles_alloc(p, (int)natoms))
+        return fail(r, "out of memory for %ld atoms", natoms);
+    for (int i = 0; i < p->n; i++) {
+        p->id[i] = rows[i].id;
+        p->radius[i] = 0.5 * rows[i].diameter;
+        p->mass[i] = gp_particles_sphere_mass(rows[i].density, p->radius[i]);
+        p->x[i] = rows[i].x[0];
+        p->y[i] = rows[i].x[1];
+        p->z[i] = rows[i].x[2];
+    }
+    return 0;
+}
+
+static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
+{
+    data_header h = {0};
+    char buf[1024];
+    atom_row *rows = NULL;
+    int have_atoms = 0, rc = 0;
+    /* The first line is a title. */
+    if (!fgets(buf, sizeof buf, f))
+        return fail(r, "empty file");
+    r->line = 1;
+    while (rc == 0 && fgets(buf, sizeof buf, f)) {
+        r->line++;
+        char *s = trim(buf);
+        if (*s == '\0')
+            continue;
+        if (strcmp(s, "Atoms") == 0) {
+            if (!h.natoms || !h.have_x || !h.have_y || !h.have_z)
+                rc = fail(r, "Atoms section before the atom count and the three box bounds");
+            else if (!(rows = calloc((size_t)h.natoms, sizeof *rows)))
+                rc = fail(r, "out of memory");
+            else if ((rc = read_atoms(r, f, rows, h.natoms)) == 0 &&
+                     (rc = fill_particles(r, rows, h.natoms, p)) == 0)
+                have_atoms = 1;
+        } else if (strcmp(s, "Velocities") == 0) {
+            rc = have_atoms ? read_velocities(r, f, p) : fail(r, "Velocities section before Atoms");
+        } else if (!have_atoms && (s[0] == '-' || s[0] == '.' || (s[0] >= '0' && s[0] <= '9'))) {
+            rc = header_line(r, s, &h);
+        } else {
+            rc = fail(r, "unsupported section '%s' (expected Atoms or Velocities)", s);
+        }
+    }
+    free(rows);
+    if (rc == 0 && !have_atoms) {
+        r->line = 0;
+        rc = fail(r, "no Atoms section");
+    }
+    if (rc == 0)
+        gp_box_set(box, h.lo, h.hi, h.tilt[0], h.tilt[1], h.tilt[2]);
+    else if (have_atoms)
+        gp_particles_free(p);
+    return rc;
+}
+
+int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen)
+{
+    reader r = {path, 0, err, errlen};
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return fail(&r, "cannot open: %s", strerror(errno));
+    int rc = read_body(&r, f, box, p);
+    fclose(f);
+    return rc;
+}
+
+int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title)
+{
+    FILE *f = fopen(path, "w");
+    if (!f)
+        return -1;
+    fprintf(f, "LAMMPS data file: %s\n\n%d atoms\n1 atom types\n\n", title, p->n);
+    fprintf(f, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n", box->lo[0], box->hi[0],
+            box->lo[1], box->hi[1], box->lo[2], box->hi[2]);
+    fprintf(f, "%.17g %.17g %.17g xy xz yz\n\nAtoms # sphere\n\n", box->xy, box->xz, box->yz);
+    for (int i = 0; i < p->n; i++) {
+        double r = p->radius[i];
+        double density = p->mass[i] / (4.0 * M_PI / 3.0 * r * r * r);
+        fprintf(f, "%ld 1 %.17g %.17g %.17g %.17g %.17g\n", p->id[i], 2.0 * r, density, p->x[i], p->y[i],
+                p->z[i]);
+    }
+    fprintf(f, "\nVelocities\n\n");
+    for (int i = 0; i < p->n; i++)
+        fprintf(f, "%ld %.17g %.17g %.17g %.17g %.17g %.17g\n", p->id[i], p->vx[i], p->vy[i], p->vz[i],
+                p->wx[i], p->wy[i], p->wz[i]);
+    int bad = ferror(f);
+    if (fclose(f) != 0 || bad)
+        return -1;
+    return 0;
+}
+
+void gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p)
+{
+    double xlo = box->lo[0] + fmin(0.0, box->xy) + fmin(0.0, box->xz);
+    double xhi = box->hi[0] + fmax(0.0, box->xy) + fmax(0.0, box->xz);
+    double ylo = box->lo[1] + fmin(0.0, box->yz), yhi = box->hi[1] + fmax(0.0, box->yz);
+    fprintf(f, "ITEM: TIMESTEP\n%ld\nITEM: NUMBER OF ATOMS\n%d\n", step, p->n);
+    fprintf(f, "ITEM: BOX BOUNDS xy xz yz pp pp pp\n");
+    fprintf(f, "%.17g %.17g %.17g\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n", xlo, xhi, box->xy, ylo, yhi,
+            box->xz, box->lo[2], box->hi[2], box->yz);
+    fprintf(f, "ITEM: ATOMS id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz\n");
+    for (int i = 0; i < p->n; i++)
+        fprintf(f,
+                "%ld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+                "%.17g\n",
+                p->id[i], p->x[i], p->y[i], p->z[i], p->vx[i], p->vy[i], p->vz[i], p->wx[i], p->wy[i],
+                p->wz[i], p->fx[i], p->fy[i], p->fz[i], p->tx[i], p->ty[i], p->tz[i]);
+}

@@ -1,0 +1,27 @@
+/* lammps_io.h: LAMMPS text formats the solver reads and writes, so that a
+ * packing can go back and forth between granpack and `lmp`:
+ *  - data files, atom_style sphere, triclinic (read_data / write_data),
+ *  - dump custom frames (id x y z vx vy vz omegax omegay omegaz fx fy fz
+ *    tqx tqy tqz, with LAMMPS's triclinic BOX BOUNDS header).
+ * All numbers are written with 17 significant digits (exact round trip). */
+#ifndef GP_LAMMPS_IO_H
+#define GP_LAMMPS_IO_H
+
+#include <stdio.h>
+
+#include "box.h"
+#include "particles.h"
+
+/* Reads a data file into *box and *p (allocated here, ordered by atom id).
+ * Returns 0, or -1 with one line "FILE:LINE: what is wrong" in err. */
+int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen);
+
+/* Writes a data file that `lmp` read_data accepts (Atoms # sphere with
+ * diameter and density, Velocities with angular velocities).  Returns 0 or
+ * -1 (errno set). */
+int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title);
+
+/* Appends one dump custom frame for timestep `step`. */
+void gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p);
+
+#endif

@@ -1,0 +1,34 @@
+/* particles.h: the spheres, as a structure of arrays so that every phase
+ * of the time step streams the arrays it needs.  Indices 0..n-1 are fixed
+ * for the life of a simulation (no reordering), which lets contact
+ * histories be keyed by index pairs. */
+#ifndef GP_PARTICLES_H
+#define GP_PARTICLES_H
+
+/* Moment of inertia of a solid sphere, I = 0.4 m R^2 (LAMMPS INERTIA). */
+#define GP_INERTIA_FACTOR 0.4
+
+typedef struct {
+    int n;
+    long *id;                 /* LAMMPS atom id, for data files and dumps */
+    double *x, *y, *z;
+    double *vx, *vy, *vz;
+    double *wx, *wy, *wz;     /* angular velocities */
+    double *fx, *fy, *fz;
+    double *tx, *ty, *tz;     /* torques */
+    double *radius, *mass;
+    double *x0, *y0, *z0;     /* positions at the last neighbour build */
+} gp_particles;
+
+/* Allocates n particles, all fields zero.  Returns 0, or -1 if out of memory. */
+int gp_particles_alloc(gp_particles *p, int n);
+void gp_particles_free(gp_particles *p);
+
+/* Mass of a sphere of the given density as LAMMPS computes it from a data
+ * file (density * 4 pi / 3 R^3, in LAMMPS's order of operations). */
+double gp_particles_sphere_mass(double density, double radius);
+
+/* Total linear momentum. */
+void gp_particles_momentum(const gp_particles *p, double mom[3]);
+
+#endif
