@@ -215,9 +215,9 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
     /* pngcairo when this gnuplot has it, else the libgd png terminal */
     fprintf(f,
             "if (strstrt(GPVAL_TERMINALS, 'pngcairo') > 0) {\n"
-            "  set terminal pngcairo size %d,%d font '%s' noenhanced linewidth 1\n"
+            "  set terminal pngcairo size %d,%d font '%s' enhanced linewidth 1\n"
             "} else {\n"
-            "  set terminal png size %d,%d noenhanced\n"
+            "  set terminal png size %d,%d enhanced\n"
             "}\n"
             "set output ARG1\n",
             PLOT_WIDTH, PLOT_HEIGHT, PLOT_FONT, PLOT_WIDTH, PLOT_HEIGHT);
@@ -228,26 +228,31 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
     if (spec->title) {
         fputs("set title ", f);
         put_quoted(f, spec->title);
-        fputc('\n', f);
+        fputs(" noenhanced\n", f);
     }
     fputs("set xlabel ", f);
     put_quoted(f, spec->xlabel);
-    fputs("\nset ylabel ", f);
+    fputs(" noenhanced\nset ylabel ", f);
     put_quoted(f, spec->ylabel);
-    fputs("\nset key outside right top vertical Left reverse box spacing 1.3 width 1\n"
-          "set grid lc rgb '#d0d0d0' lw 1\n"
+    fputs(" noenhanced\n"
+          /* below the axes: never covers data, leaves the full width to the plot */
+          "set key below center horizontal Left reverse box spacing 1.3 width 2 maxrows 3\n"
+          "set grid linetype 1 linecolor rgb '#e4e4e4' linewidth 1\n"
           "set border lw 1.5\n"
           "set bars 1.5\n"
           "set mxtics\n",
           f);
-    if (spec->logx) fputs("set logscale x\n", f);
-    if (spec->logy) fputs("set logscale y\n", f);
+    /* log axes: decade ticks as 10^n (enhanced text, the only markup used) */
+    if (spec->logx) fputs("set logscale x\nset format x '10^{%T}'\n", f);
+    if (spec->logy) fputs("set logscale y\nset format y '10^{%T}'\n", f);
+    /* data never sits on the frame: x range fixed to the data plus 4% each side */
+    fputs("set autoscale xfix\nset offsets graph 0.04, graph 0.04, graph 0.04, graph 0.04\n", f);
     fputs("dat = ARG3\n", f);
 }
 
 static void script_tail(FILE *f)
 {
-    fprintf(f, "set terminal svg size %d,%d font '%s' noenhanced dynamic background rgb 'white'\n"
+    fprintf(f, "set terminal svg size %d,%d font '%s' enhanced fixed background rgb 'white'\n"
                "set output ARG2\nreplot\nunset output\n",
             PLOT_WIDTH, PLOT_HEIGHT, PLOT_FONT);
 }
@@ -262,6 +267,7 @@ static void plot_item(FILE *f, int *first, int index, const char *using, const c
     if (title) {
         fputs("title ", f);
         put_quoted(f, title);
+        fputs(" noenhanced", f);
     } else {
         fputs("notitle", f);
     }
@@ -271,17 +277,21 @@ static void plot_item(FILE *f, int *first, int index, const char *using, const c
 
 typedef void (*write_fn)(FILE *data, FILE *script, const gp_plot_spec *spec, const void *items, size_t n);
 
-static int first_line(const char *path, char *buf, size_t len)
+/* The line of gnuplot's log worth showing: its error report ("file" line N:
+ * message), else the last non-empty line. */
+static void error_line(const char *path, char *buf, size_t len)
 {
+    char cur[256];
     FILE *f = fopen(path, "r");
     buf[0] = 0;
-    if (!f) return 0;
-    while (fgets(buf, (int)len, f)) {
-        buf[strcspn(buf, "\n")] = 0;
-        if (strstr(buf, "rror") || strstr(buf, "annot")) break;
+    if (!f) return;
+    while (fgets(cur, sizeof cur, f)) {
+        cur[strcspn(cur, "\n")] = 0;
+        if (!cur[0] || strspn(cur, " ^") == strlen(cur)) continue;  /* blank or the caret marker */
+        snprintf(buf, len, "%s", cur);
+        if (strstr(cur, " line ")) break;
     }
     fclose(f);
-    return buf[0] != 0;
 }
 
 static int image_ok(const char *path)
@@ -318,7 +328,7 @@ static int draw(const gp_plot_spec *spec, write_fn write, const void *items, siz
         set_err(err, errlen, "plot %s: gnuplot not found on PATH (install gnuplot-nox)", spec->out_base);
         rc = GP_PLOT_ENOGNUPLOT;
     } else if (st != 0 || !image_ok(pf.png) || !image_ok(pf.svg)) {
-        first_line(pf.log, line, sizeof line);
+        error_line(pf.log, line, sizeof line);
         set_err(err, errlen, "plot %s: gnuplot exit status %d, %s: %s", spec->out_base, st,
                 image_ok(pf.png) && image_ok(pf.svg) ? "images written" : "images missing",
                 line[0] ? line : "(no message)");
@@ -344,6 +354,11 @@ static void write_series(FILE *data, FILE *script, const gp_plot_spec *spec, con
             plot_item(script, &first, index++, "1:2", "lines", k, s[k].curve_title);
         }
     }
+    if (with_curves && spec->curve_legend) {
+        fputs(", \\\n     keyentry with lines linecolor rgb 'black' linewidth 2 title ", script);
+        put_quoted(script, spec->curve_legend);
+        fputs(" noenhanced", script);
+    }
     fputc('\n', script);
 }
 
@@ -357,16 +372,32 @@ static void write_fits(FILE *data, FILE *script, const gp_plot_spec *spec, const
     write_series(data, script, spec, items, n, 1);
 }
 
+/* Histogram block: centre, mean, std, and the centre shifted by a small
+ * per-series "dodge" so the error bars of different series do not overlap. */
+static void block_histo(FILE *f, const gp_plot_histo_series *h, double dodge)
+{
+    for (size_t b = 0; b < h->nbins; b++) {
+        if (!isfinite(h->centre[b]) || !isfinite(h->mean[b])) continue;
+        double e = h->std && isfinite(h->std[b]) ? h->std[b] : 0.0;
+        fprintf(f, "%.17g %.17g %.17g %.17g\n", h->centre[b], h->mean[b], e, h->centre[b] + dodge);
+    }
+    fputs("\n\n", f);
+}
+
 static void write_histos(FILE *data, FILE *script, const gp_plot_spec *spec, const void *items, size_t n)
 {
     (void)spec;
     const gp_plot_histo_series *h = items;
-    int first = 1, index = 0;
+    int first = 1;
     for (size_t k = 0; k < n; k++) {
-        block_points(data, h[k].centre, h[k].mean, h[k].std, h[k].nbins);
-        plot_item(script, &first, index, "1:2", "histeps", k, h[k].title);
-        if (h[k].std) plot_item(script, &first, index, "1:2:3", "yerrorbars pointsize 0", k, NULL);
-        index++;
+        /* bars spread over the middle 30% of a bin */
+        double w = h[k].nbins > 1 ? fabs(h[k].centre[1] - h[k].centre[0]) : 0.0;
+        double dodge = n > 1 ? 0.3 * w * ((double)k / (double)(n - 1) - 0.5) : 0.0;
+        if (!isfinite(dodge)) dodge = 0.0;
+        block_histo(data, &h[k], dodge);
+        plot_item(script, &first, (int)k, "1:2", "histeps", k, h[k].title);
+        /* one std as a plain vertical segment: yerrorbars would punch a hole at the (absent) point */
+        if (h[k].std) plot_item(script, &first, (int)k, "4:($2-$3):(0):(2*$3)", "vectors nohead", k, NULL);
     }
     fputc('\n', script);
 }

@@ -39,6 +39,7 @@ typedef struct {
     const char *ylabel;    /* required, with units */
     int logx;              /* logarithmic x axis (every x must be > 0) */
     int logy;              /* logarithmic y axis (every y must be > 0) */
+    const char *curve_legend; /* gp_plot_fits: one black legend line for all curves, e.g. "KWW fits"; NULL: none */
 } gp_plot_spec;
 
 /* One data series.  yerr NULL: no error bars (a single seed); a non-finite

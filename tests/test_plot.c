@@ -190,7 +190,8 @@ static void test_errorbar_plot_has_labels_legend_and_log_axis(void **state)
     gsl_rng_free(rng);
     char base[512];
     path_of(base, sizeof base, "errorbars", "");
-    gp_plot_spec spec = {base, "phi(P_a), methods I and II, 6 seeds", GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1, 0};
+    gp_plot_spec spec = {.out_base = base, .title = "phi(P_a), methods I and II, 6 seeds",
+                         .xlabel = GP_PLOT_LABEL_PRESSURE, .ylabel = GP_PLOT_LABEL_PHI, .logx = 1};
     gp_plot_series s[2] = {{"method I", p, y[0], e[0], NP, NULL, NULL, NULL},
                            {"method II (P_a,0 = 1e-4)", p, y[1], e[1], NP, NULL, NULL, NULL}};
     char err[256] = "";
@@ -224,12 +225,12 @@ static void test_fit_plot_draws_data_and_kww_curves(void **state)
         assert_int_equal(gp_fit_kww(n, y[k], e[k], NC, NULL, &fit[k]), GP_FIT_OK);
         s[k] = (gp_plot_series){titles[k], n, y[k], e[k], NC, gp_fit_curve, &fit[k], NULL};
     }
-    s[0].curve_title = "KWW fits";
     gsl_rng_free(rng);
     char base[512];
     path_of(base, sizeof base, "fits", "");
-    gp_plot_spec spec = {base, "Method III: phi(N_cycle) with KWW fits", GP_PLOT_LABEL_NCYCLE, GP_PLOT_LABEL_PHI,
-                         1, 0};
+    gp_plot_spec spec = {.out_base = base, .title = "Method III: phi(N_cycle) with KWW fits",
+                         .xlabel = GP_PLOT_LABEL_NCYCLE, .ylabel = GP_PLOT_LABEL_PHI, .logx = 1,
+                         .curve_legend = "KWW fits"};
     char err[256] = "";
     int rc = gp_plot_fits(&spec, s, NS, err, sizeof err);
     if (rc) print_message("%s\n", err);
@@ -255,7 +256,8 @@ static void test_histogram_plot_draws_mean_and_spread(void **state)
         for (int s = 0; s < NSEED; s++) {
             double *row = h + s * NB;
             for (int b = 0; b < NB; b++)  /* falling density plus a sliding peak in the last bin */
-                row[b] = (1.0 - 0.6 * centre[b]) * (1 + 0.1 * gsl_rng_uniform(rng)) + (b == NB - 1) * (2.0 + k);
+                row[b] = (1.0 - 0.6 * centre[b]) * (1 + 0.3 * gsl_rng_uniform(rng)) +
+                         (b == NB - 1) * (2.0 + k) * (1 + 0.3 * gsl_rng_uniform(rng));
             assert_int_equal(gp_histo_normalise(row, NB), GP_HISTO_OK);
         }
         assert_int_equal(gp_histo_aggregate(h, NSEED, NB, mean[k], std[k], NULL), GP_HISTO_OK);
@@ -264,8 +266,8 @@ static void test_histogram_plot_draws_mean_and_spread(void **state)
     gsl_rng_free(rng);
     char base[512];
     path_of(base, sizeof base, "histogram", "");
-    gp_plot_spec spec = {base, "Method I: sliding-force distribution, 6 seeds", GP_PLOT_LABEL_FORCE_RATIO,
-                         GP_PLOT_LABEL_FORCE_PROB, 0, 0};
+    gp_plot_spec spec = {.out_base = base, .title = "Method I: sliding-force distribution, 6 seeds",
+                         .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB};
     char err[256] = "";
     int rc = gp_plot_histogram(&spec, hs, NS, err, sizeof err);
     if (rc) print_message("%s\n", err);
@@ -287,8 +289,8 @@ static void test_plot_strings_cannot_inject_commands(void **state)
     assert_non_null(getcwd(cwd, sizeof cwd));
     assert_int_equal(chdir(g_dir), 0);
     const char *title = "a'; system('touch pwned'); print '\n`touch pwned`";
-    gp_plot_spec spec = {"it's `touch pwned` $(touch pwned)", title, "x (dimensionless)", "y (dimensionless)",
-                         0, 0};
+    gp_plot_spec spec = {.out_base = "it's `touch pwned` $(touch pwned)", .title = title,
+                         .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
     gp_plot_series s = {title, x, y, NULL, 3, NULL, NULL, NULL};
     char err[256] = "";
     int rc1 = gp_plot_errorbars(&spec, &s, 1, err, sizeof err);
@@ -314,7 +316,7 @@ static void test_plot_rejects_bad_spec_without_running_gnuplot(void **state)
     char base[512], err[256];
     path_of(base, sizeof base, "bad", "");
     gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL};
-    gp_plot_spec spec = {base, NULL, "N_cycle", "phi (dimensionless)", 1, 0};
+    gp_plot_spec spec = {.out_base = base, .xlabel = "N_cycle", .ylabel = "phi (dimensionless)", .logx = 1};
     assert_int_equal(gp_plot_errorbars(&spec, &s, 1, err, sizeof err), GP_PLOT_EINVAL);
     assert_non_null(strstr(err, "log axis"));
     spec.logx = 0;
@@ -337,7 +339,7 @@ static void test_plot_reports_missing_gnuplot(void **state)
     char base[512], err[256] = "";
     path_of(base, sizeof base, "nognuplot", "");
     gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL};
-    gp_plot_spec spec = {base, NULL, "x (dimensionless)", "y (dimensionless)", 0, 0};
+    gp_plot_spec spec = {.out_base = base, .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
     char *path = getenv("PATH") ? strdup(getenv("PATH")) : NULL;
     setenv("PATH", g_dir, 1);  /* a directory with no gnuplot in it */
     int avail = gp_plot_available();
