@@ -6,11 +6,12 @@ set -u
 passed=0 failed=0 skipped=0 crashed=0
 for bin in "$@"; do
     log=$(mktemp)
-    "$bin" 2>&1 | tee "$log"
+    # Line-buffered stdout keeps cmocka's stdout and stderr lines whole and in order.
+    stdbuf -oL -eL "$bin" 2>&1 | tee "$log"
     rc=${PIPESTATUS[0]}
-    p=$(sed -n 's/^\[  PASSED  \] \([0-9]*\) test.*/\1/p' "$log" | awk '{s+=$1} END {print s+0}')
-    f=$(sed -n 's/^\[  FAILED  \] \([0-9]*\) test.*/\1/p' "$log" | awk '{s+=$1} END {print s+0}')
-    s=$(sed -n 's/^\[  SKIPPED \] \([0-9]*\) test.*/\1/p' "$log" | awk '{s+=$1} END {print s+0}')
+    p=$(grep -o '\[  PASSED  \] [0-9]* test' "$log" | grep -o '[0-9][0-9]*' | awk '{s+=$1} END {print s+0}')
+    f=$(grep -o '\[  FAILED  \] [0-9]* test' "$log" | grep -o '[0-9][0-9]*' | awk '{s+=$1} END {print s+0}')
+    s=$(grep -o '\[  SKIPPED \] [0-9]* test' "$log" | grep -o '[0-9][0-9]*' | awk '{s+=$1} END {print s+0}')
     if [ "$rc" -ne 0 ] && [ "$f" -eq 0 ]; then
         echo "run-tests: $bin exited with status $rc without a cmocka failure count" >&2
         crashed=$((crashed + 1))

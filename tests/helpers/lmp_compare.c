@@ -44,15 +44,24 @@ int gp_test_write_lattice(const char *path, const gp_test_lattice *lat)
                 fprintf(f, "%d 1 1 %.17g %.17g %.17g %.17g\n", id, 6.0 / M_PI, x, y, z);
             }
     fprintf(f, "\nVelocities\n\n");
-    for (id = 1; id <= n; id++) {
-        double v[6];
+    double *v = calloc(6 * (size_t)n, sizeof *v), mean[3] = {0, 0, 0};
+    for (int i = 0; i < n; i++) {
+        double *vi = &v[6 * i];
         for (int k = 0; k < 3; k++)
-            v[k] = lat->speed * (2 * gsl_rng_uniform(rng) - 1);
+            vi[k] = lat->speed * (2 * gsl_rng_uniform(rng) - 1);
         for (int k = 3; k < 6; k++)
-            v[k] = lat->spin * (2 * gsl_rng_uniform(rng) - 1);
-        v[0] += lat->shear_flow * v[1];
-        fprintf(f, "%d %.17g %.17g %.17g %.17g %.17g %.17g\n", id, v[0], v[1], v[2], v[3], v[4], v[5]);
+            vi[k] = lat->spin * (2 * gsl_rng_uniform(rng) - 1);
+        vi[0] += lat->shear_flow * vi[1];
+        for (int k = 0; k < 3; k++)
+            mean[k] += vi[k] / n;
     }
+    /* Zero net momentum, so that the barostat's velocity scaling keeps it zero. */
+    for (int i = 0; i < n; i++) {
+        double *vi = &v[6 * i];
+        fprintf(f, "%d %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, vi[0] - mean[0], vi[1] - mean[1],
+                vi[2] - mean[2], vi[3], vi[4], vi[5]);
+    }
+    free(v);
     gsl_rng_free(rng);
     return fclose(f) ? -1 : 0;
 }
@@ -185,8 +194,10 @@ static void compare_frames(const frame *a, const frame *b, const frame *prev, gp
         box = fmax(box, fabs(a->h[k] - b->h[k]));
     for (int k = 0; k < 3; k++)
         box = fmax(box, fabs(a->lo[k] - b->lo[k]));
-    double pos = 0.0, vel = 0.0, omega = 0.0;
+    double pos = 0.0, vel = 0.0, omega = 0.0, mom[3] = {0, 0, 0};
     for (int i = 0; i < a->n; i++) {
+        for (int k = 0; k < 3; k++)
+            mom[k] += a->atom[10 * i + 4 + k];
         const double *ra = &a->atom[10 * i], *rb = &b->atom[10 * i];
         double dx[3] = {ra[1] - rb[1], ra[2] - rb[2], ra[3] - rb[3]};
         pos = fmax(pos, min_image_norm(b, dx));
@@ -195,6 +206,8 @@ static void compare_frames(const frame *a, const frame *b, const frame *prev, gp
         for (int k = 7; k < 10; k++)
             omega = fmax(omega, fabs(ra[k] - rb[k]));
     }
+    for (int k = 0; k < 3; k++)
+        d->momentum = fmax(d->momentum, fabs(mom[k]));
     double worst = fmax(fmax(box, pos), fmax(vel, omega));
     double before = fmax(fmax(d->box, d->pos), fmax(d->vel, d->omega));
     if (worst > before)

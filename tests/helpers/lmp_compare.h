@@ -38,6 +38,7 @@ int gp_test_have_lmp(void);
 
 typedef struct {
     double pos, vel, omega, box; /* largest absolute deviation of each */
+    double momentum;             /* largest |sum v_k| of the first file (unit masses) */
     long frames;                 /* frames compared */
     long worst_step;             /* timestep of the largest deviation */
     int flipped;                 /* some frame's tilt jumped by a box length */
