@@ -518,18 +518,83 @@ static int parse_root(gp_reader *r, const cJSON *root, gp_job *job, const char *
     return 0;
 }
 
+static void line_column(const char *text, const char *at, int *line, int *col)
+{
+    *line = *col = 1;
+    for (const char *p = text; p < at && *p; p++) {
+        if (*p == '\n') {
+            ++*line;
+            *col = 1;
+        } else {
+            ++*col;
+        }
+    }
+}
+
+static int is_digit(char c)
+{
+    return c >= '0' && c <= '9';
+}
+
+/* End of the JSON number (RFC 8259 grammar) starting at p, or NULL when the
+ * text there is not one. */
+static const char *json_number_end(const char *p)
+{
+    if (*p == '-')
+        p++;
+    if (*p == '0')
+        p++;
+    else if (is_digit(*p))
+        while (is_digit(*p))
+            p++;
+    else
+        return NULL;
+    if (*p == '.') {
+        if (!is_digit(*++p))
+            return NULL;
+        while (is_digit(*p))
+            p++;
+    }
+    if (*p == 'e' || *p == 'E') {
+        p++;
+        if (*p == '+' || *p == '-')
+            p++;
+        if (!is_digit(*p))
+            return NULL;
+        while (is_digit(*p))
+            p++;
+    }
+    return strchr("0123456789.eE+-", *p) && *p ? NULL : p;
+}
+
+/* cJSON reads numbers with strtod and so accepts "01" and "1."; JSON (and
+ * the schema validator) do not.  Called on text cJSON accepted, where every
+ * digit or '-' outside a string starts a number.  Returns the first bad
+ * number, or NULL. */
+static const char *bad_json_number(const char *text)
+{
+    for (const char *p = text; *p; p++) {
+        if (*p == '"') {
+            for (p++; *p && *p != '"'; p++)
+                if (*p == '\\' && p[1])
+                    p++;
+            if (!*p)
+                return NULL;
+        } else if (*p == '-' || is_digit(*p)) {
+            const char *end = json_number_end(p);
+            if (end == NULL)
+                return p;
+            p = end - 1;
+        }
+    }
+    return NULL;
+}
+
 /* "not valid JSON near line L, column C" for cJSON's error position. */
 static int fail_syntax(gp_reader *r, const char *text, const char *at)
 {
-    int line = 1, col = 1;
-    for (const char *p = text; p < at && *p; p++) {
-        if (*p == '\n') {
-            line++;
-            col = 1;
-        } else {
-            col++;
-        }
-    }
+    int line, col;
+    line_column(text, at, &line, &col);
     static const char *const non_numbers[] = {"NaN", "nan", "-NaN", "-nan", "Infinity", "-Infinity",
                                               "inf", "-inf", "Inf", "-Inf", NULL};
     for (int i = 0; non_numbers[i]; i++)
@@ -568,6 +633,14 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
     cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
     if (root == NULL)
         return fail_syntax(&r, text, end ? end : text);
+    const char *bad = bad_json_number(text);
+    if (bad) {
+        int line, col;
+        cJSON_Delete(root);
+        line_column(text, bad, &line, &col);
+        return fail(&r, NULL, "not valid JSON near line %d, column %d: malformed number (no leading zeros, "
+                    "a digit after the point)", line, col);
+    }
     int rc = parse_root(&r, root, &j, &ts, &fd);
     if (rc == 0) {
         j.time_series_path = dup_string(ts);

@@ -51,6 +51,7 @@ static const job_case CASES[] = {
     {"nan_text", WITH_PROTOCOL("\"method\": \"I\", \"pressure\": NaN"), "not valid JSON", BOTH_REJECT},
     {"infinity_text", WITH_PROTOCOL("\"method\": \"I\", \"pressure\": Infinity"), "not valid JSON", BOTH_REJECT},
     {"number_too_large", WITH_I("\"dt\": 1e400"), "$.dt: ", BOTH_REJECT},
+    {"number_with_leading_zero", WITH_I("\"histogram_bins\": 020"), "not valid JSON", BOTH_REJECT},
     {"duplicate_key", WITH_I("\"seed\": 2"), "$.seed: duplicate key", BOTH_REJECT},
     {"root_not_object", "[1, 2, 3]", "$: ", BOTH_REJECT},
     {"wrong_type_n_particles", "{\"n_particles\": \"500\", \"seed\": 1, \"friction\": 0.2, "
