@@ -183,7 +183,7 @@ static gp_fit_code check_input(const double *n, const double *phi, const double 
                        sigma[i]);
             return r->code;
         }
-        size_t j = 0;
+        size_t j = 0;  /* quadratic, but a Method III series has tens of points */
         while (j < i && n[j] != n[i]) j++;
         distinct += j == i;
         lo = fmin(lo, phi[i]);
@@ -301,8 +301,41 @@ static gp_fit_code finish(gsl_multifit_nlinear_workspace *ws, const double *n, c
         }
     }
     gsl_matrix_free(covar);
-    set_status(r, GP_FIT_OK, "%s converged after %zu iterations", L->name, r->n_iter);
     return GP_FIT_OK;
+}
+
+/* Starting values, trust-region iterations, then finish(): the whole fit
+ * once the input is known to be sound and the workspace exists. */
+static void solve(const law_desc *L, const double *n, const double *phi, gsl_vector *wts, size_t npts,
+                  const gp_fit_options *o, gsl_vector *x0, gsl_multifit_nlinear_workspace *ws, gp_fit_result *r)
+{
+    if (start_values(L, n, phi, wts ? wts->data : NULL, npts, x0->data) != 0) {
+        set_status(r, GP_FIT_EDEGENERATE, "not fitted: no starting values (the data fix no %s curve)", L->name);
+        return;
+    }
+    fit_data d = {n, phi, npts};
+    const void *ctx[2] = {&d, L};
+    gsl_multifit_nlinear_fdf fdf = {.f = law_f, .df = law_df, .fvv = NULL, .n = npts, .p = NP,
+                                    .params = (void *)ctx};
+    int info = 0;
+    int st = wts ? gsl_multifit_nlinear_winit(x0, wts, &fdf, ws) : gsl_multifit_nlinear_init(x0, &fdf, ws);
+    if (st == GSL_SUCCESS) st = gsl_multifit_nlinear_driver(o->max_iter, o->xtol, o->gtol, 0.0, NULL, NULL, &info, ws);
+    r->n_iter = gsl_multifit_nlinear_niter(ws);
+    if (st != GSL_SUCCESS) {
+        /* the driver also answers EMAXITER when its first step made no progress */
+        const char *why = st == GSL_EMAXITER && r->n_iter < o->max_iter ? "no step reduced the residual"
+                                                                           : gsl_strerror(st);
+        /* where it was heading tells the user more than the code: typically a
+         * KWW run-away to beta -> 0 when the data fix no finite curve */
+        const double *x = gsl_multifit_nlinear_position(ws)->data;
+        set_status(r, GP_FIT_ENOCONV, "not fitted: %s did not converge after %zu iterations (%s); last iterate "
+                   "%s = %.3g, %s = %.3g", L->name, r->n_iter, why, L->pname[2], clamped_exp(x[2]),
+                   L->pname[3], clamped_exp(x[3]));
+        return;
+    }
+    if (finish(ws, n, phi, npts, L, r) == GP_FIT_OK)
+        set_status(r, GP_FIT_OK, "%s converged after %zu iterations (%s)", L->name, r->n_iter,
+                   info == 1 ? "step below xtol" : "gradient below gtol");
 }
 
 static gp_fit_code run_fit(const law_desc *L, const double *n, const double *phi, const double *sigma,
@@ -315,39 +348,23 @@ static gp_fit_code run_fit(const law_desc *L, const double *n, const double *phi
     if (check_input(n, phi, sigma, npts, r) != GP_FIT_OK) return r->code;
     gp_fit_options o = opt ? *opt : gp_fit_default_options();
 
+    /* GSL's default handler aborts the process; a library reports instead.
+     * Off from the first allocation to the last free, then restored. */
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
     gsl_vector *x0 = gsl_vector_alloc(NP), *wts = sigma ? gsl_vector_alloc(npts) : NULL;
     gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
     fp.trs = gsl_multifit_nlinear_trs_lm;
     gsl_multifit_nlinear_workspace *ws = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, npts, NP);
     if (!x0 || (sigma && !wts) || !ws) {
         set_status(r, GP_FIT_ENOMEM, "not fitted: out of memory");
-        goto out;
+    } else {
+        for (size_t i = 0; sigma && i < npts; i++) gsl_vector_set(wts, i, 1.0 / (sigma[i] * sigma[i]));
+        solve(L, n, phi, wts, npts, &o, x0, ws, r);
     }
-    for (size_t i = 0; sigma && i < npts; i++) gsl_vector_set(wts, i, 1.0 / (sigma[i] * sigma[i]));
-    if (start_values(L, n, phi, wts ? wts->data : NULL, npts, x0->data) != 0) {
-        set_status(r, GP_FIT_EDEGENERATE, "not fitted: no starting values (the data fix no %s curve)", L->name);
-        goto out;
-    }
-
-    fit_data d = {n, phi, npts};
-    const void *ctx[2] = {&d, L};
-    gsl_multifit_nlinear_fdf fdf = {.f = law_f, .df = law_df, .fvv = NULL, .n = npts, .p = NP,
-                                    .params = (void *)ctx};
-    /* GSL's default handler aborts; a library reports instead.  Restored below. */
-    gsl_error_handler_t *old = gsl_set_error_handler_off();
-    int info = 0, st = wts ? gsl_multifit_nlinear_winit(x0, wts, &fdf, ws) : gsl_multifit_nlinear_init(x0, &fdf, ws);
-    if (st == GSL_SUCCESS) st = gsl_multifit_nlinear_driver(o.max_iter, o.xtol, o.gtol, 0.0, NULL, NULL, &info, ws);
-    r->n_iter = gsl_multifit_nlinear_niter(ws);
-    if (st == GSL_SUCCESS)
-        finish(ws, n, phi, npts, L, r);
-    else
-        set_status(r, GP_FIT_ENOCONV, "not fitted: %s did not converge after %zu iterations (%s)", L->name,
-                   r->n_iter, gsl_strerror(st));
-    gsl_set_error_handler(old);
-out:
     gsl_multifit_nlinear_free(ws);
     gsl_vector_free(wts);
     gsl_vector_free(x0);
+    gsl_set_error_handler(old);
     return r->code;
 }
 

@@ -7,8 +7,9 @@
  * script arguments (ARG1..ARG3), not as script text, and every caller string
  * placed in the script (titles, labels) is single-quoted with quotes doubled
  * and control characters blanked, so no input can run commands.
- * Text is drawn literally (gnuplot's "enhanced" markup is off): write
- * "F_s/(μ F_n)", not "F_s/({/Symbol m} F_n)".  Figures need axis labels with
+ * Caller text is drawn literally (gnuplot's "enhanced" markup is off for
+ * every title and label; only the 10^n ticks of log axes use it): write
+ * "F_s/(μ F_n)" in UTF-8, not "F_s/({/Symbol m} F_n)".  Figures need axis labels with
  * units; the GP_PLOT_LABEL_* strings are the ones PHYSICS.md implies. */
 #ifndef GP_PLOT_H
 #define GP_PLOT_H

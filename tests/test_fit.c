@@ -194,6 +194,21 @@ static void test_iteration_limit_reported_not_converged(void **state)
     assert_not_fitted(&r, GP_FIT_ENOCONV, "did not converge");
 }
 
+static void test_kww_on_pure_log_growth_not_fitted(void **state)
+{
+    (void)state;
+    /* phi = a + b ln N is the beta -> 0 limit of KWW: no finite parameters
+     * minimise the residual, so the solver runs away and must say so */
+    double n[NPTS], phi[NPTS];
+    for (int i = 0; i < NPTS; i++) n[i] = i + 1, phi[i] = 0.60 + 0.005 * log(n[i]);
+    gp_fit_result r;
+    assert_int_not_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
+    print_message("  %s\n", r.status);
+    assert_false(r.converged);
+    assert_true(isnan(r.params[GP_KWW_BETA]) && isnan(r.errors[GP_KWW_BETA]));
+    assert_non_null(strstr(r.status, "not fitted"));
+}
+
 static void test_eval_matches_formulas(void **state)
 {
     (void)state;
@@ -220,6 +235,7 @@ int main(void)
         cmocka_unit_test(test_constant_phi_not_fitted),
         cmocka_unit_test(test_bad_input_not_fitted),
         cmocka_unit_test(test_iteration_limit_reported_not_converged),
+        cmocka_unit_test(test_kww_on_pure_log_growth_not_fitted),
         cmocka_unit_test(test_eval_matches_formulas),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
