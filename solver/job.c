@@ -317,7 +317,7 @@ static int parse_barostat(gp_reader *r, const cJSON *root, gp_job *job)
 {
     static const char *const keys[] = {"pdamp", "drag", "stress", NULL};
     const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "barostat");
-    int stress;
+    int stress = GP_STRESS_TRI;
     if (o == NULL)
         return fail(r, "$.barostat", "missing required key (an object with pdamp, drag, stress)");
     if (check_object(r, o, "$.barostat", keys) ||
@@ -366,7 +366,7 @@ static int parse_protocol(gp_reader *r, const cJSON *root, gp_protocol *pr)
     static const char *const keys[] = {"method", "pressure", "p_initial", "cycles", "steps", "dphi", NULL};
     const char *path = "$.protocol";
     const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "protocol");
-    int method;
+    int method = GP_METHOD_I;
     memset(pr, 0, sizeof *pr);
     if (o == NULL)
         return fail(r, path, "missing required key (an object with method and its parameters)");
