@@ -39,7 +39,7 @@ typedef struct {
 
 typedef struct {
     int n_particles;
-    unsigned long seed;
+    unsigned long seed;        /* 0 .. 2^53 - 1 (exact as a JSON number) */
     double friction;           /* mu (xmu of gran/hooke/history) */
     double pdamp, drag;
     gp_stress_mode stress;
@@ -62,7 +62,11 @@ typedef struct {
  * (no newline) into err; nothing is allocated. */
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
 
-/* The job with every default filled in, as a new cJSON object. */
+/* The job with every default filled in, as a new cJSON object (NULL when out
+ * of memory), keys in a fixed order.  Numbers are cJSON_Raw items holding the
+ * shortest text that reads back as the same double (cJSON's own printer may
+ * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
+ * object, do not read numbers back out of it with cJSON_GetNumberValue. */
 cJSON *gp_job_to_json(const gp_job *job);
 
 void gp_job_free(gp_job *job);
