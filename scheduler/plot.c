@@ -236,7 +236,7 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
     put_quoted(f, spec->ylabel);
     fputs(" noenhanced\n"
           /* below the axes: never covers data, leaves the full width to the plot */
-          "set key below center horizontal Left reverse box spacing 1.3 width 2 maxrows 3\n"
+          "set key below center horizontal Left reverse box spacing 1.3 width 2\n"
           "set grid linetype 1 linecolor rgb '#e4e4e4' linewidth 1\n"
           "set border lw 1.5\n"
           "set bars 1.5\n"

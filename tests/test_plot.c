@@ -208,9 +208,10 @@ static void test_fit_plot_draws_data_and_kww_curves(void **state)
 {
     (void)state;
     REQUIRE_GNUPLOT();
-    enum { NC = 30, NS = 3 };
-    const double truth[NS][4] = {{0.640, 0.600, 8.0, 0.6}, {0.632, 0.598, 20.0, 0.45}, {0.625, 0.603, 3.0, 0.8}};
-    const char *titles[NS] = {"P_a = 1e-2", "P_a = 1e-4", "P_a = 1e-6"};
+    enum { NC = 30, NS = 5 };  /* the paper's five cycling pressures */
+    const double truth[NS][4] = {{0.640, 0.600, 8.0, 0.6}, {0.636, 0.599, 12.0, 0.5}, {0.632, 0.598, 20.0, 0.45},
+                                 {0.628, 0.601, 6.0, 0.65}, {0.625, 0.603, 3.0, 0.8}};
+    const char *titles[NS] = {"P_a = 1e-2", "P_a = 1e-3", "P_a = 1e-4", "P_a = 1e-5", "P_a = 1e-6"};
     double n[NC], y[NS][NC], e[NS][NC];
     gp_fit_result fit[NS];
     gp_plot_series s[NS];
