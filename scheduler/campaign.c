@@ -1,0 +1,747 @@
+/* campaign.c: reads a campaign, checks it against the rules of
+ * schemas/campaign.schema.json, and expands it into points and jobs.
+ *
+ * Invariants: validation is complete before expansion starts, and expansion
+ * is deterministic (protocol entries in order, then friction, initial kinetic
+ * energy, pdamp, drag, stress, p_initial, pressure, cycles, steps, dphi, then
+ * seeds 1..seeds), so the same campaign text always yields the same jobs with
+ * the same keys.  A job's key is the SHA-256 of its canonical JSON; a point's
+ * key is that of the job without its seed. */
+#include "campaign.h"
+#include "util.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define GP_CAMPAIGN_MAX_JOBS 10000000 /* guards against a typo that expands to billions */
+#define PATH_LEN 256
+
+typedef struct {
+    const char *src;
+    char *err;
+    size_t errlen;
+} vctx;
+
+static int fail(vctx *v, const char *path, const char *fmt, ...)
+{
+    int n = snprintf(v->err, v->errlen, "%s: %s: ", v->src, path);
+    if (n < 0 || (size_t)n >= v->errlen)
+        return -1;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(v->err + n, v->errlen - (size_t)n, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+/* Paths longer than PATH_LEN end in "..." (a message, not an address). */
+static void clip(char *out, int n)
+{
+    if (n < 0 || n >= PATH_LEN)
+        memcpy(out + PATH_LEN - 4, "...", 4);
+}
+
+static void key_path(char *out, const char *path, const char *key)
+{
+    clip(out, snprintf(out, PATH_LEN, "%s.%s", path, key));
+}
+
+static void index_path(char *out, const char *path, size_t i)
+{
+    clip(out, snprintf(out, PATH_LEN, "%s[%zu]", path, i));
+}
+
+static const char *type_name(const cJSON *x)
+{
+    if (cJSON_IsNumber(x)) return "a number";
+    if (cJSON_IsString(x)) return "a string";
+    if (cJSON_IsBool(x)) return "a boolean";
+    if (cJSON_IsNull(x)) return "null";
+    if (cJSON_IsArray(x)) return "a list";
+    if (cJSON_IsObject(x)) return "an object";
+    return "an invalid value";
+}
+
+/* Value rules, mirroring the schema's "$defs". */
+typedef enum { R_GE0, R_GT0, R_INT_GE0, R_INT_GE1, R_INT_GE2 } rule;
+
+static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
+{
+    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2;
+    if (!cJSON_IsNumber(x))
+        return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
+    double d = x->valuedouble;
+    if (!isfinite(d))
+        return fail(v, path, "must be a finite number");
+    if (integer && d != floor(d))
+        return fail(v, path, "expected an integer, got %.17g", d);
+    if (integer && d > INT_MAX)
+        return fail(v, path, "too large (at most %d)", INT_MAX);
+    switch (r) {
+    case R_GE0: case R_INT_GE0:
+        if (d < 0) return fail(v, path, "must be >= 0 (got %.17g)", d);
+        break;
+    case R_GT0:
+        if (!(d > 0)) return fail(v, path, "must be > 0 (got %.17g)", d);
+        break;
+    case R_INT_GE1:
+        if (d < 1) return fail(v, path, "must be >= 1 (got %.17g)", d);
+        break;
+    case R_INT_GE2:
+        if (d < 2) return fail(v, path, "must be >= 2 (got %.17g)", d);
+        break;
+    }
+    *out = d;
+    return 0;
+}
+
+static int in_list(const char *s, const char *const *list)
+{
+    for (; *list; list++)
+        if (strcmp(s, *list) == 0)
+            return 1;
+    return 0;
+}
+
+/* Unknown and duplicate keys; `what` names the object in the message. */
+static int check_keys(vctx *v, const cJSON *obj, const char *path, const char *const *allowed,
+                      const char *what)
+{
+    char p[PATH_LEN];
+    for (const cJSON *c = obj->child; c; c = c->next) {
+        key_path(p, path, c->string);
+        for (const cJSON *d = obj->child; d != c; d = d->next)
+            if (strcmp(d->string, c->string) == 0)
+                return fail(v, p, "duplicate key \"%s\"", c->string);
+        if (!in_list(c->string, allowed))
+            return fail(v, p, "unknown key \"%s\" %s", c->string, what);
+    }
+    return 0;
+}
+
+static const cJSON *get(const cJSON *obj, const char *key)
+{
+    return cJSON_GetObjectItemCaseSensitive(obj, key);
+}
+
+static int need(vctx *v, const cJSON *obj, const char *key, const char *path)
+{
+    if (!get(obj, key))
+        return fail(v, path, "missing required key \"%s\"", key);
+    return 0;
+}
+
+static int need_object(vctx *v, const cJSON *x, const char *path)
+{
+    if (!cJSON_IsObject(x))
+        return fail(v, path, "expected an object, got %s", type_name(x));
+    return 0;
+}
+
+/* A scalar field: absent is fine (returns 0, *present = 0). */
+static int get_scalar(vctx *v, const cJSON *obj, const char *key, const char *path, rule r,
+                      double *out, int *present)
+{
+    const cJSON *x = get(obj, key);
+    *present = x != NULL;
+    if (!x)
+        return 0;
+    char p[PATH_LEN];
+    key_path(p, path, key);
+    return check_value(v, x, p, r, out);
+}
+
+/* A numeric axis: a non-empty list of distinct values.  Absent gives n = 0. */
+typedef struct {
+    double *v;
+    size_t n;
+} axis;
+
+static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r, axis *a)
+{
+    a->v = NULL;
+    a->n = 0;
+    const cJSON *x = get(obj, key);
+    if (!x)
+        return 0;
+    char p[PATH_LEN], q[PATH_LEN];
+    key_path(p, path, key);
+    if (!cJSON_IsArray(x))
+        return fail(v, p, "expected a list of values (an axis), got %s", type_name(x));
+    size_t n = (size_t)cJSON_GetArraySize(x);
+    if (n == 0)
+        return fail(v, p, "empty axis: give at least one value");
+    a->v = calloc(n, sizeof *a->v);
+    if (!a->v)
+        return fail(v, p, "out of memory");
+    size_t i = 0;
+    for (const cJSON *c = x->child; c; c = c->next, i++) {
+        index_path(q, p, i);
+        if (check_value(v, c, q, r, &a->v[i]) != 0)
+            goto bad;
+        for (size_t j = 0; j < i; j++)
+            if (a->v[j] == a->v[i]) {
+                fail(v, q, "duplicate value %.17g (also at index %zu)", a->v[i], j);
+                goto bad;
+            }
+    }
+    a->n = n;
+    return 0;
+bad:
+    free(a->v);
+    a->v = NULL;
+    return -1;
+}
+
+static const char *const stress_names[] = {"tri", "tri-couple", "ortho", "iso", NULL};
+static const char *const method_names[] = {"I", "II", "III", "IV", "V", NULL};
+static const char *const placement_names[] = {"nonoverlapping", "overlapping", NULL};
+
+typedef struct {
+    const char **v;
+    size_t n;
+} saxis;
+
+static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const char *path,
+                           const char *const *allowed, const char *allowed_text, saxis *a)
+{
+    a->v = NULL;
+    a->n = 0;
+    const cJSON *x = get(obj, key);
+    if (!x)
+        return 0;
+    char p[PATH_LEN], q[PATH_LEN];
+    key_path(p, path, key);
+    if (!cJSON_IsArray(x))
+        return fail(v, p, "expected a list of values (an axis), got %s", type_name(x));
+    size_t n = (size_t)cJSON_GetArraySize(x);
+    if (n == 0)
+        return fail(v, p, "empty axis: give at least one value");
+    a->v = calloc(n, sizeof *a->v);
+    if (!a->v)
+        return fail(v, p, "out of memory");
+    size_t i = 0;
+    for (const cJSON *c = x->child; c; c = c->next, i++) {
+        index_path(q, p, i);
+        if (!cJSON_IsString(c)) {
+            fail(v, q, "expected a string, got %s", type_name(c));
+            goto bad;
+        }
+        if (!in_list(c->valuestring, allowed)) {
+            fail(v, q, "unknown value \"%s\" (expected %s)", c->valuestring, allowed_text);
+            goto bad;
+        }
+        a->v[i] = c->valuestring;
+        for (size_t j = 0; j < i; j++)
+            if (strcmp(a->v[j], a->v[i]) == 0) {
+                fail(v, q, "duplicate value \"%s\" (also at index %zu)", a->v[i], j);
+                goto bad;
+            }
+    }
+    a->n = n;
+    return 0;
+bad:
+    free(a->v);
+    a->v = NULL;
+    return -1;
+}
+
+/* ---- the parsed (validated) campaign ---- */
+
+typedef struct {
+    const char *method;
+    axis p_initial, pressure, cycles, steps, dphi;
+} proto;
+
+typedef struct {
+    const char *name;
+    int n_particles, seeds, max_attempts;
+    double time_limit;
+    axis friction, ike;
+    axis pdamp, drag;
+    saxis stress;
+    proto *protos;
+    size_t n_protos;
+    const cJSON *root;
+} spec;
+
+static void spec_free(spec *s)
+{
+    free(s->friction.v);
+    free(s->ike.v);
+    free(s->pdamp.v);
+    free(s->drag.v);
+    free(s->stress.v);
+    for (size_t i = 0; i < s->n_protos; i++) {
+        proto *p = &s->protos[i];
+        free(p->p_initial.v);
+        free(p->pressure.v);
+        free(p->cycles.v);
+        free(p->steps.v);
+        free(p->dphi.v);
+    }
+    free(s->protos);
+}
+
+/* Keys each method takes, and which are required. */
+typedef struct {
+    const char *method;
+    const char *const keys[6];
+    const char *const required[5];
+} method_rule;
+
+static const method_rule method_rules[] = {
+    {"I", {"method", "pressure", NULL}, {"pressure", NULL}},
+    {"II", {"method", "p_initial", "pressure", NULL}, {"p_initial", "pressure", NULL}},
+    {"III", {"method", "p_initial", "pressure", "cycles", NULL}, {"p_initial", "pressure", "cycles", NULL}},
+    {"IV", {"method", "p_initial", "pressure", "steps", NULL}, {"p_initial", "pressure", "steps", NULL}},
+    {"V", {"method", "p_initial", "dphi", NULL}, {"p_initial", NULL}},
+};
+
+static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
+{
+    char q[PATH_LEN];
+    if (need_object(v, x, path) != 0 || need(v, x, "method", path) != 0)
+        return -1;
+    const cJSON *m = get(x, "method");
+    key_path(q, path, "method");
+    if (!cJSON_IsString(m))
+        return fail(v, q, "expected a string, got %s", type_name(m));
+    if (!in_list(m->valuestring, method_names))
+        return fail(v, q, "unknown method \"%s\" (expected I, II, III, IV or V)", m->valuestring);
+    const method_rule *mr = NULL;
+    for (size_t i = 0; i < sizeof method_rules / sizeof method_rules[0]; i++)
+        if (strcmp(method_rules[i].method, m->valuestring) == 0)
+            mr = &method_rules[i];
+    char what[64];
+    snprintf(what, sizeof what, "(not a parameter of method %s)", mr->method);
+    if (check_keys(v, x, path, mr->keys, what) != 0)
+        return -1;
+    for (const char *const *r = mr->required; *r; r++)
+        if (need(v, x, *r, path) != 0)
+            return -1;
+    p->method = mr->method;
+    if (get_axis(v, x, "p_initial", path, R_GT0, &p->p_initial) != 0 ||
+        get_axis(v, x, "pressure", path, R_GT0, &p->pressure) != 0 ||
+        get_axis(v, x, "cycles", path, R_INT_GE1, &p->cycles) != 0 ||
+        get_axis(v, x, "steps", path, R_INT_GE1, &p->steps) != 0 ||
+        get_axis(v, x, "dphi", path, R_GT0, &p->dphi) != 0)
+        return -1;
+    /* The schema cannot compare two fields: every p_initial must exceed every pressure. */
+    for (size_t i = 0; i < p->p_initial.n; i++)
+        for (size_t j = 0; j < p->pressure.n; j++)
+            if (!(p->p_initial.v[i] > p->pressure.v[j])) {
+                char pi[PATH_LEN];
+                key_path(q, path, "p_initial");
+                index_path(pi, q, i);
+                return fail(v, pi, "must exceed every pressure of the entry (%.17g <= pressure %.17g)",
+                            p->p_initial.v[i], p->pressure.v[j]);
+            }
+    return 0;
+}
+
+static const char *const top_keys[] = {
+    "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
+    "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
+    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", NULL};
+static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
+static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
+static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "phi_tol", "check_interval",
+                                           "window", "max_time", NULL};
+static const char *const rattler_keys[] = {"z_min_frictionless", "z_min_frictional",
+                                           "friction_threshold", NULL};
+static const char *const positive_fields[] = {"dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", NULL};
+
+/* Checks every member of a flat object of numbers against one rule each. */
+static int check_number_object(vctx *v, const cJSON *root, const char *key, const char *const *keys,
+                               const rule *rules)
+{
+    const cJSON *x = get(root, key);
+    if (!x)
+        return 0;
+    char p[PATH_LEN];
+    key_path(p, "$", key);
+    if (need_object(v, x, p) != 0 || check_keys(v, x, p, keys, "") != 0)
+        return -1;
+    for (size_t i = 0; keys[i]; i++) {
+        double d;
+        int present;
+        if (get_scalar(v, x, keys[i], p, rules[i], &d, &present) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
+{
+    const cJSON *x = get(root, "initial");
+    if (!x)
+        return 0;
+    char p[PATH_LEN], q[PATH_LEN];
+    key_path(p, "$", "initial");
+    if (need_object(v, x, p) != 0 || check_keys(v, x, p, initial_keys, "") != 0)
+        return -1;
+    const cJSON *pl = get(x, "placement");
+    if (pl) {
+        key_path(q, p, "placement");
+        if (!cJSON_IsString(pl))
+            return fail(v, q, "expected a string, got %s", type_name(pl));
+        if (!in_list(pl->valuestring, placement_names))
+            return fail(v, q, "unknown value \"%s\" (expected nonoverlapping or overlapping)",
+                        pl->valuestring);
+    }
+    double d;
+    int has_ke, has_kp;
+    if (get_scalar(v, x, "kinetic_energy", p, R_GE0, &d, &has_ke) != 0 ||
+        get_scalar(v, x, "kinetic_pressure", p, R_GE0, &d, &has_kp) != 0)
+        return -1;
+    if (has_ke && has_kp)
+        return fail(v, p, "give at most one of kinetic_energy and kinetic_pressure");
+    if (has_ike_axis && (has_ke || has_kp))
+        return fail(v, p, "%s conflicts with the initial_kinetic_energy axis",
+                    has_ke ? "kinetic_energy" : "kinetic_pressure");
+    return 0;
+}
+
+static int parse_spec(vctx *v, const cJSON *root, spec *s)
+{
+    char p[PATH_LEN];
+    memset(s, 0, sizeof *s);
+    s->root = root;
+    if (need_object(v, root, "$") != 0 || check_keys(v, root, "$", top_keys, "") != 0)
+        return -1;
+    static const char *const required[] = {"name", "n_particles", "seeds", "friction", "barostat",
+                                           "protocols", NULL};
+    for (size_t i = 0; required[i]; i++)
+        if (need(v, root, required[i], "$") != 0)
+            return -1;
+
+    const cJSON *name = get(root, "name");
+    if (!cJSON_IsString(name))
+        return fail(v, "$.name", "expected a string, got %s", type_name(name));
+    const char *n = name->valuestring;
+    size_t len = strlen(n);
+    if (len == 0 || len > 64 || strspn(n, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                          "0123456789_.-") != len || n[0] == '.' || n[0] == '-')
+        return fail(v, "$.name", "must be 1 to 64 letters, digits, '_', '.' or '-', not starting "
+                                 "with '.' or '-' (got \"%s\")", n);
+    s->name = n;
+    const cJSON *desc = get(root, "description");
+    if (desc && !cJSON_IsString(desc))
+        return fail(v, "$.description", "expected a string, got %s", type_name(desc));
+
+    double d;
+    int present;
+    if (get_scalar(v, root, "n_particles", "$", R_INT_GE2, &d, &present) != 0)
+        return -1;
+    s->n_particles = (int)d;
+    if (get_scalar(v, root, "seeds", "$", R_INT_GE1, &d, &present) != 0)
+        return -1;
+    s->seeds = (int)d;
+    s->max_attempts = GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS;
+    if (get_scalar(v, root, "max_attempts", "$", R_INT_GE1, &d, &present) != 0)
+        return -1;
+    if (present)
+        s->max_attempts = (int)d;
+    s->time_limit = GP_CAMPAIGN_DEFAULT_TIME_LIMIT;
+    if (get_scalar(v, root, "time_limit", "$", R_GT0, &d, &present) != 0)
+        return -1;
+    if (present)
+        s->time_limit = d;
+    for (size_t i = 0; positive_fields[i]; i++)
+        if (get_scalar(v, root, positive_fields[i], "$", R_GT0, &d, &present) != 0)
+            return -1;
+    if (get_scalar(v, root, "histogram_bins", "$", R_INT_GE1, &d, &present) != 0)
+        return -1;
+
+    if (get_axis(v, root, "friction", "$", R_GE0, &s->friction) != 0 ||
+        get_axis(v, root, "initial_kinetic_energy", "$", R_GE0, &s->ike) != 0)
+        return -1;
+
+    const cJSON *b = get(root, "barostat");
+    if (need_object(v, b, "$.barostat") != 0 ||
+        check_keys(v, b, "$.barostat", barostat_keys, "") != 0)
+        return -1;
+    for (size_t i = 0; barostat_keys[i]; i++)
+        if (need(v, b, barostat_keys[i], "$.barostat") != 0)
+            return -1;
+    if (get_axis(v, b, "pdamp", "$.barostat", R_GT0, &s->pdamp) != 0 ||
+        get_axis(v, b, "drag", "$.barostat", R_GE0, &s->drag) != 0 ||
+        get_string_axis(v, b, "stress", "$.barostat", stress_names,
+                        "tri, tri-couple, ortho or iso", &s->stress) != 0)
+        return -1;
+
+    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0};
+    static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
+    if (check_initial(v, root, s->ike.n > 0) != 0 ||
+        check_number_object(v, root, "jamming", jamming_keys, jamming_rules) != 0 ||
+        check_number_object(v, root, "rattlers", rattler_keys, rattler_rules) != 0)
+        return -1;
+
+    const cJSON *ps = get(root, "protocols");
+    if (!cJSON_IsArray(ps))
+        return fail(v, "$.protocols", "expected a list of protocol entries, got %s", type_name(ps));
+    size_t np = (size_t)cJSON_GetArraySize(ps);
+    if (np == 0)
+        return fail(v, "$.protocols", "empty list: give at least one protocol entry");
+    s->protos = calloc(np, sizeof *s->protos);
+    if (!s->protos)
+        return fail(v, "$.protocols", "out of memory");
+    s->n_protos = np;
+    size_t i = 0;
+    for (const cJSON *c = ps->child; c; c = c->next, i++) {
+        index_path(p, "$.protocols", i);
+        if (parse_protocol(v, c, p, &s->protos[i]) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* ---- expansion ---- */
+
+enum { AX_FRICTION, AX_IKE, AX_PDAMP, AX_DRAG, AX_STRESS, AX_PINIT, AX_PRESSURE, AX_CYCLES,
+       AX_STEPS, AX_DPHI, AX_COUNT };
+
+static size_t axis_len(size_t n)
+{
+    return n ? n : 1; /* an absent axis contributes one "absent" value */
+}
+
+static void axes_of(const spec *s, const proto *p, size_t len[AX_COUNT])
+{
+    len[AX_FRICTION] = axis_len(s->friction.n);
+    len[AX_IKE] = axis_len(s->ike.n);
+    len[AX_PDAMP] = axis_len(s->pdamp.n);
+    len[AX_DRAG] = axis_len(s->drag.n);
+    len[AX_STRESS] = axis_len(s->stress.n);
+    len[AX_PINIT] = axis_len(p->p_initial.n);
+    len[AX_PRESSURE] = axis_len(p->pressure.n);
+    len[AX_CYCLES] = axis_len(p->cycles.n);
+    len[AX_STEPS] = axis_len(p->steps.n);
+    len[AX_DPHI] = axis_len(p->dphi.n);
+}
+
+static double pick(const axis *a, size_t i)
+{
+    return a->n ? a->v[i] : NAN;
+}
+
+static void copy_member(cJSON *job, const cJSON *root, const char *key)
+{
+    const cJSON *x = get(root, key);
+    if (x)
+        cJSON_AddItemToObject(job, key, cJSON_Duplicate(x, 1));
+}
+
+/* The job object of a point, without its seed. */
+static cJSON *point_job(const spec *s, const gp_campaign_point *pt)
+{
+    cJSON *job = cJSON_CreateObject();
+    cJSON_AddNumberToObject(job, "n_particles", s->n_particles);
+    cJSON_AddNumberToObject(job, "friction", pt->friction);
+    cJSON *b = cJSON_AddObjectToObject(job, "barostat");
+    cJSON_AddNumberToObject(b, "pdamp", pt->pdamp);
+    cJSON_AddNumberToObject(b, "drag", pt->drag);
+    cJSON_AddStringToObject(b, "stress", pt->stress);
+    cJSON *pr = cJSON_AddObjectToObject(job, "protocol");
+    cJSON_AddStringToObject(pr, "method", pt->method);
+    if (!isnan(pt->p_initial)) cJSON_AddNumberToObject(pr, "p_initial", pt->p_initial);
+    if (!isnan(pt->pressure)) cJSON_AddNumberToObject(pr, "pressure", pt->pressure);
+    if (pt->cycles) cJSON_AddNumberToObject(pr, "cycles", pt->cycles);
+    if (pt->steps) cJSON_AddNumberToObject(pr, "steps", pt->steps);
+    if (!isnan(pt->dphi)) cJSON_AddNumberToObject(pr, "dphi", pt->dphi);
+    for (size_t i = 0; positive_fields[i]; i++)
+        copy_member(job, s->root, positive_fields[i]);
+    copy_member(job, s->root, "histogram_bins");
+    copy_member(job, s->root, "jamming");
+    copy_member(job, s->root, "rattlers");
+    copy_member(job, s->root, "initial");
+    if (!isnan(pt->initial_kinetic_energy)) {
+        cJSON *init = cJSON_GetObjectItemCaseSensitive(job, "initial");
+        if (!init)
+            init = cJSON_AddObjectToObject(job, "initial");
+        cJSON_AddNumberToObject(init, "kinetic_energy", pt->initial_kinetic_energy);
+    }
+    return job;
+}
+
+static int cmp_point_keys(const void *a, const void *b)
+{
+    const gp_campaign_point *const *x = a, *const *y = b;
+    int c = strcmp((*x)->key, (*y)->key);
+    return c ? c : (*x < *y ? -1 : *x > *y);
+}
+
+static int expand(vctx *v, const spec *s, gp_campaign *c)
+{
+    size_t n_points = 0;
+    for (size_t k = 0; k < s->n_protos; k++) {
+        size_t len[AX_COUNT], prod = 1;
+        axes_of(s, &s->protos[k], len);
+        for (int a = 0; a < AX_COUNT; a++) {
+            if (prod > GP_CAMPAIGN_MAX_JOBS / len[a])
+                return fail(v, "$", "campaign expands to more than %d jobs", GP_CAMPAIGN_MAX_JOBS);
+            prod *= len[a];
+        }
+        n_points += prod;
+        if (n_points > GP_CAMPAIGN_MAX_JOBS / (size_t)s->seeds)
+            return fail(v, "$", "campaign expands to more than %d jobs", GP_CAMPAIGN_MAX_JOBS);
+    }
+    c->points = calloc(n_points, sizeof *c->points);
+    c->jobs = calloc(n_points * (size_t)s->seeds, sizeof *c->jobs);
+    if (!c->points || !c->jobs)
+        return fail(v, "$", "out of memory expanding %zu points", n_points);
+
+    size_t ip = 0, ij = 0;
+    for (size_t k = 0; k < s->n_protos; k++) {
+        const proto *p = &s->protos[k];
+        size_t len[AX_COUNT], idx[AX_COUNT] = {0};
+        axes_of(s, p, len);
+        for (;;) {
+            gp_campaign_point *pt = &c->points[ip];
+            snprintf(pt->method, sizeof pt->method, "%s", p->method);
+            pt->friction = pick(&s->friction, idx[AX_FRICTION]);
+            pt->initial_kinetic_energy = pick(&s->ike, idx[AX_IKE]);
+            pt->pdamp = pick(&s->pdamp, idx[AX_PDAMP]);
+            pt->drag = pick(&s->drag, idx[AX_DRAG]);
+            snprintf(pt->stress, sizeof pt->stress, "%s", s->stress.v[idx[AX_STRESS]]);
+            pt->p_initial = pick(&p->p_initial, idx[AX_PINIT]);
+            pt->pressure = pick(&p->pressure, idx[AX_PRESSURE]);
+            pt->cycles = p->cycles.n ? (int)p->cycles.v[idx[AX_CYCLES]] : 0;
+            pt->steps = p->steps.n ? (int)p->steps.v[idx[AX_STEPS]] : 0;
+            pt->dphi = pick(&p->dphi, idx[AX_DPHI]);
+            pt->n_jobs = (size_t)s->seeds;
+
+            cJSON *job = point_job(s, pt);
+            char *text = job ? gp_util_json_canonical(job) : NULL;
+            if (!text) {
+                cJSON_Delete(job);
+                return fail(v, "$", "out of memory");
+            }
+            gp_util_sha256_hex(text, strlen(text), pt->key);
+            free(text);
+            for (int seed = 1; seed <= s->seeds; seed++) {
+                cJSON_DeleteItemFromObjectCaseSensitive(job, "seed");
+                cJSON_AddNumberToObject(job, "seed", seed);
+                gp_campaign_job *j = &c->jobs[ij];
+                j->job_json = gp_util_json_canonical(job);
+                if (!j->job_json) {
+                    cJSON_Delete(job);
+                    return fail(v, "$", "out of memory");
+                }
+                gp_util_sha256_hex(j->job_json, strlen(j->job_json), j->key);
+                j->seed = seed;
+                j->point = ip;
+                ij++;
+                c->n_jobs = ij;
+            }
+            cJSON_Delete(job);
+            ip++;
+            c->n_points = ip;
+            int a = AX_COUNT - 1;
+            while (a >= 0 && ++idx[a] == len[a])
+                idx[a--] = 0;
+            if (a < 0)
+                break;
+        }
+    }
+
+    /* Two protocol entries may describe the same point: refuse, or its seeds would count twice. */
+    gp_campaign_point **order = malloc(c->n_points * sizeof *order);
+    if (!order)
+        return fail(v, "$", "out of memory");
+    for (size_t i = 0; i < c->n_points; i++)
+        order[i] = &c->points[i];
+    qsort(order, c->n_points, sizeof *order, cmp_point_keys);
+    for (size_t i = 1; i < c->n_points; i++)
+        if (strcmp(order[i - 1]->key, order[i]->key) == 0) {
+            gp_campaign_point *dup = order[i - 1] > order[i] ? order[i - 1] : order[i];
+            free(order);
+            return fail(v, "$.protocols", "the same point (method %s, friction %g, pressure %g) "
+                        "is given twice", dup->method, dup->friction, dup->pressure);
+        }
+    free(order);
+    return 0;
+}
+
+/* Line and column of a byte offset, for JSON syntax errors. */
+static void line_col(const char *text, const char *at, int *line, int *col)
+{
+    *line = 1;
+    *col = 1;
+    for (const char *p = text; p < at && *p; p++) {
+        if (*p == '\n') {
+            (*line)++;
+            *col = 1;
+        } else {
+            (*col)++;
+        }
+    }
+}
+
+int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char *err, size_t errlen)
+{
+    vctx v = {source, err, errlen};
+    memset(c, 0, sizeof *c);
+    const char *end = NULL;
+    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    if (!root) {
+        const char *at = cJSON_GetErrorPtr();
+        int line, col;
+        line_col(text, at ? at : text, &line, &col);
+        return fail(&v, "$", "not valid JSON (syntax error at line %d, column %d)", line, col);
+    }
+    spec s;
+    int rc = parse_spec(&v, root, &s);
+    if (rc == 0)
+        rc = expand(&v, &s, c);
+    if (rc == 0) {
+        c->name = strdup(s.name);
+        c->seeds = s.seeds;
+        c->max_attempts = s.max_attempts;
+        c->time_limit = s.time_limit;
+        c->spec = gp_util_json_canonical(root);
+        if (!c->name || !c->spec)
+            rc = fail(&v, "$", "out of memory");
+    }
+    spec_free(&s);
+    cJSON_Delete(root);
+    if (rc != 0)
+        gp_campaign_free(c);
+    return rc;
+}
+
+int gp_campaign_load(const char *path, gp_campaign *c, char *err, size_t errlen)
+{
+    memset(c, 0, sizeof *c);
+    char *text = gp_util_read_file(path, NULL);
+    if (!text) {
+        snprintf(err, errlen, "%s: cannot read: %s", path, strerror(errno));
+        return -1;
+    }
+    if (strlen(text) == 0) {
+        free(text);
+        snprintf(err, errlen, "%s: $: not valid JSON (the file is empty)", path);
+        return -1;
+    }
+    int rc = gp_campaign_parse(text, path, c, err, errlen);
+    free(text);
+    return rc;
+}
+
+void gp_campaign_free(gp_campaign *c)
+{
+    for (size_t i = 0; i < c->n_jobs; i++)
+        free(c->jobs[i].job_json);
+    free(c->jobs);
+    free(c->points);
+    free(c->name);
+    free(c->spec);
+    memset(c, 0, sizeof *c);
+}

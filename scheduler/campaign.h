@@ -1,0 +1,56 @@
+/* campaign.h: a parameter-sweep campaign (schemas/campaign.schema.json) and
+ * its expansion into jobs.  A campaign is valid or it is not: parsing checks
+ * every rule of the schema (and the few it cannot say, such as
+ * p_initial > pressure) before anything is expanded, so a caller that gets 0
+ * holds a complete, consistent list of points and jobs. */
+#ifndef GP_CAMPAIGN_H
+#define GP_CAMPAIGN_H
+
+#include <stddef.h>
+
+/* Defaults of the scheduler's own campaign fields. */
+#define GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS 3
+#define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time per attempt */
+
+/* One parameter point: the axis values shared by the seeds of a point.
+ * Absent numbers are NaN, absent integers 0, absent stress/method "". */
+typedef struct {
+    char key[65];         /* SHA-256 of the canonical job JSON without its seed */
+    char method[4];
+    double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy;
+    int cycles, steps;
+    char stress[16];
+    size_t n_jobs;
+} gp_campaign_point;
+
+typedef struct {
+    char key[65];   /* SHA-256 of job_json */
+    char *job_json; /* canonical job JSON (sorted keys, no whitespace) */
+    int seed;
+    size_t point;   /* index into gp_campaign.points */
+} gp_campaign_job;
+
+typedef struct {
+    char *name;
+    char *spec;     /* canonical text of the whole campaign */
+    int seeds;
+    int max_attempts;
+    double time_limit;
+    gp_campaign_point *points;
+    size_t n_points;
+    gp_campaign_job *jobs;
+    size_t n_jobs;
+} gp_campaign;
+
+/* Parses, validates and expands the campaign in `text`; `source` names it in
+ * messages.  Returns 0 and fills *c (free with gp_campaign_free), or -1 with
+ * one line "SOURCE: JSON.PATH: what is wrong" in err and nothing allocated. */
+int gp_campaign_parse(const char *text, const char *source, gp_campaign *c,
+                      char *err, size_t errlen);
+
+/* As gp_campaign_parse, reading the file at `path`. */
+int gp_campaign_load(const char *path, gp_campaign *c, char *err, size_t errlen);
+
+void gp_campaign_free(gp_campaign *c);
+
+#endif

@@ -1,0 +1,161 @@
+/* store.h: the campaign queue in SQLite.  Every job is a row that moves
+ * queued -> running -> done | failed, or -> cancelled; a running job is
+ * leased to one owner (host + pid) until an expiry renewed by its runner.
+ *
+ * Promises: a job is claimed by one owner at a time (claims are one
+ * IMMEDIATE transaction); an attempt's outcome, its result and the job's new
+ * state are written in one transaction, and only by the job's current owner,
+ * so a job is done at most once and a crash at any moment leaves either the
+ * old state or the new one.  All SQL goes through prepared statements; the
+ * database is in WAL mode with a busy timeout. */
+#ifndef GP_STORE_H
+#define GP_STORE_H
+
+#include <stddef.h>
+#include "campaign.h"
+
+typedef struct gp_store gp_store;
+
+#define GP_STORE_CREATE 1 /* create the database file when it does not exist */
+#define GP_STORE_BUSY_TIMEOUT_MS 30000
+
+typedef enum { GP_JOB_QUEUED, GP_JOB_RUNNING, GP_JOB_DONE, GP_JOB_FAILED, GP_JOB_CANCELLED,
+               GP_JOB_NSTATES } gp_job_state;
+
+const char *gp_store_state_name(gp_job_state s);
+
+/* Opens (and with GP_STORE_CREATE creates) the database at path.  Returns 0,
+ * or -1 with one line in err. */
+int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen);
+void gp_store_close(gp_store *s);
+
+/* The last error of s, as one line. */
+const char *gp_store_errmsg(const gp_store *s);
+
+/* Inserts the campaign (by name; a known name is updated) and those of its
+ * points and jobs the database does not hold yet, in one transaction. */
+int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
+                    size_t *n_new, size_t *n_total);
+
+/* Finds a campaign by id ("3") or name.  Returns 0, or -1 when unknown. */
+int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
+
+typedef struct {
+    char host[256];
+    long pid;
+} gp_owner;
+
+/* The calling process as a lease owner. */
+void gp_store_owner_self(gp_owner *o);
+
+typedef struct {
+    long long id, campaign;
+    char key[65];
+    char campaign_name[128];
+    char *job_json; /* free with free() */
+    int seed, failures, max_attempts;
+    double time_limit;
+} gp_claim;
+
+/* Returns leases that expired, or that belong to a dead process on this host,
+ * to the queue.  Returns the number reclaimed, or -1. */
+int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
+
+/* Atomically reclaims dead leases, then takes the next queued job (of
+ * `campaign`, or any when 0) for `self` until now + lease_seconds.  Returns 1
+ * with *c filled, 0 when nothing is queued, -1 on error. */
+int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double now,
+                   double lease_seconds, gp_claim *c);
+
+/* Extends the lease of a job to `expires`.  Returns 1 when the job is still
+ * running under self, 0 when it is not (cancelled or reclaimed), -1 on error. */
+int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires);
+
+typedef enum {
+    GP_OUTCOME_DONE,      /* result stored, job done */
+    GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */
+    GP_OUTCOME_FAILED,    /* counts against max_attempts, requeued while attempts remain */
+    GP_OUTCOME_REJECTED   /* the solver rejected the job: failed, no retry */
+} gp_outcome;
+
+typedef struct {
+    int idx;
+    const char *label;
+    double pressure_applied; /* NaN for null */
+    double pressure_measured, phi, z, z_all, rattler_fraction, f_slide, t_jam;
+    long long contacts;
+} gp_state_row;
+
+typedef struct {
+    gp_outcome outcome;
+    double started, finished; /* epoch seconds */
+    double wall_seconds;
+    int exit_code;            /* -1 when killed by a signal */
+    int signal;               /* 0 unless killed by a signal */
+    const char *error;        /* NULL when none */
+    const char *stderr_tail;
+    const char *result;       /* result JSON text, or NULL */
+    const gp_state_row *states;
+    size_t n_states;
+} gp_attempt;
+
+/* Records an attempt of a job that self holds, and moves the job on.
+ * Returns 1 with *new_state set, 0 when the job is no longer self's
+ * (nothing written), -1 on error. */
+int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_attempt *a,
+                    gp_job_state *new_state);
+
+typedef struct {
+    long long id;
+    char name[128];
+    long long n[GP_JOB_NSTATES];
+    long long total;
+} gp_campaign_counts;
+
+/* Job counts per campaign (all when campaign is 0), in id order.  *out is a
+ * new array (free with free()). */
+int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n);
+
+/* Cancels queued and running jobs; retries (requeues, clearing the failure
+ * count) failed and cancelled ones.  Either acts on the listed job ids, or on
+ * a whole campaign (all when 0) when n_ids is 0.  *changed gets the count. */
+int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                    long long *changed);
+int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                   long long *changed);
+
+typedef struct {
+    long long id, campaign;
+    const char *campaign_name;
+    const char *method, *stress;
+    double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy; /* NaN absent */
+    int cycles, steps;                                                               /* 0 absent */
+    int n_jobs, n_done;
+} gp_point_row;
+
+typedef struct {
+    long long point, job;
+    int seed;
+    gp_state_row st;
+} gp_result_row;
+
+/* Visits points in id order; then the states of done jobs ordered by point,
+ * state index, label and seed.  A callback returning non-zero stops the walk
+ * and is returned. */
+int gp_store_each_point(gp_store *s, long long campaign,
+                        int (*fn)(const gp_point_row *, void *), void *arg);
+int gp_store_each_state(gp_store *s, long long campaign,
+                        int (*fn)(const gp_result_row *, void *), void *arg);
+
+typedef struct {
+    long long id;
+    const char *campaign_name;
+    int seed, failures;
+    const char *error, *stderr_tail;
+} gp_failed_row;
+
+/* Visits up to `limit` failed jobs, in id order. */
+int gp_store_each_failed(gp_store *s, long long campaign, int limit,
+                         int (*fn)(const gp_failed_row *, void *), void *arg);
+
+#endif

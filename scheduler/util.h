@@ -1,0 +1,33 @@
+/* util.h: small helpers shared by the scheduler modules: whole-file reads,
+ * atomic file writes, SHA-256, canonical JSON and the clock. */
+#ifndef GP_UTIL_H
+#define GP_UTIL_H
+
+#include <stddef.h>
+#include <cjson/cJSON.h>
+
+/* Reads all of `path` into a new NUL-terminated buffer (free with free()).
+ * Returns NULL and sets errno on failure; *len gets the byte count if len. */
+char *gp_util_read_file(const char *path, size_t *len);
+
+/* Writes `len` bytes to `path` through a temporary file in the same
+ * directory, fsync and rename, so readers see the old or the new file,
+ * never a torn one.  Returns 0, or -1 with errno set. */
+int gp_util_write_atomic(const char *path, const void *data, size_t len);
+
+/* SHA-256 of data as 64 lowercase hex digits plus NUL in out[65]. */
+void gp_util_sha256_hex(const void *data, size_t len, char out[65]);
+
+/* The canonical text of a JSON value: object keys sorted (bytewise) at every
+ * level, no whitespace, numbers as cJSON prints them (shortest text that
+ * reads back to the same double).  Sorts `item` in place.  Returns a new
+ * string (free with free()), or NULL when out of memory. */
+char *gp_util_json_canonical(cJSON *item);
+
+/* Seconds since the epoch, as a double (wall clock, for leases and logs). */
+double gp_util_now(void);
+
+/* Seconds on a monotonic clock (for durations and time limits). */
+double gp_util_monotonic(void);
+
+#endif

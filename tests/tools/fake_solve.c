@@ -1,0 +1,277 @@
+/* fake_solve.c: a stand-in for granpack-solve with the same command line and
+ * exit statuses, for the scheduler tests.  It "simulates" in chunks of sleep,
+ * checkpointing after each, and writes a result whose numbers depend only on
+ * the job text (so they are identical however often it was interrupted).
+ *
+ *   fake_solve JOB.json -o RESULT.json --checkpoint CKPT
+ *
+ * Environment (seed lists are comma-separated):
+ *   FAKE_SOLVE_MS            total sleep in ms (default 200), in 10 chunks
+ *   FAKE_SOLVE_CRASH_SEEDS   abort() halfway (a crash), every attempt
+ *   FAKE_SOLVE_CRASH_ONCE_SEEDS  crash on the first attempt only (marker CKPT.crashed)
+ *   FAKE_SOLVE_HANG_SEEDS    never finish, and ignore SIGTERM
+ *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
+ *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
+ *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here
+ * Two fake solvers on the same checkpoint at once is the bug the lease tests
+ * look for: each holds flock(CKPT.lock); one that cannot get it logs OVERLAP.
+ * SIGTERM/SIGINT: checkpoint at the next chunk boundary and exit 75. */
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <time.h>
+#include <unistd.h>
+
+#define CHUNKS 10
+
+static volatile sig_atomic_t stop_requested;
+
+static void on_term(int sig)
+{
+    (void)sig;
+    stop_requested = 1;
+}
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *b = malloc((size_t)n + 1);
+    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
+        free(b);
+        b = NULL;
+    }
+    if (b)
+        b[n] = '\0';
+    fclose(f);
+    return b;
+}
+
+static void write_atomic(const char *path, const char *text)
+{
+    char tmp[4200];
+    snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        fprintf(stderr, "fake_solve: cannot write %s: %s\n", tmp, strerror(errno));
+        exit(1);
+    }
+    fputs(text, f);
+    fflush(f);
+    fsync(fileno(f));
+    fclose(f);
+    rename(tmp, path);
+}
+
+static void logf_line(const char *fmt, const char *a, long b)
+{
+    const char *path = getenv("FAKE_SOLVE_LOG");
+    if (!path)
+        return;
+    FILE *f = fopen(path, "a");
+    if (!f)
+        return;
+    fprintf(f, fmt, a, b);
+    fputc('\n', f);
+    fclose(f);
+}
+
+static int seed_listed(const char *var, long seed)
+{
+    const char *v = getenv(var);
+    if (!v)
+        return 0;
+    char buf[1024];
+    snprintf(buf, sizeof buf, "%s", v);
+    for (char *t = strtok(buf, ","); t; t = strtok(NULL, ","))
+        if (atol(t) == seed)
+            return 1;
+    return 0;
+}
+
+/* A number in [0, 1) from the job text and a salt (FNV-1a, 64 bits). */
+static double u01(const char *text, unsigned salt)
+{
+    uint64_t h = 1469598103934665603ULL;
+    for (const unsigned char *p = (const unsigned char *)text; *p; p++)
+        h = (h ^ *p) * 1099511628211ULL;
+    h = (h ^ salt) * 1099511628211ULL;
+    h ^= h >> 29;
+    h *= 0xbf58476d1ce4e5b9ULL;
+    h ^= h >> 32;
+    return (double)(h >> 11) / 9007199254740992.0;
+}
+
+static void sleep_ms(long ms)
+{
+    struct timespec ts = {ms / 1000, (ms % 1000) * 1000000L};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR && !stop_requested)
+        ;
+}
+
+static cJSON *state(const char *job_text, const char *label, int index, double pressure)
+{
+    cJSON *s = cJSON_CreateObject();
+    unsigned salt = (unsigned)index * 16u;
+    double z = 4.0 + 2.0 * u01(job_text, salt + 1);
+    cJSON_AddStringToObject(s, "label", label);
+    cJSON_AddNumberToObject(s, "index", index);
+    cJSON_AddNumberToObject(s, "pressure_applied", pressure);
+    cJSON_AddNumberToObject(s, "pressure_measured", pressure * (1.0 + 0.01 * (u01(job_text, salt + 2) - 0.5)));
+    cJSON_AddNumberToObject(s, "phi", 0.60 + 0.04 * u01(job_text, salt + 3));
+    cJSON_AddNumberToObject(s, "z", z);
+    cJSON_AddNumberToObject(s, "z_all", z - 0.3 * u01(job_text, salt + 4));
+    cJSON_AddNumberToObject(s, "rattler_fraction", 0.02 + 0.05 * u01(job_text, salt + 5));
+    cJSON_AddNumberToObject(s, "f_slide", 0.1 * u01(job_text, salt + 6));
+    cJSON_AddNumberToObject(s, "contacts", 100 + (int)(100 * u01(job_text, salt + 7)));
+    double t[6] = {pressure, pressure, pressure, 0, 0, 0};
+    cJSON_AddItemToObject(s, "pressure_tensor", cJSON_CreateDoubleArray(t, 6));
+    double ang[3] = {90, 90, 90};
+    cJSON_AddItemToObject(s, "cell_angles", cJSON_CreateDoubleArray(ang, 3));
+    cJSON_AddNumberToObject(s, "kinetic_energy", 1e-12);
+    cJSON_AddNumberToObject(s, "t_jam", 1000.0 * u01(job_text, salt + 8));
+    cJSON_AddNumberToObject(s, "time", 5000.0);
+    cJSON *h = cJSON_AddObjectToObject(s, "force_ratio_histogram");
+    double edges[3] = {0, 0.5, 1}, prob[2] = {0.7, 0.3};
+    cJSON_AddItemToObject(h, "bin_edges", cJSON_CreateDoubleArray(edges, 3));
+    cJSON_AddItemToObject(h, "probability", cJSON_CreateDoubleArray(prob, 2));
+    return s;
+}
+
+static void write_result(const char *path, const char *job_text, cJSON *job, const char *error)
+{
+    cJSON *r = cJSON_CreateObject();
+    cJSON_AddStringToObject(r, "solver_version", "fake_solve 1");
+    cJSON_AddStringToObject(r, "status", error ? "error" : "ok");
+    if (error)
+        cJSON_AddStringToObject(r, "error", error);
+    else
+        cJSON_AddNullToObject(r, "error");
+    cJSON_AddItemToObject(r, "job", cJSON_Duplicate(job, 1));
+    cJSON_AddNumberToObject(r, "steps", CHUNKS * 1000);
+    cJSON_AddNumberToObject(r, "wall_seconds", 0.1);
+    cJSON *states = cJSON_AddArrayToObject(r, "states");
+    cJSON *proto = cJSON_GetObjectItem(job, "protocol");
+    const char *m = cJSON_GetStringValue(cJSON_GetObjectItem(proto, "method"));
+    cJSON *p = cJSON_GetObjectItem(proto, "pressure");
+    double pressure = cJSON_IsNumber(p) ? p->valuedouble : 1e-3;
+    int n = 1;
+    const char *fmt = "final";
+    if (!error && strcmp(m, "III") == 0) {
+        n = cJSON_GetObjectItem(proto, "cycles")->valueint;
+        fmt = "cycle %d";
+    } else if (!error && strcmp(m, "IV") == 0) {
+        n = cJSON_GetObjectItem(proto, "steps")->valueint;
+        fmt = "step %d";
+    } else if (!error && strcmp(m, "V") == 0) {
+        n = 3;
+        fmt = "volume %d";
+    }
+    for (int i = 0; !error && i < n; i++) {
+        char label[32];
+        snprintf(label, sizeof label, fmt, i + 1);
+        cJSON_AddItemToArray(states, state(job_text, label, i, pressure));
+    }
+    char *text = cJSON_Print(r);
+    write_atomic(path, text);
+    free(text);
+    cJSON_Delete(r);
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 6 || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0) {
+        fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT\n");
+        return 2;
+    }
+    const char *job_path = argv[1], *result = argv[3], *ckpt = argv[5];
+    char *job_text = slurp(job_path);
+    cJSON *job = job_text ? cJSON_Parse(job_text) : NULL;
+    cJSON *seed = cJSON_GetObjectItem(job, "seed");
+    cJSON *proto = cJSON_GetObjectItem(job, "protocol");
+    if (!cJSON_IsNumber(seed) || !cJSON_IsString(cJSON_GetObjectItem(proto, "method"))) {
+        fprintf(stderr, "fake_solve: %s: $: not a job\n", job_path);
+        return 2;
+    }
+    long s = (long)seed->valuedouble;
+    if (seed_listed("FAKE_SOLVE_REJECT_SEEDS", s)) {
+        fprintf(stderr, "fake_solve: %s: $.seed: rejected on purpose\n", job_path);
+        return 2;
+    }
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_term;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    int hang = seed_listed("FAKE_SOLVE_HANG_SEEDS", s);
+    if (hang)
+        signal(SIGTERM, SIG_IGN);
+
+    char lock[4200];
+    snprintf(lock, sizeof lock, "%s.lock", ckpt);
+    int lfd = open(lock, O_CREAT | O_RDWR | O_CLOEXEC, 0644);
+    if (lfd < 0 || flock(lfd, LOCK_EX | LOCK_NB) != 0) {
+        logf_line("OVERLAP %s %ld", ckpt, (long)getpid());
+        fprintf(stderr, "fake_solve: another solver holds %s\n", lock);
+        return 3;
+    }
+    int chunk = 0;
+    char *ck = slurp(ckpt);
+    if (ck) {
+        chunk = atoi(ck);
+        free(ck);
+        logf_line("resume %s %ld", ckpt, chunk);
+    }
+    logf_line("start %s %ld", ckpt, (long)getpid());
+    fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
+
+    const char *ms_env = getenv("FAKE_SOLVE_MS");
+    long total_ms = ms_env ? atol(ms_env) : 200;
+    for (; chunk < CHUNKS; chunk++) {
+        if (hang) {
+            for (;;)
+                pause();
+        }
+        if (chunk == CHUNKS / 2 && seed_listed("FAKE_SOLVE_CRASH_SEEDS", s)) {
+            fprintf(stderr, "fake_solve: crashing on purpose (seed %ld)\n", s);
+            abort();
+        }
+        if (chunk == CHUNKS / 2 && seed_listed("FAKE_SOLVE_CRASH_ONCE_SEEDS", s)) {
+            char marker[4200];
+            snprintf(marker, sizeof marker, "%s.crashed", ckpt);
+            if (access(marker, F_OK) != 0) {
+                write_atomic(marker, "crashed\n");
+                fprintf(stderr, "fake_solve: crashing once on purpose (seed %ld)\n", s);
+                abort();
+            }
+        }
+        sleep_ms(total_ms / CHUNKS);
+        char buf[32];
+        snprintf(buf, sizeof buf, "%d\n", chunk + 1);
+        write_atomic(ckpt, buf);
+        if (stop_requested) {
+            logf_line("interrupted %s %ld", ckpt, chunk + 1);
+            return 75;
+        }
+    }
+    if (seed_listed("FAKE_SOLVE_FAIL_SEEDS", s)) {
+        fprintf(stderr, "fake_solve: failing on purpose\n");
+        write_result(result, job_text, job, "did not jam within max_time (on purpose)");
+        return 1;
+    }
+    write_result(result, job_text, job, NULL);
+    logf_line("end %s %ld", ckpt, (long)getpid());
+    cJSON_Delete(job);
+    free(job_text);
+    return 0;
+}
