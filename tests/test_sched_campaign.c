@@ -1,0 +1,204 @@
+/* test_sched_campaign.c: campaign parsing, validation and expansion
+ * (scheduler/campaign.c), in process. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <string.h>
+
+#include "campaign.h"
+#include "job.h"
+#include "test_sched_util.h"
+
+static const char issue_example[] =
+    "{\"name\": \"demo\", \"n_particles\": 200, \"seeds\": 6,"
+    " \"friction\": [0.2], \"initial_kinetic_energy\": [0.0],"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, 1e-3]},"
+    "               {\"method\": \"II\", \"p_initial\": [1e-1], \"pressure\": [1e-3]}]}";
+
+static void test_campaign_expands_cartesian_product_times_seeds(void **state)
+{
+    (void)state;
+    gp_campaign c;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(issue_example, "ex.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_points, 3);
+    assert_int_equal(c.n_jobs, 18);
+    assert_string_equal(c.points[0].method, "I");
+    assert_true(c.points[0].pressure == 1e-2);
+    assert_true(c.points[1].pressure == 1e-3);
+    assert_string_equal(c.points[2].method, "II");
+    assert_true(c.points[2].p_initial == 1e-1);
+    assert_true(isnan(c.points[0].p_initial));
+    for (size_t i = 0; i < c.n_jobs; i++) {
+        assert_int_equal(c.jobs[i].seed, (int)(i % 6) + 1);
+        assert_int_equal(c.jobs[i].point, i / 6);
+        for (size_t j = 0; j < i; j++)
+            assert_string_not_equal(c.jobs[i].key, c.jobs[j].key);
+    }
+    cJSON *job = cJSON_Parse(c.jobs[13].job_json); /* point 2 (method II), seed 2 */
+    assert_non_null(job);
+    assert_int_equal(cJSON_GetObjectItem(job, "seed")->valueint, 2);
+    assert_int_equal(cJSON_GetObjectItem(job, "n_particles")->valueint, 200);
+    cJSON *proto = cJSON_GetObjectItem(job, "protocol");
+    assert_string_equal(cJSON_GetObjectItem(proto, "method")->valuestring, "II");
+    assert_true(cJSON_GetObjectItem(proto, "p_initial")->valuedouble == 0.1);
+    assert_true(cJSON_GetObjectItem(proto, "pressure")->valuedouble == 1e-3);
+    assert_string_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "barostat"), "stress")->valuestring, "tri");
+    /* the initial_kinetic_energy axis value becomes initial.kinetic_energy */
+    assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "initial"), "kinetic_energy")->valuedouble == 0.0);
+    cJSON_Delete(job);
+    gp_campaign_free(&c);
+}
+
+static void test_campaign_keys_do_not_depend_on_spelling(void **state)
+{
+    (void)state;
+    static const char respelled[] =
+        "{\"protocols\": [{\"pressure\": [0.01, 0.001], \"method\": \"I\"},"
+        " {\"pressure\": [0.001], \"p_initial\": [0.1], \"method\": \"II\"}],"
+        " \"barostat\": {\"stress\": [\"tri\"], \"drag\": [0], \"pdamp\": [2.25]},"
+        " \"seeds\": 6, \"n_particles\": 200.0, \"initial_kinetic_energy\": [0],"
+        " \"friction\": [2e-1], \"name\": \"demo\"}";
+    gp_campaign a, b;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(issue_example, "a", &a, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(respelled, "b", &b, err, sizeof err), 0);
+    assert_int_equal(a.n_jobs, b.n_jobs);
+    for (size_t i = 0; i < a.n_jobs; i++) {
+        assert_string_equal(a.jobs[i].key, b.jobs[i].key);
+        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
+    }
+    assert_string_equal(a.spec, b.spec);
+    gp_campaign_free(&a);
+    gp_campaign_free(&b);
+}
+
+static void test_campaign_wide_job_fields_are_copied_into_every_job(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "{\"name\": \"wide\", \"n_particles\": 50, \"seeds\": 2, \"friction\": [0, 1],"
+        " \"dt\": 0.01, \"histogram_bins\": 10,"
+        " \"initial\": {\"placement\": \"overlapping\"},"
+        " \"jamming\": {\"ke_tol\": 1e-5, \"max_time\": 1000},"
+        " \"rattlers\": {\"z_min_frictional\": 3},"
+        " \"barostat\": {\"pdamp\": [2], \"drag\": [0.1], \"stress\": [\"ortho\", \"tri-couple\"]},"
+        " \"protocols\": [{\"method\": \"III\", \"p_initial\": [0.1], \"pressure\": [1e-3],"
+        " \"cycles\": [10]}], \"max_attempts\": 5, \"time_limit\": 30}";
+    gp_campaign c;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(text, "wide.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_points, 4);
+    assert_int_equal(c.max_attempts, 5);
+    assert_true(c.time_limit == 30);
+    for (size_t i = 0; i < c.n_jobs; i++) {
+        cJSON *job = cJSON_Parse(c.jobs[i].job_json);
+        assert_true(cJSON_GetObjectItem(job, "dt")->valuedouble == 0.01);
+        assert_int_equal(cJSON_GetObjectItem(job, "histogram_bins")->valueint, 10);
+        assert_string_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "initial"), "placement")->valuestring,
+                            "overlapping");
+        assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "jamming"), "ke_tol")->valuedouble == 1e-5);
+        assert_int_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "rattlers"), "z_min_frictional")->valueint, 3);
+        assert_int_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "protocol"), "cycles")->valueint, 10);
+        assert_null(cJSON_GetObjectItem(job, "max_attempts")); /* scheduler fields stay out of jobs */
+        assert_null(cJSON_GetObjectItem(job, "name"));
+        cJSON_Delete(job);
+    }
+    gp_campaign_free(&c);
+}
+
+/* Every job the scheduler writes must be one the solver's own parser accepts. */
+static void test_expanded_jobs_pass_the_solver_job_parser(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "{\"name\": \"all-methods\", \"n_particles\": 50, \"seeds\": 1, \"friction\": [0.2],"
+        " \"initial_kinetic_energy\": [0, 15000],"
+        " \"jamming\": {\"max_time\": 1000},"
+        " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0], \"stress\": [\"tri\", \"iso\"]},"
+        " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]},"
+        "  {\"method\": \"II\", \"p_initial\": [1e-1], \"pressure\": [1e-3]},"
+        "  {\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-3], \"cycles\": [3]},"
+        "  {\"method\": \"IV\", \"p_initial\": [1e-1], \"pressure\": [1e-3], \"steps\": [4]},"
+        "  {\"method\": \"V\", \"p_initial\": [1e-2], \"dphi\": [0.01]}]}";
+    gp_campaign c;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(text, "m.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_jobs, 20);
+    for (size_t i = 0; i < c.n_jobs; i++) {
+        gp_job job;
+        int rc = gp_job_parse(c.jobs[i].job_json, "job", &job, err, sizeof err);
+        if (rc != 0)
+            fail_msg("solver rejects expanded job %s: %s", c.jobs[i].job_json, err);
+        gp_job_free(&job);
+    }
+    gp_campaign_free(&c);
+}
+
+static void test_malformed_campaign_message_names_file_path_and_problem(void **state)
+{
+    (void)state;
+    size_t n;
+    const sched_bad_campaign *bad = sched_bad_campaigns(&n);
+    for (size_t i = 0; i < n; i++) {
+        gp_campaign c;
+        char err[512] = "";
+        int rc = gp_campaign_parse(bad[i].text, "bad.json", &c, err, sizeof err);
+        if (rc == 0)
+            fail_msg("%s: accepted", bad[i].name);
+        char *want = sched_fmt("bad.json: %s: ", bad[i].path);
+        if (strncmp(err, want, strlen(want)) != 0)
+            fail_msg("%s: message \"%s\" does not start with \"%s\"", bad[i].name, err, want);
+        assert_null(strchr(err, '\n'));
+        assert_true(strlen(err) > strlen(want) + 5); /* says what is wrong */
+        assert_int_equal(c.n_jobs, 0);
+        assert_null(c.jobs);
+        free(want);
+    }
+}
+
+static void test_p_initial_must_exceed_every_pressure(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "{\"name\": \"x\", \"n_particles\": 20, \"seeds\": 1, \"friction\": [0.2],"
+        " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0], \"stress\": [\"tri\"]},"
+        " \"protocols\": [{\"method\": \"II\", \"p_initial\": [1e-1, 1e-3], \"pressure\": [1e-3]}]}";
+    gp_campaign c;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(text, "x.json", &c, err, sizeof err), -1);
+    assert_non_null(strstr(err, "x.json: $.protocols[0].p_initial[1]: must exceed"));
+}
+
+static void test_same_point_twice_is_refused(void **state)
+{
+    (void)state;
+    static const char text[] =
+        "{\"name\": \"x\", \"n_particles\": 20, \"seeds\": 1, \"friction\": [0.2],"
+        " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0], \"stress\": [\"tri\"]},"
+        " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]},"
+        " {\"method\": \"I\", \"pressure\": [1e-2, 1e-3]}]}";
+    gp_campaign c;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(text, "x.json", &c, err, sizeof err), -1);
+    assert_non_null(strstr(err, "given twice"));
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_campaign_expands_cartesian_product_times_seeds),
+        cmocka_unit_test(test_campaign_keys_do_not_depend_on_spelling),
+        cmocka_unit_test(test_campaign_wide_job_fields_are_copied_into_every_job),
+        cmocka_unit_test(test_expanded_jobs_pass_the_solver_job_parser),
+        cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),
+        cmocka_unit_test(test_p_initial_must_exceed_every_pressure),
+        cmocka_unit_test(test_same_point_twice_is_refused),
+    };
+    return cmocka_run_group_tests_name("sched_campaign", tests, NULL, NULL);
+}

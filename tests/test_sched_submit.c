@@ -1,0 +1,129 @@
+/* test_sched_submit.c: granpack submit through the command line: idempotent
+ * keyed inserts, and malformed campaigns refused with one line, exit 2 and
+ * the database untouched. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_sched_util.h"
+
+static int submit(const char *db, const char *campaign, char **out)
+{
+    char *argv[] = {SCHED_GRANPACK, "--db", (char *)db, "submit", (char *)campaign, NULL};
+    return sched_run(argv, NULL, out);
+}
+
+static void test_submit_is_idempotent_and_extension_adds_only_new_jobs(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir();
+    char *db = sched_fmt("%s/g.db", dir);
+    char *c1 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", NULL);
+    char *out;
+    assert_int_equal(submit(db, c1, &out), 0);
+    assert_non_null(strstr(out, "6 new"));
+    free(out);
+    char *keys = sched_sql_text(db, "SELECT group_concat(key, ',') FROM (SELECT key FROM jobs ORDER BY id)");
+    assert_non_null(keys);
+
+    assert_int_equal(submit(db, c1, &out), 0);
+    assert_non_null(strstr(out, "0 new"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 6);
+
+    /* Same name, one more pressure and one more seed: 3 x 4 = 12 jobs, 6 of them new. */
+    char *c2 = sched_campaign(dir, "sweep", 4, "1e-2, 1e-3, 1e-4", NULL);
+    assert_int_equal(submit(db, c2, &out), 0);
+    assert_non_null(strstr(out, "12 jobs (3 points x 4 seeds), 6 new"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 12);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaigns"), 1);
+    assert_int_equal(sched_sql_int(db, "SELECT count(DISTINCT key) FROM jobs"), 12);
+    char *keys_after = sched_sql_text(db, "SELECT group_concat(key, ',') FROM"
+                                          " (SELECT key FROM jobs WHERE id <= 6 ORDER BY id)");
+    assert_string_equal(keys, keys_after); /* the first six are the same rows, untouched */
+    char *mode = sched_sql_text(db, "PRAGMA journal_mode");
+    assert_string_equal(mode, "wal");
+    free(mode);
+    free(keys);
+    free(keys_after);
+    sched_rm_rf(dir);
+}
+
+static void test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir();
+    char *db = sched_fmt("%s/g.db", dir);
+    char *fresh = sched_fmt("%s/never.db", dir);
+    char *good = sched_campaign(dir, "good", 2, "1e-3", NULL);
+    assert_int_equal(submit(db, good, NULL), 0);
+    size_t len0;
+    char *before = sched_read(db, &len0);
+    assert_non_null(before);
+
+    size_t n;
+    const sched_bad_campaign *bad = sched_bad_campaigns(&n);
+    for (size_t i = 0; i < n; i++) {
+        char *path = sched_fmt("%s/%s.json", dir, bad[i].name);
+        sched_write(path, bad[i].text);
+        char *out;
+        int rc = submit(db, path, &out);
+        if (rc != 2)
+            fail_msg("%s: exit %d, want 2 (%s)", bad[i].name, rc, out);
+        char *want = sched_fmt("%s: %s: ", path, bad[i].path);
+        if (strncmp(out, want, strlen(want)) != 0)
+            fail_msg("%s: \"%s\" does not start with \"%s\"", bad[i].name, out, want);
+        char *nl = strchr(out, '\n');
+        assert_non_null(nl);
+        assert_int_equal(nl[1], '\0'); /* exactly one line */
+        size_t len1;
+        char *after = sched_read(db, &len1);
+        assert_int_equal(len0, len1);
+        assert_memory_equal(before, after, len0);
+        assert_false(sched_exists(sched_fmt("%s-wal", db)));
+        free(after);
+        /* and a database that did not exist is not created */
+        assert_int_equal(submit(fresh, path, NULL), 2);
+        assert_false(sched_exists(fresh));
+        free(out);
+        free(want);
+        free(path);
+    }
+    /* A missing file is bad input too. */
+    char *out;
+    char *missing = sched_fmt("%s/nope.json", dir);
+    assert_int_equal(submit(db, missing, &out), 2);
+    assert_non_null(strstr(out, "nope.json: cannot read"));
+    free(out);
+    free(before);
+    sched_rm_rf(dir);
+}
+
+static void test_help_of_every_command(void **state)
+{
+    (void)state;
+    const char *cmds[] = {"submit", "run", "status", "table", "export", "cancel", "retry"};
+    for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
+        char *argv[] = {SCHED_GRANPACK, (char *)cmds[i], "--help", NULL};
+        char *out;
+        assert_int_equal(sched_run(argv, NULL, &out), 0);
+        char *want = sched_fmt("usage: granpack %s", cmds[i]);
+        assert_non_null(strstr(out, want));
+        free(want);
+        free(out);
+    }
+    char *argv[] = {SCHED_GRANPACK, "frobnicate", NULL};
+    assert_int_equal(sched_run(argv, NULL, NULL), 2);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_submit_is_idempotent_and_extension_adds_only_new_jobs),
+        cmocka_unit_test(test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged),
+        cmocka_unit_test(test_help_of_every_command),
+    };
+    return cmocka_run_group_tests_name("sched_submit", tests, NULL, NULL);
+}

@@ -1,0 +1,305 @@
+/* test_sched_util.h: helpers of the scheduler tests (tests/test_sched_*.c):
+ * temporary directories, running build/granpack and the fake solver without
+ * a shell, and reading the database directly.  Header-only (static inline)
+ * so each test binary stays one file plus this. */
+#ifndef GP_TEST_SCHED_UTIL_H
+#define GP_TEST_SCHED_UTIL_H
+
+#include <errno.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#define SCHED_GRANPACK "build/granpack"
+#define SCHED_FAKE "build/tests/tools/fake_solve"
+
+/* A new empty directory under /tmp (malloc'd path). */
+static inline char *sched_tmpdir(void)
+{
+    char *d = strdup("/tmp/gp-sched-XXXXXX");
+    if (!d || !mkdtemp(d)) {
+        perror("mkdtemp");
+        exit(1);
+    }
+    return d;
+}
+
+static inline void sched_rm_rf(const char *dir)
+{
+    pid_t pid = fork();
+    if (pid == 0) {
+        execl("/bin/rm", "rm", "-rf", dir, (char *)NULL);
+        _exit(127);
+    }
+    waitpid(pid, NULL, 0);
+}
+
+/* snprintf into a malloc'd string. */
+static inline char *sched_fmt(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+static inline char *sched_fmt(const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    char *s = NULL;
+    if (vasprintf(&s, fmt, ap) < 0)
+        s = NULL;
+    va_end(ap);
+    return s;
+}
+
+static inline void sched_write(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        perror(path);
+        exit(1);
+    }
+    fputs(text, f);
+    fclose(f);
+}
+
+/* The whole file (malloc'd), or NULL. */
+static inline char *sched_read(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return NULL;
+    size_t cap = 4096, n = 0;
+    char *b = malloc(cap);
+    size_t got;
+    while (b && (got = fread(b + n, 1, cap - n - 1, f)) > 0) {
+        n += got;
+        if (n + 1 == cap)
+            b = realloc(b, cap *= 2);
+    }
+    fclose(f);
+    if (b)
+        b[n] = '\0';
+    if (len)
+        *len = n;
+    return b;
+}
+
+static inline int sched_exists(const char *path)
+{
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+/* In a child: applies "KEY=VALUE" settings (NULL-terminated, may be NULL). */
+static inline void sched_apply_env(const char *const *env)
+{
+    setenv("GRANPACK_SOLVE", SCHED_FAKE, 0);
+    for (; env && *env; env++) {
+        char *kv = strdup(*env), *eq = strchr(kv, '=');
+        if (eq) {
+            *eq = '\0';
+            setenv(kv, eq + 1, 1);
+        }
+    }
+}
+
+/* Runs argv (no shell) with env settings; stdout and stderr are captured
+ * together into *out (malloc'd) when out is non-NULL.  Returns the exit
+ * status, or 128 + signal. */
+static inline int sched_run(char *const argv[], const char *const *env, char **out)
+{
+    char log[] = "/tmp/gp-sched-out-XXXXXX";
+    int fd = mkstemp(log);
+    pid_t pid = fork();
+    if (pid == 0) {
+        sched_apply_env(env);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    close(fd);
+    int status;
+    waitpid(pid, &status, 0);
+    if (out)
+        *out = sched_read(log, NULL);
+    unlink(log);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/* Starts argv in its own process group with output appended to log_path;
+ * returns its pid (= its process group id). */
+static inline pid_t sched_spawn(char *const argv[], const char *const *env, const char *log_path)
+{
+    pid_t pid = fork();
+    if (pid == 0) {
+        setpgid(0, 0);
+        sched_apply_env(env);
+        int fd = open(log_path ? log_path : "/dev/null", O_WRONLY | O_CREAT | O_APPEND, 0644);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    setpgid(pid, pid);
+    return pid;
+}
+
+/* Waits for pid; returns its exit status or 128 + signal. */
+static inline int sched_wait(pid_t pid)
+{
+    int status;
+    if (waitpid(pid, &status, 0) != pid)
+        return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/* Waits up to `seconds` for pid; returns its status, or -1 if still running. */
+static inline int sched_wait_for(pid_t pid, double seconds)
+{
+    for (double t = 0; t < seconds; t += 0.02) {
+        int status;
+        pid_t r = waitpid(pid, &status, WNOHANG);
+        if (r == pid)
+            return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+        usleep(20000);
+    }
+    return -1;
+}
+
+static inline void sched_sleep(double seconds)
+{
+    struct timespec ts = {(time_t)seconds, (long)((seconds - (time_t)seconds) * 1e9)};
+    while (nanosleep(&ts, &ts) != 0 && errno == EINTR)
+        ;
+}
+
+/* The first column of the first row of a query, as an integer (-1 on error). */
+static inline long long sched_sql_int(const char *db, const char *sql)
+{
+    sqlite3 *h;
+    if (sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK)
+        return -1;
+    sqlite3_busy_timeout(h, 10000);
+    sqlite3_stmt *st;
+    long long v = -1;
+    if (sqlite3_prepare_v2(h, sql, -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) == SQLITE_ROW)
+            v = sqlite3_column_int64(st, 0);
+        sqlite3_finalize(st);
+    } else {
+        fprintf(stderr, "sql: %s: %s\n", sql, sqlite3_errmsg(h));
+    }
+    sqlite3_close(h);
+    return v;
+}
+
+/* The first column of the first row as a string (malloc'd), or NULL. */
+static inline char *sched_sql_text(const char *db, const char *sql)
+{
+    sqlite3 *h;
+    if (sqlite3_open_v2(db, &h, SQLITE_OPEN_READONLY, NULL) != SQLITE_OK)
+        return NULL;
+    sqlite3_busy_timeout(h, 10000);
+    sqlite3_stmt *st;
+    char *v = NULL;
+    if (sqlite3_prepare_v2(h, sql, -1, &st, NULL) == SQLITE_OK) {
+        if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_text(st, 0))
+            v = strdup((const char *)sqlite3_column_text(st, 0));
+        sqlite3_finalize(st);
+    }
+    sqlite3_close(h);
+    return v;
+}
+
+/* Counts occurrences of `needle` in the file (0 when it does not exist). */
+static inline int sched_count_in_file(const char *path, const char *needle)
+{
+    char *t = sched_read(path, NULL);
+    int n = 0;
+    for (char *p = t; p && (p = strstr(p, needle)); p += strlen(needle))
+        n++;
+    free(t);
+    return n;
+}
+
+/* A small campaign for the run tests: one method-I point per pressure. */
+static inline char *sched_campaign(const char *dir, const char *name, int seeds,
+                                   const char *pressures, const char *extra)
+{
+    char *path = sched_fmt("%s/%s.json", dir, name);
+    char *text = sched_fmt("{\"name\": \"%s\", \"n_particles\": 20, \"seeds\": %d,"
+                           " \"friction\": [0.2], \"barostat\": {\"pdamp\": [2.25],"
+                           " \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                           " \"protocols\": [{\"method\": \"I\", \"pressure\": [%s]}]%s%s}",
+                           name, seeds, pressures, extra ? ", " : "", extra ? extra : "");
+    sched_write(path, text);
+    free(text);
+    return path;
+}
+
+/* Malformed campaigns of acceptance item 4: each must be refused by the C
+ * validator (naming `path`) and by schemas/campaign.schema.json. */
+typedef struct {
+    const char *name;
+    const char *text;
+    const char *path; /* the JSON path the C message must name */
+} sched_bad_campaign;
+
+#define SCHED_GOOD_HEAD "{\"name\": \"bad\", \"n_particles\": 20, "
+#define SCHED_GOOD_BARO "\"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]}, "
+
+static inline const sched_bad_campaign *sched_bad_campaigns(size_t *n)
+{
+    static const sched_bad_campaign v[] = {
+        {"bad_json", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2],", "$"},
+        {"unknown_key", SCHED_GOOD_HEAD "\"seeds\": 2, \"frction\": [0.2], \"friction\": [0.2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.frction"},
+        {"unknown_nested_key", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
+         "\"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"], \"mass\": [1]}, "
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.barostat.mass"},
+        {"wrong_type", "{\"name\": \"bad\", \"n_particles\": \"20\", \"seeds\": 2, \"friction\": [0.2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.n_particles"},
+        {"wrong_type_in_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3, \"high\"]}]}",
+         "$.protocols[0].pressure[1]"},
+        {"scalar_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": 0.2, " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.friction"},
+        {"empty_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.friction"},
+        {"empty_protocols", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": []}", "$.protocols"},
+        {"negative_pressure", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, -1e-3]}]}",
+         "$.protocols[0].pressure[1]"},
+        {"unknown_method", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"VI\", \"pressure\": [1e-3]}]}", "$.protocols[0].method"},
+        {"unknown_stress", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
+         "\"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"cube\"]}, "
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.barostat.stress[0]"},
+        {"missing_p_initial", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"II\", \"pressure\": [1e-3]}]}", "$.protocols[0]"},
+        {"parameter_of_other_method", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3], \"cycles\": [3]}]}",
+         "$.protocols[0].cycles"},
+        {"seeds_zero", SCHED_GOOD_HEAD "\"seeds\": 0, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.seeds"},
+        {"seeds_fraction", SCHED_GOOD_HEAD "\"seeds\": 1.5, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.seeds"},
+        {"duplicate_axis_value", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2, 0.2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.friction[1]"},
+        {"bad_job_field", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"dt\": 0, "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.dt"},
+        {"unknown_jamming_key", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
+         "\"jamming\": {\"ke_tolerance\": 1e-4}, " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.jamming.ke_tolerance"},
+    };
+    *n = sizeof v / sizeof v[0];
+    return v;
+}
+
+#endif
