@@ -5,7 +5,7 @@
 
 CC      ?= gcc
 OPT     ?= -O2
-CFLAGS  ?= $(OPT) -g
+CFLAGS  ?= $(OPT) -g -fno-math-errno
 WARN     = -Wall -Wextra -Werror
 STD      = -std=c11 -D_GNU_SOURCE
 PKGS     = sqlite3 libcjson gsl libcurl

@@ -4,14 +4,20 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "job_run.h"
 #include "validate_run.h"
+#include "version.h"
 
 static void usage(FILE *out)
 {
     fprintf(out,
             "usage: granpack-solve JOB.json [-o RESULT.json] [--checkpoint FILE]\n"
             "       granpack-solve --data FILE --steps N [options]   (validation mode)\n"
-            "       granpack-solve --help | --version\n\n");
+            "       granpack-solve --help | --version\n\n"
+            "Job mode: runs one packing job (schemas/job.schema.json) and writes its result\n"
+            "(schemas/result.schema.json) to RESULT.json atomically, or to stdout.  Exit 0: every\n"
+            "state jammed; 1: runtime failure (result has status \"error\"); 2: bad job or usage;\n"
+            "75: stopped by SIGTERM/SIGINT (run again to redo it).\n\n");
     gp_validate_usage(out);
 }
 
@@ -22,9 +28,16 @@ int main(int argc, char **argv)
             usage(stdout);
             return 0;
         }
+        if (strcmp(argv[k], "--version") == 0) {
+            puts(GP_SOLVER_VERSION);
+            return 0;
+        }
         if (strcmp(argv[k], "--data") == 0)
             return gp_validate_main(argc, argv);
     }
-    usage(stderr);
-    return 2;
+    if (argc < 2) {
+        usage(stderr);
+        return 2;
+    }
+    return gp_job_main(argc, argv);
 }

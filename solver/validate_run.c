@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <getopt.h>
 #include <math.h>
+#include <time.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -12,7 +13,7 @@
 #include "stress.h"
 
 typedef struct {
-    const char *data, *dump, *thermo;
+    const char *data, *dump, *thermo, *write_data;
     long steps, dump_every, thermo_every;
     int stress_set;
     gp_stress_mode stress;
@@ -28,10 +29,12 @@ void gp_validate_usage(FILE *out)
             "                 [--pressure P] [--pdamp T] [--drag D] [--dt DT] [--friction MU]\n"
             "                 [--kn K] [--kt K] [--gamma-n G] [--gamma-t G] [--skin S]\n"
             "                 [--dump FILE [--dump-every K]] [--thermo FILE [--thermo-every K]]\n"
+            "                 [--write-data FILE]\n"
             "  Reads a LAMMPS data file (atom_style sphere, triclinic, Velocities with angular\n"
             "  velocities), runs N steps (stress 'none' keeps the box fixed) and writes a LAMMPS\n"
             "  dump custom file (id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz)\n"
-            "  and a thermo file (step time volume pxx pyy pzz pxy pxz pyz ke lx ly lz xy xz yz).\n"
+            "  and a thermo file (step time volume pxx pyy pzz pxy pxz pyz ke lx ly lz xy xz yz);\n"
+            "  --write-data writes the final state as a LAMMPS data file.\n"
             "  Defaults: pressure 1e-3, pdamp 2.25, drag 0, dt 0.02, friction 0, kn = kt = 1,\n"
             "  gamma-n = gamma-t = 0.5, skin 0.3, every 1.\n");
 }
@@ -98,7 +101,8 @@ static int parse_options(int argc, char **argv, options *o)
         {"gamma-n", required_argument, 0, 'a'},  {"gamma-t", required_argument, 0, 'b'},
         {"skin", required_argument, 0, 'S'},     {"dump", required_argument, 0, 'd'},
         {"dump-every", required_argument, 0, 'e'}, {"thermo", required_argument, 0, 'o'},
-        {"thermo-every", required_argument, 0, 'E'}, {0, 0, 0, 0}};
+        {"thermo-every", required_argument, 0, 'E'}, {"write-data", required_argument, 0, 'W'},
+        {0, 0, 0, 0}};
     *o = (options){.steps = -1, .dump_every = 1, .thermo_every = 1, .stress = GP_STRESS_TRI,
                    .pressure = 1e-3, .pdamp = 2.25, .dt = 0.02, .kn = 1, .kt = 1,
                    .gamma_n = 0.5, .gamma_t = 0.5, .skin = 0.3};
@@ -123,6 +127,7 @@ static int parse_options(int argc, char **argv, options *o)
         case 'e': rc = count_option("dump-every", optarg, 1, &o->dump_every); break;
         case 'o': o->thermo = optarg; break;
         case 'E': rc = count_option("thermo-every", optarg, 1, &o->thermo_every); break;
+        case 'W': o->write_data = optarg; break;
         default: fprintf(stderr, "granpack-solve: unknown option (see --help)\n"); return 2;
         }
     }
@@ -178,13 +183,30 @@ static int run(const options *o, gp_sim *s)
     gp_sim_status st = rc ? GP_SIM_OK : gp_sim_setup(s);
     if (!rc && st == GP_SIM_OK)
         write_outputs(o, s, dump, thermo);
+    struct timespec t0, t1;
+    clock_gettime(CLOCK_MONOTONIC, &t0);
     for (long k = 0; !rc && st == GP_SIM_OK && k < o->steps; k++) {
         st = gp_sim_step(s);
         if (st == GP_SIM_OK)
             write_outputs(o, s, dump, thermo);
     }
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    double loop = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    double mom[3];
+    gp_particles_momentum(&s->p, mom);
+    /* The run's cost and sanity checks, CoMD style. */
+    if (!rc && st == GP_SIM_OK)
+        printf("granpack-solve: %ld steps of %d particles in %.3f s (loop), %.4f us/particle-step, "
+               "%.4g particle-steps/s; %ld rebuilds, %ld flips, |momentum| %.2e\n",
+               o->steps, s->p.n, loop, o->steps ? 1e6 * loop / ((double)o->steps * s->p.n) : 0.0,
+               loop > 0 ? (double)o->steps * s->p.n / loop : 0.0, s->rebuilds, s->flips,
+               sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]));
     if (st != GP_SIM_OK) {
         fprintf(stderr, "granpack-solve: %s: step %ld: %s\n", o->data, s->step, gp_sim_status_text(st));
+        rc = 1;
+    }
+    if (!rc && o->write_data && gp_lammps_write_data(o->write_data, &s->box, &s->p, "granpack-solve validation run")) {
+        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", o->write_data, strerror(errno));
         rc = 1;
     }
     if (dump && fclose(dump))

@@ -1,0 +1,34 @@
+/* jamming.h: deciding that a packing stage has jammed (schemas/job.schema.json,
+ * `jamming`).  Every check_interval tau of stage time, after t > pdamp, a
+ * stage is jammed when
+ *   1. the kinetic energy per particle is below ke_tol * P_target,
+ *   2. the measured stress equals the applied one within stress_tol * P_target
+ *      in every barostatted component (off-diagonals against 0),
+ *   3. phi changed by less than phi_tol over the last `window` tau, and
+ *   4. t >= 2 t_jam, where t_jam is the inflection point of the kinetic energy
+ *      (steepest decrease of ln KE against ln t after the KE peak and t > pdamp).
+ * Kinetic energy alone is not enough: some packings creep with KE ~ 1e-6 P
+ * per particle for 10^7 steps while stress and phi are settled. */
+#ifndef GP_JAMMING_H
+#define GP_JAMMING_H
+
+#include "job.h"
+
+typedef struct {
+    gp_jamming cfg;
+    double pdamp;
+    double *t, *ke, *phi;   /* samples, one per check */
+    int n, cap;
+    int peak;               /* index of the largest KE sample so far */
+    double best_slope;      /* most negative d ln KE / d ln t since the peak */
+    double t_jam;           /* NAN until a decrease is seen */
+} gp_jam_detector;
+
+void gp_jam_init(gp_jam_detector *d, const gp_jamming *cfg, double pdamp);
+void gp_jam_free(gp_jam_detector *d);
+
+/* Adds a sample at stage time t (ke per particle, phi) and returns 1 if the
+ * stage is jammed, given whether the stress criterion holds now. */
+int gp_jam_sample(gp_jam_detector *d, double t, double ke, double phi, double p_target, int stress_ok);
+
+#endif

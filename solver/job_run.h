@@ -1,0 +1,12 @@
+/* job_run.h: granpack-solve's job mode: one job JSON in, one result JSON
+ * out (schemas/result.schema.json).  Exit codes: 0 every state jammed,
+ * 1 runtime failure (result written with status "error"), 2 bad job or
+ * usage (nothing written), 75 stopped by SIGTERM/SIGINT. */
+#ifndef GP_JOB_RUN_H
+#define GP_JOB_RUN_H
+
+#define GP_EXIT_STOPPED 75 /* EX_TEMPFAIL: interrupted, run again to finish */
+
+int gp_job_main(int argc, char **argv);
+
+#endif
