@@ -12,7 +12,7 @@ PKGS     = sqlite3 libcjson gsl libcurl
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS))
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS))
 TEST_LIBS  := $(shell pkg-config --libs cmocka)
-ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(PKG_CFLAGS) -Isolver -Ischeduler -MMD -MP
+ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -MMD -MP
 
 B = build
 

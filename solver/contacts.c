@@ -248,7 +248,13 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
 {
     double w[3];
     gp_box_widths(box, w);
-    if (fmin(w[0], fmin(w[1], w[2])) <= 2.0 * c->list_cut)
+    double half_width = 0.5 * fmin(w[0], fmin(w[1], w[2]));
+    /* A small cell: shrink the skin so that every pair within the list
+     * cutoff still has one nearest image (more rebuilds, same physics). */
+    c->list_cut = c->contact_cut + c->skin;
+    if (half_width <= c->list_cut)
+        c->list_cut = c->contact_cut + 0.9 * (half_width - c->contact_cut);
+    if (half_width <= c->contact_cut || c->list_cut <= c->contact_cut * (1.0 + 1e-6))
         return -2;
     if (c->builds == 0)
         c->n_pairs = 0, memset(c->row, 0, ((size_t)c->n + 1) * sizeof(int));

@@ -44,8 +44,9 @@ int gp_contacts_init(gp_contacts *c, int n, double r_max, double skin);
 void gp_contacts_free(gp_contacts *c);
 
 /* Rebuilds the list for wrapped positions, carrying every history over.
- * Returns 0; -1 if out of memory; -2 if the box is thinner than twice the
- * list cutoff (then the nearest image is not unique). */
+ * The skin shrinks (for this list) when the cell is thinner than twice
+ * the list cutoff.  Returns 0; -1 if out of memory; -2 if the cell is
+ * thinner than twice the contact distance (no unique nearest image). */
 int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
 
 /* Nonzero when some pair not in the list could now touch: the worst

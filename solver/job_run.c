@@ -151,6 +151,8 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     add_num(r, "us_per_particle_step", out->steps ? 1e6 * wall / ((double)out->steps * n) : 0.0);
     cJSON *chk = cJSON_CreateObject();
     add_num(chk, "max_momentum", out->max_momentum);
+    cJSON_AddNumberToObject(chk, "flips", (double)out->flips);
+    cJSON_AddNumberToObject(chk, "rebuilds", (double)out->rebuilds);
     cJSON_AddItemToObject(r, "self_check", chk);
     cJSON *states = cJSON_CreateArray();
     for (int k = 0; k < out->n_states; k++)

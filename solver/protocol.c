@@ -229,6 +229,8 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_outcome *out, volatile int 
         rc = 1;
         break;
     }
+    out->flips = s->flips;
+    out->rebuilds = s->rebuilds;
     return rc;
 }
 

@@ -38,6 +38,7 @@ typedef struct {
     char error[256];
     long steps;               /* all steps */
     double max_momentum;      /* self-check: largest |total momentum| seen */
+    long flips, rebuilds;     /* self-check: box flips and neighbour rebuilds */
 } gp_outcome;
 
 /* Runs the job's protocol on a set-up simulation.  `stop` is polled every

@@ -1,0 +1,247 @@
+/* test_solve_job: granpack-solve's job mode end to end on small systems. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cjson/cJSON.h>
+#include <cmocka.h>
+
+#include "initial.h"
+#include "lmp_compare.h"
+#include "run_capture.h"
+#include "stress.h"
+
+static char dir[256];
+
+static int make_dir(void **state)
+{
+    (void)state;
+    return gp_test_tempdir(dir, sizeof dir);
+}
+
+static void write_text(const char *path, const char *text)
+{
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fputs(text, f);
+    fclose(f);
+}
+
+static char *slurp(const char *path)
+{
+    FILE *f = fopen(path, "r");
+    if (!f)
+        return NULL;
+    static char buf[1 << 20];
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    buf[n] = '\0';
+    fclose(f);
+    return strdup(buf);
+}
+
+/* Runs a job given as JSON text; returns the exit code, result in *out. */
+static int solve(const char *name, const char *job, cJSON **out)
+{
+    char jp[320], rp[320], err[4096];
+    snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
+    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
+    write_text(jp, job);
+    unlink(rp);
+    char *argv[] = {"build/granpack-solve", jp, "-o", rp, NULL};
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    char *text = slurp(rp);
+    *out = text ? cJSON_Parse(text) : NULL;
+    free(text);
+    return rc;
+}
+
+#define SMALL_JOB(seed, extra)                                                                        \
+    "{\"n_particles\": 60, \"seed\": " #seed ", \"friction\": 0.2,"                                   \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"},"                          \
+    " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}" extra "}"
+
+static void drop_timing(cJSON *r)
+{
+    cJSON_DeleteItemFromObject(r, "wall_seconds");
+    cJSON_DeleteItemFromObject(r, "us_per_particle_step");
+}
+
+static void test_same_job_twice_gives_identical_numbers(void **state)
+{
+    (void)state;
+    cJSON *a, *b;
+    assert_int_equal(solve("same_a", SMALL_JOB(5, ""), &a), 0);
+    assert_int_equal(solve("same_b", SMALL_JOB(5, ""), &b), 0);
+    assert_non_null(a);
+    assert_non_null(b);
+    drop_timing(a);
+    drop_timing(b);
+    char *ta = cJSON_PrintUnformatted(a), *tb = cJSON_PrintUnformatted(b);
+    assert_string_equal(ta, tb);
+    cJSON *st = cJSON_GetArrayItem(cJSON_GetObjectItem(a, "states"), 0);
+    double phi = cJSON_GetNumberValue(cJSON_GetObjectItem(st, "phi"));
+    double p = cJSON_GetNumberValue(cJSON_GetObjectItem(st, "pressure_measured"));
+    double t_jam = cJSON_GetNumberValue(cJSON_GetObjectItem(st, "t_jam"));
+    double t = cJSON_GetNumberValue(cJSON_GetObjectItem(st, "time"));
+    printf("  phi %.4f, P %.4g, t_jam %.1f, t %.1f\n", phi, p, t_jam, t);
+    /* A jammed packing: dense, at the applied pressure, run past 2 t_jam. */
+    assert_true(phi > 0.55 && phi < 0.70);
+    assert_true(fabs(p / 1e-2 - 1.0) < 0.02);
+    assert_true(t >= 2.0 * t_jam);
+    free(ta);
+    free(tb);
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+}
+
+static void test_different_seeds_differ(void **state)
+{
+    (void)state;
+    cJSON *a, *b;
+    assert_int_equal(solve("seed_a", SMALL_JOB(1, ""), &a), 0);
+    assert_int_equal(solve("seed_b", SMALL_JOB(2, ""), &b), 0);
+    double pa = cJSON_GetNumberValue(
+        cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(a, "states"), 0), "phi"));
+    double pb = cJSON_GetNumberValue(
+        cJSON_GetObjectItem(cJSON_GetArrayItem(cJSON_GetObjectItem(b, "states"), 0), "phi"));
+    assert_true(pa != pb);
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+}
+
+static void test_job_that_cannot_jam_fails_with_error_state(void **state)
+{
+    (void)state;
+    cJSON *r;
+    int rc = solve("nojam", SMALL_JOB(1, ", \"jamming\": {\"max_time\": 40}"), &r);
+    assert_int_equal(rc, 1);
+    assert_non_null(r);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(r, "status")), "error");
+    assert_non_null(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(r, "error")), "did not jam"));
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), 0);
+    cJSON_Delete(r);
+}
+
+static void test_result_matches_schema(void **state)
+{
+    (void)state;
+    char rp[320];
+    snprintf(rp, sizeof rp, "%s/same_a.result.json", dir);
+    char *argv[] = {"tests/validate-json.py", "schemas/result.schema.json", rp, NULL};
+    char err[4096];
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    if (rc != 0)
+        printf("  %s", err);
+    assert_int_equal(rc, 0);
+}
+
+static void test_final_packing_is_a_data_file_lmp_reads(void **state)
+{
+    (void)state;
+    char job[1024], data[320], input[320], log[320];
+    snprintf(data, sizeof data, "%s/final.data", dir);
+    snprintf(job, sizeof job, SMALL_JOB(4, ", \"output\": {\"final_data\": \"%s\"}"), data);
+    cJSON *r;
+    assert_int_equal(solve("final", job, &r), 0);
+    cJSON_Delete(r);
+    assert_int_equal(access(data, R_OK), 0);
+    if (!gp_test_have_lmp()) {
+        printf("SKIPPED LOUDLY: lmp is not installed; the data file was not read back by LAMMPS\n");
+        skip();
+    }
+    snprintf(input, sizeof input, "%s/read.lmp", dir);
+    snprintf(log, sizeof log, "%s/read.log", dir);
+    char text[1024];
+    snprintf(text, sizeof text,
+             "units lj\natom_style sphere\nboundary p p p\ncomm_modify vel yes\nread_data %s\n"
+             "pair_style gran/hooke/history 1.0 1.0 0.5 0.5 0.2 1\npair_coeff * *\nrun 0\n", data);
+    write_text(input, text);
+    char *argv[] = {"lmp", "-in", input, "-log", "none", NULL};
+    assert_int_equal(gp_test_run_program(argv, log), 0);
+    char *out = slurp(log);
+    assert_non_null(strstr(out, "60 atoms"));
+    free(out);
+}
+
+static void expect_rejected(const char *name, const char *job, const char *path_in_message)
+{
+    char jp[320], rp[320], err[4096];
+    snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
+    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
+    write_text(jp, job);
+    unlink(rp);
+    char *argv[] = {"build/granpack-solve", jp, "-o", rp, NULL};
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    printf("  %s", err);
+    assert_int_equal(rc, 2);
+    assert_int_equal(gp_test_count_lines(err), 1);
+    assert_non_null(strstr(err, jp));
+    assert_non_null(strstr(err, path_in_message));
+    assert_int_not_equal(access(rp, F_OK), 0); /* no result written */
+}
+
+static void test_malformed_jobs_are_rejected_without_result(void **state)
+{
+    (void)state;
+    expect_rejected("notjson", "{\"n_particles\": 60,", "JSON");
+    expect_rejected("wrongtype", "{\"n_particles\": \"sixty\", \"seed\": 1, \"friction\": 0.2,"
+                                 " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                                 " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}", "$.n_particles");
+    expect_rejected("negative", "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2,"
+                                " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                                " \"protocol\": {\"method\": \"I\", \"pressure\": -1e-2}}", "$.protocol.pressure");
+    expect_rejected("method", "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2,"
+                              " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                              " \"protocol\": {\"method\": \"VI\", \"pressure\": 1e-2}}", "$.protocol.method");
+    expect_rejected("tiny", "{\"n_particles\": 1, \"seed\": 1, \"friction\": 0.2,"
+                            " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                            " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}", "$.n_particles");
+    expect_rejected("nan", "{\"n_particles\": 60, \"seed\": 1, \"friction\": NaN,"
+                           " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                           " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}", "NaN");
+}
+
+static void test_initial_kinetic_energy_is_exact_with_zero_momentum(void **state)
+{
+    (void)state;
+    const char *text = "{\"n_particles\": 500, \"seed\": 9, \"friction\": 0.2,"
+                       " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                       " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2},"
+                       " \"initial\": {\"placement\": \"overlapping\", \"kinetic_energy\": 7.5e-4}}";
+    gp_job job;
+    char err[512];
+    assert_int_equal(gp_job_parse(text, "inline", &job, err, sizeof err), 0);
+    gp_sim s;
+    memset(&s, 0, sizeof s);
+    gsl_rng *rng = gp_initial_rng(job.seed);
+    assert_int_equal(gp_initial_state(&s, &job, rng, err, sizeof err), 0);
+    double ke = gp_stress_translational_ke(&s.p) / s.p.n;
+    double mom[3];
+    gp_particles_momentum(&s.p, mom);
+    printf("  KE per particle %.17g (asked 7.5e-4), momentum %.1e %.1e %.1e\n", ke, mom[0], mom[1], mom[2]);
+    assert_true(fabs(ke / 7.5e-4 - 1.0) < 1e-12);
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(mom[k]) < 1e-12);
+    gsl_rng_free(rng);
+    gp_sim_free(&s);
+    gp_job_free(&job);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_same_job_twice_gives_identical_numbers),
+        cmocka_unit_test(test_different_seeds_differ),
+        cmocka_unit_test(test_job_that_cannot_jam_fails_with_error_state),
+        cmocka_unit_test(test_result_matches_schema),
+        cmocka_unit_test(test_final_packing_is_a_data_file_lmp_reads),
+        cmocka_unit_test(test_malformed_jobs_are_rejected_without_result),
+        cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
+    };
+    return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);
+}
