@@ -6,7 +6,9 @@
  *
  * Contract: every task that start() accepted is reported by wait() exactly
  * once, whatever happens to it; a backend enforces each task's time limit
- * itself (a batch system may do it better than we can). */
+ * itself (a batch system may do it better than we can); and a task runs only
+ * while it holds an exclusive lock on its lock_path, so two solvers never
+ * share a checkpoint even for the moment a killed one takes to die. */
 #ifndef GP_BACKEND_H
 #define GP_BACKEND_H
 
@@ -17,6 +19,7 @@
 typedef struct {
     long long job_id;
     const char *job_path, *result_path, *checkpoint_path;
+    const char *lock_path; /* a file the task holds flock on for its whole life */
     double time_limit; /* seconds of wall time; 0 for none */
 } gp_task;
 

@@ -4,7 +4,9 @@
  *
  * A solver must not outlive its runner: if the runner is killed (even with
  * -9), PR_SET_PDEATHSIG kills the solver too, so a runner started later can
- * safely run the same job from the same checkpoint. */
+ * safely run the same job from the same checkpoint; and the flock on the
+ * task's lock_path, taken before exec and held by the solver itself, makes
+ * the new solver wait for the old one's last moment. */
 #include "backend.h"
 #include "util.h"
 
@@ -15,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -86,6 +89,11 @@ static void exec_child(const char *solver, const gp_task *t, int err_w, pid_t pa
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, NULL);
     signal(SIGPIPE, SIG_DFL);
+    /* Held (fd inherited through exec) until the solver exits; waits for a
+     * solver of a killed runner to finish dying.  The time limit counts. */
+    int lock = open(t->lock_path, O_RDWR | O_CREAT, 0644);
+    while (lock >= 0 && flock(lock, LOCK_EX) != 0 && errno == EINTR)
+        ;
     int null = open("/dev/null", O_RDWR);
     if (null >= 0) {
         dup2(null, 0);

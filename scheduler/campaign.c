@@ -69,11 +69,13 @@ static const char *type_name(const cJSON *x)
 }
 
 /* Value rules, mirroring the schema's "$defs". */
-typedef enum { R_GE0, R_GT0, R_INT_GE0, R_INT_GE1, R_INT_GE2 } rule;
+typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_INT_GE2, R_BINS } rule;
+
+#define GP_CAMPAIGN_MAX_BINS 10000 /* job.schema.json histogram_bins maximum */
 
 static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
 {
-    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2;
+    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2 || r == R_BINS;
     if (!cJSON_IsNumber(x))
         return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
     double d = x->valuedouble;
@@ -90,8 +92,15 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
     case R_GT0:
         if (!(d > 0)) return fail(v, path, "must be > 0 (got %.17g)", d);
         break;
+    case R_BELOW_HALF: /* phi0 and dphi: volume fractions (job.schema.json) */
+        if (!(d > 0) || !(d < 0.5)) return fail(v, path, "must be > 0 and < 0.5 (got %.17g)", d);
+        break;
     case R_INT_GE1:
         if (d < 1) return fail(v, path, "must be >= 1 (got %.17g)", d);
+        break;
+    case R_BINS:
+        if (d < 1 || d > GP_CAMPAIGN_MAX_BINS)
+            return fail(v, path, "must be from 1 to %d (got %.17g)", GP_CAMPAIGN_MAX_BINS, d);
         break;
     case R_INT_GE2:
         if (d < 2) return fail(v, path, "must be >= 2 (got %.17g)", d);
@@ -331,7 +340,7 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
         get_axis(v, x, "pressure", path, R_GT0, &p->pressure) != 0 ||
         get_axis(v, x, "cycles", path, R_INT_GE1, &p->cycles) != 0 ||
         get_axis(v, x, "steps", path, R_INT_GE1, &p->steps) != 0 ||
-        get_axis(v, x, "dphi", path, R_GT0, &p->dphi) != 0)
+        get_axis(v, x, "dphi", path, R_BELOW_HALF, &p->dphi) != 0)
         return -1;
     /* The schema cannot compare two fields: every p_initial must exceed every pressure. */
     for (size_t i = 0; i < p->p_initial.n; i++)
@@ -455,9 +464,11 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (present)
         s->time_limit = d;
     for (size_t i = 0; positive_fields[i]; i++)
-        if (get_scalar(v, root, positive_fields[i], "$", R_GT0, &d, &present) != 0)
+        if (get_scalar(v, root, positive_fields[i], "$",
+                       strcmp(positive_fields[i], "phi0") == 0 ? R_BELOW_HALF : R_GT0, &d,
+                       &present) != 0)
             return -1;
-    if (get_scalar(v, root, "histogram_bins", "$", R_INT_GE1, &d, &present) != 0)
+    if (get_scalar(v, root, "histogram_bins", "$", R_BINS, &d, &present) != 0)
         return -1;
 
     if (get_axis(v, root, "friction", "$", R_GE0, &s->friction) != 0 ||

@@ -72,7 +72,7 @@ typedef struct {
     double started; /* epoch */
     double time_limit;
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
-    char job_path[PATH_MAX], result_path[PATH_MAX], ckpt_path[PATH_MAX];
+    char job_path[PATH_MAX], result_path[PATH_MAX], ckpt_path[PATH_MAX], lock_path[PATH_MAX];
 } slot;
 
 typedef struct {
@@ -303,6 +303,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
             unlink(s->ckpt_path);
             unlink(s->job_path);
             unlink(s->result_path);
+            unlink(s->lock_path); /* done jobs never run again */
         } else if (a.outcome == GP_OUTCOME_REQUEUE) {
             snprintf(what, sizeof what, "checkpointed and requeued");
         } else {
@@ -332,6 +333,7 @@ static int start_one(runner *r, gp_claim *c)
     snprintf(s->result_path, sizeof s->result_path, "%s/c%lld-%s.result.json", r->work,
              c->campaign, c->key);
     snprintf(s->ckpt_path, sizeof s->ckpt_path, "%s/c%lld-%s.ckpt", r->work, c->campaign, c->key);
+    snprintf(s->lock_path, sizeof s->lock_path, "%s/c%lld-%s.lock", r->work, c->campaign, c->key);
     r->n_slots++;
 
     char err[PATH_MAX + 512] = "";
@@ -343,6 +345,7 @@ static int start_one(runner *r, gp_claim *c)
         .job_path = s->job_path,
         .result_path = s->result_path,
         .checkpoint_path = s->ckpt_path,
+        .lock_path = s->lock_path,
         .time_limit = c->time_limit,
     };
     if (!err[0] && gp_backend_start(r->be, &t, err, sizeof err) == 0)

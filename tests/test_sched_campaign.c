@@ -6,6 +6,7 @@
 #include <cmocka.h>
 
 #include <cjson/cJSON.h>
+#include <glob.h>
 #include <math.h>
 #include <string.h>
 
@@ -140,6 +141,27 @@ static void test_expanded_jobs_pass_the_solver_job_parser(void **state)
     gp_campaign_free(&c);
 }
 
+static void test_every_campaign_file_expands_to_jobs_the_solver_accepts(void **state)
+{
+    (void)state;
+    glob_t g;
+    assert_int_equal(glob("campaigns/*.json", 0, NULL, &g), 0);
+    for (size_t k = 0; k < g.gl_pathc; k++) {
+        gp_campaign c;
+        char err[512];
+        if (gp_campaign_load(g.gl_pathv[k], &c, err, sizeof err) != 0)
+            fail_msg("%s", err);
+        for (size_t i = 0; i < c.n_jobs; i++) {
+            gp_job job;
+            if (gp_job_parse(c.jobs[i].job_json, g.gl_pathv[k], &job, err, sizeof err) != 0)
+                fail_msg("solver rejects a job of %s: %s", g.gl_pathv[k], err);
+            gp_job_free(&job);
+        }
+        gp_campaign_free(&c);
+    }
+    globfree(&g);
+}
+
 static void test_malformed_campaign_message_names_file_path_and_problem(void **state)
 {
     (void)state;
@@ -196,6 +218,7 @@ int main(void)
         cmocka_unit_test(test_campaign_keys_do_not_depend_on_spelling),
         cmocka_unit_test(test_campaign_wide_job_fields_are_copied_into_every_job),
         cmocka_unit_test(test_expanded_jobs_pass_the_solver_job_parser),
+        cmocka_unit_test(test_every_campaign_file_expands_to_jobs_the_solver_accepts),
         cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),
         cmocka_unit_test(test_p_initial_must_exceed_every_pressure),
         cmocka_unit_test(test_same_point_twice_is_refused),

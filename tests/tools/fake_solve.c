@@ -168,6 +168,7 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
     cJSON *check = cJSON_AddObjectToObject(r, "self_check");
     cJSON_AddNumberToObject(check, "max_momentum", 1e-15);
     cJSON_AddNumberToObject(check, "flips", 0);
+    cJSON_AddNumberToObject(check, "rebuilds", 0);
     cJSON *states = cJSON_AddArrayToObject(r, "states");
     cJSON *proto = cJSON_GetObjectItem(job, "protocol");
     const char *m = cJSON_GetStringValue(cJSON_GetObjectItem(proto, "method"));
@@ -228,7 +229,10 @@ int main(int argc, char **argv)
     char lock[4200];
     snprintf(lock, sizeof lock, "%s.lock", ckpt);
     int lfd = open(lock, O_CREAT | O_RDWR | O_CLOEXEC, 0644);
-    if (lfd < 0 || flock(lfd, LOCK_EX | LOCK_NB) != 0) {
+    int locked = 0;
+    for (int i = 0; lfd >= 0 && i < 20 && !(locked = flock(lfd, LOCK_EX | LOCK_NB) == 0); i++)
+        sleep_ms(10); /* a killed predecessor may take a moment to die */
+    if (!locked) {
         logf_line("OVERLAP %s %ld", ckpt, (long)getpid());
         fprintf(stderr, "fake_solve: another solver holds %s\n", lock);
         return 3;
@@ -240,7 +244,7 @@ int main(int argc, char **argv)
         free(ck);
         logf_line("resume %s %ld", ckpt, chunk);
     }
-    logf_line("start %s %ld", ckpt, (long)getpid());
+    logf_line("start %s %ld", ckpt, (long)s);
     fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
 
     const char *ms_env = getenv("FAKE_SOLVE_MS");

@@ -1,0 +1,309 @@
+/* test_sched_run.c: granpack run end to end with the fake solver
+ * (build/tests/tools/fake_solve): kill -9 at random moments loses nothing,
+ * two runners never run one job at once, crashes and hangs fail the job
+ * without blocking the rest, signals checkpoint and requeue. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_sched_util.h"
+
+static int gp(const char *db, const char *const *env, char **out, ...)
+{
+    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
+    int n = 3;
+    va_list ap;
+    va_start(ap, out);
+    for (char *a; n < 15 && (a = va_arg(ap, char *)); )
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    return sched_run(argv, env, out);
+}
+
+static char *export_csv(const char *db, int per_job)
+{
+    char *out = NULL;
+    int rc = per_job ? gp(db, NULL, &out, "export", "--per-job", NULL)
+                     : gp(db, NULL, &out, "export", NULL);
+    assert_int_equal(rc, 0);
+    return out;
+}
+
+static long long count(const char *db, const char *sql)
+{
+    return sched_sql_int(db, sql);
+}
+
+/* Every job done, each with exactly one 'done' attempt. */
+static void assert_all_done_once(const char *db, long long n)
+{
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs"), n);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), n);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts WHERE outcome = 'done'"), n);
+    assert_int_equal(count(db, "SELECT count(*) FROM (SELECT job FROM attempts"
+                               " WHERE outcome = 'done' GROUP BY job HAVING count(*) > 1)"), 0);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE result IS NULL"), 0);
+}
+
+static void test_run_finishes_campaign_and_exports_summary(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "small", 3, "1e-2, 1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=50", NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *out;
+    assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
+    assert_non_null(strstr(out, "6 of 6 jobs done"));
+    free(out);
+    assert_all_done_once(db, 6);
+    char *csv = export_csv(db, 0);
+    /* header + one row per point, RFC 4180 line ends */
+    assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial"));
+    assert_non_null(strstr(csv, "phi_mean,phi_std,z_mean,z_std,z_all_mean,z_all_std,"
+                                "rattler_fraction_mean,rattler_fraction_std,f_slide_mean,f_slide_std"));
+    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.01,,,,,2.25,0,tri,,final,0,3,3,"));
+    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.001,,,,,2.25,0,tri,,final,0,3,3,"));
+    int rows = 0;
+    for (char *p = csv; (p = strstr(p, "\r\n")); p += 2)
+        rows++;
+    assert_int_equal(rows, 3);
+    free(csv);
+    csv = export_csv(db, 1);
+    rows = 0;
+    for (char *p = csv; (p = strstr(p, "\r\n")); p += 2)
+        rows++;
+    assert_int_equal(rows, 7);
+    free(csv);
+    assert_int_equal(gp(db, NULL, &out, "table", NULL), 0);
+    assert_non_null(strstr(out, "3/3"));
+    assert_non_null(strstr(out, " ± "));
+    free(out);
+    /* -o writes the same bytes to a file */
+    char *file = sched_fmt("%s/out.csv", dir);
+    assert_int_equal(gp(db, NULL, NULL, "export", "-o", file, NULL), 0);
+    char *a = sched_read(file, NULL), *b = export_csv(db, 0);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    sched_rm_rf(dir);
+}
+
+static void test_kill9_resume_loses_no_job(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir();
+    char *db = sched_fmt("%s/killed.db", dir), *ref = sched_fmt("%s/ref.db", dir);
+    char *log = sched_fmt("%s/solver.log", dir), *runlog = sched_fmt("%s/run.log", dir);
+    char *camp = sched_campaign(dir, "k9", 6, "1e-2, 1e-3", NULL);
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_MS=600", log_env, NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp(ref, NULL, NULL, "submit", camp, NULL), 0);
+
+    unsigned seed = (unsigned)time(NULL);
+    printf("kill -9 moments from seed %u\n", seed);
+    srand(seed);
+    int kills = 0;
+    for (int round = 0; round < 12 && kills < 7; round++) {
+        if (count(db, "SELECT count(*) FROM jobs WHERE state != 'done'") == 0)
+            break;
+        char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+        pid_t pid = sched_spawn(argv, env, runlog);
+        sched_sleep(0.05 + 0.45 * rand() / (double)RAND_MAX);
+        /* alternately the whole process group, or the runner alone (its solvers must die too) */
+        if (round % 2 == 0)
+            killpg(pid, SIGKILL);
+        else
+            kill(pid, SIGKILL);
+        int st = sched_wait(pid);
+        if (st == 128 + SIGKILL)
+            kills++;
+    }
+    assert_true(kills >= 5);
+    assert_true(count(db, "SELECT count(*) FROM jobs WHERE state = 'done'") < 12);
+    char *out;
+    assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
+    free(out);
+    assert_int_equal(gp(ref, env, NULL, "run", "-j", "2", NULL), 0);
+
+    assert_all_done_once(db, 12);
+    assert_all_done_once(ref, 12);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE owner_pid IS NOT NULL"), 0);
+    char *a = export_csv(db, 0), *b = export_csv(ref, 0);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    a = export_csv(db, 1);
+    b = export_csv(ref, 1);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    /* the interrupted jobs continued from their checkpoints, and never two solvers at once */
+    assert_true(sched_count_in_file(log, "resume ") >= 1);
+    assert_int_equal(sched_count_in_file(log, "OVERLAP"), 0);
+    sched_rm_rf(dir);
+}
+
+/* Both runners at once, on one database: each job runs exactly once. */
+static void test_two_runners_never_run_the_same_job(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *log = sched_fmt("%s/solver.log", dir);
+    char *camp = sched_campaign(dir, "two", 8, "1e-2, 1e-3", NULL);
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_MS=150", log_env, NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+    pid_t a = sched_spawn(argv, env, NULL), b = sched_spawn(argv, env, NULL);
+    assert_int_equal(sched_wait(a), 0);
+    assert_int_equal(sched_wait(b), 0);
+    assert_all_done_once(db, 16);
+    /* one "start" per job in the solver log: nothing ran twice */
+    assert_int_equal(sched_count_in_file(log, "start "), 16);
+    assert_int_equal(sched_count_in_file(log, "OVERLAP"), 0);
+    /* and both took part */
+    assert_int_equal(count(db, "SELECT count(DISTINCT pid) FROM attempts"), 2);
+    sched_rm_rf(dir);
+}
+
+/* A runner killed -9 while a second one keeps running: the second reclaims its jobs. */
+static void test_dead_runner_jobs_are_reclaimed_by_a_live_one(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "reclaim", 4, "1e-2, 1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=400", NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+    pid_t a = sched_spawn(argv, env, NULL);
+    sched_sleep(0.15);
+    pid_t b = sched_spawn(argv, env, NULL);
+    sched_sleep(0.1);
+    killpg(a, SIGKILL);
+    assert_int_equal(sched_wait(a), 128 + SIGKILL);
+    assert_int_equal(sched_wait_for(b, 30), 0);
+    assert_all_done_once(db, 8);
+    /* the dead runner's leases were taken back (not waited out: the lease is 60 s) */
+    assert_true(count(db, "SELECT count(*) FROM attempts WHERE outcome = 'abandoned'"
+                          " AND error = 'runner process is gone'") >= 1);
+    sched_rm_rf(dir);
+}
+
+static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "bad", 6, "1e-3", "\"max_attempts\": 2, \"time_limit\": 1.5");
+    const char *env[] = {"FAKE_SOLVE_MS=100", "FAKE_SOLVE_CRASH_SEEDS=2", "FAKE_SOLVE_HANG_SEEDS=3",
+                         "FAKE_SOLVE_FAIL_SEEDS=4", "FAKE_SOLVE_CRASH_ONCE_SEEDS=5",
+                         "FAKE_SOLVE_REJECT_SEEDS=6", "GRANPACK_KILL_GRACE=0.3", NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *out;
+    /* one worker: the hang must not hold up the jobs behind it */
+    assert_int_equal(gp(db, env, &out, "run", "-j", "1", NULL), 1);
+    free(out);
+    char *s;
+    /* seed 1 and the crash-once seed 5 are done */
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_int_equal(count(db, "SELECT state = 'done' FROM jobs WHERE seed = 5"), 1);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job"
+                               " WHERE j.seed = 5"), 2);
+    /* crash: failed after two attempts, signal and stderr tail kept */
+    assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 2 AND state = 'failed'"), 2);
+    assert_int_equal(count(db, "SELECT signal FROM jobs WHERE seed = 2"), SIGABRT);
+    s = sched_sql_text(db, "SELECT stderr_tail FROM jobs WHERE seed = 2");
+    assert_non_null(strstr(s, "crashing on purpose"));
+    free(s);
+    s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 2");
+    assert_non_null(strstr(s, "crashed: killed by signal 6"));
+    free(s);
+    /* hang (ignores SIGTERM): stopped at the time limit, twice */
+    assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 3 AND state = 'failed'"), 2);
+    s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 3");
+    assert_non_null(strstr(s, "time limit of 1.5 s exceeded"));
+    free(s);
+    /* exit 1 with a result of status "error": its message is the job's error */
+    s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 4 AND state = 'failed'");
+    assert_non_null(s);
+    assert_non_null(strstr(s, "did not jam within max_time"));
+    free(s);
+    /* exit 2 (bad job): failed at once, no retry */
+    assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 6 AND state = 'failed'"), 1);
+    assert_int_equal(gp(db, NULL, &out, "status", NULL), 0);
+    assert_non_null(strstr(out, "failed: job"));
+    free(out);
+    assert_int_equal(gp(db, NULL, &out, "status", "--json", NULL), 0);
+    assert_non_null(strstr(out, "\"failed\":\t4"));
+    free(out);
+    /* retry requeues the four failed jobs with a fresh count */
+    assert_int_equal(gp(db, NULL, &out, "retry", NULL), 0);
+    assert_non_null(strstr(out, "requeued 4 jobs"));
+    free(out);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 4);
+    sched_rm_rf(dir);
+}
+
+static void test_sigterm_checkpoints_running_solvers_and_requeues(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    char *camp = sched_campaign(dir, "term", 2, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=4000", log_env, NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+    pid_t pid = sched_spawn(argv, env, NULL);
+    sched_sleep(1.0);
+    kill(pid, SIGTERM);
+    assert_int_equal(sched_wait_for(pid, 5), 128 + SIGTERM);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'"), 2);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE failures > 0"), 0);
+    assert_int_equal(sched_count_in_file(log, "interrupted "), 2);
+    /* resumed: continues from the checkpoint, finishes well under the full 4 s */
+    const char *fast[] = {"FAKE_SOLVE_MS=4000", log_env, NULL};
+    assert_int_equal(gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_count_in_file(log, "resume "), 2);
+    assert_all_done_once(db, 2);
+    sched_rm_rf(dir);
+}
+
+static void test_cancel_stops_running_jobs_at_the_next_heartbeat(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "cancel", 4, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=20000", "GRANPACK_LEASE_SECONDS=2", NULL};
+    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+    pid_t pid = sched_spawn(argv, env, NULL);
+    sched_sleep(0.5);
+    char *out;
+    assert_int_equal(gp(db, NULL, &out, "cancel", "--campaign", "cancel", NULL), 0);
+    assert_non_null(strstr(out, "cancelled 4 jobs"));
+    free(out);
+    /* heartbeat every lease/4 = 0.5 s: the runner stops its solvers and ends */
+    assert_int_equal(sched_wait_for(pid, 5), 0);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 4);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts"), 0);
+    assert_int_equal(gp(db, NULL, NULL, "cancel", NULL), 2); /* says which jobs, or refuses */
+    sched_rm_rf(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_run_finishes_campaign_and_exports_summary),
+        cmocka_unit_test(test_kill9_resume_loses_no_job),
+        cmocka_unit_test(test_two_runners_never_run_the_same_job),
+        cmocka_unit_test(test_dead_runner_jobs_are_reclaimed_by_a_live_one),
+        cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
+        cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
+        cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
+    };
+    return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
+}
