@@ -1,0 +1,135 @@
+/* test_sched_real_solver.c: granpack end to end with the real solver,
+ * build/granpack-solve: a tiny campaign (N = 50, method I, 2 seeds; method II
+ * needs N >= 100 in this solver and some 12 s a job, too slow here)
+ * is submitted, run, tabulated and exported; its results validate against
+ * schemas/result.schema.json; and a run stopped by SIGTERM part way and
+ * resumed exports the same per-job CSV as an uninterrupted run.
+ * Skips, loudly, while the solver is missing or rejects the job format
+ * (exit 2). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_sched_util.h"
+
+#define REAL_SOLVER "build/granpack-solve"
+
+static const char tiny[] =
+    "{\"name\": \"tiny\", \"n_particles\": 50, \"seeds\": 2, \"friction\": [0.2],"
+    " \"initial_kinetic_energy\": [0.0], \"jamming\": {\"max_time\": 20000},"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}],"
+    " \"time_limit\": 120, \"max_attempts\": 1}";
+
+static const char *const real_env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, NULL};
+
+static int gp(const char *db, char **out, const char *a, const char *b, const char *c)
+{
+    char *argv[] = {SCHED_GRANPACK, "--db", (char *)db, (char *)a, (char *)b, (char *)c, NULL};
+    return sched_run(argv, real_env, out);
+}
+
+/* Skips when the real solver is absent or refuses the jobs. */
+static void skip_unless_solver_takes_jobs(const char *db)
+{
+    long long rejected = sched_sql_int(db, "SELECT count(*) FROM attempts WHERE exit_code = 2");
+    if (rejected > 0) {
+        char *tail = sched_sql_text(db, "SELECT stderr_tail FROM attempts WHERE exit_code = 2");
+        fprintf(stderr, "SKIPPED: %s rejects the job format (exit 2): %s\n", REAL_SOLVER,
+                tail ? tail : "");
+        free(tail);
+        skip();
+    }
+}
+
+static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
+{
+    (void)state;
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/tiny.json", dir);
+    sched_write(camp, tiny);
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
+    char *out;
+    int rc = gp(db, &out, "run", "-j", "2");
+    skip_unless_solver_takes_jobs(db);
+    if (rc != 0)
+        fail_msg("granpack run exit %d: %s", rc, out);
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states"), 2);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states WHERE phi < 0.5 OR phi > 0.75"), 0);
+    assert_int_equal(gp(db, &out, "table", NULL, NULL), 0);
+    assert_non_null(strstr(out, "2/2"));
+    free(out);
+    assert_int_equal(gp(db, &out, "export", NULL, NULL), 0);
+    assert_non_null(strstr(out, "tiny,I,0.2,0.01,"));
+    free(out);
+    /* the real results match the result schema */
+    for (long long id = 1; id <= 2; id++) {
+        char *q = sched_fmt("SELECT result FROM jobs WHERE id = %lld", id);
+        char *res = sched_sql_text(db, q), *path = sched_fmt("%s/r%lld.json", dir, id);
+        sched_write(path, res);
+        char *argv[] = {"/usr/bin/python3", "tests/validate-json.py", "schemas/result.schema.json",
+                        path, NULL};
+        const char *quiet[] = {"PYTHONWARNINGS=ignore", NULL};
+        if (sched_run(argv, quiet, &out) != 0)
+            fail_msg("result of job %lld: %s", id, out);
+        free(out);
+        free(q);
+        free(res);
+        free(path);
+    }
+    sched_rm_rf(dir);
+}
+
+static void test_real_solver_interrupted_and_resumed_exports_same_csv(void **state)
+{
+    (void)state;
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+    char *dir = sched_tmpdir(), *camp = sched_fmt("%s/tiny.json", dir);
+    char *db = sched_fmt("%s/stopped.db", dir), *ref = sched_fmt("%s/ref.db", dir);
+    sched_write(camp, tiny);
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp(ref, NULL, "submit", camp, NULL), 0);
+    int ref_rc = gp(ref, NULL, "run", "-j", "2");
+    skip_unless_solver_takes_jobs(ref);
+    assert_int_equal(ref_rc, 0);
+    /* stop twice part way (SIGTERM: the solvers checkpoint), then finish */
+    for (int k = 0; k < 2; k++) {
+        char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+        pid_t pid = sched_spawn(argv, real_env, NULL);
+        sched_sleep(0.3);
+        kill(pid, SIGTERM);
+        int st = sched_wait_for(pid, 60);
+        assert_true(st == 128 + SIGTERM || st == 0);
+    }
+    assert_int_equal(gp(db, NULL, "run", "-j", "2"), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    /* it really was interrupted (exit 75 after a checkpoint, or killed while stopping) */
+    assert_true(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'") >= 1);
+    printf("interrupted attempts that exited 75 (checkpointed): %lld\n",
+           sched_sql_int(db, "SELECT count(*) FROM attempts WHERE exit_code = 75"));
+    char *a, *b;
+    assert_int_equal(gp(db, &a, "export", "--per-job", NULL), 0);
+    assert_int_equal(gp(ref, &b, "export", "--per-job", NULL), 0);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    sched_rm_rf(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_real_solver_runs_tiny_campaign_end_to_end),
+        cmocka_unit_test(test_real_solver_interrupted_and_resumed_exports_same_csv),
+    };
+    return cmocka_run_group_tests_name("sched_real_solver", tests, NULL, NULL);
+}
