@@ -37,6 +37,9 @@ PROGRAMS += $(B)/granpack
 endif
 
 .PHONY: all test bench validate clean
+# Keep objects that make would otherwise delete as intermediates (and whose
+# removal would print after the test summary line).
+.SECONDARY:
 all: $(PROGRAMS)
 
 $(B)/%.o: %.c
