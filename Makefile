@@ -4,7 +4,7 @@
 # module needs no edit here.
 
 CC      ?= gcc
-OPT     ?= -O2
+OPT     ?= -O3 -march=native  # portable build: make OPT=-O2
 CFLAGS  ?= $(OPT) -g -fno-math-errno
 WARN     = -Wall -Wextra -Werror
 STD      = -std=c11 -D_GNU_SOURCE
