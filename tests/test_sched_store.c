@@ -44,6 +44,8 @@ static int teardown(void **state)
     fixture *f = *state;
     gp_store_close(f->s);
     sched_rm_rf(f->dir);
+    free(f->dir);
+    free(f->db);
     free(f);
     return 0;
 }
