@@ -74,7 +74,7 @@ test: all $(TEST_BINS) $(TEST_TOOLS)
 bench: all $(BENCH_BINS)
 	@bench/run-bench.sh
 
-validate: all
+validate: all $(B)/tests/tools/analyze_packing
 	@tests/validation/run-validation.sh
 
 clean:

@@ -1,0 +1,141 @@
+#!/usr/bin/python3
+"""compare.py: granpack-solve against LAMMPS, statistically (issues 3 and 4).
+
+For every point below, six seeds are packed by both codes from the same kind
+of initial state (overlapping uniform random positions, as `create_atoms
+random` makes them), both packings are measured by the same analysis
+(build/tests/tools/analyze_packing), and the seed means of phi and of the
+rattler-free Z must agree within
+    max(0.004, 3 SE) for phi and max(0.15, 3 SE) for Z,
+SE being the standard error of the difference of the two means.  Each
+packing is cached under the work directory, so an interrupted validation
+continues where it stopped.
+
+    compare.py [--work DIR] [--jobs K] [--points NAME,...] [--seeds S]
+"""
+import argparse
+import concurrent.futures as cf
+import json
+import math
+import os
+import subprocess
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+TOP = os.path.dirname(os.path.dirname(HERE))
+SOLVE = os.path.join(TOP, "build", "granpack-solve")
+ANALYZE = os.path.join(TOP, "build", "tests", "tools", "analyze_packing")
+N = 500
+
+# name: (friction, pressure, p_initial or None, initial KE per particle)
+POINTS = {
+    "I-mu0.2-P1e-2": (0.2, 1e-2, None, 0.0),
+    "I-mu0.2-P1e-3": (0.2, 1e-3, None, 0.0),
+    "I-mu0-P1e-3": (0.0, 1e-3, None, 0.0),
+    "II-mu0.2-P1e-1to1e-3": (0.2, 1e-3, 1e-1, 0.0),
+    "I-mu0.2-P1e-2-KE7.5e-4": (0.2, 1e-2, None, 7.5e-4),
+}
+
+
+def granpack_job(point, seed, data):
+    mu, p, p_initial, ke = POINTS[point]
+    protocol = {"method": "I", "pressure": p} if p_initial is None else \
+        {"method": "II", "p_initial": p_initial, "pressure": p}
+    initial = {"placement": "overlapping"}
+    if ke > 0:
+        initial["kinetic_energy"] = ke
+    return {"n_particles": N, "seed": seed, "friction": mu,
+            "barostat": {"pdamp": 2.25, "drag": 0.0, "stress": "tri"},
+            "protocol": protocol, "initial": initial, "output": {"final_data": data}}
+
+
+def analyze(data, mu):
+    out = subprocess.run([ANALYZE, data, repr(mu)], check=True, capture_output=True, text=True)
+    return json.loads(out.stdout)
+
+
+def pack(work, code, point, seed):
+    """One packing by one code, cached as DIR/point/code-seedS.json."""
+    d = os.path.join(work, point)
+    os.makedirs(d, exist_ok=True)
+    stem = os.path.join(d, f"{code}-seed{seed}")
+    if os.path.exists(stem + ".json"):
+        with open(stem + ".json") as f:
+            return json.load(f)
+    mu, p, p_initial, ke = POINTS[point]
+    data = stem + ".data"
+    if code == "granpack":
+        with open(stem + ".job.json", "w") as f:
+            json.dump(granpack_job(point, seed, data), f)
+        subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"], check=True,
+                       stderr=subprocess.DEVNULL)
+        with open(stem + ".result.json") as f:
+            final = json.load(f)["states"][-1]
+        own = {"solver_phi": final["phi"], "solver_z": final["z"], "time": final["time"],
+               "t_jam": final["t_jam"]}
+    else:
+        cmd = [sys.executable, os.path.join(HERE, "lmp_pack.py"), "--n", str(N), "--seed", str(seed),
+               "--mu", repr(mu), "--pressure", repr(p), "--ke", repr(ke), "--data", data]
+        if p_initial is not None:
+            cmd += ["--p-initial", repr(p_initial)]
+        own = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+    m = analyze(data, mu)
+    m.update({k: v for k, v in own.items() if k not in m})
+    tmp = stem + ".json.tmp"
+    with open(tmp, "w") as f:
+        json.dump(m, f)
+    os.replace(tmp, stem + ".json")
+    return m
+
+
+def mean_se(xs):
+    n = len(xs)
+    mean = sum(xs) / n
+    var = sum((x - mean) ** 2 for x in xs) / (n - 1)
+    return mean, math.sqrt(var / n), math.sqrt(var)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--work", default=os.path.join(TOP, "build", "validation"))
+    ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--points", default=",".join(POINTS))
+    ap.add_argument("--seeds", type=int, default=6)
+    args = ap.parse_args()
+    points = args.points.split(",")
+    for p in points:
+        if p not in POINTS:
+            sys.exit(f"compare.py: unknown point '{p}' (known: {', '.join(POINTS)})")
+    tasks = [(code, p, s) for p in points for s in range(1, args.seeds + 1) for code in ("lmp", "granpack")]
+    results = {}
+    with cf.ThreadPoolExecutor(max_workers=args.jobs) as ex:
+        futures = {ex.submit(pack, args.work, *t): t for t in tasks}
+        for k, fut in enumerate(cf.as_completed(futures), 1):
+            t = futures[fut]
+            results[t] = fut.result()
+            print(f"[{k}/{len(tasks)}] {t[1]} {t[0]} seed {t[2]}: phi {results[t]['phi']:.4f} "
+                  f"z {results[t]['z']:.3f}", file=sys.stderr, flush=True)
+    failed = 0
+    print(f"{'point':26} {'qty':3} {'granpack':>17} {'lmp':>17} {'diff':>8} {'tol':>7}  verdict")
+    for p in points:
+        for q, floor in (("phi", 0.004), ("z", 0.15)):
+            g = mean_se([results[("granpack", p, s)][q] for s in range(1, args.seeds + 1)])
+            lm = mean_se([results[("lmp", p, s)][q] for s in range(1, args.seeds + 1)])
+            diff = g[0] - lm[0]
+            tol = max(floor, 3.0 * math.hypot(g[1], lm[1]))
+            ok = abs(diff) <= tol
+            failed += not ok
+            print(f"{p:26} {q:3} {g[0]:8.4f} +- {g[2]:6.4f} {lm[0]:8.4f} +- {lm[2]:6.4f} "
+                  f"{diff:+8.4f} {tol:7.4f}  {'ok' if ok else 'DIFFERENT'}")
+    # The shared analysis must agree with the solver's own measurement.
+    worst = max(abs(r["phi"] - r["solver_phi"]) + abs(r["z"] - r["solver_z"])
+                for t, r in results.items() if t[0] == "granpack")
+    print(f"granpack: analyze_packing against the solver's own phi and Z: largest difference {worst:.2e}")
+    if worst > 1e-9:
+        failed += 1
+    print(f"validation: {'passed' if not failed else f'{failed} check(s) failed'}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

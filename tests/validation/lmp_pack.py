@@ -1,0 +1,157 @@
+#!/usr/bin/python3
+"""lmp_pack.py: one packing made by LAMMPS (the reference implementation),
+by the same protocol and the same jamming criterion as granpack-solve.
+
+    lmp_pack.py --n 500 --seed 3 --mu 0.2 --pressure 1e-3 [--p-initial 1e-1]
+                [--ke 7.5e-4] --data OUT.data [--log OUT.log]
+
+Placement is `create_atoms random` (overlaps allowed: the job's "overlapping"
+placement) at phi0 = 0.05 in a cube, diameter 1, mass 1, dt 0.02,
+gran/hooke/history with kn = kt = 1, gamma_n = gamma_t = 0.5, and
+fix nph/sphere tri, Pdamp 2.25, pchain 0, ptemp 1, drag 0.  With
+--p-initial the packing first jams there (method II).  With --ke the initial
+velocities are Gaussian with zero momentum and exactly that translational
+kinetic energy per particle.
+
+LAMMPS runs in chunks of one check interval; after each chunk the detector of
+solver/jamming.c (ported below, same defaults as the job schema) decides.
+Prints one JSON line: phi, time and t_jam of the final stage, and its steps.
+"""
+import argparse
+import json
+import math
+import sys
+
+from lammps import lammps
+
+DT = 0.02
+PDAMP = 2.25
+PHI0 = 0.05
+KE_TOL, STRESS_TOL, PHI_TOL = 1e-4, 1e-2, 1e-4
+CHECK_INTERVAL, WINDOW, MAX_TIME = 10.0, 200.0, 2e5
+LOG_TIME_STENCIL = 0.1
+
+
+class JamDetector:
+    """solver/jamming.c, sample for sample."""
+
+    def __init__(self):
+        self.t, self.ke, self.phi = [], [], []
+        self.peak = -1
+        self.best_slope = 0.0
+        self.t_jam = math.nan
+
+    def _track_inflection(self):
+        k = len(self.t) - 1
+        if self.t[k] <= PDAMP or not self.ke[k] > 0:
+            return
+        if self.peak < 0 or self.ke[k] > self.ke[self.peak]:
+            self.peak, self.best_slope, self.t_jam = k, 0.0, math.nan
+            return
+        lt = math.log(self.t[k])
+        j = k - 1
+        while j > self.peak and math.log(self.t[j - 1]) >= lt - LOG_TIME_STENCIL:
+            j -= 1
+        if j < self.peak or not self.ke[j] > 0 or self.t[j] <= 0:
+            return
+        dl = lt - math.log(self.t[j])
+        if dl <= 0:
+            return
+        slope = (math.log(self.ke[k]) - math.log(self.ke[j])) / dl
+        if slope < self.best_slope:
+            self.best_slope = slope
+            self.t_jam = math.sqrt(self.t[k] * self.t[j])
+
+    def sample(self, t, ke, phi, p_target, stress_ok):
+        self.t.append(t)
+        self.ke.append(ke)
+        self.phi.append(phi)
+        self._track_inflection()
+        if t <= PDAMP or t < WINDOW or math.isnan(self.t_jam) or t < 2.0 * self.t_jam:
+            return False
+        if not ke < KE_TOL * p_target or not stress_ok:
+            return False
+        back = math.ceil(WINDOW / CHECK_INTERVAL)
+        k = len(self.phi) - 1 - back
+        return k >= 0 and abs(phi - self.phi[k]) < PHI_TOL
+
+
+def setup(lmp, args):
+    side = (args.n * math.pi / 6.0 / PHI0) ** (1.0 / 3.0)
+    for line in [
+        "units lj", "atom_style sphere", "boundary p p p", "comm_modify vel yes",
+        f"region cell prism 0 {side!r} 0 {side!r} 0 {side!r} 0 0 0 units box",
+        "create_box 1 cell",
+        f"create_atoms 1 random {args.n} {args.seed + 1000} NULL",
+        f"set type 1 diameter 1.0 density {6.0 / math.pi!r}",
+        f"pair_style gran/hooke/history 1.0 1.0 0.5 0.5 {args.mu!r} 1",
+        "pair_coeff * *",
+        "neighbor 0.3 bin", "neigh_modify delay 0 every 1 check yes",
+        f"timestep {DT}",
+        "compute ke all ke",
+        "variable ke equal c_ke",
+        "variable vol equal vol",
+    ] + [f"variable {c} equal {c}" for c in ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")] + [
+        "thermo_style custom step c_ke pxx pyy pzz pxy pxz pyz vol",
+        "thermo_modify norm no",
+        f"thermo {round(CHECK_INTERVAL / DT)}",
+    ]:
+        lmp.command(line)
+    if args.ke > 0:
+        temp = 2.0 * args.ke * args.n / (3 * args.n - 3)
+        lmp.command(f"velocity all create 1.0 {args.seed + 2000} dist gaussian mom yes rot no")
+        lmp.command(f"velocity all scale {temp!r}")
+
+
+def jam(lmp, n, p_target):
+    """Runs at target p_target until jammed; returns (stage time, t_jam, steps)."""
+    lmp.command(f"fix baro all nph/sphere tri {p_target!r} {p_target!r} {PDAMP} "
+                "pchain 0 ptemp 1 drag 0")
+    chunk = round(CHECK_INTERVAL / DT)
+    det = JamDetector()
+    steps, first = 0, True
+    while steps * DT < MAX_TIME:
+        lmp.command(f"run {chunk} pre {'yes' if first else 'no'} post no")
+        first = False
+        steps += chunk
+        p = [lmp.extract_variable(c) for c in ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")]
+        tol = STRESS_TOL * p_target
+        stress_ok = all(abs(p[a] - p_target) < tol for a in range(3)) and \
+            all(abs(p[a]) < tol for a in range(3, 6))
+        phi = n * math.pi / 6.0 / lmp.extract_variable("vol")
+        if det.sample(steps * DT, lmp.extract_variable("ke") / n, phi, p_target, stress_ok):
+            return steps * DT, det.t_jam, steps
+    raise RuntimeError(f"did not jam at P = {p_target} within {MAX_TIME} tau")
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, default=500)
+    ap.add_argument("--seed", type=int, required=True)
+    ap.add_argument("--mu", type=float, required=True)
+    ap.add_argument("--pressure", type=float, required=True)
+    ap.add_argument("--p-initial", type=float, default=0.0)
+    ap.add_argument("--ke", type=float, default=0.0)
+    ap.add_argument("--data", required=True)
+    ap.add_argument("--log", default="none")
+    args = ap.parse_args()
+    lmp = lammps(cmdargs=["-log", args.log, "-screen", "none", "-nocite"])
+    setup(lmp, args)
+    total = 0
+    if args.p_initial > 0:
+        total += jam(lmp, args.n, args.p_initial)[2]
+    time, t_jam, steps = jam(lmp, args.n, args.pressure)
+    total += steps
+    lmp.command(f"write_data {args.data}")
+    phi = args.n * math.pi / 6.0 / lmp.extract_variable("vol")
+    print(json.dumps({"seed": args.seed, "phi": phi, "time": time, "t_jam": t_jam,
+                      "steps": total}))
+    lmp.close()
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except RuntimeError as e:
+        print(f"lmp_pack.py: {e}", file=sys.stderr)
+        sys.exit(1)
