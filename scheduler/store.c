@@ -19,7 +19,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GP_STORE_SCHEMA_VERSION 1
+#define GP_STORE_SCHEMA_VERSION 2
 
 struct gp_store {
     sqlite3 *db;
@@ -150,6 +150,24 @@ static const char schema_sql[] =
     " rattler_fraction REAL, f_slide REAL, contacts INTEGER, t_jam REAL,"
     " PRIMARY KEY (job, idx));";
 
+/* Version 2, the Slurm backend: the Slurm ids of each attempt, and the array
+ * tasks submitted whose attempt is not recorded yet (ended IS NULL), so that a
+ * restarted scheduler finds them instead of submitting them again.  A job has
+ * at most one such task; a local runner never reclaims a job that has one. */
+static const char schema_v2_sql[] =
+    "ALTER TABLE attempts ADD COLUMN slurm_job_id INTEGER;"
+    "ALTER TABLE attempts ADD COLUMN slurm_array_index INTEGER;"
+    "ALTER TABLE attempts ADD COLUMN slurm_state TEXT;"
+    "CREATE TABLE slurm_tasks ("
+    " id INTEGER PRIMARY KEY, job INTEGER NOT NULL REFERENCES jobs(id),"
+    " array_name TEXT NOT NULL, array_index INTEGER NOT NULL, array_job_id INTEGER,"
+    " via TEXT NOT NULL, work_dir TEXT NOT NULL, submitted REAL NOT NULL, ended REAL,"
+    " UNIQUE (array_name, array_index));"
+    "CREATE UNIQUE INDEX slurm_tasks_active ON slurm_tasks (job) WHERE ended IS NULL;";
+
+/* migrations[v] takes a database from schema version v to v + 1. */
+static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql};
+
 static int user_version(gp_store *s, int *v)
 {
     sqlite3_stmt *st = prep(s, "PRAGMA user_version");
@@ -183,11 +201,17 @@ static int create_schema(gp_store *s)
         return seterr(s, "%s: cannot switch the database to WAL mode", s->path);
     if (begin(s) != 0)
         return -1;
-    if (user_version(s, &v) != 0 || (v != GP_STORE_SCHEMA_VERSION &&
-                                     (run_script(s, schema_sql) != 0 ||
-                                      run1(s, "PRAGMA user_version=1") != 0))) {
+    if (user_version(s, &v) != 0) {
         rollback(s);
         return -1;
+    }
+    for (; v < GP_STORE_SCHEMA_VERSION; v++) {
+        char set[64];
+        snprintf(set, sizeof set, "PRAGMA user_version=%d", v + 1);
+        if (run_script(s, migrations[v]) != 0 || run1(s, set) != 0) {
+            rollback(s);
+            return -1;
+        }
     }
     return commit(s);
 }
@@ -464,11 +488,27 @@ static int requeue_lost(gp_store *s, long long id, const char *why)
     return rc;
 }
 
-/* The body of gp_store_reclaim, inside a caller's transaction. */
+/* Why the owner of a running job has lost it, or NULL while it holds it: its
+ * lease expired, or it is a process of this host that is gone. */
+static const char *owner_gone(const gp_owner *self, const char *host, long pid, double expires,
+                              double now)
+{
+    if (expires < now)
+        return "lease expired";
+    if (strcmp(host, self->host) == 0 && pid != self->pid && pid > 0 &&
+        kill((pid_t)pid, 0) != 0 && errno == ESRCH)
+        return "runner process is gone";
+    return NULL;
+}
+
+/* The body of gp_store_reclaim, inside a caller's transaction.  Jobs with a
+ * Slurm task in flight are left alone: they go on running in Slurm, and only
+ * a Slurm scheduler takes them over (gp_store_slurm_adopt). */
 static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
 {
     sqlite3_stmt *st = prep(s, "SELECT id, owner_host, owner_pid, lease_expires FROM jobs"
-                               " WHERE state = 'running'");
+                               " WHERE state = 'running' AND id NOT IN"
+                               " (SELECT job FROM slurm_tasks WHERE ended IS NULL)");
     if (!st)
         return -1;
     size_t n = 0, cap = 16;
@@ -479,12 +519,7 @@ static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
         const char *host = col_text(st, 1);
         long pid = (long)sqlite3_column_int64(st, 2);
         double expires = sqlite3_column_double(st, 3);
-        const char *reason = NULL;
-        if (expires < now)
-            reason = "lease expired";
-        else if (strcmp(host, self->host) == 0 && pid != self->pid && pid > 0 &&
-                 kill((pid_t)pid, 0) != 0 && errno == ESRCH)
-            reason = "runner process is gone";
+        const char *reason = owner_gone(self, host, pid, expires, now);
         if (!reason)
             continue;
         if (n == cap) {
@@ -654,6 +689,21 @@ static int insert_states(gp_store *s, long long job, const gp_attempt *a)
     return rc;
 }
 
+/* Marks the Slurm tasks in flight that `where` selects (?1 = arg) ended at `when`. */
+static int end_slurm_tasks(gp_store *s, const char *where, long long arg, double when)
+{
+    char sql[256];
+    snprintf(sql, sizeof sql, "UPDATE slurm_tasks SET ended = ?2 WHERE ended IS NULL AND %s", where);
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, arg);
+    sqlite3_bind_double(st, 2, when);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "end Slurm tasks");
+}
+
 int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_attempt *a,
                     gp_job_state *new_state)
 {
@@ -713,8 +763,9 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         goto fail;
     }
     st = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, wall_seconds, exit_code,"
-                 " signal, outcome, error, stderr_tail, result) VALUES"
-                 " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12)");
+                 " signal, outcome, error, stderr_tail, result, slurm_job_id, slurm_array_index,"
+                 " slurm_state) VALUES"
+                 " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
     if (!st)
         goto fail;
     sqlite3_bind_int64(st, 1, job);
@@ -729,12 +780,19 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     bind_opt_text(st, 10, a->error);
     bind_opt_text(st, 11, a->stderr_tail);
     bind_opt_text(st, 12, a->result);
+    if (a->slurm_job_id > 0) {
+        sqlite3_bind_int64(st, 13, a->slurm_job_id);
+        sqlite3_bind_int(st, 14, a->slurm_array_index);
+    }
+    bind_opt_text(st, 15, a->slurm_state);
     rc = sqlite3_step(st);
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) {
         dberr(s, "record attempt");
         goto fail;
     }
+    if (end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)
+        goto fail;
     if (a->outcome == GP_OUTCOME_DONE && insert_states(s, job, a) != 0)
         goto fail;
     if (commit(s) != 0)
@@ -852,11 +910,15 @@ static int update_jobs(gp_store *s, const char *sql, long long campaign, const l
 int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
                     long long *changed)
 {
-    return update_jobs(s, "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
-                          " owner_pid = NULL, lease_expires = NULL"
-                          " WHERE state IN ('queued', 'running') AND (?1 = 0 OR campaign = ?1)"
-                          " AND (?2 = 0 OR id = ?2)",
-                       campaign, ids, n_ids, changed);
+    if (update_jobs(s, "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
+                       " owner_pid = NULL, lease_expires = NULL"
+                       " WHERE state IN ('queued', 'running') AND (?1 = 0 OR campaign = ?1)"
+                       " AND (?2 = 0 OR id = ?2)",
+                    campaign, ids, n_ids, changed) != 0)
+        return -1;
+    /* Their Slurm tasks are the canceller's to scancel (cmd_cancel.c). */
+    return end_slurm_tasks(s, "?1 = ?1 AND job IN (SELECT id FROM jobs WHERE state = 'cancelled')",
+                           0, gp_util_now());
 }
 
 int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
@@ -977,4 +1039,175 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
     if (!stop && rc != SQLITE_DONE)
         return dberr(s, "list failed jobs");
     return stop;
+}
+
+/* ---- Slurm array tasks (backend_slurm.c; see store.h) ---- */
+
+int gp_store_slurm_submitting(gp_store *s, const char *array_name, const char *via,
+                              const char *work_dir, const long long *jobs, int n, double now)
+{
+    if (begin(s) != 0)
+        return -1;
+    sqlite3_stmt *st = prep(s, "INSERT INTO slurm_tasks (job, array_name, array_index, via,"
+                               " work_dir, submitted) VALUES (?1, ?2, ?3, ?4, ?5, ?6)");
+    int rc = st ? 0 : -1;
+    for (int i = 0; rc == 0 && i < n; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, jobs[i]);
+        sqlite3_bind_text(st, 2, array_name, -1, SQLITE_STATIC);
+        sqlite3_bind_int(st, 3, i);
+        sqlite3_bind_text(st, 4, via, -1, SQLITE_STATIC);
+        sqlite3_bind_text(st, 5, work_dir, -1, SQLITE_STATIC);
+        sqlite3_bind_double(st, 6, now);
+        if (sqlite3_step(st) != SQLITE_DONE)
+            rc = dberr(s, "record Slurm submission");
+    }
+    sqlite3_finalize(st);
+    if (rc != 0 || commit(s) != 0) {
+        rollback(s);
+        return -1;
+    }
+    return 0;
+}
+
+/* Runs one UPDATE or DELETE on the tasks of an array (?1 = name, ?2 = arg
+ * where the statement has it). */
+static int array_update(gp_store *s, const char *sql, const char *array_name, long long arg)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, array_name, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, arg);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "update Slurm array");
+}
+
+int gp_store_slurm_submitted(gp_store *s, const char *array_name, long long array_job_id)
+{
+    return array_update(s, "UPDATE slurm_tasks SET array_job_id = ?2 WHERE array_name = ?1",
+                        array_name, array_job_id);
+}
+
+int gp_store_slurm_unsubmitted(gp_store *s, const char *array_name)
+{
+    return array_update(s, "DELETE FROM slurm_tasks WHERE array_name = ?1", array_name, 0);
+}
+
+/* Reads the current row of a task query (columns as in task_select). */
+static void read_task_row(sqlite3_stmt *st, gp_slurm_task_row *r)
+{
+    memset(r, 0, sizeof *r);
+    r->job = sqlite3_column_int64(st, 0);
+    r->campaign = sqlite3_column_int64(st, 1);
+    snprintf(r->key, sizeof r->key, "%s", col_text(st, 2));
+    r->seed = sqlite3_column_int(st, 3);
+    snprintf(r->campaign_name, sizeof r->campaign_name, "%s", col_text(st, 4));
+    r->time_limit = sqlite3_column_double(st, 5);
+    snprintf(r->array_name, sizeof r->array_name, "%s", col_text(st, 6));
+    r->array_index = sqlite3_column_int(st, 7);
+    r->array_job_id = sqlite3_column_int64(st, 8);
+    snprintf(r->via, sizeof r->via, "%s", col_text(st, 9));
+    snprintf(r->work_dir, sizeof r->work_dir, "%s", col_text(st, 10));
+    r->started = sqlite3_column_double(st, 11);
+}
+
+#define TASK_SELECT                                                                              \
+    "SELECT j.id, j.campaign, j.key, j.seed, c.name, c.time_limit, t.array_name,"              \
+    " t.array_index, t.array_job_id, t.via, t.work_dir, t.submitted, j.owner_host,"            \
+    " j.owner_pid, j.lease_expires FROM slurm_tasks t JOIN jobs j ON j.id = t.job"             \
+    " JOIN campaigns c ON c.id = j.campaign WHERE t.ended IS NULL"
+
+/* Appends the row to *v (growing it); returns 0, or -1 when out of memory. */
+static int push_task_row(gp_store *s, sqlite3_stmt *st, gp_slurm_task_row **v, size_t *n,
+                         size_t *cap)
+{
+    if (*n == *cap) {
+        *cap = *cap ? 2 * *cap : 16;
+        gp_slurm_task_row *bigger = realloc(*v, *cap * sizeof **v);
+        if (!bigger)
+            return seterr(s, "%s: out of memory", s->path);
+        *v = bigger;
+    }
+    read_task_row(st, &(*v)[(*n)++]);
+    return 0;
+}
+
+int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, double now,
+                         double lease_seconds, gp_slurm_task_row **out, size_t *n)
+{
+    *out = NULL;
+    *n = 0;
+    size_t cap = 0;
+    if (begin(s) != 0)
+        return -1;
+    sqlite3_stmt *st = prep(s, TASK_SELECT " AND j.state = 'running'"
+                               " AND (?1 = 0 OR j.campaign = ?1) ORDER BY t.id");
+    sqlite3_stmt *up = prep(s, "UPDATE jobs SET owner_host = ?2, owner_pid = ?3,"
+                               " lease_expires = ?4 WHERE id = ?1");
+    int rc = st && up ? 0 : -1, step = SQLITE_DONE;
+    if (st)
+        sqlite3_bind_int64(st, 1, campaign);
+    while (rc == 0 && (step = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *host = col_text(st, 12);
+        long pid = (long)sqlite3_column_int64(st, 13);
+        int mine = strcmp(host, self->host) == 0 && pid == self->pid;
+        if (!mine && !owner_gone(self, host, pid, sqlite3_column_double(st, 14), now))
+            continue; /* a live scheduler watches it */
+        if ((rc = push_task_row(s, st, out, n, &cap)) != 0)
+            break;
+        sqlite3_reset(up);
+        sqlite3_bind_int64(up, 1, (*out)[*n - 1].job);
+        sqlite3_bind_text(up, 2, self->host, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(up, 3, self->pid);
+        sqlite3_bind_double(up, 4, now + lease_seconds);
+        if (sqlite3_step(up) != SQLITE_DONE)
+            rc = dberr(s, "adopt Slurm task");
+    }
+    if (rc == 0 && step != SQLITE_DONE)
+        rc = dberr(s, "list Slurm tasks");
+    sqlite3_finalize(st);
+    sqlite3_finalize(up);
+    if (rc != 0 || commit(s) != 0) {
+        rollback(s);
+        free(*out);
+        *out = NULL;
+        *n = 0;
+        return -1;
+    }
+    return 0;
+}
+
+int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                          gp_slurm_task_row **out, size_t *n)
+{
+    *out = NULL;
+    *n = 0;
+    size_t cap = 0;
+    sqlite3_stmt *st = prep(s, TASK_SELECT " AND j.state IN ('queued', 'running')"
+                               " AND (?1 = 0 OR j.campaign = ?1) AND (?2 = 0 OR j.id = ?2)"
+                               " ORDER BY t.id");
+    if (!st)
+        return -1;
+    size_t rounds = n_ids ? n_ids : 1;
+    int rc = SQLITE_DONE;
+    for (size_t i = 0; rc == SQLITE_DONE && i < rounds; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, campaign);
+        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
+        while ((rc = sqlite3_step(st)) == SQLITE_ROW)
+            if (push_task_row(s, st, out, n, &cap) != 0)
+                break;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) {
+        if (rc != SQLITE_ROW)
+            dberr(s, "list Slurm tasks");
+        free(*out);
+        *out = NULL;
+        *n = 0;
+        return -1;
+    }
+    return 0;
 }

@@ -97,9 +97,13 @@ typedef struct {
     const char *result;       /* result JSON text, or NULL */
     const gp_state_row *states;
     size_t n_states;
+    long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */
+    int slurm_array_index;    /* the task's index in that array */
+    const char *slurm_state;  /* the task's last Slurm state (COMPLETED, FAILED...), or NULL */
 } gp_attempt;
 
-/* Records an attempt of a job that self holds, and moves the job on.
+/* Records an attempt of a job that self holds, and moves the job on; its Slurm
+ * task in flight, if any, ends with it.
  * Returns 1 with *new_state set, 0 when the job is no longer self's
  * (nothing written), -1 on error. */
 int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_attempt *a,
@@ -116,7 +120,8 @@ typedef struct {
  * new array (free with free()). */
 int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n);
 
-/* Cancels queued and running jobs; retries (requeues, clearing the failure
+/* Cancels queued and running jobs (their Slurm tasks in flight end: the
+ * caller scancels them, see gp_store_slurm_active); retries (requeues, clearing the failure
  * count) failed and cancelled ones.  Either acts on the listed job ids, or on
  * a whole campaign (all when 0) when n_ids is 0.  *changed gets the count. */
 int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
@@ -157,5 +162,43 @@ typedef struct {
 /* Visits up to `limit` failed jobs, in id order. */
 int gp_store_each_failed(gp_store *s, long long campaign, int limit,
                          int (*fn)(const gp_failed_row *, void *), void *arg);
+
+/* Slurm array tasks (backend_slurm.c).  A claimed job sent to Slurm gets a
+ * task row before sbatch runs (array name and index, no job id yet), its
+ * array's job id once sbatch answers, and ends with the attempt recorded by
+ * gp_store_finish or with a cancel.  A running job with a task in flight is
+ * never reclaimed for the queue: a Slurm scheduler adopts it instead. */
+typedef struct {
+    long long job, campaign;
+    char key[65];
+    char campaign_name[128];
+    int seed;
+    double time_limit;
+    char array_name[64];   /* sbatch --job-name, unique per submission */
+    int array_index;
+    long long array_job_id; /* 0 while sbatch's answer is not recorded */
+    char via[1024];         /* "sbatch", or the slurmrestd URL */
+    char work_dir[4096];
+    double started;         /* when it was submitted (epoch) */
+} gp_slurm_task_row;
+
+/* Records that jobs[0..n) (running under the caller) are about to be
+ * submitted as tasks 0..n-1 of the array `array_name`. */
+int gp_store_slurm_submitting(gp_store *s, const char *array_name, const char *via,
+                              const char *work_dir, const long long *jobs, int n, double now);
+/* Records the array's Slurm job id; or forgets an array that sbatch refused. */
+int gp_store_slurm_submitted(gp_store *s, const char *array_name, long long array_job_id);
+int gp_store_slurm_unsubmitted(gp_store *s, const char *array_name);
+
+/* Takes over, for self until now + lease_seconds, the running jobs (of
+ * `campaign`, or all when 0) whose Slurm task is in flight and whose owner
+ * is gone (or is self), and lists them.  *out is a new array (free()). */
+int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, double now,
+                         double lease_seconds, gp_slurm_task_row **out, size_t *n);
+
+/* Lists the Slurm tasks in flight of queued and running jobs, selected as by
+ * gp_store_cancel.  *out is a new array (free()). */
+int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                          gp_slurm_task_row **out, size_t *n);
 
 #endif
