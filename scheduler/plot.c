@@ -52,17 +52,22 @@ static void set_err(char *err, size_t errlen, const char *fmt, ...)
     va_end(ap);
 }
 
-/* s as a gnuplot single-quoted string: ' doubled, control characters blanked. */
+/* s as a gnuplot single-quoted string: ' doubled, every control character
+ * blanked except a line break, which becomes a line break of the figure:
+ * the string is then a parenthesised expression ('a'."\n".'b'). */
 static void put_quoted(FILE *f, const char *s)
 {
-    fputc('\'', f);
+    int lines = s && strchr(s, '\n');
+    fputs(lines ? "('" : "'", f);
     for (const unsigned char *p = (const unsigned char *)(s ? s : ""); *p; p++) {
         if (*p == '\'')
             fputs("''", f);
+        else if (*p == '\n')
+            fputs("'.\"\\n\".'", f);
         else
             fputc(*p < 0x20 || *p == 0x7f ? ' ' : *p, f);
     }
-    fputc('\'', f);
+    fputs(lines ? "')" : "'", f);
 }
 
 /* ---- running gnuplot ------------------------------------------------- */
@@ -178,12 +183,15 @@ static int check_points(const gp_plot_spec *spec, const char *title, size_t k, c
 
 /* ---- data blocks ----------------------------------------------------- */
 
-static void block_points(FILE *f, const double *x, const double *y, const double *e, size_t n)
+/* Columns: x, y, y error, x error (0 where absent). */
+static void block_points(FILE *f, const double *x, const double *y, const double *e, const double *ex,
+                         size_t n)
 {
     for (size_t i = 0; i < n; i++) {
         if (!isfinite(x[i]) || !isfinite(y[i])) continue;
         double ei = e && isfinite(e[i]) ? e[i] : 0.0;
-        fprintf(f, "%.17g %.17g %.17g\n", x[i], y[i], ei);
+        double exi = ex && isfinite(ex[i]) ? ex[i] : 0.0;
+        fprintf(f, "%.17g %.17g %.17g %.17g\n", x[i], y[i], ei, exi);
     }
     fputs("\n\n", f);
 }
@@ -245,6 +253,15 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
     /* log axes: decade ticks as 10^n (enhanced text, the only markup used) */
     if (spec->logx) fputs("set logscale x\nset format x '10^{%T}'\n", f);
     if (spec->logy) fputs("set logscale y\nset format y '10^{%T}'\n", f);
+    if (spec->xtics) {
+        fputs("set xtics noenhanced (", f);
+        for (size_t i = 0; i < spec->n_xtics; i++) {
+            fputs(i ? ", " : "", f);
+            put_quoted(f, spec->xtics[i]);
+            fprintf(f, " %zu", i + 1);
+        }
+        fputs(")\nunset mxtics\n", f);
+    }
     /* data never sits on the frame: x range fixed to the data plus 4% each side */
     fputs("set autoscale xfix\nset offsets graph 0.04, graph 0.04, graph 0.04, graph 0.04\n", f);
     fputs("dat = ARG3\n", f);
@@ -346,9 +363,11 @@ static void write_series(FILE *data, FILE *script, const gp_plot_spec *spec, con
     const gp_plot_series *s = items;
     int first = 1, index = 0;
     for (size_t k = 0; k < n; k++) {
-        block_points(data, s[k].x, s[k].y, s[k].yerr, s[k].n);
-        plot_item(script, &first, index++, s[k].yerr ? "1:2:3" : "1:2", s[k].yerr ? "yerrorbars" : "points",
-                  k, s[k].title);
+        block_points(data, s[k].x, s[k].y, s[k].yerr, s[k].xerr, s[k].n);
+        const char *using = s[k].xerr ? (s[k].yerr ? "1:2:4:3" : "1:2:4") : s[k].yerr ? "1:2:3" : "1:2";
+        const char *with = s[k].xerr ? (s[k].yerr ? "xyerrorbars" : "xerrorbars")
+                                     : s[k].yerr ? "yerrorbars" : "points";
+        plot_item(script, &first, index++, using, with, k, s[k].title);
         if (with_curves && s[k].curve) {
             block_curve(data, spec, &s[k]);
             plot_item(script, &first, index++, "1:2", "lines", k, s[k].curve_title);

@@ -41,10 +41,12 @@ typedef struct {
     int logx;              /* logarithmic x axis (every x must be > 0) */
     int logy;              /* logarithmic y axis (every y must be > 0) */
     const char *curve_legend; /* gp_plot_fits: one black legend line for all curves, e.g. "KWW fits"; NULL: none */
+    const char *const *xtics; /* NULL, or n_xtics labels placed at x = 1 .. n_xtics (a categorical axis) */
+    size_t n_xtics;
 } gp_plot_spec;
 
 /* One data series.  yerr NULL: no error bars (a single seed); a non-finite
- * yerr[i] draws no bar at that point.  Points with non-finite x or y are
+ * yerr[i] draws no bar at that point; xerr likewise for horizontal bars.  Points with non-finite x or y are
  * left out.  curve (gp_plot_fits only): the fitted law, sampled smoothly over
  * the series' x range; for a fit pass curve = gp_fit_curve, curve_ctx = the
  * gp_fit_result.  curve_title: its legend entry, or NULL for none (the curve
@@ -56,6 +58,7 @@ typedef struct {
     double (*curve)(double x, const void *ctx);
     const void *curve_ctx;
     const char *curve_title;
+    const double *xerr;    /* NULL: no horizontal error bars */
 } gp_plot_series;
 
 /* One aggregated histogram (see gp_histo_aggregate): bin centres, per-bin

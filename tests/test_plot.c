@@ -192,8 +192,8 @@ static void test_errorbar_plot_has_labels_legend_and_log_axis(void **state)
     path_of(base, sizeof base, "errorbars", "");
     gp_plot_spec spec = {.out_base = base, .title = "phi(P_a), methods I and II, 6 seeds",
                          .xlabel = GP_PLOT_LABEL_PRESSURE, .ylabel = GP_PLOT_LABEL_PHI, .logx = 1};
-    gp_plot_series s[2] = {{"method I", p, y[0], e[0], NP, NULL, NULL, NULL},
-                           {"method II (P_a,0 = 1e-4)", p, y[1], e[1], NP, NULL, NULL, NULL}};
+    gp_plot_series s[2] = {{"method I", p, y[0], e[0], NP, NULL, NULL, NULL, NULL},
+                           {"method II (P_a,0 = 1e-4)", p, y[1], e[1], NP, NULL, NULL, NULL, NULL}};
     char err[256] = "";
     int rc = gp_plot_errorbars(&spec, s, 2, err, sizeof err);
     if (rc) print_message("%s\n", err);
@@ -224,7 +224,7 @@ static void test_fit_plot_draws_data_and_kww_curves(void **state)
             e[k][i] = 5e-4;
         }
         assert_int_equal(gp_fit_kww(n, y[k], e[k], NC, NULL, &fit[k]), GP_FIT_OK);
-        s[k] = (gp_plot_series){titles[k], n, y[k], e[k], NC, gp_fit_curve, &fit[k], NULL};
+        s[k] = (gp_plot_series){titles[k], n, y[k], e[k], NC, gp_fit_curve, &fit[k], NULL, NULL};
     }
     gsl_rng_free(rng);
     char base[512];
@@ -292,7 +292,7 @@ static void test_plot_strings_cannot_inject_commands(void **state)
     const char *title = "a'; system('touch pwned'); print '\n`touch pwned`";
     gp_plot_spec spec = {.out_base = "it's `touch pwned` $(touch pwned)", .title = title,
                          .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
-    gp_plot_series s = {title, x, y, NULL, 3, NULL, NULL, NULL};
+    gp_plot_series s = {title, x, y, NULL, 3, NULL, NULL, NULL, NULL};
     char err[256] = "";
     int rc1 = gp_plot_errorbars(&spec, &s, 1, err, sizeof err);
     if (rc1) print_message("%s\n", err);
@@ -316,7 +316,7 @@ static void test_plot_rejects_bad_spec_without_running_gnuplot(void **state)
     const double x[3] = {0, 1, 2}, y[3] = {0.6, 0.61, 0.62};
     char base[512], err[256];
     path_of(base, sizeof base, "bad", "");
-    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL};
+    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL, NULL};
     gp_plot_spec spec = {.out_base = base, .xlabel = "N_cycle", .ylabel = "phi (dimensionless)", .logx = 1};
     assert_int_equal(gp_plot_errorbars(&spec, &s, 1, err, sizeof err), GP_PLOT_EINVAL);
     assert_non_null(strstr(err, "log axis"));
@@ -339,7 +339,7 @@ static void test_plot_reports_missing_gnuplot(void **state)
     const double x[3] = {1, 2, 3}, y[3] = {0.6, 0.61, 0.62};
     char base[512], err[256] = "";
     path_of(base, sizeof base, "nognuplot", "");
-    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL};
+    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL, NULL};
     gp_plot_spec spec = {.out_base = base, .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
     char *path = getenv("PATH") ? strdup(getenv("PATH")) : NULL;
     setenv("PATH", g_dir, 1);  /* a directory with no gnuplot in it */
