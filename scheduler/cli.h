@@ -53,5 +53,6 @@ int gp_cmd_table(int argc, char **argv);
 int gp_cmd_export(int argc, char **argv);
 int gp_cmd_cancel(int argc, char **argv);
 int gp_cmd_retry(int argc, char **argv);
+int gp_cmd_slurm_task(int argc, char **argv);
 
 #endif

@@ -17,6 +17,7 @@ static const struct {
     {"export", gp_cmd_export, "results as CSV (RFC 4180)"},
     {"cancel", gp_cmd_cancel, "cancel queued and running jobs"},
     {"retry", gp_cmd_retry, "requeue failed and cancelled jobs"},
+    {"slurm-task", gp_cmd_slurm_task, "(internal) one task of a Slurm job array"},
 };
 
 static void usage(FILE *out)
@@ -25,7 +26,7 @@ static void usage(FILE *out)
                  "Runs parameter-sweep campaigns of granular packings (granpack-solve) from a\n"
                  "SQLite queue, and turns their results into tables.\n\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(out, "  %-8s %s\n", commands[i].name, commands[i].summary);
+        fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(out, "\nThe database is --db FILE, else $GRANPACK_DB, else granpack.db.\n"
                  "granpack COMMAND --help describes each command.\n");
 }

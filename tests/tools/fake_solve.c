@@ -13,12 +13,20 @@
  *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
  *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
  *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here
+ *   FAKE_SOLVE_KWW           "phi_0,phi_inf,alpha,beta,noise": method III's phi at cycle k follows
+ *                            KWW, phi_inf - (phi_inf - phi_0) exp(-(k/alpha)^beta), plus a uniform
+ *                            deviate of width `noise` per seed and cycle (default: random phi)
+ * States have the real solver's shape: I "final"; II "initial", "final"; III "cycle k"
+ * (k = 1..cycles, index k); IV "step k" (k = 0..steps, step 0 at p_initial); V "step k"
+ * (k = 0..3, step 0 jammed at p_initial, then volume steps of dphi with pressure_applied
+ * null and a falling measured pressure).
  * Two fake solvers on the same checkpoint at once is the bug the lease tests
  * look for: each holds flock(CKPT.lock); one that cannot get it logs OVERLAP.
  * SIGTERM/SIGINT: checkpoint at the next chunk boundary and exit 75. */
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -119,16 +127,21 @@ static void sleep_ms(long ms)
         ;
 }
 
-static cJSON *state(const char *job_text, const char *label, int index, double pressure)
+/* One state; p_applied NaN is written as null (method V's volume steps). */
+static cJSON *state(const char *job_text, const char *label, int index, double p_applied, double pressure,
+                    double phi)
 {
     cJSON *s = cJSON_CreateObject();
     unsigned salt = (unsigned)index * 16u;
     double z = 4.0 + 2.0 * u01(job_text, salt + 1);
     cJSON_AddStringToObject(s, "label", label);
     cJSON_AddNumberToObject(s, "index", index);
-    cJSON_AddNumberToObject(s, "pressure_applied", pressure);
+    if (isnan(p_applied))
+        cJSON_AddNullToObject(s, "pressure_applied");
+    else
+        cJSON_AddNumberToObject(s, "pressure_applied", p_applied);
     cJSON_AddNumberToObject(s, "pressure_measured", pressure * (1.0 + 0.01 * (u01(job_text, salt + 2) - 0.5)));
-    cJSON_AddNumberToObject(s, "phi", 0.60 + 0.04 * u01(job_text, salt + 3));
+    cJSON_AddNumberToObject(s, "phi", phi);
     cJSON_AddNumberToObject(s, "z", z);
     cJSON_AddNumberToObject(s, "z_all", z - 0.3 * u01(job_text, salt + 4));
     double rf = 0.02 + 0.05 * u01(job_text, salt + 5);
@@ -136,7 +149,10 @@ static cJSON *state(const char *job_text, const char *label, int index, double p
     cJSON_AddNumberToObject(s, "n_rattlers", (int)(rf * 100));
     cJSON_AddNumberToObject(s, "f_slide", 0.1 * u01(job_text, salt + 6));
     cJSON_AddNumberToObject(s, "contacts", 100 + (int)(100 * u01(job_text, salt + 7)));
-    double t[6] = {pressure, pressure, pressure, 0, 0, 0};
+    double t[6];
+    for (int k = 0; k < 6; k++) /* diagonal within 1% of the pressure, off-diagonal within 0.5% */
+        t[k] = pressure * (k < 3 ? 1.0 + 0.02 * (u01(job_text, salt + 9 + k) - 0.5)
+                                 : 0.01 * (u01(job_text, salt + 9 + k) - 0.5));
     cJSON_AddItemToObject(s, "pressure_tensor", cJSON_CreateDoubleArray(t, 6));
     double len[3] = {10, 10, 10}, ang[3] = {90, 90, 90};
     cJSON_AddItemToObject(s, "cell_lengths", cJSON_CreateDoubleArray(len, 3));
@@ -146,10 +162,65 @@ static cJSON *state(const char *job_text, const char *label, int index, double p
     cJSON_AddNumberToObject(s, "time", 5000.0);
     cJSON_AddNumberToObject(s, "steps", 1000 * (index + 1));
     cJSON *h = cJSON_AddObjectToObject(s, "force_ratio_histogram");
-    double edges[3] = {0, 0.5, 1}, prob[2] = {0.7, 0.3};
+    double edges[3] = {0, 0.5, 1}, low = 0.6 + 0.2 * u01(job_text, salt + 15), prob[2] = {low, 1.0 - low};
     cJSON_AddItemToObject(h, "bin_edges", cJSON_CreateDoubleArray(edges, 3));
     cJSON_AddItemToObject(h, "probability", cJSON_CreateDoubleArray(prob, 2));
     return s;
+}
+
+static double number(const cJSON *o, const char *key, double dflt)
+{
+    const cJSON *x = cJSON_GetObjectItem(o, key);
+    return cJSON_IsNumber(x) ? x->valuedouble : dflt;
+}
+
+/* phi of every state but method III's KWW cycles. */
+static double random_phi(const char *job_text, int index)
+{
+    return 0.60 + 0.04 * u01(job_text, (unsigned)index * 16u + 3);
+}
+
+static double cycle_phi(const char *job_text, int k)
+{
+    double a[5];
+    const char *kww = getenv("FAKE_SOLVE_KWW");
+    if (!kww || sscanf(kww, "%lf,%lf,%lf,%lf,%lf", &a[0], &a[1], &a[2], &a[3], &a[4]) != 5)
+        return random_phi(job_text, k);
+    return a[1] - (a[1] - a[0]) * exp(-pow(k / a[2], a[3])) + a[4] * (u01(job_text, (unsigned)k * 16u + 3) - 0.5);
+}
+
+/* The states of the job's protocol, in the real solver's shape (see the top). */
+static void add_states(cJSON *states, const char *job_text, const cJSON *proto)
+{
+    const char *m = cJSON_GetStringValue(cJSON_GetObjectItem(proto, "method"));
+    double p = number(proto, "pressure", 1e-3), p0 = number(proto, "p_initial", 1e-1);
+    char label[32];
+    if (strcmp(m, "III") == 0) {
+        int n = (int)number(proto, "cycles", 1);
+        for (int k = 1; k <= n; k++) {
+            snprintf(label, sizeof label, "cycle %d", k);
+            cJSON_AddItemToArray(states, state(job_text, label, k, p, p, cycle_phi(job_text, k)));
+        }
+    } else if (strcmp(m, "IV") == 0) {
+        int n = (int)number(proto, "steps", 1);
+        for (int k = 0; k <= n; k++) {
+            double pk = k == n ? p : p0 - k * (p0 - p) / n;
+            snprintf(label, sizeof label, "step %d", k);
+            cJSON_AddItemToArray(states, state(job_text, label, k, pk, pk, random_phi(job_text, k)));
+        }
+    } else if (strcmp(m, "V") == 0) {
+        double dphi = number(proto, "dphi", 0.01), phi = 0.64 + 0.01 * u01(job_text, 99);
+        for (int k = 0; k <= 3; k++) {
+            snprintf(label, sizeof label, "step %d", k);
+            cJSON_AddItemToArray(states, state(job_text, label, k, k == 0 ? p0 : NAN, p0 * pow(10.0, -k),
+                                               phi - k * dphi));
+        }
+    } else {
+        if (strcmp(m, "II") == 0)
+            cJSON_AddItemToArray(states, state(job_text, "initial", 0, p0, p0, random_phi(job_text, 0)));
+        int i = strcmp(m, "II") == 0;
+        cJSON_AddItemToArray(states, state(job_text, "final", i, p, p, random_phi(job_text, i)));
+    }
 }
 
 static void write_result(const char *path, const char *job_text, cJSON *job, const char *error)
@@ -170,27 +241,8 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
     cJSON_AddNumberToObject(check, "flips", 0);
     cJSON_AddNumberToObject(check, "rebuilds", 0);
     cJSON *states = cJSON_AddArrayToObject(r, "states");
-    cJSON *proto = cJSON_GetObjectItem(job, "protocol");
-    const char *m = cJSON_GetStringValue(cJSON_GetObjectItem(proto, "method"));
-    cJSON *p = cJSON_GetObjectItem(proto, "pressure");
-    double pressure = cJSON_IsNumber(p) ? p->valuedouble : 1e-3;
-    int n = 1;
-    const char *fmt = "final";
-    if (!error && strcmp(m, "III") == 0) {
-        n = cJSON_GetObjectItem(proto, "cycles")->valueint;
-        fmt = "cycle %d";
-    } else if (!error && strcmp(m, "IV") == 0) {
-        n = cJSON_GetObjectItem(proto, "steps")->valueint;
-        fmt = "step %d";
-    } else if (!error && strcmp(m, "V") == 0) {
-        n = 3;
-        fmt = "volume %d";
-    }
-    for (int i = 0; !error && i < n; i++) {
-        char label[32];
-        snprintf(label, sizeof label, fmt, i + 1);
-        cJSON_AddItemToArray(states, state(job_text, label, i, pressure));
-    }
+    if (!error)
+        add_states(states, job_text, cJSON_GetObjectItem(job, "protocol"));
     char *text = cJSON_Print(r);
     write_atomic(path, text);
     free(text);
