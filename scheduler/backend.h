@@ -2,7 +2,7 @@
  * The runner (cmd_run.c) owns the queue and the database; a backend only
  * runs "granpack-solve JOB -o RESULT --checkpoint CKPT" somewhere and
  * reports how each run ended.  The local backend forks and execs on this
- * machine; a Slurm backend (later) would submit and poll the same way.
+ * machine; the Slurm backend submits job arrays and polls them.
  *
  * Contract: every task that start() accepted is reported by wait() exactly
  * once, whatever happens to it; a backend enforces each task's time limit
@@ -29,7 +29,13 @@ typedef struct {
     int signal;        /* the signal that killed it, else 0 */
     int timed_out;     /* stopped because it ran past its time limit */
     int stopped;       /* stopped because the runner asked (gp_backend_stop) */
+    int lost;          /* ended without a word on how (stderr_tail says what is known) */
+    int not_submitted; /* never reached the batch system (stderr_tail says why) */
     double wall_seconds;
+    long long slurm_job_id; /* Slurm backend: the array's job id, else 0 */
+    int slurm_array_index;
+    char slurm_state[32];   /* the task's last Slurm state, "" when never seen */
+    char log_path[4096];    /* Slurm's output file of the task, "" for none */
     char stderr_tail[GP_BACKEND_TAIL + 1];
 } gp_task_end;
 
@@ -49,6 +55,9 @@ typedef struct {
     void (*stop)(gp_backend *b, long long job_id, gp_stop_how how);
     int (*running)(gp_backend *b);
     void (*destroy)(gp_backend *b);
+    /* Tasks outlive the runner (a batch system runs them): on SIGINT/SIGTERM
+     * the runner leaves them running and exits, and a later runner re-attaches. */
+    int detaches;
 } gp_backend_ops;
 
 struct gp_backend {
@@ -62,6 +71,50 @@ struct gp_backend {
  * exit within `grace` seconds of a stop request or its time limit is
  * killed.  Returns NULL when out of memory. */
 gp_backend *gp_backend_local_new(const char *solver, int slots, int wake_fd, double grace);
+
+/* The Slurm backend (backend_slurm.c).  A task's files are PREFIX.job.json,
+ * PREFIX.result.json, PREFIX.ckpt and PREFIX.lock in the shared work
+ * directory, plus the task's own PREFIX.end.json (see cmd_slurm_task.c).
+ * Tasks started are gathered into job arrays, submitted at the next wait(),
+ * and their submission is journalled through these callbacks, so that a
+ * scheduler started after this one dies finds them (gp_backend_slurm_adopt). */
+typedef struct {
+    void *arg;
+    /* Before submitting the array `name` of tasks jobs[0..n); non-zero: do not. */
+    int (*submitting)(void *arg, const char *name, const long long *jobs, int n);
+    /* After: its Slurm job id, or 0 when the submission failed. */
+    void (*submitted)(void *arg, const char *name, long long array_job_id);
+} gp_slurm_journal;
+
+struct gp_slurm;
+
+typedef struct {
+    const char *granpack;  /* absolute path of this program: it runs each task */
+    const char *solver;    /* absolute path of granpack-solve */
+    const char *work_dir;  /* absolute, shared with the compute nodes */
+    const char *partition; /* NULL for the cluster's default */
+    int max_array;         /* tasks per array at most (MaxArraySize) */
+    int throttle;          /* running tasks per array at most; 0 for no limit */
+    int wake_fd;           /* as for the local backend */
+    double poll_seconds;   /* between two looks at the cluster */
+    double lost_seconds;   /* a task missing from the cluster this long, with no end record, is lost */
+    gp_slurm_journal journal;
+} gp_slurm_options;
+
+/* A Slurm backend on `cluster` (which it owns from now on).  NULL with err
+ * set when the options cannot work (a path a kernel cannot run as a script
+ * interpreter, out of memory). */
+gp_backend *gp_backend_slurm_new(struct gp_slurm *cluster, const gp_slurm_options *o, char *err,
+                                 size_t errlen);
+
+/* Re-attaches a task that an earlier scheduler submitted: index `index` of
+ * array `name`, whose job id is array_job_id (0 when unknown: it is then
+ * found by name).  wait() reports it as any other. */
+int gp_backend_slurm_adopt(gp_backend *b, const gp_task *t, const char *name, int index,
+                           long long array_job_id);
+
+/* The PREFIX of a task's files (its job_path less ".job.json") into out. */
+int gp_backend_task_prefix(const gp_task *t, char *out, size_t len);
 
 static inline int gp_backend_start(gp_backend *b, const gp_task *t, char *err, size_t errlen)
 {

@@ -1,6 +1,6 @@
 /* cmd_run.c: granpack run: claims queued jobs and runs each in a worker
- * process through a backend (backend.h; here the local fork/exec one), until
- * nothing is left to claim or a signal asks it to stop.
+ * process through a backend (backend.h: the local fork/exec one, or Slurm job
+ * arrays), until nothing is left to claim or a signal asks it to stop.
  *
  * This process is the only writer of its jobs' rows: it claims a job (a
  * lease: owner host + pid + expiry), writes the job file, starts the solver,
@@ -9,10 +9,18 @@
  * done.  If this process dies at any moment, its solvers die with it
  * (PR_SET_PDEATHSIG), the leases are reclaimed by the next runner, and the
  * solver resumes from the job's checkpoint file, whose path depends only on
- * the job: DB.d/c<campaign>-<key>.ckpt. */
+ * the job: DB.d/c<campaign>-<key>.ckpt.
+ *
+ * With --backend slurm the solvers run in Slurm and outlive this process:
+ * each submitted task is journalled in the database (gp_store_slurm_*), a
+ * runner started after this one dies adopts them instead of submitting them
+ * again, and SIGINT/SIGTERM leave them running.  This process alone opens
+ * the database; the tasks only read and write files in the work directory. */
 #include "backend.h"
 #include "cli.h"
+#include "notify.h"
 #include "result.h"
+#include "slurm.h"
 #include "store.h"
 #include "util.h"
 
@@ -26,15 +34,20 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define GP_RUN_LEASE_SECONDS 60.0   /* a dead runner's jobs return to the queue after this */
 #define GP_RUN_KILL_GRACE 10.0      /* seconds a solver gets to checkpoint before SIGKILL */
 #define GP_RUN_EXIT_INTERRUPTED 75  /* the solver's "checkpointed and stopped" (EX_TEMPFAIL) */
 #define GP_RUN_EXIT_BAD_JOB 2       /* the solver's "bad job, no result" */
+#define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
+#define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
 static const char help[] =
-    "usage: granpack run [--db FILE] [-j N] [--campaign ID] [--solver PATH]\n\n"
+    "usage: granpack run [--db FILE] [-j N] [--campaign ID] [--solver PATH] [--notify URL]\n"
+    "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
+    "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, N at a time (default: the number of cores), each a separate\n"
     "granpack-solve process, until none is left.  Each attempt's exit status, wall\n"
     "time, stderr tail and result are stored; a failed job is retried up to the\n"
@@ -46,7 +59,22 @@ static const char help[] =
     "  -j, --jobs N     worker processes (default: cores)\n"
     "  --campaign ID    only this campaign (id or name)\n"
     "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
-    "                   next to the granpack executable)\n\n"
+    "                   next to the granpack executable)\n"
+    "  --notify URL     post {\"text\": ...} to this webhook (Slack, Mattermost) when a\n"
+    "                   campaign finishes and when a job fails for good\n\n"
+    "Slurm (the solvers run as Slurm job arrays; only this process opens the database):\n"
+    "  --backend B      local (default) or slurm\n"
+    "  --partition P    submit to partition P (default: the cluster's default)\n"
+    "  --max-array K    tasks per array at most (default: the cluster's MaxArraySize)\n"
+    "  --throttle M     tasks of one array running at once at most (sbatch --array=...%M)\n"
+    "  --workdir DIR    job, result and checkpoint files, on a filesystem the compute\n"
+    "                   nodes share (default DB.d); Slurm's output goes to DIR/slurm/\n"
+    "  --slurm-rest URL talk to slurmrestd at URL (REST API v0.0.38, token from\n"
+    "                   $SLURM_JWT) instead of running sbatch, squeue and scancel\n"
+    "A failed task is submitted again (up to max_attempts); a requeued or preempted one\n"
+    "goes on from its checkpoint.  SIGINT or SIGTERM leave the submitted tasks running;\n"
+    "granpack run --backend slurm again re-attaches to them (nothing is submitted twice)\n"
+    "and takes in the results that came meanwhile.\n\n"
     "Exit status: 0 all selected jobs done, 1 some failed (or an error),\n"
     "128+signal when stopped by a signal.\n";
 
@@ -72,7 +100,7 @@ typedef struct {
     double started; /* epoch */
     double time_limit;
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
-    char job_path[PATH_MAX], result_path[PATH_MAX], ckpt_path[PATH_MAX], lock_path[PATH_MAX];
+    char *prefix;   /* WORK/c<campaign>-<key>: the job's files are PREFIX.job.json, ... */
 } slot;
 
 typedef struct {
@@ -81,13 +109,18 @@ typedef struct {
     gp_owner self;
     long long campaign;
     char work[PATH_MAX - 256]; /* room for the job file names below it */
+    char via[1024];            /* Slurm: "sbatch" or the slurmrestd URL */
     double lease, heartbeat_due, progress_due;
     slot *slots;
-    int n_slots;
+    int n_slots, cap_slots;
     int stopping, tty, progress_shown;
+    int fatal;                 /* an error that ends the run (exit 1) */
     long long done_here, failed_here;
     double wall_here;
     double start_mono;
+    const char *notify;        /* webhook URL, or NULL */
+    long long *touched;        /* campaigns with an attempt recorded by this run */
+    size_t n_touched;
 } runner;
 
 static double env_double(const char *name, double dflt)
@@ -173,7 +206,10 @@ static void format_eta(runner *r, const totals *t, char *buf, size_t len)
         return;
     }
     double per_job = r->wall_here / (double)r->done_here;
-    long eta = (long)(per_job * (double)left / r->be->slots + 0.5);
+    long long par = r->be->slots; /* a batch system's slots are not all running */
+    if (t->n[GP_JOB_RUNNING] > 0 && t->n[GP_JOB_RUNNING] < par)
+        par = t->n[GP_JOB_RUNNING];
+    long eta = (long)(per_job * (double)left / (double)par + 0.5);
     if (eta >= 3600)
         snprintf(buf, len, "%ld:%02ld:%02ld", eta / 3600, eta / 60 % 60, eta % 60);
     else
@@ -222,7 +258,106 @@ static slot *find_slot(runner *r, long long job)
 
 static void remove_slot(runner *r, slot *s)
 {
+    free(s->prefix);
     *s = r->slots[--r->n_slots];
+}
+
+/* One of the job's files: PREFIX + suffix (".job.json", ".result.json",
+ * ".ckpt", ".lock", ".end.json"). */
+static const char *slot_file(const slot *s, const char *suffix, char *buf, size_t len)
+{
+    snprintf(buf, len, "%s%s", s->prefix, suffix);
+    return buf;
+}
+
+/* A new slot for a job of `campaign` with `key` whose files are in `work`;
+ * NULL when out of memory. */
+static slot *add_slot(runner *r, long long job, long long campaign, const char *key,
+                      const char *campaign_name, int seed, double time_limit, const char *work)
+{
+    if (r->n_slots == r->cap_slots) {
+        int cap = r->cap_slots ? 2 * r->cap_slots : 16;
+        slot *bigger = realloc(r->slots, (size_t)cap * sizeof *bigger);
+        if (!bigger)
+            return NULL;
+        r->slots = bigger;
+        r->cap_slots = cap;
+    }
+    slot *s = &r->slots[r->n_slots];
+    memset(s, 0, sizeof *s);
+    if (asprintf(&s->prefix, "%s/c%lld-%s", work, campaign, key) < 0)
+        return NULL;
+    s->job = job;
+    s->campaign = campaign;
+    s->seed = seed;
+    s->started = gp_util_now();
+    s->time_limit = time_limit;
+    snprintf(s->key, sizeof s->key, "%s", key);
+    snprintf(s->campaign_name, sizeof s->campaign_name, "%s", campaign_name);
+    r->n_slots++;
+    return s;
+}
+
+/* The backend's view of a slot; paths are written into `buf` (4 x PATH_MAX). */
+static gp_task slot_task(const slot *s, char (*buf)[PATH_MAX])
+{
+    return (gp_task){
+        .job_id = s->job,
+        .job_path = slot_file(s, ".job.json", buf[0], PATH_MAX),
+        .result_path = slot_file(s, ".result.json", buf[1], PATH_MAX),
+        .checkpoint_path = slot_file(s, ".ckpt", buf[2], PATH_MAX),
+        .lock_path = slot_file(s, ".lock", buf[3], PATH_MAX),
+        .time_limit = s->time_limit,
+    };
+}
+
+/* Posts a notification; a failure is logged, never more. */
+static void notify(runner *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+static void notify(runner *r, const char *fmt, ...)
+{
+    if (!r->notify)
+        return;
+    char text[2048], err[512];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(text, sizeof text, fmt, ap);
+    va_end(ap);
+    if (gp_notify_post(r->notify, text, err, sizeof err) != 0)
+        say(r, "notification to %s failed: %s (the run goes on)", r->notify, err);
+}
+
+static void touch_campaign(runner *r, long long campaign)
+{
+    for (size_t i = 0; i < r->n_touched; i++)
+        if (r->touched[i] == campaign)
+            return;
+    long long *bigger = realloc(r->touched, (r->n_touched + 1) * sizeof *bigger);
+    if (bigger) {
+        r->touched = bigger;
+        r->touched[r->n_touched++] = campaign;
+    }
+}
+
+/* At the end of a run: one message per campaign this run worked on that has
+ * nothing queued or running any more. */
+static void notify_finished(runner *r)
+{
+    gp_campaign_counts *v;
+    size_t n;
+    if (!r->notify || gp_store_counts(r->store, r->campaign, &v, &n) != 0)
+        return;
+    for (size_t i = 0; i < n; i++) {
+        const long long *k = v[i].n;
+        int touched = 0;
+        for (size_t j = 0; j < r->n_touched; j++)
+            touched |= r->touched[j] == v[i].id;
+        if (!touched || k[GP_JOB_QUEUED] + k[GP_JOB_RUNNING] > 0)
+            continue;
+        notify(r, "granpack: campaign %s finished: %lld of %lld jobs done, %lld failed, "
+               "%lld cancelled", v[i].name, k[GP_JOB_DONE], v[i].total, k[GP_JOB_FAILED],
+               k[GP_JOB_CANCELLED]);
+    }
+    free(v);
 }
 
 /* The last non-empty line of a stderr tail, for one-line error messages. */
@@ -248,9 +383,12 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .exit_code = e->exit_code,
         .signal = e->signal,
         .stderr_tail = e->stderr_tail,
+        .slurm_job_id = e->slurm_job_id,
+        .slurm_array_index = e->slurm_array_index,
+        .slurm_state = e->slurm_state[0] ? e->slurm_state : NULL,
     };
-    char error[1024] = "", line[512];
-    char *text = gp_util_read_file(s->result_path, NULL);
+    char error[1024] = "", line[512], path[PATH_MAX];
+    char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path), NULL);
     gp_result res = {0};
     char perr[512] = "";
     int parsed = text && gp_result_parse(text, &res, perr, sizeof perr) == 0;
@@ -260,6 +398,14 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         a.outcome = GP_OUTCOME_DONE;
         a.states = res.states;
         a.n_states = res.n_states;
+    } else if (e->not_submitted) {
+        /* Not an attempt of the job: the batch system refused it. */
+        a.outcome = GP_OUTCOME_REQUEUE;
+        snprintf(error, sizeof error, "not submitted: %s", line);
+        if (!e->stopped && !r->fatal) {
+            r->fatal = 1;
+            say(r, "cannot submit to Slurm: %s; stopping (submitted tasks go on)", line);
+        }
     } else if (e->timed_out) {
         a.outcome = GP_OUTCOME_FAILED;
         snprintf(error, sizeof error, "time limit of %g s exceeded (stopped after %.1f s)",
@@ -272,6 +418,9 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         a.outcome = GP_OUTCOME_FAILED;
         snprintf(error, sizeof error, "exit 0 but %s", !text ? "no result file"
                  : !parsed ? perr : "result status is \"error\"");
+    } else if (e->lost) {
+        a.outcome = GP_OUTCOME_FAILED;
+        snprintf(error, sizeof error, "lost: %s", line);
     } else if (e->exit_code == GP_RUN_EXIT_BAD_JOB) {
         a.outcome = GP_OUTCOME_REJECTED;
         snprintf(error, sizeof error, "solver rejected the job (exit 2): %s", line);
@@ -300,18 +449,25 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
             r->done_here++;
             r->wall_here += e->wall_seconds;
             snprintf(what, sizeof what, "done in %.1f s", e->wall_seconds);
-            unlink(s->ckpt_path);
-            unlink(s->job_path);
-            unlink(s->result_path);
-            unlink(s->lock_path); /* done jobs never run again */
+            static const char *const files[] = {".ckpt", ".job.json", ".result.json",
+                                                ".end.json", ".lock"};
+            for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
+                unlink(slot_file(s, files[i], path, sizeof path)); /* done jobs never run again */
+            if (e->log_path[0])
+                unlink(e->log_path);
         } else if (a.outcome == GP_OUTCOME_REQUEUE) {
-            snprintf(what, sizeof what, "checkpointed and requeued");
+            snprintf(what, sizeof what, e->not_submitted ? "not submitted; requeued"
+                     : "checkpointed and requeued");
         } else {
             r->failed_here++;
             snprintf(what, sizeof what, "failed: %s%s", error,
                      next == GP_JOB_FAILED ? " (no attempts left)" : " (will retry)");
         }
         event_line(r, s, what);
+        touch_campaign(r, s->campaign);
+        if (next == GP_JOB_FAILED)
+            notify(r, "granpack: job %lld (%s seed %d) failed for good: %s", s->job,
+                   s->campaign_name, s->seed, error);
     }
     free(text);
     gp_result_free(&res);
@@ -320,34 +476,17 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
 
 static int start_one(runner *r, gp_claim *c)
 {
-    slot *s = &r->slots[r->n_slots];
-    memset(s, 0, sizeof *s);
-    s->job = c->id;
-    s->campaign = c->campaign;
-    s->seed = c->seed;
-    s->started = gp_util_now();
-    s->time_limit = c->time_limit;
-    snprintf(s->key, sizeof s->key, "%s", c->key);
-    snprintf(s->campaign_name, sizeof s->campaign_name, "%s", c->campaign_name);
-    snprintf(s->job_path, sizeof s->job_path, "%s/c%lld-%s.job.json", r->work, c->campaign, c->key);
-    snprintf(s->result_path, sizeof s->result_path, "%s/c%lld-%s.result.json", r->work,
-             c->campaign, c->key);
-    snprintf(s->ckpt_path, sizeof s->ckpt_path, "%s/c%lld-%s.ckpt", r->work, c->campaign, c->key);
-    snprintf(s->lock_path, sizeof s->lock_path, "%s/c%lld-%s.lock", r->work, c->campaign, c->key);
-    r->n_slots++;
-
-    char err[PATH_MAX + 512] = "";
-    unlink(s->result_path); /* never mistake an old attempt's result for this one's */
-    if (gp_util_write_atomic(s->job_path, c->job_json, strlen(c->job_json)) != 0)
-        snprintf(err, sizeof err, "cannot write %s: %s", s->job_path, strerror(errno));
-    gp_task t = {
-        .job_id = c->id,
-        .job_path = s->job_path,
-        .result_path = s->result_path,
-        .checkpoint_path = s->ckpt_path,
-        .lock_path = s->lock_path,
-        .time_limit = c->time_limit,
-    };
+    slot *s = add_slot(r, c->id, c->campaign, c->key, c->campaign_name, c->seed, c->time_limit,
+                       r->work);
+    char err[PATH_MAX + 512] = "", paths[4][PATH_MAX];
+    if (!s) {
+        say(r, "out of memory");
+        return -1;
+    }
+    gp_task t = slot_task(s, paths);
+    unlink(t.result_path); /* never mistake an old attempt's result for this one's */
+    if (gp_util_write_atomic(t.job_path, c->job_json, strlen(c->job_json)) != 0)
+        snprintf(err, sizeof err, "cannot write %s: %s", t.job_path, strerror(errno));
     if (!err[0] && gp_backend_start(r->be, &t, err, sizeof err) == 0)
         return 0;
     /* Could not start: an attempt that failed, so it cannot loop forever. */
@@ -366,7 +505,7 @@ static int start_one(runner *r, gp_claim *c)
 static int fill(runner *r)
 {
     int started = 0;
-    while (!r->stopping && !got_signal && r->n_slots < r->be->slots) {
+    while (!r->stopping && !r->fatal && !got_signal && r->n_slots < r->be->slots) {
         gp_claim c;
         int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, &c);
         if (rc < 0) {
@@ -382,29 +521,42 @@ static int fill(runner *r)
     return started;
 }
 
+static int cmp_id(const void *a, const void *b)
+{
+    long long x = *(const long long *)a, y = *(const long long *)b;
+    return (x > y) - (x < y);
+}
+
 static void heartbeat(runner *r)
 {
     double now = gp_util_monotonic();
     if (now < r->heartbeat_due)
         return;
     r->heartbeat_due = now + r->lease / 4;
+    long long *held;
+    size_t n;
+    if (gp_store_renew_all(r->store, &r->self, gp_util_now() + r->lease, &held, &n) != 0) {
+        say(r, "%s", gp_store_errmsg(r->store));
+        return;
+    }
     for (int i = 0; i < r->n_slots; i++) {
         slot *s = &r->slots[i];
-        if (s->lost)
-            continue;
-        int rc = gp_store_renew(r->store, s->job, &r->self, gp_util_now() + r->lease);
-        if (rc == 0) {
-            s->lost = 1;
+        if (!s->lost && !bsearch(&s->job, held, n, sizeof *held, cmp_id)) {
+            s->lost = 1; /* cancelled or reclaimed */
             gp_backend_stop(r->be, s->job, GP_STOP_KILL);
-        } else if (rc < 0) {
-            say(r, "%s", gp_store_errmsg(r->store));
         }
     }
+    free(held);
 }
 
 static void begin_stopping(runner *r)
 {
     r->stopping = 1;
+    if (r->be->ops->detaches) { /* they are Slurm's: leave them be */
+        say(r, "%s: no new jobs; %d submitted task%s go%s on in Slurm", strsignal(got_signal),
+            r->n_slots, r->n_slots == 1 ? "" : "s", r->n_slots == 1 ? "es" : "");
+        return;
+    }
     say(r, "%s: no new jobs; letting %d running solver%s checkpoint",
         strsignal(got_signal), r->n_slots, r->n_slots == 1 ? "" : "s");
     for (int i = 0; i < r->n_slots; i++)
@@ -413,6 +565,7 @@ static void begin_stopping(runner *r)
 
 static int loop(runner *r)
 {
+    int detaches = r->be->ops->detaches;
     for (;;) {
         if (got_signal && !r->stopping)
             begin_stopping(r);
@@ -420,8 +573,11 @@ static int loop(runner *r)
             return -1;
         if (r->n_slots == 0)
             return 0;
+        int leaving = detaches && (r->stopping || r->fatal);
         gp_task_end e;
-        int rc = gp_backend_wait(r->be, 1000, &e);
+        int rc = gp_backend_wait(r->be, leaving ? 0 : 1000, &e);
+        if (rc == 0 && leaving)
+            return 0; /* what ended is recorded; the rest runs on in Slurm */
         if (rc < 0) {
             say(r, "waiting for solvers: %s", strerror(errno));
             return -1;
@@ -458,78 +614,279 @@ static int setup_signals(void)
     return 0;
 }
 
-int gp_cmd_run(int argc, char **argv)
+typedef struct {
+    const char *db, *campaign, *solver, *notify;
+    int jobs, jobs_given;
+    int slurm;                 /* --backend slurm */
+    const char *slurm_only;    /* the first Slurm option given, for a usage error */
+    const char *partition, *workdir, *rest;
+    int max_array, throttle;   /* 0 when not given */
+} run_options;
+
+/* An integer option value in [lo, hi]; else a usage error (returned). */
+static int int_option(const char *name, const char *arg, int lo, int hi, int *out)
+{
+    char *end;
+    long v = strtol(arg, &end, 10);
+    if (!*arg || *end || v < lo || v > hi)
+        return gp_cli_usage("run", "%s wants a whole number from %d to %d, not \"%s\"", name, lo,
+                            hi, arg);
+    *out = (int)v;
+    return 0;
+}
+
+static int url_option(const char *name, const char *arg)
+{
+    if (strncmp(arg, "http://", 7) != 0 && strncmp(arg, "https://", 8) != 0)
+        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, arg);
+    return 0;
+}
+
+/* Checks what the options say together; returns 0 or a usage error. */
+static int check_options(run_options *o, const char *backend)
+{
+    if (backend && strcmp(backend, "slurm") != 0 && strcmp(backend, "local") != 0)
+        return gp_cli_usage("run", "--backend wants local or slurm, not \"%s\"", backend);
+    o->slurm = backend ? strcmp(backend, "slurm") == 0 : o->rest != NULL;
+    if (!o->slurm && o->slurm_only)
+        return gp_cli_usage("run", "%s is for --backend slurm", o->slurm_only);
+    if (o->slurm && o->jobs_given)
+        return gp_cli_usage("run", "-j is for the local backend (with Slurm, see --throttle)");
+    if (o->partition && (!*o->partition || strpbrk(o->partition, " \t\n")))
+        return gp_cli_usage("run", "--partition wants a partition name, not \"%s\"", o->partition);
+    if (o->workdir && (!*o->workdir || strpbrk(o->workdir, "\t\n")))
+        return gp_cli_usage("run", "--workdir wants a directory path without tabs or newlines");
+    if (o->rest && (!getenv("SLURM_JWT") || !*getenv("SLURM_JWT")))
+        return gp_cli_usage("run", "--slurm-rest needs a token in SLURM_JWT (from scontrol token)");
+    return 0;
+}
+
+/* Parses argv into *o.  Returns -1 to go on, else the exit status. */
+static int parse_options(int argc, char **argv, run_options *o)
 {
     static const struct option opts[] = {
         {"db", required_argument, NULL, 'd'},
         {"jobs", required_argument, NULL, 'j'},
         {"campaign", required_argument, NULL, 'c'},
         {"solver", required_argument, NULL, 's'},
+        {"notify", required_argument, NULL, 'n'},
+        {"backend", required_argument, NULL, 'b'},
+        {"partition", required_argument, NULL, 'p'},
+        {"max-array", required_argument, NULL, 'a'},
+        {"throttle", required_argument, NULL, 't'},
+        {"workdir", required_argument, NULL, 'w'},
+        {"slurm-rest", required_argument, NULL, 'r'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
-    int jobs = default_jobs(), c;
+    memset(o, 0, sizeof *o);
+    o->jobs = default_jobs();
+    const char *backend = NULL;
+    int c, rc = 0;
     optind = 0;
     opterr = 0;
-    while ((c = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
-        char *end;
+    while (rc == 0 && (c = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
+        if (strchr("pawtr", c) && !o->slurm_only)
+            o->slurm_only = argv[optind - 1];
         switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 's': solver_opt = optarg; break;
+        case 'd': o->db = optarg; break;
+        case 'c': o->campaign = optarg; break;
+        case 's': o->solver = optarg; break;
+        case 'b': backend = optarg; break;
+        case 'p': o->partition = optarg; break;
+        case 'w': o->workdir = optarg; break;
+        case 'n': rc = url_option("--notify", o->notify = optarg); break;
+        case 'r': rc = url_option("--slurm-rest", o->rest = optarg); break;
+        case 'a': rc = int_option("--max-array", optarg, 1, 4000000, &o->max_array); break;
+        case 't': rc = int_option("--throttle", optarg, 1, 4000000, &o->throttle); break;
         case 'j':
-            jobs = (int)strtol(optarg, &end, 10);
-            if (*end || jobs < 1 || jobs > 256)
-                return gp_cli_usage("run", "-j wants a number of workers from 1 to 256, not \"%s\"",
-                                    optarg);
+            o->jobs_given = 1;
+            rc = int_option("-j", optarg, 1, 256, &o->jobs);
             break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("run", "bad option %s", argv[optind - 1]);
         }
     }
+    if (rc != 0)
+        return rc;
     if (optind != argc)
         return gp_cli_usage("run", "unexpected argument \"%s\"", argv[optind]);
+    return (rc = check_options(o, backend)) != 0 ? rc : -1;
+}
 
+/* The Slurm journal: every array is in the database before sbatch sees it. */
+static int journal_submitting(void *arg, const char *name, const long long *jobs, int n)
+{
+    runner *r = arg;
+    if (gp_store_slurm_submitting(r->store, name, r->via, r->work, jobs, n, gp_util_now()) == 0)
+        return 0;
+    say(r, "%s", gp_store_errmsg(r->store));
+    return -1;
+}
+
+static void journal_submitted(void *arg, const char *name, long long array_job_id)
+{
+    runner *r = arg;
+    int rc = array_job_id ? gp_store_slurm_submitted(r->store, name, array_job_id)
+                          : gp_store_slurm_unsubmitted(r->store, name);
+    if (rc != 0)
+        say(r, "%s", gp_store_errmsg(r->store));
+    else if (array_job_id)
+        say(r, "submitted job array %lld (%s)", array_job_id, name);
+}
+
+/* The work directory of the Slurm tasks, absolute: --workdir (created when
+ * missing) or DB.d.  Returns 0, or an exit status after saying why. */
+static int slurm_work_dir(const run_options *o, const char *db, char *out, size_t len)
+{
+    char given[PATH_MAX], real[PATH_MAX], logs[PATH_MAX + 8];
+    if (o->workdir)
+        snprintf(given, sizeof given, "%s", o->workdir);
+    if (!o->workdir && gp_cli_work_dir(db, given, sizeof given, 1) != 0) {
+        gp_cli_error("run", "work directory %s.d: %s", db, strerror(errno));
+        return GP_EXIT_FAIL;
+    }
+    if ((mkdir(given, 0755) != 0 && errno != EEXIST) || !realpath(given, real)) {
+        gp_cli_error("run", "--workdir %s: %s", given, strerror(errno));
+        return GP_EXIT_USAGE;
+    }
+    snprintf(logs, sizeof logs, "%s/slurm", real);
+    if (strpbrk(real, "\t\n") || strlen(real) >= len ||
+        (mkdir(logs, 0755) != 0 && errno != EEXIST)) {
+        gp_cli_error("run", "work directory %s: %s", real,
+                     strpbrk(real, "\t\n") ? "has a tab or newline in its path" : strerror(errno));
+        return GP_EXIT_USAGE;
+    }
+    snprintf(out, len, "%s", real);
+    return 0;
+}
+
+/* Makes the Slurm backend.  Returns 0, or an exit status after saying why. */
+static int slurm_backend(runner *r, const run_options *o, const char *solver)
+{
+    char err[1024], self[PATH_MAX], solver_abs[PATH_MAX];
+    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
+    if (n <= 0 || !realpath(solver, solver_abs)) {
+        gp_cli_error("run", "cannot find %s: %s", n <= 0 ? "this program" : solver, strerror(errno));
+        return GP_EXIT_FAIL;
+    }
+    self[n] = '\0';
+    gp_slurm *cluster = o->rest ? gp_slurm_rest_new(o->rest, getenv("SLURM_JWT"), err, sizeof err)
+                                : gp_slurm_cli_new();
+    if (!cluster) {
+        gp_cli_error("run", "%s", o->rest ? err : "out of memory");
+        return GP_EXIT_FAIL;
+    }
+    snprintf(r->via, sizeof r->via, "%s", gp_slurm_via(cluster));
+    gp_slurm_options so = {
+        .granpack = self,
+        .solver = solver_abs,
+        .work_dir = r->work,
+        .partition = o->partition,
+        .max_array = o->max_array ? o->max_array
+                     : o->rest ? GP_SLURM_DEFAULT_MAX_ARRAY : gp_slurm_max_array_size(),
+        .throttle = o->throttle,
+        .wake_fd = wake_pipe[0],
+        .poll_seconds = env_double("GRANPACK_SLURM_POLL_SECONDS", GP_RUN_SLURM_POLL),
+        .lost_seconds = env_double("GRANPACK_SLURM_LOST_SECONDS", GP_RUN_SLURM_LOST),
+        .journal = {.arg = r, .submitting = journal_submitting, .submitted = journal_submitted},
+    };
+    if (!(r->be = gp_backend_slurm_new(cluster, &so, err, sizeof err))) {
+        gp_cli_error("run", "%s", err);
+        return GP_EXIT_FAIL;
+    }
+    return 0;
+}
+
+/* Re-attaches to the Slurm tasks of jobs whose scheduler is gone.  Returns
+ * 0, or -1 on a database error. */
+static int adopt_tasks(runner *r)
+{
+    gp_slurm_task_row *v;
+    size_t n;
+    if (gp_store_slurm_adopt(r->store, r->campaign, &r->self, gp_util_now(), r->lease, &v, &n) != 0) {
+        say(r, "%s", gp_store_errmsg(r->store));
+        return -1;
+    }
+    for (size_t i = 0; i < n; i++) {
+        slot *s = add_slot(r, v[i].job, v[i].campaign, v[i].key, v[i].campaign_name, v[i].seed,
+                           v[i].time_limit, v[i].work_dir);
+        char paths[4][PATH_MAX];
+        gp_task t = s ? slot_task(s, paths) : (gp_task){0};
+        if (!s || gp_backend_slurm_adopt(r->be, &t, v[i].array_name, v[i].array_index,
+                                         v[i].array_job_id) != 0) {
+            say(r, "cannot re-attach to job %lld: out of memory", v[i].job);
+            if (s)
+                remove_slot(r, s);
+            continue;
+        }
+        s->started = v[i].started;
+    }
+    if (n > 0)
+        say(r, "re-attached to %zu Slurm task%s submitted before", n, n == 1 ? "" : "s");
+    free(v);
+    return 0;
+}
+
+/* Opens the database and the work directory and makes the backend.  Returns
+ * 0, or an exit status (the store is closed again). */
+static int setup(runner *r, const run_options *o)
+{
     char solver[PATH_MAX];
-    solver_path(solver_opt, solver, sizeof solver);
+    solver_path(o->solver, solver, sizeof solver);
     if (access(solver, X_OK) != 0) {
         gp_cli_error("run", "solver %s: %s (build it with make, or set GRANPACK_SOLVE)", solver,
                      strerror(errno));
         return GP_EXIT_FAIL;
     }
-    runner r;
-    memset(&r, 0, sizeof r);
-    db = gp_cli_db_path(db);
-    int rc = gp_cli_open("run", db, 0, &r.store);
+    const char *db = gp_cli_db_path(o->db);
+    int rc = gp_cli_open("run", db, 0, &r->store);
     if (rc != 0)
         return rc;
-    if ((rc = gp_cli_campaign("run", r.store, campaign, &r.campaign)) != 0) {
-        gp_store_close(r.store);
-        return rc;
+    if ((rc = gp_cli_campaign("run", r->store, o->campaign, &r->campaign)) == 0) {
+        if (o->slurm)
+            rc = slurm_work_dir(o, db, r->work, sizeof r->work);
+        else if (gp_cli_work_dir(db, r->work, sizeof r->work, 1) != 0) {
+            gp_cli_error("run", "work directory %s.d: %s", db, strerror(errno));
+            rc = GP_EXIT_FAIL;
+        }
     }
-    if (gp_cli_work_dir(db, r.work, sizeof r.work, 1) != 0) {
-        gp_cli_error("run", "work directory %s.d: %s", db, strerror(errno));
-        gp_store_close(r.store);
-        return GP_EXIT_FAIL;
-    }
-    if (setup_signals() != 0) {
+    if (rc == 0 && setup_signals() != 0) {
         gp_cli_error("run", "signal pipe: %s", strerror(errno));
-        gp_store_close(r.store);
-        return GP_EXIT_FAIL;
+        rc = GP_EXIT_FAIL;
     }
-    gp_store_owner_self(&r.self);
-    r.lease = env_double("GRANPACK_LEASE_SECONDS", GP_RUN_LEASE_SECONDS);
+    gp_store_owner_self(&r->self);
+    r->lease = env_double("GRANPACK_LEASE_SECONDS", GP_RUN_LEASE_SECONDS);
+    r->notify = o->notify;
+    if (rc == 0 && o->slurm)
+        rc = slurm_backend(r, o, solver);
+    else if (rc == 0 && !(r->be = gp_backend_local_new(solver, o->jobs, wake_pipe[0],
+                                                       env_double("GRANPACK_KILL_GRACE",
+                                                                  GP_RUN_KILL_GRACE)))) {
+        gp_cli_error("run", "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    if (rc == 0 && o->slurm && adopt_tasks(r) != 0)
+        rc = GP_EXIT_FAIL;
+    if (rc != 0) {
+        gp_backend_destroy(r->be);
+        gp_store_close(r->store);
+    }
+    return rc;
+}
+
+int gp_cmd_run(int argc, char **argv)
+{
+    run_options o;
+    int rc = parse_options(argc, argv, &o);
+    if (rc >= 0)
+        return rc;
+    runner r;
+    memset(&r, 0, sizeof r);
+    if ((rc = setup(&r, &o)) != 0)
+        return rc;
     r.tty = isatty(2);
     r.start_mono = gp_util_monotonic();
-    r.be = gp_backend_local_new(solver, jobs, wake_pipe[0],
-                                env_double("GRANPACK_KILL_GRACE", GP_RUN_KILL_GRACE));
-    r.slots = calloc((size_t)jobs, sizeof *r.slots);
-    if (!r.be || !r.slots) {
-        gp_cli_error("run", "out of memory");
-        gp_store_close(r.store);
-        return GP_EXIT_FAIL;
-    }
     r.heartbeat_due = gp_util_monotonic() + r.lease / 4;
 
     int lrc = loop(&r);
@@ -539,12 +896,21 @@ int gp_cmd_run(int argc, char **argv)
     fprintf(stderr, "granpack run: %lld of %lld jobs done, %lld failed, %lld queued, %lld running"
             " elsewhere, %lld cancelled (this run: %lld done, %lld failed attempts, %.0f s)\n",
             t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_FAILED], t.n[GP_JOB_QUEUED],
-            t.n[GP_JOB_RUNNING], t.n[GP_JOB_CANCELLED], r.done_here, r.failed_here,
+            t.n[GP_JOB_RUNNING] - r.n_slots, t.n[GP_JOB_CANCELLED], r.done_here, r.failed_here,
             gp_util_monotonic() - r.start_mono);
+    if (r.n_slots > 0 && r.be->ops->detaches)
+        fprintf(stderr, "granpack run: %d task%s go%s on in Slurm; granpack run --backend slurm"
+                " again re-attaches\n", r.n_slots, r.n_slots == 1 ? "" : "s",
+                r.n_slots == 1 ? "es" : "");
+    if (lrc == 0 && !got_signal && !r.fatal)
+        notify_finished(&r);
     gp_backend_destroy(r.be);
     gp_store_close(r.store);
+    while (r.n_slots > 0)
+        remove_slot(&r, &r.slots[0]);
     free(r.slots);
-    if (lrc != 0)
+    free(r.touched);
+    if (lrc != 0 || r.fatal)
         return GP_EXIT_FAIL;
     if (got_signal) {
         fprintf(stderr, "granpack run: stopped by %s; run granpack run again to resume\n",

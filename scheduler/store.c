@@ -647,6 +647,55 @@ int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expi
     return sqlite3_changes(s->db) == 1;
 }
 
+int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long long **ids,
+                       size_t *n)
+{
+    *ids = NULL;
+    *n = 0;
+    if (begin(s) != 0)
+        return -1;
+    sqlite3_stmt *up = prep(s, "UPDATE jobs SET lease_expires = ?1 WHERE state = 'running'"
+                               " AND owner_host = ?2 AND owner_pid = ?3");
+    sqlite3_stmt *st = prep(s, "SELECT id FROM jobs WHERE state = 'running' AND owner_host = ?1"
+                               " AND owner_pid = ?2 ORDER BY id");
+    int rc = up && st ? 0 : -1;
+    if (rc == 0) {
+        sqlite3_bind_double(up, 1, expires);
+        sqlite3_bind_text(up, 2, self->host, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(up, 3, self->pid);
+        sqlite3_bind_text(st, 1, self->host, -1, SQLITE_STATIC);
+        sqlite3_bind_int64(st, 2, self->pid);
+        if (sqlite3_step(up) != SQLITE_DONE)
+            rc = dberr(s, "renew leases");
+    }
+    size_t cap = 0;
+    int step = SQLITE_DONE;
+    while (rc == 0 && (step = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*n == cap) {
+            cap = cap ? 2 * cap : 64;
+            long long *bigger = realloc(*ids, cap * sizeof *bigger);
+            if (!bigger) {
+                rc = seterr(s, "%s: out of memory", s->path);
+                break;
+            }
+            *ids = bigger;
+        }
+        (*ids)[(*n)++] = sqlite3_column_int64(st, 0);
+    }
+    if (rc == 0 && step != SQLITE_DONE)
+        rc = dberr(s, "renew leases");
+    sqlite3_finalize(up);
+    sqlite3_finalize(st);
+    if (rc != 0 || commit(s) != 0) {
+        rollback(s);
+        free(*ids);
+        *ids = NULL;
+        *n = 0;
+        return -1;
+    }
+    return 0;
+}
+
 static const char *outcome_name(gp_outcome o)
 {
     switch (o) {

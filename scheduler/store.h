@@ -71,6 +71,13 @@ int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double
  * running under self, 0 when it is not (cancelled or reclaimed), -1 on error. */
 int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires);
 
+/* Extends the lease of every job self holds to `expires`, in one
+ * transaction, and lists those jobs in ascending id order (*ids: a new
+ * array, free()): a job a runner believes it runs and that is not listed was
+ * cancelled or reclaimed. */
+int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long long **ids,
+                       size_t *n);
+
 typedef enum {
     GP_OUTCOME_DONE,      /* result stored, job done */
     GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */

@@ -1,0 +1,225 @@
+/* cmd_slurm_task.c: granpack slurm-task SCRIPT: one task of a Slurm job
+ * array that the Slurm backend (backend_slurm.c) submitted.  The batch
+ * script is not a shell script: its first line is "#!GRANPACK slurm-task",
+ * so the kernel runs this command on it, and the rest of it is data:
+ *
+ *   solver<TAB>/abs/path/granpack-solve
+ *   task<TAB>/abs/work/c1-KEY        (one line per array index, in order)
+ *
+ * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds
+ * flock(PREFIX.lock) (with the solver, which inherits it), runs
+ *
+ *   granpack-solve PREFIX.job.json -o PREFIX.result.json.tmp --checkpoint PREFIX.ckpt
+ *
+ * with stderr passed through (to the array's output file) and its tail kept,
+ * renames the result into place (readers never see a torn one), and last
+ * writes PREFIX.end.json atomically: exit code, signal, wall time, its Slurm
+ * ids and the stderr tail.  The scheduler reads the end record once Slurm
+ * says the task is over.  It never touches the database (SQLite must not be
+ * shared over NFS).  A requeued task runs again from its checkpoint. */
+#include "backend.h"
+#include "cli.h"
+#include "util.h"
+
+#include <cjson/cJSON.h>
+#include <errno.h>
+#include <fcntl.h>
+#include <limits.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/file.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#define FILE_LEN (PATH_MAX + 32) /* PREFIX (< PATH_MAX) plus a suffix */
+
+static volatile pid_t solver_pid;
+
+/* Slurm signals the batch step; the solver must hear it too (it
+ * checkpoints and exits 75 on SIGTERM). */
+static void forward(int sig)
+{
+    if (solver_pid > 0)
+        kill(solver_pid, sig);
+}
+
+/* The value of the line "KEY<TAB>VALUE" number `nth` (0-based) among those
+ * with that key, copied into out; -1 when there is none. */
+static int script_line(const char *text, const char *key, long nth, char *out, size_t len)
+{
+    size_t klen = strlen(key);
+    for (const char *p = text; p && *p; p = strchr(p, '\n'), p = p ? p + 1 : NULL) {
+        if (strncmp(p, key, klen) != 0 || p[klen] != '\t' || nth-- > 0)
+            continue;
+        const char *v = p + klen + 1, *e = strchr(v, '\n');
+        size_t n = e ? (size_t)(e - v) : strlen(v);
+        if (n >= len)
+            return -1;
+        memcpy(out, v, n);
+        out[n] = '\0';
+        return 0;
+    }
+    return -1;
+}
+
+typedef struct {
+    char buf[2 * GP_BACKEND_TAIL];
+    size_t len;
+} tail;
+
+static void keep(tail *t, const char *p, size_t n)
+{
+    if (n > GP_BACKEND_TAIL) {
+        p += n - GP_BACKEND_TAIL;
+        n = GP_BACKEND_TAIL;
+    }
+    if (t->len + n > sizeof t->buf) { /* keep the newest GP_BACKEND_TAIL bytes */
+        size_t keep_len = t->len > GP_BACKEND_TAIL ? GP_BACKEND_TAIL : t->len;
+        memmove(t->buf, t->buf + t->len - keep_len, keep_len);
+        t->len = keep_len;
+    }
+    memcpy(t->buf + t->len, p, n);
+    t->len += n;
+}
+
+static pid_t start_solver(const char *solver, const char *prefix, int err_w)
+{
+    char job[FILE_LEN], tmp[FILE_LEN], ckpt[FILE_LEN];
+    snprintf(job, sizeof job, "%s.job.json", prefix);
+    snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
+    snprintf(ckpt, sizeof ckpt, "%s.ckpt", prefix);
+    pid_t pid = fork();
+    if (pid != 0)
+        return pid;
+    int null = open("/dev/null", O_RDONLY);
+    if (null >= 0)
+        dup2(null, 0);
+    dup2(err_w, 2);
+    signal(SIGTERM, SIG_DFL);
+    signal(SIGINT, SIG_DFL);
+    char *argv[] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt, NULL};
+    execv(solver, argv);
+    dprintf(2, "granpack slurm-task: cannot execute the solver %s: %s\n", solver, strerror(errno));
+    _exit(127);
+}
+
+/* Runs the solver to its end, passing its stderr through; returns its wait status. */
+static int run_solver(const char *solver, const char *prefix, tail *t)
+{
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0)
+        return -1;
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = forward;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    sigaction(SIGTERM, &sa, NULL);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGUSR1, &sa, NULL);
+    sigaction(SIGUSR2, &sa, NULL);
+    pid_t pid = start_solver(solver, prefix, fds[1]);
+    close(fds[1]);
+    if (pid < 0) {
+        close(fds[0]);
+        return -1;
+    }
+    solver_pid = pid;
+    char buf[4096];
+    ssize_t r;
+    while ((r = read(fds[0], buf, sizeof buf)) != 0) {
+        if (r < 0) {
+            if (errno == EINTR)
+                continue;
+            break;
+        }
+        keep(t, buf, (size_t)r);
+        ssize_t ignored = write(2, buf, (size_t)r);
+        (void)ignored;
+    }
+    close(fds[0]);
+    int status;
+    while (waitpid(pid, &status, 0) < 0)
+        if (errno != EINTR)
+            return -1;
+    return status;
+}
+
+static long long env_ll(const char *name)
+{
+    const char *v = getenv(name);
+    return v ? strtoll(v, NULL, 10) : 0;
+}
+
+static int write_end(const char *prefix, int status, double wall, long index, const tail *t)
+{
+    char path[FILE_LEN], host[256] = "";
+    snprintf(path, sizeof path, "%s.end.json", prefix);
+    gethostname(host, sizeof host - 1);
+    size_t from = t->len > GP_BACKEND_TAIL ? t->len - GP_BACKEND_TAIL : 0;
+    char *text = strndup(t->buf + from, t->len - from);
+    cJSON *end = cJSON_CreateObject();
+    cJSON_AddNumberToObject(end, "exit_code", WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+    cJSON_AddNumberToObject(end, "signal", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+    cJSON_AddNumberToObject(end, "wall_seconds", wall);
+    cJSON_AddNumberToObject(end, "slurm_job_id", (double)env_ll("SLURM_JOB_ID"));
+    cJSON_AddNumberToObject(end, "array_job_id", (double)env_ll("SLURM_ARRAY_JOB_ID"));
+    cJSON_AddNumberToObject(end, "array_index", (double)index);
+    cJSON_AddStringToObject(end, "host", host);
+    cJSON_AddStringToObject(end, "stderr_tail", text ? text : "");
+    char *json = cJSON_PrintUnformatted(end);
+    cJSON_Delete(end);
+    free(text);
+    int rc = json ? gp_util_write_atomic(path, json, strlen(json)) : -1;
+    if (rc != 0)
+        fprintf(stderr, "granpack slurm-task: cannot write %s: %s\n", path, strerror(errno));
+    free(json);
+    return rc;
+}
+
+int gp_cmd_slurm_task(int argc, char **argv)
+{
+    const char *idx = getenv("SLURM_ARRAY_TASK_ID");
+    if (argc != 2 || !idx) {
+        fputs("usage: granpack slurm-task SCRIPT (run by Slurm for a job array that\n"
+              "granpack run --backend slurm submitted; not for use by hand)\n", stderr);
+        return GP_EXIT_USAGE;
+    }
+    char *end;
+    long index = strtol(idx, &end, 10);
+    char *text = gp_util_read_file(argv[1], NULL);
+    char solver[PATH_MAX], prefix[PATH_MAX], lock_path[FILE_LEN], tmp[FILE_LEN], result[FILE_LEN],
+        end_path[FILE_LEN];
+    if (!text || *end || index < 0 || script_line(text, "solver", 0, solver, sizeof solver) != 0 ||
+        script_line(text, "task", index, prefix, sizeof prefix) != 0) {
+        fprintf(stderr, "granpack slurm-task: %s has no task %s\n", argv[1], idx);
+        free(text);
+        return GP_EXIT_USAGE;
+    }
+    free(text);
+    snprintf(lock_path, sizeof lock_path, "%s.lock", prefix);
+    snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
+    snprintf(result, sizeof result, "%s.result.json", prefix);
+    snprintf(end_path, sizeof end_path, "%s.end.json", prefix);
+    /* Inherited by the solver: held until both are gone, so a requeued task
+     * waits for the last moment of the one before it. */
+    int lock = open(lock_path, O_RDWR | O_CREAT, 0644);
+    while (lock >= 0 && flock(lock, LOCK_EX) != 0 && errno == EINTR)
+        ;
+    unlink(end_path);
+    unlink(tmp);
+    double t0 = gp_util_monotonic();
+    tail t = {.len = 0};
+    int status = run_solver(solver, prefix, &t);
+    if (status == -1) {
+        fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
+        status = 127 << 8;
+    }
+    if (access(tmp, F_OK) == 0 && rename(tmp, result) != 0)
+        fprintf(stderr, "granpack slurm-task: rename %s: %s\n", tmp, strerror(errno));
+    if (write_end(prefix, status, gp_util_monotonic() - t0, index, &t) != 0)
+        return GP_EXIT_FAIL;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
