@@ -51,6 +51,7 @@ int gp_cmd_run(int argc, char **argv);
 int gp_cmd_status(int argc, char **argv);
 int gp_cmd_table(int argc, char **argv);
 int gp_cmd_export(int argc, char **argv);
+int gp_cmd_report(int argc, char **argv);
 int gp_cmd_cancel(int argc, char **argv);
 int gp_cmd_retry(int argc, char **argv);
 int gp_cmd_slurm_task(int argc, char **argv);

@@ -15,6 +15,7 @@ static const struct {
     {"status", gp_cmd_status, "job counts per campaign"},
     {"table", gp_cmd_table, "per-point results: phi, Z, f_slide over seeds"},
     {"export", gp_cmd_export, "results as CSV (RFC 4180)"},
+    {"report", gp_cmd_report, "figures (PNG, SVG) and tables of a campaign"},
     {"cancel", gp_cmd_cancel, "cancel queued and running jobs"},
     {"retry", gp_cmd_retry, "requeue failed and cancelled jobs"},
     {"slurm-task", gp_cmd_slurm_task, "(internal) one task of a Slurm job array"},
@@ -24,7 +25,7 @@ static void usage(FILE *out)
 {
     fprintf(out, "usage: granpack [--db FILE] COMMAND [ARGS]\n\n"
                  "Runs parameter-sweep campaigns of granular packings (granpack-solve) from a\n"
-                 "SQLite queue, and turns their results into tables.\n\n");
+                 "SQLite queue, and turns their results into tables and figures.\n\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(out, "\nThe database is --db FILE, else $GRANPACK_DB, else granpack.db.\n"
