@@ -238,9 +238,11 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
         put_quoted(f, spec->title);
         fputs(" noenhanced\n", f);
     }
-    fputs("set xlabel ", f);
+    /* an empty second line under the x label keeps the legend box below from
+     * touching its descenders (gnuplot 5.4 places the key by estimated text height) */
+    fputs("set xlabel (", f);
     put_quoted(f, spec->xlabel);
-    fputs(" noenhanced\nset ylabel ", f);
+    fputs(".\"\\n\") noenhanced\nset ylabel ", f);
     put_quoted(f, spec->ylabel);
     fputs(" noenhanced\n"
           /* below the axes: never covers data, leaves the full width to the plot */
@@ -264,6 +266,8 @@ static void script_head(FILE *f, const gp_plot_spec *spec)
     }
     /* data never sits on the frame: x range fixed to the data plus 4% each side */
     fputs("set autoscale xfix\nset offsets graph 0.04, graph 0.04, graph 0.04, graph 0.04\n", f);
+    if (spec->xmin < spec->xmax)
+        fprintf(f, "set xrange [%.17g:%.17g]\n", spec->xmin, spec->xmax);
     fputs("dat = ARG3\n", f);
 }
 
@@ -367,6 +371,9 @@ static void write_series(FILE *data, FILE *script, const gp_plot_spec *spec, con
         const char *using = s[k].xerr ? (s[k].yerr ? "1:2:4:3" : "1:2:4") : s[k].yerr ? "1:2:3" : "1:2";
         const char *with = s[k].xerr ? (s[k].yerr ? "xyerrorbars" : "xerrorbars")
                                      : s[k].yerr ? "yerrorbars" : "points";
+        if (spec->lines && !with_curves)
+            with = s[k].xerr ? (s[k].yerr ? "xyerrorlines" : "xerrorlines")
+                             : s[k].yerr ? "yerrorlines" : "linespoints";
         plot_item(script, &first, index++, using, with, k, s[k].title);
         if (with_curves && s[k].curve) {
             block_curve(data, spec, &s[k]);
@@ -408,6 +415,7 @@ static void write_histos(FILE *data, FILE *script, const gp_plot_spec *spec, con
     (void)spec;
     const gp_plot_histo_series *h = items;
     int first = 1;
+    fputs("set yrange [0:*]\n", script);  /* probabilities: the baseline is 0 */
     for (size_t k = 0; k < n; k++) {
         /* bars spread over the middle 30% of a bin */
         double w = h[k].nbins > 1 ? fabs(h[k].centre[1] - h[k].centre[0]) : 0.0;

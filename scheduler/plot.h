@@ -43,6 +43,8 @@ typedef struct {
     const char *curve_legend; /* gp_plot_fits: one black legend line for all curves, e.g. "KWW fits"; NULL: none */
     const char *const *xtics; /* NULL, or n_xtics labels placed at x = 1 .. n_xtics (a categorical axis) */
     size_t n_xtics;
+    double xmin, xmax;     /* xmin < xmax: this x range; otherwise the data's, plus 4% each side */
+    int lines;             /* gp_plot_errorbars: join each series' points in the order given (a path) */
 } gp_plot_spec;
 
 /* One data series.  yerr NULL: no error bars (a single seed); a non-finite
@@ -83,7 +85,8 @@ gp_plot_code gp_plot_fits(const gp_plot_spec *spec, const gp_plot_series *s, siz
                           size_t errlen);
 
 /* Histograms as steps through the bin means, error bars of one std at the
- * bin centres. */
+ * bin centres; the probability axis starts at 0.  Give spec->xmin, xmax the
+ * outer bin edges, or the outer half bins are cut off. */
 gp_plot_code gp_plot_histogram(const gp_plot_spec *spec, const gp_plot_histo_series *h, size_t nh, char *err,
                                size_t errlen);
 

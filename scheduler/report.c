@@ -317,7 +317,7 @@ static void plot_points(gp_report *r, figure *f)
     } else if (v && s) {
         gp_plot_spec spec = {.out_base = f->name, .title = f->title, .xlabel = f->kind->xlabel,
                              .ylabel = f->kind->ylabel, .logx = f->kind->logx, .logy = f->kind->logy,
-                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics};
+                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines};
         if (curves)
             spec.curve_legend = f->kind->fit_model == GP_FIT_KWW ? "KWW fits" : "logarithmic fits (Knight 1995)";
         rc = f->kind->fit_model >= 0 ? gp_plot_fits(&spec, s, ns, err, sizeof err)
@@ -457,6 +457,11 @@ static void emit_histograms(gp_report *r, figure *f)
     if (write_csv(r, f) == 0 && r->plots) {
         gp_plot_spec spec = {.out_base = f->name, .title = f->title, .xlabel = f->kind->xlabel,
                              .ylabel = f->kind->ylabel};
+        for (size_t i = 0; i < f->n; i++) { /* x from the outermost bin edges */
+            const gp_detail *d = &r->det[f->e[f->idx[i]].group];
+            spec.xmin = i == 0 || d->lo[0] < spec.xmin ? d->lo[0] : spec.xmin;
+            spec.xmax = i == 0 || d->hi[d->nbins - 1] > spec.xmax ? d->hi[d->nbins - 1] : spec.xmax;
+        }
         char err[512] = "out of memory";
         report_plot(r, f, h ? gp_plot_histogram(&spec, h, nh, err, sizeof err) : GP_PLOT_EINVAL, err);
     } else if (!r->plots) {

@@ -59,6 +59,7 @@ struct gp_report_kind {
     int fit_model;           /* -1, or GP_FIT_KWW / GP_FIT_LOG: draw the point's fitted curve */
     const char *const *xtics;/* categorical x axis labels, or NULL */
     size_t n_xtics;
+    int lines;               /* join the points of a series (a path) */
     /* CSV value columns after the common ones: header names when e is NULL */
     void (*columns)(const gp_report *r, const gp_report_entry *e, void *csv);
 };

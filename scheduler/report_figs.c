@@ -171,38 +171,52 @@ static void cols_stress(const gp_report *r, const gp_report_entry *e, void *o)
 
 static const char *const components[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
 
-static const gp_report_kind K_PHI_P = {"phi_pressure", "φ(P_a)", GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI,
-                                       1, 0, 0, ALL_BUT(GP_DIM(GP_DIM_PRESSURE)), -1, NULL, 0, cols_phi};
-static const gp_report_kind K_Z_P = {"z_pressure", "Z(P_a)", GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_Z,
-                                     1, 0, 0, ALL_BUT(GP_DIM(GP_DIM_PRESSURE)), -1, NULL, 0, cols_z};
-static const gp_report_kind K_PHI_MU = {"phi_friction", "φ(μ)", LABEL_FRICTION, GP_PLOT_LABEL_PHI,
-                                        0, 0, 0, ALL_BUT(GP_DIM(GP_DIM_FRICTION)), -1, NULL, 0, cols_phi};
-static const gp_report_kind K_PHI_FS = {"phi_fslide", "φ(f_slide)", GP_PLOT_LABEL_FSLIDE, GP_PLOT_LABEL_PHI,
-                                        0, 0, 0, ALL_BUT(GP_DIM(GP_DIM_PRESSURE)), -1, NULL, 0, cols_fslide};
-static const gp_report_kind K_PATH = {"path_pressure", "φ along the pressure path (methods IV, V)",
-                                      LABEL_MEASURED_PRESSURE, GP_PLOT_LABEL_PHI, 1, 0, 0,
-                                      ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), -1, NULL, 0, cols_path};
-static const gp_report_kind K_CYC_KWW = {"phi_cycles_kww", "φ(N_cycle), method III, KWW fits",
-                                         GP_PLOT_LABEL_NCYCLE, GP_PLOT_LABEL_PHI, 1, 0, 0,
-                                         ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), GP_FIT_KWW, NULL, 0, cols_cycles_kww};
-static const gp_report_kind K_CYC_LOG = {"phi_cycles_log", "φ(N_cycle), method III, logarithmic fits",
-                                         GP_PLOT_LABEL_NCYCLE, GP_PLOT_LABEL_PHI, 1, 0, 0,
-                                         ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), GP_FIT_LOG, NULL, 0, cols_cycles_log};
-static const gp_report_kind K_ALPHA = {"kww_alpha_pressure", "KWW α(P_a), method III", GP_PLOT_LABEL_PRESSURE,
-                                       LABEL_ALPHA, 1, 1, 0, ALL_BUT(GP_DIM(GP_DIM_PRESSURE)), -1, NULL, 0,
-                                       cols_alpha};
-static const gp_report_kind K_BETA = {"kww_beta_pressure", "KWW β(P_a), method III", GP_PLOT_LABEL_PRESSURE,
-                                      LABEL_BETA, 1, 0, 0, ALL_BUT(GP_DIM(GP_DIM_PRESSURE)), -1, NULL, 0,
-                                      cols_beta};
-static const gp_report_kind K_FORCE = {"force_ratio", "P(F_s/(μ F_n)) of the end states",
-                                       GP_PLOT_LABEL_FORCE_RATIO, GP_PLOT_LABEL_FORCE_PROB, 0, 0,
-                                       ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)), GP_DIM_ALL, -1,
-                                       NULL, 0, NULL};
-static const gp_report_kind K_STRESS = {"stress", "pressure tensor of the end states", LABEL_COMPONENT,
-                                        LABEL_STRESS_RATIO, 0, 0,
-                                        ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
-                                        GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE), -1, components,
-                                        GP_DETAIL_NCOMP, cols_stress};
+#define PRESSURE_AXIS .xlabel = GP_PLOT_LABEL_PRESSURE, .logx = 1
+#define BUT_PRESSURE ALL_BUT(GP_DIM(GP_DIM_PRESSURE))
+
+static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a)", PRESSURE_AXIS,
+                                       .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
+                                       .fit_model = -1, .columns = cols_phi};
+static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a)", PRESSURE_AXIS,
+                                     .ylabel = GP_PLOT_LABEL_Z, .series_dims = BUT_PRESSURE, .fit_model = -1,
+                                     .columns = cols_z};
+static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)", .xlabel = LABEL_FRICTION,
+                                        .ylabel = GP_PLOT_LABEL_PHI,
+                                        .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
+                                        .columns = cols_phi};
+static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_slide)", .xlabel = GP_PLOT_LABEL_FSLIDE,
+                                        .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
+                                        .fit_model = -1, .columns = cols_fslide};
+static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along the pressure path (methods IV, V)",
+                                      .xlabel = LABEL_MEASURED_PRESSURE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                      .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), .fit_model = -1,
+                                      .lines = 1, .columns = cols_path};
+static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_cycle), method III, KWW fits",
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
+                                         .fit_model = GP_FIT_KWW, .columns = cols_cycles_kww};
+static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
+                                         .what = "φ(N_cycle), method III, logarithmic fits (Knight 1995)",
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
+                                         .fit_model = GP_FIT_LOG, .columns = cols_cycles_log};
+static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KWW α(P_a), method III",
+                                       PRESSURE_AXIS, .ylabel = LABEL_ALPHA, .logy = 1,
+                                       .series_dims = BUT_PRESSURE, .fit_model = -1, .columns = cols_alpha};
+static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW β(P_a), method III",
+                                      PRESSURE_AXIS, .ylabel = LABEL_BETA, .series_dims = BUT_PRESSURE,
+                                      .fit_model = -1, .columns = cols_beta};
+static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "P(F_s/(μ F_n)) of the end states",
+                                       .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB,
+                                       .figure_dims = ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
+                                       .series_dims = GP_DIM_ALL, .fit_model = -1};
+static const gp_report_kind K_STRESS = {.stem = "stress", .what = "pressure tensor of the end states",
+                                        .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_RATIO,
+                                        .figure_dims = ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) |
+                                                               GP_DIM(GP_DIM_NCYCLE)),
+                                        .series_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
+                                        .fit_model = -1, .xtics = components, .n_xtics = GP_DETAIL_NCOMP,
+                                        .columns = cols_stress};
 
 /* ---- selections -------------------------------------------------------- */
 
