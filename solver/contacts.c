@@ -14,7 +14,7 @@ static int grow(void **ptr, size_t count, size_t size)
     return 0;
 }
 
-static int reserve_pairs(gp_contacts *c, int need)
+int gp_contacts_reserve(gp_contacts *c, int need)
 {
     if (need <= c->capacity)
         return 0;
@@ -56,7 +56,7 @@ int gp_contacts_init(gp_contacts *c, int n, double r_max, double skin)
     c->old_row = calloc((size_t)n + 1, sizeof(int));
     c->cell_next = calloc((size_t)n, sizeof(int));
     c->sfrac = calloc(3 * (size_t)n, sizeof(double));
-    if (!c->row || !c->old_row || !c->cell_next || !c->sfrac || reserve_pairs(c, 1024) ||
+    if (!c->row || !c->old_row || !c->cell_next || !c->sfrac || gp_contacts_reserve(c, 1024) ||
         reserve_old(c, 1024)) {
         gp_contacts_free(c);
         return -1;
@@ -109,7 +109,7 @@ static int consider_pair(gp_contacts *c, const gp_particles *p, double shift[GP_
     double cut = c->list_cut;
     if (dx * dx + dy * dy + dz * dz >= cut * cut)
         return 0;
-    if (reserve_pairs(c, c->n_pairs + 1))
+    if (gp_contacts_reserve(c, c->n_pairs + 1))
         return -1;
     c->i[c->n_pairs] = i;
     c->j[c->n_pairs] = j;

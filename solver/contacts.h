@@ -43,6 +43,10 @@ typedef struct {
 int gp_contacts_init(gp_contacts *c, int n, double r_max, double skin);
 void gp_contacts_free(gp_contacts *c);
 
+/* Makes room for at least `need` pairs (a checkpoint restoring a list).
+ * Returns 0, or -1 if out of memory. */
+int gp_contacts_reserve(gp_contacts *c, int need);
+
 /* Rebuilds the list for wrapped positions, carrying every history over.
  * The skin shrinks (for this list) when the cell is thinner than twice
  * the list cutoff.  Returns 0; -1 if out of memory; -2 if the cell is

@@ -11,13 +11,17 @@
 static void usage(FILE *out)
 {
     fprintf(out,
-            "usage: granpack-solve JOB.json [-o RESULT.json] [--checkpoint FILE]\n"
+            "usage: granpack-solve JOB.json [-o RESULT.json] [--checkpoint FILE [--checkpoint-interval S]]\n"
             "       granpack-solve --data FILE --steps N [options]   (validation mode)\n"
             "       granpack-solve --help | --version\n\n"
             "Job mode: runs one packing job (schemas/job.schema.json) and writes its result\n"
             "(schemas/result.schema.json) to RESULT.json atomically, or to stdout.  Exit 0: every\n"
             "state jammed; 1: runtime failure (result has status \"error\"); 2: bad job or usage;\n"
-            "75: stopped by SIGTERM/SIGINT (run again to redo it).\n\n");
+            "75: stopped by SIGTERM/SIGINT.\n"
+            "With --checkpoint, the full state is written to FILE atomically every S seconds of\n"
+            "wall time (default 300) and when stopped; started again with the same arguments, the\n"
+            "run continues from FILE and gives the same result bit for bit.  FILE is removed once\n"
+            "the result is written.\n\n");
     gp_validate_usage(out);
 }
 

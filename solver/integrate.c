@@ -131,6 +131,30 @@ gp_sim_status gp_sim_setup(gp_sim *s)
     return GP_SIM_OK;
 }
 
+gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
+{
+    gp_box *b = &s->box;
+    gp_box old = *b;
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; a++) {
+        double centre = 0.5 * (b->lo[a] + b->hi[a]);
+        lo[a] = centre + factor * (b->lo[a] - centre);
+        hi[a] = centre + factor * (b->hi[a] - centre);
+    }
+    gp_box_set(b, lo, hi, factor * b->xy, factor * b->xz, factor * b->yz);
+    gp_particles *p = &s->p;
+    for (int i = 0; i < p->n; i++) {
+        double x[3] = {p->x[i], p->y[i], p->z[i]}, f[3];
+        gp_box_to_frac(&old, x, f);
+        gp_box_from_frac(b, f, x);
+        p->x[i] = x[0], p->y[i] = x[1], p->z[i] = x[2];
+    }
+    gp_sim_status st = gp_sim_rebuild(s);
+    if (st == GP_SIM_OK)
+        compute_forces(s, GP_FORCE_SETUP);
+    return st;
+}
+
 gp_sim_status gp_sim_step(gp_sim *s)
 {
     gp_barostat *b = &s->baro;

@@ -39,6 +39,12 @@ typedef enum {
  * without advancing shear histories, as LAMMPS's run setup does. */
 gp_sim_status gp_sim_setup(gp_sim *s);
 
+/* Dilates the cell about its centre by `factor` in every length, the
+ * particles following affinely (fractional coordinates kept, velocities and
+ * histories unchanged), then rebuilds the list and re-evaluates the forces
+ * without advancing histories (a new run's setup). */
+gp_sim_status gp_sim_dilate(gp_sim *s, double factor);
+
 /* One time step n -> n + 1. */
 gp_sim_status gp_sim_step(gp_sim *s);
 

@@ -24,10 +24,11 @@ void gp_jam_free(gp_jam_detector *d)
     free(d->t);
     free(d->ke);
     free(d->phi);
+    free(d->pm);
     memset(d, 0, sizeof *d);
 }
 
-static int push(gp_jam_detector *d, double t, double ke, double phi)
+static int push(gp_jam_detector *d, double t, double ke, double phi, double pm)
 {
     if (d->n == d->cap) {
         int cap = d->cap ? 2 * d->cap : 256;
@@ -41,9 +42,12 @@ static int push(gp_jam_detector *d, double t, double ke, double phi)
         if (!(a = realloc(d->phi, cap * sizeof *a)))
             return -1;
         d->phi = a;
+        if (!(a = realloc(d->pm, cap * sizeof *a)))
+            return -1;
+        d->pm = a;
         d->cap = cap;
     }
-    d->t[d->n] = t, d->ke[d->n] = ke, d->phi[d->n] = phi;
+    d->t[d->n] = t, d->ke[d->n] = ke, d->phi[d->n] = phi, d->pm[d->n] = pm;
     d->n++;
     return 0;
 }
@@ -76,18 +80,29 @@ static void track_inflection(gp_jam_detector *d)
     }
 }
 
-int gp_jam_sample(gp_jam_detector *d, double t, double ke, double phi, double p_target, int stress_ok)
+/* Samples per window: they are check_interval apart. */
+static int window_samples(const gp_jam_detector *d)
 {
-    if (push(d, t, ke, phi))
+    return (int)ceil(d->cfg.window / d->cfg.check_interval);
+}
+
+int gp_jam_pressure_settled(const gp_jam_detector *d, double pm)
+{
+    int k = d->n - window_samples(d);
+    return k >= 0 && fabs(pm - d->pm[k]) < d->cfg.stress_tol * fabs(pm);
+}
+
+int gp_jam_sample(gp_jam_detector *d, double t, double ke, double phi, double pm, double p_target,
+                  int stress_ok)
+{
+    if (push(d, t, ke, phi, pm))
         return 0;
     track_inflection(d);
     if (t <= d->pdamp || t < d->cfg.window || isnan(d->t_jam) || t < 2.0 * d->t_jam)
         return 0;
     if (!(ke < d->cfg.ke_tol * p_target) || !stress_ok)
         return 0;
-    /* phi a window ago: samples are check_interval apart. */
-    int back = (int)ceil(d->cfg.window / d->cfg.check_interval);
-    int k = d->n - 1 - back;
+    int k = d->n - 1 - window_samples(d); /* phi a window ago */
     if (k < 0)
         return 0;
     return fabs(phi - d->phi[k]) < d->cfg.phi_tol;

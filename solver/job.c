@@ -24,9 +24,11 @@
 #define GP_DEFAULT_GAMMA_N 0.5
 #define GP_DEFAULT_GAMMA_T 0.5
 #define GP_DEFAULT_DPHI 0.01
+#define GP_DEFAULT_P_UNJAM_FRACTION 1e-3 /* of p_initial */
 /* Jamming detector (PHYSICS.md section 5; thresholds chosen for this solver). */
 #define GP_DEFAULT_KE_TOL 1e-4
 #define GP_DEFAULT_STRESS_TOL 1e-2
+#define GP_DEFAULT_SHEAR_TOL 1e-3
 #define GP_DEFAULT_PHI_TOL 1e-4
 #define GP_DEFAULT_CHECK_INTERVAL 10.0
 #define GP_DEFAULT_WINDOW 200.0
@@ -340,7 +342,7 @@ static int method_uses(gp_method m, const char *key)
         return m == GP_METHOD_III;
     if (strcmp(key, "steps") == 0)
         return m == GP_METHOD_IV;
-    if (strcmp(key, "dphi") == 0)
+    if (strcmp(key, "dphi") == 0 || strcmp(key, "p_unjam") == 0)
         return m == GP_METHOD_V;
     return 1;
 }
@@ -349,9 +351,9 @@ static int check_method_keys(gp_reader *r, const cJSON *o, gp_method m)
 {
     static const char *const used_by[] = {"pressure", "I, II, III, IV", "p_initial", "II, III, IV, V",
                                           "cycles",   "III",            "steps",     "IV",
-                                          "dphi",     "V"};
+                                          "dphi",     "V",              "p_unjam",   "V"};
     char p[GP_PATH_MAX];
-    for (int i = 0; i < 10; i += 2) {
+    for (int i = 0; i < 12; i += 2) {
         const char *key = used_by[i];
         if (!method_uses(m, key) && cJSON_GetObjectItemCaseSensitive(o, key)) {
             child_path(p, "$.protocol", key);
@@ -363,7 +365,7 @@ static int check_method_keys(gp_reader *r, const cJSON *o, gp_method m)
 
 static int parse_protocol(gp_reader *r, const cJSON *root, gp_protocol *pr)
 {
-    static const char *const keys[] = {"method", "pressure", "p_initial", "cycles", "steps", "dphi", NULL};
+    static const char *const keys[] = {"method", "pressure", "p_initial", "cycles", "steps", "dphi", "p_unjam", NULL};
     const char *path = "$.protocol";
     const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "protocol");
     int method = GP_METHOD_I;
@@ -396,6 +398,18 @@ static int parse_protocol(gp_reader *r, const cJSON *root, gp_protocol *pr)
     if (method_uses(m, "dphi") &&
         read_number(r, o, path, "dphi", &HALF_OPEN_FRACTION, 0, GP_DEFAULT_DPHI, &pr->dphi))
         return -1;
+    pr->p_unjam = 0.0;
+    if (method_uses(m, "p_unjam")) {
+        if (read_number(r, o, path, "p_unjam", &POSITIVE, 0, GP_DEFAULT_P_UNJAM_FRACTION * pr->p_initial,
+                        &pr->p_unjam))
+            return -1;
+        if (!(pr->p_unjam < pr->p_initial)) {
+            char pu[32], pi[32];
+            format_double(pr->p_unjam, pu, sizeof pu);
+            format_double(pr->p_initial, pi, sizeof pi);
+            return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", pi, pu);
+        }
+    }
     return 0;
 }
 
@@ -431,7 +445,7 @@ static int parse_initial(gp_reader *r, const cJSON *root, gp_job *job)
 
 static int parse_jamming(gp_reader *r, const cJSON *root, gp_jamming *j)
 {
-    static const char *const keys[] = {"ke_tol", "stress_tol", "phi_tol", "check_interval", "window", "max_time", NULL};
+    static const char *const keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval", "window", "max_time", NULL};
     const char *path = "$.jamming";
     const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "jamming");
     const cJSON empty = {0};
@@ -441,6 +455,7 @@ static int parse_jamming(gp_reader *r, const cJSON *root, gp_jamming *j)
         return -1;
     return read_number(r, o, path, "ke_tol", &POSITIVE, 0, GP_DEFAULT_KE_TOL, &j->ke_tol) ||
                    read_number(r, o, path, "stress_tol", &POSITIVE, 0, GP_DEFAULT_STRESS_TOL, &j->stress_tol) ||
+                   read_number(r, o, path, "shear_tol", &POSITIVE, 0, GP_DEFAULT_SHEAR_TOL, &j->shear_tol) ||
                    read_number(r, o, path, "phi_tol", &POSITIVE, 0, GP_DEFAULT_PHI_TOL, &j->phi_tol) ||
                    read_number(r, o, path, "check_interval", &POSITIVE, 0, GP_DEFAULT_CHECK_INTERVAL,
                                &j->check_interval) ||
@@ -705,6 +720,8 @@ static void protocol_to_json(gp_echo *e, cJSON *o, const gp_protocol *pr)
         add_double(e, o, "steps", pr->steps);
     if (method_uses(pr->method, "dphi"))
         add_double(e, o, "dphi", pr->dphi);
+    if (method_uses(pr->method, "p_unjam"))
+        add_double(e, o, "p_unjam", pr->p_unjam);
 }
 
 static void initial_to_json(gp_echo *e, cJSON *o, const gp_job *job)
@@ -720,6 +737,7 @@ static void jamming_to_json(gp_echo *e, cJSON *o, const gp_jamming *j)
 {
     add_double(e, o, "ke_tol", j->ke_tol);
     add_double(e, o, "stress_tol", j->stress_tol);
+    add_double(e, o, "shear_tol", j->shear_tol);
     add_double(e, o, "phi_tol", j->phi_tol);
     add_double(e, o, "check_interval", j->check_interval);
     add_double(e, o, "window", j->window);

@@ -20,11 +20,14 @@ typedef struct {
     int cycles;           /* III: number of (p_initial, pressure) cycles */
     int steps;            /* IV: number of pressure steps from p_initial to pressure */
     double dphi;          /* V: volume-fraction decrement per step (default 0.01) */
+    double p_unjam;       /* V: below this measured pressure the packing has unjammed
+                             (default 1e-3 p_initial) */
 } gp_protocol;
 
 typedef struct {
     double ke_tol;         /* kinetic energy per particle below ke_tol * P (default 1e-4) */
-    double stress_tol;     /* |P_aa - P| / P below this for every barostatted component (default 1e-2) */
+    double stress_tol;     /* |P_aa - P| / P below this for every barostatted diagonal (default 1e-2) */
+    double shear_tol;      /* |P_ab| / P below this for barostatted off-diagonals, tri modes (default 1e-3) */
     double phi_tol;        /* |phi(t) - phi(t - window)| below this (default 1e-4) */
     double check_interval; /* time (tau) between jamming checks (default 10) */
     double window;         /* time (tau) over which phi must have settled (default 200) */

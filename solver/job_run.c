@@ -12,6 +12,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "checkpoint.h"
 #include "initial.h"
 #include "lammps_io.h"
 #include "protocol.h"
@@ -28,19 +29,32 @@ static void on_signal(int sig)
     stop_requested = 1;
 }
 
+/* Wall time between checkpoints: a few minutes of work lost at most. */
+#define DEFAULT_CHECKPOINT_INTERVAL 300.0
+
 typedef struct {
     const char *job_path, *result_path, *checkpoint_path;
+    double checkpoint_interval;
 } job_args;
 
 static int parse_args(int argc, char **argv, job_args *a)
 {
     memset(a, 0, sizeof *a);
+    a->checkpoint_interval = DEFAULT_CHECKPOINT_INTERVAL;
     for (int k = 1; k < argc; k++) {
         if (strcmp(argv[k], "-o") == 0 && k + 1 < argc)
             a->result_path = argv[++k];
         else if (strcmp(argv[k], "--checkpoint") == 0 && k + 1 < argc)
             a->checkpoint_path = argv[++k];
-        else if (argv[k][0] == '-' || a->job_path) {
+        else if (strcmp(argv[k], "--checkpoint-interval") == 0 && k + 1 < argc) {
+            char *end;
+            const char *v = argv[++k];
+            a->checkpoint_interval = strtod(v, &end);
+            if (end == v || *end || !(a->checkpoint_interval > 0) || !isfinite(a->checkpoint_interval)) {
+                fprintf(stderr, "granpack-solve: --checkpoint-interval: expected seconds > 0, got '%s'\n", v);
+                return 2;
+            }
+        } else if (argv[k][0] == '-' || a->job_path) {
             fprintf(stderr, "granpack-solve: unexpected argument '%s' (see --help)\n", argv[k]);
             return 2;
         } else
@@ -146,6 +160,10 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     else
         cJSON_AddNullToObject(r, "error");
     cJSON_AddItemToObject(r, "job", gp_job_to_json(job));
+    if (out->ended)
+        cJSON_AddStringToObject(r, "protocol_end", out->end);
+    else
+        cJSON_AddNullToObject(r, "protocol_end");
     cJSON_AddNumberToObject(r, "steps", (double)out->steps);
     add_num(r, "wall_seconds", wall);
     add_num(r, "us_per_particle_step", out->steps ? 1e6 * wall / ((double)out->steps * n) : 0.0);
@@ -181,67 +199,164 @@ static int write_result(const char *path, const char *text)
     return 0;
 }
 
-static int run_job(const job_args *a, const gp_job *job)
+/* A fresh simulation from the job's seed, set up for its first stage. */
+static int new_sim(const job_args *a, const gp_job *job, gp_sim *s)
 {
     char err[512];
-    gp_sim s;
-    memset(&s, 0, sizeof s);
     gsl_rng *rng = gp_initial_rng(job->seed);
-    if (!rng || gp_initial_state(&s, job, rng, err, sizeof err)) {
+    if (!rng || gp_initial_state(s, job, rng, err, sizeof err)) {
         fprintf(stderr, "granpack-solve: %s: %s\n", a->job_path, rng ? err : "out of memory");
         gsl_rng_free(rng);
-        gp_sim_free(&s);
         return 1;
     }
     gsl_rng_free(rng);
-    s.law = (gp_contact_law){job->kn, job->kt, job->gamma_n, job->gamma_t, job->friction, job->dt};
-    s.skin = JOB_SKIN;
-    s.barostat_on = 1;
+    s->law = (gp_contact_law){job->kn, job->kt, job->gamma_n, job->gamma_t, job->friction, job->dt};
+    s->skin = JOB_SKIN;
+    s->barostat_on = 1;
     double p0 = job->protocol.method == GP_METHOD_I ? job->protocol.pressure : job->protocol.p_initial;
-    gp_barostat_init(&s.baro, job->stress, p0, job->pdamp, job->drag, job->dt, s.p.n, &s.box);
+    gp_barostat_init(&s->baro, job->stress, p0, job->pdamp, job->drag, job->dt, s->p.n, &s->box);
+    return 0;
+}
 
-    FILE *series = NULL;
-    if (job->time_series_path && !(series = fopen(job->time_series_path, "w"))) {
-        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->time_series_path, strerror(errno));
+typedef struct {
+    const job_args *args;
+    const gp_job *job;
+    const char *key;          /* the job echo: which job a checkpoint belongs to */
+    FILE *series;
+    double wall_before;       /* wall seconds of earlier runs (from the checkpoint) */
+    struct timespec t0;
+} run_state;
+
+static double elapsed(const run_state *r)
+{
+    struct timespec t1;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    return r->wall_before + (double)(t1.tv_sec - r->t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - r->t0.tv_nsec);
+}
+
+static int save_checkpoint(void *ctx, const gp_sim *s, const gp_protocol_pos *pos, const gp_outcome *out)
+{
+    run_state *r = ctx;
+    gp_checkpoint_extra extra = {r->job->histogram_bins, elapsed(r), r->series ? ftell(r->series) : 0};
+    if (gp_checkpoint_write(r->args->checkpoint_path, r->key, s, pos, out, &extra) == 0)
+        return 0;
+    fprintf(stderr, "granpack-solve: %s: cannot write the checkpoint: %s\n", r->args->checkpoint_path,
+            strerror(errno));
+    return -1;
+}
+
+/* Continues from the checkpoint when there is a usable one: 0 resumed, 1
+ * start afresh, 2 refused (another job's). */
+static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, long *series_bytes)
+{
+    const char *path = r->args->checkpoint_path;
+    if (!path)
+        return 1;
+    char err[512];
+    gp_checkpoint_extra extra = {0, 0.0, 0};
+    int rc = gp_checkpoint_read(path, r->key, s, pos, out, &extra, err, sizeof err);
+    if (rc == 0) {
+        r->wall_before = extra.wall_seconds;
+        *series_bytes = extra.series_bytes;
+        fprintf(stderr, "granpack-solve: %s: continuing from step %ld\n", path, s->step);
+        return 0;
+    }
+    gp_sim_free(s);
+    gp_protocol_pos_free(pos);
+    gp_outcome_free(out);
+    memset(s, 0, sizeof *s);
+    if (rc == 1)
+        return 1;
+    fprintf(stderr, "granpack-solve: %s\n", err);
+    if (rc == -2)
+        return 2;
+    fprintf(stderr, "granpack-solve: starting %s afresh\n", r->args->job_path);
+    return 1;
+}
+
+/* The time-series file: new, or cut back to its length at the checkpoint. */
+static FILE *open_series(const char *path, long resume_bytes)
+{
+    if (resume_bytes < 0)
+        return fopen(path, "w");
+    FILE *f = fopen(path, "r+");
+    if (!f || ftruncate(fileno(f), resume_bytes) != 0 || fseek(f, resume_bytes, SEEK_SET) != 0) {
+        if (f)
+            fclose(f);
+        return NULL;
+    }
+    return f;
+}
+
+static int write_outcome(const run_state *r, const gp_sim *s, const gp_outcome *out)
+{
+    cJSON *res = result_json(r->job, out, elapsed(r), s->p.n);
+    char *text = cJSON_PrintUnformatted(res);
+    int rc = 0;
+    if (!text || write_result(r->args->result_path, text)) {
+        fprintf(stderr, "granpack-solve: %s: cannot write the result: %s\n",
+                r->args->result_path ? r->args->result_path : "stdout", strerror(errno));
+        rc = 1;
+    }
+    free(text);
+    cJSON_Delete(res);
+    return rc;
+}
+
+static int run_job(const job_args *a, const gp_job *job, const char *key)
+{
+    run_state r = {a, job, key, NULL, 0.0, {0, 0}};
+    clock_gettime(CLOCK_MONOTONIC, &r.t0);
+    gp_sim s;
+    gp_protocol_pos pos;
+    gp_outcome out;
+    memset(&s, 0, sizeof s);
+    memset(&pos, 0, sizeof pos);
+    memset(&out, 0, sizeof out);
+    long series_bytes = -1;
+    int fresh = resume(&r, &s, &pos, &out, &series_bytes);
+    if (fresh == 2)
+        return 2;
+    if (fresh && new_sim(a, job, &s)) {
         gp_sim_free(&s);
         return 1;
     }
-    struct timespec t0, t1;
-    clock_gettime(CLOCK_MONOTONIC, &t0);
-    gp_outcome out;
-    memset(&out, 0, sizeof out);
-    gp_sim_status st = gp_sim_setup(&s);
-    int rc;
-    if (st != GP_SIM_OK) {
-        out.failed = 1;
-        snprintf(out.error, sizeof out.error, "setup failed: %s", gp_sim_status_text(st));
-        rc = 1;
-    } else {
-        rc = gp_protocol_run(&s, job, &out, &stop_requested, series);
+    if (job->time_series_path && !(r.series = open_series(job->time_series_path, series_bytes))) {
+        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->time_series_path, strerror(errno));
+        gp_sim_free(&s);
+        gp_protocol_pos_free(&pos);
+        gp_outcome_free(&out);
+        return 1;
     }
-    clock_gettime(CLOCK_MONOTONIC, &t1);
-    if (series)
-        fclose(series);
-    double wall = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    int rc = 0;
+    if (fresh) {
+        gp_sim_status st = gp_sim_setup(&s);
+        if (st != GP_SIM_OK) {
+            out.failed = 1;
+            snprintf(out.error, sizeof out.error, "setup failed: %s", gp_sim_status_text(st));
+            rc = 1;
+        }
+    }
+    gp_protocol_io io = {&stop_requested, r.series, a->checkpoint_path ? save_checkpoint : NULL, &r,
+                         a->checkpoint_interval};
+    if (rc == 0)
+        rc = gp_protocol_run(&s, job, &pos, &out, &io);
+    if (r.series)
+        fclose(r.series);
     int exit_code = rc == 0 ? 0 : (rc == 2 ? GP_EXIT_STOPPED : 1);
     if (rc == 0 && job->final_data_path &&
         gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing")) {
         fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->final_data_path, strerror(errno));
         exit_code = 1;
     }
-    if (rc != 2) {
-        cJSON *res = result_json(job, &out, wall, s.p.n);
-        char *text = cJSON_PrintUnformatted(res);
-        if (!text || write_result(a->result_path, text)) {
-            fprintf(stderr, "granpack-solve: %s: cannot write the result: %s\n",
-                    a->result_path ? a->result_path : "stdout", strerror(errno));
-            exit_code = 1;
-        }
-        free(text);
-        cJSON_Delete(res);
-    }
+    if (rc != 2 && write_outcome(&r, &s, &out))
+        exit_code = 1;
+    /* The result is safely written: its checkpoint has served. */
+    if (rc != 2 && a->checkpoint_path && exit_code != 1)
+        unlink(a->checkpoint_path);
     if (out.failed)
         fprintf(stderr, "granpack-solve: %s: %s\n", a->job_path, out.error);
+    gp_protocol_pos_free(&pos);
     gp_outcome_free(&out);
     gp_sim_free(&s);
     return exit_code;
@@ -271,7 +386,16 @@ int gp_job_main(int argc, char **argv)
     sa.sa_handler = on_signal;
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
-    rc = run_job(&a, &job);
+    cJSON *echo = gp_job_to_json(&job);
+    char *key = echo ? cJSON_PrintUnformatted(echo) : NULL;
+    cJSON_Delete(echo);
+    if (!key) {
+        fprintf(stderr, "granpack-solve: %s: out of memory\n", a.job_path);
+        gp_job_free(&job);
+        return 1;
+    }
+    rc = run_job(&a, &job, key);
+    free(key);
     gp_job_free(&job);
     return rc;
 }

@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 #include "jamming.h"
 #include "stress.h"
@@ -11,11 +12,23 @@
 typedef struct {
     gp_sim *s;
     const gp_job *job;
+    gp_protocol_pos *pos;
     gp_outcome *out;
-    volatile int *stop;
-    FILE *series;
-    double next_series;
+    const gp_protocol_io *io;
+    double next_checkpoint;   /* monotonic clock, seconds */
 } run_ctx;
+
+/* One stage of a protocol: jam at a target pressure, or relax a dilated
+ * packing at fixed volume. */
+typedef enum { STAGE_PRESSURE, STAGE_VOLUME } stage_kind;
+typedef struct {
+    stage_kind kind;
+    double p;                 /* target pressure (STAGE_PRESSURE) */
+    double phi;               /* target volume fraction (STAGE_VOLUME) */
+    char label[32];
+    int index;
+    int keep;                 /* its jammed packing is a state of the protocol */
+} stage;
 
 static void pressure_tensor(const gp_sim *s, double pt[6])
 {
@@ -39,9 +52,10 @@ static int stress_settled(const gp_sim *s, const gp_job *job, double p_target)
             if (fabs(pt[a] - p_target) >= tol)
                 return 0;
     }
+    double shear = job->jamming.shear_tol * p_target;
     if (job->stress == GP_STRESS_TRI || job->stress == GP_STRESS_TRI_COUPLE)
         for (int a = 3; a < 6; a++)
-            if (fabs(pt[a]) >= tol)
+            if (fabs(pt[a]) >= shear)
                 return 0;
     return 1;
 }
@@ -51,7 +65,7 @@ static double phi_now(const gp_sim *s)
     return gp_analysis_phi(s->p.radius, s->p.n, gp_box_volume(&s->box));
 }
 
-static gp_state *new_state(gp_outcome *out, int nbins)
+static gp_state *new_state(gp_outcome *out)
 {
     if (out->n_states == out->cap) {
         int cap = out->cap ? 2 * out->cap : 8;
@@ -61,13 +75,7 @@ static gp_state *new_state(gp_outcome *out, int nbins)
         out->states = a;
         out->cap = cap;
     }
-    gp_state *st = &out->states[out->n_states];
-    memset(st, 0, sizeof *st);
-    st->histogram = calloc((size_t)nbins, sizeof(double));
-    if (!st->histogram)
-        return NULL;
-    out->n_states++;
-    return st;
+    return &out->states[out->n_states++];
 }
 
 /* Measures the state from the contacts recorded at the last force call. */
@@ -99,14 +107,15 @@ static int measure(run_ctx *c, gp_state *st)
 
 static void write_series_row(run_ctx *c, double stage_time, const char *label)
 {
-    if (!c->series || c->s->time + 1e-9 < c->next_series)
+    FILE *f = c->io->series;
+    if (!f || c->s->time + 1e-9 < c->pos->next_series)
         return;
     double pt[6];
     pressure_tensor(c->s, pt);
-    fprintf(c->series, "%.10g %s %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", c->s->time, label, stage_time,
+    fprintf(f, "%.10g %s %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", c->s->time, label, stage_time,
             gp_stress_translational_ke(&c->s->p) / c->s->p.n, pt[0], pt[1], pt[2],
             (pt[0] + pt[1] + pt[2]) / 3.0, phi_now(c->s), gp_box_volume(&c->s->box));
-    c->next_series = c->s->time + c->job->time_series_interval;
+    c->pos->next_series = c->s->time + c->job->time_series_interval;
 }
 
 static int step(run_ctx *c)
@@ -126,112 +135,236 @@ static int step(run_ctx *c)
     return 0;
 }
 
-/* Runs one stage at target pressure p until jammed; on success appends its
- * state.  Returns 0 jammed, 1 failed, 2 stopped. */
-static int run_stage(run_ctx *c, double p, const char *label, int index)
+static double clock_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int save(run_ctx *c)
+{
+    const gp_protocol_io *io = c->io;
+    if (!io->checkpoint)
+        return 0;
+    if (io->series)
+        fflush(io->series);
+    if (io->checkpoint(io->ctx, c->s, c->pos, c->out)) {
+        snprintf(c->out->error, sizeof c->out->error, "cannot write the checkpoint");
+        return 1;
+    }
+    c->next_checkpoint = clock_seconds() + io->interval;
+    return 0;
+}
+
+/* Between two steps: 0 go on, 1 failed, 2 stopped (after a last checkpoint). */
+static int between_steps(run_ctx *c)
+{
+    if (*c->io->stop)
+        return save(c) ? 1 : 2;
+    if (c->io->checkpoint && c->io->interval > 0 && c->pos->k % 256 == 0 && clock_seconds() >= c->next_checkpoint)
+        return save(c);
+    return 0;
+}
+
+/* The stage's set-up: its target pressure, or the affine dilation to its
+ * volume fraction with the barostat off. */
+static int begin_stage(run_ctx *c, const stage *sd)
 {
     gp_sim *s = c->s;
+    if (sd->kind == STAGE_PRESSURE) {
+        s->barostat_on = 1;
+        gp_barostat_set_target(&s->baro, sd->p);
+    } else {
+        s->barostat_on = 0;
+        gp_sim_status st = gp_sim_dilate(s, cbrt(phi_now(s) / sd->phi));
+        if (st != GP_SIM_OK) {
+            snprintf(c->out->error, sizeof c->out->error, "dilation to phi %g failed: %s", sd->phi,
+                     gp_sim_status_text(st));
+            return 1;
+        }
+    }
+    gp_jam_init(&c->pos->det, &c->job->jamming, c->job->pdamp);
+    c->pos->k = 0;
+    c->pos->started = 1;
+    return 0;
+}
+
+/* One check of the detector after the stage's k-th step: 1 jammed. */
+static int check(run_ctx *c, const stage *sd, double t)
+{
+    gp_sim *s = c->s;
+    double pt[6];
+    pressure_tensor(s, pt);
+    double pm = (pt[0] + pt[1] + pt[2]) / 3.0;
+    double ke = gp_stress_translational_ke(&s->p) / s->p.n;
+    gp_jam_detector *det = &c->pos->det;
+    if (sd->kind == STAGE_PRESSURE)
+        return gp_jam_sample(det, t, ke, phi_now(s), pm, sd->p, stress_settled(s, c->job, sd->p));
+    if (t > c->job->pdamp && pm < c->job->protocol.p_unjam) {
+        snprintf(c->out->end, sizeof c->out->end,
+                 "unjammed at volume step %d (phi %.4f): measured pressure %.3g fell below p_unjam %.3g",
+                 sd->index, sd->phi, pm, c->job->protocol.p_unjam);
+        c->out->ended = 1;
+        return 0;
+    }
+    return gp_jam_sample(det, t, ke, phi_now(s), pm, pm, gp_jam_pressure_settled(det, pm));
+}
+
+/* Measures the jammed packing after one more step that records the contact
+ * forces, and appends it as a state when the stage keeps one.  0 or 1. */
+static int finish_stage(run_ctx *c, const stage *sd)
+{
+    gp_sim *s = c->s;
+    s->record_forces = 1;
+    int failed = step(c);
+    s->record_forces = 0;
+    c->pos->k++;
+    if (failed)
+        return 1;
+    gp_state st;
+    memset(&st, 0, sizeof st);
+    st.histogram = calloc((size_t)c->job->histogram_bins, sizeof(double));
+    if (!st.histogram || measure(c, &st)) {
+        free(st.histogram);
+        snprintf(c->out->error, sizeof c->out->error, "out of memory measuring the %s state", sd->label);
+        return 1;
+    }
+    snprintf(st.label, sizeof st.label, "%s", sd->label);
+    st.index = sd->index;
+    st.pressure_applied = sd->kind == STAGE_PRESSURE ? sd->p : NAN;
+    st.t_jam = c->pos->det.t_jam;
+    st.time = c->pos->k * c->job->dt;
+    st.steps = c->pos->k;
+    if (!sd->keep) {
+        free(st.histogram);
+        return 0;
+    }
+    gp_state *slot = new_state(c->out);
+    if (!slot) {
+        free(st.histogram);
+        snprintf(c->out->error, sizeof c->out->error, "out of memory storing the %s state", sd->label);
+        return 1;
+    }
+    *slot = st;
+    return 0;
+}
+
+/* Runs (or continues) one stage until jammed.  0 jammed (or, method V,
+ * unjammed: out->ended), 1 failed, 2 stopped. */
+static int run_stage(run_ctx *c, const stage *sd)
+{
+    gp_protocol_pos *pos = c->pos;
     const gp_job *job = c->job;
-    gp_barostat_set_target(&s->baro, p);
-    gp_jam_detector det;
-    gp_jam_init(&det, &job->jamming, job->pdamp);
+    if (!pos->started && begin_stage(c, sd))
+        return 1;
     long steps_per_check = (long)llround(job->jamming.check_interval / job->dt);
     if (steps_per_check < 1)
         steps_per_check = 1;
     long max_steps = (long)ceil(job->jamming.max_time / job->dt);
-    long k = 0;
-    int rc = 1, jammed = 0;
-    while (!jammed && k < max_steps) {
-        if (*c->stop) {
-            rc = 2;
-            break;
-        }
+    int rc = 0, jammed = 0;
+    while (!jammed && !c->out->ended && pos->k < max_steps) {
+        if ((rc = between_steps(c)))
+            return rc;
         if (step(c))
-            break;
-        k++;
-        double t = k * job->dt;
-        write_series_row(c, t, label);
-        if (k % steps_per_check == 0)
-            jammed = gp_jam_sample(&det, t, gp_stress_translational_ke(&s->p) / s->p.n, phi_now(s), p,
-                                   stress_settled(s, job, p));
+            return 1;
+        pos->k++;
+        double t = pos->k * job->dt;
+        write_series_row(c, t, sd->label);
+        if (pos->k % steps_per_check == 0)
+            jammed = check(c, sd, t);
     }
-    if (jammed) {
-        /* One more step records the contact forces the state is measured on. */
-        s->record_forces = 1;
-        int failed = step(c);
-        s->record_forces = 0;
-        k++;
-        gp_state *st = failed ? NULL : new_state(c->out, job->histogram_bins);
-        if (st && measure(c, st) == 0) {
-            snprintf(st->label, sizeof st->label, "%s", label);
-            st->index = index;
-            st->pressure_applied = p;
-            st->t_jam = det.t_jam;
-            st->time = k * job->dt;
-            st->steps = k;
-            rc = 0;
-        } else if (!failed) {
-            snprintf(c->out->error, sizeof c->out->error, "out of memory measuring the %s state", label);
+    if (!jammed && !c->out->ended) {
+        if (sd->kind == STAGE_VOLUME) {
+            snprintf(c->out->end, sizeof c->out->end,
+                     "unjammed at volume step %d (phi %.4f): did not relax within max_time %g tau", sd->index,
+                     sd->phi, job->jamming.max_time);
+            c->out->ended = 1;
+        } else {
+            snprintf(c->out->error, sizeof c->out->error,
+                     "stage '%s' (P = %g) did not jam within max_time %g tau (%ld steps)", sd->label, sd->p,
+                     job->jamming.max_time, pos->k);
+            return 1;
         }
-    } else if (rc == 1 && !c->out->error[0]) {
-        snprintf(c->out->error, sizeof c->out->error,
-                 "stage '%s' (P = %g) did not jam within max_time %g tau (%ld steps)", label, p,
-                 job->jamming.max_time, k);
     }
-    gp_jam_free(&det);
-    if (rc == 1)
-        c->out->failed = 1;
+    rc = c->out->ended ? 0 : finish_stage(c, sd);
+    gp_jam_free(&pos->det);
+    pos->started = 0;
+    pos->k = 0;
+    if (rc == 0)
+        pos->stage++;
     return rc;
 }
 
-int gp_protocol_run(gp_sim *s, const gp_job *job, gp_outcome *out, volatile int *stop, FILE *series)
+static void set_stage(stage *sd, stage_kind kind, double p, int index, int keep, const char *fmt, int arg)
 {
-    memset(out, 0, sizeof *out);
-    run_ctx c = {s, job, out, stop, series, 0.0};
-    if (series)
-        fprintf(series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume\n");
+    sd->kind = kind;
+    sd->p = p;
+    sd->phi = 0.0;
+    sd->index = index;
+    sd->keep = keep;
+    snprintf(sd->label, sizeof sd->label, fmt, arg);
+}
+
+/* Stage number n of the job's protocol; 0 when the protocol is complete. */
+static int stage_at(const gp_job *job, const gp_outcome *out, int n, stage *sd)
+{
     const gp_protocol *pr = &job->protocol;
-    char label[32];
-    int rc = 0;
     switch (pr->method) {
     case GP_METHOD_I:
-        rc = run_stage(&c, pr->pressure, "final", 0);
-        break;
+        set_stage(sd, STAGE_PRESSURE, pr->pressure, 0, 1, "final", 0);
+        return n == 0;
     case GP_METHOD_II:
-        rc = run_stage(&c, pr->p_initial, "initial", 0);
-        if (rc == 0)
-            rc = run_stage(&c, pr->pressure, "final", 0);
-        break;
+        if (n == 0)
+            set_stage(sd, STAGE_PRESSURE, pr->p_initial, 0, 1, "initial", 0);
+        else
+            set_stage(sd, STAGE_PRESSURE, pr->pressure, 0, 1, "final", 0);
+        return n < 2;
     case GP_METHOD_III:
-        for (int k = 1; rc == 0 && k <= pr->cycles; k++) {
-            snprintf(label, sizeof label, "compress %d", k);
-            rc = run_stage(&c, pr->p_initial, label, k);
-            /* The compressed packing is a waypoint, not a state of the protocol. */
-            if (rc == 0)
-                free(out->states[--out->n_states].histogram);
-            snprintf(label, sizeof label, "cycle %d", k);
-            if (rc == 0)
-                rc = run_stage(&c, pr->pressure, label, k);
-        }
-        break;
-    case GP_METHOD_IV:
-        rc = run_stage(&c, pr->p_initial, "step 0", 0);
-        for (int k = 1; rc == 0 && k <= pr->steps; k++) {
-            double p = k == pr->steps ? pr->pressure
-                                      : pr->p_initial - k * (pr->p_initial - pr->pressure) / pr->steps;
-            snprintf(label, sizeof label, "step %d", k);
-            rc = run_stage(&c, p, label, k);
-        }
-        break;
-    case GP_METHOD_V:
-        snprintf(out->error, sizeof out->error, "method V (volume steps) is not implemented yet");
-        out->failed = 1;
-        rc = 1;
-        break;
+        /* The compressed packing of each cycle is a waypoint, not a state. */
+        if (n % 2 == 0)
+            set_stage(sd, STAGE_PRESSURE, pr->p_initial, n / 2 + 1, 0, "compress %d", n / 2 + 1);
+        else
+            set_stage(sd, STAGE_PRESSURE, pr->pressure, n / 2 + 1, 1, "cycle %d", n / 2 + 1);
+        return n < 2 * pr->cycles;
+    case GP_METHOD_IV: {
+        double p = n == pr->steps ? pr->pressure : pr->p_initial - n * (pr->p_initial - pr->pressure) / pr->steps;
+        set_stage(sd, STAGE_PRESSURE, p, n, 1, "step %d", n);
+        return n <= pr->steps;
     }
+    case GP_METHOD_V:
+        if (n == 0) {
+            set_stage(sd, STAGE_PRESSURE, pr->p_initial, 0, 1, "step 0", 0);
+            return 1;
+        }
+        set_stage(sd, STAGE_VOLUME, 0.0, n, 1, "step %d", n);
+        sd->phi = out->states[0].phi - n * pr->dphi;
+        return !out->ended && sd->phi > 0.0;
+    }
+    return 0;
+}
+
+int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outcome *out,
+                    const gp_protocol_io *io)
+{
+    run_ctx c = {s, job, pos, out, io, clock_seconds() + io->interval};
+    if (io->series && pos->stage == 0 && !pos->started)
+        fprintf(io->series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume\n");
+    int rc = 0;
+    stage sd;
+    while (rc == 0 && stage_at(job, out, pos->stage, &sd))
+        rc = run_stage(&c, &sd);
+    if (rc == 1)
+        out->failed = 1;
     out->flips = s->flips;
     out->rebuilds = s->rebuilds;
     return rc;
+}
+
+void gp_protocol_pos_free(gp_protocol_pos *pos)
+{
+    gp_jam_free(&pos->det);
+    memset(pos, 0, sizeof *pos);
 }
 
 void gp_outcome_free(gp_outcome *out)

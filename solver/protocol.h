@@ -4,9 +4,14 @@
  *   II  jam at p_initial, then at `pressure`                -> "initial", "final"
  *   III cycles of (p_initial, pressure)                     -> "cycle k" at pressure
  *   IV  jam at p_initial, then lower the target in `steps`
- *       equal steps to `pressure`                           -> "step k"
+ *       equal steps to `pressure`                           -> "step 0", "step k"
+ *   V   jam at p_initial, then dilate affinely by dphi and
+ *       relax at fixed volume (barostat off), until the
+ *       packing no longer carries stress                    -> "step 0", "step k"
  * Each stage continues the same dynamics (box, barostat, histories) with a
- * new target pressure. */
+ * new target pressure or a new volume.  A method V volume step ends the
+ * protocol (unjammed) when its measured pressure falls below p_unjam, or when
+ * it does not relax within jamming.max_time. */
 #ifndef GP_PROTOCOL_H
 #define GP_PROTOCOL_H
 
@@ -14,6 +19,7 @@
 
 #include "analysis.h"
 #include "integrate.h"
+#include "jamming.h"
 #include "job.h"
 
 typedef struct {
@@ -36,17 +42,41 @@ typedef struct {
     int n_states, cap;
     int failed;               /* a stage did not jam, or the simulation failed */
     char error[256];
+    int ended;                /* method V: the packing unjammed; `end` says how */
+    char end[256];
     long steps;               /* all steps */
     double max_momentum;      /* self-check: largest |total momentum| seen */
     long flips, rebuilds;     /* self-check: box flips and neighbour rebuilds */
 } gp_outcome;
 
-/* Runs the job's protocol on a set-up simulation.  `stop` is polled every
- * step (a signal handler sets it); `series` gets a time-series row every
- * job->time_series_interval tau when not NULL.  Returns 0 when every stage
- * jammed, 1 when one failed (outcome->error says why), 2 when stopped. */
-int gp_protocol_run(gp_sim *s, const gp_job *job, gp_outcome *out, volatile int *stop, FILE *series);
+/* Where a run of the protocol is: with the simulation and the outcome so
+ * far, all it takes to continue exactly (checkpoint.h saves the three). */
+typedef struct {
+    int stage;                /* stages completed */
+    int started;              /* the current stage's set-up (target, dilation) is done */
+    long k;                   /* steps into the current stage */
+    gp_jam_detector det;      /* of the current stage, while started */
+    double next_series;       /* simulation time of the next time-series row */
+} gp_protocol_pos;
 
+typedef struct {
+    volatile int *stop;       /* polled every step (a signal handler sets it) */
+    FILE *series;             /* a time-series row every job->time_series_interval tau, or NULL */
+    /* Called between two steps every `interval` seconds of wall time and
+     * once more when stopped; returns 0, or nonzero (the run then fails). */
+    int (*checkpoint)(void *ctx, const gp_sim *s, const gp_protocol_pos *pos, const gp_outcome *out);
+    void *ctx;
+    double interval;          /* 0: checkpoint only when stopped */
+} gp_protocol_io;
+
+/* Runs (or continues) the job's protocol on a set-up simulation.  pos and
+ * out are either fresh (zeroed) or restored from a checkpoint.  Returns 0
+ * when the protocol completed (method V: also when it ended by unjamming),
+ * 1 when a stage failed (out->error says why), 2 when stopped. */
+int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outcome *out,
+                    const gp_protocol_io *io);
+
+void gp_protocol_pos_free(gp_protocol_pos *pos);
 void gp_outcome_free(gp_outcome *out);
 
 #endif

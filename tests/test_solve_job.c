@@ -14,6 +14,7 @@
 #include "initial.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
+#include "solve_job.h"
 #include "stress.h"
 
 static char dir[256];
@@ -24,52 +25,16 @@ static int make_dir(void **state)
     return gp_test_tempdir(dir, sizeof dir);
 }
 
-static void write_text(const char *path, const char *text)
-{
-    FILE *f = fopen(path, "w");
-    assert_non_null(f);
-    fputs(text, f);
-    fclose(f);
-}
-
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "r");
-    if (!f)
-        return NULL;
-    static char buf[1 << 20];
-    size_t n = fread(buf, 1, sizeof buf - 1, f);
-    buf[n] = '\0';
-    fclose(f);
-    return strdup(buf);
-}
-
 /* Runs a job given as JSON text; returns the exit code, result in *out. */
 static int solve(const char *name, const char *job, cJSON **out)
 {
-    char jp[320], rp[320], err[4096];
-    snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
-    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
-    write_text(jp, job);
-    unlink(rp);
-    char *argv[] = {"build/granpack-solve", jp, "-o", rp, NULL};
-    int rc = gp_test_run_stderr(argv, err, sizeof err);
-    char *text = slurp(rp);
-    *out = text ? cJSON_Parse(text) : NULL;
-    free(text);
-    return rc;
+    return gp_test_solve(dir, name, job, NULL, out, NULL, 0);
 }
 
 #define SMALL_JOB(seed, extra)                                                                        \
     "{\"n_particles\": 60, \"seed\": " #seed ", \"friction\": 0.2,"                                   \
     " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"},"                          \
     " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}" extra "}"
-
-static void drop_timing(cJSON *r)
-{
-    cJSON_DeleteItemFromObject(r, "wall_seconds");
-    cJSON_DeleteItemFromObject(r, "us_per_particle_step");
-}
 
 static void test_same_job_twice_gives_identical_numbers(void **state)
 {
@@ -79,8 +44,8 @@ static void test_same_job_twice_gives_identical_numbers(void **state)
     assert_int_equal(solve("same_b", SMALL_JOB(5, ""), &b), 0);
     assert_non_null(a);
     assert_non_null(b);
-    drop_timing(a);
-    drop_timing(b);
+    gp_test_drop_timing(a);
+    gp_test_drop_timing(b);
     char *ta = cJSON_PrintUnformatted(a), *tb = cJSON_PrintUnformatted(b);
     assert_string_equal(ta, tb);
     cJSON *st = cJSON_GetArrayItem(cJSON_GetObjectItem(a, "states"), 0);
@@ -160,29 +125,17 @@ static void test_final_packing_is_a_data_file_lmp_reads(void **state)
     snprintf(text, sizeof text,
              "units lj\natom_style sphere\nboundary p p p\ncomm_modify vel yes\nread_data %s\n"
              "pair_style gran/hooke/history 1.0 1.0 0.5 0.5 0.2 1\npair_coeff * *\nrun 0\n", data);
-    write_text(input, text);
+    gp_test_write_text(input, text);
     char *argv[] = {"lmp", "-in", input, "-log", "none", NULL};
     assert_int_equal(gp_test_run_program(argv, log), 0);
-    char *out = slurp(log);
+    char *out = gp_test_slurp(log);
     assert_non_null(strstr(out, "60 atoms"));
     free(out);
 }
 
 static void expect_rejected(const char *name, const char *job, const char *path_in_message)
 {
-    char jp[320], rp[320], err[4096];
-    snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
-    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
-    write_text(jp, job);
-    unlink(rp);
-    char *argv[] = {"build/granpack-solve", jp, "-o", rp, NULL};
-    int rc = gp_test_run_stderr(argv, err, sizeof err);
-    printf("  %s", err);
-    assert_int_equal(rc, 2);
-    assert_int_equal(gp_test_count_lines(err), 1);
-    assert_non_null(strstr(err, jp));
-    assert_non_null(strstr(err, path_in_message));
-    assert_int_not_equal(access(rp, F_OK), 0); /* no result written */
+    gp_test_expect_rejected(dir, name, job, path_in_message);
 }
 
 static void test_malformed_jobs_are_rejected_without_result(void **state)

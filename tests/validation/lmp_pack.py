@@ -27,7 +27,7 @@ from lammps import lammps
 DT = 0.02
 PDAMP = 2.25
 PHI0 = 0.05
-KE_TOL, STRESS_TOL, PHI_TOL = 1e-4, 1e-2, 1e-4
+KE_TOL, STRESS_TOL, SHEAR_TOL, PHI_TOL = 1e-4, 1e-2, 1e-3, 1e-4
 CHECK_INTERVAL, WINDOW, MAX_TIME = 10.0, 200.0, 2e5
 LOG_TIME_STENCIL = 0.1
 
@@ -117,7 +117,7 @@ def jam(lmp, n, p_target):
         p = [lmp.extract_variable(c) for c in ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")]
         tol = STRESS_TOL * p_target
         stress_ok = all(abs(p[a] - p_target) < tol for a in range(3)) and \
-            all(abs(p[a]) < tol for a in range(3, 6))
+            all(abs(p[a]) < SHEAR_TOL * p_target for a in range(3, 6))
         phi = n * math.pi / 6.0 / lmp.extract_variable("vol")
         if det.sample(steps * DT, lmp.extract_variable("ke") / n, phi, p_target, stress_ok):
             return steps * DT, det.t_jam, steps

@@ -1,0 +1,44 @@
+/* checkpoint.h: the full state of a job run in one file, so that a run
+ * stopped at any moment continues bit for bit as if it had not stopped.
+ *
+ * Saved: the simulation (box, every particle array including forces and
+ * torques, positions at the last list build, barostat strain rates and
+ * pressures, the neighbour list in its exact pair order with every shear
+ * history), the protocol position (stage, steps into it, the jamming
+ * detector's samples), the outcome so far (states measured), the wall time
+ * used and the length of the time-series file.  The random generator is
+ * used only to make the initial state, so nothing of it is left to save.
+ *
+ * Format: "GPCKPT" and a version, the job echo (a checkpoint of another job
+ * is refused), native-endian binary fields, and an FNV-1a checksum of all
+ * of it at the end.  A checkpoint is for resuming on the machine (or one of
+ * the same kind) that wrote it, not an archive format.  Writes go to a
+ * temporary file that is fsync'ed and renamed over the old one, so a crash
+ * leaves either the old checkpoint or the new one. */
+#ifndef GP_CHECKPOINT_H
+#define GP_CHECKPOINT_H
+
+#include <stddef.h>
+
+#include "integrate.h"
+#include "protocol.h"
+
+typedef struct {
+    int histogram_bins;    /* of every state's histogram (the job's) */
+    double wall_seconds;   /* used by the runs before this one */
+    long series_bytes;     /* length of the time-series file at the checkpoint */
+} gp_checkpoint_extra;
+
+/* Writes the checkpoint atomically.  `job_key` identifies the job (its
+ * canonical echo).  Returns 0, or -1 with errno set. */
+int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, const gp_protocol_pos *pos,
+                        const gp_outcome *out, const gp_checkpoint_extra *extra);
+
+/* Reads a checkpoint into a zeroed simulation, position and outcome.
+ * Returns 0; 1 when the file does not exist (start afresh); -1 when it is
+ * unreadable, damaged or of another version, -2 when it is another job's
+ * (err says which).  After a failure the caller frees what was read. */
+int gp_checkpoint_read(const char *path, const char *job_key, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out,
+                       gp_checkpoint_extra *extra, char *err, size_t errlen);
+
+#endif
