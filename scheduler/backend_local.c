@@ -237,7 +237,11 @@ static int local_wait(gp_backend *b, int timeout_ms, gp_task_end *end)
         for (int i = 0; i < l->n; i++)
             drain(&l->tasks[i]);
         if (pr < 0 || (l->wake_fd >= 0 && (pfd[0].revents & POLLIN))) {
-            /* A signal arrived: SIGCHLD is handled by the next reap; others by the caller. */
+            /* A signal arrived: SIGCHLD is handled by the next reap; others by the caller.
+             * Drain the pipe, or every later poll would return at once (a busy loop). */
+            char buf[64];
+            while (l->wake_fd >= 0 && read(l->wake_fd, buf, sizeof buf) > 0)
+                ;
             if (reap(l, end))
                 return 1;
             return 0;

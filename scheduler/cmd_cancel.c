@@ -1,18 +1,25 @@
 /* cmd_cancel.c: granpack cancel: marks queued and running jobs cancelled.
  * A runner notices at its next heartbeat that it no longer holds a
- * cancelled job's lease, stops the solver and discards its outcome. */
+ * cancelled job's lease, stops the solver and discards its outcome.  Jobs
+ * running in Slurm are cancelled there too (scancel, or slurmrestd's DELETE
+ * for tasks submitted through it), after the database says so: a scheduler
+ * that sees the task end then knows the outcome is not to be recorded. */
 #include "cli.h"
+#include "slurm.h"
 #include "store.h"
 
 #include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 static const char help[] =
     "usage: granpack cancel [--db FILE] (--campaign ID | --all | JOB_ID...)\n\n"
     "Cancels queued and running jobs: the listed jobs, those of one campaign, or all.\n"
-    "Running solvers are stopped at their runner's next heartbeat.  Done and failed\n"
-    "jobs are not touched.  granpack retry requeues cancelled jobs.\n\n"
+    "Running solvers are stopped at their runner's next heartbeat; tasks in Slurm are\n"
+    "cancelled with scancel (or through the slurmrestd they were submitted to, with\n"
+    "the token in SLURM_JWT).  Done and failed jobs are not touched.  granpack retry\n"
+    "requeues cancelled jobs.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   all jobs of this campaign (id or name)\n"
     "  --all           all jobs of every campaign\n";
@@ -72,7 +79,70 @@ int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selecti
     return rc;
 }
 
+/* Cancels in Slurm the tasks v[] that went through `via`; returns how many
+ * it asked for, or -1 after saying why it could not. */
+static long long scancel_via(const char *via, const gp_slurm_task_row *v, size_t n)
+{
+    char err[1024];
+    char (*ids)[48] = calloc(n, sizeof *ids);
+    const char **list = calloc(n, sizeof *list);
+    gp_slurm *c = ids && list ? gp_slurm_open(via, err, sizeof err) : NULL;
+    size_t k = 0;
+    for (size_t i = 0; c && i < n; i++) {
+        if (strcmp(v[i].via, via) != 0)
+            continue;
+        if (v[i].array_job_id <= 0) {
+            gp_cli_error("cancel", "job %lld: its array %s has no Slurm id on record (scancel "
+                         "--name=%s)", v[i].job, v[i].array_name, v[i].array_name);
+            continue;
+        }
+        snprintf(ids[k], sizeof ids[k], "%lld_%d", v[i].array_job_id, v[i].array_index);
+        list[k] = ids[k];
+        k++;
+    }
+    long long rc = (long long)k;
+    if (!c)
+        gp_cli_error("cancel", "%s", ids && list ? err : "out of memory");
+    if (!c || gp_slurm_cancel(c, list, k, err, sizeof err) != 0) {
+        if (c)
+            gp_cli_error("cancel", "%s", err);
+        gp_cli_error("cancel", "the jobs are cancelled here, but their Slurm tasks may run on "
+                     "(cancel them by hand)");
+        rc = -1;
+    }
+    gp_slurm_free(c);
+    free(ids);
+    free(list);
+    return rc;
+}
+
+/* gp_store_cancel, then scancel of the Slurm tasks those jobs had in flight. */
+static int cancel_jobs(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                       long long *changed)
+{
+    gp_slurm_task_row *v;
+    size_t n;
+    if (gp_store_slurm_active(s, campaign, ids, n_ids, &v, &n) != 0)
+        return -1;
+    if (gp_store_cancel(s, campaign, ids, n_ids, changed) != 0) {
+        free(v);
+        return -1;
+    }
+    long long asked = 0;
+    for (size_t i = 0; i < n; i++) {
+        size_t j = 0;
+        while (j < i && strcmp(v[j].via, v[i].via) != 0)
+            j++;
+        long long k = j == i ? scancel_via(v[i].via, v, n) : 0; /* once per via */
+        asked += k > 0 ? k : 0;
+    }
+    if (asked > 0)
+        printf("asked Slurm to cancel %lld task%s\n", asked, asked == 1 ? "" : "s");
+    free(v);
+    return 0;
+}
+
 int gp_cmd_cancel(int argc, char **argv)
 {
-    return gp_cli_job_command("cancel", help, 1, argc, argv, gp_store_cancel, "cancelled");
+    return gp_cli_job_command("cancel", help, 1, argc, argv, cancel_jobs, "cancelled");
 }

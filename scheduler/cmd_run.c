@@ -649,7 +649,7 @@ static int check_options(run_options *o, const char *backend)
         return gp_cli_usage("run", "--backend wants local or slurm, not \"%s\"", backend);
     o->slurm = backend ? strcmp(backend, "slurm") == 0 : o->rest != NULL;
     if (!o->slurm && o->slurm_only)
-        return gp_cli_usage("run", "%s is for --backend slurm", o->slurm_only);
+        return gp_cli_usage("run", "--%s is for --backend slurm", o->slurm_only);
     if (o->slurm && o->jobs_given)
         return gp_cli_usage("run", "-j is for the local backend (with Slurm, see --throttle)");
     if (o->partition && (!*o->partition || strpbrk(o->partition, " \t\n")))
@@ -685,9 +685,10 @@ static int parse_options(int argc, char **argv, run_options *o)
     int c, rc = 0;
     optind = 0;
     opterr = 0;
-    while (rc == 0 && (c = getopt_long(argc, argv, "hj:", opts, NULL)) != -1) {
+    int at;
+    while (rc == 0 && (c = getopt_long(argc, argv, "hj:", opts, &at)) != -1) {
         if (strchr("pawtr", c) && !o->slurm_only)
-            o->slurm_only = argv[optind - 1];
+            o->slurm_only = opts[at].name;
         switch (c) {
         case 'd': o->db = optarg; break;
         case 'c': o->campaign = optarg; break;

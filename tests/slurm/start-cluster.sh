@@ -71,7 +71,7 @@ SlurmUser=root
 SlurmdUser=root
 AuthType=auth/munge
 CredType=cred/munge
-AuthInfo=socket=$socket
+AuthInfo=socket=$socket,cred_expire=10
 AuthAltTypes=auth/jwt
 AuthAltParameters=jwt_key=$dir/state/jwt_hs256.key
 StateSaveLocation=$dir/state
