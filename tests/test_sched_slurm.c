@@ -1,0 +1,666 @@
+/* test_sched_slurm.c: granpack run --backend slurm on a real one-node Slurm
+ * cluster (tests/slurm/start-cluster.sh: munged, slurmctld, slurmd and
+ * slurmrestd on 127.0.0.1, MaxArraySize 5).  The cluster of .ci/run is used
+ * when its environment is exported (SLURM_CONF, SLURM_JWT, GP_SLURM_REST);
+ * otherwise these tests start their own and stop it at the end.  They skip
+ * only when Slurm is not installed.
+ *
+ * sbatch and squeue are called through logging shims put first in PATH, so
+ * the tests count submissions and polls. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "test_sched_util.h"
+
+#define REAL_SOLVER "build/granpack-solve"
+#define POLL "GRANPACK_SLURM_POLL_SECONDS=0.5"
+
+static int have_slurm;
+static char *own_cluster; /* the directory of the cluster these tests started, or NULL */
+static char *shims;       /* directory of the sbatch and squeue shims */
+static char *path_env;    /* "PATH=shims:..." */
+
+/* Whether `cmd` is an executable in PATH or the sbin directories. */
+static int installed(const char *cmd)
+{
+    char *p = sched_fmt("%s:/usr/sbin:/sbin", getenv("PATH") ? getenv("PATH") : "/usr/bin");
+    int found = 0;
+    for (char *d = strtok(p, ":"); d && !found; d = strtok(NULL, ":")) {
+        char *f = sched_fmt("%s/%s", d, cmd);
+        found = access(f, X_OK) == 0;
+        free(f);
+    }
+    free(p);
+    return found;
+}
+
+/* Exports the "export KEY=VALUE" lines of the cluster's env file. */
+static int load_env(const char *file)
+{
+    char *text = sched_read(file, NULL);
+    if (!text)
+        return -1;
+    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+        char *eq = strchr(line, '=');
+        if (strncmp(line, "export ", 7) != 0 || !eq)
+            continue;
+        *eq = '\0';
+        setenv(line + 7, eq + 1, 1);
+    }
+    free(text);
+    return 0;
+}
+
+/* A shim that logs its arguments to SHIMS/NAME.log, then runs the real one. */
+static void write_shim(const char *name)
+{
+    char *real = NULL;
+    char *p = strdup(getenv("PATH"));
+    for (char *d = strtok(p, ":"); d && !real; d = strtok(NULL, ":")) {
+        char *f = sched_fmt("%s/%s", d, name);
+        if (strcmp(d, shims) != 0 && access(f, X_OK) == 0)
+            real = f;
+        else
+            free(f);
+    }
+    free(p);
+    assert_non_null(real);
+    char *path = sched_fmt("%s/%s", shims, name);
+    char *text = sched_fmt("#!/bin/sh\necho \"$*\" >>%s/%s.log\nexec %s \"$@\"\n", shims, name, real);
+    sched_write(path, text);
+    chmod(path, 0755);
+    free(real);
+    free(path);
+    free(text);
+}
+
+static double now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+static int cluster_up(void)
+{
+    char *argv[] = {"/usr/bin/env", "squeue", "--me", "-h", NULL};
+    return sched_run(argv, NULL, NULL) == 0;
+}
+
+static int setup(void **state)
+{
+    (void)state;
+    if (!installed("sbatch") || !installed("slurmctld") || !installed("munged") ||
+        !installed("slurmrestd")) {
+        fprintf(stderr, "SKIPPED: Slurm is not installed (apt-get install slurm-wlm munge "
+                        "slurmrestd slurm-wlm-jwt-plugin)\n");
+        return 0;
+    }
+    have_slurm = 1;
+    if (!getenv("SLURM_CONF") || !getenv("SLURM_JWT") || !getenv("GP_SLURM_REST") || !cluster_up()) {
+        own_cluster = sched_tmpdir();
+        char *argv[] = {"/bin/bash", "tests/slurm/start-cluster.sh", own_cluster, NULL};
+        char *out = NULL;
+        int rc = sched_run(argv, NULL, &out);
+        char *env = sched_fmt("%s/env", own_cluster);
+        if (rc != 0 || load_env(env) != 0) {
+            fprintf(stderr, "cannot start a Slurm cluster (exit %d): %s\n", rc, out ? out : "");
+            free(out);
+            free(env);
+            return -1;
+        }
+        free(out);
+        free(env);
+    }
+    shims = sched_tmpdir();
+    chmod(shims, 0755);
+    path_env = sched_fmt("PATH=%s:%s", shims, getenv("PATH"));
+    setenv("PATH", path_env + 5, 1);
+    write_shim("sbatch");
+    write_shim("squeue");
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    if (own_cluster) {
+        char *argv[] = {"/bin/bash", "tests/slurm/stop-cluster.sh", own_cluster, NULL};
+        sched_run(argv, NULL, NULL);
+        sched_rm_rf(own_cluster);
+    }
+    if (shims)
+        sched_rm_rf(shims);
+    return 0;
+}
+
+/* After each test: whatever a failed test left in the cluster goes (it is
+ * this user's test cluster), so that it cannot hold the next test's CPUs. */
+static int cancel_leftovers(void **state)
+{
+    (void)state;
+    if (!have_slurm)
+        return 0;
+    char *scancel[] = {"/usr/bin/env", "scancel", "--me", NULL};
+    char *live[] = {"/usr/bin/env", "squeue", "--me", "-h", "-t", "pending,running,completing", NULL};
+    sched_run(scancel, NULL, NULL);
+    for (int t = 0; t < 300; t++) {
+        char *out = NULL;
+        sched_run(live, NULL, &out);
+        int empty = !out || !out[0];
+        free(out);
+        if (empty)
+            break;
+        sched_sleep(0.1);
+    }
+    return 0;
+}
+
+#define SKIP_WITHOUT_SLURM()                                                                       \
+    do {                                                                                           \
+        if (!have_slurm) {                                                                         \
+            fprintf(stderr, "SKIPPED: Slurm is not installed\n");                                 \
+            skip();                                                                                \
+        }                                                                                          \
+    } while (0)
+
+/* build/granpack --db DB ARGS... (NULL-terminated) with env settings. */
+static int gp(const char *db, const char *const *env, char **out, ...)
+{
+    char *argv[24] = {SCHED_GRANPACK, "--db", (char *)db};
+    int n = 3;
+    va_list ap;
+    va_start(ap, out);
+    for (char *a; n < 23 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    return sched_run(argv, env, out);
+}
+
+static char *export_csv(const char *db, const char *how)
+{
+    char *out = NULL;
+    assert_int_equal(gp(db, NULL, &out, "export", how, NULL), 0);
+    return out;
+}
+
+static long long sql(const char *db, const char *q)
+{
+    return sched_sql_int(db, q);
+}
+
+/* Lines in the shim log of `name` since the test truncated it, containing `needle`. */
+static int shim_calls(const char *name, const char *needle)
+{
+    char *log = sched_fmt("%s/%s.log", shims, name);
+    char *text = sched_read(log, NULL);
+    int n = 0;
+    for (char *line = text ? strtok(text, "\n") : NULL; line; line = strtok(NULL, "\n"))
+        n += !needle || strstr(line, needle) != NULL;
+    free(text);
+    free(log);
+    return n;
+}
+
+static void reset_shim_logs(void)
+{
+    const char *names[] = {"sbatch", "squeue"};
+    for (int i = 0; i < 2; i++) {
+        char *log = sched_fmt("%s/%s.log", shims, names[i]);
+        unlink(log);
+        free(log);
+    }
+}
+
+/* Every job done once, each attempt with the Slurm ids of its task. */
+static void assert_all_done_once_with_slurm_ids(const char *db, long long n)
+{
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), n);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE outcome = 'done'"), n);
+    assert_int_equal(sql(db, "SELECT count(DISTINCT job) FROM attempts WHERE outcome = 'done'"), n);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL"
+                             " OR slurm_array_index IS NULL"), 0);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts a JOIN slurm_tasks t ON t.job = a.job"
+                             " AND t.array_job_id = a.slurm_job_id"
+                             " AND t.array_index = a.slurm_array_index WHERE a.outcome = 'done'"), n);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 0);
+}
+
+/* A campaign of 20-particle method-I jobs for the fake solver. */
+static char *small_campaign(const char *dir, const char *name, int seeds, const char *extra)
+{
+    return sched_campaign(dir, name, seeds, "1e-2, 1e-3", extra);
+}
+
+static void test_schema_v1_database_is_migrated_in_place(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = small_campaign(dir, "old", 1, NULL);
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    /* Take it back to what granpack wrote before the Slurm backend (schema 1). */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
+                                     "ALTER TABLE attempts DROP COLUMN slurm_job_id;"
+                                     "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
+                                     "ALTER TABLE attempts DROP COLUMN slurm_state;"
+                                     "PRAGMA user_version = 1;", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
+                             " WHERE name LIKE 'slurm%'"), 0);
+    const char *env[] = {"FAKE_SOLVE_MS=20", NULL};
+    char *out;
+    assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
+    assert_non_null(strstr(out, "2 of 2 jobs done"));
+    free(out);
+    assert_int_equal(sql(db, "PRAGMA user_version"), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
+                             " WHERE name LIKE 'slurm%'"), 3);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL"), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 0);
+    sched_rm_rf(dir);
+    free(dir);
+    free(db);
+    free(camp);
+}
+
+/* A one-line error and exit 2. */
+static void assert_usage_error(const char *db, const char *const *env, const char *needle, ...)
+{
+    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
+    int n = 4;
+    va_list ap;
+    va_start(ap, needle);
+    for (char *a; n < 15 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    char *out;
+    int rc = sched_run(argv, env, &out);
+    if (rc != 2 || !strstr(out, needle) || strchr(out, '\n') != out + strlen(out) - 1)
+        fail_msg("%s ...: exit %d, wanted 2 and one line with \"%s\": %s", argv[4], rc, needle, out);
+    free(out);
+}
+
+static void test_bad_slurm_options_are_one_line_usage_errors(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = small_campaign(dir, "opts", 1, NULL);
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    const char *no_token[] = {"SLURM_JWT=", NULL};
+    assert_usage_error(db, NULL, "--backend wants local or slurm", "--backend", "pbs", NULL);
+    assert_usage_error(db, NULL, "--max-array wants a whole number", "--backend", "slurm",
+                       "--max-array", "0", NULL);
+    assert_usage_error(db, NULL, "--throttle wants a whole number", "--backend", "slurm",
+                       "--throttle", "two", NULL);
+    assert_usage_error(db, NULL, "--partition wants a partition name", "--backend", "slurm",
+                       "--partition", "", NULL);
+    assert_usage_error(db, NULL, "--slurm-rest wants an http:// or https:// URL", "--slurm-rest",
+                       "127.0.0.1:6820", NULL);
+    assert_usage_error(db, no_token, "--slurm-rest needs a token in SLURM_JWT", "--slurm-rest",
+                       "http://127.0.0.1:6820", NULL);
+    assert_usage_error(db, NULL, "--partition is for --backend slurm", "--partition", "debug", NULL);
+    assert_usage_error(db, NULL, "--throttle is for --backend slurm", "--backend", "local",
+                       "--throttle", "2", NULL);
+    assert_usage_error(db, NULL, "-j is for the local backend", "--backend", "slurm", "-j", "2", NULL);
+    assert_usage_error(db, NULL, "--notify wants an http:// or https:// URL", "--notify",
+                       "mailto:me", NULL);
+    /* nothing ran */
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    char *out;
+    assert_int_equal(gp(db, NULL, &out, "run", "--help", NULL), 0);
+    const char *opts[] = {"--backend", "--partition", "--max-array", "--throttle", "--workdir",
+                          "--slurm-rest", "--notify", "SLURM_JWT"};
+    for (size_t i = 0; i < sizeof opts / sizeof opts[0]; i++)
+        if (!strstr(out, opts[i]))
+            fail_msg("granpack run --help does not mention %s", opts[i]);
+    free(out);
+    sched_rm_rf(dir);
+    free(dir);
+    free(db);
+    free(camp);
+}
+
+/* Runs campaigns/demo.json with the real solver (stdout+stderr into *out). */
+static int run_demo(const char *db, char **out, const char *backend, ...)
+{
+    const char *env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, POLL, NULL};
+    char *argv[24] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
+    int n = 4;
+    va_list ap;
+    va_start(ap, backend);
+    for (const char *a = backend; n < 23 && a; a = va_arg(ap, const char *))
+        argv[n++] = (char *)a;
+    va_end(ap);
+    argv[n] = NULL;
+    return sched_run(argv, env, out);
+}
+
+static void test_demo_campaign_through_sbatch_and_slurmrestd_matches_local(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    if (access(REAL_SOLVER, X_OK) != 0)
+        fail_msg("%s is not built", REAL_SOLVER);
+    char *dir = sched_tmpdir();
+    char *local = sched_fmt("%s/local.db", dir), *sb = sched_fmt("%s/sbatch.db", dir);
+    char *rest = sched_fmt("%s/rest.db", dir), *out;
+    const char *dbs[] = {local, sb, rest};
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(gp(dbs[i], NULL, NULL, "submit", "campaigns/demo.json", NULL), 0);
+    long long n = sql(local, "SELECT count(*) FROM jobs");
+    assert_int_equal(n, 12);
+
+    if (run_demo(local, &out, "-j", "2", NULL) != 0)
+        fail_msg("local run: %s", out);
+    free(out);
+
+    reset_shim_logs();
+    double t0 = now_seconds();
+    if (run_demo(sb, &out, "--backend", "slurm", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    double wall = now_seconds() - t0;
+    free(out);
+    assert_all_done_once_with_slurm_ids(sb, n);
+    /* split by the cluster's MaxArraySize (5): 12 jobs in arrays of 5, 5, 2 */
+    assert_int_equal(shim_calls("sbatch", NULL), 3);
+    assert_int_equal(shim_calls("sbatch", "--array=0-4 "), 2);
+    assert_int_equal(shim_calls("sbatch", "--array=0-1 "), 1);
+    assert_int_equal(sql(sb, "SELECT count(DISTINCT array_job_id) FROM slurm_tasks"), 3);
+    /* one squeue of all tasks per poll (0.5 s), never one per job */
+    int polls = shim_calls("squeue", NULL);
+    if (polls != shim_calls("squeue", "--me --array") || shim_calls("squeue", "-j") > 0 ||
+        polls > (int)(wall / 0.5) + 3)
+        fail_msg("%d squeue calls in %.1f s", polls, wall);
+
+    reset_shim_logs();
+    if (run_demo(rest, &out, "--backend", "slurm", "--slurm-rest", getenv("GP_SLURM_REST"),
+                 "--max-array", "4", "--throttle", "2", NULL) != 0)
+        fail_msg("slurmrestd run: %s", out);
+    free(out);
+    assert_all_done_once_with_slurm_ids(rest, n);
+    assert_int_equal(shim_calls("sbatch", NULL) + shim_calls("squeue", NULL), 0);
+    assert_int_equal(sql(rest, "SELECT count(DISTINCT array_job_id) FROM slurm_tasks"), 3);
+    char *via = sched_sql_text(rest, "SELECT DISTINCT via FROM slurm_tasks");
+    assert_string_equal(via, getenv("GP_SLURM_REST"));
+    free(via);
+    /* the throttle reached Slurm */
+    long long first = sql(rest, "SELECT min(array_job_id) FROM slurm_tasks");
+    char *id = sched_fmt("%lld", first);
+    char *show[] = {"/usr/bin/env", "scontrol", "show", "job", id, NULL};
+    assert_int_equal(sched_run(show, NULL, &out), 0);
+    assert_non_null(strstr(out, "ArrayTaskThrottle=2"));
+    free(out);
+    free(id);
+
+    const char *how[] = {"--per-job", "--campaign=demo"}; /* per job, then per point */
+    for (int k = 0; k < 2; k++) {
+        char *a = export_csv(local, how[k]), *b = export_csv(sb, how[k]);
+        char *c = export_csv(rest, how[k]);
+        assert_true(strlen(a) > 200);
+        assert_string_equal(a, b);
+        assert_string_equal(a, c);
+        free(a);
+        free(b);
+        free(c);
+    }
+    sched_rm_rf(dir);
+    free(dir);
+    free(local);
+    free(sb);
+    free(rest);
+}
+
+/* Waits up to `seconds` for `q` to count at least `want`. */
+static int wait_sql(const char *db, const char *q, long long want, double seconds)
+{
+    for (double t = 0; t < seconds; t += 0.1) {
+        if (sql(db, q) >= want)
+            return 1;
+        sched_sleep(0.1);
+    }
+    return 0;
+}
+
+/* Number of PREFIX.end.json files in the work directory. */
+static int end_records(const char *work)
+{
+    char *argv[] = {"/usr/bin/find", (char *)work, "-maxdepth", "1", "-name", "*.end.json", NULL};
+    char *out;
+    sched_run(argv, NULL, &out);
+    int n = 0;
+    for (char *p = out; p && (p = strchr(p, '\n')); p++)
+        n++;
+    free(out);
+    return n;
+}
+
+static void test_kill9_of_scheduler_reattaches_without_submitting_twice(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *ref = sched_fmt("%s/ref.db", dir);
+    char *work = sched_fmt("%s/g.db.d", dir), *log = sched_fmt("%s/solves.log", dir);
+    char *camp = small_campaign(dir, "crash", 5, NULL); /* 10 jobs: arrays of 5 and 5 */
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_MS=2500", POLL, log_env, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp(ref, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp(ref, env, NULL, "run", "-j", "2", NULL), 0);
+    unlink(log);
+    reset_shim_logs();
+
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "--backend", "slurm", NULL};
+    char *run_log = sched_fmt("%s/run1.log", dir);
+    pid_t pid = sched_spawn(argv, env, run_log);
+    /* both arrays submitted and recorded, and solvers running */
+    int started = wait_sql(db, "SELECT count(*) FROM slurm_tasks WHERE array_job_id > 0", 10, 30);
+    for (int t = 0; started && t < 300 && sched_count_in_file(log, "start") < 1; t++)
+        sched_sleep(0.1);
+    if (!started || sched_count_in_file(log, "start") < 1) {
+        kill(pid, SIGKILL);
+        fail_msg("the arrays did not start: %s", sched_read(run_log, NULL));
+    }
+    kill(pid, SIGKILL);
+    assert_int_equal(sched_wait(pid), 128 + SIGKILL);
+    long long done_before = sql(db, "SELECT count(*) FROM jobs WHERE state = 'done'");
+    assert_true(done_before < 10);
+    /* results land while no scheduler runs (a done job's end record is removed) */
+    for (int t = 0; t < 100 && end_records(work) < 1; t++)
+        sched_sleep(0.1);
+    assert_true(end_records(work) >= 1);
+
+    char *out;
+    if (gp(db, env, &out, "run", "--backend", "slurm", NULL) != 0)
+        fail_msg("rerun: %s", out);
+    assert_non_null(strstr(out, "re-attached to"));
+    free(out);
+    /* nothing submitted twice: two arrays in all, one task per job, one solver start each */
+    assert_int_equal(shim_calls("sbatch", NULL), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 10);
+    assert_int_equal(sql(db, "SELECT count(DISTINCT array_job_id) FROM slurm_tasks"), 2);
+    assert_int_equal(sched_count_in_file(log, "start "), 10);
+    assert_int_equal(sched_count_in_file(log, "OVERLAP"), 0);
+    assert_all_done_once_with_slurm_ids(db, 10);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts"), 10);
+    char *a = export_csv(db, "--per-job"), *b = export_csv(ref, "--per-job");
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    a = export_csv(db, "--campaign=crash");
+    b = export_csv(ref, "--campaign=crash");
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(ref), free(work), free(log), free(camp), free(log_env), free(run_log);
+}
+
+static void test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "flaky", 3, "1e-2", "\"max_attempts\": 3");
+    const char *env[] = {"FAKE_SOLVE_MS=200", "FAKE_SOLVE_FAIL_SEEDS=2", POLL, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    reset_shim_logs();
+    char *out;
+    int rc = gp(db, env, &out, "run", "--backend", "slurm", NULL);
+    if (rc != 1 || !strstr(out, "(no attempts left)"))
+        fail_msg("exit %d: %s", rc, out);
+    free(out);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_int_equal(sql(db, "SELECT state = 'failed' AND failures = 3 FROM jobs WHERE seed = 2"), 1);
+    /* three attempts, each its own submission, each with its Slurm ids and exit 1 */
+    const char *q[] = {
+        "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.seed = 2"
+        " AND a.outcome = 'failed' AND a.exit_code = 1 AND a.slurm_state = 'FAILED'",
+        "SELECT count(DISTINCT a.slurm_job_id) FROM attempts a JOIN jobs j ON j.id = a.job"
+        " WHERE j.seed = 2 AND a.slurm_array_index IS NOT NULL",
+        "SELECT count(*) FROM slurm_tasks t JOIN jobs j ON j.id = t.job WHERE j.seed = 2",
+    };
+    for (int i = 0; i < 3; i++)
+        assert_int_equal(sql(db, q[i]), 3);
+    assert_int_equal(shim_calls("sbatch", NULL), 3); /* all three jobs, then seed 2 twice more */
+    char *err = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 2");
+    assert_non_null(strstr(err, "exit 1"));
+    free(err);
+    sched_rm_rf(dir);
+    free(dir);
+    free(db);
+    free(camp);
+}
+
+static void test_requeued_task_resumes_from_its_checkpoint(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/s.log", dir);
+    char *camp = sched_campaign(dir, "requeue", 1, "1e-2", NULL);
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_MS=5000", POLL, log_env, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "--backend", "slurm", NULL};
+    pid_t pid = sched_spawn(argv, env, NULL);
+    assert_true(wait_sql(db, "SELECT count(*) FROM slurm_tasks WHERE array_job_id > 0", 1, 30));
+    long long array = sql(db, "SELECT array_job_id FROM slurm_tasks");
+    char *id = sched_fmt("%lld_0", array);
+    for (int t = 0; t < 300 && sched_count_in_file(log, "start") < 1; t++)
+        sched_sleep(0.1);
+    assert_int_equal(sched_count_in_file(log, "start"), 1);
+    sched_sleep(1.5); /* a few chunks checkpointed */
+    char *requeue[] = {"/usr/bin/env", "scontrol", "requeue", id, NULL};
+    assert_int_equal(sched_run(requeue, NULL, NULL), 0);
+    /* Slurm holds a requeued job back (BeginTime); let it go at once. */
+    char *when = sched_fmt("jobid=%s", id);
+    char *now[] = {"/usr/bin/env", "scontrol", "update", when, "StartTime=now", NULL};
+    for (int t = 0; t < 50 && sched_run(now, NULL, NULL) != 0; t++)
+        sched_sleep(0.2);
+    assert_int_equal(sched_wait_for(pid, 60), 0);
+    /* interrupted, then resumed from the checkpoint under the same submission */
+    assert_int_equal(sched_count_in_file(log, "resume"), 1);
+    assert_int_equal(sched_count_in_file(log, "end "), 1);
+    assert_all_done_once_with_slurm_ids(db, 1);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts"), 1);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 1);
+    char *sid = sched_fmt("SELECT slurm_job_id = %lld AND slurm_array_index = 0 FROM attempts", array);
+    assert_int_equal(sql(db, sid), 1);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(log), free(camp), free(log_env), free(id), free(when), free(sid);
+}
+
+/* The states of the array's tasks that may still run (squeue -t pending,running). */
+static char *live_tasks(long long array_id)
+{
+    char *job = sched_fmt("%lld", array_id);
+    char *argv[] = {"/usr/bin/env", "squeue", "-h", "-r", "-t", "pending,running,completing", "-j",
+                    job, "-o", "%K %T", NULL};
+    char *out = NULL;
+    sched_run(argv, NULL, &out);
+    free(job);
+    return out;
+}
+
+static void test_cancel_scancels_tasks_even_without_a_scheduler(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "stop", 2, "1e-2", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=60000", POLL, "GRANPACK_LEASE_SECONDS=5", NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "--backend", "slurm", NULL};
+    pid_t pid = sched_spawn(argv, env, NULL);
+    assert_true(wait_sql(db, "SELECT count(*) FROM slurm_tasks WHERE array_job_id > 0", 2, 30));
+    long long array = sql(db, "SELECT array_job_id FROM slurm_tasks LIMIT 1");
+    /* seed 1 while its scheduler runs; seed 2 after it died */
+    char *out;
+    assert_int_equal(gp(db, NULL, &out, "cancel", "1", NULL), 0);
+    assert_non_null(strstr(out, "asked Slurm to cancel 1 task"));
+    free(out);
+    kill(pid, SIGKILL);
+    sched_wait(pid);
+    assert_int_equal(gp(db, NULL, &out, "cancel", "--campaign", "stop", NULL), 0);
+    assert_non_null(strstr(out, "asked Slurm to cancel 1 task"));
+    free(out);
+    char *live = NULL;
+    for (int t = 0; t < 150 && (!live || live[0]); t++) {
+        free(live);
+        live = live_tasks(array);
+        sched_sleep(0.1);
+    }
+    assert_string_equal(live, ""); /* Slurm runs none of them any more */
+    free(live);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 0);
+    /* a scheduler started now has nothing to watch */
+    assert_int_equal(gp(db, env, &out, "run", "--backend", "slurm", NULL), 0);
+    assert_null(strstr(out, "re-attached"));
+    free(out);
+    sched_rm_rf(dir);
+    free(dir);
+    free(db);
+    free(camp);
+}
+
+static void test_refused_submission_stops_the_run_and_requeues_its_jobs(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "nopart", 2, "1e-2", NULL);
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    const char *env[] = {POLL, NULL};
+    char *out;
+    int rc = gp(db, env, &out, "run", "--backend", "slurm", "--partition", "nosuchpartition", NULL);
+    if (rc != 1 || !strstr(out, "cannot submit to Slurm: sbatch: error:"))
+        fail_msg("exit %d: %s", rc, out);
+    free(out);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 0);
+    sched_rm_rf(dir);
+    free(dir);
+    free(db);
+    free(camp);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_teardown(test_schema_v1_database_is_migrated_in_place, cancel_leftovers),
+        cmocka_unit_test_teardown(test_bad_slurm_options_are_one_line_usage_errors, cancel_leftovers),
+        cmocka_unit_test_teardown(test_demo_campaign_through_sbatch_and_slurmrestd_matches_local, cancel_leftovers),
+        cmocka_unit_test_teardown(test_kill9_of_scheduler_reattaches_without_submitting_twice, cancel_leftovers),
+        cmocka_unit_test_teardown(test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids, cancel_leftovers),
+        cmocka_unit_test_teardown(test_requeued_task_resumes_from_its_checkpoint, cancel_leftovers),
+        cmocka_unit_test_teardown(test_cancel_scancels_tasks_even_without_a_scheduler, cancel_leftovers),
+        cmocka_unit_test_teardown(test_refused_submission_stops_the_run_and_requeues_its_jobs, cancel_leftovers),
+    };
+    return cmocka_run_group_tests_name("sched_slurm", tests, setup, teardown);
+}
