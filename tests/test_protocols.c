@@ -1,0 +1,439 @@
+/* test_protocols: methods II to V, the stress modes, initial kinetic energy
+ * and checkpoint/restart, on small systems through granpack-solve. */
+#include <math.h>
+#include <setjmp.h>
+#include <signal.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cjson/cJSON.h>
+#include <cmocka.h>
+
+#include "initial.h"
+#include "lmp_compare.h"
+#include "run_capture.h"
+#include "solve_job.h"
+#include "stress.h"
+
+static char dir[256];
+
+static int make_dir(void **state)
+{
+    (void)state;
+    return gp_test_tempdir(dir, sizeof dir);
+}
+
+#define JOB_DRAG(n, seed, drag, stress, protocol)                                                     \
+    "{\"n_particles\": " #n ", \"seed\": " #seed ", \"friction\": 0.2,"                               \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": " #drag ", \"stress\": \"" stress "\"},"             \
+    " \"protocol\": " protocol "}"
+#define JOB(n, seed, stress, protocol) JOB_DRAG(n, seed, 0.0, stress, protocol)
+
+static cJSON *solve_ok(const char *name, const char *job)
+{
+    cJSON *r;
+    char err[4096];
+    int rc = gp_test_solve(dir, name, job, NULL, &r, err, sizeof err);
+    if (rc != 0)
+        printf("  %s", err);
+    assert_int_equal(rc, 0);
+    assert_non_null(r);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(r, "status")), "ok");
+    return r;
+}
+
+static void assert_valid_result(const char *name)
+{
+    char rp[512], err[4096];
+    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
+    char *argv[] = {"tests/validate-json.py", "schemas/result.schema.json", rp, NULL};
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    if (rc != 0)
+        printf("  %s", err);
+    assert_int_equal(rc, 0);
+}
+
+static const char *label_of(const cJSON *st)
+{
+    return cJSON_GetStringValue(cJSON_GetObjectItem(st, "label"));
+}
+
+static double component(const cJSON *st, const char *key, int k)
+{
+    return cJSON_GetArrayItem(cJSON_GetObjectItem(st, key), k)->valuedouble;
+}
+
+/* A jammed pressure-controlled state: at its applied pressure within the
+ * stress tolerance, and with the tri modes free of shear to 1e-3 P. */
+static void assert_at_applied_pressure(const cJSON *st, int tri)
+{
+    double p = gp_test_number(st, "pressure_applied"), pm = gp_test_number(st, "pressure_measured");
+    double worst_shear = 0.0;
+    for (int k = 3; k < 6; k++)
+        worst_shear = fmax(worst_shear, fabs(component(st, "pressure_tensor", k)));
+    printf("  %-8s applied %.4g measured %.5g phi %.4f |P_ab|max/P %.2e angles %.3f %.3f %.3f\n", label_of(st), p,
+           pm, gp_test_number(st, "phi"), worst_shear / p, component(st, "cell_angles", 0),
+           component(st, "cell_angles", 1), component(st, "cell_angles", 2));
+    assert_true(fabs(pm / p - 1.0) < 1e-2);
+    for (int k = 0; k < 3; k++) {
+        assert_true(fabs(component(st, "pressure_tensor", k) / p - 1.0) < 1e-2);
+        double angle = component(st, "cell_angles", k);
+        assert_true(angle > 0.0 && angle < 180.0);
+    }
+    if (tri)
+        assert_true(worst_shear < 1e-3 * p);
+}
+
+static void test_method_II_ends_at_the_final_pressure(void **state)
+{
+    (void)state;
+    cJSON *r = solve_ok("II", JOB(100, 1, "tri", "{\"method\": \"II\", \"p_initial\": 3e-2, \"pressure\": 1e-2}"));
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), 2);
+    cJSON *first = gp_test_state(r, 0), *last = gp_test_state(r, 1);
+    assert_string_equal(label_of(first), "initial");
+    assert_string_equal(label_of(last), "final");
+    assert_true(gp_test_number(first, "pressure_applied") == 3e-2);
+    assert_true(gp_test_number(last, "pressure_applied") == 1e-2);
+    assert_at_applied_pressure(first, 1);
+    assert_at_applied_pressure(last, 1);
+    /* Released to a lower pressure, the packing expands. */
+    assert_true(gp_test_number(last, "phi") < gp_test_number(first, "phi"));
+    assert_valid_result("II");
+    cJSON_Delete(r);
+}
+
+static void test_method_III_phi_does_not_decrease_over_cycles(void **state)
+{
+    (void)state;
+    enum { SEEDS = 2, CYCLES = 4 };
+    /* Barostat drag damps the breathing of the cell at p_initial, which
+     * otherwise takes ~10^6 steps to settle (the test would take minutes). */
+#define III_JOB(seed)                                                                                  \
+    JOB_DRAG(200, seed, 1.0, "tri", "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 4}")
+    const char *jobs[SEEDS] = {III_JOB(1), III_JOB(2)};
+    double mean[CYCLES] = {0};
+    for (int s = 0; s < SEEDS; s++) {
+        char name[32];
+        snprintf(name, sizeof name, "III_%d", s);
+        cJSON *r = solve_ok(name, jobs[s]);
+        assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), CYCLES);
+        for (int k = 0; k < CYCLES; k++) {
+            cJSON *st = gp_test_state(r, k);
+            char want[32];
+            snprintf(want, sizeof want, "cycle %d", k + 1);
+            assert_string_equal(label_of(st), want);
+            assert_int_equal((int)gp_test_number(st, "index"), k + 1);
+            assert_at_applied_pressure(st, 1);
+            mean[k] += gp_test_number(st, "phi") / SEEDS;
+        }
+        cJSON_Delete(r);
+    }
+    /* Over seeds, phi rises (or stays) from cycle to cycle: each cycle's
+     * compression at p_initial can only consolidate the packing. */
+    for (int k = 0; k < CYCLES; k++)
+        printf("  cycle %d: mean phi %.5f\n", k + 1, mean[k]);
+    for (int k = 1; k < CYCLES; k++)
+        assert_true(mean[k] >= mean[k - 1]);
+    assert_true(mean[CYCLES - 1] > mean[0] + 1e-3);
+}
+
+static void test_method_IV_reaches_pressure_in_steps_and_ortho_stays_rectilinear(void **state)
+{
+    (void)state;
+    cJSON *r = solve_ok("IV", JOB(100, 1, "ortho",
+                                  "{\"method\": \"IV\", \"p_initial\": 3e-2, \"pressure\": 1e-2, \"steps\": 2}"));
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), 3);
+    const double applied[3] = {3e-2, 3e-2 - (3e-2 - 1e-2) / 2, 1e-2};
+    for (int k = 0; k < 3; k++) {
+        cJSON *st = gp_test_state(r, k);
+        char want[32];
+        snprintf(want, sizeof want, "step %d", k);
+        assert_string_equal(label_of(st), want);
+        assert_true(gp_test_number(st, "pressure_applied") == applied[k]);
+        assert_at_applied_pressure(st, 0);
+        for (int a = 0; a < 3; a++)
+            assert_true(component(st, "cell_angles", a) == 90.0); /* exactly */
+    }
+    assert_valid_result("IV");
+    cJSON_Delete(r);
+}
+
+static void test_method_V_steps_volume_down_and_stops_when_unjammed(void **state)
+{
+    (void)state;
+    cJSON *r = solve_ok("V", JOB(100, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2}"));
+    const char *end = cJSON_GetStringValue(cJSON_GetObjectItem(r, "protocol_end"));
+    assert_non_null(end);
+    printf("  %s\n", end);
+    assert_non_null(strstr(end, "unjammed"));
+    int n = cJSON_GetArraySize(cJSON_GetObjectItem(r, "states"));
+    assert_true(n >= 2);
+    cJSON *first = gp_test_state(r, 0);
+    assert_string_equal(label_of(first), "step 0");
+    assert_at_applied_pressure(first, 1);
+    double phi0 = gp_test_number(first, "phi"), p_prev = gp_test_number(first, "pressure_measured");
+    for (int k = 1; k < n; k++) {
+        cJSON *st = gp_test_state(r, k);
+        double phi = gp_test_number(st, "phi"), pm = gp_test_number(st, "pressure_measured");
+        printf("  %s: phi %.5f P %.4g Z %.3f\n", label_of(st), phi, pm, gp_test_number(st, "z"));
+        assert_true(cJSON_IsNull(cJSON_GetObjectItem(st, "pressure_applied")));
+        assert_true(fabs(phi - (phi0 - 0.01 * k)) < 1e-12); /* affine steps of dphi */
+        assert_true(pm < p_prev && pm > 1e-5);                 /* carries less, but still above p_unjam */
+        p_prev = pm;
+    }
+    assert_valid_result("V");
+    cJSON_Delete(r);
+}
+
+static void check_initial_kinetic(const char *initial, double ke_want, double pkin_want)
+{
+    char text[1024];
+    snprintf(text, sizeof text,
+             "{\"n_particles\": 400, \"seed\": 9, \"friction\": 0.2,"
+             " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"},"
+             " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}, \"initial\": %s}",
+             initial);
+    gp_job job;
+    char err[512];
+    if (gp_job_parse(text, "inline", &job, err, sizeof err))
+        printf("  %s\n", err);
+    assert_int_equal(gp_job_parse(text, "inline", &job, err, sizeof err), 0);
+    gp_sim s;
+    memset(&s, 0, sizeof s);
+    gsl_rng *rng = gp_initial_rng(job.seed);
+    assert_int_equal(gp_initial_state(&s, &job, rng, err, sizeof err), 0);
+    double ke = gp_stress_translational_ke(&s.p), mom[3];
+    gp_particles_momentum(&s.p, mom);
+    double pkin = 2.0 * ke / (3.0 * gp_box_volume(&s.box));
+    printf("  %s: KE per particle %.17g, P_kin %.17g, momentum %.1e %.1e %.1e\n", initial, ke / s.p.n, pkin,
+           mom[0], mom[1], mom[2]);
+    if (ke_want > 0)
+        assert_true(fabs(ke / s.p.n / ke_want - 1.0) < 1e-12);
+    if (pkin_want > 0)
+        assert_true(fabs(pkin / pkin_want - 1.0) < 1e-12);
+    for (int k = 0; k < 3; k++)
+        assert_true(fabs(mom[k]) < 1e-12);
+    gsl_rng_free(rng);
+    gp_sim_free(&s);
+    gp_job_free(&job);
+}
+
+static void test_initial_kinetic_energy_or_pressure_is_exact_on_either_placement(void **state)
+{
+    (void)state;
+    check_initial_kinetic("{\"placement\": \"nonoverlapping\", \"kinetic_energy\": 7.5e-4}", 7.5e-4, 0);
+    check_initial_kinetic("{\"placement\": \"overlapping\", \"kinetic_energy\": 7.5e-4}", 7.5e-4, 0);
+    check_initial_kinetic("{\"placement\": \"nonoverlapping\", \"kinetic_pressure\": 1e-5}", 0, 1e-5);
+    check_initial_kinetic("{\"placement\": \"overlapping\", \"kinetic_pressure\": 1e-5}", 0, 1e-5);
+}
+
+static void test_invalid_protocol_parameters_are_rejected(void **state)
+{
+    (void)state;
+    gp_test_expect_rejected(dir, "II_low", JOB(60, 1, "tri", "{\"method\": \"II\", \"p_initial\": 1e-3, \"pressure\": 1e-2}"),
+                            "$.protocol.p_initial");
+    gp_test_expect_rejected(dir, "III_low",
+                            JOB(60, 1, "tri", "{\"method\": \"III\", \"p_initial\": 1e-2, \"pressure\": 1e-2, \"cycles\": 2}"),
+                            "$.protocol.p_initial");
+    gp_test_expect_rejected(dir, "IV_low",
+                            JOB(60, 1, "tri", "{\"method\": \"IV\", \"p_initial\": 1e-3, \"pressure\": 1e-2, \"steps\": 2}"),
+                            "$.protocol.p_initial");
+    gp_test_expect_rejected(dir, "III_cycles",
+                            JOB(60, 1, "tri", "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 0}"),
+                            "$.protocol.cycles");
+    gp_test_expect_rejected(dir, "IV_steps",
+                            JOB(60, 1, "tri", "{\"method\": \"IV\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"steps\": 0}"),
+                            "$.protocol.steps");
+    gp_test_expect_rejected(dir, "V_dphi0", JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": 0}"),
+                            "$.protocol.dphi");
+    gp_test_expect_rejected(dir, "V_dphineg", JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": -0.01}"),
+                            "$.protocol.dphi");
+    gp_test_expect_rejected(dir, "V_unjam",
+                            JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"p_unjam\": 1e-2}"),
+                            "$.protocol.p_unjam");
+    gp_test_expect_rejected(dir, "V_pressure",
+                            JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"pressure\": 1e-3}"),
+                            "$.protocol.pressure");
+}
+
+/* --- checkpoints --------------------------------------------------------- */
+
+static char *result_text_without_timing(const char *name)
+{
+    char rp[512];
+    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
+    char *text = gp_test_slurp(rp);
+    assert_non_null(text);
+    cJSON *r = cJSON_Parse(text);
+    free(text);
+    assert_non_null(r);
+    gp_test_drop_timing(r);
+    char *out = cJSON_PrintUnformatted(r);
+    cJSON_Delete(r);
+    return out;
+}
+
+static pid_t start_solver(const char *job_path, const char *result_path, const char *ckpt)
+{
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        freopen("/dev/null", "w", stderr);
+        execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result_path, "--checkpoint", ckpt,
+              "--checkpoint-interval", "0.05", (char *)NULL);
+        _exit(127);
+    }
+    return pid;
+}
+
+/* Runs the job uninterrupted, then again under SIGKILL at random moments
+ * (restarting each time from its checkpoint) until it finishes; the two
+ * results must be the same bit for bit. */
+static void kill_and_resume(const char *name, const char *job, unsigned seed)
+{
+    cJSON *r = solve_ok(name, job);
+    cJSON_Delete(r);
+    char *want = result_text_without_timing(name);
+    char jp[512], rp[512], ckpt[512], killed_name[64];
+    snprintf(killed_name, sizeof killed_name, "%s_killed", name);
+    snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
+    snprintf(rp, sizeof rp, "%s/%s.result.json", dir, killed_name);
+    snprintf(ckpt, sizeof ckpt, "%s/%s.ckpt", dir, name);
+    unlink(rp);
+    unlink(ckpt);
+    srand(seed);
+    int kills = 0, status = 0;
+    for (int attempt = 0; attempt < 200; attempt++) {
+        pid_t pid = start_solver(jp, rp, ckpt);
+        /* Between 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
+        struct timespec t = {0, 100000000L + (long)(rand() % 600) * 1000000L};
+        nanosleep(&t, NULL);
+        if (kills < 6 && kill(pid, SIGKILL) == 0)
+            kills++;
+        assert_int_equal(waitpid(pid, &status, 0), pid);
+        if (WIFEXITED(status)) {
+            assert_int_equal(WEXITSTATUS(status), 0);
+            break;
+        }
+        assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+        assert_int_equal(access(rp, F_OK), -1); /* no result from a killed run */
+    }
+    printf("  %s: %d kills, then finished\n", name, kills);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    assert_true(kills >= 3);
+    char *got = result_text_without_timing(killed_name);
+    assert_string_equal(got, want);
+    assert_int_equal(access(ckpt, F_OK), -1); /* removed once the result is written */
+    free(want);
+    free(got);
+}
+
+static void test_sigkill_and_resume_is_bit_identical_method_I(void **state)
+{
+    (void)state;
+    kill_and_resume("ckpt_I", JOB(100, 3, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), 11);
+}
+
+static void test_sigkill_and_resume_is_bit_identical_method_III(void **state)
+{
+    (void)state;
+    kill_and_resume("ckpt_III",
+                    JOB_DRAG(100, 4, 1.0, "tri",
+                             "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 3}"),
+                    12);
+}
+
+static void test_sigterm_checkpoints_and_exits_75(void **state)
+{
+    (void)state;
+    char jp[512], rp[512], ckpt[512];
+    snprintf(jp, sizeof jp, "%s/ckpt_I.json", dir); /* written by the method I test */
+    snprintf(rp, sizeof rp, "%s/term.result.json", dir);
+    snprintf(ckpt, sizeof ckpt, "%s/term.ckpt", dir);
+    unlink(ckpt);
+    pid_t pid = fork();
+    if (pid == 0) {
+        freopen("/dev/null", "w", stderr);
+        /* The default interval (300 s) never comes: only SIGTERM writes it. */
+        execl("build/granpack-solve", "build/granpack-solve", jp, "-o", rp, "--checkpoint", ckpt, (char *)NULL);
+        _exit(127);
+    }
+    struct timespec t = {0, 300000000L};
+    nanosleep(&t, NULL);
+    kill(pid, SIGTERM);
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status));
+    assert_int_equal(WEXITSTATUS(status), 75);
+    assert_int_equal(access(ckpt, F_OK), 0);
+    assert_int_equal(access(rp, F_OK), -1);
+}
+
+static void test_checkpoint_of_another_job_is_refused(void **state)
+{
+    (void)state;
+    char ckpt[512], err[4096];
+    snprintf(ckpt, sizeof ckpt, "%s/term.ckpt", dir); /* method I, seed 3: from the SIGTERM test */
+    assert_int_equal(access(ckpt, F_OK), 0);
+    const char *extra[] = {"--checkpoint", ckpt, NULL};
+    cJSON *r;
+    int rc = gp_test_solve(dir, "other", JOB(100, 4, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), extra, &r,
+                           err, sizeof err);
+    printf("  %s", err);
+    assert_int_equal(rc, 2);
+    assert_int_equal(gp_test_count_lines(err), 1);
+    assert_non_null(strstr(err, "another job"));
+    assert_null(r);
+}
+
+static void test_damaged_checkpoint_starts_afresh_with_the_same_result(void **state)
+{
+    (void)state;
+    char ckpt[512], err[4096];
+    snprintf(ckpt, sizeof ckpt, "%s/term.ckpt", dir);
+    FILE *f = fopen(ckpt, "r+");
+    assert_non_null(f);
+    assert_int_equal(ftruncate(fileno(f), 1000), 0);
+    fclose(f);
+    char jp[512];
+    snprintf(jp, sizeof jp, "%s/ckpt_I.json", dir);
+    char *job = gp_test_slurp(jp);
+    assert_non_null(job);
+    const char *extra[] = {"--checkpoint", ckpt, NULL};
+    cJSON *r;
+    int rc = gp_test_solve(dir, "damaged", job, extra, &r, err, sizeof err);
+    printf("  %s", err);
+    assert_int_equal(rc, 0);
+    assert_non_null(strstr(err, "damaged"));
+    cJSON_Delete(r);
+    char *got = result_text_without_timing("damaged"), *want = result_text_without_timing("ckpt_I");
+    /* The echoed job is the same, so the whole result must be. */
+    assert_string_equal(got, want);
+    free(got);
+    free(want);
+    free(job);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_method_II_ends_at_the_final_pressure),
+        cmocka_unit_test(test_method_III_phi_does_not_decrease_over_cycles),
+        cmocka_unit_test(test_method_IV_reaches_pressure_in_steps_and_ortho_stays_rectilinear),
+        cmocka_unit_test(test_method_V_steps_volume_down_and_stops_when_unjammed),
+        cmocka_unit_test(test_initial_kinetic_energy_or_pressure_is_exact_on_either_placement),
+        cmocka_unit_test(test_invalid_protocol_parameters_are_rejected),
+        cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
+        cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
+        cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
+        cmocka_unit_test(test_checkpoint_of_another_job_is_refused),
+        cmocka_unit_test(test_damaged_checkpoint_starts_afresh_with_the_same_result),
+    };
+    return cmocka_run_group_tests_name("protocols", tests, make_dir, NULL);
+}
