@@ -415,7 +415,8 @@ static void write_histos(FILE *data, FILE *script, const gp_plot_spec *spec, con
     (void)spec;
     const gp_plot_histo_series *h = items;
     int first = 1;
-    fputs("set yrange [0:*]\n", script);  /* probabilities: the baseline is 0 */
+    /* probabilities: the baseline is 0, with no margin below it */
+    fputs("set offsets graph 0.04, graph 0.04, graph 0.04, 0\nset yrange [0:*]\n", script);
     for (size_t k = 0; k < n; k++) {
         /* bars spread over the middle 30% of a bin */
         double w = h[k].nbins > 1 ? fabs(h[k].centre[1] - h[k].centre[0]) : 0.0;

@@ -255,10 +255,10 @@ static void report_plot(gp_report *r, figure *f, int rc, const char *err)
 
 /* x of entry i on the plot: NaN where a log axis cannot take it; spread
  * sideways on a categorical axis. */
-static double plot_x(const figure *f, size_t i)
+static double plot_x(const figure *f, size_t i, int logx)
 {
     double x = f->e[f->idx[i]].x;
-    if (f->kind->logx && !(x > 0))
+    if (logx && !(x > 0))
         return NAN;
     if (f->kind->xtics && f->n_series > 1)
         x += REPORT_DODGE_WIDTH * ((double)f->series[i] / (double)(f->n_series - 1) - 0.5);
@@ -273,22 +273,40 @@ static int any_finite(const double *v, size_t n)
     return 0;
 }
 
+/* Whether the figure's x axis is logarithmic: GP_REPORT_LOG_WIDE asks for
+ * it only when the x values span two decades (N_cycle 1..1000, not 1..12,
+ * where a log axis would label only 1 and 10). */
+static int log_x(const figure *f)
+{
+    if (f->kind->logx != GP_REPORT_LOG_WIDE)
+        return f->kind->logx;
+    double lo = INFINITY, hi = 0;
+    for (size_t i = 0; i < f->n; i++)
+        if (f->e[f->idx[i]].x > 0) {
+            lo = fmin(lo, f->e[f->idx[i]].x);
+            hi = fmax(hi, f->e[f->idx[i]].x);
+        }
+    return hi >= 100 * lo;
+}
+
 /* Draws the points (and fitted curves) of a figure. */
 static void plot_points(gp_report *r, figure *f)
 {
+    int logx = log_x(f);
     size_t n = f->n;
     double *v = malloc((4 * n + 1) * sizeof *v);
     gp_plot_series *s = calloc(f->n_series + 1, sizeof *s);
+    char (*title)[TITLE_LEN + 16] = calloc(f->n_series + 1, sizeof *title);
     size_t ns = 0, at = 0;
     int curves = 0;
-    for (size_t k = 0; v && s && k < f->n_series; k++) {
+    for (size_t k = 0; v && s && title && k < f->n_series; k++) {
         double *x = v + at, *y = v + n + at, *ye = v + 2 * n + at, *xe = v + 3 * n + at;
         size_t m = 0, point = 0;
         for (size_t i = 0; i < n; i++) {
             if (f->series[i] != k)
                 continue;
             const gp_report_entry *e = &f->e[f->idx[i]];
-            x[m] = plot_x(f, i);
+            x[m] = plot_x(f, i, logx);
             y[m] = f->kind->logy && !(e->y > 0) ? NAN : e->y;
             ye[m] = e->yerr;
             xe[m] = e->xerr;
@@ -303,7 +321,8 @@ static void plot_points(gp_report *r, figure *f)
         const gp_fit_result *fit = f->kind->fit_model >= 0 && r->fits ? &r->fits[point][f->kind->fit_model] : NULL;
         int fitted = fit && fit->converged;
         curves |= fitted;
-        s[ns++] = (gp_plot_series){.title = f->series_title[k], .x = x, .y = y, .n = m,
+        snprintf(title[k], sizeof title[k], "%s%s", f->series_title[k], fit && !fitted ? " (not fitted)" : "");
+        s[ns++] = (gp_plot_series){.title = title[k], .x = x, .y = y, .n = m,
                                    .yerr = any_finite(ye, m) ? ye : NULL,
                                    .xerr = any_finite(xe, m) ? xe : NULL,
                                    .curve = fitted ? gp_fit_curve : NULL, .curve_ctx = fit};
@@ -311,12 +330,12 @@ static void plot_points(gp_report *r, figure *f)
     }
     char err[512] = "out of memory";
     int rc = GP_PLOT_EINVAL;
-    if (v && s && ns == 0) {
+    if (v && s && title && ns == 0) {
         printf("  %s.csv  %s (nothing to draw)\n", f->stem, one_line(f->title));
         rc = -1;
-    } else if (v && s) {
+    } else if (v && s && title) {
         gp_plot_spec spec = {.out_base = f->name, .title = f->title, .xlabel = f->kind->xlabel,
-                             .ylabel = f->kind->ylabel, .logx = f->kind->logx, .logy = f->kind->logy,
+                             .ylabel = f->kind->ylabel, .logx = logx, .logy = f->kind->logy,
                              .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines};
         if (curves)
             spec.curve_legend = f->kind->fit_model == GP_FIT_KWW ? "KWW fits" : "logarithmic fits (Knight 1995)";
@@ -327,6 +346,7 @@ static void plot_points(gp_report *r, figure *f)
         report_plot(r, f, rc, err);
     free(v);
     free(s);
+    free(title);
 }
 
 /* The most series any figure would have when split by fdims, then sdims. */

@@ -29,6 +29,8 @@ typedef enum {
 #define GP_DIM(d) (1u << (d))
 #define GP_DIM_ALL ((1u << GP_DIM_COUNT) - 1u)
 
+#define GP_REPORT_LOG_WIDE 2
+
 typedef struct {
     size_t point;            /* index into stats.points */
     long group;              /* index into stats.groups and detail; -1 for none (a fit) */
@@ -53,7 +55,7 @@ struct gp_report_kind {
     const char *stem;        /* file name stem, e.g. "phi_pressure" */
     const char *what;        /* title head, e.g. "φ(P_a)" */
     const char *xlabel, *ylabel;
-    int logx, logy;
+    int logx, logy;          /* log axes; logx GP_REPORT_LOG_WIDE: only when x spans two decades */
     unsigned figure_dims;    /* dimensions that start a new figure */
     unsigned series_dims;    /* dimensions that start a new series within a figure */
     int fit_model;           /* -1, or GP_FIT_KWW / GP_FIT_LOG: draw the point's fitted curve */

@@ -192,16 +192,18 @@ static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along
                                       .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), .fit_model = -1,
                                       .lines = 1, .columns = cols_path};
 static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_cycle), method III, KWW fits",
-                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
+                                         .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
                                          .fit_model = GP_FIT_KWW, .columns = cols_cycles_kww};
 static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
                                          .what = "φ(N_cycle), method III, logarithmic fits (Knight 1995)",
-                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
+                                         .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
                                          .fit_model = GP_FIT_LOG, .columns = cols_cycles_log};
 static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KWW α(P_a), method III",
-                                       PRESSURE_AXIS, .ylabel = LABEL_ALPHA, .logy = 1,
+                                       PRESSURE_AXIS, .ylabel = LABEL_ALPHA,
                                        .series_dims = BUT_PRESSURE, .fit_model = -1, .columns = cols_alpha};
 static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW β(P_a), method III",
                                       PRESSURE_AXIS, .ylabel = LABEL_BETA, .series_dims = BUT_PRESSURE,

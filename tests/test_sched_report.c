@@ -45,20 +45,6 @@ static int teardown(void **state)
     return 0;
 }
 
-/* granpack --db DB ARGS... (NULL-terminated) with env; output in *out. */
-static int gp(const fixture *f, const char *const *env, char **out, ...)
-{
-    char *argv[16] = {SCHED_GRANPACK, "--db", f->db};
-    int n = 3;
-    va_list ap;
-    va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *)); )
-        argv[n++] = a;
-    va_end(ap);
-    argv[n] = NULL;
-    return sched_run(argv, env, out);
-}
-
 static const char *const quick[] = {"FAKE_SOLVE_MS=0", NULL};
 
 /* Submits the campaign text and runs it to the end. */
@@ -66,11 +52,11 @@ static void run_campaign(const fixture *f, const char *name, const char *text, c
 {
     char *path = sched_fmt("%s/%s.json", f->dir, name), *out = NULL;
     sched_write(path, text);
-    int rc = gp(f, env, &out, "submit", path, NULL);
+    int rc = sched_gp(f->db, env, &out, "submit", path, NULL);
     if (rc != 0)
         fail_msg("submit %s: exit %d: %s", name, rc, out);
     free(out);
-    rc = gp(f, env, &out, "run", "-j", "2", NULL);
+    rc = sched_gp(f->db, env, &out, "run", "-j", "2", NULL);
     if (rc != 0)
         fail_msg("run %s: exit %d: %s", name, rc, out);
     free(out);
@@ -80,7 +66,7 @@ static void run_campaign(const fixture *f, const char *name, const char *text, c
 static char *report(const fixture *f, const char *campaign)
 {
     char *out = NULL;
-    int rc = gp(f, NULL, &out, "report", "--campaign", campaign, "-o", f->out, NULL);
+    int rc = sched_gp(f->db, NULL, &out, "report", "--campaign", campaign, "-o", f->out, NULL);
     if (rc != 0)
         fail_msg("report exit %d: %s", rc, out);
     return out;
@@ -250,7 +236,7 @@ static char *row_key(const csv_table *t, size_t r)
 static size_t compare_with_export(const fixture *f, const char *campaign, size_t *compared_cols)
 {
     char *exp_path = sched_fmt("%s/export.csv", f->dir);
-    assert_int_equal(gp(f, NULL, NULL, "export", "--campaign", campaign, "-o", exp_path, NULL), 0);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", campaign, "-o", exp_path, NULL), 0);
     csv_table ex = csv_read(exp_path);
     assert_true(ex.rows > 1);
     char **keys = calloc(ex.rows, sizeof *keys);
@@ -572,7 +558,7 @@ static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
     char *out = NULL;
-    assert_int_equal(gp(f, NULL, &out, "submit", "campaigns/demo.json", NULL), 0);
+    assert_int_equal(sched_gp(f->db, NULL, &out, "submit", "campaigns/demo.json", NULL), 0);
     free(out);
     const char *cases[][5] = {
         {"report", NULL},                                  /* no -o */
@@ -582,7 +568,7 @@ static void test_report_bad_arguments_exit_2(void **state)
         {"report", "-o", NULL},                            /* -o without its value */
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
-        int rc = gp(f, NULL, &out, cases[i][0], cases[i][1], cases[i][2], cases[i][3], cases[i][4], NULL);
+        int rc = sched_gp(f->db, NULL, &out, cases[i][0], cases[i][1], cases[i][2], cases[i][3], cases[i][4], NULL);
         if (rc != 2)
             fail_msg("case %zu: exit %d (want 2): %s", i, rc, out);
         assert_true(strncmp(out, "granpack report: ", 17) == 0);
@@ -591,7 +577,7 @@ static void test_report_bad_arguments_exit_2(void **state)
         free(out);
     }
     assert_false(sched_exists("x"));
-    assert_int_equal(gp(f, NULL, &out, "report", "--help", NULL), 0);
+    assert_int_equal(sched_gp(f->db, NULL, &out, "report", "--help", NULL), 0);
     assert_non_null(strstr(out, "usage: granpack report"));
     free(out);
 }

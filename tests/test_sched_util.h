@@ -131,6 +131,21 @@ static inline int sched_run(char *const argv[], const char *const *env, char **o
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/* Runs build/granpack --db DB ARGS... (NULL-terminated, at most 12) as
+ * sched_run does. */
+static inline int sched_gp(const char *db, const char *const *env, char **out, ...)
+{
+    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
+    int n = 3;
+    va_list ap;
+    va_start(ap, out);
+    for (char *a; n < 15 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    return sched_run(argv, env, out);
+}
+
 /* Starts argv in its own process group with output appended to log_path;
  * returns its pid (= its process group id). */
 static inline pid_t sched_spawn(char *const argv[], const char *const *env, const char *log_path)
