@@ -10,7 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#define MAGIC "GPCKPT02"
+#define MAGIC "GPCKPT03"
 #define MAX_KEY (1 << 20)
 
 /* FNV-1a, 64 bit: detects a truncated or damaged file. */
@@ -23,31 +23,30 @@ static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
 }
 #define FNV_OFFSET 0xcbf29ce484222325ULL
 
+/* One description of the file layout serves both directions: each field
+ * is passed to xfer(), which writes it or reads it. */
 typedef struct {
     FILE *f;
+    int reading;
     uint64_t hash;
     int bad;
 } stream;
 
-static void put(stream *w, const void *data, size_t size)
+static void xfer(stream *st, void *data, size_t size)
 {
-    if (w->bad || size == 0)
+    if (st->bad || size == 0)
         return;
-    w->hash = fnv1a(w->hash, data, size);
-    w->bad = fwrite(data, 1, size, w->f) != size;
+    if (st->reading) {
+        st->bad = fread(data, 1, size, st->f) != size;
+        if (st->bad)
+            return;
+    } else {
+        st->bad = fwrite(data, 1, size, st->f) != size;
+    }
+    st->hash = fnv1a(st->hash, data, size);
 }
 
-static void get(stream *r, void *data, size_t size)
-{
-    if (r->bad || size == 0)
-        return;
-    r->bad = fread(data, 1, size, r->f) != size;
-    if (!r->bad)
-        r->hash = fnv1a(r->hash, data, size);
-}
-
-#define PUT(w, v) put((w), &(v), sizeof(v))
-#define GET(r, v) get((r), &(v), sizeof(v))
+#define XFER(st, v) xfer((st), &(v), sizeof(v))
 
 /* The particle arrays, in one fixed order. */
 enum { PARTICLE_ARRAYS = 20 };
@@ -58,191 +57,142 @@ static void particle_arrays(const gp_particles *p, double *a[PARTICLE_ARRAYS])
     memcpy(a, all, sizeof all);
 }
 
-static void put_sim(stream *w, const gp_sim *s)
+/* Allocates what a reader is about to fill: particles, once n is known. */
+static int reading_particles(stream *st, gp_sim *s, int n)
 {
-    PUT(w, s->p.n);
-    PUT(w, s->box);
-    PUT(w, s->law);
-    PUT(w, s->baro);
-    PUT(w, s->barostat_on);
-    PUT(w, s->skin);
-    put(w, s->virial, sizeof s->virial);
-    PUT(w, s->step);
-    PUT(w, s->time);
-    PUT(w, s->flips);
-    PUT(w, s->rebuilds);
-    size_t n = (size_t)s->p.n;
-    put(w, s->p.id, n * sizeof(long));
-    double *arrays[PARTICLE_ARRAYS];
-    particle_arrays(&s->p, arrays);
-    for (int k = 0; k < PARTICLE_ARRAYS; k++)
-        put(w, arrays[k], n * sizeof(double));
-    const gp_contacts *c = &s->contacts;
-    size_t np = (size_t)c->n_pairs;
-    PUT(w, c->n_pairs);
-    PUT(w, c->skin);
-    PUT(w, c->contact_cut);
-    PUT(w, c->list_cut);
-    PUT(w, c->builds);
-    PUT(w, c->box_at_build);
-    put(w, c->row, (n + 1) * sizeof(int));
-    put(w, c->i, np * sizeof(int));
-    put(w, c->j, np * sizeof(int));
-    put(w, c->image, np);
-    put(w, c->sx, np * sizeof(double));
-    put(w, c->sy, np * sizeof(double));
-    put(w, c->sz, np * sizeof(double));
-    put(w, c->touch, np);
-    put(w, c->fn, np * sizeof(double));
-    put(w, c->ft, np * sizeof(double));
+    return st->reading && (n < 1 || gp_particles_alloc(&s->p, n));
 }
 
-static int get_sim(stream *r, gp_sim *s)
+/* ... and the list, once its number of pairs is known. */
+static int reading_contacts(stream *st, gp_sim *s, int n_pairs)
 {
-    int n = 0;
-    GET(r, n);
-    if (r->bad || n < 1 || gp_particles_alloc(&s->p, n))
-        return -1;
-    GET(r, s->box);
-    GET(r, s->law);
-    GET(r, s->baro);
-    GET(r, s->barostat_on);
-    GET(r, s->skin);
-    get(r, s->virial, sizeof s->virial);
-    GET(r, s->step);
-    GET(r, s->time);
-    GET(r, s->flips);
-    GET(r, s->rebuilds);
-    get(r, s->p.id, (size_t)n * sizeof(long));
-    double *arrays[PARTICLE_ARRAYS];
-    particle_arrays(&s->p, arrays);
-    for (int k = 0; k < PARTICLE_ARRAYS; k++)
-        get(r, arrays[k], (size_t)n * sizeof(double));
+    if (!st->reading)
+        return 0;
     double r_max = 0.0;
-    for (int i = 0; i < n; i++)
+    for (int i = 0; i < s->p.n; i++)
         r_max = fmax(r_max, s->p.radius[i]);
     gp_contacts *c = &s->contacts;
-    int n_pairs = -1;
-    GET(r, n_pairs);
-    if (r->bad || n_pairs < 0 || gp_contacts_init(c, n, r_max, s->skin) || gp_contacts_reserve(c, n_pairs + 1))
+    if (n_pairs < 0 || gp_contacts_init(c, s->p.n, r_max, s->skin) || gp_contacts_reserve(c, n_pairs + 1))
         return -1;
     c->n_pairs = n_pairs;
+    return 0;
+}
+
+static int xfer_sim(stream *st, gp_sim *s)
+{
+    int n = s->p.n;
+    XFER(st, n);
+    if (st->bad || reading_particles(st, s, n))
+        return -1;
+    XFER(st, s->box);
+    XFER(st, s->law);
+    XFER(st, s->baro);
+    XFER(st, s->barostat_on);
+    XFER(st, s->skin);
+    xfer(st, s->virial, sizeof s->virial);
+    XFER(st, s->step);
+    XFER(st, s->time);
+    XFER(st, s->flips);
+    XFER(st, s->rebuilds);
+    xfer(st, s->p.id, (size_t)n * sizeof(long));
+    double *arrays[PARTICLE_ARRAYS];
+    particle_arrays(&s->p, arrays);
+    for (int k = 0; k < PARTICLE_ARRAYS; k++)
+        xfer(st, arrays[k], (size_t)n * sizeof(double));
+    gp_contacts *c = &s->contacts;
+    int n_pairs = c->n_pairs;
+    XFER(st, n_pairs);
+    if (st->bad || reading_contacts(st, s, n_pairs))
+        return -1;
     size_t np = (size_t)n_pairs;
-    GET(r, c->skin);
-    GET(r, c->contact_cut);
-    GET(r, c->list_cut);
-    GET(r, c->builds);
-    GET(r, c->box_at_build);
-    get(r, c->row, ((size_t)n + 1) * sizeof(int));
-    get(r, c->i, np * sizeof(int));
-    get(r, c->j, np * sizeof(int));
-    get(r, c->image, np);
-    get(r, c->sx, np * sizeof(double));
-    get(r, c->sy, np * sizeof(double));
-    get(r, c->sz, np * sizeof(double));
-    get(r, c->touch, np);
-    get(r, c->fn, np * sizeof(double));
-    get(r, c->ft, np * sizeof(double));
-    return r->bad ? -1 : 0;
+    XFER(st, c->skin);
+    XFER(st, c->contact_cut);
+    XFER(st, c->list_cut);
+    XFER(st, c->builds);
+    XFER(st, c->box_at_build);
+    xfer(st, c->row, ((size_t)n + 1) * sizeof(int));
+    xfer(st, c->i, np * sizeof(int));
+    xfer(st, c->j, np * sizeof(int));
+    xfer(st, c->image, np);
+    xfer(st, c->sx, np * sizeof(double));
+    xfer(st, c->sy, np * sizeof(double));
+    xfer(st, c->sz, np * sizeof(double));
+    xfer(st, c->touch, np);
+    xfer(st, c->fn, np * sizeof(double));
+    xfer(st, c->ft, np * sizeof(double));
+    return st->bad ? -1 : 0;
 }
 
-static void put_pos(stream *w, const gp_protocol_pos *pos)
+static int xfer_pos(stream *st, gp_protocol_pos *pos)
 {
-    PUT(w, pos->stage);
-    PUT(w, pos->started);
-    PUT(w, pos->k);
-    PUT(w, pos->next_series);
-    const gp_jam_detector *d = &pos->det;
-    PUT(w, d->cfg);
-    PUT(w, d->pdamp);
-    PUT(w, d->n);
-    PUT(w, d->peak);
-    PUT(w, d->best_slope);
-    PUT(w, d->t_jam);
-    size_t n = (size_t)d->n;
-    put(w, d->t, n * sizeof(double));
-    put(w, d->ke, n * sizeof(double));
-    put(w, d->phi, n * sizeof(double));
-    put(w, d->pm, n * sizeof(double));
-}
-
-static int get_pos(stream *r, gp_protocol_pos *pos)
-{
-    GET(r, pos->stage);
-    GET(r, pos->started);
-    GET(r, pos->k);
-    GET(r, pos->next_series);
+    XFER(st, pos->stage);
+    XFER(st, pos->started);
+    XFER(st, pos->k);
+    XFER(st, pos->next_series);
     gp_jam_detector *d = &pos->det;
-    GET(r, d->cfg);
-    GET(r, d->pdamp);
-    GET(r, d->n);
-    GET(r, d->peak);
-    GET(r, d->best_slope);
-    GET(r, d->t_jam);
-    if (r->bad || d->n < 0)
+    XFER(st, d->cfg);
+    XFER(st, d->pdamp);
+    XFER(st, d->n);
+    XFER(st, d->peak);
+    XFER(st, d->best_slope);
+    XFER(st, d->t_jam);
+    if (st->bad || d->n < 0)
         return -1;
     size_t n = (size_t)d->n;
-    d->cap = d->n;
-    if (n) {
-        double **a[] = {&d->t, &d->ke, &d->phi, &d->pm};
-        for (int k = 0; k < 4; k++) {
-            if (!(*a[k] = malloc(n * sizeof(double))))
-                return -1;
-            get(r, *a[k], n * sizeof(double));
-        }
-    }
-    return r->bad ? -1 : 0;
-}
-
-static void put_outcome(stream *w, const gp_outcome *out, int nbins)
-{
-    PUT(w, nbins);
-    PUT(w, out->n_states);
-    for (int k = 0; k < out->n_states; k++) {
-        gp_state st = out->states[k];
-        st.histogram = NULL;
-        PUT(w, st);
-        put(w, out->states[k].histogram, (size_t)nbins * sizeof(double));
-    }
-    PUT(w, out->failed);
-    put(w, out->error, sizeof out->error);
-    PUT(w, out->ended);
-    put(w, out->end, sizeof out->end);
-    PUT(w, out->steps);
-    PUT(w, out->max_momentum);
-    PUT(w, out->flips);
-    PUT(w, out->rebuilds);
-}
-
-static int get_outcome(stream *r, gp_outcome *out)
-{
-    int nbins = -1, n_states = -1;
-    GET(r, nbins);
-    GET(r, n_states);
-    if (r->bad || nbins < 1 || n_states < 0)
-        return -1;
-    if (n_states && !(out->states = calloc((size_t)n_states, sizeof *out->states)))
-        return -1;
-    out->cap = n_states;
-    for (int k = 0; k < n_states; k++) {
-        gp_state *st = &out->states[k];
-        GET(r, *st);
-        st->histogram = malloc((size_t)nbins * sizeof(double));
-        out->n_states = k + 1;
-        if (r->bad || !st->histogram)
+    double **series[] = {&d->t, &d->ke, &d->phi, &d->pm};
+    for (int k = 0; k < 4; k++) {
+        if (st->reading && n && !(*series[k] = malloc(n * sizeof(double))))
             return -1;
-        get(r, st->histogram, (size_t)nbins * sizeof(double));
+        xfer(st, *series[k], n * sizeof(double));
     }
-    GET(r, out->failed);
-    get(r, out->error, sizeof out->error);
-    GET(r, out->ended);
-    get(r, out->end, sizeof out->end);
-    GET(r, out->steps);
-    GET(r, out->max_momentum);
-    GET(r, out->flips);
-    GET(r, out->rebuilds);
+    if (st->reading)
+        d->cap = d->n;
+    return st->bad ? -1 : 0;
+}
+
+static int xfer_outcome(stream *st, gp_outcome *out, int *nbins)
+{
+    XFER(st, *nbins);
+    XFER(st, out->n_states);
+    if (st->bad || *nbins < 1 || out->n_states < 0)
+        return -1;
+    size_t bins = (size_t)*nbins;
+    if (st->reading) {
+        out->cap = out->n_states;
+        if (out->n_states && !(out->states = calloc((size_t)out->n_states, sizeof *out->states)))
+            return -1;
+    }
+    for (int k = 0; k < out->n_states; k++) {
+        gp_state *state = &out->states[k];
+        double *histogram = state->histogram;
+        XFER(st, *state); /* its histogram pointer is meaningless in the file */
+        if (st->reading && !(histogram = malloc(bins * sizeof(double)))) {
+            out->n_states = k;
+            return -1;
+        }
+        state->histogram = histogram;
+        xfer(st, histogram, bins * sizeof(double));
+    }
+    XFER(st, out->failed);
+    xfer(st, out->error, sizeof out->error);
+    XFER(st, out->ended);
+    xfer(st, out->end, sizeof out->end);
+    XFER(st, out->steps);
+    XFER(st, out->max_momentum);
+    XFER(st, out->flips);
+    XFER(st, out->rebuilds);
     out->error[sizeof out->error - 1] = out->end[sizeof out->end - 1] = '\0';
-    return r->bad ? -1 : 0;
+    return st->bad ? -1 : 0;
+}
+
+/* Everything after the header, in both directions. */
+static int xfer_body(stream *st, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, gp_checkpoint_extra *extra)
+{
+    if (xfer_sim(st, s) || xfer_pos(st, pos) || xfer_outcome(st, out, &extra->histogram_bins))
+        return -1;
+    XFER(st, extra->wall_seconds);
+    XFER(st, extra->series_bytes);
+    return st->bad ? -1 : 0;
 }
 
 int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, const gp_protocol_pos *pos,
@@ -253,20 +203,18 @@ int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, 
     if (!tmp)
         return -1;
     snprintf(tmp, len, "%s.tmp.%ld", path, (long)getpid());
-    stream w = {fopen(tmp, "wb"), FNV_OFFSET, 0};
+    stream w = {fopen(tmp, "wb"), 0, FNV_OFFSET, 0};
     if (!w.f) {
         free(tmp);
         return -1;
     }
     uint32_t key_len = (uint32_t)strlen(job_key);
-    put(&w, MAGIC, 8);
-    PUT(&w, key_len);
-    put(&w, job_key, key_len);
-    put_sim(&w, s);
-    put_pos(&w, pos);
-    put_outcome(&w, out, extra->histogram_bins);
-    PUT(&w, extra->wall_seconds);
-    PUT(&w, extra->series_bytes);
+    gp_checkpoint_extra e = *extra;
+    xfer(&w, MAGIC, 8);
+    XFER(&w, key_len);
+    xfer(&w, (char *)job_key, key_len);
+    /* Writing only reads these: the casts drop const for the shared layout. */
+    xfer_body(&w, (gp_sim *)s, (gp_protocol_pos *)pos, (gp_outcome *)out, &e);
     uint64_t sum = w.hash;
     int bad = w.bad || fwrite(&sum, sizeof sum, 1, w.f) != 1;
     bad |= fflush(w.f) != 0 || fsync(fileno(w.f)) != 0;
@@ -293,11 +241,11 @@ int gp_checkpoint_read(const char *path, const char *job_key, gp_sim *s, gp_prot
         snprintf(err, errlen, "%s: cannot open the checkpoint: %s", path, strerror(errno));
         return -1;
     }
-    stream r = {f, FNV_OFFSET, 0};
+    stream r = {f, 1, FNV_OFFSET, 0};
     char magic[8];
     uint32_t key_len = 0;
-    get(&r, magic, 8);
-    GET(&r, key_len);
+    xfer(&r, magic, 8);
+    XFER(&r, key_len);
     int rc = -1;
     char *key = NULL;
     if (r.bad || memcmp(magic, MAGIC, 8) != 0) {
@@ -308,18 +256,14 @@ int gp_checkpoint_read(const char *path, const char *job_key, gp_sim *s, gp_prot
         snprintf(err, errlen, "%s: damaged checkpoint", path);
         goto done;
     }
-    get(&r, key, key_len);
+    xfer(&r, key, key_len);
     key[key_len] = '\0';
     if (r.bad || strcmp(key, job_key) != 0) {
         snprintf(err, errlen, "%s: the checkpoint belongs to another job (remove it to start over)", path);
         rc = -2;
         goto done;
     }
-    int bad = get_sim(&r, s) || get_pos(&r, pos) || get_outcome(&r, out);
-    if (!bad) {
-        GET(&r, extra->wall_seconds);
-        GET(&r, extra->series_bytes);
-    }
+    int bad = xfer_body(&r, s, pos, out, extra);
     uint64_t want = r.hash, sum = 0;
     if (bad || r.bad || fread(&sum, sizeof sum, 1, f) != 1 || sum != want || fgetc(f) != EOF) {
         snprintf(err, errlen, "%s: damaged or truncated checkpoint (remove it to start over)", path);

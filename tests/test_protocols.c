@@ -279,14 +279,18 @@ static char *result_text_without_timing(const char *name)
     return out;
 }
 
-static pid_t start_solver(const char *job_path, const char *result_path, const char *ckpt)
+/* Starts granpack-solve with a checkpoint; its stderr is appended to
+ * CKPT.stderr. */
+static pid_t start_solver(const char *job_path, const char *result_path, const char *ckpt, const char *interval)
 {
+    char log[600];
+    snprintf(log, sizeof log, "%s.stderr", ckpt);
     pid_t pid = fork();
     assert_true(pid >= 0);
     if (pid == 0) {
-        freopen("/dev/null", "w", stderr);
+        freopen(log, "a", stderr);
         execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result_path, "--checkpoint", ckpt,
-              "--checkpoint-interval", "0.05", (char *)NULL);
+              "--checkpoint-interval", interval, (char *)NULL);
         _exit(127);
     }
     return pid;
@@ -305,12 +309,15 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
     snprintf(jp, sizeof jp, "%s/%s.json", dir, name);
     snprintf(rp, sizeof rp, "%s/%s.result.json", dir, killed_name);
     snprintf(ckpt, sizeof ckpt, "%s/%s.ckpt", dir, name);
+    char log[600];
+    snprintf(log, sizeof log, "%s.stderr", ckpt);
     unlink(rp);
     unlink(ckpt);
+    unlink(log);
     srand(seed);
     int kills = 0, status = 0;
     for (int attempt = 0; attempt < 200; attempt++) {
-        pid_t pid = start_solver(jp, rp, ckpt);
+        pid_t pid = start_solver(jp, rp, ckpt, "0.05");
         /* Between 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
         struct timespec t = {0, 100000000L + (long)(rand() % 600) * 1000000L};
         nanosleep(&t, NULL);
@@ -324,9 +331,17 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
         assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
         assert_int_equal(access(rp, F_OK), -1); /* no result from a killed run */
     }
-    printf("  %s: %d kills, then finished\n", name, kills);
+    /* Each restart continued from a checkpoint rather than from the start
+     * (which would give the same result too, and prove nothing). */
+    char *err = gp_test_slurp(log);
+    int resumed = 0;
+    for (const char *q = err; q && (q = strstr(q, "continuing from step")); q++)
+        resumed++;
+    free(err);
+    printf("  %s: %d kills, %d restarts continued from the checkpoint, then finished\n", name, kills, resumed);
     assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
     assert_true(kills >= 3);
+    assert_true(resumed >= kills - 1);
     char *got = result_text_without_timing(killed_name);
     assert_string_equal(got, want);
     assert_int_equal(access(ckpt, F_OK), -1); /* removed once the result is written */
@@ -357,13 +372,8 @@ static void test_sigterm_checkpoints_and_exits_75(void **state)
     snprintf(rp, sizeof rp, "%s/term.result.json", dir);
     snprintf(ckpt, sizeof ckpt, "%s/term.ckpt", dir);
     unlink(ckpt);
-    pid_t pid = fork();
-    if (pid == 0) {
-        freopen("/dev/null", "w", stderr);
-        /* The default interval (300 s) never comes: only SIGTERM writes it. */
-        execl("build/granpack-solve", "build/granpack-solve", jp, "-o", rp, "--checkpoint", ckpt, (char *)NULL);
-        _exit(127);
-    }
+    /* The interval never comes: only SIGTERM writes the checkpoint. */
+    pid_t pid = start_solver(jp, rp, ckpt, "3600");
     struct timespec t = {0, 300000000L};
     nanosleep(&t, NULL);
     kill(pid, SIGTERM);
