@@ -361,7 +361,7 @@ static const char *const top_keys[] = {
     "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", NULL};
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
-static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "phi_tol", "check_interval",
+static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
                                            "window", "max_time", NULL};
 static const char *const rattler_keys[] = {"z_min_frictionless", "z_min_frictional",
                                            "friction_threshold", NULL};
@@ -488,7 +488,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
                         "tri, tri-couple, ortho or iso", &s->stress) != 0)
         return -1;
 
-    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0};
+    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0};
     static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
     if (check_initial(v, root, s->ike.n > 0) != 0 ||
         check_number_object(v, root, "jamming", jamming_keys, jamming_rules) != 0 ||
