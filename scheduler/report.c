@@ -11,6 +11,7 @@
 
 #include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,7 +33,7 @@ static const struct {
     [GP_DIM_METHOD] = {"method %s", ""},        [GP_DIM_P_INITIAL] = {"P_a,0 = %s", "p0-"},
     [GP_DIM_PRESSURE] = {"P_a = %s", "p-"},     [GP_DIM_CYCLES] = {"%s cycles", "cycles-"},
     [GP_DIM_STEPS] = {"%s steps", "steps-"},    [GP_DIM_DPHI] = {"Δφ = %s", "dphi-"},
-    [GP_DIM_FRICTION] = {"μ = %s", "mu-"},      [GP_DIM_KE] = {"KE_0 = %s", "ke-"},
+    [GP_DIM_FRICTION] = {"μ = %s", "mu-"},      [GP_DIM_KE] = {"initial KE = %s", "ke-"},
     [GP_DIM_PDAMP] = {"P_damp = %s", "pdamp-"}, [GP_DIM_DRAG] = {"f_drag = %s", "drag-"},
     [GP_DIM_STRESS] = {"stress %s", ""},        [GP_DIM_NCYCLE] = {"N_cycle = %s", "n-"},
 };
@@ -349,22 +350,24 @@ static void plot_points(gp_report *r, figure *f)
     free(title);
 }
 
-/* The most series any figure would have when split by fdims, then sdims. */
+/* The most series any figure would have when split by fdims, then sdims
+ * (SIZE_MAX when out of memory).  A class of fdims | sdims lies in one
+ * figure, so counting each once per figure counts that figure's series. */
 static size_t most_series(const gp_report *r, const gp_report_entry *e, const size_t *all, size_t n,
                           unsigned fdims, unsigned sdims, size_t *cf, size_t *cs)
 {
-    size_t nf = partition(r, e, all, n, fdims, cf), most = 0;
-    partition(r, e, all, n, fdims | sdims, cs);
-    for (size_t c = 0; c < nf; c++) {
-        size_t k = 0;
-        for (size_t i = 0; i < n; i++) {
-            size_t j = 0;
-            while (j < i && !(cf[j] == c && cs[j] == cs[i]))
-                j++;
-            k += cf[i] == c && j == i;
+    size_t nf = partition(r, e, all, n, fdims, cf), ns = partition(r, e, all, n, fdims | sdims, cs);
+    size_t *count = calloc(nf + 1, sizeof *count), most = 0;
+    char *seen = calloc(ns + 1, 1);
+    for (size_t i = 0; count && seen && i < n; i++)
+        if (!seen[cs[i]]) {
+            seen[cs[i]] = 1;
+            most = ++count[cf[i]] > most ? count[cf[i]] : most;
         }
-        most = k > most ? k : most;
-    }
+    if (!count || !seen)
+        most = SIZE_MAX;
+    free(count);
+    free(seen);
     return most;
 }
 
