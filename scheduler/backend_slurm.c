@@ -342,7 +342,13 @@ static void finish(slurm *s, size_t i)
              k->array_job_id, k->array_index);
     e->stopped = k->stop_requested || strcmp(k->state, "PREEMPTED") == 0;
     e->timed_out = strcmp(k->state, "TIMEOUT") == 0;
-    if (read_end(k, e) != 0) {
+    if (k->array_job_id == 0 && !k->state[0]) {
+        /* Adopted, never found: its scheduler died before sbatch took the array. */
+        e->exit_code = -1;
+        e->stopped = 1;
+        snprintf(e->stderr_tail, sizeof e->stderr_tail, "array %s never reached Slurm",
+                 k->array_name);
+    } else if (read_end(k, e) != 0) {
         e->exit_code = -1;
         e->lost = !e->stopped;
         e->wall_seconds = gp_util_monotonic() - k->started;

@@ -166,17 +166,24 @@ static int cancel_leftovers(void **state)
         }                                                                                          \
     } while (0)
 
+#define MAX_ARGS 24
+
+/* argv[0..n) then the NULL-terminated strings of ap, then NULL. */
+static void add_args(char **argv, int n, va_list ap)
+{
+    for (char *a; n < MAX_ARGS - 1 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    argv[n] = NULL;
+}
+
 /* build/granpack --db DB ARGS... (NULL-terminated) with env settings. */
 static int gp(const char *db, const char *const *env, char **out, ...)
 {
-    char *argv[24] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db};
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 23 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    add_args(argv, 3, ap);
     va_end(ap);
-    argv[n] = NULL;
     return sched_run(argv, env, out);
 }
 
@@ -271,14 +278,11 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
 /* A one-line error and exit 2. */
 static void assert_usage_error(const char *db, const char *const *env, const char *needle, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
-    int n = 4;
+    char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
     va_list ap;
     va_start(ap, needle);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    add_args(argv, 4, ap);
     va_end(ap);
-    argv[n] = NULL;
     char *out;
     int rc = sched_run(argv, env, &out);
     if (rc != 2 || !strstr(out, needle) || strchr(out, '\n') != out + strlen(out) - 1)
@@ -326,18 +330,15 @@ static void test_bad_slurm_options_are_one_line_usage_errors(void **state)
     free(camp);
 }
 
-/* Runs campaigns/demo.json with the real solver (stdout+stderr into *out). */
-static int run_demo(const char *db, char **out, const char *backend, ...)
+/* granpack run ARGS... on campaigns/demo.json's database with the real solver. */
+static int run_demo(const char *db, char **out, ...)
 {
     const char *env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, POLL, NULL};
-    char *argv[24] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
-    int n = 4;
+    char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
     va_list ap;
-    va_start(ap, backend);
-    for (const char *a = backend; n < 23 && a; a = va_arg(ap, const char *))
-        argv[n++] = (char *)a;
+    va_start(ap, out);
+    add_args(argv, 4, ap);
     va_end(ap);
-    argv[n] = NULL;
     return sched_run(argv, env, out);
 }
 
