@@ -538,6 +538,17 @@ static void test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids(v
     free(camp);
 }
 
+/* The Slurm state of one task ("ARRAYID_INDEX"), malloc'd ("" when not listed). */
+static char *task_state(const char *task)
+{
+    char *argv[] = {"/usr/bin/env", "squeue", "-h", "-t", "all", "-j", (char *)task, "-o", "%T", NULL};
+    char *out = NULL;
+    sched_run(argv, NULL, &out);
+    if (out && strchr(out, '\n'))
+        *strchr(out, '\n') = '\0';
+    return out;
+}
+
 static void test_requeued_task_resumes_from_its_checkpoint(void **state)
 {
     (void)state;
@@ -558,11 +569,18 @@ static void test_requeued_task_resumes_from_its_checkpoint(void **state)
     sched_sleep(1.5); /* a few chunks checkpointed */
     char *requeue[] = {"/usr/bin/env", "scontrol", "requeue", id, NULL};
     assert_int_equal(sched_run(requeue, NULL, NULL), 0);
-    /* Slurm holds a requeued job back (BeginTime); let it go at once. */
+    /* Once it is pending again, Slurm holds it back (BeginTime): let it go at once. */
+    char *st = NULL;
+    for (int t = 0; t < 100 && (!st || strcmp(st, "PENDING") != 0); t++) {
+        free(st);
+        st = task_state(id);
+        sched_sleep(0.1);
+    }
+    assert_string_equal(st, "PENDING");
+    free(st);
     char *when = sched_fmt("jobid=%s", id);
     char *now[] = {"/usr/bin/env", "scontrol", "update", when, "StartTime=now", NULL};
-    for (int t = 0; t < 50 && sched_run(now, NULL, NULL) != 0; t++)
-        sched_sleep(0.2);
+    assert_int_equal(sched_run(now, NULL, NULL), 0);
     assert_int_equal(sched_wait_for(pid, 60), 0);
     /* interrupted, then resumed from the checkpoint under the same submission */
     assert_int_equal(sched_count_in_file(log, "resume"), 1);
