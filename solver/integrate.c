@@ -131,6 +131,7 @@ gp_sim_status gp_sim_setup(gp_sim *s)
     return GP_SIM_OK;
 }
 
+
 gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
 {
     gp_box *b = &s->box;
@@ -149,6 +150,11 @@ gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
         gp_box_from_frac(b, f, x);
         p->x[i] = x[0], p->y[i] = x[1], p->z[i] = x[2];
     }
+    return gp_sim_resetup(s);
+}
+
+gp_sim_status gp_sim_resetup(gp_sim *s)
+{
     gp_sim_status st = gp_sim_rebuild(s);
     if (st == GP_SIM_OK)
         compute_forces(s, GP_FORCE_SETUP);

@@ -39,6 +39,10 @@ typedef enum {
  * without advancing shear histories, as LAMMPS's run setup does. */
 gp_sim_status gp_sim_setup(gp_sim *s);
 
+/* The setup of a new LAMMPS run on the current state: the list rebuilt and
+ * the forces re-evaluated without advancing histories. */
+gp_sim_status gp_sim_resetup(gp_sim *s);
+
 /* Dilates the cell about its centre by `factor` in every length, the
  * particles following affinely (fractional coordinates kept, velocities and
  * histories unchanged), then rebuilds the list and re-evaluates the forces

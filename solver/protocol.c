@@ -172,9 +172,23 @@ static int between_steps(run_ctx *c)
 static int begin_stage(run_ctx *c, const stage *sd)
 {
     gp_sim *s = c->s;
-    if (sd->kind == STAGE_PRESSURE) {
+    const gp_job *job = c->job;
+    if (sd->kind == STAGE_PRESSURE && c->pos->stage == 0) {
         s->barostat_on = 1;
         gp_barostat_set_target(&s->baro, sd->p);
+    } else if (sd->kind == STAGE_PRESSURE) {
+        /* A new target as LAMMPS applies one: a new fix nph (strain rates
+         * zero) and a new run (its setup force call).  Carrying the strain
+         * rates over instead keeps the cell's shear oscillation of the last
+         * stage alive against a target up to 10^3 times smaller. */
+        s->barostat_on = 1;
+        gp_barostat_init(&s->baro, job->stress, sd->p, job->pdamp, job->drag, job->dt, s->p.n, &s->box);
+        gp_sim_status st = gp_sim_resetup(s);
+        if (st != GP_SIM_OK) {
+            snprintf(c->out->error, sizeof c->out->error, "setup of stage '%s' failed: %s", sd->label,
+                     gp_sim_status_text(st));
+            return 1;
+        }
     } else {
         s->barostat_on = 0;
         gp_sim_status st = gp_sim_dilate(s, cbrt(phi_now(s) / sd->phi));
