@@ -179,12 +179,22 @@ static int write_end(const char *prefix, int status, double wall, long index, co
     return rc;
 }
 
+static const char help[] =
+    "usage: granpack slurm-task SCRIPT\n\n"
+    "One task of a job array that granpack run --backend slurm submitted: Slurm runs\n"
+    "it (the array's batch script starts with #!GRANPACK slurm-task).  Task\n"
+    "$SLURM_ARRAY_TASK_ID runs granpack-solve on the job file of its line of SCRIPT,\n"
+    "renames the result into place and writes PREFIX.end.json.  Not for use by hand.\n";
+
 int gp_cmd_slurm_task(int argc, char **argv)
 {
     const char *idx = getenv("SLURM_ARRAY_TASK_ID");
+    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
+        fputs(help, stdout);
+        return GP_EXIT_OK;
+    }
     if (argc != 2 || !idx) {
-        fputs("usage: granpack slurm-task SCRIPT (run by Slurm for a job array that\n"
-              "granpack run --backend slurm submitted; not for use by hand)\n", stderr);
+        fputs(help, stderr);
         return GP_EXIT_USAGE;
     }
     char *end;
