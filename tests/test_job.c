@@ -188,7 +188,7 @@ static void test_echo_fills_defaults_in_stable_order(void **state)
                         "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
                         "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
                         "\"initial\":{\"placement\":\"nonoverlapping\"},"
-                        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"phi_tol\":0.0001,"
+                        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
                         "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
                         "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
                         "\"friction_threshold\":0.01},\"histogram_bins\":20}");

@@ -15,11 +15,14 @@
 
 #define REAL_SOLVER "build/granpack-solve"
 
+/* Barostat drag: small packings at drag 0 can keep the cell's shear
+ * oscillating above the jamming tolerance for 10^4 tau; with drag these jam
+ * in about 2 s, long enough for the runs below to interrupt them. */
 static const char tiny[] =
-    "{\"name\": \"tiny\", \"n_particles\": 50, \"seeds\": 2, \"friction\": [0.2],"
+    "{\"name\": \"tiny\", \"n_particles\": 100, \"seeds\": 2, \"friction\": [0.2],"
     " \"initial_kinetic_energy\": [0.0], \"jamming\": {\"max_time\": 20000},"
-    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
-    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}],"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [1.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}],"
     " \"time_limit\": 120, \"max_attempts\": 1}";
 
 static const char *const real_env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, NULL};
@@ -66,7 +69,7 @@ static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
     assert_non_null(strstr(out, "2/2"));
     free(out);
     assert_int_equal(gp(db, &out, "export", NULL, NULL), 0);
-    assert_non_null(strstr(out, "tiny,I,0.2,0.01,"));
+    assert_non_null(strstr(out, "tiny,I,0.2,0.001,"));
     free(out);
     /* the real results match the result schema */
     for (long long id = 1; id <= 2; id++) {
