@@ -54,6 +54,19 @@ def analyze(data, mu):
     return json.loads(out.stdout)
 
 
+def save(stem, m):
+    tmp = stem + ".json.tmp"
+    with open(tmp, "w") as f:
+        json.dump(m, f)
+    os.replace(tmp, stem + ".json")
+    return m
+
+
+def failed(stem, why):
+    """A packing that did not jam is a result too: it is reported, never dropped."""
+    return save(stem, {"failed": why})
+
+
 def pack(work, code, point, seed):
     """One packing by one code, cached as DIR/point/code-seedS.json."""
     d = os.path.join(work, point)
@@ -67,8 +80,10 @@ def pack(work, code, point, seed):
     if code == "granpack":
         with open(stem + ".job.json", "w") as f:
             json.dump(granpack_job(point, seed, data), f)
-        subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"], check=True,
-                       stderr=subprocess.DEVNULL)
+        run = subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"],
+                             stderr=subprocess.PIPE, text=True)
+        if run.returncode != 0:
+            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed")
         with open(stem + ".result.json") as f:
             final = json.load(f)["states"][-1]
         own = {"solver_phi": final["phi"], "solver_z": final["z"], "time": final["time"],
@@ -78,14 +93,13 @@ def pack(work, code, point, seed):
                "--mu", repr(mu), "--pressure", repr(p), "--ke", repr(ke), "--data", data]
         if p_initial is not None:
             cmd += ["--p-initial", repr(p_initial)]
-        own = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
+        run = subprocess.run(cmd, capture_output=True, text=True)
+        if run.returncode != 0:
+            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed")
+        own = json.loads(run.stdout)
     m = analyze(data, mu)
     m.update({k: v for k, v in own.items() if k not in m})
-    tmp = stem + ".json.tmp"
-    with open(tmp, "w") as f:
-        json.dump(m, f)
-    os.replace(tmp, stem + ".json")
-    return m
+    return save(stem, m)
 
 
 def mean_se(xs):
@@ -112,24 +126,30 @@ def main():
         futures = {ex.submit(pack, args.work, *t): t for t in tasks}
         for k, fut in enumerate(cf.as_completed(futures), 1):
             t = futures[fut]
-            results[t] = fut.result()
-            print(f"[{k}/{len(tasks)}] {t[1]} {t[0]} seed {t[2]}: phi {results[t]['phi']:.4f} "
-                  f"z {results[t]['z']:.3f}", file=sys.stderr, flush=True)
+            r = results[t] = fut.result()
+            what = r["failed"] if "failed" in r else f"phi {r['phi']:.4f} z {r['z']:.3f}"
+            print(f"[{k}/{len(tasks)}] {t[1]} {t[0]} seed {t[2]}: {what}", file=sys.stderr, flush=True)
     failed = 0
-    print(f"{'point':26} {'qty':3} {'granpack':>17} {'lmp':>17} {'diff':>8} {'tol':>7}  verdict")
+    for t, r in sorted(results.items()):
+        if "failed" in r:
+            print(f"{t[1]}: {t[0]} seed {t[2]} did not give a packing: {r['failed']}")
+            failed += 1
+    seeds = range(1, args.seeds + 1)
+    print(f"{'point':26} {'qty':3} {'granpack mean +- std':>20} {'lmp mean +- std':>20} {'diff':>8} "
+          f"{'tol':>7}  verdict")
     for p in points:
         for q, floor in (("phi", 0.004), ("z", 0.15)):
-            g = mean_se([results[("granpack", p, s)][q] for s in range(1, args.seeds + 1)])
-            lm = mean_se([results[("lmp", p, s)][q] for s in range(1, args.seeds + 1)])
+            g = mean_se([results[("granpack", p, s)][q] for s in seeds if q in results[("granpack", p, s)]])
+            lm = mean_se([results[("lmp", p, s)][q] for s in seeds if q in results[("lmp", p, s)]])
             diff = g[0] - lm[0]
             tol = max(floor, 3.0 * math.hypot(g[1], lm[1]))
             ok = abs(diff) <= tol
             failed += not ok
-            print(f"{p:26} {q:3} {g[0]:8.4f} +- {g[2]:6.4f} {lm[0]:8.4f} +- {lm[2]:6.4f} "
+            print(f"{p:26} {q:3} {g[0]:11.4f} +- {g[2]:6.4f} {lm[0]:11.4f} +- {lm[2]:6.4f} "
                   f"{diff:+8.4f} {tol:7.4f}  {'ok' if ok else 'DIFFERENT'}")
     # The shared analysis must agree with the solver's own measurement.
     worst = max(abs(r["phi"] - r["solver_phi"]) + abs(r["z"] - r["solver_z"])
-                for t, r in results.items() if t[0] == "granpack")
+                for t, r in results.items() if t[0] == "granpack" and "failed" not in r)
     print(f"granpack: analyze_packing against the solver's own phi and Z: largest difference {worst:.2e}")
     if worst > 1e-9:
         failed += 1
