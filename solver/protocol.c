@@ -112,9 +112,9 @@ static void write_series_row(run_ctx *c, double stage_time, const char *label)
         return;
     double pt[6];
     pressure_tensor(c->s, pt);
-    fprintf(f, "%.10g %s %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", c->s->time, label, stage_time,
-            gp_stress_translational_ke(&c->s->p) / c->s->p.n, pt[0], pt[1], pt[2],
-            (pt[0] + pt[1] + pt[2]) / 3.0, phi_now(c->s), gp_box_volume(&c->s->box));
+    fprintf(f, "%.10g \"%s\" %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", c->s->time, label,
+            stage_time, gp_stress_translational_ke(&c->s->p) / c->s->p.n, pt[0], pt[1], pt[2],
+            (pt[0] + pt[1] + pt[2]) / 3.0, phi_now(c->s), gp_box_volume(&c->s->box), pt[3], pt[4], pt[5]);
     c->pos->next_series = c->s->time + c->job->time_series_interval;
 }
 
@@ -363,7 +363,7 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
 {
     run_ctx c = {s, job, pos, out, io, clock_seconds() + io->interval};
     if (io->series && pos->stage == 0 && !pos->started)
-        fprintf(io->series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume\n");
+        fprintf(io->series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume pxy pxz pyz\n");
     int rc = 0;
     stage sd;
     while (rc == 0 && stage_at(job, out, pos->stage, &sd))
