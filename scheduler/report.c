@@ -26,6 +26,13 @@
 #define KEY_LEN 256
 #define TITLE_LEN 320
 
+/* Title lines at most this many bytes: about 100 characters of 16 pt text
+ * fit the 1200 px width of plot.c's figures. */
+#define TITLE_WIDTH 96
+
+/* Series named by these when no dimension varies within the figure. */
+#define LEGEND_FALLBACK (GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_STRESS))
+
 static const struct {
     const char *title; /* printf format of the legend or title part */
     const char *tag;   /* file-name prefix of the value */
@@ -159,6 +166,20 @@ static void file_tag(char *out, size_t len, const char *tag, const char *value)
             *c = '_';
 }
 
+/* Breaks s into lines of at most `width` bytes at its ", " separators
+ * (the comma stays at the end of the line). */
+static void wrap(char *s, size_t width)
+{
+    char *line = s;
+    for (char *sep; (sep = strstr(line, ", ")) && strlen(line) > width;) {
+        char *cut = sep;  /* the last separator that keeps the line within width */
+        for (char *next; (next = strstr(cut + 2, ", ")) && (size_t)(next - line) < width;)
+            cut = next;
+        cut[1] = '\n';
+        line = cut + 2;
+    }
+}
+
 /* Names, titles and series of the figure; `across` are the figure dimensions
  * that vary over the whole kind (they name the file). */
 static int figure_begin(gp_report *r, figure *f, unsigned across)
@@ -175,6 +196,7 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
     unsigned vary = varying(r, f->e, f->idx, f->n, GP_DIM_ALL);
     char fixed[TITLE_LEN];
     describe(r, f->e, f->idx, f->n, GP_DIM_ALL & ~vary, fixed, sizeof fixed);
+    wrap(fixed, TITLE_WIDTH);
     snprintf(f->title, sizeof f->title, "%s: %s%s%s", r->campaign, f->kind->what, *fixed ? "\n" : "", fixed);
     f->series = malloc(f->n * sizeof *f->series);
     f->n_series = f->series ? partition(r, f->e, f->idx, f->n, f->series_dims, f->series) : 0;
@@ -185,7 +207,11 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
         char *t = f->series_title[f->series[i]];
         if (*t)
             continue;
+        /* nothing varies: name the pressure or stress mode a kind draws series of, else the method */
         describe(r, f->e, &f->idx[i], 1, f->series_dims & vary, t, TITLE_LEN);
+        if (!*t)
+            describe(r, f->e, &f->idx[i], 1, f->series_dims & ~f->kind->figure_dims & LEGEND_FALLBACK, t,
+                     TITLE_LEN);
         if (!*t)
             describe(r, f->e, &f->idx[i], 1, GP_DIM(GP_DIM_METHOD), t, TITLE_LEN);
     }
@@ -232,14 +258,17 @@ static int write_csv(gp_report *r, figure *f)
     return 0;
 }
 
-/* The title with its line break as "; ", for the terminal. */
-static const char *one_line(char *title)
+/* The title on one line for the terminal: its first line break as "; ",
+ * the wrapping ones (after a comma) as spaces. */
+static const char *one_line(const char *title)
 {
-    char *nl = strchr(title, '\n');
     static char buf[sizeof ((figure *)0)->title + 2];
+    const char *nl = strchr(title, '\n');
     if (!nl)
         return title;
     snprintf(buf, sizeof buf, "%.*s; %s", (int)(nl - title), title, nl + 1);
+    for (char *c = buf; (c = strchr(c, '\n'));)
+        *c = ' ';
     return buf;
 }
 
