@@ -236,30 +236,31 @@ static void test_initial_kinetic_energy_or_pressure_is_exact_on_either_placement
 static void test_invalid_protocol_parameters_are_rejected(void **state)
 {
     (void)state;
-    gp_test_expect_rejected(dir, "II_low", JOB(60, 1, "tri", "{\"method\": \"II\", \"p_initial\": 1e-3, \"pressure\": 1e-2}"),
-                            "$.protocol.p_initial");
-    gp_test_expect_rejected(dir, "III_low",
-                            JOB(60, 1, "tri", "{\"method\": \"III\", \"p_initial\": 1e-2, \"pressure\": 1e-2, \"cycles\": 2}"),
-                            "$.protocol.p_initial");
-    gp_test_expect_rejected(dir, "IV_low",
-                            JOB(60, 1, "tri", "{\"method\": \"IV\", \"p_initial\": 1e-3, \"pressure\": 1e-2, \"steps\": 2}"),
-                            "$.protocol.p_initial");
-    gp_test_expect_rejected(dir, "III_cycles",
-                            JOB(60, 1, "tri", "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 0}"),
-                            "$.protocol.cycles");
-    gp_test_expect_rejected(dir, "IV_steps",
-                            JOB(60, 1, "tri", "{\"method\": \"IV\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"steps\": 0}"),
-                            "$.protocol.steps");
-    gp_test_expect_rejected(dir, "V_dphi0", JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": 0}"),
-                            "$.protocol.dphi");
-    gp_test_expect_rejected(dir, "V_dphineg", JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": -0.01}"),
-                            "$.protocol.dphi");
-    gp_test_expect_rejected(dir, "V_unjam",
-                            JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"p_unjam\": 1e-2}"),
-                            "$.protocol.p_unjam");
-    gp_test_expect_rejected(dir, "V_pressure",
-                            JOB(60, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2, \"pressure\": 1e-3}"),
-                            "$.protocol.pressure");
+    static const struct {
+        const char *name, *protocol, *path;
+    } bad[] = {
+        {"II_low", "{\"method\": \"II\", \"p_initial\": 1e-3, \"pressure\": 1e-2}", "$.protocol.p_initial"},
+        {"III_low", "{\"method\": \"III\", \"p_initial\": 1e-2, \"pressure\": 1e-2, \"cycles\": 2}",
+         "$.protocol.p_initial"},
+        {"IV_low", "{\"method\": \"IV\", \"p_initial\": 1e-3, \"pressure\": 1e-2, \"steps\": 2}",
+         "$.protocol.p_initial"},
+        {"III_cycles", "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 0}",
+         "$.protocol.cycles"},
+        {"IV_steps", "{\"method\": \"IV\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"steps\": 0}",
+         "$.protocol.steps"},
+        {"V_dphi0", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": 0}", "$.protocol.dphi"},
+        {"V_dphineg", "{\"method\": \"V\", \"p_initial\": 1e-2, \"dphi\": -0.01}", "$.protocol.dphi"},
+        {"V_unjam", "{\"method\": \"V\", \"p_initial\": 1e-2, \"p_unjam\": 1e-2}", "$.protocol.p_unjam"},
+        {"V_pressure", "{\"method\": \"V\", \"p_initial\": 1e-2, \"pressure\": 1e-3}", "$.protocol.pressure"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        char job[1024];
+        snprintf(job, sizeof job,
+                 "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2,"
+                 " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"}, \"protocol\": %s}",
+                 bad[k].protocol);
+        gp_test_expect_rejected(dir, bad[k].name, job, bad[k].path);
+    }
 }
 
 /* --- checkpoints --------------------------------------------------------- */
