@@ -172,20 +172,34 @@ typedef struct {
     size_t n;
 } axis;
 
+/* The list of an axis at obj[key] (its path in p): 1 with *list and *n set,
+ * 0 when absent, -1 after an error. */
+static int axis_list(vctx *v, const cJSON *obj, const char *key, const char *path, char p[PATH_LEN],
+                     const cJSON **list, size_t *n)
+{
+    const cJSON *x = get(obj, key);
+    if (!x)
+        return 0;
+    key_path(p, path, key);
+    if (!cJSON_IsArray(x))
+        return fail(v, p, "expected a list of values (an axis), got %s", type_name(x));
+    *n = (size_t)cJSON_GetArraySize(x);
+    if (*n == 0)
+        return fail(v, p, "empty axis: give at least one value");
+    *list = x;
+    return 1;
+}
+
 static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r, axis *a)
 {
     a->v = NULL;
     a->n = 0;
-    const cJSON *x = get(obj, key);
-    if (!x)
-        return 0;
     char p[PATH_LEN], q[PATH_LEN];
-    key_path(p, path, key);
-    if (!cJSON_IsArray(x))
-        return fail(v, p, "expected a list of values (an axis), got %s", type_name(x));
-    size_t n = (size_t)cJSON_GetArraySize(x);
-    if (n == 0)
-        return fail(v, p, "empty axis: give at least one value");
+    const cJSON *x = NULL;
+    size_t n = 0;
+    int found = axis_list(v, obj, key, path, p, &x, &n);
+    if (found <= 0)
+        return found;
     a->v = calloc(n, sizeof *a->v);
     if (!a->v)
         return fail(v, p, "out of memory");
@@ -222,16 +236,12 @@ static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const cha
 {
     a->v = NULL;
     a->n = 0;
-    const cJSON *x = get(obj, key);
-    if (!x)
-        return 0;
     char p[PATH_LEN], q[PATH_LEN];
-    key_path(p, path, key);
-    if (!cJSON_IsArray(x))
-        return fail(v, p, "expected a list of values (an axis), got %s", type_name(x));
-    size_t n = (size_t)cJSON_GetArraySize(x);
-    if (n == 0)
-        return fail(v, p, "empty axis: give at least one value");
+    const cJSON *x = NULL;
+    size_t n = 0;
+    int found = axis_list(v, obj, key, path, p, &x, &n);
+    if (found <= 0)
+        return found;
     a->v = calloc(n, sizeof *a->v);
     if (!a->v)
         return fail(v, p, "out of memory");
