@@ -30,9 +30,6 @@
  * fit the 1200 px width of plot.c's figures. */
 #define TITLE_WIDTH 96
 
-/* Series named by these when no dimension varies within the figure. */
-#define LEGEND_FALLBACK (GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_STRESS))
-
 static const struct {
     const char *title; /* printf format of the legend or title part */
     const char *tag;   /* file-name prefix of the value */
@@ -207,11 +204,9 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
         char *t = f->series_title[f->series[i]];
         if (*t)
             continue;
-        /* nothing varies: name the pressure or stress mode a kind draws series of, else the method */
         describe(r, f->e, &f->idx[i], 1, f->series_dims & vary, t, TITLE_LEN);
-        if (!*t)
-            describe(r, f->e, &f->idx[i], 1, f->series_dims & ~f->kind->figure_dims & LEGEND_FALLBACK, t,
-                     TITLE_LEN);
+        if (!*t) /* nothing varies */
+            describe(r, f->e, &f->idx[i], 1, f->kind->legend_dims, t, TITLE_LEN);
         if (!*t)
             describe(r, f->e, &f->idx[i], 1, GP_DIM(GP_DIM_METHOD), t, TITLE_LEN);
     }

@@ -62,6 +62,7 @@ struct gp_report_kind {
     const char *const *xtics;/* categorical x axis labels, or NULL */
     size_t n_xtics;
     int lines;               /* join the points of a series (a path) */
+    unsigned legend_dims;    /* name a series when nothing varies within the figure (0: the method) */
     /* CSV value columns after the common ones: header names when e is NULL */
     void (*columns)(const gp_report *r, const gp_report_entry *e, void *csv);
 };

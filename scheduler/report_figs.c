@@ -195,13 +195,15 @@ static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N
                                          .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
                                          .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
-                                         .fit_model = GP_FIT_KWW, .columns = cols_cycles_kww};
+                                         .fit_model = GP_FIT_KWW, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
+                                         .columns = cols_cycles_kww};
 static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
                                          .what = "φ(N_cycle), method III, logarithmic fits (Knight 1995)",
                                          .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
                                          .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
-                                         .fit_model = GP_FIT_LOG, .columns = cols_cycles_log};
+                                         .fit_model = GP_FIT_LOG, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
+                                         .columns = cols_cycles_log};
 static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KWW α(P_a), method III",
                                        PRESSURE_AXIS, .ylabel = LABEL_ALPHA,
                                        .series_dims = BUT_PRESSURE, .fit_model = -1, .columns = cols_alpha};
@@ -211,12 +213,14 @@ static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW 
 static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "P(F_s/(μ F_n)) of the end states",
                                        .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB,
                                        .figure_dims = ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
-                                       .series_dims = GP_DIM_ALL, .fit_model = -1};
+                                       .series_dims = GP_DIM_ALL, .fit_model = -1,
+                                       .legend_dims = GP_DIM(GP_DIM_PRESSURE)};
 static const gp_report_kind K_STRESS = {.stem = "stress", .what = "pressure tensor of the end states",
                                         .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_RATIO,
                                         .figure_dims = ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) |
                                                                GP_DIM(GP_DIM_NCYCLE)),
                                         .series_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
+                                        .legend_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
                                         .fit_model = -1, .xtics = components, .n_xtics = GP_DETAIL_NCOMP,
                                         .columns = cols_stress};
 
