@@ -9,24 +9,11 @@
 
 #include "test_sched_util.h"
 
-static int gp(const char *db, const char *const *env, char **out, ...)
-{
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
-    va_list ap;
-    va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *)); )
-        argv[n++] = a;
-    va_end(ap);
-    argv[n] = NULL;
-    return sched_run(argv, env, out);
-}
-
 static char *export_csv(const char *db, int per_job)
 {
     char *out = NULL;
-    int rc = per_job ? gp(db, NULL, &out, "export", "--per-job", NULL)
-                     : gp(db, NULL, &out, "export", NULL);
+    int rc = per_job ? sched_gp(db, NULL, &out, "export", "--per-job", NULL)
+                     : sched_gp(db, NULL, &out, "export", NULL);
     assert_int_equal(rc, 0);
     return out;
 }
@@ -53,9 +40,9 @@ static void test_run_finishes_campaign_and_exports_summary(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_campaign(dir, "small", 3, "1e-2, 1e-3", NULL);
     const char *env[] = {"FAKE_SOLVE_MS=50", NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *out;
-    assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_gp(db, env, &out, "run", "-j", "2", NULL), 0);
     assert_non_null(strstr(out, "6 of 6 jobs done"));
     free(out);
     assert_all_done_once(db, 6);
@@ -77,13 +64,13 @@ static void test_run_finishes_campaign_and_exports_summary(void **state)
         rows++;
     assert_int_equal(rows, 7);
     free(csv);
-    assert_int_equal(gp(db, NULL, &out, "table", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "table", NULL), 0);
     assert_non_null(strstr(out, "3/3"));
     assert_non_null(strstr(out, " ± "));
     free(out);
     /* -o writes the same bytes to a file */
     char *file = sched_fmt("%s/out.csv", dir);
-    assert_int_equal(gp(db, NULL, NULL, "export", "-o", file, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "export", "-o", file, NULL), 0);
     char *a = sched_read(file, NULL), *b = export_csv(db, 0);
     assert_string_equal(a, b);
     free(a);
@@ -100,8 +87,8 @@ static void test_kill9_resume_loses_no_job(void **state)
     char *camp = sched_campaign(dir, "k9", 6, "1e-2, 1e-3", NULL);
     char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
     const char *env[] = {"FAKE_SOLVE_MS=600", log_env, NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
-    assert_int_equal(gp(ref, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(ref, NULL, NULL, "submit", camp, NULL), 0);
 
     unsigned seed = (unsigned)time(NULL);
     printf("kill -9 moments from seed %u\n", seed);
@@ -125,9 +112,9 @@ static void test_kill9_resume_loses_no_job(void **state)
     assert_true(kills >= 5);
     assert_true(count(db, "SELECT count(*) FROM jobs WHERE state = 'done'") < 12);
     char *out;
-    assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_gp(db, env, &out, "run", "-j", "2", NULL), 0);
     free(out);
-    assert_int_equal(gp(ref, env, NULL, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_gp(ref, env, NULL, "run", "-j", "2", NULL), 0);
 
     assert_all_done_once(db, 12);
     assert_all_done_once(ref, 12);
@@ -156,7 +143,7 @@ static void test_two_runners_never_run_the_same_job(void **state)
     char *camp = sched_campaign(dir, "two", 8, "1e-2, 1e-3", NULL);
     char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
     const char *env[] = {"FAKE_SOLVE_MS=150", log_env, NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t a = sched_spawn(argv, env, NULL), b = sched_spawn(argv, env, NULL);
     assert_int_equal(sched_wait(a), 0);
@@ -177,7 +164,7 @@ static void test_dead_runner_jobs_are_reclaimed_by_a_live_one(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_campaign(dir, "reclaim", 4, "1e-2, 1e-3", NULL);
     const char *env[] = {"FAKE_SOLVE_MS=400", NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t a = sched_spawn(argv, env, NULL);
     sched_sleep(0.15);
@@ -201,10 +188,10 @@ static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_blo
     const char *env[] = {"FAKE_SOLVE_MS=100", "FAKE_SOLVE_CRASH_SEEDS=2", "FAKE_SOLVE_HANG_SEEDS=3",
                          "FAKE_SOLVE_FAIL_SEEDS=4", "FAKE_SOLVE_CRASH_ONCE_SEEDS=5",
                          "FAKE_SOLVE_REJECT_SEEDS=6", "GRANPACK_KILL_GRACE=0.3", NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *out;
     /* one worker: the hang must not hold up the jobs behind it */
-    assert_int_equal(gp(db, env, &out, "run", "-j", "1", NULL), 1);
+    assert_int_equal(sched_gp(db, env, &out, "run", "-j", "1", NULL), 1);
     free(out);
     char *s;
     /* seed 1 and the crash-once seed 5 are done */
@@ -233,14 +220,14 @@ static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_blo
     free(s);
     /* exit 2 (bad job): failed at once, no retry */
     assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 6 AND state = 'failed'"), 1);
-    assert_int_equal(gp(db, NULL, &out, "status", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "status", NULL), 0);
     assert_non_null(strstr(out, "failed: job"));
     free(out);
-    assert_int_equal(gp(db, NULL, &out, "status", "--json", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "status", "--json", NULL), 0);
     assert_non_null(strstr(out, "\"failed\":\t4"));
     free(out);
     /* retry requeues the four failed jobs with a fresh count */
-    assert_int_equal(gp(db, NULL, &out, "retry", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "retry", NULL), 0);
     assert_non_null(strstr(out, "requeued 4 jobs"));
     free(out);
     assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 4);
@@ -254,7 +241,7 @@ static void test_sigterm_checkpoints_running_solvers_and_requeues(void **state)
     char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
     char *camp = sched_campaign(dir, "term", 2, "1e-3", NULL);
     const char *env[] = {"FAKE_SOLVE_MS=4000", log_env, NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t pid = sched_spawn(argv, env, NULL);
     sched_sleep(1.0);
@@ -266,7 +253,7 @@ static void test_sigterm_checkpoints_running_solvers_and_requeues(void **state)
     assert_int_equal(sched_count_in_file(log, "interrupted "), 2);
     /* resumed: continues from the checkpoint, finishes well under the full 4 s */
     const char *fast[] = {"FAKE_SOLVE_MS=4000", log_env, NULL};
-    assert_int_equal(gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
     assert_int_equal(sched_count_in_file(log, "resume "), 2);
     assert_all_done_once(db, 2);
     sched_rm_rf(dir);
@@ -278,19 +265,19 @@ static void test_cancel_stops_running_jobs_at_the_next_heartbeat(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_campaign(dir, "cancel", 4, "1e-3", NULL);
     const char *env[] = {"FAKE_SOLVE_MS=20000", "GRANPACK_LEASE_SECONDS=2", NULL};
-    assert_int_equal(gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t pid = sched_spawn(argv, env, NULL);
     sched_sleep(0.5);
     char *out;
-    assert_int_equal(gp(db, NULL, &out, "cancel", "--campaign", "cancel", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "cancel", NULL), 0);
     assert_non_null(strstr(out, "cancelled 4 jobs"));
     free(out);
     /* heartbeat every lease/4 = 0.5 s: the runner stops its solvers and ends */
     assert_int_equal(sched_wait_for(pid, 5), 0);
     assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 4);
     assert_int_equal(count(db, "SELECT count(*) FROM attempts"), 0);
-    assert_int_equal(gp(db, NULL, NULL, "cancel", NULL), 2); /* says which jobs, or refuses */
+    assert_int_equal(sched_gp(db, NULL, NULL, "cancel", NULL), 2); /* says which jobs, or refuses */
     sched_rm_rf(dir);
 }
 
