@@ -332,7 +332,7 @@ static int stage_at(const gp_job *job, const gp_outcome *out, int n, stage *sd)
         if (n == 0)
             set_stage(sd, STAGE_PRESSURE, pr->p_initial, 0, 1, "initial", 0);
         else
-            set_stage(sd, STAGE_PRESSURE, pr->pressure, 0, 1, "final", 0);
+            set_stage(sd, STAGE_PRESSURE, pr->pressure, 1, 1, "final", 0);
         return n < 2;
     case GP_METHOD_III:
         /* The compressed packing of each cycle is a waypoint, not a state. */

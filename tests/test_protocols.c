@@ -98,6 +98,9 @@ static void test_method_II_ends_at_the_final_pressure(void **state)
     cJSON *first = gp_test_state(r, 0), *last = gp_test_state(r, 1);
     assert_string_equal(label_of(first), "initial");
     assert_string_equal(label_of(last), "final");
+    /* Distinct indices: the scheduler keys a job's states by them. */
+    assert_int_equal((int)gp_test_number(first, "index"), 0);
+    assert_int_equal((int)gp_test_number(last, "index"), 1);
     assert_true(gp_test_number(first, "pressure_applied") == 3e-2);
     assert_true(gp_test_number(last, "pressure_applied") == 1e-2);
     assert_at_applied_pressure(first, 1);
