@@ -10,7 +10,7 @@
 #include <string.h>
 #include <unistd.h>
 
-#define MAGIC "GPCKPT03"
+#define MAGIC "GPCKPT04"
 #define MAX_KEY (1 << 20)
 
 /* FNV-1a, 64 bit: detects a truncated or damaged file. */
@@ -132,6 +132,9 @@ static int xfer_pos(stream *st, gp_protocol_pos *pos)
     gp_jam_detector *d = &pos->det;
     XFER(st, d->cfg);
     XFER(st, d->pdamp);
+    XFER(st, d->fixed_volume);
+    XFER(st, d->now);
+    XFER(st, d->last);
     XFER(st, d->n);
     XFER(st, d->peak);
     XFER(st, d->best_slope);
@@ -139,12 +142,13 @@ static int xfer_pos(stream *st, gp_protocol_pos *pos)
     if (st->bad || d->n < 0)
         return -1;
     size_t n = (size_t)d->n;
-    double **series[] = {&d->t, &d->ke, &d->phi, &d->pm};
-    for (int k = 0; k < 4; k++) {
-        if (st->reading && n && !(*series[k] = malloc(n * sizeof(double))))
-            return -1;
-        xfer(st, *series[k], n * sizeof(double));
-    }
+    if (st->reading && n &&
+        (!(d->t = malloc(n * sizeof *d->t)) || !(d->ke = malloc(n * sizeof *d->ke)) ||
+         !(d->iv = malloc(n * sizeof *d->iv))))
+        return -1;
+    xfer(st, d->t, n * sizeof *d->t);
+    xfer(st, d->ke, n * sizeof *d->ke);
+    xfer(st, d->iv, n * sizeof *d->iv);
     if (st->reading)
         d->cap = d->n;
     return st->bad ? -1 : 0;

@@ -10,25 +10,52 @@
  * the inflection to ~5 %. */
 #define LOG_TIME_STENCIL 0.1
 
-void gp_jam_init(gp_jam_detector *d, const gp_jamming *cfg, double pdamp)
+static void interval_empty(gp_jam_interval *v)
+{
+    v->phi_lo = v->pm_lo = INFINITY;
+    v->phi_hi = v->pm_hi = -INFINITY;
+    v->stress_held = 1;
+    v->shear_sum[0] = v->shear_sum[1] = v->shear_sum[2] = 0.0;
+    v->steps = 0;
+}
+
+static void interval_add(gp_jam_interval *v, const gp_jam_interval *w)
+{
+    v->phi_lo = fmin(v->phi_lo, w->phi_lo), v->phi_hi = fmax(v->phi_hi, w->phi_hi);
+    v->pm_lo = fmin(v->pm_lo, w->pm_lo), v->pm_hi = fmax(v->pm_hi, w->pm_hi);
+    v->stress_held &= w->stress_held;
+    for (int a = 0; a < 3; a++)
+        v->shear_sum[a] += w->shear_sum[a];
+    v->steps += w->steps;
+}
+
+void gp_jam_init(gp_jam_detector *d, const gp_jamming *cfg, double pdamp, int fixed_volume)
 {
     memset(d, 0, sizeof *d);
     d->cfg = *cfg;
     d->pdamp = pdamp;
+    d->fixed_volume = fixed_volume;
     d->peak = -1;
     d->t_jam = NAN;
+    interval_empty(&d->now);
+    interval_empty(&d->last);
 }
 
 void gp_jam_free(gp_jam_detector *d)
 {
     free(d->t);
     free(d->ke);
-    free(d->phi);
-    free(d->pm);
+    free(d->iv);
     memset(d, 0, sizeof *d);
 }
 
-static int push(gp_jam_detector *d, double t, double ke, double phi, double pm)
+void gp_jam_observe(gp_jam_detector *d, double phi, double pm, int stress_ok, const double shear[3])
+{
+    d->last = (gp_jam_interval){phi, phi, pm, pm, stress_ok != 0, {shear[0], shear[1], shear[2]}, 1};
+    interval_add(&d->now, &d->last);
+}
+
+static int push(gp_jam_detector *d, double t, double ke)
 {
     if (d->n == d->cap) {
         int cap = d->cap ? 2 * d->cap : 256;
@@ -39,24 +66,27 @@ static int push(gp_jam_detector *d, double t, double ke, double phi, double pm)
         if (!(a = realloc(d->ke, cap * sizeof *a)))
             return -1;
         d->ke = a;
-        if (!(a = realloc(d->phi, cap * sizeof *a)))
+        gp_jam_interval *v = realloc(d->iv, cap * sizeof *v);
+        if (!v)
             return -1;
-        d->phi = a;
-        if (!(a = realloc(d->pm, cap * sizeof *a)))
-            return -1;
-        d->pm = a;
+        d->iv = v;
         d->cap = cap;
     }
-    d->t[d->n] = t, d->ke[d->n] = ke, d->phi[d->n] = phi, d->pm[d->n] = pm;
+    d->t[d->n] = t, d->ke[d->n] = ke, d->iv[d->n] = d->now;
     d->n++;
     return 0;
 }
 
-/* Updates the KE peak and the steepest log-log decrease since it. */
-static void track_inflection(gp_jam_detector *d)
+/* Updates the KE peak and the steepest log-log decrease since it.  Once a
+ * decrease has brought the KE below ke_tol P, later dips do not move t_jam:
+ * the ringing cell's KE dips to ~0 twice a period, and at late times even a
+ * small dip is a steep log-log slope. */
+static void track_inflection(gp_jam_detector *d, double p_target)
 {
     int k = d->n - 1;
     if (d->t[k] <= d->pdamp || !(d->ke[k] > 0))
+        return;
+    if (!isnan(d->t_jam) && d->ke[k] < d->cfg.ke_tol * p_target)
         return;
     if (d->peak < 0 || d->ke[k] > d->ke[d->peak]) {
         d->peak = k;
@@ -83,27 +113,38 @@ static void track_inflection(gp_jam_detector *d)
 /* Samples per window: they are check_interval apart. */
 static int window_samples(const gp_jam_detector *d)
 {
-    return (int)ceil(d->cfg.window / d->cfg.check_interval);
+    return (int)ceil(d->cfg.window / d->cfg.check_interval - 1e-9);
 }
 
-int gp_jam_pressure_settled(const gp_jam_detector *d, double pm)
+/* Criteria 2 and 3 over the last window's intervals. */
+static int settled_over_window(const gp_jam_detector *d, double p_target)
 {
-    int k = d->n - window_samples(d);
-    return k >= 0 && fabs(pm - d->pm[k]) < d->cfg.stress_tol * fabs(pm);
-}
-
-int gp_jam_sample(gp_jam_detector *d, double t, double ke, double phi, double pm, double p_target,
-                  int stress_ok)
-{
-    if (push(d, t, ke, phi, pm))
+    int from = d->n - window_samples(d);
+    if (from < 0)
         return 0;
-    track_inflection(d);
+    gp_jam_interval w;
+    interval_empty(&w);
+    for (int k = from; k < d->n; k++)
+        interval_add(&w, &d->iv[k]);
+    if (d->fixed_volume ? !(w.pm_hi - w.pm_lo < d->cfg.stress_tol * fabs(w.pm_hi + w.pm_lo) / 2.0)
+                        : !w.stress_held)
+        return 0;
+    for (int a = 0; a < 3; a++)
+        if (!(fabs(w.shear_sum[a] / w.steps) < d->cfg.shear_tol * p_target))
+            return 0;
+    return w.phi_hi - w.phi_lo < d->cfg.phi_tol;
+}
+
+int gp_jam_sample(gp_jam_detector *d, double t, double ke, double p_target)
+{
+    int pushed = push(d, t, ke) == 0;
+    d->now = d->last;
+    if (!pushed)
+        return 0;
+    track_inflection(d, p_target);
     if (t <= d->pdamp || t < d->cfg.window || isnan(d->t_jam) || t < 2.0 * d->t_jam)
         return 0;
-    if (!(ke < d->cfg.ke_tol * p_target) || !stress_ok)
+    if (!(ke < d->cfg.ke_tol * p_target))
         return 0;
-    int k = d->n - 1 - window_samples(d); /* phi a window ago */
-    if (k < 0)
-        return 0;
-    return fabs(phi - d->phi[k]) < d->cfg.phi_tol;
+    return settled_over_window(d, p_target);
 }

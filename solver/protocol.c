@@ -37,26 +37,17 @@ static void pressure_tensor(const gp_sim *s, double pt[6])
     gp_stress_pressure_tensor(k, s->virial, &s->box, pt);
 }
 
-/* The stress criterion of jamming.h for the job's stress mode. */
-static int stress_settled(const gp_sim *s, const gp_job *job, double p_target)
+/* The diagonal stress criterion of jamming.h for the job's stress mode, on
+ * the pressure tensor pt. */
+static int stress_settled(const double pt[6], const gp_job *job, double p_target)
 {
-    double pt[6];
-    pressure_tensor(s, pt);
     double tol = job->jamming.stress_tol * p_target;
     int coupled = job->stress == GP_STRESS_ISO || job->stress == GP_STRESS_TRI_COUPLE;
-    if (coupled) {
-        if (fabs((pt[0] + pt[1] + pt[2]) / 3.0 - p_target) >= tol)
+    if (coupled)
+        return fabs((pt[0] + pt[1] + pt[2]) / 3.0 - p_target) < tol;
+    for (int a = 0; a < 3; a++)
+        if (fabs(pt[a] - p_target) >= tol)
             return 0;
-    } else {
-        for (int a = 0; a < 3; a++)
-            if (fabs(pt[a] - p_target) >= tol)
-                return 0;
-    }
-    double shear = job->jamming.shear_tol * p_target;
-    if (job->stress == GP_STRESS_TRI || job->stress == GP_STRESS_TRI_COUPLE)
-        for (int a = 3; a < 6; a++)
-            if (fabs(pt[a]) >= shear)
-                return 0;
     return 1;
 }
 
@@ -167,6 +158,22 @@ static int between_steps(run_ctx *c)
     return 0;
 }
 
+/* Feeds the detector after each step of the stage; returns the measured
+ * pressure. */
+static double observe(run_ctx *c, const stage *sd)
+{
+    double pt[6];
+    pressure_tensor(c->s, pt);
+    double pm = (pt[0] + pt[1] + pt[2]) / 3.0;
+    int stress_ok = sd->kind == STAGE_PRESSURE && stress_settled(pt, c->job, sd->p);
+    int tri = c->job->stress == GP_STRESS_TRI || c->job->stress == GP_STRESS_TRI_COUPLE;
+    double shear[3] = {0.0, 0.0, 0.0};
+    if (tri && sd->kind == STAGE_PRESSURE)
+        shear[0] = pt[3], shear[1] = pt[4], shear[2] = pt[5];
+    gp_jam_observe(&c->pos->det, phi_now(c->s), pm, stress_ok, shear);
+    return pm;
+}
+
 /* The stage's set-up: its target pressure, or the affine dilation to its
  * volume fraction with the barostat off. */
 static int begin_stage(run_ctx *c, const stage *sd)
@@ -198,23 +205,22 @@ static int begin_stage(run_ctx *c, const stage *sd)
             return 1;
         }
     }
-    gp_jam_init(&c->pos->det, &c->job->jamming, c->job->pdamp);
+    gp_jam_init(&c->pos->det, &c->job->jamming, c->job->pdamp, sd->kind == STAGE_VOLUME);
     c->pos->k = 0;
     c->pos->started = 1;
+    observe(c, sd);
     return 0;
 }
 
-/* One check of the detector after the stage's k-th step: 1 jammed. */
-static int check(run_ctx *c, const stage *sd, double t)
+/* One check of the detector at stage time t, pm the measured pressure now:
+ * 1 jammed. */
+static int check(run_ctx *c, const stage *sd, double t, double pm)
 {
     gp_sim *s = c->s;
-    double pt[6];
-    pressure_tensor(s, pt);
-    double pm = (pt[0] + pt[1] + pt[2]) / 3.0;
     double ke = gp_stress_translational_ke(&s->p) / s->p.n;
     gp_jam_detector *det = &c->pos->det;
     if (sd->kind == STAGE_PRESSURE)
-        return gp_jam_sample(det, t, ke, phi_now(s), pm, sd->p, stress_settled(s, c->job, sd->p));
+        return gp_jam_sample(det, t, ke, sd->p);
     if (t > c->job->pdamp && pm < c->job->protocol.p_unjam) {
         snprintf(c->out->end, sizeof c->out->end,
                  "unjammed at volume step %d (phi %.4f): measured pressure %.3g fell below p_unjam %.3g",
@@ -222,20 +228,13 @@ static int check(run_ctx *c, const stage *sd, double t)
         c->out->ended = 1;
         return 0;
     }
-    return gp_jam_sample(det, t, ke, phi_now(s), pm, pm, gp_jam_pressure_settled(det, pm));
+    return gp_jam_sample(det, t, ke, pm);
 }
 
-/* Measures the jammed packing after one more step that records the contact
- * forces, and appends it as a state when the stage keeps one.  0 or 1. */
+/* Measures the jammed packing (its last step recorded the contact forces)
+ * and appends it as a state when the stage keeps one.  0 or 1. */
 static int finish_stage(run_ctx *c, const stage *sd)
 {
-    gp_sim *s = c->s;
-    s->record_forces = 1;
-    int failed = step(c);
-    s->record_forces = 0;
-    c->pos->k++;
-    if (failed)
-        return 1;
     gp_state st;
     memset(&st, 0, sizeof st);
     st.histogram = calloc((size_t)c->job->histogram_bins, sizeof(double));
@@ -280,13 +279,19 @@ static int run_stage(run_ctx *c, const stage *sd)
     while (!jammed && !c->out->ended && pos->k < max_steps) {
         if ((rc = between_steps(c)))
             return rc;
-        if (step(c))
+        /* A check's step records the contact forces: if it finds the
+         * stage jammed, that step is the state measured. */
+        c->s->record_forces = (pos->k + 1) % steps_per_check == 0;
+        int failed = step(c);
+        c->s->record_forces = 0;
+        if (failed)
             return 1;
         pos->k++;
         double t = pos->k * job->dt;
         write_series_row(c, t, sd->label);
+        double pm = observe(c, sd);
         if (pos->k % steps_per_check == 0)
-            jammed = check(c, sd, t);
+            jammed = check(c, sd, t, pm);
     }
     if (!jammed && !c->out->ended) {
         if (sd->kind == STAGE_VOLUME) {

@@ -70,7 +70,10 @@ static double component(const cJSON *st, const char *key, int k)
 }
 
 /* A jammed pressure-controlled state: at its applied pressure within the
- * stress tolerance, and with the tri modes free of shear to 1e-3 P. */
+ * stress tolerance, and with the tri modes free of shear to 1e-3 P.  The
+ * last needs drag: at drag 0 the cell's shear rocking is undamped, and a
+ * packing measured at any moment carries a few % of P of it (the detector
+ * holds its window mean below shear_tol P). */
 static void assert_at_applied_pressure(const cJSON *st, int tri)
 {
     double p = gp_test_number(st, "pressure_applied"), pm = gp_test_number(st, "pressure_measured");
@@ -93,7 +96,8 @@ static void assert_at_applied_pressure(const cJSON *st, int tri)
 static void test_method_II_ends_at_the_final_pressure(void **state)
 {
     (void)state;
-    cJSON *r = solve_ok("II", JOB(100, 1, "tri", "{\"method\": \"II\", \"p_initial\": 3e-2, \"pressure\": 1e-2}"));
+    cJSON *r = solve_ok("II", JOB_DRAG(100, 1, 1.0, "tri",
+                                       "{\"method\": \"II\", \"p_initial\": 3e-2, \"pressure\": 1e-2}"));
     assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), 2);
     cJSON *first = gp_test_state(r, 0), *last = gp_test_state(r, 1);
     assert_string_equal(label_of(first), "initial");
@@ -170,7 +174,7 @@ static void test_method_IV_reaches_pressure_in_steps_and_ortho_stays_rectilinear
 static void test_method_V_steps_volume_down_and_stops_when_unjammed(void **state)
 {
     (void)state;
-    cJSON *r = solve_ok("V", JOB(100, 1, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2}"));
+    cJSON *r = solve_ok("V", JOB_DRAG(100, 1, 1.0, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2}"));
     const char *end = cJSON_GetStringValue(cJSON_GetObjectItem(r, "protocol_end"));
     assert_non_null(end);
     printf("  %s\n", end);
@@ -333,7 +337,13 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
             break;
         }
         assert_true(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
-        assert_int_equal(access(rp, F_OK), -1); /* no result from a killed run */
+        /* A killed run leaves no result, or (killed after renaming it into
+         * place, before exiting) the whole result; the next run redoes it. */
+        if (access(rp, F_OK) == 0) {
+            char *early = result_text_without_timing(killed_name);
+            assert_string_equal(early, want);
+            free(early);
+        }
     }
     /* Each restart continued from a checkpoint rather than from the start
      * (which would give the same result too, and prove nothing). */

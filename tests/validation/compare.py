@@ -15,6 +15,7 @@ continues where it stopped.
 """
 import argparse
 import concurrent.futures as cf
+import hashlib
 import json
 import math
 import os
@@ -62,9 +63,19 @@ def save(stem, m):
     return m
 
 
-def failed(stem, why):
+def failed(stem, why, made_by):
     """A packing that did not jam is a result too: it is reported, never dropped."""
-    return save(stem, {"failed": why})
+    return save(stem, {"failed": why, "made_by": made_by})
+
+
+def digest(code):
+    """What a cached packing of `code` was made by: the solver binary, or the
+    LAMMPS driver; a rebuilt solver or an edited driver packs again."""
+    h = hashlib.sha256()
+    for path in ([SOLVE] if code == "granpack" else [os.path.join(HERE, "lmp_pack.py")]):
+        with open(path, "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()[:16]
 
 
 def pack(work, code, point, seed):
@@ -72,9 +83,12 @@ def pack(work, code, point, seed):
     d = os.path.join(work, point)
     os.makedirs(d, exist_ok=True)
     stem = os.path.join(d, f"{code}-seed{seed}")
+    made_by = digest(code)
     if os.path.exists(stem + ".json"):
         with open(stem + ".json") as f:
-            return json.load(f)
+            cached = json.load(f)
+        if cached.get("made_by") == made_by:
+            return cached
     mu, p, p_initial, ke = POINTS[point]
     data = stem + ".data"
     if code == "granpack":
@@ -83,7 +97,8 @@ def pack(work, code, point, seed):
         run = subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"],
                              stderr=subprocess.PIPE, text=True)
         if run.returncode != 0:
-            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed")
+            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed",
+                          made_by)
         with open(stem + ".result.json") as f:
             final = json.load(f)["states"][-1]
         own = {"solver_phi": final["phi"], "solver_z": final["z"], "time": final["time"],
@@ -95,10 +110,12 @@ def pack(work, code, point, seed):
             cmd += ["--p-initial", repr(p_initial)]
         run = subprocess.run(cmd, capture_output=True, text=True)
         if run.returncode != 0:
-            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed")
+            return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed",
+                          made_by)
         own = json.loads(run.stdout)
     m = analyze(data, mu)
     m.update({k: v for k, v in own.items() if k not in m})
+    m["made_by"] = made_by
     return save(stem, m)
 
 

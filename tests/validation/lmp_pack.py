@@ -13,7 +13,8 @@ fix nph/sphere tri, Pdamp 2.25, pchain 0, ptemp 1, drag 0.  With
 velocities are Gaussian with zero momentum and exactly that translational
 kinetic energy per particle.
 
-LAMMPS runs in chunks of one check interval; after each chunk the detector of
+LAMMPS runs in chunks of one check interval, fix vector recording phi and the
+barostat's pressure tensor at every step; after each chunk the detector of
 solver/jamming.c (ported below, same defaults as the job schema) decides.
 Prints one JSON line: phi, time and t_jam of the final stage, and its steps.
 """
@@ -33,17 +34,21 @@ LOG_TIME_STENCIL = 0.1
 
 
 class JamDetector:
-    """solver/jamming.c, sample for sample."""
+    """solver/jamming.c, sample for sample: one observe() per check interval
+    with the ranges LAMMPS' fix vector collected over its steps (and the step
+    before them, as jamming.c seeds each interval with the last step)."""
 
     def __init__(self):
-        self.t, self.ke, self.phi = [], [], []
+        self.t, self.ke, self.iv = [], [], []
         self.peak = -1
         self.best_slope = 0.0
         self.t_jam = math.nan
 
-    def _track_inflection(self):
+    def _track_inflection(self, p_target):
         k = len(self.t) - 1
         if self.t[k] <= PDAMP or not self.ke[k] > 0:
+            return
+        if not math.isnan(self.t_jam) and self.ke[k] < KE_TOL * p_target:
             return
         if self.peak < 0 or self.ke[k] > self.ke[self.peak]:
             self.peak, self.best_slope, self.t_jam = k, 0.0, math.nan
@@ -62,18 +67,28 @@ class JamDetector:
             self.best_slope = slope
             self.t_jam = math.sqrt(self.t[k] * self.t[j])
 
-    def sample(self, t, ke, phi, p_target, stress_ok):
+    def sample(self, t, ke, p_target, phi_lo, phi_hi, stress_held, shear_mean):
+        """A check at stage time t; the interval's phi range, whether the
+        diagonal stress criterion held at each of its steps, and its mean
+        P_xy, P_xz, P_yz (every interval has the same number of steps)."""
         self.t.append(t)
         self.ke.append(ke)
-        self.phi.append(phi)
-        self._track_inflection()
+        self.iv.append((phi_lo, phi_hi, stress_held, shear_mean))
+        self._track_inflection(p_target)
         if t <= PDAMP or t < WINDOW or math.isnan(self.t_jam) or t < 2.0 * self.t_jam:
             return False
-        if not ke < KE_TOL * p_target or not stress_ok:
+        if not ke < KE_TOL * p_target:
             return False
-        back = math.ceil(WINDOW / CHECK_INTERVAL)
-        k = len(self.phi) - 1 - back
-        return k >= 0 and abs(phi - self.phi[k]) < PHI_TOL
+        back = math.ceil(WINDOW / CHECK_INTERVAL - 1e-9)
+        if len(self.iv) < back:
+            return False
+        last = self.iv[-back:]
+        if not all(v[2] for v in last):
+            return False
+        for a in range(3):
+            if not abs(sum(v[3][a] for v in last) / back) < SHEAR_TOL * p_target:
+                return False
+        return max(v[1] for v in last) - min(v[0] for v in last) < PHI_TOL
 
 
 def setup(lmp, args):
@@ -103,23 +118,41 @@ def setup(lmp, args):
         lmp.command(f"velocity all scale {temp!r}")
 
 
+PRESSURE = ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")
+
+
 def jam(lmp, n, p_target):
-    """Runs at target p_target until jammed; returns (stage time, t_jam, steps)."""
+    """Runs at target p_target until jammed; returns (stage time, t_jam, steps).
+    Each chunk is a run with setup (pre yes), so that new fix vectors record
+    every step of it from the setup step on."""
     lmp.command(f"fix baro all nph/sphere tri {p_target!r} {p_target!r} {PDAMP} "
                 "pchain 0 ptemp 1 drag 0")
+    for a, c in enumerate(PRESSURE):
+        lmp.command(f"variable b{c} equal c_baro_press[{a + 1}]")
+    series = ("vol",) + tuple("b" + c for c in PRESSURE)
+    for v in series:
+        lmp.command(f"variable {v}_lo equal min(f_obs_{v})")
+        lmp.command(f"variable {v}_hi equal max(f_obs_{v})")
+        lmp.command(f"variable {v}_mean equal ave(f_obs_{v})")
     chunk = round(CHECK_INTERVAL / DT)
     det = JamDetector()
-    steps, first = 0, True
+    steps = 0
     while steps * DT < MAX_TIME:
-        lmp.command(f"run {chunk} pre {'yes' if first else 'no'} post no")
-        first = False
+        for v in series:
+            lmp.command(f"fix obs_{v} all vector 1 v_{v}")
+        lmp.command(f"run {chunk} pre yes post no")
         steps += chunk
-        p = [lmp.extract_variable(c) for c in ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")]
+        lo = {v: lmp.extract_variable(f"{v}_lo") for v in series}
+        hi = {v: lmp.extract_variable(f"{v}_hi") for v in series}
+        shear_mean = [lmp.extract_variable(f"b{c}_mean") for c in PRESSURE[3:]]
+        for v in series:
+            lmp.command(f"unfix obs_{v}")
         tol = STRESS_TOL * p_target
-        stress_ok = all(abs(p[a] - p_target) < tol for a in range(3)) and \
-            all(abs(p[a]) < SHEAR_TOL * p_target for a in range(3, 6))
-        phi = n * math.pi / 6.0 / lmp.extract_variable("vol")
-        if det.sample(steps * DT, lmp.extract_variable("ke") / n, phi, p_target, stress_ok):
+        held = all(hi["b" + c] - p_target < tol and p_target - lo["b" + c] < tol for c in PRESSURE[:3])
+        c = n * math.pi / 6.0
+        if det.sample(steps * DT, lmp.extract_variable("ke") / n, p_target,
+                      c / hi["vol"], c / lo["vol"], held, shear_mean):
+            lmp.command("unfix baro")
             return steps * DT, det.t_jam, steps
     raise RuntimeError(f"did not jam at P = {p_target} within {MAX_TIME} tau")
 
