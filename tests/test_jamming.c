@@ -123,13 +123,20 @@ static double run_stage(const stage_signal *sig, int fixed_volume, double t_end,
     return jammed_at;
 }
 
+/* The stage finds t_jam at T_INFLECTION and jams within `checks` checks of
+ * 2 t_jam. */
+static void assert_jams_at_twice_the_inflection(const stage_signal *sig, int checks)
+{
+    double t_jam, at = run_stage(sig, 0, 5000.0, &t_jam);
+    assert_true(fabs(t_jam - T_INFLECTION) < 0.05 * T_INFLECTION);
+    assert_true(at >= 2.0 * t_jam && at < 2.0 * t_jam + 10.0 * checks + 1e-9);
+}
+
 static void test_settled_stage_jams_at_twice_the_inflection_time(void **state)
 {
     (void)state;
     stage_signal sig = {ke_one_inflection, phi_still, pm_on_target, NULL};
-    double t_jam, at = run_stage(&sig, 0, 5000.0, &t_jam);
-    assert_true(fabs(t_jam - T_INFLECTION) < 0.05 * T_INFLECTION);
-    assert_true(at >= 2.0 * t_jam && at < 2.0 * t_jam + 10.0 + 1e-9);
+    assert_jams_at_twice_the_inflection(&sig, 1);
 }
 
 static void test_ringing_cell_is_jammed_only_once_the_ringing_is_below_tolerance(void **state)
@@ -151,9 +158,7 @@ static void test_late_kinetic_energy_dips_do_not_move_t_jam(void **state)
 {
     (void)state;
     stage_signal sig = {ke_with_dips, phi_still, pm_on_target, NULL};
-    double t_jam, at = run_stage(&sig, 0, 5000.0, &t_jam);
-    assert_true(fabs(t_jam - T_INFLECTION) < 0.05 * T_INFLECTION);
-    assert_true(at >= 2.0 * t_jam && at < 2.0 * t_jam + 20.0 + 1e-9);
+    assert_jams_at_twice_the_inflection(&sig, 2);
 }
 
 static void test_fixed_volume_stage_waits_for_the_pressure_to_settle(void **state)
