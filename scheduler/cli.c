@@ -74,6 +74,16 @@ int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id
     return 0;
 }
 
+int gp_cli_open_campaign(const char *cmd, const char *db, const char *campaign, gp_store **s, long long *id)
+{
+    int rc = gp_cli_open(cmd, db, 0, s);
+    if (rc == 0 && (rc = gp_cli_campaign(cmd, *s, campaign, id)) != 0) {
+        gp_store_close(*s);
+        *s = NULL;
+    }
+    return rc;
+}
+
 const char *gp_cli_num(char *buf, size_t len, double v, int digits, const char *missing)
 {
     if (isnan(v))

@@ -64,17 +64,17 @@ int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selecti
         }
     }
     gp_store *s;
-    int rc = gp_cli_open(cmd, gp_cli_db_path(db), 0, &s);
     long long id = 0, changed = 0;
-    if (rc == 0 && (rc = gp_cli_campaign(cmd, s, campaign, &id)) == 0) {
+    int rc = gp_cli_open_campaign(cmd, gp_cli_db_path(db), campaign, &s, &id);
+    if (rc == 0) {
         if (act(s, id, ids, n_ids, &changed) != 0) {
             gp_cli_error(cmd, "%s", gp_store_errmsg(s));
             rc = GP_EXIT_FAIL;
         } else {
             printf("%s %lld job%s\n", verb, changed, changed == 1 ? "" : "s");
         }
+        gp_store_close(s);
     }
-    gp_store_close(s);
     free(ids);
     return rc;
 }

@@ -147,15 +147,11 @@ int gp_cmd_export(int argc, char **argv)
     if (optind != argc)
         return gp_cli_usage("export", "unexpected argument \"%s\"", argv[optind]);
     gp_store *s;
-    int rc = gp_cli_open("export", gp_cli_db_path(db), 0, &s);
-    if (rc != 0)
-        return rc;
     long long id;
     gp_stats st;
-    if ((rc = gp_cli_campaign("export", s, campaign, &id)) != 0) {
-        gp_store_close(s);
+    int rc = gp_cli_open_campaign("export", gp_cli_db_path(db), campaign, &s, &id);
+    if (rc != 0)
         return rc;
-    }
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("export", "%s", gp_store_errmsg(s));
         gp_store_close(s);

@@ -131,18 +131,16 @@ int gp_cmd_report(int argc, char **argv)
         return gp_cli_usage("report", "no output directory (give -o DIR)");
     const char *path = gp_cli_db_path(db);
     gp_store *s;
-    int rc = gp_cli_open("report", path, 0, &s);
+    long long id;
+    int rc = gp_cli_open_campaign("report", path, campaign, &s, &id);
     if (rc != 0)
         return rc;
-    long long id;
-    if ((rc = gp_cli_campaign("report", s, campaign, &id)) == 0) {
-        int plots = gp_plot_available();
-        if (!plots)
-            gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
-        rc = report_all(s, path, id, out, plots);
-        if (rc == GP_EXIT_OK && !plots)
-            rc = GP_EXIT_FAIL;
-    }
+    int plots = gp_plot_available();
+    if (!plots)
+        gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
+    rc = report_all(s, path, id, out, plots);
+    if (rc == GP_EXIT_OK && !plots)
+        rc = GP_EXIT_FAIL;
     gp_store_close(s);
     return rc;
 }

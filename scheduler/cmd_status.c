@@ -116,23 +116,21 @@ int gp_cmd_status(int argc, char **argv)
     if (optind != argc)
         return gp_cli_usage("status", "unexpected argument \"%s\"", argv[optind]);
     gp_store *s;
-    int rc = gp_cli_open("status", gp_cli_db_path(db), 0, &s);
+    long long id;
+    int rc = gp_cli_open_campaign("status", gp_cli_db_path(db), campaign, &s, &id);
     if (rc != 0)
         return rc;
-    long long id;
-    if ((rc = gp_cli_campaign("status", s, campaign, &id)) == 0) {
-        gp_campaign_counts *v;
-        size_t n;
-        if (gp_store_counts(s, id, &v, &n) != 0) {
-            gp_cli_error("status", "%s", gp_store_errmsg(s));
-            rc = GP_EXIT_FAIL;
-        } else {
-            if (json)
-                print_json(s, id, v, n);
-            else
-                print_table(s, id, v, n);
-            free(v);
-        }
+    gp_campaign_counts *v;
+    size_t n;
+    if (gp_store_counts(s, id, &v, &n) != 0) {
+        gp_cli_error("status", "%s", gp_store_errmsg(s));
+        rc = GP_EXIT_FAIL;
+    } else {
+        if (json)
+            print_json(s, id, v, n);
+        else
+            print_table(s, id, v, n);
+        free(v);
     }
     gp_store_close(s);
     return rc;

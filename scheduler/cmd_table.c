@@ -84,15 +84,11 @@ int gp_cmd_table(int argc, char **argv)
     if (optind != argc)
         return gp_cli_usage("table", "unexpected argument \"%s\"", argv[optind]);
     gp_store *s;
-    int rc = gp_cli_open("table", gp_cli_db_path(db), 0, &s);
-    if (rc != 0)
-        return rc;
     long long id;
     gp_stats st;
-    if ((rc = gp_cli_campaign("table", s, campaign, &id)) != 0) {
-        gp_store_close(s);
+    int rc = gp_cli_open_campaign("table", gp_cli_db_path(db), campaign, &s, &id);
+    if (rc != 0)
         return rc;
-    }
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("table", "%s", gp_store_errmsg(s));
         gp_store_close(s);
