@@ -15,7 +15,6 @@
 #include <stddef.h>
 
 #define GP_BACKEND_TAIL 4096 /* bytes of a task's stderr kept: the end of it */
-#define GP_RUN_EXIT_INTERRUPTED 75 /* the solver's "checkpointed and stopped" (EX_TEMPFAIL) */
 
 typedef struct {
     long long job_id;

@@ -14,9 +14,7 @@
  * forgets finished jobs after MinJobAge) and either its end record exists
  * or lost_seconds have passed.  Until then a requeued or preempted task is
  * just pending again: it reruns from its checkpoint under the same ids, and
- * the end record it may have left is not read.  A task whose end record says
- * it was interrupted (exit 75) unasked counts as over only after looking so
- * for three polls: that is how a requeue in progress looks.  Then the end record tells
+ * the end record it may have left is not read.  Then the end record tells
  * the exit status; without one the task was lost (killed hard, node gone). */
 #include "backend.h"
 #include "slurm.h"
@@ -45,7 +43,6 @@ typedef struct {
     long long array_job_id; /* 0 until known */
     char state[32];         /* last state seen, "" never seen */
     double missing_since;   /* monotonic; 0 when last seen */
-    double over_since;      /* monotonic: first seen over, by an interrupted end; 0 */
     double started;         /* monotonic */
     int stop_requested;
 } stask;
@@ -363,27 +360,6 @@ static void finish(slurm *s, size_t i)
     free(e);
 }
 
-/* Whether task k's end record says it was interrupted (checkpointed, exit
- * 75) although nobody here asked it to stop: Slurm may be requeueing it. */
-static int interrupted_unasked(const stask *k)
-{
-    gp_task_end e;
-    return !k->stop_requested && read_end(k, &e) == 0 && e.exit_code == GP_RUN_EXIT_INTERRUPTED;
-}
-
-/* Whether task k, which looks over, is: at once, unless its end record says
- * it was interrupted unasked, as a requeue or a preemption leaves it; then
- * only once it has looked so for three polls (Slurm requeues asynchronously,
- * and a listing may catch the task between its end and its pending again). */
-static int over(slurm *s, stask *k, double now)
-{
-    if (!interrupted_unasked(k))
-        return 1;
-    if (k->over_since == 0)
-        k->over_since = now;
-    return now - k->over_since >= 3.0 * s->o.poll_seconds;
-}
-
 /* One look at the cluster: updates every submitted task, reports those over. */
 static void poll_cluster(slurm *s)
 {
@@ -404,9 +380,7 @@ static void poll_cluster(slurm *s)
         if (t) {
             snprintf(k->state, sizeof k->state, "%s", t->state);
             k->missing_since = 0;
-            if (!gp_slurm_state_final(k->state))
-                k->over_since = 0;
-            else if (over(s, k, now))
+            if (gp_slurm_state_final(k->state))
                 finish(s, i);
             continue;
         }
@@ -414,7 +388,7 @@ static void poll_cluster(slurm *s)
         task_file(k, ".end.json", end, sizeof end);
         if (k->missing_since == 0)
             k->missing_since = now;
-        if ((access(end, F_OK) == 0 && over(s, k, now)) || now - k->missing_since >= s->o.lost_seconds)
+        if (access(end, F_OK) == 0 || now - k->missing_since >= s->o.lost_seconds)
             finish(s, i);
     }
     free(list);

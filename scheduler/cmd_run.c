@@ -39,6 +39,7 @@
 
 #define GP_RUN_LEASE_SECONDS 60.0   /* a dead runner's jobs return to the queue after this */
 #define GP_RUN_KILL_GRACE 10.0      /* seconds a solver gets to checkpoint before SIGKILL */
+#define GP_RUN_EXIT_INTERRUPTED 75  /* the solver's "checkpointed and stopped" (EX_TEMPFAIL) */
 #define GP_RUN_EXIT_BAD_JOB 2       /* the solver's "bad job, no result" */
 #define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
