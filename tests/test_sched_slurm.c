@@ -578,6 +578,9 @@ static void test_requeued_task_resumes_from_its_checkpoint(void **state)
     }
     assert_string_equal(st, "PENDING");
     free(st);
+    /* slurmd refuses a relaunch in the second of the requeue ("Job
+     * credential revoked": the task then fails for real). */
+    sched_sleep(2.0);
     char *when = sched_fmt("jobid=%s", id);
     char *now[] = {"/usr/bin/env", "scontrol", "update", when, "StartTime=now", NULL};
     assert_int_equal(sched_run(now, NULL, NULL), 0);
@@ -585,8 +588,14 @@ static void test_requeued_task_resumes_from_its_checkpoint(void **state)
     /* interrupted, then resumed from the checkpoint under the same submission */
     assert_int_equal(sched_count_in_file(log, "resume"), 1);
     assert_int_equal(sched_count_in_file(log, "end "), 1);
+    if (sql(db, "SELECT count(*) FROM attempts") != 1) {
+        char *rows = sched_sql_text(db, "SELECT group_concat(outcome || ' slurm ' || ifnull(slurm_job_id, '-')"
+                                        " || '_' || ifnull(slurm_array_index, '-') || ' state '"
+                                        " || ifnull(slurm_state, '-') || ': ' || ifnull(error, ''), ' | ')"
+                                        " FROM attempts");
+        fail_msg("attempts: %s", rows ? rows : "?");
+    }
     assert_all_done_once_with_slurm_ids(db, 1);
-    assert_int_equal(sql(db, "SELECT count(*) FROM attempts"), 1);
     assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 1);
     char *sid = sched_fmt("SELECT slurm_job_id = %lld AND slurm_array_index = 0 FROM attempts", array);
     assert_int_equal(sql(db, sid), 1);
