@@ -166,13 +166,18 @@ void gp_analysis_force_histogram(const gp_contact_force *c, size_t nc, double mu
         prob[b] /= (double)counted;
 }
 
-double gp_analysis_phi(const double *radius, int n, double volume)
+double gp_analysis_solid_volume(const double *radius, int n)
 {
-    if (!(volume > 0))
-        return NAN;
     double sum_r3 = 0.0;
     for (int i = 0; i < n; i++)
         sum_r3 += radius[i] * radius[i] * radius[i];
     /* 4 pi / 3 first: for equal radii R = 0.5 this is exactly pi / 6 per sphere. */
-    return (4.0 * M_PI / 3.0) * sum_r3 / volume;
+    return (4.0 * M_PI / 3.0) * sum_r3;
+}
+
+double gp_analysis_phi(const double *radius, int n, double volume)
+{
+    if (!(volume > 0))
+        return NAN;
+    return gp_analysis_solid_volume(radius, n) / volume;
 }

@@ -46,6 +46,9 @@ void gp_analysis_force_histogram(const gp_contact_force *c, size_t nc, double mu
 
 /* phi = N pi d^3 / (6 V) generalised to any radii: sum (4/3) pi R^3 / V
  * (NaN unless volume > 0). */
+/* The spheres' total volume, sum of 4 pi R^3 / 3. */
+double gp_analysis_solid_volume(const double *radius, int n);
+
 double gp_analysis_phi(const double *radius, int n, double volume);
 
 #endif

@@ -16,6 +16,7 @@ typedef struct {
     gp_outcome *out;
     const gp_protocol_io *io;
     double next_checkpoint;   /* monotonic clock, seconds */
+    double solid;             /* the spheres' volume: phi is solid / V, every step */
 } run_ctx;
 
 /* One stage of a protocol: jam at a target pressure, or relax a dilated
@@ -51,9 +52,9 @@ static int stress_settled(const double pt[6], const gp_job *job, double p_target
     return 1;
 }
 
-static double phi_now(const gp_sim *s)
+static double phi_now(const run_ctx *c)
 {
-    return gp_analysis_phi(s->p.radius, s->p.n, gp_box_volume(&s->box));
+    return c->solid / gp_box_volume(&c->s->box);
 }
 
 static gp_state *new_state(gp_outcome *out)
@@ -90,7 +91,7 @@ static int measure(run_ctx *c, gp_state *st)
     free(cf);
     pressure_tensor(s, st->pressure_tensor);
     st->pressure_measured = (st->pressure_tensor[0] + st->pressure_tensor[1] + st->pressure_tensor[2]) / 3.0;
-    st->phi = phi_now(s);
+    st->phi = phi_now(c);
     gp_box_cell_shape(&s->box, st->cell_lengths, st->cell_angles);
     st->kinetic_energy = gp_stress_translational_ke(&s->p) / s->p.n;
     return rc;
@@ -105,7 +106,7 @@ static void write_series_row(run_ctx *c, double stage_time, const char *label)
     pressure_tensor(c->s, pt);
     fprintf(f, "%.10g \"%s\" %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g %.10g\n", c->s->time, label,
             stage_time, gp_stress_translational_ke(&c->s->p) / c->s->p.n, pt[0], pt[1], pt[2],
-            (pt[0] + pt[1] + pt[2]) / 3.0, phi_now(c->s), gp_box_volume(&c->s->box), pt[3], pt[4], pt[5]);
+            (pt[0] + pt[1] + pt[2]) / 3.0, phi_now(c), gp_box_volume(&c->s->box), pt[3], pt[4], pt[5]);
     c->pos->next_series = c->s->time + c->job->time_series_interval;
 }
 
@@ -170,7 +171,7 @@ static double observe(run_ctx *c, const stage *sd)
     double shear[3] = {0.0, 0.0, 0.0};
     if (tri && sd->kind == STAGE_PRESSURE)
         shear[0] = pt[3], shear[1] = pt[4], shear[2] = pt[5];
-    gp_jam_observe(&c->pos->det, phi_now(c->s), pm, stress_ok, shear);
+    gp_jam_observe(&c->pos->det, phi_now(c), pm, stress_ok, shear);
     return pm;
 }
 
@@ -198,7 +199,7 @@ static int begin_stage(run_ctx *c, const stage *sd)
         }
     } else {
         s->barostat_on = 0;
-        gp_sim_status st = gp_sim_dilate(s, cbrt(phi_now(s) / sd->phi));
+        gp_sim_status st = gp_sim_dilate(s, cbrt(phi_now(c) / sd->phi));
         if (st != GP_SIM_OK) {
             snprintf(c->out->error, sizeof c->out->error, "dilation to phi %g failed: %s", sd->phi,
                      gp_sim_status_text(st));
@@ -366,7 +367,8 @@ static int stage_at(const gp_job *job, const gp_outcome *out, int n, stage *sd)
 int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outcome *out,
                     const gp_protocol_io *io)
 {
-    run_ctx c = {s, job, pos, out, io, clock_seconds() + io->interval};
+    run_ctx c = {s, job, pos, out, io, clock_seconds() + io->interval,
+                 gp_analysis_solid_volume(s->p.radius, s->p.n)};
     if (io->series && pos->stage == 0 && !pos->started)
         fprintf(io->series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume pxy pxz pyz\n");
     int rc = 0;
