@@ -131,7 +131,6 @@ gp_sim_status gp_sim_setup(gp_sim *s)
     return GP_SIM_OK;
 }
 
-
 gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
 {
     gp_box *b = &s->box;
