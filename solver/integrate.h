@@ -18,6 +18,8 @@ typedef struct {
     gp_contact_law law;
     gp_barostat baro;
     int barostat_on;          /* 0: fixed box (validation of the contact law) */
+    int threads;              /* threads of the time step (0 or 1: one); results do not
+                                 depend on it, bit for bit */
     double skin;              /* Verlet skin of the neighbour list */
     double virial[6];         /* of the last force evaluation */
     int record_forces;        /* force evaluations store |F_n|, |F_t| per pair: set it for
