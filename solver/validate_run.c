@@ -14,7 +14,7 @@
 
 typedef struct {
     const char *data, *dump, *thermo, *write_data;
-    long steps, dump_every, thermo_every;
+    long steps, dump_every, thermo_every, threads;
     int stress_set;
     gp_stress_mode stress;
     int fixed_box;
@@ -29,12 +29,13 @@ void gp_validate_usage(FILE *out)
             "                 [--pressure P] [--pdamp T] [--drag D] [--dt DT] [--friction MU]\n"
             "                 [--kn K] [--kt K] [--gamma-n G] [--gamma-t G] [--skin S]\n"
             "                 [--dump FILE [--dump-every K]] [--thermo FILE [--thermo-every K]]\n"
-            "                 [--write-data FILE]\n"
+            "                 [--write-data FILE] [--threads N]\n"
             "  Reads a LAMMPS data file (atom_style sphere, triclinic, Velocities with angular\n"
             "  velocities), runs N steps (stress 'none' keeps the box fixed) and writes a LAMMPS\n"
             "  dump custom file (id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz)\n"
             "  and a thermo file (step time volume pxx pyy pzz pxy pxz pyz ke lx ly lz xy xz yz);\n"
-            "  --write-data writes the final state as a LAMMPS data file.\n"
+            "  --write-data writes the final state as a LAMMPS data file; --threads runs the\n"
+            "  step on N threads (the numbers do not depend on it).\n"
             "  Defaults: pressure 1e-3, pdamp 2.25, drag 0, dt 0.02, friction 0, kn = kt = 1,\n"
             "  gamma-n = gamma-t = 0.5, skin 0.3, every 1.\n");
 }
@@ -102,8 +103,9 @@ static int parse_options(int argc, char **argv, options *o)
         {"skin", required_argument, 0, 'S'},     {"dump", required_argument, 0, 'd'},
         {"dump-every", required_argument, 0, 'e'}, {"thermo", required_argument, 0, 'o'},
         {"thermo-every", required_argument, 0, 'E'}, {"write-data", required_argument, 0, 'W'},
+        {"threads", required_argument, 0, 'j'},
         {0, 0, 0, 0}};
-    *o = (options){.steps = -1, .dump_every = 1, .thermo_every = 1, .stress = GP_STRESS_TRI,
+    *o = (options){.steps = -1, .dump_every = 1, .thermo_every = 1, .threads = 1, .stress = GP_STRESS_TRI,
                    .pressure = 1e-3, .pdamp = 2.25, .dt = 0.02, .kn = 1, .kt = 1,
                    .gamma_n = 0.5, .gamma_t = 0.5, .skin = 0.3};
     optind = 1;
@@ -128,6 +130,11 @@ static int parse_options(int argc, char **argv, options *o)
         case 'o': o->thermo = optarg; break;
         case 'E': rc = count_option("thermo-every", optarg, 1, &o->thermo_every); break;
         case 'W': o->write_data = optarg; break;
+        case 'j':
+            rc = count_option("threads", optarg, 1, &o->threads);
+            if (!rc && o->threads > 1024)
+                rc = bad_option("threads", "must be at most 1024", optarg);
+            break;
         default: fprintf(stderr, "granpack-solve: unknown option (see --help)\n"); return 2;
         }
     }
@@ -232,6 +239,7 @@ int gp_validate_main(int argc, char **argv)
     s.law = (gp_contact_law){o.kn, o.kt, o.gamma_n, o.gamma_t, o.mu, o.dt};
     s.skin = o.skin;
     s.barostat_on = !o.fixed_box;
+    s.threads = (int)o.threads;
     if (s.barostat_on)
         gp_barostat_init(&s.baro, o.stress, o.pressure, o.pdamp, o.drag, o.dt, s.p.n, &s.box);
     rc = run(&o, &s);
