@@ -4,8 +4,8 @@
 # module needs no edit here.
 
 CC      ?= gcc
-OPT     ?= -O3 -march=native  # portable build: make OPT=-O2
-CFLAGS  ?= $(OPT) -g -fno-math-errno
+OPT     ?= -O3
+CFLAGS  ?= $(OPT) -g -fno-math-errno -ffp-contract=off -fopenmp
 WARN     = -Wall -Wextra -Werror
 STD      = -std=c11 -D_GNU_SOURCE
 PKGS     = sqlite3 libcjson gsl libcurl
@@ -27,7 +27,17 @@ TEST_TOOLS  = $(patsubst tests/tools/%.c,$(B)/tests/tools/%,$(wildcard tests/too
 BENCH_SRC   = $(wildcard bench/*.c)
 BENCH_BINS  = $(patsubst bench/%.c,$(B)/bench/%,$(BENCH_SRC))
 
-SOLVER_OBJ = $(patsubst %.c,$(B)/%.o,$(SOLVER_SRC))
+# The pair kernel, once per instruction-set path (solver/isa.h); the gather
+# tuning is on because GCC's generic tuning avoids gathers.
+KERNEL_SRC  = solver/kernels/pair_kernel.c
+KERNEL_PATHS = scalar avx2 avx512
+KERNEL_FLAGS_scalar = -fno-tree-vectorize
+KERNEL_FLAGS_avx2   = -mavx2 -fno-trapping-math -mtune-ctrl=use_gather_4parts,use_gather
+KERNEL_FLAGS_avx512 = -mavx512f -mavx512vl -mavx512dq -mprefer-vector-width=512 -fno-trapping-math \
+                      -mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather
+KERNEL_OBJ  = $(patsubst %,$(B)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS))
+
+SOLVER_OBJ = $(patsubst %.c,$(B)/%.o,$(SOLVER_SRC)) $(KERNEL_OBJ)
 SCHED_OBJ  = $(patsubst %.c,$(B)/%.o,$(SCHED_SRC))
 HELPER_OBJ = $(patsubst %.c,$(B)/%.o,$(TEST_HELPERS))
 
@@ -45,6 +55,14 @@ all: $(PROGRAMS)
 $(B)/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
+
+# (Dependency files are made by the compiler, never by make: without this
+# rule make's built-in '%: %.o' would try to make them from the kernel rule.)
+$(B)/solver/kernels/%.d: ;
+
+$(B)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
 
 $(B)/libgpsolver.a: $(SOLVER_OBJ)
 	@rm -f $@; ar rcs $@ $^

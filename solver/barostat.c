@@ -42,9 +42,8 @@ void gp_barostat_set_target(gp_barostat *b, double p_target)
 
 /* The pressure each barostatted component feels, Voigt order. */
 static void measure_pressure(gp_barostat *b, const gp_particles *p, const double virial[6], const gp_box *box,
-                             double kin[6])
+                             const double kin[6])
 {
-    gp_stress_kinetic_tensor(p, kin);
     if (b->iso) {
         double ps = gp_stress_pressure_scalar(p, virial, box);
         b->p_current[0] = b->p_current[1] = b->p_current[2] = ps;
@@ -65,9 +64,9 @@ static void measure_pressure(gp_barostat *b, const gp_particles *p, const double
     b->p_current[5] = pt[3];
 }
 
-void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double virial[6], const gp_box *box)
+void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double kin[6], const double virial[6],
+                           const gp_box *box)
 {
-    double kin[6];
     measure_pressure(b, p, virial, box, kin);
     const double dthalf = 0.5 * b->dt;
     const double volume = box->h[0] * box->h[1] * box->h[2];
@@ -97,25 +96,18 @@ void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double v
         }
 }
 
-void gp_barostat_scale_velocities(const gp_barostat *b, gp_particles *p)
+void gp_barostat_velocity_scaling(const gp_barostat *b, gp_velocity_scaling *vs)
 {
-    const double dt4 = 0.25 * b->dt, dthalf = 0.5 * b->dt;
+    const double dt4 = 0.25 * b->dt;
     const double *e = b->eps_dot;
-    const double g0 = exp(-dt4 * (e[0] + b->mtk_term2));
-    const double g1 = exp(-dt4 * (e[1] + b->mtk_term2));
-    const double g2 = exp(-dt4 * (e[2] + b->mtk_term2));
-    for (int i = 0; i < p->n; i++) {
-        p->vx[i] *= g0;
-        p->vy[i] *= g1;
-        p->vz[i] *= g2;
-        if (b->triclinic) {
-            p->vx[i] += -dthalf * (p->vy[i] * e[5] + p->vz[i] * e[4]);
-            p->vy[i] += -dthalf * p->vz[i] * e[3];
-        }
-        p->vx[i] *= g0;
-        p->vy[i] *= g1;
-        p->vz[i] *= g2;
-    }
+    vs->g[0] = exp(-dt4 * (e[0] + b->mtk_term2));
+    vs->g[1] = exp(-dt4 * (e[1] + b->mtk_term2));
+    vs->g[2] = exp(-dt4 * (e[2] + b->mtk_term2));
+    vs->dthalf = 0.5 * b->dt;
+    vs->e3 = e[3];
+    vs->e4 = e[4];
+    vs->e5 = e[5];
+    vs->triclinic = b->triclinic;
 }
 
 /* One pass over the tilts; h[1], h[2] are the lengths from before the remap. */
@@ -140,11 +132,11 @@ static void remap_tilts(const double *e, double dto, double h[6])
     h[4] *= f;
 }
 
-void gp_barostat_remap(const gp_barostat *b, gp_box *box, gp_particles *p)
+void gp_barostat_remap_box(const gp_barostat *b, gp_box *box, gp_box *old)
 {
     const double dto = 0.5 * b->dt;
     const double *e = b->eps_dot;
-    const gp_box old = *box;
+    *old = *box;
 
     double h[6];
     memcpy(h, box->h, sizeof h);
@@ -152,8 +144,8 @@ void gp_barostat_remap(const gp_barostat *b, gp_box *box, gp_particles *p)
         remap_tilts(e, dto, h);
     for (int a = 0; a < 3; a++) {
         double f = exp(dto * e[a]);
-        box->lo[a] = (old.lo[a] - b->fixed_point[a]) * f + b->fixed_point[a];
-        box->hi[a] = (old.hi[a] - b->fixed_point[a]) * f + b->fixed_point[a];
+        box->lo[a] = (old->lo[a] - b->fixed_point[a]) * f + b->fixed_point[a];
+        box->hi[a] = (old->hi[a] - b->fixed_point[a]) * f + b->fixed_point[a];
         if (a == 1 && b->scale_tilt[2])
             h[5] *= f;
         if (a == 2 && b->scale_tilt[1])
@@ -167,13 +159,4 @@ void gp_barostat_remap(const gp_barostat *b, gp_box *box, gp_particles *p)
     box->xz = h[4];
     box->xy = h[5];
     gp_box_update(box);
-
-    for (int i = 0; i < p->n; i++) {
-        double x[3] = {p->x[i], p->y[i], p->z[i]}, s[3];
-        gp_box_to_frac(&old, x, s);
-        gp_box_from_frac(box, s, x);
-        p->x[i] = x[0];
-        p->y[i] = x[1];
-        p->z[i] = x[2];
-    }
 }

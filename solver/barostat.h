@@ -35,17 +35,41 @@ typedef struct {
 void gp_barostat_init(gp_barostat *b, gp_stress_mode mode, double p_target, double pdamp, double drag,
                       double dt, int n_atoms, const gp_box *box);
 
-/* Box half-kick (dt/2): measures the pressure from the current velocities,
- * the given virial and the box, then advances eps_dot (drag applied). */
-void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double virial[6], const gp_box *box);
+/* Box half-kick (dt/2): measures the pressure from the kinetic tensor of
+ * the current velocities (stress.h), the given virial and the box, then
+ * advances eps_dot (drag applied). */
+void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double kin[6], const double virial[6],
+                           const gp_box *box);
 
 /* Velocity scaling by exp(-(dt/4)(eps_dot + mtk2)) around the triclinic
- * shear terms; angular velocities are not scaled. */
-void gp_barostat_scale_velocities(const gp_barostat *b, gp_particles *p);
+ * shear terms; angular velocities are not scaled.  The factors once, then
+ * gp_barostat_scale_velocity for each particle (the time step fuses it
+ * with its other passes over the particles). */
+typedef struct {
+    double g[3], dthalf, e3, e4, e5;
+    int triclinic;
+} gp_velocity_scaling;
 
-/* Box remap over dt/2: the box follows h_dot = eps_dot h and every particle
- * keeps its fractional coordinates. */
-void gp_barostat_remap(const gp_barostat *b, gp_box *box, gp_particles *p);
+void gp_barostat_velocity_scaling(const gp_barostat *b, gp_velocity_scaling *vs);
+
+static inline void gp_barostat_scale_velocity(const gp_velocity_scaling *vs, double *vx, double *vy, double *vz)
+{
+    *vx *= vs->g[0];
+    *vy *= vs->g[1];
+    *vz *= vs->g[2];
+    if (vs->triclinic) {
+        *vx += -vs->dthalf * (*vy * vs->e5 + *vz * vs->e4);
+        *vy += -vs->dthalf * *vz * vs->e3;
+    }
+    *vx *= vs->g[0];
+    *vy *= vs->g[1];
+    *vz *= vs->g[2];
+}
+
+/* Box remap over dt/2: the box follows h_dot = eps_dot h; *old gets the box
+ * before.  Every particle then keeps its fractional coordinates:
+ * gp_box_remap_point(old, box, ...) for each. */
+void gp_barostat_remap_box(const gp_barostat *b, gp_box *box, gp_box *old);
 
 /* Changes the target pressure (protocols), keeping the dynamics. */
 void gp_barostat_set_target(gp_barostat *b, double p_target);

@@ -29,10 +29,36 @@ void gp_box_set(gp_box *box, const double lo[3], const double hi[3], double xy, 
 
 double gp_box_volume(const gp_box *box);
 
-/* x -> fractional s, with the current box. */
-void gp_box_to_frac(const gp_box *box, const double x[3], double s[3]);
+/* x -> fractional s, with the current box (inline: the time step maps
+ * every particle through it). */
+static inline void gp_box_to_frac(const gp_box *box, const double x[3], double s[3])
+{
+    const double *hi = box->h_inv;
+    double d0 = x[0] - box->lo[0], d1 = x[1] - box->lo[1], d2 = x[2] - box->lo[2];
+    s[0] = hi[0] * d0 + hi[5] * d1 + hi[4] * d2;
+    s[1] = hi[1] * d1 + hi[3] * d2;
+    s[2] = hi[2] * d2;
+}
+
 /* fractional s -> x. */
-void gp_box_from_frac(const gp_box *box, const double s[3], double x[3]);
+static inline void gp_box_from_frac(const gp_box *box, const double s[3], double x[3])
+{
+    const double *h = box->h;
+    x[0] = h[0] * s[0] + h[5] * s[1] + h[4] * s[2] + box->lo[0];
+    x[1] = h[1] * s[1] + h[3] * s[2] + box->lo[1];
+    x[2] = h[2] * s[2] + box->lo[2];
+}
+
+/* A point that keeps its fractional coordinates from box `from` to box `to`. */
+static inline void gp_box_remap_point(const gp_box *from, const gp_box *to, double *x, double *y, double *z)
+{
+    double r[3] = {*x, *y, *z}, s[3];
+    gp_box_to_frac(from, r, s);
+    gp_box_from_frac(to, s, r);
+    *x = r[0];
+    *y = r[1];
+    *z = r[2];
+}
 
 /* Lattice vector h n for integer image n. */
 void gp_box_lattice_shift(const gp_box *box, const int n[3], double shift[3]);

@@ -71,6 +71,7 @@ void gp_contacts_free(gp_contacts *c)
                    c->old_touch, c->cell_head, c->cell_next, c->sfrac};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);
+    gp_near_free(&c->near);
     memset(c, 0, sizeof *c);
 }
 
@@ -279,7 +280,7 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
     transfer_histories(c);
     c->box_at_build = *box;
     c->builds++;
-    return 0;
+    return gp_near_build(&c->near, c, p, box);
 }
 
 /* M = h_now h_build^-1 (upper triangular), as a full 3x3 row-major matrix. */
@@ -296,11 +297,9 @@ static void deformation(const gp_box *now, const gp_box *then, double m[3][3])
         }
 }
 
-int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box)
+int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, const double *z0,
+                          const gp_particles *p, const gp_box *box, double cut, double contact_cut, int threads)
 {
-    if (c->builds == 0)
-        return 1;
-    const gp_box *b0 = &c->box_at_build;
     double m[3][3], dev = 0.0;
     deformation(box, b0, m);
     for (int r = 0; r < 3; r++)
@@ -308,21 +307,32 @@ int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const 
             double d = m[r][k] - (r == k);
             dev += d * d;
         }
-    /* A pair at distance >= list_cut at the build is now at least
-     * (1 - |M - I|) list_cut - 2 u_max apart, u the non-affine displacement. */
-    double reach = (1.0 - sqrt(dev)) * c->list_cut - c->contact_cut;
+    /* A pair at distance >= cut at the build is now at least
+     * (1 - |M - I|) cut - 2 u_max apart, u the non-affine displacement. */
+    double reach = (1.0 - sqrt(dev)) * cut - contact_cut;
     if (reach <= 0.0)
         return 1;
     double limit = 0.25 * reach * reach, umax2 = 0.0;
-    for (int i = 0; i < p->n; i++) {
-        double d0 = p->x0[i] - b0->lo[0], d1 = p->y0[i] - b0->lo[1], d2 = p->z0[i] - b0->lo[2];
+    const double *x = p->x, *y = p->y, *z = p->z;
+    const int n = p->n;
+    /* A maximum does not depend on the order: any split over threads gives it. */
+#pragma omp parallel for simd num_threads(threads) if (threads > 1) reduction(max : umax2) schedule(static)
+    for (int i = 0; i < n; i++) {
+        double d0 = x0[i] - b0->lo[0], d1 = y0[i] - b0->lo[1], d2 = z0[i] - b0->lo[2];
         double ax = m[0][0] * d0 + m[0][1] * d1 + m[0][2] * d2 + box->lo[0];
         double ay = m[1][1] * d1 + m[1][2] * d2 + box->lo[1];
         double az = m[2][2] * d2 + box->lo[2];
-        double ux = p->x[i] - ax, uy = p->y[i] - ay, uz = p->z[i] - az;
+        double ux = x[i] - ax, uy = y[i] - ay, uz = z[i] - az;
         double u2 = ux * ux + uy * uy + uz * uz;
-        if (u2 > umax2)
-            umax2 = u2;
+        umax2 = u2 > umax2 ? u2 : umax2;
     }
     return umax2 >= limit;
+}
+
+int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box, int threads)
+{
+    if (c->builds == 0)
+        return 1;
+    return gp_contacts_displaced(&c->box_at_build, p->x0, p->y0, p->z0, p, box, c->list_cut, c->contact_cut,
+                                 threads);
 }

@@ -12,11 +12,12 @@
 #define GP_CONTACTS_H
 
 #include "box.h"
+#include "near.h"
 #include "particles.h"
 
 enum { GP_IMAGE_CODES = 27 }; /* images n with every |n_k| <= 1 */
 
-typedef struct {
+typedef struct gp_contacts_s {
     int n_pairs, capacity;
     int *i, *j;
     unsigned char *image;        /* code (n0+1)*9 + (n1+1)*3 + (n2+1) */
@@ -36,6 +37,7 @@ typedef struct {
     double skin, contact_cut, list_cut;
     gp_box box_at_build;
     long builds;
+    gp_near near;                /* the pairs that can touch, for the force kernel */
 } gp_contacts;
 
 /* Prepares an empty list for n particles of largest radius r_max.
@@ -47,7 +49,8 @@ void gp_contacts_free(gp_contacts *c);
  * Returns 0, or -1 if out of memory. */
 int gp_contacts_reserve(gp_contacts *c, int need);
 
-/* Rebuilds the list for wrapped positions, carrying every history over.
+/* Rebuilds the list for wrapped positions, carrying every history over,
+ * and the near list with it.
  * The skin shrinks (for this list) when the cell is thinner than twice
  * the list cutoff.  Returns 0; -1 if out of memory; -2 if the cell is
  * thinner than twice the contact distance (no unique nearest image). */
@@ -56,7 +59,13 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
 /* Nonzero when some pair not in the list could now touch: the worst
  * non-affine displacement since the build and the box deformation together
  * may have used up the skin. */
-int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box);
+int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box, int threads);
+
+/* The skin test of a list built at positions x0, y0, z0 in box b0 with
+ * cutoff `cut`: nonzero when a pair farther apart than cut then may now be
+ * closer than contact_cut. */
+int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, const double *z0,
+                          const gp_particles *p, const gp_box *box, double cut, double contact_cut, int threads);
 
 /* The 27 lattice shifts h n of the image codes, for the current box. */
 void gp_contacts_image_shifts(const gp_box *box, double shift[GP_IMAGE_CODES][3]);

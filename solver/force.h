@@ -20,11 +20,14 @@ typedef enum {
     GP_FORCE_STEP = 1,       /* a time step: shear history advances by v_t dt */
 } gp_force_mode;
 
-/* Zeroes and recomputes forces and torques of all particles from the pair
- * list, updating shear histories as `mode` says, and writes the virial
+/* Recomputes forces and torques of all particles from the pair list,
+ * updating shear histories as `mode` says, and writes the virial
  * W_ab = sum r_ij,a F_ij,b in order xx, yy, zz, xy, xz, yz.  With `record`
- * set, also stores |F_n| and |F_t| of every pair in c->fn, c->ft. */
-void gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
-                      gp_force_mode mode, int record, double virial[6]);
+ * set (and always in GP_FORCE_SETUP), also stores |F_n| and |F_t| of every
+ * pair in c->fn, c->ft.  Runs on `threads` threads (<= 1: one); the numbers
+ * do not depend on it, nor on the instruction-set path (isa.h).  Returns 0,
+ * or -1 if out of memory. */
+int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
+                     gp_force_mode mode, int record, int threads, double virial[6]);
 
 #endif

@@ -19,34 +19,31 @@ const char *gp_sim_status_text(gp_sim_status st)
     return "unknown status";
 }
 
-/* v += (dt/2) F/m, w += (dt/2) tau/I. */
-static void kick_velocities(gp_sim *s)
+/* The per-particle factors of the kicks, as LAMMPS computes them each step
+ * (dtf / m, dtfrotate / (r^2 m)): constant, so computed once. */
+static int ensure_work(gp_sim *s)
 {
-    gp_particles *p = &s->p;
+    const gp_particles *p = &s->p;
+    if (s->work_n != p->n || !s->dtfm) {
+        free(s->dtfm);
+        free(s->dtir);
+        free(s->kin_part);
+        size_t n_blocks = ((size_t)p->n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK + 1;
+        s->dtfm = malloc((size_t)p->n * sizeof(double));
+        s->dtir = malloc((size_t)p->n * sizeof(double));
+        s->kin_part = malloc(6 * n_blocks * sizeof(double));
+        s->work_n = 0;
+        if (!s->dtfm || !s->dtir || !s->kin_part)
+            return -1;
+        s->work_n = p->n;
+    }
     const double dtf = 0.5 * s->law.dt;
     const double dtfrotate = dtf / GP_INERTIA_FACTOR;
     for (int i = 0; i < p->n; i++) {
-        const double dtfm = dtf / p->mass[i];
-        p->vx[i] += dtfm * p->fx[i];
-        p->vy[i] += dtfm * p->fy[i];
-        p->vz[i] += dtfm * p->fz[i];
-        const double dtirotate = dtfrotate / (p->radius[i] * p->radius[i] * p->mass[i]);
-        p->wx[i] += dtirotate * p->tx[i];
-        p->wy[i] += dtirotate * p->ty[i];
-        p->wz[i] += dtirotate * p->tz[i];
+        s->dtfm[i] = dtf / p->mass[i];
+        s->dtir[i] = dtfrotate / (p->radius[i] * p->radius[i] * p->mass[i]);
     }
-}
-
-/* x += dt v. */
-static void drift_positions(gp_sim *s)
-{
-    gp_particles *p = &s->p;
-    const double dtv = s->law.dt;
-    for (int i = 0; i < p->n; i++) {
-        p->x[i] += dtv * p->vx[i];
-        p->y[i] += dtv * p->vy[i];
-        p->z[i] += dtv * p->vz[i];
-    }
+    return 0;
 }
 
 void gp_sim_wrap(gp_sim *s)
@@ -107,14 +104,16 @@ static int flip_due(const gp_box *b)
 
 static gp_sim_status rebuild_if_needed(gp_sim *s)
 {
-    if (!flip_due(&s->box) && !gp_contacts_need_rebuild(&s->contacts, &s->p, &s->box))
+    if (!flip_due(&s->box) && !gp_contacts_need_rebuild(&s->contacts, &s->p, &s->box, s->threads))
         return GP_SIM_OK;
     return gp_sim_rebuild(s);
 }
 
-static void compute_forces(gp_sim *s, gp_force_mode mode)
+static gp_sim_status compute_forces(gp_sim *s, gp_force_mode mode)
 {
-    gp_force_compute(&s->law, &s->p, &s->contacts, &s->box, mode, s->record_forces, s->virial);
+    if (gp_force_compute(&s->law, &s->p, &s->contacts, &s->box, mode, s->record_forces, s->threads, s->virial))
+        return GP_SIM_NOMEM;
+    return GP_SIM_OK;
 }
 
 gp_sim_status gp_sim_setup(gp_sim *s)
@@ -127,8 +126,19 @@ gp_sim_status gp_sim_setup(gp_sim *s)
     gp_sim_status st = gp_sim_rebuild(s);
     if (st != GP_SIM_OK)
         return st;
-    compute_forces(s, GP_FORCE_SETUP);
-    return GP_SIM_OK;
+    s->kin_valid = 0;
+    if (ensure_work(s))
+        return GP_SIM_NOMEM;
+    return compute_forces(s, GP_FORCE_SETUP);
+}
+
+void gp_sim_kinetic_tensor(gp_sim *s, double k[6])
+{
+    if (!s->kin_valid) {
+        gp_stress_kinetic_tensor(&s->p, s->kin);
+        s->kin_valid = 1;
+    }
+    memcpy(k, s->kin, sizeof s->kin);
 }
 
 gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
@@ -154,36 +164,182 @@ gp_sim_status gp_sim_dilate(gp_sim *s, double factor)
 
 gp_sim_status gp_sim_resetup(gp_sim *s)
 {
-    gp_sim_status st = gp_sim_rebuild(s);
+    s->kin_valid = 0;
+    gp_sim_status st = ensure_work(s) ? GP_SIM_NOMEM : gp_sim_rebuild(s);
     if (st == GP_SIM_OK)
-        compute_forces(s, GP_FORCE_SETUP);
+        st = compute_forces(s, GP_FORCE_SETUP);
     return st;
 }
+
+/* The arrays of the time step's passes, restrict so that they vectorise
+ * (each pass is elementwise: any order of the particles gives the same
+ * bits). */
+#define STEP_ARRAYS(s)                                                                                     \
+    gp_particles *p_ = &(s)->p;                                                                         \
+    double *restrict x = p_->x, *restrict y = p_->y, *restrict z = p_->z;                                 \
+    double *restrict vx = p_->vx, *restrict vy = p_->vy, *restrict vz = p_->vz;                           \
+    double *restrict wx = p_->wx, *restrict wy = p_->wy, *restrict wz = p_->wz;                           \
+    const double *restrict fx = p_->fx, *restrict fy = p_->fy, *restrict fz = p_->fz;                     \
+    const double *restrict tx = p_->tx, *restrict ty = p_->ty, *restrict tz = p_->tz;                     \
+    const double *restrict dtfm = (s)->dtfm, *restrict dtir = (s)->dtir;                                 \
+    (void)x, (void)y, (void)z, (void)wx, (void)wy, (void)wz, (void)tx, (void)ty, (void)tz, (void)fx,      \
+        (void)fy, (void)fz, (void)dtfm, (void)dtir
+
+/* v += (dt/2) F/m, w += (dt/2) tau/I, with the factors of ensure_work. */
+#define KICK(i)                                                                                            \
+    do {                                                                                                   \
+        vx[i] += dtfm[i] * fx[i];                                                                          \
+        vy[i] += dtfm[i] * fy[i];                                                                          \
+        vz[i] += dtfm[i] * fz[i];                                                                          \
+        wx[i] += dtir[i] * tx[i];                                                                          \
+        wy[i] += dtir[i] * ty[i];                                                                          \
+        wz[i] += dtir[i] * tz[i];                                                                          \
+    } while (0)
+
+/* The time step's passes over the particles, one function for each
+ * combination of barostat and triclinic scaling, with the flags as literals
+ * (not parameters, which OpenMP would capture as variables), so that the
+ * loops have no branch and vectorise. */
+#define SCALE(BARO, TRI, i)                                                                                \
+    do {                                                                                                   \
+        if (BARO) {                                                                                        \
+            vx[i] *= vs->g[0];                                                                             \
+            vy[i] *= vs->g[1];                                                                             \
+            vz[i] *= vs->g[2];                                                                             \
+            if (TRI) {                                                                                     \
+                vx[i] += -vs->dthalf * (vy[i] * vs->e5 + vz[i] * vs->e4);                                  \
+                vy[i] += -vs->dthalf * vz[i] * vs->e3;                                                     \
+            }                                                                                              \
+            vx[i] *= vs->g[0];                                                                             \
+            vy[i] *= vs->g[1];                                                                             \
+            vz[i] *= vs->g[2];                                                                             \
+        }                                                                                                  \
+    } while (0)
+
+#define REMAP(BARO, i)                                                                                     \
+    do {                                                                                                   \
+        if (BARO)                                                                                          \
+            gp_box_remap_point(old, &now, &x[i], &y[i], &z[i]);                                            \
+    } while (0)
+
+#define STEP_PASSES(SUFFIX, BARO, TRI)                                                                     \
+    /* Steps 3-5: barostat scaling, kick, remap of the positions from box                                \
+     * `old` to the current one. */                                                                        \
+    static void scale_kick_remap_##SUFFIX(gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)    \
+    {                                                                                                      \
+        STEP_ARRAYS(s);                                                                                    \
+        const int n = p_->n;                                                                               \
+        const gp_box now = s->box;                                                                         \
+        (void)vs, (void)old, (void)now;                                                                    \
+        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
+        for (int i = 0; i < n; i++) {                                                                      \
+            SCALE(BARO, TRI, i);                                                                           \
+            KICK(i);                                                                                       \
+            REMAP(BARO, i);                                                                                \
+        }                                                                                                  \
+    }                                                                                                      \
+    /* Steps 6-7: drift, remap. */                                                                         \
+    static void drift_remap_##SUFFIX(gp_sim *s, const gp_box *old)                                        \
+    {                                                                                                      \
+        STEP_ARRAYS(s);                                                                                    \
+        const int n = p_->n;                                                                               \
+        const double dtv = s->law.dt;                                                                      \
+        const gp_box now = s->box;                                                                         \
+        (void)old, (void)now;                                                                              \
+        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
+        for (int i = 0; i < n; i++) {                                                                      \
+            x[i] += dtv * vx[i];                                                                           \
+            y[i] += dtv * vy[i];                                                                           \
+            z[i] += dtv * vz[i];                                                                           \
+            REMAP(BARO, i);                                                                                \
+        }                                                                                                  \
+    }                                                                                                      \
+    /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for                             \
+     * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed                             \
+     * as gp_stress_kinetic_tensor sums them: the updates vectorise, the sum                               \
+     * of each block stays in particle order. */                                                          \
+    static void kick_scale_measure_##SUFFIX(gp_sim *s, const gp_velocity_scaling *vs)                     \
+    {                                                                                                      \
+        STEP_ARRAYS(s);                                                                                    \
+        const int n = p_->n;                                                                               \
+        const int n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                                \
+        double(*part)[6] = (double(*)[6])s->kin_part;                                                      \
+        (void)vs;                                                                                          \
+        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1) schedule(static)")          \
+        for (int b = 0; b < n_blocks; b++) {                                                               \
+            const int i0 = b * GP_KINETIC_BLOCK;                                                           \
+            const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                          \
+            _Pragma("omp simd")                                                                            \
+            for (int i = i0; i < i1; i++) {                                                                \
+                KICK(i);                                                                                   \
+                SCALE(BARO, TRI, i);                                                                       \
+            }                                                                                              \
+            double t[6] = {0, 0, 0, 0, 0, 0};                                                              \
+            for (int i = i0; i < i1; i++)                                                                  \
+                gp_stress_kinetic_add(p_, i, t);                                                           \
+            memcpy(part[b], t, sizeof t);                                                                  \
+        }                                                                                                  \
+        sum_kinetic_blocks(s, n_blocks);                                                                   \
+    }
+
+static void sum_kinetic_blocks(gp_sim *s, int n_blocks)
+{
+    const double(*part)[6] = (const double(*)[6])s->kin_part;
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    for (int b = 0; b < n_blocks; b++)
+        for (int a = 0; a < 6; a++)
+            sum[a] += part[b][a];
+    memcpy(s->kin, sum, sizeof sum);
+    s->kin_valid = 1;
+}
+
+STEP_PASSES(fixed_box, 0, 0)
+STEP_PASSES(ortho, 1, 0)
+STEP_PASSES(tri, 1, 1)
+
+typedef struct {
+    void (*scale_kick_remap)(gp_sim *, const gp_velocity_scaling *, const gp_box *);
+    void (*drift_remap)(gp_sim *, const gp_box *);
+    void (*kick_scale_measure)(gp_sim *, const gp_velocity_scaling *);
+} step_passes;
+
+static const step_passes passes[3] = {
+    {scale_kick_remap_fixed_box, drift_remap_fixed_box, kick_scale_measure_fixed_box},
+    {scale_kick_remap_ortho, drift_remap_ortho, kick_scale_measure_ortho},
+    {scale_kick_remap_tri, drift_remap_tri, kick_scale_measure_tri},
+};
 
 gp_sim_status gp_sim_step(gp_sim *s)
 {
     gp_barostat *b = &s->baro;
     const int baro = s->barostat_on;
+    gp_velocity_scaling vs;
+    gp_box old;
+    if (s->work_n != s->p.n && ensure_work(s))
+        return GP_SIM_NOMEM;
 
+    const step_passes *pass = &passes[!baro ? 0 : b->triclinic ? 2 : 1];
     if (baro) {
-        gp_barostat_half_kick(b, &s->p, s->virial, &s->box); /* 1-2: K, P(n); box half-kick */
-        gp_barostat_scale_velocities(b, &s->p);               /* 3 */
+        double kin[6];
+        gp_sim_kinetic_tensor(s, kin);
+        gp_barostat_half_kick(b, &s->p, kin, s->virial, &s->box); /* 1-2: K, P(n); box half-kick */
+        gp_barostat_velocity_scaling(b, &vs);
+        gp_barostat_remap_box(b, &s->box, &old);
     }
-    kick_velocities(s);                                       /* 4 */
+    pass->scale_kick_remap(s, &vs, &old);                     /* 3, 4, 5 */
     if (baro)
-        gp_barostat_remap(b, &s->box, &s->p);                 /* 5 */
-    drift_positions(s);                                       /* 6 */
-    if (baro)
-        gp_barostat_remap(b, &s->box, &s->p);                 /* 7 */
+        gp_barostat_remap_box(b, &s->box, &old);
+    pass->drift_remap(s, &old);                               /* 6, 7 */
     gp_sim_status st = rebuild_if_needed(s);                  /* 8 */
     if (st != GP_SIM_OK)
         return st;
-    compute_forces(s, GP_FORCE_STEP);                         /* 9 */
-    kick_velocities(s);                                       /* 10 */
-    if (baro) {
-        gp_barostat_scale_velocities(b, &s->p);               /* 11 */
-        gp_barostat_half_kick(b, &s->p, s->virial, &s->box); /* 12-13: K, P(n+1); box half-kick */
-    }
+    if ((st = compute_forces(s, GP_FORCE_STEP)) != GP_SIM_OK) /* 9 */
+        return st;
+    if (baro)
+        gp_barostat_velocity_scaling(b, &vs);
+    pass->kick_scale_measure(s, &vs);                         /* 10, 11 */
+    if (baro)
+        gp_barostat_half_kick(b, &s->p, s->kin, s->virial, &s->box); /* 12-13: K, P(n+1); box half-kick */
     s->step++;
     s->time += s->law.dt;
     if (baro && !box_is_finite(&s->box))
@@ -193,6 +349,11 @@ gp_sim_status gp_sim_step(gp_sim *s)
 
 void gp_sim_free(gp_sim *s)
 {
+    free(s->dtfm);
+    free(s->dtir);
+    free(s->kin_part);
+    s->dtfm = s->dtir = s->kin_part = NULL;
+    s->work_n = 0;
     gp_contacts_free(&s->contacts);
     gp_particles_free(&s->p);
 }

@@ -1,7 +1,8 @@
 /* integrate.h: a simulation (box, particles, contacts, barostat) and its
  * velocity-Verlet time step in exactly the order of PHYSICS.md section 2.
- * Everything is allocated by gp_sim_setup; gp_sim_step allocates nothing
- * except when a neighbour rebuild outgrows the pair arrays. */
+ * Everything is allocated by gp_sim_setup (or the first step after a
+ * checkpoint is restored); gp_sim_step allocates nothing else except when a
+ * neighbour rebuild outgrows the pair arrays. */
 #ifndef GP_INTEGRATE_H
 #define GP_INTEGRATE_H
 
@@ -27,6 +28,12 @@ typedef struct {
     long step;
     double time;
     long flips, rebuilds;
+    /* Derived state, never checkpointed: a function of the state above. */
+    double kin[6];            /* kinetic tensor of the current velocities, when kin_valid */
+    int kin_valid;
+    int work_n;               /* particles the per-particle factors below are for */
+    double *dtfm, *dtir;      /* (dt/2) / m and (dt/2) / I of each particle */
+    double *kin_part;         /* 6 per block of GP_KINETIC_BLOCK particles */
 } gp_sim;
 
 typedef enum {
@@ -51,8 +58,13 @@ gp_sim_status gp_sim_resetup(gp_sim *s);
  * without advancing histories (a new run's setup). */
 gp_sim_status gp_sim_dilate(gp_sim *s, double factor);
 
-/* One time step n -> n + 1. */
+/* One time step n -> n + 1, on s->threads threads. */
 gp_sim_status gp_sim_step(gp_sim *s);
+
+/* The kinetic tensor of the current velocities (stress.h), which the time
+ * step leaves computed.  Code that changes velocities outside gp_sim_step
+ * must call gp_sim_setup or gp_sim_resetup before stepping again. */
+void gp_sim_kinetic_tensor(gp_sim *s, double k[6]);
 
 /* Maps every particle into the primary cell through fractional coordinates. */
 void gp_sim_wrap(gp_sim *s);

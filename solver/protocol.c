@@ -31,10 +31,10 @@ typedef struct {
     int keep;                 /* its jammed packing is a state of the protocol */
 } stage;
 
-static void pressure_tensor(const gp_sim *s, double pt[6])
+static void pressure_tensor(gp_sim *s, double pt[6])
 {
     double k[6];
-    gp_stress_kinetic_tensor(&s->p, k);
+    gp_sim_kinetic_tensor(s, k);
     gp_stress_pressure_tensor(k, s->virial, &s->box, pt);
 }
 

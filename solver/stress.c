@@ -1,30 +1,21 @@
 /* stress.c: kinetic and pressure tensors (see stress.h), summed in the
- * order LAMMPS's compute temp/sphere and compute pressure use. */
+ * order LAMMPS's compute temp/sphere and compute pressure use (by blocks of
+ * particles for the kinetic tensor). */
 #include "stress.h"
 
 void gp_stress_kinetic_tensor(const gp_particles *p, double k[6])
 {
-    double t[6] = {0, 0, 0, 0, 0, 0};
-    for (int i = 0; i < p->n; i++) {
-        double m = p->mass[i];
-        double vx = p->vx[i], vy = p->vy[i], vz = p->vz[i];
-        t[0] += m * vx * vx;
-        t[1] += m * vy * vy;
-        t[2] += m * vz * vz;
-        t[3] += m * vx * vy;
-        t[4] += m * vx * vz;
-        t[5] += m * vy * vz;
-        double in = GP_INERTIA_FACTOR * m * p->radius[i] * p->radius[i];
-        double wx = p->wx[i], wy = p->wy[i], wz = p->wz[i];
-        t[0] += in * wx * wx;
-        t[1] += in * wy * wy;
-        t[2] += in * wz * wz;
-        t[3] += in * wx * wy;
-        t[4] += in * wx * wz;
-        t[5] += in * wy * wz;
+    double sum[6] = {0, 0, 0, 0, 0, 0};
+    for (int b0 = 0; b0 < p->n; b0 += GP_KINETIC_BLOCK) {
+        double t[6] = {0, 0, 0, 0, 0, 0};
+        int b1 = b0 + GP_KINETIC_BLOCK < p->n ? b0 + GP_KINETIC_BLOCK : p->n;
+        for (int i = b0; i < b1; i++)
+            gp_stress_kinetic_add(p, i, t);
+        for (int a = 0; a < 6; a++)
+            sum[a] += t[a];
     }
     for (int a = 0; a < 6; a++)
-        k[a] = t[a];
+        k[a] = sum[a];
 }
 
 double gp_stress_kinetic_trace(const gp_particles *p)

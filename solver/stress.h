@@ -8,7 +8,34 @@
 #include "box.h"
 #include "particles.h"
 
-/* K_ab = sum m v_a v_b + I w_a w_b. */
+/* Particles per block of the kinetic tensor's sum: blocks are summed in
+ * order, each block in particle order, so that the sum does not depend on
+ * how many threads compute the blocks. */
+enum { GP_KINETIC_BLOCK = 4096 };
+
+/* Adds particle i's m v_a v_b + I w_a w_b to t (the order of compute
+ * temp/sphere). */
+static inline void gp_stress_kinetic_add(const gp_particles *p, int i, double t[6])
+{
+    double m = p->mass[i];
+    double vx = p->vx[i], vy = p->vy[i], vz = p->vz[i];
+    t[0] += m * vx * vx;
+    t[1] += m * vy * vy;
+    t[2] += m * vz * vz;
+    t[3] += m * vx * vy;
+    t[4] += m * vx * vz;
+    t[5] += m * vy * vz;
+    double in = GP_INERTIA_FACTOR * m * p->radius[i] * p->radius[i];
+    double wx = p->wx[i], wy = p->wy[i], wz = p->wz[i];
+    t[0] += in * wx * wx;
+    t[1] += in * wy * wy;
+    t[2] += in * wz * wz;
+    t[3] += in * wx * wy;
+    t[4] += in * wx * wz;
+    t[5] += in * wy * wz;
+}
+
+/* K_ab = sum m v_a v_b + I w_a w_b, by blocks of GP_KINETIC_BLOCK. */
 void gp_stress_kinetic_tensor(const gp_particles *p, double k[6]);
 
 /* sum m v^2 + I w^2 in the order of compute temp/sphere's scalar. */

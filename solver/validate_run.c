@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include "integrate.h"
+#include "isa.h"
 #include "lammps_io.h"
 #include "stress.h"
 
@@ -204,10 +205,13 @@ static int run(const options *o, gp_sim *s)
     /* The run's cost and sanity checks, CoMD style. */
     if (!rc && st == GP_SIM_OK)
         printf("granpack-solve: %ld steps of %d particles in %.3f s (loop), %.4f us/particle-step, "
-               "%.4g particle-steps/s; %ld rebuilds, %ld flips, |momentum| %.2e\n",
+               "%.4g particle-steps/s; %ld rebuilds, %ld flips, %ld near-list builds (%d entries), "
+               "|momentum| %.2e; %s path, %d threads\n",
                o->steps, s->p.n, loop, o->steps ? 1e6 * loop / ((double)o->steps * s->p.n) : 0.0,
                loop > 0 ? (double)o->steps * s->p.n / loop : 0.0, s->rebuilds, s->flips,
-               sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]));
+               s->contacts.near.builds, s->contacts.near.n,
+               sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]), gp_isa_name(gp_isa_active()),
+               s->threads > 1 ? s->threads : 1);
     if (st != GP_SIM_OK) {
         fprintf(stderr, "granpack-solve: %s: step %ld: %s\n", o->data, s->step, gp_sim_status_text(st));
         rc = 1;

@@ -1,0 +1,164 @@
+/* pair_kernel.c: the gran/hooke/history contact law per near-list entry
+ * (see pair_kernel.h and PHYSICS.md section 1).  The arithmetic
+ * follows LAMMPS pair gran/hooke/history operation by operation, so that the
+ * two codes agree to roundoff; written without branches (every quantity is
+ * computed and the law's cases are selected), so that the compiler can
+ * vectorise the loop.  The same source is compiled for each path; with
+ * contraction off (Makefile: -ffp-contract=off) and without reassociation,
+ * each lane does exactly the scalar operations, so every path gives the
+ * same bits.  (-fno-trapping-math only lets the compiler compute both sides
+ * of a select; it changes no value.) */
+#include "pair_kernel.h"
+
+#include <math.h>
+
+static inline __attribute__((always_inline)) void
+entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform)
+{
+    gp_near *nl = a->nl;
+    const double *restrict st = nl->state;
+    const int *restrict ei = nl->i, *restrict ej = nl->j, *restrict eimage = nl->image;
+    const double *restrict shift = &a->shift[0][0];
+    double *restrict shx = nl->sx, *restrict shy = nl->sy, *restrict shz = nl->sz;
+    int *restrict touch = nl->touch;
+    double *restrict f0 = nl->f[0], *restrict f1 = nl->f[1], *restrict f2 = nl->f[2];
+    double *restrict f3 = nl->f[3], *restrict f4 = nl->f[4], *restrict f5 = nl->f[5];
+    double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
+    double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
+    double *restrict rec_fn = nl->fn, *restrict rec_ft = nl->ft;
+    const double kn = a->law->kn, kt = a->law->kt, gamman = a->law->gamma_n, gammat = a->law->gamma_t;
+    const double xmu = a->law->mu, dt = a->law->dt, meff_all = a->meff;
+
+    /* Entries write only their own slots: no dependence between them. */
+#pragma omp simd
+    for (int t = t0; t < t1; t++) {
+        const int i = ei[t], j = ej[t], code = eimage[t];
+        const double delx = st[GP_NEAR_STATE * i + GP_ST_X] - (st[GP_NEAR_STATE * j + GP_ST_X] + shift[3 * code]);
+        const double dely = st[GP_NEAR_STATE * i + GP_ST_Y] - (st[GP_NEAR_STATE * j + GP_ST_Y] + shift[3 * code + 1]);
+        const double delz = st[GP_NEAR_STATE * i + GP_ST_Z] - (st[GP_NEAR_STATE * j + GP_ST_Z] + shift[3 * code + 2]);
+        const double rsq = delx * delx + dely * dely + delz * delz;
+        const double radi = st[GP_NEAR_STATE * i + GP_ST_R], radj = st[GP_NEAR_STATE * j + GP_ST_R];
+        const double radsum = radi + radj;
+        /* Not touching: the history ends, and the entry contributes zeros. */
+        const int touching = rsq < radsum * radsum;
+
+        const double r = sqrt(rsq);
+        const double rinv = 1.0 / r;
+        const double rsqinv = 1.0 / rsq;
+
+        const double vr1 = st[GP_NEAR_STATE * i + GP_ST_VX] - st[GP_NEAR_STATE * j + GP_ST_VX];
+        const double vr2 = st[GP_NEAR_STATE * i + GP_ST_VY] - st[GP_NEAR_STATE * j + GP_ST_VY];
+        const double vr3 = st[GP_NEAR_STATE * i + GP_ST_VZ] - st[GP_NEAR_STATE * j + GP_ST_VZ];
+        const double vnnr = vr1 * delx + vr2 * dely + vr3 * delz;
+        const double vt1 = vr1 - delx * vnnr * rsqinv;
+        const double vt2 = vr2 - dely * vnnr * rsqinv;
+        const double vt3 = vr3 - delz * vnnr * rsqinv;
+
+        /* Rotation enters with the radii, not r/2. */
+        const double wr1 = (radi * st[GP_NEAR_STATE * i + GP_ST_WX] + radj * st[GP_NEAR_STATE * j + GP_ST_WX]) * rinv;
+        const double wr2 = (radi * st[GP_NEAR_STATE * i + GP_ST_WY] + radj * st[GP_NEAR_STATE * j + GP_ST_WY]) * rinv;
+        const double wr3 = (radi * st[GP_NEAR_STATE * i + GP_ST_WZ] + radj * st[GP_NEAR_STATE * j + GP_ST_WZ]) * rinv;
+
+        double meff = meff_all;
+        if (!uniform) {
+            const double mi = st[GP_NEAR_STATE * i + GP_ST_M], mj = st[GP_NEAR_STATE * j + GP_ST_M];
+            meff = mi * mj / (mi + mj);
+        }
+
+        const double damp = meff * gamman * vnnr * rsqinv;
+        const double ccel = kn * (radsum - r) * rinv - damp;
+
+        const double vtr1 = vt1 - (delz * wr2 - dely * wr3);
+        const double vtr2 = vt2 - (delx * wr3 - delz * wr1);
+        const double vtr3 = vt3 - (dely * wr1 - delx * wr2);
+
+        double sh1 = shx[t], sh2 = shy[t], sh3 = shz[t];
+        if (shear_update) {
+            sh1 += vtr1 * dt;
+            sh2 += vtr2 * dt;
+            sh3 += vtr3 * dt;
+        }
+        /* LAMMPS tests sqrt(|s|^2) != 0; |s|^2 != 0 decides identically. */
+        const double shrmag2 = sh1 * sh1 + sh2 * sh2 + sh3 * sh3;
+
+        /* Projection onto the tangent plane, not a rotation: |s| shrinks. */
+        const double rsht = (sh1 * delx + sh2 * dely + sh3 * delz) * rsqinv;
+        if (shear_update) {
+            sh1 -= rsht * delx;
+            sh2 -= rsht * dely;
+            sh3 -= rsht * delz;
+        }
+
+        const double mgt = meff * gammat;
+        double fs1 = -(kt * sh1 + mgt * vtr1);
+        double fs2 = -(kt * sh2 + mgt * vtr2);
+        double fs3 = -(kt * sh3 + mgt * vtr3);
+
+        /* Coulomb limit on |F_n| including the damping part: where it is
+         * exceeded, the spring is cut back so that |F_t| = mu |F_n|. */
+        const double fs = sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
+        const double fn = xmu * fabs(ccel * r);
+        const int slide = fs > fn, rescale = slide & (shrmag2 != 0.0);
+        const double ratio = fn / fs;
+        const double c1 = mgt * vtr1 / kt, c2 = mgt * vtr2 / kt, c3 = mgt * vtr3 / kt;
+        const double cut1 = ratio * (sh1 + c1) - c1;
+        const double cut2 = ratio * (sh2 + c2) - c2;
+        const double cut3 = ratio * (sh3 + c3) - c3;
+        sh1 = rescale ? cut1 : sh1;
+        sh2 = rescale ? cut2 : sh2;
+        sh3 = rescale ? cut3 : sh3;
+        const double z1 = slide ? 0.0 : fs1, z2 = slide ? 0.0 : fs2, z3 = slide ? 0.0 : fs3;
+        fs1 = rescale ? fs1 * ratio : z1;
+        fs2 = rescale ? fs2 * ratio : z2;
+        fs3 = rescale ? fs3 * ratio : z3;
+
+        const double fx = delx * ccel + fs1;
+        const double fy = dely * ccel + fs2;
+        const double fz = delz * ccel + fs3;
+        /* Both torques have the same sign: tau = -R (n x F_t). */
+        const double tor1 = rinv * (dely * fs3 - delz * fs2);
+        const double tor2 = rinv * (delz * fs1 - delx * fs3);
+        const double tor3 = rinv * (delx * fs2 - dely * fs1);
+
+        touch[t] = touching;
+        shx[t] = touching ? sh1 : 0.0;
+        shy[t] = touching ? sh2 : 0.0;
+        shz[t] = touching ? sh3 : 0.0;
+        f0[t] = touching ? fx : 0.0;
+        f1[t] = touching ? fy : 0.0;
+        f2[t] = touching ? fz : 0.0;
+        f3[t] = touching ? tor1 : 0.0;
+        f4[t] = touching ? tor2 : 0.0;
+        f5[t] = touching ? tor3 : 0.0;
+        /* Upper triangle of the asymmetric pair virial. */
+        w0[t] = touching ? delx * fx : 0.0;
+        w1[t] = touching ? dely * fy : 0.0;
+        w2[t] = touching ? delz * fz : 0.0;
+        w3[t] = touching ? delx * fy : 0.0;
+        w4[t] = touching ? delx * fz : 0.0;
+        w5[t] = touching ? dely * fz : 0.0;
+        if (record) {
+            rec_fn[t] = touching ? fabs(ccel * r) : 0.0;
+            rec_ft[t] = touching ? sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3) : 0.0;
+        }
+    }
+}
+
+/* The kernel of this object's path: the Makefile compiles this file once per
+ * path, with GP_PAIR_KERNEL naming the function and the path's flags. */
+void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1)
+{
+    const int u = a->meff != 0.0;
+    if (a->shear_update && !a->record && u)
+        entries(a, t0, t1, 1, 0, 1);
+    else if (a->shear_update && !a->record)
+        entries(a, t0, t1, 1, 0, 0);
+    else if (a->shear_update && u)
+        entries(a, t0, t1, 1, 1, 1);
+    else if (a->shear_update)
+        entries(a, t0, t1, 1, 1, 0);
+    else if (u)
+        entries(a, t0, t1, 0, 1, 1);
+    else
+        entries(a, t0, t1, 0, 1, 0);
+}

@@ -1,0 +1,142 @@
+/* near.c: the near list (see near.h). */
+#include "near.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "contacts.h"
+
+/* The near skin, as a fraction of the contact distance: thin enough that
+ * few entries do not touch, thick enough that a jammed packing rebuilds it
+ * every few hundred steps. */
+#define NEAR_SKIN_FRACTION 0.02
+
+static int grow(void **ptr, size_t count, size_t size)
+{
+    void *q = realloc(*ptr, count * size);
+    if (!q)
+        return -1;
+    *ptr = q;
+    return 0;
+}
+
+static int reserve(gp_near *nl, int need)
+{
+    if (need <= nl->cap)
+        return 0;
+    size_t cap = (size_t)need + (size_t)need / 4 + 1024;
+    int fail = grow((void **)&nl->q, cap, sizeof(int)) || grow((void **)&nl->i, cap, sizeof(int)) ||
+               grow((void **)&nl->j, cap, sizeof(int)) || grow((void **)&nl->image, cap, sizeof(int)) ||
+               grow((void **)&nl->sx, cap, sizeof(double)) || grow((void **)&nl->sy, cap, sizeof(double)) ||
+               grow((void **)&nl->sz, cap, sizeof(double)) || grow((void **)&nl->touch, cap, sizeof(int)) ||
+               grow((void **)&nl->fn, cap, sizeof(double)) || grow((void **)&nl->ft, cap, sizeof(double)) ||
+               grow((void **)&nl->col, cap, sizeof(int));
+    for (int k = 0; k < 6; k++)
+        fail = fail || grow((void **)&nl->f[k], cap, sizeof(double)) || grow((void **)&nl->w[k], cap, sizeof(double));
+    if (fail)
+        return -1;
+    nl->cap = (int)cap;
+    return 0;
+}
+
+static int reserve_particles(gp_near *nl, int n)
+{
+    if (n <= nl->n_particles && nl->row)
+        return 0;
+    size_t m = (size_t)n;
+    if (grow((void **)&nl->row, m + 1, sizeof(int)) || grow((void **)&nl->col_start, m + 2, sizeof(int)) ||
+        grow((void **)&nl->x0, m, sizeof(double)) || grow((void **)&nl->y0, m, sizeof(double)) ||
+        grow((void **)&nl->z0, m, sizeof(double)) || grow((void **)&nl->state, m * GP_NEAR_STATE, sizeof(double)))
+        return -1;
+    nl->n_particles = n;
+    return 0;
+}
+
+int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_box *box)
+{
+    const int n = p->n;
+    nl->valid = 0;
+    if (reserve_particles(nl, n) || reserve(nl, c->n_pairs))
+        return -1;
+    int n_blocks = (c->n_pairs + GP_VIRIAL_BLOCK - 1) / GP_VIRIAL_BLOCK;
+    if (n_blocks + 1 > nl->blocks_cap) {
+        if (grow((void **)&nl->block, (size_t)n_blocks + 1, sizeof(int)) ||
+            grow((void **)&nl->partial, 6 * ((size_t)n_blocks + 1), sizeof(double)))
+            return -1;
+        nl->blocks_cap = n_blocks + 1;
+    }
+    nl->n_blocks = n_blocks;
+    nl->cut = fmin(c->contact_cut * (1.0 + NEAR_SKIN_FRACTION), c->list_cut);
+    const double cut2 = nl->cut * nl->cut;
+    double shift[GP_IMAGE_CODES][3];
+    gp_contacts_image_shifts(box, shift);
+
+    int t = 0;
+    memset(nl->col_start, 0, ((size_t)n + 2) * sizeof(int));
+    for (int k = 0; k < n; k++) {
+        nl->row[k] = t;
+        for (int q = c->row[k]; q < c->row[k + 1]; q++) {
+            if (q % GP_VIRIAL_BLOCK == 0)
+                nl->block[q / GP_VIRIAL_BLOCK] = t;
+            const int j = c->j[q];
+            const double *s = shift[c->image[q]];
+            const double dx = p->x[k] - (p->x[j] + s[0]);
+            const double dy = p->y[k] - (p->y[j] + s[1]);
+            const double dz = p->z[k] - (p->z[j] + s[2]);
+            if (dx * dx + dy * dy + dz * dz >= cut2) {
+                c->sx[q] = c->sy[q] = c->sz[q] = 0.0;
+                c->touch[q] = 0;
+                continue;
+            }
+            nl->q[t] = q;
+            nl->i[t] = k;
+            nl->j[t] = j;
+            nl->image[t] = c->image[q];
+            nl->sx[t] = c->sx[q];
+            nl->sy[t] = c->sy[q];
+            nl->sz[t] = c->sz[q];
+            nl->touch[t] = c->touch[q];
+            nl->col_start[j + 2]++;
+            t++;
+        }
+    }
+    nl->row[n] = t;
+    nl->block[n_blocks] = t;
+    nl->n = t;
+    /* Counting sort of the entries by j, stable: col lists each particle's
+     * entries as j in ascending order. */
+    for (int k = 0; k < n; k++)
+        nl->col_start[k + 2] += nl->col_start[k + 1];
+    for (int e = 0; e < t; e++)
+        nl->col[nl->col_start[nl->j[e] + 1]++] = e;
+
+    memcpy(nl->x0, p->x, (size_t)n * sizeof(double));
+    memcpy(nl->y0, p->y, (size_t)n * sizeof(double));
+    memcpy(nl->z0, p->z, (size_t)n * sizeof(double));
+    nl->box_at_build = *box;
+    nl->builds++;
+    nl->valid = 1;
+    return 0;
+}
+
+int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, double contact_cut, int threads)
+{
+    if (!nl->valid || nl->n_particles != p->n)
+        return 1;
+    return gp_contacts_displaced(&nl->box_at_build, nl->x0, nl->y0, nl->z0, p, box, nl->cut, contact_cut,
+                                 threads);
+}
+
+void gp_near_free(gp_near *nl)
+{
+    void *all[] = {nl->q, nl->i, nl->j, nl->image, nl->sx, nl->sy, nl->sz, nl->touch, nl->fn, nl->ft,
+                   nl->row, nl->col_start, nl->col, nl->block, nl->partial, nl->x0, nl->y0, nl->z0, nl->state};
+    for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
+        free(all[k]);
+    for (int k = 0; k < 6; k++) {
+        free(nl->f[k]);
+        free(nl->w[k]);
+    }
+    memset(nl, 0, sizeof *nl);
+}
