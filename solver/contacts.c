@@ -208,6 +208,104 @@ static int build_rows_all_pairs(gp_contacts *c, const gp_particles *p, double sh
     return 0;
 }
 
+int gp_contacts_renumber(gp_contacts *c, const int *new_of_old)
+{
+    const int n = c->n, np = c->n_pairs;
+    int *row = calloc((size_t)n + 1, sizeof(int)), *ni = malloc(((size_t)np + 1) * sizeof(int));
+    int *nj = malloc(((size_t)np + 1) * sizeof(int)), *dst = malloc(((size_t)np + 1) * sizeof(int));
+    double *tmp = malloc(((size_t)np + 1) * sizeof(double));
+    unsigned char *btmp = malloc((size_t)np + 1);
+    int rc = -1;
+    if (!row || !ni || !nj || !dst || !tmp || !btmp)
+        goto out;
+    /* Counting sort by the new first index, then rows by the second. */
+    for (int q = 0; q < np; q++) {
+        int a = new_of_old[c->i[q]], b = new_of_old[c->j[q]];
+        ni[q] = a < b ? a : b;
+        nj[q] = a < b ? b : a;
+        row[ni[q] + 1]++;
+    }
+    for (int k = 0; k < n; k++)
+        row[k + 1] += row[k];
+    int *fill = malloc(((size_t)n + 1) * sizeof(int));
+    if (!fill)
+        goto out;
+    memcpy(fill, row, ((size_t)n + 1) * sizeof(int));
+    for (int q = 0; q < np; q++)
+        dst[q] = fill[ni[q]]++;
+    free(fill);
+    /* Insertion sort of each row's destinations by j (rows are short). */
+    int *at = malloc(((size_t)np + 1) * sizeof(int));
+    if (!at)
+        goto out;
+    for (int q = 0; q < np; q++)
+        at[dst[q]] = q;
+    for (int k = 0; k < n; k++)
+        for (int a = row[k] + 1; a < row[k + 1]; a++) {
+            int q = at[a], b = a - 1;
+            while (b >= row[k] && nj[at[b]] > nj[q]) {
+                at[b + 1] = at[b];
+                b--;
+            }
+            at[b + 1] = q;
+        }
+    /* at[new slot] = old pair: gather every per-pair array through it. */
+    for (int a = 0; a < np; a++) {
+        int q = at[a];
+        int swapped = new_of_old[c->i[q]] > new_of_old[c->j[q]];
+        dst[a] = swapped;
+    }
+    double *const hist[3] = {c->sx, c->sy, c->sz};
+    for (int h = 0; h < 3; h++) {
+        for (int a = 0; a < np; a++)
+            tmp[a] = dst[a] ? -hist[h][at[a]] : hist[h][at[a]];
+        memcpy(hist[h], tmp, (size_t)np * sizeof(double));
+    }
+    double *const mags[2] = {c->fn, c->ft};
+    for (int h = 0; h < 2; h++) {
+        for (int a = 0; a < np; a++)
+            tmp[a] = mags[h][at[a]];
+        memcpy(mags[h], tmp, (size_t)np * sizeof(double));
+    }
+    for (int a = 0; a < np; a++)
+        btmp[a] = c->touch[at[a]];
+    memcpy(c->touch, btmp, (size_t)np);
+    for (int a = 0; a < np; a++)
+        btmp[a] = (unsigned char)(dst[a] ? GP_IMAGE_CODES - 1 - c->image[at[a]] : c->image[at[a]]);
+    memcpy(c->image, btmp, (size_t)np);
+    for (int a = 0; a < np; a++) {
+        c->i[a] = ni[at[a]];
+        dst[a] = nj[at[a]];
+    }
+    memcpy(c->j, dst, (size_t)np * sizeof(int));
+    memcpy(c->row, row, ((size_t)n + 1) * sizeof(int));
+    c->near.valid = 0;
+    free(at);
+    rc = 0;
+out:
+    free(row);
+    free(ni);
+    free(nj);
+    free(dst);
+    free(tmp);
+    free(btmp);
+    return rc;
+}
+
+void gp_contacts_cells(const gp_contacts *c, const gp_particles *p, const gp_box *box, int *cell, int *n_cells)
+{
+    int nb[3];
+    cell_grid(c, box, nb);
+    for (int a = 0; a < 3; a++)
+        nb[a] = nb[a] < 1 ? 1 : nb[a];
+    for (int k = 0; k < p->n; k++) {
+        double x[3] = {p->x[k], p->y[k], p->z[k]}, f[3];
+        gp_box_to_frac(box, x, f);
+        cell[k] = cell_of(f, nb);
+    }
+    *n_cells = nb[0] * nb[1] * nb[2];
+}
+
 /* Moves the current list into the old slots, keeping only its histories. */
 static int save_old_list(gp_contacts *c)
 {

@@ -56,6 +56,16 @@ int gp_contacts_reserve(gp_contacts *c, int need);
  * thinner than twice the contact distance (no unique nearest image). */
 int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
 
+/* Renumbers the particles of the list: particle k becomes new_of_old[k].
+ * A pair whose indices swap order keeps its history with the sign turned
+ * (the history belongs to r_ij = x_i - x_j).  Returns 0, or -1 if out of
+ * memory (nothing changed). */
+int gp_contacts_renumber(gp_contacts *c, const int *new_of_old);
+
+/* The cell of the binned build that holds each particle (cell[k] for
+ * particle k, in [0, *n_cells)) for wrapped positions. */
+void gp_contacts_cells(const gp_contacts *c, const gp_particles *p, const gp_box *box, int *cell, int *n_cells);
+
 /* Nonzero when some pair not in the list could now touch: the worst
  * non-affine displacement since the build and the box deformation together
  * may have used up the skin. */

@@ -103,15 +103,22 @@ static void pack_state(const gp_particles *p, double *restrict st, int k)
     s[GP_ST_WZ] = p->wz[k];
 }
 
+/* One chain per component, in entry order (so that entries that add exact
+ * zeros cannot change it); the six chains run side by side. */
 static void virial_block(const gp_near *nl, int b, double out[6])
 {
-    for (int a = 0; a < 6; a++) {
-        const double *restrict w = nl->w[a];
-        double v = 0.0;
-        for (int e = nl->block[b]; e < nl->block[b + 1]; e++)
-            v += w[e];
-        out[a] = v;
+    const double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
+    const double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
+    double v0 = 0.0, v1 = 0.0, v2 = 0.0, v3 = 0.0, v4 = 0.0, v5 = 0.0;
+    for (int e = nl->block[b]; e < nl->block[b + 1]; e++) {
+        v0 += w0[e];
+        v1 += w1[e];
+        v2 += w2[e];
+        v3 += w3[e];
+        v4 += w4[e];
+        v5 += w5[e];
     }
+    out[0] = v0, out[1] = v1, out[2] = v2, out[3] = v3, out[4] = v4, out[5] = v5;
 }
 
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,

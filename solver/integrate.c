@@ -77,6 +77,50 @@ static int box_is_finite(const gp_box *b)
     return isfinite(b->lo[0]) && isfinite(b->lo[1]) && isfinite(b->lo[2]);
 }
 
+/* Sorts the particles by the cell of the binned neighbour build (stable:
+ * by index within a cell), so that the particles a pass visits together sit
+ * together in memory.  The order is a function of the state alone, so a
+ * run resumed from a checkpoint sorts exactly as the uninterrupted run. */
+static int sort_particles(gp_sim *s)
+{
+    gp_particles *p = &s->p;
+    const int n = p->n;
+    int n_cells = 0, rc = -1;
+    int *cell = malloc(((size_t)n + 1) * sizeof(int)), *order = malloc(((size_t)n + 1) * sizeof(int));
+    int *inv = malloc(((size_t)n + 1) * sizeof(int)), *start = NULL;
+    if (!cell || !order || !inv)
+        goto out;
+    gp_contacts_cells(&s->contacts, p, &s->box, cell, &n_cells);
+    if (!(start = calloc((size_t)n_cells + 1, sizeof(int))))
+        goto out;
+    for (int k = 0; k < n; k++)
+        start[cell[k] + 1]++;
+    for (int c = 0; c < n_cells; c++)
+        start[c + 1] += start[c];
+    int moved = 0;
+    for (int k = 0; k < n; k++) {
+        int m = start[cell[k]]++;
+        order[m] = k;
+        inv[k] = m;
+        moved |= m != k;
+    }
+    rc = 0;
+    if (moved) {
+        rc = -1;
+        if (gp_contacts_renumber(&s->contacts, inv) || gp_particles_permute(p, order))
+            goto out;
+        s->kin_valid = 0;
+        s->work_n = -1; /* per-particle factors: recomputed in the new order */
+        rc = 0;
+    }
+out:
+    free(cell);
+    free(order);
+    free(inv);
+    free(start);
+    return rc;
+}
+
 gp_sim_status gp_sim_rebuild(gp_sim *s)
 {
     if (!box_is_finite(&s->box))
@@ -84,6 +128,10 @@ gp_sim_status gp_sim_rebuild(gp_sim *s)
     if (gp_box_flip(&s->box))
         s->flips++;
     gp_sim_wrap(s);
+    if (!s->keep_order && s->contacts.row && sort_particles(s))
+        return GP_SIM_NOMEM;
+    if (s->work_n != s->p.n && ensure_work(s))
+        return GP_SIM_NOMEM;
     int rc = gp_contacts_build(&s->contacts, &s->p, &s->box);
     if (rc == -1)
         return GP_SIM_NOMEM;

@@ -21,6 +21,8 @@ typedef struct {
     int barostat_on;          /* 0: fixed box (validation of the contact law) */
     int threads;              /* threads of the time step (0 or 1: one); results do not
                                  depend on it, bit for bit */
+    int keep_order;           /* 1: never sort the particles in space (for code that follows
+                                 them by index); 0, the default: sort at every rebuild */
     double skin;              /* Verlet skin of the neighbour list */
     double virial[6];         /* of the last force evaluation */
     int record_forces;        /* force evaluations store |F_n|, |F_t| per pair: set it for

@@ -275,31 +275,43 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *er
 
 int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title)
 {
-    FILE *f = fopen(path, "w");
-    if (!f)
+    int *order;
+    if (gp_particles_id_order(p, &order))
         return -1;
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        free(order);
+        return -1;
+    }
     fprintf(f, "LAMMPS data file: %s\n\n%d atoms\n1 atom types\n\n", title, p->n);
     fprintf(f, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n", box->lo[0], box->hi[0],
             box->lo[1], box->hi[1], box->lo[2], box->hi[2]);
     fprintf(f, "%.17g %.17g %.17g xy xz yz\n\nAtoms # sphere\n\n", box->xy, box->xz, box->yz);
-    for (int i = 0; i < p->n; i++) {
+    for (int k = 0; k < p->n; k++) {
+        const int i = order[k];
         double r = p->radius[i];
         double density = p->mass[i] / (4.0 * M_PI / 3.0 * r * r * r);
         fprintf(f, "%ld 1 %.17g %.17g %.17g %.17g %.17g\n", p->id[i], 2.0 * r, density, p->x[i], p->y[i],
                 p->z[i]);
     }
     fprintf(f, "\nVelocities\n\n");
-    for (int i = 0; i < p->n; i++)
+    for (int k = 0; k < p->n; k++) {
+        const int i = order[k];
         fprintf(f, "%ld %.17g %.17g %.17g %.17g %.17g %.17g\n", p->id[i], p->vx[i], p->vy[i], p->vz[i],
                 p->wx[i], p->wy[i], p->wz[i]);
+    }
+    free(order);
     int bad = ferror(f);
     if (fclose(f) != 0 || bad)
         return -1;
     return 0;
 }
 
-void gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p)
+int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p)
 {
+    int *order;
+    if (gp_particles_id_order(p, &order))
+        return -1;
     double xlo = box->lo[0] + fmin(0.0, box->xy) + fmin(0.0, box->xz);
     double xhi = box->hi[0] + fmax(0.0, box->xy) + fmax(0.0, box->xz);
     double ylo = box->lo[1] + fmin(0.0, box->yz), yhi = box->hi[1] + fmax(0.0, box->yz);
@@ -308,10 +320,14 @@ void gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_
     fprintf(f, "%.17g %.17g %.17g\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n", xlo, xhi, box->xy, ylo, yhi,
             box->xz, box->lo[2], box->hi[2], box->yz);
     fprintf(f, "ITEM: ATOMS id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz\n");
-    for (int i = 0; i < p->n; i++)
+    for (int k = 0; k < p->n; k++) {
+        const int i = order[k];
         fprintf(f,
                 "%ld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
                 "%.17g\n",
                 p->id[i], p->x[i], p->y[i], p->z[i], p->vx[i], p->vy[i], p->vz[i], p->wx[i], p->wy[i],
                 p->wz[i], p->fx[i], p->fy[i], p->fz[i], p->tx[i], p->ty[i], p->tz[i]);
+    }
+    free(order);
+    return 0;
 }

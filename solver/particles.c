@@ -51,6 +51,56 @@ void gp_particles_free(gp_particles *p)
     p->n = 0;
 }
 
+int gp_particles_permute(gp_particles *p, const int *order)
+{
+    size_t n = (size_t)p->n;
+    double *tmp = malloc(n * sizeof(double));
+    long *ids = malloc(n * sizeof(long));
+    if (!tmp || !ids) {
+        free(tmp);
+        free(ids);
+        return -1;
+    }
+    for (int k = 0; k < N_DOUBLE_FIELDS; k++) {
+        double *a = *field(p, k);
+        for (size_t m = 0; m < n; m++)
+            tmp[m] = a[order[m]];
+        memcpy(a, tmp, n * sizeof(double));
+    }
+    for (size_t m = 0; m < n; m++)
+        ids[m] = p->id[order[m]];
+    memcpy(p->id, ids, n * sizeof(long));
+    free(tmp);
+    free(ids);
+    return 0;
+}
+
+static const long *sort_ids;
+
+static int by_id(const void *a, const void *b)
+{
+    long x = sort_ids[*(const int *)a], y = sort_ids[*(const int *)b];
+    return (x > y) - (x < y);
+}
+
+int gp_particles_id_order(const gp_particles *p, int **order)
+{
+    int *o = malloc(((size_t)p->n + 1) * sizeof(int));
+    if (!o)
+        return -1;
+    int sorted = 1;
+    for (int k = 0; k < p->n; k++) {
+        o[k] = k;
+        sorted = sorted && (k == 0 || p->id[k - 1] < p->id[k]);
+    }
+    if (!sorted) {
+        sort_ids = p->id; /* ids are unique: the order is total */
+        qsort(o, (size_t)p->n, sizeof(int), by_id);
+    }
+    *order = o;
+    return 0;
+}
+
 double gp_particles_sphere_mass(double density, double radius)
 {
     return density * (4.0 * M_PI / 3.0 * radius * radius * radius);

@@ -1,7 +1,8 @@
 /* particles.h: the spheres, as a structure of arrays so that every phase
- * of the time step streams the arrays it needs.  Indices 0..n-1 are fixed
- * for the life of a simulation (no reordering), which lets contact
- * histories be keyed by index pairs. */
+ * of the time step streams the arrays it needs.  Indices 0..n-1 change only
+ * when the solver sorts the particles in space (integrate.c, at neighbour
+ * rebuilds: neighbours then sit close in memory); the atom id is what
+ * identifies a sphere, and files list spheres in id order. */
 #ifndef GP_PARTICLES_H
 #define GP_PARTICLES_H
 
@@ -27,6 +28,14 @@ void gp_particles_free(gp_particles *p);
 /* Mass of a sphere of the given density as LAMMPS computes it from a data
  * file (density * 4 pi / 3 R^3, in LAMMPS's order of operations). */
 double gp_particles_sphere_mass(double density, double radius);
+
+/* Reorders the particles: new index k holds old particle order[k].
+ * Returns 0, or -1 if out of memory (nothing changed). */
+int gp_particles_permute(gp_particles *p, const int *order);
+
+/* order[k] = index of the particle with the k-th smallest id.  Returns 0,
+ * or -1 if out of memory. */
+int gp_particles_id_order(const gp_particles *p, int **order);
 
 /* Total linear momentum. */
 void gp_particles_momentum(const gp_particles *p, double mom[3]);

@@ -171,12 +171,15 @@ static FILE *open_output(const char *path)
     return f;
 }
 
-static void write_outputs(const options *o, const gp_sim *s, FILE *dump, FILE *thermo)
+static int write_outputs(const options *o, const gp_sim *s, FILE *dump, FILE *thermo)
 {
-    if (dump && s->step % o->dump_every == 0)
-        gp_lammps_write_dump_frame(dump, s->step, &s->box, &s->p);
+    if (dump && s->step % o->dump_every == 0 && gp_lammps_write_dump_frame(dump, s->step, &s->box, &s->p)) {
+        fprintf(stderr, "granpack-solve: %s: out of memory writing the dump\n", o->dump);
+        return 1;
+    }
     if (thermo && s->step % o->thermo_every == 0)
         write_thermo_row(thermo, s);
+    return 0;
 }
 
 static int run(const options *o, gp_sim *s)
@@ -190,13 +193,13 @@ static int run(const options *o, gp_sim *s)
         fprintf(thermo, "# step time volume pxx pyy pzz pxy pxz pyz ke lx ly lz xy xz yz\n");
     gp_sim_status st = rc ? GP_SIM_OK : gp_sim_setup(s);
     if (!rc && st == GP_SIM_OK)
-        write_outputs(o, s, dump, thermo);
+        rc = write_outputs(o, s, dump, thermo);
     struct timespec t0, t1;
     clock_gettime(CLOCK_MONOTONIC, &t0);
     for (long k = 0; !rc && st == GP_SIM_OK && k < o->steps; k++) {
         st = gp_sim_step(s);
         if (st == GP_SIM_OK)
-            write_outputs(o, s, dump, thermo);
+            rc = write_outputs(o, s, dump, thermo);
     }
     clock_gettime(CLOCK_MONOTONIC, &t1);
     double loop = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);

@@ -19,6 +19,7 @@ void gp_test_sim_init(gp_sim *s, int n, double side, double gamma, double mu, do
     gp_box_set(&s->box, lo, hi, 0, 0, 0);
     s->law = (gp_contact_law){1.0, 1.0, gamma, gamma, mu, dt};
     s->skin = 0.3;
+    s->keep_order = 1; /* the tests follow particles by index across rebuilds */
 }
 
 double gp_test_momentum(const gp_sim *s)

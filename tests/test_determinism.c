@@ -1,0 +1,177 @@
+/* test_determinism: the same numbers, bit for bit, on 1, 2 and 3 threads and
+ * on every instruction-set path of the pair kernel (GRANPACK_ISA); a path
+ * this CPU lacks is skipped, and said so.
+ *
+ * The systems are large enough that every blocked sum has several blocks
+ * (4096 particles per kinetic block, 16384 list pairs per virial block),
+ * the particles are re-sorted at neighbour rebuilds, and pairs come into and
+ * out of contact, so that each place where threads or vector lanes could
+ * change an order is crossed. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include <cmocka.h>
+#include <cjson/cJSON.h>
+#include <gsl/gsl_rng.h>
+
+#include "isa.h"
+#include "lmp_compare.h"
+#include "run_capture.h"
+#include "solve_job.h"
+
+static char dir[256];
+
+static int setup(void **state)
+{
+    (void)state;
+    return gp_test_tempdir(dir, sizeof dir);
+}
+
+/* N unit spheres at random (overlapping) positions in a cube at volume
+ * fraction phi, with random velocities: a violent start, so that contacts
+ * form and break and the list is rebuilt. */
+static void write_random_data(const char *path, int n, double phi, unsigned long seed)
+{
+    double side = cbrt(n * M_PI / 6.0 / phi);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, seed);
+    fprintf(f, "random spheres\n\n%d atoms\n1 atom types\n\n0 %.17g xlo xhi\n0 %.17g ylo yhi\n0 %.17g zlo zhi\n"
+               "0.5 -0.25 0.75 xy xz yz\n\nAtoms # sphere\n\n", n, side, side, side);
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%d 1 1 %.17g %.17g %.17g %.17g\n", i + 1, 6.0 / M_PI, side * gsl_rng_uniform(rng),
+                side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng));
+    fprintf(f, "\nVelocities\n\n");
+    for (int i = 0; i < n; i++)
+        fprintf(f, "%d %.17g %.17g %.17g %.17g %.17g %.17g\n", i + 1, 0.1 * (gsl_rng_uniform(rng) - 0.5),
+                0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
+                0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
+                0.2 * (gsl_rng_uniform(rng) - 0.5));
+    gsl_rng_free(rng);
+    assert_int_equal(fclose(f), 0);
+}
+
+static const gp_isa paths[] = {GP_ISA_SCALAR, GP_ISA_AVX2, GP_ISA_AVX512};
+enum { N_PATHS = sizeof paths / sizeof paths[0] };
+
+static int usable(gp_isa isa)
+{
+    if (gp_isa_supported(isa))
+        return 1;
+    printf("  SKIPPED: this CPU cannot run the %s path; it is not compared\n", gp_isa_name(isa));
+    return 0;
+}
+
+/* Runs argv with GRANPACK_ISA set; asserts exit 0. */
+static void run_with_isa(char *const argv[], gp_isa isa)
+{
+    char err[4096];
+    setenv("GRANPACK_ISA", gp_isa_name(isa), 1);
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    unsetenv("GRANPACK_ISA");
+    if (rc != 0)
+        fprintf(stderr, "%s", err);
+    assert_int_equal(rc, 0);
+}
+
+/* Validation mode: every position, velocity, angular velocity, force and
+ * torque of every dumped step, and the thermo rows (box, pressure tensor). */
+static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
+{
+    (void)state;
+    char data[512];
+    snprintf(data, sizeof data, "%s/random.data", dir);
+    write_random_data(data, 4500, 0.55, 7);
+    char *want_dump = NULL, *want_thermo = NULL;
+    int runs = 0;
+    for (int k = 0; k < N_PATHS; k++) {
+        if (!usable(paths[k]))
+            continue;
+        for (int threads = 1; threads <= 3; threads++) {
+            char dump[512], thermo[512], nt[8];
+            snprintf(dump, sizeof dump, "%s/run.dump", dir);
+            snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
+            snprintf(nt, sizeof nt, "%d", threads);
+            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "300", "--stress", "tri",
+                            "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--dump", dump,
+                            "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
+            run_with_isa(argv, paths[k]);
+            char *d = gp_test_slurp(dump), *t = gp_test_slurp(thermo);
+            assert_non_null(d);
+            assert_non_null(t);
+            if (!want_dump) {
+                want_dump = d, want_thermo = t;
+            } else {
+                if (strcmp(d, want_dump) != 0 || strcmp(t, want_thermo) != 0)
+                    printf("  %s path, %d threads: differs from the first run\n", gp_isa_name(paths[k]), threads);
+                assert_string_equal(d, want_dump);
+                assert_string_equal(t, want_thermo);
+                free(d);
+                free(t);
+            }
+            runs++;
+        }
+    }
+    printf("  %d runs (paths x 1, 2, 3 threads) gave the same dump and thermo, bit for bit\n", runs);
+    assert_true(runs >= 3);
+    free(want_dump);
+    free(want_thermo);
+}
+
+/* Job mode: a two-cycle method III job, every number of every state. */
+static void test_results_are_identical_on_any_thread_count_and_path(void **state)
+{
+    (void)state;
+    const char *job = "{\"n_particles\": 4200, \"seed\": 5, \"friction\": 0.3,"
+                      " \"barostat\": {\"pdamp\": 2.25, \"drag\": 1, \"stress\": \"tri\"},"
+                      " \"jamming\": {\"stress_tol\": 0.05, \"shear_tol\": 0.05, \"phi_tol\": 1e-3},"
+                      " \"protocol\": {\"method\": \"II\", \"p_initial\": 1e-1, \"pressure\": 5e-2}}";
+    char *want = NULL;
+    int runs = 0;
+    for (int k = 0; k < N_PATHS; k++) {
+        if (!usable(paths[k]))
+            continue;
+        for (int threads = 1; threads <= 3; threads++) {
+            char nt[8];
+            snprintf(nt, sizeof nt, "%d", threads);
+            const char *const extra[] = {"--threads", nt, NULL};
+            cJSON *r = NULL;
+            char err[4096];
+            setenv("GRANPACK_ISA", gp_isa_name(paths[k]), 1);
+            int rc = gp_test_solve(dir, "job", job, extra, &r, err, sizeof err);
+            unsetenv("GRANPACK_ISA");
+            if (rc != 0)
+                fprintf(stderr, "%s", err);
+            assert_int_equal(rc, 0);
+            assert_non_null(r);
+            char *states = cJSON_PrintUnformatted(cJSON_GetObjectItem(r, "states"));
+            cJSON_Delete(r);
+            if (!want) {
+                want = states;
+                assert_non_null(strstr(want, "\"phi\""));
+            } else {
+                assert_string_equal(states, want);
+                free(states);
+            }
+            runs++;
+        }
+    }
+    printf("  %d runs (paths x 1, 2, 3 threads) gave the same states, bit for bit\n", runs);
+    free(want);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_dumps_are_identical_on_any_thread_count_and_path),
+        cmocka_unit_test(test_results_are_identical_on_any_thread_count_and_path),
+    };
+    return cmocka_run_group_tests(tests, setup, NULL);
+}
