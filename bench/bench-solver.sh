@@ -1,48 +1,73 @@
 #!/usr/bin/env bash
-# Solver speed against LAMMPS on one core, same dense packing, same physics:
-# 4000 frictional spheres (mu 0.2) jammed at P = 1e-2, then 2000 steps of
-# fix nph/sphere tri in both codes.  Prints particle-steps per second of each
-# and their ratio.  The packing is made once with the engine and cached.
-set -euo pipefail
+# Solver speed against LAMMPS, side by side in one run, one core each
+# (taskset -c 0), same dense jammed packing, same physics: frictional spheres
+# (mu 0.2), gran/hooke/history, fix nph/sphere tri at P = 1e-2, skin 0.3.
+# N = 4000 (BENCH_STEPS steps, default 2000) and N = 32000 (BENCH_STEPS_32000,
+# default a quarter of BENCH_STEPS).  The runs are interleaved (granpack, lmp,
+# granpack, lmp, ...) BENCH_REPEATS times (default 3) and the best of each is
+# kept, both of the code's own loop time and of the whole process.  Prints a
+# table with granpack/lammps particle-steps/s (= lammps time / granpack time,
+# granpack's speed-up; the target is 3).  Measures; never fails on a target.
+# Packings are cached in build/bench/ (bench/lib.sh).
+set -uo pipefail
 cd "$(dirname "$0")/.."
-dir=build/bench
-mkdir -p "$dir"
-N=4000 STEPS=${BENCH_STEPS:-2000} SKIN=${BENCH_SKIN:-0.3}
-one_core() { if command -v taskset >/dev/null; then taskset -c 0 "$@"; else "$@"; fi; }
+. bench/lib.sh
+STEPS_4000=${BENCH_STEPS:-2000}
+STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}
+REPEATS=${BENCH_REPEATS:-3}
+declare -A data steps gp_loop gp_wall lmp_loop lmp_wall
+steps[4000]=$STEPS_4000 steps[32000]=$STEPS_32000
+sizes=()
 
-if [ ! -s "$dir/pack4000.data" ]; then
-    echo "making the dense packing (random overlapping start, relaxed 20000 steps at P = 1e-2)..."
-    "$dir/make_packing" $N 0.6 1 "$dir/random4000.data"
-    build/granpack-solve --data "$dir/random4000.data" --steps 20000 --stress tri --pressure 1e-2 \
-        --friction 0.2 --drag 1 --write-data "$dir/pack4000.data" >/dev/null
+echo "packings (cached in $BENCH_DIR/):"
+for n in 4000 32000; do
+    if d=$(bench_packing $n); then
+        data[$n]=$d
+        sizes+=("$n")
+        echo "  N = $n: $d"
+    else
+        echo "  N = $n: no packing, skipped"
+    fi
+done
+with_lmp=1
+have lmp || { with_lmp=0; echo "lmp not installed (apt-get install lammps): granpack only"; }
+
+echo "timing, one core each, $REPEATS interleaved repeats:"
+for ((r = 1; r <= REPEATS; r++)); do
+    for n in "${sizes[@]}"; do
+        s=${steps[$n]}
+        if gp_time "${data[$n]}" "$s" 0 1; then
+            gp_loop[$n]=$(best "${gp_loop[$n]:-}" "$LOOP") gp_wall[$n]=$(best "${gp_wall[$n]:-}" "$WALL")
+            echo "  repeat $r/$REPEATS  N = $n  $s steps  granpack: loop $LOOP s, whole process $WALL s"
+        fi
+        [ $with_lmp = 1 ] || continue
+        if lmp_time "${data[$n]}" "$s"; then
+            lmp_loop[$n]=$(best "${lmp_loop[$n]:-}" "$LOOP") lmp_wall[$n]=$(best "${lmp_wall[$n]:-}" "$WALL")
+            echo "  repeat $r/$REPEATS  N = $n  $s steps  lammps:   loop $LOOP s, whole process $WALL s"
+        fi
+    done
+done
+
+echo
+echo "solver speed, one core each, best of $REPEATS; ratio = granpack/lammps particle-steps/s"
+echo "(= lammps time / granpack time, granpack's speed-up; target 3, not enforced)"
+printf '%6s %6s | %-36s | %-36s\n' "" "" "loop (the codes' own timers)" "whole process (start to exit)"
+printf '%6s %6s | %10s %10s %14s | %10s %10s %14s\n' N steps "granpack s" "lammps s" "granpack/lmp" \
+    "granpack s" "lammps s" "granpack/lmp"
+for n in "${sizes[@]}"; do
+    printf '%6s %6s | %10s %10s %14s | %10s %10s %14s\n' "$n" "${steps[$n]}" \
+        "$(secs "${gp_loop[$n]:-}")" "$(secs "${lmp_loop[$n]:-}")" "$(ratio "${lmp_loop[$n]:-}" "${gp_loop[$n]:-}")" \
+        "$(secs "${gp_wall[$n]:-}")" "$(secs "${lmp_wall[$n]:-}")" "$(ratio "${lmp_wall[$n]:-}" "${gp_wall[$n]:-}")"
+done
+echo "particle-steps/s (loop):"
+for n in "${sizes[@]}"; do
+    echo "  N = $n: granpack $(rate "$n" "${steps[$n]}" "${gp_loop[$n]:-}"), lammps $(rate "$n" "${steps[$n]}" "${lmp_loop[$n]:-}")"
+done
+echo "(the whole process includes reading the data file and the setup before the loop;"
+if [ $with_lmp = 1 ]; then
+    t0=$EPOCHREALTIME
+    OMP_NUM_THREADS=1 pinned 0 lmp -in /dev/null -log none -screen none -nocite
+    echo " lmp with an empty input takes $(elapsed "$t0") s here: its MPI start-up and exit)"
+else
+    echo " no lmp)"
 fi
-
-gp_line=$(one_core build/granpack-solve --data "$dir/pack4000.data" --steps "$STEPS" --stress tri \
-    --pressure 1e-2 --friction 0.2 --skin "$SKIN")
-gp_loop=$(sed -n 's/.* in \([0-9.]*\) s (loop).*/\1/p' <<<"$gp_line")
-echo "granpack: $gp_line"
-
-if ! command -v lmp >/dev/null; then
-    echo "lmp not installed (apt-get install lammps): no LAMMPS comparison"
-    exit 0
-fi
-cat > "$dir/bench.lmp" <<LMP
-units lj
-atom_style sphere
-boundary p p p
-comm_modify vel yes
-read_data $dir/pack4000.data
-pair_style gran/hooke/history 1.0 1.0 0.5 0.5 0.2 1
-pair_coeff * *
-neighbor $SKIN bin
-neigh_modify delay 0 every 1 check yes
-timestep 0.02
-fix 1 all nph/sphere tri 1e-2 1e-2 2.25 pchain 0 ptemp 1
-thermo $STEPS
-run $STEPS
-LMP
-lmp_loop=$(OMP_NUM_THREADS=1 one_core lmp -in "$dir/bench.lmp" -log none | sed -n 's/^Loop time of \([0-9.e+-]*\) on.*/\1/p')
-echo "lammps:   loop $lmp_loop s for $STEPS steps of $N particles"
-awk -v g="$gp_loop" -v l="$lmp_loop" -v n=$N -v s="$STEPS" 'BEGIN {
-    pg = n * s / g; pl = n * s / l;
-    printf "particle-steps/s: granpack %.4g, lammps %.4g, ratio granpack/lammps %.2f (target 3)\n", pg, pl, pg / pl }'
