@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# granpack-solve's speed by thread count: N = 4000 and 32000 (the packings and
+# step counts of bench-solver.sh: BENCH_STEPS, BENCH_STEPS_32000) at
+# BENCH_THREADS threads (default "1 2"), T threads pinned to cores 0..T-1,
+# interleaved BENCH_REPEATS times (default 3), best loop time kept.  Prints
+# particle-steps/s and the parallel efficiency speed(T) / (T speed(1)).
+# Measures; never fails on speed.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+. bench/lib.sh
+STEPS_4000=${BENCH_STEPS:-2000}
+STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}
+REPEATS=${BENCH_REPEATS:-3}
+read -ra threads <<<"${BENCH_THREADS:-1 2}"
+declare -A data steps loop wall
+steps[4000]=$STEPS_4000 steps[32000]=$STEPS_32000
+cores=$(nproc 2>/dev/null || echo 1)
+
+if ! gp_has_threads; then
+    echo "this granpack-solve has no --threads option: no threads table"
+    exit 0
+fi
+use=()
+for t in "${threads[@]}"; do
+    if [ "$t" -gt "$cores" ]; then
+        echo "  $t threads: more than the $cores cores here, skipped"
+    else
+        use+=("$t")
+    fi
+done
+sizes=()
+for n in 4000 32000; do
+    if d=$(bench_packing $n); then data[$n]=$d sizes+=("$n"); else echo "  N = $n: no packing, skipped"; fi
+done
+
+echo "timing granpack-solve --threads T on cores 0..T-1, $REPEATS interleaved repeats:"
+for ((r = 1; r <= REPEATS; r++)); do
+    for n in "${sizes[@]}"; do
+        for t in "${use[@]}"; do
+            if gp_time "${data[$n]}" "${steps[$n]}" "0-$((t - 1))" "$t"; then
+                loop[$n,$t]=$(best "${loop[$n,$t]:-}" "$LOOP") wall[$n,$t]=$(best "${wall[$n,$t]:-}" "$WALL")
+                echo "  repeat $r/$REPEATS  N = $n  ${steps[$n]} steps  $t thread(s): loop $LOOP s, whole process $WALL s"
+            fi
+        done
+    done
+done
+
+echo
+echo "granpack-solve by threads, best of $REPEATS (efficiency = speed(T) / (T speed(1)), from the loop time)"
+printf '%6s %6s %7s | %8s %16s %10s | %15s\n' N steps threads "loop s" "particle-steps/s" efficiency "whole process s"
+for n in "${sizes[@]}"; do
+    for t in "${use[@]}"; do
+        l=${loop[$n,$t]:-}
+        eff=$(awk -v l1="${loop[$n,1]:-}" -v l="$l" -v t="$t" \
+            'BEGIN { if (l1 == "" || l == "" || l + 0 == 0) print "-"; else printf "%.2f", l1 / (t * l) }')
+        printf '%6s %6s %7s | %8s %16s %10s | %15s\n' "$n" "${steps[$n]}" "$t" "$(secs "$l")" \
+            "$(rate "$n" "${steps[$n]}" "$l")" "$eff" "$(secs "${wall[$n,$t]:-}")"
+    done
+done
