@@ -159,7 +159,7 @@ best() {
 secs() { if [ -z "$1" ]; then echo -; else printf '%.3f' "$1"; fi; }
 
 # ratio A B: A / B to two decimals, "-" when either is missing.
-ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "" || b == "" || b + 0 == 0) print "-"; else printf "%.2f", a / b }'; }
+ratio() { awk -v a="$1" -v b="$2" 'BEGIN { if (a == "" || a == "-" || b == "" || b == "-" || b + 0 == 0) print "-"; else printf "%.2f", a / b }'; }
 
 # rate N STEPS T: particle-steps per second, "-" when T is missing.
 rate() { awk -v n="$1" -v s="$2" -v t="$3" 'BEGIN { if (t == "" || t + 0 == 0) print "-"; else printf "%.3g", n * s / t }'; }
