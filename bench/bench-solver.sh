@@ -61,13 +61,12 @@ for n in "${sizes[@]}"; do
 done
 echo "particle-steps/s (loop):"
 for n in "${sizes[@]}"; do
-    echo "  N = $n: granpack $(rate "$n" "${steps[$n]}" "${gp_loop[$n]:-}"), lammps $(rate "$n" "${steps[$n]}" "${lmp_loop[$n]:-}")"
+    r=$(ratio "${lmp_loop[$n]:-}" "${gp_loop[$n]:-}")
+    verdict=$(awk -v r="$r" 'BEGIN { print (r == "-") ? "-" : (r + 0 >= 3) ? "met" : "not met" }')
+    echo "  N = $n: granpack $(rate "$n" "${steps[$n]}" "${gp_loop[$n]:-}"), lammps $(rate "$n" "${steps[$n]}" "${lmp_loop[$n]:-}"): granpack/lammps $r, target 3 $verdict"
 done
-echo "(the whole process includes reading the data file and the setup before the loop;"
-if [ $with_lmp = 1 ]; then
-    t0=$EPOCHREALTIME
-    OMP_NUM_THREADS=1 pinned 0 lmp -in /dev/null -log none -screen none -nocite
-    echo " lmp with an empty input takes $(elapsed "$t0") s here: its MPI start-up and exit)"
-else
-    echo " no lmp)"
+echo "(the whole process includes reading the data file and the setup before the loop)"
+t0=$EPOCHREALTIME
+if [ $with_lmp = 1 ] && OMP_NUM_THREADS=1 pinned 0 lmp -in /dev/null -log none -screen none -nocite >/dev/null 2>&1; then
+    echo "(lmp with an empty input takes $(elapsed "$t0") s here: its MPI start-up and exit)"
 fi

@@ -79,8 +79,13 @@ bench_packing() {
         echo "  making the 32000-sphere packing: lmp replicate 2 2 2 of $src..." >&2
         printf '%s\n' "units lj" "atom_style sphere" "boundary p p p" "read_data $src" \
             "replicate 2 2 2" "write_data $out.lmp nocoeff" > "$BENCH_DIR/replicate.lmp"
-        OMP_NUM_THREADS=1 lmp -in "$BENCH_DIR/replicate.lmp" -log none -screen none -nocite || return 1
-        strip_image_flags "$out.lmp" > "$out.tmp" && rm -f "$out.lmp" && mv "$out.tmp" "$out" || return 1
+        if ! OMP_NUM_THREADS=1 lmp -in "$BENCH_DIR/replicate.lmp" -log none -screen none -nocite >&2 ||
+            ! strip_image_flags "$out.lmp" > "$out.tmp"; then
+            rm -f "$out.lmp" "$out.tmp"
+            return 1
+        fi
+        rm -f "$out.lmp"
+        mv "$out.tmp" "$out"
         ;;
     *)
         echo "bench: no packing recipe for N = $n (4000 or 32000)" >&2
