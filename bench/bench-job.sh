@@ -9,7 +9,7 @@
 # take different numbers of steps to jam, so the cost is compared per
 # particle-step.  About 20 s here; BENCH_JOB=0 skips it.  Never fails on speed.
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
 if [ "${BENCH_JOB:-1}" = 0 ]; then
     echo "BENCH_JOB=0: method I job benchmark skipped"

@@ -10,7 +10,7 @@
 # granpack's speed-up; the target is 3).  Measures; never fails on a target.
 # Packings are cached in build/bench/ (bench/lib.sh).
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
 STEPS_4000=${BENCH_STEPS:-2000}
 STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}

@@ -6,7 +6,7 @@
 # particle-steps/s and the parallel efficiency speed(T) / (T speed(1)).
 # Measures; never fails on speed.
 set -uo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
 STEPS_4000=${BENCH_STEPS:-2000}
 STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}

@@ -1,3 +1,4 @@
+# shellcheck shell=bash disable=SC2034  # LOOP and WALL are results for the callers
 # bench/lib.sh: what the solver benchmarks share (sourced by bench-solver.sh,
 # bench-threads.sh and bench-job.sh; not a benchmark itself).
 #

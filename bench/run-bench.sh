@@ -5,7 +5,7 @@
 # BENCH_STEPS, BENCH_STEPS_32000, BENCH_REPEATS, BENCH_THREADS, BENCH_SKIN,
 # BENCH_JOB, BENCH_JOB_SEED.
 set -u
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/.." || exit 1
 status=0
 t_all=$SECONDS
 for script in bench/bench-*.sh; do
