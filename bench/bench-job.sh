@@ -81,6 +81,6 @@ printf '%-28s %8s %8s %10s %10s | %15s %10s\n' "lammps (sum of Loop times)" "${l
 printf '%-28s %8s %8s %10s %10s | %15s %10s\n' "granpack/lammps" "" "" "" \
     "$(ratio "$(us "$lmp_loop" "$lmp_steps")" "$(us "$gp_wall" "$gp_steps")")" "" \
     "$(ratio "$(us "$lmp_whole" "$lmp_steps")" "$(us "$gp_whole" "$gp_steps")")"
-echo "(granpack's wall_seconds is the whole job but process start; lammps' Loop times leave out the"
-echo " setup of each of its runs, one per check interval, and the Python detector, which the whole"
-echo " process counts)"
+echo "(granpack's wall_seconds covers all of the job but the process start-up; lammps' Loop times"
+echo " leave out the setup of each of its runs, one per check interval, and the Python detector"
+echo " between them, which its whole process counts)"
