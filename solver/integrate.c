@@ -251,24 +251,48 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
 #define SCALE(BARO, TRI, i)                                                                                \
     do {                                                                                                   \
         if (BARO) {                                                                                        \
-            vx[i] *= vs->g[0];                                                                             \
-            vy[i] *= vs->g[1];                                                                             \
-            vz[i] *= vs->g[2];                                                                             \
+            vx[i] *= g0;                                                                                   \
+            vy[i] *= g1;                                                                                   \
+            vz[i] *= g2;                                                                                   \
             if (TRI) {                                                                                     \
-                vx[i] += -vs->dthalf * (vy[i] * vs->e5 + vz[i] * vs->e4);                                  \
-                vy[i] += -vs->dthalf * vz[i] * vs->e3;                                                     \
+                vx[i] += -dthalf * (vy[i] * e5 + vz[i] * e4);                                              \
+                vy[i] += -dthalf * vz[i] * e3;                                                             \
             }                                                                                              \
-            vx[i] *= vs->g[0];                                                                             \
-            vy[i] *= vs->g[1];                                                                             \
-            vz[i] *= vs->g[2];                                                                             \
+            vx[i] *= g0;                                                                                   \
+            vy[i] *= g1;                                                                                   \
+            vz[i] *= g2;                                                                                   \
         }                                                                                                  \
     } while (0)
 
+/* The scaling's factors as locals: read through a pointer, the compiler
+ * would have to reload them after every store to a velocity. */
+#define SCALING_LOCALS(vs)                                                                                 \
+    const double g0 = (vs)->g[0], g1 = (vs)->g[1], g2 = (vs)->g[2], dthalf = (vs)->dthalf;                 \
+    const double e3 = (vs)->e3, e4 = (vs)->e4, e5 = (vs)->e5;                                              \
+    (void)g0, (void)g1, (void)g2, (void)dthalf, (void)e3, (void)e4, (void)e5
+
+/* x keeps its fractional coordinates from box `old` to the current one, in
+ * the operations of gp_box_to_frac and gp_box_from_frac. */
 #define REMAP(BARO, i)                                                                                     \
     do {                                                                                                   \
-        if (BARO)                                                                                          \
-            gp_box_remap_point(old, &now, &x[i], &y[i], &z[i]);                                            \
+        if (BARO) {                                                                                        \
+            const double d0 = x[i] - olo0, d1 = y[i] - olo1, d2 = z[i] - olo2;                             \
+            const double s0 = oi0 * d0 + oi5 * d1 + oi4 * d2, s1 = oi1 * d1 + oi3 * d2, s2 = oi2 * d2;    \
+            x[i] = nh0 * s0 + nh5 * s1 + nh4 * s2 + nlo0;                                                  \
+            y[i] = nh1 * s1 + nh3 * s2 + nlo1;                                                             \
+            z[i] = nh2 * s2 + nlo2;                                                                        \
+        }                                                                                                  \
     } while (0)
+
+#define REMAP_LOCALS(old, now)                                                                             \
+    const double olo0 = (old)->lo[0], olo1 = (old)->lo[1], olo2 = (old)->lo[2];                            \
+    const double oi0 = (old)->h_inv[0], oi1 = (old)->h_inv[1], oi2 = (old)->h_inv[2];                      \
+    const double oi3 = (old)->h_inv[3], oi4 = (old)->h_inv[4], oi5 = (old)->h_inv[5];                      \
+    const double nlo0 = (now)->lo[0], nlo1 = (now)->lo[1], nlo2 = (now)->lo[2];                            \
+    const double nh0 = (now)->h[0], nh1 = (now)->h[1], nh2 = (now)->h[2];                                  \
+    const double nh3 = (now)->h[3], nh4 = (now)->h[4], nh5 = (now)->h[5];                                  \
+    (void)olo0, (void)olo1, (void)olo2, (void)oi0, (void)oi1, (void)oi2, (void)oi3, (void)oi4, (void)oi5,  \
+        (void)nlo0, (void)nlo1, (void)nlo2, (void)nh0, (void)nh1, (void)nh2, (void)nh3, (void)nh4, (void)nh5
 
 #define STEP_PASSES(SUFFIX, BARO, TRI)                                                                     \
     /* Steps 3-5: barostat scaling, kick, remap of the positions from box                                \
@@ -277,8 +301,8 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
     {                                                                                                      \
         STEP_ARRAYS(s);                                                                                    \
         const int n = p_->n;                                                                               \
-        const gp_box now = s->box;                                                                         \
-        (void)vs, (void)old, (void)now;                                                                    \
+        SCALING_LOCALS(vs);                                                                                \
+        REMAP_LOCALS(old, &s->box);                                                                        \
         _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
         for (int i = 0; i < n; i++) {                                                                      \
             SCALE(BARO, TRI, i);                                                                           \
@@ -292,8 +316,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         STEP_ARRAYS(s);                                                                                    \
         const int n = p_->n;                                                                               \
         const double dtv = s->law.dt;                                                                      \
-        const gp_box now = s->box;                                                                         \
-        (void)old, (void)now;                                                                              \
+        REMAP_LOCALS(old, &s->box);                                                                        \
         _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
         for (int i = 0; i < n; i++) {                                                                      \
             x[i] += dtv * vx[i];                                                                           \
@@ -312,7 +335,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         const int n = p_->n;                                                                               \
         const int n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                                \
         double(*part)[6] = (double(*)[6])s->kin_part;                                                      \
-        (void)vs;                                                                                          \
+        SCALING_LOCALS(vs);                                                                                \
         _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1) schedule(static)")          \
         for (int b = 0; b < n_blocks; b++) {                                                               \
             const int i0 = b * GP_KINETIC_BLOCK;                                                           \
@@ -361,8 +384,8 @@ gp_sim_status gp_sim_step(gp_sim *s)
 {
     gp_barostat *b = &s->baro;
     const int baro = s->barostat_on;
-    gp_velocity_scaling vs;
-    gp_box old;
+    gp_velocity_scaling vs = {{0, 0, 0}, 0, 0, 0, 0, 0};
+    gp_box old = s->box;
     if (s->work_n != s->p.n && ensure_work(s))
         return GP_SIM_NOMEM;
 

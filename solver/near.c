@@ -47,8 +47,14 @@ static int reserve_particles(gp_near *nl, int n)
     size_t m = (size_t)n;
     if (grow((void **)&nl->row, m + 1, sizeof(int)) || grow((void **)&nl->col_start, m + 2, sizeof(int)) ||
         grow((void **)&nl->x0, m, sizeof(double)) || grow((void **)&nl->y0, m, sizeof(double)) ||
-        grow((void **)&nl->z0, m, sizeof(double)) || grow((void **)&nl->state, m * GP_NEAR_STATE, sizeof(double)))
+        grow((void **)&nl->z0, m, sizeof(double)))
         return -1;
+    /* Each particle's packed state is two whole cache lines. */
+    free(nl->state);
+    nl->state = NULL;
+    if (posix_memalign((void **)&nl->state, 64, m * GP_NEAR_STATE * sizeof(double)))
+        return -1;
+    memset(nl->state, 0, m * GP_NEAR_STATE * sizeof(double)); /* the padding stays 0 */
     nl->n_particles = n;
     return 0;
 }

@@ -11,12 +11,27 @@
 #include "pair_kernel.h"
 
 #include <math.h>
+#include <string.h>
+
+#ifdef __AVX512F__
+#include <immintrin.h>
+#endif
+
+/* Entries per staging round (see stage_avx512), and the staged rows: the
+ * state of i at its offsets, that of j at GP_NEAR_STATE + its offsets. */
+enum { STAGE = 128, STAGE_ROWS = 2 * GP_NEAR_STATE };
+
+/* A particle field of i and of j: staged (contiguous) or gathered. */
+#define PI(field) (staged ? sg[(field)][t - t0] : st[GP_NEAR_STATE * i + (field)])
+#define PJ(field) (staged ? sg[GP_NEAR_STATE + (field)][t - t0] : st[GP_NEAR_STATE * j + (field)])
 
 static inline __attribute__((always_inline)) void
-entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform)
+entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform,
+        const int staged, const double (*restrict sg)[STAGE])
 {
     gp_near *nl = a->nl;
     const double *restrict st = nl->state;
+    (void)sg, (void)st;
     const int *restrict ei = nl->i, *restrict ej = nl->j, *restrict eimage = nl->image;
     const double *restrict shift = &a->shift[0][0];
     double *restrict shx = nl->sx, *restrict shy = nl->sy, *restrict shz = nl->sz;
@@ -32,12 +47,13 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
     /* Entries write only their own slots: no dependence between them. */
 #pragma omp simd
     for (int t = t0; t < t1; t++) {
-        const int i = ei[t], j = ej[t], code = eimage[t];
-        const double delx = st[GP_NEAR_STATE * i + GP_ST_X] - (st[GP_NEAR_STATE * j + GP_ST_X] + shift[3 * code]);
-        const double dely = st[GP_NEAR_STATE * i + GP_ST_Y] - (st[GP_NEAR_STATE * j + GP_ST_Y] + shift[3 * code + 1]);
-        const double delz = st[GP_NEAR_STATE * i + GP_ST_Z] - (st[GP_NEAR_STATE * j + GP_ST_Z] + shift[3 * code + 2]);
+        const int i = staged ? 0 : ei[t], j = staged ? 0 : ej[t], code = eimage[t];
+        (void)i, (void)j;
+        const double delx = PI(GP_ST_X) - (PJ(GP_ST_X) + shift[3 * code]);
+        const double dely = PI(GP_ST_Y) - (PJ(GP_ST_Y) + shift[3 * code + 1]);
+        const double delz = PI(GP_ST_Z) - (PJ(GP_ST_Z) + shift[3 * code + 2]);
         const double rsq = delx * delx + dely * dely + delz * delz;
-        const double radi = st[GP_NEAR_STATE * i + GP_ST_R], radj = st[GP_NEAR_STATE * j + GP_ST_R];
+        const double radi = PI(GP_ST_R), radj = PJ(GP_ST_R);
         const double radsum = radi + radj;
         /* Not touching: the history ends, and the entry contributes zeros. */
         const int touching = rsq < radsum * radsum;
@@ -46,22 +62,22 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
         const double rinv = 1.0 / r;
         const double rsqinv = 1.0 / rsq;
 
-        const double vr1 = st[GP_NEAR_STATE * i + GP_ST_VX] - st[GP_NEAR_STATE * j + GP_ST_VX];
-        const double vr2 = st[GP_NEAR_STATE * i + GP_ST_VY] - st[GP_NEAR_STATE * j + GP_ST_VY];
-        const double vr3 = st[GP_NEAR_STATE * i + GP_ST_VZ] - st[GP_NEAR_STATE * j + GP_ST_VZ];
+        const double vr1 = PI(GP_ST_VX) - PJ(GP_ST_VX);
+        const double vr2 = PI(GP_ST_VY) - PJ(GP_ST_VY);
+        const double vr3 = PI(GP_ST_VZ) - PJ(GP_ST_VZ);
         const double vnnr = vr1 * delx + vr2 * dely + vr3 * delz;
         const double vt1 = vr1 - delx * vnnr * rsqinv;
         const double vt2 = vr2 - dely * vnnr * rsqinv;
         const double vt3 = vr3 - delz * vnnr * rsqinv;
 
         /* Rotation enters with the radii, not r/2. */
-        const double wr1 = (radi * st[GP_NEAR_STATE * i + GP_ST_WX] + radj * st[GP_NEAR_STATE * j + GP_ST_WX]) * rinv;
-        const double wr2 = (radi * st[GP_NEAR_STATE * i + GP_ST_WY] + radj * st[GP_NEAR_STATE * j + GP_ST_WY]) * rinv;
-        const double wr3 = (radi * st[GP_NEAR_STATE * i + GP_ST_WZ] + radj * st[GP_NEAR_STATE * j + GP_ST_WZ]) * rinv;
+        const double wr1 = (radi * PI(GP_ST_WX) + radj * PJ(GP_ST_WX)) * rinv;
+        const double wr2 = (radi * PI(GP_ST_WY) + radj * PJ(GP_ST_WY)) * rinv;
+        const double wr3 = (radi * PI(GP_ST_WZ) + radj * PJ(GP_ST_WZ)) * rinv;
 
         double meff = meff_all;
         if (!uniform) {
-            const double mi = st[GP_NEAR_STATE * i + GP_ST_M], mj = st[GP_NEAR_STATE * j + GP_ST_M];
+            const double mi = PI(GP_ST_M), mj = PJ(GP_ST_M);
             meff = mi * mj / (mi + mj);
         }
 
@@ -144,21 +160,97 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
     }
 }
 
+#ifdef __AVX512F__
+/* Transposes the 8 x 8 block whose rows are r[0..7]: r[k] becomes column k. */
+static inline void transpose8(__m512d r[8])
+{
+    const __m512i lo128 = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0);
+    const __m512i hi128 = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+    const __m512i lo256 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0);
+    const __m512i hi256 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+    __m512d t[8], u[8];
+    for (int k = 0; k < 4; k++) {
+        t[2 * k] = _mm512_unpacklo_pd(r[2 * k], r[2 * k + 1]);
+        t[2 * k + 1] = _mm512_unpackhi_pd(r[2 * k], r[2 * k + 1]);
+    }
+    for (int k = 0; k < 2; k++) {
+        u[4 * k + 0] = _mm512_permutex2var_pd(t[4 * k + 0], lo128, t[4 * k + 2]);
+        u[4 * k + 1] = _mm512_permutex2var_pd(t[4 * k + 0], hi128, t[4 * k + 2]);
+        u[4 * k + 2] = _mm512_permutex2var_pd(t[4 * k + 1], lo128, t[4 * k + 3]);
+        u[4 * k + 3] = _mm512_permutex2var_pd(t[4 * k + 1], hi128, t[4 * k + 3]);
+    }
+    r[0] = _mm512_permutex2var_pd(u[0], lo256, u[4]);
+    r[4] = _mm512_permutex2var_pd(u[0], hi256, u[4]);
+    r[1] = _mm512_permutex2var_pd(u[2], lo256, u[6]);
+    r[5] = _mm512_permutex2var_pd(u[2], hi256, u[6]);
+    r[2] = _mm512_permutex2var_pd(u[1], lo256, u[5]);
+    r[6] = _mm512_permutex2var_pd(u[1], hi256, u[5]);
+    r[3] = _mm512_permutex2var_pd(u[3], lo256, u[7]);
+    r[7] = _mm512_permutex2var_pd(u[3], hi256, u[7]);
+}
+
+/* Copies the state of the i and j of entries t0 .. t0 + n - 1 into rows of
+ * sg: whole cache lines loaded and transposed, which costs far fewer
+ * operations than a gather per field.  Only data moves, so the kernel sees
+ * the very same numbers. */
+static void stage_avx512(const gp_near *nl, int t0, int n, double (*restrict sg)[STAGE])
+{
+    const double *st = nl->state;
+    int u = 0;
+    for (; u + 8 <= n; u += 8)
+        for (int side = 0; side < 2; side++) {
+            const int *idx = (side ? nl->j : nl->i) + t0 + u;
+            __m512d a[8], b[8];
+            for (int l = 0; l < 8; l++) {
+                a[l] = _mm512_load_pd(st + GP_NEAR_STATE * idx[l]);
+                b[l] = _mm512_load_pd(st + GP_NEAR_STATE * idx[l] + 8);
+            }
+            transpose8(a);
+            transpose8(b);
+            double(*row)[STAGE] = sg + side * GP_NEAR_STATE;
+            for (int f = 0; f < 8; f++) {
+                _mm512_store_pd(&row[f][u], a[f]);
+                _mm512_store_pd(&row[8 + f][u], b[f]);
+            }
+        }
+    for (; u < n; u++)
+        for (int f = 0; f < GP_NEAR_STATE; f++) {
+            sg[f][u] = st[GP_NEAR_STATE * nl->i[t0 + u] + f];
+            sg[GP_NEAR_STATE + f][u] = st[GP_NEAR_STATE * nl->j[t0 + u] + f];
+        }
+}
+#endif
+
+static inline __attribute__((always_inline)) void
+variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE])
+{
+    const int u = a->meff != 0.0;
+    if (a->shear_update && !a->record && u)
+        entries(a, t0, t1, 1, 0, 1, staged, sg);
+    else if (a->shear_update && !a->record)
+        entries(a, t0, t1, 1, 0, 0, staged, sg);
+    else if (a->shear_update && u)
+        entries(a, t0, t1, 1, 1, 1, staged, sg);
+    else if (a->shear_update)
+        entries(a, t0, t1, 1, 1, 0, staged, sg);
+    else if (u)
+        entries(a, t0, t1, 0, 1, 1, staged, sg);
+    else
+        entries(a, t0, t1, 0, 1, 0, staged, sg);
+}
+
 /* The kernel of this object's path: the Makefile compiles this file once per
  * path, with GP_PAIR_KERNEL naming the function and the path's flags. */
 void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1)
 {
-    const int u = a->meff != 0.0;
-    if (a->shear_update && !a->record && u)
-        entries(a, t0, t1, 1, 0, 1);
-    else if (a->shear_update && !a->record)
-        entries(a, t0, t1, 1, 0, 0);
-    else if (a->shear_update && u)
-        entries(a, t0, t1, 1, 1, 1);
-    else if (a->shear_update)
-        entries(a, t0, t1, 1, 1, 0);
-    else if (u)
-        entries(a, t0, t1, 0, 1, 1);
-    else
-        entries(a, t0, t1, 0, 1, 0);
+#ifdef __AVX512F__
+    _Alignas(64) double sg[STAGE_ROWS][STAGE];
+    for (int s0 = t0; s0 < t1; s0 += STAGE) {
+        const int s1 = s0 + STAGE < t1 ? s0 + STAGE : t1;
+        stage_avx512(a->nl, s0, s1 - s0, sg);
+        variants(a, s0, s1, 1, (const double(*)[STAGE])sg);
+    }
+#else
+    variants(a, t0, t1, 0, NULL);
+#endif
 }
