@@ -5,7 +5,8 @@
  * them, and every error is one line "SOURCE: $.json.path: what is wrong".
  * Invariants: a job that gp_job_parse accepted echoes through gp_job_to_json
  * to text that parses back to an equal gp_job (numbers printed so that strtod
- * returns the same double), and gp_job_parse allocates nothing on failure. */
+ * returns the same double) except for `threads`, which is not echoed, and
+ * gp_job_parse allocates nothing on failure. */
 #include "job.h"
 
 #include <limits.h>
@@ -70,6 +71,7 @@ static const gp_bounds INT_NON_NEGATIVE = {1, 0.0, 0, INT_MAX, 0, 1};
 static const gp_bounds INT_N_PARTICLES = {1, 2.0, 0, INT_MAX, 0, 1};
 static const gp_bounds INT_SEED = {1, 0.0, 0, GP_SEED_MAX, 0, 1};
 static const gp_bounds INT_BINS = {1, 1.0, 0, GP_MAX_HISTOGRAM_BINS, 0, 0};
+static const gp_bounds INT_THREADS = {1, 1.0, 0, GP_JOB_MAX_THREADS, 0, 0};
 
 static const char *const STRESS_NAMES[] = {"tri", "tri-couple", "ortho", "iso"};
 static const char *const METHOD_NAMES[] = {"I", "II", "III", "IV", "V"};
@@ -511,7 +513,7 @@ static int parse_root(gp_reader *r, const cJSON *root, gp_job *job, const char *
     static const char *const keys[] = {"n_particles", "seed",    "friction", "barostat", "protocol",
                                        "dt",          "phi0",    "kn",       "kt",       "gamma_n",
                                        "gamma_t",     "initial", "jamming",  "rattlers", "histogram_bins",
-                                       "output",      NULL};
+                                       "output",      "threads", NULL};
     double seed;
     if (check_object(r, root, "$", keys) ||
         read_int(r, root, "$", "n_particles", &INT_N_PARTICLES, 1, 0, &job->n_particles) ||
@@ -527,7 +529,8 @@ static int parse_root(gp_reader *r, const cJSON *root, gp_job *job, const char *
         parse_initial(r, root, job) || parse_jamming(r, root, &job->jamming) ||
         parse_rattlers(r, root, &job->rattlers) ||
         read_int(r, root, "$", "histogram_bins", &INT_BINS, 0, GP_DEFAULT_HISTOGRAM_BINS, &job->histogram_bins) ||
-        parse_output(r, root, job, ts, fd))
+        parse_output(r, root, job, ts, fd) ||
+        read_int(r, root, "$", "threads", &INT_THREADS, 0, 0, &job->threads))
         return -1;
     job->seed = (unsigned long)seed;
     return 0;
@@ -783,6 +786,8 @@ cJSON *gp_job_to_json(const gp_job *job)
     add_double(&e, root, "histogram_bins", job->histogram_bins);
     if (job->time_series_path || job->final_data_path)
         output_to_json(&e, add_object(&e, root, "output"), job);
+    /* No threads: the echo is the job's identity, and a run's numbers do not
+     * depend on its thread count (a checkpoint resumes under any). */
     if (!e.ok) {
         cJSON_Delete(root);
         return NULL;

@@ -1,12 +1,17 @@
 /* job.h: one packing job (one seed, one parameter point, one protocol), as
  * read from the job JSON of schemas/job.schema.json.  gp_job_parse fills every
  * default of PHYSICS.md and validates every field; gp_job_to_json echoes the
- * job back with its defaults filled in (for the result file). */
+ * job back with its defaults filled in (for the result file).  The echo is
+ * the job's identity (checkpoints are matched to jobs by it), so it holds
+ * every field that can change a result and nothing else: `threads`, an
+ * execution setting, is read but never echoed. */
 #ifndef GP_JOB_H
 #define GP_JOB_H
 
 #include <stddef.h>
 #include <cjson/cJSON.h>
+
+#define GP_JOB_MAX_THREADS 256 /* "threads" (and granpack-solve --threads) at most */
 
 typedef enum { GP_STRESS_TRI, GP_STRESS_TRI_COUPLE, GP_STRESS_ORTHO, GP_STRESS_ISO } gp_stress_mode;
 typedef enum { GP_METHOD_I, GP_METHOD_II, GP_METHOD_III, GP_METHOD_IV, GP_METHOD_V } gp_method;
@@ -57,6 +62,9 @@ typedef struct {
     char *time_series_path;    /* NULL when not requested */
     double time_series_interval; /* tau between time-series rows (default 10) */
     char *final_data_path;     /* LAMMPS data file of each final packing, NULL when not requested */
+    int threads;               /* threads of the time step asked by the job, 1..GP_JOB_MAX_THREADS;
+                                  0 when it does not say.  Not part of the job's identity: never
+                                  echoed (results do not depend on it) */
 } gp_job;
 
 /* Parses and validates the job in `text` (from file `source`, used in
@@ -66,7 +74,7 @@ typedef struct {
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
 
 /* The job with every default filled in, as a new cJSON object (NULL when out
- * of memory), keys in a fixed order.  Numbers are cJSON_Raw items holding the
+ * of memory), keys in a fixed order, without `threads`.  Numbers are cJSON_Raw items holding the
  * shortest text that reads back as the same double (cJSON's own printer may
  * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
  * object, do not read numbers back out of it with cJSON_GetNumberValue. */

@@ -221,6 +221,26 @@ static void test_numbers_round_trip_exactly(void **state)
     }
 }
 
+/* threads is read, but it is an execution setting: the echo (the job's
+ * identity, and the key of its checkpoints) is the same bytes with or
+ * without it. */
+static void test_threads_is_read_but_never_echoed(void **state)
+{
+    (void)state;
+    gp_job plain, threaded;
+    parse_ok(MINIMAL, &plain);
+    assert_int_equal(plain.threads, 0); /* not given: the command line or environment decides */
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 256}", &threaded);
+    assert_int_equal(threaded.threads, 256);
+    char *a = echo(&plain), *b = echo(&threaded);
+    assert_null(strstr(b, "threads"));
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    gp_job_free(&plain);
+    gp_job_free(&threaded);
+}
+
 static void test_names_of_modes_and_methods(void **state)
 {
     (void)state;
@@ -329,6 +349,15 @@ static const bad_case BAD[] = {
     {"histogram_bins too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"histogram_bins\": 10001}",
      "$.histogram_bins: must be an integer 1..10000, got 10001"},
+    {"threads zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 0}",
+     "$.threads: must be an integer 1..256, got 0"},
+    {"threads too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 257}",
+     "$.threads: must be an integer 1..256, got 257"},
+    {"threads not an integer", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"threads\": 2.5}",
+     "$.threads: must be an integer 1..256, got 2.5 (not an integer)"},
+    {"threads a string", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": \"4\"}",
+     "$.threads: must be an integer 1..256, got string \"4\""},
     {"empty time series path", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"output\": {\"time_series\": \"\"}}",
      "$.output.time_series: must be a non-empty string"},
@@ -399,6 +428,7 @@ int main(void)
         cmocka_unit_test(test_every_method_round_trips),
         cmocka_unit_test(test_echo_fills_defaults_in_stable_order),
         cmocka_unit_test(test_numbers_round_trip_exactly),
+        cmocka_unit_test(test_threads_is_read_but_never_echoed),
         cmocka_unit_test(test_names_of_modes_and_methods),
         cmocka_unit_test(test_nan_text_is_called_out),
         cmocka_unit_test(test_failure_allocates_nothing),

@@ -34,7 +34,7 @@ static const char *const FULL_JOB =
     " \"jamming\": {\"ke_tol\": 1e-5, \"stress_tol\": 0.001, \"phi_tol\": 1e-5, \"check_interval\": 5,\n"
     "             \"window\": 100, \"max_time\": 1e6},\n"
     " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
-    " \"histogram_bins\": 10000,\n"
+    " \"histogram_bins\": 10000, \"threads\": 256,\n"
     " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\"}}";
 
 enum { BOTH_REJECT, ONLY_C_REJECTS };
@@ -125,6 +125,9 @@ static const job_case CASES[] = {
      BOTH_REJECT},
     {"histogram_bins_zero", WITH_I("\"histogram_bins\": 0"), "$.histogram_bins: ", BOTH_REJECT},
     {"histogram_bins_too_many", WITH_I("\"histogram_bins\": 10001"), "$.histogram_bins: ", BOTH_REJECT},
+    {"threads_zero", WITH_I("\"threads\": 0"), "$.threads: ", BOTH_REJECT},
+    {"threads_too_many", WITH_I("\"threads\": 257"), "$.threads: ", BOTH_REJECT},
+    {"threads_not_integer", WITH_I("\"threads\": 1.5"), "$.threads: ", BOTH_REJECT},
     {"empty_output_path", WITH_I("\"output\": {\"final_data\": \"\"}"), "$.output.final_data: ", BOTH_REJECT},
     {"interval_without_time_series", WITH_I("\"output\": {\"time_series_interval\": 5}"),
      "$.output.time_series_interval: ", BOTH_REJECT},
