@@ -12,6 +12,7 @@ static void usage(FILE *out)
 {
     fprintf(out,
             "usage: granpack-solve JOB.json [-o RESULT.json] [--checkpoint FILE [--checkpoint-interval S]]\n"
+            "                      [--threads N]\n"
             "       granpack-solve --data FILE --steps N [options]   (validation mode)\n"
             "       granpack-solve --help | --version\n\n"
             "Job mode: runs one packing job (schemas/job.schema.json) and writes its result\n"
@@ -19,9 +20,14 @@ static void usage(FILE *out)
             "state jammed; 1: runtime failure (result has status \"error\"); 2: bad job or usage;\n"
             "75: stopped by SIGTERM/SIGINT.\n"
             "With --checkpoint, the full state is written to FILE atomically every S seconds of\n"
-            "wall time (default 300) and when stopped; started again with the same arguments, the\n"
-            "run continues from FILE and gives the same result bit for bit.  FILE is removed once\n"
-            "the result is written.\n\n");
+            "wall time (default 300) and when stopped; started again with the same arguments (or\n"
+            "another --threads), the run continues from FILE and gives the same result bit for\n"
+            "bit.  FILE is removed once the result is written.\n"
+            "--threads N (1..256) sets the threads of the time step; without it the job's\n"
+            "\"threads\" field, else $GRANPACK_THREADS, else 1.  An execution setting: the\n"
+            "numbers of a result do not depend on it, the job echo and the checkpoint's job key\n"
+            "leave it out (a checkpoint resumes under any count), and the result records the\n"
+            "count used as \"threads\".\n\n");
     gp_validate_usage(out);
 }
 

@@ -35,7 +35,25 @@ static void on_signal(int sig)
 typedef struct {
     const char *job_path, *result_path, *checkpoint_path;
     double checkpoint_interval;
+    int threads_option, threads_env; /* --threads, $GRANPACK_THREADS; 0 when not given */
+    int threads;                     /* what this run uses (see resolve_threads) */
 } job_args;
+
+/* A thread count from the command line or the environment: a whole number
+ * 1..GP_JOB_MAX_THREADS.  Returns 0, or 2 after a one-line message. */
+static int parse_threads(const char *what, const char *v, int *out)
+{
+    char *end;
+    errno = 0;
+    long n = strtol(v, &end, 10);
+    if (end == v || *end || errno || n < 1 || n > GP_JOB_MAX_THREADS) {
+        fprintf(stderr, "granpack-solve: %s: expected a whole number from 1 to %d, got '%s'\n", what,
+                GP_JOB_MAX_THREADS, v);
+        return 2;
+    }
+    *out = (int)n;
+    return 0;
+}
 
 static int parse_args(int argc, char **argv, job_args *a)
 {
@@ -54,6 +72,9 @@ static int parse_args(int argc, char **argv, job_args *a)
                 fprintf(stderr, "granpack-solve: --checkpoint-interval: expected seconds > 0, got '%s'\n", v);
                 return 2;
             }
+        } else if (strcmp(argv[k], "--threads") == 0 && k + 1 < argc) {
+            if (parse_threads("--threads", argv[++k], &a->threads_option))
+                return 2;
         } else if (argv[k][0] == '-' || a->job_path) {
             fprintf(stderr, "granpack-solve: unexpected argument '%s' (see --help)\n", argv[k]);
             return 2;
@@ -64,7 +85,22 @@ static int parse_args(int argc, char **argv, job_args *a)
         fprintf(stderr, "granpack-solve: no job file given (see --help)\n");
         return 2;
     }
+    /* Checked even when --threads overrides it: a bad setting is an error. */
+    const char *env = getenv("GRANPACK_THREADS");
+    if (env && *env && parse_threads("GRANPACK_THREADS", env, &a->threads_env))
+        return 2;
     return 0;
+}
+
+/* --threads, else the job's "threads", else $GRANPACK_THREADS, else 1: the
+ * most specific setting wins (a scheduler passes --threads for the cores it
+ * gave the run). */
+static int resolve_threads(const job_args *a, const gp_job *job)
+{
+    return a->threads_option ? a->threads_option
+           : job->threads    ? job->threads
+           : a->threads_env  ? a->threads_env
+                             : 1;
 }
 
 static char *read_file(const char *path, char *err, size_t errlen)
@@ -150,7 +186,7 @@ static cJSON *state_json(const gp_state *st, int nbins)
     return o;
 }
 
-static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall, int n)
+static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall, int n, int threads)
 {
     cJSON *r = cJSON_CreateObject();
     cJSON_AddStringToObject(r, "solver_version", GP_SOLVER_VERSION);
@@ -167,6 +203,7 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     cJSON_AddNumberToObject(r, "steps", (double)out->steps);
     add_num(r, "wall_seconds", wall);
     add_num(r, "us_per_particle_step", out->steps ? 1e6 * wall / ((double)out->steps * n) : 0.0);
+    cJSON_AddNumberToObject(r, "threads", threads); /* this run's, outside the job echo */
     cJSON *chk = cJSON_CreateObject();
     add_num(chk, "max_momentum", out->max_momentum);
     cJSON_AddNumberToObject(chk, "flips", (double)out->flips);
@@ -290,7 +327,7 @@ static FILE *open_series(const char *path, long resume_bytes)
 
 static int write_outcome(const run_state *r, const gp_sim *s, const gp_outcome *out)
 {
-    cJSON *res = result_json(r->job, out, elapsed(r), s->p.n);
+    cJSON *res = result_json(r->job, out, elapsed(r), s->p.n, r->args->threads);
     char *text = cJSON_PrintUnformatted(res);
     int rc = 0;
     if (!text || write_result(r->args->result_path, text)) {
@@ -321,6 +358,9 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         gp_sim_free(&s);
         return 1;
     }
+    /* This invocation's thread count, fresh or resumed: a checkpoint does not
+     * carry one (it resumes under any), so a run never inherits it. */
+    s.threads = a->threads;
     if (job->time_series_path && !(r.series = open_series(job->time_series_path, series_bytes))) {
         fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->time_series_path, strerror(errno));
         gp_sim_free(&s);
@@ -381,6 +421,7 @@ int gp_job_main(int argc, char **argv)
         fprintf(stderr, "granpack-solve: %s\n", err);
         return 2;
     }
+    a.threads = resolve_threads(&a, &job);
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;

@@ -1,7 +1,10 @@
 /* job_run.h: granpack-solve's job mode: one job JSON in, one result JSON
  * out (schemas/result.schema.json).  Exit codes: 0 every state jammed,
  * 1 runtime failure (result written with status "error"), 2 bad job or
- * usage (nothing written), 75 stopped by SIGTERM/SIGINT. */
+ * usage (nothing written), 75 stopped by SIGTERM/SIGINT.  Threads of the
+ * time step: --threads N, else the job's "threads", else $GRANPACK_THREADS,
+ * else 1; an execution setting that the result records beside its wall time
+ * and that neither the job echo nor the checkpoint's job key contains. */
 #ifndef GP_JOB_RUN_H
 #define GP_JOB_RUN_H
 

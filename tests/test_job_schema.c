@@ -339,7 +339,7 @@ static char *result_text(const char *job_json, const char *status, const char *e
 {
     static const char *const fmt =
         "{\"solver_version\": \"0.1\", \"status\": \"%s\", \"error\": %s, \"job\": %s,\n"
-        " \"steps\": 120000, \"wall_seconds\": 12.5, \"us_per_particle_step\": 0.21,\n"
+        " \"steps\": 120000, \"wall_seconds\": 12.5, \"us_per_particle_step\": 0.21, \"threads\": 4,\n"
         " \"self_check\": {\"max_momentum\": 1e-13, \"flips\": 2, \"rebuilds\": 40},\n"
         " \"states\": [{\"label\": \"jam at pressure\", \"index\": 0, \"pressure_applied\": 0.001,\n"
         "   \"pressure_measured\": 0.0010003, \"phi\": 0.61, \"z\": 4.6, \"z_all\": 4.3,\n"

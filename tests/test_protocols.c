@@ -287,9 +287,10 @@ static char *result_text_without_timing(const char *name)
     return out;
 }
 
-/* Starts granpack-solve with a checkpoint; its stderr is appended to
- * CKPT.stderr. */
-static pid_t start_solver(const char *job_path, const char *result_path, const char *ckpt, const char *interval)
+/* Starts granpack-solve with a checkpoint (and --threads THREADS unless it is
+ * NULL); its stderr is appended to CKPT.stderr. */
+static pid_t start_solver_threads(const char *job_path, const char *result_path, const char *ckpt,
+                                  const char *interval, const char *threads)
 {
     char log[600];
     snprintf(log, sizeof log, "%s.stderr", ckpt);
@@ -298,10 +299,15 @@ static pid_t start_solver(const char *job_path, const char *result_path, const c
     if (pid == 0) {
         freopen(log, "a", stderr);
         execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result_path, "--checkpoint", ckpt,
-              "--checkpoint-interval", interval, (char *)NULL);
+              "--checkpoint-interval", interval, threads ? "--threads" : (char *)NULL, threads, (char *)NULL);
         _exit(127);
     }
     return pid;
+}
+
+static pid_t start_solver(const char *job_path, const char *result_path, const char *ckpt, const char *interval)
+{
+    return start_solver_threads(job_path, result_path, ckpt, interval, NULL);
 }
 
 /* Runs the job uninterrupted, then again under SIGKILL at random moments
@@ -399,6 +405,75 @@ static void test_sigterm_checkpoints_and_exits_75(void **state)
     assert_int_equal(access(rp, F_OK), -1);
 }
 
+/* Every number under a and b (objects and arrays of the same shape) is the
+ * same double, bit for bit. */
+static void assert_numbers_identical(const cJSON *a, const cJSON *b, const char *where)
+{
+    if (cJSON_IsNumber(a) || cJSON_IsNumber(b)) {
+        double x = cJSON_GetNumberValue(a), y = cJSON_GetNumberValue(b);
+        if (!cJSON_IsNumber(a) || !cJSON_IsNumber(b) || memcmp(&x, &y, sizeof x) != 0)
+            fail_msg("%s: %.17g against %.17g", where, x, y);
+        return;
+    }
+    assert_int_equal(cJSON_GetArraySize(a), cJSON_GetArraySize(b));
+    const cJSON *y = b ? b->child : NULL;
+    for (const cJSON *x = a ? a->child : NULL; x; x = x->next, y = y->next) {
+        char here[256];
+        snprintf(here, sizeof here, "%s.%s", where, x->string ? x->string : "[]");
+        if (x->string)
+            assert_string_equal(x->string, y->string);
+        assert_numbers_identical(x, y, here);
+    }
+}
+
+/* threads is not part of the job: a checkpoint written by a run of 1 thread
+ * (SIGTERM) resumes under 3, and every state comes out as in the
+ * uninterrupted run (method I test), bit for bit. */
+static void test_checkpoint_of_one_thread_resumes_under_three_bit_identical(void **state)
+{
+    (void)state;
+    char jp[512], rp[512], ckpt[512], log[600], want_path[512];
+    snprintf(jp, sizeof jp, "%s/ckpt_I.json", dir); /* written by the method I test */
+    snprintf(want_path, sizeof want_path, "%s/ckpt_I.result.json", dir);
+    snprintf(rp, sizeof rp, "%s/threads.result.json", dir);
+    snprintf(ckpt, sizeof ckpt, "%s/threads.ckpt", dir);
+    snprintf(log, sizeof log, "%s.stderr", ckpt);
+    unlink(ckpt);
+    unlink(log);
+    pid_t pid = start_solver_threads(jp, rp, ckpt, "3600", "1");
+    struct timespec t = {0, 300000000L};
+    nanosleep(&t, NULL);
+    kill(pid, SIGTERM);
+    int status;
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 75);
+    assert_int_equal(access(ckpt, F_OK), 0);
+    pid = start_solver_threads(jp, rp, ckpt, "3600", "3");
+    assert_int_equal(waitpid(pid, &status, 0), pid);
+    assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+    char *err = gp_test_slurp(log);
+    const char *resumed = strstr(err, "continuing from step"); /* resumed, not refused nor started afresh */
+    assert_non_null(resumed);
+    printf("  under 3 threads: %.*s\n", (int)strcspn(resumed, "\n"), resumed);
+    assert_null(strstr(err, "another job"));
+    free(err);
+    char *got_text = gp_test_slurp(rp), *want_text = gp_test_slurp(want_path);
+    cJSON *got = cJSON_Parse(got_text), *want = cJSON_Parse(want_text);
+    assert_int_equal((int)gp_test_number(got, "threads"), 3);
+    assert_true(cJSON_GetArraySize(cJSON_GetObjectItem(want, "states")) >= 1);
+    assert_numbers_identical(cJSON_GetObjectItem(got, "states"), cJSON_GetObjectItem(want, "states"), "$.states");
+    free(got_text);
+    free(want_text);
+    cJSON_Delete(got);
+    cJSON_Delete(want);
+    /* and the rest of the result too, job echo included, but for timing and threads */
+    char *a = result_text_without_timing("threads"), *b = result_text_without_timing("ckpt_I");
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    assert_int_equal(access(ckpt, F_OK), -1);
+}
+
 static void test_checkpoint_of_another_job_is_refused(void **state)
 {
     (void)state;
@@ -456,6 +531,7 @@ int main(void)
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
         cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
+        cmocka_unit_test(test_checkpoint_of_one_thread_resumes_under_three_bit_identical),
         cmocka_unit_test(test_checkpoint_of_another_job_is_refused),
         cmocka_unit_test(test_damaged_checkpoint_starts_afresh_with_the_same_result),
     };

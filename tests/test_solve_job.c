@@ -159,6 +159,96 @@ static void test_malformed_jobs_are_rejected_without_result(void **state)
                            " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}", "NaN");
 }
 
+/* A job that stops after 40 tau (it cannot jam by then): a result in a
+ * few milliseconds, status "error", with its thread count. */
+#define QUICK_JOB(extra) SMALL_JOB(1, ", \"jamming\": {\"max_time\": 40}" extra)
+
+/* The "threads" of the result of QUICK_JOB(job_extra) run with the extra
+ * arguments (or NULL) and $GRANPACK_THREADS = env (or unset). */
+static int threads_used(const char *name, const char *job_extra, const char *const *args, const char *env)
+{
+    char job[1024], err[4096];
+    snprintf(job, sizeof job, QUICK_JOB("%s"), job_extra);
+    if (env)
+        setenv("GRANPACK_THREADS", env, 1);
+    else
+        unsetenv("GRANPACK_THREADS");
+    cJSON *r;
+    int rc = gp_test_solve(dir, name, job, args, &r, err, sizeof err);
+    unsetenv("GRANPACK_THREADS");
+    if (rc != 1)
+        printf("  %s: exit %d: %s", name, rc, err);
+    assert_int_equal(rc, 1);
+    assert_non_null(r);
+    /* never in the job echo, whoever set it */
+    assert_null(cJSON_GetObjectItem(cJSON_GetObjectItem(r, "job"), "threads"));
+    int threads = (int)gp_test_number(r, "threads");
+    cJSON_Delete(r);
+    return threads;
+}
+
+static void test_threads_from_option_over_job_over_environment(void **state)
+{
+    (void)state;
+    const char *three[] = {"--threads", "3", NULL};
+    assert_int_equal(threads_used("thr_none", "", NULL, NULL), 1);
+    assert_int_equal(threads_used("thr_env", "", NULL, "4"), 4);
+    assert_int_equal(threads_used("thr_job", ", \"threads\": 2", NULL, "4"), 2);
+    assert_int_equal(threads_used("thr_opt", ", \"threads\": 2", three, "4"), 3);
+    assert_int_equal(threads_used("thr_opt_only", "", three, NULL), 3);
+    assert_int_equal(threads_used("thr_empty_env", "", NULL, ""), 1); /* set but empty: not set */
+}
+
+static void test_results_differ_only_in_threads(void **state)
+{
+    (void)state;
+    const char *one[] = {"--threads", "1", NULL}, *three[] = {"--threads", "3", NULL};
+    cJSON *a, *b;
+    assert_int_equal(gp_test_solve(dir, "thr_1", QUICK_JOB(""), one, &a, NULL, 0), 1);
+    assert_int_equal(gp_test_solve(dir, "thr_3", QUICK_JOB(", \"threads\": 7"), three, &b, NULL, 0), 1);
+    assert_int_equal((int)gp_test_number(a, "threads"), 1);
+    assert_int_equal((int)gp_test_number(b, "threads"), 3);
+    gp_test_drop_timing(a);
+    gp_test_drop_timing(b);
+    char *ta = cJSON_PrintUnformatted(a), *tb = cJSON_PrintUnformatted(b);
+    assert_string_equal(ta, tb); /* the job echo included: threads is not part of the job */
+    free(ta);
+    free(tb);
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+}
+
+/* A bad --threads or $GRANPACK_THREADS: one line naming it, exit 2, no result. */
+static void expect_bad_threads(const char *name, const char *option, const char *env, const char *must_contain)
+{
+    const char *args[] = {"--threads", option, NULL};
+    char err[4096];
+    cJSON *r;
+    if (env)
+        setenv("GRANPACK_THREADS", env, 1);
+    int rc = gp_test_solve(dir, name, QUICK_JOB(""), option ? args : NULL, &r, err, sizeof err);
+    unsetenv("GRANPACK_THREADS");
+    printf("  %s", err);
+    assert_int_equal(rc, 2);
+    assert_int_equal(gp_test_count_lines(err), 1);
+    assert_non_null(strstr(err, must_contain));
+    assert_null(r);
+}
+
+static void test_bad_threads_option_or_environment_is_a_usage_error(void **state)
+{
+    (void)state;
+    expect_bad_threads("thr_zero", "0", NULL, "--threads: expected a whole number from 1 to 256, got '0'");
+    expect_bad_threads("thr_big", "257", NULL, "--threads: expected a whole number from 1 to 256, got '257'");
+    expect_bad_threads("thr_word", "two", NULL, "--threads: expected a whole number");
+    expect_bad_threads("thr_frac", "1.5", NULL, "--threads: expected a whole number");
+    expect_bad_threads("thr_blank", "", NULL, "--threads: expected a whole number");
+    expect_bad_threads("thr_env_zero", NULL, "0", "GRANPACK_THREADS: expected a whole number from 1 to 256, got '0'");
+    expect_bad_threads("thr_env_word", NULL, "many", "GRANPACK_THREADS: expected a whole number");
+    /* checked even where --threads would win */
+    expect_bad_threads("thr_env_overridden", "2", "300", "GRANPACK_THREADS: expected a whole number");
+}
+
 static void test_initial_kinetic_energy_is_exact_with_zero_momentum(void **state)
 {
     (void)state;
@@ -194,6 +284,9 @@ int main(void)
         cmocka_unit_test(test_result_matches_schema),
         cmocka_unit_test(test_final_packing_is_a_data_file_lmp_reads),
         cmocka_unit_test(test_malformed_jobs_are_rejected_without_result),
+        cmocka_unit_test(test_threads_from_option_over_job_over_environment),
+        cmocka_unit_test(test_results_differ_only_in_threads),
+        cmocka_unit_test(test_bad_threads_option_or_environment_is_a_usage_error),
         cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
     };
     return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);

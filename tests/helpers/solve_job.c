@@ -75,6 +75,7 @@ void gp_test_drop_timing(cJSON *result)
 {
     cJSON_DeleteItemFromObject(result, "wall_seconds");
     cJSON_DeleteItemFromObject(result, "us_per_particle_step");
+    cJSON_DeleteItemFromObject(result, "threads");
 }
 
 cJSON *gp_test_state(const cJSON *result, int k)

@@ -22,7 +22,8 @@ int gp_test_solve(const char *dir, const char *name, const char *job, const char
  * job file and containing path_in_message, and no result written. */
 void gp_test_expect_rejected(const char *dir, const char *name, const char *job, const char *path_in_message);
 
-/* Removes what differs between two runs of the same job: the timings. */
+/* Removes what may differ between two runs of the same job: the timings and
+ * the thread count (execution settings, outside the job). */
 void gp_test_drop_timing(cJSON *result);
 
 /* The state k of a result, and a number of it. */

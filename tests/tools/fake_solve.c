@@ -3,8 +3,9 @@
  * checkpointing after each, and writes a result whose numbers depend only on
  * the job text (so they are identical however often it was interrupted).
  *
- *   fake_solve JOB.json -o RESULT.json --checkpoint CKPT
+ *   fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N]
  *
+ * The result records N (default 1) as its "threads", as the real one does.
  * Environment (seed lists are comma-separated):
  *   FAKE_SOLVE_MS            total sleep in ms (default 200), in 10 chunks
  *   FAKE_SOLVE_CRASH_SEEDS   abort() halfway (a crash), every attempt
@@ -12,7 +13,11 @@
  *   FAKE_SOLVE_HANG_SEEDS    never finish, and ignore SIGTERM
  *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
  *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
- *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here
+ *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here, and
+ *                            "threads N cpus C" (C: $SLURM_CPUS_PER_TASK, 0 outside Slurm)
+ *   FAKE_SOLVE_THREADS_FILE  "RUNNING MOST": the threads of the fake solvers running now and the
+ *                            most ever running at once (each adds its N while it holds its
+ *                            checkpoint; a crashed one is never taken off)
  *   FAKE_SOLVE_KWW           "phi_0,phi_inf,alpha,beta,noise": method III's phi at cycle k follows
  *                            KWW, phi_inf - (phi_inf - phi_0) exp(-(k/alpha)^beta), plus a uniform
  *                            deviate of width `noise` per seed and cycle (default: random phi)
@@ -92,6 +97,30 @@ static void logf_line(const char *fmt, const char *a, long b)
     fprintf(f, fmt, a, b);
     fputc('\n', f);
     fclose(f);
+}
+
+/* Adds delta to the running threads of FAKE_SOLVE_THREADS_FILE (under its
+ * flock) and keeps the most seen. */
+static void count_threads(int delta)
+{
+    const char *path = getenv("FAKE_SOLVE_THREADS_FILE");
+    int fd = path ? open(path, O_RDWR | O_CREAT | O_CLOEXEC, 0644) : -1;
+    if (fd < 0)
+        return;
+    while (flock(fd, LOCK_EX) != 0 && errno == EINTR)
+        ;
+    char buf[64] = "";
+    ssize_t n = pread(fd, buf, sizeof buf - 1, 0);
+    long running = 0, most = 0;
+    if (n > 0)
+        sscanf(buf, "%ld %ld", &running, &most);
+    running += delta;
+    if (running > most)
+        most = running;
+    int len = snprintf(buf, sizeof buf, "%ld %ld\n", running, most);
+    if (ftruncate(fd, 0) != 0 || pwrite(fd, buf, (size_t)len, 0) != len)
+        fprintf(stderr, "fake_solve: cannot write %s\n", path);
+    close(fd); /* releases the lock */
 }
 
 static int seed_listed(const char *var, long seed)
@@ -223,7 +252,7 @@ static void add_states(cJSON *states, const char *job_text, const cJSON *proto)
     }
 }
 
-static void write_result(const char *path, const char *job_text, cJSON *job, const char *error)
+static void write_result(const char *path, const char *job_text, cJSON *job, const char *error, int threads)
 {
     cJSON *r = cJSON_CreateObject();
     cJSON_AddStringToObject(r, "solver_version", "fake_solve 1");
@@ -236,6 +265,7 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
     cJSON_AddNumberToObject(r, "steps", CHUNKS * 1000);
     cJSON_AddNumberToObject(r, "wall_seconds", 0.1);
     cJSON_AddNumberToObject(r, "us_per_particle_step", 1.0);
+    cJSON_AddNumberToObject(r, "threads", threads);
     cJSON *check = cJSON_AddObjectToObject(r, "self_check");
     cJSON_AddNumberToObject(check, "max_momentum", 1e-15);
     cJSON_AddNumberToObject(check, "flips", 0);
@@ -251,11 +281,14 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
 
 int main(int argc, char **argv)
 {
-    if (argc != 6 || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0) {
-        fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT\n");
+    if ((argc != 6 && argc != 8) || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0 ||
+        (argc == 8 && (strcmp(argv[6], "--threads") != 0 || atoi(argv[7]) < 1))) {
+        fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N]\n");
         return 2;
     }
     const char *job_path = argv[1], *result = argv[3], *ckpt = argv[5];
+    int threads = argc == 8 ? atoi(argv[7]) : 1;
+    const char *cpus = getenv("SLURM_CPUS_PER_TASK");
     char *job_text = slurp(job_path);
     cJSON *job = job_text ? cJSON_Parse(job_text) : NULL;
     cJSON *seed = cJSON_GetObjectItem(job, "seed");
@@ -297,6 +330,8 @@ int main(int argc, char **argv)
         logf_line("resume %s %ld", ckpt, chunk);
     }
     logf_line("start %s %ld", ckpt, (long)s);
+    logf_line("threads %s cpus %ld", argc == 8 ? argv[7] : "1", cpus ? atol(cpus) : 0);
+    count_threads(threads);
     fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
 
     const char *ms_env = getenv("FAKE_SOLVE_MS");
@@ -325,16 +360,19 @@ int main(int argc, char **argv)
         write_atomic(ckpt, buf);
         if (stop_requested) {
             logf_line("interrupted %s %ld", ckpt, chunk + 1);
+            count_threads(-threads);
             return 75;
         }
     }
     if (seed_listed("FAKE_SOLVE_FAIL_SEEDS", s)) {
         fprintf(stderr, "fake_solve: failing on purpose\n");
-        write_result(result, job_text, job, "did not jam within max_time (on purpose)");
+        write_result(result, job_text, job, "did not jam within max_time (on purpose)", threads);
+        count_threads(-threads);
         return 1;
     }
-    write_result(result, job_text, job, NULL);
+    write_result(result, job_text, job, NULL, threads);
     logf_line("end %s %ld", ckpt, (long)getpid());
+    count_threads(-threads);
     cJSON_Delete(job);
     free(job_text);
     return 0;
