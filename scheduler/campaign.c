@@ -6,7 +6,9 @@
  * energy, pdamp, drag, stress, p_initial, pressure, cycles, steps, dphi, then
  * seeds 1..seeds), so the same campaign text always yields the same jobs with
  * the same keys.  A job's key is the SHA-256 of its canonical JSON; a point's
- * key is that of the job without its seed. */
+ * key is that of the job without its seed.  The scheduler's own fields
+ * (max_attempts, time_limit, threads) go into no job, so changing them changes
+ * no key. */
 #include "campaign.h"
 #include "util.h"
 
@@ -69,13 +71,13 @@ static const char *type_name(const cJSON *x)
 }
 
 /* Value rules, mirroring the schema's "$defs". */
-typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_INT_GE2, R_BINS } rule;
+typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_INT_GE2, R_BINS, R_THREADS } rule;
 
 #define GP_CAMPAIGN_MAX_BINS 10000 /* job.schema.json histogram_bins maximum */
 
 static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
 {
-    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2 || r == R_BINS;
+    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2 || r == R_BINS || r == R_THREADS;
     if (!cJSON_IsNumber(x))
         return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
     double d = x->valuedouble;
@@ -104,6 +106,10 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
         break;
     case R_INT_GE2:
         if (d < 2) return fail(v, path, "must be >= 2 (got %.17g)", d);
+        break;
+    case R_THREADS:
+        if (d < 1 || d > GP_CAMPAIGN_MAX_THREADS)
+            return fail(v, path, "must be from 1 to %d (got %.17g)", GP_CAMPAIGN_MAX_THREADS, d);
         break;
     }
     *out = d;
@@ -280,7 +286,7 @@ typedef struct {
 
 typedef struct {
     const char *name;
-    int n_particles, seeds, max_attempts;
+    int n_particles, seeds, max_attempts, threads;
     double time_limit;
     axis friction, ike;
     axis pdamp, drag;
@@ -368,7 +374,7 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
 static const char *const top_keys[] = {
     "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
     "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
-    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", NULL};
+    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "threads", NULL};
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
 static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
@@ -473,6 +479,11 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         return -1;
     if (present)
         s->time_limit = d;
+    s->threads = GP_CAMPAIGN_DEFAULT_THREADS;
+    if (get_scalar(v, root, "threads", "$", R_THREADS, &d, &present) != 0)
+        return -1;
+    if (present)
+        s->threads = (int)d;
     for (size_t i = 0; positive_fields[i]; i++)
         if (get_scalar(v, root, positive_fields[i], "$",
                        strcmp(positive_fields[i], "phi0") == 0 ? R_BELOW_HALF : R_GT0, &d,
@@ -727,6 +738,7 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         c->seeds = s.seeds;
         c->max_attempts = s.max_attempts;
         c->time_limit = s.time_limit;
+        c->threads = s.threads;
         c->spec = gp_util_json_canonical(root);
         if (!c->name || !c->spec)
             rc = fail(&v, "$", "out of memory");

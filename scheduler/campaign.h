@@ -11,6 +11,8 @@
 /* Defaults of the scheduler's own campaign fields. */
 #define GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS 3
 #define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time per attempt */
+#define GP_CAMPAIGN_DEFAULT_THREADS 1
+#define GP_CAMPAIGN_MAX_THREADS 256 /* job.schema.json threads maximum (granpack-solve --threads) */
 
 /* One parameter point: the axis values shared by the seeds of a point.
  * Absent numbers are NaN, absent integers 0, absent stress/method "". */
@@ -36,6 +38,8 @@ typedef struct {
     int seeds;
     int max_attempts;
     double time_limit;
+    int threads;    /* solver threads per job (granpack-solve --threads): an execution
+                       setting, in no job's JSON, key or point */
     gp_campaign_point *points;
     size_t n_points;
     gp_campaign_job *jobs;

@@ -507,7 +507,7 @@ static int fill(runner *r)
     int started = 0;
     while (!r->stopping && !r->fatal && !got_signal && r->n_slots < r->be->slots) {
         gp_claim c;
-        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, &c);
+        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, 0, &c);
         if (rc < 0) {
             say(r, "%s", gp_store_errmsg(r->store));
             return -1;

@@ -16,7 +16,12 @@ static const char help[] =
     "Cartesian product of its axes per protocol entry, times seeds 1..seeds) and\n"
     "queues the jobs the database does not hold yet.  Each job is keyed by the\n"
     "SHA-256 of its canonical job JSON, so submitting again adds nothing, and an\n"
-    "extended campaign (same name) adds only its new jobs.\n\n"
+    "extended campaign (same name) adds only its new jobs.\n"
+    "The scheduler fields max_attempts, time_limit and threads (solver threads per\n"
+    "job, default 1: granpack-solve --threads, a local runner's cores, a Slurm task's\n"
+    "--cpus-per-task) are the campaign's, in no job JSON or key: submitting again\n"
+    "with only them changed adds, requeues and changes no job, and updates them for\n"
+    "the jobs started from then on.\n\n"
     "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n"
     "  --dry-run   validate and count, do not touch the database\n\n"
     "A bad campaign prints one line, FILE: JSON.PATH: problem, and exits 2.\n";

@@ -19,7 +19,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GP_STORE_SCHEMA_VERSION 2
+#define GP_STORE_SCHEMA_VERSION 3
 
 struct gp_store {
     sqlite3 *db;
@@ -165,8 +165,14 @@ static const char schema_v2_sql[] =
     " UNIQUE (array_name, array_index));"
     "CREATE UNIQUE INDEX slurm_tasks_active ON slurm_tasks (job) WHERE ended IS NULL;";
 
+/* Version 3, solver threads: an execution setting of the campaign, like
+ * max_attempts and time_limit (updated by each submission), never part of a
+ * job's JSON or key.  Older campaigns ran one thread. */
+static const char schema_v3_sql[] =
+    "ALTER TABLE campaigns ADD COLUMN threads INTEGER NOT NULL DEFAULT 1;";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
-static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql};
+static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -305,9 +311,9 @@ static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source
     if (rc != SQLITE_ROW && rc != SQLITE_DONE)
         return dberr(s, "find campaign");
     st = prep(s, *id ? "UPDATE campaigns SET source = ?2, spec = ?3, seeds = ?4,"
-                       " max_attempts = ?5, time_limit = ?6 WHERE id = ?7"
+                       " max_attempts = ?5, time_limit = ?6, threads = ?9 WHERE id = ?7"
                      : "INSERT INTO campaigns (name, source, spec, seeds, max_attempts,"
-                       " time_limit, submitted) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?8)");
+                       " time_limit, submitted, threads) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?8, ?9)");
     if (!st)
         return -1;
     if (!*id)
@@ -317,6 +323,7 @@ static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source
     sqlite3_bind_int(st, 4, c->seeds);
     sqlite3_bind_int(st, 5, c->max_attempts);
     sqlite3_bind_double(st, 6, c->time_limit);
+    sqlite3_bind_int(st, 9, c->threads);
     if (*id)
         sqlite3_bind_int64(st, 7, *id);
     else
@@ -563,7 +570,7 @@ int gp_store_reclaim(gp_store *s, const gp_owner *self, double now)
 }
 
 int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double now,
-                   double lease_seconds, gp_claim *c)
+                   double lease_seconds, int max_threads, gp_claim *c)
 {
     memset(c, 0, sizeof *c);
     if (begin(s) != 0)
@@ -571,13 +578,15 @@ int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double
     if (reclaim_locked(s, self, now) < 0)
         goto fail;
     sqlite3_stmt *st = prep(s, "SELECT j.id, j.campaign, j.key, j.job, j.seed, j.failures,"
-                               " c.max_attempts, c.time_limit, c.name FROM jobs j"
+                               " c.max_attempts, c.time_limit, c.name, c.threads FROM jobs j"
                                " JOIN campaigns c ON c.id = j.campaign"
                                " WHERE j.state = 'queued' AND (?1 = 0 OR j.campaign = ?1)"
+                               " AND (?2 = 0 OR c.threads <= ?2)"
                                " ORDER BY j.failures, j.id LIMIT 1");
     if (!st)
         goto fail;
     sqlite3_bind_int64(st, 1, campaign);
+    sqlite3_bind_int(st, 2, max_threads);
     int rc = sqlite3_step(st);
     if (rc == SQLITE_ROW) {
         c->id = sqlite3_column_int64(st, 0);
@@ -589,6 +598,7 @@ int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double
         c->max_attempts = sqlite3_column_int(st, 6);
         c->time_limit = sqlite3_column_double(st, 7);
         snprintf(c->campaign_name, sizeof c->campaign_name, "%s", col_text(st, 8));
+        c->threads = sqlite3_column_int(st, 9);
     }
     sqlite3_finalize(st);
     if (rc == SQLITE_DONE) {
@@ -628,6 +638,23 @@ fail:
     free(c->job_json);
     c->job_json = NULL;
     return -1;
+}
+
+int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len)
+{
+    sqlite3_stmt *st = prep(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
+                               " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
+                               " AND j.state IN ('queued', 'running'))"
+                               " ORDER BY c.threads DESC, c.id LIMIT 1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc = sqlite3_step(st);
+    *threads = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
+    if (len)
+        snprintf(name, len, "%s", rc == SQLITE_ROW ? col_text(st, 1) : "");
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : dberr(s, "read threads");
 }
 
 int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires)

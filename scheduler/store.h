@@ -33,7 +33,9 @@ void gp_store_close(gp_store *s);
 const char *gp_store_errmsg(const gp_store *s);
 
 /* Inserts the campaign (by name; a known name is updated) and those of its
- * points and jobs the database does not hold yet, in one transaction. */
+ * points and jobs the database does not hold yet, in one transaction.  The
+ * scheduler fields (max_attempts, time_limit, threads) are the campaign's
+ * row, not its jobs': changing only them adds and changes no job or point. */
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total);
 
@@ -55,6 +57,7 @@ typedef struct {
     char *job_json; /* free with free() */
     int seed, failures, max_attempts;
     double time_limit;
+    int threads;    /* the campaign's solver threads at the claim */
 } gp_claim;
 
 /* Returns leases that expired, or that belong to a dead process on this host,
@@ -62,10 +65,17 @@ typedef struct {
 int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
 
 /* Atomically reclaims dead leases, then takes the next queued job (of
- * `campaign`, or any when 0) for `self` until now + lease_seconds.  Returns 1
- * with *c filled, 0 when nothing is queued, -1 on error. */
+ * `campaign`, or any when 0) whose campaign's threads are at most
+ * max_threads (any when 0: the free cores of a local runner) for `self`
+ * until now + lease_seconds.  Returns 1 with *c filled, 0 when nothing
+ * (that fits) is queued, -1 on error. */
 int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double now,
-                   double lease_seconds, gp_claim *c);
+                   double lease_seconds, int max_threads, gp_claim *c);
+
+/* The most threads a job of `campaign` (all when 0) that is queued or
+ * running asks for, and its campaign's name (into name[len]); 0 and "" when
+ * there is none.  Returns 0 or -1. */
+int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len);
 
 /* Extends the lease of a job to `expires`.  Returns 1 when the job is still
  * running under self, 0 when it is not (cancelled or reclaimed), -1 on error. */

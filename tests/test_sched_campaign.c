@@ -114,6 +114,47 @@ static void test_campaign_wide_job_fields_are_copied_into_every_job(void **state
 }
 
 /* Every job the scheduler writes must be one the solver's own parser accepts. */
+/* threads is the scheduler's: read into the campaign, in no job's JSON or
+ * key and no point's key, so the same campaign with other threads is the
+ * same jobs and points, byte for byte. */
+static void test_threads_is_an_execution_setting_outside_jobs_and_keys(void **state)
+{
+    (void)state;
+    char *with = strdup(issue_example);
+    char *brace = strrchr(with, '}');
+    *brace = '\0';
+    char *threaded = sched_fmt("%s, \"threads\": 8}", with);
+    gp_campaign a, b;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(issue_example, "a.json", &a, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(threaded, "b.json", &b, err, sizeof err), 0);
+    assert_int_equal(a.threads, 1); /* the default */
+    assert_int_equal(b.threads, 8);
+    assert_int_equal(a.n_points, b.n_points);
+    assert_int_equal(a.n_jobs, b.n_jobs);
+    for (size_t i = 0; i < a.n_points; i++)
+        assert_string_equal(a.points[i].key, b.points[i].key);
+    for (size_t i = 0; i < a.n_jobs; i++) {
+        assert_string_equal(a.jobs[i].key, b.jobs[i].key);
+        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
+        assert_null(strstr(b.jobs[i].job_json, "threads"));
+    }
+    gp_campaign_free(&a);
+    gp_campaign_free(&b);
+    const char *bad[] = {"0", "257", "1.5", "\"2\"", "-1"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char *text = sched_fmt("%s, \"threads\": %s}", with, bad[i]);
+        gp_campaign c;
+        if (gp_campaign_parse(text, "t.json", &c, err, sizeof err) == 0)
+            fail_msg("threads %s accepted", bad[i]);
+        if (strncmp(err, "t.json: $.threads: ", 19) != 0 || strchr(err, '\n'))
+            fail_msg("threads %s: \"%s\"", bad[i], err);
+        free(text);
+    }
+    free(with);
+    free(threaded);
+}
+
 static void test_expanded_jobs_pass_the_solver_job_parser(void **state)
 {
     (void)state;
@@ -217,6 +258,7 @@ int main(void)
         cmocka_unit_test(test_campaign_expands_cartesian_product_times_seeds),
         cmocka_unit_test(test_campaign_keys_do_not_depend_on_spelling),
         cmocka_unit_test(test_campaign_wide_job_fields_are_copied_into_every_job),
+        cmocka_unit_test(test_threads_is_an_execution_setting_outside_jobs_and_keys),
         cmocka_unit_test(test_expanded_jobs_pass_the_solver_job_parser),
         cmocka_unit_test(test_every_campaign_file_expands_to_jobs_the_solver_accepts),
         cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),

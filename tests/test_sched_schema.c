@@ -87,7 +87,7 @@ static void test_schema_and_c_accept_the_same_valid_campaigns(void **state)
         " \"initial_kinetic_energy\": [0, 15000],"
         " \"jamming\": {\"max_time\": 1000}, \"rattlers\": {\"z_min_frictional\": 3},"
         " \"initial\": {\"placement\": \"overlapping\"}, \"dt\": 0.01, \"phi0\": 0.1,"
-        " \"histogram_bins\": 10, \"max_attempts\": 1, \"time_limit\": 60,"
+        " \"histogram_bins\": 10, \"max_attempts\": 1, \"time_limit\": 60, \"threads\": 256,"
         " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0], \"stress\": [\"tri\", \"iso\"]},"
         " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]},"
         "  {\"method\": \"II\", \"p_initial\": [1e-1], \"pressure\": [1e-3]},"

@@ -248,13 +248,15 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = small_campaign(dir, "old", 1, NULL);
     assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
-    /* Take it back to what granpack wrote before the Slurm backend (schema 1). */
+    /* Take it back to what granpack wrote before the Slurm backend (schema 1),
+     * and before threads (schema 3). */
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     assert_int_equal(sqlite3_exec(h, "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_job_id;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_state;"
+                                     "ALTER TABLE campaigns DROP COLUMN threads;"
                                      "PRAGMA user_version = 1;", NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
@@ -264,7 +266,8 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
     assert_non_null(strstr(out, "2 of 2 jobs done"));
     free(out);
-    assert_int_equal(sql(db, "PRAGMA user_version"), 2);
+    assert_int_equal(sql(db, "PRAGMA user_version"), 3);
+    assert_int_equal(sql(db, "SELECT threads FROM campaigns"), 1); /* version 3: one thread, as before */
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
                              " WHERE name LIKE 'slurm%'"), 3);
     assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL"), 2);

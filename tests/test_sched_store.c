@@ -69,13 +69,13 @@ static void test_claims_from_two_connections_never_share_a_job(void **state)
     int n = 0;
     for (;;) {
         gp_claim c;
-        int ra = gp_store_claim(f->s, 0, &a, 1000.0, 60, &c);
+        int ra = gp_store_claim(f->s, 0, &a, 1000.0, 60, 0, &c);
         assert_true(ra >= 0);
         if (ra == 1) {
             seen[n++] = c.id;
             free(c.job_json);
         }
-        int rb = gp_store_claim(other, 0, &b, 1000.0, 60, &c);
+        int rb = gp_store_claim(other, 0, &b, 1000.0, 60, 0, &c);
         assert_true(rb >= 0);
         if (rb == 1) {
             seen[n++] = c.id;
@@ -98,14 +98,14 @@ static void test_expired_lease_is_reclaimed_and_live_lease_is_not(void **state)
     fixture *f = *state;
     gp_owner remote = owner("elsewhere", 4242), me = owner("here", 1);
     gp_claim c;
-    assert_int_equal(gp_store_claim(f->s, 0, &remote, 1000.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &remote, 1000.0, 60, 0, &c), 1);
     long long first = c.id;
     free(c.job_json);
     /* Before expiry (t = 1059) the remote lease holds: nothing reclaimed. */
     assert_int_equal(gp_store_reclaim(f->s, &me, 1059.0), 0);
     /* After it (t = 1061) the job is queued again and goes to the next claimant. */
     assert_int_equal(gp_store_reclaim(f->s, &me, 1061.0), 1);
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1061.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1061.0, 60, 0, &c), 1);
     assert_int_equal(c.id, first);
     free(c.job_json);
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM attempts WHERE outcome = 'abandoned'"), 1);
@@ -129,10 +129,10 @@ static void test_lease_of_dead_local_process_is_reclaimed_at_once(void **state)
     gp_owner dead = owner(me.host, child), live = owner(me.host, 1); /* pid 1 lives */
     gp_claim c, d;
     double now = 1000.0;
-    assert_int_equal(gp_store_claim(f->s, 0, &live, now, 3600, &d), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &live, now, 3600, 0, &d), 1);
     free(d.job_json);
     /* dead's own claim does not reclaim anything: live's pid 1 is alive */
-    assert_int_equal(gp_store_claim(f->s, 0, &dead, now, 3600, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &dead, now, 3600, 0, &c), 1);
     free(c.job_json);
     /* An hour-long lease, but its owner is gone: back to the queue at once. */
     assert_int_equal(gp_store_reclaim(f->s, &me, now + 1), 1);
@@ -153,7 +153,7 @@ static void test_done_is_recorded_once_with_its_states(void **state)
     fixture *f = *state;
     gp_owner me = owner("here", 7);
     gp_claim c;
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
     free(c.job_json);
     gp_state_row rows[2] = {
         {.idx = 0, .label = "jam at p_initial", .pressure_applied = 0.1, .phi = 0.62, .z = 5.1},
@@ -178,17 +178,17 @@ static void test_failures_requeue_until_max_attempts_then_fail(void **state)
                        .error = "crashed", .stderr_tail = "boom\n"};
     gp_claim c;
     gp_job_state next;
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
     long long id = c.id;
     free(c.job_json);
     assert_int_equal(gp_store_finish(f->s, id, &me, &fail, &next), 1);
     assert_int_equal(next, GP_JOB_QUEUED);
     /* A failed job goes behind the others: the next claim is a fresh job. */
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
     assert_true(c.id != id);
     free(c.job_json);
     for (int i = 0; i < 7; i++) { /* drain until the failed one comes back */
-        assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 1);
+        assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
         free(c.job_json);
         if (c.id == id)
             break;
@@ -204,7 +204,7 @@ static void test_failures_requeue_until_max_attempts_then_fail(void **state)
     free(sql);
     /* An interruption (checkpointed) is not a failure. */
     gp_attempt intr = {.outcome = GP_OUTCOME_REQUEUE, .exit_code = 75};
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 0); /* all 8 are taken */
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 0); /* all 8 are taken */
     assert_int_equal(gp_store_finish(f->s, 1 + (id == 1), &me, &intr, &next), 1);
     assert_int_equal(next, GP_JOB_QUEUED);
     assert_int_equal(sched_sql_int(f->db, "SELECT failures FROM jobs WHERE id = 2 OR id = 1"
@@ -217,7 +217,7 @@ static void test_cancel_and_retry_move_the_right_jobs(void **state)
     gp_owner me = owner("here", 7);
     gp_claim c;
     gp_job_state next;
-    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, &c), 1);
+    assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
     free(c.job_json);
     gp_attempt rej = {.outcome = GP_OUTCOME_REJECTED, .exit_code = 2, .error = "bad job"};
     assert_int_equal(gp_store_finish(f->s, c.id, &me, &rej, &next), 1);

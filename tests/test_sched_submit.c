@@ -51,6 +51,64 @@ static void test_submit_is_idempotent_and_extension_adds_only_new_jobs(void **st
     sched_rm_rf(dir);
 }
 
+/* Every row of the campaign's jobs and points, as text (threads is in none). */
+static char *job_and_point_rows(const char *db)
+{
+    char *jobs = sched_sql_text(db, "SELECT group_concat(id || ' ' || point || ' ' || seed || ' ' || key || ' '"
+                                    " || job || ' ' || state || ' ' || failures || ' ' || runs, char(10))"
+                                    " FROM (SELECT * FROM jobs ORDER BY id)");
+    char *points = sched_sql_text(db, "SELECT group_concat(id || ' ' || key || ' ' || method || ' '"
+                                      " || ifnull(pressure, '-'), char(10)) FROM (SELECT * FROM points ORDER BY id)");
+    char *all = sched_fmt("%s\n--\n%s", jobs, points);
+    free(jobs);
+    free(points);
+    return all;
+}
+
+static void test_resubmission_with_only_threads_changed_adds_and_changes_no_job(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir();
+    char *db = sched_fmt("%s/g.db", dir);
+    char *c1 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", NULL);
+    char *out;
+    assert_int_equal(submit(db, c1, &out), 0);
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT threads FROM campaigns"), 1);
+    /* one job done, one failed: resubmitting must not requeue either */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 6);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'done' WHERE id = 1;"
+                                     "UPDATE jobs SET state = 'failed', failures = 3 WHERE id = 2;",
+                                  NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    char *before = job_and_point_rows(db);
+    char *c2 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", "\"threads\": 4");
+    assert_int_equal(submit(db, c2, &out), 0);
+    assert_non_null(strstr(out, "6 jobs (2 points x 3 seeds), 0 new"));
+    free(out);
+    char *after = job_and_point_rows(db);
+    assert_string_equal(before, after);
+    assert_null(strstr(after, "threads"));
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaigns"), 1);
+    assert_int_equal(sched_sql_int(db, "SELECT threads FROM campaigns"), 4); /* the new setting */
+    /* and back (the same file, rewritten without threads) */
+    free(c1);
+    c1 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", NULL);
+    assert_int_equal(submit(db, c1, &out), 0);
+    assert_non_null(strstr(out, "0 new"));
+    free(out);
+    free(after);
+    after = job_and_point_rows(db);
+    assert_string_equal(before, after);
+    assert_int_equal(sched_sql_int(db, "SELECT threads FROM campaigns"), 1);
+    free(before);
+    free(after);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(c1), free(c2);
+}
+
 static void test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged(void **state)
 {
     (void)state;
@@ -122,6 +180,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_submit_is_idempotent_and_extension_adds_only_new_jobs),
+        cmocka_unit_test(test_resubmission_with_only_threads_changed_adds_and_changes_no_job),
         cmocka_unit_test(test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged),
         cmocka_unit_test(test_help_of_every_command),
     };

@@ -312,6 +312,12 @@ static inline const sched_bad_campaign *sched_bad_campaigns(size_t *n)
         {"unknown_jamming_key", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
          "\"jamming\": {\"ke_tolerance\": 1e-4}, " SCHED_GOOD_BARO
          "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.jamming.ke_tolerance"},
+        {"threads_zero", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": 0, "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
+        {"threads_too_many", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": 257, "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
+        {"threads_an_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": [1, 2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
     };
     *n = sizeof v / sizeof v[0];
     return v;
