@@ -1,7 +1,7 @@
 /* backend.h: how the runner starts solver tasks and learns that they ended.
  * The runner (cmd_run.c) owns the queue and the database; a backend only
- * runs "granpack-solve JOB -o RESULT --checkpoint CKPT" somewhere and
- * reports how each run ended.  The local backend forks and execs on this
+ * runs "granpack-solve JOB -o RESULT --checkpoint CKPT --threads N"
+ * somewhere and reports how each run ended.  The local backend forks and execs on this
  * machine; the Slurm backend submits job arrays and polls them.
  *
  * Contract: every task that start() accepted is reported by wait() exactly
@@ -21,6 +21,8 @@ typedef struct {
     const char *job_path, *result_path, *checkpoint_path;
     const char *lock_path; /* a file the task holds flock on for its whole life */
     double time_limit; /* seconds of wall time; 0 for none */
+    int threads;       /* the solver's --threads, and the cores the task takes; 0: no
+                          --threads (an adopted Slurm task, which has its CPUs already) */
 } gp_task;
 
 typedef struct {
@@ -63,14 +65,17 @@ typedef struct {
 struct gp_backend {
     const gp_backend_ops *ops;
     int slots; /* tasks it may run at once */
+    int cores; /* threads of the tasks running at once, summed, at most; 0: no such limit
+                  (Slurm gives each task its own CPUs) */
 };
 
-/* Forks and execs `solver` on this machine, up to `slots` at a time.
+/* Forks and execs `solver` on this machine, up to `slots` at a time and
+ * up to `cores` threads at a time (a task of 0 threads counts as 1).
  * `wake_fd` (or -1) is the read end of a pipe that signal handlers write
  * to; wait() returns early when it becomes readable.  A task that does not
  * exit within `grace` seconds of a stop request or its time limit is
  * killed.  Returns NULL when out of memory. */
-gp_backend *gp_backend_local_new(const char *solver, int slots, int wake_fd, double grace);
+gp_backend *gp_backend_local_new(const char *solver, int slots, int cores, int wake_fd, double grace);
 
 /* The Slurm backend (backend_slurm.c).  A task's files are PREFIX.job.json,
  * PREFIX.result.json, PREFIX.ckpt and PREFIX.lock in the shared work

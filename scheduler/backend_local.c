@@ -1,6 +1,8 @@
 /* backend_local.c: the local backend: each task is a fork/exec of
  * granpack-solve (no shell) with stdin and stdout on /dev/null and stderr on
- * a pipe whose last GP_BACKEND_TAIL bytes are kept.
+ * a pipe whose last GP_BACKEND_TAIL bytes are kept.  A task of N threads
+ * runs with --threads N and holds N of the backend's cores while it runs;
+ * start() refuses one that does not fit (the runner claims only jobs that do).
  *
  * A solver must not outlive its runner: if the runner is killed (even with
  * -9), PR_SET_PDEATHSIG kills the solver too, so a runner started later can
@@ -29,6 +31,7 @@ typedef struct {
     double started;         /* monotonic */
     double deadline;        /* monotonic time limit, 0 for none */
     double kill_at;         /* monotonic time to SIGKILL, 0 when not stopping */
+    int cores;              /* of the budget: its threads, at least 1 */
     int timed_out, stopped;
     char tail[GP_BACKEND_TAIL];
     size_t tail_len;
@@ -79,8 +82,9 @@ static void drain(task *t)
     }
 }
 
-/* In the child, between fork and exec: only async-signal-safe calls. */
-static void exec_child(const char *solver, const gp_task *t, int err_w, pid_t parent)
+/* In the child, between fork and exec: only async-signal-safe calls
+ * (`threads` is the --threads value, formatted before the fork, or NULL). */
+static void exec_child(const char *solver, const gp_task *t, const char *threads, int err_w, pid_t parent)
 {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) /* the runner died before prctl took effect */
@@ -101,7 +105,8 @@ static void exec_child(const char *solver, const gp_task *t, int err_w, pid_t pa
     }
     dup2(err_w, 2);
     char *argv[] = {(char *)solver, (char *)t->job_path, "-o", (char *)t->result_path,
-                    "--checkpoint", (char *)t->checkpoint_path, NULL};
+                    "--checkpoint", (char *)t->checkpoint_path, threads ? "--threads" : NULL,
+                    (char *)threads, NULL};
     execv(solver, argv);
     static const char msg[] = "granpack: cannot execute the solver\n";
     ssize_t ignored = write(2, msg, sizeof msg - 1);
@@ -116,6 +121,16 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
         snprintf(err, errlen, "local backend: all %d slots are busy", b->slots);
         return -1;
     }
+    int cores = t->threads > 0 ? t->threads : 1, used = 0;
+    for (int i = 0; i < l->n; i++)
+        used += l->tasks[i].cores;
+    if (used + cores > b->cores) {
+        snprintf(err, errlen, "local backend: %d threads with %d running would be more than the %d cores",
+                 cores, used, b->cores);
+        return -1;
+    }
+    char threads[16];
+    snprintf(threads, sizeof threads, "%d", t->threads);
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0) {
         snprintf(err, errlen, "local backend: pipe: %s", strerror(errno));
@@ -130,7 +145,7 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
         return -1;
     }
     if (pid == 0)
-        exec_child(l->solver, t, fds[1], parent);
+        exec_child(l->solver, t, t->threads > 0 ? threads : NULL, fds[1], parent);
     close(fds[1]);
     fcntl(fds[0], F_SETFL, fcntl(fds[0], F_GETFL) | O_NONBLOCK);
     task *k = &l->tasks[l->n++];
@@ -140,6 +155,7 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
     k->err_fd = fds[0];
     k->started = gp_util_monotonic();
     k->deadline = t->time_limit > 0 ? k->started + t->time_limit : 0;
+    k->cores = cores;
     return 0;
 }
 
@@ -293,13 +309,14 @@ static const gp_backend_ops local_ops = {
     .destroy = local_destroy,
 };
 
-gp_backend *gp_backend_local_new(const char *solver, int slots, int wake_fd, double grace)
+gp_backend *gp_backend_local_new(const char *solver, int slots, int cores, int wake_fd, double grace)
 {
     local *l = calloc(1, sizeof *l);
     if (!l)
         return NULL;
     l->base.ops = &local_ops;
     l->base.slots = slots < 1 ? 1 : slots > 256 ? 256 : slots;
+    l->base.cores = cores < 1 ? 1 : cores;
     l->solver = strdup(solver);
     l->tasks = calloc((size_t)l->base.slots, sizeof *l->tasks);
     l->wake_fd = wake_fd;

@@ -11,6 +11,13 @@
  * solver resumes from the job's checkpoint file, whose path depends only on
  * the job: DB.d/c<campaign>-<key>.ckpt.
  *
+ * Threads: each solver runs with --threads N, N its campaign's threads as
+ * the job was claimed.  Locally a job takes N of the runner's --cores while
+ * it runs, and the runner claims only jobs that fit in the cores still free,
+ * so the threads running at once never exceed --cores (-j only caps the
+ * number of solvers); a queued job asking for more than --cores is refused
+ * before anything runs.  In Slurm each task asks for --cpus-per-task=N.
+ *
  * With --backend slurm the solvers run in Slurm and outlive this process:
  * each submitted task is journalled in the database (gp_store_slurm_*), a
  * runner started after this one dies adopts them instead of submitting them
@@ -45,18 +52,26 @@
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
 static const char help[] =
-    "usage: granpack run [--db FILE] [-j N] [--campaign ID] [--solver PATH] [--notify URL]\n"
+    "usage: granpack run [--db FILE] [-j N] [--cores C] [--campaign ID] [--solver PATH]\n"
+    "                    [--notify URL]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
     "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
-    "Runs queued jobs, N at a time (default: the number of cores), each a separate\n"
-    "granpack-solve process, until none is left.  Each attempt's exit status, wall\n"
-    "time, stderr tail and result are stored; a failed job is retried up to the\n"
-    "campaign's max_attempts, a job is stopped at the campaign's time_limit.\n"
+    "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
+    "campaign's threads, default 1), as many at a time as the cores allow, until none\n"
+    "is left: the threads of the solvers running at once never exceed C, and -j caps\n"
+    "the number of solvers (-j 4 with threads 2 on --cores 4 runs two at a time, and\n"
+    "says so).  A queued job whose threads exceed C is an error (exit 2) before\n"
+    "anything runs.  Each attempt's exit status, wall time, stderr tail and result are\n"
+    "stored; a failed job is retried up to the campaign's max_attempts, a job is\n"
+    "stopped at the campaign's time_limit.\n"
     "SIGINT or SIGTERM stops dispatching, lets running solvers checkpoint, requeues\n"
     "them and exits; granpack run again resumes.  Jobs of a runner that died are\n"
     "reclaimed (at once on this host, else when their lease expires).\n\n"
     "  --db FILE        database (default $GRANPACK_DB, else granpack.db)\n"
-    "  -j, --jobs N     worker processes (default: cores)\n"
+    "  -j, --jobs N     solver processes at most (default: as many as --cores allows,\n"
+    "                   cores / threads)\n"
+    "  --cores C        cores the solvers' threads may use at once (default: all online\n"
+    "                   CPUs)\n"
     "  --campaign ID    only this campaign (id or name)\n"
     "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
     "                   next to the granpack executable)\n"
@@ -99,6 +114,7 @@ typedef struct {
     char campaign_name[128];
     double started; /* epoch */
     double time_limit;
+    int threads;    /* the solver's --threads (0: an adopted Slurm task's own) */
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
     char *prefix;   /* WORK/c<campaign>-<key>: the job's files are PREFIX.job.json, ... */
 } slot;
@@ -131,7 +147,7 @@ static double env_double(const char *name, double dflt)
     return v && *v && !*end && d > 0 ? d : dflt;
 }
 
-static int default_jobs(void)
+static int online_cpus(void)
 {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     return n > 0 ? (int)n : 1;
@@ -273,7 +289,8 @@ static const char *slot_file(const slot *s, const char *suffix, char *buf, size_
 /* A new slot for a job of `campaign` with `key` whose files are in `work`;
  * NULL when out of memory. */
 static slot *add_slot(runner *r, long long job, long long campaign, const char *key,
-                      const char *campaign_name, int seed, double time_limit, const char *work)
+                      const char *campaign_name, int seed, double time_limit, int threads,
+                      const char *work)
 {
     if (r->n_slots == r->cap_slots) {
         int cap = r->cap_slots ? 2 * r->cap_slots : 16;
@@ -292,6 +309,7 @@ static slot *add_slot(runner *r, long long job, long long campaign, const char *
     s->seed = seed;
     s->started = gp_util_now();
     s->time_limit = time_limit;
+    s->threads = threads;
     snprintf(s->key, sizeof s->key, "%s", key);
     snprintf(s->campaign_name, sizeof s->campaign_name, "%s", campaign_name);
     r->n_slots++;
@@ -308,6 +326,7 @@ static gp_task slot_task(const slot *s, char (*buf)[PATH_MAX])
         .checkpoint_path = slot_file(s, ".ckpt", buf[2], PATH_MAX),
         .lock_path = slot_file(s, ".lock", buf[3], PATH_MAX),
         .time_limit = s->time_limit,
+        .threads = s->threads,
     };
 }
 
@@ -477,7 +496,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
 static int start_one(runner *r, gp_claim *c)
 {
     slot *s = add_slot(r, c->id, c->campaign, c->key, c->campaign_name, c->seed, c->time_limit,
-                       r->work);
+                       c->threads, r->work);
     char err[PATH_MAX + 512] = "", paths[4][PATH_MAX];
     if (!s) {
         say(r, "out of memory");
@@ -500,14 +519,27 @@ static int start_one(runner *r, gp_claim *c)
     return -1;
 }
 
-/* Claims and starts jobs while slots are free.  Returns the number of jobs
- * started, or -1 on a database error. */
+/* Cores the running solvers hold: their threads (at least one each). */
+static int cores_used(const runner *r)
+{
+    int n = 0;
+    for (int i = 0; i < r->n_slots; i++)
+        n += r->slots[i].threads > 0 ? r->slots[i].threads : 1;
+    return n;
+}
+
+/* Claims and starts jobs while slots, and cores for their threads, are free
+ * (a job that does not fit waits; a smaller one behind it may go first).
+ * Returns the number of jobs started, or -1 on a database error. */
 static int fill(runner *r)
 {
     int started = 0;
     while (!r->stopping && !r->fatal && !got_signal && r->n_slots < r->be->slots) {
+        int fit = 0; /* threads a job may have: any */
+        if (r->be->cores && (fit = r->be->cores - cores_used(r)) < 1)
+            break;
         gp_claim c;
-        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, 0, &c);
+        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, fit, &c);
         if (rc < 0) {
             say(r, "%s", gp_store_errmsg(r->store));
             return -1;
@@ -617,6 +649,7 @@ static int setup_signals(void)
 typedef struct {
     const char *db, *campaign, *solver, *notify;
     int jobs, jobs_given;
+    int cores, cores_given;    /* --cores, default the online CPUs */
     int slurm;                 /* --backend slurm */
     const char *slurm_only;    /* the first Slurm option given, for a usage error */
     const char *partition, *workdir, *rest;
@@ -652,6 +685,9 @@ static int check_options(run_options *o, const char *backend)
         return gp_cli_usage("run", "--%s is for --backend slurm", o->slurm_only);
     if (o->slurm && o->jobs_given)
         return gp_cli_usage("run", "-j is for the local backend (with Slurm, see --throttle)");
+    if (o->slurm && o->cores_given)
+        return gp_cli_usage("run", "--cores is for the local backend (a Slurm task asks for "
+                            "--cpus-per-task = its campaign's threads)");
     if (o->partition && (!*o->partition || strpbrk(o->partition, " \t\n")))
         return gp_cli_usage("run", "--partition wants a partition name, not \"%s\"", o->partition);
     if (o->workdir && (!*o->workdir || strpbrk(o->workdir, "\t\n")))
@@ -667,6 +703,7 @@ static int parse_options(int argc, char **argv, run_options *o)
     static const struct option opts[] = {
         {"db", required_argument, NULL, 'd'},
         {"jobs", required_argument, NULL, 'j'},
+        {"cores", required_argument, NULL, 'C'},
         {"campaign", required_argument, NULL, 'c'},
         {"solver", required_argument, NULL, 's'},
         {"notify", required_argument, NULL, 'n'},
@@ -680,7 +717,7 @@ static int parse_options(int argc, char **argv, run_options *o)
         {NULL, 0, NULL, 0},
     };
     memset(o, 0, sizeof *o);
-    o->jobs = default_jobs();
+    o->cores = online_cpus();
     const char *backend = NULL;
     int c, rc = 0;
     optind = 0;
@@ -704,12 +741,18 @@ static int parse_options(int argc, char **argv, run_options *o)
             o->jobs_given = 1;
             rc = int_option("-j", optarg, 1, 256, &o->jobs);
             break;
+        case 'C':
+            o->cores_given = 1;
+            rc = int_option("--cores", optarg, 1, 1 << 20, &o->cores);
+            break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("run", "bad option %s", argv[optind - 1]);
         }
     }
     if (rc != 0)
         return rc;
+    if (!o->jobs_given) /* as many as the cores allow: the cores are the limit */
+        o->jobs = o->cores < 256 ? o->cores : 256;
     if (optind != argc)
         return gp_cli_usage("run", "unexpected argument \"%s\"", argv[optind]);
     return (rc = check_options(o, backend)) != 0 ? rc : -1;
@@ -811,7 +854,7 @@ static int adopt_tasks(runner *r)
     }
     for (size_t i = 0; i < n; i++) {
         slot *s = add_slot(r, v[i].job, v[i].campaign, v[i].key, v[i].campaign_name, v[i].seed,
-                           v[i].time_limit, v[i].work_dir);
+                           v[i].time_limit, 0, v[i].work_dir);
         char paths[4][PATH_MAX];
         gp_task t = s ? slot_task(s, paths) : (gp_task){0};
         if (!s || gp_backend_slurm_adopt(r->be, &t, v[i].array_name, v[i].array_index,
@@ -826,6 +869,29 @@ static int adopt_tasks(runner *r)
     if (n > 0)
         say(r, "re-attached to %zu Slurm task%s submitted before", n, n == 1 ? "" : "s");
     free(v);
+    return 0;
+}
+
+/* The local runner's cores against the threads of the queued jobs: a job
+ * that can never fit is an error (exit 2, said in one line); -j solvers of
+ * that many threads that cannot all run at once get a note.  Returns 0 or an
+ * exit status. */
+static int check_cores(runner *r, const run_options *o)
+{
+    int most;
+    char name[128];
+    if (gp_store_max_threads(r->store, r->campaign, &most, name, sizeof name) != 0) {
+        gp_cli_error("run", "%s", gp_store_errmsg(r->store));
+        return GP_EXIT_FAIL;
+    }
+    if (most > o->cores) {
+        gp_cli_error("run", "campaign %s runs %d threads per job, more than --cores %d (give --cores %d, "
+                     "or submit it with fewer threads)", name, most, o->cores, most);
+        return GP_EXIT_USAGE;
+    }
+    if (o->jobs_given && most > 0 && (long)o->jobs * most > o->cores)
+        say(r, "-j %d x %d threads (campaign %s) is more than --cores %d: at most %d such solvers at once",
+            o->jobs, most, name, o->cores, o->cores / most);
     return 0;
 }
 
@@ -852,6 +918,8 @@ static int setup(runner *r, const run_options *o)
             rc = GP_EXIT_FAIL;
         }
     }
+    if (rc == 0 && !o->slurm)
+        rc = check_cores(r, o);
     if (rc == 0 && setup_signals() != 0) {
         gp_cli_error("run", "signal pipe: %s", strerror(errno));
         rc = GP_EXIT_FAIL;
@@ -861,7 +929,7 @@ static int setup(runner *r, const run_options *o)
     r->notify = o->notify;
     if (rc == 0 && o->slurm)
         rc = slurm_backend(r, o, solver);
-    else if (rc == 0 && !(r->be = gp_backend_local_new(solver, o->jobs, wake_pipe[0],
+    else if (rc == 0 && !(r->be = gp_backend_local_new(solver, o->jobs, o->cores, wake_pipe[0],
                                                        env_double("GRANPACK_KILL_GRACE",
                                                                   GP_RUN_KILL_GRACE)))) {
         gp_cli_error("run", "out of memory");
@@ -903,6 +971,16 @@ int gp_cmd_run(int argc, char **argv)
         fprintf(stderr, "granpack run: %d task%s go%s on in Slurm; granpack run --backend slurm"
                 " again re-attaches\n", r.n_slots, r.n_slots == 1 ? "" : "s",
                 r.n_slots == 1 ? "es" : "");
+    /* Jobs that never fit: a campaign submitted again with more threads than
+     * --cores while this ran (checked at the start otherwise). */
+    int most = 0;
+    char name[128];
+    if (lrc == 0 && !got_signal && !r.fatal && r.be->cores &&
+        gp_store_max_threads(r.store, r.campaign, &most, name, sizeof name) == 0 && most > r.be->cores)
+        fprintf(stderr, "granpack run: jobs of campaign %s are left queued: they run %d threads, more"
+                " than --cores %d\n", name, most, r.be->cores);
+    else
+        most = 0;
     if (lrc == 0 && !got_signal && !r.fatal)
         notify_finished(&r);
     gp_backend_destroy(r.be);
@@ -918,5 +996,5 @@ int gp_cmd_run(int argc, char **argv)
                 strsignal(got_signal));
         return 128 + got_signal;
     }
-    return t.n[GP_JOB_FAILED] > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
+    return t.n[GP_JOB_FAILED] > 0 || most > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
 }

@@ -644,7 +644,7 @@ int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *na
 {
     sqlite3_stmt *st = prep(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
                                " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
-                               " AND j.state IN ('queued', 'running'))"
+                               " AND j.state = 'queued')"
                                " ORDER BY c.threads DESC, c.id LIMIT 1");
     if (!st)
         return -1;

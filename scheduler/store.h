@@ -72,9 +72,9 @@ int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
 int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double now,
                    double lease_seconds, int max_threads, gp_claim *c);
 
-/* The most threads a job of `campaign` (all when 0) that is queued or
- * running asks for, and its campaign's name (into name[len]); 0 and "" when
- * there is none.  Returns 0 or -1. */
+/* The most threads a queued job of `campaign` (all when 0) asks for, and
+ * its campaign's name (into name[len]); 0 and "" when none is queued.
+ * Returns 0 or -1. */
 int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len);
 
 /* Extends the lease of a job to `expires`.  Returns 1 when the job is still

@@ -259,6 +259,146 @@ static void test_sigterm_checkpoints_running_solvers_and_requeues(void **state)
     sched_rm_rf(dir);
 }
 
+/* "RUNNING MOST" of the fake solvers' FAKE_SOLVE_THREADS_FILE: the threads
+ * running at the end (0) and the most that ever ran at once. */
+static void threads_counted(const char *file, long *running, long *most)
+{
+    char *t = sched_read(file, NULL);
+    assert_non_null(t);
+    assert_int_equal(sscanf(t, "%ld %ld", running, most), 2);
+    free(t);
+}
+
+/* Attempts whose [started, finished] overlap another's. */
+static long long overlapping_attempts(const char *db)
+{
+    return count(db, "SELECT count(*) FROM attempts a JOIN attempts b ON a.id < b.id"
+                     " WHERE a.started < b.finished AND b.started < a.finished");
+}
+
+static void test_cores_bound_the_threads_running_at_once(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *wide = sched_fmt("%s/w.db", dir);
+    char *ref = sched_fmt("%s/ref.db", dir), *file = sched_fmt("%s/threads", dir);
+    char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    char *file_env = sched_fmt("FAKE_SOLVE_THREADS_FILE=%s", file);
+    const char *env[] = {"FAKE_SOLVE_MS=300", log_env, file_env, NULL};
+    char *camp = sched_campaign(dir, "wide", 2, "1e-2, 1e-3", "\"threads\": 2");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(wide, NULL, NULL, "submit", camp, NULL), 0);
+    char *out;
+    /* two cores, jobs of two threads: one at a time (-j defaults to cores / threads) */
+    assert_int_equal(sched_gp(db, env, &out, "run", "--cores", "2", NULL), 0);
+    assert_non_null(strstr(out, "4 of 4 jobs done"));
+    free(out);
+    assert_all_done_once(db, 4);
+    long running, most;
+    threads_counted(file, &running, &most);
+    assert_int_equal(running, 0);
+    assert_int_equal(most, 2);
+    assert_int_equal(overlapping_attempts(db), 0);
+    assert_int_equal(sched_count_in_file(log, "threads 2 "), 4); /* each solver got --threads 2 */
+    assert_int_equal(sched_count_in_file(log, "threads 1 "), 0);
+    /* four cores: two at once */
+    unlink(file);
+    assert_int_equal(sched_gp(wide, env, NULL, "run", "--cores", "4", NULL), 0);
+    assert_all_done_once(wide, 4);
+    threads_counted(file, &running, &most);
+    assert_int_equal(most, 4);
+    assert_true(overlapping_attempts(wide) > 0);
+    /* the thread count is in no table or CSV: the same campaign at one thread exports the same */
+    char *one = sched_campaign(dir, "wide", 2, "1e-2, 1e-3", NULL);
+    assert_int_equal(sched_gp(ref, NULL, NULL, "submit", one, NULL), 0);
+    const char *plain[] = {"FAKE_SOLVE_MS=20", NULL};
+    assert_int_equal(sched_gp(ref, plain, NULL, "run", NULL), 0);
+    for (int per_job = 0; per_job < 2; per_job++) {
+        char *a = export_csv(db, per_job), *b = export_csv(ref, per_job);
+        assert_string_equal(a, b);
+        free(a);
+        free(b);
+    }
+    char *ta, *tb;
+    assert_int_equal(sched_gp(db, NULL, &ta, "table", NULL), 0);
+    assert_int_equal(sched_gp(ref, NULL, &tb, "table", NULL), 0);
+    assert_string_equal(ta, tb);
+    free(ta);
+    free(tb);
+    /* while the results record the threads each run used */
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE json_extract(result, '$.threads') = 2"), 4);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(wide), free(ref), free(file), free(log), free(log_env), free(file_env);
+    free(camp), free(one);
+}
+
+/* -j 3 of two-thread jobs on two cores: said at the start, and the cores win. */
+static void test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *file = sched_fmt("%s/threads", dir);
+    char *file_env = sched_fmt("FAKE_SOLVE_THREADS_FILE=%s", file);
+    const char *env[] = {"FAKE_SOLVE_MS=200", file_env, NULL};
+    char *wide = sched_campaign(dir, "two", 2, "1e-2", "\"threads\": 2");
+    char *narrow = sched_campaign(dir, "one", 3, "1e-2", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", wide, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", narrow, NULL), 0);
+    char *out;
+    assert_int_equal(sched_gp(db, env, &out, "run", "-j", "3", "--cores", "3", NULL), 0);
+    if (!strstr(out, "-j 3 x 2 threads (campaign two) is more than --cores 3: at most 1 such solvers at once"))
+        fail_msg("no note: %s", out);
+    free(out);
+    assert_all_done_once(db, 5);
+    long running, most;
+    threads_counted(file, &running, &most);
+    assert_int_equal(running, 0);
+    assert_true(most <= 3); /* a two-thread job and a one-thread job at most */
+    assert_true(most >= 2);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(file), free(file_env), free(wide), free(narrow);
+}
+
+/* A one-line error, exit 2. */
+static void assert_run_refused(const char *db, const char *needle, ...)
+{
+    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
+    int n = 4;
+    va_list ap;
+    va_start(ap, needle);
+    for (char *a; n < 15 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    char *out;
+    int rc = sched_run(argv, NULL, &out);
+    if (rc != 2 || !strstr(out, needle) || strchr(out, '\n') != out + strlen(out) - 1)
+        fail_msg("exit %d, wanted 2 and one line with \"%s\": %s", rc, needle, out);
+    free(out);
+}
+
+static void test_job_of_more_threads_than_cores_is_refused_before_anything_runs(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/solver.log", dir);
+    char *camp = sched_campaign(dir, "big", 2, "1e-2", "\"threads\": 4");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    setenv("FAKE_SOLVE_LOG", log, 1);
+    assert_run_refused(db, "granpack run: campaign big runs 4 threads per job, more than --cores 2",
+                       "--cores", "2", NULL);
+    assert_run_refused(db, "--cores wants a whole number", "--cores", "0", NULL);
+    assert_run_refused(db, "--cores wants a whole number", "--cores", "many", NULL);
+    assert_run_refused(db, "--cores is for the local backend", "--backend", "slurm", "--cores", "4", NULL);
+    unsetenv("FAKE_SOLVE_LOG");
+    assert_false(sched_exists(log)); /* no solver started */
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts"), 0);
+    /* with the cores it asks for, it runs */
+    const char *env[] = {"FAKE_SOLVE_MS=20", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "run", "--cores", "4", NULL), 0);
+    assert_all_done_once(db, 2);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(log), free(camp);
+}
+
 static void test_cancel_stops_running_jobs_at_the_next_heartbeat(void **state)
 {
     (void)state;
@@ -291,6 +431,9 @@ int main(void)
         cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
         cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
         cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
+        cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
+        cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
+        cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
     };
     return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
 }
