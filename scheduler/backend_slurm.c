@@ -2,9 +2,10 @@
  * job arrays, and the cluster (slurm.h: sbatch or slurmrestd) runs them.
  *
  * start() only gathers a task; the next wait() submits what was gathered,
- * as arrays of at most max_array tasks of one time limit each, every array
- * journalled (its name and tasks) before it is submitted and its Slurm job
- * id after.  The batch script of an array is data for granpack slurm-task
+ * as arrays of at most max_array tasks of one time limit and one thread
+ * count each (each task asks for --cpus-per-task = its threads, and the
+ * solver gets --threads), every array journalled (its name and tasks)
+ * before it is submitted and its Slurm job id after.  The batch script of an array is data for granpack slurm-task
  * (cmd_slurm_task.c), which writes each task's PREFIX.end.json.
  *
  * wait() looks at the cluster every poll_seconds with ONE listing of all of
@@ -37,6 +38,7 @@ typedef struct {
     long long job_id;
     char *prefix;
     double time_limit;
+    int threads;            /* --cpus-per-task and the solver's --threads; 0: neither */
     int submitted;          /* 0 while gathered, not yet sent */
     char array_name[64];
     int array_index;
@@ -114,6 +116,7 @@ static int add_task(slurm *s, const gp_task *t, char *err, size_t errlen)
     }
     k->job_id = t->job_id;
     k->time_limit = t->time_limit;
+    k->threads = t->threads;
     k->started = gp_util_monotonic();
     s->n++;
     return 0;
@@ -181,10 +184,11 @@ static void report_unsubmitted(slurm *s, size_t i, const char *why)
     free(e);
 }
 
-/* The batch script of tasks idx[0..n): data for granpack slurm-task. */
+/* The batch script of tasks idx[0..n) (of one thread count): data for
+ * granpack slurm-task. */
 static char *array_script(const slurm *s, const size_t *idx, int n)
 {
-    size_t len = strlen(s->granpack) + strlen(s->solver) + 128;
+    size_t len = strlen(s->granpack) + strlen(s->solver) + 160;
     for (int i = 0; i < n; i++)
         len += strlen(s->tasks[idx[i]].prefix) + 8;
     char *text = malloc(len);
@@ -193,12 +197,14 @@ static char *array_script(const slurm *s, const size_t *idx, int n)
     size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n"
                                  "# granpack job array: task i runs the solver on task line i\n"
                                  "solver\t%s\n", s->granpack, s->solver);
+    if (s->tasks[idx[0]].threads > 0)
+        at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", s->tasks[idx[0]].threads);
     for (int i = 0; i < n; i++)
         at += (size_t)snprintf(text + at, len - at, "task\t%s\n", s->tasks[idx[i]].prefix);
     return text;
 }
 
-/* Submits tasks idx[0..n) (all of one time limit) as one array. */
+/* Submits tasks idx[0..n) (all of one time limit and thread count) as one array. */
 static void submit_array(slurm *s, size_t *idx, int n)
 {
     char name[64], err[1024], out[PATH_MAX];
@@ -214,6 +220,7 @@ static void submit_array(slurm *s, size_t *idx, int n)
         .n_tasks = n,
         .throttle = s->o.throttle,
         .time_minutes = limit > 0 ? (int)ceil(limit / 60.0) : 0,
+        .cpus_per_task = s->tasks[idx[0]].threads,
         .partition = s->partition,
         .work_dir = s->work_dir,
         .output = out,
@@ -249,7 +256,8 @@ static void submit_array(slurm *s, size_t *idx, int n)
         report_unsubmitted(s, idx[i], err);
 }
 
-/* Submits every gathered task: arrays of one time limit, max_array at most. */
+/* Submits every gathered task: arrays of one time limit and thread count,
+ * max_array at most. */
 static void flush(slurm *s)
 {
     for (size_t i = s->n; i-- > 0;) /* cancelled before they were sent */
@@ -259,13 +267,14 @@ static void flush(slurm *s)
     if (!idx)
         return;
     for (;;) {
-        int n = 0;
+        int n = 0, threads = 0;
         double limit = 0;
         for (size_t i = 0; i < s->n && n < s->o.max_array; i++) {
             stask *k = &s->tasks[i];
-            if (k->submitted || (n > 0 && k->time_limit != limit))
+            if (k->submitted || (n > 0 && (k->time_limit != limit || k->threads != threads)))
                 continue;
             limit = k->time_limit;
+            threads = k->threads;
             idx[n++] = i;
         }
         if (n == 0)

@@ -4,12 +4,15 @@
  * so the kernel runs this command on it, and the rest of it is data:
  *
  *   solver<TAB>/abs/path/granpack-solve
+ *   threads<TAB>N                    (the array's --cpus-per-task; absent in
+ *                                     scripts of a granpack before threads)
  *   task<TAB>/abs/work/c1-KEY        (one line per array index, in order)
  *
  * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds
  * flock(PREFIX.lock) (with the solver, which inherits it), runs
  *
  *   granpack-solve PREFIX.job.json -o PREFIX.result.json.tmp --checkpoint PREFIX.ckpt
+ *       --threads N                  (when the script has N)
  *
  * with stderr passed through (to the array's output file) and its tail kept,
  * renames the result into place (readers never see a torn one), and last
@@ -84,7 +87,7 @@ static void keep(tail *t, const char *p, size_t n)
     t->len += n;
 }
 
-static pid_t start_solver(const char *solver, const char *prefix, int err_w)
+static pid_t start_solver(const char *solver, const char *prefix, const char *threads, int err_w)
 {
     char job[FILE_LEN], tmp[FILE_LEN], ckpt[FILE_LEN];
     snprintf(job, sizeof job, "%s.job.json", prefix);
@@ -99,14 +102,15 @@ static pid_t start_solver(const char *solver, const char *prefix, int err_w)
     dup2(err_w, 2);
     signal(SIGTERM, SIG_DFL);
     signal(SIGINT, SIG_DFL);
-    char *argv[] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt, NULL};
+    char *argv[] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt, threads ? "--threads" : NULL,
+                    (char *)threads, NULL};
     execv(solver, argv);
     dprintf(2, "granpack slurm-task: cannot execute the solver %s: %s\n", solver, strerror(errno));
     _exit(127);
 }
 
 /* Runs the solver to its end, passing its stderr through; returns its wait status. */
-static int run_solver(const char *solver, const char *prefix, tail *t)
+static int run_solver(const char *solver, const char *prefix, const char *threads, tail *t)
 {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
@@ -120,7 +124,7 @@ static int run_solver(const char *solver, const char *prefix, tail *t)
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGUSR1, &sa, NULL);
     sigaction(SIGUSR2, &sa, NULL);
-    pid_t pid = start_solver(solver, prefix, fds[1]);
+    pid_t pid = start_solver(solver, prefix, threads, fds[1]);
     close(fds[1]);
     if (pid < 0) {
         close(fds[0]);
@@ -201,13 +205,14 @@ int gp_cmd_slurm_task(int argc, char **argv)
     long index = strtol(idx, &end, 10);
     char *text = gp_util_read_file(argv[1], NULL);
     char solver[PATH_MAX], prefix[PATH_MAX], lock_path[FILE_LEN], tmp[FILE_LEN], result[FILE_LEN],
-        end_path[FILE_LEN];
+        end_path[FILE_LEN], threads[16];
     if (!text || *end || index < 0 || script_line(text, "solver", 0, solver, sizeof solver) != 0 ||
         script_line(text, "task", index, prefix, sizeof prefix) != 0) {
         fprintf(stderr, "granpack slurm-task: %s has no task %s\n", argv[1], idx);
         free(text);
         return GP_EXIT_USAGE;
     }
+    int has_threads = script_line(text, "threads", 0, threads, sizeof threads) == 0;
     free(text);
     snprintf(lock_path, sizeof lock_path, "%s.lock", prefix);
     snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
@@ -222,7 +227,7 @@ int gp_cmd_slurm_task(int argc, char **argv)
     unlink(tmp);
     double t0 = gp_util_monotonic();
     tail t = {.len = 0};
-    int status = run_solver(solver, prefix, &t);
+    int status = run_solver(solver, prefix, has_threads ? threads : NULL, &t);
     if (status == -1) {
         fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
         status = 127 << 8;

@@ -31,6 +31,7 @@ typedef struct {
     int n_tasks;
     int throttle;         /* at most this many running at once (%M); 0 for no limit */
     int time_minutes;     /* --time per task; 0 for none */
+    int cpus_per_task;    /* --cpus-per-task: the solver's threads; 0 for Slurm's default */
     const char *partition; /* NULL for the cluster's default */
     const char *work_dir; /* --chdir */
     const char *output;   /* --output pattern (stdout and stderr) */

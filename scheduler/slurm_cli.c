@@ -187,7 +187,7 @@ static int cli_submit(gp_slurm *c, const gp_slurm_array *a, long long *id, char 
                       size_t errlen)
 {
     (void)c;
-    char name[128], array[64], chdir_opt[4200], output[4200], time_opt[32], part[512];
+    char name[128], array[64], chdir_opt[4200], output[4200], time_opt[32], part[512], cpus[48];
     snprintf(name, sizeof name, "--job-name=%s", a->name);
     if (a->throttle > 0)
         snprintf(array, sizeof array, "--array=0-%d%%%d", a->n_tasks - 1, a->throttle);
@@ -204,6 +204,10 @@ static int cli_submit(gp_slurm *c, const gp_slurm_array *a, long long *id, char 
     if (a->partition) {
         snprintf(part, sizeof part, "--partition=%s", a->partition);
         argv[n++] = part;
+    }
+    if (a->cpus_per_task > 0) {
+        snprintf(cpus, sizeof cpus, "--cpus-per-task=%d", a->cpus_per_task);
+        argv[n++] = cpus;
     }
     argv[n] = NULL;
     char *out;

@@ -158,6 +158,8 @@ static int rest_submit(gp_slurm *g, const gp_slurm_array *a, long long *id, char
         cJSON_AddNumberToObject(job, "time_limit", a->time_minutes);
     if (a->partition)
         cJSON_AddStringToObject(job, "partition", a->partition);
+    if (a->cpus_per_task > 0)
+        cJSON_AddNumberToObject(job, "cpus_per_task", a->cpus_per_task);
     cJSON_AddItemToObject(job, "environment", environment());
     char *body = cJSON_PrintUnformatted(doc);
     cJSON_Delete(doc);

@@ -315,6 +315,7 @@ static void test_bad_slurm_options_are_one_line_usage_errors(void **state)
     assert_usage_error(db, NULL, "--throttle is for --backend slurm", "--backend", "local",
                        "--throttle", "2", NULL);
     assert_usage_error(db, NULL, "-j is for the local backend", "--backend", "slurm", "-j", "2", NULL);
+    assert_usage_error(db, NULL, "--cores is for the local backend", "--backend", "slurm", "--cores", "2", NULL);
     assert_usage_error(db, NULL, "--notify wants an http:// or https:// URL", "--notify",
                        "mailto:me", NULL);
     /* nothing ran */
@@ -418,6 +419,70 @@ static void test_demo_campaign_through_sbatch_and_slurmrestd_matches_local(void 
     free(local);
     free(sb);
     free(rest);
+}
+
+/* scontrol show job ID (the array's tasks), malloc'd. */
+static char *show_job(long long id)
+{
+    char *job = sched_fmt("%lld", id);
+    char *argv[] = {"/usr/bin/env", "scontrol", "show", "job", job, NULL};
+    char *out = NULL;
+    assert_int_equal(sched_run(argv, NULL, &out), 0);
+    free(job);
+    return out;
+}
+
+/* A campaign's threads reach Slurm as --cpus-per-task (sbatch's argv, and
+ * slurmrestd's cpus_per_task) and the solver as --threads; campaigns of
+ * different threads go into different arrays. */
+static void test_threads_become_cpus_per_task_and_the_solvers_threads(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *rest = sched_fmt("%s/rest.db", dir);
+    char *log = sched_fmt("%s/s.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    char *two = sched_campaign(dir, "cpus2", 2, "1e-2", "\"threads\": 2");
+    char *one = sched_campaign(dir, "cpus1", 1, "1e-2", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=200", POLL, log_env, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", two, NULL), 0);
+    assert_int_equal(gp(db, NULL, NULL, "submit", one, NULL), 0);
+    assert_int_equal(gp(rest, NULL, NULL, "submit", two, NULL), 0);
+    reset_shim_logs();
+    char *out;
+    if (gp(db, env, &out, "run", "--backend", "slurm", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    free(out);
+    assert_all_done_once_with_slurm_ids(db, 3);
+    /* one array per thread count, each asking for as many CPUs per task */
+    assert_int_equal(shim_calls("sbatch", NULL), 2);
+    assert_int_equal(shim_calls("sbatch", "--cpus-per-task=2"), 1);
+    assert_int_equal(shim_calls("sbatch", "--cpus-per-task=1"), 1);
+    assert_int_equal(shim_calls("sbatch", "--array=0-1 "), 1);
+    /* Slurm gave each task its CPUs, and the solver ran with that many threads */
+    assert_int_equal(sched_count_in_file(log, "threads 2 cpus 2"), 2);
+    assert_int_equal(sched_count_in_file(log, "threads 1 cpus 1"), 1);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE json_extract(result, '$.threads') ="
+                             " (SELECT threads FROM campaigns c WHERE c.id = jobs.campaign)"), 3);
+    long long array = sql(db, "SELECT t.array_job_id FROM slurm_tasks t JOIN jobs j ON j.id = t.job"
+                              " JOIN campaigns c ON c.id = j.campaign WHERE c.name = 'cpus2' LIMIT 1");
+    char *shown = show_job(array);
+    assert_non_null(strstr(shown, "CPUs/Task=2"));
+    free(shown);
+
+    unlink(log);
+    reset_shim_logs();
+    if (gp(rest, env, &out, "run", "--backend", "slurm", "--slurm-rest", getenv("GP_SLURM_REST"), NULL) != 0)
+        fail_msg("slurmrestd run: %s", out);
+    free(out);
+    assert_all_done_once_with_slurm_ids(rest, 2);
+    assert_int_equal(shim_calls("sbatch", NULL), 0);
+    /* (the task's environment is the one granpack sent: no SLURM_CPUS_PER_TASK) */
+    assert_int_equal(sched_count_in_file(log, "threads 2 cpus "), 2);
+    shown = show_job(sql(rest, "SELECT array_job_id FROM slurm_tasks LIMIT 1"));
+    assert_non_null(strstr(shown, "CPUs/Task=2"));
+    free(shown);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(rest), free(log), free(log_env), free(two), free(one);
 }
 
 /* Waits up to `seconds` for `q` to count at least `want`. */
@@ -687,6 +752,7 @@ int main(void)
         cmocka_unit_test_teardown(test_schema_v1_database_is_migrated_in_place, cancel_leftovers),
         cmocka_unit_test_teardown(test_bad_slurm_options_are_one_line_usage_errors, cancel_leftovers),
         cmocka_unit_test_teardown(test_demo_campaign_through_sbatch_and_slurmrestd_matches_local, cancel_leftovers),
+        cmocka_unit_test_teardown(test_threads_become_cpus_per_task_and_the_solvers_threads, cancel_leftovers),
         cmocka_unit_test_teardown(test_kill9_of_scheduler_reattaches_without_submitting_twice, cancel_leftovers),
         cmocka_unit_test_teardown(test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids, cancel_leftovers),
         cmocka_unit_test_teardown(test_requeued_task_resumes_from_its_checkpoint, cancel_leftovers),
