@@ -414,7 +414,7 @@ int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, 
     const double *x = p->x, *y = p->y, *z = p->z;
     const int n = p->n;
     /* A maximum does not depend on the order: any split over threads gives it. */
-#pragma omp parallel for simd num_threads(threads) if (threads > 1) reduction(max : umax2) schedule(static)
+#pragma omp parallel for simd num_threads(threads) if (threads > 1 && n >= GP_PARALLEL_MIN) reduction(max : umax2) schedule(static)
     for (int i = 0; i < n; i++) {
         double d0 = x0[i] - b0->lo[0], d1 = y0[i] - b0->lo[1], d2 = z0[i] - b0->lo[2];
         double ax = m[0][0] * d0 + m[0][1] * d1 + m[0][2] * d2 + box->lo[0];

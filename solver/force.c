@@ -142,7 +142,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     }
     const int n_chunks = (nl->n + KERNEL_CHUNK - 1) / KERNEL_CHUNK;
     double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp parallel num_threads(threads) if (threads > 1)
+#pragma omp parallel num_threads(threads) if (threads > 1 && p->n + nl->n >= GP_PARALLEL_MIN)
     {
 #pragma omp for schedule(static)
         for (int k = 0; k < p->n; k++)

@@ -303,7 +303,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         const int n = p_->n;                                                                               \
         SCALING_LOCALS(vs);                                                                                \
         REMAP_LOCALS(old, &s->box);                                                                        \
-        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
+        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")     \
         for (int i = 0; i < n; i++) {                                                                      \
             SCALE(BARO, TRI, i);                                                                           \
             KICK(i);                                                                                       \
@@ -317,7 +317,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         const int n = p_->n;                                                                               \
         const double dtv = s->law.dt;                                                                      \
         REMAP_LOCALS(old, &s->box);                                                                        \
-        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1) schedule(static)")     \
+        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")     \
         for (int i = 0; i < n; i++) {                                                                      \
             x[i] += dtv * vx[i];                                                                           \
             y[i] += dtv * vy[i];                                                                           \
@@ -336,7 +336,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         const int n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                                \
         double(*part)[6] = (double(*)[6])s->kin_part;                                                      \
         SCALING_LOCALS(vs);                                                                                \
-        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1) schedule(static)")          \
+        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")          \
         for (int b = 0; b < n_blocks; b++) {                                                               \
             const int i0 = b * GP_KINETIC_BLOCK;                                                           \
             const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                          \

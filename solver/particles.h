@@ -21,6 +21,11 @@ typedef struct {
     double *x0, *y0, *z0;     /* positions at the last neighbour build */
 } gp_particles;
 
+/* Fewer particles (or pairs) than this run on one thread whatever the
+ * thread count asks: a parallel region costs more than it saves there, and
+ * the numbers do not depend on it. */
+enum { GP_PARALLEL_MIN = 2048 };
+
 /* Allocates n particles, all fields zero.  Returns 0, or -1 if out of memory. */
 int gp_particles_alloc(gp_particles *p, int n);
 void gp_particles_free(gp_particles *p);

@@ -133,8 +133,8 @@ static int parse_options(int argc, char **argv, options *o)
         case 'W': o->write_data = optarg; break;
         case 'j':
             rc = count_option("threads", optarg, 1, &o->threads);
-            if (!rc && o->threads > 1024)
-                rc = bad_option("threads", "must be at most 1024", optarg);
+            if (!rc && o->threads > 256)
+                rc = bad_option("threads", "must be at most 256", optarg);
             break;
         default: fprintf(stderr, "granpack-solve: unknown option (see --help)\n"); return 2;
         }

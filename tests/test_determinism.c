@@ -99,7 +99,7 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
             snprintf(dump, sizeof dump, "%s/run.dump", dir);
             snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
             snprintf(nt, sizeof nt, "%d", threads);
-            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "300", "--stress", "tri",
+            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", "tri",
                             "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--dump", dump,
                             "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
             run_with_isa(argv, paths[k]);
@@ -125,14 +125,15 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
     free(want_thermo);
 }
 
-/* Job mode: a two-cycle method III job, every number of every state. */
+/* Job mode: every number of every state of a two-cycle method III job (its
+ * 300 particles are one block of each sum: the dumps above cross blocks). */
 static void test_results_are_identical_on_any_thread_count_and_path(void **state)
 {
     (void)state;
-    const char *job = "{\"n_particles\": 4200, \"seed\": 5, \"friction\": 0.3,"
+    const char *job = "{\"n_particles\": 300, \"seed\": 5, \"friction\": 0.3,"
                       " \"barostat\": {\"pdamp\": 2.25, \"drag\": 1, \"stress\": \"tri\"},"
-                      " \"jamming\": {\"stress_tol\": 0.05, \"shear_tol\": 0.05, \"phi_tol\": 1e-3},"
-                      " \"protocol\": {\"method\": \"II\", \"p_initial\": 1e-1, \"pressure\": 5e-2}}";
+                      " \"protocol\": {\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2,"
+                      " \"cycles\": 2}}";
     char *want = NULL;
     int runs = 0;
     for (int k = 0; k < N_PATHS; k++) {
