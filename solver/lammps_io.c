@@ -2,6 +2,7 @@
 #include "lammps_io.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -28,6 +29,19 @@ static int fail(reader *r, const char *fmt, ...)
     return -1;
 }
 
+/* Reads the next line into buf: 1, 0 at the end of the file, or -1 (err
+ * set) for a line that does not fit, rather than reading its tail as a line
+ * of its own. */
+static int next_line(reader *r, FILE *f, char *buf, int size)
+{
+    if (!fgets(buf, size, f))
+        return 0;
+    r->line++;
+    if (!strchr(buf, '\n') && !feof(f))
+        return fail(r, "line longer than %d characters", size - 2);
+    return 1;
+}
+
 /* Strips a '#' comment and trailing blanks; returns the first non-blank. */
 static char *trim(char *s)
 {
@@ -43,12 +57,14 @@ static char *trim(char *s)
 }
 
 /* Parses exactly `count` numbers from s (an optional tail of `optional` more
- * is allowed); returns how many were read or -1. */
-static int parse_numbers(const char *s, double *out, int count, int optional)
+ * is allowed) into out[0..cap-1]; returns how many were read, or -1 (also
+ * when the line has more numbers than out holds).  Call it through
+ * PARSE_NUMBERS, which passes the array's size. */
+static int parse_numbers(const char *s, double *out, size_t cap, int count, int optional)
 {
     int k = 0;
     char *end;
-    while (k < count + optional) {
+    while (k < count + optional && (size_t)k < cap) {
         while (*s == ' ' || *s == '\t')
             s++;
         if (*s == '\0')
@@ -67,6 +83,8 @@ static int parse_numbers(const char *s, double *out, int count, int optional)
         return -1;
     return k;
 }
+#define PARSE_NUMBERS(s, v, count, optional) \
+    parse_numbers((s), (v), sizeof(v) / sizeof((v)[0]), (count), (optional))
 
 typedef struct {
     long natoms;
@@ -80,8 +98,8 @@ static int header_line(reader *r, char *s, data_header *h)
     char *end;
     long n = strtol(s, &end, 10);
     if (end != s && strcmp(trim(end), "atoms") == 0) {
-        if (n < 1)
-            return fail(r, "number of atoms must be positive, got %ld", n);
+        if (n < 1 || n > INT_MAX)
+            return fail(r, "number of atoms must be 1..%d, got %ld", INT_MAX, n);
         h->natoms = n;
         return 0;
     }
@@ -92,7 +110,7 @@ static int header_line(reader *r, char *s, data_header *h)
         size_t kl = strlen(axis_kw[a]), sl = strlen(s);
         if (sl > kl && strcmp(s + sl - kl, axis_kw[a]) == 0) {
             s[sl - kl] = '\0';
-            if (parse_numbers(s, v, 2, 0) != 2 || !(v[1] > v[0]))
+            if (PARSE_NUMBERS(s, v, 2, 0) != 2 || !(v[1] > v[0]))
                 return fail(r, "expected two numbers lo < hi before '%s'", axis_kw[a]);
             h->lo[a] = v[0];
             h->hi[a] = v[1];
@@ -104,13 +122,19 @@ static int header_line(reader *r, char *s, data_header *h)
     size_t sl = strlen(s);
     if (sl > 8 && strcmp(s + sl - 8, "xy xz yz") == 0) {
         s[sl - 8] = '\0';
-        if (parse_numbers(s, v, 3, 0) != 3)
+        if (PARSE_NUMBERS(s, v, 3, 0) != 3)
             return fail(r, "expected three tilt factors before 'xy xz yz'");
         memcpy(h->tilt, v, sizeof v);
         h->have_tilt = 1;
         return 0;
     }
     return fail(r, "unsupported header line '%s' (granpack reads atom_style sphere data files)", s);
+}
+
+/* A LAMMPS atom id: a positive integer that a long holds exactly. */
+static int is_atom_id(double v)
+{
+    return v >= 1 && v == floor(v) && v <= 9007199254740992.0;
 }
 
 static int find_atom(const gp_particles *p, long id)
@@ -144,17 +168,25 @@ static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
 {
     char buf[1024];
     long k = 0;
-    while (k < natoms && fgets(buf, sizeof buf, f)) {
-        r->line++;
+    int got_line;
+    while (k < natoms && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+        if (got_line < 0)
+            return -1;
         char *s = trim(buf);
         if (*s == '\0')
             continue;
-        double v[9];
-        int got = parse_numbers(s, v, 7, 3);
+        double v[10];
+        int got = PARSE_NUMBERS(s, v, 7, 3);
         if (got != 7 && got != 10)
             return fail(r, "atom line needs 'id type diameter density x y z [ix iy iz]'");
-        if (v[0] < 1 || v[0] != floor(v[0]))
+        if (!is_atom_id(v[0]))
             return fail(r, "atom id must be a positive integer");
+        /* Image flags (write_data writes them) only say which periodic
+         * image x is of: the physics is the same, and x is kept as LAMMPS
+         * keeps it (setup wraps it into the cell, as read_data does). */
+        for (int a = 7; a < got; a++)
+            if (v[a] != floor(v[a]))
+                return fail(r, "image flags must be integers, got %g", v[a]);
         if (!(v[2] > 0.0))
             return fail(r, "diameter must be > 0, got %g", v[2]);
         if (!(v[3] > 0.0))
@@ -176,17 +208,19 @@ static int read_velocities(reader *r, FILE *f, gp_particles *p)
 {
     char buf[1024];
     long k = 0;
-    while (k < p->n && fgets(buf, sizeof buf, f)) {
-        r->line++;
+    int got_line;
+    while (k < p->n && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+        if (got_line < 0)
+            return -1;
         char *s = trim(buf);
         if (*s == '\0')
             continue;
         double v[7];
-        if (parse_numbers(s, v, 7, 0) != 7)
+        if (PARSE_NUMBERS(s, v, 7, 0) != 7)
             return fail(r, "velocity line needs 'id vx vy vz wx wy wz'");
-        int i = find_atom(p, (long)v[0]);
+        int i = is_atom_id(v[0]) ? find_atom(p, (long)v[0]) : -1;
         if (i < 0)
-            return fail(r, "velocity for unknown atom id %ld", (long)v[0]);
+            return fail(r, "velocity for unknown atom id %.17g", v[0]);
         p->vx[i] = v[1];
         p->vy[i] = v[2];
         p->vz[i] = v[3];
@@ -225,12 +259,18 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
     char buf[1024];
     atom_row *rows = NULL;
     int have_atoms = 0, rc = 0;
-    /* The first line is a title. */
+    /* The first line is a title, of any length. */
     if (!fgets(buf, sizeof buf, f))
         return fail(r, "empty file");
+    while (!strchr(buf, '\n') && fgets(buf, sizeof buf, f))
+        ;
     r->line = 1;
-    while (rc == 0 && fgets(buf, sizeof buf, f)) {
-        r->line++;
+    int got_line;
+    while (rc == 0 && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+        if (got_line < 0) {
+            rc = -1;
+            break;
+        }
         char *s = trim(buf);
         if (*s == '\0')
             continue;
