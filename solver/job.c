@@ -112,23 +112,31 @@ static void format_double(double x, char *buf, size_t n)
 }
 
 /* A string for a message: quoted, control characters and quotes escaped,
- * cut at 40 characters. */
+ * cut with "..." at 40 characters or where the next escape would not fit in
+ * buf (n >= 6: the quotes, "..." and the NUL). */
 static void quote(const char *s, char *buf, size_t n)
 {
     size_t k = 0;
     buf[k++] = '"';
-    for (size_t i = 0; s[i] && k + 6 < n; i++) {
+    for (size_t i = 0; s[i]; i++) {
         unsigned char c = (unsigned char)s[i];
-        if (i == 40) {
-            k += (size_t)snprintf(buf + k, n - k, "...");
+        char piece[8];
+        if (c == '"' || c == '\\')
+            snprintf(piece, sizeof piece, "\\%c", c);
+        else if (c < 0x20)
+            snprintf(piece, sizeof piece, "\\u%04x", c);
+        else
+            piece[0] = (char)c, piece[1] = '\0';
+        size_t len = strlen(piece);
+        /* After this piece there must be room for the closing quote and
+         * the NUL, and for "..." too unless it is the last one. */
+        if (i == 40 || k + len + (s[i + 1] ? 5 : 2) > n) {
+            memcpy(buf + k, "...", 3);
+            k += 3;
             break;
         }
-        if (c == '"' || c == '\\')
-            k += (size_t)snprintf(buf + k, n - k, "\\%c", c);
-        else if (c < 0x20)
-            k += (size_t)snprintf(buf + k, n - k, "\\u%04x", c);
-        else
-            buf[k++] = (char)c;
+        memcpy(buf + k, piece, len);
+        k += len;
     }
     buf[k++] = '"';
     buf[k] = '\0';

@@ -1,6 +1,7 @@
 /* test_hardening: hostile or unusual input read safely: LAMMPS data files
- * with image flags (as write_data writes them).  The overflows these guard
- * against show under -fsanitize=address. */
+ * with image flags (as write_data writes them), and job keys and strings
+ * full of control characters in one-line messages.  The overflows these
+ * guard against show under -fsanitize=address. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -16,6 +17,7 @@
 #include <cmocka.h>
 
 #include "integrate.h"
+#include "job.h"
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
@@ -189,12 +191,70 @@ static void test_atom_lines_of_the_wrong_shape_are_rejected(void **state)
     assert_data_rejected("long_line.data", line, "line longer than");
 }
 
+/* --- one-line messages for keys and strings of control characters -------- */
+
+#define JOB_HEAD                                                                                               \
+    "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2, \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}," \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": "
+#define TRI JOB_HEAD "\"tri\"}"
+
+/* A string of `prefix` letters, then `controls` U+0001, as JSON text. */
+static void control_string(char *buf, size_t len, int prefix, int controls)
+{
+    size_t k = 0;
+    for (int i = 0; i < prefix && k + 1 < len; i++)
+        buf[k++] = 'a';
+    for (int i = 0; i < controls && k + 7 < len; i++)
+        k += (size_t)snprintf(buf + k, len - k, "\\u0001");
+    buf[k] = '\0';
+}
+
+static void assert_one_line_error(const char *json, const char *want)
+{
+    gp_job job;
+    char err[1024];
+    memset(err, 'x', sizeof err);
+    assert_int_equal(gp_job_parse(json, "ctl.json", &job, err, sizeof err), -1);
+    assert_non_null(memchr(err, '\0', sizeof err));
+    assert_null(strchr(err, '\n'));
+    assert_int_equal(strncmp(err, "ctl.json: ", 10), 0);
+    if (!strstr(err, want))
+        printf("  %s\n", err);
+    assert_non_null(strstr(err, want));
+    /* Cut short, and the quote closed after the cut. */
+    assert_non_null(strstr(err, "...\""));
+}
+
+static void test_keys_and_strings_of_control_characters_give_one_line(void **state)
+{
+    (void)state;
+    char s[4096], json[8192];
+    /* Every prefix length puts the escapes at another offset in the
+     * message's buffers (one of them used to end one byte past it). */
+    for (int prefix = 0; prefix <= 12; prefix++) {
+        control_string(s, sizeof s, prefix, 300);
+        snprintf(json, sizeof json, TRI ", \"%s\": 1}", s);
+        assert_one_line_error(json, "unknown key \"");
+        snprintf(json, sizeof json, JOB_HEAD "\"%s\"}}", s);
+        assert_one_line_error(json, "$.barostat.stress: unknown stress mode \"");
+        snprintf(json, sizeof json, TRI ", \"dt\": \"%s\"}", s);
+        assert_one_line_error(json, "$.dt: must be a number > 0, got string \"");
+    }
+    control_string(s, sizeof s, 0, 300);
+    snprintf(json, sizeof json, TRI ", \"%s\": 1}", s);
+    gp_job job;
+    char err[1024];
+    gp_job_parse(json, "ctl.json", &job, err, sizeof err);
+    printf("  %s\n", err);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_data_file_with_image_flags_reads_positions),
         cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
         cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
+        cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
     };
     return cmocka_run_group_tests_name("hardening", tests, make_dir, NULL);
 }
