@@ -1,12 +1,16 @@
 /* contacts.c: neighbour list build and history transfer (see contacts.h). */
 #include "contacts.h"
 
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
 static int grow(void **ptr, size_t count, size_t size)
 {
+    if (size && count > SIZE_MAX / size)
+        return -1;
     void *q = realloc(*ptr, count * size);
     if (!q)
         return -1;
@@ -18,17 +22,20 @@ int gp_contacts_reserve(gp_contacts *c, int need)
 {
     if (need <= c->capacity)
         return 0;
-    int cap = c->capacity ? c->capacity : 1024;
-    while (cap < need)
-        cap *= 2;
-    size_t n = (size_t)cap;
+    /* More pairs than an int capacity can double to count as out of
+     * memory; below that the doubled capacity (< 2 need) fits an int. */
+    if (need > INT_MAX / 2)
+        return -1;
+    size_t n = c->capacity ? (size_t)c->capacity : 1024;
+    while (n < (size_t)need)
+        n *= 2;
     if (grow((void **)&c->i, n, sizeof(int)) || grow((void **)&c->j, n, sizeof(int)) ||
         grow((void **)&c->image, n, 1) || grow((void **)&c->sx, n, sizeof(double)) ||
         grow((void **)&c->sy, n, sizeof(double)) || grow((void **)&c->sz, n, sizeof(double)) ||
         grow((void **)&c->touch, n, 1) || grow((void **)&c->fn, n, sizeof(double)) ||
         grow((void **)&c->ft, n, sizeof(double)))
         return -1;
-    c->capacity = cap;
+    c->capacity = (int)n;
     return 0;
 }
 

@@ -6,10 +6,10 @@
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
-#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <limits.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -248,6 +248,25 @@ static void test_keys_and_strings_of_control_characters_give_one_line(void **sta
     printf("  %s\n", err);
 }
 
+/* --- neighbour list ------------------------------------------------------ */
+
+/* A list asked for more pairs than an int capacity can double to: refused
+ * at once (it used to double an int until it overflowed, for ever). */
+static void test_contacts_reserve_refuses_impossible_sizes(void **state)
+{
+    (void)state;
+    gp_contacts c;
+    assert_int_equal(gp_contacts_init(&c, 10, 0.5, 0.3), 0);
+    alarm(10);
+    assert_int_equal(gp_contacts_reserve(&c, 0x7ffffff0), -1);
+    assert_int_equal(gp_contacts_reserve(&c, INT_MAX / 2 + 1), -1);
+    alarm(0);
+    assert_int_equal(gp_contacts_reserve(&c, 5000), 0);
+    assert_true(c.capacity >= 5000);
+    c.i[4999] = c.j[4999] = 1;
+    gp_contacts_free(&c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -255,6 +274,7 @@ int main(void)
         cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
         cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
         cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
+        cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
     };
     return cmocka_run_group_tests_name("hardening", tests, make_dir, NULL);
 }
