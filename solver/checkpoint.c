@@ -3,15 +3,26 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #define MAGIC "GPCKPT04"
-#define MAX_KEY (1 << 20)
+/* Magic and key length before the key; the checksum after everything. */
+#define HEADER_BYTES (8 + sizeof(uint32_t))
+#define TRAILER_BYTES sizeof(uint64_t)
+/* No checkpoint is read into memory beyond this, whatever the job. */
+#define MAX_FILE_BYTES 4294967296.0
+/* Neighbour-list pairs (i < j) per particle: a sphere of a packing of unit
+ * spheres has about a dozen others within the list cutoff (1.3 d), so a
+ * list this long is no list the solver built. */
+#define MAX_PAIRS_PER_PARTICLE 512
 
 /* FNV-1a, 64 bit: detects a truncated or damaged file. */
 static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
@@ -24,32 +35,127 @@ static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
 #define FNV_OFFSET 0xcbf29ce484222325ULL
 
 /* One description of the file layout serves both directions: each field
- * is passed to xfer(), which writes it or reads it. */
+ * is passed to xfer(), which writes it or reads it.  A reader reads from
+ * the whole file in memory, already verified, and checks every count
+ * against the job and the bytes left before it allocates. */
+typedef enum { WRITING, READING } stream_mode;
+
 typedef struct {
-    FILE *f;
-    int reading;
-    uint64_t hash;
+    stream_mode mode;
+    FILE *f;                  /* writing */
+    uint64_t hash;            /* writing: of everything so far */
+    const unsigned char *buf; /* reading: the file */
+    size_t len;               /* reading: its length less the checksum */
+    size_t pos;               /* reading: bytes read */
+    const gp_job *job;        /* reading: what the contents must fit */
     int bad;
+    char why[160];            /* reading: what did not fit */
 } stream;
 
 static void xfer(stream *st, void *data, size_t size)
 {
     if (st->bad || size == 0)
         return;
-    if (st->reading) {
-        st->bad = fread(data, 1, size, st->f) != size;
-        if (st->bad)
-            return;
-    } else {
+    if (st->mode == WRITING) {
         st->bad = fwrite(data, 1, size, st->f) != size;
+        if (!st->bad)
+            st->hash = fnv1a(st->hash, data, size);
+    } else if (size > st->len - st->pos) {
+        st->bad = 1;
+        snprintf(st->why, sizeof st->why, "contents longer than the file");
+    } else {
+        memcpy(data, st->buf + st->pos, size);
+        st->pos += size;
     }
-    st->hash = fnv1a(st->hash, data, size);
 }
 
 #define XFER(st, v) xfer((st), &(v), sizeof(v))
 
+/* Marks a read as failed, with the first reason.  Returns -1. */
+static int reject(stream *st, const char *fmt, ...)
+{
+    if (!st->why[0]) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(st->why, sizeof st->why, fmt, ap);
+        va_end(ap);
+    }
+    st->bad = 1;
+    return -1;
+}
+
+/* Whether `count` items of `each` bytes fit in what is left to read. */
+static int fits(const stream *st, double count, size_t each)
+{
+    return count >= 0 && count * (double)each <= (double)(st->len - st->pos);
+}
+
+/* --- what a checkpoint of a job can hold --------------------------------- */
+
+static double max_pairs(int n)
+{
+    return fmin(fmin(0.5 * n * (n - 1.0), (double)n * MAX_PAIRS_PER_PARTICLE), INT_MAX / 2 - 1);
+}
+
+/* Steps of one stage, and detector samples (one per check) within them, as
+ * protocol.c's run_stage counts them. */
+static double max_stage_steps(const gp_job *job)
+{
+    return ceil(job->jamming.max_time / job->dt);
+}
+
+static double max_samples(const gp_job *job)
+{
+    double per_check = fmax(1.0, round(job->jamming.check_interval / job->dt));
+    return floor(max_stage_steps(job) / per_check) + 1.0;
+}
+
+/* States of the whole protocol (protocol.h).  Method V takes one per dphi
+ * until phi would fall to 0; phi (the spheres' volume over the cell's) is
+ * below 1 in any packing that has not collapsed, so 10 / dphi is ample. */
+static double max_states(const gp_job *job)
+{
+    const gp_protocol *pr = &job->protocol;
+    switch (pr->method) {
+    case GP_METHOD_I:
+        return 1;
+    case GP_METHOD_II:
+        return 2;
+    case GP_METHOD_III:
+        return pr->cycles;
+    case GP_METHOD_IV:
+        return pr->steps + 1.0;
+    case GP_METHOD_V:
+        return 2.0 + ceil(10.0 / pr->dphi);
+    }
+    return 0;
+}
+
+/* States kept by the stages before `stage`: one per stage, except for
+ * method III's compressions (stage_at in protocol.c). */
+static double states_before(const gp_job *job, int stage)
+{
+    return job->protocol.method == GP_METHOD_III ? stage / 2 : stage;
+}
+
 /* The particle arrays, in one fixed order. */
 enum { PARTICLE_ARRAYS = 20 };
+#define PARTICLE_BYTES (sizeof(long) + PARTICLE_ARRAYS * sizeof(double))
+#define PAIR_BYTES (2 * sizeof(int) + 2 + 5 * sizeof(double))
+#define SAMPLE_BYTES (2 * sizeof(double) + sizeof(gp_jam_interval))
+
+/* The longest file a checkpoint of the job can be: every fixed-size field
+ * is part of one of the structures counted first. */
+static double max_file_bytes(const gp_job *job, size_t key_len)
+{
+    double n = job->n_particles;
+    double fixed = HEADER_BYTES + TRAILER_BYTES + sizeof(gp_sim) + sizeof(gp_protocol_pos) + sizeof(gp_outcome) +
+                   sizeof(gp_checkpoint_extra) + 64;
+    double state = sizeof(gp_state) + (double)job->histogram_bins * sizeof(double);
+    return fixed + (double)key_len + n * PARTICLE_BYTES + (n + 1) * sizeof(int) +
+           max_pairs(job->n_particles) * PAIR_BYTES + max_samples(job) * SAMPLE_BYTES + max_states(job) * state;
+}
+
 static void particle_arrays(const gp_particles *p, double *a[PARTICLE_ARRAYS])
 {
     double *all[PARTICLE_ARRAYS] = {p->x,  p->y,  p->z,  p->vx, p->vy, p->vz,     p->wx,   p->wy, p->wz, p->fx,
@@ -57,24 +163,111 @@ static void particle_arrays(const gp_particles *p, double *a[PARTICLE_ARRAYS])
     memcpy(a, all, sizeof all);
 }
 
+/* --- checks of what was read --------------------------------------------- */
+
+/* A cell the solver can have made: finite, h and h_inv those of its bounds. */
+static int box_ok(const gp_box *b)
+{
+    gp_box u = *b;
+    for (int a = 0; a < 3; a++)
+        if (!isfinite(b->lo[a]) || !isfinite(b->hi[a]) || !(b->hi[a] > b->lo[a]))
+            return 0;
+    if (!isfinite(b->xy) || !isfinite(b->xz) || !isfinite(b->yz))
+        return 0;
+    gp_box_update(&u);
+    return memcmp(u.h, b->h, sizeof u.h) == 0 && memcmp(u.h_inv, b->h_inv, sizeof u.h_inv) == 0;
+}
+
+/* Finite values, spheres of positive size and mass, positions near the cell
+ * (wrapped at the last list build, moved less than the skin since). */
+static int particles_ok(stream *st, const gp_sim *s)
+{
+    const gp_particles *p = &s->p;
+    double *arrays[PARTICLE_ARRAYS];
+    particle_arrays(p, arrays);
+    for (int k = 0; k < PARTICLE_ARRAYS; k++)
+        for (int i = 0; i < p->n; i++)
+            if (!isfinite(arrays[k][i]))
+                return reject(st, "particle %d: a value that is not finite", i);
+    for (int i = 0; i < p->n; i++) {
+        double x[3] = {p->x[i], p->y[i], p->z[i]}, f[3];
+        gp_box_to_frac(&s->box, x, f);
+        if (!(p->radius[i] > 0) || !(p->mass[i] > 0))
+            return reject(st, "particle %d: radius or mass not positive", i);
+        for (int a = 0; a < 3; a++)
+            if (!(f[a] > -1.0 && f[a] < 2.0))
+                return reject(st, "particle %d: far outside the cell", i);
+    }
+    return 0;
+}
+
+/* The list of gp_contacts_build: rows from 0 to n_pairs, pairs i < j < n
+ * with an image code and a touch flag. */
+static int contacts_ok(stream *st, const gp_contacts *c)
+{
+    if (c->row[0] != 0 || c->row[c->n] != c->n_pairs)
+        return reject(st, "neighbour list rows do not span its pairs");
+    /* All rows first: then every row lies within the pairs. */
+    for (int i = 0; i < c->n; i++)
+        if (c->row[i + 1] < c->row[i])
+            return reject(st, "neighbour list rows out of order");
+    for (int i = 0; i < c->n; i++)
+        for (int q = c->row[i]; q < c->row[i + 1]; q++)
+            if (c->i[q] != i || c->j[q] <= i || c->j[q] >= c->n || c->image[q] >= GP_IMAGE_CODES || c->touch[q] > 1)
+                return reject(st, "neighbour list pair %d out of range", q);
+    return 0;
+}
+
+/* --- the layout ---------------------------------------------------------- */
+
 /* Allocates what a reader is about to fill: particles, once n is known. */
 static int reading_particles(stream *st, gp_sim *s, int n)
 {
-    return st->reading && (n < 1 || gp_particles_alloc(&s->p, n));
+    if (st->mode != READING)
+        return 0;
+    if (n != st->job->n_particles || !fits(st, n, PARTICLE_BYTES))
+        return reject(st, "%d particles, the job has %d", n, st->job->n_particles);
+    if (!box_ok(&s->box))
+        return reject(st, "a cell the solver cannot have made");
+    if (gp_particles_alloc(&s->p, n))
+        return reject(st, "out of memory for %d particles", n);
+    return 0;
 }
 
 /* ... and the list, once its number of pairs is known. */
 static int reading_contacts(stream *st, gp_sim *s, int n_pairs)
 {
-    if (!st->reading)
+    if (st->mode != READING)
         return 0;
+    if (particles_ok(st, s))
+        return -1;
+    const gp_job *job = st->job;
+    gp_contact_law law = {job->kn, job->kt, job->gamma_n, job->gamma_t, job->friction, job->dt};
+    if (memcmp(&s->law, &law, sizeof law) != 0 || s->baro.mode != job->stress || s->baro.n_atoms != s->p.n ||
+        (s->barostat_on != 0 && s->barostat_on != 1))
+        return reject(st, "a contact law or barostat that is not the job's");
+    if (n_pairs < 0 || n_pairs > max_pairs(s->p.n) || !fits(st, n_pairs, PAIR_BYTES))
+        return reject(st, "%d neighbour pairs for %d particles", n_pairs, s->p.n);
+    if (!(s->skin > 0) || !isfinite(s->skin))
+        return reject(st, "skin %g", s->skin);
     double r_max = 0.0;
     for (int i = 0; i < s->p.n; i++)
         r_max = fmax(r_max, s->p.radius[i]);
     gp_contacts *c = &s->contacts;
-    if (n_pairs < 0 || gp_contacts_init(c, s->p.n, r_max, s->skin) || gp_contacts_reserve(c, n_pairs + 1))
-        return -1;
+    if (gp_contacts_init(c, s->p.n, r_max, s->skin) || gp_contacts_reserve(c, n_pairs + 1))
+        return reject(st, "out of memory for %d neighbour pairs", n_pairs);
     c->n_pairs = n_pairs;
+    return 0;
+}
+
+/* The cutoffs and box of the list read over those gp_contacts_init set. */
+static int reading_cutoffs_ok(stream *st, const gp_contacts *c, double skin, double contact_cut)
+{
+    if (st->mode != READING)
+        return 0;
+    if (c->skin != skin || c->contact_cut != contact_cut || !(c->list_cut > c->contact_cut) ||
+        !(c->list_cut <= c->contact_cut + c->skin) || c->builds < 1 || !box_ok(&c->box_at_build))
+        return reject(st, "neighbour list cutoffs or cell not those of its particles");
     return 0;
 }
 
@@ -82,9 +275,9 @@ static int xfer_sim(stream *st, gp_sim *s)
 {
     int n = s->p.n;
     XFER(st, n);
+    XFER(st, s->box);
     if (st->bad || reading_particles(st, s, n))
         return -1;
-    XFER(st, s->box);
     XFER(st, s->law);
     XFER(st, s->baro);
     XFER(st, s->barostat_on);
@@ -105,11 +298,14 @@ static int xfer_sim(stream *st, gp_sim *s)
     if (st->bad || reading_contacts(st, s, n_pairs))
         return -1;
     size_t np = (size_t)n_pairs;
+    double skin = c->skin, contact_cut = c->contact_cut;
     XFER(st, c->skin);
     XFER(st, c->contact_cut);
     XFER(st, c->list_cut);
     XFER(st, c->builds);
     XFER(st, c->box_at_build);
+    if (st->bad || reading_cutoffs_ok(st, c, skin, contact_cut))
+        return -1;
     xfer(st, c->row, ((size_t)n + 1) * sizeof(int));
     xfer(st, c->i, np * sizeof(int));
     xfer(st, c->j, np * sizeof(int));
@@ -120,7 +316,30 @@ static int xfer_sim(stream *st, gp_sim *s)
     xfer(st, c->touch, np);
     xfer(st, c->fn, np * sizeof(double));
     xfer(st, c->ft, np * sizeof(double));
-    return st->bad ? -1 : 0;
+    if (st->bad || (st->mode == READING && contacts_ok(st, c)))
+        return -1;
+    return 0;
+}
+
+/* The detector of a started stage is the job's, with samples it can hold. */
+static int reading_detector(stream *st, const gp_protocol_pos *pos)
+{
+    if (st->mode != READING)
+        return 0;
+    const gp_job *job = st->job;
+    const gp_jam_detector *d = &pos->det;
+    if (pos->started != 0 && pos->started != 1)
+        return reject(st, "stage state %d", pos->started);
+    if (pos->k < 0 || pos->k > max_stage_steps(job))
+        return reject(st, "%ld steps into a stage", pos->k);
+    if (d->n < 0 || d->n > max_samples(job) || !fits(st, d->n, SAMPLE_BYTES) || (!pos->started && d->n))
+        return reject(st, "%d jamming-detector samples", d->n);
+    if (d->peak < -1 || d->peak >= d->n)
+        return reject(st, "jamming-detector peak %d of %d samples", d->peak, d->n);
+    if (pos->started && (memcmp(&d->cfg, &job->jamming, sizeof d->cfg) != 0 || d->pdamp != job->pdamp ||
+                         (d->fixed_volume != 0 && d->fixed_volume != 1)))
+        return reject(st, "a jamming detector that is not the job's");
+    return 0;
 }
 
 static int xfer_pos(stream *st, gp_protocol_pos *pos)
@@ -139,40 +358,60 @@ static int xfer_pos(stream *st, gp_protocol_pos *pos)
     XFER(st, d->peak);
     XFER(st, d->best_slope);
     XFER(st, d->t_jam);
-    if (st->bad || d->n < 0)
+    if (st->bad || reading_detector(st, pos))
         return -1;
     size_t n = (size_t)d->n;
-    if (st->reading && n &&
+    if (st->mode == READING && n &&
         (!(d->t = malloc(n * sizeof *d->t)) || !(d->ke = malloc(n * sizeof *d->ke)) ||
          !(d->iv = malloc(n * sizeof *d->iv))))
-        return -1;
+        return reject(st, "out of memory for %d jamming-detector samples", d->n);
     xfer(st, d->t, n * sizeof *d->t);
     xfer(st, d->ke, n * sizeof *d->ke);
     xfer(st, d->iv, n * sizeof *d->iv);
-    if (st->reading)
+    if (st->mode == READING)
         d->cap = d->n;
     return st->bad ? -1 : 0;
 }
 
-static int xfer_outcome(stream *st, gp_outcome *out, int *nbins)
+/* The states: as many as the stages before this one kept, with the job's
+ * histogram bins. */
+static int reading_states(stream *st, const gp_protocol_pos *pos, gp_outcome *out, int n_states, int nbins)
 {
+    if (st->mode != READING)
+        return 0;
+    const gp_job *job = st->job;
+    if (nbins != job->histogram_bins)
+        return reject(st, "%d histogram bins, the job has %d", nbins, job->histogram_bins);
+    double each = sizeof(gp_state) + (double)nbins * sizeof(double);
+    if (n_states < 0 || n_states > max_states(job) || n_states * each > (double)(st->len - st->pos))
+        return reject(st, "%d states", n_states);
+    if (pos->stage < 0 || states_before(job, pos->stage) != n_states)
+        return reject(st, "%d states after %d stages", n_states, pos->stage);
+    /* n_states only with the states it counts: gp_outcome_free walks them. */
+    if (n_states && !(out->states = calloc((size_t)n_states, sizeof *out->states)))
+        return reject(st, "out of memory for %d states", n_states);
+    out->n_states = out->cap = n_states;
+    return 0;
+}
+
+static int xfer_outcome(stream *st, const gp_protocol_pos *pos, gp_outcome *out, int *nbins)
+{
+    int n_states = out->n_states;
     XFER(st, *nbins);
-    XFER(st, out->n_states);
-    if (st->bad || *nbins < 1 || out->n_states < 0)
+    XFER(st, n_states);
+    if (st->bad || reading_states(st, pos, out, n_states, *nbins))
         return -1;
     size_t bins = (size_t)*nbins;
-    if (st->reading) {
-        out->cap = out->n_states;
-        if (out->n_states && !(out->states = calloc((size_t)out->n_states, sizeof *out->states)))
-            return -1;
-    }
     for (int k = 0; k < out->n_states; k++) {
         gp_state *state = &out->states[k];
         double *histogram = state->histogram;
         XFER(st, *state); /* its histogram pointer is meaningless in the file */
-        if (st->reading && !(histogram = malloc(bins * sizeof(double)))) {
-            out->n_states = k;
-            return -1;
+        if (st->mode == READING) {
+            /* Until it is replaced, the pointer read must not be freed. */
+            state->histogram = NULL;
+            state->label[sizeof state->label - 1] = '\0';
+            if (!(histogram = malloc(bins * sizeof(double))))
+                return reject(st, "out of memory for %d states", out->n_states);
         }
         state->histogram = histogram;
         xfer(st, histogram, bins * sizeof(double));
@@ -192,10 +431,13 @@ static int xfer_outcome(stream *st, gp_outcome *out, int *nbins)
 /* Everything after the header, in both directions. */
 static int xfer_body(stream *st, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, gp_checkpoint_extra *extra)
 {
-    if (xfer_sim(st, s) || xfer_pos(st, pos) || xfer_outcome(st, out, &extra->histogram_bins))
+    if (xfer_sim(st, s) || xfer_pos(st, pos) || xfer_outcome(st, pos, out, &extra->histogram_bins))
         return -1;
     XFER(st, extra->wall_seconds);
     XFER(st, extra->series_bytes);
+    if (st->mode == READING && !st->bad &&
+        (!(extra->wall_seconds >= 0) || !isfinite(extra->wall_seconds) || extra->series_bytes < 0))
+        return reject(st, "wall time or time-series length out of range");
     return st->bad ? -1 : 0;
 }
 
@@ -207,7 +449,7 @@ int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, 
     if (!tmp)
         return -1;
     snprintf(tmp, len, "%s.tmp.%ld", path, (long)getpid());
-    stream w = {fopen(tmp, "wb"), 0, FNV_OFFSET, 0};
+    stream w = {.mode = WRITING, .f = fopen(tmp, "wb"), .hash = FNV_OFFSET};
     if (!w.f) {
         free(tmp);
         return -1;
@@ -235,47 +477,93 @@ int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, 
     return 0;
 }
 
-int gp_checkpoint_read(const char *path, const char *job_key, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out,
-                       gp_checkpoint_extra *extra, char *err, size_t errlen)
+/* The whole file, if it is a regular file of at most `limit` bytes.
+ * Returns it (free it), or NULL: *missing set when there is no file, else
+ * err says why. */
+static unsigned char *slurp(const char *path, double limit, size_t *len, int *missing, char *err, size_t errlen)
 {
-    FILE *f = fopen(path, "rb");
+    *missing = 0;
+    /* Not blocking: a FIFO in its place is reported, not waited on. */
+    int fd = open(path, O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    FILE *f = fd >= 0 ? fdopen(fd, "rb") : NULL;
     if (!f) {
-        if (errno == ENOENT)
-            return 1;
+        *missing = errno == ENOENT;
         snprintf(err, errlen, "%s: cannot open the checkpoint: %s", path, strerror(errno));
+        if (fd >= 0)
+            close(fd);
+        return NULL;
+    }
+    struct stat sb;
+    unsigned char *buf = NULL;
+    if (fstat(fileno(f), &sb) != 0) {
+        snprintf(err, errlen, "%s: cannot read the checkpoint: %s", path, strerror(errno));
+    } else if (!S_ISREG(sb.st_mode)) {
+        snprintf(err, errlen, "%s: not a checkpoint (not a regular file)", path);
+    } else if ((double)sb.st_size > fmin(limit, MAX_FILE_BYTES)) {
+        snprintf(err, errlen, "%s: damaged checkpoint (%lld bytes, more than one of this job can have)", path,
+                 (long long)sb.st_size);
+    } else if (!(buf = malloc((size_t)sb.st_size + 1))) {
+        snprintf(err, errlen, "%s: out of memory reading the checkpoint (%lld bytes)", path, (long long)sb.st_size);
+    } else if ((*len = fread(buf, 1, (size_t)sb.st_size + 1, f)) != (size_t)sb.st_size || ferror(f)) {
+        /* Also when it grew or shrank while being read. */
+        snprintf(err, errlen, "%s: cannot read the checkpoint%s%s", path, ferror(f) ? ": " : " (it changed)",
+                 ferror(f) ? strerror(errno) : "");
+        free(buf);
+        buf = NULL;
+    }
+    fclose(f);
+    return buf;
+}
+
+/* Magic, checksum and owner of a file in memory; 0 or -1 (err).  A file
+ * cut short fails the checksum: its last 8 bytes are not the sum of the
+ * rest. */
+static int verify(const char *path, const unsigned char *buf, size_t len, const char *job_key, char *err,
+                  size_t errlen)
+{
+    uint64_t sum;
+    uint32_t key_len;
+    if (len < HEADER_BYTES + TRAILER_BYTES) {
+        snprintf(err, errlen, "%s: damaged checkpoint (truncated to %zu bytes)", path, len);
         return -1;
     }
-    stream r = {f, 1, FNV_OFFSET, 0};
-    char magic[8];
-    uint32_t key_len = 0;
-    xfer(&r, magic, 8);
-    XFER(&r, key_len);
-    int rc = -1;
-    char *key = NULL;
-    if (r.bad || memcmp(magic, MAGIC, 8) != 0) {
+    if (memcmp(buf, MAGIC, 8) != 0) {
         snprintf(err, errlen, "%s: not a granpack checkpoint (or of another version)", path);
-        goto done;
+        return -1;
     }
-    if (key_len > MAX_KEY || !(key = malloc(key_len + 1))) {
-        snprintf(err, errlen, "%s: damaged checkpoint", path);
-        goto done;
+    memcpy(&key_len, buf + 8, sizeof key_len);
+    memcpy(&sum, buf + len - TRAILER_BYTES, sizeof sum);
+    if (fnv1a(FNV_OFFSET, buf, len - TRAILER_BYTES) != sum) {
+        snprintf(err, errlen, "%s: damaged or truncated checkpoint (checksum)", path);
+        return -1;
     }
-    xfer(&r, key, key_len);
-    key[key_len] = '\0';
-    if (r.bad || strcmp(key, job_key) != 0) {
-        snprintf(err, errlen, "%s: the checkpoint belongs to another job (remove it to start over)", path);
-        rc = -2;
-        goto done;
+    if (key_len != strlen(job_key) || key_len > len - HEADER_BYTES - TRAILER_BYTES ||
+        memcmp(buf + HEADER_BYTES, job_key, key_len) != 0) {
+        snprintf(err, errlen, "%s: the checkpoint belongs to another job", path);
+        return -1;
     }
-    int bad = xfer_body(&r, s, pos, out, extra);
-    uint64_t want = r.hash, sum = 0;
-    if (bad || r.bad || fread(&sum, sizeof sum, 1, f) != 1 || sum != want || fgetc(f) != EOF) {
-        snprintf(err, errlen, "%s: damaged or truncated checkpoint (remove it to start over)", path);
-        goto done;
+    return 0;
+}
+
+int gp_checkpoint_read(const char *path, const gp_job *job, const char *job_key, gp_sim *s, gp_protocol_pos *pos,
+                       gp_outcome *out, gp_checkpoint_extra *extra, char *err, size_t errlen)
+{
+    size_t key_len = strlen(job_key), len = 0;
+    int missing;
+    unsigned char *buf = slurp(path, max_file_bytes(job, key_len), &len, &missing, err, errlen);
+    if (!buf)
+        return missing ? 1 : -1;
+    int rc = -1;
+    if (verify(path, buf, len, job_key, err, errlen) == 0) {
+        stream r = {.mode = READING, .buf = buf, .len = len - TRAILER_BYTES, .pos = HEADER_BYTES + key_len,
+                    .job = job};
+        if (xfer_body(&r, s, pos, out, extra) == 0 && r.pos != r.len)
+            reject(&r, "%zu bytes after the contents", r.len - r.pos);
+        if (r.bad)
+            snprintf(err, errlen, "%s: damaged checkpoint (%s)", path, r.why[0] ? r.why : "unreadable contents");
+        else
+            rc = 0;
     }
-    rc = 0;
-done:
-    free(key);
-    fclose(f);
+    free(buf);
     return rc;
 }

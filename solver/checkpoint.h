@@ -10,11 +10,19 @@
  * used only to make the initial state, so nothing of it is left to save.
  *
  * Format: "GPCKPT" and a version, the job echo (a checkpoint of another job
- * is refused), native-endian binary fields, and an FNV-1a checksum of all
- * of it at the end.  A checkpoint is for resuming on the machine (or one of
- * the same kind) that wrote it, not an archive format.  Writes go to a
- * temporary file that is fsync'ed and renamed over the old one, so a crash
- * leaves either the old checkpoint or the new one. */
+ * is not read), native-endian binary fields, and an FNV-1a checksum of all
+ * of it at the end.  A checkpoint is for resuming
+ * on the machine (or one of the same kind) that wrote it, not an archive
+ * format.  Writes go to a temporary file that is fsync'ed and renamed over
+ * the old one, so a crash leaves either the old checkpoint or the new one.
+ *
+ * A reader trusts nothing in the file before it has all of it: a file
+ * longer than any checkpoint of the job could be is not read, and magic,
+ * checksum and job echo are verified before any field is parsed;
+ * then every count is checked against the bytes left and the job (its
+ * particles, histogram bins, stages and states) before anything is
+ * allocated from it, and the indices of the neighbour list are checked
+ * before they are used. */
 #ifndef GP_CHECKPOINT_H
 #define GP_CHECKPOINT_H
 
@@ -34,11 +42,14 @@ typedef struct {
 int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, const gp_protocol_pos *pos,
                         const gp_outcome *out, const gp_checkpoint_extra *extra);
 
-/* Reads a checkpoint into a zeroed simulation, position and outcome.
- * Returns 0; 1 when the file does not exist (start afresh); -1 when it is
- * unreadable, damaged or of another version, -2 when it is another job's
- * (err says which).  After a failure the caller frees what was read. */
-int gp_checkpoint_read(const char *path, const char *job_key, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out,
-                       gp_checkpoint_extra *extra, char *err, size_t errlen);
+/* Reads a checkpoint of `job` (`job_key`: its canonical echo) into a zeroed
+ * simulation, position and outcome.  Returns 0; 1 when the file does not
+ * exist; -1 when it is not a valid checkpoint of this job: unreadable, not a
+ * regular file, empty, truncated, damaged anywhere, of another version,
+ * another job's, or with contents that do not fit the job (err says which,
+ * in one line naming the file).  After a failure the caller frees what was
+ * read; in every case but 0 the job starts afresh. */
+int gp_checkpoint_read(const char *path, const gp_job *job, const char *job_key, gp_sim *s, gp_protocol_pos *pos,
+                       gp_outcome *out, gp_checkpoint_extra *extra, char *err, size_t errlen);
 
 #endif

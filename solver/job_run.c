@@ -245,8 +245,12 @@ static int save_checkpoint(void *ctx, const gp_sim *s, const gp_protocol_pos *po
     return -1;
 }
 
-/* Continues from the checkpoint when there is a usable one: 0 resumed, 1
- * start afresh, 2 refused (another job's). */
+/* Continues from the checkpoint when there is a valid one of this job: 0
+ * resumed, 1 start afresh.  Any other file there (damaged, truncated,
+ * another job's, not a checkpoint) is reported in one line and the job
+ * starts afresh: a job is deterministic, so the result is the same, and
+ * refusing would fail the job again on every retry while the file stays.
+ * The next checkpoint replaces the file. */
 static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, long *series_bytes)
 {
     const char *path = r->args->checkpoint_path;
@@ -254,7 +258,7 @@ static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out
         return 1;
     char err[512];
     gp_checkpoint_extra extra = {0, 0.0, 0};
-    int rc = gp_checkpoint_read(path, r->key, s, pos, out, &extra, err, sizeof err);
+    int rc = gp_checkpoint_read(path, r->job, r->key, s, pos, out, &extra, err, sizeof err);
     if (rc == 0) {
         r->wall_before = extra.wall_seconds;
         *series_bytes = extra.series_bytes;
@@ -265,12 +269,8 @@ static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out
     gp_protocol_pos_free(pos);
     gp_outcome_free(out);
     memset(s, 0, sizeof *s);
-    if (rc == 1)
-        return 1;
-    fprintf(stderr, "granpack-solve: %s\n", err);
-    if (rc == -2)
-        return 2;
-    fprintf(stderr, "granpack-solve: starting %s afresh\n", r->args->job_path);
+    if (rc == -1)
+        fprintf(stderr, "granpack-solve: %s; starting %s afresh\n", err, r->args->job_path);
     return 1;
 }
 
@@ -315,8 +315,6 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
     memset(&out, 0, sizeof out);
     long series_bytes = -1;
     int fresh = resume(&r, &s, &pos, &out, &series_bytes);
-    if (fresh == 2)
-        return 2;
     if (fresh && new_sim(a, job, &s)) {
         gp_sim_free(&s);
         return 1;

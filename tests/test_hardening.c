@@ -1,16 +1,25 @@
 /* test_hardening: hostile or unusual input read safely: LAMMPS data files
- * with image flags (as write_data writes them), and job keys and strings
- * full of control characters in one-line messages.  The overflows these
- * guard against show under -fsanitize=address. */
+ * with image flags (as write_data writes them), job keys and strings full
+ * of control characters in one-line messages, a neighbour list asked for
+ * more pairs than it can count, and checkpoints that are not valid ones of
+ * the job (damaged, truncated, hostile, foreign, not checkpoints at all),
+ * each reported in one line before the job starts afresh to the result of
+ * an uninterrupted run.  The overflows these guard against show under
+ * -fsanitize=address. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <limits.h>
+#include <signal.h>
 #include <sys/stat.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -20,6 +29,7 @@
 #include "job.h"
 #include "lammps_io.h"
 #include "lmp_compare.h"
+#include "protocol.h"
 #include "run_capture.h"
 #include "solve_job.h"
 
@@ -248,7 +258,445 @@ static void test_keys_and_strings_of_control_characters_give_one_line(void **sta
     printf("  %s\n", err);
 }
 
-/* --- neighbour list ------------------------------------------------------ */
+/* --- checkpoints that are not valid ones of the job ---------------------- */
+
+/* Method II: a checkpoint taken in its second stage holds one state, a
+ * jamming detector with samples and a neighbour list.  About 0.25 s a run,
+ * once for each file tried. */
+#define CKPT_N 50
+#define CKPT_JOB(seed)                                                                                    \
+    "{\"n_particles\": 50, \"seed\": " #seed ", \"friction\": 0.2,"                                        \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 1.0, \"stress\": \"tri\"},"                                \
+    " \"protocol\": {\"method\": \"II\", \"p_initial\": 1e-1, \"pressure\": 1e-2}, \"jamming\": {\"window\": 100}}"
+
+typedef struct {
+    unsigned char *b;
+    size_t len;
+} bytes;
+
+static int read_bytes(const char *path, bytes *out)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f)
+        return -1;
+    size_t cap = 1 << 16, n = 0, got;
+    unsigned char *b = malloc(cap);
+    while (b && (got = fread(b + n, 1, cap - n, f)) > 0)
+        if ((n += got) == cap)
+            b = realloc(b, cap *= 2);
+    fclose(f);
+    if (!b)
+        return -1;
+    out->b = b;
+    out->len = n;
+    return 0;
+}
+
+static void write_bytes(const char *path, const unsigned char *b, size_t len)
+{
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    assert_int_equal(fwrite(b, 1, len, f), len);
+    assert_int_equal(fclose(f), 0);
+}
+
+/* The checksum of checkpoint.c, to make hostile files that pass it. */
+static uint64_t fnv1a(const unsigned char *b, size_t n)
+{
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (size_t k = 0; k < n; k++)
+        h = (h ^ b[k]) * 0x100000001b3ULL;
+    return h;
+}
+
+static void reseal(bytes *c)
+{
+    uint64_t sum = fnv1a(c->b, c->len - 8);
+    memcpy(c->b + c->len - 8, &sum, 8);
+}
+
+/* Where the fields are, from checkpoint.c's layout (packed, native endian):
+ * worked out from the counts in the file, and checked against its length. */
+typedef struct {
+    size_t n, np, dn, ns, bins;
+    size_t off_n, off_box, off_law, off_x, off_radius, off_npairs, off_list_cut, off_row, off_i, off_j, off_image;
+    size_t off_stage, off_started, off_k, off_cfg, off_detn, off_peak, off_nbins, off_nstates, off_wall;
+} layout;
+
+static int get_int(const bytes *c, size_t off)
+{
+    int v;
+    memcpy(&v, c->b + off, sizeof v);
+    return v;
+}
+
+static int layout_of(const bytes *c, layout *L)
+{
+    uint32_t key_len;
+    if (c->len < 64 || memcmp(c->b, "GPCKPT04", 8) != 0)
+        return -1;
+    memcpy(&key_len, c->b + 8, 4);
+    if (key_len > c->len - 64)
+        return -1;
+    L->off_n = 12 + key_len;
+    L->n = (size_t)get_int(c, L->off_n);
+    if (L->n != CKPT_N)
+        return -1;
+    L->off_box = L->off_n + 4;
+    L->off_law = L->off_box + sizeof(gp_box);
+    size_t off_ids = L->off_law + sizeof(gp_contact_law) + sizeof(gp_barostat) + 4 + 8 + 48 + 4 * 8;
+    L->off_x = off_ids + 8 * L->n;
+    L->off_radius = L->off_x + 15 * 8 * L->n;
+    L->off_npairs = L->off_x + 20 * 8 * L->n;
+    if (L->off_npairs + 4 > c->len)
+        return -1;
+    L->np = (size_t)get_int(c, L->off_npairs);
+    L->off_list_cut = L->off_npairs + 4 + 16;
+    L->off_row = L->off_npairs + 4 + 32 + sizeof(gp_box);
+    L->off_i = L->off_row + 4 * (L->n + 1);
+    L->off_j = L->off_i + 4 * L->np;
+    L->off_image = L->off_j + 4 * L->np;
+    L->off_stage = L->off_image + L->np * (1 + 24 + 1 + 16);
+    L->off_started = L->off_stage + 4;
+    L->off_k = L->off_stage + 8;
+    L->off_cfg = L->off_stage + 24;
+    L->off_detn = L->off_cfg + sizeof(gp_jamming) + 8 + 4 + 2 * sizeof(gp_jam_interval);
+    if (L->off_detn + 4 > c->len)
+        return -1;
+    L->dn = (size_t)get_int(c, L->off_detn);
+    L->off_peak = L->off_detn + 4;
+    L->off_nbins = L->off_peak + 4 + 16 + L->dn * (16 + sizeof(gp_jam_interval));
+    if (L->off_nbins + 8 > c->len)
+        return -1;
+    L->bins = (size_t)get_int(c, L->off_nbins);
+    L->off_nstates = L->off_nbins + 4;
+    L->ns = (size_t)get_int(c, L->off_nstates);
+    L->off_wall = L->off_nstates + 4 + L->ns * (sizeof(gp_state) + 8 * L->bins) + 4 + 256 + 4 + 256 + 4 * 8;
+    return L->off_wall + 8 + 8 + 8 == c->len ? 0 : -1;
+}
+
+/* Runs granpack-solve on the job with --checkpoint (and an interval, or
+ * NULL), stderr into err.  Returns the exit status, -1 on a crash (printed),
+ * -2 when still running after timeout_s seconds (then killed). */
+static int run_solver(const char *job, const char *result, const char *ckpt, const char *interval, char *err,
+                      size_t errlen, double timeout_s)
+{
+    char log[600];
+    snprintf(log, sizeof log, "%s.stderr", result);
+    fflush(NULL); /* or the child's freopen writes out what this one buffered */
+    pid_t pid = fork();
+    assert_true(pid >= 0);
+    if (pid == 0) {
+        if (!freopen("/dev/null", "w", stdout) || !freopen(log, "w", stderr))
+            _exit(127);
+        if (interval)
+            execl("build/granpack-solve", "build/granpack-solve", job, "-o", result, "--checkpoint", ckpt,
+                  "--checkpoint-interval", interval, (char *)NULL);
+        else
+            execl("build/granpack-solve", "build/granpack-solve", job, "-o", result, "--checkpoint", ckpt,
+                  (char *)NULL);
+        _exit(127);
+    }
+    int status = 0;
+    for (double t = 0; waitpid(pid, &status, WNOHANG) == 0; t += 0.005) {
+        if (t > timeout_s) {
+            kill(pid, SIGKILL);
+            waitpid(pid, &status, 0);
+            snprintf(err, errlen, "(still running after %g s)\n", timeout_s);
+            return -2;
+        }
+        struct timespec d = {0, 5000000L};
+        nanosleep(&d, NULL);
+    }
+    char *text = gp_test_slurp(log);
+    snprintf(err, errlen, "%s", text ? text : "");
+    free(text);
+    unlink(log);
+    if (WIFSIGNALED(status))
+        printf("  killed by signal %d\n", WTERMSIG(status));
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/* A checkpoint of the job in its second stage (one state kept): the solver
+ * checkpoints every 10 ms, and is killed once the file holds a state. */
+static void take_checkpoint(const char *job_path, const char *name, bytes *out)
+{
+    char ckpt[512], result[512];
+    snprintf(ckpt, sizeof ckpt, "%s/%s.snap.ckpt", dir, name);
+    snprintf(result, sizeof result, "%s/%s.snap.result.json", dir, name);
+    for (int attempt = 0; attempt < 5; attempt++) {
+        unlink(ckpt);
+        fflush(NULL);
+        pid_t pid = fork();
+        assert_true(pid >= 0);
+        if (pid == 0) {
+            if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr))
+                _exit(127);
+            execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result, "--checkpoint", ckpt,
+                  "--checkpoint-interval", "0.01", (char *)NULL);
+            _exit(127);
+        }
+        int status, got = 0;
+        while (!got && waitpid(pid, &status, WNOHANG) == 0) {
+            layout L;
+            if (read_bytes(ckpt, out) == 0) {
+                if (layout_of(out, &L) == 0 && L.ns == 1 && L.dn > 0 && L.np > 0)
+                    got = 1;
+                else
+                    free(out->b);
+            }
+            struct timespec d = {0, 2000000L};
+            nanosleep(&d, NULL);
+        }
+        kill(pid, SIGKILL);
+        waitpid(pid, &status, 0);
+        unlink(ckpt);
+        if (got)
+            return;
+    }
+    fail_msg("no checkpoint with a state in 5 runs of %s", job_path);
+}
+
+typedef struct {
+    char job[512], result[512], ckpt[512];
+    char *want;          /* the uninterrupted run's result, timings dropped */
+    bytes snap, other;   /* a checkpoint of the job, and one of another job */
+    int variants;
+} ckpt_fixture;
+
+static char *result_without_timing(const char *path)
+{
+    char *text = gp_test_slurp(path);
+    assert_non_null(text);
+    cJSON *r = cJSON_Parse(text);
+    free(text);
+    assert_non_null(r);
+    assert_non_null(cJSON_GetArrayItem(cJSON_GetObjectItem(r, "states"), 1));
+    gp_test_drop_timing(r);
+    char *out = cJSON_PrintUnformatted(r);
+    cJSON_Delete(r);
+    return out;
+}
+
+/* Runs the job on whatever is at the checkpoint path: exit 0, one line
+ * naming the file (containing `why`, and "afresh" unless `resumes`), and
+ * the uninterrupted run's result. */
+static void expect_run(ckpt_fixture *fx, const char *what, const char *why, int resumes)
+{
+    char err[4096];
+    unlink(fx->result);
+    int rc = run_solver(fx->job, fx->result, fx->ckpt, NULL, err, sizeof err, 20.0);
+    int ok = rc == 0 && gp_test_count_lines(err) == 1 && strstr(err, fx->ckpt) && strstr(err, why) &&
+             (resumes ? strstr(err, "continuing from step") != NULL : strstr(err, "afresh") != NULL);
+    if (!ok)
+        printf("  %s: exit %d, stderr: %s", what, rc, err);
+    assert_true(ok);
+    char *got = result_without_timing(fx->result);
+    if (strcmp(got, fx->want) != 0)
+        printf("  %s: the result differs from the uninterrupted run's\n", what);
+    assert_string_equal(got, fx->want);
+    free(got);
+    fx->variants++;
+}
+
+static void expect_afresh(ckpt_fixture *fx, const bytes *c, const char *what, const char *why)
+{
+    write_bytes(fx->ckpt, c->b, c->len);
+    expect_run(fx, what, why, 0);
+    assert_int_equal(access(fx->ckpt, F_OK), -1); /* removed once the result is written */
+}
+
+/* The snapshot with `size` bytes at `off` replaced by `value`, resealed:
+ * the checksum passes, and the check of that field must refuse it. */
+static void expect_hostile(ckpt_fixture *fx, size_t off, const void *value, size_t size, const char *what,
+                           const char *why)
+{
+    bytes c = {malloc(fx->snap.len), fx->snap.len};
+    assert_non_null(c.b);
+    memcpy(c.b, fx->snap.b, c.len);
+    assert_true(off + size <= c.len - 8);
+    memcpy(c.b + off, value, size);
+    reseal(&c);
+    expect_afresh(fx, &c, what, why);
+    free(c.b);
+}
+
+static void expect_hostile_int(ckpt_fixture *fx, size_t off, int value, const char *what, const char *why)
+{
+    expect_hostile(fx, off, &value, sizeof value, what, why);
+}
+
+static void expect_hostile_double(ckpt_fixture *fx, size_t off, double value, const char *what, const char *why)
+{
+    expect_hostile(fx, off, &value, sizeof value, what, why);
+}
+
+/* Made once for the tests that use it (freed at the end). */
+static ckpt_fixture the_fixture;
+
+static ckpt_fixture *ckpt_setup(void)
+{
+    ckpt_fixture *fx = &the_fixture;
+    if (fx->want)
+        return fx;
+    char err[4096];
+    cJSON *r;
+    /* The uninterrupted run, then a checkpoint of it and of another seed. */
+    assert_int_equal(gp_test_solve(dir, "ck_other", CKPT_JOB(8), NULL, &r, err, sizeof err), 0);
+    cJSON_Delete(r);
+    assert_int_equal(gp_test_solve(dir, "ck", CKPT_JOB(7), NULL, &r, err, sizeof err), 0);
+    cJSON_Delete(r);
+    snprintf(fx->job, sizeof fx->job, "%s/ck.json", dir);
+    snprintf(fx->result, sizeof fx->result, "%s/ck.result.json", dir);
+    snprintf(fx->ckpt, sizeof fx->ckpt, "%s/ck.ckpt", dir);
+    fx->want = result_without_timing(fx->result);
+    char other_job[512];
+    snprintf(other_job, sizeof other_job, "%s/ck_other.json", dir);
+    take_checkpoint(fx->job, "ck", &fx->snap);
+    take_checkpoint(other_job, "ck_other", &fx->other);
+    return fx;
+}
+
+static int free_fixture(void **state)
+{
+    (void)state;
+    free(the_fixture.want);
+    free(the_fixture.snap.b);
+    free(the_fixture.other.b);
+    return 0;
+}
+
+static void test_valid_checkpoint_resumes_with_the_same_result(void **state)
+{
+    (void)state;
+    ckpt_fixture *fx = ckpt_setup();
+    write_bytes(fx->ckpt, fx->snap.b, fx->snap.len);
+    expect_run(fx, "valid checkpoint", "continuing from step", 1);
+    /* Resealing changes nothing: the hostile variants below pass the
+     * checksum, so what refuses them is the check of the field changed. */
+    bytes c = {malloc(fx->snap.len), fx->snap.len};
+    memcpy(c.b, fx->snap.b, c.len);
+    reseal(&c);
+    assert_memory_equal(c.b, fx->snap.b, c.len);
+    free(c.b);
+    /* The other job's checkpoint is a valid one of that job: only its job
+     * makes it refused below. */
+    char job[512], result[512], ckpt[512], err[4096];
+    snprintf(job, sizeof job, "%s/ck_other.json", dir);
+    snprintf(result, sizeof result, "%s/ck_other.resumed.json", dir);
+    snprintf(ckpt, sizeof ckpt, "%s/ck_other.ckpt", dir);
+    write_bytes(ckpt, fx->other.b, fx->other.len);
+    assert_int_equal(run_solver(job, result, ckpt, NULL, err, sizeof err, 20.0), 0);
+    assert_non_null(strstr(err, "continuing from step"));
+}
+
+static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **state)
+{
+    (void)state;
+    ckpt_fixture *fx = ckpt_setup();
+    fx->variants = 0;
+    const bytes *snap = &fx->snap;
+    size_t len = snap->len;
+    layout L;
+    assert_int_equal(layout_of(snap, &L), 0);
+    printf("  checkpoint: %zu bytes, %zu pairs, %zu detector samples, %zu state\n", len, L.np, L.dn, L.ns);
+    char what[64];
+
+    /* Cut short anywhere: in the header, the key, the arrays, the checksum. */
+    size_t cuts[] = {0, 7, 12, 40, L.off_x + 100, len / 4, L.off_stage, len / 2, L.off_nbins + 6, 3 * len / 4,
+                     len - 8, len - 1};
+    for (size_t k = 0; k < sizeof cuts / sizeof cuts[0]; k++) {
+        bytes c = {snap->b, cuts[k]};
+        snprintf(what, sizeof what, "cut to %zu bytes", cuts[k]);
+        expect_afresh(fx, &c, what, "damaged");
+    }
+    /* One more byte at the end. */
+    bytes longer = {malloc(len + 1), len + 1};
+    memcpy(longer.b, snap->b, len);
+    longer.b[len] = 0;
+    expect_afresh(fx, &longer, "one byte appended", "damaged");
+    free(longer.b);
+
+    /* One bit flipped, at 16 places spread over the whole file: the magic,
+     * the key's length, the key, the contents and the checksum. */
+    bytes flip = {malloc(len), len};
+    for (int k = 0; k < 16; k++) {
+        size_t off = k == 0 ? 3 : (k == 1 ? 9 : (k == 2 ? 20 : (k == 15 ? len - 1 : (size_t)k * (len / 15))));
+        memcpy(flip.b, snap->b, len);
+        flip.b[off] ^= (unsigned char)(1u << (k % 8));
+        snprintf(what, sizeof what, "bit %d of byte %zu flipped", k % 8, off);
+        expect_afresh(fx, &flip, what, k == 0 ? "not a granpack checkpoint" : "damaged");
+    }
+    free(flip.b);
+
+    /* Hostile counts and fields, with a checksum that passes. */
+    expect_hostile_int(fx, 8, -1, "key length 2^32 - 1", "another job");
+    expect_hostile_int(fx, L.off_n, 1000000000, "1e9 particles", "particles");
+    expect_hostile_int(fx, L.off_n, CKPT_N - 1, "one particle less", "particles");
+    expect_hostile_int(fx, L.off_n, -1, "-1 particles", "particles");
+    expect_hostile_double(fx, L.off_box, NAN, "a NaN cell", "cell");
+    expect_hostile_double(fx, L.off_law, 2.0, "another stiffness", "contact law");
+    expect_hostile_double(fx, L.off_x, 1e300, "a sphere at x = 1e300", "far outside");
+    expect_hostile_double(fx, L.off_radius, 0.0, "a sphere of radius 0", "radius");
+    expect_hostile_int(fx, L.off_npairs, 0x7ffffff0, "0x7ffffff0 pairs", "neighbour pairs");
+    expect_hostile_int(fx, L.off_npairs, -5, "-5 pairs", "neighbour pairs");
+    expect_hostile_int(fx, L.off_npairs, CKPT_N * 600, "600 pairs per particle", "neighbour pairs");
+    expect_hostile_double(fx, L.off_list_cut, 0.0, "list cutoff 0", "cutoffs");
+    expect_hostile_int(fx, L.off_row, 5, "first row at 5", "rows");
+    expect_hostile_int(fx, L.off_row + 4, 1000, "second row past the pairs", "rows");
+    expect_hostile_int(fx, L.off_j, 1000000, "pair with j = 1e6", "pair");
+    expect_hostile_int(fx, L.off_i, CKPT_N, "pair with i = n", "pair");
+    unsigned char code = 200;
+    expect_hostile(fx, L.off_image, &code, 1, "image code 200", "pair");
+    expect_hostile_int(fx, L.off_stage, 5, "stage 5", "states after");
+    expect_hostile_int(fx, L.off_started, 7, "stage state 7", "stage state");
+    long k = -1;
+    expect_hostile(fx, L.off_k, &k, sizeof k, "-1 steps into the stage", "steps into");
+    expect_hostile_double(fx, L.off_cfg, 1.0, "another ke_tol", "jamming detector");
+    expect_hostile_int(fx, L.off_detn, 0x7fffffff, "2^31 - 1 detector samples", "samples");
+    expect_hostile_int(fx, L.off_detn, -1, "-1 detector samples", "samples");
+    expect_hostile_int(fx, L.off_peak, 1000000, "detector peak 1e6", "peak");
+    expect_hostile_int(fx, L.off_nbins, 0, "0 histogram bins", "histogram bins");
+    expect_hostile_int(fx, L.off_nbins, 1 << 30, "2^30 histogram bins", "histogram bins");
+    expect_hostile_int(fx, L.off_nstates, 50000000, "5e7 states", "states");
+    expect_hostile_int(fx, L.off_nstates, -1, "-1 states", "states");
+    expect_hostile_int(fx, L.off_nstates, 0, "no state after a stage", "states after");
+    expect_hostile_double(fx, L.off_wall, -1.0, "wall time -1", "wall time");
+    /* A resealed file with a byte more than its contents. */
+    bytes extra = {malloc(len + 1), len + 1};
+    memcpy(extra.b, snap->b, len - 8);
+    extra.b[len - 8] = 0;
+    reseal(&extra);
+    expect_afresh(fx, &extra, "a byte after the contents", "bytes after");
+    free(extra.b);
+
+    /* Not this job's, or not a checkpoint at all. */
+    expect_afresh(fx, &fx->other, "another job's checkpoint", "another job");
+    bytes garbage = {malloc(len), len};
+    srand(5);
+    for (size_t q = 0; q < len; q++)
+        garbage.b[q] = (unsigned char)(rand() & 0xff);
+    expect_afresh(fx, &garbage, "random bytes", "not a granpack checkpoint");
+    memcpy(garbage.b, "GPCKPT04", 8);
+    expect_afresh(fx, &garbage, "random bytes after the magic", "damaged");
+    memcpy(garbage.b, snap->b, len);
+    memcpy(garbage.b, "GPCKPT03", 8);
+    expect_afresh(fx, &garbage, "another version", "another version");
+    free(garbage.b);
+    /* Larger than any checkpoint of the job: refused before it is read. */
+    write_bytes(fx->ckpt, snap->b, len);
+    assert_int_equal(truncate(fx->ckpt, (off_t)5 << 30), 0);
+    expect_run(fx, "a sparse 5 GiB file", "more than", 0);
+    assert_int_equal(mkdir(fx->ckpt, 0700), 0);
+    expect_run(fx, "a directory", "not a regular file", 0);
+    assert_int_equal(rmdir(fx->ckpt), 0);
+    assert_int_equal(mkfifo(fx->ckpt, 0600), 0);
+    expect_run(fx, "a FIFO", "not a regular file", 0);
+    unlink(fx->ckpt);
+    printf("  %d checkpoints that are not valid ones of the job: each one line, exit 0, the same result\n",
+           fx->variants);
+    assert_true(fx->variants >= 25);
+}
 
 /* A list asked for more pairs than an int capacity can double to: refused
  * at once (it used to double an int until it overflowed, for ever). */
@@ -275,6 +723,8 @@ int main(void)
         cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
         cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
         cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
+        cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
+        cmocka_unit_test(test_damaged_truncated_or_foreign_checkpoints_start_afresh),
     };
-    return cmocka_run_group_tests_name("hardening", tests, make_dir, NULL);
+    return cmocka_run_group_tests_name("hardening", tests, make_dir, free_fixture);
 }

@@ -399,21 +399,33 @@ static void test_sigterm_checkpoints_and_exits_75(void **state)
     assert_int_equal(access(rp, F_OK), -1);
 }
 
-static void test_checkpoint_of_another_job_is_refused(void **state)
+/* Not read, reported in one line, and the job starts afresh: refusing it
+ * would fail the job again on every retry while the file stays. */
+static void test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh(void **state)
 {
     (void)state;
     char ckpt[512], err[4096];
     snprintf(ckpt, sizeof ckpt, "%s/term.ckpt", dir); /* method I, seed 3: from the SIGTERM test */
     assert_int_equal(access(ckpt, F_OK), 0);
+    /* Kept for the next test under a second name: this run removes the
+     * file once done (it only ever renames and unlinks it). */
+    char copy[600];
+    snprintf(copy, sizeof copy, "%s.copy", ckpt);
+    unlink(copy);
+    assert_int_equal(link(ckpt, copy), 0);
     const char *extra[] = {"--checkpoint", ckpt, NULL};
     cJSON *r;
     int rc = gp_test_solve(dir, "other", JOB(100, 4, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), extra, &r,
                            err, sizeof err);
     printf("  %s", err);
-    assert_int_equal(rc, 2);
+    assert_int_equal(rc, 0);
     assert_int_equal(gp_test_count_lines(err), 1);
     assert_non_null(strstr(err, "another job"));
-    assert_null(r);
+    assert_non_null(strstr(err, "afresh"));
+    assert_non_null(r);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(r, "status")), "ok");
+    cJSON_Delete(r);
+    assert_int_equal(rename(copy, ckpt), 0);
 }
 
 static void test_damaged_checkpoint_starts_afresh_with_the_same_result(void **state)
@@ -434,6 +446,7 @@ static void test_damaged_checkpoint_starts_afresh_with_the_same_result(void **st
     int rc = gp_test_solve(dir, "damaged", job, extra, &r, err, sizeof err);
     printf("  %s", err);
     assert_int_equal(rc, 0);
+    assert_int_equal(gp_test_count_lines(err), 1);
     assert_non_null(strstr(err, "damaged"));
     cJSON_Delete(r);
     char *got = result_text_without_timing("damaged"), *want = result_text_without_timing("ckpt_I");
@@ -456,7 +469,7 @@ int main(void)
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
         cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
-        cmocka_unit_test(test_checkpoint_of_another_job_is_refused),
+        cmocka_unit_test(test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh),
         cmocka_unit_test(test_damaged_checkpoint_starts_afresh_with_the_same_result),
     };
     return cmocka_run_group_tests_name("protocols", tests, make_dir, NULL);
