@@ -311,9 +311,10 @@ static pid_t start_solver(const char *job_path, const char *result_path, const c
 }
 
 /* Runs the job uninterrupted, then again under SIGKILL at random moments
- * (restarting each time from its checkpoint) until it finishes; the two
- * results must be the same bit for bit. */
-static void kill_and_resume(const char *name, const char *job, unsigned seed)
+ * (restarting each time from its checkpoint, with `threads[attempt % 3]`
+ * threads when threads is given) until it finishes; the two results must be
+ * the same bit for bit. */
+static void kill_and_resume_threads(const char *name, const char *job, unsigned seed, const char *const *threads)
 {
     cJSON *r = solve_ok(name, job);
     cJSON_Delete(r);
@@ -331,7 +332,7 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
     srand(seed);
     int kills = 0, status = 0;
     for (int attempt = 0; attempt < 200; attempt++) {
-        pid_t pid = start_solver(jp, rp, ckpt, "0.05");
+        pid_t pid = start_solver_threads(jp, rp, ckpt, "0.05", threads ? threads[attempt % 3] : NULL);
         /* Between 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
         struct timespec t = {0, 100000000L + (long)(rand() % 600) * 1000000L};
         nanosleep(&t, NULL);
@@ -369,6 +370,11 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
     free(got);
 }
 
+static void kill_and_resume(const char *name, const char *job, unsigned seed)
+{
+    kill_and_resume_threads(name, job, seed, NULL);
+}
+
 static void test_sigkill_and_resume_is_bit_identical_method_I(void **state)
 {
     (void)state;
@@ -382,6 +388,17 @@ static void test_sigkill_and_resume_is_bit_identical_method_III(void **state)
                     JOB_DRAG(100, 4, 1.0, "tri",
                              "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 3}"),
                     12);
+}
+
+/* The uninterrupted run has one thread; the restarts take 2, 3, 1, 2, ...
+ * threads.  2100 particles: enough that the passes really run threaded. */
+static void test_sigkill_and_resume_on_other_thread_counts_is_bit_identical(void **state)
+{
+    (void)state;
+    static const char *const threads[] = {"2", "3", "1"};
+    kill_and_resume_threads("ckpt_threads",
+                            JOB_DRAG(2100, 6, 1.0, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), 13,
+                            threads);
 }
 
 static void test_sigterm_checkpoints_and_exits_75(void **state)
@@ -543,6 +560,7 @@ int main(void)
         cmocka_unit_test(test_invalid_protocol_parameters_are_rejected),
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
+        cmocka_unit_test(test_sigkill_and_resume_on_other_thread_counts_is_bit_identical),
         cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
         cmocka_unit_test(test_checkpoint_of_one_thread_resumes_under_three_bit_identical),
         cmocka_unit_test(test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh),
