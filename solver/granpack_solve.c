@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "isa.h"
 #include "job_run.h"
 #include "validate_run.h"
 #include "version.h"
@@ -27,19 +28,36 @@ static void usage(FILE *out)
             "\"threads\" field, else $GRANPACK_THREADS, else 1.  An execution setting: the\n"
             "numbers of a result do not depend on it, the job echo and the checkpoint's job key\n"
             "leave it out (a checkpoint resumes under any count), and the result records the\n"
-            "count used as \"threads\".\n\n");
+            "count used as \"threads\".\n"
+            "The force kernel takes the fastest instruction-set path this CPU has (scalar,\n"
+            "avx2, avx512; --version names it); GRANPACK_ISA=scalar|avx2|avx512 forces one.\n"
+            "Every path gives the same numbers bit for bit.\n\n");
     gp_validate_usage(out);
+}
+
+static void version(void)
+{
+    printf("%s\nkernel path: %s (this CPU can run:", GP_SOLVER_VERSION, gp_isa_name(gp_isa_active()));
+    for (int k = 0; k < GP_ISA_COUNT; k++)
+        if (gp_isa_supported((gp_isa)k))
+            printf(" %s", gp_isa_name((gp_isa)k));
+    printf(")\n");
 }
 
 int main(int argc, char **argv)
 {
+    char err[128];
+    if (gp_isa_check_env(err, sizeof err)) {
+        fprintf(stderr, "granpack-solve: %s\n", err);
+        return 2;
+    }
     for (int k = 1; k < argc; k++) {
         if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
             usage(stdout);
             return 0;
         }
         if (strcmp(argv[k], "--version") == 0) {
-            puts(GP_SOLVER_VERSION);
+            version();
             return 0;
         }
         if (strcmp(argv[k], "--data") == 0)
