@@ -219,19 +219,43 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
     return st;
 }
 
-/* The arrays of the time step's passes, restrict so that they vectorise
- * (each pass is elementwise: any order of the particles gives the same
- * bits). */
-#define STEP_ARRAYS(s)                                                                                     \
-    gp_particles *p_ = &(s)->p;                                                                         \
-    double *restrict x = p_->x, *restrict y = p_->y, *restrict z = p_->z;                                 \
-    double *restrict vx = p_->vx, *restrict vy = p_->vy, *restrict vz = p_->vz;                           \
-    double *restrict wx = p_->wx, *restrict wy = p_->wy, *restrict wz = p_->wz;                           \
-    const double *restrict fx = p_->fx, *restrict fy = p_->fy, *restrict fz = p_->fz;                     \
-    const double *restrict tx = p_->tx, *restrict ty = p_->ty, *restrict tz = p_->tz;                     \
-    const double *restrict dtfm = (s)->dtfm, *restrict dtir = (s)->dtir;                                 \
-    (void)x, (void)y, (void)z, (void)wx, (void)wy, (void)wz, (void)tx, (void)ty, (void)tz, (void)fx,      \
-        (void)fy, (void)fz, (void)dtfm, (void)dtir
+/* The time step's passes over the particles.  Each works on ranges of
+ * particles through functions whose arrays are restrict parameters (which
+ * the compiler trusts; pointers captured by an OpenMP region it does not),
+ * one function for each combination of barostat and triclinic scaling with
+ * the flags as literals, so that the loops have no branch and vectorise.
+ * Every pass is elementwise, so any split over threads gives the same bits;
+ * the kinetic tensor is summed per block, in particle order. */
+
+/* The scalars of a pass: barostat scaling, time step, and the boxes of a
+ * remap (from `old` to `now`, in the operations of gp_box_to_frac and
+ * gp_box_from_frac). */
+typedef struct {
+    double g0, g1, g2, dthalf, e3, e4, e5, dtv;
+    double olo0, olo1, olo2, oi0, oi1, oi2, oi3, oi4, oi5;
+    double nlo0, nlo1, nlo2, nh0, nh1, nh2, nh3, nh4, nh5;
+} pass_consts;
+
+static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
+{
+    *c = (pass_consts){vs->g[0], vs->g[1], vs->g[2], vs->dthalf, vs->e3, vs->e4, vs->e5, s->law.dt,
+                       old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
+                       old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
+                       s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5]};
+}
+
+#define RANGE_PARAMS                                                                                       \
+    double *restrict x, double *restrict y, double *restrict z, double *restrict vx, double *restrict vy,  \
+        double *restrict vz, double *restrict wx, double *restrict wy, double *restrict wz,                \
+        const double *restrict fx, const double *restrict fy, const double *restrict fz,                   \
+        const double *restrict tx, const double *restrict ty, const double *restrict tz,                   \
+        const double *restrict dtfm, const double *restrict dtir, const pass_consts *pc, int i0, int i1
+
+#define RANGE_ARGS(s)                                                                                      \
+    (s)->p.x, (s)->p.y, (s)->p.z, (s)->p.vx, (s)->p.vy, (s)->p.vz, (s)->p.wx, (s)->p.wy, (s)->p.wz,       \
+        (s)->p.fx, (s)->p.fy, (s)->p.fz, (s)->p.tx, (s)->p.ty, (s)->p.tz, (s)->dtfm, (s)->dtir
+
+#define CONSTS_LOCALS(pc) const pass_consts c = *(pc)
 
 /* v += (dt/2) F/m, w += (dt/2) tau/I, with the factors of ensure_work. */
 #define KICK(i)                                                                                            \
@@ -244,110 +268,109 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
         wz[i] += dtir[i] * tz[i];                                                                          \
     } while (0)
 
-/* The time step's passes over the particles, one function for each
- * combination of barostat and triclinic scaling, with the flags as literals
- * (not parameters, which OpenMP would capture as variables), so that the
- * loops have no branch and vectorise. */
+/* gp_barostat_scale_velocity's operations. */
 #define SCALE(BARO, TRI, i)                                                                                \
     do {                                                                                                   \
         if (BARO) {                                                                                        \
-            vx[i] *= g0;                                                                                   \
-            vy[i] *= g1;                                                                                   \
-            vz[i] *= g2;                                                                                   \
+            vx[i] *= c.g0;                                                                                 \
+            vy[i] *= c.g1;                                                                                 \
+            vz[i] *= c.g2;                                                                                 \
             if (TRI) {                                                                                     \
-                vx[i] += -dthalf * (vy[i] * e5 + vz[i] * e4);                                              \
-                vy[i] += -dthalf * vz[i] * e3;                                                             \
+                vx[i] += -c.dthalf * (vy[i] * c.e5 + vz[i] * c.e4);                                        \
+                vy[i] += -c.dthalf * vz[i] * c.e3;                                                         \
             }                                                                                              \
-            vx[i] *= g0;                                                                                   \
-            vy[i] *= g1;                                                                                   \
-            vz[i] *= g2;                                                                                   \
+            vx[i] *= c.g0;                                                                                 \
+            vy[i] *= c.g1;                                                                                 \
+            vz[i] *= c.g2;                                                                                 \
         }                                                                                                  \
     } while (0)
 
-/* The scaling's factors as locals: read through a pointer, the compiler
- * would have to reload them after every store to a velocity. */
-#define SCALING_LOCALS(vs)                                                                                 \
-    const double g0 = (vs)->g[0], g1 = (vs)->g[1], g2 = (vs)->g[2], dthalf = (vs)->dthalf;                 \
-    const double e3 = (vs)->e3, e4 = (vs)->e4, e5 = (vs)->e5;                                              \
-    (void)g0, (void)g1, (void)g2, (void)dthalf, (void)e3, (void)e4, (void)e5
-
-/* x keeps its fractional coordinates from box `old` to the current one, in
- * the operations of gp_box_to_frac and gp_box_from_frac. */
 #define REMAP(BARO, i)                                                                                     \
     do {                                                                                                   \
         if (BARO) {                                                                                        \
-            const double d0 = x[i] - olo0, d1 = y[i] - olo1, d2 = z[i] - olo2;                             \
-            const double s0 = oi0 * d0 + oi5 * d1 + oi4 * d2, s1 = oi1 * d1 + oi3 * d2, s2 = oi2 * d2;    \
-            x[i] = nh0 * s0 + nh5 * s1 + nh4 * s2 + nlo0;                                                  \
-            y[i] = nh1 * s1 + nh3 * s2 + nlo1;                                                             \
-            z[i] = nh2 * s2 + nlo2;                                                                        \
+            const double d0 = x[i] - c.olo0, d1 = y[i] - c.olo1, d2 = z[i] - c.olo2;                       \
+            const double s0 = c.oi0 * d0 + c.oi5 * d1 + c.oi4 * d2;                                        \
+            const double s1 = c.oi1 * d1 + c.oi3 * d2, s2 = c.oi2 * d2;                                    \
+            x[i] = c.nh0 * s0 + c.nh5 * s1 + c.nh4 * s2 + c.nlo0;                                          \
+            y[i] = c.nh1 * s1 + c.nh3 * s2 + c.nlo1;                                                       \
+            z[i] = c.nh2 * s2 + c.nlo2;                                                                    \
         }                                                                                                  \
     } while (0)
 
-#define REMAP_LOCALS(old, now)                                                                             \
-    const double olo0 = (old)->lo[0], olo1 = (old)->lo[1], olo2 = (old)->lo[2];                            \
-    const double oi0 = (old)->h_inv[0], oi1 = (old)->h_inv[1], oi2 = (old)->h_inv[2];                      \
-    const double oi3 = (old)->h_inv[3], oi4 = (old)->h_inv[4], oi5 = (old)->h_inv[5];                      \
-    const double nlo0 = (now)->lo[0], nlo1 = (now)->lo[1], nlo2 = (now)->lo[2];                            \
-    const double nh0 = (now)->h[0], nh1 = (now)->h[1], nh2 = (now)->h[2];                                  \
-    const double nh3 = (now)->h[3], nh4 = (now)->h[4], nh5 = (now)->h[5];                                  \
-    (void)olo0, (void)olo1, (void)olo2, (void)oi0, (void)oi1, (void)oi2, (void)oi3, (void)oi4, (void)oi5,  \
-        (void)nlo0, (void)nlo1, (void)nlo2, (void)nh0, (void)nh1, (void)nh2, (void)nh3, (void)nh4, (void)nh5
+#define UNUSED_RANGE_PARAMS                                                                                \
+    (void)x, (void)y, (void)z, (void)wx, (void)wy, (void)wz, (void)fx, (void)fy, (void)fz, (void)tx,      \
+        (void)ty, (void)tz, (void)dtfm, (void)dtir
+
+/* Particles per range of the elementwise passes. */
+enum { PASS_CHUNK = 1024 };
+
+/* Runs range(RANGE_ARGS, pc, ...) over every chunk of the particles. */
+#define FOR_CHUNKS(s, range, pc)                                                                           \
+    do {                                                                                                   \
+        const int n_ = (s)->p.n, chunks_ = (n_ + PASS_CHUNK - 1) / PASS_CHUNK;                             \
+        _Pragma("omp parallel for num_threads((s)->threads) if ((s)->threads > 1 && n_ >= GP_PARALLEL_MIN) schedule(static)") \
+        for (int k_ = 0; k_ < chunks_; k_++)                                                               \
+            range(RANGE_ARGS(s), pc, k_ * PASS_CHUNK, (k_ + 1) * PASS_CHUNK < n_ ? (k_ + 1) * PASS_CHUNK : n_); \
+    } while (0)
 
 #define STEP_PASSES(SUFFIX, BARO, TRI)                                                                     \
-    /* Steps 3-5: barostat scaling, kick, remap of the positions from box                                \
-     * `old` to the current one. */                                                                        \
-    static void scale_kick_remap_##SUFFIX(gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)    \
+    /* Steps 3-5: barostat scaling, kick, remap. */                                                        \
+    static void scale_kick_remap_range_##SUFFIX(RANGE_PARAMS)                                              \
     {                                                                                                      \
-        STEP_ARRAYS(s);                                                                                    \
-        const int n = p_->n;                                                                               \
-        SCALING_LOCALS(vs);                                                                                \
-        REMAP_LOCALS(old, &s->box);                                                                        \
-        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")     \
-        for (int i = 0; i < n; i++) {                                                                      \
+        CONSTS_LOCALS(pc);                                                                                 \
+        UNUSED_RANGE_PARAMS;                                                                               \
+        for (int i = i0; i < i1; i++) {                                                                    \
             SCALE(BARO, TRI, i);                                                                           \
             KICK(i);                                                                                       \
             REMAP(BARO, i);                                                                                \
         }                                                                                                  \
     }                                                                                                      \
     /* Steps 6-7: drift, remap. */                                                                         \
-    static void drift_remap_##SUFFIX(gp_sim *s, const gp_box *old)                                        \
+    static void drift_remap_range_##SUFFIX(RANGE_PARAMS)                                                   \
     {                                                                                                      \
-        STEP_ARRAYS(s);                                                                                    \
-        const int n = p_->n;                                                                               \
-        const double dtv = s->law.dt;                                                                      \
-        REMAP_LOCALS(old, &s->box);                                                                        \
-        _Pragma("omp parallel for simd num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")     \
-        for (int i = 0; i < n; i++) {                                                                      \
-            x[i] += dtv * vx[i];                                                                           \
-            y[i] += dtv * vy[i];                                                                           \
-            z[i] += dtv * vz[i];                                                                           \
+        CONSTS_LOCALS(pc);                                                                                 \
+        UNUSED_RANGE_PARAMS;                                                                               \
+        for (int i = i0; i < i1; i++) {                                                                    \
+            x[i] += c.dtv * vx[i];                                                                         \
+            y[i] += c.dtv * vy[i];                                                                         \
+            z[i] += c.dtv * vz[i];                                                                         \
             REMAP(BARO, i);                                                                                \
         }                                                                                                  \
     }                                                                                                      \
+    /* Steps 10-11. */                                                                                     \
+    static void kick_scale_range_##SUFFIX(RANGE_PARAMS)                                                    \
+    {                                                                                                      \
+        CONSTS_LOCALS(pc);                                                                                 \
+        UNUSED_RANGE_PARAMS;                                                                               \
+        for (int i = i0; i < i1; i++) {                                                                    \
+            KICK(i);                                                                                       \
+            SCALE(BARO, TRI, i);                                                                           \
+        }                                                                                                  \
+    }                                                                                                      \
+    static void scale_kick_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                \
+    {                                                                                                      \
+        FOR_CHUNKS(s, scale_kick_remap_range_##SUFFIX, pc);                                                \
+    }                                                                                                      \
+    static void drift_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                     \
+    {                                                                                                      \
+        FOR_CHUNKS(s, drift_remap_range_##SUFFIX, pc);                                                     \
+    }                                                                                                      \
     /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for                             \
      * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed                             \
-     * as gp_stress_kinetic_tensor sums them: the updates vectorise, the sum                               \
-     * of each block stays in particle order. */                                                          \
-    static void kick_scale_measure_##SUFFIX(gp_sim *s, const gp_velocity_scaling *vs)                     \
+     * as gp_stress_kinetic_tensor sums them. */                                                          \
+    static void kick_scale_measure_##SUFFIX(gp_sim *s, const pass_consts *pc)                              \
     {                                                                                                      \
-        STEP_ARRAYS(s);                                                                                    \
-        const int n = p_->n;                                                                               \
+        const int n = s->p.n;                                                                              \
         const int n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                                \
         double(*part)[6] = (double(*)[6])s->kin_part;                                                      \
-        SCALING_LOCALS(vs);                                                                                \
-        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)")          \
+        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)") \
         for (int b = 0; b < n_blocks; b++) {                                                               \
             const int i0 = b * GP_KINETIC_BLOCK;                                                           \
             const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                          \
-            _Pragma("omp simd")                                                                            \
-            for (int i = i0; i < i1; i++) {                                                                \
-                KICK(i);                                                                                   \
-                SCALE(BARO, TRI, i);                                                                       \
-            }                                                                                              \
+            kick_scale_range_##SUFFIX(RANGE_ARGS(s), pc, i0, i1);                                          \
             double t[6] = {0, 0, 0, 0, 0, 0};                                                              \
             for (int i = i0; i < i1; i++)                                                                  \
-                gp_stress_kinetic_add(p_, i, t);                                                           \
+                gp_stress_kinetic_add(&s->p, i, t);                                                        \
             memcpy(part[b], t, sizeof t);                                                                  \
         }                                                                                                  \
         sum_kinetic_blocks(s, n_blocks);                                                                   \
@@ -369,9 +392,9 @@ STEP_PASSES(ortho, 1, 0)
 STEP_PASSES(tri, 1, 1)
 
 typedef struct {
-    void (*scale_kick_remap)(gp_sim *, const gp_velocity_scaling *, const gp_box *);
-    void (*drift_remap)(gp_sim *, const gp_box *);
-    void (*kick_scale_measure)(gp_sim *, const gp_velocity_scaling *);
+    void (*scale_kick_remap)(gp_sim *, const pass_consts *);
+    void (*drift_remap)(gp_sim *, const pass_consts *);
+    void (*kick_scale_measure)(gp_sim *, const pass_consts *);
 } step_passes;
 
 static const step_passes passes[3] = {
@@ -397,10 +420,13 @@ gp_sim_status gp_sim_step(gp_sim *s)
         gp_barostat_velocity_scaling(b, &vs);
         gp_barostat_remap_box(b, &s->box, &old);
     }
-    pass->scale_kick_remap(s, &vs, &old);                     /* 3, 4, 5 */
+    pass_consts pc;
+    pass_consts_set(&pc, s, &vs, &old);
+    pass->scale_kick_remap(s, &pc);                           /* 3, 4, 5 */
     if (baro)
         gp_barostat_remap_box(b, &s->box, &old);
-    pass->drift_remap(s, &old);                               /* 6, 7 */
+    pass_consts_set(&pc, s, &vs, &old);
+    pass->drift_remap(s, &pc);                                /* 6, 7 */
     gp_sim_status st = rebuild_if_needed(s);                  /* 8 */
     if (st != GP_SIM_OK)
         return st;
@@ -408,7 +434,8 @@ gp_sim_status gp_sim_step(gp_sim *s)
         return st;
     if (baro)
         gp_barostat_velocity_scaling(b, &vs);
-    pass->kick_scale_measure(s, &vs);                         /* 10, 11 */
+    pass_consts_set(&pc, s, &vs, &old);
+    pass->kick_scale_measure(s, &pc);                         /* 10, 11 */
     if (baro)
         gp_barostat_half_kick(b, &s->p, s->kin, s->virial, &s->box); /* 12-13: K, P(n+1); box half-kick */
     s->step++;
