@@ -10,7 +10,7 @@
 /* The near skin, as a fraction of the contact distance: thin enough that
  * few entries do not touch, thick enough that a jammed packing rebuilds it
  * every few hundred steps. */
-#define NEAR_SKIN_FRACTION 0.02
+#define NEAR_SKIN_FRACTION 0.01
 
 static int grow(void **ptr, size_t count, size_t size)
 {

@@ -208,10 +208,10 @@ static void stage_avx512(const gp_near *nl, int t0, int n, double (*restrict sg)
             transpose8(a);
             transpose8(b);
             double(*row)[STAGE] = sg + side * GP_NEAR_STATE;
-            for (int f = 0; f < 8; f++) {
+            for (int f = GP_ST_X; f <= GP_ST_M; f++)
                 _mm512_store_pd(&row[f][u], a[f]);
-                _mm512_store_pd(&row[8 + f][u], b[f]);
-            }
+            for (int f = GP_ST_VX; f <= GP_ST_WZ; f++)
+                _mm512_store_pd(&row[f][u], b[f - GP_ST_VX]);
         }
     for (; u < n; u++)
         for (int f = 0; f < GP_NEAR_STATE; f++) {
