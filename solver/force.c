@@ -45,28 +45,28 @@ static double uniform_meff(const gp_particles *p)
  * in exactly one row. */
 static void gather(gp_contacts *c, const gp_near *nl, gp_particles *p, int k, int record)
 {
-    const double *restrict f0 = nl->f[0], *restrict f1 = nl->f[1], *restrict f2 = nl->f[2];
-    const double *restrict f3 = nl->f[3], *restrict f4 = nl->f[4], *restrict f5 = nl->f[5];
+    const double *restrict f = nl->f;
     const double rk = p->radius[k];
     double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
     for (int m = nl->col_start[k]; m < nl->col_start[k + 1]; m++) {
-        const int e = nl->col[m];
-        fx -= f0[e];
-        fy -= f1[e];
-        fz -= f2[e];
-        tx -= rk * f3[e];
-        ty -= rk * f4[e];
-        tz -= rk * f5[e];
+        const double *fe = f + GP_NEAR_RECORD * nl->col[m];
+        fx -= fe[0];
+        fy -= fe[1];
+        fz -= fe[2];
+        tx -= rk * fe[3];
+        ty -= rk * fe[4];
+        tz -= rk * fe[5];
     }
     double *restrict sx = c->sx, *restrict sy = c->sy, *restrict sz = c->sz;
     unsigned char *restrict touch = c->touch;
     for (int e = nl->row[k]; e < nl->row[k + 1]; e++) {
-        fx += f0[e];
-        fy += f1[e];
-        fz += f2[e];
-        tx -= rk * f3[e];
-        ty -= rk * f4[e];
-        tz -= rk * f5[e];
+        const double *fe = f + GP_NEAR_RECORD * e;
+        fx += fe[0];
+        fy += fe[1];
+        fz += fe[2];
+        tx -= rk * fe[3];
+        ty -= rk * fe[4];
+        tz -= rk * fe[5];
         /* The histories (and recorded magnitudes) back into the list, which
          * is what the rest of the solver and the checkpoints read. */
         const int q = nl->q[e];

@@ -33,8 +33,11 @@ static int reserve(gp_near *nl, int need)
                grow((void **)&nl->fn, cap, sizeof(double)) || grow((void **)&nl->ft, cap, sizeof(double)) ||
                grow((void **)&nl->col, cap, sizeof(int));
     for (int k = 0; k < 6; k++)
-        fail = fail || grow((void **)&nl->f[k], cap, sizeof(double)) || grow((void **)&nl->w[k], cap, sizeof(double));
-    if (fail)
+        fail = fail || grow((void **)&nl->w[k], cap, sizeof(double));
+    /* Whole cache lines, rewritten by every force evaluation: nothing to keep. */
+    free(nl->f);
+    nl->f = NULL;
+    if (fail || posix_memalign((void **)&nl->f, 64, cap * GP_NEAR_RECORD * sizeof(double)))
         return -1;
     nl->cap = (int)cap;
     return 0;
@@ -140,9 +143,8 @@ void gp_near_free(gp_near *nl)
                    nl->row, nl->col_start, nl->col, nl->block, nl->partial, nl->x0, nl->y0, nl->z0, nl->state};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);
-    for (int k = 0; k < 6; k++) {
-        free(nl->f[k]);
+    free(nl->f);
+    for (int k = 0; k < 6; k++)
         free(nl->w[k]);
-    }
     memset(nl, 0, sizeof *nl);
 }

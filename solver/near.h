@@ -24,6 +24,8 @@
  * which pairs the near list holds (see force.c). */
 enum { GP_VIRIAL_BLOCK = 16384 };
 
+enum { GP_NEAR_RECORD = 8 };
+
 /* Offsets in a particle's packed state. */
 enum { GP_ST_X, GP_ST_Y, GP_ST_Z, GP_ST_R, GP_ST_M, GP_ST_VX = 8, GP_ST_VY, GP_ST_VZ, GP_ST_WX, GP_ST_WY,
        GP_ST_WZ, GP_NEAR_STATE = 16 };
@@ -34,7 +36,8 @@ typedef struct {
     int *q, *i, *j, *image;    /* pair index in the neighbour list, particles, image code */
     double *sx, *sy, *sz;      /* shear history, updated by the kernel */
     int *touch;                /* 1 while overlapping at the last evaluation */
-    double *f[6];              /* F on i (x, y, z) and the torque factor n x F_t (x, y, z) */
+    double *f;                 /* GP_NEAR_RECORD doubles per entry, one cache line: F on i
+                                  (x, y, z), the torque factor n x F_t (x, y, z), 2 unused */
     double *w[6];              /* virial terms xx, yy, zz, xy, xz, yz */
     double *fn, *ft;           /* |F_n|, |F_t| when the evaluation records */
     int n_particles;

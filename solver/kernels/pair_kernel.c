@@ -21,13 +21,23 @@
  * state of i at its offsets, that of j at GP_NEAR_STATE + its offsets. */
 enum { STAGE = 128, STAGE_ROWS = 2 * GP_NEAR_STATE };
 
+/* An entry's force record: into the staged rows (transposed into the
+ * records afterwards) or straight into its record. */
+#define FOUT(k, v)                                                                                         \
+    do {                                                                                                   \
+        if (staged)                                                                                        \
+            so[k][t - t0] = (v);                                                                           \
+        else                                                                                               \
+            fr[GP_NEAR_RECORD * t + (k)] = (v);                                                            \
+    } while (0)
+
 /* A particle field of i and of j: staged (contiguous) or gathered. */
 #define PI(field) (staged ? sg[(field)][t - t0] : st[GP_NEAR_STATE * i + (field)])
 #define PJ(field) (staged ? sg[GP_NEAR_STATE + (field)][t - t0] : st[GP_NEAR_STATE * j + (field)])
 
 static inline __attribute__((always_inline)) void
 entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform,
-        const int staged, const double (*restrict sg)[STAGE])
+        const int staged, const double (*restrict sg)[STAGE], double (*restrict so)[STAGE])
 {
     gp_near *nl = a->nl;
     const double *restrict st = nl->state;
@@ -36,8 +46,8 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
     const double *restrict shift = &a->shift[0][0];
     double *restrict shx = nl->sx, *restrict shy = nl->sy, *restrict shz = nl->sz;
     int *restrict touch = nl->touch;
-    double *restrict f0 = nl->f[0], *restrict f1 = nl->f[1], *restrict f2 = nl->f[2];
-    double *restrict f3 = nl->f[3], *restrict f4 = nl->f[4], *restrict f5 = nl->f[5];
+    double *restrict fr = nl->f;
+    (void)so, (void)fr;
     double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
     double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
     double *restrict rec_fn = nl->fn, *restrict rec_ft = nl->ft;
@@ -140,12 +150,12 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
         shx[t] = touching ? sh1 : 0.0;
         shy[t] = touching ? sh2 : 0.0;
         shz[t] = touching ? sh3 : 0.0;
-        f0[t] = touching ? fx : 0.0;
-        f1[t] = touching ? fy : 0.0;
-        f2[t] = touching ? fz : 0.0;
-        f3[t] = touching ? tor1 : 0.0;
-        f4[t] = touching ? tor2 : 0.0;
-        f5[t] = touching ? tor3 : 0.0;
+        FOUT(0, touching ? fx : 0.0);
+        FOUT(1, touching ? fy : 0.0);
+        FOUT(2, touching ? fz : 0.0);
+        FOUT(3, touching ? tor1 : 0.0);
+        FOUT(4, touching ? tor2 : 0.0);
+        FOUT(5, touching ? tor3 : 0.0);
         /* Upper triangle of the asymmetric pair virial. */
         w0[t] = touching ? delx * fx : 0.0;
         w1[t] = touching ? dely * fy : 0.0;
@@ -219,24 +229,43 @@ static void stage_avx512(const gp_near *nl, int t0, int n, double (*restrict sg)
             sg[GP_NEAR_STATE + f][u] = st[GP_NEAR_STATE * nl->j[t0 + u] + f];
         }
 }
+
+/* The staged force rows of entries t0 .. t0 + n - 1 into their records. */
+static void unstage_avx512(double (*restrict so)[STAGE], double *restrict fr, int t0, int n)
+{
+    int u = 0;
+    for (; u + 8 <= n; u += 8) {
+        __m512d r[8];
+        for (int k = 0; k < 6; k++)
+            r[k] = _mm512_load_pd(&so[k][u]);
+        r[6] = r[7] = _mm512_setzero_pd();
+        transpose8(r);
+        for (int l = 0; l < 8; l++)
+            _mm512_store_pd(fr + GP_NEAR_RECORD * (t0 + u + l), r[l]);
+    }
+    for (; u < n; u++)
+        for (int k = 0; k < 6; k++)
+            fr[GP_NEAR_RECORD * (t0 + u) + k] = so[k][u];
+}
 #endif
 
 static inline __attribute__((always_inline)) void
-variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE])
+variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE],
+         double (*restrict so)[STAGE])
 {
     const int u = a->meff != 0.0;
     if (a->shear_update && !a->record && u)
-        entries(a, t0, t1, 1, 0, 1, staged, sg);
+        entries(a, t0, t1, 1, 0, 1, staged, sg, so);
     else if (a->shear_update && !a->record)
-        entries(a, t0, t1, 1, 0, 0, staged, sg);
+        entries(a, t0, t1, 1, 0, 0, staged, sg, so);
     else if (a->shear_update && u)
-        entries(a, t0, t1, 1, 1, 1, staged, sg);
+        entries(a, t0, t1, 1, 1, 1, staged, sg, so);
     else if (a->shear_update)
-        entries(a, t0, t1, 1, 1, 0, staged, sg);
+        entries(a, t0, t1, 1, 1, 0, staged, sg, so);
     else if (u)
-        entries(a, t0, t1, 0, 1, 1, staged, sg);
+        entries(a, t0, t1, 0, 1, 1, staged, sg, so);
     else
-        entries(a, t0, t1, 0, 1, 0, staged, sg);
+        entries(a, t0, t1, 0, 1, 0, staged, sg, so);
 }
 
 /* The kernel of this object's path: the Makefile compiles this file once per
@@ -245,12 +274,14 @@ void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1)
 {
 #ifdef __AVX512F__
     _Alignas(64) double sg[STAGE_ROWS][STAGE];
+    _Alignas(64) double so[6][STAGE];
     for (int s0 = t0; s0 < t1; s0 += STAGE) {
         const int s1 = s0 + STAGE < t1 ? s0 + STAGE : t1;
         stage_avx512(a->nl, s0, s1 - s0, sg);
-        variants(a, s0, s1, 1, (const double(*)[STAGE])sg);
+        variants(a, s0, s1, 1, (const double(*)[STAGE])sg, so);
+        unstage_avx512(so, a->nl->f, s0, s1 - s0);
     }
 #else
-    variants(a, t0, t1, 0, NULL);
+    variants(a, t0, t1, 0, NULL, NULL);
 #endif
 }
