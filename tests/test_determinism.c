@@ -6,7 +6,8 @@
  * (4096 particles per kinetic block, 16384 list pairs per virial block),
  * the particles are re-sorted at neighbour rebuilds, and pairs come into and
  * out of contact, so that each place where threads or vector lanes could
- * change an order is crossed. */
+ * change an order is crossed.  The dumps use kt = 0.7 and the job kt = 1,
+ * for both ways the kernel divides by kt. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -100,7 +101,7 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
             snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
             snprintf(nt, sizeof nt, "%d", threads);
             char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", "tri",
-                            "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--dump", dump,
+                            "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--kt", "0.7", "--dump", dump,
                             "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
             run_with_isa(argv, paths[k]);
             char *d = gp_test_slurp(dump), *t = gp_test_slurp(thermo);

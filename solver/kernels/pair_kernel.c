@@ -37,6 +37,7 @@ enum { STAGE = 128, STAGE_ROWS = 2 * GP_NEAR_STATE };
 
 static inline __attribute__((always_inline)) void
 entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform,
+        const int kt_pow2,
         const int staged, const double (*restrict sg)[STAGE], double (*restrict so)[STAGE])
 {
     gp_near *nl = a->nl;
@@ -52,7 +53,8 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
     double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
     double *restrict rec_fn = nl->fn, *restrict rec_ft = nl->ft;
     const double kn = a->law->kn, kt = a->law->kt, gamman = a->law->gamma_n, gammat = a->law->gamma_t;
-    const double xmu = a->law->mu, dt = a->law->dt, meff_all = a->meff;
+    const double xmu = a->law->mu, dt = a->law->dt, meff_all = a->meff, inv_kt = 1.0 / kt;
+    (void)inv_kt;
 
     /* Entries write only their own slots: no dependence between them. */
 #pragma omp simd
@@ -126,7 +128,11 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
         const double fn = xmu * fabs(ccel * r);
         const int slide = fs > fn, rescale = slide & (shrmag2 != 0.0);
         const double ratio = fn / fs;
-        const double c1 = mgt * vtr1 / kt, c2 = mgt * vtr2 / kt, c3 = mgt * vtr3 / kt;
+        /* x / kt; when kt is a power of two, x * (1 / kt) is the same number
+         * and far cheaper. */
+        const double c1 = kt_pow2 ? mgt * vtr1 * inv_kt : mgt * vtr1 / kt;
+        const double c2 = kt_pow2 ? mgt * vtr2 * inv_kt : mgt * vtr2 / kt;
+        const double c3 = kt_pow2 ? mgt * vtr3 * inv_kt : mgt * vtr3 / kt;
         const double cut1 = ratio * (sh1 + c1) - c1;
         const double cut2 = ratio * (sh2 + c2) - c2;
         const double cut3 = ratio * (sh3 + c3) - c3;
@@ -254,18 +260,25 @@ variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (
          double (*restrict so)[STAGE])
 {
     const int u = a->meff != 0.0;
-    if (a->shear_update && !a->record && u)
-        entries(a, t0, t1, 1, 0, 1, staged, sg, so);
+    int exponent;
+    const int p2 = frexp(a->law->kt, &exponent) == 0.5;
+    /* The common case, stepping without recording, in all four variants. */
+    if (a->shear_update && !a->record && u && p2)
+        entries(a, t0, t1, 1, 0, 1, 1, staged, sg, so);
+    else if (a->shear_update && !a->record && u)
+        entries(a, t0, t1, 1, 0, 1, 0, staged, sg, so);
+    else if (a->shear_update && !a->record && p2)
+        entries(a, t0, t1, 1, 0, 0, 1, staged, sg, so);
     else if (a->shear_update && !a->record)
-        entries(a, t0, t1, 1, 0, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 0, 0, 0, staged, sg, so);
     else if (a->shear_update && u)
-        entries(a, t0, t1, 1, 1, 1, staged, sg, so);
+        entries(a, t0, t1, 1, 1, 1, 0, staged, sg, so);
     else if (a->shear_update)
-        entries(a, t0, t1, 1, 1, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 1, 0, 0, staged, sg, so);
     else if (u)
-        entries(a, t0, t1, 0, 1, 1, staged, sg, so);
+        entries(a, t0, t1, 0, 1, 1, 0, staged, sg, so);
     else
-        entries(a, t0, t1, 0, 1, 0, staged, sg, so);
+        entries(a, t0, t1, 0, 1, 0, 0, staged, sg, so);
 }
 
 /* The kernel of this object's path: the Makefile compiles this file once per
