@@ -17,8 +17,12 @@
 
 #include "pair_kernel.h"
 
-/* Entries per chunk of the kernel pass: any split gives the same bits. */
-enum { KERNEL_CHUNK = 2048 };
+/* Particles per chunk of every pass.  Any split gives the same bits; this
+ * one gives each thread the same particles in every pass (static schedules
+ * over the same chunks), and the kernel the pairs of its particles, so that
+ * a thread mostly reads what it wrote itself: sharing cache lines between
+ * cores costs more than the work at these sizes. */
+enum { CHUNK = 1024 };
 
 gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
 {
@@ -140,21 +144,23 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         memset(c->fn, 0, (size_t)c->n_pairs * sizeof(double));
         memset(c->ft, 0, (size_t)c->n_pairs * sizeof(double));
     }
-    const int n_chunks = (nl->n + KERNEL_CHUNK - 1) / KERNEL_CHUNK;
+    const int n = p->n, n_chunks = (n + CHUNK - 1) / CHUNK;
     double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp parallel num_threads(threads) if (threads > 1 && p->n + nl->n >= GP_PARALLEL_MIN)
+#pragma omp parallel num_threads(threads) if (threads > 1 && n + nl->n >= GP_PARALLEL_MIN)
     {
 #pragma omp for schedule(static)
-        for (int k = 0; k < p->n; k++)
-            pack_state(p, nl->state, k);
-#pragma omp for schedule(dynamic, 1)
-        for (int k = 0; k < n_chunks; k++) {
-            int t1 = (k + 1) * KERNEL_CHUNK;
-            kernel(&args, k * KERNEL_CHUNK, t1 < nl->n ? t1 : nl->n);
+        for (int ch = 0; ch < n_chunks; ch++)
+            for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
+                pack_state(p, nl->state, k);
+#pragma omp for schedule(static)
+        for (int ch = 0; ch < n_chunks; ch++) {
+            const int k1 = (ch + 1) * CHUNK < n ? (ch + 1) * CHUNK : n;
+            kernel(&args, nl->row[ch * CHUNK], nl->row[k1]);
         }
 #pragma omp for schedule(static) nowait
-        for (int k = 0; k < p->n; k++)
-            gather(c, nl, p, k, rec);
+        for (int ch = 0; ch < n_chunks; ch++)
+            for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
+                gather(c, nl, p, k, rec);
 #pragma omp for schedule(static)
         for (int b = 0; b < nl->n_blocks; b++)
             virial_block(nl, b, partial[b]);
