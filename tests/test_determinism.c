@@ -2,8 +2,10 @@
  * on every instruction-set path of the pair kernel (GRANPACK_ISA); a path
  * this CPU lacks is skipped, and said so.
  *
- * The systems are large enough that every blocked sum has several blocks
- * (4096 particles per kinetic block, 16384 list pairs per virial block),
+ * The dumps' system is large enough that every blocked sum has at least
+ * four blocks (4096 particles per kinetic block, 16384 list pairs per
+ * virial block: with two or three, a reduction that groups by thread would
+ * still happen to group alike, and this test would miss it),
  * the particles are re-sorted at neighbour rebuilds, and pairs come into and
  * out of contact, so that each place where threads or vector lanes could
  * change an order is crossed.  The dumps use kt = 0.7 and the job kt = 1,
@@ -89,7 +91,7 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
     (void)state;
     char data[512];
     snprintf(data, sizeof data, "%s/random.data", dir);
-    write_random_data(data, 4500, 0.55, 7);
+    write_random_data(data, 17000, 0.55, 7);
     char *want_dump = NULL, *want_thermo = NULL;
     int runs = 0;
     for (int k = 0; k < N_PATHS; k++) {
@@ -100,7 +102,7 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
             snprintf(dump, sizeof dump, "%s/run.dump", dir);
             snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
             snprintf(nt, sizeof nt, "%d", threads);
-            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", "tri",
+            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "100", "--stress", "tri",
                             "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--kt", "0.7", "--dump", dump,
                             "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
             run_with_isa(argv, paths[k]);
