@@ -1,10 +1,12 @@
 # granpack build. Layout: solver/ (libgpsolver + granpack-solve), scheduler/
 # (libgpsched + granpack), tests/test_*.c (one cmocka binary each), bench/.
 # Every solver/*.c except the program's main goes into the library, so a new
-# module needs no edit here.
+# module needs no edit here; solver/kernels/ holds sources compiled once per
+# instruction-set path (below).  The default build runs on any x86-64 CPU.
 
 CC      ?= gcc
 OPT     ?= -O3
+# No contraction into FMA: every path and thread count must give the same bits.
 CFLAGS  ?= $(OPT) -g -fno-math-errno -ffp-contract=off -fopenmp
 WARN     = -Wall -Wextra -Werror
 STD      = -std=c11 -D_GNU_SOURCE
