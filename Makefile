@@ -6,15 +6,17 @@
 
 CC      ?= gcc
 OPT     ?= -O3
-# No contraction into FMA: every path and thread count must give the same bits.
-CFLAGS  ?= $(OPT) -g -fno-math-errno -ffp-contract=off -fopenmp
+CFLAGS  ?= $(OPT) -g
+# Always, whatever CFLAGS says: OpenMP threads, and no contraction into FMA
+# (every path and thread count must give the same bits).
+MUST     = -fno-math-errno -ffp-contract=off -fopenmp
 WARN     = -Wall -Wextra -Werror
 STD      = -std=c11 -D_GNU_SOURCE
 PKGS     = sqlite3 libcjson gsl libcurl
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS))
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS))
 TEST_LIBS  := $(shell pkg-config --libs cmocka)
-ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -MMD -MP
+ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -MMD -MP
 
 B = build
 
@@ -73,19 +75,19 @@ $(B)/libgpsched.a: $(SCHED_OBJ)
 	@rm -f $@; ar rcs $@ $^
 
 $(B)/granpack-solve: $(B)/$(SOLVER_MAIN:.c=.o) $(B)/libgpsolver.a
-	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
 
 $(B)/granpack: $(B)/$(SCHED_MAIN:.c=.o) $(B)/libgpsched.a $(B)/libgpsolver.a
-	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
 
 $(B)/tests/%: $(B)/tests/%.o $(HELPER_OBJ) $(B)/libgpsched.a $(B)/libgpsolver.a
-	$(CC) $(CFLAGS) $^ $(TEST_LIBS) $(PKG_LIBS) -lm -o $@
+	$(CC) $(CFLAGS) $(MUST) $^ $(TEST_LIBS) $(PKG_LIBS) -lm -o $@
 
 $(B)/tests/tools/%: $(B)/tests/tools/%.o $(B)/libgpsched.a $(B)/libgpsolver.a
-	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
 
 $(B)/bench/%: $(B)/bench/%.o $(B)/libgpsched.a $(B)/libgpsolver.a
-	$(CC) $(CFLAGS) $^ $(PKG_LIBS) -lm -o $@
+	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
 
 # The test command of README.md: every cmocka binary, then one summary line.
 test: all $(TEST_BINS) $(TEST_TOOLS)
