@@ -444,12 +444,18 @@ int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, 
                           m[1][1],   m[1][2],   m[2][2],   box->lo[0], box->lo[1], box->lo[2]};
     double limit = 0.25 * reach * reach, umax2 = 0.0;
     const int n = p->n, chunk = 1024, chunks = (n + chunk - 1) / chunk;
-    /* A maximum does not depend on the order: any split over threads gives it. */
-#pragma omp parallel for num_threads(threads) if (threads > 1 && n >= GP_PARALLEL_MIN) reduction(max : umax2) schedule(static)
-    for (int k = 0; k < chunks; k++) {
-        double u2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, a, k * chunk,
-                                     (k + 1) * chunk < n ? (k + 1) * chunk : n);
-        umax2 = u2 > umax2 ? u2 : umax2;
+    /* A maximum does not depend on the order: any split over threads gives it.
+     * On one thread, no OpenMP region at all (entering one costs more than
+     * a small system's pass). */
+    if (threads > 1 && n >= GP_PARALLEL_MIN) {
+#pragma omp parallel for num_threads(threads) reduction(max : umax2) schedule(static)
+        for (int k = 0; k < chunks; k++) {
+            double u2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, a, k * chunk,
+                                         (k + 1) * chunk < n ? (k + 1) * chunk : n);
+            umax2 = u2 > umax2 ? u2 : umax2;
+        }
+    } else {
+        umax2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, a, 0, n);
     }
     return umax2 >= limit;
 }

@@ -125,6 +125,32 @@ static void virial_block(const gp_near *nl, int b, double out[6])
     out[0] = v0, out[1] = v1, out[2] = v2, out[3] = v3, out[4] = v4, out[5] = v5;
 }
 
+/* The passes of one evaluation; called inside a parallel region, whose
+ * threads share out the chunks, or on its own (its worksharing loops then
+ * run whole on the calling thread). */
+static void passes(gp_contacts *c, gp_near *nl, gp_particles *p, const gp_pair_args *args, gp_pair_kernel kernel,
+                   int rec)
+{
+    const int n = p->n, n_chunks = (n + CHUNK - 1) / CHUNK;
+    double(*partial)[6] = (double(*)[6])nl->partial;
+#pragma omp for schedule(static)
+    for (int ch = 0; ch < n_chunks; ch++)
+        for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
+            pack_state(p, nl->state, k);
+#pragma omp for schedule(static)
+    for (int ch = 0; ch < n_chunks; ch++) {
+        const int k1 = (ch + 1) * CHUNK < n ? (ch + 1) * CHUNK : n;
+        kernel(args, nl->row[ch * CHUNK], nl->row[k1]);
+    }
+#pragma omp for schedule(static) nowait
+    for (int ch = 0; ch < n_chunks; ch++)
+        for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
+            gather(c, nl, p, k, rec);
+#pragma omp for schedule(static)
+    for (int b = 0; b < nl->n_blocks; b++)
+        virial_block(nl, b, partial[b]);
+}
+
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
                      gp_force_mode mode, int record, int threads, double virial[6])
 {
@@ -144,27 +170,13 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         memset(c->fn, 0, (size_t)c->n_pairs * sizeof(double));
         memset(c->ft, 0, (size_t)c->n_pairs * sizeof(double));
     }
-    const int n = p->n, n_chunks = (n + CHUNK - 1) / CHUNK;
-    double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp parallel num_threads(threads) if (threads > 1 && n + nl->n >= GP_PARALLEL_MIN)
-    {
-#pragma omp for schedule(static)
-        for (int ch = 0; ch < n_chunks; ch++)
-            for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
-                pack_state(p, nl->state, k);
-#pragma omp for schedule(static)
-        for (int ch = 0; ch < n_chunks; ch++) {
-            const int k1 = (ch + 1) * CHUNK < n ? (ch + 1) * CHUNK : n;
-            kernel(&args, nl->row[ch * CHUNK], nl->row[k1]);
-        }
-#pragma omp for schedule(static) nowait
-        for (int ch = 0; ch < n_chunks; ch++)
-            for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
-                gather(c, nl, p, k, rec);
-#pragma omp for schedule(static)
-        for (int b = 0; b < nl->n_blocks; b++)
-            virial_block(nl, b, partial[b]);
+    if (threads > 1 && p->n + nl->n >= GP_PARALLEL_MIN) {
+#pragma omp parallel num_threads(threads)
+        passes(c, nl, p, &args, kernel, rec);
+    } else {
+        passes(c, nl, p, &args, kernel, rec); /* no OpenMP region: its cost, at small sizes */
     }
+    double(*partial)[6] = (double(*)[6])nl->partial;
     double v[6] = {0, 0, 0, 0, 0, 0};
     for (int b = 0; b < nl->n_blocks; b++)
         for (int a = 0; a < 6; a++)

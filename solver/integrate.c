@@ -308,9 +308,13 @@ enum { PASS_CHUNK = 1024 };
 #define FOR_CHUNKS(s, range, pc)                                                                           \
     do {                                                                                                   \
         const int n_ = (s)->p.n, chunks_ = (n_ + PASS_CHUNK - 1) / PASS_CHUNK;                             \
-        _Pragma("omp parallel for num_threads((s)->threads) if ((s)->threads > 1 && n_ >= GP_PARALLEL_MIN) schedule(static)") \
-        for (int k_ = 0; k_ < chunks_; k_++)                                                               \
-            range(RANGE_ARGS(s), pc, k_ * PASS_CHUNK, (k_ + 1) * PASS_CHUNK < n_ ? (k_ + 1) * PASS_CHUNK : n_); \
+        if ((s)->threads > 1 && n_ >= GP_PARALLEL_MIN) {                                                   \
+            _Pragma("omp parallel for num_threads((s)->threads) schedule(static)")                        \
+            for (int k_ = 0; k_ < chunks_; k_++)                                                           \
+                range(RANGE_ARGS(s), pc, k_ * PASS_CHUNK, (k_ + 1) * PASS_CHUNK < n_ ? (k_ + 1) * PASS_CHUNK : n_); \
+        } else {                                                                                           \
+            range(RANGE_ARGS(s), pc, 0, n_); /* no OpenMP region: its cost, at small sizes */              \
+        }                                                                                                  \
     } while (0)
 
 #define STEP_PASSES(SUFFIX, BARO, TRI)                                                                     \
@@ -358,20 +362,26 @@ enum { PASS_CHUNK = 1024 };
     /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for                             \
      * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed                             \
      * as gp_stress_kinetic_tensor sums them. */                                                          \
+    static void kick_scale_block_##SUFFIX(gp_sim *s, const pass_consts *pc, int b)                         \
+    {                                                                                                      \
+        const int n = s->p.n, i0 = b * GP_KINETIC_BLOCK;                                                   \
+        const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                              \
+        kick_scale_range_##SUFFIX(RANGE_ARGS(s), pc, i0, i1);                                              \
+        double t[6] = {0, 0, 0, 0, 0, 0};                                                                  \
+        for (int i = i0; i < i1; i++)                                                                      \
+            gp_stress_kinetic_add(&s->p, i, t);                                                            \
+        memcpy(((double(*)[6])s->kin_part)[b], t, sizeof t);                                               \
+    }                                                                                                      \
     static void kick_scale_measure_##SUFFIX(gp_sim *s, const pass_consts *pc)                              \
     {                                                                                                      \
-        const int n = s->p.n;                                                                              \
-        const int n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                                \
-        double(*part)[6] = (double(*)[6])s->kin_part;                                                      \
-        _Pragma("omp parallel for num_threads(s->threads) if (s->threads > 1 && n >= GP_PARALLEL_MIN) schedule(static)") \
-        for (int b = 0; b < n_blocks; b++) {                                                               \
-            const int i0 = b * GP_KINETIC_BLOCK;                                                           \
-            const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                          \
-            kick_scale_range_##SUFFIX(RANGE_ARGS(s), pc, i0, i1);                                          \
-            double t[6] = {0, 0, 0, 0, 0, 0};                                                              \
-            for (int i = i0; i < i1; i++)                                                                  \
-                gp_stress_kinetic_add(&s->p, i, t);                                                        \
-            memcpy(part[b], t, sizeof t);                                                                  \
+        const int n_blocks = (s->p.n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                           \
+        if (s->threads > 1 && n_blocks > 1) {                                                              \
+            _Pragma("omp parallel for num_threads(s->threads) schedule(static)")                          \
+            for (int b = 0; b < n_blocks; b++)                                                             \
+                kick_scale_block_##SUFFIX(s, pc, b);                                                       \
+        } else {                                                                                           \
+            for (int b = 0; b < n_blocks; b++)                                                             \
+                kick_scale_block_##SUFFIX(s, pc, b);                                                       \
         }                                                                                                  \
         sum_kinetic_blocks(s, n_blocks);                                                                   \
     }
