@@ -215,8 +215,28 @@ static int build_rows_all_pairs(gp_contacts *c, const gp_particles *p, double sh
     return 0;
 }
 
+void gp_contacts_sync(gp_contacts *c)
+{
+    gp_near *nl = &c->near;
+    if (!nl->valid || !nl->dirty)
+        return;
+    for (int e = 0; e < nl->n; e++) {
+        const int q = nl->q[e];
+        c->sx[q] = nl->sx[e];
+        c->sy[q] = nl->sy[e];
+        c->sz[q] = nl->sz[e];
+        c->touch[q] = (unsigned char)nl->touch[e];
+        if (nl->recorded) {
+            c->fn[q] = nl->fn[e];
+            c->ft[q] = nl->ft[e];
+        }
+    }
+    nl->dirty = 0;
+}
+
 int gp_contacts_renumber(gp_contacts *c, const int *new_of_old)
 {
+    gp_contacts_sync(c);
     const int n = c->n, np = c->n_pairs;
     int *row = calloc((size_t)n + 1, sizeof(int)), *ni = malloc(((size_t)np + 1) * sizeof(int));
     int *nj = malloc(((size_t)np + 1) * sizeof(int)), *dst = malloc(((size_t)np + 1) * sizeof(int));
@@ -364,6 +384,8 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
         return -2;
     if (c->builds == 0)
         c->n_pairs = 0, memset(c->row, 0, ((size_t)c->n + 1) * sizeof(int));
+    gp_contacts_sync(c);
+    c->near.valid = 0;
     if (save_old_list(c))
         return -1;
     for (int i = 0; i < c->n; i++) {

@@ -56,6 +56,12 @@ int gp_contacts_reserve(gp_contacts *c, int need);
  * thinner than twice the contact distance (no unique nearest image). */
 int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
 
+/* Writes the near list's histories (and, after a recording evaluation,
+ * |F_n| and |F_t|) back into the list.  The force evaluation leaves them in
+ * the near list; call this before reading sx, sy, sz, touch, fn or ft of
+ * the list (a checkpoint, a measurement, a test).  Cheap when clean. */
+void gp_contacts_sync(gp_contacts *c);
+
 /* Renumbers the particles of the list: particle k becomes new_of_old[k].
  * A pair whose indices swap order keeps its history with the sign turned
  * (the history belongs to r_ij = x_i - x_j).  Returns 0, or -1 if out of

@@ -44,10 +44,8 @@ static double uniform_meff(const gp_particles *p)
 }
 
 /* F = sum of +F_e over entries as i, -F_e as j; tau = -R sum of the torque
- * factors; in ascending pair order (cols precede the row: their i < k).
- * The row's entries are also written back to the list here: each entry is
- * in exactly one row. */
-static void gather(gp_contacts *c, const gp_near *nl, gp_particles *p, int k, int record)
+ * factors; in ascending pair order (cols precede the row: their i < k). */
+static void gather(const gp_near *nl, gp_particles *p, int k)
 {
     const double *restrict f = nl->f;
     const double rk = p->radius[k];
@@ -61,8 +59,6 @@ static void gather(gp_contacts *c, const gp_near *nl, gp_particles *p, int k, in
         ty -= rk * fe[4];
         tz -= rk * fe[5];
     }
-    double *restrict sx = c->sx, *restrict sy = c->sy, *restrict sz = c->sz;
-    unsigned char *restrict touch = c->touch;
     for (int e = nl->row[k]; e < nl->row[k + 1]; e++) {
         const double *fe = f + GP_NEAR_RECORD * e;
         fx += fe[0];
@@ -71,17 +67,6 @@ static void gather(gp_contacts *c, const gp_near *nl, gp_particles *p, int k, in
         tx -= rk * fe[3];
         ty -= rk * fe[4];
         tz -= rk * fe[5];
-        /* The histories (and recorded magnitudes) back into the list, which
-         * is what the rest of the solver and the checkpoints read. */
-        const int q = nl->q[e];
-        sx[q] = nl->sx[e];
-        sy[q] = nl->sy[e];
-        sz[q] = nl->sz[e];
-        touch[q] = (unsigned char)nl->touch[e];
-        if (record) {
-            c->fn[q] = nl->fn[e];
-            c->ft[q] = nl->ft[e];
-        }
     }
     p->fx[k] = fx;
     p->fy[k] = fy;
@@ -128,8 +113,7 @@ static void virial_block(const gp_near *nl, int b, double out[6])
 /* The passes of one evaluation; called inside a parallel region, whose
  * threads share out the chunks, or on its own (its worksharing loops then
  * run whole on the calling thread). */
-static void passes(gp_contacts *c, gp_near *nl, gp_particles *p, const gp_pair_args *args, gp_pair_kernel kernel,
-                   int rec)
+static void passes(gp_near *nl, gp_particles *p, const gp_pair_args *args, gp_pair_kernel kernel)
 {
     const int n = p->n, n_chunks = (n + CHUNK - 1) / CHUNK;
     double(*partial)[6] = (double(*)[6])nl->partial;
@@ -145,7 +129,7 @@ static void passes(gp_contacts *c, gp_near *nl, gp_particles *p, const gp_pair_a
 #pragma omp for schedule(static) nowait
     for (int ch = 0; ch < n_chunks; ch++)
         for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
-            gather(c, nl, p, k, rec);
+            gather(nl, p, k);
 #pragma omp for schedule(static)
     for (int b = 0; b < nl->n_blocks; b++)
         virial_block(nl, b, partial[b]);
@@ -170,12 +154,18 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         memset(c->fn, 0, (size_t)c->n_pairs * sizeof(double));
         memset(c->ft, 0, (size_t)c->n_pairs * sizeof(double));
     }
+    nl->recorded = rec;
     if (threads > 1 && p->n + nl->n >= GP_PARALLEL_MIN) {
 #pragma omp parallel num_threads(threads)
-        passes(c, nl, p, &args, kernel, rec);
+        passes(nl, p, &args, kernel);
     } else {
-        passes(c, nl, p, &args, kernel, rec); /* no OpenMP region: its cost, at small sizes */
+        passes(nl, p, &args, kernel); /* no OpenMP region: its cost, at small sizes */
     }
+    /* The histories go back into the list only when something reads them
+     * (gp_contacts_sync); a recording evaluation's readers come at once. */
+    nl->dirty = 1;
+    if (rec)
+        gp_contacts_sync(c);
     double(*partial)[6] = (double(*)[6])nl->partial;
     double v[6] = {0, 0, 0, 0, 0, 0};
     for (int b = 0; b < nl->n_blocks; b++)

@@ -65,6 +65,7 @@ static int reserve_particles(gp_near *nl, int n)
 int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_box *box)
 {
     const int n = p->n;
+    gp_contacts_sync(c); /* the histories it is about to copy */
     nl->valid = 0;
     if (reserve_particles(nl, n) || reserve(nl, c->n_pairs))
         return -1;

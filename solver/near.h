@@ -32,6 +32,8 @@ enum { GP_ST_X, GP_ST_Y, GP_ST_Z, GP_ST_R, GP_ST_M, GP_ST_VX = 8, GP_ST_VY, GP_S
 
 typedef struct {
     int valid;                 /* 0: build before the next force evaluation */
+    int dirty;                 /* the entries' histories are newer than the list's */
+    int recorded;              /* the last evaluation recorded |F_n|, |F_t| (fn, ft) */
     int n, cap;                /* entries */
     int *q, *i, *j, *image;    /* pair index in the neighbour list, particles, image code */
     double *sx, *sy, *sz;      /* shear history, updated by the kernel */

@@ -76,6 +76,7 @@ static int measure(run_ctx *c, gp_state *st)
     gp_sim *s = c->s;
     const gp_job *job = c->job;
     gp_contacts *cl = &s->contacts;
+    gp_contacts_sync(cl);
     gp_contact_force *cf = malloc(((size_t)cl->n_pairs + 1) * sizeof *cf);
     if (!cf)
         return -1;
@@ -141,6 +142,7 @@ static int save(run_ctx *c)
         return 0;
     if (io->series)
         fflush(io->series);
+    gp_contacts_sync(&c->s->contacts); /* the histories the checkpoint stores */
     if (io->checkpoint(io->ctx, c->s, c->pos, c->out)) {
         snprintf(c->out->error, sizeof c->out->error, "cannot write the checkpoint");
         return 1;

@@ -94,6 +94,7 @@ static void test_frictionless_elastic_pair_conserves_energy(void **state)
         assert_int_equal(gp_sim_step(&s), GP_SIM_OK);
         worst = fmax(worst, fabs(gp_test_total_energy(&s) / e0 - 1.0));
         assert_true(gp_test_momentum(&s) < 1e-14);
+        gp_contacts_sync(&s.contacts);
         for (int q = 0; q < s.contacts.n_pairs; q++)
             touching += s.contacts.touch[q];
     }

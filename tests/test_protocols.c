@@ -378,7 +378,8 @@ static void kill_and_resume(const char *name, const char *job, unsigned seed)
 static void test_sigkill_and_resume_is_bit_identical_method_I(void **state)
 {
     (void)state;
-    kill_and_resume("ckpt_I", JOB(100, 3, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), 11);
+    /* Sized to run about 2 s, so that six kills land before it ends. */
+    kill_and_resume("ckpt_I", JOB(220, 3, "tri", "{\"method\": \"I\", \"pressure\": 1e-2}"), 11);
 }
 
 static void test_sigkill_and_resume_is_bit_identical_method_III(void **state)
@@ -386,7 +387,7 @@ static void test_sigkill_and_resume_is_bit_identical_method_III(void **state)
     (void)state;
     kill_and_resume("ckpt_III",
                     JOB_DRAG(100, 4, 1.0, "tri",
-                             "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 3}"),
+                             "{\"method\": \"III\", \"p_initial\": 1e-1, \"pressure\": 1e-2, \"cycles\": 12}"),
                     12);
 }
 
