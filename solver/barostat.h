@@ -42,9 +42,10 @@ void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double k
                            const gp_box *box);
 
 /* Velocity scaling by exp(-(dt/4)(eps_dot + mtk2)) around the triclinic
- * shear terms; angular velocities are not scaled.  The factors once, then
- * gp_barostat_scale_velocity for each particle (the time step fuses it
- * with its other passes over the particles). */
+ * shear terms (angular velocities are not scaled): v *= g; then, for tri,
+ * vx += -(dt/2)(vy e_xy + vz e_xz), vy += -(dt/2) vz e_yz; then v *= g
+ * again.  The factors are computed once here; the time step applies them in
+ * its fused passes over the particles (integrate.c, SCALE). */
 typedef struct {
     double g[3], dthalf, e3, e4, e5;
     int triclinic;
@@ -52,23 +53,9 @@ typedef struct {
 
 void gp_barostat_velocity_scaling(const gp_barostat *b, gp_velocity_scaling *vs);
 
-static inline void gp_barostat_scale_velocity(const gp_velocity_scaling *vs, double *vx, double *vy, double *vz)
-{
-    *vx *= vs->g[0];
-    *vy *= vs->g[1];
-    *vz *= vs->g[2];
-    if (vs->triclinic) {
-        *vx += -vs->dthalf * (*vy * vs->e5 + *vz * vs->e4);
-        *vy += -vs->dthalf * *vz * vs->e3;
-    }
-    *vx *= vs->g[0];
-    *vy *= vs->g[1];
-    *vz *= vs->g[2];
-}
-
 /* Box remap over dt/2: the box follows h_dot = eps_dot h; *old gets the box
- * before.  Every particle then keeps its fractional coordinates:
- * gp_box_remap_point(old, box, ...) for each. */
+ * before.  Every particle then keeps its fractional coordinates (the time
+ * step maps them, integrate.c, REMAP). */
 void gp_barostat_remap_box(const gp_barostat *b, gp_box *box, gp_box *old);
 
 /* Changes the target pressure (protocols), keeping the dynamics. */

@@ -49,17 +49,6 @@ static inline void gp_box_from_frac(const gp_box *box, const double s[3], double
     x[2] = h[2] * s[2] + box->lo[2];
 }
 
-/* A point that keeps its fractional coordinates from box `from` to box `to`. */
-static inline void gp_box_remap_point(const gp_box *from, const gp_box *to, double *x, double *y, double *z)
-{
-    double r[3] = {*x, *y, *z}, s[3];
-    gp_box_to_frac(from, r, s);
-    gp_box_from_frac(to, s, r);
-    *x = r[0];
-    *y = r[1];
-    *z = r[2];
-}
-
 /* Lattice vector h n for integer image n. */
 void gp_box_lattice_shift(const gp_box *box, const int n[3], double shift[3]);
 

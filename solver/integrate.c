@@ -268,7 +268,7 @@ static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_s
         wz[i] += dtir[i] * tz[i];                                                                          \
     } while (0)
 
-/* gp_barostat_scale_velocity's operations. */
+/* The barostat's velocity scaling (barostat.h), in LAMMPS's operations. */
 #define SCALE(BARO, TRI, i)                                                                                \
     do {                                                                                                   \
         if (BARO) {                                                                                        \
