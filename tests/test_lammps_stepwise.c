@@ -9,11 +9,13 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
 
 #include "lmp_compare.h"
+#include "solve_job.h"
 
 #define AGREEMENT 1e-10
 
@@ -71,6 +73,23 @@ static void run_case(const stepwise_case *c)
     assert_true(d.momentum < 1e-12);
     if (c->expect_flip)
         assert_true(d.flipped);
+
+    /* Two threads: the same dump bit for bit, so the same bounds.  (64
+     * spheres are below the size at which the step runs threaded at all,
+     * so this guards the thread-count plumbing; test_determinism runs the
+     * threaded passes.) */
+    char gp_dump2[340];
+    snprintf(gp_dump2, sizeof gp_dump2, "%s/granpack-2threads.dump", dir);
+    char *gp_argv2[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", (char *)c->stress,
+                        "--pressure", "0.05", "--pdamp", pdamp, "--drag", drag, "--friction", "0.1",
+                        "--dt", "0.02", "--dump", gp_dump2, "--threads", "2", NULL};
+    assert_int_equal(gp_test_run_program(gp_argv2, NULL), 0);
+    char *one = gp_test_slurp(gp_dump), *two = gp_test_slurp(gp_dump2);
+    assert_non_null(one);
+    assert_non_null(two);
+    assert_string_equal(one, two);
+    free(one);
+    free(two);
 }
 
 #define CASE(name, ...)                                   \
