@@ -33,16 +33,6 @@ gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
     }
 }
 
-/* m_eff of every pair when all masses are equal (computed with the pair
- * formula, so bit for bit the same), else 0. */
-static double uniform_meff(const gp_particles *p)
-{
-    for (int i = 1; i < p->n; i++)
-        if (p->mass[i] != p->mass[0])
-            return 0.0;
-    return p->n ? p->mass[0] * p->mass[0] / (p->mass[0] + p->mass[0]) : 0.0;
-}
-
 /* F = sum of +F_e over entries as i, -F_e as j; tau = -R sum of the torque
  * factors; in ascending pair order (cols precede the row: their i < k). */
 static void gather(const gp_near *nl, gp_particles *p, int k)
@@ -146,7 +136,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     /* A setup evaluation (no shear increment) always records, as LAMMPS's
      * setup leaves every pair's force known. */
     const int rec = record || mode == GP_FORCE_SETUP;
-    const gp_pair_args args = {law, p, nl, (const double(*)[3])shift, uniform_meff(p), mode == GP_FORCE_STEP,
+    const gp_pair_args args = {law, nl, (const double(*)[3])shift, nl->meff, mode == GP_FORCE_STEP,
                                rec};
     const gp_pair_kernel kernel = gp_pair_kernel_for(gp_isa_active());
     if (rec) {

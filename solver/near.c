@@ -121,6 +121,12 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
     for (int e = 0; e < t; e++)
         nl->col[nl->col_start[nl->j[e] + 1]++] = e;
 
+    /* m_eff of every pair when all masses are equal (the pair formula, so bit
+     * for bit the same), else 0: masses never change, so once per build. */
+    nl->meff = n ? p->mass[0] * p->mass[0] / (p->mass[0] + p->mass[0]) : 0.0;
+    for (int k = 1; k < n; k++)
+        if (p->mass[k] != p->mass[0])
+            nl->meff = 0.0;
     memcpy(nl->x0, p->x, (size_t)n * sizeof(double));
     memcpy(nl->y0, p->y, (size_t)n * sizeof(double));
     memcpy(nl->z0, p->z, (size_t)n * sizeof(double));

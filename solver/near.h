@@ -53,6 +53,7 @@ typedef struct {
                                   it, packed so that one particle is two cache lines */
     gp_box box_at_build;
     double cut;
+    double meff;               /* m_eff of every pair when all masses are equal, else 0 */
     long builds;
 } gp_near;
 

@@ -13,7 +13,6 @@
 
 typedef struct {
     const gp_contact_law *law;
-    const gp_particles *p;
     gp_near *nl;
     const double (*shift)[3];  /* GP_IMAGE_CODES lattice shifts */
     double meff;               /* m_eff of every pair when all masses are equal, else 0 */
