@@ -29,7 +29,7 @@
 #define FIT_GTOL 1e-10
 
 /* phi is "constant" when its range is below this fraction of |phi|: far
- * under any DEM noise (PHYSICS.md: seed-to-seed spread ~1e-3). */
+ * under any DEM noise (seed-to-seed spread ~1e-3). */
 #define FIT_CONST_RTOL 1e-12
 
 /* Covariance: columns of R with |R_kk| <= epsrel |R_11| are treated as

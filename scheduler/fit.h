@@ -1,4 +1,4 @@
-/* fit.h: Method III compaction-law fits of phi(N_cycle) (PHYSICS.md section 6,
+/* fit.h: Method III compaction-law fits of phi(N_cycle) (docs/physics.md section 6,
  * paper section "Packing method dependence", Figure "cycles").
  *
  * Two four-parameter laws, fitted by GSL's trust-region nonlinear least squares

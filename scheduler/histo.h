@@ -1,4 +1,4 @@
-/* histo.h: histograms aggregated over seeds (PHYSICS.md section 6: the
+/* histo.h: histograms aggregated over seeds (docs/physics.md section 6: the
  * uncertainty of a measured quantity is the standard deviation over seeds).
  * Each seed's histogram, e.g. P(F_s / (mu F_n)) from
  * gp_analysis_force_histogram, is normalised to sum 1; the aggregate is the

@@ -10,13 +10,13 @@
  * Caller text is drawn literally (gnuplot's "enhanced" markup is off for
  * every title and label; only the 10^n ticks of log axes use it): write
  * "F_s/(μ F_n)" in UTF-8, not "F_s/({/Symbol m} F_n)".  Figures need axis labels with
- * units; the GP_PLOT_LABEL_* strings are the ones PHYSICS.md implies. */
+ * units; the GP_PLOT_LABEL_* strings are the ones docs/physics.md implies. */
 #ifndef GP_PLOT_H
 #define GP_PLOT_H
 
 #include <stddef.h>
 
-/* Axis labels with units (PHYSICS.md "Units": d = 1, k_n = 1, pressure in k_n/d). */
+/* Axis labels with units (docs/physics.md section 0: d = 1, k_n = 1, pressure in k_n/d). */
 #define GP_PLOT_LABEL_PHI "packing fraction φ (dimensionless)"
 #define GP_PLOT_LABEL_Z "coordination number Z, rattlers removed (dimensionless)"
 #define GP_PLOT_LABEL_PRESSURE "applied pressure P_a (k_n/d)"

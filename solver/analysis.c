@@ -1,4 +1,4 @@
-/* analysis.c: measurements of a packing from its contact list (PHYSICS.md
+/* analysis.c: measurements of a packing from its contact list (docs/physics.md
  * section 6).  Pure functions: nothing here reads or keeps solver state.
  *
  * Rattler removal runs as one worklist pass in O(N + C): every particle that

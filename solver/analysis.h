@@ -1,4 +1,4 @@
-/* analysis.h: measurements of a packing from its contact list (PHYSICS.md
+/* analysis.h: measurements of a packing from its contact list (docs/physics.md
  * section 6): phi, Z with and without rattlers (iterative removal), the
  * fraction of sliding contacts and the histogram of F_s / (mu F_n).
  * Pure functions of their inputs: no solver state. */

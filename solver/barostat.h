@@ -1,5 +1,5 @@
 /* barostat.h: the MTK / Shinoda / Parrinello-Rahman barostat of LAMMPS fix
- * nph/sphere with pchain 0 and ptemp 1 (PHYSICS.md section 2).
+ * nph/sphere with pchain 0 and ptemp 1 (docs/physics.md section 2).
  *
  * The state is the box strain rate eps_dot in Voigt order
  * [xx, yy, zz, yz, xz, xy].  A stress mode decides which components are

@@ -1,4 +1,4 @@
-/* force.h: the gran/hooke/history contact law (PHYSICS.md section 1):
+/* force.h: the gran/hooke/history contact law (docs/physics.md section 1):
  * Hookean normal spring with velocity damping, tangential spring with
  * history and damping, Coulomb slider; forces, torques and the virial. */
 #ifndef GP_FORCE_H

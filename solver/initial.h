@@ -1,4 +1,4 @@
-/* initial.h: the dilute initial state of a packing job (PHYSICS.md
+/* initial.h: the dilute initial state of a packing job (docs/physics.md
  * section 5): N unit spheres at volume fraction phi0 in a cube, placed
  * without overlaps (random sequential addition) or uniformly at random
  * with overlaps (as LAMMPS create_atoms random), and zero velocities or

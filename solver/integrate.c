@@ -1,5 +1,5 @@
 /* integrate.c: the time step (see integrate.h).  gp_sim_step is meant to
- * be read against PHYSICS.md section 2; each phase is a named call. */
+ * be read against docs/physics.md section 2; each phase is a named call. */
 #include "integrate.h"
 
 #include <math.h>

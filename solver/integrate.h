@@ -1,5 +1,5 @@
 /* integrate.h: a simulation (box, particles, contacts, barostat) and its
- * velocity-Verlet time step in exactly the order of PHYSICS.md section 2.
+ * velocity-Verlet time step in exactly the order of docs/physics.md section 2.
  * Everything is allocated by gp_sim_setup (or the first step after a
  * checkpoint is restored); gp_sim_step allocates nothing else except when a
  * neighbour rebuild outgrows the pair arrays. */

@@ -16,7 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Defaults: PHYSICS.md sections 1, 5 and 6 and the paper (dt = 0.02 tau,
+/* Defaults: docs/physics.md sections 1, 5 and 6 and the paper (dt = 0.02 tau,
  * phi0 = 0.05, Kn = Kt = 1, gamma_n = gamma_t = 0.5, delta_phi = 0.01). */
 #define GP_DEFAULT_DT 0.02
 #define GP_DEFAULT_PHI0 0.05
@@ -26,7 +26,7 @@
 #define GP_DEFAULT_GAMMA_T 0.5
 #define GP_DEFAULT_DPHI 0.01
 #define GP_DEFAULT_P_UNJAM_FRACTION 1e-3 /* of p_initial */
-/* Jamming detector (PHYSICS.md section 5; thresholds chosen for this solver). */
+/* Jamming detector (docs/physics.md section 5; thresholds chosen for this solver). */
 #define GP_DEFAULT_KE_TOL 1e-4
 #define GP_DEFAULT_STRESS_TOL 1e-2
 #define GP_DEFAULT_SHEAR_TOL 1e-3
@@ -34,7 +34,7 @@
 #define GP_DEFAULT_CHECK_INTERVAL 10.0
 #define GP_DEFAULT_WINDOW 200.0
 #define GP_DEFAULT_MAX_TIME 2e5
-/* Rattlers (PHYSICS.md section 6): d + 1 = 4 frictionless, 2 frictional. */
+/* Rattlers (docs/physics.md section 6): d + 1 = 4 frictionless, 2 frictional. */
 #define GP_DEFAULT_Z_MIN_FRICTIONLESS 4
 #define GP_DEFAULT_Z_MIN_FRICTIONAL 2
 #define GP_DEFAULT_FRICTION_THRESHOLD 0.01
@@ -341,7 +341,7 @@ static int parse_barostat(gp_reader *r, const cJSON *root, gp_job *job)
     return 0;
 }
 
-/* Which protocol keys a method uses: PHYSICS.md section 5. */
+/* Which protocol keys a method uses: docs/physics.md section 5. */
 static int method_uses(gp_method m, const char *key)
 {
     if (strcmp(key, "pressure") == 0)

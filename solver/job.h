@@ -1,6 +1,6 @@
 /* job.h: one packing job (one seed, one parameter point, one protocol), as
  * read from the job JSON of schemas/job.schema.json.  gp_job_parse fills every
- * default of PHYSICS.md and validates every field; gp_job_to_json echoes the
+ * default of docs/physics.md and validates every field; gp_job_to_json echoes the
  * job back with its defaults filled in (for the result file).  The echo is
  * the job's identity (checkpoints are matched to jobs by it), so it holds
  * every field that can change a result and nothing else: `threads`, an

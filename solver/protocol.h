@@ -1,4 +1,4 @@
-/* protocol.h: the packing protocols of the paper (PHYSICS.md section 5) as
+/* protocol.h: the packing protocols of the paper (docs/physics.md section 5) as
  * sequences of jamming stages, and the jammed states they produce.
  *   I   jam at `pressure` from the dilute state            -> state "final"
  *   II  jam at p_initial, then at `pressure`                -> "initial", "final"

@@ -1,4 +1,4 @@
-/* stress.h: kinetic tensor and pressure tensor (PHYSICS.md section 2).
+/* stress.h: kinetic tensor and pressure tensor (docs/physics.md section 2).
  * Tensors are in LAMMPS order xx, yy, zz, xy, xz, yz; pressure is positive
  * when compressive.  The kinetic part includes rotation (compute
  * temp/sphere), with no factor 1/2. */

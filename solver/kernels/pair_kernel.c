@@ -1,5 +1,5 @@
 /* pair_kernel.c: the gran/hooke/history contact law per near-list entry
- * (see pair_kernel.h and PHYSICS.md section 1).  The arithmetic
+ * (see pair_kernel.h and docs/physics.md section 1).  The arithmetic
  * follows LAMMPS pair gran/hooke/history operation by operation, so that the
  * two codes agree to roundoff; written without branches (every quantity is
  * computed and the law's cases are selected), so that the compiler can

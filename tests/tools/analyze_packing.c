@@ -1,5 +1,5 @@
 /* analyze_packing.c: phi and Z of a packing stored as a LAMMPS data file,
- * with granpack's analysis (PHYSICS.md section 6), so that packings made by
+ * with granpack's analysis (docs/physics.md section 6), so that packings made by
  * lmp and by granpack-solve are measured by the same code.
  *
  *   analyze_packing DATA MU [Z_MIN]
