@@ -16,6 +16,7 @@
 #define GP_LIMIT_CAMPAIGN_BYTES (1L << 20)   /* a campaign JSON */
 #define GP_LIMIT_DATA_BYTES (1L << 30)       /* a LAMMPS data file (--data, initial.data) */
 #define GP_LIMIT_RESULT_BYTES (64L << 20)    /* a result JSON (read by the scheduler) */
+#define GP_LIMIT_RESULT_VALUES (4L << 20)    /* JSON values in a result: cJSON takes ~80 bytes a value */
 #define GP_LIMIT_CHECKPOINT_BYTES (4L << 30) /* a checkpoint (and at most what the job's own can take) */
 
 /* Strings. */
