@@ -31,7 +31,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
 #define GP_SLURM_INTERPRETER_MAX 255 /* a "#!" line the kernel reads whole (BINPRM_BUF_SIZE - 1) */
 
 typedef struct {
@@ -313,22 +312,39 @@ static double num(const cJSON *o, const char *key)
     return cJSON_IsNumber(v) ? v->valuedouble : NAN;
 }
 
+/* An end record is ours (cmd_slurm_task.c): a few numbers and a stderr
+ * tail of GP_BACKEND_TAIL bytes, each escaped by cJSON to at most 6. */
+#define GP_SLURM_END_BYTES (6 * GP_BACKEND_TAIL + 4096)
+
+/* The number at key when it is an integer in [lo, hi]: 1 with *out set, else 0
+ * (a double out of int's range must not be converted). */
+static int int_in(const cJSON *o, const char *key, int lo, int hi, int *out)
+{
+    double v = num(o, key);
+    if (!(v >= lo && v <= hi) || v != floor(v))
+        return 0;
+    *out = (int)v;
+    return 1;
+}
+
 /* Fills *e from the task's end record; 0, or -1 when there is none (of this
  * submission). */
 static int read_end(const stask *k, gp_task_end *e)
 {
     char path[PATH_MAX + 16];
     task_file(k, ".end.json", path, sizeof path);
-    char *text = gp_util_read_file(path, NULL);
+    char *text = gp_util_read_file(path, GP_SLURM_END_BYTES, NULL, NULL, 0);
     cJSON *doc = text ? cJSON_Parse(text) : NULL;
     free(text);
+    int exit_code = 0, sig = 0;
+    double wall = num(doc, "wall_seconds");
     int ok = doc && num(doc, "array_index") == k->array_index &&
              (k->array_job_id == 0 || num(doc, "array_job_id") == (double)k->array_job_id) &&
-             !isnan(num(doc, "exit_code"));
+             int_in(doc, "exit_code", -1, 255, &exit_code);
     if (ok) {
-        e->exit_code = (int)num(doc, "exit_code");
-        e->signal = isnan(num(doc, "signal")) ? 0 : (int)num(doc, "signal");
-        e->wall_seconds = isnan(num(doc, "wall_seconds")) ? 0 : num(doc, "wall_seconds");
+        e->exit_code = exit_code;
+        e->signal = int_in(doc, "signal", 0, 255, &sig) ? sig : 0;
+        e->wall_seconds = wall >= 0 && wall < 1e12 ? wall : 0;
         const cJSON *t = cJSON_GetObjectItemCaseSensitive(doc, "stderr_tail");
         snprintf(e->stderr_tail, sizeof e->stderr_tail, "%s", cJSON_IsString(t) ? t->valuestring : "");
     }

@@ -10,10 +10,10 @@
  * (max_attempts, time_limit, threads) go into no job, so changing them changes
  * no key. */
 #include "campaign.h"
+#include "gp_limits.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
-#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <stdarg.h>
@@ -753,12 +753,19 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
 int gp_campaign_load(const char *path, gp_campaign *c, char *err, size_t errlen)
 {
     memset(c, 0, sizeof *c);
-    char *text = gp_util_read_file(path, NULL);
+    char why[256];
+    size_t len;
+    char *text = gp_util_read_file(path, GP_LIMIT_CAMPAIGN_BYTES, &len, why, sizeof why);
     if (!text) {
-        snprintf(err, errlen, "%s: cannot read: %s", path, strerror(errno));
+        snprintf(err, errlen, "%s: cannot read: %s", path, why);
         return -1;
     }
-    if (strlen(text) == 0) {
+    if (strlen(text) != len) { /* cJSON would read up to the NUL and ignore the rest */
+        snprintf(err, errlen, "%s: $: not valid JSON (a NUL byte at byte %zu)", path, strlen(text));
+        free(text);
+        return -1;
+    }
+    if (len == 0) {
         free(text);
         snprintf(err, errlen, "%s: $: not valid JSON (the file is empty)", path);
         return -1;

@@ -25,6 +25,7 @@
  * the database; the tasks only read and write files in the work directory. */
 #include "backend.h"
 #include "cli.h"
+#include "gp_limits.h"
 #include "notify.h"
 #include "result.h"
 #include "slurm.h"
@@ -407,10 +408,16 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .slurm_array_index = e->slurm_array_index,
         .slurm_state = e->slurm_state[0] ? e->slurm_state : NULL,
     };
-    char error[1024] = "", line[512], path[PATH_MAX];
-    char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path), NULL);
+    char error[1024] = "", line[512], path[PATH_MAX], perr[512] = "";
+    /* A result that is too large (or not a file) is refused unread: the
+     * attempt fails and nothing of it is stored. */
+    char why[256];
+    char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path),
+                                   GP_LIMIT_RESULT_BYTES, NULL, why, sizeof why);
+    int missing = !text && errno == ENOENT;
+    if (!text && !missing)
+        snprintf(perr, sizeof perr, "the result file cannot be read: %s", why);
     gp_result res = {0};
-    char perr[512] = "";
     int parsed = text && gp_result_parse(text, &res, perr, sizeof perr) == 0;
     last_line(e->stderr_tail, line, sizeof line);
 
@@ -436,7 +443,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
                  e->signal);
     } else if (e->exit_code == 0) {
         a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "exit 0 but %s", !text ? "no result file"
+        snprintf(error, sizeof error, "exit 0 but %s", missing ? "no result file"
                  : !parsed ? perr : "result status is \"error\"");
     } else if (e->lost) {
         a.outcome = GP_OUTCOME_FAILED;
@@ -455,7 +462,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     }
     if (error[0])
         a.error = error;
-    a.result = text;
+    a.result = parsed ? text : NULL; /* a result that is refused is not kept */
 
     gp_job_state next = GP_JOB_QUEUED;
     int rc = gp_store_finish(r->store, s->job, &r->self, &a, &next);

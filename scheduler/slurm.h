@@ -10,10 +10,15 @@
 #ifndef GP_SLURM_H
 #define GP_SLURM_H
 
+#include <limits.h>
 #include <stddef.h>
 
 #define GP_SLURM_VIA_SBATCH "sbatch" /* the `via` of the command-line client */
 #define GP_SLURM_DEFAULT_MAX_ARRAY 1001 /* Slurm's default MaxArraySize */
+#define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
+/* A batch script (backend_slurm.c writes it, granpack slurm-task reads it):
+ * two header lines and one line per task, each at most a path long. */
+#define GP_SLURM_SCRIPT_BYTES ((size_t)(GP_SLURM_MAX_TASKS + 4) * (PATH_MAX + 16))
 
 /* One array task as the cluster reports it. */
 typedef struct {

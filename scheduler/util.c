@@ -4,49 +4,113 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
-char *gp_util_read_file(const char *path, size_t *len)
+static char *read_fail(int saved, char *err, size_t errlen, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static char *read_fail(int saved, char *err, size_t errlen, const char *fmt, ...)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            char *bigger = realloc(buf, cap * 2);
-            if (!bigger) {
+    if (err && errlen) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err, errlen, fmt, ap);
+        va_end(ap);
+    }
+    errno = saved;
+    return NULL;
+}
+
+/* Why a file of this type is not read. */
+static char *not_regular(const struct stat *sb, char *err, size_t errlen)
+{
+    if (S_ISDIR(sb->st_mode))
+        return read_fail(EISDIR, err, errlen, "is a directory");
+    return read_fail(EINVAL, err, errlen, "not a regular file (%s)",
+                     S_ISCHR(sb->st_mode) ? "a character device" : S_ISBLK(sb->st_mode) ? "a block device"
+                     : S_ISFIFO(sb->st_mode) ? "a FIFO" : S_ISSOCK(sb->st_mode) ? "a socket" : "a special file");
+}
+
+static char *too_large(long long size, size_t max, char *err, size_t errlen)
+{
+    return read_fail(EFBIG, err, errlen, "too large: %s%lld bytes, more than the limit of %zu bytes",
+                     size < 0 ? "more than " : "", size < 0 ? (long long)max : size, max);
+}
+
+char *gp_util_read_file(const char *path, size_t max, size_t *len, char *err, size_t errlen)
+{
+    /* stat first, so that a device or FIFO is never even opened (opening
+     * one can block or have effects); fstat again on what was opened, in
+     * case the path changed in between. */
+    struct stat sb;
+    if (stat(path, &sb) != 0)
+        return read_fail(errno, err, errlen, "%s", strerror(errno));
+    if (!S_ISREG(sb.st_mode))
+        return not_regular(&sb, err, errlen);
+    if (sb.st_size < 0 || (unsigned long long)sb.st_size > max)
+        return too_large((long long)sb.st_size, max, err, errlen);
+    int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+    if (fd < 0)
+        return read_fail(errno, err, errlen, "%s", strerror(errno));
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        int saved = errno;
+        close(fd);
+        if (!S_ISREG(sb.st_mode))
+            return not_regular(&sb, err, errlen);
+        return read_fail(saved, err, errlen, "%s", strerror(saved));
+    }
+    /* The size is a hint (files in /proc say 0, a file may grow): read to
+     * the end, but never more than max + 1 bytes. */
+    size_t cap = (size_t)sb.st_size < max ? (size_t)sb.st_size + 1 : max + 1;
+    if (cap < 4096 && max >= 4096)
+        cap = 4096;
+    size_t n = 0;
+    char *buf = malloc(cap + 1);
+    if (!buf) {
+        close(fd);
+        return read_fail(ENOMEM, err, errlen, "out of memory");
+    }
+    for (;;) {
+        if (n == cap) {
+            if (cap > max)
+                break; /* max + 1 bytes read: too large */
+            size_t bigger = cap > max / 2 ? max + 1 : 2 * cap;
+            char *b = realloc(buf, bigger + 1);
+            if (!b) {
                 free(buf);
-                buf = NULL;
-                errno = ENOMEM;
-                break;
+                close(fd);
+                return read_fail(ENOMEM, err, errlen, "out of memory");
             }
-            buf = bigger;
-            cap *= 2;
+            buf = b;
+            cap = bigger;
         }
-        size_t got = fread(buf + n, 1, cap - n - 1, f);
-        n += got;
-        if (got == 0) {
-            if (ferror(f)) {
-                free(buf);
-                buf = NULL;
-                errno = EIO;
-            }
+        ssize_t got = read(fd, buf + n, cap - n);
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got < 0) {
+            int saved = errno;
+            free(buf);
+            close(fd);
+            return read_fail(saved, err, errlen, "%s", strerror(saved));
+        }
+        if (got == 0)
             break;
-        }
+        n += (size_t)got;
     }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        if (len)
-            *len = n;
+    close(fd);
+    if (n > max) {
+        free(buf);
+        return too_large(-1, max, err, errlen);
     }
+    buf[n] = '\0';
+    if (len)
+        *len = n;
     return buf;
 }
 

@@ -6,9 +6,13 @@
 #include <stddef.h>
 #include <cjson/cJSON.h>
 
-/* Reads all of `path` into a new NUL-terminated buffer (free with free()).
- * Returns NULL and sets errno on failure; *len gets the byte count if len. */
-char *gp_util_read_file(const char *path, size_t *len);
+/* Reads all of `path`, a regular file of at most `max` bytes, into a new
+ * NUL-terminated buffer (free with free()); *len gets the byte count if len.
+ * A directory, a device, a FIFO or a file larger than max is refused before
+ * anything is read from it.  Returns NULL on failure with errno set and,
+ * when err is given, the reason in err without the path ("is a directory",
+ * "not a regular file", "too large: ...", strerror). */
+char *gp_util_read_file(const char *path, size_t max, size_t *len, char *err, size_t errlen);
 
 /* Writes `len` bytes to `path` through a temporary file in the same
  * directory, fsync and rename, so readers see the old or the new file,

@@ -18,6 +18,9 @@
  *   FAKE_SOLVE_THREADS_FILE  "RUNNING MOST": the threads of the fake solvers running now and the
  *                            most ever running at once (each adds its N while it holds its
  *                            checkpoint; a crashed one is never taken off)
+ *   FAKE_SOLVE_RESULT_FROM   instead of writing a result, make RESULT.json a symbolic link to this
+ *                            path (any file, a directory, /dev/zero) and exit 0: what the
+ *                            scheduler's result reader must survive
  *   FAKE_SOLVE_KWW           "phi_0,phi_inf,alpha,beta,noise": method III's phi at cycle k follows
  *                            KWW, phi_inf - (phi_inf - phi_0) exp(-(k/alpha)^beta), plus a uniform
  *                            deviate of width `noise` per seed and cycle (default: random phi)
@@ -370,7 +373,18 @@ int main(int argc, char **argv)
         count_threads(-threads);
         return 1;
     }
-    write_result(result, job_text, job, NULL, threads);
+    const char *from = getenv("FAKE_SOLVE_RESULT_FROM");
+    if (from) {
+        char tmp[4200];
+        snprintf(tmp, sizeof tmp, "%s.tmp%ld", result, (long)getpid());
+        unlink(tmp);
+        if (symlink(from, tmp) != 0 || rename(tmp, result) != 0) {
+            fprintf(stderr, "fake_solve: cannot link %s to %s: %s\n", result, from, strerror(errno));
+            return 1;
+        }
+    } else {
+        write_result(result, job_text, job, NULL, threads);
+    }
     logf_line("end %s %ld", ckpt, (long)getpid());
     count_threads(-threads);
     cJSON_Delete(job);
