@@ -418,7 +418,11 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     if (!text && !missing)
         snprintf(perr, sizeof perr, "the result file cannot be read: %s", why);
     gp_result res = {0};
-    int parsed = text && gp_result_parse(text, &res, perr, sizeof perr) == 0;
+    char *job_json = NULL;
+    if (text && gp_store_job_json(r->store, s->job, &job_json) != 0)
+        snprintf(perr, sizeof perr, "%s", gp_store_errmsg(r->store));
+    int parsed = job_json && gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) == 0;
+    free(job_json);
     last_line(e->stderr_tail, line, sizeof line);
 
     if (e->exit_code == 0 && parsed && res.ok) {

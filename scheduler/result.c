@@ -1,12 +1,23 @@
 /* result.c: parses the solver's result file (see result.h).  Only the fields
- * the tables need are read; the whole text is stored as it came. */
+ * the tables need are read; the whole text is stored as it came.
+ *
+ * A result is data from another process, possibly damaged or hostile: its
+ * size and its number of values are checked before cJSON allocates for it,
+ * the states are walked once (cJSON_ArrayForEach; repeated indices are found
+ * by sorting, not by comparing every pair), and no double is converted to an
+ * integer type unless it is a whole number within that type's range. */
 #include "result.h"
+#include "gp_limits.h"
+#include "util.h"
 
 #include <cjson/cJSON.h>
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#define GP_RESULT_MAX_CONTACTS 9007199254740992.0 /* 2^53: every integer below is a double */
 
 static int number(const cJSON *st, const char *key, size_t i, int nullable, double *out, char *err,
                   size_t errlen)
@@ -16,22 +27,131 @@ static int number(const cJSON *st, const char *key, size_t i, int nullable, doub
         *out = NAN;
         return 0;
     }
-    if (!cJSON_IsNumber(x)) {
+    if (!cJSON_IsNumber(x) || !isfinite(x->valuedouble)) {
         snprintf(err, errlen, "result: $.states[%zu].%s: %s", i, key,
-                 x ? "expected a number" : "missing");
+                 !x ? "missing" : cJSON_IsNumber(x) ? "must be a finite number" : "expected a number");
         return -1;
     }
     *out = x->valuedouble;
     return 0;
 }
 
-int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
+/* A whole number in [0, max] at st.key. */
+static int whole(const cJSON *st, const char *key, size_t i, double max, double *out, char *err,
+                 size_t errlen)
+{
+    if (number(st, key, i, 0, out, err, errlen) != 0)
+        return -1;
+    if (*out < 0 || *out > max || *out != floor(*out)) {
+        snprintf(err, errlen, "result: $.states[%zu].%s: expected a whole number from 0 to %.17g, "
+                 "got %.17g", i, key, max, *out);
+        return -1;
+    }
+    return 0;
+}
+
+typedef struct {
+    int idx;
+    size_t at;
+} index_at;
+
+static int by_index(const void *a, const void *b)
+{
+    const index_at *x = a, *y = b;
+    if (x->idx != y->idx)
+        return x->idx < y->idx ? -1 : 1;
+    return (x->at > y->at) - (x->at < y->at);
+}
+
+/* The first state (in file order) whose index an earlier one has: its
+ * position, or n when none repeats.  O(n log n). */
+static size_t first_repeat(const gp_state_row *st, size_t n, int *ok)
+{
+    index_at *v = malloc((n ? n : 1) * sizeof *v);
+    *ok = v != NULL;
+    if (!v)
+        return n;
+    for (size_t i = 0; i < n; i++)
+        v[i] = (index_at){st[i].idx, i};
+    qsort(v, n, sizeof *v, by_index);
+    size_t first = n;
+    for (size_t i = 1; i < n; i++)
+        if (v[i].idx == v[i - 1].idx && v[i].at < first)
+            first = v[i].at; /* the second of its run: the first repeat of that index */
+    free(v);
+    return first;
+}
+
+/* What of a job's protocol bounds its states. */
+typedef struct {
+    char method[4];
+    double cycles, steps, dphi;
+} job_protocol;
+
+static int read_job_protocol(const char *job_json, job_protocol *p, char *err, size_t errlen)
+{
+    memset(p, 0, sizeof *p);
+    cJSON *job = job_json ? cJSON_Parse(job_json) : NULL;
+    const cJSON *pr = cJSON_GetObjectItemCaseSensitive(job, "protocol");
+    const cJSON *m = cJSON_GetObjectItemCaseSensitive(pr, "method");
+    if (!cJSON_IsString(m) || strlen(m->valuestring) >= sizeof p->method) {
+        cJSON_Delete(job);
+        snprintf(err, errlen, "result: the job has no protocol method");
+        return -1;
+    }
+    snprintf(p->method, sizeof p->method, "%s", m->valuestring);
+    const cJSON *c = cJSON_GetObjectItemCaseSensitive(pr, "cycles");
+    const cJSON *s = cJSON_GetObjectItemCaseSensitive(pr, "steps");
+    const cJSON *d = cJSON_GetObjectItemCaseSensitive(pr, "dphi");
+    p->cycles = cJSON_IsNumber(c) ? c->valuedouble : 1;
+    p->steps = cJSON_IsNumber(s) ? s->valuedouble : 1;
+    p->dphi = cJSON_IsNumber(d) ? d->valuedouble : 0.01; /* granpack-solve's default */
+    cJSON_Delete(job);
+    return 0;
+}
+
+/* The most states the job can produce (result.h); phi0 is the result's
+ * state 0 phi (method V). */
+static double max_states(const job_protocol *p, double phi0)
+{
+    if (strcmp(p->method, "I") == 0)
+        return 1;
+    if (strcmp(p->method, "II") == 0)
+        return 2;
+    if (strcmp(p->method, "III") == 0)
+        return p->cycles;
+    if (strcmp(p->method, "IV") == 0)
+        return p->steps + 1;
+    if (strcmp(p->method, "V") == 0)
+        return p->dphi > 0 && phi0 > 0 ? 1 + ceil(phi0 / p->dphi) : 1;
+    return INFINITY; /* a method the scheduler does not know: the solver's to judge */
+}
+
+static int parse(const char *text, const job_protocol *job, gp_result *r, char *err, size_t errlen)
 {
     memset(r, 0, sizeof *r);
+    size_t len = strlen(text);
+    if (len > GP_LIMIT_RESULT_BYTES) {
+        snprintf(err, errlen, "result: too large: %zu bytes, more than the limit of %ld bytes", len,
+                 (long)GP_LIMIT_RESULT_BYTES);
+        return -1;
+    }
+    size_t values = gp_util_json_values(text);
+    if (values > GP_LIMIT_RESULT_VALUES) {
+        snprintf(err, errlen, "result: too large: %zu values or more, more than the limit of %ld",
+                 values, (long)GP_LIMIT_RESULT_VALUES);
+        return -1;
+    }
     cJSON *root = cJSON_Parse(text);
     if (!cJSON_IsObject(root)) {
         cJSON_Delete(root);
         snprintf(err, errlen, "result: $: not a JSON object");
+        return -1;
+    }
+    char where[256];
+    if (gp_util_json_find_nul(text, root, where, sizeof where)) {
+        cJSON_Delete(root);
+        snprintf(err, errlen, "result: %s: a string holds \\u0000 (a NUL character)", where);
         return -1;
     }
     const cJSON *status = cJSON_GetObjectItemCaseSensitive(root, "status");
@@ -65,7 +185,8 @@ int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
         return -1;
     }
     size_t i = 0;
-    for (const cJSON *st = states->child; st; st = st->next, i++) {
+    const cJSON *st;
+    cJSON_ArrayForEach(st, states) {
         gp_state_row *row = &r->states[i];
         const cJSON *label = cJSON_GetObjectItemCaseSensitive(st, "label");
         const cJSON *index = cJSON_GetObjectItemCaseSensitive(st, "index");
@@ -76,13 +197,18 @@ int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
             goto bad;
         }
         r->labels[i] = strdup(label->valuestring);
+        r->n_states = i + 1;
         if (!r->labels[i]) {
             snprintf(err, errlen, "result: out of memory");
             goto bad;
         }
         row->label = r->labels[i];
-        row->idx = index->valueint;
-        row->contacts = (long long)contacts->valuedouble;
+        double idx, nc;
+        if (whole(st, "index", i, INT_MAX, &idx, err, errlen) != 0 ||
+            whole(st, "contacts", i, GP_RESULT_MAX_CONTACTS, &nc, err, errlen) != 0)
+            goto bad;
+        row->idx = (int)idx;
+        row->contacts = (long long)nc;
         if (number(st, "pressure_applied", i, 1, &row->pressure_applied, err, errlen) != 0 ||
             number(st, "pressure_measured", i, 0, &row->pressure_measured, err, errlen) != 0 ||
             number(st, "phi", i, 0, &row->phi, err, errlen) != 0 ||
@@ -92,20 +218,45 @@ int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
             number(st, "f_slide", i, 0, &row->f_slide, err, errlen) != 0 ||
             number(st, "t_jam", i, 1, &row->t_jam, err, errlen) != 0)
             goto bad;
-        r->n_states = i + 1;
-        for (size_t j = 0; j < i; j++)
-            if (r->states[j].idx == row->idx) {
-                snprintf(err, errlen, "result: $.states[%zu].index: %d repeats", i, row->idx);
-                goto bad;
-            }
+        i++;
+    }
+    int sorted;
+    size_t rep = first_repeat(r->states, n, &sorted);
+    if (!sorted) {
+        snprintf(err, errlen, "result: out of memory");
+        goto bad;
+    }
+    if (rep < n) {
+        snprintf(err, errlen, "result: $.states[%zu].index: %d repeats", rep, r->states[rep].idx);
+        goto bad;
+    }
+    double most = job ? max_states(job, r->states[0].phi) : INFINITY;
+    if ((double)n > most) {
+        snprintf(err, errlen, "result: $.states: %zu states, more than a method %s job of this "
+                 "protocol can produce (%.17g)", n, job->method, most);
+        goto bad;
     }
     cJSON_Delete(root);
     return 0;
 bad:
-    r->n_states = n;
     cJSON_Delete(root);
     gp_result_free(r);
     return -1;
+}
+
+int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
+{
+    return parse(text, NULL, r, err, errlen);
+}
+
+int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
+                            size_t errlen)
+{
+    job_protocol p;
+    memset(r, 0, sizeof *r);
+    if (read_job_protocol(job_json, &p, err, errlen) != 0)
+        return -1;
+    return parse(text, &p, r, err, errlen);
 }
 
 void gp_result_free(gp_result *r)

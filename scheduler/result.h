@@ -15,11 +15,22 @@ typedef struct {
     char **labels;
 } gp_result;
 
-/* Parses the result text.  Returns 0 with *r filled (free with
- * gp_result_free), or -1 with one line in err saying what is missing.
- * A result with status "error" parses successfully (ok = 0, no states
- * required). */
+/* Parses the result text, in time and memory linear in its length: a text
+ * of more than GP_LIMIT_RESULT_BYTES, or of more than GP_LIMIT_RESULT_VALUES
+ * JSON values, is refused before it is parsed.  Every number must be finite,
+ * and index and contacts whole numbers that fit (index an int, contacts at
+ * most 2^53).  Returns 0 with *r filled (free with gp_result_free), or -1
+ * with one line in err saying what is wrong.  A result with status "error"
+ * parses successfully (ok = 0, no states required). */
 int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen);
+
+/* As gp_result_parse, and refuses a result with more states than its job
+ * (the canonical job JSON the scheduler gave the solver) can produce: I 1,
+ * II 2, III cycles, IV steps + 1, V 1 + phi / dphi (phi of state 0: each
+ * volume step lowers phi by dphi, and the solver stops before 0). */
+int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
+                            size_t errlen);
+
 void gp_result_free(gp_result *r);
 
 #endif

@@ -444,6 +444,24 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
     return rc;
 }
 
+int gp_store_job_json(gp_store *s, long long job, char **json)
+{
+    *json = NULL;
+    sqlite3_stmt *st = prep(s, "SELECT job FROM jobs WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW && !(*json = strdup(col_text(st, 0))))
+        seterr(s, "%s: out of memory", s->path);
+    else if (rc == SQLITE_DONE)
+        seterr(s, "%s: no job %lld", s->path, job);
+    else if (rc != SQLITE_ROW)
+        dberr(s, "read job");
+    sqlite3_finalize(st);
+    return *json ? 0 : -1;
+}
+
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id)
 {
     sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1 OR"
@@ -855,7 +873,9 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     sqlite3_bind_text(st, 9, outcome_name(a->outcome), -1, SQLITE_STATIC);
     bind_opt_text(st, 10, a->error);
     bind_opt_text(st, 11, a->stderr_tail);
-    bind_opt_text(st, 12, a->result);
+    /* The result that makes a job done is kept once, in the job's row; an
+     * attempt keeps the result of a failed attempt (status "error"). */
+    bind_opt_text(st, 12, a->outcome == GP_OUTCOME_DONE ? NULL : a->result);
     if (a->slurm_job_id > 0) {
         sqlite3_bind_int64(st, 13, a->slurm_job_id);
         sqlite3_bind_int(st, 14, a->slurm_array_index);

@@ -39,6 +39,10 @@ const char *gp_store_errmsg(const gp_store *s);
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total);
 
+/* The job's canonical JSON (what its solver was given) into *json (free()).
+ * Returns 0, or -1 when there is no such job. */
+int gp_store_job_json(gp_store *s, long long job, char **json);
+
 /* Finds a campaign by id ("3") or name.  Returns 0, or -1 when unknown. */
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
 
@@ -111,7 +115,8 @@ typedef struct {
     int signal;               /* 0 unless killed by a signal */
     const char *error;        /* NULL when none */
     const char *stderr_tail;
-    const char *result;       /* result JSON text, or NULL */
+    const char *result;       /* result JSON text, or NULL: a done attempt's goes into the
+                                 job's row (jobs.result), any other's into the attempt's */
     const gp_state_row *states;
     size_t n_states;
     long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */

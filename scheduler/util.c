@@ -265,6 +265,81 @@ char *gp_util_json_canonical(cJSON *item)
     return cJSON_PrintUnformatted(item);
 }
 
+size_t gp_util_json_values(const char *text)
+{
+    size_t n = 1;
+    int in_string = 0;
+    for (const char *p = text; *p; p++) {
+        if (in_string) {
+            if (*p == '\\' && p[1])
+                p++;
+            else if (*p == '"')
+                in_string = 0;
+        } else if (*p == '"') {
+            in_string = 1;
+        } else if (*p == '[' || *p == '{' || *p == ',') {
+            n++;
+        }
+    }
+    return n;
+}
+
+/* The number (0-based, in document order) of the first string token of
+ * the text that holds the escape \u0000, or -1. */
+static long nul_string(const char *text)
+{
+    long k = -1;
+    int in_string = 0;
+    for (const char *p = text; *p; p++) {
+        if (!in_string) {
+            if (*p == '"') {
+                in_string = 1;
+                k++;
+            }
+        } else if (*p == '"') {
+            in_string = 0;
+        } else if (*p == '\\' && p[1]) {
+            if (p[1] == 'u' && strncmp(p + 2, "0000", 4) == 0)
+                return k;
+            p++;
+        }
+    }
+    return -1;
+}
+
+/* Walks the tree in document order (a member's key before its value),
+ * counting strings down in *k; builds the path of the one where it reaches
+ * 0.  Returns 1 when found.  cJSON limits nesting to CJSON_NESTING_LIMIT. */
+static int nul_walk(const cJSON *x, long *k, char *path, size_t len, size_t at)
+{
+    if (cJSON_IsString(x) && (*k)-- == 0)
+        return 1;
+    int object = cJSON_IsObject(x);
+    if (!object && !cJSON_IsArray(x))
+        return 0;
+    size_t i = 0;
+    for (const cJSON *c = x->child; c; c = c->next, i++) {
+        int n = object ? snprintf(path + at, len - at, ".%s", c->string)
+                       : snprintf(path + at, len - at, "[%zu]", i);
+        size_t next = n < 0 || (size_t)n >= len - at ? len - 1 : at + (size_t)n;
+        if ((object && (*k)-- == 0) || nul_walk(c, k, path, len, next))
+            return 1;
+        path[at] = '\0';
+    }
+    return 0;
+}
+
+int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_t len)
+{
+    long k = nul_string(text);
+    if (k < 0 || len < 2)
+        return 0;
+    snprintf(path, len, "$");
+    if (!nul_walk(root, &k, path, len, 1))
+        snprintf(path, len, "$"); /* cannot happen for the tree of this text */
+    return 1;
+}
+
 double gp_util_now(void)
 {
     struct timespec ts;

@@ -28,6 +28,18 @@ void gp_util_sha256_hex(const void *data, size_t len, char out[65]);
  * string (free with free()), or NULL when out of memory. */
 char *gp_util_json_canonical(cJSON *item);
 
+/* An upper bound on the number of values (cJSON nodes) of a JSON text,
+ * counted without parsing it (one per '[', '{' and ',' outside strings, plus
+ * one), so that a text can be refused before cJSON allocates ~80 bytes a
+ * value for it. */
+size_t gp_util_json_values(const char *text);
+
+/* Whether the JSON text, parsed into root (cJSON_Parse of the same text),
+ * holds a string or key with an escaped NUL (\u0000), which cJSON's
+ * NUL-terminated strings silently cut short ("ab\u0000c" reads as "ab").
+ * Returns 1 with the JSON path of the first one in path ("$.name"), else 0. */
+int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_t len);
+
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);
 

@@ -8,8 +8,11 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include <time.h>
+
 #include "campaign.h"
 #include "gp_limits.h"
+#include "result.h"
 #include "util.h"
 #include "test_sched_util.h"
 
@@ -54,6 +57,34 @@ static int lines(const char *text)
     return n;
 }
 
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+/* A result of n method-I-like states with indices 0..n-1 (index of state
+ * `repeat_at` repeats state 0's when repeat_at < n), each `extra` spliced
+ * into the state object. */
+static char *result_text(size_t n, size_t repeat_at, const char *extra)
+{
+    size_t cap = 256 + n * (256 + strlen(extra)), at = 0;
+    char *t = malloc(cap);
+    assert_non_null(t);
+    at += (size_t)snprintf(t + at, cap - at, "{\"status\": \"ok\", \"error\": null, \"states\": [");
+    for (size_t i = 0; i < n; i++)
+        at += (size_t)snprintf(t + at, cap - at,
+                               "%s{\"label\": \"s\", \"index\": %zu, \"contacts\": 10,"
+                               " \"pressure_applied\": 0.001, \"pressure_measured\": 0.001,"
+                               " \"phi\": 0.6, \"z\": 4, \"z_all\": 4, \"rattler_fraction\": 0,"
+                               " \"f_slide\": 0, \"t_jam\": 1%s}",
+                               i ? "," : "", i == repeat_at ? (size_t)0 : i, extra);
+    snprintf(t + at, cap - at, "]}");
+    return t;
+}
+
+static const char method_i_job[] = "{\"protocol\": {\"method\": \"I\", \"pressure\": 0.001}, \"seed\": 1}";
 
 /* ---- files that are not files, or too large (issue 17 items 3 and 7) ---- */
 
@@ -175,6 +206,154 @@ static void test_result_that_is_dev_zero_fails_the_attempt_at_once(void **state)
     free(dir);
 }
 
+static void test_done_result_is_stored_once(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "once", 2, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE result IS NOT NULL"), 2);
+    /* not a second copy in attempts.result (a 300 MB result was stored twice) */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'done'"
+                                       " AND result IS NULL"), 2);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
+static void test_run_refuses_a_hostile_result_and_stores_nothing_of_it(void **state)
+{
+    (void)state;
+    static const char *const message[] = {
+        "result: $.states: 2 states, more than a method I job of this protocol can produce (1)",
+        "result: $.states[0].contacts: expected a whole number",
+    };
+    for (size_t k = 0; k < 2; k++) {
+        char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *res = sched_fmt("%s/r.json", dir);
+        char *t = k == 0 ? result_text(2, 2, "") /* two states of a method I job */
+                         : sched_fmt("{\"status\": \"ok\", \"states\": [{\"contacts\": 7.8e24,"
+                                     " \"label\": \"final\", \"index\": 0, \"pressure_measured\": 0.001,"
+                                     " \"phi\": 0.6, \"z\": 4, \"z_all\": 4, \"rattler_fraction\": 0,"
+                                     " \"f_slide\": 0}]}");
+        sched_write(res, t);
+        char *out;
+        assert_int_equal(run_with_result(dir, db, res, &out), 1);
+        if (!strstr(out, message[k]))
+            fail_msg("case %zu: %s", k, out);
+        free(out);
+        assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"
+                                           " AND result IS NULL"), 1);
+        assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE result IS NOT NULL"), 0);
+        assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states"), 0);
+        free(t);
+        free(res);
+        free(db);
+        sched_rm_rf(dir);
+        free(dir);
+    }
+}
+
+static void test_result_parse_is_linear_in_its_states(void **state)
+{
+    (void)state;
+    /* 200 000 states: more than 4 minutes before the fix (every index was
+     * compared with every earlier one), well under a second now. */
+    size_t n = 200000;
+    char *t = result_text(n, n, ""), err[512];
+    gp_result r;
+    double t0 = now_s();
+    assert_int_equal(gp_result_parse(t, &r, err, sizeof err), 0);
+    double dt = now_s() - t0;
+    assert_int_equal(r.n_states, n);
+    gp_result_free(&r);
+    free(t);
+    printf("parsed %zu states in %.2f s\n", n, dt);
+    assert_true(dt < 8.0);
+    /* the repeat is still found, and named as before */
+    t = result_text(1000, 700, "");
+    assert_int_equal(gp_result_parse(t, &r, err, sizeof err), -1);
+    assert_string_equal(err, "result: $.states[700].index: 0 repeats");
+    free(t);
+}
+
+static void test_result_numbers_out_of_range_are_refused(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *what, *extra, *message;
+    } bad[] = {
+        /* spliced before the good fields: cJSON finds the first of repeated keys */
+        {"contacts 7.8e24 (UBSan: out of long long's range)", "\"contacts\": 7.8e24",
+         "result: $.states[0].contacts: expected a whole number from 0 to 9007199254740992, got 7.7999999999999995e+24"},
+        {"negative contacts", "\"contacts\": -1", "$.states[0].contacts: expected a whole number"},
+        {"fractional index", "\"index\": 1.5", "$.states[0].index: expected a whole number"},
+        {"index past int", "\"index\": 1e10", "$.states[0].index: expected a whole number from 0 to 2147483647"},
+        {"phi that overflows", "\"phi\": 1e999", "$.states[0].phi: must be a finite number"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        char *t = sched_fmt("{\"status\": \"ok\", \"states\": [{%s, \"label\": \"s\", \"index\": 0,"
+                            " \"contacts\": 10, \"pressure_measured\": 0.001, \"phi\": 0.6,"
+                            " \"z\": 4, \"z_all\": 4, \"rattler_fraction\": 0, \"f_slide\": 0}]}",
+                            bad[k].extra);
+        char err[512] = "";
+        gp_result r;
+        int rc = gp_result_parse(t, &r, err, sizeof err);
+        if (rc != -1 || !strstr(err, bad[k].message))
+            fail_msg("%s: rc %d, \"%s\"", bad[k].what, rc, err);
+        free(t);
+    }
+}
+
+static void test_result_with_more_states_than_its_job_is_refused(void **state)
+{
+    (void)state;
+    char err[512], *t = result_text(2, 2, "");
+    gp_result r;
+    assert_int_equal(gp_result_parse_for_job(t, method_i_job, &r, err, sizeof err), -1);
+    assert_string_equal(err, "result: $.states: 2 states, more than a method I job of this "
+                             "protocol can produce (1)");
+    free(t);
+    t = result_text(1, 1, "");
+    assert_int_equal(gp_result_parse_for_job(t, method_i_job, &r, err, sizeof err), 0);
+    gp_result_free(&r);
+    free(t);
+    /* method III: cycles states; V: step 0 and every dphi down to phi 0 */
+    t = result_text(6, 6, "");
+    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"III\", \"cycles\": 5}}",
+                                             &r, err, sizeof err), -1);
+    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"III\", \"cycles\": 6}}",
+                                             &r, err, sizeof err), 0);
+    gp_result_free(&r);
+    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"V\", \"dphi\": 0.2}}",
+                                             &r, err, sizeof err), -1); /* 1 + 0.6 / 0.2 = 4 */
+    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"IV\", \"steps\": 5}}",
+                                             &r, err, sizeof err), 0);
+    gp_result_free(&r);
+    free(t);
+}
+
+static void test_result_of_too_many_values_is_refused_before_parsing(void **state)
+{
+    (void)state;
+    /* 30 MB of "0," is 15 M values: 1.2 GB of cJSON nodes */
+    size_t n = 15u << 20;
+    char *t = malloc(2 * n + 64);
+    assert_non_null(t);
+    size_t at = (size_t)sprintf(t, "{\"status\": \"ok\", \"pad\": [");
+    for (size_t i = 0; i < n; i++, at += 2)
+        memcpy(t + at, "0,", 2);
+    strcpy(t + at, "0]}");
+    char err[512];
+    gp_result r;
+    assert_int_equal(gp_result_parse(t, &r, err, sizeof err), -1);
+    assert_non_null(strstr(err, "result: too large: "));
+    assert_non_null(strstr(err, "values or more, more than the limit of 4194304"));
+    free(t);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -182,6 +361,12 @@ int main(void)
         cmocka_unit_test(test_submit_of_dev_zero_or_a_directory_is_refused_at_once),
         cmocka_unit_test(test_result_too_large_fails_the_attempt_and_stores_nothing),
         cmocka_unit_test(test_result_that_is_dev_zero_fails_the_attempt_at_once),
+        cmocka_unit_test(test_done_result_is_stored_once),
+        cmocka_unit_test(test_run_refuses_a_hostile_result_and_stores_nothing_of_it),
+        cmocka_unit_test(test_result_parse_is_linear_in_its_states),
+        cmocka_unit_test(test_result_numbers_out_of_range_are_refused),
+        cmocka_unit_test(test_result_with_more_states_than_its_job_is_refused),
+        cmocka_unit_test(test_result_of_too_many_values_is_refused_before_parsing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
