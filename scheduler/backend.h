@@ -121,6 +121,10 @@ int gp_backend_slurm_adopt(gp_backend *b, const gp_task *t, const char *name, in
 /* The PREFIX of a task's files (its job_path less ".job.json") into out. */
 int gp_backend_task_prefix(const gp_task *t, char *out, size_t len);
 
+/* A time limit in seconds as Slurm's --time in whole minutes, 0 for none;
+ * any double gives a valid int (at most GP_LIMIT_TIME_LIMIT's minutes). */
+int gp_backend_slurm_minutes(double limit);
+
 static inline int gp_backend_start(gp_backend *b, const gp_task *t, char *err, size_t errlen)
 {
     return b->ops->start(b, t, err, errlen);

@@ -18,6 +18,7 @@
  * the end record it may have left is not read.  Then the end record tells
  * the exit status; without one the task was lost (killed hard, node gone). */
 #include "backend.h"
+#include "gp_limits.h"
 #include "slurm.h"
 #include "util.h"
 
@@ -203,6 +204,16 @@ static char *array_script(const slurm *s, const size_t *idx, int n)
     return text;
 }
 
+/* A campaign stored by an older granpack may hold any positive double
+ * (1e308 overflowed the int, and Slurm got no limit at all): such a one gets
+ * the longest limit a campaign may now have. */
+int gp_backend_slurm_minutes(double limit)
+{
+    if (!(limit > 0))
+        return 0;
+    return (int)ceil(fmin(limit, GP_LIMIT_TIME_LIMIT) / 60.0);
+}
+
 /* Submits tasks idx[0..n) (all of one time limit and thread count) as one array. */
 static void submit_array(slurm *s, size_t *idx, int n)
 {
@@ -218,7 +229,7 @@ static void submit_array(slurm *s, size_t *idx, int n)
         .script = script,
         .n_tasks = n,
         .throttle = s->o.throttle,
-        .time_minutes = limit > 0 ? (int)ceil(limit / 60.0) : 0,
+        .time_minutes = gp_backend_slurm_minutes(limit),
         .cpus_per_task = s->tasks[idx[0]].threads,
         .partition = s->partition,
         .work_dir = s->work_dir,

@@ -21,7 +21,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define GP_CAMPAIGN_MAX_JOBS 10000000 /* guards against a typo that expands to billions */
 #define PATH_LEN 256
 
 typedef struct {
@@ -71,13 +70,30 @@ static const char *type_name(const cJSON *x)
 }
 
 /* Value rules, mirroring the schema's "$defs". */
-typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_INT_GE2, R_BINS, R_THREADS } rule;
+typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_BINS, R_THREADS,
+               /* and the limits of gp_limits.h (the schemas' maxima) */
+               R_PARTICLES, R_SEEDS, R_ATTEMPTS, R_CYCLES, R_STEPS, R_TIME_LIMIT, R_MAX_TIME } rule;
 
-#define GP_CAMPAIGN_MAX_BINS 10000 /* job.schema.json histogram_bins maximum */
+/* A whole number from lo to hi. */
+static int int_range(vctx *v, const char *path, double d, long lo, long hi)
+{
+    if (d < lo || d > hi)
+        return fail(v, path, "must be from %ld to %ld (got %.17g)", lo, hi, d);
+    return 0;
+}
+
+/* A number > 0 and at most hi. */
+static int positive_to(vctx *v, const char *path, double d, double hi)
+{
+    if (!(d > 0) || d > hi)
+        return fail(v, path, "must be > 0 and at most %.17g (got %.17g)", hi, d);
+    return 0;
+}
 
 static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
 {
-    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_INT_GE2 || r == R_BINS || r == R_THREADS;
+    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_BINS || r == R_THREADS ||
+                  r == R_PARTICLES || r == R_SEEDS || r == R_ATTEMPTS || r == R_CYCLES || r == R_STEPS;
     if (!cJSON_IsNumber(x))
         return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
     double d = x->valuedouble;
@@ -101,15 +117,31 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
         if (d < 1) return fail(v, path, "must be >= 1 (got %.17g)", d);
         break;
     case R_BINS:
-        if (d < 1 || d > GP_CAMPAIGN_MAX_BINS)
-            return fail(v, path, "must be from 1 to %d (got %.17g)", GP_CAMPAIGN_MAX_BINS, d);
-        break;
-    case R_INT_GE2:
-        if (d < 2) return fail(v, path, "must be >= 2 (got %.17g)", d);
+        if (int_range(v, path, d, 1, GP_LIMIT_HISTOGRAM_BINS) != 0) return -1;
         break;
     case R_THREADS:
-        if (d < 1 || d > GP_CAMPAIGN_MAX_THREADS)
-            return fail(v, path, "must be from 1 to %d (got %.17g)", GP_CAMPAIGN_MAX_THREADS, d);
+        if (int_range(v, path, d, 1, GP_CAMPAIGN_MAX_THREADS) != 0) return -1;
+        break;
+    case R_PARTICLES:
+        if (int_range(v, path, d, 2, GP_LIMIT_PARTICLES) != 0) return -1;
+        break;
+    case R_SEEDS:
+        if (int_range(v, path, d, 1, GP_LIMIT_SEEDS) != 0) return -1;
+        break;
+    case R_ATTEMPTS:
+        if (int_range(v, path, d, 1, GP_LIMIT_MAX_ATTEMPTS) != 0) return -1;
+        break;
+    case R_CYCLES:
+        if (int_range(v, path, d, 1, GP_LIMIT_CYCLES) != 0) return -1;
+        break;
+    case R_STEPS:
+        if (int_range(v, path, d, 1, GP_LIMIT_STEPS) != 0) return -1;
+        break;
+    case R_TIME_LIMIT: /* a Slurm --time in minutes must fit an int, and so it does */
+        if (positive_to(v, path, d, GP_LIMIT_TIME_LIMIT) != 0) return -1;
+        break;
+    case R_MAX_TIME:
+        if (positive_to(v, path, d, GP_LIMIT_MAX_TIME) != 0) return -1;
         break;
     }
     *out = d;
@@ -196,6 +228,47 @@ static int axis_list(vctx *v, const cJSON *obj, const char *key, const char *pat
     return 1;
 }
 
+typedef struct {
+    double v;
+    size_t at;
+} value_at;
+
+static int by_value(const void *a, const void *b)
+{
+    const value_at *x = a, *y = b;
+    if (x->v != y->v)
+        return x->v < y->v ? -1 : 1;
+    return (x->at > y->at) - (x->at < y->at);
+}
+
+/* The first value (in list order) equal to an earlier one: 1 with its index
+ * in *i and the earlier one's in *j, 0 when all differ, -1 when out of
+ * memory.  By sorting, as an axis may hold 10^5 values (comparing every pair
+ * took minutes). */
+static int first_duplicate(const double *v, size_t n, size_t *i, size_t *j)
+{
+    value_at *s = malloc((n ? n : 1) * sizeof *s);
+    if (!s)
+        return -1;
+    for (size_t k = 0; k < n; k++)
+        s[k] = (value_at){v[k], k};
+    qsort(s, n, sizeof *s, by_value);
+    int found = 0;
+    for (size_t k = 1, run = 0; k < n; k++) {
+        if (s[k].v != s[k - 1].v) {
+            run = k;
+            continue;
+        }
+        if (k == run + 1 && (!found || s[k].at < *i)) { /* the second of a run of equal values */
+            *i = s[k].at;
+            *j = s[run].at;
+            found = 1;
+        }
+    }
+    free(s);
+    return found;
+}
+
 static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r, axis *a)
 {
     a->v = NULL;
@@ -214,11 +287,17 @@ static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path
         index_path(q, p, i);
         if (check_value(v, c, q, r, &a->v[i]) != 0)
             goto bad;
-        for (size_t j = 0; j < i; j++)
-            if (a->v[j] == a->v[i]) {
-                fail(v, q, "duplicate value %.17g (also at index %zu)", a->v[i], j);
-                goto bad;
-            }
+    }
+    size_t j = 0;
+    int sorted = first_duplicate(a->v, n, &i, &j);
+    if (sorted < 0) {
+        fail(v, p, "out of memory");
+        goto bad;
+    }
+    if (sorted > 0) {
+        index_path(q, p, i);
+        fail(v, q, "duplicate value %.17g (also at index %zu)", a->v[i], j);
+        goto bad;
     }
     a->n = n;
     return 0;
@@ -354,13 +433,17 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
     p->method = mr->method;
     if (get_axis(v, x, "p_initial", path, R_GT0, &p->p_initial) != 0 ||
         get_axis(v, x, "pressure", path, R_GT0, &p->pressure) != 0 ||
-        get_axis(v, x, "cycles", path, R_INT_GE1, &p->cycles) != 0 ||
-        get_axis(v, x, "steps", path, R_INT_GE1, &p->steps) != 0 ||
+        get_axis(v, x, "cycles", path, R_CYCLES, &p->cycles) != 0 ||
+        get_axis(v, x, "steps", path, R_STEPS, &p->steps) != 0 ||
         get_axis(v, x, "dphi", path, R_BELOW_HALF, &p->dphi) != 0)
         return -1;
-    /* The schema cannot compare two fields: every p_initial must exceed every pressure. */
+    /* The schema cannot compare two fields: every p_initial must exceed every
+     * pressure, that is the largest (found once: both axes may be long). */
+    double most = -INFINITY;
+    for (size_t j = 0; j < p->pressure.n; j++)
+        most = fmax(most, p->pressure.v[j]);
     for (size_t i = 0; i < p->p_initial.n; i++)
-        for (size_t j = 0; j < p->pressure.n; j++)
+        for (size_t j = 0; !(p->p_initial.v[i] > most) && j < p->pressure.n; j++)
             if (!(p->p_initial.v[i] > p->pressure.v[j])) {
                 char pi[PATH_LEN];
                 key_path(q, path, "p_initial");
@@ -463,19 +546,19 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
 
     double d;
     int present;
-    if (get_scalar(v, root, "n_particles", "$", R_INT_GE2, &d, &present) != 0)
+    if (get_scalar(v, root, "n_particles", "$", R_PARTICLES, &d, &present) != 0)
         return -1;
     s->n_particles = (int)d;
-    if (get_scalar(v, root, "seeds", "$", R_INT_GE1, &d, &present) != 0)
+    if (get_scalar(v, root, "seeds", "$", R_SEEDS, &d, &present) != 0)
         return -1;
     s->seeds = (int)d;
     s->max_attempts = GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS;
-    if (get_scalar(v, root, "max_attempts", "$", R_INT_GE1, &d, &present) != 0)
+    if (get_scalar(v, root, "max_attempts", "$", R_ATTEMPTS, &d, &present) != 0)
         return -1;
     if (present)
         s->max_attempts = (int)d;
     s->time_limit = GP_CAMPAIGN_DEFAULT_TIME_LIMIT;
-    if (get_scalar(v, root, "time_limit", "$", R_GT0, &d, &present) != 0)
+    if (get_scalar(v, root, "time_limit", "$", R_TIME_LIMIT, &d, &present) != 0)
         return -1;
     if (present)
         s->time_limit = d;
@@ -509,7 +592,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
                         "tri, tri-couple, ortho or iso", &s->stress) != 0)
         return -1;
 
-    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0};
+    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME};
     static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
     if (check_initial(v, root, s->ike.n > 0) != 0 ||
         check_number_object(v, root, "jamming", jamming_keys, jamming_rules) != 0 ||
@@ -610,6 +693,14 @@ static int cmp_point_keys(const void *a, const void *b)
     return c ? c : (*x < *y ? -1 : *x > *y);
 }
 
+static int too_many_jobs(vctx *v)
+{
+    return fail(v, "$", "the campaign expands to more than %ld jobs (points x seeds), the limit",
+                (long)GP_LIMIT_CAMPAIGN_JOBS);
+}
+
+/* The counts are checked against GP_LIMIT_CAMPAIGN_JOBS before anything is
+ * allocated: 5e6 jobs took 1.8 GB and 34 s to expand. */
 static int expand(vctx *v, const spec *s, gp_campaign *c)
 {
     size_t n_points = 0;
@@ -617,13 +708,13 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
         size_t len[AX_COUNT], prod = 1;
         axes_of(s, &s->protos[k], len);
         for (int a = 0; a < AX_COUNT; a++) {
-            if (prod > GP_CAMPAIGN_MAX_JOBS / len[a])
-                return fail(v, "$", "campaign expands to more than %d jobs", GP_CAMPAIGN_MAX_JOBS);
+            if (prod > GP_LIMIT_CAMPAIGN_JOBS / len[a])
+                return too_many_jobs(v);
             prod *= len[a];
         }
         n_points += prod;
-        if (n_points > GP_CAMPAIGN_MAX_JOBS / (size_t)s->seeds)
-            return fail(v, "$", "campaign expands to more than %d jobs", GP_CAMPAIGN_MAX_JOBS);
+        if (n_points > GP_LIMIT_CAMPAIGN_JOBS / (size_t)s->seeds)
+            return too_many_jobs(v);
     }
     c->points = calloc(n_points, sizeof *c->points);
     c->jobs = calloc(n_points * (size_t)s->seeds, sizeof *c->jobs);

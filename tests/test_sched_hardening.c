@@ -8,8 +8,10 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include <math.h>
 #include <time.h>
 
+#include "backend.h"
 #include "campaign.h"
 #include "gp_limits.h"
 #include "result.h"
@@ -354,6 +356,116 @@ static void test_result_of_too_many_values_is_refused_before_parsing(void **stat
     free(t);
 }
 
+/* ---- campaigns past the limits (issue 17 items 3 and 5) ---- */
+
+/* A campaign whose friction axis is `n_friction` values i * 1e-6 (the last
+ * one repeating the first when dup), times `n_pressure` pressures. */
+static char *axis_campaign(size_t n_friction, int dup, size_t n_pressure, int seeds)
+{
+    size_t cap = 1024 + 16 * (n_friction + n_pressure), at = 0;
+    char *t = malloc(cap);
+    assert_non_null(t);
+    at += (size_t)snprintf(t + at, cap - at, "{\"name\": \"wide\", \"n_particles\": 20, \"seeds\": %d, "
+                           "\"friction\": [", seeds);
+    for (size_t i = 0; i < n_friction; i++)
+        at += (size_t)snprintf(t + at, cap - at, "%s%.6g", i ? "," : "",
+                               dup && i + 1 == n_friction ? 0.0 : (double)i * 1e-6);
+    at += (size_t)snprintf(t + at, cap - at, "], \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], "
+                           "\"stress\": [\"tri\"]}, \"protocols\": [{\"method\": \"I\", \"pressure\": [");
+    for (size_t i = 0; i < n_pressure; i++)
+        at += (size_t)snprintf(t + at, cap - at, "%s%.6g", i ? "," : "", 1e-3 + (double)i * 1e-6);
+    snprintf(t + at, cap - at, "]}]}");
+    return t;
+}
+
+static void test_dry_run_of_five_million_jobs_is_refused_before_expanding(void **state)
+{
+    (void)state;
+    /* 1000 frictions x 500 pressures x 10 seeds: 1.8 GB and 34 s before the fix */
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *path = sched_fmt("%s/c.json", dir);
+    char *t = axis_campaign(1000, 0, 500, 10), *out;
+    sched_write(path, t);
+    double t0 = now_s();
+    assert_int_equal(gp_within(20, db, NULL, &out, "submit", "--dry-run", path, NULL), 2);
+    printf("refused in %.2f s\n", now_s() - t0);
+    assert_non_null(strstr(out, "c.json: $: the campaign expands to more than 100000 jobs (points x "
+                                "seeds), the limit\n"));
+    free(out);
+    free(t);
+    /* at the limit it is valid: 1000 x 100 x 1 */
+    t = axis_campaign(1000, 0, 100, 1);
+    char err[512];
+    gp_campaign c;
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_jobs, GP_LIMIT_CAMPAIGN_JOBS);
+    gp_campaign_free(&c);
+    free(t);
+    t = axis_campaign(1000, 0, 101, 1);
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    free(t);
+    free(path);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
+static void test_long_axes_are_checked_in_n_log_n(void **state)
+{
+    (void)state;
+    /* 100 000 distinct values with a repeat at the end: 5e9 comparisons of
+     * every pair before the fix; the same message now */
+    size_t n = 100000;
+    char *t = axis_campaign(n, 1, 1, 1), err[512];
+    assert_true(strlen(t) < GP_LIMIT_CAMPAIGN_BYTES);
+    gp_campaign c;
+    double t0 = now_s();
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    double dt = now_s() - t0;
+    printf("duplicate found in %.2f s\n", dt);
+    assert_string_equal(err, "c.json: $.friction[99999]: duplicate value 0 (also at index 0)");
+    assert_true(dt < 2.0);
+    free(t);
+    /* every p_initial against every pressure: against the largest, once */
+    t = sched_fmt("{\"name\": \"p\", \"n_particles\": 20, \"seeds\": 1, \"friction\": [0.2],"
+                  " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                  " \"protocols\": [{\"method\": \"II\", \"p_initial\": [0.5, 0.2, 0.3],"
+                  " \"pressure\": [0.1, 0.25, 0.2]}]}");
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    assert_string_equal(err, "c.json: $.protocols[0].p_initial[1]: must exceed every pressure of the "
+                             "entry (0.20000000000000001 <= pressure 0.25)");
+    free(t);
+}
+
+static void test_scheduler_limits_are_one_line_errors(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *field, *message;
+    } bad[] = {
+        {"\"seeds\": 10001", "c.json: $.seeds: must be from 1 to 10000 (got 10001)"},
+        {"\"seeds\": 1, \"max_attempts\": 101", "c.json: $.max_attempts: must be from 1 to 100 (got 101)"},
+        /* 1e308 was accepted, and (int)ceil(1e308 / 60) dropped Slurm's --time */
+        {"\"seeds\": 1, \"time_limit\": 1e308",
+         "c.json: $.time_limit: must be > 0 and at most 31622400 (got 1e+308)"},
+    };
+    for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
+        char *t = sched_fmt("{\"name\": \"l\", \"n_particles\": 20, %s, \"friction\": [0.2],"
+                            " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                            " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", bad[k].field);
+        char err[512];
+        gp_campaign c;
+        assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+        assert_string_equal(err, bad[k].message);
+        free(t);
+    }
+    /* what an older granpack may have stored still gives Slurm a limit */
+    assert_int_equal(gp_backend_slurm_minutes(1e308), 527040);
+    assert_int_equal(gp_backend_slurm_minutes(GP_LIMIT_TIME_LIMIT), 527040);
+    assert_int_equal(gp_backend_slurm_minutes(61), 2);
+    assert_int_equal(gp_backend_slurm_minutes(0), 0);
+    assert_int_equal(gp_backend_slurm_minutes(NAN), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -367,6 +479,9 @@ int main(void)
         cmocka_unit_test(test_result_numbers_out_of_range_are_refused),
         cmocka_unit_test(test_result_with_more_states_than_its_job_is_refused),
         cmocka_unit_test(test_result_of_too_many_values_is_refused_before_parsing),
+        cmocka_unit_test(test_dry_run_of_five_million_jobs_is_refused_before_expanding),
+        cmocka_unit_test(test_long_axes_are_checked_in_n_log_n),
+        cmocka_unit_test(test_scheduler_limits_are_one_line_errors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -318,6 +318,24 @@ static inline const sched_bad_campaign *sched_bad_campaigns(size_t *n)
          SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
         {"threads_an_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": [1, 2], "
          SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
+        /* past the limits of solver/gp_limits.h (issue 17) */
+        {"seeds_past_limit", SCHED_GOOD_HEAD "\"seeds\": 10001, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.seeds"},
+        {"max_attempts_past_limit", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"max_attempts\": 101, "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.max_attempts"},
+        {"time_limit_past_limit", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"time_limit\": 1e308, "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.time_limit"},
+        {"n_particles_past_limit", "{\"name\": \"bad\", \"n_particles\": 1000001, \"seeds\": 2, \"friction\": [0.2], "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.n_particles"},
+        {"cycles_past_limit", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-3], \"cycles\": [10001]}]}",
+         "$.protocols[0].cycles[0]"},
+        {"steps_past_limit", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"IV\", \"p_initial\": [1e-1], \"pressure\": [1e-3], \"steps\": [10001]}]}",
+         "$.protocols[0].steps[0]"},
+        {"max_time_past_limit", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], "
+         "\"jamming\": {\"max_time\": 1e10}, " SCHED_GOOD_BARO
+         "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.jamming.max_time"},
     };
     *n = sizeof v / sizeof v[0];
     return v;
