@@ -517,6 +517,15 @@ static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
     return 0;
 }
 
+/* Characters (code points, as the schema's maxLength counts) of UTF-8 text. */
+static size_t utf8_chars(const char *s)
+{
+    size_t n = 0;
+    for (; *s; s++)
+        n += ((unsigned char)*s & 0xc0) != 0x80;
+    return n;
+}
+
 static int parse_spec(vctx *v, const cJSON *root, spec *s)
 {
     char p[PATH_LEN];
@@ -533,16 +542,22 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     const cJSON *name = get(root, "name");
     if (!cJSON_IsString(name))
         return fail(v, "$.name", "expected a string, got %s", type_name(name));
+    /* No control character passes (the name goes into paths and one-line
+     * messages); a \u0000 is refused before this (gp_campaign_parse). */
     const char *n = name->valuestring;
     size_t len = strlen(n);
-    if (len == 0 || len > 64 || strspn(n, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
-                                          "0123456789_.-") != len || n[0] == '.' || n[0] == '-')
-        return fail(v, "$.name", "must be 1 to 64 letters, digits, '_', '.' or '-', not starting "
-                                 "with '.' or '-' (got \"%s\")", n);
+    if (len == 0 || len > GP_LIMIT_NAME_CHARS ||
+        strspn(n, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-") != len ||
+        n[0] == '.' || n[0] == '-')
+        return fail(v, "$.name", "must be 1 to %d letters, digits, '_', '.' or '-', not starting "
+                                 "with '.' or '-' (got \"%.*s\"%s)", GP_LIMIT_NAME_CHARS,
+                    GP_LIMIT_NAME_CHARS, n, len > GP_LIMIT_NAME_CHARS ? "..." : "");
     s->name = n;
     const cJSON *desc = get(root, "description");
     if (desc && !cJSON_IsString(desc))
         return fail(v, "$.description", "expected a string, got %s", type_name(desc));
+    if (desc && utf8_chars(desc->valuestring) > GP_LIMIT_STRING_CHARS)
+        return fail(v, "$.description", "longer than %d characters", GP_LIMIT_STRING_CHARS);
 
     double d;
     int present;
@@ -819,6 +834,13 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         int line, col;
         line_col(text, at ? at : text, &line, &col);
         return fail(&v, "$", "not valid JSON (syntax error at line %d, column %d)", line, col);
+    }
+    /* cJSON ends a string at an escaped NUL: "a\u0000b" would read as "a",
+     * and a campaign so named would merge into campaign "a". */
+    char where[PATH_LEN];
+    if (gp_util_json_find_nul(text, root, where, sizeof where)) {
+        cJSON_Delete(root);
+        return fail(&v, where, "a string holds \\u0000 (a NUL character), which is not allowed");
     }
     spec s;
     int rc = parse_spec(&v, root, &s);

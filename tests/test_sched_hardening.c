@@ -466,6 +466,93 @@ static void test_scheduler_limits_are_one_line_errors(void **state)
     assert_int_equal(gp_backend_slurm_minutes(NAN), 0);
 }
 
+/* ---- names and strings (issue 17 item 7) ---- */
+
+/* A valid one-point campaign with `name` (JSON text, quoted) and `extra`. */
+static char *named_campaign(const char *name, const char *extra)
+{
+    return sched_fmt("{\"name\": %s, \"n_particles\": 20, \"seeds\": 2, \"friction\": [0.2],"
+                     " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                     " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]%s}", name, extra);
+}
+
+static void test_name_with_nul_does_not_merge_into_another_campaign(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *a = sched_fmt("%s/a.json", dir), *b = sched_fmt("%s/b.json", dir), *out;
+    /* before the fix "a\u0000b" read as "a": its point was added to campaign a */
+    char *ta = named_campaign("\"a\"", "");
+    char *tb = sched_fmt("{\"name\": \"a\\u0000b\", \"n_particles\": 20, \"seeds\": 2, \"friction\": [0.3],"
+                   " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                   " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}");
+    sched_write(a, ta);
+    sched_write(b, tb);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", b, NULL), 2);
+    assert_non_null(strstr(out, "b.json: $.name: a string holds \\u0000 (a NUL character), which is "
+                                "not allowed\n"));
+    assert_int_equal(lines(out), 1);
+    free(out);
+    /* campaign "a" is as it was: its one point and two jobs */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaigns"), 1);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 2);
+    /* any string, any key: the path of the first one */
+    char err[512];
+    gp_campaign c;
+    char *t = named_campaign("\"n\"", ", \"jamming\": {\"max_time\\u0000x\": 5}");
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    assert_string_equal(err, "c.json: $.jamming.max_time: a string holds \\u0000 (a NUL character), "
+                             "which is not allowed");
+    free(t);
+    t = named_campaign("\"n\"", ", \"description\": [\"x\", \"ok \\\\u0000 is text\", \"y\\u0000\"]");
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    assert_string_equal(err, "c.json: $.description[2]: a string holds \\u0000 (a NUL character), "
+                             "which is not allowed");
+    free(t);
+    free(ta);
+    free(tb);
+    free(a);
+    free(b);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
+static void test_name_and_description_lengths_are_limited(void **state)
+{
+    (void)state;
+    char name[GP_LIMIT_NAME_CHARS + 4], err[1024];
+    memset(name, 'n', sizeof name);
+    name[0] = '"';
+    name[GP_LIMIT_NAME_CHARS + 1] = '"';
+    name[GP_LIMIT_NAME_CHARS + 2] = '\0';
+    gp_campaign c;
+    char *t = named_campaign(name, "");
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), 0);
+    assert_int_equal(strlen(c.name), GP_LIMIT_NAME_CHARS);
+    gp_campaign_free(&c);
+    free(t);
+    name[GP_LIMIT_NAME_CHARS + 1] = 'n';
+    name[GP_LIMIT_NAME_CHARS + 2] = '"';
+    name[GP_LIMIT_NAME_CHARS + 3] = '\0';
+    t = named_campaign(name, "");
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    assert_non_null(strstr(err, "c.json: $.name: must be 1 to 100 letters"));
+    free(t);
+    char *desc = malloc(GP_LIMIT_STRING_CHARS + 16);
+    assert_non_null(desc);
+    memset(desc, 'd', GP_LIMIT_STRING_CHARS + 1);
+    desc[GP_LIMIT_STRING_CHARS + 1] = '\0';
+    char *extra = sched_fmt(", \"description\": \"%s\"", desc);
+    t = named_campaign("\"n\"", extra);
+    assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
+    assert_string_equal(err, "c.json: $.description: longer than 4096 characters");
+    free(t);
+    free(extra);
+    free(desc);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -482,6 +569,8 @@ int main(void)
         cmocka_unit_test(test_dry_run_of_five_million_jobs_is_refused_before_expanding),
         cmocka_unit_test(test_long_axes_are_checked_in_n_log_n),
         cmocka_unit_test(test_scheduler_limits_are_one_line_errors),
+        cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
+        cmocka_unit_test(test_name_and_description_lengths_are_limited),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
