@@ -403,7 +403,7 @@ static void poll_cluster(slurm *s)
     size_t n;
     char err[1024];
     if (gp_slurm_list(s->cluster, &list, &n, err, sizeof err) != 0) {
-        fprintf(stderr, "granpack run: %s (trying again)\n", err);
+        gp_util_line(stderr, "granpack run: %s (trying again)", err);
         return; /* a cluster that does not answer says nothing about the tasks */
     }
     qsort(list, n, sizeof *list, by_ids);
@@ -486,7 +486,7 @@ static void slurm_stop(gp_backend *b, long long job_id, gp_stop_how how)
         const char *ids[] = {id};
         snprintf(id, sizeof id, "%lld_%d", k->array_job_id, k->array_index);
         if (gp_slurm_cancel(s->cluster, ids, 1, err, sizeof err) != 0)
-            fprintf(stderr, "granpack run: cancelling Slurm task %s: %s\n", id, err);
+            gp_util_line(stderr, "granpack run: cancelling Slurm task %s: %s", id, err);
     }
 }
 

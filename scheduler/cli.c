@@ -1,5 +1,6 @@
 /* cli.c: helpers shared by the subcommands (see cli.h). */
 #include "cli.h"
+#include "util.h"
 
 #include <errno.h>
 #include <math.h>
@@ -33,22 +34,22 @@ int gp_cli_work_dir(const char *db, char *out, size_t len, int create)
 
 void gp_cli_error(const char *cmd, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "granpack %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    gp_util_line(stderr, "granpack %s: %s", cmd, msg);
 }
 
 int gp_cli_usage(const char *cmd, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    fprintf(stderr, "granpack %s: ", cmd);
-    vfprintf(stderr, fmt, ap);
-    fprintf(stderr, " (see granpack %s --help)\n", cmd);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    gp_util_line(stderr, "granpack %s: %s (see granpack %s --help)", cmd, msg, cmd);
     return GP_EXIT_USAGE;
 }
 

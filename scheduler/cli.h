@@ -23,7 +23,7 @@ const char *gp_cli_db_path(const char *opt);
  * Returns 0, or -1 (errno set). */
 int gp_cli_work_dir(const char *db, char *out, size_t len, int create);
 
-/* Prints "granpack CMD: MESSAGE" on stderr. */
+/* Prints "granpack CMD: MESSAGE" on stderr, as one line (gp_util_line). */
 void gp_cli_error(const char *cmd, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
 /* Prints a usage error with a pointer to --help; returns GP_EXIT_USAGE. */

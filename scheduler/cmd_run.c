@@ -188,13 +188,13 @@ static void clear_progress(runner *r)
 static void say(runner *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void say(runner *r, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    clear_progress(r);
-    fputs("granpack run: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    clear_progress(r);
+    gp_util_line(stderr, "granpack run: %s", msg);
 }
 
 typedef struct {

@@ -207,14 +207,14 @@ int gp_cmd_slurm_task(int argc, char **argv)
     char why[256];
     char *text = gp_util_read_file(argv[1], GP_SLURM_SCRIPT_BYTES, NULL, why, sizeof why);
     if (!text) {
-        fprintf(stderr, "granpack slurm-task: %s: cannot read: %s\n", argv[1], why);
+        gp_util_line(stderr, "granpack slurm-task: %s: cannot read: %s", argv[1], why);
         return GP_EXIT_USAGE;
     }
     char solver[PATH_MAX], prefix[PATH_MAX], lock_path[FILE_LEN], tmp[FILE_LEN], result[FILE_LEN],
         end_path[FILE_LEN], threads[16];
     if (*end || index < 0 || script_line(text, "solver", 0, solver, sizeof solver) != 0 ||
         script_line(text, "task", index, prefix, sizeof prefix) != 0) {
-        fprintf(stderr, "granpack slurm-task: %s has no task %s\n", argv[1], idx);
+        gp_util_line(stderr, "granpack slurm-task: %s has no task %s", argv[1], idx);
         free(text);
         return GP_EXIT_USAGE;
     }

@@ -2,6 +2,7 @@
  * pass over the (campaign, state) index, plus the first failed jobs. */
 #include "cli.h"
 #include "store.h"
+#include "util.h"
 
 #include <cjson/cJSON.h>
 #include <getopt.h>
@@ -22,8 +23,9 @@ static const char help[] =
 static int print_failed(const gp_failed_row *f, void *arg)
 {
     (void)arg;
-    printf("  failed: job %lld (%s seed %d, %d attempt%s): %s\n", f->id, f->campaign_name, f->seed,
-           f->failures, f->failures == 1 ? "" : "s", f->error);
+    /* A stored error quotes the solver: one line whatever it holds. */
+    gp_util_line(stdout, "  failed: job %lld (%s seed %d, %d attempt%s): %s", f->id, f->campaign_name,
+                 f->seed, f->failures, f->failures == 1 ? "" : "s", f->error);
     return 0;
 }
 

@@ -5,6 +5,7 @@
 #include "campaign.h"
 #include "cli.h"
 #include "store.h"
+#include "util.h"
 
 #include <getopt.h>
 #include <stdio.h>
@@ -53,7 +54,7 @@ int gp_cmd_submit(int argc, char **argv)
     gp_campaign camp;
     char err[1024];
     if (gp_campaign_load(path, &camp, err, sizeof err) != 0) {
-        fprintf(stderr, "%s\n", err);
+        gp_util_line(stderr, "%s", err);
         return GP_EXIT_USAGE;
     }
     if (dry) {

@@ -1,6 +1,7 @@
 /* granpack.c: the granpack program: global options, then dispatch to one
  * subcommand (scheduler/cmd_NAME.c). */
 #include "cli.h"
+#include "util.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -46,7 +47,7 @@ int main(int argc, char **argv)
             gp_cli_global_db = argv[i] + 5;
             i++;
         } else {
-            fprintf(stderr, "granpack: unknown option %s (see granpack --help)\n", argv[i]);
+            gp_util_line(stderr, "granpack: unknown option %s (see granpack --help)", argv[i]);
             return GP_EXIT_USAGE;
         }
     }
@@ -57,6 +58,6 @@ int main(int argc, char **argv)
     for (size_t k = 0; k < sizeof commands / sizeof commands[0]; k++)
         if (strcmp(argv[i], commands[k].name) == 0)
             return commands[k].fn(argc - i, argv + i);
-    fprintf(stderr, "granpack: unknown command \"%s\" (see granpack --help)\n", argv[i]);
+    gp_util_line(stderr, "granpack: unknown command \"%s\" (see granpack --help)", argv[i]);
     return GP_EXIT_USAGE;
 }

@@ -8,6 +8,7 @@
 #include "report.h"
 #include "csv.h"
 #include "plot.h"
+#include "util.h"
 
 #include <limits.h>
 #include <math.h>
@@ -274,7 +275,7 @@ static void report_plot(gp_report *r, figure *f, int rc, const char *err)
         printf("  %s.{png,svg,csv}  %s\n", f->stem, one_line(f->title));
     } else {
         r->n_failed++;
-        fprintf(stderr, "granpack report: %s\n", err);
+        gp_util_line(stderr, "granpack report: %s", err);
     }
 }
 

@@ -340,6 +340,44 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
     return 1;
 }
 
+void gp_util_one_line(const char *in, char *out, size_t len)
+{
+    if (len == 0)
+        return;
+    size_t at = 0;
+    for (const unsigned char *p = (const unsigned char *)in; *p; p++) {
+        char esc[8];
+        size_t n;
+        if (*p == '\n' || *p == '\r' || *p == '\t')
+            n = (size_t)snprintf(esc, sizeof esc, "\\%c", *p == '\n' ? 'n' : *p == '\r' ? 'r' : 't');
+        else if (*p < 0x20 || *p == 0x7f)
+            n = (size_t)snprintf(esc, sizeof esc, "\\x%02x", *p);
+        else
+            esc[0] = (char)*p, n = 1;
+        if (at + n >= len)
+            break;
+        memcpy(out + at, esc, n);
+        at += n;
+    }
+    out[at] = '\0';
+}
+
+void gp_util_vline(FILE *f, const char *fmt, va_list ap)
+{
+    char msg[4096], line[4 * sizeof msg];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    gp_util_one_line(msg, line, sizeof line);
+    fprintf(f, "%s\n", line);
+}
+
+void gp_util_line(FILE *f, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    gp_util_vline(f, fmt, ap);
+    va_end(ap);
+}
+
 double gp_util_now(void)
 {
     struct timespec ts;

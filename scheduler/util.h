@@ -1,9 +1,12 @@
 /* util.h: small helpers shared by the scheduler modules: whole-file reads,
- * atomic file writes, SHA-256, canonical JSON and the clock. */
+ * atomic file writes, SHA-256, canonical JSON, one-line messages and the
+ * clock. */
 #ifndef GP_UTIL_H
 #define GP_UTIL_H
 
+#include <stdarg.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <cjson/cJSON.h>
 
 /* Reads all of `path`, a regular file of at most `max` bytes, into a new
@@ -39,6 +42,17 @@ size_t gp_util_json_values(const char *text);
  * NUL-terminated strings silently cut short ("ab\u0000c" reads as "ab").
  * Returns 1 with the JSON path of the first one in path ("$.name"), else 0. */
 int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_t len);
+
+/* Copies `in` into out[len] (truncating) with every control character
+ * escaped (\n, \r, \t, else \xNN), so that a message that quotes a
+ * file's or a user's text stays one line. */
+void gp_util_one_line(const char *in, char *out, size_t len);
+
+/* Prints the formatted message on f as one line: control characters
+ * escaped (gp_util_one_line), then a newline.  Every error message goes
+ * through here (a campaign name with a newline made a two-line error). */
+void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void gp_util_vline(FILE *f, const char *fmt, va_list ap);
 
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);

@@ -553,6 +553,47 @@ static void test_name_and_description_lengths_are_limited(void **state)
     free(desc);
 }
 
+/* ---- every error one line (issue 17 item 7) ---- */
+
+static void test_errors_quoting_control_characters_are_one_line(void **state)
+{
+    (void)state;
+    char out[64];
+    gp_util_one_line("a\nb\r\x1b[31m\tc\x7f", out, sizeof out);
+    assert_string_equal(out, "a\\nb\\r\\x1b[31m\\tc\\x7f");
+    gp_util_one_line("abcdef", out, 4); /* truncates, never splits an escape */
+    assert_string_equal(out, "abc");
+    gp_util_one_line("ab\n", out, 4);
+    assert_string_equal(out, "ab");
+
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *path = sched_fmt("%s/nl.json", dir);
+    char *t = named_campaign("\"two\\nlines\"", ""), *text;
+    sched_write(path, t);
+    assert_int_equal(sched_gp(db, NULL, &text, "submit", path, NULL), 2);
+    assert_non_null(strstr(text, "nl.json: $.name: must be 1 to 100 letters"));
+    assert_non_null(strstr(text, "(got \"two\\nlines\")\n"));
+    assert_int_equal(lines(text), 1);
+    free(text);
+    /* a stored error (the solver's words) printed by status */
+    char *camp = sched_campaign(dir, "st", 1, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'failed', failures = 1,"
+                                     " error = 'first line' || char(10) || 'second line'", NULL, NULL,
+                                  NULL), SQLITE_OK);
+    sqlite3_close(h);
+    assert_int_equal(sched_gp(db, NULL, &text, "status", NULL), 0);
+    assert_non_null(strstr(text, "  failed: job 1 (st seed 1, 1 attempt): first line\\nsecond line\n"));
+    free(text);
+    free(camp);
+    free(t);
+    free(path);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -571,6 +612,7 @@ int main(void)
         cmocka_unit_test(test_scheduler_limits_are_one_line_errors),
         cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
         cmocka_unit_test(test_name_and_description_lengths_are_limited),
+        cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
