@@ -127,7 +127,7 @@ typedef struct {
     gp_owner self;
     long long campaign;
     char work[PATH_MAX - 256]; /* room for the job file names below it */
-    char via[1024];            /* Slurm: "sbatch" or the slurmrestd URL */
+    char via[GP_SLURM_VIA_LEN]; /* Slurm: "sbatch" or the slurmrestd URL */
     double lease, heartbeat_due, progress_due;
     slot *slots;
     int n_slots, cap_slots;
@@ -343,8 +343,11 @@ static void notify(runner *r, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
-    if (gp_notify_post(r->notify, text, err, sizeof err) != 0)
-        say(r, "notification to %s failed: %s (the run goes on)", r->notify, err);
+    if (gp_notify_post(r->notify, text, err, sizeof err) != 0) {
+        char url[GP_LIMIT_STRING_CHARS + 1];
+        gp_util_redact_url(r->notify, url, sizeof url); /* a webhook URL may carry its token */
+        say(r, "notification to %s failed: %s (the run goes on)", url, err);
+    }
 }
 
 static void touch_campaign(runner *r, long long campaign)
@@ -682,8 +685,12 @@ static int int_option(const char *name, const char *arg, int lo, int hi, int *ou
 
 static int url_option(const char *name, const char *arg)
 {
+    char shown[GP_LIMIT_STRING_CHARS + 1];
+    gp_util_redact_url(arg, shown, sizeof shown);
     if (strncmp(arg, "http://", 7) != 0 && strncmp(arg, "https://", 8) != 0)
-        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, arg);
+        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, shown);
+    if (strlen(arg) > GP_LIMIT_STRING_CHARS)
+        return gp_cli_usage("run", "%s: a URL of more than %d characters", name, GP_LIMIT_STRING_CHARS);
     return 0;
 }
 

@@ -1,6 +1,7 @@
 /* slurm.c: what the two Slurm clients share (see slurm.h): dispatch, the
  * choice of client from a recorded `via`, and Slurm's job states. */
 #include "slurm.h"
+#include "util.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -16,7 +17,9 @@ gp_slurm *gp_slurm_open(const char *via, char *err, size_t errlen)
     }
     const char *token = getenv("SLURM_JWT");
     if (!token || !*token) {
-        snprintf(err, errlen, "slurmrestd %s needs a token in SLURM_JWT (scontrol token)", via);
+        char url[GP_SLURM_VIA_LEN];
+        gp_util_redact_url(via, url, sizeof url);
+        snprintf(err, errlen, "slurmrestd %s needs a token in SLURM_JWT (scontrol token)", url);
         return NULL;
     }
     return gp_slurm_rest_new(via, token, err, errlen);

@@ -12,9 +12,12 @@
 
 #include <limits.h>
 #include <stddef.h>
+#include "gp_limits.h"
 
 #define GP_SLURM_VIA_SBATCH "sbatch" /* the `via` of the command-line client */
 #define GP_SLURM_DEFAULT_MAX_ARRAY 1001 /* Slurm's default MaxArraySize */
+#define GP_SLURM_VIA_LEN (GP_LIMIT_STRING_CHARS + 1) /* "sbatch" or a slurmrestd URL, and NUL */
+#define GP_SLURM_TOKEN_MAX 8000 /* bytes of a SLURM_JWT token: one HTTP header line */
 #define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
 /* A batch script (backend_slurm.c writes it, granpack slurm-task reads it):
  * two header lines and one line per task, each at most a path long. */
@@ -91,7 +94,7 @@ typedef struct {
 
 struct gp_slurm {
     const gp_slurm_ops *ops;
-    char via[1024];
+    char via[GP_SLURM_VIA_LEN];
 };
 
 /* Appends a task to *v (growing it by doubling).  Returns 0, or -1 when out

@@ -12,6 +12,7 @@
  * as one record whose array_task_string ("3-11%2") lists its pending tasks;
  * gp_slurm_list expands it, as squeue --array does. */
 #include "slurm.h"
+#include "util.h"
 
 #include <cjson/cJSON.h>
 #include <curl/curl.h>
@@ -76,7 +77,7 @@ static cJSON *request(rest *c, const char *method, const char *path, const char 
         snprintf(err, errlen, "slurmrestd: cannot start libcurl");
         return NULL;
     }
-    char url[2048], user[300], token[8192];
+    char url[GP_SLURM_VIA_LEN + 128], shown[sizeof url], user[300], token[GP_SLURM_TOKEN_MAX + 32];
     snprintf(url, sizeof url, "%s%s", c->base.via, path);
     snprintf(user, sizeof user, "X-SLURM-USER-NAME: %s", c->user);
     snprintf(token, sizeof token, "X-SLURM-USER-TOKEN: %s", c->token);
@@ -104,16 +105,17 @@ static cJSON *request(rest *c, const char *method, const char *path, const char 
     curl_slist_free_all(hd);
     curl_easy_cleanup(h);
     cJSON *doc = NULL;
+    gp_util_redact_url(url, shown, sizeof shown); /* the URL may hold a password */
     if (rc != CURLE_OK) {
-        snprintf(err, errlen, "slurmrestd %s: %s", url, curl_err[0] ? curl_err : curl_easy_strerror(rc));
+        snprintf(err, errlen, "slurmrestd %s: %s", shown, curl_err[0] ? curl_err : curl_easy_strerror(rc));
     } else if (!(doc = r.data ? cJSON_Parse(r.data) : NULL)) {
-        snprintf(err, errlen, "slurmrestd %s: HTTP %ld, %s", url, status,
+        snprintf(err, errlen, "slurmrestd %s: HTTP %ld, %s", shown, status,
                  r.len ? "answer is not JSON" : "empty answer");
     } else if (reply_error(doc, err, errlen)) {
         cJSON_Delete(doc);
         doc = NULL;
     } else if (status != 200) {
-        snprintf(err, errlen, "slurmrestd %s: HTTP %ld", url, status);
+        snprintf(err, errlen, "slurmrestd %s: HTTP %ld", shown, status);
         cJSON_Delete(doc);
         doc = NULL;
     }
@@ -293,6 +295,11 @@ gp_slurm *gp_slurm_rest_new(const char *url, const char *token, char *err, size_
         return NULL;
     }
     curl_ready = 1;
+    if (strlen(token) > GP_SLURM_TOKEN_MAX || strlen(url) >= GP_SLURM_VIA_LEN) {
+        snprintf(err, errlen, "slurmrestd: %s", strlen(url) >= GP_SLURM_VIA_LEN
+                 ? "URL too long" : "the token in SLURM_JWT is too long");
+        return NULL;
+    }
     struct passwd *pw = getpwuid(geteuid());
     rest *c = calloc(1, sizeof *c);
     if (!c || !pw || !(c->token = strdup(token))) {

@@ -13,6 +13,7 @@
 
 #include <stddef.h>
 #include "campaign.h"
+#include "slurm.h"
 
 typedef struct gp_store gp_store;
 
@@ -199,7 +200,7 @@ typedef struct {
     char array_name[64];   /* sbatch --job-name, unique per submission */
     int array_index;
     long long array_job_id; /* 0 while sbatch's answer is not recorded */
-    char via[1024];         /* "sbatch", or the slurmrestd URL */
+    char via[GP_SLURM_VIA_LEN]; /* "sbatch", or the slurmrestd URL */
     char work_dir[4096];
     double started;         /* when it was submitted (epoch) */
 } gp_slurm_task_row;

@@ -362,6 +362,21 @@ void gp_util_one_line(const char *in, char *out, size_t len)
     out[at] = '\0';
 }
 
+void gp_util_redact_url(const char *url, char *out, size_t len)
+{
+    const char *scheme = strstr(url, "://");
+    const char *auth = scheme ? scheme + 3 : url;
+    const char *end = auth + strcspn(auth, "/?#");
+    const char *at = NULL;
+    for (const char *p = auth; p < end; p++)
+        if (*p == '@')
+            at = p;
+    const char *path = end, *path_end = path + strcspn(path, "?#");
+    snprintf(out, len, "%.*s%s%.*s%.*s%s", (int)(auth - url), url, at ? "***@" : "",
+             (int)(end - (at ? at + 1 : auth)), at ? at + 1 : auth, (int)(path_end - path), path,
+             *path_end ? (*path_end == '?' ? "?***" : "#***") : "");
+}
+
 void gp_util_vline(FILE *f, const char *fmt, va_list ap)
 {
     char msg[4096], line[4 * sizeof msg];

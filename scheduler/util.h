@@ -1,6 +1,6 @@
 /* util.h: small helpers shared by the scheduler modules: whole-file reads,
- * atomic file writes, SHA-256, canonical JSON, one-line messages and the
- * clock. */
+ * atomic file writes, SHA-256, canonical JSON, one-line messages, URLs
+ * without their secrets and the clock. */
 #ifndef GP_UTIL_H
 #define GP_UTIL_H
 
@@ -53,6 +53,12 @@ void gp_util_one_line(const char *in, char *out, size_t len);
  * through here (a campaign name with a newline made a two-line error). */
 void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void gp_util_vline(FILE *f, const char *fmt, va_list ap);
+
+/* Copies `url` into out[len] with what may be a secret replaced by "***":
+ * the user and password of its authority (USER:PASS@host prints as
+ * ***@host) and its query and fragment (?***).  For every URL a message
+ * prints. */
+void gp_util_redact_url(const char *url, char *out, size_t len);
 
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);

@@ -594,6 +594,56 @@ static void test_errors_quoting_control_characters_are_one_line(void **state)
     free(dir);
 }
 
+/* ---- secrets (issue 17 item 7) ---- */
+
+static void test_urls_in_messages_hide_their_credentials(void **state)
+{
+    (void)state;
+    static const char *const cases[][2] = {
+        {"https://user:secret@hooks.example/services/x?token=abc#frag",
+         "https://***@hooks.example/services/x?***"},
+        {"http://127.0.0.1:6820", "http://127.0.0.1:6820"},
+        {"http://u@h/p@q", "http://***@h/p@q"}, /* an '@' after the host is the path's */
+        {"http://h/p#top", "http://h/p#***"},
+        {"u:p@host", "***@host"},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char out[256];
+        gp_util_redact_url(cases[k][0], out, sizeof out);
+        assert_string_equal(out, cases[k][1]);
+    }
+    /* the webhook's failure, logged as the run goes on: no password, no token */
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "hook", 1, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp_within(60, db, env, &out, "run", "--notify",
+                               "http://user:secret@127.0.0.1:1/hook?token=abc", NULL), 0);
+    assert_non_null(strstr(out, "notification to http://***@127.0.0.1:1/hook?*** failed"));
+    assert_null(strstr(out, "secret"));
+    assert_null(strstr(out, "abc"));
+    free(out);
+    assert_int_equal(sched_gp(db, env, &out, "run", "--notify", "ftp://user:secret@h/", NULL), 2);
+    assert_non_null(strstr(out, "not \"ftp://***@h/\""));
+    assert_null(strstr(out, "secret"));
+    free(out);
+    /* slurmrestd's: a submission that cannot connect (a new job, queued) */
+    free(camp);
+    camp = sched_campaign(dir, "rest", 1, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    const char *jwt[] = {"SLURM_JWT=x", NULL};
+    assert_int_equal(gp_within(60, db, jwt, &out, "run", "--campaign", "rest", "--backend", "slurm",
+                               "--slurm-rest", "http://user:secret@127.0.0.1:1", NULL), 1);
+    assert_non_null(strstr(out, "slurmrestd http://***@127.0.0.1:1/slurm/v0.0.38/job/submit: "));
+    assert_null(strstr(out, "secret"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE error LIKE '%secret%'"), 0);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -613,6 +663,7 @@ int main(void)
         cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
         cmocka_unit_test(test_name_and_description_lengths_are_limited),
         cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
+        cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
