@@ -82,9 +82,32 @@ static void drain(task *t)
     }
 }
 
+extern char **environ;
+
+/* The solver's environment: ours less what a solver must not see, the Slurm
+ * REST token (SLURM_JWT: a runner may hold one for --slurm-rest, and a solver
+ * is a program anyone may put in GRANPACK_SOLVE).  A new array of pointers
+ * into environ (free() it), made before the fork; NULL when out of memory. */
+static char **solver_environment(void)
+{
+    size_t n = 0;
+    for (char **e = environ; e && *e; e++)
+        n++;
+    char **v = malloc((n + 1) * sizeof *v);
+    if (!v)
+        return NULL;
+    size_t k = 0;
+    for (char **e = environ; e && *e; e++)
+        if (strncmp(*e, "SLURM_JWT=", 10) != 0)
+            v[k++] = *e;
+    v[k] = NULL;
+    return v;
+}
+
 /* In the child, between fork and exec: only async-signal-safe calls
  * (`threads` is the --threads value, formatted before the fork, or NULL). */
-static void exec_child(const char *solver, const gp_task *t, const char *threads, int err_w, pid_t parent)
+static void exec_child(const char *solver, const gp_task *t, const char *threads, char **envp,
+                       int err_w, pid_t parent)
 {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) /* the runner died before prctl took effect */
@@ -107,7 +130,7 @@ static void exec_child(const char *solver, const gp_task *t, const char *threads
     char *argv[] = {(char *)solver, (char *)t->job_path, "-o", (char *)t->result_path,
                     "--checkpoint", (char *)t->checkpoint_path, threads ? "--threads" : NULL,
                     (char *)threads, NULL};
-    execv(solver, argv);
+    execve(solver, argv, envp);
     static const char msg[] = "granpack: cannot execute the solver\n";
     ssize_t ignored = write(2, msg, sizeof msg - 1);
     (void)ignored;
@@ -131,9 +154,11 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
     }
     char threads[16];
     snprintf(threads, sizeof threads, "%d", t->threads);
+    char **envp = solver_environment();
     int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0) {
-        snprintf(err, errlen, "local backend: pipe: %s", strerror(errno));
+    if (!envp || pipe2(fds, O_CLOEXEC) != 0) {
+        snprintf(err, errlen, "local backend: %s", envp ? strerror(errno) : "out of memory");
+        free(envp);
         return -1;
     }
     pid_t parent = getpid();
@@ -142,10 +167,12 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
         snprintf(err, errlen, "local backend: fork: %s", strerror(errno));
         close(fds[0]);
         close(fds[1]);
+        free(envp);
         return -1;
     }
     if (pid == 0)
-        exec_child(l->solver, t, t->threads > 0 ? threads : NULL, fds[1], parent);
+        exec_child(l->solver, t, t->threads > 0 ? threads : NULL, envp, fds[1], parent);
+    free(envp);
     close(fds[1]);
     fcntl(fds[0], F_SETFL, fcntl(fds[0], F_GETFL) | O_NONBLOCK);
     task *k = &l->tasks[l->n++];

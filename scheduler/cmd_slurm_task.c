@@ -202,6 +202,9 @@ int gp_cmd_slurm_task(int argc, char **argv)
         fputs(help, stderr);
         return GP_EXIT_USAGE;
     }
+    /* sbatch's --export=ALL brings the submitter's Slurm REST token along;
+     * neither this task nor its solver has any use for it. */
+    unsetenv("SLURM_JWT");
     char *end;
     long index = strtol(idx, &end, 10);
     char why[256];

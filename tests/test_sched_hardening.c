@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include <limits.h>
 #include <math.h>
 #include <time.h>
 
@@ -644,6 +645,42 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     free(dir);
 }
 
+static void test_solvers_do_not_get_the_slurm_token(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/solve.log", dir);
+    char *camp = sched_campaign(dir, "jwt", 1, "1e-3", NULL);
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_MS=10", "SLURM_JWT=not-for-solvers", log_env, NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    assert_int_equal(sched_count_in_file(log, "SLURM_JWT unset"), 1);
+    assert_int_equal(sched_count_in_file(log, "SLURM_JWT set"), 0);
+    /* nor one that a Slurm task runs (sbatch's --export=ALL passes the token on) */
+    char *prefix = sched_fmt("%s/c1-task", dir), *job = sched_fmt("%s.job.json", prefix);
+    char *script = sched_fmt("%s/array.sh", dir), solver[PATH_MAX];
+    assert_non_null(realpath(SCHED_FAKE, solver));
+    char *text = sched_fmt("#!/granpack slurm-task\nsolver\t%s\ntask\t%s\n", solver, prefix);
+    sched_write(script, text);
+    sched_write(job, "{\"seed\": 1, \"protocol\": {\"method\": \"I\", \"pressure\": 0.001}}");
+    const char *task_env[] = {"FAKE_SOLVE_MS=10", "SLURM_JWT=not-for-solvers", "SLURM_ARRAY_TASK_ID=0",
+                              log_env, NULL};
+    char *argv[] = {SCHED_GRANPACK, "slurm-task", script, NULL};
+    assert_int_equal(sched_run(argv, task_env, NULL), 0);
+    assert_int_equal(sched_count_in_file(log, "SLURM_JWT unset"), 2);
+    assert_int_equal(sched_count_in_file(log, "SLURM_JWT set"), 0);
+    free(text);
+    free(script);
+    free(job);
+    free(prefix);
+    free(log_env);
+    free(camp);
+    free(log);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -664,6 +701,7 @@ int main(void)
         cmocka_unit_test(test_name_and_description_lengths_are_limited),
         cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
+        cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

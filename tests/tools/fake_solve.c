@@ -14,7 +14,8 @@
  *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
  *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
  *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here, and
- *                            "threads N cpus C" (C: $SLURM_CPUS_PER_TASK, 0 outside Slurm)
+ *                            "threads N cpus C" (C: $SLURM_CPUS_PER_TASK, 0 outside Slurm), and
+ *                            "SLURM_JWT set" or "SLURM_JWT unset" (a solver must not get the token)
  *   FAKE_SOLVE_THREADS_FILE  "RUNNING MOST": the threads of the fake solvers running now and the
  *                            most ever running at once (each adds its N while it holds its
  *                            checkpoint; a crashed one is never taken off)
@@ -334,6 +335,7 @@ int main(int argc, char **argv)
     }
     logf_line("start %s %ld", ckpt, (long)s);
     logf_line("threads %s cpus %ld", argc == 8 ? argv[7] : "1", cpus ? atol(cpus) : 0);
+    logf_line("SLURM_JWT %s%.0ld", getenv("SLURM_JWT") ? "set" : "unset", 0);
     count_threads(threads);
     fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
 
