@@ -75,9 +75,10 @@ int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id
     return 0;
 }
 
-int gp_cli_open_campaign(const char *cmd, const char *db, const char *campaign, gp_store **s, long long *id)
+int gp_cli_open_campaign(const char *cmd, const char *db, int flags, const char *campaign, gp_store **s,
+                         long long *id)
 {
-    int rc = gp_cli_open(cmd, db, 0, s);
+    int rc = gp_cli_open(cmd, db, flags, s);
     if (rc == 0 && (rc = gp_cli_campaign(cmd, *s, campaign, id)) != 0) {
         gp_store_close(*s);
         *s = NULL;

@@ -36,9 +36,11 @@ int gp_cli_open(const char *cmd, const char *db, int flags, gp_store **s);
  * GP_EXIT_USAGE for an unknown campaign. */
 int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id);
 
-/* gp_cli_open, then gp_cli_campaign: 0 with the store open, or the exit
- * status with the error printed and nothing open. */
-int gp_cli_open_campaign(const char *cmd, const char *db, const char *campaign, gp_store **s, long long *id);
+/* gp_cli_open (with flags: GP_STORE_READONLY for a command that only
+ * reads), then gp_cli_campaign: 0 with the store open, or the exit status
+ * with the error printed and nothing open. */
+int gp_cli_open_campaign(const char *cmd, const char *db, int flags, const char *campaign, gp_store **s,
+                         long long *id);
 
 /* Formats a double with %.*g, or "" for NaN (CSV) / "-" (tables). */
 const char *gp_cli_num(char *buf, size_t len, double v, int digits, const char *missing);

@@ -65,7 +65,7 @@ int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selecti
     }
     gp_store *s;
     long long id = 0, changed = 0;
-    int rc = gp_cli_open_campaign(cmd, gp_cli_db_path(db), campaign, &s, &id);
+    int rc = gp_cli_open_campaign(cmd, gp_cli_db_path(db), 0, campaign, &s, &id);
     if (rc == 0) {
         if (act(s, id, ids, n_ids, &changed) != 0) {
             gp_cli_error(cmd, "%s", gp_store_errmsg(s));

@@ -132,7 +132,7 @@ int gp_cmd_report(int argc, char **argv)
     const char *path = gp_cli_db_path(db);
     gp_store *s;
     long long id;
-    int rc = gp_cli_open_campaign("report", path, campaign, &s, &id);
+    int rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     int plots = gp_plot_available();

@@ -119,7 +119,7 @@ int gp_cmd_status(int argc, char **argv)
         return gp_cli_usage("status", "unexpected argument \"%s\"", argv[optind]);
     gp_store *s;
     long long id;
-    int rc = gp_cli_open_campaign("status", gp_cli_db_path(db), campaign, &s, &id);
+    int rc = gp_cli_open_campaign("status", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     gp_campaign_counts *v;

@@ -86,7 +86,7 @@ int gp_cmd_table(int argc, char **argv)
     gp_store *s;
     long long id;
     gp_stats st;
-    int rc = gp_cli_open_campaign("table", gp_cli_db_path(db), campaign, &s, &id);
+    int rc = gp_cli_open_campaign("table", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     if (gp_stats_load(s, id, &st) != 0) {

@@ -7,6 +7,7 @@
  * seed; the aggregates are formed once every job has been read. */
 #include "detail.h"
 #include "histo.h"
+#include "store.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -171,9 +172,8 @@ static int read_results(loader *L, const char *db_path, long long campaign)
 {
     sqlite3 *db = NULL;
     sqlite3_stmt *q = NULL;
-    int rc = sqlite3_open_v2(db_path, &db, SQLITE_OPEN_READONLY, NULL);
+    int rc = gp_store_sqlite_readonly(db_path, &db);
     if (rc == SQLITE_OK) {
-        sqlite3_busy_timeout(db, 30000);
         rc = sqlite3_prepare_v2(db, "SELECT point, id, result FROM jobs WHERE state = 'done'"
                                     " AND (?1 = 0 OR campaign = ?1) ORDER BY point, seed, id",
                                 -1, &q, NULL);

@@ -222,6 +222,87 @@ static int create_schema(gp_store *s)
     return commit(s);
 }
 
+/* path as an SQLite URI with ?immutable=1 (percent-encoding what a URI
+ * would read as its own); a new string, or NULL. */
+static char *immutable_uri(const char *path)
+{
+    size_t n = strlen(path);
+    char *uri = malloc(3 * n + 32);
+    if (!uri)
+        return NULL;
+    char *o = uri + sprintf(uri, "file:");
+    for (const char *p = path; *p; p++)
+        o += strchr("?#%", *p) ? sprintf(o, "%%%02X", (unsigned char)*p) : (*o = *p, 1);
+    strcpy(o, "?immutable=1");
+    return uri;
+}
+
+int gp_store_sqlite_readonly(const char *path, sqlite3 **db)
+{
+    *db = NULL;
+    int rc = sqlite3_open_v2(path, db, SQLITE_OPEN_READONLY, NULL);
+    if (rc != SQLITE_OK)
+        return rc;
+    sqlite3_extended_result_codes(*db, 1);
+    sqlite3_busy_timeout(*db, GP_STORE_BUSY_TIMEOUT_MS);
+    /* A reader of a WAL database needs its -shm file, which it creates if it
+     * is not there.  In a directory nobody may write (a read-only
+     * filesystem), it cannot, and no writer can be at work there either
+     * (it would need the same files): then the file is all there is, and it
+     * is read as immutable, without those files. */
+    rc = sqlite3_exec(*db, "SELECT count(*) FROM sqlite_master", NULL, NULL, NULL);
+    if ((rc & 0xff) != SQLITE_CANTOPEN && (rc & 0xff) != SQLITE_READONLY)
+        return rc;
+    sqlite3_close(*db);
+    *db = NULL;
+    char *uri = immutable_uri(path);
+    if (!uri)
+        return SQLITE_NOMEM;
+    rc = sqlite3_open_v2(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, NULL);
+    free(uri);
+    if (rc == SQLITE_OK) {
+        sqlite3_extended_result_codes(*db, 1);
+        sqlite3_busy_timeout(*db, GP_STORE_BUSY_TIMEOUT_MS);
+    }
+    return rc;
+}
+
+/* The read-only open: no PRAGMA that writes, no schema set-up; a database
+ * that needs migrating is opened read-write once to migrate it. */
+static int open_readonly(const char *path, int flags, gp_store **out, char *err, size_t errlen)
+{
+    gp_store *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    snprintf(s->path, sizeof s->path, "%s", path);
+    int v = 0;
+    if (gp_store_sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
+        snprintf(err, errlen, "%s: cannot open database: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        gp_store_close(s);
+        return -1;
+    }
+    if (v == GP_STORE_SCHEMA_VERSION) {
+        *out = s;
+        return 0;
+    }
+    gp_store_close(s);
+    if (v > GP_STORE_SCHEMA_VERSION) {
+        snprintf(err, errlen, "%s: database schema version %d is newer than this granpack (%d)", path, v,
+                 GP_STORE_SCHEMA_VERSION);
+        return -1;
+    }
+    char why[512];
+    if (gp_store_open(path, flags & ~GP_STORE_READONLY, out, why, sizeof why) != 0) {
+        snprintf(err, errlen, "%s: the database (schema version %d) must be migrated to version %d "
+                 "first, which needs write access: %s", path, v, GP_STORE_SCHEMA_VERSION, why);
+        return -1;
+    }
+    return 0;
+}
+
 int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen)
 {
     *out = NULL;
@@ -230,6 +311,8 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
         snprintf(err, errlen, "%s: no such database (submit a campaign first, or give --db)", path);
         return -1;
     }
+    if (flags & GP_STORE_READONLY)
+        return open_readonly(path, flags, out, err, errlen);
     gp_store *s = calloc(1, sizeof *s);
     if (!s) {
         snprintf(err, errlen, "%s: out of memory", path);

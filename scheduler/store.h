@@ -17,7 +17,10 @@
 
 typedef struct gp_store gp_store;
 
-#define GP_STORE_CREATE 1 /* create the database file when it does not exist */
+#define GP_STORE_CREATE 1   /* create the database file when it does not exist */
+#define GP_STORE_READONLY 2 /* only read (status, table, export, report): opened read-only, no
+                               schema set-up, so it works on a read-only filesystem; a database
+                               of an older schema is still migrated, which needs write access */
 #define GP_STORE_BUSY_TIMEOUT_MS 30000
 
 typedef enum { GP_JOB_QUEUED, GP_JOB_RUNNING, GP_JOB_DONE, GP_JOB_FAILED, GP_JOB_CANCELLED,
@@ -28,6 +31,13 @@ const char *gp_store_state_name(gp_job_state s);
 /* Opens (and with GP_STORE_CREATE creates) the database at path.  Returns 0,
  * or -1 with one line in err. */
 int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen);
+
+/* A read-only SQLite connection to the database at path, as GP_STORE_READONLY
+ * opens it (for a reader with queries of its own, detail.c).  Returns
+ * SQLITE_OK with *db set, else an SQLite error code (*db may still need
+ * sqlite3_close, for its message). */
+struct sqlite3;
+int gp_store_sqlite_readonly(const char *path, struct sqlite3 **db);
 void gp_store_close(gp_store *s);
 
 /* The last error of s, as one line. */

@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include <grp.h>
 #include <limits.h>
 #include <math.h>
 #include <time.h>
@@ -681,6 +682,90 @@ static void test_solvers_do_not_get_the_slurm_token(void **state)
     free(dir);
 }
 
+/* ---- a read-only database (issue 17 item 7) ---- */
+
+/* Runs granpack --db DB ARGS... where nothing may be written: as root (for
+ * whom file modes do not count) as the user nobody, else as ourselves, the
+ * directory and the database having been made read-only by the caller. */
+static int gp_unprivileged(const char *db, char **out, ...)
+{
+    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
+    int n = 3;
+    va_list ap;
+    va_start(ap, out);
+    for (char *a; n < 15 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    va_end(ap);
+    argv[n] = NULL;
+    char log[] = "/tmp/gp-hard-ro-XXXXXX";
+    int fd = mkstemp(log);
+    assert_true(fd >= 0);
+    assert_int_equal(fchmod(fd, 0666), 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+        if (geteuid() == 0 && (setgroups(0, NULL) != 0 || setgid(65534) != 0 || setuid(65534) != 0))
+            _exit(126);
+        dup2(fd, 1);
+        dup2(fd, 2);
+        execv(argv[0], argv);
+        _exit(127);
+    }
+    close(fd);
+    int rc = sched_wait(pid);
+    *out = sched_read(log, NULL);
+    unlink(log);
+    return rc;
+}
+
+static void test_reading_commands_work_on_a_read_only_database(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "ro", 2, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    char *report_dir = sched_tmpdir();
+    assert_int_equal(chmod(report_dir, 0777), 0);
+    char *report_out = sched_fmt("%s/r", report_dir);
+    assert_int_equal(chmod(db, 0444), 0);
+    assert_int_equal(chmod(dir, 0555), 0);
+    if (geteuid() == 0)
+        printf("(as root: the read-only commands run as the user nobody, for whom modes count)\n");
+    /* before the fix: "prepare: attempt to write a readonly database", exit 1 */
+    assert_int_equal(gp_unprivileged(db, &out, "status", NULL), 0);
+    assert_non_null(strstr(out, "ro "));
+    free(out);
+    assert_int_equal(gp_unprivileged(db, &out, "table", NULL), 0);
+    assert_non_null(strstr(out, "2/2"));
+    free(out);
+    assert_int_equal(gp_unprivileged(db, &out, "export", NULL), 0);
+    assert_non_null(strstr(out, "\r\nro,I,0.2,0.001,"));
+    free(out);
+    int rc = gp_unprivileged(db, &out, "report", "-o", report_out, NULL);
+    if (rc != 0 || strstr(out, "readonly"))
+        fail_msg("report: exit %d: %s", rc, out);
+    free(out);
+    /* nothing was created next to it (no -wal, no -shm) */
+    char *wal = sched_fmt("%s-wal", db), *shm = sched_fmt("%s-shm", db);
+    assert_false(sched_exists(wal));
+    assert_false(sched_exists(shm));
+    /* and a command that writes still says it cannot */
+    assert_int_equal(gp_unprivileged(db, &out, "cancel", "--all", NULL), 1);
+    assert_non_null(strstr(out, "readonly"));
+    free(out);
+    assert_int_equal(chmod(dir, 0755), 0);
+    free(wal);
+    free(shm);
+    free(report_out);
+    sched_rm_rf(report_dir);
+    free(report_dir);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -702,6 +787,7 @@ int main(void)
         cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
         cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
+        cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
