@@ -820,7 +820,10 @@ static int slurm_work_dir(const run_options *o, const char *db, char *out, size_
                      strpbrk(real, "\t\n") ? "has a tab or newline in its path" : strerror(errno));
         return GP_EXIT_USAGE;
     }
-    snprintf(out, len, "%s", real);
+    /* It fits (checked above); a snprintf here made GCC warn of truncation
+     * (-Werror=format-truncation at -O1 with the sanitizers), as it cannot
+     * see the check. */
+    memcpy(out, real, strlen(real) + 1);
     return 0;
 }
 
