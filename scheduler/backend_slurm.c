@@ -314,7 +314,7 @@ static const gp_slurm_task_state *find_listed(stask *k, const gp_slurm_task_stat
         return NULL;
     }
     gp_slurm_task_state key = {.array_job_id = k->array_job_id, .array_index = k->array_index};
-    return bsearch(&key, list, n, sizeof *list, by_ids);
+    return n ? bsearch(&key, list, n, sizeof *list, by_ids) : NULL; /* an empty list is NULL */
 }
 
 static double num(const cJSON *o, const char *key)
@@ -406,7 +406,8 @@ static void poll_cluster(slurm *s)
         gp_util_line(stderr, "granpack run: %s (trying again)", err);
         return; /* a cluster that does not answer says nothing about the tasks */
     }
-    qsort(list, n, sizeof *list, by_ids);
+    if (n > 1) /* an empty list is NULL, which qsort must not get even with 0 */
+        qsort(list, n, sizeof *list, by_ids);
     double now = gp_util_monotonic();
     for (size_t i = s->n; i-- > 0;) {
         stask *k = &s->tasks[i];

@@ -265,7 +265,9 @@ static int cli_list(gp_slurm *c, gp_slurm_task_state **out, size_t *n, char *err
         return -1;
     }
     size_t cap = 0;
-    for (char *line = strtok(text, "\n"); line; line = strtok(NULL, "\n")) {
+    /* No output at all (no tasks: all ended long ago) leaves text NULL, and
+     * strtok(NULL) crashed granpack run. */
+    for (char *line = text ? strtok(text, "\n") : NULL; line; line = strtok(NULL, "\n")) {
         gp_slurm_task_state t;
         if (parse_squeue_line(line, &t) && gp_slurm_push_task(out, n, &cap, &t) != 0) {
             snprintf(err, errlen, "squeue: out of memory");
@@ -327,7 +329,7 @@ int gp_slurm_max_array_size(void)
 {
     char *argv[] = {"scontrol", "show", "config", NULL}, *out, err[256];
     int size = GP_SLURM_DEFAULT_MAX_ARRAY;
-    if (run(argv, NULL, &out, err, sizeof err) == 0) {
+    if (run(argv, NULL, &out, err, sizeof err) == 0 && out) {
         char *p = strstr(out, "\nMaxArraySize");
         char *eq = p ? strchr(p, '=') : NULL;
         long v = eq ? strtol(eq + 1, NULL, 10) : 0;

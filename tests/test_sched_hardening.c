@@ -766,6 +766,80 @@ static void test_reading_commands_work_on_a_read_only_database(void **state)
     free(dir);
 }
 
+/* ---- empty lists (issue 17 item 7: qsort and bsearch with NULL and 0) ---- */
+
+/* A directory of stand-ins for sbatch (takes the script, answers job id
+ * 4242), squeue (lists nothing: every task long gone), scancel, scontrol. */
+static char *fake_slurm(const char *dir)
+{
+    char *bin = sched_fmt("%s/bin", dir);
+    assert_int_equal(mkdir(bin, 0755), 0);
+    static const char *const tools[][2] = {
+        {"sbatch", "#!/bin/sh\ncat >/dev/null\necho 4242\n"},
+        {"squeue", "#!/bin/sh\nexit 0\n"},
+        {"scancel", "#!/bin/sh\nexit 0\n"},
+        {"scontrol", "#!/bin/sh\nexit 1\n"},
+    };
+    for (size_t k = 0; k < 4; k++) {
+        char *f = sched_fmt("%s/%s", bin, tools[k][0]);
+        sched_write(f, tools[k][1]);
+        assert_int_equal(chmod(f, 0755), 0);
+        free(f);
+    }
+    return bin;
+}
+
+static void test_slurm_listing_nothing_is_no_crash(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *bin = fake_slurm(dir), *out;
+    char *camp = sched_campaign(dir, "gone", 1, "1e-3", "\"max_attempts\": 1");
+    char *path = sched_fmt("PATH=%s:%s", bin, getenv("PATH"));
+    const char *env[] = {path, "GRANPACK_SLURM_POLL_SECONDS=0.2", "GRANPACK_SLURM_LOST_SECONDS=0.5", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    /* before the fix: SIGSEGV in strtok (squeue's empty answer was NULL),
+     * and qsort and bsearch were given NULL */
+    assert_int_equal(gp_within(60, db, env, &out, "run", "--backend", "slurm", NULL), 1);
+    assert_non_null(strstr(out, "lost: Slurm task 4242_0 ended (no longer listed) without an end record"));
+    assert_null(strstr(out, "runtime error"));
+    free(out);
+    free(path);
+    free(camp);
+    free(bin);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
+static void test_runner_left_holding_nothing_stops_its_solver(void **state)
+{
+    (void)state;
+    /* Its one job cancelled, the runner's heartbeat renews no lease: the
+     * list of the jobs it holds is empty (NULL), and bsearch must not see
+     * it (UBSan: "null pointer passed as argument 2"). */
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/run.log", dir);
+    char *camp = sched_campaign(dir, "cancel", 1, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=20000", "GRANPACK_LEASE_SECONDS=0.4", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "run", NULL};
+    pid_t pid = sched_spawn(argv, env, log);
+    for (int i = 0; i < 500 && sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'running'") != 1; i++)
+        sched_sleep(0.02);
+    assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "--all", NULL), 0);
+    int rc = sched_wait_for(pid, 30);
+    if (rc < 0)
+        kill(-pid, SIGKILL), sched_wait(pid);
+    char *out = sched_read(log, NULL);
+    if (rc != 0 || !strstr(out, "stopped: its job was cancelled or reclaimed") || strstr(out, "runtime error"))
+        fail_msg("exit %d: %s", rc, out);
+    free(out);
+    free(camp);
+    free(log);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -788,6 +862,8 @@ int main(void)
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
         cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
+        cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
+        cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
