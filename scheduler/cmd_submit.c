@@ -71,7 +71,11 @@ int gp_cmd_submit(int argc, char **argv)
     }
     long long id;
     size_t n_new, n_total;
-    if (gp_store_submit(s, &camp, path, &id, &n_new, &n_total) != 0) {
+    int src = gp_store_submit(s, &camp, path, &id, &n_new, &n_total);
+    if (src == GP_STORE_TOO_LARGE) { /* the campaign's fault, as the limits of one file */
+        gp_util_line(stderr, "%s: $: %s", path, gp_store_errmsg(s));
+        rc = GP_EXIT_USAGE;
+    } else if (src != 0) {
         gp_cli_error("submit", "%s", gp_store_errmsg(s));
         rc = GP_EXIT_FAIL;
     } else {

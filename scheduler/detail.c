@@ -6,8 +6,10 @@
  * store's API has no call for it) and collects, per stats group, one row per
  * seed; the aggregates are formed once every job has been read. */
 #include "detail.h"
+#include "gp_limits.h"
 #include "histo.h"
 #include "store.h"
+#include "util.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -147,6 +149,12 @@ static int add_state(loader *L, collector *c, const cJSON *s, long long job, siz
 static int add_result(loader *L, long long point_id, long long job, const char *text)
 {
     const gp_stats_point *p = gp_stats_find_point(L->st, point_id);
+    /* What granpack run stores is within the result limits; a database of an
+     * older granpack may hold more (a 300 MB result was stored): refused
+     * before cJSON allocates for it. */
+    if (text && (strlen(text) > GP_LIMIT_RESULT_BYTES || gp_util_json_values(text) > GP_LIMIT_RESULT_VALUES))
+        return fail(L, "job %lld: stored result larger than the limits (%ld bytes, %ld values)", job,
+                    (long)GP_LIMIT_RESULT_BYTES, (long)GP_LIMIT_RESULT_VALUES);
     cJSON *root = text ? cJSON_Parse(text) : NULL;
     const cJSON *states = cJSON_GetObjectItemCaseSensitive(root, "states");
     int rc = 0;

@@ -6,6 +6,7 @@
  * waiting).  "Done exactly once" is also enforced by the database itself: a
  * partial unique index allows one 'done' attempt per job. */
 #include "store.h"
+#include "gp_limits.h"
 #include "util.h"
 
 #include <errno.h>
@@ -519,6 +520,16 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
         rc = insert_jobs(s, c, *campaign_id, point_ids, n_new);
     if (rc == 0)
         rc = count_jobs(s, *campaign_id, n_total);
+    /* Submitted again with other points, a campaign grows: it may hold no
+     * more than one submission may expand to (every reader of a campaign
+     * is then bounded by that). */
+    if (rc == 0 && *n_total > GP_LIMIT_CAMPAIGN_JOBS) {
+        seterr(s, "campaign \"%s\" would hold %zu jobs with those it has, more than the limit of %ld",
+               c->name, *n_total, (long)GP_LIMIT_CAMPAIGN_JOBS);
+        rollback(s);
+        free(point_ids);
+        return GP_STORE_TOO_LARGE;
+    }
     if (rc == 0)
         rc = commit(s);
     if (rc != 0)

@@ -46,7 +46,11 @@ const char *gp_store_errmsg(const gp_store *s);
 /* Inserts the campaign (by name; a known name is updated) and those of its
  * points and jobs the database does not hold yet, in one transaction.  The
  * scheduler fields (max_attempts, time_limit, threads) are the campaign's
- * row, not its jobs': changing only them adds and changes no job or point. */
+ * row, not its jobs': changing only them adds and changes no job or point.
+ * Returns 0, -1 on a database error, or GP_STORE_TOO_LARGE (nothing
+ * written) when the campaign would then hold more than
+ * GP_LIMIT_CAMPAIGN_JOBS jobs. */
+#define GP_STORE_TOO_LARGE (-2)
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total);
 

@@ -361,8 +361,8 @@ static void test_result_of_too_many_values_is_refused_before_parsing(void **stat
 /* ---- campaigns past the limits (issue 17 items 3 and 5) ---- */
 
 /* A campaign whose friction axis is `n_friction` values i * 1e-6 (the last
- * one repeating the first when dup), times `n_pressure` pressures. */
-static char *axis_campaign(size_t n_friction, int dup, size_t n_pressure, int seeds)
+ * one repeating the first when dup), times `n_pressure` pressures p0 + i * 1e-6. */
+static char *axis_campaign_from(size_t n_friction, int dup, size_t n_pressure, int seeds, double p0)
 {
     size_t cap = 1024 + 16 * (n_friction + n_pressure), at = 0;
     char *t = malloc(cap);
@@ -375,9 +375,14 @@ static char *axis_campaign(size_t n_friction, int dup, size_t n_pressure, int se
     at += (size_t)snprintf(t + at, cap - at, "], \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], "
                            "\"stress\": [\"tri\"]}, \"protocols\": [{\"method\": \"I\", \"pressure\": [");
     for (size_t i = 0; i < n_pressure; i++)
-        at += (size_t)snprintf(t + at, cap - at, "%s%.6g", i ? "," : "", 1e-3 + (double)i * 1e-6);
+        at += (size_t)snprintf(t + at, cap - at, "%s%.6g", i ? "," : "", p0 + (double)i * 1e-6);
     snprintf(t + at, cap - at, "]}]}");
     return t;
+}
+
+static char *axis_campaign(size_t n_friction, int dup, size_t n_pressure, int seeds)
+{
+    return axis_campaign_from(n_friction, dup, n_pressure, seeds, 1e-3);
 }
 
 static void test_dry_run_of_five_million_jobs_is_refused_before_expanding(void **state)
@@ -840,6 +845,59 @@ static void test_runner_left_holding_nothing_stops_its_solver(void **state)
     free(dir);
 }
 
+/* ---- stored data bounded (issue 17: any loop or allocation driven by it) ---- */
+
+static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *path = sched_fmt("%s/w.json", dir);
+    /* 600 frictions x 100 pressures: 60 000 jobs, twice with other pressures */
+    char *t = axis_campaign(600, 0, 100, 1), *out;
+    sched_write(path, t);
+    free(t);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", path, NULL), 0);
+    t = axis_campaign_from(600, 0, 100, 1, 2e-3); /* the same name, other points */
+    sched_write(path, t);
+    free(t);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", path, NULL), 2);
+    assert_non_null(strstr(out, "w.json: $: campaign \"wide\" would hold 120000 jobs with those it has, "
+                                "more than the limit of 100000\n"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 60000);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"), 60000);
+    free(path);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
+static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "old", 1, "1e-3", NULL);
+    const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    /* as an older granpack stored it: 5 M values (400 MB of cJSON nodes) */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = '{\"states\": [' ||"
+                                     " replace(hex(zeroblob(5000000)), '00', '0,') || '0]}'",
+                                  NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    char *report = sched_fmt("%s/report", dir);
+    assert_int_equal(gp_within(60, db, NULL, &out, "report", "-o", report, NULL), 1);
+    assert_non_null(strstr(out, "job 1: stored result larger than the limits (67108864 bytes, "
+                                "4194304 values)"));
+    free(out);
+    free(report);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -864,6 +922,8 @@ int main(void)
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
         cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
         cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
+        cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),
+        cmocka_unit_test(test_report_refuses_a_huge_stored_result_unparsed),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
