@@ -9,6 +9,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <poll.h>
 #include <signal.h>
 #include <stdio.h>
@@ -19,6 +20,8 @@
 #include <unistd.h>
 
 #define GP_SLURM_CMD_SECONDS 120.0 /* a command that takes longer is killed */
+#define GP_SLURM_CMD_OUTPUT (256L << 20) /* bytes of a command's stdout (squeue of 10^6 tasks: ~50 MB) */
+#define GP_SLURM_CMD_ERRORS 65536 /* bytes of its stderr kept, the last ones: for its last line */
 
 typedef struct {
     char *data;
@@ -61,9 +64,12 @@ static void exec_child(char *const argv[], int in, int out, int err, pid_t paren
     _exit(127);
 }
 
-/* Feeds `input` and drains both outputs until they close or time runs out. */
+/* Feeds `input` and drains both outputs until they close or time runs out
+ * (-1), or stdout passes GP_SLURM_CMD_OUTPUT (-2); stderr keeps its end.
+ * Returns 0 when both closed. */
 static int pump(int in, int out, int err, const char *input, buffer *o, buffer *e)
 {
+    int rc = 0;
     size_t sent = 0, to_send = input ? strlen(input) : 0;
     if (to_send == 0) {
         close(in);
@@ -80,12 +86,15 @@ static int pump(int in, int out, int err, const char *input, buffer *o, buffer *
         if (in >= 0)
             ii = np, p[np++] = (struct pollfd){.fd = in, .events = POLLOUT};
         int ms = (int)((deadline - gp_util_monotonic()) * 1000.0);
-        if (ms <= 0)
-            return -1;
+        if (ms <= 0) {
+            rc = -1;
+            break;
+        }
         if (poll(p, (nfds_t)np, ms) < 0) {
             if (errno == EINTR)
                 continue;
-            return -1;
+            rc = -1;
+            break;
         }
         char buf[8192];
         int *fds[2] = {&out, &err};
@@ -95,13 +104,27 @@ static int pump(int in, int out, int err, const char *input, buffer *o, buffer *
             if (idx[k] < 0 || !(p[idx[k]].revents & (POLLIN | POLLHUP | POLLERR)))
                 continue;
             ssize_t r = read(*fds[k], buf, sizeof buf);
-            if (r > 0 && buffer_add(dst[k], buf, (size_t)r) != 0)
-                return -1;
+            if (r > 0 && k == 0 && o->len + (size_t)r > GP_SLURM_CMD_OUTPUT) {
+                rc = -2;
+                break;
+            }
+            if (r > 0 && k == 1 && e->len + (size_t)r > GP_SLURM_CMD_ERRORS) { /* keep the end */
+                size_t keep = e->len > GP_SLURM_CMD_ERRORS / 2 ? GP_SLURM_CMD_ERRORS / 2 : e->len;
+                memmove(e->data, e->data + e->len - keep, keep);
+                e->len = keep;
+                e->data[keep] = '\0';
+            }
+            if (r > 0 && buffer_add(dst[k], buf, (size_t)r) != 0) {
+                rc = -1;
+                break;
+            }
             if (r == 0 || (r < 0 && errno != EINTR && errno != EAGAIN)) {
                 close(*fds[k]);
                 *fds[k] = -1;
             }
         }
+        if (rc != 0)
+            break;
         if (ii >= 0 && (p[ii].revents & (POLLOUT | POLLERR | POLLHUP))) {
             ssize_t w = write(in, input + sent, to_send - sent);
             if (w > 0)
@@ -112,9 +135,15 @@ static int pump(int in, int out, int err, const char *input, buffer *o, buffer *
             }
         }
     }
+    /* Every descriptor is closed here, whatever the outcome (a command
+     * that was given up on is killed by the caller). */
     if (in >= 0)
         close(in);
-    return 0;
+    if (out >= 0)
+        close(out);
+    if (err >= 0)
+        close(err);
+    return rc;
 }
 
 /* The last non-empty line of a command's stderr, for one-line errors. */
@@ -157,7 +186,7 @@ static int run(char *const argv[], const char *input, char **out, char *err, siz
     close(pin[0]), close(pout[1]), close(perr[1]);
     signal(SIGPIPE, SIG_IGN);
     buffer o = {0}, e = {0};
-    int ok = pump(pin[1], pout[0], perr[0], input, &o, &e) == 0;
+    int pumped = pump(pin[1], pout[0], perr[0], input, &o, &e), ok = pumped == 0;
     if (!ok)
         kill(pid, SIGKILL);
     int status;
@@ -167,8 +196,8 @@ static int run(char *const argv[], const char *input, char **out, char *err, siz
     last_line(e.data, line, sizeof line);
     free(e.data);
     if (!ok || !WIFEXITED(status)) {
-        snprintf(err, errlen, "%s: %s", argv[0], !ok ? "no answer in time (killed)"
-                 : "killed by a signal");
+        snprintf(err, errlen, "%s: %s", argv[0], pumped == -2 ? "more output than granpack reads (killed)"
+                 : !ok ? "no answer in time (killed)" : "killed by a signal");
         free(o.data);
         return -1;
     }
@@ -242,10 +271,11 @@ static int parse_squeue_line(char *line, gp_slurm_task_state *t)
     char *e1, *e2, *e3;
     memset(t, 0, sizeof *t);
     t->array_job_id = strtoll(f[0], &e1, 10);
-    t->array_index = (int)strtol(f[1], &e2, 10);
+    long index = strtol(f[1], &e2, 10);
     t->job_id = strtoll(f[2], &e3, 10);
-    if (*e1 || *e2 || *e3 || e2 == f[1] || t->array_job_id <= 0)
+    if (*e1 || *e2 || *e3 || e2 == f[1] || t->array_job_id <= 0 || index < 0 || index > INT_MAX)
         return 0;
+    t->array_index = (int)index;
     snprintf(t->state, sizeof t->state, "%s", f[3]);
     snprintf(t->name, sizeof t->name, "%s", f[4]);
     return 1;
@@ -334,7 +364,7 @@ int gp_slurm_max_array_size(void)
         char *eq = p ? strchr(p, '=') : NULL;
         long v = eq ? strtol(eq + 1, NULL, 10) : 0;
         if (v > 0)
-            size = (int)v;
+            size = v < 4000001 ? (int)v : 4000001; /* Slurm's own most */
     }
     free(out);
     return size;

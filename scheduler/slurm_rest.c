@@ -16,6 +16,7 @@
 
 #include <cjson/cJSON.h>
 #include <curl/curl.h>
+#include <limits.h>
 #include <pwd.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -24,6 +25,8 @@
 
 #define GP_REST_API "/slurm/v0.0.38"
 #define GP_REST_SECONDS 120L /* a request that takes longer fails */
+#define GP_REST_REPLY_MAX (1L << 30) /* bytes of an answer (all of a user's jobs, ~4 kB each) */
+#define GP_REST_LISTED_MAX (16L * GP_SLURM_MAX_TASKS) /* array tasks one listing may expand to */
 
 extern char **environ;
 
@@ -42,6 +45,8 @@ static size_t on_data(char *p, size_t size, size_t n, void *arg)
 {
     reply *r = arg;
     size_t add = size * n;
+    if (add > GP_REST_REPLY_MAX - r->len)
+        return 0; /* curl fails the transfer: an answer that never ends is no answer */
     char *bigger = realloc(r->data, r->len + add + 1);
     if (!bigger)
         return 0;
@@ -140,6 +145,8 @@ static cJSON *environment(void)
     return env;
 }
 
+static long long num(const cJSON *o, const char *key, long long dflt);
+
 static int rest_submit(gp_slurm *g, const gp_slurm_array *a, long long *id, char *err,
                        size_t errlen)
 {
@@ -173,20 +180,24 @@ static int rest_submit(gp_slurm *g, const gp_slurm_array *a, long long *id, char
     free(body);
     if (!ans)
         return -1;
-    const cJSON *j = cJSON_GetObjectItemCaseSensitive(ans, "job_id");
-    int ok = cJSON_IsNumber(j) && j->valuedouble > 0;
+    long long job_id = num(ans, "job_id", 0);
+    int ok = job_id > 0;
     if (ok)
-        *id = (long long)j->valuedouble;
+        *id = job_id;
     else
         snprintf(err, errlen, "slurmrestd: the submission's answer has no job_id");
     cJSON_Delete(ans);
     return ok ? 0 : -1;
 }
 
+/* A whole number of the answer, dflt when absent or out of range (a double
+ * past long long's range must not be converted). */
 static long long num(const cJSON *o, const char *key, long long dflt)
 {
     const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
-    return cJSON_IsNumber(v) ? (long long)v->valuedouble : dflt;
+    if (!cJSON_IsNumber(v) || !(v->valuedouble >= -9007199254740992.0 && v->valuedouble <= 9007199254740992.0))
+        return dflt;
+    return (long long)v->valuedouble;
 }
 
 static const char *str(const cJSON *o, const char *key)
@@ -195,7 +206,10 @@ static const char *str(const cJSON *o, const char *key)
     return cJSON_IsString(v) ? v->valuestring : "";
 }
 
-/* Adds the pending tasks of an array_task_string ("0-3,7,9-11%2"). */
+/* Adds the pending tasks of an array_task_string ("0-3,7,9-11%2").  Only
+ * indices a granpack array can have are kept (an array has at most
+ * GP_SLURM_MAX_TASKS tasks): "0-2000000000" would otherwise be 2e9 entries.
+ * Returns 0, -1 when out of memory, -2 past GP_REST_LISTED_MAX entries. */
 static int expand_pending(const char *spec, gp_slurm_task_state *t, gp_slurm_task_state **v,
                           size_t *n, size_t *cap)
 {
@@ -207,7 +221,13 @@ static int expand_pending(const char *spec, gp_slurm_task_state *t, gp_slurm_tas
             return 0;
         if (*end == '-')
             hi = strtol(end + 1, &end, 10);
+        if (lo < 0)
+            lo = 0;
+        if (hi >= GP_SLURM_MAX_TASKS)
+            hi = GP_SLURM_MAX_TASKS - 1;
         for (long i = lo; i <= hi; i++) {
+            if (*n >= GP_REST_LISTED_MAX)
+                return -2;
             t->array_index = (int)i;
             if (gp_slurm_push_task(v, n, cap, t) != 0)
                 return -1;
@@ -236,6 +256,8 @@ static int rest_list(gp_slurm *g, gp_slurm_task_state **out, size_t *n, char *er
         snprintf(t.state, sizeof t.state, "%s", str(j, "job_state"));
         snprintf(t.name, sizeof t.name, "%s", str(j, "name"));
         long long index = num(j, "array_task_id", -1);
+        if (index > INT_MAX)
+            continue; /* not a task of ours */
         if (index >= 0) {
             t.array_index = (int)index;
             rc = gp_slurm_push_task(out, n, &cap, &t);
@@ -247,7 +269,10 @@ static int rest_list(gp_slurm *g, gp_slurm_task_state **out, size_t *n, char *er
     }
     cJSON_Delete(ans);
     if (rc != 0) {
-        snprintf(err, errlen, "slurmrestd: out of memory");
+        if (rc == -2)
+            snprintf(err, errlen, "slurmrestd: more than %ld array tasks listed", (long)GP_REST_LISTED_MAX);
+        else
+            snprintf(err, errlen, "slurmrestd: out of memory");
         free(*out);
         *out = NULL;
         *n = 0;
