@@ -81,25 +81,49 @@ static void key_of(const gp_report *r, const gp_report_entry *e, unsigned mask, 
                                    dim_value(r, e, d, v, sizeof v));
 }
 
+typedef struct {
+    const char *key;
+    size_t i;
+} keyed;
+
+static int by_key(const void *a, const void *b)
+{
+    const keyed *x = a, *y = b;
+    int c = strcmp(x->key, y->key);
+    return c ? c : (x->i > y->i) - (x->i < y->i);
+}
+
 /* Classes of the entries idx[0..n) with equal values of the dimensions in
  * mask, numbered in order of first appearance: cls[i] for idx[i].  Returns
- * the number of classes, or 0 when out of memory. */
+ * the number of classes, or 0 when out of memory.  By sorting the keys: a
+ * campaign may have 10^5 points, each its own class (comparing each with
+ * every class before it was 10^10 string comparisons). */
 static size_t partition(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n,
                         unsigned mask, size_t *cls)
 {
     char (*keys)[KEY_LEN] = malloc((n + 1) * sizeof *keys);
-    size_t *rep = malloc((n + 1) * sizeof *rep), nc = 0;
-    for (size_t i = 0; keys && rep && i < n; i++) {
+    keyed *v = malloc((n + 1) * sizeof *v);
+    size_t *number = malloc((n + 1) * sizeof *number), nc = 0, ng = 0;
+    for (size_t i = 0; keys && v && number && i < n; i++) {
         key_of(r, &e[idx[i]], mask, keys[i]);
-        size_t c = 0;
-        while (c < nc && strcmp(keys[rep[c]], keys[i]) != 0)
-            c++;
-        if (c == nc)
-            rep[nc++] = i;
-        cls[i] = c;
+        v[i] = (keyed){keys[i], i};
+    }
+    if (keys && v && number && n > 0) {
+        qsort(v, n, sizeof *v, by_key);
+        for (size_t k = 0; k < n; k++) { /* cls[i]: i's group in key order, for now */
+            if (k == 0 || strcmp(v[k].key, v[k - 1].key) != 0)
+                number[ng++] = SIZE_MAX;
+            cls[v[k].i] = ng - 1;
+        }
+        for (size_t i = 0; i < n; i++) { /* groups numbered as they first appear */
+            if (number[cls[i]] == SIZE_MAX)
+                number[cls[i]] = nc++;
+            cls[i] = number[cls[i]];
+        }
     }
     free(keys);
-    free(rep);
+    free(v);
+    free(number);
     return nc;
 }
 
@@ -431,11 +455,27 @@ static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry
         fprintf(stderr, "granpack report: %s: out of memory\n", kind->stem);
         r->n_failed++;
     }
+    /* The entries of each figure, in order, one after the other in idx
+     * (a counting sort: a pass over all entries per figure was n^2). */
+    size_t *start = nf ? calloc(nf + 1, sizeof *start) : NULL;
+    if (nf && !start) {
+        fprintf(stderr, "granpack report: %s: out of memory\n", kind->stem);
+        r->n_failed++;
+        nf = 0;
+    }
+    for (size_t i = 0; i < n && nf; i++)
+        start[cls[i] + 1]++;
+    for (size_t c = 0; c < nf; c++)
+        start[c + 1] += start[c];
+    for (size_t i = 0; i < n && nf; i++)
+        idx[start[cls[i]]++] = i;
+    for (size_t c = nf; c-- > 0;) /* each start moved to the next's: back to its own */
+        start[c + 1] = start[c];
+    if (nf)
+        start[0] = 0;
     for (size_t c = 0; c < nf; c++) {
-        figure f = {.kind = kind, .series_dims = sdims, .e = e, .idx = idx};
-        for (size_t i = 0; i < n; i++)
-            if (cls[i] == c)
-                idx[f.n++] = i;
+        figure f = {.kind = kind, .series_dims = sdims, .e = e, .idx = idx + start[c],
+                    .n = start[c + 1] - start[c]};
         if (figure_begin(r, &f, across) != 0) {
             fprintf(stderr, "granpack report: %s: out of memory\n", kind->stem);
             r->n_failed++;
@@ -444,6 +484,7 @@ static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry
         }
         figure_end(&f);
     }
+    free(start);
     free(all);
     free(cls);
     free(idx);
