@@ -56,8 +56,8 @@ typedef struct {
     char *granpack, *solver, *work_dir, *partition;
     stask *tasks;
     size_t n, cap;
-    gp_task_end *ended; /* reported by wait(), one per call */
-    size_t n_ended, cap_ended;
+    gp_task_end *ended; /* reported by wait(), one per call, from ended[head] */
+    size_t n_ended, cap_ended, head;
     double next_poll;
     unsigned seq;
     char tag[32];
@@ -454,9 +454,12 @@ static int slurm_wait(gp_backend *b, int timeout_ms, gp_task_end *end)
     double until = gp_util_monotonic() + timeout_ms / 1000.0;
     flush(s);
     for (;;) {
-        if (s->n_ended > 0) {
-            *end = s->ended[0];
-            memmove(s->ended, s->ended + 1, --s->n_ended * sizeof *s->ended);
+        if (s->head < s->n_ended) {
+            /* Taken from the head, not by moving the rest down: 10^5 tasks
+             * ending in one poll (8 kB each) made that 10^5^2 copies. */
+            *end = s->ended[s->head++];
+            if (s->head == s->n_ended)
+                s->head = s->n_ended = 0;
             return 1;
         }
         double now = gp_util_monotonic();
