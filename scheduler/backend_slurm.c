@@ -18,6 +18,7 @@
  * the end record it may have left is not read.  Then the end record tells
  * the exit status; without one the task was lost (killed hard, node gone). */
 #include "backend.h"
+#include "gp_limits.h"
 #include "slurm.h"
 #include "util.h"
 
@@ -31,7 +32,6 @@
 #include <string.h>
 #include <unistd.h>
 
-#define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
 #define GP_SLURM_INTERPRETER_MAX 255 /* a "#!" line the kernel reads whole (BINPRM_BUF_SIZE - 1) */
 
 typedef struct {
@@ -56,8 +56,8 @@ typedef struct {
     char *granpack, *solver, *work_dir, *partition;
     stask *tasks;
     size_t n, cap;
-    gp_task_end *ended; /* reported by wait(), one per call */
-    size_t n_ended, cap_ended;
+    gp_task_end *ended; /* reported by wait(), one per call, from ended[head] */
+    size_t n_ended, cap_ended, head;
     double next_poll;
     unsigned seq;
     char tag[32];
@@ -204,6 +204,16 @@ static char *array_script(const slurm *s, const size_t *idx, int n)
     return text;
 }
 
+/* A campaign stored by an older granpack may hold any positive double
+ * (1e308 overflowed the int, and Slurm got no limit at all): such a one gets
+ * the longest limit a campaign may now have. */
+int gp_backend_slurm_minutes(double limit)
+{
+    if (!(limit > 0))
+        return 0;
+    return (int)ceil(fmin(limit, GP_LIMIT_TIME_LIMIT) / 60.0);
+}
+
 /* Submits tasks idx[0..n) (all of one time limit and thread count) as one array. */
 static void submit_array(slurm *s, size_t *idx, int n)
 {
@@ -219,7 +229,7 @@ static void submit_array(slurm *s, size_t *idx, int n)
         .script = script,
         .n_tasks = n,
         .throttle = s->o.throttle,
-        .time_minutes = limit > 0 ? (int)ceil(limit / 60.0) : 0,
+        .time_minutes = gp_backend_slurm_minutes(limit),
         .cpus_per_task = s->tasks[idx[0]].threads,
         .partition = s->partition,
         .work_dir = s->work_dir,
@@ -304,7 +314,7 @@ static const gp_slurm_task_state *find_listed(stask *k, const gp_slurm_task_stat
         return NULL;
     }
     gp_slurm_task_state key = {.array_job_id = k->array_job_id, .array_index = k->array_index};
-    return bsearch(&key, list, n, sizeof *list, by_ids);
+    return n ? bsearch(&key, list, n, sizeof *list, by_ids) : NULL; /* an empty list is NULL */
 }
 
 static double num(const cJSON *o, const char *key)
@@ -313,22 +323,39 @@ static double num(const cJSON *o, const char *key)
     return cJSON_IsNumber(v) ? v->valuedouble : NAN;
 }
 
+/* An end record is ours (cmd_slurm_task.c): a few numbers and a stderr
+ * tail of GP_BACKEND_TAIL bytes, each escaped by cJSON to at most 6. */
+#define GP_SLURM_END_BYTES (6 * GP_BACKEND_TAIL + 4096)
+
+/* The number at key when it is an integer in [lo, hi]: 1 with *out set, else 0
+ * (a double out of int's range must not be converted). */
+static int int_in(const cJSON *o, const char *key, int lo, int hi, int *out)
+{
+    double v = num(o, key);
+    if (!(v >= lo && v <= hi) || v != floor(v))
+        return 0;
+    *out = (int)v;
+    return 1;
+}
+
 /* Fills *e from the task's end record; 0, or -1 when there is none (of this
  * submission). */
 static int read_end(const stask *k, gp_task_end *e)
 {
     char path[PATH_MAX + 16];
     task_file(k, ".end.json", path, sizeof path);
-    char *text = gp_util_read_file(path, NULL);
+    char *text = gp_util_read_file(path, GP_SLURM_END_BYTES, NULL, NULL, 0);
     cJSON *doc = text ? cJSON_Parse(text) : NULL;
     free(text);
+    int exit_code = 0, sig = 0;
+    double wall = num(doc, "wall_seconds");
     int ok = doc && num(doc, "array_index") == k->array_index &&
              (k->array_job_id == 0 || num(doc, "array_job_id") == (double)k->array_job_id) &&
-             !isnan(num(doc, "exit_code"));
+             int_in(doc, "exit_code", -1, 255, &exit_code);
     if (ok) {
-        e->exit_code = (int)num(doc, "exit_code");
-        e->signal = isnan(num(doc, "signal")) ? 0 : (int)num(doc, "signal");
-        e->wall_seconds = isnan(num(doc, "wall_seconds")) ? 0 : num(doc, "wall_seconds");
+        e->exit_code = exit_code;
+        e->signal = int_in(doc, "signal", 0, 255, &sig) ? sig : 0;
+        e->wall_seconds = wall >= 0 && wall < 1e12 ? wall : 0;
         const cJSON *t = cJSON_GetObjectItemCaseSensitive(doc, "stderr_tail");
         snprintf(e->stderr_tail, sizeof e->stderr_tail, "%s", cJSON_IsString(t) ? t->valuestring : "");
     }
@@ -376,10 +403,11 @@ static void poll_cluster(slurm *s)
     size_t n;
     char err[1024];
     if (gp_slurm_list(s->cluster, &list, &n, err, sizeof err) != 0) {
-        fprintf(stderr, "granpack run: %s (trying again)\n", err);
+        gp_util_line(stderr, "granpack run: %s (trying again)", err);
         return; /* a cluster that does not answer says nothing about the tasks */
     }
-    qsort(list, n, sizeof *list, by_ids);
+    if (n > 1) /* an empty list is NULL, which qsort must not get even with 0 */
+        qsort(list, n, sizeof *list, by_ids);
     double now = gp_util_monotonic();
     for (size_t i = s->n; i-- > 0;) {
         stask *k = &s->tasks[i];
@@ -426,9 +454,12 @@ static int slurm_wait(gp_backend *b, int timeout_ms, gp_task_end *end)
     double until = gp_util_monotonic() + timeout_ms / 1000.0;
     flush(s);
     for (;;) {
-        if (s->n_ended > 0) {
-            *end = s->ended[0];
-            memmove(s->ended, s->ended + 1, --s->n_ended * sizeof *s->ended);
+        if (s->head < s->n_ended) {
+            /* Taken from the head, not by moving the rest down: 10^5 tasks
+             * ending in one poll (8 kB each) made that 10^5^2 copies. */
+            *end = s->ended[s->head++];
+            if (s->head == s->n_ended)
+                s->head = s->n_ended = 0;
             return 1;
         }
         double now = gp_util_monotonic();
@@ -459,7 +490,7 @@ static void slurm_stop(gp_backend *b, long long job_id, gp_stop_how how)
         const char *ids[] = {id};
         snprintf(id, sizeof id, "%lld_%d", k->array_job_id, k->array_index);
         if (gp_slurm_cancel(s->cluster, ids, 1, err, sizeof err) != 0)
-            fprintf(stderr, "granpack run: cancelling Slurm task %s: %s\n", id, err);
+            gp_util_line(stderr, "granpack run: cancelling Slurm task %s: %s", id, err);
     }
 }
 

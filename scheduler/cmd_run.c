@@ -25,6 +25,7 @@
  * the database; the tasks only read and write files in the work directory. */
 #include "backend.h"
 #include "cli.h"
+#include "gp_limits.h"
 #include "notify.h"
 #include "result.h"
 #include "slurm.h"
@@ -126,7 +127,7 @@ typedef struct {
     gp_owner self;
     long long campaign;
     char work[PATH_MAX - 256]; /* room for the job file names below it */
-    char via[1024];            /* Slurm: "sbatch" or the slurmrestd URL */
+    char via[GP_SLURM_VIA_LEN]; /* Slurm: "sbatch" or the slurmrestd URL */
     double lease, heartbeat_due, progress_due;
     slot *slots;
     int n_slots, cap_slots;
@@ -187,13 +188,13 @@ static void clear_progress(runner *r)
 static void say(runner *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 static void say(runner *r, const char *fmt, ...)
 {
+    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    clear_progress(r);
-    fputs("granpack run: ", stderr);
-    vfprintf(stderr, fmt, ap);
-    fputc('\n', stderr);
+    vsnprintf(msg, sizeof msg, fmt, ap);
     va_end(ap);
+    clear_progress(r);
+    gp_util_line(stderr, "granpack run: %s", msg);
 }
 
 typedef struct {
@@ -342,8 +343,11 @@ static void notify(runner *r, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(text, sizeof text, fmt, ap);
     va_end(ap);
-    if (gp_notify_post(r->notify, text, err, sizeof err) != 0)
-        say(r, "notification to %s failed: %s (the run goes on)", r->notify, err);
+    if (gp_notify_post(r->notify, text, err, sizeof err) != 0) {
+        char url[GP_LIMIT_STRING_CHARS + 1];
+        gp_util_redact_url(r->notify, url, sizeof url); /* a webhook URL may carry its token */
+        say(r, "notification to %s failed: %s (the run goes on)", url, err);
+    }
 }
 
 static void touch_campaign(runner *r, long long campaign)
@@ -407,11 +411,21 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .slurm_array_index = e->slurm_array_index,
         .slurm_state = e->slurm_state[0] ? e->slurm_state : NULL,
     };
-    char error[1024] = "", line[512], path[PATH_MAX];
-    char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path), NULL);
+    char error[1024] = "", line[512], path[PATH_MAX], perr[512] = "";
+    /* A result that is too large (or not a file) is refused unread: the
+     * attempt fails and nothing of it is stored. */
+    char why[256];
+    char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path),
+                                   GP_LIMIT_RESULT_BYTES, NULL, why, sizeof why);
+    int missing = !text && errno == ENOENT;
+    if (!text && !missing)
+        snprintf(perr, sizeof perr, "the result file cannot be read: %s", why);
     gp_result res = {0};
-    char perr[512] = "";
-    int parsed = text && gp_result_parse(text, &res, perr, sizeof perr) == 0;
+    char *job_json = NULL;
+    if (text && gp_store_job_json(r->store, s->job, &job_json) != 0)
+        snprintf(perr, sizeof perr, "%s", gp_store_errmsg(r->store));
+    int parsed = job_json && gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) == 0;
+    free(job_json);
     last_line(e->stderr_tail, line, sizeof line);
 
     if (e->exit_code == 0 && parsed && res.ok) {
@@ -436,7 +450,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
                  e->signal);
     } else if (e->exit_code == 0) {
         a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "exit 0 but %s", !text ? "no result file"
+        snprintf(error, sizeof error, "exit 0 but %s", missing ? "no result file"
                  : !parsed ? perr : "result status is \"error\"");
     } else if (e->lost) {
         a.outcome = GP_OUTCOME_FAILED;
@@ -455,7 +469,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     }
     if (error[0])
         a.error = error;
-    a.result = text;
+    a.result = parsed ? text : NULL; /* a result that is refused is not kept */
 
     gp_job_state next = GP_JOB_QUEUED;
     int rc = gp_store_finish(r->store, s->job, &r->self, &a, &next);
@@ -574,7 +588,8 @@ static void heartbeat(runner *r)
     }
     for (int i = 0; i < r->n_slots; i++) {
         slot *s = &r->slots[i];
-        if (!s->lost && !bsearch(&s->job, held, n, sizeof *held, cmp_id)) {
+        /* held is NULL when this runner holds nothing (all cancelled): no bsearch then */
+        if (!s->lost && (n == 0 || !bsearch(&s->job, held, n, sizeof *held, cmp_id))) {
             s->lost = 1; /* cancelled or reclaimed */
             gp_backend_stop(r->be, s->job, GP_STOP_KILL);
         }
@@ -671,8 +686,12 @@ static int int_option(const char *name, const char *arg, int lo, int hi, int *ou
 
 static int url_option(const char *name, const char *arg)
 {
+    char shown[GP_LIMIT_STRING_CHARS + 1];
+    gp_util_redact_url(arg, shown, sizeof shown);
     if (strncmp(arg, "http://", 7) != 0 && strncmp(arg, "https://", 8) != 0)
-        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, arg);
+        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, shown);
+    if (strlen(arg) > GP_LIMIT_STRING_CHARS)
+        return gp_cli_usage("run", "%s: a URL of more than %d characters", name, GP_LIMIT_STRING_CHARS);
     return 0;
 }
 
@@ -802,7 +821,10 @@ static int slurm_work_dir(const run_options *o, const char *db, char *out, size_
                      strpbrk(real, "\t\n") ? "has a tab or newline in its path" : strerror(errno));
         return GP_EXIT_USAGE;
     }
-    snprintf(out, len, "%s", real);
+    /* It fits (checked above); a snprintf here made GCC warn of truncation
+     * (-Werror=format-truncation at -O1 with the sanitizers), as it cannot
+     * see the check. */
+    memcpy(out, real, strlen(real) + 1);
     return 0;
 }
 

@@ -6,6 +6,7 @@
  * waiting).  "Done exactly once" is also enforced by the database itself: a
  * partial unique index allows one 'done' attempt per job. */
 #include "store.h"
+#include "gp_limits.h"
 #include "util.h"
 
 #include <errno.h>
@@ -222,6 +223,87 @@ static int create_schema(gp_store *s)
     return commit(s);
 }
 
+/* path as an SQLite URI with ?immutable=1 (percent-encoding what a URI
+ * would read as its own); a new string, or NULL. */
+static char *immutable_uri(const char *path)
+{
+    size_t n = strlen(path);
+    char *uri = malloc(3 * n + 32);
+    if (!uri)
+        return NULL;
+    char *o = uri + sprintf(uri, "file:");
+    for (const char *p = path; *p; p++)
+        o += strchr("?#%", *p) ? sprintf(o, "%%%02X", (unsigned char)*p) : (*o = *p, 1);
+    strcpy(o, "?immutable=1");
+    return uri;
+}
+
+int gp_store_sqlite_readonly(const char *path, sqlite3 **db)
+{
+    *db = NULL;
+    int rc = sqlite3_open_v2(path, db, SQLITE_OPEN_READONLY, NULL);
+    if (rc != SQLITE_OK)
+        return rc;
+    sqlite3_extended_result_codes(*db, 1);
+    sqlite3_busy_timeout(*db, GP_STORE_BUSY_TIMEOUT_MS);
+    /* A reader of a WAL database needs its -shm file, which it creates if it
+     * is not there.  In a directory nobody may write (a read-only
+     * filesystem), it cannot, and no writer can be at work there either
+     * (it would need the same files): then the file is all there is, and it
+     * is read as immutable, without those files. */
+    rc = sqlite3_exec(*db, "SELECT count(*) FROM sqlite_master", NULL, NULL, NULL);
+    if ((rc & 0xff) != SQLITE_CANTOPEN && (rc & 0xff) != SQLITE_READONLY)
+        return rc;
+    sqlite3_close(*db);
+    *db = NULL;
+    char *uri = immutable_uri(path);
+    if (!uri)
+        return SQLITE_NOMEM;
+    rc = sqlite3_open_v2(uri, db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, NULL);
+    free(uri);
+    if (rc == SQLITE_OK) {
+        sqlite3_extended_result_codes(*db, 1);
+        sqlite3_busy_timeout(*db, GP_STORE_BUSY_TIMEOUT_MS);
+    }
+    return rc;
+}
+
+/* The read-only open: no PRAGMA that writes, no schema set-up; a database
+ * that needs migrating is opened read-write once to migrate it. */
+static int open_readonly(const char *path, int flags, gp_store **out, char *err, size_t errlen)
+{
+    gp_store *s = calloc(1, sizeof *s);
+    if (!s) {
+        snprintf(err, errlen, "%s: out of memory", path);
+        return -1;
+    }
+    snprintf(s->path, sizeof s->path, "%s", path);
+    int v = 0;
+    if (gp_store_sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
+        snprintf(err, errlen, "%s: cannot open database: %s", path,
+                 s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        gp_store_close(s);
+        return -1;
+    }
+    if (v == GP_STORE_SCHEMA_VERSION) {
+        *out = s;
+        return 0;
+    }
+    gp_store_close(s);
+    if (v > GP_STORE_SCHEMA_VERSION) {
+        snprintf(err, errlen, "%s: database schema version %d is newer than this granpack (%d)", path, v,
+                 GP_STORE_SCHEMA_VERSION);
+        return -1;
+    }
+    char why[512];
+    if (gp_store_open(path, flags & ~GP_STORE_READONLY, out, why, sizeof why) != 0) {
+        snprintf(err, errlen, "%s: the database (schema version %d) must be migrated to version %d "
+                 "first, which needs write access: %s", path, v, GP_STORE_SCHEMA_VERSION, why);
+        return -1;
+    }
+    return 0;
+}
+
 int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen)
 {
     *out = NULL;
@@ -230,6 +312,8 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
         snprintf(err, errlen, "%s: no such database (submit a campaign first, or give --db)", path);
         return -1;
     }
+    if (flags & GP_STORE_READONLY)
+        return open_readonly(path, flags, out, err, errlen);
     gp_store *s = calloc(1, sizeof *s);
     if (!s) {
         snprintf(err, errlen, "%s: out of memory", path);
@@ -436,12 +520,40 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
         rc = insert_jobs(s, c, *campaign_id, point_ids, n_new);
     if (rc == 0)
         rc = count_jobs(s, *campaign_id, n_total);
+    /* Submitted again with other points, a campaign grows: it may hold no
+     * more than one submission may expand to (every reader of a campaign
+     * is then bounded by that). */
+    if (rc == 0 && *n_total > GP_LIMIT_CAMPAIGN_JOBS) {
+        seterr(s, "campaign \"%s\" would hold %zu jobs with those it has, more than the limit of %ld",
+               c->name, *n_total, (long)GP_LIMIT_CAMPAIGN_JOBS);
+        rollback(s);
+        free(point_ids);
+        return GP_STORE_TOO_LARGE;
+    }
     if (rc == 0)
         rc = commit(s);
     if (rc != 0)
         rollback(s);
     free(point_ids);
     return rc;
+}
+
+int gp_store_job_json(gp_store *s, long long job, char **json)
+{
+    *json = NULL;
+    sqlite3_stmt *st = prep(s, "SELECT job FROM jobs WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW && !(*json = strdup(col_text(st, 0))))
+        seterr(s, "%s: out of memory", s->path);
+    else if (rc == SQLITE_DONE)
+        seterr(s, "%s: no job %lld", s->path, job);
+    else if (rc != SQLITE_ROW)
+        dberr(s, "read job");
+    sqlite3_finalize(st);
+    return *json ? 0 : -1;
 }
 
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id)
@@ -855,7 +967,9 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     sqlite3_bind_text(st, 9, outcome_name(a->outcome), -1, SQLITE_STATIC);
     bind_opt_text(st, 10, a->error);
     bind_opt_text(st, 11, a->stderr_tail);
-    bind_opt_text(st, 12, a->result);
+    /* The result that makes a job done is kept once, in the job's row; an
+     * attempt keeps the result of a failed attempt (status "error"). */
+    bind_opt_text(st, 12, a->outcome == GP_OUTCOME_DONE ? NULL : a->result);
     if (a->slurm_job_id > 0) {
         sqlite3_bind_int64(st, 13, a->slurm_job_id);
         sqlite3_bind_int(st, 14, a->slurm_array_index);

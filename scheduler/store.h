@@ -13,10 +13,14 @@
 
 #include <stddef.h>
 #include "campaign.h"
+#include "slurm.h"
 
 typedef struct gp_store gp_store;
 
-#define GP_STORE_CREATE 1 /* create the database file when it does not exist */
+#define GP_STORE_CREATE 1   /* create the database file when it does not exist */
+#define GP_STORE_READONLY 2 /* only read (status, table, export, report): opened read-only, no
+                               schema set-up, so it works on a read-only filesystem; a database
+                               of an older schema is still migrated, which needs write access */
 #define GP_STORE_BUSY_TIMEOUT_MS 30000
 
 typedef enum { GP_JOB_QUEUED, GP_JOB_RUNNING, GP_JOB_DONE, GP_JOB_FAILED, GP_JOB_CANCELLED,
@@ -27,6 +31,13 @@ const char *gp_store_state_name(gp_job_state s);
 /* Opens (and with GP_STORE_CREATE creates) the database at path.  Returns 0,
  * or -1 with one line in err. */
 int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen);
+
+/* A read-only SQLite connection to the database at path, as GP_STORE_READONLY
+ * opens it (for a reader with queries of its own, detail.c).  Returns
+ * SQLITE_OK with *db set, else an SQLite error code (*db may still need
+ * sqlite3_close, for its message). */
+struct sqlite3;
+int gp_store_sqlite_readonly(const char *path, struct sqlite3 **db);
 void gp_store_close(gp_store *s);
 
 /* The last error of s, as one line. */
@@ -35,9 +46,17 @@ const char *gp_store_errmsg(const gp_store *s);
 /* Inserts the campaign (by name; a known name is updated) and those of its
  * points and jobs the database does not hold yet, in one transaction.  The
  * scheduler fields (max_attempts, time_limit, threads) are the campaign's
- * row, not its jobs': changing only them adds and changes no job or point. */
+ * row, not its jobs': changing only them adds and changes no job or point.
+ * Returns 0, -1 on a database error, or GP_STORE_TOO_LARGE (nothing
+ * written) when the campaign would then hold more than
+ * GP_LIMIT_CAMPAIGN_JOBS jobs. */
+#define GP_STORE_TOO_LARGE (-2)
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total);
+
+/* The job's canonical JSON (what its solver was given) into *json (free()).
+ * Returns 0, or -1 when there is no such job. */
+int gp_store_job_json(gp_store *s, long long job, char **json);
 
 /* Finds a campaign by id ("3") or name.  Returns 0, or -1 when unknown. */
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
@@ -111,7 +130,8 @@ typedef struct {
     int signal;               /* 0 unless killed by a signal */
     const char *error;        /* NULL when none */
     const char *stderr_tail;
-    const char *result;       /* result JSON text, or NULL */
+    const char *result;       /* result JSON text, or NULL: a done attempt's goes into the
+                                 job's row (jobs.result), any other's into the attempt's */
     const gp_state_row *states;
     size_t n_states;
     long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */
@@ -194,7 +214,7 @@ typedef struct {
     char array_name[64];   /* sbatch --job-name, unique per submission */
     int array_index;
     long long array_job_id; /* 0 while sbatch's answer is not recorded */
-    char via[1024];         /* "sbatch", or the slurmrestd URL */
+    char via[GP_SLURM_VIA_LEN]; /* "sbatch", or the slurmrestd URL */
     char work_dir[4096];
     double started;         /* when it was submitted (epoch) */
 } gp_slurm_task_row;

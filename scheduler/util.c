@@ -4,49 +4,113 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
-char *gp_util_read_file(const char *path, size_t *len)
+static char *read_fail(int saved, char *err, size_t errlen, const char *fmt, ...)
+    __attribute__((format(printf, 4, 5)));
+static char *read_fail(int saved, char *err, size_t errlen, const char *fmt, ...)
 {
-    FILE *f = fopen(path, "rb");
-    if (!f)
-        return NULL;
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    while (buf) {
-        if (n + 1 >= cap) {
-            char *bigger = realloc(buf, cap * 2);
-            if (!bigger) {
+    if (err && errlen) {
+        va_list ap;
+        va_start(ap, fmt);
+        vsnprintf(err, errlen, fmt, ap);
+        va_end(ap);
+    }
+    errno = saved;
+    return NULL;
+}
+
+/* Why a file of this type is not read. */
+static char *not_regular(const struct stat *sb, char *err, size_t errlen)
+{
+    if (S_ISDIR(sb->st_mode))
+        return read_fail(EISDIR, err, errlen, "is a directory");
+    return read_fail(EINVAL, err, errlen, "not a regular file (%s)",
+                     S_ISCHR(sb->st_mode) ? "a character device" : S_ISBLK(sb->st_mode) ? "a block device"
+                     : S_ISFIFO(sb->st_mode) ? "a FIFO" : S_ISSOCK(sb->st_mode) ? "a socket" : "a special file");
+}
+
+static char *too_large(long long size, size_t max, char *err, size_t errlen)
+{
+    return read_fail(EFBIG, err, errlen, "too large: %s%lld bytes, more than the limit of %zu bytes",
+                     size < 0 ? "more than " : "", size < 0 ? (long long)max : size, max);
+}
+
+char *gp_util_read_file(const char *path, size_t max, size_t *len, char *err, size_t errlen)
+{
+    /* stat first, so that a device or FIFO is never even opened (opening
+     * one can block or have effects); fstat again on what was opened, in
+     * case the path changed in between. */
+    struct stat sb;
+    if (stat(path, &sb) != 0)
+        return read_fail(errno, err, errlen, "%s", strerror(errno));
+    if (!S_ISREG(sb.st_mode))
+        return not_regular(&sb, err, errlen);
+    if (sb.st_size < 0 || (unsigned long long)sb.st_size > max)
+        return too_large((long long)sb.st_size, max, err, errlen);
+    int fd = open(path, O_RDONLY | O_CLOEXEC | O_NOCTTY | O_NONBLOCK);
+    if (fd < 0)
+        return read_fail(errno, err, errlen, "%s", strerror(errno));
+    if (fstat(fd, &sb) != 0 || !S_ISREG(sb.st_mode)) {
+        int saved = errno;
+        close(fd);
+        if (!S_ISREG(sb.st_mode))
+            return not_regular(&sb, err, errlen);
+        return read_fail(saved, err, errlen, "%s", strerror(saved));
+    }
+    /* The size is a hint (files in /proc say 0, a file may grow): read to
+     * the end, but never more than max + 1 bytes. */
+    size_t cap = (size_t)sb.st_size < max ? (size_t)sb.st_size + 1 : max + 1;
+    if (cap < 4096 && max >= 4096)
+        cap = 4096;
+    size_t n = 0;
+    char *buf = malloc(cap + 1);
+    if (!buf) {
+        close(fd);
+        return read_fail(ENOMEM, err, errlen, "out of memory");
+    }
+    for (;;) {
+        if (n == cap) {
+            if (cap > max)
+                break; /* max + 1 bytes read: too large */
+            size_t bigger = cap > max / 2 ? max + 1 : 2 * cap;
+            char *b = realloc(buf, bigger + 1);
+            if (!b) {
                 free(buf);
-                buf = NULL;
-                errno = ENOMEM;
-                break;
+                close(fd);
+                return read_fail(ENOMEM, err, errlen, "out of memory");
             }
-            buf = bigger;
-            cap *= 2;
+            buf = b;
+            cap = bigger;
         }
-        size_t got = fread(buf + n, 1, cap - n - 1, f);
-        n += got;
-        if (got == 0) {
-            if (ferror(f)) {
-                free(buf);
-                buf = NULL;
-                errno = EIO;
-            }
+        ssize_t got = read(fd, buf + n, cap - n);
+        if (got < 0 && errno == EINTR)
+            continue;
+        if (got < 0) {
+            int saved = errno;
+            free(buf);
+            close(fd);
+            return read_fail(saved, err, errlen, "%s", strerror(saved));
+        }
+        if (got == 0)
             break;
-        }
+        n += (size_t)got;
     }
-    fclose(f);
-    if (buf) {
-        buf[n] = '\0';
-        if (len)
-            *len = n;
+    close(fd);
+    if (n > max) {
+        free(buf);
+        return too_large(-1, max, err, errlen);
     }
+    buf[n] = '\0';
+    if (len)
+        *len = n;
     return buf;
 }
 
@@ -199,6 +263,134 @@ char *gp_util_json_canonical(cJSON *item)
     if (sort_keys(item) != 0)
         return NULL;
     return cJSON_PrintUnformatted(item);
+}
+
+size_t gp_util_json_values(const char *text)
+{
+    size_t n = 1;
+    int in_string = 0;
+    for (const char *p = text; *p; p++) {
+        if (in_string) {
+            if (*p == '\\' && p[1])
+                p++;
+            else if (*p == '"')
+                in_string = 0;
+        } else if (*p == '"') {
+            in_string = 1;
+        } else if (*p == '[' || *p == '{' || *p == ',') {
+            n++;
+        }
+    }
+    return n;
+}
+
+/* The number (0-based, in document order) of the first string token of
+ * the text that holds the escape \u0000, or -1. */
+static long nul_string(const char *text)
+{
+    long k = -1;
+    int in_string = 0;
+    for (const char *p = text; *p; p++) {
+        if (!in_string) {
+            if (*p == '"') {
+                in_string = 1;
+                k++;
+            }
+        } else if (*p == '"') {
+            in_string = 0;
+        } else if (*p == '\\' && p[1]) {
+            if (p[1] == 'u' && strncmp(p + 2, "0000", 4) == 0)
+                return k;
+            p++;
+        }
+    }
+    return -1;
+}
+
+/* Walks the tree in document order (a member's key before its value),
+ * counting strings down in *k; builds the path of the one where it reaches
+ * 0.  Returns 1 when found.  cJSON limits nesting to CJSON_NESTING_LIMIT. */
+static int nul_walk(const cJSON *x, long *k, char *path, size_t len, size_t at)
+{
+    if (cJSON_IsString(x) && (*k)-- == 0)
+        return 1;
+    int object = cJSON_IsObject(x);
+    if (!object && !cJSON_IsArray(x))
+        return 0;
+    size_t i = 0;
+    for (const cJSON *c = x->child; c; c = c->next, i++) {
+        int n = object ? snprintf(path + at, len - at, ".%s", c->string)
+                       : snprintf(path + at, len - at, "[%zu]", i);
+        size_t next = n < 0 || (size_t)n >= len - at ? len - 1 : at + (size_t)n;
+        if ((object && (*k)-- == 0) || nul_walk(c, k, path, len, next))
+            return 1;
+        path[at] = '\0';
+    }
+    return 0;
+}
+
+int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_t len)
+{
+    long k = nul_string(text);
+    if (k < 0 || len < 2)
+        return 0;
+    snprintf(path, len, "$");
+    if (!nul_walk(root, &k, path, len, 1))
+        snprintf(path, len, "$"); /* cannot happen for the tree of this text */
+    return 1;
+}
+
+void gp_util_one_line(const char *in, char *out, size_t len)
+{
+    if (len == 0)
+        return;
+    size_t at = 0;
+    for (const unsigned char *p = (const unsigned char *)in; *p; p++) {
+        char esc[8];
+        size_t n;
+        if (*p == '\n' || *p == '\r' || *p == '\t')
+            n = (size_t)snprintf(esc, sizeof esc, "\\%c", *p == '\n' ? 'n' : *p == '\r' ? 'r' : 't');
+        else if (*p < 0x20 || *p == 0x7f)
+            n = (size_t)snprintf(esc, sizeof esc, "\\x%02x", *p);
+        else
+            esc[0] = (char)*p, n = 1;
+        if (at + n >= len)
+            break;
+        memcpy(out + at, esc, n);
+        at += n;
+    }
+    out[at] = '\0';
+}
+
+void gp_util_redact_url(const char *url, char *out, size_t len)
+{
+    const char *scheme = strstr(url, "://");
+    const char *auth = scheme ? scheme + 3 : url;
+    const char *end = auth + strcspn(auth, "/?#");
+    const char *at = NULL;
+    for (const char *p = auth; p < end; p++)
+        if (*p == '@')
+            at = p;
+    const char *path = end, *path_end = path + strcspn(path, "?#");
+    snprintf(out, len, "%.*s%s%.*s%.*s%s", (int)(auth - url), url, at ? "***@" : "",
+             (int)(end - (at ? at + 1 : auth)), at ? at + 1 : auth, (int)(path_end - path), path,
+             *path_end ? (*path_end == '?' ? "?***" : "#***") : "");
+}
+
+void gp_util_vline(FILE *f, const char *fmt, va_list ap)
+{
+    char msg[4096], line[4 * sizeof msg];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    gp_util_one_line(msg, line, sizeof line);
+    fprintf(f, "%s\n", line);
+}
+
+void gp_util_line(FILE *f, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    gp_util_vline(f, fmt, ap);
+    va_end(ap);
 }
 
 double gp_util_now(void)

@@ -1,14 +1,21 @@
 /* util.h: small helpers shared by the scheduler modules: whole-file reads,
- * atomic file writes, SHA-256, canonical JSON and the clock. */
+ * atomic file writes, SHA-256, canonical JSON, one-line messages, URLs
+ * without their secrets and the clock. */
 #ifndef GP_UTIL_H
 #define GP_UTIL_H
 
+#include <stdarg.h>
 #include <stddef.h>
+#include <stdio.h>
 #include <cjson/cJSON.h>
 
-/* Reads all of `path` into a new NUL-terminated buffer (free with free()).
- * Returns NULL and sets errno on failure; *len gets the byte count if len. */
-char *gp_util_read_file(const char *path, size_t *len);
+/* Reads all of `path`, a regular file of at most `max` bytes, into a new
+ * NUL-terminated buffer (free with free()); *len gets the byte count if len.
+ * A directory, a device, a FIFO or a file larger than max is refused before
+ * anything is read from it.  Returns NULL on failure with errno set and,
+ * when err is given, the reason in err without the path ("is a directory",
+ * "not a regular file", "too large: ...", strerror). */
+char *gp_util_read_file(const char *path, size_t max, size_t *len, char *err, size_t errlen);
 
 /* Writes `len` bytes to `path` through a temporary file in the same
  * directory, fsync and rename, so readers see the old or the new file,
@@ -23,6 +30,35 @@ void gp_util_sha256_hex(const void *data, size_t len, char out[65]);
  * reads back to the same double).  Sorts `item` in place.  Returns a new
  * string (free with free()), or NULL when out of memory. */
 char *gp_util_json_canonical(cJSON *item);
+
+/* An upper bound on the number of values (cJSON nodes) of a JSON text,
+ * counted without parsing it (one per '[', '{' and ',' outside strings, plus
+ * one), so that a text can be refused before cJSON allocates ~80 bytes a
+ * value for it. */
+size_t gp_util_json_values(const char *text);
+
+/* Whether the JSON text, parsed into root (cJSON_Parse of the same text),
+ * holds a string or key with an escaped NUL (\u0000), which cJSON's
+ * NUL-terminated strings silently cut short ("ab\u0000c" reads as "ab").
+ * Returns 1 with the JSON path of the first one in path ("$.name"), else 0. */
+int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_t len);
+
+/* Copies `in` into out[len] (truncating) with every control character
+ * escaped (\n, \r, \t, else \xNN), so that a message that quotes a
+ * file's or a user's text stays one line. */
+void gp_util_one_line(const char *in, char *out, size_t len);
+
+/* Prints the formatted message on f as one line: control characters
+ * escaped (gp_util_one_line), then a newline.  Every error message goes
+ * through here (a campaign name with a newline made a two-line error). */
+void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+void gp_util_vline(FILE *f, const char *fmt, va_list ap);
+
+/* Copies `url` into out[len] with what may be a secret replaced by "***":
+ * the user and password of its authority (USER:PASS@host prints as
+ * ***@host) and its query and fragment (?***).  For every URL a message
+ * prints. */
+void gp_util_redact_url(const char *url, char *out, size_t len);
 
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);

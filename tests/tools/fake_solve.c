@@ -14,10 +14,14 @@
  *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
  *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
  *   FAKE_SOLVE_LOG           append "start", "resume", "end" and "OVERLAP" lines here, and
- *                            "threads N cpus C" (C: $SLURM_CPUS_PER_TASK, 0 outside Slurm)
+ *                            "threads N cpus C" (C: $SLURM_CPUS_PER_TASK, 0 outside Slurm), and
+ *                            "SLURM_JWT set" or "SLURM_JWT unset" (a solver must not get the token)
  *   FAKE_SOLVE_THREADS_FILE  "RUNNING MOST": the threads of the fake solvers running now and the
  *                            most ever running at once (each adds its N while it holds its
  *                            checkpoint; a crashed one is never taken off)
+ *   FAKE_SOLVE_RESULT_FROM   instead of writing a result, make RESULT.json a symbolic link to this
+ *                            path (any file, a directory, /dev/zero) and exit 0: what the
+ *                            scheduler's result reader must survive
  *   FAKE_SOLVE_KWW           "phi_0,phi_inf,alpha,beta,noise": method III's phi at cycle k follows
  *                            KWW, phi_inf - (phi_inf - phi_0) exp(-(k/alpha)^beta), plus a uniform
  *                            deviate of width `noise` per seed and cycle (default: random phi)
@@ -331,6 +335,7 @@ int main(int argc, char **argv)
     }
     logf_line("start %s %ld", ckpt, (long)s);
     logf_line("threads %s cpus %ld", argc == 8 ? argv[7] : "1", cpus ? atol(cpus) : 0);
+    logf_line("SLURM_JWT %s%.0ld", getenv("SLURM_JWT") ? "set" : "unset", 0);
     count_threads(threads);
     fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
 
@@ -370,7 +375,18 @@ int main(int argc, char **argv)
         count_threads(-threads);
         return 1;
     }
-    write_result(result, job_text, job, NULL, threads);
+    const char *from = getenv("FAKE_SOLVE_RESULT_FROM");
+    if (from) {
+        char tmp[4200];
+        snprintf(tmp, sizeof tmp, "%s.tmp%ld", result, (long)getpid());
+        unlink(tmp);
+        if (symlink(from, tmp) != 0 || rename(tmp, result) != 0) {
+            fprintf(stderr, "fake_solve: cannot link %s to %s: %s\n", result, from, strerror(errno));
+            return 1;
+        }
+    } else {
+        write_result(result, job_text, job, NULL, threads);
+    }
     logf_line("end %s %ld", ckpt, (long)getpid());
     count_threads(-threads);
     cJSON_Delete(job);
