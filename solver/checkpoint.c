@@ -13,12 +13,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "gp_limits.h"
+
 #define MAGIC "GPCKPT04"
 /* Magic and key length before the key; the checksum after everything. */
 #define HEADER_BYTES (8 + sizeof(uint32_t))
 #define TRAILER_BYTES sizeof(uint64_t)
-/* No checkpoint is read into memory beyond this, whatever the job. */
-#define MAX_FILE_BYTES 4294967296.0
 /* Neighbour-list pairs (i < j) per particle: a sphere of a packing of unit
  * spheres has about a dozen others within the list cutoff (1.3 d), so a
  * list this long is no list the solver built. */
@@ -499,7 +499,7 @@ static unsigned char *slurp(const char *path, double limit, size_t *len, int *mi
         snprintf(err, errlen, "%s: cannot read the checkpoint: %s", path, strerror(errno));
     } else if (!S_ISREG(sb.st_mode)) {
         snprintf(err, errlen, "%s: not a checkpoint (not a regular file)", path);
-    } else if ((double)sb.st_size > fmin(limit, MAX_FILE_BYTES)) {
+    } else if ((double)sb.st_size > fmin(limit, (double)GP_LIMIT_CHECKPOINT_BYTES)) {
         snprintf(err, errlen, "%s: damaged checkpoint (%lld bytes, more than one of this job can have)", path,
                  (long long)sb.st_size);
     } else if (!(buf = malloc((size_t)sb.st_size + 1))) {

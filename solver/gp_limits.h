@@ -17,6 +17,8 @@
 #define GP_LIMIT_DATA_BYTES (1L << 30)       /* a LAMMPS data file (--data, initial.data) */
 #define GP_LIMIT_RESULT_BYTES (64L << 20)    /* a result JSON (read by the scheduler) */
 #define GP_LIMIT_CHECKPOINT_BYTES (4L << 30) /* a checkpoint (and at most what the job's own can take) */
+/* Only regular files are read: a directory, a FIFO or a device is refused. */
+#define GP_LIMIT_LINE_CHARS 1024 /* a line of a data file, its title line included (an atom line has ~250) */
 
 /* Strings. */
 #define GP_LIMIT_NAME_CHARS 100   /* a campaign's name: printable, no control characters */

@@ -13,7 +13,9 @@
 #include <cjson/cJSON.h>
 
 #include "checkpoint.h"
+#include "gp_limits.h"
 #include "initial.h"
+#include "input_file.h"
 #include "lammps_io.h"
 #include "protocol.h"
 #include "version.h"
@@ -101,33 +103,6 @@ static int resolve_threads(const job_args *a, const gp_job *job)
            : job->threads    ? job->threads
            : a->threads_env  ? a->threads_env
                              : 1;
-}
-
-static char *read_file(const char *path, char *err, size_t errlen)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) {
-        snprintf(err, errlen, "%s: cannot open: %s", path, strerror(errno));
-        return NULL;
-    }
-    size_t cap = 4096, n = 0;
-    char *buf = malloc(cap);
-    size_t got;
-    while (buf && (got = fread(buf + n, 1, cap - n - 1, f)) > 0) {
-        n += got;
-        if (n + 1 == cap) {
-            char *b = realloc(buf, cap *= 2);
-            if (!b)
-                free(buf);
-            buf = b;
-        }
-    }
-    fclose(f);
-    if (!buf)
-        snprintf(err, errlen, "%s: out of memory", path);
-    else
-        buf[n] = '\0';
-    return buf;
 }
 
 /* Numbers go out with 17 significant digits: cJSON's own printer may drop
@@ -407,7 +382,8 @@ int gp_job_main(int argc, char **argv)
     if (rc)
         return rc;
     char err[1024];
-    char *text = read_file(a.job_path, err, sizeof err);
+    size_t len;
+    char *text = gp_input_read_text(a.job_path, "job file", GP_LIMIT_JOB_BYTES, &len, err, sizeof err);
     if (!text) {
         fprintf(stderr, "granpack-solve: %s\n", err);
         return 2;

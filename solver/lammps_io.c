@@ -8,11 +8,16 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gp_limits.h"
+#include "input_file.h"
+
 typedef struct {
     const char *path;
     int line;
     char *err;
     size_t errlen;
+    long size;  /* of the file when opened */
+    long bytes; /* read so far */
 } reader;
 
 static int fail(reader *r, const char *fmt, ...)
@@ -29,16 +34,33 @@ static int fail(reader *r, const char *fmt, ...)
     return -1;
 }
 
-/* Reads the next line into buf: 1, 0 at the end of the file, or -1 (err
- * set) for a line that does not fit, rather than reading its tail as a line
- * of its own. */
-static int next_line(reader *r, FILE *f, char *buf, int size)
+/* A line as next_line reads it: GP_LIMIT_LINE_CHARS characters and the NUL. */
+#define LINE_BUF (GP_LIMIT_LINE_CHARS + 1)
+
+/* Reads the next line, without its newline, into buf (LINE_BUF bytes): 1,
+ * 0 at the end of the file, or -1 (err set) for a line longer than
+ * GP_LIMIT_LINE_CHARS, rather than reading its tail as a line of its own,
+ * or holding a NUL byte (a sparse or binary file is not a data file). */
+static int next_line(reader *r, FILE *f, char *buf)
 {
-    if (!fgets(buf, size, f))
-        return 0;
+    int c = getc_unlocked(f);
+    if (c == EOF)
+        return ferror(f) ? fail(r, "cannot read: %s", strerror(errno)) : 0;
     r->line++;
-    if (!strchr(buf, '\n') && !feof(f))
-        return fail(r, "line longer than %d characters", size - 2);
+    size_t n = 0;
+    for (; c != EOF && c != '\n'; c = getc_unlocked(f)) {
+        if (c == '\0')
+            return fail(r, "a NUL byte: not a text file");
+        if (n == GP_LIMIT_LINE_CHARS)
+            return fail(r, "line longer than %d characters", GP_LIMIT_LINE_CHARS);
+        buf[n++] = (char)c;
+    }
+    if (ferror(f))
+        return fail(r, "cannot read: %s", strerror(errno));
+    /* A file that grows while it is read is read no further than its limit. */
+    if ((r->bytes += (long)n + 1) > GP_LIMIT_DATA_BYTES)
+        return fail(r, "grew past the %ld bytes a data file may have while being read", GP_LIMIT_DATA_BYTES);
+    buf[n] = '\0';
     return 1;
 }
 
@@ -166,10 +188,10 @@ static int cmp_row(const void *a, const void *b)
 
 static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
 {
-    char buf[1024];
+    char buf[LINE_BUF];
     long k = 0;
     int got_line;
-    while (k < natoms && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    while (k < natoms && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0)
             return -1;
         char *s = trim(buf);
@@ -206,10 +228,10 @@ static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
 
 static int read_velocities(reader *r, FILE *f, gp_particles *p)
 {
-    char buf[1024];
+    char buf[LINE_BUF];
     long k = 0;
     int got_line;
-    while (k < p->n && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    while (k < p->n && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0)
             return -1;
         char *s = trim(buf);
@@ -256,17 +278,14 @@ static int fill_particles(reader *r, atom_row *rows, long natoms, gp_particles *
 static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
 {
     data_header h = {0};
-    char buf[1024];
+    char buf[LINE_BUF];
     atom_row *rows = NULL;
     int have_atoms = 0, rc = 0;
-    /* The first line is a title, of any length. */
-    if (!fgets(buf, sizeof buf, f))
-        return fail(r, "empty file");
-    while (!strchr(buf, '\n') && fgets(buf, sizeof buf, f))
-        ;
-    r->line = 1;
-    int got_line;
-    while (rc == 0 && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    /* The first line is a title (any text, of at most GP_LIMIT_LINE_CHARS). */
+    int got_line = next_line(r, f, buf);
+    if (got_line <= 0)
+        return got_line < 0 ? -1 : fail(r, "empty file");
+    while (rc == 0 && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0) {
             rc = -1;
             break;
@@ -304,10 +323,10 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
 
 int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen)
 {
-    reader r = {path, 0, err, errlen};
-    FILE *f = fopen(path, "r");
+    reader r = {path, 0, err, errlen, 0, 0};
+    FILE *f = gp_input_open(path, "data file", GP_LIMIT_DATA_BYTES, &r.size, err, errlen);
     if (!f)
-        return fail(&r, "cannot open: %s", strerror(errno));
+        return -1;
     int rc = read_body(&r, f, box, p);
     fclose(f);
     return rc;

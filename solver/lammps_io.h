@@ -15,8 +15,9 @@
 /* Reads a data file into *box and *p (allocated here, ordered by atom id).
  * Atom lines may end in image flags (ix iy iz, as write_data writes them):
  * x is kept as written, and the simulation's setup wraps it into the cell
- * as read_data does.  Returns 0, or -1 with one line "FILE:LINE: what is
- * wrong" in err. */
+ * as read_data does.  Only a regular file of at most GP_LIMIT_DATA_BYTES
+ * with lines of at most GP_LIMIT_LINE_CHARS is read (gp_limits.h).  Returns
+ * 0, or -1 with one line "FILE:LINE: what is wrong" in err. */
 int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen);
 
 /* Writes a data file that `lmp` read_data accepts (Atoms # sphere with
