@@ -31,6 +31,11 @@
 #define GP_LIMIT_HISTOGRAM_BINS 10000
 #define GP_LIMIT_MAX_TIME 1e9      /* jamming.max_time, tau of one stage */
 
+/* LAMMPS data files (the cell and where atoms may be). */
+#define GP_LIMIT_TILT 1.0  /* |xy|, |xz| at most this times the x length, |yz| the y length (LAMMPS: 0.5) */
+#define GP_LIMIT_IMAGE 512 /* an atom at most this many periods outside the cell (LAMMPS's image flags
+                              are 10-bit, -512..511) */
+
 /* Campaigns. */
 #define GP_LIMIT_SEEDS 10000          /* seeds per point */
 #define GP_LIMIT_CAMPAIGN_JOBS 100000 /* jobs one campaign expands to */

@@ -53,12 +53,16 @@ void gp_sim_wrap(gp_sim *s)
         double x[3] = {p->x[i], p->y[i], p->z[i]}, f[3];
         gp_box_to_frac(&s->box, x, f);
         for (int a = 0; a < 3; a++) {
-            /* LAMMPS Domain::pbc in lamda coordinates, repeated if needed. */
-            while (f[a] < 0.0)
-                f[a] += 1.0;
-            while (f[a] >= 1.0) {
-                f[a] -= 1.0;
-                if (f[a] < 0.0)
+            /* LAMMPS Domain::pbc in lamda coordinates, any number of periods
+             * at once.  f - floor(f) is bit for bit what adding (subtracting)
+             * 1 until f is in [0, 1) gives: every such step but a last one
+             * into [0, 1) from below is exact, and that last one rounds the
+             * same exact f + n; but it ends for any f (the repeated steps
+             * never did from 1e17 or more, where f + 1 == f).  A negative f
+             * within half an ulp of 0 rounds up to 1, which is 0. */
+            if (f[a] < 0.0 || f[a] >= 1.0) {
+                f[a] -= floor(f[a]);
+                if (f[a] >= 1.0)
                     f[a] = 0.0;
             }
         }

@@ -2,7 +2,6 @@
 #include "lammps_io.h"
 
 #include <errno.h>
-#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -108,9 +107,12 @@ static int parse_numbers(const char *s, double *out, size_t cap, int count, int 
 #define PARSE_NUMBERS(s, v, count, optional) \
     parse_numbers((s), (v), sizeof(v) / sizeof((v)[0]), (count), (optional))
 
+/* The shortest atom line: "1 1 1 1 1 1 1" and its newline. */
+#define MIN_ATOM_LINE 14
+
 typedef struct {
     long natoms;
-    int have_x, have_y, have_z, have_tilt;
+    int have_x, have_y, have_z, have_tilt, tilt_line;
     double lo[3], hi[3], tilt[3];
 } data_header;
 
@@ -120,8 +122,12 @@ static int header_line(reader *r, char *s, data_header *h)
     char *end;
     long n = strtol(s, &end, 10);
     if (end != s && strcmp(trim(end), "atoms") == 0) {
-        if (n < 1 || n > INT_MAX)
-            return fail(r, "number of atoms must be 1..%d, got %ld", INT_MAX, n);
+        if (n < 1 || n > GP_LIMIT_PARTICLES)
+            return fail(r, "number of atoms must be 1..%d, got %ld", GP_LIMIT_PARTICLES, n);
+        /* Checked before the atoms are allocated: each takes a line. */
+        if (n > r->size / MIN_ATOM_LINE)
+            return fail(r, "%ld atoms cannot be in a file of %ld bytes (an atom line has at least %d)", n,
+                        r->size, MIN_ATOM_LINE);
         h->natoms = n;
         return 0;
     }
@@ -134,6 +140,10 @@ static int header_line(reader *r, char *s, data_header *h)
             s[sl - kl] = '\0';
             if (PARSE_NUMBERS(s, v, 2, 0) != 2 || !(v[1] > v[0]))
                 return fail(r, "expected two numbers lo < hi before '%s'", axis_kw[a]);
+            /* A length, and its inverse, the solver can compute with. */
+            double len = v[1] - v[0];
+            if (!isfinite(len) || !isfinite(1.0 / len))
+                return fail(r, "box length %g is too %s for the solver", len, isfinite(len) ? "small" : "large");
             h->lo[a] = v[0];
             h->hi[a] = v[1];
             int *have[3] = {&h->have_x, &h->have_y, &h->have_z};
@@ -148,9 +158,31 @@ static int header_line(reader *r, char *s, data_header *h)
             return fail(r, "expected three tilt factors before 'xy xz yz'");
         memcpy(h->tilt, v, sizeof v);
         h->have_tilt = 1;
+        h->tilt_line = r->line;
         return 0;
     }
     return fail(r, "unsupported header line '%s' (granpack reads atom_style sphere data files)", s);
+}
+
+/* The header's cell, if the solver can use it: tilts within GP_LIMIT_TILT of the length each is flipped
+ * against (box.h), so that one flip per rebuild brings them back in range
+ * (LAMMPS keeps them within 0.5 of it, and 0.6 while a barostat runs). */
+static int header_box(reader *r, const data_header *h, gp_box *box)
+{
+    gp_box_set(box, h->lo, h->hi, h->tilt[0], h->tilt[1], h->tilt[2]);
+    static const char *const tilt_name[3] = {"xy", "xz", "yz"};
+    const double against[3] = {box->h[0], box->h[0], box->h[1]};
+    int rc = 0, at = r->line;
+    r->line = h->tilt_line; /* the message names the tilt's line */
+    for (int t = 0; t < 3 && rc == 0; t++)
+        if (!(fabs(h->tilt[t]) <= GP_LIMIT_TILT * against[t]))
+            rc = fail(r, "tilt %s = %g is out of range: |%s| must be at most %g times the %c length (%g)",
+                      tilt_name[t], h->tilt[t], tilt_name[t], GP_LIMIT_TILT, t < 2 ? 'x' : 'y', against[t]);
+    r->line = at;
+    for (int a = 0; a < 6 && rc == 0; a++)
+        if (!isfinite(box->h_inv[a]))
+            rc = fail(r, "the box is too thin for the solver");
+    return rc;
 }
 
 /* A LAMMPS atom id: a positive integer that a long holds exactly. */
@@ -186,7 +218,20 @@ static int cmp_row(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
+/* An atom's position, if it is at most GP_LIMIT_IMAGE periods outside the
+ * cell along each lattice vector (setup wraps it in). */
+static int position_near_cell(reader *r, const gp_box *box, const double x[3])
+{
+    double s[3];
+    gp_box_to_frac(box, x, s);
+    for (int a = 0; a < 3; a++)
+        if (!(s[a] >= -GP_LIMIT_IMAGE && s[a] < GP_LIMIT_IMAGE + 1.0))
+            return fail(r, "atom at %g %g %g is %.4g periods outside the cell along %c (at most %d)", x[0], x[1],
+                        x[2], s[a] < 0 ? -s[a] : s[a] - 1.0, "xyz"[a], GP_LIMIT_IMAGE);
+    return 0;
+}
+
+static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms)
 {
     char buf[LINE_BUF];
     long k = 0;
@@ -213,6 +258,8 @@ static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
             return fail(r, "diameter must be > 0, got %g", v[2]);
         if (!(v[3] > 0.0))
             return fail(r, "density must be > 0, got %g", v[3]);
+        if (position_near_cell(r, box, v + 4))
+            return -1;
         rows[k].id = (long)v[0];
         rows[k].diameter = v[2];
         rows[k].density = v[3];
@@ -296,9 +343,11 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
         if (strcmp(s, "Atoms") == 0) {
             if (!h.natoms || !h.have_x || !h.have_y || !h.have_z)
                 rc = fail(r, "Atoms section before the atom count and the three box bounds");
+            else if (header_box(r, &h, box))
+                rc = -1;
             else if (!(rows = calloc((size_t)h.natoms, sizeof *rows)))
                 rc = fail(r, "out of memory");
-            else if ((rc = read_atoms(r, f, rows, h.natoms)) == 0 &&
+            else if ((rc = read_atoms(r, f, box, rows, h.natoms)) == 0 &&
                      (rc = fill_particles(r, rows, h.natoms, p)) == 0)
                 have_atoms = 1;
         } else if (strcmp(s, "Velocities") == 0) {
@@ -314,9 +363,8 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
         r->line = 0;
         rc = fail(r, "no Atoms section");
     }
-    if (rc == 0)
-        gp_box_set(box, h.lo, h.hi, h.tilt[0], h.tilt[1], h.tilt[2]);
-    else if (have_atoms)
+    /* *box was set (by header_box) before the atoms were read. */
+    if (rc != 0 && have_atoms)
         gp_particles_free(p);
     return rc;
 }

@@ -2,8 +2,12 @@
  * solver reads (a job, a LAMMPS data file) is refused in one line, exit 2,
  * when it is not a regular file (a directory, a FIFO, /dev/zero) or larger
  * than its limit (a sparse file), before it is read: such files used to be
- * read for ever.  Each run of granpack-solve here has an alarm, so that a
- * reader that loops fails the test instead of hanging it. */
+ * read for ever.  A data file's atoms far outside the cell, tilts out of
+ * range and atom counts past the limit or the file's length are refused with
+ * the file and line; the wrap into the cell ends for any coordinate and gives
+ * what the repeated wrap gave, bit for bit.  Each run of granpack-solve here
+ * has an alarm, so that a reader that loops fails the test instead of hanging
+ * it. */
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
@@ -23,6 +27,7 @@
 #include <cmocka.h>
 
 #include "gp_limits.h"
+#include "integrate.h"
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
@@ -74,11 +79,14 @@ static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_
     return WIFEXITED(status) ? WEXITSTATUS(status) : -1 - WTERMSIG(status);
 }
 
+/* The message of the last expect_refused. */
+static const char *last_err;
+
 /* granpack-solve ARGS exits 2 at once with one line naming `path` and
  * holding `why`. */
 static void expect_refused(char *const argv[], const char *path, const char *why)
 {
-    char err[4096];
+    static char err[4096];
     int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
     printf("  -> exit %d: %s", rc, err);
     if (rc == -1 - SIGALRM)
@@ -87,6 +95,7 @@ static void expect_refused(char *const argv[], const char *path, const char *why
     assert_int_equal(gp_test_count_lines(err), 1);
     assert_non_null(strstr(err, path));
     assert_non_null(strstr(err, why));
+    last_err = err;
 }
 
 static void expect_job_file_refused(const char *path, const char *why)
@@ -194,6 +203,186 @@ static void test_data_file_lines_longer_than_the_limit_are_refused(void **state)
     free(text);
 }
 
+
+/* --- a data file's cell, atoms and counts --------------------------------- */
+
+#define DATA_HEAD(natoms, tilt) \
+    "title\n\n" natoms " atoms\n0 5 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n" tilt "\nAtoms\n\n"
+
+static void write_data(const char *name, const char *text, char *path, size_t len)
+{
+    snprintf(path, len, "%s/%s", dir, name);
+    gp_test_write_text(path, text);
+}
+
+/* The data file is refused with FILE:LINE: and `why`, in the library and
+ * by granpack-solve --data (which used to spin in the wrap for these). */
+static void expect_data_refused_at(const char *name, const char *text, int line, const char *why)
+{
+    char path[512], where[600], err[512];
+    write_data(name, text, path, sizeof path);
+    snprintf(where, sizeof where, "%s:%d: ", path, line);
+    expect_data_file_refused(path, where);
+    assert_non_null(strstr(last_err, why));
+    gp_box box;
+    gp_particles p;
+    memset(&p, 0, sizeof p);
+    assert_int_equal(gp_lammps_read_data(path, &box, &p, err, sizeof err), -1);
+    assert_non_null(strstr(err, where));
+}
+
+static void expect_data_read(const char *name, const char *text, int natoms)
+{
+    char path[512], err[512];
+    write_data(name, text, path, sizeof path);
+    gp_box box;
+    gp_particles p;
+    memset(&p, 0, sizeof p);
+    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
+    if (rc)
+        printf("  %s\n", err);
+    assert_int_equal(rc, 0);
+    assert_int_equal(p.n, natoms);
+    gp_particles_free(&p);
+}
+
+static void test_data_file_atom_far_outside_the_cell_is_refused(void **state)
+{
+    (void)state;
+    expect_data_refused_at("far_x.data", DATA_HEAD("2", "") "1 1 1 1 1 1 1\n2 1 1 1 1e17 3 3\n", 11,
+                           "periods outside the cell along x");
+    expect_data_refused_at("far_z.data", DATA_HEAD("1", "") "1 1 1 1 1 1 -1e17\n", 10,
+                           "periods outside the cell along z");
+    /* 512 periods away either side is read (and wrapped by setup). */
+    expect_data_read("near.data", DATA_HEAD("2", "") "1 1 1 1 -2560 1 1\n2 1 1 1 1 1 2564.9\n", 2);
+    expect_data_refused_at("just_past.data", DATA_HEAD("1", "") "1 1 1 1 1 -2560.5 1\n", 10,
+                           "periods outside the cell along y");
+}
+
+static void test_data_file_tilt_out_of_range_is_refused(void **state)
+{
+    (void)state;
+    /* Named at the tilt line (7), though checked once the lengths are known. */
+    expect_data_refused_at("tilt_xy.data", DATA_HEAD("1", "1e12 0 0 xy xz yz") "1 1 1 1 1 1 1\n", 7,
+                           "tilt xy = 1e+12 is out of range");
+    expect_data_refused_at("tilt_yz.data", DATA_HEAD("1", "0 0 -5.5 xy xz yz") "1 1 1 1 1 1 1\n", 7,
+                           "tilt yz = -5.5 is out of range");
+    expect_data_read("tilt_limit.data", DATA_HEAD("1", "5 -5 5 xy xz yz") "1 1 1 1 1 1 1\n", 1);
+    /* Lengths the solver cannot compute with. */
+    expect_data_refused_at("huge_box.data",
+                           "title\n\n1 atoms\n-1e308 1e308 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n\nAtoms\n\n"
+                           "1 1 1 1 1 1 1\n",
+                           4, "box length inf is too large");
+    expect_data_refused_at("tiny_box.data",
+                           "title\n\n1 atoms\n0 5 xlo xhi\n0 1e-310 ylo yhi\n0 5 zlo zhi\n\nAtoms\n\n"
+                           "1 1 1 1 1 1 1\n",
+                           5, "is too small");
+}
+
+static void test_data_file_atom_counts_past_the_limit_or_the_file_are_refused(void **state)
+{
+    (void)state;
+    expect_data_refused_at("many.data", DATA_HEAD("1000001", "") "1 1 1 1 1 1 1\n", 3,
+                           "number of atoms must be 1..1000000");
+    /* Within the limit, but more atoms than the file has lines for: refused
+     * before the rows are allocated. */
+    expect_data_refused_at("few_lines.data", DATA_HEAD("1000000", "") "1 1 1 1 1 1 1\n", 3,
+                           "1000000 atoms cannot be in a file of");
+}
+
+/* --- the wrap into the cell ----------------------------------------------- */
+
+/* gp_sim_wrap as it was: LAMMPS's pbc repeated until in [0, 1). */
+static void old_wrap(const gp_box *box, double x[3])
+{
+    double f[3];
+    gp_box_to_frac(box, x, f);
+    for (int a = 0; a < 3; a++) {
+        while (f[a] < 0.0)
+            f[a] += 1.0;
+        while (f[a] >= 1.0) {
+            f[a] -= 1.0;
+            if (f[a] < 0.0)
+                f[a] = 0.0;
+        }
+    }
+    gp_box_from_frac(box, f, x);
+}
+
+static void tilted_sim(gp_sim *s, int n)
+{
+    memset(s, 0, sizeof *s);
+    double lo[3] = {-1.25, 0.5, 2.0}, hi[3] = {3.5, 4.75, 5.5};
+    gp_box_set(&s->box, lo, hi, 1.5, -1.0, 0.75);
+    assert_int_equal(gp_particles_alloc(&s->p, n), 0);
+}
+
+static void test_wrap_gives_the_repeated_wrap_bit_for_bit(void **state)
+{
+    (void)state;
+    enum { N = 200000 };
+    gp_sim s;
+    tilted_sim(&s, N);
+    double (*want)[3] = malloc(N * sizeof *want);
+    srand(7);
+    for (int i = 0; i < N; i++) {
+        double f[3], x[3];
+        for (int a = 0; a < 3; a++) {
+            /* Up to 4 periods away, and near the faces (the rounding cases). */
+            double u = (double)rand() / RAND_MAX;
+            switch (i % 4) {
+            case 0: f[a] = -4.0 + 9.0 * u; break;
+            case 1: f[a] = (rand() % 9 - 4) + 1e-17 * (u - 0.5); break;
+            case 2: f[a] = nextafter((double)(rand() % 9 - 4), (u < 0.5) ? -INFINITY : INFINITY); break;
+            default: f[a] = (rand() % 9 - 4) * (1.0 + 1e-16 * (u - 0.5)); break;
+            }
+        }
+        gp_box_from_frac(&s.box, f, x);
+        s.p.x[i] = want[i][0] = x[0];
+        s.p.y[i] = want[i][1] = x[1];
+        s.p.z[i] = want[i][2] = x[2];
+        old_wrap(&s.box, want[i]);
+    }
+    gp_sim_wrap(&s);
+    int differ = 0;
+    for (int i = 0; i < N; i++)
+        differ += memcmp(&s.p.x[i], &want[i][0], sizeof(double)) != 0 ||
+                  memcmp(&s.p.y[i], &want[i][1], sizeof(double)) != 0 ||
+                  memcmp(&s.p.z[i], &want[i][2], sizeof(double)) != 0;
+    printf("  %d of %d positions differ from the repeated wrap\n", differ, N);
+    assert_int_equal(differ, 0);
+    free(want);
+    gp_sim_free(&s);
+}
+
+static void test_wrap_ends_for_any_coordinate(void **state)
+{
+    (void)state;
+    /* The repeated wrap never ended for these (f + 1 == f from 2^53 on). */
+    const double far[] = {1e17, -1e17, 1e300, -1e300, 4503599627370497.5, -9007199254740993.0};
+    enum { N = sizeof far / sizeof far[0] };
+    gp_sim s;
+    tilted_sim(&s, N + 2);
+    for (int i = 0; i < N; i++) {
+        s.p.x[i] = far[i];
+        s.p.y[i] = 1.0;
+        s.p.z[i] = -far[i];
+    }
+    s.p.x[N] = INFINITY, s.p.y[N] = s.p.z[N] = 3.0;
+    s.p.x[N + 1] = NAN, s.p.y[N + 1] = s.p.z[N + 1] = 3.0;
+    alarm(RUN_ALARM); /* a wrap that loops ends the test binary */
+    gp_sim_wrap(&s);
+    alarm(0);
+    for (int i = 0; i < N; i++) {
+        double x[3] = {s.p.x[i], s.p.y[i], s.p.z[i]}, f[3];
+        gp_box_to_frac(&s.box, x, f);
+        for (int a = 0; a < 3; a++)
+            assert_true(f[a] > -1e-9 && f[a] < 1.0 + 1e-9);
+    }
+    assert_true(isnan(s.p.x[N]) && isnan(s.p.x[N + 1]));
+    gp_sim_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -202,6 +391,11 @@ int main(void)
         cmocka_unit_test(test_data_file_that_is_not_a_regular_file_is_refused),
         cmocka_unit_test(test_data_file_larger_than_its_limit_is_refused_before_it_is_read),
         cmocka_unit_test(test_data_file_lines_longer_than_the_limit_are_refused),
+        cmocka_unit_test(test_data_file_atom_far_outside_the_cell_is_refused),
+        cmocka_unit_test(test_data_file_tilt_out_of_range_is_refused),
+        cmocka_unit_test(test_data_file_atom_counts_past_the_limit_or_the_file_are_refused),
+        cmocka_unit_test(test_wrap_gives_the_repeated_wrap_bit_for_bit),
+        cmocka_unit_test(test_wrap_ends_for_any_coordinate),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }
