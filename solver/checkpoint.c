@@ -110,25 +110,10 @@ static double max_samples(const gp_job *job)
     return floor(max_stage_steps(job) / per_check) + 1.0;
 }
 
-/* States of the whole protocol (protocol.h).  Method V takes one per dphi
- * until phi would fall to 0; phi (the spheres' volume over the cell's) is
- * below 1 in any packing that has not collapsed, so 10 / dphi is ample. */
+/* States of the whole protocol (job.h). */
 static double max_states(const gp_job *job)
 {
-    const gp_protocol *pr = &job->protocol;
-    switch (pr->method) {
-    case GP_METHOD_I:
-        return 1;
-    case GP_METHOD_II:
-        return 2;
-    case GP_METHOD_III:
-        return pr->cycles;
-    case GP_METHOD_IV:
-        return pr->steps + 1.0;
-    case GP_METHOD_V:
-        return 2.0 + ceil(10.0 / pr->dphi);
-    }
-    return 0;
+    return gp_job_max_states(job);
 }
 
 /* States kept by the stages before `stage`: one per stage, except for

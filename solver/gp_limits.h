@@ -28,8 +28,20 @@
 #define GP_LIMIT_PARTICLES 1000000 /* n_particles, and atoms in a data file */
 #define GP_LIMIT_CYCLES 10000      /* method III cycles */
 #define GP_LIMIT_STEPS 10000       /* method IV pressure steps */
+#define GP_LIMIT_DPHI_MIN 1e-4     /* method V's dphi at least: 10^4 volume steps from phi 1 to 0 */
+#define GP_LIMIT_VOLUME_STEPS 10000 /* method V volume steps: ceil(1 / dphi) at most (job.h) */
 #define GP_LIMIT_HISTOGRAM_BINS 10000
-#define GP_LIMIT_MAX_TIME 1e9      /* jamming.max_time, tau of one stage */
+/* jamming.max_time, tau of one stage.  1e8 (100 times the paper's 1e6): the
+ * jamming detector keeps ~90 bytes per check, and at the default check every
+ * 10 tau 1e8 tau is 10^7 checks, GP_LIMIT_STAGE_CHECKS. */
+#define GP_LIMIT_MAX_TIME 1e8
+/* Limits that tie job fields together (JSON Schema cannot say them; only
+ * granpack-solve checks them). */
+#define GP_LIMIT_STAGE_STEPS 1e12  /* time steps of one stage, max_time / dt: long and exact */
+#define GP_LIMIT_STAGE_CHECKS 1e7  /* jamming checks of one stage, max_time / check_interval */
+/* And the result: its worst-case size (gp_job_max_result_bytes: states times
+ * two histograms of histogram_bins numbers) is at most GP_LIMIT_RESULT_BYTES.
+ * The paper's studies (10^3 cycles of 20 bins) take ~2 MB. */
 
 /* LAMMPS data files (the cell and where atoms may be). */
 #define GP_LIMIT_TILT 1.0  /* |xy|, |xz| at most this times the x length, |yz| the y length (LAMMPS: 0.5) */

@@ -16,6 +16,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gp_limits.h"
+
 /* Defaults: docs/physics.md sections 1, 5 and 6 and the paper (dt = 0.02 tau,
  * phi0 = 0.05, Kn = Kt = 1, gamma_n = gamma_t = 0.5, delta_phi = 0.01). */
 #define GP_DEFAULT_DT 0.02
@@ -39,7 +41,6 @@
 #define GP_DEFAULT_Z_MIN_FRICTIONAL 2
 #define GP_DEFAULT_FRICTION_THRESHOLD 0.01
 #define GP_DEFAULT_HISTOGRAM_BINS 20
-#define GP_MAX_HISTOGRAM_BINS 10000
 #define GP_DEFAULT_TS_INTERVAL 10.0
 /* cJSON stores numbers as doubles: larger seeds would not be read exactly. */
 #define GP_SEED_MAX 9007199254740991.0 /* 2^53 - 1 */
@@ -66,11 +67,14 @@ typedef struct {
 static const gp_bounds POSITIVE = {0, 0.0, 1, NAN, 0, 0};
 static const gp_bounds NON_NEGATIVE = {0, 0.0, 0, NAN, 0, 0};
 static const gp_bounds HALF_OPEN_FRACTION = {0, 0.0, 1, 0.5, 1, 0}; /* (0, 0.5) */
-static const gp_bounds INT_POSITIVE = {1, 1.0, 0, INT_MAX, 0, 1};
 static const gp_bounds INT_NON_NEGATIVE = {1, 0.0, 0, INT_MAX, 0, 1};
-static const gp_bounds INT_N_PARTICLES = {1, 2.0, 0, INT_MAX, 0, 1};
+static const gp_bounds INT_N_PARTICLES = {1, 2.0, 0, GP_LIMIT_PARTICLES, 0, 0};
 static const gp_bounds INT_SEED = {1, 0.0, 0, GP_SEED_MAX, 0, 1};
-static const gp_bounds INT_BINS = {1, 1.0, 0, GP_MAX_HISTOGRAM_BINS, 0, 0};
+static const gp_bounds INT_BINS = {1, 1.0, 0, GP_LIMIT_HISTOGRAM_BINS, 0, 0};
+static const gp_bounds INT_CYCLES = {1, 1.0, 0, GP_LIMIT_CYCLES, 0, 0};
+static const gp_bounds INT_STEPS = {1, 1.0, 0, GP_LIMIT_STEPS, 0, 0};
+static const gp_bounds DPHI = {0, GP_LIMIT_DPHI_MIN, 0, 0.5, 1, 0};      /* [1e-4, 0.5) */
+static const gp_bounds MAX_TIME = {0, 0.0, 1, GP_LIMIT_MAX_TIME, 0, 0}; /* (0, 1e8] */
 static const gp_bounds INT_THREADS = {1, 1.0, 0, GP_JOB_MAX_THREADS, 0, 0};
 
 static const char *const STRESS_NAMES[] = {"tri", "tri-couple", "ortho", "iso"};
@@ -305,6 +309,16 @@ static int read_enum(gp_reader *r, const cJSON *obj, const char *path, const cha
     return fail(r, p, "unknown %s %s (expected %s)", what, got, list);
 }
 
+/* Characters (code points) of UTF-8 text, as JSON Schema's maxLength counts
+ * them: the bytes that do not continue a character. */
+static size_t utf8_chars(const char *s)
+{
+    size_t n = 0;
+    for (; *s; s++)
+        n += ((unsigned char)*s & 0xc0) != 0x80;
+    return n;
+}
+
 /* Reads an optional file path: a non-empty string, or absent (*out = NULL).
  * *out points into the cJSON tree; the caller copies it. */
 static int read_path(gp_reader *r, const cJSON *obj, const char *path, const char *key, const char **out)
@@ -319,6 +333,9 @@ static int read_path(gp_reader *r, const cJSON *obj, const char *path, const cha
         describe_value(v, got, sizeof got);
         return fail(r, p, "must be a non-empty string (a file path), got %s", got);
     }
+    size_t chars = utf8_chars(v->valuestring);
+    if (chars > GP_LIMIT_STRING_CHARS)
+        return fail(r, p, "must be at most %d characters, got %zu", GP_LIMIT_STRING_CHARS, chars);
     *out = v->valuestring;
     return 0;
 }
@@ -400,13 +417,12 @@ static int parse_protocol(gp_reader *r, const cJSON *root, gp_protocol *pr)
         return fail(r, "$.protocol.p_initial", "must be > pressure (%s) for method %s, got %s", pf,
                     METHOD_NAMES[m], pi);
     }
-    if (method_uses(m, "cycles") && read_int(r, o, path, "cycles", &INT_POSITIVE, 1, 0, &pr->cycles))
+    if (method_uses(m, "cycles") && read_int(r, o, path, "cycles", &INT_CYCLES, 1, 0, &pr->cycles))
         return -1;
-    if (method_uses(m, "steps") && read_int(r, o, path, "steps", &INT_POSITIVE, 1, 0, &pr->steps))
+    if (method_uses(m, "steps") && read_int(r, o, path, "steps", &INT_STEPS, 1, 0, &pr->steps))
         return -1;
     pr->dphi = 0.0;
-    if (method_uses(m, "dphi") &&
-        read_number(r, o, path, "dphi", &HALF_OPEN_FRACTION, 0, GP_DEFAULT_DPHI, &pr->dphi))
+    if (method_uses(m, "dphi") && read_number(r, o, path, "dphi", &DPHI, 0, GP_DEFAULT_DPHI, &pr->dphi))
         return -1;
     pr->p_unjam = 0.0;
     if (method_uses(m, "p_unjam")) {
@@ -470,7 +486,7 @@ static int parse_jamming(gp_reader *r, const cJSON *root, gp_jamming *j)
                    read_number(r, o, path, "check_interval", &POSITIVE, 0, GP_DEFAULT_CHECK_INTERVAL,
                                &j->check_interval) ||
                    read_number(r, o, path, "window", &POSITIVE, 0, GP_DEFAULT_WINDOW, &j->window) ||
-                   read_number(r, o, path, "max_time", &POSITIVE, 0, GP_DEFAULT_MAX_TIME, &j->max_time)
+                   read_number(r, o, path, "max_time", &MAX_TIME, 0, GP_DEFAULT_MAX_TIME, &j->max_time)
                ? -1
                : 0;
 }
@@ -645,6 +661,108 @@ static char *dup_string(const char *s)
     return d;
 }
 
+/* ---- what a job costs --------------------------------------------------- */
+
+double gp_job_stage_steps(const gp_job *job)
+{
+    return ceil(job->jamming.max_time / job->dt);
+}
+
+double gp_job_steps_per_check(const gp_job *job)
+{
+    return fmax(1.0, round(job->jamming.check_interval / job->dt));
+}
+
+int gp_job_max_volume_steps(const gp_job *job)
+{
+    double n = ceil(1.0 / job->protocol.dphi);
+    return n < GP_LIMIT_VOLUME_STEPS ? (int)n : GP_LIMIT_VOLUME_STEPS;
+}
+
+double gp_job_max_states(const gp_job *job)
+{
+    const gp_protocol *pr = &job->protocol;
+    switch (pr->method) {
+    case GP_METHOD_I:
+        return 1;
+    case GP_METHOD_II:
+        return 2;
+    case GP_METHOD_III:
+        return pr->cycles;
+    case GP_METHOD_IV:
+        return pr->steps + 1.0;
+    case GP_METHOD_V:
+        return 1.0 + gp_job_max_volume_steps(job);
+    }
+    return 0;
+}
+
+/* The longest text job_run.c can print for a number (%.17g or cJSON's
+ * integers and %1.17g: "-1.2345678901234567e-308"), with its comma. */
+#define NUMBER_BYTES 25
+/* A state less its histogram's numbers: its keys and punctuation (346
+ * bytes today, with the comma after it), 26 numbers and a label of at most
+ * 31 characters (gp_state.label). */
+#define STATE_FIXED_BYTES (512 + 26 * NUMBER_BYTES + 31)
+/* A result less the job echo and the states: its keys and the version
+ * (211 bytes today), 7 numbers, and "error" and "protocol_end" (at most 255
+ * characters each, gp_outcome; 6 bytes for a character cJSON escapes), and
+ * the newline at the end. */
+#define RESULT_FIXED_BYTES (512 + 7 * NUMBER_BYTES + 2 * (6 * 255 + 2))
+
+double gp_job_max_result_bytes(const gp_job *job)
+{
+    /* The echo exactly as the result prints it; if it cannot be made here,
+     * what two paths of the longest strings could take. */
+    double echo = 2048.0 + 2.0 * (6.0 * GP_LIMIT_STRING_CHARS + 2.0);
+    cJSON *e = gp_job_to_json(job);
+    char *text = e ? cJSON_PrintUnformatted(e) : NULL;
+    if (text)
+        echo = (double)strlen(text);
+    free(text);
+    cJSON_Delete(e);
+    double state = STATE_FIXED_BYTES + (2.0 * job->histogram_bins + 1.0) * NUMBER_BYTES;
+    return RESULT_FIXED_BYTES + echo + gp_job_max_states(job) * state;
+}
+
+/* Limits that tie fields together, after every field is read: the time
+ * steps and jamming checks of one stage (its detector keeps every check)
+ * and the worst-case size of the result. */
+static int check_costs(gp_reader *r, const gp_job *job)
+{
+    char a[32], b[32];
+    double steps = gp_job_stage_steps(job);
+    if (!(steps <= GP_LIMIT_STAGE_STEPS)) {
+        format_double(steps, a, sizeof a);
+        format_double(GP_LIMIT_STAGE_STEPS, b, sizeof b);
+        return fail(r, "$.jamming.max_time", "max_time / dt is %s time steps per stage, more than %s: lower "
+                    "jamming.max_time or raise dt", a, b);
+    }
+    double checks = floor(steps / gp_job_steps_per_check(job));
+    if (!(checks <= GP_LIMIT_STAGE_CHECKS)) {
+        format_double(checks, a, sizeof a);
+        format_double(GP_LIMIT_STAGE_CHECKS, b, sizeof b);
+        return fail(r, "$.jamming.check_interval", "max_time / check_interval is %s jamming checks per stage, "
+                    "more than %s: raise jamming.check_interval or lower jamming.max_time", a, b);
+    }
+    double bytes = gp_job_max_result_bytes(job);
+    if (bytes > GP_LIMIT_RESULT_BYTES) {
+        const gp_protocol *pr = &job->protocol;
+        const char *path = pr->method == GP_METHOD_III  ? "$.protocol.cycles"
+                           : pr->method == GP_METHOD_IV ? "$.protocol.steps"
+                           : pr->method == GP_METHOD_V  ? "$.protocol.dphi"
+                                                        : "$.histogram_bins";
+        const char *lower = pr->method == GP_METHOD_III  ? "lower protocol.cycles or histogram_bins"
+                            : pr->method == GP_METHOD_IV ? "lower protocol.steps or histogram_bins"
+                            : pr->method == GP_METHOD_V  ? "raise protocol.dphi or lower histogram_bins"
+                                                         : "lower histogram_bins";
+        return fail(r, path, "the result could take %.0f bytes (%.0f states of %d histogram bins), more than "
+                    "the %ld a result may have: %s", bytes, gp_job_max_states(job), job->histogram_bins,
+                    GP_LIMIT_RESULT_BYTES, lower);
+    }
+    return 0;
+}
+
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen)
 {
     gp_reader r = {source ? source : "job", err, errlen};
@@ -674,6 +792,9 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
         if ((ts && !j.time_series_path) || (fd && !j.final_data_path)) {
             gp_job_free(&j);
             rc = fail(&r, NULL, "out of memory");
+        } else if (check_costs(&r, &j)) {
+            gp_job_free(&j);
+            rc = -1;
         }
     }
     cJSON_Delete(root);

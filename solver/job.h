@@ -82,6 +82,27 @@ cJSON *gp_job_to_json(const gp_job *job);
 
 void gp_job_free(gp_job *job);
 
+/* What a job can cost, as the protocol (protocol.c) counts it; gp_job_parse
+ * refuses a job past a limit of gp_limits.h on any of them.  Time steps of
+ * one stage at most (jamming.max_time / dt, rounded up), time steps between
+ * two jamming checks. */
+double gp_job_stage_steps(const gp_job *job);
+double gp_job_steps_per_check(const gp_job *job);
+
+/* Method V's volume steps at most: ceil(1 / dphi), the dilation from a
+ * packing of phi <= 1 to phi <= 0; the protocol stops there in any case. */
+int gp_job_max_volume_steps(const gp_job *job);
+
+/* States the protocol can record: I 1, II 2, III cycles, IV steps + 1, V 1 +
+ * gp_job_max_volume_steps. */
+double gp_job_max_states(const gp_job *job);
+
+/* The longest result granpack-solve can write for the job (job_run.c, every
+ * number at its longest with %.17g, every state with its two histogram
+ * arrays); gp_job_parse refuses a job whose bound exceeds
+ * GP_LIMIT_RESULT_BYTES. */
+double gp_job_max_result_bytes(const gp_job *job);
+
 const char *gp_stress_mode_name(gp_stress_mode mode);
 const char *gp_method_name(gp_method method);
 

@@ -361,7 +361,9 @@ static int stage_at(const gp_job *job, const gp_outcome *out, int n, stage *sd)
         }
         set_stage(sd, STAGE_VOLUME, 0.0, n, 1, "step %d", n);
         sd->phi = out->states[0].phi - n * pr->dphi;
-        return !out->ended && sd->phi > 0.0;
+        /* At most gp_job_max_volume_steps, which bounds the result: from
+         * any packing of phi <= 1 the dilation reaches phi <= 0 first. */
+        return !out->ended && sd->phi > 0.0 && n <= gp_job_max_volume_steps(job);
     }
     return 0;
 }
@@ -377,6 +379,13 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
     stage sd;
     while (rc == 0 && stage_at(job, out, pos->stage, &sd))
         rc = run_stage(&c, &sd);
+    if (rc == 0 && job->protocol.method == GP_METHOD_V && !out->ended && sd.phi > 0.0) {
+        /* Stopped by the step count, not by phi <= 0: a packing denser than 1. */
+        snprintf(out->end, sizeof out->end,
+                 "stopped after %d volume steps (phi %.4f): at most ceil(1 / dphi), the dilation from phi 1 to 0",
+                 pos->stage - 1, sd.phi + job->protocol.dphi);
+        out->ended = 1;
+    }
     if (rc == 1)
         out->failed = 1;
     out->flips = s->flips;

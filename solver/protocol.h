@@ -11,7 +11,8 @@
  * Each stage continues the same dynamics (box, barostat, histories) with a
  * new target pressure or a new volume.  A method V volume step ends the
  * protocol (unjammed) when its measured pressure falls below p_unjam, or when
- * it does not relax within jamming.max_time. */
+ * it does not relax within jamming.max_time; the protocol makes at most
+ * gp_job_max_volume_steps of them (job.h), which bounds the result's size. */
 #ifndef GP_PROTOCOL_H
 #define GP_PROTOCOL_H
 

@@ -272,9 +272,9 @@ static const bad_case BAD[] = {
      "not valid JSON near line 1, column 17: malformed number"},
     {"number ending in a point", "{\"n_particles\": 500, \"seed\": 1.}", "not valid JSON near line 1, column 30"},
     {"root not an object", "[1, 2]", "$: must be an object, got an array"},
-    {"n_particles a string", "{\"n_particles\": \"500\", \"seed\": 1}", "$.n_particles: must be an integer >= 2"},
-    {"n_particles below 2", "{\"n_particles\": 1, \"seed\": 1}", "$.n_particles: must be an integer >= 2, got 1"},
-    {"n_particles not an integer", "{\"n_particles\": 1.5, \"seed\": 1}", "$.n_particles: must be an integer >= 2"},
+    {"n_particles a string", "{\"n_particles\": \"500\", \"seed\": 1}", "$.n_particles: must be an integer 2..1000000"},
+    {"n_particles below 2", "{\"n_particles\": 1, \"seed\": 1}", "$.n_particles: must be an integer 2..1000000, got 1"},
+    {"n_particles not an integer", "{\"n_particles\": 1.5, \"seed\": 1}", "$.n_particles: must be an integer 2..1000000"},
     {"n_particles too large", "{\"n_particles\": 3e9, \"seed\": 1}", "$.n_particles: "},
     {"missing seed", "{\"n_particles\": 500, \"friction\": 0.2}", "$.seed: missing required key"},
     {"negative seed", "{\"n_particles\": 500, \"seed\": -1}", "$.seed: must be an integer >= 0, got -1"},
@@ -311,7 +311,7 @@ static const bad_case BAD[] = {
      "\"p_initial\": 1e-3, \"cycles\": 2}}",
      "$.protocol.p_initial: must be > pressure"},
     {"cycles zero", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": 0}}",
-     "$.protocol.cycles: must be an integer >= 1, got 0"},
+     "$.protocol.cycles: must be an integer 1..10000, got 0"},
     {"missing cycles", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1}}",
      "$.protocol.cycles: missing required key"},
     {"cycles for method II", "{" HEAD ", \"protocol\": {\"method\": \"II\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
@@ -319,11 +319,48 @@ static const bad_case BAD[] = {
      "$.protocol.cycles: not allowed for method II"},
     {"steps not an integer", "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
      "\"steps\": 2.5}}",
-     "$.protocol.steps: must be an integer >= 1"},
+     "$.protocol.steps: must be an integer 1..10000"},
     {"dphi zero", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0}}",
-     "$.protocol.dphi: must be a number > 0 and < 0.5, got 0"},
+     "$.protocol.dphi: must be a number >= 0.0001 and < 0.5, got 0"},
     {"dphi one half", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.5}}",
-     "$.protocol.dphi: must be a number > 0 and < 0.5, got 0.5"},
+     "$.protocol.dphi: must be a number >= 0.0001 and < 0.5, got 0.5"},
+    /* The limits of gp_limits.h (a job past one used to run out of memory, or write a result
+     * the scheduler refuses). */
+    {"n_particles past the limit", "{\"n_particles\": 1000001, \"seed\": 1}",
+     "$.n_particles: must be an integer 2..1000000, got 1000001"},
+    {"n_particles 2^31 - 1", "{\"n_particles\": 2147483647, \"seed\": 1}",
+     "$.n_particles: must be an integer 2..1000000, got 2147483647"},
+    {"cycles past the limit", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
+     "\"cycles\": 10001}}",
+     "$.protocol.cycles: must be an integer 1..10000, got 10001"},
+    {"cycles 2^31 - 1", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
+     "\"cycles\": 2147483647}}",
+     "$.protocol.cycles: must be an integer 1..10000, got 2147483647"},
+    {"steps past the limit", "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-3, \"p_initial\": 0.1, "
+     "\"steps\": 10001}}",
+     "$.protocol.steps: must be an integer 1..10000, got 10001"},
+    {"dphi below the limit", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 5e-5}}",
+     "$.protocol.dphi: must be a number >= 0.0001 and < 0.5, got 5e-05"},
+    {"max_time past the limit", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"jamming\": {\"max_time\": 1.5e8}}",
+     "$.jamming.max_time: must be a number > 0 and <= 100000000, got 150000000"},
+    {"stage of too many steps", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"dt\": 1e-5, "
+     "\"jamming\": {\"max_time\": 1e8, \"check_interval\": 1e3}}",
+     "$.jamming.max_time: max_time / dt is 10000000000000 time steps per stage, more than 1000000000000: lower "
+     "jamming.max_time or raise dt"},
+    {"stage of too many checks", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"jamming\": {\"max_time\": 1e8, \"check_interval\": 1}}",
+     "$.jamming.check_interval: max_time / check_interval is 100000000 jamming checks per stage, more than "
+     "10000000: raise jamming.check_interval or lower jamming.max_time"},
+    {"result too large for III", "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, "
+     "\"p_initial\": 0.1, \"cycles\": 200}, \"histogram_bins\": 10000}",
+     "$.protocol.cycles: the result could take "},
+    {"result too large for IV", "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"pressure\": 1e-3, "
+     "\"p_initial\": 0.1, \"steps\": 10000}, \"histogram_bins\": 1000}",
+     "$.protocol.steps: the result could take "},
+    {"result too large for V", "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 1e-4}, "
+     "\"histogram_bins\": 1000}",
+     "$.protocol.dphi: the result could take "},
     {"dphi for method I", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3, \"dphi\": 0.01}}",
      "$.protocol.dphi: not allowed for method I"},
     {"phi0 one half", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"phi0\": 0.5}", "$.phi0: "},
@@ -407,6 +444,73 @@ static void test_failure_allocates_nothing(void **state)
     assert_int_equal(gp_job_parse(text, "job.json", &job, err, sizeof err), -1);
     assert_null(job.time_series_path);
     assert_null(job.final_data_path);
+    /* Nor when the limits that tie fields together fail, after the copies. */
+    text = "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": "
+           "10000}, \"histogram_bins\": 10000, \"output\": {\"time_series\": \"a.csv\", \"final_data\": \"b.data\"}}";
+    assert_int_equal(gp_job_parse(text, "job.json", &job, err, sizeof err), -1);
+    assert_non_null(strstr(err, "$.protocol.cycles: the result could take"));
+    assert_null(job.time_series_path);
+    assert_null(job.final_data_path);
+}
+
+/* A path of n copies of `piece` (JSON text). */
+static char *job_with_path(const char *piece, size_t n)
+{
+    size_t len = strlen(piece) * n + 512;
+    char *t = malloc(len);
+    size_t k = (size_t)snprintf(t, len, "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+                                        "\"output\": {\"final_data\": \"");
+    for (size_t i = 0; i < n; i++)
+        k += (size_t)snprintf(t + k, len - k, "%s", piece);
+    snprintf(t + k, len - k, "\"}}");
+    return t;
+}
+
+static void test_paths_are_limited_in_characters(void **state)
+{
+    (void)state;
+    gp_job job;
+    char err[512];
+    /* 4096 characters of two bytes each: as JSON Schema's maxLength counts. */
+    char *t = job_with_path("\u00e9", 4096);
+    parse_ok(t, &job);
+    assert_int_equal(strlen(job.final_data_path), 8192);
+    gp_job_free(&job);
+    free(t);
+    t = job_with_path("a", 4097);
+    assert_int_equal(gp_job_parse(t, "job.json", &job, err, sizeof err), -1);
+    assert_string_equal(err, "job.json: $.output.final_data: must be at most 4096 characters, got 4097");
+    free(t);
+}
+
+/* The paper's largest study and every field at its limit are accepted, with
+ * a result bound that fits. */
+static void test_jobs_at_the_limits_are_accepted(void **state)
+{
+    (void)state;
+    static const char *const ok[] = {
+        /* Fig. 4: N = 10^4, 1000 cycles of method III, 20 bins. */
+        "{\"n_particles\": 10000, \"seed\": 1, \"friction\": 0.2, " BAROSTAT ", \"protocol\": {\"method\": "
+        "\"III\", \"p_initial\": 0.1, \"pressure\": 1e-6, \"cycles\": 1000}, \"jamming\": {\"max_time\": 1e7}}",
+        "{\"n_particles\": 1000000, \"seed\": 1, \"friction\": 0.2, " BAROSTAT ", \"protocol\": {\"method\": "
+        "\"III\", \"p_initial\": 0.1, \"pressure\": 1e-6, \"cycles\": 10000}, \"jamming\": {\"max_time\": 1e8}}",
+        "{" HEAD ", \"protocol\": {\"method\": \"IV\", \"p_initial\": 0.1, \"pressure\": 1e-3, \"steps\": 10000}}",
+        "{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 1e-4}}",
+        "{" HEAD ", \"protocol\": {\"method\": \"II\", \"p_initial\": 0.1, \"pressure\": 1e-3}, "
+        "\"histogram_bins\": 10000}",
+        "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"dt\": 1e-4, "
+        "\"jamming\": {\"max_time\": 1e8, \"check_interval\": 10}}",
+    };
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        gp_job job;
+        parse_ok(ok[i], &job);
+        double bound = gp_job_max_result_bytes(&job);
+        print_message("  %.0f states, result at most %.0f bytes\n", gp_job_max_states(&job), bound);
+        assert_true(bound <= 64.0 * 1024 * 1024);
+        if (i == 0)
+            assert_true(bound < 4e6); /* about 2 kB a state */
+        gp_job_free(&job);
+    }
 }
 
 static void test_long_unknown_key_stays_one_line(void **state)
@@ -433,6 +537,8 @@ int main(void)
         cmocka_unit_test(test_nan_text_is_called_out),
         cmocka_unit_test(test_failure_allocates_nothing),
         cmocka_unit_test(test_long_unknown_key_stays_one_line),
+        cmocka_unit_test(test_paths_are_limited_in_characters),
+        cmocka_unit_test(test_jobs_at_the_limits_are_accepted),
     };
     enum { NFIXED = sizeof fixed / sizeof fixed[0], NBAD = sizeof BAD / sizeof BAD[0] };
     static char names[NBAD][128];

@@ -1,7 +1,9 @@
 /* test_job_schema.c: the C job parser and schemas/job.schema.json agree.
  * Every malformed job is rejected by both gp_job_parse and
- * tests/validate-json.py, except p_initial <= pressure, which JSON Schema
- * cannot express and only the C side rejects; a full valid job and the
+ * tests/validate-json.py, except where two fields are compared, which JSON
+ * Schema cannot express and only the C side rejects (p_initial <= pressure,
+ * the steps and checks of a stage, the result's worst-case size); a job at
+ * every limit of gp_limits.h is accepted by both; a full valid job and the
  * gp_job_to_json echo validate, and so does a result carrying that echo
  * (schemas/result.schema.json, resolving its $ref to the job schema).
  * Skips loudly when /usr/bin/python3 has no jsonschema. */
@@ -24,6 +26,23 @@
 #define PROTO_I "\"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}"
 #define WITH_I(extra) "{" HEAD ", " PROTO_I ", " extra "}"
 #define WITH_PROTOCOL(proto) "{" HEAD ", \"protocol\": {" proto "}}"
+
+/* Strings of 4096 and 4097 characters. */
+#define S16 "aaaaaaaaaaaaaaaa"
+#define S256 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16 S16
+#define S4096 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256 S256
+
+/* Every field at its limit (gp_limits.h): both sides accept it. */
+static const char *const LIMITS_JOB =
+    "{\"n_particles\": 1000000, \"seed\": 1, \"friction\": 0.2,\n"
+    " \"barostat\": {\"pdamp\": 2, \"drag\": 0.1, \"stress\": \"tri\"},\n"
+    " \"protocol\": {\"method\": \"III\", \"pressure\": 1e-4, \"p_initial\": 0.1, \"cycles\": 10000},\n"
+    " \"jamming\": {\"max_time\": 1e8}, \"histogram_bins\": 20,\n"
+    " \"output\": {\"time_series\": \"" S4096 "\", \"final_data\": \"" S4096 "\"}}";
+static const char *const LIMITS_JOB_V =
+    "{\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2,\n"
+    " \"barostat\": {\"pdamp\": 2, \"drag\": 0.1, \"stress\": \"tri\"},\n"
+    " \"protocol\": {\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 1e-4}}";
 
 static const char *const FULL_JOB =
     "{\"n_particles\": 4000, \"seed\": 9007199254740991, \"friction\": 0.30000000000000004,\n"
@@ -129,6 +148,28 @@ static const job_case CASES[] = {
     {"threads_too_many", WITH_I("\"threads\": 257"), "$.threads: ", BOTH_REJECT},
     {"threads_not_integer", WITH_I("\"threads\": 1.5"), "$.threads: ", BOTH_REJECT},
     {"empty_output_path", WITH_I("\"output\": {\"final_data\": \"\"}"), "$.output.final_data: ", BOTH_REJECT},
+    /* Past the limits of gp_limits.h. */
+    {"n_particles_too_many", "{\"n_particles\": 1000001, \"seed\": 1, \"friction\": 0.2, "
+     "\"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}, " PROTO_I "}",
+     "$.n_particles: ", BOTH_REJECT},
+    {"cycles_too_many",
+     WITH_PROTOCOL("\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": 10001"),
+     "$.protocol.cycles: ", BOTH_REJECT},
+    {"steps_too_many", WITH_PROTOCOL("\"method\": \"IV\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"steps\": 10001"),
+     "$.protocol.steps: ", BOTH_REJECT},
+    {"dphi_too_small", WITH_PROTOCOL("\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 5e-5"), "$.protocol.dphi: ",
+     BOTH_REJECT},
+    {"max_time_too_long", WITH_I("\"jamming\": {\"max_time\": 1.5e8}"), "$.jamming.max_time: ", BOTH_REJECT},
+    {"path_too_long", WITH_I("\"output\": {\"final_data\": \"" S4096 "a\"}"), "$.output.final_data: ", BOTH_REJECT},
+    /* Limits on two fields together: only granpack-solve. */
+    {"stage_too_many_steps", WITH_I("\"dt\": 1e-5, \"jamming\": {\"max_time\": 1e8, \"check_interval\": 1e3}"),
+     "$.jamming.max_time: max_time / dt is", ONLY_C_REJECTS},
+    {"stage_too_many_checks", WITH_I("\"jamming\": {\"max_time\": 1e8, \"check_interval\": 1}"),
+     "$.jamming.check_interval: max_time / check_interval is", ONLY_C_REJECTS},
+    {"result_too_large",
+     "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": 200}, "
+     "\"histogram_bins\": 10000}",
+     "$.protocol.cycles: the result could take", ONLY_C_REJECTS},
     {"interval_without_time_series", WITH_I("\"output\": {\"time_series_interval\": 5}"),
      "$.output.time_series_interval: ", BOTH_REJECT},
 };
@@ -292,7 +333,7 @@ static void test_case_rejected_by_c_and_by_schema_as_promised(void **state)
             print_message("the schema accepted %s:\n%s\n", c->name, c->text);
         assert_non_null(line);
     } else {
-        /* p_initial > pressure compares two values: JSON Schema cannot say it. */
+        /* These compare two values: JSON Schema cannot say it. */
         if (line != NULL)
             print_message("the schema now rejects %s (update this test): %.200s\n", c->name, line);
         assert_null(line);
@@ -303,12 +344,16 @@ static void test_valid_full_job_and_its_echo_validate(void **state)
 {
     (void)state;
     skip_without_jsonschema();
-    gp_job full, minimal;
-    char err[512], files[1200], p_full[256], p_echo[256], p_min[256], p_min_echo[256];
+    gp_job full, minimal, limits, limits_v;
+    char err[512], files[2000], p_full[256], p_echo[256], p_min[256], p_min_echo[256], p_lim[256], p_lim_v[256];
     assert_int_equal(gp_job_parse(FULL_JOB, "full.json", &full, err, sizeof err), 0);
     assert_int_equal(gp_job_parse(WITH_I("\"initial\": {\"kinetic_energy\": 0}"), "min.json", &minimal, err,
                                   sizeof err),
                      0);
+    assert_int_equal(gp_job_parse(LIMITS_JOB, "limits.json", &limits, err, sizeof err), 0);
+    assert_int_equal(gp_job_parse(LIMITS_JOB_V, "limits-v.json", &limits_v, err, sizeof err), 0);
+    gp_job_free(&limits);
+    gp_job_free(&limits_v);
     cJSON *e1 = gp_job_to_json(&full), *e2 = gp_job_to_json(&minimal);
     char *t1 = cJSON_Print(e1), *t2 = cJSON_Print(e2);
     snprintf(p_full, sizeof p_full, "%s/full.json", g.dir);
@@ -319,7 +364,11 @@ static void test_valid_full_job_and_its_echo_validate(void **state)
     write_file(p_echo, t1);
     write_file(p_min, WITH_I("\"initial\": {\"kinetic_energy\": 0}"));
     write_file(p_min_echo, t2);
-    snprintf(files, sizeof files, "'%s' '%s' '%s' '%s'", p_full, p_echo, p_min, p_min_echo);
+    snprintf(p_lim, sizeof p_lim, "%s/limits.json", g.dir);
+    snprintf(p_lim_v, sizeof p_lim_v, "%s/limits-v.json", g.dir);
+    write_file(p_lim, LIMITS_JOB);
+    write_file(p_lim_v, LIMITS_JOB_V);
+    snprintf(files, sizeof files, "'%s' '%s' '%s' '%s' '%s' '%s'", p_full, p_echo, p_min, p_min_echo, p_lim, p_lim_v);
     char *out = NULL;
     int rc = run_validator("schemas/job.schema.json", files, &out);
     if (rc != 0)

@@ -5,9 +5,11 @@
  * read for ever.  A data file's atoms far outside the cell, tilts out of
  * range and atom counts past the limit or the file's length are refused with
  * the file and line; the wrap into the cell ends for any coordinate and gives
- * what the repeated wrap gave, bit for bit.  Each run of granpack-solve here
- * has an alarm, so that a reader that loops fails the test instead of hanging
- * it. */
+ * what the repeated wrap gave, bit for bit.  A real result, with every
+ * number at its longest, fits the bound gp_job_parse holds every job to
+ * (GP_LIMIT_RESULT_BYTES), and method V stops within the states the bound
+ * counts.  Each run of granpack-solve here has an alarm, so that a reader
+ * that loops fails the test instead of hanging it. */
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
@@ -28,6 +30,7 @@
 
 #include "gp_limits.h"
 #include "integrate.h"
+#include "job.h"
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
@@ -383,6 +386,128 @@ static void test_wrap_ends_for_any_coordinate(void **state)
     gp_sim_free(&s);
 }
 
+/* --- the result's size ---------------------------------------------------- */
+
+/* The longest number job_run.c prints: %.17g of a negative subnormal. */
+#define LONGEST_NUMBER -1.2345678901234567e-308
+
+static void inflate_numbers(cJSON *item)
+{
+    for (cJSON *c = item->child; c; c = c->next) {
+        if (cJSON_IsNumber(c) || cJSON_IsNull(c)) {
+            /* A null stands for a number that was not finite. */
+            cJSON *n = cJSON_CreateNumber(LONGEST_NUMBER);
+            if (c->string)
+                n->string = strdup(c->string);
+            cJSON_ReplaceItemViaPointer(item, c, n);
+            c = n;
+        } else {
+            inflate_numbers(c);
+        }
+    }
+}
+
+/* The result with every number but the job echo's at its longest, "error"
+ * and "protocol_end" the longest strings they can be (255 characters that
+ * cJSON escapes to 6 bytes each) and the echo as the solver prints it: the
+ * longest result of these states.  Its length with the newline. */
+static size_t worst_case_length(const cJSON *result, const gp_job *job)
+{
+    cJSON *r = cJSON_Duplicate(result, 1);
+    cJSON *echo = gp_job_to_json(job);
+    char *echo_text = cJSON_PrintUnformatted(echo);
+    char controls[256];
+    memset(controls, 1, 255);
+    controls[255] = '\0';
+    cJSON_DeleteItemFromObject(r, "job");
+    cJSON_DeleteItemFromObject(r, "error");
+    cJSON_DeleteItemFromObject(r, "protocol_end");
+    inflate_numbers(r);
+    cJSON_AddRawToObject(r, "job", echo_text);
+    cJSON_AddStringToObject(r, "error", controls);
+    cJSON_AddStringToObject(r, "protocol_end", controls);
+    char *text = cJSON_PrintUnformatted(r);
+    size_t n = strlen(text) + 1;
+    free(text);
+    free(echo_text);
+    cJSON_Delete(echo);
+    cJSON_Delete(r);
+    return n;
+}
+
+/* Runs the job and checks its result against gp_job_max_result_bytes: the
+ * result as written, and its worst case, fit, and the bound is not loose by
+ * more than 2 kB.  Returns the result (delete it). */
+static cJSON *solve_within_bound(const char *name, const char *text)
+{
+    gp_job job;
+    char err[512], path[600];
+    int rc = gp_job_parse(text, name, &job, err, sizeof err);
+    if (rc)
+        printf("  %s\n", err);
+    assert_int_equal(rc, 0);
+    cJSON *result;
+    rc = gp_test_solve(dir, name, text, NULL, &result, err, sizeof err);
+    if (rc)
+        printf("  exit %d: %s", rc, err);
+    assert_int_equal(rc, 0);
+    assert_non_null(result);
+    snprintf(path, sizeof path, "%s/%s.result.json", dir, name);
+    char *written = gp_test_slurp(path);
+    size_t actual = strlen(written), worst = worst_case_length(result, &job);
+    double bound = gp_job_max_result_bytes(&job);
+    int states = cJSON_GetArraySize(cJSON_GetObjectItem(result, "states"));
+    printf("  %d states (at most %.0f): %zu bytes written, %zu at worst, bound %.0f\n", states,
+           gp_job_max_states(&job), actual, worst, bound);
+    assert_true(states <= gp_job_max_states(&job));
+    assert_true((double)actual <= bound);
+    assert_true((double)worst <= bound);
+    assert_true(bound - (double)worst < 2048.0);
+    free(written);
+    gp_job_free(&job);
+    return result;
+}
+
+#define RESULT_HEAD                                                                                        \
+    "{\"n_particles\": 60, \"seed\": 3, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.1, " \
+    "\"stress\": \"tri\"}, "
+
+static void test_real_results_fit_the_bound_on_their_size(void **state)
+{
+    (void)state;
+    char text[2048];
+    snprintf(text, sizeof text,
+             RESULT_HEAD "\"protocol\": {\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.01, \"cycles\": 3}, "
+                         "\"histogram_bins\": 50, \"output\": {\"time_series\": \"%s/bound.ts\", "
+                         "\"final_data\": \"%s/bound.data\"}}",
+             dir, dir);
+    cJSON_Delete(solve_within_bound("bound_iii", text));
+    cJSON_Delete(solve_within_bound("bound_iv", RESULT_HEAD "\"protocol\": {\"method\": \"IV\", \"p_initial\": 0.1, "
+                                                            "\"pressure\": 0.01, \"steps\": 2}}"));
+}
+
+/* Method V makes at most ceil(1 / dphi) volume steps, the states the bound
+ * counts, even from a packing denser than phi = 1 (p_initial 3 gives 2.85),
+ * which used to be dilated on while it stayed jammed. */
+static void test_method_v_stops_within_the_states_of_the_bound(void **state)
+{
+    (void)state;
+    cJSON *r = solve_within_bound(
+        "bound_v", "{\"n_particles\": 200, \"seed\": 1, \"friction\": 0.0, \"barostat\": {\"pdamp\": 2.25, "
+                   "\"drag\": 0.5, \"stress\": \"iso\"}, \"protocol\": {\"method\": \"V\", \"p_initial\": 3, "
+                   "\"dphi\": 0.45}, \"dt\": 0.01, \"phi0\": 0.3, \"initial\": {\"placement\": \"overlapping\"}, "
+                   "\"jamming\": {\"max_time\": 1500, \"window\": 50, \"check_interval\": 5}}");
+    const cJSON *states = cJSON_GetObjectItem(r, "states");
+    double phi0 = cJSON_GetNumberValue(cJSON_GetObjectItem(cJSON_GetArrayItem(states, 0), "phi"));
+    const char *end = cJSON_GetStringValue(cJSON_GetObjectItem(r, "protocol_end"));
+    printf("  phi %.3f at p_initial; %s\n", phi0, end ? end : "(no protocol_end)");
+    assert_true(phi0 > 1.0 + 3 * 0.45); /* so that it stays jammed */
+    assert_int_equal(cJSON_GetArraySize(states), 1 + 3);
+    assert_non_null(end);
+    assert_int_equal(strncmp(end, "stopped after 3 volume steps", 28), 0);
+    cJSON_Delete(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -396,6 +521,8 @@ int main(void)
         cmocka_unit_test(test_data_file_atom_counts_past_the_limit_or_the_file_are_refused),
         cmocka_unit_test(test_wrap_gives_the_repeated_wrap_bit_for_bit),
         cmocka_unit_test(test_wrap_ends_for_any_coordinate),
+        cmocka_unit_test(test_real_results_fit_the_bound_on_their_size),
+        cmocka_unit_test(test_method_v_stops_within_the_states_of_the_bound),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }
