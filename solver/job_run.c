@@ -315,6 +315,18 @@ static int write_outcome(const run_state *r, const gp_sim *s, const gp_outcome *
     return rc;
 }
 
+/* A requested output that cannot be written fails the run like any runtime
+ * failure: the result has status "error" and says which output and why, and
+ * the exit code is 1.  The first failure is the one reported. */
+static void output_failed(gp_outcome *out, const char *key, const char *path, int err)
+{
+    if (out->failed)
+        return;
+    out->failed = 1;
+    /* The reason before the path, which may be cut at the message's length. */
+    snprintf(out->error, sizeof out->error, "cannot write %s (%s): %s", key, strerror(err ? err : EIO), path);
+}
+
 static int run_job(const job_args *a, const gp_job *job, const char *key)
 {
     run_state r = {a, job, key, NULL, 0.0, {0, 0}};
@@ -334,15 +346,12 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
     /* This invocation's thread count, fresh or resumed: a checkpoint does not
      * carry one (it resumes under any), so a run never inherits it. */
     s.threads = a->threads;
-    if (job->time_series_path && !(r.series = open_series(job->time_series_path, series_bytes))) {
-        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->time_series_path, strerror(errno));
-        gp_sim_free(&s);
-        gp_protocol_pos_free(&pos);
-        gp_outcome_free(&out);
-        return 1;
-    }
     int rc = 0;
-    if (fresh) {
+    if (job->time_series_path && !(r.series = open_series(job->time_series_path, series_bytes))) {
+        output_failed(&out, "output.time_series", job->time_series_path, errno);
+        rc = 1;
+    }
+    if (rc == 0 && fresh) {
         gp_sim_status st = gp_sim_setup(&s);
         if (st != GP_SIM_OK) {
             out.failed = 1;
@@ -354,14 +363,24 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
                          a->checkpoint_interval};
     if (rc == 0)
         rc = gp_protocol_run(&s, job, &pos, &out, &io);
-    if (r.series)
-        fclose(r.series);
-    int exit_code = rc == 0 ? 0 : (rc == 2 ? GP_EXIT_STOPPED : 1);
+    if (r.series) {
+        /* A write that failed (disk full) shows in the error flag, or when
+         * the last buffer is flushed.  A stopped run's series is cut back to
+         * the checkpoint when it resumes. */
+        int bad = ferror(r.series), err = EIO;
+        if (fclose(r.series) != 0)
+            bad = 1, err = errno;
+        if (bad && rc != 2) {
+            output_failed(&out, "output.time_series", job->time_series_path, err);
+            rc = 1;
+        }
+    }
     if (rc == 0 && job->final_data_path &&
         gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing")) {
-        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", job->final_data_path, strerror(errno));
-        exit_code = 1;
+        output_failed(&out, "output.final_data", job->final_data_path, errno);
+        rc = 1;
     }
+    int exit_code = rc == 0 ? 0 : (rc == 2 ? GP_EXIT_STOPPED : 1);
     if (rc != 2 && write_outcome(&r, &s, &out))
         exit_code = 1;
     /* The result is safely written: its checkpoint has served. */

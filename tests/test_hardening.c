@@ -4,8 +4,9 @@
  * more pairs than it can count, and checkpoints that are not valid ones of
  * the job (damaged, truncated, hostile, foreign, not checkpoints at all),
  * each reported in one line before the job starts afresh to the result of
- * an uninterrupted run.  The overflows these guard against show under
- * -fsanitize=address. */
+ * an uninterrupted run; outputs a job asks for that cannot be written
+ * (a full disk, a missing directory) fail the run with a result that says
+ * so.  The overflows these guard against show under -fsanitize=address. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -715,6 +716,61 @@ static void test_contacts_reserve_refuses_impossible_sizes(void **state)
     gp_contacts_free(&c);
 }
 
+/* --- outputs that cannot be written --------------------------------------- */
+
+#define OUTPUT_JOB(output)                                                                                  \
+    "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2, \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}," \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"}, \"output\": {" output "}}"
+
+/* The run exits 1 (a runtime failure) with one line on stderr, and its
+ * result has status "error" and says which output could not be written
+ * and why; what was measured is kept (`states` of them). */
+static void expect_output_failure(const char *name, const char *job, const char *error_start, int states)
+{
+    char err[4096];
+    cJSON *r;
+    int rc = gp_test_solve(dir, name, job, NULL, &r, err, sizeof err);
+    printf("  exit %d: %s", rc, err);
+    assert_int_equal(rc, 1);
+    assert_non_null(r);
+    const char *status = cJSON_GetStringValue(cJSON_GetObjectItem(r, "status"));
+    const char *error = cJSON_GetStringValue(cJSON_GetObjectItem(r, "error"));
+    assert_non_null(status);
+    assert_string_equal(status, "error");
+    assert_non_null(error);
+    assert_int_equal(strncmp(error, error_start, strlen(error_start)), 0);
+    assert_int_equal(gp_test_count_lines(err), 1);
+    assert_non_null(strstr(err, error_start));
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), states);
+    cJSON_Delete(r);
+}
+
+/* The result said "ok" with error null, exit 1, when output.final_data
+ * could not be written; a time series that could not be opened gave no
+ * result at all, and one that could not be written went unnoticed. */
+static void test_outputs_that_cannot_be_written_fail_the_run_in_the_result(void **state)
+{
+    (void)state;
+    expect_output_failure("final_full", OUTPUT_JOB("\"final_data\": \"/dev/full\""),
+                          "cannot write output.final_data (No space left on device): /dev/full", 1);
+    expect_output_failure("final_no_dir", OUTPUT_JOB("\"final_data\": \"/nonexistent-granpack-dir/final.data\""),
+                          "cannot write output.final_data (No such file or directory): /nonexistent-granpack-dir/",
+                          1);
+    expect_output_failure("series_full", OUTPUT_JOB("\"time_series\": \"/dev/full\""),
+                          "cannot write output.time_series (No space left on device): /dev/full", 1);
+    expect_output_failure("series_no_dir", OUTPUT_JOB("\"time_series\": \"/nonexistent-granpack-dir/ts\""),
+                          "cannot write output.time_series (No such file or directory): /nonexistent-granpack-dir/",
+                          0);
+    /* Both given, both writable: ok. */
+    char job[1024], err[4096];
+    snprintf(job, sizeof job, OUTPUT_JOB("\"time_series\": \"%s/ts\", \"final_data\": \"%s/final.data\""), dir, dir);
+    cJSON *r;
+    assert_int_equal(gp_test_solve(dir, "outputs_ok", job, NULL, &r, err, sizeof err), 0);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(r, "status")), "ok");
+    assert_true(cJSON_IsNull(cJSON_GetObjectItem(r, "error")));
+    cJSON_Delete(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -725,6 +781,7 @@ int main(void)
         cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
         cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
         cmocka_unit_test(test_damaged_truncated_or_foreign_checkpoints_start_afresh),
+        cmocka_unit_test(test_outputs_that_cannot_be_written_fail_the_run_in_the_result),
     };
     return cmocka_run_group_tests_name("hardening", tests, make_dir, free_fixture);
 }
