@@ -101,13 +101,12 @@ static double max_pairs(int n)
  * protocol.c's run_stage counts them. */
 static double max_stage_steps(const gp_job *job)
 {
-    return ceil(job->jamming.max_time / job->dt);
+    return gp_job_stage_steps(job);
 }
 
 static double max_samples(const gp_job *job)
 {
-    double per_check = fmax(1.0, round(job->jamming.check_interval / job->dt));
-    return floor(max_stage_steps(job) / per_check) + 1.0;
+    return floor(max_stage_steps(job) / gp_job_steps_per_check(job)) + 1.0;
 }
 
 /* States of the whole protocol (job.h). */

@@ -142,15 +142,31 @@ static void sort_row(gp_contacts *c, int start, int end)
     }
 }
 
+/* Bins of the grid per particle at most: a cell far larger than its
+ * particles (a dilute data file; phi0 below 1e-3) would otherwise take up to
+ * 1024^3 bins, 4 GB, and their time at every rebuild.  A job's cell of
+ * phi >= 1e-3 has fewer (0.24 / phi per sphere of d = 1, skin 0.3), so its
+ * grid, and the order its particles are sorted in, are what they were. */
+#define GRID_BINS_PER_PARTICLE 256.0
+
 /* Bins along each fractional axis, each at least one list cutoff wide. */
 static void cell_grid(const gp_contacts *c, const gp_box *box, int nb[3])
 {
     double w[3];
     gp_box_widths(box, w);
     for (int a = 0; a < 3; a++) {
-        nb[a] = (int)floor(w[a] / c->list_cut);
-        if (nb[a] > 1024)
-            nb[a] = 1024;
+        /* At most 1024, decided before the conversion to int: a cell
+         * 10^10 cutoffs wide (or not finite) is no int. */
+        double m = floor(w[a] / c->list_cut);
+        nb[a] = m < 1024.0 ? (int)m : 1024;
+    }
+    /* Fewer (wider) bins along the axis with most, until under the cap:
+     * at most 3 * 1024 steps. */
+    double cap = GRID_BINS_PER_PARTICLE * (c->n > 1 ? c->n : 1);
+    while ((double)nb[0] * nb[1] * nb[2] > cap) {
+        int a = nb[1] > nb[0] ? 1 : 0;
+        a = nb[2] > nb[a] ? 2 : a;
+        nb[a]--;
     }
 }
 
@@ -158,11 +174,11 @@ static int cell_of(const double *s, const int nb[3])
 {
     int k[3];
     for (int a = 0; a < 3; a++) {
-        k[a] = (int)(s[a] * nb[a]);
-        if (k[a] >= nb[a])
-            k[a] = nb[a] - 1;
-        if (k[a] < 0)
-            k[a] = 0;
+        /* Clamped before the conversion: a position that is not finite (a
+         * simulation blown up by its input) goes to bin 0, not to an int
+         * the conversion cannot make. */
+        double t = s[a] * nb[a];
+        k[a] = t > 0.0 ? (t < nb[a] ? (int)t : nb[a] - 1) : 0;
     }
     return (k[2] * nb[1] + k[1]) * nb[0] + k[0];
 }

@@ -67,9 +67,12 @@ static int fits(const grid *g, const gp_particles *p, double side, double x, dou
 static int place_nonoverlapping(gp_particles *p, double side, gsl_rng *rng, char *err, size_t errlen)
 {
     grid g;
-    g.nb = (int)floor(side / 1.0);
-    if (g.nb < 3)
-        g.nb = 1;
+    /* Cells at least 1 wide, at most 64 per sphere (a dilute phi0 would give
+     * side^3 of them): any grid of cells of width >= 1 finds the same
+     * overlaps, so the placement does not depend on it.  Decided before the
+     * conversion to int. */
+    double nb = fmin(floor(side / 1.0), floor(cbrt(64.0 * p->n)));
+    g.nb = nb >= 3.0 ? (int)nb : 1;
     g.cell = side / g.nb;
     size_t ncell = (size_t)g.nb * g.nb * g.nb;
     g.head = malloc(ncell * sizeof(int));

@@ -1,6 +1,7 @@
 /* jamming.c: the jamming detector (see jamming.h). */
 #include "jamming.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -113,7 +114,9 @@ static void track_inflection(gp_jam_detector *d, double p_target)
 /* Samples per window: they are check_interval apart. */
 static int window_samples(const gp_jam_detector *d)
 {
-    return (int)ceil(d->cfg.window / d->cfg.check_interval - 1e-9);
+    /* A window of more samples than an int counts is never filled. */
+    double n = ceil(d->cfg.window / d->cfg.check_interval - 1e-9);
+    return n < INT_MAX ? (int)n : INT_MAX;
 }
 
 /* Criteria 2 and 3 over the last window's intervals. */

@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "gp_limits.h"
 #include "jamming.h"
 #include "stress.h"
 
@@ -274,10 +275,12 @@ static int run_stage(run_ctx *c, const stage *sd)
     const gp_job *job = c->job;
     if (!pos->started && begin_stage(c, sd))
         return 1;
-    long steps_per_check = (long)llround(job->jamming.check_interval / job->dt);
-    if (steps_per_check < 1)
-        steps_per_check = 1;
-    long max_steps = (long)ceil(job->jamming.max_time / job->dt);
+    /* gp_job_parse holds both to GP_LIMIT_STAGE_STEPS; they are clamped
+     * before the conversion to long all the same.  A check interval longer
+     * than the stage checks never, as max_steps + 1 does. */
+    double ms = gp_job_stage_steps(job), spc = gp_job_steps_per_check(job);
+    long max_steps = ms <= GP_LIMIT_STAGE_STEPS ? (long)ms : (long)GP_LIMIT_STAGE_STEPS;
+    long steps_per_check = spc <= (double)max_steps ? (long)spc : max_steps + 1;
     int rc = 0, jammed = 0;
     while (!jammed && !c->out->ended && pos->k < max_steps) {
         if ((rc = between_steps(c)))

@@ -8,8 +8,10 @@
  * what the repeated wrap gave, bit for bit.  A real result, with every
  * number at its longest, fits the bound gp_job_parse holds every job to
  * (GP_LIMIT_RESULT_BYTES), and method V stops within the states the bound
- * counts.  Each run of granpack-solve here has an alarm, so that a reader
- * that loops fails the test instead of hanging it. */
+ * counts.  A cell far larger than its spheres (a dilute phi0, a vast data
+ * file cell) is set up within bounded memory.  Each run of granpack-solve here
+ * has an alarm, so that a reader that loops fails the test instead of hanging
+ * it. */
 #include <fcntl.h>
 #include <math.h>
 #include <setjmp.h>
@@ -20,6 +22,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <sys/types.h>
 #include <sys/wait.h>
@@ -55,9 +58,13 @@ static int remove_dir(void **state)
 /* Seconds any one run may take: each here is refused at once. */
 #define RUN_ALARM 20
 
+/* Address space of a run, when not 0 (bytes). */
+static rlim_t run_memory;
+
 /* Runs argv with stdout to /dev/null and stderr into err; the child is
- * killed by SIGALRM after `seconds` (an alarm survives exec).  Returns the
- * exit status, or -1 - signal when it was killed. */
+ * killed by SIGALRM after `seconds` (an alarm survives exec), and has at
+ * most run_memory of address space.  Returns the exit status, or -1 -
+ * signal when it was killed. */
 static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_t len)
 {
     char path[] = "/tmp/granpack-limits-XXXXXX";
@@ -68,6 +75,10 @@ static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_
         int null = open("/dev/null", O_WRONLY);
         dup2(null, 1);
         dup2(fd, 2);
+        if (run_memory) {
+            struct rlimit lim = {run_memory, run_memory};
+            setrlimit(RLIMIT_AS, &lim);
+        }
         alarm(seconds);
         execv(argv[0], argv);
         _exit(127);
@@ -508,6 +519,93 @@ static void test_method_v_stops_within_the_states_of_the_bound(void **state)
     cJSON_Delete(r);
 }
 
+/* --- cells far larger than their spheres ---------------------------------- */
+
+#define TWO_GB ((rlim_t)2 << 30)
+
+/* N = 2000 at phi0 = 1e-6: a cube 1015 d wide.  The placement grid had a
+ * bin per d^3 (4 GB) and the neighbour grid 780^3 bins (2 GB, and as much
+ * again to sort by them); both are capped per sphere, and the run gets as
+ * far as its physics takes it within 2 GB. */
+static void test_dilute_job_is_set_up_within_bounded_memory(void **state)
+{
+    (void)state;
+    char path[512], out[600], err[4096];
+    snprintf(path, sizeof path, "%s/dilute.json", dir);
+    snprintf(out, sizeof out, "%s/dilute.result.json", dir);
+    gp_test_write_text(path, "{\"n_particles\": 2000, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, "
+                             "\"drag\": 0.0, \"stress\": \"tri\"}, \"protocol\": {\"method\": \"I\", \"pressure\": "
+                             "1e-2}, \"phi0\": 1e-6, \"jamming\": {\"max_time\": 10}}");
+    char *argv[] = {"build/granpack-solve", path, "-o", out, NULL};
+    run_memory = TWO_GB;
+    int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
+    run_memory = 0;
+    printf("  -> exit %d: %s", rc, err);
+    assert_null(strstr(err, "out of memory"));
+    assert_int_equal(rc, 1); /* the physics of so dilute a start fails it, but not for memory */
+    char *result = gp_test_slurp(out);
+    assert_non_null(result);
+    assert_non_null(strstr(result, "\"status\":\"error\""));
+    free(result);
+}
+
+/* Two spheres in a cell 2000 d wide: the grid had 1024^3 bins (4 GB, and
+ * 27 * 10^9 bin visits per rebuild); it is capped per sphere.  In one 10^10
+ * wide, the bin count was converted to int before it was capped (undefined:
+ * -fsanitize=float-cast-overflow reports it). */
+static void test_vast_data_file_cell_is_set_up_within_bounded_memory(void **state)
+{
+    (void)state;
+    static const char *const lengths[] = {"2000", "1e10"};
+    for (int k = 0; k < 2; k++) {
+        char path[512], text[512], err[4096];
+        snprintf(text, sizeof text,
+                 "title\n\n2 atoms\n0 %s xlo xhi\n0 %s ylo yhi\n0 %s zlo zhi\n\nAtoms\n\n"
+                 "1 1 1 1 1 1 1\n2 1 1 1 1.9 1.2 1\n",
+                 lengths[k], lengths[k], lengths[k]);
+        write_data(k ? "vaster.data" : "vast.data", text, path, sizeof path);
+        char *argv[] = {"build/granpack-solve", "--data", path, "--steps", "20", "--stress", "none", NULL};
+        run_memory = TWO_GB;
+        int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
+        run_memory = 0;
+        printf("  %s: exit %d: %s%s", lengths[k], rc, err, err[0] ? "" : "\n");
+        assert_int_equal(rc, 0);
+    }
+}
+
+/* Values that made doubles into ints out of their range (undefined: a
+ * build with -fsanitize=float-cast-overflow, which -fsanitize=undefined
+ * leaves out in GCC, reported them): a jamming window of 2e301 checks (20
+ * tau, a check every 1e-300 tau) and a phi0 of 1e-300 (a cube 1e100 wide,
+ * of 1e100 placement bins a side).  Each runs to its outcome: the window is
+ * never filled, and the cell collapses. */
+static void test_extreme_job_values_run_to_their_outcome(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name, *fields, *outcome;
+    } cases[] = {
+        {"window", "\"jamming\": {\"max_time\": 3000, \"window\": 20, \"check_interval\": 1e-300}",
+         "did not jam within max_time 3000 tau"},
+        {"phi0", "\"phi0\": 1e-300, \"jamming\": {\"max_time\": 1}", "periodic cell thinner than"},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char job[1024], err[4096];
+        snprintf(job, sizeof job,
+                 "{\"n_particles\": 60, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, \"drag\": "
+                 "0.0, \"stress\": \"tri\"}, \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}, %s}",
+                 cases[k].fields);
+        cJSON *r;
+        int rc = gp_test_solve(dir, cases[k].name, job, NULL, &r, err, sizeof err);
+        printf("  %s: exit %d: %s", cases[k].name, rc, err);
+        assert_int_equal(rc, 1);
+        assert_int_equal(gp_test_count_lines(err), 1);
+        assert_non_null(strstr(err, cases[k].outcome));
+        assert_non_null(r);
+        cJSON_Delete(r);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -523,6 +621,9 @@ int main(void)
         cmocka_unit_test(test_wrap_ends_for_any_coordinate),
         cmocka_unit_test(test_real_results_fit_the_bound_on_their_size),
         cmocka_unit_test(test_method_v_stops_within_the_states_of_the_bound),
+        cmocka_unit_test(test_dilute_job_is_set_up_within_bounded_memory),
+        cmocka_unit_test(test_vast_data_file_cell_is_set_up_within_bounded_memory),
+        cmocka_unit_test(test_extreme_job_values_run_to_their_outcome),
     };
     return cmocka_run_group_tests(tests, make_dir, remove_dir);
 }
