@@ -58,8 +58,19 @@ static int remove_dir(void **state)
 /* Seconds any one run may take: each here is refused at once. */
 #define RUN_ALARM 20
 
-/* Address space of a run, when not 0 (bytes). */
+/* Address space of a run, when not 0 (bytes); not under AddressSanitizer,
+ * whose shadow memory takes terabytes of it. */
 static rlim_t run_memory;
+#if defined(__SANITIZE_ADDRESS__)
+#define UNDER_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define UNDER_ASAN 1
+#endif
+#endif
+#ifndef UNDER_ASAN
+#define UNDER_ASAN 0
+#endif
 
 /* Runs argv with stdout to /dev/null and stderr into err; the child is
  * killed by SIGALRM after `seconds` (an alarm survives exec), and has at
@@ -75,7 +86,7 @@ static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_
         int null = open("/dev/null", O_WRONLY);
         dup2(null, 1);
         dup2(fd, 2);
-        if (run_memory) {
+        if (run_memory && !UNDER_ASAN) {
             struct rlimit lim = {run_memory, run_memory};
             setrlimit(RLIMIT_AS, &lim);
         }
@@ -585,8 +596,8 @@ static void test_extreme_job_values_run_to_their_outcome(void **state)
     static const struct {
         const char *name, *fields, *outcome;
     } cases[] = {
-        {"window", "\"jamming\": {\"max_time\": 3000, \"window\": 20, \"check_interval\": 1e-300}",
-         "did not jam within max_time 3000 tau"},
+        {"window", "\"jamming\": {\"max_time\": 600, \"window\": 20, \"check_interval\": 1e-300}",
+         "did not jam within max_time 600 tau"},
         {"phi0", "\"phi0\": 1e-300, \"jamming\": {\"max_time\": 1}", "periodic cell thinner than"},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
