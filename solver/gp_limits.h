@@ -31,9 +31,10 @@
 #define GP_LIMIT_DPHI_MIN 1e-4     /* method V's dphi at least: 10^4 volume steps from phi 1 to 0 */
 #define GP_LIMIT_VOLUME_STEPS 10000 /* method V volume steps: ceil(1 / dphi) at most (job.h) */
 #define GP_LIMIT_HISTOGRAM_BINS 10000
-/* jamming.max_time, tau of one stage.  1e8 (100 times the paper's 1e6): the
- * jamming detector keeps ~90 bytes per check, and at the default check every
- * 10 tau 1e8 tau is 10^7 checks, GP_LIMIT_STAGE_CHECKS. */
+/* jamming.max_time, tau of one stage.  1e8 (10 times the 1e7 of the paper's
+ * campaigns; 1e9 before it was enforced): the jamming detector keeps 88 bytes
+ * per check, and at the default check every 10 tau 1e8 tau is 10^7 checks,
+ * GP_LIMIT_STAGE_CHECKS (880 MB). */
 #define GP_LIMIT_MAX_TIME 1e8
 /* Limits that tie job fields together (JSON Schema cannot say them; only
  * granpack-solve checks them). */
