@@ -13,12 +13,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "gp_limits.h"
+
 #define MAGIC "GPCKPT04"
 /* Magic and key length before the key; the checksum after everything. */
 #define HEADER_BYTES (8 + sizeof(uint32_t))
 #define TRAILER_BYTES sizeof(uint64_t)
-/* No checkpoint is read into memory beyond this, whatever the job. */
-#define MAX_FILE_BYTES 4294967296.0
 /* Neighbour-list pairs (i < j) per particle: a sphere of a packing of unit
  * spheres has about a dozen others within the list cutoff (1.3 d), so a
  * list this long is no list the solver built. */
@@ -101,34 +101,18 @@ static double max_pairs(int n)
  * protocol.c's run_stage counts them. */
 static double max_stage_steps(const gp_job *job)
 {
-    return ceil(job->jamming.max_time / job->dt);
+    return gp_job_stage_steps(job);
 }
 
 static double max_samples(const gp_job *job)
 {
-    double per_check = fmax(1.0, round(job->jamming.check_interval / job->dt));
-    return floor(max_stage_steps(job) / per_check) + 1.0;
+    return floor(max_stage_steps(job) / gp_job_steps_per_check(job)) + 1.0;
 }
 
-/* States of the whole protocol (protocol.h).  Method V takes one per dphi
- * until phi would fall to 0; phi (the spheres' volume over the cell's) is
- * below 1 in any packing that has not collapsed, so 10 / dphi is ample. */
+/* States of the whole protocol (job.h). */
 static double max_states(const gp_job *job)
 {
-    const gp_protocol *pr = &job->protocol;
-    switch (pr->method) {
-    case GP_METHOD_I:
-        return 1;
-    case GP_METHOD_II:
-        return 2;
-    case GP_METHOD_III:
-        return pr->cycles;
-    case GP_METHOD_IV:
-        return pr->steps + 1.0;
-    case GP_METHOD_V:
-        return 2.0 + ceil(10.0 / pr->dphi);
-    }
-    return 0;
+    return gp_job_max_states(job);
 }
 
 /* States kept by the stages before `stage`: one per stage, except for
@@ -499,7 +483,7 @@ static unsigned char *slurp(const char *path, double limit, size_t *len, int *mi
         snprintf(err, errlen, "%s: cannot read the checkpoint: %s", path, strerror(errno));
     } else if (!S_ISREG(sb.st_mode)) {
         snprintf(err, errlen, "%s: not a checkpoint (not a regular file)", path);
-    } else if ((double)sb.st_size > fmin(limit, MAX_FILE_BYTES)) {
+    } else if ((double)sb.st_size > fmin(limit, (double)GP_LIMIT_CHECKPOINT_BYTES)) {
         snprintf(err, errlen, "%s: damaged checkpoint (%lld bytes, more than one of this job can have)", path,
                  (long long)sb.st_size);
     } else if (!(buf = malloc((size_t)sb.st_size + 1))) {

@@ -2,17 +2,21 @@
 #include "lammps_io.h"
 
 #include <errno.h>
-#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include "gp_limits.h"
+#include "input_file.h"
 
 typedef struct {
     const char *path;
     int line;
     char *err;
     size_t errlen;
+    long size;  /* of the file when opened */
+    long bytes; /* read so far */
 } reader;
 
 static int fail(reader *r, const char *fmt, ...)
@@ -29,16 +33,33 @@ static int fail(reader *r, const char *fmt, ...)
     return -1;
 }
 
-/* Reads the next line into buf: 1, 0 at the end of the file, or -1 (err
- * set) for a line that does not fit, rather than reading its tail as a line
- * of its own. */
-static int next_line(reader *r, FILE *f, char *buf, int size)
+/* A line as next_line reads it: GP_LIMIT_LINE_CHARS characters and the NUL. */
+#define LINE_BUF (GP_LIMIT_LINE_CHARS + 1)
+
+/* Reads the next line, without its newline, into buf (LINE_BUF bytes): 1,
+ * 0 at the end of the file, or -1 (err set) for a line longer than
+ * GP_LIMIT_LINE_CHARS, rather than reading its tail as a line of its own,
+ * or holding a NUL byte (a sparse or binary file is not a data file). */
+static int next_line(reader *r, FILE *f, char *buf)
 {
-    if (!fgets(buf, size, f))
-        return 0;
+    int c = getc_unlocked(f);
+    if (c == EOF)
+        return ferror(f) ? fail(r, "cannot read: %s", strerror(errno)) : 0;
     r->line++;
-    if (!strchr(buf, '\n') && !feof(f))
-        return fail(r, "line longer than %d characters", size - 2);
+    size_t n = 0;
+    for (; c != EOF && c != '\n'; c = getc_unlocked(f)) {
+        if (c == '\0')
+            return fail(r, "a NUL byte: not a text file");
+        if (n == GP_LIMIT_LINE_CHARS)
+            return fail(r, "line longer than %d characters", GP_LIMIT_LINE_CHARS);
+        buf[n++] = (char)c;
+    }
+    if (ferror(f))
+        return fail(r, "cannot read: %s", strerror(errno));
+    /* A file that grows while it is read is read no further than its limit. */
+    if ((r->bytes += (long)n + 1) > GP_LIMIT_DATA_BYTES)
+        return fail(r, "grew past the %ld bytes a data file may have while being read", GP_LIMIT_DATA_BYTES);
+    buf[n] = '\0';
     return 1;
 }
 
@@ -86,9 +107,12 @@ static int parse_numbers(const char *s, double *out, size_t cap, int count, int 
 #define PARSE_NUMBERS(s, v, count, optional) \
     parse_numbers((s), (v), sizeof(v) / sizeof((v)[0]), (count), (optional))
 
+/* The shortest atom line: "1 1 1 1 1 1 1" and its newline. */
+#define MIN_ATOM_LINE 14
+
 typedef struct {
     long natoms;
-    int have_x, have_y, have_z, have_tilt;
+    int have_x, have_y, have_z, have_tilt, tilt_line;
     double lo[3], hi[3], tilt[3];
 } data_header;
 
@@ -98,8 +122,12 @@ static int header_line(reader *r, char *s, data_header *h)
     char *end;
     long n = strtol(s, &end, 10);
     if (end != s && strcmp(trim(end), "atoms") == 0) {
-        if (n < 1 || n > INT_MAX)
-            return fail(r, "number of atoms must be 1..%d, got %ld", INT_MAX, n);
+        if (n < 1 || n > GP_LIMIT_PARTICLES)
+            return fail(r, "number of atoms must be 1..%d, got %ld", GP_LIMIT_PARTICLES, n);
+        /* Checked before the atoms are allocated: each takes a line. */
+        if (n > r->size / MIN_ATOM_LINE)
+            return fail(r, "%ld atoms cannot be in a file of %ld bytes (an atom line has at least %d)", n,
+                        r->size, MIN_ATOM_LINE);
         h->natoms = n;
         return 0;
     }
@@ -112,6 +140,10 @@ static int header_line(reader *r, char *s, data_header *h)
             s[sl - kl] = '\0';
             if (PARSE_NUMBERS(s, v, 2, 0) != 2 || !(v[1] > v[0]))
                 return fail(r, "expected two numbers lo < hi before '%s'", axis_kw[a]);
+            /* A length, and its inverse, the solver can compute with. */
+            double len = v[1] - v[0];
+            if (!isfinite(len) || !isfinite(1.0 / len))
+                return fail(r, "box length %g is too %s for the solver", len, isfinite(len) ? "small" : "large");
             h->lo[a] = v[0];
             h->hi[a] = v[1];
             int *have[3] = {&h->have_x, &h->have_y, &h->have_z};
@@ -126,9 +158,31 @@ static int header_line(reader *r, char *s, data_header *h)
             return fail(r, "expected three tilt factors before 'xy xz yz'");
         memcpy(h->tilt, v, sizeof v);
         h->have_tilt = 1;
+        h->tilt_line = r->line;
         return 0;
     }
     return fail(r, "unsupported header line '%s' (granpack reads atom_style sphere data files)", s);
+}
+
+/* The header's cell, if the solver can use it: tilts within GP_LIMIT_TILT of the length each is flipped
+ * against (box.h), so that one flip per rebuild brings them back in range
+ * (LAMMPS keeps them within 0.5 of it, and 0.6 while a barostat runs). */
+static int header_box(reader *r, const data_header *h, gp_box *box)
+{
+    gp_box_set(box, h->lo, h->hi, h->tilt[0], h->tilt[1], h->tilt[2]);
+    static const char *const tilt_name[3] = {"xy", "xz", "yz"};
+    const double against[3] = {box->h[0], box->h[0], box->h[1]};
+    int rc = 0, at = r->line;
+    r->line = h->tilt_line; /* the message names the tilt's line */
+    for (int t = 0; t < 3 && rc == 0; t++)
+        if (!(fabs(h->tilt[t]) <= GP_LIMIT_TILT * against[t]))
+            rc = fail(r, "tilt %s = %g is out of range: |%s| must be at most %g times the %c length (%g)",
+                      tilt_name[t], h->tilt[t], tilt_name[t], GP_LIMIT_TILT, t < 2 ? 'x' : 'y', against[t]);
+    r->line = at;
+    for (int a = 0; a < 6 && rc == 0; a++)
+        if (!isfinite(box->h_inv[a]))
+            rc = fail(r, "the box is too thin for the solver");
+    return rc;
 }
 
 /* A LAMMPS atom id: a positive integer that a long holds exactly. */
@@ -164,12 +218,25 @@ static int cmp_row(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
+/* An atom's position, if it is at most GP_LIMIT_IMAGE periods outside the
+ * cell along each lattice vector (setup wraps it in). */
+static int position_near_cell(reader *r, const gp_box *box, const double x[3])
 {
-    char buf[1024];
+    double s[3];
+    gp_box_to_frac(box, x, s);
+    for (int a = 0; a < 3; a++)
+        if (!(s[a] >= -GP_LIMIT_IMAGE && s[a] < GP_LIMIT_IMAGE + 1.0))
+            return fail(r, "atom at %g %g %g is %.4g periods outside the cell along %c (at most %d)", x[0], x[1],
+                        x[2], s[a] < 0 ? -s[a] : s[a] - 1.0, "xyz"[a], GP_LIMIT_IMAGE);
+    return 0;
+}
+
+static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms)
+{
+    char buf[LINE_BUF];
     long k = 0;
     int got_line;
-    while (k < natoms && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    while (k < natoms && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0)
             return -1;
         char *s = trim(buf);
@@ -191,6 +258,8 @@ static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
             return fail(r, "diameter must be > 0, got %g", v[2]);
         if (!(v[3] > 0.0))
             return fail(r, "density must be > 0, got %g", v[3]);
+        if (position_near_cell(r, box, v + 4))
+            return -1;
         rows[k].id = (long)v[0];
         rows[k].diameter = v[2];
         rows[k].density = v[3];
@@ -206,10 +275,10 @@ static int read_atoms(reader *r, FILE *f, atom_row *rows, long natoms)
 
 static int read_velocities(reader *r, FILE *f, gp_particles *p)
 {
-    char buf[1024];
+    char buf[LINE_BUF];
     long k = 0;
     int got_line;
-    while (k < p->n && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    while (k < p->n && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0)
             return -1;
         char *s = trim(buf);
@@ -256,17 +325,14 @@ static int fill_particles(reader *r, atom_row *rows, long natoms, gp_particles *
 static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
 {
     data_header h = {0};
-    char buf[1024];
+    char buf[LINE_BUF];
     atom_row *rows = NULL;
     int have_atoms = 0, rc = 0;
-    /* The first line is a title, of any length. */
-    if (!fgets(buf, sizeof buf, f))
-        return fail(r, "empty file");
-    while (!strchr(buf, '\n') && fgets(buf, sizeof buf, f))
-        ;
-    r->line = 1;
-    int got_line;
-    while (rc == 0 && (got_line = next_line(r, f, buf, sizeof buf)) != 0) {
+    /* The first line is a title (any text, of at most GP_LIMIT_LINE_CHARS). */
+    int got_line = next_line(r, f, buf);
+    if (got_line <= 0)
+        return got_line < 0 ? -1 : fail(r, "empty file");
+    while (rc == 0 && (got_line = next_line(r, f, buf)) != 0) {
         if (got_line < 0) {
             rc = -1;
             break;
@@ -277,9 +343,11 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
         if (strcmp(s, "Atoms") == 0) {
             if (!h.natoms || !h.have_x || !h.have_y || !h.have_z)
                 rc = fail(r, "Atoms section before the atom count and the three box bounds");
+            else if (header_box(r, &h, box))
+                rc = -1;
             else if (!(rows = calloc((size_t)h.natoms, sizeof *rows)))
                 rc = fail(r, "out of memory");
-            else if ((rc = read_atoms(r, f, rows, h.natoms)) == 0 &&
+            else if ((rc = read_atoms(r, f, box, rows, h.natoms)) == 0 &&
                      (rc = fill_particles(r, rows, h.natoms, p)) == 0)
                 have_atoms = 1;
         } else if (strcmp(s, "Velocities") == 0) {
@@ -295,19 +363,18 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
         r->line = 0;
         rc = fail(r, "no Atoms section");
     }
-    if (rc == 0)
-        gp_box_set(box, h.lo, h.hi, h.tilt[0], h.tilt[1], h.tilt[2]);
-    else if (have_atoms)
+    /* *box was set (by header_box) before the atoms were read. */
+    if (rc != 0 && have_atoms)
         gp_particles_free(p);
     return rc;
 }
 
 int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen)
 {
-    reader r = {path, 0, err, errlen};
-    FILE *f = fopen(path, "r");
+    reader r = {path, 0, err, errlen, 0, 0};
+    FILE *f = gp_input_open(path, "data file", GP_LIMIT_DATA_BYTES, &r.size, err, errlen);
     if (!f)
-        return fail(&r, "cannot open: %s", strerror(errno));
+        return -1;
     int rc = read_body(&r, f, box, p);
     fclose(f);
     return rc;

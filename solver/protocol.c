@@ -6,6 +6,7 @@
 #include <string.h>
 #include <time.h>
 
+#include "gp_limits.h"
 #include "jamming.h"
 #include "stress.h"
 
@@ -274,10 +275,12 @@ static int run_stage(run_ctx *c, const stage *sd)
     const gp_job *job = c->job;
     if (!pos->started && begin_stage(c, sd))
         return 1;
-    long steps_per_check = (long)llround(job->jamming.check_interval / job->dt);
-    if (steps_per_check < 1)
-        steps_per_check = 1;
-    long max_steps = (long)ceil(job->jamming.max_time / job->dt);
+    /* gp_job_parse holds both to GP_LIMIT_STAGE_STEPS; they are clamped
+     * before the conversion to long all the same.  A check interval longer
+     * than the stage checks never, as max_steps + 1 does. */
+    double ms = gp_job_stage_steps(job), spc = gp_job_steps_per_check(job);
+    long max_steps = ms <= GP_LIMIT_STAGE_STEPS ? (long)ms : (long)GP_LIMIT_STAGE_STEPS;
+    long steps_per_check = spc <= (double)max_steps ? (long)spc : max_steps + 1;
     int rc = 0, jammed = 0;
     while (!jammed && !c->out->ended && pos->k < max_steps) {
         if ((rc = between_steps(c)))
@@ -361,7 +364,9 @@ static int stage_at(const gp_job *job, const gp_outcome *out, int n, stage *sd)
         }
         set_stage(sd, STAGE_VOLUME, 0.0, n, 1, "step %d", n);
         sd->phi = out->states[0].phi - n * pr->dphi;
-        return !out->ended && sd->phi > 0.0;
+        /* At most gp_job_max_volume_steps, which bounds the result: from
+         * any packing of phi <= 1 the dilation reaches phi <= 0 first. */
+        return !out->ended && sd->phi > 0.0 && n <= gp_job_max_volume_steps(job);
     }
     return 0;
 }
@@ -377,6 +382,13 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
     stage sd;
     while (rc == 0 && stage_at(job, out, pos->stage, &sd))
         rc = run_stage(&c, &sd);
+    if (rc == 0 && job->protocol.method == GP_METHOD_V && !out->ended && sd.phi > 0.0) {
+        /* Stopped by the step count, not by phi <= 0: a packing denser than 1. */
+        snprintf(out->end, sizeof out->end,
+                 "stopped after %d volume steps (phi %.4f): at most ceil(1 / dphi), the dilation from phi 1 to 0",
+                 pos->stage - 1, sd.phi + job->protocol.dphi);
+        out->ended = 1;
+    }
     if (rc == 1)
         out->failed = 1;
     out->flips = s->flips;
