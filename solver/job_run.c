@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -191,19 +192,26 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     return r;
 }
 
-/* Writes text to path atomically (temporary file, then rename), or stdout. */
+/* Writes text to path atomically (temporary file, then rename), or stdout.
+ * A path that exists and is not a regular file (/dev/null, /dev/stdout, a
+ * FIFO) is written in place: a rename would replace the device or FIFO
+ * itself with a file, and as root that swaps out /dev/null for everyone. */
 static int write_result(const char *path, const char *text)
 {
     if (!path)
         return puts(text) < 0 ? -1 : 0;
+    struct stat sb;
+    int in_place = stat(path, &sb) == 0 && !S_ISREG(sb.st_mode);
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
-    FILE *f = fopen(tmp, "w");
+    FILE *f = fopen(in_place ? path : tmp, "w");
     if (!f)
         return -1;
     int bad = fputs(text, f) < 0 || fputc('\n', f) < 0;
-    bad |= fflush(f) != 0 || fsync(fileno(f)) != 0;
+    bad |= fflush(f) != 0 || (!in_place && fsync(fileno(f)) != 0);
     bad |= fclose(f) != 0;
+    if (in_place)
+        return bad ? -1 : 0;
     if (bad || rename(tmp, path) != 0) {
         unlink(tmp);
         return -1;

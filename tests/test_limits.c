@@ -125,7 +125,9 @@ static void expect_refused(char *const argv[], const char *path, const char *why
 
 static void expect_job_file_refused(const char *path, const char *why)
 {
-    char *argv[] = {"build/granpack-solve", (char *)path, "-o", "/dev/null", NULL};
+    char out[512];
+    snprintf(out, sizeof out, "%s/refused.result.json", dir);
+    char *argv[] = {"build/granpack-solve", (char *)path, "-o", out, NULL};
     expect_refused(argv, path, why);
 }
 
@@ -162,6 +164,37 @@ static void test_job_file_that_is_not_a_regular_file_is_refused(void **state)
     expect_job_file_refused(dir, "directory");
     make_fifo("job.fifo", fifo, sizeof fifo);
     expect_job_file_refused(fifo, "FIFO");
+}
+
+/* A result asked onto something that is not a regular file is written into
+ * it: a temporary file renamed over it would replace a FIFO, or /dev/null
+ * itself when the solver runs as root (it did, under this test's first
+ * version, which wrote its results to /dev/null). */
+static void test_result_onto_a_fifo_is_written_into_it(void **state)
+{
+    (void)state;
+    char fifo[512], job[512];
+    make_fifo("result.fifo", fifo, sizeof fifo);
+    snprintf(job, sizeof job, "%s/bad.json", dir);
+    /* 20 spheres: the cell soon gets too thin for the list, a quick run-time
+     * error (exit 1) that still writes a result. */
+    gp_test_write_text(job, "{\"n_particles\": 20, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
+                            " \"protocol\": {\"method\": \"I\", \"pressure\": 0.01}}");
+    int rd = open(fifo, O_RDONLY | O_NONBLOCK); /* a reader, so the solver's open does not block */
+    assert_true(rd >= 0);
+    char *argv[] = {"build/granpack-solve", job, "-o", fifo, NULL};
+    char err[4096];
+    int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
+    printf("  -> exit %d: %s", rc, err);
+    assert_int_equal(rc, 1);
+    char got[8192];
+    ssize_t n = read(rd, got, sizeof got - 1);
+    close(rd);
+    got[n > 0 ? n : 0] = '\0';
+    struct stat sb;
+    assert_int_equal(lstat(fifo, &sb), 0);
+    assert_true(S_ISFIFO(sb.st_mode));
+    assert_non_null(strstr(got, "\"status\":\"error\""));
 }
 
 static void test_job_file_larger_than_its_limit_is_refused_before_it_is_read(void **state)
@@ -621,6 +654,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_job_file_that_is_not_a_regular_file_is_refused),
+        cmocka_unit_test(test_result_onto_a_fifo_is_written_into_it),
         cmocka_unit_test(test_job_file_larger_than_its_limit_is_refused_before_it_is_read),
         cmocka_unit_test(test_data_file_that_is_not_a_regular_file_is_refused),
         cmocka_unit_test(test_data_file_larger_than_its_limit_is_refused_before_it_is_read),
