@@ -8,6 +8,7 @@
  * integer type unless it is a whole number within that type's range. */
 #include "result.h"
 #include "gp_limits.h"
+#include "job.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
@@ -82,52 +83,28 @@ static size_t first_repeat(const gp_state_row *st, size_t n, int *ok)
     return first;
 }
 
-/* What of a job's protocol bounds its states. */
+/* The states a job can produce: the solver's own count (gp_job_max_states,
+ * which also bounds the size of the result it writes). */
 typedef struct {
-    char method[4];
-    double cycles, steps, dphi;
-} job_protocol;
+    const char *method;
+    double most;
+} job_bound;
 
-static int read_job_protocol(const char *job_json, job_protocol *p, char *err, size_t errlen)
+static int read_job_bound(const char *job_json, job_bound *b, char *err, size_t errlen)
 {
-    memset(p, 0, sizeof *p);
-    cJSON *job = job_json ? cJSON_Parse(job_json) : NULL;
-    const cJSON *pr = cJSON_GetObjectItemCaseSensitive(job, "protocol");
-    const cJSON *m = cJSON_GetObjectItemCaseSensitive(pr, "method");
-    if (!cJSON_IsString(m) || strlen(m->valuestring) >= sizeof p->method) {
-        cJSON_Delete(job);
-        snprintf(err, errlen, "result: the job has no protocol method");
+    gp_job job;
+    char why[512];
+    if (!job_json || gp_job_parse(job_json, "job", &job, why, sizeof why) != 0) {
+        snprintf(err, errlen, "result: its job does not parse: %s", job_json ? why : "no job");
         return -1;
     }
-    snprintf(p->method, sizeof p->method, "%s", m->valuestring);
-    const cJSON *c = cJSON_GetObjectItemCaseSensitive(pr, "cycles");
-    const cJSON *s = cJSON_GetObjectItemCaseSensitive(pr, "steps");
-    const cJSON *d = cJSON_GetObjectItemCaseSensitive(pr, "dphi");
-    p->cycles = cJSON_IsNumber(c) ? c->valuedouble : 1;
-    p->steps = cJSON_IsNumber(s) ? s->valuedouble : 1;
-    p->dphi = cJSON_IsNumber(d) ? d->valuedouble : 0.01; /* granpack-solve's default */
-    cJSON_Delete(job);
+    b->method = gp_method_name(job.protocol.method);
+    b->most = gp_job_max_states(&job);
+    gp_job_free(&job);
     return 0;
 }
 
-/* The most states the job can produce (result.h); phi0 is the result's
- * state 0 phi (method V). */
-static double max_states(const job_protocol *p, double phi0)
-{
-    if (strcmp(p->method, "I") == 0)
-        return 1;
-    if (strcmp(p->method, "II") == 0)
-        return 2;
-    if (strcmp(p->method, "III") == 0)
-        return p->cycles;
-    if (strcmp(p->method, "IV") == 0)
-        return p->steps + 1;
-    if (strcmp(p->method, "V") == 0)
-        return p->dphi > 0 && phi0 > 0 ? 1 + ceil(phi0 / p->dphi) : 1;
-    return INFINITY; /* a method the scheduler does not know: the solver's to judge */
-}
-
-static int parse(const char *text, const job_protocol *job, gp_result *r, char *err, size_t errlen)
+static int parse(const char *text, const job_bound *job, gp_result *r, char *err, size_t errlen)
 {
     memset(r, 0, sizeof *r);
     size_t len = strlen(text);
@@ -230,7 +207,7 @@ static int parse(const char *text, const job_protocol *job, gp_result *r, char *
         snprintf(err, errlen, "result: $.states[%zu].index: %d repeats", rep, r->states[rep].idx);
         goto bad;
     }
-    double most = job ? max_states(job, r->states[0].phi) : INFINITY;
+    double most = job ? job->most : INFINITY;
     if ((double)n > most) {
         snprintf(err, errlen, "result: $.states: %zu states, more than a method %s job of this "
                  "protocol can produce (%.17g)", n, job->method, most);
@@ -252,11 +229,11 @@ int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
 int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
                             size_t errlen)
 {
-    job_protocol p;
+    job_bound b;
     memset(r, 0, sizeof *r);
-    if (read_job_protocol(job_json, &p, err, errlen) != 0)
+    if (read_job_bound(job_json, &b, err, errlen) != 0)
         return -1;
-    return parse(text, &p, r, err, errlen);
+    return parse(text, &b, r, err, errlen);
 }
 
 void gp_result_free(gp_result *r)

@@ -88,7 +88,11 @@ static char *result_text(size_t n, size_t repeat_at, const char *extra)
     return t;
 }
 
-static const char method_i_job[] = "{\"protocol\": {\"method\": \"I\", \"pressure\": 0.001}, \"seed\": 1}";
+/* Whole jobs (the bound is the solver's, from the parsed job). */
+#define JOB_WITH(protocol)                                                                            \
+    "{\"n_particles\": 20, \"seed\": 1, \"friction\": 0.2,"                                              \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}, \"protocol\": " protocol "}"
+static const char method_i_job[] = JOB_WITH("{\"method\": \"I\", \"pressure\": 0.001}");
 
 /* ---- files that are not files, or too large (issue 17 items 3 and 7) ---- */
 
@@ -324,18 +328,27 @@ static void test_result_with_more_states_than_its_job_is_refused(void **state)
     assert_int_equal(gp_result_parse_for_job(t, method_i_job, &r, err, sizeof err), 0);
     gp_result_free(&r);
     free(t);
-    /* method III: cycles states; V: step 0 and every dphi down to phi 0 */
+    /* method III: cycles states; IV: steps + 1; V: step 0 and at most
+     * ceil(1 / dphi) volume steps (gp_job_max_states) */
     t = result_text(6, 6, "");
-    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"III\", \"cycles\": 5}}",
-                                             &r, err, sizeof err), -1);
-    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"III\", \"cycles\": 6}}",
-                                             &r, err, sizeof err), 0);
+    const char *iii5 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 5}");
+    const char *iii6 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 6}");
+    const char *iv5 = JOB_WITH("{\"method\": \"IV\", \"p_initial\": 0.1, \"pressure\": 0.001, \"steps\": 5}");
+    const char *v4 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.25}");
+    const char *v5 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.2}");
+    assert_int_equal(gp_result_parse_for_job(t, iii5, &r, err, sizeof err), -1);
+    assert_int_equal(gp_result_parse_for_job(t, iii6, &r, err, sizeof err), 0);
     gp_result_free(&r);
-    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"V\", \"dphi\": 0.2}}",
-                                             &r, err, sizeof err), -1); /* 1 + 0.6 / 0.2 = 4 */
-    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"IV\", \"steps\": 5}}",
-                                             &r, err, sizeof err), 0);
+    assert_int_equal(gp_result_parse_for_job(t, iv5, &r, err, sizeof err), 0);
     gp_result_free(&r);
+    assert_int_equal(gp_result_parse_for_job(t, v4, &r, err, sizeof err), -1); /* 1 + 4 */
+    assert_string_equal(err, "result: $.states: 6 states, more than a method V job of this protocol can "
+                             "produce (5)");
+    assert_int_equal(gp_result_parse_for_job(t, v5, &r, err, sizeof err), 0); /* 1 + 5 */
+    gp_result_free(&r);
+    /* a job that does not parse bounds nothing: refused */
+    assert_int_equal(gp_result_parse_for_job(t, "{\"protocol\": {\"method\": \"III\"}}", &r, err, sizeof err), -1);
+    assert_non_null(strstr(err, "its job does not parse"));
     free(t);
 }
 
