@@ -11,6 +11,7 @@
  * no key. */
 #include "campaign.h"
 #include "gp_limits.h"
+#include "job.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
@@ -669,6 +670,23 @@ static void copy_member(cJSON *job, const cJSON *root, const char *key)
         cJSON_AddItemToObject(job, key, cJSON_Duplicate(x, 1));
 }
 
+/* Every point's job goes through the solver's own parser, so what the
+ * solver would refuse (a limit that ties fields together, a bound on the
+ * result's size, a rule the checks above do not repeat) is refused at
+ * submit, in one line, and not as a failed job later. */
+static int refused_by_solver(vctx *v, size_t entry, const char *job_json)
+{
+    gp_job job;
+    char why[512];
+    if (gp_job_parse(job_json, "job", &job, why, sizeof why) == 0) {
+        gp_job_free(&job);
+        return 0;
+    }
+    char path[64];
+    snprintf(path, sizeof path, "$.protocols[%zu]", entry);
+    return fail(v, path, "granpack-solve would refuse a job of this entry: %s", why);
+}
+
 /* The job object of a point, without its seed. */
 static cJSON *point_job(const spec *s, const gp_campaign_point *pt)
 {
@@ -772,6 +790,10 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
                 if (!j->job_json) {
                     cJSON_Delete(job);
                     return fail(v, "$", "out of memory");
+                }
+                if (seed == 1 && refused_by_solver(v, k, j->job_json) != 0) {
+                    cJSON_Delete(job);
+                    return -1;
                 }
                 gp_util_sha256_hex(j->job_json, strlen(j->job_json), j->key);
                 j->seed = seed;

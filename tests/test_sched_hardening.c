@@ -467,6 +467,11 @@ static void test_scheduler_limits_are_one_line_errors(void **state)
         /* 1e308 was accepted, and (int)ceil(1e308 / 60) dropped Slurm's --time */
         {"\"seeds\": 1, \"time_limit\": 1e308",
          "c.json: $.time_limit: must be > 0 and at most 31622400 (got 1e+308)"},
+        /* rules only the solver's parser knows: refused at submit, not as a failed job */
+        {"\"seeds\": 1, \"jamming\": {\"max_time\": 1e8, \"check_interval\": 1}",
+         "c.json: $.protocols[0]: granpack-solve would refuse a job of this entry: job: $.jamming.check_interval: "
+         "max_time / check_interval is 100000000 jamming checks per stage, more than 10000000: raise "
+         "jamming.check_interval or lower jamming.max_time"},
     };
     for (size_t k = 0; k < sizeof bad / sizeof bad[0]; k++) {
         char *t = sched_fmt("{\"name\": \"l\", \"n_particles\": 20, %s, \"friction\": [0.2],"
@@ -478,6 +483,17 @@ static void test_scheduler_limits_are_one_line_errors(void **state)
         assert_string_equal(err, bad[k].message);
         free(t);
     }
+    /* 1000 cycles of 10^4-bin histograms: a result past GP_LIMIT_RESULT_BYTES */
+    char err[512];
+    gp_campaign c;
+    assert_int_equal(gp_campaign_parse("{\"name\": \"l\", \"n_particles\": 20, \"seeds\": 1, \"friction\": [0.2],"
+                                       " \"histogram_bins\": 10000, \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0],"
+                                       " \"stress\": [\"tri\"]}, \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]},"
+                                       " {\"method\": \"III\", \"p_initial\": [0.1], \"pressure\": [1e-3], \"cycles\": [1000]}]}",
+                                       "c.json", &c, err, sizeof err), -1);
+    printf("  %s\n", err);
+    assert_non_null(strstr(err, "c.json: $.protocols[1]: granpack-solve would refuse a job of this entry: job: "));
+    assert_non_null(strstr(err, "histogram_bins"));
     /* what an older granpack may have stored still gives Slurm a limit */
     assert_int_equal(gp_backend_slurm_minutes(1e308), 527040);
     assert_int_equal(gp_backend_slurm_minutes(GP_LIMIT_TIME_LIMIT), 527040);
