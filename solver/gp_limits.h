@@ -1,9 +1,9 @@
-/* limits.h: every limit on what a user or a file may hand granpack, in one
+/* gp_limits.h: every limit on what a user or a file may hand granpack, in one
  * place.  The solver's readers (job, LAMMPS data file, checkpoint) and the
  * scheduler's (campaign, result, store) check sizes and counts against these
  * before they allocate or loop, and a value past a limit is a one-line error
  * with exit code 2.  README.md ("Limits") lists them for users; keep the two
- * in step, and the schemas' maxima (schemas/*.schema.json) equal to these.
+ * in step, and the schemas' maxima (schemas/NAME.schema.json) equal to these.
  *
  * The limits are generous for the studies granpack is for (the paper's largest
  * systems have 10^4 spheres and 10^3 cycles) and small enough that no input
