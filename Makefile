@@ -16,9 +16,13 @@ PKGS     = sqlite3 libcjson gsl libcurl
 PKG_CFLAGS := $(shell pkg-config --cflags $(PKGS))
 PKG_LIBS   := $(shell pkg-config --libs $(PKGS))
 TEST_LIBS  := $(shell pkg-config --libs cmocka)
-ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -MMD -MP
-
 B = build
+
+# Tests run the programs they test from the build directory they were built
+# in (GP_BUILD_DIR "/granpack-solve"), so that the sanitized suite runs the
+# sanitized programs.
+ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -MMD -MP \
+             -DGP_BUILD_DIR='"$(B)"'
 
 SOLVER_MAIN = solver/granpack_solve.c
 SOLVER_SRC  = $(filter-out $(SOLVER_MAIN),$(wildcard solver/*.c))

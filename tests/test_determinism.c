@@ -98,11 +98,11 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
         if (!usable(paths[k]))
             continue;
         for (int threads = 1; threads <= 3; threads++) {
-            char dump[512], thermo[512], nt[8];
+            char dump[512], thermo[512], nt[16];
             snprintf(dump, sizeof dump, "%s/run.dump", dir);
             snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
             snprintf(nt, sizeof nt, "%d", threads);
-            char *argv[] = {"build/granpack-solve", "--data", data, "--steps", "100", "--stress", "tri",
+            char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data, "--steps", "100", "--stress", "tri",
                             "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--kt", "0.7", "--dump", dump,
                             "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
             run_with_isa(argv, paths[k]);
@@ -143,7 +143,7 @@ static void test_results_are_identical_on_any_thread_count_and_path(void **state
         if (!usable(paths[k]))
             continue;
         for (int threads = 1; threads <= 3; threads++) {
-            char nt[8];
+            char nt[16];
             snprintf(nt, sizeof nt, "%d", threads);
             const char *const extra[] = {"--threads", nt, NULL};
             cJSON *r = NULL;

@@ -390,11 +390,11 @@ static int run_solver(const char *job, const char *result, const char *ckpt, con
         if (!freopen("/dev/null", "w", stdout) || !freopen(log, "w", stderr))
             _exit(127);
         if (interval)
-            execl("build/granpack-solve", "build/granpack-solve", job, "-o", result, "--checkpoint", ckpt,
-                  "--checkpoint-interval", interval, (char *)NULL);
+            execl(GP_BUILD_DIR "/granpack-solve", GP_BUILD_DIR "/granpack-solve", job, "-o", result,
+                  "--checkpoint", ckpt, "--checkpoint-interval", interval, (char *)NULL);
         else
-            execl("build/granpack-solve", "build/granpack-solve", job, "-o", result, "--checkpoint", ckpt,
-                  (char *)NULL);
+            execl(GP_BUILD_DIR "/granpack-solve", GP_BUILD_DIR "/granpack-solve", job, "-o", result,
+                  "--checkpoint", ckpt, (char *)NULL);
         _exit(127);
     }
     int status = 0;
@@ -432,8 +432,8 @@ static void take_checkpoint(const char *job_path, const char *name, bytes *out)
         if (pid == 0) {
             if (!freopen("/dev/null", "w", stdout) || !freopen("/dev/null", "w", stderr))
                 _exit(127);
-            execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result, "--checkpoint", ckpt,
-                  "--checkpoint-interval", "0.01", (char *)NULL);
+            execl(GP_BUILD_DIR "/granpack-solve", GP_BUILD_DIR "/granpack-solve", job_path, "-o", result,
+                  "--checkpoint", ckpt, "--checkpoint-interval", "0.01", (char *)NULL);
             _exit(127);
         }
         int status, got = 0;

@@ -52,7 +52,7 @@ static void run_case(const stepwise_case *c)
     char pdamp[32], drag[32];
     snprintf(pdamp, sizeof pdamp, "%.17g", c->pdamp);
     snprintf(drag, sizeof drag, "%.17g", c->drag);
-    char *gp_argv[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", (char *)c->stress,
+    char *gp_argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data, "--steps", "200", "--stress", (char *)c->stress,
                        "--pressure", "0.05", "--pdamp", pdamp, "--drag", drag, "--friction", "0.1",
                        "--dt", "0.02", "--dump", gp_dump, NULL};
     assert_int_equal(gp_test_run_program(gp_argv, NULL), 0);
@@ -80,7 +80,7 @@ static void run_case(const stepwise_case *c)
      * threaded passes.) */
     char gp_dump2[340];
     snprintf(gp_dump2, sizeof gp_dump2, "%s/granpack-2threads.dump", dir);
-    char *gp_argv2[] = {"build/granpack-solve", "--data", data, "--steps", "200", "--stress", (char *)c->stress,
+    char *gp_argv2[] = {GP_BUILD_DIR "/granpack-solve", "--data", data, "--steps", "200", "--stress", (char *)c->stress,
                         "--pressure", "0.05", "--pdamp", pdamp, "--drag", drag, "--friction", "0.1",
                         "--dt", "0.02", "--dump", gp_dump2, "--threads", "2", NULL};
     assert_int_equal(gp_test_run_program(gp_argv2, NULL), 0);

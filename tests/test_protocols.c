@@ -298,8 +298,9 @@ static pid_t start_solver_threads(const char *job_path, const char *result_path,
     assert_true(pid >= 0);
     if (pid == 0) {
         freopen(log, "a", stderr);
-        execl("build/granpack-solve", "build/granpack-solve", job_path, "-o", result_path, "--checkpoint", ckpt,
-              "--checkpoint-interval", interval, threads ? "--threads" : (char *)NULL, threads, (char *)NULL);
+        execl(GP_BUILD_DIR "/granpack-solve", GP_BUILD_DIR "/granpack-solve", job_path, "-o", result_path,
+              "--checkpoint", ckpt, "--checkpoint-interval", interval, threads ? "--threads" : (char *)NULL, threads,
+              (char *)NULL);
         _exit(127);
     }
     return pid;

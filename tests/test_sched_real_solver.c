@@ -13,7 +13,7 @@
 
 #include "test_sched_util.h"
 
-#define REAL_SOLVER "build/granpack-solve"
+#define REAL_SOLVER GP_BUILD_DIR "/granpack-solve"
 
 /* Barostat drag: small packings at drag 0 can keep the cell's shear
  * oscillating above the jamming tolerance for 10^4 tau; with drag these jam

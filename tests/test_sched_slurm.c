@@ -14,7 +14,7 @@
 
 #include "test_sched_util.h"
 
-#define REAL_SOLVER "build/granpack-solve"
+#define REAL_SOLVER GP_BUILD_DIR "/granpack-solve"
 #define POLL "GRANPACK_SLURM_POLL_SECONDS=0.5"
 
 static int have_slurm;

@@ -18,8 +18,8 @@
 #include <time.h>
 #include <unistd.h>
 
-#define SCHED_GRANPACK "build/granpack"
-#define SCHED_FAKE "build/tests/tools/fake_solve"
+#define SCHED_GRANPACK GP_BUILD_DIR "/granpack"
+#define SCHED_FAKE GP_BUILD_DIR "/tests/tools/fake_solve"
 
 /* A new empty directory under /tmp (malloc'd path). */
 static inline char *sched_tmpdir(void)

@@ -50,7 +50,7 @@ static void test_malformed_data_file_names_file_and_line(void **state)
     snprintf(bad, sizeof bad, "%s/bad.data", dir);
     write_file(bad, "title\n\n2 atoms\n0 5 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n\nAtoms # sphere\n\n"
                     "1 1 1 1.9 1 1 1\n2 1 one 1.9 2 2 2\n");
-    char *argv[] = {"build/granpack-solve", "--data", bad, "--steps", "10", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", bad, "--steps", "10", NULL};
     char where[340];
     snprintf(where, sizeof where, "%s:11:", bad);
     expect_one_line_error(argv, where);
@@ -62,28 +62,29 @@ static void test_truncated_data_file_is_rejected(void **state)
     char bad[320];
     snprintf(bad, sizeof bad, "%s/short.data", dir);
     write_file(bad, "title\n\n3 atoms\n0 5 xlo xhi\n0 5 ylo yhi\n0 5 zlo zhi\n\nAtoms\n\n1 1 1 1.9 1 1 1\n");
-    char *argv[] = {"build/granpack-solve", "--data", bad, "--steps", "10", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", bad, "--steps", "10", NULL};
     expect_one_line_error(argv, "after 1 of 3 atoms");
 }
 
 static void test_missing_data_file_is_rejected(void **state)
 {
     (void)state;
-    char *argv[] = {"build/granpack-solve", "--data", "/nonexistent/x.data", "--steps", "1", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", "/nonexistent/x.data", "--steps", "1", NULL};
     expect_one_line_error(argv, "/nonexistent/x.data");
 }
 
 static void test_negative_pressure_is_rejected(void **state)
 {
     (void)state;
-    char *argv[] = {"build/granpack-solve", "--data", data_path, "--steps", "10", "--pressure", "-1e-3", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data_path, "--steps", "10", "--pressure", "-1e-3", NULL};
     expect_one_line_error(argv, "--pressure");
 }
 
 static void test_unknown_stress_mode_is_rejected(void **state)
 {
     (void)state;
-    char *argv[] = {"build/granpack-solve", "--data", data_path, "--steps", "10", "--stress", "triclinic", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data_path, "--steps", "10", "--stress", "triclinic",
+                    NULL};
     expect_one_line_error(argv, "unknown stress mode");
 }
 
@@ -92,7 +93,7 @@ static void test_valid_input_runs(void **state)
     (void)state;
     char dump[320];
     snprintf(dump, sizeof dump, "%s/ok.dump", dir);
-    char *argv[] = {"build/granpack-solve", "--data", data_path, "--steps", "5", "--dump", dump, NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data_path, "--steps", "5", "--dump", dump, NULL};
     char err[1024];
     assert_int_equal(gp_test_run_stderr(argv, err, sizeof err), 0);
     assert_int_equal(access(dump, R_OK), 0);

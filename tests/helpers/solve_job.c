@@ -45,7 +45,7 @@ int gp_test_solve(const char *dir, const char *name, const char *job, const char
     snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
     gp_test_write_text(jp, job);
     unlink(rp);
-    const char *argv[16] = {"build/granpack-solve", jp, "-o", rp};
+    const char *argv[16] = {GP_BUILD_DIR "/granpack-solve", jp, "-o", rp};
     int argc = 4;
     for (int k = 0; extra && extra[k] && argc < 15; k++)
         argv[argc++] = extra[k];
