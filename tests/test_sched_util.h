@@ -21,6 +21,28 @@
 #define SCHED_GRANPACK GP_BUILD_DIR "/granpack"
 #define SCHED_FAKE GP_BUILD_DIR "/tests/tools/fake_solve"
 
+/* The strings the helpers below return (paths, formatted text, database
+ * values) live until the test binary exits: each is also kept here, so that
+ * LeakSanitizer (make sanitize) does not count the ones a test does not free
+ * (which tests need not do, and cannot after a failed assertion).  A test may
+ * still free one; it is never freed here. */
+static inline char *sched_keep(char *s)
+{
+    static char **kept;
+    static size_t n, cap;
+    if (s && n == cap) {
+        size_t c = cap ? 2 * cap : 256;
+        char **k = realloc(kept, c * sizeof *k);
+        if (!k)
+            return s;
+        kept = k;
+        cap = c;
+    }
+    if (s)
+        kept[n++] = s;
+    return s;
+}
+
 /* A new empty directory under /tmp (malloc'd path). */
 static inline char *sched_tmpdir(void)
 {
@@ -29,7 +51,7 @@ static inline char *sched_tmpdir(void)
         perror("mkdtemp");
         exit(1);
     }
-    return d;
+    return sched_keep(d);
 }
 
 static inline void sched_rm_rf(const char *dir)
@@ -52,7 +74,7 @@ static inline char *sched_fmt(const char *fmt, ...)
     if (vasprintf(&s, fmt, ap) < 0)
         s = NULL;
     va_end(ap);
-    return s;
+    return sched_keep(s);
 }
 
 static inline void sched_write(const char *path, const char *text)
@@ -228,7 +250,7 @@ static inline char *sched_sql_text(const char *db, const char *sql)
         sqlite3_finalize(st);
     }
     sqlite3_close(h);
-    return v;
+    return sched_keep(v);
 }
 
 /* Counts occurrences of `needle` in the file (0 when it does not exist). */

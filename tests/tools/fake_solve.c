@@ -279,6 +279,14 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
     cJSON_Delete(r);
 }
 
+/* Frees the job (LeakSanitizer checks this tool too) and returns rc. */
+static int done(int rc, char *job_text, cJSON *job)
+{
+    cJSON_Delete(job);
+    free(job_text);
+    return rc;
+}
+
 int main(int argc, char **argv)
 {
     if ((argc != 6 && argc != 8) || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0 ||
@@ -295,12 +303,12 @@ int main(int argc, char **argv)
     cJSON *proto = cJSON_GetObjectItem(job, "protocol");
     if (!cJSON_IsNumber(seed) || !cJSON_IsString(cJSON_GetObjectItem(proto, "method"))) {
         fprintf(stderr, "fake_solve: %s: $: not a job\n", job_path);
-        return 2;
+        return done(2, job_text, job);
     }
     long s = (long)seed->valuedouble;
     if (seed_listed("FAKE_SOLVE_REJECT_SEEDS", s)) {
         fprintf(stderr, "fake_solve: %s: $.seed: rejected on purpose\n", job_path);
-        return 2;
+        return done(2, job_text, job);
     }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
@@ -320,7 +328,7 @@ int main(int argc, char **argv)
     if (!locked) {
         logf_line("OVERLAP %s %ld", ckpt, (long)getpid());
         fprintf(stderr, "fake_solve: another solver holds %s\n", lock);
-        return 3;
+        return done(3, job_text, job);
     }
     int chunk = 0;
     char *ck = slurp(ckpt);
@@ -361,19 +369,17 @@ int main(int argc, char **argv)
         if (stop_requested) {
             logf_line("interrupted %s %ld", ckpt, chunk + 1);
             count_threads(-threads);
-            return 75;
+            return done(75, job_text, job);
         }
     }
     if (seed_listed("FAKE_SOLVE_FAIL_SEEDS", s)) {
         fprintf(stderr, "fake_solve: failing on purpose\n");
         write_result(result, job_text, job, "did not jam within max_time (on purpose)", threads);
         count_threads(-threads);
-        return 1;
+        return done(1, job_text, job);
     }
     write_result(result, job_text, job, NULL, threads);
     logf_line("end %s %ld", ckpt, (long)getpid());
     count_threads(-threads);
-    cJSON_Delete(job);
-    free(job_text);
-    return 0;
+    return done(0, job_text, job);
 }
