@@ -54,7 +54,7 @@ ifneq ($(wildcard $(SCHED_MAIN)),)
 PROGRAMS += $(B)/granpack
 endif
 
-.PHONY: all test bench validate clean
+.PHONY: all test bench validate clean sanitize sanitize-build build-all
 # Keep objects that make would otherwise delete as intermediates (and whose
 # removal would print after the test summary line).
 .SECONDARY:
@@ -103,7 +103,38 @@ bench: all $(BENCH_BINS)
 validate: all $(B)/tests/tools/analyze_packing
 	@tests/validation/run-validation.sh
 
+# Everything there is to build: programs, tests, test tools, benchmarks.
+build-all: all $(TEST_BINS) $(TEST_TOOLS) $(BENCH_BINS)
+
+# --- make sanitize: the suite under AddressSanitizer and UBSan -------------
+# Everything is built again in $(SAN_B) with the sanitizers (gcc, as the
+# normal build) and the whole suite is run on it; the tests run the programs
+# of the build they belong to (GP_BUILD_DIR), so the sanitized ones.  Any
+# report fails the run, also from a program a test runs and whose exit status
+# it does not look at: the runtimes log into $(SAN_B)/sanitizer-logs/, one
+# prefix per test binary, and tests/run-tests.sh counts every log as a
+# failure (and prints it).  Leak detection is on.  (verify_asan_link_order=0:
+# run-tests.sh runs each binary under stdbuf, whose LD_PRELOAD library comes
+# before the ASan runtime; it only sets stdio buffering.)  SAN_EXTRA adds
+# compiler flags (e.g. SAN_EXTRA=-Wno-error=... while a warning is fixed).
+SAN_B      = build-san
+SAN_CFLAGS = -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+SAN_EXTRA  =
+SAN_ASAN   = halt_on_error=1:abort_on_error=1:disable_coredump=1:detect_leaks=1:verify_asan_link_order=0
+SAN_UBSAN  = halt_on_error=1:abort_on_error=1:disable_coredump=1:print_stacktrace=1
+SAN_TEST_BINS = $(patsubst tests/%.c,$(SAN_B)/tests/%,$(TEST_SRC))
+
+sanitize: sanitize-build
+	@if grep -n '"build/' $(TEST_SRC) tests/*.h $(TEST_HELPERS) tests/helpers/*.h tests/tools/*.c; then \
+	    echo 'sanitize: the tests above run build/... itself: write GP_BUILD_DIR "/granpack-solve" (and so on),' \
+	         'so that the sanitized suite runs the sanitized programs' >&2; exit 1; fi
+	@ASAN_OPTIONS=$(SAN_ASAN) UBSAN_OPTIONS=$(SAN_UBSAN) GP_SANITIZER_LOGS=$(abspath $(SAN_B))/sanitizer-logs \
+	    GP_TEST_TIMES=1 tests/run-tests.sh $(SAN_TEST_BINS)
+
+sanitize-build:
+	+@$(MAKE) --no-print-directory B=$(SAN_B) CFLAGS='$(SAN_CFLAGS) $(SAN_EXTRA)' build-all
+
 clean:
-	rm -rf $(B)
+	rm -rf $(B) $(SAN_B)
 
 -include $(shell find $(B) -name '*.d' 2>/dev/null)
