@@ -54,7 +54,7 @@ ifneq ($(wildcard $(SCHED_MAIN)),)
 PROGRAMS += $(B)/granpack
 endif
 
-.PHONY: all test bench validate clean sanitize sanitize-build build-all
+.PHONY: all test bench validate clean sanitize sanitize-build build-all fuzz fuzz-build fuzz-replay fuzz-corpus
 # Keep objects that make would otherwise delete as intermediates (and whose
 # removal would print after the test summary line).
 .SECONDARY:
@@ -134,7 +134,76 @@ sanitize: sanitize-build
 sanitize-build:
 	+@$(MAKE) --no-print-directory B=$(SAN_B) CFLAGS='$(SAN_CFLAGS) $(SAN_EXTRA)' build-all
 
-clean:
-	rm -rf $(B) $(SAN_B)
+# --- Fuzzers: tests/fuzz/ ------------------------------------------------
+# libFuzzer harnesses of the five readers of untrusted files, built with
+# clang (the rest is gcc's): every library source again in $(F) with
+# -fsanitize=fuzzer-no-link,address,undefined.  Seed corpora are made from
+# the repository's files and from runs of the normal build
+# (tests/fuzz/make-corpus.py into $(F)/seeds/).
+#   make fuzz FUZZ_SECONDS=N [FUZZ_TARGETS=...]   each target N seconds
+#   make fuzz-replay    every corpus input and every tests/fuzz/crashes/ file once
+# See tests/fuzz/run.sh for where findings go.
+FUZZ_CC      = clang
+F            = build-fuzz
+FUZZ_TARGETS = job campaign lammps_data checkpoint result
+FUZZ_SECONDS = 60
+FUZZ_SAN     = -fsanitize=address,undefined -fno-sanitize-recover=all
+FUZZ_CFLAGS  = -O1 -g -fno-omit-frame-pointer $(FUZZ_SAN)
+# No OpenMP (the readers are serial; clang's runtime is another library).
+FUZZ_ALL_CFLAGS = $(STD) -Wall -Wextra -Wno-unknown-pragmas -Wno-source-uses-openmp $(FUZZ_CFLAGS) \
+                  -fno-math-errno -ffp-contract=off $(PKG_CFLAGS) -Isolver -Ischeduler -I$(F)/gen -MMD -MP
+FUZZ_KERNEL_FLAGS_scalar = -fno-vectorize -fno-slp-vectorize
+FUZZ_KERNEL_FLAGS_avx2   = -mavx2
+FUZZ_KERNEL_FLAGS_avx512 = -mavx512f -mavx512vl -mavx512dq
+FUZZ_SOLVER_OBJ = $(patsubst %.c,$(F)/%.o,$(SOLVER_SRC)) $(patsubst %,$(F)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS))
+FUZZ_SCHED_OBJ  = $(patsubst %.c,$(F)/%.o,$(SCHED_SRC))
+FUZZ_BINS       = $(patsubst %,$(F)/fuzz_%,$(FUZZ_TARGETS))
+FUZZ_CKPT_JOBS  = $(sort $(wildcard tests/fuzz/checkpoint-jobs/*.json))
 
--include $(shell find $(B) -name '*.d' 2>/dev/null)
+$(F)/solver/%.o: solver/%.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(F)/scheduler/%.o: scheduler/%.c
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+$(F)/solver/kernels/%.d: ;
+$(F)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
+	    -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
+# The harnesses themselves with -Werror.
+$(F)/tests/fuzz/%.o: tests/fuzz/%.c $(F)/gen/checkpoint_jobs.h
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -Werror -fsanitize=fuzzer-no-link -c $< -o $@
+# The jobs of fuzz_checkpoint, as C strings.
+$(F)/gen/checkpoint_jobs.h: $(FUZZ_CKPT_JOBS)
+	@mkdir -p $(dir $@)
+	@{ echo '/* Generated from tests/fuzz/checkpoint-jobs/ by the Makefile. */'; \
+	   echo 'static const char *const checkpoint_jobs[] = {'; \
+	   for f in $^; do printf '    "'; sed 's/\\/\\\\/g; s/"/\\"/g' $$f | tr '\n\t' '  '; echo '",'; done; \
+	   echo '};'; } >$@
+$(F)/libgpsolver.a: $(FUZZ_SOLVER_OBJ)
+	@rm -f $@; ar rcs $@ $^
+$(F)/libgpsched.a: $(FUZZ_SCHED_OBJ)
+	@rm -f $@; ar rcs $@ $^
+$(F)/fuzz_%: $(F)/tests/fuzz/fuzz_%.o $(F)/libgpsched.a $(F)/libgpsolver.a
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ $(PKG_LIBS) -lm -o $@
+
+# Seeds from the repository and from runs of the normal build's programs.
+$(F)/seeds/.made: tests/fuzz/make-corpus.py $(PROGRAMS) $(wildcard campaigns/*.json) $(FUZZ_CKPT_JOBS)
+	@python3 tests/fuzz/make-corpus.py $(F)/seeds $(B)
+	@touch $@
+
+fuzz-build: $(FUZZ_BINS)
+fuzz-corpus: $(F)/seeds/.made
+
+fuzz: fuzz-build fuzz-corpus
+	@tests/fuzz/run.sh fuzz $(FUZZ_SECONDS) $(F) $(FUZZ_TARGETS)
+
+fuzz-replay: fuzz-build fuzz-corpus
+	@tests/fuzz/run.sh replay $(F) $(FUZZ_TARGETS)
+
+clean:
+	rm -rf $(B) $(SAN_B) $(F)
+
+-include $(shell find $(B) $(F) -name '*.d' 2>/dev/null)
