@@ -54,7 +54,7 @@ ifneq ($(wildcard $(SCHED_MAIN)),)
 PROGRAMS += $(B)/granpack
 endif
 
-.PHONY: all test bench validate clean sanitize sanitize-build build-all fuzz fuzz-build fuzz-replay fuzz-corpus
+.PHONY: all test bench validate clean check sanitize sanitize-build build-all fuzz fuzz-build fuzz-replay fuzz-corpus
 # Keep objects that make would otherwise delete as intermediates (and whose
 # removal would print after the test summary line).
 .SECONDARY:
@@ -105,6 +105,16 @@ validate: all $(B)/tests/tools/analyze_packing
 
 # Everything there is to build: programs, tests, test tools, benchmarks.
 build-all: all $(TEST_BINS) $(TEST_TOOLS) $(BENCH_BINS)
+
+# --- make check: the whole test command (README.md, .ci/run) -------------
+# The suite on the normal build, the suite again under the sanitizers, and
+# the fuzzers' replay; each runs whatever the others gave, and the last line
+# says which failed.
+JOBS ?= $(shell nproc)
+check:
+	@st=0; r=; for t in test sanitize fuzz-replay; do \
+	    if $(MAKE) --no-print-directory -j$(JOBS) $$t; then r="$$r $$t ok,"; else r="$$r $$t FAILED,"; st=1; fi; \
+	done; echo "check:$${r%,}"; exit $$st
 
 # --- make sanitize: the suite under AddressSanitizer and UBSan -------------
 # Everything is built again in $(SAN_B) with the sanitizers (gcc, as the
