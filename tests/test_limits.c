@@ -127,13 +127,13 @@ static void expect_job_file_refused(const char *path, const char *why)
 {
     char out[512];
     snprintf(out, sizeof out, "%s/refused.result.json", dir);
-    char *argv[] = {"build/granpack-solve", (char *)path, "-o", out, NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", (char *)path, "-o", out, NULL};
     expect_refused(argv, path, why);
 }
 
 static void expect_data_file_refused(const char *path, const char *why)
 {
-    char *argv[] = {"build/granpack-solve", "--data", (char *)path, "--steps", "1", NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", (char *)path, "--steps", "1", NULL};
     expect_refused(argv, path, why);
 }
 
@@ -182,7 +182,7 @@ static void test_result_onto_a_fifo_is_written_into_it(void **state)
                             " \"protocol\": {\"method\": \"I\", \"pressure\": 0.01}}");
     int rd = open(fifo, O_RDONLY | O_NONBLOCK); /* a reader, so the solver's open does not block */
     assert_true(rd >= 0);
-    char *argv[] = {"build/granpack-solve", job, "-o", fifo, NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", job, "-o", fifo, NULL};
     char err[4096];
     int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
     printf("  -> exit %d: %s", rc, err);
@@ -580,7 +580,7 @@ static void test_dilute_job_is_set_up_within_bounded_memory(void **state)
     gp_test_write_text(path, "{\"n_particles\": 2000, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, "
                              "\"drag\": 0.0, \"stress\": \"tri\"}, \"protocol\": {\"method\": \"I\", \"pressure\": "
                              "1e-2}, \"phi0\": 1e-6, \"jamming\": {\"max_time\": 10}}");
-    char *argv[] = {"build/granpack-solve", path, "-o", out, NULL};
+    char *argv[] = {GP_BUILD_DIR "/granpack-solve", path, "-o", out, NULL};
     run_memory = TWO_GB;
     int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
     run_memory = 0;
@@ -608,7 +608,7 @@ static void test_vast_data_file_cell_is_set_up_within_bounded_memory(void **stat
                  "1 1 1 1 1 1 1\n2 1 1 1 1.9 1.2 1\n",
                  lengths[k], lengths[k], lengths[k]);
         write_data(k ? "vaster.data" : "vast.data", text, path, sizeof path);
-        char *argv[] = {"build/granpack-solve", "--data", path, "--steps", "20", "--stress", "none", NULL};
+        char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", path, "--steps", "20", "--stress", "none", NULL};
         run_memory = TWO_GB;
         int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
         run_memory = 0;
