@@ -117,6 +117,8 @@ check:
 	done; echo "check:$${r%,}"; exit $$st
 
 # --- make sanitize: the suite under AddressSanitizer and UBSan -------------
+# (float-cast-overflow too: GCC leaves it out of "undefined", and a double
+# from input that does not fit an int is exactly what the readers must catch.)
 # Everything is built again in $(SAN_B) with the sanitizers (gcc, as the
 # normal build) and the whole suite is run on it; the tests run the programs
 # of the build they belong to (GP_BUILD_DIR), so the sanitized ones.  Any
@@ -128,7 +130,7 @@ check:
 # before the ASan runtime; it only sets stdio buffering.)  SAN_EXTRA adds
 # compiler flags (e.g. SAN_EXTRA=-Wno-error=... while a warning is fixed).
 SAN_B      = build-san
-SAN_CFLAGS = -O1 -g -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+SAN_CFLAGS = -O1 -g -fsanitize=address,undefined,float-cast-overflow -fno-omit-frame-pointer -fno-sanitize-recover=all
 SAN_EXTRA  =
 SAN_ASAN   = halt_on_error=1:abort_on_error=1:disable_coredump=1:detect_leaks=1:verify_asan_link_order=0
 SAN_UBSAN  = halt_on_error=1:abort_on_error=1:disable_coredump=1:print_stacktrace=1
