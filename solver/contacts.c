@@ -254,6 +254,8 @@ int gp_contacts_renumber(gp_contacts *c, const int *new_of_old)
 {
     gp_contacts_sync(c);
     const int n = c->n, np = c->n_pairs;
+    if (n < 0 || np < 0) /* never (the list's invariant); says so to the compiler's size checks */
+        return -1;
     int *row = calloc((size_t)n + 1, sizeof(int)), *ni = malloc(((size_t)np + 1) * sizeof(int));
     int *nj = malloc(((size_t)np + 1) * sizeof(int)), *dst = malloc(((size_t)np + 1) * sizeof(int));
     double *tmp = malloc(((size_t)np + 1) * sizeof(double));
