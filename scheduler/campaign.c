@@ -792,6 +792,8 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
                     return fail(v, "$", "out of memory");
                 }
                 if (seed == 1 && refused_by_solver(v, k, j->job_json) != 0) {
+                    free(j->job_json); /* not yet counted in c->n_jobs, which the caller frees */
+                    j->job_json = NULL;
                     cJSON_Delete(job);
                     return -1;
                 }
