@@ -75,6 +75,12 @@ int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen)
                      "and a number contacts", i);
             goto bad;
         }
+        /* Converted to long long below: a count, in its range. */
+        if (!(contacts->valuedouble >= 0 && contacts->valuedouble < 9e18)) {
+            snprintf(err, errlen, "result: $.states[%zu].contacts: %g is not a number of contacts", i,
+                     contacts->valuedouble);
+            goto bad;
+        }
         r->labels[i] = strdup(label->valuestring);
         if (!r->labels[i]) {
             snprintf(err, errlen, "result: out of memory");
