@@ -53,12 +53,14 @@ void gp_sim_wrap(gp_sim *s)
         double x[3] = {p->x[i], p->y[i], p->z[i]}, f[3];
         gp_box_to_frac(&s->box, x, f);
         for (int a = 0; a < 3; a++) {
-            /* LAMMPS Domain::pbc in lamda coordinates, repeated if needed. */
-            while (f[a] < 0.0)
-                f[a] += 1.0;
-            while (f[a] >= 1.0) {
-                f[a] -= 1.0;
-                if (f[a] < 0.0)
+            /* LAMMPS Domain::pbc in lamda coordinates, repeated if needed:
+             * adding or subtracting 1 until f is in [0, 1) is exact up to
+             * the last step, so f - floor(f) is the same number, in one
+             * step however far away f is (a loop never ends at |f| >= 2^53
+             * or at infinity).  Rounded up to 1, it is 0, as the loop gave. */
+            if (!(f[a] >= 0.0 && f[a] < 1.0)) {
+                f[a] -= floor(f[a]);
+                if (f[a] >= 1.0)
                     f[a] = 0.0;
             }
         }
