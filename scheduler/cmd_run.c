@@ -574,7 +574,8 @@ static void heartbeat(runner *r)
     }
     for (int i = 0; i < r->n_slots; i++) {
         slot *s = &r->slots[i];
-        if (!s->lost && !bsearch(&s->job, held, n, sizeof *held, cmp_id)) {
+        /* (held is NULL when n is 0: no bsearch then, its array must not be NULL) */
+        if (!s->lost && (n == 0 || !bsearch(&s->job, held, n, sizeof *held, cmp_id))) {
             s->lost = 1; /* cancelled or reclaimed */
             gp_backend_stop(r->be, s->job, GP_STOP_KILL);
         }
