@@ -7,7 +7,9 @@
 # process a binary starts log into DIR/BINARY.PID (log_path, added to
 # ASAN_OPTIONS and UBSAN_OPTIONS), and each binary that left a log counts as a
 # failure, its logs printed: a report from a program whose exit status a test
-# does not check fails the run too.  With GP_TEST_TIMES set, each binary's
+# does not check fails the run too.  (GCC's UBSan, linked with ASan, ignores
+# log_path and writes to stderr; its reports abort the program, and one in the
+# binary's own output counts too.)  With GP_TEST_TIMES set, each binary's
 # wall time is printed after it.
 set -u
 passed=0 failed=0 skipped=0 crashed=0
@@ -36,12 +38,20 @@ for bin in "$@"; do
         echo "run-tests: $bin exited with status $rc without a cmocka failure count" >&2
         crashed=$((crashed + 1))
     fi
-    if [ -n "$logs" ] && compgen -G "$logs/$name.*" >/dev/null; then
-        for r in "$logs/$name".*; do
-            echo "run-tests: sanitizer report while $bin ran ($r):" >&2
-            cat "$r" >&2
-        done
-        crashed=$((crashed + 1))
+    if [ -n "$logs" ]; then
+        reported=0
+        if compgen -G "$logs/$name.*" >/dev/null; then
+            for r in "$logs/$name".*; do
+                echo "run-tests: sanitizer report while $bin ran ($r):" >&2
+                cat "$r" >&2
+            done
+            reported=1
+        fi
+        if grep -aqE '(^|: )runtime error: |==[0-9]+==ERROR: (Address|Leak)Sanitizer' "$log"; then
+            echo "run-tests: sanitizer report in the output of $bin (above)" >&2
+            reported=1
+        fi
+        crashed=$((crashed + reported))
     fi
     passed=$((passed + p)) failed=$((failed + f)) skipped=$((skipped + s))
     rm -f "$log"
