@@ -66,11 +66,15 @@ static inline void fuzz_say(const char *reader, const char *verdict)
 }
 
 /* A reader's error must be one line (README: "every error is one line"),
- * and not empty. */
+ * and not empty.  GP_FUZZ_MULTILINE_OK set skips the one-line check (to
+ * look for other findings while a known multi-line message is unfixed). */
 static inline void fuzz_check_error(const char *reader, const char *err)
 {
+    static int multiline_ok = -1;
+    if (multiline_ok < 0)
+        multiline_ok = getenv("GP_FUZZ_MULTILINE_OK") != NULL;
     fuzz_say(reader, err);
-    if (err[0] == '\0' || strchr(err, '\n')) {
+    if (err[0] == '\0' || (!multiline_ok && strchr(err, '\n'))) {
         fprintf(stderr, "%s: the error message is %s: \"%s\"\n", reader, err[0] ? "not one line" : "empty", err);
         abort();
     }

@@ -42,20 +42,24 @@ for t in "$@"; do
         mkdir -p "$F/corpus/$t"
         [ "${dirs[0]}" = "$F/corpus/$t" ] || dirs=("$F/corpus/$t" "${dirs[@]}")
         echo "== fuzz $t: ${seconds}s, corpus ${dirs[*]}"
+        before=$(find "$F/artifacts/$t" -type f | sort)
         # shellcheck disable=SC2086
         "$bin" "${common[@]}" -max_total_time="$seconds" -print_final_stats=1 ${FUZZ_FLAGS:-} "${dirs[@]}" \
             >"$log" 2>&1
         rc=$?
+        # Executions: the final stats, or (-fork=N) the last status line's count.
         execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | awk '{s+=$1} END {print s+0}')
-        cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1)
+        [ "$execs" -gt 0 ] || execs=$(grep -ao '^#[0-9]*' "$log" | tail -1 | tr -d '#')
+        cov=$(grep -ao 'cov: [0-9]*' "$log" | tail -1)
         units=$(find "$F/corpus/$t" -type f | wc -l)
         elapsed=$(awk -v a="$start" -v b="$(date +%s.%N)" 'BEGIN {printf "%.0f", b - a}')
-        if [ "$rc" -eq 0 ]; then
-            summary+=("fuzz $t: ok, $execs runs in ${elapsed}s, ${cov:-cov: ?}, $units corpus files")
+        # New findings, also those that -fork=N -ignore_crashes=1 went on after.
+        new=$(comm -13 <(printf '%s\n' "$before") <(find "$F/artifacts/$t" -type f | sort) | grep -c . || true)
+        if [ "$rc" -eq 0 ] && [ "$new" -eq 0 ]; then
+            summary+=("fuzz $t: ok, ${execs:-?} runs in ${elapsed}s, ${cov:-cov: ?}, $units corpus files")
         else
-            tail -n 60 "$log"
-            found=$(grep -o "Test unit written to .*" "$log" | sed 's/Test unit written to //' | tr '\n' ' ')
-            summary+=("fuzz $t: FAILED (exit $rc) after $execs runs in ${elapsed}s: ${found:-see $log}")
+            [ "$rc" -eq 0 ] || tail -n 60 "$log"
+            summary+=("fuzz $t: FAILED (exit $rc), $new new findings in $F/artifacts/$t/ after ${execs:-?} runs in ${elapsed}s (log $log)")
             failed=1
         fi
         continue
