@@ -337,6 +337,13 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
     snprintf(path, len, "$");
     if (!nul_walk(root, &k, path, len, 1))
         snprintf(path, len, "$"); /* cannot happen for the tree of this text */
+    /* The path quotes the file's keys: their control characters escaped, so
+     * that the message that names it stays one line. */
+    char *raw = strdup(path);
+    if (raw) {
+        gp_util_one_line(raw, path, len);
+        free(raw);
+    }
     return 1;
 }
 

@@ -409,6 +409,12 @@ static int xfer_outcome(stream *st, const gp_protocol_pos *pos, gp_outcome *out,
     XFER(st, out->flips);
     XFER(st, out->rebuilds);
     out->error[sizeof out->error - 1] = out->end[sizeof out->end - 1] = '\0';
+    /* Checkpoints are written only between the steps of a running stage: a
+     * protocol that has failed or ended writes its result instead.  (A
+     * restored "ended" at a pressure stage skipped the stage's state and
+     * read method V's first state from an empty list.) */
+    if (!st->bad && st->mode == READING && (out->failed || out->ended))
+        return reject(st, "a run that had %s", out->failed ? "failed" : "ended");
     return st->bad ? -1 : 0;
 }
 

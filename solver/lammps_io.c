@@ -341,7 +341,9 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
         if (*s == '\0')
             continue;
         if (strcmp(s, "Atoms") == 0) {
-            if (!h.natoms || !h.have_x || !h.have_y || !h.have_z)
+            if (have_atoms)
+                rc = fail(r, "a second Atoms section");
+            else if (!h.natoms || !h.have_x || !h.have_y || !h.have_z)
                 rc = fail(r, "Atoms section before the atom count and the three box bounds");
             else if (header_box(r, &h, box))
                 rc = -1;
