@@ -173,12 +173,6 @@ static int parse(const char *text, const job_bound *job, gp_result *r, char *err
                      "and a number contacts", i);
             goto bad;
         }
-        /* Converted to long long below: a count, in its range. */
-        if (!(contacts->valuedouble >= 0 && contacts->valuedouble < 9e18)) {
-            snprintf(err, errlen, "result: $.states[%zu].contacts: %g is not a number of contacts", i,
-                     contacts->valuedouble);
-            goto bad;
-        }
         r->labels[i] = strdup(label->valuestring);
         r->n_states = i + 1;
         if (!r->labels[i]) {
