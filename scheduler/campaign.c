@@ -33,17 +33,12 @@ typedef struct {
 static int fail(vctx *v, const char *path, const char *fmt, ...)
 {
     int n = snprintf(v->err, v->errlen, "%s: %s: ", v->src, path);
-    if (n >= 0 && (size_t)n < v->errlen) {
-        va_list ap;
-        va_start(ap, fmt);
-        vsnprintf(v->err + n, v->errlen - (size_t)n, fmt, ap);
-        va_end(ap);
-    }
-    /* One line whatever the campaign holds: the keys and strings quoted in
-     * the path and the message may hold control characters (a newline). */
-    for (char *p = v->errlen ? v->err : NULL; p && *p; p++)
-        if ((unsigned char)*p < 0x20 || *p == 0x7f)
-            *p = '?';
+    if (n < 0 || (size_t)n >= v->errlen)
+        return -1;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(v->err + n, v->errlen - (size_t)n, fmt, ap);
+    va_end(ap);
     return -1;
 }
 
