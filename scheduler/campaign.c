@@ -39,6 +39,13 @@ static int fail(vctx *v, const char *path, const char *fmt, ...)
     va_start(ap, fmt);
     vsnprintf(v->err + n, v->errlen - (size_t)n, fmt, ap);
     va_end(ap);
+    /* One line whatever the campaign holds: the keys and strings it quotes
+     * with their control characters escaped, as gp_util_line prints them. */
+    char *raw = strdup(v->err);
+    if (raw) {
+        gp_util_one_line(raw, v->err, v->errlen);
+        free(raw);
+    }
     return -1;
 }
 
