@@ -2,6 +2,8 @@
  * subcommand (scheduler/cmd_NAME.c). */
 #include "cli.h"
 #include "util.h"
+#include "provenance.h"
+#include "version.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -24,7 +26,8 @@ static const struct {
 
 static void usage(FILE *out)
 {
-    fprintf(out, "usage: granpack [--db FILE] COMMAND [ARGS]\n\n"
+    fprintf(out, "usage: granpack [--db FILE] COMMAND [ARGS]\n"
+                 "       granpack --help | --version\n\n"
                  "Runs parameter-sweep campaigns of granular packings (granpack-solve) from a\n"
                  "SQLite queue, and turns their results into tables and figures.\n\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
@@ -39,6 +42,11 @@ int main(int argc, char **argv)
     while (i < argc && argv[i][0] == '-') {
         if (strcmp(argv[i], "--help") == 0 || strcmp(argv[i], "-h") == 0) {
             usage(stdout);
+            return GP_EXIT_OK;
+        } else if (strcmp(argv[i], "--version") == 0) {
+            /* The scheduler and the solver beside it are built from one tree. */
+            printf("granpack %s\nrevision: %s\n", GP_SOLVER_VERSION + strlen("granpack-solve "),
+                   gp_provenance_revision());
             return GP_EXIT_OK;
         } else if (strcmp(argv[i], "--db") == 0 && i + 1 < argc) {
             gp_cli_global_db = argv[i + 1];

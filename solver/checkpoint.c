@@ -14,10 +14,15 @@
 #include <unistd.h>
 
 #include "gp_limits.h"
+#include "provenance.h"
 
-#define MAGIC "GPCKPT04"
-/* Magic and key length before the key; the checksum after everything. */
-#define HEADER_BYTES (8 + sizeof(uint32_t))
+/* The header (checkpoint.h): magic, then what a reader checks before it
+ * trusts anything else, each in one line of its own when it differs. */
+#define MAGIC "GPCKPT\0\n"
+#define MAGIC_STEM 6              /* "GPCKPT": older files end their magic in two digits */
+#define FORMAT_VERSION 5u
+#define BYTE_ORDER_MARK 0x01020304u
+#define MAX_REVISION_BYTES 256u
 #define TRAILER_BYTES sizeof(uint64_t)
 /* Neighbour-list pairs (i < j) per particle: a sphere of a packing of unit
  * spheres has about a dozen others within the list cutoff (1.3 d), so a
@@ -33,6 +38,27 @@ static uint64_t fnv1a(uint64_t h, const void *data, size_t n)
     return h;
 }
 #define FNV_OFFSET 0xcbf29ce484222325ULL
+
+/* The sizes of what the body stores as raw records: a build or machine on
+ * which any differs would misread it. */
+enum { N_RECORD_SIZES = 11 };
+static void record_sizes(uint32_t sizes[N_RECORD_SIZES])
+{
+    const gp_outcome *out = NULL;
+    const gp_jam_detector *d = NULL;
+    const uint32_t all[N_RECORD_SIZES] = {
+        sizeof(int), sizeof(long), sizeof(double), sizeof(gp_box), sizeof(gp_contact_law),
+        sizeof(gp_barostat), sizeof d->cfg, sizeof *d->iv, sizeof(gp_state), sizeof out->error,
+        sizeof out->end};
+    memcpy(sizes, all, sizeof all);
+}
+
+/* Bytes of the header for a revision and key of these lengths. */
+static size_t header_bytes(size_t rev_len, size_t key_len)
+{
+    return 8 + 3 * sizeof(uint32_t) + N_RECORD_SIZES * sizeof(uint32_t) + sizeof(uint32_t) + rev_len +
+           sizeof(uint64_t) + sizeof(uint32_t) + key_len;
+}
 
 /* One description of the file layout serves both directions: each field
  * is passed to xfer(), which writes it or reads it.  A reader reads from
@@ -133,7 +159,7 @@ enum { PARTICLE_ARRAYS = 20 };
 static double max_file_bytes(const gp_job *job, size_t key_len)
 {
     double n = job->n_particles;
-    double fixed = HEADER_BYTES + TRAILER_BYTES + sizeof(gp_sim) + sizeof(gp_protocol_pos) + sizeof(gp_outcome) +
+    double fixed = header_bytes(MAX_REVISION_BYTES, 0) + TRAILER_BYTES + sizeof(gp_sim) + sizeof(gp_protocol_pos) + sizeof(gp_outcome) +
                    sizeof(gp_checkpoint_extra) + 64;
     double state = sizeof(gp_state) + (double)job->histogram_bins * sizeof(double);
     return fixed + (double)key_len + n * PARTICLE_BYTES + (n + 1) * sizeof(int) +
@@ -444,9 +470,21 @@ int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, 
         free(tmp);
         return -1;
     }
-    uint32_t key_len = (uint32_t)strlen(job_key);
+    uint32_t key_len = (uint32_t)strlen(job_key), format = FORMAT_VERSION, order = BYTE_ORDER_MARK;
+    uint32_t n_sizes = N_RECORD_SIZES, sizes[N_RECORD_SIZES];
+    record_sizes(sizes);
+    const char *revision = gp_provenance_revision();
+    uint32_t rev_len = (uint32_t)strnlen(revision, MAX_REVISION_BYTES);
+    uint64_t job_hash = fnv1a(FNV_OFFSET, job_key, key_len);
     gp_checkpoint_extra e = *extra;
     xfer(&w, MAGIC, 8);
+    XFER(&w, format);
+    XFER(&w, order);
+    XFER(&w, n_sizes);
+    xfer(&w, sizes, sizeof sizes);
+    XFER(&w, rev_len);
+    xfer(&w, (char *)revision, rev_len);
+    XFER(&w, job_hash);
     XFER(&w, key_len);
     xfer(&w, (char *)job_key, key_len);
     /* Writing only reads these: the casts drop const for the shared layout. */
@@ -505,34 +543,121 @@ static unsigned char *slurp(const char *path, double limit, size_t *len, int *mi
     return buf;
 }
 
-/* Magic, checksum and owner of a file in memory; 0 or -1 (err).  A file
- * cut short fails the checksum: its last 8 bytes are not the sum of the
- * rest. */
-static int verify(const char *path, const unsigned char *buf, size_t len, const char *job_key, char *err,
-                  size_t errlen)
+/* A revision read from a file, as one line of printable ASCII ('?' for any
+ * other byte), cut to fit out[len]. */
+static void printable(const char *in, char *out, size_t len)
 {
-    uint64_t sum;
-    uint32_t key_len;
-    if (len < HEADER_BYTES + TRAILER_BYTES) {
+    size_t k = 0;
+    for (; in[k] && k + 1 < len; k++)
+        out[k] = in[k] >= 0x20 && in[k] < 0x7f ? in[k] : '?';
+    out[k] = '\0';
+}
+
+/* Reads n bytes at *at of a file in memory, if there are that many. */
+static int take(const unsigned char *buf, size_t len, size_t *at, void *out, size_t n)
+{
+    if (n > len || *at > len - n)
+        return -1;
+    memcpy(out, buf + *at, n);
+    *at += n;
+    return 0;
+}
+
+/* The header, then the checksum, of a file in memory: 0 with *body set to
+ * where the body starts, or -1 with one line in err.  The header is
+ * checked first, so that a checkpoint of another build, machine or job is
+ * named as such rather than as damaged.  A file cut short fails the
+ * checksum: its last 8 bytes are not the sum of the rest. */
+static int verify(const char *path, const unsigned char *buf, size_t len, const char *job_key, size_t *body,
+                  char *err, size_t errlen)
+{
+    uint32_t format, order, n_sizes, sizes[N_RECORD_SIZES], want[N_RECORD_SIZES], rev_len, key_len;
+    uint64_t job_hash, sum;
+    char revision[MAX_REVISION_BYTES + 1];
+    const char *ours = gp_provenance_revision();
+    size_t at = 8, key_n = strlen(job_key);
+    record_sizes(want);
+    if (len < 8) {
         snprintf(err, errlen, "%s: damaged checkpoint (truncated to %zu bytes)", path, len);
         return -1;
     }
-    if (memcmp(buf, MAGIC, 8) != 0) {
-        snprintf(err, errlen, "%s: not a granpack checkpoint (or of another version)", path);
+    if (memcmp(buf, MAGIC, MAGIC_STEM) != 0) {
+        snprintf(err, errlen, "%s: not a granpack checkpoint", path);
         return -1;
     }
-    memcpy(&key_len, buf + 8, sizeof key_len);
+    if (memcmp(buf, MAGIC, 8) != 0) {
+        char tag[3] = {(char)buf[MAGIC_STEM], (char)buf[MAGIC_STEM + 1], '\0'}, shown[3];
+        printable(tag, shown, sizeof shown);
+        snprintf(err, errlen, "%s: checkpoint of an older granpack format (%s)", path, shown);
+        return -1;
+    }
+    /* Each field is checked as soon as it is read; a file that ends first
+     * is truncated. */
+    const char *mismatch = NULL;
+    char why[200] = "";
+    if (take(buf, len, &at, &format, sizeof format))
+        goto truncated;
+    if (format != FORMAT_VERSION) {
+        snprintf(err, errlen, "%s: checkpoint of format version %u (this solver reads %u)", path, format,
+                 FORMAT_VERSION);
+        return -1;
+    }
+    if (take(buf, len, &at, &order, sizeof order))
+        goto truncated;
+    if (order != BYTE_ORDER_MARK) {
+        snprintf(err, errlen, "%s: checkpoint of a machine of another byte order", path);
+        return -1;
+    }
+    if (take(buf, len, &at, &n_sizes, sizeof n_sizes))
+        goto truncated;
+    if (n_sizes != N_RECORD_SIZES)
+        mismatch = "another number of record sizes";
+    else if (take(buf, len, &at, sizes, sizeof sizes))
+        goto truncated;
+    else if (memcmp(sizes, want, sizeof want) != 0)
+        mismatch = "the sizes of its records differ";
+    if (mismatch) {
+        snprintf(err, errlen, "%s: checkpoint of another build or machine type (%s)", path, mismatch);
+        return -1;
+    }
+    if (take(buf, len, &at, &rev_len, sizeof rev_len))
+        goto truncated;
+    if (rev_len > MAX_REVISION_BYTES) {
+        snprintf(err, errlen, "%s: damaged checkpoint (a solver revision of %u bytes)", path, rev_len);
+        return -1;
+    }
+    if (take(buf, len, &at, revision, rev_len))
+        goto truncated;
+    revision[rev_len] = '\0';
+    if (rev_len != strnlen(ours, MAX_REVISION_BYTES) || memcmp(revision, ours, rev_len) != 0) {
+        printable(revision, why, 80);
+        snprintf(err, errlen, "%s: checkpoint of solver revision %s (this is %s)", path, why, ours);
+        return -1;
+    }
+    if (take(buf, len, &at, &job_hash, sizeof job_hash) || take(buf, len, &at, &key_len, sizeof key_len))
+        goto truncated;
+    if (job_hash != fnv1a(FNV_OFFSET, job_key, key_n)) {
+        snprintf(err, errlen, "%s: the checkpoint belongs to another job", path);
+        return -1;
+    }
+    if (len < at + TRAILER_BYTES) {
+        snprintf(err, errlen, "%s: damaged checkpoint (truncated to %zu bytes)", path, len);
+        return -1;
+    }
     memcpy(&sum, buf + len - TRAILER_BYTES, sizeof sum);
     if (fnv1a(FNV_OFFSET, buf, len - TRAILER_BYTES) != sum) {
         snprintf(err, errlen, "%s: damaged or truncated checkpoint (checksum)", path);
         return -1;
     }
-    if (key_len != strlen(job_key) || key_len > len - HEADER_BYTES - TRAILER_BYTES ||
-        memcmp(buf + HEADER_BYTES, job_key, key_len) != 0) {
+    if (key_len != key_n || key_len > len - TRAILER_BYTES - at || memcmp(buf + at, job_key, key_len) != 0) {
         snprintf(err, errlen, "%s: the checkpoint belongs to another job", path);
         return -1;
     }
+    *body = at + key_len;
     return 0;
+truncated:
+    snprintf(err, errlen, "%s: damaged checkpoint (truncated to %zu bytes)", path, len);
+    return -1;
 }
 
 int gp_checkpoint_read(const char *path, const gp_job *job, const char *job_key, gp_sim *s, gp_protocol_pos *pos,
@@ -544,9 +669,9 @@ int gp_checkpoint_read(const char *path, const gp_job *job, const char *job_key,
     if (!buf)
         return missing ? 1 : -1;
     int rc = -1;
-    if (verify(path, buf, len, job_key, err, errlen) == 0) {
-        stream r = {.mode = READING, .buf = buf, .len = len - TRAILER_BYTES, .pos = HEADER_BYTES + key_len,
-                    .job = job};
+    size_t body = 0;
+    if (verify(path, buf, len, job_key, &body, err, errlen) == 0) {
+        stream r = {.mode = READING, .buf = buf, .len = len - TRAILER_BYTES, .pos = body, .job = job};
         if (xfer_body(&r, s, pos, out, extra) == 0 && r.pos != r.len)
             reject(&r, "%zu bytes after the contents", r.len - r.pos);
         if (r.bad)

@@ -9,16 +9,22 @@
  * used and the length of the time-series file.  The random generator is
  * used only to make the initial state, so nothing of it is left to save.
  *
- * Format: "GPCKPT" and a version, the job echo (a checkpoint of another job
- * is not read), native-endian binary fields, and an FNV-1a checksum of all
- * of it at the end.  A checkpoint is for resuming
- * on the machine (or one of the same kind) that wrote it, not an archive
- * format.  Writes go to a temporary file that is fsync'ed and renamed over
- * the old one, so a crash leaves either the old checkpoint or the new one.
+ * Format: a header, the body in native-endian binary fields, and an FNV-1a
+ * checksum of all of it at the end.  The header says what the body's bytes
+ * mean and whose they are: magic "GPCKPT", format version, a byte-order
+ * mark, the sizes of the records the body stores raw, the solver revision
+ * that wrote it (provenance.h), a hash of the job and the job echo itself.
+ * A checkpoint of another format, byte order, build (record sizes),
+ * solver revision or job is reported as such, in one line, and not read:
+ * the job starts afresh, which gives the same result, since a job is
+ * deterministic.  So a checkpoint is for resuming with the solver build
+ * that wrote it, on a machine of the same kind, not an archive format.
+ * Writes go to a temporary file that is fsync'ed and renamed over the old
+ * one, so a crash leaves either the old checkpoint or the new one.
  *
  * A reader trusts nothing in the file before it has all of it: a file
- * longer than any checkpoint of the job could be is not read, and magic,
- * checksum and job echo are verified before any field is parsed;
+ * longer than any checkpoint of the job could be is not read, and the
+ * header, checksum and job echo are verified before any field is parsed;
  * then every count is checked against the bytes left and the job (its
  * particles, histogram bins, stages and states) before anything is
  * allocated from it, and the indices of the neighbour list are checked
@@ -45,7 +51,8 @@ int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, 
 /* Reads a checkpoint of `job` (`job_key`: its canonical echo) into a zeroed
  * simulation, position and outcome.  Returns 0; 1 when the file does not
  * exist; -1 when it is not a valid checkpoint of this job: unreadable, not a
- * regular file, empty, truncated, damaged anywhere, of another version,
+ * regular file, empty, truncated, damaged anywhere, of another format, byte
+ * order, build or solver revision,
  * another job's, or with contents that do not fit the job (err says which,
  * in one line naming the file).  After a failure the caller frees what was
  * read; in every case but 0 the job starts afresh. */

@@ -6,6 +6,7 @@
 
 #include "isa.h"
 #include "job_run.h"
+#include "provenance.h"
 #include "validate_run.h"
 #include "version.h"
 
@@ -38,7 +39,9 @@ static void usage(FILE *out)
 
 static void version(void)
 {
-    printf("%s\nkernel path: %s (this CPU can run:", GP_SOLVER_VERSION, gp_isa_name(gp_isa_active()));
+    printf("%s\nrevision: %s\ncompiler: %s (%s)\nkernel path: %s (this CPU can run:", GP_SOLVER_VERSION,
+           gp_provenance_revision(), gp_provenance_compiler(), gp_provenance_flags(),
+           gp_isa_name(gp_isa_active()));
     for (int k = 0; k < GP_ISA_COUNT; k++)
         if (gp_isa_supported((gp_isa)k))
             printf(" %s", gp_isa_name((gp_isa)k));

@@ -17,8 +17,10 @@
 #include "gp_limits.h"
 #include "initial.h"
 #include "input_file.h"
+#include "isa.h"
 #include "lammps_io.h"
 #include "protocol.h"
+#include "provenance.h"
 #include "version.h"
 
 /* Skin of the Verlet list: LAMMPS's default for lj units. */
@@ -162,10 +164,38 @@ static cJSON *state_json(const gp_state *st, int nbins)
     return o;
 }
 
-static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall, int n, int threads)
+/* What made the result (provenance.h); `run_seconds`: this run's wall time,
+ * which started and ended bracket (earlier runs of a resumed job are the
+ * scheduler's attempts). */
+static cJSON *provenance_json(int threads, double run_seconds)
+{
+    char host[256], cpu[256], started[32], ended[32];
+    time_t now = time(NULL);
+    gp_provenance_host(host, sizeof host);
+    gp_provenance_cpu(cpu, sizeof cpu);
+    gp_provenance_utc(now - (time_t)llround(run_seconds), started, sizeof started);
+    gp_provenance_utc(now, ended, sizeof ended);
+    cJSON *p = cJSON_CreateObject();
+    cJSON_AddStringToObject(p, "revision", gp_provenance_revision());
+    cJSON_AddStringToObject(p, "compiler", gp_provenance_compiler());
+    cJSON_AddStringToObject(p, "flags", gp_provenance_flags());
+    cJSON_AddStringToObject(p, "isa", gp_isa_name(gp_isa_active()));
+    cJSON_AddNumberToObject(p, "threads", threads);
+    cJSON_AddStringToObject(p, "cjson_version", gp_provenance_cjson_version());
+    cJSON_AddStringToObject(p, "gsl_version", gp_provenance_gsl_version());
+    cJSON_AddStringToObject(p, "host", host);
+    cJSON_AddStringToObject(p, "cpu", cpu);
+    cJSON_AddStringToObject(p, "started", started);
+    cJSON_AddStringToObject(p, "ended", ended);
+    return p;
+}
+
+static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall, double run_seconds, int n,
+                          int threads)
 {
     cJSON *r = cJSON_CreateObject();
     cJSON_AddStringToObject(r, "solver_version", GP_SOLVER_VERSION);
+    cJSON_AddItemToObject(r, "provenance", provenance_json(threads, run_seconds));
     cJSON_AddStringToObject(r, "status", out->failed ? "error" : "ok");
     if (out->failed)
         cJSON_AddStringToObject(r, "error", out->error);
@@ -310,7 +340,8 @@ static FILE *open_series(const char *path, long resume_bytes)
 
 static int write_outcome(const run_state *r, const gp_sim *s, const gp_outcome *out)
 {
-    cJSON *res = result_json(r->job, out, elapsed(r), s->p.n, r->args->threads);
+    const double wall = elapsed(r);
+    cJSON *res = result_json(r->job, out, wall, wall - r->wall_before, s->p.n, r->args->threads);
     char *text = cJSON_PrintUnformatted(res);
     int rc = 0;
     if (!text || write_result(r->args->result_path, text)) {

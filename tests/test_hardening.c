@@ -320,6 +320,7 @@ static void reseal(bytes *c)
  * worked out from the counts in the file, and checked against its length. */
 typedef struct {
     size_t n, np, dn, ns, bins;
+    size_t off_format, off_order, off_sizes, off_revlen, off_rev, off_hash, off_keylen;
     size_t off_n, off_box, off_law, off_x, off_radius, off_npairs, off_list_cut, off_row, off_i, off_j, off_image;
     size_t off_stage, off_started, off_k, off_cfg, off_detn, off_peak, off_nbins, off_nstates, off_wall;
 } layout;
@@ -333,13 +334,25 @@ static int get_int(const bytes *c, size_t off)
 
 static int layout_of(const bytes *c, layout *L)
 {
-    uint32_t key_len;
-    if (c->len < 64 || memcmp(c->b, "GPCKPT04", 8) != 0)
+    uint32_t key_len, rev_len;
+    /* The header: magic, format, byte order, 11 record sizes, revision
+     * (length and bytes), job hash, job echo (length and bytes). */
+    if (c->len < 128 || memcmp(c->b, "GPCKPT\0\n", 8) != 0)
         return -1;
-    memcpy(&key_len, c->b + 8, 4);
-    if (key_len > c->len - 64)
+    L->off_format = 8;
+    L->off_order = 12;
+    L->off_sizes = 20;
+    L->off_revlen = L->off_sizes + 11 * 4;
+    memcpy(&rev_len, c->b + L->off_revlen, 4);
+    if (rev_len > 256)
         return -1;
-    L->off_n = 12 + key_len;
+    L->off_rev = L->off_revlen + 4;
+    L->off_hash = L->off_rev + rev_len;
+    L->off_keylen = L->off_hash + 8;
+    memcpy(&key_len, c->b + L->off_keylen, 4);
+    if (key_len > c->len - L->off_keylen - 64)
+        return -1;
+    L->off_n = L->off_keylen + 4 + key_len;
     L->n = (size_t)get_int(c, L->off_n);
     if (L->n != CKPT_N)
         return -1;
@@ -604,7 +617,7 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     char what[64];
 
     /* Cut short anywhere: in the header, the key, the arrays, the checksum. */
-    size_t cuts[] = {0, 7, 12, 40, L.off_x + 100, len / 4, L.off_stage, len / 2, L.off_nbins + 6, 3 * len / 4,
+    size_t cuts[] = {0, 7, 12, 40, L.off_rev + 2, L.off_keylen + 6, L.off_x + 100, len / 4, L.off_stage, len / 2, L.off_nbins + 6, 3 * len / 4,
                      len - 8, len - 1};
     for (size_t k = 0; k < sizeof cuts / sizeof cuts[0]; k++) {
         bytes c = {snap->b, cuts[k]};
@@ -619,19 +632,38 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     free(longer.b);
 
     /* One bit flipped, at 16 places spread over the whole file: the magic,
-     * the key's length, the key, the contents and the checksum. */
+     * the header's fields, the key, the contents and the checksum.  A
+     * header field is read before the checksum, so its flip is named. */
     bytes flip = {malloc(len), len};
+    const struct {
+        size_t off;
+        const char *why;
+    } head[] = {{3, "not a granpack checkpoint"}, {7, "older granpack format"},
+                {L.off_format, "format version"}, {L.off_order + 1, "byte order"},
+                {L.off_sizes + 12, "another build or machine type"}, {L.off_revlen + 3, "solver revision of"},
+                {L.off_rev, "checkpoint of solver revision"}, {L.off_hash + 5, "another job"},
+                {L.off_keylen + 4, "damaged"}};
     for (int k = 0; k < 16; k++) {
-        size_t off = k == 0 ? 3 : (k == 1 ? 9 : (k == 2 ? 20 : (k == 15 ? len - 1 : (size_t)k * (len / 15))));
+        size_t nh = sizeof head / sizeof head[0];
+        size_t off = k < (int)nh ? head[k].off : (k == 15 ? len - 1 : (size_t)k * (len / 15));
         memcpy(flip.b, snap->b, len);
-        flip.b[off] ^= (unsigned char)(1u << (k % 8));
+        flip.b[off] ^= (unsigned char)(1u << (k % 8 == 7 && k < (int)nh ? 6 : k % 8));
         snprintf(what, sizeof what, "bit %d of byte %zu flipped", k % 8, off);
-        expect_afresh(fx, &flip, what, k == 0 ? "not a granpack checkpoint" : "damaged");
+        expect_afresh(fx, &flip, what, k < (int)nh ? head[k].why : "damaged");
     }
     free(flip.b);
 
     /* Hostile counts and fields, with a checksum that passes. */
-    expect_hostile_int(fx, 8, -1, "key length 2^32 - 1", "another job");
+    expect_hostile_int(fx, L.off_keylen, -1, "key length 2^32 - 1", "another job");
+    /* A header field of another build, machine or job, resealed: the same
+     * file but for that field, each refused by name. */
+    expect_hostile_int(fx, L.off_format, 4, "format version 4", "format version 4");
+    expect_hostile_int(fx, L.off_order, 0x04030201, "bytes in the other order", "byte order");
+    expect_hostile_int(fx, L.off_sizes + 4, 4, "a long of 4 bytes", "sizes of its records");
+    expect_hostile_int(fx, L.off_sizes - 4, 12, "12 record sizes", "number of record sizes");
+    expect_hostile(fx, L.off_rev, "Z", 1, "another solver revision", "checkpoint of solver revision Z");
+    expect_hostile_int(fx, L.off_revlen, 257, "a revision of 257 bytes", "revision of 257 bytes");
+    expect_hostile(fx, L.off_hash, "\xff", 1, "another job's hash", "another job");
     expect_hostile_int(fx, L.off_n, 1000000000, "1e9 particles", "particles");
     expect_hostile_int(fx, L.off_n, CKPT_N - 1, "one particle less", "particles");
     expect_hostile_int(fx, L.off_n, -1, "-1 particles", "particles");
@@ -678,11 +710,12 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     for (size_t q = 0; q < len; q++)
         garbage.b[q] = (unsigned char)(rand() & 0xff);
     expect_afresh(fx, &garbage, "random bytes", "not a granpack checkpoint");
-    memcpy(garbage.b, "GPCKPT04", 8);
-    expect_afresh(fx, &garbage, "random bytes after the magic", "damaged");
+    memcpy(garbage.b, "GPCKPT\0\n", 8);
+    memset(garbage.b + 8, 0, 4); /* format 0 */
+    expect_afresh(fx, &garbage, "random bytes after the magic", "format version 0");
     memcpy(garbage.b, snap->b, len);
-    memcpy(garbage.b, "GPCKPT03", 8);
-    expect_afresh(fx, &garbage, "another version", "another version");
+    memcpy(garbage.b, "GPCKPT04", 8);
+    expect_afresh(fx, &garbage, "a checkpoint of the format before", "older granpack format (04)");
     free(garbage.b);
     /* Larger than any checkpoint of the job: refused before it is read. */
     write_bytes(fx->ckpt, snap->b, len);

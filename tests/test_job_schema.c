@@ -388,6 +388,10 @@ static char *result_text(const char *job_json, const char *status, const char *e
 {
     static const char *const fmt =
         "{\"solver_version\": \"0.1\", \"status\": \"%s\", \"error\": %s, \"job\": %s,\n"
+        " \"provenance\": {\"revision\": \"a1b2c3d\", \"compiler\": \"gcc 12.2.0\", \"flags\": \"-O3\",\n"
+        "   \"isa\": \"avx2\", \"threads\": 4, \"cjson_version\": \"1.7.15\", \"gsl_version\": \"2.7.1\",\n"
+        "   \"host\": \"node1\", \"cpu\": \"AMD EPYC\", \"started\": \"2026-12-15T11:50:07Z\",\n"
+        "   \"ended\": \"2026-12-15T11:53:27Z\"},\n"
         " \"steps\": 120000, \"wall_seconds\": 12.5, \"us_per_particle_step\": 0.21, \"threads\": 4,\n"
         " \"self_check\": {\"max_momentum\": 1e-13, \"flips\": 2, \"rebuilds\": 40},\n"
         " \"states\": [{\"label\": \"jam at pressure\", \"index\": 0, \"pressure_applied\": 0.001,\n"

@@ -8,7 +8,11 @@
  * before it looks at any field, so without this almost every mutation would
  * stop there (tests/test_hardening.c covers damaged sums).  To reproduce a
  * finding with granpack-solve, write the fixed-up file: run the harness on
- * it with GP_FUZZ_WRITE_CHECKPOINT=FILE.
+ * it with GP_FUZZ_WRITE_CHECKPOINT=FILE.  Likewise the header's solver
+ * revision is replaced by this build's (the reader refuses another
+ * revision's checkpoint, and the revision changes with every commit, so a
+ * stored corpus would otherwise stop there); every other header field is
+ * the input's.
  *
  * A checkpoint the reader accepts is then resumed as granpack-solve resumes
  * one: the protocol is continued (gp_protocol_run, stopped before its first
@@ -20,11 +24,16 @@
 #include <cjson/cJSON.h>
 
 #include "checkpoint.h"
+#include "provenance.h"
 #include "checkpoint_jobs.h" /* generated from tests/fuzz/checkpoint-jobs/ *.json: checkpoint_jobs[] */
 #include "protocol.h"
 
 #define N_JOBS (sizeof checkpoint_jobs / sizeof checkpoint_jobs[0])
-#define HEADER_BYTES 12 /* "GPCKPT04" and the length of the job echo that follows */
+/* checkpoint.c's header: magic, format, byte order, the count and 11
+ * record sizes, then the revision's length at REV_AT and its bytes, the job
+ * hash and the job echo's length and bytes. */
+#define REV_AT (8 + 3 * 4 + 11 * 4)
+#define HEADER_BYTES (REV_AT + 4)
 #define TRAILER_BYTES 8
 
 static gp_job jobs[N_JOBS];
@@ -57,13 +66,41 @@ static uint64_t fnv1a(const uint8_t *b, size_t n)
     return h;
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+/* The input with its revision replaced by this build's, when its header
+ * gets that far (else as it is); *size is updated. */
+static uint8_t *with_our_revision(const uint8_t *data, size_t *size)
 {
-    uint8_t *buf = malloc(size ? size : 1);
+    const char *ours = gp_provenance_revision();
+    uint32_t rev_len, our_len = (uint32_t)strlen(ours);
+    size_t n = *size;
+    if (n >= HEADER_BYTES && memcmp(data, "GPCKPT\0\n", 8) == 0) {
+        memcpy(&rev_len, data + REV_AT, 4);
+        if (rev_len <= n - HEADER_BYTES) {
+            size_t rest = n - HEADER_BYTES - rev_len;
+            uint8_t *buf = malloc(HEADER_BYTES + our_len + rest);
+            if (!buf)
+                abort();
+            memcpy(buf, data, REV_AT);
+            memcpy(buf + REV_AT, &our_len, 4);
+            memcpy(buf + HEADER_BYTES, ours, our_len);
+            memcpy(buf + HEADER_BYTES + our_len, data + HEADER_BYTES + rev_len, rest);
+            *size = HEADER_BYTES + our_len + rest;
+            return buf;
+        }
+    }
+    uint8_t *buf = malloc(n ? n : 1);
     if (!buf)
         abort();
-    if (size)
-        memcpy(buf, data, size);
+    if (n)
+        memcpy(buf, data, n);
+    return buf;
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    uint8_t *buf = with_our_revision(data, &size);
+    /* Where the job echo starts when the revision is ours. */
+    const size_t key_at = HEADER_BYTES + strlen(gp_provenance_revision()) + 8 + 4;
     if (size >= HEADER_BYTES + TRAILER_BYTES) {
         uint64_t sum = fnv1a(buf, size - TRAILER_BYTES);
         memcpy(buf + size - TRAILER_BYTES, &sum, sizeof sum);
@@ -71,7 +108,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     size_t which = 0;
     for (size_t k = 0; k < N_JOBS; k++) {
         size_t len = strlen(keys[k]);
-        if (size >= HEADER_BYTES + len && memcmp(buf + HEADER_BYTES, keys[k], len) == 0)
+        if (size >= key_at + len && memcmp(buf + key_at, keys[k], len) == 0)
             which = k;
     }
     const char *save = getenv("GP_FUZZ_WRITE_CHECKPOINT");

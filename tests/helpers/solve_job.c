@@ -76,6 +76,12 @@ void gp_test_drop_timing(cJSON *result)
     cJSON_DeleteItemFromObject(result, "wall_seconds");
     cJSON_DeleteItemFromObject(result, "us_per_particle_step");
     cJSON_DeleteItemFromObject(result, "threads");
+    /* Of provenance, what differs between two runs of one build here. */
+    cJSON *prov = cJSON_GetObjectItemCaseSensitive(result, "provenance");
+    cJSON_DeleteItemFromObject(prov, "threads");
+    cJSON_DeleteItemFromObject(prov, "isa");
+    cJSON_DeleteItemFromObject(prov, "started");
+    cJSON_DeleteItemFromObject(prov, "ended");
 }
 
 cJSON *gp_test_state(const cJSON *result, int k)

@@ -24,7 +24,7 @@ void gp_test_expect_rejected(const char *dir, const char *name, const char *job,
 
 /* Removes what may differ between two runs of the same job: the timings and
  * the thread count (execution settings, outside the job). */
-void gp_test_drop_timing(cJSON *result);
+void gp_test_drop_timing(cJSON *result); /* also provenance's threads, isa and times */
 
 /* The state k of a result, and a number of it. */
 cJSON *gp_test_state(const cJSON *result, int k);
