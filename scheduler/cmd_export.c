@@ -17,7 +17,7 @@
 #include <string.h>
 
 static const char help[] =
-    "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job]\n\n"
+    "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job] [--allow-mixed]\n\n"
     "Writes results as CSV (RFC 4180) to FILE (atomically) or standard output.\n"
     "Summary (default): one row per parameter point and state label with n, and\n"
     "mean and sample standard deviation over seeds (phi, z, z_all,\n"
@@ -27,7 +27,9 @@ static const char help[] =
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
     "  -o FILE         output file (default: standard output)\n"
-    "  --per-job       one row per job and state instead of the summary\n";
+    "  --per-job       one row per job and state instead of the summary\n"
+    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
+    "                  (refused by default, exit 2); adds the column solver_revisions\n";
 
 static void header(gp_csv *o, const char *const *extra)
 {
@@ -36,7 +38,9 @@ static void header(gp_csv *o, const char *const *extra)
         gp_csv_field(o, 0, extra[i]);
 }
 
-static void summary(gp_csv *o, const gp_stats *st)
+/* With `revisions` (--allow-mixed), a last column: how many solver
+ * revisions made the point's seeds. */
+static void summary(gp_csv *o, const gp_stats *st, int revisions)
 {
     static const char *const cols[] = {"state", "state_index", "n", "seeds", NULL};
     header(o, cols);
@@ -47,6 +51,8 @@ static void summary(gp_csv *o, const gp_stats *st)
         snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
         gp_csv_field(o, 0, c);
     }
+    if (revisions)
+        gp_csv_field(o, 0, "solver_revisions");
     gp_csv_eol(o);
     size_t g = 0;
     for (size_t i = 0; i < st->n_points; i++) {
@@ -64,6 +70,8 @@ static void summary(gp_csv *o, const gp_stats *st)
                 gp_csv_num(o, gr->mean[q]);
                 gp_csv_num(o, gr->sd[q]);
             }
+            if (revisions)
+                gp_csv_int(o, r->n_revisions, 1);
             gp_csv_eol(o);
         }
         if (!any) {
@@ -74,6 +82,8 @@ static void summary(gp_csv *o, const gp_stats *st)
             gp_csv_int(o, r->n_jobs, 1);
             for (int q = 0; q < 2 * GP_Q_COUNT; q++)
                 gp_csv_field(o, 0, "");
+            if (revisions)
+                gp_csv_int(o, r->n_revisions, 1);
             gp_csv_eol(o);
         }
     }
@@ -127,11 +137,12 @@ int gp_cmd_export(int argc, char **argv)
         {"campaign", required_argument, NULL, 'c'},
         {"output", required_argument, NULL, 'o'},
         {"per-job", no_argument, NULL, 'p'},
+        {"allow-mixed", no_argument, NULL, 'm'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *db = NULL, *campaign = NULL, *output = NULL;
-    int jobs = 0, c;
+    int jobs = 0, allow_mixed = 0, c;
     optind = 0;
     opterr = 0;
     while ((c = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
@@ -140,6 +151,7 @@ int gp_cmd_export(int argc, char **argv)
         case 'c': campaign = optarg; break;
         case 'o': output = optarg; break;
         case 'p': jobs = 1; break;
+        case 'm': allow_mixed = 1; break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("export", "bad option %s", argv[optind - 1]);
         }
@@ -157,6 +169,13 @@ int gp_cmd_export(int argc, char **argv)
         gp_store_close(s);
         return GP_EXIT_FAIL;
     }
+    char why[1024];
+    if (!jobs && gp_stats_check_revisions(&st, allow_mixed, why, sizeof why) != 0) {
+        gp_cli_error("export", "%s", why);
+        gp_stats_free(&st);
+        gp_store_close(s);
+        return GP_EXIT_USAGE;
+    }
     gp_csv o = {0};
     if (jobs) {
         if (per_job(&o, s, id, &st) != 0) {
@@ -164,7 +183,7 @@ int gp_cmd_export(int argc, char **argv)
             rc = GP_EXIT_FAIL;
         }
     } else {
-        summary(&o, &st);
+        summary(&o, &st, allow_mixed);
     }
     if (rc == 0 && o.failed) {
         gp_cli_error("export", "out of memory");

@@ -25,6 +25,7 @@
  * the database; the tasks only read and write files in the work directory. */
 #include "backend.h"
 #include "cli.h"
+#include "solver_info.h"
 #include "gp_limits.h"
 #include "notify.h"
 #include "result.h"
@@ -139,6 +140,7 @@ typedef struct {
     const char *notify;        /* webhook URL, or NULL */
     long long *touched;        /* campaigns with an attempt recorded by this run */
     size_t n_touched;
+    char solver_revision[256]; /* the solver's --version revision, "" when unknown */
 } runner;
 
 static double env_double(const char *name, double dflt)
@@ -153,28 +155,6 @@ static int online_cpus(void)
 {
     long n = sysconf(_SC_NPROCESSORS_ONLN);
     return n > 0 ? (int)n : 1;
-}
-
-/* The solver: --solver, $GRANPACK_SOLVE, or granpack-solve next to us. */
-static void solver_path(const char *opt, char *out, size_t len)
-{
-    const char *env = getenv("GRANPACK_SOLVE");
-    if (opt || (env && *env)) {
-        snprintf(out, len, "%s", opt ? opt : env);
-        return;
-    }
-    char self[PATH_MAX];
-    ssize_t n = readlink("/proc/self/exe", self, sizeof self - 1);
-    if (n <= 0) {
-        snprintf(out, len, "granpack-solve");
-        return;
-    }
-    self[n] = '\0';
-    char *slash = strrchr(self, '/');
-    if (slash)
-        *slash = '\0';
-    if ((size_t)snprintf(out, len, "%s/granpack-solve", self) >= len)
-        snprintf(out, len, "granpack-solve");
 }
 
 static void clear_progress(runner *r)
@@ -410,6 +390,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .slurm_job_id = e->slurm_job_id,
         .slurm_array_index = e->slurm_array_index,
         .slurm_state = e->slurm_state[0] ? e->slurm_state : NULL,
+        .solver_revision = r->solver_revision[0] ? r->solver_revision : NULL,
     };
     char error[1024] = "", line[512], path[PATH_MAX], perr[512] = "";
     /* A result that is too large (or not a file) is refused unread: the
@@ -427,6 +408,8 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     int parsed = job_json && gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) == 0;
     free(job_json);
     last_line(e->stderr_tail, line, sizeof line);
+    if (parsed && res.revision[0])
+        a.solver_revision = res.revision; /* what made this result */
 
     if (e->exit_code == 0 && parsed && res.ok) {
         a.outcome = GP_OUTCOME_DONE;
@@ -525,7 +508,8 @@ static int start_one(runner *r, gp_claim *c)
         return 0;
     /* Could not start: an attempt that failed, so it cannot loop forever. */
     gp_attempt a = {.outcome = GP_OUTCOME_FAILED, .started = s->started,
-                    .finished = gp_util_now(), .exit_code = -1, .error = err};
+                    .finished = gp_util_now(), .exit_code = -1, .error = err,
+                    .solver_revision = r->solver_revision[0] ? r->solver_revision : NULL};
     gp_job_state next;
     if (gp_store_finish(r->store, s->job, &r->self, &a, &next) < 0)
         say(r, "%s", gp_store_errmsg(r->store));
@@ -923,11 +907,17 @@ static int check_cores(runner *r, const run_options *o)
 static int setup(runner *r, const run_options *o)
 {
     char solver[PATH_MAX];
-    solver_path(o->solver, solver, sizeof solver);
+    gp_solver_path(o->solver, solver, sizeof solver);
     if (access(solver, X_OK) != 0) {
         gp_cli_error("run", "solver %s: %s (build it with make, or set GRANPACK_SOLVE)", solver,
                      strerror(errno));
         return GP_EXIT_FAIL;
+    }
+    /* What every attempt records when its result names no revision. */
+    char why[512];
+    if (gp_solver_revision(solver, r->solver_revision, sizeof r->solver_revision, why, sizeof why) != 0) {
+        r->solver_revision[0] = '\0';
+        say(r, "%s: attempts record no solver revision", why);
     }
     const char *db = gp_cli_db_path(o->db);
     int rc = gp_cli_open("run", db, 0, &r->store);

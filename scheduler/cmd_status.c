@@ -1,6 +1,7 @@
 /* cmd_status.c: granpack status: job counts per campaign, from one grouped
  * pass over the (campaign, state) index, plus the first failed jobs. */
 #include "cli.h"
+#include "solver_info.h"
 #include "store.h"
 #include "util.h"
 
@@ -13,12 +14,38 @@
 #define GP_STATUS_FAILED_SHOWN 10
 
 static const char help[] =
-    "usage: granpack status [--db FILE] [--campaign ID] [--json]\n\n"
+    "usage: granpack status [--db FILE] [--campaign ID] [--solver PATH] [--json]\n\n"
     "Prints, per campaign, how many jobs are queued, running, done, failed and\n"
-    "cancelled, and the first failed jobs with their errors.\n\n"
+    "cancelled, how many done jobs were made by another solver revision than the\n"
+    "solver `granpack run` would run now (stale: granpack retry --stale reruns them),\n"
+    "and the first failed jobs with their errors.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
+    "  --solver PATH   the solver whose revision is current (default as granpack run:\n"
+    "                  $GRANPACK_SOLVE, else granpack-solve next to granpack)\n"
     "  --json          one JSON object instead of a table\n";
+
+/* The current solver's revision, and each campaign's stale done jobs. */
+typedef struct {
+    const char *revision; /* NULL when it could not be learnt */
+    char why[512];        /* why not */
+    long long *stale;     /* per campaign of the counts */
+} staleness;
+
+static int count_stale(gp_store *s, const gp_campaign_counts *v, size_t n, staleness *st)
+{
+    st->stale = calloc(n ? n : 1, sizeof *st->stale);
+    if (!st->stale) {
+        gp_cli_error("status", "out of memory");
+        return -1;
+    }
+    for (size_t i = 0; st->revision && i < n; i++)
+        if (gp_store_count_stale(s, v[i].id, st->revision, &st->stale[i]) != 0) {
+            gp_cli_error("status", "%s", gp_store_errmsg(s));
+            return -1;
+        }
+    return 0;
+}
 
 static int print_failed(const gp_failed_row *f, void *arg)
 {
@@ -42,9 +69,15 @@ static int add_failed(const gp_failed_row *f, void *arg)
     return 0;
 }
 
-static void print_json(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n)
+static void print_json(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n,
+                       const staleness *st)
 {
-    cJSON *root = cJSON_CreateObject(), *arr = cJSON_AddArrayToObject(root, "campaigns");
+    cJSON *root = cJSON_CreateObject();
+    if (st->revision)
+        cJSON_AddStringToObject(root, "solver_revision", st->revision);
+    else
+        cJSON_AddNullToObject(root, "solver_revision");
+    cJSON *arr = cJSON_AddArrayToObject(root, "campaigns");
     long long tot[GP_JOB_NSTATES] = {0}, all = 0;
     for (size_t i = 0; i < n; i++) {
         cJSON *o = cJSON_CreateObject();
@@ -55,6 +88,10 @@ static void print_json(gp_store *s, long long campaign, const gp_campaign_counts
             cJSON_AddNumberToObject(o, gp_store_state_name(k), (double)v[i].n[k]);
             tot[k] += v[i].n[k];
         }
+        if (st->revision)
+            cJSON_AddNumberToObject(o, "stale", (double)st->stale[i]);
+        else
+            cJSON_AddNullToObject(o, "stale");
         all += v[i].total;
         cJSON_AddItemToArray(arr, o);
     }
@@ -71,7 +108,8 @@ static void print_json(gp_store *s, long long campaign, const gp_campaign_counts
     cJSON_Delete(root);
 }
 
-static void print_table(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n)
+static void print_table(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n,
+                        const staleness *st)
 {
     printf("%4s  %-24s %8s %8s %8s %8s %8s %9s\n", "id", "campaign", "jobs", "queued", "running",
            "done", "failed", "cancelled");
@@ -90,6 +128,13 @@ static void print_table(gp_store *s, long long campaign, const gp_campaign_count
                tot[GP_JOB_CANCELLED]);
     if (n == 0)
         printf("(no campaigns: granpack submit CAMPAIGN.json)\n");
+    for (size_t i = 0; i < n; i++)
+        if (st->revision && st->stale[i])
+            gp_util_line(stdout, "  stale: %lld done job%s of %s made by another solver revision than %s"
+                         " (granpack retry --stale --campaign %s reruns them)", st->stale[i],
+                         st->stale[i] == 1 ? "" : "s", v[i].name, st->revision, v[i].name);
+    if (!st->revision && n > 0)
+        gp_util_line(stdout, "  (stale results not counted: %s)", st->why);
     gp_store_each_failed(s, campaign, GP_STATUS_FAILED_SHOWN, print_failed, NULL);
 }
 
@@ -99,10 +144,11 @@ int gp_cmd_status(int argc, char **argv)
         {"db", required_argument, NULL, 'd'},
         {"campaign", required_argument, NULL, 'c'},
         {"json", no_argument, NULL, 'J'},
+        {"solver", required_argument, NULL, 's'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    const char *db = NULL, *campaign = NULL;
+    const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
     int json = 0, c;
     optind = 0;
     opterr = 0;
@@ -111,6 +157,7 @@ int gp_cmd_status(int argc, char **argv)
         case 'd': db = optarg; break;
         case 'c': campaign = optarg; break;
         case 'J': json = 1; break;
+        case 's': solver_opt = optarg; break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("status", "bad option %s", argv[optind - 1]);
         }
@@ -124,16 +171,24 @@ int gp_cmd_status(int argc, char **argv)
         return rc;
     gp_campaign_counts *v;
     size_t n;
+    char solver[4096], revision[256];
+    staleness st = {NULL, "", NULL};
+    gp_solver_path(solver_opt, solver, sizeof solver);
+    if (gp_solver_revision(solver, revision, sizeof revision, st.why, sizeof st.why) == 0)
+        st.revision = revision;
     if (gp_store_counts(s, id, &v, &n) != 0) {
         gp_cli_error("status", "%s", gp_store_errmsg(s));
         rc = GP_EXIT_FAIL;
     } else {
-        if (json)
-            print_json(s, id, v, n);
+        if (count_stale(s, v, n, &st) != 0)
+            rc = GP_EXIT_FAIL;
+        else if (json)
+            print_json(s, id, v, n, &st);
         else
-            print_table(s, id, v, n);
+            print_table(s, id, v, n, &st);
         free(v);
     }
+    free(st.stale);
     gp_store_close(s);
     return rc;
 }

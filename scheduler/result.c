@@ -142,6 +142,18 @@ static int parse(const char *text, const job_bound *job, gp_result *r, char *err
     const cJSON *e = cJSON_GetObjectItemCaseSensitive(root, "error");
     if (cJSON_IsString(e))
         snprintf(r->error, sizeof r->error, "%s", e->valuestring);
+    /* Optional (older solvers wrote none), but one that is there is exact. */
+    const cJSON *prov = cJSON_GetObjectItemCaseSensitive(root, "provenance");
+    const cJSON *rev = cJSON_GetObjectItemCaseSensitive(prov, "revision");
+    if (prov && (!cJSON_IsObject(prov) || !cJSON_IsString(rev) || !rev->valuestring[0] ||
+                 strlen(rev->valuestring) >= sizeof r->revision || !gp_util_printable(rev->valuestring))) {
+        cJSON_Delete(root);
+        snprintf(err, errlen, "result: $.provenance.revision: expected a string of 1 to %zu printable characters",
+                 sizeof r->revision - 1);
+        return -1;
+    }
+    if (rev)
+        snprintf(r->revision, sizeof r->revision, "%s", rev->valuestring);
     const cJSON *states = cJSON_GetObjectItemCaseSensitive(root, "states");
     if (!r->ok) {
         cJSON_Delete(root);

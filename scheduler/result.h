@@ -10,6 +10,7 @@
 typedef struct {
     int ok;               /* status == "ok" */
     char error[512];      /* the solver's error message when not ok */
+    char revision[256];   /* provenance.revision: the solver's source revision, "" when absent */
     gp_state_row *states; /* labels point into `labels` storage */
     size_t n_states;
     char **labels;

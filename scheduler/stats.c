@@ -157,3 +157,31 @@ void gp_stats_free(gp_stats *st)
     free(st->points);
     memset(st, 0, sizeof *st);
 }
+
+int gp_stats_check_revisions(const gp_stats *st, int allow_mixed, char *err, size_t errlen)
+{
+    size_t mixed = 0, shown = 0, used = 0;
+    char list[512] = "";
+    for (size_t i = 0; i < st->n_points; i++) {
+        const gp_point_row *r = &st->points[i].row;
+        if (r->n_revisions <= 1)
+            continue;
+        if (mixed++ < 3 && used < sizeof list) {
+            char f[32] = "-", p[32] = "-";
+            if (!isnan(r->friction))
+                snprintf(f, sizeof f, "%g", r->friction);
+            if (!isnan(r->pressure))
+                snprintf(p, sizeof p, "%g", r->pressure);
+            int k = snprintf(list + used, sizeof list - used,
+                             "%spoint %lld (campaign %s, method %s, friction %s, pressure %s: %d revisions)",
+                             shown++ ? "; " : "", r->id, r->campaign_name, r->method, f, p, r->n_revisions);
+            used += k > 0 ? (size_t)k : 0;
+        }
+    }
+    if (mixed == 0 || allow_mixed)
+        return 0;
+    snprintf(err, errlen, "%zu point%s average%s seeds made by different solver revisions: %s%s"
+             " (granpack retry --stale reruns the old ones; --allow-mixed aggregates them anyway)",
+             mixed, mixed == 1 ? "" : "s", mixed == 1 ? "s" : "", list, mixed > shown ? "; ..." : "");
+    return -1;
+}

@@ -40,6 +40,13 @@ void gp_stats_mean_sd(const double *v, size_t n, double *mean, double *sd);
 int gp_stats_load(gp_store *s, long long campaign, gp_stats *out);
 void gp_stats_free(gp_stats *st);
 
+/* The aggregation's rule on solver builds: seeds of one point made by
+ * different solver revisions (row.n_revisions > 1) are not averaged unless
+ * the caller allows it (--allow-mixed).  Returns 0 when no point mixes them
+ * or allow_mixed; else -1 with one line in err naming the points (at most a
+ * few, and how many in all). */
+int gp_stats_check_revisions(const gp_stats *st, int allow_mixed, char *err, size_t errlen);
+
 /* The point with this id, or NULL. */
 const gp_stats_point *gp_stats_find_point(const gp_stats *st, long long id);
 

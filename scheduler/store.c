@@ -20,13 +20,18 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GP_STORE_SCHEMA_VERSION 3
+#define GP_STORE_SCHEMA_VERSION 4
 
 struct gp_store {
     sqlite3 *db;
     char path[4096];
     char err[512];
 };
+
+/* The solver revision that made done job j (of its done attempt): NULL
+ * when unknown, which IS NOT any revision. */
+#define DONE_REVISION                                                                                      \
+    "(SELECT a.solver_revision FROM attempts a WHERE a.job = j.id AND a.outcome = 'done')"
 
 static const char *const state_names[GP_JOB_NSTATES] = {"queued", "running", "done", "failed",
                                                         "cancelled"};
@@ -172,8 +177,16 @@ static const char schema_v2_sql[] =
 static const char schema_v3_sql[] =
     "ALTER TABLE campaigns ADD COLUMN threads INTEGER NOT NULL DEFAULT 1;";
 
+/* Version 4, provenance: the source revision of the solver each attempt ran
+ * (from its result, else from the solver's --version), so that results of
+ * two solver builds are never averaged unnoticed.  Attempts recorded before
+ * have none: their revision is unknown, which counts as another one. */
+static const char schema_v4_sql[] =
+    "ALTER TABLE attempts ADD COLUMN solver_revision TEXT;";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
-static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql};
+static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
+                                                                schema_v4_sql};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -952,8 +965,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     }
     st = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, wall_seconds, exit_code,"
                  " signal, outcome, error, stderr_tail, result, slurm_job_id, slurm_array_index,"
-                 " slurm_state) VALUES"
-                 " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15)");
+                 " slurm_state, solver_revision) VALUES"
+                 " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13, ?14, ?15, ?16)");
     if (!st)
         goto fail;
     sqlite3_bind_int64(st, 1, job);
@@ -975,6 +988,7 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         sqlite3_bind_int(st, 14, a->slurm_array_index);
     }
     bind_opt_text(st, 15, a->slurm_state);
+    bind_opt_text(st, 16, a->solver_revision);
     rc = sqlite3_step(st);
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE) {
@@ -1120,6 +1134,64 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
                        campaign, ids, n_ids, changed);
 }
 
+int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n)
+{
+    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM jobs j WHERE j.state = 'done'"
+                               " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    bind_opt_text(st, 2, revision);
+    int rc = sqlite3_step(st);
+    *n = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "count stale jobs");
+}
+
+int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed)
+{
+    *changed = 0;
+    if (begin(s) != 0)
+        return -1;
+    /* The old done attempt stays in the history as 'stale', with the result
+     * it made (until now in the job's row). */
+    static const char *const steps[] = {
+        "CREATE TEMP TABLE stale_jobs AS SELECT j.id FROM jobs j WHERE j.state = 'done'"
+        " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2",
+        "UPDATE attempts SET outcome = 'stale', result = (SELECT result FROM jobs WHERE id = attempts.job)"
+        " WHERE outcome = 'done' AND job IN (SELECT id FROM stale_jobs)",
+        "DELETE FROM states WHERE job IN (SELECT id FROM stale_jobs)",
+        "UPDATE jobs SET state = 'queued', failures = 0, result = NULL, finished = NULL,"
+        " wall_seconds = NULL, exit_code = NULL, signal = NULL, error = NULL, stderr_tail = NULL"
+        " WHERE id IN (SELECT id FROM stale_jobs)",
+    };
+    for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++) {
+        sqlite3_stmt *st = prep(s, steps[k]);
+        if (!st)
+            goto fail;
+        if (sqlite3_bind_parameter_count(st) >= 2) {
+            sqlite3_bind_int64(st, 1, campaign);
+            bind_opt_text(st, 2, revision);
+        }
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) {
+            dberr(s, "requeue stale jobs");
+            goto fail;
+        }
+        if (k == sizeof steps / sizeof steps[0] - 1)
+            *changed = sqlite3_changes(s->db);
+    }
+    if (run1(s, "DROP TABLE stale_jobs") != 0 || commit(s) != 0)
+        goto fail;
+    return 0;
+fail:
+    rollback(s);
+    run1(s, "DROP TABLE IF EXISTS temp.stale_jobs");
+    *changed = 0;
+    return -1;
+}
+
 int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_point_row *, void *),
                         void *arg)
 {
@@ -1128,7 +1200,9 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
                                " p.initial_kinetic_energy, p.cycles, p.steps,"
                                " (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
                                " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
-                               "  AND j.state = 'done')"
+                               "  AND j.state = 'done'),"
+                               " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
+                               "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
                                " FROM points p JOIN campaigns c ON c.id = p.campaign"
                                " WHERE ?1 = 0 OR p.campaign = ?1 ORDER BY p.id");
     if (!st)
@@ -1153,6 +1227,7 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
             .steps = sqlite3_column_int(st, 13),
             .n_jobs = sqlite3_column_int(st, 14),
             .n_done = sqlite3_column_int(st, 15),
+            .n_revisions = sqlite3_column_int(st, 16),
         };
         stop = fn(&r, arg);
     }

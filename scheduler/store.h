@@ -137,6 +137,7 @@ typedef struct {
     long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */
     int slurm_array_index;    /* the task's index in that array */
     const char *slurm_state;  /* the task's last Slurm state (COMPLETED, FAILED...), or NULL */
+    const char *solver_revision; /* the source revision of the solver that ran it, or NULL */
 } gp_attempt;
 
 /* Records an attempt of a job that self holds, and moves the job on; its Slurm
@@ -166,6 +167,13 @@ int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_
 int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
                    long long *changed);
 
+/* Done jobs (of `campaign`, all when 0) made by a solver of another source
+ * revision than `revision` (or of an unknown one): counted, or requeued in
+ * one transaction (their states removed; the done attempt stays in the
+ * history as outcome 'stale', with its result). */
+int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n);
+int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed);
+
 typedef struct {
     long long id, campaign;
     const char *campaign_name;
@@ -173,6 +181,7 @@ typedef struct {
     double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy; /* NaN absent */
     int cycles, steps;                                                               /* 0 absent */
     int n_jobs, n_done;
+    int n_revisions;          /* solver revisions of its done jobs (an unknown one counts) */
 } gp_point_row;
 
 typedef struct {

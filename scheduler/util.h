@@ -48,6 +48,9 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
  * file's or a user's text stays one line. */
 void gp_util_one_line(const char *in, char *out, size_t len);
 
+/* Nonzero when every byte of s is printable ASCII (0x20..0x7e). */
+int gp_util_printable(const char *s);
+
 /* Prints the formatted message on f as one line: control characters
  * escaped (gp_util_one_line), then a newline.  Every error message goes
  * through here (a campaign name with a newline made a two-line error). */

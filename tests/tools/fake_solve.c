@@ -8,6 +8,8 @@
  * The result records N (default 1) as its "threads", as the real one does.
  * Environment (seed lists are comma-separated):
  *   FAKE_SOLVE_MS            total sleep in ms (default 200), in 10 chunks
+ *   FAKE_SOLVE_REVISION      the revision its --version prints and its results' provenance
+ *                            names (default "fake-solve")
  *   FAKE_SOLVE_CRASH_SEEDS   abort() halfway (a crash), every attempt
  *   FAKE_SOLVE_CRASH_ONCE_SEEDS  crash on the first attempt only (marker CKPT.crashed)
  *   FAKE_SOLVE_HANG_SEEDS    never finish, and ignore SIGTERM
@@ -46,6 +48,14 @@
 #include <unistd.h>
 
 #define CHUNKS 10
+
+/* The revision it claims to be built from: $FAKE_SOLVE_REVISION, else
+ * "fake-solve". */
+static const char *fake_revision(void)
+{
+    const char *v = getenv("FAKE_SOLVE_REVISION");
+    return v && *v ? v : "fake-solve";
+}
 
 static volatile sig_atomic_t stop_requested;
 
@@ -260,6 +270,19 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
 {
     cJSON *r = cJSON_CreateObject();
     cJSON_AddStringToObject(r, "solver_version", "fake_solve 1");
+    /* The real solver's fields (schemas/result.schema.json), fixed values. */
+    cJSON *prov = cJSON_AddObjectToObject(r, "provenance");
+    cJSON_AddStringToObject(prov, "revision", fake_revision());
+    cJSON_AddStringToObject(prov, "compiler", "fake");
+    cJSON_AddStringToObject(prov, "flags", "");
+    cJSON_AddStringToObject(prov, "isa", "scalar");
+    cJSON_AddNumberToObject(prov, "threads", threads);
+    cJSON_AddStringToObject(prov, "cjson_version", cJSON_Version());
+    cJSON_AddStringToObject(prov, "gsl_version", "none");
+    cJSON_AddStringToObject(prov, "host", "fake");
+    cJSON_AddStringToObject(prov, "cpu", "fake");
+    cJSON_AddStringToObject(prov, "started", "2026-01-01T00:00:00Z");
+    cJSON_AddStringToObject(prov, "ended", "2026-01-01T00:00:00Z");
     cJSON_AddStringToObject(r, "status", error ? "error" : "ok");
     if (error)
         cJSON_AddStringToObject(r, "error", error);
@@ -293,6 +316,10 @@ static int done(int rc, char *job_text, cJSON *job)
 
 int main(int argc, char **argv)
 {
+    if (argc == 2 && strcmp(argv[1], "--version") == 0) {
+        printf("fake_solve 1\nrevision: %s\n", fake_revision());
+        return 0;
+    }
     if ((argc != 6 && argc != 8) || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0 ||
         (argc == 8 && (strcmp(argv[6], "--threads") != 0 || atoi(argv[7]) < 1))) {
         fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N]\n");
