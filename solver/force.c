@@ -1,28 +1,32 @@
-/* force.c: the contact forces (see force.h), in three passes that each
- * parallelise without changing a bit:
- *   1. the contact law of every near-list entry (pair_kernel.c), each
- *      entry into its own slots;
- *   2. a gather per particle: its entries as j, then as i, in ascending
- *      pair order, which is the order in which a serial loop over the pairs
- *      scattering F to i and -F to j would add them;
- *   3. the virial, summed per block of the neighbour list in pair order and
- *      then over the blocks in order.
- * None of these orders depends on the thread count or on the instruction
- * set, and pairs that do not touch add exact zeros to sums that start at
- * +0 (which never changes them), so neither does the near list's content. */
+/* force.c: the contact forces (see force.h).
+ *
+ * The contact law of every near-list entry is pair_kernel.c's; what this
+ * file decides is the order in which the entries' forces are added to their
+ * particles, which is what keeps the numbers the same bit for bit on any
+ * thread count and instruction set: each particle's force and torque are
+ * sums from +0 over its entries in ascending pair order q (its entries as
+ * j, then as i), as a serial loop over the pairs scattering F to i and -F
+ * to j adds them; and the virial is summed per block of the neighbour list
+ * in pair order, then over the blocks in order.  Pairs that do not touch add
+ * exact zeros to sums that start at +0, which never changes them, so the
+ * near list's content does not matter either.
+ *
+ * One thread: that serial loop itself (the kernel scatters each stage of
+ * entries in order), and each block's virial summed as the kernel goes.
+ * T threads: the particles are T parts (near.h), one per thread.  A part's
+ * internal entries touch only its own particles, so its thread scatters them
+ * in q order as one thread would; the cross entries (j in a later part) are
+ * computed first, into records, and each particle takes them at their place
+ * in its order: as j before everything else (their i is in an earlier
+ * part, so their q is smaller), as i after its own row's internal entries
+ * (their j is larger), which nothing comes after.  The virial terms go to
+ * memory and are summed by blocks in q order. */
 #include "force.h"
 
 #include <math.h>
 #include <string.h>
 
 #include "pair_kernel.h"
-
-/* Particles per chunk of every pass.  Any split gives the same bits; this
- * one gives each thread the same particles in every pass (static schedules
- * over the same chunks), and the kernel the pairs of its particles, so that
- * a thread mostly reads what it wrote itself: sharing cache lines between
- * cores costs more than the work at these sizes. */
-enum { CHUNK = 1024 };
 
 gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
 {
@@ -31,39 +35,6 @@ gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
     case GP_ISA_AVX2: return gp_pair_kernel_avx2;
     default: return gp_pair_kernel_scalar;
     }
-}
-
-/* F = sum of +F_e over entries as i, -F_e as j; tau = -R sum of the torque
- * factors; in ascending pair order (cols precede the row: their i < k). */
-static void gather(const gp_near *nl, gp_particles *p, int k)
-{
-    const double *restrict f = nl->f;
-    const double rk = p->radius[k];
-    double fx = 0.0, fy = 0.0, fz = 0.0, tx = 0.0, ty = 0.0, tz = 0.0;
-    for (int m = nl->col_start[k]; m < nl->col_start[k + 1]; m++) {
-        const double *fe = f + GP_NEAR_RECORD * nl->col[m];
-        fx -= fe[0];
-        fy -= fe[1];
-        fz -= fe[2];
-        tx -= rk * fe[3];
-        ty -= rk * fe[4];
-        tz -= rk * fe[5];
-    }
-    for (int e = nl->row[k]; e < nl->row[k + 1]; e++) {
-        const double *fe = f + GP_NEAR_RECORD * e;
-        fx += fe[0];
-        fy += fe[1];
-        fz += fe[2];
-        tx -= rk * fe[3];
-        ty -= rk * fe[4];
-        tz -= rk * fe[5];
-    }
-    p->fx[k] = fx;
-    p->fy[k] = fy;
-    p->fz[k] = fz;
-    p->tx[k] = tx;
-    p->ty[k] = ty;
-    p->tz[k] = tz;
 }
 
 static void pack_state(const gp_particles *p, double *restrict st, int k)
@@ -82,44 +53,85 @@ static void pack_state(const gp_particles *p, double *restrict st, int k)
     s[GP_ST_WZ] = p->wz[k];
 }
 
-/* One chain per component, in entry order (so that entries that add exact
- * zeros cannot change it); the six chains run side by side. */
+static void zero_forces(gp_particles *p, int k0, int k1)
+{
+    const size_t bytes = (size_t)(k1 - k0) * sizeof(double);
+    memset(p->fx + k0, 0, bytes), memset(p->fy + k0, 0, bytes), memset(p->fz + k0, 0, bytes);
+    memset(p->tx + k0, 0, bytes), memset(p->ty + k0, 0, bytes), memset(p->tz + k0, 0, bytes);
+}
+
+/* Part t's particles' forces: the cross entries where they are j, their
+ * internal entries (scattered by the kernel, which sums nothing of the
+ * virial here: the terms go to nl->w), then the cross entries where they
+ * are i; see the top of the file. */
+static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatter, gp_pair_kernel kernel,
+                        int t)
+{
+    const int k0 = nl->part_start[t], k1 = nl->part_start[t + 1];
+    const double *restrict f = nl->f;
+    double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+    double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+    zero_forces(p, k0, k1);
+    for (int k = k0; k < k1; k++) {
+        const double rk = p->radius[k];
+        for (int m = nl->ccol_start[k]; m < nl->ccol_start[k + 1]; m++) {
+            const double *fe = f + GP_NEAR_RECORD * nl->ccol[m];
+            fx[k] -= fe[0];
+            fy[k] -= fe[1];
+            fz[k] -= fe[2];
+            tx[k] -= rk * fe[3];
+            ty[k] -= rk * fe[4];
+            tz[k] -= rk * fe[5];
+        }
+    }
+    kernel(scatter, nl->int_begin[t], nl->int_end[t], NULL);
+    for (int x = nl->cross_begin[t]; x < nl->cross_end[t]; x++) {
+        const int i = nl->i[x];
+        const double *fe = f + GP_NEAR_RECORD * x, ri = p->radius[i];
+        fx[i] += fe[0];
+        fy[i] += fe[1];
+        fz[i] += fe[2];
+        tx[i] -= ri * fe[3];
+        ty[i] -= ri * fe[4];
+        tz[i] -= ri * fe[5];
+    }
+}
+
+/* Block b's virial: one chain per component, in q order. */
 static void virial_block(const gp_near *nl, int b, double out[6])
 {
     const double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
     const double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
+    const int *restrict qpos = nl->qpos;
     double v0 = 0.0, v1 = 0.0, v2 = 0.0, v3 = 0.0, v4 = 0.0, v5 = 0.0;
     for (int e = nl->block[b]; e < nl->block[b + 1]; e++) {
-        v0 += w0[e];
-        v1 += w1[e];
-        v2 += w2[e];
-        v3 += w3[e];
-        v4 += w4[e];
-        v5 += w5[e];
+        const int x = qpos[e];
+        v0 += w0[x];
+        v1 += w1[x];
+        v2 += w2[x];
+        v3 += w3[x];
+        v4 += w4[x];
+        v5 += w5[x];
     }
     out[0] = v0, out[1] = v1, out[2] = v2, out[3] = v3, out[4] = v4, out[5] = v5;
 }
 
-/* The passes of one evaluation; called inside a parallel region, whose
- * threads share out the chunks, or on its own (its worksharing loops then
- * run whole on the calling thread). */
-static void passes(gp_near *nl, gp_particles *p, const gp_pair_args *args, gp_pair_kernel kernel)
+/* The evaluation on the team of a parallel region, one part per thread. */
+static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
+                            const gp_pair_args *scatter, gp_pair_kernel kernel)
 {
-    const int n = p->n, n_chunks = (n + CHUNK - 1) / CHUNK;
-    double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp for schedule(static)
-    for (int ch = 0; ch < n_chunks; ch++)
-        for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
+    const int parts = nl->parts;
+#pragma omp for schedule(static, 1)
+    for (int t = 0; t < parts; t++)
+        for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
             pack_state(p, nl->state, k);
-#pragma omp for schedule(static)
-    for (int ch = 0; ch < n_chunks; ch++) {
-        const int k1 = (ch + 1) * CHUNK < n ? (ch + 1) * CHUNK : n;
-        kernel(args, nl->row[ch * CHUNK], nl->row[k1]);
-    }
-#pragma omp for schedule(static) nowait
-    for (int ch = 0; ch < n_chunks; ch++)
-        for (int k = ch * CHUNK; k < n && k < (ch + 1) * CHUNK; k++)
-            gather(nl, p, k);
+#pragma omp for schedule(static, 1)
+    for (int t = 0; t < parts; t++)
+        kernel(records, nl->cross_begin[t], nl->cross_end[t], NULL);
+#pragma omp for schedule(static, 1)
+    for (int t = 0; t < parts; t++)
+        part_forces(nl, p, scatter, kernel, t);
+    double(*partial)[6] = (double(*)[6])nl->partial;
 #pragma omp for schedule(static)
     for (int b = 0; b < nl->n_blocks; b++)
         virial_block(nl, b, partial[b]);
@@ -129,6 +141,12 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
                      gp_force_mode mode, int record, int threads, double virial[6])
 {
     gp_near *nl = &c->near;
+    const int parallel = threads > 1 && p->n + c->n_pairs >= GP_PARALLEL_MIN;
+    const int parts = parallel ? (threads < GP_NEAR_MAX_PARTS ? threads : GP_NEAR_MAX_PARTS) : 1;
+    if (nl->parts != parts) {
+        nl->parts = parts; /* another layout of the same entries: built anew */
+        nl->valid = 0;
+    }
     if (gp_near_stale(nl, p, box, c->contact_cut, threads) && gp_near_build(nl, c, p, box))
         return -1;
     double shift[GP_IMAGE_CODES][3];
@@ -136,8 +154,10 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     /* A setup evaluation (no shear increment) always records, as LAMMPS's
      * setup leaves every pair's force known. */
     const int rec = record || mode == GP_FORCE_SETUP;
-    const gp_pair_args args = {law, nl, (const double(*)[3])shift, nl->meff, mode == GP_FORCE_STEP,
-                               rec};
+    const gp_pair_args records = {law, nl, (const double(*)[3])shift, nl->meff, mode == GP_FORCE_STEP, rec,
+                                  NULL};
+    gp_pair_args scatter = records;
+    scatter.scatter = p;
     const gp_pair_kernel kernel = gp_pair_kernel_for(gp_isa_active());
     if (rec) {
         /* Pairs outside the near list do not touch. */
@@ -145,18 +165,23 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         memset(c->ft, 0, (size_t)c->n_pairs * sizeof(double));
     }
     nl->recorded = rec;
-    if (threads > 1 && p->n + nl->n >= GP_PARALLEL_MIN) {
+    double(*partial)[6] = (double(*)[6])nl->partial;
+    if (parallel) {
 #pragma omp parallel num_threads(threads)
-        passes(nl, p, &args, kernel);
+        parallel_passes(nl, p, &records, &scatter, kernel);
     } else {
-        passes(nl, p, &args, kernel); /* no OpenMP region: its cost, at small sizes */
+        /* No OpenMP region: its cost, at small sizes. */
+        for (int k = 0; k < p->n; k++)
+            pack_state(p, nl->state, k);
+        zero_forces(p, 0, p->n);
+        for (int b = 0; b < nl->n_blocks; b++)
+            kernel(&scatter, nl->block[b], nl->block[b + 1], partial[b]);
     }
     /* The histories go back into the list only when something reads them
      * (gp_contacts_sync); a recording evaluation's readers come at once. */
     nl->dirty = 1;
     if (rec)
         gp_contacts_sync(c);
-    double(*partial)[6] = (double(*)[6])nl->partial;
     double v[6] = {0, 0, 0, 0, 0, 0};
     for (int b = 0; b < nl->n_blocks; b++)
         for (int a = 0; a < 6; a++)

@@ -31,7 +31,8 @@ static int reserve(gp_near *nl, int need)
                grow((void **)&nl->sx, cap, sizeof(double)) || grow((void **)&nl->sy, cap, sizeof(double)) ||
                grow((void **)&nl->sz, cap, sizeof(double)) || grow((void **)&nl->touch, cap, sizeof(int)) ||
                grow((void **)&nl->fn, cap, sizeof(double)) || grow((void **)&nl->ft, cap, sizeof(double)) ||
-               grow((void **)&nl->col, cap, sizeof(int));
+               grow((void **)&nl->ccol, cap, sizeof(int)) || grow((void **)&nl->qpos, cap, sizeof(int)) ||
+               grow((void **)&nl->scratch, cap, sizeof(double));
     for (int k = 0; k < 6; k++)
         fail = fail || grow((void **)&nl->w[k], cap, sizeof(double));
     /* Whole cache lines, rewritten by every force evaluation: nothing to keep. */
@@ -45,10 +46,10 @@ static int reserve(gp_near *nl, int need)
 
 static int reserve_particles(gp_near *nl, int n)
 {
-    if (n <= nl->n_particles && nl->row)
+    if (n <= nl->n_particles && nl->ccol_start)
         return 0;
     size_t m = (size_t)n;
-    if (grow((void **)&nl->row, m + 1, sizeof(int)) || grow((void **)&nl->col_start, m + 2, sizeof(int)) ||
+    if (grow((void **)&nl->ccol_start, m + 2, sizeof(int)) ||
         grow((void **)&nl->x0, m, sizeof(double)) || grow((void **)&nl->y0, m, sizeof(double)) ||
         grow((void **)&nl->z0, m, sizeof(double)))
         return -1;
@@ -60,6 +61,73 @@ static int reserve_particles(gp_near *nl, int n)
     memset(nl->state, 0, m * GP_NEAR_STATE * sizeof(double)); /* the padding stays 0 */
     nl->n_particles = n;
     return 0;
+}
+
+/* Moves entry e of each array to position pos[e]. */
+static void permute_ints(int *a, const int *pos, int n, int *tmp)
+{
+    for (int e = 0; e < n; e++)
+        tmp[pos[e]] = a[e];
+    memcpy(a, tmp, (size_t)n * sizeof(int));
+}
+
+static void permute_doubles(double *a, const int *pos, int n, double *tmp)
+{
+    for (int e = 0; e < n; e++)
+        tmp[pos[e]] = a[e];
+    memcpy(a, tmp, (size_t)n * sizeof(double));
+}
+
+/* Lays the entries (in q order) out for nl->parts parts (near.h).  The
+ * parts are equal ranges of particle indices. */
+static void split(gp_near *nl, int n)
+{
+    const int parts = nl->parts > 1 ? nl->parts : 1, m = nl->n;
+    for (int t = 0; t <= parts; t++)
+        nl->part_start[t] = (int)((long long)n * t / parts);
+    if (parts == 1) {
+        nl->int_begin[0] = 0, nl->int_end[0] = m, nl->cross_begin[0] = nl->cross_end[0] = m;
+        return;
+    }
+    /* The part of each entry's i and j, walking both in ascending order. */
+    int n_int[GP_NEAR_MAX_PARTS] = {0}, n_cross[GP_NEAR_MAX_PARTS] = {0};
+    int *pos = nl->qpos;
+    for (int e = 0, part = 0; e < m; e++) {
+        while (nl->i[e] >= nl->part_start[part + 1])
+            part++;
+        if (nl->j[e] < nl->part_start[part + 1])
+            pos[e] = n_int[part]++;
+        else
+            pos[e] = -1 - n_cross[part]++;
+    }
+    int at = 0;
+    for (int t = 0; t < parts; t++)
+        nl->int_begin[t] = at, at += n_int[t], nl->int_end[t] = at;
+    for (int t = 0; t < parts; t++)
+        nl->cross_begin[t] = at, at += n_cross[t], nl->cross_end[t] = at;
+    for (int e = 0, part = 0; e < m; e++) {
+        while (nl->i[e] >= nl->part_start[part + 1])
+            part++;
+        pos[e] = pos[e] >= 0 ? nl->int_begin[part] + pos[e] : nl->cross_begin[part] - 1 - pos[e];
+    }
+    int *itmp = (int *)nl->scratch;
+    permute_ints(nl->q, pos, m, itmp);
+    permute_ints(nl->i, pos, m, itmp);
+    permute_ints(nl->j, pos, m, itmp);
+    permute_ints(nl->image, pos, m, itmp);
+    permute_ints(nl->touch, pos, m, itmp);
+    permute_doubles(nl->sx, pos, m, nl->scratch);
+    permute_doubles(nl->sy, pos, m, nl->scratch);
+    permute_doubles(nl->sz, pos, m, nl->scratch);
+    /* Counting sort of the cross entries by j, stable: ascending q. */
+    memset(nl->ccol_start, 0, ((size_t)n + 2) * sizeof(int));
+    const int c0 = nl->cross_begin[0];
+    for (int x = c0; x < m; x++)
+        nl->ccol_start[nl->j[x] + 2]++;
+    for (int k = 0; k < n; k++)
+        nl->ccol_start[k + 2] += nl->ccol_start[k + 1];
+    for (int x = c0; x < m; x++)
+        nl->ccol[nl->ccol_start[nl->j[x] + 1]++] = x;
 }
 
 int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_box *box)
@@ -83,9 +151,7 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
     gp_contacts_image_shifts(box, shift);
 
     int t = 0;
-    memset(nl->col_start, 0, ((size_t)n + 2) * sizeof(int));
     for (int k = 0; k < n; k++) {
-        nl->row[k] = t;
         for (int q = c->row[k]; q < c->row[k + 1]; q++) {
             if (q % GP_VIRIAL_BLOCK == 0)
                 nl->block[q / GP_VIRIAL_BLOCK] = t;
@@ -107,19 +173,12 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
             nl->sy[t] = c->sy[q];
             nl->sz[t] = c->sz[q];
             nl->touch[t] = c->touch[q];
-            nl->col_start[j + 2]++;
             t++;
         }
     }
-    nl->row[n] = t;
     nl->block[n_blocks] = t;
     nl->n = t;
-    /* Counting sort of the entries by j, stable: col lists each particle's
-     * entries as j in ascending order. */
-    for (int k = 0; k < n; k++)
-        nl->col_start[k + 2] += nl->col_start[k + 1];
-    for (int e = 0; e < t; e++)
-        nl->col[nl->col_start[nl->j[e] + 1]++] = e;
+    split(nl, n);
 
     /* m_eff of every pair when all masses are equal (the pair formula, so bit
      * for bit the same), else 0: masses never change, so once per build. */
@@ -147,7 +206,8 @@ int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, d
 void gp_near_free(gp_near *nl)
 {
     void *all[] = {nl->q, nl->i, nl->j, nl->image, nl->sx, nl->sy, nl->sz, nl->touch, nl->fn, nl->ft,
-                   nl->row, nl->col_start, nl->col, nl->block, nl->partial, nl->x0, nl->y0, nl->z0, nl->state};
+                   nl->ccol_start, nl->ccol, nl->qpos, nl->scratch, nl->block, nl->partial, nl->x0, nl->y0,
+                   nl->z0, nl->state};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);
     free(nl->f);

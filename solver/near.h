@@ -9,10 +9,15 @@
  * whenever it is rebuilt (force.c sums in an order fixed by the neighbour
  * list alone).  So it is never checkpointed: a resumed run builds it anew.
  *
- * Entries are in neighbour-list order (ascending pair index q), so the
- * entries of particle k as the first index i are contiguous (row), and a
- * transposed index lists the entries where k is the second index j (col),
- * ascending: together, every entry of k in ascending q. */
+ * Layout.  For `parts` = 1 (one thread) the entries are in neighbour-list
+ * order (ascending pair index q).  For more, the particles are split into
+ * `parts` ranges of indices, one per thread, and the entries are laid out
+ * part by part: first each part's internal entries (i and j both in the
+ * part), then each part's cross entries (i in the part, j in a later one),
+ * each run in ascending q; qpos maps the q order back to positions, and a
+ * transposed index (ccol) lists each particle's cross entries as j in
+ * ascending q.  force.c builds each particle's sums from these in the order
+ * of q, whatever the parts (see there). */
 #ifndef GP_NEAR_H
 #define GP_NEAR_H
 
@@ -25,6 +30,9 @@
 enum { GP_VIRIAL_BLOCK = 16384 };
 
 enum { GP_NEAR_RECORD = 8 };
+
+/* Parts at most (the solver's thread limit). */
+enum { GP_NEAR_MAX_PARTS = 256 };
 
 /* Offsets in a particle's packed state. */
 enum { GP_ST_X, GP_ST_Y, GP_ST_Z, GP_ST_R, GP_ST_M, GP_ST_VX = 8, GP_ST_VY, GP_ST_VZ, GP_ST_WX, GP_ST_WY,
@@ -39,14 +47,20 @@ typedef struct {
     double *sx, *sy, *sz;      /* shear history, updated by the kernel */
     int *touch;                /* 1 while overlapping at the last evaluation */
     double *f;                 /* GP_NEAR_RECORD doubles per entry, one cache line: F on i
-                                  (x, y, z), the torque factor n x F_t (x, y, z), 2 unused */
-    double *w[6];              /* virial terms xx, yy, zz, xy, xz, yz */
+                                  (x, y, z), the torque factor n x F_t (x, y, z), 2 unused;
+                                  written for the cross entries only */
     double *fn, *ft;           /* |F_n|, |F_t| when the evaluation records */
+    double *w[6];              /* parts > 1: virial terms xx, yy, zz, xy, xz, yz */
+    int *qpos;                 /* parts > 1: position of the e-th entry in q order */
     int n_particles;
-    int *row;                  /* n_particles + 1: entries with i == k */
-    int *col_start, *col;      /* n_particles + 1 starts; entries with j == k */
+    int parts;                 /* the split the layout is for (set by force.c; 1 until then) */
+    int part_start[GP_NEAR_MAX_PARTS + 1];          /* particles of part t: [start[t], start[t+1]) */
+    int int_begin[GP_NEAR_MAX_PARTS], int_end[GP_NEAR_MAX_PARTS];     /* internal entries */
+    int cross_begin[GP_NEAR_MAX_PARTS], cross_end[GP_NEAR_MAX_PARTS]; /* cross entries */
+    int *ccol_start, *ccol;    /* n_particles + 1 starts; cross entries with j == k */
+    double *scratch;           /* one double per entry, for the layout */
     int n_blocks, blocks_cap;
-    int *block;                /* n_blocks + 1: first entry of each virial block */
+    int *block;                /* n_blocks + 1: first entry (in q order) of each virial block */
     double *partial;           /* 6 per block: the blocks' virial sums */
     double *x0, *y0, *z0;      /* positions at the build */
     double *state;             /* GP_NEAR_STATE doubles per particle: what the kernel reads of

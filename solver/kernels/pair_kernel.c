@@ -21,15 +21,9 @@
  * state of i at its offsets, that of j at GP_NEAR_STATE + its offsets. */
 enum { STAGE = 128, STAGE_ROWS = 2 * GP_NEAR_STATE };
 
-/* An entry's force record: into the staged rows (transposed into the
- * records afterwards) or straight into its record. */
-#define FOUT(k, v)                                                                                         \
-    do {                                                                                                   \
-        if (staged)                                                                                        \
-            so[k][t - t0] = (v);                                                                           \
-        else                                                                                               \
-            fr[GP_NEAR_RECORD * t + (k)] = (v);                                                            \
-    } while (0)
+/* An entry's force and torque factor go into rows of the stage, from which
+ * they are written into the records or scattered (see GP_PAIR_KERNEL). */
+#define FOUT(k, v) (so[k][t - t0] = (v))
 
 /* A particle field of i and of j: staged (contiguous) or gathered. */
 #define PI(field) (staged ? sg[(field)][t - t0] : st[GP_NEAR_STATE * i + (field)])
@@ -37,8 +31,8 @@ enum { STAGE = 128, STAGE_ROWS = 2 * GP_NEAR_STATE };
 
 static inline __attribute__((always_inline)) void
 entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int record, const int uniform,
-        const int kt_pow2,
-        const int staged, const double (*restrict sg)[STAGE], double (*restrict so)[STAGE])
+        const int kt_pow2, const int staged, const double (*restrict sg)[STAGE], double (*restrict so)[STAGE],
+        double (*restrict sw)[STAGE])
 {
     gp_near *nl = a->nl;
     const double *restrict st = nl->state;
@@ -47,10 +41,6 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
     const double *restrict shift = &a->shift[0][0];
     double *restrict shx = nl->sx, *restrict shy = nl->sy, *restrict shz = nl->sz;
     int *restrict touch = nl->touch;
-    double *restrict fr = nl->f;
-    (void)so, (void)fr;
-    double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
-    double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
     double *restrict rec_fn = nl->fn, *restrict rec_ft = nl->ft;
     const double kn = a->law->kn, kt = a->law->kt, gamman = a->law->gamma_n, gammat = a->law->gamma_t;
     const double xmu = a->law->mu, dt = a->law->dt, meff_all = a->meff, inv_kt = 1.0 / kt;
@@ -162,13 +152,13 @@ entries(const gp_pair_args *a, int t0, int t1, const int shear_update, const int
         FOUT(3, touching ? tor1 : 0.0);
         FOUT(4, touching ? tor2 : 0.0);
         FOUT(5, touching ? tor3 : 0.0);
-        /* Upper triangle of the asymmetric pair virial. */
-        w0[t] = touching ? delx * fx : 0.0;
-        w1[t] = touching ? dely * fy : 0.0;
-        w2[t] = touching ? delz * fz : 0.0;
-        w3[t] = touching ? delx * fy : 0.0;
-        w4[t] = touching ? delx * fz : 0.0;
-        w5[t] = touching ? dely * fz : 0.0;
+        /* Upper triangle of the asymmetric pair virial, summed per stage. */
+        sw[0][t - t0] = touching ? delx * fx : 0.0;
+        sw[1][t - t0] = touching ? dely * fy : 0.0;
+        sw[2][t - t0] = touching ? delz * fz : 0.0;
+        sw[3][t - t0] = touching ? delx * fy : 0.0;
+        sw[4][t - t0] = touching ? delx * fz : 0.0;
+        sw[5][t - t0] = touching ? dely * fz : 0.0;
         if (record) {
             rec_fn[t] = touching ? fabs(ccel * r) : 0.0;
             rec_ft[t] = touching ? sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3) : 0.0;
@@ -255,46 +245,125 @@ static void unstage_avx512(double (*restrict so)[STAGE], double *restrict fr, in
 }
 #endif
 
+#ifndef __AVX512F__
+/* The stage's force rows into the records of entries t0 .. t0 + n - 1,
+ * without the transposes. */
+static void unstage_plain(double (*restrict so)[STAGE], double *restrict fr, int t0, int n)
+{
+    for (int u = 0; u < n; u++)
+        for (int k = 0; k < 6; k++)
+            fr[GP_NEAR_RECORD * (t0 + u) + k] = so[k][u];
+}
+#endif
+
+/* The stage's forces and torques added straight to its particles, entry by
+ * entry in entry order: F to i and -F to j, tau = -R (n x F_t) to both, the
+ * operations and order force.c's sums are defined by.  Threads may scatter
+ * at once only entries of disjoint particles (force.c's parts). */
+static void scatter(const gp_near *nl, gp_particles *restrict p, const double (*restrict so)[STAGE], int t0,
+                    int n)
+{
+    const int *ei = nl->i + t0, *ej = nl->j + t0;
+    double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+    double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+    const double *restrict radius = p->radius;
+    for (int u = 0; u < n; u++) {
+        const int i = ei[u], j = ej[u];
+        const double f0 = so[0][u], f1 = so[1][u], f2 = so[2][u];
+        const double c0 = so[3][u], c1 = so[4][u], c2 = so[5][u];
+        const double ri = radius[i], rj = radius[j];
+        fx[i] += f0;
+        fy[i] += f1;
+        fz[i] += f2;
+        tx[i] -= ri * c0;
+        ty[i] -= ri * c1;
+        tz[i] -= ri * c2;
+        fx[j] -= f0;
+        fy[j] -= f1;
+        fz[j] -= f2;
+        tx[j] -= rj * c0;
+        ty[j] -= rj * c1;
+        tz[j] -= rj * c2;
+    }
+}
+
 static inline __attribute__((always_inline)) void
 variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE],
-         double (*restrict so)[STAGE])
+         double (*restrict so)[STAGE], double (*restrict sw)[STAGE])
 {
     const int u = a->meff != 0.0;
     int exponent;
     const int p2 = frexp(a->law->kt, &exponent) == 0.5;
     /* The common case, stepping without recording, in all four variants. */
     if (a->shear_update && !a->record && u && p2)
-        entries(a, t0, t1, 1, 0, 1, 1, staged, sg, so);
+        entries(a, t0, t1, 1, 0, 1, 1, staged, sg, so, sw);
     else if (a->shear_update && !a->record && u)
-        entries(a, t0, t1, 1, 0, 1, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 0, 1, 0, staged, sg, so, sw);
     else if (a->shear_update && !a->record && p2)
-        entries(a, t0, t1, 1, 0, 0, 1, staged, sg, so);
+        entries(a, t0, t1, 1, 0, 0, 1, staged, sg, so, sw);
     else if (a->shear_update && !a->record)
-        entries(a, t0, t1, 1, 0, 0, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 0, 0, 0, staged, sg, so, sw);
     else if (a->shear_update && u)
-        entries(a, t0, t1, 1, 1, 1, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 1, 1, 0, staged, sg, so, sw);
     else if (a->shear_update)
-        entries(a, t0, t1, 1, 1, 0, 0, staged, sg, so);
+        entries(a, t0, t1, 1, 1, 0, 0, staged, sg, so, sw);
     else if (u)
-        entries(a, t0, t1, 0, 1, 1, 0, staged, sg, so);
+        entries(a, t0, t1, 0, 1, 1, 0, staged, sg, so, sw);
     else
-        entries(a, t0, t1, 0, 1, 0, 0, staged, sg, so);
+        entries(a, t0, t1, 0, 1, 0, 0, staged, sg, so, sw);
+}
+
+/* The virial terms of a stage, added to the sums in entry order: one chain
+ * per component, as a serial loop over the entries would add them. */
+static void add_virial(const double (*restrict sw)[STAGE], int n, double v[6])
+{
+    double v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
+    for (int u = 0; u < n; u++) {
+        v0 += sw[0][u];
+        v1 += sw[1][u];
+        v2 += sw[2][u];
+        v3 += sw[3][u];
+        v4 += sw[4][u];
+        v5 += sw[5][u];
+    }
+    v[0] = v0, v[1] = v1, v[2] = v2, v[3] = v3, v[4] = v4, v[5] = v5;
 }
 
 /* The kernel of this object's path: the Makefile compiles this file once per
- * path, with GP_PAIR_KERNEL naming the function and the path's flags. */
-void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1)
+ * path, with GP_PAIR_KERNEL naming the function and the path's flags.  The
+ * entries go in stages of STAGE, whose virial terms stay in this cache-hot
+ * buffer and are summed into `virial` (when the range is one block of
+ * force.c's virial sum), or else go to the entries' slots of nl->w. */
+void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1, double virial[6])
 {
+    _Alignas(64) double sw[6][STAGE];
+    _Alignas(64) double so[6][STAGE];
+    double v[6] = {0, 0, 0, 0, 0, 0};
 #ifdef __AVX512F__
     _Alignas(64) double sg[STAGE_ROWS][STAGE];
-    _Alignas(64) double so[6][STAGE];
+#endif
     for (int s0 = t0; s0 < t1; s0 += STAGE) {
         const int s1 = s0 + STAGE < t1 ? s0 + STAGE : t1;
+#ifdef __AVX512F__
         stage_avx512(a->nl, s0, s1 - s0, sg);
-        variants(a, s0, s1, 1, (const double(*)[STAGE])sg, so);
-        unstage_avx512(so, a->nl->f, s0, s1 - s0);
-    }
+        variants(a, s0, s1, 1, (const double(*)[STAGE])sg, so, sw);
 #else
-    variants(a, t0, t1, 0, NULL, NULL);
+        variants(a, s0, s1, 0, NULL, so, sw);
 #endif
+        if (a->scatter)
+            scatter(a->nl, a->scatter, (const double(*)[STAGE])so, s0, s1 - s0);
+        else
+#ifdef __AVX512F__
+            unstage_avx512(so, a->nl->f, s0, s1 - s0);
+#else
+            unstage_plain(so, a->nl->f, s0, s1 - s0);
+#endif
+        if (virial)
+            add_virial((const double(*)[STAGE])sw, s1 - s0, v);
+        else
+            for (int k = 0; k < 6; k++)
+                memcpy(a->nl->w[k] + s0, sw[k], (size_t)(s1 - s0) * sizeof(double));
+    }
+    if (virial)
+        memcpy(virial, v, sizeof v);
 }
