@@ -9,6 +9,7 @@
 #include <string.h>
 #include <time.h>
 #include <sys/stat.h>
+#include <sys/time.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -25,19 +26,28 @@
 #define JOB_SKIN 0.3
 
 static volatile int stop_requested;
+static volatile sig_atomic_t deadline_reached; /* the stop came from the deadline's timer */
 
 static void on_signal(int sig)
 {
-    (void)sig;
+    if (sig == SIGALRM)
+        deadline_reached = 1;
     stop_requested = 1;
 }
 
 /* Wall time between checkpoints: a few minutes of work lost at most. */
 #define DEFAULT_CHECKPOINT_INTERVAL 300.0
 
+/* The margin before a deadline at which the run checkpoints and stops: room
+ * for the step in progress and the checkpoint's write (see deadline_margin). */
+#define DEADLINE_MARGIN_MIN 5.0       /* seconds */
+#define DEADLINE_MARGIN_FRACTION 0.02 /* of the time from the start to the deadline */
+
 typedef struct {
     const char *job_path, *result_path, *checkpoint_path;
     double checkpoint_interval;
+    double deadline;     /* wall seconds from the start: --deadline, $GRANPACK_DEADLINE; 0: none */
+    double started;      /* Unix time when the arguments were read: the deadline counts from it */
     int threads_option, threads_env; /* --threads, $GRANPACK_THREADS; 0 when not given */
     int threads;                     /* what this run uses (see resolve_threads) */
 } job_args;
@@ -58,9 +68,57 @@ static int parse_threads(const char *what, const char *v, int *out)
     return 0;
 }
 
+static double wall_clock(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_REALTIME, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+/* A number of seconds from the command line or the environment: finite and
+ * above `low`.  Returns 0, or 2 after a one-line message. */
+static int parse_seconds(const char *what, const char *v, double low, double *out)
+{
+    char *end;
+    errno = 0;
+    double d = strtod(v, &end);
+    if (end == v || *end || errno || !isfinite(d) || !(d > low)) {
+        fprintf(stderr, "granpack-solve: %s: expected %s, got '%s'\n", what,
+                low > 0 ? "a Unix time in seconds" : "seconds > 0", v);
+        return 2;
+    }
+    *out = d;
+    return 0;
+}
+
+/* The deadline in wall seconds from the start (t0, Unix time): the earlier
+ * of --deadline and $GRANPACK_DEADLINE (an absolute Unix time, which a batch
+ * task knows and its children inherit); 0 when neither is given.  Only a run
+ * with a checkpoint has one: without, stopping early would save nothing. */
+static int resolve_deadline(job_args *a, double option, double t0)
+{
+    if (option > 0 && !a->checkpoint_path) {
+        fprintf(stderr, "granpack-solve: --deadline needs --checkpoint (see --help)\n");
+        return 2;
+    }
+    if (!a->checkpoint_path)
+        return 0;
+    const char *env = getenv("GRANPACK_DEADLINE");
+    double at = 0;
+    if (env && *env && parse_seconds("GRANPACK_DEADLINE", env, 1.0, &at))
+        return 2;
+    double span = option;
+    if (at > 0 && (span == 0 || at - t0 < span))
+        span = at - t0 > 1e-6 ? at - t0 : 1e-6; /* past already: stop at once */
+    a->deadline = span;
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, job_args *a)
 {
     memset(a, 0, sizeof *a);
+    double t0 = wall_clock(), deadline = 0;
+    a->started = t0;
     a->checkpoint_interval = DEFAULT_CHECKPOINT_INTERVAL;
     for (int k = 1; k < argc; k++) {
         if (strcmp(argv[k], "-o") == 0 && k + 1 < argc)
@@ -78,6 +136,9 @@ static int parse_args(int argc, char **argv, job_args *a)
         } else if (strcmp(argv[k], "--threads") == 0 && k + 1 < argc) {
             if (parse_threads("--threads", argv[++k], &a->threads_option))
                 return 2;
+        } else if (strcmp(argv[k], "--deadline") == 0 && k + 1 < argc) {
+            if (parse_seconds("--deadline", argv[++k], 0.0, &deadline))
+                return 2;
         } else if (argv[k][0] == '-' || a->job_path) {
             fprintf(stderr, "granpack-solve: unexpected argument '%s' (see --help)\n", argv[k]);
             return 2;
@@ -92,7 +153,32 @@ static int parse_args(int argc, char **argv, job_args *a)
     const char *env = getenv("GRANPACK_THREADS");
     if (env && *env && parse_threads("GRANPACK_THREADS", env, &a->threads_env))
         return 2;
-    return 0;
+    return resolve_deadline(a, deadline, t0);
+}
+
+/* How long before its deadline a run stops: max(5 s, 2 %) of the time it
+ * was given, and at most half of it (a test's deadline of a few seconds
+ * still leaves it time to work). */
+static double deadline_margin(double span)
+{
+    double m = fmax(DEADLINE_MARGIN_MIN, DEADLINE_MARGIN_FRACTION * span);
+    return fmin(m, 0.5 * span);
+}
+
+/* Arms a one-shot timer (SIGALRM, on_signal) for the margin before the
+ * deadline; the run then stops as on SIGTERM: a checkpoint, exit 75. */
+static void arm_deadline(const job_args *a)
+{
+    if (a->deadline <= 0)
+        return;
+    double left = a->deadline - deadline_margin(a->deadline) - (wall_clock() - a->started);
+    if (left < 1e-6)
+        left = 1e-6; /* a zero it_value would disarm the timer */
+    struct itimerval it;
+    memset(&it, 0, sizeof it);
+    it.it_value.tv_sec = (time_t)left;
+    it.it_value.tv_usec = (suseconds_t)((left - (double)it.it_value.tv_sec) * 1e6);
+    setitimer(ITIMER_REAL, &it, NULL);
 }
 
 /* --threads, else the job's "threads", else $GRANPACK_THREADS, else 1: the
@@ -254,12 +340,34 @@ static double elapsed(const run_state *r)
     return r->wall_before + (double)(t1.tv_sec - r->t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - r->t0.tv_nsec);
 }
 
+/* CKPT.progress, beside the checkpoint: "steps N" (the steps the checkpoint
+ * holds) and "wall_seconds W" (of the whole job so far), written atomically
+ * after each checkpoint.  A scheduler tells from it whether a run that
+ * stopped at its time limit got further than the one before (it cannot read
+ * the checkpoint itself, whose format is the solver's).  A run killed between
+ * the two writes leaves the older count: progress is never overstated. */
+static void progress_path(const job_args *a, char *out, size_t len)
+{
+    snprintf(out, len, "%s.progress", a->checkpoint_path);
+}
+
+static void write_progress(const run_state *r, long steps, double wall)
+{
+    char path[4200], text[128];
+    progress_path(r->args, path, sizeof path);
+    snprintf(text, sizeof text, "steps %ld\nwall_seconds %.3f", steps, wall);
+    if (write_result(path, text) != 0)
+        fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", path, strerror(errno));
+}
+
 static int save_checkpoint(void *ctx, const gp_sim *s, const gp_protocol_pos *pos, const gp_outcome *out)
 {
     run_state *r = ctx;
     gp_checkpoint_extra extra = {r->job->histogram_bins, elapsed(r), r->series ? ftell(r->series) : 0};
-    if (gp_checkpoint_write(r->args->checkpoint_path, r->key, s, pos, out, &extra) == 0)
+    if (gp_checkpoint_write(r->args->checkpoint_path, r->key, s, pos, out, &extra) == 0) {
+        write_progress(r, s->step, extra.wall_seconds);
         return 0;
+    }
     fprintf(stderr, "granpack-solve: %s: cannot write the checkpoint: %s\n", r->args->checkpoint_path,
             strerror(errno));
     return -1;
@@ -392,8 +500,16 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
     if (rc != 2 && write_outcome(&r, &s, &out))
         exit_code = 1;
     /* The result is safely written: its checkpoint has served. */
-    if (rc != 2 && a->checkpoint_path && exit_code != 1)
+    if (rc != 2 && a->checkpoint_path && exit_code != 1) {
+        char path[4200];
+        progress_path(a, path, sizeof path);
         unlink(a->checkpoint_path);
+        unlink(path);
+    }
+    if (rc == 2 && deadline_reached)
+        fprintf(stderr, "granpack-solve: %s: checkpointed at step %ld, %.1f s before the deadline of %.1f s;"
+                " run again to continue\n", a->job_path, s.step,
+                fmax(0.0, a->deadline - (wall_clock() - a->started)), a->deadline);
     if (out.failed)
         fprintf(stderr, "granpack-solve: %s: %s\n", a->job_path, out.error);
     gp_protocol_pos_free(&pos);
@@ -426,8 +542,11 @@ int gp_job_main(int argc, char **argv)
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
+    sa.sa_flags = SA_RESTART; /* the deadline's SIGALRM must not fail a write */
     sigaction(SIGTERM, &sa, NULL);
     sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGALRM, &sa, NULL);
+    arm_deadline(&a);
     cJSON *echo = gp_job_to_json(&job);
     char *key = echo ? cJSON_PrintUnformatted(echo) : NULL;
     cJSON_Delete(echo);
