@@ -6,6 +6,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cjson/cJSON.h>
@@ -275,6 +276,104 @@ static void test_initial_kinetic_energy_is_exact_with_zero_momentum(void **state
     gp_job_free(&job);
 }
 
+/* The steps that CKPT.progress records, or -1 when there is none. */
+static long progress_steps(const char *ckpt)
+{
+    char path[600];
+    snprintf(path, sizeof path, "%s.progress", ckpt);
+    char *text = gp_test_slurp(path);
+    long steps = -1;
+    if (text && sscanf(text, "steps %ld", &steps) != 1)
+        steps = -1;
+    free(text);
+    return steps;
+}
+
+/* --deadline: each run checkpoints and exits 75 shortly before its deadline
+ * (here 1 s: the margin is then half of it), each next run goes on from the
+ * checkpoint (the steps of CKPT.progress grow), and the chain ends with the
+ * result of an uninterrupted run bit for bit.  One link of the chain is
+ * given its deadline by $GRANPACK_DEADLINE (a Unix time) instead. */
+static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result(void **state)
+{
+    (void)state;
+    const char *job = "{\"n_particles\": 220, \"seed\": 3, \"friction\": 0.2,"
+                      " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.0, \"stress\": \"tri\"},"
+                      " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}";
+    cJSON *want, *got = NULL;
+    assert_int_equal(solve("deadline_ref", job, &want), 0);
+    char ckpt[512], err[4096];
+    snprintf(ckpt, sizeof ckpt, "%s/deadline.ckpt", dir);
+    unlink(ckpt);
+    const char *extra[] = {"--checkpoint", ckpt, "--checkpoint-interval", "3600", "--deadline", "1", NULL};
+    const char *by_env[] = {"--checkpoint", ckpt, "--checkpoint-interval", "3600", NULL};
+    int stops = 0, rc = 75;
+    long before = -1;
+    for (int run = 0; run < 100 && rc == 75; run++) {
+        if (run == 1) {
+            char at[64];
+            struct timespec now;
+            clock_gettime(CLOCK_REALTIME, &now);
+            snprintf(at, sizeof at, "%.3f", (double)now.tv_sec + 1e-9 * (double)now.tv_nsec + 1.0);
+            setenv("GRANPACK_DEADLINE", at, 1);
+        }
+        rc = gp_test_solve(dir, "deadline", job, run == 1 ? by_env : extra, &got, err, sizeof err);
+        unsetenv("GRANPACK_DEADLINE");
+        if (rc != 75)
+            break;
+        stops++;
+        assert_null(got); /* stopped: no result */
+        got = NULL;
+        assert_non_null(strstr(err, "checkpointed at step"));
+        long steps = progress_steps(ckpt);
+        if (!(steps > before))
+            fail_msg("run %d stopped at step %ld after one that stopped at %ld: %s", run, steps, before, err);
+        before = steps;
+    }
+    printf("  %d runs stopped at their deadline, then one finished\n", stops);
+    assert_int_equal(rc, 0);
+    assert_true(stops >= 2);
+    assert_non_null(got);
+    assert_int_equal(access(ckpt, F_OK), -1); /* the checkpoint and its progress file served */
+    assert_int_equal(progress_steps(ckpt), -1);
+    gp_test_drop_timing(want);
+    gp_test_drop_timing(got);
+    char *ta = cJSON_PrintUnformatted(want), *tb = cJSON_PrintUnformatted(got);
+    assert_string_equal(ta, tb);
+    free(ta);
+    free(tb);
+    cJSON_Delete(want);
+    cJSON_Delete(got);
+}
+
+/* A deadline without a checkpoint, or one that is not a number, is a usage
+ * error in one line; $GRANPACK_DEADLINE without --checkpoint is not looked at. */
+static void test_bad_deadline_is_a_usage_error(void **state)
+{
+    (void)state;
+    char ckpt[512], err[4096];
+    snprintf(ckpt, sizeof ckpt, "%s/bad_deadline.ckpt", dir);
+    const char *no_ckpt[] = {"--deadline", "10", NULL};
+    const char *negative[] = {"--checkpoint", ckpt, "--deadline", "-3", NULL};
+    const char *const *bad[] = {no_ckpt, negative};
+    cJSON *r;
+    for (int k = 0; k < 2; k++) {
+        assert_int_equal(gp_test_solve(dir, "bad_deadline", SMALL_JOB(1, ""), bad[k], &r, err, sizeof err), 2);
+        assert_null(r);
+        assert_int_equal(gp_test_count_lines(err), 1);
+        assert_non_null(strstr(err, "--deadline"));
+    }
+    const char *with_ckpt[] = {"--checkpoint", ckpt, NULL};
+    setenv("GRANPACK_DEADLINE", "soon", 1);
+    assert_int_equal(gp_test_solve(dir, "bad_deadline", SMALL_JOB(1, ""), with_ckpt, &r, err, sizeof err), 2);
+    assert_int_equal(gp_test_count_lines(err), 1);
+    assert_non_null(strstr(err, "GRANPACK_DEADLINE"));
+    assert_int_equal(gp_test_solve(dir, "bad_deadline", SMALL_JOB(1, ""), NULL, &r, err, sizeof err), 0);
+    unsetenv("GRANPACK_DEADLINE");
+    assert_non_null(r);
+    cJSON_Delete(r);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -288,6 +387,8 @@ int main(void)
         cmocka_unit_test(test_results_differ_only_in_threads),
         cmocka_unit_test(test_bad_threads_option_or_environment_is_a_usage_error),
         cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
+        cmocka_unit_test(test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result),
+        cmocka_unit_test(test_bad_deadline_is_a_usage_error),
     };
     return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);
 }
