@@ -7,8 +7,8 @@
  * seeds 1..seeds), so the same campaign text always yields the same jobs with
  * the same keys.  A job's key is the SHA-256 of its canonical JSON; a point's
  * key is that of the job without its seed.  The scheduler's own fields
- * (max_attempts, time_limit, threads) go into no job, so changing them changes
- * no key. */
+ * (max_attempts, time_limit, task_time_limit, threads) go into no job, so
+ * changing them changes no key. */
 #include "campaign.h"
 #include "gp_limits.h"
 #include "job.h"
@@ -374,7 +374,7 @@ typedef struct {
 typedef struct {
     const char *name;
     int n_particles, seeds, max_attempts, threads;
-    double time_limit;
+    double time_limit, task_time_limit;
     axis friction, ike;
     axis pdamp, drag;
     saxis stress;
@@ -465,7 +465,8 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
 static const char *const top_keys[] = {
     "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
     "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
-    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "threads", NULL};
+    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "task_time_limit",
+    "threads", NULL};
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
 static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
@@ -585,6 +586,15 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         return -1;
     if (present)
         s->time_limit = d;
+    /* One task's (or local attempt's) share of the job's time_limit. */
+    s->task_time_limit = s->time_limit;
+    if (get_scalar(v, root, "task_time_limit", "$", R_TIME_LIMIT, &d, &present) != 0)
+        return -1;
+    if (present && d > s->time_limit)
+        return fail(v, "$.task_time_limit", "must not exceed time_limit (%.17g > %.17g): time_limit "
+                    "is the whole job's, summed over its tasks", d, s->time_limit);
+    if (present)
+        s->task_time_limit = d;
     s->threads = GP_CAMPAIGN_DEFAULT_THREADS;
     if (get_scalar(v, root, "threads", "$", R_THREADS, &d, &present) != 0)
         return -1;
@@ -882,6 +892,7 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         c->seeds = s.seeds;
         c->max_attempts = s.max_attempts;
         c->time_limit = s.time_limit;
+        c->task_time_limit = s.task_time_limit;
         c->threads = s.threads;
         c->spec = gp_util_json_canonical(root);
         if (!c->name || !c->spec)

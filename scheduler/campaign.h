@@ -10,7 +10,8 @@
 
 /* Defaults of the scheduler's own campaign fields. */
 #define GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS 3
-#define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time per attempt */
+#define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time of a job, all its
+                                                          tasks summed; also a task's by default */
 #define GP_CAMPAIGN_DEFAULT_THREADS 1
 #define GP_CAMPAIGN_MAX_THREADS 256 /* job.schema.json threads maximum (granpack-solve --threads) */
 
@@ -37,7 +38,9 @@ typedef struct {
     char *spec;     /* canonical text of the whole campaign */
     int seeds;
     int max_attempts;
-    double time_limit;
+    double time_limit;      /* seconds of wall time of the whole job: its tasks summed */
+    double task_time_limit; /* of one Slurm task or one local attempt (<= time_limit; default
+                               time_limit); an execution setting like threads */
     int threads;    /* solver threads per job (granpack-solve --threads): an execution
                        setting, in no job's JSON, key or point */
     gp_campaign_point *points;

@@ -20,7 +20,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GP_STORE_SCHEMA_VERSION 3
+#define GP_STORE_SCHEMA_VERSION 5
 
 struct gp_store {
     sqlite3 *db;
@@ -172,8 +172,25 @@ static const char schema_v2_sql[] =
 static const char schema_v3_sql[] =
     "ALTER TABLE campaigns ADD COLUMN threads INTEGER NOT NULL DEFAULT 1;";
 
+/* Version 4: reserved for the solver revision of each attempt (provenance,
+ * issue 15 points 1-3); a placeholder that changes nothing in this branch. */
+static const char schema_v4_sql[] = "";
+
+/* Version 5, jobs longer than one task: the campaign's task_time_limit (an
+ * execution setting like time_limit, which is now the whole job's; NULL:
+ * time_limit, as campaigns of older granpacks ran), and per attempt the host
+ * its solver ran on (a Slurm node; the attempt's `host` is the runner's) and
+ * the steps of the job's checkpoint when it ended (CKPT.progress; NULL: none
+ * or 0),
+ * by which a task stopped at its time limit is told to have made progress. */
+static const char schema_v5_sql[] =
+    "ALTER TABLE campaigns ADD COLUMN task_time_limit REAL;"
+    "ALTER TABLE attempts ADD COLUMN node TEXT;"
+    "ALTER TABLE attempts ADD COLUMN checkpoint_steps INTEGER;";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
-static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql};
+static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
+                                                                schema_v4_sql, schema_v5_sql};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -383,6 +400,9 @@ static const char *col_text(sqlite3_stmt *st, int i)
     return t ? t : "";
 }
 
+static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id);
+static int record_chain(gp_store *s, const gp_attempt *a);
+
 static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source, long long *id)
 {
     sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1");
@@ -514,6 +534,8 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
     int rc = begin(s);
     if (rc == 0)
         rc = upsert_campaign(s, c, source, campaign_id);
+    if (rc == 0)
+        rc = store_task_time_limit(s, c, *campaign_id);
     if (rc == 0)
         rc = insert_points(s, c, *campaign_id, point_ids);
     if (rc == 0)
@@ -842,6 +864,8 @@ static const char *outcome_name(gp_outcome o)
     case GP_OUTCOME_REQUEUE: return "interrupted";
     case GP_OUTCOME_FAILED: return "failed";
     case GP_OUTCOME_REJECTED: return "rejected";
+    case GP_OUTCOME_CONTINUED: return "continued";
+    case GP_OUTCOME_OUT_OF_TIME: return "out_of_time";
     }
     return "?";
 }
@@ -919,7 +943,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     gp_job_state next;
     switch (a->outcome) {
     case GP_OUTCOME_DONE: next = GP_JOB_DONE; break;
-    case GP_OUTCOME_REQUEUE: next = GP_JOB_QUEUED; break;
+    case GP_OUTCOME_REQUEUE:
+    case GP_OUTCOME_CONTINUED: next = GP_JOB_QUEUED; break;
     case GP_OUTCOME_FAILED:
         failures++;
         next = failures >= max_attempts ? GP_JOB_FAILED : GP_JOB_QUEUED;
@@ -981,6 +1006,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         dberr(s, "record attempt");
         goto fail;
     }
+    if (record_chain(s, a) != 0)
+        goto fail;
     if (end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)
         goto fail;
     if (a->outcome == GP_OUTCOME_DONE && insert_states(s, job, a) != 0)
@@ -1400,4 +1427,61 @@ int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids,
         return -1;
     }
     return 0;
+}
+
+/* --- jobs longer than one task (schema version 5) ----------------------- */
+
+/* The campaign's task_time_limit, beside what upsert_campaign stores. */
+static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id)
+{
+    sqlite3_stmt *st = prep(s, "UPDATE campaigns SET task_time_limit = ?2 WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_double(st, 2, c->task_time_limit > 0 ? c->task_time_limit : c->time_limit);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "store campaign");
+}
+
+/* The node and checkpoint steps of the attempt gp_store_finish has just
+ * inserted, in its transaction. */
+static int record_chain(gp_store *s, const gp_attempt *a)
+{
+    sqlite3_stmt *st = prep(s, "UPDATE attempts SET node = ?1, checkpoint_steps = ?2"
+                               " WHERE id = last_insert_rowid()");
+    if (!st)
+        return -1;
+    bind_opt_text(st, 1, a->node && *a->node ? a->node : NULL);
+    if (a->checkpoint_steps > 0)
+        sqlite3_bind_int64(st, 2, a->checkpoint_steps);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "record attempt");
+}
+
+int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c)
+{
+    memset(c, 0, sizeof *c);
+    sqlite3_stmt *st = prep(s, "SELECT c.time_limit, ifnull(c.task_time_limit, c.time_limit),"
+                               " (SELECT total(wall_seconds) FROM attempts WHERE job = j.id),"
+                               " (SELECT count(*) FROM attempts WHERE job = j.id),"
+                               " (SELECT ifnull(checkpoint_steps, 0) FROM attempts WHERE job = j.id"
+                               "  ORDER BY id DESC LIMIT 1)"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        c->time_limit = sqlite3_column_double(st, 0);
+        c->task_time_limit = sqlite3_column_double(st, 1);
+        c->wall_seconds = sqlite3_column_double(st, 2);
+        c->attempts = sqlite3_column_int(st, 3);
+        c->checkpoint_steps = sqlite3_column_int64(st, 4);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return seterr(s, "%s: no job %lld", s->path, job);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "read job");
 }

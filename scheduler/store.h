@@ -45,7 +45,7 @@ const char *gp_store_errmsg(const gp_store *s);
 
 /* Inserts the campaign (by name; a known name is updated) and those of its
  * points and jobs the database does not hold yet, in one transaction.  The
- * scheduler fields (max_attempts, time_limit, threads) are the campaign's
+ * scheduler fields (max_attempts, time_limit, task_time_limit, threads) are the campaign's
  * row, not its jobs': changing only them adds and changes no job or point.
  * Returns 0, -1 on a database error, or GP_STORE_TOO_LARGE (nothing
  * written) when the campaign would then hold more than
@@ -111,7 +111,11 @@ typedef enum {
     GP_OUTCOME_DONE,      /* result stored, job done */
     GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */
     GP_OUTCOME_FAILED,    /* counts against max_attempts, requeued while attempts remain */
-    GP_OUTCOME_REJECTED   /* the solver rejected the job: failed, no retry */
+    GP_OUTCOME_REJECTED,  /* the solver rejected the job: failed, no retry */
+    GP_OUTCOME_CONTINUED, /* stopped at its task's time limit after a newer checkpoint: back to
+                             the queue to go on (the next task of a chain), not a failure */
+    GP_OUTCOME_OUT_OF_TIME /* the job's wall time, its attempts summed, reached the campaign's
+                              time_limit: failed, no retry */
 } gp_outcome;
 
 typedef struct {
@@ -137,6 +141,8 @@ typedef struct {
     long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */
     int slurm_array_index;    /* the task's index in that array */
     const char *slurm_state;  /* the task's last Slurm state (COMPLETED, FAILED...), or NULL */
+    const char *node;         /* the host the solver ran on (a Slurm node), or NULL */
+    long long checkpoint_steps; /* steps of the job's checkpoint at the end (CKPT.progress), 0: none */
 } gp_attempt;
 
 /* Records an attempt of a job that self holds, and moves the job on; its Slurm
@@ -237,5 +243,18 @@ int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, 
  * gp_store_cancel.  *out is a new array (free()). */
 int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
                           gp_slurm_task_row **out, size_t *n);
+
+/* A job's chain of attempts so far (jobs longer than one task, schema
+ * version 5): its campaign's limits, the wall time of all its attempts
+ * summed, how many there are, and the checkpoint steps the latest one left
+ * (0: none recorded).  Returns 0, or -1 (no such job, database error). */
+typedef struct {
+    double time_limit;      /* the whole job's */
+    double task_time_limit; /* one task's or local attempt's */
+    double wall_seconds;
+    int attempts;
+    long long checkpoint_steps;
+} gp_job_chain;
+int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c);
 
 #endif

@@ -156,13 +156,12 @@ static int parse_args(int argc, char **argv, job_args *a)
     return resolve_deadline(a, deadline, t0);
 }
 
-/* How long before its deadline a run stops: max(5 s, 2 %) of the time it
- * was given, and at most half of it (a test's deadline of a few seconds
- * still leaves it time to work). */
+/* How long before its deadline a run stops: 2 % of the time it was given,
+ * at least 5 s, but that 5 s at most a tenth of the time (a run given less
+ * than 50 s, as in the tests, still works 90 % of it). */
 static double deadline_margin(double span)
 {
-    double m = fmax(DEADLINE_MARGIN_MIN, DEADLINE_MARGIN_FRACTION * span);
-    return fmin(m, 0.5 * span);
+    return fmax(DEADLINE_MARGIN_FRACTION * span, fmin(DEADLINE_MARGIN_MIN, 0.1 * span));
 }
 
 /* Arms a one-shot timer (SIGALRM, on_signal) for the margin before the

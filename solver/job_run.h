@@ -4,8 +4,8 @@
  * usage (nothing written), 75 stopped by SIGTERM/SIGINT or at its deadline
  * (checkpointed: run again to continue).  With --checkpoint, a deadline
  * (--deadline S: wall seconds from the start; $GRANPACK_DEADLINE: a Unix
- * time; the earlier wins) makes the run checkpoint and stop max(5 s, 2 %)
- * of the time it was given before it (at most half of that time), besides
+ * time; the earlier wins) makes the run checkpoint and stop max(2 %, 5 s)
+ * of the time it was given before it (the 5 s at most a tenth of it), besides
  * the checkpoints every --checkpoint-interval.  Each checkpoint is followed
  * by CKPT.progress ("steps N", "wall_seconds W"), removed with it, by which
  * a scheduler tells a run that got further from one that did not.  Threads of the

@@ -266,7 +266,7 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
     assert_non_null(strstr(out, "2 of 2 jobs done"));
     free(out);
-    assert_int_equal(sql(db, "PRAGMA user_version"), 3);
+    assert_int_equal(sql(db, "PRAGMA user_version"), 5);
     assert_int_equal(sql(db, "SELECT threads FROM campaigns"), 1); /* version 3: one thread, as before */
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
                              " WHERE name LIKE 'slurm%'"), 3);

@@ -290,7 +290,7 @@ static long progress_steps(const char *ckpt)
 }
 
 /* --deadline: each run checkpoints and exits 75 shortly before its deadline
- * (here 1 s: the margin is then half of it), each next run goes on from the
+ * (here 1 s: the margin is then a tenth of it), each next run goes on from the
  * checkpoint (the steps of CKPT.progress grow), and the chain ends with the
  * result of an uninterrupted run bit for bit.  One link of the chain is
  * given its deadline by $GRANPACK_DEADLINE (a Unix time) instead. */
