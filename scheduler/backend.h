@@ -1,7 +1,7 @@
 /* backend.h: how the runner starts solver tasks and learns that they ended.
  * The runner (cmd_run.c) owns the queue and the database; a backend only
- * runs "granpack-solve JOB -o RESULT --checkpoint CKPT --threads N"
- * somewhere and reports how each run ended.  The local backend forks and execs on this
+ * runs "granpack-solve JOB -o RESULT --checkpoint CKPT --threads N
+ * --deadline S" somewhere and reports how each run ended.  The local backend forks and execs on this
  * machine; the Slurm backend submits job arrays and polls them.
  *
  * Contract: every task that start() accepted is reported by wait() exactly
@@ -20,7 +20,8 @@ typedef struct {
     long long job_id;
     const char *job_path, *result_path, *checkpoint_path;
     const char *lock_path; /* a file the task holds flock on for its whole life */
-    double time_limit; /* seconds of wall time; 0 for none */
+    double time_limit; /* seconds of wall time of this task; 0 for none.  The solver gets it as
+                          --deadline (it checkpoints and exits 75 shortly before) */
     int threads;       /* the solver's --threads, and the cores the task takes; 0: no
                           --threads (an adopted Slurm task, which has its CPUs already) */
 } gp_task;
@@ -38,6 +39,7 @@ typedef struct {
     int slurm_array_index;
     char slurm_state[32];   /* the task's last Slurm state, "" when never seen */
     char log_path[4096];    /* Slurm's output file of the task, "" for none */
+    char host[256];         /* where the solver ran (a Slurm node), "" when not known */
     char stderr_tail[GP_BACKEND_TAIL + 1];
 } gp_task_end;
 

@@ -105,9 +105,10 @@ static char **solver_environment(void)
 }
 
 /* In the child, between fork and exec: only async-signal-safe calls
- * (`threads` is the --threads value, formatted before the fork, or NULL). */
-static void exec_child(const char *solver, const gp_task *t, const char *threads, char **envp,
-                       int err_w, pid_t parent)
+ * (`threads` and `deadline` are the --threads and --deadline values,
+ * formatted before the fork, or NULL). */
+static void exec_child(const char *solver, const gp_task *t, const char *threads,
+                       const char *deadline, char **envp, int err_w, pid_t parent)
 {
     prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (getppid() != parent) /* the runner died before prctl took effect */
@@ -127,9 +128,18 @@ static void exec_child(const char *solver, const gp_task *t, const char *threads
         dup2(null, 1);
     }
     dup2(err_w, 2);
-    char *argv[] = {(char *)solver, (char *)t->job_path, "-o", (char *)t->result_path,
-                    "--checkpoint", (char *)t->checkpoint_path, threads ? "--threads" : NULL,
-                    (char *)threads, NULL};
+    char *argv[12] = {(char *)solver, (char *)t->job_path, "-o", (char *)t->result_path,
+                      "--checkpoint", (char *)t->checkpoint_path};
+    int n = 6;
+    if (threads) {
+        argv[n++] = "--threads";
+        argv[n++] = (char *)threads;
+    }
+    if (deadline) {
+        argv[n++] = "--deadline";
+        argv[n++] = (char *)deadline;
+    }
+    argv[n] = NULL;
     execve(solver, argv, envp);
     static const char msg[] = "granpack: cannot execute the solver\n";
     ssize_t ignored = write(2, msg, sizeof msg - 1);
@@ -152,8 +162,11 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
                  cores, used, b->cores);
         return -1;
     }
-    char threads[16];
+    char threads[16], deadline[64];
     snprintf(threads, sizeof threads, "%d", t->threads);
+    /* The solver stops itself shortly before the limit (with a checkpoint);
+     * the SIGTERM at the limit is for one that does not. */
+    snprintf(deadline, sizeof deadline, "%.3f", t->time_limit);
     char **envp = solver_environment();
     int fds[2];
     if (!envp || pipe2(fds, O_CLOEXEC) != 0) {
@@ -171,7 +184,8 @@ static int local_start(gp_backend *b, const gp_task *t, char *err, size_t errlen
         return -1;
     }
     if (pid == 0)
-        exec_child(l->solver, t, t->threads > 0 ? threads : NULL, envp, fds[1], parent);
+        exec_child(l->solver, t, t->threads > 0 ? threads : NULL, t->time_limit > 0 ? deadline : NULL,
+                   envp, fds[1], parent);
     free(envp);
     close(fds[1]);
     fcntl(fds[0], F_SETFL, fcntl(fds[0], F_GETFL) | O_NONBLOCK);
@@ -235,6 +249,7 @@ static int reap(local *l, gp_task_end *end)
         end->timed_out = k->timed_out;
         end->stopped = k->stopped;
         end->wall_seconds = gp_util_monotonic() - k->started;
+        gethostname(end->host, sizeof end->host - 1);
         memcpy(end->stderr_tail, k->tail, k->tail_len);
         end->stderr_tail[k->tail_len] = '\0';
         l->tasks[i] = l->tasks[--l->n];

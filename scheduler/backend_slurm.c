@@ -188,7 +188,7 @@ static void report_unsubmitted(slurm *s, size_t i, const char *why)
  * granpack slurm-task. */
 static char *array_script(const slurm *s, const size_t *idx, int n)
 {
-    size_t len = strlen(s->granpack) + strlen(s->solver) + 160;
+    size_t len = strlen(s->granpack) + strlen(s->solver) + 200;
     for (int i = 0; i < n; i++)
         len += strlen(s->tasks[idx[i]].prefix) + 8;
     char *text = malloc(len);
@@ -199,6 +199,9 @@ static char *array_script(const slurm *s, const size_t *idx, int n)
                                  "solver\t%s\n", s->granpack, s->solver);
     if (s->tasks[idx[0]].threads > 0)
         at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", s->tasks[idx[0]].threads);
+    if (s->tasks[idx[0]].time_limit > 0) /* the solver's deadline, to the second and below */
+        at += (size_t)snprintf(text + at, len - at, "limit\t%.3f\n",
+                               fmin(s->tasks[idx[0]].time_limit, GP_LIMIT_TIME_LIMIT));
     for (int i = 0; i < n; i++)
         at += (size_t)snprintf(text + at, len - at, "task\t%s\n", s->tasks[idx[i]].prefix);
     return text;
@@ -356,6 +359,8 @@ static int read_end(const stask *k, gp_task_end *e)
         e->exit_code = exit_code;
         e->signal = int_in(doc, "signal", 0, 255, &sig) ? sig : 0;
         e->wall_seconds = wall >= 0 && wall < 1e12 ? wall : 0;
+        const cJSON *h = cJSON_GetObjectItemCaseSensitive(doc, "host");
+        snprintf(e->host, sizeof e->host, "%s", cJSON_IsString(h) ? h->valuestring : "");
         const cJSON *t = cJSON_GetObjectItemCaseSensitive(doc, "stderr_tail");
         snprintf(e->stderr_tail, sizeof e->stderr_tail, "%s", cJSON_IsString(t) ? t->valuestring : "");
     }

@@ -115,7 +115,13 @@ typedef struct {
     char key[65];
     char campaign_name[128];
     double started; /* epoch */
-    double time_limit;
+    double time_limit;  /* this task's: the campaign's task_time_limit, cut to what is left of
+                           the job's time_limit and (Slurm) to the partition's MaxTime */
+    double job_limit;   /* the campaign's time_limit: the whole job's, its attempts summed */
+    double wall_before; /* wall seconds of the job's earlier attempts */
+    long long steps_before; /* checkpoint steps its latest earlier attempt left (0: none) */
+    int attempts_before;
+    int last_task;      /* its limit is all the job has left: stopped by it, the job is out of time */
     int threads;    /* the solver's --threads (0: an adopted Slurm task's own) */
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
     char *prefix;   /* WORK/c<campaign>-<key>: the job's files are PREFIX.job.json, ... */
@@ -128,6 +134,7 @@ typedef struct {
     long long campaign;
     char work[PATH_MAX - 256]; /* room for the job file names below it */
     char via[GP_SLURM_VIA_LEN]; /* Slurm: "sbatch" or the slurmrestd URL */
+    double max_time;           /* Slurm: the partition's MaxTime in seconds, 0 for none */
     double lease, heartbeat_due, progress_due;
     slot *slots;
     int n_slots, cap_slots;
@@ -396,6 +403,61 @@ static void last_line(const char *tail, char *out, size_t len)
     snprintf(out, len, "%.*s", (int)(n - b), tail + b);
 }
 
+/* The steps of the job's checkpoint, from CKPT.progress (granpack-solve
+ * writes it after each checkpoint); 0 when there is none or it is not ours. */
+static long long checkpoint_steps(const slot *s)
+{
+    char path[PATH_MAX];
+    char *text = gp_util_read_file(slot_file(s, ".ckpt.progress", path, sizeof path), 256, NULL, NULL, 0);
+    long long steps = 0;
+    if (!text || sscanf(text, "steps %lld", &steps) != 1 || steps < 0)
+        steps = 0;
+    free(text);
+    return steps;
+}
+
+/* Whether the task stopped at its time limit: by the backend, or by the
+ * solver itself at its deadline (an exit 75 that nobody asked for). */
+static int at_limit(const gp_task_end *e)
+{
+    return e->timed_out || (e->exit_code == GP_RUN_EXIT_INTERRUPTED && !e->stopped);
+}
+
+/* A task stopped at its time limit goes on as the next task of the job's
+ * chain when it left a checkpoint of more steps than the one it started
+ * from (CKPT.progress); without, it is a failed attempt.  Sets a->outcome
+ * and error. */
+static void decide_at_limit(const slot *s, const gp_task_end *e, gp_attempt *a, char *error, size_t len)
+{
+    if (a->checkpoint_steps > s->steps_before) {
+        a->outcome = GP_OUTCOME_CONTINUED;
+        snprintf(error, len, "task time limit of %g s reached after %.1f s with a checkpoint at step %lld "
+                 "(from %lld); continued", s->time_limit, e->wall_seconds, a->checkpoint_steps,
+                 s->steps_before);
+    } else {
+        a->outcome = GP_OUTCOME_FAILED;
+        snprintf(error, len, "time limit of %g s exceeded (stopped after %.1f s%s) without a newer "
+                 "checkpoint", s->time_limit, e->wall_seconds, e->timed_out ? "" : " at its deadline");
+    }
+}
+
+/* A job whose attempts have used its time_limit, or whose last task (given
+ * all the time it had left) stopped at its limit, is out of time for good:
+ * a continued or failed attempt then ends it. */
+static void check_job_time(const slot *s, const gp_task_end *e, gp_attempt *a, char *error, size_t len)
+{
+    double total = s->wall_before + e->wall_seconds;
+    if ((a->outcome == GP_OUTCOME_CONTINUED || a->outcome == GP_OUTCOME_FAILED) &&
+        ((at_limit(e) && s->last_task) || total >= s->job_limit)) {
+        char last[512];
+        snprintf(last, sizeof last, "%s", error);
+        a->outcome = GP_OUTCOME_OUT_OF_TIME;
+        snprintf(error, len, "job time limit of %g s reached: %.1f s of wall time in %d attempts "
+                 "(raise time_limit, submit again and retry to go on); last: %s", s->job_limit, total,
+                 s->attempts_before + 1, last);
+    }
+}
+
 /* Decides the outcome of an ended task and records it.  Returns 0, or -1 on
  * a database error. */
 static int record_end(runner *r, slot *s, const gp_task_end *e)
@@ -410,8 +472,10 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .slurm_job_id = e->slurm_job_id,
         .slurm_array_index = e->slurm_array_index,
         .slurm_state = e->slurm_state[0] ? e->slurm_state : NULL,
+        .node = e->host,
+        .checkpoint_steps = checkpoint_steps(s),
     };
-    char error[1024] = "", line[512], path[PATH_MAX], perr[512] = "";
+    char error[2048] = "", line[512], path[PATH_MAX], perr[512] = "";
     /* A result that is too large (or not a file) is refused unread: the
      * attempt fails and nothing of it is stored. */
     char why[256];
@@ -440,10 +504,8 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
             r->fatal = 1;
             say(r, "cannot submit to Slurm: %s; stopping (submitted tasks go on)", line);
         }
-    } else if (e->timed_out) {
-        a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "time limit of %g s exceeded (stopped after %.1f s)",
-                 s->time_limit, e->wall_seconds);
+    } else if (at_limit(e)) {
+        decide_at_limit(s, e, &a, error, sizeof error);
     } else if (e->exit_code == GP_RUN_EXIT_INTERRUPTED || (e->stopped && e->exit_code < 0)) {
         a.outcome = GP_OUTCOME_REQUEUE;
         snprintf(error, sizeof error, "interrupted (exit %d, signal %d); requeued", e->exit_code,
@@ -467,6 +529,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         snprintf(error, sizeof error, "crashed: killed by signal %d (%s)%s%s", e->signal,
                  strsignal(e->signal), line[0] ? ": " : "", line);
     }
+    check_job_time(s, e, &a, error, sizeof error);
     if (error[0])
         a.error = error;
     a.result = parsed ? text : NULL; /* a result that is refused is not kept */
@@ -478,17 +541,21 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     } else if (rc == 0) {
         event_line(r, s, "was cancelled or reclaimed meanwhile; its outcome is discarded");
     } else {
-        char what[1200];
+        char what[2200];
         if (next == GP_JOB_DONE) {
             r->done_here++;
             r->wall_here += e->wall_seconds;
             snprintf(what, sizeof what, "done in %.1f s", e->wall_seconds);
-            static const char *const files[] = {".ckpt", ".job.json", ".result.json",
-                                                ".end.json", ".lock"};
+            static const char *const files[] = {".ckpt", ".ckpt.progress", ".job.json",
+                                                ".result.json", ".end.json", ".lock"};
             for (size_t i = 0; i < sizeof files / sizeof files[0]; i++)
                 unlink(slot_file(s, files[i], path, sizeof path)); /* done jobs never run again */
             if (e->log_path[0])
                 unlink(e->log_path);
+        } else if (a.outcome == GP_OUTCOME_CONTINUED) {
+            snprintf(what, sizeof what, "reached its task time limit (%g s) with a checkpoint at step"
+                     " %lld; continued (%.0f of its %g s used)", s->time_limit, a.checkpoint_steps,
+                     s->wall_before + e->wall_seconds, s->job_limit);
         } else if (a.outcome == GP_OUTCOME_REQUEUE) {
             snprintf(what, sizeof what, e->not_submitted ? "not submitted; requeued"
                      : "checkpointed and requeued");
@@ -508,6 +575,29 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     return rc < 0 ? -1 : 0;
 }
 
+/* Reads the job's chain of attempts so far into the slot and sets its
+ * task's time limit: the campaign's task_time_limit, at most the partition's
+ * MaxTime, at most what is left of the job's time_limit (then it is the last
+ * task).  Returns 0, or -1 on a database error (said). */
+static int load_chain(runner *r, slot *s)
+{
+    gp_job_chain c;
+    if (gp_store_job_chain(r->store, s->job, &c) != 0) {
+        say(r, "%s", gp_store_errmsg(r->store));
+        return -1;
+    }
+    s->job_limit = c.time_limit;
+    s->wall_before = c.wall_seconds;
+    s->steps_before = c.checkpoint_steps;
+    s->attempts_before = c.attempts;
+    double left = c.time_limit - c.wall_seconds, limit = c.task_time_limit;
+    if (r->max_time > 0 && r->max_time < limit)
+        limit = r->max_time;
+    s->last_task = left <= limit;
+    s->time_limit = s->last_task ? left : limit;
+    return 0;
+}
+
 static int start_one(runner *r, gp_claim *c)
 {
     slot *s = add_slot(r, c->id, c->campaign, c->key, c->campaign_name, c->seed, c->time_limit,
@@ -517,14 +607,25 @@ static int start_one(runner *r, gp_claim *c)
         say(r, "out of memory");
         return -1;
     }
+    if (load_chain(r, s) != 0) {
+        remove_slot(r, s);
+        return -1;
+    }
+    gp_outcome failed = GP_OUTCOME_FAILED;
+    if (s->time_limit <= 0) { /* retried without a larger time_limit */
+        failed = GP_OUTCOME_OUT_OF_TIME;
+        snprintf(err, sizeof err, "job time limit of %g s reached: %.1f s of wall time in %d attempts "
+                 "(raise time_limit, submit again and retry to go on)", s->job_limit, s->wall_before,
+                 s->attempts_before);
+    }
     gp_task t = slot_task(s, paths);
     unlink(t.result_path); /* never mistake an old attempt's result for this one's */
-    if (gp_util_write_atomic(t.job_path, c->job_json, strlen(c->job_json)) != 0)
+    if (!err[0] && gp_util_write_atomic(t.job_path, c->job_json, strlen(c->job_json)) != 0)
         snprintf(err, sizeof err, "cannot write %s: %s", t.job_path, strerror(errno));
     if (!err[0] && gp_backend_start(r->be, &t, err, sizeof err) == 0)
         return 0;
     /* Could not start: an attempt that failed, so it cannot loop forever. */
-    gp_attempt a = {.outcome = GP_OUTCOME_FAILED, .started = s->started,
+    gp_attempt a = {.outcome = failed, .started = s->started,
                     .finished = gp_util_now(), .exit_code = -1, .error = err};
     gp_job_state next;
     if (gp_store_finish(r->store, s->job, &r->self, &a, &next) < 0)
@@ -878,6 +979,11 @@ static int adopt_tasks(runner *r)
     for (size_t i = 0; i < n; i++) {
         slot *s = add_slot(r, v[i].job, v[i].campaign, v[i].key, v[i].campaign_name, v[i].seed,
                            v[i].time_limit, 0, v[i].work_dir);
+        if (s && load_chain(r, s) != 0) { /* its limits and progress, as at its submission */
+            remove_slot(r, s);
+            free(v);
+            return -1;
+        }
         char paths[4][PATH_MAX];
         gp_task t = s ? slot_task(s, paths) : (gp_task){0};
         if (!s || gp_backend_slurm_adopt(r->be, &t, v[i].array_name, v[i].array_index,

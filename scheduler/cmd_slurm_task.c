@@ -6,6 +6,8 @@
  *   solver<TAB>/abs/path/granpack-solve
  *   threads<TAB>N                    (the array's --cpus-per-task; absent in
  *                                     scripts of a granpack before threads)
+ *   limit<TAB>SECONDS                (the task's time limit, which Slurm's --time
+ *                                     rounds up to minutes; absent: none)
  *   task<TAB>/abs/work/c1-KEY        (one line per array index, in order)
  *
  * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds
@@ -13,6 +15,9 @@
  *
  *   granpack-solve PREFIX.job.json -o PREFIX.result.json.tmp --checkpoint PREFIX.ckpt
  *       --threads N                  (when the script has N)
+ *       --deadline S                 (when it has a limit: S is what is left of
+ *                                     it when the solver starts, so the solver
+ *                                     checkpoints and exits 75 before Slurm's kill)
  *
  * with stderr passed through (to the array's output file) and its tail kept,
  * renames the result into place (readers never see a torn one), and last
@@ -22,6 +27,7 @@
  * shared over NFS).  A requeued task runs again from its checkpoint. */
 #include "backend.h"
 #include "cli.h"
+#include "gp_limits.h"
 #include "slurm.h"
 #include "util.h"
 
@@ -88,7 +94,8 @@ static void keep(tail *t, const char *p, size_t n)
     t->len += n;
 }
 
-static pid_t start_solver(const char *solver, const char *prefix, const char *threads, int err_w)
+static pid_t start_solver(const char *solver, const char *prefix, const char *threads,
+                          const char *deadline, int err_w)
 {
     char job[FILE_LEN], tmp[FILE_LEN], ckpt[FILE_LEN];
     snprintf(job, sizeof job, "%s.job.json", prefix);
@@ -103,15 +110,25 @@ static pid_t start_solver(const char *solver, const char *prefix, const char *th
     dup2(err_w, 2);
     signal(SIGTERM, SIG_DFL);
     signal(SIGINT, SIG_DFL);
-    char *argv[] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt, threads ? "--threads" : NULL,
-                    (char *)threads, NULL};
+    char *argv[12] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt};
+    int n = 6;
+    if (threads) {
+        argv[n++] = "--threads";
+        argv[n++] = (char *)threads;
+    }
+    if (deadline) {
+        argv[n++] = "--deadline";
+        argv[n++] = (char *)deadline;
+    }
+    argv[n] = NULL;
     execv(solver, argv);
     dprintf(2, "granpack slurm-task: cannot execute the solver %s: %s\n", solver, strerror(errno));
     _exit(127);
 }
 
 /* Runs the solver to its end, passing its stderr through; returns its wait status. */
-static int run_solver(const char *solver, const char *prefix, const char *threads, tail *t)
+static int run_solver(const char *solver, const char *prefix, const char *threads,
+                      const char *deadline, tail *t)
 {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
@@ -125,7 +142,7 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGUSR1, &sa, NULL);
     sigaction(SIGUSR2, &sa, NULL);
-    pid_t pid = start_solver(solver, prefix, threads, fds[1]);
+    pid_t pid = start_solver(solver, prefix, threads, deadline, fds[1]);
     close(fds[1]);
     if (pid < 0) {
         close(fds[0]);
@@ -193,6 +210,7 @@ static const char help[] =
 
 int gp_cmd_slurm_task(int argc, char **argv)
 {
+    double started = gp_util_monotonic();
     const char *idx = getenv("SLURM_ARRAY_TASK_ID");
     if (argc == 2 && strcmp(argv[1], "--help") == 0) {
         fputs(help, stdout);
@@ -222,6 +240,13 @@ int gp_cmd_slurm_task(int argc, char **argv)
         return GP_EXIT_USAGE;
     }
     int has_threads = script_line(text, "threads", 0, threads, sizeof threads) == 0;
+    char limit_text[64], deadline[64];
+    double limit = 0;
+    if (script_line(text, "limit", 0, limit_text, sizeof limit_text) == 0) {
+        limit = strtod(limit_text, &end);
+        if (*end || !(limit > 0 && limit <= GP_LIMIT_TIME_LIMIT))
+            limit = 0; /* not ours: Slurm's --time still holds */
+    }
     free(text);
     snprintf(lock_path, sizeof lock_path, "%s.lock", prefix);
     snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
@@ -235,8 +260,11 @@ int gp_cmd_slurm_task(int argc, char **argv)
     unlink(end_path);
     unlink(tmp);
     double t0 = gp_util_monotonic();
+    /* The limit counts from the task's start: the wait for the lock is in it. */
+    double left = limit - (t0 - started);
+    snprintf(deadline, sizeof deadline, "%.3f", left > 0.001 ? left : 0.001);
     tail t = {.len = 0};
-    int status = run_solver(solver, prefix, has_threads ? threads : NULL, &t);
+    int status = run_solver(solver, prefix, has_threads ? threads : NULL, limit > 0 ? deadline : NULL, &t);
     if (status == -1) {
         fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
         status = 127 << 8;

@@ -3,9 +3,11 @@
  * checkpointing after each, and writes a result whose numbers depend only on
  * the job text (so they are identical however often it was interrupted).
  *
- *   fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N]
+ *   fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N] [--deadline S]
  *
- * The result records N (default 1) as its "threads", as the real one does.
+ * The result records N (default 1) as its "threads", as the real one does;
+ * --deadline is only logged (it never stops at it, and writes no CKPT.progress:
+ * to the scheduler, a fake solver stopped at its time limit made no progress).
  * Environment (seed lists are comma-separated):
  *   FAKE_SOLVE_MS            total sleep in ms (default 200), in 10 chunks
  *   FAKE_SOLVE_CRASH_SEEDS   abort() halfway (a crash), every attempt
@@ -293,13 +295,22 @@ static int done(int rc, char *job_text, cJSON *job)
 
 int main(int argc, char **argv)
 {
-    if ((argc != 6 && argc != 8) || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0 ||
-        (argc == 8 && (strcmp(argv[6], "--threads") != 0 || atoi(argv[7]) < 1))) {
-        fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N]\n");
+    const char *threads_arg = "1", *deadline_arg = NULL;
+    int bad = argc < 6 || strcmp(argv[2], "-o") != 0 || strcmp(argv[4], "--checkpoint") != 0;
+    for (int k = 6; !bad && k < argc; k += 2) {
+        if (k + 1 < argc && strcmp(argv[k], "--threads") == 0 && atoi(argv[k + 1]) >= 1)
+            threads_arg = argv[k + 1];
+        else if (k + 1 < argc && strcmp(argv[k], "--deadline") == 0 && atof(argv[k + 1]) > 0)
+            deadline_arg = argv[k + 1];
+        else
+            bad = 1;
+    }
+    if (bad) {
+        fprintf(stderr, "usage: fake_solve JOB.json -o RESULT.json --checkpoint CKPT [--threads N] [--deadline S]\n");
         return 2;
     }
     const char *job_path = argv[1], *result = argv[3], *ckpt = argv[5];
-    int threads = argc == 8 ? atoi(argv[7]) : 1;
+    int threads = atoi(threads_arg);
     const char *cpus = getenv("SLURM_CPUS_PER_TASK");
     char *job_text = slurp(job_path);
     cJSON *job = job_text ? cJSON_Parse(job_text) : NULL;
@@ -342,7 +353,9 @@ int main(int argc, char **argv)
         logf_line("resume %s %ld", ckpt, chunk);
     }
     logf_line("start %s %ld", ckpt, (long)s);
-    logf_line("threads %s cpus %ld", argc == 8 ? argv[7] : "1", cpus ? atol(cpus) : 0);
+    logf_line("threads %s cpus %ld", threads_arg, cpus ? atol(cpus) : 0);
+    if (deadline_arg)
+        logf_line("deadline %s%.0ld", deadline_arg, 0);
     logf_line("SLURM_JWT %s%.0ld", getenv("SLURM_JWT") ? "set" : "unset", 0);
     count_threads(threads);
     fprintf(stderr, "fake_solve: seed %ld from chunk %d\n", s, chunk);
