@@ -359,6 +359,7 @@ static int read_end(const stask *k, gp_task_end *e)
         e->exit_code = exit_code;
         e->signal = int_in(doc, "signal", 0, 255, &sig) ? sig : 0;
         e->wall_seconds = wall >= 0 && wall < 1e12 ? wall : 0;
+        e->timed_out |= cJSON_IsTrue(cJSON_GetObjectItemCaseSensitive(doc, "timed_out"));
         const cJSON *h = cJSON_GetObjectItemCaseSensitive(doc, "host");
         snprintf(e->host, sizeof e->host, "%s", cJSON_IsString(h) ? h->valuestring : "");
         const cJSON *t = cJSON_GetObjectItemCaseSensitive(doc, "stderr_tail");

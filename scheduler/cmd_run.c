@@ -946,6 +946,10 @@ static int slurm_backend(runner *r, const run_options *o, const char *solver)
         return GP_EXIT_FAIL;
     }
     snprintf(r->via, sizeof r->via, "%s", gp_slurm_via(cluster));
+    /* A task longer than the partition allows would be refused or killed
+     * early: each gets at most MaxTime (and the job goes on in more tasks). */
+    if (gp_slurm_max_time(cluster, o->partition, &r->max_time, err, sizeof err) != 0)
+        say(r, "cannot read the partition's MaxTime (%s); tasks get their campaign's task_time_limit", err);
     gp_slurm_options so = {
         .granpack = self,
         .solver = solver_abs,

@@ -20,9 +20,10 @@
  *                                     checkpoints and exits 75 before Slurm's kill)
  *
  * with stderr passed through (to the array's output file) and its tail kept,
+ * stops the solver at the limit (SIGTERM, SIGKILL after $GRANPACK_KILL_GRACE),
  * renames the result into place (readers never see a torn one), and last
- * writes PREFIX.end.json atomically: exit code, signal, wall time, its Slurm
- * ids and the stderr tail.  The scheduler reads the end record once Slurm
+ * writes PREFIX.end.json atomically: exit code, signal, wall time, whether it
+ * was stopped at the limit (timed_out), its Slurm ids and the stderr tail.  The scheduler reads the end record once Slurm
  * says the task is over.  It never touches the database (SQLite must not be
  * shared over NFS).  A requeued task runs again from its checkpoint. */
 #include "backend.h"
@@ -40,12 +41,43 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #define FILE_LEN (PATH_MAX + 32) /* PREFIX (< PATH_MAX) plus a suffix */
 
 static volatile pid_t solver_pid;
+static volatile sig_atomic_t limit_hits; /* SIGALRMs of the task's limit: 1 SIGTERM sent, 2 SIGKILL */
+
+/* The task's limit in seconds: Slurm's --time is whole minutes, so the
+ * task enforces its own limit as the local backend does: SIGTERM to the
+ * solver at the limit (it has normally stopped at its deadline already),
+ * SIGKILL a grace period later ($GRANPACK_KILL_GRACE, default 10 s). */
+static void on_limit(int sig)
+{
+    (void)sig;
+    if (solver_pid <= 0)
+        return;
+    limit_hits++;
+    kill(solver_pid, limit_hits == 1 ? SIGTERM : SIGKILL);
+}
+
+/* A one-shot timer at `limit` seconds from now, then every `grace` seconds. */
+static void arm_limit(double limit, double grace)
+{
+    struct itimerval it;
+    memset(&it, 0, sizeof it);
+    it.it_value.tv_sec = (time_t)limit;
+    it.it_value.tv_usec = (suseconds_t)((limit - (double)(time_t)limit) * 1e6);
+    it.it_interval.tv_sec = (time_t)grace;
+    it.it_interval.tv_usec = (suseconds_t)((grace - (double)(time_t)grace) * 1e6);
+    if (it.it_value.tv_sec == 0 && it.it_value.tv_usec == 0)
+        it.it_value.tv_usec = 1;
+    if (it.it_interval.tv_sec == 0 && it.it_interval.tv_usec == 0)
+        it.it_interval.tv_usec = 1;
+    setitimer(ITIMER_REAL, &it, NULL);
+}
 
 /* Slurm signals the batch step; the solver must hear it too (it
  * checkpoints and exits 75 on SIGTERM). */
@@ -126,9 +158,10 @@ static pid_t start_solver(const char *solver, const char *prefix, const char *th
     _exit(127);
 }
 
-/* Runs the solver to its end, passing its stderr through; returns its wait status. */
+/* Runs the solver to its end, passing its stderr through, and stops it at
+ * `limit` seconds (0: none); returns its wait status. */
 static int run_solver(const char *solver, const char *prefix, const char *threads,
-                      const char *deadline, tail *t)
+                      const char *deadline, double limit, tail *t)
 {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
@@ -142,6 +175,8 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGUSR1, &sa, NULL);
     sigaction(SIGUSR2, &sa, NULL);
+    sa.sa_handler = on_limit;
+    sigaction(SIGALRM, &sa, NULL);
     pid_t pid = start_solver(solver, prefix, threads, deadline, fds[1]);
     close(fds[1]);
     if (pid < 0) {
@@ -149,6 +184,12 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
         return -1;
     }
     solver_pid = pid;
+    if (limit > 0) {
+        const char *g = getenv("GRANPACK_KILL_GRACE");
+        char *end;
+        double grace = g ? strtod(g, &end) : 0;
+        arm_limit(limit, g && *g && !*end && grace > 0 && grace < 3600 ? grace : 10.0);
+    }
     char buf[4096];
     ssize_t r;
     while ((r = read(fds[0], buf, sizeof buf)) != 0) {
@@ -166,6 +207,9 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     while (waitpid(pid, &status, 0) < 0)
         if (errno != EINTR)
             return -1;
+    struct itimerval off;
+    memset(&off, 0, sizeof off);
+    setitimer(ITIMER_REAL, &off, NULL);
     return status;
 }
 
@@ -186,6 +230,7 @@ static int write_end(const char *prefix, int status, double wall, long index, co
     cJSON_AddNumberToObject(end, "exit_code", WIFEXITED(status) ? WEXITSTATUS(status) : -1);
     cJSON_AddNumberToObject(end, "signal", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     cJSON_AddNumberToObject(end, "wall_seconds", wall);
+    cJSON_AddBoolToObject(end, "timed_out", limit_hits > 0);
     cJSON_AddNumberToObject(end, "slurm_job_id", (double)env_ll("SLURM_JOB_ID"));
     cJSON_AddNumberToObject(end, "array_job_id", (double)env_ll("SLURM_ARRAY_JOB_ID"));
     cJSON_AddNumberToObject(end, "array_index", (double)index);
@@ -264,7 +309,8 @@ int gp_cmd_slurm_task(int argc, char **argv)
     double left = limit - (t0 - started);
     snprintf(deadline, sizeof deadline, "%.3f", left > 0.001 ? left : 0.001);
     tail t = {.len = 0};
-    int status = run_solver(solver, prefix, has_threads ? threads : NULL, limit > 0 ? deadline : NULL, &t);
+    int status = run_solver(solver, prefix, has_threads ? threads : NULL, limit > 0 ? deadline : NULL,
+                            left > 0.001 ? left : 0.001, &t);
     if (status == -1) {
         fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
         status = 127 << 8;

@@ -76,6 +76,17 @@ int gp_slurm_cancel(gp_slurm *c, const char *const *tasks, size_t n, char *err, 
 
 void gp_slurm_free(gp_slurm *c);
 
+/* The MaxTime of `partition` (NULL: the cluster's default partition) in
+ * seconds, 0 when it has none (UNLIMITED): scontrol show partition, or
+ * slurmrestd's GET /partitions.  Returns 0, or -1 with err set (no such
+ * partition, no answer). */
+int gp_slurm_max_time(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen);
+
+/* A time in Slurm's format ("MM", "MM:SS", "HH:MM:SS", "D-HH", "D-HH:MM",
+ * "D-HH:MM:SS"; "UNLIMITED" or "INFINITE" for none) in seconds: 0 for none,
+ * -1 when the text is none of these. */
+double gp_slurm_parse_time(const char *text);
+
 /* The cluster's MaxArraySize (scontrol show config), or
  * GP_SLURM_DEFAULT_MAX_ARRAY when it cannot be asked. */
 int gp_slurm_max_array_size(void);
@@ -89,6 +100,7 @@ typedef struct {
     int (*submit)(gp_slurm *c, const gp_slurm_array *a, long long *id, char *err, size_t errlen);
     int (*list)(gp_slurm *c, gp_slurm_task_state **out, size_t *n, char *err, size_t errlen);
     int (*cancel)(gp_slurm *c, const char *const *tasks, size_t n, char *err, size_t errlen);
+    int (*max_time)(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen);
     void (*destroy)(gp_slurm *c);
 } gp_slurm_ops;
 

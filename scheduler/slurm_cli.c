@@ -333,6 +333,45 @@ static int cli_cancel(gp_slurm *c, const char *const *tasks, size_t n, char *err
     return rc == 0 ? 0 : -1;
 }
 
+/* scontrol show partition -o: one line per partition, "KEY=VALUE" words;
+ * the one named `partition`, or else the one with Default=YES. */
+static int cli_max_time(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen)
+{
+    (void)c;
+    char *argv[] = {"scontrol", "show", "partition", "-o", NULL}, *out;
+    if (run(argv, NULL, &out, err, errlen) != 0) {
+        free(out);
+        return -1;
+    }
+    int found = 0;
+    for (char *line = out ? strtok(out, "\n") : NULL; line && !found; line = strtok(NULL, "\n")) {
+        char name[256] = "", max[64] = "";
+        int dflt = 0;
+        for (char *w = line; w && *w; w = strchr(w, ' '), w = w ? w + 1 : NULL) {
+            size_t n = strcspn(w, " ");
+            if (strncmp(w, "PartitionName=", 14) == 0)
+                snprintf(name, sizeof name, "%.*s", (int)(n - 14), w + 14);
+            else if (strncmp(w, "MaxTime=", 8) == 0)
+                snprintf(max, sizeof max, "%.*s", (int)(n - 8), w + 8);
+            else if (strncmp(w, "Default=YES", n) == 0 && n == 11)
+                dflt = 1;
+        }
+        if (partition ? strcmp(name, partition) != 0 : !dflt)
+            continue;
+        found = 1;
+        *seconds = gp_slurm_parse_time(max);
+        if (*seconds < 0) {
+            snprintf(err, errlen, "scontrol: partition %s has a MaxTime granpack cannot read: \"%s\"", name, max);
+            free(out);
+            return -1;
+        }
+    }
+    free(out);
+    if (!found)
+        snprintf(err, errlen, "scontrol: no partition %s", partition ? partition : "is the default");
+    return found ? 0 : -1;
+}
+
 static void cli_destroy(gp_slurm *c)
 {
     free(c);
@@ -342,6 +381,7 @@ static const gp_slurm_ops cli_ops = {
     .submit = cli_submit,
     .list = cli_list,
     .cancel = cli_cancel,
+    .max_time = cli_max_time,
     .destroy = cli_destroy,
 };
 

@@ -5,6 +5,8 @@
  *   GET    /slurm/v0.0.38/jobs         {"jobs": [{"array_job_id", "array_task_id",
  *                                       "array_task_string", "job_state", "name", ...}]}
  *   DELETE /slurm/v0.0.38/job/A_I
+ *   GET    /slurm/v0.0.38/partitions   {"partitions": [{"name", "flags": ["default"...],
+ *                                       "max_time_limit": minutes, -1 for none}]}
  *
  * authenticated by the headers X-SLURM-USER-NAME (the calling user) and
  * X-SLURM-USER-TOKEN (a JWT).  Every answer carries "errors": a non-empty
@@ -298,6 +300,32 @@ static int rest_cancel(gp_slurm *g, const char *const *tasks, size_t n, char *er
     return rc;
 }
 
+static int rest_max_time(gp_slurm *g, const char *partition, double *seconds, char *err,
+                         size_t errlen)
+{
+    cJSON *ans = request((rest *)g, "GET", GP_REST_API "/partitions", NULL, err, errlen);
+    if (!ans)
+        return -1;
+    const cJSON *p;
+    int found = 0;
+    cJSON_ArrayForEach(p, cJSON_GetObjectItemCaseSensitive(ans, "partitions")) {
+        int dflt = 0;
+        const cJSON *f;
+        cJSON_ArrayForEach(f, cJSON_GetObjectItemCaseSensitive(p, "flags"))
+            dflt |= cJSON_IsString(f) && strcmp(f->valuestring, "default") == 0;
+        if (partition ? strcmp(str(p, "name"), partition) != 0 : !dflt)
+            continue;
+        long long minutes = num(p, "max_time_limit", -1);
+        *seconds = minutes > 0 && minutes < 0xffffffffLL ? 60.0 * (double)minutes : 0; /* -1, INFINITE: none */
+        found = 1;
+        break;
+    }
+    cJSON_Delete(ans);
+    if (!found)
+        snprintf(err, errlen, "slurmrestd: no partition %s", partition ? partition : "is the default");
+    return found ? 0 : -1;
+}
+
 static void rest_destroy(gp_slurm *g)
 {
     rest *c = (rest *)g;
@@ -309,6 +337,7 @@ static const gp_slurm_ops rest_ops = {
     .submit = rest_submit,
     .list = rest_list,
     .cancel = rest_cancel,
+    .max_time = rest_max_time,
     .destroy = rest_destroy,
 };
 
