@@ -1485,3 +1485,71 @@ int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c)
         return seterr(s, "%s: no job %lld", s->path, job);
     return rc == SQLITE_ROW ? 0 : dberr(s, "read job");
 }
+
+int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
+                      int (*attempt_fn)(const gp_attempt_row *, void *), void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
+                               " j.job, j.error, c.max_attempts, c.time_limit,"
+                               " ifnull(c.task_time_limit, c.time_limit), c.threads"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st), stop = 0;
+    if (rc == SQLITE_ROW) {
+        gp_job_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign_name = col_text(st, 1),
+            .campaign = sqlite3_column_int64(st, 2),
+            .seed = sqlite3_column_int(st, 3),
+            .state = col_text(st, 4),
+            .failures = sqlite3_column_int(st, 5),
+            .key = col_text(st, 6),
+            .job_json = col_text(st, 7),
+            .error = sqlite3_column_type(st, 8) == SQLITE_NULL ? NULL : col_text(st, 8),
+            .max_attempts = sqlite3_column_int(st, 9),
+            .time_limit = sqlite3_column_double(st, 10),
+            .task_time_limit = sqlite3_column_double(st, 11),
+            .threads = sqlite3_column_int(st, 12),
+        };
+        stop = job_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return 1;
+    if (rc != SQLITE_ROW)
+        return dberr(s, "read job");
+    if (stop)
+        return 0;
+    st = prep(s, "SELECT id, host, pid, node, started, finished, wall_seconds, exit_code, signal,"
+                 " outcome, error, slurm_job_id, slurm_array_index, slurm_state, checkpoint_steps"
+                 " FROM attempts WHERE job = ?1 ORDER BY id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_attempt_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .host = col_text(st, 1),
+            .pid = (long)sqlite3_column_int64(st, 2),
+            .node = col_text(st, 3),
+            .started = sqlite3_column_double(st, 4),
+            .finished = sqlite3_column_double(st, 5),
+            .wall_seconds = sqlite3_column_double(st, 6),
+            .exit_code = sqlite3_column_int(st, 7),
+            .signal = sqlite3_column_int(st, 8),
+            .outcome = col_text(st, 9),
+            .error = col_text(st, 10),
+            .slurm_job_id = sqlite3_column_int64(st, 11),
+            .slurm_array_index = sqlite3_column_int(st, 12),
+            .slurm_state = col_text(st, 13),
+            .checkpoint_steps = sqlite3_column_int64(st, 14),
+        };
+        stop = attempt_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list attempts");
+    return 0;
+}

@@ -257,4 +257,31 @@ typedef struct {
 } gp_job_chain;
 int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c);
 
+/* One job for granpack show: its row and its campaign's execution settings,
+ * then its attempts in order.  Strings are valid during the callback only;
+ * absent texts are "" (error: NULL). */
+typedef struct {
+    long long id, campaign;
+    const char *campaign_name, *state, *key, *job_json, *error;
+    int seed, failures, max_attempts, threads;
+    double time_limit, task_time_limit;
+} gp_job_row;
+
+typedef struct {
+    long long id;
+    const char *host, *node, *outcome, *error, *slurm_state;
+    long pid;
+    double started, finished, wall_seconds;
+    int exit_code, signal;
+    long long slurm_job_id;  /* 0: not run by Slurm */
+    int slurm_array_index;
+    long long checkpoint_steps; /* 0: none recorded */
+} gp_attempt_row;
+
+/* Calls job_fn with the job, then attempt_fn with each attempt (a callback
+ * returning non-zero stops the walk).  Returns 0, 1 when there is no such
+ * job, -1 on a database error. */
+int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
+                      int (*attempt_fn)(const gp_attempt_row *, void *), void *arg);
+
 #endif

@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include "test_sched_chain.h"
 #include "test_sched_util.h"
 
 static char *export_csv(const char *db, int per_job)
@@ -184,7 +185,8 @@ static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_blo
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "bad", 6, "1e-3", "\"max_attempts\": 2, \"time_limit\": 1.5");
+    char *camp = sched_campaign(dir, "bad", 6, "1e-3",
+                                "\"max_attempts\": 2, \"time_limit\": 60, \"task_time_limit\": 1.5");
     const char *env[] = {"FAKE_SOLVE_MS=100", "FAKE_SOLVE_CRASH_SEEDS=2", "FAKE_SOLVE_HANG_SEEDS=3",
                          "FAKE_SOLVE_FAIL_SEEDS=4", "FAKE_SOLVE_CRASH_ONCE_SEEDS=5",
                          "FAKE_SOLVE_REJECT_SEEDS=6", "GRANPACK_KILL_GRACE=0.3", NULL};
@@ -208,10 +210,12 @@ static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_blo
     s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 2");
     assert_non_null(strstr(s, "crashed: killed by signal 6"));
     free(s);
-    /* hang (ignores SIGTERM): stopped at the time limit, twice */
+    /* hang (ignores SIGTERM, no checkpoint progress): stopped at the task's
+     * time limit, twice, each a failed attempt */
     assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 3 AND state = 'failed'"), 2);
     s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 3");
     assert_non_null(strstr(s, "time limit of 1.5 s exceeded"));
+    assert_non_null(strstr(s, "without a newer checkpoint"));
     free(s);
     /* exit 1 with a result of status "error": its message is the job's error */
     s = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 4 AND state = 'failed'");
@@ -421,6 +425,78 @@ static void test_cancel_stops_running_jobs_at_the_next_heartbeat(void **state)
     sched_rm_rf(dir);
 }
 
+/* A job needing about 2.8 times its task_time_limit, on the local backend:
+ * each attempt stops at its deadline with a checkpoint (exit 75), is
+ * continued (not a failure), and the chain of 3 or 4 ends with the numbers
+ * of the uninterrupted run bit for bit. */
+static void test_job_longer_than_its_task_time_limit_finishes_as_a_chain(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *ref = sched_fmt("%s/ref.db", dir), *db = sched_fmt("%s/g.db", dir);
+    double wall = sched_chain_reference(dir, ref);
+    char *limits = sched_chain_limits(wall);
+    char *camp = sched_chain_campaign(dir, "chain", limits);
+    const char *env[] = {"GRANPACK_SOLVE=" SCHED_CHAIN_SOLVER, NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *out;
+    int rc = sched_gp(db, env, &out, "run", NULL);
+    if (rc != 0 || !strstr(out, "continued"))
+        fail_msg("exit %d: %s", rc, out);
+    free(out);
+    printf("  reference %.2f s, %s\n", wall, limits);
+    sched_chain_assert(db, ref);
+    /* the solver was told its deadline and said it stopped there */
+    char *tail = sched_sql_text(db, "SELECT stderr_tail FROM attempts WHERE outcome = 'continued'");
+    assert_non_null(strstr(tail, "before the deadline"));
+    free(tail);
+    /* granpack show lists the chain */
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "1", NULL), 0);
+    assert_non_null(strstr(out, "continued"));
+    assert_non_null(strstr(out, "\"n_particles\""));
+    free(out);
+    sched_rm_rf(dir);
+    free(dir), free(ref), free(db), free(limits), free(camp);
+}
+
+/* A job's attempts share its time_limit: a hanging solver (it ignores its
+ * deadline and SIGTERM and leaves no checkpoint progress) is killed at its
+ * task limit, a failed attempt; the next attempt gets only what is left of
+ * the job's time, is killed at that too, and the job fails for good (out of
+ * time) with attempts to spare.  Retried without a larger time_limit, it
+ * fails again at once, without starting a solver. */
+static void test_job_that_used_its_time_limit_fails_out_of_time(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/s.log", dir);
+    char *camp = sched_campaign(dir, "slow", 1, "1e-3",
+                                "\"max_attempts\": 5, \"time_limit\": 1.5, \"task_time_limit\": 1");
+    char *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    const char *env[] = {"FAKE_SOLVE_HANG_SEEDS=1", "GRANPACK_KILL_GRACE=0.2", log_env, NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    char *out;
+    assert_int_equal(sched_gp(db, env, &out, "run", NULL), 1);
+    free(out);
+    assert_int_equal(count(db, "SELECT state = 'failed' AND failures = 2 FROM jobs"), 1);
+    char *s = sched_sql_text(db, "SELECT group_concat(outcome, ' ') FROM (SELECT outcome FROM attempts"
+                                 " ORDER BY id)");
+    assert_string_equal(s, "failed out_of_time");
+    free(s);
+    s = sched_sql_text(db, "SELECT error FROM jobs");
+    assert_non_null(strstr(s, "job time limit of 1.5 s reached"));
+    free(s);
+    /* the solver was given its deadline: the task's limit, then what was left */
+    assert_int_equal(sched_count_in_file(log, "deadline 1.000"), 1);
+    assert_int_equal(sched_count_in_file(log, "start"), 2);
+    assert_int_equal(sched_gp(db, NULL, NULL, "retry", NULL), 0);
+    assert_int_equal(sched_gp(db, env, &out, "run", NULL), 1);
+    assert_non_null(strstr(out, "job time limit of 1.5 s reached"));
+    free(out);
+    assert_int_equal(sched_count_in_file(log, "start"), 2);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts WHERE outcome = 'out_of_time'"), 2);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(log), free(camp), free(log_env);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -434,6 +510,8 @@ int main(void)
         cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
         cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
         cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
+        cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
+        cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
     };
     return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
 }
