@@ -12,6 +12,8 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include "slurm.h"
+#include "test_sched_chain.h"
 #include "test_sched_util.h"
 
 #define REAL_SOLVER GP_BUILD_DIR "/granpack-solve"
@@ -249,7 +251,7 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     char *camp = small_campaign(dir, "old", 1, NULL);
     assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
     /* Take it back to what granpack wrote before the Slurm backend (schema 1),
-     * and before threads (schema 3). */
+     * before threads (schema 3) and before chains of tasks (schema 5). */
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     assert_int_equal(sqlite3_exec(h, "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
@@ -257,6 +259,9 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
                                      "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_state;"
                                      "ALTER TABLE campaigns DROP COLUMN threads;"
+                                     "ALTER TABLE campaigns DROP COLUMN task_time_limit;"
+                                     "ALTER TABLE attempts DROP COLUMN node;"
+                                     "ALTER TABLE attempts DROP COLUMN checkpoint_steps;"
                                      "PRAGMA user_version = 1;", NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
@@ -268,6 +273,9 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     free(out);
     assert_int_equal(sql(db, "PRAGMA user_version"), 5);
     assert_int_equal(sql(db, "SELECT threads FROM campaigns"), 1); /* version 3: one thread, as before */
+    /* version 5: no task_time_limit (a task may take all of time_limit, as before) */
+    assert_int_equal(sql(db, "SELECT task_time_limit IS NULL FROM campaigns"), 1);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE node IS NOT NULL"), 2);
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
                              " WHERE name LIKE 'slurm%'"), 3);
     assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL"), 2);
@@ -746,6 +754,153 @@ static void test_refused_submission_stops_the_run_and_requeues_its_jobs(void **s
     free(camp);
 }
 
+/* Acceptance (issue 15): a job that needs about 2.8 times its
+ * task_time_limit runs on the cluster as a chain of 3 or 4 tasks, each in a
+ * new array (a task stopped at its deadline with a newer checkpoint is
+ * requeued, not failed), with the numbers of an uninterrupted local run bit
+ * for bit.  The limits are seconds (Slurm's --time is then 1 minute): the
+ * task tells the solver its deadline to the second. */
+static void test_job_longer_than_its_task_time_limit_is_a_chain_of_tasks(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *ref = sched_fmt("%s/ref.db", dir), *db = sched_fmt("%s/g.db", dir);
+    double wall = sched_chain_reference(dir, ref);
+    char *limits = sched_chain_limits(wall);
+    char *camp = sched_chain_campaign(dir, "chain", limits);
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    reset_shim_logs();
+    char *out;
+    if (run_demo(db, &out, "--backend", "slurm", NULL) != 0)
+        fail_msg("run: %s", out);
+    free(out);
+    printf("  reference %.2f s, %s\n", wall, limits);
+    int tasks = sched_chain_assert(db, ref);
+    /* every task its own submission, with its Slurm ids and node */
+    assert_int_equal(shim_calls("sbatch", "--time=1 "), tasks);
+    assert_int_equal(sql(db, "SELECT count(DISTINCT slurm_job_id) FROM attempts"), tasks);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL OR node IS NULL"), 0);
+    assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 0);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_state != 'COMPLETED'"),
+                     tasks - 1); /* a continued task exits 75: FAILED to Slurm */
+    assert_int_equal(gp(db, NULL, &out, "show", "1", NULL), 0);
+    char *id = sched_fmt("%lld_0", sql(db, "SELECT max(slurm_job_id) FROM attempts"));
+    assert_non_null(strstr(out, id));
+    assert_non_null(strstr(out, "continued"));
+    free(out);
+    free(id);
+    sched_rm_rf(dir);
+    free(dir), free(ref), free(db), free(limits), free(camp);
+}
+
+/* A task whose solver neither stops at its deadline nor on SIGTERM (the
+ * fake solver's hang, which leaves no checkpoint progress) is killed at its
+ * limit by its task (SIGTERM, then SIGKILL): a failed attempt each time,
+ * until max_attempts. */
+static void test_task_killed_at_its_limit_before_a_checkpoint_is_a_failed_attempt(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "hang", 1, "1e-2",
+                                "\"max_attempts\": 2, \"time_limit\": 600, \"task_time_limit\": 1");
+    const char *env[] = {"FAKE_SOLVE_HANG_SEEDS=1", "GRANPACK_KILL_GRACE=0.3", POLL, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *out;
+    int rc = gp(db, env, &out, "run", "--backend", "slurm", NULL);
+    if (rc != 1 || !strstr(out, "(no attempts left)"))
+        fail_msg("exit %d: %s", rc, out);
+    free(out);
+    assert_int_equal(sql(db, "SELECT state = 'failed' AND failures = 2 FROM jobs"), 1);
+    assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE outcome = 'failed' AND signal = 9"
+                             " AND slurm_job_id > 0 AND wall_seconds < 30"), 2);
+    assert_int_equal(sql(db, "SELECT count(DISTINCT slurm_job_id) FROM attempts"), 2);
+    char *err = sched_sql_text(db, "SELECT error FROM jobs");
+    assert_non_null(strstr(err, "time limit of 1 s exceeded"));
+    assert_non_null(strstr(err, "without a newer checkpoint"));
+    free(err);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(camp);
+}
+
+/* The default partition's name (sinfo marks it with '*'), malloc'd. */
+static char *default_partition(void)
+{
+    char *argv[] = {"/usr/bin/env", "sinfo", "-h", "-o", "%P", NULL};
+    char *out = NULL;
+    assert_int_equal(sched_run(argv, NULL, &out), 0);
+    char *star = strchr(out, '*');
+    assert_non_null(star);
+    *star = '\0';
+    char *line = strrchr(out, '\n');
+    char *name = strdup(line ? line + 1 : out);
+    free(out);
+    return name;
+}
+
+static void set_max_time(const char *value)
+{
+    char *part = default_partition();
+    char *p = sched_fmt("PartitionName=%s", part), *t = sched_fmt("MaxTime=%s", value);
+    char *argv[] = {"/usr/bin/env", "scontrol", "update", p, t, NULL};
+    assert_int_equal(sched_run(argv, NULL, NULL), 0);
+    free(part), free(p), free(t);
+}
+
+static int restore_max_time(void **state)
+{
+    if (have_slurm)
+        set_max_time("UNLIMITED");
+    return cancel_leftovers(state);
+}
+
+/* A task gets at most its partition's MaxTime, read by scontrol (sbatch) or
+ * from slurmrestd: with MaxTime 1 minute, a task_time_limit of 10 minutes
+ * becomes --time=1 and a solver deadline of 60 s. */
+static void test_task_time_limit_is_cut_to_the_partitions_max_time(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *rest = sched_fmt("%s/r.db", dir);
+    char *log = sched_fmt("%s/s.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    char *camp = sched_campaign(dir, "capped", 1, "1e-2", "\"time_limit\": 3600, \"task_time_limit\": 600");
+    const char *env[] = {POLL, log_env, NULL};
+    set_max_time("1");
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(gp(rest, NULL, NULL, "submit", camp, NULL), 0);
+    reset_shim_logs();
+    char *out;
+    if (gp(db, env, &out, "run", "--backend", "slurm", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    free(out);
+    assert_int_equal(shim_calls("sbatch", "--time=1 "), 1);
+    if (gp(rest, env, &out, "run", "--backend", "slurm", "--slurm-rest", getenv("GP_SLURM_REST"), NULL) != 0)
+        fail_msg("slurmrestd run: %s", out);
+    free(out);
+    /* both solvers were told the minute (less the moment the task took to start it) */
+    assert_int_equal(sched_count_in_file(log, "deadline 59.") + sched_count_in_file(log, "deadline 60.000"), 2);
+    char *q = "SELECT count(*) FROM attempts WHERE outcome = 'done'";
+    assert_int_equal(sql(db, q) + sql(rest, q), 2);
+    set_max_time("UNLIMITED");
+    sched_rm_rf(dir);
+    free(dir), free(db), free(rest), free(log), free(log_env), free(camp);
+}
+
+/* Slurm's time format, as scontrol prints MaxTime. */
+static void test_slurm_times_are_read_in_every_format(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *text;
+        double seconds;
+    } v[] = {{"UNLIMITED", 0}, {"INFINITE", 0}, {"5", 300}, {"5:30", 330}, {"01:02:03", 3723},
+             {"2-00:00:00", 172800}, {"1-02", 93600}, {"1-02:05", 93900}, {"", -1}, {"5:", -1},
+             {"1-", -1}, {"abc", -1}, {"1:2:3:4", -1}, {"-5", -1}, {"9999999999", -1}};
+    for (size_t i = 0; i < sizeof v / sizeof v[0]; i++)
+        if (gp_slurm_parse_time(v[i].text) != v[i].seconds)
+            fail_msg("\"%s\": %g, not %g", v[i].text, gp_slurm_parse_time(v[i].text), v[i].seconds);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -758,6 +913,11 @@ int main(void)
         cmocka_unit_test_teardown(test_requeued_task_resumes_from_its_checkpoint, cancel_leftovers),
         cmocka_unit_test_teardown(test_cancel_scancels_tasks_even_without_a_scheduler, cancel_leftovers),
         cmocka_unit_test_teardown(test_refused_submission_stops_the_run_and_requeues_its_jobs, cancel_leftovers),
+        cmocka_unit_test_teardown(test_job_longer_than_its_task_time_limit_is_a_chain_of_tasks, cancel_leftovers),
+        cmocka_unit_test_teardown(test_task_killed_at_its_limit_before_a_checkpoint_is_a_failed_attempt,
+                                  cancel_leftovers),
+        cmocka_unit_test_teardown(test_task_time_limit_is_cut_to_the_partitions_max_time, restore_max_time),
+        cmocka_unit_test(test_slurm_times_are_read_in_every_format),
     };
     return cmocka_run_group_tests_name("sched_slurm", tests, setup, teardown);
 }
