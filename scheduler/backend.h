@@ -120,6 +120,14 @@ gp_backend *gp_backend_slurm_new(struct gp_slurm *cluster, const gp_slurm_option
 int gp_backend_slurm_adopt(gp_backend *b, const gp_task *t, const char *name, int index,
                            long long array_job_id);
 
+/* The solver's command line, "SOLVER JOB -o RESULT --checkpoint CKPT
+ * [--threads T] [--deadline S]" (threads, deadline: NULL to leave out), into
+ * argv[GP_BACKEND_ARGV], NULL-terminated.  Allocates nothing: a child
+ * between fork and exec may call it. */
+#define GP_BACKEND_ARGV 12
+void gp_backend_solver_argv(char **argv, const char *solver, const char *job, const char *result,
+                            const char *checkpoint, const char *threads, const char *deadline);
+
 /* The PREFIX of a task's files (its job_path less ".job.json") into out. */
 int gp_backend_task_prefix(const gp_task *t, char *out, size_t len);
 

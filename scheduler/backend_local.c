@@ -82,6 +82,27 @@ static void drain(task *t)
     }
 }
 
+void gp_backend_solver_argv(char **argv, const char *solver, const char *job, const char *result,
+                            const char *checkpoint, const char *threads, const char *deadline)
+{
+    int n = 0;
+    argv[n++] = (char *)solver;
+    argv[n++] = (char *)job;
+    argv[n++] = "-o";
+    argv[n++] = (char *)result;
+    argv[n++] = "--checkpoint";
+    argv[n++] = (char *)checkpoint;
+    if (threads) {
+        argv[n++] = "--threads";
+        argv[n++] = (char *)threads;
+    }
+    if (deadline) {
+        argv[n++] = "--deadline";
+        argv[n++] = (char *)deadline;
+    }
+    argv[n] = NULL;
+}
+
 extern char **environ;
 
 /* The solver's environment: ours less what a solver must not see, the Slurm
@@ -128,18 +149,9 @@ static void exec_child(const char *solver, const gp_task *t, const char *threads
         dup2(null, 1);
     }
     dup2(err_w, 2);
-    char *argv[12] = {(char *)solver, (char *)t->job_path, "-o", (char *)t->result_path,
-                      "--checkpoint", (char *)t->checkpoint_path};
-    int n = 6;
-    if (threads) {
-        argv[n++] = "--threads";
-        argv[n++] = (char *)threads;
-    }
-    if (deadline) {
-        argv[n++] = "--deadline";
-        argv[n++] = (char *)deadline;
-    }
-    argv[n] = NULL;
+    char *argv[GP_BACKEND_ARGV];
+    gp_backend_solver_argv(argv, solver, t->job_path, t->result_path, t->checkpoint_path, threads,
+                           deadline);
     execve(solver, argv, envp);
     static const char msg[] = "granpack: cannot execute the solver\n";
     ssize_t ignored = write(2, msg, sizeof msg - 1);

@@ -142,17 +142,8 @@ static pid_t start_solver(const char *solver, const char *prefix, const char *th
     dup2(err_w, 2);
     signal(SIGTERM, SIG_DFL);
     signal(SIGINT, SIG_DFL);
-    char *argv[12] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt};
-    int n = 6;
-    if (threads) {
-        argv[n++] = "--threads";
-        argv[n++] = (char *)threads;
-    }
-    if (deadline) {
-        argv[n++] = "--deadline";
-        argv[n++] = (char *)deadline;
-    }
-    argv[n] = NULL;
+    char *argv[GP_BACKEND_ARGV];
+    gp_backend_solver_argv(argv, solver, job, tmp, ckpt, threads, deadline);
     execv(solver, argv);
     dprintf(2, "granpack slurm-task: cannot execute the solver %s: %s\n", solver, strerror(errno));
     _exit(127);
