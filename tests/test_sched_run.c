@@ -497,6 +497,50 @@ static void test_job_that_used_its_time_limit_fails_out_of_time(void **state)
     free(dir), free(db), free(log), free(camp), free(log_env);
 }
 
+/* task_time_limit is an execution setting: submitting the campaign again
+ * with only it changed adds, changes and requeues no job; more than
+ * time_limit is a one-line error naming it (exit 2, nothing changed).
+ * granpack show says the limits, and refuses a bad or unknown job id. */
+static void test_task_time_limit_is_an_execution_setting_shown_by_show(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *c1 = sched_campaign(dir, "sweep", 2, "1e-2", NULL), *out;
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", c1, NULL), 0);
+    static const char rows[] = "SELECT group_concat(id || ' ' || key || ' ' || job || ' ' || state, char(10))"
+                               " FROM (SELECT * FROM jobs ORDER BY id)";
+    char *before = sched_sql_text(db, rows);
+    char *c2 = sched_campaign(dir, "sweep", 2, "1e-2", "\"time_limit\": 1000, \"task_time_limit\": 100");
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", c2, NULL), 0);
+    assert_non_null(strstr(out, "0 new"));
+    free(out);
+    char *after = sched_sql_text(db, rows);
+    assert_string_equal(before, after);
+    assert_null(strstr(after, "task_time_limit"));
+    assert_int_equal(count(db, "SELECT task_time_limit = 100 AND time_limit = 1000 FROM campaigns"), 1);
+    char *c3 = sched_campaign(dir, "sweep", 2, "1e-2", "\"time_limit\": 10, \"task_time_limit\": 100");
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", c3, NULL), 2);
+    assert_non_null(strstr(out, "$.task_time_limit: must not exceed time_limit"));
+    assert_true(strchr(out, '\n') == out + strlen(out) - 1);
+    free(out);
+    assert_int_equal(count(db, "SELECT task_time_limit = 100 AND time_limit = 1000 FROM campaigns"), 1);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "2", NULL), 0);
+    assert_non_null(strstr(out, "time_limit 1000 s (the job), task_time_limit 100 s"));
+    assert_non_null(strstr(out, "seed 2, queued"));
+    assert_non_null(strstr(out, "0 attempts"));
+    free(out);
+    const char *bad[] = {"99", "0", "x", "2x", NULL};
+    for (int k = 0; bad[k]; k++) {
+        assert_int_equal(sched_gp(db, NULL, &out, "show", bad[k], NULL), 2);
+        assert_true(strchr(out, '\n') == out + strlen(out) - 1); /* one line */
+        free(out);
+    }
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "1", "2", NULL), 2);
+    free(out);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(c1), free(c2), free(c3), free(before), free(after);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -512,6 +556,7 @@ int main(void)
         cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
         cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
         cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
+        cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
     };
     return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
 }
