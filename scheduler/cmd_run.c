@@ -94,9 +94,9 @@ static const char help[] =
     "                   $SLURM_JWT) instead of running sbatch, squeue and scancel\n"
     "A failed task is submitted again (up to max_attempts); a requeued or preempted one\n"
     "goes on from its checkpoint, and one continued at its time limit goes on in a new\n"
-    "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM leave the submitted tasks running;\n"
-    "granpack run --backend slurm again re-attaches to them (nothing is submitted twice)\n"
-    "and takes in the results that came meanwhile.\n\n"
+    "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM\n"
+    "leave the submitted tasks running; granpack run --backend slurm again re-attaches\n"
+    "to them (nothing is submitted twice) and takes in the results that came meanwhile.\n\n"
     "Exit status: 0 all selected jobs done, 1 some failed (or an error),\n"
     "128+signal when stopped by a signal.\n";
 

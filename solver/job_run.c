@@ -171,6 +171,8 @@ static void arm_deadline(const job_args *a)
     if (a->deadline <= 0)
         return;
     double left = a->deadline - deadline_margin(a->deadline) - (wall_clock() - a->started);
+    if (left > 1e9)
+        return; /* decades away: as good as none, and a time_t it fits */
     if (left < 1e-6)
         left = 1e-6; /* a zero it_value would disarm the timer */
     struct itimerval it;
