@@ -5,7 +5,6 @@
 #include "store.h"
 #include "util.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -80,27 +79,25 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
 
 int gp_cmd_show(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    const char *db = NULL;
-    int c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("show", "bad option %s", argv[optind - 1]);
+    const char *db = NULL, *arg = NULL;
+    for (int k = 1; k < argc; k++) {
+        if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
+            fputs(help, stdout);
+            return GP_EXIT_OK;
+        } else if (strcmp(argv[k], "--db") == 0 && k + 1 < argc) {
+            db = argv[++k];
+        } else if (strncmp(argv[k], "--db=", 5) == 0) {
+            db = argv[k] + 5;
+        } else if (argv[k][0] == '-' && argv[k][1]) {
+            return gp_cli_usage("show", "bad option %s", argv[k]);
+        } else if (arg) {
+            return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[k]);
+        } else {
+            arg = argv[k];
         }
     }
-    if (optind == argc)
+    if (!arg)
         return gp_cli_usage("show", "which job? give its id");
-    if (optind != argc - 1)
-        return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[optind + 1]);
-    const char *arg = argv[optind];
     char *end;
     long long id = strtoll(arg, &end, 10);
     if (!*arg || *end || id < 1 || arg[0] == '+' || arg[0] == ' ')
