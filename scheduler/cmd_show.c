@@ -39,8 +39,9 @@ typedef struct {
 static int show_job(const gp_job_row *j, void *arg)
 {
     (void)arg;
-    gp_util_line(stdout, "job %lld: campaign %s (%lld), seed %d, %s, %d of %d attempts failed", j->id,
-                 j->campaign_name, j->campaign, j->seed, j->state, j->failures, j->max_attempts);
+    gp_util_line(stdout, "job %lld: campaign %s (%lld), seed %d, %s, %d failed attempt%s (max_attempts %d)",
+                 j->id, j->campaign_name, j->campaign, j->seed, j->state, j->failures,
+                 j->failures == 1 ? "" : "s", j->max_attempts);
     printf("key %s\n", j->key);
     printf("limits: time_limit %g s (the job), task_time_limit %g s (one attempt or task), threads %d\n",
            j->time_limit, j->task_time_limit, j->threads);
