@@ -6,6 +6,8 @@
  *   solver<TAB>/abs/path/granpack-solve
  *   threads<TAB>N                    (the array's --cpus-per-task; absent in
  *                                     scripts of a granpack before threads)
+ *   limit<TAB>SECONDS                (the task's time limit, which Slurm's --time
+ *                                     rounds up to minutes; absent: none)
  *   task<TAB>/abs/work/c1-KEY        (one line per array index, in order)
  *
  * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds
@@ -13,15 +15,20 @@
  *
  *   granpack-solve PREFIX.job.json -o PREFIX.result.json.tmp --checkpoint PREFIX.ckpt
  *       --threads N                  (when the script has N)
+ *       --deadline S                 (when it has a limit: S is what is left of
+ *                                     it when the solver starts, so the solver
+ *                                     checkpoints and exits 75 before Slurm's kill)
  *
  * with stderr passed through (to the array's output file) and its tail kept,
+ * stops the solver at the limit (SIGTERM, SIGKILL after $GRANPACK_KILL_GRACE),
  * renames the result into place (readers never see a torn one), and last
- * writes PREFIX.end.json atomically: exit code, signal, wall time, its Slurm
- * ids and the stderr tail.  The scheduler reads the end record once Slurm
+ * writes PREFIX.end.json atomically: exit code, signal, wall time, whether it
+ * was stopped at the limit (timed_out), its Slurm ids and the stderr tail.  The scheduler reads the end record once Slurm
  * says the task is over.  It never touches the database (SQLite must not be
  * shared over NFS).  A requeued task runs again from its checkpoint. */
 #include "backend.h"
 #include "cli.h"
+#include "gp_limits.h"
 #include "slurm.h"
 #include "util.h"
 
@@ -34,12 +41,43 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/file.h>
+#include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #define FILE_LEN (PATH_MAX + 32) /* PREFIX (< PATH_MAX) plus a suffix */
 
 static volatile pid_t solver_pid;
+static volatile sig_atomic_t limit_hits; /* SIGALRMs of the task's limit: 1 SIGTERM sent, 2 SIGKILL */
+
+/* The task's limit in seconds: Slurm's --time is whole minutes, so the
+ * task enforces its own limit as the local backend does: SIGTERM to the
+ * solver at the limit (it has normally stopped at its deadline already),
+ * SIGKILL a grace period later ($GRANPACK_KILL_GRACE, default 10 s). */
+static void on_limit(int sig)
+{
+    (void)sig;
+    if (solver_pid <= 0)
+        return;
+    limit_hits++;
+    kill(solver_pid, limit_hits == 1 ? SIGTERM : SIGKILL);
+}
+
+/* A one-shot timer at `limit` seconds from now, then every `grace` seconds. */
+static void arm_limit(double limit, double grace)
+{
+    struct itimerval it;
+    memset(&it, 0, sizeof it);
+    it.it_value.tv_sec = (time_t)limit;
+    it.it_value.tv_usec = (suseconds_t)((limit - (double)(time_t)limit) * 1e6);
+    it.it_interval.tv_sec = (time_t)grace;
+    it.it_interval.tv_usec = (suseconds_t)((grace - (double)(time_t)grace) * 1e6);
+    if (it.it_value.tv_sec == 0 && it.it_value.tv_usec == 0)
+        it.it_value.tv_usec = 1;
+    if (it.it_interval.tv_sec == 0 && it.it_interval.tv_usec == 0)
+        it.it_interval.tv_usec = 1;
+    setitimer(ITIMER_REAL, &it, NULL);
+}
 
 /* Slurm signals the batch step; the solver must hear it too (it
  * checkpoints and exits 75 on SIGTERM). */
@@ -88,7 +126,8 @@ static void keep(tail *t, const char *p, size_t n)
     t->len += n;
 }
 
-static pid_t start_solver(const char *solver, const char *prefix, const char *threads, int err_w)
+static pid_t start_solver(const char *solver, const char *prefix, const char *threads,
+                          const char *deadline, int err_w)
 {
     char job[FILE_LEN], tmp[FILE_LEN], ckpt[FILE_LEN];
     snprintf(job, sizeof job, "%s.job.json", prefix);
@@ -103,15 +142,17 @@ static pid_t start_solver(const char *solver, const char *prefix, const char *th
     dup2(err_w, 2);
     signal(SIGTERM, SIG_DFL);
     signal(SIGINT, SIG_DFL);
-    char *argv[] = {(char *)solver, job, "-o", tmp, "--checkpoint", ckpt, threads ? "--threads" : NULL,
-                    (char *)threads, NULL};
+    char *argv[GP_BACKEND_ARGV];
+    gp_backend_solver_argv(argv, solver, job, tmp, ckpt, threads, deadline);
     execv(solver, argv);
     dprintf(2, "granpack slurm-task: cannot execute the solver %s: %s\n", solver, strerror(errno));
     _exit(127);
 }
 
-/* Runs the solver to its end, passing its stderr through; returns its wait status. */
-static int run_solver(const char *solver, const char *prefix, const char *threads, tail *t)
+/* Runs the solver to its end, passing its stderr through, and stops it at
+ * `limit` seconds (0: none); returns its wait status. */
+static int run_solver(const char *solver, const char *prefix, const char *threads,
+                      const char *deadline, double limit, tail *t)
 {
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
@@ -125,13 +166,21 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     sigaction(SIGINT, &sa, NULL);
     sigaction(SIGUSR1, &sa, NULL);
     sigaction(SIGUSR2, &sa, NULL);
-    pid_t pid = start_solver(solver, prefix, threads, fds[1]);
+    sa.sa_handler = on_limit;
+    sigaction(SIGALRM, &sa, NULL);
+    pid_t pid = start_solver(solver, prefix, threads, deadline, fds[1]);
     close(fds[1]);
     if (pid < 0) {
         close(fds[0]);
         return -1;
     }
     solver_pid = pid;
+    if (limit > 0) {
+        const char *g = getenv("GRANPACK_KILL_GRACE");
+        char *end;
+        double grace = g ? strtod(g, &end) : 0;
+        arm_limit(limit, g && *g && !*end && grace > 0 && grace < 3600 ? grace : 10.0);
+    }
     char buf[4096];
     ssize_t r;
     while ((r = read(fds[0], buf, sizeof buf)) != 0) {
@@ -149,6 +198,9 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     while (waitpid(pid, &status, 0) < 0)
         if (errno != EINTR)
             return -1;
+    struct itimerval off;
+    memset(&off, 0, sizeof off);
+    setitimer(ITIMER_REAL, &off, NULL);
     return status;
 }
 
@@ -169,6 +221,7 @@ static int write_end(const char *prefix, int status, double wall, long index, co
     cJSON_AddNumberToObject(end, "exit_code", WIFEXITED(status) ? WEXITSTATUS(status) : -1);
     cJSON_AddNumberToObject(end, "signal", WIFSIGNALED(status) ? WTERMSIG(status) : 0);
     cJSON_AddNumberToObject(end, "wall_seconds", wall);
+    cJSON_AddBoolToObject(end, "timed_out", limit_hits > 0);
     cJSON_AddNumberToObject(end, "slurm_job_id", (double)env_ll("SLURM_JOB_ID"));
     cJSON_AddNumberToObject(end, "array_job_id", (double)env_ll("SLURM_ARRAY_JOB_ID"));
     cJSON_AddNumberToObject(end, "array_index", (double)index);
@@ -193,6 +246,7 @@ static const char help[] =
 
 int gp_cmd_slurm_task(int argc, char **argv)
 {
+    double started = gp_util_monotonic();
     const char *idx = getenv("SLURM_ARRAY_TASK_ID");
     if (argc == 2 && strcmp(argv[1], "--help") == 0) {
         fputs(help, stdout);
@@ -222,6 +276,13 @@ int gp_cmd_slurm_task(int argc, char **argv)
         return GP_EXIT_USAGE;
     }
     int has_threads = script_line(text, "threads", 0, threads, sizeof threads) == 0;
+    char limit_text[64], deadline[64];
+    double limit = 0;
+    if (script_line(text, "limit", 0, limit_text, sizeof limit_text) == 0) {
+        limit = strtod(limit_text, &end);
+        if (*end || !(limit > 0 && limit <= GP_LIMIT_TIME_LIMIT))
+            limit = 0; /* not ours: Slurm's --time still holds */
+    }
     free(text);
     snprintf(lock_path, sizeof lock_path, "%s.lock", prefix);
     snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
@@ -235,8 +296,12 @@ int gp_cmd_slurm_task(int argc, char **argv)
     unlink(end_path);
     unlink(tmp);
     double t0 = gp_util_monotonic();
+    /* The limit counts from the task's start: the wait for the lock is in it. */
+    double left = limit - (t0 - started);
+    snprintf(deadline, sizeof deadline, "%.3f", left > 0.001 ? left : 0.001);
     tail t = {.len = 0};
-    int status = run_solver(solver, prefix, has_threads ? threads : NULL, &t);
+    int status = run_solver(solver, prefix, has_threads ? threads : NULL, limit > 0 ? deadline : NULL,
+                            left > 0.001 ? left : 0.001, &t);
     if (status == -1) {
         fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
         status = 127 << 8;

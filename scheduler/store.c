@@ -20,7 +20,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define GP_STORE_SCHEMA_VERSION 4
+#define GP_STORE_SCHEMA_VERSION 5
 
 struct gp_store {
     sqlite3 *db;
@@ -184,9 +184,21 @@ static const char schema_v3_sql[] =
 static const char schema_v4_sql[] =
     "ALTER TABLE attempts ADD COLUMN solver_revision TEXT;";
 
+/* Version 5, jobs longer than one task: the campaign's task_time_limit (an
+ * execution setting like time_limit, which is now the whole job's; NULL:
+ * time_limit, as campaigns of older granpacks ran), and per attempt the host
+ * its solver ran on (a Slurm node; the attempt's `host` is the runner's) and
+ * the steps of the job's checkpoint when it ended (CKPT.progress; NULL: none
+ * or 0),
+ * by which a task stopped at its time limit is told to have made progress. */
+static const char schema_v5_sql[] =
+    "ALTER TABLE campaigns ADD COLUMN task_time_limit REAL;"
+    "ALTER TABLE attempts ADD COLUMN node TEXT;"
+    "ALTER TABLE attempts ADD COLUMN checkpoint_steps INTEGER;";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
-                                                                schema_v4_sql};
+                                                                schema_v4_sql, schema_v5_sql};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -396,6 +408,9 @@ static const char *col_text(sqlite3_stmt *st, int i)
     return t ? t : "";
 }
 
+static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id);
+static int record_chain(gp_store *s, const gp_attempt *a);
+
 static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source, long long *id)
 {
     sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1");
@@ -527,6 +542,8 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
     int rc = begin(s);
     if (rc == 0)
         rc = upsert_campaign(s, c, source, campaign_id);
+    if (rc == 0)
+        rc = store_task_time_limit(s, c, *campaign_id);
     if (rc == 0)
         rc = insert_points(s, c, *campaign_id, point_ids);
     if (rc == 0)
@@ -855,6 +872,8 @@ static const char *outcome_name(gp_outcome o)
     case GP_OUTCOME_REQUEUE: return "interrupted";
     case GP_OUTCOME_FAILED: return "failed";
     case GP_OUTCOME_REJECTED: return "rejected";
+    case GP_OUTCOME_CONTINUED: return "continued";
+    case GP_OUTCOME_OUT_OF_TIME: return "out_of_time";
     }
     return "?";
 }
@@ -932,7 +951,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     gp_job_state next;
     switch (a->outcome) {
     case GP_OUTCOME_DONE: next = GP_JOB_DONE; break;
-    case GP_OUTCOME_REQUEUE: next = GP_JOB_QUEUED; break;
+    case GP_OUTCOME_REQUEUE:
+    case GP_OUTCOME_CONTINUED: next = GP_JOB_QUEUED; break;
     case GP_OUTCOME_FAILED:
         failures++;
         next = failures >= max_attempts ? GP_JOB_FAILED : GP_JOB_QUEUED;
@@ -995,6 +1015,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         dberr(s, "record attempt");
         goto fail;
     }
+    if (record_chain(s, a) != 0)
+        goto fail;
     if (end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)
         goto fail;
     if (a->outcome == GP_OUTCOME_DONE && insert_states(s, job, a) != 0)
@@ -1474,5 +1496,136 @@ int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids,
         *n = 0;
         return -1;
     }
+    return 0;
+}
+
+/* --- jobs longer than one task (schema version 5) ----------------------- */
+
+/* The campaign's task_time_limit, beside what upsert_campaign stores. */
+static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id)
+{
+    sqlite3_stmt *st = prep(s, "UPDATE campaigns SET task_time_limit = ?2 WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_double(st, 2, c->task_time_limit > 0 ? c->task_time_limit : c->time_limit);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "store campaign");
+}
+
+/* The node and checkpoint steps of the attempt gp_store_finish has just
+ * inserted, in its transaction. */
+static int record_chain(gp_store *s, const gp_attempt *a)
+{
+    sqlite3_stmt *st = prep(s, "UPDATE attempts SET node = ?1, checkpoint_steps = ?2"
+                               " WHERE id = last_insert_rowid()");
+    if (!st)
+        return -1;
+    bind_opt_text(st, 1, a->node && *a->node ? a->node : NULL);
+    if (a->checkpoint_steps > 0)
+        sqlite3_bind_int64(st, 2, a->checkpoint_steps);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "record attempt");
+}
+
+int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c)
+{
+    memset(c, 0, sizeof *c);
+    /* The chain so far: the attempts since the job last started afresh
+     * (retry --stale requeues a done job as new; its old attempts, 'stale'
+     * and before, are another run). */
+#define SINCE_AFRESH                                                                                        \
+    " job = j.id AND id > (SELECT ifnull(max(id), 0) FROM attempts WHERE job = j.id AND outcome = 'stale')"
+    sqlite3_stmt *st = prep(s, "SELECT c.time_limit, ifnull(c.task_time_limit, c.time_limit),"
+                               " (SELECT total(wall_seconds) FROM attempts WHERE" SINCE_AFRESH "),"
+                               " (SELECT count(*) FROM attempts WHERE" SINCE_AFRESH "),"
+                               " (SELECT ifnull(checkpoint_steps, 0) FROM attempts WHERE" SINCE_AFRESH
+                               "  ORDER BY id DESC LIMIT 1)"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+#undef SINCE_AFRESH
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        c->time_limit = sqlite3_column_double(st, 0);
+        c->task_time_limit = sqlite3_column_double(st, 1);
+        c->wall_seconds = sqlite3_column_double(st, 2);
+        c->attempts = sqlite3_column_int(st, 3);
+        c->checkpoint_steps = sqlite3_column_int64(st, 4);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return seterr(s, "%s: no job %lld", s->path, job);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "read job");
+}
+
+int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
+                      int (*attempt_fn)(const gp_attempt_row *, void *), void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
+                               " j.job, j.error, c.max_attempts, c.time_limit,"
+                               " ifnull(c.task_time_limit, c.time_limit), c.threads"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st), stop = 0;
+    if (rc == SQLITE_ROW) {
+        gp_job_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign_name = col_text(st, 1),
+            .campaign = sqlite3_column_int64(st, 2),
+            .seed = sqlite3_column_int(st, 3),
+            .state = col_text(st, 4),
+            .failures = sqlite3_column_int(st, 5),
+            .key = col_text(st, 6),
+            .job_json = col_text(st, 7),
+            .error = sqlite3_column_type(st, 8) == SQLITE_NULL ? NULL : col_text(st, 8),
+            .max_attempts = sqlite3_column_int(st, 9),
+            .time_limit = sqlite3_column_double(st, 10),
+            .task_time_limit = sqlite3_column_double(st, 11),
+            .threads = sqlite3_column_int(st, 12),
+        };
+        stop = job_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return 1;
+    if (rc != SQLITE_ROW)
+        return dberr(s, "read job");
+    if (stop)
+        return 0;
+    st = prep(s, "SELECT id, host, pid, node, started, finished, wall_seconds, exit_code, signal,"
+                 " outcome, error, slurm_job_id, slurm_array_index, slurm_state, checkpoint_steps"
+                 " FROM attempts WHERE job = ?1 ORDER BY id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_attempt_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .host = col_text(st, 1),
+            .pid = (long)sqlite3_column_int64(st, 2),
+            .node = col_text(st, 3),
+            .started = sqlite3_column_double(st, 4),
+            .finished = sqlite3_column_double(st, 5),
+            .wall_seconds = sqlite3_column_double(st, 6),
+            .exit_code = sqlite3_column_int(st, 7),
+            .signal = sqlite3_column_int(st, 8),
+            .outcome = col_text(st, 9),
+            .error = col_text(st, 10),
+            .slurm_job_id = sqlite3_column_int64(st, 11),
+            .slurm_array_index = sqlite3_column_int(st, 12),
+            .slurm_state = col_text(st, 13),
+            .checkpoint_steps = sqlite3_column_int64(st, 14),
+        };
+        stop = attempt_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list attempts");
     return 0;
 }
