@@ -18,8 +18,8 @@
 #include <sys/stat.h>
 
 static const char help[] =
-    "usage: granpack report [--db FILE] [--campaign ID] -o DIR\n\n"
-    "Writes the figures (PNG and SVG, drawn by gnuplot) and CSV tables of a\n"
+    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] -o DIR\n\n"
+    "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
     "campaign's results into DIR: phi(P_a) and Z(P_a) on a log pressure axis;\n"
     "phi(f_slide); phi(mu) when friction varies; method III phi(N_cycle) with\n"
     "KWW and logarithmic (Knight 1995) fits, their parameters (fit_kww.csv,\n"
@@ -28,9 +28,13 @@ static const char help[] =
     "the end states per stress mode.  Points are means over seeds, error bars one\n"
     "sample standard deviation; each NAME.png has NAME.csv with its numbers, as\n"
     "granpack export writes them.  A fit that did not converge is \"not fitted\".\n"
-    "Without --campaign every campaign gets its own DIR/NAME/.\n\n"
+    "A campaign of campaigns/ also gets its paper figure, laid out as the paper\n"
+    "draws it (CAMPAIGN_paper.png).  DIR/index.html shows it all in a browser.\n"
+    "Without --campaign every campaign gets its own DIR/NAME/ and DIR/index.html\n"
+    "links them.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
+    "  --style paper   no titles, legends inside the axes (for a manuscript)\n"
     "  -o DIR          output directory (created when missing)\n";
 
 static int make_dir(const char *dir)
@@ -45,10 +49,15 @@ static int make_dir(const char *dir)
     return -1;
 }
 
+typedef struct {
+    const char *db;
+    int plots, paper;
+} options;
+
 /* The report of one campaign into dir.  Returns the exit status. */
-static int report_campaign(gp_store *s, const char *db, long long id, const char *name, const char *dir,
-                           int plots)
+static int report_campaign(gp_store *s, const options *o, long long id, const char *name, const char *dir)
 {
+    const char *db = o->db;
     gp_stats st;
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("report", "%s", gp_store_errmsg(s));
@@ -58,27 +67,33 @@ static int report_campaign(gp_store *s, const char *db, long long id, const char
     char err[512];
     int rc = GP_EXIT_OK;
     printf("campaign %s: %s\n", name, dir);
-    if (st.n_groups == 0) {
-        printf("  (no results yet: granpack run)\n");
-    } else if (gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
+    gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper,
+                   .pdf = o->plots && gp_plot_pdf_available(), .db = db};
+    if (st.n_groups > 0 && gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
         gp_cli_error("report", "%s", err);
         rc = GP_EXIT_FAIL;
     } else if (make_dir(dir) != 0) {
         rc = GP_EXIT_FAIL;
     } else {
-        gp_report r = {.st = &st, .det = det, .dir = dir, .campaign = name, .plots = plots};
-        if (gp_report_write(&r) != 0)
+        r.det = det;
+        if (st.n_groups == 0)
+            printf("  (no results yet: granpack run)\n");
+        else if (gp_report_write(&r) != 0)
             rc = GP_EXIT_FAIL;
-        printf("  %d figures, %d tables%s\n", r.n_figures, r.n_tables,
-               r.n_failed ? ", some failed (see above)" : "");
-        free(r.fits);
+        /* the page also of a campaign without results: its failed jobs, its file */
+        if (gp_report_html(&r, id) != 0)
+            rc = GP_EXIT_FAIL;
+        if (st.n_groups > 0)
+            printf("  %d figures, %d tables%s\n", r.n_figures, r.n_tables,
+                   r.n_failed ? ", some failed (see above)" : "");
     }
+    free(r.fits);
     gp_detail_free(det, st.n_groups);
     gp_stats_free(&st);
     return rc;
 }
 
-static int report_all(gp_store *s, const char *db, long long id, const char *out, int plots)
+static int report_all(gp_store *s, const options *o, long long id, const char *out)
 {
     gp_campaign_counts *v = NULL;
     size_t n = 0;
@@ -95,10 +110,12 @@ static int report_all(gp_store *s, const char *db, long long id, const char *out
             snprintf(dir, sizeof dir, "%s/%s", out, v[i].name);
         else
             snprintf(dir, sizeof dir, "%s", out);
-        int c = report_campaign(s, db, v[i].id, v[i].name, dir, plots);
+        int c = report_campaign(s, o, v[i].id, v[i].name, dir);
         if (c != GP_EXIT_OK)
             rc = c;
     }
+    if (id == 0 && n > 0 && rc != GP_EXIT_FAIL && gp_report_html_index(out, v, n) != 0)
+        rc = GP_EXIT_FAIL;
     free(v);
     return rc;
 }
@@ -109,10 +126,11 @@ int gp_cmd_report(int argc, char **argv)
         {"db", required_argument, NULL, 'd'},
         {"campaign", required_argument, NULL, 'c'},
         {"output", required_argument, NULL, 'o'},
+        {"style", required_argument, NULL, 's'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
-    const char *db = NULL, *campaign = NULL, *out = NULL;
+    const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
     int c;
     optind = 0;
     opterr = 0;
@@ -121,6 +139,7 @@ int gp_cmd_report(int argc, char **argv)
         case 'd': db = optarg; break;
         case 'c': campaign = optarg; break;
         case 'o': out = optarg; break;
+        case 's': style = optarg; break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("report", "bad option %s (or its value is missing)", argv[optind - 1]);
         }
@@ -129,17 +148,19 @@ int gp_cmd_report(int argc, char **argv)
         return gp_cli_usage("report", "unexpected argument \"%s\"", argv[optind]);
     if (!out || !*out)
         return gp_cli_usage("report", "no output directory (give -o DIR)");
+    if (style && strcmp(style, "paper") != 0 && strcmp(style, "report") != 0)
+        return gp_cli_usage("report", "--style %s: expected paper or report", style);
     const char *path = gp_cli_db_path(db);
     gp_store *s;
     long long id;
     int rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
-    int plots = gp_plot_available();
-    if (!plots)
+    options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0};
+    if (!o.plots)
         gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
-    rc = report_all(s, path, id, out, plots);
-    if (rc == GP_EXIT_OK && !plots)
+    rc = report_all(s, &o, id, out);
+    if (rc == GP_EXIT_OK && !o.plots)
         rc = GP_EXIT_FAIL;
     gp_store_close(s);
     return rc;

@@ -1,16 +1,21 @@
 /* plot.h: report figures drawn by gnuplot (Debian package gnuplot-nox).
  *
  * Each call writes <out_base>.png (pngcairo, or gnuplot's libgd png terminal
- * when cairo is missing) and <out_base>.svg from one generated script and one
- * data file in a private temporary directory, removed afterwards.  gnuplot is
+ * when cairo is missing), <out_base>.svg and, when gnuplot has pdfcairo,
+ * <out_base>.pdf (vector, for a manuscript) from one generated script and one
+ * data file in a private temporary directory, removed afterwards (with
+ * $GRANPACK_PLOT_SCRIPTS set the script is kept as <out_base>.gp, for tests
+ * and for whoever wants to see how a figure was drawn).  gnuplot is
  * started with fork/exec, never through a shell; file names reach it as
  * script arguments (ARG1..ARG3), not as script text, and every caller string
  * placed in the script (titles, labels) is single-quoted with quotes doubled
  * and control characters blanked, so no input can run commands.
- * Caller text is drawn literally (gnuplot's "enhanced" markup is off for
- * every title and label; only the 10^n ticks of log axes use it): write
- * "F_s/(μ F_n)" in UTF-8, not "F_s/({/Symbol m} F_n)".  Figures need axis labels with
- * units; the GP_PLOT_LABEL_* strings are the ones docs/physics.md implies. */
+ * Titles, labels and legend entries are gnuplot "enhanced" text, so that a
+ * title and an axis write P_{a,0} and f_{drag} with the same subscripts:
+ * Greek letters in UTF-8 ("F_s/(μ F_n)", not {/Symbol m}), subscripts as
+ * _{...}; text that must appear as written (a campaign's strings) goes
+ * through gp_plot_literal first.  Figures need axis labels with units; the
+ * GP_PLOT_LABEL_* strings are the ones docs/physics.md implies. */
 #ifndef GP_PLOT_H
 #define GP_PLOT_H
 
@@ -20,10 +25,11 @@
 #define GP_PLOT_LABEL_PHI "packing fraction φ (dimensionless)"
 #define GP_PLOT_LABEL_Z "coordination number Z, rattlers removed (dimensionless)"
 #define GP_PLOT_LABEL_PRESSURE "applied pressure P_a (k_n/d)"
-#define GP_PLOT_LABEL_NCYCLE "number of compression cycles N_cycle"
+#define GP_PLOT_LABEL_NCYCLE "number of compression cycles N_{cycle}"
 #define GP_PLOT_LABEL_FORCE_RATIO "F_s/(μ F_n) (dimensionless)"
-#define GP_PLOT_LABEL_FORCE_PROB "P(F_s/(μ F_n)), fraction of contacts per bin"
-#define GP_PLOT_LABEL_FSLIDE "fraction of sliding contacts f_slide (dimensionless)"
+#define GP_PLOT_LABEL_FORCE_PROB "probability density of F_s/(μ F_n) (dimensionless)"
+#define GP_PLOT_LABEL_FSLIDE "fraction of sliding contacts f_{slide} (dimensionless)"
+#define GP_PLOT_LABEL_TIME "time t (τ)"
 
 typedef enum {
     GP_PLOT_OK = 0,
@@ -45,6 +51,9 @@ typedef struct {
     size_t n_xtics;
     double xmin, xmax;     /* xmin < xmax: this x range; otherwise the data's, plus 4% each side */
     int lines;             /* gp_plot_errorbars: join each series' points in the order given (a path) */
+    int key_inside;        /* legend inside the axes, top right (panels, --style paper); else below */
+    double ymin, ymax;     /* ymin < ymax: this y range; otherwise the data's */
+    const char *y2label;   /* a second y axis on the right for series with .y2 set (an inset's β) */
 } gp_plot_spec;
 
 /* One data series.  yerr NULL: no error bars (a single seed); a non-finite
@@ -61,18 +70,53 @@ typedef struct {
     const void *curve_ctx;
     const char *curve_title;
     const double *xerr;    /* NULL: no horizontal error bars */
+    const double *xlo, *xhi; /* NULL, or horizontal bars from xlo[i] to xhi[i] (instead of xerr) */
+    int dash;              /* 0: solid; 1..3: the dash type of a drawn line (--, ..): a second key */
+    int style;             /* 0: the series' position picks colour and symbol; k > 0: style k - 1 */
+    int y2;                /* drawn against the right y axis (spec.y2label) */
+    int lines;             /* join its points with lines (a time series: with no symbols) */
 } gp_plot_series;
 
 /* One aggregated histogram (see gp_histo_aggregate): bin centres, per-bin
  * mean and std over seeds (std NULL or non-finite: no bar). */
-typedef struct {
+typedef struct gp_plot_histo_series {
     const char *title;     /* legend entry, required */
     const double *centre, *mean, *std;
     size_t nbins;
+    int dash, style;       /* as in gp_plot_series */
 } gp_plot_histo_series;
+
+/* One panel of a multi-panel figure (gp_plot_panels): its axes, what it
+ * draws (s for GP_PANEL_POINTS and GP_PANEL_FITS, h for GP_PANEL_HISTO),
+ * where it lies on the canvas (fractions of width and height from the
+ * bottom left) and its letter, "(a)", at the top left. */
+typedef enum { GP_PANEL_POINTS, GP_PANEL_FITS, GP_PANEL_HISTO } gp_plot_panel_kind;
+typedef struct {
+    gp_plot_spec axes;     /* labels, log axes, ranges, key; out_base and title unused */
+    gp_plot_panel_kind kind;
+    const gp_plot_series *s;
+    const struct gp_plot_histo_series *h;
+    size_t n;
+    double x, y, w, hgt;
+    const char *letter;
+    int inset;             /* drawn over the previous panel: a filled white background, a smaller font */
+    int hide_xtics;        /* no x label or tick labels (the panel below shares the x axis) */
+} gp_plot_panel;
+
+/* A figure of several panels in one gnuplot multiplot: spec gives the
+ * output, the canvas (width, height in pixels; 0: 1200 x 800) and title. */
+gp_plot_code gp_plot_panels(const gp_plot_spec *spec, int width, int height, const gp_plot_panel *p,
+                            size_t np, char *err, size_t errlen);
+
+/* s as enhanced text that prints as written (_ ^ { } @ & ~ \ escaped) into
+ * out[len].  Returns out. */
+char *gp_plot_literal(const char *s, char *out, size_t len);
 
 /* 1 when a gnuplot binary can be run from PATH, else 0. */
 int gp_plot_available(void);
+
+/* 1 when that gnuplot has the pdfcairo terminal (NAME.pdf is written). */
+int gp_plot_pdf_available(void);
 
 /* Points with error bars, one colour and symbol per series, legend outside
  * the axes.  On failure err (errlen bytes, may be NULL) holds one line. */

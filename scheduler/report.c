@@ -35,13 +35,27 @@ static const struct {
     const char *title; /* printf format of the legend or title part */
     const char *tag;   /* file-name prefix of the value */
 } dims[GP_DIM_COUNT] = {
-    [GP_DIM_METHOD] = {"method %s", ""},        [GP_DIM_P_INITIAL] = {"P_a,0 = %s", "p0-"},
-    [GP_DIM_PRESSURE] = {"P_a = %s", "p-"},     [GP_DIM_CYCLES] = {"%s cycles", "cycles-"},
-    [GP_DIM_STEPS] = {"%s steps", "steps-"},    [GP_DIM_DPHI] = {"Δφ = %s", "dphi-"},
-    [GP_DIM_FRICTION] = {"μ = %s", "mu-"},      [GP_DIM_KE] = {"initial KE = %s", "ke-"},
-    [GP_DIM_PDAMP] = {"P_damp = %s", "pdamp-"}, [GP_DIM_DRAG] = {"f_drag = %s", "drag-"},
-    [GP_DIM_STRESS] = {"stress %s", ""},        [GP_DIM_NCYCLE] = {"N_cycle = %s", "n-"},
+    /* gnuplot enhanced text (plot.h), the glyphs of the axis labels */
+    [GP_DIM_METHOD] = {"method %s", ""},           [GP_DIM_P_INITIAL] = {"P_{a,0} = %s", "p0-"},
+    [GP_DIM_PRESSURE] = {"P_a = %s", "p-"},        [GP_DIM_CYCLES] = {"%s cycles", "cycles-"},
+    [GP_DIM_STEPS] = {"%s steps", "steps-"},       [GP_DIM_DPHI] = {"Δφ = %s", "dphi-"},
+    [GP_DIM_FRICTION] = {"μ = %s", "mu-"},         [GP_DIM_KE] = {"U_i^{kin} = %s", "ke-"},
+    [GP_DIM_PDAMP] = {"P_{damp} = %s", "pdamp-"},  [GP_DIM_DRAG] = {"f_{drag} = %s", "drag-"},
+    [GP_DIM_STRESS] = {"stress %s", ""},           [GP_DIM_NCYCLE] = {"N_{cycle} = %s", "n-"},
 };
+
+void gp_report_plain(const char *markup, char *out, size_t len)
+{
+    size_t n = 0;
+    for (const char *c = markup; *c && n + 1 < len; c++) {
+        if (*c == '\\' && c[1])
+            out[n++] = *++c;
+        else if (*c != '{' && *c != '}')
+            out[n++] = *c;
+    }
+    if (len)
+        out[n] = '\0';
+}
 
 /* The value of dimension d for e as text, "" when the point has none. */
 static const char *dim_value(const gp_report *r, const gp_report_entry *e, int d, char *b, size_t len)
@@ -49,8 +63,8 @@ static const char *dim_value(const gp_report *r, const gp_report_entry *e, int d
     const gp_point_row *p = &r->st->points[e->point].row;
     double v = NAN;
     switch ((gp_report_dim)d) {
-    case GP_DIM_METHOD: snprintf(b, len, "%s", p->method); return b;
-    case GP_DIM_STRESS: snprintf(b, len, "%s", p->stress); return b;
+    case GP_DIM_METHOD: return gp_plot_literal(p->method, b, len);
+    case GP_DIM_STRESS: return gp_plot_literal(p->stress, b, len);
     case GP_DIM_P_INITIAL: v = p->p_initial; break;
     case GP_DIM_PRESSURE: v = p->pressure; break;
     case GP_DIM_CYCLES: v = p->cycles ? p->cycles : NAN; break;
@@ -146,6 +160,17 @@ static unsigned varying(const gp_report *r, const gp_report_entry *e, const size
     return out;
 }
 
+/* The dimensions of mask every entry idx[0..n) has a value of. */
+static unsigned present(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned mask)
+{
+    char b[64];
+    for (int d = 0; d < GP_DIM_COUNT; d++)
+        for (size_t i = 0; (mask & GP_DIM(d)) && i < n; i++)
+            if (!*dim_value(r, &e[idx[i]], d, b, sizeof b))
+                mask &= ~GP_DIM(d);
+    return mask;
+}
+
 /* "method II, P_a,0 = 0.1": the dimensions of mask, each with the value of
  * the first of the entries idx[0..n) that has it. */
 static void describe(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned mask,
@@ -215,11 +240,14 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
             strncat(f->stem, tag, sizeof f->stem - strlen(f->stem) - 1);
         }
     snprintf(f->name, sizeof f->name, "%s/%s", r->dir, f->stem);
+    /* the title names what all entries share; a parameter some entries lack
+     * (P_a,0 next to method I) is the legend's, as one that varies */
     unsigned vary = varying(r, f->e, f->idx, f->n, GP_DIM_ALL);
+    vary |= GP_DIM_ALL & ~present(r, f->e, f->idx, f->n, GP_DIM_ALL);
     char fixed[TITLE_LEN];
     describe(r, f->e, f->idx, f->n, GP_DIM_ALL & ~vary, fixed, sizeof fixed);
     wrap(fixed, TITLE_WIDTH);
-    snprintf(f->title, sizeof f->title, "%s: %s%s%s", r->campaign, f->kind->what, *fixed ? "\n" : "", fixed);
+    snprintf(f->title, sizeof f->title, "%s%s%s", f->kind->what, *fixed ? "\n" : "", fixed);
     f->series = malloc(f->n * sizeof *f->series);
     f->n_series = f->series ? partition(r, f->e, f->idx, f->n, f->series_dims, f->series) : 0;
     f->series_title = calloc(f->n_series + 1, sizeof *f->series_title);
@@ -248,7 +276,9 @@ static void figure_end(figure *f)
 /* The columns every figure CSV starts with: the series, the point, the state. */
 static void row_head(gp_csv *o, const gp_report *r, const char *series, const gp_report_entry *e)
 {
-    gp_csv_field(o, 1, series);
+    char plain[TITLE_LEN];
+    gp_report_plain(series, plain, sizeof plain);
+    gp_csv_field(o, 1, plain);
     gp_csv_point_fields(o, 0, &r->st->points[e->point].row);
     const gp_stats_group *g = e->group >= 0 ? &r->st->groups[e->group] : NULL;
     gp_csv_field(o, 0, g ? g->label : "");
@@ -278,25 +308,27 @@ static int write_csv(gp_report *r, figure *f)
     return 0;
 }
 
-/* The title on one line for the terminal: its first line break as "; ",
- * the wrapping ones (after a comma) as spaces. */
+/* The title on one line for the terminal, without markup: its first line
+ * break as "; ", the wrapping ones (after a comma) as spaces. */
 static const char *one_line(const char *title)
 {
-    static char buf[sizeof ((figure *)0)->title + 2];
+    static char buf[sizeof ((figure *)0)->title + 2], plain[sizeof buf];
     const char *nl = strchr(title, '\n');
-    if (!nl)
-        return title;
-    snprintf(buf, sizeof buf, "%.*s; %s", (int)(nl - title), title, nl + 1);
+    if (nl)
+        snprintf(buf, sizeof buf, "%.*s; %s", (int)(nl - title), title, nl + 1);
+    else
+        snprintf(buf, sizeof buf, "%s", title);
     for (char *c = buf; (c = strchr(c, '\n'));)
         *c = ' ';
-    return buf;
+    gp_report_plain(buf, plain, sizeof plain);
+    return plain;
 }
 
 static void report_plot(gp_report *r, figure *f, int rc, const char *err)
 {
     if (rc == GP_PLOT_OK) {
         r->n_figures++;
-        printf("  %s.{png,svg,csv}  %s\n", f->stem, one_line(f->title));
+        printf("  %s.{png,svg,%scsv}  %s\n", f->stem, r->pdf ? "pdf," : "", one_line(f->title));
     } else {
         r->n_failed++;
         gp_util_line(stderr, "granpack report: %s", err);
@@ -344,13 +376,14 @@ static void plot_points(gp_report *r, figure *f)
 {
     int logx = log_x(f);
     size_t n = f->n;
-    double *v = malloc((4 * n + 1) * sizeof *v);
+    double *v = malloc((6 * n + 1) * sizeof *v);
     gp_plot_series *s = calloc(f->n_series + 1, sizeof *s);
     char (*title)[TITLE_LEN + 16] = calloc(f->n_series + 1, sizeof *title);
     size_t ns = 0, at = 0;
     int curves = 0;
     for (size_t k = 0; v && s && title && k < f->n_series; k++) {
         double *x = v + at, *y = v + n + at, *ye = v + 2 * n + at, *xe = v + 3 * n + at;
+        double *xlo = v + 4 * n + at, *xhi = v + 5 * n + at;
         size_t m = 0, point = 0;
         for (size_t i = 0; i < n; i++) {
             if (f->series[i] != k)
@@ -360,6 +393,8 @@ static void plot_points(gp_report *r, figure *f)
             y[m] = f->kind->logy && !(e->y > 0) ? NAN : e->y;
             ye[m] = e->yerr;
             xe[m] = e->xerr;
+            xlo[m] = e->xlo;
+            xhi[m] = e->xhi;
             point = e->point;
             m++;
         }
@@ -375,6 +410,7 @@ static void plot_points(gp_report *r, figure *f)
         s[ns++] = (gp_plot_series){.title = title[k], .x = x, .y = y, .n = m,
                                    .yerr = any_finite(ye, m) ? ye : NULL,
                                    .xerr = any_finite(xe, m) ? xe : NULL,
+                                   .xlo = any_finite(xlo, m) ? xlo : NULL, .xhi = any_finite(xhi, m) ? xhi : NULL,
                                    .curve = fitted ? gp_fit_curve : NULL, .curve_ctx = fit};
         at += m;
     }
@@ -384,11 +420,15 @@ static void plot_points(gp_report *r, figure *f)
         printf("  %s.csv  %s (nothing to draw)\n", f->stem, one_line(f->title));
         rc = -1;
     } else if (v && s && title) {
-        gp_plot_spec spec = {.out_base = f->name, .title = f->title, .xlabel = f->kind->xlabel,
+        gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
                              .ylabel = f->kind->ylabel, .logx = logx, .logy = f->kind->logy,
-                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines};
+                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines,
+                             .key_inside = r->paper};
+        /* the curves are in their series' colours: the key says so in its
+         * title, not with a line of a colour no curve has */
         if (curves)
-            spec.curve_legend = f->kind->fit_model == GP_FIT_KWW ? "KWW fits" : "logarithmic fits (Knight 1995)";
+            spec.curve_legend = f->kind->fit_model == GP_FIT_KWW ? "lines: KWW fits"
+                                                                 : "lines: logarithmic fits (Knight 1995)";
         rc = f->kind->fit_model >= 0 ? gp_plot_fits(&spec, s, ns, err, sizeof err)
                                      : gp_plot_errorbars(&spec, s, ns, err, sizeof err);
     }
@@ -514,22 +554,40 @@ int gp_report_points(gp_report *r, const gp_report_kind *kind, gp_report_entry *
     return each_figure(r, kind, e, n, emit_points);
 }
 
+double *gp_report_density(const gp_detail *d)
+{
+    double *v = malloc((2 * d->nbins + 1) * sizeof *v);
+    for (size_t b = 0; v && b < d->nbins; b++) {
+        double w = d->hi[b] - d->lo[b];
+        v[b] = d->mean[b] / w;
+        v[d->nbins + b] = d->sd[b] / w;
+    }
+    return v;
+}
+
 static void emit_histograms(gp_report *r, figure *f)
 {
     static const char *const cols[] = {"seeds_in_histogram", "bin_lo", "bin_hi", "probability_mean",
-                                       "probability_std", NULL};
+                                       "probability_std", "density_mean", "density_std", NULL};
     header_head(&f->csv);
     for (size_t c = 0; cols[c]; c++)
         gp_csv_field(&f->csv, 0, cols[c]);
     gp_csv_eol(&f->csv);
     gp_plot_histo_series *h = calloc(f->n + 1, sizeof *h);
+    double **dens = calloc(f->n + 1, sizeof *dens);
     size_t nh = 0;
-    for (size_t k = 0; k < f->n_series; k++)
-        for (size_t i = 0; i < f->n; i++) {
+    int oom = !h || !dens;
+    for (size_t k = 0; !oom && k < f->n_series; k++)
+        for (size_t i = 0; !oom && i < f->n; i++) {
             const gp_report_entry *e = &f->e[f->idx[i]];
             const gp_detail *d = &r->det[e->group];
             if (f->series[i] != k)
                 continue;
+            double *v = dens[nh] = gp_report_density(d);
+            if (!v) {
+                oom = 1;
+                break;
+            }
             for (size_t b = 0; b < d->nbins; b++) {
                 row_head(&f->csv, r, f->series_title[k], e);
                 gp_csv_int(&f->csv, d->hist_seeds, 1);
@@ -537,25 +595,34 @@ static void emit_histograms(gp_report *r, figure *f)
                 gp_csv_num(&f->csv, d->hi[b]);
                 gp_csv_num(&f->csv, d->mean[b]);
                 gp_csv_num(&f->csv, d->sd[b]);
+                gp_csv_num(&f->csv, v[b]);
+                gp_csv_num(&f->csv, v[d->nbins + b]);
                 gp_csv_eol(&f->csv);
             }
-            if (h)
-                h[nh++] = (gp_plot_histo_series){f->series_title[k], d->centre, d->mean,
-                                                 d->hist_seeds > 1 ? d->sd : NULL, d->nbins};
+            /* a density, whose value does not depend on the bin width */
+            h[nh] = (gp_plot_histo_series){f->series_title[k], d->centre, v,
+                                           d->hist_seeds > 1 ? v + d->nbins : NULL, d->nbins, 0, 0};
+            nh++;
         }
-    if (write_csv(r, f) == 0 && r->plots) {
-        gp_plot_spec spec = {.out_base = f->name, .title = f->title, .xlabel = f->kind->xlabel,
-                             .ylabel = f->kind->ylabel};
+    if (oom) {
+        fprintf(stderr, "granpack report: %s: out of memory\n", f->stem);
+        r->n_failed++;
+    } else     if (write_csv(r, f) == 0 && r->plots) {
+        gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
+                             .ylabel = f->kind->ylabel, .key_inside = r->paper};
         for (size_t i = 0; i < f->n; i++) { /* x from the outermost bin edges */
             const gp_detail *d = &r->det[f->e[f->idx[i]].group];
             spec.xmin = i == 0 || d->lo[0] < spec.xmin ? d->lo[0] : spec.xmin;
             spec.xmax = i == 0 || d->hi[d->nbins - 1] > spec.xmax ? d->hi[d->nbins - 1] : spec.xmax;
         }
         char err[512] = "out of memory";
-        report_plot(r, f, h ? gp_plot_histogram(&spec, h, nh, err, sizeof err) : GP_PLOT_EINVAL, err);
+        report_plot(r, f, gp_plot_histogram(&spec, h, nh, err, sizeof err), err);
     } else if (!r->plots) {
         printf("  %s.csv  %s\n", f->stem, one_line(f->title));
     }
+    for (size_t i = 0; dens && i < nh; i++)
+        free(dens[i]);
+    free(dens);
     free(h);
 }
 

@@ -37,6 +37,7 @@ typedef struct {
     int n_cycle;             /* method III: the state's cycle number; else 0 */
     int comp;                /* stress figures: the pressure-tensor component; else -1 */
     double x, xerr, y, yerr; /* where it is drawn (NaN: not drawn; errors NaN: no bar) */
+    double xlo, xhi;         /* NaN, or the ends of the horizontal bar (instead of x -+ xerr) */
 } gp_report_entry;
 
 typedef struct {
@@ -44,8 +45,11 @@ typedef struct {
     const gp_detail *det;    /* st->n_groups, parallel to st->groups */
     gp_fit_result (*fits)[2];/* per point: [GP_FIT_KWW], [GP_FIT_LOG]; method III only */
     const char *dir;         /* output directory */
-    const char *campaign;    /* campaign name, for titles */
+    const char *campaign;    /* campaign name: names the paper figure's files */
     int plots;               /* 0: gnuplot missing, write tables only */
+    int paper;               /* --style paper: no titles, legends inside the axes */
+    int pdf;                 /* gnuplot writes PDFs too (pdfcairo) */
+    const char *db;          /* the database (time series paths relative to its directory) */
     int n_figures, n_tables, n_failed;
 } gp_report;
 
@@ -89,7 +93,32 @@ int gp_report_points(gp_report *r, const gp_report_kind *kind, gp_report_entry *
  * aggregated force-ratio histogram; the CSV has one row per bin. */
 int gp_report_histograms(gp_report *r, const gp_report_kind *kind, gp_report_entry *e, size_t n);
 
-/* All figures and tables of the campaign in r (report_figs.c). */
+/* All figures and tables of the campaign in r (report_figs.c), then the
+ * paper's figure of the campaign (report_paper.c). */
 int gp_report_write(gp_report *r);
+
+/* The paper's figure laid out as the paper draws it, when the campaign is
+ * one of campaigns/ (its name starts with fig2..fig8 or figS2..figS4): NAME
+ * is CAMPAIGN_paper (.png, .svg, .pdf, .csv).  Returns 0, or -1 after
+ * printing why. */
+int gp_report_paper(gp_report *r);
+
+/* DIR/index.html of the report in r (r->dir, r->db; report_html.c): the
+ * figures, the table of means and SDs, the fits, the seeds done per point,
+ * the failed jobs with their reasons, the provenance (solver versions,
+ * hosts, run times) and the campaign file.  Returns 0, or -1 after
+ * printing why. */
+int gp_report_html(const gp_report *r, long long campaign);
+
+/* DIR/index.html linking each campaign's DIR/NAME/index.html. */
+int gp_report_html_index(const char *dir, const gp_campaign_counts *c, size_t n);
+
+/* Markup of gnuplot's enhanced text (P_{a,0}) as plain text (P_a,0), for
+ * CSVs and the terminal. */
+void gp_report_plain(const char *markup, char *out, size_t len);
+
+/* The histogram of d as a density: a new array (free()) of the per-bin mean
+ * over the bin width, then the std likewise; NULL when out of memory. */
+double *gp_report_density(const gp_detail *d);
 
 #endif

@@ -18,7 +18,9 @@
 #define LABEL_ALPHA "KWW α (compression cycles)"
 #define LABEL_BETA "KWW β (dimensionless)"
 #define LABEL_COMPONENT "component ab of the pressure tensor"
-#define LABEL_STRESS_RATIO "P_ab / P_a (dimensionless)"
+/* the deviation from the applied tensor: 1e-5..1e-3 of P_a is what differs
+ * between stress modes, invisible next to the diagonal's 1 */
+#define LABEL_STRESS_DEVIATION "(P_{ab} - δ_{ab} P_a) / P_a (dimensionless)"
 
 /* Method III states drawn on φ(P_a) besides the last cycle: the paper's
  * Figure 3(b) shows N_cycle = 1, 10, 100 and 1000. */
@@ -37,7 +39,8 @@ static int pressure_controlled(const gp_report *r, size_t p)
 
 static gp_report_entry entry(const gp_report *r, size_t p, long g)
 {
-    gp_report_entry e = {.point = p, .group = g, .comp = -1, .x = NAN, .xerr = NAN, .y = NAN, .yerr = NAN};
+    gp_report_entry e = {.point = p, .group = g, .comp = -1, .x = NAN, .xerr = NAN, .y = NAN, .yerr = NAN,
+                         .xlo = NAN, .xhi = NAN};
     if (g >= 0 && is_method(r, p, "III"))
         e.n_cycle = gp_report_cycle_of(r->st->groups[g].label);
     return e;
@@ -75,10 +78,20 @@ static void cols_z(const gp_report *r, const gp_report_entry *e, void *o)
     quantity(o, r, e, GP_Q_Z);
 }
 
+/* f_slide's bar: the standard error of the mean, cut at 0 (f_slide >= 0). */
 static void cols_fslide(const gp_report *r, const gp_report_entry *e, void *o)
 {
     quantity(o, r, e, GP_Q_FSLIDE);
     quantity(o, r, e, GP_Q_PHI);
+    if (!e) {
+        gp_csv_field(o, 0, "f_slide_sem");
+        gp_csv_field(o, 0, "f_slide_bar_lo");
+        gp_csv_field(o, 0, "f_slide_bar_hi");
+        return;
+    }
+    gp_csv_num(o, e->xerr);
+    gp_csv_num(o, e->xlo);
+    gp_csv_num(o, e->xhi);
 }
 
 static void cols_path(const gp_report *r, const gp_report_entry *e, void *o)
@@ -153,7 +166,8 @@ static void cols_beta(const gp_report *r, const gp_report_entry *e, void *o)
 static void cols_stress(const gp_report *r, const gp_report_entry *e, void *o)
 {
     if (!e) {
-        static const char *const h[] = {"component", "p_ab_mean", "p_ab_std", "p_applied", NULL};
+        static const char *const h[] = {"component", "p_ab_mean", "p_ab_std", "p_applied", "deviation_mean",
+                                        "deviation_std", NULL};
         for (size_t i = 0; h[i]; i++)
             gp_csv_field(o, 0, h[i]);
         return;
@@ -163,6 +177,8 @@ static void cols_stress(const gp_report *r, const gp_report_entry *e, void *o)
     gp_csv_num(o, d->tensor_mean[e->comp]);
     gp_csv_num(o, d->tensor_sd[e->comp]);
     gp_csv_num(o, d->p_applied);
+    gp_csv_num(o, e->y);
+    gp_csv_num(o, e->yerr);
 }
 
 /* ---- the kinds --------------------------------------------------------- */
@@ -184,22 +200,24 @@ static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)"
                                         .ylabel = GP_PLOT_LABEL_PHI,
                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
                                         .columns = cols_phi};
-static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_slide)", .xlabel = GP_PLOT_LABEL_FSLIDE,
+static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_{slide})", .xlabel = GP_PLOT_LABEL_FSLIDE,
                                         .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
                                         .fit_model = -1, .columns = cols_fslide};
 static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along the pressure path (methods IV, V)",
                                       .xlabel = LABEL_MEASURED_PRESSURE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
                                       .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), .fit_model = -1,
                                       .lines = 1, .columns = cols_path};
-static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_cycle), method III, KWW fits",
+static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_{cycle}), method III, KWW fits",
                                          .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
                                          .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
                                          .fit_model = GP_FIT_KWW, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
                                          .columns = cols_cycles_kww};
 static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
-                                         .what = "φ(N_cycle), method III, logarithmic fits (Knight 1995)",
-                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
+                                         .what = "φ(N_{cycle}), method III, logarithmic fits (Knight 1995)",
+                                         /* the law is logarithmic in N: on a log axis it differs
+                                          * at sight from the KWW figure of the same points */
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1,
                                          .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
                                          .fit_model = GP_FIT_LOG, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
@@ -210,13 +228,13 @@ static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KW
 static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW β(P_a), method III",
                                       PRESSURE_AXIS, .ylabel = LABEL_BETA, .series_dims = BUT_PRESSURE,
                                       .fit_model = -1, .columns = cols_beta};
-static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "P(F_s/(μ F_n)) of the end states",
+static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "density of F_s/(μ F_n) at the end states",
                                        .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB,
                                        .figure_dims = ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
                                        .series_dims = GP_DIM_ALL, .fit_model = -1,
                                        .legend_dims = GP_DIM(GP_DIM_PRESSURE)};
 static const gp_report_kind K_STRESS = {.stem = "stress", .what = "pressure tensor of the end states",
-                                        .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_RATIO,
+                                        .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_DEVIATION,
                                         .figure_dims = ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) |
                                                                GP_DIM(GP_DIM_NCYCLE)),
                                         .series_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
@@ -251,6 +269,11 @@ static gp_report_entry at(const gp_report *r, gp_report_entry e, double x, int q
     const gp_stats_group *g = group(r, &e);
     e.x = q_x >= 0 ? g->mean[q_x] : x;
     e.xerr = q_x >= 0 ? g->sd[q_x] : NAN;
+    if (q_x == GP_Q_FSLIDE) { /* f_slide >= 0: the standard error, its bar cut at 0 */
+        e.xerr = g->n > 1 ? g->sd[q_x] / sqrt(g->n) : NAN;
+        e.xlo = isfinite(e.xerr) ? fmax(0.0, e.x - e.xerr) : NAN;
+        e.xhi = isfinite(e.xerr) ? e.x + e.xerr : NAN;
+    }
     e.y = g->mean[q_y];
     e.yerr = g->sd[q_y];
     return e;
@@ -359,7 +382,7 @@ static int stress_components(const gp_report *r, entries *v)
             gp_report_entry e = entry(r, p, end);
             e.comp = c;
             e.x = c + 1;
-            e.y = r->det[end].tensor_mean[c] / pa;
+            e.y = r->det[end].tensor_mean[c] / pa - (c < 3);
             e.yerr = r->det[end].tensor_sd[c] / pa;
             if (push(v, e) != 0)
                 return -1;
@@ -465,8 +488,8 @@ int gp_report_write(gp_report *r)
         {&K_PHI_MU, sel_end, -1, GP_Q_PHI, 2, "one friction value: no φ(μ) figure"},
         {&K_CYC_KWW, sel_cycles, 0, 0, 1, "no method III results: no φ(N_cycle) figures"},
         {&K_CYC_LOG, sel_cycles, 0, 0, 1, NULL},
-        {&K_ALPHA, sel_kww, GP_KWW_ALPHA, 0, 1, NULL},
-        {&K_BETA, sel_kww, GP_KWW_BETA, 0, 1, NULL},
+        {&K_ALPHA, sel_kww, GP_KWW_ALPHA, 0, 2, "one P_a of method III: no α(P_a), β(P_a) figures"},
+        {&K_BETA, sel_kww, GP_KWW_BETA, 0, 2, NULL},
         {&K_PATH, sel_path, 0, 0, 1, "no results of methods IV or V: no pressure-path figure"},
         {&K_FORCE, sel_histo, 0, 0, 1, "no force-ratio histograms (frictionless, or no contacts)"},
         {&K_STRESS, sel_stress, 0, 0, 1, NULL},
@@ -495,5 +518,7 @@ int gp_report_write(gp_report *r)
         fprintf(stderr, "granpack report: out of memory\n");
         r->n_failed++;
     }
+    if (rc == 0 && r->plots)
+        gp_report_paper(r);
     return r->n_failed ? -1 : 0;
 }

@@ -192,14 +192,15 @@ static void test_errorbar_plot_has_labels_legend_and_log_axis(void **state)
     path_of(base, sizeof base, "errorbars", "");
     gp_plot_spec spec = {.out_base = base, .title = "phi(P_a), methods I and II, 6 seeds",
                          .xlabel = GP_PLOT_LABEL_PRESSURE, .ylabel = GP_PLOT_LABEL_PHI, .logx = 1};
-    gp_plot_series s[2] = {{"method I", p, y[0], e[0], NP, NULL, NULL, NULL, NULL},
-                           {"method II (P_a,0 = 1e-4)", p, y[1], e[1], NP, NULL, NULL, NULL, NULL}};
+    gp_plot_series s[2] = {{.title = "method I", .x = p, .y = y[0], .yerr = e[0], .n = NP},
+                           {.title = "method II (P_{a,0} = 1e-4)", .x = p, .y = y[1], .yerr = e[1], .n = NP}};
     char err[256] = "";
     int rc = gp_plot_errorbars(&spec, s, 2, err, sizeof err);
     if (rc) print_message("%s\n", err);
     assert_int_equal(rc, GP_PLOT_OK);
-    const char *need[] = {"applied pressure P_a (k_n/d)", "packing fraction φ (dimensionless)", "method I",
-                          "method II (P_a,0 = 1e-4)", "6 seeds"};
+    /* enhanced text: "P_a" is a P with a subscript a in its own SVG element */
+    const char *need[] = {"applied pressure P", "packing fraction φ (dimensionless)", "method I",
+                          "method II (P", "6 seeds"};
     assert_images("errorbars", need, sizeof need / sizeof need[0]);
 }
 
@@ -224,7 +225,8 @@ static void test_fit_plot_draws_data_and_kww_curves(void **state)
             e[k][i] = 5e-4;
         }
         assert_int_equal(gp_fit_kww(n, y[k], e[k], NC, NULL, &fit[k]), GP_FIT_OK);
-        s[k] = (gp_plot_series){titles[k], n, y[k], e[k], NC, gp_fit_curve, &fit[k], NULL, NULL};
+        s[k] = (gp_plot_series){.title = titles[k], .x = n, .y = y[k], .yerr = e[k], .n = NC,
+                                .curve = gp_fit_curve, .curve_ctx = &fit[k]};
     }
     gsl_rng_free(rng);
     char base[512];
@@ -236,8 +238,8 @@ static void test_fit_plot_draws_data_and_kww_curves(void **state)
     int rc = gp_plot_fits(&spec, s, NS, err, sizeof err);
     if (rc) print_message("%s\n", err);
     assert_int_equal(rc, GP_PLOT_OK);
-    const char *need[] = {"number of compression cycles N_cycle", "packing fraction φ (dimensionless)",
-                          "P_a = 1e-2", "P_a = 1e-6", "KWW fits"};
+    const char *need[] = {"number of compression cycles N", "packing fraction φ (dimensionless)",
+                          " = 1e-2", " = 1e-6", "KWW fits"};
     assert_images("fits", need, sizeof need / sizeof need[0]);
 }
 
@@ -262,7 +264,8 @@ static void test_histogram_plot_draws_mean_and_spread(void **state)
             assert_int_equal(gp_histo_normalise(row, NB), GP_HISTO_OK);
         }
         assert_int_equal(gp_histo_aggregate(h, NSEED, NB, mean[k], std[k], NULL), GP_HISTO_OK);
-        hs[k] = (gp_plot_histo_series){titles[k], centre, mean[k], std[k], NB};
+        hs[k] = (gp_plot_histo_series){.title = titles[k], .centre = centre, .mean = mean[k], .std = std[k],
+                                       .nbins = NB};
     }
     gsl_rng_free(rng);
     char base[512];
@@ -273,8 +276,7 @@ static void test_histogram_plot_draws_mean_and_spread(void **state)
     int rc = gp_plot_histogram(&spec, hs, NS, err, sizeof err);
     if (rc) print_message("%s\n", err);
     assert_int_equal(rc, GP_PLOT_OK);
-    const char *need[] = {"F_s/(μ F_n) (dimensionless)", "P(F_s/(μ F_n)), fraction of contacts per bin",
-                          "P_a = 1e-4"};
+    const char *need[] = {"(dimensionless)", "probability density of F", " = 1e-4"};
     assert_images("histogram", need, sizeof need / sizeof need[0]);
 }
 
@@ -292,7 +294,7 @@ static void test_plot_strings_cannot_inject_commands(void **state)
     const char *title = "a'; system('touch pwned'); print '\n`touch pwned`";
     gp_plot_spec spec = {.out_base = "it's `touch pwned` $(touch pwned)", .title = title,
                          .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
-    gp_plot_series s = {title, x, y, NULL, 3, NULL, NULL, NULL, NULL};
+    gp_plot_series s = {.title = title, .x = x, .y = y, .n = 3};
     char err[256] = "";
     int rc1 = gp_plot_errorbars(&spec, &s, 1, err, sizeof err);
     if (rc1) print_message("%s\n", err);
@@ -316,7 +318,7 @@ static void test_plot_rejects_bad_spec_without_running_gnuplot(void **state)
     const double x[3] = {0, 1, 2}, y[3] = {0.6, 0.61, 0.62};
     char base[512], err[256];
     path_of(base, sizeof base, "bad", "");
-    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL, NULL};
+    gp_plot_series s = {.title = "s", .x = x, .y = y, .n = 3};
     gp_plot_spec spec = {.out_base = base, .xlabel = "N_cycle", .ylabel = "phi (dimensionless)", .logx = 1};
     assert_int_equal(gp_plot_errorbars(&spec, &s, 1, err, sizeof err), GP_PLOT_EINVAL);
     assert_non_null(strstr(err, "log axis"));
@@ -339,7 +341,7 @@ static void test_plot_reports_missing_gnuplot(void **state)
     const double x[3] = {1, 2, 3}, y[3] = {0.6, 0.61, 0.62};
     char base[512], err[256] = "";
     path_of(base, sizeof base, "nognuplot", "");
-    gp_plot_series s = {"s", x, y, NULL, 3, NULL, NULL, NULL, NULL};
+    gp_plot_series s = {.title = "s", .x = x, .y = y, .n = 3};
     gp_plot_spec spec = {.out_base = base, .xlabel = "x (dimensionless)", .ylabel = "y (dimensionless)"};
     char *path = getenv("PATH") ? strdup(getenv("PATH")) : NULL;
     setenv("PATH", g_dir, 1);  /* a directory with no gnuplot in it */
