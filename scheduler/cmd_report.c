@@ -68,7 +68,7 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
     int rc = GP_EXIT_OK;
     printf("campaign %s: %s\n", name, dir);
     gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper,
-                   .pdf = o->plots && gp_plot_pdf_available(), .db = db};
+                   .pdf = o->plots && gp_plot_pdf_available(), .db = db, .campaign_id = id};
     if (st.n_groups > 0 && gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
         gp_cli_error("report", "%s", err);
         rc = GP_EXIT_FAIL;

@@ -293,13 +293,17 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
                     p->x, p->y, p->x + p->w, p->y + p->hgt);
             fputs("set lmargin\nset rmargin\nset tmargin 0.5\nset bmargin\n", f);
         } else {
-            fprintf(f, "set lmargin 12\nset rmargin %d\nset tmargin 1\nset bmargin %d\n",
-                    spec->y2label ? 12 : 3, p->hide_xtics ? 1 : 4);
+            fprintf(f, "set lmargin 12\nset rmargin %d\nset tmargin 2.5\n", spec->y2label ? 12 : 3);
+            if (p->hide_xtics)
+                fputs("set bmargin 1\n", f);
+            else
+                fputs("set bmargin\n", f);
         }
         if (p->letter) {
             fputs("set label 1 ", f);
             put_quoted(f, p->letter);
-            fputs(" at graph 0.015, graph 0.94 left front font ',18'\n", f);
+            /* above the top left corner, clear of data and key */
+            fputs(" at graph 0, graph 1.06 left front font ',18'\n", f);
         }
     }
     if (spec->title && !p) {
@@ -327,7 +331,7 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
         fputs(" enhanced\nset y2tics\nset ytics nomirror\n", f);
     }
     if (spec->key_inside)
-        fputs("set key inside top right Left reverse box opaque spacing 1.1 width 1\n", f);
+        fputs("set key inside top left Left reverse nobox spacing 1.0 samplen 2 font ',13'\n", f);
     else
         /* below the axes: never covers data, leaves the full width to the plot */
         fputs("set key below center horizontal Left reverse box spacing 1.3 width 2\n", f);

@@ -51,7 +51,7 @@ typedef struct {
     size_t n_xtics;
     double xmin, xmax;     /* xmin < xmax: this x range; otherwise the data's, plus 4% each side */
     int lines;             /* gp_plot_errorbars: join each series' points in the order given (a path) */
-    int key_inside;        /* legend inside the axes, top right (panels, --style paper); else below */
+    int key_inside;        /* legend inside the axes, top left (an inset); else below them */
     double ymin, ymax;     /* ymin < ymax: this y range; otherwise the data's */
     const char *y2label;   /* a second y axis on the right for series with .y2 set (an inset's β) */
 } gp_plot_spec;

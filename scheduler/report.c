@@ -192,6 +192,27 @@ static void describe(const gp_report *r, const gp_report_entry *e, const size_t 
     }
 }
 
+void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len)
+{
+    size_t n = 0, *idx = malloc((r->st->n_points + 1) * sizeof *idx);
+    gp_report_entry *e = malloc((r->st->n_points + 1) * sizeof *e);
+    out[0] = '\0';
+    for (size_t p = 0; idx && e && p < r->st->n_points; p++) {
+        long g = gp_report_end_state(r, p);
+        if (g < 0)
+            continue;
+        e[n] = (gp_report_entry){.point = p, .group = g, .comp = -1};
+        idx[n] = n;
+        n++;
+    }
+    if (n) {
+        unsigned vary = varying(r, e, idx, n, GP_DIM_ALL) | (GP_DIM_ALL & ~present(r, e, idx, n, GP_DIM_ALL));
+        describe(r, e, idx, n, GP_DIM_ALL & ~vary & ~exclude, out, len);
+    }
+    free(idx);
+    free(e);
+}
+
 /* One figure being written: its entries, series, names and CSV. */
 typedef struct {
     const gp_report_kind *kind;
@@ -422,8 +443,7 @@ static void plot_points(gp_report *r, figure *f)
     } else if (v && s && title) {
         gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
                              .ylabel = f->kind->ylabel, .logx = logx, .logy = f->kind->logy,
-                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines,
-                             .key_inside = r->paper};
+                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines};
         /* the curves are in their series' colours: the key says so in its
          * title, not with a line of a colour no curve has */
         if (curves)
@@ -609,7 +629,7 @@ static void emit_histograms(gp_report *r, figure *f)
         r->n_failed++;
     } else     if (write_csv(r, f) == 0 && r->plots) {
         gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
-                             .ylabel = f->kind->ylabel, .key_inside = r->paper};
+                             .ylabel = f->kind->ylabel};
         for (size_t i = 0; i < f->n; i++) { /* x from the outermost bin edges */
             const gp_detail *d = &r->det[f->e[f->idx[i]].group];
             spec.xmin = i == 0 || d->lo[0] < spec.xmin ? d->lo[0] : spec.xmin;

@@ -50,6 +50,7 @@ typedef struct {
     int paper;               /* --style paper: no titles, legends inside the axes */
     int pdf;                 /* gnuplot writes PDFs too (pdfcairo) */
     const char *db;          /* the database (time series paths relative to its directory) */
+    long long campaign_id;
     int n_figures, n_tables, n_failed;
 } gp_report;
 
@@ -112,6 +113,10 @@ int gp_report_html(const gp_report *r, long long campaign);
 
 /* DIR/index.html linking each campaign's DIR/NAME/index.html. */
 int gp_report_html_index(const char *dir, const gp_campaign_counts *c, size_t n);
+
+/* "μ = 0.2, P_{damp} = 2.25": the parameters (less those in exclude) that
+ * every point's end state has, with one value, as a title (enhanced text). */
+void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len);
 
 /* Markup of gnuplot's enhanced text (P_{a,0}) as plain text (P_a,0), for
  * CSVs and the terminal. */

@@ -200,7 +200,7 @@ static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)"
                                         .ylabel = GP_PLOT_LABEL_PHI,
                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
                                         .columns = cols_phi};
-static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_{slide})", .xlabel = GP_PLOT_LABEL_FSLIDE,
+static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_{slide}); bars: one SD of φ, the standard error of f_{slide}", .xlabel = GP_PLOT_LABEL_FSLIDE,
                                         .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
                                         .fit_model = -1, .columns = cols_fslide};
 static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along the pressure path (methods IV, V)",
