@@ -291,8 +291,13 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
             fprintf(f, "set object 1 rectangle from screen %.4f,%.4f to screen %.4f,%.4f behind "
                        "fillcolor rgb 'white' fillstyle solid 1.0 border linecolor rgb '#999999'\n",
                     p->x, p->y, p->x + p->w, p->y + p->hgt);
-            fputs("set lmargin\nset rmargin\nset tmargin 0.5\nset bmargin\n", f);
+            /* margins on the canvas: in characters of the figure's font they would leave the inset no plot */
+            fprintf(f, "set lmargin at screen %.4f\nset rmargin at screen %.4f\nset bmargin at screen %.4f\n"
+                       "set tmargin at screen %.4f\n", p->x + 0.17 * p->w,
+                    p->x + p->w * (spec->y2label ? 0.83 : 0.97), p->y + 0.25 * p->hgt, p->y + 0.95 * p->hgt);
+            fputs("set tics font ',11'\nset xlabel font ',12'\nset ylabel font ',12'\nset y2label font ',12'\n", f);
         } else {
+            fputs("set tics font ''\nset xlabel font ''\nset ylabel font ''\nset y2label font ''\n", f);
             fprintf(f, "set lmargin 12\nset rmargin %d\nset tmargin 2.5\n", spec->y2label ? 12 : 3);
             if (p->hide_xtics)
                 fputs("set bmargin 1\n", f);
@@ -331,7 +336,7 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
         fputs(" enhanced\nset y2tics\nset ytics nomirror\n", f);
     }
     if (spec->key_inside)
-        fputs("set key inside top left Left reverse nobox spacing 1.0 samplen 2 font ',13'\n", f);
+        fputs("set key inside top left Left reverse nobox spacing 1.0 samplen 2 font ',11'\n", f);
     else
         /* below the axes: never covers data, leaves the full width to the plot */
         fputs("set key below center horizontal Left reverse box spacing 1.3 width 2\n", f);
@@ -342,7 +347,9 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
     } else {
         fputs("set key notitle\n", f);
     }
-    fputs("set grid linetype 1 linecolor rgb '#e4e4e4' linewidth 1\nset border lw 1.5\nset bars 1.5\n", f);
+    fputs("set grid linetype 1 linecolor rgb '#e4e4e4' linewidth 1\nset border lw 1.5\nset bars 1.5\n", f);    if (p && p->hide_xtics) /* the panel below, sharing the axis and the series, has the key */
+        fputs("unset key\n", f);
+
     /* log axes: decade ticks as 10^n */
     if (spec->logx) fputs("set logscale x\nset format x '10^{%T}'\n", f);
     if (spec->logy) fputs("set logscale y\nset format y '10^{%T}'\n", f);

@@ -100,7 +100,7 @@ typedef struct {
     double x, y, w, hgt;
     const char *letter;
     int inset;             /* drawn over the previous panel: a filled white background, a smaller font */
-    int hide_xtics;        /* no x label or tick labels (the panel below shares the x axis) */
+    int hide_xtics;        /* no x label, tick labels or key (the panel below shares the x axis and the series) */
 } gp_plot_panel;
 
 /* A figure of several panels in one gnuplot multiplot: spec gives the

@@ -190,8 +190,8 @@ static void inset(paper *pp, size_t over)
 {
     gp_plot_panel *in = &pp->p[pp->np - 1], *o = &pp->p[over];
     in->inset = 1;
-    in->w = 0.36 * o->w;
-    in->hgt = 0.42 * o->hgt;
+    in->w = 0.42 * o->w;
+    in->hgt = 0.45 * o->hgt;
     in->x = o->x + o->w - in->w - 0.02 * o->w;
     in->y = o->y + 0.13 * o->hgt;
     in->axes.key_inside = 1;
