@@ -433,8 +433,9 @@ static void write_series(writer *w, const gp_plot_spec *spec, const gp_plot_seri
             plot_item(w, "1:2", "lines", lt, s[k].dash, s[k].y2, s[k].curve_title);
             w->index++;
         }
-        key_item(w, s[k].lines && !s[k].yerr && !xbars ? "lines" : joined || curve ? "linespoints" : "points", lt,
-                 s[k].dash, s[k].title);
+        if (!s[k].nokey)
+            key_item(w, s[k].lines && !s[k].yerr && !xbars ? "lines" : joined || curve ? "linespoints" : "points",
+                     lt, s[k].dash, s[k].title);
     }
 }
 

@@ -75,6 +75,7 @@ typedef struct {
     int style;             /* 0: the series' position picks colour and symbol; k > 0: style k - 1 */
     int y2;                /* drawn against the right y axis (spec.y2label) */
     int lines;             /* join its points with lines (a time series: with no symbols) */
+    int nokey;             /* no legend entry (another series' entry, or the axis label, says what it is) */
 } gp_plot_series;
 
 /* One aggregated histogram (see gp_histo_aggregate): bin centres, per-bin

@@ -37,6 +37,7 @@ typedef struct {
     double *x, *y, *ye, *xlo, *xhi;
     size_t n, cap;
     int style, dash;
+    int y2, nokey;           /* against the right axis; no legend entry */
     const gp_fit_result *fit;
 } pseries;
 
@@ -153,7 +154,7 @@ static int panel(paper *pp, size_t k, gp_plot_panel_kind kind, gp_plot_spec axes
                                          .yerr = bars ? s->ye : NULL, .xlo = xbars ? s->xlo : NULL,
                                          .xhi = xbars ? s->xhi : NULL, .style = s->style, .dash = s->dash,
                                          .curve = s->fit ? gp_fit_curve : NULL, .curve_ctx = s->fit,
-                                         .y2 = axes.y2label && strstr(s->title, "β") != NULL};
+                                         .y2 = s->y2, .nokey = s->nokey};
     }
     if (m == 0)
         return 0;
@@ -363,8 +364,10 @@ static void fig4(paper *pp)
         fitted++;
         add(pp, series(pp, 1, "α (left axis)", 2, 0), row(r, p)->pressure, f->params[GP_KWW_ALPHA],
             f->errors[GP_KWW_ALPHA]);
-        add(pp, series(pp, 1, "β (right axis)", 1, 0), row(r, p)->pressure, f->params[GP_KWW_BETA],
-            f->errors[GP_KWW_BETA]);
+        pseries *b = series(pp, 1, "β (right axis)", 1, 0);
+        if (b)
+            b->y2 = 1;
+        add(pp, b, row(r, p)->pressure, f->params[GP_KWW_BETA], f->errors[GP_KWW_BETA]);
     }
     gp_plot_spec in = axes_of("P_a (k_n/d)", "KWW α", 1);
     in.y2label = "KWW β";
@@ -508,7 +511,7 @@ static void fig8(paper *pp)
             s->xhi[s->n - 1] = g->mean[GP_Q_FSLIDE] + se;
         }
     }
-    panel(pp, 2, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_FSLIDE, GP_PLOT_LABEL_PHI, 0), "(c)");
+    panel(pp, 2, GP_PANEL_POINTS, axes_of("sliding contacts f_{slide} (dimensionless)", GP_PLOT_LABEL_PHI, 0), "(c)");
     pp->width = 600 * (int)(pp->np ? pp->np : 1), pp->height = 650;
     layout(pp, 0, 0, pp->np);
 }
@@ -628,15 +631,22 @@ static int fig2_series(paper *pp)
         snprintf(modes[nmodes++], sizeof modes[0], "%s", r->st->points[p].stress);
         for (int c = 0; c < 6; c++) {
             char lit[32];
+            /* the key names the mode (colour); the axis label the components (line type) */
             snprintf(t, sizeof t, "%s, P_{%s}", gp_plot_literal(r->st->points[p].stress, lit, sizeof lit), comp[c]);
             pseries *s = series(pp, c < 3 ? 0 : 1, t, (int)m + 1, c % 3);
+            if (s && c % 3)
+                s->nokey = 1;
+            else if (s)
+                snprintf(s->title, sizeof s->title, "%s", lit);
             for (size_t i = 0; i < n; i++)
                 add(pp, s, v[i * TS_COLS + TS_T], v[i * TS_COLS + col[c]], NAN);
         }
         if (m == 0) { /* (c): the first mode's kinetic energy, pressure and phi */
-            pseries *ke = series(pp, 2, "kinetic energy per particle", 7, 0);
-            pseries *pr = series(pp, 2, "measured pressure", 5, 0);
-            pseries *phi = series(pp, 3, "φ", 4, 0);
+            pseries *ke = series(pp, 2, "KE per particle", 7, 0);
+            pseries *pr = series(pp, 2, "P measured", 5, 0);
+            pseries *phi = series(pp, 2, "φ (right axis)", 4, 0);
+            if (phi)
+                phi->y2 = 1;
             for (size_t i = 0; i < n; i++) {
                 add(pp, ke, v[i * TS_COLS], v[i * TS_COLS + TS_KE], NAN);
                 add(pp, pr, v[i * TS_COLS], v[i * TS_COLS + TS_P], NAN);
@@ -654,11 +664,12 @@ static int fig2_series(paper *pp)
 static void fig2(paper *pp)
 {
     if (fig2_series(pp)) {
-        gp_plot_spec a = axes_of(GP_PLOT_LABEL_TIME, "diagonal stress P_{aa} (k_n/d)", 0);
-        gp_plot_spec b = axes_of(GP_PLOT_LABEL_TIME, "off-diagonal stress P_{ab} (k_n/d)", 0);
-        gp_plot_spec c = axes_of(GP_PLOT_LABEL_TIME, "energy per particle (k_n d^2), pressure (k_n/d)", 1);
+        gp_plot_spec a = axes_of(GP_PLOT_LABEL_TIME, "P_{xx} —, P_{yy} – –, P_{zz} ··· (k_n/d)", 0);
+        gp_plot_spec b = axes_of(GP_PLOT_LABEL_TIME, "P_{xy} —, P_{xz} – –, P_{yz} ··· (k_n/d)", 0);
+        gp_plot_spec c = axes_of(GP_PLOT_LABEL_TIME, "KE per particle (k_n d^2), P (k_n/d)", 1);
         a.lines = b.lines = c.lines = 1;
         c.logy = 1;
+        c.y2label = "φ";
         size_t n0 = pp->np;
         panel(pp, 0, GP_PANEL_POINTS, a, "(a)");
         panel(pp, 1, GP_PANEL_POINTS, b, "(b)");
