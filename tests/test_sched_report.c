@@ -86,6 +86,49 @@ static char *out_file(const fixture *f, const char *name)
     return sched_fmt("%s/%s", f->out, name);
 }
 
+
+/* The report with every gnuplot script kept beside its figure (NAME.gp). */
+static char *report_scripts(const fixture *f, const char *campaign, const char *style)
+{
+    const char *env[] = {"GRANPACK_PLOT_SCRIPTS=1", NULL};
+    char *out = NULL;
+    int rc = style ? sched_gp(f->db, env, &out, "report", "--campaign", campaign, "--style", style, "-o", f->out, NULL)
+                   : sched_gp(f->db, env, &out, "report", "--campaign", campaign, "-o", f->out, NULL);
+    if (rc != 0)
+        fail_msg("report exit %d: %s", rc, out);
+    return out;
+}
+
+/* NAME.gp's commands for the PNG (the script repeats them per terminal). */
+static char *script(const fixture *f, const char *name)
+{
+    char *path = sched_fmt("%s/%s.gp", f->out, name), *t = sched_read(path, NULL);
+    if (!t)
+        fail_msg("missing %s", path);
+    char *end = strstr(t, "\nunset output\n");
+    assert_non_null(end);
+    end[1] = '\0';
+    free(path);
+    return t;
+}
+
+/* The line of text starting with `head`, as a new string ("" when none). */
+static char *line_of(const char *text, const char *head)
+{
+    for (const char *p = text; p && *p; p = strchr(p, '\n') ? strchr(p, '\n') + 1 : NULL)
+        if (strncmp(p, head, strlen(head)) == 0)
+            return strndup(p, strcspn(p, "\n"));
+    return strdup("");
+}
+
+static int count(const char *text, const char *needle)
+{
+    int n = 0;
+    for (const char *p = text; (p = strstr(p, needle)); p += strlen(needle))
+        n++;
+    return n;
+}
+
 /* ---- a small RFC 4180 reader ------------------------------------------------ */
 
 typedef struct {
@@ -553,6 +596,367 @@ static void test_report_method_v_path(void **state)
         assert_figure(f, "path_pressure");
 }
 
+
+/* Issue 16's glitches of the phi(P_a) figure: the title names only what
+ * every series shares (no P_a,0 for method I's sake, no campaign name), in
+ * the axes' glyphs (enhanced text: P_{a,0}, f_{drag}); the legend names what
+ * differs; unjoined points have a key of a symbol, not of an error-bar line. */
+static void test_report_titles_legends_and_keys(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_campaign(f, "s2",
+                 "{\"name\": \"s2\", \"n_particles\": 50, \"seeds\": 2, \"friction\": [0.2],"
+                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                 " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, 1e-3]},"
+                 " {\"method\": \"II\", \"p_initial\": [1e-1], \"pressure\": [1e-3]}]}", quick);
+    free(report_scripts(f, "s2", NULL));
+    char *gp = script(f, "phi_pressure"), *title = line_of(gp, "set title");
+    print_message("%s\n", title);
+    assert_non_null(strstr(title, "f_{drag} = 0"));
+    assert_non_null(strstr(title, "P_{damp} = 2.25"));
+    assert_null(strstr(title, "P_{a,0}")); /* method I has none */
+    assert_null(strstr(title, "P_a,0"));
+    assert_null(strstr(title, "s2"));      /* the campaign is the file's directory, not the figure's text */
+    assert_null(strstr(gp, "noenhanced")); /* titles, labels, keys: all the same markup */
+    assert_non_null(strstr(gp, "title 'method I' enhanced"));
+    assert_non_null(strstr(gp, "title 'method II, P_{a,0} = 0.1' enhanced"));
+    /* the points are not joined: each drawn without a key, whose entry is a symbol */
+    assert_int_equal(count(gp, "with yerrorbars"), 2);
+    assert_int_equal(count(gp, "with yerrorbars lt 1 notitle") + count(gp, "with yerrorbars lt 2 notitle"), 2);
+    assert_int_equal(count(gp, "keyentry with points"), 2);
+    assert_int_equal(count(gp, "keyentry with lines") + count(gp, "keyentry with linespoints"), 0);
+    free(title);
+    free(gp);
+    /* the CSV's series names are plain text */
+    char *path = out_file(f, "phi_pressure.csv");
+    csv_table t = csv_read(path);
+    int ii = 0;
+    for (size_t r = 1; r < t.rows; r++)
+        ii += strcmp(t.cell[r][csv_col(&t, "series")], "method II, P_a,0 = 0.1") == 0;
+    assert_int_equal(ii, 1);
+    csv_free(&t);
+    free(path);
+    char *pdf = out_file(f, "phi_pressure.pdf"), *b = sched_read(pdf, NULL);
+    assert_non_null(b);
+    assert_memory_equal(b, "%PDF", 4);
+    free(b);
+    free(pdf);
+}
+
+/* The stress figure shows the deviation from the applied tensor (1e-5..1e-3
+ * of P_a matter, not the diagonal's 1); f_slide's bars are the standard
+ * error, cut at 0; the force ratio is a density, whose values do not depend
+ * on the bin width. */
+static void test_report_stress_deviation_fslide_sem_and_density(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    char *demo = sched_read("campaigns/demo.json", NULL);
+    run_campaign(f, "demo", demo, quick);
+    free(demo);
+    free(report_scripts(f, "demo", NULL));
+
+    char *path = out_file(f, "stress.csv");
+    csv_table t = csv_read(path);
+    int cc = csv_col(&t, "component"), pm = csv_col(&t, "p_ab_mean"), pa = csv_col(&t, "p_applied");
+    int dm = csv_col(&t, "deviation_mean"), ps = csv_col(&t, "p_ab_std"), ds = csv_col(&t, "deviation_std");
+    assert_true(cc >= 0 && pm >= 0 && pa >= 0 && dm >= 0 && ds >= 0);
+    for (size_t r = 1; r < t.rows; r++) {
+        const char *c = t.cell[r][cc];
+        double want = atof(t.cell[r][pm]) / atof(t.cell[r][pa]) - (c[0] == c[1]);
+        /* to the CSV's digits */
+        assert_float_equal(atof(t.cell[r][dm]), want, 1e-12 + 3e-5 * fabs(want) + 3e-5 * atof(t.cell[r][pm]));
+        double sd = atof(t.cell[r][ps]) / atof(t.cell[r][pa]);
+        assert_float_equal(atof(t.cell[r][ds]), sd, 3e-5 * sd);
+    }
+    csv_free(&t);
+    free(path);
+    char *gp = script(f, "stress"), *yl = line_of(gp, "set ylabel");
+    assert_non_null(strstr(yl, "δ_{ab} P_a"));
+    free(yl);
+    free(gp);
+
+    path = out_file(f, "phi_fslide.csv");
+    t = csv_read(path);
+    int fm = csv_col(&t, "f_slide_mean"), fs = csv_col(&t, "f_slide_std"), se = csv_col(&t, "f_slide_sem");
+    int lo = csv_col(&t, "f_slide_bar_lo"), hi = csv_col(&t, "f_slide_bar_hi"), n = csv_col(&t, "n");
+    assert_true(fm >= 0 && fs >= 0 && se >= 0 && lo >= 0 && hi >= 0);
+    assert_true(t.rows > 1);
+    for (size_t r = 1; r < t.rows; r++) {
+        double mean = atof(t.cell[r][fm]), sem = atof(t.cell[r][fs]) / sqrt(atof(t.cell[r][n]));
+        assert_float_equal(atof(t.cell[r][se]), sem, 3e-5 * sem);
+        assert_float_equal(atof(t.cell[r][hi]), mean + sem, 3e-5 * mean);
+        assert_float_equal(atof(t.cell[r][lo]), fmax(0.0, mean - sem), 3e-5 * mean);
+        assert_true(atof(t.cell[r][lo]) >= 0);
+    }
+    csv_free(&t);
+    free(path);
+    gp = script(f, "phi_fslide");
+    assert_non_null(strstr(gp, "using 1:2:5:6:($2-$3):($2+$3) with xyerrorbars")); /* bar ends from the CSV's */
+    free(gp);
+
+    path = out_file(f, "force_ratio.csv");
+    t = csv_read(path);
+    int bl = csv_col(&t, "bin_lo"), bh = csv_col(&t, "bin_hi"), prm = csv_col(&t, "probability_mean");
+    int dnm = csv_col(&t, "density_mean"), prs = csv_col(&t, "probability_std"), dns = csv_col(&t, "density_std");
+    assert_true(bl >= 0 && bh >= 0 && prm >= 0 && dnm >= 0 && prs >= 0 && dns >= 0);
+    for (size_t r = 1; r < t.rows; r++) {
+        double w = atof(t.cell[r][bh]) - atof(t.cell[r][bl]);
+        assert_float_equal(atof(t.cell[r][dnm]) * w, atof(t.cell[r][prm]), 3e-5 * atof(t.cell[r][prm]));
+        assert_float_equal(atof(t.cell[r][dns]) * w, atof(t.cell[r][prs]), 3e-5 * atof(t.cell[r][prs]));
+    }
+    csv_free(&t);
+    free(path);
+    gp = script(f, "force_ratio");
+    yl = line_of(gp, "set ylabel");
+    assert_non_null(strstr(yl, "probability density"));
+    assert_null(strstr(yl, "per bin"));
+    free(yl);
+    free(gp);
+}
+
+/* The fitted curves' key is in their own colours (no black line); the
+ * logarithmic law's figure is on a log N axis, so it differs at sight from
+ * the KWW one; alpha and beta against P_a need two P_a. */
+static void test_report_fit_keys_log_axis_and_one_pressure(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.0004", NULL};
+    run_campaign(f, "one",
+                 "{\"name\": \"one\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
+                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                 " \"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-2],"
+                 " \"cycles\": [20]}]}", env);
+    char *out = report_scripts(f, "one", NULL);
+    assert_non_null(strstr(out, "one P_a of method III: no α(P_a), β(P_a) figures"));
+    free(out);
+    char *alpha = out_file(f, "kww_alpha_pressure.csv"), *beta = out_file(f, "kww_beta_pressure.csv");
+    assert_false(sched_exists(alpha));
+    assert_false(sched_exists(beta));
+    free(alpha);
+    free(beta);
+    char *kww = script(f, "phi_cycles_kww"), *log = script(f, "phi_cycles_log");
+    assert_non_null(strstr(kww, "set key title 'lines: KWW fits'"));
+    assert_null(strstr(kww, "rgb 'black'"));
+    assert_int_equal(count(kww, "keyentry with linespoints lt 1"), 1); /* symbol and line, the series' colour */
+    assert_null(strstr(kww, "set logscale x"));                        /* N = 1..20: linear */
+    assert_non_null(strstr(log, "set logscale x"));
+    assert_null(strstr(log, "rgb 'black'"));
+    free(kww);
+    free(log);
+}
+
+/* Every -small campaign of campaigns/, run with the fake solver, gets its
+ * paper figure with the paper's panels (the numbers here are the fake's; the
+ * layouts are what is checked): PNG, SVG, PDF and CSV, one multiplot panel
+ * per panel drawn, the paper's panel letters, no campaign name on it; the
+ * report of every campaign has a top-level index.  --style paper drops the
+ * titles. */
+static void test_report_paper_figures_of_the_small_campaigns(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    static const struct {
+        const char *name;
+        int panels, insets;
+        const char *letters;
+    } want[] = {
+        {"fig2-stresses-small", 2, 0, "ab"},  {"fig3-methods-small", 2, 0, "ac"}, /* (b) is method III */
+        {"fig4-cycles-small", 1, 0, ""},      {"fig5-initial-ke-small", 3, 1, "ab"},
+        {"fig6-friction-small", 2, 1, ""},    {"fig7-drag-no-overlap-small", 1, 0, ""},
+        {"fig7-drag-overlap-small", 1, 0, ""}, {"fig8-force-ratio-small", 3, 0, "abc"},
+        {"figS2-methods-no-p0-small", 1, 0, ""}, {"figS3-methods-p0-small", 1, 0, ""},
+        {"figS4-stress-modes-small", 2, 0, "ab"},
+    };
+    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.002", NULL};
+    char *out = NULL;
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
+        char *path = sched_fmt("campaigns/%s.json", want[i].name);
+        assert_int_equal(sched_gp(f->db, env, &out, "submit", path, NULL), 0);
+        free(out);
+        free(path);
+    }
+    assert_int_equal(sched_gp(f->db, env, &out, "run", "-j", "2", NULL), 0);
+    free(out);
+    const char *keep[] = {"GRANPACK_PLOT_SCRIPTS=1", NULL};
+    int rc = sched_gp(f->db, keep, &out, "report", "-o", f->out, NULL);
+    if (rc != 0)
+        fail_msg("report: exit %d: %s", rc, out);
+    free(out);
+    char *top = out_file(f, "index.html");
+    for (size_t i = 0; i < sizeof want / sizeof want[0]; i++) {
+        const char *n = want[i].name;
+        char *base = sched_fmt("%s/%s/%s_paper", f->out, n, n), *file = NULL;
+        const char *ext[] = {"png", "svg", "pdf", "csv", "gp"};
+        for (size_t k = 0; k < 5; k++) {
+            file = sched_fmt("%s.%s", base, ext[k]);
+            if (!sched_exists(file))
+                fail_msg("missing %s", file);
+            free(file);
+        }
+        file = sched_fmt("%s.gp", base);
+        char *gp = sched_read(file, NULL), *end = strstr(gp, "\nunset output\n");
+        end[1] = '\0';
+        print_message("%s: %d panels\n", n, count(gp, "set origin"));
+        assert_int_equal(count(gp, "set origin"), want[i].panels);
+        assert_int_equal(count(gp, "set object 1 rectangle"), want[i].insets);
+        for (const char *l = want[i].letters; *l; l++) {
+            char *label = sched_fmt("set label 1 '(%c)'", *l);
+            assert_int_equal(count(gp, label), 1);
+            free(label);
+        }
+        assert_int_equal(count(gp, "set label 1 '("), (int)strlen(want[i].letters));
+        char *title = line_of(gp, "set multiplot");
+        assert_non_null(strstr(title, "Fig. "));
+        assert_null(strstr(title, n)); /* the campaign names the file, not the figure */
+        free(title);
+        /* each file of the campaign's page is there */
+        char *page = sched_fmt("%s/%s/index.html", f->out, n);
+        assert_true(sched_count_in_file(page, "_paper.png\"") == 1);
+        assert_true(sched_count_in_file(top, n) >= 1);
+        free(page);
+        free(gp);
+        free(file);
+        free(base);
+    }
+    free(top);
+    /* the CSV of Fig. 8 (c): phi(f_slide) of both methods, bars of the standard error cut at 0 */
+    char *csvp = sched_fmt("%s/fig8-force-ratio-small/fig8-force-ratio-small_paper.csv", f->out);
+    csv_table t = csv_read(csvp);
+    int c_panel = csv_col(&t, "panel"), c_lo = csv_col(&t, "x_bar_lo");
+    size_t rows3 = 0;
+    for (size_t r = 1; r < t.rows; r++)
+        if (strcmp(t.cell[r][c_panel], "3") == 0) {
+            rows3++;
+            assert_true(atof(t.cell[r][c_lo]) >= 0);
+        }
+    assert_int_equal(rows3, 4); /* two methods x two pressures */
+    csv_free(&t);
+    free(csvp);
+
+    sched_rm_rf(f->out);
+    rc = sched_gp(f->db, keep, &out, "report", "--campaign", "fig5-initial-ke-small", "--style", "paper", "-o",
+                  f->out, NULL);
+    assert_int_equal(rc, 0);
+    free(out);
+    char *gp = script(f, "fig5-initial-ke-small_paper"), *single = script(f, "phi_pressure");
+    assert_null(strstr(gp, "multiplot title"));
+    assert_null(strstr(single, "set title ("));
+    assert_null(strstr(single, "set title '"));
+    assert_non_null(strstr(single, "unset title"));
+    free(gp);
+    free(single);
+    assert_int_equal(sched_gp(f->db, NULL, &out, "report", "--style", "poster", "-o", f->out, NULL), 2);
+    assert_non_null(strstr(out, "--style poster: expected paper or report"));
+    free(out);
+}
+
+/* Fig. 4 of two P_a: the KWW parameters as an inset, beta on its right axis. */
+static void test_report_paper_fig4_inset(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.0004", NULL};
+    run_campaign(f, "fig4-two",
+                 "{\"name\": \"fig4-two\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
+                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                 " \"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-2, 1e-3],"
+                 " \"cycles\": [15]}]}", env);
+    free(report_scripts(f, "fig4-two", NULL));
+    char *gp = script(f, "fig4-two_paper");
+    assert_int_equal(count(gp, "set origin"), 2);
+    assert_int_equal(count(gp, "set object 1 rectangle"), 1);
+    assert_non_null(strstr(gp, "set y2label 'KWW β'"));
+    assert_int_equal(count(gp, "axes x1y2"), 1);                /* beta, on the right */
+    assert_int_equal(count(gp, "with lines lt 1"), 1);          /* each P_a's KWW curve */
+    assert_int_equal(count(gp, "with lines lt 2"), 1);
+    free(gp);
+    char *path = out_file(f, "fig4-two_paper.csv");
+    csv_table t = csv_read(path);
+    int alpha = 0;
+    for (size_t r = 1; r < t.rows; r++)
+        alpha += strcmp(t.cell[r][csv_col(&t, "series")], "α (left axis)") == 0;
+    assert_int_equal(alpha, 2);
+    csv_free(&t);
+    free(path);
+}
+
+/* Fig. 2 from time series: campaigns cannot ask for them yet, so the results
+ * here are the real solver's, run directly with output.time_series (three
+ * 60-sphere packings, one per stress mode, a fraction of a second), stored in
+ * place of the fake solver's.  The figure draws each mode's six components
+ * over time (a: diagonal, b: off-diagonal) and (c) the first mode's kinetic
+ * energy, pressure and phi, every row of the files. */
+static void test_report_paper_fig2_from_time_series(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    static const char *const modes[] = {"tri", "tri-couple", "ortho"};
+    run_campaign(f, "fig2-ts",
+                 "{\"name\": \"fig2-ts\", \"n_particles\": 60, \"seeds\": 1, \"friction\": [0.2],"
+                 " \"initial_kinetic_energy\": [0.0],"
+                 " \"barostat\": {\"pdamp\": [2.0], \"drag\": [0.1], \"stress\": [\"tri\", \"tri-couple\", \"ortho\"]},"
+                 " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}]}", quick);
+    size_t rows[3];
+    for (int m = 0; m < 3; m++) {
+        char *job = sched_fmt("%s/job-%s.json", f->dir, modes[m]), *res = sched_fmt("%s/res-%s.json", f->dir, modes[m]);
+        char *ts = sched_fmt("%s/ts-%s.txt", f->dir, modes[m]);
+        sched_write(job, sched_fmt("{\"barostat\": {\"drag\": 0.1, \"pdamp\": 2.0, \"stress\": \"%s\"}, \"friction\": 0.2,"
+                                   " \"initial\": {\"kinetic_energy\": 0}, \"n_particles\": 60,"
+                                   " \"protocol\": {\"method\": \"I\", \"pressure\": 0.01}, \"seed\": 1,"
+                                   " \"output\": {\"time_series\": \"%s\", \"time_series_interval\": 2}}",
+                                   modes[m], ts));
+        char *argv[] = {GP_BUILD_DIR "/granpack-solve", job, "-o", res, NULL}, *out = NULL;
+        int rc = sched_run(argv, NULL, &out);
+        if (rc != 0)
+            fail_msg("granpack-solve %s: exit %d: %s", modes[m], rc, out);
+        free(out);
+        rows[m] = (size_t)sched_count_in_file(ts, "\"final\"");
+        assert_true(rows[m] > 10);
+        /* (readfile() is the sqlite3 shell's, not the library's: the text is bound) */
+        sqlite3 *db;
+        sqlite3_stmt *q;
+        assert_int_equal(sqlite3_open(f->db, &db), SQLITE_OK);
+        assert_int_equal(sqlite3_prepare_v2(db, "UPDATE jobs SET result = ?1"
+                                                " WHERE json_extract(job, '$.barostat.stress') = ?2", -1, &q, NULL),
+                         SQLITE_OK);
+        sqlite3_bind_text(q, 1, sched_read(res, NULL), -1, SQLITE_TRANSIENT);
+        sqlite3_bind_text(q, 2, modes[m], -1, SQLITE_STATIC);
+        assert_int_equal(sqlite3_step(q), SQLITE_DONE);
+        assert_int_equal(sqlite3_changes(db), 1);
+        sqlite3_finalize(q);
+        sqlite3_close(db);
+        free(job);
+        free(res);
+        free(ts);
+    }
+    char *out = report_scripts(f, "fig2-ts", NULL);
+    assert_non_null(strstr(out, "fig2-ts_paper"));
+    assert_null(strstr(out, "time series: the results carry none"));
+    free(out);
+    char *gp = script(f, "fig2-ts_paper");
+    assert_int_equal(count(gp, "set origin"), 3);
+    assert_non_null(strstr(gp, "set y2label 'φ'"));
+    assert_int_equal(count(gp, "keyentry with lines"), 3 + 3 + 3); /* modes in (a), (b); KE, P, phi in (c) */
+    free(gp);
+    char *path = out_file(f, "fig2-ts_paper.csv");
+    csv_table t = csv_read(path);
+    size_t got[3] = {0}, c_rows = 0;
+    for (size_t r = 1; r < t.rows; r++) {
+        const char *s = t.cell[r][csv_col(&t, "series")];
+        for (int m = 0; m < 3; m++)
+            got[m] += strcmp(s, modes[m]) == 0; /* each mode's P_xx (and P_xy) carries its name */
+        c_rows += strcmp(t.cell[r][csv_col(&t, "panel")], "3") == 0;
+    }
+    for (int m = 0; m < 3; m++)
+        assert_int_equal(got[m], 2 * rows[m]);
+    assert_int_equal(c_rows, 3 * rows[0]);
+    csv_free(&t);
+    free(path);
+}
+
 /* One line on stderr, exit 2, nothing written. */
 static void test_report_bad_arguments_exit_2(void **state)
 {
@@ -592,6 +996,12 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_paper_figures_of_the_small_campaigns, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_paper_fig4_inset, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_paper_fig2_from_time_series, setup, teardown),
     };
     return cmocka_run_group_tests_name("sched_report", tests, NULL, NULL);
 }
