@@ -18,7 +18,7 @@
 #include <sys/stat.h>
 
 static const char help[] =
-    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] -o DIR\n\n"
+    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] -o DIR\n\n"
     "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
     "campaign's results into DIR: phi(P_a) and Z(P_a) on a log pressure axis;\n"
     "phi(f_slide); phi(mu) when friction varies; method III phi(N_cycle) with\n"
@@ -34,7 +34,8 @@ static const char help[] =
     "links them.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
-    "  --style paper   no titles, legends inside the axes (for a manuscript)\n"
+    "  --style paper   no titles (for a manuscript)\n"
+    "  --paper-only    only the paper's figures and tables (a quick redraw)\n"
     "  -o DIR          output directory (created when missing)\n";
 
 static int make_dir(const char *dir)
@@ -51,7 +52,7 @@ static int make_dir(const char *dir)
 
 typedef struct {
     const char *db;
-    int plots, paper;
+    int plots, paper, paper_only;
 } options;
 
 /* The report of one campaign into dir.  Returns the exit status. */
@@ -67,7 +68,7 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
     char err[512];
     int rc = GP_EXIT_OK;
     printf("campaign %s: %s\n", name, dir);
-    gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper,
+    gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper, .paper_only = o->paper_only,
                    .pdf = o->plots && gp_plot_pdf_available(), .db = db, .campaign_id = id};
     if (st.n_groups > 0 && gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
         gp_cli_error("report", "%s", err);
@@ -127,10 +128,12 @@ int gp_cmd_report(int argc, char **argv)
         {"campaign", required_argument, NULL, 'c'},
         {"output", required_argument, NULL, 'o'},
         {"style", required_argument, NULL, 's'},
+        {"paper-only", no_argument, NULL, 'p'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
+    int paper_only = 0;
     int c;
     optind = 0;
     opterr = 0;
@@ -140,6 +143,7 @@ int gp_cmd_report(int argc, char **argv)
         case 'c': campaign = optarg; break;
         case 'o': out = optarg; break;
         case 's': style = optarg; break;
+        case 'p': paper_only = 1; break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("report", "bad option %s (or its value is missing)", argv[optind - 1]);
         }
@@ -156,7 +160,8 @@ int gp_cmd_report(int argc, char **argv)
     int rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
-    options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0};
+    options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0,
+                 .paper_only = paper_only};
     if (!o.plots)
         gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
     rc = report_all(s, &o, id, out);

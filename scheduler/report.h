@@ -47,7 +47,8 @@ typedef struct {
     const char *dir;         /* output directory */
     const char *campaign;    /* campaign name: names the paper figure's files */
     int plots;               /* 0: gnuplot missing, write tables only */
-    int paper;               /* --style paper: no titles, legends inside the axes */
+    int paper;               /* --style paper: no titles */
+    int paper_only;          /* --paper-only: the paper's figure, not the single plots */
     int pdf;                 /* gnuplot writes PDFs too (pdfcairo) */
     const char *db;          /* the database (time series paths relative to its directory) */
     long long campaign_id;

@@ -497,7 +497,7 @@ int gp_report_write(gp_report *r)
     int rc = gp_report_fit_cycles(r);
     for (gp_fit_model m = GP_FIT_KWW; rc == 0 && m <= GP_FIT_LOG; m++)
         write_fit_table(r, m);
-    for (size_t i = 0; rc == 0 && i < sizeof figs / sizeof figs[0]; i++) {
+    for (size_t i = 0; rc == 0 && !r->paper_only && i < sizeof figs / sizeof figs[0]; i++) {
         entries v = {0};
         if (figs[i].select(r, &v, figs[i].a, figs[i].b) != 0) {
             rc = -1;

@@ -781,7 +781,8 @@ static void test_report_paper_figures_of_the_small_campaigns(void **state)
     assert_int_equal(sched_gp(f->db, env, &out, "run", "-j", "2", NULL), 0);
     free(out);
     const char *keep[] = {"GRANPACK_PLOT_SCRIPTS=1", NULL};
-    int rc = sched_gp(f->db, keep, &out, "report", "-o", f->out, NULL);
+    /* the paper figures only: the single plots of these campaigns are the other tests' */
+    int rc = sched_gp(f->db, keep, &out, "report", "--paper-only", "-o", f->out, NULL);
     if (rc != 0)
         fail_msg("report: exit %d: %s", rc, out);
     free(out);
@@ -841,6 +842,9 @@ static void test_report_paper_figures_of_the_small_campaigns(void **state)
                   f->out, NULL);
     assert_int_equal(rc, 0);
     free(out);
+    char *z = out_file(f, "z_pressure.png"); /* without --paper-only: the single plots too */
+    assert_true(sched_exists(z));
+    free(z);
     char *gp = script(f, "fig5-initial-ke-small_paper"), *single = script(f, "phi_pressure");
     assert_null(strstr(gp, "multiplot title"));
     assert_null(strstr(single, "set title ("));
