@@ -33,6 +33,7 @@ static const char css[] =
     "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#f2f2f2}"
     "td.t,th.t{text-align:left}pre{background:#f7f7f7;padding:.6em;overflow-x:auto;font-size:.8em}"
     "figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}"
+    ".figs{display:flex;flex-wrap:wrap;gap:0 2%}.figs figure{width:49%;margin:.5em 0}"
     "figcaption{font-size:.9em}.none{color:#777}";
 
 static void esc(FILE *f, const char *s)
@@ -326,7 +327,10 @@ static void figures(FILE *f, const char *dir)
     if (d)
         closedir(d);
     qsort(names, n, sizeof *names, by_name);
-    for (int paper = 1; paper >= 0; paper--)
+    /* the paper's figure across the page, the single plots two to a row */
+    for (int paper = 1; paper >= 0; paper--) {
+        if (!paper)
+            fputs("<div class=\"figs\">\n", f);
         for (size_t i = 0; i < n; i++) {
             if ((strstr(names[i], "_paper") != NULL) != paper)
                 continue;
@@ -346,6 +350,9 @@ static void figures(FILE *f, const char *dir)
                 }
             fputs("</figcaption></figure>\n", f);
         }
+        if (!paper)
+            fputs("</div>\n", f);
+    }
     if (!n)
         fputs("<p class=\"none\">No figures (gnuplot missing, or nothing to draw).</p>\n", f);
     for (size_t i = 0; i < n; i++)
