@@ -600,29 +600,20 @@ static int draw(const figure_def *d, char *err, size_t errlen)
 
 /* ---- the figures ----------------------------------------------------- */
 
-static int check_series(const gp_plot_spec *spec, const gp_plot_series *s, size_t ns, char *err,
-                        size_t errlen)
+/* Checks the spec and each of the n series or histograms (kind) in items. */
+static int check_items(const gp_plot_spec *spec, gp_plot_panel_kind kind, const void *items, size_t n, char *err,
+                       size_t errlen)
 {
-    int rc = check_spec(spec, ns, err, errlen);
-    if (rc == GP_PLOT_OK && !s) {
-        set_err(err, errlen, "plot %s: NULL series", spec->out_base);
+    int rc = check_spec(spec, n, err, errlen);
+    if (rc == GP_PLOT_OK && !items) {
+        set_err(err, errlen, "plot %s: NULL %s", spec->out_base, kind == GP_PANEL_HISTO ? "histogram series" : "series");
         rc = GP_PLOT_EINVAL;
     }
-    for (size_t k = 0; rc == GP_PLOT_OK && k < ns; k++)
-        rc = check_points(spec, s[k].title, k, s[k].x, s[k].y, s[k].n, err, errlen);
-    return rc;
-}
-
-static int check_histos(const gp_plot_spec *spec, const gp_plot_histo_series *h, size_t nh, char *err,
-                        size_t errlen)
-{
-    int rc = check_spec(spec, nh, err, errlen);
-    if (rc == GP_PLOT_OK && !h) {
-        set_err(err, errlen, "plot %s: NULL histogram series", spec->out_base);
-        rc = GP_PLOT_EINVAL;
-    }
-    for (size_t k = 0; rc == GP_PLOT_OK && k < nh; k++)
-        rc = check_points(spec, h[k].title, k, h[k].centre, h[k].mean, h[k].nbins, err, errlen);
+    const gp_plot_series *s = items;
+    const gp_plot_histo_series *h = items;
+    for (size_t k = 0; rc == GP_PLOT_OK && k < n; k++)
+        rc = kind == GP_PANEL_HISTO ? check_points(spec, h[k].title, k, h[k].centre, h[k].mean, h[k].nbins, err, errlen)
+                                    : check_points(spec, s[k].title, k, s[k].x, s[k].y, s[k].n, err, errlen);
     return rc;
 }
 
@@ -633,25 +624,29 @@ static int single(const gp_plot_spec *spec, gp_plot_panel_kind kind, const void 
     return draw(&d, err, errlen);
 }
 
+static gp_plot_code checked(const gp_plot_spec *spec, gp_plot_panel_kind kind, const void *items, size_t n,
+                            char *err, size_t errlen)
+{
+    int rc = check_items(spec, kind, items, n, err, errlen);
+    return rc != GP_PLOT_OK ? (gp_plot_code)rc : (gp_plot_code)single(spec, kind, items, n, err, errlen);
+}
+
 gp_plot_code gp_plot_errorbars(const gp_plot_spec *spec, const gp_plot_series *s, size_t ns, char *err,
                                size_t errlen)
 {
-    int rc = check_series(spec, s, ns, err, errlen);
-    return rc != GP_PLOT_OK ? rc : single(spec, GP_PANEL_POINTS, s, ns, err, errlen);
+    return checked(spec, GP_PANEL_POINTS, s, ns, err, errlen);
 }
 
 gp_plot_code gp_plot_fits(const gp_plot_spec *spec, const gp_plot_series *s, size_t ns, char *err,
                           size_t errlen)
 {
-    int rc = check_series(spec, s, ns, err, errlen);
-    return rc != GP_PLOT_OK ? rc : single(spec, GP_PANEL_FITS, s, ns, err, errlen);
+    return checked(spec, GP_PANEL_FITS, s, ns, err, errlen);
 }
 
 gp_plot_code gp_plot_histogram(const gp_plot_spec *spec, const gp_plot_histo_series *h, size_t nh, char *err,
                                size_t errlen)
 {
-    int rc = check_histos(spec, h, nh, err, errlen);
-    return rc != GP_PLOT_OK ? rc : single(spec, GP_PANEL_HISTO, h, nh, err, errlen);
+    return checked(spec, GP_PANEL_HISTO, h, nh, err, errlen);
 }
 
 gp_plot_code gp_plot_panels(const gp_plot_spec *spec, int width, int height, const gp_plot_panel *p, size_t np,
@@ -665,8 +660,8 @@ gp_plot_code gp_plot_panels(const gp_plot_spec *spec, int width, int height, con
     for (size_t i = 0; rc == GP_PLOT_OK && i < np; i++) {
         gp_plot_spec a = p[i].axes;
         a.out_base = spec->out_base;
-        rc = p[i].kind == GP_PANEL_HISTO ? check_histos(&a, p[i].h, p[i].n, err, errlen)
-                                         : check_series(&a, p[i].s, p[i].n, err, errlen);
+        rc = check_items(&a, p[i].kind, p[i].kind == GP_PANEL_HISTO ? (const void *)p[i].h : (const void *)p[i].s,
+                         p[i].n, err, errlen);
     }
     figure_def d = {spec, p, np, GP_PANEL_POINTS, NULL, 0, width > 0 ? width : PLOT_WIDTH,
                     height > 0 ? height : PLOT_HEIGHT};

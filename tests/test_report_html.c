@@ -21,21 +21,27 @@
 
 #define SCREENSHOT GP_BUILD_DIR "/tests/report-index.png"
 
+/* One report for both tests, made by the group's setup. */
 typedef struct {
     char *dir, *db, *out;
+    int made;
 } fixture;
 
-static int setup(void **state)
+static void make_report(fixture *f);
+
+static int group_setup(void **state)
 {
     fixture *f = calloc(1, sizeof *f);
     f->dir = sched_tmpdir();
     f->db = sched_fmt("%s/g.db", f->dir);
     f->out = sched_fmt("%s/report", f->dir);
+    if (gp_plot_available())
+        make_report(f);
     *state = f;
     return 0;
 }
 
-static int teardown(void **state)
+static int group_teardown(void **state)
 {
     fixture *f = *state;
     sched_rm_rf(f->dir);
@@ -68,7 +74,7 @@ static const char *chromium(void)
 
 /* The demo campaign, seed 2 of every point failing, reported as the report
  * of every campaign (DIR/demo/index.html and DIR/index.html). */
-static void make_report(const fixture *f)
+static void make_report(fixture *f)
 {
     const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_FAIL_SEEDS=2", NULL};
     char *out = NULL;
@@ -78,7 +84,8 @@ static void make_report(const fixture *f)
     free(out);
     int rc = sched_gp(f->db, NULL, &out, "report", "-o", f->out, NULL);
     if (rc != 0)
-        fail_msg("report: exit %d: %s", rc, out);
+        fprintf(stderr, "report: exit %d: %s\n", rc, out);
+    f->made = rc == 0;
     free(out);
 }
 
@@ -116,7 +123,7 @@ static void test_report_page_holds_the_campaign(void **state)
 {
     fixture *f = *state;
     REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
-    make_report(f);
+    assert_true(f->made);
     char *dir = sched_fmt("%s/demo", f->out), *path = sched_fmt("%s/index.html", dir);
     char *page = sched_read(path, NULL);
     assert_non_null(page);
@@ -225,7 +232,7 @@ static void test_report_page_in_headless_chromium(void **state)
     fixture *f = *state;
     REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
     REQUIRE("chromium", chromium() != NULL, "install Debian's chromium (.ci/packages) to check the page in a browser");
-    make_report(f);
+    assert_true(f->made);
     char *dir = sched_fmt("%s/demo", f->out);
 
     /* first the checker against a page with a missing image: it must say so */
@@ -288,8 +295,8 @@ static void test_report_page_in_headless_chromium(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_report_page_holds_the_campaign, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_page_in_headless_chromium, setup, teardown),
+        cmocka_unit_test(test_report_page_holds_the_campaign),
+        cmocka_unit_test(test_report_page_in_headless_chromium),
     };
-    return cmocka_run_group_tests_name("report_html", tests, NULL, NULL);
+    return cmocka_run_group_tests_name("report_html", tests, group_setup, group_teardown);
 }

@@ -215,6 +215,20 @@ static int csv_col(const csv_table *t, const char *name)
     return -1;
 }
 
+/* The rows of the report's CSV `name` whose column `col` is `value`. */
+static int rows_with(const fixture *f, const char *name, const char *col, const char *value)
+{
+    char *path = out_file(f, name);
+    csv_table t = csv_read(path);
+    int c = csv_col(&t, col), n = 0;
+    assert_true(c >= 0);
+    for (size_t r = 1; r < t.rows; r++)
+        n += strcmp(t.cell[r][c], value) == 0;
+    csv_free(&t);
+    free(path);
+    return n;
+}
+
 /* ---- checks ------------------------------------------------------------------- */
 
 static void assert_png(const char *path)
@@ -629,14 +643,7 @@ static void test_report_titles_legends_and_keys(void **state)
     free(title);
     free(gp);
     /* the CSV's series names are plain text */
-    char *path = out_file(f, "phi_pressure.csv");
-    csv_table t = csv_read(path);
-    int ii = 0;
-    for (size_t r = 1; r < t.rows; r++)
-        ii += strcmp(t.cell[r][csv_col(&t, "series")], "method II, P_a,0 = 0.1") == 0;
-    assert_int_equal(ii, 1);
-    csv_free(&t);
-    free(path);
+    assert_int_equal(rows_with(f, "phi_pressure.csv", "series", "method II, P_a,0 = 0.1"), 1);
     char *pdf = out_file(f, "phi_pressure.pdf"), *b = sched_read(pdf, NULL);
     assert_non_null(b);
     assert_memory_equal(b, "%PDF", 4);
@@ -716,6 +723,18 @@ static void test_report_stress_deviation_fslide_sem_and_density(void **state)
     free(gp);
 }
 
+/* A method III campaign of three seeds whose phi(N_cycle) follows KWW. */
+static void run_cycles(const fixture *f, const char *name, const char *pressures, int cycles)
+{
+    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.0004", NULL};
+    char *text = sched_fmt("{\"name\": \"%s\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
+                           " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                           " \"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [%s],"
+                           " \"cycles\": [%d]}]}", name, pressures, cycles);
+    run_campaign(f, name, text, env);
+    free(text);
+}
+
 /* The fitted curves' key is in their own colours (no black line); the
  * logarithmic law's figure is on a log N axis, so it differs at sight from
  * the KWW one; alpha and beta against P_a need two P_a. */
@@ -723,12 +742,7 @@ static void test_report_fit_keys_log_axis_and_one_pressure(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.0004", NULL};
-    run_campaign(f, "one",
-                 "{\"name\": \"one\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
-                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
-                 " \"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-2],"
-                 " \"cycles\": [20]}]}", env);
+    run_cycles(f, "one", "1e-2", 20);
     char *out = report_scripts(f, "one", NULL);
     assert_non_null(strstr(out, "one P_a of method III: no α(P_a), β(P_a) figures"));
     free(out);
@@ -862,12 +876,7 @@ static void test_report_paper_fig4_inset(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_KWW=0.60,0.63,4,0.8,0.0004", NULL};
-    run_campaign(f, "fig4-two",
-                 "{\"name\": \"fig4-two\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
-                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
-                 " \"protocols\": [{\"method\": \"III\", \"p_initial\": [1e-1], \"pressure\": [1e-2, 1e-3],"
-                 " \"cycles\": [15]}]}", env);
+    run_cycles(f, "fig4-two", "1e-2, 1e-3", 15);
     free(report_scripts(f, "fig4-two", NULL));
     char *gp = script(f, "fig4-two_paper");
     assert_int_equal(count(gp, "set origin"), 2);
@@ -877,14 +886,7 @@ static void test_report_paper_fig4_inset(void **state)
     assert_int_equal(count(gp, "with lines lt 1"), 1);          /* each P_a's KWW curve */
     assert_int_equal(count(gp, "with lines lt 2"), 1);
     free(gp);
-    char *path = out_file(f, "fig4-two_paper.csv");
-    csv_table t = csv_read(path);
-    int alpha = 0;
-    for (size_t r = 1; r < t.rows; r++)
-        alpha += strcmp(t.cell[r][csv_col(&t, "series")], "α (left axis)") == 0;
-    assert_int_equal(alpha, 2);
-    csv_free(&t);
-    free(path);
+    assert_int_equal(rows_with(f, "fig4-two_paper.csv", "series", "α (left axis)"), 2);
 }
 
 /* Fig. 2 from time series: campaigns cannot ask for them yet, so the results
