@@ -2,10 +2,13 @@
  *
  * Flow of every plot: validate -> mkdtemp -> write data.dat (one block per
  * drawn element, blocks separated by two blank lines so "index k" selects
- * one) -> write plot.gp -> fork/exec "gnuplot -c plot.gp PNG SVG DATA" with
- * output in gnuplot.log -> check both images exist -> remove the directory.
+ * one) and the figure's commands (once, in memory) -> write plot.gp: those
+ * commands after each terminal's set-up (PNG, SVG, PDF: a multiplot cannot be
+ * replotted) -> fork/exec "gnuplot -c plot.gp PNG SVG DATA PDF" with output
+ * in gnuplot.log -> check the images exist -> remove the directory.  A
+ * single plot is one panel without set origin/size.
  * Invariants: no caller string reaches the script unquoted, and no file name
- * reaches it at all (the script reads ARG1..ARG3). */
+ * reaches it at all (the script reads ARG1..ARG4). */
 #include "plot.h"
 
 #include <errno.h>

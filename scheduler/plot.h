@@ -7,7 +7,7 @@
  * $GRANPACK_PLOT_SCRIPTS set the script is kept as <out_base>.gp, for tests
  * and for whoever wants to see how a figure was drawn).  gnuplot is
  * started with fork/exec, never through a shell; file names reach it as
- * script arguments (ARG1..ARG3), not as script text, and every caller string
+ * script arguments (ARG1..ARG4), not as script text, and every caller string
  * placed in the script (titles, labels) is single-quoted with quotes doubled
  * and control characters blanked, so no input can run commands.
  * Titles, labels and legend entries are gnuplot "enhanced" text, so that a
@@ -120,7 +120,9 @@ int gp_plot_available(void);
 int gp_plot_pdf_available(void);
 
 /* Points with error bars, one colour and symbol per series, legend outside
- * the axes.  On failure err (errlen bytes, may be NULL) holds one line. */
+ * the axes; each legend entry shows what is drawn (a symbol for unjoined
+ * points, symbol and line for a path or a fitted series).  On failure err
+ * (errlen bytes, may be NULL) holds one line. */
 gp_plot_code gp_plot_errorbars(const gp_plot_spec *spec, const gp_plot_series *s, size_t ns, char *err,
                                size_t errlen);
 

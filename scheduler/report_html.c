@@ -326,7 +326,8 @@ static void figures(FILE *f, const char *dir)
     }
     if (d)
         closedir(d);
-    qsort(names, n, sizeof *names, by_name);
+    if (n)
+        qsort(names, n, sizeof *names, by_name);
     /* the paper's figure across the page, the single plots two to a row */
     for (int paper = 1; paper >= 0; paper--) {
         if (!paper)

@@ -22,8 +22,9 @@
 #define PANELS 4
 #define SERIES 12
 #define NAME_LEN 160
-/* Time-series rows read per file at most: beyond it the file is thinned
- * (every k-th row), so a long run still draws its whole span. */
+/* Time-series rows kept per file at most: beyond it every other row is
+ * dropped (and every other one read after), so a long run still draws its
+ * whole span. */
 #define TS_MAX_ROWS 20000
 #define TS_LINE 1024
 
@@ -35,6 +36,7 @@
 typedef struct {
     char title[NAME_LEN];
     double *x, *y, *ye, *xlo, *xhi;
+    double *yp;              /* y as plotted: NaN where a log axis cannot take it (the CSV keeps y) */
     size_t n, cap;
     int style, dash;
     int y2, nokey;           /* against the right axis; no legend entry */
@@ -92,14 +94,14 @@ static void add(paper *pp, pseries *s, double x, double y, double ye)
     if (s->n == s->cap) {
         size_t cap = s->cap ? 2 * s->cap : 16;
         if (grow(&s->x, cap) || grow(&s->y, cap) || grow(&s->ye, cap) || grow(&s->xlo, cap) ||
-            grow(&s->xhi, cap)) {
+            grow(&s->xhi, cap) || grow(&s->yp, cap)) {
             pp->oom = 1;
             return;
         }
         s->cap = cap;
     }
     s->x[s->n] = x;
-    s->y[s->n] = y;
+    s->y[s->n] = s->yp[s->n] = y;
     s->ye[s->n] = ye;
     s->xlo[s->n] = s->xhi[s->n] = NAN;
     s->n++;
@@ -113,6 +115,7 @@ static void set_free(sset *set)
         free(set->s[i].ye);
         free(set->s[i].xlo);
         free(set->s[i].xhi);
+        free(set->s[i].yp);
         free(set->dens[i]);
     }
 }
@@ -144,13 +147,13 @@ static int panel(paper *pp, size_t k, gp_plot_panel_kind kind, gp_plot_spec axes
             continue;
         for (size_t j = 0; j < s->n; j++) /* off a log axis: not drawn (still in the CSV) */
             if ((axes.logx && !(s->x[j] > 0)) || (axes.logy && !(s->y[j] > 0)))
-                s->y[j] = NAN;
+                s->yp[j] = NAN;
         int bars = 0, xbars = 0;
         for (size_t j = 0; j < s->n; j++) {
             bars |= isfinite(s->ye[j]);
             xbars |= isfinite(s->xlo[j]);
         }
-        set->out[m++] = (gp_plot_series){.title = s->title, .x = s->x, .y = s->y, .n = s->n,
+        set->out[m++] = (gp_plot_series){.title = s->title, .x = s->x, .y = s->yp, .n = s->n,
                                          .yerr = bars ? s->ye : NULL, .xlo = xbars ? s->xlo : NULL,
                                          .xhi = xbars ? s->xhi : NULL, .style = s->style, .dash = s->dash,
                                          .curve = s->fit ? gp_fit_curve : NULL, .curve_ctx = s->fit,
@@ -246,18 +249,19 @@ static void by_pressure(const gp_report *r, size_t p, char *out, size_t len, int
     *style = 0, *dash = 0;
 }
 
-/* Fig. S4: colour by friction, line type by stress mode. */
+/* Fig. S4: colour by friction (in the order the frictions first appear),
+ * line type by stress mode. */
 static void by_friction_stress(const gp_report *r, size_t p, char *out, size_t len, int *style, int *dash)
 {
-    static double mu[8];
-    static size_t nmu;
     static const char *const modes[] = {"tri", "tri-couple", "ortho"};
     const gp_point_row *w = row(r, p);
-    if (p == 0)
-        nmu = 0;
+    double mu[8];
+    size_t nmu = 0;
+    for (size_t q = 0; q < p; q++)
+        rank(mu, &nmu, 8, row(r, q)->friction);
+    *style = rank(mu, &nmu, 8, w->friction) + 1;
     char lit[32];
     snprintf(out, len, "μ = %g, %s", w->friction, gp_plot_literal(w->stress, lit, sizeof lit));
-    *style = rank(mu, &nmu, 8, w->friction) + 1;
     *dash = 0;
     for (int i = 0; i < 3; i++)
         if (strcmp(w->stress, modes[i]) == 0)
@@ -550,16 +554,26 @@ static double *ts_read(const char *path, size_t *n)
 {
     FILE *f = fopen(path, "r");
     double *v = NULL;
-    size_t cap = 0;
+    size_t cap = 0, rows = 0, stride = 1;
     char line[TS_LINE];
     *n = 0;
-    while (f && fgets(line, sizeof line, f) && *n < TS_MAX_ROWS) {
+    while (f && fgets(line, sizeof line, f)) {
         double c[TS_COLS];
         const char *q1 = strchr(line, '"'), *q2 = q1 ? strchr(q1 + 1, '"') : NULL;
         if (line[0] == '#' || !q2 || sscanf(line, "%lf", &c[0]) != 1 ||
             sscanf(q2 + 1, "%lf %lf %lf %lf %lf %lf %lf %lf %lf %lf %lf", &c[2], &c[3], &c[4], &c[5], &c[6], &c[7],
                    &c[8], &c[9], &c[10], &c[11], &c[12]) != 11)
             continue;
+        if (rows++ % stride)
+            continue;
+        if (*n == TS_MAX_ROWS) { /* thinned: every other row kept */
+            for (size_t i = 0; i < *n / 2; i++)
+                memmove(v + i * TS_COLS, v + 2 * i * TS_COLS, TS_COLS * sizeof *v);
+            *n /= 2;
+            stride *= 2;
+            if ((rows - 1) % stride)
+                continue;
+        }
         if (*n == cap) {
             double *b = realloc(v, (cap = cap ? 2 * cap : 256) * TS_COLS * sizeof *b);
             if (!b)

@@ -928,7 +928,10 @@ static void test_report_paper_fig2_from_time_series(void **state)
         assert_int_equal(sqlite3_prepare_v2(db, "UPDATE jobs SET result = ?1"
                                                 " WHERE json_extract(job, '$.barostat.stress') = ?2", -1, &q, NULL),
                          SQLITE_OK);
-        sqlite3_bind_text(q, 1, sched_read(res, NULL), -1, SQLITE_TRANSIENT);
+        char *text = sched_read(res, NULL);
+        assert_non_null(text);
+        sqlite3_bind_text(q, 1, text, -1, SQLITE_TRANSIENT);
+        free(text);
         sqlite3_bind_text(q, 2, modes[m], -1, SQLITE_STATIC);
         assert_int_equal(sqlite3_step(q), SQLITE_DONE);
         assert_int_equal(sqlite3_changes(db), 1);
