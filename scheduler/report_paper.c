@@ -52,7 +52,7 @@ typedef struct {
 } sset;
 
 typedef struct {
-    gp_report *r;
+    gp_report *r;             /* the campaign; for a moment another's (companion) */
     gp_plot_panel p[PANELS];
     sset set[PANELS];
     size_t np;
@@ -165,6 +165,7 @@ static int panel(paper *pp, size_t k, gp_plot_panel_kind kind, gp_plot_spec axes
     return 1;
 }
 
+/* A note for the terminal line: a panel not drawn, or drawn from another campaign. */
 static void note_missing(paper *pp, const char *what)
 {
     size_t at = strlen(pp->missing);
@@ -295,13 +296,45 @@ static gp_plot_spec axes_of(const char *x, const char *y, int logx)
 
 /* ---- the figures ------------------------------------------------------------------ */
 
-static void fig3(paper *pp)
+/* The aggregates of the companion campaign whose name is the campaign's
+ * with `from` replaced by `to` (fig7-drag-overlap-small ->
+ * fig7-drag-no-overlap-small), into *st; 0 when there is none with results. */
+static int companion(const gp_report *r, const char *from, const char *to, gp_stats *st)
+{
+    const char *at = strstr(r->campaign, from);
+    char name[256], err[256];
+    if (!at || (size_t)snprintf(name, sizeof name, "%.*s%s%s", (int)(at - r->campaign), r->campaign, to,
+                                at + strlen(from)) >= sizeof name)
+        return 0;
+    gp_store *s = NULL;
+    long long id = 0;
+    int ok = gp_store_open(r->db, GP_STORE_READONLY, &s, err, sizeof err) == 0 &&
+             gp_store_find_campaign(s, name, &id) == 0 && gp_stats_load(s, id, st) == 0;
+    if (ok && st->n_groups == 0) {
+        gp_stats_free(st);
+        ok = 0;
+    }
+    if (s)
+        gp_store_close(s);
+    return ok;
+}
+
+/* Runs fill with pp->r's aggregates those of st (no details, no fits). */
+static void with_stats(paper *pp, const gp_stats *st, void (*fill)(paper *))
+{
+    gp_report *own = pp->r, other = *own;
+    other.st = st;
+    other.det = NULL;
+    other.fits = NULL;
+    pp->r = &other;
+    fill(pp);
+    pp->r = own;
+}
+
+/* Fig. 3 (b): method III after 1, 10, 100 and 1000 cycles. */
+static void fig3_cycles(paper *pp)
 {
     const gp_report *r = pp->r;
-    end_states(pp, 0, GP_Q_PHI, "I", by_method, x_pressure);
-    end_states(pp, 0, GP_Q_PHI, "II", by_method, x_pressure);
-    if (!panel(pp, 0, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1), "(a)"))
-        note_missing(pp, "(a): no method I or II");
     static const int shown[] = {1, 10, 100, 1000};
     char t[NAME_LEN];
     for (size_t g = 0; g < r->st->n_groups; g++) {
@@ -314,8 +347,27 @@ static void fig3(paper *pp)
                     gr->sd[GP_Q_PHI]);
             }
     }
+}
+
+static void fig3(paper *pp)
+{
+    const gp_report *r = pp->r;
+    end_states(pp, 0, GP_Q_PHI, "I", by_method, x_pressure);
+    end_states(pp, 0, GP_Q_PHI, "II", by_method, x_pressure);
+    if (!panel(pp, 0, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1), "(a)"))
+        note_missing(pp, "(a) not drawn: no method I or II");
+    char t[NAME_LEN];
+    fig3_cycles(pp);
+    gp_stats cyc;
+    /* the paper's (b) is the cycling campaign's: fig4-cycles(-small) */
+    if (pp->set[1].n == 0 && companion(r, "fig3-methods", "fig4-cycles", &cyc)) {
+        with_stats(pp, &cyc, fig3_cycles);
+        gp_stats_free(&cyc);
+        if (pp->set[1].n)
+            note_missing(pp, "(b) from the campaign fig4-cycles beside this one");
+    }
     if (!panel(pp, 1, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1), "(b)"))
-        note_missing(pp, "(b): no method III (fig4-cycles has them)");
+        note_missing(pp, "(b) not drawn: no method III here or in fig4-cycles");
     for (size_t g = 0; g < r->st->n_groups; g++) {
         const gp_stats_group *gr = &r->st->groups[g];
         size_t p = gr->point;
@@ -332,7 +384,7 @@ static void fig3(paper *pp)
     c.lines = 1;
     /* the paper's letters, also where a panel is missing: the caption's (c) is this */
     if (!panel(pp, 2, GP_PANEL_POINTS, c, "(c)"))
-        note_missing(pp, "(c): no method IV or V");
+        note_missing(pp, "(c) not drawn: no method IV or V");
     pp->width = 600 * (int)(pp->np ? pp->np : 1), pp->height = 650;
     layout(pp, 0, 0, pp->np);
 }
@@ -382,7 +434,7 @@ static void fig4(paper *pp)
         pp->p[1].x -= 0.05; /* room for the right axis' label */
     } else {
         layout(pp, 0, 0, 1);
-        note_missing(pp, "inset α(P_a), β(P_a): fewer than two P_a with a KWW fit");
+        note_missing(pp, "no inset α(P_a), β(P_a): fewer than two P_a with a KWW fit");
     }
 }
 
@@ -450,13 +502,32 @@ static void fig6(paper *pp)
     }
 }
 
+static void fig7_inset(paper *pp)
+{
+    end_states(pp, 1, GP_Q_PHI, NULL, by_drag, x_pressure);
+}
+
 static void fig7(paper *pp)
 {
     end_states(pp, 0, GP_Q_PHI, NULL, by_drag, x_pressure);
-    if (panel(pp, 0, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1), NULL))
-        layout(pp, 0, 0, 1);
-    note_missing(pp, strstr(pp->r->campaign, "no-overlap") ? "this is the paper's inset (no initial overlap)"
-                                                            : "inset: campaign fig7-drag-no-overlap");
+    if (!panel(pp, 0, GP_PANEL_POINTS, axes_of(GP_PLOT_LABEL_PRESSURE, GP_PLOT_LABEL_PHI, 1), NULL))
+        return;
+    layout(pp, 0, 0, 1);
+    gp_stats other;
+    if (strstr(pp->r->campaign, "no-overlap")) {
+        note_missing(pp, "this is the inset of fig7-drag-overlap's figure (no initial overlap)");
+    } else if (companion(pp->r, "drag-overlap", "drag-no-overlap", &other)) {
+        /* the inset: the same without initial overlap, the campaign beside this one */
+        with_stats(pp, &other, fig7_inset);
+        gp_stats_free(&other);
+        note_missing(pp, "the inset from the campaign fig7-drag-no-overlap beside this one");
+        if (panel(pp, 1, GP_PANEL_POINTS, axes_of("P_a (k_n/d)", "φ, no initial overlap", 1), NULL)) {
+            inset(pp, 0);
+            pp->p[1].x = pp->p[0].x + 0.1 * pp->p[0].w; /* lower left: phi falls with P_a at no overlap */
+        }
+    } else {
+        note_missing(pp, "no inset: no results of fig7-drag-no-overlap in this database");
+    }
 }
 
 /* Fig. 8 (a), (b): the force-ratio densities of one method, a dash per P_a. */
@@ -497,9 +568,9 @@ static void fig8(paper *pp)
 {
     const gp_report *r = pp->r;
     if (!densities(pp, 0, "I", 2, "(a)"))
-        note_missing(pp, "(a): no force ratios of method I");
+        note_missing(pp, "(a) not drawn: no force ratios of method I");
     if (!densities(pp, 1, "II", 1, "(b)"))
-        note_missing(pp, "(b): no force ratios of method II");
+        note_missing(pp, "(b) not drawn: no force ratios of method II");
     char t[NAME_LEN];
     for (size_t p = 0; p < r->st->n_points; p++) {
         const gp_stats_group *g = end_of(r, p);
@@ -717,7 +788,7 @@ static void fig2(paper *pp)
     panel(pp, 1, GP_PANEL_POINTS, b, "(b)");
     pp->width = 1200, pp->height = 650;
     layout(pp, 0, 0, pp->np);
-    note_missing(pp, "(c) and the time series: the results carry none (output.time_series)");
+    note_missing(pp, "(c) and the time series not drawn: the results carry none (output.time_series)");
 }
 
 /* ---- the driver ---------------------------------------------------------------- */
@@ -815,7 +886,7 @@ int gp_report_paper(gp_report *r)
         if (rc == GP_PLOT_OK) {
             r->n_figures++;
             printf("  %s.{png,svg,%scsv}  %s, the paper's layout%s%s\n", stem, r->pdf ? "pdf," : "", line,
-                   *pp->missing ? "; not drawn: " : "", pp->missing);
+                   *pp->missing ? "; " : "", pp->missing);
         } else {
             r->n_failed++;
             fprintf(stderr, "granpack report: %s\n", err);

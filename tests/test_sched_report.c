@@ -764,7 +764,8 @@ static void test_report_fit_keys_log_axis_and_one_pressure(void **state)
 
 /* Every -small campaign of campaigns/, run with the fake solver, gets its
  * paper figure with the paper's panels (the numbers here are the fake's; the
- * layouts are what is checked): PNG, SVG, PDF and CSV, one multiplot panel
+ * layouts are what is checked; a panel of another campaign's data is drawn
+ * from it, as all are in one database): PNG, SVG, PDF and CSV, one multiplot panel
  * per panel drawn, the paper's panel letters, no campaign name on it; the
  * report of every campaign has a top-level index.  --style paper drops the
  * titles. */
@@ -777,10 +778,11 @@ static void test_report_paper_figures_of_the_small_campaigns(void **state)
         int panels, insets;
         const char *letters;
     } want[] = {
-        {"fig2-stresses-small", 2, 0, "ab"},  {"fig3-methods-small", 2, 0, "ac"}, /* (b) is method III */
+        /* Fig. 3 (b) is fig4-cycles-small's method III, Fig. 7's inset fig7-drag-no-overlap-small */
+        {"fig2-stresses-small", 2, 0, "ab"},  {"fig3-methods-small", 3, 0, "abc"},
         {"fig4-cycles-small", 1, 0, ""},      {"fig5-initial-ke-small", 3, 1, "ab"},
         {"fig6-friction-small", 2, 1, ""},    {"fig7-drag-no-overlap-small", 1, 0, ""},
-        {"fig7-drag-overlap-small", 1, 0, ""}, {"fig8-force-ratio-small", 3, 0, "abc"},
+        {"fig7-drag-overlap-small", 2, 1, ""}, {"fig8-force-ratio-small", 3, 0, "abc"},
         {"figS2-methods-no-p0-small", 1, 0, ""}, {"figS3-methods-p0-small", 1, 0, ""},
         {"figS4-stress-modes-small", 2, 0, "ab"},
     };
