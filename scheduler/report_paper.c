@@ -196,9 +196,9 @@ static void inset(paper *pp, size_t over)
     gp_plot_panel *in = &pp->p[pp->np - 1], *o = &pp->p[over];
     in->inset = 1;
     in->w = 0.42 * o->w;
-    in->hgt = 0.45 * o->hgt;
+    in->hgt = 0.40 * o->hgt;
     in->x = o->x + o->w - in->w - 0.02 * o->w;
-    in->y = o->y + 0.13 * o->hgt;
+    in->y = o->y + (o->hide_xtics ? 0.08 : 0.30) * o->hgt; /* above the x axis' label and the key */
     in->axes.key_inside = 1;
 }
 
@@ -776,9 +776,12 @@ static void fig2(paper *pp)
             continue;
         snprintf(t, sizeof t, "%s, P_a = %g", gp_plot_literal(r->st->points[p].stress, lit, sizeof lit),
                  row(r, p)->pressure);
-        for (int c = 0; c < 6; c++)
-            add(pp, series(pp, c < 3 ? 0 : 1, t, 0, 0), c % 3 + 1, r->det[g].tensor_mean[c] / pa - (c < 3),
-                r->det[g].tensor_sd[c] / pa);
+        for (int c = 0; c < 6; c++) {
+            pseries *sr = series(pp, c < 3 ? 0 : 1, t, 0, 0);
+            /* side by side within a component, so the bars do not hide each other */
+            double dodge = sr ? 0.12 * (double)(sr - pp->set[c < 3 ? 0 : 1].s) - 0.12 : 0;
+            add(pp, sr, c % 3 + 1 + dodge, r->det[g].tensor_mean[c] / pa - (c < 3), r->det[g].tensor_sd[c] / pa);
+        }
     }
     static const char *const diag[] = {"xx", "yy", "zz"}, *const off[] = {"xy", "xz", "yz"};
     gp_plot_spec a = axes_of("diagonal component", LABEL_DEVIATION, 0), b = a;
