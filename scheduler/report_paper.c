@@ -22,10 +22,10 @@
 #define PANELS 4
 #define SERIES 12
 #define NAME_LEN 160
-/* Time-series rows kept per file at most: beyond it every other row is
- * dropped (and every other one read after), so a long run still draws its
- * whole span. */
-#define TS_MAX_ROWS 20000
+/* Time-series rows kept per file at most (several per pixel of a 600 px
+ * panel): beyond it every other row is dropped (and every other one read
+ * after), so a long run still draws its whole span. */
+#define TS_MAX_ROWS 4000
 #define TS_LINE 1024
 
 #define LABEL_DEVIATION "(P_{ab} - δ_{ab} P_a) / P_a (dimensionless)"

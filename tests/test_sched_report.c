@@ -896,7 +896,9 @@ static void test_report_paper_fig4_inset(void **state)
  * 60-sphere packings, one per stress mode, a fraction of a second), stored in
  * place of the fake solver's.  The figure draws each mode's six components
  * over time (a: diagonal, b: off-diagonal) and (c) the first mode's kinetic
- * energy, pressure and phi, every row of the files. */
+ * energy, pressure and phi, every row of the files; ortho's is written every
+ * 0.02 tau, more rows than the report keeps, and is thinned to every 2^k-th
+ * row over its whole span, not cut. */
 static void test_report_paper_fig2_from_time_series(void **state)
 {
     fixture *f = *state;
@@ -914,8 +916,8 @@ static void test_report_paper_fig2_from_time_series(void **state)
         sched_write(job, sched_fmt("{\"barostat\": {\"drag\": 0.1, \"pdamp\": 2.0, \"stress\": \"%s\"}, \"friction\": 0.2,"
                                    " \"initial\": {\"kinetic_energy\": 0}, \"n_particles\": 60,"
                                    " \"protocol\": {\"method\": \"I\", \"pressure\": 0.01}, \"seed\": 1,"
-                                   " \"output\": {\"time_series\": \"%s\", \"time_series_interval\": 2}}",
-                                   modes[m], ts));
+                                   " \"output\": {\"time_series\": \"%s\", \"time_series_interval\": %s}}",
+                                   modes[m], ts, m == 2 ? "0.02" : "2"));
         char *argv[] = {GP_BUILD_DIR "/granpack-solve", job, "-o", res, NULL}, *out = NULL;
         int rc = sched_run(argv, NULL, &out);
         if (rc != 0)
@@ -955,14 +957,24 @@ static void test_report_paper_fig2_from_time_series(void **state)
     char *path = out_file(f, "fig2-ts_paper.csv");
     csv_table t = csv_read(path);
     size_t got[3] = {0}, c_rows = 0;
+    double last = 0;
     for (size_t r = 1; r < t.rows; r++) {
         const char *s = t.cell[r][csv_col(&t, "series")];
         for (int m = 0; m < 3; m++)
             got[m] += strcmp(s, modes[m]) == 0; /* each mode's P_xx (and P_xy) carries its name */
+        if (strcmp(s, "ortho") == 0)
+            last = fmax(last, atof(t.cell[r][csv_col(&t, "x")]));
         c_rows += strcmp(t.cell[r][csv_col(&t, "panel")], "3") == 0;
     }
-    for (int m = 0; m < 3; m++)
-        assert_int_equal(got[m], 2 * rows[m]);
+    assert_true(rows[2] > 4000); /* the report keeps 4000 */
+    size_t stride = 1;
+    while ((rows[2] + stride - 1) / stride > 4000)
+        stride *= 2;
+    print_message("ortho: %zu rows, every %zu-th drawn, to t = %g\n", rows[2], stride, last);
+    assert_int_equal(got[0], 2 * rows[0]);
+    assert_int_equal(got[1], 2 * rows[1]);
+    assert_int_equal(got[2], 2 * ((rows[2] + stride - 1) / stride));
+    assert_true(last > 0.02 * (double)(rows[2] - stride) * 0.99); /* to the end of the run */
     assert_int_equal(c_rows, 3 * rows[0]);
     csv_free(&t);
     free(path);
