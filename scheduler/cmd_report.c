@@ -18,7 +18,8 @@
 #include <sys/stat.h>
 
 static const char help[] =
-    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] -o DIR\n\n"
+    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] [--allow-mixed]\n"
+    "                       -o DIR\n\n"
     "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
     "campaign's results into DIR: phi(P_a) and Z(P_a) on a log pressure axis;\n"
     "phi(f_slide); phi(mu) when friction varies; method III phi(N_cycle) with\n"
@@ -36,6 +37,8 @@ static const char help[] =
     "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
     "  --style paper   no titles (for a manuscript)\n"
     "  --paper-only    only the paper's figures and tables (a quick redraw)\n"
+    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
+    "                  (refused by default: exit 2, that campaign not drawn)\n"
     "  -o DIR          output directory (created when missing)\n";
 
 static int make_dir(const char *dir)
@@ -52,7 +55,7 @@ static int make_dir(const char *dir)
 
 typedef struct {
     const char *db;
-    int plots, paper, paper_only;
+    int plots, paper, paper_only, allow_mixed;
 } options;
 
 /* The report of one campaign into dir.  Returns the exit status. */
@@ -63,6 +66,12 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("report", "%s", gp_store_errmsg(s));
         return GP_EXIT_FAIL;
+    }
+    char why[1024];
+    if (gp_stats_check_revisions(&st, o->allow_mixed, why, sizeof why) != 0) {
+        gp_cli_error("report", "campaign %s: %s", name, why);
+        gp_stats_free(&st);
+        return GP_EXIT_USAGE;
     }
     gp_detail *det = NULL;
     char err[512];
@@ -115,7 +124,8 @@ static int report_all(gp_store *s, const options *o, long long id, const char *o
         if (c != GP_EXIT_OK)
             rc = c;
     }
-    if (id == 0 && n > 0 && rc != GP_EXIT_FAIL && gp_report_html_index(out, v, n) != 0)
+    /* The index only of a whole report (a refused campaign has no page). */
+    if (id == 0 && n > 0 && rc == GP_EXIT_OK && gp_report_html_index(out, v, n) != 0)
         rc = GP_EXIT_FAIL;
     free(v);
     return rc;
@@ -129,11 +139,12 @@ int gp_cmd_report(int argc, char **argv)
         {"output", required_argument, NULL, 'o'},
         {"style", required_argument, NULL, 's'},
         {"paper-only", no_argument, NULL, 'p'},
+        {"allow-mixed", no_argument, NULL, 'm'},
         {"help", no_argument, NULL, 'h'},
         {NULL, 0, NULL, 0},
     };
     const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
-    int paper_only = 0;
+    int paper_only = 0, allow_mixed = 0;
     int c;
     optind = 0;
     opterr = 0;
@@ -144,6 +155,7 @@ int gp_cmd_report(int argc, char **argv)
         case 'o': out = optarg; break;
         case 's': style = optarg; break;
         case 'p': paper_only = 1; break;
+        case 'm': allow_mixed = 1; break;
         case 'h': fputs(help, stdout); return GP_EXIT_OK;
         default: return gp_cli_usage("report", "bad option %s (or its value is missing)", argv[optind - 1]);
         }
@@ -161,7 +173,7 @@ int gp_cmd_report(int argc, char **argv)
     if (rc != 0)
         return rc;
     options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0,
-                 .paper_only = paper_only};
+                 .paper_only = paper_only, .allow_mixed = allow_mixed};
     if (!o.plots)
         gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
     rc = report_all(s, &o, id, out);

@@ -5,7 +5,7 @@
  * relative path into its own directory, so it works from file:// and when
  * the directory is copied elsewhere.  Every string from the database or the
  * campaign is HTML-escaped.  What it shows beyond the report's own numbers
- * (the campaign text, failed jobs, solver versions, hosts, run times) is
+ * (the campaign text, failed jobs, solver revisions, hosts, run times) is
  * read here with read-only SQL on its own connection, as detail.c does. */
 #include "report.h"
 #include "plot.h"
@@ -156,20 +156,26 @@ static void failed_jobs(FILE *f, sqlite3 *db, long long id)
 
 static void provenance(FILE *f, sqlite3 *db, long long id)
 {
-    fputs("<h2 id=\"provenance\">Provenance</h2>\n<p>Solver versions of the stored results:</p>\n", f);
-    sqlite3_stmt *q = query(db, "SELECT json_extract(result, '$.solver_version'), count(*),"
-                                " sum(json_extract(result, '$.wall_seconds'))"
-                                " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
-                                " GROUP BY 1 ORDER BY 1", id);
+    fputs("<h2 id=\"provenance\">Provenance</h2>\n<p>Solver revisions of the stored results (the done"
+          " attempts'; the results of one point are never averaged over two unless the report was made"
+          " with <code>--allow-mixed</code>):</p>\n", f);
+    sqlite3_stmt *q = query(db, "SELECT ifnull(a.solver_revision, '(unknown)'),"
+                                " json_extract(j.result, '$.solver_version'), count(*),"
+                                " sum(json_extract(j.result, '$.wall_seconds'))"
+                                " FROM jobs j LEFT JOIN attempts a ON a.job = j.id AND a.outcome = 'done'"
+                                " WHERE j.campaign = ?1 AND j.state = 'done' AND json_valid(j.result)"
+                                " GROUP BY 1, 2 ORDER BY 1, 2", id);
     int n = 0;
     while (q && sqlite3_step(q) == SQLITE_ROW) {
         if (n++ == 0)
-            fputs("<table><tr><th class=\"t\">solver version</th><th>results</th><th>solver wall time (s)</th></tr>\n",
-                  f);
+            fputs("<table><tr><th class=\"t\">solver revision</th><th class=\"t\">solver version</th>"
+                  "<th>results</th><th>solver wall time (s)</th></tr>\n", f);
         fputs("<tr><td class=\"t\">", f);
         esc(f, col(q, 0));
-        fprintf(f, "</td><td>%d</td>", sqlite3_column_int(q, 1));
-        num(f, sqlite3_column_double(q, 2));
+        fputs("</td><td class=\"t\">", f);
+        esc(f, col(q, 1));
+        fprintf(f, "</td><td>%d</td>", sqlite3_column_int(q, 2));
+        num(f, sqlite3_column_double(q, 3));
         fputs("</tr>\n", f);
     }
     fputs(n ? "</table>\n" : "<p class=\"none\">No results.</p>\n", f);

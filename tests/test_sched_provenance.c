@@ -78,9 +78,10 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
     /* table and export refuse, in one line naming the point, and change nothing. */
     size_t before_len, after_len;
     char *before = sched_read(db, &before_len);
-    const char *refusing[][2] = {{"table", NULL}, {"export", NULL}};
+    char *report_dir = sched_fmt("%s/report", dir);
+    const char *refusing[][3] = {{"table", NULL, NULL}, {"export", NULL, NULL}, {"report", "-o", report_dir}};
     for (size_t k = 0; k < sizeof refusing / sizeof refusing[0]; k++) {
-        int rc = sched_gp(db, this_env, &out, refusing[k][0], (char *)NULL);
+        int rc = sched_gp(db, this_env, &out, refusing[k][0], refusing[k][1], refusing[k][2], (char *)NULL);
         printf("  %s: exit %d: %s", refusing[k][0], rc, out);
         assert_int_equal(rc, 2);
         assert_non_null(strstr(out, "1 point averages seeds made by different solver revisions"));
@@ -89,6 +90,8 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
         assert_null(strchr(strchr(out, '\n') + 1, '\n')); /* one line */
         free(out);
     }
+    assert_false(sched_exists(sched_fmt("%s/prov/index.html", report_dir)));
+    assert_false(sched_exists(sched_fmt("%s/index.html", report_dir)));
     char *after = sched_read(db, &after_len);
     assert_int_equal(before_len, after_len);
     assert_memory_equal(before, after, before_len);
@@ -107,6 +110,15 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
     assert_non_null(strstr(eol + 2, ",4,4,"));   /* n and seeds */
     assert_non_null(strstr(eol + 2, ",2\r\n")); /* the last column */
     free(out);
+    /* The report with --allow-mixed: drawn, its page naming both revisions. */
+    assert_int_equal(sched_gp(db, this_env, &out, "report", "--allow-mixed", "--paper-only", "-o", report_dir,
+                              (char *)NULL), 0);
+    free(out);
+    char *page = sched_read(sched_fmt("%s/prov/index.html", report_dir), NULL);
+    assert_non_null(page);
+    assert_non_null(strstr(page, sched_fmt("<td class=\"t\">%s</td>", ours)));
+    assert_non_null(strstr(page, sched_fmt("<td class=\"t\">%s</td>", other)));
+    free(page);
     /* The per-job export averages nothing: never refused. */
     assert_int_equal(sched_gp(db, this_env, &out, "export", "--per-job", (char *)NULL), 0);
     free(out);
