@@ -116,6 +116,9 @@ static void virial_block(const gp_near *nl, int b, double out[6])
     out[0] = v0, out[1] = v1, out[2] = v2, out[3] = v3, out[4] = v4, out[5] = v5;
 }
 
+/* Cross entries per share of their pass (whole stages of the kernel). */
+enum { CROSS_CHUNK = 1024 };
+
 /* The evaluation on the team of a parallel region, one part per thread. */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
                             const gp_pair_args *scatter, gp_pair_kernel kernel)
@@ -125,9 +128,14 @@ static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *re
     for (int t = 0; t < parts; t++)
         for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
             pack_state(p, nl->state, k);
-#pragma omp for schedule(static, 1)
-    for (int t = 0; t < parts; t++)
-        kernel(records, nl->cross_begin[t], nl->cross_end[t], NULL);
+    /* The cross entries are mostly the first part's (its i), so they are
+     * shared out evenly: they only write records. */
+    const int c0 = nl->cross_begin[0], c1 = nl->cross_end[parts - 1];
+    const int n_cross_chunks = (c1 - c0 + CROSS_CHUNK - 1) / CROSS_CHUNK;
+#pragma omp for schedule(static)
+    for (int b = 0; b < n_cross_chunks; b++)
+        kernel(records, c0 + b * CROSS_CHUNK, c0 + (b + 1) * CROSS_CHUNK < c1 ? c0 + (b + 1) * CROSS_CHUNK : c1,
+               NULL);
 #pragma omp for schedule(static, 1)
     for (int t = 0; t < parts; t++)
         part_forces(nl, p, scatter, kernel, t);
