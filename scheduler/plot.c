@@ -296,7 +296,7 @@ static void panel_head(FILE *f, const gp_plot_spec *spec, const gp_plot_panel *p
                     p->x, p->y, p->x + p->w, p->y + p->hgt);
             /* margins on the canvas: in characters of the figure's font they would leave the inset no plot */
             fprintf(f, "set lmargin at screen %.4f\nset rmargin at screen %.4f\nset bmargin at screen %.4f\n"
-                       "set tmargin at screen %.4f\n", p->x + 0.17 * p->w,
+                       "set tmargin at screen %.4f\n", p->x + 0.22 * p->w,
                     p->x + p->w * (spec->y2label ? 0.83 : 0.97), p->y + 0.33 * p->hgt, p->y + 0.95 * p->hgt);
             fputs("set tics font ',11'\nset xlabel font ',12'\nset ylabel font ',12'\nset y2label font ',12'\n", f);
         } else {

@@ -498,7 +498,8 @@ static void fig6(paper *pp)
     in.lines = 1;
     if (panel(pp, 1, GP_PANEL_POINTS, in, NULL)) {
         inset(pp, 0);
-        pp->p[1].x = 0.12, pp->p[1].y = 0.12; /* lower left: φ falls with μ */
+        /* lower left (φ falls with μ), clear of the main axes' tick labels */
+        pp->p[1].x = 0.155, pp->p[1].y = 0.23;
     }
 }
 
@@ -523,7 +524,8 @@ static void fig7(paper *pp)
         note_missing(pp, "the inset from the campaign fig7-drag-no-overlap beside this one");
         if (panel(pp, 1, GP_PANEL_POINTS, axes_of("P_a (k_n/d)", "φ, no initial overlap", 1), NULL)) {
             inset(pp, 0);
-            pp->p[1].x = pp->p[0].x + 0.1 * pp->p[0].w; /* lower left: phi falls with P_a at no overlap */
+            /* lower left (phi falls with P_a at no overlap), clear of the main y axis' tick labels */
+            pp->p[1].x = pp->p[0].x + 0.155 * pp->p[0].w;
         }
     } else {
         note_missing(pp, "no inset: no results of fig7-drag-no-overlap in this database");
