@@ -13,14 +13,14 @@
  *
  * One thread: that serial loop itself (the kernel scatters each stage of
  * entries in order), and each block's virial summed as the kernel goes.
- * T threads: the particles are a few parts per thread (near.h).  A part's
- * internal entries touch only its own particles, so the thread that takes
- * it scatters them in q order as one thread would; the cross entries (j in
- * a later part) are computed first, into records, and each particle takes
- * them at their place in its order: as j before everything else (their i
- * is in an earlier part, so their q is smaller), as i after its own row's
- * internal entries (their j is larger), which nothing comes after.  The
- * virial terms go to memory and are summed by blocks in q order. */
+ * T threads: the particles are T parts (near.h), one per thread.  A part's
+ * internal entries touch only its own particles, so its thread scatters them
+ * in q order as one thread would; the cross entries (j in a later part) are
+ * computed first, into records, and each particle takes them at their place
+ * in its order: as j before everything else (their i is in an earlier
+ * part, so their q is smaller), as i after its own row's internal entries
+ * (their j is larger), which nothing comes after.  The virial terms go to
+ * memory and are summed by blocks in q order. */
 #include "force.h"
 
 #include <math.h>
@@ -119,23 +119,12 @@ static void virial_block(const gp_near *nl, int b, double out[6])
 /* Cross entries per share of their pass (whole stages of the kernel). */
 enum { CROSS_CHUNK = 1024 };
 
-/* Parts per thread: a few, handed out as threads come free (the cores of
- * a shared machine do not run at one speed), once a part still has some
- * 8192 particles: each boundary between parts adds cross entries, whose
- * records cost a round trip through memory. */
-static int parts_for(int threads, int n)
-{
-    int per = n / 8192 < 1 ? 1 : n / 8192 > 4 ? 4 : n / 8192;
-    return threads * per < GP_NEAR_MAX_PARTS ? threads * per : GP_NEAR_MAX_PARTS;
-}
-
-/* The evaluation on the team of a parallel region.  Any thread may take
- * any part, chunk or block: the numbers do not depend on who adds them. */
+/* The evaluation on the team of a parallel region, one part per thread. */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
                             const gp_pair_args *scatter, gp_pair_kernel kernel)
 {
     const int parts = nl->parts;
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static, 1)
     for (int t = 0; t < parts; t++)
         for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
             pack_state(p, nl->state, k);
@@ -143,15 +132,15 @@ static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *re
      * shared out evenly: they only write records. */
     const int c0 = nl->cross_begin[0], c1 = nl->cross_end[parts - 1];
     const int n_cross_chunks = (c1 - c0 + CROSS_CHUNK - 1) / CROSS_CHUNK;
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int b = 0; b < n_cross_chunks; b++)
         kernel(records, c0 + b * CROSS_CHUNK, c0 + (b + 1) * CROSS_CHUNK < c1 ? c0 + (b + 1) * CROSS_CHUNK : c1,
                NULL);
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static, 1)
     for (int t = 0; t < parts; t++)
         part_forces(nl, p, scatter, kernel, t);
     double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int b = 0; b < nl->n_blocks; b++)
         virial_block(nl, b, partial[b]);
 }
@@ -161,7 +150,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
 {
     gp_near *nl = &c->near;
     const int parallel = threads > 1 && p->n + c->n_pairs >= GP_PARALLEL_MIN;
-    const int parts = parallel ? parts_for(threads, p->n) : 1;
+    const int parts = parallel ? (threads < GP_NEAR_MAX_PARTS ? threads : GP_NEAR_MAX_PARTS) : 1;
     if (nl->parts != parts) {
         nl->parts = parts; /* another layout of the same entries: built anew */
         nl->valid = 0;

@@ -11,7 +11,7 @@
  *
  * Layout.  For `parts` = 1 (one thread) the entries are in neighbour-list
  * order (ascending pair index q).  For more, the particles are split into
- * `parts` ranges of indices (a few per thread), and the entries are laid out
+ * `parts` ranges of indices, one per thread, and the entries are laid out
  * part by part: first each part's internal entries (i and j both in the
  * part), then each part's cross entries (i in the part, j in a later one),
  * each run in ascending q; qpos maps the q order back to positions, and a
