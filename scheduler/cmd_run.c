@@ -434,8 +434,8 @@ static void check_job_time(const slot *s, const gp_task_end *e, gp_attempt *a, c
     double total = s->wall_before + e->wall_seconds;
     if ((a->outcome == GP_OUTCOME_CONTINUED || a->outcome == GP_OUTCOME_FAILED) &&
         ((at_limit(e) && s->last_task) || total >= s->job_limit)) {
-        char last[512];
-        snprintf(last, sizeof last, "%s", error);
+        char last[512]; /* the earlier message, cut to fit beside the new one */
+        snprintf(last, sizeof last, "%.*s", (int)sizeof last - 1, error);
         a->outcome = GP_OUTCOME_OUT_OF_TIME;
         snprintf(error, len, "job time limit of %g s reached: %.1f s of wall time in %d attempts "
                  "(raise time_limit, submit again and retry to go on); last: %s", s->job_limit, total,
