@@ -300,8 +300,9 @@ int gp_cmd_slurm_task(int argc, char **argv)
     double left = limit - (t0 - started);
     snprintf(deadline, sizeof deadline, "%.3f", left > 0.001 ? left : 0.001);
     tail t = {.len = 0};
+    /* Without a limit line, no timer at all: Slurm's --time holds. */
     int status = run_solver(solver, prefix, has_threads ? threads : NULL, limit > 0 ? deadline : NULL,
-                            left > 0.001 ? left : 0.001, &t);
+                            limit > 0 ? (left > 0.001 ? left : 0.001) : 0.0, &t);
     if (status == -1) {
         fprintf(stderr, "granpack slurm-task: cannot run the solver: %s\n", strerror(errno));
         status = 127 << 8;

@@ -698,10 +698,17 @@ static void test_solvers_do_not_get_the_slurm_token(void **state)
     char *text = sched_fmt("#!/granpack slurm-task\nsolver\t%s\ntask\t%s\n", solver, prefix);
     sched_write(script, text);
     sched_write(job, "{\"seed\": 1, \"protocol\": {\"method\": \"I\", \"pressure\": 0.001}}");
-    const char *task_env[] = {"FAKE_SOLVE_MS=10", "SLURM_JWT=not-for-solvers", "SLURM_ARRAY_TASK_ID=0",
+    /* 300 ms: a task without a limit line runs its solver to the end, never
+     * stops it (it once did after a millisecond). */
+    const char *task_env[] = {"FAKE_SOLVE_MS=300", "SLURM_JWT=not-for-solvers", "SLURM_ARRAY_TASK_ID=0",
                               log_env, NULL};
     char *argv[] = {SCHED_GRANPACK, "slurm-task", script, NULL};
     assert_int_equal(sched_run(argv, task_env, NULL), 0);
+    char *end = sched_read(sched_fmt("%s.end.json", prefix), NULL);
+    assert_non_null(end);
+    assert_non_null(strstr(end, "\"timed_out\":false"));
+    assert_non_null(strstr(end, "\"exit_code\":0"));
+    free(end);
     assert_int_equal(sched_count_in_file(log, "SLURM_JWT unset"), 2);
     assert_int_equal(sched_count_in_file(log, "SLURM_JWT set"), 0);
     free(text);
