@@ -1,5 +1,6 @@
 # granpack build. Layout: solver/ (libgpsolver + granpack-solve), scheduler/
-# (libgpsched + granpack), tests/test_*.c (one cmocka binary each), bench/.
+# (libgpsched + granpack: the model at its top, cli/ queue/ run/ report/
+# below), tests/test_*.c (one cmocka binary each), bench/.
 # Every solver/*.c except the program's main goes into the library, so a new
 # module needs no edit here; solver/kernels/ holds sources compiled once per
 # instruction-set path (below).  The default build runs on any x86-64 CPU.
@@ -43,7 +44,7 @@ endef
 SOLVER_MAIN = solver/granpack_solve.c
 SOLVER_SRC  = $(filter-out $(SOLVER_MAIN),$(wildcard solver/*.c))
 SCHED_MAIN  = scheduler/granpack.c
-SCHED_SRC   = $(filter-out $(SCHED_MAIN),$(wildcard scheduler/*.c))
+SCHED_SRC   = $(filter-out $(SCHED_MAIN),$(wildcard scheduler/*.c scheduler/*/*.c))
 TEST_SRC    = $(wildcard tests/test_*.c)
 TEST_HELPERS = $(wildcard tests/helpers/*.c)
 TEST_BINS   = $(patsubst tests/%.c,$(B)/tests/%,$(TEST_SRC))
@@ -103,10 +104,11 @@ $(B)/tests/tools/granpack-solve-other: $(B)/$(SOLVER_MAIN:.c=.o) $(B)/tests/tool
 TEST_TOOLS += $(B)/tests/tools/granpack-solve-other
 
 $(B)/libgpsolver.a: $(SOLVER_OBJ)
-	@rm -f $@; ar rcs $@ $^
+	@rm -f $@; ar rcsP $@ $^
 
+# P: members keep their paths, so that cli/report.o and report/report.o are two.
 $(B)/libgpsched.a: $(SCHED_OBJ)
-	@rm -f $@; ar rcs $@ $^
+	@rm -f $@; ar rcsP $@ $^
 
 $(B)/granpack-solve: $(B)/$(SOLVER_MAIN:.c=.o) $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
@@ -228,9 +230,9 @@ $(F)/gen/gp_revision.h: FORCE
 	$(call revision_header,$(FUZZ_CFLAGS))
 $(F)/solver/provenance.o: $(F)/gen/gp_revision.h
 $(F)/libgpsolver.a: $(FUZZ_SOLVER_OBJ)
-	@rm -f $@; ar rcs $@ $^
+	@rm -f $@; ar rcsP $@ $^
 $(F)/libgpsched.a: $(FUZZ_SCHED_OBJ)
-	@rm -f $@; ar rcs $@ $^
+	@rm -f $@; ar rcsP $@ $^
 $(F)/fuzz_%: $(F)/tests/fuzz/fuzz_%.o $(F)/libgpsched.a $(F)/libgpsolver.a
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -fsanitize=fuzzer $^ $(PKG_LIBS) -lm -o $@
 

@@ -5,7 +5,7 @@
 #define GP_RESULT_H
 
 #include <stddef.h>
-#include "store.h"
+#include "queue/store.h"
 
 typedef struct {
     int ok;               /* status == "ok" */

@@ -12,7 +12,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
-#include "fit.h"
+#include "report/fit.h"
 
 #define NPTS 40
 #define NOISE 2e-4        /* per-point noise, a typical seed-mean error of phi */

@@ -19,9 +19,9 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
-#include "fit.h"
-#include "histo.h"
-#include "plot.h"
+#include "report/fit.h"
+#include "report/histo.h"
+#include "report/plot.h"
 
 #define MIN_IMAGE_BYTES 1024
 

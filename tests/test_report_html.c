@@ -16,7 +16,7 @@
 
 #include <dirent.h>
 
-#include "plot.h"
+#include "report/plot.h"
 #include "test_sched_util.h"
 
 #define SCREENSHOT GP_BUILD_DIR "/tests/report-index.png"

@@ -13,7 +13,7 @@
 #include <math.h>
 #include <time.h>
 
-#include "backend.h"
+#include "run/backend.h"
 #include "campaign.h"
 #include "gp_limits.h"
 #include "result.h"

@@ -15,7 +15,7 @@
 #include <dirent.h>
 #include <math.h>
 
-#include "plot.h"
+#include "report/plot.h"
 #include "test_sched_util.h"
 
 /* ---- running -------------------------------------------------------------- */

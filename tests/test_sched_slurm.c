@@ -12,7 +12,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 
-#include "slurm.h"
+#include "run/slurm.h"
 #include "test_sched_chain.h"
 #include "test_sched_util.h"
 

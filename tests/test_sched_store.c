@@ -8,7 +8,7 @@
 #include <math.h>
 
 #include "campaign.h"
-#include "store.h"
+#include "queue/store.h"
 #include "test_sched_util.h"
 
 typedef struct {

@@ -1,0 +1,207 @@
+/* cli/export.c: granpack export: results as RFC 4180 CSV (CRLF line ends,
+ * fields with commas, quotes or line breaks quoted, quotes doubled).  The
+ * summary has one row per point and state; --per-job one row per job and
+ * state.  Nothing in it depends on timing (no wall times), so an interrupted
+ * and resumed campaign exports the same bytes as an uninterrupted one. */
+#include "cli/cli.h"
+#include "report/csv.h"
+#include "report/stats.h"
+#include "queue/store.h"
+#include "util.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char help[] =
+    "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job] [--allow-mixed]\n\n"
+    "Writes results as CSV (RFC 4180) to FILE (atomically) or standard output.\n"
+    "Summary (default): one row per parameter point and state label with n, and\n"
+    "mean and sample standard deviation over seeds (phi, z, z_all,\n"
+    "rattler_fraction, f_slide, pressure_measured).  --per-job: one row per job and\n"
+    "state.  Empty fields are parameters a protocol does not have, or a standard\n"
+    "deviation of fewer than two seeds.\n\n"
+    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign ID   only this campaign (id or name)\n"
+    "  -o FILE         output file (default: standard output)\n"
+    "  --per-job       one row per job and state instead of the summary\n"
+    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
+    "                  (refused by default, exit 2); adds the column solver_revisions\n";
+
+static void header(gp_csv *o, const char *const *extra)
+{
+    gp_csv_point_header(o, 1);
+    for (size_t i = 0; extra[i]; i++)
+        gp_csv_field(o, 0, extra[i]);
+}
+
+/* With `revisions` (--allow-mixed), a last column: how many solver
+ * revisions made the point's seeds. */
+static void summary(gp_csv *o, const gp_stats *st, int revisions)
+{
+    static const char *const cols[] = {"state", "state_index", "n", "seeds", NULL};
+    header(o, cols);
+    for (int q = 0; q < GP_Q_COUNT; q++) {
+        char c[64];
+        snprintf(c, sizeof c, "%s_mean", gp_stats_quantity[q]);
+        gp_csv_field(o, 0, c);
+        snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
+        gp_csv_field(o, 0, c);
+    }
+    if (revisions)
+        gp_csv_field(o, 0, "solver_revisions");
+    gp_csv_eol(o);
+    size_t g = 0;
+    for (size_t i = 0; i < st->n_points; i++) {
+        const gp_point_row *r = &st->points[i].row;
+        int any = 0;
+        for (; g < st->n_groups && st->groups[g].point == i; g++) {
+            const gp_stats_group *gr = &st->groups[g];
+            any = 1;
+            gp_csv_point_fields(o, 1, r);
+            gp_csv_field(o, 0, gr->label);
+            gp_csv_int(o, gr->idx, 1);
+            gp_csv_int(o, gr->n, 1);
+            gp_csv_int(o, r->n_jobs, 1);
+            for (int q = 0; q < GP_Q_COUNT; q++) {
+                gp_csv_num(o, gr->mean[q]);
+                gp_csv_num(o, gr->sd[q]);
+            }
+            if (revisions)
+                gp_csv_int(o, r->n_revisions, 1);
+            gp_csv_eol(o);
+        }
+        if (!any) {
+            gp_csv_point_fields(o, 1, r);
+            gp_csv_field(o, 0, "");
+            gp_csv_field(o, 0, "");
+            gp_csv_int(o, 0, 1);
+            gp_csv_int(o, r->n_jobs, 1);
+            for (int q = 0; q < 2 * GP_Q_COUNT; q++)
+                gp_csv_field(o, 0, "");
+            if (revisions)
+                gp_csv_int(o, r->n_revisions, 1);
+            gp_csv_eol(o);
+        }
+    }
+}
+
+typedef struct {
+    gp_csv *o;
+    const gp_stats *st;
+} per_job_ctx;
+
+static int per_job_row(const gp_result_row *r, void *arg)
+{
+    per_job_ctx *x = arg;
+    const gp_stats_point *p = gp_stats_find_point(x->st, r->point);
+    if (!p)
+        return 0;
+    gp_csv *o = x->o;
+    gp_csv_point_fields(o, 1, &p->row);
+    gp_csv_int(o, r->job, 1);
+    gp_csv_int(o, r->seed, 1);
+    gp_csv_field(o, 0, r->st.label);
+    gp_csv_int(o, r->st.idx, 1);
+    gp_csv_num(o, r->st.pressure_applied);
+    gp_csv_num(o, r->st.pressure_measured);
+    gp_csv_num(o, r->st.phi);
+    gp_csv_num(o, r->st.z);
+    gp_csv_num(o, r->st.z_all);
+    gp_csv_num(o, r->st.rattler_fraction);
+    gp_csv_num(o, r->st.f_slide);
+    gp_csv_int(o, r->st.contacts, 1);
+    gp_csv_num(o, r->st.t_jam);
+    gp_csv_eol(o);
+    return o->failed;
+}
+
+static int per_job(gp_csv *o, gp_store *s, long long campaign, const gp_stats *st)
+{
+    static const char *const cols[] = {"job", "seed", "state", "state_index", "pressure_applied",
+                                       "pressure_measured", "phi", "z", "z_all",
+                                       "rattler_fraction", "f_slide", "contacts", "t_jam", NULL};
+    header(o, cols);
+    gp_csv_eol(o);
+    per_job_ctx x = {o, st};
+    return gp_store_each_state(s, campaign, per_job_row, &x) < 0 ? -1 : 0;
+}
+
+int gp_cmd_export(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"db", required_argument, NULL, 'd'},
+        {"campaign", required_argument, NULL, 'c'},
+        {"output", required_argument, NULL, 'o'},
+        {"per-job", no_argument, NULL, 'p'},
+        {"allow-mixed", no_argument, NULL, 'm'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *db = NULL, *campaign = NULL, *output = NULL;
+    int jobs = 0, allow_mixed = 0, c;
+    optind = 0;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
+        switch (c) {
+        case 'd': db = optarg; break;
+        case 'c': campaign = optarg; break;
+        case 'o': output = optarg; break;
+        case 'p': jobs = 1; break;
+        case 'm': allow_mixed = 1; break;
+        case 'h': fputs(help, stdout); return GP_EXIT_OK;
+        default: return gp_cli_usage("export", "bad option %s", argv[optind - 1]);
+        }
+    }
+    if (optind != argc)
+        return gp_cli_usage("export", "unexpected argument \"%s\"", argv[optind]);
+    gp_store *s;
+    long long id;
+    gp_stats st;
+    int rc = gp_cli_open_campaign("export", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    if (rc != 0)
+        return rc;
+    if (gp_stats_load(s, id, &st) != 0) {
+        gp_cli_error("export", "%s", gp_store_errmsg(s));
+        gp_store_close(s);
+        return GP_EXIT_FAIL;
+    }
+    char why[1024];
+    if (!jobs && gp_stats_check_revisions(&st, allow_mixed, why, sizeof why) != 0) {
+        gp_cli_error("export", "%s", why);
+        gp_stats_free(&st);
+        gp_store_close(s);
+        return GP_EXIT_USAGE;
+    }
+    gp_csv o = {0};
+    if (jobs) {
+        if (per_job(&o, s, id, &st) != 0) {
+            gp_cli_error("export", "%s", gp_store_errmsg(s));
+            rc = GP_EXIT_FAIL;
+        }
+    } else {
+        summary(&o, &st, allow_mixed);
+    }
+    if (rc == 0 && o.failed) {
+        gp_cli_error("export", "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    if (rc == 0) {
+        if (output) {
+            if (gp_csv_write(&o, output) != 0) {
+                gp_cli_error("export", "%s: %s", output, strerror(errno));
+                rc = GP_EXIT_FAIL;
+            }
+        } else if (fwrite(o.buf ? o.buf : "", 1, o.len, stdout) != o.len || fflush(stdout) != 0) {
+            gp_cli_error("export", "writing standard output: %s", strerror(errno));
+            rc = GP_EXIT_FAIL;
+        }
+    }
+    gp_csv_free(&o);
+    gp_stats_free(&st);
+    gp_store_close(s);
+    return rc;
+}

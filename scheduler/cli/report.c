@@ -1,0 +1,184 @@
+/* cli/report.c: granpack report: the figures and tables of a campaign in one
+ * directory (report.h): per campaign, the seed aggregates (report/stats.h), the
+ * stored results' tensors and histograms (report/detail.h), the method III fits,
+ * then every figure the results allow. */
+#include "cli/cli.h"
+#include "report/detail.h"
+#include "report/plot.h"
+#include "report/report.h"
+#include "report/stats.h"
+#include "queue/store.h"
+
+#include <errno.h>
+#include <getopt.h>
+#include <limits.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+static const char help[] =
+    "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] [--allow-mixed]\n"
+    "                       -o DIR\n\n"
+    "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
+    "campaign's results into DIR: phi(P_a) and Z(P_a) on a log pressure axis;\n"
+    "phi(f_slide); phi(mu) when friction varies; method III phi(N_cycle) with\n"
+    "KWW and logarithmic (Knight 1995) fits, their parameters (fit_kww.csv,\n"
+    "fit_log.csv) and KWW alpha, beta against P_a; the pressure path of methods\n"
+    "IV and V; P(F_s/(mu F_n)) per method and pressure; the pressure tensor of\n"
+    "the end states per stress mode.  Points are means over seeds, error bars one\n"
+    "sample standard deviation; each NAME.png has NAME.csv with its numbers, as\n"
+    "granpack export writes them.  A fit that did not converge is \"not fitted\".\n"
+    "A campaign of campaigns/ also gets its paper figure, laid out as the paper\n"
+    "draws it (CAMPAIGN_paper.png).  DIR/index.html shows it all in a browser.\n"
+    "Without --campaign every campaign gets its own DIR/NAME/ and DIR/index.html\n"
+    "links them.\n\n"
+    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
+    "  --style paper   no titles (for a manuscript)\n"
+    "  --paper-only    only the paper's figures and tables (a quick redraw)\n"
+    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
+    "                  (refused by default: exit 2, that campaign not drawn)\n"
+    "  -o DIR          output directory (created when missing)\n";
+
+static int make_dir(const char *dir)
+{
+    if (mkdir(dir, 0755) == 0 || errno == EEXIST) {
+        struct stat st;
+        if (stat(dir, &st) == 0 && S_ISDIR(st.st_mode))
+            return 0;
+        errno = ENOTDIR;
+    }
+    gp_cli_error("report", "%s: cannot create the output directory: %s", dir, strerror(errno));
+    return -1;
+}
+
+typedef struct {
+    const char *db;
+    int plots, paper, paper_only, allow_mixed;
+} options;
+
+/* The report of one campaign into dir.  Returns the exit status. */
+static int report_campaign(gp_store *s, const options *o, long long id, const char *name, const char *dir)
+{
+    const char *db = o->db;
+    gp_stats st;
+    if (gp_stats_load(s, id, &st) != 0) {
+        gp_cli_error("report", "%s", gp_store_errmsg(s));
+        return GP_EXIT_FAIL;
+    }
+    char why[1024];
+    if (gp_stats_check_revisions(&st, o->allow_mixed, why, sizeof why) != 0) {
+        gp_cli_error("report", "campaign %s: %s", name, why);
+        gp_stats_free(&st);
+        return GP_EXIT_USAGE;
+    }
+    gp_detail *det = NULL;
+    char err[512];
+    int rc = GP_EXIT_OK;
+    printf("campaign %s: %s\n", name, dir);
+    gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper, .paper_only = o->paper_only,
+                   .pdf = o->plots && gp_plot_pdf_available(), .db = db, .campaign_id = id};
+    if (st.n_groups > 0 && gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
+        gp_cli_error("report", "%s", err);
+        rc = GP_EXIT_FAIL;
+    } else if (make_dir(dir) != 0) {
+        rc = GP_EXIT_FAIL;
+    } else {
+        r.det = det;
+        if (st.n_groups == 0)
+            printf("  (no results yet: granpack run)\n");
+        else if (gp_report_write(&r) != 0)
+            rc = GP_EXIT_FAIL;
+        /* the page also of a campaign without results: its failed jobs, its file */
+        if (gp_report_html(&r, id) != 0)
+            rc = GP_EXIT_FAIL;
+        if (st.n_groups > 0)
+            printf("  %d figures, %d tables%s\n", r.n_figures, r.n_tables,
+                   r.n_failed ? ", some failed (see above)" : "");
+    }
+    free(r.fits);
+    gp_detail_free(det, st.n_groups);
+    gp_stats_free(&st);
+    return rc;
+}
+
+static int report_all(gp_store *s, const options *o, long long id, const char *out)
+{
+    gp_campaign_counts *v = NULL;
+    size_t n = 0;
+    if (gp_store_counts(s, id, &v, &n) != 0) {
+        gp_cli_error("report", "%s", gp_store_errmsg(s));
+        return GP_EXIT_FAIL;
+    }
+    int rc = n == 0 ? GP_EXIT_OK : make_dir(out) != 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
+    if (n == 0)
+        printf("(no campaigns: granpack submit CAMPAIGN.json)\n");
+    for (size_t i = 0; rc != GP_EXIT_FAIL && i < n; i++) {
+        char dir[PATH_MAX];
+        if (id == 0)
+            snprintf(dir, sizeof dir, "%s/%s", out, v[i].name);
+        else
+            snprintf(dir, sizeof dir, "%s", out);
+        int c = report_campaign(s, o, v[i].id, v[i].name, dir);
+        if (c != GP_EXIT_OK)
+            rc = c;
+    }
+    /* The index only of a whole report (a refused campaign has no page). */
+    if (id == 0 && n > 0 && rc == GP_EXIT_OK && gp_report_html_index(out, v, n) != 0)
+        rc = GP_EXIT_FAIL;
+    free(v);
+    return rc;
+}
+
+int gp_cmd_report(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"db", required_argument, NULL, 'd'},
+        {"campaign", required_argument, NULL, 'c'},
+        {"output", required_argument, NULL, 'o'},
+        {"style", required_argument, NULL, 's'},
+        {"paper-only", no_argument, NULL, 'p'},
+        {"allow-mixed", no_argument, NULL, 'm'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
+    int paper_only = 0, allow_mixed = 0;
+    int c;
+    optind = 0;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
+        switch (c) {
+        case 'd': db = optarg; break;
+        case 'c': campaign = optarg; break;
+        case 'o': out = optarg; break;
+        case 's': style = optarg; break;
+        case 'p': paper_only = 1; break;
+        case 'm': allow_mixed = 1; break;
+        case 'h': fputs(help, stdout); return GP_EXIT_OK;
+        default: return gp_cli_usage("report", "bad option %s (or its value is missing)", argv[optind - 1]);
+        }
+    }
+    if (optind != argc)
+        return gp_cli_usage("report", "unexpected argument \"%s\"", argv[optind]);
+    if (!out || !*out)
+        return gp_cli_usage("report", "no output directory (give -o DIR)");
+    if (style && strcmp(style, "paper") != 0 && strcmp(style, "report") != 0)
+        return gp_cli_usage("report", "--style %s: expected paper or report", style);
+    const char *path = gp_cli_db_path(db);
+    gp_store *s;
+    long long id;
+    int rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
+    if (rc != 0)
+        return rc;
+    options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0,
+                 .paper_only = paper_only, .allow_mixed = allow_mixed};
+    if (!o.plots)
+        gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
+    rc = report_all(s, &o, id, out);
+    if (rc == GP_EXIT_OK && !o.plots)
+        rc = GP_EXIT_FAIL;
+    gp_store_close(s);
+    return rc;
+}

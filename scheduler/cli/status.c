@@ -1,0 +1,194 @@
+/* cli/status.c: granpack status: job counts per campaign, from one grouped
+ * pass over the (campaign, state) index, plus the first failed jobs. */
+#include "cli/cli.h"
+#include "run/solver_info.h"
+#include "queue/store.h"
+#include "util.h"
+
+#include <cjson/cJSON.h>
+#include <getopt.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define GP_STATUS_FAILED_SHOWN 10
+
+static const char help[] =
+    "usage: granpack status [--db FILE] [--campaign ID] [--solver PATH] [--json]\n\n"
+    "Prints, per campaign, how many jobs are queued, running, done, failed and\n"
+    "cancelled, how many done jobs were made by another solver revision than the\n"
+    "solver `granpack run` would run now (stale: granpack retry --stale reruns them),\n"
+    "and the first failed jobs with their errors.\n\n"
+    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign ID   only this campaign (id or name)\n"
+    "  --solver PATH   the solver whose revision is current (default as granpack run:\n"
+    "                  $GRANPACK_SOLVE, else granpack-solve next to granpack)\n"
+    "  --json          one JSON object instead of a table\n";
+
+/* The current solver's revision, and each campaign's stale done jobs. */
+typedef struct {
+    const char *revision; /* NULL when it could not be learnt */
+    char why[512];        /* why not */
+    long long *stale;     /* per campaign of the counts */
+} staleness;
+
+static int count_stale(gp_store *s, const gp_campaign_counts *v, size_t n, staleness *st)
+{
+    st->stale = calloc(n ? n : 1, sizeof *st->stale);
+    if (!st->stale) {
+        gp_cli_error("status", "out of memory");
+        return -1;
+    }
+    for (size_t i = 0; st->revision && i < n; i++)
+        if (gp_store_count_stale(s, v[i].id, st->revision, &st->stale[i]) != 0) {
+            gp_cli_error("status", "%s", gp_store_errmsg(s));
+            return -1;
+        }
+    return 0;
+}
+
+static int print_failed(const gp_failed_row *f, void *arg)
+{
+    (void)arg;
+    /* A stored error quotes the solver: one line whatever it holds. */
+    gp_util_line(stdout, "  failed: job %lld (%s seed %d, %d attempt%s): %s", f->id, f->campaign_name,
+                 f->seed, f->failures, f->failures == 1 ? "" : "s", f->error);
+    return 0;
+}
+
+static int add_failed(const gp_failed_row *f, void *arg)
+{
+    cJSON *o = cJSON_CreateObject();
+    cJSON_AddNumberToObject(o, "job", (double)f->id);
+    cJSON_AddStringToObject(o, "campaign", f->campaign_name);
+    cJSON_AddNumberToObject(o, "seed", f->seed);
+    cJSON_AddNumberToObject(o, "attempts", f->failures);
+    cJSON_AddStringToObject(o, "error", f->error);
+    cJSON_AddStringToObject(o, "stderr_tail", f->stderr_tail);
+    cJSON_AddItemToArray(arg, o);
+    return 0;
+}
+
+static void print_json(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n,
+                       const staleness *st)
+{
+    cJSON *root = cJSON_CreateObject();
+    if (st->revision)
+        cJSON_AddStringToObject(root, "solver_revision", st->revision);
+    else
+        cJSON_AddNullToObject(root, "solver_revision");
+    cJSON *arr = cJSON_AddArrayToObject(root, "campaigns");
+    long long tot[GP_JOB_NSTATES] = {0}, all = 0;
+    for (size_t i = 0; i < n; i++) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddNumberToObject(o, "id", (double)v[i].id);
+        cJSON_AddStringToObject(o, "name", v[i].name);
+        cJSON_AddNumberToObject(o, "jobs", (double)v[i].total);
+        for (int k = 0; k < GP_JOB_NSTATES; k++) {
+            cJSON_AddNumberToObject(o, gp_store_state_name(k), (double)v[i].n[k]);
+            tot[k] += v[i].n[k];
+        }
+        if (st->revision)
+            cJSON_AddNumberToObject(o, "stale", (double)st->stale[i]);
+        else
+            cJSON_AddNullToObject(o, "stale");
+        all += v[i].total;
+        cJSON_AddItemToArray(arr, o);
+    }
+    cJSON *t = cJSON_AddObjectToObject(root, "total");
+    cJSON_AddNumberToObject(t, "jobs", (double)all);
+    for (int k = 0; k < GP_JOB_NSTATES; k++)
+        cJSON_AddNumberToObject(t, gp_store_state_name(k), (double)tot[k]);
+    gp_store_each_failed(s, campaign, GP_STATUS_FAILED_SHOWN, add_failed,
+                         cJSON_AddArrayToObject(root, "failed"));
+    char *text = cJSON_Print(root);
+    if (text)
+        puts(text);
+    free(text);
+    cJSON_Delete(root);
+}
+
+static void print_table(gp_store *s, long long campaign, const gp_campaign_counts *v, size_t n,
+                        const staleness *st)
+{
+    printf("%4s  %-24s %8s %8s %8s %8s %8s %9s\n", "id", "campaign", "jobs", "queued", "running",
+           "done", "failed", "cancelled");
+    long long tot[GP_JOB_NSTATES] = {0}, all = 0;
+    for (size_t i = 0; i < n; i++) {
+        printf("%4lld  %-24s %8lld %8lld %8lld %8lld %8lld %9lld\n", v[i].id, v[i].name,
+               v[i].total, v[i].n[GP_JOB_QUEUED], v[i].n[GP_JOB_RUNNING], v[i].n[GP_JOB_DONE],
+               v[i].n[GP_JOB_FAILED], v[i].n[GP_JOB_CANCELLED]);
+        for (int k = 0; k < GP_JOB_NSTATES; k++)
+            tot[k] += v[i].n[k];
+        all += v[i].total;
+    }
+    if (n > 1)
+        printf("%4s  %-24s %8lld %8lld %8lld %8lld %8lld %9lld\n", "", "(all)", all,
+               tot[GP_JOB_QUEUED], tot[GP_JOB_RUNNING], tot[GP_JOB_DONE], tot[GP_JOB_FAILED],
+               tot[GP_JOB_CANCELLED]);
+    if (n == 0)
+        printf("(no campaigns: granpack submit CAMPAIGN.json)\n");
+    for (size_t i = 0; i < n; i++)
+        if (st->revision && st->stale[i])
+            gp_util_line(stdout, "  stale: %lld done job%s of %s made by another solver revision than %s"
+                         " (granpack retry --stale --campaign %s reruns them)", st->stale[i],
+                         st->stale[i] == 1 ? "" : "s", v[i].name, st->revision, v[i].name);
+    if (!st->revision && n > 0)
+        gp_util_line(stdout, "  (stale results not counted: %s)", st->why);
+    gp_store_each_failed(s, campaign, GP_STATUS_FAILED_SHOWN, print_failed, NULL);
+}
+
+int gp_cmd_status(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"db", required_argument, NULL, 'd'},
+        {"campaign", required_argument, NULL, 'c'},
+        {"json", no_argument, NULL, 'J'},
+        {"solver", required_argument, NULL, 's'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
+    int json = 0, c;
+    optind = 0;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        switch (c) {
+        case 'd': db = optarg; break;
+        case 'c': campaign = optarg; break;
+        case 'J': json = 1; break;
+        case 's': solver_opt = optarg; break;
+        case 'h': fputs(help, stdout); return GP_EXIT_OK;
+        default: return gp_cli_usage("status", "bad option %s", argv[optind - 1]);
+        }
+    }
+    if (optind != argc)
+        return gp_cli_usage("status", "unexpected argument \"%s\"", argv[optind]);
+    gp_store *s;
+    long long id;
+    int rc = gp_cli_open_campaign("status", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    if (rc != 0)
+        return rc;
+    gp_campaign_counts *v;
+    size_t n;
+    char solver[4096], revision[256];
+    staleness st = {NULL, "", NULL};
+    gp_solver_path(solver_opt, solver, sizeof solver);
+    if (gp_solver_revision(solver, revision, sizeof revision, st.why, sizeof st.why) == 0)
+        st.revision = revision;
+    if (gp_store_counts(s, id, &v, &n) != 0) {
+        gp_cli_error("status", "%s", gp_store_errmsg(s));
+        rc = GP_EXIT_FAIL;
+    } else {
+        if (count_stale(s, v, n, &st) != 0)
+            rc = GP_EXIT_FAIL;
+        else if (json)
+            print_json(s, id, v, n, &st);
+        else
+            print_table(s, id, v, n, &st);
+        free(v);
+    }
+    free(st.stale);
+    gp_store_close(s);
+    return rc;
+}

@@ -1,0 +1,136 @@
+/* cli/table.c: granpack table: per parameter point and state label, the
+ * number of seeds done and mean ± sample std of phi, Z (without rattlers)
+ * and f_slide. */
+#include "cli/cli.h"
+#include "report/stats.h"
+#include "queue/store.h"
+
+#include <getopt.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+static const char help[] =
+    "usage: granpack table [--db FILE] [--campaign ID] [--allow-mixed]\n\n"
+    "Prints one row per parameter point and state (\"final\", \"cycle 3\", ...):\n"
+    "seeds done of seeds, then mean and sample standard deviation over the seeds of\n"
+    "phi, Z (rattlers removed) and f_slide.  Points with no results show n = 0.\n\n"
+    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign ID   only this campaign (id or name)\n"
+    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
+    "                  (refused by default, exit 2); adds the column revs: how many\n";
+
+static const char *pm(char *buf, size_t len, double mean, double sd, int prec)
+{
+    if (isnan(mean))
+        snprintf(buf, len, "-");
+    else if (isnan(sd))
+        snprintf(buf, len, "%.*f", prec, mean);
+    else
+        snprintf(buf, len, "%.*f ± %.*f", prec, mean, prec, sd);
+    return buf;
+}
+
+static void header(const gp_stats_point *p, int extra, int revs)
+{
+    printf("\ncampaign %s (id %lld)\n", p->campaign_name, p->row.campaign);
+    printf("%-6s %8s %9s %9s", "method", "friction", "pressure", "p_initial");
+    if (extra)
+        printf(" %6s %5s %6s", "cycles", "steps", "dphi");
+    printf(" %6s %6s %-10s %8s  %-10s %5s  %-19s %-17s %-17s%s\n", "pdamp", "drag", "stress",
+           "init_ke", "state", "n", "phi", "Z", "f_slide", revs ? " revs" : "");
+}
+
+static void row(const gp_stats_point *p, const gp_stats_group *g, int extra, int revs)
+{
+    char a[32], b[32], c[32], d[32], e[32], f[32], h[32], k[32], phi[64], z[64], fs[64], n[32];
+    const gp_point_row *r = &p->row;
+    printf("%-6s %8s %9s %9s", r->method, gp_cli_num(a, sizeof a, r->friction, 4, "-"),
+           gp_cli_num(b, sizeof b, r->pressure, 4, "-"), gp_cli_num(c, sizeof c, r->p_initial, 4, "-"));
+    if (extra) {
+        snprintf(d, sizeof d, "%d", r->cycles);
+        snprintf(e, sizeof e, "%d", r->steps);
+        printf(" %6s %5s %6s", r->cycles ? d : "-", r->steps ? e : "-",
+               gp_cli_num(f, sizeof f, r->dphi, 3, "-"));
+    }
+    snprintf(n, sizeof n, "%d/%d", g ? g->n : 0, r->n_jobs);
+    printf(" %6s %6s %-10s %8s  %-10s %5s  %-19s %-17s %-17s",
+           gp_cli_num(h, sizeof h, r->pdamp, 4, "-"), gp_cli_num(k, sizeof k, r->drag, 4, "-"),
+           r->stress, gp_cli_num(a, sizeof a, r->initial_kinetic_energy, 4, "-"),
+           g ? g->label : "-", n,
+           g ? pm(phi, sizeof phi, g->mean[GP_Q_PHI], g->sd[GP_Q_PHI], 5) : "-",
+           g ? pm(z, sizeof z, g->mean[GP_Q_Z], g->sd[GP_Q_Z], 3) : "-",
+           g ? pm(fs, sizeof fs, g->mean[GP_Q_FSLIDE], g->sd[GP_Q_FSLIDE], 4) : "-");
+    if (revs)
+        printf(" %4d", r->n_revisions);
+    printf("\n");
+}
+
+int gp_cmd_table(int argc, char **argv)
+{
+    static const struct option opts[] = {
+        {"db", required_argument, NULL, 'd'},
+        {"campaign", required_argument, NULL, 'c'},
+        {"allow-mixed", no_argument, NULL, 'm'},
+        {"help", no_argument, NULL, 'h'},
+        {NULL, 0, NULL, 0},
+    };
+    const char *db = NULL, *campaign = NULL;
+    int c, allow_mixed = 0;
+    optind = 0;
+    opterr = 0;
+    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
+        switch (c) {
+        case 'd': db = optarg; break;
+        case 'c': campaign = optarg; break;
+        case 'm': allow_mixed = 1; break;
+        case 'h': fputs(help, stdout); return GP_EXIT_OK;
+        default: return gp_cli_usage("table", "bad option %s", argv[optind - 1]);
+        }
+    }
+    if (optind != argc)
+        return gp_cli_usage("table", "unexpected argument \"%s\"", argv[optind]);
+    gp_store *s;
+    long long id;
+    gp_stats st;
+    int rc = gp_cli_open_campaign("table", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    if (rc != 0)
+        return rc;
+    if (gp_stats_load(s, id, &st) != 0) {
+        gp_cli_error("table", "%s", gp_store_errmsg(s));
+        gp_store_close(s);
+        return GP_EXIT_FAIL;
+    }
+    char why[1024];
+    if (gp_stats_check_revisions(&st, allow_mixed, why, sizeof why) != 0) {
+        gp_cli_error("table", "%s", why);
+        gp_stats_free(&st);
+        gp_store_close(s);
+        return GP_EXIT_USAGE;
+    }
+    size_t g = 0;
+    long long shown_campaign = -1;
+    int extra = 0;
+    for (size_t i = 0; i < st.n_points; i++) {
+        const gp_point_row *r = &st.points[i].row;
+        if (r->cycles || r->steps || !isnan(r->dphi))
+            extra = 1;
+    }
+    for (size_t i = 0; i < st.n_points; i++) {
+        const gp_stats_point *p = &st.points[i];
+        if (p->row.campaign != shown_campaign) {
+            header(p, extra, allow_mixed);
+            shown_campaign = p->row.campaign;
+        }
+        int any = 0;
+        for (; g < st.n_groups && st.groups[g].point == i; g++, any = 1)
+            row(p, &st.groups[g], extra, allow_mixed);
+        if (!any)
+            row(p, NULL, extra, allow_mixed);
+    }
+    if (st.n_points == 0)
+        printf("(no campaigns: granpack submit CAMPAIGN.json)\n");
+    gp_stats_free(&st);
+    gp_store_close(s);
+    return GP_EXIT_OK;
+}

@@ -1,0 +1,296 @@
+/* queue/store.h: the campaign queue in SQLite.  Every job is a row that moves
+ * queued -> running -> done | failed, or -> cancelled; a running job is
+ * leased to one owner (host + pid) until an expiry renewed by its runner.
+ *
+ * Promises: a job is claimed by one owner at a time (claims are one
+ * IMMEDIATE transaction); an attempt's outcome, its result and the job's new
+ * state are written in one transaction, and only by the job's current owner,
+ * so a job is done at most once and a crash at any moment leaves either the
+ * old state or the new one.  All SQL goes through prepared statements; the
+ * database is in WAL mode with a busy timeout. */
+#ifndef GP_STORE_H
+#define GP_STORE_H
+
+#include <stddef.h>
+#include "campaign.h"
+#include "run/slurm.h"
+
+typedef struct gp_store gp_store;
+
+#define GP_STORE_CREATE 1   /* create the database file when it does not exist */
+#define GP_STORE_READONLY 2 /* only read (status, table, export, report): opened read-only, no
+                               schema set-up, so it works on a read-only filesystem; a database
+                               of an older schema is still migrated, which needs write access */
+#define GP_STORE_BUSY_TIMEOUT_MS 30000
+
+typedef enum { GP_JOB_QUEUED, GP_JOB_RUNNING, GP_JOB_DONE, GP_JOB_FAILED, GP_JOB_CANCELLED,
+               GP_JOB_NSTATES } gp_job_state;
+
+const char *gp_store_state_name(gp_job_state s);
+
+/* Opens (and with GP_STORE_CREATE creates) the database at path.  Returns 0,
+ * or -1 with one line in err. */
+int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen);
+
+/* A read-only SQLite connection to the database at path, as GP_STORE_READONLY
+ * opens it (for a reader with queries of its own, report/detail.c).  Returns
+ * SQLITE_OK with *db set, else an SQLite error code (*db may still need
+ * sqlite3_close, for its message). */
+struct sqlite3;
+int gp_store_sqlite_readonly(const char *path, struct sqlite3 **db);
+void gp_store_close(gp_store *s);
+
+/* The last error of s, as one line. */
+const char *gp_store_errmsg(const gp_store *s);
+
+/* Inserts the campaign (by name; a known name is updated) and those of its
+ * points and jobs the database does not hold yet, in one transaction.  The
+ * scheduler fields (max_attempts, time_limit, task_time_limit, threads) are the campaign's
+ * row, not its jobs': changing only them adds and changes no job or point.
+ * Returns 0, -1 on a database error, or GP_STORE_TOO_LARGE (nothing
+ * written) when the campaign would then hold more than
+ * GP_LIMIT_CAMPAIGN_JOBS jobs. */
+#define GP_STORE_TOO_LARGE (-2)
+int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
+                    size_t *n_new, size_t *n_total);
+
+/* The job's canonical JSON (what its solver was given) into *json (free()).
+ * Returns 0, or -1 when there is no such job. */
+int gp_store_job_json(gp_store *s, long long job, char **json);
+
+/* Finds a campaign by id ("3") or name.  Returns 0, or -1 when unknown. */
+int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
+
+typedef struct {
+    char host[256];
+    long pid;
+} gp_owner;
+
+/* The calling process as a lease owner. */
+void gp_store_owner_self(gp_owner *o);
+
+typedef struct {
+    long long id, campaign;
+    char key[65];
+    char campaign_name[128];
+    char *job_json; /* free with free() */
+    int seed, failures, max_attempts;
+    double time_limit;
+    int threads;    /* the campaign's solver threads at the claim */
+} gp_claim;
+
+/* Returns leases that expired, or that belong to a dead process on this host,
+ * to the queue.  Returns the number reclaimed, or -1. */
+int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
+
+/* Atomically reclaims dead leases, then takes the next queued job (of
+ * `campaign`, or any when 0) whose campaign's threads are at most
+ * max_threads (any when 0: the free cores of a local runner) for `self`
+ * until now + lease_seconds.  Returns 1 with *c filled, 0 when nothing
+ * (that fits) is queued, -1 on error. */
+int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double now,
+                   double lease_seconds, int max_threads, gp_claim *c);
+
+/* The most threads a queued job of `campaign` (all when 0) asks for, and
+ * its campaign's name (into name[len]); 0 and "" when none is queued.
+ * Returns 0 or -1. */
+int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len);
+
+/* Extends the lease of a job to `expires`.  Returns 1 when the job is still
+ * running under self, 0 when it is not (cancelled or reclaimed), -1 on error. */
+int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires);
+
+/* Extends the lease of every job self holds to `expires`, in one
+ * transaction, and lists those jobs in ascending id order (*ids: a new
+ * array, free()): a job a runner believes it runs and that is not listed was
+ * cancelled or reclaimed. */
+int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long long **ids,
+                       size_t *n);
+
+typedef enum {
+    GP_OUTCOME_DONE,      /* result stored, job done */
+    GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */
+    GP_OUTCOME_FAILED,    /* counts against max_attempts, requeued while attempts remain */
+    GP_OUTCOME_REJECTED,  /* the solver rejected the job: failed, no retry */
+    GP_OUTCOME_CONTINUED, /* stopped at its task's time limit after a newer checkpoint: back to
+                             the queue to go on (the next task of a chain), not a failure */
+    GP_OUTCOME_OUT_OF_TIME /* the job's wall time, its attempts summed, reached the campaign's
+                              time_limit: failed, no retry */
+} gp_outcome;
+
+typedef struct {
+    int idx;
+    const char *label;
+    double pressure_applied; /* NaN for null */
+    double pressure_measured, phi, z, z_all, rattler_fraction, f_slide, t_jam;
+    long long contacts;
+} gp_state_row;
+
+typedef struct {
+    gp_outcome outcome;
+    double started, finished; /* epoch seconds */
+    double wall_seconds;
+    int exit_code;            /* -1 when killed by a signal */
+    int signal;               /* 0 unless killed by a signal */
+    const char *error;        /* NULL when none */
+    const char *stderr_tail;
+    const char *result;       /* result JSON text, or NULL: a done attempt's goes into the
+                                 job's row (jobs.result), any other's into the attempt's */
+    const gp_state_row *states;
+    size_t n_states;
+    long long slurm_job_id;   /* the Slurm array's job id, 0 when not run by Slurm */
+    int slurm_array_index;    /* the task's index in that array */
+    const char *slurm_state;  /* the task's last Slurm state (COMPLETED, FAILED...), or NULL */
+    const char *solver_revision; /* the source revision of the solver that ran it, or NULL */
+    const char *node;         /* the host the solver ran on (a Slurm node), or NULL */
+    long long checkpoint_steps; /* steps of the job's checkpoint at the end (CKPT.progress), 0: none */
+} gp_attempt;
+
+/* Records an attempt of a job that self holds, and moves the job on; its Slurm
+ * task in flight, if any, ends with it.
+ * Returns 1 with *new_state set, 0 when the job is no longer self's
+ * (nothing written), -1 on error. */
+int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_attempt *a,
+                    gp_job_state *new_state);
+
+typedef struct {
+    long long id;
+    char name[128];
+    long long n[GP_JOB_NSTATES];
+    long long total;
+} gp_campaign_counts;
+
+/* Job counts per campaign (all when campaign is 0), in id order.  *out is a
+ * new array (free with free()). */
+int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n);
+
+/* Cancels queued and running jobs (their Slurm tasks in flight end: the
+ * caller scancels them, see gp_store_slurm_active); retries (requeues, clearing the failure
+ * count) failed and cancelled ones.  Either acts on the listed job ids, or on
+ * a whole campaign (all when 0) when n_ids is 0.  *changed gets the count. */
+int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                    long long *changed);
+int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                   long long *changed);
+
+/* Done jobs (of `campaign`, all when 0) made by a solver of another source
+ * revision than `revision` (or of an unknown one): counted, or requeued in
+ * one transaction (their states removed; the done attempt stays in the
+ * history as outcome 'stale', with its result). */
+int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n);
+int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed);
+
+typedef struct {
+    long long id, campaign;
+    const char *campaign_name;
+    const char *method, *stress;
+    double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy; /* NaN absent */
+    int cycles, steps;                                                               /* 0 absent */
+    int n_jobs, n_done;
+    int n_revisions;          /* solver revisions of its done jobs (an unknown one counts) */
+} gp_point_row;
+
+typedef struct {
+    long long point, job;
+    int seed;
+    gp_state_row st;
+} gp_result_row;
+
+/* Visits points in id order; then the states of done jobs ordered by point,
+ * state index, label and seed.  A callback returning non-zero stops the walk
+ * and is returned. */
+int gp_store_each_point(gp_store *s, long long campaign,
+                        int (*fn)(const gp_point_row *, void *), void *arg);
+int gp_store_each_state(gp_store *s, long long campaign,
+                        int (*fn)(const gp_result_row *, void *), void *arg);
+
+typedef struct {
+    long long id;
+    const char *campaign_name;
+    int seed, failures;
+    const char *error, *stderr_tail;
+} gp_failed_row;
+
+/* Visits up to `limit` failed jobs, in id order. */
+int gp_store_each_failed(gp_store *s, long long campaign, int limit,
+                         int (*fn)(const gp_failed_row *, void *), void *arg);
+
+/* Slurm array tasks (run/backend_slurm.c).  A claimed job sent to Slurm gets a
+ * task row before sbatch runs (array name and index, no job id yet), its
+ * array's job id once sbatch answers, and ends with the attempt recorded by
+ * gp_store_finish or with a cancel.  A running job with a task in flight is
+ * never reclaimed for the queue: a Slurm scheduler adopts it instead. */
+typedef struct {
+    long long job, campaign;
+    char key[65];
+    char campaign_name[128];
+    int seed;
+    double time_limit;
+    char array_name[64];   /* sbatch --job-name, unique per submission */
+    int array_index;
+    long long array_job_id; /* 0 while sbatch's answer is not recorded */
+    char via[GP_SLURM_VIA_LEN]; /* "sbatch", or the slurmrestd URL */
+    char work_dir[4096];
+    double started;         /* when it was submitted (epoch) */
+} gp_slurm_task_row;
+
+/* Records that jobs[0..n) (running under the caller) are about to be
+ * submitted as tasks 0..n-1 of the array `array_name`. */
+int gp_store_slurm_submitting(gp_store *s, const char *array_name, const char *via,
+                              const char *work_dir, const long long *jobs, int n, double now);
+/* Records the array's Slurm job id; or forgets an array that sbatch refused. */
+int gp_store_slurm_submitted(gp_store *s, const char *array_name, long long array_job_id);
+int gp_store_slurm_unsubmitted(gp_store *s, const char *array_name);
+
+/* Takes over, for self until now + lease_seconds, the running jobs (of
+ * `campaign`, or all when 0) whose Slurm task is in flight and whose owner
+ * is gone (or is self), and lists them.  *out is a new array (free()). */
+int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, double now,
+                         double lease_seconds, gp_slurm_task_row **out, size_t *n);
+
+/* Lists the Slurm tasks in flight of queued and running jobs, selected as by
+ * gp_store_cancel.  *out is a new array (free()). */
+int gp_store_slurm_active(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                          gp_slurm_task_row **out, size_t *n);
+
+/* A job's chain of attempts so far (jobs longer than one task, schema
+ * version 5): its campaign's limits, the wall time of all its attempts
+ * summed, how many there are, and the checkpoint steps the latest one left
+ * (0: none recorded).  Returns 0, or -1 (no such job, database error). */
+typedef struct {
+    double time_limit;      /* the whole job's */
+    double task_time_limit; /* one task's or local attempt's */
+    double wall_seconds;
+    int attempts;
+    long long checkpoint_steps;
+} gp_job_chain;
+int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c);
+
+/* One job for granpack show: its row and its campaign's execution settings,
+ * then its attempts in order.  Strings are valid during the callback only;
+ * absent texts are "" (error: NULL). */
+typedef struct {
+    long long id, campaign;
+    const char *campaign_name, *state, *key, *job_json, *error;
+    int seed, failures, max_attempts, threads;
+    double time_limit, task_time_limit;
+} gp_job_row;
+
+typedef struct {
+    long long id;
+    const char *host, *node, *outcome, *error, *slurm_state;
+    long pid;
+    double started, finished, wall_seconds;
+    int exit_code, signal;
+    long long slurm_job_id;  /* 0: not run by Slurm */
+    int slurm_array_index;
+    long long checkpoint_steps; /* 0: none recorded */
+} gp_attempt_row;
+
+/* Calls job_fn with the job, then attempt_fn with each attempt (a callback
+ * returning non-zero stops the walk).  Returns 0, 1 when there is no such
+ * job, -1 on a database error. */
+int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
+                      int (*attempt_fn)(const gp_attempt_row *, void *), void *arg);
+
+#endif

@@ -1,0 +1,101 @@
+/* report/csv.c: CSV text in memory (see report/csv.h). */
+#include "report/csv.h"
+#include "cli/cli.h"
+#include "util.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void put(gp_csv *o, const char *s, size_t n)
+{
+    if (o->failed)
+        return;
+    if (o->len + n + 1 > o->cap) {
+        size_t cap = o->cap ? o->cap : 65536;
+        while (o->len + n + 1 > cap)
+            cap *= 2;
+        char *bigger = realloc(o->buf, cap);
+        if (!bigger) {
+            o->failed = 1;
+            return;
+        }
+        o->buf = bigger;
+        o->cap = cap;
+    }
+    memcpy(o->buf + o->len, s, n);
+    o->len += n;
+}
+
+void gp_csv_field(gp_csv *o, int first, const char *s)
+{
+    if (!first)
+        put(o, ",", 1);
+    if (strpbrk(s, ",\"\r\n") == NULL) {
+        put(o, s, strlen(s));
+        return;
+    }
+    put(o, "\"", 1);
+    for (const char *p = s; *p; p++)
+        put(o, p, 1), (*p == '"' ? put(o, "\"", 1) : (void)0);
+    put(o, "\"", 1);
+}
+
+void gp_csv_num(gp_csv *o, double v)
+{
+    char b[40];
+    gp_csv_field(o, 0, gp_cli_num(b, sizeof b, v, GP_CSV_DIGITS, ""));
+}
+
+void gp_csv_int(gp_csv *o, long long v, int present)
+{
+    char b[32];
+    snprintf(b, sizeof b, "%lld", v);
+    gp_csv_field(o, 0, present ? b : "");
+}
+
+void gp_csv_eol(gp_csv *o)
+{
+    put(o, "\r\n", 2);
+}
+
+void gp_csv_point_header(gp_csv *o, int first)
+{
+    static const char *const cols[] = {"campaign", "method", "friction", "pressure",
+                                       "p_initial", "cycles", "steps", "dphi", "pdamp", "drag",
+                                       "stress", "initial_kinetic_energy", NULL};
+    for (size_t i = 0; cols[i]; i++)
+        gp_csv_field(o, first && i == 0, cols[i]);
+}
+
+void gp_csv_point_fields(gp_csv *o, int first, const gp_point_row *r)
+{
+    gp_csv_field(o, first, r->campaign_name);
+    gp_csv_field(o, 0, r->method);
+    gp_csv_num(o, r->friction);
+    gp_csv_num(o, r->pressure);
+    gp_csv_num(o, r->p_initial);
+    gp_csv_int(o, r->cycles, r->cycles != 0);
+    gp_csv_int(o, r->steps, r->steps != 0);
+    gp_csv_num(o, r->dphi);
+    gp_csv_num(o, r->pdamp);
+    gp_csv_num(o, r->drag);
+    gp_csv_field(o, 0, r->stress);
+    gp_csv_num(o, r->initial_kinetic_energy);
+}
+
+int gp_csv_write(const gp_csv *o, const char *path)
+{
+    if (o->failed) {
+        errno = ENOMEM;
+        return -1;
+    }
+    return gp_util_write_atomic(path, o->buf ? o->buf : "", o->len);
+}
+
+void gp_csv_free(gp_csv *o)
+{
+    free(o->buf);
+    memset(o, 0, sizeof *o);
+}

@@ -1,0 +1,524 @@
+/* report/report_figs.c: the figures of the paper that a campaign's results allow
+ * (see report.h): which entries each figure draws, at which x and y, and
+ * the CSV columns that hold those numbers.  The fit tables of method III are
+ * written here too.  Adding a figure is one kind, one selection and one
+ * call in gp_report_write. */
+#include "report/report.h"
+#include "report/csv.h"
+#include "report/plot.h"
+
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define LABEL_FRICTION "sliding friction coefficient μ (dimensionless)"
+#define LABEL_MEASURED_PRESSURE "measured pressure P (k_n/d)"
+#define LABEL_ALPHA "KWW α (compression cycles)"
+#define LABEL_BETA "KWW β (dimensionless)"
+#define LABEL_COMPONENT "component ab of the pressure tensor"
+/* the deviation from the applied tensor: 1e-5..1e-3 of P_a is what differs
+ * between stress modes, invisible next to the diagonal's 1 */
+#define LABEL_STRESS_DEVIATION "(P_{ab} - δ_{ab} P_a) / P_a (dimensionless)"
+
+/* Method III states drawn on φ(P_a) besides the last cycle: the paper's
+ * Figure 3(b) shows N_cycle = 1, 10, 100 and 1000. */
+static const int shown_cycles[] = {1, 10, 100, 1000};
+
+static int is_method(const gp_report *r, size_t p, const char *m)
+{
+    return strcmp(r->st->points[p].method, m) == 0;
+}
+
+/* Methods I-IV end at an applied pressure; V at a volume. */
+static int pressure_controlled(const gp_report *r, size_t p)
+{
+    return !is_method(r, p, "V");
+}
+
+static gp_report_entry entry(const gp_report *r, size_t p, long g)
+{
+    gp_report_entry e = {.point = p, .group = g, .comp = -1, .x = NAN, .xerr = NAN, .y = NAN, .yerr = NAN,
+                         .xlo = NAN, .xhi = NAN};
+    if (g >= 0 && is_method(r, p, "III"))
+        e.n_cycle = gp_report_cycle_of(r->st->groups[g].label);
+    return e;
+}
+
+static const gp_stats_group *group(const gp_report *r, const gp_report_entry *e)
+{
+    return &r->st->groups[e->group];
+}
+
+/* ---- CSV value columns ----------------------------------------------- */
+
+/* "<q>_mean", "<q>_std" (header) or their values, as export writes them. */
+static void quantity(gp_csv *o, const gp_report *r, const gp_report_entry *e, int q)
+{
+    char c[64];
+    if (!e) {
+        snprintf(c, sizeof c, "%s_mean", gp_stats_quantity[q]);
+        gp_csv_field(o, 0, c);
+        snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
+        gp_csv_field(o, 0, c);
+        return;
+    }
+    gp_csv_num(o, group(r, e)->mean[q]);
+    gp_csv_num(o, group(r, e)->sd[q]);
+}
+
+static void cols_phi(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, GP_Q_PHI);
+}
+
+static void cols_z(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, GP_Q_Z);
+}
+
+/* f_slide's bar: the standard error of the mean, cut at 0 (f_slide >= 0). */
+static void cols_fslide(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, GP_Q_FSLIDE);
+    quantity(o, r, e, GP_Q_PHI);
+    if (!e) {
+        gp_csv_field(o, 0, "f_slide_sem");
+        gp_csv_field(o, 0, "f_slide_bar_lo");
+        gp_csv_field(o, 0, "f_slide_bar_hi");
+        return;
+    }
+    gp_csv_num(o, e->xerr);
+    gp_csv_num(o, e->xlo);
+    gp_csv_num(o, e->xhi);
+}
+
+static void cols_path(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, GP_Q_PRESSURE);
+    quantity(o, r, e, GP_Q_PHI);
+}
+
+static const char *fit_status(const gp_fit_result *f)
+{
+    return f->converged ? "fitted" : "not fitted";
+}
+
+/* N_cycle, phi, and the fitted law at N_cycle. */
+static void cols_cycles(const gp_report *r, const gp_report_entry *e, gp_csv *o, gp_fit_model m)
+{
+    const char *tag = m == GP_FIT_KWW ? "kww" : "log";
+    char c[64];
+    if (!e) {
+        gp_csv_field(o, 0, "n_cycle");
+        quantity(o, r, e, GP_Q_PHI);
+        snprintf(c, sizeof c, "%s_status", tag);
+        gp_csv_field(o, 0, c);
+        snprintf(c, sizeof c, "%s_phi", tag);
+        gp_csv_field(o, 0, c);
+        return;
+    }
+    const gp_fit_result *f = &r->fits[e->point][m];
+    gp_csv_int(o, e->n_cycle, 1);
+    quantity(o, r, e, GP_Q_PHI);
+    gp_csv_field(o, 0, fit_status(f));
+    gp_csv_num(o, gp_fit_eval(f, e->n_cycle));
+}
+
+static void cols_cycles_kww(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    cols_cycles(r, e, o, GP_FIT_KWW);
+}
+
+static void cols_cycles_log(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    cols_cycles(r, e, o, GP_FIT_LOG);
+}
+
+/* One KWW parameter: status, value, standard error (empty when not fitted). */
+static void cols_kww_param(const gp_report *r, const gp_report_entry *e, gp_csv *o, int k)
+{
+    char c[64];
+    if (!e) {
+        gp_csv_field(o, 0, "kww_status");
+        gp_csv_field(o, 0, gp_fit_param_name(GP_FIT_KWW, k));
+        snprintf(c, sizeof c, "%s_err", gp_fit_param_name(GP_FIT_KWW, k));
+        gp_csv_field(o, 0, c);
+        return;
+    }
+    const gp_fit_result *f = &r->fits[e->point][GP_FIT_KWW];
+    gp_csv_field(o, 0, fit_status(f));
+    gp_csv_num(o, f->params[k]);
+    gp_csv_num(o, f->errors[k]);
+}
+
+static void cols_alpha(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    cols_kww_param(r, e, o, GP_KWW_ALPHA);
+}
+
+static void cols_beta(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    cols_kww_param(r, e, o, GP_KWW_BETA);
+}
+
+static void cols_stress(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    if (!e) {
+        static const char *const h[] = {"component", "p_ab_mean", "p_ab_std", "p_applied", "deviation_mean",
+                                        "deviation_std", NULL};
+        for (size_t i = 0; h[i]; i++)
+            gp_csv_field(o, 0, h[i]);
+        return;
+    }
+    const gp_detail *d = &r->det[e->group];
+    gp_csv_field(o, 0, gp_detail_component[e->comp]);
+    gp_csv_num(o, d->tensor_mean[e->comp]);
+    gp_csv_num(o, d->tensor_sd[e->comp]);
+    gp_csv_num(o, d->p_applied);
+    gp_csv_num(o, e->y);
+    gp_csv_num(o, e->yerr);
+}
+
+/* ---- the kinds --------------------------------------------------------- */
+
+#define ALL_BUT(d) (GP_DIM_ALL & ~(unsigned)(d))
+
+static const char *const components[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
+
+#define PRESSURE_AXIS .xlabel = GP_PLOT_LABEL_PRESSURE, .logx = 1
+#define BUT_PRESSURE ALL_BUT(GP_DIM(GP_DIM_PRESSURE))
+
+static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a)", PRESSURE_AXIS,
+                                       .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
+                                       .fit_model = -1, .columns = cols_phi};
+static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a)", PRESSURE_AXIS,
+                                     .ylabel = GP_PLOT_LABEL_Z, .series_dims = BUT_PRESSURE, .fit_model = -1,
+                                     .columns = cols_z};
+static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)", .xlabel = LABEL_FRICTION,
+                                        .ylabel = GP_PLOT_LABEL_PHI,
+                                        .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
+                                        .columns = cols_phi};
+static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_{slide}); bars: one SD of φ, the standard error of f_{slide}", .xlabel = GP_PLOT_LABEL_FSLIDE,
+                                        .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
+                                        .fit_model = -1, .columns = cols_fslide};
+static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along the pressure path (methods IV, V)",
+                                      .xlabel = LABEL_MEASURED_PRESSURE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
+                                      .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), .fit_model = -1,
+                                      .lines = 1, .columns = cols_path};
+static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_{cycle}), method III, KWW fits",
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
+                                         .ylabel = GP_PLOT_LABEL_PHI,
+                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
+                                         .fit_model = GP_FIT_KWW, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
+                                         .columns = cols_cycles_kww};
+static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
+                                         .what = "φ(N_{cycle}), method III, logarithmic fits (Knight 1995)",
+                                         /* the law is logarithmic in N: on a log axis it differs
+                                          * at sight from the KWW figure of the same points */
+                                         .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1,
+                                         .ylabel = GP_PLOT_LABEL_PHI,
+                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
+                                         .fit_model = GP_FIT_LOG, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
+                                         .columns = cols_cycles_log};
+static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KWW α(P_a), method III",
+                                       PRESSURE_AXIS, .ylabel = LABEL_ALPHA,
+                                       .series_dims = BUT_PRESSURE, .fit_model = -1, .columns = cols_alpha};
+static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW β(P_a), method III",
+                                      PRESSURE_AXIS, .ylabel = LABEL_BETA, .series_dims = BUT_PRESSURE,
+                                      .fit_model = -1, .columns = cols_beta};
+static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "density of F_s/(μ F_n) at the end states",
+                                       .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB,
+                                       .figure_dims = ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
+                                       .series_dims = GP_DIM_ALL, .fit_model = -1,
+                                       .legend_dims = GP_DIM(GP_DIM_PRESSURE)};
+static const gp_report_kind K_STRESS = {.stem = "stress", .what = "pressure tensor of the end states",
+                                        .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_DEVIATION,
+                                        .figure_dims = ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) |
+                                                               GP_DIM(GP_DIM_NCYCLE)),
+                                        .series_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
+                                        .legend_dims = GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE),
+                                        .fit_model = -1, .xtics = components, .n_xtics = GP_DETAIL_NCOMP,
+                                        .columns = cols_stress};
+
+/* ---- selections -------------------------------------------------------- */
+
+typedef struct {
+    gp_report_entry *e;
+    size_t n, cap;
+} entries;
+
+static int push(entries *v, gp_report_entry e)
+{
+    if (v->n == v->cap) {
+        size_t cap = v->cap ? 2 * v->cap : 64;
+        gp_report_entry *bigger = realloc(v->e, cap * sizeof *bigger);
+        if (!bigger)
+            return -1;
+        v->e = bigger;
+        v->cap = cap;
+    }
+    v->e[v->n++] = e;
+    return 0;
+}
+
+/* y (and x when q_x >= 0) from the state's aggregates. */
+static gp_report_entry at(const gp_report *r, gp_report_entry e, double x, int q_x, int q_y)
+{
+    const gp_stats_group *g = group(r, &e);
+    e.x = q_x >= 0 ? g->mean[q_x] : x;
+    e.xerr = q_x >= 0 ? g->sd[q_x] : NAN;
+    if (q_x == GP_Q_FSLIDE) { /* f_slide >= 0: the standard error, its bar cut at 0 */
+        e.xerr = g->n > 1 ? g->sd[q_x] / sqrt(g->n) : NAN;
+        e.xlo = isfinite(e.xerr) ? fmax(0.0, e.x - e.xerr) : NAN;
+        e.xhi = isfinite(e.xerr) ? e.x + e.xerr : NAN;
+    }
+    e.y = g->mean[q_y];
+    e.yerr = g->sd[q_y];
+    return e;
+}
+
+static int shown_cycle(int k)
+{
+    for (size_t i = 0; i < sizeof shown_cycles / sizeof shown_cycles[0]; i++)
+        if (k == shown_cycles[i])
+            return 1;
+    return 0;
+}
+
+/* The end states of the pressure-controlled points, with y = quantity q at
+ * x = P_a; with_cycles adds the method III states of shown_cycles. */
+static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycles)
+{
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        long end = gp_report_end_state(r, p);
+        if (end < 0 || !pressure_controlled(r, p))
+            continue;
+        double x = r->st->points[p].row.pressure;
+        for (size_t g = 0; with_cycles && g < r->st->n_groups; g++) {
+            if (r->st->groups[g].point != p || (long)g == end)
+                continue;
+            gp_report_entry e = entry(r, p, (long)g);
+            if (shown_cycle(e.n_cycle) && push(v, at(r, e, x, -1, q)) != 0)
+                return -1;
+        }
+        if (push(v, at(r, entry(r, p, end), x, -1, q)) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* Like versus_pressure without the extra cycles, x = friction or another
+ * quantity. */
+static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
+{
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        long end = gp_report_end_state(r, p);
+        if (end >= 0 && pressure_controlled(r, p) &&
+            push(v, at(r, entry(r, p, end), r->st->points[p].row.friction, q_x, q_y)) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* Every state of the points of methods IV and V. */
+static int path_states(const gp_report *r, entries *v)
+{
+    for (size_t g = 0; g < r->st->n_groups; g++) {
+        size_t p = r->st->groups[g].point;
+        if ((is_method(r, p, "IV") || is_method(r, p, "V")) &&
+            push(v, at(r, entry(r, p, (long)g), NAN, GP_Q_PRESSURE, GP_Q_PHI)) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+static int cycle_states(const gp_report *r, entries *v)
+{
+    for (size_t g = 0; g < r->st->n_groups; g++) {
+        gp_report_entry e = entry(r, r->st->groups[g].point, (long)g);
+        if (e.n_cycle > 0 && push(v, at(r, e, e.n_cycle, -1, GP_Q_PHI)) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* One entry per method III point: KWW parameter k against P_a. */
+static int kww_params(const gp_report *r, entries *v, int k)
+{
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
+            continue;
+        gp_report_entry e = entry(r, p, -1);
+        const gp_fit_result *f = &r->fits[p][GP_FIT_KWW];
+        e.x = r->st->points[p].row.pressure;
+        e.y = f->params[k];  /* NaN when not fitted */
+        e.yerr = f->errors[k];
+        if (push(v, e) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+static int histograms(const gp_report *r, entries *v)
+{
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        long end = gp_report_end_state(r, p);
+        if (end >= 0 && pressure_controlled(r, p) && r->det[end].nbins > 0 &&
+            r->st->points[p].row.friction > 0 && push(v, entry(r, p, end)) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* Six entries per end state: each component over the applied pressure. */
+static int stress_components(const gp_report *r, entries *v)
+{
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        long end = gp_report_end_state(r, p);
+        double pa = end >= 0 ? r->det[end].p_applied : NAN;
+        for (int c = 0; pa > 0 && pressure_controlled(r, p) && c < GP_DETAIL_NCOMP; c++) {
+            gp_report_entry e = entry(r, p, end);
+            e.comp = c;
+            e.x = c + 1;
+            e.y = r->det[end].tensor_mean[c] / pa - (c < 3);
+            e.yerr = r->det[end].tensor_sd[c] / pa;
+            if (push(v, e) != 0)
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* ---- fit tables -------------------------------------------------------- */
+
+static int write_fit_table(gp_report *r, gp_fit_model m)
+{
+    gp_csv o = {0};
+    char c[64], path[PATH_MAX];
+    gp_csv_point_header(&o, 1);
+    gp_csv_field(&o, 0, "cycles_fitted");
+    gp_csv_field(&o, 0, "status");
+    for (size_t k = 0; gp_fit_param_name(m, k); k++) {
+        gp_csv_field(&o, 0, gp_fit_param_name(m, k));
+        snprintf(c, sizeof c, "%s_err", gp_fit_param_name(m, k));
+        gp_csv_field(&o, 0, c);
+    }
+    gp_csv_field(&o, 0, "residual_std");
+    gp_csv_field(&o, 0, "detail");
+    gp_csv_eol(&o);
+    size_t rows = 0;
+    for (size_t p = 0; p < r->st->n_points; p++) {
+        if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
+            continue;
+        const gp_fit_result *f = &r->fits[p][m];
+        gp_csv_point_fields(&o, 1, &r->st->points[p].row);
+        gp_csv_int(&o, (long long)f->n_points, 1);
+        gp_csv_field(&o, 0, fit_status(f));
+        for (size_t k = 0; k < f->n_params; k++) {
+            gp_csv_num(&o, f->params[k]);  /* NaN, an empty field, when not fitted */
+            gp_csv_num(&o, f->errors[k]);
+        }
+        gp_csv_num(&o, f->residual_std);
+        gp_csv_field(&o, 0, f->status);
+        gp_csv_eol(&o);
+        rows++;
+    }
+    const char *stem = m == GP_FIT_KWW ? "fit_kww" : "fit_log";
+    snprintf(path, sizeof path, "%s/%s.csv", r->dir, stem);
+    int rc = rows ? gp_csv_write(&o, path) : 0;
+    if (rc != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        r->n_failed++;
+    } else if (rows) {
+        r->n_tables++;
+        printf("  %s.csv  %s fits of φ(N_cycle), one row per method III point\n", stem, gp_fit_model_name(m));
+    }
+    gp_csv_free(&o);
+    return rc;
+}
+
+/* ---- the report ---------------------------------------------------------- */
+
+typedef int (*select_fn)(const gp_report *r, entries *v, int a, int b);
+
+static int sel_pressure(const gp_report *r, entries *v, int q, int cyc) { return versus_pressure(r, v, q, cyc); }
+static int sel_end(const gp_report *r, entries *v, int qx, int qy) { return end_states(r, v, qx, qy); }
+static int sel_path(const gp_report *r, entries *v, int a, int b) { (void)a, (void)b; return path_states(r, v); }
+static int sel_cycles(const gp_report *r, entries *v, int a, int b) { (void)a, (void)b; return cycle_states(r, v); }
+static int sel_kww(const gp_report *r, entries *v, int k, int b) { (void)b; return kww_params(r, v, k); }
+static int sel_histo(const gp_report *r, entries *v, int a, int b) { (void)a, (void)b; return histograms(r, v); }
+static int sel_stress(const gp_report *r, entries *v, int a, int b) { (void)a, (void)b; return stress_components(r, v); }
+
+/* The number of distinct x values of the entries. */
+static size_t distinct_x(const entries *v)
+{
+    size_t d = 0;
+    for (size_t i = 0; i < v->n; i++) {
+        size_t j = 0;
+        while (j < i && v->e[j].x != v->e[i].x)
+            j++;
+        d += j == i;
+    }
+    return d;
+}
+
+/* Whether any entry has a y (a KWW parameter: some fit converged). */
+static int any_y(const entries *v)
+{
+    for (size_t i = 0; i < v->n; i++)
+        if (isfinite(v->e[i].y))
+            return 1;
+    return 0;
+}
+
+int gp_report_write(gp_report *r)
+{
+    static const struct {
+        const gp_report_kind *kind;
+        select_fn select;
+        int a, b;
+        int min_x;         /* fewest distinct x values worth a figure */
+        const char *none;  /* said when the campaign has nothing to draw */
+    } figs[] = {
+        {&K_PHI_P, sel_pressure, GP_Q_PHI, 1, 1, "no results of methods I-IV"},
+        {&K_Z_P, sel_pressure, GP_Q_Z, 1, 1, NULL},
+        {&K_PHI_FS, sel_end, GP_Q_FSLIDE, GP_Q_PHI, 1, NULL},
+        {&K_PHI_MU, sel_end, -1, GP_Q_PHI, 2, "one friction value: no φ(μ) figure"},
+        {&K_CYC_KWW, sel_cycles, 0, 0, 1, "no method III results: no φ(N_cycle) figures"},
+        {&K_CYC_LOG, sel_cycles, 0, 0, 1, NULL},
+        {&K_ALPHA, sel_kww, GP_KWW_ALPHA, 0, 2, "one P_a of method III: no α(P_a), β(P_a) figures"},
+        {&K_BETA, sel_kww, GP_KWW_BETA, 0, 2, NULL},
+        {&K_PATH, sel_path, 0, 0, 1, "no results of methods IV or V: no pressure-path figure"},
+        {&K_FORCE, sel_histo, 0, 0, 1, "no force-ratio histograms (frictionless, or no contacts)"},
+        {&K_STRESS, sel_stress, 0, 0, 1, NULL},
+    };
+    int rc = gp_report_fit_cycles(r);
+    for (gp_fit_model m = GP_FIT_KWW; rc == 0 && m <= GP_FIT_LOG; m++)
+        write_fit_table(r, m);
+    for (size_t i = 0; rc == 0 && !r->paper_only && i < sizeof figs / sizeof figs[0]; i++) {
+        entries v = {0};
+        if (figs[i].select(r, &v, figs[i].a, figs[i].b) != 0) {
+            rc = -1;
+        } else if (figs[i].kind == &K_ALPHA && v.n && !any_y(&v)) {
+            printf("  (no KWW fit converged: no α(P_a), β(P_a) figures)\n");
+            i++; /* beta: the same fits */
+        } else if (v.n == 0 || distinct_x(&v) < (size_t)figs[i].min_x) {
+            if (figs[i].none)
+                printf("  (%s)\n", figs[i].none);
+        } else if (figs[i].kind == &K_FORCE) {
+            gp_report_histograms(r, figs[i].kind, v.e, v.n);
+        } else {
+            gp_report_points(r, figs[i].kind, v.e, v.n);
+        }
+        free(v.e);
+    }
+    if (rc != 0) {
+        fprintf(stderr, "granpack report: out of memory\n");
+        r->n_failed++;
+    }
+    if (rc == 0 && r->plots)
+        gp_report_paper(r);
+    return r->n_failed ? -1 : 0;
+}

@@ -1,0 +1,439 @@
+/* report/report_html.c: DIR/index.html of a campaign's report, and the top-level
+ * index of a report of every campaign (report.h).
+ *
+ * The page stands alone: inline CSS, no script, every image and link a
+ * relative path into its own directory, so it works from file:// and when
+ * the directory is copied elsewhere.  Every string from the database or the
+ * campaign is HTML-escaped.  What it shows beyond the report's own numbers
+ * (the campaign text, failed jobs, solver revisions, hosts, run times) is
+ * read here with read-only SQL on its own connection, as report/detail.c does. */
+#include "report/report.h"
+#include "report/plot.h"
+#include "queue/store.h"
+
+#include <cjson/cJSON.h>
+#include <dirent.h>
+#include <limits.h>
+#include <math.h>
+#include <sqlite3.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+/* Failed jobs listed at most; the page says how many more there are. */
+#define HTML_MAX_FAILED 200
+/* Characters of a failed job's stderr tail shown. */
+#define HTML_TAIL_CHARS 600
+
+static const char css[] =
+    "body{font-family:'DejaVu Sans',Arial,sans-serif;margin:1.5em auto;max-width:1250px;color:#222}"
+    "h1{font-size:1.6em}h2{font-size:1.25em;border-bottom:1px solid #ccc;margin-top:1.6em}"
+    "table{border-collapse:collapse;font-size:.85em;margin:.5em 0}"
+    "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}th{background:#f2f2f2}"
+    "td.t,th.t{text-align:left}pre{background:#f7f7f7;padding:.6em;overflow-x:auto;font-size:.8em}"
+    "figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}"
+    ".figs{display:flex;flex-wrap:wrap;gap:0 2%}.figs figure{width:49%;margin:.5em 0}"
+    "figcaption{font-size:.9em}.none{color:#777}";
+
+static void esc(FILE *f, const char *s)
+{
+    for (; s && *s; s++)
+        switch (*s) {
+        case '&': fputs("&amp;", f); break;
+        case '<': fputs("&lt;", f); break;
+        case '>': fputs("&gt;", f); break;
+        case '"': fputs("&quot;", f); break;
+        default: fputc(*s, f);
+        }
+}
+
+/* A file name as a relative URL: percent-encoded but for safe characters. */
+static void url(FILE *f, const char *s)
+{
+    for (const unsigned char *c = (const unsigned char *)s; *c; c++)
+        if ((*c >= 'a' && *c <= 'z') || (*c >= 'A' && *c <= 'Z') || (*c >= '0' && *c <= '9') ||
+            strchr("-_./+", *c))
+            fputc(*c, f);
+        else
+            fprintf(f, "%%%02X", *c);
+}
+
+static void num(FILE *f, double v)
+{
+    if (isfinite(v))
+        fprintf(f, "<td>%.6g</td>", v);
+    else
+        fputs("<td></td>", f);
+}
+
+static void head(FILE *f, const char *title)
+{
+    fputs("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>", f);
+    esc(f, title);
+    fprintf(f, "</title><style>%s</style></head><body>\n", css);
+}
+
+static void when(FILE *f, double t)
+{
+    char b[64];
+    time_t s = (time_t)t;
+    struct tm tm;
+    if (isfinite(t) && gmtime_r(&s, &tm) && strftime(b, sizeof b, "%Y-%m-%d %H:%M:%S UTC", &tm))
+        esc(f, b);
+}
+
+/* ---- what only the database has ---------------------------------------- */
+
+static sqlite3_stmt *query(sqlite3 *db, const char *sql, long long campaign)
+{
+    sqlite3_stmt *q = NULL;
+    if (sqlite3_prepare_v2(db, sql, -1, &q, NULL) != SQLITE_OK)
+        return NULL;
+    sqlite3_bind_int64(q, 1, campaign);
+    return q;
+}
+
+static const char *col(sqlite3_stmt *q, int i)
+{
+    const char *t = (const char *)sqlite3_column_text(q, i);
+    return t ? t : "";
+}
+
+static void campaign_text(FILE *f, sqlite3 *db, long long id)
+{
+    sqlite3_stmt *q = query(db, "SELECT source, spec, submitted FROM campaigns WHERE id = ?1", id);
+    fputs("<h2 id=\"campaign\">Campaign file</h2>\n", f);
+    if (q && sqlite3_step(q) == SQLITE_ROW) {
+        fputs("<p>Submitted from <code>", f);
+        esc(f, col(q, 0));
+        fputs("</code>, ", f);
+        when(f, sqlite3_column_double(q, 2));
+        fputs(" (as stored: the campaign's canonical text):</p>\n<pre>", f);
+        cJSON *spec = cJSON_Parse(col(q, 1));
+        char *pretty = spec ? cJSON_Print(spec) : NULL;
+        esc(f, pretty ? pretty : col(q, 1));
+        free(pretty);
+        cJSON_Delete(spec);
+        fputs("</pre>\n", f);
+    } else {
+        fputs("<p class=\"none\">(not found)</p>\n", f);
+    }
+    sqlite3_finalize(q);
+}
+
+static void failed_jobs(FILE *f, sqlite3 *db, long long id)
+{
+    sqlite3_stmt *q = query(db, "SELECT j.id, j.seed, j.failures, j.error, j.stderr_tail, p.method, p.key"
+                                " FROM jobs j JOIN points p ON p.id = j.point"
+                                " WHERE j.campaign = ?1 AND j.state = 'failed' ORDER BY j.id", id);
+    fputs("<h2 id=\"failed\">Failed jobs</h2>\n", f);
+    int n = 0;
+    while (q && sqlite3_step(q) == SQLITE_ROW) {
+        if (n++ == 0)
+            fputs("<table><tr><th>job</th><th>method</th><th>seed</th><th>attempts failed</th>"
+                  "<th class=\"t\">reason</th><th class=\"t\">stderr (end)</th></tr>\n", f);
+        if (n > HTML_MAX_FAILED)
+            continue;
+        fprintf(f, "<tr><td>%lld</td><td class=\"t\">", (long long)sqlite3_column_int64(q, 0));
+        esc(f, col(q, 5));
+        fprintf(f, "</td><td>%d</td><td>%d</td><td class=\"t\">", sqlite3_column_int(q, 1), sqlite3_column_int(q, 2));
+        esc(f, col(q, 3));
+        fputs("</td><td class=\"t\"><pre>", f);
+        const char *tail = col(q, 4);
+        size_t len = strlen(tail);
+        esc(f, len > HTML_TAIL_CHARS ? tail + len - HTML_TAIL_CHARS : tail);
+        fputs("</pre></td></tr>\n", f);
+    }
+    if (n)
+        fputs("</table>\n", f);
+    if (n > HTML_MAX_FAILED)
+        fprintf(f, "<p>%d more failed jobs: <code>granpack status</code> lists them.</p>\n", n - HTML_MAX_FAILED);
+    if (!n)
+        fputs("<p class=\"none\">None.</p>\n", f);
+    sqlite3_finalize(q);
+}
+
+static void provenance(FILE *f, sqlite3 *db, long long id)
+{
+    fputs("<h2 id=\"provenance\">Provenance</h2>\n<p>Solver revisions of the stored results (the done"
+          " attempts'; the results of one point are never averaged over two unless the report was made"
+          " with <code>--allow-mixed</code>):</p>\n", f);
+    sqlite3_stmt *q = query(db, "SELECT ifnull(a.solver_revision, '(unknown)'),"
+                                " json_extract(j.result, '$.solver_version'), count(*),"
+                                " sum(json_extract(j.result, '$.wall_seconds'))"
+                                " FROM jobs j LEFT JOIN attempts a ON a.job = j.id AND a.outcome = 'done'"
+                                " WHERE j.campaign = ?1 AND j.state = 'done' AND json_valid(j.result)"
+                                " GROUP BY 1, 2 ORDER BY 1, 2", id);
+    int n = 0;
+    while (q && sqlite3_step(q) == SQLITE_ROW) {
+        if (n++ == 0)
+            fputs("<table><tr><th class=\"t\">solver revision</th><th class=\"t\">solver version</th>"
+                  "<th>results</th><th>solver wall time (s)</th></tr>\n", f);
+        fputs("<tr><td class=\"t\">", f);
+        esc(f, col(q, 0));
+        fputs("</td><td class=\"t\">", f);
+        esc(f, col(q, 1));
+        fprintf(f, "</td><td>%d</td>", sqlite3_column_int(q, 2));
+        num(f, sqlite3_column_double(q, 3));
+        fputs("</tr>\n", f);
+    }
+    fputs(n ? "</table>\n" : "<p class=\"none\">No results.</p>\n", f);
+    sqlite3_finalize(q);
+    fputs("<p>Attempts by host (from the attempts table):</p>\n", f);
+    q = query(db, "SELECT a.host, count(*), sum(a.outcome = 'done'), sum(a.wall_seconds), min(a.started),"
+                  " max(a.finished) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.campaign = ?1"
+                  " GROUP BY a.host ORDER BY a.host", id);
+    n = 0;
+    while (q && sqlite3_step(q) == SQLITE_ROW) {
+        if (n++ == 0)
+            fputs("<table><tr><th class=\"t\">host</th><th>attempts</th><th>done</th><th>wall time (s)</th>"
+                  "<th class=\"t\">first start</th><th class=\"t\">last end</th></tr>\n", f);
+        fputs("<tr><td class=\"t\">", f);
+        esc(f, col(q, 0));
+        fprintf(f, "</td><td>%d</td><td>%d</td>", sqlite3_column_int(q, 1), sqlite3_column_int(q, 2));
+        num(f, sqlite3_column_double(q, 3));
+        fputs("<td class=\"t\">", f);
+        when(f, sqlite3_column_double(q, 4));
+        fputs("</td><td class=\"t\">", f);
+        when(f, sqlite3_column_double(q, 5));
+        fputs("</td></tr>\n", f);
+    }
+    fputs(n ? "</table>\n" : "<p class=\"none\">No attempts recorded.</p>\n", f);
+    sqlite3_finalize(q);
+}
+
+/* ---- what the report has -------------------------------------------------- */
+
+static void point_cells(FILE *f, const gp_point_row *p)
+{
+    fputs("<td class=\"t\">", f);
+    esc(f, p->method);
+    fputs("</td><td class=\"t\">", f);
+    esc(f, p->stress);
+    fputs("</td>", f);
+    num(f, p->friction);
+    num(f, p->pressure);
+    num(f, p->p_initial);
+    num(f, p->drag);
+    num(f, p->initial_kinetic_energy);
+}
+
+static const char point_header[] = "<th class=\"t\">method</th><th class=\"t\">stress</th><th>μ</th><th>P_a</th>"
+                                   "<th>P_a,0</th><th>f_drag</th><th>initial KE</th>";
+
+static void seeds_done(FILE *f, const gp_report *r)
+{
+    fprintf(f, "<h2 id=\"seeds\">Seeds done per point</h2>\n<table><tr>%s<th>cycles</th><th>steps</th>"
+               "<th>Δφ</th><th>seeds done</th><th>jobs</th></tr>\n", point_header);
+    for (size_t i = 0; i < r->st->n_points; i++) {
+        const gp_point_row *p = &r->st->points[i].row;
+        fputs("<tr>", f);
+        point_cells(f, p);
+        num(f, p->cycles ? p->cycles : NAN);
+        num(f, p->steps ? p->steps : NAN);
+        num(f, p->dphi);
+        fprintf(f, "<td>%d</td><td>%d</td></tr>\n", p->n_done, p->n_jobs);
+    }
+    fputs("</table>\n", f);
+}
+
+static void means(FILE *f, const gp_report *r)
+{
+    static const int q[] = {GP_Q_PHI, GP_Q_Z, GP_Q_FSLIDE, GP_Q_PRESSURE};
+    static const char *const name[] = {"φ", "Z", "f_slide", "P measured"};
+    fprintf(f, "<h2 id=\"means\">Means and standard deviations over seeds</h2>\n<table><tr>%s"
+               "<th class=\"t\">state</th><th>seeds</th>", point_header);
+    for (size_t k = 0; k < sizeof q / sizeof q[0]; k++)
+        fprintf(f, "<th>%s mean</th><th>%s SD</th>", name[k], name[k]);
+    fputs("</tr>\n", f);
+    for (size_t g = 0; g < r->st->n_groups; g++) {
+        const gp_stats_group *gr = &r->st->groups[g];
+        fputs("<tr>", f);
+        point_cells(f, &r->st->points[gr->point].row);
+        fputs("<td class=\"t\">", f);
+        esc(f, gr->label);
+        fprintf(f, "</td><td>%d</td>", gr->n);
+        for (size_t k = 0; k < sizeof q / sizeof q[0]; k++) {
+            num(f, gr->mean[q[k]]);
+            num(f, gr->sd[q[k]]);
+        }
+        fputs("</tr>\n", f);
+    }
+    fputs("</table>\n<p>Every figure's numbers are in its CSV (same digits as <code>granpack export</code>).</p>\n",
+          f);
+}
+
+static void fits(FILE *f, const gp_report *r)
+{
+    fputs("<h2 id=\"fits\">Fits of φ(N_cycle), method III</h2>\n", f);
+    int any = 0;
+    for (size_t p = 0; r->fits && p < r->st->n_points; p++)
+        for (int m = GP_FIT_KWW; m <= GP_FIT_LOG; m++) {
+            const gp_fit_result *fr = &r->fits[p][m];
+            if (strcmp(r->st->points[p].method, "III") != 0 || fr->n_points == 0)
+                continue;
+            if (!any++)
+                fprintf(f, "<table><tr>%s<th class=\"t\">law</th><th>cycles</th><th class=\"t\">status</th>"
+                           "<th class=\"t\">parameters ± standard error</th><th>residual SD</th></tr>\n",
+                        point_header);
+            fputs("<tr>", f);
+            point_cells(f, &r->st->points[p].row);
+            fprintf(f, "<td class=\"t\">%s</td><td>%zu</td><td class=\"t\">%s</td><td class=\"t\">",
+                    gp_fit_model_name((gp_fit_model)m), fr->n_points, fr->converged ? "fitted" : "not fitted");
+            if (fr->converged)
+                for (size_t k = 0; k < fr->n_params; k++)
+                    fprintf(f, "%s%s = %.6g ± %.2g", k ? ", " : "", gp_fit_param_name((gp_fit_model)m, k),
+                            fr->params[k], fr->errors[k]);
+            else
+                esc(f, fr->status);
+            fputs("</td>", f);
+            num(f, fr->converged ? fr->residual_std : NAN);
+            fputs("</tr>\n", f);
+        }
+    fputs(any ? "</table>\n" : "<p class=\"none\">No method III points.</p>\n", f);
+}
+
+static int by_name(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static int has(const char *dir, const char *stem, const char *ext)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/%s.%s", dir, stem, ext);
+    FILE *t = fopen(path, "r");
+    if (t)
+        fclose(t);
+    return t != NULL;
+}
+
+/* Every NAME.png of the directory, the paper's figure first. */
+static void figures(FILE *f, const char *dir)
+{
+    fputs("<h2 id=\"figures\">Figures</h2>\n", f);
+    DIR *d = opendir(dir);
+    char **names = NULL;
+    size_t n = 0, cap = 0;
+    for (struct dirent *de; d && (de = readdir(d));) {
+        size_t len = strlen(de->d_name);
+        if (len < 5 || strcmp(de->d_name + len - 4, ".png") != 0 || de->d_name[0] == '.')
+            continue;
+        if (n == cap) {
+            char **bigger = realloc(names, (cap = cap ? 2 * cap : 32) * sizeof *names);
+            if (!bigger)
+                break;
+            names = bigger;
+        }
+        if (!(names[n] = strndup(de->d_name, len - 4)))
+            break;
+        n++;
+    }
+    if (d)
+        closedir(d);
+    if (n)
+        qsort(names, n, sizeof *names, by_name);
+    /* the paper's figure across the page, the single plots two to a row */
+    for (int paper = 1; paper >= 0; paper--) {
+        if (!paper)
+            fputs("<div class=\"figs\">\n", f);
+        for (size_t i = 0; i < n; i++) {
+            if ((strstr(names[i], "_paper") != NULL) != paper)
+                continue;
+            fputs("<figure><img src=\"", f);
+            url(f, names[i]);
+            fputs(".png\" alt=\"", f);
+            esc(f, names[i]);
+            fputs("\"><figcaption><b>", f);
+            esc(f, names[i]);
+            fputs("</b>", f);
+            static const char *const ext[] = {"svg", "pdf", "csv"};
+            for (size_t k = 0; k < 3; k++)
+                if (has(dir, names[i], ext[k])) {
+                    fputs(" · <a href=\"", f);
+                    url(f, names[i]);
+                    fprintf(f, ".%s\">%s</a>", ext[k], ext[k]);
+                }
+            fputs("</figcaption></figure>\n", f);
+        }
+        if (!paper)
+            fputs("</div>\n", f);
+    }
+    if (!n)
+        fputs("<p class=\"none\">No figures (gnuplot missing, or nothing to draw).</p>\n", f);
+    for (size_t i = 0; i < n; i++)
+        free(names[i]);
+    free(names);
+}
+
+int gp_report_html(const gp_report *r, long long campaign)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/index.html", r->dir);
+    sqlite3 *db = NULL;
+    if (gp_store_sqlite_readonly(r->db, &db) != SQLITE_OK) {
+        fprintf(stderr, "granpack report: %s: %s\n", r->db, db ? sqlite3_errmsg(db) : "cannot open");
+        sqlite3_close(db);
+        return -1;
+    }
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        sqlite3_close(db);
+        return -1;
+    }
+    char title[200];
+    snprintf(title, sizeof title, "granpack report: %s", r->campaign);
+    head(f, title);
+    fputs("<h1>", f);
+    esc(f, title);
+    fputs("</h1>\n<p><a href=\"#figures\">figures</a> · <a href=\"#means\">means</a> · <a href=\"#fits\">fits</a>"
+          " · <a href=\"#seeds\">seeds</a> · <a href=\"#failed\">failed jobs</a> · <a href=\"#provenance\">"
+          "provenance</a> · <a href=\"#campaign\">campaign file</a></p>\n", f);
+    figures(f, r->dir);
+    means(f, r);
+    fits(f, r);
+    seeds_done(f, r);
+    failed_jobs(f, db, campaign);
+    provenance(f, db, campaign);
+    campaign_text(f, db, campaign);
+    fputs("</body></html>\n", f);
+    sqlite3_close(db);
+    if (fclose(f) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        return -1;
+    }
+    printf("  index.html\n");
+    return 0;
+}
+
+int gp_report_html_index(const char *dir, const gp_campaign_counts *c, size_t n)
+{
+    char path[PATH_MAX];
+    snprintf(path, sizeof path, "%s/index.html", dir);
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        return -1;
+    }
+    head(f, "granpack report");
+    fputs("<h1>granpack report</h1>\n<table><tr><th class=\"t\">campaign</th><th>jobs</th><th>done</th>"
+          "<th>failed</th><th>queued</th><th>running</th><th>cancelled</th></tr>\n", f);
+    for (size_t i = 0; i < n; i++) {
+        fputs("<tr><td class=\"t\"><a href=\"", f);
+        url(f, c[i].name);
+        fputs("/index.html\">", f);
+        esc(f, c[i].name);
+        fprintf(f, "</a></td><td>%lld</td><td>%lld</td><td>%lld</td><td>%lld</td><td>%lld</td><td>%lld</td></tr>\n",
+                c[i].total, c[i].n[GP_JOB_DONE], c[i].n[GP_JOB_FAILED], c[i].n[GP_JOB_QUEUED],
+                c[i].n[GP_JOB_RUNNING], c[i].n[GP_JOB_CANCELLED]);
+    }
+    fputs("</table>\n</body></html>\n", f);
+    if (fclose(f) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        return -1;
+    }
+    printf("index.html: %zu campaigns\n", n);
+    return 0;
+}

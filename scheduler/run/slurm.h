@@ -1,0 +1,117 @@
+/* slurm.h: talking to a Slurm cluster, either through its commands (sbatch,
+ * squeue, scancel and scontrol, exec'd with an argv: no shell; run/slurm_cli.c)
+ * or through slurmrestd's REST API v0.0.38 with a JWT (libcurl;
+ * run/slurm_rest.c).  One interface, so that the Slurm backend
+ * (run/backend_slurm.c) and granpack cancel do not care which.
+ *
+ * Every call is one request to the cluster: gp_slurm_list in particular is
+ * one squeue (or one GET /jobs) for all of this user's tasks, never one per
+ * job.  Errors come back as one line in err. */
+#ifndef GP_SLURM_H
+#define GP_SLURM_H
+
+#include <limits.h>
+#include <stddef.h>
+#include "gp_limits.h"
+
+#define GP_SLURM_VIA_SBATCH "sbatch" /* the `via` of the command-line client */
+#define GP_SLURM_DEFAULT_MAX_ARRAY 1001 /* Slurm's default MaxArraySize */
+#define GP_SLURM_VIA_LEN (GP_LIMIT_STRING_CHARS + 1) /* "sbatch" or a slurmrestd URL, and NUL */
+#define GP_SLURM_TOKEN_MAX 8000 /* bytes of a SLURM_JWT token: one HTTP header line */
+#define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
+/* A batch script (run/backend_slurm.c writes it, granpack slurm-task reads it):
+ * two header lines and one line per task, each at most a path long. */
+#define GP_SLURM_SCRIPT_BYTES ((size_t)(GP_SLURM_MAX_TASKS + 4) * (PATH_MAX + 16))
+
+/* One array task as the cluster reports it. */
+typedef struct {
+    long long array_job_id;
+    int array_index;
+    long long job_id; /* the task's own job id (the array's while pending) */
+    char state[32];   /* PENDING, RUNNING, COMPLETED, FAILED, ... */
+    char name[64];    /* the array's --job-name */
+} gp_slurm_task_state;
+
+/* A job array to submit: tasks 0..n_tasks-1 of one batch script. */
+typedef struct {
+    const char *name;     /* --job-name */
+    const char *script;   /* the batch script's text */
+    int n_tasks;
+    int throttle;         /* at most this many running at once (%M); 0 for no limit */
+    int time_minutes;     /* --time per task; 0 for none */
+    int cpus_per_task;    /* --cpus-per-task: the solver's threads; 0 for Slurm's default */
+    const char *partition; /* NULL for the cluster's default */
+    const char *work_dir; /* --chdir */
+    const char *output;   /* --output pattern (stdout and stderr) */
+} gp_slurm_array;
+
+typedef struct gp_slurm gp_slurm;
+
+/* A client of the commands in PATH. */
+gp_slurm *gp_slurm_cli_new(void);
+
+/* A client of slurmrestd at `url` (http://host:port), authenticating as the
+ * calling user with `token` (a JWT, as `scontrol token` prints). */
+gp_slurm *gp_slurm_rest_new(const char *url, const char *token, char *err, size_t errlen);
+
+/* The client that `via` names (GP_SLURM_VIA_SBATCH or a URL; the token of a
+ * URL comes from $SLURM_JWT).  NULL with err set when it cannot be made. */
+gp_slurm *gp_slurm_open(const char *via, char *err, size_t errlen);
+
+/* "sbatch", or the URL: what gp_slurm_open takes back. */
+const char *gp_slurm_via(const gp_slurm *c);
+
+/* Submits the array; *array_job_id gets its Slurm job id.  Returns 0 or -1. */
+int gp_slurm_submit(gp_slurm *c, const gp_slurm_array *a, long long *array_job_id, char *err,
+                    size_t errlen);
+
+/* Lists this user's array tasks, pending ones one by one, finished ones as
+ * long as the cluster remembers them (MinJobAge).  *out is a new array
+ * (free()).  Returns 0 or -1. */
+int gp_slurm_list(gp_slurm *c, gp_slurm_task_state **out, size_t *n, char *err, size_t errlen);
+
+/* Cancels array tasks, each "ARRAYID_INDEX".  Tasks that already ended are
+ * no error.  Returns 0 or -1. */
+int gp_slurm_cancel(gp_slurm *c, const char *const *tasks, size_t n, char *err, size_t errlen);
+
+void gp_slurm_free(gp_slurm *c);
+
+/* The MaxTime of `partition` (NULL: the cluster's default partition) in
+ * seconds, 0 when it has none (UNLIMITED): scontrol show partition, or
+ * slurmrestd's GET /partitions.  Returns 0, or -1 with err set (no such
+ * partition, no answer). */
+int gp_slurm_max_time(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen);
+
+/* A time in Slurm's format ("MM", "MM:SS", "HH:MM:SS", "D-HH", "D-HH:MM",
+ * "D-HH:MM:SS"; "UNLIMITED" or "INFINITE" for none) in seconds: 0 for none,
+ * -1 when the text is none of these. */
+double gp_slurm_parse_time(const char *text);
+
+/* The cluster's MaxArraySize (scontrol show config), or
+ * GP_SLURM_DEFAULT_MAX_ARRAY when it cannot be asked. */
+int gp_slurm_max_array_size(void);
+
+/* Whether a Slurm job state is final (the task will not run again):
+ * COMPLETED, FAILED, CANCELLED, TIMEOUT, NODE_FAIL, PREEMPTED, ... */
+int gp_slurm_state_final(const char *state);
+
+/* For the two clients: the operations behind the calls above. */
+typedef struct {
+    int (*submit)(gp_slurm *c, const gp_slurm_array *a, long long *id, char *err, size_t errlen);
+    int (*list)(gp_slurm *c, gp_slurm_task_state **out, size_t *n, char *err, size_t errlen);
+    int (*cancel)(gp_slurm *c, const char *const *tasks, size_t n, char *err, size_t errlen);
+    int (*max_time)(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen);
+    void (*destroy)(gp_slurm *c);
+} gp_slurm_ops;
+
+struct gp_slurm {
+    const gp_slurm_ops *ops;
+    char via[GP_SLURM_VIA_LEN];
+};
+
+/* Appends a task to *v (growing it by doubling).  Returns 0, or -1 when out
+ * of memory. */
+int gp_slurm_push_task(gp_slurm_task_state **v, size_t *n, size_t *cap,
+                       const gp_slurm_task_state *t);
+
+#endif
