@@ -1,4 +1,4 @@
-/* test_sched_store.c: the queue's promises (scheduler/store.c), in process:
+/* test_sched_store.c: the queue's promises (scheduler/queue/), in process:
  * exclusive claims, lease reclaim, done-once, retries, cancel and retry. */
 #include <setjmp.h>
 #include <stdarg.h>

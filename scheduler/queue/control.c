@@ -1,0 +1,132 @@
+/* queue/control.c: what users do to jobs: cancel, retry, and requeue the
+ * results of another solver revision (see queue/store.h). */
+#include "queue/store_db.h"
+#include "gp_limits.h"
+#include "util.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+
+/* Runs `sql` (?1 = campaign or 0, ?2 = job id or 0) once for the campaign,
+ * or once per listed id, in one transaction; sums the changed rows. */
+static int update_jobs(gp_store *s, const char *sql, long long campaign, const long long *ids,
+                       size_t n_ids, long long *changed)
+{
+    *changed = 0;
+    if (begin(s) != 0)
+        return -1;
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st) {
+        rollback(s);
+        return -1;
+    }
+    size_t rounds = n_ids ? n_ids : 1;
+    for (size_t i = 0; i < rounds; i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, campaign);
+        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
+        if (sqlite3_step(st) != SQLITE_DONE) {
+            dberr(s, "update jobs");
+            sqlite3_finalize(st);
+            rollback(s);
+            return -1;
+        }
+        *changed += sqlite3_changes(s->db);
+    }
+    sqlite3_finalize(st);
+    if (commit(s) != 0) {
+        rollback(s);
+        return -1;
+    }
+    return 0;
+}
+
+int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                    long long *changed)
+{
+    if (update_jobs(s, "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
+                       " owner_pid = NULL, lease_expires = NULL"
+                       " WHERE state IN ('queued', 'running') AND (?1 = 0 OR campaign = ?1)"
+                       " AND (?2 = 0 OR id = ?2)",
+                    campaign, ids, n_ids, changed) != 0)
+        return -1;
+    /* Their Slurm tasks are the canceller's to scancel (cli/cancel.c). */
+    return gp_store_end_slurm_tasks(s, "?1 = ?1 AND job IN (SELECT id FROM jobs WHERE state = 'cancelled')",
+                           0, gp_util_now());
+}
+
+int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                   long long *changed)
+{
+    return update_jobs(s, "UPDATE jobs SET state = 'queued', failures = 0"
+                          " WHERE state IN ('failed', 'cancelled') AND (?1 = 0 OR campaign = ?1)"
+                          " AND (?2 = 0 OR id = ?2)",
+                       campaign, ids, n_ids, changed);
+}
+
+int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n)
+{
+    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM jobs j WHERE j.state = 'done'"
+                               " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    bind_opt_text(st, 2, revision);
+    int rc = sqlite3_step(st);
+    *n = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "count stale jobs");
+}
+
+int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed)
+{
+    *changed = 0;
+    if (begin(s) != 0)
+        return -1;
+    /* The old done attempt stays in the history as 'stale', with the result
+     * it made (until now in the job's row). */
+    static const char *const steps[] = {
+        "CREATE TEMP TABLE stale_jobs AS SELECT j.id FROM jobs j WHERE j.state = 'done'"
+        " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2",
+        "UPDATE attempts SET outcome = 'stale', result = (SELECT result FROM jobs WHERE id = attempts.job)"
+        " WHERE outcome = 'done' AND job IN (SELECT id FROM stale_jobs)",
+        "DELETE FROM states WHERE job IN (SELECT id FROM stale_jobs)",
+        "UPDATE jobs SET state = 'queued', failures = 0, result = NULL, finished = NULL,"
+        " wall_seconds = NULL, exit_code = NULL, signal = NULL, error = NULL, stderr_tail = NULL"
+        " WHERE id IN (SELECT id FROM stale_jobs)",
+    };
+    for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++) {
+        sqlite3_stmt *st = prep(s, steps[k]);
+        if (!st)
+            goto fail;
+        if (sqlite3_bind_parameter_count(st) >= 2) {
+            sqlite3_bind_int64(st, 1, campaign);
+            bind_opt_text(st, 2, revision);
+        }
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) {
+            dberr(s, "requeue stale jobs");
+            goto fail;
+        }
+        if (k == sizeof steps / sizeof steps[0] - 1)
+            *changed = sqlite3_changes(s->db);
+    }
+    if (run1(s, "DROP TABLE stale_jobs") != 0 || commit(s) != 0)
+        goto fail;
+    return 0;
+fail:
+    rollback(s);
+    run1(s, "DROP TABLE IF EXISTS temp.stale_jobs");
+    *changed = 0;
+    return -1;
+}

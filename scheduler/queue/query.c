@@ -1,0 +1,275 @@
+/* queue/query.c: what the commands read: state counts, points, result
+ * states, failures and one job's record (see queue/store.h). */
+#include "queue/store_db.h"
+#include "gp_limits.h"
+#include "util.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+static const char *const state_names[GP_JOB_NSTATES] = {"queued", "running", "done", "failed",
+                                                        "cancelled"};
+
+const char *gp_store_state_name(gp_job_state s)
+{
+    return s < GP_JOB_NSTATES ? state_names[s] : "?";
+}
+
+static int state_index(const char *name)
+{
+    for (int i = 0; i < GP_JOB_NSTATES; i++)
+        if (strcmp(name, state_names[i]) == 0)
+            return i;
+    return -1;
+}
+
+int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n)
+{
+    *out = NULL;
+    *n = 0;
+    sqlite3_stmt *cs = prep(s, "SELECT id, name FROM campaigns WHERE ?1 = 0 OR id = ?1 ORDER BY id");
+    if (!cs)
+        return -1;
+    sqlite3_bind_int64(cs, 1, campaign);
+    size_t cap = 0;
+    int rc;
+    gp_campaign_counts *v = NULL;
+    while ((rc = sqlite3_step(cs)) == SQLITE_ROW) {
+        if (*n == cap) {
+            cap = cap ? 2 * cap : 8;
+            gp_campaign_counts *bigger = realloc(v, cap * sizeof *v);
+            if (!bigger) {
+                sqlite3_finalize(cs);
+                free(v);
+                return seterr(s, "%s: out of memory", s->path);
+            }
+            v = bigger;
+        }
+        memset(&v[*n], 0, sizeof v[*n]);
+        v[*n].id = sqlite3_column_int64(cs, 0);
+        snprintf(v[*n].name, sizeof v[*n].name, "%s", col_text(cs, 1));
+        (*n)++;
+    }
+    sqlite3_finalize(cs);
+    if (rc != SQLITE_DONE) {
+        free(v);
+        *n = 0;
+        return dberr(s, "list campaigns");
+    }
+    /* One pass over the (campaign, state) index: no table rows are read. */
+    sqlite3_stmt *st = prep(s, "SELECT campaign, state, count(*) FROM jobs"
+                               " WHERE ?1 = 0 OR campaign = ?1 GROUP BY campaign, state");
+    if (!st) {
+        free(v);
+        *n = 0;
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, campaign);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        long long cid = sqlite3_column_int64(st, 0);
+        int k = state_index(col_text(st, 1));
+        for (size_t i = 0; i < *n && k >= 0; i++)
+            if (v[i].id == cid) {
+                v[i].n[k] = sqlite3_column_int64(st, 2);
+                v[i].total += v[i].n[k];
+            }
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) {
+        free(v);
+        *n = 0;
+        return dberr(s, "count jobs");
+    }
+    *out = v;
+    return 0;
+}
+
+int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_point_row *, void *),
+                        void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT p.id, p.campaign, c.name, p.method, p.stress, p.friction,"
+                               " p.pressure, p.p_initial, p.dphi, p.pdamp, p.drag,"
+                               " p.initial_kinetic_energy, p.cycles, p.steps,"
+                               " (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
+                               " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
+                               "  AND j.state = 'done'),"
+                               " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
+                               "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
+                               " FROM points p JOIN campaigns c ON c.id = p.campaign"
+                               " WHERE ?1 = 0 OR p.campaign = ?1 ORDER BY p.id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_point_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign = sqlite3_column_int64(st, 1),
+            .campaign_name = col_text(st, 2),
+            .method = col_text(st, 3),
+            .stress = col_text(st, 4),
+            .friction = col_opt_double(st, 5),
+            .pressure = col_opt_double(st, 6),
+            .p_initial = col_opt_double(st, 7),
+            .dphi = col_opt_double(st, 8),
+            .pdamp = col_opt_double(st, 9),
+            .drag = col_opt_double(st, 10),
+            .initial_kinetic_energy = col_opt_double(st, 11),
+            .cycles = sqlite3_column_int(st, 12),
+            .steps = sqlite3_column_int(st, 13),
+            .n_jobs = sqlite3_column_int(st, 14),
+            .n_done = sqlite3_column_int(st, 15),
+            .n_revisions = sqlite3_column_int(st, 16),
+        };
+        stop = fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list points");
+    return stop;
+}
+
+int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_result_row *, void *),
+                        void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.point, j.id, j.seed, s.idx, s.label, s.pressure_applied,"
+                               " s.pressure_measured, s.phi, s.z, s.z_all, s.rattler_fraction,"
+                               " s.f_slide, s.contacts, s.t_jam"
+                               " FROM states s JOIN jobs j ON j.id = s.job"
+                               " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1)"
+                               " ORDER BY j.point, s.idx, s.label, j.seed, j.id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_result_row r = {
+            .point = sqlite3_column_int64(st, 0),
+            .job = sqlite3_column_int64(st, 1),
+            .seed = sqlite3_column_int(st, 2),
+            .st = {
+                .idx = sqlite3_column_int(st, 3),
+                .label = col_text(st, 4),
+                .pressure_applied = col_opt_double(st, 5),
+                .pressure_measured = col_opt_double(st, 6),
+                .phi = col_opt_double(st, 7),
+                .z = col_opt_double(st, 8),
+                .z_all = col_opt_double(st, 9),
+                .rattler_fraction = col_opt_double(st, 10),
+                .f_slide = col_opt_double(st, 11),
+                .contacts = sqlite3_column_int64(st, 12),
+                .t_jam = col_opt_double(st, 13),
+            },
+        };
+        stop = fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list results");
+    return stop;
+}
+
+int gp_store_each_failed(gp_store *s, long long campaign, int limit,
+                         int (*fn)(const gp_failed_row *, void *), void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
+                               " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1)"
+                               " ORDER BY j.id LIMIT ?2");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    sqlite3_bind_int(st, 2, limit);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_failed_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign_name = col_text(st, 1),
+            .seed = sqlite3_column_int(st, 2),
+            .failures = sqlite3_column_int(st, 3),
+            .error = col_text(st, 4),
+            .stderr_tail = col_text(st, 5),
+        };
+        stop = fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list failed jobs");
+    return stop;
+}
+
+int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
+                      int (*attempt_fn)(const gp_attempt_row *, void *), void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
+                               " j.job, j.error, c.max_attempts, c.time_limit,"
+                               " ifnull(c.task_time_limit, c.time_limit), c.threads"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st), stop = 0;
+    if (rc == SQLITE_ROW) {
+        gp_job_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign_name = col_text(st, 1),
+            .campaign = sqlite3_column_int64(st, 2),
+            .seed = sqlite3_column_int(st, 3),
+            .state = col_text(st, 4),
+            .failures = sqlite3_column_int(st, 5),
+            .key = col_text(st, 6),
+            .job_json = col_text(st, 7),
+            .error = sqlite3_column_type(st, 8) == SQLITE_NULL ? NULL : col_text(st, 8),
+            .max_attempts = sqlite3_column_int(st, 9),
+            .time_limit = sqlite3_column_double(st, 10),
+            .task_time_limit = sqlite3_column_double(st, 11),
+            .threads = sqlite3_column_int(st, 12),
+        };
+        stop = job_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return 1;
+    if (rc != SQLITE_ROW)
+        return dberr(s, "read job");
+    if (stop)
+        return 0;
+    st = prep(s, "SELECT id, host, pid, node, started, finished, wall_seconds, exit_code, signal,"
+                 " outcome, error, slurm_job_id, slurm_array_index, slurm_state, checkpoint_steps"
+                 " FROM attempts WHERE job = ?1 ORDER BY id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_attempt_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .host = col_text(st, 1),
+            .pid = (long)sqlite3_column_int64(st, 2),
+            .node = col_text(st, 3),
+            .started = sqlite3_column_double(st, 4),
+            .finished = sqlite3_column_double(st, 5),
+            .wall_seconds = sqlite3_column_double(st, 6),
+            .exit_code = sqlite3_column_int(st, 7),
+            .signal = sqlite3_column_int(st, 8),
+            .outcome = col_text(st, 9),
+            .error = col_text(st, 10),
+            .slurm_job_id = sqlite3_column_int64(st, 11),
+            .slurm_array_index = sqlite3_column_int(st, 12),
+            .slurm_state = col_text(st, 13),
+            .checkpoint_steps = sqlite3_column_int64(st, 14),
+        };
+        stop = attempt_fn(&r, arg);
+    }
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, "list attempts");
+    return 0;
+}

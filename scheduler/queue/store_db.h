@@ -1,0 +1,157 @@
+/* queue/store_db.h: what the files of the store share, and nothing outside
+ * queue/ may include: the connection, its error buffer, and the few helpers
+ * every statement uses.  The store is split by concern (schema.c: schema,
+ * migrations, opening; submit.c: campaigns, points and jobs; lease.c: claims,
+ * leases and finished attempts; control.c: cancel and retry; query.c: what
+ * the commands read; slurm_tasks.c: Slurm array tasks; report_data.c: what
+ * reports read of stored results).
+ *
+ * Every write is one BEGIN IMMEDIATE transaction, so two runners never both
+ * upgrade a read lock (which SQLite would refuse with SQLITE_BUSY without
+ * waiting).  "Done exactly once" is also enforced by the database itself: a
+ * partial unique index allows one 'done' attempt per job. */
+#ifndef GP_STORE_DB_H
+#define GP_STORE_DB_H
+
+#include <math.h>
+#include <sqlite3.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "queue/store.h"
+
+#define GP_STORE_SCHEMA_VERSION 5
+
+struct gp_store {
+    sqlite3 *db;
+    char path[4096];
+    char err[512];
+};
+
+/* The solver revision that made done job j (of its done attempt): NULL
+ * when unknown, which IS NOT any revision. */
+#define DONE_REVISION                                                                                      \
+    "(SELECT a.solver_revision FROM attempts a WHERE a.job = j.id AND a.outcome = 'done')"
+
+
+static inline int seterr(gp_store *s, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(s->err, sizeof s->err, fmt, ap);
+    va_end(ap);
+    return -1;
+}
+
+static inline int dberr(gp_store *s, const char *what)
+{
+    return seterr(s, "%s: %s: %s", s->path, what, sqlite3_errmsg(s->db));
+}
+
+static inline sqlite3_stmt *prep(gp_store *s, const char *sql)
+{
+    sqlite3_stmt *st = NULL;
+    if (sqlite3_prepare_v2(s->db, sql, -1, &st, NULL) != SQLITE_OK) {
+        dberr(s, "prepare");
+        return NULL;
+    }
+    return st;
+}
+
+/* Runs a statement that returns no rows we need. */
+static inline int run1(gp_store *s, const char *sql)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE && rc != SQLITE_ROW)
+        return dberr(s, sql);
+    return 0;
+}
+
+/* Runs every statement of a script, one prepared statement at a time. */
+static inline int run_script(gp_store *s, const char *sql)
+{
+    const char *tail = sql;
+    while (tail && *tail) {
+        sqlite3_stmt *st = NULL;
+        if (sqlite3_prepare_v2(s->db, tail, -1, &st, &tail) != SQLITE_OK)
+            return dberr(s, "prepare schema");
+        if (!st)
+            break; /* only whitespace left */
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE && rc != SQLITE_ROW)
+            return dberr(s, "create schema");
+    }
+    return 0;
+}
+
+static inline int begin(gp_store *s)
+{
+    return run1(s, "BEGIN IMMEDIATE");
+}
+
+static inline int commit(gp_store *s)
+{
+    return run1(s, "COMMIT");
+}
+
+static inline void rollback(gp_store *s)
+{
+    if (!sqlite3_get_autocommit(s->db)) {
+        char saved[sizeof s->err];
+        memcpy(saved, s->err, sizeof saved);
+        run1(s, "ROLLBACK");
+        memcpy(s->err, saved, sizeof saved);
+    }
+}
+
+static inline void bind_opt_double(sqlite3_stmt *st, int i, double v)
+{
+    if (isnan(v))
+        sqlite3_bind_null(st, i);
+    else
+        sqlite3_bind_double(st, i, v);
+}
+
+static inline void bind_opt_int(sqlite3_stmt *st, int i, int v)
+{
+    if (v == 0)
+        sqlite3_bind_null(st, i);
+    else
+        sqlite3_bind_int(st, i, v);
+}
+
+static inline void bind_opt_text(sqlite3_stmt *st, int i, const char *v)
+{
+    if (v)
+        sqlite3_bind_text(st, i, v, -1, SQLITE_TRANSIENT);
+    else
+        sqlite3_bind_null(st, i);
+}
+
+static inline double col_opt_double(sqlite3_stmt *st, int i)
+{
+    return sqlite3_column_type(st, i) == SQLITE_NULL ? NAN : sqlite3_column_double(st, i);
+}
+
+static inline const char *col_text(sqlite3_stmt *st, int i)
+{
+    const char *t = (const char *)sqlite3_column_text(st, i);
+    return t ? t : "";
+}
+
+/* Why the owner of a running job has lost it, or NULL while it holds it
+ * (lease.c): its lease expired, or it is a process of this host that is gone. */
+const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, double expires,
+                                double now);
+
+/* Marks the Slurm tasks in flight that `where` selects (?1 = arg) ended at
+ * `when` (slurm_tasks.c); in the caller's transaction. */
+int gp_store_end_slurm_tasks(gp_store *s, const char *where, long long arg, double when);
+
+#endif

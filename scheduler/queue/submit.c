@@ -1,0 +1,224 @@
+/* queue/submit.c: storing a campaign, its points and its jobs (see
+ * queue/store.h), and finding them again. */
+#include "queue/store_db.h"
+#include "gp_limits.h"
+#include "util.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <sqlite3.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+/* The campaign's task_time_limit, beside what upsert_campaign stores. */
+static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id)
+{
+    sqlite3_stmt *st = prep(s, "UPDATE campaigns SET task_time_limit = ?2 WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    sqlite3_bind_double(st, 2, c->task_time_limit > 0 ? c->task_time_limit : c->time_limit);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "store campaign");
+}
+
+static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source, long long *id)
+{
+    sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, c->name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    *id = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return dberr(s, "find campaign");
+    st = prep(s, *id ? "UPDATE campaigns SET source = ?2, spec = ?3, seeds = ?4,"
+                       " max_attempts = ?5, time_limit = ?6, threads = ?9 WHERE id = ?7"
+                     : "INSERT INTO campaigns (name, source, spec, seeds, max_attempts,"
+                       " time_limit, submitted, threads) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?8, ?9)");
+    if (!st)
+        return -1;
+    if (!*id)
+        sqlite3_bind_text(st, 1, c->name, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, source, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 3, c->spec, -1, SQLITE_STATIC);
+    sqlite3_bind_int(st, 4, c->seeds);
+    sqlite3_bind_int(st, 5, c->max_attempts);
+    sqlite3_bind_double(st, 6, c->time_limit);
+    sqlite3_bind_int(st, 9, c->threads);
+    if (*id)
+        sqlite3_bind_int64(st, 7, *id);
+    else
+        sqlite3_bind_double(st, 8, gp_util_now());
+    rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return dberr(s, "store campaign");
+    if (!*id)
+        *id = sqlite3_last_insert_rowid(s->db);
+    return 0;
+}
+
+static int insert_points(gp_store *s, const gp_campaign *c, long long cid, long long *point_ids)
+{
+    sqlite3_stmt *ins = prep(s, "INSERT OR IGNORE INTO points (campaign, key, method, friction,"
+                                " pressure, p_initial, cycles, steps, dphi, pdamp, drag, stress,"
+                                " initial_kinetic_energy) VALUES"
+                                " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
+    sqlite3_stmt *sel = prep(s, "SELECT id FROM points WHERE campaign = ?1 AND key = ?2");
+    int rc = ins && sel ? 0 : -1;
+    for (size_t i = 0; rc == 0 && i < c->n_points; i++) {
+        const gp_campaign_point *p = &c->points[i];
+        sqlite3_reset(ins);
+        sqlite3_bind_int64(ins, 1, cid);
+        sqlite3_bind_text(ins, 2, p->key, -1, SQLITE_STATIC);
+        sqlite3_bind_text(ins, 3, p->method, -1, SQLITE_STATIC);
+        bind_opt_double(ins, 4, p->friction);
+        bind_opt_double(ins, 5, p->pressure);
+        bind_opt_double(ins, 6, p->p_initial);
+        bind_opt_int(ins, 7, p->cycles);
+        bind_opt_int(ins, 8, p->steps);
+        bind_opt_double(ins, 9, p->dphi);
+        bind_opt_double(ins, 10, p->pdamp);
+        bind_opt_double(ins, 11, p->drag);
+        sqlite3_bind_text(ins, 12, p->stress, -1, SQLITE_STATIC);
+        bind_opt_double(ins, 13, p->initial_kinetic_energy);
+        if (sqlite3_step(ins) != SQLITE_DONE) {
+            rc = dberr(s, "insert point");
+            break;
+        }
+        if (sqlite3_changes(s->db) == 1) {
+            point_ids[i] = sqlite3_last_insert_rowid(s->db);
+            continue;
+        }
+        sqlite3_reset(sel);
+        sqlite3_bind_int64(sel, 1, cid);
+        sqlite3_bind_text(sel, 2, p->key, -1, SQLITE_STATIC);
+        if (sqlite3_step(sel) != SQLITE_ROW)
+            rc = dberr(s, "find point");
+        else
+            point_ids[i] = sqlite3_column_int64(sel, 0);
+    }
+    sqlite3_finalize(ins);
+    sqlite3_finalize(sel);
+    return rc;
+}
+
+static int insert_jobs(gp_store *s, const gp_campaign *c, long long cid, const long long *point_ids,
+                       size_t *n_new)
+{
+    sqlite3_stmt *ins = prep(s, "INSERT OR IGNORE INTO jobs (campaign, point, seed, key, job)"
+                                " VALUES (?1, ?2, ?3, ?4, ?5)");
+    if (!ins)
+        return -1;
+    int rc = 0;
+    for (size_t i = 0; i < c->n_jobs; i++) {
+        const gp_campaign_job *j = &c->jobs[i];
+        sqlite3_reset(ins);
+        sqlite3_bind_int64(ins, 1, cid);
+        sqlite3_bind_int64(ins, 2, point_ids[j->point]);
+        sqlite3_bind_int(ins, 3, j->seed);
+        sqlite3_bind_text(ins, 4, j->key, -1, SQLITE_STATIC);
+        sqlite3_bind_text(ins, 5, j->job_json, -1, SQLITE_STATIC);
+        if (sqlite3_step(ins) != SQLITE_DONE) {
+            rc = dberr(s, "insert job");
+            break;
+        }
+        *n_new += (size_t)sqlite3_changes(s->db);
+    }
+    sqlite3_finalize(ins);
+    return rc;
+}
+
+static int count_jobs(gp_store *s, long long cid, size_t *n)
+{
+    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM jobs WHERE campaign = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, cid);
+    int rc = sqlite3_step(st);
+    *n = rc == SQLITE_ROW ? (size_t)sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "count jobs");
+}
+
+int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
+                    size_t *n_new, size_t *n_total)
+{
+    *n_new = 0;
+    long long *point_ids = calloc(c->n_points ? c->n_points : 1, sizeof *point_ids);
+    if (!point_ids)
+        return seterr(s, "%s: out of memory", s->path);
+    int rc = begin(s);
+    if (rc == 0)
+        rc = upsert_campaign(s, c, source, campaign_id);
+    if (rc == 0)
+        rc = store_task_time_limit(s, c, *campaign_id);
+    if (rc == 0)
+        rc = insert_points(s, c, *campaign_id, point_ids);
+    if (rc == 0)
+        rc = insert_jobs(s, c, *campaign_id, point_ids, n_new);
+    if (rc == 0)
+        rc = count_jobs(s, *campaign_id, n_total);
+    /* Submitted again with other points, a campaign grows: it may hold no
+     * more than one submission may expand to (every reader of a campaign
+     * is then bounded by that). */
+    if (rc == 0 && *n_total > GP_LIMIT_CAMPAIGN_JOBS) {
+        seterr(s, "campaign \"%s\" would hold %zu jobs with those it has, more than the limit of %ld",
+               c->name, *n_total, (long)GP_LIMIT_CAMPAIGN_JOBS);
+        rollback(s);
+        free(point_ids);
+        return GP_STORE_TOO_LARGE;
+    }
+    if (rc == 0)
+        rc = commit(s);
+    if (rc != 0)
+        rollback(s);
+    free(point_ids);
+    return rc;
+}
+
+int gp_store_job_json(gp_store *s, long long job, char **json)
+{
+    *json = NULL;
+    sqlite3_stmt *st = prep(s, "SELECT job FROM jobs WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW && !(*json = strdup(col_text(st, 0))))
+        seterr(s, "%s: out of memory", s->path);
+    else if (rc == SQLITE_DONE)
+        seterr(s, "%s: no job %lld", s->path, job);
+    else if (rc != SQLITE_ROW)
+        dberr(s, "read job");
+    sqlite3_finalize(st);
+    return *json ? 0 : -1;
+}
+
+int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id)
+{
+    sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1 OR"
+                               " (?1 GLOB '[0-9]*' AND id = CAST(?1 AS INTEGER))"
+                               " ORDER BY name = ?1 DESC LIMIT 1");
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW)
+        *id = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    if (rc == SQLITE_ROW)
+        return 0;
+    if (rc == SQLITE_DONE)
+        return seterr(s, "%s: no campaign with id or name \"%s\" (see granpack status)", s->path,
+                      id_or_name);
+    return dberr(s, "find campaign");
+}
