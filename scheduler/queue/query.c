@@ -180,8 +180,8 @@ int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_resu
 int gp_store_each_failed(gp_store *s, long long campaign, int limit,
                          int (*fn)(const gp_failed_row *, void *), void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail"
-                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
+    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail, p.method"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
                                " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1)"
                                " ORDER BY j.id LIMIT ?2");
     if (!st)
@@ -197,6 +197,7 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
             .failures = sqlite3_column_int(st, 3),
             .error = col_text(st, 4),
             .stderr_tail = col_text(st, 5),
+            .method = col_text(st, 6),
         };
         stop = fn(&r, arg);
     }

@@ -157,7 +157,9 @@ static char *immutable_uri(const char *path)
     return uri;
 }
 
-int gp_store_sqlite_readonly(const char *path, sqlite3 **db)
+/* A read-only connection; in a directory nobody may write, the file read as
+ * immutable (below).  Returns an SQLite code (*db may need closing). */
+static int sqlite_readonly(const char *path, sqlite3 **db)
 {
     *db = NULL;
     int rc = sqlite3_open_v2(path, db, SQLITE_OPEN_READONLY, NULL);
@@ -198,7 +200,7 @@ static int open_readonly(const char *path, int flags, gp_store **out, char *err,
     }
     snprintf(s->path, sizeof s->path, "%s", path);
     int v = 0;
-    if (gp_store_sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
+    if (sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
         snprintf(err, errlen, "%s: cannot open database: %s", path,
                  s->db ? sqlite3_errmsg(s->db) : "out of memory");
         gp_store_close(s);

@@ -32,12 +32,6 @@ const char *gp_store_state_name(gp_job_state s);
  * or -1 with one line in err. */
 int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t errlen);
 
-/* A read-only SQLite connection to the database at path, as GP_STORE_READONLY
- * opens it (for a reader with queries of its own, report/detail.c).  Returns
- * SQLITE_OK with *db set, else an SQLite error code (*db may still need
- * sqlite3_close, for its message). */
-struct sqlite3;
-int gp_store_sqlite_readonly(const char *path, struct sqlite3 **db);
 void gp_store_close(gp_store *s);
 
 /* The last error of s, as one line. */
@@ -209,6 +203,7 @@ typedef struct {
     const char *campaign_name;
     int seed, failures;
     const char *error, *stderr_tail;
+    const char *method;
 } gp_failed_row;
 
 /* Visits up to `limit` failed jobs, in id order. */
@@ -292,5 +287,49 @@ typedef struct {
  * job, -1 on a database error. */
 int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
                       int (*attempt_fn)(const gp_attempt_row *, void *), void *arg);
+
+/* ---- What reports read (queue/report_data.c) ----------------------------
+ * Each walk visits its rows in the order named; a callback returning non-zero
+ * stops it and is returned; -1 is a database error (gp_store_errmsg).
+ * Strings live until the callback returns. */
+
+/* The stored result JSON of every done job, ordered by point, seed and id. */
+int gp_store_each_done_result(gp_store *s, long long campaign,
+                              int (*fn)(long long point, long long job, const char *result, void *),
+                              void *arg);
+
+/* The time-series path (the result's job.output.time_series) of every done
+ * job that has one, ordered by point and seed. */
+int gp_store_each_time_series(gp_store *s, long long campaign,
+                              int (*fn)(long long point, const char *path, void *), void *arg);
+
+typedef struct {
+    const char *source, *spec; /* the file it was submitted from; its canonical text */
+    double submitted;          /* Unix time of the last submission */
+} gp_campaign_text;
+
+/* The stored text of campaign `id`: 0, 1 when there is no such campaign, -1. */
+int gp_store_campaign_text(gp_store *s, long long id, int (*fn)(const gp_campaign_text *, void *),
+                           void *arg);
+
+typedef struct {
+    const char *revision;       /* "(unknown)" for attempts recorded before schema version 4 */
+    const char *solver_version; /* the result's solver_version */
+    int results;
+    double solver_wall_seconds; /* summed over the results */
+} gp_revision_row;
+
+/* Done results per (solver revision, solver version), in that order. */
+int gp_store_each_revision(gp_store *s, long long campaign, int (*fn)(const gp_revision_row *, void *),
+                           void *arg);
+
+typedef struct {
+    const char *host;
+    int attempts, done;
+    double wall_seconds, first_started, last_finished;
+} gp_host_row;
+
+/* The attempts of the campaign's jobs per host, in host order. */
+int gp_store_each_host(gp_store *s, long long campaign, int (*fn)(const gp_host_row *, void *), void *arg);
 
 #endif

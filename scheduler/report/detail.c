@@ -13,7 +13,6 @@
 
 #include <cjson/cJSON.h>
 #include <math.h>
-#include <sqlite3.h>
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -176,31 +175,22 @@ static int add_result(loader *L, long long point_id, long long job, const char *
     return rc;
 }
 
+static int visit_result(long long point, long long job, const char *result, void *arg)
+{
+    return add_result(arg, point, job, result) != 0;
+}
+
 static int read_results(loader *L, const char *db_path, long long campaign)
 {
-    sqlite3 *db = NULL;
-    sqlite3_stmt *q = NULL;
-    int rc = gp_store_sqlite_readonly(db_path, &db);
-    if (rc == SQLITE_OK) {
-        rc = sqlite3_prepare_v2(db, "SELECT point, id, result FROM jobs WHERE state = 'done'"
-                                    " AND (?1 = 0 OR campaign = ?1) ORDER BY point, seed, id",
-                                -1, &q, NULL);
-    }
-    if (rc != SQLITE_OK) {
-        fail(L, "%s: reading results: %s", db_path, db ? sqlite3_errmsg(db) : "out of memory");
-        sqlite3_close(db);
-        return -1;
-    }
-    sqlite3_bind_int64(q, 1, campaign);
-    int bad = 0;
-    while (!bad && (rc = sqlite3_step(q)) == SQLITE_ROW)
-        bad = add_result(L, sqlite3_column_int64(q, 0), sqlite3_column_int64(q, 1),
-                         (const char *)sqlite3_column_text(q, 2));
-    if (!bad && rc != SQLITE_DONE)
-        bad = fail(L, "%s: reading results: %s", db_path, sqlite3_errmsg(db));
-    sqlite3_finalize(q);
-    sqlite3_close(db);
-    return bad ? -1 : 0;
+    gp_store *s;
+    char why[512];
+    if (gp_store_open(db_path, GP_STORE_READONLY, &s, why, sizeof why) != 0)
+        return fail(L, "%s", why);
+    int rc = gp_store_each_done_result(s, campaign, visit_result, L);
+    if (rc < 0)
+        fail(L, "%s", gp_store_errmsg(s));
+    gp_store_close(s);
+    return rc ? -1 : 0;
 }
 
 /* The aggregate of one group from its collector. */

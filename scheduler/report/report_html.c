@@ -15,7 +15,6 @@
 #include <dirent.h>
 #include <limits.h>
 #include <math.h>
-#include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -85,122 +84,117 @@ static void when(FILE *f, double t)
 
 /* ---- what only the database has ---------------------------------------- */
 
-static sqlite3_stmt *query(sqlite3 *db, const char *sql, long long campaign)
+static int campaign_text_of(const gp_campaign_text *t, void *arg)
 {
-    sqlite3_stmt *q = NULL;
-    if (sqlite3_prepare_v2(db, sql, -1, &q, NULL) != SQLITE_OK)
-        return NULL;
-    sqlite3_bind_int64(q, 1, campaign);
-    return q;
+    FILE *f = arg;
+    fputs("<p>Submitted from <code>", f);
+    esc(f, t->source);
+    fputs("</code>, ", f);
+    when(f, t->submitted);
+    fputs(" (as stored: the campaign's canonical text):</p>\n<pre>", f);
+    cJSON *spec = cJSON_Parse(t->spec);
+    char *pretty = spec ? cJSON_Print(spec) : NULL;
+    esc(f, pretty ? pretty : t->spec);
+    free(pretty);
+    cJSON_Delete(spec);
+    fputs("</pre>\n", f);
+    return 0;
 }
 
-static const char *col(sqlite3_stmt *q, int i)
+static void campaign_text(FILE *f, gp_store *s, long long id)
 {
-    const char *t = (const char *)sqlite3_column_text(q, i);
-    return t ? t : "";
-}
-
-static void campaign_text(FILE *f, sqlite3 *db, long long id)
-{
-    sqlite3_stmt *q = query(db, "SELECT source, spec, submitted FROM campaigns WHERE id = ?1", id);
     fputs("<h2 id=\"campaign\">Campaign file</h2>\n", f);
-    if (q && sqlite3_step(q) == SQLITE_ROW) {
-        fputs("<p>Submitted from <code>", f);
-        esc(f, col(q, 0));
-        fputs("</code>, ", f);
-        when(f, sqlite3_column_double(q, 2));
-        fputs(" (as stored: the campaign's canonical text):</p>\n<pre>", f);
-        cJSON *spec = cJSON_Parse(col(q, 1));
-        char *pretty = spec ? cJSON_Print(spec) : NULL;
-        esc(f, pretty ? pretty : col(q, 1));
-        free(pretty);
-        cJSON_Delete(spec);
-        fputs("</pre>\n", f);
-    } else {
+    if (gp_store_campaign_text(s, id, campaign_text_of, f) != 0)
         fputs("<p class=\"none\">(not found)</p>\n", f);
-    }
-    sqlite3_finalize(q);
 }
 
-static void failed_jobs(FILE *f, sqlite3 *db, long long id)
+typedef struct {
+    FILE *f;
+    int n;
+} html_rows;
+
+static int failed_row(const gp_failed_row *j, void *arg)
 {
-    sqlite3_stmt *q = query(db, "SELECT j.id, j.seed, j.failures, j.error, j.stderr_tail, p.method, p.key"
-                                " FROM jobs j JOIN points p ON p.id = j.point"
-                                " WHERE j.campaign = ?1 AND j.state = 'failed' ORDER BY j.id", id);
+    html_rows *h = arg;
+    FILE *f = h->f;
+    if (h->n++ == 0)
+        fputs("<table><tr><th>job</th><th>method</th><th>seed</th><th>attempts failed</th>"
+              "<th class=\"t\">reason</th><th class=\"t\">stderr (end)</th></tr>\n", f);
+    if (h->n > HTML_MAX_FAILED)
+        return 0;
+    fprintf(f, "<tr><td>%lld</td><td class=\"t\">", j->id);
+    esc(f, j->method);
+    fprintf(f, "</td><td>%d</td><td>%d</td><td class=\"t\">", j->seed, j->failures);
+    esc(f, j->error);
+    fputs("</td><td class=\"t\"><pre>", f);
+    size_t len = strlen(j->stderr_tail);
+    esc(f, len > HTML_TAIL_CHARS ? j->stderr_tail + len - HTML_TAIL_CHARS : j->stderr_tail);
+    fputs("</pre></td></tr>\n", f);
+    return 0;
+}
+
+static void failed_jobs(FILE *f, gp_store *s, long long id)
+{
     fputs("<h2 id=\"failed\">Failed jobs</h2>\n", f);
-    int n = 0;
-    while (q && sqlite3_step(q) == SQLITE_ROW) {
-        if (n++ == 0)
-            fputs("<table><tr><th>job</th><th>method</th><th>seed</th><th>attempts failed</th>"
-                  "<th class=\"t\">reason</th><th class=\"t\">stderr (end)</th></tr>\n", f);
-        if (n > HTML_MAX_FAILED)
-            continue;
-        fprintf(f, "<tr><td>%lld</td><td class=\"t\">", (long long)sqlite3_column_int64(q, 0));
-        esc(f, col(q, 5));
-        fprintf(f, "</td><td>%d</td><td>%d</td><td class=\"t\">", sqlite3_column_int(q, 1), sqlite3_column_int(q, 2));
-        esc(f, col(q, 3));
-        fputs("</td><td class=\"t\"><pre>", f);
-        const char *tail = col(q, 4);
-        size_t len = strlen(tail);
-        esc(f, len > HTML_TAIL_CHARS ? tail + len - HTML_TAIL_CHARS : tail);
-        fputs("</pre></td></tr>\n", f);
-    }
+    html_rows h = {f, 0};
+    gp_store_each_failed(s, id, INT_MAX, failed_row, &h);
+    int n = h.n;
     if (n)
         fputs("</table>\n", f);
     if (n > HTML_MAX_FAILED)
         fprintf(f, "<p>%d more failed jobs: <code>granpack status</code> lists them.</p>\n", n - HTML_MAX_FAILED);
     if (!n)
         fputs("<p class=\"none\">None.</p>\n", f);
-    sqlite3_finalize(q);
 }
 
-static void provenance(FILE *f, sqlite3 *db, long long id)
+static int revision_row(const gp_revision_row *r, void *arg)
+{
+    html_rows *h = arg;
+    FILE *f = h->f;
+    if (h->n++ == 0)
+        fputs("<table><tr><th class=\"t\">solver revision</th><th class=\"t\">solver version</th>"
+              "<th>results</th><th>solver wall time (s)</th></tr>\n", f);
+    fputs("<tr><td class=\"t\">", f);
+    esc(f, r->revision);
+    fputs("</td><td class=\"t\">", f);
+    esc(f, r->solver_version);
+    fprintf(f, "</td><td>%d</td>", r->results);
+    num(f, r->solver_wall_seconds);
+    fputs("</tr>\n", f);
+    return 0;
+}
+
+static int host_row(const gp_host_row *r, void *arg)
+{
+    html_rows *h = arg;
+    FILE *f = h->f;
+    if (h->n++ == 0)
+        fputs("<table><tr><th class=\"t\">host</th><th>attempts</th><th>done</th><th>wall time (s)</th>"
+              "<th class=\"t\">first start</th><th class=\"t\">last end</th></tr>\n", f);
+    fputs("<tr><td class=\"t\">", f);
+    esc(f, r->host);
+    fprintf(f, "</td><td>%d</td><td>%d</td>", r->attempts, r->done);
+    num(f, r->wall_seconds);
+    fputs("<td class=\"t\">", f);
+    when(f, r->first_started);
+    fputs("</td><td class=\"t\">", f);
+    when(f, r->last_finished);
+    fputs("</td></tr>\n", f);
+    return 0;
+}
+
+static void provenance(FILE *f, gp_store *s, long long id)
 {
     fputs("<h2 id=\"provenance\">Provenance</h2>\n<p>Solver revisions of the stored results (the done"
           " attempts'; the results of one point are never averaged over two unless the report was made"
           " with <code>--allow-mixed</code>):</p>\n", f);
-    sqlite3_stmt *q = query(db, "SELECT ifnull(a.solver_revision, '(unknown)'),"
-                                " json_extract(j.result, '$.solver_version'), count(*),"
-                                " sum(json_extract(j.result, '$.wall_seconds'))"
-                                " FROM jobs j LEFT JOIN attempts a ON a.job = j.id AND a.outcome = 'done'"
-                                " WHERE j.campaign = ?1 AND j.state = 'done' AND json_valid(j.result)"
-                                " GROUP BY 1, 2 ORDER BY 1, 2", id);
-    int n = 0;
-    while (q && sqlite3_step(q) == SQLITE_ROW) {
-        if (n++ == 0)
-            fputs("<table><tr><th class=\"t\">solver revision</th><th class=\"t\">solver version</th>"
-                  "<th>results</th><th>solver wall time (s)</th></tr>\n", f);
-        fputs("<tr><td class=\"t\">", f);
-        esc(f, col(q, 0));
-        fputs("</td><td class=\"t\">", f);
-        esc(f, col(q, 1));
-        fprintf(f, "</td><td>%d</td>", sqlite3_column_int(q, 2));
-        num(f, sqlite3_column_double(q, 3));
-        fputs("</tr>\n", f);
-    }
-    fputs(n ? "</table>\n" : "<p class=\"none\">No results.</p>\n", f);
-    sqlite3_finalize(q);
+    html_rows h = {f, 0};
+    gp_store_each_revision(s, id, revision_row, &h);
+    fputs(h.n ? "</table>\n" : "<p class=\"none\">No results.</p>\n", f);
     fputs("<p>Attempts by host (from the attempts table):</p>\n", f);
-    q = query(db, "SELECT a.host, count(*), sum(a.outcome = 'done'), sum(a.wall_seconds), min(a.started),"
-                  " max(a.finished) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.campaign = ?1"
-                  " GROUP BY a.host ORDER BY a.host", id);
-    n = 0;
-    while (q && sqlite3_step(q) == SQLITE_ROW) {
-        if (n++ == 0)
-            fputs("<table><tr><th class=\"t\">host</th><th>attempts</th><th>done</th><th>wall time (s)</th>"
-                  "<th class=\"t\">first start</th><th class=\"t\">last end</th></tr>\n", f);
-        fputs("<tr><td class=\"t\">", f);
-        esc(f, col(q, 0));
-        fprintf(f, "</td><td>%d</td><td>%d</td>", sqlite3_column_int(q, 1), sqlite3_column_int(q, 2));
-        num(f, sqlite3_column_double(q, 3));
-        fputs("<td class=\"t\">", f);
-        when(f, sqlite3_column_double(q, 4));
-        fputs("</td><td class=\"t\">", f);
-        when(f, sqlite3_column_double(q, 5));
-        fputs("</td></tr>\n", f);
-    }
-    fputs(n ? "</table>\n" : "<p class=\"none\">No attempts recorded.</p>\n", f);
-    sqlite3_finalize(q);
+    h.n = 0;
+    gp_store_each_host(s, id, host_row, &h);
+    fputs(h.n ? "</table>\n" : "<p class=\"none\">No attempts recorded.</p>\n", f);
 }
 
 /* ---- what the report has -------------------------------------------------- */
@@ -371,16 +365,16 @@ int gp_report_html(const gp_report *r, long long campaign)
 {
     char path[PATH_MAX];
     snprintf(path, sizeof path, "%s/index.html", r->dir);
-    sqlite3 *db = NULL;
-    if (gp_store_sqlite_readonly(r->db, &db) != SQLITE_OK) {
-        fprintf(stderr, "granpack report: %s: %s\n", r->db, db ? sqlite3_errmsg(db) : "cannot open");
-        sqlite3_close(db);
+    gp_store *db;
+    char why[512];
+    if (gp_store_open(r->db, GP_STORE_READONLY, &db, why, sizeof why) != 0) {
+        fprintf(stderr, "granpack report: %s\n", why);
         return -1;
     }
     FILE *f = fopen(path, "w");
     if (!f) {
         fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
-        sqlite3_close(db);
+        gp_store_close(db);
         return -1;
     }
     char title[200];
@@ -399,7 +393,7 @@ int gp_report_html(const gp_report *r, long long campaign)
     provenance(f, db, campaign);
     campaign_text(f, db, campaign);
     fputs("</body></html>\n", f);
-    sqlite3_close(db);
+    gp_store_close(db);
     if (fclose(f) != 0) {
         fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
         return -1;

@@ -14,7 +14,6 @@
 
 #include <limits.h>
 #include <math.h>
-#include <sqlite3.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -668,29 +667,32 @@ static double *ts_read(const char *path, size_t *n)
 
 /* The time-series path each point's first done result (lowest seed) names,
  * per point index (new strings, NULL where none); NULL when none has one. */
+typedef struct {
+    const gp_report *r;
+    char **v;
+} ts_walk;
+
+static int keep_ts_path(long long point, const char *path, void *arg)
+{
+    ts_walk *w = arg;
+    const gp_stats_point *p = gp_stats_find_point(w->r->st, point);
+    if (!w->v && p)
+        w->v = calloc(w->r->st->n_points + 1, sizeof *w->v);
+    if (w->v && p && !w->v[p - w->r->st->points])
+        w->v[p - w->r->st->points] = strdup(path);
+    return 0;
+}
+
 static char **ts_paths(const gp_report *r)
 {
-    sqlite3 *db = NULL;
-    sqlite3_stmt *q = NULL;
-    char **v = NULL;
-    if (gp_store_sqlite_readonly(r->db, &db) == SQLITE_OK &&
-        sqlite3_prepare_v2(db, "SELECT point, json_extract(result, '$.job.output.time_series') FROM jobs"
-                               " WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
-                               " AND json_extract(result, '$.job.output.time_series') IS NOT NULL"
-                               " ORDER BY point, seed", -1, &q, NULL) == SQLITE_OK) {
-        sqlite3_bind_int64(q, 1, r->campaign_id);
-        while (sqlite3_step(q) == SQLITE_ROW) {
-            const gp_stats_point *p = gp_stats_find_point(r->st, sqlite3_column_int64(q, 0));
-            const char *t = (const char *)sqlite3_column_text(q, 1);
-            if (!v && p && t)
-                v = calloc(r->st->n_points + 1, sizeof *v);
-            if (v && p && t && !v[p - r->st->points])
-                v[p - r->st->points] = strdup(t);
-        }
+    ts_walk w = {r, NULL};
+    gp_store *s;
+    char why[512];
+    if (gp_store_open(r->db, GP_STORE_READONLY, &s, why, sizeof why) == 0) {
+        gp_store_each_time_series(s, r->campaign_id, keep_ts_path, &w);
+        gp_store_close(s);
     }
-    sqlite3_finalize(q);
-    sqlite3_close(db);
-    return v;
+    return w.v;
 }
 
 /* The first time series (lowest seed) of each stress mode's points, if the
