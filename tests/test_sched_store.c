@@ -1,11 +1,13 @@
 /* test_sched_store.c: the queue's promises (scheduler/queue/), in process:
- * exclusive claims, lease reclaim, done-once, retries, cancel and retry. */
+ * exclusive claims, lease reclaim, done-once, retries, cancel and retry,
+ * and a cancel that fails half-way changes nothing. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
 
 #include <math.h>
+#include <sqlite3.h>
 
 #include "campaign.h"
 #include "queue/store.h"
@@ -240,6 +242,48 @@ static void test_cancel_and_retry_move_the_right_jobs(void **state)
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 8);
 }
 
+static void exec_sql(const char *db, const char *sql)
+{
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+}
+
+/* Cancel marks jobs cancelled and ends their Slurm tasks in one transaction:
+ * when ending the tasks fails (an injected error: the moment a crash would
+ * come between the two), the jobs are not cancelled either, and no task is
+ * left open under a cancelled job (whose open task would block resubmitting
+ * it: the slurm_tasks_active index). */
+static void test_cancel_is_one_transaction(void **state)
+{
+    fixture *f = *state;
+    gp_owner me = owner("here", 7);
+    long long jobs[2];
+    for (int i = 0; i < 2; i++) {
+        gp_claim c;
+        assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 1);
+        jobs[i] = c.id;
+        free(c.job_json);
+    }
+    assert_int_equal(gp_store_slurm_submitting(f->s, "arr", "sbatch", f->dir, jobs, 2, 1000.0), 0);
+    assert_int_equal(gp_store_slurm_submitted(f->s, "arr", 4242), 0);
+    exec_sql(f->db, "CREATE TRIGGER injected BEFORE UPDATE OF ended ON slurm_tasks"
+                    " BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
+    long long changed = -1;
+    assert_int_equal(gp_store_cancel(f->s, 0, jobs, 2, &changed), -1);
+    assert_non_null(strstr(gp_store_errmsg(f->s), "injected failure"));
+    assert_int_equal(changed, 0);
+    assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 0);
+    assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'running'"), 2);
+    assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 2);
+    exec_sql(f->db, "DROP TRIGGER injected");
+    assert_int_equal(gp_store_cancel(f->s, 0, jobs, 2, &changed), 0);
+    assert_int_equal(changed, 2);
+    assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 2);
+    assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -249,6 +293,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_done_is_recorded_once_with_its_states, setup, teardown),
         cmocka_unit_test_setup_teardown(test_failures_requeue_until_max_attempts_then_fail, setup, teardown),
         cmocka_unit_test_setup_teardown(test_cancel_and_retry_move_the_right_jobs, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_cancel_is_one_transaction, setup, teardown),
     };
     return cmocka_run_group_tests_name("sched_store", tests, NULL, NULL);
 }

@@ -17,18 +17,18 @@
 
 
 /* Runs `sql` (?1 = campaign or 0, ?2 = job id or 0) once for the campaign,
- * or once per listed id, in one transaction; sums the changed rows. */
-static int update_jobs(gp_store *s, const char *sql, long long campaign, const long long *ids,
-                       size_t n_ids, long long *changed)
+ * or once per listed id, then `then` (?1 = now; NULL: nothing), all in
+ * one transaction, so that a crash or an error leaves both undone; sums the
+ * rows `sql` changed. */
+static int update_jobs(gp_store *s, const char *sql, const char *then, long long campaign,
+                       const long long *ids, size_t n_ids, long long *changed)
 {
     *changed = 0;
     if (begin(s) != 0)
         return -1;
     sqlite3_stmt *st = prep(s, sql);
-    if (!st) {
-        rollback(s);
-        return -1;
-    }
+    if (!st)
+        goto fail;
     size_t rounds = n_ids ? n_ids : 1;
     for (size_t i = 0; i < rounds; i++) {
         sqlite3_reset(st);
@@ -37,31 +37,46 @@ static int update_jobs(gp_store *s, const char *sql, long long campaign, const l
         if (sqlite3_step(st) != SQLITE_DONE) {
             dberr(s, "update jobs");
             sqlite3_finalize(st);
-            rollback(s);
-            return -1;
+            goto fail;
         }
         *changed += sqlite3_changes(s->db);
     }
     sqlite3_finalize(st);
-    if (commit(s) != 0) {
-        rollback(s);
-        return -1;
+    if (then) {
+        st = prep(s, then);
+        if (!st)
+            goto fail;
+        sqlite3_bind_double(st, 1, gp_util_now());
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE) {
+            dberr(s, "update jobs");
+            goto fail;
+        }
     }
+    if (commit(s) != 0)
+        goto fail;
     return 0;
+fail:
+    rollback(s);
+    *changed = 0;
+    return -1;
 }
 
 int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
                     long long *changed)
 {
-    if (update_jobs(s, "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
+    /* With their jobs, their Slurm tasks end (the canceller scancels them,
+     * cli/cancel.c): a task left open would hold the job's slot in the
+     * slurm_tasks_active index and block submitting it again. */
+    return update_jobs(s,
+                       "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
                        " owner_pid = NULL, lease_expires = NULL"
                        " WHERE state IN ('queued', 'running') AND (?1 = 0 OR campaign = ?1)"
                        " AND (?2 = 0 OR id = ?2)",
-                    campaign, ids, n_ids, changed) != 0)
-        return -1;
-    /* Their Slurm tasks are the canceller's to scancel (cli/cancel.c). */
-    return gp_store_end_slurm_tasks(s, "?1 = ?1 AND job IN (SELECT id FROM jobs WHERE state = 'cancelled')",
-                           0, gp_util_now());
+                       "UPDATE slurm_tasks SET ended = ?1 WHERE ended IS NULL"
+                       " AND job IN (SELECT id FROM jobs WHERE state = 'cancelled')",
+                       campaign, ids, n_ids, changed);
 }
 
 int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
@@ -70,7 +85,7 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
     return update_jobs(s, "UPDATE jobs SET state = 'queued', failures = 0"
                           " WHERE state IN ('failed', 'cancelled') AND (?1 = 0 OR campaign = ?1)"
                           " AND (?2 = 0 OR id = ?2)",
-                       campaign, ids, n_ids, changed);
+                       NULL, campaign, ids, n_ids, changed);
 }
 
 int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n)
