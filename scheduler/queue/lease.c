@@ -330,9 +330,7 @@ static int record_chain(gp_store *s, const gp_attempt *a)
     bind_opt_text(st, 1, a->node && *a->node ? a->node : NULL);
     if (a->checkpoint_steps > 0)
         sqlite3_bind_int64(st, 2, a->checkpoint_steps);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    return rc == SQLITE_DONE ? 0 : dberr(s, "record attempt");
+    return step_once(s, st, "record attempt");
 }
 
 int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_attempt *a,

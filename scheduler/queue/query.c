@@ -131,10 +131,7 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
         };
         stop = fn(&r, arg);
     }
-    sqlite3_finalize(st);
-    if (!stop && rc != SQLITE_DONE)
-        return dberr(s, "list points");
-    return stop;
+    return walk_end(s, st, rc, stop, "list points");
 }
 
 int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_result_row *, void *),
@@ -171,10 +168,7 @@ int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_resu
         };
         stop = fn(&r, arg);
     }
-    sqlite3_finalize(st);
-    if (!stop && rc != SQLITE_DONE)
-        return dberr(s, "list results");
-    return stop;
+    return walk_end(s, st, rc, stop, "list results");
 }
 
 int gp_store_each_failed(gp_store *s, long long campaign, int limit,
@@ -201,10 +195,7 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
         };
         stop = fn(&r, arg);
     }
-    sqlite3_finalize(st);
-    if (!stop && rc != SQLITE_DONE)
-        return dberr(s, "list failed jobs");
-    return stop;
+    return walk_end(s, st, rc, stop, "list failed jobs");
 }
 
 int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),

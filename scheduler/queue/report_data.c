@@ -12,15 +12,6 @@ static sqlite3_stmt *campaign_query(gp_store *s, const char *sql, long long camp
     return st;
 }
 
-/* The end of a walk: the callback's stop, else -1 on a database error. */
-static int walk_end(gp_store *s, sqlite3_stmt *st, int rc, int stop, const char *what)
-{
-    sqlite3_finalize(st);
-    if (!stop && rc != SQLITE_DONE)
-        return dberr(s, what);
-    return stop;
-}
-
 int gp_store_each_done_result(gp_store *s, long long campaign,
                               int (*fn)(long long point, long long job, const char *result, void *),
                               void *arg)

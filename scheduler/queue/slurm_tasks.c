@@ -52,9 +52,7 @@ static int array_update(gp_store *s, const char *sql, const char *array_name, lo
         return -1;
     sqlite3_bind_text(st, 1, array_name, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 2, arg);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    return rc == SQLITE_DONE ? 0 : dberr(s, "update Slurm array");
+    return step_once(s, st, "update Slurm array");
 }
 
 int gp_store_slurm_submitted(gp_store *s, const char *array_name, long long array_job_id)
@@ -194,7 +192,5 @@ int gp_store_end_slurm_tasks(gp_store *s, const char *where, long long arg, doub
         return -1;
     sqlite3_bind_int64(st, 1, arg);
     sqlite3_bind_double(st, 2, when);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    return rc == SQLITE_DONE ? 0 : dberr(s, "end Slurm tasks");
+    return step_once(s, st, "end Slurm tasks");
 }

@@ -145,6 +145,25 @@ static inline const char *col_text(sqlite3_stmt *st, int i)
     return t ? t : "";
 }
 
+/* Steps a statement that returns no rows and finalizes it: 0, or -1 with
+ * "PATH: what: SQLite's message". */
+static inline int step_once(gp_store *s, sqlite3_stmt *st, const char *what)
+{
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, what);
+}
+
+/* The end of a walk over rows that a callback may stop: finalizes st and
+ * returns the callback's stop, else -1 when the last step (rc) was an error. */
+static inline int walk_end(gp_store *s, sqlite3_stmt *st, int rc, int stop, const char *what)
+{
+    sqlite3_finalize(st);
+    if (!stop && rc != SQLITE_DONE)
+        return dberr(s, what);
+    return stop;
+}
+
 /* Why the owner of a running job has lost it, or NULL while it holds it
  * (lease.c): its lease expired, or it is a process of this host that is gone. */
 const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, double expires,

@@ -23,9 +23,7 @@ static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id
         return -1;
     sqlite3_bind_int64(st, 1, id);
     sqlite3_bind_double(st, 2, c->task_time_limit > 0 ? c->task_time_limit : c->time_limit);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    return rc == SQLITE_DONE ? 0 : dberr(s, "store campaign");
+    return step_once(s, st, "store campaign");
 }
 
 static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source, long long *id)
