@@ -1,4 +1,8 @@
-/* job.c: the job JSON (schemas/job.schema.json) to and from gp_job.
+/* job.c: the job JSON (schemas/job.schema.json) to and from gp_job, driven
+ * by the field table of job_fields.c: every key, type, range, default and
+ * method dependence comes from its row, and only the rules that tie fields
+ * together are code here (p_initial > pressure, p_unjam < p_initial, the
+ * derived defaults, at most one of a choice, the costs of check_costs).
  *
  * Parsing is strict: every key is known, every value has its type and range,
  * method-dependent protocol keys are present exactly when their method uses
@@ -9,7 +13,6 @@
  * gp_job_parse allocates nothing on failure. */
 #include "job.h"
 
-#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -17,33 +20,10 @@
 #include <string.h>
 
 #include "gp_limits.h"
+#include "job_fields.h"
 
-/* Defaults: docs/physics.md sections 1, 5 and 6 and the paper (dt = 0.02 tau,
- * phi0 = 0.05, Kn = Kt = 1, gamma_n = gamma_t = 0.5, delta_phi = 0.01). */
-#define GP_DEFAULT_DT 0.02
-#define GP_DEFAULT_PHI0 0.05
-#define GP_DEFAULT_KN 1.0
-#define GP_DEFAULT_KT 1.0
-#define GP_DEFAULT_GAMMA_N 0.5
-#define GP_DEFAULT_GAMMA_T 0.5
-#define GP_DEFAULT_DPHI 0.01
+/* protocol.p_unjam's derived default (its row's default_rule), docs/physics.md section 5. */
 #define GP_DEFAULT_P_UNJAM_FRACTION 1e-3 /* of p_initial */
-/* Jamming detector (docs/physics.md section 5; thresholds chosen for this solver). */
-#define GP_DEFAULT_KE_TOL 1e-4
-#define GP_DEFAULT_STRESS_TOL 1e-2
-#define GP_DEFAULT_SHEAR_TOL 1e-3
-#define GP_DEFAULT_PHI_TOL 1e-4
-#define GP_DEFAULT_CHECK_INTERVAL 10.0
-#define GP_DEFAULT_WINDOW 200.0
-#define GP_DEFAULT_MAX_TIME 2e5
-/* Rattlers (docs/physics.md section 6): d + 1 = 4 frictionless, 2 frictional. */
-#define GP_DEFAULT_Z_MIN_FRICTIONLESS 4
-#define GP_DEFAULT_Z_MIN_FRICTIONAL 2
-#define GP_DEFAULT_FRICTION_THRESHOLD 0.01
-#define GP_DEFAULT_HISTOGRAM_BINS 20
-#define GP_DEFAULT_TS_INTERVAL 10.0
-/* cJSON stores numbers as doubles: larger seeds would not be read exactly. */
-#define GP_SEED_MAX 9007199254740991.0 /* 2^53 - 1 */
 
 #define GP_PATH_MAX 128
 
@@ -52,34 +32,6 @@ typedef struct {
     char *err;
     size_t errlen;
 } gp_reader;
-
-/* Allowed range of one number; NAN for an open end.  hi_implicit: an upper
- * limit of the C type rather than of the physics, named only when exceeded. */
-typedef struct {
-    int integer;
-    double lo;
-    int lo_strict;
-    double hi;
-    int hi_strict;
-    int hi_implicit;
-} gp_bounds;
-
-static const gp_bounds POSITIVE = {0, 0.0, 1, NAN, 0, 0};
-static const gp_bounds NON_NEGATIVE = {0, 0.0, 0, NAN, 0, 0};
-static const gp_bounds HALF_OPEN_FRACTION = {0, 0.0, 1, 0.5, 1, 0}; /* (0, 0.5) */
-static const gp_bounds INT_NON_NEGATIVE = {1, 0.0, 0, INT_MAX, 0, 1};
-static const gp_bounds INT_N_PARTICLES = {1, 2.0, 0, GP_LIMIT_PARTICLES, 0, 0};
-static const gp_bounds INT_SEED = {1, 0.0, 0, GP_SEED_MAX, 0, 1};
-static const gp_bounds INT_BINS = {1, 1.0, 0, GP_LIMIT_HISTOGRAM_BINS, 0, 0};
-static const gp_bounds INT_CYCLES = {1, 1.0, 0, GP_LIMIT_CYCLES, 0, 0};
-static const gp_bounds INT_STEPS = {1, 1.0, 0, GP_LIMIT_STEPS, 0, 0};
-static const gp_bounds DPHI = {0, GP_LIMIT_DPHI_MIN, 0, 0.5, 1, 0};      /* [1e-4, 0.5) */
-static const gp_bounds MAX_TIME = {0, 0.0, 1, GP_LIMIT_MAX_TIME, 0, 0}; /* (0, 1e8] */
-static const gp_bounds INT_THREADS = {1, 1.0, 0, GP_JOB_MAX_THREADS, 0, 0};
-
-static const char *const STRESS_NAMES[] = {"tri", "tri-couple", "ortho", "iso"};
-static const char *const METHOD_NAMES[] = {"I", "II", "III", "IV", "V"};
-static const char *const PLACEMENT_NAMES[] = {"nonoverlapping", "overlapping"};
 
 /* ---- messages ---------------------------------------------------------- */
 
@@ -106,7 +58,7 @@ static int fail(gp_reader *r, const char *path, const char *fmt, ...)
  * plain notation.  x must be finite. */
 static void format_double(double x, char *buf, size_t n)
 {
-    if (x == floor(x) && fabs(x) <= GP_SEED_MAX + 1.0) {
+    if (x == floor(x) && fabs(x) <= GP_JOB_SEED_MAX + 1.0) {
         snprintf(buf, n, "%.0f", x);
         return;
     }
@@ -173,23 +125,26 @@ static void describe_value(const cJSON *v, char *buf, size_t n)
     }
 }
 
-static void describe_bounds(const gp_bounds *b, char *buf, size_t n)
+
+static void describe_bounds(const gp_job_field *f, char *buf, size_t n)
 {
     char lo[32], hi[32];
-    const char *what = b->integer ? "an integer" : "a number";
-    int has_lo = !isnan(b->lo), has_hi = !isnan(b->hi) && !b->hi_implicit;
+    int integer = f->type == GP_FIELD_INTEGER;
+    const char *what = integer ? "an integer" : "a number";
+    int has_lo = !isnan(f->min), has_hi = !isnan(f->max) && !f->max_implicit;
     if (has_lo)
-        format_double(b->lo, lo, sizeof lo);
+        format_double(f->min, lo, sizeof lo);
     if (has_hi)
-        format_double(b->hi, hi, sizeof hi);
-    if (has_lo && has_hi && b->integer && !b->lo_strict && !b->hi_strict)
+        format_double(f->max, hi, sizeof hi);
+    if (has_lo && has_hi && integer && !f->min_exclusive && !f->max_exclusive)
         snprintf(buf, n, "%s %s..%s", what, lo, hi);
     else if (has_lo && has_hi)
-        snprintf(buf, n, "%s %s %s and %s %s", what, b->lo_strict ? ">" : ">=", lo, b->hi_strict ? "<" : "<=", hi);
+        snprintf(buf, n, "%s %s %s and %s %s", what, f->min_exclusive ? ">" : ">=", lo,
+                 f->max_exclusive ? "<" : "<=", hi);
     else if (has_lo)
-        snprintf(buf, n, "%s %s %s", what, b->lo_strict ? ">" : ">=", lo);
+        snprintf(buf, n, "%s %s %s", what, f->min_exclusive ? ">" : ">=", lo);
     else if (has_hi)
-        snprintf(buf, n, "%s %s %s", what, b->hi_strict ? "<" : "<=", hi);
+        snprintf(buf, n, "%s %s %s", what, f->max_exclusive ? "<" : "<=", hi);
     else
         snprintf(buf, n, "%s", what);
 }
@@ -199,13 +154,76 @@ static void child_path(char *buf, const char *parent, const char *key)
     snprintf(buf, GP_PATH_MAX, "%s.%s", parent, key);
 }
 
+/* "$.barostat.pdamp" for the row of barostat.pdamp. */
+static void field_path(char *buf, const gp_job_field *f)
+{
+    child_path(buf, "$", f->path);
+}
+
+/* Whether f is a key of the object `parent` (NULL: of the job itself). */
+static int in_object(const gp_job_field *parent, const gp_job_field *f)
+{
+    return parent ? gp_job_field_is_child(parent, f) : strchr(f->path, '.') == NULL;
+}
+
+static const cJSON *item(const cJSON *obj, const gp_job_field *f)
+{
+    return cJSON_GetObjectItemCaseSensitive(obj, gp_job_field_key(f));
+}
+
+static void *member(gp_job *job, const gp_job_field *f)
+{
+    return (char *)job + f->offset;
+}
+
+static const void *const_member(const gp_job *job, const gp_job_field *f)
+{
+    return (const char *)job + f->offset;
+}
+
+static void store_number(gp_job *job, const gp_job_field *f, double x)
+{
+    switch (f->store) {
+    case GP_STORE_DOUBLE:
+        *(double *)member(job, f) = x;
+        break;
+    case GP_STORE_INT:
+        *(int *)member(job, f) = (int)x;
+        break;
+    case GP_STORE_ULONG:
+        *(unsigned long *)member(job, f) = (unsigned long)x;
+        break;
+    case GP_STORE_NONE:
+    case GP_STORE_STRING:
+        break;
+    }
+}
+
+static double number_of(const gp_job *job, const gp_job_field *f)
+{
+    switch (f->store) {
+    case GP_STORE_DOUBLE:
+        return *(const double *)const_member(job, f);
+    case GP_STORE_INT:
+        return *(const int *)const_member(job, f);
+    case GP_STORE_ULONG:
+        return (double)*(const unsigned long *)const_member(job, f);
+    case GP_STORE_NONE:
+    case GP_STORE_STRING:
+        break;
+    }
+    return 0;
+}
+
 /* ---- readers ----------------------------------------------------------- */
 
-/* obj must be an object whose keys are all in `allowed` (NULL-terminated),
- * each at most once. */
-static int check_object(gp_reader *r, const cJSON *obj, const char *path, const char *const *allowed)
+/* obj must be an object whose keys are all rows of `parent` (NULL: the
+ * job's own keys), each at most once. */
+static int check_object(gp_reader *r, const cJSON *obj, const char *path, const gp_job_field *parent)
 {
     char got[96], key[64], list[256];
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
     if (!cJSON_IsObject(obj)) {
         describe_value(obj, got, sizeof got);
         return fail(r, path, "must be an object, got %s", got);
@@ -213,13 +231,15 @@ static int check_object(gp_reader *r, const cJSON *obj, const char *path, const 
     for (const cJSON *c = obj->child; c; c = c->next) {
         const char *name = c->string ? c->string : "";
         int known = 0;
-        for (int i = 0; allowed[i]; i++)
-            known |= strcmp(name, allowed[i]) == 0;
+        for (size_t i = 0; i < nf; i++)
+            known |= in_object(parent, &fields[i]) && strcmp(name, gp_job_field_key(&fields[i])) == 0;
         if (!known) {
             size_t k = 0;
             list[0] = '\0';
-            for (int i = 0; allowed[i] && k < sizeof list; i++)
-                k += (size_t)snprintf(list + k, sizeof list - k, "%s%s", i ? ", " : "", allowed[i]);
+            for (size_t i = 0; i < nf && k < sizeof list; i++)
+                if (in_object(parent, &fields[i]))
+                    k += (size_t)snprintf(list + k, sizeof list - k, "%s%s", k ? ", " : "",
+                                          gp_job_field_key(&fields[i]));
             quote(name, key, sizeof key);
             return fail(r, path, "unknown key %s (allowed: %s)", key, list);
         }
@@ -233,80 +253,60 @@ static int check_object(gp_reader *r, const cJSON *obj, const char *path, const 
     return 0;
 }
 
-/* Reads obj.key as a number within b.  Absent: *out = dflt when not
- * required, an error when required. */
-static int read_number(gp_reader *r, const cJSON *obj, const char *path, const char *key, const gp_bounds *b,
-                       int required, double dflt, double *out)
+/* v (present) as a number within f's range. */
+static int read_number(gp_reader *r, const cJSON *v, const gp_job_field *f, double *out)
 {
     char p[GP_PATH_MAX], want[96], got[96];
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    child_path(p, path, key);
-    describe_bounds(b, want, sizeof want);
-    if (v == NULL) {
-        if (required)
-            return fail(r, p, "missing required key (%s)", want);
-        *out = dflt;
-        return 0;
-    }
+    field_path(p, f);
+    describe_bounds(f, want, sizeof want);
     describe_value(v, got, sizeof got);
     if (!cJSON_IsNumber(v))
         return fail(r, p, "must be %s, got %s", want, got);
     double x = v->valuedouble;
     if (!isfinite(x))
         return fail(r, p, "must be %s, got %s", want, got);
-    if (b->integer && x != floor(x))
+    if (f->type == GP_FIELD_INTEGER && x != floor(x))
         return fail(r, p, "must be %s, got %s (not an integer)", want, got);
-    int low = !isnan(b->lo) && (b->lo_strict ? !(x > b->lo) : !(x >= b->lo));
-    int high = !isnan(b->hi) && (b->hi_strict ? !(x < b->hi) : !(x <= b->hi));
-    if (low || (high && !b->hi_implicit))
+    int low = !isnan(f->min) && (f->min_exclusive ? !(x > f->min) : !(x >= f->min));
+    int high = !isnan(f->max) && (f->max_exclusive ? !(x < f->max) : !(x <= f->max));
+    if (low || (high && !f->max_implicit))
         return fail(r, p, "must be %s, got %s", want, got);
     if (high) {
         char hi[32];
-        format_double(b->hi, hi, sizeof hi);
+        format_double(f->max, hi, sizeof hi);
         return fail(r, p, "must be %s, at most %s, got %s", want, hi, got);
     }
     *out = x;
     return 0;
 }
 
-static int read_int(gp_reader *r, const cJSON *obj, const char *path, const char *key, const gp_bounds *b,
-                    int required, int dflt, int *out)
+/* "I, II, III" for names[i] of every i with bit i set in `bits` (all when bits is ~0u). */
+static void list_names(const char *const *names, int count, unsigned bits, char *buf, size_t n)
 {
-    double x;
-    if (read_number(r, obj, path, key, b, required, dflt, &x))
-        return -1;
-    *out = (int)x;
-    return 0;
+    size_t k = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < count && k < n; i++)
+        if (bits & (1u << i))
+            k += (size_t)snprintf(buf + k, n - k, "%s%s", k ? ", " : "", names[i]);
 }
 
-/* Reads obj.key as one of names[0..count-1]; returns its index in *out. */
-static int read_enum(gp_reader *r, const cJSON *obj, const char *path, const char *key, const char *what,
-                     const char *const *names, int count, int required, int dflt, int *out)
+/* v (present) as one of f's names; *out gets its index. */
+static int read_enum(gp_reader *r, const cJSON *v, const gp_job_field *f, int *out)
 {
     char p[GP_PATH_MAX], got[96], list[128];
-    size_t k = 0;
-    list[0] = '\0';
-    for (int i = 0; i < count; i++)
-        k += (size_t)snprintf(list + k, sizeof list - k, "%s%s", i ? ", " : "", names[i]);
-    child_path(p, path, key);
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    if (v == NULL) {
-        if (required)
-            return fail(r, p, "missing required key (a %s: %s)", what, list);
-        *out = dflt;
-        return 0;
-    }
+    list_names(f->names, f->n_names, ~0u, list, sizeof list);
+    field_path(p, f);
     if (!cJSON_IsString(v)) {
         describe_value(v, got, sizeof got);
         return fail(r, p, "must be a string (%s), got %s", list, got);
     }
-    for (int i = 0; i < count; i++)
-        if (strcmp(v->valuestring, names[i]) == 0) {
+    for (int i = 0; i < f->n_names; i++)
+        if (strcmp(v->valuestring, f->names[i]) == 0) {
             *out = i;
             return 0;
         }
     quote(v->valuestring, got, sizeof got);
-    return fail(r, p, "unknown %s %s (expected %s)", what, got, list);
+    return fail(r, p, "unknown %s %s (expected %s)", f->what, got, list);
 }
 
 /* Characters (code points) of UTF-8 text, as JSON Schema's maxLength counts
@@ -319,16 +319,12 @@ static size_t utf8_chars(const char *s)
     return n;
 }
 
-/* Reads an optional file path: a non-empty string, or absent (*out = NULL).
- * *out points into the cJSON tree; the caller copies it. */
-static int read_path(gp_reader *r, const cJSON *obj, const char *path, const char *key, const char **out)
+/* v (present) as a file path: a non-empty string.  *out points into the
+ * cJSON tree; gp_job_parse copies it once the whole job passed. */
+static int read_path(gp_reader *r, const cJSON *v, const gp_job_field *f, const char **out)
 {
     char p[GP_PATH_MAX], got[96];
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    child_path(p, path, key);
-    *out = NULL;
-    if (v == NULL)
-        return 0;
+    field_path(p, f);
     if (!cJSON_IsString(v) || v->valuestring[0] == '\0') {
         describe_value(v, got, sizeof got);
         return fail(r, p, "must be a non-empty string (a file path), got %s", got);
@@ -340,224 +336,192 @@ static int read_path(gp_reader *r, const cJSON *obj, const char *path, const cha
     return 0;
 }
 
-/* ---- sections ---------------------------------------------------------- */
-
-static int parse_barostat(gp_reader *r, const cJSON *root, gp_job *job)
+/* The message for an absent required field. */
+static int fail_missing(gp_reader *r, const gp_job_field *f)
 {
-    static const char *const keys[] = {"pdamp", "drag", "stress", NULL};
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "barostat");
-    int stress = GP_STRESS_TRI;
-    if (o == NULL)
-        return fail(r, "$.barostat", "missing required key (an object with pdamp, drag, stress)");
-    if (check_object(r, o, "$.barostat", keys) ||
-        read_number(r, o, "$.barostat", "pdamp", &POSITIVE, 1, 0, &job->pdamp) ||
-        read_number(r, o, "$.barostat", "drag", &NON_NEGATIVE, 1, 0, &job->drag) ||
-        read_enum(r, o, "$.barostat", "stress", "stress mode", STRESS_NAMES, 4, 1, 0, &stress))
-        return -1;
-    job->stress = (gp_stress_mode)stress;
+    char p[GP_PATH_MAX], want[128];
+    field_path(p, f);
+    switch (f->type) {
+    case GP_FIELD_OBJECT:
+        return fail(r, p, "missing required key (%s)", f->doc);
+    case GP_FIELD_ENUM:
+        list_names(f->names, f->n_names, ~0u, want, sizeof want);
+        return fail(r, p, "missing required key (a %s: %s)", f->what, want);
+    case GP_FIELD_NUMBER:
+    case GP_FIELD_INTEGER:
+    case GP_FIELD_PATH:
+        break;
+    }
+    describe_bounds(f, want, sizeof want);
+    return fail(r, p, "missing required key (%s)", want);
+}
+
+/* ---- rules between fields ------------------------------------------------ */
+
+/* Defaults computed from other fields (rows GP_FIELD_DEFAULT_DERIVED), which
+ * come earlier in the table. */
+static void derived_default(const gp_job_field *f, gp_job *job)
+{
+    if (strcmp(f->path, "protocol.p_unjam") == 0)
+        job->protocol.p_unjam = GP_DEFAULT_P_UNJAM_FRACTION * job->protocol.p_initial;
+    else if (strcmp(f->path, "threads") == 0)
+        job->threads = 0; /* not said: granpack-solve decides */
+}
+
+/* Comparisons of a field, just read or defaulted, with earlier ones. */
+static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
+{
+    const gp_protocol *pr = &job->protocol;
+    char a[32], b[32];
+    if (strcmp(f->path, "protocol.p_initial") == 0 && pr->method != GP_METHOD_I && pr->method != GP_METHOD_V &&
+        !(pr->p_initial > pr->pressure)) {
+        format_double(pr->p_initial, a, sizeof a);
+        format_double(pr->pressure, b, sizeof b);
+        return fail(r, "$.protocol.p_initial", "must be > pressure (%s) for method %s, got %s", b,
+                    gp_method_name(pr->method), a);
+    }
+    if (strcmp(f->path, "protocol.p_unjam") == 0 && !(pr->p_unjam < pr->p_initial)) {
+        format_double(pr->p_unjam, a, sizeof a);
+        format_double(pr->p_initial, b, sizeof b);
+        return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", b, a);
+    }
     return 0;
 }
 
-/* Which protocol keys a method uses: docs/physics.md section 5. */
-static int method_uses(gp_method m, const char *key)
+/* A method-dependent key its method does not take, of object o. */
+static int check_method_keys(gp_reader *r, const cJSON *o, const gp_job_field *parent, gp_method m)
 {
-    if (strcmp(key, "pressure") == 0)
-        return m != GP_METHOD_V;
-    if (strcmp(key, "p_initial") == 0)
-        return m != GP_METHOD_I;
-    if (strcmp(key, "cycles") == 0)
-        return m == GP_METHOD_III;
-    if (strcmp(key, "steps") == 0)
-        return m == GP_METHOD_IV;
-    if (strcmp(key, "dphi") == 0 || strcmp(key, "p_unjam") == 0)
-        return m == GP_METHOD_V;
-    return 1;
-}
-
-static int check_method_keys(gp_reader *r, const cJSON *o, gp_method m)
-{
-    static const char *const used_by[] = {"pressure", "I, II, III, IV", "p_initial", "II, III, IV, V",
-                                          "cycles",   "III",            "steps",     "IV",
-                                          "dphi",     "V",              "p_unjam",   "V"};
-    char p[GP_PATH_MAX];
-    for (int i = 0; i < 12; i += 2) {
-        const char *key = used_by[i];
-        if (!method_uses(m, key) && cJSON_GetObjectItemCaseSensitive(o, key)) {
-            child_path(p, "$.protocol", key);
-            return fail(r, p, "not allowed for method %s (only for %s)", METHOD_NAMES[m], used_by[i + 1]);
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    const gp_job_field *method = gp_job_field_find("protocol.method");
+    char p[GP_PATH_MAX], list[64];
+    for (size_t i = 0; i < nf; i++) {
+        const gp_job_field *f = &fields[i];
+        if (in_object(parent, f) && f->methods && !(f->methods & GP_METHOD_BIT(m)) && item(o, f)) {
+            field_path(p, f);
+            list_names(method->names, method->n_names, f->methods, list, sizeof list);
+            return fail(r, p, "not allowed for method %s (only for %s)", gp_method_name(m), list);
         }
     }
     return 0;
 }
 
-static int parse_protocol(gp_reader *r, const cJSON *root, gp_protocol *pr)
+/* At most one of the choice rows of object o (with the object's path). */
+static int check_choice(gp_reader *r, const cJSON *o, const char *path, const gp_job_field *parent)
 {
-    static const char *const keys[] = {"method", "pressure", "p_initial", "cycles", "steps", "dphi", "p_unjam", NULL};
-    const char *path = "$.protocol";
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "protocol");
-    int method = GP_METHOD_I;
-    memset(pr, 0, sizeof *pr);
-    if (o == NULL)
-        return fail(r, path, "missing required key (an object with method and its parameters)");
-    if (check_object(r, o, path, keys) ||
-        read_enum(r, o, path, "method", "method", METHOD_NAMES, 5, 1, 0, &method))
-        return -1;
-    gp_method m = (gp_method)method;
-    pr->method = m;
-    if (check_method_keys(r, o, m))
-        return -1;
-    if (method_uses(m, "pressure") && read_number(r, o, path, "pressure", &POSITIVE, 1, 0, &pr->pressure))
-        return -1;
-    if (method_uses(m, "p_initial") && read_number(r, o, path, "p_initial", &POSITIVE, 1, 0, &pr->p_initial))
-        return -1;
-    if (m != GP_METHOD_I && m != GP_METHOD_V && !(pr->p_initial > pr->pressure)) {
-        char pi[32], pf[32];
-        format_double(pr->p_initial, pi, sizeof pi);
-        format_double(pr->pressure, pf, sizeof pf);
-        return fail(r, "$.protocol.p_initial", "must be > pressure (%s) for method %s, got %s", pf,
-                    METHOD_NAMES[m], pi);
+    size_t nf, given = 0, k = 0, count = 0, seen = 0;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    char list[128];
+    for (size_t i = 0; i < nf; i++)
+        if (in_object(parent, &fields[i]) && fields[i].choice)
+            count++, given += item(o, &fields[i]) != NULL;
+    if (given <= 1)
+        return 0;
+    list[0] = '\0';
+    for (size_t i = 0; i < nf && k < sizeof list; i++)
+        if (in_object(parent, &fields[i]) && fields[i].choice) {
+            seen++;
+            k += (size_t)snprintf(list + k, sizeof list - k, "%s%s", seen == 1 ? "" : seen == count ? " and " : ", ",
+                                  gp_job_field_key(&fields[i]));
+        }
+    return fail(r, path, "give at most one of %s, not both", list);
+}
+
+/* A field given without the one it requires, in object o. */
+static int check_requires(gp_reader *r, const cJSON *o, const gp_job_field *parent)
+{
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    char p[GP_PATH_MAX], q[GP_PATH_MAX];
+    for (size_t i = 0; i < nf; i++) {
+        const gp_job_field *f = &fields[i], *needed = gp_job_field_find(f->requires);
+        if (in_object(parent, f) && needed && item(o, f) && !item(o, needed)) {
+            field_path(p, f);
+            field_path(q, needed);
+            return fail(r, p, "given without %s", q);
+        }
     }
-    if (method_uses(m, "cycles") && read_int(r, o, path, "cycles", &INT_CYCLES, 1, 0, &pr->cycles))
-        return -1;
-    if (method_uses(m, "steps") && read_int(r, o, path, "steps", &INT_STEPS, 1, 0, &pr->steps))
-        return -1;
-    pr->dphi = 0.0;
-    if (method_uses(m, "dphi") && read_number(r, o, path, "dphi", &DPHI, 0, GP_DEFAULT_DPHI, &pr->dphi))
-        return -1;
-    pr->p_unjam = 0.0;
-    if (method_uses(m, "p_unjam")) {
-        if (read_number(r, o, path, "p_unjam", &POSITIVE, 0, GP_DEFAULT_P_UNJAM_FRACTION * pr->p_initial,
-                        &pr->p_unjam))
+    return 0;
+}
+
+/* ---- the job ------------------------------------------------------------- */
+
+/* One field of o (any type but an object) into job: read, or defaulted. */
+static int read_field(gp_reader *r, const cJSON *o, const gp_job_field *f, gp_job *job)
+{
+    const cJSON *v = item(o, f);
+    if (v == NULL) {
+        if (f->required)
+            return fail_missing(r, f);
+        if (f->default_kind == GP_FIELD_DEFAULT_VALUE)
+            store_number(job, f, f->default_value);
+        else if (f->default_kind == GP_FIELD_DEFAULT_DERIVED)
+            derived_default(f, job);
+        return check_after(r, f, job);
+    }
+    double x = 0;
+    int index = 0;
+    const char *s = NULL;
+    switch (f->type) {
+    case GP_FIELD_NUMBER:
+    case GP_FIELD_INTEGER:
+        if (read_number(r, v, f, &x))
             return -1;
-        if (!(pr->p_unjam < pr->p_initial)) {
-            char pu[32], pi[32];
-            format_double(pr->p_unjam, pu, sizeof pu);
-            format_double(pr->p_initial, pi, sizeof pi);
-            return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", pi, pu);
+        store_number(job, f, x);
+        break;
+    case GP_FIELD_ENUM:
+        if (read_enum(r, v, f, &index))
+            return -1;
+        *(int *)member(job, f) = index;
+        break;
+    case GP_FIELD_PATH:
+        if (read_path(r, v, f, &s))
+            return -1;
+        *(char **)member(job, f) = (char *)s; /* into the tree until gp_job_parse copies it */
+        break;
+    case GP_FIELD_OBJECT:
+        break;
+    }
+    if (f->choice)
+        job->kinetic_kind = (gp_kinetic_kind)f->choice;
+    return check_after(r, f, job);
+}
+
+/* The fields of object o (the job's own when parent is NULL), in table
+ * order; o was checked by check_object. */
+static int read_fields(gp_reader *r, const cJSON *o, const char *path, const gp_job_field *parent, gp_job *job)
+{
+    static const cJSON empty = {0}; /* an absent optional object: every field its default */
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    int methods_checked = 0, choice_checked = 0;
+    for (size_t i = 0; i < nf; i++) {
+        const gp_job_field *f = &fields[i];
+        if (!in_object(parent, f))
+            continue;
+        if (f->type == GP_FIELD_OBJECT) {
+            char p[GP_PATH_MAX];
+            const cJSON *child = item(o, f);
+            field_path(p, f);
+            if (child == NULL && f->required)
+                return fail_missing(r, f);
+            if (child && check_object(r, child, p, f))
+                return -1;
+            if (read_fields(r, child ? child : &empty, p, f, job))
+                return -1;
+            continue;
         }
+        /* The method comes first: a key it does not take is refused before any is read. */
+        if (f->methods && !methods_checked++ && check_method_keys(r, o, parent, job->protocol.method))
+            return -1;
+        if (f->methods && !(f->methods & GP_METHOD_BIT(job->protocol.method)))
+            continue; /* stays 0 */
+        if (f->choice && !choice_checked++ && check_choice(r, o, path, parent))
+            return -1;
+        if (read_field(r, o, f, job))
+            return -1;
     }
-    return 0;
-}
-
-static int parse_initial(gp_reader *r, const cJSON *root, gp_job *job)
-{
-    static const char *const keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
-    const char *path = "$.initial";
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "initial");
-    int placement = GP_PLACE_NONOVERLAPPING;
-    job->placement = GP_PLACE_NONOVERLAPPING;
-    job->kinetic_kind = GP_KIN_NONE;
-    job->kinetic_value = 0.0;
-    if (o == NULL)
-        return 0;
-    if (check_object(r, o, path, keys) ||
-        read_enum(r, o, path, "placement", "placement", PLACEMENT_NAMES, 2, 0, GP_PLACE_NONOVERLAPPING, &placement))
-        return -1;
-    job->placement = (gp_placement)placement;
-    int has_e = cJSON_GetObjectItemCaseSensitive(o, "kinetic_energy") != NULL;
-    int has_p = cJSON_GetObjectItemCaseSensitive(o, "kinetic_pressure") != NULL;
-    if (has_e && has_p)
-        return fail(r, path, "give at most one of kinetic_energy and kinetic_pressure, not both");
-    if (has_e) {
-        job->kinetic_kind = GP_KIN_ENERGY;
-        return read_number(r, o, path, "kinetic_energy", &NON_NEGATIVE, 1, 0, &job->kinetic_value);
-    }
-    if (has_p) {
-        job->kinetic_kind = GP_KIN_PRESSURE;
-        return read_number(r, o, path, "kinetic_pressure", &NON_NEGATIVE, 1, 0, &job->kinetic_value);
-    }
-    return 0;
-}
-
-static int parse_jamming(gp_reader *r, const cJSON *root, gp_jamming *j)
-{
-    static const char *const keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval", "window", "max_time", NULL};
-    const char *path = "$.jamming";
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "jamming");
-    const cJSON empty = {0};
-    if (o == NULL)
-        o = &empty; /* every default */
-    else if (check_object(r, o, path, keys))
-        return -1;
-    return read_number(r, o, path, "ke_tol", &POSITIVE, 0, GP_DEFAULT_KE_TOL, &j->ke_tol) ||
-                   read_number(r, o, path, "stress_tol", &POSITIVE, 0, GP_DEFAULT_STRESS_TOL, &j->stress_tol) ||
-                   read_number(r, o, path, "shear_tol", &POSITIVE, 0, GP_DEFAULT_SHEAR_TOL, &j->shear_tol) ||
-                   read_number(r, o, path, "phi_tol", &POSITIVE, 0, GP_DEFAULT_PHI_TOL, &j->phi_tol) ||
-                   read_number(r, o, path, "check_interval", &POSITIVE, 0, GP_DEFAULT_CHECK_INTERVAL,
-                               &j->check_interval) ||
-                   read_number(r, o, path, "window", &POSITIVE, 0, GP_DEFAULT_WINDOW, &j->window) ||
-                   read_number(r, o, path, "max_time", &MAX_TIME, 0, GP_DEFAULT_MAX_TIME, &j->max_time)
-               ? -1
-               : 0;
-}
-
-static int parse_rattlers(gp_reader *r, const cJSON *root, gp_rattler_rule *rr)
-{
-    static const char *const keys[] = {"z_min_frictionless", "z_min_frictional", "friction_threshold", NULL};
-    const char *path = "$.rattlers";
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "rattlers");
-    const cJSON empty = {0};
-    if (o == NULL)
-        o = &empty;
-    else if (check_object(r, o, path, keys))
-        return -1;
-    return read_int(r, o, path, "z_min_frictionless", &INT_NON_NEGATIVE, 0, GP_DEFAULT_Z_MIN_FRICTIONLESS,
-                    &rr->z_min_frictionless) ||
-                   read_int(r, o, path, "z_min_frictional", &INT_NON_NEGATIVE, 0, GP_DEFAULT_Z_MIN_FRICTIONAL,
-                            &rr->z_min_frictional) ||
-                   read_number(r, o, path, "friction_threshold", &NON_NEGATIVE, 0, GP_DEFAULT_FRICTION_THRESHOLD,
-                               &rr->friction_threshold)
-               ? -1
-               : 0;
-}
-
-/* The two paths are returned pointing into the tree; copied once all else passed. */
-static int parse_output(gp_reader *r, const cJSON *root, gp_job *job, const char **ts, const char **fd)
-{
-    static const char *const keys[] = {"time_series", "time_series_interval", "final_data", NULL};
-    const char *path = "$.output";
-    const cJSON *o = cJSON_GetObjectItemCaseSensitive(root, "output");
-    *ts = *fd = NULL;
-    job->time_series_interval = GP_DEFAULT_TS_INTERVAL;
-    if (o == NULL)
-        return 0;
-    if (check_object(r, o, path, keys) || read_path(r, o, path, "time_series", ts) ||
-        read_number(r, o, path, "time_series_interval", &POSITIVE, 0, GP_DEFAULT_TS_INTERVAL,
-                    &job->time_series_interval) ||
-        read_path(r, o, path, "final_data", fd))
-        return -1;
-    /* Without a time series the interval would be silently lost on echo. */
-    if (*ts == NULL && cJSON_GetObjectItemCaseSensitive(o, "time_series_interval"))
-        return fail(r, "$.output.time_series_interval", "given without $.output.time_series");
-    return 0;
-}
-
-static int parse_root(gp_reader *r, const cJSON *root, gp_job *job, const char **ts, const char **fd)
-{
-    static const char *const keys[] = {"n_particles", "seed",    "friction", "barostat", "protocol",
-                                       "dt",          "phi0",    "kn",       "kt",       "gamma_n",
-                                       "gamma_t",     "initial", "jamming",  "rattlers", "histogram_bins",
-                                       "output",      "threads", NULL};
-    double seed;
-    if (check_object(r, root, "$", keys) ||
-        read_int(r, root, "$", "n_particles", &INT_N_PARTICLES, 1, 0, &job->n_particles) ||
-        read_number(r, root, "$", "seed", &INT_SEED, 1, 0, &seed) ||
-        read_number(r, root, "$", "friction", &NON_NEGATIVE, 1, 0, &job->friction) ||
-        parse_barostat(r, root, job) || parse_protocol(r, root, &job->protocol) ||
-        read_number(r, root, "$", "dt", &POSITIVE, 0, GP_DEFAULT_DT, &job->dt) ||
-        read_number(r, root, "$", "phi0", &HALF_OPEN_FRACTION, 0, GP_DEFAULT_PHI0, &job->phi0) ||
-        read_number(r, root, "$", "kn", &POSITIVE, 0, GP_DEFAULT_KN, &job->kn) ||
-        read_number(r, root, "$", "kt", &POSITIVE, 0, GP_DEFAULT_KT, &job->kt) ||
-        read_number(r, root, "$", "gamma_n", &POSITIVE, 0, GP_DEFAULT_GAMMA_N, &job->gamma_n) ||
-        read_number(r, root, "$", "gamma_t", &POSITIVE, 0, GP_DEFAULT_GAMMA_T, &job->gamma_t) ||
-        parse_initial(r, root, job) || parse_jamming(r, root, &job->jamming) ||
-        parse_rattlers(r, root, &job->rattlers) ||
-        read_int(r, root, "$", "histogram_bins", &INT_BINS, 0, GP_DEFAULT_HISTOGRAM_BINS, &job->histogram_bins) ||
-        parse_output(r, root, job, ts, fd) ||
-        read_int(r, root, "$", "threads", &INT_THREADS, 0, 0, &job->threads))
-        return -1;
-    job->seed = (unsigned long)seed;
-    return 0;
+    return check_requires(r, o, parent);
 }
 
 static void line_column(const char *text, const char *at, int *line, int *col)
@@ -766,7 +730,7 @@ static int check_costs(gp_reader *r, const gp_job *job)
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen)
 {
     gp_reader r = {source ? source : "job", err, errlen};
-    const char *end = NULL, *ts = NULL, *fd = NULL;
+    const char *end = NULL;
     gp_job j;
     memset(&j, 0, sizeof j);
     memset(job, 0, sizeof *job);
@@ -785,8 +749,10 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
         return fail(&r, NULL, "not valid JSON near line %d, column %d: malformed number (no leading zeros, "
                     "a digit after the point)", line, col);
     }
-    int rc = parse_root(&r, root, &j, &ts, &fd);
+    int rc = check_object(&r, root, "$", NULL) || read_fields(&r, root, "$", NULL, &j) ? -1 : 0;
     if (rc == 0) {
+        /* The paths still point into the tree: copied now that every field passed. */
+        const char *ts = j.time_series_path, *fd = j.final_data_path;
         j.time_series_path = dup_string(ts);
         j.final_data_path = dup_string(fd);
         if ((ts && !j.time_series_path) || (fd && !j.final_data_path)) {
@@ -802,6 +768,7 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
         *job = j;
     return rc;
 }
+
 
 /* ---- echo -------------------------------------------------------------- */
 
@@ -839,51 +806,64 @@ static cJSON *add_object(gp_echo *e, cJSON *parent, const char *key)
     return o;
 }
 
-static void protocol_to_json(gp_echo *e, cJSON *o, const gp_protocol *pr)
+/* Whether the echo holds field f (not an object) of job: what gp_job_parse
+ * would have read or defaulted, and nothing that is not part of the job. */
+static int echoed(const gp_job_field *f, const gp_job *job)
 {
-    add_string(e, o, "method", gp_method_name(pr->method));
-    if (method_uses(pr->method, "pressure"))
-        add_double(e, o, "pressure", pr->pressure);
-    if (method_uses(pr->method, "p_initial"))
-        add_double(e, o, "p_initial", pr->p_initial);
-    if (method_uses(pr->method, "cycles"))
-        add_double(e, o, "cycles", pr->cycles);
-    if (method_uses(pr->method, "steps"))
-        add_double(e, o, "steps", pr->steps);
-    if (method_uses(pr->method, "dphi"))
-        add_double(e, o, "dphi", pr->dphi);
-    if (method_uses(pr->method, "p_unjam"))
-        add_double(e, o, "p_unjam", pr->p_unjam);
+    if (f->execution_only)
+        return 0;
+    if (f->methods && !(f->methods & GP_METHOD_BIT(job->protocol.method)))
+        return 0;
+    if (f->choice && job->kinetic_kind != (gp_kinetic_kind)f->choice)
+        return 0;
+    if (f->store == GP_STORE_STRING && *(char *const *)const_member(job, f) == NULL)
+        return 0;
+    const gp_job_field *needed = gp_job_field_find(f->requires);
+    return needed ? echoed(needed, job) : 1;
 }
 
-static void initial_to_json(gp_echo *e, cJSON *o, const gp_job *job)
+static void add_field(gp_echo *e, cJSON *o, const gp_job_field *f, const gp_job *job)
 {
-    add_string(e, o, "placement", PLACEMENT_NAMES[job->placement == GP_PLACE_OVERLAPPING]);
-    if (job->kinetic_kind == GP_KIN_ENERGY)
-        add_double(e, o, "kinetic_energy", job->kinetic_value);
-    else if (job->kinetic_kind == GP_KIN_PRESSURE)
-        add_double(e, o, "kinetic_pressure", job->kinetic_value);
-}
-
-static void jamming_to_json(gp_echo *e, cJSON *o, const gp_jamming *j)
-{
-    add_double(e, o, "ke_tol", j->ke_tol);
-    add_double(e, o, "stress_tol", j->stress_tol);
-    add_double(e, o, "shear_tol", j->shear_tol);
-    add_double(e, o, "phi_tol", j->phi_tol);
-    add_double(e, o, "check_interval", j->check_interval);
-    add_double(e, o, "window", j->window);
-    add_double(e, o, "max_time", j->max_time);
-}
-
-static void output_to_json(gp_echo *e, cJSON *o, const gp_job *job)
-{
-    if (job->time_series_path) {
-        add_string(e, o, "time_series", job->time_series_path);
-        add_double(e, o, "time_series_interval", job->time_series_interval);
+    const char *key = gp_job_field_key(f);
+    int index;
+    switch (f->type) {
+    case GP_FIELD_NUMBER:
+    case GP_FIELD_INTEGER:
+        add_double(e, o, key, number_of(job, f));
+        break;
+    case GP_FIELD_ENUM:
+        index = *(const int *)const_member(job, f);
+        add_string(e, o, key, index >= 0 && index < f->n_names ? f->names[index] : "unknown");
+        break;
+    case GP_FIELD_PATH:
+        add_string(e, o, key, *(char *const *)const_member(job, f));
+        break;
+    case GP_FIELD_OBJECT:
+        break;
     }
-    if (job->final_data_path)
-        add_string(e, o, "final_data", job->final_data_path);
+}
+
+/* The fields of object `parent` (the job's own when NULL) into o, in table
+ * order; an object none of whose fields is echoed is left out (output). */
+static void add_fields(gp_echo *e, cJSON *o, const gp_job_field *parent, const gp_job *job)
+{
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    for (size_t i = 0; i < nf; i++) {
+        const gp_job_field *f = &fields[i];
+        if (!in_object(parent, f))
+            continue;
+        if (f->type != GP_FIELD_OBJECT) {
+            if (echoed(f, job))
+                add_field(e, o, f, job);
+            continue;
+        }
+        int any = 0;
+        for (size_t k = 0; k < nf; k++)
+            any |= gp_job_field_is_child(f, &fields[k]) && echoed(&fields[k], job);
+        if (any)
+            add_fields(e, add_object(e, o, gp_job_field_key(f)), f, job);
+    }
 }
 
 cJSON *gp_job_to_json(const gp_job *job)
@@ -892,31 +872,9 @@ cJSON *gp_job_to_json(const gp_job *job)
     cJSON *root = cJSON_CreateObject();
     if (root == NULL)
         return NULL;
-    add_double(&e, root, "n_particles", job->n_particles);
-    add_double(&e, root, "seed", (double)job->seed);
-    add_double(&e, root, "friction", job->friction);
-    cJSON *b = add_object(&e, root, "barostat");
-    add_double(&e, b, "pdamp", job->pdamp);
-    add_double(&e, b, "drag", job->drag);
-    add_string(&e, b, "stress", gp_stress_mode_name(job->stress));
-    protocol_to_json(&e, add_object(&e, root, "protocol"), &job->protocol);
-    add_double(&e, root, "dt", job->dt);
-    add_double(&e, root, "phi0", job->phi0);
-    add_double(&e, root, "kn", job->kn);
-    add_double(&e, root, "kt", job->kt);
-    add_double(&e, root, "gamma_n", job->gamma_n);
-    add_double(&e, root, "gamma_t", job->gamma_t);
-    initial_to_json(&e, add_object(&e, root, "initial"), job);
-    jamming_to_json(&e, add_object(&e, root, "jamming"), &job->jamming);
-    cJSON *ra = add_object(&e, root, "rattlers");
-    add_double(&e, ra, "z_min_frictionless", job->rattlers.z_min_frictionless);
-    add_double(&e, ra, "z_min_frictional", job->rattlers.z_min_frictional);
-    add_double(&e, ra, "friction_threshold", job->rattlers.friction_threshold);
-    add_double(&e, root, "histogram_bins", job->histogram_bins);
-    if (job->time_series_path || job->final_data_path)
-        output_to_json(&e, add_object(&e, root, "output"), job);
-    /* No threads: the echo is the job's identity, and a run's numbers do not
-     * depend on its thread count (a checkpoint resumes under any). */
+    /* No threads (execution_only): the echo is the job's identity, and a run's
+     * numbers do not depend on its thread count (a checkpoint resumes under any). */
+    add_fields(&e, root, NULL, job);
     if (!e.ok) {
         cJSON_Delete(root);
         return NULL;
@@ -932,14 +890,4 @@ void gp_job_free(gp_job *job)
     free(job->final_data_path);
     job->time_series_path = NULL;
     job->final_data_path = NULL;
-}
-
-const char *gp_stress_mode_name(gp_stress_mode mode)
-{
-    return (unsigned)mode < 4 ? STRESS_NAMES[mode] : "unknown";
-}
-
-const char *gp_method_name(gp_method method)
-{
-    return (unsigned)method < 5 ? METHOD_NAMES[method] : "unknown";
 }
