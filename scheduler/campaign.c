@@ -128,7 +128,7 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
         if (int_range(v, path, d, 1, GP_LIMIT_HISTOGRAM_BINS) != 0) return -1;
         break;
     case R_THREADS:
-        if (int_range(v, path, d, 1, GP_CAMPAIGN_MAX_THREADS) != 0) return -1;
+        if (int_range(v, path, d, 1, GP_JOB_MAX_THREADS) != 0) return -1;
         break;
     case R_PARTICLES:
         if (int_range(v, path, d, 2, GP_LIMIT_PARTICLES) != 0) return -1;

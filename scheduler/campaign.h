@@ -13,7 +13,6 @@
 #define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time of a job, all its
                                                           tasks summed; also a task's by default */
 #define GP_CAMPAIGN_DEFAULT_THREADS 1
-#define GP_CAMPAIGN_MAX_THREADS 256 /* job.schema.json threads maximum (granpack-solve --threads) */
 
 /* One parameter point: the axis values shared by the seeds of a point.
  * Absent numbers are NaN, absent integers 0, absent stress/method "". */
