@@ -1,7 +1,9 @@
 /* job.h: one packing job (one seed, one parameter point, one protocol), as
  * read from the job JSON of schemas/job.schema.json.  gp_job_parse fills every
- * default of docs/physics.md and validates every field; gp_job_to_json echoes the
- * job back with its defaults filled in (for the result file).  The echo is
+ * default of docs/physics.md and validates every field, both from the field
+ * table of job_fields.h (which tests/test_job_contract.c holds equal to the
+ * schema); gp_job_to_json echoes the job back from that table with its
+ * defaults filled in (for the result file).  The echo is
  * the job's identity (checkpoints are matched to jobs by it), so it holds
  * every field that can change a result and nothing else: `threads`, an
  * execution setting, is read but never echoed. */
