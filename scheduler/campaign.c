@@ -2,14 +2,16 @@
  * schemas/campaign.schema.json, and expands it into points and jobs.
  *
  * Invariants: validation is complete before expansion starts, and expansion
- * is deterministic (protocol entries in order, then friction, initial kinetic
- * energy, pdamp, drag, stress, p_initial, pressure, cycles, steps, dphi, then
- * seeds 1..seeds), so the same campaign text always yields the same jobs with
- * the same keys.  A job's key is the SHA-256 of its canonical JSON; a point's
- * key is that of the job without its seed.  The scheduler's own fields
+ * is deterministic (protocol entries in order, then the axes of axes.c by
+ * their expand_rank: friction, initial kinetic energy, pdamp, drag, stress,
+ * p_initial, pressure, cycles, steps, dphi; then seeds 1..seeds), so the same
+ * campaign text always yields the same jobs with the same keys.  A job's key
+ * is the SHA-256 of its canonical JSON; a point's key is that of the job
+ * without its seed.  The scheduler's own fields
  * (max_attempts, time_limit, task_time_limit, threads) go into no job, so
  * changing them changes no key. */
 #include "campaign.h"
+#include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
 #include "util.h"
@@ -212,9 +214,11 @@ static int get_scalar(vctx *v, const cJSON *obj, const char *key, const char *pa
     return check_value(v, x, p, r, out);
 }
 
-/* A numeric axis: a non-empty list of distinct values.  Absent gives n = 0. */
+/* An axis: a non-empty list of distinct values, numbers in v or text in s
+ * (pointing to the axis table's choices).  Absent gives n = 0. */
 typedef struct {
     double *v;
+    const char **s;
     size_t n;
 } axis;
 
@@ -315,19 +319,22 @@ bad:
     return -1;
 }
 
-static const char *const stress_names[] = {"tri", "tri-couple", "ortho", "iso", NULL};
-static const char *const method_names[] = {"I", "II", "III", "IV", "V", NULL};
 static const char *const placement_names[] = {"nonoverlapping", "overlapping", NULL};
 
-typedef struct {
-    const char **v;
-    size_t n;
-} saxis;
+/* The static string of `allowed` equal to s (s is one of them). */
+static const char *choice(const char *const *allowed, const char *s)
+{
+    for (; *allowed; allowed++)
+        if (strcmp(*allowed, s) == 0)
+            return *allowed;
+    return NULL;
+}
 
 static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const char *path,
-                           const char *const *allowed, const char *allowed_text, saxis *a)
+                           const char *const *allowed, const char *allowed_text, axis *a)
 {
     a->v = NULL;
+    a->s = NULL;
     a->n = 0;
     char p[PATH_LEN], q[PATH_LEN];
     const cJSON *x = NULL;
@@ -335,8 +342,8 @@ static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const cha
     int found = axis_list(v, obj, key, path, p, &x, &n);
     if (found <= 0)
         return found;
-    a->v = calloc(n, sizeof *a->v);
-    if (!a->v)
+    a->s = calloc(n, sizeof *a->s);
+    if (!a->s)
         return fail(v, p, "out of memory");
     size_t i = 0;
     for (const cJSON *c = x->child; c; c = c->next, i++) {
@@ -349,35 +356,74 @@ static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const cha
             fail(v, q, "unknown value \"%s\" (expected %s)", c->valuestring, allowed_text);
             goto bad;
         }
-        a->v[i] = c->valuestring;
+        a->s[i] = choice(allowed, c->valuestring);
         for (size_t j = 0; j < i; j++)
-            if (strcmp(a->v[j], a->v[i]) == 0) {
-                fail(v, q, "duplicate value \"%s\" (also at index %zu)", a->v[i], j);
+            if (a->s[j] == a->s[i]) {
+                fail(v, q, "duplicate value \"%s\" (also at index %zu)", a->s[i], j);
                 goto bad;
             }
     }
     a->n = n;
     return 0;
 bad:
-    free(a->v);
-    a->v = NULL;
+    free(a->s);
+    a->s = NULL;
     return -1;
+}
+
+/* The value rule of an axis. */
+static rule axis_rule(gp_axis_range r)
+{
+    switch (r) {
+    case GP_RANGE_GT0: return R_GT0;
+    case GP_RANGE_BELOW_HALF: return R_BELOW_HALF;
+    case GP_RANGE_CYCLES: return R_CYCLES;
+    case GP_RANGE_STEPS: return R_STEPS;
+    case GP_RANGE_GE0: case GP_RANGE_CHOICE: break;
+    }
+    return R_GE0;
+}
+
+/* Whether obj[key] is not an axis but a fixed job field, checked and copied
+ * as the other job fields are: an axis that may also be one value. */
+static int fixed_field(const cJSON *obj, int a)
+{
+    const cJSON *x = get(obj, gp_axes[a].name);
+    return gp_axes[a].fixed_scalar && x && !cJSON_IsArray(x);
+}
+
+/* The list axes of the object at `at` (obj, at path), in expansion order,
+ * into ax[axis id]. */
+static int get_axes(vctx *v, const cJSON *obj, const char *path, gp_axis_at at, axis ax[GP_N_AXES])
+{
+    int order[GP_N_AXES];
+    gp_axes_by_expansion(order);
+    for (int k = 0; k < GP_N_AXES; k++) {
+        const gp_axis *a = &gp_axes[order[k]];
+        if (a->at != at || a->single || fixed_field(obj, order[k]))
+            continue;
+        int rc = a->kind == GP_AXIS_TEXT
+                     ? get_string_axis(v, obj, a->name, path, a->choices, a->choices_text, &ax[order[k]])
+                     : get_axis(v, obj, a->name, path, axis_rule(a->range), &ax[order[k]]);
+        if (rc != 0)
+            return -1;
+    }
+    return 0;
 }
 
 /* ---- the parsed (validated) campaign ---- */
 
+/* A protocol entry: its axes (those at GP_AXIS_AT_ENTRY; the method is a
+ * one-value axis). */
 typedef struct {
-    const char *method;
-    axis p_initial, pressure, cycles, steps, dphi;
+    axis ax[GP_N_AXES];
 } proto;
 
 typedef struct {
     const char *name;
     int n_particles, seeds, max_attempts, threads;
     double time_limit, task_time_limit;
-    axis friction, ike;
-    axis pdamp, drag;
-    saxis stress;
+    axis ax[GP_N_AXES]; /* the campaign-wide axes (top level and barostat) */
     proto *protos;
     size_t n_protos;
     const cJSON *root;
@@ -385,19 +431,15 @@ typedef struct {
 
 static void spec_free(spec *s)
 {
-    free(s->friction.v);
-    free(s->ike.v);
-    free(s->pdamp.v);
-    free(s->drag.v);
-    free(s->stress.v);
-    for (size_t i = 0; i < s->n_protos; i++) {
-        proto *p = &s->protos[i];
-        free(p->p_initial.v);
-        free(p->pressure.v);
-        free(p->cycles.v);
-        free(p->steps.v);
-        free(p->dphi.v);
+    for (int a = 0; a < GP_N_AXES; a++) {
+        free(s->ax[a].v);
+        free(s->ax[a].s);
     }
+    for (size_t i = 0; i < s->n_protos; i++)
+        for (int a = 0; a < GP_N_AXES; a++) {
+            free(s->protos[i].ax[a].v);
+            free(s->protos[i].ax[a].s);
+        }
     free(s->protos);
 }
 
@@ -425,7 +467,8 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
     key_path(q, path, "method");
     if (!cJSON_IsString(m))
         return fail(v, q, "expected a string, got %s", type_name(m));
-    if (!in_list(m->valuestring, method_names))
+    const gp_axis *method = &gp_axes[GP_AXIS_METHOD];
+    if (!in_list(m->valuestring, method->choices))
         return fail(v, q, "unknown method \"%s\" (expected I, II, III, IV or V)", m->valuestring);
     const method_rule *mr = NULL;
     for (size_t i = 0; i < sizeof method_rules / sizeof method_rules[0]; i++)
@@ -438,26 +481,27 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
     for (const char *const *r = mr->required; *r; r++)
         if (need(v, x, *r, path) != 0)
             return -1;
-    p->method = mr->method;
-    if (get_axis(v, x, "p_initial", path, R_GT0, &p->p_initial) != 0 ||
-        get_axis(v, x, "pressure", path, R_GT0, &p->pressure) != 0 ||
-        get_axis(v, x, "cycles", path, R_CYCLES, &p->cycles) != 0 ||
-        get_axis(v, x, "steps", path, R_STEPS, &p->steps) != 0 ||
-        get_axis(v, x, "dphi", path, R_BELOW_HALF, &p->dphi) != 0)
+    axis *pm = &p->ax[GP_AXIS_METHOD];
+    if (!(pm->s = calloc(1, sizeof *pm->s)))
+        return fail(v, q, "out of memory");
+    pm->s[0] = choice(method->choices, mr->method);
+    pm->n = 1;
+    if (get_axes(v, x, path, GP_AXIS_AT_ENTRY, p->ax) != 0)
         return -1;
+    const axis *pinit = &p->ax[GP_AXIS_P_INITIAL], *pres = &p->ax[GP_AXIS_PRESSURE];
     /* The schema cannot compare two fields: every p_initial must exceed every
      * pressure, that is the largest (found once: both axes may be long). */
     double most = -INFINITY;
-    for (size_t j = 0; j < p->pressure.n; j++)
-        most = fmax(most, p->pressure.v[j]);
-    for (size_t i = 0; i < p->p_initial.n; i++)
-        for (size_t j = 0; !(p->p_initial.v[i] > most) && j < p->pressure.n; j++)
-            if (!(p->p_initial.v[i] > p->pressure.v[j])) {
+    for (size_t j = 0; j < pres->n; j++)
+        most = fmax(most, pres->v[j]);
+    for (size_t i = 0; i < pinit->n; i++)
+        for (size_t j = 0; !(pinit->v[i] > most) && j < pres->n; j++)
+            if (!(pinit->v[i] > pres->v[j])) {
                 char pi[PATH_LEN];
                 key_path(q, path, "p_initial");
                 index_path(pi, q, i);
                 return fail(v, pi, "must exceed every pressure of the entry (%.17g <= pressure %.17g)",
-                            p->p_initial.v[i], p->pressure.v[j]);
+                            pinit->v[i], pres->v[j]);
             }
     return 0;
 }
@@ -493,6 +537,13 @@ static int check_number_object(vctx *v, const cJSON *root, const char *key, cons
             return -1;
     }
     return 0;
+}
+
+/* Whether root[key] is a list that an axis of the top level reads (a job
+ * field that may be swept): not checked as one value. */
+static int is_axis_list(const cJSON *root, const char *key)
+{
+    return gp_axis_find(GP_AXIS_AT_TOP, key) >= 0 && cJSON_IsArray(get(root, key));
 }
 
 static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
@@ -540,7 +591,16 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     char p[PATH_LEN];
     memset(s, 0, sizeof *s);
     s->root = root;
-    if (need_object(v, root, "$") != 0 || check_keys(v, root, "$", top_keys, "") != 0)
+    /* The top level takes its fields and every axis given there. */
+    const char *allowed[sizeof top_keys / sizeof top_keys[0] + GP_N_AXES];
+    size_t n_allowed = 0;
+    for (; top_keys[n_allowed]; n_allowed++)
+        allowed[n_allowed] = top_keys[n_allowed];
+    for (int a = 0; a < GP_N_AXES; a++)
+        if (gp_axes[a].at == GP_AXIS_AT_TOP)
+            allowed[n_allowed++] = gp_axes[a].name;
+    allowed[n_allowed] = NULL;
+    if (need_object(v, root, "$") != 0 || check_keys(v, root, "$", allowed, "") != 0)
         return -1;
     static const char *const required[] = {"name", "n_particles", "seeds", "friction", "barostat",
                                            "protocols", NULL};
@@ -601,15 +661,15 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (present)
         s->threads = (int)d;
     for (size_t i = 0; positive_fields[i]; i++)
-        if (get_scalar(v, root, positive_fields[i], "$",
+        if (!is_axis_list(root, positive_fields[i]) &&
+            get_scalar(v, root, positive_fields[i], "$",
                        strcmp(positive_fields[i], "phi0") == 0 ? R_BELOW_HALF : R_GT0, &d,
                        &present) != 0)
             return -1;
     if (get_scalar(v, root, "histogram_bins", "$", R_BINS, &d, &present) != 0)
         return -1;
 
-    if (get_axis(v, root, "friction", "$", R_GE0, &s->friction) != 0 ||
-        get_axis(v, root, "initial_kinetic_energy", "$", R_GE0, &s->ike) != 0)
+    if (get_axes(v, root, "$", GP_AXIS_AT_TOP, s->ax) != 0)
         return -1;
 
     const cJSON *b = get(root, "barostat");
@@ -619,15 +679,12 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     for (size_t i = 0; barostat_keys[i]; i++)
         if (need(v, b, barostat_keys[i], "$.barostat") != 0)
             return -1;
-    if (get_axis(v, b, "pdamp", "$.barostat", R_GT0, &s->pdamp) != 0 ||
-        get_axis(v, b, "drag", "$.barostat", R_GE0, &s->drag) != 0 ||
-        get_string_axis(v, b, "stress", "$.barostat", stress_names,
-                        "tri, tri-couple, ortho or iso", &s->stress) != 0)
+    if (get_axes(v, b, "$.barostat", GP_AXIS_AT_BAROSTAT, s->ax) != 0)
         return -1;
 
     static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME};
     static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
-    if (check_initial(v, root, s->ike.n > 0) != 0 ||
+    if (check_initial(v, root, s->ax[GP_AXIS_KE].n > 0) != 0 ||
         check_number_object(v, root, "jamming", jamming_keys, jamming_rules) != 0 ||
         check_number_object(v, root, "rattlers", rattler_keys, rattler_rules) != 0)
         return -1;
@@ -653,31 +710,23 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
 
 /* ---- expansion ---- */
 
-enum { AX_FRICTION, AX_IKE, AX_PDAMP, AX_DRAG, AX_STRESS, AX_PINIT, AX_PRESSURE, AX_CYCLES,
-       AX_STEPS, AX_DPHI, AX_COUNT };
-
 static size_t axis_len(size_t n)
 {
     return n ? n : 1; /* an absent axis contributes one "absent" value */
 }
 
-static void axes_of(const spec *s, const proto *p, size_t len[AX_COUNT])
+/* The list axis a of entry p takes its values from. */
+static const axis *axis_of(const spec *s, const proto *p, int a)
 {
-    len[AX_FRICTION] = axis_len(s->friction.n);
-    len[AX_IKE] = axis_len(s->ike.n);
-    len[AX_PDAMP] = axis_len(s->pdamp.n);
-    len[AX_DRAG] = axis_len(s->drag.n);
-    len[AX_STRESS] = axis_len(s->stress.n);
-    len[AX_PINIT] = axis_len(p->p_initial.n);
-    len[AX_PRESSURE] = axis_len(p->pressure.n);
-    len[AX_CYCLES] = axis_len(p->cycles.n);
-    len[AX_STEPS] = axis_len(p->steps.n);
-    len[AX_DPHI] = axis_len(p->dphi.n);
+    return gp_axes[a].at == GP_AXIS_AT_ENTRY ? &p->ax[a] : &s->ax[a];
 }
 
-static double pick(const axis *a, size_t i)
+/* The axes in expansion order (order[]) and their lengths for entry p. */
+static void axes_of(const spec *s, const proto *p, int order[GP_N_AXES], size_t len[GP_N_AXES])
 {
-    return a->n ? a->v[i] : NAN;
+    gp_axes_by_expansion(order);
+    for (int k = 0; k < GP_N_AXES; k++)
+        len[k] = axis_len(axis_of(s, p, order[k])->n);
 }
 
 static void copy_member(cJSON *job, const cJSON *root, const char *key)
@@ -685,6 +734,26 @@ static void copy_member(cJSON *job, const cJSON *root, const char *key)
     const cJSON *x = get(root, key);
     if (x)
         cJSON_AddItemToObject(job, key, cJSON_Duplicate(x, 1));
+}
+
+/* Sets job[dotted path] = value, creating the objects on the way and
+ * replacing what is there (a copied field the axis sweeps). */
+static void set_path(cJSON *job, const char *path, cJSON *value)
+{
+    char head[PATH_LEN];
+    const char *dot = strchr(path, '.');
+    if (!dot) {
+        cJSON_DeleteItemFromObjectCaseSensitive(job, path);
+        cJSON_AddItemToObject(job, path, value);
+        return;
+    }
+    snprintf(head, sizeof head, "%.*s", (int)(dot - path), path);
+    cJSON *inner = cJSON_GetObjectItemCaseSensitive(job, head);
+    if (!cJSON_IsObject(inner)) {
+        cJSON_DeleteItemFromObjectCaseSensitive(job, head);
+        inner = cJSON_AddObjectToObject(job, head);
+    }
+    set_path(inner, dot + 1, value);
 }
 
 /* Every point's job goes through the solver's own parser, so what the
@@ -709,30 +778,18 @@ static cJSON *point_job(const spec *s, const gp_campaign_point *pt)
 {
     cJSON *job = cJSON_CreateObject();
     cJSON_AddNumberToObject(job, "n_particles", s->n_particles);
-    cJSON_AddNumberToObject(job, "friction", pt->friction);
-    cJSON *b = cJSON_AddObjectToObject(job, "barostat");
-    cJSON_AddNumberToObject(b, "pdamp", pt->pdamp);
-    cJSON_AddNumberToObject(b, "drag", pt->drag);
-    cJSON_AddStringToObject(b, "stress", pt->stress);
-    cJSON *pr = cJSON_AddObjectToObject(job, "protocol");
-    cJSON_AddStringToObject(pr, "method", pt->method);
-    if (!isnan(pt->p_initial)) cJSON_AddNumberToObject(pr, "p_initial", pt->p_initial);
-    if (!isnan(pt->pressure)) cJSON_AddNumberToObject(pr, "pressure", pt->pressure);
-    if (pt->cycles) cJSON_AddNumberToObject(pr, "cycles", pt->cycles);
-    if (pt->steps) cJSON_AddNumberToObject(pr, "steps", pt->steps);
-    if (!isnan(pt->dphi)) cJSON_AddNumberToObject(pr, "dphi", pt->dphi);
     for (size_t i = 0; positive_fields[i]; i++)
         copy_member(job, s->root, positive_fields[i]);
     copy_member(job, s->root, "histogram_bins");
     copy_member(job, s->root, "jamming");
     copy_member(job, s->root, "rattlers");
     copy_member(job, s->root, "initial");
-    if (!isnan(pt->initial_kinetic_energy)) {
-        cJSON *init = cJSON_GetObjectItemCaseSensitive(job, "initial");
-        if (!init)
-            init = cJSON_AddObjectToObject(job, "initial");
-        cJSON_AddNumberToObject(init, "kinetic_energy", pt->initial_kinetic_energy);
-    }
+    /* The axes last: their value replaces the list a copied field holds. */
+    for (int a = 0; a < GP_N_AXES; a++)
+        if (gp_axis_values_has(&pt->v, a))
+            set_path(job, gp_axes[a].job_path, gp_axes[a].kind == GP_AXIS_TEXT
+                                                   ? cJSON_CreateString(pt->v.text[a])
+                                                   : cJSON_CreateNumber(pt->v.num[a]));
     return job;
 }
 
@@ -755,9 +812,10 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
 {
     size_t n_points = 0;
     for (size_t k = 0; k < s->n_protos; k++) {
-        size_t len[AX_COUNT], prod = 1;
-        axes_of(s, &s->protos[k], len);
-        for (int a = 0; a < AX_COUNT; a++) {
+        size_t len[GP_N_AXES], prod = 1;
+        int order[GP_N_AXES];
+        axes_of(s, &s->protos[k], order, len);
+        for (int a = 0; a < GP_N_AXES; a++) {
             if (prod > GP_LIMIT_CAMPAIGN_JOBS / len[a])
                 return too_many_jobs(v);
             prod *= len[a];
@@ -774,21 +832,19 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
     size_t ip = 0, ij = 0;
     for (size_t k = 0; k < s->n_protos; k++) {
         const proto *p = &s->protos[k];
-        size_t len[AX_COUNT], idx[AX_COUNT] = {0};
-        axes_of(s, p, len);
+        size_t len[GP_N_AXES], idx[GP_N_AXES] = {0};
+        int order[GP_N_AXES];
+        axes_of(s, p, order, len);
         for (;;) {
             gp_campaign_point *pt = &c->points[ip];
-            snprintf(pt->method, sizeof pt->method, "%s", p->method);
-            pt->friction = pick(&s->friction, idx[AX_FRICTION]);
-            pt->initial_kinetic_energy = pick(&s->ike, idx[AX_IKE]);
-            pt->pdamp = pick(&s->pdamp, idx[AX_PDAMP]);
-            pt->drag = pick(&s->drag, idx[AX_DRAG]);
-            snprintf(pt->stress, sizeof pt->stress, "%s", s->stress.v[idx[AX_STRESS]]);
-            pt->p_initial = pick(&p->p_initial, idx[AX_PINIT]);
-            pt->pressure = pick(&p->pressure, idx[AX_PRESSURE]);
-            pt->cycles = p->cycles.n ? (int)p->cycles.v[idx[AX_CYCLES]] : 0;
-            pt->steps = p->steps.n ? (int)p->steps.v[idx[AX_STEPS]] : 0;
-            pt->dphi = pick(&p->dphi, idx[AX_DPHI]);
+            gp_axis_values_clear(&pt->v);
+            for (int k = 0; k < GP_N_AXES; k++) {
+                const axis *ax = axis_of(s, p, order[k]);
+                if (ax->n && ax->s)
+                    pt->v.text[order[k]] = ax->s[idx[k]];
+                else if (ax->n)
+                    pt->v.num[order[k]] = ax->v[idx[k]];
+            }
             pt->n_jobs = (size_t)s->seeds;
 
             cJSON *job = point_job(s, pt);
@@ -823,7 +879,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
             cJSON_Delete(job);
             ip++;
             c->n_points = ip;
-            int a = AX_COUNT - 1;
+            int a = GP_N_AXES - 1;
             while (a >= 0 && ++idx[a] == len[a])
                 idx[a--] = 0;
             if (a < 0)
@@ -843,7 +899,8 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
             gp_campaign_point *dup = order[i - 1] > order[i] ? order[i - 1] : order[i];
             free(order);
             return fail(v, "$.protocols", "the same point (method %s, friction %g, pressure %g) "
-                        "is given twice", dup->method, dup->friction, dup->pressure);
+                        "is given twice", dup->v.text[GP_AXIS_METHOD], dup->v.num[GP_AXIS_FRICTION],
+                        dup->v.num[GP_AXIS_PRESSURE]);
         }
     free(order);
     return 0;

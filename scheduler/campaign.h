@@ -7,6 +7,7 @@
 #define GP_CAMPAIGN_H
 
 #include <stddef.h>
+#include "axes.h"
 
 /* Defaults of the scheduler's own campaign fields. */
 #define GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS 3
@@ -15,14 +16,11 @@
 #define GP_CAMPAIGN_DEFAULT_THREADS 1
 #define GP_CAMPAIGN_MAX_THREADS 256 /* job.schema.json threads maximum (granpack-solve --threads) */
 
-/* One parameter point: the axis values shared by the seeds of a point.
- * Absent numbers are NaN, absent integers 0, absent stress/method "". */
+/* One parameter point: the axis values (axes.h) shared by the seeds of a
+ * point; its texts are the axis table's static strings. */
 typedef struct {
     char key[65];         /* SHA-256 of the canonical job JSON without its seed */
-    char method[4];
-    double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy;
-    int cycles, steps;
-    char stress[16];
+    gp_axis_values v;
     size_t n_jobs;
 } gp_campaign_point;
 

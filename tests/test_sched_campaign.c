@@ -29,12 +29,12 @@ static void test_campaign_expands_cartesian_product_times_seeds(void **state)
     assert_int_equal(gp_campaign_parse(issue_example, "ex.json", &c, err, sizeof err), 0);
     assert_int_equal(c.n_points, 3);
     assert_int_equal(c.n_jobs, 18);
-    assert_string_equal(c.points[0].method, "I");
-    assert_true(c.points[0].pressure == 1e-2);
-    assert_true(c.points[1].pressure == 1e-3);
-    assert_string_equal(c.points[2].method, "II");
-    assert_true(c.points[2].p_initial == 1e-1);
-    assert_true(isnan(c.points[0].p_initial));
+    assert_string_equal(c.points[0].v.text[GP_AXIS_METHOD], "I");
+    assert_true(c.points[0].v.num[GP_AXIS_PRESSURE] == 1e-2);
+    assert_true(c.points[1].v.num[GP_AXIS_PRESSURE] == 1e-3);
+    assert_string_equal(c.points[2].v.text[GP_AXIS_METHOD], "II");
+    assert_true(c.points[2].v.num[GP_AXIS_P_INITIAL] == 1e-1);
+    assert_true(isnan(c.points[0].v.num[GP_AXIS_P_INITIAL]));
     for (size_t i = 0; i < c.n_jobs; i++) {
         assert_int_equal(c.jobs[i].seed, (int)(i % 6) + 1);
         assert_int_equal(c.jobs[i].point, i / 6);

@@ -251,8 +251,8 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     char *camp = small_campaign(dir, "old", 1, NULL);
     assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
     /* Take it back to what granpack wrote before the Slurm backend (schema 1),
-     * before threads (schema 3), solver revisions (schema 4) and chains of
-     * tasks (schema 5). */
+     * before threads (schema 3), solver revisions (schema 4), chains of
+     * tasks (schema 5) and points as JSON (schema 6). */
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     assert_int_equal(sqlite3_exec(h, "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
@@ -264,6 +264,7 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
                                      "ALTER TABLE attempts DROP COLUMN node;"
                                      "ALTER TABLE attempts DROP COLUMN checkpoint_steps;"
                                      "ALTER TABLE attempts DROP COLUMN solver_revision;"
+                                     "ALTER TABLE points DROP COLUMN axes;"
                                      "PRAGMA user_version = 1;", NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
@@ -273,7 +274,10 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
     assert_non_null(strstr(out, "2 of 2 jobs done"));
     free(out);
-    assert_int_equal(sql(db, "PRAGMA user_version"), 5);
+    assert_int_equal(sql(db, "PRAGMA user_version"), 6);
+    /* version 6: the point's JSON, from its columns */
+    assert_int_equal(sql(db, "SELECT count(*) FROM points WHERE json_extract(axes, '$.method') = 'I'"
+                             " AND json_extract(axes, '$.pressure') = pressure"), 2);
     assert_int_equal(sql(db, "SELECT threads FROM campaigns"), 1); /* version 3: one thread, as before */
     /* version 5: no task_time_limit (a task may take all of time_limit, as before) */
     assert_int_equal(sql(db, "SELECT task_time_limit IS NULL FROM campaigns"), 1);

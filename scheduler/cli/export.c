@@ -31,9 +31,9 @@ static const char help[] =
     "  --allow-mixed   average seeds of a point made by different solver revisions\n"
     "                  (refused by default, exit 2); adds the column solver_revisions\n";
 
-static void header(gp_csv *o, const char *const *extra)
+static void header(gp_csv *o, const gp_stats *st, const char *const *extra)
 {
-    gp_csv_point_header(o, 1);
+    gp_csv_point_header(o, 1, st->axis_set);
     for (size_t i = 0; extra[i]; i++)
         gp_csv_field(o, 0, extra[i]);
 }
@@ -43,7 +43,7 @@ static void header(gp_csv *o, const char *const *extra)
 static void summary(gp_csv *o, const gp_stats *st, int revisions)
 {
     static const char *const cols[] = {"state", "state_index", "n", "seeds", NULL};
-    header(o, cols);
+    header(o, st, cols);
     for (int q = 0; q < GP_Q_COUNT; q++) {
         char c[64];
         snprintf(c, sizeof c, "%s_mean", gp_stats_quantity[q]);
@@ -61,7 +61,7 @@ static void summary(gp_csv *o, const gp_stats *st, int revisions)
         for (; g < st->n_groups && st->groups[g].point == i; g++) {
             const gp_stats_group *gr = &st->groups[g];
             any = 1;
-            gp_csv_point_fields(o, 1, r);
+            gp_csv_point_fields(o, 1, r, st->axis_set);
             gp_csv_field(o, 0, gr->label);
             gp_csv_int(o, gr->idx, 1);
             gp_csv_int(o, gr->n, 1);
@@ -75,7 +75,7 @@ static void summary(gp_csv *o, const gp_stats *st, int revisions)
             gp_csv_eol(o);
         }
         if (!any) {
-            gp_csv_point_fields(o, 1, r);
+            gp_csv_point_fields(o, 1, r, st->axis_set);
             gp_csv_field(o, 0, "");
             gp_csv_field(o, 0, "");
             gp_csv_int(o, 0, 1);
@@ -101,7 +101,7 @@ static int per_job_row(const gp_result_row *r, void *arg)
     if (!p)
         return 0;
     gp_csv *o = x->o;
-    gp_csv_point_fields(o, 1, &p->row);
+    gp_csv_point_fields(o, 1, &p->row, x->st->axis_set);
     gp_csv_int(o, r->job, 1);
     gp_csv_int(o, r->seed, 1);
     gp_csv_field(o, 0, r->st.label);
@@ -124,7 +124,7 @@ static int per_job(gp_csv *o, gp_store *s, long long campaign, const gp_stats *s
     static const char *const cols[] = {"job", "seed", "state", "state_index", "pressure_applied",
                                        "pressure_measured", "phi", "z", "z_all",
                                        "rattler_fraction", "f_slide", "contacts", "t_jam", NULL};
-    header(o, cols);
+    header(o, st, cols);
     gp_csv_eol(o);
     per_job_ctx x = {o, st};
     return gp_store_each_state(s, campaign, per_job_row, &x) < 0 ? -1 : 0;

@@ -31,32 +31,59 @@ static const char *pm(char *buf, size_t len, double mean, double sd, int prec)
     return buf;
 }
 
-static void header(const gp_stats_point *p, int extra, int revs)
+/* Which axes have a column: those of group 0, and each group one of whose
+ * axes some point sets (cycles, steps and dphi only where a protocol has one). */
+static void shown_axes(const gp_stats *st, int shown[GP_N_AXES])
 {
-    printf("\ncampaign %s (id %lld)\n", p->campaign_name, p->row.campaign);
-    printf("%-6s %8s %9s %9s", "method", "friction", "pressure", "p_initial");
-    if (extra)
-        printf(" %6s %5s %6s", "cycles", "steps", "dphi");
-    printf(" %6s %6s %-10s %8s  %-10s %5s  %-19s %-17s %-17s%s\n", "pdamp", "drag", "stress",
-           "init_ke", "state", "n", "phi", "Z", "f_slide", revs ? " revs" : "");
+    for (int a = 0; a < GP_N_AXES; a++) {
+        shown[a] = gp_axes[a].table_group == 0;
+        for (int b = 0; !shown[a] && b < GP_N_AXES; b++)
+            shown[a] = gp_axes[b].table_group == gp_axes[a].table_group && st->axis_set[b];
+    }
 }
 
-static void row(const gp_stats_point *p, const gp_stats_group *g, int extra, int revs)
+static void header(const gp_stats_point *p, const int shown[GP_N_AXES], int revs)
 {
-    char a[32], b[32], c[32], d[32], e[32], f[32], h[32], k[32], phi[64], z[64], fs[64], n[32];
-    const gp_point_row *r = &p->row;
-    printf("%-6s %8s %9s %9s", r->method, gp_cli_num(a, sizeof a, r->friction, 4, "-"),
-           gp_cli_num(b, sizeof b, r->pressure, 4, "-"), gp_cli_num(c, sizeof c, r->p_initial, 4, "-"));
-    if (extra) {
-        snprintf(d, sizeof d, "%d", r->cycles);
-        snprintf(e, sizeof e, "%d", r->steps);
-        printf(" %6s %5s %6s", r->cycles ? d : "-", r->steps ? e : "-",
-               gp_cli_num(f, sizeof f, r->dphi, 3, "-"));
+    int order[GP_N_AXES], first = 1;
+    gp_axes_by_column(order);
+    printf("\ncampaign %s (id %lld)\n", p->campaign_name, p->row.campaign);
+    for (int k = 0; k < GP_N_AXES; k++)
+        if (shown[order[k]]) {
+            printf("%s%*s", first ? "" : " ", gp_axes[order[k]].table_width, gp_axes[order[k]].table_head);
+            first = 0;
+        }
+    printf("  %-10s %5s  %-19s %-17s %-17s%s\n", "state", "n", "phi", "Z", "f_slide", revs ? " revs" : "");
+}
+
+/* Axis a of the point as its table cell ("-" when absent). */
+static const char *cell(char *buf, size_t len, const gp_point_row *r, int a)
+{
+    double v = r->v.num[a];
+    switch (gp_axes[a].kind) {
+    case GP_AXIS_TEXT: return r->v.text[a] ? r->v.text[a] : "-";
+    case GP_AXIS_INTEGER:
+        if (isnan(v))
+            return "-";
+        snprintf(buf, len, "%d", (int)v);
+        return buf;
+    case GP_AXIS_NUMBER: break;
     }
+    return gp_cli_num(buf, len, v, gp_axes[a].table_digits, "-");
+}
+
+static void row(const gp_stats_point *p, const gp_stats_group *g, const int shown[GP_N_AXES], int revs)
+{
+    char v[32], phi[64], z[64], fs[64], n[32];
+    const gp_point_row *r = &p->row;
+    int order[GP_N_AXES], first = 1;
+    gp_axes_by_column(order);
+    for (int k = 0; k < GP_N_AXES; k++)
+        if (shown[order[k]]) {
+            printf("%s%*s", first ? "" : " ", gp_axes[order[k]].table_width, cell(v, sizeof v, r, order[k]));
+            first = 0;
+        }
     snprintf(n, sizeof n, "%d/%d", g ? g->n : 0, r->n_jobs);
-    printf(" %6s %6s %-10s %8s  %-10s %5s  %-19s %-17s %-17s",
-           gp_cli_num(h, sizeof h, r->pdamp, 4, "-"), gp_cli_num(k, sizeof k, r->drag, 4, "-"),
-           r->stress, gp_cli_num(a, sizeof a, r->initial_kinetic_energy, 4, "-"),
+    printf("  %-10s %5s  %-19s %-17s %-17s",
            g ? g->label : "-", n,
            g ? pm(phi, sizeof phi, g->mean[GP_Q_PHI], g->sd[GP_Q_PHI], 5) : "-",
            g ? pm(z, sizeof z, g->mean[GP_Q_Z], g->sd[GP_Q_Z], 3) : "-",
@@ -110,23 +137,19 @@ int gp_cmd_table(int argc, char **argv)
     }
     size_t g = 0;
     long long shown_campaign = -1;
-    int extra = 0;
-    for (size_t i = 0; i < st.n_points; i++) {
-        const gp_point_row *r = &st.points[i].row;
-        if (r->cycles || r->steps || !isnan(r->dphi))
-            extra = 1;
-    }
+    int shown[GP_N_AXES];
+    shown_axes(&st, shown);
     for (size_t i = 0; i < st.n_points; i++) {
         const gp_stats_point *p = &st.points[i];
         if (p->row.campaign != shown_campaign) {
-            header(p, extra, allow_mixed);
+            header(p, shown, allow_mixed);
             shown_campaign = p->row.campaign;
         }
         int any = 0;
         for (; g < st.n_groups && st.groups[g].point == i; g++, any = 1)
-            row(p, &st.groups[g], extra, allow_mixed);
+            row(p, &st.groups[g], shown, allow_mixed);
         if (!any)
-            row(p, NULL, extra, allow_mixed);
+            row(p, NULL, shown, allow_mixed);
     }
     if (st.n_points == 0)
         printf("(no campaigns: granpack submit CAMPAIGN.json)\n");

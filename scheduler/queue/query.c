@@ -92,43 +92,50 @@ int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, s
     return 0;
 }
 
+/* Column i of the SELECT below is axis i - 3: its value in the point's JSON. */
+#define POINT_AXIS_COL 3
+
 int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_point_row *, void *),
                         void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT p.id, p.campaign, c.name, p.method, p.stress, p.friction,"
-                               " p.pressure, p.p_initial, p.dphi, p.pdamp, p.drag,"
-                               " p.initial_kinetic_energy, p.cycles, p.steps,"
-                               " (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
-                               " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
-                               "  AND j.state = 'done'),"
-                               " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
-                               "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
-                               " FROM points p JOIN campaigns c ON c.id = p.campaign"
-                               " WHERE ?1 = 0 OR p.campaign = ?1 ORDER BY p.id");
+    char sql[4096];
+    int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
+    for (int a = 0; a < GP_N_AXES; a++)
+        n += snprintf(sql + n, sizeof sql - (size_t)n, ", json_extract(p.axes, '$.\"%s\"')",
+                      gp_axes[a].name);
+    snprintf(sql + n, sizeof sql - (size_t)n,
+             ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
+             " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
+             "  AND j.state = 'done'),"
+             " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
+             "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
+             " FROM points p JOIN campaigns c ON c.id = p.campaign"
+             " WHERE ?1 = 0 OR p.campaign = ?1 ORDER BY p.id");
+    sqlite3_stmt *st = prep(s, sql);
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
+    const int counts = POINT_AXIS_COL + GP_N_AXES;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_point_row r = {
             .id = sqlite3_column_int64(st, 0),
             .campaign = sqlite3_column_int64(st, 1),
             .campaign_name = col_text(st, 2),
-            .method = col_text(st, 3),
-            .stress = col_text(st, 4),
-            .friction = col_opt_double(st, 5),
-            .pressure = col_opt_double(st, 6),
-            .p_initial = col_opt_double(st, 7),
-            .dphi = col_opt_double(st, 8),
-            .pdamp = col_opt_double(st, 9),
-            .drag = col_opt_double(st, 10),
-            .initial_kinetic_energy = col_opt_double(st, 11),
-            .cycles = sqlite3_column_int(st, 12),
-            .steps = sqlite3_column_int(st, 13),
-            .n_jobs = sqlite3_column_int(st, 14),
-            .n_done = sqlite3_column_int(st, 15),
-            .n_revisions = sqlite3_column_int(st, 16),
+            .n_jobs = sqlite3_column_int(st, counts),
+            .n_done = sqlite3_column_int(st, counts + 1),
+            .n_revisions = sqlite3_column_int(st, counts + 2),
         };
+        gp_axis_values_clear(&r.v);
+        for (int a = 0; a < GP_N_AXES; a++) {
+            int col = POINT_AXIS_COL + a;
+            if (sqlite3_column_type(st, col) == SQLITE_NULL)
+                continue;
+            if (gp_axes[a].kind == GP_AXIS_TEXT)
+                r.v.text[a] = (const char *)sqlite3_column_text(st, col);
+            else
+                r.v.num[a] = sqlite3_column_double(st, col);
+        }
         stop = fn(&r, arg);
     }
     return walk_end(s, st, rc, stop, "list points");

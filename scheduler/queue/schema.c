@@ -90,9 +90,26 @@ static const char schema_v5_sql[] =
     "ALTER TABLE attempts ADD COLUMN node TEXT;"
     "ALTER TABLE attempts ADD COLUMN checkpoint_steps INTEGER;";
 
+/* Version 6, one description of a point: its axis values as a JSON object
+ * keyed by axis name (axes.h; absent axes left out), which the readers
+ * query with json_extract, so that an axis added to the table needs no new
+ * column.  Filled here from the columns of versions 1-5, which stay and are
+ * still written for the axes that have one (readers that query them
+ * directly).  A REAL goes in with printf %!.17g, which reads back as the
+ * same double (json_object's own text keeps 15 digits). */
+#define REAL_JSON(c) " CASE WHEN " c " IS NULL THEN NULL ELSE json(printf('%!.17g', " c ")) END"
+static const char schema_v6_sql[] =
+    "ALTER TABLE points ADD COLUMN axes TEXT;"
+    "UPDATE points SET axes = json_patch('{}', json_object("
+    " 'method', method, 'friction'," REAL_JSON("friction") ", 'pressure'," REAL_JSON("pressure") ","
+    " 'p_initial'," REAL_JSON("p_initial") ", 'cycles', nullif(cycles, 0),"
+    " 'steps', nullif(steps, 0), 'dphi'," REAL_JSON("dphi") ", 'pdamp'," REAL_JSON("pdamp") ","
+    " 'drag'," REAL_JSON("drag") ", 'stress', nullif(stress, ''),"
+    " 'initial_kinetic_energy'," REAL_JSON("initial_kinetic_energy") "));";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
-                                                                schema_v4_sql, schema_v5_sql};
+                                                                schema_v4_sql, schema_v5_sql, schema_v6_sql};
 
 static int user_version(gp_store *s, int *v)
 {

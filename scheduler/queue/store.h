@@ -174,12 +174,13 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
 int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n);
 int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed);
 
+/* A point's axis values come from its JSON (points.axes, schema version 6:
+ * keys are the axis names of axes.h), so an axis added to the table needs no
+ * new column; texts live until the callback returns. */
 typedef struct {
     long long id, campaign;
     const char *campaign_name;
-    const char *method, *stress;
-    double friction, pressure, p_initial, dphi, pdamp, drag, initial_kinetic_energy; /* NaN absent */
-    int cycles, steps;                                                               /* 0 absent */
+    gp_axis_values v;         /* indexed by axis (axes.h); NaN / NULL absent */
     int n_jobs, n_done;
     int n_revisions;          /* solver revisions of its done jobs (an unknown one counts) */
 } gp_point_row;

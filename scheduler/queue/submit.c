@@ -4,6 +4,8 @@
 #include "gp_limits.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
+
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -64,12 +66,40 @@ static int upsert_campaign(gp_store *s, const gp_campaign *c, const char *source
     return 0;
 }
 
+/* The point's axis values as canonical JSON keyed by axis name (absent ones
+ * left out): what gp_store_each_point reads.  NULL when out of memory. */
+static char *point_json(const gp_campaign_point *p)
+{
+    cJSON *o = cJSON_CreateObject();
+    for (int a = 0; o && a < GP_N_AXES; a++)
+        if (gp_axis_values_has(&p->v, a))
+            cJSON_AddItemToObject(o, gp_axes[a].name, gp_axes[a].kind == GP_AXIS_TEXT
+                                                          ? cJSON_CreateString(p->v.text[a])
+                                                          : cJSON_CreateNumber(p->v.num[a]));
+    char *text = o ? gp_util_json_canonical(o) : NULL;
+    cJSON_Delete(o);
+    return text;
+}
+
+/* INSERT of a point: campaign, key, its JSON, then the columns of schema
+ * versions 1-5 of the axes that have one, in table order. */
+static sqlite3_stmt *prep_insert_point(gp_store *s)
+{
+    char sql[2048], values[512];
+    int n = snprintf(sql, sizeof sql, "INSERT OR IGNORE INTO points (campaign, key, axes");
+    int m = snprintf(values, sizeof values, ") VALUES (?1, ?2, ?3");
+    for (int a = 0, i = 4; a < GP_N_AXES; a++)
+        if (gp_axes[a].legacy_column) {
+            n += snprintf(sql + n, sizeof sql - (size_t)n, ", %s", gp_axes[a].name);
+            m += snprintf(values + m, sizeof values - (size_t)m, ", ?%d", i++);
+        }
+    snprintf(sql + n, sizeof sql - (size_t)n, "%s)", values);
+    return prep(s, sql);
+}
+
 static int insert_points(gp_store *s, const gp_campaign *c, long long cid, long long *point_ids)
 {
-    sqlite3_stmt *ins = prep(s, "INSERT OR IGNORE INTO points (campaign, key, method, friction,"
-                                " pressure, p_initial, cycles, steps, dphi, pdamp, drag, stress,"
-                                " initial_kinetic_energy) VALUES"
-                                " (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12, ?13)");
+    sqlite3_stmt *ins = prep_insert_point(s);
     sqlite3_stmt *sel = prep(s, "SELECT id FROM points WHERE campaign = ?1 AND key = ?2");
     int rc = ins && sel ? 0 : -1;
     for (size_t i = 0; rc == 0 && i < c->n_points; i++) {
@@ -77,17 +107,22 @@ static int insert_points(gp_store *s, const gp_campaign *c, long long cid, long 
         sqlite3_reset(ins);
         sqlite3_bind_int64(ins, 1, cid);
         sqlite3_bind_text(ins, 2, p->key, -1, SQLITE_STATIC);
-        sqlite3_bind_text(ins, 3, p->method, -1, SQLITE_STATIC);
-        bind_opt_double(ins, 4, p->friction);
-        bind_opt_double(ins, 5, p->pressure);
-        bind_opt_double(ins, 6, p->p_initial);
-        bind_opt_int(ins, 7, p->cycles);
-        bind_opt_int(ins, 8, p->steps);
-        bind_opt_double(ins, 9, p->dphi);
-        bind_opt_double(ins, 10, p->pdamp);
-        bind_opt_double(ins, 11, p->drag);
-        sqlite3_bind_text(ins, 12, p->stress, -1, SQLITE_STATIC);
-        bind_opt_double(ins, 13, p->initial_kinetic_energy);
+        char *json = point_json(p);
+        if (!json) {
+            rc = seterr(s, "out of memory");
+            break;
+        }
+        sqlite3_bind_text(ins, 3, json, -1, free);
+        for (int a = 0, k = 4; a < GP_N_AXES; a++) {
+            if (!gp_axes[a].legacy_column)
+                continue;
+            if (gp_axes[a].kind == GP_AXIS_TEXT)
+                sqlite3_bind_text(ins, k++, p->v.text[a], -1, SQLITE_STATIC); /* NULL binds NULL */
+            else if (gp_axes[a].kind == GP_AXIS_INTEGER)
+                bind_opt_int(ins, k++, isnan(p->v.num[a]) ? 0 : (int)p->v.num[a]);
+            else
+                bind_opt_double(ins, k++, p->v.num[a]);
+        }
         if (sqlite3_step(ins) != SQLITE_DONE) {
             rc = dberr(s, "insert point");
             break;

@@ -4,6 +4,7 @@
 #include "util.h"
 
 #include <errno.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,29 +61,38 @@ void gp_csv_eol(gp_csv *o)
     put(o, "\r\n", 2);
 }
 
-void gp_csv_point_header(gp_csv *o, int first)
+/* Whether axis a has a column: always, or when some point of the output sets it. */
+static int has_column(int a, const int set[GP_N_AXES])
 {
-    static const char *const cols[] = {"campaign", "method", "friction", "pressure",
-                                       "p_initial", "cycles", "steps", "dphi", "pdamp", "drag",
-                                       "stress", "initial_kinetic_energy", NULL};
-    for (size_t i = 0; cols[i]; i++)
-        gp_csv_field(o, first && i == 0, cols[i]);
+    return !gp_axes[a].csv_when_set || set[a];
 }
 
-void gp_csv_point_fields(gp_csv *o, int first, const gp_point_row *r)
+void gp_csv_point_header(gp_csv *o, int first, const int set[GP_N_AXES])
 {
+    int order[GP_N_AXES];
+    gp_axes_by_column(order);
+    gp_csv_field(o, first, "campaign");
+    for (int k = 0; k < GP_N_AXES; k++)
+        if (has_column(order[k], set))
+            gp_csv_field(o, 0, gp_axes[order[k]].name);
+}
+
+void gp_csv_point_fields(gp_csv *o, int first, const gp_point_row *r, const int set[GP_N_AXES])
+{
+    int order[GP_N_AXES];
+    gp_axes_by_column(order);
     gp_csv_field(o, first, r->campaign_name);
-    gp_csv_field(o, 0, r->method);
-    gp_csv_num(o, r->friction);
-    gp_csv_num(o, r->pressure);
-    gp_csv_num(o, r->p_initial);
-    gp_csv_int(o, r->cycles, r->cycles != 0);
-    gp_csv_int(o, r->steps, r->steps != 0);
-    gp_csv_num(o, r->dphi);
-    gp_csv_num(o, r->pdamp);
-    gp_csv_num(o, r->drag);
-    gp_csv_field(o, 0, r->stress);
-    gp_csv_num(o, r->initial_kinetic_energy);
+    for (int k = 0; k < GP_N_AXES; k++) {
+        int a = order[k];
+        if (!has_column(a, set))
+            continue;
+        double v = r->v.num[a];
+        switch (gp_axes[a].kind) {
+        case GP_AXIS_TEXT: gp_csv_field(o, 0, r->v.text[a] ? r->v.text[a] : ""); break;
+        case GP_AXIS_INTEGER: gp_csv_int(o, isnan(v) ? 0 : (long long)v, !isnan(v)); break;
+        case GP_AXIS_NUMBER: gp_csv_num(o, v); break;
+        }
+    }
 }
 
 int gp_csv_write(const gp_csv *o, const char *path)

@@ -28,11 +28,14 @@ void gp_csv_int(gp_csv *o, long long v, int present);
 
 void gp_csv_eol(gp_csv *o);
 
-/* The point's parameter columns (campaign, method, friction, pressure,
- * p_initial, cycles, steps, dphi, pdamp, drag, stress,
- * initial_kinetic_energy): header and values; `first` when they start the row. */
-void gp_csv_point_header(gp_csv *o, int first);
-void gp_csv_point_fields(gp_csv *o, int first, const gp_point_row *r);
+/* The point's parameter columns: campaign, then the axes (axes.h) in
+ * column order (method, friction, pressure, p_initial, cycles, steps, dphi,
+ * pdamp, drag, stress, initial_kinetic_energy, then those added later,
+ * which have a column only where set[axis], i.e. some point of the output
+ * sets them: gp_stats.axis_set).  Header and values; `first` when they
+ * start the row. */
+void gp_csv_point_header(gp_csv *o, int first, const int set[GP_N_AXES]);
+void gp_csv_point_fields(gp_csv *o, int first, const gp_point_row *r, const int set[GP_N_AXES]);
 
 /* Writes the text to path atomically.  Returns 0, or -1 with errno set
  * (ENOMEM when the text is incomplete). */

@@ -31,18 +31,18 @@
  * fit the 1200 px width of report/plot.c's figures. */
 #define TITLE_WIDTH 96
 
-static const struct {
-    const char *title; /* printf format of the legend or title part */
-    const char *tag;   /* file-name prefix of the value */
-} dims[GP_DIM_COUNT] = {
-    /* gnuplot enhanced text (report/plot.h), the glyphs of the axis labels */
-    [GP_DIM_METHOD] = {"method %s", ""},           [GP_DIM_P_INITIAL] = {"P_{a,0} = %s", "p0-"},
-    [GP_DIM_PRESSURE] = {"P_a = %s", "p-"},        [GP_DIM_CYCLES] = {"%s cycles", "cycles-"},
-    [GP_DIM_STEPS] = {"%s steps", "steps-"},       [GP_DIM_DPHI] = {"Δφ = %s", "dphi-"},
-    [GP_DIM_FRICTION] = {"μ = %s", "mu-"},         [GP_DIM_KE] = {"U_i^{kin} = %s", "ke-"},
-    [GP_DIM_PDAMP] = {"P_{damp} = %s", "pdamp-"},  [GP_DIM_DRAG] = {"f_{drag} = %s", "drag-"},
-    [GP_DIM_STRESS] = {"stress %s", ""},           [GP_DIM_NCYCLE] = {"N_{cycle} = %s", "n-"},
-};
+/* The legend or title part (a printf format of gnuplot enhanced text,
+ * report/plot.h) and file-name prefix of dimension d: the axis table's, and
+ * the method III cycle number's. */
+static const char *dim_title(int d)
+{
+    return d < GP_N_AXES ? gp_axes[d].dim_title : "N_{cycle} = %s";
+}
+
+static const char *dim_tag(int d)
+{
+    return d < GP_N_AXES ? gp_axes[d].dim_tag : "n-";
+}
 
 void gp_report_plain(const char *markup, char *out, size_t len)
 {
@@ -62,21 +62,12 @@ static const char *dim_value(const gp_report *r, const gp_report_entry *e, int d
 {
     const gp_point_row *p = &r->st->points[e->point].row;
     double v = NAN;
-    switch ((gp_report_dim)d) {
-    case GP_DIM_METHOD: return gp_plot_literal(p->method, b, len);
-    case GP_DIM_STRESS: return gp_plot_literal(p->stress, b, len);
-    case GP_DIM_P_INITIAL: v = p->p_initial; break;
-    case GP_DIM_PRESSURE: v = p->pressure; break;
-    case GP_DIM_CYCLES: v = p->cycles ? p->cycles : NAN; break;
-    case GP_DIM_STEPS: v = p->steps ? p->steps : NAN; break;
-    case GP_DIM_DPHI: v = p->dphi; break;
-    case GP_DIM_FRICTION: v = p->friction; break;
-    case GP_DIM_KE: v = p->initial_kinetic_energy; break;
-    case GP_DIM_PDAMP: v = p->pdamp; break;
-    case GP_DIM_DRAG: v = p->drag; break;
-    case GP_DIM_NCYCLE: v = e->n_cycle ? e->n_cycle : NAN; break;
-    case GP_DIM_COUNT: break;
-    }
+    if (d == GP_DIM_NCYCLE)
+        v = e->n_cycle ? e->n_cycle : NAN;
+    else if (gp_axes[d].kind == GP_AXIS_TEXT)
+        return gp_plot_literal(p->v.text[d] ? p->v.text[d] : "", b, len);
+    else
+        v = p->v.num[d];
     if (isnan(v))
         b[0] = '\0';
     else
@@ -188,7 +179,7 @@ static void describe(const gp_report *r, const gp_report_entry *e, const size_t 
         if (at)
             at += (size_t)snprintf(out + at, len - at, ", ");
         if (at < len)
-            at += (size_t)snprintf(out + at, len - at, dims[d].title, v);
+            at += (size_t)snprintf(out + at, len - at, dim_title(d), v);
     }
 }
 
@@ -257,7 +248,7 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
     snprintf(f->stem, sizeof f->stem, "%s", f->kind->stem);
     for (int d = 0; d < GP_DIM_COUNT; d++)
         if ((across & GP_DIM(d)) && *dim_value(r, first, d, v, sizeof v)) {
-            file_tag(tag, sizeof tag, dims[d].tag, v);
+            file_tag(tag, sizeof tag, dim_tag(d), v);
             strncat(f->stem, tag, sizeof f->stem - strlen(f->stem) - 1);
         }
     snprintf(f->name, sizeof f->name, "%s/%s", r->dir, f->stem);
@@ -300,17 +291,17 @@ static void row_head(gp_csv *o, const gp_report *r, const char *series, const gp
     char plain[TITLE_LEN];
     gp_report_plain(series, plain, sizeof plain);
     gp_csv_field(o, 1, plain);
-    gp_csv_point_fields(o, 0, &r->st->points[e->point].row);
+    gp_csv_point_fields(o, 0, &r->st->points[e->point].row, r->st->axis_set);
     const gp_stats_group *g = e->group >= 0 ? &r->st->groups[e->group] : NULL;
     gp_csv_field(o, 0, g ? g->label : "");
     gp_csv_int(o, g ? g->idx : 0, g != NULL);
     gp_csv_int(o, g ? g->n : 0, g != NULL);
 }
 
-static void header_head(gp_csv *o)
+static void header_head(gp_csv *o, const gp_report *r)
 {
     gp_csv_field(o, 1, "series");
-    gp_csv_point_header(o, 0);
+    gp_csv_point_header(o, 0, r->st->axis_set);
     gp_csv_field(o, 0, "state");
     gp_csv_field(o, 0, "state_index");
     gp_csv_field(o, 0, "n");
@@ -553,7 +544,7 @@ static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry
 
 static void emit_points(gp_report *r, figure *f)
 {
-    header_head(&f->csv);
+    header_head(&f->csv, r);
     f->kind->columns(r, NULL, &f->csv);
     gp_csv_eol(&f->csv);
     for (size_t k = 0; k < f->n_series; k++)
@@ -589,7 +580,7 @@ static void emit_histograms(gp_report *r, figure *f)
 {
     static const char *const cols[] = {"seeds_in_histogram", "bin_lo", "bin_hi", "probability_mean",
                                        "probability_std", "density_mean", "density_std", NULL};
-    header_head(&f->csv);
+    header_head(&f->csv, r);
     for (size_t c = 0; cols[c]; c++)
         gp_csv_field(&f->csv, 0, cols[c]);
     gp_csv_eol(&f->csv);
@@ -680,7 +671,7 @@ int gp_report_fit_cycles(gp_report *r)
     double *n = malloc((st->n_groups + 1) * sizeof *n), *phi = malloc((st->n_groups + 1) * sizeof *phi);
     int rc = r->fits && n && phi ? 0 : -1;
     for (size_t p = 0; rc == 0 && p < st->n_points; p++) {
-        if (strcmp(st->points[p].method, "III") != 0)
+        if (strcmp(st->points[p].text[GP_AXIS_METHOD], "III") != 0)
             continue;
         size_t m = 0;
         for (size_t g = 0; g < st->n_groups; g++) {

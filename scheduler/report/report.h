@@ -19,11 +19,15 @@
 #include "report/fit.h"
 #include "report/stats.h"
 
-/* Parameter dimensions of a point; GP_DIM_NCYCLE is the cycle number of a
- * method III state (absent for other methods). */
+/* Parameter dimensions of a point: its axes (axes.h, dimension d is axis
+ * d, in that order titles name them), then GP_DIM_NCYCLE, the cycle number
+ * of a method III state (absent for other methods). */
 typedef enum {
-    GP_DIM_METHOD, GP_DIM_P_INITIAL, GP_DIM_PRESSURE, GP_DIM_CYCLES, GP_DIM_STEPS, GP_DIM_DPHI,
-    GP_DIM_FRICTION, GP_DIM_KE, GP_DIM_PDAMP, GP_DIM_DRAG, GP_DIM_STRESS, GP_DIM_NCYCLE, GP_DIM_COUNT
+    GP_DIM_METHOD = GP_AXIS_METHOD, GP_DIM_P_INITIAL = GP_AXIS_P_INITIAL,
+    GP_DIM_PRESSURE = GP_AXIS_PRESSURE, GP_DIM_CYCLES = GP_AXIS_CYCLES, GP_DIM_STEPS = GP_AXIS_STEPS,
+    GP_DIM_DPHI = GP_AXIS_DPHI, GP_DIM_FRICTION = GP_AXIS_FRICTION, GP_DIM_KE = GP_AXIS_KE,
+    GP_DIM_PDAMP = GP_AXIS_PDAMP, GP_DIM_DRAG = GP_AXIS_DRAG, GP_DIM_STRESS = GP_AXIS_STRESS,
+    GP_DIM_NCYCLE = GP_N_AXES, GP_DIM_COUNT
 } gp_report_dim;
 
 #define GP_DIM(d) (1u << (d))

@@ -28,7 +28,7 @@ static const int shown_cycles[] = {1, 10, 100, 1000};
 
 static int is_method(const gp_report *r, size_t p, const char *m)
 {
-    return strcmp(r->st->points[p].method, m) == 0;
+    return strcmp(r->st->points[p].text[GP_AXIS_METHOD], m) == 0;
 }
 
 /* Methods I-IV end at an applied pressure; V at a volume. */
@@ -295,7 +295,7 @@ static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycle
         long end = gp_report_end_state(r, p);
         if (end < 0 || !pressure_controlled(r, p))
             continue;
-        double x = r->st->points[p].row.pressure;
+        double x = r->st->points[p].row.v.num[GP_AXIS_PRESSURE];
         for (size_t g = 0; with_cycles && g < r->st->n_groups; g++) {
             if (r->st->groups[g].point != p || (long)g == end)
                 continue;
@@ -316,7 +316,7 @@ static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
     for (size_t p = 0; p < r->st->n_points; p++) {
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) &&
-            push(v, at(r, entry(r, p, end), r->st->points[p].row.friction, q_x, q_y)) != 0)
+            push(v, at(r, entry(r, p, end), r->st->points[p].row.v.num[GP_AXIS_FRICTION], q_x, q_y)) != 0)
             return -1;
     }
     return 0;
@@ -352,7 +352,7 @@ static int kww_params(const gp_report *r, entries *v, int k)
             continue;
         gp_report_entry e = entry(r, p, -1);
         const gp_fit_result *f = &r->fits[p][GP_FIT_KWW];
-        e.x = r->st->points[p].row.pressure;
+        e.x = r->st->points[p].row.v.num[GP_AXIS_PRESSURE];
         e.y = f->params[k];  /* NaN when not fitted */
         e.yerr = f->errors[k];
         if (push(v, e) != 0)
@@ -366,7 +366,7 @@ static int histograms(const gp_report *r, entries *v)
     for (size_t p = 0; p < r->st->n_points; p++) {
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) && r->det[end].nbins > 0 &&
-            r->st->points[p].row.friction > 0 && push(v, entry(r, p, end)) != 0)
+            r->st->points[p].row.v.num[GP_AXIS_FRICTION] > 0 && push(v, entry(r, p, end)) != 0)
             return -1;
     }
     return 0;
@@ -397,7 +397,7 @@ static int write_fit_table(gp_report *r, gp_fit_model m)
 {
     gp_csv o = {0};
     char c[64], path[PATH_MAX];
-    gp_csv_point_header(&o, 1);
+    gp_csv_point_header(&o, 1, r->st->axis_set);
     gp_csv_field(&o, 0, "cycles_fitted");
     gp_csv_field(&o, 0, "status");
     for (size_t k = 0; gp_fit_param_name(m, k); k++) {
@@ -413,7 +413,7 @@ static int write_fit_table(gp_report *r, gp_fit_model m)
         if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
             continue;
         const gp_fit_result *f = &r->fits[p][m];
-        gp_csv_point_fields(&o, 1, &r->st->points[p].row);
+        gp_csv_point_fields(&o, 1, &r->st->points[p].row, r->st->axis_set);
         gp_csv_int(&o, (long long)f->n_points, 1);
         gp_csv_field(&o, 0, fit_status(f));
         for (size_t k = 0; k < f->n_params; k++) {

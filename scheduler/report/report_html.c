@@ -202,15 +202,15 @@ static void provenance(FILE *f, gp_store *s, long long id)
 static void point_cells(FILE *f, const gp_point_row *p)
 {
     fputs("<td class=\"t\">", f);
-    esc(f, p->method);
+    esc(f, p->v.text[GP_AXIS_METHOD]);
     fputs("</td><td class=\"t\">", f);
-    esc(f, p->stress);
+    esc(f, p->v.text[GP_AXIS_STRESS]);
     fputs("</td>", f);
-    num(f, p->friction);
-    num(f, p->pressure);
-    num(f, p->p_initial);
-    num(f, p->drag);
-    num(f, p->initial_kinetic_energy);
+    num(f, p->v.num[GP_AXIS_FRICTION]);
+    num(f, p->v.num[GP_AXIS_PRESSURE]);
+    num(f, p->v.num[GP_AXIS_P_INITIAL]);
+    num(f, p->v.num[GP_AXIS_DRAG]);
+    num(f, p->v.num[GP_AXIS_KE]);
 }
 
 static const char point_header[] = "<th class=\"t\">method</th><th class=\"t\">stress</th><th>μ</th><th>P_a</th>"
@@ -224,9 +224,9 @@ static void seeds_done(FILE *f, const gp_report *r)
         const gp_point_row *p = &r->st->points[i].row;
         fputs("<tr>", f);
         point_cells(f, p);
-        num(f, p->cycles ? p->cycles : NAN);
-        num(f, p->steps ? p->steps : NAN);
-        num(f, p->dphi);
+        num(f, p->v.num[GP_AXIS_CYCLES]);
+        num(f, p->v.num[GP_AXIS_STEPS]);
+        num(f, p->v.num[GP_AXIS_DPHI]);
         fprintf(f, "<td>%d</td><td>%d</td></tr>\n", p->n_done, p->n_jobs);
     }
     fputs("</table>\n", f);
@@ -265,7 +265,7 @@ static void fits(FILE *f, const gp_report *r)
     for (size_t p = 0; r->fits && p < r->st->n_points; p++)
         for (int m = GP_FIT_KWW; m <= GP_FIT_LOG; m++) {
             const gp_fit_result *fr = &r->fits[p][m];
-            if (strcmp(r->st->points[p].method, "III") != 0 || fr->n_points == 0)
+            if (strcmp(r->st->points[p].text[GP_AXIS_METHOD], "III") != 0 || fr->n_points == 0)
                 continue;
             if (!any++)
                 fprintf(f, "<table><tr>%s<th class=\"t\">law</th><th>cycles</th><th class=\"t\">status</th>"

@@ -210,7 +210,7 @@ static const gp_point_row *row(const gp_report *r, size_t p)
 
 static int is(const gp_report *r, size_t p, const char *m)
 {
-    return strcmp(r->st->points[p].method, m) == 0;
+    return strcmp(r->st->points[p].text[GP_AXIS_METHOD], m) == 0;
 }
 
 static const gp_stats_group *end_of(const gp_report *r, size_t p)
@@ -224,28 +224,28 @@ typedef void (*name_fn)(const gp_report *r, size_t p, char *out, size_t len, int
 static void by_method(const gp_report *r, size_t p, char *out, size_t len, int *style, int *dash)
 {
     const gp_point_row *w = row(r, p);
-    if (isnan(w->p_initial))
-        snprintf(out, len, "method %s", w->method);
+    if (isnan(w->v.num[GP_AXIS_P_INITIAL]))
+        snprintf(out, len, "method %s", w->v.text[GP_AXIS_METHOD]);
     else
-        snprintf(out, len, "method %s, P_{a,0} = %g", w->method, w->p_initial);
+        snprintf(out, len, "method %s, P_{a,0} = %g", w->v.text[GP_AXIS_METHOD], w->v.num[GP_AXIS_P_INITIAL]);
     *style = 0, *dash = 0;
 }
 
 static void by_ke(const gp_report *r, size_t p, char *out, size_t len, int *style, int *dash)
 {
-    snprintf(out, len, "U_i^{kin} = %g", row(r, p)->initial_kinetic_energy);
+    snprintf(out, len, "U_i^{kin} = %g", row(r, p)->v.num[GP_AXIS_KE]);
     *style = 0, *dash = 0;
 }
 
 static void by_drag(const gp_report *r, size_t p, char *out, size_t len, int *style, int *dash)
 {
-    snprintf(out, len, "f_{drag} = %g", row(r, p)->drag);
+    snprintf(out, len, "f_{drag} = %g", row(r, p)->v.num[GP_AXIS_DRAG]);
     *style = 0, *dash = 0;
 }
 
 static void by_pressure(const gp_report *r, size_t p, char *out, size_t len, int *style, int *dash)
 {
-    snprintf(out, len, "P_a = %g", row(r, p)->pressure);
+    snprintf(out, len, "P_a = %g", row(r, p)->v.num[GP_AXIS_PRESSURE]);
     *style = 0, *dash = 0;
 }
 
@@ -258,13 +258,13 @@ static void by_friction_stress(const gp_report *r, size_t p, char *out, size_t l
     double mu[8];
     size_t nmu = 0;
     for (size_t q = 0; q < p; q++)
-        rank(mu, &nmu, 8, row(r, q)->friction);
-    *style = rank(mu, &nmu, 8, w->friction) + 1;
+        rank(mu, &nmu, 8, row(r, q)->v.num[GP_AXIS_FRICTION]);
+    *style = rank(mu, &nmu, 8, w->v.num[GP_AXIS_FRICTION]) + 1;
     char lit[32];
-    snprintf(out, len, "μ = %g, %s", w->friction, gp_plot_literal(w->stress, lit, sizeof lit));
+    snprintf(out, len, "μ = %g, %s", w->v.num[GP_AXIS_FRICTION], gp_plot_literal(w->v.text[GP_AXIS_STRESS], lit, sizeof lit));
     *dash = 0;
     for (int i = 0; i < 3; i++)
-        if (strcmp(w->stress, modes[i]) == 0)
+        if (strcmp(w->v.text[GP_AXIS_STRESS], modes[i]) == 0)
             *dash = i;
 }
 
@@ -284,9 +284,9 @@ static void end_states(paper *pp, size_t k, int q, const char *only, name_fn nam
     }
 }
 
-static double x_pressure(const gp_report *r, size_t p) { return row(r, p)->pressure; }
-static double x_friction(const gp_report *r, size_t p) { return row(r, p)->friction; }
-static double x_ke(const gp_report *r, size_t p) { return row(r, p)->initial_kinetic_energy; }
+static double x_pressure(const gp_report *r, size_t p) { return row(r, p)->v.num[GP_AXIS_PRESSURE]; }
+static double x_friction(const gp_report *r, size_t p) { return row(r, p)->v.num[GP_AXIS_FRICTION]; }
+static double x_ke(const gp_report *r, size_t p) { return row(r, p)->v.num[GP_AXIS_KE]; }
 
 static gp_plot_spec axes_of(const char *x, const char *y, int logx)
 {
@@ -342,7 +342,7 @@ static void fig3_cycles(paper *pp)
         for (int i = 0; k && i < 4; i++)
             if (k == shown[i]) {
                 snprintf(t, sizeof t, "method III, N_{cycle} = %d", k);
-                add(pp, series(pp, 1, t, i + 3, 0), row(r, gr->point)->pressure, gr->mean[GP_Q_PHI],
+                add(pp, series(pp, 1, t, i + 3, 0), row(r, gr->point)->v.num[GP_AXIS_PRESSURE], gr->mean[GP_Q_PHI],
                     gr->sd[GP_Q_PHI]);
             }
     }
@@ -373,9 +373,9 @@ static void fig3(paper *pp)
         if (!is(r, p, "IV") && !is(r, p, "V"))
             continue;
         if (is(r, p, "V"))
-            snprintf(t, sizeof t, "method V, Δφ = %g", row(r, p)->dphi);
+            snprintf(t, sizeof t, "method V, Δφ = %g", row(r, p)->v.num[GP_AXIS_DPHI]);
         else
-            snprintf(t, sizeof t, "method IV, %d steps", row(r, p)->steps);
+            snprintf(t, sizeof t, "method IV, %d steps", (int)row(r, p)->v.num[GP_AXIS_STEPS]);
         add(pp, series(pp, 2, t, is(r, p, "V") ? 2 : 1, 0), gr->mean[GP_Q_PRESSURE], gr->mean[GP_Q_PHI],
             gr->sd[GP_Q_PHI]);
     }
@@ -398,7 +398,7 @@ static void fig4(paper *pp)
         int k = gp_report_cycle_of(gr->label);
         if (!k || !is(r, gr->point, "III"))
             continue;
-        snprintf(t, sizeof t, "P_a = %g", row(r, gr->point)->pressure);
+        snprintf(t, sizeof t, "P_a = %g", row(r, gr->point)->v.num[GP_AXIS_PRESSURE]);
         pseries *s = series(pp, 0, t, 0, 0);
         if (s && r->fits && r->fits[gr->point][GP_FIT_KWW].converged)
             s->fit = &r->fits[gr->point][GP_FIT_KWW];
@@ -417,12 +417,12 @@ static void fig4(paper *pp)
         if (!is(r, p, "III") || !f->converged)
             continue;
         fitted++;
-        add(pp, series(pp, 1, "α (left axis)", 2, 0), row(r, p)->pressure, f->params[GP_KWW_ALPHA],
+        add(pp, series(pp, 1, "α (left axis)", 2, 0), row(r, p)->v.num[GP_AXIS_PRESSURE], f->params[GP_KWW_ALPHA],
             f->errors[GP_KWW_ALPHA]);
         pseries *b = series(pp, 1, "β (right axis)", 1, 0);
         if (b)
             b->y2 = 1;
-        add(pp, b, row(r, p)->pressure, f->params[GP_KWW_BETA], f->errors[GP_KWW_BETA]);
+        add(pp, b, row(r, p)->v.num[GP_AXIS_PRESSURE], f->params[GP_KWW_BETA], f->errors[GP_KWW_BETA]);
     }
     gp_plot_spec in = axes_of("P_a (k_n/d)", "KWW α", 1);
     in.y2label = "KWW β";
@@ -459,14 +459,14 @@ static void fig5(paper *pp)
     double lo = INFINITY, hi = -INFINITY;
     for (size_t p = 0; p < r->st->n_points; p++)
         if (end_of(r, p))
-            lo = fmin(lo, row(r, p)->pressure), hi = fmax(hi, row(r, p)->pressure);
+            lo = fmin(lo, row(r, p)->v.num[GP_AXIS_PRESSURE]), hi = fmax(hi, row(r, p)->v.num[GP_AXIS_PRESSURE]);
     char t[NAME_LEN];
     for (size_t p = 0; pp->np == 2 && p < r->st->n_points; p++) {
         const gp_stats_group *g = end_of(r, p);
-        if (!g || (row(r, p)->pressure != lo && row(r, p)->pressure != hi))
+        if (!g || (row(r, p)->v.num[GP_AXIS_PRESSURE] != lo && row(r, p)->v.num[GP_AXIS_PRESSURE] != hi))
             continue;
-        snprintf(t, sizeof t, "P_a = %g", row(r, p)->pressure);
-        add(pp, series(pp, 2, t, row(r, p)->pressure == lo ? 4 : 5, 0), x_ke(r, p), g->mean[GP_Q_PHI],
+        snprintf(t, sizeof t, "P_a = %g", row(r, p)->v.num[GP_AXIS_PRESSURE]);
+        add(pp, series(pp, 2, t, row(r, p)->v.num[GP_AXIS_PRESSURE] == lo ? 4 : 5, 0), x_ke(r, p), g->mean[GP_Q_PHI],
             g->sd[GP_Q_PHI]);
     }
     gp_plot_spec in = axes_of("U_i^{kin} (k_n d^2)", "φ", 0);
@@ -490,8 +490,8 @@ static void fig6(paper *pp)
         const gp_stats_group *g = end_of(r, p);
         int style, dash;
         by_pressure(r, p, t, sizeof t, &style, &dash);
-        if (g && row(r, p)->friction > 0)
-            add(pp, series(pp, 1, t, 0, 0), row(r, p)->friction, g->mean[GP_Q_PHI], g->sd[GP_Q_PHI]);
+        if (g && row(r, p)->v.num[GP_AXIS_FRICTION] > 0)
+            add(pp, series(pp, 1, t, 0, 0), row(r, p)->v.num[GP_AXIS_FRICTION], g->mean[GP_Q_PHI], g->sd[GP_Q_PHI]);
     }
     gp_plot_spec in = axes_of("μ", "φ", 1);
     in.lines = 1;
@@ -548,11 +548,11 @@ static int densities(paper *pp, size_t k, const char *method, int style, const c
             pp->oom = 1;
             return 0;
         }
-        snprintf(s->title, sizeof s->title, "P_a = %g", row(r, p)->pressure);
+        snprintf(s->title, sizeof s->title, "P_a = %g", row(r, p)->v.num[GP_AXIS_PRESSURE]);
         set->hist[m] = (gp_plot_histo_series){.title = s->title, .centre = d->centre, .mean = set->dens[m],
                                               .std = d->hist_seeds > 1 ? set->dens[m] + d->nbins : NULL,
                                               .nbins = d->nbins, .style = style,
-                                              .dash = rank(seen, &nseen, 8, row(r, p)->pressure) % 4};
+                                              .dash = rank(seen, &nseen, 8, row(r, p)->v.num[GP_AXIS_PRESSURE]) % 4};
         xmin = fmin(xmin, d->lo[0]);
         xmax = fmax(xmax, d->hi[d->nbins - 1]);
         m++;
@@ -703,12 +703,12 @@ static int fig2_series(paper *pp)
     char **paths = ts_paths(r);
     static const char *const comp[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
     static const int col[] = {TS_PXX, TS_PYY, TS_PZZ, TS_PXY, TS_PXZ, TS_PYZ};
-    char modes[4][16] = {{0}}, path[PATH_MAX], t[NAME_LEN];
+    char modes[4][GP_AXIS_TEXT_MAX] = {{0}}, path[PATH_MAX], t[NAME_LEN];
     size_t nmodes = 0;
     for (size_t p = 0; paths && p < r->st->n_points && nmodes < 4; p++) {
         const char *ts = paths[p];
         size_t m = 0;
-        while (m < nmodes && strcmp(modes[m], r->st->points[p].stress) != 0)
+        while (m < nmodes && strcmp(modes[m], r->st->points[p].text[GP_AXIS_STRESS]) != 0)
             m++;
         if (!ts || m < nmodes)
             continue;
@@ -717,11 +717,11 @@ static int fig2_series(paper *pp)
         double *v = ts_read(path, &n);
         if (!v)
             continue;
-        snprintf(modes[nmodes++], sizeof modes[0], "%s", r->st->points[p].stress);
+        snprintf(modes[nmodes++], sizeof modes[0], "%s", r->st->points[p].text[GP_AXIS_STRESS]);
         for (int c = 0; c < 6; c++) {
             char lit[32];
             /* the key names the mode (colour); the axis label the components (line type) */
-            snprintf(t, sizeof t, "%s, P_{%s}", gp_plot_literal(r->st->points[p].stress, lit, sizeof lit), comp[c]);
+            snprintf(t, sizeof t, "%s, P_{%s}", gp_plot_literal(r->st->points[p].text[GP_AXIS_STRESS], lit, sizeof lit), comp[c]);
             pseries *s = series(pp, c < 3 ? 0 : 1, t, (int)m + 1, c % 3);
             if (s && c % 3)
                 s->nokey = 1;
@@ -778,8 +778,8 @@ static void fig2(paper *pp)
         double pa = g >= 0 ? r->det[g].p_applied : NAN;
         if (!(pa > 0))
             continue;
-        snprintf(t, sizeof t, "%s, P_a = %g", gp_plot_literal(r->st->points[p].stress, lit, sizeof lit),
-                 row(r, p)->pressure);
+        snprintf(t, sizeof t, "%s, P_a = %g", gp_plot_literal(r->st->points[p].text[GP_AXIS_STRESS], lit, sizeof lit),
+                 row(r, p)->v.num[GP_AXIS_PRESSURE]);
         for (int c = 0; c < 6; c++) {
             pseries *sr = series(pp, c < 3 ? 0 : 1, t, 0, 0);
             /* side by side within a component, so the bars do not hide each other */

@@ -45,8 +45,8 @@ static int add_point(const gp_point_row *r, void *arg)
     gp_stats_point *p = &st->points[st->n_points++];
     p->row = *r;
     snprintf(p->campaign_name, sizeof p->campaign_name, "%s", r->campaign_name);
-    snprintf(p->method, sizeof p->method, "%s", r->method);
-    snprintf(p->stress, sizeof p->stress, "%s", r->stress);
+    for (int a = 0; a < GP_N_AXES; a++)
+        snprintf(p->text[a], sizeof p->text[a], "%s", r->v.text[a] ? r->v.text[a] : "");
     return 0;
 }
 
@@ -132,8 +132,11 @@ int gp_stats_load(gp_store *s, long long campaign, gp_stats *out)
     for (size_t i = 0; i < out->n_points; i++) {
         gp_stats_point *p = &out->points[i];
         p->row.campaign_name = p->campaign_name;
-        p->row.method = p->method;
-        p->row.stress = p->stress;
+        for (int a = 0; a < GP_N_AXES; a++) {
+            if (p->row.v.text[a])
+                p->row.v.text[a] = p->text[a];
+            out->axis_set[a] |= gp_axis_values_has(&p->row.v, a);
+        }
     }
     if (rc == 0)
         rc = gp_store_each_state(s, campaign, add_state, &L);
@@ -168,13 +171,14 @@ int gp_stats_check_revisions(const gp_stats *st, int allow_mixed, char *err, siz
             continue;
         if (mixed++ < 3 && used < sizeof list) {
             char f[32] = "-", p[32] = "-";
-            if (!isnan(r->friction))
-                snprintf(f, sizeof f, "%g", r->friction);
-            if (!isnan(r->pressure))
-                snprintf(p, sizeof p, "%g", r->pressure);
+            if (!isnan(r->v.num[GP_AXIS_FRICTION]))
+                snprintf(f, sizeof f, "%g", r->v.num[GP_AXIS_FRICTION]);
+            if (!isnan(r->v.num[GP_AXIS_PRESSURE]))
+                snprintf(p, sizeof p, "%g", r->v.num[GP_AXIS_PRESSURE]);
             int k = snprintf(list + used, sizeof list - used,
                              "%spoint %lld (campaign %s, method %s, friction %s, pressure %s: %d revisions)",
-                             shown++ ? "; " : "", r->id, r->campaign_name, r->method, f, p, r->n_revisions);
+                             shown++ ? "; " : "", r->id, r->campaign_name,
+                             r->v.text[GP_AXIS_METHOD] ? r->v.text[GP_AXIS_METHOD] : "", f, p, r->n_revisions);
             used += k > 0 ? (size_t)k : 0;
         }
     }

@@ -14,7 +14,8 @@ extern const char *const gp_stats_quantity[GP_Q_COUNT];
 
 typedef struct {
     gp_point_row row;     /* strings point into the fields below */
-    char campaign_name[128], method[8], stress[16];
+    char campaign_name[128];
+    char text[GP_N_AXES][GP_AXIS_TEXT_MAX]; /* the text axes' values */
 } gp_stats_point;
 
 typedef struct {
@@ -30,6 +31,7 @@ typedef struct {
     size_t n_points;
     gp_stats_group *groups; /* ordered by point, then state index */
     size_t n_groups;
+    int axis_set[GP_N_AXES]; /* whether some point sets axis a (columns shown only then) */
 } gp_stats;
 
 /* Mean and sample standard deviation of v[0..n-1] (NaN where undefined). */
