@@ -74,6 +74,14 @@ const gp_axis gp_axes[GP_N_AXES] = {
         .choices_text = "tri, tri-couple, ortho or iso", .doc = "barostat stress mode",
         .expand_rank = 50, .column_rank = 100, .table_head = "stress", .table_width = -10,
         .dim_title = "stress %s", .dim_tag = "", .legacy_column = 1},
+    /* A list sweeps it; one number stays the fixed job field it was (the same job keys). */
+    [GP_AXIS_KN] = {
+        .name = "kn", .at = GP_AXIS_AT_TOP, .fixed_scalar = 1, .job_path = "kn",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GT0,
+        .doc = "normal spring constant k_n of the contact law (reduced units)",
+        .expand_rank = 55, .column_rank = 120, .csv_when_set = 1, .table_group = 2,
+        .table_head = "kn", .table_width = 8, .table_digits = 4, .dim_title = "k_n = %s",
+        .dim_tag = "kn-"},
 };
 
 static void by_rank(int out[GP_N_AXES], int expansion)

@@ -75,11 +75,87 @@ static void test_schema_v5_points_get_their_json(void **state)
     sched_rm_rf(dir);
 }
 
+static const char kn_campaign[] =
+    "{\"name\": \"kn\", \"n_particles\": 20, \"seeds\": 2, \"friction\": [0.2],"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, 1e-3]}], \"kn\": %s}";
+
+/* "kn": [1, 2] doubles the points; each job's kn is its point's; one value
+ * (or a list of one) is the same fixed field as before: the same keys. */
+static void test_kn_list_is_an_axis(void **state)
+{
+    (void)state;
+    gp_campaign c, one, list1;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 2]"), "kn.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_points, 4);
+    assert_int_equal(c.n_jobs, 8);
+    static const double kn[] = {1, 1, 2, 2}, pressure[] = {1e-2, 1e-3, 1e-2, 1e-3};
+    for (size_t i = 0; i < c.n_jobs; i++) {
+        const gp_campaign_point *p = &c.points[c.jobs[i].point];
+        assert_true(p->v.num[GP_AXIS_KN] == kn[c.jobs[i].point]);
+        assert_true(p->v.num[GP_AXIS_PRESSURE] == pressure[c.jobs[i].point]);
+        cJSON *job = cJSON_Parse(c.jobs[i].job_json);
+        assert_true(cJSON_GetObjectItem(job, "kn")->valuedouble == kn[c.jobs[i].point]);
+        assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "protocol"), "pressure")->valuedouble ==
+                    pressure[c.jobs[i].point]);
+        cJSON_Delete(job);
+    }
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "1"), "kn.json", &one, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1]"), "kn.json", &list1, err, sizeof err), 0);
+    assert_int_equal(one.n_points, 2);
+    assert_true(isnan(one.points[0].v.num[GP_AXIS_KN]));
+    for (size_t i = 0; i < 2; i++) {
+        assert_string_equal(one.points[i].key, c.points[i].key);
+        assert_string_equal(list1.points[i].key, c.points[i].key);
+    }
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 1]"), "kn.json", &one, err, sizeof err), -1);
+    assert_string_equal(err, "kn.json: $.kn[1]: duplicate value 1 (also at index 0)");
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[0]"), "kn.json", &one, err, sizeof err), -1);
+    assert_string_equal(err, "kn.json: $.kn[0]: must be > 0 (got 0)");
+    gp_campaign_free(&c);
+    gp_campaign_free(&list1);
+}
+
+/* The CSV of export and the table get a kn column where kn is swept, and
+ * none where it is not. */
+static void test_kn_column_in_export_and_table(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_fmt("%s/kn.json", dir);
+    sched_write(camp, sched_fmt(kn_campaign, "[1, 2.5]"));
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
+    char *csv, *table;
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
+    assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial,cycles,steps,dphi,pdamp,drag,"
+                                "stress,initial_kinetic_energy,kn,state,state_index,n,seeds,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.01,,,,,2.25,0,tri,,1,final,0,2,2,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.001,,,,,2.25,0,tri,,2.5,final,0,2,2,"));
+    assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
+    assert_non_null(strstr(table, "init_ke       kn  state"));
+    assert_non_null(strstr(table, "       -      2.5  final"));
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", "--per-job", NULL), 0);
+    assert_non_null(strstr(csv, ",initial_kinetic_energy,kn,job,seed,"));
+    /* a campaign of one kn: no column */
+    char *fixed = sched_campaign(dir, "fixed", 1, "1e-2", "\"kn\": 1");
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", fixed, NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", "--campaign", "fixed", NULL), 0);
+    assert_null(strstr(csv, "kn"));
+    assert_int_equal(sched_gp(db, NULL, &table, "table", "--campaign", "fixed", NULL), 0);
+    assert_null(strstr(table, " kn "));
+    sched_rm_rf(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_axis_table_is_consistent),
         cmocka_unit_test(test_schema_v5_points_get_their_json),
+        cmocka_unit_test(test_kn_list_is_an_axis),
+        cmocka_unit_test(test_kn_column_in_export_and_table),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
