@@ -1,0 +1,161 @@
+/* test_sched_axes.c: the axis table (scheduler/axes.c) and what loops over
+ * it: the store's point JSON (schema version 6) and its migration, and the
+ * point columns of `granpack export` and `granpack table`, with the fake
+ * solver. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include <cjson/cJSON.h>
+#include <math.h>
+#include <string.h>
+
+#include "axes.h"
+#include "campaign.h"
+#include "test_sched_util.h"
+
+static const char *const fast[] = {"FAKE_SOLVE_MS=10", NULL};
+
+/* Every axis has a distinct name, job path and ranks, and a text axis its choices. */
+static void test_axis_table_is_consistent(void **state)
+{
+    (void)state;
+    int exp[GP_N_AXES], col[GP_N_AXES];
+    gp_axes_by_expansion(exp);
+    gp_axes_by_column(col);
+    for (int k = 1; k < GP_N_AXES; k++) {
+        assert_true(gp_axes[exp[k - 1]].expand_rank < gp_axes[exp[k]].expand_rank);
+        assert_true(gp_axes[col[k - 1]].column_rank < gp_axes[col[k]].column_rank);
+    }
+    for (int a = 0; a < GP_N_AXES; a++) {
+        assert_non_null(gp_axes[a].name);
+        assert_non_null(gp_axes[a].job_path);
+        assert_non_null(gp_axes[a].table_head);
+        assert_non_null(gp_axes[a].dim_title);
+        assert_true(gp_axes[a].kind != GP_AXIS_TEXT || gp_axes[a].choices);
+        assert_int_equal(gp_axis_find(gp_axes[a].at, gp_axes[a].name), a);
+        for (int b = 0; b < a; b++) {
+            assert_string_not_equal(gp_axes[a].name, gp_axes[b].name);
+            assert_string_not_equal(gp_axes[a].job_path, gp_axes[b].job_path);
+        }
+    }
+}
+
+/* A database of schema version 5 (no points.axes) is migrated in place and
+ * reads as before: the export and the table of its campaign are the same. */
+static void test_schema_v5_points_get_their_json(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "mig", 2, "1e-2, 0.30000000000000004",
+                                "\"initial_kinetic_energy\": [0, 1e-3]");
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
+    char *csv, *table;
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "ALTER TABLE points DROP COLUMN axes; PRAGMA user_version = 5;",
+                                  NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    char *csv2, *table2;
+    assert_int_equal(sched_gp(db, NULL, &csv2, "export", NULL), 0); /* migrates it */
+    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 6);
+    assert_int_equal(sched_gp(db, NULL, &table2, "table", NULL), 0);
+    assert_string_equal(csv2, csv);
+    assert_string_equal(table2, table);
+    /* the migrated JSON reads back every double exactly */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"
+                                       " WHERE json_extract(axes, '$.pressure') = pressure"
+                                       " AND json_extract(axes, '$.initial_kinetic_energy') ="
+                                       " initial_kinetic_energy AND json_extract(axes, '$.cycles') IS NULL"),
+                     4);
+    sched_rm_rf(dir);
+}
+
+static const char kn_campaign[] =
+    "{\"name\": \"kn\", \"n_particles\": 20, \"seeds\": 2, \"friction\": [0.2],"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, 1e-3]}], \"kn\": %s}";
+
+/* "kn": [1, 2] doubles the points; each job's kn is its point's; one value
+ * (or a list of one) is the same fixed field as before: the same keys. */
+static void test_kn_list_is_an_axis(void **state)
+{
+    (void)state;
+    gp_campaign c, one, list1;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 2]"), "kn.json", &c, err, sizeof err), 0);
+    assert_int_equal(c.n_points, 4);
+    assert_int_equal(c.n_jobs, 8);
+    static const double kn[] = {1, 1, 2, 2}, pressure[] = {1e-2, 1e-3, 1e-2, 1e-3};
+    for (size_t i = 0; i < c.n_jobs; i++) {
+        const gp_campaign_point *p = &c.points[c.jobs[i].point];
+        assert_true(p->v.num[GP_AXIS_KN] == kn[c.jobs[i].point]);
+        assert_true(p->v.num[GP_AXIS_PRESSURE] == pressure[c.jobs[i].point]);
+        cJSON *job = cJSON_Parse(c.jobs[i].job_json);
+        assert_true(cJSON_GetObjectItem(job, "kn")->valuedouble == kn[c.jobs[i].point]);
+        assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "protocol"), "pressure")->valuedouble ==
+                    pressure[c.jobs[i].point]);
+        cJSON_Delete(job);
+    }
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "1"), "kn.json", &one, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1]"), "kn.json", &list1, err, sizeof err), 0);
+    assert_int_equal(one.n_points, 2);
+    assert_true(isnan(one.points[0].v.num[GP_AXIS_KN]));
+    for (size_t i = 0; i < 2; i++) {
+        assert_string_equal(one.points[i].key, c.points[i].key);
+        assert_string_equal(list1.points[i].key, c.points[i].key);
+    }
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 1]"), "kn.json", &one, err, sizeof err), -1);
+    assert_string_equal(err, "kn.json: $.kn[1]: duplicate value 1 (also at index 0)");
+    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[0]"), "kn.json", &one, err, sizeof err), -1);
+    assert_string_equal(err, "kn.json: $.kn[0]: must be > 0 (got 0)");
+    gp_campaign_free(&c);
+    gp_campaign_free(&list1);
+}
+
+/* The CSV of export and the table get a kn column where kn is swept, and
+ * none where it is not. */
+static void test_kn_column_in_export_and_table(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_fmt("%s/kn.json", dir);
+    sched_write(camp, sched_fmt(kn_campaign, "[1, 2.5]"));
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
+    char *csv, *table;
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
+    assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial,cycles,steps,dphi,pdamp,drag,"
+                                "stress,initial_kinetic_energy,kn,state,state_index,n,seeds,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.01,,,,,2.25,0,tri,,1,final,0,2,2,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.001,,,,,2.25,0,tri,,2.5,final,0,2,2,"));
+    assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
+    assert_non_null(strstr(table, "init_ke       kn  state"));
+    assert_non_null(strstr(table, "       -      2.5  final"));
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", "--per-job", NULL), 0);
+    assert_non_null(strstr(csv, ",initial_kinetic_energy,kn,job,seed,"));
+    /* a campaign of one kn: no column */
+    char *fixed = sched_campaign(dir, "fixed", 1, "1e-2", "\"kn\": 1");
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", fixed, NULL), 0);
+    assert_int_equal(sched_gp(db, fast, NULL, "run", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", "--campaign", "fixed", NULL), 0);
+    assert_null(strstr(csv, "kn"));
+    assert_int_equal(sched_gp(db, NULL, &table, "table", "--campaign", "fixed", NULL), 0);
+    assert_null(strstr(table, " kn "));
+    sched_rm_rf(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_axis_table_is_consistent),
+        cmocka_unit_test(test_schema_v5_points_get_their_json),
+        cmocka_unit_test(test_kn_list_is_an_axis),
+        cmocka_unit_test(test_kn_column_in_export_and_table),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
