@@ -274,6 +274,10 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
         gp_store_close(s);
         return -1;
     }
+    /* The view is for people's own queries: a database that cannot take it
+     * now (full disk, a long writer) is still opened; the next open tries. */
+    gp_store_results_view(s);
+    s->err[0] = '\0';
     *out = s;
     return 0;
 }

@@ -164,6 +164,10 @@ static inline int walk_end(gp_store *s, sqlite3_stmt *st, int rc, int stop, cons
     return stop;
 }
 
+/* Makes or replaces the view `results` when its stored definition is not
+ * this build's (results_view.c): 0, or -1 (s->err). */
+int gp_store_results_view(gp_store *s);
+
 /* Why the owner of a running job has lost it, or NULL while it holds it
  * (lease.c): its lease expired, or it is a process of this host that is gone. */
 const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, double expires,
