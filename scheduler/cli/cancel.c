@@ -8,7 +8,6 @@
 #include "run/slurm.h"
 #include "queue/store.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -23,61 +22,6 @@ static const char help[] =
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   all jobs of this campaign (id or name)\n"
     "  --all           all jobs of every campaign\n";
-
-int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selection, int argc,
-                       char **argv,
-                       int (*act)(gp_store *, long long, const long long *, size_t, long long *),
-                       const char *verb)
-{
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"all", no_argument, NULL, 'a'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
-    const char *db = NULL, *campaign = NULL;
-    int all = 0, c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 'a': all = 1; break;
-        case 'h': fputs(usage_text, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage(cmd, "bad option %s", argv[optind - 1]);
-        }
-    }
-    size_t n_ids = (size_t)(argc - optind);
-    if (need_selection && !all && !campaign && n_ids == 0)
-        return gp_cli_usage(cmd, "say which jobs: --campaign ID, --all, or job ids");
-    long long *ids = calloc(n_ids ? n_ids : 1, sizeof *ids);
-    if (!ids)
-        return GP_EXIT_FAIL;
-    for (size_t i = 0; i < n_ids; i++) {
-        char *end;
-        ids[i] = strtoll(argv[optind + (int)i], &end, 10);
-        if (*end || ids[i] <= 0) {
-            free(ids);
-            return gp_cli_usage(cmd, "\"%s\" is not a job id", argv[optind + (int)i]);
-        }
-    }
-    gp_store *s;
-    long long id = 0, changed = 0;
-    int rc = gp_cli_open_campaign(cmd, gp_cli_db_path(db), 0, campaign, &s, &id);
-    if (rc == 0) {
-        if (act(s, id, ids, n_ids, &changed) != 0) {
-            gp_cli_error(cmd, "%s", gp_store_errmsg(s));
-            rc = GP_EXIT_FAIL;
-        } else {
-            printf("%s %lld job%s\n", verb, changed, changed == 1 ? "" : "s");
-        }
-        gp_store_close(s);
-    }
-    free(ids);
-    return rc;
-}
 
 /* Cancels in Slurm the tasks v[] that went through `via`; returns how many
  * it asked for, or -1 after saying why it could not. */

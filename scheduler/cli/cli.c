@@ -94,3 +94,49 @@ const char *gp_cli_num(char *buf, size_t len, double v, int digits, const char *
         snprintf(buf, len, "%.*g", digits, v);
     return buf;
 }
+
+int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selection, int argc,
+                       char **argv,
+                       int (*act)(gp_store *, long long, const long long *, size_t, long long *),
+                       const char *verb)
+{
+    const char *db = NULL, *campaign = NULL;
+    int all = 0, first;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){cmd, usage_text, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    size_t n_ids = (size_t)(argc - first);
+    if (need_selection && !all && !campaign && n_ids == 0)
+        return gp_cli_usage(cmd, "say which jobs: --campaign ID, --all, or job ids");
+    long long *ids = calloc(n_ids ? n_ids : 1, sizeof *ids);
+    if (!ids)
+        return GP_EXIT_FAIL;
+    for (size_t i = 0; i < n_ids; i++) {
+        char *end;
+        ids[i] = strtoll(argv[first + (int)i], &end, 10);
+        if (*end || ids[i] <= 0) {
+            free(ids);
+            return gp_cli_usage(cmd, "\"%s\" is not a job id", argv[first + (int)i]);
+        }
+    }
+    gp_store *s;
+    long long id = 0, changed = 0;
+    rc = gp_cli_open_campaign(cmd, gp_cli_db_path(db), 0, campaign, &s, &id);
+    if (rc == 0) {
+        if (act(s, id, ids, n_ids, &changed) != 0) {
+            gp_cli_error(cmd, "%s", gp_store_errmsg(s));
+            rc = GP_EXIT_FAIL;
+        } else {
+            printf("%s %lld job%s\n", verb, changed, changed == 1 ? "" : "s");
+        }
+        gp_store_close(s);
+    }
+    free(ids);
+    return rc;
+}

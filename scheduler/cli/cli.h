@@ -1,6 +1,7 @@
-/* cli.h: what every subcommand shares: the database and work-directory
- * paths, opening the store with a one-line error, campaign selection, and
- * the entry points of the subcommands (one file each, cmd_NAME.c). */
+/* cli.h: what every subcommand shares: the option parser (cli/options.c),
+ * the database and work-directory paths, opening the store with a one-line
+ * error, campaign selection, and the entry points of the subcommands (one
+ * file each, cli/NAME.c). */
 #ifndef GP_CLI_H
 #define GP_CLI_H
 
@@ -10,6 +11,43 @@
 #define GP_EXIT_OK 0
 #define GP_EXIT_FAIL 1
 #define GP_EXIT_USAGE 2
+
+/* One option of a subcommand, for gp_cli_parse.  `value` points to an int
+ * (GP_CLI_FLAG: set to 1; GP_CLI_INT), a const char * (GP_CLI_STRING: the
+ * argv string itself) or a double (GP_CLI_DOUBLE); it keeps its value when
+ * the option is not given, so a default is set before parsing. */
+typedef enum { GP_CLI_FLAG, GP_CLI_STRING, GP_CLI_INT, GP_CLI_DOUBLE } gp_cli_type;
+
+typedef struct {
+    const char *name;  /* long name without the dashes; NULL ends a table */
+    char short_name;   /* 0 for none; messages then name the option by it (-j) */
+    gp_cli_type type;
+    void *value;
+    double lo, hi;     /* GP_CLI_INT and GP_CLI_DOUBLE: the bounds, both allowed */
+    int *given;        /* optional: set to 1 + the options before it when first given */
+    /* Optional: a check of the value (a URL, say), called after it is stored
+     * with the option's shown name; returns 0 or a usage error (gp_cli_usage). */
+    int (*check)(const char *cmd, const char *name, const char *arg);
+} gp_cli_option;
+
+/* The options every command that works on a database or campaign has. */
+#define GP_CLI_OPT_DB(p) {"db", 0, GP_CLI_STRING, (p), 0, 0, NULL, NULL}
+#define GP_CLI_OPT_CAMPAIGN(p) {"campaign", 0, GP_CLI_STRING, (p), 0, 0, NULL, NULL}
+#define GP_CLI_OPT_END {NULL, 0, GP_CLI_FLAG, NULL, 0, 0, NULL, NULL}
+
+typedef struct {
+    const char *cmd;               /* "run": the name in messages */
+    const char *help;              /* what -h and --help print on stdout */
+    const gp_cli_option *options;  /* ended by GP_CLI_OPT_END; -h/--help is implied */
+    int no_args;                   /* arguments besides the options are a usage error */
+} gp_cli_command;
+
+/* Parses argv (argv[0] the command's name) with getopt_long, arguments and
+ * options in any order.  --help or -h prints c->help and returns GP_EXIT_OK;
+ * an unknown option, a missing or bad value, or (no_args) an argument is
+ * one line on stderr (gp_cli_usage) and GP_EXIT_USAGE.  Returns -1 to go on,
+ * with the arguments at argv[*first_arg..argc-1] (first_arg may be NULL). */
+int gp_cli_parse(const gp_cli_command *c, int argc, char **argv, int *first_arg);
 
 /* Set by main from a --db given before the subcommand. */
 extern const char *gp_cli_global_db;

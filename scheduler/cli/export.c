@@ -10,7 +10,6 @@
 #include "util.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -132,36 +131,23 @@ static int per_job(gp_csv *o, gp_store *s, long long campaign, const gp_stats *s
 
 int gp_cmd_export(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"output", required_argument, NULL, 'o'},
-        {"per-job", no_argument, NULL, 'p'},
-        {"allow-mixed", no_argument, NULL, 'm'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL, *campaign = NULL, *output = NULL;
-    int jobs = 0, allow_mixed = 0, c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 'o': output = optarg; break;
-        case 'p': jobs = 1; break;
-        case 'm': allow_mixed = 1; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("export", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (optind != argc)
-        return gp_cli_usage("export", "unexpected argument \"%s\"", argv[optind]);
+    int jobs = 0, allow_mixed = 0;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"output", 'o', GP_CLI_STRING, &output, 0, 0, NULL, NULL},
+        {"per-job", 0, GP_CLI_FLAG, &jobs, 0, 0, NULL, NULL},
+        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"export", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
+        return rc;
     gp_store *s;
     long long id;
     gp_stats st;
-    int rc = gp_cli_open_campaign("export", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    rc = gp_cli_open_campaign("export", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     if (gp_stats_load(s, id, &st) != 0) {

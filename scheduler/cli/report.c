@@ -10,7 +10,6 @@
 #include "queue/store.h"
 
 #include <errno.h>
-#include <getopt.h>
 #include <limits.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -133,35 +132,20 @@ static int report_all(gp_store *s, const options *o, long long id, const char *o
 
 int gp_cmd_report(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"output", required_argument, NULL, 'o'},
-        {"style", required_argument, NULL, 's'},
-        {"paper-only", no_argument, NULL, 'p'},
-        {"allow-mixed", no_argument, NULL, 'm'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
     int paper_only = 0, allow_mixed = 0;
-    int c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "ho:", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 'o': out = optarg; break;
-        case 's': style = optarg; break;
-        case 'p': paper_only = 1; break;
-        case 'm': allow_mixed = 1; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("report", "bad option %s (or its value is missing)", argv[optind - 1]);
-        }
-    }
-    if (optind != argc)
-        return gp_cli_usage("report", "unexpected argument \"%s\"", argv[optind]);
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"output", 'o', GP_CLI_STRING, &out, 0, 0, NULL, NULL},
+        {"style", 0, GP_CLI_STRING, &style, 0, 0, NULL, NULL},
+        {"paper-only", 0, GP_CLI_FLAG, &paper_only, 0, 0, NULL, NULL},
+        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"report", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
+        return rc;
     if (!out || !*out)
         return gp_cli_usage("report", "no output directory (give -o DIR)");
     if (style && strcmp(style, "paper") != 0 && strcmp(style, "report") != 0)
@@ -169,7 +153,7 @@ int gp_cmd_report(int argc, char **argv)
     const char *path = gp_cli_db_path(db);
     gp_store *s;
     long long id;
-    int rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
+    rc = gp_cli_open_campaign("report", path, GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0,

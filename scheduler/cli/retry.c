@@ -5,7 +5,6 @@
 #include "run/solver_info.h"
 #include "queue/store.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -23,30 +22,20 @@ static const char help[] =
 
 static int retry_stale(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"solver", required_argument, NULL, 's'},
-        {"stale", no_argument, NULL, 'S'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
-    int c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 's': solver_opt = optarg; break;
-        case 'S': break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("retry", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (optind != argc)
-        return gp_cli_usage("retry", "--stale takes no job ids (\"%s\")", argv[optind]);
+    int stale = 0, first;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"solver", 0, GP_CLI_STRING, &solver_opt, 0, 0, NULL, NULL},
+        {"stale", 0, GP_CLI_FLAG, &stale, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"retry", help, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    if (first != argc)
+        return gp_cli_usage("retry", "--stale takes no job ids (\"%s\")", argv[first]);
     char solver[4096], revision[256], why[512];
     gp_solver_path(solver_opt, solver, sizeof solver);
     if (gp_solver_revision(solver, revision, sizeof revision, why, sizeof why) != 0) {
@@ -55,7 +44,7 @@ static int retry_stale(int argc, char **argv)
     }
     gp_store *s;
     long long id = 0, changed = 0;
-    int rc = gp_cli_open_campaign("retry", gp_cli_db_path(db), 0, campaign, &s, &id);
+    rc = gp_cli_open_campaign("retry", gp_cli_db_path(db), 0, campaign, &s, &id);
     if (rc != 0)
         return rc;
     if (gp_store_retry_stale(s, id, revision, &changed) != 0) {

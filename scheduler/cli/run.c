@@ -35,7 +35,6 @@
 
 #include <errno.h>
 #include <fcntl.h>
-#include <getopt.h>
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
@@ -762,26 +761,14 @@ typedef struct {
     int max_array, throttle;   /* 0 when not given */
 } run_options;
 
-/* An integer option value in [lo, hi]; else a usage error (returned). */
-static int int_option(const char *name, const char *arg, int lo, int hi, int *out)
-{
-    char *end;
-    long v = strtol(arg, &end, 10);
-    if (!*arg || *end || v < lo || v > hi)
-        return gp_cli_usage("run", "%s wants a whole number from %d to %d, not \"%s\"", name, lo,
-                            hi, arg);
-    *out = (int)v;
-    return 0;
-}
-
-static int url_option(const char *name, const char *arg)
+static int url_option(const char *cmd, const char *name, const char *arg)
 {
     char shown[GP_LIMIT_STRING_CHARS + 1];
     gp_util_redact_url(arg, shown, sizeof shown);
     if (strncmp(arg, "http://", 7) != 0 && strncmp(arg, "https://", 8) != 0)
-        return gp_cli_usage("run", "%s wants an http:// or https:// URL, not \"%s\"", name, shown);
+        return gp_cli_usage(cmd, "%s wants an http:// or https:// URL, not \"%s\"", name, shown);
     if (strlen(arg) > GP_LIMIT_STRING_CHARS)
-        return gp_cli_usage("run", "%s: a URL of more than %d characters", name, GP_LIMIT_STRING_CHARS);
+        return gp_cli_usage(cmd, "%s: a URL of more than %d characters", name, GP_LIMIT_STRING_CHARS);
     return 0;
 }
 
@@ -810,61 +797,36 @@ static int check_options(run_options *o, const char *backend)
 /* Parses argv into *o.  Returns -1 to go on, else the exit status. */
 static int parse_options(int argc, char **argv, run_options *o)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"jobs", required_argument, NULL, 'j'},
-        {"cores", required_argument, NULL, 'C'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"solver", required_argument, NULL, 's'},
-        {"notify", required_argument, NULL, 'n'},
-        {"backend", required_argument, NULL, 'b'},
-        {"partition", required_argument, NULL, 'p'},
-        {"max-array", required_argument, NULL, 'a'},
-        {"throttle", required_argument, NULL, 't'},
-        {"workdir", required_argument, NULL, 'w'},
-        {"slurm-rest", required_argument, NULL, 'r'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     memset(o, 0, sizeof *o);
     o->cores = online_cpus();
     const char *backend = NULL;
-    int c, rc = 0;
-    optind = 0;
-    opterr = 0;
-    int at;
-    while (rc == 0 && (c = getopt_long(argc, argv, "hj:", opts, &at)) != -1) {
-        if (strchr("pawtr", c) && !o->slurm_only)
-            o->slurm_only = opts[at].name;
-        switch (c) {
-        case 'd': o->db = optarg; break;
-        case 'c': o->campaign = optarg; break;
-        case 's': o->solver = optarg; break;
-        case 'b': backend = optarg; break;
-        case 'p': o->partition = optarg; break;
-        case 'w': o->workdir = optarg; break;
-        case 'n': rc = url_option("--notify", o->notify = optarg); break;
-        case 'r': rc = url_option("--slurm-rest", o->rest = optarg); break;
-        case 'a': rc = int_option("--max-array", optarg, 1, 4000000, &o->max_array); break;
-        case 't': rc = int_option("--throttle", optarg, 1, 4000000, &o->throttle); break;
-        case 'j':
-            o->jobs_given = 1;
-            rc = int_option("-j", optarg, 1, 256, &o->jobs);
-            break;
-        case 'C':
-            o->cores_given = 1;
-            rc = int_option("--cores", optarg, 1, 1 << 20, &o->cores);
-            break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("run", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (rc != 0)
+    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, N_SLURM_ONLY };
+    int at[N_SLURM_ONLY] = {0}; /* where each Slurm option came first (0: not given) */
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&o->db),
+        {"jobs", 'j', GP_CLI_INT, &o->jobs, 1, 256, &o->jobs_given, NULL},
+        {"cores", 0, GP_CLI_INT, &o->cores, 1, 1 << 20, &o->cores_given, NULL},
+        GP_CLI_OPT_CAMPAIGN(&o->campaign),
+        {"solver", 0, GP_CLI_STRING, &o->solver, 0, 0, NULL, NULL},
+        {"notify", 0, GP_CLI_STRING, &o->notify, 0, 0, NULL, url_option},
+        {"backend", 0, GP_CLI_STRING, &backend, 0, 0, NULL, NULL},
+        [7 + PARTITION] = {"partition", 0, GP_CLI_STRING, &o->partition, 0, 0, &at[PARTITION], NULL},
+        [7 + MAX_ARRAY] = {"max-array", 0, GP_CLI_INT, &o->max_array, 1, 4000000, &at[MAX_ARRAY], NULL},
+        [7 + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
+        [7 + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
+        [7 + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
         return rc;
+    for (int k = 0, first = 0; k < N_SLURM_ONLY; k++)
+        if (at[k] && (!first || at[k] < first)) {
+            first = at[k];
+            o->slurm_only = opts[7 + k].name;
+        }
     if (!o->jobs_given) /* as many as the cores allow: the cores are the limit */
         o->jobs = o->cores < 256 ? o->cores : 256;
-    if (optind != argc)
-        return gp_cli_usage("run", "unexpected argument \"%s\"", argv[optind]);
     return (rc = check_options(o, backend)) != 0 ? rc : -1;
 }
 

@@ -80,23 +80,14 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
 
 int gp_cmd_show(int argc, char **argv)
 {
-    const char *db = NULL, *arg = NULL;
-    for (int k = 1; k < argc; k++) {
-        if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
-            fputs(help, stdout);
-            return GP_EXIT_OK;
-        } else if (strcmp(argv[k], "--db") == 0 && k + 1 < argc) {
-            db = argv[++k];
-        } else if (strncmp(argv[k], "--db=", 5) == 0) {
-            db = argv[k] + 5;
-        } else if (argv[k][0] == '-' && argv[k][1]) {
-            return gp_cli_usage("show", "bad option %s", argv[k]);
-        } else if (arg) {
-            return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[k]);
-        } else {
-            arg = argv[k];
-        }
-    }
+    const char *db = NULL;
+    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_END};
+    int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    if (argc - first > 1)
+        return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[first + 1]);
+    const char *arg = first < argc ? argv[first] : NULL;
     if (!arg)
         return gp_cli_usage("show", "which job? give its id");
     char *end;
@@ -105,7 +96,7 @@ int gp_cmd_show(int argc, char **argv)
         return gp_cli_usage("show", "a job id is a whole number from 1, not \"%s\"", arg);
     gp_store *s;
     const char *path = gp_cli_db_path(db);
-    int rc = gp_cli_open("show", path, GP_STORE_READONLY, &s);
+    rc = gp_cli_open("show", path, GP_STORE_READONLY, &s);
     if (rc != 0)
         return rc;
     chain_sum sum = {0, 0};

@@ -6,7 +6,6 @@
 #include "util.h"
 
 #include <cjson/cJSON.h>
-#include <getopt.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -140,33 +139,21 @@ static void print_table(gp_store *s, long long campaign, const gp_campaign_count
 
 int gp_cmd_status(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"json", no_argument, NULL, 'J'},
-        {"solver", required_argument, NULL, 's'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
-    int json = 0, c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 'J': json = 1; break;
-        case 's': solver_opt = optarg; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("status", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (optind != argc)
-        return gp_cli_usage("status", "unexpected argument \"%s\"", argv[optind]);
+    int json = 0;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
+        {"solver", 0, GP_CLI_STRING, &solver_opt, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"status", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
+        return rc;
     gp_store *s;
     long long id;
-    int rc = gp_cli_open_campaign("status", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    rc = gp_cli_open_campaign("status", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     gp_campaign_counts *v;

@@ -7,7 +7,6 @@
 #include "queue/store.h"
 #include "util.h"
 
-#include <getopt.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -30,27 +29,19 @@ static const char help[] =
 
 int gp_cmd_submit(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"dry-run", no_argument, NULL, 'n'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL;
-    int dry = 0, c;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'n': dry = 1; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("submit", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (optind != argc - 1)
+    int dry = 0, first;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        {"dry-run", 0, GP_CLI_FLAG, &dry, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"submit", help, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    if (first != argc - 1)
         return gp_cli_usage("submit", "give exactly one campaign file");
-    const char *path = argv[optind];
+    const char *path = argv[first];
 
     gp_campaign camp;
     char err[1024];
@@ -65,7 +56,7 @@ int gp_cmd_submit(int argc, char **argv)
         return GP_EXIT_OK;
     }
     gp_store *s;
-    int rc = gp_cli_open("submit", gp_cli_db_path(db), GP_STORE_CREATE, &s);
+    rc = gp_cli_open("submit", gp_cli_db_path(db), GP_STORE_CREATE, &s);
     if (rc != 0) {
         gp_campaign_free(&camp);
         return rc;

@@ -5,7 +5,6 @@
 #include "report/stats.h"
 #include "queue/store.h"
 
-#include <getopt.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -68,32 +67,21 @@ static void row(const gp_stats_point *p, const gp_stats_group *g, int extra, int
 
 int gp_cmd_table(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        {"db", required_argument, NULL, 'd'},
-        {"campaign", required_argument, NULL, 'c'},
-        {"allow-mixed", no_argument, NULL, 'm'},
-        {"help", no_argument, NULL, 'h'},
-        {NULL, 0, NULL, 0},
-    };
     const char *db = NULL, *campaign = NULL;
-    int c, allow_mixed = 0;
-    optind = 0;
-    opterr = 0;
-    while ((c = getopt_long(argc, argv, "h", opts, NULL)) != -1) {
-        switch (c) {
-        case 'd': db = optarg; break;
-        case 'c': campaign = optarg; break;
-        case 'm': allow_mixed = 1; break;
-        case 'h': fputs(help, stdout); return GP_EXIT_OK;
-        default: return gp_cli_usage("table", "bad option %s", argv[optind - 1]);
-        }
-    }
-    if (optind != argc)
-        return gp_cli_usage("table", "unexpected argument \"%s\"", argv[optind]);
+    int allow_mixed = 0;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"table", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
+        return rc;
     gp_store *s;
     long long id;
     gp_stats st;
-    int rc = gp_cli_open_campaign("table", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
+    rc = gp_cli_open_campaign("table", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
     if (gp_stats_load(s, id, &st) != 0) {
