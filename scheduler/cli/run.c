@@ -28,6 +28,7 @@
 #include "run/solver_info.h"
 #include "gp_limits.h"
 #include "run/notify.h"
+#include "run/outcome.h"
 #include "result.h"
 #include "run/slurm.h"
 #include "queue/store.h"
@@ -47,8 +48,6 @@
 
 #define GP_RUN_LEASE_SECONDS 60.0   /* a dead runner's jobs return to the queue after this */
 #define GP_RUN_KILL_GRACE 10.0      /* seconds a solver gets to checkpoint before SIGKILL */
-#define GP_RUN_EXIT_INTERRUPTED 75  /* the solver's "checkpointed and stopped" (EX_TEMPFAIL) */
-#define GP_RUN_EXIT_BAD_JOB 2       /* the solver's "bad job, no result" */
 #define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
@@ -120,13 +119,9 @@ typedef struct {
     char key[65];
     char campaign_name[128];
     double started; /* epoch */
-    double time_limit;  /* this task's: the campaign's task_time_limit, cut to what is left of
-                           the job's time_limit and (Slurm) to the partition's MaxTime */
-    double job_limit;   /* the campaign's time_limit: the whole job's, its attempts summed */
-    double wall_before; /* wall seconds of the job's earlier attempts */
-    long long steps_before; /* checkpoint steps its latest earlier attempt left (0: none) */
-    int attempts_before;
-    int last_task;      /* its limit is all the job has left: stopped by it, the job is out of time */
+    gp_run_budget b;   /* its task's time limit (the campaign's task_time_limit, cut to what
+                          is left of the job's time_limit and, in Slurm, to the partition's
+                          MaxTime) and the job's attempts before it */
     int threads;    /* the solver's --threads (0: an adopted Slurm task's own) */
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
     char *prefix;   /* WORK/c<campaign>-<key>: the job's files are PREFIX.job.json, ... */
@@ -301,7 +296,7 @@ static slot *add_slot(runner *r, long long job, long long campaign, const char *
     s->campaign = campaign;
     s->seed = seed;
     s->started = gp_util_now();
-    s->time_limit = time_limit;
+    s->b.task_limit = time_limit;
     s->threads = threads;
     snprintf(s->key, sizeof s->key, "%s", key);
     snprintf(s->campaign_name, sizeof s->campaign_name, "%s", campaign_name);
@@ -318,7 +313,7 @@ static gp_task slot_task(const slot *s, char (*buf)[PATH_MAX])
         .result_path = slot_file(s, ".result.json", buf[1], PATH_MAX),
         .checkpoint_path = slot_file(s, ".ckpt", buf[2], PATH_MAX),
         .lock_path = slot_file(s, ".lock", buf[3], PATH_MAX),
-        .time_limit = s->time_limit,
+        .time_limit = s->b.task_limit,
         .threads = s->threads,
     };
 }
@@ -375,18 +370,6 @@ static void notify_finished(runner *r)
     free(v);
 }
 
-/* The last non-empty line of a stderr tail, for one-line error messages. */
-static void last_line(const char *tail, char *out, size_t len)
-{
-    size_t n = strlen(tail);
-    while (n > 0 && (tail[n - 1] == '\n' || tail[n - 1] == '\r' || tail[n - 1] == ' '))
-        n--;
-    size_t b = n;
-    while (b > 0 && tail[b - 1] != '\n')
-        b--;
-    snprintf(out, len, "%.*s", (int)(n - b), tail + b);
-}
-
 /* The steps of the job's checkpoint, from CKPT.progress (granpack-solve
  * writes it after each checkpoint); 0 when there is none or it is not ours. */
 static long long checkpoint_steps(const slot *s)
@@ -400,50 +383,9 @@ static long long checkpoint_steps(const slot *s)
     return steps;
 }
 
-/* Whether the task stopped at its time limit: by the backend, or by the
- * solver itself at its deadline (an exit 75 that nobody asked for). */
-static int at_limit(const gp_task_end *e)
-{
-    return e->timed_out || (e->exit_code == GP_RUN_EXIT_INTERRUPTED && !e->stopped);
-}
-
-/* A task stopped at its time limit goes on as the next task of the job's
- * chain when it left a checkpoint of more steps than the one it started
- * from (CKPT.progress); without, it is a failed attempt.  Sets a->outcome
- * and error. */
-static void decide_at_limit(const slot *s, const gp_task_end *e, gp_attempt *a, char *error, size_t len)
-{
-    if (a->checkpoint_steps > s->steps_before) {
-        a->outcome = GP_OUTCOME_CONTINUED;
-        snprintf(error, len, "task time limit of %g s reached after %.1f s with a checkpoint at step %lld "
-                 "(from %lld); continued", s->time_limit, e->wall_seconds, a->checkpoint_steps,
-                 s->steps_before);
-    } else {
-        a->outcome = GP_OUTCOME_FAILED;
-        snprintf(error, len, "time limit of %g s exceeded (stopped after %.1f s%s) without a newer "
-                 "checkpoint", s->time_limit, e->wall_seconds, e->timed_out ? "" : " at its deadline");
-    }
-}
-
-/* A job whose attempts have used its time_limit, or whose last task (given
- * all the time it had left) stopped at its limit, is out of time for good:
- * a continued or failed attempt then ends it. */
-static void check_job_time(const slot *s, const gp_task_end *e, gp_attempt *a, char *error, size_t len)
-{
-    double total = s->wall_before + e->wall_seconds;
-    if ((a->outcome == GP_OUTCOME_CONTINUED || a->outcome == GP_OUTCOME_FAILED) &&
-        ((at_limit(e) && s->last_task) || total >= s->job_limit)) {
-        char last[512]; /* the earlier message, cut to fit beside the new one */
-        snprintf(last, sizeof last, "%.*s", (int)sizeof last - 1, error);
-        a->outcome = GP_OUTCOME_OUT_OF_TIME;
-        snprintf(error, len, "job time limit of %g s reached: %.1f s of wall time in %d attempts "
-                 "(raise time_limit, submit again and retry to go on); last: %s", s->job_limit, total,
-                 s->attempts_before + 1, last);
-    }
-}
-
-/* Decides the outcome of an ended task and records it.  Returns 0, or -1 on
- * a database error. */
+/* Records an ended task: reads what gp_run_outcome needs (the result file,
+ * the checkpoint's steps), stores the attempt and says what became of the
+ * job.  Returns 0, or -1 on a database error. */
 static int record_end(runner *r, slot *s, const gp_task_end *e)
 {
     gp_attempt a = {
@@ -460,7 +402,7 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         .node = e->host,
         .checkpoint_steps = checkpoint_steps(s),
     };
-    char error[2048] = "", line[512], path[PATH_MAX], perr[512] = "";
+    char error[2048] = "", path[PATH_MAX], perr[512] = "";
     /* A result that is too large (or not a file) is refused unread: the
      * attempt fails and nothing of it is stored. */
     char why[256];
@@ -475,48 +417,23 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
         snprintf(perr, sizeof perr, "%s", gp_store_errmsg(r->store));
     int parsed = job_json && gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) == 0;
     free(job_json);
-    last_line(e->stderr_tail, line, sizeof line);
     if (parsed && res.revision[0])
         a.solver_revision = res.revision; /* what made this result */
 
-    if (e->exit_code == 0 && parsed && res.ok) {
-        a.outcome = GP_OUTCOME_DONE;
+    gp_run_result found = {missing ? GP_RUN_RESULT_NONE : !parsed ? GP_RUN_RESULT_REFUSED
+                           : res.ok ? GP_RUN_RESULT_OK : GP_RUN_RESULT_ERROR,
+                           parsed ? res.error : perr};
+    a.outcome = gp_run_outcome(e, &s->b, a.checkpoint_steps, &found, error, sizeof error);
+    if (a.outcome == GP_OUTCOME_DONE) {
         a.states = res.states;
         a.n_states = res.n_states;
-    } else if (e->not_submitted) {
-        /* Not an attempt of the job: the batch system refused it. */
-        a.outcome = GP_OUTCOME_REQUEUE;
-        snprintf(error, sizeof error, "not submitted: %s", line);
-        if (!e->stopped && !r->fatal) {
-            r->fatal = 1;
-            say(r, "cannot submit to Slurm: %s; stopping (submitted tasks go on)", line);
-        }
-    } else if (at_limit(e)) {
-        decide_at_limit(s, e, &a, error, sizeof error);
-    } else if (e->exit_code == GP_RUN_EXIT_INTERRUPTED || (e->stopped && e->exit_code < 0)) {
-        a.outcome = GP_OUTCOME_REQUEUE;
-        snprintf(error, sizeof error, "interrupted (exit %d, signal %d); requeued", e->exit_code,
-                 e->signal);
-    } else if (e->exit_code == 0) {
-        a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "exit 0 but %s", missing ? "no result file"
-                 : !parsed ? perr : "result status is \"error\"");
-    } else if (e->lost) {
-        a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "lost: %s", line);
-    } else if (e->exit_code == GP_RUN_EXIT_BAD_JOB) {
-        a.outcome = GP_OUTCOME_REJECTED;
-        snprintf(error, sizeof error, "solver rejected the job (exit 2): %s", line);
-    } else if (e->exit_code > 0) {
-        a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "exit %d: %s", e->exit_code,
-                 parsed && res.error[0] ? res.error : line[0] ? line : "no message");
-    } else {
-        a.outcome = GP_OUTCOME_FAILED;
-        snprintf(error, sizeof error, "crashed: killed by signal %d (%s)%s%s", e->signal,
-                 strsignal(e->signal), line[0] ? ": " : "", line);
     }
-    check_job_time(s, e, &a, error, sizeof error);
+    if (e->not_submitted && a.outcome == GP_OUTCOME_REQUEUE && !e->stopped && !r->fatal) {
+        char line[512];
+        gp_run_last_line(e->stderr_tail, line, sizeof line);
+        r->fatal = 1;
+        say(r, "cannot submit to Slurm: %s; stopping (submitted tasks go on)", line);
+    }
     if (error[0])
         a.error = error;
     a.result = parsed ? text : NULL; /* a result that is refused is not kept */
@@ -541,8 +458,8 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
                 unlink(e->log_path);
         } else if (a.outcome == GP_OUTCOME_CONTINUED) {
             snprintf(what, sizeof what, "reached its task time limit (%g s) with a checkpoint at step"
-                     " %lld; continued (%.0f of its %g s used)", s->time_limit, a.checkpoint_steps,
-                     s->wall_before + e->wall_seconds, s->job_limit);
+                     " %lld; continued (%.0f of its %g s used)", s->b.task_limit, a.checkpoint_steps,
+                     s->b.wall_before + e->wall_seconds, s->b.job_limit);
         } else if (a.outcome == GP_OUTCOME_REQUEUE) {
             snprintf(what, sizeof what, e->not_submitted ? "not submitted; requeued"
                      : "checkpointed and requeued");
@@ -573,15 +490,11 @@ static int load_chain(runner *r, slot *s)
         say(r, "%s", gp_store_errmsg(r->store));
         return -1;
     }
-    s->job_limit = c.time_limit;
-    s->wall_before = c.wall_seconds;
-    s->steps_before = c.checkpoint_steps;
-    s->attempts_before = c.attempts;
-    double left = c.time_limit - c.wall_seconds, limit = c.task_time_limit;
-    if (r->max_time > 0 && r->max_time < limit)
-        limit = r->max_time;
-    s->last_task = left <= limit;
-    s->time_limit = s->last_task ? left : limit;
+    s->b.job_limit = c.time_limit;
+    s->b.wall_before = c.wall_seconds;
+    s->b.steps_before = c.checkpoint_steps;
+    s->b.attempts_before = c.attempts;
+    gp_run_task_limit(&s->b, c.task_time_limit, r->max_time);
     return 0;
 }
 
@@ -598,13 +511,8 @@ static int start_one(runner *r, gp_claim *c)
         remove_slot(r, s);
         return -1;
     }
-    gp_outcome failed = GP_OUTCOME_FAILED;
-    if (s->time_limit <= 0) { /* retried without a larger time_limit */
-        failed = GP_OUTCOME_OUT_OF_TIME;
-        snprintf(err, sizeof err, "job time limit of %g s reached: %.1f s of wall time in %d attempts "
-                 "(raise time_limit, submit again and retry to go on)", s->job_limit, s->wall_before,
-                 s->attempts_before);
-    }
+    gp_outcome failed = gp_run_out_of_time(&s->b, err, sizeof err) ? GP_OUTCOME_OUT_OF_TIME
+                                                                    : GP_OUTCOME_FAILED;
     gp_task t = slot_task(s, paths);
     unlink(t.result_path); /* never mistake an old attempt's result for this one's */
     if (!err[0] && gp_util_write_atomic(t.job_path, c->job_json, strlen(c->job_json)) != 0)
