@@ -29,6 +29,7 @@
 #include "gp_limits.h"
 #include "run/notify.h"
 #include "run/outcome.h"
+#include "run/progress.h"
 #include "result.h"
 #include "run/slurm.h"
 #include "queue/store.h"
@@ -135,13 +136,13 @@ typedef struct {
     char work[PATH_MAX - 256]; /* room for the job file names below it */
     char via[GP_SLURM_VIA_LEN]; /* Slurm: "sbatch" or the slurmrestd URL */
     double max_time;           /* Slurm: the partition's MaxTime in seconds, 0 for none */
-    double lease, heartbeat_due, progress_due;
+    double lease, heartbeat_due;
     slot *slots;
     int n_slots, cap_slots;
-    int stopping, tty, progress_shown;
+    int stopping;
     int fatal;                 /* an error that ends the run (exit 1) */
-    long long done_here, failed_here;
-    double wall_here;
+    gp_progress progress;      /* the status line; its done and wall: this run's done jobs */
+    long long failed_here;
     double start_mono;
     const char *notify;        /* webhook URL, or NULL */
     long long *touched;        /* campaigns with an attempt recorded by this run */
@@ -163,93 +164,12 @@ static int online_cpus(void)
     return n > 0 ? (int)n : 1;
 }
 
-static void clear_progress(runner *r)
-{
-    if (r->tty && r->progress_shown) {
-        fputs("\r\033[K", stderr);
-        r->progress_shown = 0;
-    }
-}
-
-static void say(runner *r, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void say(runner *r, const char *fmt, ...)
-{
-    char msg[4096];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    clear_progress(r);
-    gp_util_line(stderr, "granpack run: %s", msg);
-}
-
-typedef struct {
-    long long n[GP_JOB_NSTATES], total;
-} totals;
-
-static void count(runner *r, totals *t)
-{
-    memset(t, 0, sizeof *t);
-    gp_campaign_counts *v;
-    size_t n;
-    if (gp_store_counts(r->store, r->campaign, &v, &n) != 0)
-        return;
-    for (size_t i = 0; i < n; i++) {
-        for (int k = 0; k < GP_JOB_NSTATES; k++)
-            t->n[k] += v[i].n[k];
-        t->total += v[i].total;
-    }
-    free(v);
-}
-
-static void format_eta(runner *r, const totals *t, char *buf, size_t len)
-{
-    long long left = t->n[GP_JOB_QUEUED] + t->n[GP_JOB_RUNNING];
-    if (r->done_here == 0 || left == 0) {
-        snprintf(buf, len, left ? "--" : "0:00");
-        return;
-    }
-    double per_job = r->wall_here / (double)r->done_here;
-    long long par = r->be->slots; /* a batch system's slots are not all running */
-    if (t->n[GP_JOB_RUNNING] > 0 && t->n[GP_JOB_RUNNING] < par)
-        par = t->n[GP_JOB_RUNNING];
-    long eta = (long)(per_job * (double)left / (double)par + 0.5);
-    if (eta >= 3600)
-        snprintf(buf, len, "%ld:%02ld:%02ld", eta / 3600, eta / 60 % 60, eta % 60);
-    else
-        snprintf(buf, len, "%ld:%02ld", eta / 60, eta % 60);
-}
-
-/* On a terminal, one line rewritten in place; elsewhere nothing (events print lines). */
-static void show_progress(runner *r, int force)
-{
-    double now = gp_util_monotonic();
-    if (!r->tty || (!force && now < r->progress_due))
-        return;
-    r->progress_due = now + 1.0;
-    totals t;
-    count(r, &t);
-    char eta[32];
-    format_eta(r, &t, eta, sizeof eta);
-    fprintf(stderr, "\r\033[K[%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s",
-            t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING], t.n[GP_JOB_QUEUED],
-            t.n[GP_JOB_FAILED], eta, r->stopping ? " (stopping)" : "");
-    fflush(stderr);
-    r->progress_shown = 1;
-}
+/* Every message goes through the progress display, which clears its line first. */
+#define say(r, ...) gp_progress_say(&(r)->progress, __VA_ARGS__)
 
 static void event_line(runner *r, const slot *s, const char *what)
 {
-    if (r->tty) {
-        say(r, "job %lld (%s seed %d) %s", s->job, s->campaign_name, s->seed, what);
-        show_progress(r, 1);
-        return;
-    }
-    totals t;
-    count(r, &t);
-    say(r, "job %lld (%s seed %d) %s [%lld/%lld done, %lld running, %lld failed]", s->job,
-        s->campaign_name, s->seed, what, t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING],
-        t.n[GP_JOB_FAILED]);
+    gp_progress_event(&r->progress, s->job, s->campaign_name, s->seed, what);
 }
 
 static slot *find_slot(runner *r, long long job)
@@ -447,8 +367,8 @@ static int record_end(runner *r, slot *s, const gp_task_end *e)
     } else {
         char what[2200];
         if (next == GP_JOB_DONE) {
-            r->done_here++;
-            r->wall_here += e->wall_seconds;
+            r->progress.done++;
+            r->progress.wall += e->wall_seconds;
             snprintf(what, sizeof what, "done in %.1f s", e->wall_seconds);
             static const char *const files[] = {".ckpt", ".ckpt.progress", ".job.json",
                                                 ".result.json", ".end.json", ".lock"};
@@ -596,7 +516,7 @@ static void heartbeat(runner *r)
 
 static void begin_stopping(runner *r)
 {
-    r->stopping = 1;
+    r->stopping = r->progress.stopping = 1;
     if (r->be->ops->detaches) { /* they are Slurm's: leave them be */
         say(r, "%s: no new jobs; %d submitted task%s go%s on in Slurm", strsignal(got_signal),
             r->n_slots, r->n_slots == 1 ? "" : "s", r->n_slots == 1 ? "es" : "");
@@ -638,7 +558,7 @@ static int loop(runner *r)
             }
         }
         heartbeat(r);
-        show_progress(r, 0);
+        gp_progress_show(&r->progress, 0);
     }
 }
 
@@ -952,18 +872,21 @@ int gp_cmd_run(int argc, char **argv)
     memset(&r, 0, sizeof r);
     if ((rc = setup(&r, &o)) != 0)
         return rc;
-    r.tty = isatty(2);
+    r.progress.store = r.store;
+    r.progress.campaign = r.campaign;
+    r.progress.slots = r.be->slots;
+    r.progress.tty = isatty(2);
     r.start_mono = gp_util_monotonic();
     r.heartbeat_due = gp_util_monotonic() + r.lease / 4;
 
     int lrc = loop(&r);
-    clear_progress(&r);
-    totals t;
-    count(&r, &t);
+    gp_progress_clear(&r.progress);
+    gp_progress_totals t;
+    gp_progress_count(&r.progress, &t);
     fprintf(stderr, "granpack run: %lld of %lld jobs done, %lld failed, %lld queued, %lld running"
             " elsewhere, %lld cancelled (this run: %lld done, %lld failed attempts, %.0f s)\n",
             t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_FAILED], t.n[GP_JOB_QUEUED],
-            t.n[GP_JOB_RUNNING] - r.n_slots, t.n[GP_JOB_CANCELLED], r.done_here, r.failed_here,
+            t.n[GP_JOB_RUNNING] - r.n_slots, t.n[GP_JOB_CANCELLED], r.progress.done, r.failed_here,
             gp_util_monotonic() - r.start_mono);
     if (r.n_slots > 0 && r.be->ops->detaches)
         fprintf(stderr, "granpack run: %d task%s go%s on in Slurm; granpack run --backend slurm"

@@ -1,0 +1,49 @@
+/* progress.h: what granpack run shows while it runs: on a terminal one
+ * status line on stderr, rewritten in place at most once a second (jobs
+ * done, running, queued, failed and an ETA); elsewhere nothing but the
+ * event lines, each with the counts.  Every message of the run goes through
+ * gp_progress_say, which first clears the status line, so the two never mix.
+ * The counts are one grouped query of the store each time. */
+#ifndef GP_RUN_PROGRESS_H
+#define GP_RUN_PROGRESS_H
+
+#include <stddef.h>
+#include "queue/store.h"
+
+typedef struct {
+    gp_store *store;    /* where the counts come from (NULL: none yet) */
+    long long campaign; /* the run's campaign, 0 for all */
+    int slots;          /* tasks the backend runs at once: the ETA's parallelism */
+    int tty;            /* stderr is a terminal */
+    int stopping;       /* the run stops dispatching: the line says so */
+    int shown;          /* the status line is on the screen */
+    double due;         /* monotonic time of the next redraw */
+    long long done;     /* jobs this run finished, and their wall seconds: the ETA's pace */
+    double wall;
+} gp_progress;
+
+typedef struct {
+    long long n[GP_JOB_NSTATES], total;
+} gp_progress_totals;
+
+/* The job counts of p's campaign (all zero when the store cannot say). */
+void gp_progress_count(const gp_progress *p, gp_progress_totals *t);
+
+/* The time left, "H:MM:SS" or "M:SS", at this run's pace over its slots;
+ * "--" before a job is done, "0:00" when nothing is left. */
+void gp_progress_eta(const gp_progress *p, const gp_progress_totals *t, char *buf, size_t len);
+
+/* Removes the status line, if shown. */
+void gp_progress_clear(gp_progress *p);
+
+/* Redraws the status line on a terminal when it is due (or `force`). */
+void gp_progress_show(gp_progress *p, int force);
+
+/* "granpack run: MESSAGE" on stderr, one line. */
+void gp_progress_say(gp_progress *p, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
+/* "job N (CAMPAIGN seed S) WHAT", with the counts where there is no status line. */
+void gp_progress_event(gp_progress *p, long long job, const char *campaign_name, int seed,
+                       const char *what);
+
+#endif
