@@ -6,7 +6,11 @@
  *
  * Every call is one request to the cluster: gp_slurm_list in particular is
  * one squeue (or one GET /jobs) for all of this user's tasks, never one per
- * job.  Errors come back as one line in err. */
+ * job.  Errors come back as one line in err.
+ *
+ * Layers, each using only the ones below it: this facade (run/slurm.c:
+ * dispatch, choosing a client) over the two clients, over what they share
+ * (run/slurm_client.h: the operations table, Slurm's time format). */
 #ifndef GP_SLURM_H
 #define GP_SLURM_H
 
@@ -84,7 +88,7 @@ int gp_slurm_max_time(gp_slurm *c, const char *partition, double *seconds, char 
 
 /* A time in Slurm's format ("MM", "MM:SS", "HH:MM:SS", "D-HH", "D-HH:MM",
  * "D-HH:MM:SS"; "UNLIMITED" or "INFINITE" for none) in seconds: 0 for none,
- * -1 when the text is none of these. */
+ * -1 when the text is none of these (run/slurm_client.c: the clients read it). */
 double gp_slurm_parse_time(const char *text);
 
 /* The cluster's MaxArraySize (scontrol show config), or
@@ -94,24 +98,5 @@ int gp_slurm_max_array_size(void);
 /* Whether a Slurm job state is final (the task will not run again):
  * COMPLETED, FAILED, CANCELLED, TIMEOUT, NODE_FAIL, PREEMPTED, ... */
 int gp_slurm_state_final(const char *state);
-
-/* For the two clients: the operations behind the calls above. */
-typedef struct {
-    int (*submit)(gp_slurm *c, const gp_slurm_array *a, long long *id, char *err, size_t errlen);
-    int (*list)(gp_slurm *c, gp_slurm_task_state **out, size_t *n, char *err, size_t errlen);
-    int (*cancel)(gp_slurm *c, const char *const *tasks, size_t n, char *err, size_t errlen);
-    int (*max_time)(gp_slurm *c, const char *partition, double *seconds, char *err, size_t errlen);
-    void (*destroy)(gp_slurm *c);
-} gp_slurm_ops;
-
-struct gp_slurm {
-    const gp_slurm_ops *ops;
-    char via[GP_SLURM_VIA_LEN];
-};
-
-/* Appends a task to *v (growing it by doubling).  Returns 0, or -1 when out
- * of memory. */
-int gp_slurm_push_task(gp_slurm_task_state **v, size_t *n, size_t *cap,
-                       const gp_slurm_task_state *t);
 
 #endif
