@@ -4,6 +4,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "exit_codes.h"
 #include "isa.h"
 #include "job_run.h"
 #include "provenance.h"
@@ -61,7 +62,7 @@ int main(int argc, char **argv)
     char err[128];
     if (gp_isa_check_env(err, sizeof err)) {
         fprintf(stderr, "granpack-solve: %s\n", err);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     for (int k = 1; k < argc; k++) {
         if (strcmp(argv[k], "--help") == 0 || strcmp(argv[k], "-h") == 0) {
@@ -77,7 +78,7 @@ int main(int argc, char **argv)
     }
     if (argc < 2) {
         usage(stderr);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     return gp_job_main(argc, argv);
 }
