@@ -1,5 +1,5 @@
 /* granpack.c: the granpack program: global options, then dispatch to one
- * subcommand (scheduler/cmd_NAME.c). */
+ * subcommand (scheduler/cli/NAME.c). */
 #include "cli/cli.h"
 #include "util.h"
 #include "provenance.h"

@@ -1,5 +1,5 @@
 /* backend.h: how the runner starts solver tasks and learns that they ended.
- * The runner (cli/run.c) owns the queue and the database; a backend only
+ * The runner (run/runner.c) owns the queue and the database; a backend only
  * runs "granpack-solve JOB -o RESULT --checkpoint CKPT --threads N
  * --deadline S" somewhere and reports how each run ended.  The local backend forks and execs on this
  * machine; the Slurm backend submits job arrays and polls them.

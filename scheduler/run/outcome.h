@@ -2,7 +2,7 @@
  * attempt's outcome (queue/store.h's gp_outcome) and its one-line error,
  * and how long the next task of a job may run.  Pure functions of what they
  * are given: no files, no database, no clock, so every case is a table row
- * (tests/test_sched_outcome.c).  cli/run.c gathers the inputs and records. */
+ * (tests/test_sched_outcome.c).  run/runner.c gathers the inputs and records. */
 #ifndef GP_RUN_OUTCOME_H
 #define GP_RUN_OUTCOME_H
 
