@@ -252,10 +252,12 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
     /* Take it back to what granpack wrote before the Slurm backend (schema 1),
      * before threads (schema 3), solver revisions (schema 4), chains of
-     * tasks (schema 5) and points as JSON (schema 6). */
+     * tasks (schema 5) and points as JSON (schema 6), which had no view
+     * `results` either (it reads the columns dropped here). */
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
+    assert_int_equal(sqlite3_exec(h, "DROP VIEW results;"
+                                     "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_job_id;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
                                      "ALTER TABLE attempts DROP COLUMN slurm_state;"

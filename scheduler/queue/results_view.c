@@ -10,7 +10,9 @@
  *
  * The view is made from the axis table, so a build with another table makes
  * another view: every read-write open compares the stored definition with
- * this build's and replaces it when they differ (a write only then). */
+ * this build's and replaces it when they differ (a write only then).  A
+ * migration that drops or renames a column the view reads must drop the
+ * view first (SQLite refuses it otherwise); the next open makes it anew. */
 #include "queue/store_db.h"
 #include "axes.h"
 
