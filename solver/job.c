@@ -625,6 +625,26 @@ static char *dup_string(const char *s)
     return d;
 }
 
+/* The path rows still point into the cJSON tree after reading: each is
+ * copied once the whole job passed.  After a failed copy every path is
+ * either a copy or NULL, so gp_job_free can free them. */
+static int copy_paths(gp_job *job)
+{
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    int failed = 0;
+    for (size_t i = 0; i < nf; i++) {
+        if (fields[i].store != GP_STORE_STRING)
+            continue;
+        char **slot = member(job, &fields[i]);
+        if (failed)
+            *slot = NULL;
+        else if (*slot && !(*slot = dup_string(*slot)))
+            failed = 1;
+    }
+    return failed ? -1 : 0;
+}
+
 /* ---- what a job costs --------------------------------------------------- */
 
 double gp_job_stage_steps(const gp_job *job)
@@ -751,11 +771,7 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
     }
     int rc = check_object(&r, root, "$", NULL) || read_fields(&r, root, "$", NULL, &j) ? -1 : 0;
     if (rc == 0) {
-        /* The paths still point into the tree: copied now that every field passed. */
-        const char *ts = j.time_series_path, *fd = j.final_data_path;
-        j.time_series_path = dup_string(ts);
-        j.final_data_path = dup_string(fd);
-        if ((ts && !j.time_series_path) || (fd && !j.final_data_path)) {
+        if (copy_paths(&j)) {
             gp_job_free(&j);
             rc = fail(&r, NULL, "out of memory");
         } else if (check_costs(&r, &j)) {
@@ -886,8 +902,12 @@ void gp_job_free(gp_job *job)
 {
     if (job == NULL)
         return;
-    free(job->time_series_path);
-    free(job->final_data_path);
-    job->time_series_path = NULL;
-    job->final_data_path = NULL;
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    for (size_t i = 0; i < nf; i++)
+        if (fields[i].store == GP_STORE_STRING) {
+            char **slot = member(job, &fields[i]);
+            free(*slot);
+            *slot = NULL;
+        }
 }
