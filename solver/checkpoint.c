@@ -454,6 +454,21 @@ static int xfer_body(stream *st, gp_sim *s, gp_protocol_pos *pos, gp_outcome *ou
     if (st->mode == READING && !st->bad &&
         (!(extra->wall_seconds >= 0) || !isfinite(extra->wall_seconds) || extra->series_bytes < 0))
         return reject(st, "wall time or time-series length out of range");
+    /* The trajectory record (checkpoint.h), present exactly when the job
+     * writes a trajectory: the writer is told so by its length, the reader
+     * by the job, which the header's job echo has already matched. */
+    int has_trajectory = st->mode == WRITING ? extra->trajectory_bytes >= 0 : st->job->trajectory_path != NULL;
+    if (!has_trajectory) {
+        extra->trajectory_bytes = -1;
+        return st->bad ? -1 : 0;
+    }
+    XFER(st, extra->trajectory_bytes);
+    XFER(st, pos->next_frame);
+    XFER(st, pos->last_frame_step);
+    if (st->mode == READING && !st->bad &&
+        (extra->trajectory_bytes < 0 || !isfinite(pos->next_frame) || pos->last_frame_step < 0 ||
+         pos->last_frame_step > s->step))
+        return reject(st, "trajectory length or frame position out of range");
     return st->bad ? -1 : 0;
 }
 

@@ -6,7 +6,11 @@
  * pressures, the neighbour list in its exact pair order with every shear
  * history), the protocol position (stage, steps into it, the jamming
  * detector's samples), the outcome so far (states measured), the wall time
- * used and the length of the time-series file.  The random generator is
+ * used and the length of the time-series file; for a job that writes a
+ * trajectory, also its length, the time of its next frame and the step of
+ * its last (a record that only such a job's checkpoints have, after the
+ * time-series length, so that every other job's checkpoint is what it was
+ * before trajectories existed, in the same format version).  The random generator is
  * used only to make the initial state, so nothing of it is left to save.
  *
  * Format: a header, the body in native-endian binary fields, and an FNV-1a
@@ -41,6 +45,8 @@ typedef struct {
     int histogram_bins;    /* of every state's histogram (the job's) */
     double wall_seconds;   /* used by the runs before this one */
     long series_bytes;     /* length of the time-series file at the checkpoint */
+    long trajectory_bytes; /* length of the trajectory file at the checkpoint; -1 when the job
+                              writes none (output.trajectory absent) */
 } gp_checkpoint_extra;
 
 /* Writes the checkpoint atomically.  `job_key` identifies the job (its

@@ -64,6 +64,8 @@ typedef struct {
     char *time_series_path;    /* NULL when not requested */
     double time_series_interval; /* tau between time-series rows (default 10) */
     char *final_data_path;     /* LAMMPS data file of each final packing, NULL when not requested */
+    char *trajectory_path;     /* LAMMPS dump custom frames (job_run.c), NULL when not requested */
+    double trajectory_interval; /* tau between trajectory frames (default 10) */
     int threads;               /* threads of the time step asked by the job, 1..GP_JOB_MAX_THREADS;
                                   0 when it does not say.  Not part of the job's identity: never
                                   echoed (results do not depend on it) */

@@ -145,6 +145,12 @@ static const gp_job_field FIELDS[] = {
     {.path = "output.final_data", .type = GP_FIELD_PATH, .units = "",
      .doc = "path of a LAMMPS data file of each final packing", NO_RANGE, NO_DEFAULT("no data file"),
      STRING_AT(final_data_path)},
+    {.path = "output.trajectory", .type = GP_FIELD_PATH, .units = "",
+     .doc = "path of a LAMMPS dump custom trajectory", NO_RANGE, NO_DEFAULT("no trajectory"),
+     STRING_AT(trajectory_path)},
+    {.path = "output.trajectory_interval", .type = GP_FIELD_NUMBER, .units = "tau",
+     .doc = "time between trajectory frames", POSITIVE, DEFAULT(10.0), .requires = "output.trajectory",
+     DOUBLE_AT(trajectory_interval)},
 
     {.path = "threads", .type = GP_FIELD_INTEGER, .units = "1", .doc = "threads of the time step",
      RANGE(1.0, 0, GP_JOB_MAX_THREADS, 0), .default_kind = GP_FIELD_DEFAULT_DERIVED, .default_value = 1,

@@ -360,6 +360,7 @@ typedef struct {
     const gp_job *job;
     const char *key;          /* the job echo: which job a checkpoint belongs to */
     FILE *series;
+    FILE *trajectory;         /* output.trajectory, or NULL */
     double wall_before;       /* wall seconds of earlier runs (from the checkpoint) */
     struct timespec t0;
 } run_state;
@@ -394,7 +395,14 @@ static void write_progress(const run_state *r, long steps, double wall)
 static int save_checkpoint(void *ctx, const gp_sim *s, const gp_protocol_pos *pos, const gp_outcome *out)
 {
     run_state *r = ctx;
-    gp_checkpoint_extra extra = {r->job->histogram_bins, elapsed(r), r->series ? ftell(r->series) : 0};
+    gp_checkpoint_extra extra = {r->job->histogram_bins, elapsed(r), r->series ? ftell(r->series) : 0,
+                                 r->trajectory ? ftell(r->trajectory) : -1};
+    /* A length it cannot tell would leave the trajectory record out of the checkpoint. */
+    if (r->trajectory && extra.trajectory_bytes < 0) {
+        fprintf(stderr, "granpack-solve: %s: cannot tell its length: %s\n", r->job->trajectory_path,
+                strerror(errno));
+        return -1;
+    }
     if (gp_checkpoint_write(r->args->checkpoint_path, r->key, s, pos, out, &extra) == 0) {
         write_progress(r, s->step, extra.wall_seconds);
         return 0;
@@ -410,17 +418,19 @@ static int save_checkpoint(void *ctx, const gp_sim *s, const gp_protocol_pos *po
  * starts afresh: a job is deterministic, so the result is the same, and
  * refusing would fail the job again on every retry while the file stays.
  * The next checkpoint replaces the file. */
-static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, long *series_bytes)
+static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out, long *series_bytes,
+                  long *trajectory_bytes)
 {
     const char *path = r->args->checkpoint_path;
     if (!path)
         return 1;
     char err[512];
-    gp_checkpoint_extra extra = {0, 0.0, 0};
+    gp_checkpoint_extra extra = {0, 0.0, 0, -1};
     int rc = gp_checkpoint_read(path, r->job, r->key, s, pos, out, &extra, err, sizeof err);
     if (rc == 0) {
         r->wall_before = extra.wall_seconds;
         *series_bytes = extra.series_bytes;
+        *trajectory_bytes = extra.trajectory_bytes;
         fprintf(stderr, "granpack-solve: %s: continuing from step %ld\n", path, s->step);
         return 0;
     }
@@ -433,8 +443,10 @@ static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out
     return 1;
 }
 
-/* The time-series file: new, or cut back to its length at the checkpoint. */
-static FILE *open_series(const char *path, long resume_bytes)
+/* The time series or the trajectory: a new file (resume_bytes < 0), or cut
+ * back to its length at the checkpoint, which drops what a killed run wrote
+ * after it. */
+static FILE *open_output(const char *path, long resume_bytes)
 {
     if (resume_bytes < 0)
         return fopen(path, "w");
@@ -445,6 +457,20 @@ static FILE *open_series(const char *path, long resume_bytes)
         return NULL;
     }
     return f;
+}
+
+/* Closes a file written with stdio: 0, or -1 with errno set when a write
+ * failed (disk full), which shows in the error flag or when the last buffer
+ * is flushed.  A stopped run's files are cut back to the checkpoint when it
+ * resumes. */
+static int close_output(FILE *f)
+{
+    int bad = ferror(f);
+    if (fclose(f) != 0)
+        return -1;
+    if (bad)
+        errno = EIO;
+    return bad ? -1 : 0;
 }
 
 static int write_outcome(const run_state *r, const gp_sim *s, const gp_outcome *out)
@@ -477,7 +503,7 @@ static void output_failed(gp_outcome *out, const char *key, const char *path, in
 
 static int run_job(const job_args *a, const gp_job *job, const char *key)
 {
-    run_state r = {a, job, key, NULL, 0.0, {0, 0}};
+    run_state r = {a, job, key, NULL, NULL, 0.0, {0, 0}};
     clock_gettime(CLOCK_MONOTONIC, &r.t0);
     gp_sim s;
     gp_protocol_pos pos;
@@ -485,8 +511,8 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
     memset(&s, 0, sizeof s);
     memset(&pos, 0, sizeof pos);
     memset(&out, 0, sizeof out);
-    long series_bytes = -1;
-    int fresh = resume(&r, &s, &pos, &out, &series_bytes);
+    long series_bytes = -1, trajectory_bytes = -1;
+    int fresh = resume(&r, &s, &pos, &out, &series_bytes, &trajectory_bytes);
     if (fresh && new_sim(a, job, &s)) {
         gp_sim_free(&s);
         return 1;
@@ -495,8 +521,12 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
      * carry one (it resumes under any), so a run never inherits it. */
     s.threads = a->threads;
     int rc = 0;
-    if (job->time_series_path && !(r.series = open_series(job->time_series_path, series_bytes))) {
+    if (job->time_series_path && !(r.series = open_output(job->time_series_path, series_bytes))) {
         output_failed(&out, "output.time_series", job->time_series_path, errno);
+        rc = 1;
+    }
+    if (rc == 0 && job->trajectory_path && !(r.trajectory = open_output(job->trajectory_path, trajectory_bytes))) {
+        output_failed(&out, "output.trajectory", job->trajectory_path, errno);
         rc = 1;
     }
     if (rc == 0 && fresh) {
@@ -508,20 +538,16 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         }
     }
     gp_protocol_io io = {&stop_requested, r.series, a->checkpoint_path ? save_checkpoint : NULL, &r,
-                         a->checkpoint_interval};
+                         a->checkpoint_interval, r.trajectory};
     if (rc == 0)
         rc = gp_protocol_run(&s, job, &pos, &out, &io);
-    if (r.series) {
-        /* A write that failed (disk full) shows in the error flag, or when
-         * the last buffer is flushed.  A stopped run's series is cut back to
-         * the checkpoint when it resumes. */
-        int bad = ferror(r.series), err = EIO;
-        if (fclose(r.series) != 0)
-            bad = 1, err = errno;
-        if (bad && rc != 2) {
-            output_failed(&out, "output.time_series", job->time_series_path, err);
-            rc = 1;
-        }
+    if (r.series && close_output(r.series) != 0 && rc != 2) {
+        output_failed(&out, "output.time_series", job->time_series_path, errno);
+        rc = 1;
+    }
+    if (r.trajectory && close_output(r.trajectory) != 0 && rc != 2) {
+        output_failed(&out, "output.trajectory", job->trajectory_path, errno);
+        rc = 1;
     }
     if (rc == 0 && job->final_data_path &&
         gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing")) {

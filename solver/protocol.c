@@ -8,6 +8,7 @@
 
 #include "gp_limits.h"
 #include "jamming.h"
+#include "lammps_io.h"
 #include "stress.h"
 
 typedef struct {
@@ -112,6 +113,29 @@ static void write_series_row(run_ctx *c, double stage_time, const char *label)
     c->pos->next_series = c->s->time + c->job->time_series_interval;
 }
 
+/* The configuration now as a trajectory frame, timestep = the step count. */
+static int write_frame(run_ctx *c)
+{
+    if (gp_lammps_write_dump_frame(c->io->trajectory, c->s->step, &c->s->box, &c->s->p)) {
+        if (!c->out->error[0]) /* a failed stage's own message comes first */
+            snprintf(c->out->error, sizeof c->out->error, "out of memory writing a trajectory frame at step %ld",
+                     c->s->step);
+        return 1;
+    }
+    c->pos->last_frame_step = c->s->step;
+    return 0;
+}
+
+/* A frame when trajectory_interval has passed since the last, by the time
+ * series' rule (write_series_row).  0, or 1 failed. */
+static int write_due_frame(run_ctx *c)
+{
+    if (!c->io->trajectory || c->s->time + 1e-9 < c->pos->next_frame)
+        return 0;
+    c->pos->next_frame = c->s->time + c->job->trajectory_interval;
+    return write_frame(c);
+}
+
 static int step(run_ctx *c)
 {
     gp_sim_status st = gp_sim_step(c->s);
@@ -143,6 +167,8 @@ static int save(run_ctx *c)
         return 0;
     if (io->series)
         fflush(io->series);
+    if (io->trajectory)
+        fflush(io->trajectory); /* the checkpoint stores both files' lengths */
     gp_contacts_sync(&c->s->contacts); /* the histories the checkpoint stores */
     if (io->checkpoint(io->ctx, c->s, c->pos, c->out)) {
         snprintf(c->out->error, sizeof c->out->error, "cannot write the checkpoint");
@@ -295,6 +321,8 @@ static int run_stage(run_ctx *c, const stage *sd)
         pos->k++;
         double t = pos->k * job->dt;
         write_series_row(c, t, sd->label);
+        if (write_due_frame(c))
+            return 1;
         double pm = observe(c, sd);
         if (pos->k % steps_per_check == 0)
             jammed = check(c, sd, t, pm);
@@ -389,6 +417,9 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
                  pos->stage - 1, sd.phi + job->protocol.dphi);
         out->ended = 1;
     }
+    /* The last frame is the packing the job ends with (output.final_data's). */
+    if (rc != 2 && io->trajectory && pos->last_frame_step != s->step && write_frame(&c) && rc == 0)
+        rc = 1;
     if (rc == 1)
         out->failed = 1;
     out->flips = s->flips;

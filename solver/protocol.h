@@ -58,6 +58,9 @@ typedef struct {
     long k;                   /* steps into the current stage */
     gp_jam_detector det;      /* of the current stage, while started */
     double next_series;       /* simulation time of the next time-series row */
+    double next_frame;        /* simulation time of the next trajectory frame */
+    long last_frame_step;     /* step of the last trajectory frame; 0 before the first (frames
+                                 follow a step, so none is at step 0) */
 } gp_protocol_pos;
 
 typedef struct {
@@ -68,6 +71,11 @@ typedef struct {
     int (*checkpoint)(void *ctx, const gp_sim *s, const gp_protocol_pos *pos, const gp_outcome *out);
     void *ctx;
     double interval;          /* 0: checkpoint only when stopped */
+    /* A LAMMPS dump custom frame (lammps_io.h) every job->trajectory_interval
+     * tau, after the step that reaches it as for the time series, and one
+     * of the final packing when the protocol ends (completed or failed, not
+     * stopped) unless the last frame is of that step already; or NULL. */
+    FILE *trajectory;
 } gp_protocol_io;
 
 /* Runs (or continues) the job's protocol on a set-up simulation.  pos and

@@ -28,7 +28,8 @@ static const char *const FULL_JOB =
     "             \"window\": 100, \"max_time\": 1e6},\n"
     " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
     " \"histogram_bins\": 10000,\n"
-    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\"}}";
+    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\",\n"
+    "            \"trajectory\": \"traj.dump\", \"trajectory_interval\": 2.5}}";
 
 static void parse_ok(const char *text, gp_job *job)
 {
@@ -84,6 +85,8 @@ static void assert_jobs_equal(const gp_job *a, const gp_job *b)
     assert_optional_string_equal(a->time_series_path, b->time_series_path);
     assert_true(a->time_series_interval == b->time_series_interval);
     assert_optional_string_equal(a->final_data_path, b->final_data_path);
+    assert_optional_string_equal(a->trajectory_path, b->trajectory_path);
+    assert_true(a->trajectory_interval == b->trajectory_interval);
 }
 
 /* parse -> to_json -> parse gives an equal job, and the second echo is
@@ -128,7 +131,9 @@ static void test_defaults_are_filled(void **state)
     assert_int_equal(job.histogram_bins, 20);
     assert_null(job.time_series_path);
     assert_null(job.final_data_path);
+    assert_null(job.trajectory_path);
     assert_true(job.time_series_interval == 10);
+    assert_true(job.trajectory_interval == 10);
     gp_job_free(&job);
 }
 
@@ -161,6 +166,8 @@ static void test_full_job_is_read(void **state)
     assert_string_equal(job.time_series_path, "ts.csv");
     assert_string_equal(job.final_data_path, "final.data");
     assert_true(job.time_series_interval == 0.5);
+    assert_string_equal(job.trajectory_path, "traj.dump");
+    assert_true(job.trajectory_interval == 2.5);
     gp_job_free(&job);
 }
 
@@ -193,6 +200,45 @@ static void test_echo_fills_defaults_in_stable_order(void **state)
                         "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
                         "\"friction_threshold\":0.01},\"histogram_bins\":20}");
     free(text);
+    gp_job_free(&job);
+}
+
+/* The echo is the job's identity (the scheduler hashes it, checkpoints are
+ * matched by it): a job without a trajectory echoes exactly as it did
+ * before output.trajectory existed (the text below is that echo), and one
+ * with a trajectory echoes its two fields after final_data. */
+static void test_echo_without_trajectory_is_unchanged(void **state)
+{
+    (void)state;
+    static const char *const OUTPUT = ", \"output\": {\"time_series\": \"ts.csv\", \"final_data\": \"f.data\"}";
+    static const char *const BEFORE =
+        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
+        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
+        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
+        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
+        "\"initial\":{\"placement\":\"nonoverlapping\"},"
+        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
+        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
+        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
+        "\"friction_threshold\":0.01},\"histogram_bins\":20,"
+        "\"output\":{\"time_series\":\"ts.csv\",\"time_series_interval\":10,\"final_data\":\"f.data\"";
+    char text[1024], want[1024];
+    gp_job job;
+    snprintf(text, sizeof text, "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}%s}", OUTPUT);
+    parse_ok(text, &job);
+    char *got = echo(&job);
+    snprintf(want, sizeof want, "%s}}", BEFORE);
+    assert_string_equal(got, want);
+    free(got);
+    gp_job_free(&job);
+
+    snprintf(text, sizeof text, "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"output\": "
+             "{\"time_series\": \"ts.csv\", \"final_data\": \"f.data\", \"trajectory\": \"t.dump\"}}");
+    parse_ok(text, &job);
+    got = echo(&job);
+    snprintf(want, sizeof want, "%s,\"trajectory\":\"t.dump\",\"trajectory_interval\":10}}", BEFORE);
+    assert_string_equal(got, want);
+    free(got);
     gp_job_free(&job);
 }
 
@@ -401,6 +447,15 @@ static const bad_case BAD[] = {
     {"interval without time series", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"output\": {\"final_data\": \"f.data\", \"time_series_interval\": 5}}",
      "$.output.time_series_interval: given without $.output.time_series"},
+    {"empty trajectory path", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"trajectory\": \"\"}}",
+     "$.output.trajectory: must be a non-empty string"},
+    {"trajectory interval zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"trajectory\": \"t.dump\", \"trajectory_interval\": 0}}",
+     "$.output.trajectory_interval: must be a number > 0, got 0"},
+    {"interval without trajectory", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"time_series\": \"ts.csv\", \"trajectory_interval\": 5}}",
+     "$.output.trajectory_interval: given without $.output.trajectory"},
 };
 
 static void test_rejects_with_path(void **state)
@@ -444,6 +499,10 @@ static void test_failure_allocates_nothing(void **state)
     assert_int_equal(gp_job_parse(text, "job.json", &job, err, sizeof err), -1);
     assert_null(job.time_series_path);
     assert_null(job.final_data_path);
+    text = "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"output\": "
+           "{\"trajectory\": \"t.dump\", \"trajectory_interval\": -1}}";
+    assert_int_equal(gp_job_parse(text, "job.json", &job, err, sizeof err), -1);
+    assert_null(job.trajectory_path);
     /* Nor when the limits that tie fields together fail, after the copies. */
     text = "{" HEAD ", \"protocol\": {\"method\": \"III\", \"pressure\": 1e-3, \"p_initial\": 0.1, \"cycles\": "
            "10000}, \"histogram_bins\": 10000, \"output\": {\"time_series\": \"a.csv\", \"final_data\": \"b.data\"}}";
@@ -531,6 +590,7 @@ int main(void)
         cmocka_unit_test(test_full_job_is_read),
         cmocka_unit_test(test_every_method_round_trips),
         cmocka_unit_test(test_echo_fills_defaults_in_stable_order),
+        cmocka_unit_test(test_echo_without_trajectory_is_unchanged),
         cmocka_unit_test(test_numbers_round_trip_exactly),
         cmocka_unit_test(test_threads_is_read_but_never_echoed),
         cmocka_unit_test(test_names_of_modes_and_methods),

@@ -54,7 +54,8 @@ static const char *const FULL_JOB =
     "             \"window\": 100, \"max_time\": 1e6},\n"
     " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
     " \"histogram_bins\": 10000, \"threads\": 256,\n"
-    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\"}}";
+    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\",\n"
+    "            \"trajectory\": \"traj.dump\", \"trajectory_interval\": 2.5}}";
 
 enum { BOTH_REJECT, ONLY_C_REJECTS };
 
@@ -172,6 +173,9 @@ static const job_case CASES[] = {
      "$.protocol.cycles: the result could take", ONLY_C_REJECTS},
     {"interval_without_time_series", WITH_I("\"output\": {\"time_series_interval\": 5}"),
      "$.output.time_series_interval: ", BOTH_REJECT},
+    {"interval_without_trajectory", WITH_I("\"output\": {\"final_data\": \"f.data\", \"trajectory_interval\": 5}"),
+     "$.output.trajectory_interval: ", BOTH_REJECT},
+    {"empty_trajectory_path", WITH_I("\"output\": {\"trajectory\": \"\"}"), "$.output.trajectory: ", BOTH_REJECT},
 };
 enum { NCASES = sizeof CASES / sizeof CASES[0] };
 
