@@ -794,6 +794,11 @@ static void test_outputs_that_cannot_be_written_fail_the_run_in_the_result(void 
     expect_output_failure("series_no_dir", OUTPUT_JOB("\"time_series\": \"/nonexistent-granpack-dir/ts\""),
                           "cannot write output.time_series (No such file or directory): /nonexistent-granpack-dir/",
                           0);
+    expect_output_failure("trajectory_full", OUTPUT_JOB("\"trajectory\": \"/dev/full\""),
+                          "cannot write output.trajectory (No space left on device): /dev/full", 1);
+    expect_output_failure("trajectory_no_dir", OUTPUT_JOB("\"trajectory\": \"/nonexistent-granpack-dir/t.dump\""),
+                          "cannot write output.trajectory (No such file or directory): /nonexistent-granpack-dir/",
+                          0);
     /* Both given, both writable: ok. */
     char job[1024], err[4096];
     snprintf(job, sizeof job, OUTPUT_JOB("\"time_series\": \"%s/ts\", \"final_data\": \"%s/final.data\""), dir, dir);
