@@ -137,7 +137,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     } else {
         fuzz_say("gp_checkpoint_read", "accepted");
         volatile int stop = 1;
-        gp_protocol_io io = {&stop, NULL, NULL, NULL, 0.0};
+        gp_protocol_io io = {&stop, NULL, NULL, NULL, 0.0, NULL};
         s.threads = 1;
         if (gp_protocol_run(&s, job, &pos, &out, &io) == 2)
             gp_sim_step(&s);
