@@ -19,6 +19,11 @@ const char *gp_sim_status_text(gp_sim_status st)
     return "unknown status";
 }
 
+int gp_sim_status_repeats(gp_sim_status st)
+{
+    return st == GP_SIM_BOX_TOO_SMALL || st == GP_SIM_NOT_FINITE;
+}
+
 /* The per-particle factors of the kicks, as LAMMPS computes them each step
  * (dtf / m, dtfrotate / (r^2 m)): constant, so computed once. */
 static int ensure_work(gp_sim *s)

@@ -79,4 +79,9 @@ void gp_sim_free(gp_sim *s);
 /* Message for a status code. */
 const char *gp_sim_status_text(gp_sim_status st);
 
+/* Whether a failure with this status repeats on every run of the same job
+ * (the run is deterministic: a non-finite state, a cell too thin); out of
+ * memory may not. */
+int gp_sim_status_repeats(gp_sim_status st);
+
 #endif

@@ -15,6 +15,7 @@
 #include <cjson/cJSON.h>
 
 #include "checkpoint.h"
+#include "exit_codes.h"
 #include "gp_limits.h"
 #include "initial.h"
 #include "input_file.h"
@@ -55,7 +56,7 @@ typedef struct {
 } job_args;
 
 /* A thread count from the command line or the environment: a whole number
- * 1..GP_JOB_MAX_THREADS.  Returns 0, or 2 after a one-line message. */
+ * 1..GP_JOB_MAX_THREADS.  Returns 0, or GP_SOLVE_EXIT_BAD_JOB after a one-line message. */
 static int parse_threads(const char *what, const char *v, int *out)
 {
     char *end;
@@ -64,7 +65,7 @@ static int parse_threads(const char *what, const char *v, int *out)
     if (end == v || *end || errno || n < 1 || n > GP_JOB_MAX_THREADS) {
         fprintf(stderr, "granpack-solve: %s: expected a whole number from 1 to %d, got '%s'\n", what,
                 GP_JOB_MAX_THREADS, v);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     *out = (int)n;
     return 0;
@@ -78,7 +79,7 @@ static double wall_clock(void)
 }
 
 /* A number of seconds from the command line or the environment: finite and
- * above `low`.  Returns 0, or 2 after a one-line message. */
+ * above `low`.  Returns 0, or GP_SOLVE_EXIT_BAD_JOB after a one-line message. */
 static int parse_seconds(const char *what, const char *v, double low, double *out)
 {
     char *end;
@@ -87,7 +88,7 @@ static int parse_seconds(const char *what, const char *v, double low, double *ou
     if (end == v || *end || errno || !isfinite(d) || !(d > low)) {
         fprintf(stderr, "granpack-solve: %s: expected %s, got '%s'\n", what,
                 low > 0 ? "a Unix time in seconds" : "seconds > 0", v);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     *out = d;
     return 0;
@@ -101,14 +102,14 @@ static int resolve_deadline(job_args *a, double option, double t0)
 {
     if (option > 0 && !a->checkpoint_path) {
         fprintf(stderr, "granpack-solve: --deadline needs --checkpoint (see --help)\n");
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     if (!a->checkpoint_path)
         return 0;
     const char *env = getenv("GRANPACK_DEADLINE");
     double at = 0;
     if (env && *env && parse_seconds("GRANPACK_DEADLINE", env, 1.0, &at))
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     double span = option;
     if (at > 0 && (span == 0 || at - t0 < span))
         span = at - t0 > 1e-6 ? at - t0 : 1e-6; /* past already: stop at once */
@@ -133,28 +134,28 @@ static int parse_args(int argc, char **argv, job_args *a)
             a->checkpoint_interval = strtod(v, &end);
             if (end == v || *end || !(a->checkpoint_interval > 0) || !isfinite(a->checkpoint_interval)) {
                 fprintf(stderr, "granpack-solve: --checkpoint-interval: expected seconds > 0, got '%s'\n", v);
-                return 2;
+                return GP_SOLVE_EXIT_BAD_JOB;
             }
         } else if (strcmp(argv[k], "--threads") == 0 && k + 1 < argc) {
             if (parse_threads("--threads", argv[++k], &a->threads_option))
-                return 2;
+                return GP_SOLVE_EXIT_BAD_JOB;
         } else if (strcmp(argv[k], "--deadline") == 0 && k + 1 < argc) {
             if (parse_seconds("--deadline", argv[++k], 0.0, &deadline))
-                return 2;
+                return GP_SOLVE_EXIT_BAD_JOB;
         } else if (argv[k][0] == '-' || a->job_path) {
             fprintf(stderr, "granpack-solve: unexpected argument '%s' (see --help)\n", argv[k]);
-            return 2;
+            return GP_SOLVE_EXIT_BAD_JOB;
         } else
             a->job_path = argv[k];
     }
     if (!a->job_path) {
         fprintf(stderr, "granpack-solve: no job file given (see --help)\n");
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     /* Checked even when --threads overrides it: a bad setting is an error. */
     const char *env = getenv("GRANPACK_THREADS");
     if (env && *env && parse_threads("GRANPACK_THREADS", env, &a->threads_env))
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     return resolve_deadline(a, deadline, t0);
 }
 
@@ -533,6 +534,7 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         gp_sim_status st = gp_sim_setup(&s);
         if (st != GP_SIM_OK) {
             out.failed = 1;
+            out.deterministic = gp_sim_status_repeats(st);
             snprintf(out.error, sizeof out.error, "setup failed: %s", gp_sim_status_text(st));
             rc = 1;
         }
@@ -554,11 +556,15 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         output_failed(&out, "output.final_data", job->final_data_path, errno);
         rc = 1;
     }
-    int exit_code = rc == 0 ? 0 : (rc == 2 ? GP_EXIT_STOPPED : 1);
+    int exit_code = rc == 0   ? GP_SOLVE_EXIT_JAMMED
+                    : rc == 2 ? GP_SOLVE_EXIT_STOPPED
+                    : out.deterministic ? GP_SOLVE_EXIT_DETERMINISTIC
+                                        : GP_SOLVE_EXIT_FAILED;
     if (rc != 2 && write_outcome(&r, &s, &out))
-        exit_code = 1;
-    /* The result is safely written: its checkpoint has served. */
-    if (rc != 2 && a->checkpoint_path && exit_code != 1) {
+        exit_code = GP_SOLVE_EXIT_FAILED;
+    /* The result is safely written: its checkpoint has served (a failure
+     * that repeats needs it no more than a success). */
+    if (rc != 2 && a->checkpoint_path && exit_code != GP_SOLVE_EXIT_FAILED) {
         char path[4200];
         progress_path(a, path, sizeof path);
         unlink(a->checkpoint_path);
@@ -587,14 +593,14 @@ int gp_job_main(int argc, char **argv)
     char *text = gp_input_read_text(a.job_path, "job file", GP_LIMIT_JOB_BYTES, &len, err, sizeof err);
     if (!text) {
         fprintf(stderr, "granpack-solve: %s\n", err);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     gp_job job;
     rc = gp_job_parse(text, a.job_path, &job, err, sizeof err);
     free(text);
     if (rc) {
         fprintf(stderr, "granpack-solve: %s\n", err);
-        return 2;
+        return GP_SOLVE_EXIT_BAD_JOB;
     }
     a.threads = resolve_threads(&a, &job);
     struct sigaction sa;
@@ -611,7 +617,7 @@ int gp_job_main(int argc, char **argv)
     if (!key) {
         fprintf(stderr, "granpack-solve: %s: out of memory\n", a.job_path);
         gp_job_free(&job);
-        return 1;
+        return GP_SOLVE_EXIT_FAILED;
     }
     rc = run_job(&a, &job, key);
     free(key);

@@ -15,8 +15,7 @@
 #ifndef GP_JOB_RUN_H
 #define GP_JOB_RUN_H
 
-#define GP_EXIT_STOPPED 75 /* EX_TEMPFAIL: interrupted, run again to finish */
-
+/* Its exit statuses: exit_codes.h. */
 int gp_job_main(int argc, char **argv);
 
 #endif

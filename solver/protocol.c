@@ -148,6 +148,7 @@ static int step(run_ctx *c)
     if (st != GP_SIM_OK) {
         snprintf(c->out->error, sizeof c->out->error, "simulation failed at step %ld: %s", c->s->step,
                  gp_sim_status_text(st));
+        c->out->deterministic = gp_sim_status_repeats(st);
         return 1;
     }
     return 0;
@@ -224,6 +225,7 @@ static int begin_stage(run_ctx *c, const stage *sd)
         if (st != GP_SIM_OK) {
             snprintf(c->out->error, sizeof c->out->error, "setup of stage '%s' failed: %s", sd->label,
                      gp_sim_status_text(st));
+            c->out->deterministic = gp_sim_status_repeats(st);
             return 1;
         }
     } else {
@@ -232,6 +234,7 @@ static int begin_stage(run_ctx *c, const stage *sd)
         if (st != GP_SIM_OK) {
             snprintf(c->out->error, sizeof c->out->error, "dilation to phi %g failed: %s", sd->phi,
                      gp_sim_status_text(st));
+            c->out->deterministic = gp_sim_status_repeats(st);
             return 1;
         }
     }
@@ -337,6 +340,7 @@ static int run_stage(run_ctx *c, const stage *sd)
             snprintf(c->out->error, sizeof c->out->error,
                      "stage '%s' (P = %g) did not jam within max_time %g tau (%ld steps)", sd->label, sd->p,
                      job->jamming.max_time, pos->k);
+            c->out->deterministic = 1; /* the same steps again would end the same */
             return 1;
         }
     }

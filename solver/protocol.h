@@ -42,6 +42,9 @@ typedef struct {
     gp_state *states;
     int n_states, cap;
     int failed;               /* a stage did not jam, or the simulation failed */
+    int deterministic;        /* ... in a way every run repeats (did not jam within max_time, a
+                                 non-finite state, a cell too thin): not worth a retry (exit
+                                 GP_SOLVE_EXIT_DETERMINISTIC); not in checkpoints */
     char error[256];
     int ended;                /* method V: the packing unjammed; `end` says how */
     char end[256];

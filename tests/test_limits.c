@@ -31,6 +31,7 @@
 #include <cjson/cJSON.h>
 #include <cmocka.h>
 
+#include "exit_codes.h"
 #include "gp_limits.h"
 #include "integrate.h"
 #include "job.h"
@@ -177,7 +178,7 @@ static void test_result_onto_a_fifo_is_written_into_it(void **state)
     make_fifo("result.fifo", fifo, sizeof fifo);
     snprintf(job, sizeof job, "%s/bad.json", dir);
     /* 20 spheres: the cell soon gets too thin for the list, a quick run-time
-     * error (exit 1) that still writes a result. */
+     * error (exit 3: every run repeats it) that still writes a result. */
     gp_test_write_text(job, "{\"n_particles\": 20, \"seed\": 1, \"friction\": 0.2, \"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"},"
                             " \"protocol\": {\"method\": \"I\", \"pressure\": 0.01}}");
     int rd = open(fifo, O_RDONLY | O_NONBLOCK); /* a reader, so the solver's open does not block */
@@ -186,7 +187,7 @@ static void test_result_onto_a_fifo_is_written_into_it(void **state)
     char err[4096];
     int rc = run_with_alarm(argv, RUN_ALARM, err, sizeof err);
     printf("  -> exit %d: %s", rc, err);
-    assert_int_equal(rc, 1);
+    assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC);
     char got[8192];
     ssize_t n = read(rd, got, sizeof got - 1);
     close(rd);
@@ -586,7 +587,7 @@ static void test_dilute_job_is_set_up_within_bounded_memory(void **state)
     run_memory = 0;
     printf("  -> exit %d: %s", rc, err);
     assert_null(strstr(err, "out of memory"));
-    assert_int_equal(rc, 1); /* the physics of so dilute a start fails it, but not for memory */
+    assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC); /* the physics of so dilute a start fails it (every run), not memory */
     char *result = gp_test_slurp(out);
     assert_non_null(result);
     assert_non_null(strstr(result, "\"status\":\"error\""));
@@ -642,7 +643,7 @@ static void test_extreme_job_values_run_to_their_outcome(void **state)
         cJSON *r;
         int rc = gp_test_solve(dir, cases[k].name, job, NULL, &r, err, sizeof err);
         printf("  %s: exit %d: %s", cases[k].name, rc, err);
-        assert_int_equal(rc, 1);
+        assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC);
         assert_int_equal(gp_test_count_lines(err), 1);
         assert_non_null(strstr(err, cases[k].outcome));
         assert_non_null(r);

@@ -11,11 +11,7 @@
 #include <string.h>
 
 #include "exit_codes.h"
-#include "job_run.h"
 #include "run/outcome.h"
-
-/* One header defines them; job_run.h still names the stop code too. */
-_Static_assert(GP_SOLVE_EXIT_STOPPED == GP_EXIT_STOPPED, "two stop codes");
 
 #define MIN 60.0
 
@@ -77,6 +73,22 @@ static const row rows[] = {
      {.exit_code = GP_SOLVE_EXIT_BAD_JOB, .wall_seconds = 15, .stderr_tail = "job.json: $.n: too large\n"},
      {.task_limit = 60, .job_limit = 100, .wall_before = 90, .attempts_before = 1}, 0, NO_RESULT,
      GP_OUTCOME_REJECTED, "solver rejected the job (exit 2): job.json: $.n: too large"},
+    {"a failure every run repeats (exit 3, did not jam): failed for good, not retried",
+     {.exit_code = GP_SOLVE_EXIT_DETERMINISTIC, .wall_seconds = 15, .stderr_tail = "granpack-solve: x\n"},
+     FRESH, 0, {GP_RUN_RESULT_ERROR, "stage 'final' (P = 0.01) did not jam within max_time 1 tau (50 steps)"},
+     GP_OUTCOME_REPEATS,
+     "stage 'final' (P = 0.01) did not jam within max_time 1 tau (50 steps) (exit 3: every run of the job "
+     "fails so; not retried)"},
+    {"exit 3 without the result that says why: an ordinary failure, retried",
+     {.exit_code = GP_SOLVE_EXIT_DETERMINISTIC, .wall_seconds = 15, .stderr_tail = "boom\n"}, FRESH, 0,
+     NO_RESULT, GP_OUTCOME_FAILED, "exit 3: boom"},
+    {"exit 1 (out of memory, a full disk): retried",
+     {.exit_code = GP_SOLVE_EXIT_FAILED, .wall_seconds = 15, .stderr_tail = "x\n"}, FRESH, 0,
+     {GP_RUN_RESULT_ERROR, "cannot write output.final_data (No space left on device): f.data"},
+     GP_OUTCOME_FAILED, "exit 1: cannot write output.final_data (No space left on device): f.data"},
+    {"killed by SIGKILL (not asked by the runner): retried",
+     {.exit_code = -1, .signal = 9, .wall_seconds = 3}, FRESH, 0, NO_RESULT, GP_OUTCOME_FAILED,
+     "crashed: killed by signal 9 (Killed)"},
     {"interrupted by the runner: requeued",
      {.exit_code = GP_SOLVE_EXIT_STOPPED, .stopped = 1, .wall_seconds = 3}, FRESH, 0, NO_RESULT,
      GP_OUTCOME_REQUEUE, "interrupted (exit 75, signal 0); requeued"},

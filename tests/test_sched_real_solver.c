@@ -3,7 +3,8 @@
  * needs N >= 100 in this solver and some 12 s a job, too slow here)
  * is submitted, run, tabulated and exported; its results validate against
  * schemas/result.schema.json; and a run stopped by SIGTERM part way and
- * resumed exports the same per-job CSV as an uninterrupted run.
+ * resumed exports the same per-job CSV as an uninterrupted run; a job that
+ * cannot jam (max_time far too short) runs once, not max_attempts times.
  * Skips, loudly, while the solver is missing or rejects the job format
  * (exit 2). */
 #include <setjmp.h>
@@ -128,11 +129,44 @@ static void test_real_solver_interrupted_and_resumed_exports_same_csv(void **sta
     sched_rm_rf(dir);
 }
 
+/* Issue 14: the solver's exit 3 says that every run fails so (a run is
+ * deterministic): one attempt, not max_attempts, and the reason kept. */
+static void test_job_that_cannot_jam_runs_once(void **state)
+{
+    (void)state;
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/stuck.json", dir);
+    sched_write(camp, "{\"name\": \"stuck\", \"n_particles\": 100, \"seeds\": 2, \"friction\": [0.2],"
+                      " \"jamming\": {\"max_time\": 1},"
+                      " \"barostat\": {\"pdamp\": [2.25], \"drag\": [1.0], \"stress\": [\"tri\"]},"
+                      " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}], \"max_attempts\": 3}");
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
+    char *out;
+    assert_int_equal(gp(db, &out, "run", "-j", "2"), 1);
+    free(out);
+    skip_unless_solver_takes_jobs(db);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed' AND exit_code = 3"
+                                       " AND error LIKE '%did not jam within max_time 1 tau%not retried)'"), 2);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 2);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'failed_for_good'"), 2);
+    /* `retry` still requeues it on request */
+    assert_int_equal(gp(db, NULL, "retry", "--campaign", "stuck"), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_real_solver_runs_tiny_campaign_end_to_end),
         cmocka_unit_test(test_real_solver_interrupted_and_resumed_exports_same_csv),
+        cmocka_unit_test(test_job_that_cannot_jam_runs_once),
     };
     return cmocka_run_group_tests_name("sched_real_solver", tests, NULL, NULL);
 }

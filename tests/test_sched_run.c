@@ -541,6 +541,26 @@ static void test_task_time_limit_is_an_execution_setting_shown_by_show(void **st
     free(dir), free(db), free(c1), free(c2), free(c3), free(before), free(after);
 }
 
+/* Issue 14: a solver killed by SIGKILL (the OOM killer, a node going
+ * away) may do better next time: retried, and done on its second attempt. */
+static void test_solver_killed_by_sigkill_is_retried(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "oom", 2, "1e-3", "\"max_attempts\": 3");
+    const char *env[] = {"FAKE_SOLVE_MS=50", "FAKE_SOLVE_CRASH_ONCE_SEEDS=2", "FAKE_SOLVE_CRASH_SIGNAL=9", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.seed = 2"
+                               " AND a.outcome = 'failed' AND a.signal = 9"), 1);
+    assert_int_equal(count(db, "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.seed = 2"), 2);
+    free(camp);
+    free(db);
+    sched_rm_rf(dir);
+    free(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -557,6 +577,7 @@ int main(void)
         cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
         cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
         cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
+        cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
     };
     return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
 }

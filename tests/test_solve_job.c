@@ -12,6 +12,7 @@
 #include <cjson/cJSON.h>
 #include <cmocka.h>
 
+#include "exit_codes.h"
 #include "initial.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
@@ -85,7 +86,7 @@ static void test_job_that_cannot_jam_fails_with_error_state(void **state)
     (void)state;
     cJSON *r;
     int rc = solve("nojam", SMALL_JOB(1, ", \"jamming\": {\"max_time\": 40}"), &r);
-    assert_int_equal(rc, 1);
+    assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC); /* every run fails so: exit 3, not 1 */
     assert_non_null(r);
     assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(r, "status")), "error");
     assert_non_null(strstr(cJSON_GetStringValue(cJSON_GetObjectItem(r, "error")), "did not jam"));
@@ -177,9 +178,9 @@ static int threads_used(const char *name, const char *job_extra, const char *con
     cJSON *r;
     int rc = gp_test_solve(dir, name, job, args, &r, err, sizeof err);
     unsetenv("GRANPACK_THREADS");
-    if (rc != 1)
+    if (rc != GP_SOLVE_EXIT_DETERMINISTIC)
         printf("  %s: exit %d: %s", name, rc, err);
-    assert_int_equal(rc, 1);
+    assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC); /* a quick job that does not jam: a result all the same */
     assert_non_null(r);
     /* never in the job echo, whoever set it */
     assert_null(cJSON_GetObjectItem(cJSON_GetObjectItem(r, "job"), "threads"));
@@ -205,8 +206,8 @@ static void test_results_differ_only_in_threads(void **state)
     (void)state;
     const char *one[] = {"--threads", "1", NULL}, *three[] = {"--threads", "3", NULL};
     cJSON *a, *b;
-    assert_int_equal(gp_test_solve(dir, "thr_1", QUICK_JOB(""), one, &a, NULL, 0), 1);
-    assert_int_equal(gp_test_solve(dir, "thr_3", QUICK_JOB(", \"threads\": 7"), three, &b, NULL, 0), 1);
+    assert_int_equal(gp_test_solve(dir, "thr_1", QUICK_JOB(""), one, &a, NULL, 0), GP_SOLVE_EXIT_DETERMINISTIC);
+    assert_int_equal(gp_test_solve(dir, "thr_3", QUICK_JOB(", \"threads\": 7"), three, &b, NULL, 0), GP_SOLVE_EXIT_DETERMINISTIC);
     assert_int_equal((int)gp_test_number(a, "threads"), 1);
     assert_int_equal((int)gp_test_number(b, "threads"), 3);
     gp_test_drop_timing(a);

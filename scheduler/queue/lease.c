@@ -282,6 +282,7 @@ static const char *outcome_name(gp_outcome o)
     case GP_OUTCOME_REQUEUE: return "interrupted";
     case GP_OUTCOME_FAILED: return "failed";
     case GP_OUTCOME_REJECTED: return "rejected";
+    case GP_OUTCOME_REPEATS: return "failed_for_good";
     case GP_OUTCOME_CONTINUED: return "continued";
     case GP_OUTCOME_OUT_OF_TIME: return "out_of_time";
     }

@@ -106,6 +106,8 @@ typedef enum {
     GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */
     GP_OUTCOME_FAILED,    /* counts against max_attempts, requeued while attempts remain */
     GP_OUTCOME_REJECTED,  /* the solver rejected the job: failed, no retry */
+    GP_OUTCOME_REPEATS,   /* failed in a way every run repeats (the solver's exit 3: did not jam
+                             within max_time, ...): failed, no retry */
     GP_OUTCOME_CONTINUED, /* stopped at its task's time limit after a newer checkpoint: back to
                              the queue to go on (the next task of a chain), not a failure */
     GP_OUTCOME_OUT_OF_TIME /* the job's wall time, its attempts summed, reached the campaign's

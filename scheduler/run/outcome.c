@@ -107,6 +107,11 @@ gp_outcome gp_run_outcome(const gp_task_end *e, const gp_run_budget *b, long lon
     } else if (e->exit_code == GP_SOLVE_EXIT_BAD_JOB) {
         o = GP_OUTCOME_REJECTED;
         snprintf(error, len, "solver rejected the job (exit %d): %s", GP_SOLVE_EXIT_BAD_JOB, line);
+    } else if (e->exit_code == GP_SOLVE_EXIT_DETERMINISTIC && r->kind == GP_RUN_RESULT_ERROR) {
+        /* A run is deterministic: another attempt would fail the same way. */
+        o = GP_OUTCOME_REPEATS;
+        snprintf(error, len, "%s (exit %d: every run of the job fails so; not retried)",
+                 message[0] ? message : "failed", GP_SOLVE_EXIT_DETERMINISTIC);
     } else if (e->exit_code > 0) {
         o = GP_OUTCOME_FAILED;
         snprintf(error, len, "exit %d: %s", e->exit_code,

@@ -14,6 +14,8 @@
  *                            names (default "fake-solve")
  *   FAKE_SOLVE_CRASH_SEEDS   abort() halfway (a crash), every attempt
  *   FAKE_SOLVE_CRASH_ONCE_SEEDS  crash on the first attempt only (marker CKPT.crashed)
+ *   FAKE_SOLVE_CRASH_SIGNAL  crash by this signal (e.g. 9: as if killed by the OOM killer)
+ *                            instead of abort()
  *   FAKE_SOLVE_HANG_SEEDS    never finish, and ignore SIGTERM
  *   FAKE_SOLVE_FAIL_SEEDS    write a result with status "error", exit 1
  *   FAKE_SOLVE_REJECT_SEEDS  exit 2 (bad job), no result
@@ -137,6 +139,17 @@ static void count_threads(int delta)
     if (ftruncate(fd, 0) != 0 || pwrite(fd, buf, (size_t)len, 0) != len)
         fprintf(stderr, "fake_solve: cannot write %s\n", path);
     close(fd); /* releases the lock */
+}
+
+/* A crash: abort(), or FAKE_SOLVE_CRASH_SIGNAL's signal. */
+static void crash(void)
+{
+    const char *sig = getenv("FAKE_SOLVE_CRASH_SIGNAL");
+    if (sig && atoi(sig) > 0) {
+        fflush(stderr);
+        raise(atoi(sig));
+    }
+    abort();
 }
 
 static int seed_listed(const char *var, long seed)
@@ -396,7 +409,7 @@ int main(int argc, char **argv)
         }
         if (chunk == CHUNKS / 2 && seed_listed("FAKE_SOLVE_CRASH_SEEDS", s)) {
             fprintf(stderr, "fake_solve: crashing on purpose (seed %ld)\n", s);
-            abort();
+            crash();
         }
         if (chunk == CHUNKS / 2 && seed_listed("FAKE_SOLVE_CRASH_ONCE_SEEDS", s)) {
             char marker[4200];
@@ -404,7 +417,7 @@ int main(int argc, char **argv)
             if (access(marker, F_OK) != 0) {
                 write_atomic(marker, "crashed\n");
                 fprintf(stderr, "fake_solve: crashing once on purpose (seed %ld)\n", s);
-                abort();
+                crash();
             }
         }
         sleep_ms(total_ms / CHUNKS);
