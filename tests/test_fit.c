@@ -12,6 +12,7 @@
 #include <gsl/gsl_randist.h>
 #include <gsl/gsl_rng.h>
 
+#include "axes.h"
 #include "report/fit.h"
 
 #define NPTS 40
@@ -222,10 +223,29 @@ static void test_eval_matches_formulas(void **state)
     assert_null(gp_fit_param_name(GP_FIT_LOG, 4));
 }
 
+/* fit_kww.csv and fit_log.csv put a point's axis columns beside the fit's
+ * parameters: no parameter may be named as an axis (the log law's "dphi"
+ * once stood beside method V's dphi axis), nor twice. */
+static void test_fit_parameter_names_are_not_axis_names(void **state)
+{
+    (void)state;
+    const gp_fit_model models[] = {GP_FIT_KWW, GP_FIT_LOG};
+    for (int m = 0; m < 2; m++)
+        for (size_t k = 0; gp_fit_param_name(models[m], k); k++) {
+            const char *p = gp_fit_param_name(models[m], k);
+            for (int a = 0; a < GP_N_AXES; a++)
+                if (strcmp(p, gp_axes[a].name) == 0)
+                    fail_msg("%s parameter %s is also an axis", gp_fit_model_name(models[m]), p);
+            for (size_t j = 0; j < k; j++)
+                assert_string_not_equal(p, gp_fit_param_name(models[m], j));
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_kww_recovers_known_parameters),
+        cmocka_unit_test(test_fit_parameter_names_are_not_axis_names),
         cmocka_unit_test(test_kww_weighted_by_standard_errors),
         cmocka_unit_test(test_kww_decreasing_data_and_n_zero),
         cmocka_unit_test(test_log_recovers_known_parameters),

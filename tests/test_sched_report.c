@@ -549,6 +549,10 @@ static void test_report_degenerate_cycles_not_fitted(void **state)
         char *path = out_file(f, tables[i]);
         csv_table t = csv_read(path);
         assert_int_equal(t.rows, 3);
+        for (size_t a = 0; a < t.cols; a++) /* unique names (fit_log.csv had two "dphi") */
+            for (size_t b = a + 1; b < t.cols; b++)
+                if (strcmp(t.cell[0][a], t.cell[0][b]) == 0)
+                    fail_msg("%s: column %s twice", tables[i], t.cell[0][a]);
         int status = csv_col(&t, "status"), detail = csv_col(&t, "detail"), resid = csv_col(&t, "residual_std");
         for (size_t r = 1; r < t.rows; r++) {
             assert_string_equal(t.cell[r][status], "not fitted");

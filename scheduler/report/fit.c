@@ -116,7 +116,7 @@ static void log_basis(double b, double tau, double n, double *u, double *v)
 static const law_desc KWW = {GP_FIT_KWW, kww_law, "KWW",
                              {"phi_inf", "phi_0", "alpha", "beta"}, kww_basis};
 static const law_desc KNIGHT = {GP_FIT_LOG, log_law, "log (Knight 1995)",
-                                {"phi_f", "dphi", "B", "tau"}, log_basis};
+                                {"phi_f", "delta_phi", "B", "tau"}, log_basis};
 
 static int law_f(const gsl_vector *x, void *params, gsl_vector *f)
 {

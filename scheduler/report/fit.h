@@ -7,7 +7,7 @@
  *   KWW (Kohlrausch 1854, Williams & Watts 1970):
  *       phi(N) = phi_inf - (phi_inf - phi_0) exp(-(N / alpha)^beta)
  *   logarithmic law of Knight et al., Phys. Rev. E 51, 3957 (1995):
- *       phi(N) = phi_f - dphi / (1 + B ln(1 + N / tau))
+ *       phi(N) = phi_f - delta_phi / (1 + B ln(1 + N / tau))
  * alpha, beta, B and tau are kept positive by fitting their logarithms.
  *
  * A result is either fitted (converged != 0: params, errors, residual_std are
@@ -71,7 +71,7 @@ gp_fit_options gp_fit_default_options(void);
 gp_fit_code gp_fit_kww(const double *n, const double *phi, const double *sigma, size_t npts,
                        const gp_fit_options *opt, gp_fit_result *out);
 
-/* Same contract for the logarithmic law (params phi_f, dphi, B, tau). */
+/* Same contract for the logarithmic law (params phi_f, delta_phi, B, tau). */
 gp_fit_code gp_fit_log(const double *n, const double *phi, const double *sigma, size_t npts,
                        const gp_fit_options *opt, gp_fit_result *out);
 
