@@ -127,11 +127,7 @@ static void test_read_file_refuses_devices_directories_and_large_files(void **st
     t = gp_util_read_file("/proc/self/status", 1 << 20, &len, err, sizeof err);
     assert_non_null(t);
     assert_true(len > 0 && strstr(t, "Pid:"));
-    free(t);
-    free(fifo);
-    free(big);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, t, fifo, big);
 }
 
 static void test_submit_of_dev_zero_or_a_directory_is_refused_at_once(void **state)
@@ -157,10 +153,7 @@ static void test_submit_of_dev_zero_or_a_directory_is_refused_at_once(void **sta
     assert_int_equal(lines(out), 1);
     free(out);
     assert_false(sched_exists(db)); /* nothing was created */
-    free(big);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, big, db);
 }
 
 /* ---- results (issue 17 item 4) ---- */
@@ -195,10 +188,7 @@ static void test_result_too_large_fails_the_attempt_and_stores_nothing(void **st
                                        " AND result IS NULL AND error LIKE '%too large%'"), 1);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE result IS NOT NULL"), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states"), 0);
-    free(big);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, big, db);
 }
 
 static void test_result_that_is_dev_zero_fails_the_attempt_at_once(void **state)
@@ -209,9 +199,7 @@ static void test_result_that_is_dev_zero_fails_the_attempt_at_once(void **state)
     assert_non_null(strstr(out, "the result file cannot be read: not a regular file"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 1);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, db);
 }
 
 static void test_done_result_is_stored_once(void **state)
@@ -226,10 +214,7 @@ static void test_done_result_is_stored_once(void **state)
     /* not a second copy in attempts.result (a 300 MB result was stored twice) */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'done'"
                                        " AND result IS NULL"), 2);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, camp, db);
 }
 
 static void test_run_refuses_a_hostile_result_and_stores_nothing_of_it(void **state)
@@ -422,11 +407,7 @@ static void test_dry_run_of_five_million_jobs_is_refused_before_expanding(void *
     free(t);
     t = axis_campaign(1000, 0, 101, 1);
     assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
-    free(t);
-    free(path);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, t, path, db);
 }
 
 static void test_long_axes_are_checked_in_n_log_n(void **state)
@@ -545,14 +526,7 @@ static void test_name_with_nul_does_not_merge_into_another_campaign(void **state
     assert_int_equal(gp_campaign_parse(t, "c.json", &c, err, sizeof err), -1);
     assert_string_equal(err, "c.json: $.description[2]: a string holds \\u0000 (a NUL character), "
                              "which is not allowed");
-    free(t);
-    free(ta);
-    free(tb);
-    free(a);
-    free(b);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, t, ta, tb, a, b, db);
 }
 
 static void test_name_and_description_lengths_are_limited(void **state)
@@ -621,13 +595,7 @@ static void test_errors_quoting_control_characters_are_one_line(void **state)
     sqlite3_close(h);
     assert_int_equal(sched_gp(db, NULL, &text, "status", NULL), 0);
     assert_non_null(strstr(text, "  failed: job 1 (st seed 1, 1 attempt): first line\\nsecond line\n"));
-    free(text);
-    free(camp);
-    free(t);
-    free(path);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, text, camp, t, path, db);
 }
 
 /* ---- secrets (issue 17 item 7) ---- */
@@ -674,10 +642,7 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     assert_null(strstr(out, "secret"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE error LIKE '%secret%'"), 0);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, camp, db);
 }
 
 static void test_solvers_do_not_get_the_slurm_token(void **state)
@@ -711,16 +676,7 @@ static void test_solvers_do_not_get_the_slurm_token(void **state)
     free(end);
     assert_int_equal(sched_count_in_file(log, "SLURM_JWT unset"), 2);
     assert_int_equal(sched_count_in_file(log, "SLURM_JWT set"), 0);
-    free(text);
-    free(script);
-    free(job);
-    free(prefix);
-    free(log_env);
-    free(camp);
-    free(log);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, text, script, job, prefix, log_env, camp, log, db);
 }
 
 /* ---- a read-only database (issue 17 item 7) ---- */
@@ -800,11 +756,7 @@ static void test_reading_commands_work_on_a_read_only_database(void **state)
     free(shm);
     free(report_out);
     sched_rm_rf(report_dir);
-    free(report_dir);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, report_dir, camp, db);
 }
 
 /* ---- empty lists (issue 17 item 7: qsort and bsearch with NULL and 0) ---- */
@@ -843,13 +795,7 @@ static void test_slurm_listing_nothing_is_no_crash(void **state)
     assert_int_equal(gp_within(60, db, env, &out, "run", "--backend", "slurm", NULL), 1);
     assert_non_null(strstr(out, "lost: Slurm task 4242_0 ended (no longer listed) without an end record"));
     assert_null(strstr(out, "runtime error"));
-    free(out);
-    free(path);
-    free(camp);
-    free(bin);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, out, path, camp, bin, db);
 }
 
 static void test_runner_left_holding_nothing_stops_its_solver(void **state)
@@ -873,12 +819,7 @@ static void test_runner_left_holding_nothing_stops_its_solver(void **state)
     char *out = sched_read(log, NULL);
     if (rc != 0 || !strstr(out, "stopped: its job was cancelled or reclaimed") || strstr(out, "runtime error"))
         fail_msg("exit %d: %s", rc, out);
-    free(out);
-    free(camp);
-    free(log);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, out, camp, log, db);
 }
 
 /* ---- stored data bounded (issue 17: any loop or allocation driven by it) ---- */
@@ -901,10 +842,7 @@ static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void *
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 60000);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"), 60000);
-    free(path);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, path, db);
 }
 
 static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
@@ -926,12 +864,7 @@ static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
     assert_int_equal(gp_within(60, db, NULL, &out, "report", "-o", report, NULL), 1);
     assert_non_null(strstr(out, "job 1: stored result larger than the limits (67108864 bytes, "
                                 "4194304 values)"));
-    free(out);
-    free(report);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, out, report, camp, db);
 }
 
 int main(void)

@@ -193,11 +193,7 @@ static void test_webhook_receives_failure_and_completion_messages(void **state)
     free(again);
     free(texts);
     hook_stop(&h);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
-    free(url);
+    sched_done(dir, db, camp, url);
 }
 
 static void test_undeliverable_notification_is_logged_and_campaign_completes(void **state)

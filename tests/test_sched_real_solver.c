@@ -155,10 +155,7 @@ static void test_job_that_cannot_jam_runs_once(void **state)
     /* `retry` still requeues it on request */
     assert_int_equal(gp(db, NULL, "retry", "--campaign", "stuck"), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, camp, db);
 }
 
 int main(void)

@@ -555,10 +555,7 @@ static void test_solver_killed_by_sigkill_is_retried(void **state)
     assert_int_equal(count(db, "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.seed = 2"
                                " AND a.outcome = 'failed' AND a.signal = 9"), 1);
     assert_int_equal(count(db, "SELECT count(*) FROM attempts a JOIN jobs j ON j.id = a.job WHERE j.seed = 2"), 2);
-    free(camp);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, camp, db);
 }
 
 int main(void)

@@ -290,10 +290,7 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
                              " WHERE name LIKE 'slurm%'"), 3);
     assert_int_equal(sql(db, "SELECT count(*) FROM attempts WHERE slurm_job_id IS NULL"), 2);
     assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 0);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
+    sched_done(dir, db, camp);
 }
 
 /* A one-line error and exit 2. */
@@ -345,11 +342,7 @@ static void test_bad_slurm_options_are_one_line_usage_errors(void **state)
     for (size_t i = 0; i < sizeof opts / sizeof opts[0]; i++)
         if (!strstr(out, opts[i]))
             fail_msg("granpack run --help does not mention %s", opts[i]);
-    free(out);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
+    sched_done(dir, out, db, camp);
 }
 
 /* granpack run ARGS... on campaigns/demo.json's database with the real solver. */
@@ -432,11 +425,7 @@ static void test_demo_campaign_through_sbatch_and_slurmrestd_matches_local(void 
         free(b);
         free(c);
     }
-    sched_rm_rf(dir);
-    free(dir);
-    free(local);
-    free(sb);
-    free(rest);
+    sched_done(dir, local, sb, rest);
 }
 
 /* scontrol show job ID (the array's tasks), malloc'd. */
@@ -617,11 +606,7 @@ static void test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids(v
     assert_int_equal(shim_calls("sbatch", NULL), 3); /* all three jobs, then seed 2 twice more */
     char *err = sched_sql_text(db, "SELECT error FROM jobs WHERE seed = 2");
     assert_non_null(strstr(err, "exit 1"));
-    free(err);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
+    sched_done(dir, err, db, camp);
 }
 
 /* The Slurm state of one task ("ARRAYID_INDEX"), malloc'd ("" when not listed). */
@@ -736,11 +721,7 @@ static void test_cancel_scancels_tasks_even_without_a_scheduler(void **state)
     /* a scheduler started now has nothing to watch */
     assert_int_equal(gp(db, env, &out, "run", "--backend", "slurm", NULL), 0);
     assert_null(strstr(out, "re-attached"));
-    free(out);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
+    sched_done(dir, out, db, camp);
 }
 
 static void test_refused_submission_stops_the_run_and_requeues_its_jobs(void **state)
@@ -758,10 +739,7 @@ static void test_refused_submission_stops_the_run_and_requeues_its_jobs(void **s
     free(out);
     assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 2);
     assert_int_equal(sql(db, "SELECT count(*) FROM slurm_tasks"), 0);
-    sched_rm_rf(dir);
-    free(dir);
-    free(db);
-    free(camp);
+    sched_done(dir, db, camp);
 }
 
 /* Acceptance (issue 15): a job that needs about 2.8 times its

@@ -64,6 +64,19 @@ static inline void sched_rm_rf(const char *dir)
     waitpid(pid, NULL, 0);
 }
 
+/* The end of a test's scratch directory: removes dir with all in it, then
+ * frees it and the other allocations listed (any of them may be NULL). */
+static inline void sched_done_list(char *dir, void *const *ptrs, size_t n)
+{
+    sched_rm_rf(dir);
+    free(dir);
+    for (size_t i = 0; i < n; i++)
+        free(ptrs[i]);
+}
+#define sched_done(dir, ...)                                                                               \
+    sched_done_list((dir), (void *const[]){__VA_ARGS__},                                                   \
+                    sizeof((void *const[]){__VA_ARGS__}) / sizeof(void *))
+
 /* snprintf into a malloc'd string. */
 static inline char *sched_fmt(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 static inline char *sched_fmt(const char *fmt, ...)

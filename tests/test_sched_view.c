@@ -47,9 +47,7 @@ static void test_one_row_per_job_and_state_with_every_parameter(void **state)
                                        " AND r.state_label = s.label"),
                      sched_sql_int(db, "SELECT count(*) FROM states"));
     assert_true(sched_sql_int(db, "SELECT count(*) FROM states") >= 4);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, db);
 }
 
 /* Every column a user reads is there by name, each once. */
@@ -79,9 +77,7 @@ static void test_columns_are_named_and_unique(void **state)
                 fail_msg("column %s twice", sqlite3_column_name(q, i));
     sqlite3_finalize(q);
     sqlite3_close(h);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, db);
 }
 
 /* A view another build made (another axis table) is replaced at the next
@@ -102,9 +98,7 @@ static void test_a_view_of_another_build_is_replaced(void **state)
     assert_int_equal(gp_store_open(db, 0, &s, err, sizeof err), 0);
     gp_store_close(s);
     assert_true(sched_sql_int(db, "SELECT count(*) FROM results") > 1);
-    free(db);
-    sched_rm_rf(dir);
-    free(dir);
+    sched_done(dir, db);
 }
 
 int main(void)
