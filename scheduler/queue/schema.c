@@ -107,9 +107,25 @@ static const char schema_v6_sql[] =
     " 'drag'," REAL_JSON("drag") ", 'stress', nullif(stress, ''),"
     " 'initial_kinetic_energy'," REAL_JSON("initial_kinetic_energy") "));";
 
+/* Version 7, no silent change: every submitted version of a campaign's file
+ * (a submission whose canonical text differs from the campaign's last one;
+ * an identical resubmission adds none): its number from 1, the file it was
+ * submitted from, its canonical text, when, the jobs it expands to and how
+ * many of them were new.  A campaign of an older granpack gets its stored
+ * text as version 1, with the jobs it holds. */
+static const char schema_v7_sql[] =
+    "CREATE TABLE campaign_versions ("
+    " id INTEGER PRIMARY KEY, campaign INTEGER NOT NULL REFERENCES campaigns(id),"
+    " version INTEGER NOT NULL, source TEXT, spec TEXT NOT NULL, submitted REAL NOT NULL,"
+    " n_jobs INTEGER NOT NULL, n_new INTEGER NOT NULL, UNIQUE (campaign, version));"
+    "INSERT INTO campaign_versions (campaign, version, source, spec, submitted, n_jobs, n_new)"
+    " SELECT c.id, 1, c.source, c.spec, c.submitted, count(j.id), count(j.id)"
+    " FROM campaigns c LEFT JOIN jobs j ON j.campaign = c.id GROUP BY c.id;";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
-                                                                schema_v4_sql, schema_v5_sql, schema_v6_sql};
+                                                                schema_v4_sql, schema_v5_sql, schema_v6_sql,
+                                                                schema_v7_sql};
 
 static int user_version(gp_store *s, int *v)
 {

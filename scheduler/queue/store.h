@@ -48,6 +48,48 @@ const char *gp_store_errmsg(const gp_store *s);
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total);
 
+/* As gp_store_submit, but unless `extend` is set a campaign whose name is
+ * known with other content (its canonical spec differs in more than the
+ * scheduler fields, spec_diff.h) is refused: nothing is written (the
+ * transaction is rolled back before any write) and GP_STORE_CHANGED is
+ * returned with the stored spec in *stored_spec (a new string, free(); when
+ * stored_spec is not NULL).  Every accepted submission whose canonical text
+ * differs from the campaign's last version is recorded as a new version
+ * (campaign_versions, schema version 7); gp_store_submit is this with
+ * extend set. */
+#define GP_STORE_CHANGED (-3)
+int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *source, int extend,
+                            char **stored_spec, long long *campaign_id, size_t *n_new, size_t *n_total);
+
+/* The submitted versions of campaign `id`, oldest first (schema version 7):
+ * strings live until the callback returns.  Returns 0, the callback's
+ * non-zero value, or -1. */
+typedef struct {
+    int version;
+    const char *source, *spec;
+    double submitted;
+    long long n_jobs, n_new; /* jobs the file expanded to; how many of them were new */
+} gp_campaign_version_row;
+int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign_version_row *, void *),
+                          void *arg);
+
+/* The key and state of every job of campaign `id`, in key order. */
+int gp_store_each_job_key(gp_store *s, long long id,
+                          int (*fn)(const char *key, const char *state, void *), void *arg);
+
+/* What the dry run's cost estimate reads from the done jobs of the whole
+ * database (all campaigns): those with a result whose steps and
+ * wall_seconds are positive.  The sums give the measured rate
+ * (particle_steps / wall_seconds, particle-steps per second of one job);
+ * per method, the mean steps of its done jobs. */
+typedef struct {
+    long long n_done;
+    double particle_steps, wall_seconds;
+} gp_cost_sample;
+int gp_store_cost_sample(gp_store *s, gp_cost_sample *out);
+int gp_store_each_method_steps(gp_store *s, int (*fn)(const char *method, long long n, double mean_steps,
+                                                       void *), void *arg);
+
 /* The job's canonical JSON (what its solver was given) into *json (free()).
  * Returns 0, or -1 when there is no such job. */
 int gp_store_job_json(gp_store *s, long long job, char **json);

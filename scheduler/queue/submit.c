@@ -3,6 +3,7 @@
 #include "queue/store_db.h"
 #include "gp_limits.h"
 #include "util.h"
+#include "spec_diff.h"
 
 #include <cjson/cJSON.h>
 
@@ -182,14 +183,100 @@ static int count_jobs(gp_store *s, long long cid, size_t *n)
     return rc == SQLITE_ROW ? 0 : dberr(s, "count jobs");
 }
 
+/* The campaign named c->name: its id and stored spec (*spec: a new string),
+ * or *id 0 when there is none. */
+static int stored_campaign(gp_store *s, const char *name, long long *id, char **spec)
+{
+    *id = 0;
+    *spec = NULL;
+    sqlite3_stmt *st = prep(s, "SELECT id, spec FROM campaigns WHERE name = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, name, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        *id = sqlite3_column_int64(st, 0);
+        if (!(*spec = strdup(col_text(st, 1)))) {
+            sqlite3_finalize(st);
+            return seterr(s, "%s: out of memory", s->path);
+        }
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? 0 : dberr(s, "find campaign");
+}
+
+/* A new row of campaign_versions (schema version 7) when c's text is not the
+ * campaign's last version's. */
+static int record_version(gp_store *s, const gp_campaign *c, const char *source, long long cid,
+                          size_t n_new)
+{
+    sqlite3_stmt *st = prep(s, "SELECT version, spec FROM campaign_versions WHERE campaign = ?1"
+                               " ORDER BY version DESC LIMIT 1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, cid);
+    int rc = sqlite3_step(st), last = 0, same = 0;
+    if (rc == SQLITE_ROW) {
+        last = sqlite3_column_int(st, 0);
+        same = strcmp(col_text(st, 1), c->spec) == 0;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return dberr(s, "read campaign versions");
+    if (same)
+        return 0;
+    st = prep(s, "INSERT INTO campaign_versions (campaign, version, source, spec, submitted, n_jobs, n_new)"
+                 " VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7)");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, cid);
+    sqlite3_bind_int(st, 2, last + 1);
+    sqlite3_bind_text(st, 3, source, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 4, c->spec, -1, SQLITE_STATIC);
+    sqlite3_bind_double(st, 5, gp_util_now());
+    sqlite3_bind_int64(st, 6, (long long)c->n_jobs);
+    sqlite3_bind_int64(st, 7, (long long)n_new);
+    return step_once(s, st, "store campaign version");
+}
+
 int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long long *campaign_id,
                     size_t *n_new, size_t *n_total)
 {
+    return gp_store_submit_checked(s, c, source, 1, NULL, campaign_id, n_new, n_total);
+}
+
+int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *source, int extend,
+                            char **stored_spec, long long *campaign_id, size_t *n_new, size_t *n_total)
+{
     *n_new = 0;
+    if (stored_spec)
+        *stored_spec = NULL;
     long long *point_ids = calloc(c->n_points ? c->n_points : 1, sizeof *point_ids);
     if (!point_ids)
         return seterr(s, "%s: out of memory", s->path);
     int rc = begin(s);
+    if (rc == 0 && !extend) {
+        long long known;
+        char *spec;
+        rc = stored_campaign(s, c->name, &known, &spec);
+        int same = rc == 0 && known ? gp_spec_same_jobs(spec, c->spec) : 1;
+        if (rc == 0 && same != 1) {
+            rollback(s);
+            free(point_ids);
+            if (same < 0) {
+                free(spec);
+                return seterr(s, "%s: the stored text of campaign \"%s\" does not parse", s->path, c->name);
+            }
+            seterr(s, "campaign \"%s\" exists with other content (give --extend to add its new jobs)",
+                   c->name);
+            if (stored_spec)
+                *stored_spec = spec;
+            else
+                free(spec);
+            return GP_STORE_CHANGED;
+        }
+        free(spec);
+    }
     if (rc == 0)
         rc = upsert_campaign(s, c, source, campaign_id);
     if (rc == 0)
@@ -210,6 +297,8 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
         free(point_ids);
         return GP_STORE_TOO_LARGE;
     }
+    if (rc == 0)
+        rc = record_version(s, c, source, *campaign_id, *n_new);
     if (rc == 0)
         rc = commit(s);
     if (rc != 0)
