@@ -11,7 +11,8 @@
 #include <time.h>
 
 static const char help[] =
-    "usage: granpack show [--db FILE] JOB_ID\n\n"
+    "usage: granpack show [--db FILE] JOB_ID\n"
+    "       granpack show [--db FILE] --campaign NAME\n\n"
     "Prints one job: its campaign, seed, state and key, its campaign's limits\n"
     "(time_limit: the whole job, its attempts summed; task_time_limit: one attempt or\n"
     "Slurm task) and threads, its parameters (the job JSON its solver is given), and\n"
@@ -19,7 +20,10 @@ static const char help[] =
     "start and end (UTC), wall seconds, exit status or signal, outcome (done,\n"
     "continued: stopped at its time limit with a newer checkpoint and requeued,\n"
     "interrupted, failed, rejected, out_of_time), the checkpoint's steps at its end,\n"
-    "its Slurm array job id, index and state, and its message.\n\n"
+    "its Slurm array job id, index and state, and its message.\n"
+    "With --campaign NAME (or id): every submitted version of the campaign's file\n"
+    "(number, time, source path, jobs it expanded to and how many were new), then\n"
+    "the campaign's jobs per state.\n\n"
     "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n\n"
     "Exit status: 0, 1 on a database error, 2 for a bad or unknown JOB_ID.\n";
 
@@ -78,13 +82,55 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
     return 0;
 }
 
+static int show_version(const gp_campaign_version_row *v, void *arg)
+{
+    (void)arg;
+    char when[32];
+    utc(v->submitted, when, sizeof when);
+    gp_util_line(stdout, "%-7d %-20s %8lld %8lld  %s", v->version, when, v->n_jobs, v->n_new,
+                 v->source[0] ? v->source : "-");
+    return 0;
+}
+
+/* granpack show --campaign NAME: its versions and its counts per state. */
+static int show_campaign(const char *path, const char *name)
+{
+    gp_store *s;
+    long long id;
+    int rc = gp_cli_open_campaign("show", path, GP_STORE_READONLY, name, &s, &id);
+    if (rc != 0)
+        return rc;
+    gp_campaign_counts *c = NULL;
+    size_t n = 0;
+    printf("%-7s %-20s %8s %8s  %s\n", "version", "submitted (UTC)", "jobs", "new", "source");
+    if (gp_store_each_version(s, id, show_version, NULL) != 0 || gp_store_counts(s, id, &c, &n) != 0) {
+        gp_cli_error("show", "%s", gp_store_errmsg(s));
+        gp_store_close(s);
+        free(c);
+        return GP_EXIT_FAIL;
+    }
+    for (size_t i = 0; i < n; i++) {
+        gp_util_line(stdout, "campaign %lld \"%s\": %lld jobs", c[i].id, c[i].name, c[i].total);
+        for (int st = 0; st < GP_JOB_NSTATES; st++)
+            printf("  %-10s %lld\n", gp_store_state_name((gp_job_state)st), c[i].n[st]);
+    }
+    free(c);
+    gp_store_close(s);
+    return GP_EXIT_OK;
+}
+
 int gp_cmd_show(int argc, char **argv)
 {
-    const char *db = NULL;
-    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_END};
+    const char *db = NULL, *campaign = NULL;
+    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_CAMPAIGN(&campaign), GP_CLI_OPT_END};
     int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
     if (rc >= 0)
         return rc;
+    if (campaign) {
+        if (first < argc)
+            return gp_cli_usage("show", "--campaign shows a campaign, not job \"%s\" too", argv[first]);
+        return show_campaign(gp_cli_db_path(db), campaign);
+    }
     if (argc - first > 1)
         return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[first + 1]);
     const char *arg = first < argc ? argv[first] : NULL;
