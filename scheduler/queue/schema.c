@@ -112,15 +112,17 @@ static const char schema_v6_sql[] =
  * an identical resubmission adds none): its number from 1, the file it was
  * submitted from, its canonical text, when, the jobs it expands to and how
  * many of them were new.  A campaign of an older granpack gets its stored
- * text as version 1, with the jobs it holds. */
+ * text as version 1, with the jobs it holds (IF NOT EXISTS: a database whose
+ * user_version was set back by hand keeps the versions it has). */
 static const char schema_v7_sql[] =
-    "CREATE TABLE campaign_versions ("
+    "CREATE TABLE IF NOT EXISTS campaign_versions ("
     " id INTEGER PRIMARY KEY, campaign INTEGER NOT NULL REFERENCES campaigns(id),"
     " version INTEGER NOT NULL, source TEXT, spec TEXT NOT NULL, submitted REAL NOT NULL,"
     " n_jobs INTEGER NOT NULL, n_new INTEGER NOT NULL, UNIQUE (campaign, version));"
     "INSERT INTO campaign_versions (campaign, version, source, spec, submitted, n_jobs, n_new)"
     " SELECT c.id, 1, c.source, c.spec, c.submitted, count(j.id), count(j.id)"
-    " FROM campaigns c LEFT JOIN jobs j ON j.campaign = c.id GROUP BY c.id;";
+    " FROM campaigns c LEFT JOIN jobs j ON j.campaign = c.id"
+    " WHERE NOT EXISTS (SELECT 1 FROM campaign_versions v WHERE v.campaign = c.id) GROUP BY c.id;";
 
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
