@@ -215,6 +215,20 @@ static void print_axes(const gp_campaign_point *pt)
     }
 }
 
+/* A duration as "12.3 s", "4.5 min", "6.7 h" or "8.9 days". */
+static const char *duration(char *buf, size_t len, double s)
+{
+    if (s < 120)
+        snprintf(buf, len, "%.3g s", s);
+    else if (s < 7200)
+        snprintf(buf, len, "%.3g min", s / 60);
+    else if (s < 3 * 86400)
+        snprintf(buf, len, "%.3g h", s / 3600);
+    else
+        snprintf(buf, len, "%.3g days", s / 86400);
+    return buf;
+}
+
 static int dry_run(const char *db, const gp_campaign *camp, int json, int workers)
 {
     plan_db p;
@@ -290,9 +304,10 @@ static int dry_run(const char *db, const gp_campaign *camp, int json, int worker
     if (used_unknown)
         snprintf(steps_from + k, sizeof steps_from - (size_t)k, "%sother %.0f (default guess)", k ? ", " : "",
                  default_steps[0]);
-    printf("estimate: %zu jobs to run (new, queued or running): %.3g core-hours, wall time %.3g h on %d "
+    char wall_text[32];
+    printf("estimate: %zu jobs to run (new, queued or running): %.3g core-hours, wall time %s on %d "
            "worker%s (%d job%s at a time of %d thread%s)\n",
-           n_run, sum * per / 3600.0, wall / 3600.0, workers, workers == 1 ? "" : "s", slots,
+           n_run, sum * per / 3600.0, duration(wall_text, sizeof wall_text, wall), workers, workers == 1 ? "" : "s", slots,
            slots == 1 ? "" : "s", per, per == 1 ? "" : "s");
     if (measured)
         printf("  (model: n_particles x steps / rate per job; steps per job: %s; rate %.3g particle-steps/s "
