@@ -1,0 +1,203 @@
+/* test_sched_resubmit.c: granpack submit of a campaign name the database
+ * holds (issue 14, points 3 and 4): changed content refused with exit 2,
+ * what changed, and the database byte-identical; --extend adds only the new
+ * jobs and every version stays listed by show --campaign; --dry-run lists
+ * the jobs with their status in the database, and --json parses. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include <cjson/cJSON.h>
+
+#include "test_sched_util.h"
+
+/* A campaign with the given drag, seeds and pressures. */
+static char *campaign(const char *dir, const char *file, const char *drag, int seeds, const char *pressures,
+                      const char *extra)
+{
+    char *path = sched_fmt("%s/%s", dir, file);
+    sched_write(path, sched_fmt("{\"name\": \"sweep\", \"n_particles\": 20, \"seeds\": %d, \"friction\": [0.2],"
+                                " \"barostat\": {\"pdamp\": [2.25], \"drag\": [%s], \"stress\": [\"tri\"]},"
+                                " \"protocols\": [{\"method\": \"I\", \"pressure\": [%s]}]%s%s}",
+                                seeds, drag, pressures, extra ? ", " : "", extra ? extra : ""));
+    return path;
+}
+
+static int same_file(const char *a, size_t len_a, const char *path)
+{
+    size_t len = 0;
+    char *b = sched_read(path, &len);
+    int same = b && len == len_a && memcmp(a, b, len) == 0;
+    free(b);
+    return same;
+}
+
+static void test_changed_resubmission_is_refused_and_writes_nothing(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *a = campaign(dir, "a.json", "0.1", 2, "1e-2, 1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    size_t len = 0;
+    char *before = sched_read(db, &len);
+    assert_non_null(before);
+
+    char *b = campaign(dir, "b.json", "0.2", 3, "1e-2, 1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", b, NULL), 2);
+    assert_non_null(strstr(out, "b.json: campaign \"sweep\" exists with other content; nothing was written"
+                                " (give --extend to add its new jobs). What changed:\n"));
+    assert_non_null(strstr(out, "\n  $.barostat.drag: removed 0.1; added 0.2\n"));
+    assert_non_null(strstr(out, "\n  $.seeds: was 2, now 3\n"));
+    assert_null(strstr(out, "pressure")); /* only what changed */
+    free(out);
+    assert_true(same_file(before, len, db));
+    assert_false(sched_exists(sched_fmt("%s-wal", db)));
+
+    /* a fixed field added, a protocol entry added */
+    char *c = campaign(dir, "c.json", "0.1", 2, "1e-2, 1e-3", "\"kn\": 2");
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", c, NULL), 2);
+    assert_non_null(strstr(out, "\n  $.kn: added 2\n"));
+    free(out);
+    assert_true(same_file(before, len, db));
+
+    /* the same file again, and with only scheduler fields changed: accepted */
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", a, NULL), 0);
+    assert_non_null(strstr(out, "0 new"));
+    free(out);
+    char *d = campaign(dir, "d.json", "0.1", 2, "1e-2, 1e-3",
+                       "\"threads\": 2, \"max_attempts\": 5, \"time_limit\": 100, \"task_time_limit\": 50");
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", d, NULL), 0);
+    assert_non_null(strstr(out, "0 new"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT threads * 1000 + max_attempts FROM campaigns"), 2005);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 4);
+    /* a, then d (a's identical resubmission adds no version) */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaign_versions"), 2);
+    free(before);
+    sched_rm_rf(dir);
+}
+
+static void test_extend_adds_only_new_jobs_and_keeps_every_version(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *a = campaign(dir, "a.json", "0.1", 2, "1e-2, 1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    char *rows = "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM (SELECT * FROM jobs ORDER BY id)";
+    char *old = sched_sql_text(db, rows);
+    char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", NULL);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", b, NULL), 0);
+    assert_non_null(strstr(out, "9 jobs (3 points x 3 seeds), 5 new, 4 already queued or run; 9 jobs in the campaign"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 9);
+    char *first4 = sched_sql_text(db, "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM"
+                                      " (SELECT * FROM jobs WHERE id <= 4 ORDER BY id)");
+    assert_string_equal(old, first4);
+    /* both versions listed, the old source too */
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0);
+    assert_non_null(strstr(out, "version submitted (UTC)"));
+    char *v1 = sched_fmt("        4        4  %s\n", a), *v2 = sched_fmt("        9        5  %s\n", b);
+    char *p1 = strstr(out, v1), *p2 = strstr(out, v2);
+    assert_non_null(p1);
+    assert_non_null(p2);
+    assert_true(p1 < p2);
+    assert_true(strncmp(p1 - 28, "1       ", 8) == 0);
+    assert_true(strncmp(p2 - 28, "2       ", 8) == 0);
+    assert_non_null(strstr(out, "campaign 1 \"sweep\": 9 jobs\n  queued     9\n  running    0\n"));
+    free(out);
+    /* by id too; an unknown campaign is a usage error */
+    assert_int_equal(sched_gp(db, NULL, NULL, "show", "--campaign", "1", NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "show", "--campaign", "nope", NULL), 2);
+    sched_rm_rf(dir);
+}
+
+/* The dry-run line of job i: "#, seed, status" as printed. */
+static char *job_line(int i, int seed, const char *status)
+{
+    return sched_fmt("\n%-6d %-5d %-10s method=I", i, seed, status);
+}
+
+static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *a = campaign(dir, "a.json", "0.1", 3, "1e-2, 1e-3", "\"max_attempts\": 1");
+    /* no database yet: all new, none created */
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", a, NULL), 0);
+    assert_non_null(strstr(out, "in the database: 6 new, 0 queued"));
+    assert_non_null(strstr(out, "the default: no done job in this database"));
+    free(out);
+    assert_false(sched_exists(db));
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    const char *env[] = {"FAKE_SOLVE_MS=10", "FAKE_SOLVE_FAIL_SEEDS=2", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "run", "-j", "2", NULL), 1); /* two failed */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 4);
+    /* a third pressure (jobs 7-9): one cancelled, one running (as a runner elsewhere), one queued */
+    char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", "\"max_attempts\": 1");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--extend", b, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "7", NULL), 0);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'running' WHERE id = 8", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+
+    /* the plan of a fourth pressure (not submitted) */
+    char *c = campaign(dir, "c.json", "0.1", 3, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 1");
+    size_t len = 0;
+    char *before = sched_read(db, &len);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", "-j", "2", c, NULL), 0);
+    const char *want[] = {"done", "failed", "done", "done", "failed", "done",
+                          "cancelled", "running", "queued", "new", "new", "new"};
+    for (int i = 0; i < 12; i++) {
+        char *line = job_line(i + 1, i % 3 + 1, want[i]);
+        if (!strstr(out, line))
+            fail_msg("no \"%s\" in:\n%s", line + 1, out);
+    }
+    assert_non_null(strstr(out, "campaign \"sweep\": 12 jobs (4 points x 3 seeds)\n"));
+    assert_non_null(strstr(out, "pressure=1e-05 friction=0.2 pdamp=2.25 drag=0.1 stress=tri\n"));
+    assert_non_null(strstr(out, "in the database: 3 new, 1 queued, 1 running, 4 done, 2 failed, 1 cancelled\n"));
+    assert_non_null(strstr(out, "estimate: 5 jobs to run (new, queued or running): "));
+    /* 5 x 20 x 10000 / 2e6 = 0.5 s: 0.000139 core-hours; on 2 workers 0.25 s (the longest job 0.1 s) */
+    assert_non_null(strstr(out, "): 0.000139 core-hours, wall time 0.25 s on 2 workers (2 jobs at a time of 1 thread)\n"));
+    /* the fake solver's results: 20 particles x 10000 steps in 0.1 s */
+    assert_non_null(strstr(out, "steps per job: method I 10000 (mean of its done jobs); rate 2e+06 "
+                                "particle-steps/s measured on 4 done jobs of this database)"));
+    assert_non_null(strstr(out, "note: campaign \"sweep\" exists with other content; submit refuses it "
+                                "without --extend:\n  $.protocols[0].pressure: added 1e-05\n"));
+    free(out);
+    assert_true(same_file(before, len, db)); /* a dry run writes nothing */
+
+    /* --json: one object per job, with its status */
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", "--json", c, NULL), 0);
+    cJSON *arr = cJSON_Parse(out);
+    assert_non_null(arr);
+    assert_true(cJSON_IsArray(arr));
+    assert_int_equal(cJSON_GetArraySize(arr), 12);
+    for (int i = 0; i < 12; i++) {
+        cJSON *o = cJSON_GetArrayItem(arr, i);
+        assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(o, "status")), want[i]);
+        assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetObjectItem(o, "seed")), i % 3 + 1);
+        assert_int_equal(strlen(cJSON_GetStringValue(cJSON_GetObjectItem(o, "key"))), 64);
+        assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetObjectItem(o, "axes"), "method")), "I");
+    }
+    char *k1 = sched_sql_text(db, "SELECT key FROM jobs WHERE id = 1");
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(arr, 0), "key")), k1);
+    cJSON_Delete(arr);
+    free(out);
+    /* --json and -j belong to --dry-run */
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--json", c, NULL), 2);
+    assert_true(same_file(before, len, db));
+    free(before);
+    sched_rm_rf(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_changed_resubmission_is_refused_and_writes_nothing),
+        cmocka_unit_test(test_extend_adds_only_new_jobs_and_keeps_every_version),
+        cmocka_unit_test(test_dry_run_lists_statuses_of_a_half_run_campaign),
+    };
+    return cmocka_run_group_tests_name("sched_resubmit", tests, NULL, NULL);
+}
