@@ -895,7 +895,7 @@ static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void *
     t = axis_campaign_from(600, 0, 100, 1, 2e-3); /* the same name, other points */
     sched_write(path, t);
     free(t);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", path, NULL), 2);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", path, NULL), 2);
     assert_non_null(strstr(out, "w.json: $: campaign \"wide\" would hold 120000 jobs with those it has, "
                                 "more than the limit of 100000\n"));
     free(out);

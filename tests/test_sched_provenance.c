@@ -49,7 +49,7 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
     /* Seeds 1-2 by the other build, then 3-4 by this one. */
     run_ok(db, other_env, "submit", half, NULL);
     run_ok(db, other_env, "run", "-j", "2");
-    run_ok(db, this_env, "submit", all, NULL);
+    run_ok(db, this_env, "submit", "--extend", all);
     run_ok(db, this_env, "run", "-j", "2");
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 4);
     /* Every attempt names the revision that ran it, and that is the result's. */

@@ -34,7 +34,8 @@ static void test_submit_is_idempotent_and_extension_adds_only_new_jobs(void **st
 
     /* Same name, one more pressure and one more seed: 3 x 4 = 12 jobs, 6 of them new. */
     char *c2 = sched_campaign(dir, "sweep", 4, "1e-2, 1e-3, 1e-4", NULL);
-    assert_int_equal(submit(db, c2, &out), 0);
+    char *extend[] = {SCHED_GRANPACK, "--db", db, "submit", "--extend", c2, NULL};
+    assert_int_equal(sched_run(extend, NULL, &out), 0);
     assert_non_null(strstr(out, "12 jobs (3 points x 4 seeds), 6 new"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 12);
