@@ -192,12 +192,37 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     sched_rm_rf(dir);
 }
 
+/* A database of schema version 6 gets each campaign's stored text as its version 1. */
+static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *a = campaign(dir, "a.json", "0.1", 2, "1e-2, 1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "DROP TABLE campaign_versions; PRAGMA user_version = 6;", NULL, NULL, NULL),
+                     SQLITE_OK);
+    sqlite3_close(h);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0); /* migrates it */
+    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 7);
+    char *v1 = sched_fmt("        4        4  %s\n", a);
+    assert_non_null(strstr(out, v1));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaign_versions"), 1);
+    char *same = sched_sql_text(db, "SELECT v.spec = c.spec FROM campaign_versions v JOIN campaigns c"
+                                    " ON c.id = v.campaign");
+    assert_string_equal(same, "1");
+    sched_rm_rf(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_changed_resubmission_is_refused_and_writes_nothing),
         cmocka_unit_test(test_extend_adds_only_new_jobs_and_keeps_every_version),
         cmocka_unit_test(test_dry_run_lists_statuses_of_a_half_run_campaign),
+        cmocka_unit_test(test_schema_v6_campaign_gets_its_text_as_version_1),
     };
     return cmocka_run_group_tests_name("sched_resubmit", tests, NULL, NULL);
 }
