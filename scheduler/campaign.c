@@ -8,12 +8,13 @@
  * campaign text always yields the same jobs with the same keys.  A job's key
  * is the SHA-256 of its canonical JSON; a point's key is that of the job
  * without its seed.  The scheduler's own fields
- * (max_attempts, time_limit, task_time_limit, threads) go into no job, so
- * changing them changes no key. */
+ * (max_attempts, time_limit, task_time_limit, threads, output) go into no
+ * job, so changing them changes no key. */
 #include "campaign.h"
 #include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
+#include "outputs.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
@@ -423,6 +424,7 @@ typedef struct {
     const char *name;
     int n_particles, seeds, max_attempts, threads;
     double time_limit, task_time_limit;
+    gp_outputs output;
     axis ax[GP_N_AXES]; /* the campaign-wide axes (top level and barostat) */
     proto *protos;
     size_t n_protos;
@@ -510,7 +512,7 @@ static const char *const top_keys[] = {
     "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
     "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
     "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "task_time_limit",
-    "threads", NULL};
+    "threads", "output", NULL};
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
 static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
@@ -660,6 +662,14 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         return -1;
     if (present)
         s->threads = (int)d;
+    /* The files each job writes besides its result (outputs.h): a
+     * scheduler field like threads, in no job. */
+    char okey[64], owhy[256];
+    if (gp_outputs_read(get(root, "output"), &s->output, okey, sizeof okey, owhy, sizeof owhy) != 0) {
+        if (okey[0])
+            key_path(p, "$.output", okey);
+        return fail(v, okey[0] ? p : "$.output", "%s", owhy);
+    }
     for (size_t i = 0; positive_fields[i]; i++)
         if (!is_axis_list(root, positive_fields[i]) &&
             get_scalar(v, root, positive_fields[i], "$",
@@ -951,6 +961,7 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         c->time_limit = s.time_limit;
         c->task_time_limit = s.task_time_limit;
         c->threads = s.threads;
+        c->output = s.output;
         c->spec = gp_util_json_canonical(root);
         if (!c->name || !c->spec)
             rc = fail(&v, "$", "out of memory");

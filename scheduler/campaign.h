@@ -8,6 +8,7 @@
 
 #include <stddef.h>
 #include "axes.h"
+#include "outputs.h"
 
 /* Defaults of the scheduler's own campaign fields. */
 #define GP_CAMPAIGN_DEFAULT_MAX_ATTEMPTS 3
@@ -40,6 +41,8 @@ typedef struct {
                                time_limit); an execution setting like threads */
     int threads;    /* solver threads per job (granpack-solve --threads): an execution
                        setting, in no job's JSON, key or point */
+    gp_outputs output; /* the files each job writes besides its result (outputs.h): also a
+                          scheduler field, in no job's JSON, key or point */
     gp_campaign_point *points;
     size_t n_points;
     gp_campaign_job *jobs;

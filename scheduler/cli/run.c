@@ -18,6 +18,7 @@
  * the database; the tasks only read and write files in the work directory. */
 #include "cli/cli.h"
 #include "gp_limits.h"
+#include "outputs.h"
 #include "run/backend.h"
 #include "run/progress.h"
 #include "run/runner.h"
@@ -276,6 +277,24 @@ static int check_cores(gp_runner *r, const run_options *o)
     return 0;
 }
 
+/* The outputs directory of the database (outputs.h), absolute, so that a
+ * solver started anywhere (a Slurm node) writes there; made when a job
+ * first needs it.  Returns 0, or -1 (errno set). */
+static int outputs_dir(const char *db, char *out, size_t len)
+{
+    char rel[PATH_MAX], cwd[PATH_MAX] = "";
+    if (gp_outputs_dir(db, rel, sizeof rel) != 0)
+        return -1;
+    if (rel[0] != '/' && !getcwd(cwd, sizeof cwd))
+        return -1;
+    int n = snprintf(out, len, "%s%s%s", cwd, cwd[0] ? "/" : "", rel);
+    if (n < 0 || (size_t)n >= len) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
+    return 0;
+}
+
 /* Opens the database and the work directory and makes the backend.  Returns
  * 0, or an exit status (the store is closed again). */
 static int setup(gp_runner *r, const run_options *o)
@@ -304,6 +323,10 @@ static int setup(gp_runner *r, const run_options *o)
             gp_cli_error("run", "work directory %s.d: %s", db, strerror(errno));
             rc = GP_EXIT_FAIL;
         }
+    }
+    if (rc == 0 && outputs_dir(db, r->outputs, sizeof r->outputs) != 0) {
+        gp_cli_error("run", "outputs directory %s.outputs: %s", db, strerror(errno));
+        rc = GP_EXIT_FAIL;
     }
     if (rc == 0 && !o->slurm)
         rc = check_cores(r, o);

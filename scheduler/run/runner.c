@@ -13,6 +13,7 @@
  * so that a runner started later adopts them (gp_runner_adopt). */
 #include "run/runner.h"
 #include "gp_limits.h"
+#include "outputs.h"
 #include "result.h"
 #include "run/notify.h"
 #include "run/outcome.h"
@@ -318,6 +319,32 @@ static int load_chain(gp_runner *r, slot *s)
     return 0;
 }
 
+static int read_outputs(const gp_campaign_text *t, void *arg)
+{
+    gp_outputs_from_spec(t->spec, arg);
+    return 0;
+}
+
+/* The job file's text: the stored job JSON, plus the paths of the files its
+ * campaign's `output` asks for now (outputs.h), which depend only on the
+ * job.  NULL with the reason in err. */
+static char *job_file_text(gp_runner *r, const gp_claim *c, char *err, size_t errlen)
+{
+    gp_outputs o;
+    memset(&o, 0, sizeof o);
+    if (gp_store_campaign_text(r->store, c->campaign, read_outputs, &o) < 0) {
+        snprintf(err, errlen, "%s", gp_store_errmsg(r->store));
+        return NULL;
+    }
+    if (!gp_outputs_any(&o) || !r->outputs[0]) {
+        char *text = strdup(c->job_json);
+        if (!text)
+            snprintf(err, errlen, "out of memory");
+        return text;
+    }
+    return gp_outputs_job_file(c->job_json, &o, r->outputs, c->campaign_name, err, errlen);
+}
+
 static int start_one(gp_runner *r, gp_claim *c)
 {
     slot *s = add_slot(r, c->id, c->campaign, c->key, c->campaign_name, c->seed, c->time_limit,
@@ -335,8 +362,10 @@ static int start_one(gp_runner *r, gp_claim *c)
                                                                     : GP_OUTCOME_FAILED;
     gp_task t = slot_task(s, paths);
     unlink(t.result_path); /* never mistake an old attempt's result for this one's */
-    if (!err[0] && gp_util_write_atomic(t.job_path, c->job_json, strlen(c->job_json)) != 0)
+    char *job_text = err[0] ? NULL : job_file_text(r, c, err, sizeof err);
+    if (job_text && gp_util_write_atomic(t.job_path, job_text, strlen(job_text)) != 0)
         snprintf(err, sizeof err, "cannot write %s: %s", t.job_path, strerror(errno));
+    free(job_text);
     if (!err[0] && gp_backend_start(r->be, &t, err, sizeof err) == 0)
         return 0;
     /* Could not start: an attempt that failed, so it cannot loop forever. */

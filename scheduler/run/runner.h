@@ -17,7 +17,7 @@
 
 struct gp_runner_slot;
 
-/* The caller sets store, be, self, campaign, work, via and max_time (Slurm),
+/* The caller sets store, be, self, campaign, work, outputs, via and max_time (Slurm),
  * lease, heartbeat_due, notify, solver_revision and progress (its store,
  * slots and tty) before gp_runner_loop; the rest starts zeroed and is the
  * runner's. */
@@ -27,6 +27,8 @@ typedef struct {
     gp_owner self;
     long long campaign;
     char work[PATH_MAX - 256]; /* room for the job file names below it */
+    char outputs[PATH_MAX - 256]; /* DB.outputs, absolute: the files a campaign's `output`
+                                     asks for (outputs.h) */
     char via[GP_SLURM_VIA_LEN]; /* Slurm: "sbatch" or the slurmrestd URL */
     double max_time;           /* Slurm: the partition's MaxTime in seconds, 0 for none */
     double lease, heartbeat_due;
