@@ -22,6 +22,7 @@ static const struct {
     {"cancel", gp_cmd_cancel, "cancel queued and running jobs"},
     {"retry", gp_cmd_retry, "requeue failed and cancelled jobs"},
     {"show", gp_cmd_show, "one job's parameters and chain of attempts"},
+    {"clean", gp_cmd_clean, "remove a campaign's output files (--outputs)"},
     {"slurm-task", gp_cmd_slurm_task, "(internal) one task of a Slurm job array"},
 };
 

@@ -4,6 +4,7 @@
  * state.  Nothing in it depends on timing (no wall times), so an interrupted
  * and resumed campaign exports the same bytes as an uninterrupted one. */
 #include "cli/cli.h"
+#include "outputs.h"
 #include "report/csv.h"
 #include "report/stats.h"
 #include "queue/store.h"
@@ -14,9 +15,11 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 static const char help[] =
-    "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job] [--allow-mixed]\n\n"
+    "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job] [--allow-mixed]\n"
+    "       granpack export --files [--db FILE] [--campaign ID] [-o FILE]\n\n"
     "Writes results as CSV (RFC 4180) to FILE (atomically) or standard output.\n"
     "Summary (default): one row per parameter point and state label with n, and\n"
     "mean and sample standard deviation over seeds (phi, z, z_all,\n"
@@ -28,7 +31,10 @@ static const char help[] =
     "  -o FILE         output file (default: standard output)\n"
     "  --per-job       one row per job and state instead of the summary\n"
     "  --allow-mixed   average seeds of a point made by different solver revisions\n"
-    "                  (refused by default, exit 2); adds the column solver_revisions\n";
+    "                  (refused by default, exit 2); adds the column solver_revisions\n"
+    "  --files         instead: one row job,seed,kind,path per output file of a done\n"
+    "                  job that exists (kind: final_data, time_series, trajectory),\n"
+    "                  under DB.outputs/CAMPAIGN/POINT/seed-N.EXT (a campaign's output)\n";
 
 static void header(gp_csv *o, const gp_stats *st, const char *const *extra)
 {
@@ -129,27 +135,125 @@ static int per_job(gp_csv *o, gp_store *s, long long campaign, const gp_stats *s
     return gp_store_each_state(s, campaign, per_job_row, &x) < 0 ? -1 : 0;
 }
 
+/* Writes the CSV (to `output` or standard output) unless rc says it failed,
+ * and frees everything; returns the exit status. */
+static int finish(gp_csv *o, gp_stats *st, gp_store *s, const char *output, int rc, int has_stats)
+{
+    if (rc == 0 && o->failed) {
+        gp_cli_error("export", "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    if (rc == 0) {
+        if (output) {
+            if (gp_csv_write(o, output) != 0) {
+                gp_cli_error("export", "%s: %s", output, strerror(errno));
+                rc = GP_EXIT_FAIL;
+            }
+        } else if (fwrite(o->buf ? o->buf : "", 1, o->len, stdout) != o->len || fflush(stdout) != 0) {
+            gp_cli_error("export", "writing standard output: %s", strerror(errno));
+            rc = GP_EXIT_FAIL;
+        }
+    }
+    gp_csv_free(o);
+    if (has_stats)
+        gp_stats_free(st);
+    gp_store_close(s);
+    return rc;
+}
+
+typedef struct {
+    gp_csv *o;
+    gp_store *s;
+    const char *dir, *campaign;
+    int failed;
+} files_ctx;
+
+/* The rows of one done job: its derived output paths that exist. */
+static int files_row(long long point, long long job, const char *result, void *arg)
+{
+    (void)point;
+    (void)result;
+    files_ctx *x = arg;
+    char *json = NULL, pt[GP_OUTPUTS_POINT_CHARS + 1], path[4096];
+    if (gp_store_job_json(x->s, job, &json) != 0)
+        return 0;
+    int seed = gp_outputs_seed(json);
+    int ok = seed >= 0 && gp_outputs_point(json, pt) == 0;
+    free(json);
+    for (int k = 0; ok && k < GP_N_OUTPUTS; k++) {
+        if (gp_outputs_path(x->dir, x->campaign, pt, seed, (gp_output_kind)k, path, sizeof path) != 0 ||
+            access(path, F_OK) != 0)
+            continue;
+        char id[32];
+        snprintf(id, sizeof id, "%lld", job);
+        gp_csv_field(x->o, 1, id);
+        gp_csv_int(x->o, seed, 1);
+        gp_csv_field(x->o, 0, gp_output_names[k]);
+        gp_csv_field(x->o, 0, path);
+        gp_csv_eol(x->o);
+    }
+    return x->o->failed;
+}
+
+/* --files: the output files of the done jobs of `campaign` (0: all), by
+ * campaign id, then point, seed and job.  Returns 0 or -1 (store error). */
+static int files(gp_csv *o, gp_store *s, const char *db, long long campaign)
+{
+    char dir[4096];
+    if (gp_outputs_dir(db, dir, sizeof dir) != 0)
+        return -1;
+    gp_csv_field(o, 1, "job");
+    gp_csv_field(o, 0, "seed");
+    gp_csv_field(o, 0, "kind");
+    gp_csv_field(o, 0, "path");
+    gp_csv_eol(o);
+    gp_campaign_counts *v;
+    size_t n;
+    if (gp_store_counts(s, campaign, &v, &n) != 0)
+        return -1;
+    int rc = 0;
+    for (size_t i = 0; rc == 0 && i < n; i++) {
+        files_ctx x = {o, s, dir, v[i].name, 0};
+        if (gp_store_each_done_result(s, v[i].id, files_row, &x) < 0)
+            rc = -1;
+    }
+    free(v);
+    return rc;
+}
+
 int gp_cmd_export(int argc, char **argv)
 {
     const char *db = NULL, *campaign = NULL, *output = NULL;
-    int jobs = 0, allow_mixed = 0;
+    int jobs = 0, allow_mixed = 0, list_files = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
         GP_CLI_OPT_CAMPAIGN(&campaign),
         {"output", 'o', GP_CLI_STRING, &output, 0, 0, NULL, NULL},
         {"per-job", 0, GP_CLI_FLAG, &jobs, 0, 0, NULL, NULL},
         {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        {"files", 0, GP_CLI_FLAG, &list_files, 0, 0, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"export", help, opts, 1}, argc, argv, NULL);
     if (rc >= 0)
         return rc;
+    if (list_files && (jobs || allow_mixed))
+        return gp_cli_usage("export", "--files lists files: it takes no --per-job or --allow-mixed");
     gp_store *s;
     long long id;
     gp_stats st;
     rc = gp_cli_open_campaign("export", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
+    if (list_files) {
+        gp_csv o = {0};
+        if (files(&o, s, gp_cli_db_path(db), id) != 0) {
+            gp_cli_error("export", "%s", gp_store_errmsg(s));
+            rc = GP_EXIT_FAIL;
+        }
+        memset(&st, 0, sizeof st);
+        return finish(&o, &st, s, output, rc, 0);
+    }
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("export", "%s", gp_store_errmsg(s));
         gp_store_close(s);
@@ -171,23 +275,5 @@ int gp_cmd_export(int argc, char **argv)
     } else {
         summary(&o, &st, allow_mixed);
     }
-    if (rc == 0 && o.failed) {
-        gp_cli_error("export", "out of memory");
-        rc = GP_EXIT_FAIL;
-    }
-    if (rc == 0) {
-        if (output) {
-            if (gp_csv_write(&o, output) != 0) {
-                gp_cli_error("export", "%s: %s", output, strerror(errno));
-                rc = GP_EXIT_FAIL;
-            }
-        } else if (fwrite(o.buf ? o.buf : "", 1, o.len, stdout) != o.len || fflush(stdout) != 0) {
-            gp_cli_error("export", "writing standard output: %s", strerror(errno));
-            rc = GP_EXIT_FAIL;
-        }
-    }
-    gp_csv_free(&o);
-    gp_stats_free(&st);
-    gp_store_close(s);
-    return rc;
+    return finish(&o, &st, s, output, rc, 1);
 }

@@ -1,0 +1,111 @@
+/* cli/clean.c: granpack clean --outputs: removes the output files
+ * (outputs.h) of one campaign, DB.outputs/CAMPAIGN, or of all,
+ * DB.outputs, and says each file it removed.  Jobs stay done: their results
+ * are in the database; the files are not. */
+#include "cli/cli.h"
+#include "outputs.h"
+#include "queue/store.h"
+
+#include <errno.h>
+#include <ftw.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+static const char help[] =
+    "usage: granpack clean --outputs [--db FILE] (--campaign ID | --all)\n\n"
+    "Removes the output files a campaign's \"output\" asked for (LAMMPS data files,\n"
+    "time series, trajectories): DB.outputs/CAMPAIGN/ for --campaign, all of\n"
+    "DB.outputs/ for --all, printing each file removed and a count.  Jobs stay done,\n"
+    "with their results.  Refused (exit 2) while a job of the campaign (of any, with\n"
+    "--all) is running, as its solver is writing there; an interrupted job that is\n"
+    "queued with a checkpoint starts its files again.\n\n"
+    "  --outputs       remove output files (the only thing clean removes)\n"
+    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign ID   the campaign (id or name)\n"
+    "  --all           every campaign's\n";
+
+static long removed_files, failures;
+
+static int remove_one(const char *path, const struct stat *sb, int flag, struct FTW *ftw)
+{
+    (void)sb;
+    (void)ftw;
+    if (flag == FTW_DP) {
+        if (rmdir(path) != 0) {
+            gp_cli_error("clean", "%s: %s", path, strerror(errno));
+            failures++;
+        }
+        return 0;
+    }
+    if (unlink(path) != 0) {
+        gp_cli_error("clean", "%s: %s", path, strerror(errno));
+        failures++;
+        return 0;
+    }
+    printf("removed %s\n", path);
+    removed_files++;
+    return 0;
+}
+
+int gp_cmd_clean(int argc, char **argv)
+{
+    const char *db = NULL, *campaign = NULL;
+    int outputs = 0, all = 0;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"outputs", 0, GP_CLI_FLAG, &outputs, 0, 0, NULL, NULL},
+        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"clean", help, opts, 1}, argc, argv, NULL);
+    if (rc >= 0)
+        return rc;
+    if (!outputs)
+        return gp_cli_usage("clean", "say what to remove: --outputs");
+    if (!campaign == !all)
+        return gp_cli_usage("clean", "give --campaign ID or --all (and not both)");
+    const char *path = gp_cli_db_path(db);
+    gp_store *s;
+    long long id = 0;
+    rc = gp_cli_open_campaign("clean", path, GP_STORE_READONLY, campaign, &s, &id);
+    if (rc != 0)
+        return rc;
+    gp_campaign_counts *v;
+    size_t n;
+    if (gp_store_counts(s, id, &v, &n) != 0) {
+        gp_cli_error("clean", "%s", gp_store_errmsg(s));
+        gp_store_close(s);
+        return GP_EXIT_FAIL;
+    }
+    gp_store_close(s);
+    char name[128] = "";
+    long long running = 0;
+    for (size_t i = 0; i < n; i++)
+        running += v[i].n[GP_JOB_RUNNING];
+    if (campaign && n > 0)
+        snprintf(name, sizeof name, "%s", v[0].name);
+    free(v);
+    if (running > 0) {
+        gp_cli_error("clean", "%lld job%s of %s %s running and writing there: stop the run first",
+                     running, running == 1 ? "" : "s", campaign ? name : "the database",
+                     running == 1 ? "is" : "are");
+        return GP_EXIT_USAGE;
+    }
+    char dir[4096], target[4200];
+    if (gp_outputs_dir(path, dir, sizeof dir) != 0) {
+        gp_cli_error("clean", "%s.outputs: %s", path, strerror(errno));
+        return GP_EXIT_FAIL;
+    }
+    snprintf(target, sizeof target, "%s%s%s", dir, campaign ? "/" : "", campaign ? name : "");
+    removed_files = failures = 0;
+    if (access(target, F_OK) == 0 && nftw(target, remove_one, 16, FTW_DEPTH | FTW_PHYS) != 0) {
+        gp_cli_error("clean", "%s: %s", target, strerror(errno));
+        return GP_EXIT_FAIL;
+    }
+    printf("removed %ld output file%s of %s%s\n", removed_files, removed_files == 1 ? "" : "s",
+           campaign ? "campaign " : "all campaigns", campaign ? name : "");
+    return failures ? GP_EXIT_FAIL : GP_EXIT_OK;
+}
