@@ -1,0 +1,311 @@
+/* test_sched_outputs.c: a campaign's `output` (scheduler/outputs.h) with the
+ * real solver, build/granpack-solve.  The files a campaign asks for land at
+ * DB.outputs/CAMPAIGN/POINT/seed-N.{data,series.txt,lammpstrj}, survive the
+ * cleaning of the job's work files, are listed by `export --files` and
+ * removed by `clean --outputs` (the jobs stay done); a run stopped part way
+ * and resumed writes the same bytes there as an uninterrupted one; and
+ * `output` is in no job: the keys of a campaign are those it had before
+ * `output` existed, with or without it.  The real-solver tests skip, loudly,
+ * while the solver is missing. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include "campaign.h"
+#include "outputs.h"
+#include "test_sched_util.h"
+
+#define REAL_SOLVER GP_BUILD_DIR "/granpack-solve"
+
+#define CAMPAIGN_HEAD                                                                            \
+    "{\"name\": \"outs\", \"n_particles\": 20, \"seeds\": 2, \"friction\": [0.2],"             \
+    " \"initial_kinetic_energy\": [0.0], \"jamming\": {\"max_time\": 20000},"                 \
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [1.0], \"stress\": [\"tri\"]},"             \
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}],"                            \
+    " \"time_limit\": 120, \"max_attempts\": 2"
+
+static const char plain[] = CAMPAIGN_HEAD "}";
+static const char with_output[] =
+    CAMPAIGN_HEAD ", \"output\": {\"final_data\": true, \"time_series\": 10, \"trajectory\": 50}}";
+
+/* The keys of `plain`, computed by granpack before campaigns had `output`
+ * (commit b1bf542): a campaign without it must keep them. */
+static const char *const plain_keys[] = {
+    "ea3be2690a776fd22452dc059792843ff2b5153171bb7b19d5828ab0d59bbc1c",
+    "5df7db567da02f94526f148968c8451a71731510fce0adec225acd9bc0759bd3",
+};
+static const char plain_point[] = "2916c64c5e583e57aa5974ad6dbe0a3a0d1fa20e49fab7fd5dbe22183f482efe";
+
+static const char *const real_env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, NULL};
+static const char *const quiet[] = {"PYTHONWARNINGS=ignore", NULL};
+
+static void skip_without_solver(void)
+{
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+}
+
+static void parse(const char *text, gp_campaign *c)
+{
+    char err[512];
+    if (gp_campaign_parse(text, "test", c, err, sizeof err) != 0)
+        fail_msg("%s", err);
+}
+
+static void test_output_changes_no_job_key(void **state)
+{
+    (void)state;
+    gp_campaign a, b;
+    parse(plain, &a);
+    parse(with_output, &b);
+    assert_int_equal(a.n_jobs, 2);
+    assert_int_equal(b.n_jobs, 2);
+    for (size_t i = 0; i < 2; i++) {
+        assert_string_equal(a.jobs[i].key, plain_keys[i]);
+        assert_string_equal(b.jobs[i].key, plain_keys[i]);
+        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
+        assert_null(strstr(b.jobs[i].job_json, "output"));
+    }
+    assert_string_equal(a.points[0].key, plain_point);
+    assert_string_equal(b.points[0].key, plain_point);
+    assert_false(gp_outputs_any(&a.output));
+    assert_true(b.output.want[GP_OUTPUT_FINAL_DATA]);
+    assert_true(b.output.want[GP_OUTPUT_TIME_SERIES]);
+    assert_true(b.output.want[GP_OUTPUT_TRAJECTORY]);
+    assert_true(b.output.interval[GP_OUTPUT_TIME_SERIES] == 10);
+    assert_true(b.output.interval[GP_OUTPUT_TRAJECTORY] == 50);
+    /* the layout's point is the point key's head, derived from the job alone */
+    char pt[GP_OUTPUTS_POINT_CHARS + 1];
+    assert_int_equal(gp_outputs_point(b.jobs[1].job_json, pt), 0);
+    assert_int_equal(strncmp(pt, plain_point, GP_OUTPUTS_POINT_CHARS), 0);
+    gp_campaign_free(&a);
+    gp_campaign_free(&b);
+}
+
+/* Malformed `output`s: refused by granpack (naming the path) and by the schema. */
+static void test_bad_output_is_refused_by_c_and_schema(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *output, *path;
+    } bad[] = {
+        {"\"yes\"", "$.output"},
+        {"{\"final_data\": 1}", "$.output.final_data"},
+        {"{\"time_series\": 0}", "$.output.time_series"},
+        {"{\"trajectory\": -5}", "$.output.trajectory"},
+        {"{\"trajectory\": \"a.lammpstrj\"}", "$.output.trajectory"},
+        {"{\"final_data\": true, \"dump\": true}", "$.output.dump"},
+    };
+    char *dir = sched_tmpdir();
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char *text = sched_fmt(CAMPAIGN_HEAD ", \"output\": %s}", bad[i].output);
+        gp_campaign c;
+        char err[512];
+        if (gp_campaign_parse(text, "bad", &c, err, sizeof err) == 0)
+            fail_msg("accepted output %s", bad[i].output);
+        char *want = sched_fmt("bad: %s: ", bad[i].path);
+        if (strncmp(err, want, strlen(want)) != 0)
+            fail_msg("output %s: \"%s\", want it to start \"%s\"", bad[i].output, err, want);
+        char *path = sched_fmt("%s/bad%zu.json", dir, i), *out;
+        sched_write(path, text);
+        char *argv[] = {"/usr/bin/python3", "tests/validate-json.py", "schemas/campaign.schema.json",
+                        path, NULL};
+        if (sched_run(argv, quiet, &out) != 1)
+            fail_msg("the schema does not refuse output %s: %s", bad[i].output, out);
+    }
+    char *good = sched_fmt("%s/good.json", dir), *out;
+    sched_write(good, with_output);
+    char *argv[] = {"/usr/bin/python3", "tests/validate-json.py", "schemas/campaign.schema.json",
+                    good, NULL};
+    if (sched_run(argv, quiet, &out) != 0)
+        fail_msg("the schema refuses a good output: %s", out);
+    sched_rm_rf(dir);
+}
+
+static int gp(const char *db, char **out, const char *a, const char *b, const char *c, const char *d)
+{
+    char *argv[] = {SCHED_GRANPACK, "--db", (char *)db, (char *)a, (char *)b, (char *)c, (char *)d, NULL};
+    return sched_run(argv, real_env, out);
+}
+
+static const char *const exts[GP_N_OUTPUTS] = {"data", "series.txt", "lammpstrj"};
+
+/* DB.outputs/outs/POINT/seed-N.EXT, as the README documents it. */
+static char *expected_path(const char *db, int seed, int k)
+{
+    return sched_fmt("%s.outputs/outs/%.16s/seed-%d.%s", db, plain_point, seed, exts[k]);
+}
+
+static int starts_with(const char *s, const char *head)
+{
+    return s && strncmp(s, head, strlen(head)) == 0;
+}
+
+static void test_outputs_land_are_listed_and_cleaned(void **state)
+{
+    (void)state;
+    skip_without_solver();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/o.db", dir), *camp = sched_fmt("%s/c.json", dir);
+    sched_write(camp, with_output);
+    char *out;
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL, NULL), 0);
+    if (gp(db, &out, "run", "-j", "2", NULL) != 0)
+        fail_msg("granpack run: %s", out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_string_equal(sched_sql_text(db, "SELECT group_concat(key, ' ') FROM (SELECT key FROM jobs"
+                                           " ORDER BY seed)"),
+                        sched_fmt("%s %s", plain_keys[0], plain_keys[1]));
+    /* the stored jobs hold no path */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE job LIKE '%output%'"), 0);
+    /* the work files are gone, the outputs are where documented */
+    char *work = sched_fmt("%s.d", db);
+    char *ls[] = {"/bin/ls", "-A", work, NULL};
+    assert_int_equal(sched_run(ls, NULL, &out), 0);
+    assert_string_equal(out, "");
+    char *csv = sched_fmt("job,seed,kind,path\r\n");
+    static const char *const kinds[] = {"final_data", "time_series", "trajectory"};
+    for (int seed = 1; seed <= 2; seed++) {
+        for (int k = 0; k < GP_N_OUTPUTS; k++) {
+            char *p = expected_path(db, seed, k);
+            if (!sched_exists(p))
+                fail_msg("missing %s", p);
+            csv = sched_fmt("%s%d,%d,%s,%s\r\n", csv, seed, seed, kinds[k], p);
+        }
+        /* the result echoes the same paths the solver wrote */
+        char *q = sched_fmt("SELECT json_extract(result, '$.job.output.final_data') FROM jobs"
+                            " WHERE seed = %d", seed);
+        char *echo = sched_sql_text(db, q);
+        assert_non_null(echo);
+        assert_non_null(strstr(echo, sched_fmt("%.16s/seed-%d.data", plain_point, seed)));
+        /* a LAMMPS data file of N = 20 atoms */
+        char *data = sched_read(expected_path(db, seed, GP_OUTPUT_FINAL_DATA), NULL);
+        assert_true(starts_with(data, "LAMMPS data file"));
+        assert_non_null(strstr(data, "\n20 atoms\n"));
+        assert_non_null(strstr(data, "\nAtoms"));
+        char *series = sched_read(expected_path(db, seed, GP_OUTPUT_TIME_SERIES), NULL);
+        assert_true(starts_with(series, "#"));
+        assert_true(sched_count_in_file(expected_path(db, seed, GP_OUTPUT_TIME_SERIES), "\n") >= 2);
+        char *traj = sched_read(expected_path(db, seed, GP_OUTPUT_TRAJECTORY), NULL);
+        assert_true(starts_with(traj, "ITEM: TIMESTEP"));
+        assert_non_null(strstr(traj, "ITEM: NUMBER OF ATOMS\n20\n"));
+    }
+    assert_int_equal(gp(db, &out, "export", "--files", NULL, NULL), 0);
+    assert_string_equal(out, csv);
+    assert_int_equal(gp(db, &out, "export", "--files", "--campaign", "outs"), 0);
+    assert_string_equal(out, csv);
+
+    /* clean: refused without a campaign or --all; then removes them all */
+    assert_int_equal(gp(db, &out, "clean", "--outputs", NULL, NULL), 2);
+    assert_int_equal(gp(db, &out, "clean", "--campaign", "outs", NULL), 2);
+    assert_int_equal(gp(db, &out, "clean", "--help", NULL, NULL), 0);
+    assert_true(starts_with(out, "usage: granpack clean"));
+    assert_int_equal(gp(db, &out, "clean", "--outputs", "--campaign", "outs"), 0);
+    for (int seed = 1; seed <= 2; seed++)
+        for (int k = 0; k < GP_N_OUTPUTS; k++) {
+            char *p = expected_path(db, seed, k);
+            assert_non_null(strstr(out, sched_fmt("removed %s\n", p)));
+            assert_false(sched_exists(p));
+        }
+    assert_non_null(strstr(out, "removed 6 output files of campaign outs"));
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_int_equal(gp(db, &out, "status", NULL, NULL, NULL), 0);
+    assert_int_equal(gp(db, &out, "export", "--files", NULL, NULL), 0);
+    assert_string_equal(out, "job,seed,kind,path\r\n");
+    assert_int_equal(gp(db, &out, "clean", "--outputs", "--all", NULL), 0);
+    assert_non_null(strstr(out, "removed 0 output files"));
+    sched_rm_rf(dir);
+}
+
+/* Writing files changes no result: a campaign with output and one without
+ * export the same per-job CSV. */
+static void test_output_changes_no_result(void **state)
+{
+    (void)state;
+    skip_without_solver();
+    char *dir = sched_tmpdir(), *a = sched_fmt("%s/a.db", dir), *b = sched_fmt("%s/b.db", dir);
+    char *ca = sched_fmt("%s/a.json", dir), *cb = sched_fmt("%s/b.json", dir), *x, *y;
+    sched_write(ca, plain);
+    sched_write(cb, with_output);
+    assert_int_equal(gp(a, NULL, "submit", ca, NULL, NULL), 0);
+    assert_int_equal(gp(b, NULL, "submit", cb, NULL, NULL), 0);
+    assert_int_equal(gp(a, NULL, "run", NULL, NULL, NULL), 0);
+    assert_int_equal(gp(b, NULL, "run", NULL, NULL, NULL), 0);
+    assert_int_equal(gp(a, &x, "export", "--per-job", NULL, NULL), 0);
+    assert_int_equal(gp(b, &y, "export", "--per-job", NULL, NULL), 0);
+    assert_string_equal(x, y);
+    assert_string_equal(sched_sql_text(a, "SELECT group_concat(key) FROM jobs"),
+                        sched_sql_text(b, "SELECT group_concat(key) FROM jobs"));
+    sched_rm_rf(dir);
+}
+
+/* Slow enough to stop part way (as in test_sched_real_solver.c): N = 100. */
+static const char slow[] =
+    "{\"name\": \"outs\", \"n_particles\": 100, \"seeds\": 2, \"friction\": [0.2],"
+    " \"initial_kinetic_energy\": [0.0], \"jamming\": {\"max_time\": 20000},"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [1.0], \"stress\": [\"tri\"]},"
+    " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}],"
+    " \"time_limit\": 120, \"max_attempts\": 1,"
+    " \"output\": {\"final_data\": true, \"time_series\": 5, \"trajectory\": 100}}";
+
+/* The CSV of export --files, every file's path and bytes after it. */
+static char *files_and_bytes(const char *db)
+{
+    char *out;
+    assert_int_equal(gp(db, &out, "export", "--files", NULL, NULL), 0);
+    char *all = sched_fmt("%s", ""), *line = out;
+    int rows = 0;
+    for (char *eol; (eol = strstr(line, "\r\n")); line = eol + 2) {
+        *eol = '\0';
+        char *path = strrchr(line, ',');
+        if (rows++ > 0) {
+            char *text = sched_read(path + 1, NULL);
+            assert_non_null(text);
+            /* the path below the outputs directory, and the bytes */
+            all = sched_fmt("%s%s\n%s", all, strstr(path + 1, ".outputs/"), text);
+        }
+    }
+    assert_int_equal(rows, 1 + 2 * GP_N_OUTPUTS);
+    return all;
+}
+
+/* A job stopped part way resumes into the same files, which end as those of
+ * an uninterrupted run, byte for byte. */
+static void test_resumed_job_writes_the_same_files(void **state)
+{
+    (void)state;
+    skip_without_solver();
+    char *dir = sched_tmpdir(), *camp = sched_fmt("%s/slow.json", dir);
+    char *db = sched_fmt("%s/stopped.db", dir), *ref = sched_fmt("%s/ref.db", dir);
+    sched_write(camp, slow);
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL, NULL), 0);
+    assert_int_equal(gp(ref, NULL, "submit", camp, NULL, NULL), 0);
+    assert_int_equal(gp(ref, NULL, "run", "-j", "2", NULL), 0);
+    for (int k = 0; k < 2; k++) {
+        char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
+        pid_t pid = sched_spawn(argv, real_env, NULL);
+        sched_sleep(0.3);
+        kill(pid, SIGTERM);
+        int st = sched_wait_for(pid, 60);
+        assert_true(st == 128 + SIGTERM || st == 0);
+    }
+    assert_int_equal(gp(db, NULL, "run", "-j", "2", NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_true(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'") >= 1);
+    assert_string_equal(files_and_bytes(db), files_and_bytes(ref));
+    sched_rm_rf(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_output_changes_no_job_key),
+        cmocka_unit_test(test_bad_output_is_refused_by_c_and_schema),
+        cmocka_unit_test(test_outputs_land_are_listed_and_cleaned),
+        cmocka_unit_test(test_output_changes_no_result),
+        cmocka_unit_test(test_resumed_job_writes_the_same_files),
+    };
+    return cmocka_run_group_tests_name("sched_outputs", tests, NULL, NULL);
+}
