@@ -8,6 +8,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 const char *const gp_output_names[GP_N_OUTPUTS] = {"final_data", "time_series", "trajectory"};
 static const char *const extensions[GP_N_OUTPUTS] = {"data", "series.txt", "lammpstrj"};
@@ -184,4 +185,18 @@ char *gp_outputs_job_file(const char *job_json, const gp_outputs *o, const char 
     if (!text)
         snprintf(err, errlen, "out of memory");
     return text;
+}
+
+int gp_outputs_missing(const char *job_file)
+{
+    cJSON *job = cJSON_Parse(job_file);
+    const cJSON *out = cJSON_GetObjectItemCaseSensitive(job, "output");
+    int missing = 0;
+    for (int k = GP_OUTPUT_TIME_SERIES; k <= GP_OUTPUT_TRAJECTORY; k++) {
+        const cJSON *p = cJSON_GetObjectItemCaseSensitive(out, gp_output_names[k]);
+        if (cJSON_IsString(p) && access(p->valuestring, F_OK) != 0)
+            missing = 1;
+    }
+    cJSON_Delete(job);
+    return missing;
 }

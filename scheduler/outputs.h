@@ -77,4 +77,10 @@ int gp_outputs_path(const char *dir, const char *campaign, const char *point, in
 char *gp_outputs_job_file(const char *job_json, const gp_outputs *o, const char *dir,
                           const char *campaign, char *err, size_t errlen);
 
+/* Whether a job file's text (as gp_outputs_job_file makes it) names a time
+ * series or trajectory that does not exist: its checkpoint, which would cut
+ * them back to a length, cannot resume into them (removed by clean
+ * --outputs, or asked for after the checkpoint was made). */
+int gp_outputs_missing(const char *job_file);
+
 #endif

@@ -294,7 +294,26 @@ static void test_resumed_job_writes_the_same_files(void **state)
     assert_int_equal(gp(db, NULL, "run", "-j", "2", NULL), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
     assert_true(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'interrupted'") >= 1);
-    assert_string_equal(files_and_bytes(db), files_and_bytes(ref));
+    char *want = files_and_bytes(ref);
+    assert_string_equal(files_and_bytes(db), want);
+    /* stopped part way, its outputs removed: it starts afresh (its checkpoint
+     * cannot resume into files that are gone) and ends with the same files */
+    char *cleaned = sched_fmt("%s/cleaned.db", dir), *out;
+    assert_int_equal(gp(cleaned, NULL, "submit", camp, NULL, NULL), 0);
+    char *argv[] = {SCHED_GRANPACK, "--db", cleaned, "run", "-j", "2", NULL};
+    pid_t pid = sched_spawn(argv, real_env, NULL);
+    sched_sleep(0.5);
+    kill(pid, SIGTERM);
+    int st = sched_wait_for(pid, 60);
+    assert_true(st == 128 + SIGTERM || st == 0);
+    assert_int_equal(sched_sql_int(cleaned, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    assert_int_equal(gp(cleaned, &out, "clean", "--outputs", "--all", NULL), 0);
+    assert_non_null(strstr(out, "seed-1.series.txt"));
+    if (gp(cleaned, &out, "run", "-j", "2", NULL) != 0)
+        fail_msg("granpack run after clean: %s", out);
+    assert_non_null(strstr(out, "starts afresh"));
+    assert_int_equal(sched_sql_int(cleaned, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    assert_string_equal(files_and_bytes(cleaned), want);
     sched_rm_rf(dir);
 }
 

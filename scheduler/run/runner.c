@@ -363,6 +363,15 @@ static int start_one(gp_runner *r, gp_claim *c)
     gp_task t = slot_task(s, paths);
     unlink(t.result_path); /* never mistake an old attempt's result for this one's */
     char *job_text = err[0] ? NULL : job_file_text(r, c, err, sizeof err);
+    /* A checkpoint cannot resume into a time series or trajectory that is
+     * gone (clean --outputs, or output asked for since): start afresh, which
+     * gives the same result. */
+    if (job_text && access(t.checkpoint_path, F_OK) == 0 && gp_outputs_missing(job_text)) {
+        char progress[PATH_MAX];
+        unlink(t.checkpoint_path);
+        unlink(slot_file(s, ".ckpt.progress", progress, sizeof progress));
+        event_line(r, s, "its output files are gone: it starts afresh, not from its checkpoint");
+    }
     if (job_text && gp_util_write_atomic(t.job_path, job_text, strlen(job_text)) != 0)
         snprintf(err, sizeof err, "cannot write %s: %s", t.job_path, strerror(errno));
     free(job_text);
