@@ -94,7 +94,7 @@ int gp_cmd_clean(int argc, char **argv)
                      running == 1 ? "is" : "are");
         return GP_EXIT_USAGE;
     }
-    char dir[4096], target[4200];
+    char dir[4096], target[4096 + 160];
     if (gp_outputs_dir(path, dir, sizeof dir) != 0) {
         gp_cli_error("clean", "%s.outputs: %s", path, strerror(errno));
         return GP_EXIT_FAIL;
