@@ -20,24 +20,41 @@ typedef enum {
     GP_AXIS_METHOD, GP_AXIS_P_INITIAL, GP_AXIS_PRESSURE, GP_AXIS_CYCLES, GP_AXIS_STEPS,
     GP_AXIS_DPHI, GP_AXIS_FRICTION, GP_AXIS_KE, GP_AXIS_PDAMP, GP_AXIS_DRAG, GP_AXIS_STRESS,
     GP_AXIS_KN,
+    /* The other fields of the job (solver/job_fields.c) a campaign may sweep,
+     * in the job field table's order (tests/test_sched_axes.c checks that
+     * every NUMBER, INTEGER and ENUM field but seed, threads and output.* is
+     * an axis). */
+    GP_AXIS_N_PARTICLES, GP_AXIS_P_UNJAM, GP_AXIS_DT, GP_AXIS_PHI0, GP_AXIS_KT, GP_AXIS_GAMMA_N,
+    GP_AXIS_GAMMA_T, GP_AXIS_PLACEMENT, GP_AXIS_KP, GP_AXIS_KE_TOL, GP_AXIS_STRESS_TOL,
+    GP_AXIS_SHEAR_TOL, GP_AXIS_PHI_TOL, GP_AXIS_CHECK_INTERVAL, GP_AXIS_WINDOW, GP_AXIS_MAX_TIME,
+    GP_AXIS_Z_MIN_FRICTIONLESS, GP_AXIS_Z_MIN_FRICTIONAL, GP_AXIS_FRICTION_THRESHOLD,
+    GP_AXIS_HISTOGRAM_BINS,
     GP_N_AXES
 } gp_axis_id;
 
 typedef enum { GP_AXIS_NUMBER, GP_AXIS_INTEGER, GP_AXIS_TEXT } gp_axis_kind;
 
-/* Where the campaign gives it: top level, in "barostat", or in each protocol entry. */
-typedef enum { GP_AXIS_AT_TOP, GP_AXIS_AT_BAROSTAT, GP_AXIS_AT_ENTRY } gp_axis_at;
+/* Where the campaign gives it: top level, in "barostat", in each protocol
+ * entry, or in the top-level objects "initial", "jamming", "rattlers". */
+typedef enum { GP_AXIS_AT_TOP, GP_AXIS_AT_BAROSTAT, GP_AXIS_AT_ENTRY, GP_AXIS_AT_INITIAL,
+               GP_AXIS_AT_JAMMING, GP_AXIS_AT_RATTLERS } gp_axis_at;
 
 /* The values an axis accepts (schemas/campaign.schema.json $defs). */
 typedef enum {
     GP_RANGE_GE0, GP_RANGE_GT0, GP_RANGE_BELOW_HALF, /* numbers: >= 0, > 0, in (0, 0.5) */
     GP_RANGE_CYCLES, GP_RANGE_STEPS,              /* integers from 1 to gp_limits.h's limit */
-    GP_RANGE_CHOICE                                /* text: one of `choices` */
+    GP_RANGE_CHOICE,                               /* text: one of `choices` */
+    GP_RANGE_JOB_FIELD                             /* the bounds (or names) of the solver's row of
+                                                      job_path (solver/job_fields.c) */
 } gp_axis_range;
 
 typedef struct {
-    const char *name;        /* its key in the campaign, its column in the points table, table
-                                and CSV, and its key in a point's JSON (queue/) */
+    const char *name;        /* its column in the points table, table and CSV, and its key in a
+                                point's JSON (queue/); also its key in the campaign unless `key`
+                                says otherwise.  Rule: the job path, less "protocol." and
+                                "barostat.", with '.' made '_' ("jamming_ke_tol") */
+    const char *key;         /* its key in the campaign object `at` when not `name` ("ke_tol") */
+    const char *units;       /* units of its values (docs/database.md) */
     gp_axis_at at;
     int single;              /* given as one value, not a list (method: one per entry) */
     int fixed_scalar;        /* a single value is also allowed: a fixed job field, copied into
@@ -74,8 +91,14 @@ extern const gp_axis gp_axes[GP_N_AXES];
 void gp_axes_by_expansion(int out[GP_N_AXES]);
 void gp_axes_by_column(int out[GP_N_AXES]);
 
-/* The axis whose campaign key is `name` in the object `at`, or -1. */
-int gp_axis_find(gp_axis_at at, const char *name);
+/* The axis whose campaign key is `key` in the object `at`, or -1. */
+int gp_axis_find(gp_axis_at at, const char *key);
+
+/* Its key in the campaign. */
+const char *gp_axis_key(int a);
+
+/* The axis whose column is `name`, or -1. */
+int gp_axis_by_name(const char *name);
 
 /* A point's values, indexed by axis: num[] NaN and text[] NULL where the
  * point has none.  Text values point to static strings (the choices) or to

@@ -14,6 +14,7 @@
 #include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
+#include "job_fields.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
@@ -158,6 +159,25 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
     return 0;
 }
 
+/* A value of a job field checked against its solver row (type and bounds). */
+static int check_field_value(vctx *v, const cJSON *x, const char *path, const gp_job_field *f, double *out)
+{
+    int integer = f->type == GP_FIELD_INTEGER;
+    if (!cJSON_IsNumber(x))
+        return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
+    double d = x->valuedouble;
+    if (!isfinite(d))
+        return fail(v, path, "must be a finite number");
+    if (integer && d != floor(d))
+        return fail(v, path, "expected an integer, got %.17g", d);
+    if (!isnan(f->min) && (f->min_exclusive ? !(d > f->min) : d < f->min))
+        return fail(v, path, "must be %s %.17g (got %.17g)", f->min_exclusive ? ">" : ">=", f->min, d);
+    if (!isnan(f->max) && (f->max_exclusive ? !(d < f->max) : d > f->max))
+        return fail(v, path, "must be %s %.17g (got %.17g)", f->max_exclusive ? "<" : "<=", f->max, d);
+    *out = d;
+    return 0;
+}
+
 static int in_list(const char *s, const char *const *list)
 {
     for (; *list; list++)
@@ -281,7 +301,9 @@ static int first_duplicate(const double *v, size_t n, size_t *i, size_t *j)
     return found;
 }
 
-static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r, axis *a)
+/* f: the solver's row the values are checked against, or NULL for rule r. */
+static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r,
+                    const gp_job_field *f, axis *a)
 {
     a->v = NULL;
     a->n = 0;
@@ -297,7 +319,7 @@ static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path
     size_t i = 0;
     for (const cJSON *c = x->child; c; c = c->next, i++) {
         index_path(q, p, i);
-        if (check_value(v, c, q, r, &a->v[i]) != 0)
+        if ((f ? check_field_value(v, c, q, f, &a->v[i]) : check_value(v, c, q, r, &a->v[i])) != 0)
             goto bad;
     }
     size_t j = 0;
@@ -379,7 +401,7 @@ static rule axis_rule(gp_axis_range r)
     case GP_RANGE_BELOW_HALF: return R_BELOW_HALF;
     case GP_RANGE_CYCLES: return R_CYCLES;
     case GP_RANGE_STEPS: return R_STEPS;
-    case GP_RANGE_GE0: case GP_RANGE_CHOICE: break;
+    case GP_RANGE_GE0: case GP_RANGE_CHOICE: case GP_RANGE_JOB_FIELD: break;
     }
     return R_GE0;
 }
@@ -388,7 +410,7 @@ static rule axis_rule(gp_axis_range r)
  * as the other job fields are: an axis that may also be one value. */
 static int fixed_field(const cJSON *obj, int a)
 {
-    const cJSON *x = get(obj, gp_axes[a].name);
+    const cJSON *x = get(obj, gp_axis_key(a));
     return gp_axes[a].fixed_scalar && x && !cJSON_IsArray(x);
 }
 
@@ -402,9 +424,11 @@ static int get_axes(vctx *v, const cJSON *obj, const char *path, gp_axis_at at, 
         const gp_axis *a = &gp_axes[order[k]];
         if (a->at != at || a->single || fixed_field(obj, order[k]))
             continue;
+        const gp_job_field *f = a->range == GP_RANGE_JOB_FIELD ? gp_job_field_find(a->job_path) : NULL;
         int rc = a->kind == GP_AXIS_TEXT
-                     ? get_string_axis(v, obj, a->name, path, a->choices, a->choices_text, &ax[order[k]])
-                     : get_axis(v, obj, a->name, path, axis_rule(a->range), &ax[order[k]]);
+                     ? get_string_axis(v, obj, gp_axis_key(order[k]), path, a->choices, a->choices_text,
+                                       &ax[order[k]])
+                     : get_axis(v, obj, gp_axis_key(order[k]), path, axis_rule(a->range), f, &ax[order[k]]);
         if (rc != 0)
             return -1;
     }
@@ -417,6 +441,7 @@ static int get_axes(vctx *v, const cJSON *obj, const char *path, gp_axis_at at, 
  * one-value axis). */
 typedef struct {
     axis ax[GP_N_AXES];
+    const cJSON *src; /* the entry (its fixed fields: p_unjam) */
 } proto;
 
 typedef struct {
@@ -455,7 +480,7 @@ static const method_rule method_rules[] = {
     {"II", {"method", "p_initial", "pressure", NULL}, {"p_initial", "pressure", NULL}},
     {"III", {"method", "p_initial", "pressure", "cycles", NULL}, {"p_initial", "pressure", "cycles", NULL}},
     {"IV", {"method", "p_initial", "pressure", "steps", NULL}, {"p_initial", "pressure", "steps", NULL}},
-    {"V", {"method", "p_initial", "dphi", NULL}, {"p_initial", NULL}},
+    {"V", {"method", "p_initial", "dphi", "p_unjam", NULL}, {"p_initial", NULL}},
 };
 
 static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
@@ -486,6 +511,16 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
         return fail(v, q, "out of memory");
     pm->s[0] = choice(method->choices, mr->method);
     pm->n = 1;
+    p->src = x;
+    for (int a = 0; a < GP_N_AXES; a++) { /* a fixed field of the entry: its solver row's bounds */
+        const cJSON *f = get(x, gp_axis_key(a));
+        double d;
+        if (gp_axes[a].at == GP_AXIS_AT_ENTRY && fixed_field(x, a)) {
+            key_path(q, path, gp_axis_key(a));
+            if (check_field_value(v, f, q, gp_job_field_find(gp_axes[a].job_path), &d) != 0)
+                return -1;
+        }
+    }
     if (get_axes(v, x, path, GP_AXIS_AT_ENTRY, p->ax) != 0)
         return -1;
     const axis *pinit = &p->ax[GP_AXIS_P_INITIAL], *pres = &p->ax[GP_AXIS_PRESSURE];
@@ -519,9 +554,17 @@ static const char *const rattler_keys[] = {"z_min_frictionless", "z_min_friction
                                            "friction_threshold", NULL};
 static const char *const positive_fields[] = {"dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", NULL};
 
-/* Checks every member of a flat object of numbers against one rule each. */
+/* Whether obj[key] is a list that an axis of the object `at` reads (a job
+ * field that may be swept): not checked as one value. */
+static int is_axis_list(const cJSON *obj, gp_axis_at at, const char *key)
+{
+    return gp_axis_find(at, key) >= 0 && cJSON_IsArray(get(obj, key));
+}
+
+/* Checks every member of a flat object of numbers against one rule each
+ * (its lists are axes, read by get_axes). */
 static int check_number_object(vctx *v, const cJSON *root, const char *key, const char *const *keys,
-                               const rule *rules)
+                               const rule *rules, gp_axis_at at)
 {
     const cJSON *x = get(root, key);
     if (!x)
@@ -533,7 +576,7 @@ static int check_number_object(vctx *v, const cJSON *root, const char *key, cons
     for (size_t i = 0; keys[i]; i++) {
         double d;
         int present;
-        if (get_scalar(v, x, keys[i], p, rules[i], &d, &present) != 0)
+        if (!is_axis_list(x, at, keys[i]) && get_scalar(v, x, keys[i], p, rules[i], &d, &present) != 0)
             return -1;
     }
     return 0;
@@ -541,10 +584,7 @@ static int check_number_object(vctx *v, const cJSON *root, const char *key, cons
 
 /* Whether root[key] is a list that an axis of the top level reads (a job
  * field that may be swept): not checked as one value. */
-static int is_axis_list(const cJSON *root, const char *key)
-{
-    return gp_axis_find(GP_AXIS_AT_TOP, key) >= 0 && cJSON_IsArray(get(root, key));
-}
+
 
 static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
 {
@@ -556,7 +596,7 @@ static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
     if (need_object(v, x, p) != 0 || check_keys(v, x, p, initial_keys, "") != 0)
         return -1;
     const cJSON *pl = get(x, "placement");
-    if (pl) {
+    if (pl && !cJSON_IsArray(pl)) {
         key_path(q, p, "placement");
         if (!cJSON_IsString(pl))
             return fail(v, q, "expected a string, got %s", type_name(pl));
@@ -567,8 +607,10 @@ static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
     double d;
     int has_ke, has_kp;
     if (get_scalar(v, x, "kinetic_energy", p, R_GE0, &d, &has_ke) != 0 ||
-        get_scalar(v, x, "kinetic_pressure", p, R_GE0, &d, &has_kp) != 0)
+        (!is_axis_list(x, GP_AXIS_AT_INITIAL, "kinetic_pressure") &&
+         get_scalar(v, x, "kinetic_pressure", p, R_GE0, &d, &has_kp) != 0))
         return -1;
+    has_kp = get(x, "kinetic_pressure") != NULL;
     if (has_ke && has_kp)
         return fail(v, p, "give at most one of kinetic_energy and kinetic_pressure");
     if (has_ike_axis && (has_ke || has_kp))
@@ -598,7 +640,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         allowed[n_allowed] = top_keys[n_allowed];
     for (int a = 0; a < GP_N_AXES; a++)
         if (gp_axes[a].at == GP_AXIS_AT_TOP)
-            allowed[n_allowed++] = gp_axes[a].name;
+            allowed[n_allowed++] = gp_axis_key(a);
     allowed[n_allowed] = NULL;
     if (need_object(v, root, "$") != 0 || check_keys(v, root, "$", allowed, "") != 0)
         return -1;
@@ -630,9 +672,11 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
 
     double d;
     int present;
-    if (get_scalar(v, root, "n_particles", "$", R_PARTICLES, &d, &present) != 0)
+    d = 0;
+    if (!is_axis_list(root, GP_AXIS_AT_TOP, "n_particles") &&
+        get_scalar(v, root, "n_particles", "$", R_PARTICLES, &d, &present) != 0)
         return -1;
-    s->n_particles = (int)d;
+    s->n_particles = (int)d; /* 0: an axis */
     if (get_scalar(v, root, "seeds", "$", R_SEEDS, &d, &present) != 0)
         return -1;
     s->seeds = (int)d;
@@ -661,12 +705,13 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (present)
         s->threads = (int)d;
     for (size_t i = 0; positive_fields[i]; i++)
-        if (!is_axis_list(root, positive_fields[i]) &&
+        if (!is_axis_list(root, GP_AXIS_AT_TOP, positive_fields[i]) &&
             get_scalar(v, root, positive_fields[i], "$",
                        strcmp(positive_fields[i], "phi0") == 0 ? R_BELOW_HALF : R_GT0, &d,
                        &present) != 0)
             return -1;
-    if (get_scalar(v, root, "histogram_bins", "$", R_BINS, &d, &present) != 0)
+    if (!is_axis_list(root, GP_AXIS_AT_TOP, "histogram_bins") &&
+        get_scalar(v, root, "histogram_bins", "$", R_BINS, &d, &present) != 0)
         return -1;
 
     if (get_axes(v, root, "$", GP_AXIS_AT_TOP, s->ax) != 0)
@@ -685,9 +730,18 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME};
     static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
     if (check_initial(v, root, s->ax[GP_AXIS_KE].n > 0) != 0 ||
-        check_number_object(v, root, "jamming", jamming_keys, jamming_rules) != 0 ||
-        check_number_object(v, root, "rattlers", rattler_keys, rattler_rules) != 0)
+        check_number_object(v, root, "jamming", jamming_keys, jamming_rules, GP_AXIS_AT_JAMMING) != 0 ||
+        check_number_object(v, root, "rattlers", rattler_keys, rattler_rules, GP_AXIS_AT_RATTLERS) != 0)
         return -1;
+    /* The axes nested in "initial", "jamming" and "rattlers" (objects, checked above). */
+    static const struct { const char *key; gp_axis_at at; } nested[] = {
+        {"initial", GP_AXIS_AT_INITIAL}, {"jamming", GP_AXIS_AT_JAMMING}, {"rattlers", GP_AXIS_AT_RATTLERS}};
+    for (size_t i = 0; i < sizeof nested / sizeof nested[0]; i++) {
+        const cJSON *o = get(root, nested[i].key);
+        key_path(p, "$", nested[i].key);
+        if (o && get_axes(v, o, p, nested[i].at, s->ax) != 0)
+            return -1;
+    }
 
     const cJSON *ps = get(root, "protocols");
     if (!cJSON_IsArray(ps))
@@ -774,7 +828,7 @@ static int refused_by_solver(vctx *v, size_t entry, const char *job_json)
 }
 
 /* The job object of a point, without its seed. */
-static cJSON *point_job(const spec *s, const gp_campaign_point *pt)
+static cJSON *point_job(const spec *s, const proto *p, const gp_campaign_point *pt)
 {
     cJSON *job = cJSON_CreateObject();
     cJSON_AddNumberToObject(job, "n_particles", s->n_particles);
@@ -784,6 +838,9 @@ static cJSON *point_job(const spec *s, const gp_campaign_point *pt)
     copy_member(job, s->root, "jamming");
     copy_member(job, s->root, "rattlers");
     copy_member(job, s->root, "initial");
+    for (int a = 0; a < GP_N_AXES; a++) /* the entry's fixed fields (p_unjam) */
+        if (gp_axes[a].at == GP_AXIS_AT_ENTRY && fixed_field(p->src, a))
+            set_path(job, gp_axes[a].job_path, cJSON_Duplicate(get(p->src, gp_axis_key(a)), 1));
     /* The axes last: their value replaces the list a copied field holds. */
     for (int a = 0; a < GP_N_AXES; a++)
         if (gp_axis_values_has(&pt->v, a))
@@ -847,7 +904,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
             }
             pt->n_jobs = (size_t)s->seeds;
 
-            cJSON *job = point_job(s, pt);
+            cJSON *job = point_job(s, p, pt);
             char *text = job ? gp_util_json_canonical(job) : NULL;
             if (!text) {
                 cJSON_Delete(job);

@@ -34,7 +34,8 @@ static void test_axis_table_is_consistent(void **state)
         assert_non_null(gp_axes[a].table_head);
         assert_non_null(gp_axes[a].dim_title);
         assert_true(gp_axes[a].kind != GP_AXIS_TEXT || gp_axes[a].choices);
-        assert_int_equal(gp_axis_find(gp_axes[a].at, gp_axes[a].name), a);
+        assert_int_equal(gp_axis_find(gp_axes[a].at, gp_axis_key(a)), a);
+        assert_int_equal(gp_axis_by_name(gp_axes[a].name), a);
         for (int b = 0; b < a; b++) {
             assert_string_not_equal(gp_axes[a].name, gp_axes[b].name);
             assert_string_not_equal(gp_axes[a].job_path, gp_axes[b].job_path);
@@ -130,14 +131,14 @@ static void test_kn_column_in_export_and_table(void **state)
     char *csv, *table;
     assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
     assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial,cycles,steps,dphi,pdamp,drag,"
-                                "stress,initial_kinetic_energy,kn,state,state_index,n,seeds,"));
-    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.01,,,,,2.25,0,tri,,1,final,0,2,2,"));
-    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.001,,,,,2.25,0,tri,,2.5,final,0,2,2,"));
+                                "stress,initial_kinetic_energy,kn,n_particles,state,state_index,n,seeds,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.01,,,,,2.25,0,tri,,1,20,final,0,2,2,"));
+    assert_non_null(strstr(csv, "\r\nkn,I,0.2,0.001,,,,,2.25,0,tri,,2.5,20,final,0,2,2,"));
     assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
     assert_non_null(strstr(table, "init_ke       kn  state"));
     assert_non_null(strstr(table, "       -      2.5  final"));
     assert_int_equal(sched_gp(db, NULL, &csv, "export", "--per-job", NULL), 0);
-    assert_non_null(strstr(csv, ",initial_kinetic_energy,kn,job,seed,"));
+    assert_non_null(strstr(csv, ",initial_kinetic_energy,kn,n_particles,job,seed,"));
     /* a campaign of one kn: no column */
     char *fixed = sched_campaign(dir, "fixed", 1, "1e-2", "\"kn\": 1");
     assert_int_equal(sched_gp(db, fast, NULL, "submit", fixed, NULL), 0);

@@ -52,8 +52,8 @@ static void test_run_finishes_campaign_and_exports_summary(void **state)
     assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial"));
     assert_non_null(strstr(csv, "phi_mean,phi_std,z_mean,z_std,z_all_mean,z_all_std,"
                                 "rattler_fraction_mean,rattler_fraction_std,f_slide_mean,f_slide_std"));
-    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.01,,,,,2.25,0,tri,,final,0,3,3,"));
-    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.001,,,,,2.25,0,tri,,final,0,3,3,"));
+    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.01,,,,,2.25,0,tri,,20,final,0,3,3,"));
+    assert_non_null(strstr(csv, "\r\nsmall,I,0.2,0.001,,,,,2.25,0,tri,,20,final,0,3,3,"));
     int rows = 0;
     for (char *p = csv; (p = strstr(p, "\r\n")); p += 2)
         rows++;

@@ -39,6 +39,12 @@ static void shown_axes(const gp_stats *st, int shown[GP_N_AXES])
         for (int b = 0; !shown[a] && b < GP_N_AXES; b++)
             shown[a] = gp_axes[b].table_group == gp_axes[a].table_group && st->axis_set[b];
     }
+    /* n_particles, which every point has (the campaign's value when it is no
+     * axis), only where it differs between points: the table stays narrow. */
+    shown[GP_AXIS_N_PARTICLES] = 0;
+    for (size_t i = 1; i < st->n_points; i++)
+        if (st->points[i].row.v.num[GP_AXIS_N_PARTICLES] != st->points[0].row.v.num[GP_AXIS_N_PARTICLES])
+            shown[GP_AXIS_N_PARTICLES] = 1;
 }
 
 static void header(const gp_stats_point *p, const int shown[GP_N_AXES], int revs)

@@ -100,8 +100,12 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
 {
     char sql[4096];
     int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
+    /* n_particles is a column always: the campaign's one value where it is no axis. */
     for (int a = 0; a < GP_N_AXES; a++)
-        n += snprintf(sql + n, sizeof sql - (size_t)n, ", json_extract(p.axes, '$.\"%s\"')",
+        n += snprintf(sql + n, sizeof sql - (size_t)n,
+                      a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'),"
+                                                 " json_extract(c.spec, '$.n_particles'))"
+                                               : ", json_extract(p.axes, '$.\"%s\"')",
                       gp_axes[a].name);
     snprintf(sql + n, sizeof sql - (size_t)n,
              ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"

@@ -75,7 +75,7 @@ static const char *dim_value(const gp_report *r, const gp_report_entry *e, int d
     return b;
 }
 
-static void key_of(const gp_report *r, const gp_report_entry *e, unsigned mask, char *key)
+static void key_of(const gp_report *r, const gp_report_entry *e, unsigned long long mask, char *key)
 {
     size_t at = 0;
     char v[64];
@@ -104,7 +104,7 @@ static int by_key(const void *a, const void *b)
  * campaign may have 10^5 points, each its own class (comparing each with
  * every class before it was 10^10 string comparisons). */
 static size_t partition(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n,
-                        unsigned mask, size_t *cls)
+                        unsigned long long mask, size_t *cls)
 {
     char (*keys)[KEY_LEN] = malloc((n + 1) * sizeof *keys);
     keyed *v = malloc((n + 1) * sizeof *v);
@@ -135,10 +135,10 @@ static size_t partition(const gp_report *r, const gp_report_entry *e, const size
 /* The dimensions of mask with two different values among the entries
  * idx[0..n); a point without the parameter (P_a,0 of method I) differs from
  * none, so a parameter of one method is not "varying" next to another. */
-static unsigned varying(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n,
-                        unsigned mask)
+static unsigned long long varying(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n,
+                        unsigned long long mask)
 {
-    unsigned out = 0;
+    unsigned long long out = 0;
     char a[64], b[64];
     for (int d = 0; d < GP_DIM_COUNT; d++) {
         a[0] = '\0';
@@ -152,7 +152,7 @@ static unsigned varying(const gp_report *r, const gp_report_entry *e, const size
 }
 
 /* The dimensions of mask every entry idx[0..n) has a value of. */
-static unsigned present(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned mask)
+static unsigned long long present(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned long long mask)
 {
     char b[64];
     for (int d = 0; d < GP_DIM_COUNT; d++)
@@ -164,7 +164,7 @@ static unsigned present(const gp_report *r, const gp_report_entry *e, const size
 
 /* "method II, P_a,0 = 0.1": the dimensions of mask, each with the value of
  * the first of the entries idx[0..n) that has it. */
-static void describe(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned mask,
+static void describe(const gp_report *r, const gp_report_entry *e, const size_t *idx, size_t n, unsigned long long mask,
                      char *out, size_t len)
 {
     size_t at = 0;
@@ -183,7 +183,7 @@ static void describe(const gp_report *r, const gp_report_entry *e, const size_t 
     }
 }
 
-void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len)
+void gp_report_fixed(const gp_report *r, unsigned long long exclude, char *out, size_t len)
 {
     size_t n = 0, *idx = malloc((r->st->n_points + 1) * sizeof *idx);
     gp_report_entry *e = malloc((r->st->n_points + 1) * sizeof *e);
@@ -197,7 +197,7 @@ void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len
         n++;
     }
     if (n) {
-        unsigned vary = varying(r, e, idx, n, GP_DIM_ALL) | (GP_DIM_ALL & ~present(r, e, idx, n, GP_DIM_ALL));
+        unsigned long long vary = varying(r, e, idx, n, GP_DIM_ALL) | (GP_DIM_ALL & ~present(r, e, idx, n, GP_DIM_ALL));
         describe(r, e, idx, n, GP_DIM_ALL & ~vary & ~exclude, out, len);
     }
     free(idx);
@@ -207,7 +207,7 @@ void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len
 /* One figure being written: its entries, series, names and CSV. */
 typedef struct {
     const gp_report_kind *kind;
-    unsigned series_dims;      /* kind->series_dims less those moved to split figures */
+    unsigned long long series_dims;      /* kind->series_dims less those moved to split figures */
     gp_report_entry *e;
     size_t *idx, n;            /* the figure's entries */
     size_t *series, n_series;  /* series[i]: series of idx[i] */
@@ -241,7 +241,7 @@ static void wrap(char *s, size_t width)
 
 /* Names, titles and series of the figure; `across` are the figure dimensions
  * that vary over the whole kind (they name the file). */
-static int figure_begin(gp_report *r, figure *f, unsigned across)
+static int figure_begin(gp_report *r, figure *f, unsigned long long across)
 {
     const gp_report_entry *first = &f->e[f->idx[0]];
     char v[64], tag[96];
@@ -254,7 +254,7 @@ static int figure_begin(gp_report *r, figure *f, unsigned across)
     snprintf(f->name, sizeof f->name, "%s/%s", r->dir, f->stem);
     /* the title names what all entries share; a parameter some entries lack
      * (P_a,0 next to method I) is the legend's, as one that varies */
-    unsigned vary = varying(r, f->e, f->idx, f->n, GP_DIM_ALL);
+    unsigned long long vary = varying(r, f->e, f->idx, f->n, GP_DIM_ALL);
     vary |= GP_DIM_ALL & ~present(r, f->e, f->idx, f->n, GP_DIM_ALL);
     char fixed[TITLE_LEN];
     describe(r, f->e, f->idx, f->n, GP_DIM_ALL & ~vary, fixed, sizeof fixed);
@@ -454,7 +454,7 @@ static void plot_points(gp_report *r, figure *f)
  * (SIZE_MAX when out of memory).  A class of fdims | sdims lies in one
  * figure, so counting each once per figure counts that figure's series. */
 static size_t most_series(const gp_report *r, const gp_report_entry *e, const size_t *all, size_t n,
-                          unsigned fdims, unsigned sdims, size_t *cf, size_t *cs)
+                          unsigned long long fdims, unsigned long long sdims, size_t *cf, size_t *cs)
 {
     size_t nf = partition(r, e, all, n, fdims, cf), ns = partition(r, e, all, n, fdims | sdims, cs);
     size_t *count = calloc(nf + 1, sizeof *count), most = 0;
@@ -475,7 +475,7 @@ static size_t most_series(const gp_report *r, const gp_report_entry *e, const si
  * figure has more series than report/plot.c has styles: a legend of 24 entries
  * helps no one. */
 static void split_dims(const gp_report *r, const gp_report_entry *e, const size_t *all, size_t n,
-                       unsigned *fdims, unsigned *sdims, size_t *cf, size_t *cs)
+                       unsigned long long *fdims, unsigned long long *sdims, size_t *cf, size_t *cs)
 {
     static const gp_report_dim order[] = {GP_DIM_STRESS, GP_DIM_FRICTION, GP_DIM_DRAG, GP_DIM_KE,
                                           GP_DIM_PDAMP, GP_DIM_P_INITIAL, GP_DIM_METHOD, GP_DIM_PRESSURE};
@@ -495,13 +495,13 @@ static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry
         return 0;
     size_t *all = malloc(n * sizeof *all), *cls = malloc(n * sizeof *cls), *idx = malloc(n * sizeof *idx);
     int failed = r->n_failed;
-    unsigned fdims = kind->figure_dims, sdims = kind->series_dims;
+    unsigned long long fdims = kind->figure_dims, sdims = kind->series_dims;
     for (size_t i = 0; all && i < n; i++)
         all[i] = i;
     if (all && cls && idx)
         split_dims(r, e, all, n, &fdims, &sdims, cls, idx);
     size_t nf = all && cls && idx ? partition(r, e, all, n, fdims, cls) : 0;
-    unsigned across = nf > 1 ? varying(r, e, all, n, fdims) : 0;
+    unsigned long long across = nf > 1 ? varying(r, e, all, n, fdims) : 0;
     if (nf == 0) {
         fprintf(stderr, "granpack report: %s: out of memory\n", kind->stem);
         r->n_failed++;

@@ -30,8 +30,9 @@ typedef enum {
     GP_DIM_NCYCLE = GP_N_AXES, GP_DIM_COUNT
 } gp_report_dim;
 
-#define GP_DIM(d) (1u << (d))
-#define GP_DIM_ALL ((1u << GP_DIM_COUNT) - 1u)
+#define GP_DIM(d) (1ull << (d))
+#define GP_DIM_ALL ((1ull << GP_DIM_COUNT) - 1ull)
+_Static_assert(GP_DIM_COUNT < 64, "dimension masks are 64 bits");
 
 #define GP_REPORT_LOG_WIDE 2
 
@@ -66,13 +67,13 @@ struct gp_report_kind {
     const char *what;        /* title head, e.g. "φ(P_a)" */
     const char *xlabel, *ylabel;
     int logx, logy;          /* log axes; logx GP_REPORT_LOG_WIDE: only when x spans two decades */
-    unsigned figure_dims;    /* dimensions that start a new figure */
-    unsigned series_dims;    /* dimensions that start a new series within a figure */
+    unsigned long long figure_dims;    /* dimensions that start a new figure */
+    unsigned long long series_dims;    /* dimensions that start a new series within a figure */
     int fit_model;           /* -1, or GP_FIT_KWW / GP_FIT_LOG: draw the point's fitted curve */
     const char *const *xtics;/* categorical x axis labels, or NULL */
     size_t n_xtics;
     int lines;               /* join the points of a series (a path) */
-    unsigned legend_dims;    /* name a series when nothing varies within the figure (0: the method) */
+    unsigned long long legend_dims;    /* name a series when nothing varies within the figure (0: the method) */
     /* CSV value columns after the common ones: header names when e is NULL */
     void (*columns)(const gp_report *r, const gp_report_entry *e, void *csv);
 };
@@ -121,7 +122,7 @@ int gp_report_html_index(const char *dir, const gp_campaign_counts *c, size_t n)
 
 /* "μ = 0.2, P_{damp} = 2.25": the parameters (less those in exclude) that
  * every point's end state has, with one value, as a title (enhanced text). */
-void gp_report_fixed(const gp_report *r, unsigned exclude, char *out, size_t len);
+void gp_report_fixed(const gp_report *r, unsigned long long exclude, char *out, size_t len);
 
 /* Markup of gnuplot's enhanced text (P_{a,0}) as plain text (P_a,0), for
  * CSVs and the terminal. */

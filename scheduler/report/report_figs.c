@@ -183,7 +183,7 @@ static void cols_stress(const gp_report *r, const gp_report_entry *e, void *o)
 
 /* ---- the kinds --------------------------------------------------------- */
 
-#define ALL_BUT(d) (GP_DIM_ALL & ~(unsigned)(d))
+#define ALL_BUT(d) (GP_DIM_ALL & ~(unsigned long long)(d))
 
 static const char *const components[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
 
