@@ -13,6 +13,7 @@
 
 #include "axes.h"
 #include "campaign.h"
+#include "job_fields.h"
 #include "test_sched_util.h"
 
 static const char *const fast[] = {"FAKE_SOLVE_MS=10", NULL};
@@ -150,6 +151,146 @@ static void test_kn_column_in_export_and_table(void **state)
     sched_rm_rf(dir);
 }
 
+/* "n_particles": [60, 80] and "kn": [1, 2]: four points, run with the fake
+ * solver; the export has both columns with each point's values. */
+static void test_n_particles_and_kn_swept_in_export(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_fmt("%s/nk.json", dir);
+    sched_write(camp, "{\"name\": \"nk\", \"n_particles\": [60, 80], \"seeds\": 2, \"friction\": [0.2],"
+                      " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                      " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}], \"kn\": [1, 2]}");
+    const char *const env[] = {"FAKE_SOLVE_MS=0", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"), 4);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 8);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE json_extract(job, '$.n_particles') = 80"
+                                       " AND json_extract(job, '$.kn') = 2"), 2);
+    assert_int_equal(sched_gp(db, env, NULL, "run", "-j", "2", NULL), 0);
+    char *csv;
+    assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
+    assert_non_null(strstr(csv, "campaign,method,friction,pressure,p_initial,cycles,steps,dphi,pdamp,drag,"
+                                "stress,initial_kinetic_energy,kn,n_particles,state,"));
+    static const char *const rows[] = {"\r\nnk,I,0.2,0.001,,,,,2.25,0,tri,,1,60,final,0,2,2,",
+                                       "\r\nnk,I,0.2,0.001,,,,,2.25,0,tri,,2,60,final,0,2,2,",
+                                       "\r\nnk,I,0.2,0.001,,,,,2.25,0,tri,,1,80,final,0,2,2,",
+                                       "\r\nnk,I,0.2,0.001,,,,,2.25,0,tri,,2,80,final,0,2,2,"};
+    for (size_t i = 0; i < 4; i++)
+        if (!strstr(csv, rows[i]))
+            fail_msg("no row %s in\n%s", rows[i] + 2, csv);
+    free(csv);
+    char *table;
+    assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
+    assert_non_null(strstr(table, "     N"));
+    free(table);
+    sched_rm_rf(dir);
+}
+
+/* Two valid values of job field f, in the base campaign below. */
+static void two_values(const gp_job_field *f, cJSON **v1, cJSON **v2)
+{
+    if (f->type == GP_FIELD_ENUM) {
+        *v1 = cJSON_CreateString(f->names[0]);
+        *v2 = cJSON_CreateString(f->names[1]);
+        return;
+    }
+    double a, b;
+    if (f->default_kind == GP_FIELD_DEFAULT_VALUE && f->default_value != 0) {
+        a = f->default_value;
+        b = f->type == GP_FIELD_INTEGER ? a + 1 : a / 2;
+    } else if (f->type == GP_FIELD_INTEGER) {
+        a = f->min + 1;
+        b = f->min + 2;
+    } else { /* below the base's p_initial (1e-2), above its pressure (1e-5) */
+        a = 1e-4;
+        b = 2e-4;
+    }
+    *v1 = cJSON_CreateNumber(a);
+    *v2 = cJSON_CreateNumber(b);
+}
+
+static const char base_campaign[] =
+    "{\"name\": \"walk\", \"n_particles\": 20, \"seeds\": 1, \"friction\": [0.2],"
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]}, \"protocols\": []}";
+
+/* Walks the solver's job field table: every number, integer and enum field
+ * but seed, threads and output.* is an axis, and a campaign sweeping it over
+ * two values expands to two points whose jobs hold them. */
+static void test_every_job_field_is_an_axis(void **state)
+{
+    (void)state;
+    static const char *const entries[] = {
+        "{\"method\": \"I\", \"pressure\": [1e-5]}",
+        "{\"method\": \"II\", \"p_initial\": [1e-2], \"pressure\": [1e-5]}",
+        "{\"method\": \"III\", \"p_initial\": [1e-2], \"pressure\": [1e-5], \"cycles\": [1]}",
+        "{\"method\": \"IV\", \"p_initial\": [1e-2], \"pressure\": [1e-5], \"steps\": [1]}",
+        "{\"method\": \"V\", \"p_initial\": [1e-2]}"};
+    size_t n, swept = 0;
+    const gp_job_field *fields = gp_job_fields(&n);
+    for (size_t i = 0; i < n; i++) {
+        const gp_job_field *f = &fields[i];
+        if (f->type == GP_FIELD_OBJECT || f->type == GP_FIELD_PATH || strcmp(f->path, "seed") == 0 ||
+            strcmp(f->path, "threads") == 0 || strncmp(f->path, "output.", 7) == 0)
+            continue;
+        int a = -1;
+        for (int b = 0; b < GP_N_AXES; b++)
+            if (strcmp(gp_axes[b].job_path, f->path) == 0)
+                a = b;
+        if (a < 0)
+            fail_msg("job field %s is no axis", f->path);
+        assert_int_equal(gp_axes[a].kind, f->type == GP_FIELD_ENUM      ? GP_AXIS_TEXT
+                                          : f->type == GP_FIELD_INTEGER ? GP_AXIS_INTEGER
+                                                                        : GP_AXIS_NUMBER);
+        if (gp_axes[a].single) /* the method: one per protocol entry */
+            continue;
+        cJSON *root = cJSON_Parse(base_campaign), *v1, *v2, *list = cJSON_CreateArray();
+        int method = 0;
+        while (f->methods && !(f->methods & GP_METHOD_BIT(method)))
+            method++;
+        cJSON *entry = cJSON_Parse(entries[method]);
+        cJSON_AddItemToArray(cJSON_GetObjectItem(root, "protocols"), entry);
+        two_values(f, &v1, &v2);
+        cJSON_AddItemToArray(list, v1);
+        cJSON_AddItemToArray(list, v2);
+        static const char *const object_of[] = {[GP_AXIS_AT_BAROSTAT] = "barostat",
+                                                [GP_AXIS_AT_INITIAL] = "initial",
+                                                [GP_AXIS_AT_JAMMING] = "jamming",
+                                                [GP_AXIS_AT_RATTLERS] = "rattlers"};
+        cJSON *in = root;
+        if (gp_axes[a].at == GP_AXIS_AT_ENTRY)
+            in = entry;
+        else if (gp_axes[a].at != GP_AXIS_AT_TOP) {
+            in = cJSON_GetObjectItem(root, object_of[gp_axes[a].at]);
+            if (!in)
+                in = cJSON_AddObjectToObject(root, object_of[gp_axes[a].at]);
+        }
+        cJSON_DeleteItemFromObject(in, gp_axis_key(a));
+        cJSON_AddItemToObject(in, gp_axis_key(a), list);
+        char *text = cJSON_PrintUnformatted(root), err[512];
+        gp_campaign c;
+        if (gp_campaign_parse(text, "walk.json", &c, err, sizeof err) != 0)
+            fail_msg("%s: %s\n%s", f->path, err, text);
+        assert_int_equal(c.n_points, 2);
+        for (size_t j = 0; j < 2; j++) {
+            cJSON *job = cJSON_Parse(c.jobs[j].job_json), *x = job;
+            char path[64];
+            snprintf(path, sizeof path, "%s", f->path);
+            for (char *tok = strtok(path, "."); tok && x; tok = strtok(NULL, "."))
+                x = cJSON_GetObjectItem(x, tok);
+            const cJSON *want = cJSON_GetArrayItem(list, (int)c.jobs[j].point);
+            if (!x || !cJSON_Compare(x, want, 1))
+                fail_msg("%s: job %zu lacks its value: %s", f->path, j, c.jobs[j].job_json);
+            cJSON_Delete(job);
+        }
+        gp_campaign_free(&c);
+        free(text);
+        cJSON_Delete(root);
+        swept++;
+    }
+    assert_true(swept >= 30);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -157,6 +298,8 @@ int main(void)
         cmocka_unit_test(test_schema_v5_points_get_their_json),
         cmocka_unit_test(test_kn_list_is_an_axis),
         cmocka_unit_test(test_kn_column_in_export_and_table),
+        cmocka_unit_test(test_n_particles_and_kn_swept_in_export),
+        cmocka_unit_test(test_every_job_field_is_an_axis),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
