@@ -291,6 +291,45 @@ static void test_every_job_field_is_an_axis(void **state)
     assert_true(swept >= 30);
 }
 
+/* granpack show --campaign NAME --where AXIS=VALUE,...: the one job of
+ * those values (numbers as numbers), else exit 2 naming how many match. */
+static void test_show_where_finds_one_job(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "w", 5, "1e-2, 1e-3", "\"kn\": [1, 2]");
+    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    char *out;
+    long long want = sched_sql_int(db, "SELECT j.id FROM jobs j WHERE j.seed = 4"
+                                       " AND json_extract(j.job, '$.protocol.pressure') = 0.001"
+                                       " AND json_extract(j.job, '$.kn') = 2");
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where",
+                              "friction=0.2,pressure=1e-3,kn=2.0,seed=4", NULL), 0);
+    char *head = sched_fmt("job %lld: campaign w (1), seed 4,", want);
+    if (strncmp(out, head, strlen(head)) != 0)
+        fail_msg("want %s, got %s", head, out);
+    free(out);
+    /* n_particles, fixed, is matched by the campaign's value too */
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where",
+                              "n_particles=20,pressure=0.001,kn=2,seed=4", NULL), 0);
+    assert_non_null(strstr(out, head));
+    free(out);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=1e-3,kn=2",
+                              NULL), 2);
+    assert_non_null(strstr(out, "5 jobs of campaign w match --where pressure=1e-3,kn=2: jobs "));
+    free(out);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=0.5", NULL), 2);
+    assert_non_null(strstr(out, "0 jobs of campaign w match"));
+    free(out);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "mu=0.2", NULL), 2);
+    assert_non_null(strstr(out, "no axis \"mu\""));
+    free(out);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=x", NULL), 2);
+    free(out);
+    free(head);
+    sched_rm_rf(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -300,6 +339,7 @@ int main(void)
         cmocka_unit_test(test_kn_column_in_export_and_table),
         cmocka_unit_test(test_n_particles_and_kn_swept_in_export),
         cmocka_unit_test(test_every_job_field_is_an_axis),
+        cmocka_unit_test(test_show_where_finds_one_job),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,6 +1,7 @@
 /* cli/show.c: granpack show JOB: one job's parameters and the chain of its
  * attempts (local runs and Slurm tasks), read-only.  Kept minimal: one
  * header block, then one line per attempt and its message. */
+#include "axes.h"
 #include "cli/cli.h"
 #include "queue/store.h"
 #include "util.h"
@@ -11,7 +12,8 @@
 #include <time.h>
 
 static const char help[] =
-    "usage: granpack show [--db FILE] JOB_ID\n\n"
+    "usage: granpack show [--db FILE] JOB_ID\n"
+    "       granpack show [--db FILE] --campaign NAME --where AXIS=VALUE[,AXIS=VALUE...]\n\n"
     "Prints one job: its campaign, seed, state and key, its campaign's limits\n"
     "(time_limit: the whole job, its attempts summed; task_time_limit: one attempt or\n"
     "Slurm task) and threads, its parameters (the job JSON its solver is given), and\n"
@@ -20,8 +22,14 @@ static const char help[] =
     "continued: stopped at its time limit with a newer checkpoint and requeued,\n"
     "interrupted, failed, rejected, out_of_time), the checkpoint's steps at its end,\n"
     "its Slurm array job id, index and state, and its message.\n\n"
-    "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n\n"
-    "Exit status: 0, 1 on a database error, 2 for a bad or unknown JOB_ID.\n";
+    "  --db FILE         database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --campaign NAME   with --where: the campaign (name or id) to look in\n"
+    "  --where LIST      the one job whose point has these values: AXIS=VALUE pairs\n"
+    "                    separated by ',', AXIS a column name of `granpack export`\n"
+    "                    (friction, pressure, n_particles, jamming_ke_tol, ...) or seed;\n"
+    "                    numbers are compared as numbers (1e-3 is 0.001)\n\n"
+    "Exit status: 0, 1 on a database error, 2 for a bad or unknown JOB_ID, or when\n"
+    "--where matches no job or several (their ids are listed).\n";
 
 static void utc(double t, char *buf, size_t len)
 {
@@ -78,27 +86,103 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
     return 0;
 }
 
+#define WHERE_MAX 64
+#define LISTED_MAX 20
+
+/* --where LIST into the jobs of campaign `campaign`: 0 with *id the one job,
+ * else an exit status after its message. */
+static int find_where(gp_store *s, const char *path, const char *campaign, const char *where, long long *id)
+{
+    long long cid;
+    int rc = gp_store_find_campaign(s, campaign, &cid);
+    if (rc != 0) {
+        gp_cli_error("show", "%s: no campaign \"%s\"", path, campaign);
+        return GP_EXIT_USAGE;
+    }
+    char *copy = strdup(where);
+    int axis[WHERE_MAX];
+    const char *value[WHERE_MAX];
+    size_t n = 0;
+    if (!copy)
+        return GP_EXIT_FAIL;
+    rc = 0;
+    for (char *save = NULL, *cond = strtok_r(copy, ",", &save); cond && rc == 0;
+         cond = strtok_r(NULL, ",", &save)) {
+        char *eq = strchr(cond, '='), *end;
+        if (!eq || eq == cond || !eq[1]) {
+            rc = gp_cli_usage("show", "--where takes AXIS=VALUE pairs separated by ',', not \"%s\"", cond);
+            break;
+        }
+        *eq = '\0';
+        int a = strcmp(cond, "seed") == 0 ? -1 : gp_axis_by_name(cond);
+        if (a < 0 && strcmp(cond, "seed") != 0)
+            rc = gp_cli_usage("show", "--where: no axis \"%s\" (the column names of granpack export, or seed)",
+                              cond);
+        else if ((a < 0 || gp_axes[a].kind != GP_AXIS_TEXT) && (strtod(eq + 1, &end), *end))
+            rc = gp_cli_usage("show", "--where: %s takes a number, not \"%s\"", cond, eq + 1);
+        else if (n == WHERE_MAX)
+            rc = gp_cli_usage("show", "--where: at most %d conditions", WHERE_MAX);
+        else {
+            axis[n] = a;
+            value[n++] = eq + 1;
+        }
+    }
+    long long ids[LISTED_MAX];
+    size_t found = 0;
+    if (rc == 0 && n == 0)
+        rc = gp_cli_usage("show", "--where: give at least one AXIS=VALUE");
+    if (rc == 0 && gp_store_find_jobs(s, cid, n, axis, value, ids, LISTED_MAX, &found) != 0) {
+        gp_cli_error("show", "%s", gp_store_errmsg(s));
+        rc = GP_EXIT_FAIL;
+    }
+    if (rc == 0 && found != 1) {
+        char list[LISTED_MAX * 24] = "";
+        size_t at = 0;
+        for (size_t i = 0; i < found && i < LISTED_MAX; i++)
+            at += (size_t)snprintf(list + at, sizeof list - at, "%s%lld", i ? " " : ": jobs ", ids[i]);
+        gp_cli_error("show", "%zu jobs of campaign %s match --where %s%s%s", found, campaign, where, list,
+                     found > LISTED_MAX ? " ..." : "");
+        rc = GP_EXIT_USAGE;
+    }
+    if (rc == 0)
+        *id = ids[0];
+    free(copy);
+    return rc;
+}
+
 int gp_cmd_show(int argc, char **argv)
 {
-    const char *db = NULL;
-    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_END};
+    const char *db = NULL, *campaign = NULL, *where = NULL;
+    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_CAMPAIGN(&campaign),
+                                  {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
     int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
     if (rc >= 0)
         return rc;
     if (argc - first > 1)
         return gp_cli_usage("show", "one job id at a time, not \"%s\" too", argv[first + 1]);
     const char *arg = first < argc ? argv[first] : NULL;
-    if (!arg)
+    if ((where != NULL) != (campaign != NULL))
+        return gp_cli_usage("show", "--where and --campaign go together");
+    if (where && arg)
+        return gp_cli_usage("show", "a job id or --where, not both");
+    if (!arg && !where)
         return gp_cli_usage("show", "which job? give its id");
-    char *end;
-    long long id = strtoll(arg, &end, 10);
-    if (!*arg || *end || id < 1 || arg[0] == '+' || arg[0] == ' ')
-        return gp_cli_usage("show", "a job id is a whole number from 1, not \"%s\"", arg);
+    long long id = 0;
+    if (arg) {
+        char *end;
+        id = strtoll(arg, &end, 10);
+        if (!*arg || *end || id < 1 || arg[0] == '+' || arg[0] == ' ')
+            return gp_cli_usage("show", "a job id is a whole number from 1, not \"%s\"", arg);
+    }
     gp_store *s;
     const char *path = gp_cli_db_path(db);
     rc = gp_cli_open("show", path, GP_STORE_READONLY, &s);
     if (rc != 0)
         return rc;
+    if (where && (rc = find_where(s, path, campaign, where, &id)) != 0) {
+        gp_store_close(s);
+        return rc;
+    }
     chain_sum sum = {0, 0};
     rc = gp_store_show_job(s, id, show_job, show_attempt, &sum);
     if (rc == 1) {

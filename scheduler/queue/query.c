@@ -209,6 +209,44 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
     return walk_end(s, st, rc, stop, "list failed jobs");
 }
 
+int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
+                       long long *ids, size_t max, size_t *found)
+{
+    char sql[8192];
+    int len = snprintf(sql, sizeof sql, "SELECT j.id FROM jobs j JOIN points p ON p.id = j.point"
+                                        " JOIN campaigns c ON c.id = j.campaign WHERE j.campaign = ?1");
+    for (size_t k = 0; k < n && len > 0 && (size_t)len < sizeof sql; k++) {
+        if (axis[k] < 0)
+            len += snprintf(sql + len, sizeof sql - (size_t)len, " AND j.seed = ?%zu", k + 2);
+        else
+            len += snprintf(sql + len, sizeof sql - (size_t)len,
+                            axis[k] == GP_AXIS_N_PARTICLES
+                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(c.spec, '$.n_particles')) = ?%zu"
+                                : " AND json_extract(p.axes, '$.\"%s\"') = ?%zu",
+                            gp_axes[axis[k]].name, k + 2);
+    }
+    if (len < 0 || (size_t)len >= sizeof sql - 16)
+        return dberr(s, "find jobs: too many conditions");
+    snprintf(sql + len, sizeof sql - (size_t)len, " ORDER BY j.id");
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    for (size_t k = 0; k < n; k++)
+        if (axis[k] >= 0 && gp_axes[axis[k]].kind == GP_AXIS_TEXT)
+            sqlite3_bind_text(st, (int)k + 2, value[k], -1, SQLITE_TRANSIENT);
+        else
+            sqlite3_bind_double(st, (int)k + 2, strtod(value[k], NULL));
+    int rc;
+    *found = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*found < max)
+            ids[*found] = sqlite3_column_int64(st, 0);
+        (*found)++;
+    }
+    return walk_end(s, st, rc, 0, "find jobs");
+}
+
 int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
                       int (*attempt_fn)(const gp_attempt_row *, void *), void *arg)
 {

@@ -283,6 +283,13 @@ typedef struct {
     long long checkpoint_steps; /* 0: none recorded */
 } gp_attempt_row;
 
+/* The jobs of `campaign` whose point has axis[k] (an axis id, or -1 for the
+ * seed) equal to value[k] for every k < n (numbers compared as numbers, text
+ * axes as text): their ids in id order, the first `max` into ids[], the
+ * count into *found.  Returns 0, or -1 on a database error. */
+int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
+                       long long *ids, size_t max, size_t *found);
+
 /* Calls job_fn with the job, then attempt_fn with each attempt (a callback
  * returning non-zero stops the walk).  Returns 0, 1 when there is no such
  * job, -1 on a database error. */
