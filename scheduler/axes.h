@@ -82,6 +82,7 @@ typedef struct {
 } gp_axis;
 
 extern const gp_axis gp_axes[GP_N_AXES];
+_Static_assert(GP_N_AXES < 64, "sets of axes are 64-bit masks (report dimensions, run event lines)");
 
 /* Bytes of the longest text value (a choice), NUL included. */
 #define GP_AXIS_TEXT_MAX 32

@@ -4,6 +4,7 @@
 #include "gp_limits.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -207,6 +208,62 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
         stop = fn(&r, arg);
     }
     return walk_end(s, st, rc, stop, "list failed jobs");
+}
+
+int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsigned long long *vary, char *buf,
+                         size_t len)
+{
+    buf[0] = '\0';
+    sqlite3_stmt *st = prep(s, "SELECT p.campaign, p.axes FROM jobs j JOIN points p ON p.id = j.point"
+                               " WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        return rc == SQLITE_DONE ? 0 : dberr(s, "read point");
+    }
+    long long c = sqlite3_column_int64(st, 0);
+    cJSON *axes = cJSON_Parse(col_text(st, 1));
+    sqlite3_finalize(st);
+    if (c != *campaign) { /* once per campaign: which axes have two values */
+        *vary = 0;
+        for (int a = 0; a < GP_N_AXES; a++) {
+            char sql[256];
+            snprintf(sql, sizeof sql, "SELECT count(*) FROM (SELECT DISTINCT json_extract(axes, '$.\"%s\"')"
+                                      " FROM points WHERE campaign = ?1 LIMIT 2)", gp_axes[a].name);
+            sqlite3_stmt *q = prep(s, sql);
+            if (!q) {
+                cJSON_Delete(axes);
+                return -1;
+            }
+            sqlite3_bind_int64(q, 1, c);
+            if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_int(q, 0) > 1)
+                *vary |= 1ull << a;
+            sqlite3_finalize(q);
+        }
+        *campaign = c;
+    }
+    int order[GP_N_AXES];
+    gp_axes_by_column(order);
+    size_t at = 0;
+    for (int k = 0; k < GP_N_AXES && axes && at < len; k++) {
+        const cJSON *x = cJSON_GetObjectItemCaseSensitive(axes, gp_axes[order[k]].name);
+        if (!(*vary & (1ull << order[k])) || !x)
+            continue;
+        const char *tag = gp_axes[order[k]].dim_tag;
+        size_t tl = tag ? strlen(tag) : 0;
+        int n = tl > 1 ? snprintf(buf + at, len - at, " %.*s", (int)(tl - 1), tag)
+                       : snprintf(buf + at, len - at, " %s", gp_axes[order[k]].name);
+        at += n > 0 ? (size_t)n : 0;
+        if (at < len)
+            n = cJSON_IsString(x) ? snprintf(buf + at, len - at, " %s", x->valuestring)
+                                  : snprintf(buf + at, len - at, " %g", x->valuedouble);
+        at += n > 0 ? (size_t)n : 0;
+    }
+    cJSON_Delete(axes);
+    return 0;
 }
 
 int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,

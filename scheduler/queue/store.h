@@ -283,6 +283,13 @@ typedef struct {
     long long checkpoint_steps; /* 0: none recorded */
 } gp_attempt_row;
 
+/* " mu 0.2 p 0.001": the axes of job's point that vary in its campaign, by
+ * short name (axes.c dim_tag, else name), into buf ("" when none vary).
+ * *campaign and *vary cache the campaign's varying axes between calls (start
+ * with *campaign 0).  Returns 0, or -1 on a database error. */
+int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsigned long long *vary, char *buf,
+                         size_t len);
+
 /* The jobs of `campaign` whose point has axis[k] (an axis id, or -1 for the
  * seed) equal to value[k] for every k < n (numbers compared as numbers, text
  * axes as text): their ids in id order, the first `max` into ids[], the

@@ -79,14 +79,19 @@ void gp_progress_say(gp_progress *p, const char *fmt, ...)
 void gp_progress_event(gp_progress *p, long long job, const char *campaign_name, int seed,
                        const char *what)
 {
+    /* The point by its varying axes: "job 23 (mine mu 0.2 p 0.001 seed 5) done". */
+    char point[512] = "";
+    if (p->store && gp_store_point_label(p->store, job, &p->label_campaign, &p->label_vary, point,
+                                         sizeof point) != 0)
+        point[0] = '\0';
     if (p->tty) {
-        gp_progress_say(p, "job %lld (%s seed %d) %s", job, campaign_name, seed, what);
+        gp_progress_say(p, "job %lld (%s%s seed %d) %s", job, campaign_name, point, seed, what);
         gp_progress_show(p, 1);
         return;
     }
     gp_progress_totals t;
     gp_progress_count(p, &t);
-    gp_progress_say(p, "job %lld (%s seed %d) %s [%lld/%lld done, %lld running, %lld failed]", job,
-                    campaign_name, seed, what, t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING],
+    gp_progress_say(p, "job %lld (%s%s seed %d) %s [%lld/%lld done, %lld running, %lld failed]", job,
+                    campaign_name, point, seed, what, t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING],
                     t.n[GP_JOB_FAILED]);
 }

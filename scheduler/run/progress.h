@@ -20,6 +20,8 @@ typedef struct {
     double due;         /* monotonic time of the next redraw */
     long long done;     /* jobs this run finished, and their wall seconds: the ETA's pace */
     double wall;
+    long long label_campaign; /* event lines: the campaign whose varying axes label_vary caches */
+    unsigned long long label_vary;
 } gp_progress;
 
 typedef struct {
