@@ -54,7 +54,6 @@ typedef struct {
                                 says otherwise.  Rule: the job path, less "protocol." and
                                 "barostat.", with '.' made '_' ("jamming_ke_tol") */
     const char *key;         /* its key in the campaign object `at` when not `name` ("ke_tol") */
-    const char *units;       /* units of its values (docs/database.md) */
     gp_axis_at at;
     int single;              /* given as one value, not a list (method: one per entry) */
     int fixed_scalar;        /* a single value is also allowed: a fixed job field, copied into

@@ -4,7 +4,8 @@
  * Invariants: validation is complete before expansion starts, and expansion
  * is deterministic (protocol entries in order, then the axes of axes.c by
  * their expand_rank: friction, initial kinetic energy, pdamp, drag, stress,
- * p_initial, pressure, cycles, steps, dphi; then seeds 1..seeds), so the same
+ * kn, n_particles, the other job fields swept (job field table order),
+ * p_initial, pressure, cycles, steps, dphi, p_unjam; then seeds 1..seeds), so the same
  * campaign text always yields the same jobs with the same keys.  A job's key
  * is the SHA-256 of its canonical JSON; a point's key is that of the job
  * without its seed.  The scheduler's own fields
