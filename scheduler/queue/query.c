@@ -4,6 +4,7 @@
 #include "gp_limits.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -100,8 +101,12 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
 {
     char sql[4096];
     int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
+    /* n_particles is a column always: the campaign's one value where it is no axis. */
     for (int a = 0; a < GP_N_AXES; a++)
-        n += snprintf(sql + n, sizeof sql - (size_t)n, ", json_extract(p.axes, '$.\"%s\"')",
+        n += snprintf(sql + n, sizeof sql - (size_t)n,
+                      a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'),"
+                                                 " json_extract(c.spec, '$.n_particles'))"
+                                               : ", json_extract(p.axes, '$.\"%s\"')",
                       gp_axes[a].name);
     snprintf(sql + n, sizeof sql - (size_t)n,
              ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
@@ -203,6 +208,100 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
         stop = fn(&r, arg);
     }
     return walk_end(s, st, rc, stop, "list failed jobs");
+}
+
+int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsigned long long *vary, char *buf,
+                         size_t len)
+{
+    buf[0] = '\0';
+    sqlite3_stmt *st = prep(s, "SELECT p.campaign, p.axes FROM jobs j JOIN points p ON p.id = j.point"
+                               " WHERE j.id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc != SQLITE_ROW) {
+        sqlite3_finalize(st);
+        return rc == SQLITE_DONE ? 0 : dberr(s, "read point");
+    }
+    long long c = sqlite3_column_int64(st, 0);
+    cJSON *axes = cJSON_Parse(col_text(st, 1));
+    sqlite3_finalize(st);
+    if (c != *campaign) { /* once per campaign: which axes have two values */
+        *vary = 0;
+        for (int a = 0; a < GP_N_AXES; a++) {
+            char sql[256];
+            snprintf(sql, sizeof sql, "SELECT count(*) FROM (SELECT DISTINCT json_extract(axes, '$.\"%s\"')"
+                                      " FROM points WHERE campaign = ?1 LIMIT 2)", gp_axes[a].name);
+            sqlite3_stmt *q = prep(s, sql);
+            if (!q) {
+                cJSON_Delete(axes);
+                return -1;
+            }
+            sqlite3_bind_int64(q, 1, c);
+            if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_int(q, 0) > 1)
+                *vary |= 1ull << a;
+            sqlite3_finalize(q);
+        }
+        *campaign = c;
+    }
+    int order[GP_N_AXES];
+    gp_axes_by_column(order);
+    size_t at = 0;
+    for (int k = 0; k < GP_N_AXES && axes && at < len; k++) {
+        const cJSON *x = cJSON_GetObjectItemCaseSensitive(axes, gp_axes[order[k]].name);
+        if (!(*vary & (1ull << order[k])) || !x)
+            continue;
+        const char *tag = gp_axes[order[k]].dim_tag;
+        size_t tl = tag ? strlen(tag) : 0;
+        int n = tl > 1 ? snprintf(buf + at, len - at, " %.*s", (int)(tl - 1), tag)
+                       : snprintf(buf + at, len - at, " %s", gp_axes[order[k]].name);
+        at += n > 0 ? (size_t)n : 0;
+        if (at < len)
+            n = cJSON_IsString(x) ? snprintf(buf + at, len - at, " %s", x->valuestring)
+                                  : snprintf(buf + at, len - at, " %g", x->valuedouble);
+        at += n > 0 ? (size_t)n : 0;
+    }
+    cJSON_Delete(axes);
+    return 0;
+}
+
+int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
+                       long long *ids, size_t max, size_t *found)
+{
+    char sql[8192];
+    int len = snprintf(sql, sizeof sql, "SELECT j.id FROM jobs j JOIN points p ON p.id = j.point"
+                                        " JOIN campaigns c ON c.id = j.campaign WHERE j.campaign = ?1");
+    for (size_t k = 0; k < n && len > 0 && (size_t)len < sizeof sql; k++) {
+        if (axis[k] < 0)
+            len += snprintf(sql + len, sizeof sql - (size_t)len, " AND j.seed = ?%zu", k + 2);
+        else
+            len += snprintf(sql + len, sizeof sql - (size_t)len,
+                            axis[k] == GP_AXIS_N_PARTICLES
+                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(c.spec, '$.n_particles')) = ?%zu"
+                                : " AND json_extract(p.axes, '$.\"%s\"') = ?%zu",
+                            gp_axes[axis[k]].name, k + 2);
+    }
+    if (len < 0 || (size_t)len >= sizeof sql - 16)
+        return dberr(s, "find jobs: too many conditions");
+    snprintf(sql + len, sizeof sql - (size_t)len, " ORDER BY j.id");
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    for (size_t k = 0; k < n; k++)
+        if (axis[k] >= 0 && gp_axes[axis[k]].kind == GP_AXIS_TEXT)
+            sqlite3_bind_text(st, (int)k + 2, value[k], -1, SQLITE_TRANSIENT);
+        else
+            sqlite3_bind_double(st, (int)k + 2, strtod(value[k], NULL));
+    int rc;
+    *found = 0;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        if (*found < max)
+            ids[*found] = sqlite3_column_int64(st, 0);
+        (*found)++;
+    }
+    return walk_end(s, st, rc, 0, "find jobs");
 }
 
 int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
