@@ -66,7 +66,8 @@ static void test_changed_resubmission_is_refused_and_writes_nothing(void **state
     assert_non_null(strstr(out, "0 new"));
     free(out);
     char *d = campaign(dir, "d.json", "0.1", 2, "1e-2, 1e-3",
-                       "\"threads\": 2, \"max_attempts\": 5, \"time_limit\": 100, \"task_time_limit\": 50");
+                       "\"threads\": 2, \"max_attempts\": 5, \"time_limit\": 100, \"task_time_limit\": 50,"
+                       " \"output\": {\"final_data\": true}");
     assert_int_equal(sched_gp(db, NULL, &out, "submit", d, NULL), 0);
     assert_non_null(strstr(out, "0 new"));
     free(out);
