@@ -7,6 +7,8 @@
 #include <stddef.h>
 #include <cmocka.h>
 
+#include <cjson/cJSON.h>
+
 #include "test_sched_chain.h"
 #include "test_sched_util.h"
 
@@ -558,6 +560,48 @@ static void test_solver_killed_by_sigkill_is_retried(void **state)
     sched_done(dir, camp, db);
 }
 
+static int occurrences(const char *text, const char *needle)
+{
+    int n = 0;
+    for (const char *p = text; (p = strstr(p, needle)); p += strlen(needle))
+        n++;
+    return n;
+}
+
+/* Issue 14: show JOB prints every attempt with the end of its stderr, the
+ * states of the result and (with --json) all of it as one object. */
+static void test_show_prints_attempts_stderr_and_states(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "look", 2, "1e-3", "\"max_attempts\": 2");
+    const char *env[] = {"FAKE_SOLVE_MS=0", "FAKE_SOLVE_FAIL_SEEDS=2", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    sched_gp(db, env, NULL, "run", NULL);
+    char *out;
+    long long failed = count(db, "SELECT id FROM jobs WHERE seed = 2"), done = count(db, "SELECT id FROM jobs WHERE seed = 1");
+    char *id = sched_fmt("%lld", failed);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", id, NULL), 0);
+    assert_int_equal(occurrences(out, "     stderr: fake_solve: failing on purpose"), 2);
+    free(out);
+    free(id);
+    id = sched_fmt("%lld", done);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", id, NULL), 0);
+    assert_non_null(strstr(out, "\nstate "));
+    assert_non_null(strstr(out, "\nfinal "));
+    free(out);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--json", id, NULL), 0);
+    cJSON *o = cJSON_Parse(out);
+    assert_non_null(o);
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(o, "attempts")), 1);
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(o, "states")),
+                     count(db, "SELECT count(*) FROM states s JOIN jobs j ON j.id = s.job WHERE j.seed = 1"));
+    assert_string_equal(cJSON_GetObjectItem(cJSON_GetObjectItem(o, "job"), "state")->valuestring, "done");
+    assert_int_equal((int)cJSON_GetObjectItem(cJSON_GetObjectItem(o, "parameters"), "seed")->valuedouble, 1);
+    cJSON_Delete(o);
+    sched_done(dir, out, id, db, camp);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -575,6 +619,7 @@ int main(void)
         cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
         cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
         cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
+        cmocka_unit_test(test_show_prints_attempts_stderr_and_states),
     };
     return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
 }

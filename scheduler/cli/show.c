@@ -1,15 +1,19 @@
-/* cli/show.c: granpack show JOB: one job's parameters and the chain of its
- * attempts (local runs and Slurm tasks), read-only.  Kept minimal: one
- * header block, then one line per attempt and its message. */
+/* cli/show.c: granpack show JOB: one job's parameters, the chain of its
+ * attempts (local runs and Slurm tasks), the states of its result and its
+ * files, read-only; as text (a header block, a line per attempt with its
+ * message and the end of its stderr, a line per state and file) or --json. */
 #include "axes.h"
 #include "cli/cli.h"
 #include "queue/store.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 static const char help[] =
     "usage: granpack show [--db FILE] JOB_ID\n"
@@ -22,12 +26,16 @@ static const char help[] =
     "start and end (UTC), wall seconds, exit status or signal, outcome (done,\n"
     "continued: stopped at its time limit with a newer checkpoint and requeued,\n"
     "interrupted, failed, rejected, out_of_time), the checkpoint's steps at its end,\n"
-    "its Slurm array job id, index and state, and its message.\n"
+    "its Slurm array job id, index and state, its message and the end of its stderr;\n"
+    "then the states of its result (label, applied pressure, phi, Z, sliding fraction,\n"
+    "contacts) and the files it wrote (final data, time series, trajectory) with\n"
+    "whether they are still there.  --json: all of it as one JSON object.\n"
     "With --campaign NAME (or id): every submitted version of the campaign's file\n"
     "(number, time, source path, jobs it expanded to and how many were new), then\n"
     "the campaign's jobs per state.  With --where too: the one job of it whose point\n"
     "has these values, shown as JOB_ID is.\n\n"
     "  --db FILE         database (default $GRANPACK_DB, else granpack.db)\n"
+    "  --json            one JSON object: job, parameters, attempts, states, files\n"
     "  --campaign NAME   the campaign (name or id): its versions, or where --where looks\n"
     "  --where LIST      the one job whose point has these values: AXIS=VALUE pairs\n"
     "                    separated by ',', AXIS a column name of `granpack export`\n"
@@ -44,14 +52,40 @@ static void utc(double t, char *buf, size_t len)
         snprintf(buf, len, "-");
 }
 
+/* What the walk gathers: the totals, and for --json the whole object. */
 typedef struct {
     double wall;
     int n;
+    char *result; /* the job's result JSON (a copy), NULL when not done */
+    cJSON *json;  /* --json: the object being built; NULL for text */
 } chain_sum;
+
+#define STDERR_LINES 3 /* lines of an attempt's stderr shown in text */
 
 static int show_job(const gp_job_row *j, void *arg)
 {
-    (void)arg;
+    chain_sum *sum = arg;
+    sum->result = j->result ? strdup(j->result) : NULL;
+    if (sum->json) {
+        cJSON *o = cJSON_AddObjectToObject(sum->json, "job");
+        cJSON_AddNumberToObject(o, "id", (double)j->id);
+        cJSON_AddStringToObject(o, "campaign", j->campaign_name);
+        cJSON_AddNumberToObject(o, "campaign_id", (double)j->campaign);
+        cJSON_AddNumberToObject(o, "seed", j->seed);
+        cJSON_AddStringToObject(o, "state", j->state);
+        cJSON_AddNumberToObject(o, "failures", j->failures);
+        cJSON_AddNumberToObject(o, "max_attempts", j->max_attempts);
+        cJSON_AddStringToObject(o, "key", j->key);
+        cJSON_AddNumberToObject(o, "time_limit", j->time_limit);
+        cJSON_AddNumberToObject(o, "task_time_limit", j->task_time_limit);
+        cJSON_AddNumberToObject(o, "threads", j->threads);
+        if (j->error)
+            cJSON_AddStringToObject(o, "error", j->error);
+        cJSON *params = cJSON_Parse(j->job_json);
+        cJSON_AddItemToObject(sum->json, "parameters", params ? params : cJSON_CreateNull());
+        cJSON_AddArrayToObject(sum->json, "attempts");
+        return 0;
+    }
     gp_util_line(stdout, "job %lld: campaign %s (%lld), seed %d, %s, %d failed attempt%s (max_attempts %d)",
                  j->id, j->campaign_name, j->campaign, j->seed, j->state, j->failures,
                  j->failures == 1 ? "" : "s", j->max_attempts);
@@ -66,9 +100,53 @@ static int show_job(const gp_job_row *j, void *arg)
     return 0;
 }
 
+/* The last `lines` lines of an stderr tail, each indented. */
+static void print_tail(const char *tail, int lines)
+{
+    size_t n = strlen(tail);
+    while (n > 0 && (tail[n - 1] == '\n' || tail[n - 1] == ' '))
+        n--;
+    size_t b = n;
+    for (int k = 0; b > 0 && k < lines; k++) {
+        b--;
+        while (b > 0 && tail[b - 1] != '\n')
+            b--;
+    }
+    for (size_t at = b; at < n;) {
+        size_t e = at;
+        while (e < n && tail[e] != '\n')
+            e++;
+        gp_util_line(stdout, "     stderr: %.*s", (int)(e - at), tail + at);
+        at = e + 1;
+    }
+}
+
 static int show_attempt(const gp_attempt_row *a, void *arg)
 {
     chain_sum *sum = arg;
+    sum->n++;
+    sum->wall += a->wall_seconds;
+    if (sum->json) {
+        cJSON *o = cJSON_CreateObject();
+        cJSON_AddItemToArray(cJSON_GetObjectItemCaseSensitive(sum->json, "attempts"), o);
+        cJSON_AddStringToObject(o, "outcome", a->outcome);
+        cJSON_AddStringToObject(o, "host", a->host);
+        cJSON_AddStringToObject(o, "node", a->node);
+        cJSON_AddNumberToObject(o, "started", a->started);
+        cJSON_AddNumberToObject(o, "finished", a->finished);
+        cJSON_AddNumberToObject(o, "wall_seconds", a->wall_seconds);
+        cJSON_AddNumberToObject(o, "exit_code", a->exit_code);
+        cJSON_AddNumberToObject(o, "signal", a->signal);
+        cJSON_AddNumberToObject(o, "checkpoint_steps", (double)a->checkpoint_steps);
+        if (a->slurm_job_id > 0) {
+            cJSON_AddNumberToObject(o, "slurm_job_id", (double)a->slurm_job_id);
+            cJSON_AddNumberToObject(o, "slurm_array_index", a->slurm_array_index);
+            cJSON_AddStringToObject(o, "slurm_state", a->slurm_state);
+        }
+        cJSON_AddStringToObject(o, "error", a->error);
+        cJSON_AddStringToObject(o, "stderr_tail", a->stderr_tail);
+        return 0;
+    }
     char start[32], end[32], exit_text[16], slurm[96] = "-", steps[24] = "-";
     utc(a->started, start, sizeof start);
     utc(a->finished, end, sizeof end);
@@ -81,14 +159,63 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
                  a->slurm_state[0] ? a->slurm_state : "");
     if (a->checkpoint_steps > 0)
         snprintf(steps, sizeof steps, "%lld", a->checkpoint_steps);
-    sum->n++;
-    sum->wall += a->wall_seconds;
     gp_util_line(stdout, "%-4d %-12s %-20s %-20s %9.1f %6s %-16s %-16s %10s %s", sum->n, a->outcome, start,
                  end, a->wall_seconds, exit_text, a->host[0] ? a->host : "-", a->node[0] ? a->node : "-",
                  steps, slurm);
     if (a->error[0])
         gp_util_line(stdout, "     %s", a->error);
+    print_tail(a->stderr_tail, STDERR_LINES);
     return 0;
+}
+
+static double number_or_nan(const cJSON *o, const char *key)
+{
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
+    return cJSON_IsNumber(v) ? v->valuedouble : NAN;
+}
+
+/* The states and the files of the job's result (a done job's). */
+static void show_result(chain_sum *sum)
+{
+    cJSON *r = sum->result ? cJSON_Parse(sum->result) : NULL;
+    const cJSON *states = cJSON_GetObjectItemCaseSensitive(r, "states");
+    const cJSON *output = cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(r, "job"), "output");
+    static const char *const kinds[] = {"final_data", "time_series", "trajectory"};
+    if (sum->json) {
+        cJSON_AddItemToObject(sum->json, "states",
+                              cJSON_IsArray(states) ? cJSON_Duplicate(states, 1) : cJSON_CreateArray());
+        cJSON *files = cJSON_AddArrayToObject(sum->json, "files");
+        for (int k = 0; k < 3; k++) {
+            const cJSON *path = cJSON_GetObjectItemCaseSensitive(output, kinds[k]);
+            if (!cJSON_IsString(path))
+                continue;
+            cJSON *f = cJSON_CreateObject();
+            cJSON_AddStringToObject(f, "kind", kinds[k]);
+            cJSON_AddStringToObject(f, "path", path->valuestring);
+            cJSON_AddBoolToObject(f, "exists", access(path->valuestring, F_OK) == 0);
+            cJSON_AddItemToArray(files, f);
+        }
+        cJSON_Delete(r);
+        return;
+    }
+    if (cJSON_IsArray(states)) {
+        printf("%-16s %12s %12s %10s %10s %10s\n", "state", "P_applied", "phi", "Z", "f_slide", "contacts");
+        const cJSON *st;
+        cJSON_ArrayForEach(st, states) {
+            const cJSON *label = cJSON_GetObjectItemCaseSensitive(st, "label");
+            gp_util_line(stdout, "%-16s %12.6g %12.6g %10.6g %10.6g %10.0f",
+                         cJSON_IsString(label) ? label->valuestring : "?", number_or_nan(st, "pressure_applied"),
+                         number_or_nan(st, "phi"), number_or_nan(st, "z"), number_or_nan(st, "f_slide"),
+                         number_or_nan(st, "contacts"));
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        const cJSON *path = cJSON_GetObjectItemCaseSensitive(output, kinds[k]);
+        if (cJSON_IsString(path))
+            gp_util_line(stdout, "file %-11s %s%s", kinds[k], path->valuestring,
+                         access(path->valuestring, F_OK) == 0 ? "" : " (gone)");
+    }
+    cJSON_Delete(r);
 }
 
 static int show_version(const gp_campaign_version_row *v, void *arg)
@@ -195,8 +322,10 @@ static int find_where(gp_store *s, const char *path, const char *campaign, const
 int gp_cmd_show(int argc, char **argv)
 {
     const char *db = NULL, *campaign = NULL, *where = NULL;
+    int json = 0;
     const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_CAMPAIGN(&campaign),
-                                  {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
+                                  {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
+                                  {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
     int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
     if (rc >= 0)
         return rc;
@@ -230,19 +359,26 @@ int gp_cmd_show(int argc, char **argv)
         gp_store_close(s);
         return rc;
     }
-    chain_sum sum = {0, 0};
+    chain_sum sum = {0, 0, NULL, json ? cJSON_CreateObject() : NULL};
     rc = gp_store_show_job(s, id, show_job, show_attempt, &sum);
     if (rc == 1) {
         gp_cli_error("show", "%s: no job %lld", path, id);
-        gp_store_close(s);
-        return GP_EXIT_USAGE;
-    }
-    if (rc != 0) {
+        rc = GP_EXIT_USAGE;
+    } else if (rc != 0) {
         gp_cli_error("show", "%s", gp_store_errmsg(s));
-        gp_store_close(s);
-        return GP_EXIT_FAIL;
+        rc = GP_EXIT_FAIL;
+    } else {
+        show_result(&sum);
+        char *text = sum.json ? cJSON_Print(sum.json) : NULL;
+        if (text)
+            puts(text);
+        else if (!sum.json)
+            printf("%d attempt%s, %.1f s of wall time in all\n", sum.n, sum.n == 1 ? "" : "s", sum.wall);
+        rc = sum.json && !text ? GP_EXIT_FAIL : GP_EXIT_OK;
+        free(text);
     }
-    printf("%d attempt%s, %.1f s of wall time in all\n", sum.n, sum.n == 1 ? "" : "s", sum.wall);
+    cJSON_Delete(sum.json);
+    free(sum.result);
     gp_store_close(s);
-    return GP_EXIT_OK;
+    return rc;
 }

@@ -309,7 +309,7 @@ int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row
 {
     sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
                                " j.job, j.error, c.max_attempts, c.time_limit,"
-                               " ifnull(c.task_time_limit, c.time_limit), c.threads"
+                               " ifnull(c.task_time_limit, c.time_limit), c.threads, j.result"
                                " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
     if (!st)
         return -1;
@@ -330,6 +330,7 @@ int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row
             .time_limit = sqlite3_column_double(st, 10),
             .task_time_limit = sqlite3_column_double(st, 11),
             .threads = sqlite3_column_int(st, 12),
+            .result = sqlite3_column_type(st, 13) == SQLITE_NULL ? NULL : col_text(st, 13),
         };
         stop = job_fn(&r, arg);
     }
@@ -341,8 +342,8 @@ int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row
     if (stop)
         return 0;
     st = prep(s, "SELECT id, host, pid, node, started, finished, wall_seconds, exit_code, signal,"
-                 " outcome, error, slurm_job_id, slurm_array_index, slurm_state, checkpoint_steps"
-                 " FROM attempts WHERE job = ?1 ORDER BY id");
+                 " outcome, error, slurm_job_id, slurm_array_index, slurm_state, checkpoint_steps,"
+                 " stderr_tail FROM attempts WHERE job = ?1 ORDER BY id");
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, job);
@@ -363,6 +364,7 @@ int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row
             .slurm_array_index = sqlite3_column_int(st, 12),
             .slurm_state = col_text(st, 13),
             .checkpoint_steps = sqlite3_column_int64(st, 14),
+            .stderr_tail = col_text(st, 15),
         };
         stop = attempt_fn(&r, arg);
     }

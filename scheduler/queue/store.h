@@ -312,13 +312,14 @@ int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c);
 typedef struct {
     long long id, campaign;
     const char *campaign_name, *state, *key, *job_json, *error;
+    const char *result; /* the result JSON of a done job, else NULL */
     int seed, failures, max_attempts, threads;
     double time_limit, task_time_limit;
 } gp_job_row;
 
 typedef struct {
     long long id;
-    const char *host, *node, *outcome, *error, *slurm_state;
+    const char *host, *node, *outcome, *error, *slurm_state, *stderr_tail;
     long pid;
     double started, finished, wall_seconds;
     int exit_code, signal;
