@@ -19,54 +19,54 @@ const gp_axis gp_axes[GP_N_AXES] = {
         .dim_title = "method %s", .dim_tag = "", .legacy_column = 1},
     [GP_AXIS_P_INITIAL] = {
         .name = "p_initial", .at = GP_AXIS_AT_ENTRY, .job_path = "protocol.p_initial",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GT0,
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD,
         .doc = "initial applied pressure P_a,0 of methods II-V (reduced units)",
         .expand_rank = 60, .column_rank = 40, .table_head = "p_initial", .table_width = 9,
         .table_digits = 4, .dim_title = "P_{a,0} = %s", .dim_tag = "p0-", .legacy_column = 1},
     [GP_AXIS_PRESSURE] = {
         .name = "pressure", .at = GP_AXIS_AT_ENTRY, .job_path = "protocol.pressure",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GT0,
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD,
         .doc = "target applied pressure P_a (reduced units)",
         .expand_rank = 70, .column_rank = 30, .table_head = "pressure", .table_width = 9,
         .table_digits = 4, .dim_title = "P_a = %s", .dim_tag = "p-", .legacy_column = 1},
     [GP_AXIS_CYCLES] = {
         .name = "cycles", .at = GP_AXIS_AT_ENTRY, .job_path = "protocol.cycles",
-        .kind = GP_AXIS_INTEGER, .range = GP_RANGE_CYCLES,
+        .kind = GP_AXIS_INTEGER, .range = GP_RANGE_JOB_FIELD,
         .doc = "method III: compression-decompression cycles",
         .expand_rank = 80, .column_rank = 50, .table_group = 1, .table_head = "cycles",
         .table_width = 6, .dim_title = "%s cycles", .dim_tag = "cycles-", .legacy_column = 1},
     [GP_AXIS_STEPS] = {
         .name = "steps", .at = GP_AXIS_AT_ENTRY, .job_path = "protocol.steps",
-        .kind = GP_AXIS_INTEGER, .range = GP_RANGE_STEPS,
+        .kind = GP_AXIS_INTEGER, .range = GP_RANGE_JOB_FIELD,
         .doc = "method IV: pressure steps from p_initial to pressure",
         .expand_rank = 90, .column_rank = 60, .table_group = 1, .table_head = "steps",
         .table_width = 5, .dim_title = "%s steps", .dim_tag = "steps-", .legacy_column = 1},
     [GP_AXIS_DPHI] = {
         .name = "dphi", .at = GP_AXIS_AT_ENTRY, .job_path = "protocol.dphi",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_BELOW_HALF,
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD,
         .doc = "method V: volume-fraction step",
         .expand_rank = 100, .column_rank = 70, .table_group = 1, .table_head = "dphi",
         .table_width = 6, .table_digits = 3, .dim_title = "Δφ = %s", .dim_tag = "dphi-",
         .legacy_column = 1},
     [GP_AXIS_FRICTION] = {
         .name = "friction", .at = GP_AXIS_AT_TOP, .job_path = "friction",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GE0, .doc = "interparticle friction coefficient mu",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .doc = "interparticle friction coefficient mu",
         .expand_rank = 10, .column_rank = 20, .table_head = "friction", .table_width = 8,
         .table_digits = 4, .dim_title = "μ = %s", .dim_tag = "mu-", .legacy_column = 1},
     [GP_AXIS_KE] = {
         .name = "initial_kinetic_energy", .at = GP_AXIS_AT_TOP, .job_path = "initial.kinetic_energy",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GE0,
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD,
         .doc = "kinetic energy of the initial configuration U_i^kin (reduced units)",
         .expand_rank = 20, .column_rank = 110, .table_head = "init_ke", .table_width = 8,
         .table_digits = 4, .dim_title = "U_i^{kin} = %s", .dim_tag = "ke-", .legacy_column = 1},
     [GP_AXIS_PDAMP] = {
         .name = "pdamp", .at = GP_AXIS_AT_BAROSTAT, .job_path = "barostat.pdamp",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GT0, .doc = "barostat damping time P_damp",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .doc = "barostat damping time P_damp",
         .expand_rank = 30, .column_rank = 80, .table_head = "pdamp", .table_width = 6,
         .table_digits = 4, .dim_title = "P_{damp} = %s", .dim_tag = "pdamp-", .legacy_column = 1},
     [GP_AXIS_DRAG] = {
         .name = "drag", .at = GP_AXIS_AT_BAROSTAT, .job_path = "barostat.drag",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GE0, .doc = "barostat drag factor f_drag",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .doc = "barostat drag factor f_drag",
         .expand_rank = 40, .column_rank = 90, .table_head = "drag", .table_width = 6,
         .table_digits = 4, .dim_title = "f_{drag} = %s", .dim_tag = "drag-", .legacy_column = 1},
     [GP_AXIS_STRESS] = {
@@ -78,7 +78,7 @@ const gp_axis gp_axes[GP_N_AXES] = {
     /* A list sweeps it; one number stays the fixed job field it was (the same job keys). */
     [GP_AXIS_KN] = {
         .name = "kn", .at = GP_AXIS_AT_TOP, .fixed_scalar = 1, .job_path = "kn",
-        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_GT0,
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD,
         .doc = "normal spring constant k_n of the contact law (reduced units)",
         .expand_rank = 55, .column_rank = 120, .csv_when_set = 1, .table_group = 2,
         .table_head = "kn", .table_width = 8, .table_digits = 4, .dim_title = "k_n = %s",

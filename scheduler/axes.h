@@ -41,8 +41,6 @@ typedef enum { GP_AXIS_AT_TOP, GP_AXIS_AT_BAROSTAT, GP_AXIS_AT_ENTRY, GP_AXIS_AT
 
 /* The values an axis accepts (schemas/campaign.schema.json $defs). */
 typedef enum {
-    GP_RANGE_GE0, GP_RANGE_GT0, GP_RANGE_BELOW_HALF, /* numbers: >= 0, > 0, in (0, 0.5) */
-    GP_RANGE_CYCLES, GP_RANGE_STEPS,              /* integers from 1 to gp_limits.h's limit */
     GP_RANGE_CHOICE,                               /* text: one of `choices` */
     GP_RANGE_JOB_FIELD                             /* the bounds (or names) of the solver's row of
                                                       job_path (solver/job_fields.c) */

@@ -395,19 +395,6 @@ bad:
     return -1;
 }
 
-/* The value rule of an axis. */
-static rule axis_rule(gp_axis_range r)
-{
-    switch (r) {
-    case GP_RANGE_GT0: return R_GT0;
-    case GP_RANGE_BELOW_HALF: return R_BELOW_HALF;
-    case GP_RANGE_CYCLES: return R_CYCLES;
-    case GP_RANGE_STEPS: return R_STEPS;
-    case GP_RANGE_GE0: case GP_RANGE_CHOICE: case GP_RANGE_JOB_FIELD: break;
-    }
-    return R_GE0;
-}
-
 /* Whether obj[key] is not an axis but a fixed job field, checked and copied
  * as the other job fields are: an axis that may also be one value. */
 static int fixed_field(const cJSON *obj, int a)
@@ -426,11 +413,12 @@ static int get_axes(vctx *v, const cJSON *obj, const char *path, gp_axis_at at, 
         const gp_axis *a = &gp_axes[order[k]];
         if (a->at != at || a->single || fixed_field(obj, order[k]))
             continue;
+        /* A number's bounds are the solver's (job_fields.c): written once. */
         const gp_job_field *f = a->range == GP_RANGE_JOB_FIELD ? gp_job_field_find(a->job_path) : NULL;
         int rc = a->kind == GP_AXIS_TEXT
                      ? get_string_axis(v, obj, gp_axis_key(order[k]), path, a->choices, a->choices_text,
                                        &ax[order[k]])
-                     : get_axis(v, obj, gp_axis_key(order[k]), path, axis_rule(a->range), f, &ax[order[k]]);
+                     : get_axis(v, obj, gp_axis_key(order[k]), path, R_GE0, f, &ax[order[k]]);
         if (rc != 0)
             return -1;
     }
