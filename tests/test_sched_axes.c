@@ -74,7 +74,7 @@ static void test_schema_v5_points_get_their_json(void **state)
                                        " AND json_extract(axes, '$.initial_kinetic_energy') ="
                                        " initial_kinetic_energy AND json_extract(axes, '$.cycles') IS NULL"),
                      4);
-    sched_rm_rf(dir);
+    sched_done(dir, db, camp, csv, table, csv2, table2);
 }
 
 static const char kn_campaign[] =
@@ -89,7 +89,10 @@ static void test_kn_list_is_an_axis(void **state)
     (void)state;
     gp_campaign c, one, list1;
     char err[512];
-    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 2]"), "kn.json", &c, err, sizeof err), 0);
+    char *t12 = sched_fmt(kn_campaign, "[1, 2]"), *t1 = sched_fmt(kn_campaign, "1");
+    char *tl1 = sched_fmt(kn_campaign, "[1]"), *tdup = sched_fmt(kn_campaign, "[1, 1]");
+    char *t0 = sched_fmt(kn_campaign, "[0]");
+    assert_int_equal(gp_campaign_parse(t12, "kn.json", &c, err, sizeof err), 0);
     assert_int_equal(c.n_points, 4);
     assert_int_equal(c.n_jobs, 8);
     static const double kn[] = {1, 1, 2, 2}, pressure[] = {1e-2, 1e-3, 1e-2, 1e-3};
@@ -103,20 +106,22 @@ static void test_kn_list_is_an_axis(void **state)
                     pressure[c.jobs[i].point]);
         cJSON_Delete(job);
     }
-    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "1"), "kn.json", &one, err, sizeof err), 0);
-    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1]"), "kn.json", &list1, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(t1, "kn.json", &one, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(tl1, "kn.json", &list1, err, sizeof err), 0);
     assert_int_equal(one.n_points, 2);
     assert_true(isnan(one.points[0].v.num[GP_AXIS_KN]));
     for (size_t i = 0; i < 2; i++) {
         assert_string_equal(one.points[i].key, c.points[i].key);
         assert_string_equal(list1.points[i].key, c.points[i].key);
     }
-    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[1, 1]"), "kn.json", &one, err, sizeof err), -1);
+    gp_campaign_free(&one);
+    assert_int_equal(gp_campaign_parse(tdup, "kn.json", &one, err, sizeof err), -1);
     assert_string_equal(err, "kn.json: $.kn[1]: duplicate value 1 (also at index 0)");
-    assert_int_equal(gp_campaign_parse(sched_fmt(kn_campaign, "[0]"), "kn.json", &one, err, sizeof err), -1);
+    assert_int_equal(gp_campaign_parse(t0, "kn.json", &one, err, sizeof err), -1);
     assert_string_equal(err, "kn.json: $.kn[0]: must be > 0 (got 0)");
     gp_campaign_free(&c);
     gp_campaign_free(&list1);
+    free(t12), free(t1), free(tl1), free(tdup), free(t0);
 }
 
 /* The CSV of export and the table get a kn column where kn is swept, and
@@ -125,8 +130,8 @@ static void test_kn_column_in_export_and_table(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_fmt("%s/kn.json", dir);
-    sched_write(camp, sched_fmt(kn_campaign, "[1, 2.5]"));
+    char *camp = sched_fmt("%s/kn.json", dir), *text = sched_fmt(kn_campaign, "[1, 2.5]");
+    sched_write(camp, text);
     assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
     assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
     char *csv, *table;
@@ -138,8 +143,11 @@ static void test_kn_column_in_export_and_table(void **state)
     assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
     assert_non_null(strstr(table, "init_ke       kn  state"));
     assert_non_null(strstr(table, "       -      2.5  final"));
+    free(csv);
+    free(table);
     assert_int_equal(sched_gp(db, NULL, &csv, "export", "--per-job", NULL), 0);
     assert_non_null(strstr(csv, ",initial_kinetic_energy,kn,n_particles,job,seed,"));
+    free(csv);
     /* a campaign of one kn: no column */
     char *fixed = sched_campaign(dir, "fixed", 1, "1e-2", "\"kn\": 1");
     assert_int_equal(sched_gp(db, fast, NULL, "submit", fixed, NULL), 0);
@@ -148,7 +156,7 @@ static void test_kn_column_in_export_and_table(void **state)
     assert_null(strstr(csv, "kn"));
     assert_int_equal(sched_gp(db, NULL, &table, "table", "--campaign", "fixed", NULL), 0);
     assert_null(strstr(table, " kn "));
-    sched_rm_rf(dir);
+    sched_done(dir, db, camp, text, fixed, csv, table);
 }
 
 /* "n_particles": [60, 80] and "kn": [1, 2]: four points, run with the fake
@@ -184,7 +192,7 @@ static void test_n_particles_and_kn_swept_in_export(void **state)
     assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
     assert_non_null(strstr(table, "     N"));
     free(table);
-    sched_rm_rf(dir);
+    sched_done(dir, db, camp);
 }
 
 /* Two valid values of job field f, in the base campaign below. */
@@ -326,8 +334,7 @@ static void test_show_where_finds_one_job(void **state)
     free(out);
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=x", NULL), 2);
     free(out);
-    free(head);
-    sched_rm_rf(dir);
+    sched_done(dir, db, camp, head);
 }
 
 int main(void)
