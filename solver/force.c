@@ -11,20 +11,26 @@
  * exact zeros to sums that start at +0, which never changes them, so the
  * near list's content does not matter either.
  *
+ * The virial is a sum over blocks of GP_VIRIAL_ROWS rows (near.h), in block
+ * order, of each block's pairs' terms summed from +0 in q order.
+ *
  * One thread: that serial loop itself (the kernel scatters each stage of
  * entries in order), and each block's virial summed as the kernel goes.
- * T threads: the particles are T parts (near.h), one per thread.  A part's
- * internal entries touch only its own particles, so its thread scatters them
- * in q order as one thread would; the cross entries (j in a later part) are
- * computed first, into records, and each particle takes them at their place
- * in its order: as j before everything else (their i is in an earlier
- * part, so their q is smaller), as i after its own row's internal entries
- * (their j is larger), which nothing comes after.  The virial terms go to
- * memory and are summed by blocks in q order. */
+ * T threads: the particles are T parts (near.h), one per thread, each whole
+ * virial blocks.  A part's internal entries touch only its own particles, so
+ * its thread scatters them in q order as one thread would; the cross entries
+ * (j in a later part) are computed first, into records and their virial
+ * terms into nl->w, and each particle takes them at their place in its
+ * order: as j before everything else (their i is in an earlier part, so
+ * their q is smaller), as i after its own row's internal entries (their j is
+ * larger), which nothing comes after.  Each block's virial chain is its
+ * internal entries' terms as the kernel goes, with its cross entries' terms
+ * taken from nl->w at their place in q. */
 #include "force.h"
 
 #include <math.h>
 #include <string.h>
+#include <time.h>
 
 #include "pair_kernel.h"
 
@@ -61,9 +67,9 @@ static void zero_forces(gp_particles *p, int k0, int k1)
 }
 
 /* Part t's particles' forces: the cross entries where they are j, their
- * internal entries (scattered by the kernel, which sums nothing of the
- * virial here: the terms go to nl->w), then the cross entries where they
- * are i; see the top of the file. */
+ * internal entries (scattered by the kernel, block by block, each block's
+ * virial summed as it goes), then the cross entries where they are i; see
+ * the top of the file. */
 static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatter, gp_pair_kernel kernel,
                         int t)
 {
@@ -84,7 +90,8 @@ static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatte
             tz[k] -= rk * fe[5];
         }
     }
-    kernel(scatter, nl->int_begin[t], nl->int_end[t], NULL);
+    const int b0 = k0 / GP_VIRIAL_ROWS, b1 = (k1 + GP_VIRIAL_ROWS - 1) / GP_VIRIAL_ROWS;
+    kernel(scatter, nl->block[b0], nl->block[b1], b0, b1, (double(*)[6])nl->partial);
     for (int x = nl->cross_begin[t]; x < nl->cross_end[t]; x++) {
         const int i = nl->i[x];
         const double *fe = f + GP_NEAR_RECORD * x, ri = p->radius[i];
@@ -97,29 +104,25 @@ static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatte
     }
 }
 
-/* Block b's virial: one chain per component, in q order. */
-static void virial_block(const gp_near *nl, int b, double out[6])
-{
-    const double *restrict w0 = nl->w[0], *restrict w1 = nl->w[1], *restrict w2 = nl->w[2];
-    const double *restrict w3 = nl->w[3], *restrict w4 = nl->w[4], *restrict w5 = nl->w[5];
-    const int *restrict qpos = nl->qpos;
-    double v0 = 0.0, v1 = 0.0, v2 = 0.0, v3 = 0.0, v4 = 0.0, v5 = 0.0;
-    for (int e = nl->block[b]; e < nl->block[b + 1]; e++) {
-        const int x = qpos[e];
-        v0 += w0[x];
-        v1 += w1[x];
-        v2 += w2[x];
-        v3 += w3[x];
-        v4 += w4[x];
-        v5 += w5[x];
-    }
-    out[0] = v0, out[1] = v1, out[2] = v2, out[3] = v3, out[4] = v4, out[5] = v5;
-}
-
 /* Cross entries per share of their pass (whole stages of the kernel). */
 enum { CROSS_CHUNK = 1024 };
 
-/* The evaluation on the team of a parallel region, one part per thread. */
+/* Evaluations between two looks at the parts' balance, and the imbalance
+ * (slowest part's time over the mean) that lays the parts out anew. */
+enum { BALANCE_EVALS = 100 };
+#define BALANCE_TOLERANCE 1.08
+
+static double seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The evaluation on the team of a parallel region, one part per thread:
+ * each thread packs its part's particles (which it reads next), the cross
+ * entries are shared out as the threads come (each share is independent),
+ * and each thread's part is timed for the next layout's balance (near.h). */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
                             const gp_pair_args *scatter, gp_pair_kernel kernel)
 {
@@ -128,21 +131,36 @@ static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *re
     for (int t = 0; t < parts; t++)
         for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
             pack_state(p, nl->state, k);
-    /* The cross entries are mostly the first part's (its i), so they are
-     * shared out evenly: they only write records. */
     const int c0 = nl->cross_begin[0], c1 = nl->cross_end[parts - 1];
     const int n_cross_chunks = (c1 - c0 + CROSS_CHUNK - 1) / CROSS_CHUNK;
-#pragma omp for schedule(static)
+#pragma omp for schedule(dynamic, 1)
     for (int b = 0; b < n_cross_chunks; b++)
         kernel(records, c0 + b * CROSS_CHUNK, c0 + (b + 1) * CROSS_CHUNK < c1 ? c0 + (b + 1) * CROSS_CHUNK : c1,
-               NULL);
+               0, 0, NULL);
 #pragma omp for schedule(static, 1)
-    for (int t = 0; t < parts; t++)
+    for (int t = 0; t < parts; t++) {
+        const double start = seconds();
         part_forces(nl, p, scatter, kernel, t);
-    double(*partial)[6] = (double(*)[6])nl->partial;
-#pragma omp for schedule(static)
-    for (int b = 0; b < nl->n_blocks; b++)
-        virial_block(nl, b, partial[b]);
+        nl->part_busy[t] += seconds() - start;
+    }
+}
+
+/* Whether the parts took so unequal times since the layout that the next
+ * evaluation should lay them out anew (a near-list build, which changes no
+ * number). */
+static int unbalanced(gp_near *nl)
+{
+    if (++nl->evals < BALANCE_EVALS)
+        return 0;
+    double slowest = 0.0, mean = 0.0;
+    for (int t = 0; t < nl->parts; t++) {
+        slowest = fmax(slowest, nl->part_busy[t]);
+        mean += nl->part_busy[t] / nl->parts;
+    }
+    if (slowest > BALANCE_TOLERANCE * mean)
+        return 1;
+    nl->evals = BALANCE_EVALS / 2; /* balanced: look again in a while */
+    return 0;
 }
 
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
@@ -177,13 +195,13 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     if (parallel) {
 #pragma omp parallel num_threads(threads)
         parallel_passes(nl, p, &records, &scatter, kernel);
+        nl->relayout = unbalanced(nl);
     } else {
         /* No OpenMP region: its cost, at small sizes. */
         for (int k = 0; k < p->n; k++)
             pack_state(p, nl->state, k);
         zero_forces(p, 0, p->n);
-        for (int b = 0; b < nl->n_blocks; b++)
-            kernel(&scatter, nl->block[b], nl->block[b + 1], partial[b]);
+        kernel(&scatter, 0, nl->n, 0, nl->n_blocks, partial);
     }
     /* The histories go back into the list only when something reads them
      * (gp_contacts_sync); a recording evaluation's readers come at once. */

@@ -310,19 +310,44 @@ static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_s
     (void)x, (void)y, (void)z, (void)wx, (void)wy, (void)wz, (void)fx, (void)fy, (void)fz, (void)tx,      \
         (void)ty, (void)tz, (void)dtfm, (void)dtir
 
-/* Particles per range of the elementwise passes. */
-enum { PASS_CHUNK = 1024 };
+/* Thread t's particles in the passes: its part of the near list when the
+ * list is laid out for these threads (the particles whose forces it
+ * computes, so their data is in its cache, and the parts follow the
+ * threads' speeds: near.h), else an equal share; whole blocks of
+ * GP_ROW_BLOCK either way.  Any split gives the same numbers. */
+static void thread_range(const gp_sim *s, int t, int *i0, int *i1)
+{
+    const gp_near *nl = &s->contacts.near;
+    const int n = s->p.n, threads = s->threads;
+    if (nl->parts == threads && nl->part_start[threads] == n) {
+        *i0 = nl->part_start[t], *i1 = nl->part_start[t + 1];
+        return;
+    }
+    const long long blocks = (n + GP_ROW_BLOCK - 1) / GP_ROW_BLOCK;
+    const int b0 = (int)(blocks * t / threads), b1 = (int)(blocks * (t + 1) / threads);
+    *i0 = b0 * GP_ROW_BLOCK < n ? b0 * GP_ROW_BLOCK : n;
+    *i1 = b1 * GP_ROW_BLOCK < n ? b1 * GP_ROW_BLOCK : n;
+}
 
-/* Runs range(RANGE_ARGS, pc, ...) over every chunk of the particles. */
-#define FOR_CHUNKS(s, range, pc)                                                                           \
+/* Whether the passes run on s->threads threads. */
+static int passes_parallel(const gp_sim *s)
+{
+    return s->threads > 1 && s->p.n >= GP_PARALLEL_MIN;
+}
+
+/* Runs range(RANGE_ARGS, pc, ...) over every thread's range (thread t takes
+ * iteration t of a static schedule of chunk 1). */
+#define FOR_RANGES(s, range, pc)                                                                           \
     do {                                                                                                   \
-        const int n_ = (s)->p.n, chunks_ = (n_ + PASS_CHUNK - 1) / PASS_CHUNK;                             \
-        if ((s)->threads > 1 && n_ >= GP_PARALLEL_MIN) {                                                   \
-            _Pragma("omp parallel for num_threads((s)->threads) schedule(static)")                        \
-            for (int k_ = 0; k_ < chunks_; k_++)                                                           \
-                range(RANGE_ARGS(s), pc, k_ * PASS_CHUNK, (k_ + 1) * PASS_CHUNK < n_ ? (k_ + 1) * PASS_CHUNK : n_); \
+        if (passes_parallel(s)) {                                                                          \
+            _Pragma("omp parallel for num_threads((s)->threads) schedule(static, 1)")                     \
+            for (int t_ = 0; t_ < (s)->threads; t_++) {                                                    \
+                int i0_, i1_;                                                                              \
+                thread_range(s, t_, &i0_, &i1_);                                                           \
+                range(RANGE_ARGS(s), pc, i0_, i1_);                                                        \
+            }                                                                                              \
         } else {                                                                                           \
-            range(RANGE_ARGS(s), pc, 0, n_); /* no OpenMP region: its cost, at small sizes */              \
+            range(RANGE_ARGS(s), pc, 0, (s)->p.n); /* no OpenMP region: its cost, at small sizes */        \
         }                                                                                                  \
     } while (0)
 
@@ -362,11 +387,11 @@ enum { PASS_CHUNK = 1024 };
     }                                                                                                      \
     static void scale_kick_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                \
     {                                                                                                      \
-        FOR_CHUNKS(s, scale_kick_remap_range_##SUFFIX, pc);                                                \
+        FOR_RANGES(s, scale_kick_remap_range_##SUFFIX, pc);                                                \
     }                                                                                                      \
     static void drift_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                     \
     {                                                                                                      \
-        FOR_CHUNKS(s, drift_remap_range_##SUFFIX, pc);                                                     \
+        FOR_RANGES(s, drift_remap_range_##SUFFIX, pc);                                                     \
     }                                                                                                      \
     /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for                             \
      * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed                             \
@@ -384,10 +409,14 @@ enum { PASS_CHUNK = 1024 };
     static void kick_scale_measure_##SUFFIX(gp_sim *s, const pass_consts *pc)                              \
     {                                                                                                      \
         const int n_blocks = (s->p.n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                           \
-        if (s->threads > 1 && n_blocks > 1) {                                                              \
-            _Pragma("omp parallel for num_threads(s->threads) schedule(static)")                          \
-            for (int b = 0; b < n_blocks; b++)                                                             \
-                kick_scale_block_##SUFFIX(s, pc, b);                                                       \
+        if (passes_parallel(s)) {                                                                          \
+            _Pragma("omp parallel for num_threads(s->threads) schedule(static, 1)")                       \
+            for (int t = 0; t < s->threads; t++) {                                                         \
+                int i0, i1;                                                                                \
+                thread_range(s, t, &i0, &i1);                                                              \
+                for (int b = i0 / GP_KINETIC_BLOCK; b * GP_KINETIC_BLOCK < i1; b++)                        \
+                    kick_scale_block_##SUFFIX(s, pc, b);                                                   \
+            }                                                                                              \
         } else {                                                                                           \
             for (int b = 0; b < n_blocks; b++)                                                             \
                 kick_scale_block_##SUFFIX(s, pc, b);                                                       \

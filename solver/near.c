@@ -31,7 +31,7 @@ static int reserve(gp_near *nl, int need)
                grow((void **)&nl->sx, cap, sizeof(double)) || grow((void **)&nl->sy, cap, sizeof(double)) ||
                grow((void **)&nl->sz, cap, sizeof(double)) || grow((void **)&nl->touch, cap, sizeof(int)) ||
                grow((void **)&nl->fn, cap, sizeof(double)) || grow((void **)&nl->ft, cap, sizeof(double)) ||
-               grow((void **)&nl->ccol, cap, sizeof(int)) || grow((void **)&nl->qpos, cap, sizeof(int)) ||
+               grow((void **)&nl->ccol, cap, sizeof(int)) || grow((void **)&nl->pos, cap, sizeof(int)) ||
                grow((void **)&nl->scratch, cap, sizeof(double));
     for (int k = 0; k < 6; k++)
         fail = fail || grow((void **)&nl->w[k], cap, sizeof(double));
@@ -78,33 +78,116 @@ static void permute_doubles(double *a, const int *pos, int n, double *tmp)
     memcpy(a, tmp, (size_t)n * sizeof(double));
 }
 
-/* Lays the entries (in q order) out for nl->parts parts (near.h).  The
- * parts are equal ranges of particle indices. */
+/* Part boundaries (part_start) at whole virial blocks, where the running
+ * sum of the blocks' weights w (n_blocks of them) first reaches part t's
+ * share of the total, in proportion to the parts' speeds. */
+static void cut_parts(gp_near *nl, int n, const int *w)
+{
+    const int parts = nl->parts > 1 ? nl->parts : 1;
+    long long total = 0;
+    for (int b = 0; b < nl->n_blocks; b++)
+        total += w[b];
+    double speeds = 0.0;
+    for (int t = 0; t < parts; t++)
+        speeds += nl->part_speed[t];
+    nl->part_start[0] = 0;
+    long long sum = 0;
+    double before = 0.0;
+    for (int t = 1, b = 0; t < parts; t++) {
+        before += nl->part_speed[t - 1];
+        const double target = (double)total * before / speeds;
+        while (b < nl->n_blocks && (double)sum + w[b] / 2 < target)
+            sum += w[b++];
+        nl->part_start[t] = b * GP_VIRIAL_ROWS < n ? b * GP_VIRIAL_ROWS : n;
+    }
+    nl->part_start[parts] = n;
+}
+
+/* The parts' speeds for the next layout: their internal entries per second
+ * of the last layout, normalised to mean 1, averaged with the old. */
+static void measure_speeds(gp_near *nl, int parts)
+{
+    double rate[GP_NEAR_MAX_PARTS], mean = 0.0;
+    int timed = nl->evals > 0 && nl->layout_parts == parts;
+    for (int t = 0; t < parts && timed; t++) {
+        rate[t] = (nl->int_end[t] - nl->int_begin[t]) / nl->part_busy[t];
+        timed = nl->part_busy[t] > 0.0 && rate[t] > 0.0 && isfinite(rate[t]);
+        mean += rate[t] / parts;
+    }
+    for (int t = 0; t < parts; t++) {
+        if (nl->layout_parts != parts || !(nl->part_speed[t] > 0.0))
+            nl->part_speed[t] = 1.0;
+        if (timed)
+            nl->part_speed[t] = 0.5 * (nl->part_speed[t] + rate[t] / mean);
+        nl->part_busy[t] = 0.0;
+    }
+    nl->evals = 0;
+    nl->layout_parts = parts;
+}
+
+/* The parts: whole virial blocks with as many internal entries each as the
+ * blocks allow, since those are what each thread computes alone (the cross
+ * entries are shared out evenly).  Which entries are internal depends on the
+ * cut, so the blocks are first cut by all their entries, then by their
+ * internal entries under that cut.  (block[] is still in q order.) */
+static void choose_parts(gp_near *nl, int n, int *w)
+{
+    const int nb = nl->n_blocks;
+    for (int b = 0; b < nb; b++)
+        w[b] = nl->block[b + 1] - nl->block[b];
+    cut_parts(nl, n, w);
+    memset(w, 0, (size_t)nb * sizeof(int));
+    for (int e = 0, part = 0; e < nl->n; e++) {
+        while (nl->i[e] >= nl->part_start[part + 1])
+            part++;
+        w[nl->i[e] / GP_VIRIAL_ROWS] += nl->j[e] < nl->part_start[part + 1];
+    }
+    cut_parts(nl, n, w);
+}
+
+/* Lays the entries (in q order) out for nl->parts parts (near.h), and sets
+ * each virial block's first internal and first cross entry. */
 static void split(gp_near *nl, int n)
 {
-    const int parts = nl->parts > 1 ? nl->parts : 1, m = nl->n;
-    for (int t = 0; t <= parts; t++)
-        nl->part_start[t] = (int)((long long)n * t / parts);
+    const int parts = nl->parts > 1 ? nl->parts : 1, m = nl->n, nb = nl->n_blocks;
     if (parts == 1) {
+        nl->part_start[0] = 0, nl->part_start[1] = n;
         nl->int_begin[0] = 0, nl->int_end[0] = m, nl->cross_begin[0] = nl->cross_end[0] = m;
+        for (int b = 0; b <= nb; b++)
+            nl->cblock[b] = m;
         return;
     }
-    /* The part of each entry's i and j, walking both in ascending order. */
+    /* The part of each entry's i and j, walking both in ascending order;
+     * cblock[b + 1] counts block b's cross entries for now. */
     int n_int[GP_NEAR_MAX_PARTS] = {0}, n_cross[GP_NEAR_MAX_PARTS] = {0};
-    int *pos = nl->qpos;
+    measure_speeds(nl, parts);
+    choose_parts(nl, n, nl->cblock);
+    int *pos = nl->pos;
+    memset(nl->cblock, 0, ((size_t)nb + 1) * sizeof(int));
     for (int e = 0, part = 0; e < m; e++) {
         while (nl->i[e] >= nl->part_start[part + 1])
             part++;
-        if (nl->j[e] < nl->part_start[part + 1])
+        if (nl->j[e] < nl->part_start[part + 1]) {
             pos[e] = n_int[part]++;
-        else
+        } else {
             pos[e] = -1 - n_cross[part]++;
+            nl->cblock[nl->i[e] / GP_VIRIAL_ROWS + 1]++;
+        }
     }
     int at = 0;
     for (int t = 0; t < parts; t++)
         nl->int_begin[t] = at, at += n_int[t], nl->int_end[t] = at;
     for (int t = 0; t < parts; t++)
         nl->cross_begin[t] = at, at += n_cross[t], nl->cross_end[t] = at;
+    /* The parts are runs of whole blocks, so the internal and the cross
+     * entries are each laid out block after block. */
+    nl->cblock[0] = nl->cross_begin[0];
+    for (int b = 0, q_start = nl->block[0]; b < nb; b++) {
+        const int n_block_cross = nl->cblock[b + 1], q_next = nl->block[b + 1];
+        nl->cblock[b + 1] = nl->cblock[b] + n_block_cross;
+        nl->block[b + 1] = nl->block[b] + (q_next - q_start) - n_block_cross;
+        q_start = q_next;
+    }
     for (int e = 0, part = 0; e < m; e++) {
         while (nl->i[e] >= nl->part_start[part + 1])
             part++;
@@ -137,9 +220,10 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
     nl->valid = 0;
     if (reserve_particles(nl, n) || reserve(nl, c->n_pairs))
         return -1;
-    int n_blocks = (c->n_pairs + GP_VIRIAL_BLOCK - 1) / GP_VIRIAL_BLOCK;
+    const int n_blocks = (n + GP_VIRIAL_ROWS - 1) / GP_VIRIAL_ROWS;
     if (n_blocks + 1 > nl->blocks_cap) {
         if (grow((void **)&nl->block, (size_t)n_blocks + 1, sizeof(int)) ||
+            grow((void **)&nl->cblock, (size_t)n_blocks + 1, sizeof(int)) ||
             grow((void **)&nl->partial, 6 * ((size_t)n_blocks + 1), sizeof(double)))
             return -1;
         nl->blocks_cap = n_blocks + 1;
@@ -152,9 +236,9 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
 
     int t = 0;
     for (int k = 0; k < n; k++) {
+        if (k % GP_VIRIAL_ROWS == 0)
+            nl->block[k / GP_VIRIAL_ROWS] = t;
         for (int q = c->row[k]; q < c->row[k + 1]; q++) {
-            if (q % GP_VIRIAL_BLOCK == 0)
-                nl->block[q / GP_VIRIAL_BLOCK] = t;
             const int j = c->j[q];
             const double *s = shift[c->image[q]];
             const double dx = p->x[k] - (p->x[j] + s[0]);
@@ -191,13 +275,14 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
     memcpy(nl->z0, p->z, (size_t)n * sizeof(double));
     nl->box_at_build = *box;
     nl->builds++;
+    nl->relayout = 0;
     nl->valid = 1;
     return 0;
 }
 
 int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, double contact_cut, int threads)
 {
-    if (!nl->valid || nl->n_particles != p->n)
+    if (!nl->valid || nl->relayout || nl->n_particles != p->n)
         return 1;
     return gp_contacts_displaced(&nl->box_at_build, nl->x0, nl->y0, nl->z0, p, box, nl->cut, contact_cut,
                                  threads);
@@ -206,7 +291,7 @@ int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, d
 void gp_near_free(gp_near *nl)
 {
     void *all[] = {nl->q, nl->i, nl->j, nl->image, nl->sx, nl->sy, nl->sz, nl->touch, nl->fn, nl->ft,
-                   nl->ccol_start, nl->ccol, nl->qpos, nl->scratch, nl->block, nl->partial, nl->x0, nl->y0,
+                   nl->ccol_start, nl->ccol, nl->pos, nl->scratch, nl->block, nl->cblock, nl->partial, nl->x0, nl->y0,
                    nl->z0, nl->state};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);

@@ -14,20 +14,22 @@
  * `parts` ranges of indices, one per thread, and the entries are laid out
  * part by part: first each part's internal entries (i and j both in the
  * part), then each part's cross entries (i in the part, j in a later one),
- * each run in ascending q; qpos maps the q order back to positions, and a
- * transposed index (ccol) lists each particle's cross entries as j in
- * ascending q.  force.c builds each particle's sums from these in the order
- * of q, whatever the parts (see there). */
+ * each run in ascending q, and a transposed index (ccol) lists each
+ * particle's cross entries as j in ascending q.  The parts are whole virial
+ * blocks, balanced by their entries.  force.c builds each particle's sums
+ * and each block's virial from these in the order of q, whatever the parts
+ * (see there). */
 #ifndef GP_NEAR_H
 #define GP_NEAR_H
 
 #include "box.h"
 #include "particles.h"
 
-/* Pairs per block of the virial sum: the blocks are ranges of the
- * neighbour list, not of the near list, so that the sum does not depend on
- * which pairs the near list holds (see force.c). */
-enum { GP_VIRIAL_BLOCK = 16384 };
+/* Rows (first particles) per block of the virial sum (particles.h): the
+ * blocks are the pairs of ranges of particles, not ranges of the near list,
+ * so that the sum depends neither on which pairs the near list holds nor on
+ * the parts, which never split a block (see force.c). */
+enum { GP_VIRIAL_ROWS = GP_ROW_BLOCK };
 
 enum { GP_NEAR_RECORD = 8 };
 
@@ -50,17 +52,28 @@ typedef struct {
                                   (x, y, z), the torque factor n x F_t (x, y, z), 2 unused;
                                   written for the cross entries only */
     double *fn, *ft;           /* |F_n|, |F_t| when the evaluation records */
-    double *w[6];              /* parts > 1: virial terms xx, yy, zz, xy, xz, yz */
-    int *qpos;                 /* parts > 1: position of the e-th entry in q order */
+    double *w[6];              /* the cross entries' virial terms xx, yy, zz, xy, xz, yz */
+    int *pos;                  /* the layout's scratch: new position of each entry */
     int n_particles;
     int parts;                 /* the split the layout is for (set by force.c; 1 until then) */
     int part_start[GP_NEAR_MAX_PARTS + 1];          /* particles of part t: [start[t], start[t+1]) */
     int int_begin[GP_NEAR_MAX_PARTS], int_end[GP_NEAR_MAX_PARTS];     /* internal entries */
     int cross_begin[GP_NEAR_MAX_PARTS], cross_end[GP_NEAR_MAX_PARTS]; /* cross entries */
     int *ccol_start, *ccol;    /* n_particles + 1 starts; cross entries with j == k */
+    /* Load balance (parts > 1): force.c times each part's internal entries,
+     * and each layout gives the parts internal entries in proportion to the
+     * speed their threads showed (cores of one machine can differ, and
+     * virtual ones drift).  It decides only where the work goes: no number
+     * depends on it. */
+    double part_busy[GP_NEAR_MAX_PARTS];  /* seconds in part t's forces since the layout */
+    double part_speed[GP_NEAR_MAX_PARTS]; /* relative speed of part t's thread, mean 1 */
+    int evals;                            /* evaluations timed since the layout */
+    int layout_parts;                     /* the parts the speeds are for */
+    int relayout;                         /* build anew at the next evaluation, to balance */
     double *scratch;           /* one double per entry, for the layout */
     int n_blocks, blocks_cap;
-    int *block;                /* n_blocks + 1: first entry (in q order) of each virial block */
+    int *block;                /* n_blocks + 1: first internal entry of each virial block */
+    int *cblock;               /* n_blocks + 1: first cross entry of each virial block */
     double *partial;           /* 6 per block: the blocks' virial sums */
     double *x0, *y0, *z0;      /* positions at the build */
     double *state;             /* GP_NEAR_STATE doubles per particle: what the kernel reads of

@@ -26,6 +26,12 @@ typedef struct {
  * the numbers do not depend on it. */
 enum { GP_PARALLEL_MIN = 2048 };
 
+/* Particles per block of the blocked sums (the kinetic tensor, stress.h;
+ * the virial, near.h): each block is summed in order, and the blocks in
+ * order, so the sums do not depend on which thread sums which block.  A
+ * thread's share of the particles is whole blocks. */
+enum { GP_ROW_BLOCK = 256 };
+
 /* Allocates n particles, all fields zero.  Returns 0, or -1 if out of memory. */
 int gp_particles_alloc(gp_particles *p, int n);
 void gp_particles_free(gp_particles *p);

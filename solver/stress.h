@@ -8,10 +8,8 @@
 #include "box.h"
 #include "particles.h"
 
-/* Particles per block of the kinetic tensor's sum: blocks are summed in
- * order, each block in particle order, so that the sum does not depend on
- * how many threads compute the blocks. */
-enum { GP_KINETIC_BLOCK = 4096 };
+/* Particles per block of the kinetic tensor's sum (particles.h). */
+enum { GP_KINETIC_BLOCK = GP_ROW_BLOCK };
 
 /* Adds particle i's m v_a v_b + I w_a w_b to t (the order of compute
  * temp/sphere). */

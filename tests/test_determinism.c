@@ -2,14 +2,16 @@
  * on every instruction-set path of the pair kernel (GRANPACK_ISA); a path
  * this CPU lacks is skipped, and said so.
  *
- * The dumps' system is large enough that every blocked sum has at least
- * four blocks (4096 particles per kinetic block, 16384 list pairs per
- * virial block: with two or three, a reduction that groups by thread would
- * still happen to group alike, and this test would miss it),
+ * The dumps' system is large enough that every blocked sum has many
+ * blocks (256 particles per kinetic and per virial block: with two or
+ * three, a reduction that groups by thread would still happen to group
+ * alike, and this test would miss it),
  * the particles are re-sorted at neighbour rebuilds, and pairs come into and
  * out of contact, so that each place where threads or vector lanes could
  * change an order is crossed.  The dumps use kt = 0.7 and the job kt = 1,
- * for both ways the kernel divides by kt. */
+ * for both ways the kernel divides by kt.  Where each thread's share of the
+ * particles ends follows the threads' measured speeds; a third test moves
+ * those ends at every step and requires the same numbers. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -26,6 +28,7 @@
 #include "isa.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
+#include "sim_fixture.h"
 #include "solve_job.h"
 
 static char dir[256];
@@ -171,11 +174,92 @@ static void test_results_are_identical_on_any_thread_count_and_path(void **state
     free(want);
 }
 
+/* Every per-particle number of s, and its box and virial, equal bit for
+ * bit to those of ref. */
+static void assert_same_state(const gp_sim *s, const gp_sim *ref, int step)
+{
+    const gp_particles *p = &s->p, *q = &ref->p;
+    const double *a[] = {p->x, p->y, p->z, p->vx, p->vy, p->vz, p->wx, p->wy, p->wz, p->fx, p->fy, p->fz,
+                         p->tx, p->ty, p->tz};
+    const double *b[] = {q->x, q->y, q->z, q->vx, q->vy, q->vz, q->wx, q->wy, q->wz, q->fx, q->fy, q->fz,
+                         q->tx, q->ty, q->tz};
+    for (size_t k = 0; k < sizeof a / sizeof a[0]; k++)
+        if (memcmp(a[k], b[k], (size_t)p->n * sizeof(double)) != 0) {
+            printf("  step %d: field %zu differs on %d threads\n", step, k, s->threads);
+            fail();
+        }
+    assert_memory_equal(s->box.h, ref->box.h, sizeof s->box.h);
+    assert_memory_equal(s->virial, ref->virial, sizeof s->virial);
+}
+
+/* The threads' shares (the near list's parts) cut anew, at random block
+ * boundaries, before every step of a compressing, re-sorting 5000-sphere
+ * start on 2 and 3 threads: the same numbers as one thread at every step. */
+static void test_moving_the_thread_shares_changes_no_number(void **state)
+{
+    (void)state;
+    enum { N = 5000, STEPS = 60 };
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 21);
+    const double side = cbrt(N * M_PI / 6.0 / 0.55);
+    gp_sim sims[3];
+    for (int k = 0; k < 3; k++) {
+        gp_test_sim_init(&sims[k], N, side, 0.5, 0.3, 0.02);
+        sims[k].keep_order = 0; /* re-sorted at rebuilds, as jobs are */
+        sims[k].threads = k + 1;
+    }
+    for (int i = 0; i < N; i++) {
+        const double v[9] = {side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
+                             0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
+        for (int k = 0; k < 3; k++) {
+            gp_particles *p = &sims[k].p;
+            p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
+            p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        sims[k].barostat_on = 1;
+        gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, N, &sims[k].box);
+        assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
+    }
+    int cuts[STEPS], distinct = 0;
+    for (int step = 0; step < STEPS; step++) {
+        for (int k = 1; k < 3; k++) {
+            gp_near *nl = &sims[k].contacts.near;
+            for (int t = 0; t <= k; t++)
+                nl->part_speed[t] = 0.1 + 3.0 * gsl_rng_uniform(rng);
+            nl->evals = 0; /* these speeds, not measured ones */
+            nl->relayout = 1;
+        }
+        for (int k = 0; k < 3; k++)
+            assert_int_equal(gp_sim_step(&sims[k]), GP_SIM_OK);
+        for (int k = 1; k < 3; k++) {
+            assert_int_equal(sims[k].contacts.near.parts, k + 1);
+            assert_same_state(&sims[k], &sims[0], step);
+        }
+        cuts[step] = sims[1].contacts.near.part_start[1];
+        int seen = 0;
+        for (int e = 0; e < step; e++)
+            seen = seen || cuts[e] == cuts[step];
+        distinct += !seen;
+    }
+    printf("  %d steps, %d different cuts on 2 threads, %ld rebuilds: the same numbers as one thread\n", STEPS,
+           distinct, sims[0].rebuilds);
+    assert_true(distinct >= 10);
+    assert_true(sims[0].rebuilds >= 2);
+    for (int k = 0; k < 3; k++)
+        gp_sim_free(&sims[k]);
+    gsl_rng_free(rng);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dumps_are_identical_on_any_thread_count_and_path),
         cmocka_unit_test(test_results_are_identical_on_any_thread_count_and_path),
+        cmocka_unit_test(test_moving_the_thread_shares_changes_no_number),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

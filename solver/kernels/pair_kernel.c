@@ -313,12 +313,12 @@ variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (
         entries(a, t0, t1, 0, 1, 0, 0, staged, sg, so, sw);
 }
 
-/* The virial terms of a stage, added to the sums in entry order: one chain
- * per component, as a serial loop over the entries would add them. */
-static void add_virial(const double (*restrict sw)[STAGE], int n, double v[6])
+/* Stage entries u0 .. u1 - 1's virial terms, added to the sums in entry
+ * order: one chain per component, as a serial loop over them would add. */
+static void add_virial(const double (*restrict sw)[STAGE], int u0, int u1, double v[6])
 {
     double v0 = v[0], v1 = v[1], v2 = v[2], v3 = v[3], v4 = v[4], v5 = v[5];
-    for (int u = 0; u < n; u++) {
+    for (int u = u0; u < u1; u++) {
         v0 += sw[0][u];
         v1 += sw[1][u];
         v2 += sw[2][u];
@@ -329,41 +329,102 @@ static void add_virial(const double (*restrict sw)[STAGE], int n, double v[6])
     v[0] = v0, v[1] = v1, v[2] = v2, v[3] = v3, v[4] = v4, v[5] = v5;
 }
 
+/* Cross entry x's virial terms (in nl->w), added to the sums. */
+static void add_cross_virial(const gp_near *nl, int x, double v[6])
+{
+    for (int k = 0; k < 6; k++)
+        v[k] += nl->w[k][x];
+}
+
+/* Stage entries u0 .. u1 - 1 (entry s0 + u is stage row u) added in q
+ * order, each after the cross entries *x .. x1 - 1 whose q is smaller: a
+ * block's entries in one chain.  Most runs have none of them in between. */
+static void add_virial_merged(const gp_near *nl, const double (*restrict sw)[STAGE], int s0, int u0, int u1,
+                              int *x, int x1, double v[6])
+{
+    const int *q = nl->q + s0;
+    int c = *x;
+    if (u0 == u1 || c == x1 || nl->q[c] > q[u1 - 1]) {
+        add_virial(sw, u0, u1, v);
+        return;
+    }
+    for (int u = u0; u < u1; u++) {
+        for (; c < x1 && nl->q[c] < q[u]; c++)
+            add_cross_virial(nl, c, v);
+        for (int k = 0; k < 6; k++)
+            v[k] += sw[k][u];
+    }
+    *x = c;
+}
+
+/* The virial blocks' sums (see GP_PAIR_KERNEL): the chain v of block *b,
+ * whose next cross entry is *x, continued over the stage's entries s0 ..
+ * s1 - 1; each block whose internal entries end here is completed with the
+ * rest of its cross entries and stored. */
+static void stage_virial(const gp_near *nl, const double (*restrict sw)[STAGE], int s0, int s1, int *b, int *x,
+                         double v[6], double (*partial)[6])
+{
+    for (int t = s0;;) {
+        const int end = nl->block[*b + 1] < s1 ? nl->block[*b + 1] : s1;
+        add_virial_merged(nl, sw, s0, t - s0, end - s0, x, nl->cblock[*b + 1], v);
+        t = end;
+        if (t < nl->block[*b + 1])
+            return; /* the block goes on in the next stage */
+        for (; *x < nl->cblock[*b + 1]; ++*x)
+            add_cross_virial(nl, *x, v);
+        memcpy(partial[*b], v, 6 * sizeof(double));
+        memset(v, 0, 6 * sizeof(double));
+        ++*b;
+        if (t == s1)
+            return;
+    }
+}
+
 /* The kernel of this object's path: the Makefile compiles this file once per
  * path, with GP_PAIR_KERNEL naming the function and the path's flags.  The
- * entries go in stages of STAGE, whose virial terms stay in this cache-hot
- * buffer and are summed into `virial` (when the range is one block of
- * force.c's virial sum), or else go to the entries' slots of nl->w. */
-void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1, double virial[6])
+ * entries go in stages of STAGE.  With `partial`, the range is the internal
+ * entries of virial blocks b0 .. b1 - 1 (nl->block[b0] .. nl->block[b1]),
+ * whose cross entries' terms are already in nl->w: the stages' terms stay
+ * in this cache-hot buffer, and each block's, with its cross entries', is
+ * summed into partial[b] in q order.  Without, the range is any entries, and
+ * their terms go to their slots of nl->w. */
+void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1, int b0, int b1, double (*partial)[6])
 {
     _Alignas(64) double sw[6][STAGE];
     _Alignas(64) double so[6][STAGE];
-    double v[6] = {0, 0, 0, 0, 0, 0};
 #ifdef __AVX512F__
     _Alignas(64) double sg[STAGE_ROWS][STAGE];
 #endif
+    const gp_near *nl = a->nl;
+    double v[6] = {0, 0, 0, 0, 0, 0};
+    int b = b0, x = partial && b0 < b1 ? nl->cblock[b0] : 0;
     for (int s0 = t0; s0 < t1; s0 += STAGE) {
         const int s1 = s0 + STAGE < t1 ? s0 + STAGE : t1;
 #ifdef __AVX512F__
-        stage_avx512(a->nl, s0, s1 - s0, sg);
+        stage_avx512(nl, s0, s1 - s0, sg);
         variants(a, s0, s1, 1, (const double(*)[STAGE])sg, so, sw);
 #else
         variants(a, s0, s1, 0, NULL, so, sw);
 #endif
         if (a->scatter)
-            scatter(a->nl, a->scatter, (const double(*)[STAGE])so, s0, s1 - s0);
+            scatter(nl, a->scatter, (const double(*)[STAGE])so, s0, s1 - s0);
         else
 #ifdef __AVX512F__
-            unstage_avx512(so, a->nl->f, s0, s1 - s0);
+            unstage_avx512(so, nl->f, s0, s1 - s0);
 #else
-            unstage_plain(so, a->nl->f, s0, s1 - s0);
+            unstage_plain(so, nl->f, s0, s1 - s0);
 #endif
-        if (virial)
-            add_virial((const double(*)[STAGE])sw, s1 - s0, v);
+        if (partial)
+            stage_virial(nl, (const double(*)[STAGE])sw, s0, s1, &b, &x, v, partial);
         else
             for (int k = 0; k < 6; k++)
-                memcpy(a->nl->w[k] + s0, sw[k], (size_t)(s1 - s0) * sizeof(double));
+                memcpy(nl->w[k] + s0, sw[k], (size_t)(s1 - s0) * sizeof(double));
     }
-    if (virial)
-        memcpy(virial, v, sizeof v);
+    /* Blocks with no internal entries left: their cross entries alone. */
+    for (; partial && b < b1; b++) {
+        for (x = nl->cblock[b]; x < nl->cblock[b + 1]; x++)
+            add_cross_virial(nl, x, v);
+        memcpy(partial[b], v, sizeof v);
+        memset(v, 0, sizeof v);
+    }
 }
