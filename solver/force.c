@@ -104,8 +104,9 @@ static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatte
     }
 }
 
-/* Cross entries per share of their pass (whole stages of the kernel). */
-enum { CROSS_CHUNK = 1024 };
+/* Cross entries per share of their pass: one stage of the kernel, so that
+ * the few of a small system are shared out too. */
+enum { CROSS_CHUNK = 128 };
 
 /* Evaluations between two looks at the parts' balance, and the imbalance
  * (slowest part's time over the mean) that lays the parts out anew. */
