@@ -2,7 +2,10 @@
 # granpack-solve's speed by thread count: N = 4000 and 32000 (the packings and
 # step counts of bench-solver.sh: BENCH_STEPS, BENCH_STEPS_32000) at
 # BENCH_THREADS threads (default "1 2"), T threads pinned to cores 0..T-1,
-# interleaved BENCH_REPEATS times (default 3), best loop time kept.  Prints
+# interleaved BENCH_REPEATS times (default 3), best loop time kept.  One
+# thread runs on the first and on the last core alike, and speed(1) is the
+# faster core's: a virtual machine's cores can differ in speed for minutes,
+# and the first core's alone would flatter (or wrong) the threads.  Prints
 # particle-steps/s and the parallel efficiency speed(T) / (T speed(1)).
 # Measures; never fails on speed.
 set -uo pipefail
@@ -12,7 +15,7 @@ STEPS_4000=${BENCH_STEPS:-2000}
 STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}
 REPEATS=${BENCH_REPEATS:-3}
 read -ra threads <<<"${BENCH_THREADS:-1 2}"
-declare -A data steps loop wall
+declare -A data steps loop wall core_loop
 steps[4000]=$STEPS_4000 steps[32000]=$STEPS_32000
 cores=$(nproc 2>/dev/null || echo 1)
 
@@ -37,16 +40,23 @@ echo "timing granpack-solve --threads T on cores 0..T-1, $REPEATS interleaved re
 for ((r = 1; r <= REPEATS; r++)); do
     for n in "${sizes[@]}"; do
         for t in "${use[@]}"; do
-            if gp_time "${data[$n]}" "${steps[$n]}" "0-$((t - 1))" "$t"; then
-                loop[$n,$t]=$(best "${loop[$n,$t]:-}" "$LOOP") wall[$n,$t]=$(best "${wall[$n,$t]:-}" "$WALL")
-                echo "  repeat $r/$REPEATS  N = $n  ${steps[$n]} steps  $t thread(s): loop $LOOP s, whole process $WALL s"
-            fi
+            cpu_sets=("0-$((t - 1))")
+            [ "$t" = 1 ] && cpu_sets=(0)
+            [ "$t" = 1 ] && [ "$cores" -gt 1 ] && cpu_sets+=("$((cores - 1))")
+            for cpus in "${cpu_sets[@]}"; do
+                if gp_time "${data[$n]}" "${steps[$n]}" "$cpus" "$t"; then
+                    loop[$n,$t]=$(best "${loop[$n,$t]:-}" "$LOOP") wall[$n,$t]=$(best "${wall[$n,$t]:-}" "$WALL")
+                    [ "$t" = 1 ] && core_loop[$n,$cpus]=$(best "${core_loop[$n,$cpus]:-}" "$LOOP")
+                    echo "  repeat $r/$REPEATS  N = $n  ${steps[$n]} steps  $t thread(s) on core(s) $cpus: loop $LOOP s, whole process $WALL s"
+                fi
+            done
         done
     done
 done
 
 echo
-echo "granpack-solve by threads, best of $REPEATS (efficiency = speed(T) / (T speed(1)), from the loop time)"
+echo "granpack-solve by threads, best of $REPEATS (efficiency = speed(T) / (T speed(1)), from the loop time;"
+echo "speed(1) is the faster core's)"
 printf '%6s %6s %7s | %8s %16s %10s | %15s\n' N steps threads "loop s" "particle-steps/s" efficiency "whole process s"
 for n in "${sizes[@]}"; do
     for t in "${use[@]}"; do
@@ -56,4 +66,7 @@ for n in "${sizes[@]}"; do
         printf '%6s %6s %7s | %8s %16s %10s | %15s\n' "$n" "${steps[$n]}" "$t" "$(secs "$l")" \
             "$(rate "$n" "${steps[$n]}" "$l")" "$eff" "$(secs "${wall[$n,$t]:-}")"
     done
+    if [ "$cores" -gt 1 ]; then
+        echo "        one thread, best loop: core 0 $(secs "${core_loop[$n,0]:-}") s, core $((cores - 1)) $(secs "${core_loop[$n,$((cores - 1))]:-}") s"
+    fi
 done
