@@ -357,11 +357,13 @@ static void add_virial_merged(const gp_near *nl, const double (*restrict sw)[STA
     *x = c;
 }
 
-/* The virial blocks' sums (see GP_PAIR_KERNEL): the chain v of block *b,
+/* The virial blocks' sums (see GP_PAIR_KERNEL), for a stage that ends a
+ * block or has cross entries (out of line: inlined, it slowed the common
+ * case by a few per cent): the chain v of block *b,
  * whose next cross entry is *x, continued over the stage's entries s0 ..
  * s1 - 1; each block whose internal entries end here is completed with the
  * rest of its cross entries and stored. */
-static void stage_virial(const gp_near *nl, const double (*restrict sw)[STAGE], int s0, int s1, int *b, int *x,
+static __attribute__((noinline)) void stage_virial(const gp_near *nl, const double (*restrict sw)[STAGE], int s0, int s1, int *b, int *x,
                          double v[6], double (*partial)[6])
 {
     for (int t = s0;;) {
@@ -414,7 +416,9 @@ void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1, int b0, int b1, doubl
 #else
             unstage_plain(so, nl->f, s0, s1 - s0);
 #endif
-        if (partial)
+        if (partial && s1 < nl->block[b + 1] && x == nl->cblock[b + 1])
+            add_virial((const double(*)[STAGE])sw, 0, s1 - s0, v); /* inside a block, no cross entries */
+        else if (partial)
             stage_virial(nl, (const double(*)[STAGE])sw, s0, s1, &b, &x, v, partial);
         else
             for (int k = 0; k < 6; k++)
