@@ -43,22 +43,6 @@ gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
     }
 }
 
-static void pack_state(const gp_particles *p, double *restrict st, int k)
-{
-    double *s = st + GP_NEAR_STATE * k;
-    s[GP_ST_X] = p->x[k];
-    s[GP_ST_Y] = p->y[k];
-    s[GP_ST_Z] = p->z[k];
-    s[GP_ST_R] = p->radius[k];
-    s[GP_ST_M] = p->mass[k];
-    s[GP_ST_VX] = p->vx[k];
-    s[GP_ST_VY] = p->vy[k];
-    s[GP_ST_VZ] = p->vz[k];
-    s[GP_ST_WX] = p->wx[k];
-    s[GP_ST_WY] = p->wy[k];
-    s[GP_ST_WZ] = p->wz[k];
-}
-
 static void zero_forces(gp_particles *p, int k0, int k1)
 {
     const size_t bytes = (size_t)(k1 - k0) * sizeof(double);
@@ -121,17 +105,20 @@ static double seconds(void)
 }
 
 /* The evaluation on the team of a parallel region, one part per thread:
- * each thread packs its part's particles (which it reads next), the cross
+ * each thread packs its part's particles unless the step's drift pass did
+ * (the same ranges: integrate.c), the cross
  * entries are shared out as the threads come (each share is independent),
  * and each thread's part is timed for the next layout's balance (near.h). */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
                             const gp_pair_args *scatter, gp_pair_kernel kernel)
 {
     const int parts = nl->parts;
+    if (!nl->state_fresh) {
 #pragma omp for schedule(static, 1)
-    for (int t = 0; t < parts; t++)
-        for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
-            pack_state(p, nl->state, k);
+        for (int t = 0; t < parts; t++)
+            for (int k = nl->part_start[t]; k < nl->part_start[t + 1]; k++)
+                gp_near_pack(p, nl->state, k);
+    }
     const int c0 = nl->cross_begin[0], c1 = nl->cross_end[parts - 1];
     const int n_cross_chunks = (c1 - c0 + CROSS_CHUNK - 1) / CROSS_CHUNK;
 #pragma omp for schedule(dynamic, 1)
@@ -199,11 +186,12 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         nl->relayout = unbalanced(nl);
     } else {
         /* No OpenMP region: its cost, at small sizes. */
-        for (int k = 0; k < p->n; k++)
-            pack_state(p, nl->state, k);
+        for (int k = 0; k < p->n && !nl->state_fresh; k++)
+            gp_near_pack(p, nl->state, k);
         zero_forces(p, 0, p->n);
         kernel(&scatter, 0, nl->n, 0, nl->n_blocks, partial);
     }
+    nl->state_fresh = 0;
     /* The histories go back into the list only when something reads them
      * (gp_contacts_sync); a recording evaluation's readers come at once. */
     nl->dirty = 1;

@@ -136,6 +136,7 @@ gp_sim_status gp_sim_rebuild(gp_sim *s)
         return GP_SIM_NOT_FINITE;
     if (gp_box_flip(&s->box))
         s->flips++;
+    s->contacts.near.state_fresh = 0; /* wrapped and maybe re-sorted below */
     gp_sim_wrap(s);
     if (!s->keep_order && s->contacts.row && sort_particles(s))
         return GP_SIM_NOMEM;
@@ -243,6 +244,9 @@ typedef struct {
     double g0, g1, g2, dthalf, e3, e4, e5, dtv;
     double olo0, olo1, olo2, oi0, oi1, oi2, oi3, oi4, oi5;
     double nlo0, nlo1, nlo2, nh0, nh1, nh2, nh3, nh4, nh5;
+    /* The drift pass packs the near list's state as it goes (NULL: not). */
+    double *state;
+    const double *radius, *mass;
 } pass_consts;
 
 static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
@@ -250,7 +254,8 @@ static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_s
     *c = (pass_consts){vs->g[0], vs->g[1], vs->g[2], vs->dthalf, vs->e3, vs->e4, vs->e5, s->law.dt,
                        old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
                        old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
-                       s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5]};
+                       s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5],
+                       NULL, s->p.radius, s->p.mass};
 }
 
 #define RANGE_PARAMS                                                                                       \
@@ -329,6 +334,9 @@ static void thread_range(const gp_sim *s, int t, int *i0, int *i1)
     *i1 = b1 * GP_ROW_BLOCK < n ? b1 * GP_ROW_BLOCK : n;
 }
 
+/* Particles the drift pass moves before it packs them. */
+enum { PACK_RUN = 256 };
+
 /* Whether the passes run on s->threads threads. */
 static int passes_parallel(const gp_sim *s)
 {
@@ -363,16 +371,23 @@ static int passes_parallel(const gp_sim *s)
             REMAP(BARO, i);                                                                                \
         }                                                                                                  \
     }                                                                                                      \
-    /* Steps 6-7: drift, remap. */                                                                         \
+    /* Steps 6-7: drift, remap; and the near list's state packed from the                                \
+     * new positions, a run at a time while they are in cache. */                                          \
     static void drift_remap_range_##SUFFIX(RANGE_PARAMS)                                                   \
     {                                                                                                      \
         CONSTS_LOCALS(pc);                                                                                 \
         UNUSED_RANGE_PARAMS;                                                                               \
-        for (int i = i0; i < i1; i++) {                                                                    \
-            x[i] += c.dtv * vx[i];                                                                         \
-            y[i] += c.dtv * vy[i];                                                                         \
-            z[i] += c.dtv * vz[i];                                                                         \
-            REMAP(BARO, i);                                                                                \
+        for (int r0 = i0; r0 < i1; r0 += PACK_RUN) {                                                       \
+            const int r1 = r0 + PACK_RUN < i1 ? r0 + PACK_RUN : i1;                                        \
+            for (int i = r0; i < r1; i++) {                                                                \
+                x[i] += c.dtv * vx[i];                                                                     \
+                y[i] += c.dtv * vy[i];                                                                     \
+                z[i] += c.dtv * vz[i];                                                                     \
+                REMAP(BARO, i);                                                                            \
+            }                                                                                              \
+            for (int i = r0; i < r1 && c.state; i++)                                                       \
+                gp_near_pack_fields(c.state + GP_NEAR_STATE * i, x[i], y[i], z[i], c.radius[i], c.mass[i], \
+                                    vx[i], vy[i], vz[i], wx[i], wy[i], wz[i]);                             \
         }                                                                                                  \
     }                                                                                                      \
     /* Steps 10-11. */                                                                                     \
@@ -474,7 +489,11 @@ gp_sim_status gp_sim_step(gp_sim *s)
     if (baro)
         gp_barostat_remap_box(b, &s->box, &old);
     pass_consts_set(&pc, s, &vs, &old);
+    gp_near *nl = &s->contacts.near;
+    if (nl->state && nl->n_particles == s->p.n) /* allocated for these particles */
+        pc.state = nl->state;
     pass->drift_remap(s, &pc);                                /* 6, 7 */
+    nl->state_fresh = pc.state != NULL;
     gp_sim_status st = rebuild_if_needed(s);                  /* 8 */
     if (st != GP_SIM_OK)
         return st;

@@ -78,11 +78,28 @@ typedef struct {
     double *x0, *y0, *z0;      /* positions at the build */
     double *state;             /* GP_NEAR_STATE doubles per particle: what the kernel reads of
                                   it, packed so that one particle is two cache lines */
+    int state_fresh;           /* state holds every particle as it is now (packed by the
+                                  step's drift pass): the next evaluation need not pack */
     gp_box box_at_build;
     double cut;
     double meff;               /* m_eff of every pair when all masses are equal, else 0 */
     long builds;
 } gp_near;
+
+/* Packs one particle's fields into its state row s (force.c, and the
+ * step's drift pass, which packs as it moves the particles). */
+static inline void gp_near_pack_fields(double *restrict s, double x, double y, double z, double r, double m,
+                                       double vx, double vy, double vz, double wx, double wy, double wz)
+{
+    s[GP_ST_X] = x, s[GP_ST_Y] = y, s[GP_ST_Z] = z, s[GP_ST_R] = r, s[GP_ST_M] = m;
+    s[GP_ST_VX] = vx, s[GP_ST_VY] = vy, s[GP_ST_VZ] = vz, s[GP_ST_WX] = wx, s[GP_ST_WY] = wy, s[GP_ST_WZ] = wz;
+}
+
+static inline void gp_near_pack(const gp_particles *p, double *restrict state, int k)
+{
+    gp_near_pack_fields(state + GP_NEAR_STATE * k, p->x[k], p->y[k], p->z[k], p->radius[k], p->mass[k], p->vx[k],
+                        p->vy[k], p->vz[k], p->wx[k], p->wy[k], p->wz[k]);
+}
 
 struct gp_contacts_s;
 
