@@ -443,30 +443,24 @@ static void deformation(const gp_box *now, const gp_box *then, double m[3][3])
 }
 
 /* The largest squared non-affine displacement of particles i0 .. i1 - 1
- * since positions x0, y0, z0 in box b0, under the deformation m: restrict
- * parameters and an affine map in locals, so that it vectorises. */
+ * since positions x0, y0, z0 under the map a: restrict parameters and the
+ * map's coefficients in locals, so that it vectorises. */
 static double max_displacement(const double *restrict x, const double *restrict y, const double *restrict z,
                                const double *restrict x0, const double *restrict y0, const double *restrict z0,
-                               const double *a, int i0, int i1)
+                               const double *a_map, int i0, int i1)
 {
-    const double l0 = a[0], l1 = a[1], l2 = a[2], m00 = a[3], m01 = a[4], m02 = a[5], m11 = a[6];
-    const double m12 = a[7], m22 = a[8], n0 = a[9], n1 = a[10], n2 = a[11];
+    double a[12];
+    memcpy(a, a_map, sizeof a);
     double umax2 = 0.0;
 #pragma omp simd reduction(max : umax2)
     for (int i = i0; i < i1; i++) {
-        double d0 = x0[i] - l0, d1 = y0[i] - l1, d2 = z0[i] - l2;
-        double ax = m00 * d0 + m01 * d1 + m02 * d2 + n0;
-        double ay = m11 * d1 + m12 * d2 + n1;
-        double az = m22 * d2 + n2;
-        double ux = x[i] - ax, uy = y[i] - ay, uz = z[i] - az;
-        double u2 = ux * ux + uy * uy + uz * uz;
+        const double u2 = gp_skin_u2(a, x[i], y[i], z[i], x0[i], y0[i], z0[i]);
         umax2 = u2 > umax2 ? u2 : umax2;
     }
     return umax2;
 }
 
-int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, const double *z0,
-                          const gp_particles *p, const gp_box *box, double cut, double contact_cut, int threads)
+void gp_skin_test_set(gp_skin_test *t, const gp_box *b0, const gp_box *box, double cut, double contact_cut)
 {
     double m[3][3], dev = 0.0;
     deformation(box, b0, m);
@@ -478,11 +472,21 @@ int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, 
     /* A pair at distance >= cut at the build is now at least
      * (1 - |M - I|) cut - 2 u_max apart, u the non-affine displacement. */
     double reach = (1.0 - sqrt(dev)) * cut - contact_cut;
-    if (reach <= 0.0)
-        return 1;
     const double a[12] = {b0->lo[0], b0->lo[1], b0->lo[2], m[0][0], m[0][1], m[0][2],
                           m[1][1],   m[1][2],   m[2][2],   box->lo[0], box->lo[1], box->lo[2]};
-    double limit = 0.25 * reach * reach, umax2 = 0.0;
+    memcpy(t->a, a, sizeof a);
+    t->always = !(reach > 0.0);
+    t->limit = 0.25 * reach * reach;
+}
+
+int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, const double *z0,
+                          const gp_particles *p, const gp_box *box, double cut, double contact_cut, int threads)
+{
+    gp_skin_test t;
+    gp_skin_test_set(&t, b0, box, cut, contact_cut);
+    if (t.always)
+        return 1;
+    double umax2 = 0.0;
     const int n = p->n, chunk = 1024, chunks = (n + chunk - 1) / chunk;
     /* A maximum does not depend on the order: any split over threads gives it.
      * On one thread, no OpenMP region at all (entering one costs more than
@@ -490,14 +494,14 @@ int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, 
     if (threads > 1 && n >= GP_PARALLEL_MIN) {
 #pragma omp parallel for num_threads(threads) reduction(max : umax2) schedule(static)
         for (int k = 0; k < chunks; k++) {
-            double u2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, a, k * chunk,
+            double u2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, t.a, k * chunk,
                                          (k + 1) * chunk < n ? (k + 1) * chunk : n);
             umax2 = u2 > umax2 ? u2 : umax2;
         }
     } else {
-        umax2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, a, 0, n);
+        umax2 = max_displacement(p->x, p->y, p->z, x0, y0, z0, t.a, 0, n);
     }
-    return umax2 >= limit;
+    return umax2 >= t.limit;
 }
 
 int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const gp_box *box, int threads)

@@ -83,6 +83,29 @@ int gp_contacts_need_rebuild(const gp_contacts *c, const gp_particles *p, const 
 int gp_contacts_displaced(const gp_box *b0, const double *x0, const double *y0, const double *z0,
                           const gp_particles *p, const gp_box *box, double cut, double contact_cut, int threads);
 
+/* The same test in pieces, for a pass that moves the particles to take it
+ * as it goes (integrate.c): the affine map from b0 to box and the bound, and
+ * each particle's squared non-affine displacement; the list is stale when
+ * `always` is set or the largest of those reaches `limit`. */
+typedef struct {
+    double a[12];
+    double limit;
+    int always;
+} gp_skin_test;
+
+void gp_skin_test_set(gp_skin_test *t, const gp_box *b0, const gp_box *box, double cut, double contact_cut);
+
+static inline double gp_skin_u2(const double *restrict a, double x, double y, double z, double x0, double y0,
+                                double z0)
+{
+    const double d0 = x0 - a[0], d1 = y0 - a[1], d2 = z0 - a[2];
+    const double ax = a[3] * d0 + a[4] * d1 + a[5] * d2 + a[9];
+    const double ay = a[6] * d1 + a[7] * d2 + a[10];
+    const double az = a[8] * d2 + a[11];
+    const double ux = x - ax, uy = y - ay, uz = z - az;
+    return ux * ux + uy * uy + uz * uz;
+}
+
 /* The 27 lattice shifts h n of the image codes, for the current box. */
 void gp_contacts_image_shifts(const gp_box *box, double shift[GP_IMAGE_CODES][3]);
 

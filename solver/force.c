@@ -161,7 +161,9 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         nl->parts = parts; /* another layout of the same entries: built anew */
         nl->valid = 0;
     }
-    if (gp_near_stale(nl, p, box, c->contact_cut, threads) && gp_near_build(nl, c, p, box))
+    const int stale = gp_near_stale(nl, p, box, c->contact_cut, threads);
+    nl->stale_known = 0; /* the drift pass's answer is for this evaluation only */
+    if (stale && gp_near_build(nl, c, p, box))
         return -1;
     double shift[GP_IMAGE_CODES][3];
     gp_contacts_image_shifts(box, shift);

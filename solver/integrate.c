@@ -33,12 +33,15 @@ static int ensure_work(gp_sim *s)
         free(s->dtfm);
         free(s->dtir);
         free(s->kin_part);
+        free(s->skin_part);
         size_t n_blocks = ((size_t)p->n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK + 1;
+        size_t n_rows = ((size_t)p->n + GP_ROW_BLOCK - 1) / GP_ROW_BLOCK + 1;
         s->dtfm = malloc((size_t)p->n * sizeof(double));
         s->dtir = malloc((size_t)p->n * sizeof(double));
         s->kin_part = malloc(6 * n_blocks * sizeof(double));
+        s->skin_part = malloc(2 * n_rows * sizeof(double));
         s->work_n = 0;
-        if (!s->dtfm || !s->dtir || !s->kin_part)
+        if (!s->dtfm || !s->dtir || !s->kin_part || !s->skin_part)
             return -1;
         s->work_n = p->n;
     }
@@ -137,6 +140,7 @@ gp_sim_status gp_sim_rebuild(gp_sim *s)
     if (gp_box_flip(&s->box))
         s->flips++;
     s->contacts.near.state_fresh = 0; /* wrapped and maybe re-sorted below */
+    s->contacts.near.stale_known = 0;
     gp_sim_wrap(s);
     if (!s->keep_order && s->contacts.row && sort_particles(s))
         return GP_SIM_NOMEM;
@@ -160,9 +164,10 @@ static int flip_due(const gp_box *b)
            b->xy >= xmax;
 }
 
-static gp_sim_status rebuild_if_needed(gp_sim *s)
+static gp_sim_status rebuild_if_needed(gp_sim *s, int tested, int list_stale)
 {
-    if (!flip_due(&s->box) && !gp_contacts_need_rebuild(&s->contacts, &s->p, &s->box, s->threads))
+    if (!flip_due(&s->box) &&
+        !(tested ? list_stale : gp_contacts_need_rebuild(&s->contacts, &s->p, &s->box, s->threads)))
         return GP_SIM_OK;
     return gp_sim_rebuild(s);
 }
@@ -244,9 +249,15 @@ typedef struct {
     double g0, g1, g2, dthalf, e3, e4, e5, dtv;
     double olo0, olo1, olo2, oi0, oi1, oi2, oi3, oi4, oi5;
     double nlo0, nlo1, nlo2, nh0, nh1, nh2, nh3, nh4, nh5;
-    /* The drift pass packs the near list's state as it goes (NULL: not). */
+    /* The drift pass packs the near list's state as it goes (NULL: not),
+     * and takes the skin tests of the list and of the near list (maps a,
+     * positions at the builds x0; skin NULL: not), the largest squared
+     * displacement of each run of PACK_RUN into skin[2 run], skin[2 run + 1]. */
     double *state;
     const double *radius, *mass;
+    double *skin;
+    double list_a[12], near_a[12];
+    const double *lx0, *ly0, *lz0, *nx0, *ny0, *nz0;
 } pass_consts;
 
 static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
@@ -255,7 +266,7 @@ static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_s
                        old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
                        old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
                        s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5],
-                       NULL, s->p.radius, s->p.mass};
+                       NULL, s->p.radius, s->p.mass, NULL, {0}, {0}, NULL, NULL, NULL, NULL, NULL, NULL};
 }
 
 #define RANGE_PARAMS                                                                                       \
@@ -334,8 +345,9 @@ static void thread_range(const gp_sim *s, int t, int *i0, int *i1)
     *i1 = b1 * GP_ROW_BLOCK < n ? b1 * GP_ROW_BLOCK : n;
 }
 
-/* Particles the drift pass moves before it packs them. */
-enum { PACK_RUN = 256 };
+/* Particles the drift pass moves before it packs and tests them: a block,
+ * so that each thread's range is whole runs. */
+enum { PACK_RUN = GP_ROW_BLOCK };
 
 /* Whether the passes run on s->threads threads. */
 static int passes_parallel(const gp_sim *s)
@@ -388,6 +400,18 @@ static int passes_parallel(const gp_sim *s)
             for (int i = r0; i < r1 && c.state; i++)                                                       \
                 gp_near_pack_fields(c.state + GP_NEAR_STATE * i, x[i], y[i], z[i], c.radius[i], c.mass[i], \
                                     vx[i], vy[i], vz[i], wx[i], wy[i], wz[i]);                             \
+            if (c.skin) {                                                                                  \
+                double u_list = 0.0, u_near = 0.0;                                                         \
+                _Pragma("omp simd reduction(max : u_list, u_near)")                                        \
+                for (int i = r0; i < r1; i++) {                                                            \
+                    const double ul = gp_skin_u2(c.list_a, x[i], y[i], z[i], c.lx0[i], c.ly0[i], c.lz0[i]); \
+                    const double un = gp_skin_u2(c.near_a, x[i], y[i], z[i], c.nx0[i], c.ny0[i], c.nz0[i]); \
+                    u_list = ul > u_list ? ul : u_list;                                                    \
+                    u_near = un > u_near ? un : u_near;                                                    \
+                }                                                                                          \
+                c.skin[2 * (r0 / PACK_RUN)] = u_list;                                                      \
+                c.skin[2 * (r0 / PACK_RUN) + 1] = u_near;                                                  \
+            }                                                                                              \
         }                                                                                                  \
     }                                                                                                      \
     /* Steps 10-11. */                                                                                     \
@@ -466,6 +490,39 @@ static const step_passes passes[3] = {
     {scale_kick_remap_tri, drift_remap_tri, kick_scale_measure_tri},
 };
 
+/* The skin tests of the list and of the near list, for the drift pass to
+ * take (pass_consts); 0 when it cannot (the lists are not built for these
+ * particles), and the tests are taken apart. */
+static int skin_tests_set(gp_sim *s, pass_consts *pc, gp_skin_test *list, gp_skin_test *near)
+{
+    const gp_contacts *c = &s->contacts;
+    const gp_near *nl = &c->near;
+    if (c->builds == 0 || !nl->valid || nl->relayout || nl->n_particles != s->p.n || !s->skin_part)
+        return 0;
+    gp_skin_test_set(list, &c->box_at_build, &s->box, c->list_cut, c->contact_cut);
+    gp_skin_test_set(near, &nl->box_at_build, &s->box, nl->cut, c->contact_cut);
+    memcpy(pc->list_a, list->a, sizeof list->a);
+    memcpy(pc->near_a, near->a, sizeof near->a);
+    pc->lx0 = s->p.x0, pc->ly0 = s->p.y0, pc->lz0 = s->p.z0;
+    pc->nx0 = nl->x0, pc->ny0 = nl->y0, pc->nz0 = nl->z0;
+    pc->skin = s->skin_part;
+    return 1;
+}
+
+/* The drift pass's skin tests: whether the list must be rebuilt, and the
+ * near list's answer left for the force evaluation (near.h). */
+static int skin_tests_result(gp_sim *s, const gp_skin_test *list, const gp_skin_test *near)
+{
+    const int runs = (s->p.n + PACK_RUN - 1) / PACK_RUN;
+    double u_list = 0.0, u_near = 0.0;
+    for (int r = 0; r < runs; r++) {
+        u_list = fmax(u_list, s->skin_part[2 * r]);
+        u_near = fmax(u_near, s->skin_part[2 * r + 1]);
+    }
+    s->contacts.near.stale_known = near->always || u_near >= near->limit ? 2 : 1;
+    return list->always || u_list >= list->limit;
+}
+
 gp_sim_status gp_sim_step(gp_sim *s)
 {
     gp_barostat *b = &s->baro;
@@ -492,9 +549,12 @@ gp_sim_status gp_sim_step(gp_sim *s)
     gp_near *nl = &s->contacts.near;
     if (nl->state && nl->n_particles == s->p.n) /* allocated for these particles */
         pc.state = nl->state;
+    gp_skin_test list_test, near_test;
+    const int tested = skin_tests_set(s, &pc, &list_test, &near_test);
     pass->drift_remap(s, &pc);                                /* 6, 7 */
     nl->state_fresh = pc.state != NULL;
-    gp_sim_status st = rebuild_if_needed(s);                  /* 8 */
+    const int list_stale = tested && skin_tests_result(s, &list_test, &near_test);
+    gp_sim_status st = rebuild_if_needed(s, tested, list_stale); /* 8 */
     if (st != GP_SIM_OK)
         return st;
     if ((st = compute_forces(s, GP_FORCE_STEP)) != GP_SIM_OK) /* 9 */
@@ -517,7 +577,8 @@ void gp_sim_free(gp_sim *s)
     free(s->dtfm);
     free(s->dtir);
     free(s->kin_part);
-    s->dtfm = s->dtir = s->kin_part = NULL;
+    free(s->skin_part);
+    s->dtfm = s->dtir = s->kin_part = s->skin_part = NULL;
     s->work_n = 0;
     gp_contacts_free(&s->contacts);
     gp_particles_free(&s->p);

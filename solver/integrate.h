@@ -36,6 +36,8 @@ typedef struct {
     int work_n;               /* particles the per-particle factors below are for */
     double *dtfm, *dtir;      /* (dt/2) / m and (dt/2) / I of each particle */
     double *kin_part;         /* 6 per block of GP_KINETIC_BLOCK particles */
+    double *skin_part;        /* 2 per block of GP_ROW_BLOCK particles: the largest squared
+                                 displacements of the drift pass's skin tests (list, near) */
 } gp_sim;
 
 typedef enum {

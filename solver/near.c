@@ -284,6 +284,8 @@ int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, d
 {
     if (!nl->valid || nl->relayout || nl->n_particles != p->n)
         return 1;
+    if (nl->stale_known)
+        return nl->stale_known == 2;
     return gp_contacts_displaced(&nl->box_at_build, nl->x0, nl->y0, nl->z0, p, box, nl->cut, contact_cut,
                                  threads);
 }

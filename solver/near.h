@@ -80,6 +80,8 @@ typedef struct {
                                   it, packed so that one particle is two cache lines */
     int state_fresh;           /* state holds every particle as it is now (packed by the
                                   step's drift pass): the next evaluation need not pack */
+    int stale_known;           /* the drift pass took the skin test: 1 fresh, 2 stale; 0 unknown
+                                  (gp_near_stale takes it) */
     gp_box box_at_build;
     double cut;
     double meff;               /* m_eff of every pair when all masses are equal, else 0 */
