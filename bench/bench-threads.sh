@@ -6,7 +6,9 @@
 # thread runs on the first and on the last core alike, and speed(1) is the
 # faster core's: a virtual machine's cores can differ in speed for minutes,
 # and the first core's alone would flatter (or wrong) the threads.  Prints
-# particle-steps/s and the parallel efficiency speed(T) / (T speed(1)).
+# particle-steps/s and the parallel efficiency speed(T) / (T speed(1)), and
+# on two cores also speed(2) over the two cores' one-thread speeds summed
+# (what two threads could at best do on cores that differ).
 # Measures; never fails on speed.
 set -uo pipefail
 cd "$(dirname "$0")/.." || exit 1
@@ -67,6 +69,11 @@ for n in "${sizes[@]}"; do
             "$(rate "$n" "${steps[$n]}" "$l")" "$eff" "$(secs "${wall[$n,$t]:-}")"
     done
     if [ "$cores" -gt 1 ]; then
-        echo "        one thread, best loop: core 0 $(secs "${core_loop[$n,0]:-}") s, core $((cores - 1)) $(secs "${core_loop[$n,$((cores - 1))]:-}") s"
+        c0=${core_loop[$n,0]:-} c1=${core_loop[$n,$((cores - 1))]:-} l2=${loop[$n,2]:-}
+        echo "        one thread, best loop: core 0 $(secs "$c0") s, core $((cores - 1)) $(secs "$c1") s"
+        if [ "$cores" = 2 ] && [ -n "$l2" ]; then
+            echo "        2 threads against the two cores' speeds summed: $(awk -v a="$c0" -v b="$c1" -v l="$l2" \
+                'BEGIN { if (a == "" || b == "" || l + 0 == 0) print "-"; else printf "%.2f", (1 / l) / (1 / a + 1 / b) }')"
+        fi
     fi
 done
