@@ -68,6 +68,14 @@ def failed(stem, why, made_by):
     return save(stem, {"failed": why, "made_by": made_by})
 
 
+def not_killed(run, stem):
+    """A run killed by a signal (an interrupted validation) is no result:
+    nothing is cached, and the next `make validate` packs it again."""
+    if run.returncode < 0:
+        sys.exit(f"validation: {stem} was killed by signal {-run.returncode}; not cached")
+    return run
+
+
 def digest(code):
     """What a cached packing of `code` was made by: the solver binary, or the
     LAMMPS driver; a rebuilt solver or an edited driver packs again."""
@@ -94,8 +102,8 @@ def pack(work, code, point, seed):
     if code == "granpack":
         with open(stem + ".job.json", "w") as f:
             json.dump(granpack_job(point, seed, data), f)
-        run = subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"],
-                             stderr=subprocess.PIPE, text=True)
+        run = not_killed(subprocess.run([SOLVE, stem + ".job.json", "-o", stem + ".result.json"],
+                                        stderr=subprocess.PIPE, text=True), stem)
         if run.returncode != 0:
             return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed",
                           made_by)
@@ -108,7 +116,7 @@ def pack(work, code, point, seed):
                "--mu", repr(mu), "--pressure", repr(p), "--ke", repr(ke), "--data", data]
         if p_initial is not None:
             cmd += ["--p-initial", repr(p_initial)]
-        run = subprocess.run(cmd, capture_output=True, text=True)
+        run = not_killed(subprocess.run(cmd, capture_output=True, text=True), stem)
         if run.returncode != 0:
             return failed(stem, run.stderr.strip().splitlines()[-1] if run.stderr.strip() else "failed",
                           made_by)
