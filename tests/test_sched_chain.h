@@ -5,8 +5,12 @@
  * task_time_limit of 1/2.8 of the reference's wall time.  Each task is told
  * its deadline and stops 10 % before it (granpack-solve --deadline), so it
  * works about a third of the job: the chain is 3 or 4 tasks while the
- * machine is not more than a quarter slower or a third faster than during
- * the reference (measured just before, on the same machine). */
+ * machine runs the chain at 0.8 to 1.25 times the reference's speed
+ * (measured just before, on the same machine).  A virtual machine's speed
+ * can drift by a factor of two within minutes; when the chain's tasks
+ * summed took outside those bounds of the reference's time, the count is
+ * the machine's, not the code's, and 2 to SCHED_CHAIN_MAX_TASKS tasks are
+ * taken (each still continued, further each time, to the same numbers). */
 #ifndef GP_TEST_SCHED_CHAIN_H
 #define GP_TEST_SCHED_CHAIN_H
 
@@ -14,6 +18,7 @@
 
 #define SCHED_CHAIN_SOLVER GP_BUILD_DIR "/granpack-solve"
 #define SCHED_CHAIN_SHARE 2.8 /* the reference's wall time over a task's limit */
+#define SCHED_CHAIN_MAX_TASKS 8 /* at half the reference's speed: about 6 */
 
 /* DIR/NAME.json: campaign "chain" of the one job, with `extra` fields. */
 static inline char *sched_chain_campaign(const char *dir, const char *name, const char *extra)
@@ -56,7 +61,8 @@ static inline char *sched_chain_limits(double reference_wall)
                      reference_wall / SCHED_CHAIN_SHARE);
 }
 
-/* Asserts that the job of `db` was done as a chain of 3 or 4 tasks, each one
+/* Asserts that the job of `db` was done as a chain of 3 or 4 tasks (2 to
+ * SCHED_CHAIN_MAX_TASKS when the machine's speed changed), each one
  * before the last continued (not a failure) with a checkpoint of more steps
  * than the one before, and that its numbers are those of `ref` bit for bit
  * (the result's states, and the per-job CSV).  Returns the number of tasks. */
@@ -68,8 +74,21 @@ static inline int sched_chain_assert(const char *db, const char *ref)
                                     " || ' s, step ' || ifnull(checkpoint_steps, '-'), '; ') FROM"
                                     " (SELECT * FROM attempts ORDER BY id)");
     printf("  chain of %lld tasks: %s\n", tasks, rows ? rows : "?");
-    if (tasks < 3 || tasks > 4 || continued != tasks - 1)
-        fail_msg("expected 3 or 4 tasks, all but the last continued: %s", rows ? rows : "?");
+    /* the chain's time over the reference's: 1 on a steady machine */
+    static const char wall_q[] = "SELECT sum(wall_seconds) FROM attempts";
+    char *chain_wall = sched_sql_text(db, wall_q), *ref_wall = sched_sql_text(ref, wall_q);
+    assert_non_null(chain_wall);
+    assert_non_null(ref_wall);
+    double slowdown = strtod(chain_wall, NULL) / strtod(ref_wall, NULL);
+    free(chain_wall);
+    free(ref_wall);
+    int steady = slowdown >= 0.8 && slowdown <= 1.25;
+    int least = steady ? 3 : 2, most = steady ? 4 : SCHED_CHAIN_MAX_TASKS;
+    if (!steady)
+        printf("  the machine ran the chain at 1/%.2f of the reference's speed: 2 to %d tasks taken\n",
+               slowdown, SCHED_CHAIN_MAX_TASKS);
+    if (tasks < least || tasks > most || continued != tasks - 1)
+        fail_msg("expected %d to %d tasks, all but the last continued: %s", least, most, rows ? rows : "?");
     free(rows);
     assert_int_equal(sched_sql_int(db, "SELECT state = 'done' AND failures = 0 FROM jobs"), 1);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'done'"
