@@ -43,11 +43,23 @@ gp_pair_kernel gp_pair_kernel_for(gp_isa isa)
     }
 }
 
-static void zero_forces(gp_particles *p, int k0, int k1)
+/* The evaluation adds each particle's force and torque in its line of
+ * nl->sums (near.h), from +0, and copies them out to the particles' arrays
+ * when they are complete. */
+static void zero_sums(gp_near *nl, int k0, int k1)
 {
-    const size_t bytes = (size_t)(k1 - k0) * sizeof(double);
-    memset(p->fx + k0, 0, bytes), memset(p->fy + k0, 0, bytes), memset(p->fz + k0, 0, bytes);
-    memset(p->tx + k0, 0, bytes), memset(p->ty + k0, 0, bytes), memset(p->tz + k0, 0, bytes);
+    memset(nl->sums + GP_NEAR_SUMS * (size_t)k0, 0, (size_t)(k1 - k0) * GP_NEAR_SUMS * sizeof(double));
+}
+
+static void copy_out_sums(const gp_near *nl, gp_particles *p, int k0, int k1)
+{
+    const double *restrict sums = nl->sums;
+    double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
+    double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
+    for (int k = k0; k < k1; k++) {
+        const double *s = sums + GP_NEAR_SUMS * (size_t)k;
+        fx[k] = s[0], fy[k] = s[1], fz[k] = s[2], tx[k] = s[3], ty[k] = s[4], tz[k] = s[5];
+    }
 }
 
 /* Part t's particles' forces: the cross entries where they are j, their
@@ -59,19 +71,19 @@ static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatte
 {
     const int k0 = nl->part_start[t], k1 = nl->part_start[t + 1];
     const double *restrict f = nl->f;
-    double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
-    double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-    zero_forces(p, k0, k1);
+    double *restrict sums = nl->sums;
+    zero_sums(nl, k0, k1);
     for (int k = k0; k < k1; k++) {
         const double rk = p->radius[k];
+        double *s = sums + GP_NEAR_SUMS * (size_t)k;
         for (int m = nl->ccol_start[k]; m < nl->ccol_start[k + 1]; m++) {
             const double *fe = f + GP_NEAR_RECORD * nl->ccol[m];
-            fx[k] -= fe[0];
-            fy[k] -= fe[1];
-            fz[k] -= fe[2];
-            tx[k] -= rk * fe[3];
-            ty[k] -= rk * fe[4];
-            tz[k] -= rk * fe[5];
+            s[0] -= fe[0];
+            s[1] -= fe[1];
+            s[2] -= fe[2];
+            s[3] -= rk * fe[3];
+            s[4] -= rk * fe[4];
+            s[5] -= rk * fe[5];
         }
     }
     const int b0 = k0 / GP_VIRIAL_ROWS, b1 = (k1 + GP_VIRIAL_ROWS - 1) / GP_VIRIAL_ROWS;
@@ -79,13 +91,15 @@ static void part_forces(gp_near *nl, gp_particles *p, const gp_pair_args *scatte
     for (int x = nl->cross_begin[t]; x < nl->cross_end[t]; x++) {
         const int i = nl->i[x];
         const double *fe = f + GP_NEAR_RECORD * x, ri = p->radius[i];
-        fx[i] += fe[0];
-        fy[i] += fe[1];
-        fz[i] += fe[2];
-        tx[i] -= ri * fe[3];
-        ty[i] -= ri * fe[4];
-        tz[i] -= ri * fe[5];
+        double *s = sums + GP_NEAR_SUMS * (size_t)i;
+        s[0] += fe[0];
+        s[1] += fe[1];
+        s[2] += fe[2];
+        s[3] -= ri * fe[3];
+        s[4] -= ri * fe[4];
+        s[5] -= ri * fe[5];
     }
+    copy_out_sums(nl, p, k0, k1);
 }
 
 /* Cross entries per share of their pass: one stage of the kernel, so that
@@ -190,8 +204,9 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         /* No OpenMP region: its cost, at small sizes. */
         for (int k = 0; k < p->n && !nl->state_fresh; k++)
             gp_near_pack(p, nl->state, k);
-        zero_forces(p, 0, p->n);
+        zero_sums(nl, 0, p->n);
         kernel(&scatter, 0, nl->n, 0, nl->n_blocks, partial);
+        copy_out_sums(nl, p, 0, p->n);
     }
     nl->state_fresh = 0;
     /* The histories go back into the list only when something reads them

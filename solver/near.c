@@ -59,6 +59,11 @@ static int reserve_particles(gp_near *nl, int n)
     if (posix_memalign((void **)&nl->state, 64, m * GP_NEAR_STATE * sizeof(double)))
         return -1;
     memset(nl->state, 0, m * GP_NEAR_STATE * sizeof(double)); /* the padding stays 0 */
+    free(nl->sums);
+    nl->sums = NULL;
+    if (posix_memalign((void **)&nl->sums, 64, m * GP_NEAR_SUMS * sizeof(double)))
+        return -1;
+    memset(nl->sums, 0, m * GP_NEAR_SUMS * sizeof(double));
     nl->n_particles = n;
     return 0;
 }
@@ -294,7 +299,7 @@ void gp_near_free(gp_near *nl)
 {
     void *all[] = {nl->q, nl->i, nl->j, nl->image, nl->sx, nl->sy, nl->sz, nl->touch, nl->fn, nl->ft,
                    nl->ccol_start, nl->ccol, nl->pos, nl->scratch, nl->block, nl->cblock, nl->partial, nl->x0, nl->y0,
-                   nl->z0, nl->state};
+                   nl->z0, nl->state, nl->sums};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);
     free(nl->f);

@@ -33,6 +33,10 @@ enum { GP_VIRIAL_ROWS = GP_ROW_BLOCK };
 
 enum { GP_NEAR_RECORD = 8 };
 
+/* Doubles per particle in the sums the evaluation adds its forces to: F
+ * (x, y, z), the torque (x, y, z), 2 unused; one cache line per particle. */
+enum { GP_NEAR_SUMS = 8 };
+
 /* Parts at most (the solver's thread limit). */
 enum { GP_NEAR_MAX_PARTS = 256 };
 
@@ -78,6 +82,9 @@ typedef struct {
     double *x0, *y0, *z0;      /* positions at the build */
     double *state;             /* GP_NEAR_STATE doubles per particle: what the kernel reads of
                                   it, packed so that one particle is two cache lines */
+    double *sums;              /* GP_NEAR_SUMS doubles per particle: its force and torque while
+                                  the evaluation adds to them, in one cache line where the
+                                  particles' six arrays take six (force.c copies them out) */
     int state_fresh;           /* state holds every particle as it is now (packed by the
                                   step's drift pass): the next evaluation need not pack */
     int stale_known;           /* the drift pass took the skin test: 1 fresh, 2 stale; 0 unknown

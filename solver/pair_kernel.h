@@ -22,8 +22,9 @@ typedef struct {
     const double (*shift)[3];  /* GP_IMAGE_CODES lattice shifts */
     double meff;               /* m_eff of every pair when all masses are equal, else 0 */
     int shear_update, record;
-    gp_particles *scatter;     /* one thread: add F and tau straight to these (zeroed before),
-                                  else NULL: into the entries' records, for the gather */
+    gp_particles *scatter;     /* add F and tau to nl->sums (zeroed before), with these
+                                  particles' radii; else NULL: into the entries' records,
+                                  for the gather */
 } gp_pair_args;
 
 typedef void (*gp_pair_kernel)(const gp_pair_args *a, int t0, int t1, int b0, int b1, double (*partial)[6]);

@@ -256,36 +256,71 @@ static void unstage_plain(double (*restrict so)[STAGE], double *restrict fr, int
 }
 #endif
 
-/* The stage's forces and torques added straight to its particles, entry by
- * entry in entry order: F to i and -F to j, tau = -R (n x F_t) to both, the
- * operations and order force.c's sums are defined by.  Threads may scatter
- * at once only entries of disjoint particles (force.c's parts). */
-static void scatter(const gp_near *nl, gp_particles *restrict p, const double (*restrict so)[STAGE], int t0,
+/* The stage's forces and torques added to its particles' sums (nl->sums),
+ * entry by entry in entry order: F to i and -F to j, tau = -R (n x F_t) to
+ * both, the operations and order force.c's sums are defined by.  Threads
+ * may scatter at once only entries of disjoint particles (force.c's parts).
+ * A particle's sums are one cache line, so an entry writes two lines where
+ * the particles' six arrays took twelve. */
+#ifdef __AVX512F__
+/* An entry's six terms as one vector, from the stage's rows by the
+ * transposes, and added to each particle's line at once: i's line minus
+ * (-1, -1, -1, R_i, R_i, R_i) times (F, n x F_t), j's minus (1, 1, 1, R_j,
+ * R_j, R_j) times them.  a - (-1 f) is a + f exactly, and 1 f is f, so each
+ * lane does the very operations of the scalar loop below. */
+static void scatter(const gp_near *nl, const double *restrict radius, const double (*restrict so)[STAGE], int t0,
                     int n)
 {
     const int *ei = nl->i + t0, *ej = nl->j + t0;
-    double *restrict fx = p->fx, *restrict fy = p->fy, *restrict fz = p->fz;
-    double *restrict tx = p->tx, *restrict ty = p->ty, *restrict tz = p->tz;
-    const double *restrict radius = p->radius;
+    double *restrict sums = nl->sums;
+    const __mmask8 torque = 0x38;
+    const __m512d minus = _mm512_set_pd(0, 0, 0, 0, 0, -1.0, -1.0, -1.0);
+    const __m512d plus = _mm512_set_pd(0, 0, 0, 0, 0, 1.0, 1.0, 1.0);
+    int u = 0;
+    for (; u + 8 <= n; u += 8) {
+        __m512d r[8];
+        for (int k = 0; k < 6; k++)
+            r[k] = _mm512_load_pd(&so[k][u]);
+        r[6] = r[7] = _mm512_setzero_pd();
+        transpose8(r);
+        for (int l = 0; l < 8; l++) {
+            const int i = ei[u + l], j = ej[u + l];
+            const __m512d ci = _mm512_mask_blend_pd(torque, minus, _mm512_set1_pd(radius[i]));
+            const __m512d cj = _mm512_mask_blend_pd(torque, plus, _mm512_set1_pd(radius[j]));
+            double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
+            _mm512_store_pd(si, _mm512_sub_pd(_mm512_load_pd(si), _mm512_mul_pd(ci, r[l])));
+            _mm512_store_pd(sj, _mm512_sub_pd(_mm512_load_pd(sj), _mm512_mul_pd(cj, r[l])));
+        }
+    }
+    for (; u < n; u++) {
+        const int i = ei[u], j = ej[u];
+        double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
+        const double ri = radius[i], rj = radius[j];
+        si[0] += so[0][u], si[1] += so[1][u], si[2] += so[2][u];
+        si[3] -= ri * so[3][u], si[4] -= ri * so[4][u], si[5] -= ri * so[5][u];
+        sj[0] -= so[0][u], sj[1] -= so[1][u], sj[2] -= so[2][u];
+        sj[3] -= rj * so[3][u], sj[4] -= rj * so[4][u], sj[5] -= rj * so[5][u];
+    }
+}
+#else
+static void scatter(const gp_near *nl, const double *restrict radius, const double (*restrict so)[STAGE], int t0,
+                    int n)
+{
+    const int *ei = nl->i + t0, *ej = nl->j + t0;
+    double *restrict sums = nl->sums;
     for (int u = 0; u < n; u++) {
         const int i = ei[u], j = ej[u];
+        double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
         const double f0 = so[0][u], f1 = so[1][u], f2 = so[2][u];
         const double c0 = so[3][u], c1 = so[4][u], c2 = so[5][u];
         const double ri = radius[i], rj = radius[j];
-        fx[i] += f0;
-        fy[i] += f1;
-        fz[i] += f2;
-        tx[i] -= ri * c0;
-        ty[i] -= ri * c1;
-        tz[i] -= ri * c2;
-        fx[j] -= f0;
-        fy[j] -= f1;
-        fz[j] -= f2;
-        tx[j] -= rj * c0;
-        ty[j] -= rj * c1;
-        tz[j] -= rj * c2;
+        si[0] += f0, si[1] += f1, si[2] += f2;
+        si[3] -= ri * c0, si[4] -= ri * c1, si[5] -= ri * c2;
+        sj[0] -= f0, sj[1] -= f1, sj[2] -= f2;
+        sj[3] -= rj * c0, sj[4] -= rj * c1, sj[5] -= rj * c2;
     }
 }
+#endif
 
 static inline __attribute__((always_inline)) void
 variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE],
@@ -409,7 +444,7 @@ void GP_PAIR_KERNEL(const gp_pair_args *a, int t0, int t1, int b0, int b1, doubl
         variants(a, s0, s1, 0, NULL, so, sw);
 #endif
         if (a->scatter)
-            scatter(nl, a->scatter, (const double(*)[STAGE])so, s0, s1 - s0);
+            scatter(nl, a->scatter->radius, (const double(*)[STAGE])so, s0, s1 - s0);
         else
 #ifdef __AVX512F__
             unstage_avx512(so, nl->f, s0, s1 - s0);
