@@ -52,15 +52,18 @@ TEST_TOOLS  = $(patsubst tests/tools/%.c,$(B)/tests/tools/%,$(wildcard tests/too
 BENCH_SRC   = $(wildcard bench/*.c)
 BENCH_BINS  = $(patsubst bench/%.c,$(B)/bench/%,$(BENCH_SRC))
 
-# The pair kernel, once per instruction-set path (solver/isa.h); the gather
-# tuning is on because GCC's generic tuning avoids gathers.
+# The pair kernel and the step's passes, once per instruction-set path
+# (solver/isa.h); the gather tuning is on because GCC's generic tuning
+# avoids gathers.
 KERNEL_SRC  = solver/kernels/pair_kernel.c
+PASSES_SRC  = solver/kernels/step_passes.c
 KERNEL_PATHS = scalar avx2 avx512
 KERNEL_FLAGS_scalar = -fno-tree-vectorize
 KERNEL_FLAGS_avx2   = -mavx2 -fno-trapping-math -mtune-ctrl=use_gather_4parts,use_gather
 KERNEL_FLAGS_avx512 = -mavx512f -mavx512vl -mavx512dq -mprefer-vector-width=512 -fno-trapping-math \
                       -mtune-ctrl=use_gather_2parts,use_gather_4parts,use_gather
-KERNEL_OBJ  = $(patsubst %,$(B)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS))
+KERNEL_OBJ  = $(patsubst %,$(B)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS)) \
+              $(patsubst %,$(B)/solver/kernels/step_passes_%.o,$(KERNEL_PATHS))
 
 SOLVER_OBJ = $(patsubst %.c,$(B)/%.o,$(SOLVER_SRC)) $(KERNEL_OBJ)
 SCHED_OBJ  = $(patsubst %.c,$(B)/%.o,$(SCHED_SRC))
@@ -88,6 +91,10 @@ $(B)/solver/kernels/%.d: ;
 $(B)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
+
+$(B)/solver/kernels/step_passes_%.o: $(PASSES_SRC)
+	@mkdir -p $(dir $@)
+	$(CC) $(ALL_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
 
 $(B)/gen/gp_revision.h: FORCE
 	$(call revision_header,$(CFLAGS) $(MUST))
@@ -199,7 +206,8 @@ FUZZ_ALL_CFLAGS = $(STD) -Wall -Wextra -Wno-unknown-pragmas -Wno-source-uses-ope
 FUZZ_KERNEL_FLAGS_scalar = -fno-vectorize -fno-slp-vectorize
 FUZZ_KERNEL_FLAGS_avx2   = -mavx2
 FUZZ_KERNEL_FLAGS_avx512 = -mavx512f -mavx512vl -mavx512dq
-FUZZ_SOLVER_OBJ = $(patsubst %.c,$(F)/%.o,$(SOLVER_SRC)) $(patsubst %,$(F)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS))
+FUZZ_SOLVER_OBJ = $(patsubst %.c,$(F)/%.o,$(SOLVER_SRC)) $(patsubst %,$(F)/solver/kernels/pair_kernel_%.o,$(KERNEL_PATHS)) \
+                  $(patsubst %,$(F)/solver/kernels/step_passes_%.o,$(KERNEL_PATHS))
 FUZZ_SCHED_OBJ  = $(patsubst %.c,$(F)/%.o,$(SCHED_SRC))
 FUZZ_BINS       = $(patsubst %,$(F)/fuzz_%,$(FUZZ_TARGETS))
 FUZZ_CKPT_JOBS  = $(sort $(wildcard tests/fuzz/checkpoint-jobs/*.json))
@@ -215,6 +223,10 @@ $(F)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
 	@mkdir -p $(dir $@)
 	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
 	    -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
+$(F)/solver/kernels/step_passes_%.o: $(PASSES_SRC)
+	@mkdir -p $(dir $@)
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
+	    -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
 # The harnesses themselves with -Werror.
 $(F)/tests/fuzz/%.o: tests/fuzz/%.c $(F)/gen/checkpoint_jobs.h
 	@mkdir -p $(dir $@)

@@ -6,6 +6,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "isa.h"
+#include "step_passes.h"
 #include "stress.h"
 
 const char *gp_sim_status_text(gp_sim_status st)
@@ -234,98 +236,17 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
     return st;
 }
 
-/* The time step's passes over the particles.  Each works on ranges of
- * particles through functions whose arrays are restrict parameters (which
- * the compiler trusts; pointers captured by an OpenMP region it does not),
- * one function for each combination of barostat and triclinic scaling with
- * the flags as literals, so that the loops have no branch and vectorise.
- * Every pass is elementwise, so any split over threads gives the same bits;
- * the kinetic tensor is summed per block, in particle order. */
+/* The time step's passes over the particles are step_passes.h's, of the
+ * path in use; here they are run over the threads' ranges. */
 
-/* The scalars of a pass: barostat scaling, time step, and the boxes of a
- * remap (from `old` to `now`, in the operations of gp_box_to_frac and
- * gp_box_from_frac). */
-typedef struct {
-    double g0, g1, g2, dthalf, e3, e4, e5, dtv;
-    double olo0, olo1, olo2, oi0, oi1, oi2, oi3, oi4, oi5;
-    double nlo0, nlo1, nlo2, nh0, nh1, nh2, nh3, nh4, nh5;
-    /* The drift pass packs the near list's state as it goes (NULL: not),
-     * and takes the skin tests of the list and of the near list (maps a,
-     * positions at the builds x0; skin NULL: not), the largest squared
-     * displacement of each run of PACK_RUN into skin[2 run], skin[2 run + 1]. */
-    double *state;
-    const double *radius, *mass;
-    double *skin;
-    double list_a[12], near_a[12];
-    const double *lx0, *ly0, *lz0, *nx0, *ny0, *nz0;
-} pass_consts;
-
-static void pass_consts_set(pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
+static void pass_consts_set(gp_pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
 {
-    *c = (pass_consts){vs->g[0], vs->g[1], vs->g[2], vs->dthalf, vs->e3, vs->e4, vs->e5, s->law.dt,
+    *c = (gp_pass_consts){vs->g[0], vs->g[1], vs->g[2], vs->dthalf, vs->e3, vs->e4, vs->e5, s->law.dt,
                        old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
                        old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
                        s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5],
                        NULL, s->p.radius, s->p.mass, NULL, {0}, {0}, NULL, NULL, NULL, NULL, NULL, NULL};
 }
-
-#define RANGE_PARAMS                                                                                       \
-    double *restrict x, double *restrict y, double *restrict z, double *restrict vx, double *restrict vy,  \
-        double *restrict vz, double *restrict wx, double *restrict wy, double *restrict wz,                \
-        const double *restrict fx, const double *restrict fy, const double *restrict fz,                   \
-        const double *restrict tx, const double *restrict ty, const double *restrict tz,                   \
-        const double *restrict dtfm, const double *restrict dtir, const pass_consts *pc, int i0, int i1
-
-#define RANGE_ARGS(s)                                                                                      \
-    (s)->p.x, (s)->p.y, (s)->p.z, (s)->p.vx, (s)->p.vy, (s)->p.vz, (s)->p.wx, (s)->p.wy, (s)->p.wz,       \
-        (s)->p.fx, (s)->p.fy, (s)->p.fz, (s)->p.tx, (s)->p.ty, (s)->p.tz, (s)->dtfm, (s)->dtir
-
-#define CONSTS_LOCALS(pc) const pass_consts c = *(pc)
-
-/* v += (dt/2) F/m, w += (dt/2) tau/I, with the factors of ensure_work. */
-#define KICK(i)                                                                                            \
-    do {                                                                                                   \
-        vx[i] += dtfm[i] * fx[i];                                                                          \
-        vy[i] += dtfm[i] * fy[i];                                                                          \
-        vz[i] += dtfm[i] * fz[i];                                                                          \
-        wx[i] += dtir[i] * tx[i];                                                                          \
-        wy[i] += dtir[i] * ty[i];                                                                          \
-        wz[i] += dtir[i] * tz[i];                                                                          \
-    } while (0)
-
-/* The barostat's velocity scaling (barostat.h), in LAMMPS's operations. */
-#define SCALE(BARO, TRI, i)                                                                                \
-    do {                                                                                                   \
-        if (BARO) {                                                                                        \
-            vx[i] *= c.g0;                                                                                 \
-            vy[i] *= c.g1;                                                                                 \
-            vz[i] *= c.g2;                                                                                 \
-            if (TRI) {                                                                                     \
-                vx[i] += -c.dthalf * (vy[i] * c.e5 + vz[i] * c.e4);                                        \
-                vy[i] += -c.dthalf * vz[i] * c.e3;                                                         \
-            }                                                                                              \
-            vx[i] *= c.g0;                                                                                 \
-            vy[i] *= c.g1;                                                                                 \
-            vz[i] *= c.g2;                                                                                 \
-        }                                                                                                  \
-    } while (0)
-
-#define REMAP(BARO, i)                                                                                     \
-    do {                                                                                                   \
-        if (BARO) {                                                                                        \
-            const double d0 = x[i] - c.olo0, d1 = y[i] - c.olo1, d2 = z[i] - c.olo2;                       \
-            const double s0 = c.oi0 * d0 + c.oi5 * d1 + c.oi4 * d2;                                        \
-            const double s1 = c.oi1 * d1 + c.oi3 * d2, s2 = c.oi2 * d2;                                    \
-            x[i] = c.nh0 * s0 + c.nh5 * s1 + c.nh4 * s2 + c.nlo0;                                          \
-            y[i] = c.nh1 * s1 + c.nh3 * s2 + c.nlo1;                                                       \
-            z[i] = c.nh2 * s2 + c.nlo2;                                                                    \
-        }                                                                                                  \
-    } while (0)
-
-#define UNUSED_RANGE_PARAMS                                                                                \
-    (void)x, (void)y, (void)z, (void)wx, (void)wy, (void)wz, (void)fx, (void)fy, (void)fz, (void)tx,      \
-        (void)ty, (void)tz, (void)dtfm, (void)dtir
-
 /* Thread t's particles in the passes: its part of the near list when the
  * list is laid out for these threads (the particles whose forces it
  * computes, so their data is in its cache, and the parts follow the
@@ -344,124 +265,28 @@ static void thread_range(const gp_sim *s, int t, int *i0, int *i1)
     *i0 = b0 * GP_ROW_BLOCK < n ? b0 * GP_ROW_BLOCK : n;
     *i1 = b1 * GP_ROW_BLOCK < n ? b1 * GP_ROW_BLOCK : n;
 }
-
-/* Particles the drift pass moves before it packs and tests them: a block,
- * so that each thread's range is whole runs. */
-enum { PACK_RUN = GP_ROW_BLOCK };
-
 /* Whether the passes run on s->threads threads. */
 static int passes_parallel(const gp_sim *s)
 {
     return s->threads > 1 && s->p.n >= GP_PARALLEL_MIN;
 }
-
-/* Runs range(RANGE_ARGS, pc, ...) over every thread's range (thread t takes
- * iteration t of a static schedule of chunk 1). */
-#define FOR_RANGES(s, range, pc)                                                                           \
-    do {                                                                                                   \
-        if (passes_parallel(s)) {                                                                          \
-            _Pragma("omp parallel for num_threads((s)->threads) schedule(static, 1)")                     \
-            for (int t_ = 0; t_ < (s)->threads; t_++) {                                                    \
-                int i0_, i1_;                                                                              \
-                thread_range(s, t_, &i0_, &i1_);                                                           \
-                range(RANGE_ARGS(s), pc, i0_, i1_);                                                        \
-            }                                                                                              \
-        } else {                                                                                           \
-            range(RANGE_ARGS(s), pc, 0, (s)->p.n); /* no OpenMP region: its cost, at small sizes */        \
-        }                                                                                                  \
-    } while (0)
-
-#define STEP_PASSES(SUFFIX, BARO, TRI)                                                                     \
-    /* Steps 3-5: barostat scaling, kick, remap. */                                                        \
-    static void scale_kick_remap_range_##SUFFIX(RANGE_PARAMS)                                              \
-    {                                                                                                      \
-        CONSTS_LOCALS(pc);                                                                                 \
-        UNUSED_RANGE_PARAMS;                                                                               \
-        for (int i = i0; i < i1; i++) {                                                                    \
-            SCALE(BARO, TRI, i);                                                                           \
-            KICK(i);                                                                                       \
-            REMAP(BARO, i);                                                                                \
-        }                                                                                                  \
-    }                                                                                                      \
-    /* Steps 6-7: drift, remap; and the near list's state packed from the                                \
-     * new positions, a run at a time while they are in cache. */                                          \
-    static void drift_remap_range_##SUFFIX(RANGE_PARAMS)                                                   \
-    {                                                                                                      \
-        CONSTS_LOCALS(pc);                                                                                 \
-        UNUSED_RANGE_PARAMS;                                                                               \
-        for (int r0 = i0; r0 < i1; r0 += PACK_RUN) {                                                       \
-            const int r1 = r0 + PACK_RUN < i1 ? r0 + PACK_RUN : i1;                                        \
-            for (int i = r0; i < r1; i++) {                                                                \
-                x[i] += c.dtv * vx[i];                                                                     \
-                y[i] += c.dtv * vy[i];                                                                     \
-                z[i] += c.dtv * vz[i];                                                                     \
-                REMAP(BARO, i);                                                                            \
-            }                                                                                              \
-            for (int i = r0; i < r1 && c.state; i++)                                                       \
-                gp_near_pack_fields(c.state + GP_NEAR_STATE * i, x[i], y[i], z[i], c.radius[i], c.mass[i], \
-                                    vx[i], vy[i], vz[i], wx[i], wy[i], wz[i]);                             \
-            if (c.skin) {                                                                                  \
-                double u_list = 0.0, u_near = 0.0;                                                         \
-                _Pragma("omp simd reduction(max : u_list, u_near)")                                        \
-                for (int i = r0; i < r1; i++) {                                                            \
-                    const double ul = gp_skin_u2(c.list_a, x[i], y[i], z[i], c.lx0[i], c.ly0[i], c.lz0[i]); \
-                    const double un = gp_skin_u2(c.near_a, x[i], y[i], z[i], c.nx0[i], c.ny0[i], c.nz0[i]); \
-                    u_list = ul > u_list ? ul : u_list;                                                    \
-                    u_near = un > u_near ? un : u_near;                                                    \
-                }                                                                                          \
-                c.skin[2 * (r0 / PACK_RUN)] = u_list;                                                      \
-                c.skin[2 * (r0 / PACK_RUN) + 1] = u_near;                                                  \
-            }                                                                                              \
-        }                                                                                                  \
-    }                                                                                                      \
-    /* Steps 10-11. */                                                                                     \
-    static void kick_scale_range_##SUFFIX(RANGE_PARAMS)                                                    \
-    {                                                                                                      \
-        CONSTS_LOCALS(pc);                                                                                 \
-        UNUSED_RANGE_PARAMS;                                                                               \
-        for (int i = i0; i < i1; i++) {                                                                    \
-            KICK(i);                                                                                       \
-            SCALE(BARO, TRI, i);                                                                           \
-        }                                                                                                  \
-    }                                                                                                      \
-    static void scale_kick_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                \
-    {                                                                                                      \
-        FOR_RANGES(s, scale_kick_remap_range_##SUFFIX, pc);                                                \
-    }                                                                                                      \
-    static void drift_remap_##SUFFIX(gp_sim *s, const pass_consts *pc)                                     \
-    {                                                                                                      \
-        FOR_RANGES(s, drift_remap_range_##SUFFIX, pc);                                                     \
-    }                                                                                                      \
-    /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for                             \
-     * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed                             \
-     * as gp_stress_kinetic_tensor sums them. */                                                          \
-    static void kick_scale_block_##SUFFIX(gp_sim *s, const pass_consts *pc, int b)                         \
-    {                                                                                                      \
-        const int n = s->p.n, i0 = b * GP_KINETIC_BLOCK;                                                   \
-        const int i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;                              \
-        kick_scale_range_##SUFFIX(RANGE_ARGS(s), pc, i0, i1);                                              \
-        double t[6] = {0, 0, 0, 0, 0, 0};                                                                  \
-        for (int i = i0; i < i1; i++)                                                                      \
-            gp_stress_kinetic_add(&s->p, i, t);                                                            \
-        memcpy(((double(*)[6])s->kin_part)[b], t, sizeof t);                                               \
-    }                                                                                                      \
-    static void kick_scale_measure_##SUFFIX(gp_sim *s, const pass_consts *pc)                              \
-    {                                                                                                      \
-        const int n_blocks = (s->p.n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;                           \
-        if (passes_parallel(s)) {                                                                          \
-            _Pragma("omp parallel for num_threads(s->threads) schedule(static, 1)")                       \
-            for (int t = 0; t < s->threads; t++) {                                                         \
-                int i0, i1;                                                                                \
-                thread_range(s, t, &i0, &i1);                                                              \
-                for (int b = i0 / GP_KINETIC_BLOCK; b * GP_KINETIC_BLOCK < i1; b++)                        \
-                    kick_scale_block_##SUFFIX(s, pc, b);                                                   \
-            }                                                                                              \
-        } else {                                                                                           \
-            for (int b = 0; b < n_blocks; b++)                                                             \
-                kick_scale_block_##SUFFIX(s, pc, b);                                                       \
-        }                                                                                                  \
-        sum_kinetic_blocks(s, n_blocks);                                                                   \
+/* Runs the pass over every thread's range (thread t takes iteration t of a
+ * static schedule of chunk 1). */
+static void for_ranges(gp_sim *s, void (*range)(const gp_pass_arrays *, const gp_pass_consts *, int, int),
+                       const gp_pass_consts *pc)
+{
+    const gp_pass_arrays a = {&s->p, s->dtfm, s->dtir};
+    if (passes_parallel(s)) {
+#pragma omp parallel for num_threads(s->threads) schedule(static, 1)
+        for (int t = 0; t < s->threads; t++) {
+            int i0, i1;
+            thread_range(s, t, &i0, &i1);
+            range(&a, pc, i0, i1);
+        }
+    } else {
+        range(&a, pc, 0, s->p.n); /* no OpenMP region: its cost, at small sizes */
     }
+}
 
 static void sum_kinetic_blocks(gp_sim *s, int n_blocks)
 {
@@ -473,27 +298,40 @@ static void sum_kinetic_blocks(gp_sim *s, int n_blocks)
     memcpy(s->kin, sum, sizeof sum);
     s->kin_valid = 1;
 }
+/* Steps 10-11 and the kinetic tensor of the result (for step 12 and for
+ * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed
+ * as gp_stress_kinetic_tensor sums them. */
+static void kick_scale_block(const gp_step_passes *pass, const gp_pass_arrays *a, const gp_pass_consts *pc,
+                             double (*kin)[6], int n, int b)
+{
+    const int i0 = b * GP_KINETIC_BLOCK, i1 = i0 + GP_KINETIC_BLOCK < n ? i0 + GP_KINETIC_BLOCK : n;
+    pass->kick_scale_kinetic(a, pc, i0, i1, kin[b]);
+}
 
-STEP_PASSES(fixed_box, 0, 0)
-STEP_PASSES(ortho, 1, 0)
-STEP_PASSES(tri, 1, 1)
-
-typedef struct {
-    void (*scale_kick_remap)(gp_sim *, const pass_consts *);
-    void (*drift_remap)(gp_sim *, const pass_consts *);
-    void (*kick_scale_measure)(gp_sim *, const pass_consts *);
-} step_passes;
-
-static const step_passes passes[3] = {
-    {scale_kick_remap_fixed_box, drift_remap_fixed_box, kick_scale_measure_fixed_box},
-    {scale_kick_remap_ortho, drift_remap_ortho, kick_scale_measure_ortho},
-    {scale_kick_remap_tri, drift_remap_tri, kick_scale_measure_tri},
-};
+static void kick_scale_measure(gp_sim *s, const gp_step_passes *pass, const gp_pass_consts *pc)
+{
+    const gp_pass_arrays a = {&s->p, s->dtfm, s->dtir};
+    double(*kin)[6] = (double(*)[6])s->kin_part;
+    const int n = s->p.n, n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;
+    if (passes_parallel(s)) {
+#pragma omp parallel for num_threads(s->threads) schedule(static, 1)
+        for (int t = 0; t < s->threads; t++) {
+            int i0, i1;
+            thread_range(s, t, &i0, &i1);
+            for (int b = i0 / GP_KINETIC_BLOCK; b * GP_KINETIC_BLOCK < i1; b++)
+                kick_scale_block(pass, &a, pc, kin, n, b);
+        }
+    } else {
+        for (int b = 0; b < n_blocks; b++)
+            kick_scale_block(pass, &a, pc, kin, n, b);
+    }
+    sum_kinetic_blocks(s, n_blocks);
+}
 
 /* The skin tests of the list and of the near list, for the drift pass to
- * take (pass_consts); 0 when it cannot (the lists are not built for these
+ * take (gp_pass_consts); 0 when it cannot (the lists are not built for these
  * particles), and the tests are taken apart. */
-static int skin_tests_set(gp_sim *s, pass_consts *pc, gp_skin_test *list, gp_skin_test *near)
+static int skin_tests_set(gp_sim *s, gp_pass_consts *pc, gp_skin_test *list, gp_skin_test *near)
 {
     const gp_contacts *c = &s->contacts;
     const gp_near *nl = &c->near;
@@ -513,7 +351,7 @@ static int skin_tests_set(gp_sim *s, pass_consts *pc, gp_skin_test *list, gp_ski
  * near list's answer left for the force evaluation (near.h). */
 static int skin_tests_result(gp_sim *s, const gp_skin_test *list, const gp_skin_test *near)
 {
-    const int runs = (s->p.n + PACK_RUN - 1) / PACK_RUN;
+    const int runs = (s->p.n + GP_PACK_RUN - 1) / GP_PACK_RUN;
     double u_list = 0.0, u_near = 0.0;
     for (int r = 0; r < runs; r++) {
         u_list = fmax(u_list, s->skin_part[2 * r]);
@@ -532,7 +370,7 @@ gp_sim_status gp_sim_step(gp_sim *s)
     if (s->work_n != s->p.n && ensure_work(s))
         return GP_SIM_NOMEM;
 
-    const step_passes *pass = &passes[!baro ? 0 : b->triclinic ? 2 : 1];
+    const gp_step_passes *pass = &gp_step_passes_for(gp_isa_active())[!baro ? 0 : b->triclinic ? 2 : 1];
     if (baro) {
         double kin[6];
         gp_sim_kinetic_tensor(s, kin);
@@ -540,9 +378,9 @@ gp_sim_status gp_sim_step(gp_sim *s)
         gp_barostat_velocity_scaling(b, &vs);
         gp_barostat_remap_box(b, &s->box, &old);
     }
-    pass_consts pc;
+    gp_pass_consts pc;
     pass_consts_set(&pc, s, &vs, &old);
-    pass->scale_kick_remap(s, &pc);                           /* 3, 4, 5 */
+    for_ranges(s, pass->scale_kick_remap, &pc);                 /* 3, 4, 5 */
     if (baro)
         gp_barostat_remap_box(b, &s->box, &old);
     pass_consts_set(&pc, s, &vs, &old);
@@ -551,7 +389,7 @@ gp_sim_status gp_sim_step(gp_sim *s)
         pc.state = nl->state;
     gp_skin_test list_test, near_test;
     const int tested = skin_tests_set(s, &pc, &list_test, &near_test);
-    pass->drift_remap(s, &pc);                                /* 6, 7 */
+    for_ranges(s, pass->drift_remap, &pc);                      /* 6, 7 */
     nl->state_fresh = pc.state != NULL;
     const int list_stale = tested && skin_tests_result(s, &list_test, &near_test);
     gp_sim_status st = rebuild_if_needed(s, tested, list_stale); /* 8 */
@@ -562,7 +400,7 @@ gp_sim_status gp_sim_step(gp_sim *s)
     if (baro)
         gp_barostat_velocity_scaling(b, &vs);
     pass_consts_set(&pc, s, &vs, &old);
-    pass->kick_scale_measure(s, &pc);                         /* 10, 11 */
+    kick_scale_measure(s, pass, &pc);                           /* 10, 11 */
     if (baro)
         gp_barostat_half_kick(b, &s->p, s->kin, s->virial, &s->box); /* 12-13: K, P(n+1); box half-kick */
     s->step++;

@@ -1,6 +1,7 @@
-/* isa.h: the instruction-set paths of the force kernel, chosen at run time.
+/* isa.h: the instruction-set paths of the force kernel and of the step's
+ * passes (pair_kernel.h, step_passes.h), chosen at run time.
  *
- * The default build runs on any x86-64 CPU; the kernel is compiled once per
+ * The default build runs on any x86-64 CPU; both are compiled once per
  * path and the fastest one the CPU has is taken, unless GRANPACK_ISA names
  * one.  Every path does the same IEEE operations in the same order (no
  * contraction into FMA, no reassociation), so they give the same numbers
