@@ -238,15 +238,15 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
 
 /* The time step's passes over the particles are step_passes.h's, of the
  * path in use; here they are run over the threads' ranges. */
-
 static void pass_consts_set(gp_pass_consts *c, const gp_sim *s, const gp_velocity_scaling *vs, const gp_box *old)
 {
     *c = (gp_pass_consts){vs->g[0], vs->g[1], vs->g[2], vs->dthalf, vs->e3, vs->e4, vs->e5, s->law.dt,
-                       old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
-                       old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
-                       s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5],
-                       NULL, s->p.radius, s->p.mass, NULL, {0}, {0}, NULL, NULL, NULL, NULL, NULL, NULL};
+                          old->lo[0], old->lo[1], old->lo[2], old->h_inv[0], old->h_inv[1], old->h_inv[2],
+                          old->h_inv[3], old->h_inv[4], old->h_inv[5], s->box.lo[0], s->box.lo[1], s->box.lo[2],
+                          s->box.h[0], s->box.h[1], s->box.h[2], s->box.h[3], s->box.h[4], s->box.h[5],
+                          NULL, s->p.radius, s->p.mass, NULL, {0}, {0}, NULL, NULL, NULL, NULL, NULL, NULL};
 }
+
 /* Thread t's particles in the passes: its part of the near list when the
  * list is laid out for these threads (the particles whose forces it
  * computes, so their data is in its cache, and the parts follow the
@@ -265,11 +265,13 @@ static void thread_range(const gp_sim *s, int t, int *i0, int *i1)
     *i0 = b0 * GP_ROW_BLOCK < n ? b0 * GP_ROW_BLOCK : n;
     *i1 = b1 * GP_ROW_BLOCK < n ? b1 * GP_ROW_BLOCK : n;
 }
+
 /* Whether the passes run on s->threads threads. */
 static int passes_parallel(const gp_sim *s)
 {
     return s->threads > 1 && s->p.n >= GP_PARALLEL_MIN;
 }
+
 /* Runs the pass over every thread's range (thread t takes iteration t of a
  * static schedule of chunk 1). */
 static void for_ranges(gp_sim *s, void (*range)(const gp_pass_arrays *, const gp_pass_consts *, int, int),
@@ -298,6 +300,7 @@ static void sum_kinetic_blocks(gp_sim *s, int n_blocks)
     memcpy(s->kin, sum, sizeof sum);
     s->kin_valid = 1;
 }
+
 /* Steps 10-11 and the kinetic tensor of the result (for step 12 and for
  * whoever measures the state next), by blocks of GP_KINETIC_BLOCK summed
  * as gp_stress_kinetic_tensor sums them. */
