@@ -291,10 +291,12 @@ static long progress_steps(const char *ckpt)
 }
 
 /* --deadline: each run checkpoints and exits 75 shortly before its deadline
- * (here 1 s: the margin is then a tenth of it), each next run goes on from the
- * checkpoint (the steps of CKPT.progress grow), and the chain ends with the
- * result of an uninterrupted run bit for bit.  One link of the chain is
- * given its deadline by $GRANPACK_DEADLINE (a Unix time) instead. */
+ * (here a fifth of the uninterrupted run's wall time, measured just before:
+ * the margin is then a tenth of it; about four stops on a steady machine,
+ * two or more unless it got more than twice as fast), each next run goes on
+ * from the checkpoint (the steps of CKPT.progress grow), and the chain ends
+ * with the result of an uninterrupted run bit for bit.  One link of the
+ * chain is given its deadline by $GRANPACK_DEADLINE (a Unix time) instead. */
 static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result(void **state)
 {
     (void)state;
@@ -303,10 +305,13 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
                       " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}}";
     cJSON *want, *got = NULL;
     assert_int_equal(solve("deadline_ref", job, &want), 0);
-    char ckpt[512], err[4096];
+    const double wall = cJSON_GetNumberValue(cJSON_GetObjectItem(want, "wall_seconds"));
+    assert_true(wall > 0.0);
+    char ckpt[512], err[4096], seconds[32];
     snprintf(ckpt, sizeof ckpt, "%s/deadline.ckpt", dir);
+    snprintf(seconds, sizeof seconds, "%.3f", wall / 5.0);
     unlink(ckpt);
-    const char *extra[] = {"--checkpoint", ckpt, "--checkpoint-interval", "3600", "--deadline", "1", NULL};
+    const char *extra[] = {"--checkpoint", ckpt, "--checkpoint-interval", "3600", "--deadline", seconds, NULL};
     const char *by_env[] = {"--checkpoint", ckpt, "--checkpoint-interval", "3600", NULL};
     int stops = 0, rc = 75;
     long before = -1;
@@ -315,7 +320,7 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
             char at[64];
             struct timespec now;
             clock_gettime(CLOCK_REALTIME, &now);
-            snprintf(at, sizeof at, "%.3f", (double)now.tv_sec + 1e-9 * (double)now.tv_nsec + 1.0);
+            snprintf(at, sizeof at, "%.3f", (double)now.tv_sec + 1e-9 * (double)now.tv_nsec + wall / 5.0);
             setenv("GRANPACK_DEADLINE", at, 1);
         }
         rc = gp_test_solve(dir, "deadline", job, run == 1 ? by_env : extra, &got, err, sizeof err);
@@ -331,7 +336,7 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
             fail_msg("run %d stopped at step %ld after one that stopped at %ld: %s", run, steps, before, err);
         before = steps;
     }
-    printf("  %d runs stopped at their deadline, then one finished\n", stops);
+    printf("  %d runs stopped at their deadline of %s s, then one finished\n", stops, seconds);
     assert_int_equal(rc, 0);
     assert_true(stops >= 2);
     assert_non_null(got);
