@@ -226,16 +226,23 @@ static void stage_avx512(const gp_near *nl, int t0, int n, double (*restrict sg)
         }
 }
 
+/* Stage entries u .. u + 7's six force rows as one vector each: r[l] is
+ * entry u + l's F (x, y, z), n x F_t (x, y, z), 0, 0. */
+static inline void entry_vectors(const double (*restrict so)[STAGE], int u, __m512d r[8])
+{
+    for (int k = 0; k < 6; k++)
+        r[k] = _mm512_load_pd(&so[k][u]);
+    r[6] = r[7] = _mm512_setzero_pd();
+    transpose8(r);
+}
+
 /* The staged force rows of entries t0 .. t0 + n - 1 into their records. */
 static void unstage_avx512(double (*restrict so)[STAGE], double *restrict fr, int t0, int n)
 {
     int u = 0;
     for (; u + 8 <= n; u += 8) {
         __m512d r[8];
-        for (int k = 0; k < 6; k++)
-            r[k] = _mm512_load_pd(&so[k][u]);
-        r[6] = r[7] = _mm512_setzero_pd();
-        transpose8(r);
+        entry_vectors((const double(*)[STAGE])so, u, r);
         for (int l = 0; l < 8; l++)
             _mm512_store_pd(fr + GP_NEAR_RECORD * (t0 + u + l), r[l]);
     }
@@ -279,10 +286,7 @@ static void scatter(const gp_near *nl, const double *restrict radius, const doub
     int u = 0;
     for (; u + 8 <= n; u += 8) {
         __m512d r[8];
-        for (int k = 0; k < 6; k++)
-            r[k] = _mm512_load_pd(&so[k][u]);
-        r[6] = r[7] = _mm512_setzero_pd();
-        transpose8(r);
+        entry_vectors(so, u, r);
         for (int l = 0; l < 8; l++) {
             const int i = ei[u + l], j = ej[u + l];
             const __m512d ci = _mm512_mask_blend_pd(torque, minus, _mm512_set1_pd(radius[i]));
