@@ -268,22 +268,42 @@ static void unstage_plain(double (*restrict so)[STAGE], double *restrict fr, int
  * both, the operations and order force.c's sums are defined by.  Threads
  * may scatter at once only entries of disjoint particles (force.c's parts).
  * A particle's sums are one cache line, so an entry writes two lines where
- * the particles' six arrays took twelve. */
-#ifdef __AVX512F__
-/* An entry's six terms as one vector, from the stage's rows by the
- * transposes, and added to each particle's line at once: i's line minus
- * (-1, -1, -1, R_i, R_i, R_i) times (F, n x F_t), j's minus (1, 1, 1, R_j,
- * R_j, R_j) times them.  a - (-1 f) is a + f exactly, and 1 f is f, so each
- * lane does the very operations of the scalar loop below. */
+ * the particles' six arrays took twelve.  Stage rows u0 .. n - 1, one at a
+ * time. */
+static void scatter_entries(const gp_near *nl, const double *restrict radius, const double (*restrict so)[STAGE],
+                            int t0, int u0, int n)
+{
+    const int *ei = nl->i + t0, *ej = nl->j + t0;
+    double *restrict sums = nl->sums;
+    for (int u = u0; u < n; u++) {
+        const int i = ei[u], j = ej[u];
+        double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
+        const double f0 = so[0][u], f1 = so[1][u], f2 = so[2][u];
+        const double c0 = so[3][u], c1 = so[4][u], c2 = so[5][u];
+        const double ri = radius[i], rj = radius[j];
+        si[0] += f0, si[1] += f1, si[2] += f2;
+        si[3] -= ri * c0, si[4] -= ri * c1, si[5] -= ri * c2;
+        sj[0] -= f0, sj[1] -= f1, sj[2] -= f2;
+        sj[3] -= rj * c0, sj[4] -= rj * c1, sj[5] -= rj * c2;
+    }
+}
+
+/* All n stage rows.  On the AVX-512 path eight at a time: an entry's six
+ * terms as one vector, from the stage's rows by the transposes, added to
+ * each particle's line at once: i's line minus (-1, -1, -1, R_i, R_i, R_i)
+ * times (F, n x F_t), j's minus (1, 1, 1, R_j, R_j, R_j) times them.
+ * a - (-1 f) is a + f exactly, and 1 f is f, so each lane does the very
+ * operations of scatter_entries. */
 static void scatter(const gp_near *nl, const double *restrict radius, const double (*restrict so)[STAGE], int t0,
                     int n)
 {
+    int u = 0;
+#ifdef __AVX512F__
     const int *ei = nl->i + t0, *ej = nl->j + t0;
     double *restrict sums = nl->sums;
     const __mmask8 torque = 0x38;
     const __m512d minus = _mm512_set_pd(0, 0, 0, 0, 0, -1.0, -1.0, -1.0);
     const __m512d plus = _mm512_set_pd(0, 0, 0, 0, 0, 1.0, 1.0, 1.0);
-    int u = 0;
     for (; u + 8 <= n; u += 8) {
         __m512d r[8];
         entry_vectors(so, u, r);
@@ -296,35 +316,9 @@ static void scatter(const gp_near *nl, const double *restrict radius, const doub
             _mm512_store_pd(sj, _mm512_sub_pd(_mm512_load_pd(sj), _mm512_mul_pd(cj, r[l])));
         }
     }
-    for (; u < n; u++) {
-        const int i = ei[u], j = ej[u];
-        double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
-        const double ri = radius[i], rj = radius[j];
-        si[0] += so[0][u], si[1] += so[1][u], si[2] += so[2][u];
-        si[3] -= ri * so[3][u], si[4] -= ri * so[4][u], si[5] -= ri * so[5][u];
-        sj[0] -= so[0][u], sj[1] -= so[1][u], sj[2] -= so[2][u];
-        sj[3] -= rj * so[3][u], sj[4] -= rj * so[4][u], sj[5] -= rj * so[5][u];
-    }
-}
-#else
-static void scatter(const gp_near *nl, const double *restrict radius, const double (*restrict so)[STAGE], int t0,
-                    int n)
-{
-    const int *ei = nl->i + t0, *ej = nl->j + t0;
-    double *restrict sums = nl->sums;
-    for (int u = 0; u < n; u++) {
-        const int i = ei[u], j = ej[u];
-        double *si = sums + GP_NEAR_SUMS * (size_t)i, *sj = sums + GP_NEAR_SUMS * (size_t)j;
-        const double f0 = so[0][u], f1 = so[1][u], f2 = so[2][u];
-        const double c0 = so[3][u], c1 = so[4][u], c2 = so[5][u];
-        const double ri = radius[i], rj = radius[j];
-        si[0] += f0, si[1] += f1, si[2] += f2;
-        si[3] -= ri * c0, si[4] -= ri * c1, si[5] -= ri * c2;
-        sj[0] -= f0, sj[1] -= f1, sj[2] -= f2;
-        sj[3] -= rj * c0, sj[4] -= rj * c1, sj[5] -= rj * c2;
-    }
-}
 #endif
+    scatter_entries(nl, radius, so, t0, u, n);
+}
 
 static inline __attribute__((always_inline)) void
 variants(const gp_pair_args *a, int t0, int t1, const int staged, const double (*restrict sg)[STAGE],
