@@ -172,7 +172,11 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     const int parallel = threads > 1 && p->n + c->n_pairs >= GP_PARALLEL_MIN;
     const int parts = parallel ? (threads < GP_NEAR_MAX_PARTS ? threads : GP_NEAR_MAX_PARTS) : 1;
     if (nl->parts != parts) {
-        nl->parts = parts; /* another layout of the same entries: built anew */
+        /* Another layout of the same entries: built anew, after the newest
+         * histories, which are the entries', go back into the neighbour list
+         * (gp_contacts_sync does nothing for an invalid list). */
+        gp_contacts_sync(c);
+        nl->parts = parts;
         nl->valid = 0;
     }
     const int stale = gp_near_stale(nl, p, box, c->contact_cut, threads);
