@@ -2,7 +2,9 @@
  * mode (one job JSON in, one result JSON out) and the validation mode
  * (a LAMMPS data file in, dump and thermo out). */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "exit_codes.h"
 #include "isa.h"
@@ -37,11 +39,17 @@ static void usage(FILE *out)
             "with --checkpoint, the run checkpoints and exits 75 a margin before it: 2 %% of\n"
             "the time given, at least 5 s but at most a tenth of it.  --deadline needs --checkpoint;\n"
             "$GRANPACK_DEADLINE is ignored without one.\n"
-            "--threads N (1..256) sets the threads of the time step; without it the job's\n"
-            "\"threads\" field, else $GRANPACK_THREADS, else 1.  An execution setting: the\n"
-            "numbers of a result do not depend on it, the job echo and the checkpoint's job key\n"
-            "leave it out (a checkpoint resumes under any count), and the result records the\n"
-            "count used as \"threads\".\n"
+            "--threads N (1..256, or auto) sets the threads of the time step; without it the\n"
+            "job's \"threads\" field, else $GRANPACK_THREADS, else 1.  auto: one below 2048\n"
+            "particles, else one per 1024 particles, at most 8 and at most the cores this\n"
+            "process may run on.  An execution setting: the numbers of a result do not depend\n"
+            "on it, the job echo and the checkpoint's job key leave it out (a checkpoint\n"
+            "resumes under any count), and the result records the count used as \"threads\".\n"
+            "On T > 1 threads the run times its steps and runs on one thread while that is\n"
+            "faster (other work holds the cores), trying T again now and then; the numbers\n"
+            "are the same either way.  GRANPACK_GOVERNOR=off keeps T throughout.  Unless\n"
+            "OMP_WAIT_POLICY or GOMP_SPINCOUNT is set, waiting threads spin briefly\n"
+            "(GOMP_SPINCOUNT=10000) before they sleep.\n"
             "The force kernel takes the fastest instruction-set path this CPU has (scalar,\n"
             "avx2, avx512; --version names it); GRANPACK_ISA=scalar|avx2|avx512 forces one.\n"
             "Every path gives the same numbers bit for bit.\n\n");
@@ -59,9 +67,29 @@ static void version(void)
     printf(")\n");
 }
 
+/* OpenMP's wait at the step's fork-joins.  libgomp reads it from the
+ * environment as it is loaded, before main, and by default spins about
+ * 300000 times (milliseconds) before it sleeps: on a machine whose cores are
+ * busy, a thread spinning for a descheduled one made two threads up to 90x
+ * slower than one.  Unless the user chose a policy, the program runs itself
+ * again with a spin of GP_SPIN_COUNT, about 0.1-0.4 ms: as fast as the
+ * default on a quiet machine (docs/benchmarks.md), since the step's serial
+ * gaps between regions are shorter, and the governor (governor.h) handles
+ * the rest.  If the exec fails the run goes on with libgomp's default. */
+#define GP_SPIN_COUNT "10000"
+
+static void bound_the_spin(char **argv)
+{
+    if (getenv("OMP_WAIT_POLICY") || getenv("GOMP_SPINCOUNT"))
+        return;
+    if (setenv("GOMP_SPINCOUNT", GP_SPIN_COUNT, 1) == 0)
+        execv("/proc/self/exe", argv);
+}
+
 int main(int argc, char **argv)
 {
     char err[128];
+    bound_the_spin(argv);
     if (gp_isa_check_env(err, sizeof err)) {
         fprintf(stderr, "granpack-solve: %s\n", err);
         return GP_SOLVE_EXIT_BAD_JOB;

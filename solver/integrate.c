@@ -364,7 +364,7 @@ static int skin_tests_result(gp_sim *s, const gp_skin_test *list, const gp_skin_
     return list->always || u_list >= list->limit;
 }
 
-gp_sim_status gp_sim_step(gp_sim *s)
+static gp_sim_status step(gp_sim *s)
 {
     gp_barostat *b = &s->baro;
     const int baro = s->barostat_on;
@@ -411,6 +411,16 @@ gp_sim_status gp_sim_step(gp_sim *s)
     if (baro && !box_is_finite(&s->box))
         return GP_SIM_NOT_FINITE;
     return GP_SIM_OK;
+}
+
+gp_sim_status gp_sim_step(gp_sim *s)
+{
+    if (!s->governor)
+        return step(s);
+    s->threads = gp_governor_step_begin(s->governor, gp_governor_clock());
+    gp_sim_status st = step(s);
+    gp_governor_step_end(s->governor, gp_governor_clock());
+    return st;
 }
 
 void gp_sim_free(gp_sim *s)

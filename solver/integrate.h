@@ -10,6 +10,7 @@
 #include "box.h"
 #include "contacts.h"
 #include "force.h"
+#include "governor.h"
 #include "particles.h"
 
 typedef struct {
@@ -21,6 +22,8 @@ typedef struct {
     int barostat_on;          /* 0: fixed box (validation of the contact law) */
     int threads;              /* threads of the time step (0 or 1: one); results do not
                                  depend on it, bit for bit */
+    gp_governor *governor;    /* when set, it chooses `threads` before each step (governor.h);
+                                 NULL: `threads` as set */
     int keep_order;           /* 1: never sort the particles in space (for code that follows
                                  them by index); 0, the default: sort at every rebuild */
     double skin;              /* Verlet skin of the neighbour list */
@@ -62,7 +65,8 @@ gp_sim_status gp_sim_resetup(gp_sim *s);
  * without advancing histories (a new run's setup). */
 gp_sim_status gp_sim_dilate(gp_sim *s, double factor);
 
-/* One time step n -> n + 1, on s->threads threads. */
+/* One time step n -> n + 1, on s->threads threads (chosen by s->governor
+ * first when there is one). */
 gp_sim_status gp_sim_step(gp_sim *s);
 
 /* The kinetic tensor of the current velocities (stress.h), which the time

@@ -17,6 +17,7 @@
 #include "checkpoint.h"
 #include "exit_codes.h"
 #include "gp_limits.h"
+#include "governor.h"
 #include "initial.h"
 #include "input_file.h"
 #include "isa.h"
@@ -56,14 +57,19 @@ typedef struct {
 } job_args;
 
 /* A thread count from the command line or the environment: a whole number
- * 1..GP_JOB_MAX_THREADS.  Returns 0, or GP_SOLVE_EXIT_BAD_JOB after a one-line message. */
+ * 1..GP_JOB_MAX_THREADS, or "auto" (GP_JOB_THREADS_AUTO).  Returns 0, or
+ * GP_SOLVE_EXIT_BAD_JOB after a one-line message. */
 static int parse_threads(const char *what, const char *v, int *out)
 {
     char *end;
     errno = 0;
+    if (strcmp(v, "auto") == 0) {
+        *out = GP_JOB_THREADS_AUTO;
+        return 0;
+    }
     long n = strtol(v, &end, 10);
     if (end == v || *end || errno || n < 1 || n > GP_JOB_MAX_THREADS) {
-        fprintf(stderr, "granpack-solve: %s: expected a whole number from 1 to %d, got '%s'\n", what,
+        fprintf(stderr, "granpack-solve: %s: expected a whole number from 1 to %d or auto, got '%s'\n", what,
                 GP_JOB_MAX_THREADS, v);
         return GP_SOLVE_EXIT_BAD_JOB;
     }
@@ -156,6 +162,12 @@ static int parse_args(int argc, char **argv, job_args *a)
     const char *env = getenv("GRANPACK_THREADS");
     if (env && *env && parse_threads("GRANPACK_THREADS", env, &a->threads_env))
         return GP_SOLVE_EXIT_BAD_JOB;
+    gp_governor g;
+    char err[128];
+    if (gp_governor_from_env(&g, 2, err, sizeof err) < 0) {
+        fprintf(stderr, "granpack-solve: %s\n", err);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
     return resolve_deadline(a, deadline, t0);
 }
 
@@ -187,13 +199,14 @@ static void arm_deadline(const job_args *a)
 
 /* --threads, else the job's "threads", else $GRANPACK_THREADS, else 1: the
  * most specific setting wins (a scheduler passes --threads for the cores it
- * gave the run). */
+ * gave the run); "auto" by the job's size and this process's cores. */
 static int resolve_threads(const job_args *a, const gp_job *job)
 {
-    return a->threads_option ? a->threads_option
-           : job->threads    ? job->threads
-           : a->threads_env  ? a->threads_env
-                             : 1;
+    int t = a->threads_option ? a->threads_option
+            : job->threads    ? job->threads
+            : a->threads_env  ? a->threads_env
+                              : 1;
+    return t == GP_JOB_THREADS_AUTO ? gp_threads_auto(job->n_particles, gp_cores_available()) : t;
 }
 
 /* Numbers go out with 17 significant digits: cJSON's own printer may drop
@@ -521,7 +534,15 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
     /* This invocation's thread count, fresh or resumed: a checkpoint does not
      * carry one (it resumes under any), so a run never inherits it. */
     s.threads = a->threads;
-    int rc = 0;
+    gp_governor governor;
+    char gerr[128];
+    int rc = 0, governed = gp_governor_from_env(&governor, a->threads, gerr, sizeof gerr);
+    if (governed < 0) { /* checked by parse_args: not reached */
+        fprintf(stderr, "granpack-solve: %s\n", gerr);
+        gp_sim_free(&s);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    s.governor = governed ? &governor : NULL;
     if (job->time_series_path && !(r.series = open_output(job->time_series_path, series_bytes))) {
         output_failed(&out, "output.time_series", job->time_series_path, errno);
         rc = 1;

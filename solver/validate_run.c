@@ -36,7 +36,7 @@ void gp_validate_usage(FILE *out)
             "  dump custom file (id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz)\n"
             "  and a thermo file (step time volume pxx pyy pzz pxy pxz pyz ke lx ly lz xy xz yz);\n"
             "  --write-data writes the final state as a LAMMPS data file; --threads runs the\n"
-            "  step on N threads (the numbers do not depend on it).\n"
+            "  step on N threads, or auto (the numbers do not depend on it).\n"
             "  Defaults: pressure 1e-3, pdamp 2.25, drag 0, dt 0.02, friction 0, kn = kt = 1,\n"
             "  gamma-n = gamma-t = 0.5, skin 0.3, every 1.\n");
 }
@@ -132,6 +132,10 @@ static int parse_options(int argc, char **argv, options *o)
         case 'E': rc = count_option("thermo-every", optarg, 1, &o->thermo_every); break;
         case 'W': o->write_data = optarg; break;
         case 'j':
+            if (strcmp(optarg, "auto") == 0) {
+                o->threads = -1; /* by the particles, once read */
+                break;
+            }
             rc = count_option("threads", optarg, 1, &o->threads);
             if (!rc && o->threads > 256)
                 rc = bad_option("threads", "must be at most 256", optarg);
@@ -171,6 +175,17 @@ static FILE *open_output(const char *path)
     return f;
 }
 
+/* ", governed: 12 % of steps on one thread, 3 changes" when a governor ran. */
+static const char *governed_text(const gp_sim *s, char *buf, size_t len)
+{
+    const gp_governor *g = s->governor;
+    if (!g || g->total_steps == 0)
+        return "";
+    snprintf(buf, len, " (governed: %.0f %% of steps on one thread, %ld changes)",
+             100.0 * (double)g->steps_on_one / (double)g->total_steps, g->changes);
+    return buf;
+}
+
 static int write_outputs(const options *o, const gp_sim *s, FILE *dump, FILE *thermo)
 {
     if (dump && s->step % o->dump_every == 0 && gp_lammps_write_dump_frame(dump, s->step, &s->box, &s->p)) {
@@ -202,6 +217,7 @@ static int run(const options *o, gp_sim *s)
             rc = write_outputs(o, s, dump, thermo);
     }
     clock_gettime(CLOCK_MONOTONIC, &t1);
+    char gov[96];
     double loop = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     double mom[3];
     gp_particles_momentum(&s->p, mom);
@@ -209,12 +225,12 @@ static int run(const options *o, gp_sim *s)
     if (!rc && st == GP_SIM_OK)
         printf("granpack-solve: %ld steps of %d particles in %.3f s (loop), %.4f us/particle-step, "
                "%.4g particle-steps/s; %ld rebuilds, %ld flips, %ld near-list builds (%d entries), "
-               "|momentum| %.2e; %s path, %d threads\n",
+               "|momentum| %.2e; %s path, %d threads%s\n",
                o->steps, s->p.n, loop, o->steps ? 1e6 * loop / ((double)o->steps * s->p.n) : 0.0,
                loop > 0 ? (double)o->steps * s->p.n / loop : 0.0, s->rebuilds, s->flips,
                s->contacts.near.builds, s->contacts.near.n,
                sqrt(mom[0] * mom[0] + mom[1] * mom[1] + mom[2] * mom[2]), gp_isa_name(gp_isa_active()),
-               s->threads > 1 ? s->threads : 1);
+               s->governor ? s->governor->max : s->threads > 1 ? s->threads : 1, governed_text(s, gov, sizeof gov));
     if (st != GP_SIM_OK) {
         fprintf(stderr, "granpack-solve: %s: step %ld: %s\n", o->data, s->step, gp_sim_status_text(st));
         rc = 1;
@@ -246,7 +262,15 @@ int gp_validate_main(int argc, char **argv)
     s.law = (gp_contact_law){o.kn, o.kt, o.gamma_n, o.gamma_t, o.mu, o.dt};
     s.skin = o.skin;
     s.barostat_on = !o.fixed_box;
-    s.threads = (int)o.threads;
+    s.threads = o.threads < 0 ? gp_threads_auto(s.p.n, gp_cores_available()) : (int)o.threads;
+    gp_governor governor;
+    int governed = gp_governor_from_env(&governor, s.threads, err, sizeof err);
+    if (governed < 0) {
+        fprintf(stderr, "granpack-solve: %s\n", err);
+        gp_sim_free(&s);
+        return 2;
+    }
+    s.governor = governed ? &governor : NULL;
     if (s.barostat_on)
         gp_barostat_init(&s.baro, o.stress, o.pressure, o.pdamp, o.drag, o.dt, s.p.n, &s.box);
     rc = run(&o, &s);

@@ -87,6 +87,15 @@ static void run_with_isa(char *const argv[], gp_isa isa)
     assert_int_equal(rc, 0);
 }
 
+/* The thread counts of the dumps' runs; the last changes between 2 and 1
+ * every 7 steps (GRANPACK_GOVERNOR, governor.h), so that granpack-solve's
+ * own switching is compared too. */
+static const struct {
+    int threads;
+    const char *governor;
+} counts[] = {{1, NULL}, {2, NULL}, {3, NULL}, {2, "alternate:7"}};
+enum { N_COUNTS = sizeof counts / sizeof counts[0] };
+
 /* Validation mode: every position, velocity, angular velocity, force and
  * torque of every dumped step, and the thermo rows (box, pressure tensor). */
 static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
@@ -100,7 +109,8 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
     for (int k = 0; k < N_PATHS; k++) {
         if (!usable(paths[k]))
             continue;
-        for (int threads = 1; threads <= 3; threads++) {
+        for (int v = 0; v < N_COUNTS; v++) {
+            const int threads = counts[v].threads;
             char dump[512], thermo[512], nt[16];
             snprintf(dump, sizeof dump, "%s/run.dump", dir);
             snprintf(thermo, sizeof thermo, "%s/run.thermo", dir);
@@ -108,7 +118,10 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
             char *argv[] = {GP_BUILD_DIR "/granpack-solve", "--data", data, "--steps", "100", "--stress", "tri",
                             "--pressure", "1e-2", "--drag", "1", "--friction", "0.3", "--kt", "0.7", "--dump", dump,
                             "--dump-every", "50", "--thermo", thermo, "--threads", nt, NULL};
+            if (counts[v].governor)
+                setenv("GRANPACK_GOVERNOR", counts[v].governor, 1);
             run_with_isa(argv, paths[k]);
+            unsetenv("GRANPACK_GOVERNOR");
             char *d = gp_test_slurp(dump), *t = gp_test_slurp(thermo);
             assert_non_null(d);
             assert_non_null(t);
@@ -116,7 +129,9 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
                 want_dump = d, want_thermo = t;
             } else {
                 if (strcmp(d, want_dump) != 0 || strcmp(t, want_thermo) != 0)
-                    printf("  %s path, %d threads: differs from the first run\n", gp_isa_name(paths[k]), threads);
+                    printf("  %s path, %d threads%s%s: differs from the first run\n", gp_isa_name(paths[k]), threads,
+                           counts[v].governor ? ", GRANPACK_GOVERNOR=" : "",
+                           counts[v].governor ? counts[v].governor : "");
                 assert_string_equal(d, want_dump);
                 assert_string_equal(t, want_thermo);
                 free(d);
@@ -125,8 +140,9 @@ static void test_dumps_are_identical_on_any_thread_count_and_path(void **state)
             runs++;
         }
     }
-    printf("  %d runs (paths x 1, 2, 3 threads) gave the same dump and thermo, bit for bit\n", runs);
-    assert_true(runs >= 3);
+    printf("  %d runs (paths x 1, 2, 3 threads, and 2 and 1 alternately) gave the same dump and thermo, bit for "
+           "bit\n", runs);
+    assert_true(runs >= N_COUNTS);
     free(want_dump);
     free(want_thermo);
 }
@@ -254,12 +270,73 @@ static void test_moving_the_thread_shares_changes_no_number(void **state)
     gsl_rng_free(rng);
 }
 
+/* The thread count changed between steps, as the governor (governor.h)
+ * does on a loaded machine: 2 and 1 alternately every 3 steps, 3 and 1 every
+ * 5, on a compressing, re-sorting 5000-sphere start: the same numbers as one
+ * thread at every step.  (Each change lays the near list out anew; before the
+ * histories went back to the neighbour list first, the first step on one
+ * thread after two lost the contacts' shear histories.) */
+static void test_switching_the_thread_count_mid_run_changes_no_number(void **state)
+{
+    (void)state;
+    enum { N = 5000, STEPS = 60 };
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 22);
+    const double side = cbrt(N * M_PI / 6.0 / 0.55);
+    gp_sim sims[3];
+    gp_governor governors[3];
+    for (int k = 0; k < 3; k++) {
+        gp_test_sim_init(&sims[k], N, side, 0.5, 0.3, 0.02);
+        sims[k].keep_order = 0;
+        sims[k].threads = k + 1;
+    }
+    gp_governor_init_alternate(&governors[1], 2, 3);
+    gp_governor_init_alternate(&governors[2], 3, 5);
+    sims[1].governor = &governors[1];
+    sims[2].governor = &governors[2];
+    for (int i = 0; i < N; i++) {
+        const double v[9] = {side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
+                             0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
+        for (int k = 0; k < 3; k++) {
+            gp_particles *p = &sims[k].p;
+            p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
+            p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
+        }
+    }
+    for (int k = 0; k < 3; k++) {
+        sims[k].barostat_on = 1;
+        gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, N, &sims[k].box);
+        assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
+    }
+    int seen[3][4] = {{0}};
+    for (int step = 0; step < STEPS; step++) {
+        for (int k = 0; k < 3; k++) {
+            assert_int_equal(gp_sim_step(&sims[k]), GP_SIM_OK);
+            seen[k][sims[k].threads] = 1;
+        }
+        for (int k = 1; k < 3; k++)
+            assert_same_state(&sims[k], &sims[0], step);
+    }
+    printf("  %d steps, %ld and %ld changes of the thread count, %ld rebuilds: the same numbers as one thread\n",
+           STEPS, governors[1].changes, governors[2].changes, sims[0].rebuilds);
+    /* Both counts of each schedule ran, on a list rebuilt meanwhile. */
+    assert_true(seen[1][1] && seen[1][2] && seen[2][1] && seen[2][3]);
+    assert_true(governors[1].changes >= 19 && governors[2].changes >= 11);
+    assert_true(sims[0].rebuilds >= 2);
+    for (int k = 0; k < 3; k++)
+        gp_sim_free(&sims[k]);
+    gsl_rng_free(rng);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_dumps_are_identical_on_any_thread_count_and_path),
         cmocka_unit_test(test_results_are_identical_on_any_thread_count_and_path),
         cmocka_unit_test(test_moving_the_thread_shares_changes_no_number),
+        cmocka_unit_test(test_switching_the_thread_count_mid_run_changes_no_number),
     };
     return cmocka_run_group_tests(tests, setup, NULL);
 }

@@ -1,4 +1,4 @@
-/* run_capture.h: run a program (no shell) and capture its stderr. */
+/* run_capture.h: run a program (no shell) and capture its stderr or stdout. */
 #ifndef GP_TEST_RUN_CAPTURE_H
 #define GP_TEST_RUN_CAPTURE_H
 
@@ -7,6 +7,9 @@
 /* Runs argv, stdout to /dev/null, stderr into err (NUL-terminated,
  * truncated to len).  Returns the exit status, or -1 on a crash. */
 int gp_test_run_stderr(char *const argv[], char *err, size_t len);
+
+/* The same with stdout into out and stderr to /dev/null. */
+int gp_test_run_stdout(char *const argv[], char *out, size_t len);
 
 /* Number of lines in s (a trailing newline ends the last line). */
 int gp_test_count_lines(const char *s);
