@@ -691,9 +691,15 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (present)
         s->task_time_limit = d;
     s->threads = GP_CAMPAIGN_DEFAULT_THREADS;
-    if (get_scalar(v, root, "threads", "$", R_THREADS, &d, &present) != 0)
+    const cJSON *threads = get(root, "threads");
+    if (cJSON_IsString(threads) && strcmp(threads->valuestring, "auto") == 0)
+        s->threads = GP_CAMPAIGN_THREADS_AUTO;
+    else if (cJSON_IsString(threads))
+        return fail(v, "$.threads", "expected an integer or \"auto\", got the string \"%.40s\"",
+                    threads->valuestring);
+    else if (get_scalar(v, root, "threads", "$", R_THREADS, &d, &present) != 0)
         return -1;
-    if (present)
+    else if (present)
         s->threads = (int)d;
     /* The files each job writes besides its result (outputs.h): a
      * scheduler field like threads, in no job. */

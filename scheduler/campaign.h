@@ -15,6 +15,9 @@
 #define GP_CAMPAIGN_DEFAULT_TIME_LIMIT (24.0 * 3600.0) /* seconds of wall time of a job, all its
                                                           tasks summed; also a task's by default */
 #define GP_CAMPAIGN_DEFAULT_THREADS 1
+/* threads "auto", as stored (campaigns.threads): each job's threads by its size and the
+ * cores the runner has (gp_threads_auto, solver/governor.h) */
+#define GP_CAMPAIGN_THREADS_AUTO 0
 
 /* One parameter point: the axis values (axes.h) shared by the seeds of a
  * point; its texts are the axis table's static strings. */
@@ -39,8 +42,9 @@ typedef struct {
     double time_limit;      /* seconds of wall time of the whole job: its tasks summed */
     double task_time_limit; /* of one Slurm task or one local attempt (<= time_limit; default
                                time_limit); an execution setting like threads */
-    int threads;    /* solver threads per job (granpack-solve --threads): an execution
-                       setting, in no job's JSON, key or point */
+    int threads;    /* solver threads per job (granpack-solve --threads), or
+                       GP_CAMPAIGN_THREADS_AUTO: an execution setting, in no job's JSON,
+                       key or point */
     gp_outputs output; /* the files each job writes besides its result (outputs.h): also a
                           scheduler field, in no job's JSON, key or point */
     gp_campaign_point *points;

@@ -260,6 +260,14 @@ static int read_number(gp_reader *r, const cJSON *v, const gp_job_field *f, doub
     field_path(p, f);
     describe_bounds(f, want, sizeof want);
     describe_value(v, got, sizeof got);
+    if (f->word && cJSON_IsString(v) && strcmp(v->valuestring, f->word) == 0) {
+        *out = f->word_value;
+        return 0;
+    }
+    if (f->word) {
+        size_t k = strlen(want);
+        snprintf(want + k, sizeof want - k, " or \"%s\"", f->word);
+    }
     if (!cJSON_IsNumber(v))
         return fail(r, p, "must be %s, got %s", want, got);
     double x = v->valuedouble;

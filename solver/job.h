@@ -14,6 +14,7 @@
 #include <cjson/cJSON.h>
 
 #define GP_JOB_MAX_THREADS 256 /* "threads" (and granpack-solve --threads) at most */
+#define GP_JOB_THREADS_AUTO (-1) /* "threads": "auto" (governor.h, gp_threads_auto) */
 
 typedef enum { GP_STRESS_TRI, GP_STRESS_TRI_COUPLE, GP_STRESS_ORTHO, GP_STRESS_ISO } gp_stress_mode;
 typedef enum { GP_METHOD_I, GP_METHOD_II, GP_METHOD_III, GP_METHOD_IV, GP_METHOD_V } gp_method;
@@ -66,8 +67,8 @@ typedef struct {
     char *final_data_path;     /* LAMMPS data file of each final packing, NULL when not requested */
     char *trajectory_path;     /* LAMMPS dump custom frames (job_run.c), NULL when not requested */
     double trajectory_interval; /* tau between trajectory frames (default 10) */
-    int threads;               /* threads of the time step asked by the job, 1..GP_JOB_MAX_THREADS;
-                                  0 when it does not say.  Not part of the job's identity: never
+    int threads;               /* threads of the time step asked by the job, 1..GP_JOB_MAX_THREADS,
+                                  or GP_JOB_THREADS_AUTO; 0 when it does not say.  Not part of the job's identity: never
                                   echoed (results do not depend on it) */
 } gp_job;
 

@@ -152,11 +152,12 @@ static const gp_job_field FIELDS[] = {
      .doc = "time between trajectory frames", POSITIVE, DEFAULT(10.0), .requires = "output.trajectory",
      DOUBLE_AT(trajectory_interval)},
 
-    {.path = "threads", .type = GP_FIELD_INTEGER, .units = "1", .doc = "threads of the time step",
+    {.path = "threads", .type = GP_FIELD_INTEGER, .units = "1",
+     .doc = "threads of the time step, or \"auto\": as many as the job's size can use on the cores it has",
      RANGE(1.0, 0, GP_JOB_MAX_THREADS, 0), .default_kind = GP_FIELD_DEFAULT_DERIVED, .default_value = 1,
      .default_rule = "granpack-solve --threads, else $GRANPACK_THREADS, else 1; gp_job.threads is 0 when "
                      "the job does not say",
-     .execution_only = 1, INT_AT(threads)},
+     .word = "auto", .word_value = GP_JOB_THREADS_AUTO, .execution_only = 1, INT_AT(threads)},
 };
 
 #define N_FIELDS (sizeof FIELDS / sizeof FIELDS[0])

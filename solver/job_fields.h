@@ -68,6 +68,9 @@ typedef struct {
     int choice;               /* nonzero: one of a choice in its object, at most one of which is given
                                  (schema "not": {"required": [...]}); the value given goes to offset and
                                  this number (a gp_kinetic_kind) to gp_job.kinetic_kind */
+    const char *word;         /* numbers: a string the field also takes ("auto"), stored as
+                                 word_value; NULL: none */
+    double word_value;
     int execution_only;       /* an execution setting, not part of the job's identity: never
                                  echoed by gp_job_to_json (threads) */
     gp_field_store store;

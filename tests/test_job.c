@@ -287,6 +287,22 @@ static void test_threads_is_read_but_never_echoed(void **state)
     gp_job_free(&threaded);
 }
 
+/* "auto" is the one word threads takes, and it is not echoed either. */
+static void test_threads_auto_is_read_but_never_echoed(void **state)
+{
+    (void)state;
+    gp_job plain, automatic;
+    parse_ok(MINIMAL, &plain);
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": \"auto\"}", &automatic);
+    assert_int_equal(automatic.threads, GP_JOB_THREADS_AUTO);
+    char *a = echo(&plain), *b = echo(&automatic);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    gp_job_free(&plain);
+    gp_job_free(&automatic);
+}
+
 static void test_names_of_modes_and_methods(void **state)
 {
     (void)state;
@@ -433,14 +449,14 @@ static const bad_case BAD[] = {
      "\"histogram_bins\": 10001}",
      "$.histogram_bins: must be an integer 1..10000, got 10001"},
     {"threads zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 0}",
-     "$.threads: must be an integer 1..256, got 0"},
+     "$.threads: must be an integer 1..256 or \"auto\", got 0"},
     {"threads too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 257}",
-     "$.threads: must be an integer 1..256, got 257"},
+     "$.threads: must be an integer 1..256 or \"auto\", got 257"},
     {"threads not an integer", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"threads\": 2.5}",
-     "$.threads: must be an integer 1..256, got 2.5 (not an integer)"},
+     "$.threads: must be an integer 1..256 or \"auto\", got 2.5 (not an integer)"},
     {"threads a string", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": \"4\"}",
-     "$.threads: must be an integer 1..256, got string \"4\""},
+     "$.threads: must be an integer 1..256 or \"auto\", got string \"4\""},
     {"empty time series path", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"output\": {\"time_series\": \"\"}}",
      "$.output.time_series: must be a non-empty string"},
@@ -593,6 +609,7 @@ int main(void)
         cmocka_unit_test(test_echo_without_trajectory_is_unchanged),
         cmocka_unit_test(test_numbers_round_trip_exactly),
         cmocka_unit_test(test_threads_is_read_but_never_echoed),
+        cmocka_unit_test(test_threads_auto_is_read_but_never_echoed),
         cmocka_unit_test(test_names_of_modes_and_methods),
         cmocka_unit_test(test_nan_text_is_called_out),
         cmocka_unit_test(test_failure_allocates_nothing),

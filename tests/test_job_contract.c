@@ -163,9 +163,18 @@ static void test_same_keys(void **state)
     assert_agree();
 }
 
+/* The schema's type; ["integer", "string"] is "integer|string" (a count or a
+ * word: the table's `word`). */
 static const char *type_name(const cJSON *s)
 {
+    static char pair[64];
     const cJSON *t = get(s, "type");
+    if (cJSON_IsArray(t) && cJSON_GetArraySize(t) == 2 && cJSON_IsString(cJSON_GetArrayItem(t, 0)) &&
+        cJSON_IsString(cJSON_GetArrayItem(t, 1))) {
+        snprintf(pair, sizeof pair, "%s|%s", cJSON_GetArrayItem(t, 0)->valuestring,
+                 cJSON_GetArrayItem(t, 1)->valuestring);
+        return pair;
+    }
     return cJSON_IsString(t) ? t->valuestring : get(s, "enum") ? "(enum)" : "(none)";
 }
 
@@ -178,10 +187,20 @@ static void test_same_types(void **state)
         const cJSON *s = schema_of(*state, f->path);
         if (s == NULL || f->type == GP_FIELD_OBJECT)
             continue; /* test_same_keys */
-        const char *want = f->type == GP_FIELD_NUMBER ? "number" : f->type == GP_FIELD_INTEGER ? "integer"
-                           : f->type == GP_FIELD_PATH ? "string" : "(enum)";
+        char want[64];
+        snprintf(want, sizeof want, "%s%s", f->type == GP_FIELD_NUMBER ? "number" : f->type == GP_FIELD_INTEGER ? "integer"
+                 : f->type == GP_FIELD_PATH ? "string" : "(enum)", f->word ? "|string" : "");
         if (strcmp(type_name(s), want) != 0)
             disagree(f->path, "type: table %s, schema %s", want, type_name(s));
+        if (f->word) {
+            /* The word is the only string the schema takes. */
+            char pattern[64];
+            snprintf(pattern, sizeof pattern, "^%s$", f->word);
+            const cJSON *pat = get(s, "pattern");
+            if (!cJSON_IsString(pat) || strcmp(pat->valuestring, pattern) != 0)
+                disagree(f->path, "word: table %s, schema pattern %s", pattern,
+                         cJSON_IsString(pat) ? pat->valuestring : "(none)");
+        }
         if (f->type == GP_FIELD_ENUM) {
             const cJSON *names = get(s, "enum");
             int k = 0;

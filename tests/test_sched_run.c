@@ -363,6 +363,52 @@ static void test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so(void
     free(dir), free(db), free(file), free(file_env), free(wide), free(narrow);
 }
 
+static void assert_run_refused(const char *db, const char *needle, ...);
+
+/* threads "auto": each job's threads by its size (gp_threads_auto), at
+ * most the runner's cores; run --threads overrides any campaign's. */
+static void test_threads_auto_by_size_and_run_threads_override(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *db2 = sched_fmt("%s/h.db", dir);
+    char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    char *file = sched_fmt("%s/threads", dir), *file_env = sched_fmt("FAKE_SOLVE_THREADS_FILE=%s", file);
+    char *camp = sched_fmt("%s/auto.json", dir);
+    /* 20 spheres: one thread; 3000: 3000 / 1024 = 2; 9000: 8, at most the 4 cores */
+    sched_write(camp, "{\"name\": \"auto\", \"n_particles\": [20, 3000, 9000], \"seeds\": 1,"
+                      " \"friction\": [0.2], \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0],"
+                      " \"stress\": [\"tri\"]}, \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}],"
+                      " \"threads\": \"auto\"}");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    assert_int_equal(sched_gp(db2, NULL, NULL, "submit", camp, NULL), 0);
+    char *out;
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "1", NULL), 0);
+    assert_non_null(strstr(out, "threads auto"));
+    free(out);
+    const char *env[] = {"FAKE_SOLVE_MS=200", log_env, file_env, NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "run", "--cores", "4", "-j", "1", NULL), 0);
+    assert_all_done_once(db, 3);
+    assert_int_equal(sched_count_in_file(log, "threads 1 "), 1);
+    assert_int_equal(sched_count_in_file(log, "threads 2 "), 1);
+    assert_int_equal(sched_count_in_file(log, "threads 4 "), 1);
+    long running, most;
+    threads_counted(file, &running, &most);
+    assert_true(most <= 4);
+    /* run --threads 3: every job on 3, the campaign's auto notwithstanding */
+    unlink(log);
+    assert_int_equal(sched_gp(db2, env, NULL, "run", "--cores", "4", "--threads", "3", NULL), 0);
+    assert_all_done_once(db2, 3);
+    assert_int_equal(sched_count_in_file(log, "threads 3 "), 3);
+    threads_counted(file, &running, &most);
+    assert_true(most <= 4); /* one three-thread job at a time on four cores */
+    /* more than the cores, or not a count: refused before anything runs */
+    assert_run_refused(db2, "granpack run: --threads 5 is more than --cores 4", "--cores", "4", "--threads", "5",
+                       NULL);
+    assert_run_refused(db2, "--threads wants a whole number from 1 to 256 or auto", "--threads", "two", NULL);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(db2), free(log), free(log_env), free(file), free(file_env), free(camp);
+}
+
 /* A one-line error, exit 2. */
 static void assert_run_refused(const char *db, const char *needle, ...)
 {
@@ -615,6 +661,7 @@ int main(void)
         cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
         cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
         cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
+        cmocka_unit_test(test_threads_auto_by_size_and_run_threads_override),
         cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
         cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
         cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),

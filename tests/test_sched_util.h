@@ -351,6 +351,8 @@ static inline const sched_bad_campaign *sched_bad_campaigns(size_t *n)
          SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
         {"threads_too_many", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": 257, "
          SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
+        {"threads_a_word_not_auto", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": \"many\", "
+         SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
         {"threads_an_axis", SCHED_GOOD_HEAD "\"seeds\": 2, \"friction\": [0.2], \"threads\": [1, 2], "
          SCHED_GOOD_BARO "\"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}", "$.threads"},
         /* past the limits of solver/gp_limits.h (issue 17) */

@@ -199,6 +199,12 @@ static void test_threads_from_option_over_job_over_environment(void **state)
     assert_int_equal(threads_used("thr_opt", ", \"threads\": 2", three, "4"), 3);
     assert_int_equal(threads_used("thr_opt_only", "", three, NULL), 3);
     assert_int_equal(threads_used("thr_empty_env", "", NULL, ""), 1); /* set but empty: not set */
+    /* "auto" at each level: a job this small (below GP_PARALLEL_MIN) gets
+     * one thread (test_governor has the rule's other side). */
+    const char *automatic[] = {"--threads", "auto", NULL};
+    assert_int_equal(threads_used("thr_auto_job", ", \"threads\": \"auto\"", NULL, "4"), 1);
+    assert_int_equal(threads_used("thr_auto_opt", ", \"threads\": 2", automatic, NULL), 1);
+    assert_int_equal(threads_used("thr_auto_env", "", NULL, "auto"), 1);
 }
 
 static void test_results_differ_only_in_threads(void **state)
@@ -240,12 +246,12 @@ static void expect_bad_threads(const char *name, const char *option, const char 
 static void test_bad_threads_option_or_environment_is_a_usage_error(void **state)
 {
     (void)state;
-    expect_bad_threads("thr_zero", "0", NULL, "--threads: expected a whole number from 1 to 256, got '0'");
-    expect_bad_threads("thr_big", "257", NULL, "--threads: expected a whole number from 1 to 256, got '257'");
+    expect_bad_threads("thr_zero", "0", NULL, "--threads: expected a whole number from 1 to 256 or auto, got '0'");
+    expect_bad_threads("thr_big", "257", NULL, "--threads: expected a whole number from 1 to 256 or auto, got '257'");
     expect_bad_threads("thr_word", "two", NULL, "--threads: expected a whole number");
     expect_bad_threads("thr_frac", "1.5", NULL, "--threads: expected a whole number");
     expect_bad_threads("thr_blank", "", NULL, "--threads: expected a whole number");
-    expect_bad_threads("thr_env_zero", NULL, "0", "GRANPACK_THREADS: expected a whole number from 1 to 256, got '0'");
+    expect_bad_threads("thr_env_zero", NULL, "0", "GRANPACK_THREADS: expected a whole number from 1 to 256 or auto, got '0'");
     expect_bad_threads("thr_env_word", NULL, "many", "GRANPACK_THREADS: expected a whole number");
     /* checked even where --threads would win */
     expect_bad_threads("thr_env_overridden", "2", "300", "GRANPACK_THREADS: expected a whole number");

@@ -16,7 +16,10 @@
  * runner started after this one dies adopts them instead of submitting them
  * again, and SIGINT/SIGTERM leave them running.  This process alone opens
  * the database; the tasks only read and write files in the work directory. */
+#include "campaign.h"
 #include "cli/cli.h"
+#include "governor.h"
+#include "job.h"
 #include "gp_limits.h"
 #include "outputs.h"
 #include "run/backend.h"
@@ -41,12 +44,13 @@
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
 static const char help[] =
-    "usage: granpack run [--db FILE] [-j N] [--cores C] [--campaign ID] [--solver PATH]\n"
-    "                    [--notify URL]\n"
+    "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
+    "                    [--solver PATH] [--notify URL]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
     "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
-    "campaign's threads, default 1), as many at a time as the cores allow, until none\n"
+    "campaign's threads, default 1; \"auto\": by the job's size, at most the cores free\n"
+    "when it starts), as many at a time as the cores allow, until none\n"
     "is left: the threads of the solvers running at once never exceed C, and -j caps\n"
     "the number of solvers (-j 4 with threads 2 on --cores 4 runs two at a time, and\n"
     "says so).  A queued job whose threads exceed C is an error (exit 2) before\n"
@@ -65,6 +69,9 @@ static const char help[] =
     "                   cores / threads)\n"
     "  --cores C        cores the solvers' threads may use at once (default: all online\n"
     "                   CPUs)\n"
+    "  --threads T      every job's threads, whatever its campaign says: a count (at\n"
+    "                   most C) or auto (one below 2048 spheres, else one per 1024, at\n"
+    "                   most 8; locally at most the cores free; Slurm: --cpus-per-task)\n"
     "  --campaign ID    only this campaign (id or name)\n"
     "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
     "                   next to the granpack executable)\n"
@@ -113,7 +120,21 @@ typedef struct {
     const char *slurm_only;    /* the first Slurm option given, for a usage error */
     const char *partition, *workdir, *rest;
     int max_array, throttle;   /* 0 when not given */
+    const char *threads_text;  /* --threads N or auto */
+    int threads;               /* of --threads: N, GP_CAMPAIGN_THREADS_AUTO; -1 when not given */
 } run_options;
+
+/* --threads N (1..GP_JOB_MAX_THREADS) or auto. */
+static int threads_option(const char *cmd, const char *name, const char *arg)
+{
+    char *end;
+    errno = 0;
+    long n = strtol(arg, &end, 10);
+    if (strcmp(arg, "auto") != 0 && (end == arg || *end || errno || n < 1 || n > GP_JOB_MAX_THREADS))
+        return gp_cli_usage(cmd, "%s wants a whole number from 1 to %d or auto, not \"%s\"", name,
+                            GP_JOB_MAX_THREADS, arg);
+    return 0;
+}
 
 static int url_option(const char *cmd, const char *name, const char *arg)
 {
@@ -155,6 +176,7 @@ static int parse_options(int argc, char **argv, run_options *o)
     o->cores = online_cpus();
     const char *backend = NULL;
     enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, N_SLURM_ONLY };
+    enum { SLURM_AT = 8 }; /* where the Slurm-only options start in opts */
     int at[N_SLURM_ONLY] = {0}; /* where each Slurm option came first (0: not given) */
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&o->db),
@@ -164,11 +186,12 @@ static int parse_options(int argc, char **argv, run_options *o)
         {"solver", 0, GP_CLI_STRING, &o->solver, 0, 0, NULL, NULL},
         {"notify", 0, GP_CLI_STRING, &o->notify, 0, 0, NULL, url_option},
         {"backend", 0, GP_CLI_STRING, &backend, 0, 0, NULL, NULL},
-        [7 + PARTITION] = {"partition", 0, GP_CLI_STRING, &o->partition, 0, 0, &at[PARTITION], NULL},
-        [7 + MAX_ARRAY] = {"max-array", 0, GP_CLI_INT, &o->max_array, 1, 4000000, &at[MAX_ARRAY], NULL},
-        [7 + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
-        [7 + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
-        [7 + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
+        {"threads", 0, GP_CLI_STRING, &o->threads_text, 0, 0, NULL, threads_option},
+        [SLURM_AT + PARTITION] = {"partition", 0, GP_CLI_STRING, &o->partition, 0, 0, &at[PARTITION], NULL},
+        [SLURM_AT + MAX_ARRAY] = {"max-array", 0, GP_CLI_INT, &o->max_array, 1, 4000000, &at[MAX_ARRAY], NULL},
+        [SLURM_AT + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
+        [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
+        [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
@@ -177,8 +200,11 @@ static int parse_options(int argc, char **argv, run_options *o)
     for (int k = 0, first = 0; k < N_SLURM_ONLY; k++)
         if (at[k] && (!first || at[k] < first)) {
             first = at[k];
-            o->slurm_only = opts[7 + k].name;
+            o->slurm_only = opts[SLURM_AT + k].name;
         }
+    o->threads = !o->threads_text                    ? -1
+                 : strcmp(o->threads_text, "auto") == 0 ? GP_CAMPAIGN_THREADS_AUTO
+                                                      : atoi(o->threads_text);
     if (!o->jobs_given) /* as many as the cores allow: the cores are the limit */
         o->jobs = o->cores < 256 ? o->cores : 256;
     return (rc = check_options(o, backend)) != 0 ? rc : -1;
@@ -262,6 +288,12 @@ static int check_cores(gp_runner *r, const run_options *o)
 {
     int most;
     char name[128];
+    if (o->threads > o->cores) {
+        gp_cli_error("run", "--threads %d is more than --cores %d", o->threads, o->cores);
+        return GP_EXIT_USAGE;
+    }
+    if (o->threads >= 0)
+        return 0; /* every job runs --threads, whatever its campaign says */
     if (gp_store_max_threads(r->store, r->campaign, &most, name, sizeof name) != 0) {
         gp_cli_error("run", "%s", gp_store_errmsg(r->store));
         return GP_EXIT_FAIL;
@@ -335,6 +367,8 @@ static int setup(gp_runner *r, const run_options *o)
         rc = GP_EXIT_FAIL;
     }
     gp_store_owner_self(&r->self);
+    r->threads_override = o->threads;
+    r->auto_cores = o->slurm ? GP_AUTO_MAX_THREADS : o->cores;
     r->lease = env_double("GRANPACK_LEASE_SECONDS", GP_RUN_LEASE_SECONDS);
     r->notify = o->notify;
     if (rc == 0 && o->slurm)
@@ -388,7 +422,7 @@ int gp_cmd_run(int argc, char **argv)
      * --cores while this ran (checked at the start otherwise). */
     int most = 0;
     char name[128];
-    if (lrc == 0 && !gp_runner_signal() && !r.fatal && r.be->cores &&
+    if (lrc == 0 && !gp_runner_signal() && !r.fatal && r.be->cores && r.threads_override < 0 &&
         gp_store_max_threads(r.store, r.campaign, &most, name, sizeof name) == 0 && most > r.be->cores)
         fprintf(stderr, "granpack run: jobs of campaign %s are left queued: they run %d threads, more"
                 " than --cores %d\n", name, most, r.be->cores);

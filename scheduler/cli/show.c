@@ -3,6 +3,7 @@
  * files, read-only; as text (a header block, a line per attempt with its
  * message and the end of its stderr, a line per state and file) or --json. */
 #include "axes.h"
+#include "campaign.h"
 #include "cli/cli.h"
 #include "queue/store.h"
 #include "util.h"
@@ -78,7 +79,10 @@ static int show_job(const gp_job_row *j, void *arg)
         cJSON_AddStringToObject(o, "key", j->key);
         cJSON_AddNumberToObject(o, "time_limit", j->time_limit);
         cJSON_AddNumberToObject(o, "task_time_limit", j->task_time_limit);
-        cJSON_AddNumberToObject(o, "threads", j->threads);
+        if (j->threads == GP_CAMPAIGN_THREADS_AUTO)
+            cJSON_AddStringToObject(o, "threads", "auto");
+        else
+            cJSON_AddNumberToObject(o, "threads", j->threads);
         if (j->error)
             cJSON_AddStringToObject(o, "error", j->error);
         cJSON *params = cJSON_Parse(j->job_json);
@@ -90,8 +94,11 @@ static int show_job(const gp_job_row *j, void *arg)
                  j->id, j->campaign_name, j->campaign, j->seed, j->state, j->failures,
                  j->failures == 1 ? "" : "s", j->max_attempts);
     printf("key %s\n", j->key);
-    printf("limits: time_limit %g s (the job), task_time_limit %g s (one attempt or task), threads %d\n",
-           j->time_limit, j->task_time_limit, j->threads);
+    char threads[16] = "auto";
+    if (j->threads != GP_CAMPAIGN_THREADS_AUTO)
+        snprintf(threads, sizeof threads, "%d", j->threads);
+    printf("limits: time_limit %g s (the job), task_time_limit %g s (one attempt or task), threads %s\n",
+           j->time_limit, j->task_time_limit, threads);
     if (j->error)
         gp_util_line(stdout, "last message: %s", j->error);
     gp_util_line(stdout, "parameters: %s", j->job_json);

@@ -18,6 +18,10 @@
 #include "run/notify.h"
 #include "run/outcome.h"
 #include "util.h"
+#include "campaign.h"
+#include "governor.h"
+
+#include <cjson/cJSON.h>
 
 #include <errno.h>
 #include <fcntl.h>
@@ -398,6 +402,27 @@ static int cores_used(const gp_runner *r)
     return n;
 }
 
+/* The spheres of a job's JSON (for threads "auto"); 0 when unreadable. */
+static long job_particles(const char *job_json)
+{
+    cJSON *j = cJSON_Parse(job_json);
+    const cJSON *n = cJSON_GetObjectItemCaseSensitive(j, "n_particles");
+    long v = cJSON_IsNumber(n) && n->valuedouble >= 0 && n->valuedouble < 1e15 ? (long)n->valuedouble : 0;
+    cJSON_Delete(j);
+    return v;
+}
+
+/* The threads a claimed job runs on: run --threads, else its campaign's;
+ * "auto" by its size (gp_threads_auto) on the cores free now (`fit`), or on
+ * auto_cores where the backend counts none. */
+static int job_threads(const gp_runner *r, const gp_claim *c, int fit)
+{
+    int t = r->threads_override >= 0 ? r->threads_override : c->threads;
+    if (t != GP_CAMPAIGN_THREADS_AUTO)
+        return t;
+    return gp_threads_auto(job_particles(c->job_json), fit > 0 ? fit : r->auto_cores > 0 ? r->auto_cores : 1);
+}
+
 /* Claims and starts jobs while slots, and cores for their threads, are free
  * (a job that does not fit waits; a smaller one behind it may go first).
  * Returns the number of jobs started, or -1 on a database error. */
@@ -408,14 +433,19 @@ static int fill(gp_runner *r)
         int fit = 0; /* threads a job may have: any */
         if (r->be->cores && (fit = r->be->cores - cores_used(r)) < 1)
             break;
+        /* With run --threads, every job takes that many (auto: at least one). */
+        if (r->threads_override > 0 && fit && r->threads_override > fit)
+            break;
         gp_claim c;
-        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease, fit, &c);
+        int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease,
+                                r->threads_override >= 0 ? 0 : fit, &c);
         if (rc < 0) {
             say(r, "%s", gp_store_errmsg(r->store));
             return -1;
         }
         if (rc == 0)
             break;
+        c.threads = job_threads(r, &c, fit);
         if (start_one(r, &c) == 0)
             started++;
         free(c.job_json);

@@ -43,6 +43,10 @@ typedef struct {
     long long *touched;        /* campaigns with an attempt recorded by this run */
     size_t n_touched;
     char solver_revision[256]; /* the solver's --version revision, "" when unknown */
+    int threads_override;      /* run --threads: every job's threads, GP_CAMPAIGN_THREADS_AUTO
+                                  for auto; -1: the campaigns' own */
+    int auto_cores;            /* the cores "auto" may give one job when the backend has no
+                                  core budget (Slurm) */
 } gp_runner;
 
 /* Installs the signal handlers and the wake pipe a backend's wait() also
