@@ -573,7 +573,7 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         rc = 1;
     }
     if (rc == 0 && job->final_data_path &&
-        gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing")) {
+        gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing", s.threads)) {
         output_failed(&out, "output.final_data", job->final_data_path, errno);
         rc = 1;
     }

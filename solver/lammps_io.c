@@ -4,6 +4,7 @@
 #include <errno.h>
 #include <math.h>
 #include <stdarg.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -382,7 +383,71 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *er
     return rc;
 }
 
-int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title)
+/* Rows of a file in id order, formatted by `threads` threads into buffers
+ * and written in order, so that the bytes do not depend on the thread count.
+ * At most ROUND_ROWS rows are formatted at a time, so the buffers stay small
+ * whatever N; below PARALLEL_ROWS no parallel region is opened. */
+enum { ROW_MAX = 512, ROUND_ROWS = 1 << 15, PARALLEL_ROWS = 4096 };
+typedef int (*row_format)(char *buf, const gp_particles *p, int i);
+
+static int write_rows(FILE *f, const gp_particles *p, const int *order, int threads, row_format row)
+{
+    const int n = p->n, round = n < ROUND_ROWS ? n : ROUND_ROWS;
+    if (threads < 1 || n < PARALLEL_ROWS)
+        threads = 1;
+    char *buf = malloc((size_t)round * ROW_MAX + 1);
+    size_t *used = calloc((size_t)threads, sizeof(size_t));
+    if (!buf || !used) {
+        free(buf);
+        free(used);
+        errno = ENOMEM;
+        return -1;
+    }
+    for (int k0 = 0; k0 < n; k0 += round) {
+        const int rows = n - k0 < round ? n - k0 : round;
+#pragma omp parallel for num_threads(threads) schedule(static, 1) if (threads > 1)
+        for (int t = 0; t < threads; t++) {
+            const int a = (int)((long long)rows * t / threads), b = (int)((long long)rows * (t + 1) / threads);
+            size_t at = (size_t)a * ROW_MAX;
+            for (int k = a; k < b; k++)
+                at += (size_t)row(buf + at, p, order[k0 + k]);
+            used[t] = at - (size_t)a * ROW_MAX;
+        }
+        for (int t = 0; t < threads; t++)
+            fwrite(buf + (size_t)((long long)rows * t / threads) * ROW_MAX, 1, used[t], f);
+    }
+    free(buf);
+    free(used);
+    return 0;
+}
+
+/* The rows: at most ROW_MAX bytes each (an id and 15 numbers of at most 24
+ * characters). */
+static int atoms_row(char *buf, const gp_particles *p, int i)
+{
+    double r = p->radius[i];
+    double density = p->mass[i] / (4.0 * M_PI / 3.0 * r * r * r);
+    return snprintf(buf, ROW_MAX, "%ld 1 %.17g %.17g %.17g %.17g %.17g\n", p->id[i], 2.0 * r, density, p->x[i],
+                    p->y[i], p->z[i]);
+}
+
+static int velocities_row(char *buf, const gp_particles *p, int i)
+{
+    return snprintf(buf, ROW_MAX, "%ld %.17g %.17g %.17g %.17g %.17g %.17g\n", p->id[i], p->vx[i], p->vy[i],
+                    p->vz[i], p->wx[i], p->wy[i], p->wz[i]);
+}
+
+static int dump_row(char *buf, const gp_particles *p, int i)
+{
+    return snprintf(buf, ROW_MAX,
+                    "%ld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
+                    "%.17g\n",
+                    p->id[i], p->x[i], p->y[i], p->z[i], p->vx[i], p->vy[i], p->vz[i], p->wx[i], p->wy[i],
+                    p->wz[i], p->fx[i], p->fy[i], p->fz[i], p->tx[i], p->ty[i], p->tz[i]);
+}
+
+int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title,
+                         int threads)
 {
     int *order;
     if (gp_particles_id_order(p, &order))
@@ -396,27 +461,18 @@ int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles
     fprintf(f, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n", box->lo[0], box->hi[0],
             box->lo[1], box->hi[1], box->lo[2], box->hi[2]);
     fprintf(f, "%.17g %.17g %.17g xy xz yz\n\nAtoms # sphere\n\n", box->xy, box->xz, box->yz);
-    for (int k = 0; k < p->n; k++) {
-        const int i = order[k];
-        double r = p->radius[i];
-        double density = p->mass[i] / (4.0 * M_PI / 3.0 * r * r * r);
-        fprintf(f, "%ld 1 %.17g %.17g %.17g %.17g %.17g\n", p->id[i], 2.0 * r, density, p->x[i], p->y[i],
-                p->z[i]);
-    }
+    int rc = write_rows(f, p, order, threads, atoms_row);
     fprintf(f, "\nVelocities\n\n");
-    for (int k = 0; k < p->n; k++) {
-        const int i = order[k];
-        fprintf(f, "%ld %.17g %.17g %.17g %.17g %.17g %.17g\n", p->id[i], p->vx[i], p->vy[i], p->vz[i],
-                p->wx[i], p->wy[i], p->wz[i]);
-    }
+    if (rc == 0)
+        rc = write_rows(f, p, order, threads, velocities_row);
     free(order);
     int bad = ferror(f);
-    if (fclose(f) != 0 || bad)
+    if (fclose(f) != 0 || bad || rc)
         return -1;
     return 0;
 }
 
-int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p)
+int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p, int threads)
 {
     int *order;
     if (gp_particles_id_order(p, &order))
@@ -429,14 +485,7 @@ int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_p
     fprintf(f, "%.17g %.17g %.17g\n%.17g %.17g %.17g\n%.17g %.17g %.17g\n", xlo, xhi, box->xy, ylo, yhi,
             box->xz, box->lo[2], box->hi[2], box->yz);
     fprintf(f, "ITEM: ATOMS id x y z vx vy vz omegax omegay omegaz fx fy fz tqx tqy tqz\n");
-    for (int k = 0; k < p->n; k++) {
-        const int i = order[k];
-        fprintf(f,
-                "%ld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g "
-                "%.17g\n",
-                p->id[i], p->x[i], p->y[i], p->z[i], p->vx[i], p->vy[i], p->vz[i], p->wx[i], p->wy[i],
-                p->wz[i], p->fx[i], p->fy[i], p->fz[i], p->tx[i], p->ty[i], p->tz[i]);
-    }
+    int rc = write_rows(f, p, order, threads, dump_row);
     free(order);
-    return 0;
+    return rc;
 }

@@ -22,11 +22,14 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *er
 
 /* Writes a data file that `lmp` read_data accepts (Atoms # sphere with
  * diameter and density, Velocities with angular velocities), atoms in id
- * order.  Returns 0 or -1 (errno set). */
-int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title);
+ * order, formatted on `threads` threads (the same bytes on any count).
+ * Returns 0 or -1 (errno set). */
+int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title,
+                         int threads);
 
 /* Appends one dump custom frame for timestep `step`, atoms in id order.
- * Returns 0, or -1 if out of memory. */
-int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p);
+ * Formatted on `threads` threads, the same bytes on any count.  Returns 0,
+ * or -1 if out of memory. */
+int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p, int threads);
 
 #endif

@@ -116,7 +116,7 @@ static void write_series_row(run_ctx *c, double stage_time, const char *label)
 /* The configuration now as a trajectory frame, timestep = the step count. */
 static int write_frame(run_ctx *c)
 {
-    if (gp_lammps_write_dump_frame(c->io->trajectory, c->s->step, &c->s->box, &c->s->p)) {
+    if (gp_lammps_write_dump_frame(c->io->trajectory, c->s->step, &c->s->box, &c->s->p, c->s->threads)) {
         if (!c->out->error[0]) /* a failed stage's own message comes first */
             snprintf(c->out->error, sizeof c->out->error, "out of memory writing a trajectory frame at step %ld",
                      c->s->step);

@@ -188,7 +188,7 @@ static const char *governed_text(const gp_sim *s, char *buf, size_t len)
 
 static int write_outputs(const options *o, const gp_sim *s, FILE *dump, FILE *thermo)
 {
-    if (dump && s->step % o->dump_every == 0 && gp_lammps_write_dump_frame(dump, s->step, &s->box, &s->p)) {
+    if (dump && s->step % o->dump_every == 0 && gp_lammps_write_dump_frame(dump, s->step, &s->box, &s->p, s->threads)) {
         fprintf(stderr, "granpack-solve: %s: out of memory writing the dump\n", o->dump);
         return 1;
     }
@@ -235,7 +235,7 @@ static int run(const options *o, gp_sim *s)
         fprintf(stderr, "granpack-solve: %s: step %ld: %s\n", o->data, s->step, gp_sim_status_text(st));
         rc = 1;
     }
-    if (!rc && o->write_data && gp_lammps_write_data(o->write_data, &s->box, &s->p, "granpack-solve validation run")) {
+    if (!rc && o->write_data && gp_lammps_write_data(o->write_data, &s->box, &s->p, "granpack-solve validation run", s->threads)) {
         fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", o->write_data, strerror(errno));
         rc = 1;
     }
