@@ -167,6 +167,17 @@ const gp_axis gp_axes[GP_N_AXES] = {
         .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .expand_rank = 575, .column_rank = 280,
         .csv_when_set = 1, .table_group = 18, .table_head = "max_time", .table_width = 8, .table_digits = 4,
         .dim_title = "t_{max} = %s", .dim_tag = "max-time-"},
+    /* Ranks after histogram_bins': the older axes keep theirs (and so their order). */
+    [GP_AXIS_HOLD_TIME] = {
+        .name = "jamming_hold_time", .key = "hold_time", .at = GP_AXIS_AT_JAMMING, .fixed_scalar = 1, .job_path = "jamming.hold_time",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .expand_rank = 580, .column_rank = 330,
+        .csv_when_set = 1, .table_group = 23, .table_head = "hold", .table_width = 8, .table_digits = 4,
+        .dim_title = "t_{hold} = %s", .dim_tag = "hold-"},
+    [GP_AXIS_HOLD_PRESSURE_TIME] = {
+        .name = "jamming_hold_pressure_time", .key = "hold_pressure_time", .at = GP_AXIS_AT_JAMMING, .fixed_scalar = 1, .job_path = "jamming.hold_pressure_time",
+        .kind = GP_AXIS_NUMBER, .range = GP_RANGE_JOB_FIELD, .expand_rank = 581, .column_rank = 340,
+        .csv_when_set = 1, .table_group = 24, .table_head = "hold_P", .table_width = 8, .table_digits = 4,
+        .dim_title = "P t_{hold} = %s", .dim_tag = "hold-p-"},
     [GP_AXIS_Z_MIN_FRICTIONLESS] = {
         .name = "rattlers_z_min_frictionless", .key = "z_min_frictionless", .at = GP_AXIS_AT_RATTLERS, .fixed_scalar = 1, .job_path = "rattlers.z_min_frictionless",
         .kind = GP_AXIS_INTEGER, .range = GP_RANGE_JOB_FIELD, .expand_rank = 576, .column_rank = 290,

@@ -540,7 +540,7 @@ static const char *const top_keys[] = {
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
 static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
-                                           "window", "max_time", NULL};
+                                           "window", "max_time", "hold_time", "hold_pressure_time", NULL};
 static const char *const rattler_keys[] = {"z_min_frictionless", "z_min_frictional",
                                            "friction_threshold", NULL};
 static const char *const positive_fields[] = {"dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", NULL};
@@ -726,7 +726,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (get_axes(v, b, "$.barostat", GP_AXIS_AT_BAROSTAT, s->ax) != 0)
         return -1;
 
-    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME};
+    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME, R_GE0, R_GE0};
     static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
     if (check_initial(v, root, s->ax[GP_AXIS_KE].n > 0) != 0 ||
         check_number_object(v, root, "jamming", jamming_keys, jamming_rules, GP_AXIS_AT_JAMMING) != 0 ||

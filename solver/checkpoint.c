@@ -20,7 +20,9 @@
  * trusts anything else, each in one line of its own when it differs. */
 #define MAGIC "GPCKPT\0\n"
 #define MAGIC_STEM 6              /* "GPCKPT": older files end their magic in two digits */
-#define FORMAT_VERSION 5u
+/* 6: the detector's first jamming (t_jammed, phi_jammed), jamming.hold_time and
+ * hold_pressure_time in its job settings, and time_jammed, phi_jammed in every state. */
+#define FORMAT_VERSION 6u
 #define BYTE_ORDER_MARK 0x01020304u
 #define MAX_REVISION_BYTES 256u
 #define TRAILER_BYTES sizeof(uint64_t)
@@ -349,6 +351,11 @@ static int reading_detector(stream *st, const gp_protocol_pos *pos)
     if (pos->started && (memcmp(&d->cfg, &job->jamming, sizeof d->cfg) != 0 || d->pdamp != job->pdamp ||
                          (d->fixed_volume != 0 && d->fixed_volume != 1)))
         return reject(st, "a jamming detector that is not the job's");
+    /* Jammed during its hold, at a check of this stage so far, or not yet. */
+    if (pos->started && !(isnan(d->t_jammed) && isnan(d->phi_jammed)) &&
+        !(d->t_jammed > 0 && d->t_jammed <= pos->k * job->dt && d->phi_jammed > 0 && isfinite(d->phi_jammed)))
+        return reject(st, "a first jamming at %g tau (phi %g) of a stage %ld steps in", d->t_jammed, d->phi_jammed,
+                      pos->k);
     return 0;
 }
 
@@ -368,6 +375,8 @@ static int xfer_pos(stream *st, gp_protocol_pos *pos)
     XFER(st, d->peak);
     XFER(st, d->best_slope);
     XFER(st, d->t_jam);
+    XFER(st, d->t_jammed);
+    XFER(st, d->phi_jammed);
     if (st->bad || reading_detector(st, pos))
         return -1;
     size_t n = (size_t)d->n;

@@ -5,13 +5,14 @@
  * torques, positions at the last list build, barostat strain rates and
  * pressures, the neighbour list in its exact pair order with every shear
  * history), the protocol position (stage, steps into it, the jamming
- * detector's samples), the outcome so far (states measured), the wall time
- * used and the length of the time-series file; for a job that writes a
- * trajectory, also its length, the time of its next frame and the step of
- * its last (a record that only such a job's checkpoints have, after the
- * time-series length, so that every other job's checkpoint is what it was
- * before trajectories existed, in the same format version).  The random generator is
- * used only to make the initial state, so nothing of it is left to save.
+ * detector's samples and its first jamming), the outcome so far (states
+ * measured), the wall time used and the length of the time-series file;
+ * for a job that writes a trajectory, also its length, the time of its next
+ * frame and the step of its last (a record that only such a job's
+ * checkpoints have, after the time-series length, so that every other job's
+ * checkpoint is what it was before trajectories existed, in the same format
+ * version).  The random generator is used only to make the initial state,
+ * so nothing of it is left to save.
  *
  * Format: a header, the body in native-endian binary fields, and an FNV-1a
  * checksum of all of it at the end.  The header says what the body's bytes

@@ -38,6 +38,7 @@ void gp_jam_init(gp_jam_detector *d, const gp_jamming *cfg, double pdamp, int fi
     d->fixed_volume = fixed_volume;
     d->peak = -1;
     d->t_jam = NAN;
+    d->t_jammed = d->phi_jammed = NAN;
     interval_empty(&d->now);
     interval_empty(&d->last);
 }
@@ -85,7 +86,7 @@ static int push(gp_jam_detector *d, double t, double ke)
 static void track_inflection(gp_jam_detector *d, double p_target)
 {
     int k = d->n - 1;
-    if (d->t[k] <= d->pdamp || !(d->ke[k] > 0))
+    if (!isnan(d->t_jammed) || d->t[k] <= d->pdamp || !(d->ke[k] > 0))
         return;
     if (!isnan(d->t_jam) && d->ke[k] < d->cfg.ke_tol * p_target)
         return;
@@ -147,7 +148,9 @@ int gp_jam_sample(gp_jam_detector *d, double t, double ke, double p_target)
     track_inflection(d, p_target);
     if (t <= d->pdamp || t < d->cfg.window || isnan(d->t_jam) || t < 2.0 * d->t_jam)
         return 0;
-    if (!(ke < d->cfg.ke_tol * p_target))
+    if (!(ke < d->cfg.ke_tol * p_target) || !settled_over_window(d, p_target))
         return 0;
-    return settled_over_window(d, p_target);
+    if (isnan(d->t_jammed))
+        d->t_jammed = t, d->phi_jammed = d->last.phi_lo; /* the check's own step */
+    return 1;
 }

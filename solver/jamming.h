@@ -48,6 +48,11 @@ typedef struct {
     int peak;               /* index of the largest KE sample so far */
     double best_slope;      /* most negative d ln KE / d ln t since the peak */
     double t_jam;           /* NAN until a decrease is seen */
+    /* The first check that found the stage jammed: its stage time and the
+     * phi of its step (NAN before).  From then on t_jam stays: a stage held
+     * on at its target (jamming.hold_time) keeps the inflection of its
+     * compression, which a late avalanche's KE burst would otherwise move. */
+    double t_jammed, phi_jammed;
 } gp_jam_detector;
 
 void gp_jam_init(gp_jam_detector *d, const gp_jamming *cfg, double pdamp, int fixed_volume);
@@ -62,7 +67,8 @@ void gp_jam_observe(gp_jam_detector *d, double phi, double pm, int stress_ok, co
 
 /* A check at stage time t (ke per particle): closes the interval and returns
  * 1 if the stage is jammed at target pressure p_target (at fixed volume, pass
- * the measured pressure).  0 also when out of memory. */
+ * the measured pressure), recording the first such check in t_jammed and
+ * phi_jammed.  0 also when out of memory. */
 int gp_jam_sample(gp_jam_detector *d, double t, double ke, double p_target);
 
 #endif

@@ -1,8 +1,9 @@
 /* job.c: the job JSON (schemas/job.schema.json) to and from gp_job, driven
  * by the field table of job_fields.c: every key, type, range, default and
  * method dependence comes from its row, and only the rules that tie fields
- * together are code here (p_initial > pressure, p_unjam < p_initial, the
- * derived defaults, at most one of a choice, the costs of check_costs).
+ * together are code here (p_initial > pressure, p_unjam < p_initial, each
+ * jamming hold < max_time, the derived defaults, at most one of a choice,
+ * the costs of check_costs).
  *
  * Parsing is strict: every key is known, every value has its type and range,
  * method-dependent protocol keys are present exactly when their method uses
@@ -385,6 +386,28 @@ static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
         format_double(pr->p_initial, b, sizeof b);
         return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", b, a);
     }
+    /* A held stage ends jammed at or after its hold, within max_time: a
+     * hold that long could never end.  The longest hold of hold_pressure_time
+     * is at the lowest target: p_initial in method V (its only pressure
+     * stage), else pressure. */
+    const gp_jamming *jm = &job->jamming;
+    const char *lowest = pr->method == GP_METHOD_V ? "p_initial" : "pressure";
+    double p_lowest = pr->method == GP_METHOD_V ? pr->p_initial : pr->pressure;
+    if (strcmp(f->path, "jamming.hold_time") == 0 && !(jm->hold_time < jm->max_time)) {
+        format_double(jm->hold_time, a, sizeof a);
+        format_double(jm->max_time, b, sizeof b);
+        return fail(r, "$.jamming.hold_time", "must be < jamming.max_time (%s), got %s", b, a);
+    }
+    if (strcmp(f->path, "jamming.hold_pressure_time") == 0 && !(gp_job_stage_hold(job, p_lowest) < jm->max_time)) {
+        char p[32], hold[32];
+        format_double(jm->hold_pressure_time, a, sizeof a);
+        format_double(jm->max_time, b, sizeof b);
+        format_double(p_lowest, p, sizeof p);
+        format_double(jm->hold_pressure_time / p_lowest, hold, sizeof hold);
+        return fail(r, "$.jamming.hold_pressure_time", "holds the stage at protocol.%s %s for %s tau "
+                    "(hold_pressure_time / %s), which must be < jamming.max_time (%s): got %s", lowest, p, hold,
+                    lowest, b, a);
+    }
     return 0;
 }
 
@@ -657,6 +680,19 @@ double gp_job_steps_per_check(const gp_job *job)
     return fmax(1.0, round(job->jamming.check_interval / job->dt));
 }
 
+int gp_job_holds(const gp_job *job)
+{
+    return job->jamming.hold_time > 0.0 || job->jamming.hold_pressure_time > 0.0;
+}
+
+double gp_job_stage_hold(const gp_job *job, double p_target)
+{
+    const gp_jamming *jm = &job->jamming;
+    if (isnan(p_target) || jm->hold_pressure_time == 0.0)
+        return jm->hold_time;
+    return fmax(jm->hold_time, jm->hold_pressure_time / p_target);
+}
+
 int gp_job_max_volume_steps(const gp_job *job)
 {
     double n = ceil(1.0 / job->protocol.dphi);
@@ -685,9 +721,10 @@ double gp_job_max_states(const gp_job *job)
  * integers and %1.17g: "-1.2345678901234567e-308"), with its comma. */
 #define NUMBER_BYTES 25
 /* A state less its histogram's numbers: its keys and punctuation (346
- * bytes today, with the comma after it), 26 numbers and a label of at most
- * 31 characters (gp_state.label). */
-#define STATE_FIXED_BYTES (512 + 26 * NUMBER_BYTES + 31)
+ * bytes today, 375 with a hold's time_jammed and phi_jammed, with the comma
+ * after it), 28 numbers and a label of at most 31 characters
+ * (gp_state.label). */
+#define STATE_FIXED_BYTES (512 + 28 * NUMBER_BYTES + 31)
 /* A result less the job echo and the states: its keys and the version
  * (211 bytes today), 7 numbers, and "error" and "protocol_end" (at most 255
  * characters each, gp_outcome; 6 bytes for a character cJSON escapes), and
@@ -822,11 +859,24 @@ static cJSON *add_object(gp_echo *e, cJSON *parent, const char *key)
     return o;
 }
 
+/* Whether a field of late group g (job_fields.h) is not its default. */
+static int late_group_used(int g, const gp_job *job)
+{
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    for (size_t i = 0; i < nf; i++)
+        if (fields[i].late_group == g && number_of(job, &fields[i]) != fields[i].default_value)
+            return 1;
+    return 0;
+}
+
 /* Whether the echo holds field f (not an object) of job: what gp_job_parse
  * would have read or defaulted, and nothing that is not part of the job. */
 static int echoed(const gp_job_field *f, const gp_job *job)
 {
     if (f->execution_only)
+        return 0;
+    if (f->late_group && !late_group_used(f->late_group, job))
         return 0;
     if (f->methods && !(f->methods & GP_METHOD_BIT(job->protocol.method)))
         return 0;

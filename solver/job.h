@@ -39,6 +39,10 @@ typedef struct {
     double check_interval; /* time (tau) between jamming checks (default 10) */
     double window;         /* time (tau) over which phi must have settled (default 200) */
     double max_time;       /* time limit (tau) of one jamming stage (default 2e5) */
+    double hold_time;      /* least stage time (tau): a stage jammed sooner is held at its target
+                              (default 0, no hold) */
+    double hold_pressure_time; /* least time of a pressure stage times its target (tau kn / d):
+                                  the paper's 10^6 tau at 1e-4 scaled as 1 / P (default 0) */
 } gp_jamming;
 
 typedef struct {
@@ -78,7 +82,8 @@ typedef struct {
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
 
 /* The job with every default filled in, as a new cJSON object (NULL when out
- * of memory), keys in a fixed order, without `threads`.  Numbers are cJSON_Raw items holding the
+ * of memory), keys in a fixed order, without `threads`, and without the
+ * jamming holds when both are 0 (a late group, job_fields.h).  Numbers are cJSON_Raw items holding the
  * shortest text that reads back as the same double (cJSON's own printer may
  * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
  * object, do not read numbers back out of it with cJSON_GetNumberValue. */
@@ -92,6 +97,15 @@ void gp_job_free(gp_job *job);
  * two jamming checks. */
 double gp_job_stage_steps(const gp_job *job);
 double gp_job_steps_per_check(const gp_job *job);
+
+/* The least time (tau) of a stage at target pressure p_target (NAN for a
+ * volume stage, which only jamming.hold_time holds): the larger of
+ * hold_time and hold_pressure_time / p_target; 0 without a hold. */
+double gp_job_stage_hold(const gp_job *job, double p_target);
+
+/* Whether the job holds its stages (either hold not 0): only then do the
+ * echo and the result's states carry the hold's fields. */
+int gp_job_holds(const gp_job *job);
 
 /* Method V's volume steps at most: ceil(1 / dphi), the dilation from a
  * packing of phi <= 1 to phi <= 0; the protocol stops there in any case. */

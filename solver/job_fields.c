@@ -38,6 +38,7 @@ static const char *const PLACEMENT_NAMES[] = {"nonoverlapping", "overlapping"};
 #define NAMES(list, kind) .names = (list), .n_names = (int)(sizeof(list) / sizeof(list)[0]), .what = (kind)
 #define OBJECT(p, d) .path = (p), .type = GP_FIELD_OBJECT, .units = "", .doc = (d), NO_RANGE, .store = GP_STORE_NONE
 #define M(name) GP_METHOD_BIT(GP_METHOD_##name)
+enum { GP_LATE_HOLD = 1 }; /* late_group of jamming.hold_time and hold_pressure_time */
 
 static const gp_job_field FIELDS[] = {
     {.path = "n_particles", .type = GP_FIELD_INTEGER, .units = "1", .doc = "number of spheres N",
@@ -121,6 +122,13 @@ static const gp_job_field FIELDS[] = {
      POSITIVE, DEFAULT(200.0), DOUBLE_AT(jamming.window)},
     {.path = "jamming.max_time", .type = GP_FIELD_NUMBER, .units = "tau", .doc = "time limit of one stage",
      RANGE(0.0, 1, GP_LIMIT_MAX_TIME, 0), DEFAULT(2e5), DOUBLE_AT(jamming.max_time)},
+    /* After max_time: job.c checks each hold against it (< max_time). */
+    {.path = "jamming.hold_time", .type = GP_FIELD_NUMBER, .units = "tau",
+     .doc = "least time of a stage, held at its target once jammed", NON_NEGATIVE, DEFAULT(0.0),
+     .late_group = GP_LATE_HOLD, DOUBLE_AT(jamming.hold_time)},
+    {.path = "jamming.hold_pressure_time", .type = GP_FIELD_NUMBER, .units = "tau kn / d",
+     .doc = "least time of a pressure stage times its target pressure", NON_NEGATIVE, DEFAULT(0.0),
+     .late_group = GP_LATE_HOLD, DOUBLE_AT(jamming.hold_pressure_time)},
 
     {OBJECT("rattlers", "an object of the rattler rule"), NO_DEFAULT("every field its default")},
     {.path = "rattlers.z_min_frictionless", .type = GP_FIELD_INTEGER, .units = "1",

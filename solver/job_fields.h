@@ -4,7 +4,8 @@
  * and the error messages are made from them; tests/test_job_contract.c
  * checks the rows against the schema, key by key, so that the two cannot
  * drift.  What a row cannot say is code in job.c: p_initial > pressure,
- * p_unjam < p_initial, the costs of gp_job_max_result_bytes and the
+ * p_unjam < p_initial, jamming.hold_time and hold_pressure_time / (the
+ * lowest target) < max_time, the costs of gp_job_max_result_bytes and the
  * derived defaults (GP_FIELD_DEFAULT_DERIVED, their rule in default_rule).
  *
  * Rows are in the order of the echo (and of the checks: the first error in
@@ -70,6 +71,10 @@ typedef struct {
                                  this number (a gp_kinetic_kind) to gp_job.kinetic_kind */
     int execution_only;       /* an execution setting, not part of the job's identity: never
                                  echoed by gp_job_to_json (threads) */
+    int late_group;           /* nonzero: a field added after jobs had an echo (their identity, in
+                                 checkpoints and results); the rows of one group are echoed only
+                                 when one of them is not its default, so that a job without them
+                                 echoes as it did before they existed (jamming.hold_*) */
     gp_field_store store;
     size_t offset;            /* offsetof(gp_job, ...) */
 } gp_job_field;

@@ -220,7 +220,9 @@ static cJSON *num_array(const double *v, int n)
     return a;
 }
 
-static cJSON *state_json(const gp_state *st, int nbins)
+/* held: the job holds its stages (gp_job_holds); without a hold the state
+ * is what it was before holds existed. */
+static cJSON *state_json(const gp_state *st, int nbins, int held)
 {
     cJSON *o = cJSON_CreateObject();
     cJSON_AddStringToObject(o, "label", st->label);
@@ -241,6 +243,10 @@ static cJSON *state_json(const gp_state *st, int nbins)
     add_num(o, "t_jam", st->t_jam);
     add_num(o, "time", st->time);
     cJSON_AddNumberToObject(o, "steps", (double)st->steps);
+    if (held) {
+        add_num(o, "time_jammed", st->time_jammed);
+        add_num(o, "phi_jammed", st->phi_jammed);
+    }
     cJSON *h = cJSON_CreateObject();
     double *edges = malloc(((size_t)nbins + 1) * sizeof *edges);
     for (int k = 0; edges && k <= nbins; k++)
@@ -305,7 +311,7 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     cJSON_AddItemToObject(r, "self_check", chk);
     cJSON *states = cJSON_CreateArray();
     for (int k = 0; k < out->n_states; k++)
-        cJSON_AddItemToArray(states, state_json(&out->states[k], job->histogram_bins));
+        cJSON_AddItemToArray(states, state_json(&out->states[k], job->histogram_bins, gp_job_holds(job)));
     cJSON_AddItemToObject(r, "states", states);
     return r;
 }

@@ -282,6 +282,8 @@ static int finish_stage(run_ctx *c, const stage *sd)
     st.t_jam = c->pos->det.t_jam;
     st.time = c->pos->k * c->job->dt;
     st.steps = c->pos->k;
+    st.time_jammed = c->pos->det.t_jammed;
+    st.phi_jammed = c->pos->det.phi_jammed;
     if (!sd->keep) {
         free(st.histogram);
         return 0;
@@ -296,14 +298,18 @@ static int finish_stage(run_ctx *c, const stage *sd)
     return 0;
 }
 
-/* Runs (or continues) one stage until jammed.  0 jammed (or, method V,
- * unjammed: out->ended), 1 failed, 2 stopped. */
+/* Runs (or continues) one stage until jammed at or after its hold.  0
+ * jammed (or, method V, unjammed: out->ended), 1 failed, 2 stopped. */
 static int run_stage(run_ctx *c, const stage *sd)
 {
     gp_protocol_pos *pos = c->pos;
     const gp_job *job = c->job;
     if (!pos->started && begin_stage(c, sd))
         return 1;
+    /* Jammed before its hold, the stage goes on at its target; after it,
+     * it ends at the first check that finds it jammed (again): its final
+     * state is a jammed one, as without a hold. */
+    double hold = gp_job_stage_hold(job, sd->kind == STAGE_PRESSURE ? sd->p : NAN);
     /* gp_job_parse holds both to GP_LIMIT_STAGE_STEPS; they are clamped
      * before the conversion to long all the same.  A check interval longer
      * than the stage checks never, as max_steps + 1 does. */
@@ -328,18 +334,23 @@ static int run_stage(run_ctx *c, const stage *sd)
             return 1;
         double pm = observe(c, sd);
         if (pos->k % steps_per_check == 0)
-            jammed = check(c, sd, t, pm);
+            jammed = check(c, sd, t, pm) && t >= hold;
     }
     if (!jammed && !c->out->ended) {
+        /* Jammed during its hold but not once after it. */
+        char held[96] = "";
+        if (!isnan(pos->det.t_jammed))
+            snprintf(held, sizeof held, " again after its hold of %g tau (it jammed at %g tau)", hold,
+                     pos->det.t_jammed);
         if (sd->kind == STAGE_VOLUME) {
             snprintf(c->out->end, sizeof c->out->end,
-                     "unjammed at volume step %d (phi %.4f): did not relax within max_time %g tau", sd->index,
-                     sd->phi, job->jamming.max_time);
+                     "unjammed at volume step %d (phi %.4f): did not relax%s within max_time %g tau", sd->index,
+                     sd->phi, held, job->jamming.max_time);
             c->out->ended = 1;
         } else {
             snprintf(c->out->error, sizeof c->out->error,
-                     "stage '%s' (P = %g) did not jam within max_time %g tau (%ld steps)", sd->label, sd->p,
-                     job->jamming.max_time, pos->k);
+                     "stage '%s' (P = %g) did not jam%s within max_time %g tau (%ld steps)", sd->label, sd->p,
+                     held, job->jamming.max_time, pos->k);
             c->out->deterministic = 1; /* the same steps again would end the same */
             return 1;
         }

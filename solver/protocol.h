@@ -9,7 +9,10 @@
  *       relax at fixed volume (barostat off), until the
  *       packing no longer carries stress                    -> "step 0", "step k"
  * Each stage continues the same dynamics (box, barostat, histories) with a
- * new target pressure or a new volume.  A method V volume step ends the
+ * new target pressure or a new volume.  A stage ends at the first check
+ * that finds it jammed once its stage time has reached its hold
+ * (gp_job_stage_hold: jamming.hold_time, hold_pressure_time / P); until then
+ * it runs on at its target, the barostat on.  A method V volume step ends the
  * protocol (unjammed) when its measured pressure falls below p_unjam, or when
  * it does not relax within jamming.max_time; the protocol makes at most
  * gp_job_max_volume_steps of them (job.h), which bounds the result's size. */
@@ -36,6 +39,10 @@ typedef struct {
     double kinetic_energy;    /* translational, per particle */
     double t_jam, time;       /* stage time */
     long steps;               /* steps of the stage */
+    /* The stage's first jamming (jamming.h): time and phi then.  Without a
+     * hold the stage ended there (time, phi); with one it went on to the
+     * first jammed check at or after its hold. */
+    double time_jammed, phi_jammed;
 } gp_state;
 
 typedef struct {

@@ -322,7 +322,7 @@ typedef struct {
     size_t n, np, dn, ns, bins;
     size_t off_format, off_order, off_sizes, off_revlen, off_rev, off_hash, off_keylen;
     size_t off_n, off_box, off_law, off_x, off_radius, off_npairs, off_list_cut, off_row, off_i, off_j, off_image;
-    size_t off_stage, off_started, off_k, off_cfg, off_detn, off_peak, off_nbins, off_nstates, off_wall;
+    size_t off_stage, off_started, off_k, off_cfg, off_detn, off_peak, off_t_jammed, off_nbins, off_nstates, off_wall;
 } layout;
 
 static int get_int(const bytes *c, size_t off)
@@ -379,7 +379,9 @@ static int layout_of(const bytes *c, layout *L)
         return -1;
     L->dn = (size_t)get_int(c, L->off_detn);
     L->off_peak = L->off_detn + 4;
-    L->off_nbins = L->off_peak + 4 + 16 + L->dn * (16 + sizeof(gp_jam_interval));
+    /* best_slope, t_jam, then the first jamming: t_jammed, phi_jammed */
+    L->off_t_jammed = L->off_peak + 4 + 16;
+    L->off_nbins = L->off_t_jammed + 16 + L->dn * (16 + sizeof(gp_jam_interval));
     if (L->off_nbins + 8 > c->len)
         return -1;
     L->bins = (size_t)get_int(c, L->off_nbins);
@@ -658,6 +660,7 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     /* A header field of another build, machine or job, resealed: the same
      * file but for that field, each refused by name. */
     expect_hostile_int(fx, L.off_format, 4, "format version 4", "format version 4");
+    expect_hostile_int(fx, L.off_format, 5, "format version 5, before holds", "format version 5 (this solver reads 6)");
     expect_hostile_int(fx, L.off_order, 0x04030201, "bytes in the other order", "byte order");
     expect_hostile_int(fx, L.off_sizes + 4, 4, "a long of 4 bytes", "sizes of its records");
     expect_hostile_int(fx, L.off_sizes - 4, 12, "12 record sizes", "number of record sizes");
@@ -689,6 +692,9 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     expect_hostile_int(fx, L.off_detn, 0x7fffffff, "2^31 - 1 detector samples", "samples");
     expect_hostile_int(fx, L.off_detn, -1, "-1 detector samples", "samples");
     expect_hostile_int(fx, L.off_peak, 1000000, "detector peak 1e6", "peak");
+    expect_hostile_double(fx, L.off_t_jammed, 1e9, "jammed 1e9 tau into a shorter stage", "first jamming");
+    expect_hostile_double(fx, L.off_t_jammed + 8, 0.6, "a phi of a first jamming that did not happen",
+                          "first jamming");
     expect_hostile_int(fx, L.off_nbins, 0, "0 histogram bins", "histogram bins");
     expect_hostile_int(fx, L.off_nbins, 1 << 30, "2^30 histogram bins", "histogram bins");
     expect_hostile_int(fx, L.off_nstates, 50000000, "5e7 states", "states");

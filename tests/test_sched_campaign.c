@@ -252,6 +252,56 @@ static void test_same_point_twice_is_refused(void **state)
     assert_non_null(strstr(err, "given twice"));
 }
 
+#define HOLD_CAMPAIGN(jamming)                                                                       \
+    "{\"name\": \"hold\", \"n_particles\": 500, \"seeds\": 2, \"friction\": [0.2],"                 \
+    " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"                     \
+    " \"jamming\": " jamming ", \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-4, 1e-3]}]}"
+
+/* The paper's hold (10^6 tau at P = 1e-4, as 1 / P): one value is copied
+ * into every job (no axis, but other keys than without it); a list is an
+ * axis; a hold the solver would refuse (longer than max_time at the lowest
+ * pressure) is refused at submit, naming the field. */
+static void test_jamming_holds_are_job_fields_and_axes(void **state)
+{
+    (void)state;
+    gp_campaign fixed, swept, plain;
+    char err[512];
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"hold_pressure_time\": 100, \"max_time\": 2e6}"), "h.json",
+                                       &fixed, err, sizeof err), 0);
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"max_time\": 2e6}"), "h.json", &plain, err, sizeof err), 0);
+    assert_int_equal(fixed.n_points, 2);
+    for (size_t i = 0; i < fixed.n_jobs; i++) {
+        cJSON *job = cJSON_Parse(fixed.jobs[i].job_json);
+        assert_true(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "jamming"), "hold_pressure_time")->valuedouble == 100);
+        cJSON_Delete(job);
+        assert_true(isnan(fixed.points[fixed.jobs[i].point].v.num[GP_AXIS_HOLD_PRESSURE_TIME]));
+        assert_string_not_equal(fixed.jobs[i].key, plain.jobs[i].key);
+    }
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"hold_pressure_time\": [0, 100], \"hold_time\": 50,"
+                                                     " \"max_time\": 2e6}"), "h.json", &swept, err, sizeof err), 0);
+    assert_int_equal(swept.n_points, 4);
+    for (size_t i = 0; i < swept.n_jobs; i++) {
+        const gp_campaign_point *pt = &swept.points[swept.jobs[i].point];
+        cJSON *job = cJSON_Parse(swept.jobs[i].job_json), *jm = cJSON_GetObjectItem(job, "jamming");
+        assert_true(cJSON_GetObjectItem(jm, "hold_pressure_time")->valuedouble ==
+                    pt->v.num[GP_AXIS_HOLD_PRESSURE_TIME]);
+        assert_true(cJSON_GetObjectItem(jm, "hold_time")->valuedouble == 50);
+        cJSON_Delete(job);
+    }
+    gp_campaign_free(&fixed);
+    gp_campaign_free(&swept);
+    gp_campaign_free(&plain);
+    gp_campaign c;
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"hold_pressure_time\": 100}"), "h.json", &c, err, sizeof err),
+                     -1);
+    assert_non_null(strstr(err, "granpack-solve would refuse a job of this entry: job: $.jamming.hold_pressure_time: "
+                                "holds the stage at protocol.pressure 0.0001 for 1000000 tau"));
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"hold_time\": [-1, 5]}"), "h.json", &c, err, sizeof err), -1);
+    assert_string_equal(err, "h.json: $.jamming.hold_time[0]: must be >= 0 (got -1)");
+    assert_int_equal(gp_campaign_parse(HOLD_CAMPAIGN("{\"hold_time\": -1}"), "h.json", &c, err, sizeof err), -1);
+    assert_non_null(strstr(err, "$.jamming.hold_time"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -264,6 +314,7 @@ int main(void)
         cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),
         cmocka_unit_test(test_p_initial_must_exceed_every_pressure),
         cmocka_unit_test(test_same_point_twice_is_refused),
+        cmocka_unit_test(test_jamming_holds_are_job_fields_and_axes),
     };
     return cmocka_run_group_tests_name("sched_campaign", tests, NULL, NULL);
 }
