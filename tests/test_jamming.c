@@ -1,7 +1,7 @@
 /* test_jamming.c: the jamming detector (solver/jamming.c) on synthetic
  * stages whose answer is known: a kinetic energy with one inflection, a
- * cell ringing faster than the checks, late dips of the kinetic energy, and a
- * fixed-volume stage. */
+ * cell ringing faster than the checks, late dips of the kinetic energy, a
+ * fixed-volume stage, and an avalanche in a stage held past its jamming. */
 #include <math.h>
 #include <setjmp.h>
 #include <stdarg.h>
@@ -215,6 +215,58 @@ static void test_mean_shear_above_tolerance_is_not_jammed(void **state)
     assert_true(at > mean_ok - 10.0 && at < mean_ok + 20.0);
 }
 
+/* An avalanche in a packing held past its first jamming: at t = 1500 the
+ * KE bursts to 1e-4 (100 ke_tol P) and decays over 50 tau, far more steeply
+ * in ln t than the compression did, while phi gains 5e-4. */
+#define AVALANCHE 1500.0
+static double ke_avalanche(double t)
+{
+    return ke_one_inflection(t) + (t >= AVALANCHE ? 1e-4 * exp(-(t - AVALANCHE) / 50.0) : 0.0);
+}
+
+static double phi_avalanche(double t)
+{
+    return PHI0 + (t >= AVALANCHE ? 5e-4 * (1.0 - exp(-(t - AVALANCHE) / 50.0)) : 0.0);
+}
+
+/* A stage held to t = 1600 (protocol.c: it ends at the first jammed check
+ * at or after its hold): the detector keeps its first jamming (time and phi)
+ * and its t_jam, and jams again once the avalanche has settled.  Were t_jam
+ * free to move, the burst's decay would put it near 1600 and the stage
+ * would need until 3200 to jam again. */
+static void test_first_jamming_is_kept_and_t_jam_stays_through_a_hold(void **state)
+{
+    (void)state;
+    gp_jamming cfg = defaults();
+    gp_jam_detector d;
+    gp_jam_init(&d, &cfg, PDAMP, 0);
+    assert_true(isnan(d.t_jammed) && isnan(d.phi_jammed));
+    const double hold = 1600.0;
+    double first = -1, again = -1, t_jam_at_first = NAN;
+    gp_jam_observe(&d, phi_avalanche(0), P_TARGET, 1, (double[3]){0.0, 0.0, 0.0});
+    for (long k = 1; k * DT <= 5000.0 && again < 0; k++) {
+        double t = k * DT;
+        gp_jam_observe(&d, phi_avalanche(t), P_TARGET, 1, (double[3]){0.0, 0.0, 0.0});
+        if (k % 500 != 0 || !gp_jam_sample(&d, t, ke_avalanche(t), P_TARGET))
+            continue;
+        if (first < 0)
+            first = t, t_jam_at_first = d.t_jam;
+        if (t >= hold)
+            again = t;
+    }
+    print_message("  first jamming at %g (t_jam %g), again at %g after the hold (t_jam %g), phi %.6f then\n",
+                  d.t_jammed, t_jam_at_first, again, d.t_jam, d.phi_jammed);
+    assert_true(fabs(t_jam_at_first - T_INFLECTION) < 0.05 * T_INFLECTION);
+    assert_true(first >= 2.0 * t_jam_at_first && first < 2.0 * t_jam_at_first + 10.0 + 1e-9);
+    assert_true(d.t_jammed == first);
+    assert_true(d.phi_jammed == PHI0); /* the phi of the first jamming's step */
+    assert_true(d.t_jam == t_jam_at_first);
+    /* KE below ke_tol P from 1500 + 50 ln 100 = 1730 on; phi's range over
+     * the window below phi_tol from about 1780 on. */
+    assert_true(again > 1730.0 && again < 1900.0);
+    gp_jam_free(&d);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -225,6 +277,7 @@ int main(void)
         cmocka_unit_test(test_stress_off_target_for_one_step_in_the_window_is_not_jammed),
         cmocka_unit_test(test_shear_rocking_about_zero_is_jammed_by_its_mean),
         cmocka_unit_test(test_mean_shear_above_tolerance_is_not_jammed),
+        cmocka_unit_test(test_first_jamming_is_kept_and_t_jam_stays_through_a_hold),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

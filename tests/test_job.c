@@ -242,6 +242,45 @@ static void test_echo_without_trajectory_is_unchanged(void **state)
     gp_job_free(&job);
 }
 
+/* The holds are echoed only by a job that holds (either not 0), both of
+ * them then, after max_time: a job without a hold keeps the echo it had
+ * before holds existed (test_echo_fills_defaults_in_stable_order).  A
+ * stage's hold is the larger of hold_time and hold_pressure_time / P. */
+static void test_holds_are_echoed_only_by_a_job_that_holds(void **state)
+{
+    (void)state;
+    gp_job plain, zero, held, again;
+    parse_ok(MINIMAL, &plain);
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+             "\"jamming\": {\"hold_time\": 0, \"hold_pressure_time\": 0}}", &zero);
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+             "\"jamming\": {\"hold_pressure_time\": 0.5}}", &held);
+    assert_false(gp_job_holds(&plain));
+    assert_false(gp_job_holds(&zero));
+    assert_true(gp_job_holds(&held));
+    char *a = echo(&plain), *b = echo(&zero), *c = echo(&held);
+    assert_null(strstr(a, "hold_"));
+    assert_string_equal(a, b);
+    assert_non_null(strstr(c, "\"max_time\":200000,\"hold_time\":0,\"hold_pressure_time\":0.5},"));
+    parse_ok(c, &again);
+    char *d = echo(&again);
+    assert_string_equal(c, d);
+    assert_true(gp_job_stage_hold(&plain, 1e-3) == 0.0 && gp_job_stage_hold(&plain, NAN) == 0.0);
+    assert_true(gp_job_stage_hold(&held, 1e-3) == 500.0);
+    assert_true(gp_job_stage_hold(&held, NAN) == 0.0); /* a volume stage: hold_time only */
+    held.jamming.hold_time = 800.0;
+    assert_true(gp_job_stage_hold(&held, 1e-3) == 800.0 && gp_job_stage_hold(&held, 1e-2) == 800.0);
+    assert_true(gp_job_stage_hold(&held, 1e-4) == 5000.0 && gp_job_stage_hold(&held, NAN) == 800.0);
+    free(a), free(b), free(c), free(d);
+    gp_job_free(&plain), gp_job_free(&zero), gp_job_free(&held), gp_job_free(&again);
+    /* method V: only its stage at p_initial has a pressure to scale by */
+    gp_job v;
+    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"V\", \"p_initial\": 1e-2}, "
+             "\"jamming\": {\"hold_pressure_time\": 1000}}", &v);
+    assert_true(gp_job_stage_hold(&v, v.protocol.p_initial) == 1e5);
+    gp_job_free(&v);
+}
+
 /* cJSON's own printer would write 0.30000000000000004 as 0.3 and 2^53 - 1
  * as 9.00719925474099e+15: the echo must not. */
 static void test_numbers_round_trip_exactly(void **state)
@@ -390,6 +429,28 @@ static const bad_case BAD[] = {
     {"max_time past the limit", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"jamming\": {\"max_time\": 1.5e8}}",
      "$.jamming.max_time: must be a number > 0 and <= 100000000, got 150000000"},
+    {"negative hold_time", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"jamming\": {\"hold_time\": -1}}",
+     "$.jamming.hold_time: must be a number >= 0, got -1"},
+    {"negative hold_pressure_time", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"jamming\": {\"hold_pressure_time\": -0.5}}",
+     "$.jamming.hold_pressure_time: must be a number >= 0, got -0.5"},
+    {"hold_time as long as max_time", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"jamming\": {\"max_time\": 1000, \"hold_time\": 1000}}",
+     "$.jamming.hold_time: must be < jamming.max_time (1000), got 1000"},
+    /* The paper's 10^6 tau at 1e-4 needs a max_time above it. */
+    {"hold_pressure_time past max_time", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-4}, "
+     "\"jamming\": {\"hold_pressure_time\": 100}}",
+     "$.jamming.hold_pressure_time: holds the stage at protocol.pressure 0.0001 for 1000000 tau "
+     "(hold_pressure_time / pressure), which must be < jamming.max_time (200000): got 100"},
+    /* II-IV: the longest hold is at pressure, below p_initial (3000 tau there). */
+    {"hold_pressure_time past max_time at the lower pressure", "{" HEAD ", \"protocol\": {\"method\": \"II\", "
+     "\"p_initial\": 0.1, \"pressure\": 1e-3}, \"jamming\": {\"hold_pressure_time\": 300}}",
+     "$.jamming.hold_pressure_time: holds the stage at protocol.pressure 0.001 for 300000 tau"},
+    {"hold_pressure_time past max_time at p_initial in method V", "{" HEAD ", \"protocol\": {\"method\": \"V\", "
+     "\"p_initial\": 1e-2}, \"jamming\": {\"hold_pressure_time\": 2000}}",
+     "$.jamming.hold_pressure_time: holds the stage at protocol.p_initial 0.01 for 200000 tau "
+     "(hold_pressure_time / p_initial), which must be < jamming.max_time (200000): got 2000"},
     {"stage of too many steps", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"dt\": 1e-5, "
      "\"jamming\": {\"max_time\": 1e8, \"check_interval\": 1e3}}",
      "$.jamming.max_time: max_time / dt is 10000000000000 time steps per stage, more than 1000000000000: lower "
@@ -593,6 +654,7 @@ int main(void)
         cmocka_unit_test(test_echo_without_trajectory_is_unchanged),
         cmocka_unit_test(test_numbers_round_trip_exactly),
         cmocka_unit_test(test_threads_is_read_but_never_echoed),
+        cmocka_unit_test(test_holds_are_echoed_only_by_a_job_that_holds),
         cmocka_unit_test(test_names_of_modes_and_methods),
         cmocka_unit_test(test_nan_text_is_called_out),
         cmocka_unit_test(test_failure_allocates_nothing),

@@ -392,6 +392,57 @@ static void test_sigkill_and_resume_is_bit_identical_method_III(void **state)
                     12);
 }
 
+/* Both stages held, at 60 / P: 2000 tau at p_initial and 6000 at pressure,
+ * each jammed within its first 500 tau, so that nearly every kill lands in
+ * a hold, after the detector's first jamming (which the checkpoint carries). */
+static void test_sigkill_and_resume_during_a_hold_is_bit_identical(void **state)
+{
+    (void)state;
+    static const char job[] = JOB_DRAG(100, 1, 1.0, "tri", "{\"method\": \"II\", \"p_initial\": 3e-2, "
+                                       "\"pressure\": 1e-2}, \"jamming\": {\"hold_pressure_time\": 60}");
+    kill_and_resume("ckpt_hold", job, 14);
+    char rp[512];
+    snprintf(rp, sizeof rp, "%s/ckpt_hold.result.json", dir); /* of the uninterrupted run */
+    char *text = gp_test_slurp(rp);
+    cJSON *r = cJSON_Parse(text);
+    free(text);
+    assert_non_null(r);
+    const double hold[2] = {2000.0, 6000.0};
+    for (int k = 0; k < 2; k++) {
+        cJSON *st = gp_test_state(r, k);
+        printf("  %s: first jammed at %g tau, phi %.7f; held to %g tau, phi %.7f\n", label_of(st),
+               gp_test_number(st, "time_jammed"), gp_test_number(st, "phi_jammed"), gp_test_number(st, "time"),
+               gp_test_number(st, "phi"));
+        assert_true(gp_test_number(st, "time_jammed") < 500.0);
+        assert_true(gp_test_number(st, "time") >= hold[k]);
+        assert_at_applied_pressure(st, 1);
+    }
+    assert_valid_result("ckpt_hold");
+    cJSON_Delete(r);
+}
+
+/* Method V: its stage at p_initial is held to max(hold_time,
+ * hold_pressure_time / p_initial) = max(300, 6 / 1e-2) = 600 tau, its
+ * volume steps (no target pressure) to hold_time = 300 tau.  Unheld, they
+ * end at 490 and 220 tau. */
+static void test_method_V_holds_its_volume_steps_by_hold_time(void **state)
+{
+    (void)state;
+    cJSON *r = solve_ok("V_hold", JOB_DRAG(100, 1, 1.0, "tri", "{\"method\": \"V\", \"p_initial\": 1e-2}, "
+                                           "\"jamming\": {\"hold_time\": 300, \"hold_pressure_time\": 6}"));
+    int n = cJSON_GetArraySize(cJSON_GetObjectItem(r, "states"));
+    assert_true(n >= 2);
+    for (int k = 0; k < n; k++) {
+        cJSON *st = gp_test_state(r, k);
+        double t = gp_test_number(st, "time"), t_first = gp_test_number(st, "time_jammed"), hold = k ? 300 : 600;
+        printf("  %s: first jammed at %g tau, held to %g\n", label_of(st), t_first, t);
+        assert_true(t >= hold && t < hold + 10.0 + 1e-9);
+        assert_true(t_first < hold);
+    }
+    assert_valid_result("V_hold");
+    cJSON_Delete(r);
+}
+
 /* The uninterrupted run has one thread; the restarts take 2, 3, 1, 2, ...
  * threads.  2100 particles: enough that the passes really run threaded. */
 static void test_sigkill_and_resume_on_other_thread_counts_is_bit_identical(void **state)
@@ -563,6 +614,8 @@ int main(void)
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
         cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
         cmocka_unit_test(test_sigkill_and_resume_on_other_thread_counts_is_bit_identical),
+        cmocka_unit_test(test_sigkill_and_resume_during_a_hold_is_bit_identical),
+        cmocka_unit_test(test_method_V_holds_its_volume_steps_by_hold_time),
         cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
         cmocka_unit_test(test_checkpoint_of_one_thread_resumes_under_three_bit_identical),
         cmocka_unit_test(test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh),

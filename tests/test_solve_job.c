@@ -277,6 +277,103 @@ static void test_initial_kinetic_energy_is_exact_with_zero_momentum(void **state
     gp_job_free(&job);
 }
 
+/* A method I job of N = 100 at P = 1e-2 that jams at about 490 tau. */
+#define HOLD_JOB(jamming)                                                                             \
+    "{\"n_particles\": 100, \"seed\": 1, \"friction\": 0.2,"                                         \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 1.0, \"stress\": \"tri\"},"                         \
+    " \"protocol\": {\"method\": \"I\", \"pressure\": 1e-2}" jamming "}"
+
+/* The numbers of the state without the keys a hold adds. */
+static char *state_without_hold(const cJSON *st)
+{
+    cJSON *c = cJSON_Duplicate(st, 1);
+    cJSON_DeleteItemFromObject(c, "time_jammed");
+    cJSON_DeleteItemFromObject(c, "phi_jammed");
+    char *text = cJSON_PrintUnformatted(c);
+    cJSON_Delete(c);
+    return text;
+}
+
+/* A stage held to hold_pressure_time / P = 5 / 1e-2 = 500 tau: it jams
+ * first where the same job without a hold ends (that run's time and phi are
+ * its time_jammed and phi_jammed, bit for bit), runs on at the target and
+ * ends at the first jammed check at or after 500 tau, at the pressure.  A
+ * hold_time of 500 holds it the same: the same state.  Without a hold the
+ * result has neither the new keys nor the holds in its echo. */
+static void test_held_stage_runs_to_its_hold_and_reports_its_first_jamming(void **state)
+{
+    (void)state;
+    cJSON *plain, *scaled, *timed;
+    assert_int_equal(solve("hold_plain", HOLD_JOB(""), &plain), 0);
+    assert_int_equal(solve("hold_scaled", HOLD_JOB(", \"jamming\": {\"hold_pressure_time\": 5}"), &scaled), 0);
+    assert_int_equal(solve("hold_timed", HOLD_JOB(", \"jamming\": {\"hold_time\": 500}"), &timed), 0);
+    cJSON *p = gp_test_state(plain, 0), *s = gp_test_state(scaled, 0), *t = gp_test_state(timed, 0);
+    double t_plain = gp_test_number(p, "time"), t_jam = gp_test_number(s, "t_jam");
+    double t_first = gp_test_number(s, "time_jammed"), t_end = gp_test_number(s, "time");
+    printf("  no hold: ends at %g tau (t_jam %g), phi %.9f; held to 500 tau: first jammed at %g, ends at %g, "
+           "phi %.9f -> %.9f\n", t_plain, gp_test_number(p, "t_jam"), gp_test_number(p, "phi"), t_first, t_end,
+           gp_test_number(s, "phi_jammed"), gp_test_number(s, "phi"));
+    assert_true(t_plain < 500.0); /* so that the hold holds it */
+    assert_true(t_first == t_plain);
+    assert_true(gp_test_number(s, "phi_jammed") == gp_test_number(p, "phi"));
+    assert_true(gp_test_number(s, "t_jam") == gp_test_number(p, "t_jam"));
+    assert_true(t_first >= 2.0 * t_jam && t_first < 500.0);
+    assert_true(t_end >= 500.0 && t_end < 500.0 + 10.0 + 1e-9); /* settled: the first check at or after the hold */
+    assert_true(fabs(gp_test_number(s, "pressure_measured") / 1e-2 - 1.0) < 1e-2);
+    assert_true(gp_test_number(s, "steps") == t_end / 0.02);
+    /* the same hold, given as a time */
+    char *a = state_without_hold(s), *b = state_without_hold(t);
+    assert_string_equal(a, b);
+    assert_true(gp_test_number(t, "time_jammed") == t_first);
+    free(a);
+    free(b);
+    /* no hold: no hold keys, in the state or in the echo */
+    assert_null(cJSON_GetObjectItem(p, "time_jammed"));
+    assert_null(cJSON_GetObjectItem(p, "phi_jammed"));
+    cJSON *jm = cJSON_GetObjectItem(cJSON_GetObjectItem(plain, "job"), "jamming");
+    assert_null(cJSON_GetObjectItem(jm, "hold_time"));
+    jm = cJSON_GetObjectItem(cJSON_GetObjectItem(scaled, "job"), "jamming");
+    assert_true(gp_test_number(jm, "hold_pressure_time") == 5 && gp_test_number(jm, "hold_time") == 0);
+    char rp[320], err[4096];
+    snprintf(rp, sizeof rp, "%s/hold_scaled.result.json", dir);
+    char *argv[] = {"tests/validate-json.py", "schemas/result.schema.json", rp, NULL};
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    if (rc != 0)
+        printf("  %s", err);
+    assert_int_equal(rc, 0);
+    cJSON_Delete(plain);
+    cJSON_Delete(scaled);
+    cJSON_Delete(timed);
+}
+
+/* A hold longer than max_time could never end: refused in one line naming
+ * both fields, exit 2, no result. */
+static void test_hold_longer_than_max_time_is_refused(void **state)
+{
+    (void)state;
+    expect_rejected("hold_long", HOLD_JOB(", \"jamming\": {\"max_time\": 400, \"hold_time\": 400}"),
+                    "$.jamming.hold_time: must be < jamming.max_time (400), got 400");
+    expect_rejected("hold_p_long", HOLD_JOB(", \"jamming\": {\"max_time\": 400, \"hold_pressure_time\": 5}"),
+                    "$.jamming.hold_pressure_time: holds the stage at protocol.pressure 0.01 for 500 tau");
+    expect_rejected("hold_negative", HOLD_JOB(", \"jamming\": {\"hold_pressure_time\": -5}"),
+                    "$.jamming.hold_pressure_time: must be a number >= 0");
+}
+
+/* A stage that jammed during its hold and not once after it, within
+ * max_time, fails as one that never jammed, saying so (exit 3). */
+static void test_held_stage_that_does_not_jam_again_fails(void **state)
+{
+    (void)state;
+    cJSON *r;
+    /* Checks every 10 tau: after a hold of 500.5, max_time 505 leaves none. */
+    int rc = solve("hold_nojam", HOLD_JOB(", \"jamming\": {\"hold_time\": 500.5, \"max_time\": 505}"), &r);
+    assert_int_equal(rc, GP_SOLVE_EXIT_DETERMINISTIC);
+    const char *e = cJSON_GetStringValue(cJSON_GetObjectItem(r, "error"));
+    printf("  %s\n", e);
+    assert_non_null(strstr(e, "did not jam again after its hold of 500.5 tau (it jammed at 490 tau)"));
+    cJSON_Delete(r);
+}
+
 /* The steps that CKPT.progress records, or -1 when there is none. */
 static long progress_steps(const char *ckpt)
 {
@@ -395,6 +492,9 @@ int main(void)
         cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
         cmocka_unit_test(test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result),
         cmocka_unit_test(test_bad_deadline_is_a_usage_error),
+        cmocka_unit_test(test_held_stage_runs_to_its_hold_and_reports_its_first_jamming),
+        cmocka_unit_test(test_hold_longer_than_max_time_is_refused),
+        cmocka_unit_test(test_held_stage_that_does_not_jam_again_fails),
     };
     return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);
 }
