@@ -3,7 +3,8 @@
 by the same protocol and the same jamming criterion as granpack-solve.
 
     lmp_pack.py --n 500 --seed 3 --mu 0.2 --pressure 1e-3 [--p-initial 1e-1]
-                [--ke 7.5e-4] --data OUT.data [--log OUT.log]
+                [--ke 7.5e-4] [--hold-time T] [--hold-pressure-time PT]
+                [--max-time T] --data OUT.data [--log OUT.log]
 
 Placement is `create_atoms random` (overlaps allowed: the job's "overlapping"
 placement) at phi0 = 0.05 in a cube, diameter 1, mass 1, dt 0.02,
@@ -11,12 +12,18 @@ gran/hooke/history with kn = kt = 1, gamma_n = gamma_t = 0.5, and
 fix nph/sphere tri, Pdamp 2.25, pchain 0, ptemp 1, drag 0.  With
 --p-initial the packing first jams there (method II).  With --ke the initial
 velocities are Gaussian with zero momentum and exactly that translational
-kinetic energy per particle.
+kinetic energy per particle.  --hold-time and --hold-pressure-time are the
+job's jamming.hold_time and hold_pressure_time (docs/physics.md section 5):
+each stage runs at least max(hold time, hold pressure time / P) and ends at
+the first check after that which finds it jammed; --max-time is
+jamming.max_time.
 
 LAMMPS runs in chunks of one check interval, fix vector recording phi and the
 barostat's pressure tensor at every step; after each chunk the detector of
 solver/jamming.c (ported below, same defaults as the job schema) decides.
-Prints one JSON line: phi, time and t_jam of the final stage, and its steps.
+Prints one JSON line: phi, time and t_jam of the final stage, and its steps;
+with a hold also the final stage's time_jammed and phi_jammed (its first
+jamming), as granpack-solve's result states.
 """
 import argparse
 import json
@@ -29,7 +36,7 @@ DT = 0.02
 PDAMP = 2.25
 PHI0 = 0.05
 KE_TOL, STRESS_TOL, SHEAR_TOL, PHI_TOL = 1e-4, 1e-2, 1e-3, 1e-4
-CHECK_INTERVAL, WINDOW, MAX_TIME = 10.0, 200.0, 2e5
+CHECK_INTERVAL, WINDOW = 10.0, 200.0
 LOG_TIME_STENCIL = 0.1
 
 
@@ -43,10 +50,12 @@ class JamDetector:
         self.peak = -1
         self.best_slope = 0.0
         self.t_jam = math.nan
+        # The first check that found the stage jammed; from then on t_jam stays.
+        self.t_jammed = self.phi_jammed = math.nan
 
     def _track_inflection(self, p_target):
         k = len(self.t) - 1
-        if self.t[k] <= PDAMP or not self.ke[k] > 0:
+        if not math.isnan(self.t_jammed) or self.t[k] <= PDAMP or not self.ke[k] > 0:
             return
         if not math.isnan(self.t_jam) and self.ke[k] < KE_TOL * p_target:
             return
@@ -67,10 +76,19 @@ class JamDetector:
             self.best_slope = slope
             self.t_jam = math.sqrt(self.t[k] * self.t[j])
 
-    def sample(self, t, ke, p_target, phi_lo, phi_hi, stress_held, shear_mean):
+    def sample(self, t, ke, p_target, phi_lo, phi_hi, stress_held, shear_mean, phi):
         """A check at stage time t; the interval's phi range, whether the
-        diagonal stress criterion held at each of its steps, and its mean
-        P_xy, P_xz, P_yz (every interval has the same number of steps)."""
+        diagonal stress criterion held at each of its steps, its mean
+        P_xy, P_xz, P_yz (every interval has the same number of steps), and
+        phi at the check's step."""
+        if not self._jammed(t, ke, p_target, phi_lo, phi_hi, stress_held, shear_mean):
+            return False
+        if math.isnan(self.t_jammed):
+            self.t_jammed, self.phi_jammed = t, phi
+        return True
+
+    def _jammed(self, t, ke, p_target, phi_lo, phi_hi, stress_held, shear_mean):
+        """jamming.c's criterion at this check (which it records)."""
         self.t.append(t)
         self.ke.append(ke)
         self.iv.append((phi_lo, phi_hi, stress_held, shear_mean))
@@ -121,10 +139,11 @@ def setup(lmp, args):
 PRESSURE = ("pxx", "pyy", "pzz", "pxy", "pxz", "pyz")
 
 
-def jam(lmp, n, p_target):
-    """Runs at target p_target until jammed; returns (stage time, t_jam, steps).
-    Each chunk is a run with setup (pre yes), so that new fix vectors record
-    every step of it from the setup step on."""
+def jam(lmp, n, p_target, args):
+    """Runs at target p_target until jammed at or after the stage's hold;
+    returns (stage time, detector, steps).  Each chunk is a run with setup
+    (pre yes), so that new fix vectors record every step of it from the setup
+    step on."""
     lmp.command(f"fix baro all nph/sphere tri {p_target!r} {p_target!r} {PDAMP} "
                 "pchain 0 ptemp 1 drag 0")
     for a, c in enumerate(PRESSURE):
@@ -136,8 +155,9 @@ def jam(lmp, n, p_target):
         lmp.command(f"variable {v}_mean equal ave(f_obs_{v})")
     chunk = round(CHECK_INTERVAL / DT)
     det = JamDetector()
+    hold = stage_hold(args, p_target)
     steps = 0
-    while steps * DT < MAX_TIME:
+    while steps * DT < args.max_time:
         for v in series:
             lmp.command(f"fix obs_{v} all vector 1 v_{v}")
         lmp.command(f"run {chunk} pre yes post no")
@@ -151,10 +171,20 @@ def jam(lmp, n, p_target):
         held = all(hi["b" + c] - p_target < tol and p_target - lo["b" + c] < tol for c in PRESSURE[:3])
         c = n * math.pi / 6.0
         if det.sample(steps * DT, lmp.extract_variable("ke") / n, p_target,
-                      c / hi["vol"], c / lo["vol"], held, shear_mean):
+                      c / hi["vol"], c / lo["vol"], held, shear_mean,
+                      c / lmp.extract_variable("vol")) and steps * DT >= hold:
             lmp.command("unfix baro")
-            return steps * DT, det.t_jam, steps
-    raise RuntimeError(f"did not jam at P = {p_target} within {MAX_TIME} tau")
+            return steps * DT, det, steps
+    again = "" if math.isnan(det.t_jammed) else \
+        f" again after its hold of {hold} tau (it jammed at {det.t_jammed} tau)"
+    raise RuntimeError(f"did not jam at P = {p_target}{again} within {args.max_time} tau")
+
+
+def stage_hold(args, p_target):
+    """The stage's least time: job.c's gp_job_stage_hold."""
+    if args.hold_pressure_time == 0:
+        return args.hold_time
+    return max(args.hold_time, args.hold_pressure_time / p_target)
 
 
 def main():
@@ -165,20 +195,31 @@ def main():
     ap.add_argument("--pressure", type=float, required=True)
     ap.add_argument("--p-initial", type=float, default=0.0)
     ap.add_argument("--ke", type=float, default=0.0)
+    ap.add_argument("--hold-time", type=float, default=0.0)
+    ap.add_argument("--hold-pressure-time", type=float, default=0.0)
+    ap.add_argument("--max-time", type=float, default=2e5)
     ap.add_argument("--data", required=True)
     ap.add_argument("--log", default="none")
     args = ap.parse_args()
+    # As granpack-solve refuses them (job.c): a hold that could never end.
+    if not args.hold_time >= 0 or not args.hold_pressure_time >= 0:
+        ap.error("--hold-time and --hold-pressure-time must be >= 0")
+    if not stage_hold(args, args.pressure) < args.max_time:
+        ap.error(f"the hold at --pressure {args.pressure} is {stage_hold(args, args.pressure)} tau, "
+                 f"must be < --max-time {args.max_time}")
     lmp = lammps(cmdargs=["-log", args.log, "-screen", "none", "-nocite"])
     setup(lmp, args)
     total = 0
     if args.p_initial > 0:
-        total += jam(lmp, args.n, args.p_initial)[2]
-    time, t_jam, steps = jam(lmp, args.n, args.pressure)
+        total += jam(lmp, args.n, args.p_initial, args)[2]
+    time, det, steps = jam(lmp, args.n, args.pressure, args)
     total += steps
     lmp.command(f"write_data {args.data}")
     phi = args.n * math.pi / 6.0 / lmp.extract_variable("vol")
-    print(json.dumps({"seed": args.seed, "phi": phi, "time": time, "t_jam": t_jam,
-                      "steps": total}))
+    out = {"seed": args.seed, "phi": phi, "time": time, "t_jam": det.t_jam, "steps": total}
+    if args.hold_time > 0 or args.hold_pressure_time > 0:
+        out.update(time_jammed=det.t_jammed, phi_jammed=det.phi_jammed)
+    print(json.dumps(out))
     lmp.close()
 
 
