@@ -166,11 +166,14 @@ static int unbalanced(gp_near *nl)
 }
 
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
-                     gp_force_mode mode, int record, int threads, double virial[6])
+                     gp_force_mode mode, int record, int threads, int layout, double virial[6])
 {
     gp_near *nl = &c->near;
-    const int parallel = threads > 1 && p->n + c->n_pairs >= GP_PARALLEL_MIN;
-    const int parts = parallel ? (threads < GP_NEAR_MAX_PARTS ? threads : GP_NEAR_MAX_PARTS) : 1;
+    if (layout < threads)
+        layout = threads;
+    const int parallel = layout > 1 && p->n + c->n_pairs >= GP_PARALLEL_MIN;
+    const int parts = parallel ? (layout < GP_NEAR_MAX_PARTS ? layout : GP_NEAR_MAX_PARTS) : 1;
+    const int team = threads > 1 ? threads : 1; /* a team of one walks every part */
     if (nl->parts != parts) {
         /* Another layout of the same entries: built anew, after the newest
          * histories, which are the entries', go back into the neighbour list
@@ -201,7 +204,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     nl->recorded = rec;
     double(*partial)[6] = (double(*)[6])nl->partial;
     if (parallel) {
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(team)
         parallel_passes(nl, p, &records, &scatter, kernel);
         nl->relayout = unbalanced(nl);
     } else {

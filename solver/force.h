@@ -24,10 +24,12 @@ typedef enum {
  * updating shear histories as `mode` says, and writes the virial
  * W_ab = sum r_ij,a F_ij,b in order xx, yy, zz, xy, xz, yz.  With `record`
  * set (and always in GP_FORCE_SETUP), also stores |F_n| and |F_t| of every
- * pair in c->fn, c->ft.  Runs on `threads` threads (<= 1: one); the numbers
- * do not depend on it, nor on the instruction-set path (isa.h).  Returns 0,
- * or -1 if out of memory. */
+ * pair in c->fn, c->ft.  Runs on `threads` threads (<= 1: one) over a near
+ * list laid out in parts for `layout` threads (>= threads: a run whose
+ * governor drops to fewer threads keeps its layout, so that a change costs
+ * no rebuild); the numbers depend on neither, nor on the instruction-set
+ * path (isa.h).  Returns 0, or -1 if out of memory. */
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
-                     gp_force_mode mode, int record, int threads, double virial[6]);
+                     gp_force_mode mode, int record, int threads, int layout, double virial[6]);
 
 #endif

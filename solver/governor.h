@@ -8,15 +8,18 @@
  * slower than one.  The governor times the steps (their own time only, not
  * the output between them) in windows of GP_GOVERNOR_WINDOW seconds, runs the
  * faster of its two candidates, one thread and all of the run's, and now and
- * then tries the other for a short window (GP_GOVERNOR_PROBE): first after
- * GP_GOVERNOR_FIRST_INTERVAL seconds, then at intervals doubling up to
- * GP_GOVERNOR_MAX_INTERVAL while it keeps losing, and from the first interval
- * again when it wins.  Each try is compared with the window just before it,
- * so the physics (the step's cost grows as a packing densifies) is the same
- * in both.  On a quiet machine this costs well under 1 % (a short window at
- * one thread every 16 s); on a loaded one a run falls back to one thread
- * within a window and returns to its threads within an interval of the cores
- * freeing up.  docs/design.md ("Threads") says why and how it was measured.
+ * then tries the other for a short window (GP_GOVERNOR_PROBE): first right
+ * after the first window, then GP_GOVERNOR_FIRST_INTERVAL seconds later, at
+ * intervals doubling up to GP_GOVERNOR_MAX_INTERVAL while it keeps losing,
+ * and from the first interval again when it wins.  Each try is compared with
+ * the window just before it, so the physics (the step's cost grows as a
+ * packing densifies) is the same in both.  A change costs no rebuild: the
+ * near list keeps the layout of the most threads, which a team of one walks
+ * part by part (force.h).  On a quiet machine this costs well under 1 % (a
+ * window of 0.02 s on one thread every 16 s); on a loaded one a run falls
+ * back to one thread within a window and returns to its threads within an
+ * interval of the cores freeing up.  docs/design.md ("Threads") says why,
+ * and docs/benchmarks.md what it costs.
  *
  * Times are passed in (seconds of a monotonic clock), so that the rule is
  * tested with times chosen by the test. */
@@ -26,7 +29,7 @@
 #include <stddef.h>
 
 #define GP_GOVERNOR_WINDOW 0.2          /* s of steps between decisions */
-#define GP_GOVERNOR_PROBE 0.05          /* s of steps of a try of the other count */
+#define GP_GOVERNOR_PROBE 0.02          /* s of steps of a try of the other count */
 #define GP_GOVERNOR_FIRST_INTERVAL 1.0  /* s before the first try, and after a change */
 #define GP_GOVERNOR_MAX_INTERVAL 16.0   /* s between tries, at most */
 #define GP_GOVERNOR_GAIN 1.05           /* threads are kept only when this much faster */

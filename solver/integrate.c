@@ -176,7 +176,9 @@ static gp_sim_status rebuild_if_needed(gp_sim *s, int tested, int list_stale)
 
 static gp_sim_status compute_forces(gp_sim *s, gp_force_mode mode)
 {
-    if (gp_force_compute(&s->law, &s->p, &s->contacts, &s->box, mode, s->record_forces, s->threads, s->virial))
+    const int layout = s->governor ? s->governor->max : s->threads;
+    if (gp_force_compute(&s->law, &s->p, &s->contacts, &s->box, mode, s->record_forces, s->threads, layout,
+                         s->virial))
         return GP_SIM_NOMEM;
     return GP_SIM_OK;
 }

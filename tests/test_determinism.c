@@ -272,10 +272,12 @@ static void test_moving_the_thread_shares_changes_no_number(void **state)
 
 /* The thread count changed between steps, as the governor (governor.h)
  * does on a loaded machine: 2 and 1 alternately every 3 steps, 3 and 1 every
- * 5, on a compressing, re-sorting 5000-sphere start: the same numbers as one
- * thread at every step.  (Each change lays the near list out anew; before the
+ * 5 (the near list keeps the layout of the most threads), and 2 and 1 every 4
+ * set by hand (each change lays the near list out anew: before the
  * histories went back to the neighbour list first, the first step on one
- * thread after two lost the contacts' shear histories.) */
+ * thread after two lost the contacts' shear histories), on a compressing,
+ * re-sorting 5000-sphere start: the same numbers as one thread at every
+ * step. */
 static void test_switching_the_thread_count_mid_run_changes_no_number(void **state)
 {
     (void)state;
@@ -283,12 +285,12 @@ static void test_switching_the_thread_count_mid_run_changes_no_number(void **sta
     gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
     gsl_rng_set(rng, 22);
     const double side = cbrt(N * M_PI / 6.0 / 0.55);
-    gp_sim sims[3];
+    gp_sim sims[4];
     gp_governor governors[3];
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 4; k++) {
         gp_test_sim_init(&sims[k], N, side, 0.5, 0.3, 0.02);
         sims[k].keep_order = 0;
-        sims[k].threads = k + 1;
+        sims[k].threads = k < 3 ? k + 1 : 2;
     }
     gp_governor_init_alternate(&governors[1], 2, 3);
     gp_governor_init_alternate(&governors[2], 3, 5);
@@ -299,33 +301,41 @@ static void test_switching_the_thread_count_mid_run_changes_no_number(void **sta
                              0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
                              0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
                              0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
-        for (int k = 0; k < 3; k++) {
+        for (int k = 0; k < 4; k++) {
             gp_particles *p = &sims[k].p;
             p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
             p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
         }
     }
-    for (int k = 0; k < 3; k++) {
+    for (int k = 0; k < 4; k++) {
         sims[k].barostat_on = 1;
         gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, N, &sims[k].box);
         assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
     }
-    int seen[3][4] = {{0}};
+    int seen[4][4] = {{0}}, layouts = 0;
     for (int step = 0; step < STEPS; step++) {
-        for (int k = 0; k < 3; k++) {
+        sims[3].threads = step / 4 % 2 ? 1 : 2;
+        for (int k = 0; k < 4; k++) {
+            const int parts = sims[k].contacts.near.parts;
             assert_int_equal(gp_sim_step(&sims[k]), GP_SIM_OK);
             seen[k][sims[k].threads] = 1;
+            if (k == 3)
+                layouts += sims[k].contacts.near.parts != parts;
         }
-        for (int k = 1; k < 3; k++)
+        for (int k = 1; k < 4; k++)
             assert_same_state(&sims[k], &sims[0], step);
+        /* the governed runs keep the layout of their most threads */
+        assert_int_equal(sims[1].contacts.near.parts, 2);
+        assert_int_equal(sims[2].contacts.near.parts, 3);
     }
     printf("  %d steps, %ld and %ld changes of the thread count, %ld rebuilds: the same numbers as one thread\n",
            STEPS, governors[1].changes, governors[2].changes, sims[0].rebuilds);
     /* Both counts of each schedule ran, on a list rebuilt meanwhile. */
-    assert_true(seen[1][1] && seen[1][2] && seen[2][1] && seen[2][3]);
+    assert_true(seen[1][1] && seen[1][2] && seen[2][1] && seen[2][3] && seen[3][1] && seen[3][2]);
+    assert_true(layouts >= 10); /* the run set by hand was laid out anew at its changes */
     assert_true(governors[1].changes >= 19 && governors[2].changes >= 11);
     assert_true(sims[0].rebuilds >= 2);
-    for (int k = 0; k < 3; k++)
+    for (int k = 0; k < 4; k++)
         gp_sim_free(&sims[k]);
     gsl_rng_free(rng);
 }
