@@ -74,7 +74,7 @@ ifneq ($(wildcard $(SCHED_MAIN)),)
 PROGRAMS += $(B)/granpack
 endif
 
-.PHONY: FORCE all test bench validate clean check sanitize sanitize-build build-all fuzz fuzz-build fuzz-replay fuzz-corpus
+.PHONY: FORCE all test bench validate docs-numbers clean check sanitize sanitize-build build-all fuzz fuzz-build fuzz-replay fuzz-corpus
 # Keep objects that make would otherwise delete as intermediates (and whose
 # removal would print after the test summary line).
 .SECONDARY:
@@ -141,6 +141,13 @@ bench: all $(BENCH_BINS)
 
 validate: all $(B)/tests/tools/analyze_packing
 	@tests/validation/run-validation.sh
+
+# The numbers README.md and docs/ quote from cheap runs (the demo's table,
+# fig4-cycles-small's fit, ...), run again and compared; those of expensive
+# runs listed with their revision and command (tools/docs-numbers.py).  About
+# a minute on 2 cores; not part of make check.
+docs-numbers: all
+	@python3 tools/docs-numbers.py $(B)
 
 # Everything there is to build: programs, tests, test tools, benchmarks.
 build-all: all $(TEST_BINS) $(TEST_TOOLS) $(BENCH_BINS)
