@@ -2,7 +2,7 @@
  * place.  The solver's readers (job, LAMMPS data file, checkpoint) and the
  * scheduler's (campaign, result, store) check sizes and counts against these
  * before they allocate or loop, and a value past a limit is a one-line error
- * with exit code 2.  README.md ("Limits") lists them for users; keep the two
+ * with exit code 2.  docs/guide.md ("Limits") lists them for users; keep the two
  * in step, and the schemas' maxima (schemas/NAME.schema.json) equal to these.
  *
  * The limits are generous for the studies granpack is for (the paper's largest

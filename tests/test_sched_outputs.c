@@ -150,7 +150,7 @@ static int gp(const char *db, char **out, const char *a, const char *b, const ch
 
 static const char *const exts[GP_N_OUTPUTS] = {"data", "series.txt", "lammpstrj"};
 
-/* DB.outputs/outs/POINT/seed-N.EXT, as the README documents it. */
+/* DB.outputs/outs/POINT/seed-N.EXT, as docs/guide.md documents it. */
 static char *expected_path(const char *db, int seed, int k)
 {
     return sched_fmt("%s.outputs/outs/%.16s/seed-%d.%s", db, plain_point, seed, exts[k]);

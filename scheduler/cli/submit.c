@@ -39,16 +39,16 @@ static const char help[] =
     "  --extend    add the new jobs of a campaign whose content changed\n"
     "  --dry-run   write nothing: list the expanded jobs (axis values, seed, and new,\n"
     "              queued, running, done, failed or cancelled in the database) and\n"
-    "              estimate the core-hours and wall time of those to run (README)\n"
+    "              estimate the core-hours and wall time of those to run (docs/guide.md)\n"
     "  --json      with --dry-run: the jobs as a JSON array of objects\n"
     "  -j N        with --dry-run: workers of the wall-time estimate (default: all cores)\n\n"
     "A bad campaign prints one line, FILE: JSON.PATH: problem, and exits 2.\n";
 
-/* ---- The cost model (README, "submit --dry-run") ------------------------
+/* ---- The cost model (docs/guide.md, "Planning: submit --dry-run") --------
  * A job's wall time is n_particles x steps / rate.  rate: particle-steps per
  * second of the done jobs of the database, summed over them; without any,
- * DEFAULT_RATE (the solver's ~3.3 us per particle-step on one core, README
- * "Speed").  steps: the mean steps of the done jobs of the job's method;
+ * DEFAULT_RATE particle-steps per second (a fixed, cautious guess: the demo's
+ * 200-sphere jobs run at about 1e7 on one core, docs/guide.md).  steps: the mean steps of the done jobs of the job's method;
  * without any, a guess per method (below). */
 #define DEFAULT_RATE 3.0e5
 static const char *const method_name[] = {"I", "II", "III", "IV", "V"};

@@ -65,7 +65,7 @@ static inline void fuzz_say(const char *reader, const char *verdict)
         fprintf(stderr, "%s: %s\n", reader, verdict);
 }
 
-/* A reader's error must be one line (README: "every error is one line"),
+/* A reader's error must be one line (docs/guide.md: "every error is one line"),
  * and not empty.  GP_FUZZ_MULTILINE_OK set skips the one-line check (to
  * look for other findings while a known multi-line message is unfixed). */
 static inline void fuzz_check_error(const char *reader, const char *err)
