@@ -8,6 +8,8 @@
  *   prose) must be an option of some granpack command.  Options given to
  *   other programs (`make ...`, `sbatch --requeue`, `git describe --dirty`)
  *   are theirs, and not looked at.
+ * - The README's layout table lists every folder at the top of the repository,
+ *   and only paths that exist.
  * - Every link of README.md and of docs/ to a file of the repository points
  *   to one that exists, and a link to a heading (FILE.md#anchor) to a heading
  *   that exists; nothing points to ../shared/ (users do not have it).
@@ -529,6 +531,49 @@ static void test_readme_links_the_docs(void **state)
     }
 }
 
+/* The README's layout table: every path it lists exists, and every folder at
+ * the top of the repository (git's, where this is a checkout) is listed. */
+static void test_layout_table_lists_the_folders(void **state)
+{
+    (void)state;
+    char *text = read_doc("README.md");
+    char *at = strstr(text, "\n## Layout\n");
+    assert_non_null(at);
+    char *end = strstr(at + 1, "\n## ");
+    if (end)
+        *end = '\0';
+    strset listed = {0};
+    doc_pos pos = {"README.md (Layout)", 0, 0};
+    for (char *line = at; line && *line; line = strchr(line, '\n') ? strchr(line, '\n') + 1 : NULL) {
+        if (strncmp(line, "| `", 3) != 0)
+            continue;
+        char *b = line + 3, *e = strchr(b, '`');
+        assert_non_null(e);
+        set_add(&listed, b, (size_t)(e - b));
+        char *path = sched_fmt("%.*s", (int)(e - b), b);
+        if (!sched_exists(path))
+            complain(&pos, "lists %s, which does not exist", path);
+    }
+    assert_true(listed.n >= 8);
+    char *out = NULL;
+    char *argv[] = {"/usr/bin/env", "git", "ls-tree", "-d", "--name-only", "HEAD", NULL};
+    if (sched_run(argv, NULL, &out) != 0) {
+        printf("  not a git checkout: the folders are not compared with the table\n");
+    } else {
+        for (char *name = out; name && *name;) {
+            char *eol = strchr(name, '\n');
+            if (eol)
+                *eol = '\0';
+            char *dir = sched_fmt("%s/", name);
+            if (*name && !set_has(&listed, dir))
+                complain(&pos, "the folder %s is not in the table", dir);
+            name = eol ? eol + 1 : NULL;
+        }
+    }
+    free(out);
+    assert_int_equal(pos.errors, 0);
+}
+
 /* The checks themselves find what they are for. */
 static void test_the_checks_find_what_does_not_exist(void **state)
 {
@@ -566,6 +611,7 @@ int main(void)
         cmocka_unit_test(test_guide_names_only_commands_and_options_that_exist),
         cmocka_unit_test(test_every_link_points_to_a_file_that_exists),
         cmocka_unit_test(test_readme_links_the_docs),
+        cmocka_unit_test(test_layout_table_lists_the_folders),
         cmocka_unit_test(test_the_checks_find_what_does_not_exist),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
