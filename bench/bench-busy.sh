@@ -40,7 +40,8 @@ d4=$(bench_packing 4000) || exit 0
 hogs=()
 start_hogs() {
     for ((c = 0; c < cores; c++)); do
-        pinned "$c" bash -c 'while :; do :; done' &
+        # (taskset execs the hog, so that $! is the hog itself)
+        if have taskset; then taskset -c "$c" bash -c 'while :; do :; done' & else bash -c 'while :; do :; done' & fi
         hogs+=($!)
     done
     sleep 1
