@@ -390,6 +390,18 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *er
 enum { ROW_MAX = 512, ROUND_ROWS = 1 << 15, PARALLEL_ROWS = 4096 };
 typedef int (*row_format)(char *buf, const gp_particles *p, int i);
 
+/* Writes n bytes in pieces smaller than a stdio buffer, so that they pass
+ * through it as fprintf's rows did: a failed write (a full disk) then leaves
+ * the stream in error with the bytes still buffered, and fclose reports the
+ * write's own errno (one fwrite of megabytes would bypass the buffer, and
+ * fclose would succeed on an empty one). */
+static void put(FILE *f, const char *s, size_t n)
+{
+    enum { PIECE = 1024 };
+    for (size_t at = 0; at < n; at += PIECE)
+        fwrite(s + at, 1, n - at < PIECE ? n - at : PIECE, f);
+}
+
 static int write_rows(FILE *f, const gp_particles *p, const int *order, int threads, row_format row)
 {
     const int n = p->n, round = n < ROUND_ROWS ? n : ROUND_ROWS;
@@ -414,7 +426,7 @@ static int write_rows(FILE *f, const gp_particles *p, const int *order, int thre
             used[t] = at - (size_t)a * ROW_MAX;
         }
         for (int t = 0; t < threads; t++)
-            fwrite(buf + (size_t)((long long)rows * t / threads) * ROW_MAX, 1, used[t], f);
+            put(f, buf + (size_t)((long long)rows * t / threads) * ROW_MAX, used[t]);
     }
     free(buf);
     free(used);

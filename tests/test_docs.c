@@ -585,8 +585,8 @@ static void test_the_checks_find_what_does_not_exist(void **state)
                      0);
     assert_int_equal(check_commands("bad option", "`granpack run --no-such-option`\n"), 1);
     assert_int_equal(check_commands("option of another command", "`granpack status --cores 2`\n"), 1);
-    /* run's --help mentions granpack-solve's --threads, which is not run's */
-    assert_int_equal(check_commands("an option a --help only mentions", "`granpack run --threads 2`\n"), 1);
+    /* run's --help mentions sbatch's --cpus-per-task, which is not run's */
+    assert_int_equal(check_commands("an option a --help only mentions", "`granpack run --cpus-per-task 2`\n"), 1);
     assert_int_equal(check_commands("bad command", "`build/granpack frobnicate --db x`\n"), 1);
     assert_int_equal(check_commands("bare option", "give `--no-such-option` to it\n"), 1);
     assert_int_equal(check_commands("prose option", "give it --no-such-option\n"), 1);

@@ -492,6 +492,34 @@ static void test_threads_become_cpus_per_task_and_the_solvers_threads(void **sta
     free(dir), free(db), free(rest), free(log), free(log_env), free(two), free(one);
 }
 
+/* threads "auto": a task's --cpus-per-task by its job's size, the rule of
+ * the local runner (gp_threads_auto): 20 spheres one, 3000 two. */
+static void test_threads_auto_sets_cpus_per_task_by_size(void **state)
+{
+    (void)state;
+    SKIP_WITHOUT_SLURM();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/auto.json", dir);
+    char *log = sched_fmt("%s/s.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
+    sched_write(camp, "{\"name\": \"auto\", \"n_particles\": [20, 3000], \"seeds\": 1, \"friction\": [0.2],"
+                      " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                      " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}], \"threads\": \"auto\"}");
+    const char *env[] = {"FAKE_SOLVE_MS=200", POLL, log_env, NULL};
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    reset_shim_logs();
+    char *out;
+    if (gp(db, env, &out, "run", "--backend", "slurm", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    free(out);
+    assert_all_done_once_with_slurm_ids(db, 2);
+    assert_int_equal(shim_calls("sbatch", NULL), 2); /* one array per thread count */
+    assert_int_equal(shim_calls("sbatch", "--cpus-per-task=1"), 1);
+    assert_int_equal(shim_calls("sbatch", "--cpus-per-task=2"), 1);
+    assert_int_equal(sched_count_in_file(log, "threads 1 cpus 1"), 1);
+    assert_int_equal(sched_count_in_file(log, "threads 2 cpus 2"), 1);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(camp), free(log), free(log_env);
+}
+
 /* Waits up to `seconds` for `q` to count at least `want`. */
 static int wait_sql(const char *db, const char *q, long long want, double seconds)
 {
@@ -896,6 +924,7 @@ int main(void)
         cmocka_unit_test_teardown(test_bad_slurm_options_are_one_line_usage_errors, cancel_leftovers),
         cmocka_unit_test_teardown(test_demo_campaign_through_sbatch_and_slurmrestd_matches_local, cancel_leftovers),
         cmocka_unit_test_teardown(test_threads_become_cpus_per_task_and_the_solvers_threads, cancel_leftovers),
+        cmocka_unit_test_teardown(test_threads_auto_sets_cpus_per_task_by_size, cancel_leftovers),
         cmocka_unit_test_teardown(test_kill9_of_scheduler_reattaches_without_submitting_twice, cancel_leftovers),
         cmocka_unit_test_teardown(test_failing_task_is_resubmitted_up_to_max_attempts_with_slurm_ids, cancel_leftovers),
         cmocka_unit_test_teardown(test_requeued_task_resumes_from_its_checkpoint, cancel_leftovers),
