@@ -18,8 +18,8 @@
 
 /* The header (checkpoint.h): magic, then what a reader checks before it
  * trusts anything else, each in one line of its own when it differs. */
-#define MAGIC "GPCKPT\0\n"
-#define MAGIC_STEM 6              /* "GPCKPT": older files end their magic in two digits */
+#define MAGIC GP_CHECKPOINT_MAGIC
+#define MAGIC_STEM GP_CHECKPOINT_MAGIC_STEM
 /* 6: the detector's first jamming (t_jammed, phi_jammed), jamming.hold_time and
  * hold_pressure_time in its job settings, and time_jammed, phi_jammed in every state. */
 #define FORMAT_VERSION 6u

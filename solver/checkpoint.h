@@ -50,6 +50,11 @@ typedef struct {
                               writes none (output.trajectory absent) */
 } gp_checkpoint_extra;
 
+/* The first bytes of every checkpoint: the stem "GPCKPT", then the format's
+ * tag (older files end their magic in two digits). */
+#define GP_CHECKPOINT_MAGIC "GPCKPT\0\n"
+#define GP_CHECKPOINT_MAGIC_STEM 6
+
 /* Writes the checkpoint atomically.  `job_key` identifies the job (its
  * canonical echo).  Returns 0, or -1 with errno set. */
 int gp_checkpoint_write(const char *path, const char *job_key, const gp_sim *s, const gp_protocol_pos *pos,

@@ -2,6 +2,7 @@
 #include "job_run.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdio.h>
@@ -123,6 +124,106 @@ static int resolve_deadline(job_args *a, double option, double t0)
     return 0;
 }
 
+/* ---- the files a run writes: only its own --------------------------------- */
+
+/* Whether a and b name one file: the same inode when both exist, else the
+ * same directory (resolved) and name. */
+static int same_file(const char *a, const char *b)
+{
+    struct stat sa, sb;
+    if (stat(a, &sa) == 0 && stat(b, &sb) == 0)
+        return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+    char da[PATH_MAX], db[PATH_MAX], ra[PATH_MAX], rb[PATH_MAX];
+    snprintf(da, sizeof da, "%s", a);
+    snprintf(db, sizeof db, "%s", b);
+    const char *na = strrchr(a, '/') ? strrchr(a, '/') + 1 : a, *nb = strrchr(b, '/') ? strrchr(b, '/') + 1 : b;
+    char *sla = strrchr(da, '/'), *slb = strrchr(db, '/');
+    if (sla)
+        sla[sla == da ? 1 : 0] = '\0';
+    if (slb)
+        slb[slb == db ? 1 : 0] = '\0';
+    if (!realpath(sla ? da : ".", ra) || !realpath(slb ? db : ".", rb))
+        return 0;
+    return strcmp(ra, rb) == 0 && strcmp(na, nb) == 0;
+}
+
+/* A file this run will write (what: "-o", "--checkpoint") can be: not a
+ * directory, in a directory that exists and is writable.  Checked before
+ * the run, so that hours of work are not lost at the end.  0, or exit 2
+ * after one line. */
+static int check_writable(const char *what, const char *path)
+{
+    struct stat st;
+    if (stat(path, &st) == 0 && S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "granpack-solve: %s %s: is a directory\n", what, path);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    char dir[PATH_MAX];
+    snprintf(dir, sizeof dir, "%s", path);
+    char *slash = strrchr(dir, '/');
+    if (slash)
+        slash[slash == dir ? 1 : 0] = '\0';
+    const char *d = slash ? dir : ".";
+    if (stat(d, &st) != 0 || !S_ISDIR(st.st_mode)) {
+        fprintf(stderr, "granpack-solve: %s %s: no directory %s\n", what, path, d);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    if (access(d, W_OK | X_OK) != 0) {
+        fprintf(stderr, "granpack-solve: %s %s: directory %s is not writable (%s)\n", what, path, d,
+                strerror(errno));
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    return 0;
+}
+
+/* An existing --checkpoint file must be a granpack checkpoint (its magic):
+ * any other file (a typo naming notes.txt, the job file) is refused and left
+ * alone, since the run would replace it and remove it at the end.  A file
+ * with the magic that fails its checks is damaged, and the job starts afresh
+ * (gp_checkpoint_read).  0, or exit 2 after one line. */
+static int check_checkpoint_is_ours(const char *path)
+{
+    struct stat st;
+    if (lstat(path, &st) != 0)
+        return 0; /* none yet: the run makes it */
+    if (!S_ISREG(st.st_mode)) {
+        fprintf(stderr, "granpack-solve: --checkpoint %s: exists and is not a regular file\n", path);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    char head[GP_CHECKPOINT_MAGIC_STEM];
+    FILE *f = fopen(path, "rb");
+    size_t n = f ? fread(head, 1, sizeof head, f) : 0;
+    if (f)
+        fclose(f);
+    if (!f || n != sizeof head || memcmp(head, GP_CHECKPOINT_MAGIC, sizeof head) != 0) {
+        fprintf(stderr, "granpack-solve: --checkpoint %s: exists and is not a granpack checkpoint; left alone "
+                        "(remove it, or give another path)\n", path);
+        return GP_SOLVE_EXIT_BAD_JOB;
+    }
+    return 0;
+}
+
+/* The job, the result and the checkpoint are three files, each writable
+ * where it is written. */
+static int check_files(const job_args *a)
+{
+    const char *name[3] = {"the job", "-o", "--checkpoint"};
+    const char *path[3] = {a->job_path, a->result_path, a->checkpoint_path};
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (path[i] && path[j] && same_file(path[i], path[j])) {
+                fprintf(stderr, "granpack-solve: %s and %s are one file (%s): they must be three different files\n",
+                        name[i], name[j], path[j]);
+                return GP_SOLVE_EXIT_BAD_JOB;
+            }
+    if (a->result_path && check_writable("-o", a->result_path))
+        return GP_SOLVE_EXIT_BAD_JOB;
+    if (a->checkpoint_path && (check_writable("--checkpoint", a->checkpoint_path) ||
+                               check_checkpoint_is_ours(a->checkpoint_path)))
+        return GP_SOLVE_EXIT_BAD_JOB;
+    return 0;
+}
+
 static int parse_args(int argc, char **argv, job_args *a)
 {
     memset(a, 0, sizeof *a);
@@ -158,6 +259,8 @@ static int parse_args(int argc, char **argv, job_args *a)
         fprintf(stderr, "granpack-solve: no job file given (see --help)\n");
         return GP_SOLVE_EXIT_BAD_JOB;
     }
+    if (check_files(a))
+        return GP_SOLVE_EXIT_BAD_JOB;
     /* Checked even when --threads overrides it: a bad setting is an error. */
     const char *env = getenv("GRANPACK_THREADS");
     if (env && *env && parse_threads("GRANPACK_THREADS", env, &a->threads_env))

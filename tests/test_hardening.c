@@ -522,6 +522,35 @@ static void expect_afresh(ckpt_fixture *fx, const bytes *c, const char *what, co
     assert_int_equal(access(fx->ckpt, F_OK), -1); /* removed once the result is written */
 }
 
+/* A --checkpoint that is not granpack's (no magic, not a regular file):
+ * refused before anything runs, one line naming it, exit 2, no result, and
+ * the file left as it was (today's code once took it for a damaged
+ * checkpoint, started afresh and deleted it at the end). */
+static void expect_refused(ckpt_fixture *fx, const char *what, const char *why)
+{
+    char err[4096];
+    struct stat before, after;
+    assert_int_equal(lstat(fx->ckpt, &before), 0);
+    unlink(fx->result);
+    int rc = run_solver(fx->job, fx->result, fx->ckpt, NULL, err, sizeof err, 20.0);
+    int ok = rc == 2 && gp_test_count_lines(err) == 1 && strstr(err, fx->ckpt) && strstr(err, why);
+    if (!ok)
+        printf("  %s: exit %d, stderr: %s", what, rc, err);
+    assert_true(ok);
+    assert_int_equal(access(fx->result, F_OK), -1);
+    assert_int_equal(lstat(fx->ckpt, &after), 0);
+    assert_true(before.st_ino == after.st_ino && before.st_size == after.st_size &&
+                before.st_mtime == after.st_mtime);
+    fx->variants++;
+}
+
+static void expect_refused_bytes(ckpt_fixture *fx, const bytes *c, const char *what)
+{
+    write_bytes(fx->ckpt, c->b, c->len);
+    expect_refused(fx, what, "is not a granpack checkpoint; left alone");
+    unlink(fx->ckpt);
+}
+
 /* The snapshot with `size` bytes at `off` replaced by `value`, resealed:
  * the checksum passes, and the check of that field must refuse it. */
 static void expect_hostile(ckpt_fixture *fx, size_t off, const void *value, size_t size, const char *what,
@@ -619,7 +648,7 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     char what[64];
 
     /* Cut short anywhere: in the header, the key, the arrays, the checksum. */
-    size_t cuts[] = {0, 7, 12, 40, L.off_rev + 2, L.off_keylen + 6, L.off_x + 100, len / 4, L.off_stage, len / 2, L.off_nbins + 6, 3 * len / 4,
+    size_t cuts[] = {7, 12, 40, L.off_rev + 2, L.off_keylen + 6, L.off_x + 100, len / 4, L.off_stage, len / 2, L.off_nbins + 6, 3 * len / 4,
                      len - 8, len - 1};
     for (size_t k = 0; k < sizeof cuts / sizeof cuts[0]; k++) {
         bytes c = {snap->b, cuts[k]};
@@ -635,12 +664,13 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
 
     /* One bit flipped, at 16 places spread over the whole file: the magic,
      * the header's fields, the key, the contents and the checksum.  A
-     * header field is read before the checksum, so its flip is named. */
+     * header field is read before the checksum, so its flip is named; a flip
+     * in the magic's stem makes a file that is not granpack's: refused. */
     bytes flip = {malloc(len), len};
     const struct {
         size_t off;
         const char *why;
-    } head[] = {{3, "not a granpack checkpoint"}, {7, "older granpack format"},
+    } head[] = {{3, "is not a granpack checkpoint"}, {7, "older granpack format"},
                 {L.off_format, "format version"}, {L.off_order + 1, "byte order"},
                 {L.off_sizes + 12, "another build or machine type"}, {L.off_revlen + 3, "solver revision of"},
                 {L.off_rev, "checkpoint of solver revision"}, {L.off_hash + 5, "another job"},
@@ -651,7 +681,10 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
         memcpy(flip.b, snap->b, len);
         flip.b[off] ^= (unsigned char)(1u << (k % 8 == 7 && k < (int)nh ? 6 : k % 8));
         snprintf(what, sizeof what, "bit %d of byte %zu flipped", k % 8, off);
-        expect_afresh(fx, &flip, what, k < (int)nh ? head[k].why : "damaged");
+        if (off < 6)
+            expect_refused_bytes(fx, &flip, what);
+        else
+            expect_afresh(fx, &flip, what, k < (int)nh ? head[k].why : "damaged");
     }
     free(flip.b);
 
@@ -715,7 +748,10 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     srand(5);
     for (size_t q = 0; q < len; q++)
         garbage.b[q] = (unsigned char)(rand() & 0xff);
-    expect_afresh(fx, &garbage, "random bytes", "not a granpack checkpoint");
+    expect_refused_bytes(fx, &garbage, "random bytes");
+    bytes empty = {snap->b, 0}, short_magic = {snap->b, 5};
+    expect_refused_bytes(fx, &empty, "an empty file");
+    expect_refused_bytes(fx, &short_magic, "5 bytes of the magic");
     memcpy(garbage.b, "GPCKPT\0\n", 8);
     memset(garbage.b + 8, 0, 4); /* format 0 */
     expect_afresh(fx, &garbage, "random bytes after the magic", "format version 0");
@@ -728,13 +764,13 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     assert_int_equal(truncate(fx->ckpt, (off_t)5 << 30), 0);
     expect_run(fx, "a sparse 5 GiB file", "more than", 0);
     assert_int_equal(mkdir(fx->ckpt, 0700), 0);
-    expect_run(fx, "a directory", "not a regular file", 0);
+    expect_refused(fx, "a directory", "is a directory");
     assert_int_equal(rmdir(fx->ckpt), 0);
     assert_int_equal(mkfifo(fx->ckpt, 0600), 0);
-    expect_run(fx, "a FIFO", "not a regular file", 0);
+    expect_refused(fx, "a FIFO", "not a regular file");
     unlink(fx->ckpt);
-    printf("  %d checkpoints that are not valid ones of the job: each one line, exit 0, the same result\n",
-           fx->variants);
+    printf("  %d checkpoints that are not valid ones of the job: each one line; a damaged one exit 0 and the "
+           "same result, one that is not granpack's exit 2 and left alone\n", fx->variants);
     assert_true(fx->variants >= 25);
 }
 

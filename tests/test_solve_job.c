@@ -8,6 +8,7 @@
 #include <string.h>
 #include <time.h>
 #include <unistd.h>
+#include <sys/stat.h>
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
@@ -483,6 +484,63 @@ static void test_bad_deadline_is_a_usage_error(void **state)
     cJSON_Delete(r);
 }
 
+/* The solver writes only its own files.  Each case of the hardening
+ * round failed on the code before it: `--checkpoint notes.txt` (a file that is
+ * no checkpoint) said "starting afresh", exited 0 and deleted notes.txt when
+ * the result was written; `--checkpoint JOB.json` deleted the job; `-o X
+ * --checkpoint X` exited 0 with no result; `-o` into a missing directory and a
+ * directory at the checkpoint path were found only after the run.  Now each is
+ * one line naming the file, exit 2, before anything runs, and the files are
+ * as they were. */
+static void expect_refused_files(const char *what, const char *o, const char *ckpt, const char *needle)
+{
+    char job[512], err[4096];
+    snprintf(job, sizeof job, "%s/own.json", dir);
+    gp_test_write_text(job, QUICK_JOB(""));
+    char *argv[8] = {GP_BUILD_DIR "/granpack-solve", job};
+    int n = 2;
+    if (o)
+        argv[n++] = "-o", argv[n++] = (char *)o;
+    if (ckpt)
+        argv[n++] = "--checkpoint", argv[n++] = (char *)ckpt;
+    argv[n] = NULL;
+    int rc = gp_test_run_stderr(argv, err, sizeof err);
+    if (rc != GP_SOLVE_EXIT_BAD_JOB || gp_test_count_lines(err) != 1 || !strstr(err, needle))
+        fail_msg("%s: exit %d, wanted 2 and one line with \"%s\": %s", what, rc, needle, err);
+    char *text = gp_test_slurp(job);
+    assert_non_null(text);
+    assert_string_equal(text, QUICK_JOB("")); /* the job file is untouched */
+    free(text);
+}
+
+static void test_the_solver_writes_only_its_own_files(void **state)
+{
+    (void)state;
+    char notes[512], job[512], x[512], x_again[512], missing[512], subdir[512], fine[512];
+    snprintf(notes, sizeof notes, "%s/notes.txt", dir);
+    snprintf(job, sizeof job, "%s/own.json", dir);
+    snprintf(x, sizeof x, "%s/X", dir);
+    snprintf(x_again, sizeof x_again, "%s/./X", dir);
+    snprintf(missing, sizeof missing, "%s/no-such-dir/result.json", dir);
+    snprintf(subdir, sizeof subdir, "%s/a-directory", dir);
+    snprintf(fine, sizeof fine, "%s/own.result.json", dir);
+    gp_test_write_text(notes, "my notes\n");
+    expect_refused_files("a text file as the checkpoint", fine, notes, "is not a granpack checkpoint; left alone");
+    char *text = gp_test_slurp(notes);
+    assert_string_equal(text, "my notes\n");
+    free(text);
+    expect_refused_files("the job as the checkpoint", fine, job, "the job and --checkpoint are one file");
+    expect_refused_files("the job as the result", job, NULL, "the job and -o are one file");
+    expect_refused_files("the result as the checkpoint", x, x_again, "-o and --checkpoint are one file");
+    expect_refused_files("a result in a missing directory", missing, NULL, "no directory");
+    assert_int_equal(mkdir(subdir, 0700), 0);
+    expect_refused_files("a directory as the checkpoint", fine, subdir, "is a directory");
+    expect_refused_files("a directory as the result", subdir, NULL, "is a directory");
+    assert_int_equal(rmdir(subdir), 0);
+    assert_int_equal(access(fine, F_OK), -1);
+    assert_int_equal(access(x, F_OK), -1);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -498,6 +556,7 @@ int main(void)
         cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
         cmocka_unit_test(test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result),
         cmocka_unit_test(test_bad_deadline_is_a_usage_error),
+        cmocka_unit_test(test_the_solver_writes_only_its_own_files),
         cmocka_unit_test(test_held_stage_runs_to_its_hold_and_reports_its_first_jamming),
         cmocka_unit_test(test_hold_longer_than_max_time_is_refused),
         cmocka_unit_test(test_held_stage_that_does_not_jam_again_fails),
