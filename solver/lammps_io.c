@@ -2,6 +2,7 @@
 #include "lammps_io.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -64,17 +65,30 @@ static int next_line(reader *r, FILE *f, char *buf)
     return 1;
 }
 
-/* Strips a '#' comment and trailing blanks; returns the first non-blank. */
+/* Strips a '#' comment and the blanks around the rest, and makes every run
+ * of blanks inside it (spaces and tabs: LAMMPS splits its lines on any
+ * whitespace) one space, so that keywords compare as words; returns the
+ * first non-blank. */
 static char *trim(char *s)
 {
     char *hash = strchr(s, '#');
     if (hash)
         *hash = '\0';
-    size_t n = strlen(s);
-    while (n > 0 && (s[n - 1] == ' ' || s[n - 1] == '\t' || s[n - 1] == '\n' || s[n - 1] == '\r'))
-        s[--n] = '\0';
-    while (*s == ' ' || *s == '\t')
-        s++;
+    while (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r')
+        s++; /* (not moved: a caller may trim the tail of a line it still reads) */
+    char *out = s;
+    int blank = 0;
+    for (const char *in = s; *in; in++) {
+        const int is_blank = *in == ' ' || *in == '\t' || *in == '\n' || *in == '\r';
+        if (is_blank && !blank)
+            *out++ = ' ';
+        else if (!is_blank)
+            *out++ = *in;
+        blank = is_blank;
+    }
+    if (out > s && out[-1] == ' ')
+        out--;
+    *out = '\0';
     return s;
 }
 
@@ -112,7 +126,7 @@ static int parse_numbers(const char *s, double *out, size_t cap, int count, int 
 #define MIN_ATOM_LINE 14
 
 typedef struct {
-    long natoms;
+    long natoms, ntypes; /* ntypes: 1 when the header does not say */
     int have_x, have_y, have_z, have_tilt, tilt_line;
     double lo[3], hi[3], tilt[3];
 } data_header;
@@ -132,8 +146,12 @@ static int header_line(reader *r, char *s, data_header *h)
         h->natoms = n;
         return 0;
     }
-    if (end != s && strcmp(trim(end), "atom types") == 0)
+    if (end != s && strcmp(trim(end), "atom types") == 0) {
+        if (n < 1 || n > INT_MAX)
+            return fail(r, "number of atom types must be at least 1, got %ld", n);
+        h->ntypes = n;
         return 0;
+    }
     static const char *axis_kw[3] = {"xlo xhi", "ylo yhi", "zlo zhi"};
     for (int a = 0; a < 3; a++) {
         size_t kl = strlen(axis_kw[a]), sl = strlen(s);
@@ -232,7 +250,7 @@ static int position_near_cell(reader *r, const gp_box *box, const double x[3])
     return 0;
 }
 
-static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms)
+static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms, long ntypes)
 {
     char buf[LINE_BUF];
     long k = 0;
@@ -249,6 +267,8 @@ static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, lon
             return fail(r, "atom line needs 'id type diameter density x y z [ix iy iz]'");
         if (!is_atom_id(v[0]))
             return fail(r, "atom id must be a positive integer");
+        if (!(v[1] >= 1 && v[1] <= (double)ntypes && v[1] == floor(v[1])))
+            return fail(r, "atom type must be an integer 1..%ld (the header's atom types), got %g", ntypes, v[1]);
         /* Image flags (write_data writes them) only say which periodic
          * image x is of: the physics is the same, and x is kept as LAMMPS
          * keeps it (setup wraps it into the cell, as read_data does). */
@@ -350,7 +370,7 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
                 rc = -1;
             else if (!(rows = calloc((size_t)h.natoms, sizeof *rows)))
                 rc = fail(r, "out of memory");
-            else if ((rc = read_atoms(r, f, box, rows, h.natoms)) == 0 &&
+            else if ((rc = read_atoms(r, f, box, rows, h.natoms, h.ntypes ? h.ntypes : 1)) == 0 &&
                      (rc = fill_particles(r, rows, h.natoms, p)) == 0)
                 have_atoms = 1;
         } else if (strcmp(s, "Velocities") == 0) {

@@ -188,6 +188,27 @@ static void assert_data_rejected(const char *name, const char *atom_line, const 
     assert_non_null(strstr(err, why));
 }
 
+/* LAMMPS splits a data file's lines on any whitespace: tabs between the
+ * header's words and the section names read as spaces (before, a tab in
+ * "0 4\txlo xhi" or "Atoms\t# sphere" refused the file). */
+static void test_data_file_with_tabs_reads(void **state)
+{
+    (void)state;
+    char path[512], err[512];
+    write_file("tabs.data",
+               "title\n\n2\tatoms\n2\tatom   types\n0\t4\txlo\txhi\n0 4  ylo\t yhi\n0 4 zlo zhi\n"
+               "0\t0\t0\txy xz\tyz\n\nAtoms\t# sphere\n\n1\t2\t1\t1\t1\t1\t1\n2 1 1 1 3 3 3\n",
+               path, sizeof path);
+    gp_box box;
+    gp_particles p;
+    memset(&p, 0, sizeof p);
+    if (gp_lammps_read_data(path, &box, &p, err, sizeof err) != 0)
+        fail_msg("%s", err);
+    assert_int_equal(p.n, 2);
+    assert_true(box.h[0] == 4.0 && box.h[1] == 4.0 && box.h[2] == 4.0);
+    gp_particles_free(&p);
+}
+
 static void test_atom_lines_of_the_wrong_shape_are_rejected(void **state)
 {
     (void)state;
@@ -195,6 +216,10 @@ static void test_atom_lines_of_the_wrong_shape_are_rejected(void **state)
     assert_data_rejected("eight.data", "1 1 1 1 1 1 1 0", "atom line needs");
     assert_data_rejected("fractional_image.data", "1 1 1 1 1 1 1 0 0.5 0", "image flags must be integers");
     assert_data_rejected("huge_id.data", "1e300 1 1 1 1 1 1", "atom id");
+    /* Types outside the header's "1 atom types" (both were read before) */
+    assert_data_rejected("type_zero.data", "1 0 1 1 1 1 1", "atom type must be an integer 1..1");
+    assert_data_rejected("type_five.data", "1 5 1 1 1 1 1", "atom type must be an integer 1..1");
+    assert_data_rejected("type_half.data", "1 1.5 1 1 1 1 1", "atom type must be an integer 1..1");
     /* A line longer than the reader's buffer is refused, not read as two. */
     char line[2100];
     memset(line, ' ', sizeof line);
@@ -857,6 +882,7 @@ int main(void)
         cmocka_unit_test(test_data_file_with_image_flags_reads_positions),
         cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
         cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
+        cmocka_unit_test(test_data_file_with_tabs_reads),
         cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
         cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
         cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
