@@ -394,6 +394,19 @@ static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
         format_double(pr->p_initial, b, sizeof b);
         return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", b, a);
     }
+    /* At most a row or a frame a step: an interval shorter than dt (1e-300
+     * was taken, and wrote a frame every step: 6.9 GB for 80 spheres). */
+    const double *interval = strcmp(f->path, "output.trajectory_interval") == 0    ? &job->trajectory_interval
+                             : strcmp(f->path, "output.time_series_interval") == 0 ? &job->time_series_interval
+                                                                                   : NULL;
+    if (interval && !(*interval >= job->dt)) {
+        format_double(*interval, a, sizeof a);
+        format_double(job->dt, b, sizeof b);
+        char p[GP_PATH_MAX];
+        field_path(p, f);
+        return fail(r, p, "must be at least dt (%s): one %s a step at most, got %s", b,
+                    interval == &job->trajectory_interval ? "frame" : "row", a);
+    }
     /* A held stage ends jammed at or after its hold, within max_time: a
      * hold that long could never end.  The longest hold of hold_pressure_time
      * is at the lowest target: p_initial in method V (its only pressure

@@ -509,6 +509,12 @@ static const bad_case BAD[] = {
     {"histogram_bins too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
      "\"histogram_bins\": 10001}",
      "$.histogram_bins: must be an integer 1..10000, got 10001"},
+    {"trajectory interval below dt", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, "
+     "\"output\": {\"trajectory\": \"t.dump\", \"trajectory_interval\": 1e-300}}",
+     "$.output.trajectory_interval: must be at least dt (0.02): one frame a step at most, got 1e-300"},
+    {"time series interval below dt", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"dt\": 0.5, "
+     "\"output\": {\"time_series\": \"s.txt\", \"time_series_interval\": 0.25}}",
+     "$.output.time_series_interval: must be at least dt (0.5): one row a step at most, got 0.25"},
     {"threads zero", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 0}",
      "$.threads: must be an integer 1..256 or \"auto\", got 0"},
     {"threads too many", "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 257}",
