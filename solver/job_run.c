@@ -434,14 +434,15 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
 
 /* Writes text to path atomically (temporary file, then rename), or stdout.
  * A path that exists and is not a regular file (/dev/null, /dev/stdout, a
- * FIFO) is written in place: a rename would replace the device or FIFO
- * itself with a file, and as root that swaps out /dev/null for everyone. */
-static int write_result(const char *path, const char *text)
+ * FIFO) is written in place, unless regular_only: a rename would replace the
+ * device or FIFO itself with a file, and as root that swaps out /dev/null
+ * for everyone. */
+static int write_file(const char *path, const char *text, int regular_only)
 {
     if (!path)
         return puts(text) < 0 ? -1 : 0;
     struct stat sb;
-    int in_place = stat(path, &sb) == 0 && !S_ISREG(sb.st_mode);
+    int in_place = !regular_only && stat(path, &sb) == 0 && !S_ISREG(sb.st_mode);
     char tmp[4096];
     snprintf(tmp, sizeof tmp, "%s.tmp.%ld", path, (long)getpid());
     FILE *f = fopen(in_place ? path : tmp, "w");
@@ -457,6 +458,13 @@ static int write_result(const char *path, const char *text)
         return -1;
     }
     return 0;
+}
+
+/* The result: written in place when -o names a device or a pipe
+ * (/dev/stdout), else atomically. */
+static int write_result(const char *path, const char *text)
+{
+    return write_file(path, text, 0);
 }
 
 /* A fresh simulation from the job's seed, set up for its first stage. */
@@ -511,7 +519,10 @@ static void write_progress(const run_state *r, long steps, double wall)
     char path[4200], text[128];
     progress_path(r->args, path, sizeof path);
     snprintf(text, sizeof text, "steps %ld\nwall_seconds %.3f", steps, wall);
-    if (write_result(path, text) != 0)
+    /* Always a new file renamed into place: whatever stands at the path (a
+     * FIFO blocked the run at its first checkpoint, SIGTERM included) is
+     * replaced, never opened. */
+    if (write_file(path, text, 1) != 0)
         fprintf(stderr, "granpack-solve: %s: cannot write: %s\n", path, strerror(errno));
 }
 

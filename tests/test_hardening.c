@@ -801,6 +801,28 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
 
 /* A list asked for more pairs than an int capacity can double to: refused
  * at once (it used to double an int until it overflowed, for ever). */
+/* A FIFO where the run writes CKPT.progress: replaced by the progress file
+ * (renamed into place), never opened.  Before, the run blocked at its first
+ * checkpoint opening it, and SIGTERM did not end it. */
+static void test_a_fifo_at_the_progress_path_does_not_block(void **state)
+{
+    (void)state;
+    ckpt_fixture *fx = ckpt_setup();
+    char progress[600], err[4096];
+    snprintf(progress, sizeof progress, "%s.progress", fx->ckpt);
+    unlink(fx->ckpt);
+    assert_int_equal(mkfifo(progress, 0600), 0);
+    int rc = run_solver(fx->job, fx->result, fx->ckpt, "0.001", err, sizeof err, 20.0);
+    if (rc != 0)
+        printf("  exit %d: %s", rc, err);
+    assert_int_equal(rc, 0);
+    char *got = result_without_timing(fx->result);
+    assert_string_equal(got, fx->want);
+    free(got);
+    assert_int_equal(access(progress, F_OK), -1); /* the progress file, removed with the checkpoint */
+    unlink(progress);
+}
+
 static void test_contacts_reserve_refuses_impossible_sizes(void **state)
 {
     (void)state;
@@ -887,6 +909,7 @@ int main(void)
         cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
         cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
         cmocka_unit_test(test_damaged_truncated_or_foreign_checkpoints_start_afresh),
+        cmocka_unit_test(test_a_fifo_at_the_progress_path_does_not_block),
         cmocka_unit_test(test_outputs_that_cannot_be_written_fail_the_run_in_the_result),
     };
     return cmocka_run_group_tests_name("hardening", tests, make_dir, free_fixture);
