@@ -3,13 +3,17 @@
 by the same protocol and the same jamming criterion as granpack-solve.
 
     lmp_pack.py --n 500 --seed 3 --mu 0.2 --pressure 1e-3 [--p-initial 1e-1]
-                [--ke 7.5e-4] [--hold-time T] [--hold-pressure-time PT]
-                [--max-time T] --data OUT.data [--log OUT.log]
+                [--ke 7.5e-4] [--pdamp 2.25] [--drag 0] [--hold-time T]
+                [--hold-pressure-time PT] [--max-time T] --data OUT.data
+                [--log OUT.log]
 
 Placement is `create_atoms random` (overlaps allowed: the job's "overlapping"
 placement) at phi0 = 0.05 in a cube, diameter 1, mass 1, dt 0.02,
 gran/hooke/history with kn = kt = 1, gamma_n = gamma_t = 0.5, and
-fix nph/sphere tri, Pdamp 2.25, pchain 0, ptemp 1, drag 0.  With
+fix nph/sphere tri, Pdamp 2.25, pchain 0, ptemp 1, drag 0 (--pdamp and
+--drag set them: the job's barostat.pdamp and barostat.drag, LAMMPS's drag
+keyword, which multiplies the cell's strain rates by 1 - dt drag / Pdamp at
+each cell half-kick as granpack's barostat does).  With
 --p-initial the packing first jams there (method II).  With --ke the initial
 velocities are Gaussian with zero momentum and exactly that translational
 kinetic energy per particle.  --hold-time and --hold-pressure-time are the
@@ -45,7 +49,8 @@ class JamDetector:
     with the ranges LAMMPS' fix vector collected over its steps (and the step
     before them, as jamming.c seeds each interval with the last step)."""
 
-    def __init__(self):
+    def __init__(self, pdamp=PDAMP):
+        self.pdamp = pdamp
         self.t, self.ke, self.iv = [], [], []
         self.peak = -1
         self.best_slope = 0.0
@@ -55,7 +60,7 @@ class JamDetector:
 
     def _track_inflection(self, p_target):
         k = len(self.t) - 1
-        if not math.isnan(self.t_jammed) or self.t[k] <= PDAMP or not self.ke[k] > 0:
+        if not math.isnan(self.t_jammed) or self.t[k] <= self.pdamp or not self.ke[k] > 0:
             return
         if not math.isnan(self.t_jam) and self.ke[k] < KE_TOL * p_target:
             return
@@ -93,7 +98,7 @@ class JamDetector:
         self.ke.append(ke)
         self.iv.append((phi_lo, phi_hi, stress_held, shear_mean))
         self._track_inflection(p_target)
-        if t <= PDAMP or t < WINDOW or math.isnan(self.t_jam) or t < 2.0 * self.t_jam:
+        if t <= self.pdamp or t < WINDOW or math.isnan(self.t_jam) or t < 2.0 * self.t_jam:
             return False
         if not ke < KE_TOL * p_target:
             return False
@@ -144,8 +149,8 @@ def jam(lmp, n, p_target, args):
     returns (stage time, detector, steps).  Each chunk is a run with setup
     (pre yes), so that new fix vectors record every step of it from the setup
     step on."""
-    lmp.command(f"fix baro all nph/sphere tri {p_target!r} {p_target!r} {PDAMP} "
-                "pchain 0 ptemp 1 drag 0")
+    lmp.command(f"fix baro all nph/sphere tri {p_target!r} {p_target!r} {args.pdamp!r} "
+                f"pchain 0 ptemp 1 drag {args.drag!r}")
     for a, c in enumerate(PRESSURE):
         lmp.command(f"variable b{c} equal c_baro_press[{a + 1}]")
     series = ("vol",) + tuple("b" + c for c in PRESSURE)
@@ -154,7 +159,7 @@ def jam(lmp, n, p_target, args):
         lmp.command(f"variable {v}_hi equal max(f_obs_{v})")
         lmp.command(f"variable {v}_mean equal ave(f_obs_{v})")
     chunk = round(CHECK_INTERVAL / DT)
-    det = JamDetector()
+    det = JamDetector(args.pdamp)
     hold = stage_hold(args, p_target)
     steps = 0
     while steps * DT < args.max_time:
@@ -195,6 +200,8 @@ def main():
     ap.add_argument("--pressure", type=float, required=True)
     ap.add_argument("--p-initial", type=float, default=0.0)
     ap.add_argument("--ke", type=float, default=0.0)
+    ap.add_argument("--pdamp", type=float, default=PDAMP)
+    ap.add_argument("--drag", type=float, default=0.0)
     ap.add_argument("--hold-time", type=float, default=0.0)
     ap.add_argument("--hold-pressure-time", type=float, default=0.0)
     ap.add_argument("--max-time", type=float, default=2e5)
@@ -204,6 +211,8 @@ def main():
     # As granpack-solve refuses them (job.c): a hold that could never end.
     if not args.hold_time >= 0 or not args.hold_pressure_time >= 0:
         ap.error("--hold-time and --hold-pressure-time must be >= 0")
+    if not args.pdamp > 0 or not args.drag >= 0:
+        ap.error("--pdamp must be > 0 and --drag >= 0")
     if not stage_hold(args, args.pressure) < args.max_time:
         ap.error(f"the hold at --pressure {args.pressure} is {stage_hold(args, args.pressure)} tau, "
                  f"must be < --max-time {args.max_time}")
