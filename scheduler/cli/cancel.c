@@ -13,15 +13,19 @@
 #include <string.h>
 
 static const char help[] =
-    "usage: granpack cancel [--db FILE] (--campaign ID | --all | JOB_ID...)\n\n"
+    "usage: granpack cancel [--db FILE] (--campaign ID [--where LIST] | --all | JOB_ID...)\n\n"
     "Cancels queued and running jobs: the listed jobs, those of one campaign, or all.\n"
     "Running solvers are stopped at their runner's next heartbeat; tasks in Slurm are\n"
     "cancelled with scancel (or through the slurmrestd they were submitted to, with\n"
     "the token in SLURM_JWT).  Done and failed jobs are not touched.  granpack retry\n"
-    "requeues cancelled jobs.\n\n"
+    "requeues cancelled jobs.  A job skipped gets a line saying why.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   all jobs of this campaign (id or name)\n"
-    "  --all           all jobs of every campaign\n";
+    "  --where LIST    with --campaign: only the jobs whose point has these values:\n"
+    "                  AXIS=VALUE pairs separated by ',' (as granpack show --where)\n"
+    "  --all           all jobs of every campaign\n\n"
+    "Exit status: 0, 1 when no job could be cancelled or on an error, 2 for a bad\n"
+    "or unknown job id or a --where that matches no job (nothing changed).\n";
 
 /* Cancels in Slurm the tasks v[] that went through `via`; returns how many
  * it asked for, or -1 after saying why it could not. */
@@ -86,7 +90,31 @@ static int cancel_jobs(gp_store *s, long long campaign, const long long *ids, si
     return 0;
 }
 
+static const char *why_not_active(gp_job_state st)
+{
+    switch (st) {
+    case GP_JOB_DONE: return "done (nothing to cancel)";
+    case GP_JOB_FAILED: return "failed (nothing to cancel)";
+    case GP_JOB_CANCELLED: return "already cancelled";
+    default: return "in an unknown state";
+    }
+}
+
 int gp_cmd_cancel(int argc, char **argv)
 {
-    return gp_cli_job_command("cancel", help, 1, argc, argv, cancel_jobs, "cancelled");
+    const char *db = NULL, *campaign = NULL, *where = NULL;
+    int all = 0, first;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
+        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"cancel", help, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    const gp_cli_job_action a = {"cancel", "cancelled", 1, 1u << GP_JOB_QUEUED | 1u << GP_JOB_RUNNING,
+                                 why_not_active, cancel_jobs};
+    return gp_cli_job_command(&a, db, campaign, where, all, argv + first, (size_t)(argc - first));
 }

@@ -83,12 +83,29 @@ int gp_cli_open_campaign(const char *cmd, const char *db, int flags, const char 
 /* Formats a double with %.*g, or "" for NaN (CSV) / "-" (tables). */
 const char *gp_cli_num(char *buf, size_t len, double v, int digits, const char *missing);
 
-/* cancel and retry: parses --db, --campaign, --all and job ids, then applies
- * `act` and prints "VERB N jobs".  Returns the exit status. */
-int gp_cli_job_command(const char *cmd, const char *usage_text, int need_selection, int argc,
-                       char **argv,
-                       int (*act)(gp_store *, long long, const long long *, size_t, long long *),
-                       const char *verb);
+/* --where LIST (AXIS=VALUE,...: a column name of granpack export, or seed)
+ * into the ids of the matching jobs of `campaign`, in id order (*ids: a new
+ * array, free()).  Returns 0, or an exit status after its one-line message. */
+int gp_cli_where(const char *cmd, gp_store *s, long long campaign, const char *where, long long **ids,
+                 size_t *found);
+
+/* What cancel and retry do to jobs: `act` (a gp_store_cancel-like call) on
+ * those in `states` (bits 1u << gp_job_state); why() says in a few words why
+ * a job in another state is skipped ("done (use retry --done)"). */
+typedef struct {
+    const char *cmd, *verb; /* "retry", "requeued" */
+    int need_selection;     /* no ids, --campaign or --all is a usage error */
+    unsigned states;
+    const char *(*why)(gp_job_state st); /* GP_JOB_NSTATES: an unknown state */
+    int (*act)(gp_store *, long long campaign, const long long *ids, size_t n_ids, long long *changed);
+} gp_cli_job_action;
+
+/* Applies a to the job ids args[0..n_args), or the --where matches, or the
+ * campaign's jobs (all when NULL), saying per job it skips why, then "VERB N
+ * jobs".  Returns the exit status: 1 when no job could be acted on, 2 for a
+ * bad id, an unknown job or a --where that matches none (nothing changed). */
+int gp_cli_job_command(const gp_cli_job_action *a, const char *db, const char *campaign, const char *where,
+                       int all, char **args, size_t n_args);
 
 int gp_cmd_submit(int argc, char **argv);
 int gp_cmd_run(int argc, char **argv);

@@ -1,6 +1,8 @@
 /* cli/retry.c: granpack retry: requeues failed and cancelled jobs with a
- * fresh attempt count (their checkpoints, if any, are kept); with --stale,
- * the done jobs made by another solver revision than the current solver's. */
+ * fresh attempt count (their checkpoints, if any, are kept); with --done,
+ * done jobs, to run again (their old attempts and results stay in the
+ * history); with --stale, the done jobs made by another solver revision
+ * than the current solver's. */
 #include "cli/cli.h"
 #include "run/solver_info.h"
 #include "queue/store.h"
@@ -9,16 +11,49 @@
 #include <string.h>
 
 static const char help[] =
-    "usage: granpack retry [--db FILE] [--campaign ID | JOB_ID...]\n"
+    "usage: granpack retry [--db FILE] [--campaign ID [--where LIST] | JOB_ID...]\n"
+    "       granpack retry --done [--db FILE] (--campaign ID [--where LIST] | --all | JOB_ID...)\n"
     "       granpack retry --stale [--db FILE] [--campaign ID] [--solver PATH]\n\n"
     "Requeues failed and cancelled jobs (the listed ones, one campaign's, or all)\n"
     "with their failure count reset; granpack run then runs them again.\n"
+    "--done requeues done jobs instead, to run them again: their results leave the\n"
+    "tables until the rerun is done; the old attempts stay in the history, the done\n"
+    "one as 'rerun' with its result (granpack show JOB lists them).\n"
     "--stale requeues instead the done jobs (of the campaign, or all) that were made\n"
     "by another solver revision than the solver granpack run would run now (their\n"
-    "results leave the tables; the old attempt stays in the history as 'stale').\n\n"
+    "results leave the tables; the old attempt stays in the history as 'stale').\n"
+    "A job that is not in a state to be requeued is skipped with a line saying why.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
-    "  --solver PATH   with --stale: the current solver (default as granpack run)\n";
+    "  --where LIST    with --campaign: only the jobs whose point has these values:\n"
+    "                  AXIS=VALUE pairs separated by ',' (as granpack show --where)\n"
+    "  --all           with --done: the done jobs of every campaign\n"
+    "  --done          requeue done jobs (to rerun them)\n"
+    "  --stale         requeue the done jobs of another solver revision\n"
+    "  --solver PATH   with --stale: the current solver (default as granpack run)\n\n"
+    "Exit status: 0, 1 when no job could be requeued or on a database error, 2 for a\n"
+    "bad or unknown job id or a --where that matches no job (nothing changed).\n";
+
+static const char *why_not_failed(gp_job_state st)
+{
+    switch (st) {
+    case GP_JOB_QUEUED: return "already queued";
+    case GP_JOB_RUNNING: return "running";
+    case GP_JOB_DONE: return "done (use retry --done)";
+    default: return "in an unknown state";
+    }
+}
+
+static const char *why_not_done(gp_job_state st)
+{
+    switch (st) {
+    case GP_JOB_QUEUED: return "already queued";
+    case GP_JOB_RUNNING: return "running";
+    case GP_JOB_FAILED: return "failed, not done (use retry without --done)";
+    case GP_JOB_CANCELLED: return "cancelled, not done (use retry without --done)";
+    default: return "in an unknown state";
+    }
+}
 
 static int retry_stale(int argc, char **argv)
 {
@@ -63,5 +98,24 @@ int gp_cmd_retry(int argc, char **argv)
     for (int k = 1; k < argc; k++)
         if (strcmp(argv[k], "--stale") == 0)
             return retry_stale(argc, argv);
-    return gp_cli_job_command("retry", help, 0, argc, argv, gp_store_retry, "requeued");
+    const char *db = NULL, *campaign = NULL, *where = NULL;
+    int all = 0, done = 0, first;
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_CAMPAIGN(&campaign),
+        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
+        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        {"done", 0, GP_CLI_FLAG, &done, 0, 0, NULL, NULL},
+        GP_CLI_OPT_END,
+    };
+    int rc = gp_cli_parse(&(gp_cli_command){"retry", help, opts, 0}, argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    /* Rerunning results is never the default: --done names its jobs. */
+    const gp_cli_job_action failed = {"retry", "requeued", 0, 1u << GP_JOB_FAILED | 1u << GP_JOB_CANCELLED,
+                                      why_not_failed, gp_store_retry};
+    const gp_cli_job_action rerun = {"retry", "requeued", 1, 1u << GP_JOB_DONE, why_not_done,
+                                     gp_store_retry_done};
+    return gp_cli_job_command(done ? &rerun : &failed, db, campaign, where, all, argv + first,
+                              (size_t)(argc - first));
 }

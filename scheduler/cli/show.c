@@ -262,56 +262,22 @@ static int show_campaign(const char *path, const char *name)
     return GP_EXIT_OK;
 }
 
-#define WHERE_MAX 64
 #define LISTED_MAX 20
 
 /* --where LIST into the jobs of campaign `campaign`: 0 with *id the one job,
  * else an exit status after its message. */
 static int find_where(gp_store *s, const char *path, const char *campaign, const char *where, long long *id)
 {
-    long long cid;
-    int rc = gp_store_find_campaign(s, campaign, &cid);
-    if (rc != 0) {
+    long long cid, *ids;
+    size_t found;
+    if (gp_store_find_campaign(s, campaign, &cid) != 0) {
         gp_cli_error("show", "%s: no campaign \"%s\"", path, campaign);
         return GP_EXIT_USAGE;
     }
-    char *copy = strdup(where);
-    int axis[WHERE_MAX];
-    const char *value[WHERE_MAX];
-    size_t n = 0;
-    if (!copy)
-        return GP_EXIT_FAIL;
-    rc = 0;
-    for (char *save = NULL, *cond = strtok_r(copy, ",", &save); cond && rc == 0;
-         cond = strtok_r(NULL, ",", &save)) {
-        char *eq = strchr(cond, '='), *end;
-        if (!eq || eq == cond || !eq[1]) {
-            rc = gp_cli_usage("show", "--where takes AXIS=VALUE pairs separated by ',', not \"%s\"", cond);
-            break;
-        }
-        *eq = '\0';
-        int a = strcmp(cond, "seed") == 0 ? -1 : gp_axis_by_name(cond);
-        if (a < 0 && strcmp(cond, "seed") != 0)
-            rc = gp_cli_usage("show", "--where: no axis \"%s\" (the column names of granpack export, or seed)",
-                              cond);
-        else if ((a < 0 || gp_axes[a].kind != GP_AXIS_TEXT) && (strtod(eq + 1, &end), *end))
-            rc = gp_cli_usage("show", "--where: %s takes a number, not \"%s\"", cond, eq + 1);
-        else if (n == WHERE_MAX)
-            rc = gp_cli_usage("show", "--where: at most %d conditions", WHERE_MAX);
-        else {
-            axis[n] = a;
-            value[n++] = eq + 1;
-        }
-    }
-    long long ids[LISTED_MAX];
-    size_t found = 0;
-    if (rc == 0 && n == 0)
-        rc = gp_cli_usage("show", "--where: give at least one AXIS=VALUE");
-    if (rc == 0 && gp_store_find_jobs(s, cid, n, axis, value, ids, LISTED_MAX, &found) != 0) {
-        gp_cli_error("show", "%s", gp_store_errmsg(s));
-        rc = GP_EXIT_FAIL;
-    }
-    if (rc == 0 && found != 1) {
+    int rc = gp_cli_where("show", s, cid, where, &ids, &found);
+    if (rc != 0)
+        return rc;
+    if (found != 1) {
         char list[LISTED_MAX * 24] = "";
         size_t at = 0;
         for (size_t i = 0; i < found && i < LISTED_MAX; i++)
@@ -319,10 +285,10 @@ static int find_where(gp_store *s, const char *path, const char *campaign, const
         gp_cli_error("show", "%zu jobs of campaign %s match --where %s%s%s", found, campaign, where, list,
                      found > LISTED_MAX ? " ..." : "");
         rc = GP_EXIT_USAGE;
-    }
-    if (rc == 0)
+    } else {
         *id = ids[0];
-    free(copy);
+    }
+    free(ids);
     return rc;
 }
 

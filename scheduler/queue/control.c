@@ -102,46 +102,112 @@ int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, 
     return rc == SQLITE_ROW ? 0 : dberr(s, "count stale jobs");
 }
 
+/* Requeues the done jobs of temp.requeue_jobs as new: the done attempt
+ * stays in the history as `outcome`, with the result it made (until now in
+ * the job's row), and its states leave the tables, so no job counts twice.
+ * Runs inside the caller's transaction; *changed gets the jobs requeued. */
+static int requeue_done(gp_store *s, const char *outcome, long long *changed)
+{
+    static const char *const steps[] = {
+        "UPDATE attempts SET outcome = ?1, result = (SELECT result FROM jobs WHERE id = attempts.job)"
+        " WHERE outcome = 'done' AND job IN (SELECT id FROM requeue_jobs)",
+        "DELETE FROM states WHERE job IN (SELECT id FROM requeue_jobs)",
+        "UPDATE jobs SET state = 'queued', failures = 0, result = NULL, finished = NULL,"
+        " wall_seconds = NULL, exit_code = NULL, signal = NULL, error = NULL, stderr_tail = NULL"
+        " WHERE id IN (SELECT id FROM requeue_jobs)",
+    };
+    for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++) {
+        sqlite3_stmt *st = prep(s, steps[k]);
+        if (!st)
+            return -1;
+        if (sqlite3_bind_parameter_count(st) >= 1)
+            sqlite3_bind_text(st, 1, outcome, -1, SQLITE_STATIC);
+        int rc = sqlite3_step(st);
+        sqlite3_finalize(st);
+        if (rc != SQLITE_DONE)
+            return dberr(s, "requeue done jobs");
+        if (k == sizeof steps / sizeof steps[0] - 1)
+            *changed = sqlite3_changes(s->db);
+    }
+    return 0;
+}
+
 int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed)
 {
     *changed = 0;
     if (begin(s) != 0)
         return -1;
-    /* The old done attempt stays in the history as 'stale', with the result
-     * it made (until now in the job's row). */
-    static const char *const steps[] = {
-        "CREATE TEMP TABLE stale_jobs AS SELECT j.id FROM jobs j WHERE j.state = 'done'"
-        " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2",
-        "UPDATE attempts SET outcome = 'stale', result = (SELECT result FROM jobs WHERE id = attempts.job)"
-        " WHERE outcome = 'done' AND job IN (SELECT id FROM stale_jobs)",
-        "DELETE FROM states WHERE job IN (SELECT id FROM stale_jobs)",
-        "UPDATE jobs SET state = 'queued', failures = 0, result = NULL, finished = NULL,"
-        " wall_seconds = NULL, exit_code = NULL, signal = NULL, error = NULL, stderr_tail = NULL"
-        " WHERE id IN (SELECT id FROM stale_jobs)",
-    };
-    for (size_t k = 0; k < sizeof steps / sizeof steps[0]; k++) {
-        sqlite3_stmt *st = prep(s, steps[k]);
-        if (!st)
-            goto fail;
-        if (sqlite3_bind_parameter_count(st) >= 2) {
-            sqlite3_bind_int64(st, 1, campaign);
-            bind_opt_text(st, 2, revision);
-        }
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE) {
-            dberr(s, "requeue stale jobs");
-            goto fail;
-        }
-        if (k == sizeof steps / sizeof steps[0] - 1)
-            *changed = sqlite3_changes(s->db);
+    sqlite3_stmt *st = prep(s, "CREATE TEMP TABLE requeue_jobs AS SELECT j.id FROM jobs j WHERE j.state = 'done'"
+                               " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2");
+    if (!st)
+        goto fail;
+    sqlite3_bind_int64(st, 1, campaign);
+    bind_opt_text(st, 2, revision);
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE) {
+        dberr(s, "requeue stale jobs");
+        goto fail;
     }
-    if (run1(s, "DROP TABLE stale_jobs") != 0 || commit(s) != 0)
+    if (requeue_done(s, "stale", changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
         goto fail;
     return 0;
 fail:
     rollback(s);
-    run1(s, "DROP TABLE IF EXISTS temp.stale_jobs");
+    run1(s, "DROP TABLE IF EXISTS temp.requeue_jobs");
     *changed = 0;
     return -1;
+}
+
+int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                        long long *changed)
+{
+    *changed = 0;
+    if (begin(s) != 0)
+        return -1;
+    if (run1(s, "CREATE TEMP TABLE requeue_jobs (id INTEGER PRIMARY KEY)") != 0)
+        goto fail;
+    sqlite3_stmt *st = prep(s, "INSERT OR IGNORE INTO requeue_jobs SELECT id FROM jobs WHERE state = 'done'"
+                               " AND (?1 = 0 OR campaign = ?1) AND (?2 = 0 OR id = ?2)");
+    if (!st)
+        goto fail;
+    for (size_t i = 0; i < (n_ids ? n_ids : 1); i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, campaign);
+        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
+        if (sqlite3_step(st) != SQLITE_DONE) {
+            dberr(s, "requeue done jobs");
+            sqlite3_finalize(st);
+            goto fail;
+        }
+    }
+    sqlite3_finalize(st);
+    if (requeue_done(s, "rerun", changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
+        goto fail;
+    return 0;
+fail:
+    rollback(s);
+    run1(s, "DROP TABLE IF EXISTS temp.requeue_jobs");
+    *changed = 0;
+    return -1;
+}
+
+int gp_store_job_state(gp_store *s, long long job, gp_job_state *state)
+{
+    sqlite3_stmt *st = prep(s, "SELECT state FROM jobs WHERE id = ?1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, job);
+    int rc = sqlite3_step(st);
+    if (rc == SQLITE_ROW) {
+        const char *name = col_text(st, 0);
+        *state = GP_JOB_NSTATES;
+        for (int k = 0; k < GP_JOB_NSTATES; k++)
+            if (strcmp(name, gp_store_state_name((gp_job_state)k)) == 0)
+                *state = (gp_job_state)k;
+    }
+    sqlite3_finalize(st);
+    if (rc == SQLITE_DONE)
+        return 1;
+    return rc == SQLITE_ROW ? 0 : dberr(s, "read job");
 }

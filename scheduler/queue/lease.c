@@ -445,10 +445,11 @@ int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c)
 {
     memset(c, 0, sizeof *c);
     /* The chain so far: the attempts since the job last started afresh
-     * (retry --stale requeues a done job as new; its old attempts, 'stale'
-     * and before, are another run). */
+     * (retry --stale and retry --done requeue a done job as new; its old
+     * attempts, 'stale' or 'rerun' and before, are another run). */
 #define SINCE_AFRESH                                                                                        \
-    " job = j.id AND id > (SELECT ifnull(max(id), 0) FROM attempts WHERE job = j.id AND outcome = 'stale')"
+    " job = j.id AND id > (SELECT ifnull(max(id), 0) FROM attempts WHERE job = j.id"                       \
+    "  AND outcome IN ('stale', 'rerun'))"
     sqlite3_stmt *st = prep(s, "SELECT c.time_limit, ifnull(c.task_time_limit, c.time_limit),"
                                " (SELECT total(wall_seconds) FROM attempts WHERE" SINCE_AFRESH "),"
                                " (SELECT count(*) FROM attempts WHERE" SINCE_AFRESH "),"

@@ -218,6 +218,15 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
 int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n);
 int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed);
 
+/* Requeues done jobs (the listed ones, else the campaign's, all when 0) to
+ * run again, in one transaction: their states leave the tables; the done
+ * attempt stays in the history as outcome 'rerun', with its result. */
+int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                        long long *changed);
+
+/* The state of a job: 0, 1 when there is no such job, -1 on error. */
+int gp_store_job_state(gp_store *s, long long job, gp_job_state *state);
+
 /* A point's axis values come from its JSON (points.axes, schema version 6:
  * keys are the axis names of axes.h), so an axis added to the table needs no
  * new column; texts live until the callback returns. */
