@@ -828,7 +828,9 @@ static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void *
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *path = sched_fmt("%s/w.json", dir);
-    /* 600 frictions x 100 pressures: 60 000 jobs, twice with other pressures */
+    /* 600 frictions x 100 pressures: 60 000 jobs, then with other pressures:
+     * --extend only adds, so a file of other points is refused and a
+     * campaign holds no more jobs than its newest file expands to. */
     char *t = axis_campaign(600, 0, 100, 1), *out;
     sched_write(path, t);
     free(t);
@@ -837,8 +839,8 @@ static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void *
     sched_write(path, t);
     free(t);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", path, NULL), 2);
-    assert_non_null(strstr(out, "w.json: $: campaign \"wide\" would hold 120000 jobs with those it has, "
-                                "more than the limit of 100000\n"));
+    assert_non_null(strstr(out, "w.json: --extend only adds jobs, and this file leaves out 60000 of the jobs "
+                                "campaign \"wide\" has; nothing was written"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 60000);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"), 60000);

@@ -113,6 +113,67 @@ static void test_extend_adds_only_new_jobs_and_keeps_every_version(void **state)
     sched_rm_rf(dir);
 }
 
+/* --extend only adds (issue 29, point 2): a file that leaves out points or
+ * seeds is refused, exit 2, with what changed and the database
+ * byte-identical; the stored text is the newest file accepted. */
+static void test_extend_that_would_drop_jobs_is_refused_and_writes_nothing(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *a = campaign(dir, "a.json", "0.1", 6, "1e-2, 1e-3, 1e-4", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
+    size_t len = 0;
+    char *before = sched_read(db, &len);
+    assert_non_null(before);
+
+    /* 3 seeds instead of 6 */
+    char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", NULL);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", b, NULL), 2);
+    assert_non_null(strstr(out, "b.json: --extend only adds jobs, and this file leaves out 9 of the jobs campaign"
+                                " \"sweep\" has; nothing was written"));
+    assert_non_null(strstr(out, "\n  $.seeds: was 6, now 3\n"));
+    free(out);
+    assert_true(same_file(before, len, db));
+    /* one pressure fewer, one new: the new one does not make up for it */
+    char *c = campaign(dir, "c.json", "0.1", 6, "1e-2, 1e-3, 1e-5", NULL);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", c, NULL), 2);
+    assert_non_null(strstr(out, "leaves out 6 of the jobs"));
+    assert_non_null(strstr(out, "\n  $.protocols[0].pressure: removed 0.0001; added 1e-05\n"));
+    free(out);
+    assert_true(same_file(before, len, db));
+    /* a fixed field changed: every job another */
+    char *k = campaign(dir, "k.json", "0.1", 6, "1e-2, 1e-3, 1e-4", "\"kn\": 2");
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", k, NULL), 2);
+    assert_non_null(strstr(out, "leaves out 18 of the jobs"));
+    free(out);
+    assert_true(same_file(before, len, db));
+    assert_false(sched_exists(sched_fmt("%s-wal", db)));
+    free(before);
+
+    /* a superset is accepted, and its text is the one stored */
+    char *d = campaign(dir, "d.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", NULL);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", d, NULL), 0);
+    assert_non_null(strstr(out, "28 jobs (4 points x 7 seeds), 10 new"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
+    char *src = sched_sql_text(db, "SELECT source FROM campaigns");
+    assert_string_equal(src, d);
+    free(src);
+    /* the older, smaller file is now refused too, and the stored text stays */
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", a, NULL), 2);
+    assert_non_null(strstr(out, "leaves out 10 of the jobs"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
+    /* only a scheduler field changed: accepted, stored as the newest text */
+    char *e = campaign(dir, "e.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 5");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", e, NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT max_attempts FROM campaigns"), 5);
+    assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.max_attempts') FROM campaigns"), 5);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 28);
+    sched_done(dir, db, a, b, c, k, d, e);
+}
+
 /* The dry-run line of job i: "#, seed, status" as printed. */
 static char *job_line(int i, int seed, const char *status)
 {
@@ -222,6 +283,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_changed_resubmission_is_refused_and_writes_nothing),
         cmocka_unit_test(test_extend_adds_only_new_jobs_and_keeps_every_version),
+        cmocka_unit_test(test_extend_that_would_drop_jobs_is_refused_and_writes_nothing),
         cmocka_unit_test(test_dry_run_lists_statuses_of_a_half_run_campaign),
         cmocka_unit_test(test_schema_v6_campaign_gets_its_text_as_version_1),
     };

@@ -27,7 +27,10 @@ static const char help[] =
     "SHA-256 of its canonical job JSON, so submitting the same file again adds nothing.\n"
     "A campaign name the database holds with other content (other axis values,\n"
     "seeds, fixed fields...) is refused, exit 2, with what changed, and the database\n"
-    "untouched; --extend adds its new jobs instead (none is removed or changed).\n"
+    "untouched; --extend adds its new jobs instead (none is removed or changed): a\n"
+    "file that leaves out jobs the campaign has (fewer points or seeds, a fixed field\n"
+    "changed) is refused the same way, with --extend too.  The campaign's stored\n"
+    "text is the newest file accepted.\n"
     "Every submitted version of the file is kept: granpack show --campaign NAME.\n"
     "The scheduler fields max_attempts, time_limit (a job's, its attempts summed),\n"
     "task_time_limit (one attempt's or Slurm task's, default time_limit) and threads\n"
@@ -37,7 +40,7 @@ static const char help[] =
     "submitting again with only them changed is allowed without --extend, adds,\n"
     "requeues and changes no job, and updates them for the jobs started from then on.\n\n"
     "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --extend    add the new jobs of a campaign whose content changed\n"
+    "  --extend    add the new jobs of a campaign whose content changed (only adds)\n"
     "  --dry-run   write nothing: list the expanded jobs (axis values, seed, and new,\n"
     "              queued, running, done, failed or cancelled in the database) and\n"
     "              estimate the core-hours and wall time of those to run (docs/guide.md)\n"
@@ -378,6 +381,13 @@ int gp_cmd_submit(int argc, char **argv)
         char *d = stored ? gp_spec_diff(stored, camp.spec) : NULL;
         gp_util_line(stderr, "%s: campaign \"%s\" exists with other content; nothing was written "
                      "(give --extend to add its new jobs). What changed:", path, camp.name);
+        fputs(d ? d : "  (the difference could not be shown)\n", stderr);
+        free(d);
+        rc = GP_EXIT_USAGE;
+    } else if (src == GP_STORE_DROPS) {
+        char *d = stored ? gp_spec_diff(stored, camp.spec) : NULL;
+        gp_util_line(stderr, "%s: %s; nothing was written (a campaign of other jobs takes another name). "
+                     "What changed:", path, gp_store_errmsg(s));
         fputs(d ? d : "  (the difference could not be shown)\n", stderr);
         free(d);
         rc = GP_EXIT_USAGE;

@@ -58,6 +58,11 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
  * (campaign_versions, schema version 7); gp_store_submit is this with
  * extend set. */
 #define GP_STORE_CHANGED (-3)
+/* With `extend`, a file that does not expand to every job the campaign holds
+ * (a point or seed left out, a fixed field changed) is refused the same way:
+ * nothing written, GP_STORE_DROPS, the stored spec in *stored_spec.  So the
+ * stored text, the newest accepted file, describes every job. */
+#define GP_STORE_DROPS (-4)
 int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *source, int extend,
                             char **stored_spec, long long *campaign_id, size_t *n_new, size_t *n_total);
 

@@ -245,6 +245,40 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
     return gp_store_submit_checked(s, c, source, 1, NULL, campaign_id, n_new, n_total);
 }
 
+static int cmp_key(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+/* How many jobs campaign cid holds that c does not expand to (*dropped).
+ * Keys compare whole jobs: a point or seed left out, or a fixed field
+ * changed, leaves a stored job out. */
+static int count_dropped(gp_store *s, const gp_campaign *c, long long cid, size_t *dropped)
+{
+    *dropped = 0;
+    const char **keys = malloc((c->n_jobs ? c->n_jobs : 1) * sizeof *keys);
+    if (!keys)
+        return seterr(s, "%s: out of memory", s->path);
+    for (size_t i = 0; i < c->n_jobs; i++)
+        keys[i] = c->jobs[i].key;
+    qsort(keys, c->n_jobs, sizeof *keys, cmp_key);
+    sqlite3_stmt *st = prep(s, "SELECT key FROM jobs WHERE campaign = ?1");
+    if (!st) {
+        free(keys);
+        return -1;
+    }
+    sqlite3_bind_int64(st, 1, cid);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *key = col_text(st, 0);
+        if (!bsearch(&key, keys, c->n_jobs, sizeof *keys, cmp_key))
+            (*dropped)++;
+    }
+    sqlite3_finalize(st);
+    free(keys);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "read job keys");
+}
+
 int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *source, int extend,
                             char **stored_spec, long long *campaign_id, size_t *n_new, size_t *n_total)
 {
@@ -255,11 +289,27 @@ int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *sourc
     if (!point_ids)
         return seterr(s, "%s: out of memory", s->path);
     int rc = begin(s);
-    if (rc == 0 && !extend) {
+    if (rc == 0) {
         long long known;
         char *spec;
+        size_t dropped = 0;
         rc = stored_campaign(s, c->name, &known, &spec);
-        int same = rc == 0 && known ? gp_spec_same_jobs(spec, c->spec) : 1;
+        int same = rc == 0 && known && !extend ? gp_spec_same_jobs(spec, c->spec) : 1;
+        /* --extend only adds: a file that leaves out jobs the campaign has
+         * would make its stored text (the newest file) lie about them. */
+        if (rc == 0 && known && extend && same == 1)
+            rc = count_dropped(s, c, known, &dropped);
+        if (rc == 0 && dropped > 0) {
+            rollback(s);
+            free(point_ids);
+            seterr(s, "--extend only adds jobs, and this file leaves out %zu of the %s campaign \"%s\" has",
+                   dropped, dropped == 1 ? "job" : "jobs", c->name);
+            if (stored_spec)
+                *stored_spec = spec;
+            else
+                free(spec);
+            return GP_STORE_DROPS;
+        }
         if (rc == 0 && same != 1) {
             rollback(s);
             free(point_ids);
