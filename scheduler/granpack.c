@@ -21,6 +21,7 @@ static const struct {
     {"report", gp_cmd_report, "figures (PNG, SVG) and tables of a campaign"},
     {"cancel", gp_cmd_cancel, "cancel queued and running jobs"},
     {"retry", gp_cmd_retry, "requeue failed and cancelled jobs"},
+    {"jobs", gp_cmd_jobs, "list jobs: axes, state, attempts, wall time, steps (--sort wall)"},
     {"show", gp_cmd_show, "one job's parameters and chain of attempts"},
     {"clean", gp_cmd_clean, "remove a campaign's output files (--outputs)"},
     {"slurm-task", gp_cmd_slurm_task, "(internal) one task of a Slurm job array"},

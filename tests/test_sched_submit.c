@@ -163,7 +163,7 @@ static void test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchange
 static void test_help_of_every_command(void **state)
 {
     (void)state;
-    const char *cmds[] = {"submit", "run", "status", "table", "export", "cancel", "retry"};
+    const char *cmds[] = {"submit", "run", "status", "table", "export", "cancel", "retry", "jobs"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         char *argv[] = {SCHED_GRANPACK, (char *)cmds[i], "--help", NULL};
         char *out;

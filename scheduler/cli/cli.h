@@ -117,6 +117,7 @@ int gp_cmd_cancel(int argc, char **argv);
 int gp_cmd_retry(int argc, char **argv);
 int gp_cmd_slurm_task(int argc, char **argv);
 int gp_cmd_show(int argc, char **argv);
+int gp_cmd_jobs(int argc, char **argv);
 int gp_cmd_clean(int argc, char **argv);
 
 #endif

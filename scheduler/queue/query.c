@@ -373,3 +373,57 @@ int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row
         return dberr(s, "list attempts");
     return 0;
 }
+
+int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_job_sort sort, double now,
+                      int (*fn)(const gp_job_list_row *, void *), void *arg)
+{
+    /* The current run's attempts: those after its last 'stale' or 'rerun'
+     * (as gp_store_job_chain counts them against time_limit). */
+#define CURRENT_RUN                                                                                         \
+    " a.job = j.id AND a.id > (SELECT ifnull(max(id), 0) FROM attempts WHERE job = j.id"                   \
+    "  AND outcome IN ('stale', 'rerun'))"
+    /* A result an older granpack stored may not parse: NULL, not an error. */
+#define RESULT(path) " CASE WHEN json_valid(j.result) THEN json_extract(j.result, '" path "') END"
+    static const char *const order[] = {" ORDER BY j.id", " ORDER BY wall DESC, j.id",
+                                        " ORDER BY steps DESC, j.id"};
+    char sql[2048];
+    snprintf(sql, sizeof sql,
+             "SELECT j.id, j.campaign, c.name, j.point, j.seed, j.state,"
+             " (SELECT count(*) FROM attempts a WHERE" CURRENT_RUN "),"
+             " (SELECT total(a.wall_seconds) FROM attempts a WHERE" CURRENT_RUN ")"
+             "  + CASE WHEN j.state = 'running' AND j.started > 0 THEN max(0, ?3 - j.started) ELSE 0 END AS wall,"
+             RESULT("$.steps") " AS steps,"
+             " (SELECT t_jam FROM states WHERE job = j.id ORDER BY idx DESC LIMIT 1),"
+             RESULT("$.us_per_particle_step") ","
+             " p.axes"
+             " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
+             " WHERE (?1 = 0 OR j.campaign = ?1) AND (?2 IS NULL OR instr(?2, ',' || j.state || ',') > 0)%s",
+             order[sort < 3 ? sort : 0]);
+#undef CURRENT_RUN
+#undef RESULT
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    bind_opt_text(st, 2, states);
+    sqlite3_bind_double(st, 3, now);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_job_list_row r = {
+            .id = sqlite3_column_int64(st, 0),
+            .campaign = sqlite3_column_int64(st, 1),
+            .campaign_name = col_text(st, 2),
+            .point = sqlite3_column_int64(st, 3),
+            .seed = sqlite3_column_int(st, 4),
+            .state = col_text(st, 5),
+            .attempts = sqlite3_column_int(st, 6),
+            .wall_seconds = sqlite3_column_double(st, 7),
+            .steps = sqlite3_column_type(st, 8) == SQLITE_NULL ? -1 : sqlite3_column_int64(st, 8),
+            .t_jam = col_opt_double(st, 9),
+            .us_per_particle_step = col_opt_double(st, 10),
+            .axes = col_text(st, 11),
+        };
+        stop = fn(&r, arg);
+    }
+    return walk_end(s, st, rc, stop, "list jobs");
+}

@@ -356,6 +356,30 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
 int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
                        long long *ids, size_t max, size_t *found);
 
+/* One job for granpack jobs.  Its current run (the attempts after its last
+ * 'stale' or 'rerun' one): attempts, and wall seconds summed (a running
+ * job's with the time since it started); from its result, if done: steps,
+ * us_per_particle_step and the last state's t_jam (NaN / -1 when absent).
+ * Strings live until the callback returns. */
+typedef struct {
+    long long id, campaign, point;
+    const char *campaign_name, *state;
+    const char *axes; /* points.axes: the point's axis values as JSON */
+    int seed, attempts;
+    double wall_seconds, t_jam, us_per_particle_step;
+    long long steps;
+} gp_job_list_row;
+
+typedef enum { GP_JOB_SORT_ID, GP_JOB_SORT_WALL, GP_JOB_SORT_STEPS } gp_job_sort;
+
+/* Visits the jobs of `campaign` (all when 0) whose state is in `states`
+ * (",done,failed,": the names between commas; NULL: any), by id, or by
+ * wall time or steps, the most first (ties by id).  `now` is the time
+ * running jobs are measured to.  A callback returning non-zero stops the
+ * walk and is returned; -1 is a database error. */
+int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_job_sort sort, double now,
+                      int (*fn)(const gp_job_list_row *, void *), void *arg);
+
 /* Calls job_fn with the job, then attempt_fn with each attempt (a callback
  * returning non-zero stops the walk).  Returns 0, 1 when there is no such
  * job, -1 on a database error. */
