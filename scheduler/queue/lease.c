@@ -473,3 +473,24 @@ int gp_store_job_chain(gp_store *s, long long job, gp_job_chain *c)
         return seterr(s, "%s: no job %lld", s->path, job);
     return rc == SQLITE_ROW ? 0 : dberr(s, "read job");
 }
+
+int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, double now,
+                       int (*fn)(long long job, long long campaign, const char *why, void *), void *arg)
+{
+    /* The jobs reclaim_locked would requeue now (a Slurm task in flight is
+     * still running in Slurm: a Slurm scheduler adopts it, it is not lost). */
+    sqlite3_stmt *st = prep(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires FROM jobs"
+                               " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
+                               " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        const char *why = gp_store_owner_gone(self, col_text(st, 2), (long)sqlite3_column_int64(st, 3),
+                                              sqlite3_column_double(st, 4), now);
+        if (why)
+            stop = fn(sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), why, arg);
+    }
+    return walk_end(s, st, rc, stop, "list lost jobs");
+}

@@ -124,6 +124,14 @@ typedef struct {
  * to the queue.  Returns the number reclaimed, or -1. */
 int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
 
+/* Visits, in id order, the running jobs (of `campaign`, all when 0) that
+ * gp_store_reclaim would requeue at `now`: their runner is gone (its lease
+ * expired, or it was a process of this host that is no more), with why.
+ * Reads only.  A callback returning non-zero stops the walk and is returned;
+ * -1 is a database error. */
+int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, double now,
+                       int (*fn)(long long job, long long campaign, const char *why, void *), void *arg);
+
 /* Atomically reclaims dead leases, then takes the next queued job (of
  * `campaign`, or any when 0) whose campaign's threads are at most
  * max_threads (any when 0: the free cores of a local runner) for `self`
