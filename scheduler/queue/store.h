@@ -58,6 +58,11 @@ int gp_store_submit(gp_store *s, const gp_campaign *c, const char *source, long 
  * (campaign_versions, schema version 7); gp_store_submit is this with
  * extend set. */
 #define GP_STORE_CHANGED (-3)
+/* With `extend`, a file that does not expand to every job the campaign holds
+ * (a point or seed left out, a fixed field changed) is refused the same way:
+ * nothing written, GP_STORE_DROPS, the stored spec in *stored_spec.  So the
+ * stored text, the newest accepted file, describes every job. */
+#define GP_STORE_DROPS (-4)
 int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *source, int extend,
                             char **stored_spec, long long *campaign_id, size_t *n_new, size_t *n_total);
 
@@ -118,6 +123,14 @@ typedef struct {
 /* Returns leases that expired, or that belong to a dead process on this host,
  * to the queue.  Returns the number reclaimed, or -1. */
 int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
+
+/* Visits, in id order, the running jobs (of `campaign`, all when 0) that
+ * gp_store_reclaim would requeue at `now`: their runner is gone (its lease
+ * expired, or it was a process of this host that is no more), with why.
+ * Reads only.  A callback returning non-zero stops the walk and is returned;
+ * -1 is a database error. */
+int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, double now,
+                       int (*fn)(long long job, long long campaign, const char *why, void *), void *arg);
 
 /* Atomically reclaims dead leases, then takes the next queued job (of
  * `campaign`, or any when 0) whose campaign's threads are at most
@@ -217,6 +230,15 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
  * history as outcome 'stale', with its result). */
 int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n);
 int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed);
+
+/* Requeues done jobs (the listed ones, else the campaign's, all when 0) to
+ * run again, in one transaction: their states leave the tables; the done
+ * attempt stays in the history as outcome 'rerun', with its result. */
+int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
+                        long long *changed);
+
+/* The state of a job: 0, 1 when there is no such job, -1 on error. */
+int gp_store_job_state(gp_store *s, long long job, gp_job_state *state);
 
 /* A point's axis values come from its JSON (points.axes, schema version 6:
  * keys are the axis names of axes.h), so an axis added to the table needs no
@@ -341,6 +363,30 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
  * count into *found.  Returns 0, or -1 on a database error. */
 int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
                        long long *ids, size_t max, size_t *found);
+
+/* One job for granpack jobs.  Its current run (the attempts after its last
+ * 'stale' or 'rerun' one): attempts, and wall seconds summed (a running
+ * job's with the time since it started); from its result, if done: steps,
+ * us_per_particle_step and the last state's t_jam (NaN / -1 when absent).
+ * Strings live until the callback returns. */
+typedef struct {
+    long long id, campaign, point;
+    const char *campaign_name, *state;
+    const char *axes; /* points.axes: the point's axis values as JSON */
+    int seed, attempts;
+    double wall_seconds, t_jam, us_per_particle_step;
+    long long steps;
+} gp_job_list_row;
+
+typedef enum { GP_JOB_SORT_ID, GP_JOB_SORT_WALL, GP_JOB_SORT_STEPS } gp_job_sort;
+
+/* Visits the jobs of `campaign` (all when 0) whose state is in `states`
+ * (",done,failed,": the names between commas; NULL: any), by id, or by
+ * wall time or steps, the most first (ties by id).  `now` is the time
+ * running jobs are measured to.  A callback returning non-zero stops the
+ * walk and is returned; -1 is a database error. */
+int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_job_sort sort, double now,
+                      int (*fn)(const gp_job_list_row *, void *), void *arg);
 
 /* Calls job_fn with the job, then attempt_fn with each attempt (a callback
  * returning non-zero stops the walk).  Returns 0, 1 when there is no such
