@@ -271,7 +271,7 @@ static void assert_figure(const fixture *f, const char *name)
 /* The point columns and state: the key of a row in export's summary. */
 static const char *const key_cols[] = {"campaign", "method", "friction", "pressure", "p_initial", "cycles",
                                        "steps", "dphi", "pdamp", "drag", "stress",
-                                       "initial_kinetic_energy", "state", NULL};
+                                       "initial_kinetic_energy", "n_particles", "state", NULL};
 
 static char *row_key(const csv_table *t, size_t r)
 {
@@ -985,6 +985,156 @@ static void test_report_paper_fig2_from_time_series(void **state)
 }
 
 /* One line on stderr, exit 2, nothing written. */
+/* ---- a finite-size study: every table names N --------------------------------- */
+
+/* Method I over N = 100, 20, 40 (listed out of order: a sort as strings,
+ * 100 < 20 < 40, shows) and two pressures, three seeds. */
+static void run_sizes(const fixture *f)
+{
+    run_campaign(f, "sizes",
+                 "{\"name\": \"sizes\", \"n_particles\": [100, 20, 40], \"seeds\": 3, \"friction\": [0.2],"
+                 " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                 " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2, 1e-3]}]}", quick);
+}
+
+/* The cells of the rows of the first table after `anchor` in page, header
+ * row first: cells[row][col] (the text of <th>/<td>, tags inside kept). */
+typedef struct {
+    size_t rows, cols[64];
+    char *cell[64][64];
+} html_table;
+
+static html_table html_table_after(const char *page, const char *anchor)
+{
+    html_table t = {0};
+    const char *p = strstr(page, anchor), *end;
+    if (!p)
+        fail_msg("no %s on the page", anchor);
+    p = strstr(p, "<table>");
+    assert_non_null(p);
+    end = strstr(p, "</table>");
+    for (const char *row = strstr(p, "<tr>"); row && row < end && t.rows < 64; row = strstr(row + 4, "<tr>")) {
+        const char *row_end = strstr(row, "</tr>");
+        size_t c = 0;
+        for (const char *cell = row; c < 64 && (cell = strpbrk(cell + 1, "<")) && cell < row_end;) {
+            if (strncmp(cell, "<td", 3) != 0 && strncmp(cell, "<th", 3) != 0)
+                continue;
+            const char *text = strchr(cell, '>') + 1, *close = strstr(text, cell[2] == 'd' ? "</td>" : "</th>");
+            t.cell[t.rows][c++] = strndup(text, (size_t)(close - text));
+            cell = close;
+        }
+        t.cols[t.rows++] = c;
+    }
+    return t;
+}
+
+static int html_col(const html_table *t, const char *head)
+{
+    for (size_t c = 0; c < t->cols[0]; c++)
+        if (strcmp(t->cell[0][c], head) == 0)
+            return (int)c;
+    return -1;
+}
+
+/* Issue 30: the page's results tables (means, seeds done) have an N column
+ * with each row's own value, rows in numeric order of the axes (pressure,
+ * then N); `table` has N too, and export's rows come in the same order. */
+static void test_report_tables_name_n_particles(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    free(report(f, "sizes"));
+    char *path = out_file(f, "index.html"), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    static const double want_p[] = {1e-3, 1e-3, 1e-3, 1e-2, 1e-2, 1e-2};
+    static const int want_n[] = {20, 40, 100, 20, 40, 100};
+    const char *anchors[] = {"id=\"means\"", "id=\"seeds\""};
+    for (size_t k = 0; k < 2; k++) {
+        html_table t = html_table_after(page, anchors[k]);
+        int cn = html_col(&t, "N<br><code>n_particles</code>"), cp = html_col(&t, "pressure");
+        if (cn < 0 || cp < 0)
+            fail_msg("%s: no N or pressure column", anchors[k]);
+        assert_int_equal(t.rows, 1 + 6);
+        for (size_t r = 1; r < t.rows; r++) {
+            assert_int_equal(atoi(t.cell[r][cn]), want_n[r - 1]);
+            assert_float_equal(atof(t.cell[r][cp]), want_p[r - 1], 1e-12);
+        }
+        if (k == 0) /* mean, SD and SE named */
+            assert_true(html_col(&t, "φ mean") >= 0 && html_col(&t, "φ SD") >= 0 && html_col(&t, "φ SE") >= 0);
+        for (size_t r = 0; r < t.rows; r++)
+            for (size_t c = 0; c < t.cols[r]; c++)
+                free(t.cell[r][c]);
+    }
+    free(page);
+    free(path);
+
+    char *out = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &out, "table", "--campaign", "sizes", NULL), 0);
+    char *head = strstr(out, "      N  state"), *row = head ? strchr(head, '\n') : NULL;
+    if (!head)
+        fail_msg("table has no N column: %s", out);
+    for (size_t r = 0; r < 6; r++, row = strchr(row + 1, '\n')) {
+        char want[16];
+        snprintf(want, sizeof want, " %6d  final", want_n[r]);
+        if (strncmp(strstr(row, "  final") - 7, want, strlen(want)) != 0)
+            fail_msg("table row %zu: %.120s, want N %d", r, row + 1, want_n[r]);
+    }
+    free(out);
+
+    char *exp_path = sched_fmt("%s/export.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "sizes", "-o", exp_path, NULL), 0);
+    csv_table ex = csv_read(exp_path);
+    int cn = csv_col(&ex, "n_particles");
+    assert_true(cn >= 0 && csv_col(&ex, "phi_sem") >= 0);
+    assert_int_equal(ex.rows, 1 + 6);
+    for (size_t r = 1; r < ex.rows; r++)
+        assert_int_equal(atoi(ex.cell[r][cn]), want_n[r - 1]);
+    csv_free(&ex);
+    free(exp_path);
+}
+
+/* The figure's standard error is SD/sqrt(n) of the per-job values: from
+ * export --per-job, recomputed here for each (N, P_a) of phi_pressure.csv. */
+static void test_report_figure_csv_carries_the_standard_error(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    free(report(f, "sizes"));
+    char *jobs_path = sched_fmt("%s/jobs.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "sizes", "--per-job", "-o", jobs_path,
+                              NULL), 0);
+    csv_table jobs = csv_read(jobs_path);
+    char *path = out_file(f, "phi_pressure.csv");
+    csv_table fig = csv_read(path);
+    int fn = csv_col(&fig, "n_particles"), fp = csv_col(&fig, "pressure"), fse = csv_col(&fig, "phi_sem");
+    int fsd = csv_col(&fig, "phi_std"), fm = csv_col(&fig, "phi_mean");
+    int jn = csv_col(&jobs, "n_particles"), jp = csv_col(&jobs, "pressure"), jphi = csv_col(&jobs, "phi");
+    assert_true(fn >= 0 && fp >= 0 && fse >= 0 && fsd >= 0 && fm >= 0 && jn >= 0 && jp >= 0 && jphi >= 0);
+    assert_int_equal(fig.rows, 1 + 6);
+    for (size_t r = 1; r < fig.rows; r++) {
+        double v[16], sum = 0, ss = 0;
+        size_t n = 0;
+        for (size_t j = 1; j < jobs.rows && n < 16; j++)
+            if (strcmp(jobs.cell[j][jn], fig.cell[r][fn]) == 0 && strcmp(jobs.cell[j][jp], fig.cell[r][fp]) == 0)
+                sum += v[n++] = atof(jobs.cell[j][jphi]);
+        assert_int_equal(n, 3);
+        double mean = sum / (double)n;
+        for (size_t i = 0; i < n; i++)
+            ss += (v[i] - mean) * (v[i] - mean);
+        double sd = sqrt(ss / (double)(n - 1)), se = sd / sqrt((double)n);
+        assert_float_equal(atof(fig.cell[r][fm]), mean, 1e-9);
+        assert_float_equal(atof(fig.cell[r][fsd]), sd, 1e-9 * sd + 1e-15);
+        assert_float_equal(atof(fig.cell[r][fse]), se, 1e-9 * se + 1e-15);
+        assert_true(se < sd); /* not the SD under another name */
+    }
+    csv_free(&fig);
+    csv_free(&jobs);
+    free(path);
+    free(jobs_path);
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1023,6 +1173,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),

@@ -22,10 +22,12 @@ static const char help[] =
     "       granpack export --files [--db FILE] [--campaign ID] [-o FILE]\n\n"
     "Writes results as CSV (RFC 4180) to FILE (atomically) or standard output.\n"
     "Summary (default): one row per parameter point and state label with n, and\n"
-    "mean and sample standard deviation over seeds (phi, z, z_all,\n"
-    "rattler_fraction, f_slide, pressure_measured).  --per-job: one row per job and\n"
-    "state.  Empty fields are parameters a protocol does not have, or a standard\n"
-    "deviation of fewer than two seeds.\n\n"
+    "mean and sample standard deviation over seeds (_mean, _std of phi, z, z_all,\n"
+    "rattler_fraction, f_slide, pressure_measured), then their standard errors\n"
+    "SD/sqrt(n) (_sem); rows sorted by the axes' values, numbers as numbers.  Every\n"
+    "axis has a column where some point sets it (n_particles always).  --per-job:\n"
+    "one row per job and state.  Empty fields are parameters a protocol does not\n"
+    "have, or a standard deviation or error of fewer than two seeds.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
     "  -o FILE         output file (default: standard output)\n"
@@ -56,14 +58,20 @@ static void summary(gp_csv *o, const gp_stats *st, int revisions)
         snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
         gp_csv_field(o, 0, c);
     }
+    /* after the pairs, which readers of older exports find where they were */
+    for (int q = 0; q < GP_Q_COUNT; q++) {
+        char c[64];
+        snprintf(c, sizeof c, "%s_sem", gp_stats_quantity[q]);
+        gp_csv_field(o, 0, c);
+    }
     if (revisions)
         gp_csv_field(o, 0, "solver_revisions");
     gp_csv_eol(o);
-    size_t g = 0;
-    for (size_t i = 0; i < st->n_points; i++) {
+    for (size_t k = 0; k < st->n_points; k++) {
+        size_t i = st->order[k];
         const gp_point_row *r = &st->points[i].row;
         int any = 0;
-        for (; g < st->n_groups && st->groups[g].point == i; g++) {
+        for (size_t g = st->group_start[i]; g < st->group_start[i + 1]; g++) {
             const gp_stats_group *gr = &st->groups[g];
             any = 1;
             gp_csv_point_fields(o, 1, r, st->axis_set);
@@ -75,6 +83,8 @@ static void summary(gp_csv *o, const gp_stats *st, int revisions)
                 gp_csv_num(o, gr->mean[q]);
                 gp_csv_num(o, gr->sd[q]);
             }
+            for (int q = 0; q < GP_Q_COUNT; q++)
+                gp_csv_num(o, gp_stats_se(gr, q));
             if (revisions)
                 gp_csv_int(o, r->n_revisions, 1);
             gp_csv_eol(o);
@@ -85,7 +95,7 @@ static void summary(gp_csv *o, const gp_stats *st, int revisions)
             gp_csv_field(o, 0, "");
             gp_csv_int(o, 0, 1);
             gp_csv_int(o, r->n_jobs, 1);
-            for (int q = 0; q < 2 * GP_Q_COUNT; q++)
+            for (int q = 0; q < 3 * GP_Q_COUNT; q++)
                 gp_csv_field(o, 0, "");
             if (revisions)
                 gp_csv_int(o, r->n_revisions, 1);

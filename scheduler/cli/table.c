@@ -13,7 +13,9 @@ static const char help[] =
     "usage: granpack table [--db FILE] [--campaign ID] [--allow-mixed]\n\n"
     "Prints one row per parameter point and state (\"final\", \"cycle 3\", ...):\n"
     "seeds done of seeds, then mean and sample standard deviation over the seeds of\n"
-    "phi, Z (rattlers removed) and f_slide.  Points with no results show n = 0.\n\n"
+    "phi, Z (rattlers removed) and f_slide.  Points with no results show n = 0.\n"
+    "Every axis that differs between the points has a column (N: n_particles);\n"
+    "rows are sorted by the axes' values, numbers as numbers.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
     "  --allow-mixed   average seeds of a point made by different solver revisions\n"
@@ -30,23 +32,6 @@ static const char *pm(char *buf, size_t len, double mean, double sd, int prec)
     return buf;
 }
 
-/* Which axes have a column: those of group 0, and each group one of whose
- * axes some point sets (cycles, steps and dphi only where a protocol has one). */
-static void shown_axes(const gp_stats *st, int shown[GP_N_AXES])
-{
-    for (int a = 0; a < GP_N_AXES; a++) {
-        shown[a] = gp_axes[a].table_group == 0;
-        for (int b = 0; !shown[a] && b < GP_N_AXES; b++)
-            shown[a] = gp_axes[b].table_group == gp_axes[a].table_group && st->axis_set[b];
-    }
-    /* n_particles, which every point has (the campaign's value when it is no
-     * axis), only where it differs between points: the table stays narrow. */
-    shown[GP_AXIS_N_PARTICLES] = 0;
-    for (size_t i = 1; i < st->n_points; i++)
-        if (st->points[i].row.v.num[GP_AXIS_N_PARTICLES] != st->points[0].row.v.num[GP_AXIS_N_PARTICLES])
-            shown[GP_AXIS_N_PARTICLES] = 1;
-}
-
 static void header(const gp_stats_point *p, const int shown[GP_N_AXES], int revs)
 {
     int order[GP_N_AXES], first = 1;
@@ -57,7 +42,8 @@ static void header(const gp_stats_point *p, const int shown[GP_N_AXES], int revs
             printf("%s%*s", first ? "" : " ", gp_axes[order[k]].table_width, gp_axes[order[k]].table_head);
             first = 0;
         }
-    printf("  %-10s %5s  %-19s %-17s %-17s%s\n", "state", "n", "phi", "Z", "f_slide", revs ? " revs" : "");
+    printf("  %-10s %5s  %-19s %-17s %-17s%s\n", "state", "n", "phi mean ± SD", "Z mean ± SD", "f_slide mean ± SD",
+           revs ? " revs" : "");
 }
 
 /* Axis a of the point as its table cell ("-" when absent). */
@@ -129,20 +115,19 @@ int gp_cmd_table(int argc, char **argv)
         gp_store_close(s);
         return GP_EXIT_USAGE;
     }
-    size_t g = 0;
     long long shown_campaign = -1;
     int shown[GP_N_AXES];
-    shown_axes(&st, shown);
-    for (size_t i = 0; i < st.n_points; i++) {
+    gp_stats_shown_axes(&st, shown);
+    for (size_t k = 0; k < st.n_points; k++) {
+        size_t i = st.order[k];
         const gp_stats_point *p = &st.points[i];
         if (p->row.campaign != shown_campaign) {
             header(p, shown, allow_mixed);
             shown_campaign = p->row.campaign;
         }
-        int any = 0;
-        for (; g < st.n_groups && st.groups[g].point == i; g++, any = 1)
+        for (size_t g = st.group_start[i]; g < st.group_start[i + 1]; g++)
             row(p, &st.groups[g], shown, allow_mixed);
-        if (!any)
+        if (st.group_start[i] == st.group_start[i + 1])
             row(p, NULL, shown, allow_mixed);
     }
     if (st.n_points == 0)

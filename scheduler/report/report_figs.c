@@ -53,19 +53,21 @@ static const gp_stats_group *group(const gp_report *r, const gp_report_entry *e)
 
 /* ---- CSV value columns ----------------------------------------------- */
 
-/* "<q>_mean", "<q>_std" (header) or their values, as export writes them. */
+/* "<q>_mean", "<q>_std", "<q>_sem" (header) or their values, as export
+ * writes them: the mean, the SD over seeds, the standard error SD/sqrt(n). */
 static void quantity(gp_csv *o, const gp_report *r, const gp_report_entry *e, int q)
 {
+    static const char *const tail[] = {"mean", "std", "sem"};
     char c[64];
-    if (!e) {
-        snprintf(c, sizeof c, "%s_mean", gp_stats_quantity[q]);
+    for (int k = 0; !e && k < 3; k++) {
+        snprintf(c, sizeof c, "%s_%s", gp_stats_quantity[q], tail[k]);
         gp_csv_field(o, 0, c);
-        snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
-        gp_csv_field(o, 0, c);
-        return;
     }
+    if (!e)
+        return;
     gp_csv_num(o, group(r, e)->mean[q]);
     gp_csv_num(o, group(r, e)->sd[q]);
+    gp_csv_num(o, gp_stats_se(group(r, e), q));
 }
 
 static void cols_phi(const gp_report *r, const gp_report_entry *e, void *o)
@@ -83,13 +85,11 @@ static void cols_fslide(const gp_report *r, const gp_report_entry *e, void *o)
 {
     quantity(o, r, e, GP_Q_FSLIDE);
     quantity(o, r, e, GP_Q_PHI);
-    if (!e) {
-        gp_csv_field(o, 0, "f_slide_sem");
+    if (!e) { /* f_slide_sem is quantity()'s */
         gp_csv_field(o, 0, "f_slide_bar_lo");
         gp_csv_field(o, 0, "f_slide_bar_hi");
         return;
     }
-    gp_csv_num(o, e->xerr);
     gp_csv_num(o, e->xlo);
     gp_csv_num(o, e->xhi);
 }
@@ -291,13 +291,14 @@ static int shown_cycle(int k)
  * x = P_a; with_cycles adds the method III states of shown_cycles. */
 static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycles)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end < 0 || !pressure_controlled(r, p))
             continue;
         double x = r->st->points[p].row.v.num[GP_AXIS_PRESSURE];
-        for (size_t g = 0; with_cycles && g < r->st->n_groups; g++) {
-            if (r->st->groups[g].point != p || (long)g == end)
+        for (size_t g = r->st->group_start[p]; with_cycles && g < r->st->group_start[p + 1]; g++) {
+            if ((long)g == end)
                 continue;
             gp_report_entry e = entry(r, p, (long)g);
             if (shown_cycle(e.n_cycle) && push(v, at(r, e, x, -1, q)) != 0)
@@ -313,7 +314,8 @@ static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycle
  * quantity. */
 static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) &&
             push(v, at(r, entry(r, p, end), r->st->points[p].row.v.num[GP_AXIS_FRICTION], q_x, q_y)) != 0)
@@ -325,21 +327,25 @@ static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
 /* Every state of the points of methods IV and V. */
 static int path_states(const gp_report *r, entries *v)
 {
-    for (size_t g = 0; g < r->st->n_groups; g++) {
-        size_t p = r->st->groups[g].point;
-        if ((is_method(r, p, "IV") || is_method(r, p, "V")) &&
-            push(v, at(r, entry(r, p, (long)g), NAN, GP_Q_PRESSURE, GP_Q_PHI)) != 0)
-            return -1;
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        for (size_t g = r->st->group_start[p]; g < r->st->group_start[p + 1]; g++)
+            if ((is_method(r, p, "IV") || is_method(r, p, "V")) &&
+                push(v, at(r, entry(r, p, (long)g), NAN, GP_Q_PRESSURE, GP_Q_PHI)) != 0)
+                return -1;
     }
     return 0;
 }
 
 static int cycle_states(const gp_report *r, entries *v)
 {
-    for (size_t g = 0; g < r->st->n_groups; g++) {
-        gp_report_entry e = entry(r, r->st->groups[g].point, (long)g);
-        if (e.n_cycle > 0 && push(v, at(r, e, e.n_cycle, -1, GP_Q_PHI)) != 0)
-            return -1;
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        for (size_t g = r->st->group_start[p]; g < r->st->group_start[p + 1]; g++) {
+            gp_report_entry e = entry(r, p, (long)g);
+            if (e.n_cycle > 0 && push(v, at(r, e, e.n_cycle, -1, GP_Q_PHI)) != 0)
+                return -1;
+        }
     }
     return 0;
 }
@@ -347,7 +353,8 @@ static int cycle_states(const gp_report *r, entries *v)
 /* One entry per method III point: KWW parameter k against P_a. */
 static int kww_params(const gp_report *r, entries *v, int k)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t i = 0; i < r->st->n_points; i++) {
+        size_t p = r->st->order[i];
         if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
             continue;
         gp_report_entry e = entry(r, p, -1);
@@ -363,7 +370,8 @@ static int kww_params(const gp_report *r, entries *v, int k)
 
 static int histograms(const gp_report *r, entries *v)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) && r->det[end].nbins > 0 &&
             r->st->points[p].row.v.num[GP_AXIS_FRICTION] > 0 && push(v, entry(r, p, end)) != 0)
@@ -375,7 +383,8 @@ static int histograms(const gp_report *r, entries *v)
 /* Six entries per end state: each component over the applied pressure. */
 static int stress_components(const gp_report *r, entries *v)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         double pa = end >= 0 ? r->det[end].p_applied : NAN;
         for (int c = 0; pa > 0 && pressure_controlled(r, p) && c < GP_DETAIL_NCOMP; c++) {
@@ -409,7 +418,8 @@ static int write_fit_table(gp_report *r, gp_fit_model m)
     gp_csv_field(&o, 0, "detail");
     gp_csv_eol(&o);
     size_t rows = 0;
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
             continue;
         const gp_fit_result *f = &r->fits[p][m];

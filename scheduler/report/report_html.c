@@ -199,34 +199,58 @@ static void provenance(FILE *f, gp_store *s, long long id)
 
 /* ---- what the report has -------------------------------------------------- */
 
-static void point_cells(FILE *f, const gp_point_row *p)
+/* The columns of a point: every axis gp_stats_shown_axes shows (each that
+ * differs between points, n_particles included), in column order, headed by
+ * the table's short name with the CSV's column name below where they
+ * differ ("N" over "n_particles"). */
+static void point_header(FILE *f, const gp_report *r)
 {
-    fputs("<td class=\"t\">", f);
-    esc(f, p->v.text[GP_AXIS_METHOD]);
-    fputs("</td><td class=\"t\">", f);
-    esc(f, p->v.text[GP_AXIS_STRESS]);
-    fputs("</td>", f);
-    num(f, p->v.num[GP_AXIS_FRICTION]);
-    num(f, p->v.num[GP_AXIS_PRESSURE]);
-    num(f, p->v.num[GP_AXIS_P_INITIAL]);
-    num(f, p->v.num[GP_AXIS_DRAG]);
-    num(f, p->v.num[GP_AXIS_KE]);
+    int shown[GP_N_AXES], order[GP_N_AXES];
+    gp_stats_shown_axes(r->st, shown);
+    gp_axes_by_column(order);
+    for (int k = 0; k < GP_N_AXES; k++) {
+        const gp_axis *a = &gp_axes[order[k]];
+        if (!shown[order[k]])
+            continue;
+        fprintf(f, "<th%s>", a->kind == GP_AXIS_TEXT ? " class=\"t\"" : "");
+        esc(f, a->table_head);
+        if (strcmp(a->table_head, a->name) != 0) {
+            fputs("<br><code>", f);
+            esc(f, a->name);
+            fputs("</code>", f);
+        }
+        fputs("</th>", f);
+    }
 }
 
-static const char point_header[] = "<th class=\"t\">method</th><th class=\"t\">stress</th><th>μ</th><th>P_a</th>"
-                                   "<th>P_a,0</th><th>f_drag</th><th>initial KE</th>";
+static void point_cells(FILE *f, const gp_report *r, const gp_point_row *p)
+{
+    int shown[GP_N_AXES], order[GP_N_AXES];
+    gp_stats_shown_axes(r->st, shown);
+    gp_axes_by_column(order);
+    for (int k = 0; k < GP_N_AXES; k++) {
+        int a = order[k];
+        if (!shown[a])
+            continue;
+        if (gp_axes[a].kind == GP_AXIS_TEXT) {
+            fputs("<td class=\"t\">", f);
+            esc(f, p->v.text[a]);
+            fputs("</td>", f);
+        } else {
+            num(f, p->v.num[a]);
+        }
+    }
+}
 
 static void seeds_done(FILE *f, const gp_report *r)
 {
-    fprintf(f, "<h2 id=\"seeds\">Seeds done per point</h2>\n<table><tr>%s<th>cycles</th><th>steps</th>"
-               "<th>Δφ</th><th>seeds done</th><th>jobs</th></tr>\n", point_header);
-    for (size_t i = 0; i < r->st->n_points; i++) {
-        const gp_point_row *p = &r->st->points[i].row;
+    fputs("<h2 id=\"seeds\">Seeds done per point</h2>\n<table><tr>", f);
+    point_header(f, r);
+    fputs("<th>seeds done</th><th>jobs</th></tr>\n", f);
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        const gp_point_row *p = &r->st->points[r->st->order[k]].row;
         fputs("<tr>", f);
-        point_cells(f, p);
-        num(f, p->v.num[GP_AXIS_CYCLES]);
-        num(f, p->v.num[GP_AXIS_STEPS]);
-        num(f, p->v.num[GP_AXIS_DPHI]);
+        point_cells(f, r, p);
         fprintf(f, "<td>%d</td><td>%d</td></tr>\n", p->n_done, p->n_jobs);
     }
     fputs("</table>\n", f);
@@ -236,23 +260,30 @@ static void means(FILE *f, const gp_report *r)
 {
     static const int q[] = {GP_Q_PHI, GP_Q_Z, GP_Q_FSLIDE, GP_Q_PRESSURE};
     static const char *const name[] = {"φ", "Z", "f_slide", "P measured"};
-    fprintf(f, "<h2 id=\"means\">Means and standard deviations over seeds</h2>\n<table><tr>%s"
-               "<th class=\"t\">state</th><th>seeds</th>", point_header);
+    fputs("<h2 id=\"means\">Means, standard deviations and standard errors over seeds</h2>\n"
+          "<p>SD: the sample standard deviation over the seeds (CSV <code>_std</code>); SE: the standard"
+          " error of the mean, SD/√n (CSV <code>_sem</code>).</p>\n<table><tr>", f);
+    point_header(f, r);
+    fputs("<th class=\"t\">state</th><th>seeds</th>", f);
     for (size_t k = 0; k < sizeof q / sizeof q[0]; k++)
-        fprintf(f, "<th>%s mean</th><th>%s SD</th>", name[k], name[k]);
+        fprintf(f, "<th>%s mean</th><th>%s SD</th><th>%s SE</th>", name[k], name[k], name[k]);
     fputs("</tr>\n", f);
-    for (size_t g = 0; g < r->st->n_groups; g++) {
-        const gp_stats_group *gr = &r->st->groups[g];
-        fputs("<tr>", f);
-        point_cells(f, &r->st->points[gr->point].row);
-        fputs("<td class=\"t\">", f);
-        esc(f, gr->label);
-        fprintf(f, "</td><td>%d</td>", gr->n);
-        for (size_t k = 0; k < sizeof q / sizeof q[0]; k++) {
-            num(f, gr->mean[q[k]]);
-            num(f, gr->sd[q[k]]);
+    for (size_t i = 0; i < r->st->n_points; i++) {
+        size_t p = r->st->order[i];
+        for (size_t g = r->st->group_start[p]; g < r->st->group_start[p + 1]; g++) {
+            const gp_stats_group *gr = &r->st->groups[g];
+            fputs("<tr>", f);
+            point_cells(f, r, &r->st->points[p].row);
+            fputs("<td class=\"t\">", f);
+            esc(f, gr->label);
+            fprintf(f, "</td><td>%d</td>", gr->n);
+            for (size_t k = 0; k < sizeof q / sizeof q[0]; k++) {
+                num(f, gr->mean[q[k]]);
+                num(f, gr->sd[q[k]]);
+                num(f, gp_stats_se(gr, q[k]));
+            }
+            fputs("</tr>\n", f);
         }
-        fputs("</tr>\n", f);
     }
     fputs("</table>\n<p>Every figure's numbers are in its CSV (same digits as <code>granpack export</code>).</p>\n",
           f);
@@ -262,17 +293,20 @@ static void fits(FILE *f, const gp_report *r)
 {
     fputs("<h2 id=\"fits\">Fits of φ(N_cycle), method III</h2>\n", f);
     int any = 0;
-    for (size_t p = 0; r->fits && p < r->st->n_points; p++)
+    for (size_t i = 0; r->fits && i < r->st->n_points; i++)
         for (int m = GP_FIT_KWW; m <= GP_FIT_LOG; m++) {
+            size_t p = r->st->order[i];
             const gp_fit_result *fr = &r->fits[p][m];
             if (strcmp(r->st->points[p].text[GP_AXIS_METHOD], "III") != 0 || fr->n_points == 0)
                 continue;
-            if (!any++)
-                fprintf(f, "<table><tr>%s<th class=\"t\">law</th><th>cycles</th><th class=\"t\">status</th>"
-                           "<th class=\"t\">parameters ± standard error</th><th>residual SD</th></tr>\n",
-                        point_header);
+            if (!any++) {
+                fputs("<table><tr>", f);
+                point_header(f, r);
+                fputs("<th class=\"t\">law</th><th>cycles</th><th class=\"t\">status</th>"
+                      "<th class=\"t\">parameters ± standard error</th><th>residual SD</th></tr>\n", f);
+            }
             fputs("<tr>", f);
-            point_cells(f, &r->st->points[p].row);
+            point_cells(f, r, &r->st->points[p].row);
             fprintf(f, "<td class=\"t\">%s</td><td>%zu</td><td class=\"t\">%s</td><td class=\"t\">",
                     gp_fit_model_name((gp_fit_model)m), fr->n_points, fr->converged ? "fitted" : "not fitted");
             if (fr->converged)

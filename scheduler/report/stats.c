@@ -19,6 +19,79 @@ void gp_stats_mean_sd(const double *v, size_t n, double *mean, double *sd)
     *sd = n >= 2 ? gsl_stats_sd(v, 1, n) : NAN;
 }
 
+double gp_stats_se(const gp_stats_group *g, int q)
+{
+    return g->n >= 2 ? g->sd[q] / sqrt((double)g->n) : NAN;
+}
+
+/* Whether axis a has two different values among the points (absent and a
+ * value differ: a protocol's own parameter next to another protocol). */
+static int axis_varies(const gp_stats *st, int a)
+{
+    for (size_t i = 1; i < st->n_points; i++) {
+        const gp_axis_values *u = &st->points[0].row.v, *v = &st->points[i].row.v;
+        if (gp_axes[a].kind == GP_AXIS_TEXT ? strcmp(u->text[a] ? u->text[a] : "", v->text[a] ? v->text[a] : "") != 0
+                                            : !(u->num[a] == v->num[a] || (isnan(u->num[a]) && isnan(v->num[a]))))
+            return 1;
+    }
+    return 0;
+}
+
+void gp_stats_shown_axes(const gp_stats *st, int shown[GP_N_AXES])
+{
+    for (int a = 0; a < GP_N_AXES; a++) {
+        shown[a] = gp_axes[a].table_group == 0 || axis_varies(st, a);
+        for (int b = 0; !shown[a] && b < GP_N_AXES; b++)
+            shown[a] = gp_axes[b].table_group == gp_axes[a].table_group && st->axis_set[b];
+    }
+    shown[GP_AXIS_N_PARTICLES] = axis_varies(st, GP_AXIS_N_PARTICLES);
+}
+
+/* qsort has no context argument: the points being ordered. */
+static const gp_stats *ordering;
+
+static int by_values(const void *pa, const void *pb)
+{
+    const gp_point_row *x = &ordering->points[*(const size_t *)pa].row;
+    const gp_point_row *y = &ordering->points[*(const size_t *)pb].row;
+    if (x->campaign != y->campaign)
+        return x->campaign < y->campaign ? -1 : 1;
+    int order[GP_N_AXES];
+    gp_axes_by_column(order);
+    for (int k = 0; k < GP_N_AXES; k++) {
+        int a = order[k], c;
+        if (gp_axes[a].kind == GP_AXIS_TEXT) {
+            c = strcmp(x->v.text[a] ? x->v.text[a] : "", y->v.text[a] ? y->v.text[a] : "");
+        } else {
+            double u = x->v.num[a], v = y->v.num[a];
+            c = isnan(u) || isnan(v) ? !isnan(u) - !isnan(v) : (u > v) - (u < v);
+        }
+        if (c)
+            return c;
+    }
+    return (x->id > y->id) - (x->id < y->id);
+}
+
+/* st->order and st->group_start of the loaded points and groups. */
+static int index_points(gp_stats *st)
+{
+    st->order = malloc((st->n_points + 1) * sizeof *st->order);
+    st->group_start = calloc(st->n_points + 2, sizeof *st->group_start);
+    if (!st->order || !st->group_start)
+        return -1;
+    for (size_t i = 0; i < st->n_points; i++)
+        st->order[i] = i;
+    ordering = st;
+    qsort(st->order, st->n_points, sizeof *st->order, by_values);
+    ordering = NULL;
+    for (size_t g = 0; g < st->n_groups; g++) /* groups are ordered by point */
+        st->group_start[st->groups[g].point + 1] = g + 1;
+    for (size_t i = 0; i < st->n_points; i++)
+        if (st->group_start[i + 1] < st->group_start[i])
+            st->group_start[i + 1] = st->group_start[i];
+    return 0;
+}
+
 typedef struct {
     gp_stats *st;
     size_t cap_points, cap_groups;
@@ -142,6 +215,8 @@ int gp_stats_load(gp_store *s, long long campaign, gp_stats *out)
         rc = gp_store_each_state(s, campaign, add_state, &L);
     if (rc == 0)
         rc = close_group(&L);
+    if (rc == 0 && !L.failed)
+        rc = index_points(out);
     free(L.cur_label);
     for (int q = 0; q < GP_Q_COUNT; q++)
         free(L.vals[q]);
@@ -158,6 +233,8 @@ void gp_stats_free(gp_stats *st)
         free(st->groups[i].label);
     free(st->groups);
     free(st->points);
+    free(st->order);
+    free(st->group_start);
     memset(st, 0, sizeof *st);
 }
 

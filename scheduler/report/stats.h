@@ -32,10 +32,23 @@ typedef struct {
     gp_stats_group *groups; /* ordered by point, then state index */
     size_t n_groups;
     int axis_set[GP_N_AXES]; /* whether some point sets axis a (columns shown only then) */
+    size_t *order;          /* the points in the order tables list them: by campaign, then the
+                               axes' values in column order (numbers as numbers, absent first),
+                               then id; n_points entries */
+    size_t *group_start;    /* groups of point i: [group_start[i], group_start[i + 1]) */
 } gp_stats;
 
 /* Mean and sample standard deviation of v[0..n-1] (NaN where undefined). */
 void gp_stats_mean_sd(const double *v, size_t n, double *mean, double *sd);
+
+/* The standard error of the mean of quantity q, SD/sqrt(n) (NaN when n < 2). */
+double gp_stats_se(const gp_stats_group *g, int q);
+
+/* Which axes every results table gives a column (`table`, the report's
+ * page): each axis whose value differs between points, and each of group 0
+ * and of a group one of whose axes some point sets (axes.h table_group);
+ * n_particles, which every point has, only where it differs. */
+void gp_stats_shown_axes(const gp_stats *st, int shown[GP_N_AXES]);
 
 /* Aggregates the done results of a campaign (all when 0).  Returns 0, or -1
  * with the store's error. */
