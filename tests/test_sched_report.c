@@ -1135,6 +1135,95 @@ static void test_report_figure_csv_carries_the_standard_error(void **state)
     free(jobs_path);
 }
 
+/* The blocks of a kept NAME.gp.dat (GRANPACK_PLOT_SCRIPTS): x, y, yerr of
+ * each row of block b (series b), n rows at most; returns the rows. */
+static size_t plot_block(const char *path, size_t b, double (*xyz)[3], size_t n)
+{
+    char *t = sched_read(path, NULL);
+    if (!t)
+        fail_msg("missing %s", path);
+    size_t block = 0, m = 0;
+    for (char *line = t, *next; line && *line; line = next) {
+        next = strchr(line, '\n');
+        if (next)
+            *next++ = '\0';
+        if (!*line) { /* two blank lines end a block */
+            if (next && *next == '\n')
+                block++, next++;
+            continue;
+        }
+        if (block == b && m < n && sscanf(line, "%lf %lf %lf", &xyz[m][0], &xyz[m][1], &xyz[m][2]) == 3)
+            m++;
+    }
+    free(t);
+    return m;
+}
+
+/* Issue 30: --x N --series pressure draws phi against N, one joined series
+ * per P_a in numeric order, spread sideways at the shared N, bars the
+ * standard error (said in the title and the y label), or the SD with
+ * --error sd. */
+static void test_report_versus_any_axis(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    const char *keep[] = {"GRANPACK_PLOT_SCRIPTS=1", NULL};
+    static const char *const bars[] = {"se", "sd"};
+    for (size_t k = 0; k < 2; k++) {
+        char *out = NULL;
+        int rc = sched_gp(f->db, keep, &out, "report", "--campaign", "sizes", "--x", "N", "--series", "pressure",
+                          "--error", bars[k], "-o", f->out, NULL);
+        if (rc != 0)
+            fail_msg("report exit %d: %s", rc, out);
+        free(out);
+        assert_figure(f, "phi_vs_n_particles");
+        char *path = out_file(f, "phi_vs_n_particles.csv");
+        csv_table t = csv_read(path);
+        int cs = csv_col(&t, "series"), cn = csv_col(&t, "n_particles"), cm = csv_col(&t, "phi_mean");
+        int ce = csv_col(&t, k == 0 ? "phi_sem" : "phi_std");
+        assert_true(cs >= 0 && cn >= 0 && cm >= 0 && ce >= 0);
+        assert_int_equal(t.rows, 1 + 6);
+        static const int want_n[] = {20, 40, 100};
+        char *dat = out_file(f, "phi_vs_n_particles.gp.dat");
+        for (size_t b = 0; b < 2; b++) {
+            double xyz[8][3];
+            assert_int_equal(plot_block(dat, b, xyz, 8), 3);
+            for (size_t i = 0; i < 3; i++) {
+                size_t r = 1 + 3 * b + i;
+                assert_string_equal(t.cell[r][cs], b == 0 ? "P_a = 0.001" : "P_a = 0.01");
+                assert_int_equal(atoi(t.cell[r][cn]), want_n[i]);
+                /* left of N for the first series, right for the second, by less than the gap to the next N */
+                double dx = xyz[i][0] - want_n[i];
+                assert_true(b == 0 ? dx < 0 : dx > 0);
+                assert_true(fabs(dx) < 0.5 * 20);
+                assert_float_equal(xyz[i][1], atof(t.cell[r][cm]), 1e-9);
+                assert_float_equal(xyz[i][2], atof(t.cell[r][ce]), 1e-9 * xyz[i][2]);
+            }
+        }
+        char *gp = script(f, "phi_vs_n_particles"), *title = line_of(gp, "set title"), *yl = line_of(gp, "set ylabel");
+        assert_int_equal(count(gp, "with yerrorlines"), 2);
+        assert_non_null(strstr(title, k == 0 ? "standard error" : "SD over seeds"));
+        assert_non_null(strstr(yl, k == 0 ? "±1 SE" : "±1 SD"));
+        free(title);
+        free(yl);
+        free(gp);
+        free(dat);
+        csv_free(&t);
+        free(path);
+    }
+    /* only numeric axes on x; --series and --y need --x */
+    const char *bad[][4] = {{"--x", "method", NULL, NULL}, {"--x", "nosuch", NULL, NULL},
+                            {"--series", "pressure", NULL, NULL}, {"--x", "N", "--y", "psi"},
+                            {"--x", "N", "--error", "2sd"}, {"--x", "N", "--series", "N"}};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char *out = NULL;
+        assert_int_equal(sched_gp(f->db, NULL, &out, "report", "-o", f->out, bad[i][0], bad[i][1], bad[i][2],
+                                  bad[i][3], NULL), 2);
+        free(out);
+    }
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1175,6 +1264,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),

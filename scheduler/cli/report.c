@@ -8,6 +8,7 @@
 #include "report/report.h"
 #include "report/stats.h"
 #include "queue/store.h"
+#include "axes.h"
 
 #include <errno.h>
 #include <limits.h>
@@ -18,7 +19,7 @@
 
 static const char help[] =
     "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] [--allow-mixed]\n"
-    "                       -o DIR\n\n"
+    "                       [--x AXIS [--series AXIS] [--y phi|z|f_slide] [--error se|sd]] -o DIR\n\n"
     "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
     "campaign's results into DIR: phi(P_a) and Z(P_a) on a log pressure axis;\n"
     "phi(f_slide); phi(mu) when friction varies; method III phi(N_cycle) with\n"
@@ -38,6 +39,13 @@ static const char help[] =
     "  --paper-only    only the paper's figures and tables (a quick redraw)\n"
     "  --allow-mixed   average seeds of a point made by different solver revisions\n"
     "                  (refused by default: exit 2, that campaign not drawn)\n"
+    "  --x AXIS        also QUANTITY_vs_AXIS.png: the end states' seed means against\n"
+    "                  any axis (its CSV column name, or its table heading: N), one\n"
+    "                  series per value of the other varying axes, joined by lines\n"
+    "                  and spread sideways where they share an x\n"
+    "  --series AXIS   one series per value of this axis only (the others: files)\n"
+    "  --y Q           the quantity drawn: phi (default), z or f_slide\n"
+    "  --error E       its bars: se, the standard error SD/sqrt(n) (default), or sd\n"
     "  -o DIR          output directory (created when missing)\n";
 
 static int make_dir(const char *dir)
@@ -55,7 +63,18 @@ static int make_dir(const char *dir)
 typedef struct {
     const char *db;
     int plots, paper, paper_only, allow_mixed;
+    int x_axis, series_axis, y_quantity, bars_sd; /* --x, --series, --y, --error (gp_report) */
 } options;
+
+/* The axis named by its CSV column or table heading ("n_particles", "N"), or -1. */
+static int axis_named(const char *name)
+{
+    int a = gp_axis_by_name(name);
+    for (int b = 0; a < 0 && b < GP_N_AXES; b++)
+        if (strcmp(gp_axes[b].table_head, name) == 0)
+            a = b;
+    return a;
+}
 
 /* The report of one campaign into dir.  Returns the exit status. */
 static int report_campaign(gp_store *s, const options *o, long long id, const char *name, const char *dir)
@@ -77,7 +96,9 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
     int rc = GP_EXIT_OK;
     printf("campaign %s: %s\n", name, dir);
     gp_report r = {.st = &st, .dir = dir, .campaign = name, .plots = o->plots, .paper = o->paper, .paper_only = o->paper_only,
-                   .pdf = o->plots && gp_plot_pdf_available(), .db = db, .campaign_id = id};
+                   .pdf = o->plots && gp_plot_pdf_available(), .db = db, .campaign_id = id,
+                   .x_axis = o->x_axis, .series_axis = o->series_axis, .y_quantity = o->y_quantity,
+                   .bars_sd = o->bars_sd};
     if (st.n_groups > 0 && gp_detail_load(db, id, &st, &det, err, sizeof err) != 0) {
         gp_cli_error("report", "%s", err);
         rc = GP_EXIT_FAIL;
@@ -133,6 +154,7 @@ static int report_all(gp_store *s, const options *o, long long id, const char *o
 int gp_cmd_report(int argc, char **argv)
 {
     const char *db = NULL, *campaign = NULL, *out = NULL, *style = NULL;
+    const char *x = NULL, *series = NULL, *y = NULL, *error = NULL;
     int paper_only = 0, allow_mixed = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
@@ -141,6 +163,10 @@ int gp_cmd_report(int argc, char **argv)
         {"style", 0, GP_CLI_STRING, &style, 0, 0, NULL, NULL},
         {"paper-only", 0, GP_CLI_FLAG, &paper_only, 0, 0, NULL, NULL},
         {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        {"x", 0, GP_CLI_STRING, &x, 0, 0, NULL, NULL},
+        {"series", 0, GP_CLI_STRING, &series, 0, 0, NULL, NULL},
+        {"y", 0, GP_CLI_STRING, &y, 0, 0, NULL, NULL},
+        {"error", 0, GP_CLI_STRING, &error, 0, 0, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"report", help, opts, 1}, argc, argv, NULL);
@@ -150,6 +176,20 @@ int gp_cmd_report(int argc, char **argv)
         return gp_cli_usage("report", "no output directory (give -o DIR)");
     if (style && strcmp(style, "paper") != 0 && strcmp(style, "report") != 0)
         return gp_cli_usage("report", "--style %s: expected paper or report", style);
+    int x_axis = x ? axis_named(x) : -1, series_axis = series ? axis_named(series) : -1;
+    if (x && (x_axis < 0 || gp_axes[x_axis].kind == GP_AXIS_TEXT))
+        return gp_cli_usage("report", "--x %s: expected a numeric axis (a column of granpack export: "
+                            "n_particles, pressure, friction, ...)", x);
+    if (series && (series_axis < 0 || series_axis == x_axis))
+        return gp_cli_usage("report", "--series %s: expected an axis other than --x", series);
+    if ((series || y || error) && !x)
+        return gp_cli_usage("report", "--series, --y and --error need --x AXIS");
+    int y_quantity = !y || strcmp(y, "phi") == 0 ? GP_Q_PHI : strcmp(y, "z") == 0 ? GP_Q_Z
+                   : strcmp(y, "f_slide") == 0 ? GP_Q_FSLIDE : -1;
+    if (y_quantity < 0)
+        return gp_cli_usage("report", "--y %s: expected phi, z or f_slide", y);
+    if (error && strcmp(error, "se") != 0 && strcmp(error, "sd") != 0)
+        return gp_cli_usage("report", "--error %s: expected se or sd", error);
     const char *path = gp_cli_db_path(db);
     gp_store *s;
     long long id;
@@ -157,7 +197,8 @@ int gp_cmd_report(int argc, char **argv)
     if (rc != 0)
         return rc;
     options o = {.db = path, .plots = gp_plot_available(), .paper = style && strcmp(style, "paper") == 0,
-                 .paper_only = paper_only, .allow_mixed = allow_mixed};
+                 .paper_only = paper_only, .allow_mixed = allow_mixed, .x_axis = x_axis,
+                 .series_axis = series_axis, .y_quantity = y_quantity, .bars_sd = error && strcmp(error, "sd") == 0};
     if (!o.plots)
         gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
     rc = report_all(s, &o, id, out);

@@ -43,7 +43,7 @@ static const int POINT_TYPES[] = {7, 5, 9, 13, 11, 15, 4, 6};
 typedef struct {
     char dir[256];
     char script[300], data[300], log[300];
-    char png[4096], svg[4096], pdf[4096], kept[4096];
+    char png[4096], svg[4096], pdf[4096], kept[4096], kept_data[4104];
 } plot_files;
 
 static void set_err(char *err, size_t errlen, const char *fmt, ...)
@@ -139,6 +139,7 @@ static int files_open(plot_files *pf, const char *out_base, char *err, size_t er
     int b = snprintf(pf->svg, sizeof pf->svg, "%s%s.svg", pre, out_base);
     int c = snprintf(pf->pdf, sizeof pf->pdf, "%s%s.pdf", pre, out_base);
     int d = snprintf(pf->kept, sizeof pf->kept, "%s%s.gp", pre, out_base);
+    snprintf(pf->kept_data, sizeof pf->kept_data, "%s.dat", pf->kept); /* no longer than kept + 4 */
     if (a < 0 || (size_t)a >= sizeof pf->png || b < 0 || (size_t)b >= sizeof pf->svg || c < 0 ||
         (size_t)c >= sizeof pf->pdf || d < 0 || (size_t)d >= sizeof pf->kept) {
         set_err(err, errlen, "plot: output name '%.60s...' is too long", out_base);
@@ -163,7 +164,9 @@ static void files_close(plot_files *pf)
     const char *keep = getenv("GRANPACK_PLOT_SCRIPTS");
     if (!(keep && *keep && rename(pf->script, pf->kept) == 0))
         unlink(pf->script);
-    unlink(pf->data);
+    /* its data too: what a test reads the drawn x values from */
+    if (!(keep && *keep && rename(pf->data, pf->kept_data) == 0))
+        unlink(pf->data);
     unlink(pf->log);
     rmdir(pf->dir);
 }

@@ -347,15 +347,46 @@ static void report_plot(gp_report *r, figure *f, int rc, const char *err)
     }
 }
 
+static int by_value(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
+
+/* The smallest gap between two distinct x values of the figure, on the
+ * axis's scale (log10 x on a log axis); 0 when there is one x. */
+static double smallest_gap(const figure *f, int logx)
+{
+    double *t = malloc((f->n + 1) * sizeof *t), gap = INFINITY;
+    size_t m = 0;
+    for (size_t i = 0; t && i < f->n; i++) {
+        double x = f->e[f->idx[i]].x;
+        if (isfinite(x) && (!logx || x > 0))
+            t[m++] = logx ? log10(x) : x;
+    }
+    if (t)
+        qsort(t, m, sizeof *t, by_value);
+    for (size_t i = 1; t && i < m; i++)
+        if (t[i] > t[i - 1] && t[i] - t[i - 1] < gap)
+            gap = t[i] - t[i - 1];
+    free(t);
+    return isfinite(gap) ? gap : 0;
+}
+
 /* x of entry i on the plot: NaN where a log axis cannot take it; spread
- * sideways on a categorical axis. */
-static double plot_x(const figure *f, size_t i, int logx)
+ * sideways on a categorical axis, and on a numeric one of a dodging kind
+ * (the series over a fifth of the smallest gap: bars at one x do not hide
+ * each other, and no point comes near its neighbour's x). */
+static double plot_x(const figure *f, size_t i, int logx, double gap)
 {
     double x = f->e[f->idx[i]].x;
     if (logx && !(x > 0))
         return NAN;
+    double side = f->n_series > 1 ? (double)f->series[i] / (double)(f->n_series - 1) - 0.5 : 0;
     if (f->kind->xtics && f->n_series > 1)
-        x += REPORT_DODGE_WIDTH * ((double)f->series[i] / (double)(f->n_series - 1) - 0.5);
+        x += REPORT_DODGE_WIDTH * side;
+    else if (f->kind->dodge && gap > 0)
+        x = logx ? x * pow(10, 0.2 * gap * side) : x + 0.2 * gap * side;
     return x;
 }
 
@@ -387,6 +418,7 @@ static int log_x(const figure *f)
 static void plot_points(gp_report *r, figure *f)
 {
     int logx = log_x(f);
+    double gap = f->kind->dodge ? smallest_gap(f, logx) : 0;
     size_t n = f->n;
     double *v = malloc((6 * n + 1) * sizeof *v);
     gp_plot_series *s = calloc(f->n_series + 1, sizeof *s);
@@ -401,7 +433,7 @@ static void plot_points(gp_report *r, figure *f)
             if (f->series[i] != k)
                 continue;
             const gp_report_entry *e = &f->e[f->idx[i]];
-            x[m] = plot_x(f, i, logx);
+            x[m] = plot_x(f, i, logx, gap);
             y[m] = f->kind->logy && !(e->y > 0) ? NAN : e->y;
             ye[m] = e->yerr;
             xe[m] = e->xerr;

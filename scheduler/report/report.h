@@ -57,6 +57,10 @@ typedef struct {
     int pdf;                 /* gnuplot writes PDFs too (pdfcairo) */
     const char *db;          /* the database (time series paths relative to its directory) */
     long long campaign_id;
+    /* --x: a figure of quantity y_quantity (GP_Q_*) against axis x_axis
+     * (-1: none), one series per value of series_axis (-1: of every other
+     * axis that varies); bars one standard error, or one SD with bars_sd */
+    int x_axis, series_axis, y_quantity, bars_sd;
     int n_figures, n_tables, n_failed;
 } gp_report;
 
@@ -73,6 +77,7 @@ struct gp_report_kind {
     const char *const *xtics;/* categorical x axis labels, or NULL */
     size_t n_xtics;
     int lines;               /* join the points of a series (a path) */
+    int dodge;               /* spread the series sideways where they share x values */
     unsigned long long legend_dims;    /* name a series when nothing varies within the figure (0: the method) */
     /* CSV value columns after the common ones: header names when e is NULL */
     void (*columns)(const gp_report *r, const gp_report_entry *e, void *csv);

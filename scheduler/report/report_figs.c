@@ -190,13 +190,13 @@ static const char *const components[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
 #define PRESSURE_AXIS .xlabel = GP_PLOT_LABEL_PRESSURE, .logx = 1
 #define BUT_PRESSURE ALL_BUT(GP_DIM(GP_DIM_PRESSURE))
 
-static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a)", PRESSURE_AXIS,
+static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a); bars: one SD over seeds", PRESSURE_AXIS, .dodge = 1,
                                        .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
                                        .fit_model = -1, .columns = cols_phi};
-static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a)", PRESSURE_AXIS,
+static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a); bars: one SD over seeds", PRESSURE_AXIS, .dodge = 1,
                                      .ylabel = GP_PLOT_LABEL_Z, .series_dims = BUT_PRESSURE, .fit_model = -1,
                                      .columns = cols_z};
-static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)", .xlabel = LABEL_FRICTION,
+static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ); bars: one SD over seeds", .dodge = 1, .xlabel = LABEL_FRICTION,
                                         .ylabel = GP_PLOT_LABEL_PHI,
                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
                                         .columns = cols_phi};
@@ -483,6 +483,80 @@ static int any_y(const entries *v)
     return 0;
 }
 
+/* ---- --x: a quantity against any axis ------------------------------------ */
+
+static const char *const y_what[GP_Q_COUNT] = {[GP_Q_PHI] = "φ", [GP_Q_Z] = "Z", [GP_Q_FSLIDE] = "f_{slide}"};
+static const char *const y_label[GP_Q_COUNT] = {[GP_Q_PHI] = GP_PLOT_LABEL_PHI, [GP_Q_Z] = GP_PLOT_LABEL_Z,
+                                                [GP_Q_FSLIDE] = GP_PLOT_LABEL_FSLIDE};
+
+static void cols_chosen(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, r->y_quantity);
+}
+
+/* The end state of every point that has a value of the x axis, at that
+ * value, with the chosen quantity and bar. */
+static int versus_axis(const gp_report *r, entries *v)
+{
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        long end = gp_report_end_state(r, p);
+        double x = r->st->points[p].row.v.num[r->x_axis];
+        if (end < 0 || isnan(x))
+            continue;
+        gp_report_entry e = entry(r, p, end);
+        const gp_stats_group *g = group(r, &e);
+        e.x = x;
+        e.y = g->mean[r->y_quantity];
+        e.yerr = r->bars_sd ? g->sd[r->y_quantity] : gp_stats_se(g, r->y_quantity);
+        if (push(v, e) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* The x axis's label: the paper's where it has one, else "N (n_particles)". */
+static void axis_label(int a, char *out, size_t len)
+{
+    if (a == GP_AXIS_PRESSURE)
+        snprintf(out, len, "%s", GP_PLOT_LABEL_PRESSURE);
+    else if (a == GP_AXIS_FRICTION)
+        snprintf(out, len, "%s", LABEL_FRICTION);
+    else if (a == GP_AXIS_N_PARTICLES)
+        snprintf(out, len, "number of particles N");
+    else if (strcmp(gp_axes[a].table_head, gp_axes[a].name) != 0)
+        snprintf(out, len, "%s (%s)", gp_axes[a].table_head, gp_axes[a].name);
+    else
+        snprintf(out, len, "%s", gp_axes[a].name);
+}
+
+/* QUANTITY_vs_AXIS: the quantity's seed means against the axis, one series
+ * per value of the series axis, joined, spread sideways where they share an
+ * x; the bar's meaning in the title and the y label. */
+static int chosen_figure(gp_report *r)
+{
+    static char stem[128], what[256], xlabel[160], ylabel[200];
+    int x = r->x_axis, q = r->y_quantity, sa = r->series_axis;
+    const char *bar = r->bars_sd ? "one SD over seeds" : "one standard error of the mean, SD/√n";
+    snprintf(stem, sizeof stem, "%s_vs_%s", gp_stats_quantity[q], gp_axes[x].name);
+    snprintf(what, sizeof what, "%s against %s; bars: %s", y_what[q], gp_axes[x].table_head, bar);
+    axis_label(x, xlabel, sizeof xlabel);
+    snprintf(ylabel, sizeof ylabel, "%s; bars: ±1 %s", y_label[q], r->bars_sd ? "SD" : "SE");
+    const gp_report_kind kind = {
+        .stem = stem, .what = what, .xlabel = xlabel, .ylabel = ylabel, .logx = GP_REPORT_LOG_WIDE,
+        .figure_dims = sa >= 0 ? ALL_BUT(GP_DIM(x) | GP_DIM(sa)) : 0,
+        .series_dims = sa >= 0 ? GP_DIM(sa) : ALL_BUT(GP_DIM(x)), .fit_model = -1, .lines = 1, .dodge = 1,
+        .columns = cols_chosen};
+    entries v = {0};
+    int rc = versus_axis(r, &v);
+    if (rc == 0 && v.n == 0)
+        printf("  (no end state has %s: no %s figure)\n", gp_axes[x].name, stem);
+    else if (rc == 0)
+        gp_report_points(r, &kind, v.e, v.n);
+    free(v.e);
+    return rc;
+}
+
 int gp_report_write(gp_report *r)
 {
     static const struct {
@@ -524,6 +598,8 @@ int gp_report_write(gp_report *r)
         }
         free(v.e);
     }
+    if (rc == 0 && !r->paper_only && r->x_axis >= 0)
+        rc = chosen_figure(r);
     if (rc != 0) {
         fprintf(stderr, "granpack report: out of memory\n");
         r->n_failed++;

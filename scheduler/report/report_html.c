@@ -322,9 +322,27 @@ static void fits(FILE *f, const gp_report *r)
     fputs(any ? "</table>\n" : "<p class=\"none\">No method III points.</p>\n", f);
 }
 
+/* File names with the numbers in them compared as numbers
+ * (stress_n-particles-250 before stress_n-particles-1000, p-1e-05 before
+ * p-0.001), the rest as text. */
 static int by_name(const void *a, const void *b)
 {
-    return strcmp(*(char *const *)a, *(char *const *)b);
+    const char *x = *(char *const *)a, *y = *(char *const *)b;
+    while (*x && *y) {
+        if (*x >= '0' && *x <= '9' && *y >= '0' && *y <= '9') {
+            char *xe, *ye;
+            double u = strtod(x, &xe), v = strtod(y, &ye);
+            if (u != v)
+                return u < v ? -1 : 1;
+            x = xe;
+            y = ye;
+        } else if (*x != *y) {
+            return (unsigned char)*x < (unsigned char)*y ? -1 : 1;
+        } else {
+            x++, y++;
+        }
+    }
+    return (unsigned char)*x - (unsigned char)*y;
 }
 
 static int has(const char *dir, const char *stem, const char *ext)
