@@ -1,5 +1,6 @@
 /* test_fit.c: the Method III fits recover known parameters from synthetic
- * noisy data within their own uncertainties, and refuse degenerate input. */
+ * noisy data within their own uncertainties, and refuse degenerate input;
+ * the finite-size line phi(N^-1/2) is the hand computation's. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -241,6 +242,84 @@ static void test_fit_parameter_names_are_not_axis_names(void **state)
         }
 }
 
+/* ---- finite-size extrapolation ------------------------------------------------ */
+
+static const double size_n[] = {250, 500, 1000, 2000, 4000};
+static const double size_err[] = {0.002, 0.0015, 0.001, 0.0008, 0.0005};
+
+/* The textbook weighted least-squares line (Bevington, ch. 6) through
+ * (N^-1/2, y) with weights 1/err^2: intercept, its error and chi2, computed
+ * here from the sums, not by GSL. */
+static void line_by_hand(const double *y, double *a, double *sa, double *b, double *chi2)
+{
+    double S = 0, Sx = 0, Sy = 0, Sxx = 0, Sxy = 0;
+    for (size_t i = 0; i < 5; i++) {
+        double x = 1 / sqrt(size_n[i]), w = 1 / (size_err[i] * size_err[i]);
+        S += w, Sx += w * x, Sy += w * y[i], Sxx += w * x * x, Sxy += w * x * y[i];
+    }
+    double d = S * Sxx - Sx * Sx;
+    *a = (Sxx * Sy - Sx * Sxy) / d;
+    *b = (S * Sxy - Sx * Sy) / d;
+    *sa = sqrt(Sxx / d);
+    *chi2 = 0;
+    for (size_t i = 0; i < 5; i++) {
+        double r = (y[i] - *a - *b / sqrt(size_n[i])) / size_err[i];
+        *chi2 += r * r;
+    }
+}
+
+/* phi = 0.64 - 0.2 N^-1/2 exactly: the line is found, chi2 is 0; then
+ * each point moved by one error, alternately up and down: the intercept
+ * stays within its uncertainty of 0.64 and every number is the hand
+ * computation's. */
+static void test_finite_size_extrapolation_known_answer(void **state)
+{
+    (void)state;
+    double y[5];
+    for (size_t i = 0; i < 5; i++)
+        y[i] = 0.64 - 0.2 / sqrt(size_n[i]);
+    gp_fit_size f;
+    assert_int_equal(gp_fit_finite_size(size_n, y, size_err, 5, &f), GP_FIT_OK);
+    assert_true(f.fitted);
+    assert_float_equal(f.y_inf, 0.64, 1e-12);
+    assert_float_equal(f.slope, -0.2, 1e-10);
+    assert_float_equal(f.chi2, 0, 1e-18);
+    assert_int_equal(f.dof, 3);
+    double a, sa, b, chi2;
+    line_by_hand(y, &a, &sa, &b, &chi2);
+    assert_float_equal(f.y_inf_err, sa, 1e-12 * sa);
+
+    for (size_t i = 0; i < 5; i++)
+        y[i] += (i % 2 ? -1 : 1) * size_err[i];
+    assert_int_equal(gp_fit_finite_size(size_n, y, size_err, 5, &f), GP_FIT_OK);
+    line_by_hand(y, &a, &sa, &b, &chi2);
+    print_message("  phi_inf = %.6f ± %.6f, slope %.4f, chi2 %.4f (by hand %.4f)\n", f.y_inf, f.y_inf_err,
+                  f.slope, f.chi2, chi2);
+    assert_float_equal(f.y_inf, a, 1e-12);
+    assert_float_equal(f.y_inf_err, sa, 1e-12 * sa);
+    assert_float_equal(f.slope, b, 1e-10);
+    assert_float_equal(f.chi2, chi2, 1e-9 * chi2);
+    assert_true(chi2 > 1); /* the points are off the line: not the exact case again */
+    assert_true(fabs(f.y_inf - 0.64) < f.y_inf_err);
+}
+
+/* One N, a point of one seed (no standard error), or N = 0: not fitted, no numbers. */
+static void test_finite_size_refuses_what_is_no_line(void **state)
+{
+    (void)state;
+    const double n1[] = {1000, 1000, 1000}, y[] = {0.63, 0.631, 0.632}, e[] = {0.001, 0.001, 0.001};
+    const double e_nan[] = {0.001, NAN, 0.001}, n0[] = {0, 500, 1000};
+    gp_fit_size f;
+    assert_int_equal(gp_fit_finite_size(n1, y, e, 3, &f), GP_FIT_EDEGENERATE);
+    assert_false(f.fitted);
+    assert_true(isnan(f.y_inf) && isnan(f.y_inf_err) && isnan(f.chi2));
+    assert_int_equal(gp_fit_finite_size(size_n, y, e_nan, 3, &f), GP_FIT_EINVAL);
+    assert_false(f.fitted);
+    assert_non_null(strstr(f.status, "standard error"));
+    assert_int_equal(gp_fit_finite_size(n0, y, e, 3, &f), GP_FIT_EINVAL);
+    assert_true(isnan(f.y_inf));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -257,6 +336,8 @@ int main(void)
         cmocka_unit_test(test_iteration_limit_reported_not_converged),
         cmocka_unit_test(test_kww_on_pure_log_growth_not_fitted),
         cmocka_unit_test(test_eval_matches_formulas),
+        cmocka_unit_test(test_finite_size_extrapolation_known_answer),
+        cmocka_unit_test(test_finite_size_refuses_what_is_no_line),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -11,10 +11,12 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <gsl/gsl_blas.h>
 #include <gsl/gsl_errno.h>
+#include <gsl/gsl_fit.h>
 #include <gsl/gsl_matrix.h>
 #include <gsl/gsl_multifit_nlinear.h>
 #include <gsl/gsl_vector.h>
@@ -417,4 +419,53 @@ const char *gp_fit_param_name(gp_fit_model m, size_t i)
 {
     if (i >= NP) return NULL;
     return m == GP_FIT_KWW ? KWW.pname[i] : m == GP_FIT_LOG ? KNIGHT.pname[i] : NULL;
+}
+
+gp_fit_code gp_fit_finite_size(const double *n, const double *y, const double *err, size_t npts,
+                               gp_fit_size *out)
+{
+    memset(out, 0, sizeof *out);
+    out->n_points = npts;
+    out->y_inf = out->y_inf_err = out->slope = out->slope_err = out->chi2 = NAN;
+    out->dof = (int)npts - 2;
+    double *x = malloc((npts + 1) * sizeof *x), *w = malloc((npts + 1) * sizeof *w);
+    gp_fit_code code = x && w ? GP_FIT_OK : GP_FIT_ENOMEM;
+    size_t distinct = 0;
+    for (size_t i = 0; code == GP_FIT_OK && i < npts; i++) {
+        if (!(n[i] > 0) || !isfinite(y[i]) || !isfinite(err[i]) || !(err[i] > 0)) {
+            snprintf(out->status, sizeof out->status, "point %zu (N = %g) has no value or no standard error"
+                     " (one seed?)", i, n[i]);
+            code = GP_FIT_EINVAL;
+            break;
+        }
+        x[i] = 1.0 / sqrt(n[i]);
+        w[i] = 1.0 / (err[i] * err[i]);
+        size_t j = 0;
+        while (j < i && n[j] != n[i])
+            j++;
+        distinct += j == i;
+    }
+    if (code == GP_FIT_OK && distinct < 2) {
+        snprintf(out->status, sizeof out->status, "%zu distinct N: a line needs two", distinct);
+        code = GP_FIT_EDEGENERATE;
+    }
+    double c0, c1, cov00, cov01, cov11, chisq;
+    if (code == GP_FIT_OK && gsl_fit_wlinear(x, 1, w, 1, y, 1, npts, &c0, &c1, &cov00, &cov01, &cov11, &chisq) != 0) {
+        snprintf(out->status, sizeof out->status, "the weighted fit failed");
+        code = GP_FIT_EDEGENERATE;
+    }
+    if (code == GP_FIT_OK) {
+        out->fitted = 1;
+        out->y_inf = c0;
+        out->y_inf_err = sqrt(cov00);
+        out->slope = c1;
+        out->slope_err = sqrt(cov11);
+        out->chi2 = chisq;
+        snprintf(out->status, sizeof out->status, "fitted");
+    } else if (code == GP_FIT_ENOMEM) {
+        snprintf(out->status, sizeof out->status, "out of memory");
+    }
+    free(x);
+    free(w);
+    return code;
 }

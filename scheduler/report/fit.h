@@ -89,4 +89,25 @@ double gp_fit_curve(double n, const void *ctx);
 const char *gp_fit_model_name(gp_fit_model m);
 const char *gp_fit_param_name(gp_fit_model m, size_t i);
 
+/* Finite-size extrapolation: the weighted straight line
+ *     y(N) = y_inf + slope N^-1/2
+ * through (N_i, y_i) with weights 1 / err_i^2 (gsl_fit_wlinear), so y_inf
+ * is y at N -> infinity.  Errors are the square roots of the covariance's
+ * diagonal from the given errors as they are (not rescaled by chi2: chi2
+ * against dof = n - 2 says whether the line and the errors agree). */
+typedef struct {
+    int fitted;                /* 1: the numbers below are valid; 0: not fitted (status says why) */
+    char status[128];
+    size_t n_points;
+    double y_inf, y_inf_err, slope, slope_err;
+    double chi2;               /* sum ((y_i - y_inf - slope N_i^-1/2) / err_i)^2 */
+    int dof;                   /* n_points - 2 */
+} gp_fit_size;
+
+/* Needs two distinct N > 0 or more, every y finite and every err finite and
+ * > 0 (a point of one seed has no standard error).  Always fills *out;
+ * returns GP_FIT_OK or why not (EINVAL, EDEGENERATE). */
+gp_fit_code gp_fit_finite_size(const double *n, const double *y, const double *err, size_t npts,
+                               gp_fit_size *out);
+
 #endif
