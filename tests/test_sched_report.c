@@ -1212,6 +1212,55 @@ static void test_report_versus_any_axis(void **state)
         csv_free(&t);
         free(path);
     }
+    /* finite size: per P_a, the weighted line through (N^-1/2, phi_mean) with
+     * weights 1/phi_sem^2, as the textbook sums give it, in finite_size.csv
+     * and on the page */
+    char *fig_path = out_file(f, "phi_vs_n_particles.csv"), *size_path = out_file(f, "finite_size.csv");
+    csv_table fig = csv_read(fig_path), fs = csv_read(size_path);
+    int cs = csv_col(&fig, "series"), cn = csv_col(&fig, "n_particles"), cm = csv_col(&fig, "phi_mean");
+    int ce = csv_col(&fig, "phi_sem"), ss = csv_col(&fs, "series"), si = csv_col(&fs, "phi_inf");
+    int se = csv_col(&fs, "phi_inf_err"), sc = csv_col(&fs, "chi2"), sd = csv_col(&fs, "dof"), sn = csv_col(&fs, "n_particles");
+    assert_true(si >= 0 && se >= 0 && sc >= 0 && sd >= 0 && sn >= 0);
+    assert_int_equal(fs.rows, 1 + 2);
+    for (size_t r = 1; r < fs.rows; r++) {
+        double S = 0, Sx = 0, Sy = 0, Sxx = 0, Sxy = 0, x[3], y[3], w[3];
+        size_t m = 0;
+        for (size_t i = 1; i < fig.rows && m < 3; i++)
+            if (strcmp(fig.cell[i][cs], fs.cell[r][ss]) == 0) {
+                x[m] = 1 / sqrt(atof(fig.cell[i][cn]));
+                y[m] = atof(fig.cell[i][cm]);
+                w[m] = 1 / pow(atof(fig.cell[i][ce]), 2);
+                S += w[m], Sx += w[m] * x[m], Sy += w[m] * y[m], Sxx += w[m] * x[m] * x[m];
+                Sxy += w[m] * x[m] * y[m];
+                m++;
+            }
+        assert_int_equal(m, 3);
+        double d = S * Sxx - Sx * Sx, a = (Sxx * Sy - Sx * Sxy) / d, b = (S * Sxy - Sx * Sy) / d, chi2 = 0;
+        for (size_t i = 0; i < m; i++)
+            chi2 += w[i] * pow(y[i] - a - b * x[i], 2);
+        assert_float_equal(atof(fs.cell[r][si]), a, 1e-7);
+        assert_float_equal(atof(fs.cell[r][se]), sqrt(Sxx / d), 1e-7 * sqrt(Sxx / d));
+        assert_float_equal(atof(fs.cell[r][sc]), chi2, 1e-6 * chi2 + 1e-9);
+        assert_int_equal(atoi(fs.cell[r][sd]), 1);
+        assert_string_equal(fs.cell[r][sn], ""); /* a series has every N */
+    }
+    char *page_path = out_file(f, "index.html"), *page = sched_read(page_path, NULL);
+    html_table ht = html_table_after(page, "id=\"finite-size\"");
+    assert_int_equal(ht.rows, 1 + 2);
+    int hv = html_col(&ht, "phi<sub>∞</sub>");
+    assert_true(hv >= 0);
+    assert_float_equal(atof(ht.cell[1][hv]), atof(fs.cell[1][si]), 1e-5);
+    for (size_t r = 0; r < ht.rows; r++)
+        for (size_t c = 0; c < ht.cols[r]; c++)
+            free(ht.cell[r][c]);
+    assert_figure(f, "phi_vs_n_inv_sqrt");
+    free(page);
+    free(page_path);
+    csv_free(&fig);
+    csv_free(&fs);
+    free(fig_path);
+    free(size_path);
+
     /* only numeric axes on x; --series and --y need --x */
     const char *bad[][4] = {{"--x", "method", NULL, NULL}, {"--x", "nosuch", NULL, NULL},
                             {"--series", "pressure", NULL, NULL}, {"--x", "N", "--y", "psi"},

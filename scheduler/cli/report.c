@@ -42,7 +42,10 @@ static const char help[] =
     "  --x AXIS        also QUANTITY_vs_AXIS.png: the end states' seed means against\n"
     "                  any axis (its CSV column name, or its table heading: N), one\n"
     "                  series per value of the other varying axes, joined by lines\n"
-    "                  and spread sideways where they share an x\n"
+    "                  and spread sideways where they share an x.  --x n_particles\n"
+    "                  also draws QUANTITY_vs_n_inv_sqrt (against N^-1/2) with each\n"
+    "                  series' weighted line to N -> infinity, its value, uncertainty\n"
+    "                  and chi2 in finite_size.csv and on the page\n"
     "  --series AXIS   one series per value of this axis only (the others: files)\n"
     "  --y Q           the quantity drawn: phi (default), z or f_slide\n"
     "  --error E       its bars: se, the standard error SD/sqrt(n) (default), or sd\n"
@@ -118,6 +121,7 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
                    r.n_failed ? ", some failed (see above)" : "");
     }
     free(r.fits);
+    free(r.size_fits);
     gp_detail_free(det, st.n_groups);
     gp_stats_free(&st);
     return rc;

@@ -45,6 +45,16 @@ typedef struct {
     double xlo, xhi;         /* NaN, or the ends of the horizontal bar (instead of x -+ xerr) */
 } gp_report_entry;
 
+/* One series of a finite-size study (report --x n_particles): the end
+ * states at each N of one combination of the other axes, extrapolated to
+ * N -> infinity along y_inf + slope N^-1/2 (report/fit.h). */
+typedef struct {
+    char series[256];        /* its legend entry (enhanced text), the axes that differ between series */
+    size_t point;            /* one of its points: the values of its other axes */
+    double n_min, n_max;
+    gp_fit_size fit;
+} gp_report_size_fit;
+
 typedef struct {
     const gp_stats *st;
     const gp_detail *det;    /* st->n_groups, parallel to st->groups */
@@ -61,6 +71,8 @@ typedef struct {
      * (-1: none), one series per value of series_axis (-1: of every other
      * axis that varies); bars one standard error, or one SD with bars_sd */
     int x_axis, series_axis, y_quantity, bars_sd;
+    gp_report_size_fit *size_fits;   /* --x n_particles: per series (free()), for the page */
+    size_t n_size_fits;
     int n_figures, n_tables, n_failed;
 } gp_report;
 

@@ -530,6 +530,262 @@ static void axis_label(int a, char *out, size_t len)
         snprintf(out, len, "%s", gp_axes[a].name);
 }
 
+/* ---- finite size: extrapolation to N -> infinity ------------------------- */
+
+/* The value of axis a of point p as text ("" when absent). */
+static void axis_text(const gp_report *r, size_t p, int a, char *out, size_t len)
+{
+    const gp_point_row *row = &r->st->points[p].row;
+    if (gp_axes[a].kind == GP_AXIS_TEXT)
+        snprintf(out, len, "%s", row->v.text[a] ? row->v.text[a] : "");
+    else if (isnan(row->v.num[a]))
+        snprintf(out, len, "%s", "");
+    else
+        snprintf(out, len, "%.17g", row->v.num[a]);
+}
+
+/* Whether points p and q have the same values of every axis but N. */
+static int same_but_n(const gp_report *r, size_t p, size_t q)
+{
+    char a[64], b[64];
+    for (int k = 0; k < GP_N_AXES; k++) {
+        if (k == GP_AXIS_N_PARTICLES)
+            continue;
+        axis_text(r, p, k, a, sizeof a);
+        axis_text(r, q, k, b, sizeof b);
+        if (strcmp(a, b) != 0)
+            return 0;
+    }
+    return 1;
+}
+
+static double size_line(double x, const void *ctx)
+{
+    const gp_fit_size *f = ctx;
+    return f->y_inf + f->slope * x;
+}
+
+/* Legend entry of a series: the axes but N that differ between the series'
+ * first points first[0..n), with this one's values ("P_a = 0.001"). */
+static void size_title(const gp_report *r, const size_t *first, size_t n, size_t p, char *out, size_t len)
+{
+    size_t at = 0;
+    char v[64], w[64], lit[80];
+    out[0] = '\0';
+    for (int a = 0; a < GP_N_AXES && at < len; a++) {
+        int varies = 0;
+        axis_text(r, first[0], a, v, sizeof v);
+        for (size_t i = 1; a != GP_AXIS_N_PARTICLES && i < n && !varies; i++) {
+            axis_text(r, first[i], a, w, sizeof w);
+            varies = strcmp(v, w) != 0;
+        }
+        if (!varies)
+            continue;
+        const gp_point_row *row = &r->st->points[p].row;
+        if (gp_axes[a].kind == GP_AXIS_TEXT)
+            gp_plot_literal(row->v.text[a] ? row->v.text[a] : "", lit, sizeof lit);
+        else
+            snprintf(lit, sizeof lit, "%g", row->v.num[a]);
+        at += (size_t)snprintf(out + at, len - at, "%s", at ? ", " : "");
+        if (at < len)
+            at += (size_t)snprintf(out + at, len - at, gp_axes[a].dim_title, lit);
+    }
+    if (!*out)
+        snprintf(out, len, gp_axes[GP_AXIS_METHOD].dim_title, r->st->points[p].row.v.text[GP_AXIS_METHOD]);
+}
+
+/* finite_size.csv: one row per series, its point's columns (N empty), the
+ * extrapolated value with its uncertainty, the slope, chi2 and dof. */
+static void write_size_table(gp_report *r)
+{
+    gp_csv o = {0};
+    char c[64], plain[256], path[PATH_MAX];
+    const char *q = gp_stats_quantity[r->y_quantity];
+    gp_csv_field(&o, 1, "series");
+    gp_csv_point_header(&o, 0, r->st->axis_set);
+    gp_csv_field(&o, 0, "sizes");
+    gp_csv_field(&o, 0, "n_min");
+    gp_csv_field(&o, 0, "n_max");
+    snprintf(c, sizeof c, "%s_inf", q);
+    gp_csv_field(&o, 0, c);
+    snprintf(c, sizeof c, "%s_inf_err", q);
+    gp_csv_field(&o, 0, c);
+    gp_csv_field(&o, 0, "slope");
+    gp_csv_field(&o, 0, "slope_err");
+    gp_csv_field(&o, 0, "chi2");
+    gp_csv_field(&o, 0, "dof");
+    gp_csv_field(&o, 0, "status");
+    gp_csv_eol(&o);
+    for (size_t i = 0; i < r->n_size_fits; i++) {
+        const gp_report_size_fit *s = &r->size_fits[i];
+        gp_point_row row = r->st->points[s->point].row;
+        row.v.num[GP_AXIS_N_PARTICLES] = NAN; /* the series has every N */
+        gp_report_plain(s->series, plain, sizeof plain);
+        gp_csv_field(&o, 1, plain);
+        gp_csv_point_fields(&o, 0, &row, r->st->axis_set);
+        gp_csv_int(&o, (long long)s->fit.n_points, 1);
+        gp_csv_num(&o, s->n_min);
+        gp_csv_num(&o, s->n_max);
+        gp_csv_num(&o, s->fit.y_inf);
+        gp_csv_num(&o, s->fit.y_inf_err);
+        gp_csv_num(&o, s->fit.slope);
+        gp_csv_num(&o, s->fit.slope_err);
+        gp_csv_num(&o, s->fit.chi2);
+        gp_csv_int(&o, s->fit.dof, 1);
+        gp_csv_field(&o, 0, s->fit.status);
+        gp_csv_eol(&o);
+    }
+    snprintf(path, sizeof path, "%s/finite_size.csv", r->dir);
+    if (gp_csv_write(&o, path) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        r->n_failed++;
+    } else {
+        r->n_tables++;
+        printf("  finite_size.csv  %s at N -> infinity, one row per series\n", q);
+    }
+    gp_csv_free(&o);
+}
+
+/* QUANTITY_vs_n_inv_sqrt: each series against N^-1/2 with its weighted
+ * line and, at 0, the extrapolated value and its uncertainty. */
+static void plot_sizes(gp_report *r, const entries *v, const size_t *cls)
+{
+    static const char *const what = "against N^{-1/2}; lines: weighted fits (1/SE^2) %s_∞ + a N^{-1/2};"
+                                    " at 0: %s_∞ ± its uncertainty; bars: ±1 SE";
+    size_t ns = r->n_size_fits, m = 0;
+    char stem[128], name[PATH_MAX], title[1024], head[300], fixed[320], ylabel[200], csv_path[PATH_MAX + 8];
+    const char *qn = gp_stats_quantity[r->y_quantity], *qw = y_what[r->y_quantity];
+    snprintf(stem, sizeof stem, "%s_vs_n_inv_sqrt", qn);
+    snprintf(name, sizeof name, "%s/%s", r->dir, stem);
+    double *d = malloc((3 * (v->n + ns) + 1) * sizeof *d);
+    gp_plot_series *s = calloc(ns + 1, sizeof *s);
+    char (*t)[300] = calloc(ns + 1, sizeof *t);
+    gp_csv o = {0};
+    if (!d || !s || !t) {
+        fprintf(stderr, "granpack report: %s: out of memory\n", stem);
+        r->n_failed++;
+        ns = 0;
+    }
+    static const char *const cols[] = {"series", "n_particles", "n_inv_sqrt", "mean", "sem", "fit", NULL};
+    for (size_t k = 0; cols[k]; k++) {
+        char c[64];
+        snprintf(c, sizeof c, k >= 3 ? "%s_%s" : "%.0s%s", qn, cols[k]);
+        gp_csv_field(&o, k == 0, c);
+    }
+    gp_csv_eol(&o);
+    for (size_t k = 0; k < ns; k++) {
+        const gp_fit_size *f = &r->size_fits[k].fit;
+        double *x = d + m, *y = d + (v->n + ns) + m, *e = d + 2 * (v->n + ns) + m;
+        size_t c = 0;
+        char plain[300];
+        gp_report_plain(r->size_fits[k].series, plain, sizeof plain);
+        for (size_t i = 0; i < v->n; i++) {
+            if (cls[i] != k)
+                continue;
+            const gp_report_entry *en = &v->e[i];
+            x[c] = 1 / sqrt(en->x);
+            y[c] = en->y;
+            e[c] = gp_stats_se(&r->st->groups[en->group], r->y_quantity);
+            gp_csv_field(&o, 1, plain);
+            gp_csv_num(&o, en->x);
+            gp_csv_num(&o, x[c]);
+            gp_csv_num(&o, y[c]);
+            gp_csv_num(&o, e[c]);
+            gp_csv_num(&o, f->fitted ? size_line(x[c], f) : NAN);
+            gp_csv_eol(&o);
+            c++;
+        }
+        if (f->fitted) { /* N -> infinity */
+            x[c] = 0;
+            y[c] = f->y_inf;
+            e[c++] = f->y_inf_err;
+        }
+        snprintf(t[k], sizeof t[k], "%s%s", r->size_fits[k].series, f->fitted ? "" : " (not fitted)");
+        s[k] = (gp_plot_series){.title = t[k], .x = x, .y = y, .yerr = e, .n = c,
+                                .curve = f->fitted ? size_line : NULL, .curve_ctx = f};
+        m += c;
+    }
+    snprintf(csv_path, sizeof csv_path, "%s.csv", name);
+    if (ns && gp_csv_write(&o, csv_path) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", csv_path);
+        r->n_failed++;
+    } else if (ns) {
+        r->n_tables++;
+    }
+    snprintf(head, sizeof head, what, qw, qw);
+    gp_report_fixed(r, GP_DIM(GP_AXIS_N_PARTICLES), fixed, sizeof fixed);
+    snprintf(title, sizeof title, "%s %s%s%s", qw, head, *fixed ? "\n" : "", fixed);
+    snprintf(ylabel, sizeof ylabel, "%s; bars: ±1 SE", y_label[r->y_quantity]);
+    if (ns > 8) {
+        printf("  (%zu series: more than the 8 styles, no %s figure; finite_size.csv has them)\n", ns, stem);
+    } else if (ns && r->plots) {
+        gp_plot_spec spec = {.out_base = name, .title = r->paper ? NULL : title,
+                             .xlabel = "N^{-1/2} (N: number of particles)", .ylabel = ylabel};
+        char err[512] = "out of memory";
+        if (gp_plot_fits(&spec, s, ns, err, sizeof err) == GP_PLOT_OK) {
+            r->n_figures++;
+            printf("  %s.{png,svg,%scsv}  %s against N^-1/2, extrapolated to N -> infinity\n", stem,
+                   r->pdf ? "pdf," : "", qn);
+        } else {
+            r->n_failed++;
+            fprintf(stderr, "granpack report: %s\n", err);
+        }
+    }
+    gp_csv_free(&o);
+    free(d);
+    free(s);
+    free(t);
+}
+
+/* The end states v (x = N) split into series by the other axes, each
+ * fitted; r->size_fits, finite_size.csv and the N^-1/2 figure. */
+static int finite_size(gp_report *r, const entries *v)
+{
+    size_t *cls = malloc((v->n + 1) * sizeof *cls), *first = malloc((v->n + 1) * sizeof *first), nc = 0;
+    double *n = malloc((v->n + 1) * sizeof *n), *y = malloc((v->n + 1) * sizeof *y);
+    double *e = malloc((v->n + 1) * sizeof *e);
+    free(r->size_fits);
+    r->size_fits = calloc(v->n + 1, sizeof *r->size_fits);
+    r->n_size_fits = 0;
+    int rc = cls && first && n && y && e && r->size_fits ? 0 : -1;
+    for (size_t i = 0; rc == 0 && i < v->n; i++) { /* classes in the entries' (numeric) order */
+        size_t c = 0;
+        while (c < nc && !same_but_n(r, first[c], v->e[i].point))
+            c++;
+        if (c == nc)
+            first[nc++] = v->e[i].point;
+        cls[i] = c;
+    }
+    for (size_t c = 0; rc == 0 && c < nc; c++) {
+        gp_report_size_fit *s = &r->size_fits[c];
+        size_t m = 0;
+        s->point = first[c];
+        s->n_min = INFINITY;
+        s->n_max = -INFINITY;
+        for (size_t i = 0; i < v->n; i++)
+            if (cls[i] == c) {
+                n[m] = v->e[i].x;
+                y[m] = v->e[i].y;
+                e[m++] = gp_stats_se(&r->st->groups[v->e[i].group], r->y_quantity);
+                s->n_min = fmin(s->n_min, v->e[i].x);
+                s->n_max = fmax(s->n_max, v->e[i].x);
+            }
+        gp_fit_finite_size(n, y, e, m, &s->fit);
+        size_title(r, first, nc, first[c], s->series, sizeof s->series);
+    }
+    if (rc == 0) {
+        r->n_size_fits = nc;
+        write_size_table(r);
+        plot_sizes(r, v, cls);
+    }
+    free(cls);
+    free(first);
+    free(n);
+    free(y);
+    free(e);
+    return rc;
+}
+
 /* QUANTITY_vs_AXIS: the quantity's seed means against the axis, one series
  * per value of the series axis, joined, spread sideways where they share an
  * x; the bar's meaning in the title and the y label. */
@@ -553,6 +809,8 @@ static int chosen_figure(gp_report *r)
         printf("  (no end state has %s: no %s figure)\n", gp_axes[x].name, stem);
     else if (rc == 0)
         gp_report_points(r, &kind, v.e, v.n);
+    if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES)
+        rc = finite_size(r, &v);
     free(v.e);
     return rc;
 }

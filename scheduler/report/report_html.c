@@ -325,6 +325,45 @@ static void fits(FILE *f, const gp_report *r)
 /* File names with the numbers in them compared as numbers
  * (stress_n-particles-250 before stress_n-particles-1000, p-1e-05 before
  * p-0.001), the rest as text. */
+/* The extrapolations of report --x n_particles (finite_size.csv), when made. */
+static void finite_size(FILE *f, const gp_report *r)
+{
+    if (!r->n_size_fits)
+        return;
+    const char *q = gp_stats_quantity[r->y_quantity];
+    fprintf(f, "<h2 id=\"finite-size\">Finite-size extrapolation</h2>\n<p>Per series, the seed means of %s"
+               " at each N fitted by the straight line %s(N) = %s<sub>∞</sub> + a N<sup>-1/2</sup>, weighted by"
+               " 1/SE² (<code>gsl_fit_wlinear</code>); %s<sub>∞</sub> is its value at N → ∞, the uncertainty"
+               " from the SEs as they are (χ² against dof = sizes − 2 says whether the line and the SEs agree)."
+               " In <code>finite_size.csv</code>.</p>\n<table><tr><th class=\"t\">series</th>", q, q, q, q);
+    point_header(f, r);
+    fprintf(f, "<th>sizes</th><th>N min</th><th>N max</th><th>%s<sub>∞</sub></th><th>± uncertainty</th>"
+               "<th>slope a</th><th>± uncertainty</th><th>χ²</th><th>dof</th><th class=\"t\">status</th></tr>\n", q);
+    for (size_t i = 0; i < r->n_size_fits; i++) {
+        const gp_report_size_fit *s = &r->size_fits[i];
+        char plain[256];
+        gp_report_plain(s->series, plain, sizeof plain);
+        fputs("<tr><td class=\"t\">", f);
+        esc(f, plain);
+        fputs("</td>", f);
+        gp_point_row row = r->st->points[s->point].row;
+        row.v.num[GP_AXIS_N_PARTICLES] = NAN; /* the series has every N */
+        point_cells(f, r, &row);
+        fprintf(f, "<td>%zu</td>", s->fit.n_points);
+        num(f, s->n_min);
+        num(f, s->n_max);
+        num(f, s->fit.y_inf);
+        num(f, s->fit.y_inf_err);
+        num(f, s->fit.slope);
+        num(f, s->fit.slope_err);
+        num(f, s->fit.chi2);
+        fprintf(f, "<td>%d</td><td class=\"t\">", s->fit.dof);
+        esc(f, s->fit.status);
+        fputs("</td></tr>\n", f);
+    }
+    fputs("</table>\n", f);
+}
+
 static int by_name(const void *a, const void *b)
 {
     const char *x = *(char *const *)a, *y = *(char *const *)b;
@@ -434,12 +473,14 @@ int gp_report_html(const gp_report *r, long long campaign)
     head(f, title);
     fputs("<h1>", f);
     esc(f, title);
-    fputs("</h1>\n<p><a href=\"#figures\">figures</a> · <a href=\"#means\">means</a> · <a href=\"#fits\">fits</a>"
-          " · <a href=\"#seeds\">seeds</a> · <a href=\"#failed\">failed jobs</a> · <a href=\"#provenance\">"
+    fprintf(f, "</h1>\n<p><a href=\"#figures\">figures</a> · <a href=\"#means\">means</a> · <a href=\"#fits\">fits</a>%s",
+            r->n_size_fits ? " · <a href=\"#finite-size\">finite size</a>" : "");
+    fputs(" · <a href=\"#seeds\">seeds</a> · <a href=\"#failed\">failed jobs</a> · <a href=\"#provenance\">"
           "provenance</a> · <a href=\"#campaign\">campaign file</a></p>\n", f);
     figures(f, r->dir);
     means(f, r);
     fits(f, r);
+    finite_size(f, r);
     seeds_done(f, r);
     failed_jobs(f, db, campaign);
     provenance(f, db, campaign);
