@@ -1074,6 +1074,8 @@ static void test_report_tables_name_n_particles(void **state)
     char *head = strstr(out, "      N  state"), *row = head ? strchr(head, '\n') : NULL;
     if (!head)
         fail_msg("table has no N column: %s", out);
+    assert_non_null(strstr(head, "phi mean ± SD"));
+    assert_non_null(strstr(head, "phi SE"));
     for (size_t r = 0; r < 6; r++, row = strchr(row + 1, '\n')) {
         char want[16];
         snprintf(want, sizeof want, " %6d  final", want_n[r]);

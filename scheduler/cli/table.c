@@ -13,7 +13,8 @@ static const char help[] =
     "usage: granpack table [--db FILE] [--campaign ID] [--allow-mixed]\n\n"
     "Prints one row per parameter point and state (\"final\", \"cycle 3\", ...):\n"
     "seeds done of seeds, then mean and sample standard deviation over the seeds of\n"
-    "phi, Z (rattlers removed) and f_slide.  Points with no results show n = 0.\n"
+    "phi, Z (rattlers removed) and f_slide, and phi's standard error SD/sqrt(n)\n"
+    "(phi SE).  Points with no results show n = 0.\n"
     "Every axis that differs between the points has a column (N: n_particles);\n"
     "rows are sorted by the axes' values, numbers as numbers.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
@@ -42,8 +43,8 @@ static void header(const gp_stats_point *p, const int shown[GP_N_AXES], int revs
             printf("%s%*s", first ? "" : " ", gp_axes[order[k]].table_width, gp_axes[order[k]].table_head);
             first = 0;
         }
-    printf("  %-10s %5s  %-19s %-17s %-17s%s\n", "state", "n", "phi mean ± SD", "Z mean ± SD", "f_slide mean ± SD",
-           revs ? " revs" : "");
+    printf("  %-10s %5s  %-19s %-8s %-17s %-17s%s\n", "state", "n", "phi mean ± SD", "phi SE", "Z mean ± SD",
+           "f_slide mean ± SD", revs ? " revs" : "");
 }
 
 /* Axis a of the point as its table cell ("-" when absent). */
@@ -64,7 +65,7 @@ static const char *cell(char *buf, size_t len, const gp_point_row *r, int a)
 
 static void row(const gp_stats_point *p, const gp_stats_group *g, const int shown[GP_N_AXES], int revs)
 {
-    char v[32], phi[64], z[64], fs[64], n[32];
+    char v[32], phi[64], se[32], z[64], fs[64], n[32];
     const gp_point_row *r = &p->row;
     int order[GP_N_AXES], first = 1;
     gp_axes_by_column(order);
@@ -74,9 +75,14 @@ static void row(const gp_stats_point *p, const gp_stats_group *g, const int show
             first = 0;
         }
     snprintf(n, sizeof n, "%d/%d", g ? g->n : 0, r->n_jobs);
-    printf("  %-10s %5s  %-19s %-17s %-17s",
+    double sem = g ? gp_stats_se(g, GP_Q_PHI) : NAN;
+    if (isnan(sem))
+        snprintf(se, sizeof se, "-");
+    else
+        snprintf(se, sizeof se, "%.5f", sem);
+    printf("  %-10s %5s  %-19s %-8s %-17s %-17s",
            g ? g->label : "-", n,
-           g ? pm(phi, sizeof phi, g->mean[GP_Q_PHI], g->sd[GP_Q_PHI], 5) : "-",
+           g ? pm(phi, sizeof phi, g->mean[GP_Q_PHI], g->sd[GP_Q_PHI], 5) : "-", se,
            g ? pm(z, sizeof z, g->mean[GP_Q_Z], g->sd[GP_Q_Z], 3) : "-",
            g ? pm(fs, sizeof fs, g->mean[GP_Q_FSLIDE], g->sd[GP_Q_FSLIDE], 4) : "-");
     if (revs)
