@@ -1245,6 +1245,7 @@ static void test_report_versus_any_axis(void **state)
         assert_float_equal(atof(fs.cell[r][sc]), chi2, 1e-6 * chi2 + 1e-9);
         assert_int_equal(atoi(fs.cell[r][sd]), 1);
         assert_string_equal(fs.cell[r][sn], ""); /* a series has every N */
+        assert_string_equal(fs.cell[r][csv_col(&fs, "status")], "fitted");
     }
     char *page_path = out_file(f, "index.html"), *page = sched_read(page_path, NULL);
     html_table ht = html_table_after(page, "id=\"finite-size\"");

@@ -461,7 +461,10 @@ gp_fit_code gp_fit_finite_size(const double *n, const double *y, const double *e
         out->slope = c1;
         out->slope_err = sqrt(cov11);
         out->chi2 = chisq;
-        snprintf(out->status, sizeof out->status, "fitted");
+        if (out->dof > 0)
+            snprintf(out->status, sizeof out->status, "fitted: chi2/dof = %.3g", chisq / out->dof);
+        else /* a line through two points: nothing left to test it */
+            snprintf(out->status, sizeof out->status, "fitted: two sizes, no chi2 test");
     } else if (code == GP_FIT_ENOMEM) {
         snprintf(out->status, sizeof out->status, "out of memory");
     }

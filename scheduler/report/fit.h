@@ -97,7 +97,7 @@ const char *gp_fit_param_name(gp_fit_model m, size_t i);
  * against dof = n - 2 says whether the line and the errors agree). */
 typedef struct {
     int fitted;                /* 1: the numbers below are valid; 0: not fitted (status says why) */
-    char status[128];
+    char status[128];          /* "fitted: chi2/dof = 1.2", or why not */
     size_t n_points;
     double y_inf, y_inf_err, slope, slope_err;
     double chi2;               /* sum ((y_i - y_inf - slope N_i^-1/2) / err_i)^2 */

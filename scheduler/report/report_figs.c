@@ -615,6 +615,7 @@ static void write_size_table(gp_report *r)
     gp_csv_field(&o, 0, "chi2");
     gp_csv_field(&o, 0, "dof");
     gp_csv_field(&o, 0, "status");
+    gp_csv_field(&o, 0, "detail");
     gp_csv_eol(&o);
     for (size_t i = 0; i < r->n_size_fits; i++) {
         const gp_report_size_fit *s = &r->size_fits[i];
@@ -631,7 +632,8 @@ static void write_size_table(gp_report *r)
         gp_csv_num(&o, s->fit.slope);
         gp_csv_num(&o, s->fit.slope_err);
         gp_csv_num(&o, s->fit.chi2);
-        gp_csv_int(&o, s->fit.dof, 1);
+        gp_csv_int(&o, s->fit.dof, s->fit.fitted);
+        gp_csv_field(&o, 0, s->fit.fitted ? "fitted" : "not fitted"); /* as fit_kww.csv's */
         gp_csv_field(&o, 0, s->fit.status);
         gp_csv_eol(&o);
     }
@@ -809,7 +811,12 @@ static int chosen_figure(gp_report *r)
         printf("  (no end state has %s: no %s figure)\n", gp_axes[x].name, stem);
     else if (rc == 0)
         gp_report_points(r, &kind, v.e, v.n);
-    if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES)
+    int sizes = 0; /* distinct N: a line needs two */
+    for (size_t i = 1; i < v.n && !sizes; i++)
+        sizes = v.e[i].x != v.e[0].x;
+    if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES && !sizes)
+        printf("  (one N: no finite-size extrapolation)\n");
+    else if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES)
         rc = finite_size(r, &v);
     free(v.e);
     return rc;

@@ -357,8 +357,12 @@ static void finite_size(FILE *f, const gp_report *r)
         num(f, s->fit.slope);
         num(f, s->fit.slope_err);
         num(f, s->fit.chi2);
-        fprintf(f, "<td>%d</td><td class=\"t\">", s->fit.dof);
-        esc(f, s->fit.status);
+        if (s->fit.fitted)
+            fprintf(f, "<td>%d</td><td class=\"t\">fitted", s->fit.dof);
+        else
+            fputs("<td></td><td class=\"t\">not fitted: ", f);
+        if (!s->fit.fitted)
+            esc(f, s->fit.status);
         fputs("</td></tr>\n", f);
     }
     fputs("</table>\n", f);
