@@ -53,19 +53,21 @@ static const gp_stats_group *group(const gp_report *r, const gp_report_entry *e)
 
 /* ---- CSV value columns ----------------------------------------------- */
 
-/* "<q>_mean", "<q>_std" (header) or their values, as export writes them. */
+/* "<q>_mean", "<q>_std", "<q>_sem" (header) or their values, as export
+ * writes them: the mean, the SD over seeds, the standard error SD/sqrt(n). */
 static void quantity(gp_csv *o, const gp_report *r, const gp_report_entry *e, int q)
 {
+    static const char *const tail[] = {"mean", "std", "sem"};
     char c[64];
-    if (!e) {
-        snprintf(c, sizeof c, "%s_mean", gp_stats_quantity[q]);
+    for (int k = 0; !e && k < 3; k++) {
+        snprintf(c, sizeof c, "%s_%s", gp_stats_quantity[q], tail[k]);
         gp_csv_field(o, 0, c);
-        snprintf(c, sizeof c, "%s_std", gp_stats_quantity[q]);
-        gp_csv_field(o, 0, c);
-        return;
     }
+    if (!e)
+        return;
     gp_csv_num(o, group(r, e)->mean[q]);
     gp_csv_num(o, group(r, e)->sd[q]);
+    gp_csv_num(o, gp_stats_se(group(r, e), q));
 }
 
 static void cols_phi(const gp_report *r, const gp_report_entry *e, void *o)
@@ -83,13 +85,11 @@ static void cols_fslide(const gp_report *r, const gp_report_entry *e, void *o)
 {
     quantity(o, r, e, GP_Q_FSLIDE);
     quantity(o, r, e, GP_Q_PHI);
-    if (!e) {
-        gp_csv_field(o, 0, "f_slide_sem");
+    if (!e) { /* f_slide_sem is quantity()'s */
         gp_csv_field(o, 0, "f_slide_bar_lo");
         gp_csv_field(o, 0, "f_slide_bar_hi");
         return;
     }
-    gp_csv_num(o, e->xerr);
     gp_csv_num(o, e->xlo);
     gp_csv_num(o, e->xhi);
 }
@@ -190,13 +190,13 @@ static const char *const components[] = {"xx", "yy", "zz", "xy", "xz", "yz"};
 #define PRESSURE_AXIS .xlabel = GP_PLOT_LABEL_PRESSURE, .logx = 1
 #define BUT_PRESSURE ALL_BUT(GP_DIM(GP_DIM_PRESSURE))
 
-static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a)", PRESSURE_AXIS,
+static const gp_report_kind K_PHI_P = {.stem = "phi_pressure", .what = "φ(P_a); bars: one SD over seeds", PRESSURE_AXIS, .dodge = 1,
                                        .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
                                        .fit_model = -1, .columns = cols_phi};
-static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a)", PRESSURE_AXIS,
+static const gp_report_kind K_Z_P = {.stem = "z_pressure", .what = "Z(P_a); bars: one SD over seeds", PRESSURE_AXIS, .dodge = 1,
                                      .ylabel = GP_PLOT_LABEL_Z, .series_dims = BUT_PRESSURE, .fit_model = -1,
                                      .columns = cols_z};
-static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ)", .xlabel = LABEL_FRICTION,
+static const gp_report_kind K_PHI_MU = {.stem = "phi_friction", .what = "φ(μ); bars: one SD over seeds", .dodge = 1, .xlabel = LABEL_FRICTION,
                                         .ylabel = GP_PLOT_LABEL_PHI,
                                         .series_dims = ALL_BUT(GP_DIM(GP_DIM_FRICTION)), .fit_model = -1,
                                         .columns = cols_phi};
@@ -291,13 +291,14 @@ static int shown_cycle(int k)
  * x = P_a; with_cycles adds the method III states of shown_cycles. */
 static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycles)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end < 0 || !pressure_controlled(r, p))
             continue;
         double x = r->st->points[p].row.v.num[GP_AXIS_PRESSURE];
-        for (size_t g = 0; with_cycles && g < r->st->n_groups; g++) {
-            if (r->st->groups[g].point != p || (long)g == end)
+        for (size_t g = r->st->group_start[p]; with_cycles && g < r->st->group_start[p + 1]; g++) {
+            if ((long)g == end)
                 continue;
             gp_report_entry e = entry(r, p, (long)g);
             if (shown_cycle(e.n_cycle) && push(v, at(r, e, x, -1, q)) != 0)
@@ -313,7 +314,8 @@ static int versus_pressure(const gp_report *r, entries *v, int q, int with_cycle
  * quantity. */
 static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) &&
             push(v, at(r, entry(r, p, end), r->st->points[p].row.v.num[GP_AXIS_FRICTION], q_x, q_y)) != 0)
@@ -325,21 +327,25 @@ static int end_states(const gp_report *r, entries *v, int q_x, int q_y)
 /* Every state of the points of methods IV and V. */
 static int path_states(const gp_report *r, entries *v)
 {
-    for (size_t g = 0; g < r->st->n_groups; g++) {
-        size_t p = r->st->groups[g].point;
-        if ((is_method(r, p, "IV") || is_method(r, p, "V")) &&
-            push(v, at(r, entry(r, p, (long)g), NAN, GP_Q_PRESSURE, GP_Q_PHI)) != 0)
-            return -1;
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        for (size_t g = r->st->group_start[p]; g < r->st->group_start[p + 1]; g++)
+            if ((is_method(r, p, "IV") || is_method(r, p, "V")) &&
+                push(v, at(r, entry(r, p, (long)g), NAN, GP_Q_PRESSURE, GP_Q_PHI)) != 0)
+                return -1;
     }
     return 0;
 }
 
 static int cycle_states(const gp_report *r, entries *v)
 {
-    for (size_t g = 0; g < r->st->n_groups; g++) {
-        gp_report_entry e = entry(r, r->st->groups[g].point, (long)g);
-        if (e.n_cycle > 0 && push(v, at(r, e, e.n_cycle, -1, GP_Q_PHI)) != 0)
-            return -1;
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        for (size_t g = r->st->group_start[p]; g < r->st->group_start[p + 1]; g++) {
+            gp_report_entry e = entry(r, p, (long)g);
+            if (e.n_cycle > 0 && push(v, at(r, e, e.n_cycle, -1, GP_Q_PHI)) != 0)
+                return -1;
+        }
     }
     return 0;
 }
@@ -347,7 +353,8 @@ static int cycle_states(const gp_report *r, entries *v)
 /* One entry per method III point: KWW parameter k against P_a. */
 static int kww_params(const gp_report *r, entries *v, int k)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t i = 0; i < r->st->n_points; i++) {
+        size_t p = r->st->order[i];
         if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
             continue;
         gp_report_entry e = entry(r, p, -1);
@@ -363,7 +370,8 @@ static int kww_params(const gp_report *r, entries *v, int k)
 
 static int histograms(const gp_report *r, entries *v)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         if (end >= 0 && pressure_controlled(r, p) && r->det[end].nbins > 0 &&
             r->st->points[p].row.v.num[GP_AXIS_FRICTION] > 0 && push(v, entry(r, p, end)) != 0)
@@ -375,7 +383,8 @@ static int histograms(const gp_report *r, entries *v)
 /* Six entries per end state: each component over the applied pressure. */
 static int stress_components(const gp_report *r, entries *v)
 {
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         long end = gp_report_end_state(r, p);
         double pa = end >= 0 ? r->det[end].p_applied : NAN;
         for (int c = 0; pa > 0 && pressure_controlled(r, p) && c < GP_DETAIL_NCOMP; c++) {
@@ -409,7 +418,8 @@ static int write_fit_table(gp_report *r, gp_fit_model m)
     gp_csv_field(&o, 0, "detail");
     gp_csv_eol(&o);
     size_t rows = 0;
-    for (size_t p = 0; p < r->st->n_points; p++) {
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
         if (!is_method(r, p, "III") || gp_report_end_state(r, p) < 0)
             continue;
         const gp_fit_result *f = &r->fits[p][m];
@@ -473,6 +483,345 @@ static int any_y(const entries *v)
     return 0;
 }
 
+/* ---- --x: a quantity against any axis ------------------------------------ */
+
+static const char *const y_what[GP_Q_COUNT] = {[GP_Q_PHI] = "φ", [GP_Q_Z] = "Z", [GP_Q_FSLIDE] = "f_{slide}"};
+static const char *const y_label[GP_Q_COUNT] = {[GP_Q_PHI] = GP_PLOT_LABEL_PHI, [GP_Q_Z] = GP_PLOT_LABEL_Z,
+                                                [GP_Q_FSLIDE] = GP_PLOT_LABEL_FSLIDE};
+
+static void cols_chosen(const gp_report *r, const gp_report_entry *e, void *o)
+{
+    quantity(o, r, e, r->y_quantity);
+}
+
+/* The end state of every point that has a value of the x axis, at that
+ * value, with the chosen quantity and bar. */
+static int versus_axis(const gp_report *r, entries *v)
+{
+    for (size_t k = 0; k < r->st->n_points; k++) {
+        size_t p = r->st->order[k];
+        long end = gp_report_end_state(r, p);
+        double x = r->st->points[p].row.v.num[r->x_axis];
+        if (end < 0 || isnan(x))
+            continue;
+        gp_report_entry e = entry(r, p, end);
+        const gp_stats_group *g = group(r, &e);
+        e.x = x;
+        e.y = g->mean[r->y_quantity];
+        e.yerr = r->bars_sd ? g->sd[r->y_quantity] : gp_stats_se(g, r->y_quantity);
+        if (push(v, e) != 0)
+            return -1;
+    }
+    return 0;
+}
+
+/* The x axis's label: the paper's where it has one, else "N (n_particles)". */
+static void axis_label(int a, char *out, size_t len)
+{
+    if (a == GP_AXIS_PRESSURE)
+        snprintf(out, len, "%s", GP_PLOT_LABEL_PRESSURE);
+    else if (a == GP_AXIS_FRICTION)
+        snprintf(out, len, "%s", LABEL_FRICTION);
+    else if (a == GP_AXIS_N_PARTICLES)
+        snprintf(out, len, "number of particles N");
+    else if (strcmp(gp_axes[a].table_head, gp_axes[a].name) != 0)
+        snprintf(out, len, "%s (%s)", gp_axes[a].table_head, gp_axes[a].name);
+    else
+        snprintf(out, len, "%s", gp_axes[a].name);
+}
+
+/* ---- finite size: extrapolation to N -> infinity ------------------------- */
+
+/* The value of axis a of point p as text ("" when absent). */
+static void axis_text(const gp_report *r, size_t p, int a, char *out, size_t len)
+{
+    const gp_point_row *row = &r->st->points[p].row;
+    if (gp_axes[a].kind == GP_AXIS_TEXT)
+        snprintf(out, len, "%s", row->v.text[a] ? row->v.text[a] : "");
+    else if (isnan(row->v.num[a]))
+        snprintf(out, len, "%s", "");
+    else
+        snprintf(out, len, "%.17g", row->v.num[a]);
+}
+
+/* Whether points p and q have the same values of every axis but N. */
+static int same_but_n(const gp_report *r, size_t p, size_t q)
+{
+    char a[64], b[64];
+    for (int k = 0; k < GP_N_AXES; k++) {
+        if (k == GP_AXIS_N_PARTICLES)
+            continue;
+        axis_text(r, p, k, a, sizeof a);
+        axis_text(r, q, k, b, sizeof b);
+        if (strcmp(a, b) != 0)
+            return 0;
+    }
+    return 1;
+}
+
+static double size_line(double x, const void *ctx)
+{
+    const gp_fit_size *f = ctx;
+    return f->y_inf + f->slope * x;
+}
+
+/* Legend entry of a series: the axes but N that differ between the series'
+ * first points first[0..n), with this one's values ("P_a = 0.001"). */
+static void size_title(const gp_report *r, const size_t *first, size_t n, size_t p, char *out, size_t len)
+{
+    size_t at = 0;
+    char v[64], w[64], lit[80];
+    out[0] = '\0';
+    for (int a = 0; a < GP_N_AXES && at < len; a++) {
+        int varies = 0;
+        axis_text(r, first[0], a, v, sizeof v);
+        for (size_t i = 1; a != GP_AXIS_N_PARTICLES && i < n && !varies; i++) {
+            axis_text(r, first[i], a, w, sizeof w);
+            varies = strcmp(v, w) != 0;
+        }
+        if (!varies)
+            continue;
+        const gp_point_row *row = &r->st->points[p].row;
+        if (gp_axes[a].kind == GP_AXIS_TEXT)
+            gp_plot_literal(row->v.text[a] ? row->v.text[a] : "", lit, sizeof lit);
+        else
+            snprintf(lit, sizeof lit, "%g", row->v.num[a]);
+        at += (size_t)snprintf(out + at, len - at, "%s", at ? ", " : "");
+        if (at < len)
+            at += (size_t)snprintf(out + at, len - at, gp_axes[a].dim_title, lit);
+    }
+    if (!*out)
+        snprintf(out, len, gp_axes[GP_AXIS_METHOD].dim_title, r->st->points[p].row.v.text[GP_AXIS_METHOD]);
+}
+
+/* finite_size.csv: one row per series, its point's columns (N empty), the
+ * extrapolated value with its uncertainty, the slope, chi2 and dof. */
+static void write_size_table(gp_report *r)
+{
+    gp_csv o = {0};
+    char c[64], plain[256], path[PATH_MAX];
+    const char *q = gp_stats_quantity[r->y_quantity];
+    gp_csv_field(&o, 1, "series");
+    gp_csv_point_header(&o, 0, r->st->axis_set);
+    gp_csv_field(&o, 0, "sizes");
+    gp_csv_field(&o, 0, "n_min");
+    gp_csv_field(&o, 0, "n_max");
+    snprintf(c, sizeof c, "%s_inf", q);
+    gp_csv_field(&o, 0, c);
+    snprintf(c, sizeof c, "%s_inf_err", q);
+    gp_csv_field(&o, 0, c);
+    gp_csv_field(&o, 0, "slope");
+    gp_csv_field(&o, 0, "slope_err");
+    gp_csv_field(&o, 0, "chi2");
+    gp_csv_field(&o, 0, "dof");
+    gp_csv_field(&o, 0, "status");
+    gp_csv_field(&o, 0, "detail");
+    gp_csv_eol(&o);
+    for (size_t i = 0; i < r->n_size_fits; i++) {
+        const gp_report_size_fit *s = &r->size_fits[i];
+        gp_point_row row = r->st->points[s->point].row;
+        row.v.num[GP_AXIS_N_PARTICLES] = NAN; /* the series has every N */
+        gp_report_plain(s->series, plain, sizeof plain);
+        gp_csv_field(&o, 1, plain);
+        gp_csv_point_fields(&o, 0, &row, r->st->axis_set);
+        gp_csv_int(&o, (long long)s->fit.n_points, 1);
+        gp_csv_num(&o, s->n_min);
+        gp_csv_num(&o, s->n_max);
+        gp_csv_num(&o, s->fit.y_inf);
+        gp_csv_num(&o, s->fit.y_inf_err);
+        gp_csv_num(&o, s->fit.slope);
+        gp_csv_num(&o, s->fit.slope_err);
+        gp_csv_num(&o, s->fit.chi2);
+        gp_csv_int(&o, s->fit.dof, s->fit.fitted);
+        gp_csv_field(&o, 0, s->fit.fitted ? "fitted" : "not fitted"); /* as fit_kww.csv's */
+        gp_csv_field(&o, 0, s->fit.status);
+        gp_csv_eol(&o);
+    }
+    snprintf(path, sizeof path, "%s/finite_size.csv", r->dir);
+    if (gp_csv_write(&o, path) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", path);
+        r->n_failed++;
+    } else {
+        r->n_tables++;
+        printf("  finite_size.csv  %s at N -> infinity, one row per series\n", q);
+    }
+    gp_csv_free(&o);
+}
+
+/* QUANTITY_vs_n_inv_sqrt: each series against N^-1/2 with its weighted
+ * line and, at 0, the extrapolated value and its uncertainty. */
+static void plot_sizes(gp_report *r, const entries *v, const size_t *cls)
+{
+    static const char *const what = "against N^{-1/2}; lines: weighted fits (1/SE^2) %s_∞ + a N^{-1/2};"
+                                    " at 0: %s_∞ ± its uncertainty; bars: ±1 SE";
+    size_t ns = r->n_size_fits, m = 0;
+    char stem[128], name[PATH_MAX], title[1024], head[300], fixed[320], ylabel[200], csv_path[PATH_MAX + 8];
+    const char *qn = gp_stats_quantity[r->y_quantity], *qw = y_what[r->y_quantity];
+    snprintf(stem, sizeof stem, "%s_vs_n_inv_sqrt", qn);
+    snprintf(name, sizeof name, "%s/%s", r->dir, stem);
+    double *d = malloc((3 * (v->n + ns) + 1) * sizeof *d);
+    gp_plot_series *s = calloc(ns + 1, sizeof *s);
+    char (*t)[300] = calloc(ns + 1, sizeof *t);
+    gp_csv o = {0};
+    if (!d || !s || !t) {
+        fprintf(stderr, "granpack report: %s: out of memory\n", stem);
+        r->n_failed++;
+        ns = 0;
+    }
+    static const char *const cols[] = {"series", "n_particles", "n_inv_sqrt", "mean", "sem", "fit", NULL};
+    for (size_t k = 0; cols[k]; k++) {
+        char c[64];
+        snprintf(c, sizeof c, k >= 3 ? "%s_%s" : "%.0s%s", qn, cols[k]);
+        gp_csv_field(&o, k == 0, c);
+    }
+    gp_csv_eol(&o);
+    for (size_t k = 0; k < ns; k++) {
+        const gp_fit_size *f = &r->size_fits[k].fit;
+        double *x = d + m, *y = d + (v->n + ns) + m, *e = d + 2 * (v->n + ns) + m;
+        size_t c = 0;
+        char plain[300];
+        gp_report_plain(r->size_fits[k].series, plain, sizeof plain);
+        for (size_t i = 0; i < v->n; i++) {
+            if (cls[i] != k)
+                continue;
+            const gp_report_entry *en = &v->e[i];
+            x[c] = 1 / sqrt(en->x);
+            y[c] = en->y;
+            e[c] = gp_stats_se(&r->st->groups[en->group], r->y_quantity);
+            gp_csv_field(&o, 1, plain);
+            gp_csv_num(&o, en->x);
+            gp_csv_num(&o, x[c]);
+            gp_csv_num(&o, y[c]);
+            gp_csv_num(&o, e[c]);
+            gp_csv_num(&o, f->fitted ? size_line(x[c], f) : NAN);
+            gp_csv_eol(&o);
+            c++;
+        }
+        if (f->fitted) { /* N -> infinity */
+            x[c] = 0;
+            y[c] = f->y_inf;
+            e[c++] = f->y_inf_err;
+        }
+        snprintf(t[k], sizeof t[k], "%s%s", r->size_fits[k].series, f->fitted ? "" : " (not fitted)");
+        s[k] = (gp_plot_series){.title = t[k], .x = x, .y = y, .yerr = e, .n = c,
+                                .curve = f->fitted ? size_line : NULL, .curve_ctx = f};
+        m += c;
+    }
+    snprintf(csv_path, sizeof csv_path, "%s.csv", name);
+    if (ns && gp_csv_write(&o, csv_path) != 0) {
+        fprintf(stderr, "granpack report: %s: cannot write: %m\n", csv_path);
+        r->n_failed++;
+    } else if (ns) {
+        r->n_tables++;
+    }
+    snprintf(head, sizeof head, what, qw, qw);
+    gp_report_fixed(r, GP_DIM(GP_AXIS_N_PARTICLES), fixed, sizeof fixed);
+    snprintf(title, sizeof title, "%s %s%s%s", qw, head, *fixed ? "\n" : "", fixed);
+    snprintf(ylabel, sizeof ylabel, "%s; bars: ±1 SE", y_label[r->y_quantity]);
+    if (ns > 8) {
+        printf("  (%zu series: more than the 8 styles, no %s figure; finite_size.csv has them)\n", ns, stem);
+    } else if (ns && r->plots) {
+        gp_plot_spec spec = {.out_base = name, .title = r->paper ? NULL : title,
+                             .xlabel = "N^{-1/2} (N: number of particles)", .ylabel = ylabel};
+        char err[512] = "out of memory";
+        if (gp_plot_fits(&spec, s, ns, err, sizeof err) == GP_PLOT_OK) {
+            r->n_figures++;
+            printf("  %s.{png,svg,%scsv}  %s against N^-1/2, extrapolated to N -> infinity\n", stem,
+                   r->pdf ? "pdf," : "", qn);
+        } else {
+            r->n_failed++;
+            fprintf(stderr, "granpack report: %s\n", err);
+        }
+    }
+    gp_csv_free(&o);
+    free(d);
+    free(s);
+    free(t);
+}
+
+/* The end states v (x = N) split into series by the other axes, each
+ * fitted; r->size_fits, finite_size.csv and the N^-1/2 figure. */
+static int finite_size(gp_report *r, const entries *v)
+{
+    size_t *cls = malloc((v->n + 1) * sizeof *cls), *first = malloc((v->n + 1) * sizeof *first), nc = 0;
+    double *n = malloc((v->n + 1) * sizeof *n), *y = malloc((v->n + 1) * sizeof *y);
+    double *e = malloc((v->n + 1) * sizeof *e);
+    free(r->size_fits);
+    r->size_fits = calloc(v->n + 1, sizeof *r->size_fits);
+    r->n_size_fits = 0;
+    int rc = cls && first && n && y && e && r->size_fits ? 0 : -1;
+    for (size_t i = 0; rc == 0 && i < v->n; i++) { /* classes in the entries' (numeric) order */
+        size_t c = 0;
+        while (c < nc && !same_but_n(r, first[c], v->e[i].point))
+            c++;
+        if (c == nc)
+            first[nc++] = v->e[i].point;
+        cls[i] = c;
+    }
+    for (size_t c = 0; rc == 0 && c < nc; c++) {
+        gp_report_size_fit *s = &r->size_fits[c];
+        size_t m = 0;
+        s->point = first[c];
+        s->n_min = INFINITY;
+        s->n_max = -INFINITY;
+        for (size_t i = 0; i < v->n; i++)
+            if (cls[i] == c) {
+                n[m] = v->e[i].x;
+                y[m] = v->e[i].y;
+                e[m++] = gp_stats_se(&r->st->groups[v->e[i].group], r->y_quantity);
+                s->n_min = fmin(s->n_min, v->e[i].x);
+                s->n_max = fmax(s->n_max, v->e[i].x);
+            }
+        gp_fit_finite_size(n, y, e, m, &s->fit);
+        size_title(r, first, nc, first[c], s->series, sizeof s->series);
+    }
+    if (rc == 0) {
+        r->n_size_fits = nc;
+        write_size_table(r);
+        plot_sizes(r, v, cls);
+    }
+    free(cls);
+    free(first);
+    free(n);
+    free(y);
+    free(e);
+    return rc;
+}
+
+/* QUANTITY_vs_AXIS: the quantity's seed means against the axis, one series
+ * per value of the series axis, joined, spread sideways where they share an
+ * x; the bar's meaning in the title and the y label. */
+static int chosen_figure(gp_report *r)
+{
+    static char stem[128], what[256], xlabel[160], ylabel[200];
+    int x = r->x_axis, q = r->y_quantity, sa = r->series_axis;
+    const char *bar = r->bars_sd ? "one SD over seeds" : "one standard error of the mean, SD/√n";
+    snprintf(stem, sizeof stem, "%s_vs_%s", gp_stats_quantity[q], gp_axes[x].name);
+    snprintf(what, sizeof what, "%s against %s; bars: %s", y_what[q], gp_axes[x].table_head, bar);
+    axis_label(x, xlabel, sizeof xlabel);
+    snprintf(ylabel, sizeof ylabel, "%s; bars: ±1 %s", y_label[q], r->bars_sd ? "SD" : "SE");
+    const gp_report_kind kind = {
+        .stem = stem, .what = what, .xlabel = xlabel, .ylabel = ylabel, .logx = GP_REPORT_LOG_WIDE,
+        .figure_dims = sa >= 0 ? ALL_BUT(GP_DIM(x) | GP_DIM(sa)) : 0,
+        .series_dims = sa >= 0 ? GP_DIM(sa) : ALL_BUT(GP_DIM(x)), .fit_model = -1, .lines = 1, .dodge = 1,
+        .columns = cols_chosen};
+    entries v = {0};
+    int rc = versus_axis(r, &v);
+    if (rc == 0 && v.n == 0)
+        printf("  (no end state has %s: no %s figure)\n", gp_axes[x].name, stem);
+    else if (rc == 0)
+        gp_report_points(r, &kind, v.e, v.n);
+    int sizes = 0; /* distinct N: a line needs two */
+    for (size_t i = 1; i < v.n && !sizes; i++)
+        sizes = v.e[i].x != v.e[0].x;
+    if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES && !sizes)
+        printf("  (one N: no finite-size extrapolation)\n");
+    else if (rc == 0 && v.n && x == GP_AXIS_N_PARTICLES)
+        rc = finite_size(r, &v);
+    free(v.e);
+    return rc;
+}
+
 int gp_report_write(gp_report *r)
 {
     static const struct {
@@ -514,6 +863,8 @@ int gp_report_write(gp_report *r)
         }
         free(v.e);
     }
+    if (rc == 0 && !r->paper_only && r->x_axis >= 0)
+        rc = chosen_figure(r);
     if (rc != 0) {
         fprintf(stderr, "granpack report: out of memory\n");
         r->n_failed++;
