@@ -44,6 +44,10 @@ static void test_every_campaign_file_is_valid_for_schema_and_for_c(void **state)
     glob_t g;
     assert_int_equal(glob("campaigns/*.json", 0, NULL, &g), 0);
     assert_true(g.gl_pathc >= 2); /* demo plus the paper's figures */
+    /* and the reproduction campaigns (docs/reproduction.md) */
+    const size_t top = g.gl_pathc;
+    assert_int_equal(glob("campaigns/reproduce/*.json", GLOB_APPEND, NULL, &g), 0);
+    assert_true(g.gl_pathc >= top + 10);
     for (size_t i = 0; i < g.gl_pathc; i++) {
         char *out;
         if (schema_check("schemas/campaign.schema.json", g.gl_pathv[i], &out) != 0)
