@@ -208,6 +208,38 @@ static void assert_same_state(const gp_sim *s, const gp_sim *ref, int step)
     assert_memory_equal(s->virial, ref->virial, sizeof s->virial);
 }
 
+/* `count` copies of one compressing start: n spheres at random positions
+ * (phi 0.55) with random velocities, re-sorted at rebuilds, barostatted at
+ * 0.05 with drag 1, set up; sims[k] on threads[k]. */
+static void random_compressing_start(gp_sim *sims, int count, int n, unsigned long seed, const int *threads)
+{
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, seed);
+    const double side = cbrt(n * M_PI / 6.0 / 0.55);
+    for (int k = 0; k < count; k++) {
+        gp_test_sim_init(&sims[k], n, side, 0.5, 0.3, 0.02);
+        sims[k].keep_order = 0; /* re-sorted at rebuilds, as jobs are */
+        sims[k].threads = threads[k];
+    }
+    for (int i = 0; i < n; i++) {
+        const double v[9] = {side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
+                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
+                             0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
+        for (int k = 0; k < count; k++) {
+            gp_particles *p = &sims[k].p;
+            p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
+            p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
+        }
+    }
+    for (int k = 0; k < count; k++) {
+        sims[k].barostat_on = 1;
+        gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, n, &sims[k].box);
+        assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
+    }
+    gsl_rng_free(rng);
+}
+
 /* The threads' shares (the near list's parts) cut anew, at random block
  * boundaries, before every step of a compressing, re-sorting 5000-sphere
  * start on 2 and 3 threads: the same numbers as one thread at every step. */
@@ -215,31 +247,10 @@ static void test_moving_the_thread_shares_changes_no_number(void **state)
 {
     (void)state;
     enum { N = 5000, STEPS = 60 };
-    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-    gsl_rng_set(rng, 21);
-    const double side = cbrt(N * M_PI / 6.0 / 0.55);
     gp_sim sims[3];
-    for (int k = 0; k < 3; k++) {
-        gp_test_sim_init(&sims[k], N, side, 0.5, 0.3, 0.02);
-        sims[k].keep_order = 0; /* re-sorted at rebuilds, as jobs are */
-        sims[k].threads = k + 1;
-    }
-    for (int i = 0; i < N; i++) {
-        const double v[9] = {side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng),
-                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
-                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
-                             0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
-        for (int k = 0; k < 3; k++) {
-            gp_particles *p = &sims[k].p;
-            p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
-            p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
-        }
-    }
-    for (int k = 0; k < 3; k++) {
-        sims[k].barostat_on = 1;
-        gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, N, &sims[k].box);
-        assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
-    }
+    random_compressing_start(sims, 3, N, 21, (const int[]){1, 2, 3});
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 121);
     int cuts[STEPS], distinct = 0;
     for (int step = 0; step < STEPS; step++) {
         for (int k = 1; k < 3; k++) {
@@ -282,36 +293,13 @@ static void test_switching_the_thread_count_mid_run_changes_no_number(void **sta
 {
     (void)state;
     enum { N = 5000, STEPS = 60 };
-    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
-    gsl_rng_set(rng, 22);
-    const double side = cbrt(N * M_PI / 6.0 / 0.55);
     gp_sim sims[4];
     gp_governor governors[3];
-    for (int k = 0; k < 4; k++) {
-        gp_test_sim_init(&sims[k], N, side, 0.5, 0.3, 0.02);
-        sims[k].keep_order = 0;
-        sims[k].threads = k < 3 ? k + 1 : 2;
-    }
+    random_compressing_start(sims, 4, N, 22, (const int[]){1, 2, 3, 2});
     gp_governor_init_alternate(&governors[1], 2, 3);
     gp_governor_init_alternate(&governors[2], 3, 5);
     sims[1].governor = &governors[1];
     sims[2].governor = &governors[2];
-    for (int i = 0; i < N; i++) {
-        const double v[9] = {side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng), side * gsl_rng_uniform(rng),
-                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.1 * (gsl_rng_uniform(rng) - 0.5),
-                             0.1 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5),
-                             0.2 * (gsl_rng_uniform(rng) - 0.5), 0.2 * (gsl_rng_uniform(rng) - 0.5)};
-        for (int k = 0; k < 4; k++) {
-            gp_particles *p = &sims[k].p;
-            p->x[i] = v[0], p->y[i] = v[1], p->z[i] = v[2], p->vx[i] = v[3], p->vy[i] = v[4];
-            p->vz[i] = v[5], p->wx[i] = v[6], p->wy[i] = v[7], p->wz[i] = v[8];
-        }
-    }
-    for (int k = 0; k < 4; k++) {
-        sims[k].barostat_on = 1;
-        gp_barostat_init(&sims[k].baro, GP_STRESS_TRI, 0.05, 1.0, 1.0, 0.02, N, &sims[k].box);
-        assert_int_equal(gp_sim_setup(&sims[k]), GP_SIM_OK);
-    }
     int seen[4][4] = {{0}}, layouts = 0;
     for (int step = 0; step < STEPS; step++) {
         sims[3].threads = step / 4 % 2 ? 1 : 2;
@@ -337,7 +325,6 @@ static void test_switching_the_thread_count_mid_run_changes_no_number(void **sta
     assert_true(sims[0].rebuilds >= 2);
     for (int k = 0; k < 4; k++)
         gp_sim_free(&sims[k]);
-    gsl_rng_free(rng);
 }
 
 int main(void)

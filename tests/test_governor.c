@@ -17,8 +17,10 @@
 
 /* A machine on which a step takes one_thread seconds on one thread and
  * many seconds on the governor's threads: runs the governor from clock time
- * *now for `seconds`, and returns the fraction of those steps on one thread. */
-static double run_for(gp_governor *g, double *now, double seconds, double one_thread, double many)
+ * *now for `seconds`, and returns the fraction of those steps on one thread
+ * (*n_steps, when not NULL, gets their number). */
+static double run_for_steps(gp_governor *g, double *now, double seconds, double one_thread, double many,
+                            long *n_steps)
 {
     long steps = 0, on_one = 0;
     const double end = *now + seconds;
@@ -29,7 +31,14 @@ static double run_for(gp_governor *g, double *now, double seconds, double one_th
         steps++;
         on_one += t == 1;
     }
+    if (n_steps)
+        *n_steps = steps;
     return (double)on_one / (double)steps;
+}
+
+static double run_for(gp_governor *g, double *now, double seconds, double one_thread, double many)
+{
+    return run_for_steps(g, now, seconds, one_thread, many, NULL);
 }
 
 /* A quiet machine: two threads 1.8x as fast.  The run stays on them; it
@@ -78,13 +87,8 @@ static void test_a_loaded_run_costs_little_more_than_one_thread(void **state)
     gp_governor g;
     double now = 0.0;
     gp_governor_init(&g, 2, now);
-    long steps = 0;
-    while (now < 30.0) {
-        int t = gp_governor_step_begin(&g, now);
-        now += t == 1 ? 1e-3 : 4e-3;
-        gp_governor_step_end(&g, now);
-        steps++;
-    }
+    long steps;
+    run_for_steps(&g, &now, 30.0, 1e-3, 4e-3, &steps);
     double one_thread_time = (double)steps * 1e-3;
     printf("  loaded, 30 s: %.3f of the one-thread time\n", now / one_thread_time);
     assert_true(now / one_thread_time < 1.05);

@@ -16,6 +16,27 @@
 #include <unistd.h>
 
 
+/* Steps st (?1 = campaign or 0, ?2 = job id or 0) once for the campaign, or
+ * once per listed id, adding the rows it changed to *changed (when not
+ * NULL).  0, or -1 (the error said, st finalized). */
+static int step_per_id(gp_store *s, sqlite3_stmt *st, long long campaign, const long long *ids, size_t n_ids,
+                       const char *what, long long *changed)
+{
+    for (size_t i = 0; i < (n_ids ? n_ids : 1); i++) {
+        sqlite3_reset(st);
+        sqlite3_bind_int64(st, 1, campaign);
+        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
+        if (sqlite3_step(st) != SQLITE_DONE) {
+            dberr(s, what);
+            sqlite3_finalize(st);
+            return -1;
+        }
+        if (changed)
+            *changed += sqlite3_changes(s->db);
+    }
+    return 0;
+}
+
 /* Runs `sql` (?1 = campaign or 0, ?2 = job id or 0) once for the campaign,
  * or once per listed id, then `then` (?1 = now; NULL: nothing), all in
  * one transaction, so that a crash or an error leaves both undone; sums the
@@ -29,18 +50,8 @@ static int update_jobs(gp_store *s, const char *sql, const char *then, long long
     sqlite3_stmt *st = prep(s, sql);
     if (!st)
         goto fail;
-    size_t rounds = n_ids ? n_ids : 1;
-    for (size_t i = 0; i < rounds; i++) {
-        sqlite3_reset(st);
-        sqlite3_bind_int64(st, 1, campaign);
-        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
-        if (sqlite3_step(st) != SQLITE_DONE) {
-            dberr(s, "update jobs");
-            sqlite3_finalize(st);
-            goto fail;
-        }
-        *changed += sqlite3_changes(s->db);
-    }
+    if (step_per_id(s, st, campaign, ids, n_ids, "update jobs", changed) != 0)
+        goto fail;
     sqlite3_finalize(st);
     if (then) {
         st = prep(s, then);
@@ -171,16 +182,8 @@ int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, s
                                " AND (?1 = 0 OR campaign = ?1) AND (?2 = 0 OR id = ?2)");
     if (!st)
         goto fail;
-    for (size_t i = 0; i < (n_ids ? n_ids : 1); i++) {
-        sqlite3_reset(st);
-        sqlite3_bind_int64(st, 1, campaign);
-        sqlite3_bind_int64(st, 2, n_ids ? ids[i] : 0);
-        if (sqlite3_step(st) != SQLITE_DONE) {
-            dberr(s, "requeue done jobs");
-            sqlite3_finalize(st);
-            goto fail;
-        }
-    }
+    if (step_per_id(s, st, campaign, ids, n_ids, "requeue done jobs", NULL) != 0)
+        goto fail;
     sqlite3_finalize(st);
     if (requeue_done(s, "rerun", changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
         goto fail;
