@@ -34,9 +34,11 @@ void gp_governor_init(gp_governor *g, int threads, double now)
 {
     *g = (gp_governor){.mode = GP_GOVERN_ADAPT, .max = threads, .now = threads, .best = threads,
                        .window = GP_GOVERNOR_WINDOW, .interval = GP_GOVERNOR_FIRST_INTERVAL};
-    /* The first try at once after the first window: a run started on a
-     * loaded machine leaves its threads within a fraction of a second. */
-    g->next_probe = now;
+    /* The first try after GP_GOVERNOR_FIRST_INTERVAL: a run shorter than
+     * that (a benchmark's) never tries, and costs nothing on a quiet machine;
+     * one started on a loaded machine leaves its threads within a second and
+     * a window (its waits are bounded: granpack_solve.c). */
+    g->next_probe = now + GP_GOVERNOR_FIRST_INTERVAL;
 }
 
 void gp_governor_init_alternate(gp_governor *g, int threads, long period)

@@ -8,9 +8,9 @@
  * slower than one.  The governor times the steps (their own time only, not
  * the output between them) in windows of GP_GOVERNOR_WINDOW seconds, runs the
  * faster of its two candidates, one thread and all of the run's, and now and
- * then tries the other for a short window (GP_GOVERNOR_PROBE): first right
- * after the first window, then GP_GOVERNOR_FIRST_INTERVAL seconds later, at
- * intervals doubling up to GP_GOVERNOR_MAX_INTERVAL while it keeps losing,
+ * then tries the other for a short window (GP_GOVERNOR_PROBE): first after
+ * GP_GOVERNOR_FIRST_INTERVAL seconds, then at intervals doubling from there
+ * up to GP_GOVERNOR_MAX_INTERVAL while it keeps losing,
  * and from the first interval again when it wins.  Each try is compared with
  * the window just before it, so the physics (the step's cost grows as a
  * packing densifies) is the same in both.  A change costs no rebuild: the

@@ -56,7 +56,7 @@ static void test_threads_that_pay_are_kept(void **state)
     assert_int_equal(g.best, 2);
     assert_true(on_one < 0.01);
     assert_true(g.interval == GP_GOVERNOR_MAX_INTERVAL);
-    /* Tries at 0.2 s, then 1, 2, 4, 8, 16 s apart: about 7 in a minute, each
+    /* Tries at 1 s, then 2, 4, 8, 16, 16 s apart: about 6 in a minute, each
      * two changes. */
     assert_true(g.changes >= 8 && g.changes <= 16);
 }
@@ -70,7 +70,7 @@ static void test_threads_that_hurt_are_dropped(void **state)
     gp_governor g;
     double now = 0.0;
     gp_governor_init(&g, 2, now);
-    run_for(&g, &now, 0.3, 1e-3, 4e-3);
+    run_for(&g, &now, 1.3, 1e-3, 4e-3);
     assert_int_equal(g.best, 1);
     assert_int_equal(gp_governor_step_begin(&g, now), 1);
     double on_one = run_for(&g, &now, 60.0, 1e-3, 4e-3);
