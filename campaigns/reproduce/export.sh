@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# campaigns/reproduce/export.sh DB [OUT]: what the reproduction campaigns of
+# database DB have computed, as files a later session or a reader rebuilds
+# the tables from (docs/reproduction.md, section 5).  For every campaign of
+# DB that has a done job, OUT/NAME/ (default docs/reproduction/data/) gets
+#   points.csv   granpack export: per point and state, n, mean, SD and SE
+#   jobs.csv     granpack export --per-job: one row per job and state
+#   status.txt   granpack status of the campaign, and the solver revisions
+#                that made its results (from the results view)
+# Partial campaigns are exported too: n in points.csv says how many seeds
+# are in each mean.  Uses the granpack next to this checkout's build
+# (GRANPACK, default build/granpack).  Reads DB only.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+db=${1:?usage: campaigns/reproduce/export.sh DB [OUT]}
+out=${2:-docs/reproduction/data}
+gp=${GRANPACK:-build/granpack}
+[ -r "$db" ] || { echo "export.sh: $db: no such database" >&2; exit 2; }
+names=$(sqlite3 -readonly "$db" "SELECT DISTINCT c.name FROM campaigns c JOIN jobs j ON j.campaign = c.id
+                                 WHERE j.state = 'done' ORDER BY c.id")
+[ -n "$names" ] || { echo "export.sh: $db: no done job yet"; exit 0; }
+for name in $names; do
+    dir=$out/$name
+    mkdir -p "$dir"
+    "$gp" --db "$db" export --campaign "$name" --allow-mixed -o "$dir/points.csv"
+    "$gp" --db "$db" export --campaign "$name" --per-job -o "$dir/jobs.csv"
+    {
+        "$gp" --db "$db" status --campaign "$name"
+        echo
+        echo "solver revisions of the done jobs:"
+        sqlite3 -readonly "$db" "SELECT DISTINCT a.solver_revision FROM attempts a JOIN jobs j ON j.id = a.job
+                                 JOIN campaigns c ON c.id = j.campaign
+                                 WHERE c.name = '$name' AND j.state = 'done' AND a.outcome = 'done'"
+        echo "exported $(date -u +%Y-%m-%dT%H:%MZ)"
+    } > "$dir/status.txt"
+    echo "$dir: $(($(wc -l < "$dir/jobs.csv") - 1)) job rows"
+done
