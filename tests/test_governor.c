@@ -122,7 +122,7 @@ static void test_a_marginal_gain_is_not_worth_threads(void **state)
     gp_governor g;
     double now = 0.0;
     gp_governor_init(&g, 2, now);
-    run_for(&g, &now, 1.0, 1.03e-3, 1e-3);
+    run_for(&g, &now, 1.5, 1.03e-3, 1e-3); /* past the first try at 1 s */
     assert_int_equal(g.best, 1);
 }
 
