@@ -571,6 +571,7 @@ static void test_layout_table_lists_the_folders(void **state)
         }
     }
     free(out);
+    free(listed.v); /* (its strings are the sched_keep list's) */
     assert_int_equal(pos.errors, 0);
 }
 

@@ -2,6 +2,7 @@
  * (build/tests/tools/fake_solve): kill -9 at random moments loses nothing,
  * two runners never run one job at once, crashes and hangs fail the job
  * without blocking the rest, signals checkpoint and requeue. */
+#include <glob.h>
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -102,6 +103,19 @@ static void test_kill9_resume_loses_no_job(void **state)
             break;
         char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
         pid_t pid = sched_spawn(argv, env, runlog);
+        if (round == 0) {
+            /* The first kill comes once a solver has checkpointed, so that at
+             * least one resume is certain (a slow build, the sanitized one,
+             * can take the whole random delay to start its first solver). */
+            char *pattern = sched_fmt("%s.d/*.ckpt", db);
+            glob_t g = {0};
+            for (int k = 0; k < 1000 && glob(pattern, 0, NULL, &g) != 0; k++) {
+                globfree(&g);
+                sched_sleep(0.01);
+            }
+            globfree(&g);
+            free(pattern);
+        }
         sched_sleep(0.05 + 0.45 * rand() / (double)RAND_MAX);
         /* alternately the whole process group, or the runner alone (its solvers must die too) */
         if (round % 2 == 0)
