@@ -5,6 +5,9 @@
 # DB that has a done job, OUT/NAME/ (default docs/reproduction/data/) gets
 #   points.csv   granpack export: per point and state, n, mean, SD and SE
 #   jobs.csv     granpack export --per-job: one row per job and state
+#   states.csv   what export leaves out, per job and state (states.py): the
+#                pressure tensor, the cell, t_jam, the stage's time and steps,
+#                a held stage's first jamming, the force-ratio histogram
 #   status.txt   granpack status of the campaign, and the solver revisions
 #                that made its results (from the results view)
 # Partial campaigns are exported too: n in points.csv says how many seeds
@@ -24,6 +27,7 @@ for name in $names; do
     mkdir -p "$dir"
     "$gp" --db "$db" export --campaign "$name" --allow-mixed -o "$dir/points.csv"
     "$gp" --db "$db" export --campaign "$name" --per-job -o "$dir/jobs.csv"
+    python3 campaigns/reproduce/states.py "$db" "$name" "$dir/states.csv"
     {
         "$gp" --db "$db" status --campaign "$name"
         echo
