@@ -8,6 +8,8 @@
 #   states.csv   what export leaves out, per job and state (states.py): the
 #                pressure tensor, the cell, t_jam, the stage's time and steps,
 #                a held stage's first jamming, the force-ratio histogram
+#   approach.csv the approach to P_a of each method I job with a time series
+#                (fluctuations.py); left out when there is none
 #   status.txt   granpack status of the campaign, and the solver revisions
 #                that made its results (from the results view)
 # Partial campaigns are exported too: n in points.csv says how many seeds
@@ -28,6 +30,8 @@ for name in $names; do
     "$gp" --db "$db" export --campaign "$name" --allow-mixed -o "$dir/points.csv"
     "$gp" --db "$db" export --campaign "$name" --per-job -o "$dir/jobs.csv"
     python3 campaigns/reproduce/states.py "$db" "$name" "$dir/states.csv"
+    GRANPACK=$gp python3 campaigns/reproduce/fluctuations.py "$db" "$name" "$dir/approach.csv"
+    [ "$(wc -l < "$dir/approach.csv")" -gt 1 ] || rm -f "$dir/approach.csv"
     {
         "$gp" --db "$db" status --campaign "$name"
         echo
