@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -412,6 +413,24 @@ double gp_util_monotonic(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int gp_util_parse_id(const char *s, long long *id)
+{
+    long long v = 0;
+    size_t n = 0;
+    for (; s[n]; n++) {
+        if (s[n] < '0' || s[n] > '9')
+            return -1;
+        int d = s[n] - '0';
+        if (v > (LLONG_MAX - d) / 10)
+            return -1; /* past LLONG_MAX: strtoll would saturate, and match the last id */
+        v = v * 10 + d;
+    }
+    if (n == 0 || v == 0)
+        return -1;
+    *id = v;
+    return 0;
 }
 
 int gp_util_printable(const char *s)

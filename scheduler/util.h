@@ -63,6 +63,13 @@ void gp_util_vline(FILE *f, const char *fmt, va_list ap);
  * prints. */
 void gp_util_redact_url(const char *url, char *out, size_t len);
 
+/* An id as a user writes it on a command line (a job's, a campaign's): 1
+ * to 19 decimal digits and nothing else (no sign, space, exponent or
+ * suffix: "1e0", "1st-try", " 1" and "+1" are no ids), of a value from 1
+ * to LLONG_MAX.  Returns 0 with *id set, or -1 (*id untouched).  The one
+ * parser of ids: every command's selectors go through it. */
+int gp_util_parse_id(const char *s, long long *id);
+
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);
 

@@ -4,6 +4,7 @@
 #include "util.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -74,6 +75,14 @@ int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id
         gp_cli_error(cmd, "%s", gp_store_errmsg(s));
         return GP_EXIT_USAGE;
     }
+    return 0;
+}
+
+int gp_cli_job_id(const char *cmd, const char *arg, long long *id)
+{
+    if (gp_util_parse_id(arg, id) != 0)
+        return gp_cli_usage(cmd, "\"%s\" is not a job id (a whole number from 1 to %lld, in digits)",
+                            arg, LLONG_MAX);
     return 0;
 }
 
@@ -196,11 +205,9 @@ int gp_cli_job_command(const gp_cli_job_action *a, const char *db, const char *c
     if (!ids)
         return GP_EXIT_FAIL;
     for (size_t i = 0; i < n_args; i++) {
-        char *end;
-        ids[i] = strtoll(args[i], &end, 10);
-        if (!*args[i] || *end || ids[i] <= 0) {
+        if (gp_cli_job_id(a->cmd, args[i], &ids[i]) != 0) {
             free(ids);
-            return gp_cli_usage(a->cmd, "\"%s\" is not a job id", args[i]);
+            return GP_EXIT_USAGE;
         }
     }
     gp_store *s;

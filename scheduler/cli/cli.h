@@ -70,9 +70,14 @@ int gp_cli_usage(const char *cmd, const char *fmt, ...) __attribute__((format(pr
 /* Opens the store, printing the error; returns 0 or GP_EXIT_FAIL. */
 int gp_cli_open(const char *cmd, const char *db, int flags, gp_store **s);
 
-/* Resolves --campaign (NULL: all, id 0).  Returns 0, or prints and returns
- * GP_EXIT_USAGE for an unknown campaign. */
+/* Resolves --campaign (NULL: all, id 0): a campaign's name exactly, else an
+ * id in digits only (gp_store_find_campaign).  Returns 0, or prints and
+ * returns GP_EXIT_USAGE for a campaign that matches nothing. */
 int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id);
+
+/* A job id argument (gp_util_parse_id: digits only, 1 to LLONG_MAX) into
+ * *id.  Returns 0, or prints a usage error and returns GP_EXIT_USAGE. */
+int gp_cli_job_id(const char *cmd, const char *arg, long long *id);
 
 /* gp_cli_open (with flags: GP_STORE_READONLY for a command that only
  * reads), then gp_cli_campaign: 0 with the store open, or the exit status

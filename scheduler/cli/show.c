@@ -268,14 +268,12 @@ static int show_campaign(const char *path, const char *name)
 
 /* --where LIST into the jobs of campaign `campaign`: 0 with *id the one job,
  * else an exit status after its message. */
-static int find_where(gp_store *s, const char *path, const char *campaign, const char *where, long long *id)
+static int find_where(gp_store *s, const char *campaign, const char *where, long long *id)
 {
     long long cid, *ids;
     size_t found;
-    if (gp_store_find_campaign(s, campaign, &cid) != 0) {
-        gp_cli_error("show", "%s: no campaign \"%s\"", path, campaign);
+    if (gp_cli_campaign("show", s, campaign, &cid) != 0)
         return GP_EXIT_USAGE;
-    }
     int rc = gp_cli_where("show", s, cid, where, &ids, &found);
     if (rc != 0)
         return rc;
@@ -320,17 +318,15 @@ int gp_cmd_show(int argc, char **argv)
         return gp_cli_usage("show", "which job? give its id");
     long long id = 0;
     if (arg) {
-        char *end;
-        id = strtoll(arg, &end, 10);
-        if (!*arg || *end || id < 1 || arg[0] == '+' || arg[0] == ' ')
-            return gp_cli_usage("show", "a job id is a whole number from 1, not \"%s\"", arg);
+        if (gp_cli_job_id("show", arg, &id) != 0)
+            return GP_EXIT_USAGE;
     }
     gp_store *s;
     const char *path = gp_cli_db_path(db);
     rc = gp_cli_open("show", path, GP_STORE_READONLY, &s);
     if (rc != 0)
         return rc;
-    if (where && (rc = find_where(s, path, campaign, where, &id)) != 0) {
+    if (where && (rc = find_where(s, campaign, where, &id)) != 0) {
         gp_store_close(s);
         return rc;
     }

@@ -99,7 +99,8 @@ int gp_store_each_method_steps(gp_store *s, int (*fn)(const char *method, long l
  * Returns 0, or -1 when there is no such job. */
 int gp_store_job_json(gp_store *s, long long job, char **json);
 
-/* Finds a campaign by id ("3") or name.  Returns 0, or -1 when unknown. */
+/* Finds a campaign by its name exactly, else by an id written as digits
+ * only ("3": gp_util_parse_id).  Returns 0, or -1 when unknown. */
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
 
 typedef struct {

@@ -377,20 +377,27 @@ int gp_store_job_json(gp_store *s, long long job, char **json)
 
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id)
 {
-    sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1 OR"
-                               " (?1 GLOB '[0-9]*' AND id = CAST(?1 AS INTEGER))"
+    /* A name exactly, else an id written as digits only: "1st-try" or
+     * "1e0" is no id (SQLite's CAST read both as 1, and "1 OR 1=1" too). */
+    long long want = 0; /* no campaign has id 0 */
+    int is_id = gp_util_parse_id(id_or_name, &want) == 0;
+    sqlite3_stmt *st = prep(s, "SELECT id FROM campaigns WHERE name = ?1 OR id = ?2"
                                " ORDER BY name = ?1 DESC LIMIT 1");
     if (!st)
         return -1;
     sqlite3_bind_text(st, 1, id_or_name, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 2, want);
     int rc = sqlite3_step(st);
     if (rc == SQLITE_ROW)
         *id = sqlite3_column_int64(st, 0);
     sqlite3_finalize(st);
     if (rc == SQLITE_ROW)
         return 0;
-    if (rc == SQLITE_DONE)
+    if (rc == SQLITE_DONE && is_id)
         return seterr(s, "%s: no campaign with id or name \"%s\" (see granpack status)", s->path,
                       id_or_name);
+    if (rc == SQLITE_DONE)
+        return seterr(s, "%s: no campaign named \"%s\" (an id is digits only; see granpack status)",
+                      s->path, id_or_name);
     return dberr(s, "find campaign");
 }
