@@ -22,13 +22,22 @@ typedef struct {
  * and index and contacts whole numbers that fit (index an int, contacts at
  * most 2^53).  Returns 0 with *r filled (free with gp_result_free), or -1
  * with one line in err saying what is wrong.  A result with status "error"
- * parses successfully (ok = 0, no states required). */
+ * parses successfully (ok = 0, no states required, nothing checked).
+ *
+ * A well-formed "ok" result whose numbers are outside their physical ranges
+ * (phi in (0, 0.75), z and z_all >= 0, rattler_fraction and f_slide in
+ * [0, 1], pressures > 0, t_jam >= 0) is not believed: 1, with the first
+ * such number named in err, *r empty.  The caller keeps such a result for
+ * inspection and never aggregates it; a -1 one is not worth keeping. */
 int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen);
 
-/* As gp_result_parse, and refuses a result with more states than its job
- * (the canonical job JSON the scheduler gave the solver) can produce: I 1,
- * II 2, III cycles, IV steps + 1, V 1 + phi / dphi (phi of state 0: each
- * volume step lowers phi by dphi, and the solver stops before 0). */
+/* As gp_result_parse, checked against the job sent to the solver (the job
+ * file's text).  -1 also for a result with more states than the job can
+ * produce (gp_job_max_states: I 1, II 2, III cycles, IV steps + 1, V 1 +
+ * ceil(1 / dphi)) or a job that does not parse; 1 also when its states are
+ * not the protocol's in order (labels and indices of solver/protocol.c;
+ * every state of I-IV, at least one of V), or its echoed $.job, through the
+ * solver's parser and echo, is not the job sent byte for byte. */
 int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
                             size_t errlen);
 

@@ -300,6 +300,27 @@ static void test_result_numbers_out_of_range_are_refused(void **state)
     }
 }
 
+/* A result of n states labelled as `job`'s protocol labels them (fmt with
+ * the index, indices from `first`), its job echoed. */
+static char *shaped_result(const char *job, size_t n, const char *fmt, size_t first)
+{
+    char *t = result_text(n, n, ""), *at;
+    for (size_t i = 0; i < n; i++) {
+        char from[64], to[64];
+        snprintf(from, sizeof from, "\"label\": \"s\", \"index\": %zu,", i);
+        snprintf(to, sizeof to, fmt, i + first);
+        at = strstr(t, from);
+        assert_non_null(at);
+        char *next = sched_fmt("%.*s\"label\": \"%s\", \"index\": %zu,%s", (int)(at - t), t, to, i + first,
+                               at + strlen(from));
+        free(t);
+        t = next;
+    }
+    char *whole = sched_fmt("{\"job\": %s, %s", job, t + 1);
+    free(t);
+    return whole;
+}
+
 static void test_result_with_more_states_than_its_job_is_refused(void **state)
 {
     (void)state;
@@ -309,26 +330,34 @@ static void test_result_with_more_states_than_its_job_is_refused(void **state)
     assert_string_equal(err, "result: $.states: 2 states, more than a method I job of this "
                              "protocol can produce (1)");
     free(t);
-    t = result_text(1, 1, "");
+    t = shaped_result(method_i_job, 1, "final", 0);
     assert_int_equal(gp_result_parse_for_job(t, method_i_job, &r, err, sizeof err), 0);
     gp_result_free(&r);
     free(t);
     /* method III: cycles states; IV: steps + 1; V: step 0 and at most
      * ceil(1 / dphi) volume steps (gp_job_max_states) */
-    t = result_text(6, 6, "");
     const char *iii5 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 5}");
     const char *iii6 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 6}");
     const char *iv5 = JOB_WITH("{\"method\": \"IV\", \"p_initial\": 0.1, \"pressure\": 0.001, \"steps\": 5}");
     const char *v4 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.25}");
     const char *v5 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.2}");
+    t = shaped_result(iii5, 6, "cycle %zu", 1);
     assert_int_equal(gp_result_parse_for_job(t, iii5, &r, err, sizeof err), -1);
+    free(t);
+    t = shaped_result(iii6, 6, "cycle %zu", 1);
     assert_int_equal(gp_result_parse_for_job(t, iii6, &r, err, sizeof err), 0);
     gp_result_free(&r);
+    free(t);
+    t = shaped_result(iv5, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, iv5, &r, err, sizeof err), 0);
     gp_result_free(&r);
+    free(t);
+    t = shaped_result(v4, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, v4, &r, err, sizeof err), -1); /* 1 + 4 */
     assert_string_equal(err, "result: $.states: 6 states, more than a method V job of this protocol can "
                              "produce (5)");
+    free(t);
+    t = shaped_result(v5, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, v5, &r, err, sizeof err), 0); /* 1 + 5 */
     gp_result_free(&r);
     /* a job that does not parse bounds nothing: refused */

@@ -237,10 +237,15 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
     if (!text && !missing)
         snprintf(perr, sizeof perr, "the result file cannot be read: %s", why);
     gp_result res = {0};
-    char *job_json = NULL;
-    if (text && gp_store_job_json(r->store, s->job, &job_json) != 0)
+    /* Checked against the job file the solver was given (the stored job
+     * plus its output paths), else, when it is gone, the stored job. */
+    char *job_json = text ? gp_util_read_file(slot_file(s, ".job.json", path, sizeof path), GP_LIMIT_JOB_BYTES,
+                                              NULL, NULL, 0)
+                          : NULL;
+    if (text && !job_json && gp_store_job_json(r->store, s->job, &job_json) != 0)
         snprintf(perr, sizeof perr, "%s", gp_store_errmsg(r->store));
-    int parsed = job_json && gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) == 0;
+    int checked = job_json ? gp_result_parse_for_job(text, job_json, &res, perr, sizeof perr) : -1;
+    int parsed = checked == 0;
     free(job_json);
     if (parsed && res.revision[0])
         a.solver_revision = res.revision; /* what made this result */
@@ -261,7 +266,9 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
     }
     if (error[0])
         a.error = error;
-    a.result = parsed ? text : NULL; /* a result that is refused is not kept */
+    /* A malformed result is not kept; one that is not believed (checked ==
+     * 1) is, in the failed attempt, for inspection: never aggregated. */
+    a.result = checked >= 0 ? text : NULL;
 
     gp_job_state next = GP_JOB_QUEUED;
     int rc = gp_store_finish(r->store, s->job, &r->self, &a, &next);
