@@ -23,6 +23,7 @@
 #include "gp_limits.h"
 #include "outputs.h"
 #include "run/backend.h"
+#include "run/preflight.h"
 #include "run/progress.h"
 #include "run/runner.h"
 #include "run/slurm.h"
@@ -358,6 +359,11 @@ static int setup(gp_runner *r, const run_options *o)
     }
     if (rc == 0 && outputs_dir(db, r->outputs, sizeof r->outputs) != 0) {
         gp_cli_error("run", "outputs directory %s.outputs: %s", db, strerror(errno));
+        rc = GP_EXIT_FAIL;
+    }
+    char env[1024];
+    if (rc == 0 && gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0) {
+        gp_cli_error("run", "%s: no job was started, none is charged (fix it, then granpack run again)", env);
         rc = GP_EXIT_FAIL;
     }
     if (rc == 0 && !o->slurm)

@@ -17,6 +17,7 @@
 #include "result.h"
 #include "run/notify.h"
 #include "run/outcome.h"
+#include "run/preflight.h"
 #include "util.h"
 #include "campaign.h"
 #include "governor.h"
@@ -208,6 +209,15 @@ static long long checkpoint_steps(const slot *s)
     return steps;
 }
 
+/* Stops the run for a fault of its environment (preflight.h): says so once;
+ * no job is claimed after it, the ones running finish. */
+static void environment_fault(gp_runner *r, const char *why)
+{
+    if (!r->fatal)
+        say(r, "%s: stopping; no job is charged for it (fix it, then granpack run again)", why);
+    r->fatal = 1;
+}
+
 /* Records an ended task: reads what gp_run_outcome needs (the result file,
  * the checkpoint's steps), stores the attempt and says what became of the
  * job.  Returns 0, or -1 on a database error. */
@@ -233,6 +243,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
     char why[256];
     char *text = gp_util_read_file(slot_file(s, ".result.json", path, sizeof path),
                                    GP_LIMIT_RESULT_BYTES, NULL, why, sizeof why);
+    int errno_of_read = text ? 0 : errno;
     int missing = !text && errno == ENOENT;
     if (!text && !missing)
         snprintf(perr, sizeof perr, "the result file cannot be read: %s", why);
@@ -254,6 +265,23 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
                            : res.ok ? GP_RUN_RESULT_OK : GP_RUN_RESULT_ERROR,
                            parsed ? res.error : perr};
     a.outcome = gp_run_outcome(e, &s->b, a.checkpoint_steps, &found, error, sizeof error);
+    /* The environment's fault, not the job's: the result file could not be
+     * read for it, or the machine fails the preflight now (a disk that
+     * filled up during the job, say).  The job goes back uncharged, and the
+     * run starts no other. */
+    char env[1024] = "";
+    /* (EFBIG from the reader is its "too large", not a ulimit: refused.) */
+    if (a.outcome == GP_OUTCOME_FAILED && !text && !missing && errno_of_read != EFBIG &&
+        gp_preflight_environment_errno(errno_of_read))
+        snprintf(env, sizeof env, "%s", perr);
+    if (a.outcome == GP_OUTCOME_FAILED &&
+        (env[0] || gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0)) {
+        a.outcome = GP_OUTCOME_REQUEUE;
+        environment_fault(r, env);
+        char said[768];
+        snprintf(said, sizeof said, "%s", error);
+        snprintf(error, sizeof error, "environment fault, not charged: %s (the attempt: %s)", env, said);
+    }
     if (a.outcome == GP_OUTCOME_DONE) {
         a.states = res.states;
         a.n_states = res.n_states;
@@ -293,8 +321,8 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
                      " %lld; continued (%.0f of its %g s used)", s->b.task_limit, a.checkpoint_steps,
                      s->b.wall_before + e->wall_seconds, s->b.job_limit);
         } else if (a.outcome == GP_OUTCOME_REQUEUE) {
-            snprintf(what, sizeof what, e->not_submitted ? "not submitted; requeued"
-                     : "checkpointed and requeued");
+            snprintf(what, sizeof what, "%s", env[0] ? "requeued, not charged: the environment failed it"
+                     : e->not_submitted ? "not submitted; requeued" : "checkpointed and requeued");
         } else {
             r->failed_here++;
             snprintf(what, sizeof what, "failed: %s%s", error,
@@ -383,11 +411,21 @@ static int start_one(gp_runner *r, gp_claim *c)
         unlink(slot_file(s, ".ckpt.progress", progress, sizeof progress));
         event_line(r, s, "its output files are gone: it starts afresh, not from its checkpoint");
     }
-    if (job_text && gp_util_write_atomic(t.job_path, job_text, strlen(job_text)) != 0)
+    int env_errno = 0;
+    if (job_text && gp_util_write_atomic(t.job_path, job_text, strlen(job_text)) != 0) {
+        env_errno = gp_preflight_environment_errno(errno);
         snprintf(err, sizeof err, "cannot write %s: %s", t.job_path, strerror(errno));
+    }
     free(job_text);
     if (!err[0] && gp_backend_start(r->be, &t, err, sizeof err) == 0)
         return 0;
+    /* A start the machine failed (the job file unwritable, no process or
+     * descriptor to be had) is not the job's: back to the queue uncharged. */
+    char env[1024] = "";
+    if (failed == GP_OUTCOME_FAILED && (env_errno || gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0)) {
+        environment_fault(r, env[0] ? env : err);
+        failed = GP_OUTCOME_REQUEUE;
+    }
     /* Could not start: an attempt that failed, so it cannot loop forever. */
     gp_attempt a = {.outcome = failed, .started = s->started,
                     .finished = gp_util_now(), .exit_code = -1, .error = err,
@@ -443,6 +481,11 @@ static int fill(gp_runner *r)
         /* With run --threads, every job takes that many (auto: at least one). */
         if (r->threads_override > 0 && fit && r->threads_override > fit)
             break;
+        char env[1024];
+        if (gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0) {
+            environment_fault(r, env);
+            break;
+        }
         gp_claim c;
         int rc = gp_store_claim(r->store, r->campaign, &r->self, gp_util_now(), r->lease,
                                 r->threads_override >= 0 ? 0 : fit, &c);
@@ -551,6 +594,9 @@ int gp_runner_signals(void)
     sigaction(SIGHUP, &sa, NULL);
     sigaction(SIGCHLD, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
+    /* Past a `ulimit -f`, a write fails with EFBIG, which is said and is
+     * the environment's fault (preflight.h), instead of killing the runner. */
+    signal(SIGXFSZ, SIG_IGN);
     return 0;
 }
 
