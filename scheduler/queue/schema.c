@@ -140,10 +140,50 @@ static int user_version(gp_store *s, int *v)
     return rc == SQLITE_ROW ? 0 : dberr(s, "read schema version");
 }
 
+/* PRAGMA application_id of a granpack database ("GPAK"), set when its
+ * schema is made or migrated. */
+#define GP_STORE_APPLICATION_ID 0x4750414b
+
+static int pragma_int(gp_store *s, const char *sql, long long *v)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    int rc = sqlite3_step(st);
+    *v = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "read the database header");
+}
+
+/* Whether the open file is granpack's, at schema version v: its
+ * application_id is granpack's, or 0 with a version of an older granpack,
+ * or it is empty (no table: a new database, for a writer only).  A version
+ * outside 0..GP_STORE_SCHEMA_VERSION is no version granpack knows (the
+ * migrations are indexed by it).  Returns 0, or -1 with the error set. */
+static int check_identity(gp_store *s, int v, int writing)
+{
+    long long app = 0, tables = 0;
+    if (pragma_int(s, "PRAGMA application_id", &app) != 0 ||
+        pragma_int(s, "SELECT count(*) FROM sqlite_master", &tables) != 0)
+        return -1;
+    if (app != 0 && app != GP_STORE_APPLICATION_ID)
+        return seterr(s, "%s: not a granpack database (its application_id 0x%08llx is another "
+                      "application's)", s->path, (unsigned long long)app & 0xffffffffu);
+    if (v < 0)
+        return seterr(s, "%s: database schema version %d is not one granpack knows (1 to %d)", s->path, v,
+                      GP_STORE_SCHEMA_VERSION);
+    if (v == 0 && tables > 0)
+        return seterr(s, "%s: not a granpack database (it has tables, but no granpack schema version)",
+                      s->path);
+    if (v == 0 && !writing)
+        return seterr(s, "%s: an empty database (granpack submit makes one)", s->path);
+    return 0;
+}
+
 static int create_schema(gp_store *s)
 {
     int v;
-    if (user_version(s, &v) != 0)
+    if (user_version(s, &v) != 0 || check_identity(s, v, 1) != 0)
         return -1;
     if (v == GP_STORE_SCHEMA_VERSION)
         return 0;
@@ -173,6 +213,12 @@ static int create_schema(gp_store *s)
             rollback(s);
             return -1;
         }
+    }
+    char app[64];
+    snprintf(app, sizeof app, "PRAGMA application_id=%d", GP_STORE_APPLICATION_ID);
+    if (run1(s, app) != 0) {
+        rollback(s);
+        return -1;
     }
     return commit(s);
 }
@@ -241,6 +287,13 @@ static int open_readonly(const char *path, int flags, gp_store **out, char *err,
         gp_store_close(s);
         return -1;
     }
+    /* A reader never writes: another application's file, or an empty one,
+     * is refused, not given granpack's schema. */
+    if (check_identity(s, v, 0) != 0) {
+        snprintf(err, errlen, "%s", s->err);
+        gp_store_close(s);
+        return -1;
+    }
     if (v == GP_STORE_SCHEMA_VERSION) {
         *out = s;
         return 0;
@@ -266,6 +319,12 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
     struct stat sb;
     if (!(flags & GP_STORE_CREATE) && stat(path, &sb) != 0) {
         snprintf(err, errlen, "%s: no such database (submit a campaign first, or give --db)", path);
+        return -1;
+    }
+    /* A FIFO would block the open forever, a device or directory is no
+     * database: a regular file, or a path where one will be made. */
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+        snprintf(err, errlen, "%s: not a regular file (a database is one; give --db FILE)", path);
         return -1;
     }
     if (flags & GP_STORE_READONLY)
