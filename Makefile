@@ -193,7 +193,8 @@ sanitize-build:
 	+@$(MAKE) --no-print-directory B=$(SAN_B) CFLAGS='$(SAN_CFLAGS) $(SAN_EXTRA)' build-all
 
 # --- Fuzzers: tests/fuzz/ ------------------------------------------------
-# libFuzzer harnesses of the five readers of untrusted files, built with
+# libFuzzer harnesses of the five readers of untrusted files, of the result
+# checks and of the selector parser, built with
 # clang (the rest is gcc's): every library source again in $(F) with
 # -fsanitize=fuzzer-no-link,address,undefined.  Seed corpora are made from
 # the repository's files and from runs of the normal build
@@ -203,7 +204,7 @@ sanitize-build:
 # See tests/fuzz/run.sh for where findings go.
 FUZZ_CC      = clang
 F            = build-fuzz
-FUZZ_TARGETS = job campaign lammps_data checkpoint result
+FUZZ_TARGETS = job campaign lammps_data checkpoint result result_check selector
 FUZZ_SECONDS = 60
 FUZZ_SAN     = -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_CFLAGS  = -O1 -g -fno-omit-frame-pointer $(FUZZ_SAN)

@@ -10,6 +10,9 @@ tests/fuzz/seeds/<target>/, and the fuzzers read both.
                scratch database), and the job echoes of the results below
   result       the results of the jobs of tests/fuzz/checkpoint-jobs/ (run to
                the end: states, and "status": "error" for one that cannot jam)
+  result_check the same results (fuzz_result_check checks them against their job)
+  selector     the names and ids of the campaigns of campaigns/*.json, as
+               --campaign takes them
   lammps_data  the final packings of those runs (output.final_data)
   checkpoint   checkpoints of those jobs (SIGTERM at several moments, and the
                last one of a run that failed), which fuzz_checkpoint reads as
@@ -27,7 +30,7 @@ import sys
 import tempfile
 import time
 
-TARGETS = ["job", "campaign", "lammps_data", "checkpoint", "result"]
+TARGETS = ["job", "campaign", "lammps_data", "checkpoint", "result", "result_check", "selector"]
 KILL_AFTER = [0.05, 0.2, 0.6, 2.0]  # seconds: SIGTERM, the solver writes a last checkpoint
 
 
@@ -64,8 +67,11 @@ def main():
     with tempfile.TemporaryDirectory(prefix="granpack-corpus-") as tmp:
         # Campaigns, and the jobs they expand to.
         db = os.path.join(tmp, "campaigns.db")
-        for c in sorted(glob.glob("campaigns/*.json")):
+        for k, c in enumerate(sorted(glob.glob("campaigns/*.json"))):
             shutil.copy(c, os.path.join(out, "campaign", os.path.basename(c)))
+            with open(c) as f:
+                put(out, "selector", str(json.load(f).get("name", "")))
+            put(out, "selector", str(k + 1))
             subprocess.run([granpack, "--db", db, "submit", c], check=True, stdout=subprocess.DEVNULL)
         con = sqlite3.connect(db)
         for (job,) in con.execute("SELECT job FROM jobs WHERE seed = 1 ORDER BY id"):
@@ -99,6 +105,7 @@ def main():
                 with open(result) as f:
                     text = f.read()
                 put(out, "result", text, ".json")
+                put(out, "result_check", text, ".json")
                 echo = json.loads(text).get("job")
                 if echo:
                     put(out, "job", json.dumps(echo), ".json")
