@@ -370,19 +370,46 @@ void gp_util_one_line(const char *in, char *out, size_t len)
     out[at] = '\0';
 }
 
-void gp_util_redact_url(const char *url, char *out, size_t len)
+/* The parts of a URL: scheme "://" [userinfo "@"] host [path] ["?" query]
+ * ["#" fragment].  0 with the pieces, or -1 when it has no scheme:// or no
+ * host (not a URL to be shown at all: it may be all secret). */
+typedef struct {
+    const char *scheme_end, *host, *host_end, *path_end;
+} url_parts;
+
+static int url_split(const char *url, url_parts *u)
 {
-    const char *scheme = strstr(url, "://");
-    const char *auth = scheme ? scheme + 3 : url;
-    const char *end = auth + strcspn(auth, "/?#");
-    const char *at = NULL;
+    const char *sep = strstr(url, "://");
+    if (!sep || sep == url || strspn(url, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789+.-") !=
+                                  (size_t)(sep - url))
+        return -1;
+    const char *auth = sep + 3, *end = auth + strcspn(auth, "/?#");
+    u->scheme_end = auth;
+    u->host = auth;
     for (const char *p = auth; p < end; p++)
         if (*p == '@')
-            at = p;
-    const char *path = end, *path_end = path + strcspn(path, "?#");
-    snprintf(out, len, "%.*s%s%.*s%.*s%s", (int)(auth - url), url, at ? "***@" : "",
-             (int)(end - (at ? at + 1 : auth)), at ? at + 1 : auth, (int)(path_end - path), path,
-             *path_end ? (*path_end == '?' ? "?***" : "#***") : "");
+            u->host = p + 1; /* an '@' after the host is the path's */
+    u->host_end = end;
+    u->path_end = end + strcspn(end, "?#");
+    return u->host == u->host_end ? -1 : 0;
+}
+
+void gp_util_redact_url(const char *url, char *out, size_t len)
+{
+    url_parts u;
+    if (url_split(url, &u) != 0)
+        snprintf(out, len, "(a URL not of the form scheme://host)");
+    else
+        snprintf(out, len, "%.*s%.*s", (int)(u.scheme_end - url), url, (int)(u.host_end - u.host), u.host);
+}
+
+void gp_util_url_without_secrets(const char *url, char *out, size_t len)
+{
+    url_parts u;
+    if (url_split(url, &u) != 0)
+        snprintf(out, len, "%s", url);
+    else
+        snprintf(out, len, "%.*s%.*s", (int)(u.scheme_end - url), url, (int)(u.path_end - u.host), u.host);
 }
 
 void gp_util_vline(FILE *f, const char *fmt, va_list ap)

@@ -57,11 +57,17 @@ int gp_util_printable(const char *s);
 void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void gp_util_vline(FILE *f, const char *fmt, va_list ap);
 
-/* Copies `url` into out[len] with what may be a secret replaced by "***":
- * the user and password of its authority (USER:PASS@host prints as
- * ***@host) and its query and fragment (?***).  For every URL a message
- * prints. */
+/* Copies `url` into out[len] as scheme://host[:port] only: its user and
+ * password, its path (a webhook's token is there), its query and fragment
+ * left out; a text that is not of that form prints as "(a URL not of the
+ * form scheme://host)", none of it.  For every URL a message prints. */
 void gp_util_redact_url(const char *url, char *out, size_t len);
+
+/* Copies `url` into out[len] without its user, password, query and
+ * fragment (scheme://host/path): what is stored of a URL that must be
+ * reached again (a slurmrestd's, in slurm_tasks.via).  A text that is not
+ * a URL is copied as it is. */
+void gp_util_url_without_secrets(const char *url, char *out, size_t len);
 
 /* An id as a user writes it on a command line (a job's, a campaign's): 1
  * to 19 decimal digits and nothing else (no sign, space, exponent or

@@ -633,12 +633,16 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
 {
     (void)state;
     static const char *const cases[][2] = {
-        {"https://user:secret@hooks.example/services/x?token=abc#frag",
-         "https://***@hooks.example/services/x?***"},
+        {"https://user:secret@hooks.example/services/x?token=abc#frag", "https://hooks.example"},
         {"http://127.0.0.1:6820", "http://127.0.0.1:6820"},
-        {"http://u@h/p@q", "http://***@h/p@q"}, /* an '@' after the host is the path's */
-        {"http://h/p#top", "http://h/p#***"},
-        {"u:p@host", "***@host"},
+        {"http://u@h/p@q", "http://h"}, /* an '@' after the host is the path's */
+        {"http://h/p#top", "http://h"},
+        /* a Slack-style webhook: the token is the path */
+        {"https://hooks.slack.com/services/T0000/B0000/XXXXSECRETXXXX", "https://hooks.slack.com"},
+        /* malformed: none of it is shown */
+        {"u:p@host", "(a URL not of the form scheme://host)"},
+        {"http://user:secret@", "(a URL not of the form scheme://host)"},
+        {"://secret@h", "(a URL not of the form scheme://host)"},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         char out[256];
@@ -652,12 +656,24 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     assert_int_equal(gp_within(60, db, env, &out, "run", "--notify",
                                "http://user:secret@127.0.0.1:1/hook?token=abc", NULL), 0);
-    assert_non_null(strstr(out, "notification to http://***@127.0.0.1:1/hook?*** failed"));
+    assert_non_null(strstr(out, "notification to http://127.0.0.1:1 failed"));
     assert_null(strstr(out, "secret"));
     assert_null(strstr(out, "abc"));
     free(out);
+    char *camp2 = sched_campaign(dir, "hook2", 1, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp2, NULL), 0);
+    free(camp2);
+    assert_int_equal(gp_within(60, db, env, &out, "run", "--notify",
+                               "http://127.0.0.1:1/services/T0000/B0000/XXXXSECRETXXXX", NULL), 0);
+    assert_non_null(strstr(out, "notification to http://127.0.0.1:1 failed"));
+    assert_null(strstr(out, "XXXXSECRETXXXX"));
+    free(out);
     assert_int_equal(sched_gp(db, env, &out, "run", "--notify", "ftp://user:secret@h/", NULL), 2);
-    assert_non_null(strstr(out, "not \"ftp://***@h/\""));
+    assert_non_null(strstr(out, "not \"ftp://h\""));
+    assert_null(strstr(out, "secret"));
+    free(out);
+    assert_int_equal(sched_gp(db, env, &out, "run", "--notify", "user:secret@h/token", NULL), 2);
+    assert_non_null(strstr(out, "not \"(a URL not of the form scheme://host)\""));
     assert_null(strstr(out, "secret"));
     free(out);
     /* slurmrestd's: a submission that cannot connect (a new job, queued) */
@@ -667,10 +683,21 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     const char *jwt[] = {"SLURM_JWT=x", NULL};
     assert_int_equal(gp_within(60, db, jwt, &out, "run", "--campaign", "rest", "--backend", "slurm",
                                "--slurm-rest", "http://user:secret@127.0.0.1:1", NULL), 1);
-    assert_non_null(strstr(out, "slurmrestd http://***@127.0.0.1:1/slurm/v0.0.38/job/submit: "));
+    assert_non_null(strstr(out, "slurmrestd http://127.0.0.1:1 POST /slurm/v0.0.38/job/submit: "));
     assert_null(strstr(out, "secret"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE error LIKE '%secret%'"), 0);
+    /* what slurm_tasks.via stores of a --slurm-rest URL: no password, query or fragment */
+    static const char *const stored[][2] = {
+        {"http://user:secret@127.0.0.1:6820/api?token=abc#x", "http://127.0.0.1:6820/api"},
+        {"http://127.0.0.1:6820", "http://127.0.0.1:6820"},
+        {"sbatch", "sbatch"},
+    };
+    for (size_t k = 0; k < sizeof stored / sizeof stored[0]; k++) {
+        char v[256];
+        gp_util_url_without_secrets(stored[k][0], v, sizeof v);
+        assert_string_equal(v, stored[k][1]);
+    }
     sched_done(dir, camp, db);
 }
 

@@ -214,7 +214,8 @@ static void test_undeliverable_notification_is_logged_and_campaign_completes(voi
         const char *env[] = {"FAKE_SOLVE_MS=50", NULL};
         char *out;
         int rc = gp(db, env, &out, "run", "-j", "2", "--notify", urls[k]);
-        char *logged = sched_fmt("notification to %s %s", urls[k], why[k]);
+        /* shown as scheme://host only: a webhook's path may be its token */
+        char *logged = sched_fmt("notification to http://127.0.0.1:%d %s", k ? broken.port : port, why[k]);
         if (rc != 0 || !strstr(out, logged) || !strstr(out, "(the run goes on)") ||
             !strstr(out, "2 of 2 jobs done"))
             fail_msg("exit %d, wanted 0 and \"%s\": %s", rc, logged, out);

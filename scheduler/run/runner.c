@@ -604,7 +604,9 @@ int gp_runner_signals(void)
 static int journal_submitting(void *arg, const char *name, const long long *jobs, int n)
 {
     gp_runner *r = arg;
-    if (gp_store_slurm_submitting(r->store, name, r->via, r->work, jobs, n, gp_util_now()) == 0)
+    char via[GP_SLURM_VIA_LEN];
+    gp_util_url_without_secrets(r->via, via, sizeof via); /* no password in the database */
+    if (gp_store_slurm_submitting(r->store, name, via, r->work, jobs, n, gp_util_now()) == 0)
         return 0;
     say(r, "%s", gp_store_errmsg(r->store));
     return -1;

@@ -112,7 +112,10 @@ static cJSON *request(rest *c, const char *method, const char *path, const char 
     curl_slist_free_all(hd);
     curl_easy_cleanup(h);
     cJSON *doc = NULL;
-    gp_util_redact_url(url, shown, sizeof shown); /* the URL may hold a password */
+    /* The URL may hold a password: scheme://host, then granpack's own path. */
+    char host[GP_SLURM_VIA_LEN];
+    gp_util_redact_url(c->base.via, host, sizeof host);
+    snprintf(shown, sizeof shown, "%s %s %s", host, method, path);
     if (rc != CURLE_OK) {
         snprintf(err, errlen, "slurmrestd %s: %s", shown, curl_err[0] ? curl_err : curl_easy_strerror(rc));
     } else if (!(doc = r.data ? cJSON_Parse(r.data) : NULL)) {
