@@ -348,6 +348,30 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
     return 1;
 }
 
+/* The code point of a UTF-8 control that reorders or hides what follows
+ * on a terminal (C1 controls, bidi marks, embeddings, overrides and
+ * isolates: a right-to-left override makes "exe.txt" of "txt.exe") at p,
+ * with its length in *n; 0 when there is none. */
+static unsigned format_control(const unsigned char *p, size_t *n)
+{
+    if (p[0] == 0xc2 && p[1] >= 0x80 && p[1] <= 0x9f) {
+        *n = 2;
+        return p[1]; /* U+0080..U+009F */
+    }
+    if (p[0] == 0xd8 && p[1] == 0x9c) {
+        *n = 2;
+        return 0x061c; /* arabic letter mark */
+    }
+    if (p[0] == 0xe2 && p[1] && p[2]) {
+        unsigned cp = (unsigned)(p[0] & 0x0f) << 12 | (unsigned)(p[1] & 0x3f) << 6 | (p[2] & 0x3f);
+        if ((cp >= 0x200e && cp <= 0x200f) || (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069)) {
+            *n = 3;
+            return cp;
+        }
+    }
+    return 0;
+}
+
 void gp_util_one_line(const char *in, char *out, size_t len)
 {
     if (len == 0)
@@ -355,8 +379,12 @@ void gp_util_one_line(const char *in, char *out, size_t len)
     size_t at = 0;
     for (const unsigned char *p = (const unsigned char *)in; *p; p++) {
         char esc[8];
-        size_t n;
-        if (*p == '\n' || *p == '\r' || *p == '\t')
+        size_t n, skip;
+        unsigned cp = *p >= 0x80 ? format_control(p, &skip) : 0;
+        if (cp) {
+            n = (size_t)snprintf(esc, sizeof esc, "\\u%04x", cp);
+            p += skip - 1;
+        } else if (*p == '\n' || *p == '\r' || *p == '\t')
             n = (size_t)snprintf(esc, sizeof esc, "\\%c", *p == '\n' ? 'n' : *p == '\r' ? 'r' : 't');
         else if (*p < 0x20 || *p == 0x7f)
             n = (size_t)snprintf(esc, sizeof esc, "\\x%02x", *p);

@@ -45,7 +45,9 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
 
 /* Copies `in` into out[len] (truncating) with every control character
  * escaped (\n, \r, \t, else \xNN), so that a message that quotes a
- * file's or a user's text stays one line. */
+ * file's or a user's text stays one line; the UTF-8 controls that reorder
+ * or hide text on a terminal (C1 controls, the bidi marks, embeddings,
+ * overrides and isolates, U+061C) are escaped as \uNNNN. */
 void gp_util_one_line(const char *in, char *out, size_t len);
 
 /* Nonzero when every byte of s is printable ASCII (0x20..0x7e). */

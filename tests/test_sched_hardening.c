@@ -629,6 +629,33 @@ static void test_errors_quoting_control_characters_are_one_line(void **state)
 
 /* ---- secrets (issue 17 item 7) ---- */
 
+static void test_show_escapes_controls_that_reorder_text(void **state)
+{
+    (void)state;
+    static const char *const cases[][2] = {
+        {"evil\xe2\x80\xaetxt.exe", "evil\\u202etxt.exe"},         /* right-to-left override */
+        {"a\xe2\x81\xa6" "b\xe2\x81\xa9" "c", "a\\u2066b\\u2069c"}, /* isolates */
+        {"\xe2\x80\x8f\xd8\x9c\xc2\x85", "\\u200f\\u061c\\u0085"}, /* RLM, ALM, C1 NEL */
+        {"mean \xc2\xb1 SD \xe2\x80\xa6", "mean \xc2\xb1 SD \xe2\x80\xa6"}, /* other UTF-8 stays */
+        {"cut \xe2\x80", "cut \xe2\x80"},                           /* a truncated sequence */
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char out[256];
+        gp_util_one_line(cases[k][0], out, sizeof out);
+        assert_string_equal(out, cases[k][1]);
+    }
+    /* show printed a campaign file's name with its override as it was */
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "rlo", 1, "1e-3", NULL), *evil = sched_fmt("%s/evil\xe2\x80\xaenosj.json", dir);
+    assert_int_equal(rename(camp, evil), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", evil, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "rlo", NULL), 0);
+    assert_non_null(strstr(out, "evil\\u202enosj.json"));
+    assert_null(strstr(out, "\xe2\x80\xae"));
+    free(out);
+    sched_done(dir, db, camp, evil);
+}
+
 static void test_urls_in_messages_hide_their_credentials(void **state)
 {
     (void)state;
@@ -944,6 +971,7 @@ int main(void)
         cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
         cmocka_unit_test(test_name_and_description_lengths_are_limited),
         cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
+        cmocka_unit_test(test_show_escapes_controls_that_reorder_text),
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
         cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
