@@ -648,9 +648,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
      * messages); a \u0000 is refused before this (gp_campaign_parse). */
     const char *n = name->valuestring;
     size_t len = strlen(n);
-    if (len == 0 || len > GP_LIMIT_NAME_CHARS ||
-        strspn(n, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-") != len ||
-        n[0] == '.' || n[0] == '-')
+    if (!gp_util_name_ok(n))
         return fail(v, "$.name", "must be 1 to %d letters, digits, '_', '.' or '-', not starting "
                                  "with '.' or '-' (got \"%.*s\"%s)", GP_LIMIT_NAME_CHARS,
                     GP_LIMIT_NAME_CHARS, n, len > GP_LIMIT_NAME_CHARS ? "..." : "");

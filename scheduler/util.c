@@ -1,6 +1,7 @@
 /* util.c: file, hash, JSON and clock helpers (see util.h).  Nothing here
  * knows about campaigns or the database. */
 #include "util.h"
+#include "gp_limits.h"
 
 #include <errno.h>
 #include <fcntl.h>
@@ -468,6 +469,14 @@ double gp_util_monotonic(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int gp_util_name_ok(const char *name)
+{
+    size_t len = strlen(name);
+    return len > 0 && len <= GP_LIMIT_NAME_CHARS &&
+           strspn(name, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-") == len &&
+           name[0] != '.' && name[0] != '-';
 }
 
 int gp_util_parse_id(const char *s, long long *id)

@@ -71,6 +71,13 @@ void gp_util_redact_url(const char *url, char *out, size_t len);
  * a URL is copied as it is. */
 void gp_util_url_without_secrets(const char *url, char *out, size_t len);
 
+/* Whether `name` is a campaign name granpack takes: 1 to
+ * GP_LIMIT_NAME_CHARS letters, digits, '_', '.' or '-', not starting with
+ * '.' or '-' (so never "..", "/" or a control character).  Names become
+ * paths (DB.outputs/NAME, report's DIR/NAME): every such use checks the
+ * name with this, whether it comes from a campaign file or a database. */
+int gp_util_name_ok(const char *name);
+
 /* An id as a user writes it on a command line (a job's, a campaign's): 1
  * to 19 decimal digits and nothing else (no sign, space, exponent or
  * suffix: "1e0", "1st-try", " 1" and "+1" are no ids), of a value from 1

@@ -3,11 +3,16 @@
  * that does not exist yet (a FIFO hung status forever), a schema version
  * outside the known range is a one-line error (user_version -1 indexed
  * migrations[-1]), and no command writes granpack's schema into another
- * application's SQLite file (granpack's own carry its application_id). */
+ * application's SQLite file (granpack's own carry its application_id); a
+ * campaign name edited into the database ("../x") never becomes a path
+ * (gp_util_name_ok at every use), and an output path in a stored job is
+ * not the solver's. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+
+#include <limits.h>
 
 #include "test_sched_util.h"
 
@@ -141,6 +146,64 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
     sched_done(dir, db, camp, empty);
 }
 
+/* A solver that keeps a copy of the job file it was given, then runs the fake one. */
+static char *copying_solver(const char *dir, const char *copy)
+{
+    char fake[PATH_MAX];
+    assert_non_null(realpath(SCHED_FAKE, fake));
+    char *path = sched_fmt("%s/copying-solve", dir);
+    sched_write(path, sched_fmt("#!/bin/sh\n[ -f \"$1\" ] && cp \"$1\" '%s'\nexec '%s' \"$@\"\n", copy, fake));
+    assert_int_equal(chmod(path, 0755), 0);
+    return path;
+}
+
+static void test_names_and_paths_from_the_database_stay_in_the_layout(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    /* A name edited by hand: DB.outputs/../escaped is DIR/escaped. */
+    sql(db, "UPDATE campaigns SET name = '../escaped'");
+    char *outside = sched_fmt("%s/escaped", dir), *kept = sched_fmt("%s/keep", outside);
+    assert_int_equal(mkdir(outside, 0755), 0);
+    sched_write(kept, "not granpack's\n");
+    const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, env, &out, "run", (char *)NULL), 1);
+    assert_non_null(strstr(out, "campaign name \"../escaped\" is no campaign name"));
+    free(out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 0);
+    assert_int_equal(sched_gp(db, env, &out, "clean", "--outputs", "--campaign", "../escaped", (char *)NULL), 2);
+    assert_non_null(strstr(out, "\"../escaped\" is no campaign name"));
+    free(out);
+    assert_true(sched_exists(kept));
+    assert_int_equal(sched_gp(db, env, &out, "report", "-o", sched_fmt("%s/rep", dir), (char *)NULL), 2);
+    assert_non_null(strstr(out, "\"../escaped\" is no campaign name"));
+    free(out);
+    assert_int_equal(sched_gp(db, env, &out, "report", "--campaign", "1", "-o", sched_fmt("%s/rep1", dir),
+                              (char *)NULL), 2);
+    free(out);
+    assert_false(sched_exists(sched_fmt("%s/rep1/../escaped_paper.csv", dir)));
+    assert_false(sched_exists(sched_fmt("%s/index.html", outside)));
+
+    /* An output path in a stored job, of a campaign that asks for none:
+     * the solver is not told to write there. */
+    char *plain = sched_campaign(dir, "plain", 1, "1e-3", NULL), *sent = sched_fmt("%s/sent.json", dir);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", plain, (char *)NULL), 0);
+    sql(db, sched_fmt("UPDATE jobs SET job = json_set(job, '$.output', json_object('final_data', '%s/stolen.data'))"
+                      " WHERE campaign = (SELECT id FROM campaigns WHERE name = 'plain')", dir));
+    char *solve = sched_fmt("GRANPACK_SOLVE=%s", copying_solver(dir, sent));
+    const char *copying[] = {"FAKE_SOLVE_MS=10", solve, NULL};
+    assert_int_equal(sched_gp(db, copying, &out, "run", "--campaign", "plain", (char *)NULL), 0);
+    free(out);
+    char *job = sched_read(sent, NULL);
+    assert_non_null(job);
+    if (strstr(job, "stolen") || strstr(job, "output"))
+        fail_msg("the job file holds the stored output path: %s", job);
+    free(job);
+    sched_done(dir, db, camp, outside, kept, plain, sent);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -148,6 +211,7 @@ int main(void)
         cmocka_unit_test(test_a_schema_version_outside_the_known_range_is_one_line),
         cmocka_unit_test(test_no_command_writes_into_another_applications_database),
         cmocka_unit_test(test_granpacks_databases_carry_its_application_id),
+        cmocka_unit_test(test_names_and_paths_from_the_database_stay_in_the_layout),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -5,6 +5,7 @@
 #include "cli/cli.h"
 #include "outputs.h"
 #include "queue/store.h"
+#include "util.h"
 
 #include <errno.h>
 #include <ftw.h>
@@ -87,7 +88,15 @@ int gp_cmd_clean(int argc, char **argv)
         running += v[i].n[GP_JOB_RUNNING];
     if (campaign && n > 0)
         snprintf(name, sizeof name, "%s", v[0].name);
+    int bad_name = campaign && n > 0 && !gp_util_name_ok(v[0].name);
     free(v);
+    /* A name from a database edited by hand ("../x") must not lead the
+     * removal out of DB.outputs. */
+    if (bad_name) {
+        gp_cli_error("clean", "%s: campaign %lld's name \"%s\" is no campaign name (letters, digits, "
+                     "'_', '.', '-'): not a directory under %s.outputs", path, id, name, path);
+        return GP_EXIT_USAGE;
+    }
     if (running > 0) {
         gp_cli_error("clean", "%lld job%s of %s %s running and writing there: stop the run first",
                      running, running == 1 ? "" : "s", campaign ? name : "the database",

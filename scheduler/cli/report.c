@@ -3,6 +3,7 @@
  * stored results' tensors and histograms (report/detail.h), the method III fits,
  * then every figure the results allow. */
 #include "cli/cli.h"
+#include "util.h"
 #include "report/detail.h"
 #include "report/plot.h"
 #include "report/report.h"
@@ -82,6 +83,13 @@ static int axis_named(const char *name)
 /* The report of one campaign into dir.  Returns the exit status. */
 static int report_campaign(gp_store *s, const options *o, long long id, const char *name, const char *dir)
 {
+    /* The name becomes paths (DIR/NAME, NAME_paper.*): one from a database
+     * edited by hand ("../x") must not lead them out of DIR. */
+    if (!gp_util_name_ok(name)) {
+        gp_cli_error("report", "campaign %lld's name \"%s\" is no campaign name (letters, digits, '_', "
+                     "'.', '-'): not reported", id, name);
+        return GP_EXIT_USAGE;
+    }
     const char *db = o->db;
     gp_stats st;
     if (gp_stats_load(s, id, &st) != 0) {

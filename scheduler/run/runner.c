@@ -376,10 +376,20 @@ static char *job_file_text(gp_runner *r, const gp_claim *c, char *err, size_t er
         return NULL;
     }
     if (!gp_outputs_any(&o) || !r->outputs[0]) {
-        char *text = strdup(c->job_json);
+        /* No output asked for: an "output" in the stored job (a database
+         * edited by hand) is not written wherever it points. */
+        cJSON *job = cJSON_Parse(c->job_json);
+        cJSON_DeleteItemFromObjectCaseSensitive(job, "output");
+        char *text = job ? cJSON_PrintUnformatted(job) : NULL;
+        cJSON_Delete(job);
         if (!text)
-            snprintf(err, errlen, "out of memory");
+            snprintf(err, errlen, "the job's JSON does not parse");
         return text;
+    }
+    if (!gp_util_name_ok(c->campaign_name)) {
+        snprintf(err, errlen, "campaign name \"%s\" is no campaign name (letters, digits, '_', '.', '-'): "
+                 "its outputs would not be under %s", c->campaign_name, r->outputs);
+        return NULL;
     }
     return gp_outputs_job_file(c->job_json, &o, r->outputs, c->campaign_name, err, errlen);
 }
