@@ -842,6 +842,41 @@ static void test_reading_commands_work_on_a_read_only_database(void **state)
     sched_done(dir, report_dir, camp, db);
 }
 
+static void test_a_wal_that_cannot_be_read_is_refused_not_shown_stale(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "wal", 2, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    /* A change that is only in the -wal: both jobs cancelled. */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "PRAGMA wal_autocheckpoint = 0; UPDATE jobs SET state = 'cancelled'", NULL,
+                                  NULL, NULL), SQLITE_OK);
+    /* The copy of the database and its -wal, without its -shm, on a read-only "mount". */
+    char *ro = sched_tmpdir(), *copy = sched_fmt("%s/g.db", ro);
+    char *argv_db[] = {"/bin/cp", db, copy, NULL}, *argv_wal[] = {"/bin/cp", sched_fmt("%s-wal", db),
+                                                                   sched_fmt("%s-wal", copy), NULL};
+    assert_int_equal(sched_run(argv_db, NULL, NULL), 0);
+    assert_int_equal(sched_run(argv_wal, NULL, NULL), 0);
+    sqlite3_close(h);
+    assert_true(sched_exists(sched_fmt("%s-wal", copy)));
+    assert_int_equal(chmod(copy, 0444), 0);
+    assert_int_equal(chmod(sched_fmt("%s-wal", copy), 0444), 0);
+    assert_int_equal(chmod(ro, 0555), 0);
+    /* It showed both jobs queued, and an export of nothing, exit 0. */
+    assert_int_equal(gp_unprivileged(copy, &out, "status", NULL), 1);
+    if (!strstr(out, "g.db: its -wal holds changes that cannot be read here") || strstr(out, "queued  "))
+        fail_msg("%s", out);
+    free(out);
+    assert_int_equal(gp_unprivileged(copy, &out, "export", NULL), 1);
+    free(out);
+    assert_false(sched_exists(sched_fmt("%s-shm", copy)));
+    assert_int_equal(chmod(ro, 0755), 0);
+    sched_rm_rf(ro);
+    sched_done(dir, ro, camp, db, copy);
+}
+
 /* ---- empty lists (issue 17 item 7: qsort and bsearch with NULL and 0) ---- */
 
 /* A directory of stand-ins for sbatch (takes the script, answers job id
@@ -975,6 +1010,7 @@ int main(void)
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
         cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
+        cmocka_unit_test(test_a_wal_that_cannot_be_read_is_refused_not_shown_stale),
         cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
         cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
         cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),

@@ -238,8 +238,13 @@ static char *immutable_uri(const char *path)
     return uri;
 }
 
+/* sqlite_readonly's answer for a database it cannot read whole: a -wal
+ * beside it, in a directory where no -shm can be made. */
+#define GP_STORE_STALE_WAL (-2)
+
 /* A read-only connection; in a directory nobody may write, the file read as
- * immutable (below).  Returns an SQLite code (*db may need closing). */
+ * immutable (below).  Returns an SQLite code (*db may need closing), or
+ * GP_STORE_STALE_WAL. */
 static int sqlite_readonly(const char *path, sqlite3 **db)
 {
     *db = NULL;
@@ -258,6 +263,15 @@ static int sqlite_readonly(const char *path, sqlite3 **db)
         return rc;
     sqlite3_close(*db);
     *db = NULL;
+    /* ... unless a -wal file with frames lies beside it (a copy of the
+     * database with its -wal but not its -shm): immutable, SQLite would
+     * read the file without them, and show what the WAL has changed as it
+     * was before, stale. */
+    char wal[4200];
+    struct stat sb;
+    snprintf(wal, sizeof wal, "%s-wal", path);
+    if (stat(wal, &sb) == 0 && sb.st_size > 0)
+        return GP_STORE_STALE_WAL;
     char *uri = immutable_uri(path);
     if (!uri)
         return SQLITE_NOMEM;
@@ -280,8 +294,15 @@ static int open_readonly(const char *path, int flags, gp_store **out, char *err,
         return -1;
     }
     snprintf(s->path, sizeof s->path, "%s", path);
-    int v = 0;
-    if (sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
+    int v = 0, rc = sqlite_readonly(path, &s->db);
+    if (rc == GP_STORE_STALE_WAL) {
+        snprintf(err, errlen, "%s: its -wal holds changes that cannot be read here (no -shm beside it, and "
+                 "none can be made in this read-only directory): copy the database with its -wal to a "
+                 "writable directory, or open it with write access once", path);
+        gp_store_close(s);
+        return -1;
+    }
+    if (rc != SQLITE_OK || user_version(s, &v) != 0) {
         snprintf(err, errlen, "%s: cannot open database: %s", path,
                  s->db ? sqlite3_errmsg(s->db) : "out of memory");
         gp_store_close(s);
