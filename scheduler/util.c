@@ -1,9 +1,11 @@
 /* util.c: file, hash, JSON and clock helpers (see util.h).  Nothing here
  * knows about campaigns or the database. */
 #include "util.h"
+#include "gp_limits.h"
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -347,6 +349,30 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
     return 1;
 }
 
+/* The code point of a UTF-8 control that reorders or hides what follows
+ * on a terminal (C1 controls, bidi marks, embeddings, overrides and
+ * isolates: a right-to-left override makes "exe.txt" of "txt.exe") at p,
+ * with its length in *n; 0 when there is none. */
+static unsigned format_control(const unsigned char *p, size_t *n)
+{
+    if (p[0] == 0xc2 && p[1] >= 0x80 && p[1] <= 0x9f) {
+        *n = 2;
+        return p[1]; /* U+0080..U+009F */
+    }
+    if (p[0] == 0xd8 && p[1] == 0x9c) {
+        *n = 2;
+        return 0x061c; /* arabic letter mark */
+    }
+    if (p[0] == 0xe2 && p[1] && p[2]) {
+        unsigned cp = (unsigned)(p[0] & 0x0f) << 12 | (unsigned)(p[1] & 0x3f) << 6 | (p[2] & 0x3f);
+        if ((cp >= 0x200e && cp <= 0x200f) || (cp >= 0x202a && cp <= 0x202e) || (cp >= 0x2066 && cp <= 0x2069)) {
+            *n = 3;
+            return cp;
+        }
+    }
+    return 0;
+}
+
 void gp_util_one_line(const char *in, char *out, size_t len)
 {
     if (len == 0)
@@ -354,8 +380,12 @@ void gp_util_one_line(const char *in, char *out, size_t len)
     size_t at = 0;
     for (const unsigned char *p = (const unsigned char *)in; *p; p++) {
         char esc[8];
-        size_t n;
-        if (*p == '\n' || *p == '\r' || *p == '\t')
+        size_t n, skip;
+        unsigned cp = *p >= 0x80 ? format_control(p, &skip) : 0;
+        if (cp) {
+            n = (size_t)snprintf(esc, sizeof esc, "\\u%04x", cp);
+            p += skip - 1;
+        } else if (*p == '\n' || *p == '\r' || *p == '\t')
             n = (size_t)snprintf(esc, sizeof esc, "\\%c", *p == '\n' ? 'n' : *p == '\r' ? 'r' : 't');
         else if (*p < 0x20 || *p == 0x7f)
             n = (size_t)snprintf(esc, sizeof esc, "\\x%02x", *p);
@@ -369,19 +399,46 @@ void gp_util_one_line(const char *in, char *out, size_t len)
     out[at] = '\0';
 }
 
-void gp_util_redact_url(const char *url, char *out, size_t len)
+/* The parts of a URL: scheme "://" [userinfo "@"] host [path] ["?" query]
+ * ["#" fragment].  0 with the pieces, or -1 when it has no scheme:// or no
+ * host (not a URL to be shown at all: it may be all secret). */
+typedef struct {
+    const char *scheme_end, *host, *host_end, *path_end;
+} url_parts;
+
+static int url_split(const char *url, url_parts *u)
 {
-    const char *scheme = strstr(url, "://");
-    const char *auth = scheme ? scheme + 3 : url;
-    const char *end = auth + strcspn(auth, "/?#");
-    const char *at = NULL;
+    const char *sep = strstr(url, "://");
+    if (!sep || sep == url || strspn(url, "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789+.-") !=
+                                  (size_t)(sep - url))
+        return -1;
+    const char *auth = sep + 3, *end = auth + strcspn(auth, "/?#");
+    u->scheme_end = auth;
+    u->host = auth;
     for (const char *p = auth; p < end; p++)
         if (*p == '@')
-            at = p;
-    const char *path = end, *path_end = path + strcspn(path, "?#");
-    snprintf(out, len, "%.*s%s%.*s%.*s%s", (int)(auth - url), url, at ? "***@" : "",
-             (int)(end - (at ? at + 1 : auth)), at ? at + 1 : auth, (int)(path_end - path), path,
-             *path_end ? (*path_end == '?' ? "?***" : "#***") : "");
+            u->host = p + 1; /* an '@' after the host is the path's */
+    u->host_end = end;
+    u->path_end = end + strcspn(end, "?#");
+    return u->host == u->host_end ? -1 : 0;
+}
+
+void gp_util_redact_url(const char *url, char *out, size_t len)
+{
+    url_parts u;
+    if (url_split(url, &u) != 0)
+        snprintf(out, len, "(a URL not of the form scheme://host)");
+    else
+        snprintf(out, len, "%.*s%.*s", (int)(u.scheme_end - url), url, (int)(u.host_end - u.host), u.host);
+}
+
+void gp_util_url_without_secrets(const char *url, char *out, size_t len)
+{
+    url_parts u;
+    if (url_split(url, &u) != 0)
+        snprintf(out, len, "%s", url);
+    else
+        snprintf(out, len, "%.*s%.*s", (int)(u.scheme_end - url), url, (int)(u.path_end - u.host), u.host);
 }
 
 void gp_util_vline(FILE *f, const char *fmt, va_list ap)
@@ -412,6 +469,32 @@ double gp_util_monotonic(void)
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+int gp_util_name_ok(const char *name)
+{
+    size_t len = strlen(name);
+    return len > 0 && len <= GP_LIMIT_NAME_CHARS &&
+           strspn(name, "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-") == len &&
+           name[0] != '.' && name[0] != '-';
+}
+
+int gp_util_parse_id(const char *s, long long *id)
+{
+    long long v = 0;
+    size_t n = 0;
+    for (; s[n]; n++) {
+        if (s[n] < '0' || s[n] > '9')
+            return -1;
+        int d = s[n] - '0';
+        if (v > (LLONG_MAX - d) / 10)
+            return -1; /* past LLONG_MAX: strtoll would saturate, and match the last id */
+        v = v * 10 + d;
+    }
+    if (n == 0 || v == 0)
+        return -1;
+    *id = v;
+    return 0;
 }
 
 int gp_util_printable(const char *s)

@@ -45,7 +45,9 @@ int gp_util_json_find_nul(const char *text, const cJSON *root, char *path, size_
 
 /* Copies `in` into out[len] (truncating) with every control character
  * escaped (\n, \r, \t, else \xNN), so that a message that quotes a
- * file's or a user's text stays one line. */
+ * file's or a user's text stays one line; the UTF-8 controls that reorder
+ * or hide text on a terminal (C1 controls, the bidi marks, embeddings,
+ * overrides and isolates, U+061C) are escaped as \uNNNN. */
 void gp_util_one_line(const char *in, char *out, size_t len);
 
 /* Nonzero when every byte of s is printable ASCII (0x20..0x7e). */
@@ -57,11 +59,31 @@ int gp_util_printable(const char *s);
 void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void gp_util_vline(FILE *f, const char *fmt, va_list ap);
 
-/* Copies `url` into out[len] with what may be a secret replaced by "***":
- * the user and password of its authority (USER:PASS@host prints as
- * ***@host) and its query and fragment (?***).  For every URL a message
- * prints. */
+/* Copies `url` into out[len] as scheme://host[:port] only: its user and
+ * password, its path (a webhook's token is there), its query and fragment
+ * left out; a text that is not of that form prints as "(a URL not of the
+ * form scheme://host)", none of it.  For every URL a message prints. */
 void gp_util_redact_url(const char *url, char *out, size_t len);
+
+/* Copies `url` into out[len] without its user, password, query and
+ * fragment (scheme://host/path): what is stored of a URL that must be
+ * reached again (a slurmrestd's, in slurm_tasks.via).  A text that is not
+ * a URL is copied as it is. */
+void gp_util_url_without_secrets(const char *url, char *out, size_t len);
+
+/* Whether `name` is a campaign name granpack takes: 1 to
+ * GP_LIMIT_NAME_CHARS letters, digits, '_', '.' or '-', not starting with
+ * '.' or '-' (so never "..", "/" or a control character).  Names become
+ * paths (DB.outputs/NAME, report's DIR/NAME): every such use checks the
+ * name with this, whether it comes from a campaign file or a database. */
+int gp_util_name_ok(const char *name);
+
+/* An id as a user writes it on a command line (a job's, a campaign's): 1
+ * to 19 decimal digits and nothing else (no sign, space, exponent or
+ * suffix: "1e0", "1st-try", " 1" and "+1" are no ids), of a value from 1
+ * to LLONG_MAX.  Returns 0 with *id set, or -1 (*id untouched).  The one
+ * parser of ids: every command's selectors go through it. */
+int gp_util_parse_id(const char *s, long long *id);
 
 /* Seconds since the epoch, as a double (wall clock, for leases and logs). */
 double gp_util_now(void);

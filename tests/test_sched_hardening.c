@@ -300,6 +300,27 @@ static void test_result_numbers_out_of_range_are_refused(void **state)
     }
 }
 
+/* A result of n states labelled as `job`'s protocol labels them (fmt with
+ * the index, indices from `first`), its job echoed. */
+static char *shaped_result(const char *job, size_t n, const char *fmt, size_t first)
+{
+    char *t = result_text(n, n, ""), *at;
+    for (size_t i = 0; i < n; i++) {
+        char from[64], to[64];
+        snprintf(from, sizeof from, "\"label\": \"s\", \"index\": %zu,", i);
+        snprintf(to, sizeof to, fmt, i + first);
+        at = strstr(t, from);
+        assert_non_null(at);
+        char *next = sched_fmt("%.*s\"label\": \"%s\", \"index\": %zu,%s", (int)(at - t), t, to, i + first,
+                               at + strlen(from));
+        free(t);
+        t = next;
+    }
+    char *whole = sched_fmt("{\"job\": %s, %s", job, t + 1);
+    free(t);
+    return whole;
+}
+
 static void test_result_with_more_states_than_its_job_is_refused(void **state)
 {
     (void)state;
@@ -309,26 +330,34 @@ static void test_result_with_more_states_than_its_job_is_refused(void **state)
     assert_string_equal(err, "result: $.states: 2 states, more than a method I job of this "
                              "protocol can produce (1)");
     free(t);
-    t = result_text(1, 1, "");
+    t = shaped_result(method_i_job, 1, "final", 0);
     assert_int_equal(gp_result_parse_for_job(t, method_i_job, &r, err, sizeof err), 0);
     gp_result_free(&r);
     free(t);
     /* method III: cycles states; IV: steps + 1; V: step 0 and at most
      * ceil(1 / dphi) volume steps (gp_job_max_states) */
-    t = result_text(6, 6, "");
     const char *iii5 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 5}");
     const char *iii6 = JOB_WITH("{\"method\": \"III\", \"p_initial\": 0.1, \"pressure\": 0.001, \"cycles\": 6}");
     const char *iv5 = JOB_WITH("{\"method\": \"IV\", \"p_initial\": 0.1, \"pressure\": 0.001, \"steps\": 5}");
     const char *v4 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.25}");
     const char *v5 = JOB_WITH("{\"method\": \"V\", \"p_initial\": 0.1, \"dphi\": 0.2}");
+    t = shaped_result(iii5, 6, "cycle %zu", 1);
     assert_int_equal(gp_result_parse_for_job(t, iii5, &r, err, sizeof err), -1);
+    free(t);
+    t = shaped_result(iii6, 6, "cycle %zu", 1);
     assert_int_equal(gp_result_parse_for_job(t, iii6, &r, err, sizeof err), 0);
     gp_result_free(&r);
+    free(t);
+    t = shaped_result(iv5, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, iv5, &r, err, sizeof err), 0);
     gp_result_free(&r);
+    free(t);
+    t = shaped_result(v4, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, v4, &r, err, sizeof err), -1); /* 1 + 4 */
     assert_string_equal(err, "result: $.states: 6 states, more than a method V job of this protocol can "
                              "produce (5)");
+    free(t);
+    t = shaped_result(v5, 6, "step %zu", 0);
     assert_int_equal(gp_result_parse_for_job(t, v5, &r, err, sizeof err), 0); /* 1 + 5 */
     gp_result_free(&r);
     /* a job that does not parse bounds nothing: refused */
@@ -600,16 +629,47 @@ static void test_errors_quoting_control_characters_are_one_line(void **state)
 
 /* ---- secrets (issue 17 item 7) ---- */
 
+static void test_show_escapes_controls_that_reorder_text(void **state)
+{
+    (void)state;
+    static const char *const cases[][2] = {
+        {"evil\xe2\x80\xaetxt.exe", "evil\\u202etxt.exe"},         /* right-to-left override */
+        {"a\xe2\x81\xa6" "b\xe2\x81\xa9" "c", "a\\u2066b\\u2069c"}, /* isolates */
+        {"\xe2\x80\x8f\xd8\x9c\xc2\x85", "\\u200f\\u061c\\u0085"}, /* RLM, ALM, C1 NEL */
+        {"mean \xc2\xb1 SD \xe2\x80\xa6", "mean \xc2\xb1 SD \xe2\x80\xa6"}, /* other UTF-8 stays */
+        {"cut \xe2\x80", "cut \xe2\x80"},                           /* a truncated sequence */
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        char out[256];
+        gp_util_one_line(cases[k][0], out, sizeof out);
+        assert_string_equal(out, cases[k][1]);
+    }
+    /* show printed a campaign file's name with its override as it was */
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "rlo", 1, "1e-3", NULL), *evil = sched_fmt("%s/evil\xe2\x80\xaenosj.json", dir);
+    assert_int_equal(rename(camp, evil), 0);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", evil, NULL), 0);
+    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "rlo", NULL), 0);
+    assert_non_null(strstr(out, "evil\\u202enosj.json"));
+    assert_null(strstr(out, "\xe2\x80\xae"));
+    free(out);
+    sched_done(dir, db, camp, evil);
+}
+
 static void test_urls_in_messages_hide_their_credentials(void **state)
 {
     (void)state;
     static const char *const cases[][2] = {
-        {"https://user:secret@hooks.example/services/x?token=abc#frag",
-         "https://***@hooks.example/services/x?***"},
+        {"https://user:secret@hooks.example/services/x?token=abc#frag", "https://hooks.example"},
         {"http://127.0.0.1:6820", "http://127.0.0.1:6820"},
-        {"http://u@h/p@q", "http://***@h/p@q"}, /* an '@' after the host is the path's */
-        {"http://h/p#top", "http://h/p#***"},
-        {"u:p@host", "***@host"},
+        {"http://u@h/p@q", "http://h"}, /* an '@' after the host is the path's */
+        {"http://h/p#top", "http://h"},
+        /* a Slack-style webhook: the token is the path */
+        {"https://hooks.slack.com/services/T0000/B0000/XXXXSECRETXXXX", "https://hooks.slack.com"},
+        /* malformed: none of it is shown */
+        {"u:p@host", "(a URL not of the form scheme://host)"},
+        {"http://user:secret@", "(a URL not of the form scheme://host)"},
+        {"://secret@h", "(a URL not of the form scheme://host)"},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         char out[256];
@@ -623,12 +683,24 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     assert_int_equal(gp_within(60, db, env, &out, "run", "--notify",
                                "http://user:secret@127.0.0.1:1/hook?token=abc", NULL), 0);
-    assert_non_null(strstr(out, "notification to http://***@127.0.0.1:1/hook?*** failed"));
+    assert_non_null(strstr(out, "notification to http://127.0.0.1:1 failed"));
     assert_null(strstr(out, "secret"));
     assert_null(strstr(out, "abc"));
     free(out);
+    char *camp2 = sched_campaign(dir, "hook2", 1, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp2, NULL), 0);
+    free(camp2);
+    assert_int_equal(gp_within(60, db, env, &out, "run", "--notify",
+                               "http://127.0.0.1:1/services/T0000/B0000/XXXXSECRETXXXX", NULL), 0);
+    assert_non_null(strstr(out, "notification to http://127.0.0.1:1 failed"));
+    assert_null(strstr(out, "XXXXSECRETXXXX"));
+    free(out);
     assert_int_equal(sched_gp(db, env, &out, "run", "--notify", "ftp://user:secret@h/", NULL), 2);
-    assert_non_null(strstr(out, "not \"ftp://***@h/\""));
+    assert_non_null(strstr(out, "not \"ftp://h\""));
+    assert_null(strstr(out, "secret"));
+    free(out);
+    assert_int_equal(sched_gp(db, env, &out, "run", "--notify", "user:secret@h/token", NULL), 2);
+    assert_non_null(strstr(out, "not \"(a URL not of the form scheme://host)\""));
     assert_null(strstr(out, "secret"));
     free(out);
     /* slurmrestd's: a submission that cannot connect (a new job, queued) */
@@ -638,10 +710,21 @@ static void test_urls_in_messages_hide_their_credentials(void **state)
     const char *jwt[] = {"SLURM_JWT=x", NULL};
     assert_int_equal(gp_within(60, db, jwt, &out, "run", "--campaign", "rest", "--backend", "slurm",
                                "--slurm-rest", "http://user:secret@127.0.0.1:1", NULL), 1);
-    assert_non_null(strstr(out, "slurmrestd http://***@127.0.0.1:1/slurm/v0.0.38/job/submit: "));
+    assert_non_null(strstr(out, "slurmrestd http://127.0.0.1:1 POST /slurm/v0.0.38/job/submit: "));
     assert_null(strstr(out, "secret"));
     free(out);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE error LIKE '%secret%'"), 0);
+    /* what slurm_tasks.via stores of a --slurm-rest URL: no password, query or fragment */
+    static const char *const stored[][2] = {
+        {"http://user:secret@127.0.0.1:6820/api?token=abc#x", "http://127.0.0.1:6820/api"},
+        {"http://127.0.0.1:6820", "http://127.0.0.1:6820"},
+        {"sbatch", "sbatch"},
+    };
+    for (size_t k = 0; k < sizeof stored / sizeof stored[0]; k++) {
+        char v[256];
+        gp_util_url_without_secrets(stored[k][0], v, sizeof v);
+        assert_string_equal(v, stored[k][1]);
+    }
     sched_done(dir, camp, db);
 }
 
@@ -757,6 +840,41 @@ static void test_reading_commands_work_on_a_read_only_database(void **state)
     free(report_out);
     sched_rm_rf(report_dir);
     sched_done(dir, report_dir, camp, db);
+}
+
+static void test_a_wal_that_cannot_be_read_is_refused_not_shown_stale(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *camp = sched_campaign(dir, "wal", 2, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    /* A change that is only in the -wal: both jobs cancelled. */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "PRAGMA wal_autocheckpoint = 0; UPDATE jobs SET state = 'cancelled'", NULL,
+                                  NULL, NULL), SQLITE_OK);
+    /* The copy of the database and its -wal, without its -shm, on a read-only "mount". */
+    char *ro = sched_tmpdir(), *copy = sched_fmt("%s/g.db", ro);
+    char *argv_db[] = {"/bin/cp", db, copy, NULL}, *argv_wal[] = {"/bin/cp", sched_fmt("%s-wal", db),
+                                                                   sched_fmt("%s-wal", copy), NULL};
+    assert_int_equal(sched_run(argv_db, NULL, NULL), 0);
+    assert_int_equal(sched_run(argv_wal, NULL, NULL), 0);
+    sqlite3_close(h);
+    assert_true(sched_exists(sched_fmt("%s-wal", copy)));
+    assert_int_equal(chmod(copy, 0444), 0);
+    assert_int_equal(chmod(sched_fmt("%s-wal", copy), 0444), 0);
+    assert_int_equal(chmod(ro, 0555), 0);
+    /* It showed both jobs queued, and an export of nothing, exit 0. */
+    assert_int_equal(gp_unprivileged(copy, &out, "status", NULL), 1);
+    if (!strstr(out, "g.db: its -wal holds changes that cannot be read here") || strstr(out, "queued  "))
+        fail_msg("%s", out);
+    free(out);
+    assert_int_equal(gp_unprivileged(copy, &out, "export", NULL), 1);
+    free(out);
+    assert_false(sched_exists(sched_fmt("%s-shm", copy)));
+    assert_int_equal(chmod(ro, 0755), 0);
+    sched_rm_rf(ro);
+    sched_done(dir, ro, camp, db, copy);
 }
 
 /* ---- empty lists (issue 17 item 7: qsort and bsearch with NULL and 0) ---- */
@@ -888,9 +1006,11 @@ int main(void)
         cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
         cmocka_unit_test(test_name_and_description_lengths_are_limited),
         cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
+        cmocka_unit_test(test_show_escapes_controls_that_reorder_text),
         cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
         cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
+        cmocka_unit_test(test_a_wal_that_cannot_be_read_is_refused_not_shown_stale),
         cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
         cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
         cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),

@@ -140,10 +140,50 @@ static int user_version(gp_store *s, int *v)
     return rc == SQLITE_ROW ? 0 : dberr(s, "read schema version");
 }
 
+/* PRAGMA application_id of a granpack database ("GPAK"), set when its
+ * schema is made or migrated. */
+#define GP_STORE_APPLICATION_ID 0x4750414b
+
+static int pragma_int(gp_store *s, const char *sql, long long *v)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    int rc = sqlite3_step(st);
+    *v = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? 0 : dberr(s, "read the database header");
+}
+
+/* Whether the open file is granpack's, at schema version v: its
+ * application_id is granpack's, or 0 with a version of an older granpack,
+ * or it is empty (no table: a new database, for a writer only).  A version
+ * outside 0..GP_STORE_SCHEMA_VERSION is no version granpack knows (the
+ * migrations are indexed by it).  Returns 0, or -1 with the error set. */
+static int check_identity(gp_store *s, int v, int writing)
+{
+    long long app = 0, tables = 0;
+    if (pragma_int(s, "PRAGMA application_id", &app) != 0 ||
+        pragma_int(s, "SELECT count(*) FROM sqlite_master", &tables) != 0)
+        return -1;
+    if (app != 0 && app != GP_STORE_APPLICATION_ID)
+        return seterr(s, "%s: not a granpack database (its application_id 0x%08llx is another "
+                      "application's)", s->path, (unsigned long long)app & 0xffffffffu);
+    if (v < 0)
+        return seterr(s, "%s: database schema version %d is not one granpack knows (1 to %d)", s->path, v,
+                      GP_STORE_SCHEMA_VERSION);
+    if (v == 0 && tables > 0)
+        return seterr(s, "%s: not a granpack database (it has tables, but no granpack schema version)",
+                      s->path);
+    if (v == 0 && !writing)
+        return seterr(s, "%s: an empty database (granpack submit makes one)", s->path);
+    return 0;
+}
+
 static int create_schema(gp_store *s)
 {
     int v;
-    if (user_version(s, &v) != 0)
+    if (user_version(s, &v) != 0 || check_identity(s, v, 1) != 0)
         return -1;
     if (v == GP_STORE_SCHEMA_VERSION)
         return 0;
@@ -174,6 +214,12 @@ static int create_schema(gp_store *s)
             return -1;
         }
     }
+    char app[64];
+    snprintf(app, sizeof app, "PRAGMA application_id=%d", GP_STORE_APPLICATION_ID);
+    if (run1(s, app) != 0) {
+        rollback(s);
+        return -1;
+    }
     return commit(s);
 }
 
@@ -192,8 +238,13 @@ static char *immutable_uri(const char *path)
     return uri;
 }
 
+/* sqlite_readonly's answer for a database it cannot read whole: a -wal
+ * beside it, in a directory where no -shm can be made. */
+#define GP_STORE_STALE_WAL (-2)
+
 /* A read-only connection; in a directory nobody may write, the file read as
- * immutable (below).  Returns an SQLite code (*db may need closing). */
+ * immutable (below).  Returns an SQLite code (*db may need closing), or
+ * GP_STORE_STALE_WAL. */
 static int sqlite_readonly(const char *path, sqlite3 **db)
 {
     *db = NULL;
@@ -212,6 +263,15 @@ static int sqlite_readonly(const char *path, sqlite3 **db)
         return rc;
     sqlite3_close(*db);
     *db = NULL;
+    /* ... unless a -wal file with frames lies beside it (a copy of the
+     * database with its -wal but not its -shm): immutable, SQLite would
+     * read the file without them, and show what the WAL has changed as it
+     * was before, stale. */
+    char wal[4200];
+    struct stat sb;
+    snprintf(wal, sizeof wal, "%s-wal", path);
+    if (stat(wal, &sb) == 0 && sb.st_size > 0)
+        return GP_STORE_STALE_WAL;
     char *uri = immutable_uri(path);
     if (!uri)
         return SQLITE_NOMEM;
@@ -234,10 +294,24 @@ static int open_readonly(const char *path, int flags, gp_store **out, char *err,
         return -1;
     }
     snprintf(s->path, sizeof s->path, "%s", path);
-    int v = 0;
-    if (sqlite_readonly(path, &s->db) != SQLITE_OK || user_version(s, &v) != 0) {
+    int v = 0, rc = sqlite_readonly(path, &s->db);
+    if (rc == GP_STORE_STALE_WAL) {
+        snprintf(err, errlen, "%s: its -wal holds changes that cannot be read here (no -shm beside it, and "
+                 "none can be made in this read-only directory): copy the database with its -wal to a "
+                 "writable directory, or open it with write access once", path);
+        gp_store_close(s);
+        return -1;
+    }
+    if (rc != SQLITE_OK || user_version(s, &v) != 0) {
         snprintf(err, errlen, "%s: cannot open database: %s", path,
                  s->db ? sqlite3_errmsg(s->db) : "out of memory");
+        gp_store_close(s);
+        return -1;
+    }
+    /* A reader never writes: another application's file, or an empty one,
+     * is refused, not given granpack's schema. */
+    if (check_identity(s, v, 0) != 0) {
+        snprintf(err, errlen, "%s", s->err);
         gp_store_close(s);
         return -1;
     }
@@ -266,6 +340,12 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
     struct stat sb;
     if (!(flags & GP_STORE_CREATE) && stat(path, &sb) != 0) {
         snprintf(err, errlen, "%s: no such database (submit a campaign first, or give --db)", path);
+        return -1;
+    }
+    /* A FIFO would block the open forever, a device or directory is no
+     * database: a regular file, or a path where one will be made. */
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+        snprintf(err, errlen, "%s: not a regular file (a database is one; give --db FILE)", path);
         return -1;
     }
     if (flags & GP_STORE_READONLY)
