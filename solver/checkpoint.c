@@ -22,7 +22,9 @@
 #define MAGIC_STEM GP_CHECKPOINT_MAGIC_STEM
 /* 6: the detector's first jamming (t_jammed, phi_jammed), jamming.hold_time and
  * hold_pressure_time in its job settings, and time_jammed, phi_jammed in every state. */
-#define FORMAT_VERSION 6u
+/* 7: the coarse series (coarse.h): of the stage in progress after the
+ * detector, and of every state after its histogram. */
+#define FORMAT_VERSION 7u
 #define BYTE_ORDER_MARK 0x01020304u
 #define MAX_REVISION_BYTES 256u
 #define TRAILER_BYTES sizeof(uint64_t)
@@ -137,6 +139,13 @@ static double max_samples(const gp_job *job)
     return floor(max_stage_steps(job) / gp_job_steps_per_check(job)) + 1.0;
 }
 
+/* Coarse samples of one stage (coarse.h); 0 when the job keeps none. */
+static double max_coarse(const gp_job *job)
+{
+    return job->coarse_series ? gp_coarse_max_samples(max_stage_steps(job)) : 0;
+}
+#define COARSE_SAMPLE_BYTES (GP_COARSE_VALUES * sizeof(double))
+
 /* States of the whole protocol (job.h). */
 static double max_states(const gp_job *job)
 {
@@ -163,8 +172,9 @@ static double max_file_bytes(const gp_job *job, size_t key_len)
     double n = job->n_particles;
     double fixed = header_bytes(MAX_REVISION_BYTES, 0) + TRAILER_BYTES + sizeof(gp_sim) + sizeof(gp_protocol_pos) + sizeof(gp_outcome) +
                    sizeof(gp_checkpoint_extra) + 64;
-    double state = sizeof(gp_state) + (double)job->histogram_bins * sizeof(double);
-    return fixed + (double)key_len + n * PARTICLE_BYTES + (n + 1) * sizeof(int) +
+    double state = sizeof(gp_state) + (double)job->histogram_bins * sizeof(double) + sizeof(int) +
+                   max_coarse(job) * COARSE_SAMPLE_BYTES;
+    return fixed + (double)key_len + sizeof(int) + max_coarse(job) * COARSE_SAMPLE_BYTES + n * PARTICLE_BYTES + (n + 1) * sizeof(int) +
            max_pairs(job->n_particles) * PAIR_BYTES + max_samples(job) * SAMPLE_BYTES + max_states(job) * state;
 }
 
@@ -359,6 +369,39 @@ static int reading_detector(stream *st, const gp_protocol_pos *pos)
     return 0;
 }
 
+/* A coarse series (coarse.h): its count, then its samples.  Read, it holds
+ * at most the samples of one stage of the job (none when `empty`), of
+ * increasing positive times, all finite. */
+static int xfer_coarse(stream *st, gp_coarse *c, int empty)
+{
+    if (st->mode == READING)
+        memset(c, 0, sizeof *c);
+    int n = c->n;
+    XFER(st, n);
+    if (st->bad)
+        return -1;
+    if (st->mode == READING) {
+        double max = empty ? 0 : max_coarse(st->job);
+        if (n < 0 || n > max || !fits(st, n, COARSE_SAMPLE_BYTES))
+            return reject(st, "%d coarse-series samples", n);
+        if (n && !(c->v = malloc((size_t)n * COARSE_SAMPLE_BYTES)))
+            return reject(st, "out of memory for %d coarse-series samples", n);
+        c->n = c->cap = n;
+    }
+    xfer(st, c->v, (size_t)n * COARSE_SAMPLE_BYTES);
+    if (st->bad || st->mode != READING)
+        return st->bad ? -1 : 0;
+    for (int i = 0; i < n; i++) {
+        const double *v = c->v + (size_t)i * GP_COARSE_VALUES;
+        for (int q = 0; q < GP_COARSE_VALUES; q++)
+            if (!isfinite(v[q]))
+                return reject(st, "a coarse-series sample that is not finite");
+        if (!(v[GP_COARSE_T] > (i ? v[GP_COARSE_T - GP_COARSE_VALUES] : 0.0)))
+            return reject(st, "coarse-series times that do not increase");
+    }
+    return 0;
+}
+
 static int xfer_pos(stream *st, gp_protocol_pos *pos)
 {
     XFER(st, pos->stage);
@@ -389,7 +432,9 @@ static int xfer_pos(stream *st, gp_protocol_pos *pos)
     xfer(st, d->iv, n * sizeof *d->iv);
     if (st->mode == READING)
         d->cap = d->n;
-    return st->bad ? -1 : 0;
+    if (st->bad || xfer_coarse(st, &pos->coarse, !pos->started))
+        return -1;
+    return 0;
 }
 
 /* The states: as many as the stages before this one kept, with the job's
@@ -424,16 +469,19 @@ static int xfer_outcome(stream *st, const gp_protocol_pos *pos, gp_outcome *out,
     for (int k = 0; k < out->n_states; k++) {
         gp_state *state = &out->states[k];
         double *histogram = state->histogram;
-        XFER(st, *state); /* its histogram pointer is meaningless in the file */
+        XFER(st, *state); /* its histogram and coarse pointers are meaningless in the file */
         if (st->mode == READING) {
-            /* Until it is replaced, the pointer read must not be freed. */
+            /* Until they are replaced, the pointers read must not be freed. */
             state->histogram = NULL;
+            memset(&state->coarse, 0, sizeof state->coarse);
             state->label[sizeof state->label - 1] = '\0';
             if (!(histogram = malloc(bins * sizeof(double))))
                 return reject(st, "out of memory for %d states", out->n_states);
         }
         state->histogram = histogram;
         xfer(st, histogram, bins * sizeof(double));
+        if (st->bad || xfer_coarse(st, &state->coarse, 0))
+            return -1;
     }
     XFER(st, out->failed);
     xfer(st, out->error, sizeof out->error);

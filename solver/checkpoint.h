@@ -5,8 +5,8 @@
  * torques, positions at the last list build, barostat strain rates and
  * pressures, the neighbour list in its exact pair order with every shear
  * history), the protocol position (stage, steps into it, the jamming
- * detector's samples and its first jamming), the outcome so far (states
- * measured), the wall time used and the length of the time-series file;
+ * detector's samples and its first jamming, the stage's coarse series so
+ * far), the outcome so far (states measured, each with its coarse series), the wall time used and the length of the time-series file;
  * for a job that writes a trajectory, also its length, the time of its next
  * frame and the step of its last (a record that only such a job's
  * checkpoints have, after the time-series length, so that every other job's

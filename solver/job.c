@@ -20,6 +20,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "coarse.h"
 #include "gp_limits.h"
 #include "job_fields.h"
 
@@ -318,6 +319,19 @@ static int read_enum(gp_reader *r, const cJSON *v, const gp_job_field *f, int *o
     return fail(r, p, "unknown %s %s (expected %s)", f->what, got, list);
 }
 
+/* v (present) as true or false: *out 1 or 0. */
+static int read_bool(gp_reader *r, const cJSON *v, const gp_job_field *f, int *out)
+{
+    char p[GP_PATH_MAX], got[96];
+    field_path(p, f);
+    if (!cJSON_IsBool(v)) {
+        describe_value(v, got, sizeof got);
+        return fail(r, p, "must be true or false, got %s", got);
+    }
+    *out = cJSON_IsTrue(v);
+    return 0;
+}
+
 /* Characters (code points) of UTF-8 text, as JSON Schema's maxLength counts
  * them: the bytes that do not continue a character. */
 static size_t utf8_chars(const char *s)
@@ -359,6 +373,7 @@ static int fail_missing(gp_reader *r, const gp_job_field *f)
     case GP_FIELD_NUMBER:
     case GP_FIELD_INTEGER:
     case GP_FIELD_PATH:
+    case GP_FIELD_BOOLEAN:
         break;
     }
     describe_bounds(f, want, sizeof want);
@@ -375,6 +390,8 @@ static void derived_default(const gp_job_field *f, gp_job *job)
         job->protocol.p_unjam = GP_DEFAULT_P_UNJAM_FRACTION * job->protocol.p_initial;
     else if (strcmp(f->path, "threads") == 0)
         job->threads = 0; /* not said: granpack-solve decides */
+    else if (strcmp(f->path, "output.coarse_series") == 0)
+        job->coarse_series = -1; /* not said: check_costs decides, from the result's size */
 }
 
 /* Comparisons of a field, just read or defaulted, with earlier ones. */
@@ -522,6 +539,11 @@ static int read_field(gp_reader *r, const cJSON *o, const gp_job_field *f, gp_jo
         if (read_path(r, v, f, &s))
             return -1;
         *(char **)member(job, f) = (char *)s; /* into the tree until gp_job_parse copies it */
+        break;
+    case GP_FIELD_BOOLEAN:
+        if (read_bool(r, v, f, &index))
+            return -1;
+        *(int *)member(job, f) = index;
         break;
     case GP_FIELD_OBJECT:
         break;
@@ -764,13 +786,44 @@ double gp_job_max_result_bytes(const gp_job *job)
     free(text);
     cJSON_Delete(e);
     double state = STATE_FIXED_BYTES + (2.0 * job->histogram_bins + 1.0) * NUMBER_BYTES;
+    if (job->coarse_series > 0)
+        state += gp_job_max_coarse_bytes(job);
     return RESULT_FIXED_BYTES + echo + gp_job_max_states(job) * state;
+}
+
+/* A state's coarse_series object (job_run.c): its keys and punctuation, and
+ * GP_COARSE_VALUES numbers a sample. */
+#define COARSE_FIXED_BYTES 128
+
+double gp_job_max_coarse_bytes(const gp_job *job)
+{
+    return COARSE_FIXED_BYTES +
+           (double)gp_coarse_max_samples(gp_job_stage_steps(job)) * GP_COARSE_VALUES * NUMBER_BYTES;
+}
+
+/* output.coarse_series: its default for this job (on where the series fits
+ * in the result, and off where it could take the result past its limit),
+ * and a series asked for that does not fit refused.  The bound without the
+ * series is taken with the field out of the echo, which it then adds at
+ * most `,"coarse_series":false`. */
+static int decide_coarse_series(gp_reader *r, gp_job *job)
+{
+    int given = job->coarse_series;
+    job->coarse_series = job->coarse_series_default = 0;
+    double with = gp_job_max_result_bytes(job) + 32.0 + gp_job_max_states(job) * gp_job_max_coarse_bytes(job);
+    job->coarse_series_default = with <= GP_LIMIT_RESULT_BYTES;
+    job->coarse_series = given < 0 ? job->coarse_series_default : given;
+    if (given == 1 && !job->coarse_series_default)
+        return fail(r, "$.output.coarse_series", "the series could take the result to %.0f bytes (%.0f states), "
+                    "more than the %ld a result may have: set it false, or make fewer states", with,
+                    gp_job_max_states(job), GP_LIMIT_RESULT_BYTES);
+    return 0;
 }
 
 /* Limits that tie fields together, after every field is read: the time
  * steps and jamming checks of one stage (its detector keeps every check)
  * and the worst-case size of the result. */
-static int check_costs(gp_reader *r, const gp_job *job)
+static int check_costs(gp_reader *r, gp_job *job)
 {
     char a[32], b[32];
     double steps = gp_job_stage_steps(job);
@@ -787,6 +840,8 @@ static int check_costs(gp_reader *r, const gp_job *job)
         return fail(r, "$.jamming.check_interval", "max_time / check_interval is %s jamming checks per stage, "
                     "more than %s: raise jamming.check_interval or lower jamming.max_time", a, b);
     }
+    if (decide_coarse_series(r, job))
+        return -1;
     double bytes = gp_job_max_result_bytes(job);
     if (bytes > GP_LIMIT_RESULT_BYTES) {
         const gp_protocol *pr = &job->protocol;
@@ -880,13 +935,22 @@ static cJSON *add_object(gp_echo *e, cJSON *parent, const char *key)
     return o;
 }
 
+/* A field's default for this job: its row's, or the one check_costs derived
+ * (output.coarse_series). */
+static double default_of(const gp_job *job, const gp_job_field *f)
+{
+    if (strcmp(f->path, "output.coarse_series") == 0)
+        return job->coarse_series_default;
+    return f->default_value;
+}
+
 /* Whether a field of late group g (job_fields.h) is not its default. */
 static int late_group_used(int g, const gp_job *job)
 {
     size_t nf;
     const gp_job_field *fields = gp_job_fields(&nf);
     for (size_t i = 0; i < nf; i++)
-        if (fields[i].late_group == g && number_of(job, &fields[i]) != fields[i].default_value)
+        if (fields[i].late_group == g && number_of(job, &fields[i]) != default_of(job, &fields[i]))
             return 1;
     return 0;
 }
@@ -924,6 +988,10 @@ static void add_field(gp_echo *e, cJSON *o, const gp_job_field *f, const gp_job 
         break;
     case GP_FIELD_PATH:
         add_string(e, o, key, *(char *const *)const_member(job, f));
+        break;
+    case GP_FIELD_BOOLEAN:
+        if (o == NULL || cJSON_AddBoolToObject(o, key, *(const int *)const_member(job, f)) == NULL)
+            e->ok = 0;
         break;
     case GP_FIELD_OBJECT:
         break;

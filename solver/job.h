@@ -71,6 +71,9 @@ typedef struct {
     char *final_data_path;     /* LAMMPS data file of each final packing, NULL when not requested */
     char *trajectory_path;     /* LAMMPS dump custom frames (job_run.c), NULL when not requested */
     double trajectory_interval; /* tau between trajectory frames (default 10) */
+    int coarse_series;         /* 1: each state carries the coarse series of its stage (protocol.h) */
+    int coarse_series_default; /* what coarse_series is when the job does not say (job_fields.c):
+                                  the echo holds it only when it differs */
     int threads;               /* threads of the time step asked by the job, 1..GP_JOB_MAX_THREADS,
                                   or GP_JOB_THREADS_AUTO; 0 when it does not say.  Not part of the job's identity: never
                                   echoed (results do not depend on it) */
@@ -121,6 +124,10 @@ double gp_job_max_states(const gp_job *job);
  * arrays); gp_job_parse refuses a job whose bound exceeds
  * GP_LIMIT_RESULT_BYTES. */
 double gp_job_max_result_bytes(const gp_job *job);
+
+/* The longest coarse_series one state of the job can carry (coarse.h),
+ * counted in gp_job_max_result_bytes when the job keeps the series. */
+double gp_job_max_coarse_bytes(const gp_job *job);
 
 const char *gp_stress_mode_name(gp_stress_mode mode);
 const char *gp_method_name(gp_method method);

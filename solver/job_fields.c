@@ -38,7 +38,8 @@ static const char *const PLACEMENT_NAMES[] = {"nonoverlapping", "overlapping"};
 #define NAMES(list, kind) .names = (list), .n_names = (int)(sizeof(list) / sizeof(list)[0]), .what = (kind)
 #define OBJECT(p, d) .path = (p), .type = GP_FIELD_OBJECT, .units = "", .doc = (d), NO_RANGE, .store = GP_STORE_NONE
 #define M(name) GP_METHOD_BIT(GP_METHOD_##name)
-enum { GP_LATE_HOLD = 1 }; /* late_group of jamming.hold_time and hold_pressure_time */
+/* late_group of jamming.hold_time and hold_pressure_time; of output.coarse_series */
+enum { GP_LATE_HOLD = 1, GP_LATE_COARSE = 2 };
 
 static const gp_job_field FIELDS[] = {
     {.path = "n_particles", .type = GP_FIELD_INTEGER, .units = "1", .doc = "number of spheres N",
@@ -159,6 +160,13 @@ static const gp_job_field FIELDS[] = {
     {.path = "output.trajectory_interval", .type = GP_FIELD_NUMBER, .units = "tau",
      .doc = "time between trajectory frames", POSITIVE, DEFAULT(10.0), .requires = "output.trajectory",
      DOUBLE_AT(trajectory_interval)},
+    /* Derived: where the series could take the result past its limit (a
+     * protocol of thousands of long stages), it is off unless asked for. */
+    {.path = "output.coarse_series", .type = GP_FIELD_BOOLEAN, .units = "",
+     .doc = "each state carries a coarse, log-spaced series of phi, P and KE of its stage", NO_RANGE,
+     .default_kind = GP_FIELD_DEFAULT_DERIVED, .default_value = 1,
+     .default_rule = "true, unless the series could take the result past GP_LIMIT_RESULT_BYTES (then false)",
+     .late_group = GP_LATE_COARSE, INT_AT(coarse_series)},
 
     {.path = "threads", .type = GP_FIELD_INTEGER, .units = "1",
      .doc = "threads of the time step, or \"auto\": as many as the job's size can use on the cores it has",

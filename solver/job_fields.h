@@ -21,7 +21,8 @@ typedef enum {
     GP_FIELD_NUMBER,  /* a finite double */
     GP_FIELD_INTEGER, /* a number without a fraction */
     GP_FIELD_ENUM,    /* one of names[0..n_names-1], stored as its index */
-    GP_FIELD_PATH     /* a file path: a non-empty string of at most GP_LIMIT_STRING_CHARS characters */
+    GP_FIELD_PATH,    /* a file path: a non-empty string of at most GP_LIMIT_STRING_CHARS characters */
+    GP_FIELD_BOOLEAN  /* true or false, stored as an int 1 or 0 */
 } gp_field_type;
 
 /* What an absent field becomes. */

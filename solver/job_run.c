@@ -336,9 +336,25 @@ static cJSON *num_array(const double *v, int n)
     return a;
 }
 
+/* The state's coarse series (coarse.h) as columns: t, phi, pressure,
+ * kinetic_energy, one number a sample each. */
+static cJSON *coarse_json(const gp_coarse *c)
+{
+    static const char *const keys[GP_COARSE_VALUES] = {"t", "phi", "pressure", "kinetic_energy"};
+    cJSON *o = cJSON_CreateObject();
+    double *col = malloc(((size_t)c->n + 1) * sizeof *col);
+    for (int q = 0; o && q < GP_COARSE_VALUES; q++) {
+        for (int i = 0; col && i < c->n; i++)
+            col[i] = c->v[(size_t)i * GP_COARSE_VALUES + q];
+        cJSON_AddItemToObject(o, keys[q], col ? num_array(col, c->n) : cJSON_CreateArray());
+    }
+    free(col);
+    return o;
+}
+
 /* held: the job holds its stages (gp_job_holds); without a hold the state
- * is what it was before holds existed. */
-static cJSON *state_json(const gp_state *st, int nbins, int held)
+ * is what it was before holds existed.  coarse: the job keeps the series. */
+static cJSON *state_json(const gp_state *st, int nbins, int held, int coarse)
 {
     cJSON *o = cJSON_CreateObject();
     cJSON_AddStringToObject(o, "label", st->label);
@@ -371,6 +387,8 @@ static cJSON *state_json(const gp_state *st, int nbins, int held)
     cJSON_AddItemToObject(h, "probability", num_array(st->histogram, nbins));
     free(edges);
     cJSON_AddItemToObject(o, "force_ratio_histogram", h);
+    if (coarse)
+        cJSON_AddItemToObject(o, "coarse_series", coarse_json(&st->coarse));
     return o;
 }
 
@@ -427,7 +445,7 @@ static cJSON *result_json(const gp_job *job, const gp_outcome *out, double wall,
     cJSON_AddItemToObject(r, "self_check", chk);
     cJSON *states = cJSON_CreateArray();
     for (int k = 0; k < out->n_states; k++)
-        cJSON_AddItemToArray(states, state_json(&out->states[k], job->histogram_bins, gp_job_holds(job)));
+        cJSON_AddItemToArray(states, state_json(&out->states[k], job->histogram_bins, gp_job_holds(job), job->coarse_series));
     cJSON_AddItemToObject(r, "states", states);
     return r;
 }

@@ -19,6 +19,7 @@ typedef struct {
     const gp_protocol_io *io;
     double next_checkpoint;   /* monotonic clock, seconds */
     double solid;             /* the spheres' volume: phi is solid / V, every step */
+    long next_coarse;         /* the stage step of the next coarse sample (coarse.h) */
 } run_ctx;
 
 /* One stage of a protocol: jam at a target pressure, or relax a dilated
@@ -136,6 +137,41 @@ static int write_due_frame(run_ctx *c)
     return write_frame(c);
 }
 
+/* A coarse sample (coarse.h) after the stage's step pos->k when it is one
+ * of the schedule's; pm the measured pressure after it.  0, or 1 out of
+ * memory. */
+static int coarse_sample(run_ctx *c, double pm)
+{
+    if (!c->job->coarse_series || c->pos->k != c->next_coarse)
+        return 0;
+    c->next_coarse = gp_coarse_next_step(c->pos->k);
+    double v[GP_COARSE_VALUES];
+    v[GP_COARSE_T] = c->pos->k * c->job->dt;
+    v[GP_COARSE_PHI] = phi_now(c);
+    v[GP_COARSE_P] = pm;
+    v[GP_COARSE_KE] = gp_stress_translational_ke(&c->s->p) / c->s->p.n;
+    if (gp_coarse_add(&c->pos->coarse, v) == 0)
+        return 0;
+    snprintf(c->out->error, sizeof c->out->error, "out of memory keeping the coarse series at step %ld",
+             c->s->step);
+    return 1;
+}
+
+/* The stage's series completed for its state st (measured at its last
+ * step): that step and t_jam.  0, or -1 out of memory. */
+static int coarse_finish(run_ctx *c, const gp_state *st)
+{
+    gp_coarse *co = &c->pos->coarse;
+    if (!c->job->coarse_series)
+        return 0;
+    double t = c->pos->k * c->job->dt;
+    double last[GP_COARSE_VALUES] = {t, st->phi, st->pressure_measured, st->kinetic_energy};
+    if ((co->n == 0 || co->v[(size_t)(co->n - 1) * GP_COARSE_VALUES + GP_COARSE_T] != t) &&
+        gp_coarse_add(co, last))
+        return -1;
+    return isfinite(st->t_jam) ? gp_coarse_insert_at(co, st->t_jam) : 0;
+}
+
 static int step(run_ctx *c)
 {
     gp_sim_status st = gp_sim_step(c->s);
@@ -239,6 +275,7 @@ static int begin_stage(run_ctx *c, const stage *sd)
         }
     }
     gp_jam_init(&c->pos->det, &c->job->jamming, c->job->pdamp, sd->kind == STAGE_VOLUME);
+    gp_coarse_free(&c->pos->coarse);
     c->pos->k = 0;
     c->pos->started = 1;
     observe(c, sd);
@@ -288,12 +325,14 @@ static int finish_stage(run_ctx *c, const stage *sd)
         free(st.histogram);
         return 0;
     }
-    gp_state *slot = new_state(c->out);
+    gp_state *slot = coarse_finish(c, &st) ? NULL : new_state(c->out);
     if (!slot) {
         free(st.histogram);
         snprintf(c->out->error, sizeof c->out->error, "out of memory storing the %s state", sd->label);
         return 1;
     }
+    st.coarse = c->pos->coarse; /* the state owns the series now */
+    memset(&c->pos->coarse, 0, sizeof c->pos->coarse);
     *slot = st;
     return 0;
 }
@@ -306,6 +345,7 @@ static int run_stage(run_ctx *c, const stage *sd)
     const gp_job *job = c->job;
     if (!pos->started && begin_stage(c, sd))
         return 1;
+    c->next_coarse = gp_coarse_next_step(pos->k); /* from the step alone: a resumed stage as a fresh one */
     /* Jammed before its hold, the stage goes on at its target; after it,
      * it ends at the first check that finds it jammed (again): its final
      * state is a jammed one, as without a hold. */
@@ -333,6 +373,8 @@ static int run_stage(run_ctx *c, const stage *sd)
         if (write_due_frame(c))
             return 1;
         double pm = observe(c, sd);
+        if (coarse_sample(c, pm))
+            return 1;
         if (pos->k % steps_per_check == 0)
             jammed = check(c, sd, t, pm) && t >= hold;
     }
@@ -357,6 +399,7 @@ static int run_stage(run_ctx *c, const stage *sd)
     }
     rc = c->out->ended ? 0 : finish_stage(c, sd);
     gp_jam_free(&pos->det);
+    gp_coarse_free(&pos->coarse);
     pos->started = 0;
     pos->k = 0;
     if (rc == 0)
@@ -418,7 +461,7 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
                     const gp_protocol_io *io)
 {
     run_ctx c = {s, job, pos, out, io, clock_seconds() + io->interval,
-                 gp_analysis_solid_volume(s->p.radius, s->p.n)};
+                 gp_analysis_solid_volume(s->p.radius, s->p.n), 0};
     if (io->series && pos->stage == 0 && !pos->started)
         fprintf(io->series, "# time stage stage_time ke_per_particle pxx pyy pzz pressure phi volume pxy pxz pyz\n");
     int rc = 0;
@@ -445,13 +488,16 @@ int gp_protocol_run(gp_sim *s, const gp_job *job, gp_protocol_pos *pos, gp_outco
 void gp_protocol_pos_free(gp_protocol_pos *pos)
 {
     gp_jam_free(&pos->det);
+    gp_coarse_free(&pos->coarse);
     memset(pos, 0, sizeof *pos);
 }
 
 void gp_outcome_free(gp_outcome *out)
 {
-    for (int k = 0; k < out->n_states; k++)
+    for (int k = 0; k < out->n_states; k++) {
         free(out->states[k].histogram);
+        gp_coarse_free(&out->states[k].coarse);
+    }
     free(out->states);
     memset(out, 0, sizeof *out);
 }

@@ -22,6 +22,7 @@
 #include <stdio.h>
 
 #include "analysis.h"
+#include "coarse.h"
 #include "integrate.h"
 #include "jamming.h"
 #include "job.h"
@@ -43,6 +44,7 @@ typedef struct {
      * hold the stage ended there (time, phi); with one it went on to the
      * first jammed check at or after its hold. */
     double time_jammed, phi_jammed;
+    gp_coarse coarse;         /* the stage's coarse series (coarse.h); empty when the job keeps none */
 } gp_state;
 
 typedef struct {
@@ -71,6 +73,7 @@ typedef struct {
     double next_frame;        /* simulation time of the next trajectory frame */
     long last_frame_step;     /* step of the last trajectory frame; 0 before the first (frames
                                  follow a step, so none is at step 0) */
+    gp_coarse coarse;         /* the current stage's coarse series so far (its scheduled steps) */
 } gp_protocol_pos;
 
 typedef struct {

@@ -348,6 +348,7 @@ typedef struct {
     size_t off_format, off_order, off_sizes, off_revlen, off_rev, off_hash, off_keylen;
     size_t off_n, off_box, off_law, off_x, off_radius, off_npairs, off_list_cut, off_row, off_i, off_j, off_image;
     size_t off_stage, off_started, off_k, off_cfg, off_detn, off_peak, off_t_jammed, off_nbins, off_nstates, off_wall;
+    size_t off_coarse, cn; /* the stage's coarse series: its count, then cn samples of 4 doubles */
 } layout;
 
 static int get_int(const bytes *c, size_t off)
@@ -406,13 +407,25 @@ static int layout_of(const bytes *c, layout *L)
     L->off_peak = L->off_detn + 4;
     /* best_slope, t_jam, then the first jamming: t_jammed, phi_jammed */
     L->off_t_jammed = L->off_peak + 4 + 16;
-    L->off_nbins = L->off_t_jammed + 16 + L->dn * (16 + sizeof(gp_jam_interval));
+    L->off_coarse = L->off_t_jammed + 16 + L->dn * (16 + sizeof(gp_jam_interval));
+    if (L->off_coarse + 4 > c->len)
+        return -1;
+    L->cn = (size_t)get_int(c, L->off_coarse);
+    L->off_nbins = L->off_coarse + 4 + 32 * L->cn;
     if (L->off_nbins + 8 > c->len)
         return -1;
     L->bins = (size_t)get_int(c, L->off_nbins);
     L->off_nstates = L->off_nbins + 4;
     L->ns = (size_t)get_int(c, L->off_nstates);
-    L->off_wall = L->off_nstates + 4 + L->ns * (sizeof(gp_state) + 8 * L->bins) + 4 + 256 + 4 + 256 + 4 * 8;
+    /* Each state: its record, its histogram, its coarse series (count, samples). */
+    size_t off = L->off_nstates + 4;
+    for (size_t k = 0; k < L->ns && k < 16; k++) {
+        off += sizeof(gp_state) + 8 * L->bins;
+        if (off + 4 > c->len)
+            return -1;
+        off += 4 + 32 * (size_t)get_int(c, off);
+    }
+    L->off_wall = off + 4 + 256 + 4 + 256 + 4 * 8;
     return L->off_wall + 8 + 8 + 8 == c->len ? 0 : -1;
 }
 
@@ -718,7 +731,7 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     /* A header field of another build, machine or job, resealed: the same
      * file but for that field, each refused by name. */
     expect_hostile_int(fx, L.off_format, 4, "format version 4", "format version 4");
-    expect_hostile_int(fx, L.off_format, 5, "format version 5, before holds", "format version 5 (this solver reads 6)");
+    expect_hostile_int(fx, L.off_format, 6, "format version 6, before the coarse series", "format version 6 (this solver reads 7)");
     expect_hostile_int(fx, L.off_order, 0x04030201, "bytes in the other order", "byte order");
     expect_hostile_int(fx, L.off_sizes + 4, 4, "a long of 4 bytes", "sizes of its records");
     expect_hostile_int(fx, L.off_sizes - 4, 12, "12 record sizes", "number of record sizes");
@@ -753,6 +766,12 @@ static void test_damaged_truncated_or_foreign_checkpoints_start_afresh(void **st
     expect_hostile_double(fx, L.off_t_jammed, 1e9, "jammed 1e9 tau into a shorter stage", "first jamming");
     expect_hostile_double(fx, L.off_t_jammed + 8, 0.6, "a phi of a first jamming that did not happen",
                           "first jamming");
+    /* The coarse series of the stage in progress: its count, its order, its values. */
+    assert_true(L.cn >= 2);
+    expect_hostile_int(fx, L.off_coarse, 0x7fffffff, "2^31 - 1 coarse samples", "coarse-series samples");
+    expect_hostile_int(fx, L.off_coarse, -1, "-1 coarse samples", "coarse-series samples");
+    expect_hostile_double(fx, L.off_coarse + 4, 1e9, "a coarse sample later than the next", "do not increase");
+    expect_hostile_double(fx, L.off_coarse + 4 + 8, NAN, "a coarse phi that is not a number", "not finite");
     expect_hostile_int(fx, L.off_nbins, 0, "0 histogram bins", "histogram bins");
     expect_hostile_int(fx, L.off_nbins, 1 << 30, "2^30 histogram bins", "histogram bins");
     expect_hostile_int(fx, L.off_nstates, 50000000, "5e7 states", "states");

@@ -649,8 +649,9 @@ static void test_jobs_at_the_limits_are_accepted(void **state)
         double bound = gp_job_max_result_bytes(&job);
         print_message("  %.0f states, result at most %.0f bytes\n", gp_job_max_states(&job), bound);
         assert_true(bound <= 64.0 * 1024 * 1024);
-        if (i == 0)
-            assert_true(bound < 4e6); /* about 2 kB a state */
+        if (i == 0) /* about 2 kB a state, and at most 17 kB of coarse series (167 samples) */
+            assert_true(bound - gp_job_max_states(&job) * gp_job_max_coarse_bytes(&job) < 4e6 &&
+                        gp_job_max_coarse_bytes(&job) < 17e3);
         gp_job_free(&job);
     }
 }

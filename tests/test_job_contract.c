@@ -189,7 +189,8 @@ static void test_same_types(void **state)
             continue; /* test_same_keys */
         char want[64];
         snprintf(want, sizeof want, "%s%s", f->type == GP_FIELD_NUMBER ? "number" : f->type == GP_FIELD_INTEGER ? "integer"
-                 : f->type == GP_FIELD_PATH ? "string" : "(enum)", f->word ? "|string" : "");
+                 : f->type == GP_FIELD_PATH ? "string" : f->type == GP_FIELD_BOOLEAN ? "boolean" : "(enum)",
+                 f->word ? "|string" : "");
         if (strcmp(type_name(s), want) != 0)
             disagree(f->path, "type: table %s, schema %s", want, type_name(s));
         if (f->word) {
@@ -288,6 +289,10 @@ static void test_same_defaults(void **state)
             if (!cJSON_IsString(d) || strcmp(d->valuestring, name) != 0)
                 disagree(f->path, "default: table %s, schema %s", name,
                          cJSON_IsString(d) ? d->valuestring : "(not a string)");
+        } else if (f->type == GP_FIELD_BOOLEAN) {
+            if (!cJSON_IsBool(d) || cJSON_IsTrue(d) != (f->default_value != 0))
+                disagree(f->path, "default: table %s, schema %s", f->default_value != 0 ? "true" : "false",
+                         cJSON_IsBool(d) ? (cJSON_IsTrue(d) ? "true" : "false") : "(not a boolean)");
         } else if (!cJSON_IsNumber(d) || d->valuedouble != f->default_value) {
             disagree(f->path, "default: table %s, schema %s", num(f->default_value),
                      cJSON_IsNumber(d) ? num(d->valuedouble) : "(not a number)");

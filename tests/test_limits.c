@@ -32,6 +32,7 @@
 #include <cmocka.h>
 
 #include "exit_codes.h"
+#include "coarse.h"
 #include "gp_limits.h"
 #include "integrate.h"
 #include "job.h"
@@ -463,13 +464,33 @@ static void inflate_numbers(cJSON *item)
     }
 }
 
-/* The result with every number but the job echo's at its longest, "error"
+/* Every state's coarse series (coarse.h) as long as a stage of the job's
+ * longest can make it. */
+static void lengthen_coarse_series(cJSON *r, const gp_job *job)
+{
+    int most = gp_coarse_max_samples(gp_job_stage_steps(job));
+    cJSON *st;
+    cJSON_ArrayForEach(st, cJSON_GetObjectItem(r, "states"))
+    {
+        cJSON *c = cJSON_GetObjectItem(st, "coarse_series"), *col;
+        cJSON_ArrayForEach(col, c)
+        {
+            assert_true(cJSON_GetArraySize(col) <= most);
+            while (cJSON_GetArraySize(col) < most)
+                cJSON_AddItemToArray(col, cJSON_CreateNumber(0));
+        }
+    }
+}
+
+/* The result with every number but the job echo's at its longest, every
+ * coarse series as long as it can be, "error"
  * and "protocol_end" the longest strings they can be (255 characters that
  * cJSON escapes to 6 bytes each) and the echo as the solver prints it: the
  * longest result of these states.  Its length with the newline. */
 static size_t worst_case_length(const cJSON *result, const gp_job *job)
 {
     cJSON *r = cJSON_Duplicate(result, 1);
+    lengthen_coarse_series(r, job);
     cJSON *echo = gp_job_to_json(job);
     char *echo_text = cJSON_PrintUnformatted(echo);
     char controls[256];

@@ -448,6 +448,9 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
     assert_int_equal(progress_steps(ckpt), -1);
     gp_test_drop_timing(want);
     gp_test_drop_timing(got);
+    /* The coarse series too, sampled across the stops as without them. */
+    const cJSON *series = cJSON_GetObjectItem(gp_test_state(got, 0), "coarse_series");
+    assert_true(cJSON_GetArraySize(cJSON_GetObjectItem(series, "t")) > 50);
     char *ta = cJSON_PrintUnformatted(want), *tb = cJSON_PrintUnformatted(got);
     assert_string_equal(ta, tb);
     free(ta);
@@ -541,6 +544,150 @@ static void test_the_solver_writes_only_its_own_files(void **state)
     assert_int_equal(access(x, F_OK), -1);
 }
 
+/* ---- the coarse series (coarse.h, output.coarse_series) ------------------ */
+
+#define TWO_STAGE_JOB(extra)                                                                          \
+    "{\"n_particles\": 60, \"seed\": 4, \"friction\": 0.2,"                                           \
+    " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.1, \"stress\": \"tri\"},"                          \
+    " \"protocol\": {\"method\": \"II\", \"p_initial\": 1e-2, \"pressure\": 1e-3}" extra "}"
+
+static const cJSON *column(const cJSON *series, const char *key)
+{
+    const cJSON *c = cJSON_GetObjectItem(series, key);
+    assert_true(cJSON_IsArray(c));
+    return c;
+}
+
+static double at(const cJSON *col, int i)
+{
+    return cJSON_GetNumberValue(cJSON_GetArrayItem(col, i));
+}
+
+/* The series of a state: the schedule's steps round(10^(j/20)) up to the
+ * stage's last step, every one of them, then that last step with the
+ * state's own numbers, and t_jam; 20 samples in each whole decade. */
+static void check_coarse_series(const cJSON *st, double dt)
+{
+    const cJSON *c = cJSON_GetObjectItem(st, "coarse_series");
+    assert_non_null(c);
+    const cJSON *t = column(c, "t"), *phi = column(c, "phi"), *p = column(c, "pressure"),
+                *ke = column(c, "kinetic_energy");
+    int n = cJSON_GetArraySize(t);
+    assert_int_equal(cJSON_GetArraySize(phi), n);
+    assert_int_equal(cJSON_GetArraySize(p), n);
+    assert_int_equal(cJSON_GetArraySize(ke), n);
+    double t_jam = gp_test_number(st, "t_jam"), end = gp_test_number(st, "time");
+    long last = lround(end / dt);
+    /* The scheduled steps, in order, as the samples other than t_jam's. */
+    long want = 1, j = 0;
+    int i = 0, found_t_jam = 0, per_decade = 0;
+    for (; i < n; i++) {
+        double ti = at(t, i);
+        if (i > 0)
+            assert_true(ti > at(t, i - 1));
+        if (ti == t_jam) {
+            found_t_jam = 1;
+            continue;
+        }
+        if (want > last)
+            break;
+        assert_true(ti == want * dt);
+        per_decade += want >= 100 && want < 1000;
+        while (lround(pow(10.0, j / 20.0)) <= want)
+            j++;
+        want = lround(pow(10.0, j / 20.0));
+    }
+    assert_true(want > last); /* no scheduled step left out */
+    if (last >= 1000)
+        assert_int_equal(per_decade, 20);
+    /* The last sample is the state itself. */
+    assert_true(at(t, n - 1) == end || (at(t, n - 1) == t_jam && at(t, n - 2) == end));
+    int e = at(t, n - 1) == end ? n - 1 : n - 2;
+    assert_true(at(phi, e) == gp_test_number(st, "phi"));
+    assert_true(at(p, e) == gp_test_number(st, "pressure_measured"));
+    assert_true(at(ke, e) == gp_test_number(st, "kinetic_energy"));
+    assert_true(isfinite(t_jam));
+    assert_true(found_t_jam || at(t, n - 1) == t_jam);
+    printf("  %s: %d samples to %g tau, t_jam %.1f\n", cJSON_GetStringValue(cJSON_GetObjectItem(st, "label")), n,
+           end, t_jam);
+}
+
+static void test_every_state_keeps_a_log_spaced_coarse_series_with_its_end_and_t_jam(void **state)
+{
+    (void)state;
+    cJSON *r;
+    assert_int_equal(solve("coarse_on", TWO_STAGE_JOB(""), &r), 0);
+    const double dt = 0.02;
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(r, "states")), 2);
+    check_coarse_series(gp_test_state(r, 0), dt);
+    check_coarse_series(gp_test_state(r, 1), dt);
+    /* The default is not echoed: jobs keep the identity they had. */
+    assert_null(cJSON_GetObjectItem(cJSON_GetObjectItem(r, "job"), "output"));
+    cJSON_Delete(r);
+}
+
+/* output.coarse_series false: no series, echoed as false, and every other
+ * number of the result the same (sampling only reads the state). */
+static void test_coarse_series_turned_off_keeps_none_and_changes_no_number(void **state)
+{
+    (void)state;
+    cJSON *on, *off;
+    assert_int_equal(solve("coarse_ref", TWO_STAGE_JOB(""), &on), 0);
+    assert_int_equal(solve("coarse_off", TWO_STAGE_JOB(", \"output\": {\"coarse_series\": false}"), &off), 0);
+    const cJSON *out = cJSON_GetObjectItem(cJSON_GetObjectItem(off, "job"), "output");
+    assert_true(cJSON_IsFalse(cJSON_GetObjectItem(out, "coarse_series")));
+    cJSON *st;
+    cJSON_ArrayForEach(st, cJSON_GetObjectItem(off, "states"))
+        assert_null(cJSON_GetObjectItem(st, "coarse_series"));
+    cJSON_ArrayForEach(st, cJSON_GetObjectItem(on, "states"))
+        cJSON_DeleteItemFromObject(st, "coarse_series");
+    cJSON_DeleteItemFromObject(cJSON_GetObjectItem(off, "job"), "output");
+    gp_test_drop_timing(on);
+    gp_test_drop_timing(off);
+    char *a = cJSON_PrintUnformatted(on), *b = cJSON_PrintUnformatted(off);
+    assert_string_equal(a, b);
+    free(a);
+    free(b);
+    cJSON_Delete(on);
+    cJSON_Delete(off);
+}
+
+/* The series is the same bit for bit under any thread count. */
+static void test_coarse_series_is_the_same_under_any_thread_count(void **state)
+{
+    (void)state;
+    const char *one[] = {"--threads", "1", NULL}, *three[] = {"--threads", "3", NULL};
+    cJSON *a, *b;
+    assert_int_equal(gp_test_solve(dir, "coarse_t1", TWO_STAGE_JOB(""), one, &a, NULL, 0), 0);
+    assert_int_equal(gp_test_solve(dir, "coarse_t3", TWO_STAGE_JOB(""), three, &b, NULL, 0), 0);
+    for (int k = 0; k < 2; k++) {
+        const cJSON *ca = cJSON_GetObjectItem(gp_test_state(a, k), "coarse_series");
+        const cJSON *cb = cJSON_GetObjectItem(gp_test_state(b, k), "coarse_series");
+        assert_non_null(ca);
+        char *ta = cJSON_PrintUnformatted(ca), *tb = cJSON_PrintUnformatted(cb);
+        assert_string_equal(ta, tb);
+        free(ta);
+        free(tb);
+    }
+    cJSON_Delete(a);
+    cJSON_Delete(b);
+}
+
+/* A bad value, and a series asked for where it cannot fit the result: one
+ * line naming $.output.coarse_series, exit 2. */
+static void test_bad_coarse_series_is_refused(void **state)
+{
+    (void)state;
+    gp_test_expect_rejected(dir, "coarse_bad", TWO_STAGE_JOB(", \"output\": {\"coarse_series\": 1}"),
+                            "$.output.coarse_series: must be true or false, got 1");
+    gp_test_expect_rejected(dir, "coarse_big",
+                            "{\"n_particles\": 60, \"seed\": 4, \"friction\": 0.2,"
+                            " \"barostat\": {\"pdamp\": 2.25, \"drag\": 0.1, \"stress\": \"tri\"},"
+                            " \"protocol\": {\"method\": \"III\", \"p_initial\": 1e-2, \"pressure\": 1e-3,"
+                            " \"cycles\": 10000}, \"output\": {\"coarse_series\": true}}",
+                            "$.output.coarse_series: the series could take the result to");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -560,6 +707,10 @@ int main(void)
         cmocka_unit_test(test_held_stage_runs_to_its_hold_and_reports_its_first_jamming),
         cmocka_unit_test(test_hold_longer_than_max_time_is_refused),
         cmocka_unit_test(test_held_stage_that_does_not_jam_again_fails),
+        cmocka_unit_test(test_every_state_keeps_a_log_spaced_coarse_series_with_its_end_and_t_jam),
+        cmocka_unit_test(test_coarse_series_turned_off_keeps_none_and_changes_no_number),
+        cmocka_unit_test(test_coarse_series_is_the_same_under_any_thread_count),
+        cmocka_unit_test(test_bad_coarse_series_is_refused),
     };
     return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);
 }
