@@ -4,7 +4,8 @@
  * is submitted, run, tabulated and exported; its results validate against
  * schemas/result.schema.json; and a run stopped by SIGTERM part way and
  * resumed exports the same per-job CSV as an uninterrupted run; a job that
- * cannot jam (max_time far too short) runs once, not max_attempts times.
+ * cannot jam (max_time far too short) runs once, not max_attempts times;
+ * show --plot draws a real job's coarse series.
  * Skips, loudly, while the solver is missing or rejects the job format
  * (exit 2). */
 #include <setjmp.h>
@@ -158,12 +159,100 @@ static void test_job_that_cannot_jam_runs_once(void **state)
     sched_done(dir, camp, db);
 }
 
+/* The first bytes of a file: n of them into b; how many were read. */
+static size_t head_of(const char *path, char *b, size_t n)
+{
+    FILE *f = fopen(path, "rb");
+    size_t got = f ? fread(b, 1, n, f) : 0;
+    if (f)
+        fclose(f);
+    return got;
+}
+
+/* show --plot: a real job's coarse series drawn as a PNG and an SVG; a job
+ * whose result has no series, and one without a result, refused in one
+ * line with exit 2; -o without --plot a usage error. */
+static void test_show_plot_draws_the_coarse_series_of_a_real_job(void **state)
+{
+    (void)state;
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+    if (system("command -v gnuplot >/dev/null 2>&1") != 0) {
+        fprintf(stderr, "SKIPPED: gnuplot is not on PATH; install gnuplot-nox (.ci/packages)\n");
+        skip();
+    }
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/tiny.json", dir);
+    sched_write(camp, tiny);
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
+    char *out;
+    int rc = gp(db, &out, "run", "-j", "2");
+    skip_unless_solver_takes_jobs(db);
+    if (rc != 0)
+        fail_msg("granpack run exit %d: %s", rc, out);
+    free(out);
+    char *base = sched_fmt("%s/job1", dir), *png = sched_fmt("%s.png", base), *svg = sched_fmt("%s.svg", base);
+    char *arg_o = sched_fmt("%s.png", base);
+    char *plot[] = {SCHED_GRANPACK, "--db", db, "show", "1", "--plot", "-o", arg_o, NULL};
+    rc = sched_run(plot, real_env, &out);
+    if (rc != 0)
+        fail_msg("show --plot exit %d: %s", rc, out);
+    assert_non_null(strstr(out, "wrote"));
+    free(out);
+    char b[16];
+    assert_int_equal(head_of(png, b, 8), 8);
+    assert_memory_equal(b, "\x89PNG\r\n\x1a\n", 8);
+    char *text = sched_read(svg, NULL);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "<svg"));
+    assert_non_null(strstr(text, "</svg>"));
+    free(text);
+    /* A result without the series: as one made before results kept it. */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = json_remove(result, '$.states[0].coarse_series')"
+                                     " WHERE id = 2", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    char *plot2[] = {SCHED_GRANPACK, "--db", db, "show", "2", "--plot", "-o", base, NULL};
+    assert_int_equal(sched_run(plot2, real_env, &out), 2);
+    assert_non_null(strstr(out, "job 2's result has no coarse series to plot"));
+    free(out);
+    /* A job without a result: a new campaign, not run. */
+    char *queued = sched_fmt("%s/queued.json", dir);
+    sched_write(queued, "{\"name\": \"queued\", \"n_particles\": 100, \"seeds\": 1, \"friction\": [0.2],"
+                        " \"barostat\": {\"pdamp\": [2.25], \"drag\": [1.0], \"stress\": [\"tri\"]},"
+                        " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-3]}]}");
+    assert_int_equal(gp(db, NULL, "submit", queued, NULL), 0);
+    char *plot3[] = {SCHED_GRANPACK, "--db", db, "show", "3", "--plot", NULL};
+    assert_int_equal(sched_run(plot3, real_env, &out), 2);
+    assert_non_null(strstr(out, "job 3 has no result (it is queued): nothing to plot"));
+    free(out);
+    char *no_plot[] = {SCHED_GRANPACK, "--db", db, "show", "1", "-o", base, NULL};
+    assert_int_equal(sched_run(no_plot, real_env, &out), 2);
+    assert_non_null(strstr(out, "-o goes with --plot"));
+    free(out);
+    unlink(png);
+    unlink(svg);
+    char *pdf = sched_fmt("%s.pdf", base);
+    unlink(pdf);
+    free(pdf);
+    unlink(queued);
+    free(queued);
+    free(base);
+    free(png);
+    free(svg);
+    free(arg_o);
+    sched_done(dir, camp, db);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_real_solver_runs_tiny_campaign_end_to_end),
         cmocka_unit_test(test_real_solver_interrupted_and_resumed_exports_same_csv),
         cmocka_unit_test(test_job_that_cannot_jam_runs_once),
+        cmocka_unit_test(test_show_plot_draws_the_coarse_series_of_a_real_job),
     };
     return cmocka_run_group_tests_name("sched_real_solver", tests, NULL, NULL);
 }

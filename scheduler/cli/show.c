@@ -6,6 +6,7 @@
 #include "campaign.h"
 #include "cli/cli.h"
 #include "queue/store.h"
+#include "report/coarse_plot.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
@@ -18,6 +19,7 @@
 
 static const char help[] =
     "usage: granpack show [--db FILE] JOB_ID\n"
+    "       granpack show [--db FILE] JOB_ID --plot [-o FILE]\n"
     "       granpack show [--db FILE] --campaign NAME\n\n"
     "       granpack show [--db FILE] --campaign NAME --where AXIS=VALUE[,AXIS=VALUE...]\n\n"
     "Prints one job: its campaign, seed, state and key, its campaign's limits\n"
@@ -36,16 +38,24 @@ static const char help[] =
     "With --campaign NAME (or id): every submitted version of the campaign's file\n"
     "(number, time, source path, jobs it expanded to and how many were new), then\n"
     "the campaign's jobs per state.  With --where too: the one job of it whose point\n"
-    "has these values, shown as JOB_ID is.\n\n"
+    "has these values, shown as JOB_ID is.\n"
+    "With --plot: a figure of the job's coarse series instead (phi, measured pressure\n"
+    "and kinetic energy per particle of each state's stage against the time since\n"
+    "it began, on log axes, t_jam marked; result.schema.json coarse_series), as\n"
+    "FILE.png and FILE.svg (and FILE.pdf where gnuplot has pdfcairo); gnuplot draws it.\n\n"
     "  --db FILE         database (default $GRANPACK_DB, else granpack.db)\n"
     "  --json            one JSON object: job, parameters, attempts, states, files\n"
     "  --campaign NAME   the campaign (name or id): its versions, or where --where looks\n"
     "  --where LIST      the one job whose point has these values: AXIS=VALUE pairs\n"
     "                    separated by ',', AXIS a column name of `granpack export`\n"
     "                    (friction, pressure, n_particles, jamming_ke_tol, ...) or seed;\n"
-    "                    numbers are compared as numbers (1e-3 is 0.001)\n\n"
-    "Exit status: 0, 1 on a database error, 2 for a bad or unknown JOB_ID, or when\n"
-    "--where matches no job or several (their ids are listed).\n";
+    "                    numbers are compared as numbers (1e-3 is 0.001)\n"
+    "  --plot            draw the job's coarse series (phi(t), P(t), KE(t))\n"
+    "  -o, --output FILE  with --plot: where (FILE.png, FILE.svg; a .png or .svg\n"
+    "                    ending is dropped; default job-ID-series in this directory)\n\n"
+    "Exit status: 0, 1 on a database error or when gnuplot fails or is missing, 2\n"
+    "for a bad or unknown JOB_ID, when --where matches no job or several (their ids\n"
+    "are listed), or with --plot for a job without a result or without a coarse series.\n";
 
 static void utc(double t, char *buf, size_t len)
 {
@@ -61,6 +71,9 @@ typedef struct {
     int n;
     char *result; /* the job's result JSON (a copy), NULL when not done */
     cJSON *json;  /* --json: the object being built; NULL for text */
+    int quiet;    /* --plot: gather, print nothing */
+    char campaign[256], state[32];
+    int seed;
 } chain_sum;
 
 #define STDERR_LINES 3 /* lines of an attempt's stderr shown in text */
@@ -69,6 +82,11 @@ static int show_job(const gp_job_row *j, void *arg)
 {
     chain_sum *sum = arg;
     sum->result = j->result ? strdup(j->result) : NULL;
+    snprintf(sum->campaign, sizeof sum->campaign, "%s", j->campaign_name);
+    snprintf(sum->state, sizeof sum->state, "%s", j->state);
+    sum->seed = j->seed;
+    if (sum->quiet)
+        return 0;
     if (sum->json) {
         cJSON *o = cJSON_AddObjectToObject(sum->json, "job");
         cJSON_AddNumberToObject(o, "id", (double)j->id);
@@ -135,6 +153,8 @@ static int show_attempt(const gp_attempt_row *a, void *arg)
     chain_sum *sum = arg;
     sum->n++;
     sum->wall += a->wall_seconds;
+    if (sum->quiet)
+        return 0;
     if (sum->json) {
         cJSON *o = cJSON_CreateObject();
         cJSON_AddItemToArray(cJSON_GetObjectItemCaseSensitive(sum->json, "attempts"), o);
@@ -227,6 +247,71 @@ static void show_result(chain_sum *sum)
     cJSON_Delete(r);
 }
 
+/* --plot: the figure of the result's coarse series into `out` (its .png or
+ * .svg ending dropped) or job-ID-series.  An exit status. */
+static int plot_result(const chain_sum *sum, long long id, const char *out)
+{
+    if (!sum->result) {
+        gp_cli_error("show", "job %lld has no result (it is %s): nothing to plot", id, sum->state);
+        return GP_EXIT_USAGE;
+    }
+    cJSON *r = cJSON_Parse(sum->result);
+    const cJSON *states = cJSON_GetObjectItemCaseSensitive(r, "states"), *st;
+    int n = cJSON_GetArraySize(states), k = 0;
+    gp_coarse_curve *c = calloc((size_t)n + 1, sizeof *c);
+    char (*titles)[64] = calloc((size_t)n + 1, sizeof *titles);
+    if (!c || !titles) {
+        cJSON_Delete(r);
+        free(c);
+        free(titles);
+        gp_cli_error("show", "out of memory");
+        return GP_EXIT_FAIL;
+    }
+    cJSON_ArrayForEach(st, states)
+    {
+        if (!gp_coarse_plot_has_series(st))
+            continue;
+        const cJSON *label = cJSON_GetObjectItemCaseSensitive(st, "label");
+        gp_plot_literal(cJSON_IsString(label) ? label->valuestring : "?", titles[k], sizeof titles[k]);
+        c[k] = (gp_coarse_curve){titles[k], cJSON_GetObjectItemCaseSensitive(st, "coarse_series"),
+                                 number_or_nan(st, "t_jam")};
+        k++;
+    }
+    int rc = GP_EXIT_OK;
+    if (k == 0) {
+        gp_cli_error("show", "job %lld's result has no coarse series to plot (made before results kept one, or "
+                     "with output.coarse_series false)", id);
+        rc = GP_EXIT_USAGE;
+    } else {
+        char base[4096], title[512], lit[300], err[512];
+        snprintf(base, sizeof base, "job-%lld-series", id);
+        if (out) {
+            size_t len = strlen(out);
+            int cut = len > 4 && (strcmp(out + len - 4, ".png") == 0 || strcmp(out + len - 4, ".svg") == 0);
+            snprintf(base, sizeof base, "%.*s", (int)(cut ? len - 4 : len), out);
+        }
+        snprintf(title, sizeof title, "job %lld: campaign %s, seed %d", id,
+                 gp_plot_literal(sum->campaign, lit, sizeof lit), sum->seed);
+        gp_plot_code pc = gp_coarse_plot(base, title,
+                                         "φ, P and KE per particle of each stage against the time since it began "
+                                         "(the result's coarse series, one run: no error bars)",
+                                         c, (size_t)k, err, sizeof err);
+        if (pc == GP_PLOT_ENOGNUPLOT) {
+            gp_cli_error("show", "--plot needs gnuplot (Debian: apt-get install gnuplot-nox)");
+            rc = GP_EXIT_FAIL;
+        } else if (pc != GP_PLOT_OK) {
+            gp_cli_error("show", "%s", err);
+            rc = pc == GP_PLOT_EINVAL ? GP_EXIT_USAGE : GP_EXIT_FAIL;
+        } else {
+            gp_util_line(stdout, "wrote %s.png, %s.svg", base, base);
+        }
+    }
+    cJSON_Delete(r);
+    free(c);
+    free(titles);
+    return rc;
+}
+
 static int show_version(const gp_campaign_version_row *v, void *arg)
 {
     (void)arg;
@@ -296,14 +381,24 @@ static int find_where(gp_store *s, const char *path, const char *campaign, const
 
 int gp_cmd_show(int argc, char **argv)
 {
-    const char *db = NULL, *campaign = NULL, *where = NULL;
-    int json = 0;
+    const char *db = NULL, *campaign = NULL, *where = NULL, *output = NULL;
+    int json = 0, plot = 0;
     const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_CAMPAIGN(&campaign),
                                   {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-                                  {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
+                                  {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
+                                  {"plot", 0, GP_CLI_FLAG, &plot, 0, 0, NULL, NULL},
+                                  {"output", 'o', GP_CLI_STRING, &output, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
     int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
     if (rc >= 0)
         return rc;
+    if (output && !plot)
+        return gp_cli_usage("show", "-o goes with --plot");
+    if (plot && json)
+        return gp_cli_usage("show", "--plot or --json, not both");
+    if (output && !*output)
+        return gp_cli_usage("show", "-o: an empty file name");
+    if (plot && campaign && !where)
+        return gp_cli_usage("show", "--plot draws one job: give its id (or --campaign with --where)");
     if (campaign && !where) {
         if (first < argc)
             return gp_cli_usage("show", "--campaign shows a campaign, not job \"%s\" too", argv[first]);
@@ -334,7 +429,7 @@ int gp_cmd_show(int argc, char **argv)
         gp_store_close(s);
         return rc;
     }
-    chain_sum sum = {0, 0, NULL, json ? cJSON_CreateObject() : NULL};
+    chain_sum sum = {0, 0, NULL, json ? cJSON_CreateObject() : NULL, plot, "", "", 0};
     rc = gp_store_show_job(s, id, show_job, show_attempt, &sum);
     if (rc == 1) {
         gp_cli_error("show", "%s: no job %lld", path, id);
@@ -342,6 +437,8 @@ int gp_cmd_show(int argc, char **argv)
     } else if (rc != 0) {
         gp_cli_error("show", "%s", gp_store_errmsg(s));
         rc = GP_EXIT_FAIL;
+    } else if (plot) {
+        rc = plot_result(&sum, id, output);
     } else {
         show_result(&sum);
         char *text = sum.json ? cJSON_Print(sum.json) : NULL;
