@@ -372,6 +372,42 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
     free(demo);
 }
 
+/* coarse_series: phi(t), P(t), KE(t) of one seed (the lowest) per point,
+ * the points in the tables' numeric order; its CSV has every sample. */
+static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    char *demo = sched_read("campaigns/demo.json", NULL);
+    run_campaign(f, "demo", demo, quick);
+    char *out = report(f, "demo");
+    assert_figure(f, "coarse_series");
+    assert_non_null(strstr(out, "coarse_series"));
+    char *path = out_file(f, "coarse_series.csv"), *csv = sched_read(path, NULL);
+    assert_non_null(csv);
+    long long lowest = sched_sql_int(f->db, "SELECT min(seed) FROM jobs");
+    int rows = 0;
+    char want_seed[32];
+    snprintf(want_seed, sizeof want_seed, ",final,0,6,%lld,", lowest);
+    const char *first_p = NULL, *second_p = NULL;
+    for (char *line = strchr(csv, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+        rows++;
+        assert_non_null(strstr(line, want_seed));
+        if (!first_p)
+            first_p = strstr(line, "P_a = ");
+        else if (!second_p && strstr(line, "P_a = ") && strncmp(strstr(line, "P_a = "), first_p, 10) != 0)
+            second_p = strstr(line, "P_a = ");
+    }
+    assert_int_equal(rows, 2 * 21); /* two points, the fake solver's 21 samples each */
+    assert_non_null(first_p);
+    assert_non_null(second_p);
+    assert_true(strtod(first_p + 6, NULL) < strtod(second_p + 6, NULL)); /* 0.001 before 0.01 */
+    free(csv);
+    free(path);
+    free(out);
+    free(demo);
+}
+
 static const char methods_campaign[] =
     "{\"name\": \"methods\", \"n_particles\": 50, \"seeds\": 3, \"friction\": [0.2],"
     " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\", \"ortho\"]},"
@@ -1308,6 +1344,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test_setup_teardown(test_report_demo_writes_png_svg_and_csv, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_overlays_phi_t_of_one_seed_per_point, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_csv_numbers_equal_export, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_histograms_and_tensors_are_seed_means, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_kww_fit_recovers_the_law_of_the_cycles, setup, teardown),

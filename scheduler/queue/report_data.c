@@ -44,6 +44,28 @@ int gp_store_each_time_series(gp_store *s, long long campaign,
     return walk_end(s, st, rc, stop, "read time series paths");
 }
 
+int gp_store_each_coarse_series(gp_store *s, long long campaign,
+                                int (*fn)(const gp_coarse_row *, void *), void *arg)
+{
+    sqlite3_stmt *st = campaign_query(s, "SELECT point, seed, json_extract(result, '$.states[#-1].label'),"
+                                         " json_extract(result, '$.states[#-1].t_jam'),"
+                                         " json_extract(result, '$.states[#-1].coarse_series')"
+                                         " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
+                                         " AND json_type(result, '$.states[#-1].coarse_series') = 'object'"
+                                         " ORDER BY point, seed",
+                                      campaign);
+    if (!st)
+        return -1;
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_coarse_row c = {sqlite3_column_int64(st, 0), sqlite3_column_int(st, 1), col_text(st, 2),
+                           sqlite3_column_type(st, 3) == SQLITE_NULL ? NAN : sqlite3_column_double(st, 3),
+                           col_text(st, 4)};
+        stop = fn(&c, arg);
+    }
+    return walk_end(s, st, rc, stop, "read coarse series");
+}
+
 int gp_store_campaign_text(gp_store *s, long long id, int (*fn)(const gp_campaign_text *, void *),
                            void *arg)
 {

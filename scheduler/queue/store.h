@@ -409,6 +409,20 @@ int gp_store_each_done_result(gp_store *s, long long campaign,
 int gp_store_each_time_series(gp_store *s, long long campaign,
                               int (*fn)(long long point, const char *path, void *), void *arg);
 
+/* The last state's coarse series (result.schema.json) of a done job. */
+typedef struct {
+    long long point;
+    int seed;
+    const char *label;   /* the state's */
+    double t_jam;        /* NAN when it has none */
+    const char *series;  /* the coarse_series object as JSON text */
+} gp_coarse_row;
+
+/* The coarse series of every done job whose last state has one, ordered by
+ * point and seed. */
+int gp_store_each_coarse_series(gp_store *s, long long campaign,
+                                int (*fn)(const gp_coarse_row *, void *), void *arg);
+
 typedef struct {
     const char *source, *spec; /* the file it was submitted from; its canonical text */
     double submitted;          /* Unix time of the last submission */

@@ -92,7 +92,7 @@ gp_plot_code gp_coarse_plot(const char *out_base, const char *title, const char 
             goto done;
         }
         if (nj) /* t_jam: one marker series, symbols only */
-            sq[ns++] = (gp_plot_series){.title = "t_{jam}", .x = jxq, .y = jyq, .n = nj, .style = 7};
+            sq[ns++] = (gp_plot_series){.title = "t_{jam}", .x = jxq, .y = jyq, .n = nj, .style = 8};
         p[q].axes = (gp_plot_spec){.xlabel = GP_PLOT_LABEL_TIME " since the stage began", .ylabel = YLABEL[q],
                                    .logx = 1, .logy = q != PANEL_PHI};
         p[q].kind = GP_PANEL_POINTS;

@@ -6,6 +6,8 @@
 #include "report/report.h"
 #include "report/csv.h"
 #include "report/plot.h"
+#include "report/coarse_plot.h"
+#include "queue/store.h"
 
 #include <limits.h>
 #include <math.h>
@@ -567,7 +569,8 @@ static double size_line(double x, const void *ctx)
 
 /* Legend entry of a series: the axes but N that differ between the series'
  * first points first[0..n), with this one's values ("P_a = 0.001"). */
-static void size_title(const gp_report *r, const size_t *first, size_t n, size_t p, char *out, size_t len)
+static void point_title(const gp_report *r, const size_t *first, size_t n, size_t p, int skip, char *out,
+                        size_t len)
 {
     size_t at = 0;
     char v[64], w[64], lit[80];
@@ -575,7 +578,7 @@ static void size_title(const gp_report *r, const size_t *first, size_t n, size_t
     for (int a = 0; a < GP_N_AXES && at < len; a++) {
         int varies = 0;
         axis_text(r, first[0], a, v, sizeof v);
-        for (size_t i = 1; a != GP_AXIS_N_PARTICLES && i < n && !varies; i++) {
+        for (size_t i = 1; a != skip && i < n && !varies; i++) {
             axis_text(r, first[i], a, w, sizeof w);
             varies = strcmp(v, w) != 0;
         }
@@ -592,6 +595,11 @@ static void size_title(const gp_report *r, const size_t *first, size_t n, size_t
     }
     if (!*out)
         snprintf(out, len, gp_axes[GP_AXIS_METHOD].dim_title, r->st->points[p].row.v.text[GP_AXIS_METHOD]);
+}
+
+static void size_title(const gp_report *r, const size_t *first, size_t n, size_t p, char *out, size_t len)
+{
+    point_title(r, first, n, p, GP_AXIS_N_PARTICLES, out, len);
 }
 
 /* finite_size.csv: one row per series, its point's columns (N empty), the
@@ -822,6 +830,168 @@ static int chosen_figure(gp_report *r)
     return rc;
 }
 
+/* ---- phi(t): the coarse series of one seed per point ------------------- */
+
+/* Curves at most: the plot's styles, less the t_jam marker's. */
+#define COARSE_CURVES 7
+
+typedef struct {
+    const gp_report *r;
+    size_t *point;          /* per curve: the point index */
+    int *seed;
+    char **label;
+    double *t_jam;
+    cJSON **series;
+    size_t n, points;       /* curves kept; points with a series */
+    long long last;         /* the point of the last row (rows come by point, then seed) */
+} coarse_walk;
+
+static int keep_coarse(const gp_coarse_row *c, void *arg)
+{
+    coarse_walk *w = arg;
+    const gp_stats_point *p = gp_stats_find_point(w->r->st, c->point);
+    if (!p || c->point == w->last)
+        return 0; /* a point without aggregates, or not its lowest seed */
+    w->last = c->point;
+    size_t i = (size_t)(p - w->r->st->points);
+    w->points++;
+    if (w->n == COARSE_CURVES)
+        return 0;
+    cJSON *j = cJSON_Parse(c->series);
+    if (!j)
+        return 0;
+    w->point[w->n] = i;
+    w->seed[w->n] = c->seed;
+    w->label[w->n] = strdup(c->label ? c->label : "");
+    w->t_jam[w->n] = c->t_jam;
+    w->series[w->n++] = j;
+    return 0;
+}
+
+/* One row per sample of each curve: the columns every figure CSV starts
+ * with (series, the point's, its end state and its seeds done), then the
+ * seed drawn and the sample. */
+static int write_coarse_csv(const gp_report *r, const coarse_walk *w, const char *path)
+{
+    gp_csv o = {0};
+    static const char *const col[] = {"t", "phi", "pressure", "kinetic_energy"};
+    gp_csv_field(&o, 1, "series");
+    gp_csv_point_header(&o, 0, r->st->axis_set);
+    gp_csv_field(&o, 0, "state");
+    gp_csv_field(&o, 0, "state_index");
+    gp_csv_field(&o, 0, "n");
+    gp_csv_field(&o, 0, "seed");
+    static const char *const head[] = {"t", "phi_at_t", "pressure_at_t", "kinetic_energy_at_t"};
+    for (int q = 0; q < 4; q++)
+        gp_csv_field(&o, 0, head[q]);
+    gp_csv_eol(&o);
+    char title[256], plain[256];
+    for (size_t k = 0; k < w->n; k++) {
+        point_title(r, w->point, w->n, w->point[k], -1, title, sizeof title);
+        gp_report_plain(title, plain, sizeof plain);
+        long g = gp_report_end_state(r, w->point[k]);
+        const gp_stats_group *grp = g >= 0 ? &r->st->groups[g] : NULL;
+        const cJSON *t = cJSON_GetObjectItemCaseSensitive(w->series[k], "t");
+        for (int i = 0; i < cJSON_GetArraySize(t); i++) {
+            gp_csv_field(&o, 1, plain);
+            gp_csv_point_fields(&o, 0, &r->st->points[w->point[k]].row, r->st->axis_set);
+            gp_csv_field(&o, 0, w->label[k]);
+            gp_csv_int(&o, grp ? grp->idx : 0, grp != NULL);
+            gp_csv_int(&o, grp ? grp->n : 0, grp != NULL);
+            gp_csv_int(&o, w->seed[k], 1);
+            for (int q = 0; q < 4; q++)
+                gp_csv_num(&o, cJSON_GetNumberValue(
+                                   cJSON_GetArrayItem(cJSON_GetObjectItemCaseSensitive(w->series[k], col[q]), i)));
+            gp_csv_eol(&o);
+        }
+    }
+    int rc = gp_csv_write(&o, path);
+    gp_csv_free(&o);
+    return rc;
+}
+
+/* coarse_series: phi(t), P(t) and KE(t) of the end state of one seed (the
+ * lowest done) per point, at most COARSE_CURVES points, in point order. */
+static void coarse_overlay(gp_report *r)
+{
+    coarse_walk w = {r, NULL, NULL, NULL, NULL, NULL, 0, 0, -1};
+    w.point = calloc(COARSE_CURVES, sizeof *w.point);
+    w.seed = calloc(COARSE_CURVES, sizeof *w.seed);
+    w.label = calloc(COARSE_CURVES, sizeof *w.label);
+    w.t_jam = calloc(COARSE_CURVES, sizeof *w.t_jam);
+    w.series = calloc(COARSE_CURVES, sizeof *w.series);
+    gp_store *s;
+    char why[512];
+    if (w.point && w.seed && w.label && w.t_jam && w.series &&
+        gp_store_open(r->db, GP_STORE_READONLY, &s, why, sizeof why) == 0) {
+        gp_store_each_coarse_series(s, r->campaign_id, keep_coarse, &w);
+        gp_store_close(s);
+    }
+    /* In the tables' order of the points (their axes' values, numerically). */
+    for (size_t a = 0; r->st->order && a < w.n; a++)
+        for (size_t b = a + 1; b < w.n; b++) {
+            size_t ra = 0, rb = 0;
+            for (size_t k = 0; k < r->st->n_points; k++) {
+                ra = r->st->order[k] == w.point[a] ? k : ra;
+                rb = r->st->order[k] == w.point[b] ? k : rb;
+            }
+            if (rb < ra) {
+                size_t p = w.point[a];
+                int seed = w.seed[a];
+                char *label = w.label[a];
+                double tj = w.t_jam[a];
+                cJSON *c = w.series[a];
+                w.point[a] = w.point[b], w.seed[a] = w.seed[b], w.label[a] = w.label[b];
+                w.t_jam[a] = w.t_jam[b], w.series[a] = w.series[b];
+                w.point[b] = p, w.seed[b] = seed, w.label[b] = label, w.t_jam[b] = tj, w.series[b] = c;
+            }
+        }
+    if (w.n == 0) {
+        printf("  (the results carry no coarse series: no φ(t) figure)\n");
+    } else {
+        char name[PATH_MAX], csv[PATH_MAX + 8], title[1024], caption[512], lit[300], fixed[512];
+        char (*t)[320] = calloc(w.n, sizeof *t);
+        gp_coarse_curve c[COARSE_CURVES];
+        snprintf(name, sizeof name, "%s/coarse_series", r->dir);
+        snprintf(csv, sizeof csv, "%s.csv", name);
+        for (size_t k = 0; t && k < w.n; k++) {
+            char pt[256];
+            point_title(r, w.point, w.n, w.point[k], -1, pt, sizeof pt);
+            snprintf(t[k], sizeof t[k], "%s, seed %d", pt, w.seed[k]);
+            c[k] = (gp_coarse_curve){t[k], w.series[k], w.t_jam[k]};
+        }
+        if (write_coarse_csv(r, &w, csv) == 0)
+            r->n_tables++;
+        else
+            fprintf(stderr, "granpack report: %s: cannot write\n", csv);
+        gp_report_fixed(r, 0, fixed, sizeof fixed);
+        snprintf(title, sizeof title, "φ(t), P(t), KE(t) of one seed per point%s%s", *fixed ? "\n" : "", fixed);
+        snprintf(caption, sizeof caption, "campaign %s: the end state's stage of the lowest done seed of %s%zu "
+                 "point%s; one run each, no error bars", gp_plot_literal(r->campaign, lit, sizeof lit),
+                 w.points > w.n ? "the first " : "", w.n, w.n == 1 ? "" : "s");
+        char err[512] = "out of memory";
+        if (t && r->plots && gp_coarse_plot(name, r->paper ? NULL : title, r->paper ? NULL : caption, c, w.n, err,
+                                            sizeof err) == GP_PLOT_OK) {
+            r->n_figures++;
+            printf("  coarse_series.{png,svg,%scsv}  φ(t), P(t), KE(t), one seed per point%s\n",
+                   r->pdf ? "pdf," : "", w.points > w.n ? " (the first 7 points)" : "");
+        } else if (t && r->plots) {
+            r->n_failed++;
+            fprintf(stderr, "granpack report: %s\n", err);
+        }
+        free(t);
+    }
+    for (size_t k = 0; k < w.n; k++) {
+        free(w.label[k]);
+        cJSON_Delete(w.series[k]);
+    }
+    free(w.point);
+    free(w.seed);
+    free(w.label);
+    free(w.t_jam);
+    free(w.series);
+}
+
 int gp_report_write(gp_report *r)
 {
     static const struct {
@@ -865,6 +1035,8 @@ int gp_report_write(gp_report *r)
     }
     if (rc == 0 && !r->paper_only && r->x_axis >= 0)
         rc = chosen_figure(r);
+    if (rc == 0 && !r->paper_only)
+        coarse_overlay(r);
     if (rc != 0) {
         fprintf(stderr, "granpack report: out of memory\n");
         r->n_failed++;

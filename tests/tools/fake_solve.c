@@ -223,6 +223,19 @@ static cJSON *state(const char *job_text, const char *label, int index, double p
     double edges[3] = {0, 0.5, 1}, low = 0.6 + 0.2 * u01(job_text, salt + 15), prob[2] = {low, 1.0 - low};
     cJSON_AddItemToObject(h, "bin_edges", cJSON_CreateDoubleArray(edges, 3));
     cJSON_AddItemToObject(h, "probability", cJSON_CreateDoubleArray(prob, 2));
+    /* A coarse series of the real one's shape: 21 samples, 5 a decade, to the state's time. */
+    double ct[21], cphi[21], cp[21], cke[21];
+    for (int k = 0; k < 21; k++) {
+        ct[k] = 5000.0 * pow(10.0, (k - 20) / 5.0);
+        cphi[k] = 0.05 + (phi - 0.05) * (1.0 - exp(-ct[k] / 100.0));
+        cp[k] = pressure * (1.0 - exp(-ct[k] / 100.0)) + 1e-9;
+        cke[k] = 1e-3 * exp(-ct[k] / 300.0) + 1e-12;
+    }
+    cJSON *c = cJSON_AddObjectToObject(s, "coarse_series");
+    cJSON_AddItemToObject(c, "t", cJSON_CreateDoubleArray(ct, 21));
+    cJSON_AddItemToObject(c, "phi", cJSON_CreateDoubleArray(cphi, 21));
+    cJSON_AddItemToObject(c, "pressure", cJSON_CreateDoubleArray(cp, 21));
+    cJSON_AddItemToObject(c, "kinetic_energy", cJSON_CreateDoubleArray(cke, 21));
     return s;
 }
 
