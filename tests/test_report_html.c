@@ -227,6 +227,45 @@ static int checked(const char *log, int *broken)
     return images;
 }
 
+/* The page leads with the main figures, phi and Z against P_a, and ends
+ * with the force-ratio densities; every figure has a caption naming what it
+ * shows, the campaign, the seeds per point and what its bars are. */
+static void test_report_page_leads_with_the_main_figure_and_captions_each(void **state)
+{
+    fixture *f = *state;
+    REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
+    assert_true(f->made);
+    char *path = sched_fmt("%s/demo/index.html", f->out), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    const char *order[] = {"src=\"phi_pressure.png\"", "src=\"z_pressure.png\"", "src=\"coarse_series.png\"",
+                           "src=\"stress", "src=\"force_ratio"};
+    const char *last = page;
+    for (size_t i = 0; i < sizeof order / sizeof order[0]; i++) {
+        const char *at = strstr(page, order[i]);
+        if (!at || at < last)
+            fail_msg("%s is not on the page after the figures before it", order[i]);
+        last = at;
+    }
+    int figures = 0;
+    for (const char *p = page; (p = strstr(p, "<figure>")); p++) {
+        const char *end = strstr(p, "</figure>");
+        assert_non_null(end);
+        char *fig = strndup(p, (size_t)(end - p));
+        char *cap = strstr(fig, "<br>");
+        if (!cap || !strstr(cap, "Campaign demo") || !strstr(cap, "per point") ||
+            !strstr(cap, "error bars"))
+            fail_msg("a figure without its caption: %s", fig);
+        free(fig);
+        figures++;
+    }
+    assert_true(figures >= 5);
+    /* two points, five seeds each done (one failed on purpose), bars the SD */
+    const char *phi = strstr(page, "src=\"phi_pressure.png\"");
+    assert_non_null(strstr(phi, "Campaign demo; 5 seeds per point; error bars: one SD over seeds."));
+    free(page);
+    free(path);
+}
+
 static void test_report_page_in_headless_chromium(void **state)
 {
     fixture *f = *state;
@@ -296,6 +335,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_report_page_holds_the_campaign),
+        cmocka_unit_test(test_report_page_leads_with_the_main_figure_and_captions_each),
         cmocka_unit_test(test_report_page_in_headless_chromium),
     };
     return cmocka_run_group_tests_name("report_html", tests, group_setup, group_teardown);

@@ -363,8 +363,10 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
         assert_figure(f, figs[i]);
         assert_non_null(strstr(out, figs[i])); /* and said so */
     }
-    /* what the demo does not contain is said, not drawn */
+    /* what the demo does not contain is said, not drawn, and only that:
+     * no note of one P_a of a method III it does not have */
     assert_non_null(strstr(out, "no method III results"));
+    assert_null(strstr(out, "one P_a of method III"));
     char *none = out_file(f, "phi_cycles_kww.png");
     assert_false(sched_exists(none));
     free(none);

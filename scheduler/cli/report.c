@@ -122,6 +122,7 @@ static int report_campaign(gp_store *s, const options *o, long long id, const ch
     }
     free(r.fits);
     free(r.size_fits);
+    gp_report_captions_free(&r);
     gp_detail_free(det, st.n_groups);
     gp_stats_free(&st);
     return rc;

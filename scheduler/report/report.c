@@ -336,9 +336,86 @@ static const char *one_line(const char *title)
     return plain;
 }
 
+void gp_report_caption(gp_report *r, const char *stem, const char *what, int seeds_lo, int seeds_hi,
+                       const char *bars)
+{
+    char text[2048], plain[2048], seeds[64] = "";
+    if (seeds_hi > 0 && seeds_lo == seeds_hi)
+        snprintf(seeds, sizeof seeds, "; %d seed%s per point", seeds_hi, seeds_hi == 1 ? "" : "s");
+    else if (seeds_hi > 0)
+        snprintf(seeds, sizeof seeds, "; %d to %d seeds per point", seeds_lo, seeds_hi);
+    snprintf(text, sizeof text, "%s. Campaign %s%s; %s.", what, r->campaign, seeds,
+             bars ? bars : "no error bars");
+    for (char *c = text; (c = strchr(c, '\n'));)
+        *c = ' ';
+    gp_report_plain(text, plain, sizeof plain);
+    char **a = realloc(r->caption_stem, (r->n_captions + 1) * sizeof *a);
+    if (a)
+        r->caption_stem = a;
+    char **b = a ? realloc(r->caption, (r->n_captions + 1) * sizeof *b) : NULL;
+    if (b)
+        r->caption = b;
+    if (!a || !b)
+        return;
+    r->caption_stem[r->n_captions] = strdup(stem);
+    r->caption[r->n_captions] = strdup(plain);
+    if (r->caption_stem[r->n_captions] && r->caption[r->n_captions])
+        r->n_captions++;
+    else {
+        free(r->caption_stem[r->n_captions]);
+        free(r->caption[r->n_captions]);
+    }
+}
+
+const char *gp_report_caption_of(const gp_report *r, const char *stem)
+{
+    for (size_t i = r->n_captions; i-- > 0;) /* the last one made */
+        if (strcmp(r->caption_stem[i], stem) == 0)
+            return r->caption[i];
+    return NULL;
+}
+
+void gp_report_captions_free(gp_report *r)
+{
+    for (size_t i = 0; i < r->n_captions; i++) {
+        free(r->caption_stem[i]);
+        free(r->caption[i]);
+    }
+    free(r->caption_stem);
+    free(r->caption);
+    r->caption_stem = r->caption = NULL;
+    r->n_captions = 0;
+}
+
+/* The figure's caption: its kind's title head, the seeds of its entries'
+ * states and its bars (the kind's, else what its title says after "bars: "). */
+static void figure_caption(gp_report *r, const figure *f)
+{
+    int lo = 0, hi = 0;
+    for (size_t i = 0; i < f->n; i++) {
+        const gp_report_entry *e = &f->e[f->idx[i]];
+        int n = e->group >= 0 ? r->st->groups[e->group].n : 0;
+        if (n > 0 && (lo == 0 || n < lo))
+            lo = n;
+        hi = n > hi ? n : hi;
+    }
+    char what[512], bars[512];
+    const char *b = strstr(f->kind->what, "; bars: ");
+    snprintf(what, sizeof what, "%.*s", b ? (int)(b - f->kind->what) : (int)strlen(f->kind->what), f->kind->what);
+    if (f->kind->bars)
+        snprintf(bars, sizeof bars, "%s", f->kind->bars);
+    else if (b)
+        snprintf(bars, sizeof bars, "error bars: %s", b + strlen("; bars: "));
+    const char *fixed = strchr(f->title, '\n');
+    char full[1024];
+    snprintf(full, sizeof full, "%s%s%s", what, fixed ? ", " : "", fixed ? fixed + 1 : "");
+    gp_report_caption(r, f->stem, full, lo, hi, f->kind->bars || b ? bars : NULL);
+}
+
 static void report_plot(gp_report *r, figure *f, int rc, const char *err)
 {
     if (rc == GP_PLOT_OK) {
+        figure_caption(r, f);
         r->n_figures++;
         printf("  %s.{png,svg,%scsv}  %s\n", f->stem, r->pdf ? "pdf," : "", one_line(f->title));
     } else {

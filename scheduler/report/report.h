@@ -74,6 +74,9 @@ typedef struct {
     gp_report_size_fit *size_fits;   /* --x n_particles: per series (free()), for the page */
     size_t n_size_fits;
     int n_figures, n_tables, n_failed;
+    /* One caption per figure drawn (gp_report_caption), for the page. */
+    char **caption_stem, **caption;
+    size_t n_captions;
 } gp_report;
 
 /* One kind of figure: how entries become figures, series and CSV columns. */
@@ -89,6 +92,7 @@ struct gp_report_kind {
     const char *const *xtics;/* categorical x axis labels, or NULL */
     size_t n_xtics;
     int lines;               /* join the points of a series (a path) */
+    const char *bars;        /* what the error bars are, for the caption; NULL: what says it after "bars: " */
     int dodge;               /* spread the series sideways where they share x values */
     unsigned long long legend_dims;    /* name a series when nothing varies within the figure (0: the method) */
     /* CSV value columns after the common ones: header names when e is NULL */
@@ -136,6 +140,19 @@ int gp_report_html(const gp_report *r, long long campaign);
 
 /* DIR/index.html linking each campaign's DIR/NAME/index.html. */
 int gp_report_html_index(const char *dir, const gp_campaign_counts *c, size_t n);
+
+/* Records the caption of figure `stem` (enhanced text allowed: it is shown
+ * plain): what it shows, then the campaign, the seeds behind each point
+ * (seeds_lo..seeds_hi; 0 when it names none) and what its error bars are
+ * (NULL: it has none).  Out of memory loses the caption, nothing else. */
+void gp_report_caption(gp_report *r, const char *stem, const char *what, int seeds_lo, int seeds_hi,
+                       const char *bars);
+
+/* The caption recorded for figure `stem`, or NULL. */
+const char *gp_report_caption_of(const gp_report *r, const char *stem);
+
+/* Frees the captions. */
+void gp_report_captions_free(gp_report *r);
 
 /* "μ = 0.2, P_{damp} = 2.25": the parameters (less those in exclude) that
  * every point's end state has, with one value, as a title (enhanced text). */

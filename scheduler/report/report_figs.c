@@ -206,10 +206,11 @@ static const gp_report_kind K_PHI_FS = {.stem = "phi_fslide", .what = "φ(f_{sli
                                         .ylabel = GP_PLOT_LABEL_PHI, .series_dims = BUT_PRESSURE,
                                         .fit_model = -1, .columns = cols_fslide};
 static const gp_report_kind K_PATH = {.stem = "path_pressure", .what = "φ along the pressure path (methods IV, V)",
+                                      .bars = "error bars: one SD over seeds of φ and of the measured pressure",
                                       .xlabel = LABEL_MEASURED_PRESSURE, .logx = 1, .ylabel = GP_PLOT_LABEL_PHI,
                                       .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)), .fit_model = -1,
                                       .lines = 1, .columns = cols_path};
-static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_{cycle}), method III, KWW fits",
+static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N_{cycle}), method III, KWW fits", .bars = "error bars: one SD over seeds",
                                          .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = GP_REPORT_LOG_WIDE,
                                          .ylabel = GP_PLOT_LABEL_PHI,
                                          .series_dims = ALL_BUT(GP_DIM(GP_DIM_NCYCLE)),
@@ -217,6 +218,7 @@ static const gp_report_kind K_CYC_KWW = {.stem = "phi_cycles_kww", .what = "φ(N
                                          .columns = cols_cycles_kww};
 static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
                                          .what = "φ(N_{cycle}), method III, logarithmic fits (Knight 1995)",
+                                         .bars = "error bars: one SD over seeds",
                                          /* the law is logarithmic in N: on a log axis it differs
                                           * at sight from the KWW figure of the same points */
                                          .xlabel = GP_PLOT_LABEL_NCYCLE, .logx = 1,
@@ -225,17 +227,21 @@ static const gp_report_kind K_CYC_LOG = {.stem = "phi_cycles_log",
                                          .fit_model = GP_FIT_LOG, .legend_dims = GP_DIM(GP_DIM_PRESSURE),
                                          .columns = cols_cycles_log};
 static const gp_report_kind K_ALPHA = {.stem = "kww_alpha_pressure", .what = "KWW α(P_a), method III",
+                                       .bars = "error bars: the fit's standard error of α",
                                        PRESSURE_AXIS, .ylabel = LABEL_ALPHA,
                                        .series_dims = BUT_PRESSURE, .fit_model = -1, .columns = cols_alpha};
 static const gp_report_kind K_BETA = {.stem = "kww_beta_pressure", .what = "KWW β(P_a), method III",
+                                      .bars = "error bars: the fit's standard error of β",
                                       PRESSURE_AXIS, .ylabel = LABEL_BETA, .series_dims = BUT_PRESSURE,
                                       .fit_model = -1, .columns = cols_beta};
 static const gp_report_kind K_FORCE = {.stem = "force_ratio", .what = "density of F_s/(μ F_n) at the end states",
+                                       .bars = "error bars: one SD over the seeds' histograms",
                                        .xlabel = GP_PLOT_LABEL_FORCE_RATIO, .ylabel = GP_PLOT_LABEL_FORCE_PROB,
                                        .figure_dims = ALL_BUT(GP_DIM(GP_DIM_PRESSURE) | GP_DIM(GP_DIM_NCYCLE)),
                                        .series_dims = GP_DIM_ALL, .fit_model = -1,
                                        .legend_dims = GP_DIM(GP_DIM_PRESSURE)};
 static const gp_report_kind K_STRESS = {.stem = "stress", .what = "pressure tensor of the end states",
+                                        .bars = "error bars: one SD over seeds",
                                         .xlabel = LABEL_COMPONENT, .ylabel = LABEL_STRESS_DEVIATION,
                                         .figure_dims = ALL_BUT(GP_DIM(GP_DIM_STRESS) | GP_DIM(GP_DIM_PRESSURE) |
                                                                GP_DIM(GP_DIM_NCYCLE)),
@@ -734,6 +740,10 @@ static void plot_sizes(gp_report *r, const entries *v, const size_t *cls)
         char err[512] = "out of memory";
         if (gp_plot_fits(&spec, s, ns, err, sizeof err) == GP_PLOT_OK) {
             r->n_figures++;
+            char what[1024];
+            snprintf(what, sizeof what, "%s against N^-1/2 with each series' weighted straight line to N -> "
+                     "infinity (finite_size.csv)%s%s", qn, *fixed ? "; " : "", fixed);
+            gp_report_caption(r, stem, what, 0, 0, "error bars: one standard error of the mean, SD/sqrt(n)");
             printf("  %s.{png,svg,%scsv}  %s against N^-1/2, extrapolated to N -> infinity\n", stem,
                    r->pdf ? "pdf," : "", qn);
         } else {
@@ -973,6 +983,11 @@ static void coarse_overlay(gp_report *r)
         if (t && r->plots && gp_coarse_plot(name, r->paper ? NULL : title, r->paper ? NULL : caption, c, w.n, err,
                                             sizeof err) == GP_PLOT_OK) {
             r->n_figures++;
+            char what[1024];
+            snprintf(what, sizeof what, "φ(t), P(t) and KE(t) per particle of the end state's stage against the "
+                     "time since it began, the lowest done seed of %s%zu point%s (coarse series), t_jam marked%s%s",
+                     w.points > w.n ? "the first " : "", w.n, w.n == 1 ? "" : "s", *fixed ? "; " : "", fixed);
+            gp_report_caption(r, "coarse_series", what, 1, 1, NULL);
             printf("  coarse_series.{png,svg,%scsv}  φ(t), P(t), KE(t), one seed per point%s\n",
                    r->pdf ? "pdf," : "", w.points > w.n ? " (the first 7 points)" : "");
         } else if (t && r->plots) {
@@ -1024,7 +1039,9 @@ int gp_report_write(gp_report *r)
             printf("  (no KWW fit converged: no α(P_a), β(P_a) figures)\n");
             i++; /* beta: the same fits */
         } else if (v.n == 0 || distinct_x(&v) < (size_t)figs[i].min_x) {
-            if (figs[i].none)
+            /* "no X": when there is none; "one X": only when there is one
+             * (a campaign without method III has no one P_a of it) */
+            if (figs[i].none && (figs[i].min_x < 2 || v.n > 0))
                 printf("  (%s)\n", figs[i].none);
         } else if (figs[i].kind == &K_FORCE) {
             gp_report_histograms(r, figs[i].kind, v.e, v.n);

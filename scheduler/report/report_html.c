@@ -398,9 +398,37 @@ static int has(const char *dir, const char *stem, const char *ext)
     return t != NULL;
 }
 
-/* Every NAME.png of the directory, the paper's figure first. */
-static void figures(FILE *f, const char *dir)
+/* Where a figure comes on the page: the paper's figure, then the main
+ * figures (the one asked for with --x, phi and Z against P_a), then the
+ * rest, the force-ratio densities last; figures of one rank by name, numbers
+ * as numbers. */
+static int figure_rank(const char *name)
 {
+    static const char *const first[] = {"phi_pressure", "z_pressure", "phi_friction", "phi_fslide",
+                                        "phi_cycles", "kww_", "path_pressure", "coarse_series", "stress",
+                                        "force_ratio"};
+    if (strstr(name, "_paper"))
+        return 0;
+    if (strstr(name, "_vs_"))
+        return 1;
+    for (size_t k = 0; k < sizeof first / sizeof first[0]; k++)
+        if (strncmp(name, first[k], strlen(first[k])) == 0)
+            return 2 + (int)k;
+    return 99;
+}
+
+static int by_rank(const void *a, const void *b)
+{
+    const char *x = *(char *const *)a, *y = *(char *const *)b;
+    int rx = figure_rank(x), ry = figure_rank(y);
+    return rx != ry ? (rx < ry ? -1 : 1) : by_name(a, b);
+}
+
+/* Every NAME.png of the directory in figure_rank's order, each with its
+ * caption when this report drew it. */
+static void figures(FILE *f, const gp_report *r)
+{
+    const char *dir = r->dir;
     fputs("<h2 id=\"figures\">Figures</h2>\n", f);
     DIR *d = opendir(dir);
     char **names = NULL;
@@ -422,7 +450,7 @@ static void figures(FILE *f, const char *dir)
     if (d)
         closedir(d);
     if (n)
-        qsort(names, n, sizeof *names, by_name);
+        qsort(names, n, sizeof *names, by_rank);
     /* the paper's figure across the page, the single plots two to a row */
     for (int paper = 1; paper >= 0; paper--) {
         if (!paper)
@@ -444,6 +472,11 @@ static void figures(FILE *f, const char *dir)
                     url(f, names[i]);
                     fprintf(f, ".%s\">%s</a>", ext[k], ext[k]);
                 }
+            const char *caption = gp_report_caption_of(r, names[i]);
+            if (caption) {
+                fputs("<br>", f);
+                esc(f, caption);
+            }
             fputs("</figcaption></figure>\n", f);
         }
         if (!paper)
@@ -481,7 +514,7 @@ int gp_report_html(const gp_report *r, long long campaign)
             r->n_size_fits ? " · <a href=\"#finite-size\">finite size</a>" : "");
     fputs(" · <a href=\"#seeds\">seeds</a> · <a href=\"#failed\">failed jobs</a> · <a href=\"#provenance\">"
           "provenance</a> · <a href=\"#campaign\">campaign file</a></p>\n", f);
-    figures(f, r->dir);
+    figures(f, r);
     means(f, r);
     fits(f, r);
     finite_size(f, r);

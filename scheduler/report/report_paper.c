@@ -892,6 +892,11 @@ int gp_report_paper(gp_report *r)
         gp_report_plain(figures[f].what, line, sizeof line);
         if (rc == GP_PLOT_OK) {
             r->n_figures++;
+            char what[1200];
+            snprintf(what, sizeof what, "%s, laid out as the paper's figure%s%s%s%s", figures[f].what,
+                     *fixed ? ", " : "", fixed, *pp->missing ? "; " : "", pp->missing);
+            gp_report_caption(r, stem, what, 0, 0, "error bars, where drawn: one SD over seeds (the panels' "
+                              "axis labels and the single figures' captions say more)");
             printf("  %s.{png,svg,%scsv}  %s, the paper's layout%s%s\n", stem, r->pdf ? "pdf," : "", line,
                    *pp->missing ? "; " : "", pp->missing);
         } else {
