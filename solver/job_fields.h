@@ -78,7 +78,8 @@ typedef struct {
     int late_group;           /* nonzero: a field added after jobs had an echo (their identity, in
                                  checkpoints and results); the rows of one group are echoed only
                                  when one of them is not its default, so that a job without them
-                                 echoes as it did before they existed (jamming.hold_*) */
+                                 echoes as it did before they existed (jamming.hold_*); a derived
+                                 default (output.coarse_series) is the job's own (job.c default_of) */
     gp_field_store store;
     size_t offset;            /* offsetof(gp_job, ...) */
 } gp_job_field;
