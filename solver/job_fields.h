@@ -21,7 +21,8 @@ typedef enum {
     GP_FIELD_NUMBER,  /* a finite double */
     GP_FIELD_INTEGER, /* a number without a fraction */
     GP_FIELD_ENUM,    /* one of names[0..n_names-1], stored as its index */
-    GP_FIELD_PATH     /* a file path: a non-empty string of at most GP_LIMIT_STRING_CHARS characters */
+    GP_FIELD_PATH,    /* a file path: a non-empty string of at most GP_LIMIT_STRING_CHARS characters */
+    GP_FIELD_BOOLEAN  /* true or false, stored as an int 1 or 0 */
 } gp_field_type;
 
 /* What an absent field becomes. */
@@ -77,7 +78,8 @@ typedef struct {
     int late_group;           /* nonzero: a field added after jobs had an echo (their identity, in
                                  checkpoints and results); the rows of one group are echoed only
                                  when one of them is not its default, so that a job without them
-                                 echoes as it did before they existed (jamming.hold_*) */
+                                 echoes as it did before they existed (jamming.hold_*); a derived
+                                 default (output.coarse_series) is the job's own (job.c default_of) */
     gp_field_store store;
     size_t offset;            /* offsetof(gp_job, ...) */
 } gp_job_field;
