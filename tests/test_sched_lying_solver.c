@@ -164,9 +164,9 @@ static void test_run_keeps_a_lying_result_for_inspection_and_never_aggregates_it
     static const struct {
         const char *edit, *message;
     } lies[] = {
-        /* cJSON_Print writes "key":<TAB>value */
-        {"s/\"phi\":\t[0-9.e+-]*/\"phi\":\t1.7/", "$.states[0].phi: 1.7, but it must be in (0, 0.75)"},
-        {"s/\"f_slide\":\t[0-9.e+-]*/\"f_slide\":\t5/", "$.states[0].f_slide: 5, but it must be in [0, 1]"},
+        /* cJSON_Print writes "key":<TAB>value; a number, not the coarse series' arrays */
+        {"s/\"phi\":\t[0-9][0-9.e+-]*/\"phi\":\t1.7/", "$.states[0].phi: 1.7, but it must be in (0, 0.75)"},
+        {"s/\"f_slide\":\t[0-9][0-9.e+-]*/\"f_slide\":\t5/", "$.states[0].f_slide: 5, but it must be in [0, 1]"},
         {"0,/\"seed\":\t[0-9]*/s//\"seed\":\t77/", "$.job: not the job sent"},
         {"s/\"index\":\t0/\"index\":\t1000000000/", "index 1000000000, but method I's state 0 is \"final\" index 0"},
     };
