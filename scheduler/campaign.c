@@ -6,9 +6,13 @@
  * their expand_rank: friction, initial kinetic energy, pdamp, drag, stress,
  * kn, n_particles, the other job fields swept (job field table order),
  * p_initial, pressure, cycles, steps, dphi, p_unjam; then seeds 1..seeds), so the same
- * campaign text always yields the same jobs with the same keys.  A job's key
- * is the SHA-256 of its canonical JSON; a point's key is that of the job
- * without its seed.  The scheduler's own fields
+ * campaign text always yields the same jobs with the same keys.  A job is
+ * what the solver runs: each point's job is read by the solver's own parser
+ * (gp_job_parse) and stored as the solver's echo of it (gp_job_to_json:
+ * every default filled in, numbers exact, -0 read as 0), so the same physics
+ * is the same job however the campaign spells it.  A job's key is the
+ * SHA-256 of that text; a point's key is that of the text less its seed.
+ * The scheduler's own fields
  * (max_attempts, time_limit, task_time_limit, threads, output) go into no
  * job, so changing them changes no key. */
 #include "campaign.h"
@@ -818,18 +822,32 @@ static void set_path(cJSON *job, const char *path, cJSON *value)
 /* Every point's job goes through the solver's own parser, so what the
  * solver would refuse (a limit that ties fields together, a bound on the
  * result's size, a rule the checks above do not repeat) is refused at
- * submit, in one line, and not as a failed job later. */
-static int refused_by_solver(vctx *v, size_t entry, const char *job_json)
+ * submit, in one line, and not as a failed job later; what it accepts is
+ * the job the solver runs, in *job. */
+static int solver_job(vctx *v, size_t entry, const cJSON *point, gp_job *job)
 {
-    gp_job job;
+    char *text = gp_util_json_exact(point);
+    if (!text)
+        return fail(v, "$", "out of memory");
     char why[512];
-    if (gp_job_parse(job_json, "job", &job, why, sizeof why) == 0) {
-        gp_job_free(&job);
+    int rc = gp_job_parse(text, "job", job, why, sizeof why);
+    free(text);
+    if (rc == 0)
         return 0;
-    }
     char path[64];
     snprintf(path, sizeof path, "$.protocols[%zu]", entry);
     return fail(v, path, "granpack-solve would refuse a job of this entry: %s", why);
+}
+
+/* The job's identity: the solver's echo of it (every default filled in,
+ * numbers exact, keys in the field table's order), as a new string, or NULL
+ * when out of memory. */
+static char *job_echo(const gp_job *job)
+{
+    cJSON *echo = gp_job_to_json(job);
+    char *text = echo ? cJSON_PrintUnformatted(echo) : NULL;
+    cJSON_Delete(echo);
+    return text;
 }
 
 /* The job object of a point, without its seed. */
@@ -910,27 +928,22 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
             pt->n_jobs = (size_t)s->seeds;
 
             cJSON *job = point_job(s, p, pt);
-            char *text = job ? gp_util_json_canonical(job) : NULL;
-            if (!text) {
+            cJSON_AddNumberToObject(job, "seed", 1);
+            gp_job solved;
+            if (solver_job(v, k, job, &solved) != 0) {
                 cJSON_Delete(job);
-                return fail(v, "$", "out of memory");
+                return -1;
             }
-            gp_util_sha256_hex(text, strlen(text), pt->key);
-            free(text);
+            cJSON_Delete(job);
             for (int seed = 1; seed <= s->seeds; seed++) {
-                cJSON_DeleteItemFromObjectCaseSensitive(job, "seed");
-                cJSON_AddNumberToObject(job, "seed", seed);
+                solved.seed = (unsigned long)seed;
                 gp_campaign_job *j = &c->jobs[ij];
-                j->job_json = gp_util_json_canonical(job);
-                if (!j->job_json) {
-                    cJSON_Delete(job);
-                    return fail(v, "$", "out of memory");
-                }
-                if (seed == 1 && refused_by_solver(v, k, j->job_json) != 0) {
+                j->job_json = job_echo(&solved);
+                if (!j->job_json || (seed == 1 && gp_util_json_key_without(j->job_json, "seed", pt->key) != 0)) {
                     free(j->job_json); /* not yet counted in c->n_jobs, which the caller frees */
                     j->job_json = NULL;
-                    cJSON_Delete(job);
-                    return -1;
+                    gp_job_free(&solved);
+                    return fail(v, "$", "out of memory");
                 }
                 gp_util_sha256_hex(j->job_json, strlen(j->job_json), j->key);
                 j->seed = seed;
@@ -938,7 +951,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
                 ij++;
                 c->n_jobs = ij;
             }
-            cJSON_Delete(job);
+            gp_job_free(&solved);
             ip++;
             c->n_points = ip;
             int a = GP_N_AXES - 1;
@@ -983,6 +996,16 @@ static void line_col(const char *text, const char *at, int *line, int *col)
     }
 }
 
+/* -0 becomes 0 everywhere in the campaign: one value, one job (a friction
+ * of -0 and one of 0 are the same physics, and would print and key apart). */
+static void positive_zeros(cJSON *x)
+{
+    if (cJSON_IsNumber(x) && x->valuedouble == 0)
+        cJSON_SetNumberValue(x, 0.0);
+    for (cJSON *c = x->child; c; c = c->next)
+        positive_zeros(c);
+}
+
 int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char *err, size_t errlen)
 {
     vctx v = {source, err, errlen};
@@ -1002,6 +1025,7 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         cJSON_Delete(root);
         return fail(&v, where, "a string holds \\u0000 (a NUL character), which is not allowed");
     }
+    positive_zeros(root);
     spec s;
     int rc = parse_spec(&v, root, &s);
     if (rc == 0)

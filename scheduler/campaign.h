@@ -22,14 +22,15 @@
 /* One parameter point: the axis values (axes.h) shared by the seeds of a
  * point; its texts are the axis table's static strings. */
 typedef struct {
-    char key[65];         /* SHA-256 of the canonical job JSON without its seed */
+    char key[65];         /* SHA-256 of its jobs' JSON less the seed (gp_util_json_key_without) */
     gp_axis_values v;
     size_t n_jobs;
 } gp_campaign_point;
 
 typedef struct {
     char key[65];   /* SHA-256 of job_json */
-    char *job_json; /* canonical job JSON (sorted keys, no whitespace) */
+    char *job_json; /* the solver's echo of the job (gp_job_to_json, printed without
+                       whitespace): every default filled in, numbers exact */
     int seed;
     size_t point;   /* index into gp_campaign.points */
 } gp_campaign_job;

@@ -93,19 +93,9 @@ int gp_outputs_dir(const char *db, char *out, size_t len)
 
 int gp_outputs_point(const char *job_json, char point[GP_OUTPUTS_POINT_CHARS + 1])
 {
-    cJSON *job = cJSON_Parse(job_json);
-    if (!cJSON_IsObject(job)) {
-        cJSON_Delete(job);
-        return -1;
-    }
-    cJSON_DeleteItemFromObjectCaseSensitive(job, "seed");
-    char *text = gp_util_json_canonical(job);
-    cJSON_Delete(job);
-    if (!text)
-        return -1;
     char key[65];
-    gp_util_sha256_hex(text, strlen(text), key);
-    free(text);
+    if (gp_util_json_key_without(job_json, "seed", key) != 0)
+        return -1;
     memcpy(point, key, GP_OUTPUTS_POINT_CHARS);
     point[GP_OUTPUTS_POINT_CHARS] = '\0';
     return 0;

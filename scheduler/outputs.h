@@ -58,8 +58,8 @@ int gp_outputs_any(const gp_outputs *o);
  * it does not fit. */
 int gp_outputs_dir(const char *db, char *out, size_t len);
 
-/* The point part of the layout from a job's canonical JSON (its seed
- * removed, as the campaign's point key is made): GP_OUTPUTS_POINT_CHARS hex
+/* The point part of the layout from a job's JSON: the first digits of its
+ * point's key (gp_util_json_key_without, seed removed): GP_OUTPUTS_POINT_CHARS hex
  * digits and NUL.  Returns 0, or -1 when the JSON does not parse. */
 int gp_outputs_point(const char *job_json, char point[GP_OUTPUTS_POINT_CHARS + 1]);
 

@@ -4,6 +4,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -258,11 +259,76 @@ static int sort_keys(cJSON *item)
     return 0;
 }
 
+void gp_util_format_double(double x, char *buf, size_t n)
+{
+    if (x == 0) { /* -0 too: one text for one value */
+        snprintf(buf, n, "0");
+        return;
+    }
+    if (x == floor(x) && fabs(x) <= GP_UTIL_EXACT_INTEGER) {
+        snprintf(buf, n, "%.0f", x);
+        return;
+    }
+    for (int prec = 1; prec <= 17; prec++) {
+        snprintf(buf, n, "%.*g", prec, x);
+        if (strtod(buf, NULL) == x)
+            return;
+    }
+}
+
+cJSON *gp_util_json_exact_tree(const cJSON *item)
+{
+    if (cJSON_IsNumber(item)) {
+        char buf[40];
+        gp_util_format_double(item->valuedouble, buf, sizeof buf);
+        return cJSON_CreateRaw(buf);
+    }
+    if (!cJSON_IsArray(item) && !cJSON_IsObject(item))
+        return cJSON_Duplicate(item, 0);
+    cJSON *out = cJSON_IsArray(item) ? cJSON_CreateArray() : cJSON_CreateObject();
+    for (const cJSON *c = item->child; out && c; c = c->next) {
+        cJSON *x = gp_util_json_exact_tree(c);
+        int ok = x && (cJSON_IsArray(item) ? cJSON_AddItemToArray(out, x)
+                                           : cJSON_AddItemToObject(out, c->string, x));
+        if (!ok) {
+            cJSON_Delete(x);
+            cJSON_Delete(out);
+            out = NULL;
+        }
+    }
+    return out;
+}
+
+char *gp_util_json_exact(const cJSON *item)
+{
+    cJSON *copy = gp_util_json_exact_tree(item);
+    char *text = copy ? cJSON_PrintUnformatted(copy) : NULL;
+    cJSON_Delete(copy);
+    return text;
+}
+
 char *gp_util_json_canonical(cJSON *item)
 {
     if (sort_keys(item) != 0)
         return NULL;
-    return cJSON_PrintUnformatted(item);
+    return gp_util_json_exact(item);
+}
+
+int gp_util_json_key_without(const char *json, const char *member, char key[65])
+{
+    cJSON *o = cJSON_Parse(json);
+    if (!cJSON_IsObject(o)) {
+        cJSON_Delete(o);
+        return -1;
+    }
+    cJSON_DeleteItemFromObjectCaseSensitive(o, member);
+    char *text = gp_util_json_exact(o);
+    cJSON_Delete(o);
+    if (!text)
+        return -1;
+    gp_util_sha256_hex(text, strlen(text), key);
+    free(text);
+    return 0;
 }
 
 size_t gp_util_json_values(const char *text)

@@ -25,11 +25,35 @@ int gp_util_write_atomic(const char *path, const void *data, size_t len);
 /* SHA-256 of data as 64 lowercase hex digits plus NUL in out[65]. */
 void gp_util_sha256_hex(const void *data, size_t len, char out[65]);
 
+/* Integers up to this magnitude print as integers (2^53: every one exact). */
+#define GP_UTIL_EXACT_INTEGER 9007199254740992.0
+
+/* The shortest text of x that strtod reads back as the same double (an
+ * integer up to 2^53 without exponent, as the solver's echo prints it;
+ * -0 as "0"), into buf[n] (n >= 32). */
+void gp_util_format_double(double x, char *buf, size_t n);
+
+/* A copy of a JSON value whose numbers are raw text (cJSON_Raw) from
+ * gp_util_format_double, for cJSON's printers to print exactly (read no
+ * number back out of it); NULL when out of memory. */
+cJSON *gp_util_json_exact_tree(const cJSON *item);
+
+/* The text of a JSON value without whitespace, keys in their order, every
+ * number as gp_util_format_double prints it (cJSON's own printer uses
+ * %1.15g where that reads back within an epsilon: 0.30000000000000004 would
+ * print as 0.3).  A new string (free with free()), or NULL when out of
+ * memory. */
+char *gp_util_json_exact(const cJSON *item);
+
 /* The canonical text of a JSON value: object keys sorted (bytewise) at every
- * level, no whitespace, numbers as cJSON prints them (shortest text that
- * reads back to the same double).  Sorts `item` in place.  Returns a new
+ * level, then as gp_util_json_exact.  Sorts `item` in place.  Returns a new
  * string (free with free()), or NULL when out of memory. */
 char *gp_util_json_canonical(cJSON *item);
+
+/* SHA-256 (as gp_util_sha256_hex) of gp_util_json_exact of the JSON object
+ * `json` less its top-level `member`: a point's key is its job's text less
+ * the seed.  Returns 0, or -1 when json is no object or out of memory. */
+int gp_util_json_key_without(const char *json, const char *member, char key[65]);
 
 /* An upper bound on the number of values (cJSON nodes) of a JSON text,
  * counted without parsing it (one per '[', '{' and ',' outside strings, plus

@@ -285,7 +285,7 @@ static int read_number(gp_reader *r, const cJSON *v, const gp_job_field *f, doub
         format_double(f->max, hi, sizeof hi);
         return fail(r, p, "must be %s, at most %s, got %s", want, hi, got);
     }
-    *out = x;
+    *out = x == 0 ? 0.0 : x; /* -0 reads as 0: one value, one job, one echo (its identity) */
     return 0;
 }
 

@@ -31,13 +31,16 @@ static const char plain[] = CAMPAIGN_HEAD "}";
 static const char with_output[] =
     CAMPAIGN_HEAD ", \"output\": {\"final_data\": true, \"time_series\": 10, \"trajectory\": 50}}";
 
-/* The keys of `plain`, computed by granpack before campaigns had `output`
- * (commit b1bf542): a campaign without it must keep them. */
+/* The keys of `plain`: a campaign without `output` and one with it must
+ * both have them.  Those of the solver's echo of each job (issue 27: a job is
+ * what the solver runs), computed when the keys became the echo's; before,
+ * keys were of cJSON's text of the campaign's fields (b1bf542's
+ * ea3be269... and 5df7db56...), which the schema's version 8 migrates. */
 static const char *const plain_keys[] = {
-    "ea3be2690a776fd22452dc059792843ff2b5153171bb7b19d5828ab0d59bbc1c",
-    "5df7db567da02f94526f148968c8451a71731510fce0adec225acd9bc0759bd3",
+    "5032cabe238713af7a71f2b683af4296618268b9bbd2828941b9c688fc2d1ace",
+    "a91644e3c7f0d9a1601e2fbaf3daa7d4609e8bf9891599092a95a2daa4612529",
 };
-static const char plain_point[] = "2916c64c5e583e57aa5974ad6dbe0a3a0d1fa20e49fab7fd5dbe22183f482efe";
+static const char plain_point[] = "eea13d8c53fa95f27e13332829cbcbd9bbe2ee06e9db3e66227243876fb09d10";
 
 static const char *const real_env[] = {"GRANPACK_SOLVE=" REAL_SOLVER, NULL};
 static const char *const quiet[] = {"PYTHONWARNINGS=ignore", NULL};

@@ -344,7 +344,10 @@ int gp_cmd_show(int argc, char **argv)
         rc = GP_EXIT_FAIL;
     } else {
         show_result(&sum);
-        char *text = sum.json ? cJSON_Print(sum.json) : NULL;
+        /* Numbers exact (gp_util_json_exact_tree): cJSON's printer drops digits. */
+        cJSON *exact = sum.json ? gp_util_json_exact_tree(sum.json) : NULL;
+        char *text = exact ? cJSON_Print(exact) : NULL;
+        cJSON_Delete(exact);
         if (text)
             puts(text);
         else if (!sum.json)

@@ -93,6 +93,12 @@ int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, s
     return 0;
 }
 
+/* The n_particles of point p: its jobs', which all have the same (a point's
+ * key is its jobs' text less the seed).  Never the campaign's text, which is
+ * its newest version's: a --extend that changes n_particles adds points and
+ * leaves the old ones their own. */
+#define POINT_N "(SELECT json_extract(pj.job, '$.n_particles') FROM jobs pj WHERE pj.point = p.id LIMIT 1)"
+
 /* Column i of the SELECT below is axis i - 3: its value in the point's JSON. */
 #define POINT_AXIS_COL 3
 
@@ -101,11 +107,10 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
 {
     char sql[4096];
     int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
-    /* n_particles is a column always: the campaign's one value where it is no axis. */
+    /* n_particles is a column always: the point's jobs' where it is no axis. */
     for (int a = 0; a < GP_N_AXES; a++)
         n += snprintf(sql + n, sizeof sql - (size_t)n,
-                      a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'),"
-                                                 " json_extract(c.spec, '$.n_particles'))"
+                      a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'), " POINT_N ")"
                                                : ", json_extract(p.axes, '$.\"%s\"')",
                       gp_axes[a].name);
     snprintf(sql + n, sizeof sql - (size_t)n,
@@ -278,7 +283,7 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
         else
             len += snprintf(sql + len, sizeof sql - (size_t)len,
                             axis[k] == GP_AXIS_N_PARTICLES
-                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(c.spec, '$.n_particles')) = ?%zu"
+                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(j.job, '$.n_particles')) = ?%zu"
                                 : " AND json_extract(p.axes, '$.\"%s\"') = ?%zu",
                             gp_axes[axis[k]].name, k + 2);
     }

@@ -2,9 +2,10 @@
  * row per job and result state (a job without states yet: one row, its state
  * columns NULL), with the campaign, the job's state, n_particles, every axis
  * of the axis table (axes.h) as a column of its own name, and the measured
- * quantities.  A parameter's value is the job's (a swept or fixed value of
- * the campaign), else the one its result echoes (a default the solver
- * filled in): NULL only for a job not run yet that leaves it to the default.  `sqlite3 granpack.db 'SELECT * FROM results'` and pandas'
+ * quantities.  A parameter's value is the stored job's, which holds every
+ * default (schema version 8), else the one its result echoes (a job of an
+ * older granpack that the solver no longer reads, kept as it was: NULL
+ * while such a job has not run).  `sqlite3 granpack.db 'SELECT * FROM results'` and pandas'
  * read_sql("SELECT * FROM results", con) read it as it is; docs/database.md
  * documents its columns.
  *

@@ -2,6 +2,7 @@
  * closing the store (see queue/store.h; queue/store_db.h for the layout). */
 #include "queue/store_db.h"
 #include "gp_limits.h"
+#include "job.h"
 #include "util.h"
 
 #include <errno.h>
@@ -124,10 +125,162 @@ static const char schema_v7_sql[] =
     " FROM campaigns c LEFT JOIN jobs j ON j.campaign = c.id"
     " WHERE NOT EXISTS (SELECT 1 FROM campaign_versions v WHERE v.campaign = c.id) GROUP BY c.id;";
 
+/* Version 8, a job is what the solver runs (issue 27): every job's text
+ * becomes the solver's echo of it (gp_job_to_json of gp_job_parse of the
+ * stored text: every default filled in, numbers exact, keys in the field
+ * table's order), and its key and its point's key are made from that text
+ * (campaign.c).  A job's results, attempts and states stay its own.  The
+ * solver ran the stored text, so its echo is what it ran (and what its
+ * checkpoint and result name).  Two jobs of a campaign that are now one
+ * (the same physics spelt two ways, "kn": 1 and no kn) are one where the
+ * later never ran (it is dropped); else both stay, the later keyed
+ * KEY-ID, so that no result is lost.  Two points that are now one become
+ * the earlier, unless the later holds such a job: then it stays a row of
+ * its own (keyed KEY-ID), as before, so that no seed counts twice.  A stored job the solver no longer reads keeps its text and
+ * key. */
+
+/* The job's new text and key (version 8): 0, 1 when the solver does not
+ * read it (it stays as it is), -1 when out of memory. */
+static int echo_key(const char *old, char **text, char key[65])
+{
+    gp_job job;
+    char why[512];
+    if (gp_job_parse(old, "job", &job, why, sizeof why) != 0)
+        return 1;
+    cJSON *echo = gp_job_to_json(&job);
+    gp_job_free(&job);
+    *text = echo ? cJSON_PrintUnformatted(echo) : NULL;
+    cJSON_Delete(echo);
+    if (!*text)
+        return -1;
+    gp_util_sha256_hex(*text, strlen(*text), key);
+    return 0;
+}
+
+/* The id of another row of `table` (jobs or points) of campaign c with
+ * `key`: 0 when there is none, -1 on error. */
+static long long other_with_key(gp_store *s, const char *table, long long c, const char *key, long long id)
+{
+    char sql[128];
+    snprintf(sql, sizeof sql, "SELECT id FROM %s WHERE campaign = ?1 AND key = ?2 AND id <> ?3", table);
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, c);
+    sqlite3_bind_text(st, 2, key, -1, SQLITE_STATIC);
+    sqlite3_bind_int64(st, 3, id);
+    int rc = sqlite3_step(st);
+    long long other = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW || rc == SQLITE_DONE ? other : dberr(s, "migrate to version 8");
+}
+
+/* A statement on row ?1 = id with an optional text ?2, stepped once;
+ * *changed (when given) gets the number of rows it changed. */
+static int on_row(gp_store *s, const char *sql, long long id, const char *text, int *changed)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    if (text)
+        sqlite3_bind_text(st, 2, text, -1, SQLITE_STATIC);
+    int rc = step_once(s, st, "migrate to version 8");
+    if (changed)
+        *changed = sqlite3_changes(s->db);
+    return rc;
+}
+
+/* Job id of campaign c: its text and key become the echo's. */
+static int rekey_job(gp_store *s, long long id, long long c, const char *old)
+{
+    char *text = NULL, key[96];
+    int rc = echo_key(old, &text, key);
+    if (rc != 0)
+        return rc < 0 ? seterr(s, "%s: out of memory", s->path) : 0;
+    long long twin = other_with_key(s, "jobs", c, key, id);
+    int gone = 0;
+    if (twin > 0) /* the same job twice: the later goes if it never ran, else is keyed apart */
+        rc = on_row(s, "DELETE FROM jobs WHERE id = ?1 AND runs = 0 AND failures = 0"
+                       " AND state IN ('queued', 'cancelled')"
+                       " AND NOT EXISTS (SELECT 1 FROM attempts WHERE job = ?1)"
+                       " AND NOT EXISTS (SELECT 1 FROM slurm_tasks WHERE job = ?1)",
+                    id, NULL, &gone);
+    if (twin > 0 && !gone)
+        snprintf(key + 64, sizeof key - 64, "-%lld", id);
+    if (twin >= 0 && rc == 0 && !gone)
+        rc = on_row(s, "UPDATE jobs SET job = ?2 WHERE id = ?1", id, text, NULL);
+    if (twin >= 0 && rc == 0 && !gone)
+        rc = on_row(s, "UPDATE jobs SET key = ?2 WHERE id = ?1", id, key, NULL);
+    free(text);
+    return twin < 0 ? -1 : rc;
+}
+
+/* Point id of campaign c: its key becomes that of its jobs' text less the
+ * seed.  A point that is now an earlier one gives it its jobs and goes, as
+ * does one left without jobs. */
+static int rekey_point(gp_store *s, long long id, long long c)
+{
+    sqlite3_stmt *st = prep(s, "SELECT job FROM jobs WHERE point = ?1 ORDER BY id LIMIT 1");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, id);
+    int rc = sqlite3_step(st);
+    char key[96];
+    int have = rc == SQLITE_ROW && gp_util_json_key_without(col_text(st, 0), "seed", key) == 0;
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW && rc != SQLITE_DONE)
+        return dberr(s, "migrate to version 8");
+    if (rc == SQLITE_DONE)
+        return on_row(s, "DELETE FROM points WHERE id = ?1", id, NULL, NULL);
+    if (!have)
+        return seterr(s, "%s: out of memory", s->path);
+    long long twin = other_with_key(s, "points", c, key, id);
+    if (twin < 0)
+        return -1;
+    int apart = 0;
+    if (twin > 0 && on_row(s, "UPDATE points SET key = key WHERE id = ?1 AND EXISTS (SELECT 1 FROM jobs"
+                              " WHERE point = ?1 AND length(key) > 64)", id, NULL, &apart) != 0)
+        return -1;
+    if (apart) /* it holds a job that ran twice: its rows stay apart, as they were */
+        snprintf(key + 64, sizeof key - 64, "-%lld", id);
+    if (twin == 0 || apart)
+        return on_row(s, "UPDATE points SET key = ?2 WHERE id = ?1", id, key, NULL);
+    char sql[96];
+    snprintf(sql, sizeof sql, "UPDATE jobs SET point = %lld WHERE point = ?1", twin);
+    if (on_row(s, sql, id, NULL, NULL) != 0)
+        return -1;
+    return on_row(s, "DELETE FROM points WHERE id = ?1", id, NULL, NULL);
+}
+
+/* Version 8's rows: every job (in id order, so that of two jobs now one the
+ * earlier keeps the key), then every point. */
+static int migrate_v8(gp_store *s)
+{
+    static const char *const walks[] = {"SELECT id, campaign, job FROM jobs ORDER BY id",
+                                        "SELECT id, campaign, NULL FROM points ORDER BY id"};
+    for (size_t w = 0; w < 2; w++) {
+        sqlite3_stmt *st = prep(s, walks[w]);
+        if (!st)
+            return -1;
+        int rc, bad = 0;
+        while (!bad && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+            long long id = sqlite3_column_int64(st, 0), c = sqlite3_column_int64(st, 1);
+            bad = w == 0 ? rekey_job(s, id, c, col_text(st, 2)) : rekey_point(s, id, c);
+        }
+        sqlite3_finalize(st);
+        if (bad)
+            return -1;
+        if (rc != SQLITE_DONE)
+            return dberr(s, "migrate to version 8");
+    }
+    return 0;
+}
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
                                                                 schema_v4_sql, schema_v5_sql, schema_v6_sql,
-                                                                schema_v7_sql};
+                                                                schema_v7_sql, ""};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -169,7 +322,8 @@ static int create_schema(gp_store *s)
     for (; v < GP_STORE_SCHEMA_VERSION; v++) {
         char set[64];
         snprintf(set, sizeof set, "PRAGMA user_version=%d", v + 1);
-        if (run_script(s, migrations[v]) != 0 || run1(s, set) != 0) {
+        /* Version 8 is rows made anew by the solver's parser, not SQL. */
+        if (run_script(s, migrations[v]) != 0 || (v == 7 && migrate_v8(s) != 0) || run1(s, set) != 0) {
             rollback(s);
             return -1;
         }
