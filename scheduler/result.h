@@ -26,9 +26,10 @@ typedef struct {
 int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen);
 
 /* As gp_result_parse, and refuses a result with more states than its job
- * (the canonical job JSON the scheduler gave the solver) can produce: I 1,
- * II 2, III cycles, IV steps + 1, V 1 + phi / dphi (phi of state 0: each
- * volume step lowers phi by dphi, and the solver stops before 0). */
+ * (the job JSON the scheduler stored and gave the solver) can produce,
+ * gp_job_max_states: I 1, II 2, III cycles, IV steps + 1, V 1 + ceil(1 /
+ * dphi) (each volume step lowers phi by dphi from at most 1, and the solver
+ * stops before 0). */
 int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
                             size_t errlen);
 

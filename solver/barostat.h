@@ -45,7 +45,7 @@ void gp_barostat_half_kick(gp_barostat *b, const gp_particles *p, const double k
  * shear terms (angular velocities are not scaled): v *= g; then, for tri,
  * vx += -(dt/2)(vy e_xy + vz e_xz), vy += -(dt/2) vz e_yz; then v *= g
  * again.  The factors are computed once here; the time step applies them in
- * its fused passes over the particles (integrate.c, SCALE). */
+ * its fused passes over the particles (kernels/step_passes.c, SCALE). */
 typedef struct {
     double g[3], dthalf, e3, e4, e5;
     int triclinic;
@@ -55,7 +55,7 @@ void gp_barostat_velocity_scaling(const gp_barostat *b, gp_velocity_scaling *vs)
 
 /* Box remap over dt/2: the box follows h_dot = eps_dot h; *old gets the box
  * before.  Every particle then keeps its fractional coordinates (the time
- * step maps them, integrate.c, REMAP). */
+ * step maps them, kernels/step_passes.c, REMAP). */
 void gp_barostat_remap_box(const gp_barostat *b, gp_box *box, gp_box *old);
 
 /* Changes the target pressure (protocols), keeping the dynamics. */

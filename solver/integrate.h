@@ -1,8 +1,9 @@
 /* integrate.h: a simulation (box, particles, contacts, barostat) and its
  * velocity-Verlet time step in exactly the order of docs/physics.md section 2.
  * Everything is allocated by gp_sim_setup (or the first step after a
- * checkpoint is restored); gp_sim_step allocates nothing else except when a
- * neighbour rebuild outgrows the pair arrays. */
+ * checkpoint is restored), except at a neighbour rebuild: gp_sim_step then
+ * sorts the particles through scratch arrays (freed before it returns) and
+ * grows the pair arrays when the rebuild outgrows them. */
 #ifndef GP_INTEGRATE_H
 #define GP_INTEGRATE_H
 

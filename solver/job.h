@@ -36,7 +36,8 @@ typedef struct {
     double ke_tol;         /* kinetic energy per particle below ke_tol * P (default 1e-4) */
     double stress_tol;     /* |P_aa - P| / P below this for every barostatted diagonal (default 1e-2) */
     double shear_tol;      /* |P_ab| / P below this for barostatted off-diagonals, tri modes (default 1e-3) */
-    double phi_tol;        /* |phi(t) - phi(t - window)| below this (default 1e-4) */
+    double phi_tol;        /* the range of phi (max - min) over the last window below this
+                              (default 1e-4) */
     double check_interval; /* time (tau) between jamming checks (default 10) */
     double window;         /* time (tau) over which phi must have settled (default 200) */
     double max_time;       /* time limit (tau) of one jamming stage (default 2e5) */

@@ -1,12 +1,12 @@
 /* test_sched_real_solver.c: granpack end to end with the real solver,
- * build/granpack-solve: a tiny campaign (N = 50, method I, 2 seeds; method II
- * needs N >= 100 in this solver and some 12 s a job, too slow here)
- * is submitted, run, tabulated and exported; its results validate against
- * schemas/result.schema.json; and a run stopped by SIGTERM part way and
- * resumed exports the same per-job CSV as an uninterrupted run; a job that
- * cannot jam (max_time far too short) runs once, not max_attempts times.
- * Skips, loudly, while the solver is missing or rejects the job format
- * (exit 2). */
+ * build/granpack-solve: a tiny campaign (N = 100, method I at P = 1e-3,
+ * 2 seeds, drag 1) is submitted, run, tabulated and exported; its results
+ * validate against schemas/result.schema.json; and a run stopped by SIGTERM
+ * part way and resumed exports the same per-job CSV as an uninterrupted run;
+ * a job that cannot jam (max_time far too short) runs once, not max_attempts
+ * times.  A job the solver refuses (exit 2) fails the test, naming the
+ * solver's message: that is the break between the two programs this test is
+ * here to catch.  Skips, loudly, only while the solver is not built. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -34,17 +34,14 @@ static int gp(const char *db, char **out, const char *a, const char *b, const ch
     return sched_run(argv, real_env, out);
 }
 
-/* Skips when the real solver is absent or refuses the jobs. */
-static void skip_unless_solver_takes_jobs(const char *db)
+/* Fails when the real solver refused a job (exit 2): the scheduler's jobs
+ * and the solver's contract have come apart. */
+static void fail_if_solver_refused_jobs(const char *db)
 {
     long long rejected = sched_sql_int(db, "SELECT count(*) FROM attempts WHERE exit_code = 2");
-    if (rejected > 0) {
-        char *tail = sched_sql_text(db, "SELECT stderr_tail FROM attempts WHERE exit_code = 2");
-        fprintf(stderr, "SKIPPED: %s rejects the job format (exit 2): %s\n", REAL_SOLVER,
-                tail ? tail : "");
-        free(tail);
-        skip();
-    }
+    if (rejected > 0)
+        fail_msg("%s refused %lld job(s) of the scheduler (exit 2): %s", REAL_SOLVER, rejected,
+                 sched_sql_text(db, "SELECT stderr_tail FROM attempts WHERE exit_code = 2"));
 }
 
 static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
@@ -59,7 +56,7 @@ static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
     assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
     char *out;
     int rc = gp(db, &out, "run", "-j", "2");
-    skip_unless_solver_takes_jobs(db);
+    fail_if_solver_refused_jobs(db);
     if (rc != 0)
         fail_msg("granpack run exit %d: %s", rc, out);
     free(out);
@@ -103,7 +100,7 @@ static void test_real_solver_interrupted_and_resumed_exports_same_csv(void **sta
     assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
     assert_int_equal(gp(ref, NULL, "submit", camp, NULL), 0);
     int ref_rc = gp(ref, NULL, "run", "-j", "2");
-    skip_unless_solver_takes_jobs(ref);
+    fail_if_solver_refused_jobs(ref);
     assert_int_equal(ref_rc, 0);
     /* stop twice part way (SIGTERM: the solvers checkpoint), then finish */
     for (int k = 0; k < 2; k++) {
@@ -147,7 +144,7 @@ static void test_job_that_cannot_jam_runs_once(void **state)
     char *out;
     assert_int_equal(gp(db, &out, "run", "-j", "2"), 1);
     free(out);
-    skip_unless_solver_takes_jobs(db);
+    fail_if_solver_refused_jobs(db);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed' AND exit_code = 3"
                                        " AND error LIKE '%did not jam within max_time 1 tau%not retried)'"), 2);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 2);

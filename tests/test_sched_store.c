@@ -205,7 +205,7 @@ static void test_failures_requeue_until_max_attempts_then_fail(void **state)
     free(tail);
     free(sql);
     /* An interruption (checkpointed) is not a failure. */
-    gp_attempt intr = {.outcome = GP_OUTCOME_REQUEUE, .exit_code = 75};
+    gp_attempt intr = {.outcome = GP_OUTCOME_INTERRUPTED, .exit_code = 75};
     assert_int_equal(gp_store_claim(f->s, 0, &me, 1000.0, 60, 0, &c), 0); /* all 8 are taken */
     assert_int_equal(gp_store_finish(f->s, 1 + (id == 1), &me, &intr, &next), 1);
     assert_int_equal(next, GP_JOB_QUEUED);

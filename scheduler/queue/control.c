@@ -160,7 +160,7 @@ int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, 
         dberr(s, "requeue stale jobs");
         goto fail;
     }
-    if (requeue_done(s, "stale", changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
+    if (requeue_done(s, gp_store_outcome_name(GP_OUTCOME_STALE), changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
         goto fail;
     return 0;
 fail:
@@ -185,7 +185,7 @@ int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, s
     if (step_per_id(s, st, campaign, ids, n_ids, "requeue done jobs", NULL) != 0)
         goto fail;
     sqlite3_finalize(st);
-    if (requeue_done(s, "rerun", changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
+    if (requeue_done(s, gp_store_outcome_name(GP_OUTCOME_RERUN), changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
         goto fail;
     return 0;
 fail:

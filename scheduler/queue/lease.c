@@ -28,7 +28,7 @@ void gp_store_owner_self(gp_owner *o)
 static int requeue_lost(gp_store *s, long long id, const char *why)
 {
     sqlite3_stmt *log = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, outcome,"
-                                " error) SELECT id, owner_host, owner_pid, started, ?2, 'abandoned',"
+                                " error) SELECT id, owner_host, owner_pid, started, ?2, ?4,"
                                 " ?3 FROM jobs WHERE id = ?1 AND state = 'running'");
     sqlite3_stmt *up = prep(s, "UPDATE jobs SET state = 'queued', owner_host = NULL,"
                                " owner_pid = NULL, lease_expires = NULL"
@@ -38,6 +38,7 @@ static int requeue_lost(gp_store *s, long long id, const char *why)
         sqlite3_bind_int64(log, 1, id);
         sqlite3_bind_double(log, 2, gp_util_now());
         sqlite3_bind_text(log, 3, why, -1, SQLITE_STATIC);
+        sqlite3_bind_text(log, 4, gp_store_outcome_name(GP_OUTCOME_ABANDONED), -1, SQLITE_STATIC);
         sqlite3_bind_int64(up, 1, id);
         if (sqlite3_step(log) != SQLITE_DONE || sqlite3_step(up) != SQLITE_DONE)
             rc = dberr(s, "reclaim job");
@@ -73,8 +74,8 @@ static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
     size_t n = 0, cap = 16;
     long long *ids = malloc(cap * sizeof *ids);
     const char **why = malloc(cap * sizeof *why);
-    int rc;
-    while (ids && why && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+    int rc = SQLITE_DONE, oom = !ids || !why;
+    while (!oom && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *host = col_text(st, 1);
         long pid = (long)sqlite3_column_int64(st, 2);
         double expires = sqlite3_column_double(st, 3);
@@ -84,29 +85,28 @@ static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
         if (n == cap) {
             cap *= 2;
             long long *ni = realloc(ids, cap * sizeof *ids);
-            const char **nw = ni ? realloc(why, cap * sizeof *why) : NULL;
             if (ni)
                 ids = ni;
+            const char **nw = ni ? realloc(why, cap * sizeof *why) : NULL;
             if (nw)
                 why = nw;
-            if (!ni || !nw)
+            oom = !ni || !nw;
+            if (oom)
                 break;
         }
         ids[n] = sqlite3_column_int64(st, 0);
         why[n++] = reason;
     }
+    /* Every step is checked: a list cut short by memory or by a failed
+     * step would leave lost jobs running for ever, and say nothing. */
+    int failed = oom ? seterr(s, "%s: out of memory", s->path)
+                     : rc != SQLITE_DONE ? dberr(s, "find lost jobs") : 0;
     sqlite3_finalize(st);
-    if (!ids || !why) {
-        free(ids);
-        free(why);
-        return seterr(s, "%s: out of memory", s->path);
-    }
-    rc = 0;
-    for (size_t i = 0; rc == 0 && i < n; i++)
-        rc = requeue_lost(s, ids[i], why[i]);
+    for (size_t i = 0; failed == 0 && i < n; i++)
+        failed = requeue_lost(s, ids[i], why[i]);
     free(ids);
     free(why);
-    return rc == 0 ? (int)n : -1;
+    return failed == 0 ? (int)n : -1;
 }
 
 int gp_store_reclaim(gp_store *s, const gp_owner *self, double now)
@@ -275,18 +275,14 @@ int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long l
     return 0;
 }
 
-static const char *outcome_name(gp_outcome o)
+/* In the order of gp_outcome: its names less GP_OUTCOME_, in lower case. */
+static const char *const outcome_names[] = {"done", "interrupted", "failed", "rejected", "failed_for_good",
+                                            "continued", "out_of_time", "abandoned", "stale", "rerun"};
+_Static_assert(sizeof outcome_names / sizeof outcome_names[0] == GP_N_OUTCOMES, "a name per outcome");
+
+const char *gp_store_outcome_name(gp_outcome o)
 {
-    switch (o) {
-    case GP_OUTCOME_DONE: return "done";
-    case GP_OUTCOME_REQUEUE: return "interrupted";
-    case GP_OUTCOME_FAILED: return "failed";
-    case GP_OUTCOME_REJECTED: return "rejected";
-    case GP_OUTCOME_REPEATS: return "failed_for_good";
-    case GP_OUTCOME_CONTINUED: return "continued";
-    case GP_OUTCOME_OUT_OF_TIME: return "out_of_time";
-    }
-    return "?";
+    return (unsigned)o < GP_N_OUTCOMES ? outcome_names[o] : "?";
 }
 
 static int insert_states(gp_store *s, long long job, const gp_attempt *a)
@@ -361,7 +357,7 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     gp_job_state next;
     switch (a->outcome) {
     case GP_OUTCOME_DONE: next = GP_JOB_DONE; break;
-    case GP_OUTCOME_REQUEUE:
+    case GP_OUTCOME_INTERRUPTED:
     case GP_OUTCOME_CONTINUED: next = GP_JOB_QUEUED; break;
     case GP_OUTCOME_FAILED:
         failures++;
@@ -407,7 +403,7 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     sqlite3_bind_double(st, 6, a->wall_seconds);
     sqlite3_bind_int(st, 7, a->exit_code);
     sqlite3_bind_int(st, 8, a->signal);
-    sqlite3_bind_text(st, 9, outcome_name(a->outcome), -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 9, gp_store_outcome_name(a->outcome), -1, SQLITE_STATIC);
     bind_opt_text(st, 10, a->error);
     bind_opt_text(st, 11, a->stderr_tail);
     /* The result that makes a job done is kept once, in the job's row; an

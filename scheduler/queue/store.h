@@ -1,6 +1,38 @@
-/* queue/store.h: the campaign queue in SQLite.  Every job is a row that moves
- * queued -> running -> done | failed, or -> cancelled; a running job is
- * leased to one owner (host + pid) until an expiry renewed by its runner.
+/* queue/store.h: the campaign queue in SQLite.  Every job is a row of
+ * `jobs` in one of the states of gp_job_state, and every run of it a row of
+ * `attempts` with one of the outcomes of gp_outcome; the enum names are the
+ * stored strings (GP_JOB_QUEUED is 'queued', GP_OUTCOME_FAILED_FOR_GOOD is
+ * 'failed_for_good'), gp_store_state_name and gp_store_outcome_name print them.
+ * A running job is leased to one owner (host + pid) until an expiry its
+ * runner renews.
+ *
+ * The job's states and the function that makes each move:
+ *
+ *   (none)  -> queued     gp_store_submit: a new job of a campaign
+ *   queued  -> running    gp_store_claim (a local runner), also the Slurm
+ *                         backend's claim before it submits the task
+ *   running -> running    gp_store_renew, gp_store_renew_all (the lease);
+ *                         gp_store_slurm_adopt (a new owner of a task in
+ *                         flight)
+ *   running -> done       gp_store_finish, outcome done (its result and
+ *                         states stored in the same transaction)
+ *   running -> queued     gp_store_finish, outcome interrupted or continued,
+ *                         or failed while attempts remain (failures + 1)
+ *   running -> failed     gp_store_finish, outcome failed at max_attempts,
+ *                         rejected, failed_for_good or out_of_time
+ *   running -> queued     gp_store_reclaim (in gp_store_claim too): its
+ *                         owner is gone, attempt 'abandoned', not a failure
+ *   queued, running -> cancelled   gp_store_cancel
+ *   failed, cancelled -> queued    gp_store_retry (failures back to 0)
+ *   done -> queued        gp_store_retry_stale (the done attempt becomes
+ *                         'stale'), gp_store_retry_done ('rerun'): the
+ *                         result moves to that attempt, the states go
+ *
+ * Outcomes only gp_store_finish writes are done, interrupted, continued,
+ * failed, rejected, failed_for_good, out_of_time; 'abandoned' is written by
+ * the reclaim, 'stale' and 'rerun' by the requeues of done jobs (they
+ * rewrite the done attempt).  No other move exists: a done job never fails,
+ * a cancelled one never runs until retried.
  *
  * Promises: a job is claimed by one owner at a time (claims are one
  * IMMEDIATE transaction); an attempt's outcome, its result and the job's new
@@ -156,18 +188,30 @@ int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expi
 int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long long **ids,
                        size_t *n);
 
+/* An attempt's outcome (attempts.outcome; the head of this file says who
+ * writes each). */
 typedef enum {
     GP_OUTCOME_DONE,      /* result stored, job done */
-    GP_OUTCOME_REQUEUE,   /* interrupted (checkpointed): back to the queue, not a failure */
+    GP_OUTCOME_INTERRUPTED, /* checkpointed and stopped: back to the queue, not a failure */
     GP_OUTCOME_FAILED,    /* counts against max_attempts, requeued while attempts remain */
     GP_OUTCOME_REJECTED,  /* the solver rejected the job: failed, no retry */
-    GP_OUTCOME_REPEATS,   /* failed in a way every run repeats (the solver's exit 3: did not jam
+    GP_OUTCOME_FAILED_FOR_GOOD,   /* failed in a way every run repeats (the solver's exit 3: did not jam
                              within max_time, ...): failed, no retry */
     GP_OUTCOME_CONTINUED, /* stopped at its task's time limit after a newer checkpoint: back to
                              the queue to go on (the next task of a chain), not a failure */
-    GP_OUTCOME_OUT_OF_TIME /* the job's wall time, its attempts summed, reached the campaign's
-                              time_limit: failed, no retry */
+    GP_OUTCOME_OUT_OF_TIME, /* the job's wall time, its attempts summed, reached the campaign's
+                               time_limit: failed, no retry */
+    GP_OUTCOME_ABANDONED, /* its runner was gone (gp_store_reclaim): back to the queue, not a
+                             failure */
+    GP_OUTCOME_STALE,     /* a done attempt of another solver revision, requeued
+                             (gp_store_retry_stale); keeps its result */
+    GP_OUTCOME_RERUN,     /* a done attempt requeued to run again (gp_store_retry_done); keeps
+                             its result */
+    GP_N_OUTCOMES
 } gp_outcome;
+
+/* The stored string of an outcome ("failed_for_good"), "?" for none. */
+const char *gp_store_outcome_name(gp_outcome o);
 
 typedef struct {
     int idx;

@@ -60,13 +60,3 @@ gp_histo_code gp_histo_aggregate(const double *hists, size_t n_seeds, size_t nbi
     }
     return GP_HISTO_OK;
 }
-
-const char *gp_histo_strerror(gp_histo_code c)
-{
-    switch (c) {
-    case GP_HISTO_OK: return "ok";
-    case GP_HISTO_EINVAL: return "invalid histogram input (empty, non-finite or negative entry, or bad range)";
-    case GP_HISTO_ENOTNORM: return "histogram does not sum to 1 (normalise it, or drop a seed with no contacts)";
-    }
-    return "unknown histogram error";
-}

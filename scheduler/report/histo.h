@@ -30,7 +30,4 @@ gp_histo_code gp_histo_normalise(double *h, size_t nbins);
 gp_histo_code gp_histo_aggregate(const double *hists, size_t n_seeds, size_t nbins, double *mean,
                                  double *std, size_t *bad_seed);
 
-/* One line describing a code. */
-const char *gp_histo_strerror(gp_histo_code c);
-
 #endif

@@ -57,7 +57,6 @@ typedef struct {
      * 0 on timeout or when woken (signal arrived), -1 on error. */
     int (*wait)(gp_backend *b, int timeout_ms, gp_task_end *end);
     void (*stop)(gp_backend *b, long long job_id, gp_stop_how how);
-    int (*running)(gp_backend *b);
     void (*destroy)(gp_backend *b);
     /* Tasks outlive the runner (a batch system runs them): on SIGINT/SIGTERM
      * the runner leaves them running and exits, and a later runner re-attaches. */
@@ -146,10 +145,6 @@ static inline int gp_backend_wait(gp_backend *b, int timeout_ms, gp_task_end *en
 static inline void gp_backend_stop(gp_backend *b, long long job_id, gp_stop_how how)
 {
     b->ops->stop(b, job_id, how);
-}
-static inline int gp_backend_running(gp_backend *b)
-{
-    return b->ops->running(b);
 }
 static inline void gp_backend_destroy(gp_backend *b)
 {

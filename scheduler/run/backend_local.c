@@ -335,11 +335,6 @@ static void local_stop(gp_backend *b, long long job_id, gp_stop_how how)
     }
 }
 
-static int local_running(gp_backend *b)
-{
-    return ((local *)b)->n;
-}
-
 static void local_destroy(gp_backend *b)
 {
     local *l = (local *)b;
@@ -359,7 +354,6 @@ static const gp_backend_ops local_ops = {
     .start = local_start,
     .wait = local_wait,
     .stop = local_stop,
-    .running = local_running,
     .destroy = local_destroy,
 };
 

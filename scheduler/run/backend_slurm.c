@@ -500,11 +500,6 @@ static void slurm_stop(gp_backend *b, long long job_id, gp_stop_how how)
     }
 }
 
-static int slurm_running(gp_backend *b)
-{
-    return (int)((slurm *)b)->n;
-}
-
 static void slurm_destroy(gp_backend *b)
 {
     slurm *s = (slurm *)b;
@@ -525,7 +520,6 @@ static const gp_backend_ops slurm_ops = {
     .start = slurm_start,
     .wait = slurm_wait,
     .stop = slurm_stop,
-    .running = slurm_running,
     .destroy = slurm_destroy,
     .detaches = 1,
 };

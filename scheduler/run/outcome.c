@@ -90,12 +90,12 @@ gp_outcome gp_run_outcome(const gp_task_end *e, const gp_run_budget *b, long lon
         o = GP_OUTCOME_DONE;
     } else if (e->not_submitted) {
         /* Not an attempt of the job: the batch system refused it. */
-        o = GP_OUTCOME_REQUEUE;
+        o = GP_OUTCOME_INTERRUPTED;
         snprintf(error, len, "not submitted: %s", line);
     } else if (at_limit(e)) {
         o = decide_at_limit(e, b, steps, error, len);
     } else if (e->exit_code == GP_SOLVE_EXIT_STOPPED || (e->stopped && e->exit_code < 0)) {
-        o = GP_OUTCOME_REQUEUE;
+        o = GP_OUTCOME_INTERRUPTED;
         snprintf(error, len, "interrupted (exit %d, signal %d); requeued", e->exit_code, e->signal);
     } else if (e->exit_code == GP_SOLVE_EXIT_JAMMED) {
         o = GP_OUTCOME_FAILED;
@@ -109,7 +109,7 @@ gp_outcome gp_run_outcome(const gp_task_end *e, const gp_run_budget *b, long lon
         snprintf(error, len, "solver rejected the job (exit %d): %s", GP_SOLVE_EXIT_BAD_JOB, line);
     } else if (e->exit_code == GP_SOLVE_EXIT_DETERMINISTIC && r->kind == GP_RUN_RESULT_ERROR) {
         /* A run is deterministic: another attempt would fail the same way. */
-        o = GP_OUTCOME_REPEATS;
+        o = GP_OUTCOME_FAILED_FOR_GOOD;
         snprintf(error, len, "%s (exit %d: every run of the job fails so; not retried)",
                  message[0] ? message : "failed", GP_SOLVE_EXIT_DETERMINISTIC);
     } else if (e->exit_code > 0) {

@@ -253,7 +253,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
         a.states = res.states;
         a.n_states = res.n_states;
     }
-    if (e->not_submitted && a.outcome == GP_OUTCOME_REQUEUE && !e->stopped && !r->fatal) {
+    if (e->not_submitted && a.outcome == GP_OUTCOME_INTERRUPTED && !e->stopped && !r->fatal) {
         char line[512];
         gp_run_last_line(e->stderr_tail, line, sizeof line);
         r->fatal = 1;
@@ -285,7 +285,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
             snprintf(what, sizeof what, "reached its task time limit (%g s) with a checkpoint at step"
                      " %lld; continued (%.0f of its %g s used)", s->b.task_limit, a.checkpoint_steps,
                      s->b.wall_before + e->wall_seconds, s->b.job_limit);
-        } else if (a.outcome == GP_OUTCOME_REQUEUE) {
+        } else if (a.outcome == GP_OUTCOME_INTERRUPTED) {
             snprintf(what, sizeof what, e->not_submitted ? "not submitted; requeued"
                      : "checkpointed and requeued");
         } else {
