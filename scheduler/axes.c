@@ -1,19 +1,19 @@
 /* axes.c: the table of campaign axes (see axes.h).  The names, column
  * headers, widths and digits are those granpack printed before the table
- * existed: an export of an old campaign keeps its bytes. */
+ * existed: an export of an old campaign keeps its bytes.  What a text axis
+ * may be (its choices) is the solver's enum names (job_fields.h): only the
+ * presentation is written here. */
 #include "axes.h"
+#include "job_fields.h"
 
 #include <math.h>
 #include <string.h>
 
-static const char *const method_names[] = {"I", "II", "III", "IV", "V", NULL};
-static const char *const stress_names[] = {"tri", "tri-couple", "ortho", "iso", NULL};
-static const char *const placement_names[] = {"nonoverlapping", "overlapping", NULL};
 
 const gp_axis gp_axes[GP_N_AXES] = {
     [GP_AXIS_METHOD] = {
         .name = "method", .at = GP_AXIS_AT_ENTRY, .single = 1, .job_path = "protocol.method",
-        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = method_names,
+        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = gp_method_names,
         .choices_text = "I, II, III, IV or V", .doc = "compression protocol (paper section 2.3)",
         .expand_rank = 110, .column_rank = 10, .table_head = "method", .table_width = -6,
         .dim_title = "method %s", .dim_tag = "", .legacy_column = 1},
@@ -71,7 +71,7 @@ const gp_axis gp_axes[GP_N_AXES] = {
         .table_digits = 4, .dim_title = "f_{drag} = %s", .dim_tag = "drag-", .legacy_column = 1},
     [GP_AXIS_STRESS] = {
         .name = "stress", .at = GP_AXIS_AT_BAROSTAT, .job_path = "barostat.stress",
-        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = stress_names,
+        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = gp_stress_names,
         .choices_text = "tri, tri-couple, ortho or iso", .doc = "barostat stress mode",
         .expand_rank = 50, .column_rank = 100, .table_head = "stress", .table_width = -10,
         .dim_title = "stress %s", .dim_tag = "", .legacy_column = 1},
@@ -123,7 +123,7 @@ const gp_axis gp_axes[GP_N_AXES] = {
         .dim_title = "γ_t = %s", .dim_tag = "gamma-t-"},
     [GP_AXIS_PLACEMENT] = {
         .name = "initial_placement", .key = "placement", .at = GP_AXIS_AT_INITIAL, .fixed_scalar = 1, .job_path = "initial.placement",
-        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = placement_names,
+        .kind = GP_AXIS_TEXT, .range = GP_RANGE_CHOICE, .choices = gp_placement_names,
         .choices_text = "nonoverlapping or overlapping", .expand_rank = 567, .column_rank = 200,
         .csv_when_set = 1, .table_group = 10, .table_head = "placement", .table_width = -14,
         .dim_title = "placement %s", .dim_tag = ""},

@@ -1,5 +1,11 @@
 /* campaign.c: reads a campaign, checks it against the rules of
- * schemas/campaign.schema.json, and expands it into points and jobs.
+ * schemas/campaign.schema.json, and expands it into points and jobs.  Every
+ * rule of a job field (its keys, its bounds, which protocol keys a method
+ * takes and needs, the names of an enum) is the solver's field table's
+ * (job_fields.h), read here, not written again; this file's own rules are
+ * the scheduler's fields (seeds, max_attempts, time limits, threads) and
+ * what ties a campaign together (p_initial > every pressure of its entry,
+ * no point twice).
  *
  * Invariants: validation is complete before expansion starts, and expansion
  * is deterministic (protocol entries in order, then the axes of axes.c by
@@ -86,10 +92,10 @@ static const char *type_name(const cJSON *x)
     return "an invalid value";
 }
 
-/* Value rules, mirroring the schema's "$defs". */
-typedef enum { R_GE0, R_GT0, R_BELOW_HALF, R_INT_GE0, R_INT_GE1, R_BINS, R_THREADS,
-               /* and the limits of gp_limits.h (the schemas' maxima) */
-               R_PARTICLES, R_SEEDS, R_ATTEMPTS, R_CYCLES, R_STEPS, R_TIME_LIMIT, R_MAX_TIME } rule;
+/* Value rules of the scheduler's own fields (a job field is checked against
+ * its row of the solver's field table, check_field_value): the limits of
+ * gp_limits.h (the schema's maxima). */
+typedef enum { R_GE0, R_THREADS, R_SEEDS, R_ATTEMPTS, R_TIME_LIMIT } rule;
 
 /* A whole number from lo to hi. */
 static int int_range(vctx *v, const char *path, double d, long lo, long hi)
@@ -109,8 +115,7 @@ static int positive_to(vctx *v, const char *path, double d, double hi)
 
 static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
 {
-    int integer = r == R_INT_GE0 || r == R_INT_GE1 || r == R_BINS || r == R_THREADS ||
-                  r == R_PARTICLES || r == R_SEEDS || r == R_ATTEMPTS || r == R_CYCLES || r == R_STEPS;
+    int integer = r == R_THREADS || r == R_SEEDS || r == R_ATTEMPTS;
     if (!cJSON_IsNumber(x))
         return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
     double d = x->valuedouble;
@@ -121,26 +126,11 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
     if (integer && d > INT_MAX)
         return fail(v, path, "too large (at most %d)", INT_MAX);
     switch (r) {
-    case R_GE0: case R_INT_GE0:
+    case R_GE0:
         if (d < 0) return fail(v, path, "must be >= 0 (got %.17g)", d);
-        break;
-    case R_GT0:
-        if (!(d > 0)) return fail(v, path, "must be > 0 (got %.17g)", d);
-        break;
-    case R_BELOW_HALF: /* phi0 and dphi: volume fractions (job.schema.json) */
-        if (!(d > 0) || !(d < 0.5)) return fail(v, path, "must be > 0 and < 0.5 (got %.17g)", d);
-        break;
-    case R_INT_GE1:
-        if (d < 1) return fail(v, path, "must be >= 1 (got %.17g)", d);
-        break;
-    case R_BINS:
-        if (int_range(v, path, d, 1, GP_LIMIT_HISTOGRAM_BINS) != 0) return -1;
         break;
     case R_THREADS:
         if (int_range(v, path, d, 1, GP_JOB_MAX_THREADS) != 0) return -1;
-        break;
-    case R_PARTICLES:
-        if (int_range(v, path, d, 2, GP_LIMIT_PARTICLES) != 0) return -1;
         break;
     case R_SEEDS:
         if (int_range(v, path, d, 1, GP_LIMIT_SEEDS) != 0) return -1;
@@ -148,17 +138,8 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
     case R_ATTEMPTS:
         if (int_range(v, path, d, 1, GP_LIMIT_MAX_ATTEMPTS) != 0) return -1;
         break;
-    case R_CYCLES:
-        if (int_range(v, path, d, 1, GP_LIMIT_CYCLES) != 0) return -1;
-        break;
-    case R_STEPS:
-        if (int_range(v, path, d, 1, GP_LIMIT_STEPS) != 0) return -1;
-        break;
     case R_TIME_LIMIT: /* a Slurm --time in minutes must fit an int, and so it does */
         if (positive_to(v, path, d, GP_LIMIT_TIME_LIMIT) != 0) return -1;
-        break;
-    case R_MAX_TIME:
-        if (positive_to(v, path, d, GP_LIMIT_MAX_TIME) != 0) return -1;
         break;
     }
     *out = d;
@@ -190,6 +171,43 @@ static int in_list(const char *s, const char *const *list)
         if (strcmp(s, *list) == 0)
             return 1;
     return 0;
+}
+
+/* ---- the solver's field table (job_fields.h): the one contract ---- */
+
+#define MAX_KEYS 64
+
+/* The keys of the solver's object `object` ("jamming"), in table order, into
+ * keys[MAX_KEYS] with a NULL after them. */
+static void object_keys(const char *object, const char *keys[MAX_KEYS])
+{
+    size_t nf, n = 0;
+    const gp_job_field *fields = gp_job_fields(&nf), *parent = gp_job_field_find(object);
+    for (size_t i = 0; parent && i < nf && n + 1 < MAX_KEYS; i++)
+        if (gp_job_field_is_child(parent, &fields[i]))
+            keys[n++] = gp_job_field_key(&fields[i]);
+    keys[n] = NULL;
+}
+
+/* Whether a top-level row of the table is a field a campaign gives as it
+ * is, to be copied into every job: all but those the expansion makes
+ * (n_particles, seed, barostat, protocol: from axes and seeds), the
+ * execution settings (threads) and output, which in a campaign is the
+ * scheduler's own field of that name (outputs.h). */
+static int copied_field(const gp_job_field *f)
+{
+    static const char *const made[] = {"n_particles", "seed", "barostat", "protocol", "output", NULL};
+    return !strchr(f->path, '.') && !f->execution_only && !in_list(f->path, made);
+}
+
+/* The names of an enum row as "a, b or c", into buf[n]. */
+static void names_text(const gp_job_field *f, char *buf, size_t n)
+{
+    size_t k = 0;
+    buf[0] = '\0';
+    for (int i = 0; i < f->n_names && k < n; i++)
+        k += (size_t)snprintf(buf + k, n - k, "%s%s", i == 0 ? "" : i + 1 == f->n_names ? " or " : ", ",
+                              f->names[i]);
 }
 
 /* Unknown and duplicate keys; `what` names the object in the message. */
@@ -347,8 +365,6 @@ bad:
     return -1;
 }
 
-static const char *const placement_names[] = {"nonoverlapping", "overlapping", NULL};
-
 /* The static string of `allowed` equal to s (s is one of them). */
 static const char *choice(const char *const *allowed, const char *s)
 {
@@ -463,20 +479,23 @@ static void spec_free(spec *s)
     free(s->protos);
 }
 
-/* Keys each method takes, and which are required. */
-typedef struct {
-    const char *method;
-    const char *const keys[6];
-    const char *const required[5];
-} method_rule;
-
-static const method_rule method_rules[] = {
-    {"I", {"method", "pressure", NULL}, {"pressure", NULL}},
-    {"II", {"method", "p_initial", "pressure", NULL}, {"p_initial", "pressure", NULL}},
-    {"III", {"method", "p_initial", "pressure", "cycles", NULL}, {"p_initial", "pressure", "cycles", NULL}},
-    {"IV", {"method", "p_initial", "pressure", "steps", NULL}, {"p_initial", "pressure", "steps", NULL}},
-    {"V", {"method", "p_initial", "dphi", "p_unjam", NULL}, {"p_initial", NULL}},
-};
+/* The keys a protocol entry of method m takes (every protocol row of the
+ * solver's table whose method bits include m, and "method"), into keys[], and
+ * those it must give into required[]; both end in NULL. */
+static void method_keys(int m, const char *keys[MAX_KEYS], const char *required[MAX_KEYS])
+{
+    size_t nf, n = 0, r = 0;
+    const gp_job_field *fields = gp_job_fields(&nf), *protocol = gp_job_field_find("protocol");
+    for (size_t i = 0; i < nf && n + 1 < MAX_KEYS; i++) {
+        const gp_job_field *f = &fields[i];
+        if (!gp_job_field_is_child(protocol, f) || (f->methods && !(f->methods & GP_METHOD_BIT(m))))
+            continue;
+        keys[n++] = gp_job_field_key(f);
+        if (f->required && f->methods)
+            required[r++] = gp_job_field_key(f);
+    }
+    keys[n] = required[r] = NULL;
+}
 
 static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
 {
@@ -488,23 +507,29 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
     if (!cJSON_IsString(m))
         return fail(v, q, "expected a string, got %s", type_name(m));
     const gp_axis *method = &gp_axes[GP_AXIS_METHOD];
-    if (!in_list(m->valuestring, method->choices))
-        return fail(v, q, "unknown method \"%s\" (expected I, II, III, IV or V)", m->valuestring);
-    const method_rule *mr = NULL;
-    for (size_t i = 0; i < sizeof method_rules / sizeof method_rules[0]; i++)
-        if (strcmp(method_rules[i].method, m->valuestring) == 0)
-            mr = &method_rules[i];
+    const gp_job_field *row = gp_job_field_find("protocol.method");
+    int mi = -1;
+    for (int i = 0; i < row->n_names; i++)
+        if (strcmp(row->names[i], m->valuestring) == 0)
+            mi = i;
+    if (mi < 0) {
+        char names[64];
+        names_text(row, names, sizeof names);
+        return fail(v, q, "unknown method \"%s\" (expected %s)", m->valuestring, names);
+    }
+    const char *keys[MAX_KEYS], *required[MAX_KEYS];
+    method_keys(mi, keys, required);
     char what[64];
-    snprintf(what, sizeof what, "(not a parameter of method %s)", mr->method);
-    if (check_keys(v, x, path, mr->keys, what) != 0)
+    snprintf(what, sizeof what, "(not a parameter of method %s)", row->names[mi]);
+    if (check_keys(v, x, path, keys, what) != 0)
         return -1;
-    for (const char *const *r = mr->required; *r; r++)
+    for (const char *const *r = required; *r; r++)
         if (need(v, x, *r, path) != 0)
             return -1;
     axis *pm = &p->ax[GP_AXIS_METHOD];
     if (!(pm->s = calloc(1, sizeof *pm->s)))
         return fail(v, q, "out of memory");
-    pm->s[0] = choice(method->choices, mr->method);
+    pm->s[0] = choice(method->choices, row->names[mi]);
     pm->n = 1;
     p->src = x;
     for (int a = 0; a < GP_N_AXES; a++) { /* a fixed field of the entry: its solver row's bounds */
@@ -536,18 +561,11 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
     return 0;
 }
 
-static const char *const top_keys[] = {
-    "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
-    "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
-    "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "task_time_limit",
-    "threads", "output", NULL};
-static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
-static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
-static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
-                                           "window", "max_time", "hold_time", "hold_pressure_time", NULL};
-static const char *const rattler_keys[] = {"z_min_frictionless", "z_min_frictional",
-                                           "friction_threshold", NULL};
-static const char *const positive_fields[] = {"dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", NULL};
+/* The campaign's own top-level keys; the job fields it may give besides are
+ * the copied rows of the solver's table (copied_field) and the axes. */
+static const char *const campaign_keys[] = {"name", "description", "n_particles", "seeds", "barostat",
+                                            "protocols", "max_attempts", "time_limit", "task_time_limit",
+                                            "threads", "output", NULL};
 
 /* Whether obj[key] is a list that an axis of the object `at` reads (a job
  * field that may be swept): not checked as one value. */
@@ -556,30 +574,34 @@ static int is_axis_list(const cJSON *obj, gp_axis_at at, const char *key)
     return gp_axis_find(at, key) >= 0 && cJSON_IsArray(get(obj, key));
 }
 
-/* Checks every member of a flat object of numbers against one rule each
- * (its lists are axes, read by get_axes). */
-static int check_number_object(vctx *v, const cJSON *root, const char *key, const char *const *keys,
-                               const rule *rules, gp_axis_at at)
+/* Checks the object root[key] ("jamming") against the solver's rows of its
+ * fields: its keys, and every number that is not a list (its lists are
+ * axes, read by get_axes). */
+static int check_number_object(vctx *v, const cJSON *root, const char *key, gp_axis_at at)
 {
     const cJSON *x = get(root, key);
     if (!x)
         return 0;
-    char p[PATH_LEN];
+    char p[PATH_LEN], q[PATH_LEN];
+    const char *keys[MAX_KEYS];
+    object_keys(key, keys);
     key_path(p, "$", key);
     if (need_object(v, x, p) != 0 || check_keys(v, x, p, keys, "") != 0)
         return -1;
     for (size_t i = 0; keys[i]; i++) {
+        char job_path[PATH_LEN];
+        snprintf(job_path, sizeof job_path, "%s.%s", key, keys[i]);
+        const gp_job_field *f = gp_job_field_find(job_path);
+        const cJSON *m = get(x, keys[i]);
         double d;
-        int present;
-        if (!is_axis_list(x, at, keys[i]) && get_scalar(v, x, keys[i], p, rules[i], &d, &present) != 0)
+        if (!m || is_axis_list(x, at, keys[i]) || (f->type != GP_FIELD_NUMBER && f->type != GP_FIELD_INTEGER))
+            continue;
+        key_path(q, p, keys[i]);
+        if (check_field_value(v, m, q, f, &d) != 0)
             return -1;
     }
     return 0;
 }
-
-/* Whether root[key] is a list that an axis of the top level reads (a job
- * field that may be swept): not checked as one value. */
-
 
 static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
 {
@@ -588,24 +610,23 @@ static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
         return 0;
     char p[PATH_LEN], q[PATH_LEN];
     key_path(p, "$", "initial");
-    if (need_object(v, x, p) != 0 || check_keys(v, x, p, initial_keys, "") != 0)
+    if (check_number_object(v, root, "initial", GP_AXIS_AT_INITIAL) != 0)
         return -1;
+    const gp_job_field *placement = gp_job_field_find("initial.placement");
     const cJSON *pl = get(x, "placement");
     if (pl && !cJSON_IsArray(pl)) {
         key_path(q, p, "placement");
+        char names[128];
+        names_text(placement, names, sizeof names);
         if (!cJSON_IsString(pl))
             return fail(v, q, "expected a string, got %s", type_name(pl));
-        if (!in_list(pl->valuestring, placement_names))
-            return fail(v, q, "unknown value \"%s\" (expected nonoverlapping or overlapping)",
-                        pl->valuestring);
+        int known = 0;
+        for (int i = 0; i < placement->n_names; i++)
+            known |= strcmp(pl->valuestring, placement->names[i]) == 0;
+        if (!known)
+            return fail(v, q, "unknown value \"%s\" (expected %s)", pl->valuestring, names);
     }
-    double d;
-    int has_ke, has_kp;
-    if (get_scalar(v, x, "kinetic_energy", p, R_GE0, &d, &has_ke) != 0 ||
-        (!is_axis_list(x, GP_AXIS_AT_INITIAL, "kinetic_pressure") &&
-         get_scalar(v, x, "kinetic_pressure", p, R_GE0, &d, &has_kp) != 0))
-        return -1;
-    has_kp = get(x, "kinetic_pressure") != NULL;
+    int has_ke = get(x, "kinetic_energy") != NULL, has_kp = get(x, "kinetic_pressure") != NULL;
     if (has_ke && has_kp)
         return fail(v, p, "give at most one of kinetic_energy and kinetic_pressure");
     if (has_ike_axis && (has_ke || has_kp))
@@ -629,10 +650,15 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     memset(s, 0, sizeof *s);
     s->root = root;
     /* The top level takes its fields and every axis given there. */
-    const char *allowed[sizeof top_keys / sizeof top_keys[0] + GP_N_AXES];
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    const char *allowed[sizeof campaign_keys / sizeof campaign_keys[0] + GP_N_AXES + 64];
     size_t n_allowed = 0;
-    for (; top_keys[n_allowed]; n_allowed++)
-        allowed[n_allowed] = top_keys[n_allowed];
+    for (; campaign_keys[n_allowed]; n_allowed++)
+        allowed[n_allowed] = campaign_keys[n_allowed];
+    for (size_t i = 0; i < nf && n_allowed < sizeof allowed / sizeof allowed[0] - GP_N_AXES - 1; i++)
+        if (copied_field(&fields[i]))
+            allowed[n_allowed++] = fields[i].path;
     for (int a = 0; a < GP_N_AXES; a++)
         if (gp_axes[a].at == GP_AXIS_AT_TOP)
             allowed[n_allowed++] = gp_axis_key(a);
@@ -669,7 +695,8 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     int present;
     d = 0;
     if (!is_axis_list(root, GP_AXIS_AT_TOP, "n_particles") &&
-        get_scalar(v, root, "n_particles", "$", R_PARTICLES, &d, &present) != 0)
+        check_field_value(v, get(root, "n_particles"), "$.n_particles", gp_job_field_find("n_particles"),
+                          &d) != 0)
         return -1;
     s->n_particles = (int)d; /* 0: an axis */
     if (get_scalar(v, root, "seeds", "$", R_SEEDS, &d, &present) != 0)
@@ -713,20 +740,25 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
             key_path(p, "$.output", okey);
         return fail(v, okey[0] ? p : "$.output", "%s", owhy);
     }
-    for (size_t i = 0; positive_fields[i]; i++)
-        if (!is_axis_list(root, GP_AXIS_AT_TOP, positive_fields[i]) &&
-            get_scalar(v, root, positive_fields[i], "$",
-                       strcmp(positive_fields[i], "phi0") == 0 ? R_BELOW_HALF : R_GT0, &d,
-                       &present) != 0)
+    /* The job's own top-level numbers, each against its solver row (the
+     * objects among the copied fields are checked below). */
+    for (size_t i = 0; i < nf; i++) {
+        const gp_job_field *f = &fields[i];
+        const cJSON *x = get(root, f->path);
+        if (!x || !copied_field(f) || is_axis_list(root, GP_AXIS_AT_TOP, f->path) ||
+            (f->type != GP_FIELD_NUMBER && f->type != GP_FIELD_INTEGER))
+            continue;
+        key_path(p, "$", f->path);
+        if (check_field_value(v, x, p, f, &d) != 0)
             return -1;
-    if (!is_axis_list(root, GP_AXIS_AT_TOP, "histogram_bins") &&
-        get_scalar(v, root, "histogram_bins", "$", R_BINS, &d, &present) != 0)
-        return -1;
+    }
 
     if (get_axes(v, root, "$", GP_AXIS_AT_TOP, s->ax) != 0)
         return -1;
 
     const cJSON *b = get(root, "barostat");
+    const char *barostat_keys[MAX_KEYS];
+    object_keys("barostat", barostat_keys);
     if (need_object(v, b, "$.barostat") != 0 ||
         check_keys(v, b, "$.barostat", barostat_keys, "") != 0)
         return -1;
@@ -736,11 +768,9 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     if (get_axes(v, b, "$.barostat", GP_AXIS_AT_BAROSTAT, s->ax) != 0)
         return -1;
 
-    static const rule jamming_rules[] = {R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_GT0, R_MAX_TIME, R_GE0, R_GE0};
-    static const rule rattler_rules[] = {R_INT_GE0, R_INT_GE0, R_GE0};
     if (check_initial(v, root, s->ax[GP_AXIS_KE].n > 0) != 0 ||
-        check_number_object(v, root, "jamming", jamming_keys, jamming_rules, GP_AXIS_AT_JAMMING) != 0 ||
-        check_number_object(v, root, "rattlers", rattler_keys, rattler_rules, GP_AXIS_AT_RATTLERS) != 0)
+        check_number_object(v, root, "jamming", GP_AXIS_AT_JAMMING) != 0 ||
+        check_number_object(v, root, "rattlers", GP_AXIS_AT_RATTLERS) != 0)
         return -1;
     /* The axes nested in "initial", "jamming" and "rattlers" (objects, checked above). */
     static const struct { const char *key; gp_axis_at at; } nested[] = {
@@ -855,12 +885,11 @@ static cJSON *point_job(const spec *s, const proto *p, const gp_campaign_point *
 {
     cJSON *job = cJSON_CreateObject();
     cJSON_AddNumberToObject(job, "n_particles", s->n_particles);
-    for (size_t i = 0; positive_fields[i]; i++)
-        copy_member(job, s->root, positive_fields[i]);
-    copy_member(job, s->root, "histogram_bins");
-    copy_member(job, s->root, "jamming");
-    copy_member(job, s->root, "rattlers");
-    copy_member(job, s->root, "initial");
+    size_t nf;
+    const gp_job_field *fields = gp_job_fields(&nf);
+    for (size_t i = 0; i < nf; i++)
+        if (copied_field(&fields[i]))
+            copy_member(job, s->root, fields[i].path);
     for (int a = 0; a < GP_N_AXES; a++) /* the entry's fixed fields (p_unjam) */
         if (gp_axes[a].at == GP_AXIS_AT_ENTRY && fixed_field(p->src, a))
             set_path(job, gp_axes[a].job_path, cJSON_Duplicate(get(p->src, gp_axis_key(a)), 1));

@@ -21,9 +21,14 @@ _Static_assert(sizeof(gp_method) == sizeof(int) && sizeof(gp_stress_mode) == siz
                    sizeof(gp_placement) == sizeof(int),
                "job.h enums must be int-sized");
 
-static const char *const STRESS_NAMES[] = {"tri", "tri-couple", "ortho", "iso"};
-static const char *const METHOD_NAMES[] = {"I", "II", "III", "IV", "V"};
-static const char *const PLACEMENT_NAMES[] = {"nonoverlapping", "overlapping"};
+/* The enums' names (job_fields.h), NULL after the last; the rows' n_names
+ * leave the NULL out. */
+const char *const gp_stress_names[] = {"tri", "tri-couple", "ortho", "iso", NULL};
+const char *const gp_method_names[] = {"I", "II", "III", "IV", "V", NULL};
+const char *const gp_placement_names[] = {"nonoverlapping", "overlapping", NULL};
+#define STRESS_NAMES gp_stress_names
+#define METHOD_NAMES gp_method_names
+#define PLACEMENT_NAMES gp_placement_names
 
 #define RANGE(lo, lo_x, hi, hi_x) .min = (lo), .min_exclusive = (lo_x), .max = (hi), .max_exclusive = (hi_x)
 #define NO_RANGE RANGE(NAN, 0, NAN, 0)
@@ -35,7 +40,7 @@ static const char *const PLACEMENT_NAMES[] = {"nonoverlapping", "overlapping"};
 #define DOUBLE_AT(member) .store = GP_STORE_DOUBLE, .offset = offsetof(gp_job, member)
 #define INT_AT(member) .store = GP_STORE_INT, .offset = offsetof(gp_job, member)
 #define STRING_AT(member) .store = GP_STORE_STRING, .offset = offsetof(gp_job, member)
-#define NAMES(list, kind) .names = (list), .n_names = (int)(sizeof(list) / sizeof(list)[0]), .what = (kind)
+#define NAMES(list, kind) .names = (list), .n_names = (int)(sizeof(list) / sizeof(list)[0]) - 1, .what = (kind)
 #define OBJECT(p, d) .path = (p), .type = GP_FIELD_OBJECT, .units = "", .doc = (d), NO_RANGE, .store = GP_STORE_NONE
 #define M(name) GP_METHOD_BIT(GP_METHOD_##name)
 enum { GP_LATE_HOLD = 1 }; /* late_group of jamming.hold_time and hold_pressure_time */

@@ -82,6 +82,13 @@ typedef struct {
     size_t offset;            /* offsetof(gp_job, ...) */
 } gp_job_field;
 
+/* The names of the job's enums (barostat.stress, protocol.method,
+ * initial.placement), in the order of job.h's enums, NULL after the last:
+ * the rows' names, and what the scheduler's axes offer (axes.c). */
+extern const char *const gp_stress_names[];
+extern const char *const gp_method_names[];
+extern const char *const gp_placement_names[];
+
 /* Every row, in echo order; *n (when not NULL) gets their count. */
 const gp_job_field *gp_job_fields(size_t *n);
 
