@@ -24,6 +24,12 @@ B = build
 # sanitized programs.
 ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -I$(B)/gen \
              -MMD -MP -DGP_BUILD_DIR='"$(B)"'
+# Each layer compiles with the include paths of itself and the layers below
+# it only: the solver sees no scheduler header, the scheduler no test helper
+# (tests/test_layout.c checks the layers inside scheduler/, which share one
+# path).
+SOLVER_CFLAGS = $(filter-out -Ischeduler -Itests/helpers,$(ALL_CFLAGS))
+SCHED_CFLAGS  = $(filter-out -Itests/helpers,$(ALL_CFLAGS))
 
 # The source revision every result records (solver/provenance.h): the git
 # checkout's, else a release tarball's RELEASE file, else "unknown";
@@ -84,17 +90,25 @@ $(B)/%.o: %.c
 	@mkdir -p $(dir $@)
 	$(CC) $(ALL_CFLAGS) -c $< -o $@
 
+$(B)/solver/%.o: solver/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(SOLVER_CFLAGS) -c $< -o $@
+
+$(B)/scheduler/%.o: scheduler/%.c
+	@mkdir -p $(dir $@)
+	$(CC) $(SCHED_CFLAGS) -c $< -o $@
+
 # (Dependency files are made by the compiler, never by make: without this
 # rule make's built-in '%: %.o' would try to make them from the kernel rule.)
 $(B)/solver/kernels/%.d: ;
 
 $(B)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
+	$(CC) $(SOLVER_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
 
 $(B)/solver/kernels/step_passes_%.o: $(PASSES_SRC)
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
+	$(CC) $(SOLVER_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
 
 $(B)/gen/gp_revision.h: FORCE
 	$(call revision_header,$(CFLAGS) $(MUST))

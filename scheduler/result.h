@@ -5,7 +5,16 @@
 #define GP_RESULT_H
 
 #include <stddef.h>
-#include "queue/store.h"
+
+/* One measured state of a result, as the store keeps it (queue/store.h:
+ * the table `states`). */
+typedef struct {
+    int idx;
+    const char *label;
+    double pressure_applied; /* NaN for null */
+    double pressure_measured, phi, z, z_all, rattler_fraction, f_slide, t_jam;
+    long long contacts;
+} gp_state_row;
 
 typedef struct {
     int ok;               /* status == "ok" */

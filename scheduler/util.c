@@ -1,10 +1,10 @@
 /* util.c: file, hash, JSON and clock helpers (see util.h).  Nothing here
  * knows about campaigns or the database. */
 #include "util.h"
+#include "job.h"
 
 #include <errno.h>
 #include <fcntl.h>
-#include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -261,19 +261,10 @@ static int sort_keys(cJSON *item)
 
 void gp_util_format_double(double x, char *buf, size_t n)
 {
-    if (x == 0) { /* -0 too: one text for one value */
+    if (x == 0) /* -0 too: one text for one value */
         snprintf(buf, n, "0");
-        return;
-    }
-    if (x == floor(x) && fabs(x) <= GP_UTIL_EXACT_INTEGER) {
-        snprintf(buf, n, "%.0f", x);
-        return;
-    }
-    for (int prec = 1; prec <= 17; prec++) {
-        snprintf(buf, n, "%.*g", prec, x);
-        if (strtod(buf, NULL) == x)
-            return;
-    }
+    else
+        gp_job_format_number(x, buf, n); /* as the solver's echo prints it */
 }
 
 cJSON *gp_util_json_exact_tree(const cJSON *item)

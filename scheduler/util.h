@@ -25,9 +25,6 @@ int gp_util_write_atomic(const char *path, const void *data, size_t len);
 /* SHA-256 of data as 64 lowercase hex digits plus NUL in out[65]. */
 void gp_util_sha256_hex(const void *data, size_t len, char out[65]);
 
-/* Integers up to this magnitude print as integers (2^53: every one exact). */
-#define GP_UTIL_EXACT_INTEGER 9007199254740992.0
-
 /* The shortest text of x that strtod reads back as the same double (an
  * integer up to 2^53 without exponent, as the solver's echo prints it;
  * -0 as "0"), into buf[n] (n >= 32). */

@@ -14,6 +14,7 @@
  * gp_job_parse allocates nothing on failure. */
 #include "job.h"
 
+#include <cjson/cJSON.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -55,9 +56,8 @@ static int fail(gp_reader *r, const char *path, const char *fmt, ...)
     return -1;
 }
 
-/* Shortest decimal text that strtod reads back as exactly x; integers in
- * plain notation.  x must be finite. */
-static void format_double(double x, char *buf, size_t n)
+
+void gp_job_format_number(double x, char *buf, size_t n)
 {
     if (x == floor(x) && fabs(x) <= GP_JOB_SEED_MAX + 1.0) {
         snprintf(buf, n, "%.0f", x);
@@ -106,7 +106,7 @@ static void describe_value(const cJSON *v, char *buf, size_t n)
     char tmp[64];
     if (cJSON_IsNumber(v)) {
         if (isfinite(v->valuedouble))
-            format_double(v->valuedouble, buf, n);
+            gp_job_format_number(v->valuedouble, buf, n);
         else
             snprintf(buf, n, "%s", v->valuedouble > 0 ? "a number too large for a double"
                                                       : "a number too large (negative) for a double");
@@ -134,9 +134,9 @@ static void describe_bounds(const gp_job_field *f, char *buf, size_t n)
     const char *what = integer ? "an integer" : "a number";
     int has_lo = !isnan(f->min), has_hi = !isnan(f->max) && !f->max_implicit;
     if (has_lo)
-        format_double(f->min, lo, sizeof lo);
+        gp_job_format_number(f->min, lo, sizeof lo);
     if (has_hi)
-        format_double(f->max, hi, sizeof hi);
+        gp_job_format_number(f->max, hi, sizeof hi);
     if (has_lo && has_hi && integer && !f->min_exclusive && !f->max_exclusive)
         snprintf(buf, n, "%s %s..%s", what, lo, hi);
     else if (has_lo && has_hi)
@@ -282,7 +282,7 @@ static int read_number(gp_reader *r, const cJSON *v, const gp_job_field *f, doub
         return fail(r, p, "must be %s, got %s", want, got);
     if (high) {
         char hi[32];
-        format_double(f->max, hi, sizeof hi);
+        gp_job_format_number(f->max, hi, sizeof hi);
         return fail(r, p, "must be %s, at most %s, got %s", want, hi, got);
     }
     *out = x == 0 ? 0.0 : x; /* -0 reads as 0: one value, one job, one echo (its identity) */
@@ -384,14 +384,14 @@ static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
     char a[32], b[32];
     if (strcmp(f->path, "protocol.p_initial") == 0 && pr->method != GP_METHOD_I && pr->method != GP_METHOD_V &&
         !(pr->p_initial > pr->pressure)) {
-        format_double(pr->p_initial, a, sizeof a);
-        format_double(pr->pressure, b, sizeof b);
+        gp_job_format_number(pr->p_initial, a, sizeof a);
+        gp_job_format_number(pr->pressure, b, sizeof b);
         return fail(r, "$.protocol.p_initial", "must be > pressure (%s) for method %s, got %s", b,
                     gp_method_name(pr->method), a);
     }
     if (strcmp(f->path, "protocol.p_unjam") == 0 && !(pr->p_unjam < pr->p_initial)) {
-        format_double(pr->p_unjam, a, sizeof a);
-        format_double(pr->p_initial, b, sizeof b);
+        gp_job_format_number(pr->p_unjam, a, sizeof a);
+        gp_job_format_number(pr->p_initial, b, sizeof b);
         return fail(r, "$.protocol.p_unjam", "must be < p_initial (%s), got %s", b, a);
     }
     /* At most a row or a frame a step: an interval shorter than dt (1e-300
@@ -400,8 +400,8 @@ static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
                              : strcmp(f->path, "output.time_series_interval") == 0 ? &job->time_series_interval
                                                                                    : NULL;
     if (interval && !(*interval >= job->dt)) {
-        format_double(*interval, a, sizeof a);
-        format_double(job->dt, b, sizeof b);
+        gp_job_format_number(*interval, a, sizeof a);
+        gp_job_format_number(job->dt, b, sizeof b);
         char p[GP_PATH_MAX];
         field_path(p, f);
         return fail(r, p, "must be at least dt (%s): one %s a step at most, got %s", b,
@@ -415,16 +415,16 @@ static int check_after(gp_reader *r, const gp_job_field *f, const gp_job *job)
     const char *lowest = pr->method == GP_METHOD_V ? "p_initial" : "pressure";
     double p_lowest = pr->method == GP_METHOD_V ? pr->p_initial : pr->pressure;
     if (strcmp(f->path, "jamming.hold_time") == 0 && !(jm->hold_time < jm->max_time)) {
-        format_double(jm->hold_time, a, sizeof a);
-        format_double(jm->max_time, b, sizeof b);
+        gp_job_format_number(jm->hold_time, a, sizeof a);
+        gp_job_format_number(jm->max_time, b, sizeof b);
         return fail(r, "$.jamming.hold_time", "must be < jamming.max_time (%s), got %s", b, a);
     }
     if (strcmp(f->path, "jamming.hold_pressure_time") == 0 && !(gp_job_stage_hold(job, p_lowest) < jm->max_time)) {
         char p[32], hold[32];
-        format_double(jm->hold_pressure_time, a, sizeof a);
-        format_double(jm->max_time, b, sizeof b);
-        format_double(p_lowest, p, sizeof p);
-        format_double(jm->hold_pressure_time / p_lowest, hold, sizeof hold);
+        gp_job_format_number(jm->hold_pressure_time, a, sizeof a);
+        gp_job_format_number(jm->max_time, b, sizeof b);
+        gp_job_format_number(p_lowest, p, sizeof p);
+        gp_job_format_number(jm->hold_pressure_time / p_lowest, hold, sizeof hold);
         return fail(r, "$.jamming.hold_pressure_time", "holds the stage at protocol.%s %s for %s tau "
                     "(hold_pressure_time / %s), which must be < jamming.max_time (%s): got %s", lowest, p, hold,
                     lowest, b, a);
@@ -775,15 +775,15 @@ static int check_costs(gp_reader *r, const gp_job *job)
     char a[32], b[32];
     double steps = gp_job_stage_steps(job);
     if (!(steps <= GP_LIMIT_STAGE_STEPS)) {
-        format_double(steps, a, sizeof a);
-        format_double(GP_LIMIT_STAGE_STEPS, b, sizeof b);
+        gp_job_format_number(steps, a, sizeof a);
+        gp_job_format_number(GP_LIMIT_STAGE_STEPS, b, sizeof b);
         return fail(r, "$.jamming.max_time", "max_time / dt is %s time steps per stage, more than %s: lower "
                     "jamming.max_time or raise dt", a, b);
     }
     double checks = floor(steps / gp_job_steps_per_check(job));
     if (!(checks <= GP_LIMIT_STAGE_CHECKS)) {
-        format_double(checks, a, sizeof a);
-        format_double(GP_LIMIT_STAGE_CHECKS, b, sizeof b);
+        gp_job_format_number(checks, a, sizeof a);
+        gp_job_format_number(GP_LIMIT_STAGE_CHECKS, b, sizeof b);
         return fail(r, "$.jamming.check_interval", "max_time / check_interval is %s jamming checks per stage, "
                     "more than %s: raise jamming.check_interval or lower jamming.max_time", a, b);
     }
@@ -853,11 +853,11 @@ typedef struct {
 
 /* cJSON prints a double with %1.15g when that reads back within an epsilon
  * (not exactly), so 0.30000000000000004 would come back as 0.3, and seeds
- * above 2^31 lose digits: numbers go in as raw text from format_double. */
+ * above 2^31 lose digits: numbers go in as raw text from gp_job_format_number. */
 static void add_double(gp_echo *e, cJSON *o, const char *key, double x)
 {
     char buf[40];
-    format_double(x, buf, sizeof buf);
+    gp_job_format_number(x, buf, sizeof buf);
     if (o == NULL || cJSON_AddRawToObject(o, key, buf) == NULL)
         e->ok = 0;
 }

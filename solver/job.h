@@ -11,7 +11,8 @@
 #define GP_JOB_H
 
 #include <stddef.h>
-#include <cjson/cJSON.h>
+
+struct cJSON; /* cjson/cJSON.h: only gp_job_to_json speaks it, so the engine headers do not */
 
 #define GP_JOB_MAX_THREADS 256 /* "threads" (and granpack-solve --threads) at most */
 #define GP_JOB_THREADS_AUTO (-1) /* "threads": "auto" (governor.h, gp_threads_auto) */
@@ -89,9 +90,14 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
  * shortest text that reads back as the same double (cJSON's own printer may
  * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
  * object, do not read numbers back out of it with cJSON_GetNumberValue. */
-cJSON *gp_job_to_json(const gp_job *job);
+struct cJSON *gp_job_to_json(const gp_job *job);
 
 void gp_job_free(gp_job *job);
+
+/* The shortest decimal text that strtod reads back as exactly x (finite),
+ * integers up to 2^53 in plain notation, into buf[n] (n >= 32): how the
+ * echo prints every number. */
+void gp_job_format_number(double x, char *buf, size_t n);
 
 /* What a job can cost, as the protocol (protocol.c) counts it; gp_job_parse
  * refuses a job past a limit of gp_limits.h on any of them.  Time steps of

@@ -12,6 +12,8 @@
 
 #include <cmocka.h>
 
+#include <cjson/cJSON.h>
+
 #include "job.h"
 
 #define BAROSTAT "\"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}"

@@ -19,6 +19,8 @@
 
 #include <cmocka.h>
 
+#include <cjson/cJSON.h>
+
 #include "job.h"
 
 #define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " \

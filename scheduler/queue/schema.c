@@ -5,6 +5,7 @@
 #include "job.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
@@ -161,9 +162,9 @@ static int echo_key(const char *old, char **text, char key[65])
  * `key`: 0 when there is none, -1 on error. */
 static long long other_with_key(gp_store *s, const char *table, long long c, const char *key, long long id)
 {
-    char sql[128];
-    snprintf(sql, sizeof sql, "SELECT id FROM %s WHERE campaign = ?1 AND key = ?2 AND id <> ?3", table);
-    sqlite3_stmt *st = prep(s, sql);
+    sqlite3_stmt *st = prep(s, strcmp(table, "jobs") == 0
+                                   ? "SELECT id FROM jobs WHERE campaign = ?1 AND key = ?2 AND id <> ?3"
+                                   : "SELECT id FROM points WHERE campaign = ?1 AND key = ?2 AND id <> ?3");
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, c);

@@ -45,7 +45,8 @@
 
 #include <stddef.h>
 #include "campaign.h"
-#include "run/slurm.h"
+#include "gp_limits.h"
+#include "result.h" /* gp_state_row */
 
 typedef struct gp_store gp_store;
 
@@ -54,6 +55,7 @@ typedef struct gp_store gp_store;
                                schema set-up, so it works on a read-only filesystem; a database
                                of an older schema is still migrated, which needs write access */
 #define GP_STORE_BUSY_TIMEOUT_MS 30000
+#define GP_STORE_VIA_LEN (GP_LIMIT_STRING_CHARS + 1) /* a Slurm task's `via` and NUL (run/slurm.h) */
 
 typedef enum { GP_JOB_QUEUED, GP_JOB_RUNNING, GP_JOB_DONE, GP_JOB_FAILED, GP_JOB_CANCELLED,
                GP_JOB_NSTATES } gp_job_state;
@@ -214,14 +216,6 @@ typedef enum {
 const char *gp_store_outcome_name(gp_outcome o);
 
 typedef struct {
-    int idx;
-    const char *label;
-    double pressure_applied; /* NaN for null */
-    double pressure_measured, phi, z, z_all, rattler_fraction, f_slide, t_jam;
-    long long contacts;
-} gp_state_row;
-
-typedef struct {
     gp_outcome outcome;
     double started, finished; /* epoch seconds */
     double wall_seconds;
@@ -335,7 +329,7 @@ typedef struct {
     char array_name[64];   /* sbatch --job-name, unique per submission */
     int array_index;
     long long array_job_id; /* 0 while sbatch's answer is not recorded */
-    char via[GP_SLURM_VIA_LEN]; /* "sbatch", or the slurmrestd URL */
+    char via[GP_STORE_VIA_LEN]; /* "sbatch", or the slurmrestd URL */
     char work_dir[4096];
     double started;         /* when it was submitted (epoch) */
 } gp_slurm_task_row;

@@ -1,6 +1,5 @@
 /* report/csv.c: CSV text in memory (see report/csv.h). */
 #include "report/csv.h"
-#include "cli/cli.h"
 #include "util.h"
 
 #include <errno.h>
@@ -45,8 +44,10 @@ void gp_csv_field(gp_csv *o, int first, const char *s)
 
 void gp_csv_num(gp_csv *o, double v)
 {
-    char b[40];
-    gp_csv_field(o, 0, gp_cli_num(b, sizeof b, v, GP_CSV_DIGITS, ""));
+    char b[40] = ""; /* NaN: an empty field */
+    if (!isnan(v))
+        snprintf(b, sizeof b, "%.*g", GP_CSV_DIGITS, v);
+    gp_csv_field(o, 0, b);
 }
 
 void gp_csv_int(gp_csv *o, long long v, int present)

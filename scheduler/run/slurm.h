@@ -17,10 +17,11 @@
 #include <limits.h>
 #include <stddef.h>
 #include "gp_limits.h"
+#include "queue/store.h" /* GP_STORE_VIA_LEN */
 
 #define GP_SLURM_VIA_SBATCH "sbatch" /* the `via` of the command-line client */
 #define GP_SLURM_DEFAULT_MAX_ARRAY 1001 /* Slurm's default MaxArraySize */
-#define GP_SLURM_VIA_LEN (GP_LIMIT_STRING_CHARS + 1) /* "sbatch" or a slurmrestd URL, and NUL */
+#define GP_SLURM_VIA_LEN GP_STORE_VIA_LEN /* "sbatch" or a slurmrestd URL, and NUL (queue/store.h) */
 #define GP_SLURM_TOKEN_MAX 8000 /* bytes of a SLURM_JWT token: one HTTP header line */
 #define GP_SLURM_MAX_TASKS 100000 /* tasks in flight at most (the runner claims this many) */
 /* A batch script (run/backend_slurm.c writes it, granpack slurm-task reads it):
