@@ -266,11 +266,15 @@ typedef struct {
     size_t n;
 } axis;
 
-/* The list of an axis at obj[key] (its path in p): 1 with *list and *n set,
- * 0 when absent, -1 after an error. */
+/* The list of an axis at obj[key] (its path in p): 1 with *list and *n set
+ * and *values a new zeroed array of *n elements of `size` bytes, 0 when
+ * absent, -1 after an error.  a is cleared first. */
 static int axis_list(vctx *v, const cJSON *obj, const char *key, const char *path, char p[PATH_LEN],
-                     const cJSON **list, size_t *n)
+                     const cJSON **list, size_t *n, axis *a, size_t size, void **values)
 {
+    a->v = NULL;
+    a->s = NULL;
+    a->n = 0;
     const cJSON *x = get(obj, key);
     if (!x)
         return 0;
@@ -281,6 +285,8 @@ static int axis_list(vctx *v, const cJSON *obj, const char *key, const char *pat
     if (*n == 0)
         return fail(v, p, "empty axis: give at least one value");
     *list = x;
+    if (!(*values = calloc(*n, size)))
+        return fail(v, p, "out of memory");
     return 1;
 }
 
@@ -325,29 +331,55 @@ static int first_duplicate(const double *v, size_t n, size_t *i, size_t *j)
     return found;
 }
 
-/* f: the solver's row the values are checked against, or NULL for rule r. */
-static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, rule r,
+/* The static string of `allowed` equal to s (s is one of them). */
+static const char *choice(const char *const *allowed, const char *s)
+{
+    for (; *allowed; allowed++)
+        if (strcmp(*allowed, s) == 0)
+            return *allowed;
+    return NULL;
+}
+
+/* Text value i of an axis, c (at path q), one of `allowed` and not an
+ * earlier one, into a->s[i]. */
+static int text_value(vctx *v, const cJSON *c, const char *q, const gp_axis *ax, axis *a, size_t i)
+{
+    if (!cJSON_IsString(c))
+        return fail(v, q, "expected a string, got %s", type_name(c));
+    if (!in_list(c->valuestring, ax->choices))
+        return fail(v, q, "unknown value \"%s\" (expected %s)", c->valuestring, ax->choices_text);
+    a->s[i] = choice(ax->choices, c->valuestring);
+    for (size_t j = 0; j < i; j++)
+        if (a->s[j] == a->s[i])
+            return fail(v, q, "duplicate value \"%s\" (also at index %zu)", a->s[i], j);
+    return 0;
+}
+
+/* The axis ax of obj (at path) at obj[key]: a list of distinct values, texts among its
+ * choices or numbers checked against f, the solver's row (NULL: >= 0). */
+static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path, const gp_axis *ax,
                     const gp_job_field *f, axis *a)
 {
-    a->v = NULL;
-    a->n = 0;
     char p[PATH_LEN], q[PATH_LEN];
     const cJSON *x = NULL;
-    size_t n = 0;
-    int found = axis_list(v, obj, key, path, p, &x, &n);
+    size_t n = 0, i = 0, j = 0;
+    void *mem = NULL;
+    int text = ax->kind == GP_AXIS_TEXT;
+    int found = axis_list(v, obj, key, path, p, &x, &n, a, text ? sizeof *a->s : sizeof *a->v, &mem);
     if (found <= 0)
         return found;
-    a->v = calloc(n, sizeof *a->v);
-    if (!a->v)
-        return fail(v, p, "out of memory");
-    size_t i = 0;
+    if (text)
+        a->s = mem;
+    else
+        a->v = mem;
     for (const cJSON *c = x->child; c; c = c->next, i++) {
         index_path(q, p, i);
-        if ((f ? check_field_value(v, c, q, f, &a->v[i]) : check_value(v, c, q, r, &a->v[i])) != 0)
+        int rc = text ? text_value(v, c, q, ax, a, i)
+                      : f ? check_field_value(v, c, q, f, &a->v[i]) : check_value(v, c, q, R_GE0, &a->v[i]);
+        if (rc != 0)
             goto bad;
     }
-    size_t j = 0;
-    int sorted = first_duplicate(a->v, n, &i, &j);
+    int sorted = text ? 0 : first_duplicate(a->v, n, &i, &j);
     if (sorted < 0) {
         fail(v, p, "out of memory");
         goto bad;
@@ -360,57 +392,8 @@ static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path
     a->n = n;
     return 0;
 bad:
-    free(a->v);
+    free(mem);
     a->v = NULL;
-    return -1;
-}
-
-/* The static string of `allowed` equal to s (s is one of them). */
-static const char *choice(const char *const *allowed, const char *s)
-{
-    for (; *allowed; allowed++)
-        if (strcmp(*allowed, s) == 0)
-            return *allowed;
-    return NULL;
-}
-
-static int get_string_axis(vctx *v, const cJSON *obj, const char *key, const char *path,
-                           const char *const *allowed, const char *allowed_text, axis *a)
-{
-    a->v = NULL;
-    a->s = NULL;
-    a->n = 0;
-    char p[PATH_LEN], q[PATH_LEN];
-    const cJSON *x = NULL;
-    size_t n = 0;
-    int found = axis_list(v, obj, key, path, p, &x, &n);
-    if (found <= 0)
-        return found;
-    a->s = calloc(n, sizeof *a->s);
-    if (!a->s)
-        return fail(v, p, "out of memory");
-    size_t i = 0;
-    for (const cJSON *c = x->child; c; c = c->next, i++) {
-        index_path(q, p, i);
-        if (!cJSON_IsString(c)) {
-            fail(v, q, "expected a string, got %s", type_name(c));
-            goto bad;
-        }
-        if (!in_list(c->valuestring, allowed)) {
-            fail(v, q, "unknown value \"%s\" (expected %s)", c->valuestring, allowed_text);
-            goto bad;
-        }
-        a->s[i] = choice(allowed, c->valuestring);
-        for (size_t j = 0; j < i; j++)
-            if (a->s[j] == a->s[i]) {
-                fail(v, q, "duplicate value \"%s\" (also at index %zu)", a->s[i], j);
-                goto bad;
-            }
-    }
-    a->n = n;
-    return 0;
-bad:
-    free(a->s);
     a->s = NULL;
     return -1;
 }
@@ -435,10 +418,7 @@ static int get_axes(vctx *v, const cJSON *obj, const char *path, gp_axis_at at, 
             continue;
         /* A number's bounds are the solver's (job_fields.c): written once. */
         const gp_job_field *f = a->range == GP_RANGE_JOB_FIELD ? gp_job_field_find(a->job_path) : NULL;
-        int rc = a->kind == GP_AXIS_TEXT
-                     ? get_string_axis(v, obj, gp_axis_key(order[k]), path, a->choices, a->choices_text,
-                                       &ax[order[k]])
-                     : get_axis(v, obj, gp_axis_key(order[k]), path, R_GE0, f, &ax[order[k]]);
+        int rc = get_axis(v, obj, gp_axis_key(order[k]), path, a, f, &ax[order[k]]);
         if (rc != 0)
             return -1;
     }

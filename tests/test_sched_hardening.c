@@ -26,14 +26,11 @@
  * when it runs longer than `seconds` (a reader that never stops). */
 static int gp_within(double seconds, const char *db, const char *const *env, char **out, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[16];
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     char log[] = "/tmp/gp-hard-out-XXXXXX";
     int fd = mkstemp(log);
     assert_true(fd >= 0);
@@ -686,14 +683,11 @@ static void test_solvers_do_not_get_the_slurm_token(void **state)
  * directory and the database having been made read-only by the caller. */
 static int gp_unprivileged(const char *db, char **out, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[16];
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     char log[] = "/tmp/gp-hard-ro-XXXXXX";
     int fd = mkstemp(log);
     assert_true(fd >= 0);

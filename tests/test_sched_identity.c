@@ -67,13 +67,6 @@ static void test_campaign_number_reaches_job_show_and_result_exactly(void **stat
     sched_rm_rf(dir);
 }
 
-static void parse(const char *text, gp_campaign *c)
-{
-    char err[512];
-    if (gp_campaign_parse(text, "c.json", c, err, sizeof err) != 0)
-        fail_msg("%s", err);
-}
-
 /* "kn": 1 and "dt": 0.02 are the defaults, -0 is 0: the same jobs, keys and
  * points, and a --extend with them adds none. */
 static void test_explicit_defaults_are_the_same_jobs(void **state)
@@ -81,9 +74,10 @@ static void test_explicit_defaults_are_the_same_jobs(void **state)
     (void)state;
     static const char plain[] = CAMPAIGN("same", "64", "");
     static const char spelt[] = CAMPAIGN("same", "64", " \"kn\": 1, \"dt\": 0.02, \"rattlers\": {},");
-    gp_campaign a, b;
-    parse(plain, &a);
-    parse(spelt, &b);
+    gp_campaign a, b, m, z;
+    char why[512];
+    assert_int_equal(gp_campaign_parse(plain, "p.json", &a, why, sizeof why), 0);
+    assert_int_equal(gp_campaign_parse(spelt, "s.json", &b, why, sizeof why), 0);
     assert_int_equal(a.n_jobs, b.n_jobs);
     for (size_t i = 0; i < a.n_jobs; i++) {
         assert_string_equal(a.jobs[i].key, b.jobs[i].key);
@@ -103,9 +97,8 @@ static void test_explicit_defaults_are_the_same_jobs(void **state)
     static const char zero[] = "{\"name\": \"z\", \"n_particles\": 64, \"seeds\": 1, \"friction\": [0],"
                                " \"barostat\": {\"pdamp\": [2.25], \"drag\": [-0.0], \"stress\": [\"tri\"]},"
                                " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}]}";
-    gp_campaign m, z;
-    parse(minus, &m);
-    parse(zero, &z);
+    assert_int_equal(gp_campaign_parse(minus, "m.json", &m, why, sizeof why), 0);
+    assert_int_equal(gp_campaign_parse(zero, "z.json", &z, why, sizeof why), 0);
     assert_string_equal(m.jobs[0].key, z.jobs[0].key);
     assert_null(strstr(m.jobs[0].job_json, "-0"));
     assert_null(strstr(m.spec, "-0"));
@@ -328,21 +321,28 @@ static void test_v7_database_migrates_keeping_results(void **state)
               states = sched_sql_int(db, "SELECT count(*) FROM states"),
               done = sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'");
     assert_true(attempts == 10 && done == 10 && states > 0);
-    assert_int_equal(sched_gp(db, NULL, NULL, "status", NULL), 0);
-    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 8);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), attempts);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states"), states);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), done);
-    /* every job's text is the solver's echo of it, its key that text's */
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE job NOT LIKE '{\"n_particles\":%'"
-                                       " OR job NOT LIKE '%\"histogram_bins\":20}'"), 0);
-    /* "queued-twice": the never-run second spelling is gone; "twice": both ran, both stay */
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE campaign = 3"), 1);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points WHERE campaign = 3"), 1);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE campaign = 2"), 2);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points WHERE campaign = 2"), 2);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE key = (SELECT key FROM jobs"
-                                       " WHERE id = 9) || '-10'"), 1);
+    assert_int_equal(sched_gp(db, NULL, NULL, "status", NULL), 0); /* migrates it */
+    const struct {
+        const char *sql;
+        long long want;
+    } after[] = {
+        {"PRAGMA user_version", 8},
+        {"SELECT count(*) FROM attempts", attempts},
+        {"SELECT count(*) FROM states", states},
+        {"SELECT count(*) FROM jobs WHERE state = 'done'", done},
+        /* every job's text is the solver's echo of it */
+        {"SELECT count(*) FROM jobs WHERE job NOT LIKE '{\"n_particles\":%'"
+         " OR job NOT LIKE '%\"histogram_bins\":20}'", 0},
+        /* "queued-twice": the never-run second spelling is gone; "twice": both ran, both stay */
+        {"SELECT count(*) FROM jobs WHERE campaign = 3", 1},
+        {"SELECT count(*) FROM points WHERE campaign = 3", 1},
+        {"SELECT count(*) FROM jobs WHERE campaign = 2", 2},
+        {"SELECT count(*) FROM points WHERE campaign = 2", 2},
+        {"SELECT count(*) FROM jobs WHERE key = (SELECT key FROM jobs WHERE id = 9) || '-10'", 1},
+    };
+    for (size_t i = 0; i < sizeof after / sizeof after[0]; i++)
+        if (sched_sql_int(db, after[i].sql) != after[i].want)
+            fail_msg("%s: %lld, not %lld", after[i].sql, sched_sql_int(db, after[i].sql), after[i].want);
 
     static const char *const names[] = {"ident", "twice"};
     for (int c = 0; c < 2; c++) {

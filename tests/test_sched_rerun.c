@@ -24,14 +24,11 @@ static int same_file(const char *a, size_t len_a, const char *path)
  * and that `want` is in its output. */
 static void gp_says(const char *db, int status, const char *want, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db}, *out = NULL;
-    int n = 3;
+    char *argv[16], *out = NULL;
     va_list ap;
     va_start(ap, want);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     int rc = sched_run(argv, NULL, &out);
     if (rc != status || !strstr(out, want))
         fail_msg("granpack %s %s: exit %d (want %d), output:\n%s(want \"%s\")", argv[3], argv[4] ? argv[4] : "",

@@ -166,18 +166,28 @@ static inline int sched_run(char *const argv[], const char *const *env, char **o
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/* argv[16] = build/granpack --db DB, then the NULL-terminated ARGS of ap
+ * (at most 12), then NULL: the one argv builder of the scheduler tests. */
+static inline void sched_argv(char *argv[16], const char *db, va_list ap)
+{
+    argv[0] = SCHED_GRANPACK;
+    argv[1] = "--db";
+    argv[2] = (char *)db;
+    int n = 3;
+    for (char *a; n < 15 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    argv[n] = NULL;
+}
+
 /* Runs build/granpack --db DB ARGS... (NULL-terminated, at most 12) as
  * sched_run does. */
 static inline int sched_gp(const char *db, const char *const *env, char **out, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[16];
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     return sched_run(argv, env, out);
 }
 

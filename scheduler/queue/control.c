@@ -143,6 +143,21 @@ static int requeue_done(gp_store *s, const char *outcome, long long *changed)
     return 0;
 }
 
+/* The end of a requeue of done jobs (in requeue_jobs): requeue_done with
+ * outcome o, the temporary table dropped, commit.  On any failure (`failed`:
+ * an earlier step's) the transaction is rolled back and *changed is 0.
+ * Returns 0 or -1. */
+static int end_requeue(gp_store *s, int failed, gp_outcome o, long long *changed)
+{
+    if (!failed && requeue_done(s, gp_store_outcome_name(o), changed) == 0 &&
+        run1(s, "DROP TABLE requeue_jobs") == 0 && commit(s) == 0)
+        return 0;
+    rollback(s);
+    run1(s, "DROP TABLE IF EXISTS temp.requeue_jobs");
+    *changed = 0;
+    return -1;
+}
+
 int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, long long *changed)
 {
     *changed = 0;
@@ -160,14 +175,9 @@ int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, 
         dberr(s, "requeue stale jobs");
         goto fail;
     }
-    if (requeue_done(s, gp_store_outcome_name(GP_OUTCOME_STALE), changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
-        goto fail;
-    return 0;
+    return end_requeue(s, 0, GP_OUTCOME_STALE, changed);
 fail:
-    rollback(s);
-    run1(s, "DROP TABLE IF EXISTS temp.requeue_jobs");
-    *changed = 0;
-    return -1;
+    return end_requeue(s, 1, GP_OUTCOME_STALE, changed);
 }
 
 int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, size_t n_ids,
@@ -185,14 +195,9 @@ int gp_store_retry_done(gp_store *s, long long campaign, const long long *ids, s
     if (step_per_id(s, st, campaign, ids, n_ids, "requeue done jobs", NULL) != 0)
         goto fail;
     sqlite3_finalize(st);
-    if (requeue_done(s, gp_store_outcome_name(GP_OUTCOME_RERUN), changed) != 0 || run1(s, "DROP TABLE requeue_jobs") != 0 || commit(s) != 0)
-        goto fail;
-    return 0;
+    return end_requeue(s, 0, GP_OUTCOME_RERUN, changed);
 fail:
-    rollback(s);
-    run1(s, "DROP TABLE IF EXISTS temp.requeue_jobs");
-    *changed = 0;
-    return -1;
+    return end_requeue(s, 1, GP_OUTCOME_RERUN, changed);
 }
 
 int gp_store_job_state(gp_store *s, long long job, gp_job_state *state)
