@@ -233,7 +233,7 @@ static int check_echo(const cJSON *root, const job_bound *b, char *err, size_t e
         snprintf(err, errlen, "result: $.job: %s, not the job sent", echo ? "not an object" : "missing");
         return 1;
     }
-    char *text = cJSON_PrintUnformatted(echo), why[512] = "out of memory", *canon = NULL;
+    char *text = gp_util_json_exact(echo), why[512] = "out of memory", *canon = NULL;
     gp_job job;
     int parsed = text && gp_job_parse(text, "result", &job, why, sizeof why) == 0;
     free(text);

@@ -5,7 +5,16 @@
 #define GP_RESULT_H
 
 #include <stddef.h>
-#include "queue/store.h"
+
+/* One measured state of a result, as the store keeps it (queue/store.h:
+ * the table `states`). */
+typedef struct {
+    int idx;
+    const char *label;
+    double pressure_applied; /* NaN for null */
+    double pressure_measured, phi, z, z_all, rattler_fraction, f_slide, t_jam;
+    long long contacts;
+} gp_state_row;
 
 typedef struct {
     int ok;               /* status == "ok" */
@@ -32,12 +41,14 @@ typedef struct {
 int gp_result_parse(const char *text, gp_result *r, char *err, size_t errlen);
 
 /* As gp_result_parse, checked against the job sent to the solver (the job
- * file's text).  -1 also for a result with more states than the job can
- * produce (gp_job_max_states: I 1, II 2, III cycles, IV steps + 1, V 1 +
- * ceil(1 / dphi)) or a job that does not parse; 1 also when its states are
- * not the protocol's in order (labels and indices of solver/protocol.c;
- * every state of I-IV, at least one of V), or its echoed $.job, through the
- * solver's parser and echo, is not the job sent byte for byte. */
+ * file's text, which the scheduler stored).  -1 also for a result with more
+ * states than the job can produce (gp_job_max_states: I 1, II 2, III
+ * cycles, IV steps + 1, V 1 + ceil(1 / dphi): each volume step lowers phi by
+ * dphi from at most 1, and the solver stops before 0) or a job that does not
+ * parse; 1 also when its states are not the protocol's in order (labels and
+ * indices of solver/protocol.c; every state of I-IV, at least one of V), or
+ * its echoed $.job, through the solver's parser and echo, is not the job
+ * sent byte for byte. */
 int gp_result_parse_for_job(const char *text, const char *job_json, gp_result *r, char *err,
                             size_t errlen);
 

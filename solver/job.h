@@ -11,7 +11,8 @@
 #define GP_JOB_H
 
 #include <stddef.h>
-#include <cjson/cJSON.h>
+
+struct cJSON; /* cjson/cJSON.h: only gp_job_to_json speaks it, so the engine headers do not */
 
 #define GP_JOB_MAX_THREADS 256 /* "threads" (and granpack-solve --threads) at most */
 #define GP_JOB_THREADS_AUTO (-1) /* "threads": "auto" (governor.h, gp_threads_auto) */
@@ -36,7 +37,8 @@ typedef struct {
     double ke_tol;         /* kinetic energy per particle below ke_tol * P (default 1e-4) */
     double stress_tol;     /* |P_aa - P| / P below this for every barostatted diagonal (default 1e-2) */
     double shear_tol;      /* |P_ab| / P below this for barostatted off-diagonals, tri modes (default 1e-3) */
-    double phi_tol;        /* |phi(t) - phi(t - window)| below this (default 1e-4) */
+    double phi_tol;        /* the range of phi (max - min) over the last window below this
+                              (default 1e-4) */
     double check_interval; /* time (tau) between jamming checks (default 10) */
     double window;         /* time (tau) over which phi must have settled (default 200) */
     double max_time;       /* time limit (tau) of one jamming stage (default 2e5) */
@@ -91,9 +93,14 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
  * shortest text that reads back as the same double (cJSON's own printer may
  * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
  * object, do not read numbers back out of it with cJSON_GetNumberValue. */
-cJSON *gp_job_to_json(const gp_job *job);
+struct cJSON *gp_job_to_json(const gp_job *job);
 
 void gp_job_free(gp_job *job);
+
+/* The shortest decimal text that strtod reads back as exactly x (finite),
+ * integers up to 2^53 in plain notation, into buf[n] (n >= 32): how the
+ * echo prints every number. */
+void gp_job_format_number(double x, char *buf, size_t n);
 
 /* What a job can cost, as the protocol (protocol.c) counts it; gp_job_parse
  * refuses a job past a limit of gp_limits.h on any of them.  Time steps of

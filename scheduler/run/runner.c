@@ -276,7 +276,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
         snprintf(env, sizeof env, "%s", perr);
     if (a.outcome == GP_OUTCOME_FAILED &&
         (env[0] || gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0)) {
-        a.outcome = GP_OUTCOME_REQUEUE;
+        a.outcome = GP_OUTCOME_INTERRUPTED;
         environment_fault(r, env);
         char said[768];
         snprintf(said, sizeof said, "%s", error);
@@ -286,7 +286,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
         a.states = res.states;
         a.n_states = res.n_states;
     }
-    if (e->not_submitted && a.outcome == GP_OUTCOME_REQUEUE && !e->stopped && !r->fatal) {
+    if (e->not_submitted && a.outcome == GP_OUTCOME_INTERRUPTED && !e->stopped && !r->fatal) {
         char line[512];
         gp_run_last_line(e->stderr_tail, line, sizeof line);
         r->fatal = 1;
@@ -320,7 +320,7 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
             snprintf(what, sizeof what, "reached its task time limit (%g s) with a checkpoint at step"
                      " %lld; continued (%.0f of its %g s used)", s->b.task_limit, a.checkpoint_steps,
                      s->b.wall_before + e->wall_seconds, s->b.job_limit);
-        } else if (a.outcome == GP_OUTCOME_REQUEUE) {
+        } else if (a.outcome == GP_OUTCOME_INTERRUPTED) {
             snprintf(what, sizeof what, "%s", env[0] ? "requeued, not charged: the environment failed it"
                      : e->not_submitted ? "not submitted; requeued" : "checkpointed and requeued");
         } else {
@@ -380,7 +380,7 @@ static char *job_file_text(gp_runner *r, const gp_claim *c, char *err, size_t er
          * edited by hand) is not written wherever it points. */
         cJSON *job = cJSON_Parse(c->job_json);
         cJSON_DeleteItemFromObjectCaseSensitive(job, "output");
-        char *text = job ? cJSON_PrintUnformatted(job) : NULL;
+        char *text = job ? gp_util_json_exact(job) : NULL;
         cJSON_Delete(job);
         if (!text)
             snprintf(err, errlen, "the job's JSON does not parse");
@@ -434,7 +434,7 @@ static int start_one(gp_runner *r, gp_claim *c)
     char env[1024] = "";
     if (failed == GP_OUTCOME_FAILED && (env_errno || gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0)) {
         environment_fault(r, env[0] ? env : err);
-        failed = GP_OUTCOME_REQUEUE;
+        failed = GP_OUTCOME_INTERRUPTED;
     }
     /* Could not start: an attempt that failed, so it cannot loop forever. */
     gp_attempt a = {.outcome = failed, .started = s->started,

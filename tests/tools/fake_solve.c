@@ -38,6 +38,8 @@
  * Two fake solvers on the same checkpoint at once is the bug the lease tests
  * look for: each holds flock(CKPT.lock); one that cannot get it logs OVERLAP.
  * SIGTERM/SIGINT: checkpoint at the next chunk boundary and exit 75. */
+#include "util.h"
+
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <fcntl.h>
@@ -316,7 +318,8 @@ static void write_result(const char *path, const char *job_text, cJSON *job, con
         cJSON_AddStringToObject(r, "error", error);
     else
         cJSON_AddNullToObject(r, "error");
-    cJSON_AddItemToObject(r, "job", cJSON_Duplicate(job, 1));
+    /* the job as sent, every number exact, as granpack-solve echoes it */
+    cJSON_AddItemToObject(r, "job", gp_util_json_exact_tree(job));
     cJSON_AddNumberToObject(r, "steps", CHUNKS * 1000);
     cJSON_AddNumberToObject(r, "wall_seconds", 0.1);
     cJSON_AddNumberToObject(r, "us_per_particle_step", 1.0);
