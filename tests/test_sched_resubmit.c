@@ -11,6 +11,7 @@
 #include <cjson/cJSON.h>
 
 #include "test_sched_util.h"
+#include "provenance.h"
 
 /* A campaign with the given drag, seeds and pressures. */
 static char *campaign(const char *dir, const char *file, const char *drag, int seeds, const char *pressures,
@@ -177,7 +178,7 @@ static void test_extend_that_would_drop_jobs_is_refused_and_writes_nothing(void 
 /* The dry-run line of job i: "#, seed, status" as printed. */
 static char *job_line(int i, int seed, const char *status)
 {
-    return sched_fmt("\n%-6d %-5d %-10s method=I", i, seed, status);
+    return sched_fmt("\n%-6d %-5d %-10s ", i, seed, status);
 }
 
 static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
@@ -188,7 +189,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     /* no database yet: all new, none created */
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", a, NULL), 0);
     assert_non_null(strstr(out, "in the database: 6 new, 0 queued"));
-    assert_non_null(strstr(out, "the default: no done job in this database"));
+    assert_non_null(strstr(out, "steps: method I built-in\n  speed: built-in (measured at "));
     free(out);
     assert_false(sched_exists(db));
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
@@ -220,11 +221,11 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     assert_non_null(strstr(out, "pressure=1e-05 friction=0.2 pdamp=2.25 drag=0.1 stress=tri\n"));
     assert_non_null(strstr(out, "in the database: 3 new, 1 queued, 1 running, 4 done, 2 failed, 1 cancelled\n"));
     assert_non_null(strstr(out, "estimate: 5 jobs to run (new, queued or running): "));
-    /* 5 x 20 x 10000 / 2e6 = 0.5 s: 0.000139 core-hours; on 2 workers 0.25 s (the longest job 0.1 s) */
-    assert_non_null(strstr(out, "): 0.000139 core-hours, wall time 0.25 s on 2 workers (2 jobs at a time of 1 thread)\n"));
-    /* the fake solver's results: 20 particles x 10000 steps in 0.1 s */
-    assert_non_null(strstr(out, "steps per job: method I 10000 (mean of its done jobs); rate 2e+06 "
-                                "particle-steps/s measured on 4 done jobs of this database)"));
+    /* the fake solver's 4 done jobs (host "fake") fit the steps, not the speed */
+    assert_non_null(strstr(out, "\n  model: per job, the stages of its protocol (docs/guide.md, \"Planning\"); "
+                                "steps: method I x "));
+    assert_non_null(strstr(out, " fitted to 4 done jobs\n  speed: built-in (measured at "));
+    assert_non_null(strstr(out, "1 cancelled\nestimate: 5 jobs"));
     assert_non_null(strstr(out, "note: campaign \"sweep\" exists with other content; submit refuses it "
                                 "without --extend:\n  $.protocols[0].pressure: added 1e-05\n"));
     free(out);
@@ -247,6 +248,21 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(arr, 0), "key")), k1);
     cJSON_Delete(arr);
     free(out);
+    /* done jobs of this build on this host give the speed too */
+    char host[256], *sql;
+    gp_provenance_host(host, sizeof host);
+    sql = sched_fmt("UPDATE jobs SET result = json_set(result, '$.provenance.host', '%s',"
+                    " '$.provenance.revision', '%s') WHERE state = 'done'", host, gp_provenance_revision());
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    free(sql);
+    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", c, NULL), 0);
+    assert_non_null(strstr(out, " fitted to 4 done jobs\n  speed: built-in x "));
+    assert_non_null(strstr(out, " fitted to 4 done jobs of this build ("));
+    free(out);
+    free(before);
+    before = sched_read(db, &len);
     /* --json and -j belong to --dry-run */
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--json", c, NULL), 2);
     assert_true(same_file(before, len, db));

@@ -1,10 +1,9 @@
 #!/usr/bin/env python3
 """Cost plan of the reproduction campaigns (campaigns/reproduce/*.json).
 
-`granpack submit --dry-run` prices every job at n_particles x (a fixed guess of steps per
-method) / (3e5 particle-steps/s) on a fresh database: 30-110 times too pessimistic, and
-blind to what sets a packing's length (pressure, drag, initial kinetic energy).  This
-script prices each job from a model of its stages instead, calibrated on short runs of
+`granpack submit --dry-run` prices each job with a C port of this model (scheduler/cost.c,
+docs/guide.md "Planning"), with its own measured costs per step; this script, the model's
+first form, prices each job from a model of its stages, calibrated on short runs of
 granpack-solve at revision ea4776b on this 2-core AMD EPYC VM (docs/reproduction.md,
 "Cost model", lists the runs):
 

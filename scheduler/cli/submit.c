@@ -6,6 +6,8 @@
  * database knows of each, and an estimate of their cost. */
 #include "campaign.h"
 #include "cli/cli.h"
+#include "cost.h"
+#include "provenance.h"
 #include "queue/store.h"
 #include "spec_diff.h"
 #include "util.h"
@@ -48,38 +50,21 @@ static const char help[] =
     "  -j N        with --dry-run: workers of the wall-time estimate (default: all cores)\n\n"
     "A bad campaign prints one line, FILE: JSON.PATH: problem, and exits 2.\n";
 
-/* ---- The cost model (docs/guide.md, "Planning: submit --dry-run") --------
- * A job's wall time is n_particles x steps / rate.  rate: particle-steps per
- * second of the done jobs of the database, summed over them; without any,
- * DEFAULT_RATE particle-steps per second (a fixed, cautious guess: the demo's
- * 200-sphere jobs run at about 1e7 on one core, docs/guide.md).  steps: the mean steps of the done jobs of the job's method;
- * without any, a guess per method (below). */
-#define DEFAULT_RATE 3.0e5
-static const char *const method_name[] = {"I", "II", "III", "IV", "V"};
-static const double default_steps[] = {2e5, 3e5, 1e6, 1e6, 1e6};
-#define N_METHODS 5
-
+/* The done jobs of the database correct the cost model (cost.h): the
+ * speed from those of this build on this host, the steps from all. */
 typedef struct {
-    double steps[N_METHODS];
-    long long n[N_METHODS];
-} method_steps;
+    gp_cost_fit fit;
+    char revision[128], host[256];
+} cost_sample;
 
-static int method_index(const char *m)
+static int got_cost_job(const gp_cost_row *r, void *arg)
 {
-    for (int i = 0; m && i < N_METHODS; i++)
-        if (strcmp(m, method_name[i]) == 0)
-            return i;
-    return -1;
-}
-
-static int got_method(const char *method, long long n, double mean, void *arg)
-{
-    method_steps *ms = arg;
-    int i = method_index(method);
-    if (i >= 0 && mean > 0) {
-        ms->steps[i] = mean;
-        ms->n[i] = n;
-    }
+    cost_sample *c = arg;
+    cJSON *job = cJSON_Parse(r->job_json);
+    if (job)
+        gp_cost_fit_add(&c->fit, job, r->steps, r->wall_seconds, r->threads,
+                        strcmp(r->revision, c->revision) == 0 && strcmp(r->host, c->host) == 0);
+    cJSON_Delete(job);
     return 0;
 }
 
@@ -133,8 +118,7 @@ static int known_state(const known_jobs *k, const char *key)
 
 typedef struct {
     known_jobs known;
-    method_steps ms;
-    gp_cost_sample sample;
+    cost_sample cost;
     char *stored_spec; /* the campaign's in the database, or NULL */
     int exists;
 } plan_db;
@@ -150,8 +134,8 @@ static int got_text(const gp_campaign_text *t, void *arg)
 static int read_plan_db(const char *path, const gp_campaign *camp, plan_db *p)
 {
     memset(p, 0, sizeof *p);
-    for (int i = 0; i < N_METHODS; i++)
-        p->ms.steps[i] = default_steps[i];
+    snprintf(p->cost.revision, sizeof p->cost.revision, "%s", gp_provenance_revision());
+    gp_provenance_host(p->cost.host, sizeof p->cost.host);
     struct stat sb;
     if (stat(path, &sb) != 0)
         return 0; /* no database: every job is new */
@@ -160,7 +144,7 @@ static int read_plan_db(const char *path, const gp_campaign *camp, plan_db *p)
     if (rc != 0)
         return rc;
     long long id;
-    rc = gp_store_cost_sample(s, &p->sample) != 0 || gp_store_each_method_steps(s, got_method, &p->ms) != 0;
+    rc = gp_store_each_cost_job(s, got_cost_job, &p->cost) != 0;
     if (!rc && gp_store_find_campaign(s, camp->name, &id) == 0) {
         p->exists = 1;
         rc = gp_store_each_job_key(s, id, got_key, &p->known) != 0 ||
@@ -184,16 +168,12 @@ static const char *status_name(int st)
     return st < 0 ? "new" : gp_store_state_name((gp_job_state)st);
 }
 
-/* The job's estimated wall seconds and its method's index (-1: unknown). */
-static double job_seconds(const gp_campaign_job *j, const plan_db *p, double rate, int *method)
+/* The job's estimate (cost.h) on the campaign's threads. */
+static void job_cost(const gp_campaign_job *j, const gp_campaign *camp, const plan_db *p, gp_cost_job *out)
 {
     cJSON *job = cJSON_Parse(j->job_json);
-    double n = cJSON_GetNumberValue(cJSON_GetObjectItem(job, "n_particles"));
-    *method = method_index(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetObjectItem(job, "protocol"),
-                                                                      "method")));
+    gp_cost_estimate(&p->cost.fit, job, camp->threads, out);
     cJSON_Delete(job);
-    double steps = *method >= 0 ? p->ms.steps[*method] : default_steps[0];
-    return isnan(n) ? 0 : n * steps / rate;
 }
 
 static cJSON *axes_json(const gp_campaign_point *pt)
@@ -233,6 +213,31 @@ static const char *duration(char *buf, size_t len, double s)
     return buf;
 }
 
+/* Where the estimate's steps and speed came from, one line each. */
+static void print_model_source(const plan_db *p, const int *used)
+{
+    printf("  model: per job, the stages of its protocol (docs/guide.md, \"Planning\"); steps:");
+    for (int m = 0, k = 0; m < GP_COST_N_METHODS; m++) {
+        if (!used[m])
+            continue;
+        long long n;
+        double f = gp_cost_steps_factor(&p->cost.fit, m, &n);
+        if (n)
+            printf("%s method %s x %.3g fitted to %lld done job%s", k++ ? "," : "", gp_cost_method_names[m], f, n,
+                   n == 1 ? "" : "s");
+        else
+            printf("%s method %s built-in", k++ ? "," : "", gp_cost_method_names[m]);
+    }
+    long long n;
+    double f = gp_cost_speed_factor(&p->cost.fit, &n);
+    if (n)
+        printf("\n  speed: built-in x %.3g fitted to %lld done job%s of this build (%s) on this host\n", f, n,
+               n == 1 ? "" : "s", p->cost.revision);
+    else
+        printf("\n  speed: built-in (measured at bb225b7 on a 2-core AMD EPYC VM; no done job of this build "
+               "(%s) on this host in the database)\n", p->cost.revision);
+}
+
 static int dry_run(const char *db, const gp_campaign *camp, int json, int workers)
 {
     plan_db p;
@@ -241,32 +246,28 @@ static int dry_run(const char *db, const gp_campaign *camp, int json, int worker
         plan_db_free(&p);
         return rc;
     }
-    int measured = p.sample.n_done > 0 && p.sample.wall_seconds > 0 && p.sample.particle_steps > 0;
-    double rate = measured ? p.sample.particle_steps / p.sample.wall_seconds : DEFAULT_RATE;
     long long count[GP_JOB_NSTATES + 1] = {0}; /* [GP_JOB_NSTATES]: new */
     double sum = 0, longest = 0;
     size_t n_run = 0;
-    int used[N_METHODS] = {0}, used_unknown = 0;
+    int used[GP_COST_N_METHODS] = {0};
     cJSON *arr = json ? cJSON_CreateArray() : NULL;
     if (!json) {
         gp_util_line(stdout, "campaign \"%s\": %zu jobs (%zu points x %d seeds)%s", camp->name, camp->n_jobs,
                      camp->n_points, camp->seeds, p.exists ? "" : ", none in the database");
-        printf("%-6s %-5s %-10s %s\n", "#", "seed", "status", "axes");
+        printf("%-6s %-5s %-10s %-10s %s\n", "#", "seed", "status", "estimate", "axes");
     }
     for (size_t i = 0; i < camp->n_jobs; i++) {
         const gp_campaign_job *j = &camp->jobs[i];
-        int st = known_state(&p.known, j->key), m;
+        int st = known_state(&p.known, j->key);
         count[st < 0 ? GP_JOB_NSTATES : st]++;
-        double secs = job_seconds(j, &p, rate, &m);
+        gp_cost_job c;
+        job_cost(j, camp, &p, &c);
         int to_run = st < 0 || st == GP_JOB_QUEUED || st == GP_JOB_RUNNING;
         if (to_run) {
             n_run++;
-            sum += secs;
-            longest = secs > longest ? secs : longest;
-            if (m >= 0)
-                used[m] = 1;
-            else
-                used_unknown = 1;
+            sum += c.seconds;
+            longest = c.seconds > longest ? c.seconds : longest;
+            used[c.method >= 0 ? c.method : 0] = 1;
         }
         if (json) {
             cJSON *o = cJSON_CreateObject();
@@ -275,10 +276,13 @@ static int dry_run(const char *db, const gp_campaign *camp, int json, int worker
             cJSON_AddStringToObject(o, "key", j->key);
             cJSON_AddStringToObject(o, "status", status_name(st));
             cJSON_AddItemToObject(o, "axes", axes_json(&camp->points[j->point]));
-            cJSON_AddNumberToObject(o, "estimated_seconds", secs);
+            cJSON_AddNumberToObject(o, "estimated_seconds", c.seconds);
+            cJSON_AddNumberToObject(o, "estimated_steps", round(c.steps));
             cJSON_AddItemToArray(arr, o);
         } else {
-            printf("%-6zu %-5d %-10s", i + 1, j->seed, status_name(st));
+            char est[32];
+            printf("%-6zu %-5d %-10s %-10s", i + 1, j->seed, status_name(st),
+                   to_run ? duration(est, sizeof est, c.seconds) : "-");
             print_axes(&camp->points[j->point]);
             printf("\n");
         }
@@ -297,30 +301,13 @@ static int dry_run(const char *db, const gp_campaign *camp, int json, int worker
     int per = camp->threads > 0 ? camp->threads : 1;
     int slots = workers / per > 0 ? workers / per : 1;
     double wall = sum / slots > longest ? sum / slots : longest;
-    char steps_from[1024];
-    int k = 0;
-    steps_from[0] = '\0';
-    for (int m = 0; m < N_METHODS; m++)
-        if (used[m])
-            k += snprintf(steps_from + k, sizeof steps_from - (size_t)k, "%smethod %s %.0f (%s)", k ? ", " : "",
-                          method_name[m], p.ms.steps[m],
-                          p.ms.n[m] ? "mean of its done jobs" : "default guess");
-    if (used_unknown)
-        snprintf(steps_from + k, sizeof steps_from - (size_t)k, "%sother %.0f (default guess)", k ? ", " : "",
-                 default_steps[0]);
     char wall_text[32];
     printf("estimate: %zu jobs to run (new, queued or running): %.3g core-hours, wall time %s on %d "
            "worker%s (%d job%s at a time of %d thread%s)\n",
            n_run, sum * per / 3600.0, duration(wall_text, sizeof wall_text, wall), workers, workers == 1 ? "" : "s", slots,
            slots == 1 ? "" : "s", per, per == 1 ? "" : "s");
-    if (measured)
-        printf("  (model: n_particles x steps / rate per job; steps per job: %s; rate %.3g particle-steps/s "
-               "measured on %lld done jobs of this database)\n",
-               n_run ? steps_from : "-", rate, p.sample.n_done);
-    else
-        printf("  (model: n_particles x steps / rate per job; steps per job: %s; rate %.3g particle-steps/s, "
-               "the default: no done job in this database to measure it on)\n",
-               n_run ? steps_from : "-", rate);
+    if (n_run)
+        print_model_source(&p, used);
     if (p.stored_spec && gp_spec_same_jobs(p.stored_spec, camp->spec) == 0) {
         char *d = gp_spec_diff(p.stored_spec, camp->spec);
         printf("note: campaign \"%s\" exists with other content; submit refuses it without --extend:\n%s",

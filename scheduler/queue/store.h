@@ -82,18 +82,18 @@ int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign
 int gp_store_each_job_key(gp_store *s, long long id,
                           int (*fn)(const char *key, const char *state, void *), void *arg);
 
-/* What the dry run's cost estimate reads from the done jobs of the whole
- * database (all campaigns): those with a result whose steps and
- * wall_seconds are positive.  The sums give the measured rate
- * (particle_steps / wall_seconds, particle-steps per second of one job);
- * per method, the mean steps of its done jobs. */
+/* What the dry run's cost estimate (cost.h) reads from the done jobs of the
+ * whole database (all campaigns): each done job whose result reports
+ * positive steps and wall_seconds, with its job JSON, threads (1 when the
+ * result names none) and the revision and host of its provenance ("" when
+ * absent), in job id order.  Strings live until the callback returns.
+ * Returns 0, the callback's non-zero value, or -1. */
 typedef struct {
-    long long n_done;
-    double particle_steps, wall_seconds;
-} gp_cost_sample;
-int gp_store_cost_sample(gp_store *s, gp_cost_sample *out);
-int gp_store_each_method_steps(gp_store *s, int (*fn)(const char *method, long long n, double mean_steps,
-                                                       void *), void *arg);
+    const char *job_json, *revision, *host;
+    double steps, wall_seconds;
+    int threads;
+} gp_cost_row;
+int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), void *arg);
 
 /* The job's canonical JSON (what its solver was given) into *json (free()).
  * Returns 0, or -1 when there is no such job. */

@@ -1,5 +1,5 @@
 /* queue/versions.c: a campaign's submitted versions (schema version 7), its
- * jobs by key, and the samples of the dry run's cost estimate (see
+ * jobs by key, and the done jobs of the dry run's cost estimate (see
  * queue/store.h). */
 #include "queue/store_db.h"
 
@@ -34,39 +34,22 @@ int gp_store_each_job_key(gp_store *s, long long id, int (*fn)(const char *key, 
     return walk_end(s, st, rc, stop, "read jobs");
 }
 
-/* The done jobs a cost sample is made of. */
-#define COST_JOBS                                                                                          \
-    " FROM jobs WHERE state = 'done' AND json_valid(result)"                                               \
-    " AND json_extract(result, '$.steps') > 0 AND json_extract(result, '$.wall_seconds') > 0"             \
-    " AND json_extract(job, '$.n_particles') > 0"
-
-int gp_store_cost_sample(gp_store *s, gp_cost_sample *out)
+int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT count(*), total(json_extract(job, '$.n_particles') *"
-                               " json_extract(result, '$.steps')), total(json_extract(result, '$.wall_seconds'))"
-                               COST_JOBS);
-    if (!st)
-        return -1;
-    int rc = sqlite3_step(st);
-    if (rc == SQLITE_ROW) {
-        out->n_done = sqlite3_column_int64(st, 0);
-        out->particle_steps = sqlite3_column_double(st, 1);
-        out->wall_seconds = sqlite3_column_double(st, 2);
-        rc = SQLITE_DONE;
-    }
-    return walk_end(s, st, rc, 0, "read done jobs");
-}
-
-int gp_store_each_method_steps(gp_store *s, int (*fn)(const char *method, long long n, double mean_steps,
-                                                       void *), void *arg)
-{
-    sqlite3_stmt *st = prep(s, "SELECT json_extract(job, '$.protocol.method') AS m, count(*),"
-                               " avg(json_extract(result, '$.steps'))" COST_JOBS
-                               " AND m IS NOT NULL GROUP BY m ORDER BY m");
+    sqlite3_stmt *st = prep(s, "SELECT job, json_extract(result, '$.steps'), json_extract(result, '$.wall_seconds'),"
+                               " coalesce(json_extract(result, '$.threads'), 1),"
+                               " coalesce(json_extract(result, '$.provenance.revision'), ''),"
+                               " coalesce(json_extract(result, '$.provenance.host'), '')"
+                               " FROM jobs WHERE state = 'done' AND json_valid(result)"
+                               " AND json_extract(result, '$.steps') > 0"
+                               " AND json_extract(result, '$.wall_seconds') > 0 ORDER BY id");
     if (!st)
         return -1;
     int rc, stop = 0;
-    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW)
-        stop = fn(col_text(st, 0), sqlite3_column_int64(st, 1), sqlite3_column_double(st, 2), arg);
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_cost_row r = {col_text(st, 0), col_text(st, 4), col_text(st, 5), sqlite3_column_double(st, 1),
+                         sqlite3_column_double(st, 2), sqlite3_column_int(st, 3)};
+        stop = fn(&r, arg);
+    }
     return walk_end(s, st, rc, stop, "read done jobs");
 }
