@@ -21,6 +21,7 @@ static const struct {
     {"report", gp_cmd_report, "figures (PNG, SVG) and tables of a campaign"},
     {"cancel", gp_cmd_cancel, "cancel queued and running jobs"},
     {"retry", gp_cmd_retry, "requeue failed and cancelled jobs"},
+    {"drop", gp_cmd_drop, "take points out of a campaign's results (kept in its history)"},
     {"jobs", gp_cmd_jobs, "list jobs: axes, state, attempts, wall time, steps (--sort wall)"},
     {"show", gp_cmd_show, "one job's parameters and chain of attempts"},
     {"clean", gp_cmd_clean, "remove a campaign's output files (--outputs)"},

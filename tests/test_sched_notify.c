@@ -182,8 +182,8 @@ static void test_webhook_receives_failure_and_completion_messages(void **state)
     assert_non_null(strstr(texts[1], "campaign hooked finished: 2 of 3 jobs done, 1 failed"));
     assert_int_equal(sched_count_in_file(h.headers, "POST /hooks/granpack HTTP/1.1"), 2);
     assert_int_equal(sched_count_in_file(h.headers, "Content-Type: application/json"), 2);
-    /* a run with nothing left to do says nothing */
-    assert_int_equal(gp(db, env, NULL, "run", "--notify", url, NULL, NULL), 1);
+    /* a run with nothing left to do says nothing (and exits 0: no job failed in it) */
+    assert_int_equal(gp(db, env, NULL, "run", "--notify", url, NULL, NULL), 0);
     char **again = received_texts(&h, &n);
     assert_int_equal(n, 2);
     for (int i = 0; again[i] || texts[i]; i++) {

@@ -115,6 +115,7 @@ int gp_cmd_export(int argc, char **argv);
 int gp_cmd_report(int argc, char **argv);
 int gp_cmd_cancel(int argc, char **argv);
 int gp_cmd_retry(int argc, char **argv);
+int gp_cmd_drop(int argc, char **argv);
 int gp_cmd_slurm_task(int argc, char **argv);
 int gp_cmd_show(int argc, char **argv);
 int gp_cmd_jobs(int argc, char **argv);

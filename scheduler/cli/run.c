@@ -92,7 +92,8 @@ static const char help[] =
     "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM\n"
     "leave the submitted tasks running; granpack run --backend slurm again re-attaches\n"
     "to them (nothing is submitted twice) and takes in the results that came meanwhile.\n\n"
-    "Exit status: 0 all selected jobs done, 1 some failed (or an error),\n"
+    "Exit status: 0 when no job failed for good in this run (failed jobs of earlier\n"
+    "runs are reported, not counted), 1 when some did (or on an error),\n"
     "128+signal when stopped by a signal.\n";
 
 static double env_double(const char *name, double dflt)
@@ -440,5 +441,14 @@ int gp_cmd_run(int argc, char **argv)
                 strsignal(gp_runner_signal()));
         return 128 + gp_runner_signal();
     }
-    return t.n[GP_JOB_FAILED] > 0 || most > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
+    /* Only this run's failures make its exit status: failed jobs of earlier
+     * runs (or of dropped points) would fail `granpack run && granpack
+     * report` for good. */
+    if (r.failed_for_good > 0)
+        fprintf(stderr, "granpack run: exit 1: %lld job%s failed for good in this run (granpack status)\n",
+                r.failed_for_good, r.failed_for_good == 1 ? "" : "s");
+    else if (t.n[GP_JOB_FAILED] > 0)
+        fprintf(stderr, "granpack run: %lld job%s failed in earlier runs (granpack status); no job failed in"
+                " this run, exit 0\n", t.n[GP_JOB_FAILED], t.n[GP_JOB_FAILED] == 1 ? " has" : "s have");
+    return r.failed_for_good > 0 || most > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
 }

@@ -115,7 +115,7 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
              " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
              "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
              " FROM points p JOIN campaigns c ON c.id = p.campaign"
-             " WHERE ?1 = 0 OR p.campaign = ?1 ORDER BY p.id");
+             " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " ORDER BY p.id");
     sqlite3_stmt *st = prep(s, sql);
     if (!st)
         return -1;
@@ -152,8 +152,8 @@ int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_resu
     sqlite3_stmt *st = prep(s, "SELECT j.point, j.id, j.seed, s.idx, s.label, s.pressure_applied,"
                                " s.pressure_measured, s.phi, s.z, s.z_all, s.rattler_fraction,"
                                " s.f_slide, s.contacts, s.t_jam"
-                               " FROM states s JOIN jobs j ON j.id = s.job"
-                               " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1)"
+                               " FROM states s JOIN jobs j ON j.id = s.job JOIN points p ON p.id = j.point"
+                               " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
                                " ORDER BY j.point, s.idx, s.label, j.seed, j.id");
     if (!st)
         return -1;
@@ -188,7 +188,7 @@ int gp_store_each_failed(gp_store *s, long long campaign, int limit,
 {
     sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail, p.method"
                                " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
-                               " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1)"
+                               " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
                                " ORDER BY j.id LIMIT ?2");
     if (!st)
         return -1;

@@ -12,12 +12,15 @@ static sqlite3_stmt *campaign_query(gp_store *s, const char *sql, long long camp
     return st;
 }
 
+/* The job's point is still in its campaign's results. */
+#define POINT_IN "point IN (SELECT p.id FROM points p WHERE " GP_STORE_POINT_IN ")"
+
 int gp_store_each_done_result(gp_store *s, long long campaign,
                               int (*fn)(long long point, long long job, const char *result, void *),
                               void *arg)
 {
     sqlite3_stmt *st = campaign_query(s, "SELECT point, id, result FROM jobs WHERE state = 'done'"
-                                         " AND (?1 = 0 OR campaign = ?1) ORDER BY point, seed, id",
+                                         " AND (?1 = 0 OR campaign = ?1) AND " POINT_IN " ORDER BY point, seed, id",
                                       campaign);
     if (!st)
         return -1;
@@ -34,7 +37,7 @@ int gp_store_each_time_series(gp_store *s, long long campaign,
     sqlite3_stmt *st = campaign_query(s, "SELECT point, json_extract(result, '$.job.output.time_series')"
                                          " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
                                          " AND json_extract(result, '$.job.output.time_series') IS NOT NULL"
-                                         " ORDER BY point, seed",
+                                         " AND " POINT_IN " ORDER BY point, seed",
                                       campaign);
     if (!st)
         return -1;

@@ -44,7 +44,7 @@ static void view_sql(char *sql)
              " (SELECT a.solver_revision FROM attempts a WHERE a.job = j.id AND a.outcome = 'done')"
              " AS solver_revision"
              " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
-             " LEFT JOIN states s ON s.job = j.id");
+             " LEFT JOIN states s ON s.job = j.id WHERE " GP_STORE_POINT_IN);
 }
 
 /* The stored definition of the view, or NULL (none, or an error: s->err). */

@@ -124,10 +124,20 @@ static const char schema_v7_sql[] =
     " FROM campaigns c LEFT JOIN jobs j ON j.campaign = c.id"
     " WHERE NOT EXISTS (SELECT 1 FROM campaign_versions v WHERE v.campaign = c.id) GROUP BY c.id;";
 
+/* Version 8, dropped points (granpack drop): each point dropped from its
+ * campaign's results, with the campaign version (campaign_versions) that
+ * dropped it.  Its jobs and attempts stay; the readers of results leave it
+ * out (GP_STORE_POINT_IN).  IF NOT EXISTS: a database whose user_version
+ * was set back by hand keeps the drops it has. */
+static const char schema_v8_sql[] =
+    "CREATE TABLE IF NOT EXISTS dropped_points ("
+    " point INTEGER PRIMARY KEY REFERENCES points(id),"
+    " campaign INTEGER NOT NULL REFERENCES campaigns(id), version INTEGER NOT NULL);";
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
                                                                 schema_v4_sql, schema_v5_sql, schema_v6_sql,
-                                                                schema_v7_sql};
+                                                                schema_v7_sql, schema_v8_sql};
 
 static int user_version(gp_store *s, int *v)
 {

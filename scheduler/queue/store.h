@@ -215,6 +215,21 @@ typedef struct {
  * new array (free with free()). */
 int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n);
 
+/* Drops from campaign `campaign` the points of the listed jobs (all its
+ * points when n_ids is 0), or with `undo` takes them back, in one
+ * transaction: the change is a new campaign version (source `source`, the
+ * campaign's text unchanged, n_jobs the jobs of the points still in), the
+ * points enter (or leave) the table dropped_points, and the queued jobs of
+ * the points dropped are cancelled (retry requeues them).  A dropped
+ * point's jobs and attempts stay; table, export, report, the results view
+ * and run's counts leave it out.  *points gets the points changed (none:
+ * no version is added), *cancelled the jobs cancelled. */
+int gp_store_drop(gp_store *s, long long campaign, const long long *ids, size_t n_ids, int undo,
+                  const char *source, long long *points, long long *cancelled);
+
+/* SQL that is true for a point (alias p) still in its campaign's results. */
+#define GP_STORE_POINT_IN "p.id NOT IN (SELECT point FROM dropped_points)"
+
 /* Cancels queued and running jobs (their Slurm tasks in flight end: the
  * caller scancels them, see gp_store_slurm_active); retries (requeues, clearing the failure
  * count) failed and cancelled ones.  Either acts on the listed job ids, or on

@@ -21,7 +21,7 @@
 
 #include "queue/store.h"
 
-#define GP_STORE_SCHEMA_VERSION 7
+#define GP_STORE_SCHEMA_VERSION 8
 
 struct gp_store {
     sqlite3 *db;

@@ -295,9 +295,11 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
         }
         event_line(r, s, what);
         touch_campaign(r, s->campaign);
-        if (next == GP_JOB_FAILED)
+        if (next == GP_JOB_FAILED) {
+            r->failed_for_good++;
             notify(r, "granpack: job %lld (%s seed %d) failed for good: %s", s->job,
                    s->campaign_name, s->seed, error);
+        }
     }
     free(text);
     gp_result_free(&res);
@@ -388,6 +390,8 @@ static int start_one(gp_runner *r, gp_claim *c)
     gp_job_state next;
     if (gp_store_finish(r->store, s->job, &r->self, &a, &next) < 0)
         say(r, "%s", gp_store_errmsg(r->store));
+    else if (next == GP_JOB_FAILED)
+        r->failed_for_good++;
     event_line(r, s, err);
     remove_slot(r, s);
     return -1;

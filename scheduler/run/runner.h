@@ -37,7 +37,8 @@ typedef struct {
     int stopping;
     int fatal;                 /* an error that ends the run (exit 1) */
     gp_progress progress;      /* the status line; its done and wall: this run's done jobs */
-    long long failed_here;
+    long long failed_here;     /* failed attempts of this run */
+    long long failed_for_good; /* jobs this run's attempts left failed (no attempts left) */
     double start_mono;
     const char *notify;        /* webhook URL, or NULL */
     long long *touched;        /* campaigns with an attempt recorded by this run */
