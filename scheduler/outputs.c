@@ -81,9 +81,12 @@ int gp_outputs_any(const gp_outputs *o)
     return 0;
 }
 
-int gp_outputs_dir(const char *db, char *out, size_t len)
+int gp_outputs_dir(const char *db, const char *opt, char *out, size_t len)
 {
-    int n = snprintf(out, len, "%s.outputs", db);
+    const char *env = getenv("GRANPACK_OUTPUTS");
+    int n = opt ? snprintf(out, len, "%s", opt)
+            : env && *env ? snprintf(out, len, "%s", env)
+                          : snprintf(out, len, "%s.outputs", db);
     if (n < 0 || (size_t)n >= len) {
         errno = ENAMETOOLONG;
         return -1;
@@ -136,6 +139,35 @@ static int make_dir(const char *path)
     return mkdir(path, 0755) == 0 || errno == EEXIST ? 0 : -1;
 }
 
+/* DIR/CAMPAIGN/POINT/point.json (path[0..used) is the folder) from the
+ * job without its seed, unless it is there already: every seed of the
+ * point would write the same text. */
+static int write_point_file(char *path, size_t len, size_t used, const cJSON *job, char *err, size_t errlen)
+{
+    int n = snprintf(path + used, len - used, "/%s", GP_OUTPUTS_POINT_FILE);
+    if (n < 0 || (size_t)n >= len - used) {
+        snprintf(err, errlen, "output path too long");
+        return -1;
+    }
+    if (access(path, F_OK) == 0)
+        return 0;
+    cJSON *point = cJSON_Duplicate(job, 1);
+    cJSON_DeleteItemFromObjectCaseSensitive(point, "seed");
+    char *body = point ? cJSON_Print(point) : NULL;
+    cJSON_Delete(point);
+    size_t tl = body ? strlen(body) : 0;
+    char *text = body ? realloc(body, tl + 2) : NULL;
+    if (!text)
+        free(body);
+    else
+        memcpy(text + tl++, "\n", 2);
+    int rc = text ? gp_util_write_atomic(path, text, tl) : -1;
+    if (rc != 0)
+        snprintf(err, errlen, "cannot write %s: %s", path, text ? strerror(errno) : "out of memory");
+    free(text);
+    return rc;
+}
+
 char *gp_outputs_job_file(const char *job_json, const gp_outputs *o, const char *dir,
                           const char *campaign, char *err, size_t errlen)
 {
@@ -167,6 +199,10 @@ char *gp_outputs_job_file(const char *job_json, const gp_outputs *o, const char 
         return NULL;
     }
     cJSON_DeleteItemFromObjectCaseSensitive(job, "output");
+    if (write_point_file(path, sizeof path, used, job, err, errlen) != 0) {
+        cJSON_Delete(job);
+        return NULL;
+    }
     cJSON *out = cJSON_AddObjectToObject(job, "output");
     for (int k = 0; out && k < GP_N_OUTPUTS; k++) {
         if (!o->want[k])

@@ -12,8 +12,10 @@
  *   DB.outputs/CAMPAIGN/POINT/seed-N.data        final_data (LAMMPS data file)
  *   DB.outputs/CAMPAIGN/POINT/seed-N.series.txt  time_series
  *   DB.outputs/CAMPAIGN/POINT/seed-N.lammpstrj   trajectory (LAMMPS dump custom)
+ *   DB.outputs/CAMPAIGN/POINT/point.json         the point's parameters
  *
- * DB is the database's path (as the work directory is DB.d), CAMPAIGN its
+ * DB.outputs may be another directory (gp_outputs_dir: --outputs DIR,
+ * $GRANPACK_OUTPUTS).  DB is the database's path (as the work directory is DB.d), CAMPAIGN its
  * name, POINT the first GP_OUTPUTS_POINT_CHARS hex digits of the point's key
  * (the SHA-256 of the canonical job JSON without its seed), N the seed.  They
  * depend only on the job, so a retried or resumed attempt writes the same
@@ -54,9 +56,15 @@ void gp_outputs_from_spec(const char *spec, gp_outputs *o);
 /* Whether o asks for any file. */
 int gp_outputs_any(const gp_outputs *o);
 
-/* The outputs directory of a database: "DB.outputs".  Returns 0, or -1 when
- * it does not fit. */
-int gp_outputs_dir(const char *db, char *out, size_t len);
+/* The outputs directory: `opt` (--outputs DIR) when not NULL, else
+ * $GRANPACK_OUTPUTS when set and not empty, else "DB.outputs" beside the
+ * database.  Returns 0, or -1 when it does not fit. */
+int gp_outputs_dir(const char *db, const char *opt, char *out, size_t len);
+
+/* Beside the files of each point, POINT/point.json: the point's parameters
+ * (the job JSON without seed and output), so that a folder named by a hash
+ * says what it holds, as signac's statepoint files do. */
+#define GP_OUTPUTS_POINT_FILE "point.json"
 
 /* The point part of the layout from a job's canonical JSON (its seed
  * removed, as the campaign's point key is made): GP_OUTPUTS_POINT_CHARS hex
@@ -72,7 +80,8 @@ int gp_outputs_path(const char *dir, const char *campaign, const char *point, in
                     gp_output_kind k, char *out, size_t len);
 
 /* The job text for the solver: job_json with "output" set to the paths of
- * what o asks for under dir (creating DIR/CAMPAIGN/POINT).  Returns a new
+ * what o asks for under dir (creating DIR/CAMPAIGN/POINT and its
+ * point.json when missing).  Returns a new
  * string (free()), or NULL with the reason in err. */
 char *gp_outputs_job_file(const char *job_json, const gp_outputs *o, const char *dir,
                           const char *campaign, char *err, size_t errlen);

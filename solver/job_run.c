@@ -580,6 +580,31 @@ static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out
 /* The time series or the trajectory: a new file (resume_bytes < 0), or cut
  * back to its length at the checkpoint, which drops what a killed run wrote
  * after it. */
+/* The title line of a final packing's data file: what made it, so that a
+ * file copied away from its folder still says which job it is.  Under
+ * LAMMPS's 256-character line (read_data reads the title as one line). */
+#define DATA_TITLE_MAX 240
+static const char *data_title(const gp_job *job, char *buf, size_t len)
+{
+    const gp_protocol *p = &job->protocol;
+    int n = snprintf(buf, len, "granpack-solve final packing: n_particles=%d seed=%lu friction=%.10g method=%s",
+                     job->n_particles, job->seed, job->friction, gp_method_name(p->method));
+    if (n > 0 && (size_t)n < len && p->method != GP_METHOD_V)
+        n += snprintf(buf + n, len - (size_t)n, " pressure=%.10g", p->pressure);
+    if (n > 0 && (size_t)n < len && p->method != GP_METHOD_I)
+        n += snprintf(buf + n, len - (size_t)n, " p_initial=%.10g", p->p_initial);
+    if (n > 0 && (size_t)n < len && p->method == GP_METHOD_III)
+        n += snprintf(buf + n, len - (size_t)n, " cycles=%d", p->cycles);
+    if (n > 0 && (size_t)n < len && p->method == GP_METHOD_IV)
+        n += snprintf(buf + n, len - (size_t)n, " steps=%d", p->steps);
+    if (n > 0 && (size_t)n < len && p->method == GP_METHOD_V)
+        n += snprintf(buf + n, len - (size_t)n, " dphi=%.10g", p->dphi);
+    if (n > 0 && (size_t)n < len)
+        snprintf(buf + n, len - (size_t)n, " pdamp=%.10g drag=%.10g stress=%s", job->pdamp, job->drag,
+                 gp_stress_mode_name(job->stress));
+    return buf;
+}
+
 static FILE *open_output(const char *path, long resume_bytes)
 {
     if (resume_bytes < 0)
@@ -692,8 +717,9 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         output_failed(&out, "output.trajectory", job->trajectory_path, errno);
         rc = 1;
     }
+    char title[DATA_TITLE_MAX];
     if (rc == 0 && job->final_data_path &&
-        gp_lammps_write_data(job->final_data_path, &s.box, &s.p, "granpack-solve final packing", s.threads)) {
+        gp_lammps_write_data(job->final_data_path, &s.box, &s.p, data_title(job, title, sizeof title), s.threads)) {
         output_failed(&out, "output.final_data", job->final_data_path, errno);
         rc = 1;
     }

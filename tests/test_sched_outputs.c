@@ -342,6 +342,98 @@ static void test_resumed_job_writes_the_same_files(void **state)
     sched_rm_rf(dir);
 }
 
+static int count_lines(const char *s)
+{
+    int n = 0;
+    for (; *s; s++)
+        n += *s == '\n';
+    return n;
+}
+
+/* The job's output files as granpack show --json lists them: "kind path\n" each. */
+static char *shown_files(const char *db, const char *job)
+{
+    char *out;
+    assert_int_equal(gp(db, &out, "show", job, "--json", NULL), 0);
+    cJSON *j = cJSON_Parse(out);
+    assert_non_null(j);
+    char *list = sched_fmt("%s", "");
+    const cJSON *f;
+    cJSON_ArrayForEach(f, cJSON_GetObjectItemCaseSensitive(j, "files"))
+        list = sched_fmt("%s%s %s\n", list, cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(f, "kind")),
+                         cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(f, "path")));
+    cJSON_Delete(j);
+    return list;
+}
+
+/* run --outputs DIR (or $GRANPACK_OUTPUTS) puts the files under DIR, beside
+ * the point's point.json; the data file's title names the job; export
+ * --files and show print the same absolute paths; clean --dir (or the
+ * variable) removes them. */
+static void test_outputs_go_to_the_outputs_dir_with_their_parameters(void **state)
+{
+    (void)state;
+    skip_without_solver();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/o.db", dir), *camp = sched_fmt("%s/c.json", dir);
+    char *elsewhere = sched_fmt("%s/shared", dir), *out;
+    sched_write(camp, with_output);
+    assert_int_equal(gp(db, NULL, "submit", camp, NULL, NULL), 0);
+    if (gp(db, &out, "run", "-j", "2", "--outputs") != 2) /* --outputs wants a DIR */
+        fail_msg("run --outputs without DIR: %s", out);
+    if (gp(db, &out, "run", "--outputs", elsewhere, NULL) != 0)
+        fail_msg("granpack run: %s", out);
+    assert_false(sched_exists(sched_fmt("%s.outputs", db)));
+    char *folder = sched_fmt("%s/outs/%.16s", elsewhere, plain_point);
+    char *data = read_kept(sched_fmt("%s/seed-2.data", folder));
+    assert_true(starts_with(data, "LAMMPS data file: granpack-solve final packing: n_particles=20 seed=2"
+                                  " friction=0.2 method=I pressure=0.01 pdamp=2.25 drag=1 stress=tri\n"));
+    /* point.json: the job without seed and output */
+    char *text = read_kept(sched_fmt("%s/point.json", folder));
+    cJSON *pt = cJSON_Parse(text);
+    assert_non_null(pt);
+    assert_int_equal((int)cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(pt, "n_particles")), 20);
+    assert_true(cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(pt, "friction")) == 0.2);
+    assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItemCaseSensitive(
+                            cJSON_GetObjectItemCaseSensitive(pt, "protocol"), "method")), "I");
+    assert_null(cJSON_GetObjectItemCaseSensitive(pt, "seed"));
+    assert_null(cJSON_GetObjectItemCaseSensitive(pt, "output"));
+    cJSON_Delete(pt);
+    /* one way of printing paths: export --files as show */
+    assert_int_equal(gp(db, &out, "export", "--files", NULL, NULL), 0);
+    char *listed = sched_fmt("%s", "");
+    for (char *line = strstr(out, "\r\n") + 2, *eol; (eol = strstr(line, "\r\n")); line = eol + 2) {
+        *eol = '\0';
+        char *kind = strchr(strchr(line, ',') + 1, ',') + 1, *path = strchr(kind, ',');
+        *path++ = '\0';
+        if (strncmp(line, "1,", 2) == 0)
+            listed = sched_fmt("%s%s %s\n", listed, kind, path);
+        assert_true(strncmp(path, elsewhere, strlen(elsewhere)) == 0);
+    }
+    char *shown = sched_keep(shown_files(db, "1"));
+    assert_string_equal(listed, shown);
+    assert_int_equal(count_lines(shown), GP_N_OUTPUTS);
+    /* clean: beside the database nothing; in the outputs directory all */
+    assert_int_equal(gp(db, &out, "clean", "--outputs", "--all", NULL), 0);
+    assert_non_null(strstr(out, "removed 0 output files"));
+    assert_int_equal(gp(db, &out, "clean", "--outputs", "--all", "--dir"), 2);
+    char *argv[] = {SCHED_GRANPACK, "--db", db, "clean", "--outputs", "--all", NULL};
+    char *env_var = sched_fmt("GRANPACK_OUTPUTS=%s", elsewhere);
+    const char *env[] = {env_var, NULL};
+    assert_int_equal(run_kept(argv, env, &out), 0);
+    assert_non_null(strstr(out, "removed 6 output files of all campaigns"));
+    assert_false(sched_exists(sched_fmt("%s/point.json", folder)));
+    /* $GRANPACK_OUTPUTS for run too */
+    char *db2 = sched_fmt("%s/p.db", dir);
+    assert_int_equal(gp(db2, NULL, "submit", camp, NULL, NULL), 0);
+    char *run2[] = {SCHED_GRANPACK, "--db", db2, "run", NULL};
+    const char *env2[] = {"GRANPACK_SOLVE=" REAL_SOLVER, env_var, NULL};
+    assert_int_equal(run_kept(run2, env2, &out), 0);
+    assert_true(sched_exists(sched_fmt("%s/seed-1.data", folder)));
+    assert_true(sched_exists(sched_fmt("%s/point.json", folder)));
+    assert_false(sched_exists(sched_fmt("%s.outputs", db2)));
+    sched_rm_rf(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -350,6 +442,7 @@ int main(void)
         cmocka_unit_test(test_outputs_land_are_listed_and_cleaned),
         cmocka_unit_test(test_output_changes_no_result),
         cmocka_unit_test(test_resumed_job_writes_the_same_files),
+        cmocka_unit_test(test_outputs_go_to_the_outputs_dir_with_their_parameters),
     };
     return cmocka_run_group_tests_name("sched_outputs", tests, NULL, NULL);
 }

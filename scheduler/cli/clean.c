@@ -1,6 +1,6 @@
 /* cli/clean.c: granpack clean --outputs: removes the output files
- * (outputs.h) of one campaign, DB.outputs/CAMPAIGN, or of all,
- * DB.outputs, and says each file it removed.  Jobs stay done: their results
+ * (outputs.h) of one campaign, OUTPUTS/CAMPAIGN, or of all, OUTPUTS
+ * (--dir, $GRANPACK_OUTPUTS or DB.outputs), and says each file it removed.  Jobs stay done: their results
  * are in the database; the files are not. */
 #include "cli/cli.h"
 #include "outputs.h"
@@ -14,17 +14,20 @@
 #include <unistd.h>
 
 static const char help[] =
-    "usage: granpack clean --outputs [--db FILE] (--campaign ID | --all)\n\n"
+    "usage: granpack clean --outputs [--db FILE] [--dir DIR] (--campaign ID | --all)\n\n"
     "Removes the output files a campaign's \"output\" asked for (LAMMPS data files,\n"
     "time series, trajectories): DB.outputs/CAMPAIGN/ for --campaign, all of\n"
     "DB.outputs/ for --all, printing each file removed and a count.  Jobs stay done,\n"
     "with their results.  Refused (exit 2) while a job of the campaign (of any, with\n"
     "--all) is running, as its solver is writing there; an interrupted job queued\n"
-    "with a checkpoint then starts afresh (same result) and writes its files again.\n\n"
+    "with a checkpoint then starts afresh (same result) and writes its files again.\n"
+    "Each point's point.json (its parameters) goes with its files, uncounted.\n\n"
     "  --outputs       remove output files (the only thing clean removes)\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   the campaign (id or name)\n"
-    "  --all           every campaign's\n";
+    "  --all           every campaign's\n"
+    "  --dir DIR       the outputs directory the runs wrote to (granpack run --outputs;\n"
+    "                  default $GRANPACK_OUTPUTS, else DB.outputs)\n";
 
 static long removed_files, failures;
 
@@ -44,6 +47,9 @@ static int remove_one(const char *path, const struct stat *sb, int flag, struct 
         failures++;
         return 0;
     }
+    const char *base = strrchr(path, '/');
+    if (strcmp(base ? base + 1 : path, GP_OUTPUTS_POINT_FILE) == 0)
+        return 0; /* the parameters of a point, no output file */
     printf("removed %s\n", path);
     removed_files++;
     return 0;
@@ -51,13 +57,14 @@ static int remove_one(const char *path, const struct stat *sb, int flag, struct 
 
 int gp_cmd_clean(int argc, char **argv)
 {
-    const char *db = NULL, *campaign = NULL;
+    const char *db = NULL, *campaign = NULL, *outputs_dir = NULL;
     int outputs = 0, all = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
         GP_CLI_OPT_CAMPAIGN(&campaign),
         {"outputs", 0, GP_CLI_FLAG, &outputs, 0, 0, NULL, NULL},
         {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        {"dir", 0, GP_CLI_STRING, &outputs_dir, 0, 0, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"clean", help, opts, 1}, argc, argv, NULL);
@@ -95,8 +102,8 @@ int gp_cmd_clean(int argc, char **argv)
         return GP_EXIT_USAGE;
     }
     char dir[4096], target[4096 + 160];
-    if (gp_outputs_dir(path, dir, sizeof dir) != 0) {
-        gp_cli_error("clean", "%s.outputs: %s", path, strerror(errno));
+    if (gp_outputs_dir(path, outputs_dir, dir, sizeof dir) != 0) {
+        gp_cli_error("clean", "outputs directory: %s", strerror(errno));
         return GP_EXIT_FAIL;
     }
     snprintf(target, sizeof target, "%s%s%s", dir, campaign ? "/" : "", campaign ? name : "");

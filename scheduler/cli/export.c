@@ -36,7 +36,8 @@ static const char help[] =
     "                  (refused by default, exit 2); adds the column solver_revisions\n"
     "  --files         instead: one row job,seed,kind,path per output file of a done\n"
     "                  job that exists (kind: final_data, time_series, trajectory),\n"
-    "                  under DB.outputs/CAMPAIGN/POINT/seed-N.EXT (a campaign's output)\n";
+    "                  the absolute path its result names (as granpack show prints it):\n"
+    "                  OUTPUTS/CAMPAIGN/POINT/seed-N.EXT, beside POINT/point.json\n";
 
 static void header(gp_csv *o, const gp_stats *st, const char *const *extra)
 {
@@ -171,47 +172,36 @@ static int finish(gp_csv *o, gp_stats *st, gp_store *s, const char *output, int 
     return rc;
 }
 
-typedef struct {
-    gp_csv *o;
-    gp_store *s;
-    const char *dir, *campaign;
-    int failed;
-} files_ctx;
-
-/* The rows of one done job: its derived output paths that exist. */
+/* The rows of one done job: the output files its result names (job.output,
+ * the paths the solver wrote, as granpack show prints them) that exist. */
 static int files_row(long long point, long long job, const char *result, void *arg)
 {
     (void)point;
-    (void)result;
-    files_ctx *x = arg;
-    char *json = NULL, pt[GP_OUTPUTS_POINT_CHARS + 1], path[4096];
-    if (gp_store_job_json(x->s, job, &json) != 0)
-        return 0;
-    int seed = gp_outputs_seed(json);
-    int ok = seed >= 0 && gp_outputs_point(json, pt) == 0;
-    free(json);
-    for (int k = 0; ok && k < GP_N_OUTPUTS; k++) {
-        if (gp_outputs_path(x->dir, x->campaign, pt, seed, (gp_output_kind)k, path, sizeof path) != 0 ||
-            access(path, F_OK) != 0)
+    gp_csv *o = arg;
+    cJSON *r = result ? cJSON_Parse(result) : NULL;
+    const cJSON *j = cJSON_GetObjectItemCaseSensitive(r, "job");
+    const cJSON *out = cJSON_GetObjectItemCaseSensitive(j, "output");
+    const cJSON *seed = cJSON_GetObjectItemCaseSensitive(j, "seed");
+    for (int k = 0; cJSON_IsNumber(seed) && k < GP_N_OUTPUTS; k++) {
+        const cJSON *path = cJSON_GetObjectItemCaseSensitive(out, gp_output_names[k]);
+        if (!cJSON_IsString(path) || access(path->valuestring, F_OK) != 0)
             continue;
         char id[32];
         snprintf(id, sizeof id, "%lld", job);
-        gp_csv_field(x->o, 1, id);
-        gp_csv_int(x->o, seed, 1);
-        gp_csv_field(x->o, 0, gp_output_names[k]);
-        gp_csv_field(x->o, 0, path);
-        gp_csv_eol(x->o);
+        gp_csv_field(o, 1, id);
+        gp_csv_int(o, seed->valueint, 1);
+        gp_csv_field(o, 0, gp_output_names[k]);
+        gp_csv_field(o, 0, path->valuestring);
+        gp_csv_eol(o);
     }
-    return x->o->failed;
+    cJSON_Delete(r);
+    return o->failed;
 }
 
 /* --files: the output files of the done jobs of `campaign` (0: all), by
  * campaign id, then point, seed and job.  Returns 0 or -1 (store error). */
-static int files(gp_csv *o, gp_store *s, const char *db, long long campaign)
+static int files(gp_csv *o, gp_store *s, long long campaign)
 {
-    char dir[4096];
-    if (gp_outputs_dir(db, dir, sizeof dir) != 0)
-        return -1;
     gp_csv_field(o, 1, "job");
     gp_csv_field(o, 0, "seed");
     gp_csv_field(o, 0, "kind");
@@ -222,11 +212,9 @@ static int files(gp_csv *o, gp_store *s, const char *db, long long campaign)
     if (gp_store_counts(s, campaign, &v, &n) != 0)
         return -1;
     int rc = 0;
-    for (size_t i = 0; rc == 0 && i < n; i++) {
-        files_ctx x = {o, s, dir, v[i].name, 0};
-        if (gp_store_each_done_result(s, v[i].id, files_row, &x) < 0)
+    for (size_t i = 0; rc == 0 && i < n; i++)
+        if (gp_store_each_done_result(s, v[i].id, files_row, o) < 0)
             rc = -1;
-    }
     free(v);
     return rc;
 }
@@ -257,7 +245,7 @@ int gp_cmd_export(int argc, char **argv)
         return rc;
     if (list_files) {
         gp_csv o = {0};
-        if (files(&o, s, gp_cli_db_path(db), id) != 0) {
+        if (files(&o, s, id) != 0) {
             gp_cli_error("export", "%s", gp_store_errmsg(s));
             rc = GP_EXIT_FAIL;
         }

@@ -45,7 +45,7 @@
 
 static const char help[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
-    "                    [--solver PATH] [--notify URL]\n"
+    "                    [--solver PATH] [--notify URL] [--outputs DIR]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
     "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
@@ -76,7 +76,10 @@ static const char help[] =
     "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
     "                   next to the granpack executable)\n"
     "  --notify URL     post {\"text\": ...} to this webhook (Slack, Mattermost) when a\n"
-    "                   campaign finishes and when a job fails for good\n\n"
+    "                   campaign finishes and when a job fails for good\n"
+    "  --outputs DIR    the files a campaign's output asks for go under DIR/CAMPAIGN/\n"
+    "                   (default $GRANPACK_OUTPUTS, else DB.outputs; on a cluster, a\n"
+    "                   filesystem the nodes share)\n\n"
     "Slurm (the solvers run as Slurm job arrays, a task with --cpus-per-task T and its\n"
     "solver with --threads T; only this process opens the database):\n"
     "  --backend B      local (default) or slurm\n"
@@ -115,6 +118,7 @@ static int online_cpus(void)
 
 typedef struct {
     const char *db, *campaign, *solver, *notify;
+    const char *outputs;       /* --outputs DIR, or NULL */
     int jobs, jobs_given;
     int cores, cores_given;    /* --cores, default the online CPUs */
     int slurm;                 /* --backend slurm */
@@ -193,6 +197,7 @@ static int parse_options(int argc, char **argv, run_options *o)
         [SLURM_AT + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
         [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
         [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
+        {"outputs", 0, GP_CLI_STRING, &o->outputs, 0, 0, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
@@ -310,13 +315,14 @@ static int check_cores(gp_runner *r, const run_options *o)
     return 0;
 }
 
-/* The outputs directory of the database (outputs.h), absolute, so that a
+/* The outputs directory (outputs.h: --outputs, $GRANPACK_OUTPUTS or
+ * DB.outputs), absolute, so that a
  * solver started anywhere (a Slurm node) writes there; made when a job
  * first needs it.  Returns 0, or -1 (errno set). */
-static int outputs_dir(const char *db, char *out, size_t len)
+static int outputs_dir(const char *db, const char *opt, char *out, size_t len)
 {
     char rel[PATH_MAX], cwd[PATH_MAX] = "";
-    if (gp_outputs_dir(db, rel, sizeof rel) != 0)
+    if (gp_outputs_dir(db, opt, rel, sizeof rel) != 0)
         return -1;
     if (rel[0] != '/' && !getcwd(cwd, sizeof cwd))
         return -1;
@@ -357,8 +363,8 @@ static int setup(gp_runner *r, const run_options *o)
             rc = GP_EXIT_FAIL;
         }
     }
-    if (rc == 0 && outputs_dir(db, r->outputs, sizeof r->outputs) != 0) {
-        gp_cli_error("run", "outputs directory %s.outputs: %s", db, strerror(errno));
+    if (rc == 0 && outputs_dir(db, o->outputs, r->outputs, sizeof r->outputs) != 0) {
+        gp_cli_error("run", "outputs directory: %s", strerror(errno));
         rc = GP_EXIT_FAIL;
     }
     if (rc == 0 && !o->slurm)
