@@ -41,11 +41,12 @@
 #define GP_RUN_LEASE_SECONDS 60.0   /* a dead runner's jobs return to the queue after this */
 #define GP_RUN_KILL_GRACE 10.0      /* seconds a solver gets to checkpoint before SIGKILL */
 #define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
+#define GP_RUN_PROGRESS_SECONDS 60.0 /* between two progress lines when stderr is no terminal */
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
 static const char help[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
-    "                    [--solver PATH] [--notify URL] [--outputs DIR]\n"
+    "                    [--solver PATH] [--notify URL] [--outputs DIR] [--progress S]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
     "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
@@ -79,7 +80,10 @@ static const char help[] =
     "                   campaign finishes and when a job fails for good\n"
     "  --outputs DIR    the files a campaign's output asks for go under DIR/CAMPAIGN/\n"
     "                   (default $GRANPACK_OUTPUTS, else DB.outputs; on a cluster, a\n"
-    "                   filesystem the nodes share)\n\n"
+    "                   filesystem the nodes share)\n"
+    "  --progress S     when stderr is no terminal (a log, nohup, a Slurm job), a line\n"
+    "                   \"progress: [done/total] ..., ETA\" every S seconds (default 60;\n"
+    "                   0: none); on a terminal the status line shows the same\n"
     "Slurm (the solvers run as Slurm job arrays, a task with --cpus-per-task T and its\n"
     "solver with --threads T; only this process opens the database):\n"
     "  --backend B      local (default) or slurm\n"
@@ -119,6 +123,7 @@ static int online_cpus(void)
 typedef struct {
     const char *db, *campaign, *solver, *notify;
     const char *outputs;       /* --outputs DIR, or NULL */
+    double progress;           /* --progress SECONDS: progress lines without a terminal */
     int jobs, jobs_given;
     int cores, cores_given;    /* --cores, default the online CPUs */
     int slurm;                 /* --backend slurm */
@@ -179,6 +184,7 @@ static int parse_options(int argc, char **argv, run_options *o)
 {
     memset(o, 0, sizeof *o);
     o->cores = online_cpus();
+    o->progress = GP_RUN_PROGRESS_SECONDS;
     const char *backend = NULL;
     enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, N_SLURM_ONLY };
     enum { SLURM_AT = 8 }; /* where the Slurm-only options start in opts */
@@ -198,6 +204,7 @@ static int parse_options(int argc, char **argv, run_options *o)
         [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
         [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
         {"outputs", 0, GP_CLI_STRING, &o->outputs, 0, 0, NULL, NULL},
+        {"progress", 0, GP_CLI_DOUBLE, &o->progress, 0, 1e6, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
@@ -409,6 +416,8 @@ int gp_cmd_run(int argc, char **argv)
     r.progress.campaign = r.campaign;
     r.progress.slots = r.be->slots;
     r.progress.tty = isatty(2);
+    r.progress.revision = r.solver_revision[0] ? r.solver_revision : NULL;
+    r.progress.every = r.progress.tty ? 0 : o.progress;
     r.start_mono = gp_util_monotonic();
     r.heartbeat_due = gp_util_monotonic() + r.lease / 4;
 

@@ -95,6 +95,17 @@ typedef struct {
 } gp_cost_row;
 int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), void *arg);
 
+/* The queued and running jobs of campaign `campaign` (0: all), for the ETA
+ * of granpack run: the job JSON, the campaign's threads, and for a running
+ * job when it started (epoch seconds; 0 for a queued one). */
+typedef struct {
+    const char *job_json;
+    int threads, running;
+    double started;
+} gp_pending_row;
+int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
+                              void *arg);
+
 /* The job's canonical JSON (what its solver was given) into *json (free()).
  * Returns 0, or -1 when there is no such job. */
 int gp_store_job_json(gp_store *s, long long job, char **json);

@@ -53,3 +53,21 @@ int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), 
     }
     return walk_end(s, st, rc, stop, "read done jobs");
 }
+
+int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
+                              void *arg)
+{
+    sqlite3_stmt *st = prep(s, "SELECT j.job, c.threads, j.state = 'running', coalesce(j.started, 0)"
+                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
+                               " WHERE j.state IN ('queued', 'running') AND (?1 = 0 OR j.campaign = ?1)");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc, stop = 0;
+    while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
+        gp_pending_row r = {col_text(st, 0), sqlite3_column_int(st, 1), sqlite3_column_int(st, 2),
+                            sqlite3_column_double(st, 3)};
+        stop = fn(&r, arg);
+    }
+    return walk_end(s, st, rc, stop, "read queued jobs");
+}

@@ -1,6 +1,10 @@
 /* run/progress.c: granpack run's status line and event lines (progress.h). */
 #include "run/progress.h"
+#include "cost.h"
+#include "provenance.h"
 #include "util.h"
+
+#include <cjson/cJSON.h>
 
 #include <stdarg.h>
 #include <stdio.h>
@@ -22,18 +26,90 @@ void gp_progress_count(const gp_progress *p, gp_progress_totals *t)
     free(v);
 }
 
-void gp_progress_eta(const gp_progress *p, const gp_progress_totals *t, char *buf, size_t len)
+double gp_progress_eta_seconds(const gp_progress *p, const gp_progress_totals *t, double now)
 {
     long long left = t->n[GP_JOB_QUEUED] + t->n[GP_JOB_RUNNING];
-    if (p->done == 0 || left == 0) {
-        snprintf(buf, len, left ? "--" : "0:00");
+    if (left == 0)
+        return 0;
+    if (!p->estimated)
+        return -1;
+    long long par = p->slots > 0 ? p->slots : 1;
+    if (par > p->est_pending && p->est_pending > 0)
+        par = p->est_pending;
+    double eta = p->est_left / (double)par;
+    if (eta < p->est_longest)
+        eta = p->est_longest;
+    eta -= now - p->est_at;
+    return eta > 0 ? eta : 0;
+}
+
+typedef struct {
+    gp_cost_fit fit;
+    const char *revision;
+    char host[256];
+    double now, left, longest;
+    long long n;
+} estimate_ctx;
+
+static int fit_done(const gp_cost_row *r, void *arg)
+{
+    estimate_ctx *x = arg;
+    cJSON *job = cJSON_Parse(r->job_json);
+    if (job)
+        gp_cost_fit_add(&x->fit, job, r->steps, r->wall_seconds, r->threads,
+                        x->revision && strcmp(r->revision, x->revision) == 0 && strcmp(r->host, x->host) == 0);
+    cJSON_Delete(job);
+    return 0;
+}
+
+static int add_pending(const gp_pending_row *r, void *arg)
+{
+    estimate_ctx *x = arg;
+    cJSON *job = cJSON_Parse(r->job_json);
+    gp_cost_job c;
+    gp_cost_estimate(&x->fit, job, r->threads, &c);
+    cJSON_Delete(job);
+    double left = c.seconds;
+    if (r->running && r->started > 0)
+        left -= x->now - r->started; /* what is left of it; none once past its estimate */
+    left = left > 0 ? left : 0;
+    x->left += left;
+    x->longest = left > x->longest ? left : x->longest;
+    x->n++;
+    return 0;
+}
+
+void gp_progress_estimate(gp_progress *p, const gp_progress_totals *t)
+{
+    double t0 = gp_util_monotonic();
+    long long pending = t->n[GP_JOB_QUEUED] + t->n[GP_JOB_RUNNING];
+    if (!p->store || (p->estimated && (pending == p->est_pending || t0 < p->est_at + GP_PROGRESS_ESTIMATE_SECONDS ||
+                                       t0 < p->est_at + 20 * p->est_cost)))
+        return;
+    estimate_ctx x;
+    memset(&x, 0, sizeof x);
+    x.revision = p->revision;
+    gp_provenance_host(x.host, sizeof x.host);
+    x.now = gp_util_now();
+    if (gp_store_each_cost_job(p->store, fit_done, &x) != 0 ||
+        gp_store_each_pending_job(p->store, p->campaign, add_pending, &x) != 0)
+        return; /* keep the last estimate */
+    p->estimated = 1;
+    p->est_left = x.left;
+    p->est_longest = x.longest;
+    p->est_pending = x.n;
+    p->est_at = gp_util_monotonic();
+    p->est_cost = p->est_at - t0;
+}
+
+void gp_progress_eta(const gp_progress *p, const gp_progress_totals *t, char *buf, size_t len)
+{
+    double s = gp_progress_eta_seconds(p, t, gp_util_monotonic());
+    if (s < 0) {
+        snprintf(buf, len, "--");
         return;
     }
-    double per_job = p->wall / (double)p->done;
-    long long par = p->slots; /* a batch system's slots are not all running */
-    if (t->n[GP_JOB_RUNNING] > 0 && t->n[GP_JOB_RUNNING] < par)
-        par = t->n[GP_JOB_RUNNING];
-    long eta = (long)(per_job * (double)left / (double)par + 0.5);
+    long eta = (long)(s + 0.5);
     if (eta >= 3600)
         snprintf(buf, len, "%ld:%02ld:%02ld", eta / 3600, eta / 60 % 60, eta % 60);
     else
@@ -51,11 +127,30 @@ void gp_progress_clear(gp_progress *p)
 void gp_progress_show(gp_progress *p, int force)
 {
     double now = gp_util_monotonic();
-    if (!p->tty || (!force && now < p->due))
+    if (!p->tty) {
+        if (p->every <= 0 || now < p->log_due)
+            return;
+        if (p->log_due == 0) { /* the first line after one interval */
+            p->log_due = now + p->every;
+            return;
+        }
+        p->log_due = now + p->every;
+        gp_progress_totals t;
+        gp_progress_count(p, &t);
+        gp_progress_estimate(p, &t);
+        char eta[32];
+        gp_progress_eta(p, &t, eta, sizeof eta);
+        gp_progress_say(p, "progress: [%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s",
+                        t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING], t.n[GP_JOB_QUEUED], t.n[GP_JOB_FAILED],
+                        eta, p->stopping ? " (stopping)" : "");
+        return;
+    }
+    if (!force && now < p->due)
         return;
     p->due = now + 1.0;
     gp_progress_totals t;
     gp_progress_count(p, &t);
+    gp_progress_estimate(p, &t);
     char eta[32];
     gp_progress_eta(p, &t, eta, sizeof eta);
     fprintf(stderr, "\r\033[K[%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s",
