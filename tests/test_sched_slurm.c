@@ -917,6 +917,55 @@ static void test_slurm_times_are_read_in_every_format(void **state)
             fail_msg("\"%s\": %g, not %g", v[i].text, gp_slurm_parse_time(v[i].text), v[i].seconds);
 }
 
+/* --sbatch-option: the dry run prints each as an #SBATCH line of the
+ * script it would submit (nothing claimed or submitted); a submitted array
+ * honours them (Slurm's own record of the job); they are refused with
+ * slurmrestd and for what granpack sets itself. */
+static void test_sbatch_options_reach_the_script_and_the_array(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "opts", 2, "1e-2", NULL);
+    assert_int_equal(gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    size_t len = 0;
+    char *before = sched_read(db, &len), *out;
+    reset_shim_logs();
+    assert_int_equal(gp(db, NULL, &out, "run", "--backend", "slurm", "--dry-run", "--max-array", "5",
+                        "--sbatch-option=--comment=gp-sbatch-test", "--sbatch-option", "--nice=7", NULL), 0);
+    assert_non_null(strstr(out, "\n#SBATCH --comment=gp-sbatch-test\n#SBATCH --nice=7\n"));
+    assert_non_null(strstr(out, "# array 1: 2 tasks; sbatch --parsable --requeue"));
+    assert_non_null(strstr(out, "# 1 array of 2 tasks; nothing was submitted\n"));
+    free(out);
+    assert_int_equal(shim_calls("sbatch", NULL), 0);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
+    size_t len2 = 0;
+    char *after = sched_read(db, &len2);
+    assert_true(len == len2 && memcmp(before, after, len) == 0);
+    free(before);
+    free(after);
+    /* usage errors: exit 2 */
+    assert_int_equal(gp(db, NULL, NULL, "run", "--backend", "slurm", "--sbatch-option", "--time=5", NULL), 2);
+    assert_int_equal(gp(db, NULL, NULL, "run", "--backend", "slurm", "--sbatch-option", "account=x", NULL), 2);
+    assert_int_equal(gp(db, NULL, NULL, "run", "--sbatch-option", "--nice=7", NULL), 2);
+    assert_int_equal(gp(db, NULL, NULL, "run", "--dry-run", NULL), 2);
+    assert_int_equal(gp(db, NULL, NULL, "run", "--backend", "slurm", "--slurm-rest", "http://127.0.0.1:1",
+                        "--sbatch-option", "--nice=7", NULL), 2);
+    SKIP_WITHOUT_SLURM();
+    const char *env[] = {"FAKE_SOLVE_MS=200", POLL, NULL};
+    if (gp(db, env, &out, "run", "--backend", "slurm", "--sbatch-option=--comment=gp-sbatch-test",
+           "--sbatch-option", "--nice=7", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    free(out);
+    assert_all_done_once_with_slurm_ids(db, 2);
+    assert_int_equal(shim_calls("sbatch", NULL), 1);
+    char *shown = show_job(sql(db, "SELECT array_job_id FROM slurm_tasks LIMIT 1"));
+    assert_non_null(strstr(shown, "Comment=gp-sbatch-test"));
+    assert_non_null(strstr(shown, "Nice=7"));
+    free(shown);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(camp);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -935,6 +984,7 @@ int main(void)
                                   cancel_leftovers),
         cmocka_unit_test_teardown(test_task_time_limit_is_cut_to_the_partitions_max_time, restore_max_time),
         cmocka_unit_test(test_slurm_times_are_read_in_every_format),
+        cmocka_unit_test_teardown(test_sbatch_options_reach_the_script_and_the_array, cancel_leftovers),
     };
     return cmocka_run_group_tests_name("sched_slurm", tests, setup, teardown);
 }

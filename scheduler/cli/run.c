@@ -30,6 +30,7 @@
 #include "queue/store.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -48,7 +49,8 @@ static const char help[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
     "                    [--solver PATH] [--notify URL] [--outputs DIR] [--progress S]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
-    "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
+    "                    [--workdir DIR] [--slurm-rest URL] [--sbatch-option OPT]...\n"
+    "                    [--dry-run] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
     "campaign's threads, default 1; \"auto\": by the job's size, at most the cores free\n"
     "when it starts), as many at a time as the cores allow, until none\n"
@@ -94,6 +96,13 @@ static const char help[] =
     "                   nodes share (default DB.d); Slurm's output goes to DIR/slurm/\n"
     "  --slurm-rest URL talk to slurmrestd at URL (REST API v0.0.38, token from\n"
     "                   $SLURM_JWT) instead of running sbatch, squeue and scancel\n"
+    "  --sbatch-option OPT  one more sbatch option for every array, as an #SBATCH line\n"
+    "                   of its script: --sbatch-option=--account=proj --sbatch-option\n"
+    "                   --qos=normal --sbatch-option --mem=4G --sbatch-option\n"
+    "                   --constraint=skylake (repeatable; sbatch only, not with --slurm-rest)\n"
+    "  --dry-run        print the arrays the queued jobs would make (sbatch's command\n"
+    "                   line and each batch script) and exit: nothing is claimed or\n"
+    "                   submitted\n"
     "A failed task is submitted again (up to max_attempts); a requeued or preempted one\n"
     "goes on from its checkpoint, and one continued at its time limit goes on in a new\n"
     "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM\n"
@@ -124,6 +133,7 @@ typedef struct {
     const char *db, *campaign, *solver, *notify;
     const char *outputs;       /* --outputs DIR, or NULL */
     double progress;           /* --progress SECONDS: progress lines without a terminal */
+    int dry_run;               /* --dry-run (Slurm): print the arrays, submit nothing */
     int jobs, jobs_given;
     int cores, cores_given;    /* --cores, default the online CPUs */
     int slurm;                 /* --backend slurm */
@@ -157,6 +167,36 @@ static int url_option(const char *cmd, const char *name, const char *arg)
     return 0;
 }
 
+/* --sbatch-option OPT, repeatable: each is kept here in the order given. */
+#define GP_RUN_MAX_SBATCH_OPTIONS 64
+static const char *sbatch_opts[GP_RUN_MAX_SBATCH_OPTIONS];
+static int n_sbatch;
+
+/* One sbatch option: "--name=value" or "--name", one #SBATCH line of the
+ * batch script; not one granpack sets itself. */
+static int sbatch_option(const char *cmd, const char *name, const char *arg)
+{
+    static const char *const own[][2] = {
+        {"--array", "--max-array, --throttle"}, {"--job-name", "granpack"}, {"--chdir", "--workdir"},
+        {"--output", "--workdir"}, {"--error", "--workdir"}, {"--time", "the campaign's task_time_limit"},
+        {"--partition", "--partition"}, {"--cpus-per-task", "the campaign's threads"},
+        {"--parsable", "granpack"}, {"--requeue", "granpack"}, {"--wrap", "granpack"},
+    };
+    if (strncmp(arg, "--", 2) != 0 || !arg[2] || arg[2] == '=' || strpbrk(arg, " \t\n\r"))
+        return gp_cli_usage(cmd, "%s wants one sbatch option as --name=value (no blanks), not \"%s\"", name,
+                            arg);
+    if (strlen(arg) > GP_LIMIT_STRING_CHARS)
+        return gp_cli_usage(cmd, "%s: an option of more than %d characters", name, GP_LIMIT_STRING_CHARS);
+    size_t k = strcspn(arg, "=");
+    for (size_t i = 0; i < sizeof own / sizeof own[0]; i++)
+        if (strlen(own[i][0]) == k && strncmp(arg, own[i][0], k) == 0)
+            return gp_cli_usage(cmd, "%s %.*s: granpack sets it (%s)", name, (int)k, arg, own[i][1]);
+    if (n_sbatch == GP_RUN_MAX_SBATCH_OPTIONS)
+        return gp_cli_usage(cmd, "%s: at most %d", name, GP_RUN_MAX_SBATCH_OPTIONS);
+    sbatch_opts[n_sbatch++] = arg;
+    return 0;
+}
+
 /* Checks what the options say together; returns 0 or a usage error. */
 static int check_options(run_options *o, const char *backend)
 {
@@ -174,7 +214,9 @@ static int check_options(run_options *o, const char *backend)
         return gp_cli_usage("run", "--partition wants a partition name, not \"%s\"", o->partition);
     if (o->workdir && (!*o->workdir || strpbrk(o->workdir, "\t\n")))
         return gp_cli_usage("run", "--workdir wants a directory path without tabs or newlines");
-    if (o->rest && (!getenv("SLURM_JWT") || !*getenv("SLURM_JWT")))
+    if (o->rest && n_sbatch > 0)
+        return gp_cli_usage("run", "--sbatch-option is for sbatch: slurmrestd takes no sbatch options");
+    if (o->rest && !o->dry_run && (!getenv("SLURM_JWT") || !*getenv("SLURM_JWT")))
         return gp_cli_usage("run", "--slurm-rest needs a token in SLURM_JWT (from scontrol token)");
     return 0;
 }
@@ -185,8 +227,9 @@ static int parse_options(int argc, char **argv, run_options *o)
     memset(o, 0, sizeof *o);
     o->cores = online_cpus();
     o->progress = GP_RUN_PROGRESS_SECONDS;
-    const char *backend = NULL;
-    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, N_SLURM_ONLY };
+    const char *backend = NULL, *sbatch_last = NULL;
+    n_sbatch = 0;
+    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, SBATCH, DRY_RUN, N_SLURM_ONLY };
     enum { SLURM_AT = 8 }; /* where the Slurm-only options start in opts */
     int at[N_SLURM_ONLY] = {0}; /* where each Slurm option came first (0: not given) */
     const gp_cli_option opts[] = {
@@ -203,6 +246,8 @@ static int parse_options(int argc, char **argv, run_options *o)
         [SLURM_AT + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
         [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
         [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
+        [SLURM_AT + SBATCH] = {"sbatch-option", 0, GP_CLI_STRING, &sbatch_last, 0, 0, &at[SBATCH], sbatch_option},
+        [SLURM_AT + DRY_RUN] = {"dry-run", 0, GP_CLI_FLAG, &o->dry_run, 0, 0, &at[DRY_RUN], NULL},
         {"outputs", 0, GP_CLI_STRING, &o->outputs, 0, 0, NULL, NULL},
         {"progress", 0, GP_CLI_DOUBLE, &o->progress, 0, 1e6, NULL, NULL},
         GP_CLI_OPT_END,
@@ -284,6 +329,8 @@ static int slurm_backend(gp_runner *r, const run_options *o, const char *solver)
         .wake_fd = gp_runner_wake_fd(),
         .poll_seconds = env_double("GRANPACK_SLURM_POLL_SECONDS", GP_RUN_SLURM_POLL),
         .lost_seconds = env_double("GRANPACK_SLURM_LOST_SECONDS", GP_RUN_SLURM_LOST),
+        .sbatch = sbatch_opts,
+        .n_sbatch = n_sbatch,
         .journal = gp_runner_journal(r),
     };
     if (!(r->be = gp_backend_slurm_new(cluster, &so, err, sizeof err))) {
@@ -402,12 +449,114 @@ static int setup(gp_runner *r, const run_options *o)
     return rc;
 }
 
+/* An absolute form of `path` (relative to the working directory), made
+ * without creating anything.  Returns 0, or -1 when it does not fit. */
+static int absolute(const char *path, char *out, size_t len)
+{
+    char cwd[PATH_MAX] = "";
+    if (path[0] != '/' && !getcwd(cwd, sizeof cwd))
+        return -1;
+    int n = snprintf(out, len, "%s%s%s", cwd, cwd[0] ? "/" : "", path);
+    return n < 0 || (size_t)n >= len ? -1 : 0;
+}
+
+typedef struct {
+    gp_slurm_dry_task *t;
+    size_t n, cap;
+    char **keys;
+    int threads; /* run --threads: every job's; -1: the campaigns' */
+} dry_jobs;
+
+static int got_dry_job(const gp_pending_row *r, void *arg)
+{
+    dry_jobs *d = arg;
+    if (r->running) /* submitted already */
+        return 0;
+    if (d->n == d->cap) {
+        size_t cap = d->cap ? 2 * d->cap : 256;
+        gp_slurm_dry_task *t = realloc(d->t, cap * sizeof *t);
+        if (t)
+            d->t = t;
+        char **k = realloc(d->keys, cap * sizeof *k);
+        if (k)
+            d->keys = k;
+        if (!t || !k)
+            return -1;
+        d->cap = cap;
+    }
+    int threads = d->threads >= 0 ? d->threads : r->threads;
+    if (threads == GP_CAMPAIGN_THREADS_AUTO) { /* as the runner gives Slurm tasks: by the job's size */
+        cJSON *job = cJSON_Parse(r->job_json);
+        long n = (long)cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(job, "n_particles"));
+        cJSON_Delete(job);
+        threads = gp_threads_auto(n > 0 ? n : 1, GP_AUTO_MAX_THREADS);
+    }
+    if (!(d->keys[d->n] = strdup(r->key)))
+        return -1;
+    d->t[d->n] = (gp_slurm_dry_task){r->id, r->campaign, d->keys[d->n], threads, r->task_limit};
+    d->n++;
+    return 0;
+}
+
+/* run --backend slurm --dry-run: the arrays the queued jobs of the
+ * selection would make, printed; nothing is claimed, submitted or created.
+ * The time limits are the campaigns' task_time_limit (a job's earlier
+ * attempts and the partition's MaxTime may cut them). */
+static int slurm_dry_run(const run_options *o)
+{
+    const char *db = gp_cli_db_path(o->db);
+    char work[PATH_MAX], given[PATH_MAX], self[PATH_MAX], solver[PATH_MAX], solver_abs[PATH_MAX];
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    self[len > 0 ? len : 0] = '\0';
+    gp_solver_path(o->solver, solver, sizeof solver);
+    if (!realpath(solver, solver_abs))
+        snprintf(solver_abs, sizeof solver_abs, "%s", solver);
+    if (o->workdir)
+        snprintf(given, sizeof given, "%s", o->workdir);
+    if ((!o->workdir && gp_cli_work_dir(db, given, sizeof given, 0) != 0) || absolute(given, work, sizeof work) != 0) {
+        gp_cli_error("run", "work directory: %s", strerror(ENAMETOOLONG));
+        return GP_EXIT_USAGE;
+    }
+    gp_store *s;
+    long long campaign;
+    int rc = gp_cli_open_campaign("run", db, GP_STORE_READONLY, o->campaign, &s, &campaign);
+    if (rc != 0)
+        return rc;
+    dry_jobs d = {NULL, 0, 0, NULL, o->threads};
+    if (gp_store_each_pending_job(s, campaign, got_dry_job, &d) != 0) {
+        gp_cli_error("run", "%s", d.cap ? gp_store_errmsg(s) : "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    gp_store_close(s);
+    gp_slurm_options so = {
+        .granpack = self,
+        .solver = solver_abs,
+        .work_dir = work,
+        .partition = o->partition,
+        .max_array = o->max_array ? o->max_array : o->rest ? GP_SLURM_DEFAULT_MAX_ARRAY : gp_slurm_max_array_size(),
+        .throttle = o->throttle,
+        .sbatch = sbatch_opts,
+        .n_sbatch = n_sbatch,
+    };
+    if (rc == 0 && gp_backend_slurm_dry_run(&so, d.t, d.n, stdout) != 0) {
+        gp_cli_error("run", "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    for (size_t i = 0; i < d.n; i++)
+        free(d.keys[i]);
+    free(d.keys);
+    free(d.t);
+    return rc;
+}
+
 int gp_cmd_run(int argc, char **argv)
 {
     run_options o;
     int rc = parse_options(argc, argv, &o);
     if (rc >= 0)
         return rc;
+    if (o.dry_run)
+        return slurm_dry_run(&o);
     gp_runner r;
     memset(&r, 0, sizeof r);
     if ((rc = setup(&r, &o)) != 0)

@@ -95,13 +95,16 @@ typedef struct {
 } gp_cost_row;
 int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), void *arg);
 
-/* The queued and running jobs of campaign `campaign` (0: all), for the ETA
- * of granpack run: the job JSON, the campaign's threads, and for a running
- * job when it started (epoch seconds; 0 for a queued one). */
+/* The queued and running jobs of campaign `campaign` (0: all), in id order,
+ * for the ETA of granpack run and its Slurm dry run: the job JSON, the
+ * campaign's threads and task time limit (task_time_limit, else
+ * time_limit), and for a running job when it started (epoch seconds; 0 for
+ * a queued one). */
 typedef struct {
-    const char *job_json;
+    long long id, campaign;
+    const char *key, *job_json;
     int threads, running;
-    double started;
+    double started, task_limit;
 } gp_pending_row;
 int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
                               void *arg);

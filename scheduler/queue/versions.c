@@ -57,16 +57,19 @@ int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), 
 int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
                               void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.job, c.threads, j.state = 'running', coalesce(j.started, 0)"
+    sqlite3_stmt *st = prep(s, "SELECT j.id, j.campaign, j.key, j.job, c.threads, j.state = 'running',"
+                               " coalesce(j.started, 0), coalesce(c.task_time_limit, c.time_limit, 0)"
                                " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
-                               " WHERE j.state IN ('queued', 'running') AND (?1 = 0 OR j.campaign = ?1)");
+                               " WHERE j.state IN ('queued', 'running') AND (?1 = 0 OR j.campaign = ?1)"
+                               " ORDER BY j.id");
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
-        gp_pending_row r = {col_text(st, 0), sqlite3_column_int(st, 1), sqlite3_column_int(st, 2),
-                            sqlite3_column_double(st, 3)};
+        gp_pending_row r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), col_text(st, 2),
+                            col_text(st, 3),           sqlite3_column_int(st, 4),   sqlite3_column_int(st, 5),
+                            sqlite3_column_double(st, 6), sqlite3_column_double(st, 7)};
         stop = fn(&r, arg);
     }
     return walk_end(s, st, rc, stop, "read queued jobs");

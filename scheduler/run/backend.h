@@ -13,6 +13,7 @@
 #define GP_BACKEND_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #define GP_BACKEND_TAIL 4096 /* bytes of a task's stderr kept: the end of it */
 
@@ -105,8 +106,27 @@ typedef struct {
     int wake_fd;           /* as for the local backend */
     double poll_seconds;   /* between two looks at the cluster */
     double lost_seconds;   /* a task missing from the cluster this long, with no end record, is lost */
+    const char *const *sbatch; /* more sbatch options ("--account=x"), each an #SBATCH line of
+                                  every array's script (run --sbatch-option) */
+    int n_sbatch;
     gp_slurm_journal journal;
 } gp_slurm_options;
+
+/* One queued job as the Slurm dry run sees it. */
+typedef struct {
+    long long job_id, campaign;
+    const char *key;
+    int threads;
+    double time_limit; /* of its task, seconds; 0 for none */
+} gp_slurm_dry_task;
+
+/* Writes to `out` the job arrays that submitting tasks t[0..n) would make
+ * (grouped as the backend groups them: one thread count and time limit an
+ * array, o->max_array tasks at most): per array a comment with the sbatch
+ * command line, then the batch script as it would be submitted, its #SBATCH
+ * lines included.  Their files would be PREFIX = WORK/c<campaign>-<key>.
+ * Returns 0, or -1 when out of memory. */
+int gp_backend_slurm_dry_run(const gp_slurm_options *o, const gp_slurm_dry_task *t, size_t n, FILE *out);
 
 /* A Slurm backend on `cluster` (which it owns from now on).  NULL with err
  * set when the options cannot work (a path a kernel cannot run as a script

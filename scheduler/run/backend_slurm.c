@@ -184,26 +184,44 @@ static void report_unsubmitted(slurm *s, size_t i, const char *why)
     free(e);
 }
 
-/* The batch script of tasks idx[0..n) (of one thread count): data for
- * granpack slurm-task. */
-static char *array_script(const slurm *s, const size_t *idx, int n)
+/* The batch script of an array of tasks with files prefix[0..n) (of one
+ * thread count and time limit): the options of o->sbatch as #SBATCH lines
+ * (sbatch reads them before the first line that is no comment), then data
+ * for granpack slurm-task, which reads only its KEY<TAB>VALUE lines. */
+static char *script_text(const gp_slurm_options *o, const char *const *prefix, int n, int threads, double limit)
 {
-    size_t len = strlen(s->granpack) + strlen(s->solver) + 200;
+    size_t len = strlen(o->granpack) + strlen(o->solver) + 200;
+    for (int i = 0; i < o->n_sbatch; i++)
+        len += strlen(o->sbatch[i]) + 10;
     for (int i = 0; i < n; i++)
-        len += strlen(s->tasks[idx[i]].prefix) + 8;
+        len += strlen(prefix[i]) + 8;
     char *text = malloc(len);
     if (!text)
         return NULL;
-    size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n"
-                                 "# granpack job array: task i runs the solver on task line i\n"
-                                 "solver\t%s\n", s->granpack, s->solver);
-    if (s->tasks[idx[0]].threads > 0)
-        at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", s->tasks[idx[0]].threads);
-    if (s->tasks[idx[0]].time_limit > 0) /* the solver's deadline, to the second and below */
-        at += (size_t)snprintf(text + at, len - at, "limit\t%.3f\n",
-                               fmin(s->tasks[idx[0]].time_limit, GP_LIMIT_TIME_LIMIT));
+    size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n", o->granpack);
+    for (int i = 0; i < o->n_sbatch; i++)
+        at += (size_t)snprintf(text + at, len - at, "#SBATCH %s\n", o->sbatch[i]);
+    at += (size_t)snprintf(text + at, len - at, "# granpack job array: task i runs the solver on task line i\n"
+                                                "solver\t%s\n", o->solver);
+    if (threads > 0)
+        at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", threads);
+    if (limit > 0) /* the solver's deadline, to the second and below */
+        at += (size_t)snprintf(text + at, len - at, "limit\t%.3f\n", fmin(limit, GP_LIMIT_TIME_LIMIT));
     for (int i = 0; i < n; i++)
-        at += (size_t)snprintf(text + at, len - at, "task\t%s\n", s->tasks[idx[i]].prefix);
+        at += (size_t)snprintf(text + at, len - at, "task\t%s\n", prefix[i]);
+    return text;
+}
+
+/* The batch script of tasks idx[0..n) (of one thread count). */
+static char *array_script(const slurm *s, const size_t *idx, int n)
+{
+    const char **prefix = malloc((size_t)(n > 0 ? n : 1) * sizeof *prefix);
+    if (!prefix)
+        return NULL;
+    for (int i = 0; i < n; i++)
+        prefix[i] = s->tasks[idx[i]].prefix;
+    char *text = script_text(&s->o, prefix, n, s->tasks[idx[0]].threads, s->tasks[idx[0]].time_limit);
+    free(prefix);
     return text;
 }
 
@@ -555,6 +573,9 @@ gp_backend *gp_backend_slurm_new(gp_slurm *cluster, const gp_slurm_options *o, c
     s->solver = strdup(o->solver);
     s->work_dir = strdup(o->work_dir);
     s->partition = o->partition ? strdup(o->partition) : NULL;
+    s->o.granpack = s->granpack;
+    s->o.solver = s->solver;
+    s->o.work_dir = s->work_dir;
     if (s->o.max_array < 1)
         s->o.max_array = 1;
     /* Array names: unique per scheduler process and time (the journal needs no more). */
@@ -566,4 +587,54 @@ gp_backend *gp_backend_slurm_new(gp_slurm *cluster, const gp_slurm_options *o, c
         return NULL;
     }
     return &s->base;
+}
+
+int gp_backend_slurm_dry_run(const gp_slurm_options *o, const gp_slurm_dry_task *t, size_t n, FILE *out)
+{
+    int max = o->max_array > 0 ? o->max_array : 1, arrays = 0, rc = 0;
+    char *done = calloc(n ? n : 1, 1);
+    const char **prefix = calloc(n ? n : 1, sizeof *prefix);
+    char *paths = malloc((n ? n : 1) * PATH_MAX);
+    if (!done || !prefix || !paths)
+        rc = -1;
+    for (size_t i = 0; rc == 0 && i < n; i++)
+        snprintf(paths + i * PATH_MAX, PATH_MAX, "%s/c%lld-%s", o->work_dir, t[i].campaign, t[i].key);
+    for (size_t first = 0; rc == 0; first++) {
+        while (first < n && done[first])
+            first++;
+        if (first >= n)
+            break;
+        int k = 0;
+        for (size_t i = first; i < n && k < max; i++)
+            if (!done[i] && t[i].threads == t[first].threads && t[i].time_limit == t[first].time_limit) {
+                done[i] = 1;
+                prefix[k++] = paths + i * PATH_MAX;
+            }
+        char *script = script_text(o, prefix, k, t[first].threads, t[first].time_limit);
+        if (!script) {
+            rc = -1;
+            break;
+        }
+        int minutes = gp_backend_slurm_minutes(t[first].time_limit);
+        fprintf(out, "# array %d: %d task%s; sbatch --parsable --requeue --job-name=granpack-... --array=0-%d",
+                ++arrays, k, k == 1 ? "" : "s", k - 1);
+        if (o->throttle > 0)
+            fprintf(out, "%%%d", o->throttle);
+        fprintf(out, " --chdir=%s --output=%s/slurm/%%A_%%a.out", o->work_dir, o->work_dir);
+        if (minutes > 0)
+            fprintf(out, " --time=%d", minutes);
+        if (o->partition)
+            fprintf(out, " --partition=%s", o->partition);
+        if (t[first].threads > 0)
+            fprintf(out, " --cpus-per-task=%d", t[first].threads);
+        fprintf(out, " < script:\n%s\n", script);
+        free(script);
+    }
+    if (rc == 0)
+        fprintf(out, "# %d array%s of %zu task%s; nothing was submitted\n", arrays, arrays == 1 ? "" : "s", n,
+                n == 1 ? "" : "s");
+    free(done);
+    free(prefix);
+    free(paths);
+    return rc;
 }
