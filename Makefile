@@ -26,10 +26,12 @@ ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler
              -MMD -MP -DGP_BUILD_DIR='"$(B)"'
 
 # The source revision every result records (solver/provenance.h): the git
-# checkout's, else a release tarball's RELEASE file, else "unknown";
-# GP_REVISION=... overrides it.  Written to $(B)/gen/gp_revision.h only when
-# it changed, so that only provenance.o is rebuilt after a commit.
-GP_REVISION ?= $(or $(shell git describe --always --dirty 2>/dev/null),$(shell cat RELEASE 2>/dev/null),unknown)
+# checkout's (`git describe` by the release tags vX.Y.Z: "v0.1.0" at a release,
+# "v0.1.0-3-gabc1234" three commits after it, "abc1234" before any), else a
+# release tarball's RELEASE file, else "unknown"; GP_REVISION=... overrides
+# it.  Written to $(B)/gen/gp_revision.h only when it changed, so that only
+# provenance.o is rebuilt after a commit.
+GP_REVISION ?= $(or $(shell git describe --tags --match 'v[0-9]*' --always --dirty 2>/dev/null),$(shell cat RELEASE 2>/dev/null),unknown)
 # The revision of the tests' second solver build (tests/test_sched_provenance.c).
 OTHER_REVISION = $(GP_REVISION)-other
 c_string = "$(subst ",\",$(subst \,\\,$(1)))"
