@@ -12,6 +12,7 @@
  * (max_attempts, time_limit, task_time_limit, threads, output) go into no
  * job, so changing them changes no key. */
 #include "campaign.h"
+#include "sbatch.h"
 #include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
@@ -536,7 +537,7 @@ static const char *const top_keys[] = {
     "name", "description", "n_particles", "seeds", "friction", "initial_kinetic_energy",
     "barostat", "protocols", "dt", "phi0", "kn", "kt", "gamma_n", "gamma_t", "initial",
     "jamming", "rattlers", "histogram_bins", "max_attempts", "time_limit", "task_time_limit",
-    "threads", "output", NULL};
+    "threads", "output", "slurm", NULL};
 static const char *const barostat_keys[] = {"pdamp", "drag", "stress", NULL};
 static const char *const initial_keys[] = {"placement", "kinetic_energy", "kinetic_pressure", NULL};
 static const char *const jamming_keys[] = {"ke_tol", "stress_tol", "shear_tol", "phi_tol", "check_interval",
@@ -708,6 +709,13 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         if (okey[0])
             key_path(p, "$.output", okey);
         return fail(v, okey[0] ? p : "$.output", "%s", owhy);
+    }
+    /* The sbatch options of its Slurm tasks (sbatch.h): a scheduler field too. */
+    char sb[GP_SBATCH_TEXT_MAX];
+    if (gp_sbatch_read(get(root, "slurm"), sb, sizeof sb, okey, sizeof okey, owhy, sizeof owhy) != 0) {
+        if (okey[0])
+            key_path(p, "$.slurm", okey);
+        return fail(v, okey[0] ? p : "$.slurm", "%s", owhy);
     }
     for (size_t i = 0; positive_fields[i]; i++)
         if (!is_axis_list(root, GP_AXIS_AT_TOP, positive_fields[i]) &&

@@ -10,7 +10,7 @@
 #include <string.h>
 
 const char *const gp_spec_scheduler_keys[] = {"max_attempts", "time_limit", "task_time_limit", "threads",
-                                              "output", NULL};
+                                              "output", "slurm", NULL};
 
 /* The spec parsed, its scheduler fields removed; NULL when it does not parse. */
 static cJSON *comparable(const char *spec)

@@ -1,7 +1,7 @@
 /* spec_diff.h: comparing two canonical campaign texts (gp_campaign.spec),
  * for granpack submit's refusal of a changed campaign.  The scheduler's own
  * fields (gp_spec_scheduler_keys: max_attempts, time_limit, task_time_limit,
- * threads) go into no job, so they are left out of the comparison: a
+ * threads, output, slurm) go into no job, so they are left out of the comparison: a
  * campaign resubmitted with only them changed is the same campaign. */
 #ifndef GP_SPEC_DIFF_H
 #define GP_SPEC_DIFF_H

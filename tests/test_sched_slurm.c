@@ -966,6 +966,75 @@ static void test_sbatch_options_reach_the_script_and_the_array(void **state)
     free(dir), free(db), free(camp);
 }
 
+/* A campaign's slurm block: checked at submit (exit 2, naming the key, and
+ * the schema agrees), in no job's key, and its options are #SBATCH lines of
+ * its own arrays, after those of --sbatch-option; a submitted array honours
+ * them. */
+static void test_campaign_slurm_block_reaches_its_arrays(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *with = sched_campaign(dir, "blocked", 2, "1e-2",
+                                "\"slurm\": {\"constraint\": \"x|y\", \"mem\": \"1M\", \"qos\": \"normal\"}");
+    char *without = sched_campaign(dir, "plain", 1, "1e-2", NULL);
+    assert_int_equal(gp(db, NULL, NULL, "submit", with, NULL), 0);
+    assert_int_equal(gp(db, NULL, NULL, "submit", without, NULL), 0);
+    /* the block is in no job: the same jobs, the same keys */
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs a JOIN jobs b ON a.key = b.key AND a.campaign <> b.campaign"), 2);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE job LIKE '%slurm%' OR job LIKE '%qos%'"), 0);
+    assert_int_equal(gp(db, NULL, &out, "run", "--backend", "slurm", "--dry-run", "--sbatch-option", "--nice=3", NULL), 0);
+    assert_non_null(strstr(out, "#SBATCH --nice=3\n#SBATCH --qos=normal\n#SBATCH --mem=1M\n#SBATCH --constraint=x|y\n"));
+    assert_non_null(strstr(out, "# array 2: 1 task;"));
+    assert_non_null(strstr(out, "# 2 arrays of 3 tasks; nothing was submitted\n"));
+    char *second = strstr(out, "# array 2:");
+    assert_null(strstr(second, "--qos")); /* the plain campaign's array has no block's options */
+    free(out);
+    /* bad blocks: refused by granpack (exit 2, naming the key) and by the schema */
+    static const struct {
+        const char *block, *path;
+    } bad[] = {
+        {"\"slurm\": {\"mem\": \"lots\"}", "$.slurm.mem"},
+        {"\"slurm\": {\"partition\": \"gpu\"}", "$.slurm.partition"},
+        {"\"slurm\": {\"account\": 7}", "$.slurm.account"},
+        {"\"slurm\": {\"account\": \"a b\"}", "$.slurm.account"},
+        {"\"slurm\": [\"--qos=x\"]", "$.slurm"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char *name = sched_fmt("bad%zu", i);
+        char *path = sched_campaign(dir, name, 1, "1e-2", bad[i].block);
+        assert_int_equal(gp(db, NULL, &out, "submit", path, NULL), 2);
+        char *want = sched_fmt("%s: %s: ", path, bad[i].path);
+        if (!strstr(out, want))
+            fail_msg("%s: \"%s\" has no \"%s\"", bad[i].block, out, want);
+        free(out);
+        char *argv[] = {"/usr/bin/python3", "tests/validate-json.py", "schemas/campaign.schema.json", path, NULL};
+        const char *quiet[] = {"PYTHONWARNINGS=ignore", NULL};
+        if (sched_run(argv, quiet, &out) != 1)
+            fail_msg("the schema does not refuse %s: %s", bad[i].block, out);
+        free(out);
+        free(name), free(path), free(want);
+    }
+    char *argv[] = {"/usr/bin/python3", "tests/validate-json.py", "schemas/campaign.schema.json", with, NULL};
+    if (sched_run(argv, NULL, &out) != 0)
+        fail_msg("the schema refuses a good slurm block: %s", out);
+    free(out);
+    SKIP_WITHOUT_SLURM();
+    assert_int_equal(gp(db, NULL, NULL, "cancel", "--campaign", "plain", NULL), 0);
+    char *mem = sched_campaign(dir, "blocked", 2, "1e-2", "\"slurm\": {\"mem\": \"1M\"}");
+    assert_int_equal(gp(db, NULL, NULL, "submit", mem, NULL), 0); /* only the block changed: no --extend */
+    const char *env[] = {"FAKE_SOLVE_MS=200", POLL, NULL};
+    if (gp(db, env, &out, "run", "--backend", "slurm", "--campaign", "blocked", NULL) != 0)
+        fail_msg("sbatch run: %s", out);
+    free(out);
+    assert_int_equal(sql(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
+    char *shown = show_job(sql(db, "SELECT array_job_id FROM slurm_tasks LIMIT 1"));
+    if (!strstr(shown, "MinMemoryNode=1M"))
+        fail_msg("no MinMemoryNode=1M in: %s", shown);
+    free(shown);
+    sched_rm_rf(dir);
+    free(dir), free(db), free(with), free(without), free(mem);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -985,6 +1054,7 @@ int main(void)
         cmocka_unit_test_teardown(test_task_time_limit_is_cut_to_the_partitions_max_time, restore_max_time),
         cmocka_unit_test(test_slurm_times_are_read_in_every_format),
         cmocka_unit_test_teardown(test_sbatch_options_reach_the_script_and_the_array, cancel_leftovers),
+        cmocka_unit_test_teardown(test_campaign_slurm_block_reaches_its_arrays, cancel_leftovers),
     };
     return cmocka_run_group_tests_name("sched_slurm", tests, setup, teardown);
 }

@@ -27,6 +27,7 @@
 #include "run/runner.h"
 #include "run/slurm.h"
 #include "run/solver_info.h"
+#include "sbatch.h"
 #include "queue/store.h"
 #include "util.h"
 
@@ -493,8 +494,41 @@ static int got_dry_job(const gp_pending_row *r, void *arg)
     }
     if (!(d->keys[d->n] = strdup(r->key)))
         return -1;
-    d->t[d->n] = (gp_slurm_dry_task){r->id, r->campaign, d->keys[d->n], threads, r->task_limit};
+    d->t[d->n] = (gp_slurm_dry_task){r->id, r->campaign, d->keys[d->n], threads, r->task_limit, NULL};
     d->n++;
+    return 0;
+}
+
+static int read_sbatch(const gp_campaign_text *t, void *arg)
+{
+    gp_sbatch_from_spec(t->spec, arg, GP_SBATCH_TEXT_MAX);
+    return 0;
+}
+
+/* The campaigns' sbatch options of the tasks t[0..n) (sbatch.h), one string
+ * per campaign in opts[0..*n_opts) (free them).  Returns 0 or -1. */
+static int dry_campaign_options(gp_store *s, gp_slurm_dry_task *t, size_t n, char ***opts, size_t *n_opts)
+{
+    *opts = NULL;
+    *n_opts = 0;
+    long long last = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i > 0 && t[i].campaign == last) {
+            t[i].sbatch = t[i - 1].sbatch;
+            continue;
+        }
+        char **more = realloc(*opts, (*n_opts + 1) * sizeof *more);
+        char *text = more ? calloc(1, GP_SBATCH_TEXT_MAX) : NULL;
+        if (more)
+            *opts = more;
+        if (!text || gp_store_campaign_text(s, t[i].campaign, read_sbatch, text) < 0) {
+            free(text);
+            return -1;
+        }
+        (*opts)[(*n_opts)++] = text;
+        t[i].sbatch = text;
+        last = t[i].campaign;
+    }
     return 0;
 }
 
@@ -523,8 +557,11 @@ static int slurm_dry_run(const run_options *o)
     if (rc != 0)
         return rc;
     dry_jobs d = {NULL, 0, 0, NULL, o->threads};
-    if (gp_store_each_pending_job(s, campaign, got_dry_job, &d) != 0) {
-        gp_cli_error("run", "%s", d.cap ? gp_store_errmsg(s) : "out of memory");
+    char **opts = NULL;
+    size_t n_opts = 0;
+    if (gp_store_each_pending_job(s, campaign, got_dry_job, &d) != 0 ||
+        dry_campaign_options(s, d.t, d.n, &opts, &n_opts) != 0) {
+        gp_cli_error("run", "%s", gp_store_errmsg(s));
         rc = GP_EXIT_FAIL;
     }
     gp_store_close(s);
@@ -544,6 +581,9 @@ static int slurm_dry_run(const run_options *o)
     }
     for (size_t i = 0; i < d.n; i++)
         free(d.keys[i]);
+    for (size_t i = 0; i < n_opts; i++)
+        free(opts[i]);
+    free(opts);
     free(d.keys);
     free(d.t);
     return rc;

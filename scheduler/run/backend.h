@@ -25,6 +25,7 @@ typedef struct {
                           --deadline (it checkpoints and exits 75 shortly before) */
     int threads;       /* the solver's --threads, and the cores the task takes; 0: no
                           --threads (an adopted Slurm task, which has its CPUs already) */
+    const char *sbatch; /* Slurm: its campaign's sbatch options, one a line (sbatch.h); NULL: none */
 } gp_task;
 
 typedef struct {
@@ -118,11 +119,12 @@ typedef struct {
     const char *key;
     int threads;
     double time_limit; /* of its task, seconds; 0 for none */
+    const char *sbatch; /* its campaign's sbatch options, one a line; NULL: none */
 } gp_slurm_dry_task;
 
 /* Writes to `out` the job arrays that submitting tasks t[0..n) would make
- * (grouped as the backend groups them: one thread count and time limit an
- * array, o->max_array tasks at most): per array a comment with the sbatch
+ * (grouped as the backend groups them: one thread count, time limit and
+ * campaign's sbatch options an array, o->max_array tasks at most): per array a comment with the sbatch
  * command line, then the batch script as it would be submitted, its #SBATCH
  * lines included.  Their files would be PREFIX = WORK/c<campaign>-<key>.
  * Returns 0, or -1 when out of memory. */

@@ -37,6 +37,7 @@
 typedef struct {
     long long job_id;
     char *prefix;
+    char *sbatch;           /* its campaign's sbatch options, one a line; NULL: none */
     double time_limit;
     int threads;            /* --cpus-per-task and the solver's --threads; 0: neither */
     int submitted;          /* 0 while gathered, not yet sent */
@@ -110,7 +111,8 @@ static int add_task(slurm *s, const gp_task *t, char *err, size_t errlen)
     }
     stask *k = &s->tasks[s->n];
     memset(k, 0, sizeof *k);
-    if (!(k->prefix = strdup(prefix))) {
+    if (!(k->prefix = strdup(prefix)) || (t->sbatch && t->sbatch[0] && !(k->sbatch = strdup(t->sbatch)))) {
+        free(k->prefix);
         snprintf(err, errlen, "Slurm backend: out of memory");
         return -1;
     }
@@ -166,6 +168,7 @@ static void report(slurm *s, size_t i, const gp_task_end *e)
     }
     s->ended[s->n_ended++] = *e;
     free(s->tasks[i].prefix);
+    free(s->tasks[i].sbatch);
     s->tasks[i] = s->tasks[--s->n];
 }
 
@@ -185,12 +188,14 @@ static void report_unsubmitted(slurm *s, size_t i, const char *why)
 }
 
 /* The batch script of an array of tasks with files prefix[0..n) (of one
- * thread count and time limit): the options of o->sbatch as #SBATCH lines
+ * thread count, time limit and campaign's options `extra`, one a line, or
+ * NULL): the options of o->sbatch, then those of `extra`, as #SBATCH lines
  * (sbatch reads them before the first line that is no comment), then data
  * for granpack slurm-task, which reads only its KEY<TAB>VALUE lines. */
-static char *script_text(const gp_slurm_options *o, const char *const *prefix, int n, int threads, double limit)
+static char *script_text(const gp_slurm_options *o, const char *extra, const char *const *prefix, int n,
+                         int threads, double limit)
 {
-    size_t len = strlen(o->granpack) + strlen(o->solver) + 200;
+    size_t len = strlen(o->granpack) + strlen(o->solver) + 200 + (extra ? 2 * strlen(extra) + 8 : 0);
     for (int i = 0; i < o->n_sbatch; i++)
         len += strlen(o->sbatch[i]) + 10;
     for (int i = 0; i < n; i++)
@@ -201,6 +206,11 @@ static char *script_text(const gp_slurm_options *o, const char *const *prefix, i
     size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n", o->granpack);
     for (int i = 0; i < o->n_sbatch; i++)
         at += (size_t)snprintf(text + at, len - at, "#SBATCH %s\n", o->sbatch[i]);
+    for (const char *p = extra; p && *p;) {
+        size_t k = strcspn(p, "\n");
+        at += (size_t)snprintf(text + at, len - at, "#SBATCH %.*s\n", (int)k, p);
+        p += k + (p[k] == '\n');
+    }
     at += (size_t)snprintf(text + at, len - at, "# granpack job array: task i runs the solver on task line i\n"
                                                 "solver\t%s\n", o->solver);
     if (threads > 0)
@@ -220,7 +230,8 @@ static char *array_script(const slurm *s, const size_t *idx, int n)
         return NULL;
     for (int i = 0; i < n; i++)
         prefix[i] = s->tasks[idx[i]].prefix;
-    char *text = script_text(&s->o, prefix, n, s->tasks[idx[0]].threads, s->tasks[idx[0]].time_limit);
+    char *text = script_text(&s->o, s->tasks[idx[0]].sbatch, prefix, n, s->tasks[idx[0]].threads,
+                             s->tasks[idx[0]].time_limit);
     free(prefix);
     return text;
 }
@@ -287,8 +298,14 @@ static void submit_array(slurm *s, size_t *idx, int n)
         report_unsubmitted(s, idx[i], err);
 }
 
-/* Submits every gathered task: arrays of one time limit and thread count,
- * max_array at most. */
+/* Whether two tasks' campaign sbatch options are the same (NULL: none). */
+static int same_options(const char *a, const char *b)
+{
+    return strcmp(a ? a : "", b ? b : "") == 0;
+}
+
+/* Submits every gathered task: arrays of one time limit, thread count and
+ * campaign's sbatch options, max_array at most. */
 static void flush(slurm *s)
 {
     for (size_t i = s->n; i-- > 0;) /* cancelled before they were sent */
@@ -300,12 +317,15 @@ static void flush(slurm *s)
     for (;;) {
         int n = 0, threads = 0;
         double limit = 0;
+        const char *opts = NULL;
         for (size_t i = 0; i < s->n && n < s->o.max_array; i++) {
             stask *k = &s->tasks[i];
-            if (k->submitted || (n > 0 && (k->time_limit != limit || k->threads != threads)))
+            if (k->submitted || (n > 0 && (k->time_limit != limit || k->threads != threads ||
+                                           !same_options(k->sbatch, opts))))
                 continue;
             limit = k->time_limit;
             threads = k->threads;
+            opts = k->sbatch;
             idx[n++] = i;
         }
         if (n == 0)
@@ -527,7 +547,7 @@ static void slurm_destroy(gp_backend *b)
 {
     slurm *s = (slurm *)b;
     for (size_t i = 0; i < s->n; i++)
-        free(s->tasks[i].prefix);
+        free(s->tasks[i].prefix), free(s->tasks[i].sbatch);
     free(s->tasks);
     free(s->ended);
     gp_slurm_free(s->cluster);
@@ -606,11 +626,12 @@ int gp_backend_slurm_dry_run(const gp_slurm_options *o, const gp_slurm_dry_task 
             break;
         int k = 0;
         for (size_t i = first; i < n && k < max; i++)
-            if (!done[i] && t[i].threads == t[first].threads && t[i].time_limit == t[first].time_limit) {
+            if (!done[i] && t[i].threads == t[first].threads && t[i].time_limit == t[first].time_limit &&
+                same_options(t[i].sbatch, t[first].sbatch)) {
                 done[i] = 1;
                 prefix[k++] = paths + i * PATH_MAX;
             }
-        char *script = script_text(o, prefix, k, t[first].threads, t[first].time_limit);
+        char *script = script_text(o, t[first].sbatch, prefix, k, t[first].threads, t[first].time_limit);
         if (!script) {
             rc = -1;
             break;

@@ -12,6 +12,7 @@
  * submitted array is journalled in the database first (gp_runner_journal),
  * so that a runner started later adopts them (gp_runner_adopt). */
 #include "run/runner.h"
+#include "sbatch.h"
 #include "gp_limits.h"
 #include "outputs.h"
 #include "result.h"
@@ -69,6 +70,7 @@ typedef struct gp_runner_slot {
     int threads;    /* the solver's --threads (0: an adopted Slurm task's own) */
     int lost;       /* the lease was lost (cancelled or reclaimed): discard the outcome */
     char *prefix;   /* WORK/c<campaign>-<key>: the job's files are PREFIX.job.json, ... */
+    char *sbatch;   /* its campaign's sbatch options at its start (sbatch.h), or NULL */
 } slot;
 
 /* Every message goes through the progress display, which clears its line first. */
@@ -90,6 +92,7 @@ static slot *find_slot(gp_runner *r, long long job)
 static void remove_slot(gp_runner *r, slot *s)
 {
     free(s->prefix);
+    free(s->sbatch);
     *s = r->slots[--r->n_slots];
 }
 
@@ -325,23 +328,37 @@ static int load_chain(gp_runner *r, slot *s)
     return 0;
 }
 
+/* What the runner reads from a campaign's stored text when it starts a job. */
+typedef struct {
+    gp_outputs o;
+    char sbatch[GP_SBATCH_TEXT_MAX];
+} campaign_settings;
+
 static int read_outputs(const gp_campaign_text *t, void *arg)
 {
-    gp_outputs_from_spec(t->spec, arg);
+    campaign_settings *cs = arg;
+    gp_outputs_from_spec(t->spec, &cs->o);
+    gp_sbatch_from_spec(t->spec, cs->sbatch, sizeof cs->sbatch);
     return 0;
 }
 
 /* The job file's text: the stored job JSON, plus the paths of the files its
  * campaign's `output` asks for now (outputs.h), which depend only on the
- * job.  NULL with the reason in err. */
-static char *job_file_text(gp_runner *r, const gp_claim *c, char *err, size_t errlen)
+ * job; the campaign's sbatch options into s->sbatch.  NULL with the reason
+ * in err. */
+static char *job_file_text(gp_runner *r, const gp_claim *c, slot *s, char *err, size_t errlen)
 {
-    gp_outputs o;
-    memset(&o, 0, sizeof o);
-    if (gp_store_campaign_text(r->store, c->campaign, read_outputs, &o) < 0) {
+    campaign_settings cs;
+    memset(&cs, 0, sizeof cs);
+    if (gp_store_campaign_text(r->store, c->campaign, read_outputs, &cs) < 0) {
         snprintf(err, errlen, "%s", gp_store_errmsg(r->store));
         return NULL;
     }
+    if (cs.sbatch[0] && !(s->sbatch = strdup(cs.sbatch))) {
+        snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    const gp_outputs o = cs.o;
     if (!gp_outputs_any(&o) || !r->outputs[0]) {
         char *text = strdup(c->job_json);
         if (!text)
@@ -368,7 +385,8 @@ static int start_one(gp_runner *r, gp_claim *c)
                                                                     : GP_OUTCOME_FAILED;
     gp_task t = slot_task(s, paths);
     unlink(t.result_path); /* never mistake an old attempt's result for this one's */
-    char *job_text = err[0] ? NULL : job_file_text(r, c, err, sizeof err);
+    char *job_text = err[0] ? NULL : job_file_text(r, c, s, err, sizeof err);
+    t.sbatch = s->sbatch;
     /* A checkpoint cannot resume into a time series or trajectory that is
      * gone (clean --outputs, or output asked for since): start afresh, which
      * gives the same result. */

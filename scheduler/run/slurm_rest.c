@@ -154,6 +154,12 @@ static int rest_submit(gp_slurm *g, const gp_slurm_array *a, long long *id, char
 {
     rest *c = (rest *)g;
     char array[64];
+    /* slurmrestd reads no #SBATCH lines: options it would drop unnoticed are refused */
+    if (strstr(a->script, "\n#SBATCH ")) {
+        snprintf(err, errlen, "slurmrestd takes no sbatch options (a campaign's \"slurm\" block): submit "
+                 "these jobs with sbatch (granpack run --backend slurm without --slurm-rest)");
+        return -1;
+    }
     if (a->throttle > 0)
         snprintf(array, sizeof array, "0-%d%%%d", a->n_tasks - 1, a->throttle);
     else
