@@ -3,7 +3,7 @@
  * before the campaign is known to be valid, so a bad campaign leaves it (or
  * its absence) exactly as it was; nor does a campaign whose name is known
  * with other content, unless --extend.  --dry-run plans: the jobs, what the
- * database knows of each, and an estimate of their cost. */
+ * database knows of each, and an estimate of their cost (cost.h). */
 #include "campaign.h"
 #include "cli/cli.h"
 #include "cost.h"
@@ -44,8 +44,10 @@ static const char help[] =
     "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n"
     "  --extend    add the new jobs of a campaign whose content changed (only adds)\n"
     "  --dry-run   write nothing: list the expanded jobs (axis values, seed, and new,\n"
-    "              queued, running, done, failed or cancelled in the database) and\n"
-    "              estimate the core-hours and wall time of those to run (docs/guide.md)\n"
+    "              queued, running, done, failed or cancelled in the database, and each\n"
+    "              one's estimated wall time) and estimate the core-hours and wall time\n"
+    "              of those to run, saying where the model's steps and speed came from:\n"
+    "              built in, or fitted to the database's done jobs (docs/guide.md)\n"
     "  --json      with --dry-run: the jobs as a JSON array of objects\n"
     "  -j N        with --dry-run: workers of the wall-time estimate (default: all cores)\n\n"
     "A bad campaign prints one line, FILE: JSON.PATH: problem, and exits 2.\n";
