@@ -248,18 +248,19 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     assert_string_equal(cJSON_GetStringValue(cJSON_GetObjectItem(cJSON_GetArrayItem(arr, 0), "key")), k1);
     cJSON_Delete(arr);
     free(out);
-    /* done jobs of this build on this host give the speed too */
+    /* done jobs of this build (the solver run would run: the fake one, whose
+     * --version says "fake-solve") on this host give the speed too */
     char host[256], *sql;
     gp_provenance_host(host, sizeof host);
     sql = sched_fmt("UPDATE jobs SET result = json_set(result, '$.provenance.host', '%s',"
-                    " '$.provenance.revision', '%s') WHERE state = 'done'", host, gp_provenance_revision());
+                    " '$.provenance.revision', 'fake-solve') WHERE state = 'done'", host);
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
     free(sql);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", c, NULL), 0);
     assert_non_null(strstr(out, " fitted to 4 done jobs\n  speed: built-in x "));
-    assert_non_null(strstr(out, " fitted to 4 done jobs of this build ("));
+    assert_non_null(strstr(out, " fitted to 4 done jobs of this build (fake-solve) on this host\n"));
     free(out);
     free(before);
     before = sched_read(db, &len);

@@ -9,11 +9,13 @@
 #include "cost.h"
 #include "provenance.h"
 #include "queue/store.h"
+#include "run/solver_info.h"
 #include "spec_diff.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>
 
+#include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -136,7 +138,12 @@ static int got_text(const gp_campaign_text *t, void *arg)
 static int read_plan_db(const char *path, const gp_campaign *camp, plan_db *p)
 {
     memset(p, 0, sizeof *p);
-    snprintf(p->cost.revision, sizeof p->cost.revision, "%s", gp_provenance_revision());
+    /* This build: the solver granpack run would run now (its revision is
+     * what the done jobs' results record), else granpack's own. */
+    char solver[PATH_MAX], why[512];
+    gp_solver_path(NULL, solver, sizeof solver);
+    if (gp_solver_revision(solver, p->cost.revision, sizeof p->cost.revision, why, sizeof why) != 0)
+        snprintf(p->cost.revision, sizeof p->cost.revision, "%s", gp_provenance_revision());
     gp_provenance_host(p->cost.host, sizeof p->cost.host);
     struct stat sb;
     if (stat(path, &sb) != 0)
