@@ -22,6 +22,7 @@
  * (max_attempts, time_limit, task_time_limit, threads, output) go into no
  * job, so changing them changes no key. */
 #include "campaign.h"
+#include "sbatch.h"
 #include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
@@ -545,7 +546,7 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
  * the copied rows of the solver's table (copied_field) and the axes. */
 static const char *const campaign_keys[] = {"name", "description", "n_particles", "seeds", "barostat",
                                             "protocols", "max_attempts", "time_limit", "task_time_limit",
-                                            "threads", "output", NULL};
+                                            "threads", "output", "slurm", NULL};
 
 /* Whether obj[key] is a list that an axis of the object `at` reads (a job
  * field that may be swept): not checked as one value. */
@@ -717,6 +718,13 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         if (okey[0])
             key_path(p, "$.output", okey);
         return fail(v, okey[0] ? p : "$.output", "%s", owhy);
+    }
+    /* The sbatch options of its Slurm tasks (sbatch.h): a scheduler field too. */
+    char sb[GP_SBATCH_TEXT_MAX];
+    if (gp_sbatch_read(get(root, "slurm"), sb, sizeof sb, okey, sizeof okey, owhy, sizeof owhy) != 0) {
+        if (okey[0])
+            key_path(p, "$.slurm", okey);
+        return fail(v, okey[0] ? p : "$.slurm", "%s", owhy);
     }
     /* The job's own top-level numbers, each against its solver row (the
      * objects among the copied fields are checked below). */

@@ -28,9 +28,11 @@
 #include "run/runner.h"
 #include "run/slurm.h"
 #include "run/solver_info.h"
+#include "sbatch.h"
 #include "queue/store.h"
 #include "util.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <limits.h>
 #include <stdio.h>
@@ -42,13 +44,15 @@
 #define GP_RUN_LEASE_SECONDS 60.0   /* a dead runner's jobs return to the queue after this */
 #define GP_RUN_KILL_GRACE 10.0      /* seconds a solver gets to checkpoint before SIGKILL */
 #define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
+#define GP_RUN_PROGRESS_SECONDS 60.0 /* between two progress lines when stderr is no terminal */
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
 
 static const char help[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
-    "                    [--solver PATH] [--notify URL]\n"
+    "                    [--solver PATH] [--notify URL] [--outputs DIR] [--progress S]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
-    "                    [--workdir DIR] [--slurm-rest URL] [--db FILE] [--campaign ID] ...\n\n"
+    "                    [--workdir DIR] [--slurm-rest URL] [--sbatch-option OPT]...\n"
+    "                    [--dry-run] [--db FILE] [--campaign ID] ...\n\n"
     "Runs queued jobs, each a separate granpack-solve process with --threads T (T: its\n"
     "campaign's threads, default 1; \"auto\": by the job's size, at most the cores free\n"
     "when it starts), as many at a time as the cores allow, until none\n"
@@ -77,7 +81,13 @@ static const char help[] =
     "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
     "                   next to the granpack executable)\n"
     "  --notify URL     post {\"text\": ...} to this webhook (Slack, Mattermost) when a\n"
-    "                   campaign finishes and when a job fails for good\n\n"
+    "                   campaign finishes and when a job fails for good\n"
+    "  --outputs DIR    the files a campaign's output asks for go under DIR/CAMPAIGN/\n"
+    "                   (default $GRANPACK_OUTPUTS, else DB.outputs; on a cluster, a\n"
+    "                   filesystem the nodes share)\n"
+    "  --progress S     when stderr is no terminal (a log, nohup, a Slurm job), a line\n"
+    "                   \"progress: [done/total] ..., ETA\" every S seconds (default 60;\n"
+    "                   0: none); on a terminal the status line shows the same\n"
     "Slurm (the solvers run as Slurm job arrays, a task with --cpus-per-task T and its\n"
     "solver with --threads T; only this process opens the database):\n"
     "  --backend B      local (default) or slurm\n"
@@ -88,12 +98,20 @@ static const char help[] =
     "                   nodes share (default DB.d); Slurm's output goes to DIR/slurm/\n"
     "  --slurm-rest URL talk to slurmrestd at URL (REST API v0.0.38, token from\n"
     "                   $SLURM_JWT) instead of running sbatch, squeue and scancel\n"
+    "  --sbatch-option OPT  one more sbatch option for every array, as an #SBATCH line\n"
+    "                   of its script: --sbatch-option=--account=proj --sbatch-option\n"
+    "                   --qos=normal --sbatch-option --mem=4G --sbatch-option\n"
+    "                   --constraint=skylake (repeatable; sbatch only, not with --slurm-rest)\n"
+    "  --dry-run        print the arrays the queued jobs would make (sbatch's command\n"
+    "                   line and each batch script) and exit: nothing is claimed or\n"
+    "                   submitted\n"
     "A failed task is submitted again (up to max_attempts); a requeued or preempted one\n"
     "goes on from its checkpoint, and one continued at its time limit goes on in a new\n"
     "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM\n"
     "leave the submitted tasks running; granpack run --backend slurm again re-attaches\n"
     "to them (nothing is submitted twice) and takes in the results that came meanwhile.\n\n"
-    "Exit status: 0 all selected jobs done, 1 some failed (or an error),\n"
+    "Exit status: 0 when no job failed for good in this run (failed jobs of earlier\n"
+    "runs are reported, not counted), 1 when some did (or on an error),\n"
     "128+signal when stopped by a signal.\n";
 
 static double env_double(const char *name, double dflt)
@@ -115,6 +133,9 @@ static int online_cpus(void)
 
 typedef struct {
     const char *db, *campaign, *solver, *notify;
+    const char *outputs;       /* --outputs DIR, or NULL */
+    double progress;           /* --progress SECONDS: progress lines without a terminal */
+    int dry_run;               /* --dry-run (Slurm): print the arrays, submit nothing */
     int jobs, jobs_given;
     int cores, cores_given;    /* --cores, default the online CPUs */
     int slurm;                 /* --backend slurm */
@@ -148,6 +169,36 @@ static int url_option(const char *cmd, const char *name, const char *arg)
     return 0;
 }
 
+/* --sbatch-option OPT, repeatable: each is kept here in the order given. */
+#define GP_RUN_MAX_SBATCH_OPTIONS 64
+static const char *sbatch_opts[GP_RUN_MAX_SBATCH_OPTIONS];
+static int n_sbatch;
+
+/* One sbatch option: "--name=value" or "--name", one #SBATCH line of the
+ * batch script; not one granpack sets itself. */
+static int sbatch_option(const char *cmd, const char *name, const char *arg)
+{
+    static const char *const own[][2] = {
+        {"--array", "--max-array, --throttle"}, {"--job-name", "granpack"}, {"--chdir", "--workdir"},
+        {"--output", "--workdir"}, {"--error", "--workdir"}, {"--time", "the campaign's task_time_limit"},
+        {"--partition", "--partition"}, {"--cpus-per-task", "the campaign's threads"},
+        {"--parsable", "granpack"}, {"--requeue", "granpack"}, {"--wrap", "granpack"},
+    };
+    if (strncmp(arg, "--", 2) != 0 || !arg[2] || arg[2] == '=' || strpbrk(arg, " \t\n\r"))
+        return gp_cli_usage(cmd, "%s wants one sbatch option as --name=value (no blanks), not \"%s\"", name,
+                            arg);
+    if (strlen(arg) > GP_LIMIT_STRING_CHARS)
+        return gp_cli_usage(cmd, "%s: an option of more than %d characters", name, GP_LIMIT_STRING_CHARS);
+    size_t k = strcspn(arg, "=");
+    for (size_t i = 0; i < sizeof own / sizeof own[0]; i++)
+        if (strlen(own[i][0]) == k && strncmp(arg, own[i][0], k) == 0)
+            return gp_cli_usage(cmd, "%s %.*s: granpack sets it (%s)", name, (int)k, arg, own[i][1]);
+    if (n_sbatch == GP_RUN_MAX_SBATCH_OPTIONS)
+        return gp_cli_usage(cmd, "%s: at most %d", name, GP_RUN_MAX_SBATCH_OPTIONS);
+    sbatch_opts[n_sbatch++] = arg;
+    return 0;
+}
+
 /* Checks what the options say together; returns 0 or a usage error. */
 static int check_options(run_options *o, const char *backend)
 {
@@ -165,7 +216,9 @@ static int check_options(run_options *o, const char *backend)
         return gp_cli_usage("run", "--partition wants a partition name, not \"%s\"", o->partition);
     if (o->workdir && (!*o->workdir || strpbrk(o->workdir, "\t\n")))
         return gp_cli_usage("run", "--workdir wants a directory path without tabs or newlines");
-    if (o->rest && (!getenv("SLURM_JWT") || !*getenv("SLURM_JWT")))
+    if (o->rest && n_sbatch > 0)
+        return gp_cli_usage("run", "--sbatch-option is for sbatch: slurmrestd takes no sbatch options");
+    if (o->rest && !o->dry_run && (!getenv("SLURM_JWT") || !*getenv("SLURM_JWT")))
         return gp_cli_usage("run", "--slurm-rest needs a token in SLURM_JWT (from scontrol token)");
     return 0;
 }
@@ -175,8 +228,10 @@ static int parse_options(int argc, char **argv, run_options *o)
 {
     memset(o, 0, sizeof *o);
     o->cores = online_cpus();
-    const char *backend = NULL;
-    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, N_SLURM_ONLY };
+    o->progress = GP_RUN_PROGRESS_SECONDS;
+    const char *backend = NULL, *sbatch_last = NULL;
+    n_sbatch = 0;
+    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, SBATCH, DRY_RUN, N_SLURM_ONLY };
     enum { SLURM_AT = 8 }; /* where the Slurm-only options start in opts */
     int at[N_SLURM_ONLY] = {0}; /* where each Slurm option came first (0: not given) */
     const gp_cli_option opts[] = {
@@ -193,6 +248,10 @@ static int parse_options(int argc, char **argv, run_options *o)
         [SLURM_AT + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
         [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
         [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
+        [SLURM_AT + SBATCH] = {"sbatch-option", 0, GP_CLI_STRING, &sbatch_last, 0, 0, &at[SBATCH], sbatch_option},
+        [SLURM_AT + DRY_RUN] = {"dry-run", 0, GP_CLI_FLAG, &o->dry_run, 0, 0, &at[DRY_RUN], NULL},
+        {"outputs", 0, GP_CLI_STRING, &o->outputs, 0, 0, NULL, NULL},
+        {"progress", 0, GP_CLI_DOUBLE, &o->progress, 0, 1e6, NULL, NULL},
         GP_CLI_OPT_END,
     };
     int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
@@ -272,6 +331,8 @@ static int slurm_backend(gp_runner *r, const run_options *o, const char *solver)
         .wake_fd = gp_runner_wake_fd(),
         .poll_seconds = env_double("GRANPACK_SLURM_POLL_SECONDS", GP_RUN_SLURM_POLL),
         .lost_seconds = env_double("GRANPACK_SLURM_LOST_SECONDS", GP_RUN_SLURM_LOST),
+        .sbatch = sbatch_opts,
+        .n_sbatch = n_sbatch,
         .journal = gp_runner_journal(r),
     };
     if (!(r->be = gp_backend_slurm_new(cluster, &so, err, sizeof err))) {
@@ -310,13 +371,14 @@ static int check_cores(gp_runner *r, const run_options *o)
     return 0;
 }
 
-/* The outputs directory of the database (outputs.h), absolute, so that a
+/* The outputs directory (outputs.h: --outputs, $GRANPACK_OUTPUTS or
+ * DB.outputs), absolute, so that a
  * solver started anywhere (a Slurm node) writes there; made when a job
  * first needs it.  Returns 0, or -1 (errno set). */
-static int outputs_dir(const char *db, char *out, size_t len)
+static int outputs_dir(const char *db, const char *opt, char *out, size_t len)
 {
     char rel[PATH_MAX], cwd[PATH_MAX] = "";
-    if (gp_outputs_dir(db, rel, sizeof rel) != 0)
+    if (gp_outputs_dir(db, opt, rel, sizeof rel) != 0)
         return -1;
     if (rel[0] != '/' && !getcwd(cwd, sizeof cwd))
         return -1;
@@ -357,8 +419,8 @@ static int setup(gp_runner *r, const run_options *o)
             rc = GP_EXIT_FAIL;
         }
     }
-    if (rc == 0 && outputs_dir(db, r->outputs, sizeof r->outputs) != 0) {
-        gp_cli_error("run", "outputs directory %s.outputs: %s", db, strerror(errno));
+    if (rc == 0 && outputs_dir(db, o->outputs, r->outputs, sizeof r->outputs) != 0) {
+        gp_cli_error("run", "outputs directory: %s", strerror(errno));
         rc = GP_EXIT_FAIL;
     }
     char env[1024];
@@ -394,12 +456,153 @@ static int setup(gp_runner *r, const run_options *o)
     return rc;
 }
 
+/* An absolute form of `path` (relative to the working directory), made
+ * without creating anything.  Returns 0, or -1 when it does not fit. */
+static int absolute(const char *path, char *out, size_t len)
+{
+    char cwd[PATH_MAX] = "";
+    if (path[0] != '/' && !getcwd(cwd, sizeof cwd))
+        return -1;
+    int n = snprintf(out, len, "%s%s%s", cwd, cwd[0] ? "/" : "", path);
+    return n < 0 || (size_t)n >= len ? -1 : 0;
+}
+
+typedef struct {
+    gp_slurm_dry_task *t;
+    size_t n, cap;
+    char **keys;
+    int threads; /* run --threads: every job's; -1: the campaigns' */
+} dry_jobs;
+
+static int got_dry_job(const gp_pending_row *r, void *arg)
+{
+    dry_jobs *d = arg;
+    if (r->running) /* submitted already */
+        return 0;
+    if (d->n == d->cap) {
+        size_t cap = d->cap ? 2 * d->cap : 256;
+        gp_slurm_dry_task *t = realloc(d->t, cap * sizeof *t);
+        if (t)
+            d->t = t;
+        char **k = realloc(d->keys, cap * sizeof *k);
+        if (k)
+            d->keys = k;
+        if (!t || !k)
+            return -1;
+        d->cap = cap;
+    }
+    int threads = d->threads >= 0 ? d->threads : r->threads;
+    if (threads == GP_CAMPAIGN_THREADS_AUTO) { /* as the runner gives Slurm tasks: by the job's size */
+        cJSON *job = cJSON_Parse(r->job_json);
+        long n = (long)cJSON_GetNumberValue(cJSON_GetObjectItemCaseSensitive(job, "n_particles"));
+        cJSON_Delete(job);
+        threads = gp_threads_auto(n > 0 ? n : 1, GP_AUTO_MAX_THREADS);
+    }
+    if (!(d->keys[d->n] = strdup(r->key)))
+        return -1;
+    d->t[d->n] = (gp_slurm_dry_task){r->id, r->campaign, d->keys[d->n], threads, r->task_limit, NULL};
+    d->n++;
+    return 0;
+}
+
+static int read_sbatch(const gp_campaign_text *t, void *arg)
+{
+    gp_sbatch_from_spec(t->spec, arg, GP_SBATCH_TEXT_MAX);
+    return 0;
+}
+
+/* The campaigns' sbatch options of the tasks t[0..n) (sbatch.h), one string
+ * per campaign in opts[0..*n_opts) (free them).  Returns 0 or -1. */
+static int dry_campaign_options(gp_store *s, gp_slurm_dry_task *t, size_t n, char ***opts, size_t *n_opts)
+{
+    *opts = NULL;
+    *n_opts = 0;
+    long long last = 0;
+    for (size_t i = 0; i < n; i++) {
+        if (i > 0 && t[i].campaign == last) {
+            t[i].sbatch = t[i - 1].sbatch;
+            continue;
+        }
+        char **more = realloc(*opts, (*n_opts + 1) * sizeof *more);
+        char *text = more ? calloc(1, GP_SBATCH_TEXT_MAX) : NULL;
+        if (more)
+            *opts = more;
+        if (!text || gp_store_campaign_text(s, t[i].campaign, read_sbatch, text) < 0) {
+            free(text);
+            return -1;
+        }
+        (*opts)[(*n_opts)++] = text;
+        t[i].sbatch = text;
+        last = t[i].campaign;
+    }
+    return 0;
+}
+
+/* run --backend slurm --dry-run: the arrays the queued jobs of the
+ * selection would make, printed; nothing is claimed, submitted or created.
+ * The time limits are the campaigns' task_time_limit (a job's earlier
+ * attempts and the partition's MaxTime may cut them). */
+static int slurm_dry_run(const run_options *o)
+{
+    const char *db = gp_cli_db_path(o->db);
+    char work[PATH_MAX], given[PATH_MAX], self[PATH_MAX], solver[PATH_MAX], solver_abs[PATH_MAX];
+    ssize_t len = readlink("/proc/self/exe", self, sizeof self - 1);
+    self[len > 0 ? len : 0] = '\0';
+    gp_solver_path(o->solver, solver, sizeof solver);
+    if (!realpath(solver, solver_abs))
+        snprintf(solver_abs, sizeof solver_abs, "%s", solver);
+    if (o->workdir)
+        snprintf(given, sizeof given, "%s", o->workdir);
+    if ((!o->workdir && gp_cli_work_dir(db, given, sizeof given, 0) != 0) || absolute(given, work, sizeof work) != 0) {
+        gp_cli_error("run", "work directory: %s", strerror(ENAMETOOLONG));
+        return GP_EXIT_USAGE;
+    }
+    gp_store *s;
+    long long campaign;
+    int rc = gp_cli_open_campaign("run", db, GP_STORE_READONLY, o->campaign, &s, &campaign);
+    if (rc != 0)
+        return rc;
+    dry_jobs d = {NULL, 0, 0, NULL, o->threads};
+    char **opts = NULL;
+    size_t n_opts = 0;
+    if (gp_store_each_pending_job(s, campaign, got_dry_job, &d) != 0 ||
+        dry_campaign_options(s, d.t, d.n, &opts, &n_opts) != 0) {
+        gp_cli_error("run", "%s", gp_store_errmsg(s));
+        rc = GP_EXIT_FAIL;
+    }
+    gp_store_close(s);
+    gp_slurm_options so = {
+        .granpack = self,
+        .solver = solver_abs,
+        .work_dir = work,
+        .partition = o->partition,
+        .max_array = o->max_array ? o->max_array : o->rest ? GP_SLURM_DEFAULT_MAX_ARRAY : gp_slurm_max_array_size(),
+        .throttle = o->throttle,
+        .sbatch = sbatch_opts,
+        .n_sbatch = n_sbatch,
+    };
+    if (rc == 0 && gp_backend_slurm_dry_run(&so, d.t, d.n, stdout) != 0) {
+        gp_cli_error("run", "out of memory");
+        rc = GP_EXIT_FAIL;
+    }
+    for (size_t i = 0; i < d.n; i++)
+        free(d.keys[i]);
+    for (size_t i = 0; i < n_opts; i++)
+        free(opts[i]);
+    free(opts);
+    free(d.keys);
+    free(d.t);
+    return rc;
+}
+
 int gp_cmd_run(int argc, char **argv)
 {
     run_options o;
     int rc = parse_options(argc, argv, &o);
     if (rc >= 0)
         return rc;
+    if (o.dry_run)
+        return slurm_dry_run(&o);
     gp_runner r;
     memset(&r, 0, sizeof r);
     if ((rc = setup(&r, &o)) != 0)
@@ -408,6 +611,8 @@ int gp_cmd_run(int argc, char **argv)
     r.progress.campaign = r.campaign;
     r.progress.slots = r.be->slots;
     r.progress.tty = isatty(2);
+    r.progress.revision = r.solver_revision[0] ? r.solver_revision : NULL;
+    r.progress.every = r.progress.tty ? 0 : o.progress;
     r.start_mono = gp_util_monotonic();
     r.heartbeat_due = gp_util_monotonic() + r.lease / 4;
 
@@ -446,5 +651,14 @@ int gp_cmd_run(int argc, char **argv)
                 strsignal(gp_runner_signal()));
         return 128 + gp_runner_signal();
     }
-    return t.n[GP_JOB_FAILED] > 0 || most > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
+    /* Only this run's failures make its exit status: failed jobs of earlier
+     * runs (or of dropped points) would fail `granpack run && granpack
+     * report` for good. */
+    if (r.failed_for_good > 0)
+        fprintf(stderr, "granpack run: exit 1: %lld job%s failed for good in this run (granpack status)\n",
+                r.failed_for_good, r.failed_for_good == 1 ? "" : "s");
+    else if (t.n[GP_JOB_FAILED] > 0)
+        fprintf(stderr, "granpack run: %lld job%s failed in earlier runs (granpack status); no job failed in"
+                " this run, exit 0\n", t.n[GP_JOB_FAILED], t.n[GP_JOB_FAILED] == 1 ? " has" : "s have");
+    return r.failed_for_good > 0 || most > 0 ? GP_EXIT_FAIL : GP_EXIT_OK;
 }

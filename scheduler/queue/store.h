@@ -116,18 +116,32 @@ int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign
 int gp_store_each_job_key(gp_store *s, long long id,
                           int (*fn)(const char *key, const char *state, void *), void *arg);
 
-/* What the dry run's cost estimate reads from the done jobs of the whole
- * database (all campaigns): those with a result whose steps and
- * wall_seconds are positive.  The sums give the measured rate
- * (particle_steps / wall_seconds, particle-steps per second of one job);
- * per method, the mean steps of its done jobs. */
+/* What the dry run's cost estimate (cost.h) reads from the done jobs of the
+ * whole database (all campaigns): each done job whose result reports
+ * positive steps and wall_seconds, with its job JSON, threads (1 when the
+ * result names none) and the revision and host of its provenance ("" when
+ * absent), in job id order.  Strings live until the callback returns.
+ * Returns 0, the callback's non-zero value, or -1. */
 typedef struct {
-    long long n_done;
-    double particle_steps, wall_seconds;
-} gp_cost_sample;
-int gp_store_cost_sample(gp_store *s, gp_cost_sample *out);
-int gp_store_each_method_steps(gp_store *s, int (*fn)(const char *method, long long n, double mean_steps,
-                                                       void *), void *arg);
+    const char *job_json, *revision, *host;
+    double steps, wall_seconds;
+    int threads;
+} gp_cost_row;
+int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), void *arg);
+
+/* The queued and running jobs of campaign `campaign` (0: all), in id order,
+ * for the ETA of granpack run and its Slurm dry run: the job JSON, the
+ * campaign's threads and task time limit (task_time_limit, else
+ * time_limit), and for a running job when it started (epoch seconds; 0 for
+ * a queued one). */
+typedef struct {
+    long long id, campaign;
+    const char *key, *job_json;
+    int threads, running;
+    double started, task_limit;
+} gp_pending_row;
+int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
+                              void *arg);
 
 /* The job's canonical JSON (what its solver was given) into *json (free()).
  * Returns 0, or -1 when there is no such job. */
@@ -253,6 +267,21 @@ typedef struct {
 /* Job counts per campaign (all when campaign is 0), in id order.  *out is a
  * new array (free with free()). */
 int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, size_t *n);
+
+/* Drops from campaign `campaign` the points of the listed jobs (all its
+ * points when n_ids is 0), or with `undo` takes them back, in one
+ * transaction: the change is a new campaign version (source `source`, the
+ * campaign's text unchanged, n_jobs the jobs of the points still in), the
+ * points enter (or leave) the table dropped_points, and the queued jobs of
+ * the points dropped are cancelled (retry requeues them).  A dropped
+ * point's jobs and attempts stay; table, export, report, the results view
+ * and run's counts leave it out.  *points gets the points changed (none:
+ * no version is added), *cancelled the jobs cancelled. */
+int gp_store_drop(gp_store *s, long long campaign, const long long *ids, size_t n_ids, int undo,
+                  const char *source, long long *points, long long *cancelled);
+
+/* SQL that is true for a point (alias p) still in its campaign's results. */
+#define GP_STORE_POINT_IN "p.id NOT IN (SELECT point FROM dropped_points)"
 
 /* Cancels queued and running jobs (their Slurm tasks in flight end: the
  * caller scancels them, see gp_store_slurm_active); retries (requeues, clearing the failure

@@ -37,6 +37,7 @@
 typedef struct {
     long long job_id;
     char *prefix;
+    char *sbatch;           /* its campaign's sbatch options, one a line; NULL: none */
     double time_limit;
     int threads;            /* --cpus-per-task and the solver's --threads; 0: neither */
     int submitted;          /* 0 while gathered, not yet sent */
@@ -110,7 +111,8 @@ static int add_task(slurm *s, const gp_task *t, char *err, size_t errlen)
     }
     stask *k = &s->tasks[s->n];
     memset(k, 0, sizeof *k);
-    if (!(k->prefix = strdup(prefix))) {
+    if (!(k->prefix = strdup(prefix)) || (t->sbatch && t->sbatch[0] && !(k->sbatch = strdup(t->sbatch)))) {
+        free(k->prefix);
         snprintf(err, errlen, "Slurm backend: out of memory");
         return -1;
     }
@@ -166,6 +168,7 @@ static void report(slurm *s, size_t i, const gp_task_end *e)
     }
     s->ended[s->n_ended++] = *e;
     free(s->tasks[i].prefix);
+    free(s->tasks[i].sbatch);
     s->tasks[i] = s->tasks[--s->n];
 }
 
@@ -184,26 +187,52 @@ static void report_unsubmitted(slurm *s, size_t i, const char *why)
     free(e);
 }
 
-/* The batch script of tasks idx[0..n) (of one thread count): data for
- * granpack slurm-task. */
-static char *array_script(const slurm *s, const size_t *idx, int n)
+/* The batch script of an array of tasks with files prefix[0..n) (of one
+ * thread count, time limit and campaign's options `extra`, one a line, or
+ * NULL): the options of o->sbatch, then those of `extra`, as #SBATCH lines
+ * (sbatch reads them before the first line that is no comment), then data
+ * for granpack slurm-task, which reads only its KEY<TAB>VALUE lines. */
+static char *script_text(const gp_slurm_options *o, const char *extra, const char *const *prefix, int n,
+                         int threads, double limit)
 {
-    size_t len = strlen(s->granpack) + strlen(s->solver) + 200;
+    size_t len = strlen(o->granpack) + strlen(o->solver) + 200 + (extra ? 2 * strlen(extra) + 8 : 0);
+    for (int i = 0; i < o->n_sbatch; i++)
+        len += strlen(o->sbatch[i]) + 10;
     for (int i = 0; i < n; i++)
-        len += strlen(s->tasks[idx[i]].prefix) + 8;
+        len += strlen(prefix[i]) + 8;
     char *text = malloc(len);
     if (!text)
         return NULL;
-    size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n"
-                                 "# granpack job array: task i runs the solver on task line i\n"
-                                 "solver\t%s\n", s->granpack, s->solver);
-    if (s->tasks[idx[0]].threads > 0)
-        at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", s->tasks[idx[0]].threads);
-    if (s->tasks[idx[0]].time_limit > 0) /* the solver's deadline, to the second and below */
-        at += (size_t)snprintf(text + at, len - at, "limit\t%.3f\n",
-                               fmin(s->tasks[idx[0]].time_limit, GP_LIMIT_TIME_LIMIT));
+    size_t at = (size_t)snprintf(text, len, "#!%s slurm-task\n", o->granpack);
+    for (int i = 0; i < o->n_sbatch; i++)
+        at += (size_t)snprintf(text + at, len - at, "#SBATCH %s\n", o->sbatch[i]);
+    for (const char *p = extra; p && *p;) {
+        size_t k = strcspn(p, "\n");
+        at += (size_t)snprintf(text + at, len - at, "#SBATCH %.*s\n", (int)k, p);
+        p += k + (p[k] == '\n');
+    }
+    at += (size_t)snprintf(text + at, len - at, "# granpack job array: task i runs the solver on task line i\n"
+                                                "solver\t%s\n", o->solver);
+    if (threads > 0)
+        at += (size_t)snprintf(text + at, len - at, "threads\t%d\n", threads);
+    if (limit > 0) /* the solver's deadline, to the second and below */
+        at += (size_t)snprintf(text + at, len - at, "limit\t%.3f\n", fmin(limit, GP_LIMIT_TIME_LIMIT));
     for (int i = 0; i < n; i++)
-        at += (size_t)snprintf(text + at, len - at, "task\t%s\n", s->tasks[idx[i]].prefix);
+        at += (size_t)snprintf(text + at, len - at, "task\t%s\n", prefix[i]);
+    return text;
+}
+
+/* The batch script of tasks idx[0..n) (of one thread count). */
+static char *array_script(const slurm *s, const size_t *idx, int n)
+{
+    const char **prefix = malloc((size_t)(n > 0 ? n : 1) * sizeof *prefix);
+    if (!prefix)
+        return NULL;
+    for (int i = 0; i < n; i++)
+        prefix[i] = s->tasks[idx[i]].prefix;
+    char *text = script_text(&s->o, s->tasks[idx[0]].sbatch, prefix, n, s->tasks[idx[0]].threads,
+                             s->tasks[idx[0]].time_limit);
+    free(prefix);
     return text;
 }
 
@@ -269,8 +298,14 @@ static void submit_array(slurm *s, size_t *idx, int n)
         report_unsubmitted(s, idx[i], err);
 }
 
-/* Submits every gathered task: arrays of one time limit and thread count,
- * max_array at most. */
+/* Whether two tasks' campaign sbatch options are the same (NULL: none). */
+static int same_options(const char *a, const char *b)
+{
+    return strcmp(a ? a : "", b ? b : "") == 0;
+}
+
+/* Submits every gathered task: arrays of one time limit, thread count and
+ * campaign's sbatch options, max_array at most. */
 static void flush(slurm *s)
 {
     for (size_t i = s->n; i-- > 0;) /* cancelled before they were sent */
@@ -282,12 +317,15 @@ static void flush(slurm *s)
     for (;;) {
         int n = 0, threads = 0;
         double limit = 0;
+        const char *opts = NULL;
         for (size_t i = 0; i < s->n && n < s->o.max_array; i++) {
             stask *k = &s->tasks[i];
-            if (k->submitted || (n > 0 && (k->time_limit != limit || k->threads != threads)))
+            if (k->submitted || (n > 0 && (k->time_limit != limit || k->threads != threads ||
+                                           !same_options(k->sbatch, opts))))
                 continue;
             limit = k->time_limit;
             threads = k->threads;
+            opts = k->sbatch;
             idx[n++] = i;
         }
         if (n == 0)
@@ -504,7 +542,7 @@ static void slurm_destroy(gp_backend *b)
 {
     slurm *s = (slurm *)b;
     for (size_t i = 0; i < s->n; i++)
-        free(s->tasks[i].prefix);
+        free(s->tasks[i].prefix), free(s->tasks[i].sbatch);
     free(s->tasks);
     free(s->ended);
     gp_slurm_free(s->cluster);
@@ -549,6 +587,9 @@ gp_backend *gp_backend_slurm_new(gp_slurm *cluster, const gp_slurm_options *o, c
     s->solver = strdup(o->solver);
     s->work_dir = strdup(o->work_dir);
     s->partition = o->partition ? strdup(o->partition) : NULL;
+    s->o.granpack = s->granpack;
+    s->o.solver = s->solver;
+    s->o.work_dir = s->work_dir;
     if (s->o.max_array < 1)
         s->o.max_array = 1;
     /* Array names: unique per scheduler process and time (the journal needs no more). */
@@ -560,4 +601,55 @@ gp_backend *gp_backend_slurm_new(gp_slurm *cluster, const gp_slurm_options *o, c
         return NULL;
     }
     return &s->base;
+}
+
+int gp_backend_slurm_dry_run(const gp_slurm_options *o, const gp_slurm_dry_task *t, size_t n, FILE *out)
+{
+    int max = o->max_array > 0 ? o->max_array : 1, arrays = 0, rc = 0;
+    char *done = calloc(n ? n : 1, 1);
+    const char **prefix = calloc(n ? n : 1, sizeof *prefix);
+    char *paths = malloc((n ? n : 1) * PATH_MAX);
+    if (!done || !prefix || !paths)
+        rc = -1;
+    for (size_t i = 0; rc == 0 && i < n; i++)
+        snprintf(paths + i * PATH_MAX, PATH_MAX, "%s/c%lld-%s", o->work_dir, t[i].campaign, t[i].key);
+    for (size_t first = 0; rc == 0; first++) {
+        while (first < n && done[first])
+            first++;
+        if (first >= n)
+            break;
+        int k = 0;
+        for (size_t i = first; i < n && k < max; i++)
+            if (!done[i] && t[i].threads == t[first].threads && t[i].time_limit == t[first].time_limit &&
+                same_options(t[i].sbatch, t[first].sbatch)) {
+                done[i] = 1;
+                prefix[k++] = paths + i * PATH_MAX;
+            }
+        char *script = script_text(o, t[first].sbatch, prefix, k, t[first].threads, t[first].time_limit);
+        if (!script) {
+            rc = -1;
+            break;
+        }
+        int minutes = gp_backend_slurm_minutes(t[first].time_limit);
+        fprintf(out, "# array %d: %d task%s; sbatch --parsable --requeue --job-name=granpack-... --array=0-%d",
+                ++arrays, k, k == 1 ? "" : "s", k - 1);
+        if (o->throttle > 0)
+            fprintf(out, "%%%d", o->throttle);
+        fprintf(out, " --chdir=%s --output=%s/slurm/%%A_%%a.out", o->work_dir, o->work_dir);
+        if (minutes > 0)
+            fprintf(out, " --time=%d", minutes);
+        if (o->partition)
+            fprintf(out, " --partition=%s", o->partition);
+        if (t[first].threads > 0)
+            fprintf(out, " --cpus-per-task=%d", t[first].threads);
+        fprintf(out, " < script:\n%s\n", script);
+        free(script);
+    }
+    if (rc == 0)
+        fprintf(out, "# %d array%s of %zu task%s; nothing was submitted\n", arrays, arrays == 1 ? "" : "s", n,
+                n == 1 ? "" : "s");
+    free(done);
+    free(prefix);
+    free(paths);
+    return rc;
 }
