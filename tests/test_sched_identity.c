@@ -277,11 +277,16 @@ static int split(char *line, char sep, char *f[64])
 /* `got` equals the older granpack's `want` line by line, except in the
  * column whose header is `col` (split at `sep`), where the older one printed
  * the campaign's newest n_particles ("0": a list) and this one the job's
- * (`fixed`) on the rows of the campaign `fix_campaign`. */
-static void same_but_n(const char *want, const char *got, char sep, const char *col, const char *fixed)
+ * (`fixed`) on the rows of the campaign `fix_campaign`; and in the column
+ * `fill_col` (NULL: none), where the older one printed a point whose JSON
+ * lacks the axis as absent ("-", or empty in a CSV) and this one its job's
+ * value `fill` (issue 29: a field that differs between points, or that
+ * another point sets, is the job's wherever it comes from). */
+static void same_but_n_fill(const char *want, const char *got, char sep, const char *col, const char *fixed,
+                            const char *fill_col, const char *fill)
 {
     const char *w = want, *g = got;
-    int k = -1;
+    int k = -1, kf = -1;
     while (*w || *g) {
         size_t wl = strcspn(w, "\n"), gl = strcspn(g, "\n");
         char wline[4096], gline[4096];
@@ -291,13 +296,20 @@ static void same_but_n(const char *want, const char *got, char sep, const char *
         char *wf[64], *gf[64];
         int nw = split(wline, sep, wf), ng = split(gline, sep, gf);
         if (k < 0)
-            for (int i = 0; i < nw; i++)
+            for (int i = 0; i < nw; i++) {
                 if (strcmp(wf[i], col) == 0)
                     k = i;
+                else if (fill_col && strcmp(wf[i], fill_col) == 0)
+                    kf = i;
+            }
         assert_int_equal(nw, ng);
         for (int i = 0; i < nw; i++) {
             if (fixed && i == k && strcmp(wf[i], "0") == 0) {
                 assert_string_equal(gf[i], fixed);
+                continue;
+            }
+            if (i == kf && (strcmp(wf[i], "-") == 0 || !*wf[i])) {
+                assert_string_equal(gf[i], fill);
                 continue;
             }
             if (fixed && strcmp(wf[i], "N = 0") == 0) { /* a report's series label names N too */
@@ -310,6 +322,11 @@ static void same_but_n(const char *want, const char *got, char sep, const char *
         w += wl + (w[wl] == '\n');
         g += gl + (g[gl] == '\n');
     }
+}
+
+static void same_but_n(const char *want, const char *got, char sep, const char *col, const char *fixed)
+{
+    same_but_n_fill(want, got, sep, col, fixed, NULL, NULL);
 }
 
 static void test_v7_database_migrates_keeping_results(void **state)
@@ -347,14 +364,18 @@ static void test_v7_database_migrates_keeping_results(void **state)
     static const char *const names[] = {"ident", "twice"};
     for (int c = 0; c < 2; c++) {
         const char *fix = c == 0 ? "64" : NULL;
+        /* "twice": its two points are one job spelt two ways, dphi left to
+         * its default and dphi 0.01; the first's job says 0.01 too */
+        const char *fill_col = c == 1 ? "dphi" : NULL;
         assert_int_equal(sched_gp(db, NULL, &out, "table", "--campaign", names[c], NULL), 0);
-        same_but_n(sched_read(sched_fmt("tests/migrate/v7-table-%s.txt", names[c]), NULL), out, ' ', "N", fix);
+        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-table-%s.txt", names[c]), NULL), out, ' ', "N", fix,
+                        fill_col, "0.01");
         assert_int_equal(sched_gp(db, NULL, &out, "export", "--campaign", names[c], NULL), 0);
-        same_but_n(sched_read(sched_fmt("tests/migrate/v7-export-%s.csv", names[c]), NULL), out, ',',
-                   "n_particles", fix);
+        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-export-%s.csv", names[c]), NULL), out, ',',
+                        "n_particles", fix, fill_col, "0.01");
         assert_int_equal(sched_gp(db, NULL, &out, "export", "--per-job", "--campaign", names[c], NULL), 0);
-        same_but_n(sched_read(sched_fmt("tests/migrate/v7-perjob-%s.csv", names[c]), NULL), out, ',',
-                   "n_particles", fix);
+        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-perjob-%s.csv", names[c]), NULL), out, ',',
+                        "n_particles", fix, fill_col, "0.01");
     }
     char *rep = sched_fmt("%s/rep", dir);
     assert_int_equal(sched_gp(db, NULL, &out, "report", "--campaign", "ident", "-o", rep, NULL), 0);

@@ -1314,6 +1314,119 @@ static void test_report_versus_any_axis(void **state)
     }
 }
 
+/* Campaign "mt" submitted from mt-300.json with jamming.max_time 300 (a
+ * fixed field), extended from mt-both.json with max_time [300, 5000] (a
+ * raised limit: --extend only adds, so the file keeps the 300 jobs), and
+ * run.  The 300 point was made by version 1, so its point JSON has no
+ * max_time: only its job says 300. */
+static void run_max_time(const fixture *f)
+{
+    static const char *const fake[] = {"FAKE_SOLVE_MS=10", NULL};
+    const char *text = "{\"name\": \"mt\", \"n_particles\": 30, \"seeds\": 2, \"friction\": [0.2],"
+                       " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                       " \"jamming\": {\"max_time\": %s},"
+                       " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}]}";
+    char *v1 = sched_fmt("%s/mt-300.json", f->dir), *v2 = sched_fmt("%s/mt-both.json", f->dir), *out = NULL;
+    sched_write(v1, sched_fmt(text, "300"));
+    sched_write(v2, sched_fmt(text, "[300, 5000]"));
+    assert_int_equal(sched_gp(f->db, fake, &out, "submit", v1, NULL), 0);
+    free(out);
+    assert_int_equal(sched_gp(f->db, fake, &out, "submit", "--extend", v2, NULL), 0);
+    assert_non_null(strstr(out, "2 new"));
+    free(out);
+    int rc = sched_gp(f->db, fake, &out, "run", "-j", "2", NULL);
+    if (rc != 0)
+        fail_msg("run: exit %d: %s", rc, out);
+    free(out);
+    free(v1);
+    free(v2);
+}
+
+/* Issue 29: a fixed field changed by --extend (max_time 300, then 300 and
+ * 5000) is a column of `table`, `export`, the page's tables and the
+ * report's CSVs, each row with its own value; before, the 300 row showed
+ * "-" (its point JSON has no max_time) and looked like no limit at all. */
+static void test_extended_fixed_field_is_a_column_everywhere(void **state)
+{
+    fixture *f = *state;
+    run_max_time(f);
+    static const char *const want[] = {"300", "5000"};
+
+    char *out = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &out, "table", "--campaign", "mt", NULL), 0);
+    char *head = strstr(out, "method "), *line = head;
+    assert_non_null(head);
+    /* the axis columns are single words: the k-th word of the header heads the k-th of a row */
+    int k = -1, w = 0;
+    for (const char *p = head; *p && *p != '\n'; w++) {
+        p += strspn(p, " ");
+        size_t len = strcspn(p, " \n");
+        if (len == 8 && strncmp(p, "max_time", 8) == 0)
+            k = w;
+        p += len;
+    }
+    if (k < 0)
+        fail_msg("table has no max_time column: %s", out);
+    for (size_t r = 0; r < 2; r++) {
+        line = strchr(line, '\n');
+        assert_non_null(line);
+        line++;
+        const char *p = line;
+        for (int i = 0; i < k; i++) {
+            p += strspn(p, " ");
+            p += strcspn(p, " \n");
+        }
+        p += strspn(p, " ");
+        if (strncmp(p, want[r], strlen(want[r])) != 0 || p[strlen(want[r])] != ' ')
+            fail_msg("table row %zu: %.100s, want max_time %s", r, line, want[r]);
+    }
+    free(out);
+
+    char *exp_path = sched_fmt("%s/export.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "mt", "-o", exp_path, NULL), 0);
+    csv_table ex = csv_read(exp_path);
+    int c = csv_col(&ex, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(ex.rows, 1 + 2);
+    for (size_t r = 1; r < ex.rows; r++)
+        assert_string_equal(ex.cell[r][c], want[r - 1]);
+    csv_free(&ex);
+    free(exp_path);
+
+    if (!gp_plot_available()) {
+        fprintf(stderr, "SKIPPED the report part of %s: gnuplot is not on PATH\n", __func__);
+        return;
+    }
+    free(report(f, "mt"));
+    char *path = out_file(f, "index.html"), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    const char *anchors[] = {"id=\"means\"", "id=\"seeds\""};
+    for (size_t a = 0; a < 2; a++) {
+        html_table t = html_table_after(page, anchors[a]);
+        int cm = html_col(&t, "max_time<br><code>jamming_max_time</code>");
+        if (cm < 0)
+            fail_msg("%s: no max_time column", anchors[a]);
+        assert_int_equal(t.rows, 1 + 2);
+        for (size_t r = 1; r < t.rows; r++)
+            assert_string_equal(t.cell[r][cm], want[r - 1]);
+        for (size_t r = 0; r < t.rows; r++)
+            for (size_t i = 0; i < t.cols[r]; i++)
+                free(t.cell[r][i]);
+    }
+    free(page);
+    free(path);
+    path = out_file(f, "phi_pressure.csv");
+    csv_table fig = csv_read(path);
+    c = csv_col(&fig, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(fig.rows, 1 + 2);
+    assert_true(strcmp(fig.cell[1][c], fig.cell[2][c]) != 0);
+    for (size_t r = 1; r < fig.rows; r++)
+        assert_true(strcmp(fig.cell[r][c], "300") == 0 || strcmp(fig.cell[r][c], "5000") == 0);
+    csv_free(&fig);
+    free(path);
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1353,6 +1466,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),

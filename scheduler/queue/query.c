@@ -99,13 +99,108 @@ int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, s
  * leaves the old ones their own. */
 #define POINT_N "(SELECT json_extract(pj.job, '$.n_particles') FROM jobs pj WHERE pj.point = p.id LIMIT 1)"
 
-/* Column i of the SELECT below is axis i - 3: its value in the point's JSON. */
+/* One job of point p (all of them have the same fields but the seed). */
+#define POINT_JOB "(SELECT min(j1.id) FROM jobs j1 WHERE j1.point = p.id)"
+
+/* Per campaign, the axes its points are told apart by beyond their own
+ * JSON (issue 29): an axis some point's JSON sets, or a job field whose
+ * value differs between the points' jobs.  A point made by an earlier
+ * version of the campaign, when the field was fixed, has no such key in its
+ * JSON (jamming.max_time 300, then --extend with [300, 5000]); a database
+ * from before --extend refused changed fixed fields may hold points that
+ * differ only in their jobs.  Such a point takes the value from its job
+ * text, so that every field that differs between points is a column. */
+typedef struct {
+    long long campaign;
+    unsigned long long axes; /* bit a: axis a */
+} campaign_axes;
+
+typedef struct {
+    campaign_axes *v;
+    size_t n, cap;
+} campaign_axes_list;
+
+static unsigned long long *axes_of(campaign_axes_list *l, long long campaign)
+{
+    for (size_t i = 0; i < l->n; i++)
+        if (l->v[i].campaign == campaign)
+            return &l->v[i].axes;
+    if (l->n == l->cap) {
+        size_t cap = l->cap ? 2 * l->cap : 8;
+        campaign_axes *bigger = realloc(l->v, cap * sizeof *bigger);
+        if (!bigger)
+            return NULL;
+        l->v = bigger;
+        l->cap = cap;
+    }
+    l->v[l->n] = (campaign_axes){campaign, 0};
+    return &l->v[l->n++].axes;
+}
+
+static int told_apart_by(gp_store *s, long long campaign, campaign_axes_list *l)
+{
+    sqlite3_stmt *st = prep(s, "SELECT p.campaign, k.key FROM points p, json_each(p.axes) k"
+                               " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY 1, 2");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        unsigned long long *m = axes_of(l, sqlite3_column_int64(st, 0));
+        int a = gp_axis_by_name(col_text(st, 1));
+        if (!m) {
+            sqlite3_finalize(st);
+            return seterr(s, "%s: out of memory", s->path);
+        }
+        if (a >= 0)
+            *m |= 1ull << a;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return dberr(s, "list points");
+    /* Column 1 + a: how many values axis a's job field takes over the
+     * points, absent counted as one. */
+    char sql[8192];
+    int n = snprintf(sql, sizeof sql, "SELECT p.campaign");
+    for (int a = 0; a < GP_N_AXES; a++)
+        n += snprintf(sql + n, sizeof sql - (size_t)n,
+                      ", count(DISTINCT json_extract(pj.job, '$.%s')) + max(json_extract(pj.job, '$.%s') IS NULL)",
+                      gp_axes[a].job_path, gp_axes[a].job_path);
+    snprintf(sql + n, sizeof sql - (size_t)n,
+             " FROM points p JOIN jobs pj ON pj.id = " POINT_JOB
+             " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY p.campaign");
+    st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        unsigned long long *m = axes_of(l, sqlite3_column_int64(st, 0));
+        if (!m) {
+            sqlite3_finalize(st);
+            return seterr(s, "%s: out of memory", s->path);
+        }
+        for (int a = 0; a < GP_N_AXES; a++)
+            if (sqlite3_column_int(st, 1 + a) > 1)
+                *m |= 1ull << a;
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "list points");
+}
+
+/* Column POINT_AXIS_COL + a of the SELECT below is axis a's value in the
+ * point's JSON, column POINT_AXIS_COL + GP_N_AXES + a its value in the
+ * point's job. */
 #define POINT_AXIS_COL 3
 
 int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_point_row *, void *),
                         void *arg)
 {
-    char sql[4096];
+    campaign_axes_list apart = {0};
+    if (told_apart_by(s, campaign, &apart) != 0) {
+        free(apart.v);
+        return -1;
+    }
+    char sql[8192];
     int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
     /* n_particles is a column always: the point's jobs' where it is no axis. */
     for (int a = 0; a < GP_N_AXES; a++)
@@ -113,6 +208,8 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
                       a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'), " POINT_N ")"
                                                : ", json_extract(p.axes, '$.\"%s\"')",
                       gp_axes[a].name);
+    for (int a = 0; a < GP_N_AXES; a++)
+        n += snprintf(sql + n, sizeof sql - (size_t)n, ", json_extract(pj.job, '$.%s')", gp_axes[a].job_path);
     snprintf(sql + n, sizeof sql - (size_t)n,
              ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
              " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
@@ -120,13 +217,16 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
              " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
              "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
              " FROM points p JOIN campaigns c ON c.id = p.campaign"
+             " LEFT JOIN jobs pj ON pj.id = " POINT_JOB
              " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " ORDER BY p.id");
     sqlite3_stmt *st = prep(s, sql);
-    if (!st)
+    if (!st) {
+        free(apart.v);
         return -1;
+    }
     sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
-    const int counts = POINT_AXIS_COL + GP_N_AXES;
+    const int counts = POINT_AXIS_COL + 2 * GP_N_AXES;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_point_row r = {
             .id = sqlite3_column_int64(st, 0),
@@ -136,9 +236,12 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
             .n_done = sqlite3_column_int(st, counts + 1),
             .n_revisions = sqlite3_column_int(st, counts + 2),
         };
+        unsigned long long *told = axes_of(&apart, r.campaign);
         gp_axis_values_clear(&r.v);
         for (int a = 0; a < GP_N_AXES; a++) {
             int col = POINT_AXIS_COL + a;
+            if (sqlite3_column_type(st, col) == SQLITE_NULL && told && (*told >> a & 1))
+                col += GP_N_AXES;
             if (sqlite3_column_type(st, col) == SQLITE_NULL)
                 continue;
             if (gp_axes[a].kind == GP_AXIS_TEXT)
@@ -148,6 +251,7 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
         }
         stop = fn(&r, arg);
     }
+    free(apart.v);
     return walk_end(s, st, rc, stop, "list points");
 }
 

@@ -310,7 +310,10 @@ int gp_store_job_state(gp_store *s, long long job, gp_job_state *state);
 
 /* A point's axis values come from its JSON (points.axes, schema version 6:
  * keys are the axis names of axes.h), so an axis added to the table needs no
- * new column; texts live until the callback returns. */
+ * new column; and from its job's text for an axis that its JSON lacks but
+ * that tells its campaign's points apart (another point's JSON sets it, or
+ * the points' jobs differ in it: a fixed field made an axis by --extend).
+ * Texts live until the callback returns. */
 typedef struct {
     long long id, campaign;
     const char *campaign_name;
