@@ -1427,6 +1427,44 @@ static void test_extended_fixed_field_is_a_column_everywhere(void **state)
     free(path);
 }
 
+/* Issue 30: the page's campaign file is the newest version's: its number,
+ * the file it was submitted from and its time.  Version 1's time is set to
+ * 2001 here (and the campaigns row's, which kept it), so that a page that
+ * showed the first submission's time with the newest name fails. */
+static void test_report_names_the_newest_campaign_version(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_max_time(f);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(f->db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE campaign_versions SET submitted = 1e9 WHERE version = 1;"
+                                     " UPDATE campaigns SET submitted = 1e9", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    double newest = atof(sched_sql_text(f->db, "SELECT submitted FROM campaign_versions WHERE version = 2"));
+    assert_true(newest > 1e9 + 86400);
+    free(report(f, "mt"));
+    char *path = out_file(f, "index.html"), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    const char *sec = strstr(page, "id=\"campaign\"");
+    assert_non_null(sec);
+    char *want = sched_fmt("Version 2 (of 2), submitted from <code>%s/mt-both.json</code>, ", f->dir);
+    if (!strstr(sec, want))
+        fail_msg("the campaign section does not say \"%s\": %.300s", want, sec);
+    char when[64];
+    time_t t = (time_t)newest;
+    struct tm tm;
+    strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S UTC", gmtime_r(&t, &tm));
+    assert_non_null(strstr(sec, when));
+    assert_null(strstr(page, "2001-09-09"));
+    assert_null(strstr(sec, "mt-300.json"));
+    /* the text shown is the newest: max_time 300 and 5000 */
+    assert_non_null(strstr(sec, "5000"));
+    free(want);
+    free(page);
+    free(path);
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1467,6 +1505,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),

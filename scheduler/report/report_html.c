@@ -84,28 +84,53 @@ static void when(FILE *f, double t)
 
 /* ---- what only the database has ---------------------------------------- */
 
-static int campaign_text_of(const gp_campaign_text *t, void *arg)
+/* The newest of a campaign's versions (campaign_versions): the page names its
+ * number, the file (or command) it came from and its time, and shows its
+ * text, so that a campaign extended from another file is never shown with
+ * the first version's time. */
+typedef struct {
+    int version, n_versions;
+    char *source, *spec;
+    double submitted;
+} newest_version;
+
+static int keep_newest(const gp_campaign_version_row *v, void *arg)
 {
-    FILE *f = arg;
-    fputs("<p>Submitted from <code>", f);
-    esc(f, t->source);
-    fputs("</code>, ", f);
-    when(f, t->submitted);
-    fputs(" (as stored: the campaign's canonical text):</p>\n<pre>", f);
-    cJSON *spec = cJSON_Parse(t->spec);
-    char *pretty = spec ? cJSON_Print(spec) : NULL;
-    esc(f, pretty ? pretty : t->spec);
-    free(pretty);
-    cJSON_Delete(spec);
-    fputs("</pre>\n", f);
+    newest_version *n = arg;
+    char *source = strdup(v->source ? v->source : ""), *spec = strdup(v->spec ? v->spec : "");
+    if (!source || !spec) {
+        free(source);
+        free(spec);
+        return -1;
+    }
+    free(n->source);
+    free(n->spec);
+    *n = (newest_version){v->version, n->n_versions + 1, source, spec, v->submitted};
     return 0;
 }
 
 static void campaign_text(FILE *f, gp_store *s, long long id)
 {
     fputs("<h2 id=\"campaign\">Campaign file</h2>\n", f);
-    if (gp_store_campaign_text(s, id, campaign_text_of, f) != 0)
+    newest_version n = {0};
+    if (gp_store_each_version(s, id, keep_newest, &n) != 0 || !n.spec) {
         fputs("<p class=\"none\">(not found)</p>\n", f);
+    } else {
+        fprintf(f, "<p>Version %d (of %d), submitted from <code>", n.version, n.n_versions);
+        esc(f, n.source);
+        fputs("</code>, ", f);
+        when(f, n.submitted);
+        fputs(" (as stored: the campaign's canonical text; <code>granpack show --campaign NAME</code>"
+              " lists every version):</p>\n<pre>", f);
+        cJSON *spec = cJSON_Parse(n.spec);
+        char *pretty = spec ? cJSON_Print(spec) : NULL;
+        esc(f, pretty ? pretty : n.spec);
+        free(pretty);
+        cJSON_Delete(spec);
+        fputs("</pre>\n", f);
+    }
+    free(n.source);
+    free(n.spec);
 }
 
 typedef struct {
