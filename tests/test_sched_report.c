@@ -1465,6 +1465,68 @@ static void test_report_names_the_newest_campaign_version(void **state)
     free(path);
 }
 
+/* The y range of a figure's kept script: its last "set yrange [lo:hi]"
+ * (a histogram's script sets [0:*] first); 0 when it has none. */
+static int script_yrange(const char *gp, double *lo, double *hi)
+{
+    const char *last = NULL;
+    for (const char *p = gp; (p = strstr(p, "set yrange [")); p++)
+        last = p;
+    return last && sscanf(last, "set yrange [%lf:%lf]", lo, hi) == 2;
+}
+
+/* Issue 30: panels that compare share a scale.  A size sweep draws a
+ * stress figure and a force-ratio figure per N; the figures of each family
+ * have one y range, and it takes in every figure's data and bars (the
+ * stress range no wider than the data plus the 4% margins).  Before, each
+ * figure's range was its own data's (no yrange in the script). */
+static void test_report_figures_of_one_family_share_their_y_range(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    free(report_scripts(f, "sizes", NULL));
+    static const char *const family[] = {"stress", "force_ratio"};
+    static const int sizes[] = {20, 40, 100};
+    for (size_t k = 0; k < 2; k++) {
+        double lo0 = 0, hi0 = 0, dmin = INFINITY, dmax = -INFINITY;
+        for (size_t i = 0; i < 3; i++) {
+            char *name = sched_fmt("%s_n-particles-%d", family[k], sizes[i]), *gp = script(f, name);
+            double lo, hi;
+            if (!script_yrange(gp, &lo, &hi))
+                fail_msg("%s.gp sets no y range", name);
+            if (i == 0) {
+                lo0 = lo;
+                hi0 = hi;
+            } else if (lo != lo0 || hi != hi0) {
+                fail_msg("%s.gp: y range [%g:%g], not the family's [%g:%g]", name, lo, hi, lo0, hi0);
+            }
+            char *csv = sched_fmt("%s/%s.csv", f->out, name);
+            csv_table t = csv_read(csv);
+            int cm = csv_col(&t, k == 0 ? "deviation_mean" : "density_mean");
+            int cs = csv_col(&t, k == 0 ? "deviation_std" : "density_std");
+            assert_true(cm >= 0 && cs >= 0 && t.rows > 1);
+            for (size_t r = 1; r < t.rows; r++) {
+                double m = atof(t.cell[r][cm]), sd = atof(t.cell[r][cs]);
+                dmin = fmin(dmin, m - sd);
+                dmax = fmax(dmax, m + sd);
+            }
+            csv_free(&t);
+            free(csv);
+            free(gp);
+            free(name);
+        }
+        double tol = 1e-6 * (hi0 - lo0);
+        assert_true(hi0 >= dmax - tol);
+        if (k == 0) {
+            assert_true(lo0 <= dmin + tol);
+            assert_true(dmin - lo0 <= 0.05 * (hi0 - lo0) && hi0 - dmax <= 0.05 * (hi0 - lo0));
+        } else {
+            assert_true(lo0 == 0);
+        }
+    }
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1506,6 +1568,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),

@@ -214,6 +214,7 @@ typedef struct {
     char (*series_title)[TITLE_LEN];
     char name[PATH_MAX], stem[200], title[2 * TITLE_LEN + 128]; /* room for campaign, what, fixed */
     gp_csv csv;
+    double ymin, ymax;         /* ymin < ymax: the y range its family shares; else the data's */
 } figure;
 
 static void file_tag(char *out, size_t len, const char *tag, const char *value)
@@ -543,7 +544,8 @@ static void plot_points(gp_report *r, figure *f)
     } else if (v && s && title) {
         gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
                              .ylabel = f->kind->ylabel, .logx = logx, .logy = f->kind->logy,
-                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines};
+                             .xtics = f->kind->xtics, .n_xtics = f->kind->n_xtics, .lines = f->kind->lines,
+                             .ymin = f->ymin, .ymax = f->ymax};
         /* the curves are in their series' colours: the key says so in its
          * title, not with a line of a colour no curve has */
         if (curves)
@@ -597,6 +599,59 @@ static void split_dims(const gp_report *r, const gp_report_entry *e, const size_
 }
 
 /* Calls emit for each figure of the kind.  Returns 0, or -1 if any failed. */
+static void emit_histograms(gp_report *r, figure *f);
+
+/* The y values entry e draws, its bars' ends included (a histogram's
+ * densities, mean + one SD): lo, hi widened to take them in.  On a log axis
+ * only positive values count. */
+static void widen_y(const gp_report *r, const gp_report_entry *e, int histo, int logy, double *lo, double *hi)
+{
+    if (histo) {
+        const gp_detail *d = &r->det[e->group];
+        for (size_t b = 0; b < d->nbins; b++) {
+            double w = d->hi[b] - d->lo[b], m = d->mean[b] / w, sd = d->sd[b] / w;
+            double top = d->hist_seeds > 1 && isfinite(sd) ? m + sd : m;
+            if (isfinite(top) && !(top <= *hi))
+                *hi = top;
+        }
+        *lo = 0; /* probabilities start at 0 (plot.c) */
+        return;
+    }
+    const double v[3] = {e->y, e->y - e->yerr, e->y + e->yerr};
+    for (size_t i = 0; i < 3; i++)
+        if (isfinite(v[i]) && (!logy || v[i] > 0)) {
+            if (!(v[i] >= *lo))
+                *lo = v[i];
+            if (!(v[i] <= *hi))
+                *hi = v[i];
+        }
+}
+
+/* The y range that the figures of one family (one kind, split into several
+ * figures by a dimension: a stress figure per N) share, so that panels that
+ * compare are read on one scale (issue 30): the data's overall range, bars
+ * included, plus 4% each side as plot.c gives an autoscaled axis (on a log
+ * axis, 4% of the decades).  *lo = *hi = 0 when there is nothing to span. */
+static void shared_y(const gp_report *r, const gp_report_kind *kind, const gp_report_entry *e, size_t n,
+                     int histo, double *lo, double *hi)
+{
+    double a = NAN, b = NAN;
+    for (size_t i = 0; i < n; i++)
+        widen_y(r, &e[i], histo, kind->logy, &a, &b);
+    *lo = *hi = 0;
+    if (!isfinite(a) || !isfinite(b))
+        return;
+    if (kind->logy) {
+        a = log10(a);
+        b = log10(b);
+    }
+    double pad = b > a ? 0.04 * (b - a) : (a != 0 ? 0.1 * fabs(a) : 1);
+    a = histo ? 0 : a - pad;
+    b += pad;
+    *lo = kind->logy ? pow(10, a) : a;
+    *hi = kind->logy ? pow(10, b) : b;
+}
+
 static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry *e, size_t n,
                        void (*emit)(gp_report *, figure *))
 {
@@ -633,9 +688,12 @@ static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry
         start[c + 1] = start[c];
     if (nf)
         start[0] = 0;
+    double ylo = 0, yhi = 0;
+    if (nf > 1)
+        shared_y(r, kind, e, n, emit == emit_histograms, &ylo, &yhi);
     for (size_t c = 0; c < nf; c++) {
         figure f = {.kind = kind, .series_dims = sdims, .e = e, .idx = idx + start[c],
-                    .n = start[c + 1] - start[c]};
+                    .n = start[c + 1] - start[c], .ymin = ylo, .ymax = yhi};
         if (figure_begin(r, &f, across) != 0) {
             fprintf(stderr, "granpack report: %s: out of memory\n", kind->stem);
             r->n_failed++;
@@ -729,7 +787,7 @@ static void emit_histograms(gp_report *r, figure *f)
         r->n_failed++;
     } else     if (write_csv(r, f) == 0 && r->plots) {
         gp_plot_spec spec = {.out_base = f->name, .title = r->paper ? NULL : f->title, .xlabel = f->kind->xlabel,
-                             .ylabel = f->kind->ylabel};
+                             .ylabel = f->kind->ylabel, .ymin = f->ymin, .ymax = f->ymax};
         for (size_t i = 0; i < f->n; i++) { /* x from the outermost bin edges */
             const gp_detail *d = &r->det[f->e[f->idx[i]].group];
             spec.xmin = i == 0 || d->lo[0] < spec.xmin ? d->lo[0] : spec.xmin;
