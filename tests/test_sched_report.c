@@ -1427,6 +1427,48 @@ static void test_extended_fixed_field_is_a_column_everywhere(void **state)
     free(path);
 }
 
+/* The same scenario through the job commands: `jobs` labels the 300 jobs
+ * "max-time 300" (and --json gives their jamming_max_time), and `drop
+ * --where jamming_max_time=300` (docs/guide.md's own example of a fixed
+ * setting raised with --extend) finds the old point; before, the label was
+ * "-" and the drop matched no job (exit 2). */
+static void test_extended_fixed_field_labels_and_selects_jobs(void **state)
+{
+    fixture *f = *state;
+    run_max_time(f);
+    char *out = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &out, "jobs", "--campaign", "mt", NULL), 0);
+    assert_int_equal(count(out, "max-time 300 "), 2);
+    assert_int_equal(count(out, "max-time 5000 "), 2);
+    free(out);
+    assert_int_equal(sched_gp(f->db, NULL, &out, "jobs", "--campaign", "mt", "--json", NULL), 0);
+    cJSON *list = cJSON_Parse(out);
+    assert_int_equal(cJSON_GetArraySize(list), 4);
+    int at300 = 0;
+    const cJSON *j;
+    cJSON_ArrayForEach(j, list) {
+        const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "axes"), "jamming_max_time");
+        assert_true(cJSON_IsNumber(v));
+        at300 += v->valuedouble == 300;
+    }
+    assert_int_equal(at300, 2);
+    cJSON_Delete(list);
+    free(out);
+    int rc = sched_gp(f->db, NULL, &out, "drop", "--campaign", "mt", "--where", "jamming_max_time=300", NULL);
+    if (rc != 0)
+        fail_msg("drop --where jamming_max_time=300: exit %d: %s", rc, out);
+    free(out);
+    char *exp_path = sched_fmt("%s/export.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "mt", "-o", exp_path, NULL), 0);
+    csv_table ex = csv_read(exp_path);
+    int c = csv_col(&ex, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(ex.rows, 1 + 1);
+    assert_string_equal(ex.cell[1][c], "5000");
+    csv_free(&ex);
+    free(exp_path);
+}
+
 /* Issue 30: the page's campaign file is the newest version's: its number,
  * the file it was submitted from and its time.  Version 1's time is set to
  * 2001 here (and the campaigns row's, which kept it), so that a page that
@@ -1567,6 +1609,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
         cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),

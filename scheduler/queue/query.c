@@ -102,6 +102,27 @@ int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, s
 /* One job of point p (all of them have the same fields but the seed). */
 #define POINT_JOB "(SELECT min(j1.id) FROM jobs j1 WHERE j1.point = p.id)"
 
+/* Into sql[len] at *at: the SQL of a point's axis values as JSON keyed by
+ * axis name, its JSON's (`axes`) where it has the axis, else its job's
+ * (`job`, the job text): a point made by an earlier version of its campaign
+ * lacks an axis that a later one added (a fixed field made a list by
+ * --extend), which its job holds.  json_patch onto '{}' leaves out the
+ * fields the job lacks (nulls).  Returns 0, -1 when sql is too short. */
+static int merged_axes_sql(char *sql, size_t len, int *at, const char *job, const char *axes)
+{
+    int n = *at;
+    n += snprintf(sql + n, len - (size_t)n, "json_patch(json_patch('{}', json_object(");
+    for (int a = 0; a < GP_N_AXES && n > 0 && (size_t)n < len; a++)
+        n += snprintf(sql + n, len - (size_t)n, "%s'%s', json_extract(%s, '$.%s')", a ? ", " : "", gp_axes[a].name,
+                      job, gp_axes[a].job_path);
+    if (n > 0 && (size_t)n < len)
+        n += snprintf(sql + n, len - (size_t)n, ")), %s)", axes);
+    if (n < 0 || (size_t)n >= len)
+        return -1;
+    *at = n;
+    return 0;
+}
+
 /* Per campaign, the axes its points are told apart by beyond their own
  * JSON (issue 29): an axis some point's JSON sets, or a job field whose
  * value differs between the points' jobs.  A point made by an earlier
@@ -323,8 +344,12 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
                          size_t len)
 {
     buf[0] = '\0';
-    sqlite3_stmt *st = prep(s, "SELECT p.campaign, p.axes FROM jobs j JOIN points p ON p.id = j.point"
-                               " WHERE j.id = ?1");
+    char sql[8192];
+    int n = snprintf(sql, sizeof sql, "SELECT p.campaign, ");
+    if (merged_axes_sql(sql, sizeof sql, &n, "j.job", "p.axes") != 0)
+        return seterr(s, "%s: read point: query too long", s->path);
+    snprintf(sql + n, sizeof sql - (size_t)n, " FROM jobs j JOIN points p ON p.id = j.point WHERE j.id = ?1");
+    sqlite3_stmt *st = prep(s, sql);
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, job);
@@ -336,21 +361,41 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
     long long c = sqlite3_column_int64(st, 0);
     cJSON *axes = cJSON_Parse(col_text(st, 1));
     sqlite3_finalize(st);
-    if (c != *campaign) { /* once per campaign: which axes have two values */
+    if (c != *campaign) { /* once per campaign: which axes have two values (absent is one) */
         *vary = 0;
-        for (int a = 0; a < GP_N_AXES; a++) {
-            char sql[256];
-            snprintf(sql, sizeof sql, "SELECT count(*) FROM (SELECT DISTINCT json_extract(axes, '$.\"%s\"')"
-                                      " FROM points WHERE campaign = ?1 LIMIT 2)", gp_axes[a].name);
-            sqlite3_stmt *q = prep(s, sql);
-            if (!q) {
-                cJSON_Delete(axes);
-                return -1;
+        n = snprintf(sql, sizeof sql, "SELECT ");
+        if (merged_axes_sql(sql, sizeof sql, &n, "pj.job", "p.axes") != 0) {
+            cJSON_Delete(axes);
+            return seterr(s, "%s: read points: query too long", s->path);
+        }
+        snprintf(sql + n, sizeof sql - (size_t)n,
+                 " FROM points p JOIN jobs pj ON pj.id = " POINT_JOB " WHERE p.campaign = ?1 ORDER BY p.id");
+        sqlite3_stmt *q = prep(s, sql);
+        if (!q) {
+            cJSON_Delete(axes);
+            return -1;
+        }
+        sqlite3_bind_int64(q, 1, c);
+        cJSON *first = NULL;
+        while ((rc = sqlite3_step(q)) == SQLITE_ROW) {
+            cJSON *v = cJSON_Parse(col_text(q, 0));
+            if (!first) {
+                first = v;
+                continue;
             }
-            sqlite3_bind_int64(q, 1, c);
-            if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_int(q, 0) > 1)
-                *vary |= 1ull << a;
-            sqlite3_finalize(q);
+            for (int a = 0; a < GP_N_AXES; a++) {
+                const cJSON *x = cJSON_GetObjectItemCaseSensitive(first, gp_axes[a].name);
+                const cJSON *y = cJSON_GetObjectItemCaseSensitive(v, gp_axes[a].name);
+                if (!x != !y || (x && !cJSON_Compare(x, y, 1)))
+                    *vary |= 1ull << a;
+            }
+            cJSON_Delete(v);
+        }
+        cJSON_Delete(first);
+        sqlite3_finalize(q);
+        if (rc != SQLITE_DONE) {
+            cJSON_Delete(axes);
+            return dberr(s, "read points");
         }
         *campaign = c;
     }
@@ -385,11 +430,11 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
         if (axis[k] < 0)
             len += snprintf(sql + len, sizeof sql - (size_t)len, " AND j.seed = ?%zu", k + 2);
         else
+            /* the point's value, else its job's (n_particles where it is no
+             * axis; a field an earlier version of the campaign fixed) */
             len += snprintf(sql + len, sizeof sql - (size_t)len,
-                            axis[k] == GP_AXIS_N_PARTICLES
-                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(j.job, '$.n_particles')) = ?%zu"
-                                : " AND json_extract(p.axes, '$.\"%s\"') = ?%zu",
-                            gp_axes[axis[k]].name, k + 2);
+                            " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(j.job, '$.%s')) = ?%zu",
+                            gp_axes[axis[k]].name, gp_axes[axis[k]].job_path, k + 2);
     }
     if (len < 0 || (size_t)len >= sizeof sql - 16)
         return dberr(s, "find jobs: too many conditions");
@@ -495,7 +540,10 @@ int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_jo
 #define RESULT(path) " CASE WHEN json_valid(j.result) THEN json_extract(j.result, '" path "') END"
     static const char *const order[] = {" ORDER BY j.id", " ORDER BY wall DESC, j.id",
                                         " ORDER BY steps DESC, j.id"};
-    char sql[2048];
+    char sql[8192], axes[4096];
+    int an = 0;
+    if (merged_axes_sql(axes, sizeof axes, &an, "j.job", "p.axes") != 0)
+        return seterr(s, "%s: list jobs: query too long", s->path);
     snprintf(sql, sizeof sql,
              "SELECT j.id, j.campaign, c.name, j.point, j.seed, j.state,"
              " (SELECT count(*) FROM attempts a WHERE" CURRENT_RUN "),"
@@ -503,11 +551,10 @@ int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_jo
              "  + CASE WHEN j.state = 'running' AND j.started > 0 THEN max(0, ?3 - j.started) ELSE 0 END AS wall,"
              RESULT("$.steps") " AS steps,"
              " (SELECT t_jam FROM states WHERE job = j.id ORDER BY idx DESC LIMIT 1),"
-             RESULT("$.us_per_particle_step") ","
-             " p.axes"
+             RESULT("$.us_per_particle_step") ", %s"
              " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
              " WHERE (?1 = 0 OR j.campaign = ?1) AND (?2 IS NULL OR instr(?2, ',' || j.state || ',') > 0)%s",
-             order[sort < 3 ? sort : 0]);
+             axes, order[sort < 3 ? sort : 0]);
 #undef CURRENT_RUN
 #undef RESULT
     sqlite3_stmt *st = prep(s, sql);

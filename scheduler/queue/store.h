@@ -430,7 +430,7 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
 
 /* The jobs of `campaign` whose point has axis[k] (an axis id, or -1 for the
  * seed) equal to value[k] for every k < n (numbers compared as numbers, text
- * axes as text): their ids in id order, the first `max` into ids[], the
+ * axes as text; the point's value, else its job's): their ids in id order, the first `max` into ids[], the
  * count into *found.  Returns 0, or -1 on a database error. */
 int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axis, const char *const *value,
                        long long *ids, size_t max, size_t *found);
@@ -443,7 +443,8 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
 typedef struct {
     long long id, campaign, point;
     const char *campaign_name, *state;
-    const char *axes; /* points.axes: the point's axis values as JSON */
+    const char *axes; /* the point's axis values as JSON: points.axes, and its job's
+                         values of the axes points.axes lacks */
     int seed, attempts;
     double wall_seconds, t_jam, us_per_particle_step;
     long long steps;
