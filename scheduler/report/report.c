@@ -598,7 +598,6 @@ static void split_dims(const gp_report *r, const gp_report_entry *e, const size_
         }
 }
 
-/* Calls emit for each figure of the kind.  Returns 0, or -1 if any failed. */
 static void emit_histograms(gp_report *r, figure *f);
 
 /* The y values entry e draws, its bars' ends included (a histogram's
@@ -652,6 +651,7 @@ static void shared_y(const gp_report *r, const gp_report_kind *kind, const gp_re
     *hi = kind->logy ? pow(10, b) : b;
 }
 
+/* Calls emit for each figure of the kind.  Returns 0, or -1 if any failed. */
 static int each_figure(gp_report *r, const gp_report_kind *kind, gp_report_entry *e, size_t n,
                        void (*emit)(gp_report *, figure *))
 {
