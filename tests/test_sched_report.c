@@ -1314,6 +1314,261 @@ static void test_report_versus_any_axis(void **state)
     }
 }
 
+/* Campaign "mt" submitted from mt-300.json with jamming.max_time 300 (a
+ * fixed field), extended from mt-both.json with max_time [300, 5000] (a
+ * raised limit: --extend only adds, so the file keeps the 300 jobs), and
+ * run.  The 300 point was made by version 1, so its point JSON has no
+ * max_time: only its job says 300. */
+static void run_max_time(const fixture *f)
+{
+    static const char *const fake[] = {"FAKE_SOLVE_MS=10", NULL};
+    const char *text = "{\"name\": \"mt\", \"n_particles\": 30, \"seeds\": 2, \"friction\": [0.2],"
+                       " \"barostat\": {\"pdamp\": [2.25], \"drag\": [0.0], \"stress\": [\"tri\"]},"
+                       " \"jamming\": {\"max_time\": %s},"
+                       " \"protocols\": [{\"method\": \"I\", \"pressure\": [1e-2]}]}";
+    char *v1 = sched_fmt("%s/mt-300.json", f->dir), *v2 = sched_fmt("%s/mt-both.json", f->dir), *out = NULL;
+    sched_write(v1, sched_fmt(text, "300"));
+    sched_write(v2, sched_fmt(text, "[300, 5000]"));
+    assert_int_equal(sched_gp(f->db, fake, &out, "submit", v1, NULL), 0);
+    free(out);
+    assert_int_equal(sched_gp(f->db, fake, &out, "submit", "--extend", v2, NULL), 0);
+    assert_non_null(strstr(out, "2 new"));
+    free(out);
+    int rc = sched_gp(f->db, fake, &out, "run", "-j", "2", NULL);
+    if (rc != 0)
+        fail_msg("run: exit %d: %s", rc, out);
+    free(out);
+    free(v1);
+    free(v2);
+}
+
+/* Issue 29: a fixed field changed by --extend (max_time 300, then 300 and
+ * 5000) is a column of `table`, `export`, the page's tables and the
+ * report's CSVs, each row with its own value; before, the 300 row showed
+ * "-" (its point JSON has no max_time) and looked like no limit at all. */
+static void test_extended_fixed_field_is_a_column_everywhere(void **state)
+{
+    fixture *f = *state;
+    run_max_time(f);
+    static const char *const want[] = {"300", "5000"};
+
+    char *out = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &out, "table", "--campaign", "mt", NULL), 0);
+    char *head = strstr(out, "method "), *line = head;
+    assert_non_null(head);
+    /* the axis columns are single words: the k-th word of the header heads the k-th of a row */
+    int k = -1, w = 0;
+    for (const char *p = head; *p && *p != '\n'; w++) {
+        p += strspn(p, " ");
+        size_t len = strcspn(p, " \n");
+        if (len == 8 && strncmp(p, "max_time", 8) == 0)
+            k = w;
+        p += len;
+    }
+    if (k < 0)
+        fail_msg("table has no max_time column: %s", out);
+    for (size_t r = 0; r < 2; r++) {
+        line = strchr(line, '\n');
+        assert_non_null(line);
+        line++;
+        const char *p = line;
+        for (int i = 0; i < k; i++) {
+            p += strspn(p, " ");
+            p += strcspn(p, " \n");
+        }
+        p += strspn(p, " ");
+        if (strncmp(p, want[r], strlen(want[r])) != 0 || p[strlen(want[r])] != ' ')
+            fail_msg("table row %zu: %.100s, want max_time %s", r, line, want[r]);
+    }
+    free(out);
+
+    char *exp_path = sched_fmt("%s/export.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "mt", "-o", exp_path, NULL), 0);
+    csv_table ex = csv_read(exp_path);
+    int c = csv_col(&ex, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(ex.rows, 1 + 2);
+    for (size_t r = 1; r < ex.rows; r++)
+        assert_string_equal(ex.cell[r][c], want[r - 1]);
+    csv_free(&ex);
+    free(exp_path);
+
+    if (!gp_plot_available()) {
+        fprintf(stderr, "SKIPPED the report part of %s: gnuplot is not on PATH\n", __func__);
+        return;
+    }
+    free(report(f, "mt"));
+    char *path = out_file(f, "index.html"), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    const char *anchors[] = {"id=\"means\"", "id=\"seeds\""};
+    for (size_t a = 0; a < 2; a++) {
+        html_table t = html_table_after(page, anchors[a]);
+        int cm = html_col(&t, "max_time<br><code>jamming_max_time</code>");
+        if (cm < 0)
+            fail_msg("%s: no max_time column", anchors[a]);
+        assert_int_equal(t.rows, 1 + 2);
+        for (size_t r = 1; r < t.rows; r++)
+            assert_string_equal(t.cell[r][cm], want[r - 1]);
+        for (size_t r = 0; r < t.rows; r++)
+            for (size_t i = 0; i < t.cols[r]; i++)
+                free(t.cell[r][i]);
+    }
+    free(page);
+    free(path);
+    path = out_file(f, "phi_pressure.csv");
+    csv_table fig = csv_read(path);
+    c = csv_col(&fig, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(fig.rows, 1 + 2);
+    assert_true(strcmp(fig.cell[1][c], fig.cell[2][c]) != 0);
+    for (size_t r = 1; r < fig.rows; r++)
+        assert_true(strcmp(fig.cell[r][c], "300") == 0 || strcmp(fig.cell[r][c], "5000") == 0);
+    csv_free(&fig);
+    free(path);
+}
+
+/* The same scenario through the job commands: `jobs` labels the 300 jobs
+ * "max-time 300" (and --json gives their jamming_max_time), and `drop
+ * --where jamming_max_time=300` (docs/guide.md's own example of a fixed
+ * setting raised with --extend) finds the old point; before, the label was
+ * "-" and the drop matched no job (exit 2). */
+static void test_extended_fixed_field_labels_and_selects_jobs(void **state)
+{
+    fixture *f = *state;
+    run_max_time(f);
+    char *out = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &out, "jobs", "--campaign", "mt", NULL), 0);
+    assert_int_equal(count(out, "max-time 300 "), 2);
+    assert_int_equal(count(out, "max-time 5000 "), 2);
+    free(out);
+    assert_int_equal(sched_gp(f->db, NULL, &out, "jobs", "--campaign", "mt", "--json", NULL), 0);
+    cJSON *list = cJSON_Parse(out);
+    assert_int_equal(cJSON_GetArraySize(list), 4);
+    int at300 = 0;
+    const cJSON *j;
+    cJSON_ArrayForEach(j, list) {
+        const cJSON *v = cJSON_GetObjectItem(cJSON_GetObjectItem(j, "axes"), "jamming_max_time");
+        assert_true(cJSON_IsNumber(v));
+        at300 += v->valuedouble == 300;
+    }
+    assert_int_equal(at300, 2);
+    cJSON_Delete(list);
+    free(out);
+    int rc = sched_gp(f->db, NULL, &out, "drop", "--campaign", "mt", "--where", "jamming_max_time=300", NULL);
+    if (rc != 0)
+        fail_msg("drop --where jamming_max_time=300: exit %d: %s", rc, out);
+    free(out);
+    char *exp_path = sched_fmt("%s/export.csv", f->dir);
+    assert_int_equal(sched_gp(f->db, NULL, NULL, "export", "--campaign", "mt", "-o", exp_path, NULL), 0);
+    csv_table ex = csv_read(exp_path);
+    int c = csv_col(&ex, "jamming_max_time");
+    assert_true(c >= 0);
+    assert_int_equal(ex.rows, 1 + 1);
+    assert_string_equal(ex.cell[1][c], "5000");
+    csv_free(&ex);
+    free(exp_path);
+}
+
+/* Issue 30: the page's campaign file is the newest version's: its number,
+ * the file it was submitted from and its time.  Version 1's time is set to
+ * 2001 here (and the campaigns row's, which kept it), so that a page that
+ * showed the first submission's time with the newest name fails. */
+static void test_report_names_the_newest_campaign_version(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_max_time(f);
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(f->db, &h), SQLITE_OK);
+    assert_int_equal(sqlite3_exec(h, "UPDATE campaign_versions SET submitted = 1e9 WHERE version = 1;"
+                                     " UPDATE campaigns SET submitted = 1e9", NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_close(h);
+    double newest = atof(sched_sql_text(f->db, "SELECT submitted FROM campaign_versions WHERE version = 2"));
+    assert_true(newest > 1e9 + 86400);
+    free(report(f, "mt"));
+    char *path = out_file(f, "index.html"), *page = sched_read(path, NULL);
+    assert_non_null(page);
+    const char *sec = strstr(page, "id=\"campaign\"");
+    assert_non_null(sec);
+    char *want = sched_fmt("Version 2 (of 2), submitted from <code>%s/mt-both.json</code>, ", f->dir);
+    if (!strstr(sec, want))
+        fail_msg("the campaign section does not say \"%s\": %.300s", want, sec);
+    char when[64];
+    time_t t = (time_t)newest;
+    struct tm tm;
+    strftime(when, sizeof when, "%Y-%m-%d %H:%M:%S UTC", gmtime_r(&t, &tm));
+    assert_non_null(strstr(sec, when));
+    assert_null(strstr(page, "2001-09-09"));
+    assert_null(strstr(sec, "mt-300.json"));
+    /* the text shown is the newest: max_time 300 and 5000 */
+    assert_non_null(strstr(sec, "5000"));
+    free(want);
+    free(page);
+    free(path);
+}
+
+/* The y range of a figure's kept script: its last "set yrange [lo:hi]"
+ * (a histogram's script sets [0:*] first); 0 when it has none. */
+static int script_yrange(const char *gp, double *lo, double *hi)
+{
+    const char *last = NULL;
+    for (const char *p = gp; (p = strstr(p, "set yrange [")); p++)
+        last = p;
+    return last && sscanf(last, "set yrange [%lf:%lf]", lo, hi) == 2;
+}
+
+/* Issue 30: panels that compare share a scale.  A size sweep draws a
+ * stress figure and a force-ratio figure per N; the figures of each family
+ * have one y range, and it takes in every figure's data and bars (the
+ * stress range no wider than the data plus the 4% margins).  Before, each
+ * figure's range was its own data's (no yrange in the script). */
+static void test_report_figures_of_one_family_share_their_y_range(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    free(report_scripts(f, "sizes", NULL));
+    static const char *const family[] = {"stress", "force_ratio"};
+    static const int sizes[] = {20, 40, 100};
+    for (size_t k = 0; k < 2; k++) {
+        double lo0 = 0, hi0 = 0, dmin = INFINITY, dmax = -INFINITY;
+        for (size_t i = 0; i < 3; i++) {
+            char *name = sched_fmt("%s_n-particles-%d", family[k], sizes[i]), *gp = script(f, name);
+            double lo, hi;
+            if (!script_yrange(gp, &lo, &hi))
+                fail_msg("%s.gp sets no y range", name);
+            if (i == 0) {
+                lo0 = lo;
+                hi0 = hi;
+            } else if (lo != lo0 || hi != hi0) {
+                fail_msg("%s.gp: y range [%g:%g], not the family's [%g:%g]", name, lo, hi, lo0, hi0);
+            }
+            char *csv = sched_fmt("%s/%s.csv", f->out, name);
+            csv_table t = csv_read(csv);
+            int cm = csv_col(&t, k == 0 ? "deviation_mean" : "density_mean");
+            int cs = csv_col(&t, k == 0 ? "deviation_std" : "density_std");
+            assert_true(cm >= 0 && cs >= 0 && t.rows > 1);
+            for (size_t r = 1; r < t.rows; r++) {
+                double m = atof(t.cell[r][cm]), sd = atof(t.cell[r][cs]);
+                dmin = fmin(dmin, m - sd);
+                dmax = fmax(dmax, m + sd);
+            }
+            csv_free(&t);
+            free(csv);
+            free(gp);
+            free(name);
+        }
+        double tol = 1e-6 * (hi0 - lo0);
+        assert_true(hi0 >= dmax - tol);
+        if (k == 0) {
+            assert_true(lo0 <= dmin + tol);
+            assert_true(dmin - lo0 <= 0.05 * (hi0 - lo0) && hi0 - dmax <= 0.05 * (hi0 - lo0));
+        } else {
+            assert_true(lo0 == 0);
+        }
+    }
+}
+
 static void test_report_bad_arguments_exit_2(void **state)
 {
     fixture *f = *state;
@@ -1353,6 +1608,10 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),

@@ -99,13 +99,129 @@ int gp_store_counts(gp_store *s, long long campaign, gp_campaign_counts **out, s
  * leaves the old ones their own. */
 #define POINT_N "(SELECT json_extract(pj.job, '$.n_particles') FROM jobs pj WHERE pj.point = p.id LIMIT 1)"
 
-/* Column i of the SELECT below is axis i - 3: its value in the point's JSON. */
+/* One job of point p (all of them have the same fields but the seed). */
+#define POINT_JOB "(SELECT min(j1.id) FROM jobs j1 WHERE j1.point = p.id)"
+
+/* Into sql[len] at *at: the SQL of a point's axis values as JSON keyed by
+ * axis name, its JSON's (`axes`) where it has the axis, else its job's
+ * (`job`, the job text): a point made by an earlier version of its campaign
+ * lacks an axis that a later one added (a fixed field made a list by
+ * --extend), which its job holds.  json_patch onto '{}' leaves out the
+ * fields the job lacks (nulls).  Returns 0, -1 when sql is too short. */
+static int merged_axes_sql(char *sql, size_t len, int *at, const char *job, const char *axes)
+{
+    int n = *at;
+    n += snprintf(sql + n, len - (size_t)n, "json_patch(json_patch('{}', json_object(");
+    for (int a = 0; a < GP_N_AXES && n > 0 && (size_t)n < len; a++)
+        n += snprintf(sql + n, len - (size_t)n, "%s'%s', json_extract(%s, '$.%s')", a ? ", " : "", gp_axes[a].name,
+                      job, gp_axes[a].job_path);
+    if (n > 0 && (size_t)n < len)
+        n += snprintf(sql + n, len - (size_t)n, ")), %s)", axes);
+    if (n < 0 || (size_t)n >= len)
+        return -1;
+    *at = n;
+    return 0;
+}
+
+/* Per campaign, the axes its points are told apart by beyond their own
+ * JSON (issue 29): an axis some point's JSON sets, or a job field whose
+ * value differs between the points' jobs.  A point made by an earlier
+ * version of the campaign, when the field was fixed, has no such key in its
+ * JSON (jamming.max_time 300, then --extend with [300, 5000]); a database
+ * from before --extend refused changed fixed fields may hold points that
+ * differ only in their jobs.  Such a point takes the value from its job
+ * text, so that every field that differs between points is a column. */
+typedef struct {
+    long long campaign;
+    unsigned long long axes; /* bit a: axis a */
+} campaign_axes;
+
+typedef struct {
+    campaign_axes *v;
+    size_t n, cap;
+} campaign_axes_list;
+
+static unsigned long long *axes_of(campaign_axes_list *l, long long campaign)
+{
+    for (size_t i = 0; i < l->n; i++)
+        if (l->v[i].campaign == campaign)
+            return &l->v[i].axes;
+    if (l->n == l->cap) {
+        size_t cap = l->cap ? 2 * l->cap : 8;
+        campaign_axes *bigger = realloc(l->v, cap * sizeof *bigger);
+        if (!bigger)
+            return NULL;
+        l->v = bigger;
+        l->cap = cap;
+    }
+    l->v[l->n] = (campaign_axes){campaign, 0};
+    return &l->v[l->n++].axes;
+}
+
+static int told_apart_by(gp_store *s, long long campaign, campaign_axes_list *l)
+{
+    sqlite3_stmt *st = prep(s, "SELECT p.campaign, k.key FROM points p, json_each(p.axes) k"
+                               " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY 1, 2");
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    int rc;
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        unsigned long long *m = axes_of(l, sqlite3_column_int64(st, 0));
+        int a = gp_axis_by_name(col_text(st, 1));
+        if (!m) {
+            sqlite3_finalize(st);
+            return seterr(s, "%s: out of memory", s->path);
+        }
+        if (a >= 0)
+            *m |= 1ull << a;
+    }
+    sqlite3_finalize(st);
+    if (rc != SQLITE_DONE)
+        return dberr(s, "list points");
+    /* Column 1 + a: how many values axis a's job field takes over the
+     * points, absent counted as one. */
+    char sql[8192];
+    int n = snprintf(sql, sizeof sql, "SELECT p.campaign");
+    for (int a = 0; a < GP_N_AXES; a++)
+        n += snprintf(sql + n, sizeof sql - (size_t)n,
+                      ", count(DISTINCT json_extract(pj.job, '$.%s')) + max(json_extract(pj.job, '$.%s') IS NULL)",
+                      gp_axes[a].job_path, gp_axes[a].job_path);
+    snprintf(sql + n, sizeof sql - (size_t)n,
+             " FROM points p JOIN jobs pj ON pj.id = " POINT_JOB
+             " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY p.campaign");
+    st = prep(s, sql);
+    if (!st)
+        return -1;
+    sqlite3_bind_int64(st, 1, campaign);
+    while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
+        unsigned long long *m = axes_of(l, sqlite3_column_int64(st, 0));
+        if (!m) {
+            sqlite3_finalize(st);
+            return seterr(s, "%s: out of memory", s->path);
+        }
+        for (int a = 0; a < GP_N_AXES; a++)
+            if (sqlite3_column_int(st, 1 + a) > 1)
+                *m |= 1ull << a;
+    }
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, "list points");
+}
+
+/* Column POINT_AXIS_COL + a of the SELECT below is axis a's value in the
+ * point's JSON, column POINT_AXIS_COL + GP_N_AXES + a its value in the
+ * point's job. */
 #define POINT_AXIS_COL 3
 
 int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_point_row *, void *),
                         void *arg)
 {
-    char sql[4096];
+    campaign_axes_list apart = {0};
+    if (told_apart_by(s, campaign, &apart) != 0) {
+        free(apart.v);
+        return -1;
+    }
+    char sql[8192];
     int n = snprintf(sql, sizeof sql, "SELECT p.id, p.campaign, c.name");
     /* n_particles is a column always: the point's jobs' where it is no axis. */
     for (int a = 0; a < GP_N_AXES; a++)
@@ -113,6 +229,8 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
                       a == GP_AXIS_N_PARTICLES ? ", coalesce(json_extract(p.axes, '$.\"%s\"'), " POINT_N ")"
                                                : ", json_extract(p.axes, '$.\"%s\"')",
                       gp_axes[a].name);
+    for (int a = 0; a < GP_N_AXES; a++)
+        n += snprintf(sql + n, sizeof sql - (size_t)n, ", json_extract(pj.job, '$.%s')", gp_axes[a].job_path);
     snprintf(sql + n, sizeof sql - (size_t)n,
              ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
              " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
@@ -120,13 +238,16 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
              " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
              "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
              " FROM points p JOIN campaigns c ON c.id = p.campaign"
+             " LEFT JOIN jobs pj ON pj.id = " POINT_JOB
              " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " ORDER BY p.id");
     sqlite3_stmt *st = prep(s, sql);
-    if (!st)
+    if (!st) {
+        free(apart.v);
         return -1;
+    }
     sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
-    const int counts = POINT_AXIS_COL + GP_N_AXES;
+    const int counts = POINT_AXIS_COL + 2 * GP_N_AXES;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_point_row r = {
             .id = sqlite3_column_int64(st, 0),
@@ -136,9 +257,12 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
             .n_done = sqlite3_column_int(st, counts + 1),
             .n_revisions = sqlite3_column_int(st, counts + 2),
         };
+        unsigned long long *told = axes_of(&apart, r.campaign);
         gp_axis_values_clear(&r.v);
         for (int a = 0; a < GP_N_AXES; a++) {
             int col = POINT_AXIS_COL + a;
+            if (sqlite3_column_type(st, col) == SQLITE_NULL && told && (*told >> a & 1))
+                col += GP_N_AXES;
             if (sqlite3_column_type(st, col) == SQLITE_NULL)
                 continue;
             if (gp_axes[a].kind == GP_AXIS_TEXT)
@@ -148,6 +272,7 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
         }
         stop = fn(&r, arg);
     }
+    free(apart.v);
     return walk_end(s, st, rc, stop, "list points");
 }
 
@@ -219,8 +344,12 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
                          size_t len)
 {
     buf[0] = '\0';
-    sqlite3_stmt *st = prep(s, "SELECT p.campaign, p.axes FROM jobs j JOIN points p ON p.id = j.point"
-                               " WHERE j.id = ?1");
+    char sql[8192];
+    int n = snprintf(sql, sizeof sql, "SELECT p.campaign, ");
+    if (merged_axes_sql(sql, sizeof sql, &n, "j.job", "p.axes") != 0)
+        return seterr(s, "%s: read point: query too long", s->path);
+    snprintf(sql + n, sizeof sql - (size_t)n, " FROM jobs j JOIN points p ON p.id = j.point WHERE j.id = ?1");
+    sqlite3_stmt *st = prep(s, sql);
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, job);
@@ -232,21 +361,41 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
     long long c = sqlite3_column_int64(st, 0);
     cJSON *axes = cJSON_Parse(col_text(st, 1));
     sqlite3_finalize(st);
-    if (c != *campaign) { /* once per campaign: which axes have two values */
+    if (c != *campaign) { /* once per campaign: which axes have two values (absent is one) */
         *vary = 0;
-        for (int a = 0; a < GP_N_AXES; a++) {
-            char sql[256];
-            snprintf(sql, sizeof sql, "SELECT count(*) FROM (SELECT DISTINCT json_extract(axes, '$.\"%s\"')"
-                                      " FROM points WHERE campaign = ?1 LIMIT 2)", gp_axes[a].name);
-            sqlite3_stmt *q = prep(s, sql);
-            if (!q) {
-                cJSON_Delete(axes);
-                return -1;
+        n = snprintf(sql, sizeof sql, "SELECT ");
+        if (merged_axes_sql(sql, sizeof sql, &n, "pj.job", "p.axes") != 0) {
+            cJSON_Delete(axes);
+            return seterr(s, "%s: read points: query too long", s->path);
+        }
+        snprintf(sql + n, sizeof sql - (size_t)n,
+                 " FROM points p JOIN jobs pj ON pj.id = " POINT_JOB " WHERE p.campaign = ?1 ORDER BY p.id");
+        sqlite3_stmt *q = prep(s, sql);
+        if (!q) {
+            cJSON_Delete(axes);
+            return -1;
+        }
+        sqlite3_bind_int64(q, 1, c);
+        cJSON *first = NULL;
+        while ((rc = sqlite3_step(q)) == SQLITE_ROW) {
+            cJSON *v = cJSON_Parse(col_text(q, 0));
+            if (!first) {
+                first = v;
+                continue;
             }
-            sqlite3_bind_int64(q, 1, c);
-            if (sqlite3_step(q) == SQLITE_ROW && sqlite3_column_int(q, 0) > 1)
-                *vary |= 1ull << a;
-            sqlite3_finalize(q);
+            for (int a = 0; a < GP_N_AXES; a++) {
+                const cJSON *x = cJSON_GetObjectItemCaseSensitive(first, gp_axes[a].name);
+                const cJSON *y = cJSON_GetObjectItemCaseSensitive(v, gp_axes[a].name);
+                if (!x != !y || (x && !cJSON_Compare(x, y, 1)))
+                    *vary |= 1ull << a;
+            }
+            cJSON_Delete(v);
+        }
+        cJSON_Delete(first);
+        sqlite3_finalize(q);
+        if (rc != SQLITE_DONE) {
+            cJSON_Delete(axes);
+            return dberr(s, "read points");
         }
         *campaign = c;
     }
@@ -281,11 +430,11 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
         if (axis[k] < 0)
             len += snprintf(sql + len, sizeof sql - (size_t)len, " AND j.seed = ?%zu", k + 2);
         else
+            /* the point's value, else its job's (n_particles where it is no
+             * axis; a field an earlier version of the campaign fixed) */
             len += snprintf(sql + len, sizeof sql - (size_t)len,
-                            axis[k] == GP_AXIS_N_PARTICLES
-                                ? " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(j.job, '$.n_particles')) = ?%zu"
-                                : " AND json_extract(p.axes, '$.\"%s\"') = ?%zu",
-                            gp_axes[axis[k]].name, k + 2);
+                            " AND coalesce(json_extract(p.axes, '$.\"%s\"'), json_extract(j.job, '$.%s')) = ?%zu",
+                            gp_axes[axis[k]].name, gp_axes[axis[k]].job_path, k + 2);
     }
     if (len < 0 || (size_t)len >= sizeof sql - 16)
         return dberr(s, "find jobs: too many conditions");
@@ -391,7 +540,10 @@ int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_jo
 #define RESULT(path) " CASE WHEN json_valid(j.result) THEN json_extract(j.result, '" path "') END"
     static const char *const order[] = {" ORDER BY j.id", " ORDER BY wall DESC, j.id",
                                         " ORDER BY steps DESC, j.id"};
-    char sql[2048];
+    char sql[8192], axes[4096];
+    int an = 0;
+    if (merged_axes_sql(axes, sizeof axes, &an, "j.job", "p.axes") != 0)
+        return seterr(s, "%s: list jobs: query too long", s->path);
     snprintf(sql, sizeof sql,
              "SELECT j.id, j.campaign, c.name, j.point, j.seed, j.state,"
              " (SELECT count(*) FROM attempts a WHERE" CURRENT_RUN "),"
@@ -399,11 +551,10 @@ int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_jo
              "  + CASE WHEN j.state = 'running' AND j.started > 0 THEN max(0, ?3 - j.started) ELSE 0 END AS wall,"
              RESULT("$.steps") " AS steps,"
              " (SELECT t_jam FROM states WHERE job = j.id ORDER BY idx DESC LIMIT 1),"
-             RESULT("$.us_per_particle_step") ","
-             " p.axes"
+             RESULT("$.us_per_particle_step") ", %s"
              " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
              " WHERE (?1 = 0 OR j.campaign = ?1) AND (?2 IS NULL OR instr(?2, ',' || j.state || ',') > 0)%s",
-             order[sort < 3 ? sort : 0]);
+             axes, order[sort < 3 ? sort : 0]);
 #undef CURRENT_RUN
 #undef RESULT
     sqlite3_stmt *st = prep(s, sql);
