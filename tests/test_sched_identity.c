@@ -326,7 +326,7 @@ static void test_v7_database_migrates_keeping_results(void **state)
         const char *sql;
         long long want;
     } after[] = {
-        {"PRAGMA user_version", 9},
+        {"PRAGMA user_version", 10},
         {"SELECT count(*) FROM attempts", attempts},
         {"SELECT count(*) FROM states", states},
         {"SELECT count(*) FROM jobs WHERE state = 'done'", done},

@@ -1,14 +1,21 @@
 /* test_sched_lost.c: dead runners are seen (issue 29, point 4): after kill -9
  * of a runner, granpack status shows its jobs as lost, will be reclaimed, not
  * running, until a run reclaims them (attempt outcome 'abandoned'); a runner
- * elsewhere is lost once its lease expires, not before. */
+ * elsewhere is lost once its lease expires, not before; so is one of
+ * another container with this host name (issue 28 item 9), and a leftover
+ * child of a wrapper solver does not hold its job's lock. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
 
 #include <cjson/cJSON.h>
+#include <fcntl.h>
+#include <glob.h>
+#include <limits.h>
 #include <signal.h>
+#include <sys/file.h>
+#include <sys/wait.h>
 
 #include "test_sched_util.h"
 
@@ -94,11 +101,112 @@ static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
     sched_done(dir, db, camp);
 }
 
+/* Issue 28 item 9: a runner in another container (PID namespace) with this
+ * host name, by a PID that is no process here, was lost at once, and its
+ * live jobs were computed twice. */
+static void test_a_runner_of_another_container_with_this_host_name_is_not_lost(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "twin", 2, "1e-3", NULL);
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char host[256] = "";
+    assert_int_equal(gethostname(host, sizeof host - 1), 0);
+    char *boot = sched_read("/proc/sys/kernel/random/boot_id", NULL);
+    boot[strcspn(boot, "\n")] = '\0';
+    pid_t child = fork();
+    if (child == 0)
+        _exit(0);
+    waitpid(child, NULL, 0); /* no such PID here */
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    char *sql = sqlite3_mprintf("UPDATE jobs SET state = 'running', owner_host = %Q, owner_pid = %d,"
+                                " owner_instance = '%q pid:[1] 4242',"
+                                " started = CAST(strftime('%%s', 'now') AS REAL),"
+                                " lease_expires = CAST(strftime('%%s', 'now') AS REAL) + 3600 WHERE id = 1",
+                                host, (int)child, boot);
+    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
+    sqlite3_free(sql);
+    sqlite3_close(h);
+    assert_int_equal(status_count(db, "running"), 1);
+    assert_int_equal(status_count(db, "lost"), 0);
+    /* a run here leaves it to its runner: it computes only job 2 */
+    const char *fast[] = {"FAKE_SOLVE_MS=10", NULL};
+    assert_int_equal(sched_gp(db, fast, NULL, "run", NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'running' AND id = 1"), 1);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE job = 1"), 0);
+    free(boot);
+    sched_done(dir, db, camp);
+}
+
+/* Whether someone holds a lock on `path`, of either kind. */
+static int locked(const char *path)
+{
+    int fd = open(path, O_RDWR | O_CLOEXEC);
+    assert_true(fd >= 0);
+    struct flock probe = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+    assert_int_equal(fcntl(fd, F_GETLK, &probe), 0);
+    int held = probe.l_type != F_UNLCK;
+    if (flock(fd, LOCK_EX | LOCK_NB) != 0)
+        held = 1;
+    close(fd);
+    return held;
+}
+
+/* Issue 28 item 9: a wrapper solver that leaves a child behind (here a
+ * `sleep 300 &`) held the job's lock through it, and the retry waited for
+ * the child. */
+static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
+    char *camp = sched_campaign(dir, "left", 1, "1e-3", "\"max_attempts\": 1");
+    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char fake[PATH_MAX];
+    assert_non_null(realpath(SCHED_FAKE, fake));
+    char *wrapper = sched_fmt("%s/wrapper-solve", dir), *pid_file = sched_fmt("%s/child.pid", dir);
+    sched_write(wrapper, sched_fmt("#!/bin/sh\n"
+                                   "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
+                                   "if [ ! -e '%s' ]; then\n"
+                                   "  sleep 300 </dev/null >/dev/null 2>&1 &\n"
+                                   "  echo $! >'%s'\n"
+                                   "  exit 1\n"
+                                   "fi\n"
+                                   "exec '%s' \"$@\"\n",
+                                   fake, pid_file, pid_file, fake));
+    assert_int_equal(chmod(wrapper, 0755), 0);
+    const char *env[] = {"FAKE_SOLVE_MS=10", sched_fmt("GRANPACK_SOLVE=%s", wrapper), NULL};
+    sched_gp(db, env, NULL, "run", NULL); /* fails the job, leaving the child */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 1);
+    char *text = sched_read(pid_file, NULL);
+    pid_t child = (pid_t)atol(text);
+    free(text);
+    assert_true(child > 0 && kill(child, 0) == 0); /* the child lives on */
+    glob_t g;
+    assert_int_equal(glob(sched_fmt("%s.d/*.lock", db), 0, NULL, &g), 0);
+    assert_int_equal(g.gl_pathc, 1);
+    int held = locked(g.gl_pathv[0]);
+    globfree(&g);
+    if (held) {
+        kill(child, SIGKILL);
+        fail_msg("the solver has ended, and its leftover child holds the job's lock");
+    }
+    /* the retry runs at once, while the child still lives */
+    assert_int_equal(sched_gp(db, NULL, NULL, "retry", "--campaign", "left", NULL), 0);
+    assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 1);
+    assert_int_equal(kill(child, 0), 0);
+    kill(child, SIGKILL);
+    sched_done(dir, db, camp);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_jobs_of_a_killed_runner_are_lost_until_reclaimed),
         cmocka_unit_test(test_a_runner_elsewhere_is_lost_once_its_lease_expired),
+        cmocka_unit_test(test_a_runner_of_another_container_with_this_host_name_is_not_lost),
+        cmocka_unit_test(test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -284,7 +284,7 @@ static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
                      SQLITE_OK);
     sqlite3_close(h);
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0); /* migrates it */
-    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 9);
+    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 10);
     char *v1 = sched_fmt("        4        4  %s\n", a);
     assert_non_null(strstr(out, v1));
     free(out);

@@ -55,8 +55,7 @@ static int teardown(void **state)
 static gp_owner owner(const char *host, long pid)
 {
     gp_owner o;
-    snprintf(o.host, sizeof o.host, "%s", host);
-    o.pid = pid;
+    gp_store_owner_of(&o, host, pid);
     return o;
 }
 
@@ -148,6 +147,73 @@ static void test_lease_of_dead_local_process_is_reclaimed_at_once(void **state)
     assert_string_equal(st, "running");
     free(st);
     free(sql);
+}
+
+/* The owner `o` with the instance "BOOT PIDNS START" of which `part` (0 boot,
+ * 1 PID namespace, 2 start time) is replaced by `value`. */
+static gp_owner with_instance_part(gp_owner o, int part, const char *value)
+{
+    char f[3][64];
+    assert_int_equal(sscanf(o.instance, "%63s %63s %63s", f[0], f[1], f[2]), 3);
+    snprintf(f[part], sizeof f[part], "%s", value);
+    snprintf(o.instance, sizeof o.instance, "%s %s %s", f[0], f[1], f[2]);
+    return o;
+}
+
+static const char *job_state(fixture *f, long long id)
+{
+    static char buf[32];
+    char *sql = sched_fmt("SELECT state FROM jobs WHERE id = %lld", id);
+    char *st = sched_sql_text(f->db, sql);
+    snprintf(buf, sizeof buf, "%s", st);
+    free(st);
+    free(sql);
+    return buf;
+}
+
+/* Issue 28 item 9: runners with one host name in two containers (PID
+ * namespaces) reclaimed each other's live jobs, by a PID that means another
+ * process, or none, here.  Only a PID of this boot and PID namespace is
+ * judged here, and one that now is another process (another start time) is
+ * gone. */
+static void test_a_runner_of_another_pid_namespace_or_boot_keeps_its_lease(void **state)
+{
+    fixture *f = *state;
+    gp_owner me;
+    gp_store_owner_self(&me);
+    pid_t child = fork();
+    if (child == 0)
+        _exit(0);
+    waitpid(child, NULL, 0); /* no such PID here; in another namespace, a live runner */
+    gp_owner other_ns = with_instance_part(owner(me.host, child), 1, "pid:[1]");
+    gp_owner other_boot = with_instance_part(owner(me.host, child), 0, "00000000-0000-0000-0000-000000000000");
+    gp_owner reused = with_instance_part(owner(me.host, 1), 2, "1"); /* pid 1 lives, but started later */
+    gp_owner live = owner(me.host, 1);
+    /* (reused last: a claim reclaims first, and live's would reclaim its job) */
+    gp_owner who[] = {other_ns, other_boot, live, reused};
+    long long id[4];
+    double now = 1000.0;
+    for (int i = 0; i < 4; i++) {
+        gp_claim c;
+        assert_int_equal(gp_store_claim(f->s, 0, &who[i], now, 3600, 0, &c), 1);
+        id[i] = c.id;
+        free(c.job_json);
+    }
+    assert_int_equal(gp_store_reclaim(f->s, &me, now + 1), 1);
+    assert_string_equal(job_state(f, id[0]), "running");
+    assert_string_equal(job_state(f, id[1]), "running");
+    assert_string_equal(job_state(f, id[2]), "running");
+    assert_string_equal(job_state(f, id[3]), "queued");
+    char *why = sched_sql_text(f->db, sched_fmt("SELECT error FROM attempts WHERE job = %lld", id[3]));
+    assert_string_equal(why, "runner process is gone (its PID is another process's now)");
+    free(why);
+    /* A runner with the same host and PID in another namespace is not the
+     * owner: it cannot renew or finish the job. */
+    gp_owner twin = with_instance_part(live, 1, "pid:[1]");
+    assert_int_equal(gp_store_renew(f->s, id[2], &twin, 5000.0), 0);
+    assert_int_equal(gp_store_renew(f->s, id[2], &live, 5000.0), 1);
+    /* Their leases still expire. */
+    assert_int_equal(gp_store_reclaim(f->s, &me, now + 3601), 2);
 }
 
 static void test_done_is_recorded_once_with_its_states(void **state)
@@ -290,6 +356,8 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_claims_from_two_connections_never_share_a_job, setup, teardown),
         cmocka_unit_test_setup_teardown(test_expired_lease_is_reclaimed_and_live_lease_is_not, setup, teardown),
         cmocka_unit_test_setup_teardown(test_lease_of_dead_local_process_is_reclaimed_at_once, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_a_runner_of_another_pid_namespace_or_boot_keeps_its_lease, setup,
+                                        teardown),
         cmocka_unit_test_setup_teardown(test_done_is_recorded_once_with_its_states, setup, teardown),
         cmocka_unit_test_setup_teardown(test_failures_requeue_until_max_attempts_then_fail, setup, teardown),
         cmocka_unit_test_setup_teardown(test_cancel_and_retry_move_the_right_jobs, setup, teardown),

@@ -10,8 +10,9 @@
  *                                     rounds up to minutes; absent: none)
  *   task<TAB>/abs/work/c1-KEY        (one line per array index, in order)
  *
- * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds
- * flock(PREFIX.lock) (with the solver, which inherits it), runs
+ * Task i (SLURM_ARRAY_TASK_ID) takes the i-th task line's PREFIX, holds a
+ * POSIX record lock on PREFIX.lock (fcntl: its own, which the solver and
+ * its children do not inherit) until the solver has ended, runs
  *
  *   granpack-solve PREFIX.job.json -o PREFIX.result.json.tmp --checkpoint PREFIX.ckpt
  *       --threads N                  (when the script has N)
@@ -40,7 +41,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/file.h>
 #include <sys/time.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -288,10 +288,12 @@ int gp_cmd_slurm_task(int argc, char **argv)
     snprintf(tmp, sizeof tmp, "%s.result.json.tmp", prefix);
     snprintf(result, sizeof result, "%s.result.json", prefix);
     snprintf(end_path, sizeof end_path, "%s.end.json", prefix);
-    /* Inherited by the solver: held until both are gone, so a requeued task
-     * waits for the last moment of the one before it. */
-    int lock = open(lock_path, O_RDWR | O_CREAT, 0644);
-    while (lock >= 0 && flock(lock, LOCK_EX) != 0 && errno == EINTR)
+    /* Held by this process until it ends, after the solver, so a requeued
+     * task waits for the last moment of the one before it, and not for a
+     * leftover child of a wrapper solver (a record lock is not inherited). */
+    int lock = open(lock_path, O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    struct flock whole = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+    while (lock >= 0 && fcntl(lock, F_SETLKW, &whole) != 0 && errno == EINTR)
         ;
     unlink(end_path);
     unlink(tmp);

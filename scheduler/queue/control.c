@@ -82,7 +82,7 @@ int gp_store_cancel(gp_store *s, long long campaign, const long long *ids, size_
      * slurm_tasks_active index and block submitting it again. */
     return update_jobs(s,
                        "UPDATE jobs SET state = 'cancelled', owner_host = NULL,"
-                       " owner_pid = NULL, lease_expires = NULL"
+                       " owner_pid = NULL, owner_instance = NULL, lease_expires = NULL"
                        " WHERE state IN ('queued', 'running') AND (?1 = 0 OR campaign = ?1)"
                        " AND (?2 = 0 OR id = ?2)",
                        "UPDATE slurm_tasks SET ended = ?1 WHERE ended IS NULL"

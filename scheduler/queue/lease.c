@@ -16,12 +16,53 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* The first line of a small file into buf ("?" when it cannot be read). */
+static void first_line(const char *path, char *buf, size_t len)
+{
+    FILE *f = fopen(path, "re");
+    if (!f || !fgets(buf, (int)len, f))
+        snprintf(buf, len, "?");
+    if (f)
+        fclose(f);
+    buf[strcspn(buf, "\n")] = '\0';
+}
+
+/* The start time of process `pid` in clock ticks since boot (field 22 of
+ * /proc/PID/stat, counted after the command name's last ')', which may hold
+ * spaces), or 0 when there is no such process. */
+static long long start_time(long pid)
+{
+    char path[64], buf[1024];
+    snprintf(path, sizeof path, "/proc/%ld/stat", pid);
+    FILE *f = fopen(path, "re");
+    size_t n = f ? fread(buf, 1, sizeof buf - 1, f) : 0;
+    if (f)
+        fclose(f);
+    buf[n] = '\0';
+    const char *p = strrchr(buf, ')');
+    for (int field = 2; p && field < 22; field++)
+        p = strchr(p + 1, ' ');
+    return p ? strtoll(p + 1, NULL, 10) : 0;
+}
+
+void gp_store_owner_of(gp_owner *o, const char *host, long pid)
+{
+    snprintf(o->host, sizeof o->host, "%s", host);
+    o->pid = pid;
+    char boot[64], ns[64];
+    first_line("/proc/sys/kernel/random/boot_id", boot, sizeof boot);
+    ssize_t k = readlink("/proc/self/ns/pid", ns, sizeof ns - 1);
+    snprintf(ns + (k > 0 ? k : 0), sizeof ns - (size_t)(k > 0 ? k : 0), "%s", k > 0 ? "" : "?");
+    snprintf(o->instance, sizeof o->instance, "%s %s %lld", boot, ns, start_time(pid));
+}
+
 void gp_store_owner_self(gp_owner *o)
 {
-    if (gethostname(o->host, sizeof o->host) != 0)
-        snprintf(o->host, sizeof o->host, "localhost");
-    o->host[sizeof o->host - 1] = '\0';
-    o->pid = (long)getpid();
+    char host[sizeof o->host];
+    if (gethostname(host, sizeof host) != 0)
+        snprintf(host, sizeof host, "localhost");
+    host[sizeof host - 1] = '\0';
+    gp_store_owner_of(o, host, (long)getpid());
 }
 
 /* Moves one running job back to the queue, logging the lost attempt. */
@@ -31,7 +72,7 @@ static int requeue_lost(gp_store *s, long long id, const char *why)
                                 " error) SELECT id, owner_host, owner_pid, started, ?2, ?4,"
                                 " ?3 FROM jobs WHERE id = ?1 AND state = 'running'");
     sqlite3_stmt *up = prep(s, "UPDATE jobs SET state = 'queued', owner_host = NULL,"
-                               " owner_pid = NULL, lease_expires = NULL"
+                               " owner_pid = NULL, owner_instance = NULL, lease_expires = NULL"
                                " WHERE id = ?1 AND state = 'running'");
     int rc = log && up ? 0 : -1;
     if (rc == 0) {
@@ -49,15 +90,29 @@ static int requeue_lost(gp_store *s, long long id, const char *why)
 }
 
 /* Why the owner of a running job has lost it, or NULL while it holds it: its
- * lease expired, or it is a process of this host that is gone. */
-const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, double expires,
-                                double now)
+ * lease expired, or it is a process of this boot and PID namespace that is
+ * gone: the PID has ended, or is another process now (another start time).
+ * Of another boot or namespace (a container of the same host name), or
+ * recorded before schema version 10 (no instance), only the lease tells. */
+const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, const char *instance,
+                                double expires, double now)
 {
     if (expires < now)
         return "lease expired";
-    if (strcmp(host, self->host) == 0 && pid != self->pid && pid > 0 &&
-        kill((pid_t)pid, 0) != 0 && errno == ESRCH)
+    if (strcmp(host, self->host) != 0 || pid <= 0 || !instance ||
+        (pid == self->pid && strcmp(instance, self->instance) == 0))
+        return NULL; /* elsewhere, from before version 10, or this process */
+    const char *mine = strrchr(self->instance, ' '), *theirs = strrchr(instance, ' ');
+    size_t view = mine ? (size_t)(mine - self->instance) : 0;
+    if (!mine || !theirs || (size_t)(theirs - instance) != view || strncmp(instance, self->instance, view) != 0 ||
+        memchr(self->instance, '?', view))
+        return NULL; /* another boot or PID namespace, or one this process cannot name */
+    long long started = strtoll(theirs + 1, NULL, 10);
+    if (kill((pid_t)pid, 0) != 0 && errno == ESRCH)
         return "runner process is gone";
+    long long now_started = start_time(pid);
+    if (now_started != 0 && now_started != started)
+        return "runner process is gone (its PID is another process's now)";
     return NULL;
 }
 
@@ -66,7 +121,7 @@ const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid
  * a Slurm scheduler takes them over (gp_store_slurm_adopt). */
 static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
 {
-    sqlite3_stmt *st = prep(s, "SELECT id, owner_host, owner_pid, lease_expires FROM jobs"
+    sqlite3_stmt *st = prep(s, "SELECT id, owner_host, owner_pid, lease_expires, owner_instance FROM jobs"
                                " WHERE state = 'running' AND id NOT IN"
                                " (SELECT job FROM slurm_tasks WHERE ended IS NULL)");
     if (!st)
@@ -79,7 +134,8 @@ static int reclaim_locked(gp_store *s, const gp_owner *self, double now)
         const char *host = col_text(st, 1);
         long pid = (long)sqlite3_column_int64(st, 2);
         double expires = sqlite3_column_double(st, 3);
-        const char *reason = gp_store_owner_gone(self, host, pid, expires, now);
+        const char *instance = (const char *)sqlite3_column_text(st, 4);
+        const char *reason = gp_store_owner_gone(self, host, pid, instance, expires, now);
         if (!reason)
             continue;
         if (n == cap) {
@@ -167,7 +223,7 @@ int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double
         goto fail;
     }
     st = prep(s, "UPDATE jobs SET state = 'running', owner_host = ?2, owner_pid = ?3,"
-                 " lease_expires = ?4, started = ?5, runs = runs + 1"
+                 " owner_instance = ?6, lease_expires = ?4, started = ?5, runs = runs + 1"
                  " WHERE id = ?1 AND state = 'queued'");
     if (!st)
         goto fail;
@@ -176,6 +232,7 @@ int gp_store_claim(gp_store *s, long long campaign, const gp_owner *self, double
     sqlite3_bind_int64(st, 3, self->pid);
     sqlite3_bind_double(st, 4, now + lease_seconds);
     sqlite3_bind_double(st, 5, now);
+    sqlite3_bind_text(st, 6, self->instance, -1, SQLITE_STATIC);
     rc = sqlite3_step(st);
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE || sqlite3_changes(s->db) != 1) {
@@ -212,13 +269,15 @@ int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *na
 int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires)
 {
     sqlite3_stmt *st = prep(s, "UPDATE jobs SET lease_expires = ?2 WHERE id = ?1"
-                               " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4");
+                               " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4"
+                               " AND owner_instance = ?5");
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, job);
     sqlite3_bind_double(st, 2, expires);
     sqlite3_bind_text(st, 3, self->host, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 4, self->pid);
+    sqlite3_bind_text(st, 5, self->instance, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE)
@@ -234,16 +293,18 @@ int gp_store_renew_all(gp_store *s, const gp_owner *self, double expires, long l
     if (begin(s) != 0)
         return -1;
     sqlite3_stmt *up = prep(s, "UPDATE jobs SET lease_expires = ?1 WHERE state = 'running'"
-                               " AND owner_host = ?2 AND owner_pid = ?3");
+                               " AND owner_host = ?2 AND owner_pid = ?3 AND owner_instance = ?4");
     sqlite3_stmt *st = prep(s, "SELECT id FROM jobs WHERE state = 'running' AND owner_host = ?1"
-                               " AND owner_pid = ?2 ORDER BY id");
+                               " AND owner_pid = ?2 AND owner_instance = ?3 ORDER BY id");
     int rc = up && st ? 0 : -1;
     if (rc == 0) {
         sqlite3_bind_double(up, 1, expires);
         sqlite3_bind_text(up, 2, self->host, -1, SQLITE_STATIC);
         sqlite3_bind_int64(up, 3, self->pid);
+        sqlite3_bind_text(up, 4, self->instance, -1, SQLITE_STATIC);
         sqlite3_bind_text(st, 1, self->host, -1, SQLITE_STATIC);
         sqlite3_bind_int64(st, 2, self->pid);
+        sqlite3_bind_text(st, 3, self->instance, -1, SQLITE_STATIC);
         if (sqlite3_step(up) != SQLITE_DONE)
             rc = dberr(s, "renew leases");
     }
@@ -337,12 +398,14 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         return -1;
     sqlite3_stmt *st = prep(s, "SELECT j.failures, c.max_attempts FROM jobs j"
                                " JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1"
-                               " AND j.state = 'running' AND j.owner_host = ?2 AND j.owner_pid = ?3");
+                               " AND j.state = 'running' AND j.owner_host = ?2 AND j.owner_pid = ?3"
+                               " AND j.owner_instance = ?4");
     if (!st)
         goto fail;
     sqlite3_bind_int64(st, 1, job);
     sqlite3_bind_text(st, 2, self->host, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 3, self->pid);
+    sqlite3_bind_text(st, 4, self->instance, -1, SQLITE_STATIC);
     int rc = sqlite3_step(st);
     int failures = sqlite3_column_int(st, 0), max_attempts = sqlite3_column_int(st, 1);
     sqlite3_finalize(st);
@@ -369,7 +432,7 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         break;
     }
     st = prep(s, "UPDATE jobs SET state = ?2, failures = ?3, owner_host = NULL, owner_pid = NULL,"
-                 " lease_expires = NULL, finished = ?4, wall_seconds = ?5, exit_code = ?6,"
+                 " owner_instance = NULL, lease_expires = NULL, finished = ?4, wall_seconds = ?5, exit_code = ?6,"
                  " signal = ?7, error = ?8, stderr_tail = ?9, result = ?10 WHERE id = ?1");
     if (!st)
         goto fail;
@@ -475,7 +538,8 @@ int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, do
 {
     /* The jobs reclaim_locked would requeue now (a Slurm task in flight is
      * still running in Slurm: a Slurm scheduler adopts it, it is not lost). */
-    sqlite3_stmt *st = prep(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires FROM jobs"
+    sqlite3_stmt *st = prep(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires, owner_instance"
+                               " FROM jobs"
                                " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
                                " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id");
     if (!st)
@@ -484,6 +548,7 @@ int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, do
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *why = gp_store_owner_gone(self, col_text(st, 2), (long)sqlite3_column_int64(st, 3),
+                                              (const char *)sqlite3_column_text(st, 5),
                                               sqlite3_column_double(st, 4), now);
         if (why)
             stop = fn(sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), why, arg);

@@ -288,10 +288,28 @@ static const char schema_v9_sql[] =
     " point INTEGER PRIMARY KEY REFERENCES points(id),"
     " campaign INTEGER NOT NULL REFERENCES campaigns(id), version INTEGER NOT NULL);";
 
+/* Version 10, liveness in containers: the instance of a running job's
+ * owner (gp_owner: boot id, PID namespace, PID start time), so that runners
+ * of one host name in different containers never reclaim each other's jobs.
+ * A job running when the database is migrated has none: its lease decides.
+ * The column is added only where it is missing (ALTER TABLE has no IF NOT
+ * EXISTS): a database whose user_version was set back by hand has it. */
+static int migrate_v10(gp_store *s)
+{
+    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'owner_instance'");
+    if (!st)
+        return -1;
+    int rc = sqlite3_step(st), has = rc == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+    sqlite3_finalize(st);
+    if (rc != SQLITE_ROW)
+        return dberr(s, "migrate to version 10");
+    return has ? 0 : run1(s, "ALTER TABLE jobs ADD COLUMN owner_instance TEXT");
+}
+
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
                                                                 schema_v4_sql, schema_v5_sql, schema_v6_sql,
-                                                                schema_v7_sql, "", schema_v9_sql};
+                                                                schema_v7_sql, "", schema_v9_sql, ""};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -373,8 +391,10 @@ static int create_schema(gp_store *s)
     for (; v < GP_STORE_SCHEMA_VERSION; v++) {
         char set[64];
         snprintf(set, sizeof set, "PRAGMA user_version=%d", v + 1);
-        /* Version 8 is rows made anew by the solver's parser, not SQL. */
-        if (run_script(s, migrations[v]) != 0 || (v == 7 && migrate_v8(s) != 0) || run1(s, set) != 0) {
+        /* Version 8 is rows made anew by the solver's parser, not SQL;
+         * version 10 a column added where it is missing. */
+        if (run_script(s, migrations[v]) != 0 || (v == 7 && migrate_v8(s) != 0) ||
+            (v == 9 && migrate_v10(s) != 0) || run1(s, set) != 0) {
             rollback(s);
             return -1;
         }

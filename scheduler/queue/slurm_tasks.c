@@ -87,7 +87,7 @@ static void read_task_row(sqlite3_stmt *st, gp_slurm_task_row *r)
 #define TASK_SELECT                                                                              \
     "SELECT j.id, j.campaign, j.key, j.seed, c.name, c.time_limit, t.array_name,"              \
     " t.array_index, t.array_job_id, t.via, t.work_dir, t.submitted, j.owner_host,"            \
-    " j.owner_pid, j.lease_expires FROM slurm_tasks t JOIN jobs j ON j.id = t.job"             \
+    " j.owner_pid, j.lease_expires, j.owner_instance FROM slurm_tasks t JOIN jobs j ON j.id = t.job"             \
     " JOIN campaigns c ON c.id = j.campaign WHERE t.ended IS NULL"
 
 /* Appends the row to *v (growing it); returns 0, or -1 when out of memory. */
@@ -116,15 +116,17 @@ int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, 
     sqlite3_stmt *st = prep(s, TASK_SELECT " AND j.state = 'running'"
                                " AND (?1 = 0 OR j.campaign = ?1) ORDER BY t.id");
     sqlite3_stmt *up = prep(s, "UPDATE jobs SET owner_host = ?2, owner_pid = ?3,"
-                               " lease_expires = ?4 WHERE id = ?1");
+                               " lease_expires = ?4, owner_instance = ?5 WHERE id = ?1");
     int rc = st && up ? 0 : -1, step = SQLITE_DONE;
     if (st)
         sqlite3_bind_int64(st, 1, campaign);
     while (rc == 0 && (step = sqlite3_step(st)) == SQLITE_ROW) {
         const char *host = col_text(st, 12);
         long pid = (long)sqlite3_column_int64(st, 13);
-        int mine = strcmp(host, self->host) == 0 && pid == self->pid;
-        if (!mine && !gp_store_owner_gone(self, host, pid, sqlite3_column_double(st, 14), now))
+        const char *instance = (const char *)sqlite3_column_text(st, 15);
+        int mine = strcmp(host, self->host) == 0 && pid == self->pid && instance &&
+                   strcmp(instance, self->instance) == 0;
+        if (!mine && !gp_store_owner_gone(self, host, pid, instance, sqlite3_column_double(st, 14), now))
             continue; /* a live scheduler watches it */
         if ((rc = push_task_row(s, st, out, n, &cap)) != 0)
             break;
@@ -133,6 +135,7 @@ int gp_store_slurm_adopt(gp_store *s, long long campaign, const gp_owner *self, 
         sqlite3_bind_text(up, 2, self->host, -1, SQLITE_STATIC);
         sqlite3_bind_int64(up, 3, self->pid);
         sqlite3_bind_double(up, 4, now + lease_seconds);
+        sqlite3_bind_text(up, 5, self->instance, -1, SQLITE_STATIC);
         if (sqlite3_step(up) != SQLITE_DONE)
             rc = dberr(s, "adopt Slurm task");
     }

@@ -151,13 +151,24 @@ int gp_store_job_json(gp_store *s, long long job, char **json);
  * only ("3": gp_util_parse_id).  Returns 0, or -1 when unknown. */
 int gp_store_find_campaign(gp_store *s, const char *id_or_name, long long *id);
 
+/* A runner as a lease owner: its host name and PID, and the instance that
+ * tells apart processes of one host name: "BOOT PIDNS START", the kernel's
+ * boot id, the PID namespace (readlink /proc/self/ns/pid) and the PID's start
+ * time in clock ticks since boot (field 22 of /proc/PID/stat).  Containers
+ * share a host name and reuse PIDs; only a runner whose boot and PID
+ * namespace are this process's can see whether that PID is still it. */
 typedef struct {
     char host[256];
     long pid;
+    char instance[192];
 } gp_owner;
 
 /* The calling process as a lease owner. */
 void gp_store_owner_self(gp_owner *o);
+
+/* Process `pid` of this boot and PID namespace as a lease owner named
+ * `host` (its start time read now; 0 when it does not exist). */
+void gp_store_owner_of(gp_owner *o, const char *host, long pid);
 
 typedef struct {
     long long id, campaign;
@@ -169,8 +180,10 @@ typedef struct {
     int threads;    /* the campaign's solver threads at the claim */
 } gp_claim;
 
-/* Returns leases that expired, or that belong to a dead process on this host,
- * to the queue.  Returns the number reclaimed, or -1. */
+/* Returns leases that expired, or that belong to a process gone from this
+ * boot and PID namespace (the PID ended or now is another process: its start
+ * time differs), to the queue; a runner of another boot or namespace, even
+ * of this host name, keeps its lease until it expires.  Returns the number reclaimed, or -1. */
 int gp_store_reclaim(gp_store *s, const gp_owner *self, double now);
 
 /* Visits, in id order, the running jobs (of `campaign`, all when 0) that

@@ -21,7 +21,7 @@
 
 #include "queue/store.h"
 
-#define GP_STORE_SCHEMA_VERSION 9
+#define GP_STORE_SCHEMA_VERSION 10
 
 struct gp_store {
     sqlite3 *db;
@@ -168,10 +168,11 @@ static inline int walk_end(gp_store *s, sqlite3_stmt *st, int rc, int stop, cons
  * this build's (results_view.c): 0, or -1 (s->err). */
 int gp_store_results_view(gp_store *s);
 
-/* Why the owner of a running job has lost it, or NULL while it holds it
- * (lease.c): its lease expired, or it is a process of this host that is gone. */
-const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, double expires,
-                                double now);
+/* Why the owner of a running job (host, pid, instance: gp_owner) has lost
+ * it, or NULL while it holds it (lease.c): its lease expired, or it is a
+ * process of this boot and PID namespace that is gone. */
+const char *gp_store_owner_gone(const gp_owner *self, const char *host, long pid, const char *instance,
+                                double expires, double now);
 
 /* Marks the Slurm tasks in flight that `where` selects (?1 = arg) ended at
  * `when` (slurm_tasks.c); in the caller's transaction. */

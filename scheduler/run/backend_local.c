@@ -6,9 +6,13 @@
  *
  * A solver must not outlive its runner: if the runner is killed (even with
  * -9), PR_SET_PDEATHSIG kills the solver too, so a runner started later can
- * safely run the same job from the same checkpoint; and the flock on the
+ * safely run the same job from the same checkpoint; and the lock on the
  * task's lock_path, taken before exec and held by the solver itself, makes
- * the new solver wait for the old one's last moment. */
+ * the new solver wait for the old one's last moment.  It is a POSIX record
+ * lock (fcntl), which belongs to the process that took it: kept through
+ * exec, never inherited by a fork, so it ends with the solver whatever its
+ * children do (a flock belongs to the open file, and a wrapper's leftover
+ * child holding the descriptor kept it, and every retry waited for it). */
 #include "run/backend.h"
 #include "util.h"
 
@@ -19,7 +23,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -138,10 +141,12 @@ static void exec_child(const char *solver, const gp_task *t, const char *threads
     sigemptyset(&none);
     sigprocmask(SIG_SETMASK, &none, NULL);
     signal(SIGPIPE, SIG_DFL);
-    /* Held (fd inherited through exec) until the solver exits; waits for a
-     * solver of a killed runner to finish dying.  The time limit counts. */
+    /* Held (through exec, by this process only) until the solver exits;
+     * waits for a solver of a killed runner to finish dying.  The time
+     * limit counts. */
     int lock = open(t->lock_path, O_RDWR | O_CREAT, 0644);
-    while (lock >= 0 && flock(lock, LOCK_EX) != 0 && errno == EINTR)
+    struct flock whole = {.l_type = F_WRLCK, .l_whence = SEEK_SET};
+    while (lock >= 0 && fcntl(lock, F_SETLKW, &whole) != 0 && errno == EINTR)
         ;
     int null = open("/dev/null", O_RDWR);
     if (null >= 0) {
