@@ -44,6 +44,7 @@ typedef struct {
     const char *src;
     char *err;
     size_t errlen;
+    int oom; /* the failure is memory, not the campaign (GP_CAMPAIGN_NOMEM) */
 } vctx;
 
 static int fail(vctx *v, const char *path, const char *fmt, ...)
@@ -64,6 +65,9 @@ static int fail(vctx *v, const char *path, const char *fmt, ...)
     }
     return -1;
 }
+
+/* As fail, for an allocation that failed: no fault of the campaign's. */
+#define nomem(v, path, ...) ((v)->oom = 1, fail((v), (path), __VA_ARGS__))
 
 /* Paths longer than PATH_LEN end in "..." (a message, not an address). */
 static void clip(char *out, int n)
@@ -287,7 +291,7 @@ static int axis_list(vctx *v, const cJSON *obj, const char *key, const char *pat
         return fail(v, p, "empty axis: give at least one value");
     *list = x;
     if (!(*values = calloc(*n, size)))
-        return fail(v, p, "out of memory");
+        return nomem(v, p, "out of memory");
     return 1;
 }
 
@@ -382,7 +386,7 @@ static int get_axis(vctx *v, const cJSON *obj, const char *key, const char *path
     }
     int sorted = text ? 0 : first_duplicate(a->v, n, &i, &j);
     if (sorted < 0) {
-        fail(v, p, "out of memory");
+        nomem(v, p, "out of memory");
         goto bad;
     }
     if (sorted > 0) {
@@ -509,7 +513,7 @@ static int parse_protocol(vctx *v, const cJSON *x, const char *path, proto *p)
             return -1;
     axis *pm = &p->ax[GP_AXIS_METHOD];
     if (!(pm->s = calloc(1, sizeof *pm->s)))
-        return fail(v, q, "out of memory");
+        return nomem(v, q, "out of memory");
     pm->s[0] = choice(method->choices, row->names[mi]);
     pm->n = 1;
     p->src = x;
@@ -776,7 +780,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
         return fail(v, "$.protocols", "empty list: give at least one protocol entry");
     s->protos = calloc(np, sizeof *s->protos);
     if (!s->protos)
-        return fail(v, "$.protocols", "out of memory");
+        return nomem(v, "$.protocols", "out of memory");
     s->n_protos = np;
     size_t i = 0;
     for (const cJSON *c = ps->child; c; c = c->next, i++) {
@@ -844,7 +848,7 @@ static int solver_job(vctx *v, size_t entry, const cJSON *point, gp_job *job)
 {
     char *text = gp_util_json_exact(point);
     if (!text)
-        return fail(v, "$", "out of memory");
+        return nomem(v, "$", "out of memory");
     char why[512];
     int rc = gp_job_parse(text, "job", job, why, sizeof why);
     free(text);
@@ -922,7 +926,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
     c->points = calloc(n_points, sizeof *c->points);
     c->jobs = calloc(n_points * (size_t)s->seeds, sizeof *c->jobs);
     if (!c->points || !c->jobs)
-        return fail(v, "$", "out of memory expanding %zu points", n_points);
+        return nomem(v, "$", "out of memory expanding %zu points", n_points);
 
     size_t ip = 0, ij = 0;
     for (size_t k = 0; k < s->n_protos; k++) {
@@ -958,7 +962,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
                     free(j->job_json); /* not yet counted in c->n_jobs, which the caller frees */
                     j->job_json = NULL;
                     gp_job_free(&solved);
-                    return fail(v, "$", "out of memory");
+                    return nomem(v, "$", "out of memory");
                 }
                 gp_util_sha256_hex(j->job_json, strlen(j->job_json), j->key);
                 j->seed = seed;
@@ -980,7 +984,7 @@ static int expand(vctx *v, const spec *s, gp_campaign *c)
     /* Two protocol entries may describe the same point: refuse, or its seeds would count twice. */
     gp_campaign_point **order = malloc(c->n_points * sizeof *order);
     if (!order)
-        return fail(v, "$", "out of memory");
+        return nomem(v, "$", "out of memory");
     for (size_t i = 0; i < c->n_points; i++)
         order[i] = &c->points[i];
     qsort(order, c->n_points, sizeof *order, cmp_point_keys);
@@ -1023,7 +1027,7 @@ static void positive_zeros(cJSON *x)
 
 int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char *err, size_t errlen)
 {
-    vctx v = {source, err, errlen};
+    vctx v = {source, err, errlen, 0};
     memset(c, 0, sizeof *c);
     const char *end = NULL;
     cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
@@ -1055,13 +1059,13 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
         c->output = s.output;
         c->spec = gp_util_json_canonical(root);
         if (!c->name || !c->spec)
-            rc = fail(&v, "$", "out of memory");
+            rc = nomem(&v, "$", "out of memory");
     }
     spec_free(&s);
     cJSON_Delete(root);
     if (rc != 0)
         gp_campaign_free(c);
-    return rc;
+    return rc != 0 && v.oom ? GP_CAMPAIGN_NOMEM : rc;
 }
 
 int gp_campaign_load(const char *path, gp_campaign *c, char *err, size_t errlen)

@@ -54,9 +54,14 @@ typedef struct {
     size_t n_jobs;
 } gp_campaign;
 
+/* What gp_campaign_parse returns when memory ran out: a fault of the
+ * machine, not of the campaign (exit 1, not 2). */
+#define GP_CAMPAIGN_NOMEM (-2)
+
 /* Parses, validates and expands the campaign in `text`; `source` names it in
  * messages.  Returns 0 and fills *c (free with gp_campaign_free), or -1 with
- * one line "SOURCE: JSON.PATH: what is wrong" in err and nothing allocated. */
+ * one line "SOURCE: JSON.PATH: what is wrong" in err and nothing allocated,
+ * or GP_CAMPAIGN_NOMEM with "SOURCE: JSON.PATH: out of memory ..." in err. */
 int gp_campaign_parse(const char *text, const char *source, gp_campaign *c,
                       char *err, size_t errlen);
 

@@ -350,9 +350,10 @@ int gp_cmd_submit(int argc, char **argv)
 
     gp_campaign camp;
     char err[1024];
-    if (gp_campaign_load(path, &camp, err, sizeof err) != 0) {
+    int loaded = gp_campaign_load(path, &camp, err, sizeof err);
+    if (loaded != 0) {
         gp_util_line(stderr, "%s", err);
-        return GP_EXIT_USAGE;
+        return loaded == GP_CAMPAIGN_NOMEM ? GP_EXIT_FAIL : GP_EXIT_USAGE; /* memory is no bad input */
     }
     if (dry) {
         if (!workers_given) {

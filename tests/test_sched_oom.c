@@ -1,0 +1,79 @@
+/* test_sched_oom.c: memory that runs out while a campaign expands is a fault
+ * of the machine, not bad input (issue 28 item 10): exit 1 and "out of
+ * memory", not exit 2.  The allocation fails by the linker's --wrap=calloc,
+ * in this test binary only (Makefile): granpack itself has no such hook. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <cmocka.h>
+
+#include <fcntl.h>
+
+#include "cli/cli.h"
+#include "test_sched_util.h"
+
+void *__real_calloc(size_t n, size_t size);
+void *__wrap_calloc(size_t n, size_t size);
+
+/* calloc of this many elements or more fails while armed (the expansion's
+ * array of jobs; nothing else granpack submit allocates is as long). */
+static size_t fail_from;
+
+void *__wrap_calloc(size_t n, size_t size)
+{
+    if (fail_from && n >= fail_from)
+        return NULL;
+    return __real_calloc(n, size);
+}
+
+/* Runs granpack --db DB submit CAMPAIGN in a child with calloc failing from
+ * `from` elements; its output into *err.  Returns the exit status. */
+static int submit_failing(const char *db, const char *campaign, size_t from, char **err)
+{
+    char log[] = "/tmp/gp-oom-err-XXXXXX";
+    int fd = mkstemp(log);
+    assert_true(fd >= 0);
+    pid_t pid = fork();
+    if (pid == 0) {
+        dup2(fd, 1);
+        dup2(fd, 2);
+        close(fd);
+        gp_cli_global_db = db;
+        fail_from = from;
+        char *argv[] = {"submit", (char *)campaign, NULL};
+        int rc = gp_cmd_submit(2, argv);
+        fflush(NULL);
+        _exit(rc);
+    }
+    close(fd);
+    int rc = sched_wait(pid);
+    *err = sched_read(log, NULL);
+    unlink(log);
+    return rc;
+}
+
+static void test_out_of_memory_expanding_a_campaign_is_no_bad_input(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *err;
+    char *camp = sched_campaign(dir, "big", 2000, "1e-3", NULL); /* 2000 jobs */
+    /* It was: exit 2, the code of a campaign at fault. */
+    int rc = submit_failing(db, camp, 2000, &err);
+    if (rc != 1 || !strstr(err, "big.json: $: out of memory expanding 1 points"))
+        fail_msg("exit %d: %s", rc, err);
+    free(err);
+    assert_int_equal(access(db, F_OK), -1); /* nothing stored */
+    /* With the memory it needs, the same campaign is queued. */
+    assert_int_equal(submit_failing(db, camp, 0, &err), 0);
+    free(err);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 2000);
+    sched_done(dir, db, camp);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_out_of_memory_expanding_a_campaign_is_no_bad_input),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
