@@ -910,6 +910,39 @@ static void test_slurm_listing_nothing_is_no_crash(void **state)
     sched_done(dir, out, path, camp, bin, db);
 }
 
+/* Issue 28 item 2: Slurm lists a task as COMPLETED before its end record is
+ * visible here (a shared filesystem's attribute cache, emulated: the task
+ * runs 1.5 s after squeue first says it is over).  It was lost at once, and
+ * its attempt charged; it gets GRANPACK_SLURM_END_GRACE_SECONDS. */
+static void test_a_completed_slurm_task_whose_end_record_lags_is_not_lost(void **state)
+{
+    (void)state;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *bin = fake_slurm(dir), *out;
+    char granpack[PATH_MAX];
+    assert_non_null(realpath(SCHED_GRANPACK, granpack));
+    char *sbatch = sched_fmt("%s/sbatch", bin), *done = sched_fmt("%s/task.done", dir);
+    sched_write(sbatch, sched_fmt("#!/bin/sh\n"
+                                  "cat >'%s/script'\n"
+                                  "(sleep 1.5; SLURM_ARRAY_TASK_ID=0 SLURM_ARRAY_JOB_ID=4242 '%s' slurm-task"
+                                  " '%s/script'; : >'%s') </dev/null >'%s/task.log' 2>&1 &\n"
+                                  "echo 4242\n",
+                                  dir, granpack, dir, done, dir));
+    char *squeue = sched_fmt("%s/squeue", bin);
+    sched_write(squeue, "#!/bin/sh\necho '4242|0|4242|COMPLETED|x'\n");
+    char *camp = sched_campaign(dir, "lag", 1, "1e-3", "\"max_attempts\": 1");
+    char *path = sched_fmt("PATH=%s:%s", bin, getenv("PATH"));
+    const char *env[] = {path, "FAKE_SOLVE_MS=10", "GRANPACK_SLURM_POLL_SECONDS=0.2",
+                         "GRANPACK_SLURM_END_GRACE_SECONDS=30", NULL};
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
+    int rc = gp_within(60, db, env, &out, "run", "--backend", "slurm", NULL);
+    for (int i = 0; i < 300 && !sched_exists(done); i++) /* the task, whatever the runner did */
+        sched_sleep(0.1);
+    if (rc != 0 || sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'") != 1)
+        fail_msg("exit %d: %s", rc, out);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 1);
+    sched_done(dir, out, path, camp, bin, db, sbatch, squeue, done);
+}
+
 static void test_runner_left_holding_nothing_stops_its_solver(void **state)
 {
     (void)state;
@@ -1006,6 +1039,7 @@ int main(void)
         cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
         cmocka_unit_test(test_a_wal_that_cannot_be_read_is_refused_not_shown_stale),
         cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
+        cmocka_unit_test(test_a_completed_slurm_task_whose_end_record_lags_is_not_lost),
         cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
         cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),
         cmocka_unit_test(test_report_refuses_a_huge_stored_result_unparsed),

@@ -35,6 +35,7 @@
 #include <cjson/cJSON.h>
 #include <errno.h>
 #include <limits.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -46,6 +47,11 @@
 #define GP_RUN_SLURM_POLL 10.0      /* seconds between two looks at the Slurm cluster */
 #define GP_RUN_PROGRESS_SECONDS 60.0 /* between two progress lines when stderr is no terminal */
 #define GP_RUN_SLURM_LOST 120.0     /* seconds a task may be missing from Slurm's list, no end record */
+/* Seconds a task Slurm lists as over may lack its end record (NFS caches a
+ * directory's attributes for at most 60 s by default, acdirmax); a value
+ * given in the environment is cut to GP_RUN_SLURM_END_GRACE_MAX. */
+#define GP_RUN_SLURM_END_GRACE 60.0
+#define GP_RUN_SLURM_END_GRACE_MAX 3600.0
 
 static const char help[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
@@ -331,6 +337,8 @@ static int slurm_backend(gp_runner *r, const run_options *o, const char *solver)
         .wake_fd = gp_runner_wake_fd(),
         .poll_seconds = env_double("GRANPACK_SLURM_POLL_SECONDS", GP_RUN_SLURM_POLL),
         .lost_seconds = env_double("GRANPACK_SLURM_LOST_SECONDS", GP_RUN_SLURM_LOST),
+        .end_grace_seconds = fmin(env_double("GRANPACK_SLURM_END_GRACE_SECONDS", GP_RUN_SLURM_END_GRACE),
+                                  GP_RUN_SLURM_END_GRACE_MAX),
         .sbatch = sbatch_opts,
         .n_sbatch = n_sbatch,
         .journal = gp_runner_journal(r),

@@ -106,6 +106,7 @@ typedef struct {
     int wake_fd;           /* as for the local backend */
     double poll_seconds;   /* between two looks at the cluster */
     double lost_seconds;   /* a task missing from the cluster this long, with no end record, is lost */
+    double end_grace_seconds; /* a task in a final state this long, with no end record, is lost */
     const char *const *sbatch; /* more sbatch options ("--account=x"), each an #SBATCH line of
                                   every array's script (run --sbatch-option) */
     int n_sbatch;

@@ -13,7 +13,11 @@
  * task is over when the cluster reports it in a final state (COMPLETED,
  * FAILED, TIMEOUT, ...), or when it is missing from the listing (Slurm
  * forgets finished jobs after MinJobAge) and either its end record exists
- * or lost_seconds have passed.  Until then a requeued or preempted task is
+ * or lost_seconds have passed.  A task listed in a final state whose end
+ * record is not there yet (a shared filesystem's attribute cache on this
+ * node can lag the compute node by seconds) gets end_grace_seconds for it to
+ * appear; the record is read again when the grace ends, before the attempt
+ * is charged.  Until then a requeued or preempted task is
  * just pending again: it reruns from its checkpoint under the same ids, and
  * the end record it may have left is not read.  Then the end record tells
  * the exit status; without one the task was lost (killed hard, node gone). */
@@ -46,6 +50,7 @@ typedef struct {
     long long array_job_id; /* 0 until known */
     char state[32];         /* last state seen, "" never seen */
     double missing_since;   /* monotonic; 0 when last seen */
+    double final_since;     /* monotonic: listed in a final state, no end record yet; 0 otherwise */
     double started;         /* monotonic */
     int stop_requested;
 } stask;
@@ -458,15 +463,21 @@ static void poll_cluster(slurm *s)
         if (!k->submitted)
             continue;
         const gp_slurm_task_state *t = find_listed(k, list, n);
+        char end[PATH_MAX + 16];
+        task_file(k, ".end.json", end, sizeof end);
         if (t) {
             snprintf(k->state, sizeof k->state, "%s", t->state);
             k->missing_since = 0;
-            if (gp_slurm_state_final(k->state))
+            if (!gp_slurm_state_final(k->state)) {
+                k->final_since = 0;
+                continue;
+            }
+            if (k->final_since == 0)
+                k->final_since = now;
+            if (access(end, F_OK) == 0 || k->stop_requested || now - k->final_since >= s->o.end_grace_seconds)
                 finish(s, i);
             continue;
         }
-        char end[PATH_MAX + 16];
-        task_file(k, ".end.json", end, sizeof end);
         if (k->missing_since == 0)
             k->missing_since = now;
         if (access(end, F_OK) == 0 || now - k->missing_since >= s->o.lost_seconds)
