@@ -52,7 +52,10 @@ void gp_store_owner_of(gp_owner *o, const char *host, long pid)
     char boot[64], ns[64];
     first_line("/proc/sys/kernel/random/boot_id", boot, sizeof boot);
     ssize_t k = readlink("/proc/self/ns/pid", ns, sizeof ns - 1);
-    snprintf(ns + (k > 0 ? k : 0), sizeof ns - (size_t)(k > 0 ? k : 0), "%s", k > 0 ? "" : "?");
+    if (k > 0)
+        ns[k] = '\0';
+    else
+        snprintf(ns, sizeof ns, "?");
     snprintf(o->instance, sizeof o->instance, "%s %s %lld", boot, ns, start_time(pid));
 }
 
