@@ -66,6 +66,14 @@ static void test_jobs_of_a_killed_runner_are_lost_until_reclaimed(void **state)
     assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'abandoned'"), 2);
+    /* the lost attempts' time is theirs (from the claim to the reclaim, the
+     * killed solvers ran for some of it) and in their job's wall time */
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'abandoned'"
+                                       " AND wall_seconds > 0 AND abs(wall_seconds - (finished - started)) < 1e-6"), 2);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs j WHERE abs(j.wall_seconds - (SELECT"
+                                       " total(wall_seconds) FROM attempts a WHERE a.job = j.id)) < 1e-6"
+                                       " AND j.wall_seconds > (SELECT wall_seconds FROM attempts a"
+                                       " WHERE a.job = j.id AND a.outcome = 'done')"), 2);
     assert_int_equal(sched_gp(db, NULL, &out, "status", NULL), 0);
     assert_null(strstr(out, "lost,"));
     free(out);

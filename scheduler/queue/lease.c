@@ -71,9 +71,12 @@ void gp_store_owner_self(gp_owner *o)
 /* Moves one running job back to the queue, logging the lost attempt. */
 static int requeue_lost(gp_store *s, long long id, const char *why)
 {
-    sqlite3_stmt *log = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, outcome,"
-                                " error) SELECT id, owner_host, owner_pid, started, ?2, ?4,"
-                                " ?3 FROM jobs WHERE id = ?1 AND state = 'running'");
+    /* Its wall time is the time it held the job, lost with it: counted in
+     * the job's wall time like any attempt's (gp_store_finish). */
+    sqlite3_stmt *log = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, wall_seconds,"
+                                " outcome, error) SELECT id, owner_host, owner_pid, started, ?2,"
+                                " max(0, ?2 - ifnull(started, ?2)), ?4, ?3 FROM jobs"
+                                " WHERE id = ?1 AND state = 'running'");
     sqlite3_stmt *up = prep(s, "UPDATE jobs SET state = 'queued', owner_host = NULL,"
                                " owner_pid = NULL, owner_instance = NULL, lease_expires = NULL"
                                " WHERE id = ?1 AND state = 'running'");
@@ -435,7 +438,10 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         break;
     }
     st = prep(s, "UPDATE jobs SET state = ?2, failures = ?3, owner_host = NULL, owner_pid = NULL,"
-                 " owner_instance = NULL, lease_expires = NULL, finished = ?4, wall_seconds = ?5, exit_code = ?6,"
+                 " owner_instance = NULL, lease_expires = NULL, finished = ?4, wall_seconds = ?5 + (SELECT"
+                 " total(a.wall_seconds) FROM attempts a WHERE a.job = jobs.id AND a.id > (SELECT"
+                 " ifnull(max(b.id), 0) FROM attempts b WHERE b.job = jobs.id AND b.outcome IN"
+                 " ('stale', 'rerun'))), exit_code = ?6,"
                  " signal = ?7, error = ?8, stderr_tail = ?9, result = ?10 WHERE id = ?1");
     if (!st)
         goto fail;
