@@ -1203,6 +1203,28 @@ static size_t plot_block(const char *path, size_t b, double (*xyz)[3], size_t n)
  * per P_a in numeric order, spread sideways at the shared N, bars the
  * standard error (said in the title and the y label), or the SD with
  * --error sd. */
+/* Without --x, an axis with three or more values (N: 20, 40, 100) gets a
+ * phi and a Z figure against it; one with two (pressure, which has
+ * phi_pressure anyway) gets none. */
+static void test_report_draws_every_axis_of_three_values_by_default(void **state)
+{
+    fixture *f = *state;
+    REQUIRE_GNUPLOT();
+    run_sizes(f);
+    free(report(f, "sizes"));
+    assert_figure(f, "phi_vs_n_particles");
+    assert_figure(f, "z_vs_n_particles");
+    char *csv = out_file(f, "z_vs_n_particles.csv"), *text = sched_read(csv, NULL);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "z_mean"));
+    assert_non_null(strstr(text, "z_sem"));
+    free(text);
+    free(csv);
+    char *none = sched_fmt("%s/phi_vs_pressure.png", f->out);
+    assert_false(sched_exists(none));
+    free(none);
+}
+
 static void test_report_versus_any_axis(void **state)
 {
     fixture *f = *state;
@@ -1613,6 +1635,7 @@ int main(void)
         cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_report_draws_every_axis_of_three_values_by_default, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
         cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),

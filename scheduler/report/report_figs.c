@@ -806,6 +806,36 @@ static int finite_size(gp_report *r, const entries *v)
     return rc;
 }
 
+static int chosen_figure(gp_report *r);
+
+/* Without --x, every numeric axis with three or more values gets a phi and
+ * a Z figure against it (pressure and friction have theirs already:
+ * phi_pressure, z_pressure, phi_friction), one series per combination of
+ * the other axes, SE bars. */
+static int default_axis_figures(gp_report *r)
+{
+    int rc = 0;
+    for (int a = 0; rc == 0 && a < GP_N_AXES; a++) {
+        if (gp_axes[a].kind == GP_AXIS_TEXT || a == GP_AXIS_PRESSURE || a == GP_AXIS_FRICTION)
+            continue;
+        r->x_axis = a;
+        r->series_axis = -1;
+        r->y_quantity = GP_Q_PHI;
+        entries v = {0};
+        rc = versus_axis(r, &v);
+        size_t nx = rc == 0 ? distinct_x(&v) : 0;
+        free(v.e);
+        if (rc == 0 && nx >= 3)
+            rc = chosen_figure(r);
+        r->y_quantity = GP_Q_Z;
+        if (rc == 0 && nx >= 3)
+            rc = chosen_figure(r);
+    }
+    r->x_axis = r->series_axis = -1;
+    r->y_quantity = GP_Q_PHI;
+    return rc;
+}
+
 /* QUANTITY_vs_AXIS: the quantity's seed means against the axis, one series
  * per value of the series axis, joined, spread sideways where they share an
  * x; the bar's meaning in the title and the y label. */
@@ -1052,6 +1082,8 @@ int gp_report_write(gp_report *r)
     }
     if (rc == 0 && !r->paper_only && r->x_axis >= 0)
         rc = chosen_figure(r);
+    else if (rc == 0 && !r->paper_only)
+        rc = default_axis_figures(r);
     if (rc == 0 && !r->paper_only)
         coarse_overlay(r);
     if (rc != 0) {
