@@ -281,8 +281,8 @@ static int record_end(gp_runner *r, slot *s, const gp_task_end *e)
         (env[0] || gp_preflight_check(r->work, r->outputs, env, sizeof env) != 0)) {
         a.outcome = GP_OUTCOME_INTERRUPTED;
         environment_fault(r, env);
-        char said[768];
-        snprintf(said, sizeof said, "%s", error);
+        char said[768]; /* the attempt's own message, cut to fit beside env */
+        snprintf(said, sizeof said, "%.767s", error);
         snprintf(error, sizeof error, "environment fault, not charged: %s (the attempt: %s)", env, said);
     }
     if (a.outcome == GP_OUTCOME_DONE) {
