@@ -334,12 +334,24 @@ static void kill_and_resume_threads(const char *name, const char *job, unsigned 
     int kills = 0, status = 0;
     for (int attempt = 0; attempt < 200; attempt++) {
         pid_t pid = start_solver_threads(jp, rp, ckpt, "0.05", threads ? threads[attempt % 3] : NULL);
-        /* Between 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
+        /* The first kill once a checkpoint exists (a sanitized build can
+         * take longer than the delay below to write its first one, and a
+         * restart with none to continue from proves nothing), then between
+         * 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
+        int ended = 0;
+        struct timespec poll = {0, 10000000L};
+        for (int w = 0; w < 6000 && access(ckpt, F_OK) != 0 && !ended; w++) {
+            ended = waitpid(pid, &status, WNOHANG) == pid;
+            if (!ended)
+                nanosleep(&poll, NULL);
+        }
         struct timespec t = {0, 100000000L + (long)(rand() % 600) * 1000000L};
-        nanosleep(&t, NULL);
-        if (kills < 6 && kill(pid, SIGKILL) == 0)
+        if (!ended)
+            nanosleep(&t, NULL);
+        if (!ended && kills < 6 && kill(pid, SIGKILL) == 0)
             kills++;
-        assert_int_equal(waitpid(pid, &status, 0), pid);
+        if (!ended)
+            assert_int_equal(waitpid(pid, &status, 0), pid);
         if (WIFEXITED(status)) {
             assert_int_equal(WEXITSTATUS(status), 0);
             break;
