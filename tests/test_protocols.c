@@ -311,6 +311,17 @@ static pid_t start_solver(const char *job_path, const char *result_path, const c
     return start_solver_threads(job_path, result_path, ckpt, interval, NULL);
 }
 
+/* How many restarts the solver's stderr log says continued from a checkpoint. */
+static int count_resumed(const char *log)
+{
+    char *err = gp_test_slurp(log);
+    int n = 0;
+    for (const char *q = err; q && (q = strstr(q, "continuing from step")); q++)
+        n++;
+    free(err);
+    return n;
+}
+
 /* Runs the job uninterrupted, then again under SIGKILL at random moments
  * (restarting each time from its checkpoint, with `threads[attempt % 3]`
  * threads when threads is given) until it finishes; the two results must be
@@ -334,13 +345,17 @@ static void kill_and_resume_threads(const char *name, const char *job, unsigned 
     int kills = 0, status = 0;
     for (int attempt = 0; attempt < 200; attempt++) {
         pid_t pid = start_solver_threads(jp, rp, ckpt, "0.05", threads ? threads[attempt % 3] : NULL);
-        /* The first kill once a checkpoint exists (a sanitized build can
-         * take longer than the delay below to write its first one, and a
-         * restart with none to continue from proves nothing), then between
-         * 0.1 and 0.7 s: several checkpoints, then a kill mid-step. */
-        int ended = 0;
+        /* Each kill once this run has something to continue from, then
+         * between 0.1 and 0.7 s: several checkpoints, then a kill mid-step.
+         * The first run waits for its first checkpoint, every later one
+         * until it has said that it continues from one (a sanitized build
+         * on a busy machine can take longer than the delay to get there,
+         * and a kill before it proves nothing). */
+        int ended = 0, before = count_resumed(log);
         struct timespec poll = {0, 10000000L};
-        for (int w = 0; w < 6000 && access(ckpt, F_OK) != 0 && !ended; w++) {
+        for (int w = 0; w < 6000 && !ended; w++) {
+            if (attempt == 0 ? access(ckpt, F_OK) == 0 : count_resumed(log) > before)
+                break;
             ended = waitpid(pid, &status, WNOHANG) == pid;
             if (!ended)
                 nanosleep(&poll, NULL);
@@ -367,11 +382,7 @@ static void kill_and_resume_threads(const char *name, const char *job, unsigned 
     }
     /* Each restart continued from a checkpoint rather than from the start
      * (which would give the same result too, and prove nothing). */
-    char *err = gp_test_slurp(log);
-    int resumed = 0;
-    for (const char *q = err; q && (q = strstr(q, "continuing from step")); q++)
-        resumed++;
-    free(err);
+    int resumed = count_resumed(log);
     printf("  %s: %d kills, %d restarts continued from the checkpoint, then finished\n", name, kills, resumed);
     assert_true(WIFEXITED(status) && WEXITSTATUS(status) == 0);
     assert_true(kills >= 3);
