@@ -1,6 +1,8 @@
-# granpack build. Layout: solver/ (libgpsolver + granpack-solve), scheduler/
-# (libgpsched + granpack: the model at its top, cli/ queue/ run/ report/
-# below), tests/test_*.c (one cmocka binary each), bench/.
+# granpack build. Layout: common/ (the two programs' contract, headers only),
+# solver/ (libgpsolver + granpack-solve; its API in solver/include/),
+# scheduler/ (libgpsched + granpack: model/ queue/ report/ run/ cli/, lowest
+# first, and the main over them), tests/test_*.c (one cmocka binary each),
+# bench/.
 # Every solver/*.c except the program's main goes into the library, so a new
 # module needs no edit here; solver/kernels/ holds sources compiled once per
 # instruction-set path (below).  The default build runs on any x86-64 CPU.
@@ -22,16 +24,34 @@ B = build
 # Tests run the programs they test from the build directory they were built
 # in (GP_BUILD_DIR "/granpack-solve"), so that the sanitized suite runs the
 # sanitized programs.
-ALL_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -Isolver -Ischeduler -Itests/helpers -I$(B)/gen \
-             -MMD -MP -DGP_BUILD_DIR='"$(B)"'
-# Each layer compiles with the include paths of itself and the layers below
-# it only: the solver sees no scheduler header, the scheduler no test helper
-# (tests/test_layout.c checks the layers inside scheduler/, which share one
-# path).
-SOLVER_CFLAGS = $(filter-out -Ischeduler -Itests/helpers,$(ALL_CFLAGS))
-SCHED_CFLAGS  = $(filter-out -Itests/helpers,$(ALL_CFLAGS))
+BASE_CFLAGS = $(STD) $(WARN) $(CFLAGS) $(MUST) $(PKG_CFLAGS) -I$(B)/gen -MMD -MP -DGP_BUILD_DIR='"$(B)"'
 
-# The source revision every result records (solver/provenance.h): the git
+# The layers (README "Layout"): each compiles with the include paths of the
+# layers below it and its own only, so that an upward or sideways #include
+# does not compile (tests/test_layout.c checks the same, and the spellings
+# the paths cannot catch: "../x.h").  common/ is the contract of the two
+# programs; solver/include/ the solver library's API that the scheduler
+# links; solver/ the engine, which the scheduler does not see; the
+# scheduler's layers in their order; tests, tools and benchmarks over all.
+INC_common = -Icommon
+INC_solver = $(INC_common) -Isolver/include -Isolver
+INC_model  = $(INC_common) -Isolver/include -Ischeduler/model
+INC_queue  = $(INC_model) -Ischeduler/queue
+INC_report = $(INC_queue) -Ischeduler/report
+INC_run    = $(INC_report) -Ischeduler/run
+INC_cli    = $(INC_run) -Ischeduler/cli
+INC_main   = $(INC_cli)
+INC_tests  = $(INC_cli) -Isolver -Ischeduler -Itests/helpers
+# The layer of a source path: solver/..., scheduler/granpack.c (main: the
+# command table, over every command), scheduler/LAYER/..., else tests.
+layer_of = $(if $(filter solver/%,$(1)),solver,$(if $(filter scheduler/granpack.c,$(1)),main,$(if \
+           $(filter scheduler/%/,$(dir $(1))),$(patsubst scheduler/%/,%,$(dir $(1))),tests)))
+# A source's include paths; a scheduler folder without a line above has none,
+# and its first include fails until it is given its place.
+layer_inc = $(INC_$(call layer_of,$(1)))
+LAYER_CFLAGS = $(BASE_CFLAGS) $(call layer_inc,$<)
+
+# The source revision every result records (solver/include/provenance.h): the git
 # checkout's (`git describe` by the release tags vX.Y.Z: "v0.1.0" at a release,
 # "v0.1.0-3-gabc1234" three commits after it, "abc1234" before any), else a
 # release tarball's RELEASE file, else "unknown"; GP_REVISION=... overrides
@@ -90,15 +110,7 @@ all: $(PROGRAMS)
 
 $(B)/%.o: %.c
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) -c $< -o $@
-
-$(B)/solver/%.o: solver/%.c
-	@mkdir -p $(dir $@)
-	$(CC) $(SOLVER_CFLAGS) -c $< -o $@
-
-$(B)/scheduler/%.o: scheduler/%.c
-	@mkdir -p $(dir $@)
-	$(CC) $(SCHED_CFLAGS) -c $< -o $@
+	$(CC) $(LAYER_CFLAGS) -c $< -o $@
 
 # (Dependency files are made by the compiler, never by make: without this
 # rule make's built-in '%: %.o' would try to make them from the kernel rule.)
@@ -106,11 +118,11 @@ $(B)/solver/kernels/%.d: ;
 
 $(B)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
 	@mkdir -p $(dir $@)
-	$(CC) $(SOLVER_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
+	$(CC) $(BASE_CFLAGS) $(INC_solver) $(KERNEL_FLAGS_$*) -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
 
 $(B)/solver/kernels/step_passes_%.o: $(PASSES_SRC)
 	@mkdir -p $(dir $@)
-	$(CC) $(SOLVER_CFLAGS) $(KERNEL_FLAGS_$*) -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
+	$(CC) $(BASE_CFLAGS) $(INC_solver) $(KERNEL_FLAGS_$*) -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
 
 $(B)/gen/gp_revision.h: FORCE
 	$(call revision_header,$(CFLAGS) $(MUST))
@@ -120,7 +132,7 @@ $(B)/solver/provenance.o: $(B)/gen/gp_revision.h
 # tests of stale results run half a campaign with each.
 $(B)/tests/tools/provenance_other.o: solver/provenance.c $(B)/gen/gp_revision.h
 	@mkdir -p $(dir $@)
-	$(CC) $(ALL_CFLAGS) -DGP_REVISION_OVERRIDE='$(call c_string,$(OTHER_REVISION))' -c $< -o $@
+	$(CC) $(BASE_CFLAGS) $(INC_solver) -DGP_REVISION_OVERRIDE='$(call c_string,$(OTHER_REVISION))' -c $< -o $@
 $(B)/tests/tools/granpack-solve-other: $(B)/$(SOLVER_MAIN:.c=.o) $(B)/tests/tools/provenance_other.o \
                                        $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@
@@ -229,7 +241,7 @@ FUZZ_SAN     = -fsanitize=address,undefined -fno-sanitize-recover=all
 FUZZ_CFLAGS  = -O1 -g -fno-omit-frame-pointer $(FUZZ_SAN)
 # No OpenMP (the readers are serial; clang's runtime is another library).
 FUZZ_ALL_CFLAGS = $(STD) -Wall -Wextra -Wno-unknown-pragmas -Wno-source-uses-openmp $(FUZZ_CFLAGS) \
-                  -fno-math-errno -ffp-contract=off $(PKG_CFLAGS) -Isolver -Ischeduler -I$(F)/gen -MMD -MP
+                  -fno-math-errno -ffp-contract=off $(PKG_CFLAGS) -I$(F)/gen -MMD -MP
 FUZZ_KERNEL_FLAGS_scalar = -fno-vectorize -fno-slp-vectorize
 FUZZ_KERNEL_FLAGS_avx2   = -mavx2
 FUZZ_KERNEL_FLAGS_avx512 = -mavx512f -mavx512vl -mavx512dq
@@ -241,23 +253,23 @@ FUZZ_CKPT_JOBS  = $(sort $(wildcard tests/fuzz/checkpoint-jobs/*.json))
 
 $(F)/solver/%.o: solver/%.c
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) $(call layer_inc,$<) -fsanitize=fuzzer-no-link -c $< -o $@
 $(F)/scheduler/%.o: scheduler/%.c
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) $(call layer_inc,$<) -fsanitize=fuzzer-no-link -c $< -o $@
 $(F)/solver/kernels/%.d: ;
 $(F)/solver/kernels/pair_kernel_%.o: $(KERNEL_SRC)
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) $(INC_solver) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
 	    -DGP_PAIR_KERNEL=gp_pair_kernel_$* -c $< -o $@
 $(F)/solver/kernels/step_passes_%.o: $(PASSES_SRC)
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) $(INC_solver) -fsanitize=fuzzer-no-link $(FUZZ_KERNEL_FLAGS_$*) \
 	    -DGP_STEP_PASSES=gp_step_passes_$* -c $< -o $@
 # The harnesses themselves with -Werror.
 $(F)/tests/fuzz/%.o: tests/fuzz/%.c $(F)/gen/checkpoint_jobs.h
 	@mkdir -p $(dir $@)
-	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) -Werror -fsanitize=fuzzer-no-link -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_ALL_CFLAGS) $(INC_tests) -Werror -fsanitize=fuzzer-no-link -c $< -o $@
 # The jobs of fuzz_checkpoint, as C strings.
 $(F)/gen/checkpoint_jobs.h: $(FUZZ_CKPT_JOBS)
 	@mkdir -p $(dir $@)

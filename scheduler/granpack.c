@@ -1,6 +1,6 @@
 /* granpack.c: the granpack program: global options, then dispatch to one
  * subcommand (scheduler/cli/NAME.c). */
-#include "cli/cli.h"
+#include "cli.h"
 #include "util.h"
 #include "provenance.h"
 #include "version.h"

@@ -27,6 +27,7 @@
 #define GP_GOVERNOR_H
 
 #include <stddef.h>
+#include "gp_threads.h" /* threads "auto", the rule the scheduler applies too */
 
 #define GP_GOVERNOR_WINDOW 0.2          /* s of steps between decisions */
 #define GP_GOVERNOR_PROBE 0.02          /* s of steps of a try of the other count */
@@ -76,20 +77,6 @@ void gp_governor_step_end(gp_governor *g, double now);
  * when the run is governed, 0 when not (also for one thread), -1 with a
  * message in err when the variable is not one of these. */
 int gp_governor_from_env(gp_governor *g, int threads, char *err, size_t len);
-
-/* Threads "auto": the threads a run of n_particles spheres gets on `cores`
- * cores.  One below GP_PARALLEL_MIN particles (particles.h: no parallel
- * region is opened there, as it costs more than it saves); above, one thread
- * per GP_AUTO_PARTICLES_PER_THREAD particles, at most `cores` and at most
- * GP_AUTO_MAX_THREADS (the most whose speed-up has been measured to pay:
- * docs/benchmarks.md).  The scheduler applies the same rule to the cores it
- * gives a job. */
-enum { GP_AUTO_PARTICLES_PER_THREAD = 1024, GP_AUTO_MAX_THREADS = 8 };
-int gp_threads_auto(long n_particles, int cores);
-
-/* The cores this process may run on (its CPU affinity, which Slurm and
- * taskset set), at least 1. */
-int gp_cores_available(void);
 
 /* A monotonic clock in seconds, for the callers. */
 double gp_governor_clock(void);

@@ -26,7 +26,7 @@ static void usage(FILE *out)
             "\"error\": out of memory, an output the job asks for that cannot be written); 3: a\n"
             "failure every run of the job repeats (result has status \"error\": a stage that did\n"
             "not jam within max_time, a non-finite state, a cell too thin); 2: bad job or usage (also a job\n"
-            "or file past a limit of solver/gp_limits.h); 75: stopped by SIGTERM/SIGINT or at\n"
+            "or file past a limit of common/gp_limits.h); 75: stopped by SIGTERM/SIGINT or at\n"
             "the deadline (checkpointed; run again to continue).\n"
             "With --checkpoint, the full state is written to FILE atomically every S seconds of\n"
             "wall time (default 300) and when stopped; started again with the same arguments (or\n"

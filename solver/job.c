@@ -13,6 +13,7 @@
  * returns the same double) except for `threads`, which is not echoed, and
  * gp_job_parse allocates nothing on failure. */
 #include "job.h"
+#include "job_json.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>

@@ -22,6 +22,7 @@
 #include "initial.h"
 #include "input_file.h"
 #include "isa.h"
+#include "job_json.h"
 #include "lammps_io.h"
 #include "protocol.h"
 #include "provenance.h"

@@ -1,4 +1,4 @@
-/* test_cost.c: the cost model of submit --dry-run (scheduler/cost.h).  Its
+/* test_cost.c: the cost model of submit --dry-run (scheduler/model/cost.h).  Its
  * steps are checked against the steps build/granpack-solve takes on small
  * jobs (within 2x, the promise of the estimate); its corrections against
  * done jobs given by hand: the speed from this build's only, the steps per

@@ -1,5 +1,6 @@
 /* test_governor: the thread-count rule (solver/governor.h) on step times the
- * test chooses, and the threads "auto" rule either side of its threshold.
+ * test chooses, and the threads "auto" rule (solver/include/gp_threads.h)
+ * either side of its threshold.
  * That a change of count changes no number is test_determinism's. */
 #include <setjmp.h>
 #include <stdarg.h>

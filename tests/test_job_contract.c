@@ -22,6 +22,7 @@
 
 #include "gp_limits.h"
 #include "job.h"
+#include "job_json.h"
 #include "job_fields.h"
 
 #define SCHEMA_PATH "schemas/job.schema.json"

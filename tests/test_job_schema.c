@@ -22,6 +22,7 @@
 #include <cjson/cJSON.h>
 
 #include "job.h"
+#include "job_json.h"
 
 #define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " \
              "\"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}"

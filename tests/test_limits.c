@@ -1,4 +1,4 @@
-/* test_limits: the limits of solver/gp_limits.h are enforced.  Every file the
+/* test_limits: the limits of common/gp_limits.h are enforced.  Every file the
  * solver reads (a job, a LAMMPS data file) is refused in one line, exit 2,
  * when it is not a regular file (a directory, a FIFO, /dev/zero) or larger
  * than its limit (a sparse file), before it is read: such files used to be
@@ -36,6 +36,7 @@
 #include "gp_limits.h"
 #include "integrate.h"
 #include "job.h"
+#include "job_json.h"
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"

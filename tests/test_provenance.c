@@ -1,4 +1,4 @@
-/* test_provenance.c: every result says what made it (solver/provenance.h,
+/* test_provenance.c: every result says what made it (solver/include/provenance.h,
  * schemas/result.schema.json "provenance"), both programs print the build's
  * revision, and a checkpoint written by another solver revision is refused
  * by name and the job starts afresh with the same numbers.  The other

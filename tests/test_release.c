@@ -1,6 +1,6 @@
 /* test_release.c: the version scheme and the files a citation needs
  * (README, "Citing"): CITATION.cff's version is the program's
- * (solver/version.h), a revision that names a release tag names this
+ * (common/version.h), a revision that names a release tag names this
  * version's, and LICENSE is the one the README names.  Reads the files from
  * the repository root (the tests' working directory). */
 #include <setjmp.h>
@@ -25,7 +25,7 @@ static void test_citation_names_this_version(void **state)
     char want[64];
     snprintf(want, sizeof want, "\nversion: %s\n", GP_VERSION);
     if (!strstr(cff, want))
-        fail_msg("CITATION.cff has no line \"version: %s\" (solver/version.h)", GP_VERSION);
+        fail_msg("CITATION.cff has no line \"version: %s\" (common/version.h)", GP_VERSION);
     assert_non_null(strstr(cff, "\ncff-version: 1.2.0\n"));
     assert_non_null(strstr(cff, "\nlicense: BSD-3-Clause\n"));
     assert_non_null(strstr(GP_SOLVER_VERSION, GP_VERSION));
@@ -53,7 +53,7 @@ static void test_revision_tag_is_this_version(void **state)
     assert_false(tag_fits("v0.1.01", "0.1.0"));
     const char *rev = gp_provenance_revision();
     if (!tag_fits(rev, GP_VERSION))
-        fail_msg("revision %s: its tag is not v%s (solver/version.h's GP_VERSION)", rev, GP_VERSION);
+        fail_msg("revision %s: its tag is not v%s (common/version.h's GP_VERSION)", rev, GP_VERSION);
 }
 
 static void test_license_is_the_readmes(void **state)

@@ -1,4 +1,4 @@
-/* test_sched_axes.c: the axis table (scheduler/axes.c) and what loops over
+/* test_sched_axes.c: the axis table (scheduler/model/axes.c) and what loops over
  * it: the store's point JSON (schema version 6) and its migration, and the
  * point columns of `granpack export` and `granpack table`, with the fake
  * solver. */

@@ -1,5 +1,5 @@
 /* test_sched_campaign.c: campaign parsing, validation and expansion
- * (scheduler/campaign.c), in process. */
+ * (scheduler/model/campaign.c), in process. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>

@@ -1,7 +1,7 @@
 /* test_sched_hardening.c: the scheduler against hostile and careless input
  * (issue 17): files that are not files or are too large, results that are
  * huge, repetitive or out of range, campaigns past the limits of
- * solver/gp_limits.h.  Each test is the reproducer of one finding: it fails
+ * common/gp_limits.h.  Each test is the reproducer of one finding: it fails
  * (or hangs, and is then killed and failed) without its fix. */
 #include <setjmp.h>
 #include <stdarg.h>

@@ -1,4 +1,4 @@
-/* test_sched_outputs.c: a campaign's `output` (scheduler/outputs.h) with the
+/* test_sched_outputs.c: a campaign's `output` (scheduler/model/outputs.h) with the
  * real solver, build/granpack-solve.  The files a campaign asks for land at
  * DB.outputs/CAMPAIGN/POINT/seed-N.{data,series.txt,lammpstrj}, survive the
  * cleaning of the job's work files, are listed by `export --files` and

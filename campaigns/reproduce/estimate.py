@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Cost plan of the reproduction campaigns (campaigns/reproduce/*.json).
 
-`granpack submit --dry-run` prices each job with a C port of this model (scheduler/cost.c,
+`granpack submit --dry-run` prices each job with a C port of this model (scheduler/model/cost.c,
 docs/guide.md "Planning"), with its own measured costs per step; this script, the model's
 first form, prices each job from a model of its stages, calibrated on short runs of
 granpack-solve at revision ea4776b on this 2-core AMD EPYC VM (docs/reproduction.md,

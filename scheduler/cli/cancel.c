@@ -4,9 +4,9 @@
  * running in Slurm are cancelled there too (scancel, or slurmrestd's DELETE
  * for tasks submitted through it), after the database says so: a scheduler
  * that sees the task end then knows the outcome is not to be recorded. */
-#include "cli/cli.h"
-#include "run/slurm.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "slurm.h"
+#include "store.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -2,9 +2,9 @@
  * (outputs.h) of one campaign, OUTPUTS/CAMPAIGN, or of all, OUTPUTS
  * (--dir, $GRANPACK_OUTPUTS or DB.outputs), and says each file it removed.  Jobs stay done: their results
  * are in the database; the files are not. */
-#include "cli/cli.h"
+#include "cli.h"
 #include "outputs.h"
-#include "queue/store.h"
+#include "store.h"
 #include "util.h"
 
 #include <errno.h>

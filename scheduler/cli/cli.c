@@ -1,6 +1,6 @@
 /* cli.c: helpers shared by the subcommands (see cli.h). */
 #include "axes.h"
-#include "cli/cli.h"
+#include "cli.h"
 #include "util.h"
 
 #include <errno.h>

@@ -6,7 +6,7 @@
 #define GP_CLI_H
 
 #include <stddef.h>
-#include "queue/store.h"
+#include "store.h"
 
 #define GP_EXIT_OK 0
 #define GP_EXIT_FAIL 1

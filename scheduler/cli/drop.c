@@ -4,8 +4,8 @@
  * report and the results view, and its queued jobs are cancelled; its jobs,
  * attempts and files stay, and the drop is a campaign version of its own
  * (granpack show --campaign NAME lists it). */
-#include "cli/cli.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "store.h"
 
 #include <stdio.h>
 #include <stdlib.h>

@@ -3,11 +3,11 @@
  * summary has one row per point and state; --per-job one row per job and
  * state.  Nothing in it depends on timing (no wall times), so an interrupted
  * and resumed campaign exports the same bytes as an uninterrupted one. */
-#include "cli/cli.h"
+#include "cli.h"
 #include "outputs.h"
-#include "report/csv.h"
-#include "report/stats.h"
-#include "queue/store.h"
+#include "csv.h"
+#include "stats.h"
+#include "store.h"
 #include "util.h"
 
 #include <errno.h>

@@ -3,8 +3,8 @@
  * campaign, --where and --state, sorted by id, wall time or steps; or
  * --json.  Read-only. */
 #include "axes.h"
-#include "cli/cli.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "store.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

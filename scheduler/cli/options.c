@@ -1,7 +1,7 @@
 /* cli/options.c: the subcommands' option parser (cli.h): a table of
  * gp_cli_option turned into getopt_long's, so that the usage errors and
  * --help read the same in every command. */
-#include "cli/cli.h"
+#include "cli.h"
 
 #include <getopt.h>
 #include <stdio.h>

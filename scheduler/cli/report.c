@@ -2,13 +2,13 @@
  * directory (report.h): per campaign, the seed aggregates (report/stats.h), the
  * stored results' tensors and histograms (report/detail.h), the method III fits,
  * then every figure the results allow. */
-#include "cli/cli.h"
+#include "cli.h"
 #include "util.h"
-#include "report/detail.h"
-#include "report/plot.h"
-#include "report/report.h"
-#include "report/stats.h"
-#include "queue/store.h"
+#include "detail.h"
+#include "plot.h"
+#include "report.h"
+#include "stats.h"
+#include "store.h"
 #include "axes.h"
 
 #include <errno.h>

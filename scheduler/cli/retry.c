@@ -3,9 +3,9 @@
  * done jobs, to run again (their old attempts and results stay in the
  * history); with --stale, the done jobs made by another solver revision
  * than the current solver's. */
-#include "cli/cli.h"
-#include "run/solver_info.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "solver_info.h"
+#include "store.h"
 
 #include <stdio.h>
 #include <string.h>

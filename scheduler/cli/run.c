@@ -17,19 +17,19 @@
  * again, and SIGINT/SIGTERM leave them running.  This process alone opens
  * the database; the tasks only read and write files in the work directory. */
 #include "campaign.h"
-#include "cli/cli.h"
-#include "governor.h"
+#include "cli.h"
+#include "gp_threads.h"
 #include "job.h"
 #include "gp_limits.h"
 #include "outputs.h"
-#include "run/backend.h"
-#include "run/preflight.h"
-#include "run/progress.h"
-#include "run/runner.h"
-#include "run/slurm.h"
-#include "run/solver_info.h"
+#include "backend.h"
+#include "preflight.h"
+#include "progress.h"
+#include "runner.h"
+#include "slurm.h"
+#include "solver_info.h"
 #include "sbatch.h"
-#include "queue/store.h"
+#include "store.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

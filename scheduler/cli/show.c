@@ -4,9 +4,9 @@
  * message and the end of its stderr, a line per state and file) or --json. */
 #include "axes.h"
 #include "campaign.h"
-#include "cli/cli.h"
-#include "queue/store.h"
-#include "report/coarse_plot.h"
+#include "cli.h"
+#include "store.h"
+#include "coarse_plot.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

@@ -27,10 +27,10 @@
  * was stopped at the limit (timed_out), its Slurm ids and the stderr tail.  The scheduler reads the end record once Slurm
  * says the task is over.  It never touches the database (SQLite must not be
  * shared over NFS).  A requeued task runs again from its checkpoint. */
-#include "run/backend.h"
-#include "cli/cli.h"
+#include "backend.h"
+#include "cli.h"
 #include "gp_limits.h"
-#include "run/slurm.h"
+#include "slurm.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

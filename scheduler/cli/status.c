@@ -1,8 +1,8 @@
 /* cli/status.c: granpack status: job counts per campaign, from one grouped
  * pass over the (campaign, state) index, plus the first failed jobs. */
-#include "cli/cli.h"
-#include "run/solver_info.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "solver_info.h"
+#include "store.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

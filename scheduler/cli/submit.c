@@ -5,11 +5,11 @@
  * with other content, unless --extend.  --dry-run plans: the jobs, what the
  * database knows of each, and an estimate of their cost (cost.h). */
 #include "campaign.h"
-#include "cli/cli.h"
+#include "cli.h"
 #include "cost.h"
 #include "provenance.h"
-#include "queue/store.h"
-#include "run/solver_info.h"
+#include "store.h"
+#include "solver_info.h"
 #include "spec_diff.h"
 #include "util.h"
 

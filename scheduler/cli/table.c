@@ -1,9 +1,9 @@
 /* cli/table.c: granpack table: per parameter point and state label, the
  * number of seeds done and mean ± sample std of phi, Z (without rattlers)
  * and f_slide. */
-#include "cli/cli.h"
-#include "report/stats.h"
-#include "queue/store.h"
+#include "cli.h"
+#include "stats.h"
+#include "store.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -1,6 +1,6 @@
 /* queue/control.c: what users do to jobs: cancel, retry, and requeue the
  * results of another solver revision (see queue/store.h). */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "util.h"
 

@@ -2,7 +2,7 @@
  * back (granpack drop; see gp_store_drop in queue/store.h).  A drop is a
  * campaign version of its own, so that the campaign's history says when
  * which points left its results; nothing of the points' jobs is deleted. */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "util.h"
 
 #include <sqlite3.h>

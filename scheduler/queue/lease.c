@@ -1,7 +1,7 @@
 /* queue/lease.c: who runs what: the owners of running jobs, claims,
  * leases and their renewal, lost jobs, and each finished attempt with its
  * outcome and result states (see queue/store.h). */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "util.h"
 

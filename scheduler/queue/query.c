@@ -1,6 +1,6 @@
 /* queue/query.c: what the commands read: state counts, points, result
  * states, failures and one job's record (see queue/store.h). */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "util.h"
 

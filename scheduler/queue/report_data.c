@@ -1,7 +1,7 @@
 /* queue/report_data.c: what reports read beyond points and states: stored
  * results, the campaign's text, solver revisions and hosts (see
  * queue/store.h), so that no report opens the database itself. */
-#include "queue/store_db.h"
+#include "store_db.h"
 
 /* Prepares `sql` with ?1 bound to the campaign: NULL on error (s->err set). */
 static sqlite3_stmt *campaign_query(gp_store *s, const char *sql, long long campaign)

@@ -14,7 +14,7 @@
  * this build's and replaces it when they differ (a write only then).  A
  * migration that drops or renames a column the view reads must drop the
  * view first (SQLite refuses it otherwise); the next open makes it anew. */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "axes.h"
 
 #include <stdlib.h>

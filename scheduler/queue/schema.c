@@ -1,8 +1,9 @@
 /* queue/schema.c: the database's schema and its migrations, opening and
  * closing the store (see queue/store.h; queue/store_db.h for the layout). */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "job.h"
+#include "job_json.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

@@ -1,7 +1,7 @@
 /* queue/slurm_tasks.c: the Slurm array tasks submitted and not yet
  * recorded as attempts, so that a restarted scheduler adopts them instead
  * of submitting them again (run/backend_slurm.c; see queue/store.h). */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "util.h"
 

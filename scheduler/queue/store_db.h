@@ -19,7 +19,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "queue/store.h"
+#include "store.h"
 
 #define GP_STORE_SCHEMA_VERSION 10
 

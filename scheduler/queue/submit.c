@@ -1,6 +1,6 @@
 /* queue/submit.c: storing a campaign, its points and its jobs (see
  * queue/store.h), and finding them again. */
-#include "queue/store_db.h"
+#include "store_db.h"
 #include "gp_limits.h"
 #include "util.h"
 #include "spec_diff.h"

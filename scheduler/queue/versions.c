@@ -1,7 +1,7 @@
 /* queue/versions.c: a campaign's submitted versions (schema version 7), its
  * jobs by key, and the done jobs of the dry run's cost estimate (see
  * queue/store.h). */
-#include "queue/store_db.h"
+#include "store_db.h"
 
 int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign_version_row *, void *),
                           void *arg)

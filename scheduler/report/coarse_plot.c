@@ -1,5 +1,5 @@
 /* report/coarse_plot.c: figures of coarse series (see report/coarse_plot.h). */
-#include "report/coarse_plot.h"
+#include "coarse_plot.h"
 
 #include <math.h>
 #include <stdio.h>

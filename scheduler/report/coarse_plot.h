@@ -10,7 +10,7 @@
 
 #include <cjson/cJSON.h>
 
-#include "report/plot.h"
+#include "plot.h"
 
 /* One curve: a state's coarse_series object and its t_jam (NAN: none). */
 typedef struct {

@@ -1,5 +1,5 @@
 /* report/csv.c: CSV text in memory (see report/csv.h). */
-#include "report/csv.h"
+#include "csv.h"
 #include "util.h"
 
 #include <errno.h>

@@ -6,7 +6,7 @@
 #define GP_CSV_H
 
 #include <stddef.h>
-#include "queue/store.h"
+#include "store.h"
 
 /* Significant digits of every number in a CSV (%.10g). */
 #define GP_CSV_DIGITS 10

@@ -5,10 +5,10 @@
  * came.  This module reads that column on its own read-only connection (the
  * store's API has no call for it) and collects, per stats group, one row per
  * seed; the aggregates are formed once every job has been read. */
-#include "report/detail.h"
+#include "detail.h"
 #include "gp_limits.h"
-#include "report/histo.h"
-#include "queue/store.h"
+#include "histo.h"
+#include "store.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

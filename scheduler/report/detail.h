@@ -12,7 +12,7 @@
 #define GP_DETAIL_H
 
 #include <stddef.h>
-#include "report/stats.h"
+#include "stats.h"
 
 /* Pressure-tensor components in the result's order. */
 enum { GP_DETAIL_XX, GP_DETAIL_YY, GP_DETAIL_ZZ, GP_DETAIL_XY, GP_DETAIL_XZ, GP_DETAIL_YZ,

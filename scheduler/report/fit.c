@@ -6,7 +6,7 @@
  * starting point comes from a grid over (p2, p3) with (p0, p1) solved by
  * linear least squares at each node (variable projection).
  * Invariant: a gp_fit_result with converged == 0 holds only NANs. */
-#include "report/fit.h"
+#include "fit.h"
 
 #include <math.h>
 #include <stdarg.h>

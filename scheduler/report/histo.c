@@ -1,7 +1,7 @@
 /* report/histo.c: per-bin statistics of seed histograms (see report/histo.h).  The rows are
  * checked completely before anything is written, so a caller never sees a
  * half-filled aggregate. */
-#include "report/histo.h"
+#include "histo.h"
 
 #include <math.h>
 

@@ -9,7 +9,7 @@
  * single plot is one panel without set origin/size.
  * Invariants: no caller string reaches the script unquoted, and no file name
  * reaches it at all (the script reads ARG1..ARG4). */
-#include "report/plot.h"
+#include "plot.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -5,9 +5,9 @@
  * Invariant: a figure's CSV lists every entry of the figure, drawable or
  * not (a method V pressure <= 0 cannot go on a log axis, but its numbers are
  * still the campaign's); the plot leaves such points out. */
-#include "report/report.h"
-#include "report/csv.h"
-#include "report/plot.h"
+#include "report.h"
+#include "csv.h"
+#include "plot.h"
 #include "util.h"
 
 #include <limits.h>

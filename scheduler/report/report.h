@@ -15,9 +15,9 @@
 #define GP_REPORT_H
 
 #include <stddef.h>
-#include "report/detail.h"
-#include "report/fit.h"
-#include "report/stats.h"
+#include "detail.h"
+#include "fit.h"
+#include "stats.h"
 
 /* Parameter dimensions of a point: its axes (axes.h, dimension d is axis
  * d, in that order titles name them), then GP_DIM_NCYCLE, the cycle number

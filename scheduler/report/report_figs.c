@@ -3,11 +3,11 @@
  * the CSV columns that hold those numbers.  The fit tables of method III are
  * written here too.  Adding a figure is one kind, one selection and one
  * call in gp_report_write. */
-#include "report/report.h"
-#include "report/csv.h"
-#include "report/plot.h"
-#include "report/coarse_plot.h"
-#include "queue/store.h"
+#include "report.h"
+#include "csv.h"
+#include "plot.h"
+#include "coarse_plot.h"
+#include "store.h"
 
 #include <limits.h>
 #include <math.h>

@@ -7,9 +7,9 @@
  * campaign is HTML-escaped.  What it shows beyond the report's own numbers
  * (the campaign text, failed jobs, solver revisions, hosts, run times) is
  * read here with read-only SQL on its own connection, as report/detail.c does. */
-#include "report/report.h"
-#include "report/plot.h"
-#include "queue/store.h"
+#include "report.h"
+#include "plot.h"
+#include "store.h"
 
 #include <cjson/cJSON.h>
 #include <dirent.h>

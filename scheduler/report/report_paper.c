@@ -8,9 +8,9 @@
  * (Fig. 7's inset is fig7-drag-no-overlap, drawn as its own figure).
  * The figure's numbers are CAMPAIGN_paper.csv: one row per drawn point with
  * its panel and series. */
-#include "report/report.h"
-#include "report/csv.h"
-#include "report/plot.h"
+#include "report.h"
+#include "csv.h"
+#include "plot.h"
 
 #include <limits.h>
 #include <math.h>

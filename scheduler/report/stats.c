@@ -2,7 +2,7 @@
  * ordered by point, state index, label and seed, so a group is a run of
  * consecutive rows and the sums are formed in seed order: the numbers do not
  * depend on the order in which jobs happened to finish. */
-#include "report/stats.h"
+#include "stats.h"
 
 #include <gsl/gsl_statistics_double.h>
 #include <math.h>

@@ -5,7 +5,7 @@
 #define GP_STATS_H
 
 #include <stddef.h>
-#include "queue/store.h"
+#include "store.h"
 
 enum { GP_Q_PHI, GP_Q_Z, GP_Q_Z_ALL, GP_Q_RATTLER, GP_Q_FSLIDE, GP_Q_PRESSURE, GP_Q_COUNT };
 

@@ -13,7 +13,7 @@
  * exec, never inherited by a fork, so it ends with the solver whatever its
  * children do (a flock belongs to the open file, and a wrapper's leftover
  * child holding the descriptor kept it, and every retry waited for it). */
-#include "run/backend.h"
+#include "backend.h"
 #include "util.h"
 
 #include <errno.h>

@@ -21,9 +21,9 @@
  * just pending again: it reruns from its checkpoint under the same ids, and
  * the end record it may have left is not read.  Then the end record tells
  * the exit status; without one the task was lost (killed hard, node gone). */
-#include "run/backend.h"
+#include "backend.h"
 #include "gp_limits.h"
-#include "run/slurm.h"
+#include "slurm.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

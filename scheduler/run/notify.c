@@ -1,5 +1,5 @@
 /* run/notify.c: webhook notifications over libcurl (see run/notify.h). */
-#include "run/notify.h"
+#include "notify.h"
 
 #include <cjson/cJSON.h>
 #include <curl/curl.h>

@@ -1,6 +1,6 @@
 /* run/outcome.c: the attempt policy (outcome.h), apart from the runner so
  * that each case can be tested without a process. */
-#include "run/outcome.h"
+#include "outcome.h"
 #include "exit_codes.h"
 
 #include <stdio.h>

@@ -7,8 +7,8 @@
 #define GP_RUN_OUTCOME_H
 
 #include <stddef.h>
-#include "queue/store.h"
-#include "run/backend.h"
+#include "store.h"
+#include "backend.h"
 
 /* A job's time budget as one task of it starts. */
 typedef struct {

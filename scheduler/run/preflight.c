@@ -1,7 +1,7 @@
 /* run/preflight.c: the environment every job needs (preflight.h).  Each
  * check is cheap (a probe file created and removed, two statvfs calls, a
  * listing of /proc/self/fd), so the runner makes it before every claim. */
-#include "run/preflight.h"
+#include "preflight.h"
 
 #include <dirent.h>
 #include <errno.h>

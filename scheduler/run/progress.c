@@ -1,5 +1,5 @@
 /* run/progress.c: granpack run's status line and event lines (progress.h). */
-#include "run/progress.h"
+#include "progress.h"
 #include "cost.h"
 #include "provenance.h"
 #include "util.h"

@@ -14,7 +14,7 @@
 #define GP_RUN_PROGRESS_H
 
 #include <stddef.h>
-#include "queue/store.h"
+#include "store.h"
 
 #define GP_PROGRESS_ESTIMATE_SECONDS 5.0 /* the least time between two estimates */
 

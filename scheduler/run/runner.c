@@ -11,17 +11,17 @@
  * DB.d/c<campaign>-<key>.ckpt.  Slurm tasks outlive it instead: each
  * submitted array is journalled in the database first (gp_runner_journal),
  * so that a runner started later adopts them (gp_runner_adopt). */
-#include "run/runner.h"
+#include "runner.h"
 #include "sbatch.h"
 #include "gp_limits.h"
 #include "outputs.h"
 #include "result.h"
-#include "run/notify.h"
-#include "run/outcome.h"
-#include "run/preflight.h"
+#include "notify.h"
+#include "outcome.h"
+#include "preflight.h"
 #include "util.h"
 #include "campaign.h"
-#include "governor.h"
+#include "gp_threads.h"
 
 #include <cjson/cJSON.h>
 

@@ -10,10 +10,10 @@
 
 #include <limits.h>
 #include <stddef.h>
-#include "queue/store.h"
-#include "run/backend.h"
-#include "run/progress.h"
-#include "run/slurm.h"
+#include "store.h"
+#include "backend.h"
+#include "progress.h"
+#include "slurm.h"
 
 struct gp_runner_slot;
 

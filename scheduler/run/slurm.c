@@ -1,8 +1,8 @@
 /* slurm.c: the facade over the two Slurm clients (see slurm.h): dispatch,
  * the choice of client from a recorded `via`, and Slurm's job states.  What
  * the clients themselves share is in run/slurm_client.c. */
-#include "run/slurm.h"
-#include "run/slurm_client.h"
+#include "slurm.h"
+#include "slurm_client.h"
 #include "util.h"
 
 #include <stdio.h>

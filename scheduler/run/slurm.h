@@ -17,7 +17,7 @@
 #include <limits.h>
 #include <stddef.h>
 #include "gp_limits.h"
-#include "queue/store.h" /* GP_STORE_VIA_LEN */
+#include "store.h" /* GP_STORE_VIA_LEN */
 
 #define GP_SLURM_VIA_SBATCH "sbatch" /* the `via` of the command-line client */
 #define GP_SLURM_DEFAULT_MAX_ARRAY 1001 /* Slurm's default MaxArraySize */

@@ -4,7 +4,7 @@
  * nothing the user typed passes through a shell; each has a time limit, and
  * dies with us (PR_SET_PDEATHSIG), so that a submission never lands long
  * after the scheduler that made it is gone. */
-#include "run/slurm_client.h"
+#include "slurm_client.h"
 #include "util.h"
 
 #include <errno.h>

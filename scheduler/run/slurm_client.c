@@ -1,7 +1,7 @@
 /* slurm_client.c: helpers of the two Slurm clients (slurm_client.h), and
  * Slurm's time format (gp_slurm_parse_time, slurm.h), which the command-line
  * client reads from scontrol. */
-#include "run/slurm_client.h"
+#include "slurm_client.h"
 
 #include <stdlib.h>
 #include <string.h>

@@ -7,7 +7,7 @@
 #define GP_SLURM_CLIENT_H
 
 #include <stddef.h>
-#include "run/slurm.h"
+#include "slurm.h"
 
 /* The operations behind slurm.h's calls. */
 typedef struct {

@@ -13,7 +13,7 @@
  * list is a failure, whatever the HTTP status.  A pending array comes back
  * as one record whose array_task_string ("3-11%2") lists its pending tasks;
  * gp_slurm_list expands it, as squeue --array does. */
-#include "run/slurm_client.h"
+#include "slurm_client.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

@@ -1,5 +1,5 @@
 /* run/solver_info.c: see run/solver_info.h. */
-#include "run/solver_info.h"
+#include "solver_info.h"
 
 #include <errno.h>
 #include <fcntl.h>

@@ -1,7 +1,7 @@
 /* run/solver_info.h: which solver program the scheduler runs, and the source
  * revision it was built from (its --version), so that every attempt records
  * the revision it ran and `status`, `table`, `export`, `report` and
- * `retry --stale` can tell results of another solver build (solver/provenance.h). */
+ * `retry --stale` can tell results of another solver build (solver/include/provenance.h). */
 #ifndef GP_SOLVER_INFO_H
 #define GP_SOLVER_INFO_H
 

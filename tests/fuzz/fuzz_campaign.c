@@ -1,5 +1,5 @@
 /* fuzz_campaign.c: the campaign parser, gp_campaign_parse
- * (scheduler/campaign.c), with its expansion into points and jobs.  What it
+ * (scheduler/model/campaign.c), with its expansion into points and jobs.  What it
  * accepts must be consistent (every job in a point, the points' job counts
  * adding up) and every job it makes must be a job the solver accepts
  * (gp_job_parse: the first job of each point, at most 64, to keep each run

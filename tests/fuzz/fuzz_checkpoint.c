@@ -24,6 +24,7 @@
 #include <cjson/cJSON.h>
 
 #include "checkpoint.h"
+#include "job_json.h"
 #include "provenance.h"
 #include "checkpoint_jobs.h" /* generated from tests/fuzz/checkpoint-jobs/ *.json: checkpoint_jobs[] */
 #include "protocol.h"

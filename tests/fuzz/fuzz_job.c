@@ -7,6 +7,7 @@
 #include <cjson/cJSON.h>
 
 #include "job.h"
+#include "job_json.h"
 
 static char *echo_of(const gp_job *job)
 {

@@ -1,5 +1,5 @@
 /* fuzz_result.c: the scheduler's reader of solver results, gp_result_parse
- * (scheduler/result.c). */
+ * (scheduler/model/result.c). */
 #include "fuzz_util.h"
 
 #include "result.h"

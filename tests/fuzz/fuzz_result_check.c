@@ -1,5 +1,5 @@
 /* fuzz_result_check.c: the scheduler's checks of a result against the job
- * it was sent for, gp_result_parse_for_job (scheduler/result.c): physical
+ * it was sent for, gp_result_parse_for_job (scheduler/model/result.c): physical
  * ranges, the protocol's states in order, the echoed job.  The job sent is
  * the input's own echo ($.job) when it has one, so that mutations of a real
  * result reach the states; for one input in four it is a fixed method III

@@ -1,5 +1,5 @@
 /* fuzz_selector.c: the selectors of the commands (issue 28 item 3): the one
- * parser of ids, gp_util_parse_id (scheduler/util.c), and --campaign's
+ * parser of ids, gp_util_parse_id (scheduler/model/util.c), and --campaign's
  * lookup, gp_store_find_campaign (scheduler/queue/submit.c), on a scratch
  * database of a few campaigns whose names look like ids.  A name selects
  * exactly its campaign; else only digits, 1 to LLONG_MAX, select the

@@ -16,6 +16,7 @@
 #include "result.h"
 #include "gp_limits.h"
 #include "job.h"
+#include "job_json.h"
 #include "util.h"
 
 #include <cjson/cJSON.h>

@@ -25,7 +25,7 @@ const char *const gp_cost_method_names[GP_COST_N_METHODS] = {"I", "II", "III", "
 #define US_PER_JAM_PSTEP 0.06   /* of a jammed or ringing packing (N = 4000 at 1e-2: 3.8 s for
                                    9750 compression and 11750 jammed steps) */
 #define SECONDS_PER_JOB 0.05    /* start, set-up and result of one solver process */
-#define SPEEDUP_MIN_N 2048      /* two threads pay from this size (solver/governor.h's rule) */
+#define SPEEDUP_MIN_N 2048      /* two threads pay from this size (gp_threads_auto's rule: gp_threads.h) */
 #define SPEEDUP_PER_THREAD 0.68 /* two threads 1.68 times one at N = 4000 (README, Speed) */
 
 /* ---- Stage lengths (tau), docs/reproduction.md section 3 --------------- */

@@ -16,7 +16,7 @@
                                                           tasks summed; also a task's by default */
 #define GP_CAMPAIGN_DEFAULT_THREADS 1
 /* threads "auto", as stored (campaigns.threads): each job's threads by its size and the
- * cores the runner has (gp_threads_auto, solver/governor.h) */
+ * cores the runner has (gp_threads_auto, solver/include/gp_threads.h) */
 #define GP_CAMPAIGN_THREADS_AUTO 0
 
 /* One parameter point: the axis values (axes.h) shared by the seeds of a

@@ -3,7 +3,8 @@
  * default of docs/physics.md and validates every field, both from the field
  * table of job_fields.h (which tests/test_job_contract.c holds equal to the
  * schema); gp_job_to_json echoes the job back from that table with its
- * defaults filled in (for the result file).  The echo is
+ * defaults filled in (for the result file; job_json.h, so that this header,
+ * which every engine header sees, knows nothing of cJSON).  The echo is
  * the job's identity (checkpoints are matched to jobs by it), so it holds
  * every field that can change a result and nothing else: `threads`, an
  * execution setting, is read but never echoed. */
@@ -11,8 +12,6 @@
 #define GP_JOB_H
 
 #include <stddef.h>
-
-struct cJSON; /* cjson/cJSON.h: only gp_job_to_json speaks it, so the engine headers do not */
 
 #define GP_JOB_MAX_THREADS 256 /* "threads" (and granpack-solve --threads) at most */
 #define GP_JOB_THREADS_AUTO (-1) /* "threads": "auto" (governor.h, gp_threads_auto) */
@@ -86,14 +85,6 @@ typedef struct {
  * On failure returns -1 and writes one line "SOURCE: JSON.PATH: what is wrong"
  * (no newline) into err; nothing is allocated. */
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
-
-/* The job with every default filled in, as a new cJSON object (NULL when out
- * of memory), keys in a fixed order, without `threads`, and without the
- * jamming holds when both are 0 (a late group, job_fields.h).  Numbers are cJSON_Raw items holding the
- * shortest text that reads back as the same double (cJSON's own printer may
- * drop the last digit: 0.30000000000000004 would print as 0.3), so print the
- * object, do not read numbers back out of it with cJSON_GetNumberValue. */
-struct cJSON *gp_job_to_json(const gp_job *job);
 
 void gp_job_free(gp_job *job);
 

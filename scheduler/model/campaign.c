@@ -26,6 +26,7 @@
 #include "axes.h"
 #include "gp_limits.h"
 #include "job.h"
+#include "job_json.h"
 #include "job_fields.h"
 #include "outputs.h"
 #include "util.h"
