@@ -222,6 +222,11 @@ static const char *layer_list(unsigned set, char *out, size_t len)
 static int upward_includes_as(const char *file_at, const char *path)
 {
     int layer = layer_of(path), found = 0, no = 0, kind;
+    if (layer < 0 && (strncmp(path, "scheduler/", 10) == 0 || strncmp(path, "common/", 7) == 0)) {
+        fprintf(stderr, "%s is in no layer: give its folder a row in tests/test_layout.c and an INC_ line "
+                "in the Makefile\n", path);
+        return 1;
+    }
     FILE *f = fopen(file_at, "r");
     assert_non_null(f);
     char name[PATH_MAX], file[PATH_MAX], may[512];
@@ -306,6 +311,7 @@ static void test_the_layer_check_sees_an_upward_include(void **state)
         {"solver/probe.c", "#include \"util.h\"\n", 1},                    /* the scheduler's */
         {"solver/include/probe.h", "#include \"box.h\"\n", 1},             /* the API on the engine */
         {"common/probe.h", "#include \"job.h\"\n", 1},                     /* the contract on the API */
+        {"scheduler/newfolder/probe.c", "#include <stdio.h>\n", 1},       /* a folder of no layer */
     };
     for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
         char path[] = "/tmp/granpack-layers-XXXXXX";
