@@ -10,7 +10,12 @@
  *
  * Rows are in the order of the echo (and of the checks: the first error in
  * that order is the one reported).  An object (barostat, protocol, ...) has
- * a row of its own before its fields; objects nest one level deep. */
+ * a row of its own before its fields; objects nest one level deep.
+ *
+ * The table's public face, in common/ with the rest of the two programs'
+ * contract: the scheduler's campaign checks and axes read the same rows.  The
+ * rows themselves are in solver/job_fields.c (they name gp_job's members),
+ * linked by both programs. */
 #ifndef GP_JOB_FIELDS_H
 #define GP_JOB_FIELDS_H
 
