@@ -79,9 +79,11 @@ static void add_options_in(strset *s, const char *b, const char *e)
 
 /* Adds the options a --help output declares to s: those of its usage lines
  * (the "usage:" paragraph, and lines that start with the program's name or
- * with "[-") and of the lines that describe one ("  --db FILE  database",
- * "  -j, --jobs N ...").  An option its prose only mentions ("each a separate
- * granpack-solve process with --threads T") is another program's. */
+ * with "[-") and of the lines that describe one, at most two spaces in
+ * ("  --db FILE  database", "  -j, --jobs N ..."; a line further in goes on
+ * with the help of the one before).  An option its prose only mentions
+ * ("each a separate granpack-solve process with --threads T") is another
+ * program's. */
 static void add_options(strset *s, const char *text)
 {
     int usage = 0;
@@ -98,8 +100,8 @@ static void add_options(strset *s, const char *text)
             usage = 0;
         if (usage || !strncmp(t, "granpack", 8) || !strncmp(t, "[-", 2)) {
             add_options_in(s, t, eol);
-        } else if (t + 2 < eol && t[0] == '-' && (t[1] == '-' || (isalpha((unsigned char)t[1]) &&
-                                                                   !strncmp(t + 2, ", --", 4)))) {
+        } else if (t - line <= 2 && t + 2 < eol && t[0] == '-' &&
+                   (t[1] == '-' || (isalpha((unsigned char)t[1]) && !strncmp(t + 2, ", --", 4)))) {
             const char *o = t[1] == '-' ? t : t + 4, *oe = o + 2;
             while (oe < eol && is_opt_char((unsigned char)*oe))
                 oe++;

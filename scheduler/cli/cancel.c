@@ -12,18 +12,15 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack cancel [--db FILE] (--campaign ID [--where LIST] | --all | JOB_ID...)\n\n"
     "Cancels queued and running jobs: the listed jobs, those of one campaign, or all.\n"
     "Running solvers are stopped at their runner's next heartbeat; tasks in Slurm are\n"
     "cancelled with scancel (or through the slurmrestd they were submitted to, with\n"
     "the token in SLURM_JWT).  Done and failed jobs are not touched.  granpack retry\n"
-    "requeues cancelled jobs.  A job skipped gets a line saying why.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   all jobs of this campaign (id or name)\n"
-    "  --where LIST    with --campaign: only the jobs whose point has these values:\n"
-    "                  AXIS=VALUE pairs separated by ',' (as granpack show --where)\n"
-    "  --all           all jobs of every campaign\n\n"
+    "requeues cancelled jobs.  A job skipped gets a line saying why.\n";
+
+static const char epilogue[] =
     "Exit status: 0, 1 when no job could be cancelled or on an error, 2 for a bad\n"
     "or unknown job id or a --where that matches no job (nothing changed).\n";
 
@@ -106,12 +103,13 @@ int gp_cmd_cancel(int argc, char **argv)
     int all = 0, first;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "all jobs of this campaign (id or name)"),
+        GP_CLI_OPT_STRING("where", &where, "LIST", GP_CLI_HELP_WHERE),
+        GP_CLI_OPT_FLAG("all", &all, "all jobs of every campaign"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"cancel", help, opts, 0}, argc, argv, &first);
+    const gp_cli_command c = {.cmd = "cancel", .usage = usage, .options = opts, .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, &first);
     if (rc >= 0)
         return rc;
     const gp_cli_job_action a = {"cancel", "cancelled", 1, 1u << GP_JOB_QUEUED | 1u << GP_JOB_RUNNING,

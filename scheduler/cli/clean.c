@@ -14,7 +14,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack clean --outputs [--db FILE] [--dir DIR] (--campaign ID | --all)\n\n"
     "Removes the output files a campaign's \"output\" asked for (LAMMPS data files,\n"
     "time series, trajectories): DB.outputs/CAMPAIGN/ for --campaign, all of\n"
@@ -22,13 +22,7 @@ static const char help[] =
     "with their results.  Refused (exit 2) while a job of the campaign (of any, with\n"
     "--all) is running, as its solver is writing there; an interrupted job queued\n"
     "with a checkpoint then starts afresh (same result) and writes its files again.\n"
-    "Each point's point.json (its parameters) goes with its files, uncounted.\n\n"
-    "  --outputs       remove output files (the only thing clean removes)\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   the campaign (id or name)\n"
-    "  --all           every campaign's\n"
-    "  --dir DIR       the outputs directory the runs wrote to (granpack run --outputs;\n"
-    "                  default $GRANPACK_OUTPUTS, else DB.outputs)\n";
+    "Each point's point.json (its parameters) goes with its files, uncounted.\n";
 
 static long removed_files, failures;
 
@@ -61,14 +55,17 @@ int gp_cmd_clean(int argc, char **argv)
     const char *db = NULL, *campaign = NULL, *outputs_dir = NULL;
     int outputs = 0, all = 0;
     const gp_cli_option opts[] = {
+        GP_CLI_OPT_FLAG("outputs", &outputs, "remove output files (the only thing clean removes)"),
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"outputs", 0, GP_CLI_FLAG, &outputs, 0, 0, NULL, NULL},
-        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
-        {"dir", 0, GP_CLI_STRING, &outputs_dir, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "the campaign (id or name)"),
+        GP_CLI_OPT_FLAG("all", &all, "every campaign's"),
+        GP_CLI_OPT_STRING("dir", &outputs_dir, "DIR",
+                          "the outputs directory the runs wrote to (granpack run --outputs; default "
+                          "$GRANPACK_OUTPUTS, else DB.outputs)"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"clean", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "clean", .usage = usage, .options = opts, .no_args = 1};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     if (!outputs)

@@ -6,20 +6,25 @@
 #define GP_CLI_H
 
 #include <stddef.h>
+#include <stdio.h>
 #include "queue/store.h"
 
 #define GP_EXIT_OK 0
 #define GP_EXIT_FAIL 1
 #define GP_EXIT_USAGE 2
 
-/* One option of a subcommand, for gp_cli_parse.  `value` points to an int
- * (GP_CLI_FLAG: set to 1; GP_CLI_INT), a const char * (GP_CLI_STRING: the
- * argv string itself) or a double (GP_CLI_DOUBLE); it keeps its value when
- * the option is not given, so a default is set before parsing. */
-typedef enum { GP_CLI_FLAG, GP_CLI_STRING, GP_CLI_INT, GP_CLI_DOUBLE } gp_cli_type;
+/* One option of a subcommand, for gp_cli_parse, and its line of --help, as
+ * git's struct option carries its help text: the options list of --help is
+ * printed from the table, so that help and options cannot drift.  `value`
+ * points to an int (GP_CLI_FLAG: set to 1; GP_CLI_INT), a const char *
+ * (GP_CLI_STRING: the argv string itself) or a double (GP_CLI_DOUBLE); it
+ * keeps its value when the option is not given, so a default is set before
+ * parsing.  A GP_CLI_GROUP entry is no option: its help is a heading that
+ * --help prints before the options after it (run's "Slurm ...:"). */
+typedef enum { GP_CLI_FLAG, GP_CLI_STRING, GP_CLI_INT, GP_CLI_DOUBLE, GP_CLI_GROUP } gp_cli_type;
 
 typedef struct {
-    const char *name;  /* long name without the dashes; NULL ends a table */
+    const char *name;  /* long name without the dashes; NULL ends a table (but for a group) */
     char short_name;   /* 0 for none; messages then name the option by it (-j) */
     gp_cli_type type;
     void *value;
@@ -28,26 +33,50 @@ typedef struct {
     /* Optional: a check of the value (a URL, say), called after it is stored
      * with the option's shown name; returns 0 or a usage error (gp_cli_usage). */
     int (*check)(const char *cmd, const char *name, const char *arg);
+    const char *arg;   /* the value's name in --help ("FILE", "N"); NULL for a flag */
+    const char *help;  /* what --help says of it, one paragraph (wrapped there) */
 } gp_cli_option;
 
+/* The usual kinds of option; an INT, a DOUBLE, or one with a short name, a
+ * check or `given` is written out with designated initializers. */
+#define GP_CLI_OPT_FLAG(l, p, h) {.name = (l), .type = GP_CLI_FLAG, .value = (p), .help = (h)}
+#define GP_CLI_OPT_STRING(l, p, a, h) \
+    {.name = (l), .type = GP_CLI_STRING, .value = (p), .arg = (a), .help = (h)}
+#define GP_CLI_OPT_GROUP(h) {.type = GP_CLI_GROUP, .help = (h)}
 /* The options every command that works on a database or campaign has. */
-#define GP_CLI_OPT_DB(p) {"db", 0, GP_CLI_STRING, (p), 0, 0, NULL, NULL}
-#define GP_CLI_OPT_CAMPAIGN(p) {"campaign", 0, GP_CLI_STRING, (p), 0, 0, NULL, NULL}
-#define GP_CLI_OPT_END {NULL, 0, GP_CLI_FLAG, NULL, 0, 0, NULL, NULL}
+#define GP_CLI_OPT_DB(p) \
+    GP_CLI_OPT_STRING("db", (p), "FILE", "database (default $GRANPACK_DB, else granpack.db)")
+#define GP_CLI_OPT_CAMPAIGN(p, h) GP_CLI_OPT_STRING("campaign", (p), "ID", (h))
+/* --where of the commands that act on jobs (cancel, retry, jobs). */
+#define GP_CLI_HELP_WHERE \
+    "with --campaign: only the jobs whose point has these values: AXIS=VALUE pairs separated by ',' " \
+    "(as granpack show --where)"
+#define GP_CLI_OPT_END {.name = NULL, .type = GP_CLI_FLAG}
 
 typedef struct {
     const char *cmd;               /* "run": the name in messages */
-    const char *help;              /* what -h and --help print on stdout */
+    const char *usage;             /* what --help prints first: usage lines, blank line, description */
     const gp_cli_option *options;  /* ended by GP_CLI_OPT_END; -h/--help is implied */
     int no_args;                   /* arguments besides the options are a usage error */
+    const char *epilogue;          /* optional: what --help prints after the options (exit status) */
 } gp_cli_command;
 
 /* Parses argv (argv[0] the command's name) with getopt_long, arguments and
- * options in any order.  --help or -h prints c->help and returns GP_EXIT_OK;
- * an unknown option, a missing or bad value, or (no_args) an argument is
- * one line on stderr (gp_cli_usage) and GP_EXIT_USAGE.  Returns -1 to go on,
- * with the arguments at argv[*first_arg..argc-1] (first_arg may be NULL). */
+ * options in any order.  --help or -h prints the help (gp_cli_help) on
+ * stdout and returns GP_EXIT_OK; an unknown option, a missing or bad value,
+ * or (no_args) an argument is one line on stderr (gp_cli_usage) and
+ * GP_EXIT_USAGE.  Returns -1 to go on, with the arguments at
+ * argv[*first_arg..argc-1] (first_arg may be NULL). */
 int gp_cli_parse(const gp_cli_command *c, int argc, char **argv, int *first_arg);
+
+/* Writes c's --help to out: c->usage; then, when the table has options, a
+ * blank line and one entry per option ("  -j, --jobs N  HELP", every help
+ * starting in one column and wrapped at GP_CLI_HELP_WIDTH columns; a group's
+ * heading at the margin after a blank line); then a blank line and
+ * c->epilogue when there is one. */
+void gp_cli_help(const gp_cli_command *c, FILE *out);
+
+#define GP_CLI_HELP_WIDTH 80
 
 /* Set by main from a --db given before the subcommand. */
 extern const char *gp_cli_global_db;

@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack drop [--db FILE] --campaign ID [--where LIST] [--undo]\n\n"
     "Drops points from a campaign's results: those matching --where, or all of the\n"
     "campaign's.  A dropped point leaves granpack table, export, report and the view\n"
@@ -20,12 +20,9 @@ static const char help[] =
     "granpack jobs), and the drop is recorded as a new version of the campaign, with\n"
     "the command as its source (granpack show --campaign ID).  --undo takes the points\n"
     "back in (a version too); jobs the drop cancelled stay cancelled (granpack retry).\n"
-    "A submission of the campaign's file again leaves dropped points dropped.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   the campaign (id or name)\n"
-    "  --where LIST    only the points with these values: AXIS=VALUE pairs separated\n"
-    "                  by ',' (as granpack retry --where; seed selects no point)\n"
-    "  --undo          take the points back into the results\n\n"
+    "A submission of the campaign's file again leaves dropped points dropped.\n";
+
+static const char epilogue[] =
     "Exit status: 0, 1 when no point changed (all already dropped, or with --undo none\n"
     "was) or on an error, 2 for an unknown campaign or a --where that matches nothing.\n";
 
@@ -35,12 +32,15 @@ int gp_cmd_drop(int argc, char **argv)
     int undo = 0, first;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-        {"undo", 0, GP_CLI_FLAG, &undo, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "the campaign (id or name)"),
+        GP_CLI_OPT_STRING("where", &where, "LIST",
+                          "only the points with these values: AXIS=VALUE pairs separated by ',' (as "
+                          "granpack retry --where; seed selects no point)"),
+        GP_CLI_OPT_FLAG("undo", &undo, "take the points back into the results"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"drop", help, opts, 0}, argc, argv, &first);
+    const gp_cli_command c = {.cmd = "drop", .usage = usage, .options = opts, .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, &first);
     if (rc >= 0)
         return rc;
     if (first != argc)

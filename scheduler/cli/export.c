@@ -17,7 +17,7 @@
 #include <string.h>
 #include <unistd.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack export [--db FILE] [--campaign ID] [-o FILE] [--per-job] [--allow-mixed]\n"
     "       granpack export --files [--db FILE] [--campaign ID] [-o FILE]\n\n"
     "Writes results as CSV (RFC 4180) to FILE (atomically) or standard output.\n"
@@ -27,17 +27,7 @@ static const char help[] =
     "SD/sqrt(n) (_sem); rows sorted by the axes' values, numbers as numbers.  Every\n"
     "axis has a column where some point sets it (n_particles always).  --per-job:\n"
     "one row per job and state.  Empty fields are parameters a protocol does not\n"
-    "have, or a standard deviation or error of fewer than two seeds.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   only this campaign (id or name)\n"
-    "  -o FILE         output file (default: standard output)\n"
-    "  --per-job       one row per job and state instead of the summary\n"
-    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
-    "                  (refused by default, exit 2); adds the column solver_revisions\n"
-    "  --files         instead: one row job,seed,kind,path per output file of a done\n"
-    "                  job that exists (kind: final_data, time_series, trajectory),\n"
-    "                  the absolute path its result names (as granpack show prints it):\n"
-    "                  OUTPUTS/CAMPAIGN/POINT/seed-N.EXT, beside POINT/point.json\n";
+    "have, or a standard deviation or error of fewer than two seeds.\n";
 
 static void header(gp_csv *o, const gp_stats *st, const char *const *extra)
 {
@@ -225,14 +215,22 @@ int gp_cmd_export(int argc, char **argv)
     int jobs = 0, allow_mixed = 0, list_files = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"output", 'o', GP_CLI_STRING, &output, 0, 0, NULL, NULL},
-        {"per-job", 0, GP_CLI_FLAG, &jobs, 0, 0, NULL, NULL},
-        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
-        {"files", 0, GP_CLI_FLAG, &list_files, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign (id or name)"),
+        {.name = "output", .short_name = 'o', .type = GP_CLI_STRING, .value = &output, .arg = "FILE",
+         .help = "output file (default: standard output)"},
+        GP_CLI_OPT_FLAG("per-job", &jobs, "one row per job and state instead of the summary"),
+        GP_CLI_OPT_FLAG("allow-mixed", &allow_mixed,
+                        "average seeds of a point made by different solver revisions (refused by "
+                        "default, exit 2); adds the column solver_revisions"),
+        GP_CLI_OPT_FLAG("files", &list_files,
+                        "instead: one row job,seed,kind,path per output file of a done job that "
+                        "exists (kind: final_data, time_series, trajectory), the absolute path its "
+                        "result names (as granpack show prints it): OUTPUTS/CAMPAIGN/POINT/seed-N.EXT, "
+                        "beside POINT/point.json"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"export", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "export", .usage = usage, .options = opts, .no_args = 1};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     if (list_files && (jobs || allow_mixed))

@@ -13,7 +13,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack jobs [--db FILE] [--campaign ID [--where LIST]] [--state LIST]\n"
     "                     [--sort id|wall|steps] [--json]\n\n"
     "Lists jobs, one line each: id, the axes of its point that vary in its campaign\n"
@@ -22,16 +22,9 @@ static const char help[] =
     "result of a done job: time steps, t_jam of its last state (tau) and the cost\n"
     "in microseconds per particle-step.  Attempts and wall time\n"
     "are the job's current run's (after a retry --done or --stale, the rerun's; a\n"
-    "running job's wall time counts up to now).  '-' marks what a job does not have.\n\n"
-    "  --db FILE        database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID    only this campaign's jobs (id or name)\n"
-    "  --where LIST     with --campaign: only the jobs whose point has these values:\n"
-    "                   AXIS=VALUE pairs separated by ',' (as granpack show --where)\n"
-    "  --state LIST     only jobs in these states, separated by ',' (queued, running,\n"
-    "                   done, failed, cancelled)\n"
-    "  --sort KEY       id (the default), wall (the slowest first) or steps (the most\n"
-    "                   first)\n"
-    "  --json           a JSON array of objects, one per job, in the same order\n\n"
+    "running job's wall time counts up to now).  '-' marks what a job does not have.\n";
+
+static const char epilogue[] =
     "Exit status: 0 (also when no job matches), 1 on a database error, 2 for bad\n"
     "options or an unknown campaign.\n";
 
@@ -197,14 +190,19 @@ int gp_cmd_jobs(int argc, char **argv)
     int json = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-        {"state", 0, GP_CLI_STRING, &state, 0, 0, NULL, NULL},
-        {"sort", 0, GP_CLI_STRING, &sort, 0, 0, NULL, NULL},
-        {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign's jobs (id or name)"),
+        GP_CLI_OPT_STRING("where", &where, "LIST", GP_CLI_HELP_WHERE),
+        GP_CLI_OPT_STRING("state", &state, "LIST",
+                          "only jobs in these states, separated by ',' (queued, running, done, "
+                          "failed, cancelled)"),
+        GP_CLI_OPT_STRING("sort", &sort, "KEY",
+                          "id (the default), wall (the slowest first) or steps (the most first)"),
+        GP_CLI_OPT_FLAG("json", &json, "a JSON array of objects, one per job, in the same order"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"jobs", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "jobs", .usage = usage, .options = opts, .no_args = 1,
+                              .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     gp_job_sort by;

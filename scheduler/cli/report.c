@@ -18,7 +18,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack report [--db FILE] [--campaign ID] [--style paper] [--paper-only] [--allow-mixed]\n"
     "                       [--x AXIS [--series AXIS] [--y phi|z|f_slide] [--error se|sd]] -o DIR\n\n"
     "Writes the figures (PNG, SVG and PDF, drawn by gnuplot) and CSV tables of a\n"
@@ -33,24 +33,7 @@ static const char help[] =
     "A campaign of campaigns/ also gets its paper figure, laid out as the paper\n"
     "draws it (CAMPAIGN_paper.png).  DIR/index.html shows it all in a browser.\n"
     "Without --campaign every campaign gets its own DIR/NAME/ and DIR/index.html\n"
-    "links them.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
-    "  --style paper   no titles (for a manuscript)\n"
-    "  --paper-only    only the paper's figures and tables (a quick redraw)\n"
-    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
-    "                  (refused by default: exit 2, that campaign not drawn)\n"
-    "  --x AXIS        also QUANTITY_vs_AXIS.png: the end states' seed means against\n"
-    "                  any axis (its CSV column name, or its table heading: N), one\n"
-    "                  series per value of the other varying axes, joined by lines\n"
-    "                  and spread sideways where they share an x.  --x n_particles\n"
-    "                  also draws QUANTITY_vs_n_inv_sqrt (against N^-1/2) with each\n"
-    "                  series' weighted line to N -> infinity, its value, uncertainty\n"
-    "                  and chi2 in finite_size.csv and on the page\n"
-    "  --series AXIS   one series per value of this axis only (the others: files)\n"
-    "  --y Q           the quantity drawn: phi (default), z or f_slide\n"
-    "  --error E       its bars: se, the standard error SD/sqrt(n) (default), or sd\n"
-    "  -o DIR          output directory (created when missing)\n";
+    "links them.\n";
 
 static int make_dir(const char *dir)
 {
@@ -171,18 +154,30 @@ int gp_cmd_report(int argc, char **argv)
     int paper_only = 0, allow_mixed = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"output", 'o', GP_CLI_STRING, &out, 0, 0, NULL, NULL},
-        {"style", 0, GP_CLI_STRING, &style, 0, 0, NULL, NULL},
-        {"paper-only", 0, GP_CLI_FLAG, &paper_only, 0, 0, NULL, NULL},
-        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
-        {"x", 0, GP_CLI_STRING, &x, 0, 0, NULL, NULL},
-        {"series", 0, GP_CLI_STRING, &series, 0, 0, NULL, NULL},
-        {"y", 0, GP_CLI_STRING, &y, 0, 0, NULL, NULL},
-        {"error", 0, GP_CLI_STRING, &error, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign (id or name), written into DIR itself"),
+        GP_CLI_OPT_STRING("style", &style, "paper", "no titles (for a manuscript)"),
+        GP_CLI_OPT_FLAG("paper-only", &paper_only, "only the paper's figures and tables (a quick redraw)"),
+        GP_CLI_OPT_FLAG("allow-mixed", &allow_mixed,
+                        "average seeds of a point made by different solver revisions (refused by "
+                        "default: exit 2, that campaign not drawn)"),
+        GP_CLI_OPT_STRING("x", &x, "AXIS",
+                          "also QUANTITY_vs_AXIS.png: the end states' seed means against any axis "
+                          "(its CSV column name, or its table heading: N), one series per value of "
+                          "the other varying axes, joined by lines and spread sideways where they "
+                          "share an x.  --x n_particles also draws QUANTITY_vs_n_inv_sqrt (against "
+                          "N^-1/2) with each series' weighted line to N -> infinity, its value, "
+                          "uncertainty and chi2 in finite_size.csv and on the page"),
+        GP_CLI_OPT_STRING("series", &series, "AXIS",
+                          "one series per value of this axis only (the others: files)"),
+        GP_CLI_OPT_STRING("y", &y, "Q", "the quantity drawn: phi (default), z or f_slide"),
+        GP_CLI_OPT_STRING("error", &error, "E",
+                          "its bars: se, the standard error SD/sqrt(n) (default), or sd"),
+        {.name = "output", .short_name = 'o', .type = GP_CLI_STRING, .value = &out, .arg = "DIR",
+         .help = "output directory (created when missing)"},
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"report", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "report", .usage = usage, .options = opts, .no_args = 1};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     if (!out || !*out)

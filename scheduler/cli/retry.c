@@ -10,7 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack retry [--db FILE] [--campaign ID [--where LIST] | JOB_ID...]\n"
     "       granpack retry --done [--db FILE] (--campaign ID [--where LIST] | --all | JOB_ID...)\n"
     "       granpack retry --stale [--db FILE] [--campaign ID] [--solver PATH]\n\n"
@@ -22,15 +22,9 @@ static const char help[] =
     "--stale requeues instead the done jobs (of the campaign, or all) that were made\n"
     "by another solver revision than the solver granpack run would run now (their\n"
     "results leave the tables; the old attempt stays in the history as 'stale').\n"
-    "A job that is not in a state to be requeued is skipped with a line saying why.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   only this campaign (id or name)\n"
-    "  --where LIST    with --campaign: only the jobs whose point has these values:\n"
-    "                  AXIS=VALUE pairs separated by ',' (as granpack show --where)\n"
-    "  --all           with --done: the done jobs of every campaign\n"
-    "  --done          requeue done jobs (to rerun them)\n"
-    "  --stale         requeue the done jobs of another solver revision\n"
-    "  --solver PATH   with --stale: the current solver (default as granpack run)\n\n"
+    "A job that is not in a state to be requeued is skipped with a line saying why.\n";
+
+static const char epilogue[] =
     "Exit status: 0, 1 when no job could be requeued or on a database error, 2 for a\n"
     "bad or unknown job id or a --where that matches no job (nothing changed).\n";
 
@@ -55,22 +49,10 @@ static const char *why_not_done(gp_job_state st)
     }
 }
 
-static int retry_stale(int argc, char **argv)
+/* retry --stale: the done jobs of the campaign (all: NULL) made by another
+ * revision than the solver `solver_opt` (as granpack run finds it). */
+static int retry_stale(const char *db, const char *campaign, const char *solver_opt)
 {
-    const char *db = NULL, *campaign = NULL, *solver_opt = NULL;
-    int stale = 0, first;
-    const gp_cli_option opts[] = {
-        GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"solver", 0, GP_CLI_STRING, &solver_opt, 0, 0, NULL, NULL},
-        {"stale", 0, GP_CLI_FLAG, &stale, 0, 0, NULL, NULL},
-        GP_CLI_OPT_END,
-    };
-    int rc = gp_cli_parse(&(gp_cli_command){"retry", help, opts, 0}, argc, argv, &first);
-    if (rc >= 0)
-        return rc;
-    if (first != argc)
-        return gp_cli_usage("retry", "--stale takes no job ids (\"%s\")", argv[first]);
     char solver[4096], revision[256], why[512];
     gp_solver_path(solver_opt, solver, sizeof solver);
     if (gp_solver_revision(solver, revision, sizeof revision, why, sizeof why) != 0) {
@@ -79,7 +61,7 @@ static int retry_stale(int argc, char **argv)
     }
     gp_store *s;
     long long id = 0, changed = 0;
-    rc = gp_cli_open_campaign("retry", gp_cli_db_path(db), 0, campaign, &s, &id);
+    int rc = gp_cli_open_campaign("retry", gp_cli_db_path(db), 0, campaign, &s, &id);
     if (rc != 0)
         return rc;
     if (gp_store_retry_stale(s, id, revision, &changed) != 0) {
@@ -95,22 +77,34 @@ static int retry_stale(int argc, char **argv)
 
 int gp_cmd_retry(int argc, char **argv)
 {
-    for (int k = 1; k < argc; k++)
-        if (strcmp(argv[k], "--stale") == 0)
-            return retry_stale(argc, argv);
-    const char *db = NULL, *campaign = NULL, *where = NULL;
-    int all = 0, done = 0, first;
+    const char *db = NULL, *campaign = NULL, *where = NULL, *solver_opt = NULL;
+    int all = 0, done = 0, stale = 0, first;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-        {"all", 0, GP_CLI_FLAG, &all, 0, 0, NULL, NULL},
-        {"done", 0, GP_CLI_FLAG, &done, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign (id or name)"),
+        GP_CLI_OPT_STRING("where", &where, "LIST", GP_CLI_HELP_WHERE),
+        GP_CLI_OPT_FLAG("all", &all, "with --done: the done jobs of every campaign"),
+        GP_CLI_OPT_FLAG("done", &done, "requeue done jobs (to rerun them)"),
+        GP_CLI_OPT_FLAG("stale", &stale, "requeue the done jobs of another solver revision"),
+        GP_CLI_OPT_STRING("solver", &solver_opt, "PATH",
+                          "with --stale: the current solver (default as granpack run)"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"retry", help, opts, 0}, argc, argv, &first);
+    const gp_cli_command c = {.cmd = "retry", .usage = usage, .options = opts, .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, &first);
     if (rc >= 0)
         return rc;
+    if (stale) {
+        const char *other = done ? "--done" : all ? "--all" : where ? "--where" : NULL;
+        if (other)
+            return gp_cli_usage("retry", "--stale takes no %s (it requeues a campaign's stale jobs, or "
+                                "all)", other);
+        if (first != argc)
+            return gp_cli_usage("retry", "--stale takes no job ids (\"%s\")", argv[first]);
+        return retry_stale(db, campaign, solver_opt);
+    }
+    if (solver_opt)
+        return gp_cli_usage("retry", "--solver is for --stale");
     /* Rerunning results is never the default: --done names its jobs. */
     const gp_cli_job_action failed = {"retry", "requeued", 0, 1u << GP_JOB_FAILED | 1u << GP_JOB_CANCELLED,
                                       why_not_failed, gp_store_retry};

@@ -53,7 +53,7 @@
 #define GP_RUN_SLURM_END_GRACE 60.0
 #define GP_RUN_SLURM_END_GRACE_MAX 3600.0
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack run [--db FILE] [-j N] [--cores C] [--threads T] [--campaign ID]\n"
     "                    [--solver PATH] [--notify URL] [--outputs DIR] [--progress S]\n"
     "       granpack run --backend slurm [--partition P] [--max-array K] [--throttle M]\n"
@@ -74,48 +74,15 @@ static const char help[] =
     "lists a job's attempts.\n"
     "SIGINT or SIGTERM stops dispatching, lets running solvers checkpoint, requeues\n"
     "them and exits; granpack run again resumes.  Jobs of a runner that died are\n"
-    "reclaimed (at once on this host, else when their lease expires).\n\n"
-    "  --db FILE        database (default $GRANPACK_DB, else granpack.db)\n"
-    "  -j, --jobs N     solver processes at most (default: as many as --cores allows,\n"
-    "                   cores / threads)\n"
-    "  --cores C        cores the solvers' threads may use at once (default: all online\n"
-    "                   CPUs)\n"
-    "  --threads T      every job's threads, whatever its campaign says: a count (at\n"
-    "                   most C) or auto (one below 2048 spheres, else one per 1024, at\n"
-    "                   most 8; locally at most the cores free; Slurm: --cpus-per-task)\n"
-    "  --campaign ID    only this campaign (id or name)\n"
-    "  --solver PATH    solver program (default $GRANPACK_SOLVE, else granpack-solve\n"
-    "                   next to the granpack executable)\n"
-    "  --notify URL     post {\"text\": ...} to this webhook (Slack, Mattermost) when a\n"
-    "                   campaign finishes and when a job fails for good\n"
-    "  --outputs DIR    the files a campaign's output asks for go under DIR/CAMPAIGN/\n"
-    "                   (default $GRANPACK_OUTPUTS, else DB.outputs; on a cluster, a\n"
-    "                   filesystem the nodes share)\n"
-    "  --progress S     when stderr is no terminal (a log, nohup, a Slurm job), a line\n"
-    "                   \"progress: [done/total] ..., ETA\" every S seconds (default 60;\n"
-    "                   0: none); on a terminal the status line shows the same\n"
-    "Slurm (the solvers run as Slurm job arrays, a task with --cpus-per-task T and its\n"
-    "solver with --threads T; only this process opens the database):\n"
-    "  --backend B      local (default) or slurm\n"
-    "  --partition P    submit to partition P (default: the cluster's default)\n"
-    "  --max-array K    tasks per array at most (default: the cluster's MaxArraySize)\n"
-    "  --throttle M     tasks of one array running at once at most (sbatch --array=...%M)\n"
-    "  --workdir DIR    job, result and checkpoint files, on a filesystem the compute\n"
-    "                   nodes share (default DB.d); Slurm's output goes to DIR/slurm/\n"
-    "  --slurm-rest URL talk to slurmrestd at URL (REST API v0.0.38, token from\n"
-    "                   $SLURM_JWT) instead of running sbatch, squeue and scancel\n"
-    "  --sbatch-option OPT  one more sbatch option for every array, as an #SBATCH line\n"
-    "                   of its script: --sbatch-option=--account=proj --sbatch-option\n"
-    "                   --qos=normal --sbatch-option --mem=4G --sbatch-option\n"
-    "                   --constraint=skylake (repeatable; sbatch only, not with --slurm-rest)\n"
-    "  --dry-run        print the arrays the queued jobs would make (sbatch's command\n"
-    "                   line and each batch script) and exit: nothing is claimed or\n"
-    "                   submitted\n"
-    "A failed task is submitted again (up to max_attempts); a requeued or preempted one\n"
-    "goes on from its checkpoint, and one continued at its time limit goes on in a new\n"
-    "array (a task's limit is also at most the partition's MaxTime).  SIGINT or SIGTERM\n"
-    "leave the submitted tasks running; granpack run --backend slurm again re-attaches\n"
-    "to them (nothing is submitted twice) and takes in the results that came meanwhile.\n\n"
+    "reclaimed (at once on this host, else when their lease expires).\n";
+
+static const char epilogue[] =
+    "With Slurm, a failed task is submitted again (up to max_attempts); a requeued or\n"
+    "preempted one goes on from its checkpoint, and one continued at its time limit\n"
+    "goes on in a new array (a task's limit is also at most the partition's MaxTime).\n"
+    "SIGINT or SIGTERM leave the submitted tasks running; granpack run --backend\n"
+    "slurm again re-attaches to them (nothing is submitted twice) and takes in the\n"
+    "results that came meanwhile.\n\n"
     "Exit status: 0 when no job failed for good in this run (failed jobs of earlier\n"
     "runs are reported, not counted), 1 when some did (or on an error),\n"
     "128+signal when stopped by a signal.\n";
@@ -237,37 +204,78 @@ static int parse_options(int argc, char **argv, run_options *o)
     o->progress = GP_RUN_PROGRESS_SECONDS;
     const char *backend = NULL, *sbatch_last = NULL;
     n_sbatch = 0;
-    enum { PARTITION, MAX_ARRAY, THROTTLE, WORKDIR, REST, SBATCH, DRY_RUN, N_SLURM_ONLY };
-    enum { SLURM_AT = 8 }; /* where the Slurm-only options start in opts */
-    int at[N_SLURM_ONLY] = {0}; /* where each Slurm option came first (0: not given) */
+    /* Where each Slurm-only option came first (0: not given), to name the first
+     * one in the error of giving it without --backend slurm. */
+    int at[7] = {0};
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&o->db),
-        {"jobs", 'j', GP_CLI_INT, &o->jobs, 1, 256, &o->jobs_given, NULL},
-        {"cores", 0, GP_CLI_INT, &o->cores, 1, 1 << 20, &o->cores_given, NULL},
-        GP_CLI_OPT_CAMPAIGN(&o->campaign),
-        {"solver", 0, GP_CLI_STRING, &o->solver, 0, 0, NULL, NULL},
-        {"notify", 0, GP_CLI_STRING, &o->notify, 0, 0, NULL, url_option},
-        {"backend", 0, GP_CLI_STRING, &backend, 0, 0, NULL, NULL},
-        {"threads", 0, GP_CLI_STRING, &o->threads_text, 0, 0, NULL, threads_option},
-        [SLURM_AT + PARTITION] = {"partition", 0, GP_CLI_STRING, &o->partition, 0, 0, &at[PARTITION], NULL},
-        [SLURM_AT + MAX_ARRAY] = {"max-array", 0, GP_CLI_INT, &o->max_array, 1, 4000000, &at[MAX_ARRAY], NULL},
-        [SLURM_AT + THROTTLE] = {"throttle", 0, GP_CLI_INT, &o->throttle, 1, 4000000, &at[THROTTLE], NULL},
-        [SLURM_AT + WORKDIR] = {"workdir", 0, GP_CLI_STRING, &o->workdir, 0, 0, &at[WORKDIR], NULL},
-        [SLURM_AT + REST] = {"slurm-rest", 0, GP_CLI_STRING, &o->rest, 0, 0, &at[REST], url_option},
-        [SLURM_AT + SBATCH] = {"sbatch-option", 0, GP_CLI_STRING, &sbatch_last, 0, 0, &at[SBATCH], sbatch_option},
-        [SLURM_AT + DRY_RUN] = {"dry-run", 0, GP_CLI_FLAG, &o->dry_run, 0, 0, &at[DRY_RUN], NULL},
-        {"outputs", 0, GP_CLI_STRING, &o->outputs, 0, 0, NULL, NULL},
-        {"progress", 0, GP_CLI_DOUBLE, &o->progress, 0, 1e6, NULL, NULL},
+        {.name = "jobs", .short_name = 'j', .type = GP_CLI_INT, .value = &o->jobs, .lo = 1, .hi = 256,
+         .given = &o->jobs_given, .arg = "N",
+         .help = "solver processes at most (default: as many as --cores allows, cores / threads)"},
+        {.name = "cores", .type = GP_CLI_INT, .value = &o->cores, .lo = 1, .hi = 1 << 20,
+         .given = &o->cores_given, .arg = "C",
+         .help = "cores the solvers' threads may use at once (default: all online CPUs)"},
+        {.name = "threads", .type = GP_CLI_STRING, .value = &o->threads_text, .check = threads_option,
+         .arg = "T",
+         .help = "every job's threads, whatever its campaign says: a count (at most C) or auto (one "
+                 "below 2048 spheres, else one per 1024, at most 8; locally at most the cores free; "
+                 "Slurm: --cpus-per-task)"},
+        GP_CLI_OPT_CAMPAIGN(&o->campaign, "only this campaign (id or name)"),
+        GP_CLI_OPT_STRING("solver", &o->solver, "PATH",
+                          "solver program (default $GRANPACK_SOLVE, else granpack-solve next to the "
+                          "granpack executable)"),
+        {.name = "notify", .type = GP_CLI_STRING, .value = &o->notify, .check = url_option, .arg = "URL",
+         .help = "post {\"text\": ...} to this webhook (Slack, Mattermost) when a campaign finishes "
+                 "and when a job fails for good"},
+        GP_CLI_OPT_STRING("outputs", &o->outputs, "DIR",
+                          "the files a campaign's output asks for go under DIR/CAMPAIGN/ (default "
+                          "$GRANPACK_OUTPUTS, else DB.outputs; on a cluster, a filesystem the nodes "
+                          "share)"),
+        {.name = "progress", .type = GP_CLI_DOUBLE, .value = &o->progress, .lo = 0, .hi = 1e6, .arg = "S",
+         .help = "when stderr is no terminal (a log, nohup, a Slurm job), a line \"progress: "
+                 "[done/total] ..., ETA\" every S seconds (default 60; 0: none); on a terminal the "
+                 "status line shows the same"},
+        GP_CLI_OPT_GROUP("Slurm (the solvers run as Slurm job arrays, a task with --cpus-per-task T "
+                         "and its solver with --threads T; only this process opens the database):"),
+        GP_CLI_OPT_STRING("backend", &backend, "B", "local (default) or slurm"),
+        {.name = "partition", .type = GP_CLI_STRING, .value = &o->partition, .given = &at[0], .arg = "P",
+         .help = "submit to partition P (default: the cluster's default)"},
+        {.name = "max-array", .type = GP_CLI_INT, .value = &o->max_array, .lo = 1, .hi = 4000000,
+         .given = &at[1], .arg = "K",
+         .help = "tasks per array at most (default: the cluster's MaxArraySize)"},
+        {.name = "throttle", .type = GP_CLI_INT, .value = &o->throttle, .lo = 1, .hi = 4000000,
+         .given = &at[2], .arg = "M",
+         .help = "tasks of one array running at once at most (sbatch --array=...%M)"},
+        {.name = "workdir", .type = GP_CLI_STRING, .value = &o->workdir, .given = &at[3], .arg = "DIR",
+         .help = "job, result and checkpoint files, on a filesystem the compute nodes share (default "
+                 "DB.d); Slurm's output goes to DIR/slurm/"},
+        {.name = "slurm-rest", .type = GP_CLI_STRING, .value = &o->rest, .given = &at[4],
+         .check = url_option, .arg = "URL",
+         .help = "talk to slurmrestd at URL (REST API v0.0.38, token from $SLURM_JWT) instead of "
+                 "running sbatch, squeue and scancel"},
+        {.name = "sbatch-option", .type = GP_CLI_STRING, .value = &sbatch_last, .given = &at[5],
+         .check = sbatch_option, .arg = "OPT",
+         .help = "one more sbatch option for every array, as an #SBATCH line of its script: "
+                 "--sbatch-option=--account=proj --sbatch-option --qos=normal --sbatch-option "
+                 "--mem=4G --sbatch-option --constraint=skylake (repeatable; sbatch only, not with "
+                 "--slurm-rest)"},
+        {.name = "dry-run", .type = GP_CLI_FLAG, .value = &o->dry_run, .given = &at[6],
+         .help = "print the arrays the queued jobs would make (sbatch's command line and each batch "
+                 "script) and exit: nothing is claimed or submitted"},
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"run", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "run", .usage = usage, .options = opts, .no_args = 1,
+                              .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
-    for (int k = 0, first = 0; k < N_SLURM_ONLY; k++)
-        if (at[k] && (!first || at[k] < first)) {
-            first = at[k];
-            o->slurm_only = opts[SLURM_AT + k].name;
-        }
+    int first = 0;
+    for (const gp_cli_option *p = opts; p->name || p->type == GP_CLI_GROUP; p++)
+        for (size_t k = 0; k < sizeof at / sizeof at[0]; k++)
+            if (p->given == &at[k] && at[k] && (!first || at[k] < first)) {
+                first = at[k];
+                o->slurm_only = p->name;
+            }
     o->threads = !o->threads_text                    ? -1
                  : strcmp(o->threads_text, "auto") == 0 ? GP_CAMPAIGN_THREADS_AUTO
                                                       : atoi(o->threads_text);

@@ -17,10 +17,10 @@
 #include <time.h>
 #include <unistd.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack show [--db FILE] JOB_ID\n"
     "       granpack show [--db FILE] JOB_ID --plot [-o FILE]\n"
-    "       granpack show [--db FILE] --campaign NAME\n\n"
+    "       granpack show [--db FILE] --campaign NAME\n"
     "       granpack show [--db FILE] --campaign NAME --where AXIS=VALUE[,AXIS=VALUE...]\n\n"
     "Prints one job: its campaign, seed, state and key, its campaign's limits\n"
     "(time_limit: the whole job, its attempts summed; task_time_limit: one attempt or\n"
@@ -42,17 +42,9 @@ static const char help[] =
     "With --plot: a figure of the job's coarse series instead (phi, measured pressure\n"
     "and kinetic energy per particle of each state's stage against the time since\n"
     "it began, on log axes, t_jam marked; result.schema.json coarse_series), as\n"
-    "FILE.png and FILE.svg (and FILE.pdf where gnuplot has pdfcairo); gnuplot draws it.\n\n"
-    "  --db FILE         database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --json            one JSON object: job, parameters, attempts, states, files\n"
-    "  --campaign NAME   the campaign (name or id): its versions, or where --where looks\n"
-    "  --where LIST      the one job whose point has these values: AXIS=VALUE pairs\n"
-    "                    separated by ',', AXIS a column name of `granpack export`\n"
-    "                    (friction, pressure, n_particles, jamming_ke_tol, ...) or seed;\n"
-    "                    numbers are compared as numbers (1e-3 is 0.001)\n"
-    "  --plot            draw the job's coarse series (phi(t), P(t), KE(t))\n"
-    "  -o, --output FILE  with --plot: where (FILE.png, FILE.svg; a .png or .svg\n"
-    "                    ending is dropped; default job-ID-series in this directory)\n\n"
+    "FILE.png and FILE.svg (and FILE.pdf where gnuplot has pdfcairo); gnuplot draws it.\n";
+
+static const char epilogue[] =
     "Exit status: 0, 1 on a database error or when gnuplot fails or is missing, 2\n"
     "for a bad or unknown JOB_ID, when --where matches no job or several (their ids\n"
     "are listed), or with --plot for a job without a result or without a coarse series.\n";
@@ -381,12 +373,24 @@ int gp_cmd_show(int argc, char **argv)
 {
     const char *db = NULL, *campaign = NULL, *where = NULL, *output = NULL;
     int json = 0, plot = 0;
-    const gp_cli_option opts[] = {GP_CLI_OPT_DB(&db), GP_CLI_OPT_CAMPAIGN(&campaign),
-                                  {"where", 0, GP_CLI_STRING, &where, 0, 0, NULL, NULL},
-                                  {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
-                                  {"plot", 0, GP_CLI_FLAG, &plot, 0, 0, NULL, NULL},
-                                  {"output", 'o', GP_CLI_STRING, &output, 0, 0, NULL, NULL}, GP_CLI_OPT_END};
-    int first, rc = gp_cli_parse(&(gp_cli_command){"show", help, opts, 0}, argc, argv, &first);
+    const gp_cli_option opts[] = {
+        GP_CLI_OPT_DB(&db),
+        GP_CLI_OPT_FLAG("json", &json, "one JSON object: job, parameters, attempts, states, files"),
+        GP_CLI_OPT_STRING("campaign", &campaign, "NAME",
+                          "the campaign (name or id): its versions, or where --where looks"),
+        GP_CLI_OPT_STRING("where", &where, "LIST",
+                          "the one job whose point has these values: AXIS=VALUE pairs separated by "
+                          "',', AXIS a column name of `granpack export` (friction, pressure, "
+                          "n_particles, jamming_ke_tol, ...) or seed; numbers are compared as numbers "
+                          "(1e-3 is 0.001)"),
+        GP_CLI_OPT_FLAG("plot", &plot, "draw the job's coarse series (phi(t), P(t), KE(t))"),
+        {.name = "output", .short_name = 'o', .type = GP_CLI_STRING, .value = &output, .arg = "FILE",
+         .help = "with --plot: where (FILE.png, FILE.svg; a .png or .svg ending is dropped; default "
+                 "job-ID-series in this directory)"},
+        GP_CLI_OPT_END,
+    };
+    const gp_cli_command c = {.cmd = "show", .usage = usage, .options = opts, .epilogue = epilogue};
+    int first, rc = gp_cli_parse(&c, argc, argv, &first);
     if (rc >= 0)
         return rc;
     if (output && !plot)

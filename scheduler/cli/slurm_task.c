@@ -237,7 +237,7 @@ static int write_end(const char *prefix, int status, double wall, long index, co
     return rc;
 }
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack slurm-task SCRIPT\n\n"
     "One task of a job array that granpack run --backend slurm submitted: Slurm runs\n"
     "it (the array's batch script starts with #!GRANPACK slurm-task).  Task\n"
@@ -248,30 +248,32 @@ int gp_cmd_slurm_task(int argc, char **argv)
 {
     double started = gp_util_monotonic();
     const char *idx = getenv("SLURM_ARRAY_TASK_ID");
-    if (argc == 2 && strcmp(argv[1], "--help") == 0) {
-        fputs(help, stdout);
-        return GP_EXIT_OK;
-    }
-    if (argc != 2 || !idx) {
-        fputs(help, stderr);
-        return GP_EXIT_USAGE;
-    }
+    const gp_cli_option opts[] = {GP_CLI_OPT_END};
+    int first, rc = gp_cli_parse(&(gp_cli_command){.cmd = "slurm-task", .usage = usage, .options = opts},
+                                 argc, argv, &first);
+    if (rc >= 0)
+        return rc;
+    if (argc - first != 1)
+        return gp_cli_usage("slurm-task", "wants one SCRIPT, not %d arguments", argc - first);
+    if (!idx)
+        return gp_cli_usage("slurm-task", "no $SLURM_ARRAY_TASK_ID: Slurm runs it, in a task of an array");
+    const char *script = argv[first];
     /* sbatch's --export=ALL brings the submitter's Slurm REST token along;
      * neither this task nor its solver has any use for it. */
     unsetenv("SLURM_JWT");
     char *end;
     long index = strtol(idx, &end, 10);
     char why[256];
-    char *text = gp_util_read_file(argv[1], GP_SLURM_SCRIPT_BYTES, NULL, why, sizeof why);
+    char *text = gp_util_read_file(script, GP_SLURM_SCRIPT_BYTES, NULL, why, sizeof why);
     if (!text) {
-        gp_util_line(stderr, "granpack slurm-task: %s: cannot read: %s", argv[1], why);
+        gp_util_line(stderr, "granpack slurm-task: %s: cannot read: %s", script, why);
         return GP_EXIT_USAGE;
     }
     char solver[PATH_MAX], prefix[PATH_MAX], lock_path[FILE_LEN], tmp[FILE_LEN], result[FILE_LEN],
         end_path[FILE_LEN], threads[16];
     if (*end || index < 0 || script_line(text, "solver", 0, solver, sizeof solver) != 0 ||
         script_line(text, "task", index, prefix, sizeof prefix) != 0) {
-        gp_util_line(stderr, "granpack slurm-task: %s has no task %s", argv[1], idx);
+        gp_util_line(stderr, "granpack slurm-task: %s has no task %s", script, idx);
         free(text);
         return GP_EXIT_USAGE;
     }

@@ -12,19 +12,14 @@
 
 #define GP_STATUS_FAILED_SHOWN 10
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack status [--db FILE] [--campaign ID] [--solver PATH] [--json]\n\n"
     "Prints, per campaign, how many jobs are queued, running, done, failed and\n"
     "cancelled, how many done jobs were made by another solver revision than the\n"
     "solver `granpack run` would run now (stale: granpack retry --stale reruns them),\n"
     "and the first failed jobs with their errors.  A running job whose runner is gone\n"
     "(killed, or on a host that stopped renewing its lease: the lease expired) is\n"
-    "shown as lost, not running, until a granpack run reclaims it for the queue.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   only this campaign (id or name)\n"
-    "  --solver PATH   the solver whose revision is current (default as granpack run:\n"
-    "                  $GRANPACK_SOLVE, else granpack-solve next to granpack)\n"
-    "  --json          one JSON object instead of a table\n";
+    "shown as lost, not running, until a granpack run reclaims it for the queue.\n";
 
 /* The current solver's revision, and each campaign's stale done jobs. */
 typedef struct {
@@ -213,12 +208,15 @@ int gp_cmd_status(int argc, char **argv)
     int json = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
-        {"solver", 0, GP_CLI_STRING, &solver_opt, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign (id or name)"),
+        GP_CLI_OPT_STRING("solver", &solver_opt, "PATH",
+                          "the solver whose revision is current (default as granpack run: "
+                          "$GRANPACK_SOLVE, else granpack-solve next to granpack)"),
+        GP_CLI_OPT_FLAG("json", &json, "one JSON object instead of a table"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"status", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "status", .usage = usage, .options = opts, .no_args = 1};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     gp_store *s;

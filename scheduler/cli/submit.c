@@ -23,7 +23,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack submit [--db FILE] [--extend] [--dry-run [--json] [-j N]] CAMPAIGN.json\n\n"
     "Validates CAMPAIGN.json against schemas/campaign.schema.json, expands it (the\n"
     "Cartesian product of its axes per protocol entry, times seeds 1..seeds) and\n"
@@ -42,16 +42,9 @@ static const char help[] =
     "--threads, a local runner's cores, a Slurm task's --cpus-per-task) are the\n"
     "campaign's, in no job JSON or key:\n"
     "submitting again with only them changed is allowed without --extend, adds,\n"
-    "requeues and changes no job, and updates them for the jobs started from then on.\n\n"
-    "  --db FILE   database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --extend    add the new jobs of a campaign whose content changed (only adds)\n"
-    "  --dry-run   write nothing: list the expanded jobs (axis values, seed, and new,\n"
-    "              queued, running, done, failed or cancelled in the database, and each\n"
-    "              one's estimated wall time) and estimate the core-hours and wall time\n"
-    "              of those to run, saying where the model's steps and speed came from:\n"
-    "              built in, or fitted to the database's done jobs (docs/guide.md)\n"
-    "  --json      with --dry-run: the jobs as a JSON array of objects\n"
-    "  -j N        with --dry-run: workers of the wall-time estimate (default: all cores)\n\n"
+    "requeues and changes no job, and updates them for the jobs started from then on.\n";
+
+static const char epilogue[] =
     "A bad campaign prints one line, FILE: JSON.PATH: problem, and exits 2.\n";
 
 /* The done jobs of the database correct the cost model (cost.h): the
@@ -333,13 +326,21 @@ int gp_cmd_submit(int argc, char **argv)
     int dry = 0, extend = 0, json = 0, first, workers = 0, workers_given = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        {"dry-run", 0, GP_CLI_FLAG, &dry, 0, 0, NULL, NULL},
-        {"extend", 0, GP_CLI_FLAG, &extend, 0, 0, NULL, NULL},
-        {"json", 0, GP_CLI_FLAG, &json, 0, 0, NULL, NULL},
-        {"jobs", 'j', GP_CLI_INT, &workers, 1, 4096, &workers_given, NULL},
+        GP_CLI_OPT_FLAG("extend", &extend, "add the new jobs of a campaign whose content changed (only adds)"),
+        GP_CLI_OPT_FLAG("dry-run", &dry,
+                        "write nothing: list the expanded jobs (axis values, seed, and new, queued, "
+                        "running, done, failed or cancelled in the database, and each one's "
+                        "estimated wall time) and estimate the core-hours and wall time of those to "
+                        "run, saying where the model's steps and speed came from: built in, or "
+                        "fitted to the database's done jobs (docs/guide.md)"),
+        GP_CLI_OPT_FLAG("json", &json, "with --dry-run: the jobs as a JSON array of objects"),
+        {.name = "jobs", .short_name = 'j', .type = GP_CLI_INT, .value = &workers, .lo = 1, .hi = 4096,
+         .given = &workers_given, .arg = "N",
+         .help = "with --dry-run: workers of the wall-time estimate (default: all cores)"},
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"submit", help, opts, 0}, argc, argv, &first);
+    const gp_cli_command c = {.cmd = "submit", .usage = usage, .options = opts, .epilogue = epilogue};
+    int rc = gp_cli_parse(&c, argc, argv, &first);
     if (rc >= 0)
         return rc;
     if (first != argc - 1)

@@ -9,18 +9,14 @@
 #include <stdio.h>
 #include <string.h>
 
-static const char help[] =
+static const char usage[] =
     "usage: granpack table [--db FILE] [--campaign ID] [--allow-mixed]\n\n"
     "Prints one row per parameter point and state (\"final\", \"cycle 3\", ...):\n"
     "seeds done of seeds, then mean and sample standard deviation over the seeds of\n"
     "phi, Z (rattlers removed) and f_slide, and phi's standard error SD/sqrt(n)\n"
     "(phi SE).  Points with no results show n = 0.\n"
     "Every axis that differs between the points has a column (N: n_particles);\n"
-    "rows are sorted by the axes' values, numbers as numbers.\n\n"
-    "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
-    "  --campaign ID   only this campaign (id or name)\n"
-    "  --allow-mixed   average seeds of a point made by different solver revisions\n"
-    "                  (refused by default, exit 2); adds the column revs: how many\n";
+    "rows are sorted by the axes' values, numbers as numbers.\n";
 
 static const char *pm(char *buf, size_t len, double mean, double sd, int prec)
 {
@@ -96,11 +92,15 @@ int gp_cmd_table(int argc, char **argv)
     int allow_mixed = 0;
     const gp_cli_option opts[] = {
         GP_CLI_OPT_DB(&db),
-        GP_CLI_OPT_CAMPAIGN(&campaign),
-        {"allow-mixed", 0, GP_CLI_FLAG, &allow_mixed, 0, 0, NULL, NULL},
+        GP_CLI_OPT_CAMPAIGN(&campaign, "only this campaign (id or name)"),
+        GP_CLI_OPT_FLAG("allow-mixed", &allow_mixed,
+                        "average seeds of a point made by different solver revisions (refused by "
+                        "default, exit 2); adds the column revs: how many solver revisions made the "
+                        "point's seeds"),
         GP_CLI_OPT_END,
     };
-    int rc = gp_cli_parse(&(gp_cli_command){"table", help, opts, 1}, argc, argv, NULL);
+    const gp_cli_command c = {.cmd = "table", .usage = usage, .options = opts, .no_args = 1};
+    int rc = gp_cli_parse(&c, argc, argv, NULL);
     if (rc >= 0)
         return rc;
     gp_store *s;
