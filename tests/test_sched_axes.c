@@ -64,7 +64,7 @@ static void test_schema_v5_points_get_their_json(void **state)
     sqlite3_close(h);
     char *csv2, *table2;
     assert_int_equal(sched_gp(db, NULL, &csv2, "export", NULL), 0); /* migrates it */
-    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 10);
+    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);
     assert_int_equal(sched_gp(db, NULL, &table2, "table", NULL), 0);
     assert_string_equal(csv2, csv);
     assert_string_equal(table2, table);

@@ -1007,6 +1007,7 @@ static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
                                      " replace(hex(zeroblob(5000000)), '00', '0,') || '0]}'",
                                   NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
+    sched_reseal(db);
     char *report = sched_fmt("%s/report", dir);
     assert_int_equal(gp_within(60, db, NULL, &out, "report", "-o", report, NULL), 1);
     assert_non_null(strstr(out, "job 1: stored result larger than the limits (67108864 bytes, "

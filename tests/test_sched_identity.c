@@ -343,7 +343,7 @@ static void test_v7_database_migrates_keeping_results(void **state)
         const char *sql;
         long long want;
     } after[] = {
-        {"PRAGMA user_version", 10},
+        {"PRAGMA user_version", 11},
         {"SELECT count(*) FROM attempts", attempts},
         {"SELECT count(*) FROM states", states},
         {"SELECT count(*) FROM jobs WHERE state = 'done'", done},

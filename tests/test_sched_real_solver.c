@@ -211,6 +211,7 @@ static void test_show_plot_draws_the_coarse_series_of_a_real_job(void **state)
     assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = json_remove(result, '$.states[0].coarse_series')"
                                      " WHERE id = 2", NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
+    sched_reseal(db);
     char *plot2[] = {SCHED_GRANPACK, "--db", db, "show", "2", "--plot", "-o", base, NULL};
     assert_int_equal(sched_run(plot2, real_env, &out), 2);
     assert_non_null(strstr(out, "job 2's result has no coarse series to plot"));

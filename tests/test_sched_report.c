@@ -983,6 +983,7 @@ static void test_report_paper_fig2_from_time_series(void **state)
         assert_int_equal(sqlite3_changes(db), 1);
         sqlite3_finalize(q);
         sqlite3_close(db);
+        sched_reseal(f->db);
         free(job);
         free(res);
         free(ts);

@@ -257,6 +257,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
     sqlite3_close(h);
+    sched_reseal(db);
     free(sql);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", c, NULL), 0);
     assert_non_null(strstr(out, " fitted to 4 done jobs\n  speed: built-in x "));
@@ -284,7 +285,7 @@ static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
                      SQLITE_OK);
     sqlite3_close(h);
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0); /* migrates it */
-    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 10);
+    assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);
     char *v1 = sched_fmt("        4        4  %s\n", a);
     assert_non_null(strstr(out, v1));
     free(out);

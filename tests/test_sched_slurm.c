@@ -276,7 +276,7 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
     assert_int_equal(gp(db, env, &out, "run", "-j", "2", NULL), 0);
     assert_non_null(strstr(out, "2 of 2 jobs done"));
     free(out);
-    assert_int_equal(sql(db, "PRAGMA user_version"), 10);
+    assert_int_equal(sql(db, "PRAGMA user_version"), 11);
     /* version 6: the point's JSON, from its columns */
     assert_int_equal(sql(db, "SELECT count(*) FROM points WHERE json_extract(axes, '$.method') = 'I'"
                              " AND json_extract(axes, '$.pressure') = pressure"), 2);

@@ -18,6 +18,8 @@
 #include <time.h>
 #include <unistd.h>
 
+#include "queue/store.h"
+
 #define SCHED_GRANPACK GP_BUILD_DIR "/granpack"
 #define SCHED_FAKE GP_BUILD_DIR "/tests/tools/fake_solve"
 
@@ -274,6 +276,20 @@ static inline char *sched_sql_text(const char *db, const char *sql)
     }
     sqlite3_close(h);
     return sched_keep(v);
+}
+
+/* Seals the stored results of db's done jobs as they are now
+ * (gp_store_seal): after a test edits one on purpose (as an older granpack
+ * stored it), which would else read as damaged and be left out. */
+static inline void sched_reseal(const char *db)
+{
+    gp_store *s;
+    char err[512];
+    if (gp_store_open(db, 0, &s, err, sizeof err) != 0 || gp_store_seal(s, 0) != 0) {
+        fprintf(stderr, "reseal %s: %s\n", db, s ? gp_store_errmsg(s) : err);
+        exit(1);
+    }
+    gp_store_close(s);
 }
 
 /* Counts occurrences of `needle` in the file (0 when it does not exist). */

@@ -66,6 +66,27 @@ int gp_cli_open(const char *cmd, const char *db, int flags, gp_store **s)
     return 0;
 }
 
+typedef struct {
+    const char *cmd, *db;
+} damage_line;
+
+static int print_damaged(long long job, const char *why, void *arg)
+{
+    const damage_line *d = arg;
+    gp_cli_error(d->cmd, "%s: job %lld: %s (the database was changed after the result was stored: a "
+                 "damaged disk, or an edit by hand); it is left out of every result (granpack retry "
+                 "--done %lld runs it again)", d->db, job, why, job);
+    return 0;
+}
+
+int gp_cli_damaged(const char *cmd, const char *db, gp_store *s, long long campaign, long long job)
+{
+    int n = gp_store_each_damaged(s, campaign, job, print_damaged, &(damage_line){cmd, db});
+    if (n < 0)
+        gp_cli_error(cmd, "%s", gp_store_errmsg(s));
+    return n;
+}
+
 int gp_cli_campaign(const char *cmd, gp_store *s, const char *arg, long long *id)
 {
     *id = 0;

@@ -85,6 +85,13 @@ int gp_cli_job_id(const char *cmd, const char *arg, long long *id);
 int gp_cli_open_campaign(const char *cmd, const char *db, int flags, const char *campaign, gp_store **s,
                          long long *id);
 
+/* Names, one line each, the done jobs of `campaign` (0: all), or only
+ * `job` (0: any), whose stored result fails its checksums
+ * (gp_store_each_damaged; db is the database's path).  Returns how many
+ * (the readers leave them out and exit GP_EXIT_FAIL), or -1 after printing
+ * the error. */
+int gp_cli_damaged(const char *cmd, const char *db, gp_store *s, long long campaign, long long job);
+
 /* Formats a double with %.*g, or "" for NaN (CSV) / "-" (tables). */
 const char *gp_cli_num(char *buf, size_t len, double v, int digits, const char *missing);
 

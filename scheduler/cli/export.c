@@ -27,7 +27,8 @@ static const char help[] =
     "SD/sqrt(n) (_sem); rows sorted by the axes' values, numbers as numbers.  Every\n"
     "axis has a column where some point sets it (n_particles always).  --per-job:\n"
     "one row per job and state.  Empty fields are parameters a protocol does not\n"
-    "have, or a standard deviation or error of fewer than two seeds.\n\n"
+    "have, or a standard deviation or error of fewer than two seeds.  A job whose\n"
+    "stored result fails its checksum is named and left out, and export exits 1.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
     "  -o FILE         output file (default: standard output)\n"
@@ -243,6 +244,12 @@ int gp_cmd_export(int argc, char **argv)
     rc = gp_cli_open_campaign("export", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
+    /* A damaged result is left out, and the export (still written) exits 1. */
+    int damaged = gp_cli_damaged("export", gp_cli_db_path(db), s, id, 0);
+    if (damaged < 0) {
+        gp_store_close(s);
+        return GP_EXIT_FAIL;
+    }
     if (list_files) {
         gp_csv o = {0};
         if (files(&o, s, id) != 0) {
@@ -250,7 +257,8 @@ int gp_cmd_export(int argc, char **argv)
             rc = GP_EXIT_FAIL;
         }
         memset(&st, 0, sizeof st);
-        return finish(&o, &st, s, output, rc, 0);
+        rc = finish(&o, &st, s, output, rc, 0);
+        return rc == 0 && damaged ? GP_EXIT_FAIL : rc;
     }
     if (gp_stats_load(s, id, &st) != 0) {
         gp_cli_error("export", "%s", gp_store_errmsg(s));
@@ -273,5 +281,6 @@ int gp_cmd_export(int argc, char **argv)
     } else {
         summary(&o, &st, allow_mixed);
     }
-    return finish(&o, &st, s, output, rc, 1);
+    rc = finish(&o, &st, s, output, rc, 1);
+    return rc == 0 && damaged ? GP_EXIT_FAIL : rc;
 }

@@ -33,7 +33,8 @@ static const char help[] =
     "A campaign of campaigns/ also gets its paper figure, laid out as the paper\n"
     "draws it (CAMPAIGN_paper.png).  DIR/index.html shows it all in a browser.\n"
     "Without --campaign every campaign gets its own DIR/NAME/ and DIR/index.html\n"
-    "links them.\n\n"
+    "links them.  A job whose stored result fails its checksum is named and left\n"
+    "out, and the report exits 1.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name), written into DIR itself\n"
     "  --style paper   no titles (for a manuscript)\n"
@@ -214,7 +215,11 @@ int gp_cmd_report(int argc, char **argv)
                  .series_axis = series_axis, .y_quantity = y_quantity, .bars_sd = error && strcmp(error, "sd") == 0};
     if (!o.plots)
         gp_cli_error("report", "gnuplot not found on PATH: writing tables only (install gnuplot-nox)");
-    rc = report_all(s, &o, id, out);
+    /* A damaged result is left out, and the report (still written) exits 1. */
+    int damaged = gp_cli_damaged("report", path, s, id, 0);
+    rc = damaged < 0 ? GP_EXIT_FAIL : report_all(s, &o, id, out);
+    if (rc == GP_EXIT_OK && damaged)
+        rc = GP_EXIT_FAIL;
     if (rc == GP_EXIT_OK && !o.plots)
         rc = GP_EXIT_FAIL;
     gp_store_close(s);

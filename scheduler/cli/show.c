@@ -42,7 +42,8 @@ static const char help[] =
     "With --plot: a figure of the job's coarse series instead (phi, measured pressure\n"
     "and kinetic energy per particle of each state's stage against the time since\n"
     "it began, on log axes, t_jam marked; result.schema.json coarse_series), as\n"
-    "FILE.png and FILE.svg (and FILE.pdf where gnuplot has pdfcairo); gnuplot draws it.\n\n"
+    "FILE.png and FILE.svg (and FILE.pdf where gnuplot has pdfcairo); gnuplot draws it.\n"
+    "A result that fails its checksum is named, shown as stored but not plotted: exit 1.\n\n"
     "  --db FILE         database (default $GRANPACK_DB, else granpack.db)\n"
     "  --json            one JSON object: job, parameters, attempts, states, files\n"
     "  --campaign NAME   the campaign (name or id): its versions, or where --where looks\n"
@@ -427,7 +428,12 @@ int gp_cmd_show(int argc, char **argv)
     }
     chain_sum sum = {0, 0, NULL, json ? cJSON_CreateObject() : NULL, plot, "", "", 0};
     rc = gp_store_show_job(s, id, show_job, show_attempt, &sum);
-    if (rc == 1) {
+    /* A damaged result is shown as it is stored, named, and exits 1; it is
+     * not plotted. */
+    int damaged = rc == 0 ? gp_cli_damaged("show", path, s, 0, id) : 0;
+    if (damaged < 0 || (damaged && plot)) {
+        rc = GP_EXIT_FAIL;
+    } else if (rc == 1) {
         gp_cli_error("show", "%s: no job %lld", path, id);
         rc = GP_EXIT_USAGE;
     } else if (rc != 0) {
@@ -445,7 +451,7 @@ int gp_cmd_show(int argc, char **argv)
             puts(text);
         else if (!sum.json)
             printf("%d attempt%s, %.1f s of wall time in all\n", sum.n, sum.n == 1 ? "" : "s", sum.wall);
-        rc = sum.json && !text ? GP_EXIT_FAIL : GP_EXIT_OK;
+        rc = (sum.json && !text) || damaged ? GP_EXIT_FAIL : GP_EXIT_OK;
         free(text);
     }
     cJSON_Delete(sum.json);

@@ -16,7 +16,8 @@ static const char help[] =
     "phi, Z (rattlers removed) and f_slide, and phi's standard error SD/sqrt(n)\n"
     "(phi SE).  Points with no results show n = 0.\n"
     "Every axis that differs between the points has a column (N: n_particles);\n"
-    "rows are sorted by the axes' values, numbers as numbers.\n\n"
+    "rows are sorted by the axes' values, numbers as numbers.  A job whose stored\n"
+    "result fails its checksum is named and left out, and the table exits 1.\n\n"
     "  --db FILE       database (default $GRANPACK_DB, else granpack.db)\n"
     "  --campaign ID   only this campaign (id or name)\n"
     "  --allow-mixed   average seeds of a point made by different solver revisions\n"
@@ -109,8 +110,10 @@ int gp_cmd_table(int argc, char **argv)
     rc = gp_cli_open_campaign("table", gp_cli_db_path(db), GP_STORE_READONLY, campaign, &s, &id);
     if (rc != 0)
         return rc;
-    if (gp_stats_load(s, id, &st) != 0) {
-        gp_cli_error("table", "%s", gp_store_errmsg(s));
+    int damaged = gp_cli_damaged("table", gp_cli_db_path(db), s, id, 0);
+    if (damaged < 0 || gp_stats_load(s, id, &st) != 0) {
+        if (damaged >= 0)
+            gp_cli_error("table", "%s", gp_store_errmsg(s));
         gp_store_close(s);
         return GP_EXIT_FAIL;
     }
@@ -140,5 +143,5 @@ int gp_cmd_table(int argc, char **argv)
         printf("(no campaigns: granpack submit CAMPAIGN.json)\n");
     gp_stats_free(&st);
     gp_store_close(s);
-    return GP_EXIT_OK;
+    return damaged ? GP_EXIT_FAIL : GP_EXIT_OK; /* a damaged result: the table holds less than the database */
 }

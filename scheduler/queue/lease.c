@@ -497,7 +497,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
         goto fail;
     if (gp_store_end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)
         goto fail;
-    if (a->outcome == GP_OUTCOME_DONE && insert_states(s, job, a) != 0)
+    /* the result's checksums, over its rows as stored (queue/sums.c) */
+    if (a->outcome == GP_OUTCOME_DONE && (insert_states(s, job, a) != 0 || gp_store_seal_locked(s, job) != 0))
         goto fail;
     if (commit(s) != 0)
         goto fail;

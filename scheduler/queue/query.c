@@ -234,9 +234,9 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
     snprintf(sql + n, sizeof sql - (size_t)n,
              ", (SELECT count(*) FROM jobs j WHERE j.point = p.id),"
              " (SELECT count(*) FROM jobs j WHERE j.point = p.id"
-             "  AND j.state = 'done'),"
+             "  AND j.state = 'done' AND " GP_STORE_INTACT "),"
              " (SELECT count(DISTINCT coalesce(" DONE_REVISION ", ''))"
-             "  FROM jobs j WHERE j.point = p.id AND j.state = 'done')"
+             "  FROM jobs j WHERE j.point = p.id AND j.state = 'done' AND " GP_STORE_INTACT ")"
              " FROM points p JOIN campaigns c ON c.id = p.campaign"
              " LEFT JOIN jobs pj ON pj.id = " POINT_JOB
              " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " ORDER BY p.id");
@@ -284,7 +284,7 @@ int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_resu
                                " s.f_slide, s.contacts, s.t_jam"
                                " FROM states s JOIN jobs j ON j.id = s.job JOIN points p ON p.id = j.point"
                                " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
-                               " ORDER BY j.point, s.idx, s.label, j.seed, j.id");
+                               " AND " GP_STORE_INTACT " ORDER BY j.point, s.idx, s.label, j.seed, j.id");
     if (!st)
         return -1;
     sqlite3_bind_int64(st, 1, campaign);

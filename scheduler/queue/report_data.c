@@ -20,7 +20,8 @@ int gp_store_each_done_result(gp_store *s, long long campaign,
                               void *arg)
 {
     sqlite3_stmt *st = campaign_query(s, "SELECT point, id, result FROM jobs WHERE state = 'done'"
-                                         " AND (?1 = 0 OR campaign = ?1) AND " POINT_IN " ORDER BY point, seed, id",
+                                         " AND (?1 = 0 OR campaign = ?1) AND " POINT_IN " AND gp_intact(id)"
+                                         " ORDER BY point, seed, id",
                                       campaign);
     if (!st)
         return -1;
@@ -37,7 +38,7 @@ int gp_store_each_time_series(gp_store *s, long long campaign,
     sqlite3_stmt *st = campaign_query(s, "SELECT point, json_extract(result, '$.job.output.time_series')"
                                          " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
                                          " AND json_extract(result, '$.job.output.time_series') IS NOT NULL"
-                                         " AND " POINT_IN " ORDER BY point, seed",
+                                         " AND " POINT_IN " AND gp_intact(id) ORDER BY point, seed",
                                       campaign);
     if (!st)
         return -1;
@@ -55,7 +56,7 @@ int gp_store_each_coarse_series(gp_store *s, long long campaign,
                                          " json_extract(result, '$.states[#-1].coarse_series')"
                                          " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
                                          " AND json_type(result, '$.states[#-1].coarse_series') = 'object'"
-                                         " ORDER BY point, seed",
+                                         " AND gp_intact(id) ORDER BY point, seed",
                                       campaign);
     if (!st)
         return -1;
@@ -91,7 +92,7 @@ int gp_store_each_revision(gp_store *s, long long campaign, int (*fn)(const gp_r
         s, "SELECT ifnull(a.solver_revision, '(unknown)'), json_extract(j.result, '$.solver_version'),"
            " count(*), sum(json_extract(j.result, '$.wall_seconds'))"
            " FROM jobs j LEFT JOIN attempts a ON a.job = j.id AND a.outcome = 'done'"
-           " WHERE j.campaign = ?1 AND j.state = 'done' AND json_valid(j.result)"
+           " WHERE j.campaign = ?1 AND j.state = 'done' AND json_valid(j.result) AND " GP_STORE_INTACT
            " GROUP BY 1, 2 ORDER BY 1, 2",
         campaign);
     if (!st)

@@ -288,6 +288,19 @@ static const char schema_v9_sql[] =
     " point INTEGER PRIMARY KEY REFERENCES points(id),"
     " campaign INTEGER NOT NULL REFERENCES campaigns(id), version INTEGER NOT NULL);";
 
+/* Whether table has column: 1, 0, or -1 with the error set. */
+static int has_column(gp_store *s, const char *table, const char *column, const char *what)
+{
+    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM pragma_table_info(?1) WHERE name = ?2");
+    if (!st)
+        return -1;
+    sqlite3_bind_text(st, 1, table, -1, SQLITE_STATIC);
+    sqlite3_bind_text(st, 2, column, -1, SQLITE_STATIC);
+    int rc = sqlite3_step(st), has = rc == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
+    sqlite3_finalize(st);
+    return rc == SQLITE_ROW ? has : dberr(s, what);
+}
+
 /* Version 10, liveness in containers: the instance of a running job's
  * owner (gp_owner: boot id, PID namespace, PID start time), so that runners
  * of one host name in different containers never reclaim each other's jobs.
@@ -296,20 +309,33 @@ static const char schema_v9_sql[] =
  * EXISTS): a database whose user_version was set back by hand has it. */
 static int migrate_v10(gp_store *s)
 {
-    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM pragma_table_info('jobs') WHERE name = 'owner_instance'");
-    if (!st)
-        return -1;
-    int rc = sqlite3_step(st), has = rc == SQLITE_ROW && sqlite3_column_int(st, 0) > 0;
-    sqlite3_finalize(st);
-    if (rc != SQLITE_ROW)
-        return dberr(s, "migrate to version 10");
-    return has ? 0 : run1(s, "ALTER TABLE jobs ADD COLUMN owner_instance TEXT");
+    int has = has_column(s, "jobs", "owner_instance", "migrate to version 10");
+    return has < 0 ? -1 : has ? 0 : run1(s, "ALTER TABLE jobs ADD COLUMN owner_instance TEXT");
+}
+
+/* Version 11, checksums of stored results (queue/sums.c): each done job's
+ * result_sum (SHA-256 of its result text) and states_sum (of its states
+ * rows), verified by every reader of results.  The results stored before
+ * are sealed as they are at migration (nothing older could tell a damaged
+ * one), every done job's, so that sums an older granpack left stale (a
+ * database whose user_version was set back by hand) are made anew. */
+static int migrate_v11(gp_store *s)
+{
+    static const char *const columns[] = {"result_sum", "states_sum"};
+    for (int k = 0; k < 2; k++) {
+        int has = has_column(s, "jobs", columns[k], "migrate to version 11");
+        char sql[96];
+        snprintf(sql, sizeof sql, "ALTER TABLE jobs ADD COLUMN %s TEXT", columns[k]);
+        if (has < 0 || (!has && run1(s, sql) != 0))
+            return -1;
+    }
+    return gp_store_seal_locked(s, 0);
 }
 
 /* migrations[v] takes a database from schema version v to v + 1. */
 static const char *const migrations[GP_STORE_SCHEMA_VERSION] = {schema_sql, schema_v2_sql, schema_v3_sql,
                                                                 schema_v4_sql, schema_v5_sql, schema_v6_sql,
-                                                                schema_v7_sql, "", schema_v9_sql, ""};
+                                                                schema_v7_sql, "", schema_v9_sql, "", ""};
 
 static int user_version(gp_store *s, int *v)
 {
@@ -392,9 +418,10 @@ static int create_schema(gp_store *s)
         char set[64];
         snprintf(set, sizeof set, "PRAGMA user_version=%d", v + 1);
         /* Version 8 is rows made anew by the solver's parser, not SQL;
-         * version 10 a column added where it is missing. */
+         * version 10 a column added where it is missing; version 11 two,
+         * and the sums of the results stored. */
         if (run_script(s, migrations[v]) != 0 || (v == 7 && migrate_v8(s) != 0) ||
-            (v == 9 && migrate_v10(s) != 0) || run1(s, set) != 0) {
+            (v == 9 && migrate_v10(s) != 0) || (v == 10 && migrate_v11(s) != 0) || run1(s, set) != 0) {
             rollback(s);
             return -1;
         }
@@ -501,6 +528,11 @@ static int open_readonly(const char *path, int flags, gp_store **out, char *err,
         return -1;
     }
     if (v == GP_STORE_SCHEMA_VERSION) {
+        if (gp_store_sums_register(s) != 0) {
+            snprintf(err, errlen, "%s", s->err);
+            gp_store_close(s);
+            return -1;
+        }
         *out = s;
         return 0;
     }
@@ -552,7 +584,7 @@ int gp_store_open(const char *path, int flags, gp_store **out, char *err, size_t
     sqlite3_busy_timeout(s->db, GP_STORE_BUSY_TIMEOUT_MS);
     sqlite3_extended_result_codes(s->db, 1);
     if (run1(s, "PRAGMA foreign_keys=ON") != 0 || run1(s, "PRAGMA synchronous=FULL") != 0 ||
-        create_schema(s) != 0) {
+        gp_store_sums_register(s) != 0 || create_schema(s) != 0) {
         snprintf(err, errlen, "%s", s->err);
         gp_store_close(s);
         return -1;
@@ -570,6 +602,7 @@ void gp_store_close(gp_store *s)
     if (!s)
         return;
     sqlite3_close(s->db);
+    gp_store_forget_sums(s);
     free(s);
 }
 

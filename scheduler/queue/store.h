@@ -473,6 +473,23 @@ typedef enum { GP_JOB_SORT_ID, GP_JOB_SORT_WALL, GP_JOB_SORT_STEPS } gp_job_sort
 int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_job_sort sort, double now,
                       int (*fn)(const gp_job_list_row *, void *), void *arg);
 
+/* ---- Checksums of stored results (queue/sums.c) --------------------------
+ * Each done job's result text and states rows carry SHA-256 sums, stored
+ * with them; every reader of results (table, export, report, show, the cost
+ * model) leaves out a job whose rows no longer match. */
+
+/* Calls fn (when given) with each done job of campaign (0: all), or only
+ * job (0: any), whose stored result does not match its checksums, and what
+ * failed ("its states rows do not match their checksum"); returns how many
+ * there are, or -1 on error. */
+int gp_store_each_damaged(gp_store *s, long long campaign, long long job,
+                          int (*fn)(long long job, const char *why, void *), void *arg);
+
+/* Computes and stores the checksums of job's stored result as it is now
+ * (0: of every done job), in its own transaction: what storing a result
+ * does.  Only for results changed on purpose (a test's edit). */
+int gp_store_seal(gp_store *s, long long job);
+
 /* Calls job_fn with the job, then attempt_fn with each attempt (a callback
  * returning non-zero stops the walk).  Returns 0, 1 when there is no such
  * job, -1 on a database error. */

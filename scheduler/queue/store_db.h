@@ -4,7 +4,7 @@
  * migrations, opening; submit.c: campaigns, points and jobs; lease.c: claims,
  * leases and finished attempts; control.c: cancel and retry; query.c: what
  * the commands read; slurm_tasks.c: Slurm array tasks; report_data.c: what
- * reports read of stored results).
+ * reports read of stored results; sums.c: the checksums of stored results).
  *
  * Every write is one BEGIN IMMEDIATE transaction, so two runners never both
  * upgrade a read lock (which SQLite would refuse with SQLITE_BUSY without
@@ -21,13 +21,29 @@
 
 #include "queue/store.h"
 
-#define GP_STORE_SCHEMA_VERSION 10
+#define GP_STORE_SCHEMA_VERSION 11
 
 struct gp_store {
     sqlite3 *db;
     char path[4096];
     char err[512];
+    struct gp_store_sums *sums; /* the jobs verified so far (sums.c) */
 };
+
+/* SQL that is true for a job (alias j) whose stored result matches its
+ * checksums (sums.c): every reader of results adds it, so a damaged row is
+ * never aggregated. */
+#define GP_STORE_INTACT "gp_intact(j.id)"
+
+/* Registers gp_intact on the connection (sums.c). */
+int gp_store_sums_register(gp_store *s);
+
+/* Forgets the verdicts cached (sums.c): at every write, which may change a
+ * result. */
+void gp_store_forget_sums(gp_store *s);
+
+/* gp_store_seal in the caller's transaction. */
+int gp_store_seal_locked(gp_store *s, long long job);
 
 /* The solver revision that made done job j (of its done attempt): NULL
  * when unknown, which IS NOT any revision. */
@@ -92,6 +108,7 @@ static inline int run_script(gp_store *s, const char *sql)
 
 static inline int begin(gp_store *s)
 {
+    gp_store_forget_sums(s);
     return run1(s, "BEGIN IMMEDIATE");
 }
 

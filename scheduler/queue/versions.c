@@ -42,7 +42,7 @@ int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), 
                                " coalesce(json_extract(result, '$.provenance.host'), '')"
                                " FROM jobs WHERE state = 'done' AND json_valid(result)"
                                " AND json_extract(result, '$.steps') > 0"
-                               " AND json_extract(result, '$.wall_seconds') > 0 ORDER BY id");
+                               " AND json_extract(result, '$.wall_seconds') > 0 AND gp_intact(id) ORDER BY id");
     if (!st)
         return -1;
     int rc, stop = 0;
