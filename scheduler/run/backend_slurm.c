@@ -507,6 +507,10 @@ static int slurm_wait(gp_backend *b, int timeout_ms, gp_task_end *end)
 {
     slurm *s = (slurm *)b;
     double until = gp_util_monotonic() + timeout_ms / 1000.0;
+    /* One round of requests (gp_slurm_round): the submissions and looks of
+     * this wait, and the cancels until the next, take at most its time in
+     * all, however slowly slurmrestd answers; what it left is sent again. */
+    gp_slurm_round(s->cluster);
     flush(s);
     for (;;) {
         if (s->head < s->n_ended) {

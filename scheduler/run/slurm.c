@@ -54,6 +54,11 @@ int gp_slurm_max_time(gp_slurm *c, const char *partition, double *seconds, char 
     return c->ops->max_time(c, partition, seconds, err, errlen);
 }
 
+void gp_slurm_round(gp_slurm *c)
+{
+    c->budget = c->round_seconds;
+}
+
 void gp_slurm_free(gp_slurm *c)
 {
     if (c)

@@ -81,6 +81,19 @@ int gp_slurm_cancel(gp_slurm *c, const char *const *tasks, size_t n, char *err, 
 
 void gp_slurm_free(gp_slurm *c);
 
+/* Begins a round of requests: from now on the requests of c (slurmrestd's;
+ * sbatch and squeue are not timed) may take GRANPACK_SLURM_REST_SECONDS
+ * (GP_SLURM_ROUND_SECONDS) in all, however many there are, until the next
+ * round; a request begun with less left is given only what is left, and
+ * one with nothing left fails at once ("not sent"), to be sent again in a
+ * later round.  A new client begins with a round.  So a slurmrestd that
+ * answers one byte a second holds a runner's step (its submissions and
+ * its look at the cluster) or a cancel of many tasks for one round, not
+ * for 120 s per request. */
+void gp_slurm_round(gp_slurm *c);
+
+#define GP_SLURM_ROUND_SECONDS 120.0
+
 /* The MaxTime of `partition` (NULL: the cluster's default partition) in
  * seconds, 0 when it has none (UNLIMITED): scontrol show partition, or
  * slurmrestd's GET /partitions.  Returns 0, or -1 with err set (no such

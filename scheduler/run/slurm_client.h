@@ -22,6 +22,8 @@ typedef struct {
 struct gp_slurm {
     const gp_slurm_ops *ops;
     char via[GP_SLURM_VIA_LEN];
+    double round_seconds; /* what a round of requests may take (gp_slurm_round) */
+    double budget;        /* seconds the requests of this round may still take */
 };
 
 /* Appends a task to *v (growing it by doubling).  Returns 0, or -1 when out

@@ -19,6 +19,7 @@
 #include <cjson/cJSON.h>
 #include <curl/curl.h>
 #include <limits.h>
+#include <math.h>
 #include <pwd.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -26,7 +27,9 @@
 #include <unistd.h>
 
 #define GP_REST_API "/slurm/v0.0.38"
-#define GP_REST_SECONDS 120L /* a request that takes longer fails */
+/* A round's budget below this is spent: libcurl's timer has a resolution
+ * of milliseconds, so a request it stopped at the budget may leave a few. */
+#define GP_REST_SPENT_SECONDS 0.01
 #define GP_REST_REPLY_MAX (1L << 30) /* bytes of an answer (all of a user's jobs, ~4 kB each) */
 #define GP_REST_LISTED_MAX (16L * GP_SLURM_MAX_TASKS) /* array tasks one listing may expand to */
 
@@ -74,17 +77,28 @@ static int reply_error(const cJSON *doc, char *err, size_t errlen)
     return 1;
 }
 
-/* One request; returns the parsed JSON answer (cJSON_Delete it), or NULL
- * with err set (transport error, HTTP error, "errors" in the answer). */
+/* One request, in what is left of the round (gp_slurm_round: its total
+ * time, not a limit per byte); returns the parsed JSON answer (cJSON_Delete
+ * it), or NULL with err set (not sent: the round is spent; transport error,
+ * timeout, HTTP error, "errors" in the answer). */
 static cJSON *request(rest *c, const char *method, const char *path, const char *body, char *err,
                       size_t errlen)
 {
+    /* The URL may hold a password: scheme://host, then granpack's own path. */
+    char host[GP_SLURM_VIA_LEN], shown[GP_SLURM_VIA_LEN + 128];
+    gp_util_redact_url(c->base.via, host, sizeof host);
+    snprintf(shown, sizeof shown, "%s %s %s", host, method, path);
+    if (c->base.budget < GP_REST_SPENT_SECONDS) {
+        snprintf(err, errlen, "slurmrestd %s: not sent: this round of requests has taken its %g s "
+                 "(GRANPACK_SLURM_REST_SECONDS); sent again in the next", shown, c->base.round_seconds);
+        return NULL;
+    }
     CURL *h = curl_easy_init();
     if (!h) {
         snprintf(err, errlen, "slurmrestd: cannot start libcurl");
         return NULL;
     }
-    char url[GP_SLURM_VIA_LEN + 128], shown[sizeof url], user[300], token[GP_SLURM_TOKEN_MAX + 32];
+    char url[GP_SLURM_VIA_LEN + 128], user[300], token[GP_SLURM_TOKEN_MAX + 32];
     snprintf(url, sizeof url, "%s%s", c->base.via, path);
     snprintf(user, sizeof user, "X-SLURM-USER-NAME: %s", c->user);
     snprintf(token, sizeof token, "X-SLURM-USER-TOKEN: %s", c->token);
@@ -102,20 +116,18 @@ static cJSON *request(rest *c, const char *method, const char *path, const char 
     curl_easy_setopt(h, CURLOPT_WRITEFUNCTION, on_data);
     curl_easy_setopt(h, CURLOPT_WRITEDATA, &r);
     curl_easy_setopt(h, CURLOPT_ERRORBUFFER, curl_err);
-    curl_easy_setopt(h, CURLOPT_TIMEOUT, GP_REST_SECONDS);
+    curl_easy_setopt(h, CURLOPT_TIMEOUT_MS, (long)ceil(c->base.budget * 1000.0));
     curl_easy_setopt(h, CURLOPT_NOSIGNAL, 1L);
     if (body)
         curl_easy_setopt(h, CURLOPT_POSTFIELDS, body);
+    double t0 = gp_util_monotonic();
     CURLcode rc = curl_easy_perform(h);
+    c->base.budget -= gp_util_monotonic() - t0;
     long status = 0;
     curl_easy_getinfo(h, CURLINFO_RESPONSE_CODE, &status);
     curl_slist_free_all(hd);
     curl_easy_cleanup(h);
     cJSON *doc = NULL;
-    /* The URL may hold a password: scheme://host, then granpack's own path. */
-    char host[GP_SLURM_VIA_LEN];
-    gp_util_redact_url(c->base.via, host, sizeof host);
-    snprintf(shown, sizeof shown, "%s %s %s", host, method, path);
     if (rc != CURLE_OK) {
         snprintf(err, errlen, "slurmrestd %s: %s", shown, curl_err[0] ? curl_err : curl_easy_strerror(rc));
     } else if (!(doc = r.data ? cJSON_Parse(r.data) : NULL)) {
@@ -299,6 +311,10 @@ static int rest_cancel(gp_slurm *g, const char *const *tasks, size_t n, char *er
         char path[128], e[512];
         snprintf(path, sizeof path, GP_REST_API "/job/%s", tasks[i]);
         cJSON *ans = request(c, "DELETE", path, NULL, e, sizeof e);
+        if (!ans && c->base.budget < GP_REST_SPENT_SECONDS && i + 1 < n) { /* nor would the others be */
+            snprintf(err, errlen, "%s; %zu more not sent (the round is spent)", e, n - i - 1);
+            return -1;
+        }
         /* A task that already ended is not an error (as scancel --quiet). */
         if (!ans && !strstr(e, "already") && !strstr(e, "Invalid job id")) {
             snprintf(err, errlen, "%s", e);
@@ -371,6 +387,12 @@ gp_slurm *gp_slurm_rest_new(const char *url, const char *token, char *err, size_
         return NULL;
     }
     c->base.ops = &rest_ops;
+    const char *round = getenv("GRANPACK_SLURM_REST_SECONDS");
+    char *end;
+    double seconds = round ? strtod(round, &end) : 0;
+    c->base.round_seconds = round && *round && !*end && seconds > 0 && seconds <= 86400 ? seconds
+                                                                                      : GP_SLURM_ROUND_SECONDS;
+    gp_slurm_round(&c->base);
     size_t len = strlen(url);
     while (len > 0 && url[len - 1] == '/')
         len--;
