@@ -142,8 +142,8 @@ $(B)/granpack: $(B)/$(SCHED_MAIN:.c=.o) $(B)/libgpsched.a $(B)/libgpsolver.a
 $(B)/tests/%: $(B)/tests/%.o $(HELPER_OBJ) $(B)/libgpsched.a $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $(MUST) $^ $(TEST_LIBS) $(PKG_LIBS) -lm -o $@
 
-# Memory that runs out, in this test only: its calloc fails when it says so.
-$(B)/tests/test_sched_oom: TEST_LIBS += -Wl,--wrap=calloc
+# Memory that runs out, in this test only: its calloc and malloc fail when it says so.
+$(B)/tests/test_sched_oom: TEST_LIBS += -Wl,--wrap=calloc -Wl,--wrap=malloc
 
 $(B)/tests/tools/%: $(B)/tests/tools/%.o $(B)/libgpsched.a $(B)/libgpsolver.a
 	$(CC) $(CFLAGS) $(MUST) $^ $(PKG_LIBS) -lm -o $@

@@ -25,6 +25,7 @@
 #include "sbatch.h"
 #include "axes.h"
 #include "gp_limits.h"
+#include "input_file.h"
 #include "job.h"
 #include "job_fields.h"
 #include "outputs.h"
@@ -854,6 +855,8 @@ static int solver_job(vctx *v, size_t entry, const cJSON *point, gp_job *job)
     free(text);
     if (rc == 0)
         return 0;
+    if (rc == GP_JOB_NOMEM)
+        return nomem(v, "$", "%s", why);
     char path[64];
     snprintf(path, sizeof path, "$.protocols[%zu]", entry);
     return fail(v, path, "granpack-solve would refuse a job of this entry: %s", why);
@@ -1030,7 +1033,12 @@ int gp_campaign_parse(const char *text, const char *source, gp_campaign *c, char
     vctx v = {source, err, errlen, 0};
     memset(c, 0, sizeof *c);
     const char *end = NULL;
-    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    int oom;
+    cJSON *root = gp_input_parse_json(text, &end, &oom);
+    if (!root && oom) {
+        nomem(&v, "$", "out of memory reading the campaign");
+        return GP_CAMPAIGN_NOMEM;
+    }
     if (!root) {
         const char *at = cJSON_GetErrorPtr();
         int line, col;

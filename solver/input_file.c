@@ -1,8 +1,10 @@
 /* input_file.c: see input_file.h. */
 #include "input_file.h"
 
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <fcntl.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -84,4 +86,32 @@ char *gp_input_read_text(const char *path, const char *what, long limit, size_t 
     }
     fclose(f);
     return buf;
+}
+
+/* Whether an allocation of cJSON's failed in this thread since the flag was
+ * cleared. */
+static _Thread_local int json_alloc_failed;
+
+static void *json_malloc(size_t n)
+{
+    void *p = malloc(n);
+    if (!p)
+        json_alloc_failed = 1;
+    return p;
+}
+
+static void json_hooks(void)
+{
+    cJSON_Hooks h = {json_malloc, free};
+    cJSON_InitHooks(&h);
+}
+
+cJSON *gp_input_parse_json(const char *text, const char **end, int *oom)
+{
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    pthread_once(&once, json_hooks);
+    json_alloc_failed = 0;
+    cJSON *root = cJSON_ParseWithOpts(text, end, 1);
+    *oom = !root && json_alloc_failed;
+    return root;
 }

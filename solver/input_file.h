@@ -20,4 +20,10 @@ FILE *gp_input_open(const char *path, const char *what, long limit, long *size, 
  * text file: a sparse or binary file). */
 char *gp_input_read_text(const char *path, const char *what, long limit, size_t *len, char *err, size_t errlen);
 
+/* cJSON_ParseWithOpts(text, end, 1), telling why it failed: *oom is 1 when
+ * it ran out of memory (cJSON says NULL for that and for bad JSON alike; its
+ * allocations are watched through its hooks, installed at the first call),
+ * so that a caller reports memory as the machine's fault, not the input's. */
+struct cJSON *gp_input_parse_json(const char *text, const char **end, int *oom);
+
 #endif

@@ -23,6 +23,7 @@
 
 #include "coarse.h"
 #include "gp_limits.h"
+#include "input_file.h"
 #include "job_fields.h"
 
 /* protocol.p_unjam's derived default (its row's default_rule), docs/physics.md section 5. */
@@ -871,7 +872,12 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
         err[0] = '\0';
     if (text == NULL)
         return fail(&r, NULL, "no job text");
-    cJSON *root = cJSON_ParseWithOpts(text, &end, 1);
+    int oom;
+    cJSON *root = gp_input_parse_json(text, &end, &oom);
+    if (root == NULL && oom) {
+        fail(&r, NULL, "out of memory reading the job");
+        return GP_JOB_NOMEM;
+    }
     if (root == NULL)
         return fail_syntax(&r, text, end ? end : text);
     const char *bad = bad_json_number(text);
@@ -886,7 +892,8 @@ int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, s
     if (rc == 0) {
         if (copy_paths(&j)) {
             gp_job_free(&j);
-            rc = fail(&r, NULL, "out of memory");
+            fail(&r, NULL, "out of memory");
+            rc = GP_JOB_NOMEM;
         } else if (check_costs(&r, &j)) {
             gp_job_free(&j);
             rc = -1;

@@ -84,7 +84,9 @@ typedef struct {
 /* Parses and validates the job in `text` (from file `source`, used in
  * messages).  On success returns 0 and fills *job (free with gp_job_free).
  * On failure returns -1 and writes one line "SOURCE: JSON.PATH: what is wrong"
- * (no newline) into err; nothing is allocated. */
+ * (no newline) into err; nothing is allocated.  GP_JOB_NOMEM (with "SOURCE:
+ * out of memory ...") when memory ran out: no fault of the job. */
+#define GP_JOB_NOMEM (-2)
 int gp_job_parse(const char *text, const char *source, gp_job *job, char *err, size_t errlen);
 
 /* The job with every default filled in, as a new cJSON object (NULL when out

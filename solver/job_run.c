@@ -785,7 +785,7 @@ int gp_job_main(int argc, char **argv)
     free(text);
     if (rc) {
         fprintf(stderr, "granpack-solve: %s\n", err);
-        return GP_SOLVE_EXIT_BAD_JOB;
+        return rc == GP_JOB_NOMEM ? GP_SOLVE_EXIT_FAILED : GP_SOLVE_EXIT_BAD_JOB; /* memory is no bad job */
     }
     a.threads = resolve_threads(&a, &job);
     struct sigaction sa;

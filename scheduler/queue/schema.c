@@ -146,8 +146,9 @@ static int echo_key(const char *old, char **text, char key[65])
 {
     gp_job job;
     char why[512];
-    if (gp_job_parse(old, "job", &job, why, sizeof why) != 0)
-        return 1;
+    int rc = gp_job_parse(old, "job", &job, why, sizeof why);
+    if (rc != 0)
+        return rc == GP_JOB_NOMEM ? -1 : 1;
     cJSON *echo = gp_job_to_json(&job);
     gp_job_free(&job);
     *text = echo ? cJSON_PrintUnformatted(echo) : NULL;
