@@ -20,4 +20,7 @@ FILE *gp_input_open(const char *path, const char *what, long limit, long *size, 
  * text file: a sparse or binary file). */
 char *gp_input_read_text(const char *path, const char *what, long limit, size_t *len, char *err, size_t errlen);
 
+/* gp_input_parse_json, the JSON reader of every input, is declared with the
+ * job's API that speaks cJSON (job_json.h). */
+
 #endif

@@ -382,11 +382,12 @@ static int sees_cjson_as(const char *file_at, const char *path, int depth)
 }
 
 /* The solver's sources that speak JSON: the job's reader and echo (job.c,
- * and job_json.h, which declares the echo), the result's writer and the
- * checkpoint's match (job_run.c), the result's provenance (provenance.c:
- * cJSON's version). */
-static const char *const json_sources[] = {"solver/job.c", "solver/include/job_json.h", "solver/job_run.c",
-                                           "solver/provenance.c"};
+ * and job_json.h, which declares the echo and the reader of inputs), the
+ * reader that tells running out of memory from bad JSON (input_file.c:
+ * cJSON's allocation hooks), the result's writer and the checkpoint's match
+ * (job_run.c), the result's provenance (provenance.c: cJSON's version). */
+static const char *const json_sources[] = {"solver/job.c", "solver/include/job_json.h", "solver/input_file.c",
+                                           "solver/job_run.c", "solver/provenance.c"};
 
 /* 1 (and a line on stderr) when the file of the contract or the solver at
  * `file_at` (judged as at `path`) sees cJSON and is not one of json_sources;

@@ -16,4 +16,11 @@
  * object, do not read numbers back out of it with cJSON_GetNumberValue. */
 cJSON *gp_job_to_json(const gp_job *job);
 
+/* cJSON_ParseWithOpts(text, end, 1), telling why it failed: *oom is 1 when
+ * it ran out of memory (cJSON says NULL for that and for bad JSON alike; its
+ * allocations are watched through its hooks, installed at the first call),
+ * so that a caller reports memory as the machine's fault, not the input's.
+ * The reader of jobs and of campaigns; defined in input_file.c. */
+cJSON *gp_input_parse_json(const char *text, const char **end, int *oom);
+
 #endif
