@@ -184,7 +184,13 @@ static void test_dead_runner_jobs_are_reclaimed_by_a_live_one(void **state)
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t a = sched_spawn(argv, env, NULL);
-    sched_sleep(0.15);
+    /* The kill once the first runner holds a job (a sanitized build on a
+     * busy machine may take longer than a fixed delay to claim one, and a
+     * runner killed holding nothing leaves nothing to reclaim). */
+    char *held = sched_fmt("SELECT count(*) FROM jobs WHERE state = 'running' AND owner_pid = %d", (int)a);
+    for (int w = 0; w < 3000 && count(db, held) < 1; w++)
+        sched_sleep(0.01);
+    assert_true(count(db, held) >= 1);
     pid_t b = sched_spawn(argv, env, NULL);
     sched_sleep(0.1);
     killpg(a, SIGKILL);
