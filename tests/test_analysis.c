@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "analysis.h"
 
@@ -304,26 +305,21 @@ static void test_phi_sums_volumes_of_unequal_spheres(void **state)
     assert_true(isnan(gp_analysis_phi(radius, 2, 0.0)));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_well_connected_cluster_has_no_rattlers),
-        cmocka_unit_test(test_single_contact_particle_is_rattler),
-        cmocka_unit_test(test_particle_without_contacts_is_rattler),
-        cmocka_unit_test(test_z_min_zero_finds_no_rattlers),
-        cmocka_unit_test(test_rattler_removal_cascades),
-        cmocka_unit_test(test_cascade_does_not_depend_on_contact_order),
-        cmocka_unit_test(test_chain_alone_is_all_rattlers),
-        cmocka_unit_test(test_worklist_agrees_with_repeated_sweeps),
-        cmocka_unit_test(test_contact_stats_exclude_rattlers_from_z),
-        cmocka_unit_test(test_f_slide_counts_exactly_contacts_at_coulomb_limit),
-        cmocka_unit_test(test_frictionless_contacts_never_slide),
-        cmocka_unit_test(test_empty_packing_has_zero_stats),
-        cmocka_unit_test(test_histogram_sums_to_one_and_bins_values),
-        cmocka_unit_test(test_histogram_of_many_contacts_sums_to_one),
-        cmocka_unit_test(test_histogram_is_zero_without_contacts_or_friction),
-        cmocka_unit_test(test_phi_of_eight_unit_spheres_in_volume_eight_is_pi_over_six),
-        cmocka_unit_test(test_phi_sums_volumes_of_unequal_spheres),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("analysis", NULL, NULL,
+             cmocka_unit_test(test_well_connected_cluster_has_no_rattlers),
+             cmocka_unit_test(test_single_contact_particle_is_rattler),
+             cmocka_unit_test(test_particle_without_contacts_is_rattler),
+             cmocka_unit_test(test_z_min_zero_finds_no_rattlers),
+             cmocka_unit_test(test_rattler_removal_cascades),
+             cmocka_unit_test(test_cascade_does_not_depend_on_contact_order),
+             cmocka_unit_test(test_chain_alone_is_all_rattlers),
+             cmocka_unit_test(test_worklist_agrees_with_repeated_sweeps),
+             cmocka_unit_test(test_contact_stats_exclude_rattlers_from_z),
+             cmocka_unit_test(test_f_slide_counts_exactly_contacts_at_coulomb_limit),
+             cmocka_unit_test(test_frictionless_contacts_never_slide),
+             cmocka_unit_test(test_empty_packing_has_zero_stats),
+             cmocka_unit_test(test_histogram_sums_to_one_and_bins_values),
+             cmocka_unit_test(test_histogram_of_many_contacts_sums_to_one),
+             cmocka_unit_test(test_histogram_is_zero_without_contacts_or_friction),
+             cmocka_unit_test(test_phi_of_eight_unit_spheres_in_volume_eight_is_pi_over_six),
+             cmocka_unit_test(test_phi_sums_volumes_of_unequal_spheres))

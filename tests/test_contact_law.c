@@ -6,6 +6,7 @@
 #include <stdio.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "sim_fixture.h"
 
@@ -104,12 +105,7 @@ static void test_frictionless_elastic_pair_conserves_energy(void **state)
     gp_sim_free(&s);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_head_on_restitution_and_duration_match_analytic),
-        cmocka_unit_test(test_tangential_force_obeys_coulomb_limit),
-        cmocka_unit_test(test_frictionless_elastic_pair_conserves_energy),
-    };
-    return cmocka_run_group_tests_name("contact_law", tests, NULL, NULL);
-}
+GP_TEST_MAIN("contact_law", NULL, NULL,
+             cmocka_unit_test(test_head_on_restitution_and_duration_match_analytic),
+             cmocka_unit_test(test_tangential_force_obeys_coulomb_limit),
+             cmocka_unit_test(test_frictionless_elastic_pair_conserves_energy))

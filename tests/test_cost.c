@@ -9,6 +9,7 @@
 #include <stddef.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "cost.h"
 #include "lmp_compare.h"
@@ -185,17 +186,12 @@ static void test_steps_are_fitted_per_method(void **state)
     cJSON_Delete(three);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_steps_of_method_I_within_2x_of_the_solver),
-        cmocka_unit_test(test_steps_of_a_held_stage_within_2x_of_the_solver),
-        cmocka_unit_test(test_steps_of_method_III_within_2x_of_the_solver),
-        cmocka_unit_test(test_holds_lengthen_the_stage),
-        cmocka_unit_test(test_lower_pressure_and_more_particles_cost_more),
-        cmocka_unit_test(test_unreadable_job_costs_nothing),
-        cmocka_unit_test(test_speed_comes_from_done_jobs_of_this_build_only),
-        cmocka_unit_test(test_steps_are_fitted_per_method),
-    };
-    return cmocka_run_group_tests(tests, make_dir, NULL);
-}
+GP_TEST_MAIN("cost", make_dir, NULL,
+             cmocka_unit_test(test_steps_of_method_I_within_2x_of_the_solver),
+             cmocka_unit_test(test_steps_of_a_held_stage_within_2x_of_the_solver),
+             cmocka_unit_test(test_steps_of_method_III_within_2x_of_the_solver),
+             cmocka_unit_test(test_holds_lengthen_the_stage),
+             cmocka_unit_test(test_lower_pressure_and_more_particles_cost_more),
+             cmocka_unit_test(test_unreadable_job_costs_nothing),
+             cmocka_unit_test(test_speed_comes_from_done_jobs_of_this_build_only),
+             cmocka_unit_test(test_steps_are_fitted_per_method))

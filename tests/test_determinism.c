@@ -22,6 +22,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 #include <cjson/cJSON.h>
 #include <gsl/gsl_rng.h>
 
@@ -327,13 +328,8 @@ static void test_switching_the_thread_count_mid_run_changes_no_number(void **sta
         gp_sim_free(&sims[k]);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_dumps_are_identical_on_any_thread_count_and_path),
-        cmocka_unit_test(test_results_are_identical_on_any_thread_count_and_path),
-        cmocka_unit_test(test_moving_the_thread_shares_changes_no_number),
-        cmocka_unit_test(test_switching_the_thread_count_mid_run_changes_no_number),
-    };
-    return cmocka_run_group_tests(tests, setup, NULL);
-}
+GP_TEST_MAIN("determinism", setup, NULL,
+             cmocka_unit_test(test_dumps_are_identical_on_any_thread_count_and_path),
+             cmocka_unit_test(test_results_are_identical_on_any_thread_count_and_path),
+             cmocka_unit_test(test_moving_the_thread_shares_changes_no_number),
+             cmocka_unit_test(test_switching_the_thread_count_mid_run_changes_no_number))

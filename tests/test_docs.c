@@ -19,6 +19,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <ctype.h>
 #include <dirent.h>
@@ -605,15 +606,10 @@ static void test_the_checks_find_what_does_not_exist(void **state)
     sched_done(dir, doc);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_readme_names_only_commands_and_options_that_exist),
-        cmocka_unit_test(test_guide_names_only_commands_and_options_that_exist),
-        cmocka_unit_test(test_every_link_points_to_a_file_that_exists),
-        cmocka_unit_test(test_readme_links_the_docs),
-        cmocka_unit_test(test_layout_table_lists_the_folders),
-        cmocka_unit_test(test_the_checks_find_what_does_not_exist),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("docs", NULL, NULL,
+             cmocka_unit_test(test_readme_names_only_commands_and_options_that_exist),
+             cmocka_unit_test(test_guide_names_only_commands_and_options_that_exist),
+             cmocka_unit_test(test_every_link_points_to_a_file_that_exists),
+             cmocka_unit_test(test_readme_links_the_docs),
+             cmocka_unit_test(test_layout_table_lists_the_folders),
+             cmocka_unit_test(test_the_checks_find_what_does_not_exist))

@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <math.h>
 
@@ -176,11 +177,6 @@ static void test_example_without_done_jobs_fails(void **state)
     sched_done(dir, db, out);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_example_table_equals_granpack_export),
-        cmocka_unit_test(test_example_without_done_jobs_fails),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("docs_example", NULL, NULL,
+             cmocka_unit_test(test_example_table_equals_granpack_export),
+             cmocka_unit_test(test_example_without_done_jobs_fails))

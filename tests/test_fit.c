@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <math.h>
 #include <string.h>
@@ -320,24 +321,19 @@ static void test_finite_size_refuses_what_is_no_line(void **state)
     assert_true(isnan(f.y_inf));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_kww_recovers_known_parameters),
-        cmocka_unit_test(test_fit_parameter_names_are_not_axis_names),
-        cmocka_unit_test(test_kww_weighted_by_standard_errors),
-        cmocka_unit_test(test_kww_decreasing_data_and_n_zero),
-        cmocka_unit_test(test_log_recovers_known_parameters),
-        cmocka_unit_test(test_kww_beats_log_on_kww_data),
-        cmocka_unit_test(test_two_points_not_fitted),
-        cmocka_unit_test(test_repeated_n_counts_once),
-        cmocka_unit_test(test_constant_phi_not_fitted),
-        cmocka_unit_test(test_bad_input_not_fitted),
-        cmocka_unit_test(test_iteration_limit_reported_not_converged),
-        cmocka_unit_test(test_kww_on_pure_log_growth_not_fitted),
-        cmocka_unit_test(test_eval_matches_formulas),
-        cmocka_unit_test(test_finite_size_extrapolation_known_answer),
-        cmocka_unit_test(test_finite_size_refuses_what_is_no_line),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("fit", NULL, NULL,
+             cmocka_unit_test(test_kww_recovers_known_parameters),
+             cmocka_unit_test(test_fit_parameter_names_are_not_axis_names),
+             cmocka_unit_test(test_kww_weighted_by_standard_errors),
+             cmocka_unit_test(test_kww_decreasing_data_and_n_zero),
+             cmocka_unit_test(test_log_recovers_known_parameters),
+             cmocka_unit_test(test_kww_beats_log_on_kww_data),
+             cmocka_unit_test(test_two_points_not_fitted),
+             cmocka_unit_test(test_repeated_n_counts_once),
+             cmocka_unit_test(test_constant_phi_not_fitted),
+             cmocka_unit_test(test_bad_input_not_fitted),
+             cmocka_unit_test(test_iteration_limit_reported_not_converged),
+             cmocka_unit_test(test_kww_on_pure_log_growth_not_fitted),
+             cmocka_unit_test(test_eval_matches_formulas),
+             cmocka_unit_test(test_finite_size_extrapolation_known_answer),
+             cmocka_unit_test(test_finite_size_refuses_what_is_no_line))

@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "governor.h"
 #include "particles.h"
@@ -217,18 +218,13 @@ static void test_solver_threads_auto(void **state)
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_threads_that_pay_are_kept),
-        cmocka_unit_test(test_threads_that_hurt_are_dropped),
-        cmocka_unit_test(test_a_loaded_run_costs_little_more_than_one_thread),
-        cmocka_unit_test(test_threads_come_back_when_the_cores_free_up),
-        cmocka_unit_test(test_a_marginal_gain_is_not_worth_threads),
-        cmocka_unit_test(test_the_alternate_schedule),
-        cmocka_unit_test(test_governor_from_the_environment),
-        cmocka_unit_test(test_threads_auto_either_side_of_the_threshold),
-        cmocka_unit_test(test_solver_threads_auto),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("governor", NULL, NULL,
+             cmocka_unit_test(test_threads_that_pay_are_kept),
+             cmocka_unit_test(test_threads_that_hurt_are_dropped),
+             cmocka_unit_test(test_a_loaded_run_costs_little_more_than_one_thread),
+             cmocka_unit_test(test_threads_come_back_when_the_cores_free_up),
+             cmocka_unit_test(test_a_marginal_gain_is_not_worth_threads),
+             cmocka_unit_test(test_the_alternate_schedule),
+             cmocka_unit_test(test_governor_from_the_environment),
+             cmocka_unit_test(test_threads_auto_either_side_of_the_threshold),
+             cmocka_unit_test(test_solver_threads_auto))

@@ -25,6 +25,7 @@
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "integrate.h"
 #include "job.h"
@@ -917,19 +918,14 @@ static void test_outputs_that_cannot_be_written_fail_the_run_in_the_result(void 
     cJSON_Delete(r);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_data_file_with_image_flags_reads_positions),
-        cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
-        cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
-        cmocka_unit_test(test_data_file_with_tabs_reads),
-        cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
-        cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
-        cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
-        cmocka_unit_test(test_damaged_truncated_or_foreign_checkpoints_start_afresh),
-        cmocka_unit_test(test_a_fifo_at_the_progress_path_does_not_block),
-        cmocka_unit_test(test_outputs_that_cannot_be_written_fail_the_run_in_the_result),
-    };
-    return cmocka_run_group_tests_name("hardening", tests, make_dir, free_fixture);
-}
+GP_TEST_MAIN("hardening", make_dir, free_fixture,
+             cmocka_unit_test(test_data_file_with_image_flags_reads_positions),
+             cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
+             cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
+             cmocka_unit_test(test_data_file_with_tabs_reads),
+             cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
+             cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
+             cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),
+             cmocka_unit_test(test_damaged_truncated_or_foreign_checkpoints_start_afresh),
+             cmocka_unit_test(test_a_fifo_at_the_progress_path_does_not_block),
+             cmocka_unit_test(test_outputs_that_cannot_be_written_fail_the_run_in_the_result))

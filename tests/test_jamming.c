@@ -9,6 +9,7 @@
 #include <stdint.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "jamming.h"
 
@@ -267,17 +268,12 @@ static void test_first_jamming_is_kept_and_t_jam_stays_through_a_hold(void **sta
     gp_jam_free(&d);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_settled_stage_jams_at_twice_the_inflection_time),
-        cmocka_unit_test(test_ringing_cell_is_jammed_only_once_the_ringing_is_below_tolerance),
-        cmocka_unit_test(test_late_kinetic_energy_dips_do_not_move_t_jam),
-        cmocka_unit_test(test_fixed_volume_stage_waits_for_the_pressure_to_settle),
-        cmocka_unit_test(test_stress_off_target_for_one_step_in_the_window_is_not_jammed),
-        cmocka_unit_test(test_shear_rocking_about_zero_is_jammed_by_its_mean),
-        cmocka_unit_test(test_mean_shear_above_tolerance_is_not_jammed),
-        cmocka_unit_test(test_first_jamming_is_kept_and_t_jam_stays_through_a_hold),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("jamming", NULL, NULL,
+             cmocka_unit_test(test_settled_stage_jams_at_twice_the_inflection_time),
+             cmocka_unit_test(test_ringing_cell_is_jammed_only_once_the_ringing_is_below_tolerance),
+             cmocka_unit_test(test_late_kinetic_energy_dips_do_not_move_t_jam),
+             cmocka_unit_test(test_fixed_volume_stage_waits_for_the_pressure_to_settle),
+             cmocka_unit_test(test_stress_off_target_for_one_step_in_the_window_is_not_jammed),
+             cmocka_unit_test(test_shear_rocking_about_zero_is_jammed_by_its_mean),
+             cmocka_unit_test(test_mean_shear_above_tolerance_is_not_jammed),
+             cmocka_unit_test(test_first_jamming_is_kept_and_t_jam_stays_through_a_hold))

@@ -18,6 +18,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 #include <cjson/cJSON.h>
 
 #include "gp_limits.h"
@@ -511,18 +512,13 @@ static void test_parser_fills_table_defaults(void **state)
     assert_agree();
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_same_keys, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_types, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_bounds, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_defaults, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_required, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_method_keys, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_same_requires_and_choices, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_table_is_sound, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_parser_fills_table_defaults, setup, teardown),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("job_contract", NULL, NULL,
+             cmocka_unit_test_setup_teardown(test_same_keys, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_types, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_bounds, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_defaults, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_required, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_method_keys, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_same_requires_and_choices, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_table_is_sound, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_parser_fills_table_defaults, setup, teardown))

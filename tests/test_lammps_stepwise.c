@@ -13,6 +13,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "lmp_compare.h"
 #include "solve_job.h"
@@ -112,18 +113,13 @@ CASE(test_iso_with_drag_matches_lammps, "iso", 1.0, 0.2, 2.25, 0)
  * 0.6 Lx during the run and both codes flip it on the same step. */
 CASE(test_run_across_tilt_flip_matches_lammps, "tri", 0.0, 0.45, 0.2, 1)
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_tri_matches_lammps),
-        cmocka_unit_test(test_tri_with_drag_matches_lammps),
-        cmocka_unit_test(test_tri_couple_matches_lammps),
-        cmocka_unit_test(test_tri_couple_with_drag_matches_lammps),
-        cmocka_unit_test(test_ortho_matches_lammps),
-        cmocka_unit_test(test_ortho_with_drag_matches_lammps),
-        cmocka_unit_test(test_iso_matches_lammps),
-        cmocka_unit_test(test_iso_with_drag_matches_lammps),
-        cmocka_unit_test(test_run_across_tilt_flip_matches_lammps),
-    };
-    return cmocka_run_group_tests_name("lammps_stepwise", tests, NULL, NULL);
-}
+GP_TEST_MAIN("lammps_stepwise", NULL, NULL,
+             cmocka_unit_test(test_tri_matches_lammps),
+             cmocka_unit_test(test_tri_with_drag_matches_lammps),
+             cmocka_unit_test(test_tri_couple_matches_lammps),
+             cmocka_unit_test(test_tri_couple_with_drag_matches_lammps),
+             cmocka_unit_test(test_ortho_matches_lammps),
+             cmocka_unit_test(test_ortho_with_drag_matches_lammps),
+             cmocka_unit_test(test_iso_matches_lammps),
+             cmocka_unit_test(test_iso_with_drag_matches_lammps),
+             cmocka_unit_test(test_run_across_tilt_flip_matches_lammps))

@@ -10,6 +10,7 @@
 #include <stdint.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <dirent.h>
 #include <limits.h>
@@ -228,13 +229,8 @@ static void test_the_layer_check_sees_an_upward_include(void **state)
     assert_int_equal(up, 1);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_only_the_queue_includes_sqlite),
-        cmocka_unit_test(test_the_check_sees_an_include),
-        cmocka_unit_test(test_no_layer_includes_one_above_it),
-        cmocka_unit_test(test_the_layer_check_sees_an_upward_include),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("layout", NULL, NULL,
+             cmocka_unit_test(test_only_the_queue_includes_sqlite),
+             cmocka_unit_test(test_the_check_sees_an_include),
+             cmocka_unit_test(test_no_layer_includes_one_above_it),
+             cmocka_unit_test(test_the_layer_check_sees_an_upward_include))

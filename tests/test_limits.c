@@ -30,6 +30,7 @@
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "exit_codes.h"
 #include "coarse.h"
@@ -672,25 +673,20 @@ static void test_extreme_job_values_run_to_their_outcome(void **state)
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_job_file_that_is_not_a_regular_file_is_refused),
-        cmocka_unit_test(test_result_onto_a_fifo_is_written_into_it),
-        cmocka_unit_test(test_job_file_larger_than_its_limit_is_refused_before_it_is_read),
-        cmocka_unit_test(test_data_file_that_is_not_a_regular_file_is_refused),
-        cmocka_unit_test(test_data_file_larger_than_its_limit_is_refused_before_it_is_read),
-        cmocka_unit_test(test_data_file_lines_longer_than_the_limit_are_refused),
-        cmocka_unit_test(test_data_file_atom_far_outside_the_cell_is_refused),
-        cmocka_unit_test(test_data_file_tilt_out_of_range_is_refused),
-        cmocka_unit_test(test_data_file_atom_counts_past_the_limit_or_the_file_are_refused),
-        cmocka_unit_test(test_wrap_gives_the_repeated_wrap_bit_for_bit),
-        cmocka_unit_test(test_wrap_ends_for_any_coordinate),
-        cmocka_unit_test(test_real_results_fit_the_bound_on_their_size),
-        cmocka_unit_test(test_method_v_stops_within_the_states_of_the_bound),
-        cmocka_unit_test(test_dilute_job_is_set_up_within_bounded_memory),
-        cmocka_unit_test(test_vast_data_file_cell_is_set_up_within_bounded_memory),
-        cmocka_unit_test(test_extreme_job_values_run_to_their_outcome),
-    };
-    return cmocka_run_group_tests(tests, make_dir, remove_dir);
-}
+GP_TEST_MAIN("limits", make_dir, remove_dir,
+             cmocka_unit_test(test_job_file_that_is_not_a_regular_file_is_refused),
+             cmocka_unit_test(test_result_onto_a_fifo_is_written_into_it),
+             cmocka_unit_test(test_job_file_larger_than_its_limit_is_refused_before_it_is_read),
+             cmocka_unit_test(test_data_file_that_is_not_a_regular_file_is_refused),
+             cmocka_unit_test(test_data_file_larger_than_its_limit_is_refused_before_it_is_read),
+             cmocka_unit_test(test_data_file_lines_longer_than_the_limit_are_refused),
+             cmocka_unit_test(test_data_file_atom_far_outside_the_cell_is_refused),
+             cmocka_unit_test(test_data_file_tilt_out_of_range_is_refused),
+             cmocka_unit_test(test_data_file_atom_counts_past_the_limit_or_the_file_are_refused),
+             cmocka_unit_test(test_wrap_gives_the_repeated_wrap_bit_for_bit),
+             cmocka_unit_test(test_wrap_ends_for_any_coordinate),
+             cmocka_unit_test(test_real_results_fit_the_bound_on_their_size),
+             cmocka_unit_test(test_method_v_stops_within_the_states_of_the_bound),
+             cmocka_unit_test(test_dilute_job_is_set_up_within_bounded_memory),
+             cmocka_unit_test(test_vast_data_file_cell_is_set_up_within_bounded_memory),
+             cmocka_unit_test(test_extreme_job_values_run_to_their_outcome))

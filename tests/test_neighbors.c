@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 #include <gsl/gsl_rng.h>
 
 #include "sim_fixture.h"
@@ -190,13 +191,8 @@ static void test_yz_flip_changes_no_force(void **state)
     check_flip_keeps_forces(1);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_list_matches_brute_force_in_random_triclinic_boxes),
-        cmocka_unit_test(test_skin_criterion_never_misses_a_contact),
-        cmocka_unit_test(test_xy_flip_changes_no_force),
-        cmocka_unit_test(test_yz_flip_changes_no_force),
-    };
-    return cmocka_run_group_tests_name("neighbors", tests, NULL, NULL);
-}
+GP_TEST_MAIN("neighbors", NULL, NULL,
+             cmocka_unit_test(test_list_matches_brute_force_in_random_triclinic_boxes),
+             cmocka_unit_test(test_skin_criterion_never_misses_a_contact),
+             cmocka_unit_test(test_xy_flip_changes_no_force),
+             cmocka_unit_test(test_yz_flip_changes_no_force))

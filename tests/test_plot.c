@@ -8,6 +8,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <ftw.h>
 #include <math.h>
@@ -354,19 +355,14 @@ static void test_plot_reports_missing_gnuplot(void **state)
     assert_non_null(strstr(err, "gnuplot-nox"));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_histo_aggregate_is_mean_and_sample_std),
-        cmocka_unit_test(test_histo_one_seed_has_unknown_spread),
-        cmocka_unit_test(test_histo_rejects_unnormalised_seed),
-        cmocka_unit_test(test_histo_centres_are_bin_midpoints),
-        cmocka_unit_test(test_errorbar_plot_has_labels_legend_and_log_axis),
-        cmocka_unit_test(test_fit_plot_draws_data_and_kww_curves),
-        cmocka_unit_test(test_histogram_plot_draws_mean_and_spread),
-        cmocka_unit_test(test_plot_strings_cannot_inject_commands),
-        cmocka_unit_test(test_plot_rejects_bad_spec_without_running_gnuplot),
-        cmocka_unit_test(test_plot_reports_missing_gnuplot),
-    };
-    return cmocka_run_group_tests(tests, setup, teardown);
-}
+GP_TEST_MAIN("plot", setup, teardown,
+             cmocka_unit_test(test_histo_aggregate_is_mean_and_sample_std),
+             cmocka_unit_test(test_histo_one_seed_has_unknown_spread),
+             cmocka_unit_test(test_histo_rejects_unnormalised_seed),
+             cmocka_unit_test(test_histo_centres_are_bin_midpoints),
+             cmocka_unit_test(test_errorbar_plot_has_labels_legend_and_log_axis),
+             cmocka_unit_test(test_fit_plot_draws_data_and_kww_curves),
+             cmocka_unit_test(test_histogram_plot_draws_mean_and_spread),
+             cmocka_unit_test(test_plot_strings_cannot_inject_commands),
+             cmocka_unit_test(test_plot_rejects_bad_spec_without_running_gnuplot),
+             cmocka_unit_test(test_plot_reports_missing_gnuplot))

@@ -14,6 +14,7 @@
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "initial.h"
 #include "lmp_compare.h"
@@ -614,24 +615,19 @@ static void test_damaged_checkpoint_starts_afresh_with_the_same_result(void **st
     free(job);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_method_II_ends_at_the_final_pressure),
-        cmocka_unit_test(test_method_III_phi_does_not_decrease_over_cycles),
-        cmocka_unit_test(test_method_IV_reaches_pressure_in_steps_and_ortho_stays_rectilinear),
-        cmocka_unit_test(test_method_V_steps_volume_down_and_stops_when_unjammed),
-        cmocka_unit_test(test_initial_kinetic_energy_or_pressure_is_exact_on_either_placement),
-        cmocka_unit_test(test_invalid_protocol_parameters_are_rejected),
-        cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
-        cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
-        cmocka_unit_test(test_sigkill_and_resume_on_other_thread_counts_is_bit_identical),
-        cmocka_unit_test(test_sigkill_and_resume_during_a_hold_is_bit_identical),
-        cmocka_unit_test(test_method_V_holds_its_volume_steps_by_hold_time),
-        cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
-        cmocka_unit_test(test_checkpoint_of_one_thread_resumes_under_three_bit_identical),
-        cmocka_unit_test(test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh),
-        cmocka_unit_test(test_damaged_checkpoint_starts_afresh_with_the_same_result),
-    };
-    return cmocka_run_group_tests_name("protocols", tests, make_dir, NULL);
-}
+GP_TEST_MAIN("protocols", make_dir, NULL,
+             cmocka_unit_test(test_method_II_ends_at_the_final_pressure),
+             cmocka_unit_test(test_method_III_phi_does_not_decrease_over_cycles),
+             cmocka_unit_test(test_method_IV_reaches_pressure_in_steps_and_ortho_stays_rectilinear),
+             cmocka_unit_test(test_method_V_steps_volume_down_and_stops_when_unjammed),
+             cmocka_unit_test(test_initial_kinetic_energy_or_pressure_is_exact_on_either_placement),
+             cmocka_unit_test(test_invalid_protocol_parameters_are_rejected),
+             cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_I),
+             cmocka_unit_test(test_sigkill_and_resume_is_bit_identical_method_III),
+             cmocka_unit_test(test_sigkill_and_resume_on_other_thread_counts_is_bit_identical),
+             cmocka_unit_test(test_sigkill_and_resume_during_a_hold_is_bit_identical),
+             cmocka_unit_test(test_method_V_holds_its_volume_steps_by_hold_time),
+             cmocka_unit_test(test_sigterm_checkpoints_and_exits_75),
+             cmocka_unit_test(test_checkpoint_of_one_thread_resumes_under_three_bit_identical),
+             cmocka_unit_test(test_checkpoint_of_another_job_is_reported_and_the_job_starts_afresh),
+             cmocka_unit_test(test_damaged_checkpoint_starts_afresh_with_the_same_result))

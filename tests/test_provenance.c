@@ -9,6 +9,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <signal.h>
 #include <stdio.h>
@@ -215,12 +216,7 @@ static int teardown(void **state)
     return system(cmd) == 0 ? 0 : -1;
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_a_result_records_the_build_that_made_it),
-        cmocka_unit_test(test_both_programs_print_the_revision),
-        cmocka_unit_test(test_a_checkpoint_of_another_revision_starts_the_job_afresh),
-    };
-    return cmocka_run_group_tests(tests, setup, teardown);
-}
+GP_TEST_MAIN("provenance", setup, teardown,
+             cmocka_unit_test(test_a_result_records_the_build_that_made_it),
+             cmocka_unit_test(test_both_programs_print_the_revision),
+             cmocka_unit_test(test_a_checkpoint_of_another_revision_starts_the_job_afresh))

@@ -8,6 +8,7 @@
 #include <stddef.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "provenance.h"
 #include "solve_job.h"
@@ -70,12 +71,7 @@ static void test_license_is_the_readmes(void **state)
     free(readme);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_citation_names_this_version),
-        cmocka_unit_test(test_revision_tag_is_this_version),
-        cmocka_unit_test(test_license_is_the_readmes),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("release", NULL, NULL,
+             cmocka_unit_test(test_citation_names_this_version),
+             cmocka_unit_test(test_revision_tag_is_this_version),
+             cmocka_unit_test(test_license_is_the_readmes))

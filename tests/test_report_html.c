@@ -13,6 +13,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <dirent.h>
 
@@ -331,12 +332,7 @@ static void test_report_page_in_headless_chromium(void **state)
     free(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_report_page_holds_the_campaign),
-        cmocka_unit_test(test_report_page_leads_with_the_main_figure_and_captions_each),
-        cmocka_unit_test(test_report_page_in_headless_chromium),
-    };
-    return cmocka_run_group_tests_name("report_html", tests, group_setup, group_teardown);
-}
+GP_TEST_MAIN("report_html", group_setup, group_teardown,
+             cmocka_unit_test(test_report_page_holds_the_campaign),
+             cmocka_unit_test(test_report_page_leads_with_the_main_figure_and_captions_each),
+             cmocka_unit_test(test_report_page_in_headless_chromium))

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -337,16 +338,11 @@ static void test_show_where_finds_one_job(void **state)
     sched_done(dir, db, camp, head);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_axis_table_is_consistent),
-        cmocka_unit_test(test_schema_v5_points_get_their_json),
-        cmocka_unit_test(test_kn_list_is_an_axis),
-        cmocka_unit_test(test_kn_column_in_export_and_table),
-        cmocka_unit_test(test_n_particles_and_kn_swept_in_export),
-        cmocka_unit_test(test_every_job_field_is_an_axis),
-        cmocka_unit_test(test_show_where_finds_one_job),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_axes", NULL, NULL,
+             cmocka_unit_test(test_axis_table_is_consistent),
+             cmocka_unit_test(test_schema_v5_points_get_their_json),
+             cmocka_unit_test(test_kn_list_is_an_axis),
+             cmocka_unit_test(test_kn_column_in_export_and_table),
+             cmocka_unit_test(test_n_particles_and_kn_swept_in_export),
+             cmocka_unit_test(test_every_job_field_is_an_axis),
+             cmocka_unit_test(test_show_where_finds_one_job))

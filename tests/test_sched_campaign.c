@@ -4,6 +4,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <glob.h>
@@ -302,19 +303,14 @@ static void test_jamming_holds_are_job_fields_and_axes(void **state)
     assert_non_null(strstr(err, "$.jamming.hold_time"));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_campaign_expands_cartesian_product_times_seeds),
-        cmocka_unit_test(test_campaign_keys_do_not_depend_on_spelling),
-        cmocka_unit_test(test_campaign_wide_job_fields_are_copied_into_every_job),
-        cmocka_unit_test(test_threads_is_an_execution_setting_outside_jobs_and_keys),
-        cmocka_unit_test(test_expanded_jobs_pass_the_solver_job_parser),
-        cmocka_unit_test(test_every_campaign_file_expands_to_jobs_the_solver_accepts),
-        cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),
-        cmocka_unit_test(test_p_initial_must_exceed_every_pressure),
-        cmocka_unit_test(test_same_point_twice_is_refused),
-        cmocka_unit_test(test_jamming_holds_are_job_fields_and_axes),
-    };
-    return cmocka_run_group_tests_name("sched_campaign", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_campaign", NULL, NULL,
+             cmocka_unit_test(test_campaign_expands_cartesian_product_times_seeds),
+             cmocka_unit_test(test_campaign_keys_do_not_depend_on_spelling),
+             cmocka_unit_test(test_campaign_wide_job_fields_are_copied_into_every_job),
+             cmocka_unit_test(test_threads_is_an_execution_setting_outside_jobs_and_keys),
+             cmocka_unit_test(test_expanded_jobs_pass_the_solver_job_parser),
+             cmocka_unit_test(test_every_campaign_file_expands_to_jobs_the_solver_accepts),
+             cmocka_unit_test(test_malformed_campaign_message_names_file_path_and_problem),
+             cmocka_unit_test(test_p_initial_must_exceed_every_pressure),
+             cmocka_unit_test(test_same_point_twice_is_refused),
+             cmocka_unit_test(test_jamming_holds_are_job_fields_and_axes))

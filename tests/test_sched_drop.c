@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "test_sched_util.h"
 
@@ -130,11 +131,6 @@ static void test_run_exits_1_only_for_failures_of_this_run(void **state)
     free(dir), free(db), free(camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_dropped_point_leaves_the_results_and_comes_back),
-        cmocka_unit_test(test_run_exits_1_only_for_failures_of_this_run),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_drop", NULL, NULL,
+             cmocka_unit_test(test_dropped_point_leaves_the_results_and_comes_back),
+             cmocka_unit_test(test_run_exits_1_only_for_failures_of_this_run))

@@ -9,6 +9,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 #include <sys/resource.h>
@@ -175,14 +176,9 @@ static void test_a_file_size_limit_does_not_kill_the_runner(void **state)
     sched_done(dir, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged),
-        cmocka_unit_test(test_too_little_free_space_stops_the_run_uncharged),
-        cmocka_unit_test(test_too_few_file_descriptors_stop_the_run_uncharged),
-        cmocka_unit_test(test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged),
-        cmocka_unit_test(test_a_file_size_limit_does_not_kill_the_runner),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_environment", NULL, NULL,
+             cmocka_unit_test(test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged),
+             cmocka_unit_test(test_too_little_free_space_stops_the_run_uncharged),
+             cmocka_unit_test(test_too_few_file_descriptors_stop_the_run_uncharged),
+             cmocka_unit_test(test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged),
+             cmocka_unit_test(test_a_file_size_limit_does_not_kill_the_runner))

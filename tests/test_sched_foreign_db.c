@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 
@@ -204,14 +205,9 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
     sched_done(dir, db, camp, outside, kept, plain, sent);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_a_fifo_or_a_directory_as_the_database_is_refused_at_once),
-        cmocka_unit_test(test_a_schema_version_outside_the_known_range_is_one_line),
-        cmocka_unit_test(test_no_command_writes_into_another_applications_database),
-        cmocka_unit_test(test_granpacks_databases_carry_its_application_id),
-        cmocka_unit_test(test_names_and_paths_from_the_database_stay_in_the_layout),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_foreign_db", NULL, NULL,
+             cmocka_unit_test(test_a_fifo_or_a_directory_as_the_database_is_refused_at_once),
+             cmocka_unit_test(test_a_schema_version_outside_the_known_range_is_one_line),
+             cmocka_unit_test(test_no_command_writes_into_another_applications_database),
+             cmocka_unit_test(test_granpacks_databases_carry_its_application_id),
+             cmocka_unit_test(test_names_and_paths_from_the_database_stay_in_the_layout))

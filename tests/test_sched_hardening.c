@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <grp.h>
 #include <limits.h>
@@ -1014,35 +1015,30 @@ static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
     sched_done(dir, out, report, camp, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_read_file_refuses_devices_directories_and_large_files),
-        cmocka_unit_test(test_submit_of_dev_zero_or_a_directory_is_refused_at_once),
-        cmocka_unit_test(test_result_too_large_fails_the_attempt_and_stores_nothing),
-        cmocka_unit_test(test_result_that_is_dev_zero_fails_the_attempt_at_once),
-        cmocka_unit_test(test_done_result_is_stored_once),
-        cmocka_unit_test(test_run_refuses_a_hostile_result_and_stores_nothing_of_it),
-        cmocka_unit_test(test_result_parse_is_linear_in_its_states),
-        cmocka_unit_test(test_result_numbers_out_of_range_are_refused),
-        cmocka_unit_test(test_result_with_more_states_than_its_job_is_refused),
-        cmocka_unit_test(test_result_of_too_many_values_is_refused_before_parsing),
-        cmocka_unit_test(test_dry_run_of_five_million_jobs_is_refused_before_expanding),
-        cmocka_unit_test(test_long_axes_are_checked_in_n_log_n),
-        cmocka_unit_test(test_scheduler_limits_are_one_line_errors),
-        cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
-        cmocka_unit_test(test_name_and_description_lengths_are_limited),
-        cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
-        cmocka_unit_test(test_show_escapes_controls_that_reorder_text),
-        cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
-        cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
-        cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
-        cmocka_unit_test(test_a_wal_that_cannot_be_read_is_refused_not_shown_stale),
-        cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
-        cmocka_unit_test(test_a_completed_slurm_task_whose_end_record_lags_is_not_lost),
-        cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
-        cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),
-        cmocka_unit_test(test_report_refuses_a_huge_stored_result_unparsed),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_hardening", NULL, NULL,
+             cmocka_unit_test(test_read_file_refuses_devices_directories_and_large_files),
+             cmocka_unit_test(test_submit_of_dev_zero_or_a_directory_is_refused_at_once),
+             cmocka_unit_test(test_result_too_large_fails_the_attempt_and_stores_nothing),
+             cmocka_unit_test(test_result_that_is_dev_zero_fails_the_attempt_at_once),
+             cmocka_unit_test(test_done_result_is_stored_once),
+             cmocka_unit_test(test_run_refuses_a_hostile_result_and_stores_nothing_of_it),
+             cmocka_unit_test(test_result_parse_is_linear_in_its_states),
+             cmocka_unit_test(test_result_numbers_out_of_range_are_refused),
+             cmocka_unit_test(test_result_with_more_states_than_its_job_is_refused),
+             cmocka_unit_test(test_result_of_too_many_values_is_refused_before_parsing),
+             cmocka_unit_test(test_dry_run_of_five_million_jobs_is_refused_before_expanding),
+             cmocka_unit_test(test_long_axes_are_checked_in_n_log_n),
+             cmocka_unit_test(test_scheduler_limits_are_one_line_errors),
+             cmocka_unit_test(test_name_with_nul_does_not_merge_into_another_campaign),
+             cmocka_unit_test(test_name_and_description_lengths_are_limited),
+             cmocka_unit_test(test_errors_quoting_control_characters_are_one_line),
+             cmocka_unit_test(test_show_escapes_controls_that_reorder_text),
+             cmocka_unit_test(test_urls_in_messages_hide_their_credentials),
+             cmocka_unit_test(test_solvers_do_not_get_the_slurm_token),
+             cmocka_unit_test(test_reading_commands_work_on_a_read_only_database),
+             cmocka_unit_test(test_a_wal_that_cannot_be_read_is_refused_not_shown_stale),
+             cmocka_unit_test(test_slurm_listing_nothing_is_no_crash),
+             cmocka_unit_test(test_a_completed_slurm_task_whose_end_record_lags_is_not_lost),
+             cmocka_unit_test(test_runner_left_holding_nothing_stops_its_solver),
+             cmocka_unit_test(test_campaign_grown_by_submissions_stays_within_the_job_limit),
+             cmocka_unit_test(test_report_refuses_a_huge_stored_result_unparsed))

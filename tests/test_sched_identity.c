@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 
@@ -394,13 +395,8 @@ static void test_v7_database_migrates_keeping_results(void **state)
     sched_rm_rf(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_campaign_number_reaches_job_show_and_result_exactly),
-        cmocka_unit_test(test_explicit_defaults_are_the_same_jobs),
-        cmocka_unit_test(test_extended_n_particles_every_output_shows_each_jobs_own_n),
-        cmocka_unit_test(test_v7_database_migrates_keeping_results),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_identity", NULL, NULL,
+             cmocka_unit_test(test_campaign_number_reaches_job_show_and_result_exactly),
+             cmocka_unit_test(test_explicit_defaults_are_the_same_jobs),
+             cmocka_unit_test(test_extended_n_particles_every_output_shows_each_jobs_own_n),
+             cmocka_unit_test(test_v7_database_migrates_keeping_results))

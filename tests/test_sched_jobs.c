@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -131,10 +132,5 @@ static void test_jobs_sort_wall_lists_every_job_slowest_first(void **state)
     sched_done(dir, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_jobs_sort_wall_lists_every_job_slowest_first),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_jobs", NULL, NULL,
+             cmocka_unit_test(test_jobs_sort_wall_lists_every_job_slowest_first))

@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <fcntl.h>
@@ -208,13 +209,8 @@ static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_loc
     sched_done(dir, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_jobs_of_a_killed_runner_are_lost_until_reclaimed),
-        cmocka_unit_test(test_a_runner_elsewhere_is_lost_once_its_lease_expired),
-        cmocka_unit_test(test_a_runner_of_another_container_with_this_host_name_is_not_lost),
-        cmocka_unit_test(test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_lost", NULL, NULL,
+             cmocka_unit_test(test_jobs_of_a_killed_runner_are_lost_until_reclaimed),
+             cmocka_unit_test(test_a_runner_elsewhere_is_lost_once_its_lease_expired),
+             cmocka_unit_test(test_a_runner_of_another_container_with_this_host_name_is_not_lost),
+             cmocka_unit_test(test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock))

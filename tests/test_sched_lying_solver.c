@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 
@@ -196,13 +197,8 @@ static void test_run_keeps_a_lying_result_for_inspection_and_never_aggregates_it
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_numbers_outside_their_physical_range_are_not_believed),
-        cmocka_unit_test(test_another_jobs_result_is_not_believed),
-        cmocka_unit_test(test_states_must_be_the_methods_in_order),
-        cmocka_unit_test(test_run_keeps_a_lying_result_for_inspection_and_never_aggregates_it),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_lying_solver", NULL, NULL,
+             cmocka_unit_test(test_numbers_outside_their_physical_range_are_not_believed),
+             cmocka_unit_test(test_another_jobs_result_is_not_believed),
+             cmocka_unit_test(test_states_must_be_the_methods_in_order),
+             cmocka_unit_test(test_run_keeps_a_lying_result_for_inspection_and_never_aggregates_it))

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <fcntl.h>
 
@@ -70,10 +71,5 @@ static void test_out_of_memory_expanding_a_campaign_is_no_bad_input(void **state
     sched_done(dir, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_out_of_memory_expanding_a_campaign_is_no_bad_input),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_oom", NULL, NULL,
+             cmocka_unit_test(test_out_of_memory_expanding_a_campaign_is_no_bad_input))

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -85,11 +86,6 @@ static void test_help_exits_0_and_usage_errors_exit_2(void **state)
     assert_int_equal(parse(&v, 0, NULL, "-n", "10", "--ratio", "1", NULL), -1); /* bounds allowed */
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_values_of_every_type_are_stored),
-        cmocka_unit_test(test_help_exits_0_and_usage_errors_exit_2),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_options", NULL, NULL,
+             cmocka_unit_test(test_values_of_every_type_are_stored),
+             cmocka_unit_test(test_help_exits_0_and_usage_errors_exit_2))

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -193,12 +194,7 @@ static void test_a_job_without_time_left_is_out_of_time_before_it_starts(void **
     assert_string_equal(error, "");
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_every_way_a_task_ends_has_its_outcome_and_error),
-        cmocka_unit_test(test_each_task_gets_the_time_the_job_has_left),
-        cmocka_unit_test(test_a_job_without_time_left_is_out_of_time_before_it_starts),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_outcome", NULL, NULL,
+             cmocka_unit_test(test_every_way_a_task_ends_has_its_outcome_and_error),
+             cmocka_unit_test(test_each_task_gets_the_time_the_job_has_left),
+             cmocka_unit_test(test_a_job_without_time_left_is_out_of_time_before_it_starts))

@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <glob.h>
 
@@ -437,15 +438,10 @@ static void test_outputs_go_to_the_outputs_dir_with_their_parameters(void **stat
     sched_rm_rf(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_output_changes_no_job_key),
-        cmocka_unit_test(test_bad_output_is_refused_by_c_and_schema),
-        cmocka_unit_test(test_outputs_land_are_listed_and_cleaned),
-        cmocka_unit_test(test_output_changes_no_result),
-        cmocka_unit_test(test_resumed_job_writes_the_same_files),
-        cmocka_unit_test(test_outputs_go_to_the_outputs_dir_with_their_parameters),
-    };
-    return cmocka_run_group_tests_name("sched_outputs", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_outputs", NULL, NULL,
+             cmocka_unit_test(test_output_changes_no_job_key),
+             cmocka_unit_test(test_bad_output_is_refused_by_c_and_schema),
+             cmocka_unit_test(test_outputs_land_are_listed_and_cleaned),
+             cmocka_unit_test(test_output_changes_no_result),
+             cmocka_unit_test(test_resumed_job_writes_the_same_files),
+             cmocka_unit_test(test_outputs_go_to_the_outputs_dir_with_their_parameters))

@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -107,12 +108,7 @@ static void test_progress_lines_without_a_terminal(void **state)
     free(dir), free(db), free(camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_eta_counts_down_between_estimates),
-        cmocka_unit_test(test_estimate_is_the_dry_runs_on_a_fresh_database),
-        cmocka_unit_test(test_progress_lines_without_a_terminal),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_progress", NULL, NULL,
+             cmocka_unit_test(test_eta_counts_down_between_estimates),
+             cmocka_unit_test(test_estimate_is_the_dry_runs_on_a_fresh_database),
+             cmocka_unit_test(test_progress_lines_without_a_terminal))

@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "provenance.h"
 #include "test_sched_util.h"
@@ -153,10 +154,5 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
     sched_rm_rf(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_results_of_two_solver_revisions_are_never_averaged_unnoticed),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_provenance", NULL, NULL,
+             cmocka_unit_test(test_results_of_two_solver_revisions_are_never_averaged_unnoticed))

@@ -12,6 +12,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "test_sched_util.h"
 
@@ -243,13 +244,8 @@ static void test_show_plot_draws_the_coarse_series_of_a_real_job(void **state)
     sched_done(dir, camp, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_real_solver_runs_tiny_campaign_end_to_end),
-        cmocka_unit_test(test_real_solver_interrupted_and_resumed_exports_same_csv),
-        cmocka_unit_test(test_job_that_cannot_jam_runs_once),
-        cmocka_unit_test(test_show_plot_draws_the_coarse_series_of_a_real_job),
-    };
-    return cmocka_run_group_tests_name("sched_real_solver", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_real_solver", NULL, NULL,
+             cmocka_unit_test(test_real_solver_runs_tiny_campaign_end_to_end),
+             cmocka_unit_test(test_real_solver_interrupted_and_resumed_exports_same_csv),
+             cmocka_unit_test(test_job_that_cannot_jam_runs_once),
+             cmocka_unit_test(test_show_plot_draws_the_coarse_series_of_a_real_job))

@@ -10,6 +10,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <dirent.h>
@@ -1619,31 +1620,26 @@ static void test_report_bad_arguments_exit_2(void **state)
     free(out);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_report_demo_writes_png_svg_and_csv, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_overlays_phi_t_of_one_seed_per_point, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_csv_numbers_equal_export, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_histograms_and_tensors_are_seed_means, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_kww_fit_recovers_the_law_of_the_cycles, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_draws_every_axis_of_three_values_by_default, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_figures_of_the_small_campaigns, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_fig4_inset, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_fig2_from_time_series, setup, teardown),
-    };
-    return cmocka_run_group_tests_name("sched_report", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_report", NULL, NULL,
+             cmocka_unit_test_setup_teardown(test_report_demo_writes_png_svg_and_csv, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_overlays_phi_t_of_one_seed_per_point, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_csv_numbers_equal_export, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_histograms_and_tensors_are_seed_means, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_kww_fit_recovers_the_law_of_the_cycles, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_draws_every_axis_of_three_values_by_default, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_figures_of_the_small_campaigns, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_fig4_inset, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_fig2_from_time_series, setup, teardown))

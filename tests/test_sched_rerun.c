@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "test_sched_util.h"
 
@@ -153,12 +154,7 @@ static void test_mixed_ids_act_on_some_and_say_why_for_the_rest(void **state)
     sched_done(dir, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_retry_done_where_reruns_those_jobs_and_keeps_their_history),
-        cmocka_unit_test(test_rerun_is_not_charged_the_old_attempts_time),
-        cmocka_unit_test(test_mixed_ids_act_on_some_and_say_why_for_the_rest),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_rerun", NULL, NULL,
+             cmocka_unit_test(test_retry_done_where_reruns_those_jobs_and_keeps_their_history),
+             cmocka_unit_test(test_rerun_is_not_charged_the_old_attempts_time),
+             cmocka_unit_test(test_mixed_ids_act_on_some_and_say_why_for_the_rest))

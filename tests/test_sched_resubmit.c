@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 
@@ -295,14 +296,9 @@ static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
     sched_rm_rf(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_changed_resubmission_is_refused_and_writes_nothing),
-        cmocka_unit_test(test_extend_adds_only_new_jobs_and_keeps_every_version),
-        cmocka_unit_test(test_extend_that_would_drop_jobs_is_refused_and_writes_nothing),
-        cmocka_unit_test(test_dry_run_lists_statuses_of_a_half_run_campaign),
-        cmocka_unit_test(test_schema_v6_campaign_gets_its_text_as_version_1),
-    };
-    return cmocka_run_group_tests_name("sched_resubmit", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_resubmit", NULL, NULL,
+             cmocka_unit_test(test_changed_resubmission_is_refused_and_writes_nothing),
+             cmocka_unit_test(test_extend_adds_only_new_jobs_and_keeps_every_version),
+             cmocka_unit_test(test_extend_that_would_drop_jobs_is_refused_and_writes_nothing),
+             cmocka_unit_test(test_dry_run_lists_statuses_of_a_half_run_campaign),
+             cmocka_unit_test(test_schema_v6_campaign_gets_its_text_as_version_1))

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 
@@ -662,25 +663,20 @@ static void test_show_prints_attempts_stderr_and_states(void **state)
     sched_done(dir, out, id, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_run_finishes_campaign_and_exports_summary),
-        cmocka_unit_test(test_kill9_resume_loses_no_job),
-        cmocka_unit_test(test_two_runners_never_run_the_same_job),
-        cmocka_unit_test(test_dead_runner_jobs_are_reclaimed_by_a_live_one),
-        cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
-        cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
-        cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
-        cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
-        cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
-        cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
-        cmocka_unit_test(test_threads_auto_by_size_and_run_threads_override),
-        cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
-        cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
-        cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
-        cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
-        cmocka_unit_test(test_show_prints_attempts_stderr_and_states),
-    };
-    return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_run", NULL, NULL,
+             cmocka_unit_test(test_run_finishes_campaign_and_exports_summary),
+             cmocka_unit_test(test_kill9_resume_loses_no_job),
+             cmocka_unit_test(test_two_runners_never_run_the_same_job),
+             cmocka_unit_test(test_dead_runner_jobs_are_reclaimed_by_a_live_one),
+             cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
+             cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
+             cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
+             cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
+             cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
+             cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
+             cmocka_unit_test(test_threads_auto_by_size_and_run_threads_override),
+             cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
+             cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
+             cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
+             cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
+             cmocka_unit_test(test_show_prints_attempts_stderr_and_states))

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <glob.h>
 
@@ -168,13 +169,8 @@ static void test_jobs_and_results_of_a_run_match_their_schemas(void **state)
     sched_rm_rf(dir);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_every_campaign_file_is_valid_for_schema_and_for_c),
-        cmocka_unit_test(test_schema_and_c_reject_the_same_malformed_campaigns),
-        cmocka_unit_test(test_schema_and_c_accept_the_same_valid_campaigns),
-        cmocka_unit_test(test_jobs_and_results_of_a_run_match_their_schemas),
-    };
-    return cmocka_run_group_tests_name("sched_schema", tests, setup, NULL);
-}
+GP_TEST_MAIN("sched_schema", setup, NULL,
+             cmocka_unit_test(test_every_campaign_file_is_valid_for_schema_and_for_c),
+             cmocka_unit_test(test_schema_and_c_reject_the_same_malformed_campaigns),
+             cmocka_unit_test(test_schema_and_c_accept_the_same_valid_campaigns),
+             cmocka_unit_test(test_jobs_and_results_of_a_run_match_their_schemas))

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 
@@ -118,13 +119,8 @@ static void test_a_command_that_acted_on_nothing_exits_non_zero(void **state)
     sched_done(dir, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_an_id_is_digits_only_and_fits),
-        cmocka_unit_test(test_campaign_that_only_starts_with_an_id_selects_nothing),
-        cmocka_unit_test(test_job_ids_past_the_range_are_refused),
-        cmocka_unit_test(test_a_command_that_acted_on_nothing_exits_non_zero),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_selectors", NULL, NULL,
+             cmocka_unit_test(test_an_id_is_digits_only_and_fits),
+             cmocka_unit_test(test_campaign_that_only_starts_with_an_id_selects_nothing),
+             cmocka_unit_test(test_job_ids_past_the_range_are_refused),
+             cmocka_unit_test(test_a_command_that_acted_on_nothing_exits_non_zero))

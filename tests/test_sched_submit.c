@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "test_sched_util.h"
 
@@ -177,13 +178,8 @@ static void test_help_of_every_command(void **state)
     assert_int_equal(sched_run(argv, NULL, NULL), 2);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_submit_is_idempotent_and_extension_adds_only_new_jobs),
-        cmocka_unit_test(test_resubmission_with_only_threads_changed_adds_and_changes_no_job),
-        cmocka_unit_test(test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged),
-        cmocka_unit_test(test_help_of_every_command),
-    };
-    return cmocka_run_group_tests_name("sched_submit", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_submit", NULL, NULL,
+             cmocka_unit_test(test_submit_is_idempotent_and_extension_adds_only_new_jobs),
+             cmocka_unit_test(test_resubmission_with_only_threads_changed_adds_and_changes_no_job),
+             cmocka_unit_test(test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchanged),
+             cmocka_unit_test(test_help_of_every_command))

@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <math.h>
 #include <sqlite3.h>
@@ -101,12 +102,7 @@ static void test_a_view_of_another_build_is_replaced(void **state)
     sched_done(dir, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_one_row_per_job_and_state_with_every_parameter),
-        cmocka_unit_test(test_columns_are_named_and_unique),
-        cmocka_unit_test(test_a_view_of_another_build_is_replaced),
-    };
-    return cmocka_run_group_tests_name("sched_view", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_view", NULL, NULL,
+             cmocka_unit_test(test_one_row_per_job_and_state_with_every_parameter),
+             cmocka_unit_test(test_columns_are_named_and_unique),
+             cmocka_unit_test(test_a_view_of_another_build_is_replaced))

@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "lmp_compare.h"
 #include "run_capture.h"
@@ -99,15 +100,10 @@ static void test_valid_input_runs(void **state)
     assert_int_equal(access(dump, R_OK), 0);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_malformed_data_file_names_file_and_line),
-        cmocka_unit_test(test_truncated_data_file_is_rejected),
-        cmocka_unit_test(test_missing_data_file_is_rejected),
-        cmocka_unit_test(test_negative_pressure_is_rejected),
-        cmocka_unit_test(test_unknown_stress_mode_is_rejected),
-        cmocka_unit_test(test_valid_input_runs),
-    };
-    return cmocka_run_group_tests_name("solve_cli", tests, make_valid_data, NULL);
-}
+GP_TEST_MAIN("solve_cli", make_valid_data, NULL,
+             cmocka_unit_test(test_malformed_data_file_names_file_and_line),
+             cmocka_unit_test(test_truncated_data_file_is_rejected),
+             cmocka_unit_test(test_missing_data_file_is_rejected),
+             cmocka_unit_test(test_negative_pressure_is_rejected),
+             cmocka_unit_test(test_unknown_stress_mode_is_rejected),
+             cmocka_unit_test(test_valid_input_runs))

@@ -12,6 +12,7 @@
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "exit_codes.h"
 #include "initial.h"
@@ -688,29 +689,24 @@ static void test_bad_coarse_series_is_refused(void **state)
                             "$.output.coarse_series: the series could take the result to");
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_same_job_twice_gives_identical_numbers),
-        cmocka_unit_test(test_different_seeds_differ),
-        cmocka_unit_test(test_job_that_cannot_jam_fails_with_error_state),
-        cmocka_unit_test(test_result_matches_schema),
-        cmocka_unit_test(test_final_packing_is_a_data_file_lmp_reads),
-        cmocka_unit_test(test_malformed_jobs_are_rejected_without_result),
-        cmocka_unit_test(test_threads_from_option_over_job_over_environment),
-        cmocka_unit_test(test_results_differ_only_in_threads),
-        cmocka_unit_test(test_bad_threads_option_or_environment_is_a_usage_error),
-        cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
-        cmocka_unit_test(test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result),
-        cmocka_unit_test(test_bad_deadline_is_a_usage_error),
-        cmocka_unit_test(test_the_solver_writes_only_its_own_files),
-        cmocka_unit_test(test_held_stage_runs_to_its_hold_and_reports_its_first_jamming),
-        cmocka_unit_test(test_hold_longer_than_max_time_is_refused),
-        cmocka_unit_test(test_held_stage_that_does_not_jam_again_fails),
-        cmocka_unit_test(test_every_state_keeps_a_log_spaced_coarse_series_with_its_end_and_t_jam),
-        cmocka_unit_test(test_coarse_series_turned_off_keeps_none_and_changes_no_number),
-        cmocka_unit_test(test_coarse_series_is_the_same_under_any_thread_count),
-        cmocka_unit_test(test_bad_coarse_series_is_refused),
-    };
-    return cmocka_run_group_tests_name("solve_job", tests, make_dir, NULL);
-}
+GP_TEST_MAIN("solve_job", make_dir, NULL,
+             cmocka_unit_test(test_same_job_twice_gives_identical_numbers),
+             cmocka_unit_test(test_different_seeds_differ),
+             cmocka_unit_test(test_job_that_cannot_jam_fails_with_error_state),
+             cmocka_unit_test(test_result_matches_schema),
+             cmocka_unit_test(test_final_packing_is_a_data_file_lmp_reads),
+             cmocka_unit_test(test_malformed_jobs_are_rejected_without_result),
+             cmocka_unit_test(test_threads_from_option_over_job_over_environment),
+             cmocka_unit_test(test_results_differ_only_in_threads),
+             cmocka_unit_test(test_bad_threads_option_or_environment_is_a_usage_error),
+             cmocka_unit_test(test_initial_kinetic_energy_is_exact_with_zero_momentum),
+             cmocka_unit_test(test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_result),
+             cmocka_unit_test(test_bad_deadline_is_a_usage_error),
+             cmocka_unit_test(test_the_solver_writes_only_its_own_files),
+             cmocka_unit_test(test_held_stage_runs_to_its_hold_and_reports_its_first_jamming),
+             cmocka_unit_test(test_hold_longer_than_max_time_is_refused),
+             cmocka_unit_test(test_held_stage_that_does_not_jam_again_fails),
+             cmocka_unit_test(test_every_state_keeps_a_log_spaced_coarse_series_with_its_end_and_t_jam),
+             cmocka_unit_test(test_coarse_series_turned_off_keeps_none_and_changes_no_number),
+             cmocka_unit_test(test_coarse_series_is_the_same_under_any_thread_count),
+             cmocka_unit_test(test_bad_coarse_series_is_refused))

@@ -25,6 +25,7 @@
 
 #include <cjson/cJSON.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "lmp_compare.h"
 #include "solve_job.h"
@@ -438,12 +439,7 @@ static void test_sigkill_and_resume_gives_the_same_trajectory(void **state)
     assert_int_equal(access(ckpt, F_OK), -1); /* removed once the result is written */
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_frames_every_interval_and_last_is_final_data),
-        cmocka_unit_test(test_lmp_rerun_reads_the_trajectory),
-        cmocka_unit_test(test_sigkill_and_resume_gives_the_same_trajectory),
-    };
-    return cmocka_run_group_tests(tests, run_plain, clean_up);
-}
+GP_TEST_MAIN("trajectory", run_plain, clean_up,
+             cmocka_unit_test(test_frames_every_interval_and_last_is_final_data),
+             cmocka_unit_test(test_lmp_rerun_reads_the_trajectory),
+             cmocka_unit_test(test_sigkill_and_resume_gives_the_same_trajectory))
