@@ -382,19 +382,6 @@ static void test_held_stage_that_does_not_jam_again_fails(void **state)
     cJSON_Delete(r);
 }
 
-/* The steps that CKPT.progress records, or -1 when there is none. */
-static long progress_steps(const char *ckpt)
-{
-    char path[600];
-    snprintf(path, sizeof path, "%s.progress", ckpt);
-    char *text = gp_test_slurp(path);
-    long steps = -1;
-    if (text && sscanf(text, "steps %ld", &steps) != 1)
-        steps = -1;
-    free(text);
-    return steps;
-}
-
 /* --deadline: each run checkpoints and exits 75 shortly before its deadline
  * (here a fifth of the uninterrupted run's wall time, measured just before:
  * the margin is then a tenth of it; about four stops on a steady machine,
@@ -436,7 +423,7 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
         assert_null(got); /* stopped: no result */
         got = NULL;
         assert_non_null(strstr(err, "checkpointed at step"));
-        long steps = progress_steps(ckpt);
+        long steps = gp_test_progress_steps(ckpt);
         if (!(steps > before))
             fail_msg("run %d stopped at step %ld after one that stopped at %ld: %s", run, steps, before, err);
         before = steps;
@@ -446,7 +433,7 @@ static void test_deadline_checkpoints_exits_75_and_the_chain_gives_the_same_resu
     assert_true(stops >= 2);
     assert_non_null(got);
     assert_int_equal(access(ckpt, F_OK), -1); /* the checkpoint and its progress file served */
-    assert_int_equal(progress_steps(ckpt), -1);
+    assert_int_equal(gp_test_progress_steps(ckpt), -1);
     gp_test_drop_timing(want);
     gp_test_drop_timing(got);
     /* The coarse series too, sampled across the stops as without them. */

@@ -325,18 +325,6 @@ static void test_lmp_rerun_reads_the_trajectory(void **state)
 
 /* --- (c) SIGKILL and resume ------------------------------------------------ */
 
-static long progress_steps(const char *ckpt)
-{
-    char path[700];
-    snprintf(path, sizeof path, "%s.progress", ckpt);
-    char *text = gp_test_slurp(path);
-    long steps = -1;
-    if (text && sscanf(text, "steps %ld", &steps) != 1)
-        steps = -1;
-    free(text);
-    return steps;
-}
-
 static long file_size(const char *path)
 {
     struct stat sb;
@@ -389,7 +377,7 @@ static void test_sigkill_and_resume_gives_the_same_trajectory(void **state)
         long kill_at = (kills + 1) * plain_steps / 3, seen = -1, size_then = -1;
         struct timespec nap = {0, 1000000L};
         for (int waited = 0; waitpid(pid, &status, WNOHANG) == 0; waited++) {
-            long steps = kills < 2 ? progress_steps(ckpt) : -1;
+            long steps = kills < 2 ? gp_test_progress_steps(ckpt) : -1;
             if (steps >= kill_at && seen < 0) {
                 seen = steps;
                 size_then = file_size(traj);
@@ -398,7 +386,7 @@ static void test_sigkill_and_resume_gives_the_same_trajectory(void **state)
                 kill(pid, SIGKILL);
                 kills++;
                 assert_int_equal(waitpid(pid, &status, 0), pid);
-                cuts += progress_steps(ckpt) == seen; /* no checkpoint came in between */
+                cuts += gp_test_progress_steps(ckpt) == seen; /* no checkpoint came in between */
                 break;
             }
             if (waited > 60000) { /* a minute: far more than the job takes */

@@ -37,6 +37,18 @@ char *gp_test_slurp(const char *path)
     return buf;
 }
 
+long gp_test_progress_steps(const char *ckpt)
+{
+    char path[700];
+    snprintf(path, sizeof path, "%s.progress", ckpt);
+    char *text = gp_test_slurp(path);
+    long steps = -1;
+    if (text && sscanf(text, "steps %ld", &steps) != 1)
+        steps = -1;
+    free(text);
+    return steps;
+}
+
 int gp_test_solve(const char *dir, const char *name, const char *job, const char *const *extra, cJSON **result,
                   char *err, size_t errlen)
 {

@@ -11,6 +11,10 @@ void gp_test_write_text(const char *path, const char *text);
 /* The whole file as a NUL-terminated string (free it), or NULL. */
 char *gp_test_slurp(const char *path);
 
+/* The steps that the checkpoint CKPT's CKPT.progress file records, or -1
+ * when there is none (or it cannot be read). */
+long gp_test_progress_steps(const char *ckpt);
+
 /* Writes `job` to DIR/NAME.json and runs build/granpack-solve on it with
  * "-o DIR/NAME.result.json" and the NULL-terminated `extra` arguments (or
  * NULL).  Returns the exit status; *result is the parsed result or NULL
