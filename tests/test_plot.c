@@ -9,6 +9,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 #include "test_main.h"
+#include "require.h"
 
 #include <ftw.h>
 #include <math.h>
@@ -29,15 +30,6 @@
 static char g_dir[256];
 
 /* ---- helpers --------------------------------------------------------- */
-
-#define REQUIRE_GNUPLOT()                                                                              \
-    do {                                                                                               \
-        if (!gp_plot_available()) {                                                                    \
-            fprintf(stderr, "SKIPPED %s: gnuplot is not on PATH; install gnuplot-nox (.ci/packages)\n", \
-                    __func__);                                                                         \
-            skip();                                                                                    \
-        }                                                                                              \
-    } while (0)
 
 static char *slurp(const char *path, size_t *len)
 {

@@ -14,6 +14,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 #include "test_main.h"
+#include "require.h"
 
 #include <dirent.h>
 
@@ -65,14 +66,6 @@ static const char *chromium(void)
     return NULL;
 }
 
-#define REQUIRE(what, ok, why)                                                                  \
-    do {                                                                                        \
-        if (!(ok)) {                                                                            \
-            fprintf(stderr, "SKIPPED %s: %s is not on PATH; %s\n", __func__, what, why);        \
-            skip();                                                                             \
-        }                                                                                       \
-    } while (0)
-
 /* The demo campaign, seed 2 of every point failing, reported as the report
  * of every campaign (DIR/demo/index.html and DIR/index.html). */
 static void make_report(fixture *f)
@@ -123,7 +116,7 @@ static int check_links(const fixture *f, const char *dir, const char *page)
 static void test_report_page_holds_the_campaign(void **state)
 {
     fixture *f = *state;
-    REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
+    REQUIRE_GNUPLOT();
     assert_true(f->made);
     char *dir = sched_fmt("%s/demo", f->out), *path = sched_fmt("%s/index.html", dir);
     char *page = sched_read(path, NULL);
@@ -234,7 +227,7 @@ static int checked(const char *log, int *broken)
 static void test_report_page_leads_with_the_main_figure_and_captions_each(void **state)
 {
     fixture *f = *state;
-    REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
+    REQUIRE_GNUPLOT();
     assert_true(f->made);
     char *path = sched_fmt("%s/demo/index.html", f->out), *page = sched_read(path, NULL);
     assert_non_null(page);
@@ -270,8 +263,9 @@ static void test_report_page_leads_with_the_main_figure_and_captions_each(void *
 static void test_report_page_in_headless_chromium(void **state)
 {
     fixture *f = *state;
-    REQUIRE("gnuplot", gp_plot_available(), "install gnuplot-nox (.ci/packages)");
-    REQUIRE("chromium", chromium() != NULL, "install Debian's chromium (.ci/packages) to check the page in a browser");
+    REQUIRE_GNUPLOT();
+    GP_TEST_REQUIRE("chromium", chromium() != NULL,
+                    "install Debian's chromium (.ci/packages) to check the page in a browser");
     assert_true(f->made);
     char *dir = sched_fmt("%s/demo", f->out);
 

@@ -11,6 +11,7 @@
 #include <stddef.h>
 #include <cmocka.h>
 #include "test_main.h"
+#include "require.h"
 
 #include <cjson/cJSON.h>
 #include <dirent.h>
@@ -64,6 +65,15 @@ static void run_campaign(const fixture *f, const char *name, const char *text, c
     free(path);
 }
 
+/* Submits and runs campaigns/demo.json, quick, as campaign "demo". */
+static void run_demo(const fixture *f)
+{
+    char *demo = sched_read("campaigns/demo.json", NULL);
+    assert_non_null(demo);
+    run_campaign(f, "demo", demo, quick);
+    free(demo);
+}
+
 static char *report(const fixture *f, const char *campaign)
 {
     char *out = NULL;
@@ -72,15 +82,6 @@ static char *report(const fixture *f, const char *campaign)
         fail_msg("report exit %d: %s", rc, out);
     return out;
 }
-
-#define REQUIRE_GNUPLOT()                                                                               \
-    do {                                                                                                \
-        if (!gp_plot_available()) {                                                                     \
-            fprintf(stderr, "SKIPPED %s: gnuplot is not on PATH; install gnuplot-nox (.ci/packages)\n", \
-                    __func__);                                                                          \
-            skip();                                                                                     \
-        }                                                                                               \
-    } while (0)
 
 static char *out_file(const fixture *f, const char *name)
 {
@@ -355,9 +356,7 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    assert_non_null(demo);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     char *out = report(f, "demo");
     const char *figs[] = {"phi_pressure", "z_pressure", "phi_fslide", "force_ratio", "stress"};
     for (size_t i = 0; i < sizeof figs / sizeof figs[0]; i++) {
@@ -372,7 +371,6 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
     assert_false(sched_exists(none));
     free(none);
     free(out);
-    free(demo);
 }
 
 /* coarse_series: phi(t), P(t), KE(t) of one seed (the lowest) per point,
@@ -381,8 +379,7 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     char *out = report(f, "demo");
     assert_figure(f, "coarse_series");
     assert_non_null(strstr(out, "coarse_series"));
@@ -408,7 +405,6 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
     free(csv);
     free(path);
     free(out);
-    free(demo);
 }
 
 static const char methods_campaign[] =
@@ -423,15 +419,13 @@ static const char methods_campaign[] =
 static void test_report_csv_numbers_equal_export(void **state)
 {
     fixture *f = *state;
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     free(report(f, "demo"));
     size_t cols = 0, n = compare_with_export(f, "demo", &cols);
     print_message("demo: %zu values in %zu export columns equal\n", n, cols);
     /* phi, z, f_slide: mean and std of two points in three figures at least */
     assert_true(n >= 2 * 2 * 3);
     assert_true(cols >= 6);
-    free(demo);
 
     /* every method, several stress modes and frictions */
     sched_rm_rf(f->out);
@@ -482,10 +476,8 @@ static void seed_stats(const fixture *f, double p, const char *what, int k, doub
 static void test_report_histograms_and_tensors_are_seed_means(void **state)
 {
     fixture *f = *state;
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     free(report(f, "demo"));
-    free(demo);
     char *path = out_file(f, "force_ratio.csv");
     csv_table t = csv_read(path);
     int cp = csv_col(&t, "pressure"), clo = csv_col(&t, "bin_lo"), cm = csv_col(&t, "probability_mean");
@@ -702,9 +694,7 @@ static void test_report_stress_deviation_fslide_sem_and_density(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
-    free(demo);
+    run_demo(f);
     free(report_scripts(f, "demo", NULL));
 
     char *path = out_file(f, "stress.csv");
