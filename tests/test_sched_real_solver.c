@@ -36,6 +36,15 @@ static int gp(const char *db, char **out, const char *a, const char *b, const ch
     return sched_run(argv, real_env, out);
 }
 
+/* Skips the calling test, loudly, while the solver is not built. */
+static void skip_unless_solver_built(void)
+{
+    if (access(REAL_SOLVER, X_OK) != 0) {
+        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
+        skip();
+    }
+}
+
 /* Fails when the real solver refused a job (exit 2): the scheduler's jobs
  * and the solver's contract have come apart. */
 static void fail_if_solver_refused_jobs(const char *db)
@@ -46,14 +55,10 @@ static void fail_if_solver_refused_jobs(const char *db)
                  sched_sql_text(db, "SELECT stderr_tail FROM attempts WHERE exit_code = 2"));
 }
 
-static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
+/* Writes the tiny campaign to camp, submits it to db and runs it with the
+ * real solver; fails when the solver refused a job or the run failed. */
+static void submit_and_run_tiny(const char *db, const char *camp)
 {
-    (void)state;
-    if (access(REAL_SOLVER, X_OK) != 0) {
-        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
-        skip();
-    }
-    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/tiny.json", dir);
     sched_write(camp, tiny);
     assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
     char *out;
@@ -62,6 +67,15 @@ static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
     if (rc != 0)
         fail_msg("granpack run exit %d: %s", rc, out);
     free(out);
+}
+
+static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
+{
+    (void)state;
+    skip_unless_solver_built();
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/tiny.json", dir);
+    submit_and_run_tiny(db, camp);
+    char *out;
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 2);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states"), 2);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM states WHERE phi < 0.5 OR phi > 0.75"), 0);
@@ -92,10 +106,7 @@ static void test_real_solver_runs_tiny_campaign_end_to_end(void **state)
 static void test_real_solver_interrupted_and_resumed_exports_same_csv(void **state)
 {
     (void)state;
-    if (access(REAL_SOLVER, X_OK) != 0) {
-        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
-        skip();
-    }
+    skip_unless_solver_built();
     char *dir = sched_tmpdir(), *camp = sched_fmt("%s/tiny.json", dir);
     char *db = sched_fmt("%s/stopped.db", dir), *ref = sched_fmt("%s/ref.db", dir);
     sched_write(camp, tiny);
@@ -133,10 +144,7 @@ static void test_real_solver_interrupted_and_resumed_exports_same_csv(void **sta
 static void test_job_that_cannot_jam_runs_once(void **state)
 {
     (void)state;
-    if (access(REAL_SOLVER, X_OK) != 0) {
-        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
-        skip();
-    }
+    skip_unless_solver_built();
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/stuck.json", dir);
     sched_write(camp, "{\"name\": \"stuck\", \"n_particles\": 100, \"seeds\": 2, \"friction\": [0.2],"
                       " \"jamming\": {\"max_time\": 1},"
@@ -173,23 +181,15 @@ static size_t head_of(const char *path, char *b, size_t n)
 static void test_show_plot_draws_the_coarse_series_of_a_real_job(void **state)
 {
     (void)state;
-    if (access(REAL_SOLVER, X_OK) != 0) {
-        fprintf(stderr, "SKIPPED: %s is not built\n", REAL_SOLVER);
-        skip();
-    }
+    skip_unless_solver_built();
     if (system("command -v gnuplot >/dev/null 2>&1") != 0) {
         fprintf(stderr, "SKIPPED: gnuplot is not on PATH; install gnuplot-nox (.ci/packages)\n");
         skip();
     }
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *camp = sched_fmt("%s/tiny.json", dir);
-    sched_write(camp, tiny);
-    assert_int_equal(gp(db, NULL, "submit", camp, NULL), 0);
+    submit_and_run_tiny(db, camp);
     char *out;
-    int rc = gp(db, &out, "run", "-j", "2");
-    fail_if_solver_refused_jobs(db);
-    if (rc != 0)
-        fail_msg("granpack run exit %d: %s", rc, out);
-    free(out);
+    int rc;
     char *base = sched_fmt("%s/job1", dir), *png = sched_fmt("%s.png", base), *svg = sched_fmt("%s.svg", base);
     char *arg_o = sched_fmt("%s.png", base);
     char *plot[] = {SCHED_GRANPACK, "--db", db, "show", "1", "--plot", "-o", arg_o, NULL};
