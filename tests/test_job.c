@@ -308,17 +308,19 @@ static void test_numbers_round_trip_exactly(void **state)
     }
 }
 
-/* threads is read, but it is an execution setting: the echo (the job's
- * identity, and the key of its checkpoints) is the same bytes with or
- * without it. */
-static void test_threads_is_read_but_never_echoed(void **state)
+/* Parses MINIMAL with "threads": value added, checks that it reads as
+ * expected (MINIMAL itself as 0) and that the echo is the same bytes as
+ * MINIMAL's, without "threads". */
+static void assert_threads_read_but_never_echoed(const char *value, int expected)
 {
-    (void)state;
+    char text[512];
+    snprintf(text, sizeof text, "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": %s}",
+             value);
     gp_job plain, threaded;
     parse_ok(MINIMAL, &plain);
     assert_int_equal(plain.threads, 0); /* not given: the command line or environment decides */
-    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 256}", &threaded);
-    assert_int_equal(threaded.threads, 256);
+    parse_ok(text, &threaded);
+    assert_int_equal(threaded.threads, expected);
     char *a = echo(&plain), *b = echo(&threaded);
     assert_null(strstr(b, "threads"));
     assert_string_equal(a, b);
@@ -328,20 +330,20 @@ static void test_threads_is_read_but_never_echoed(void **state)
     gp_job_free(&threaded);
 }
 
+/* threads is read, but it is an execution setting: the echo (the job's
+ * identity, and the key of its checkpoints) is the same bytes with or
+ * without it. */
+static void test_threads_is_read_but_never_echoed(void **state)
+{
+    (void)state;
+    assert_threads_read_but_never_echoed("256", 256);
+}
+
 /* "auto" is the one word threads takes, and it is not echoed either. */
 static void test_threads_auto_is_read_but_never_echoed(void **state)
 {
     (void)state;
-    gp_job plain, automatic;
-    parse_ok(MINIMAL, &plain);
-    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": \"auto\"}", &automatic);
-    assert_int_equal(automatic.threads, GP_JOB_THREADS_AUTO);
-    char *a = echo(&plain), *b = echo(&automatic);
-    assert_string_equal(a, b);
-    free(a);
-    free(b);
-    gp_job_free(&plain);
-    gp_job_free(&automatic);
+    assert_threads_read_but_never_echoed("\"auto\"", GP_JOB_THREADS_AUTO);
 }
 
 static void test_names_of_modes_and_methods(void **state)
