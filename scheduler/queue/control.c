@@ -58,12 +58,8 @@ static int update_jobs(gp_store *s, const char *sql, const char *then, long long
         if (!st)
             goto fail;
         sqlite3_bind_double(st, 1, gp_util_now());
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE) {
-            dberr(s, "update jobs");
+        if (step_done(s, st, "update jobs") != 0)
             goto fail;
-        }
     }
     if (commit(s) != 0)
         goto fail;
@@ -133,10 +129,8 @@ static int requeue_done(gp_store *s, const char *outcome, long long *changed)
             return -1;
         if (sqlite3_bind_parameter_count(st) >= 1)
             sqlite3_bind_text(st, 1, outcome, -1, SQLITE_STATIC);
-        int rc = sqlite3_step(st);
-        sqlite3_finalize(st);
-        if (rc != SQLITE_DONE)
-            return dberr(s, "requeue done jobs");
+        if (step_done(s, st, "requeue done jobs") != 0)
+            return -1;
         if (k == sizeof steps / sizeof steps[0] - 1)
             *changed = sqlite3_changes(s->db);
     }
@@ -169,12 +163,8 @@ int gp_store_retry_stale(gp_store *s, long long campaign, const char *revision, 
         goto fail;
     sqlite3_bind_int64(st, 1, campaign);
     bind_opt_text(st, 2, revision);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "requeue stale jobs");
+    if (step_done(s, st, "requeue stale jobs") != 0)
         goto fail;
-    }
     return end_requeue(s, 0, GP_OUTCOME_STALE, changed);
 fail:
     return end_requeue(s, 1, GP_OUTCOME_STALE, changed);

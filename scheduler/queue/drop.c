@@ -79,12 +79,8 @@ int gp_store_drop(gp_store *s, long long campaign, const long long *ids, size_t 
     sqlite3_bind_int(st, 2, version);
     sqlite3_bind_text(st, 3, source, -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(st, 4, gp_util_now());
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "record the campaign version");
+    if (step_done(s, st, "record the campaign version") != 0)
         goto fail;
-    }
     if (commit(s) != 0)
         goto fail;
     return 0;

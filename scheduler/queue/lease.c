@@ -284,10 +284,8 @@ int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expi
     sqlite3_bind_text(st, 3, self->host, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 4, self->pid);
     sqlite3_bind_text(st, 5, self->instance, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return dberr(s, "renew lease");
+    if (step_done(s, st, "renew lease") != 0)
+        return -1;
     return sqlite3_changes(s->db) == 1;
 }
 
@@ -455,12 +453,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     bind_opt_text(st, 8, a->error);
     bind_opt_text(st, 9, a->stderr_tail);
     bind_opt_text(st, 10, a->outcome == GP_OUTCOME_DONE ? a->result : NULL);
-    rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "finish job");
+    if (step_done(s, st, "finish job") != 0)
         goto fail;
-    }
     st = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, wall_seconds, exit_code,"
                  " signal, outcome, error, stderr_tail, result, slurm_job_id, slurm_array_index,"
                  " slurm_state, solver_revision) VALUES"
@@ -487,12 +481,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     }
     bind_opt_text(st, 15, a->slurm_state);
     bind_opt_text(st, 16, a->solver_revision);
-    rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "record attempt");
+    if (step_done(s, st, "record attempt") != 0)
         goto fail;
-    }
     if (record_chain(s, a) != 0)
         goto fail;
     if (gp_store_end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)

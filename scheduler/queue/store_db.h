@@ -59,6 +59,15 @@ static inline sqlite3_stmt *prep(gp_store *s, const char *sql)
     return st;
 }
 
+/* Steps st, which must run to the end (SQLITE_DONE), and finalizes it;
+ * 0, or -1 with the error said as `what`. */
+static inline int step_done(gp_store *s, sqlite3_stmt *st, const char *what)
+{
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, what);
+}
+
 /* Runs a statement that returns no rows we need. */
 static inline int run1(gp_store *s, const char *sql)
 {
