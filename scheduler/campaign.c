@@ -118,16 +118,25 @@ static int positive_to(vctx *v, const char *path, double d, double hi)
     return 0;
 }
 
+/* x as a finite number into *d, and a whole one where integer is set. */
+static int check_number(vctx *v, const cJSON *x, const char *path, int integer, double *d)
+{
+    if (!cJSON_IsNumber(x))
+        return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
+    *d = x->valuedouble;
+    if (!isfinite(*d))
+        return fail(v, path, "must be a finite number");
+    if (integer && *d != floor(*d))
+        return fail(v, path, "expected an integer, got %.17g", *d);
+    return 0;
+}
+
 static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double *out)
 {
     int integer = r == R_THREADS || r == R_SEEDS || r == R_ATTEMPTS;
-    if (!cJSON_IsNumber(x))
-        return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
-    double d = x->valuedouble;
-    if (!isfinite(d))
-        return fail(v, path, "must be a finite number");
-    if (integer && d != floor(d))
-        return fail(v, path, "expected an integer, got %.17g", d);
+    double d = 0;
+    if (check_number(v, x, path, integer, &d) != 0)
+        return -1;
     if (integer && d > INT_MAX)
         return fail(v, path, "too large (at most %d)", INT_MAX);
     switch (r) {
@@ -155,13 +164,9 @@ static int check_value(vctx *v, const cJSON *x, const char *path, rule r, double
 static int check_field_value(vctx *v, const cJSON *x, const char *path, const gp_job_field *f, double *out)
 {
     int integer = f->type == GP_FIELD_INTEGER;
-    if (!cJSON_IsNumber(x))
-        return fail(v, path, "expected %s, got %s", integer ? "an integer" : "a number", type_name(x));
-    double d = x->valuedouble;
-    if (!isfinite(d))
-        return fail(v, path, "must be a finite number");
-    if (integer && d != floor(d))
-        return fail(v, path, "expected an integer, got %.17g", d);
+    double d = 0;
+    if (check_number(v, x, path, integer, &d) != 0)
+        return -1;
     if (!isnan(f->min) && (f->min_exclusive ? !(d > f->min) : d < f->min))
         return fail(v, path, "must be %s %.17g (got %.17g)", f->min_exclusive ? ">" : ">=", f->min, d);
     if (!isnan(f->max) && (f->max_exclusive ? !(d < f->max) : d > f->max))
