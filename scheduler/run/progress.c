@@ -124,6 +124,20 @@ void gp_progress_clear(gp_progress *p)
     }
 }
 
+/* The counts and ETA as "[D/T done] R running, Q queued, F failed, ETA e",
+ * " (stopping)" added while the run stops. */
+static void progress_line(gp_progress *p, char *line, size_t len)
+{
+    gp_progress_totals t;
+    gp_progress_count(p, &t);
+    gp_progress_estimate(p, &t);
+    char eta[32];
+    gp_progress_eta(p, &t, eta, sizeof eta);
+    snprintf(line, len, "[%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s", t.n[GP_JOB_DONE],
+             t.total, t.n[GP_JOB_RUNNING], t.n[GP_JOB_QUEUED], t.n[GP_JOB_FAILED], eta,
+             p->stopping ? " (stopping)" : "");
+}
+
 void gp_progress_show(gp_progress *p, int force)
 {
     double now = gp_util_monotonic();
@@ -135,27 +149,17 @@ void gp_progress_show(gp_progress *p, int force)
             return;
         }
         p->log_due = now + p->every;
-        gp_progress_totals t;
-        gp_progress_count(p, &t);
-        gp_progress_estimate(p, &t);
-        char eta[32];
-        gp_progress_eta(p, &t, eta, sizeof eta);
-        gp_progress_say(p, "progress: [%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s",
-                        t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING], t.n[GP_JOB_QUEUED], t.n[GP_JOB_FAILED],
-                        eta, p->stopping ? " (stopping)" : "");
+        char line[256];
+        progress_line(p, line, sizeof line);
+        gp_progress_say(p, "progress: %s", line);
         return;
     }
     if (!force && now < p->due)
         return;
     p->due = now + 1.0;
-    gp_progress_totals t;
-    gp_progress_count(p, &t);
-    gp_progress_estimate(p, &t);
-    char eta[32];
-    gp_progress_eta(p, &t, eta, sizeof eta);
-    fprintf(stderr, "\r\033[K[%lld/%lld done] %lld running, %lld queued, %lld failed, ETA %s%s",
-            t.n[GP_JOB_DONE], t.total, t.n[GP_JOB_RUNNING], t.n[GP_JOB_QUEUED],
-            t.n[GP_JOB_FAILED], eta, p->stopping ? " (stopping)" : "");
+    char line[256];
+    progress_line(p, line, sizeof line);
+    fprintf(stderr, "\r\033[K%s", line);
     fflush(stderr);
     p->shown = 1;
 }
