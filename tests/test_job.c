@@ -14,24 +14,14 @@
 
 #include <cjson/cJSON.h>
 
+#include "full_job.h"
 #include "job.h"
 
 #define BAROSTAT "\"barostat\": {\"pdamp\": 2.25, \"drag\": 0, \"stress\": \"tri\"}"
 #define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " BAROSTAT
 #define MINIMAL "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}}"
 
-static const char *const FULL_JOB =
-    "{\"n_particles\": 4000, \"seed\": 9007199254740991, \"friction\": 0.30000000000000004,\n"
-    " \"barostat\": {\"pdamp\": 2, \"drag\": 0.1, \"stress\": \"tri-couple\"},\n"
-    " \"protocol\": {\"method\": \"III\", \"pressure\": 1e-4, \"p_initial\": 0.1, \"cycles\": 100},\n"
-    " \"dt\": 0.01, \"phi0\": 0.1, \"kn\": 2, \"kt\": 0.5, \"gamma_n\": 0.25, \"gamma_t\": 0.125,\n"
-    " \"initial\": {\"placement\": \"overlapping\", \"kinetic_pressure\": 9.5e-4},\n"
-    " \"jamming\": {\"ke_tol\": 1e-5, \"stress_tol\": 0.001, \"phi_tol\": 1e-5, \"check_interval\": 5,\n"
-    "             \"window\": 100, \"max_time\": 1e6},\n"
-    " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
-    " \"histogram_bins\": 10000,\n"
-    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\",\n"
-    "            \"trajectory\": \"traj.dump\", \"trajectory_interval\": 2.5}}";
+static const char *const FULL_JOB = GP_TEST_FULL_JOB("");
 
 static void parse_ok(const char *text, gp_job *job)
 {
