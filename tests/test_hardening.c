@@ -521,11 +521,7 @@ typedef struct {
 
 static char *result_without_timing(const char *path)
 {
-    char *text = gp_test_slurp(path);
-    assert_non_null(text);
-    cJSON *r = cJSON_Parse(text);
-    free(text);
-    assert_non_null(r);
+    cJSON *r = gp_test_read_json(path);
     assert_non_null(cJSON_GetArrayItem(cJSON_GetObjectItem(r, "states"), 1));
     gp_test_drop_timing(r);
     char *out = cJSON_PrintUnformatted(r);

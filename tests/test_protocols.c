@@ -277,11 +277,7 @@ static char *result_text_without_timing(const char *name)
 {
     char rp[512];
     snprintf(rp, sizeof rp, "%s/%s.result.json", dir, name);
-    char *text = gp_test_slurp(rp);
-    assert_non_null(text);
-    cJSON *r = cJSON_Parse(text);
-    free(text);
-    assert_non_null(r);
+    cJSON *r = gp_test_read_json(rp);
     gp_test_drop_timing(r);
     char *out = cJSON_PrintUnformatted(r);
     cJSON_Delete(r);
@@ -416,10 +412,7 @@ static void test_sigkill_and_resume_during_a_hold_is_bit_identical(void **state)
     kill_and_resume("ckpt_hold", job, 14);
     char rp[512];
     snprintf(rp, sizeof rp, "%s/ckpt_hold.result.json", dir); /* of the uninterrupted run */
-    char *text = gp_test_slurp(rp);
-    cJSON *r = cJSON_Parse(text);
-    free(text);
-    assert_non_null(r);
+    cJSON *r = gp_test_read_json(rp);
     const double hold[2] = {2000.0, 6000.0};
     for (int k = 0; k < 2; k++) {
         cJSON *st = gp_test_state(r, k);

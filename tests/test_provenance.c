@@ -155,11 +155,7 @@ static char *states_of(const char *name)
 {
     char path[512];
     snprintf(path, sizeof path, "%s/%s.result.json", dir, name);
-    char *text = gp_test_slurp(path);
-    assert_non_null(text);
-    cJSON *r = cJSON_Parse(text);
-    free(text);
-    assert_non_null(r);
+    cJSON *r = gp_test_read_json(path);
     char *states = cJSON_PrintUnformatted(cJSON_GetObjectItemCaseSensitive(r, "states"));
     cJSON_Delete(r);
     assert_non_null(states);

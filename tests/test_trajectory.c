@@ -415,11 +415,7 @@ static void test_sigkill_and_resume_gives_the_same_trajectory(void **state)
     assert_same_file(traj, plain_traj);
     assert_same_file(series, plain_series);
     assert_same_file(data, plain_data);
-    char *text = gp_test_slurp(result);
-    assert_non_null(text);
-    cJSON *r = cJSON_Parse(text);
-    free(text);
-    assert_non_null(r);
+    cJSON *r = gp_test_read_json(result);
     char *got = result_text(r);
     cJSON_Delete(r);
     assert_string_equal(got, plain_result);

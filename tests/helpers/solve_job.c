@@ -37,6 +37,16 @@ char *gp_test_slurp(const char *path)
     return buf;
 }
 
+cJSON *gp_test_read_json(const char *path)
+{
+    char *text = gp_test_slurp(path);
+    assert_non_null(text);
+    cJSON *r = cJSON_Parse(text);
+    free(text);
+    assert_non_null(r);
+    return r;
+}
+
 long gp_test_progress_steps(const char *ckpt)
 {
     char path[700];

@@ -11,6 +11,10 @@ void gp_test_write_text(const char *path, const char *text);
 /* The whole file as a NUL-terminated string (free it), or NULL. */
 char *gp_test_slurp(const char *path);
 
+/* The file at path parsed as JSON (cJSON_Delete it); fails the calling
+ * test when it cannot be read or is not JSON. */
+cJSON *gp_test_read_json(const char *path);
+
 /* The steps that the checkpoint CKPT's CKPT.progress file records, or -1
  * when there is none (or it cannot be read). */
 long gp_test_progress_steps(const char *ckpt);
