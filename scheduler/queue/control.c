@@ -97,11 +97,10 @@ int gp_store_retry(gp_store *s, long long campaign, const long long *ids, size_t
 
 int gp_store_count_stale(gp_store *s, long long campaign, const char *revision, long long *n)
 {
-    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM jobs j WHERE j.state = 'done'"
-                               " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2");
+    sqlite3_stmt *st = prep_id(s, "SELECT count(*) FROM jobs j WHERE j.state = 'done'"
+                                  " AND (?1 = 0 OR j.campaign = ?1) AND " DONE_REVISION " IS NOT ?2", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     bind_opt_text(st, 2, revision);
     int rc = sqlite3_step(st);
     *n = rc == SQLITE_ROW ? sqlite3_column_int64(st, 0) : 0;
@@ -192,10 +191,9 @@ fail:
 
 int gp_store_job_state(gp_store *s, long long job, gp_job_state *state)
 {
-    sqlite3_stmt *st = prep(s, "SELECT state FROM jobs WHERE id = ?1");
+    sqlite3_stmt *st = prep_id(s, "SELECT state FROM jobs WHERE id = ?1", job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     int rc = sqlite3_step(st);
     if (rc == SQLITE_ROW) {
         const char *name = col_text(st, 0);

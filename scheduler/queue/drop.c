@@ -32,10 +32,10 @@ static int per_job(gp_store *s, const char *sql, long long campaign, const long 
 
 static int next_version(gp_store *s, long long campaign, int *version)
 {
-    sqlite3_stmt *st = prep(s, "SELECT coalesce(max(version), 0) + 1 FROM campaign_versions WHERE campaign = ?1");
+    sqlite3_stmt *st =
+        prep_id(s, "SELECT coalesce(max(version), 0) + 1 FROM campaign_versions WHERE campaign = ?1", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc = sqlite3_step(st);
     *version = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
     sqlite3_finalize(st);

@@ -257,13 +257,12 @@ fail:
 
 int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len)
 {
-    sqlite3_stmt *st = prep(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
-                               " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
-                               " AND j.state = 'queued')"
-                               " ORDER BY c.threads DESC, c.id LIMIT 1");
+    sqlite3_stmt *st = prep_id(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
+                                  " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
+                                  " AND j.state = 'queued')"
+                                  " ORDER BY c.threads DESC, c.id LIMIT 1", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc = sqlite3_step(st);
     *threads = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
     if (len)
@@ -274,12 +273,11 @@ int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *na
 
 int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires)
 {
-    sqlite3_stmt *st = prep(s, "UPDATE jobs SET lease_expires = ?2 WHERE id = ?1"
-                               " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4"
-                               " AND owner_instance = ?5");
+    sqlite3_stmt *st = prep_id(s, "UPDATE jobs SET lease_expires = ?2 WHERE id = ?1"
+                                  " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4"
+                                  " AND owner_instance = ?5", job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     sqlite3_bind_double(st, 2, expires);
     sqlite3_bind_text(st, 3, self->host, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 4, self->pid);
@@ -537,13 +535,12 @@ int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, do
 {
     /* The jobs reclaim_locked would requeue now (a Slurm task in flight is
      * still running in Slurm: a Slurm scheduler adopts it, it is not lost). */
-    sqlite3_stmt *st = prep(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires, owner_instance"
-                               " FROM jobs"
-                               " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
-                               " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id");
+    sqlite3_stmt *st = prep_id(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires, owner_instance"
+                                  " FROM jobs"
+                                  " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
+                                  " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *why = gp_store_owner_gone(self, col_text(st, 2), (long)sqlite3_column_int64(st, 3),

@@ -160,11 +160,11 @@ static unsigned long long *axes_of(campaign_axes_list *l, long long campaign)
 
 static int told_apart_by(gp_store *s, long long campaign, campaign_axes_list *l)
 {
-    sqlite3_stmt *st = prep(s, "SELECT p.campaign, k.key FROM points p, json_each(p.axes) k"
-                               " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY 1, 2");
+    sqlite3_stmt *st = prep_id(s, "SELECT p.campaign, k.key FROM points p, json_each(p.axes) k"
+                                  " WHERE (?1 = 0 OR p.campaign = ?1) AND " GP_STORE_POINT_IN " GROUP BY 1, 2",
+                               campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc;
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
         unsigned long long *m = axes_of(l, sqlite3_column_int64(st, 0));
@@ -279,15 +279,14 @@ int gp_store_each_point(gp_store *s, long long campaign, int (*fn)(const gp_poin
 int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_result_row *, void *),
                         void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.point, j.id, j.seed, s.idx, s.label, s.pressure_applied,"
-                               " s.pressure_measured, s.phi, s.z, s.z_all, s.rattler_fraction,"
-                               " s.f_slide, s.contacts, s.t_jam"
-                               " FROM states s JOIN jobs j ON j.id = s.job JOIN points p ON p.id = j.point"
-                               " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
-                               " ORDER BY j.point, s.idx, s.label, j.seed, j.id");
+    sqlite3_stmt *st = prep_id(s, "SELECT j.point, j.id, j.seed, s.idx, s.label, s.pressure_applied,"
+                                  " s.pressure_measured, s.phi, s.z, s.z_all, s.rattler_fraction,"
+                                  " s.f_slide, s.contacts, s.t_jam"
+                                  " FROM states s JOIN jobs j ON j.id = s.job JOIN points p ON p.id = j.point"
+                                  " WHERE j.state = 'done' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
+                                  " ORDER BY j.point, s.idx, s.label, j.seed, j.id", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_result_row r = {
@@ -316,13 +315,12 @@ int gp_store_each_state(gp_store *s, long long campaign, int (*fn)(const gp_resu
 int gp_store_each_failed(gp_store *s, long long campaign, int limit,
                          int (*fn)(const gp_failed_row *, void *), void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail, p.method"
-                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
-                               " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
-                               " ORDER BY j.id LIMIT ?2");
+    sqlite3_stmt *st = prep_id(s, "SELECT j.id, c.name, j.seed, j.failures, j.error, j.stderr_tail, p.method"
+                                  " FROM jobs j JOIN campaigns c ON c.id = j.campaign JOIN points p ON p.id = j.point"
+                                  " WHERE j.state = 'failed' AND (?1 = 0 OR j.campaign = ?1) AND " GP_STORE_POINT_IN
+                                  " ORDER BY j.id LIMIT ?2", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     sqlite3_bind_int(st, 2, limit);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
@@ -349,10 +347,9 @@ int gp_store_point_label(gp_store *s, long long job, long long *campaign, unsign
     if (merged_axes_sql(sql, sizeof sql, &n, "j.job", "p.axes") != 0)
         return seterr(s, "%s: read point: query too long", s->path);
     snprintf(sql + n, sizeof sql - (size_t)n, " FROM jobs j JOIN points p ON p.id = j.point WHERE j.id = ?1");
-    sqlite3_stmt *st = prep(s, sql);
+    sqlite3_stmt *st = prep_id(s, sql, job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     int rc = sqlite3_step(st);
     if (rc != SQLITE_ROW) {
         sqlite3_finalize(st);
@@ -439,10 +436,9 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
     if (len < 0 || (size_t)len >= sizeof sql - 16)
         return dberr(s, "find jobs: too many conditions");
     snprintf(sql + len, sizeof sql - (size_t)len, " ORDER BY j.id");
-    sqlite3_stmt *st = prep(s, sql);
+    sqlite3_stmt *st = prep_id(s, sql, campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     for (size_t k = 0; k < n; k++)
         if (axis[k] >= 0 && gp_axes[axis[k]].kind == GP_AXIS_TEXT)
             sqlite3_bind_text(st, (int)k + 2, value[k], -1, SQLITE_TRANSIENT);
@@ -461,13 +457,12 @@ int gp_store_find_jobs(gp_store *s, long long campaign, size_t n, const int *axi
 int gp_store_show_job(gp_store *s, long long job, int (*job_fn)(const gp_job_row *, void *),
                       int (*attempt_fn)(const gp_attempt_row *, void *), void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
-                               " j.job, j.error, c.max_attempts, c.time_limit,"
-                               " ifnull(c.task_time_limit, c.time_limit), c.threads, j.result"
-                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1");
+    sqlite3_stmt *st = prep_id(s, "SELECT j.id, c.name, j.campaign, j.seed, j.state, j.failures, j.key,"
+                                  " j.job, j.error, c.max_attempts, c.time_limit,"
+                                  " ifnull(c.task_time_limit, c.time_limit), c.threads, j.result"
+                                  " FROM jobs j JOIN campaigns c ON c.id = j.campaign WHERE j.id = ?1", job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     int rc = sqlite3_step(st), stop = 0;
     if (rc == SQLITE_ROW) {
         gp_job_row r = {
@@ -557,10 +552,9 @@ int gp_store_each_job(gp_store *s, long long campaign, const char *states, gp_jo
              axes, order[sort < 3 ? sort : 0]);
 #undef CURRENT_RUN
 #undef RESULT
-    sqlite3_stmt *st = prep(s, sql);
+    sqlite3_stmt *st = prep_id(s, sql, campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     bind_opt_text(st, 2, states);
     sqlite3_bind_double(st, 3, now);
     int rc, stop = 0;

@@ -190,10 +190,9 @@ int gp_store_end_slurm_tasks(gp_store *s, const char *where, long long arg, doub
 {
     char sql[256];
     snprintf(sql, sizeof sql, "UPDATE slurm_tasks SET ended = ?2 WHERE ended IS NULL AND %s", where);
-    sqlite3_stmt *st = prep(s, sql);
+    sqlite3_stmt *st = prep_id(s, sql, arg);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, arg);
     sqlite3_bind_double(st, 2, when);
     return step_once(s, st, "end Slurm tasks");
 }

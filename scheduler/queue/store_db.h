@@ -59,6 +59,16 @@ static inline sqlite3_stmt *prep(gp_store *s, const char *sql)
     return st;
 }
 
+/* prep, with ?1 bound to id (a campaign's, a job's: 0 for all where the
+ * statement says so). */
+static inline sqlite3_stmt *prep_id(gp_store *s, const char *sql, long long id)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (st)
+        sqlite3_bind_int64(st, 1, id);
+    return st;
+}
+
 /* Steps st, which must run to the end (SQLITE_DONE), and finalizes it;
  * 0, or -1 with the error said as `what`. */
 static inline int step_done(gp_store *s, sqlite3_stmt *st, const char *what)

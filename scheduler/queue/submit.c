@@ -21,10 +21,9 @@
 /* The campaign's task_time_limit, beside what upsert_campaign stores. */
 static int store_task_time_limit(gp_store *s, const gp_campaign *c, long long id)
 {
-    sqlite3_stmt *st = prep(s, "UPDATE campaigns SET task_time_limit = ?2 WHERE id = ?1");
+    sqlite3_stmt *st = prep_id(s, "UPDATE campaigns SET task_time_limit = ?2 WHERE id = ?1", id);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, id);
     sqlite3_bind_double(st, 2, c->task_time_limit > 0 ? c->task_time_limit : c->time_limit);
     return step_once(s, st, "store campaign");
 }
@@ -173,10 +172,9 @@ static int insert_jobs(gp_store *s, const gp_campaign *c, long long cid, const l
 
 static int count_jobs(gp_store *s, long long cid, size_t *n)
 {
-    sqlite3_stmt *st = prep(s, "SELECT count(*) FROM jobs WHERE campaign = ?1");
+    sqlite3_stmt *st = prep_id(s, "SELECT count(*) FROM jobs WHERE campaign = ?1", cid);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, cid);
     int rc = sqlite3_step(st);
     *n = rc == SQLITE_ROW ? (size_t)sqlite3_column_int64(st, 0) : 0;
     sqlite3_finalize(st);
@@ -210,11 +208,10 @@ static int stored_campaign(gp_store *s, const char *name, long long *id, char **
 static int record_version(gp_store *s, const gp_campaign *c, const char *source, long long cid,
                           size_t n_new)
 {
-    sqlite3_stmt *st = prep(s, "SELECT version, spec FROM campaign_versions WHERE campaign = ?1"
-                               " ORDER BY version DESC LIMIT 1");
+    sqlite3_stmt *st = prep_id(s, "SELECT version, spec FROM campaign_versions WHERE campaign = ?1"
+                                  " ORDER BY version DESC LIMIT 1", cid);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, cid);
     int rc = sqlite3_step(st), last = 0, same = 0;
     if (rc == SQLITE_ROW) {
         last = sqlite3_column_int(st, 0);
@@ -360,10 +357,9 @@ int gp_store_submit_checked(gp_store *s, const gp_campaign *c, const char *sourc
 int gp_store_job_json(gp_store *s, long long job, char **json)
 {
     *json = NULL;
-    sqlite3_stmt *st = prep(s, "SELECT job FROM jobs WHERE id = ?1");
+    sqlite3_stmt *st = prep_id(s, "SELECT job FROM jobs WHERE id = ?1", job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     int rc = sqlite3_step(st);
     if (rc == SQLITE_ROW && !(*json = strdup(col_text(st, 0))))
         seterr(s, "%s: out of memory", s->path);

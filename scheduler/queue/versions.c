@@ -6,11 +6,10 @@
 int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign_version_row *, void *),
                           void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT version, source, spec, submitted, n_jobs, n_new FROM campaign_versions"
-                               " WHERE campaign = ?1 ORDER BY version");
+    sqlite3_stmt *st = prep_id(s, "SELECT version, source, spec, submitted, n_jobs, n_new FROM campaign_versions"
+                                  " WHERE campaign = ?1 ORDER BY version", id);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, id);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_campaign_version_row r = {sqlite3_column_int(st, 0), col_text(st, 1), col_text(st, 2),
@@ -24,10 +23,9 @@ int gp_store_each_version(gp_store *s, long long id, int (*fn)(const gp_campaign
 int gp_store_each_job_key(gp_store *s, long long id, int (*fn)(const char *key, const char *state, void *),
                           void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT key, state FROM jobs WHERE campaign = ?1 ORDER BY key");
+    sqlite3_stmt *st = prep_id(s, "SELECT key, state FROM jobs WHERE campaign = ?1 ORDER BY key", id);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, id);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW)
         stop = fn(col_text(st, 0), col_text(st, 1), arg);
@@ -57,14 +55,13 @@ int gp_store_each_cost_job(gp_store *s, int (*fn)(const gp_cost_row *, void *), 
 int gp_store_each_pending_job(gp_store *s, long long campaign, int (*fn)(const gp_pending_row *, void *),
                               void *arg)
 {
-    sqlite3_stmt *st = prep(s, "SELECT j.id, j.campaign, j.key, j.job, c.threads, j.state = 'running',"
-                               " coalesce(j.started, 0), coalesce(c.task_time_limit, c.time_limit, 0)"
-                               " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
-                               " WHERE j.state IN ('queued', 'running') AND (?1 = 0 OR j.campaign = ?1)"
-                               " ORDER BY j.id");
+    sqlite3_stmt *st = prep_id(s, "SELECT j.id, j.campaign, j.key, j.job, c.threads, j.state = 'running',"
+                                  " coalesce(j.started, 0), coalesce(c.task_time_limit, c.time_limit, 0)"
+                                  " FROM jobs j JOIN campaigns c ON c.id = j.campaign"
+                                  " WHERE j.state IN ('queued', 'running') AND (?1 = 0 OR j.campaign = ?1)"
+                                  " ORDER BY j.id", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         gp_pending_row r = {sqlite3_column_int64(st, 0), sqlite3_column_int64(st, 1), col_text(st, 2),
