@@ -51,9 +51,8 @@ static void test_schema_v5_points_get_their_json(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "mig", 2, "1e-2, 0.30000000000000004",
-                                "\"initial_kinetic_energy\": [0, 1e-3]");
-    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, fast, dir, "mig", 2, "1e-2, 0.30000000000000004",
+                                       "\"initial_kinetic_energy\": [0, 1e-3]");
     assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
     char *csv, *table;
     assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
@@ -306,8 +305,7 @@ static void test_show_where_finds_one_job(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "w", 5, "1e-2, 1e-3", "\"kn\": [1, 2]");
-    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, fast, dir, "w", 5, "1e-2, 1e-3", "\"kn\": [1, 2]");
     char *out;
     long long want = sched_sql_int(db, "SELECT j.id FROM jobs j WHERE j.seed = 4"
                                        " AND json_extract(j.job, '$.protocol.pressure') = 0.001"

@@ -39,8 +39,7 @@ static void test_dropped_point_leaves_the_results_and_comes_back(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "sweep", 2, "1e-2, 1e-3", NULL);
-    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, fast, dir, "sweep", 2, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
     assert_true(table_has(db, " 0.001 "));
     assert_true(export_has(db, dir, ",0.001,"));

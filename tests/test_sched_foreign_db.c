@@ -77,8 +77,7 @@ static void test_a_schema_version_outside_the_known_range_is_one_line(void **sta
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "v", 1, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "v", 1, "1e-3", NULL);
     sql(db, "PRAGMA user_version = -1");
     static const char *const cmds[] = {"status", "run", "export"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
@@ -130,8 +129,7 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "mine", 1, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "mine", 1, "1e-3", NULL);
     assert_int_equal(sched_sql_int(db, "PRAGMA application_id"), 0x4750414b);
     /* A database of an older granpack (no application_id) is still read. */
     sql(db, "PRAGMA application_id = 0");
@@ -162,8 +160,7 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
     /* A name edited by hand: DB.outputs/../escaped is DIR/escaped. */
     sql(db, "UPDATE campaigns SET name = '../escaped'");
     char *outside = sched_fmt("%s/escaped", dir), *kept = sched_fmt("%s/keep", outside);

@@ -33,8 +33,7 @@ static void test_jobs_sort_wall_lists_every_job_slowest_first(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "sweep", 3, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
     /* Wall times known in advance: job 5 the slowest, then 4, 3, 2, 1, 6. */
     sqlite3 *h;

@@ -86,8 +86,7 @@ static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "far", 2, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "far", 2, "1e-3", NULL);
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     /* job 1 held by a runner of another host, its lease good for long */
@@ -117,8 +116,7 @@ static void test_a_runner_of_another_container_with_this_host_name_is_not_lost(v
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "twin", 2, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "twin", 2, "1e-3", NULL);
     char host[256] = "";
     assert_int_equal(gethostname(host, sizeof host - 1), 0);
     char *boot = sched_read("/proc/sys/kernel/random/boot_id", NULL);
@@ -169,8 +167,7 @@ static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_loc
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "left", 1, "1e-3", "\"max_attempts\": 1");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "left", 1, "1e-3", "\"max_attempts\": 1");
     char fake[PATH_MAX];
     assert_non_null(realpath(SCHED_FAKE, fake));
     char *wrapper = sched_fmt("%s/wrapper-solve", dir), *pid_file = sched_fmt("%s/child.pid", dir);

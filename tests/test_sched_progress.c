@@ -47,8 +47,7 @@ static void test_estimate_is_the_dry_runs_on_a_fresh_database(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "eta", 3, "1e-2, 1e-3, 1e-4", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "eta", 3, "1e-2, 1e-3, 1e-4", NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", "--json", camp, NULL), 0);
     cJSON *arr = cJSON_Parse(out);
     assert_non_null(arr);

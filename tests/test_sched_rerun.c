@@ -12,15 +12,6 @@
 
 #include "test_sched_util.h"
 
-static int same_file(const char *a, size_t len_a, const char *path)
-{
-    size_t len = 0;
-    char *b = sched_read(path, &len);
-    int same = b && len == len_a && memcmp(a, b, len) == 0;
-    free(b);
-    return same;
-}
-
 /* Runs granpack --db DB ARGS... (NULL-terminated) and checks its exit status
  * and that `want` is in its output. */
 static void gp_says(const char *db, int status, const char *want, ...)
@@ -44,8 +35,7 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "sweep", 2, "1e-2, 1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "sweep", 2, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 4);
     long long first = sched_sql_int(db, "SELECT min(id) FROM (" PRESSURE_1E3 ")");
@@ -67,7 +57,7 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
             "presure=1e-3", (char *)NULL);
     gp_says(db, 2, "--where and --campaign go together", "retry", "--done", "--where", "pressure=1e-3", (char *)NULL);
     gp_says(db, 2, "say which jobs", "retry", "--done", (char *)NULL); /* never all by default */
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     free(before);
 
     char *phi_before = sched_sql_text(db, "SELECT group_concat(phi || ' ' || z, ';') FROM (SELECT s.phi, s.z"
@@ -142,8 +132,7 @@ static void test_mixed_ids_act_on_some_and_say_why_for_the_rest(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "mixed", 3, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "mixed", 3, "1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "3", NULL), 0);
     gp_says(db, 0, "job 3: already cancelled\ncancelled 2 jobs\n", "cancel", "1", "2", "3", (char *)NULL);
     gp_says(db, 0, "requeued 1 job\n", "retry", "1", (char *)NULL);

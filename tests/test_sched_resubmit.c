@@ -26,15 +26,6 @@ static char *campaign(const char *dir, const char *file, const char *drag, int s
     return path;
 }
 
-static int same_file(const char *a, size_t len_a, const char *path)
-{
-    size_t len = 0;
-    char *b = sched_read(path, &len);
-    int same = b && len == len_a && memcmp(a, b, len) == 0;
-    free(b);
-    return same;
-}
-
 static void test_changed_resubmission_is_refused_and_writes_nothing(void **state)
 {
     (void)state;
@@ -53,7 +44,7 @@ static void test_changed_resubmission_is_refused_and_writes_nothing(void **state
     assert_non_null(strstr(out, "\n  $.seeds: was 2, now 3\n"));
     assert_null(strstr(out, "pressure")); /* only what changed */
     free(out);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     assert_false(sched_exists(sched_fmt("%s-wal", db)));
 
     /* a fixed field added, a protocol entry added */
@@ -61,7 +52,7 @@ static void test_changed_resubmission_is_refused_and_writes_nothing(void **state
     assert_int_equal(sched_gp(db, NULL, &out, "submit", c, NULL), 2);
     assert_non_null(strstr(out, "\n  $.kn: added 2\n"));
     free(out);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
 
     /* the same file again, and with only scheduler fields changed: accepted */
     assert_int_equal(sched_gp(db, NULL, &out, "submit", a, NULL), 0);
@@ -136,20 +127,20 @@ static void test_extend_that_would_drop_jobs_is_refused_and_writes_nothing(void 
                                 " \"sweep\" has; nothing was written"));
     assert_non_null(strstr(out, "\n  $.seeds: was 6, now 3\n"));
     free(out);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     /* one pressure fewer, one new: the new one does not make up for it */
     char *c = campaign(dir, "c.json", "0.1", 6, "1e-2, 1e-3, 1e-5", NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", c, NULL), 2);
     assert_non_null(strstr(out, "leaves out 6 of the jobs"));
     assert_non_null(strstr(out, "\n  $.protocols[0].pressure: removed 0.0001; added 1e-05\n"));
     free(out);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     /* a fixed field changed: every job another */
     char *k = campaign(dir, "k.json", "0.1", 6, "1e-2, 1e-3, 1e-4", "\"kn\": 2");
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", k, NULL), 2);
     assert_non_null(strstr(out, "leaves out 18 of the jobs"));
     free(out);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     assert_false(sched_exists(sched_fmt("%s-wal", db)));
     free(before);
 
@@ -230,7 +221,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     assert_non_null(strstr(out, "note: campaign \"sweep\" exists with other content; submit refuses it "
                                 "without --extend:\n  $.protocols[0].pressure: added 1e-05\n"));
     free(out);
-    assert_true(same_file(before, len, db)); /* a dry run writes nothing */
+    assert_true(sched_same_file(before, len, db)); /* a dry run writes nothing */
 
     /* --json: one object per job, with its status */
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", "--json", c, NULL), 0);
@@ -267,7 +258,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     before = sched_read(db, &len);
     /* --json and -j belong to --dry-run */
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--json", c, NULL), 2);
-    assert_true(same_file(before, len, db));
+    assert_true(sched_same_file(before, len, db));
     free(before);
     sched_rm_rf(dir);
 }

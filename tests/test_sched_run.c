@@ -305,8 +305,7 @@ static void test_cores_bound_the_threads_running_at_once(void **state)
     char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
     char *file_env = sched_fmt("FAKE_SOLVE_THREADS_FILE=%s", file);
     const char *env[] = {"FAKE_SOLVE_MS=300", log_env, file_env, NULL};
-    char *camp = sched_campaign(dir, "wide", 2, "1e-2, 1e-3", "\"threads\": 2");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "wide", 2, "1e-2, 1e-3", "\"threads\": 2");
     assert_int_equal(sched_gp(wide, NULL, NULL, "submit", camp, NULL), 0);
     char *out;
     /* two cores, jobs of two threads: one at a time (-j defaults to cores / threads) */
@@ -446,8 +445,7 @@ static void test_job_of_more_threads_than_cores_is_refused_before_anything_runs(
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/solver.log", dir);
-    char *camp = sched_campaign(dir, "big", 2, "1e-2", "\"threads\": 4");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "big", 2, "1e-2", "\"threads\": 4");
     setenv("FAKE_SOLVE_LOG", log, 1);
     assert_run_refused(db, "granpack run: campaign big runs 4 threads per job, more than --cores 2",
                        "--cores", "2", NULL);

@@ -118,15 +118,23 @@ static void test_expired_lease_is_reclaimed_and_live_lease_is_not(void **state)
     assert_int_equal(gp_store_renew(f->s, first, &me, 2000.0), 1);
 }
 
+/* The pid of a child that has exited and been waited for: one that no
+ * process here has now. */
+static pid_t exited_pid(void)
+{
+    pid_t child = fork();
+    if (child == 0)
+        _exit(0);
+    waitpid(child, NULL, 0);
+    return child;
+}
+
 static void test_lease_of_dead_local_process_is_reclaimed_at_once(void **state)
 {
     fixture *f = *state;
     gp_owner me;
     gp_store_owner_self(&me);
-    pid_t child = fork();
-    if (child == 0)
-        _exit(0);
-    waitpid(child, NULL, 0); /* a pid that no longer exists on this host */
+    pid_t child = exited_pid(); /* a pid that no longer exists on this host */
     gp_owner dead = owner(me.host, child), live = owner(me.host, 1); /* pid 1 lives */
     gp_claim c, d;
     double now = 1000.0;
@@ -181,10 +189,7 @@ static void test_a_runner_of_another_pid_namespace_or_boot_keeps_its_lease(void 
     fixture *f = *state;
     gp_owner me;
     gp_store_owner_self(&me);
-    pid_t child = fork();
-    if (child == 0)
-        _exit(0);
-    waitpid(child, NULL, 0); /* no such PID here; in another namespace, a live runner */
+    pid_t child = exited_pid(); /* no such PID here; in another namespace, a live runner */
     gp_owner other_ns = with_instance_part(owner(me.host, child), 1, "pid:[1]");
     gp_owner other_boot = with_instance_part(owner(me.host, child), 0, "00000000-0000-0000-0000-000000000000");
     gp_owner reused = with_instance_part(owner(me.host, 1), 2, "1"); /* pid 1 lives, but started later */

@@ -123,6 +123,16 @@ static inline char *sched_read(const char *path, size_t *len)
     return b;
 }
 
+/* Whether the file at path holds exactly the len_a bytes at a. */
+static inline int sched_same_file(const char *a, size_t len_a, const char *path)
+{
+    size_t len = 0;
+    char *b = sched_read(path, &len);
+    int same = b && len == len_a && memcmp(a, b, len) == 0;
+    free(b);
+    return same;
+}
+
 static inline int sched_exists(const char *path)
 {
     struct stat st;
@@ -300,6 +310,18 @@ static inline char *sched_campaign(const char *dir, const char *name, int seeds,
     sched_write(path, text);
     free(text);
     return path;
+}
+
+/* sched_campaign, then granpack submit of it into db (with env, or NULL),
+ * which must exit 0 (a cmocka assertion: include <cmocka.h> first).
+ * Returns the campaign's path. */
+static inline char *sched_submit_campaign(const char *db, const char *const *env, const char *dir,
+                                          const char *name, int seeds, const char *pressures,
+                                          const char *extra)
+{
+    char *camp = sched_campaign(dir, name, seeds, pressures, extra);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, (char *)NULL), 0);
+    return camp;
 }
 
 /* Malformed campaigns of acceptance item 4: each must be refused by the C
