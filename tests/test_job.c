@@ -21,6 +21,18 @@
 #define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " BAROSTAT
 #define MINIMAL "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}}"
 
+/* MINIMAL's echo, defaults filled, without its closing brace. */
+#define MINIMAL_ECHO                                                                                        \
+    "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"                                                     \
+    "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"                                          \
+    "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"                                                   \
+    "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"                          \
+    "\"initial\":{\"placement\":\"nonoverlapping\"},"                                                       \
+    "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"            \
+    "\"check_interval\":10,\"window\":200,\"max_time\":200000},"                                            \
+    "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"                                        \
+    "\"friction_threshold\":0.01},\"histogram_bins\":20"
+
 static const char *const FULL_JOB = GP_TEST_FULL_JOB("");
 
 static void parse_ok(const char *text, gp_job *job)
@@ -181,16 +193,7 @@ static void test_echo_fills_defaults_in_stable_order(void **state)
     gp_job job;
     parse_ok(MINIMAL, &job);
     char *text = echo(&job);
-    assert_string_equal(text,
-                        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
-                        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
-                        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
-                        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
-                        "\"initial\":{\"placement\":\"nonoverlapping\"},"
-                        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
-                        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
-                        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
-                        "\"friction_threshold\":0.01},\"histogram_bins\":20}");
+    assert_string_equal(text, MINIMAL_ECHO "}");
     free(text);
     gp_job_free(&job);
 }
@@ -203,16 +206,7 @@ static void test_echo_without_trajectory_is_unchanged(void **state)
 {
     (void)state;
     static const char *const OUTPUT = ", \"output\": {\"time_series\": \"ts.csv\", \"final_data\": \"f.data\"}";
-    static const char *const BEFORE =
-        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
-        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
-        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
-        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
-        "\"initial\":{\"placement\":\"nonoverlapping\"},"
-        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
-        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
-        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
-        "\"friction_threshold\":0.01},\"histogram_bins\":20,"
+    static const char *const BEFORE = MINIMAL_ECHO ","
         "\"output\":{\"time_series\":\"ts.csv\",\"time_series_interval\":10,\"final_data\":\"f.data\"";
     char text[1024], want[1024];
     gp_job job;
