@@ -127,18 +127,15 @@ static void test_too_few_file_descriptors_stop_the_run_uncharged(void **state)
  * directory was and fails: the machine broke during the job. */
 static char *breaking_solver(const char *dir, const char *outputs)
 {
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *path = sched_fmt("%s/breaking-solve", dir);
-    sched_write(path, sched_fmt("#!/bin/sh\n"
-                                "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
-                                "'%s' \"$@\"\n"
-                                "rm -rf '%s' && echo full >'%s'\n"
-                                "echo 'cannot write the final packing: No space left on device' >&2\n"
-                                "exit 1\n",
-                                fake, fake, outputs, outputs));
-    assert_int_equal(chmod(path, 0755), 0);
-    return path;
+    char *fake = sched_fake_path();
+    return sched_script(dir, "breaking-solve",
+                        sched_fmt("#!/bin/sh\n"
+                                  "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
+                                  "'%s' \"$@\"\n"
+                                  "rm -rf '%s' && echo full >'%s'\n"
+                                  "echo 'cannot write the final packing: No space left on device' >&2\n"
+                                  "exit 1\n",
+                                  fake, fake, outputs, outputs));
 }
 
 static void test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged(void **state)

@@ -148,12 +148,9 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
 /* A solver that keeps a copy of the job file it was given, then runs the fake one. */
 static char *copying_solver(const char *dir, const char *copy)
 {
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *path = sched_fmt("%s/copying-solve", dir);
-    sched_write(path, sched_fmt("#!/bin/sh\n[ -f \"$1\" ] && cp \"$1\" '%s'\nexec '%s' \"$@\"\n", copy, fake));
-    assert_int_equal(chmod(path, 0755), 0);
-    return path;
+    return sched_script(dir, "copying-solve",
+                        sched_fmt("#!/bin/sh\n[ -f \"$1\" ] && cp \"$1\" '%s'\nexec '%s' \"$@\"\n", copy,
+                                  sched_fake_path()));
 }
 
 static void test_names_and_paths_from_the_database_stay_in_the_layout(void **state)

@@ -168,19 +168,17 @@ static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_loc
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_submit_campaign(db, NULL, dir, "left", 1, "1e-3", "\"max_attempts\": 1");
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *wrapper = sched_fmt("%s/wrapper-solve", dir), *pid_file = sched_fmt("%s/child.pid", dir);
-    sched_write(wrapper, sched_fmt("#!/bin/sh\n"
-                                   "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
-                                   "if [ ! -e '%s' ]; then\n"
-                                   "  sleep 300 </dev/null >/dev/null 2>&1 &\n"
-                                   "  echo $! >'%s'\n"
-                                   "  exit 1\n"
-                                   "fi\n"
-                                   "exec '%s' \"$@\"\n",
-                                   fake, pid_file, pid_file, fake));
-    assert_int_equal(chmod(wrapper, 0755), 0);
+    char *fake = sched_fake_path(), *pid_file = sched_fmt("%s/child.pid", dir);
+    char *wrapper = sched_script(dir, "wrapper-solve",
+                                 sched_fmt("#!/bin/sh\n"
+                                           "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
+                                           "if [ ! -e '%s' ]; then\n"
+                                           "  sleep 300 </dev/null >/dev/null 2>&1 &\n"
+                                           "  echo $! >'%s'\n"
+                                           "  exit 1\n"
+                                           "fi\n"
+                                           "exec '%s' \"$@\"\n",
+                                           fake, pid_file, pid_file, fake));
     const char *env[] = {"FAKE_SOLVE_MS=10", sched_fmt("GRANPACK_SOLVE=%s", wrapper), NULL};
     sched_gp(db, env, NULL, "run", NULL); /* fails the job, leaving the child */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 1);

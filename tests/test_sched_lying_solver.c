@@ -145,18 +145,14 @@ static void test_states_must_be_the_methods_in_order(void **state)
  * expression `edit` (a wrapper, as GRANPACK_SOLVE may name any program). */
 static char *lying_solver(const char *dir, const char *edit)
 {
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *path = sched_fmt("%s/lying-solve", dir);
-    sched_write(path, sched_fmt("#!/bin/sh\n"
-                                "out=\n"
-                                "for a in \"$@\"; do [ \"$prev\" = -o ] && out=$a; prev=$a; done\n"
-                                "'%s' \"$@\"; rc=$?\n"
-                                "[ -n \"$out\" ] && [ -f \"$out\" ] && sed -i -e '%s' \"$out\"\n"
-                                "exit $rc\n",
-                                fake, edit));
-    assert_int_equal(chmod(path, 0755), 0);
-    return path;
+    return sched_script(dir, "lying-solve",
+                        sched_fmt("#!/bin/sh\n"
+                                  "out=\n"
+                                  "for a in \"$@\"; do [ \"$prev\" = -o ] && out=$a; prev=$a; done\n"
+                                  "'%s' \"$@\"; rc=$?\n"
+                                  "[ -n \"$out\" ] && [ -f \"$out\" ] && sed -i -e '%s' \"$out\"\n"
+                                  "exit $rc\n",
+                                  sched_fake_path(), edit));
 }
 
 static void test_run_keeps_a_lying_result_for_inspection_and_never_aggregates_it(void **state)

@@ -312,6 +312,25 @@ static inline char *sched_campaign(const char *dir, const char *name, int seeds,
     return path;
 }
 
+/* The fake solver's absolute path, for wrapper scripts that run it from
+ * anywhere (a cmocka assertion that it exists). */
+static inline char *sched_fake_path(void)
+{
+    char *fake = realpath(SCHED_FAKE, NULL);
+    assert_non_null(fake);
+    return sched_keep(fake);
+}
+
+/* Writes `text` to the executable file DIR/NAME (a wrapper solver's
+ * script); returns its path. */
+static inline char *sched_script(const char *dir, const char *name, const char *text)
+{
+    char *path = sched_fmt("%s/%s", dir, name);
+    sched_write(path, text);
+    assert_int_equal(chmod(path, 0755), 0);
+    return path;
+}
+
 /* sched_campaign, then granpack submit of it into db (with env, or NULL),
  * which must exit 0 (a cmocka assertion: include <cmocka.h> first).
  * Returns the campaign's path. */
