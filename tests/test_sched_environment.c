@@ -20,14 +20,11 @@
  * `res` set to `value` (soft and hard), output into *out. */
 static int gp_limited(const char *db, const char *const *env, int res, rlim_t value, char **out, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[16];
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     char log[] = "/tmp/gp-env-out-XXXXXX";
     int fd = mkstemp(log);
     assert_true(fd >= 0);

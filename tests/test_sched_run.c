@@ -427,13 +427,10 @@ static void test_threads_auto_by_size_and_run_threads_override(void **state)
 static void assert_run_refused(const char *db, const char *needle, ...)
 {
     char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
-    int n = 4;
     va_list ap;
     va_start(ap, needle);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_add_args(argv, 4, 16, ap);
     va_end(ap);
-    argv[n] = NULL;
     char *out;
     int rc = sched_run(argv, NULL, &out);
     if (rc != 2 || !strstr(out, needle) || strchr(out, '\n') != out + strlen(out) - 1)

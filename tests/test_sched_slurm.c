@@ -170,21 +170,13 @@ static int cancel_leftovers(void **state)
 
 #define MAX_ARGS 24
 
-/* argv[0..n) then the NULL-terminated strings of ap, then NULL. */
-static void add_args(char **argv, int n, va_list ap)
-{
-    for (char *a; n < MAX_ARGS - 1 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
-    argv[n] = NULL;
-}
-
 /* build/granpack --db DB ARGS... (NULL-terminated) with env settings. */
 static int gp(const char *db, const char *const *env, char **out, ...)
 {
     char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db};
     va_list ap;
     va_start(ap, out);
-    add_args(argv, 3, ap);
+    sched_add_args(argv, 3, MAX_ARGS, ap);
     va_end(ap);
     return sched_run(argv, env, out);
 }
@@ -299,7 +291,7 @@ static void assert_usage_error(const char *db, const char *const *env, const cha
     char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
     va_list ap;
     va_start(ap, needle);
-    add_args(argv, 4, ap);
+    sched_add_args(argv, 4, MAX_ARGS, ap);
     va_end(ap);
     char *out;
     int rc = sched_run(argv, env, &out);
@@ -352,7 +344,7 @@ static int run_demo(const char *db, char **out, ...)
     char *argv[MAX_ARGS] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
     va_list ap;
     va_start(ap, out);
-    add_args(argv, 4, ap);
+    sched_add_args(argv, 4, MAX_ARGS, ap);
     va_end(ap);
     return sched_run(argv, env, out);
 }

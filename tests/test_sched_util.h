@@ -176,17 +176,24 @@ static inline int sched_run(char *const argv[], const char *const *env, char **o
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/* Puts the NULL-terminated ARGS of ap into argv from argv[n] on, as many
+ * as fit in cap entries with the NULL that ends them: the one argv builder
+ * of the scheduler tests. */
+static inline void sched_add_args(char **argv, int n, int cap, va_list ap)
+{
+    for (char *a; n < cap - 1 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    argv[n] = NULL;
+}
+
 /* argv[16] = build/granpack --db DB, then the NULL-terminated ARGS of ap
- * (at most 12), then NULL: the one argv builder of the scheduler tests. */
+ * (at most 12), then NULL. */
 static inline void sched_argv(char *argv[16], const char *db, va_list ap)
 {
     argv[0] = SCHED_GRANPACK;
     argv[1] = "--db";
     argv[2] = (char *)db;
-    int n = 3;
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
-    argv[n] = NULL;
+    sched_add_args(argv, 3, 16, ap);
 }
 
 /* Runs build/granpack --db DB ARGS... (NULL-terminated, at most 12) as
