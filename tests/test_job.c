@@ -14,6 +14,7 @@
 
 #include <cjson/cJSON.h>
 
+#include "full_job.h"
 #include "job.h"
 #include "job_json.h"
 
@@ -21,18 +22,19 @@
 #define HEAD "\"n_particles\": 500, \"seed\": 1, \"friction\": 0.2, " BAROSTAT
 #define MINIMAL "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}}"
 
-static const char *const FULL_JOB =
-    "{\"n_particles\": 4000, \"seed\": 9007199254740991, \"friction\": 0.30000000000000004,\n"
-    " \"barostat\": {\"pdamp\": 2, \"drag\": 0.1, \"stress\": \"tri-couple\"},\n"
-    " \"protocol\": {\"method\": \"III\", \"pressure\": 1e-4, \"p_initial\": 0.1, \"cycles\": 100},\n"
-    " \"dt\": 0.01, \"phi0\": 0.1, \"kn\": 2, \"kt\": 0.5, \"gamma_n\": 0.25, \"gamma_t\": 0.125,\n"
-    " \"initial\": {\"placement\": \"overlapping\", \"kinetic_pressure\": 9.5e-4},\n"
-    " \"jamming\": {\"ke_tol\": 1e-5, \"stress_tol\": 0.001, \"phi_tol\": 1e-5, \"check_interval\": 5,\n"
-    "             \"window\": 100, \"max_time\": 1e6},\n"
-    " \"rattlers\": {\"z_min_frictionless\": 3, \"z_min_frictional\": 1, \"friction_threshold\": 0.1},\n"
-    " \"histogram_bins\": 10000,\n"
-    " \"output\": {\"time_series\": \"ts.csv\", \"time_series_interval\": 0.5, \"final_data\": \"final.data\",\n"
-    "            \"trajectory\": \"traj.dump\", \"trajectory_interval\": 2.5}}";
+/* MINIMAL's echo, defaults filled, without its closing brace. */
+#define MINIMAL_ECHO                                                                                        \
+    "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"                                                     \
+    "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"                                          \
+    "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"                                                   \
+    "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"                          \
+    "\"initial\":{\"placement\":\"nonoverlapping\"},"                                                       \
+    "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"            \
+    "\"check_interval\":10,\"window\":200,\"max_time\":200000},"                                            \
+    "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"                                        \
+    "\"friction_threshold\":0.01},\"histogram_bins\":20"
+
+static const char *const FULL_JOB = GP_TEST_FULL_JOB("");
 
 static void parse_ok(const char *text, gp_job *job)
 {
@@ -192,16 +194,7 @@ static void test_echo_fills_defaults_in_stable_order(void **state)
     gp_job job;
     parse_ok(MINIMAL, &job);
     char *text = echo(&job);
-    assert_string_equal(text,
-                        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
-                        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
-                        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
-                        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
-                        "\"initial\":{\"placement\":\"nonoverlapping\"},"
-                        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
-                        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
-                        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
-                        "\"friction_threshold\":0.01},\"histogram_bins\":20}");
+    assert_string_equal(text, MINIMAL_ECHO "}");
     free(text);
     gp_job_free(&job);
 }
@@ -214,16 +207,7 @@ static void test_echo_without_trajectory_is_unchanged(void **state)
 {
     (void)state;
     static const char *const OUTPUT = ", \"output\": {\"time_series\": \"ts.csv\", \"final_data\": \"f.data\"}";
-    static const char *const BEFORE =
-        "{\"n_particles\":500,\"seed\":1,\"friction\":0.2,"
-        "\"barostat\":{\"pdamp\":2.25,\"drag\":0,\"stress\":\"tri\"},"
-        "\"protocol\":{\"method\":\"I\",\"pressure\":0.001},"
-        "\"dt\":0.02,\"phi0\":0.05,\"kn\":1,\"kt\":1,\"gamma_n\":0.5,\"gamma_t\":0.5,"
-        "\"initial\":{\"placement\":\"nonoverlapping\"},"
-        "\"jamming\":{\"ke_tol\":0.0001,\"stress_tol\":0.01,\"shear_tol\":0.001,\"phi_tol\":0.0001,"
-        "\"check_interval\":10,\"window\":200,\"max_time\":200000},"
-        "\"rattlers\":{\"z_min_frictionless\":4,\"z_min_frictional\":2,"
-        "\"friction_threshold\":0.01},\"histogram_bins\":20,"
+    static const char *const BEFORE = MINIMAL_ECHO ","
         "\"output\":{\"time_series\":\"ts.csv\",\"time_series_interval\":10,\"final_data\":\"f.data\"";
     char text[1024], want[1024];
     gp_job job;
@@ -309,17 +293,19 @@ static void test_numbers_round_trip_exactly(void **state)
     }
 }
 
-/* threads is read, but it is an execution setting: the echo (the job's
- * identity, and the key of its checkpoints) is the same bytes with or
- * without it. */
-static void test_threads_is_read_but_never_echoed(void **state)
+/* Parses MINIMAL with "threads": value added, checks that it reads as
+ * expected (MINIMAL itself as 0) and that the echo is the same bytes as
+ * MINIMAL's, without "threads". */
+static void assert_threads_read_but_never_echoed(const char *value, int expected)
 {
-    (void)state;
+    char text[512];
+    snprintf(text, sizeof text, "{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": %s}",
+             value);
     gp_job plain, threaded;
     parse_ok(MINIMAL, &plain);
     assert_int_equal(plain.threads, 0); /* not given: the command line or environment decides */
-    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": 256}", &threaded);
-    assert_int_equal(threaded.threads, 256);
+    parse_ok(text, &threaded);
+    assert_int_equal(threaded.threads, expected);
     char *a = echo(&plain), *b = echo(&threaded);
     assert_null(strstr(b, "threads"));
     assert_string_equal(a, b);
@@ -329,20 +315,20 @@ static void test_threads_is_read_but_never_echoed(void **state)
     gp_job_free(&threaded);
 }
 
+/* threads is read, but it is an execution setting: the echo (the job's
+ * identity, and the key of its checkpoints) is the same bytes with or
+ * without it. */
+static void test_threads_is_read_but_never_echoed(void **state)
+{
+    (void)state;
+    assert_threads_read_but_never_echoed("256", 256);
+}
+
 /* "auto" is the one word threads takes, and it is not echoed either. */
 static void test_threads_auto_is_read_but_never_echoed(void **state)
 {
     (void)state;
-    gp_job plain, automatic;
-    parse_ok(MINIMAL, &plain);
-    parse_ok("{" HEAD ", \"protocol\": {\"method\": \"I\", \"pressure\": 1e-3}, \"threads\": \"auto\"}", &automatic);
-    assert_int_equal(automatic.threads, GP_JOB_THREADS_AUTO);
-    char *a = echo(&plain), *b = echo(&automatic);
-    assert_string_equal(a, b);
-    free(a);
-    free(b);
-    gp_job_free(&plain);
-    gp_job_free(&automatic);
+    assert_threads_read_but_never_echoed("\"auto\"", GP_JOB_THREADS_AUTO);
 }
 
 static void test_names_of_modes_and_methods(void **state)

@@ -12,6 +12,7 @@
 #include <stdint.h>
 
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <dirent.h>
 #include <limits.h>
@@ -522,17 +523,12 @@ static void test_the_makefile_compiles_each_layer_with_its_own_paths(void **stat
     }
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_only_the_queue_includes_sqlite),
-        cmocka_unit_test(test_the_check_sees_an_include),
-        cmocka_unit_test(test_no_layer_includes_one_above_it),
-        cmocka_unit_test(test_the_layer_check_sees_an_upward_include),
-        cmocka_unit_test(test_every_header_name_is_one_file),
-        cmocka_unit_test(test_the_engine_does_not_see_cjson),
-        cmocka_unit_test(test_the_cjson_check_sees_an_include),
-        cmocka_unit_test(test_the_makefile_compiles_each_layer_with_its_own_paths),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("layout", NULL, NULL,
+             cmocka_unit_test(test_only_the_queue_includes_sqlite),
+             cmocka_unit_test(test_the_check_sees_an_include),
+             cmocka_unit_test(test_no_layer_includes_one_above_it),
+             cmocka_unit_test(test_the_layer_check_sees_an_upward_include),
+             cmocka_unit_test(test_every_header_name_is_one_file),
+             cmocka_unit_test(test_the_engine_does_not_see_cjson),
+             cmocka_unit_test(test_the_cjson_check_sees_an_include),
+             cmocka_unit_test(test_the_makefile_compiles_each_layer_with_its_own_paths))

@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include "test_sched_util.h"
 
@@ -38,8 +39,7 @@ static void test_dropped_point_leaves_the_results_and_comes_back(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "sweep", 2, "1e-2, 1e-3", NULL);
-    assert_int_equal(sched_gp(db, fast, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, fast, dir, "sweep", 2, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, fast, NULL, "run", "-j", "2", NULL), 0);
     assert_true(table_has(db, " 0.001 "));
     assert_true(export_has(db, dir, ",0.001,"));
@@ -130,11 +130,6 @@ static void test_run_exits_1_only_for_failures_of_this_run(void **state)
     free(dir), free(db), free(camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_dropped_point_leaves_the_results_and_comes_back),
-        cmocka_unit_test(test_run_exits_1_only_for_failures_of_this_run),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_drop", NULL, NULL,
+             cmocka_unit_test(test_dropped_point_leaves_the_results_and_comes_back),
+             cmocka_unit_test(test_run_exits_1_only_for_failures_of_this_run))

@@ -9,6 +9,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 #include <sys/resource.h>
@@ -19,14 +20,11 @@
  * `res` set to `value` (soft and hard), output into *out. */
 static int gp_limited(const char *db, const char *const *env, int res, rlim_t value, char **out, ...)
 {
-    char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db};
-    int n = 3;
+    char *argv[16];
     va_list ap;
     va_start(ap, out);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_argv(argv, db, ap);
     va_end(ap);
-    argv[n] = NULL;
     char log[] = "/tmp/gp-env-out-XXXXXX";
     int fd = mkstemp(log);
     assert_true(fd >= 0);
@@ -126,18 +124,15 @@ static void test_too_few_file_descriptors_stop_the_run_uncharged(void **state)
  * directory was and fails: the machine broke during the job. */
 static char *breaking_solver(const char *dir, const char *outputs)
 {
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *path = sched_fmt("%s/breaking-solve", dir);
-    sched_write(path, sched_fmt("#!/bin/sh\n"
-                                "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
-                                "'%s' \"$@\"\n"
-                                "rm -rf '%s' && echo full >'%s'\n"
-                                "echo 'cannot write the final packing: No space left on device' >&2\n"
-                                "exit 1\n",
-                                fake, fake, outputs, outputs));
-    assert_int_equal(chmod(path, 0755), 0);
-    return path;
+    char *fake = sched_fake_path();
+    return sched_script(dir, "breaking-solve",
+                        sched_fmt("#!/bin/sh\n"
+                                  "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
+                                  "'%s' \"$@\"\n"
+                                  "rm -rf '%s' && echo full >'%s'\n"
+                                  "echo 'cannot write the final packing: No space left on device' >&2\n"
+                                  "exit 1\n",
+                                  fake, fake, outputs, outputs));
 }
 
 static void test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged(void **state)
@@ -175,14 +170,9 @@ static void test_a_file_size_limit_does_not_kill_the_runner(void **state)
     sched_done(dir, db);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged),
-        cmocka_unit_test(test_too_little_free_space_stops_the_run_uncharged),
-        cmocka_unit_test(test_too_few_file_descriptors_stop_the_run_uncharged),
-        cmocka_unit_test(test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged),
-        cmocka_unit_test(test_a_file_size_limit_does_not_kill_the_runner),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_environment", NULL, NULL,
+             cmocka_unit_test(test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged),
+             cmocka_unit_test(test_too_little_free_space_stops_the_run_uncharged),
+             cmocka_unit_test(test_too_few_file_descriptors_stop_the_run_uncharged),
+             cmocka_unit_test(test_a_fault_of_the_machine_during_a_job_sends_it_back_uncharged),
+             cmocka_unit_test(test_a_file_size_limit_does_not_kill_the_runner))

@@ -11,6 +11,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <limits.h>
 
@@ -76,8 +77,7 @@ static void test_a_schema_version_outside_the_known_range_is_one_line(void **sta
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "v", 1, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "v", 1, "1e-3", NULL);
     sql(db, "PRAGMA user_version = -1");
     static const char *const cmds[] = {"status", "run", "export"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
@@ -129,8 +129,7 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "mine", 1, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "mine", 1, "1e-3", NULL);
     assert_int_equal(sched_sql_int(db, "PRAGMA application_id"), 0x4750414b);
     /* A database of an older granpack (no application_id) is still read. */
     sql(db, "PRAGMA application_id = 0");
@@ -149,20 +148,16 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
 /* A solver that keeps a copy of the job file it was given, then runs the fake one. */
 static char *copying_solver(const char *dir, const char *copy)
 {
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *path = sched_fmt("%s/copying-solve", dir);
-    sched_write(path, sched_fmt("#!/bin/sh\n[ -f \"$1\" ] && cp \"$1\" '%s'\nexec '%s' \"$@\"\n", copy, fake));
-    assert_int_equal(chmod(path, 0755), 0);
-    return path;
+    return sched_script(dir, "copying-solve",
+                        sched_fmt("#!/bin/sh\n[ -f \"$1\" ] && cp \"$1\" '%s'\nexec '%s' \"$@\"\n", copy,
+                                  sched_fake_path()));
 }
 
 static void test_names_and_paths_from_the_database_stay_in_the_layout(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, (char *)NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
     /* A name edited by hand: DB.outputs/../escaped is DIR/escaped. */
     sql(db, "UPDATE campaigns SET name = '../escaped'");
     char *outside = sched_fmt("%s/escaped", dir), *kept = sched_fmt("%s/keep", outside);
@@ -204,14 +199,9 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
     sched_done(dir, db, camp, outside, kept, plain, sent);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_a_fifo_or_a_directory_as_the_database_is_refused_at_once),
-        cmocka_unit_test(test_a_schema_version_outside_the_known_range_is_one_line),
-        cmocka_unit_test(test_no_command_writes_into_another_applications_database),
-        cmocka_unit_test(test_granpacks_databases_carry_its_application_id),
-        cmocka_unit_test(test_names_and_paths_from_the_database_stay_in_the_layout),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_foreign_db", NULL, NULL,
+             cmocka_unit_test(test_a_fifo_or_a_directory_as_the_database_is_refused_at_once),
+             cmocka_unit_test(test_a_schema_version_outside_the_known_range_is_one_line),
+             cmocka_unit_test(test_no_command_writes_into_another_applications_database),
+             cmocka_unit_test(test_granpacks_databases_carry_its_application_id),
+             cmocka_unit_test(test_names_and_paths_from_the_database_stay_in_the_layout))

@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <fcntl.h>
@@ -85,8 +86,7 @@ static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "far", 2, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "far", 2, "1e-3", NULL);
     sqlite3 *h;
     assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     /* job 1 held by a runner of another host, its lease good for long */
@@ -116,8 +116,7 @@ static void test_a_runner_of_another_container_with_this_host_name_is_not_lost(v
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "twin", 2, "1e-3", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "twin", 2, "1e-3", NULL);
     char host[256] = "";
     assert_int_equal(gethostname(host, sizeof host - 1), 0);
     char *boot = sched_read("/proc/sys/kernel/random/boot_id", NULL);
@@ -168,21 +167,18 @@ static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_loc
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "left", 1, "1e-3", "\"max_attempts\": 1");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
-    char fake[PATH_MAX];
-    assert_non_null(realpath(SCHED_FAKE, fake));
-    char *wrapper = sched_fmt("%s/wrapper-solve", dir), *pid_file = sched_fmt("%s/child.pid", dir);
-    sched_write(wrapper, sched_fmt("#!/bin/sh\n"
-                                   "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
-                                   "if [ ! -e '%s' ]; then\n"
-                                   "  sleep 300 </dev/null >/dev/null 2>&1 &\n"
-                                   "  echo $! >'%s'\n"
-                                   "  exit 1\n"
-                                   "fi\n"
-                                   "exec '%s' \"$@\"\n",
-                                   fake, pid_file, pid_file, fake));
-    assert_int_equal(chmod(wrapper, 0755), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "left", 1, "1e-3", "\"max_attempts\": 1");
+    char *fake = sched_fake_path(), *pid_file = sched_fmt("%s/child.pid", dir);
+    char *wrapper = sched_script(dir, "wrapper-solve",
+                                 sched_fmt("#!/bin/sh\n"
+                                           "case \" $* \" in *' -o '*) ;; *) exec '%s' \"$@\";; esac\n"
+                                           "if [ ! -e '%s' ]; then\n"
+                                           "  sleep 300 </dev/null >/dev/null 2>&1 &\n"
+                                           "  echo $! >'%s'\n"
+                                           "  exit 1\n"
+                                           "fi\n"
+                                           "exec '%s' \"$@\"\n",
+                                           fake, pid_file, pid_file, fake));
     const char *env[] = {"FAKE_SOLVE_MS=10", sched_fmt("GRANPACK_SOLVE=%s", wrapper), NULL};
     sched_gp(db, env, NULL, "run", NULL); /* fails the job, leaving the child */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'failed'"), 1);
@@ -208,13 +204,8 @@ static void test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_loc
     sched_done(dir, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_jobs_of_a_killed_runner_are_lost_until_reclaimed),
-        cmocka_unit_test(test_a_runner_elsewhere_is_lost_once_its_lease_expired),
-        cmocka_unit_test(test_a_runner_of_another_container_with_this_host_name_is_not_lost),
-        cmocka_unit_test(test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_lost", NULL, NULL,
+             cmocka_unit_test(test_jobs_of_a_killed_runner_are_lost_until_reclaimed),
+             cmocka_unit_test(test_a_runner_elsewhere_is_lost_once_its_lease_expired),
+             cmocka_unit_test(test_a_runner_of_another_container_with_this_host_name_is_not_lost),
+             cmocka_unit_test(test_a_leftover_child_of_a_wrapper_solver_does_not_hold_the_jobs_lock))

@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <fcntl.h>
 
@@ -133,12 +134,7 @@ static void test_out_of_memory_parsing_a_job_is_no_bad_job(void **state)
     free(text);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_out_of_memory_expanding_a_campaign_is_no_bad_input),
-        cmocka_unit_test(test_out_of_memory_parsing_a_campaign_is_no_bad_input),
-        cmocka_unit_test(test_out_of_memory_parsing_a_job_is_no_bad_job),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_oom", NULL, NULL,
+             cmocka_unit_test(test_out_of_memory_expanding_a_campaign_is_no_bad_input),
+             cmocka_unit_test(test_out_of_memory_parsing_a_campaign_is_no_bad_input),
+             cmocka_unit_test(test_out_of_memory_parsing_a_job_is_no_bad_job))

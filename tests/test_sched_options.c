@@ -8,6 +8,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <stdio.h>
 #include <string.h>
@@ -269,14 +270,9 @@ static void test_retry_refuses_the_options_of_its_other_form(void **state)
     assert_non_null(strstr(out, "--stale takes no job ids"));
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_values_of_every_type_are_stored),
-        cmocka_unit_test(test_help_exits_0_and_usage_errors_exit_2),
-        cmocka_unit_test(test_help_lists_every_option_of_the_table_aligned_and_wrapped),
-        cmocka_unit_test(test_every_command_lists_in_help_just_the_options_its_parser_takes),
-        cmocka_unit_test(test_retry_refuses_the_options_of_its_other_form),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_options", NULL, NULL,
+             cmocka_unit_test(test_values_of_every_type_are_stored),
+             cmocka_unit_test(test_help_exits_0_and_usage_errors_exit_2),
+             cmocka_unit_test(test_help_lists_every_option_of_the_table_aligned_and_wrapped),
+             cmocka_unit_test(test_every_command_lists_in_help_just_the_options_its_parser_takes),
+             cmocka_unit_test(test_retry_refuses_the_options_of_its_other_form))

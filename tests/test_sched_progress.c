@@ -6,6 +6,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -46,8 +47,7 @@ static void test_estimate_is_the_dry_runs_on_a_fresh_database(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
-    char *camp = sched_campaign(dir, "eta", 3, "1e-2, 1e-3, 1e-4", NULL);
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "eta", 3, "1e-2, 1e-3, 1e-4", NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", "--json", camp, NULL), 0);
     cJSON *arr = cJSON_Parse(out);
     assert_non_null(arr);
@@ -107,12 +107,7 @@ static void test_progress_lines_without_a_terminal(void **state)
     free(dir), free(db), free(camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_eta_counts_down_between_estimates),
-        cmocka_unit_test(test_estimate_is_the_dry_runs_on_a_fresh_database),
-        cmocka_unit_test(test_progress_lines_without_a_terminal),
-    };
-    return cmocka_run_group_tests(tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_progress", NULL, NULL,
+             cmocka_unit_test(test_eta_counts_down_between_estimates),
+             cmocka_unit_test(test_estimate_is_the_dry_runs_on_a_fresh_database),
+             cmocka_unit_test(test_progress_lines_without_a_terminal))

@@ -10,6 +10,8 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
+#include "require.h"
 
 #include <cjson/cJSON.h>
 #include <dirent.h>
@@ -63,6 +65,15 @@ static void run_campaign(const fixture *f, const char *name, const char *text, c
     free(path);
 }
 
+/* Submits and runs campaigns/demo.json, quick, as campaign "demo". */
+static void run_demo(const fixture *f)
+{
+    char *demo = sched_read("campaigns/demo.json", NULL);
+    assert_non_null(demo);
+    run_campaign(f, "demo", demo, quick);
+    free(demo);
+}
+
 static char *report(const fixture *f, const char *campaign)
 {
     char *out = NULL;
@@ -71,15 +82,6 @@ static char *report(const fixture *f, const char *campaign)
         fail_msg("report exit %d: %s", rc, out);
     return out;
 }
-
-#define REQUIRE_GNUPLOT()                                                                               \
-    do {                                                                                                \
-        if (!gp_plot_available()) {                                                                     \
-            fprintf(stderr, "SKIPPED %s: gnuplot is not on PATH; install gnuplot-nox (.ci/packages)\n", \
-                    __func__);                                                                          \
-            skip();                                                                                     \
-        }                                                                                               \
-    } while (0)
 
 static char *out_file(const fixture *f, const char *name)
 {
@@ -354,9 +356,7 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    assert_non_null(demo);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     char *out = report(f, "demo");
     const char *figs[] = {"phi_pressure", "z_pressure", "phi_fslide", "force_ratio", "stress"};
     for (size_t i = 0; i < sizeof figs / sizeof figs[0]; i++) {
@@ -371,7 +371,6 @@ static void test_report_demo_writes_png_svg_and_csv(void **state)
     assert_false(sched_exists(none));
     free(none);
     free(out);
-    free(demo);
 }
 
 /* coarse_series: phi(t), P(t), KE(t) of one seed (the lowest) per point,
@@ -380,8 +379,7 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     char *out = report(f, "demo");
     assert_figure(f, "coarse_series");
     assert_non_null(strstr(out, "coarse_series"));
@@ -407,7 +405,6 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
     free(csv);
     free(path);
     free(out);
-    free(demo);
 }
 
 static const char methods_campaign[] =
@@ -422,15 +419,13 @@ static const char methods_campaign[] =
 static void test_report_csv_numbers_equal_export(void **state)
 {
     fixture *f = *state;
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     free(report(f, "demo"));
     size_t cols = 0, n = compare_with_export(f, "demo", &cols);
     print_message("demo: %zu values in %zu export columns equal\n", n, cols);
     /* phi, z, f_slide: mean and std of two points in three figures at least */
     assert_true(n >= 2 * 2 * 3);
     assert_true(cols >= 6);
-    free(demo);
 
     /* every method, several stress modes and frictions */
     sched_rm_rf(f->out);
@@ -481,10 +476,8 @@ static void seed_stats(const fixture *f, double p, const char *what, int k, doub
 static void test_report_histograms_and_tensors_are_seed_means(void **state)
 {
     fixture *f = *state;
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
+    run_demo(f);
     free(report(f, "demo"));
-    free(demo);
     char *path = out_file(f, "force_ratio.csv");
     csv_table t = csv_read(path);
     int cp = csv_col(&t, "pressure"), clo = csv_col(&t, "bin_lo"), cm = csv_col(&t, "probability_mean");
@@ -701,9 +694,7 @@ static void test_report_stress_deviation_fslide_sem_and_density(void **state)
 {
     fixture *f = *state;
     REQUIRE_GNUPLOT();
-    char *demo = sched_read("campaigns/demo.json", NULL);
-    run_campaign(f, "demo", demo, quick);
-    free(demo);
+    run_demo(f);
     free(report_scripts(f, "demo", NULL));
 
     char *path = out_file(f, "stress.csv");
@@ -1620,31 +1611,26 @@ static void test_report_bad_arguments_exit_2(void **state)
     free(out);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test_setup_teardown(test_report_demo_writes_png_svg_and_csv, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_overlays_phi_t_of_one_seed_per_point, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_csv_numbers_equal_export, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_histograms_and_tensors_are_seed_means, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_kww_fit_recovers_the_law_of_the_cycles, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_draws_every_axis_of_three_values_by_default, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_figures_of_the_small_campaigns, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_fig4_inset, setup, teardown),
-        cmocka_unit_test_setup_teardown(test_report_paper_fig2_from_time_series, setup, teardown),
-    };
-    return cmocka_run_group_tests_name("sched_report", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_report", NULL, NULL,
+             cmocka_unit_test_setup_teardown(test_report_demo_writes_png_svg_and_csv, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_overlays_phi_t_of_one_seed_per_point, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_csv_numbers_equal_export, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_histograms_and_tensors_are_seed_means, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_kww_fit_recovers_the_law_of_the_cycles, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_degenerate_cycles_not_fitted, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_method_v_path, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_bad_arguments_exit_2, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_extended_fixed_field_is_a_column_everywhere, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_extended_fixed_field_labels_and_selects_jobs, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_names_the_newest_campaign_version, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_figures_of_one_family_share_their_y_range, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_tables_name_n_particles, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_draws_every_axis_of_three_values_by_default, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_figure_csv_carries_the_standard_error, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_versus_any_axis, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_titles_legends_and_keys, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_stress_deviation_fslide_sem_and_density, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_fit_keys_log_axis_and_one_pressure, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_figures_of_the_small_campaigns, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_fig4_inset, setup, teardown),
+             cmocka_unit_test_setup_teardown(test_report_paper_fig2_from_time_series, setup, teardown))

@@ -7,6 +7,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 #include <cmocka.h>
+#include "test_main.h"
 
 #include <cjson/cJSON.h>
 
@@ -310,8 +311,7 @@ static void test_cores_bound_the_threads_running_at_once(void **state)
     char *log = sched_fmt("%s/solver.log", dir), *log_env = sched_fmt("FAKE_SOLVE_LOG=%s", log);
     char *file_env = sched_fmt("FAKE_SOLVE_THREADS_FILE=%s", file);
     const char *env[] = {"FAKE_SOLVE_MS=300", log_env, file_env, NULL};
-    char *camp = sched_campaign(dir, "wide", 2, "1e-2, 1e-3", "\"threads\": 2");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "wide", 2, "1e-2, 1e-3", "\"threads\": 2");
     assert_int_equal(sched_gp(wide, NULL, NULL, "submit", camp, NULL), 0);
     char *out;
     /* two cores, jobs of two threads: one at a time (-j defaults to cores / threads) */
@@ -433,13 +433,10 @@ static void test_threads_auto_by_size_and_run_threads_override(void **state)
 static void assert_run_refused(const char *db, const char *needle, ...)
 {
     char *argv[16] = {SCHED_GRANPACK, "--db", (char *)db, "run"};
-    int n = 4;
     va_list ap;
     va_start(ap, needle);
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
+    sched_add_args(argv, 4, 16, ap);
     va_end(ap);
-    argv[n] = NULL;
     char *out;
     int rc = sched_run(argv, NULL, &out);
     if (rc != 2 || !strstr(out, needle) || strchr(out, '\n') != out + strlen(out) - 1)
@@ -451,8 +448,7 @@ static void test_job_of_more_threads_than_cores_is_refused_before_anything_runs(
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *log = sched_fmt("%s/solver.log", dir);
-    char *camp = sched_campaign(dir, "big", 2, "1e-2", "\"threads\": 4");
-    assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
+    char *camp = sched_submit_campaign(db, NULL, dir, "big", 2, "1e-2", "\"threads\": 4");
     setenv("FAKE_SOLVE_LOG", log, 1);
     assert_run_refused(db, "granpack run: campaign big runs 4 threads per job, more than --cores 2",
                        "--cores", "2", NULL);
@@ -668,25 +664,20 @@ static void test_show_prints_attempts_stderr_and_states(void **state)
     sched_done(dir, out, id, db, camp);
 }
 
-int main(void)
-{
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_run_finishes_campaign_and_exports_summary),
-        cmocka_unit_test(test_kill9_resume_loses_no_job),
-        cmocka_unit_test(test_two_runners_never_run_the_same_job),
-        cmocka_unit_test(test_dead_runner_jobs_are_reclaimed_by_a_live_one),
-        cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
-        cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
-        cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
-        cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
-        cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
-        cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
-        cmocka_unit_test(test_threads_auto_by_size_and_run_threads_override),
-        cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
-        cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
-        cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
-        cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
-        cmocka_unit_test(test_show_prints_attempts_stderr_and_states),
-    };
-    return cmocka_run_group_tests_name("sched_run", tests, NULL, NULL);
-}
+GP_TEST_MAIN("sched_run", NULL, NULL,
+             cmocka_unit_test(test_run_finishes_campaign_and_exports_summary),
+             cmocka_unit_test(test_kill9_resume_loses_no_job),
+             cmocka_unit_test(test_two_runners_never_run_the_same_job),
+             cmocka_unit_test(test_dead_runner_jobs_are_reclaimed_by_a_live_one),
+             cmocka_unit_test(test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_block),
+             cmocka_unit_test(test_sigterm_checkpoints_running_solvers_and_requeues),
+             cmocka_unit_test(test_cancel_stops_running_jobs_at_the_next_heartbeat),
+             cmocka_unit_test(test_cores_bound_the_threads_running_at_once),
+             cmocka_unit_test(test_jobs_times_threads_beyond_cores_runs_what_fits_and_says_so),
+             cmocka_unit_test(test_job_of_more_threads_than_cores_is_refused_before_anything_runs),
+             cmocka_unit_test(test_threads_auto_by_size_and_run_threads_override),
+             cmocka_unit_test(test_job_longer_than_its_task_time_limit_finishes_as_a_chain),
+             cmocka_unit_test(test_job_that_used_its_time_limit_fails_out_of_time),
+             cmocka_unit_test(test_task_time_limit_is_an_execution_setting_shown_by_show),
+             cmocka_unit_test(test_solver_killed_by_sigkill_is_retried),
+             cmocka_unit_test(test_show_prints_attempts_stderr_and_states))

@@ -125,6 +125,16 @@ static inline char *sched_read(const char *path, size_t *len)
     return b;
 }
 
+/* Whether the file at path holds exactly the len_a bytes at a. */
+static inline int sched_same_file(const char *a, size_t len_a, const char *path)
+{
+    size_t len = 0;
+    char *b = sched_read(path, &len);
+    int same = b && len == len_a && memcmp(a, b, len) == 0;
+    free(b);
+    return same;
+}
+
 static inline int sched_exists(const char *path)
 {
     struct stat st;
@@ -168,17 +178,24 @@ static inline int sched_run(char *const argv[], const char *const *env, char **o
     return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
+/* Puts the NULL-terminated ARGS of ap into argv from argv[n] on, as many
+ * as fit in cap entries with the NULL that ends them: the one argv builder
+ * of the scheduler tests. */
+static inline void sched_add_args(char **argv, int n, int cap, va_list ap)
+{
+    for (char *a; n < cap - 1 && (a = va_arg(ap, char *));)
+        argv[n++] = a;
+    argv[n] = NULL;
+}
+
 /* argv[16] = build/granpack --db DB, then the NULL-terminated ARGS of ap
- * (at most 12), then NULL: the one argv builder of the scheduler tests. */
+ * (at most 12), then NULL. */
 static inline void sched_argv(char *argv[16], const char *db, va_list ap)
 {
     argv[0] = SCHED_GRANPACK;
     argv[1] = "--db";
     argv[2] = (char *)db;
-    int n = 3;
-    for (char *a; n < 15 && (a = va_arg(ap, char *));)
-        argv[n++] = a;
-    argv[n] = NULL;
+    sched_add_args(argv, 3, 16, ap);
 }
 
 /* Runs build/granpack --db DB ARGS... (NULL-terminated, at most 12) as
@@ -316,6 +333,37 @@ static inline char *sched_campaign(const char *dir, const char *name, int seeds,
     sched_write(path, text);
     free(text);
     return path;
+}
+
+/* The fake solver's absolute path, for wrapper scripts that run it from
+ * anywhere (a cmocka assertion that it exists). */
+static inline char *sched_fake_path(void)
+{
+    char *fake = realpath(SCHED_FAKE, NULL);
+    assert_non_null(fake);
+    return sched_keep(fake);
+}
+
+/* Writes `text` to the executable file DIR/NAME (a wrapper solver's
+ * script); returns its path. */
+static inline char *sched_script(const char *dir, const char *name, const char *text)
+{
+    char *path = sched_fmt("%s/%s", dir, name);
+    sched_write(path, text);
+    assert_int_equal(chmod(path, 0755), 0);
+    return path;
+}
+
+/* sched_campaign, then granpack submit of it into db (with env, or NULL),
+ * which must exit 0 (a cmocka assertion: include <cmocka.h> first).
+ * Returns the campaign's path. */
+static inline char *sched_submit_campaign(const char *db, const char *const *env, const char *dir,
+                                          const char *name, int seeds, const char *pressures,
+                                          const char *extra)
+{
+    char *camp = sched_campaign(dir, name, seeds, pressures, extra);
+    assert_int_equal(sched_gp(db, env, NULL, "submit", camp, (char *)NULL), 0);
+    return camp;
 }
 
 /* Malformed campaigns of acceptance item 4: each must be refused by the C

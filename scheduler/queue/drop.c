@@ -32,10 +32,10 @@ static int per_job(gp_store *s, const char *sql, long long campaign, const long 
 
 static int next_version(gp_store *s, long long campaign, int *version)
 {
-    sqlite3_stmt *st = prep(s, "SELECT coalesce(max(version), 0) + 1 FROM campaign_versions WHERE campaign = ?1");
+    sqlite3_stmt *st =
+        prep_id(s, "SELECT coalesce(max(version), 0) + 1 FROM campaign_versions WHERE campaign = ?1", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc = sqlite3_step(st);
     *version = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
     sqlite3_finalize(st);
@@ -79,12 +79,8 @@ int gp_store_drop(gp_store *s, long long campaign, const long long *ids, size_t 
     sqlite3_bind_int(st, 2, version);
     sqlite3_bind_text(st, 3, source, -1, SQLITE_TRANSIENT);
     sqlite3_bind_double(st, 4, gp_util_now());
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "record the campaign version");
+    if (step_done(s, st, "record the campaign version") != 0)
         goto fail;
-    }
     if (commit(s) != 0)
         goto fail;
     return 0;

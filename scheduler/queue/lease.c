@@ -257,13 +257,12 @@ fail:
 
 int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *name, size_t len)
 {
-    sqlite3_stmt *st = prep(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
-                               " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
-                               " AND j.state = 'queued')"
-                               " ORDER BY c.threads DESC, c.id LIMIT 1");
+    sqlite3_stmt *st = prep_id(s, "SELECT c.threads, c.name FROM campaigns c WHERE (?1 = 0 OR c.id = ?1)"
+                                  " AND EXISTS (SELECT 1 FROM jobs j WHERE j.campaign = c.id"
+                                  " AND j.state = 'queued')"
+                                  " ORDER BY c.threads DESC, c.id LIMIT 1", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc = sqlite3_step(st);
     *threads = rc == SQLITE_ROW ? sqlite3_column_int(st, 0) : 0;
     if (len)
@@ -274,20 +273,17 @@ int gp_store_max_threads(gp_store *s, long long campaign, int *threads, char *na
 
 int gp_store_renew(gp_store *s, long long job, const gp_owner *self, double expires)
 {
-    sqlite3_stmt *st = prep(s, "UPDATE jobs SET lease_expires = ?2 WHERE id = ?1"
-                               " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4"
-                               " AND owner_instance = ?5");
+    sqlite3_stmt *st = prep_id(s, "UPDATE jobs SET lease_expires = ?2 WHERE id = ?1"
+                                  " AND state = 'running' AND owner_host = ?3 AND owner_pid = ?4"
+                                  " AND owner_instance = ?5", job);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, job);
     sqlite3_bind_double(st, 2, expires);
     sqlite3_bind_text(st, 3, self->host, -1, SQLITE_STATIC);
     sqlite3_bind_int64(st, 4, self->pid);
     sqlite3_bind_text(st, 5, self->instance, -1, SQLITE_STATIC);
-    int rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE)
-        return dberr(s, "renew lease");
+    if (step_done(s, st, "renew lease") != 0)
+        return -1;
     return sqlite3_changes(s->db) == 1;
 }
 
@@ -455,12 +451,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     bind_opt_text(st, 8, a->error);
     bind_opt_text(st, 9, a->stderr_tail);
     bind_opt_text(st, 10, a->outcome == GP_OUTCOME_DONE ? a->result : NULL);
-    rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "finish job");
+    if (step_done(s, st, "finish job") != 0)
         goto fail;
-    }
     st = prep(s, "INSERT INTO attempts (job, host, pid, started, finished, wall_seconds, exit_code,"
                  " signal, outcome, error, stderr_tail, result, slurm_job_id, slurm_array_index,"
                  " slurm_state, solver_revision) VALUES"
@@ -487,12 +479,8 @@ int gp_store_finish(gp_store *s, long long job, const gp_owner *self, const gp_a
     }
     bind_opt_text(st, 15, a->slurm_state);
     bind_opt_text(st, 16, a->solver_revision);
-    rc = sqlite3_step(st);
-    sqlite3_finalize(st);
-    if (rc != SQLITE_DONE) {
-        dberr(s, "record attempt");
+    if (step_done(s, st, "record attempt") != 0)
         goto fail;
-    }
     if (record_chain(s, a) != 0)
         goto fail;
     if (gp_store_end_slurm_tasks(s, "job = ?1", job, a->finished) != 0)
@@ -548,13 +536,12 @@ int gp_store_each_lost(gp_store *s, long long campaign, const gp_owner *self, do
 {
     /* The jobs reclaim_locked would requeue now (a Slurm task in flight is
      * still running in Slurm: a Slurm scheduler adopts it, it is not lost). */
-    sqlite3_stmt *st = prep(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires, owner_instance"
-                               " FROM jobs"
-                               " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
-                               " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id");
+    sqlite3_stmt *st = prep_id(s, "SELECT id, campaign, owner_host, owner_pid, lease_expires, owner_instance"
+                                  " FROM jobs"
+                                  " WHERE state = 'running' AND (?1 = 0 OR campaign = ?1) AND id NOT IN"
+                                  " (SELECT job FROM slurm_tasks WHERE ended IS NULL) ORDER BY id", campaign);
     if (!st)
         return -1;
-    sqlite3_bind_int64(st, 1, campaign);
     int rc, stop = 0;
     while (!stop && (rc = sqlite3_step(st)) == SQLITE_ROW) {
         const char *why = gp_store_owner_gone(self, col_text(st, 2), (long)sqlite3_column_int64(st, 3),

@@ -75,6 +75,25 @@ static inline sqlite3_stmt *prep(gp_store *s, const char *sql)
     return st;
 }
 
+/* prep, with ?1 bound to id (a campaign's, a job's: 0 for all where the
+ * statement says so). */
+static inline sqlite3_stmt *prep_id(gp_store *s, const char *sql, long long id)
+{
+    sqlite3_stmt *st = prep(s, sql);
+    if (st)
+        sqlite3_bind_int64(st, 1, id);
+    return st;
+}
+
+/* Steps st, which must run to the end (SQLITE_DONE), and finalizes it;
+ * 0, or -1 with the error said as `what`. */
+static inline int step_done(gp_store *s, sqlite3_stmt *st, const char *what)
+{
+    int rc = sqlite3_step(st);
+    sqlite3_finalize(st);
+    return rc == SQLITE_DONE ? 0 : dberr(s, what);
+}
+
 /* Runs a statement that returns no rows we need. */
 static inline int run1(gp_store *s, const char *sql)
 {
