@@ -110,13 +110,15 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
 }
 
 /* A rerun starts its job's chain afresh: the wall time of the attempts before
- * it does not count against the campaign's time_limit. */
+ * it does not count against the campaign's time_limit.  One 2 s attempt fits
+ * the 3.5 s limit with room for a slow start (a sanitized build on a busy
+ * machine), two do not. */
 static void test_rerun_is_not_charged_the_old_attempts_time(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
-    char *camp = sched_campaign(dir, "slow", 1, "1e-3", "\"time_limit\": 1.5");
-    const char *env[] = {"FAKE_SOLVE_MS=1000", NULL};
+    char *camp = sched_campaign(dir, "slow", 1, "1e-3", "\"time_limit\": 3.5");
+    const char *env[] = {"FAKE_SOLVE_MS=2000", NULL};
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
     gp_says(db, 0, "requeued 1 job\n", "retry", "--done", "1", (char *)NULL);
