@@ -211,13 +211,17 @@ SAN_CFLAGS = -O1 -g -fsanitize=address,undefined,float-cast-overflow -fno-omit-f
 SAN_EXTRA  =
 SAN_ASAN   = halt_on_error=1:abort_on_error=1:disable_coredump=1:detect_leaks=1:verify_asan_link_order=0
 SAN_UBSAN  = halt_on_error=1:abort_on_error=1:disable_coredump=1:print_stacktrace=1
+# The test programs' own output buffers (tests/lsan.supp) are no leak of
+# granpack's; print_suppressions=0 keeps a clean run's logs empty.
+SAN_LSAN   = suppressions=$(abspath tests/lsan.supp):print_suppressions=0
 SAN_TEST_BINS = $(patsubst tests/%.c,$(SAN_B)/tests/%,$(TEST_SRC))
 
 sanitize: sanitize-build
 	@if grep -n '"build/' $(TEST_SRC) tests/*.h $(TEST_HELPERS) tests/helpers/*.h tests/tools/*.c; then \
 	    echo 'sanitize: the tests above run build/... itself: write GP_BUILD_DIR "/granpack-solve" (and so on),' \
 	         'so that the sanitized suite runs the sanitized programs' >&2; exit 1; fi
-	@ASAN_OPTIONS=$(SAN_ASAN) UBSAN_OPTIONS=$(SAN_UBSAN) GP_SANITIZER_LOGS=$(abspath $(SAN_B))/sanitizer-logs \
+	@ASAN_OPTIONS=$(SAN_ASAN) UBSAN_OPTIONS=$(SAN_UBSAN) LSAN_OPTIONS=$(SAN_LSAN) \
+	    GP_SANITIZER_LOGS=$(abspath $(SAN_B))/sanitizer-logs \
 	    GP_TEST_TIMES=1 tests/run-tests.sh $(SAN_TEST_BINS)
 
 sanitize-build:

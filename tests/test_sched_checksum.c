@@ -128,20 +128,25 @@ static void test_a_flipped_bit_in_a_states_row_is_named_and_left_out(void **stat
         p += n;
     }
     /* the summary: the point has one seed of two, its mean is the other's */
+    free(after);
     assert_int_equal(sched_gp(db, NULL, &after, "table", NULL), 1);
     assert_non_null(strstr(after, sched_fmt("granpack table: %s: job 3: its states rows do not match", db)));
     assert_non_null(strstr(after, "1/2"));
+    free(after);
     assert_int_equal(sched_gp(db, NULL, &after, "export", NULL), 1);
     assert_non_null(strstr(after, ",final,0,1,2,"));
     /* show names it too, and shows what is stored */
+    free(after);
     assert_int_equal(sched_gp(db, NULL, &after, "show", "3", NULL), 1);
     assert_non_null(strstr(after, sched_fmt("granpack show: %s: job 3: its states rows do not match", db)));
+    free(after);
     assert_int_equal(sched_gp(db, NULL, &after, "show", "4", NULL), 0);
     /* a campaign's report leaves it out of its CSV */
     char *rep = sched_fmt("%s/rep", dir);
+    free(after);
     assert_int_equal(sched_gp(db, NULL, &after, "report", "-o", rep, NULL), 1);
     assert_non_null(strstr(after, sched_fmt("granpack report: %s: job 3: its states rows do not match", db)));
-    sched_done(dir, db, before, table, kept);
+    sched_done(dir, db, before, table, kept, after);
 }
 
 static void test_a_changed_result_text_is_named_and_left_out(void **state)

@@ -368,15 +368,23 @@ static void test_v7_database_migrates_keeping_results(void **state)
         /* "twice": its two points are one job spelt two ways, dphi left to
          * its default and dphi 0.01; the first's job says 0.01 too */
         const char *fill_col = c == 1 ? "dphi" : NULL;
-        assert_int_equal(sched_gp(db, NULL, &out, "table", "--campaign", names[c], NULL), 0);
-        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-table-%s.txt", names[c]), NULL), out, ' ', "N", fix,
-                        fill_col, "0.01");
-        assert_int_equal(sched_gp(db, NULL, &out, "export", "--campaign", names[c], NULL), 0);
-        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-export-%s.csv", names[c]), NULL), out, ',',
-                        "n_particles", fix, fill_col, "0.01");
-        assert_int_equal(sched_gp(db, NULL, &out, "export", "--per-job", "--campaign", names[c], NULL), 0);
-        same_but_n_fill(sched_read(sched_fmt("tests/migrate/v7-perjob-%s.csv", names[c]), NULL), out, ',',
-                        "n_particles", fix, fill_col, "0.01");
+        static const struct {
+            const char *cmd, *file, *col;
+            char sep;
+        } outputs[] = {{"table", "table", "N", ' '}, {"export", "export", "n_particles", ','},
+                       {"--per-job", "perjob", "n_particles", ','}};
+        for (int k = 0; k < 3; k++) {
+            if (k < 2)
+                assert_int_equal(sched_gp(db, NULL, &out, outputs[k].cmd, "--campaign", names[c], NULL), 0);
+            else
+                assert_int_equal(sched_gp(db, NULL, &out, "export", "--per-job", "--campaign", names[c], NULL), 0);
+            char *want_text = sched_read(sched_fmt("tests/migrate/v7-%s-%s.%s", outputs[k].file, names[c],
+                                                   k == 0 ? "txt" : "csv"), NULL);
+            same_but_n_fill(want_text, out, outputs[k].sep, outputs[k].col, fix, fill_col, "0.01");
+            free(want_text);
+            free(out);
+            out = NULL;
+        }
     }
     char *rep = sched_fmt("%s/rep", dir);
     assert_int_equal(sched_gp(db, NULL, &out, "report", "--campaign", "ident", "-o", rep, NULL), 0);
