@@ -118,6 +118,16 @@ static int in_object(const gp_job_field *parent, const gp_job_field *f)
     return parent ? gp_job_field_is_child(parent, f) : strchr(f->path, '.') == NULL;
 }
 
+/* One past the table's last row. */
+static const gp_job_field *fields_end(void)
+{
+    size_t n;
+    return gp_job_fields(&n) + n;
+}
+
+/* for (EACH_FIELD(f)): f is each row of the table in turn, in its order. */
+#define EACH_FIELD(f) const gp_job_field *f = gp_job_fields(NULL); f < fields_end(); f++
+
 /* Whether the array of strings `list` holds s. */
 static int lists(const cJSON *list, const char *s)
 {
@@ -156,11 +166,9 @@ static void check_keys_at(const cJSON *schema_obj, const char *prefix)
 static void test_same_keys(void **state)
 {
     const cJSON *schema = *state;
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++)
-        if (schema_of(schema, fields[i].path) == NULL)
-            disagree(fields[i].path, "in the table, not in the schema");
+    for (EACH_FIELD(f))
+        if (schema_of(schema, f->path) == NULL)
+            disagree(f->path, "in the table, not in the schema");
     check_keys_at(schema, "");
     assert_agree();
 }
@@ -182,10 +190,7 @@ static const char *type_name(const cJSON *s)
 
 static void test_same_types(void **state)
 {
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    for (EACH_FIELD(f)) {
         const cJSON *s = schema_of(*state, f->path);
         if (s == NULL || f->type == GP_FIELD_OBJECT)
             continue; /* test_same_keys */
@@ -251,10 +256,7 @@ static void check_end(const gp_job_field *f, const cJSON *s, const char *inclusi
 
 static void test_same_bounds(void **state)
 {
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    for (EACH_FIELD(f)) {
         const cJSON *s = schema_of(*state, f->path);
         if (s == NULL || f->type == GP_FIELD_OBJECT)
             continue;
@@ -266,10 +268,7 @@ static void test_same_bounds(void **state)
 
 static void test_same_defaults(void **state)
 {
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    for (EACH_FIELD(f)) {
         const cJSON *s = schema_of(*state, f->path);
         if (s == NULL)
             continue;
@@ -311,10 +310,7 @@ static void check_required_of(const cJSON *schema, const char *path)
     const gp_job_field *parent = object_row(path);
     const cJSON *s = *path ? schema_of(schema, path) : schema, *req = get(s, "required");
     const char *where = *path ? path : "$";
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    for (EACH_FIELD(f)) {
         if (!in_object(parent, f))
             continue;
         int table = f->required && !f->methods, in_schema = lists(req, gp_job_field_key(f));
@@ -334,12 +330,10 @@ static void check_required_of(const cJSON *schema, const char *path)
 
 static void test_same_required(void **state)
 {
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
     check_required_of(*state, "");
-    for (size_t i = 0; i < n; i++)
-        if (fields[i].type == GP_FIELD_OBJECT)
-            check_required_of(*state, fields[i].path);
+    for (EACH_FIELD(f))
+        if (f->type == GP_FIELD_OBJECT)
+            check_required_of(*state, f->path);
     assert_agree();
 }
 
@@ -362,8 +356,6 @@ static void test_same_method_keys(void **state)
     assert_non_null(method);
     assert_non_null(protocol);
     const cJSON *ps = schema_of(*state, "protocol");
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
     for (int m = 0; m < method->n_names; m++) {
         const char *name = method->names[m];
         const cJSON *then = then_of(ps, name);
@@ -372,8 +364,7 @@ static void test_same_method_keys(void **state)
             continue;
         }
         const cJSON *req = get(then, "required"), *props = get(then, "properties");
-        for (size_t i = 0; i < n; i++) {
-            const gp_job_field *f = &fields[i];
+        for (EACH_FIELD(f)) {
             if (!gp_job_field_is_child(protocol, f))
                 continue;
             const char *key = gp_job_field_key(f);
@@ -413,10 +404,7 @@ static void test_same_method_keys(void **state)
 /* dependentRequired and "not": {"required": [...]} of every object. */
 static void test_same_requires_and_choices(void **state)
 {
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    for (EACH_FIELD(f)) {
         if (f->type == GP_FIELD_OBJECT || strchr(f->path, '.') == NULL)
             continue;
         char parent[64];
@@ -441,11 +429,8 @@ static void test_same_requires_and_choices(void **state)
 static void test_table_is_sound(void **state)
 {
     (void)state;
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
-    assert_true(n > 0);
-    for (size_t i = 0; i < n; i++) {
-        const gp_job_field *f = &fields[i];
+    assert_true(gp_job_fields(NULL) < fields_end());
+    for (EACH_FIELD(f)) {
         if (gp_job_field_find(f->path) != f)
             disagree(f->path, "two rows of one path");
         if (f->doc == NULL || !*f->doc || f->units == NULL)
@@ -485,14 +470,11 @@ static void test_parser_fills_table_defaults(void **state)
         "{\"n_particles\": 10, \"seed\": 1, \"friction\": 0, \"barostat\": {\"pdamp\": 2, \"drag\": 0, "
         "\"stress\": \"tri\"}, \"protocol\": {\"method\": \"I\", \"pressure\": 0.1}}",
     };
-    size_t n;
-    const gp_job_field *fields = gp_job_fields(&n);
     for (size_t k = 0; k < 2; k++) {
         gp_job job;
         char err[256];
         assert_int_equal(gp_job_parse(jobs[k], "job.json", &job, err, sizeof err), 0);
-        for (size_t i = 0; i < n; i++) {
-            const gp_job_field *f = &fields[i];
+        for (EACH_FIELD(f)) {
             if (f->default_kind != GP_FIELD_DEFAULT_VALUE ||
                 (f->methods && !(f->methods & GP_METHOD_BIT(job.protocol.method))))
                 continue;
