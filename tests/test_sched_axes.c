@@ -57,11 +57,7 @@ static void test_schema_v5_points_get_their_json(void **state)
     char *csv, *table;
     assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
     assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "ALTER TABLE points DROP COLUMN axes; PRAGMA user_version = 5;",
-                                  NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "ALTER TABLE points DROP COLUMN axes; PRAGMA user_version = 5;");
     char *csv2, *table2;
     assert_int_equal(sched_gp(db, NULL, &csv2, "export", NULL), 0); /* migrates it */
     assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);

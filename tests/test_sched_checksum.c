@@ -15,15 +15,6 @@
 
 #include "test_sched_util.h"
 
-static void sql(const char *db, const char *text)
-{
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    if (sqlite3_exec(h, text, NULL, NULL, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", text, sqlite3_errmsg(h));
-    sqlite3_close(h);
-}
-
 /* A campaign of 2 points x 2 seeds, run with the fake solver. */
 static char *run_campaign(const char *dir)
 {
@@ -150,14 +141,14 @@ static void test_a_changed_result_text_is_named_and_left_out(void **state)
     char *dir = sched_tmpdir(), *db = run_campaign(dir), *out, *files;
     assert_int_equal(sched_gp(db, NULL, &files, "export", "--files", NULL), 0);
     /* an edit of the text by hand (a disk's flip in a digit reads the same) */
-    sql(db, "UPDATE jobs SET result = replace(result, '\"seed\":', '\"seed\": ') WHERE id = 2");
+    sched_sql_exec(db, "UPDATE jobs SET result = replace(result, '\"seed\":', '\"seed\": ') WHERE id = 2");
     assert_int_equal(sched_gp(db, NULL, &out, "export", "--files", NULL), 1);
     assert_non_null(strstr(out, sched_fmt("granpack export: %s: job 2: its result text does not match its "
                                           "checksum", db)));
     assert_int_equal(sched_gp(db, NULL, &out, "show", "2", "--plot", "-o", sched_fmt("%s/p", dir), NULL), 1);
     assert_false(sched_exists(sched_fmt("%s/p.png", dir)));
     /* a states row deleted: the job's rows no longer match either */
-    sql(db, "DELETE FROM states WHERE job = 1");
+    sched_sql_exec(db, "DELETE FROM states WHERE job = 1");
     assert_int_equal(sched_gp(db, NULL, &out, "table", NULL), 1);
     assert_non_null(strstr(out, "job 1: its states rows do not match their checksum"));
     assert_non_null(strstr(out, "job 2: its result text does not match its checksum"));
@@ -176,7 +167,7 @@ static void load_v10(const char *db)
 {
     char *text = sched_read("tests/migrate/v10.sql", NULL);
     assert_non_null(text);
-    sql(db, text);
+    sched_sql_exec(db, text);
     free(text);
 }
 
@@ -198,7 +189,7 @@ static void test_v10_database_is_sealed_when_migrated_and_reads_as_before(void *
     assert_int_equal(sched_gp(db, NULL, &out, "export", "--per-job", NULL), 0);
     assert_string_equal(out, sched_read("tests/migrate/v10-perjob.csv", NULL));
     /* and a row damaged after the migration is found */
-    sql(db, "UPDATE states SET phi = phi + 1e-12 WHERE job = 1");
+    sched_sql_exec(db, "UPDATE states SET phi = phi + 1e-12 WHERE job = 1");
     assert_int_equal(sched_gp(db, NULL, &out, "table", NULL), 1);
     assert_non_null(strstr(out, "job 1: its states rows do not match their checksum"));
     sched_done(dir, db, out);

@@ -16,35 +16,28 @@
 
 #include "test_sched_util.h"
 
+typedef struct {
+    const char *const *env;
+    int res;
+    rlim_t value;
+} limit;
+
+/* In the child: the settings and the limit (soft and hard). */
+static int apply_limit(const void *arg)
+{
+    const limit *l = arg;
+    sched_apply_env(l->env);
+    struct rlimit rl = {l->value, l->value};
+    return setrlimit(l->res, &rl);
+}
+
 /* Runs build/granpack --db DB ARGS... (NULL-ended) with resource limit
  * `res` set to `value` (soft and hard), output into *out. */
 static int gp_limited(const char *db, const char *const *env, int res, rlim_t value, char **out, ...)
 {
-    char *argv[16];
-    va_list ap;
-    va_start(ap, out);
-    sched_argv(argv, db, ap);
-    va_end(ap);
-    char log[] = "/tmp/gp-env-out-XXXXXX";
-    int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        sched_apply_env(env);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(fd);
-        struct rlimit rl = {value, value};
-        if (setrlimit(res, &rl) != 0)
-            _exit(126);
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    close(fd);
-    int rc = sched_wait(pid);
-    *out = sched_read(log, NULL);
-    unlink(log);
-    return rc;
+    SCHED_GP_ARGV(argv, db, out);
+    const limit l = {env, res, value};
+    return sched_run_with(argv, apply_limit, &l, out);
 }
 
 /* Four queued jobs of a campaign that writes a final packing each. */
@@ -64,14 +57,6 @@ static void assert_nothing_charged(const char *db)
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome <> 'interrupted'"), 0);
 }
 
-static int lines(const char *text)
-{
-    int n = 0;
-    for (const char *p = text; p && *p; p++)
-        n += *p == '\n';
-    return n;
-}
-
 static void test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged(void **state)
 {
     (void)state;
@@ -81,7 +66,7 @@ static void test_a_file_where_the_outputs_directory_should_be_stops_the_run_unch
     sched_write(sched_fmt("%s.outputs", db), "not a directory\n");
     const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
     assert_int_equal(sched_gp(db, env, &out, "run", (char *)NULL), 1);
-    if (lines(out) != 1 || !strstr(out, "g.db.outputs: not a directory") || !strstr(out, "none is charged"))
+    if (sched_lines(out) != 1 || !strstr(out, "g.db.outputs: not a directory") || !strstr(out, "none is charged"))
         fail_msg("%s", out);
     free(out);
     assert_nothing_charged(db);
@@ -97,7 +82,7 @@ static void test_too_little_free_space_stops_the_run_uncharged(void **state)
     /* A full filesystem, as the check sees it: more asked than any has. */
     const char *env[] = {"FAKE_SOLVE_MS=10", "GRANPACK_MIN_FREE_MB=1e15", NULL};
     assert_int_equal(sched_gp(db, env, &out, "run", (char *)NULL), 1);
-    if (lines(out) != 1 || !strstr(out, "MB free, less than the 1000000000000000 MB a job needs"))
+    if (sched_lines(out) != 1 || !strstr(out, "MB free, less than the 1000000000000000 MB a job needs"))
         fail_msg("%s", out);
     free(out);
     assert_nothing_charged(db);
@@ -112,7 +97,7 @@ static void test_too_few_file_descriptors_stop_the_run_uncharged(void **state)
     four_jobs(&dir, &db);
     const char *env[] = {"FAKE_SOLVE_MS=10", NULL};
     assert_int_equal(gp_limited(db, env, RLIMIT_NOFILE, 14, &out, "run", (char *)NULL), 1);
-    if (lines(out) != 1 || !strstr(out, "less than the 16 a job needs (ulimit -n 14)"))
+    if (sched_lines(out) != 1 || !strstr(out, "less than the 16 a job needs (ulimit -n 14)"))
         fail_msg("%s", out);
     free(out);
     assert_nothing_charged(db);

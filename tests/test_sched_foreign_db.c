@@ -38,23 +38,6 @@ static int gp_or_hang(const char *db, const char *cmd, char **out)
     return rc;
 }
 
-static void sql(const char *db, const char *text)
-{
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    if (sqlite3_exec(h, text, NULL, NULL, NULL) != SQLITE_OK)
-        fail_msg("%s: %s", text, sqlite3_errmsg(h));
-    sqlite3_close(h);
-}
-
-static int lines(const char *text)
-{
-    int n = 0;
-    for (const char *p = text; p && *p; p++)
-        n += *p == '\n';
-    return n;
-}
-
 static void test_a_fifo_or_a_directory_as_the_database_is_refused_at_once(void **state)
 {
     (void)state;
@@ -63,7 +46,7 @@ static void test_a_fifo_or_a_directory_as_the_database_is_refused_at_once(void *
     static const char *const cmds[] = {"status", "table", "run", "jobs"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         assert_int_equal(gp_or_hang(fifo, cmds[i], &out), 1);
-        if (lines(out) != 1 || !strstr(out, "fifo.db: not a regular file (a database is one; give --db FILE)"))
+        if (sched_lines(out) != 1 || !strstr(out, "fifo.db: not a regular file (a database is one; give --db FILE)"))
             fail_msg("%s: %s", cmds[i], out);
         free(out);
     }
@@ -78,16 +61,16 @@ static void test_a_schema_version_outside_the_known_range_is_one_line(void **sta
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
     char *camp = sched_submit_campaign(db, NULL, dir, "v", 1, "1e-3", NULL);
-    sql(db, "PRAGMA user_version = -1");
+    sched_sql_exec(db, "PRAGMA user_version = -1");
     static const char *const cmds[] = {"status", "run", "export"};
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
         assert_int_equal(gp_or_hang(db, cmds[i], &out), 1);
-        if (lines(out) != 1 || !strstr(out, "g.db: database schema version -1 is not one granpack knows (1 to "))
+        if (sched_lines(out) != 1 || !strstr(out, "g.db: database schema version -1 is not one granpack knows (1 to "))
             fail_msg("%s: %s", cmds[i], out);
         free(out);
     }
     assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), -1); /* nothing migrated */
-    sql(db, "PRAGMA user_version = 1000");
+    sched_sql_exec(db, "PRAGMA user_version = 1000");
     assert_int_equal(gp_or_hang(db, "status", &out), 1);
     assert_non_null(strstr(out, "database schema version 1000 is newer than this granpack"));
     free(out);
@@ -100,13 +83,13 @@ static void test_no_command_writes_into_another_applications_database(void **sta
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/other.db", dir), *out;
     char *camp = sched_campaign(dir, "o", 1, "1e-3", NULL);
     /* Another application's file, in rollback-journal mode, without granpack's tables. */
-    sql(db, "CREATE TABLE notes (t TEXT); INSERT INTO notes VALUES ('mine')");
+    sched_sql_exec(db, "CREATE TABLE notes (t TEXT); INSERT INTO notes VALUES ('mine')");
     size_t n0 = 0, n1 = 1;
     char *before = sched_read(db, &n0);
     static const char *const readers[] = {"status", "table", "export", "jobs"};
     for (size_t i = 0; i < sizeof readers / sizeof readers[0]; i++) {
         assert_int_equal(gp_or_hang(db, readers[i], &out), 1);
-        if (lines(out) != 1 || !strstr(out, "other.db: not a granpack database (it has tables, but no granpack"
+        if (sched_lines(out) != 1 || !strstr(out, "other.db: not a granpack database (it has tables, but no granpack"
                                             " schema version)"))
             fail_msg("%s: %s", readers[i], out);
         free(out);
@@ -118,7 +101,7 @@ static void test_no_command_writes_into_another_applications_database(void **sta
     assert_true(n0 == n1 && memcmp(before, after, n0) == 0); /* byte for byte: no schema, no WAL mode */
     assert_false(sched_exists(sched_fmt("%s-wal", db)));
     /* One that says it is another application's, whatever its version. */
-    sql(db, "PRAGMA application_id = 1234; PRAGMA user_version = 3");
+    sched_sql_exec(db, "PRAGMA application_id = 1234; PRAGMA user_version = 3");
     assert_int_equal(gp_or_hang(db, "status", &out), 1);
     assert_non_null(strstr(out, "not a granpack database (its application_id 0x000004d2 is another application's)"));
     free(out);
@@ -132,7 +115,7 @@ static void test_granpacks_databases_carry_its_application_id(void **state)
     char *camp = sched_submit_campaign(db, NULL, dir, "mine", 1, "1e-3", NULL);
     assert_int_equal(sched_sql_int(db, "PRAGMA application_id"), 0x4750414b);
     /* A database of an older granpack (no application_id) is still read. */
-    sql(db, "PRAGMA application_id = 0");
+    sched_sql_exec(db, "PRAGMA application_id = 0");
     assert_int_equal(gp_or_hang(db, "status", &out), 0);
     free(out);
     /* An empty file is a new database to a writer, nothing to a reader. */
@@ -159,7 +142,7 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
     char *camp = sched_submit_campaign(db, NULL, dir, "esc", 1, "1e-3", "\"output\": {\"final_data\": true}");
     /* A name edited by hand: DB.outputs/../escaped is DIR/escaped. */
-    sql(db, "UPDATE campaigns SET name = '../escaped'");
+    sched_sql_exec(db, "UPDATE campaigns SET name = '../escaped'");
     char *outside = sched_fmt("%s/escaped", dir), *kept = sched_fmt("%s/keep", outside);
     assert_int_equal(mkdir(outside, 0755), 0);
     sched_write(kept, "not granpack's\n");
@@ -185,7 +168,7 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
      * the solver is not told to write there. */
     char *plain = sched_campaign(dir, "plain", 1, "1e-3", NULL), *sent = sched_fmt("%s/sent.json", dir);
     assert_int_equal(sched_gp(db, env, NULL, "submit", plain, (char *)NULL), 0);
-    sql(db, sched_fmt("UPDATE jobs SET job = json_set(job, '$.output', json_object('final_data', '%s/stolen.data'))"
+    sched_sql_exec(db, sched_fmt("UPDATE jobs SET job = json_set(job, '$.output', json_object('final_data', '%s/stolen.data'))"
                       " WHERE campaign = (SELECT id FROM campaigns WHERE name = 'plain')", dir));
     char *solve = sched_fmt("GRANPACK_SOLVE=%s", copying_solver(dir, sent));
     const char *copying[] = {"FAKE_SOLVE_MS=10", solve, NULL};

@@ -27,11 +27,7 @@
  * when it runs longer than `seconds` (a reader that never stops). */
 static int gp_within(double seconds, const char *db, const char *const *env, char **out, ...)
 {
-    char *argv[16];
-    va_list ap;
-    va_start(ap, out);
-    sched_argv(argv, db, ap);
-    va_end(ap);
+    SCHED_GP_ARGV(argv, db, out);
     char log[] = "/tmp/gp-hard-out-XXXXXX";
     int fd = mkstemp(log);
     assert_true(fd >= 0);
@@ -48,15 +44,6 @@ static int gp_within(double seconds, const char *db, const char *const *env, cha
     if (rc < 0)
         fail_msg("granpack %s ran for more than %g s", argv[3], seconds);
     return rc;
-}
-
-/* The number of lines of a message ("a\n" is one). */
-static int lines(const char *text)
-{
-    int n = 0;
-    for (const char *p = text; p && *p; p++)
-        n += *p == '\n';
-    return n;
 }
 
 static double now_s(void)
@@ -148,7 +135,7 @@ static void test_submit_of_dev_zero_or_a_directory_is_refused_at_once(void **sta
     assert_int_equal(gp_within(20, db, NULL, &out, "submit", big, NULL), 2);
     assert_non_null(strstr(out, "big.json: cannot read: too large: 1048577 bytes, more than the "
                                 "limit of 1048576 bytes"));
-    assert_int_equal(lines(out), 1);
+    assert_int_equal(sched_lines(out), 1);
     free(out);
     assert_false(sched_exists(db)); /* nothing was created */
     sched_done(dir, big, db);
@@ -536,7 +523,7 @@ static void test_name_with_nul_does_not_merge_into_another_campaign(void **state
     assert_int_equal(sched_gp(db, NULL, &out, "submit", b, NULL), 2);
     assert_non_null(strstr(out, "b.json: $.name: a string holds \\u0000 (a NUL character), which is "
                                 "not allowed\n"));
-    assert_int_equal(lines(out), 1);
+    assert_int_equal(sched_lines(out), 1);
     free(out);
     /* campaign "a" is as it was: its one point and two jobs */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM campaigns"), 1);
@@ -609,17 +596,13 @@ static void test_errors_quoting_control_characters_are_one_line(void **state)
     assert_int_equal(sched_gp(db, NULL, &text, "submit", path, NULL), 2);
     assert_non_null(strstr(text, "nl.json: $.name: must be 1 to 100 letters"));
     assert_non_null(strstr(text, "(got \"two\\nlines\")\n"));
-    assert_int_equal(lines(text), 1);
+    assert_int_equal(sched_lines(text), 1);
     free(text);
     /* a stored error (the solver's words) printed by status */
     char *camp = sched_campaign(dir, "st", 1, "1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'failed', failures = 1,"
-                                     " error = 'first line' || char(10) || 'second line'", NULL, NULL,
-                                  NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET state = 'failed', failures = 1,"
+                   " error = 'first line' || char(10) || 'second line'");
     assert_int_equal(sched_gp(db, NULL, &text, "status", NULL), 0);
     assert_non_null(strstr(text, "  failed: job 1 (st seed 1, 1 attempt): first line\\nsecond line\n"));
     sched_done(dir, text, camp, t, path, db);
@@ -765,31 +748,18 @@ static void test_solvers_do_not_get_the_slurm_token(void **state)
 /* Runs granpack --db DB ARGS... where nothing may be written: as root (for
  * whom file modes do not count) as the user nobody, else as ourselves, the
  * directory and the database having been made read-only by the caller. */
+static int drop_privileges(const void *arg)
+{
+    (void)arg;
+    if (fchmod(1, 0666) != 0) /* the output file, which the user nobody must write */
+        return -1;
+    return geteuid() == 0 && (setgroups(0, NULL) != 0 || setgid(65534) != 0 || setuid(65534) != 0);
+}
+
 static int gp_unprivileged(const char *db, char **out, ...)
 {
-    char *argv[16];
-    va_list ap;
-    va_start(ap, out);
-    sched_argv(argv, db, ap);
-    va_end(ap);
-    char log[] = "/tmp/gp-hard-ro-XXXXXX";
-    int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    assert_int_equal(fchmod(fd, 0666), 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        if (geteuid() == 0 && (setgroups(0, NULL) != 0 || setgid(65534) != 0 || setuid(65534) != 0))
-            _exit(126);
-        dup2(fd, 1);
-        dup2(fd, 2);
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    close(fd);
-    int rc = sched_wait(pid);
-    *out = sched_read(log, NULL);
-    unlink(log);
-    return rc;
+    SCHED_GP_ARGV(argv, db, out);
+    return sched_run_with(argv, drop_privileges, NULL, out);
 }
 
 static void test_reading_commands_work_on_a_read_only_database(void **state)
@@ -1002,12 +972,8 @@ static void test_report_refuses_a_huge_stored_result_unparsed(void **state)
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
     /* as an older granpack stored it: 5 M values (400 MB of cJSON nodes) */
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = '{\"states\": [' ||"
-                                     " replace(hex(zeroblob(5000000)), '00', '0,') || '0]}'",
-                                  NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET result = '{\"states\": [' ||"
+                   " replace(hex(zeroblob(5000000)), '00', '0,') || '0]}'");
     sched_reseal(db);
     char *report = sched_fmt("%s/report", dir);
     assert_int_equal(gp_within(60, db, NULL, &out, "report", "-o", report, NULL), 1);

@@ -248,12 +248,7 @@ static void load_v7(const char *db)
 {
     char *sql = sched_read("tests/migrate/v7.sql", NULL);
     assert_non_null(sql);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    char *err = NULL;
-    if (sqlite3_exec(h, sql, NULL, NULL, &err) != SQLITE_OK)
-        fail_msg("v7.sql: %s", err);
-    sqlite3_close(h);
+    sched_sql_exec(db, sql);
     free(sql);
 }
 

@@ -36,13 +36,8 @@ static void test_jobs_sort_wall_lists_every_job_slowest_first(void **state)
     char *camp = sched_submit_campaign(db, NULL, dir, "sweep", 3, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
     /* Wall times known in advance: job 5 the slowest, then 4, 3, 2, 1, 6. */
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE attempts SET wall_seconds = job * 7 % 6 + 1", NULL, NULL, NULL),
-                     SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = json_set(result, '$.steps', id * 100)", NULL,
-                                  NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE attempts SET wall_seconds = job * 7 % 6 + 1;"
+                       " UPDATE jobs SET result = json_set(result, '$.steps', id * 100)");
 
     assert_int_equal(sched_gp(db, NULL, &out, "jobs", "--sort", "wall", NULL), 0);
     char *ids = listed_ids(out);

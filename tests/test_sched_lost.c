@@ -87,17 +87,13 @@ static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
     (void)state;
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
     char *camp = sched_submit_campaign(db, NULL, dir, "far", 2, "1e-3", NULL);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     /* job 1 held by a runner of another host, its lease good for long */
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'running', owner_host = 'elsewhere.invalid',"
-                                     " owner_pid = 1, started = CAST(strftime('%s', 'now') AS REAL), lease_expires = CAST(strftime('%s', 'now') AS REAL) + 3600"
-                                     " WHERE id = 1", NULL, NULL, NULL), SQLITE_OK);
+    sched_sql_exec(db, "UPDATE jobs SET state = 'running', owner_host = 'elsewhere.invalid', owner_pid = 1,"
+                       " started = CAST(strftime('%s', 'now') AS REAL),"
+                       " lease_expires = CAST(strftime('%s', 'now') AS REAL) + 3600 WHERE id = 1");
     assert_int_equal(status_count(db, "running"), 1);
     assert_int_equal(status_count(db, "lost"), 0);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET lease_expires = CAST(strftime('%s', 'now') AS REAL) - 5 WHERE id = 1", NULL, NULL,
-                                  NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET lease_expires = CAST(strftime('%s', 'now') AS REAL) - 5 WHERE id = 1");
     assert_int_equal(status_count(db, "running"), 0);
     assert_int_equal(status_count(db, "lost"), 1);
     assert_int_equal(sched_gp(db, NULL, &out, "status", "--json", NULL), 0);
@@ -125,16 +121,13 @@ static void test_a_runner_of_another_container_with_this_host_name_is_not_lost(v
     if (child == 0)
         _exit(0);
     waitpid(child, NULL, 0); /* no such PID here */
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
     char *sql = sqlite3_mprintf("UPDATE jobs SET state = 'running', owner_host = %Q, owner_pid = %d,"
                                 " owner_instance = '%q pid:[1] 4242',"
                                 " started = CAST(strftime('%%s', 'now') AS REAL),"
                                 " lease_expires = CAST(strftime('%%s', 'now') AS REAL) + 3600 WHERE id = 1",
                                 host, (int)child, boot);
-    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
+    sched_sql_exec(db, sql);
     sqlite3_free(sql);
-    sqlite3_close(h);
     assert_int_equal(status_count(db, "running"), 1);
     assert_int_equal(status_count(db, "lost"), 0);
     /* a run here leaves it to its runner: it computes only job 2 */

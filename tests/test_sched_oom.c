@@ -44,30 +44,29 @@ void *__wrap_malloc(size_t n)
     return __real_malloc(n);
 }
 
+typedef struct {
+    const char *db, *campaign;
+    size_t from;
+} failing_submit;
+
+/* In the child: granpack submit, calloc failing from s->from elements. */
+static int submit_in_child(const void *arg)
+{
+    const failing_submit *s = arg;
+    gp_cli_global_db = s->db;
+    fail_from = s->from;
+    char *argv[] = {"submit", (char *)s->campaign, NULL};
+    int rc = gp_cmd_submit(2, argv);
+    fflush(NULL);
+    return rc;
+}
+
 /* Runs granpack --db DB submit CAMPAIGN in a child with calloc failing from
  * `from` elements; its output into *err.  Returns the exit status. */
 static int submit_failing(const char *db, const char *campaign, size_t from, char **err)
 {
-    char log[] = "/tmp/gp-oom-err-XXXXXX";
-    int fd = mkstemp(log);
-    assert_true(fd >= 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        dup2(fd, 1);
-        dup2(fd, 2);
-        close(fd);
-        gp_cli_global_db = db;
-        fail_from = from;
-        char *argv[] = {"submit", (char *)campaign, NULL};
-        int rc = gp_cmd_submit(2, argv);
-        fflush(NULL);
-        _exit(rc);
-    }
-    close(fd);
-    int rc = sched_wait(pid);
-    *err = sched_read(log, NULL);
-    unlink(log);
-    return rc;
+    const failing_submit s = {db, campaign, from};
+    return sched_run_with(NULL, submit_in_child, &s, err);
 }
 
 static void test_out_of_memory_expanding_a_campaign_is_no_bad_input(void **state)

@@ -207,11 +207,8 @@ static void test_show_plot_draws_the_coarse_series_of_a_real_job(void **state)
     assert_non_null(strstr(text, "</svg>"));
     free(text);
     /* A result without the series: as one made before results kept it. */
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET result = json_remove(result, '$.states[0].coarse_series')"
-                                     " WHERE id = 2", NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET result = json_remove(result, '$.states[0].coarse_series')"
+                   " WHERE id = 2");
     sched_reseal(db);
     char *plot2[] = {SCHED_GRANPACK, "--db", db, "show", "2", "--plot", "-o", base, NULL};
     assert_int_equal(sched_run(plot2, real_env, &out), 2);

@@ -1492,11 +1492,8 @@ static void test_report_names_the_newest_campaign_version(void **state)
     fixture *f = *state;
     REQUIRE_GNUPLOT();
     run_max_time(f);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(f->db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE campaign_versions SET submitted = 1e9 WHERE version = 1;"
-                                     " UPDATE campaigns SET submitted = 1e9", NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(f->db, "UPDATE campaign_versions SET submitted = 1e9 WHERE version = 1;"
+                   " UPDATE campaigns SET submitted = 1e9");
     double newest = atof(sched_sql_text(f->db, "SELECT submitted FROM campaign_versions WHERE version = 2"));
     assert_true(newest > 1e9 + 86400);
     free(report(f, "mt"));

@@ -16,11 +16,8 @@
  * and that `want` is in its output. */
 static void gp_says(const char *db, int status, const char *want, ...)
 {
-    char *argv[16], *out = NULL;
-    va_list ap;
-    va_start(ap, want);
-    sched_argv(argv, db, ap);
-    va_end(ap);
+    SCHED_GP_ARGV(argv, db, want);
+    char *out = NULL;
     int rc = sched_run(argv, NULL, &out);
     if (rc != status || !strstr(out, want))
         fail_msg("granpack %s %s: exit %d (want %d), output:\n%s(want \"%s\")", argv[3], argv[4] ? argv[4] : "",

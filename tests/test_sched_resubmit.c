@@ -192,10 +192,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", "\"max_attempts\": 1");
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--extend", b, NULL), 0);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "7", NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'running' WHERE id = 8", NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET state = 'running' WHERE id = 8");
 
     /* the plan of a fourth pressure (not submitted) */
     char *c = campaign(dir, "c.json", "0.1", 3, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 1");
@@ -246,9 +243,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     gp_provenance_host(host, sizeof host);
     sql = sched_fmt("UPDATE jobs SET result = json_set(result, '$.provenance.host', '%s',"
                     " '$.provenance.revision', 'fake-solve') WHERE state = 'done'", host);
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, sql);
     sched_reseal(db);
     free(sql);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", c, NULL), 0);
@@ -271,11 +266,7 @@ static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
     char *a = campaign(dir, "a.json", "0.1", 2, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "DROP TABLE campaign_versions; PRAGMA user_version = 6;", NULL, NULL, NULL),
-                     SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "DROP TABLE campaign_versions; PRAGMA user_version = 6;");
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0); /* migrates it */
     assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);
     char *v1 = sched_fmt("        4        4  %s\n", a);

@@ -246,21 +246,18 @@ static void test_schema_v1_database_is_migrated_in_place(void **state)
      * before threads (schema 3), solver revisions (schema 4), chains of
      * tasks (schema 5) and points as JSON (schema 6), which had no view
      * `results` either (it reads the columns dropped here). */
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "DROP VIEW results;"
-                                     "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
-                                     "ALTER TABLE attempts DROP COLUMN slurm_job_id;"
-                                     "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
-                                     "ALTER TABLE attempts DROP COLUMN slurm_state;"
-                                     "ALTER TABLE campaigns DROP COLUMN threads;"
-                                     "ALTER TABLE campaigns DROP COLUMN task_time_limit;"
-                                     "ALTER TABLE attempts DROP COLUMN node;"
-                                     "ALTER TABLE attempts DROP COLUMN checkpoint_steps;"
-                                     "ALTER TABLE attempts DROP COLUMN solver_revision;"
-                                     "ALTER TABLE points DROP COLUMN axes;"
-                                     "PRAGMA user_version = 1;", NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "DROP VIEW results;"
+                   "DROP INDEX slurm_tasks_active; DROP TABLE slurm_tasks;"
+                   "ALTER TABLE attempts DROP COLUMN slurm_job_id;"
+                   "ALTER TABLE attempts DROP COLUMN slurm_array_index;"
+                   "ALTER TABLE attempts DROP COLUMN slurm_state;"
+                   "ALTER TABLE campaigns DROP COLUMN threads;"
+                   "ALTER TABLE campaigns DROP COLUMN task_time_limit;"
+                   "ALTER TABLE attempts DROP COLUMN node;"
+                   "ALTER TABLE attempts DROP COLUMN checkpoint_steps;"
+                   "ALTER TABLE attempts DROP COLUMN solver_revision;"
+                   "ALTER TABLE points DROP COLUMN axes;"
+                   "PRAGMA user_version = 1;");
     assert_int_equal(sql(db, "SELECT count(*) FROM pragma_table_info('attempts')"
                              " WHERE name LIKE 'slurm%'"), 0);
     const char *env[] = {"FAKE_SOLVE_MS=20", NULL};

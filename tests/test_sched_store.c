@@ -313,14 +313,6 @@ static void test_cancel_and_retry_move_the_right_jobs(void **state)
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 8);
 }
 
-static void exec_sql(const char *db, const char *sql)
-{
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
-}
-
 /* Cancel marks jobs cancelled and ends their Slurm tasks in one transaction:
  * when ending the tasks fails (an injected error: the moment a crash would
  * come between the two), the jobs are not cancelled either, and no task is
@@ -339,8 +331,8 @@ static void test_cancel_is_one_transaction(void **state)
     }
     assert_int_equal(gp_store_slurm_submitting(f->s, "arr", "sbatch", f->dir, jobs, 2, 1000.0), 0);
     assert_int_equal(gp_store_slurm_submitted(f->s, "arr", 4242), 0);
-    exec_sql(f->db, "CREATE TRIGGER injected BEFORE UPDATE OF ended ON slurm_tasks"
-                    " BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
+    sched_sql_exec(f->db, "CREATE TRIGGER injected BEFORE UPDATE OF ended ON slurm_tasks"
+                          " BEGIN SELECT RAISE(ABORT, 'injected failure'); END");
     long long changed = -1;
     assert_int_equal(gp_store_cancel(f->s, 0, jobs, 2, &changed), -1);
     assert_non_null(strstr(gp_store_errmsg(f->s), "injected failure"));
@@ -348,7 +340,7 @@ static void test_cancel_is_one_transaction(void **state)
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 0);
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'running'"), 2);
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM slurm_tasks WHERE ended IS NULL"), 2);
-    exec_sql(f->db, "DROP TRIGGER injected");
+    sched_sql_exec(f->db, "DROP TRIGGER injected");
     assert_int_equal(gp_store_cancel(f->s, 0, jobs, 2, &changed), 0);
     assert_int_equal(changed, 2);
     assert_int_equal(sched_sql_int(f->db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 2);

@@ -79,12 +79,8 @@ static void test_resubmission_with_only_threads_changed_adds_and_changes_no_job(
     assert_int_equal(sched_sql_int(db, "SELECT threads FROM campaigns"), 1);
     /* one job done, one failed: resubmitting must not requeue either */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 6);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'done' WHERE id = 1;"
-                                     "UPDATE jobs SET state = 'failed', failures = 3 WHERE id = 2;",
-                                  NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET state = 'done' WHERE id = 1;"
+                   "UPDATE jobs SET state = 'failed', failures = 3 WHERE id = 2;");
     char *before = job_and_point_rows(db);
     char *c2 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", "\"threads\": 4");
     assert_int_equal(submit(db, c2, &out), 0);

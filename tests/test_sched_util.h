@@ -154,28 +154,56 @@ static inline void sched_apply_env(const char *const *env)
     }
 }
 
-/* Runs argv (no shell) with env settings; stdout and stderr are captured
- * together into *out (malloc'd) when out is non-NULL.  Returns the exit
+/* Waits for pid; returns its exit status or 128 + signal. */
+static inline int sched_wait(pid_t pid)
+{
+    int status;
+    if (waitpid(pid, &status, 0) != pid)
+        return -1;
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+/* Runs argv (no shell) with stdout and stderr captured together into *out
+ * (malloc'd) when out is non-NULL; in the child, before the exec and with
+ * its output already redirected, calls child(arg) when child is non-NULL
+ * (a nonzero return makes the child exit 126).  With argv NULL the child
+ * only calls child(arg) and exits with what it returns.  Returns the exit
  * status, or 128 + signal. */
-static inline int sched_run(char *const argv[], const char *const *env, char **out)
+static inline int sched_run_with(char *const argv[], int (*child)(const void *arg), const void *arg, char **out)
 {
     char log[] = "/tmp/gp-sched-out-XXXXXX";
     int fd = mkstemp(log);
+    assert_true(fd >= 0);
     pid_t pid = fork();
     if (pid == 0) {
-        sched_apply_env(env);
         dup2(fd, 1);
         dup2(fd, 2);
+        close(fd);
+        int rc = child ? child(arg) : 0;
+        if (!argv || rc != 0)
+            _exit(argv ? 126 : rc);
         execv(argv[0], argv);
         _exit(127);
     }
     close(fd);
-    int status;
-    waitpid(pid, &status, 0);
+    int rc = sched_wait(pid);
     if (out)
         *out = sched_read(log, NULL);
     unlink(log);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+    return rc;
+}
+
+static inline int sched_child_env(const void *env)
+{
+    sched_apply_env(env);
+    return 0;
+}
+
+/* Runs argv (no shell) with env settings ("KEY=VALUE", NULL-terminated, may
+ * be NULL) as sched_run_with does. */
+static inline int sched_run(char *const argv[], const char *const *env, char **out)
+{
+    return sched_run_with(argv, sched_child_env, env, out);
 }
 
 /* Puts the NULL-terminated ARGS of ap into argv from argv[n] on, as many
@@ -198,15 +226,22 @@ static inline void sched_argv(char *argv[16], const char *db, va_list ap)
     sched_add_args(argv, 3, 16, ap);
 }
 
+/* In a function whose arguments end in `last, ...` (granpack's ARGS,
+ * NULL-terminated): declares char *argv[16], filled as sched_argv does. */
+#define SCHED_GP_ARGV(argv, db, last)                                                                       \
+    char *argv[16];                                                                                         \
+    do {                                                                                                    \
+        va_list ap_;                                                                                        \
+        va_start(ap_, last);                                                                                \
+        sched_argv(argv, db, ap_);                                                                          \
+        va_end(ap_);                                                                                        \
+    } while (0)
+
 /* Runs build/granpack --db DB ARGS... (NULL-terminated, at most 12) as
  * sched_run does. */
 static inline int sched_gp(const char *db, const char *const *env, char **out, ...)
 {
-    char *argv[16];
-    va_list ap;
-    va_start(ap, out);
-    sched_argv(argv, db, ap);
-    va_end(ap);
+    SCHED_GP_ARGV(argv, db, out);
     return sched_run(argv, env, out);
 }
 
@@ -226,15 +261,6 @@ static inline pid_t sched_spawn(char *const argv[], const char *const *env, cons
     }
     setpgid(pid, pid);
     return pid;
-}
-
-/* Waits for pid; returns its exit status or 128 + signal. */
-static inline int sched_wait(pid_t pid)
-{
-    int status;
-    if (waitpid(pid, &status, 0) != pid)
-        return -1;
-    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 /* Waits up to `seconds` for pid; returns its status, or -1 if still running. */
@@ -293,6 +319,27 @@ static inline char *sched_sql_text(const char *db, const char *sql)
     }
     sqlite3_close(h);
     return sched_keep(v);
+}
+
+/* Runs `sql` (one or more statements) on db, read-write, and fails the test
+ * with SQLite's message when it does not succeed: how a test edits the
+ * database behind granpack's back. */
+static inline void sched_sql_exec(const char *db, const char *sql)
+{
+    sqlite3 *h;
+    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
+    if (sqlite3_exec(h, sql, NULL, NULL, NULL) != SQLITE_OK)
+        fail_msg("%s: %s", sql, sqlite3_errmsg(h));
+    sqlite3_close(h);
+}
+
+/* The number of lines of a text ("a\n" is one; NULL has none). */
+static inline int sched_lines(const char *text)
+{
+    int n = 0;
+    for (const char *p = text; p && *p; p++)
+        n += *p == '\n';
+    return n;
 }
 
 /* Seals the stored results of db's done jobs as they are now

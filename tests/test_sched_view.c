@@ -87,11 +87,7 @@ static void test_a_view_of_another_build_is_replaced(void **state)
 {
     (void)state;
     char *dir = sched_tmpdir(), *db = run_campaign(dir);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "DROP VIEW results; CREATE VIEW results AS SELECT 1 AS old",
-                                  NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "DROP VIEW results; CREATE VIEW results AS SELECT 1 AS old");
     assert_int_equal(sched_gp(db, NULL, NULL, "status", NULL), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM results"), 1);
     gp_store *s;
