@@ -31,40 +31,6 @@ int gp_spec_same_jobs(const char *old_spec, const char *new_spec)
     return rc;
 }
 
-typedef struct {
-    char *text;
-    size_t len, cap;
-    int oom;
-} buf;
-
-static void put(buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void put(buf *b, const char *fmt, ...)
-{
-    va_list ap;
-    va_start(ap, fmt);
-    char *s = NULL;
-    int n = vasprintf(&s, fmt, ap);
-    va_end(ap);
-    if (n < 0) {
-        b->oom = 1;
-        return;
-    }
-    if (b->len + (size_t)n + 1 > b->cap) {
-        size_t cap = 2 * (b->len + (size_t)n + 1);
-        char *t = realloc(b->text, cap);
-        if (!t) {
-            b->oom = 1;
-            free(s);
-            return;
-        }
-        b->text = t;
-        b->cap = cap;
-    }
-    memcpy(b->text + b->len, s, (size_t)n + 1);
-    b->len += (size_t)n;
-    free(s);
-}
-
 /* A value as compact JSON: a new string ("?" when out of memory). */
 static char *show(const cJSON *v)
 {
@@ -92,7 +58,7 @@ static int in_array(const cJSON *arr, const cJSON *v)
 }
 
 /* The items of `from` not in `other`, comma-separated, after "word " (nothing when none). */
-static void missing(buf *b, const cJSON *from, const cJSON *other, const char *word, int *first)
+static void missing(gp_util_text *b, const cJSON *from, const cJSON *other, const char *word, int *first)
 {
     int any = 0;
     const cJSON *e;
@@ -101,16 +67,16 @@ static void missing(buf *b, const cJSON *from, const cJSON *other, const char *w
         if (in_array(other, e))
             continue;
         if (!any)
-            put(b, "%s%s ", *first ? "" : "; ", word);
+            gp_util_text_printf(b, "%s%s ", *first ? "" : "; ", word);
         char *s = show(e);
-        put(b, "%s%s", any ? ", " : "", s);
+        gp_util_text_printf(b, "%s%s", any ? ", " : "", s);
         free(s);
         any = 1;
         *first = 0;
     }
 }
 
-static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
+static void diff(gp_util_text *b, const char *path, const cJSON *a, const cJSON *n)
 {
     if (cJSON_Compare(a, n, 1))
         return;
@@ -122,14 +88,14 @@ static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
             const char *key = c <= 0 ? x->string : y->string;
             char *sub = NULL;
             if (asprintf(&sub, "%s.%s", path, key) < 0) {
-                b->oom = 1;
+                b->failed = 1;
                 return;
             }
             if (c == 0) {
                 diff(b, sub, x, y);
             } else {
                 char *s = show(c < 0 ? x : y);
-                put(b, "  %s: %s %s\n", sub, c < 0 ? "removed" : "added", s);
+                gp_util_text_printf(b, "  %s: %s %s\n", sub, c < 0 ? "removed" : "added", s);
                 free(s);
             }
             free(sub);
@@ -142,10 +108,10 @@ static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
     }
     if (cJSON_IsArray(a) && cJSON_IsArray(n) && all_scalars(a) && all_scalars(n)) {
         int first = 1;
-        put(b, "  %s: ", path);
+        gp_util_text_printf(b, "  %s: ", path);
         missing(b, a, n, "removed", &first);
         missing(b, n, a, "added", &first);
-        put(b, "%s\n", first ? "same values, another order" : "");
+        gp_util_text_printf(b, "%s\n", first ? "same values, another order" : "");
         return;
     }
     if (cJSON_IsArray(a) && cJSON_IsArray(n)) { /* protocols: item by item */
@@ -153,14 +119,14 @@ static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
         for (int i = 0; i < na || i < nn; i++) {
             char *sub = NULL;
             if (asprintf(&sub, "%s[%d]", path, i) < 0) {
-                b->oom = 1;
+                b->failed = 1;
                 return;
             }
             if (i < na && i < nn) {
                 diff(b, sub, cJSON_GetArrayItem(a, i), cJSON_GetArrayItem(n, i));
             } else {
                 char *s = show(cJSON_GetArrayItem(i < na ? a : n, i));
-                put(b, "  %s: %s %s\n", sub, i < na ? "removed" : "added", s);
+                gp_util_text_printf(b, "  %s: %s %s\n", sub, i < na ? "removed" : "added", s);
                 free(s);
             }
             free(sub);
@@ -168,7 +134,7 @@ static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
         return;
     }
     char *s = show(a), *t = show(n);
-    put(b, "  %s: was %s, now %s\n", path, s, t);
+    gp_util_text_printf(b, "  %s: was %s, now %s\n", path, s, t);
     free(s);
     free(t);
 }
@@ -176,18 +142,18 @@ static void diff(buf *b, const char *path, const cJSON *a, const cJSON *n)
 char *gp_spec_diff(const char *old_spec, const char *new_spec)
 {
     cJSON *a = comparable(old_spec), *n = comparable(new_spec);
-    buf b = {NULL, 0, 0, 0};
+    gp_util_text b = {0};
     if (a && n) {
-        put(&b, "%s", "");
+        gp_util_text_printf(&b, "%s", "");
         diff(&b, "$", a, n);
     } else {
-        b.oom = 1;
+        b.failed = 1;
     }
     cJSON_Delete(a);
     cJSON_Delete(n);
-    if (b.oom) {
-        free(b.text);
+    if (b.failed) {
+        free(b.p);
         return NULL;
     }
-    return b.text;
+    return b.p;
 }

@@ -506,6 +506,34 @@ void gp_util_vline(FILE *f, const char *fmt, va_list ap)
     fprintf(f, "%s\n", line);
 }
 
+void gp_util_text_printf(gp_util_text *b, const char *fmt, ...)
+{
+    for (int tries = 0; !b->failed && tries < 2; tries++) {
+        va_list ap;
+        va_start(ap, fmt);
+        int k = vsnprintf(b->p ? b->p + b->n : NULL, b->p ? b->cap - b->n : 0, fmt, ap);
+        va_end(ap);
+        if (k < 0) {
+            b->failed = 1;
+            return;
+        }
+        if (b->p && b->n + (size_t)k < b->cap) {
+            b->n += (size_t)k;
+            return;
+        }
+        size_t cap = b->cap ? b->cap : 1024;
+        while (cap <= b->n + (size_t)k)
+            cap *= 2;
+        char *bigger = realloc(b->p, cap);
+        if (!bigger) {
+            b->failed = 1;
+            return;
+        }
+        b->p = bigger;
+        b->cap = cap;
+    }
+}
+
 void gp_util_line(FILE *f, const char *fmt, ...)
 {
     va_list ap;

@@ -80,6 +80,18 @@ int gp_util_printable(const char *s);
 void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void gp_util_vline(FILE *f, const char *fmt, va_list ap);
 
+/* Text that grows: p (malloc'd, NUL-terminated once anything was added),
+ * n bytes long; `failed` is set when memory runs out, and then nothing more
+ * is added.  Starts as {0}; the caller frees p. */
+typedef struct {
+    char *p;
+    size_t n, cap;
+    int failed;
+} gp_util_text;
+
+/* Appends the formatted text to t. */
+void gp_util_text_printf(gp_util_text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
+
 /* Copies `url` into out[len] as scheme://host[:port] only: its user and
  * password, its path (a webhook's token is there), its query and fragment
  * left out; a text that is not of that form prints as "(a URL not of the

@@ -18,54 +18,18 @@
 #include <stdint.h>
 #include <stdlib.h>
 
-/* Text that grows; on out of memory `failed` is set and the text dropped. */
-typedef struct {
-    char *p;
-    size_t n, cap;
-    int failed;
-} text_buf;
-
-static void put(text_buf *b, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
-static void put(text_buf *b, const char *fmt, ...)
-{
-    for (int tries = 0; !b->failed && tries < 2; tries++) {
-        va_list ap;
-        va_start(ap, fmt);
-        int k = vsnprintf(b->p ? b->p + b->n : NULL, b->p ? b->cap - b->n : 0, fmt, ap);
-        va_end(ap);
-        if (k < 0) {
-            b->failed = 1;
-            return;
-        }
-        if (b->p && b->n + (size_t)k < b->cap) {
-            b->n += (size_t)k;
-            return;
-        }
-        size_t cap = b->cap ? b->cap : 1024;
-        while (cap <= b->n + (size_t)k)
-            cap *= 2;
-        char *bigger = realloc(b->p, cap);
-        if (!bigger) {
-            b->failed = 1;
-            return;
-        }
-        b->p = bigger;
-        b->cap = cap;
-    }
-}
-
 /* Column i as the canonical text: a number exactly (%a), NULL as "-". */
-static void put_number(text_buf *b, sqlite3_stmt *st, int i)
+static void put_number(gp_util_text *b, sqlite3_stmt *st, int i)
 {
     if (sqlite3_column_type(st, i) == SQLITE_NULL)
-        put(b, " -");
+        gp_util_text_printf(b, " -");
     else
-        put(b, " %a", sqlite3_column_double(st, i));
+        gp_util_text_printf(b, " %a", sqlite3_column_double(st, i));
 }
 
 /* The canonical text of job's states rows into b: per row, in idx order,
  * "idx label-length:label" and its numbers. */
-static int states_text(gp_store *s, long long job, text_buf *b)
+static int states_text(gp_store *s, long long job, gp_util_text *b)
 {
     sqlite3_stmt *st = prep(s, "SELECT idx, label, pressure_applied, pressure_measured, phi, z, z_all,"
                                " rattler_fraction, f_slide, contacts, t_jam FROM states WHERE job = ?1"
@@ -74,15 +38,15 @@ static int states_text(gp_store *s, long long job, text_buf *b)
         return -1;
     sqlite3_bind_int64(st, 1, job);
     int rc;
-    put(b, "states\n");
+    gp_util_text_printf(b, "states\n");
     while ((rc = sqlite3_step(st)) == SQLITE_ROW) {
-        put(b, "%lld %d:%s", (long long)sqlite3_column_int64(st, 0), sqlite3_column_bytes(st, 1),
+        gp_util_text_printf(b, "%lld %d:%s", (long long)sqlite3_column_int64(st, 0), sqlite3_column_bytes(st, 1),
             col_text(st, 1));
         for (int i = 2; i <= 8; i++)
             put_number(b, st, i);
-        put(b, " %lld", (long long)sqlite3_column_int64(st, 9));
+        gp_util_text_printf(b, " %lld", (long long)sqlite3_column_int64(st, 9));
         put_number(b, st, 10);
-        put(b, "\n");
+        gp_util_text_printf(b, "\n");
     }
     sqlite3_finalize(st);
     if (rc != SQLITE_DONE)
@@ -112,7 +76,7 @@ static int job_sums(gp_store *s, long long job, char result_sum[65], char states
         return 1;
     if (rc != SQLITE_ROW)
         return dberr(s, "read result");
-    text_buf b = {0};
+    gp_util_text b = {0};
     rc = states_text(s, job, &b);
     if (rc == 0)
         gp_util_sha256_hex(b.p, b.n, states_sum);
