@@ -94,9 +94,7 @@ static void test_no_command_writes_into_another_applications_database(void **sta
             fail_msg("%s: %s", readers[i], out);
         free(out);
     }
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", camp, (char *)NULL), 1);
-    assert_non_null(strstr(out, "not a granpack database"));
-    free(out);
+    sched_gp_says(db, 1, "not a granpack database", "submit", camp, (char *)NULL);
     char *after = sched_read(db, &n1);
     assert_true(n0 == n1 && memcmp(before, after, n0) == 0); /* byte for byte: no schema, no WAL mode */
     assert_false(sched_exists(sched_fmt("%s-wal", db)));

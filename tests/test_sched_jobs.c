@@ -96,9 +96,7 @@ static void test_jobs_sort_wall_lists_every_job_slowest_first(void **state)
     ids = listed_ids(out);
     assert_string_equal(ids, "4 5 6");
     free(ids), free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "jobs", "--state", "queued,failed", NULL), 0);
-    assert_non_null(strstr(out, "\n0 jobs\n"));
-    free(out);
+    sched_gp_says(db, 0, "\n0 jobs\n", "jobs", "--state", "queued,failed", NULL);
     /* a rerun's job shows its current run: requeued, no attempt, no steps yet */
     assert_int_equal(sched_gp(db, NULL, NULL, "retry", "--done", "4", NULL), 0);
     assert_int_equal(sched_gp(db, NULL, &out, "jobs", "--state", "queued", "--json", NULL), 0);

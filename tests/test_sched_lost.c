@@ -85,7 +85,7 @@ static void test_jobs_of_a_killed_runner_are_lost_until_reclaimed(void **state)
 static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
 {
     (void)state;
-    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_submit_campaign(db, NULL, dir, "far", 2, "1e-3", NULL);
     /* job 1 held by a runner of another host, its lease good for long */
     sched_sql_exec(db, "UPDATE jobs SET state = 'running', owner_host = 'elsewhere.invalid', owner_pid = 1,"
@@ -96,12 +96,8 @@ static void test_a_runner_elsewhere_is_lost_once_its_lease_expired(void **state)
     sched_sql_exec(db, "UPDATE jobs SET lease_expires = CAST(strftime('%s', 'now') AS REAL) - 5 WHERE id = 1");
     assert_int_equal(status_count(db, "running"), 0);
     assert_int_equal(status_count(db, "lost"), 1);
-    assert_int_equal(sched_gp(db, NULL, &out, "status", "--json", NULL), 0);
-    assert_non_null(strstr(out, "\"why\":\t\"lease expired\""));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "status", NULL), 0);
-    assert_non_null(strstr(out, "lost, will be reclaimed: job 1 (far): its runner is gone (lease expired)"));
-    free(out);
+    sched_gp_says(db, 0, "\"why\":\t\"lease expired\"", "status", "--json", NULL);
+    sched_gp_says(db, 0, "lost, will be reclaimed: job 1 (far): its runner is gone (lease expired)", "status", NULL);
     sched_done(dir, db, camp);
 }
 

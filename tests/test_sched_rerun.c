@@ -12,19 +12,6 @@
 
 #include "test_sched_util.h"
 
-/* Runs granpack --db DB ARGS... (NULL-terminated) and checks its exit status
- * and that `want` is in its output. */
-static void gp_says(const char *db, int status, const char *want, ...)
-{
-    SCHED_GP_ARGV(argv, db, want);
-    char *out = NULL;
-    int rc = sched_run(argv, NULL, &out);
-    if (rc != status || !strstr(out, want))
-        fail_msg("granpack %s %s: exit %d (want %d), output:\n%s(want \"%s\")", argv[3], argv[4] ? argv[4] : "",
-                 rc, status, out, want);
-    free(out);
-}
-
 #define PRESSURE_1E3 "SELECT j.id FROM jobs j JOIN points p ON p.id = j.point" \
                      " WHERE json_extract(p.axes, '$.pressure') = 0.001"
 
@@ -42,18 +29,18 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
      * the exit is 1, nothing is written. */
     size_t len = 0;
     char *before = sched_read(db, &len);
-    gp_says(db, 1, sched_fmt("job %lld: done (use retry --done)\n", first), "retry", id, (char *)NULL);
-    gp_says(db, 1, sched_fmt("job %lld: done (nothing to cancel)\n", first), "cancel", id, (char *)NULL);
-    gp_says(db, 1, "skipped 4 jobs: done (nothing to cancel)", "cancel", "--campaign", "sweep", (char *)NULL);
-    gp_says(db, 1, "skipped 4 jobs: done (use retry --done)", "retry", "--campaign", "sweep", (char *)NULL);
+    sched_gp_says(db, 1, sched_fmt("job %lld: done (use retry --done)\n", first), "retry", id, (char *)NULL);
+    sched_gp_says(db, 1, sched_fmt("job %lld: done (nothing to cancel)\n", first), "cancel", id, (char *)NULL);
+    sched_gp_says(db, 1, "skipped 4 jobs: done (nothing to cancel)", "cancel", "--campaign", "sweep", (char *)NULL);
+    sched_gp_says(db, 1, "skipped 4 jobs: done (use retry --done)", "retry", "--campaign", "sweep", (char *)NULL);
     /* Bad input: exit 2 and one line naming it. */
-    gp_says(db, 2, "no job 99\n", "retry", "--done", "99", (char *)NULL);
-    gp_says(db, 2, "no job of campaign sweep matches --where pressure=5", "retry", "--done", "--campaign",
+    sched_gp_says(db, 2, "no job 99\n", "retry", "--done", "99", (char *)NULL);
+    sched_gp_says(db, 2, "no job of campaign sweep matches --where pressure=5", "retry", "--done", "--campaign",
             "sweep", "--where", "pressure=5", (char *)NULL);
-    gp_says(db, 2, "--where: no axis \"presure\"", "retry", "--done", "--campaign", "sweep", "--where",
+    sched_gp_says(db, 2, "--where: no axis \"presure\"", "retry", "--done", "--campaign", "sweep", "--where",
             "presure=1e-3", (char *)NULL);
-    gp_says(db, 2, "--where and --campaign go together", "retry", "--done", "--where", "pressure=1e-3", (char *)NULL);
-    gp_says(db, 2, "say which jobs", "retry", "--done", (char *)NULL); /* never all by default */
+    sched_gp_says(db, 2, "--where and --campaign go together", "retry", "--done", "--where", "pressure=1e-3", (char *)NULL);
+    sched_gp_says(db, 2, "say which jobs", "retry", "--done", (char *)NULL); /* never all by default */
     assert_true(sched_same_file(before, len, db));
     free(before);
 
@@ -62,7 +49,7 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
     assert_non_null(phi_before);
 
     /* Exactly the two jobs of pressure 1e-3 are requeued (1e-3 as a number). */
-    gp_says(db, 0, "requeued 2 jobs\n", "retry", "--done", "--campaign", "sweep", "--where", "pressure=0.001",
+    sched_gp_says(db, 0, "requeued 2 jobs\n", "retry", "--done", "--campaign", "sweep", "--where", "pressure=0.001",
             (char *)NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND id IN (" PRESSURE_1E3
                                        ")"), 2);
@@ -74,7 +61,7 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
                                        " AND job IN (" PRESSURE_1E3 ")"), 2);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 4);
     /* The second time, the jobs are queued: nothing to do. */
-    gp_says(db, 1, "already queued", "retry", "--done", "--campaign", "sweep", "--where", "pressure=1e-3",
+    sched_gp_says(db, 1, "already queued", "retry", "--done", "--campaign", "sweep", "--where", "pressure=1e-3",
             (char *)NULL);
 
     assert_int_equal(sched_gp(db, NULL, NULL, "run", "-j", "2", NULL), 0);
@@ -118,7 +105,7 @@ static void test_rerun_is_not_charged_the_old_attempts_time(void **state)
     const char *env[] = {"FAKE_SOLVE_MS=2000", NULL};
     assert_int_equal(sched_gp(db, env, NULL, "submit", camp, NULL), 0);
     assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
-    gp_says(db, 0, "requeued 1 job\n", "retry", "--done", "1", (char *)NULL);
+    sched_gp_says(db, 0, "requeued 1 job\n", "retry", "--done", "1", (char *)NULL);
     assert_int_equal(sched_gp(db, env, NULL, "run", NULL), 0);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'done'"), 1);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome = 'out_of_time'"), 0);
@@ -133,11 +120,11 @@ static void test_mixed_ids_act_on_some_and_say_why_for_the_rest(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir);
     char *camp = sched_submit_campaign(db, NULL, dir, "mixed", 3, "1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "3", NULL), 0);
-    gp_says(db, 0, "job 3: already cancelled\ncancelled 2 jobs\n", "cancel", "1", "2", "3", (char *)NULL);
-    gp_says(db, 0, "requeued 1 job\n", "retry", "1", (char *)NULL);
-    gp_says(db, 0, "job 1: already queued\nrequeued 2 jobs\n", "retry", "1", "2", "3", (char *)NULL);
-    gp_says(db, 2, "\"x\" is not a job id", "cancel", "x", (char *)NULL);
-    gp_says(db, 2, "no job 7", "cancel", "1", "7", (char *)NULL);
+    sched_gp_says(db, 0, "job 3: already cancelled\ncancelled 2 jobs\n", "cancel", "1", "2", "3", (char *)NULL);
+    sched_gp_says(db, 0, "requeued 1 job\n", "retry", "1", (char *)NULL);
+    sched_gp_says(db, 0, "job 1: already queued\nrequeued 2 jobs\n", "retry", "1", "2", "3", (char *)NULL);
+    sched_gp_says(db, 2, "\"x\" is not a job id", "cancel", "x", (char *)NULL);
+    sched_gp_says(db, 2, "no job 7", "cancel", "1", "7", (char *)NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 3);
     sched_done(dir, db, camp);
 }

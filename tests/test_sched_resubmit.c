@@ -49,21 +49,15 @@ static void test_changed_resubmission_is_refused_and_writes_nothing(void **state
 
     /* a fixed field added, a protocol entry added */
     char *c = campaign(dir, "c.json", "0.1", 2, "1e-2, 1e-3", "\"kn\": 2");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", c, NULL), 2);
-    assert_non_null(strstr(out, "\n  $.kn: added 2\n"));
-    free(out);
+    sched_gp_says(db, 2, "\n  $.kn: added 2\n", "submit", c, NULL);
     assert_true(sched_same_file(before, len, db));
 
     /* the same file again, and with only scheduler fields changed: accepted */
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", a, NULL), 0);
-    assert_non_null(strstr(out, "0 new"));
-    free(out);
+    sched_gp_says(db, 0, "0 new", "submit", a, NULL);
     char *d = campaign(dir, "d.json", "0.1", 2, "1e-2, 1e-3",
                        "\"threads\": 2, \"max_attempts\": 5, \"time_limit\": 100, \"task_time_limit\": 50,"
                        " \"output\": {\"final_data\": true}");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", d, NULL), 0);
-    assert_non_null(strstr(out, "0 new"));
-    free(out);
+    sched_gp_says(db, 0, "0 new", "submit", d, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT threads * 1000 + max_attempts FROM campaigns"), 2005);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 4);
     /* a, then d (a's identical resubmission adds no version) */
@@ -137,26 +131,20 @@ static void test_extend_that_would_drop_jobs_is_refused_and_writes_nothing(void 
     assert_true(sched_same_file(before, len, db));
     /* a fixed field changed: every job another */
     char *k = campaign(dir, "k.json", "0.1", 6, "1e-2, 1e-3, 1e-4", "\"kn\": 2");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", k, NULL), 2);
-    assert_non_null(strstr(out, "leaves out 18 of the jobs"));
-    free(out);
+    sched_gp_says(db, 2, "leaves out 18 of the jobs", "submit", "--extend", k, NULL);
     assert_true(sched_same_file(before, len, db));
     assert_false(sched_exists(sched_fmt("%s-wal", db)));
     free(before);
 
     /* a superset is accepted, and its text is the one stored */
     char *d = campaign(dir, "d.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", NULL);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", d, NULL), 0);
-    assert_non_null(strstr(out, "28 jobs (4 points x 7 seeds), 10 new"));
-    free(out);
+    sched_gp_says(db, 0, "28 jobs (4 points x 7 seeds), 10 new", "submit", "--extend", d, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
     char *src = sched_sql_text(db, "SELECT source FROM campaigns");
     assert_string_equal(src, d);
     free(src);
     /* the older, smaller file is now refused too, and the stored text stays */
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", a, NULL), 2);
-    assert_non_null(strstr(out, "leaves out 10 of the jobs"));
-    free(out);
+    sched_gp_says(db, 2, "leaves out 10 of the jobs", "submit", "--extend", a, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
     /* only a scheduler field changed: accepted, stored as the newest text */
     char *e = campaign(dir, "e.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 5");

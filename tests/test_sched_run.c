@@ -247,16 +247,10 @@ static void test_crashing_or_hanging_job_fails_with_stderr_tail_and_does_not_blo
     free(s);
     /* exit 2 (bad job): failed at once, no retry */
     assert_int_equal(count(db, "SELECT failures FROM jobs WHERE seed = 6 AND state = 'failed'"), 1);
-    assert_int_equal(sched_gp(db, NULL, &out, "status", NULL), 0);
-    assert_non_null(strstr(out, "failed: job"));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "status", "--json", NULL), 0);
-    assert_non_null(strstr(out, "\"failed\":\t4"));
-    free(out);
+    sched_gp_says(db, 0, "failed: job", "status", NULL);
+    sched_gp_says(db, 0, "\"failed\":\t4", "status", "--json", NULL);
     /* retry requeues the four failed jobs with a fresh count */
-    assert_int_equal(sched_gp(db, NULL, &out, "retry", NULL), 0);
-    assert_non_null(strstr(out, "requeued 4 jobs"));
-    free(out);
+    sched_gp_says(db, 0, "requeued 4 jobs", "retry", NULL);
     assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'queued' AND failures = 0"), 4);
     sched_rm_rf(dir);
 }
@@ -401,10 +395,7 @@ static void test_threads_auto_by_size_and_run_threads_override(void **state)
                       " \"threads\": \"auto\"}");
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", camp, NULL), 0);
     assert_int_equal(sched_gp(db2, NULL, NULL, "submit", camp, NULL), 0);
-    char *out;
-    assert_int_equal(sched_gp(db, NULL, &out, "show", "1", NULL), 0);
-    assert_non_null(strstr(out, "threads auto"));
-    free(out);
+    sched_gp_says(db, 0, "threads auto", "show", "1", NULL);
     const char *env[] = {"FAKE_SOLVE_MS=200", log_env, file_env, NULL};
     assert_int_equal(sched_gp(db, env, NULL, "run", "--cores", "4", "-j", "1", NULL), 0);
     assert_all_done_once(db, 3);
@@ -477,10 +468,7 @@ static void test_cancel_stops_running_jobs_at_the_next_heartbeat(void **state)
     char *argv[] = {SCHED_GRANPACK, "--db", db, "run", "-j", "2", NULL};
     pid_t pid = sched_spawn(argv, env, NULL);
     sched_sleep(0.5);
-    char *out;
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "cancel", NULL), 0);
-    assert_non_null(strstr(out, "cancelled 4 jobs"));
-    free(out);
+    sched_gp_says(db, 0, "cancelled 4 jobs", "cancel", "--campaign", "cancel", NULL);
     /* heartbeat every lease/4 = 0.5 s: the runner stops its solvers and ends */
     assert_int_equal(sched_wait_for(pid, 5), 0);
     assert_int_equal(count(db, "SELECT count(*) FROM jobs WHERE state = 'cancelled'"), 4);
@@ -575,9 +563,7 @@ static void test_task_time_limit_is_an_execution_setting_shown_by_show(void **st
                                " FROM (SELECT * FROM jobs ORDER BY id)";
     char *before = sched_sql_text(db, rows);
     char *c2 = sched_campaign(dir, "sweep", 2, "1e-2", "\"time_limit\": 1000, \"task_time_limit\": 100");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", c2, NULL), 0);
-    assert_non_null(strstr(out, "0 new"));
-    free(out);
+    sched_gp_says(db, 0, "0 new", "submit", c2, NULL);
     char *after = sched_sql_text(db, rows);
     assert_string_equal(before, after);
     assert_null(strstr(after, "task_time_limit"));

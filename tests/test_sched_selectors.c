@@ -69,12 +69,8 @@ static void test_campaign_that_only_starts_with_an_id_selects_nothing(void **sta
     assert_int_equal(sched_gp(db, NULL, NULL, "clean", "--outputs", "--campaign", "1st-try", (char *)NULL), 2);
     assert_true(sched_exists(kept));
     /* A name exactly, and an id in digits, still select. */
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "1", (char *)NULL), 0);
-    assert_non_null(strstr(out, "cancelled 2 jobs"));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "beta", (char *)NULL), 0);
-    assert_non_null(strstr(out, "cancelled 2 jobs"));
-    free(out);
+    sched_gp_says(db, 0, "cancelled 2 jobs", "cancel", "--campaign", "1", (char *)NULL);
+    sched_gp_says(db, 0, "cancelled 2 jobs", "cancel", "--campaign", "beta", (char *)NULL);
     sched_done(dir, db);
 }
 
@@ -104,13 +100,9 @@ static void test_a_command_that_acted_on_nothing_exits_non_zero(void **state)
     two_campaigns(&dir, &db);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "--campaign", "alpha", (char *)NULL), 0);
     /* Again: nothing left to cancel in alpha; beta is untouched. */
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "alpha", (char *)NULL), 1);
-    assert_non_null(strstr(out, "no job to cancel"));
-    free(out);
+    sched_gp_says(db, 1, "no job to cancel", "cancel", "--campaign", "alpha", (char *)NULL);
     /* A job id that names no job, and a --where that matches none: usage errors. */
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "9", (char *)NULL), 2);
-    assert_non_null(strstr(out, "no job 9"));
-    free(out);
+    sched_gp_says(db, 2, "no job 9", "cancel", "9", (char *)NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "beta", "--where", "seed=99", (char *)NULL),
                      2);
     assert_non_null(strstr(out, "no job of campaign beta matches --where seed=99"));

@@ -245,6 +245,19 @@ static inline int sched_gp(const char *db, const char *const *env, char **out, .
     return sched_run(argv, env, out);
 }
 
+/* Runs build/granpack --db DB ARGS... (NULL-terminated) and fails the test
+ * unless it exits with `status` and `want` is in its output. */
+static inline void sched_gp_says(const char *db, int status, const char *want, ...)
+{
+    SCHED_GP_ARGV(argv, db, want);
+    char *out = NULL;
+    int rc = sched_run(argv, NULL, &out);
+    if (rc != status || !strstr(out, want))
+        fail_msg("granpack %s %s: exit %d (want %d), output:\n%s(want \"%s\")", argv[3], argv[4] ? argv[4] : "",
+                 rc, status, out, want);
+    free(out);
+}
+
 /* Starts argv in its own process group with output appended to log_path;
  * returns its pid (= its process group id). */
 static inline pid_t sched_spawn(char *const argv[], const char *const *env, const char *log_path)
