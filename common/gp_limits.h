@@ -25,6 +25,18 @@
 #define GP_LIMIT_NAME_CHARS 100   /* a campaign's name: printable, no control characters */
 #define GP_LIMIT_STRING_CHARS 4096 /* any other string (description, paths, URLs) */
 
+#include <stddef.h>
+
+/* The characters of UTF-8 text as these limits (and JSON Schema's maxLength)
+ * count them: code points, the bytes that do not continue a character. */
+static inline size_t gp_limit_utf8_chars(const char *s)
+{
+    size_t n = 0;
+    for (; *s; s++)
+        n += ((unsigned char)*s & 0xc0) != 0x80;
+    return n;
+}
+
 /* Jobs. */
 #define GP_LIMIT_PARTICLES 1000000 /* n_particles, and atoms in a data file */
 #define GP_LIMIT_CYCLES 10000      /* method III cycles */

@@ -334,16 +334,6 @@ static int read_bool(gp_reader *r, const cJSON *v, const gp_job_field *f, int *o
     return 0;
 }
 
-/* Characters (code points) of UTF-8 text, as JSON Schema's maxLength counts
- * them: the bytes that do not continue a character. */
-static size_t utf8_chars(const char *s)
-{
-    size_t n = 0;
-    for (; *s; s++)
-        n += ((unsigned char)*s & 0xc0) != 0x80;
-    return n;
-}
-
 /* v (present) as a file path: a non-empty string.  *out points into the
  * cJSON tree; gp_job_parse copies it once the whole job passed. */
 static int read_path(gp_reader *r, const cJSON *v, const gp_job_field *f, const char **out)
@@ -354,7 +344,7 @@ static int read_path(gp_reader *r, const cJSON *v, const gp_job_field *f, const 
         describe_value(v, got, sizeof got);
         return fail(r, p, "must be a non-empty string (a file path), got %s", got);
     }
-    size_t chars = utf8_chars(v->valuestring);
+    size_t chars = gp_limit_utf8_chars(v->valuestring);
     if (chars > GP_LIMIT_STRING_CHARS)
         return fail(r, p, "must be at most %d characters, got %zu", GP_LIMIT_STRING_CHARS, chars);
     *out = v->valuestring;

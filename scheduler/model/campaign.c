@@ -626,15 +626,6 @@ static int check_initial(vctx *v, const cJSON *root, int has_ike_axis)
     return 0;
 }
 
-/* Characters (code points, as the schema's maxLength counts) of UTF-8 text. */
-static size_t utf8_chars(const char *s)
-{
-    size_t n = 0;
-    for (; *s; s++)
-        n += ((unsigned char)*s & 0xc0) != 0x80;
-    return n;
-}
-
 static int parse_spec(vctx *v, const cJSON *root, spec *s)
 {
     char p[PATH_LEN];
@@ -677,7 +668,7 @@ static int parse_spec(vctx *v, const cJSON *root, spec *s)
     const cJSON *desc = get(root, "description");
     if (desc && !cJSON_IsString(desc))
         return fail(v, "$.description", "expected a string, got %s", type_name(desc));
-    if (desc && utf8_chars(desc->valuestring) > GP_LIMIT_STRING_CHARS)
+    if (desc && gp_limit_utf8_chars(desc->valuestring) > GP_LIMIT_STRING_CHARS)
         return fail(v, "$.description", "longer than %d characters", GP_LIMIT_STRING_CHARS);
 
     double d;
