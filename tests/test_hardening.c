@@ -33,6 +33,7 @@
 #include "lmp_compare.h"
 #include "protocol.h"
 #include "run_capture.h"
+#include "sim_fixture.h"
 #include "solve_job.h"
 
 static char dir[256];
@@ -84,12 +85,8 @@ static void write_file(const char *name, const char *text, char *path, size_t le
 /* Reads a data file and wraps it as the solver's setup does. */
 static void read_and_wrap(const char *path, gp_sim *s)
 {
-    char err[512];
     memset(s, 0, sizeof *s);
-    int rc = gp_lammps_read_data(path, &s->box, &s->p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &s->box, &s->p);
     gp_sim_wrap(s);
 }
 
@@ -107,15 +104,11 @@ static void assert_wrapped(const gp_sim *s)
 static void test_data_file_with_image_flags_reads_positions(void **state)
 {
     (void)state;
-    char path[512], err[512];
+    char path[512];
     write_file("images.data", IMAGE_DATA, path, sizeof path);
     gp_box box;
     gp_particles p;
-    memset(&p, 0, sizeof p);
-    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &box, &p);
     /* x as written, sorted by id; the image flags change nothing else. */
     assert_int_equal(p.n, 3);
     double x[3][3] = {{5.25, 1, 1}, {-1.5, 2.5, 3}, {1, -0.5, 9}};
@@ -195,16 +188,14 @@ static void assert_data_rejected(const char *name, const char *atom_line, const 
 static void test_data_file_with_tabs_reads(void **state)
 {
     (void)state;
-    char path[512], err[512];
+    char path[512];
     write_file("tabs.data",
                "title\n\n2\tatoms\n2\tatom   types\n0\t4\txlo\txhi\n0 4  ylo\t yhi\n0 4 zlo zhi\n"
                "0\t0\t0\txy xz\tyz\n\nAtoms\t# sphere\n\n1\t2\t1\t1\t1\t1\t1\n2 1 1 1 3 3 3\n",
                path, sizeof path);
     gp_box box;
     gp_particles p;
-    memset(&p, 0, sizeof p);
-    if (gp_lammps_read_data(path, &box, &p, err, sizeof err) != 0)
-        fail_msg("%s", err);
+    gp_test_read_data(path, &box, &p);
     assert_int_equal(p.n, 2);
     assert_true(box.h[0] == 4.0 && box.h[1] == 4.0 && box.h[2] == 4.0);
     gp_particles_free(&p);

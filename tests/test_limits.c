@@ -41,6 +41,7 @@
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
+#include "sim_fixture.h"
 #include "solve_job.h"
 
 static char dir[256];
@@ -254,12 +255,7 @@ static void test_data_file_lines_longer_than_the_limit_are_refused(void **state)
     gp_test_write_text(path, text);
     gp_box box;
     gp_particles p;
-    char err[512];
-    memset(&p, 0, sizeof p);
-    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &box, &p);
     assert_int_equal(p.n, 1);
     gp_particles_free(&p);
     free(text);
@@ -295,15 +291,11 @@ static void expect_data_refused_at(const char *name, const char *text, int line,
 
 static void expect_data_read(const char *name, const char *text, int natoms)
 {
-    char path[512], err[512];
+    char path[512];
     write_data(name, text, path, sizeof path);
     gp_box box;
     gp_particles p;
-    memset(&p, 0, sizeof p);
-    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &box, &p);
     assert_int_equal(p.n, natoms);
     gp_particles_free(&p);
 }

@@ -2,8 +2,26 @@
 #include "sim_fixture.h"
 
 #include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+#include <cmocka.h>
+
+#include "lammps_io.h"
+
+void gp_test_read_data(const char *path, gp_box *box, gp_particles *p)
+{
+    char err[512];
+    memset(p, 0, sizeof *p);
+    int rc = gp_lammps_read_data(path, box, p, err, sizeof err);
+    if (rc)
+        printf("  %s\n", err);
+    assert_int_equal(rc, 0);
+}
 
 void gp_test_sim_init(gp_sim *s, int n, double side, double gamma, double mu, double dt)
 {

@@ -9,6 +9,11 @@
  * barostat; positions and velocities zero (the caller sets them). */
 void gp_test_sim_init(gp_sim *s, int n, double side, double gamma, double mu, double dt);
 
+/* Reads the LAMMPS data file at path into *box and *p (zeroed first);
+ * fails the calling test, printing the reader's message, when it refuses
+ * the file. */
+void gp_test_read_data(const char *path, gp_box *box, gp_particles *p);
+
 /* Largest |total momentum component|. */
 double gp_test_momentum(const gp_sim *s);
 
