@@ -81,32 +81,18 @@ static rlim_t run_memory;
  * killed by SIGALRM after `seconds` (an alarm survives exec), and has at
  * most run_memory of address space.  Returns the exit status, or -1 -
  * signal when it was killed. */
+static void limit_child(const void *arg)
+{
+    if (run_memory && !UNDER_ASAN) {
+        struct rlimit lim = {run_memory, run_memory};
+        setrlimit(RLIMIT_AS, &lim);
+    }
+    alarm(*(const unsigned *)arg);
+}
+
 static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_t len)
 {
-    char path[] = "/tmp/granpack-limits-XXXXXX";
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        int null = open("/dev/null", O_WRONLY);
-        dup2(null, 1);
-        dup2(fd, 2);
-        if (run_memory && !UNDER_ASAN) {
-            struct rlimit lim = {run_memory, run_memory};
-            setrlimit(RLIMIT_AS, &lim);
-        }
-        alarm(seconds);
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    lseek(fd, 0, SEEK_SET);
-    ssize_t n = read(fd, err, len - 1);
-    err[n > 0 ? n : 0] = '\0';
-    close(fd);
-    unlink(path);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1 - WTERMSIG(status);
+    return gp_test_run_stderr_with(argv, limit_child, &seconds, err, len);
 }
 
 /* The message of the last expect_refused. */
