@@ -157,17 +157,9 @@ static int run_solver(const char *solver, const char *prefix, const char *thread
     int fds[2];
     if (pipe2(fds, O_CLOEXEC) != 0)
         return -1;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = forward;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESTART;
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGUSR1, &sa, NULL);
-    sigaction(SIGUSR2, &sa, NULL);
-    sa.sa_handler = on_limit;
-    sigaction(SIGALRM, &sa, NULL);
+    static const int forwarded[] = {SIGTERM, SIGINT, SIGUSR1, SIGUSR2}, limit_signal[] = {SIGALRM};
+    gp_util_catch_signals(forward, forwarded, sizeof forwarded / sizeof forwarded[0]);
+    gp_util_catch_signals(on_limit, limit_signal, 1);
     pid_t pid = start_solver(solver, prefix, threads, deadline, fds[1]);
     close(fds[1]);
     if (pid < 0) {

@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -504,6 +505,17 @@ void gp_util_vline(FILE *f, const char *fmt, va_list ap)
     vsnprintf(msg, sizeof msg, fmt, ap);
     gp_util_one_line(msg, line, sizeof line);
     fprintf(f, "%s\n", line);
+}
+
+void gp_util_catch_signals(void (*handler)(int), const int *sigs, size_t n)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = handler;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    for (size_t i = 0; i < n; i++)
+        sigaction(sigs[i], &sa, NULL);
 }
 
 void gp_util_text_printf(gp_util_text *b, const char *fmt, ...)

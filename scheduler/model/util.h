@@ -80,6 +80,10 @@ int gp_util_printable(const char *s);
 void gp_util_line(FILE *f, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 void gp_util_vline(FILE *f, const char *fmt, va_list ap);
 
+/* Installs handler for each of the n signals in sigs, with SA_RESTART and
+ * no signals blocked while it runs. */
+void gp_util_catch_signals(void (*handler)(int), const int *sigs, size_t n);
+
 /* Text that grows: p (malloc'd, NUL-terminated once anything was added),
  * n bytes long; `failed` is set when memory runs out, and then nothing more
  * is added.  Starts as {0}; the caller frees p. */

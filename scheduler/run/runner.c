@@ -616,15 +616,8 @@ int gp_runner_signals(void)
 {
     if (pipe2(wake_pipe, O_CLOEXEC | O_NONBLOCK) != 0)
         return -1;
-    struct sigaction sa;
-    memset(&sa, 0, sizeof sa);
-    sa.sa_handler = on_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESTART;
-    sigaction(SIGINT, &sa, NULL);
-    sigaction(SIGTERM, &sa, NULL);
-    sigaction(SIGHUP, &sa, NULL);
-    sigaction(SIGCHLD, &sa, NULL);
+    static const int caught[] = {SIGINT, SIGTERM, SIGHUP, SIGCHLD};
+    gp_util_catch_signals(on_signal, caught, sizeof caught / sizeof caught[0]);
     signal(SIGPIPE, SIG_IGN);
     /* Past a `ulimit -f`, a write fails with EFBIG, which is said and is
      * the environment's fault (preflight.h), instead of killing the runner. */
