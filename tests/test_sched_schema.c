@@ -68,8 +68,7 @@ static void test_schema_and_c_reject_the_same_malformed_campaigns(void **state)
     size_t n;
     const sched_bad_campaign *bad = sched_bad_campaigns(&n);
     for (size_t i = 0; i < n; i++) {
-        char *path = sched_fmt("%s/%s.json", dir, bad[i].name);
-        sched_write(path, bad[i].text);
+        char *path = sched_write_bad_campaign(dir, &bad[i]);
         char *out;
         int rs = schema_check("schemas/campaign.schema.json", path, &out);
         if (rs != 1)

@@ -70,12 +70,8 @@ static char *job_and_point_rows(const char *db)
 static void test_resubmission_with_only_threads_changed_adds_and_changes_no_job(void **state)
 {
     (void)state;
-    char *dir = sched_tmpdir();
-    char *db = sched_fmt("%s/g.db", dir);
-    char *c1 = sched_campaign(dir, "sweep", 3, "1e-2, 1e-3", NULL);
-    char *out;
-    assert_int_equal(submit(db, c1, &out), 0);
-    free(out);
+    char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
+    char *c1 = sched_submit_campaign(db, NULL, dir, "sweep", 3, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_sql_int(db, "SELECT threads FROM campaigns"), 1);
     /* one job done, one failed: resubmitting must not requeue either */
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 6);
@@ -122,8 +118,7 @@ static void test_submit_malformed_prints_one_line_exits_2_and_leaves_db_unchange
     size_t n;
     const sched_bad_campaign *bad = sched_bad_campaigns(&n);
     for (size_t i = 0; i < n; i++) {
-        char *path = sched_fmt("%s/%s.json", dir, bad[i].name);
-        sched_write(path, bad[i].text);
+        char *path = sched_write_bad_campaign(dir, &bad[i]);
         char *out;
         int rc = submit(db, path, &out);
         if (rc != 2)

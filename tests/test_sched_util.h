@@ -512,4 +512,12 @@ static inline const sched_bad_campaign *sched_bad_campaigns(size_t *n)
     return v;
 }
 
+/* Writes the bad campaign b to DIR/NAME.json; returns that path. */
+static inline char *sched_write_bad_campaign(const char *dir, const sched_bad_campaign *b)
+{
+    char *path = sched_fmt("%s/%s.json", dir, b->name);
+    sched_write(path, b->text);
+    return path;
+}
+
 #endif
