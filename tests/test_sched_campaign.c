@@ -70,11 +70,7 @@ static void test_campaign_keys_do_not_depend_on_spelling(void **state)
     char err[512];
     assert_int_equal(gp_campaign_parse(issue_example, "a", &a, err, sizeof err), 0);
     assert_int_equal(gp_campaign_parse(respelled, "b", &b, err, sizeof err), 0);
-    assert_int_equal(a.n_jobs, b.n_jobs);
-    for (size_t i = 0; i < a.n_jobs; i++) {
-        assert_string_equal(a.jobs[i].key, b.jobs[i].key);
-        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
-    }
+    sched_assert_same_jobs(&a, &b);
     assert_string_equal(a.spec, b.spec);
     gp_campaign_free(&a);
     gp_campaign_free(&b);
@@ -132,14 +128,11 @@ static void test_threads_is_an_execution_setting_outside_jobs_and_keys(void **st
     assert_int_equal(a.threads, 1); /* the default */
     assert_int_equal(b.threads, 8);
     assert_int_equal(a.n_points, b.n_points);
-    assert_int_equal(a.n_jobs, b.n_jobs);
     for (size_t i = 0; i < a.n_points; i++)
         assert_string_equal(a.points[i].key, b.points[i].key);
-    for (size_t i = 0; i < a.n_jobs; i++) {
-        assert_string_equal(a.jobs[i].key, b.jobs[i].key);
-        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
+    sched_assert_same_jobs(&a, &b);
+    for (size_t i = 0; i < b.n_jobs; i++)
         assert_null(strstr(b.jobs[i].job_json, "threads"));
-    }
     gp_campaign_free(&a);
     gp_campaign_free(&b);
     const char *bad[] = {"0", "257", "1.5", "\"2\"", "-1"};

@@ -79,10 +79,8 @@ static void test_explicit_defaults_are_the_same_jobs(void **state)
     char why[512];
     assert_int_equal(gp_campaign_parse(plain, "p.json", &a, why, sizeof why), 0);
     assert_int_equal(gp_campaign_parse(spelt, "s.json", &b, why, sizeof why), 0);
-    assert_int_equal(a.n_jobs, b.n_jobs);
+    sched_assert_same_jobs(&a, &b);
     for (size_t i = 0; i < a.n_jobs; i++) {
-        assert_string_equal(a.jobs[i].key, b.jobs[i].key);
-        assert_string_equal(a.jobs[i].job_json, b.jobs[i].job_json);
         gp_job job;
         char err[256];
         assert_int_equal(gp_job_parse(a.jobs[i].job_json, "job", &job, err, sizeof err), 0);

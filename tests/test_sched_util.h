@@ -369,6 +369,17 @@ static inline void sched_reseal(const char *db)
     gp_store_close(s);
 }
 
+/* Asserts that two expanded campaigns have the same jobs: as many, and
+ * each with the same key and job text, in order. */
+static inline void sched_assert_same_jobs(const gp_campaign *a, const gp_campaign *b)
+{
+    assert_int_equal(a->n_jobs, b->n_jobs);
+    for (size_t i = 0; i < a->n_jobs; i++) {
+        assert_string_equal(a->jobs[i].key, b->jobs[i].key);
+        assert_string_equal(a->jobs[i].job_json, b->jobs[i].job_json);
+    }
+}
+
 /* Counts occurrences of `needle` in the file (0 when it does not exist). */
 static inline int sched_count_in_file(const char *path, const char *needle)
 {
