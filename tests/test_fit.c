@@ -70,15 +70,25 @@ static void assert_not_fitted(const gp_fit_result *r, gp_fit_code code, const ch
 static const double KWW_TRUTH[4] = {0.64, 0.60, 8.0, 0.6};      /* phi_inf, phi_0, alpha, beta */
 static const double LOG_TRUTH[4] = {0.645, 0.045, 0.8, 4.0};    /* phi_f, dphi, B, tau */
 
+typedef gp_fit_code (*law_fit)(const double *n, const double *phi, const double *sigma, size_t npts,
+                               const gp_fit_options *opt, gp_fit_result *r);
+
+/* Fits `fit` to law(truth) with the noise of NOISE_SEED, unweighted, and
+ * asserts that it converges to truth. */
+static void assert_fit_recovers(law_eval law, law_fit fit, const double *truth, gp_fit_result *r)
+{
+    double n[NPTS], phi[NPTS];
+    synth(law, truth, NOISE, NOISE_SEED, n, phi);
+    assert_int_equal(fit(n, phi, NULL, NPTS, NULL, r), GP_FIT_OK);
+    print_message("  %s\n", r->status);
+    assert_recovers(r, truth);
+}
+
 static void test_kww_recovers_known_parameters(void **state)
 {
     (void)state;
-    double n[NPTS], phi[NPTS];
-    synth(gp_fit_kww_eval, KWW_TRUTH, NOISE, NOISE_SEED, n, phi);
     gp_fit_result r;
-    assert_int_equal(gp_fit_kww(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
-    print_message("  %s\n", r.status);
-    assert_recovers(&r, KWW_TRUTH);
+    assert_fit_recovers(gp_fit_kww_eval, gp_fit_kww, KWW_TRUTH, &r);
     assert_true(fabs(gp_fit_eval(&r, 20.0) - gp_fit_kww_eval(KWW_TRUTH, 20.0)) < 3 * NOISE);
 }
 
@@ -112,12 +122,8 @@ static void test_kww_decreasing_data_and_n_zero(void **state)
 static void test_log_recovers_known_parameters(void **state)
 {
     (void)state;
-    double n[NPTS], phi[NPTS];
-    synth(gp_fit_log_eval, LOG_TRUTH, NOISE, NOISE_SEED, n, phi);
     gp_fit_result r;
-    assert_int_equal(gp_fit_log(n, phi, NULL, NPTS, NULL, &r), GP_FIT_OK);
-    print_message("  %s\n", r.status);
-    assert_recovers(&r, LOG_TRUTH);
+    assert_fit_recovers(gp_fit_log_eval, gp_fit_log, LOG_TRUTH, &r);
 }
 
 static void test_kww_beats_log_on_kww_data(void **state)
