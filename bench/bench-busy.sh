@@ -24,7 +24,6 @@ set -uo pipefail
 cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
 STEPS=${BENCH_STEPS:-2000}
-REPEATS=${BENCH_REPEATS:-3}
 LIMIT=${BENCH_BUSY_LIMIT:-60}
 cores=$(nproc 2>/dev/null || echo 1)
 if [ "$cores" -lt 2 ]; then

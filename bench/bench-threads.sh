@@ -13,9 +13,6 @@
 set -uo pipefail
 cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
-STEPS_4000=${BENCH_STEPS:-2000}
-STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}
-REPEATS=${BENCH_REPEATS:-3}
 read -ra threads <<<"${BENCH_THREADS:-1 2}"
 declare -A data steps loop wall core_loop
 steps[4000]=$STEPS_4000 steps[32000]=$STEPS_32000

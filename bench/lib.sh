@@ -13,11 +13,17 @@
 # and timed twice: its own loop figure, and the whole process (start, reading
 # the data file, setup, exit) from the shell's clock around it.
 #
-# Environment: BENCH_SKIN (Verlet skin of the timed runs, default 0.3).
+# Environment: BENCH_SKIN (Verlet skin of the timed runs, default 0.3);
+# BENCH_STEPS (steps at N = 4000, default 2000), BENCH_STEPS_32000 (default a
+# quarter of BENCH_STEPS) and BENCH_REPEATS (default 3), as STEPS_4000,
+# STEPS_32000 and REPEATS.
 
 export LC_ALL=C  # a '.' decimal point in $EPOCHREALTIME and in awk
 BENCH_DIR=build/bench
 BENCH_SKIN=${BENCH_SKIN:-0.3}
+STEPS_4000=${BENCH_STEPS:-2000}
+STEPS_32000=${BENCH_STEPS_32000:-$(((STEPS_4000 + 3) / 4))}
+REPEATS=${BENCH_REPEATS:-3}
 # The physics of every packing and timed run: mu 0.2, tri stress at P = 1e-2.
 BENCH_MU=0.2
 BENCH_P=1e-2
