@@ -35,24 +35,32 @@ int gp_cli_work_dir(const char *db, char *out, size_t len, int create)
     return 0;
 }
 
-void gp_cli_error(const char *cmd, const char *fmt, ...)
+/* "granpack CMD: MESSAGE" on stderr, with " (see granpack CMD --help)"
+ * after it for a usage error. */
+static void vsay(const char *cmd, int usage, const char *fmt, va_list ap)
 {
     char msg[4096];
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    if (usage)
+        gp_util_line(stderr, "granpack %s: %s (see granpack %s --help)", cmd, msg, cmd);
+    else
+        gp_util_line(stderr, "granpack %s: %s", cmd, msg);
+}
+
+void gp_cli_error(const char *cmd, const char *fmt, ...)
+{
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    vsay(cmd, 0, fmt, ap);
     va_end(ap);
-    gp_util_line(stderr, "granpack %s: %s", cmd, msg);
 }
 
 int gp_cli_usage(const char *cmd, const char *fmt, ...)
 {
-    char msg[4096];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    vsay(cmd, 1, fmt, ap);
     va_end(ap);
-    gp_util_line(stderr, "granpack %s: %s (see granpack %s --help)", cmd, msg, cmd);
     return GP_EXIT_USAGE;
 }
 
