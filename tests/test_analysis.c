@@ -36,6 +36,13 @@ static size_t add_k5(gp_contact_force *c, size_t nc, int base)
     return nc;
 }
 
+/* None of the K5 cluster's particles 0..4 is a rattler. */
+static void assert_k5_kept(const unsigned char *r)
+{
+    for (int i = 0; i < 5; i++)
+        assert_int_equal(r[i], 0);
+}
+
 static void test_well_connected_cluster_has_no_rattlers(void **state)
 {
     (void)state;
@@ -43,8 +50,7 @@ static void test_well_connected_cluster_has_no_rattlers(void **state)
     unsigned char r[5];
     size_t nc = add_k5(c, 0, 0);
     assert_int_equal(gp_analysis_rattlers(5, c, nc, 4, r), 0);
-    for (int i = 0; i < 5; i++)
-        assert_int_equal(r[i], 0);
+    assert_k5_kept(r);
 }
 
 static void test_single_contact_particle_is_rattler(void **state)
@@ -56,8 +62,7 @@ static void test_single_contact_particle_is_rattler(void **state)
     c[nc++] = (gp_contact_force){5, 0, 1e-3, 0.0};
     assert_int_equal(gp_analysis_rattlers(6, c, nc, 2, r), 1);
     assert_int_equal(r[5], 1);
-    for (int i = 0; i < 5; i++)
-        assert_int_equal(r[i], 0);
+    assert_k5_kept(r);
 }
 
 static void test_particle_without_contacts_is_rattler(void **state)
