@@ -151,7 +151,7 @@ static int finish(gp_csv *o, gp_stats *st, gp_store *s, const char *output, int 
                 gp_cli_error("export", "%s: %s", output, strerror(errno));
                 rc = GP_EXIT_FAIL;
             }
-        } else if (fwrite(o->buf ? o->buf : "", 1, o->len, stdout) != o->len || fflush(stdout) != 0) {
+        } else if (fwrite(o->p ? o->p : "", 1, o->n, stdout) != o->n || fflush(stdout) != 0) {
             gp_cli_error("export", "writing standard output: %s", strerror(errno));
             rc = GP_EXIT_FAIL;
         }

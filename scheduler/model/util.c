@@ -518,31 +518,56 @@ void gp_util_catch_signals(void (*handler)(int), const int *sigs, size_t n)
         sigaction(sigs[i], &sa, NULL);
 }
 
-void gp_util_text_printf(gp_util_text *b, const char *fmt, ...)
+/* Room in t for `more` bytes and a NUL: 0, or -1 with t->failed set. */
+static int text_room(gp_util_text *t, size_t more)
 {
-    for (int tries = 0; !b->failed && tries < 2; tries++) {
+    if (t->failed)
+        return -1;
+    if (t->p && more < t->cap - t->n)
+        return 0;
+    size_t need = t->n + more, cap = t->cap ? t->cap : 1024;
+    while (need >= t->n && cap <= need && cap <= SIZE_MAX / 2)
+        cap *= 2;
+    if (need < t->n || cap <= need) { /* past SIZE_MAX */
+        t->failed = 1;
+        return -1;
+    }
+    char *bigger = realloc(t->p, cap);
+    if (!bigger) {
+        t->failed = 1;
+        return -1;
+    }
+    t->p = bigger;
+    t->cap = cap;
+    return 0;
+}
+
+void gp_util_text_put(gp_util_text *t, const char *s, size_t n)
+{
+    if (text_room(t, n) != 0)
+        return;
+    memcpy(t->p + t->n, s, n);
+    t->n += n;
+    t->p[t->n] = '\0';
+}
+
+void gp_util_text_printf(gp_util_text *t, const char *fmt, ...)
+{
+    for (int tries = 0; !t->failed && tries < 2; tries++) {
         va_list ap;
         va_start(ap, fmt);
-        int k = vsnprintf(b->p ? b->p + b->n : NULL, b->p ? b->cap - b->n : 0, fmt, ap);
+        int k = vsnprintf(t->p ? t->p + t->n : NULL, t->p ? t->cap - t->n : 0, fmt, ap);
         va_end(ap);
         if (k < 0) {
-            b->failed = 1;
+            t->failed = 1;
             return;
         }
-        if (b->p && b->n + (size_t)k < b->cap) {
-            b->n += (size_t)k;
+        if (t->p && (size_t)k < t->cap - t->n) {
+            t->n += (size_t)k;
             return;
         }
-        size_t cap = b->cap ? b->cap : 1024;
-        while (cap <= b->n + (size_t)k)
-            cap *= 2;
-        char *bigger = realloc(b->p, cap);
-        if (!bigger) {
-            b->failed = 1;
+        if (text_room(t, (size_t)k) != 0)
             return;
-        }
-        b->p = bigger;
-        b->cap = cap;
     }
 }
 

@@ -96,6 +96,9 @@ typedef struct {
 /* Appends the formatted text to t. */
 void gp_util_text_printf(gp_util_text *t, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
 
+/* Appends the n bytes at s to t. */
+void gp_util_text_put(gp_util_text *t, const char *s, size_t n);
+
 /* Copies `url` into out[len] as scheme://host[:port] only: its user and
  * password, its path (a webhook's token is there), its query and fragment
  * left out; a text that is not of that form prints as "(a URL not of the

@@ -10,22 +10,7 @@
 
 static void put(gp_csv *o, const char *s, size_t n)
 {
-    if (o->failed)
-        return;
-    if (o->len + n + 1 > o->cap) {
-        size_t cap = o->cap ? o->cap : 65536;
-        while (o->len + n + 1 > cap)
-            cap *= 2;
-        char *bigger = realloc(o->buf, cap);
-        if (!bigger) {
-            o->failed = 1;
-            return;
-        }
-        o->buf = bigger;
-        o->cap = cap;
-    }
-    memcpy(o->buf + o->len, s, n);
-    o->len += n;
+    gp_util_text_put(o, s, n);
 }
 
 void gp_csv_field(gp_csv *o, int first, const char *s)
@@ -102,11 +87,11 @@ int gp_csv_write(const gp_csv *o, const char *path)
         errno = ENOMEM;
         return -1;
     }
-    return gp_util_write_atomic(path, o->buf ? o->buf : "", o->len);
+    return gp_util_write_atomic(path, o->p ? o->p : "", o->n);
 }
 
 void gp_csv_free(gp_csv *o)
 {
-    free(o->buf);
+    free(o->p);
     memset(o, 0, sizeof *o);
 }

@@ -7,15 +7,13 @@
 
 #include <stddef.h>
 #include "store.h"
+#include "util.h"
 
 /* Significant digits of every number in a CSV (%.10g). */
 #define GP_CSV_DIGITS 10
 
-typedef struct {
-    char *buf;
-    size_t len, cap;
-    int failed; /* out of memory: the text is incomplete */
-} gp_csv;
+/* The text (p, n bytes); `failed`: out of memory, the text is incomplete. */
+typedef gp_util_text gp_csv;
 
 /* One field; the first field of a row gets no leading comma. */
 void gp_csv_field(gp_csv *o, int first, const char *s);
