@@ -57,6 +57,15 @@ static void assert_nothing_charged(const char *db)
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts WHERE outcome <> 'interrupted'"), 0);
 }
 
+/* The run stopped before any job (its output `out` freed here): nothing
+ * charged, and no attempt at all. */
+static void stopped_uncharged(const char *db, char *out)
+{
+    free(out);
+    assert_nothing_charged(db);
+    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 0);
+}
+
 static void test_a_file_where_the_outputs_directory_should_be_stops_the_run_uncharged(void **state)
 {
     (void)state;
@@ -68,9 +77,7 @@ static void test_a_file_where_the_outputs_directory_should_be_stops_the_run_unch
     assert_int_equal(sched_gp(db, env, &out, "run", (char *)NULL), 1);
     if (sched_lines(out) != 1 || !strstr(out, "g.db.outputs: not a directory") || !strstr(out, "none is charged"))
         fail_msg("%s", out);
-    free(out);
-    assert_nothing_charged(db);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 0);
+    stopped_uncharged(db, out);
     sched_done(dir, db);
 }
 
@@ -84,9 +91,7 @@ static void test_too_little_free_space_stops_the_run_uncharged(void **state)
     assert_int_equal(sched_gp(db, env, &out, "run", (char *)NULL), 1);
     if (sched_lines(out) != 1 || !strstr(out, "MB free, less than the 1000000000000000 MB a job needs"))
         fail_msg("%s", out);
-    free(out);
-    assert_nothing_charged(db);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 0);
+    stopped_uncharged(db, out);
     sched_done(dir, db);
 }
 
@@ -99,9 +104,7 @@ static void test_too_few_file_descriptors_stop_the_run_uncharged(void **state)
     assert_int_equal(gp_limited(db, env, RLIMIT_NOFILE, 14, &out, "run", (char *)NULL), 1);
     if (sched_lines(out) != 1 || !strstr(out, "less than the 16 a job needs (ulimit -n 14)"))
         fail_msg("%s", out);
-    free(out);
-    assert_nothing_charged(db);
-    assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM attempts"), 0);
+    stopped_uncharged(db, out);
     sched_done(dir, db);
 }
 
