@@ -314,7 +314,8 @@ static void test_show_where_finds_one_job(void **state)
     free(out);
     /* n_particles, fixed, is matched by the campaign's value too */
     sched_gp_says(db, 0, head, "show", "--campaign", "w", "--where", "n_particles=20,pressure=0.001,kn=2,seed=4", NULL);
-    sched_gp_says(db, 2, "5 jobs of campaign w match --where pressure=1e-3,kn=2: jobs ", "show", "--campaign", "w", "--where", "pressure=1e-3,kn=2", NULL);
+    sched_gp_says(db, 2, "5 jobs of campaign w match --where pressure=1e-3,kn=2: jobs ", "show", "--campaign", "w",
+                  "--where", "pressure=1e-3,kn=2", NULL);
     sched_gp_says(db, 2, "0 jobs of campaign w match", "show", "--campaign", "w", "--where", "pressure=0.5", NULL);
     sched_gp_says(db, 2, "no axis \"mu\"", "show", "--campaign", "w", "--where", "mu=0.2", NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=x", NULL), 2);

@@ -45,7 +45,8 @@ static void test_dropped_point_leaves_the_results_and_comes_back(void **state)
     assert_true(export_has(db, dir, ",0.001,"));
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM results WHERE pressure = 1e-3"), 2);
 
-    sched_gp_says(db, 0, "dropped 1 point of campaign sweep\n", "drop", "--campaign", "sweep", "--where", "pressure=1e-3", NULL);
+    sched_gp_says(db, 0, "dropped 1 point of campaign sweep\n", "drop", "--campaign", "sweep", "--where",
+                  "pressure=1e-3", NULL);
     assert_false(table_has(db, " 0.001 "));
     assert_true(table_has(db, " 0.01 "));
     assert_false(export_has(db, dir, ",0.001,"));
@@ -71,7 +72,8 @@ static void test_dropped_point_leaves_the_results_and_comes_back(void **state)
     free(text);
 
     /* dropping again changes nothing: exit 1, no version */
-    sched_gp_says(db, 1, "all of them are dropped already", "drop", "--campaign", "sweep", "--where", "pressure=1e-3", NULL);
+    sched_gp_says(db, 1, "all of them are dropped already", "drop", "--campaign", "sweep", "--where", "pressure=1e-3",
+                  NULL);
     assert_int_equal(sched_sql_int(db, "SELECT max(version) FROM campaign_versions"), 2);
     /* bad input changes nothing: exit 2 */
     assert_int_equal(sched_gp(db, NULL, NULL, "drop", "--campaign", "sweep", "--where", "pressure=1e-5", NULL), 2);
@@ -113,7 +115,8 @@ static void test_run_exits_1_only_for_failures_of_this_run(void **state)
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
     assert_int_equal(sched_gp(db, NULL, &out, "drop", "--campaign", "sweep", "--where", "seed=2", NULL), 2);
     free(out);
-    sched_gp_says(db, 0, "dropped 1 point of campaign sweep (1 queued job cancelled)\n", "drop", "--campaign", "sweep", "--where", "pressure=1e-2", NULL);
+    sched_gp_says(db, 0, "dropped 1 point of campaign sweep (1 queued job cancelled)\n", "drop", "--campaign", "sweep",
+                  "--where", "pressure=1e-2", NULL);
     assert_int_equal(sched_gp(db, env, &out, "run", NULL), 1); /* the other point's seed 2 fails again */
     assert_non_null(strstr(out, "exit 1: 1 job failed for good in this run"));
     free(out);

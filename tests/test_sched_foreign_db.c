@@ -166,8 +166,9 @@ static void test_names_and_paths_from_the_database_stay_in_the_layout(void **sta
      * the solver is not told to write there. */
     char *plain = sched_campaign(dir, "plain", 1, "1e-3", NULL), *sent = sched_fmt("%s/sent.json", dir);
     assert_int_equal(sched_gp(db, env, NULL, "submit", plain, (char *)NULL), 0);
-    sched_sql_exec(db, sched_fmt("UPDATE jobs SET job = json_set(job, '$.output', json_object('final_data', '%s/stolen.data'))"
-                      " WHERE campaign = (SELECT id FROM campaigns WHERE name = 'plain')", dir));
+    sched_sql_exec(db, sched_fmt("UPDATE jobs SET job = json_set(job, '$.output',"
+                                 " json_object('final_data', '%s/stolen.data'))"
+                                 " WHERE campaign = (SELECT id FROM campaigns WHERE name = 'plain')", dir));
     char *solve = sched_fmt("GRANPACK_SOLVE=%s", copying_solver(dir, sent));
     const char *copying[] = {"FAKE_SOLVE_MS=10", solve, NULL};
     assert_int_equal(sched_gp(db, copying, &out, "run", "--campaign", "plain", (char *)NULL), 0);

@@ -901,9 +901,8 @@ static void test_report_paper_figures_of_the_small_campaigns(void **state)
     assert_non_null(strstr(single, "unset title"));
     free(gp);
     free(single);
-    assert_int_equal(sched_gp(f->db, NULL, &out, "report", "--style", "poster", "-o", f->out, NULL), 2);
-    assert_non_null(strstr(out, "--style poster: expected paper or report"));
-    free(out);
+    sched_gp_says(f->db, 2, "--style poster: expected paper or report", "report", "--style", "poster", "-o",
+                  f->out, NULL);
 }
 
 /* Fig. 4 of two P_a: the KWW parameters as an inset, beta on its right axis. */
@@ -1603,9 +1602,7 @@ static void test_report_bad_arguments_exit_2(void **state)
         free(out);
     }
     assert_false(sched_exists("x"));
-    assert_int_equal(sched_gp(f->db, NULL, &out, "report", "--help", NULL), 0);
-    assert_non_null(strstr(out, "usage: granpack report"));
-    free(out);
+    sched_gp_says(f->db, 0, "usage: granpack report", "report", "--help", NULL);
 }
 
 GP_TEST_MAIN("sched_report", NULL, NULL,

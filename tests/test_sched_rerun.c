@@ -39,7 +39,8 @@ static void test_retry_done_where_reruns_those_jobs_and_keeps_their_history(void
             "sweep", "--where", "pressure=5", (char *)NULL);
     sched_gp_says(db, 2, "--where: no axis \"presure\"", "retry", "--done", "--campaign", "sweep", "--where",
             "presure=1e-3", (char *)NULL);
-    sched_gp_says(db, 2, "--where and --campaign go together", "retry", "--done", "--where", "pressure=1e-3", (char *)NULL);
+    sched_gp_says(db, 2, "--where and --campaign go together", "retry", "--done", "--where", "pressure=1e-3",
+                  (char *)NULL);
     sched_gp_says(db, 2, "say which jobs", "retry", "--done", (char *)NULL); /* never all by default */
     assert_true(sched_same_file(before, len, db));
     free(before);

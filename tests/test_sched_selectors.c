@@ -96,17 +96,15 @@ static void test_job_ids_past_the_range_are_refused(void **state)
 static void test_a_command_that_acted_on_nothing_exits_non_zero(void **state)
 {
     (void)state;
-    char *dir, *db, *out;
+    char *dir, *db;
     two_campaigns(&dir, &db);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "--campaign", "alpha", (char *)NULL), 0);
     /* Again: nothing left to cancel in alpha; beta is untouched. */
     sched_gp_says(db, 1, "no job to cancel", "cancel", "--campaign", "alpha", (char *)NULL);
     /* A job id that names no job, and a --where that matches none: usage errors. */
     sched_gp_says(db, 2, "no job 9", "cancel", "9", (char *)NULL);
-    assert_int_equal(sched_gp(db, NULL, &out, "cancel", "--campaign", "beta", "--where", "seed=99", (char *)NULL),
-                     2);
-    assert_non_null(strstr(out, "no job of campaign beta matches --where seed=99"));
-    free(out);
+    sched_gp_says(db, 2, "no job of campaign beta matches --where seed=99", "cancel", "--campaign", "beta",
+                  "--where", "seed=99", (char *)NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs WHERE state = 'queued'"), 2);
     sched_done(dir, db);
 }
