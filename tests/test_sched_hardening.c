@@ -947,17 +947,16 @@ static void test_campaign_grown_by_submissions_stays_within_the_job_limit(void *
     /* 600 frictions x 100 pressures: 60 000 jobs, then with other pressures:
      * --extend only adds, so a file of other points is refused and a
      * campaign holds no more jobs than its newest file expands to. */
-    char *t = axis_campaign(600, 0, 100, 1), *out;
+    char *t = axis_campaign(600, 0, 100, 1);
     sched_write(path, t);
     free(t);
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", path, NULL), 0);
     t = axis_campaign_from(600, 0, 100, 1, 2e-3); /* the same name, other points */
     sched_write(path, t);
     free(t);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", path, NULL), 2);
-    assert_non_null(strstr(out, "w.json: --extend only adds jobs, and this file leaves out 60000 of the jobs "
-                                "campaign \"wide\" has; nothing was written"));
-    free(out);
+    sched_gp_says(db, 2, "w.json: --extend only adds jobs, and this file leaves out 60000 of the jobs "
+                         "campaign \"wide\" has; nothing was written",
+                  "submit", "--extend", path, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 60000);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM points"), 60000);
     sched_done(dir, path, db);

@@ -75,9 +75,8 @@ static void test_extend_adds_only_new_jobs_and_keeps_every_version(void **state)
     char *rows = "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM (SELECT * FROM jobs ORDER BY id)";
     char *old = sched_sql_text(db, rows);
     char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", NULL);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", b, NULL), 0);
-    assert_non_null(strstr(out, "9 jobs (3 points x 3 seeds), 5 new, 4 already queued or run; 9 jobs in the campaign"));
-    free(out);
+    sched_gp_says(db, 0, "9 jobs (3 points x 3 seeds), 5 new, 4 already queued or run; 9 jobs in the campaign",
+                  "submit", "--extend", b, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 9);
     char *first4 = sched_sql_text(db, "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM"
                                       " (SELECT * FROM jobs WHERE id <= 4 ORDER BY id)");
