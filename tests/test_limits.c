@@ -41,6 +41,7 @@
 #include "lammps_io.h"
 #include "lmp_compare.h"
 #include "run_capture.h"
+#include "sim_fixture.h"
 #include "solve_job.h"
 
 static char dir[256];
@@ -80,32 +81,18 @@ static rlim_t run_memory;
  * killed by SIGALRM after `seconds` (an alarm survives exec), and has at
  * most run_memory of address space.  Returns the exit status, or -1 -
  * signal when it was killed. */
+static void limit_child(const void *arg)
+{
+    if (run_memory && !UNDER_ASAN) {
+        struct rlimit lim = {run_memory, run_memory};
+        setrlimit(RLIMIT_AS, &lim);
+    }
+    alarm(*(const unsigned *)arg);
+}
+
 static int run_with_alarm(char *const argv[], unsigned seconds, char *err, size_t len)
 {
-    char path[] = "/tmp/granpack-limits-XXXXXX";
-    int fd = mkstemp(path);
-    assert_true(fd >= 0);
-    pid_t pid = fork();
-    if (pid == 0) {
-        int null = open("/dev/null", O_WRONLY);
-        dup2(null, 1);
-        dup2(fd, 2);
-        if (run_memory && !UNDER_ASAN) {
-            struct rlimit lim = {run_memory, run_memory};
-            setrlimit(RLIMIT_AS, &lim);
-        }
-        alarm(seconds);
-        execv(argv[0], argv);
-        _exit(127);
-    }
-    int status = 0;
-    waitpid(pid, &status, 0);
-    lseek(fd, 0, SEEK_SET);
-    ssize_t n = read(fd, err, len - 1);
-    err[n > 0 ? n : 0] = '\0';
-    close(fd);
-    unlink(path);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1 - WTERMSIG(status);
+    return gp_test_run_stderr_with(argv, limit_child, &seconds, err, len);
 }
 
 /* The message of the last expect_refused. */
@@ -254,12 +241,7 @@ static void test_data_file_lines_longer_than_the_limit_are_refused(void **state)
     gp_test_write_text(path, text);
     gp_box box;
     gp_particles p;
-    char err[512];
-    memset(&p, 0, sizeof p);
-    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &box, &p);
     assert_int_equal(p.n, 1);
     gp_particles_free(&p);
     free(text);
@@ -295,15 +277,11 @@ static void expect_data_refused_at(const char *name, const char *text, int line,
 
 static void expect_data_read(const char *name, const char *text, int natoms)
 {
-    char path[512], err[512];
+    char path[512];
     write_data(name, text, path, sizeof path);
     gp_box box;
     gp_particles p;
-    memset(&p, 0, sizeof p);
-    int rc = gp_lammps_read_data(path, &box, &p, err, sizeof err);
-    if (rc)
-        printf("  %s\n", err);
-    assert_int_equal(rc, 0);
+    gp_test_read_data(path, &box, &p);
     assert_int_equal(p.n, natoms);
     gp_particles_free(&p);
 }

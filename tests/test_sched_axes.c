@@ -57,11 +57,7 @@ static void test_schema_v5_points_get_their_json(void **state)
     char *csv, *table;
     assert_int_equal(sched_gp(db, NULL, &csv, "export", NULL), 0);
     assert_int_equal(sched_gp(db, NULL, &table, "table", NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "ALTER TABLE points DROP COLUMN axes; PRAGMA user_version = 5;",
-                                  NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "ALTER TABLE points DROP COLUMN axes; PRAGMA user_version = 5;");
     char *csv2, *table2;
     assert_int_equal(sched_gp(db, NULL, &csv2, "export", NULL), 0); /* migrates it */
     assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);
@@ -317,20 +313,11 @@ static void test_show_where_finds_one_job(void **state)
         fail_msg("want %s, got %s", head, out);
     free(out);
     /* n_particles, fixed, is matched by the campaign's value too */
-    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where",
-                              "n_particles=20,pressure=0.001,kn=2,seed=4", NULL), 0);
-    assert_non_null(strstr(out, head));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=1e-3,kn=2",
-                              NULL), 2);
-    assert_non_null(strstr(out, "5 jobs of campaign w match --where pressure=1e-3,kn=2: jobs "));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=0.5", NULL), 2);
-    assert_non_null(strstr(out, "0 jobs of campaign w match"));
-    free(out);
-    assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "mu=0.2", NULL), 2);
-    assert_non_null(strstr(out, "no axis \"mu\""));
-    free(out);
+    sched_gp_says(db, 0, head, "show", "--campaign", "w", "--where", "n_particles=20,pressure=0.001,kn=2,seed=4", NULL);
+    sched_gp_says(db, 2, "5 jobs of campaign w match --where pressure=1e-3,kn=2: jobs ", "show", "--campaign", "w",
+                  "--where", "pressure=1e-3,kn=2", NULL);
+    sched_gp_says(db, 2, "0 jobs of campaign w match", "show", "--campaign", "w", "--where", "pressure=0.5", NULL);
+    sched_gp_says(db, 2, "no axis \"mu\"", "show", "--campaign", "w", "--where", "mu=0.2", NULL);
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "w", "--where", "pressure=x", NULL), 2);
     free(out);
     sched_done(dir, db, camp, head);

@@ -49,21 +49,15 @@ static void test_changed_resubmission_is_refused_and_writes_nothing(void **state
 
     /* a fixed field added, a protocol entry added */
     char *c = campaign(dir, "c.json", "0.1", 2, "1e-2, 1e-3", "\"kn\": 2");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", c, NULL), 2);
-    assert_non_null(strstr(out, "\n  $.kn: added 2\n"));
-    free(out);
+    sched_gp_says(db, 2, "\n  $.kn: added 2\n", "submit", c, NULL);
     assert_true(sched_same_file(before, len, db));
 
     /* the same file again, and with only scheduler fields changed: accepted */
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", a, NULL), 0);
-    assert_non_null(strstr(out, "0 new"));
-    free(out);
+    sched_gp_says(db, 0, "0 new", "submit", a, NULL);
     char *d = campaign(dir, "d.json", "0.1", 2, "1e-2, 1e-3",
                        "\"threads\": 2, \"max_attempts\": 5, \"time_limit\": 100, \"task_time_limit\": 50,"
                        " \"output\": {\"final_data\": true}");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", d, NULL), 0);
-    assert_non_null(strstr(out, "0 new"));
-    free(out);
+    sched_gp_says(db, 0, "0 new", "submit", d, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT threads * 1000 + max_attempts FROM campaigns"), 2005);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 4);
     /* a, then d (a's identical resubmission adds no version) */
@@ -81,9 +75,8 @@ static void test_extend_adds_only_new_jobs_and_keeps_every_version(void **state)
     char *rows = "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM (SELECT * FROM jobs ORDER BY id)";
     char *old = sched_sql_text(db, rows);
     char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", NULL);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", b, NULL), 0);
-    assert_non_null(strstr(out, "9 jobs (3 points x 3 seeds), 5 new, 4 already queued or run; 9 jobs in the campaign"));
-    free(out);
+    sched_gp_says(db, 0, "9 jobs (3 points x 3 seeds), 5 new, 4 already queued or run; 9 jobs in the campaign",
+                  "submit", "--extend", b, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT count(*) FROM jobs"), 9);
     char *first4 = sched_sql_text(db, "SELECT group_concat(id || ' ' || key || ' ' || state, ',') FROM"
                                       " (SELECT * FROM jobs WHERE id <= 4 ORDER BY id)");
@@ -137,26 +130,20 @@ static void test_extend_that_would_drop_jobs_is_refused_and_writes_nothing(void 
     assert_true(sched_same_file(before, len, db));
     /* a fixed field changed: every job another */
     char *k = campaign(dir, "k.json", "0.1", 6, "1e-2, 1e-3, 1e-4", "\"kn\": 2");
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", k, NULL), 2);
-    assert_non_null(strstr(out, "leaves out 18 of the jobs"));
-    free(out);
+    sched_gp_says(db, 2, "leaves out 18 of the jobs", "submit", "--extend", k, NULL);
     assert_true(sched_same_file(before, len, db));
     assert_false(sched_exists(sched_fmt("%s-wal", db)));
     free(before);
 
     /* a superset is accepted, and its text is the one stored */
     char *d = campaign(dir, "d.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", NULL);
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", d, NULL), 0);
-    assert_non_null(strstr(out, "28 jobs (4 points x 7 seeds), 10 new"));
-    free(out);
+    sched_gp_says(db, 0, "28 jobs (4 points x 7 seeds), 10 new", "submit", "--extend", d, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
     char *src = sched_sql_text(db, "SELECT source FROM campaigns");
     assert_string_equal(src, d);
     free(src);
     /* the older, smaller file is now refused too, and the stored text stays */
-    assert_int_equal(sched_gp(db, NULL, &out, "submit", "--extend", a, NULL), 2);
-    assert_non_null(strstr(out, "leaves out 10 of the jobs"));
-    free(out);
+    sched_gp_says(db, 2, "leaves out 10 of the jobs", "submit", "--extend", a, NULL);
     assert_int_equal(sched_sql_int(db, "SELECT json_extract(spec, '$.seeds') FROM campaigns"), 7);
     /* only a scheduler field changed: accepted, stored as the newest text */
     char *e = campaign(dir, "e.json", "0.1", 7, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 5");
@@ -192,10 +179,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     char *b = campaign(dir, "b.json", "0.1", 3, "1e-2, 1e-3, 1e-4", "\"max_attempts\": 1");
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", "--extend", b, NULL), 0);
     assert_int_equal(sched_gp(db, NULL, NULL, "cancel", "7", NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "UPDATE jobs SET state = 'running' WHERE id = 8", NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "UPDATE jobs SET state = 'running' WHERE id = 8");
 
     /* the plan of a fourth pressure (not submitted) */
     char *c = campaign(dir, "c.json", "0.1", 3, "1e-2, 1e-3, 1e-4, 1e-5", "\"max_attempts\": 1");
@@ -246,9 +230,7 @@ static void test_dry_run_lists_statuses_of_a_half_run_campaign(void **state)
     gp_provenance_host(host, sizeof host);
     sql = sched_fmt("UPDATE jobs SET result = json_set(result, '$.provenance.host', '%s',"
                     " '$.provenance.revision', 'fake-solve') WHERE state = 'done'", host);
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, sql, NULL, NULL, NULL), SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, sql);
     sched_reseal(db);
     free(sql);
     assert_int_equal(sched_gp(db, NULL, &out, "submit", "--dry-run", c, NULL), 0);
@@ -271,11 +253,7 @@ static void test_schema_v6_campaign_gets_its_text_as_version_1(void **state)
     char *dir = sched_tmpdir(), *db = sched_fmt("%s/g.db", dir), *out;
     char *a = campaign(dir, "a.json", "0.1", 2, "1e-2, 1e-3", NULL);
     assert_int_equal(sched_gp(db, NULL, NULL, "submit", a, NULL), 0);
-    sqlite3 *h;
-    assert_int_equal(sqlite3_open(db, &h), SQLITE_OK);
-    assert_int_equal(sqlite3_exec(h, "DROP TABLE campaign_versions; PRAGMA user_version = 6;", NULL, NULL, NULL),
-                     SQLITE_OK);
-    sqlite3_close(h);
+    sched_sql_exec(db, "DROP TABLE campaign_versions; PRAGMA user_version = 6;");
     assert_int_equal(sched_gp(db, NULL, &out, "show", "--campaign", "sweep", NULL), 0); /* migrates it */
     assert_int_equal(sched_sql_int(db, "PRAGMA user_version"), 11);
     char *v1 = sched_fmt("        4        4  %s\n", a);

@@ -7,6 +7,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <limits.h>
+#include <signal.h>
 #include <stdarg.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -504,6 +505,70 @@ void gp_util_vline(FILE *f, const char *fmt, va_list ap)
     vsnprintf(msg, sizeof msg, fmt, ap);
     gp_util_one_line(msg, line, sizeof line);
     fprintf(f, "%s\n", line);
+}
+
+void gp_util_catch_signals(void (*handler)(int), const int *sigs, size_t n)
+{
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = handler;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESTART;
+    for (size_t i = 0; i < n; i++)
+        sigaction(sigs[i], &sa, NULL);
+}
+
+/* Room in t for `more` bytes and a NUL: 0, or -1 with t->failed set. */
+static int text_room(gp_util_text *t, size_t more)
+{
+    if (t->failed)
+        return -1;
+    if (t->p && more < t->cap - t->n)
+        return 0;
+    size_t need = t->n + more, cap = t->cap ? t->cap : 1024;
+    while (need >= t->n && cap <= need && cap <= SIZE_MAX / 2)
+        cap *= 2;
+    if (need < t->n || cap <= need) { /* past SIZE_MAX */
+        t->failed = 1;
+        return -1;
+    }
+    char *bigger = realloc(t->p, cap);
+    if (!bigger) {
+        t->failed = 1;
+        return -1;
+    }
+    t->p = bigger;
+    t->cap = cap;
+    return 0;
+}
+
+void gp_util_text_put(gp_util_text *t, const char *s, size_t n)
+{
+    if (text_room(t, n) != 0)
+        return;
+    memcpy(t->p + t->n, s, n);
+    t->n += n;
+    t->p[t->n] = '\0';
+}
+
+void gp_util_text_printf(gp_util_text *t, const char *fmt, ...)
+{
+    for (int tries = 0; !t->failed && tries < 2; tries++) {
+        va_list ap;
+        va_start(ap, fmt);
+        int k = vsnprintf(t->p ? t->p + t->n : NULL, t->p ? t->cap - t->n : 0, fmt, ap);
+        va_end(ap);
+        if (k < 0) {
+            t->failed = 1;
+            return;
+        }
+        if (t->p && (size_t)k < t->cap - t->n) {
+            t->n += (size_t)k;
+            return;
+        }
+        if (text_room(t, (size_t)k) != 0)
+            return;
+    }
 }
 
 void gp_util_line(FILE *f, const char *fmt, ...)
