@@ -11,26 +11,25 @@
 /* Particles per block of the kinetic tensor's sum (particles.h). */
 enum { GP_KINETIC_BLOCK = GP_ROW_BLOCK };
 
+/* Adds w x_a x_b to t: one outer product, in the tensor's order. */
+static inline void gp_stress_outer_add(double t[6], double w, double x, double y, double z)
+{
+    t[0] += w * x * x;
+    t[1] += w * y * y;
+    t[2] += w * z * z;
+    t[3] += w * x * y;
+    t[4] += w * x * z;
+    t[5] += w * y * z;
+}
+
 /* Adds particle i's m v_a v_b + I w_a w_b to t (the order of compute
  * temp/sphere). */
 static inline void gp_stress_kinetic_add(const gp_particles *p, int i, double t[6])
 {
     double m = p->mass[i];
-    double vx = p->vx[i], vy = p->vy[i], vz = p->vz[i];
-    t[0] += m * vx * vx;
-    t[1] += m * vy * vy;
-    t[2] += m * vz * vz;
-    t[3] += m * vx * vy;
-    t[4] += m * vx * vz;
-    t[5] += m * vy * vz;
+    gp_stress_outer_add(t, m, p->vx[i], p->vy[i], p->vz[i]);
     double in = GP_INERTIA_FACTOR * m * p->radius[i] * p->radius[i];
-    double wx = p->wx[i], wy = p->wy[i], wz = p->wz[i];
-    t[0] += in * wx * wx;
-    t[1] += in * wy * wy;
-    t[2] += in * wz * wz;
-    t[3] += in * wx * wy;
-    t[4] += in * wx * wz;
-    t[5] += in * wy * wz;
+    gp_stress_outer_add(t, in, p->wx[i], p->wy[i], p->wz[i]);
 }
 
 /* K_ab = sum m v_a v_b + I w_a w_b, by blocks of GP_KINETIC_BLOCK. */

@@ -53,26 +53,30 @@ static void test_well_connected_cluster_has_no_rattlers(void **state)
     assert_k5_kept(r);
 }
 
-static void test_single_contact_particle_is_rattler(void **state)
+/* K5 and a sixth particle with `contacts` (0 or 1) contacts to it: with
+ * z_min above that, the sixth is the one rattler. */
+static void assert_sixth_is_the_rattler(int contacts, int z_min)
 {
-    (void)state;
     gp_contact_force c[16];
     unsigned char r[6];
     size_t nc = add_k5(c, 0, 0);
-    c[nc++] = (gp_contact_force){5, 0, 1e-3, 0.0};
-    assert_int_equal(gp_analysis_rattlers(6, c, nc, 2, r), 1);
+    if (contacts)
+        c[nc++] = (gp_contact_force){5, 0, 1e-3, 0.0};
+    assert_int_equal(gp_analysis_rattlers(6, c, nc, z_min, r), 1);
     assert_int_equal(r[5], 1);
     assert_k5_kept(r);
+}
+
+static void test_single_contact_particle_is_rattler(void **state)
+{
+    (void)state;
+    assert_sixth_is_the_rattler(1, 2);
 }
 
 static void test_particle_without_contacts_is_rattler(void **state)
 {
     (void)state;
-    gp_contact_force c[16];
-    unsigned char r[6];
-    size_t nc = add_k5(c, 0, 0);
-    assert_int_equal(gp_analysis_rattlers(6, c, nc, 1, r), 1);
-    assert_int_equal(r[5], 1);
+    assert_sixth_is_the_rattler(0, 1);
 }
 
 static void test_z_min_zero_finds_no_rattlers(void **state)

@@ -1190,10 +1190,6 @@ static size_t plot_block(const char *path, size_t b, double (*xyz)[3], size_t n)
     return m;
 }
 
-/* Issue 30: --x N --series pressure draws phi against N, one joined series
- * per P_a in numeric order, spread sideways at the shared N, bars the
- * standard error (said in the title and the y label), or the SD with
- * --error sd. */
 /* Without --x, an axis with three or more values (N: 20, 40, 100) gets a
  * phi and a Z figure against it; one with two (pressure, which has
  * phi_pressure anyway) gets none. */
@@ -1216,6 +1212,9 @@ static void test_report_draws_every_axis_of_three_values_by_default(void **state
     free(none);
 }
 
+/* --x N --series pressure draws phi against N, one joined series per P_a
+ * in numeric order, spread sideways at the shared N, bars the standard
+ * error (said in the title and the y label), or the SD with --error sd. */
 static void test_report_versus_any_axis(void **state)
 {
     fixture *f = *state;
