@@ -12,6 +12,9 @@
 #                (fluctuations.py); left out when there is none
 #   status.txt   granpack status of the campaign, and the solver revisions
 #                that made its results (from the results view)
+# and docs/reproduction/figures/NAME.png (FIGURES) gets the paper's figure of
+# the campaign as granpack report --style paper --paper-only draws it, for
+# the campaigns that have one (gnuplot; skipped without it).
 # Partial campaigns are exported too: n in points.csv says how many seeds
 # are in each mean.  Uses the granpack next to this checkout's build
 # (GRANPACK, default build/granpack).  Reads DB only.
@@ -19,6 +22,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 db=${1:?usage: campaigns/reproduce/export.sh DB [OUT]}
 out=${2:-docs/reproduction/data}
+figures=${FIGURES:-docs/reproduction/figures}
 gp=${GRANPACK:-build/granpack}
 [ -r "$db" ] || { echo "export.sh: $db: no such database" >&2; exit 2; }
 names=$(sqlite3 -readonly "$db" "SELECT DISTINCT c.name FROM campaigns c JOIN jobs j ON j.campaign = c.id
@@ -41,5 +45,19 @@ for name in $names; do
                                  WHERE c.name = '$name' AND j.state = 'done' AND a.outcome = 'done'"
         echo "exported $(date -u +%Y-%m-%dT%H:%MZ)"
     } > "$dir/status.txt"
-    echo "$dir: $(($(wc -l < "$dir/jobs.csv") - 1)) job rows"
+    drawn=""
+    if command -v gnuplot >/dev/null; then
+        tmp=$(mktemp -d)
+        "$gp" --db "$db" report --campaign "$name" --style paper --paper-only --allow-mixed -o "$tmp" >/dev/null ||
+            echo "export.sh: $name: granpack report failed; no figure" >&2
+        for png in "$tmp"/*_paper.png; do
+            [ -e "$png" ] || continue
+            mkdir -p "$figures"
+            fig=$figures/$(basename "$png" _paper.png).png
+            cp "$png" "$fig"
+            drawn="$drawn, figure $fig"
+        done
+        rm -rf "$tmp"
+    fi
+    echo "$dir: $(($(wc -l < "$dir/jobs.csv") - 1)) job rows$drawn"
 done
