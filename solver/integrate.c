@@ -274,10 +274,24 @@ static int passes_parallel(const gp_sim *s)
     return s->threads > 1 && s->p.n >= GP_PARALLEL_MIN;
 }
 
-/* Runs the pass over every thread's range (thread t takes iteration t of a
- * static schedule of chunk 1). */
-static void for_ranges(gp_sim *s, void (*range)(const gp_pass_arrays *, const gp_pass_consts *, int, int),
-                       const gp_pass_consts *pc)
+/* Steps 3-5 and 6-7 over particles [i0, i1), a run of GP_PACK_RUN at a
+ * time: each particle gets the same operations in the same order as in two
+ * whole passes, but its data is read from memory once, not twice. */
+static void kick_drift_range(const gp_step_passes *pass, const gp_pass_arrays *a, const gp_pass_consts *kick,
+                             const gp_pass_consts *drift, int i0, int i1)
+{
+    for (int r0 = i0; r0 < i1; r0 += GP_PACK_RUN) {
+        const int r1 = r0 + GP_PACK_RUN < i1 ? r0 + GP_PACK_RUN : i1;
+        pass->scale_kick_remap(a, kick, r0, r1);
+        pass->drift_remap(a, drift, r0, r1);
+    }
+}
+
+/* Steps 3-7 over every thread's range (thread t takes iteration t of a
+ * static schedule of chunk 1): one fork-join for both passes, since each
+ * thread's range is the same in both. */
+static void kick_drift(gp_sim *s, const gp_step_passes *pass, const gp_pass_consts *kick,
+                       const gp_pass_consts *drift)
 {
     const gp_pass_arrays a = {&s->p, s->dtfm, s->dtir};
     if (passes_parallel(s)) {
@@ -285,10 +299,10 @@ static void for_ranges(gp_sim *s, void (*range)(const gp_pass_arrays *, const gp
         for (int t = 0; t < s->threads; t++) {
             int i0, i1;
             thread_range(s, t, &i0, &i1);
-            range(&a, pc, i0, i1);
+            kick_drift_range(pass, &a, kick, drift, i0, i1);
         }
     } else {
-        range(&a, pc, 0, s->p.n); /* no OpenMP region: its cost, at small sizes */
+        kick_drift_range(pass, &a, kick, drift, 0, s->p.n); /* no OpenMP region: its cost, at small sizes */
     }
 }
 
@@ -383,18 +397,19 @@ static gp_sim_status step(gp_sim *s)
         gp_barostat_velocity_scaling(b, &vs);
         gp_barostat_remap_box(b, &s->box, &old);
     }
-    gp_pass_consts pc;
-    pass_consts_set(&pc, s, &vs, &old);
-    for_ranges(s, pass->scale_kick_remap, &pc);                 /* 3, 4, 5 */
+    /* Both halves of the box remap depend on the barostat alone, so both
+     * passes' constants are known before either pass runs. */
+    gp_pass_consts kick, pc;
+    pass_consts_set(&kick, s, &vs, &old);                       /* 3, 4, 5 */
     if (baro)
         gp_barostat_remap_box(b, &s->box, &old);
-    pass_consts_set(&pc, s, &vs, &old);
+    pass_consts_set(&pc, s, &vs, &old);                         /* 6, 7 */
     gp_near *nl = &s->contacts.near;
     if (nl->state && nl->n_particles == s->p.n) /* allocated for these particles */
         pc.state = nl->state;
     gp_skin_test list_test, near_test;
     const int tested = skin_tests_set(s, &pc, &list_test, &near_test);
-    for_ranges(s, pass->drift_remap, &pc);                      /* 6, 7 */
+    kick_drift(s, pass, &kick, &pc);                            /* 3-7 */
     nl->state_fresh = pc.state != NULL;
     const int list_stale = tested && skin_tests_result(s, &list_test, &near_test);
     gp_sim_status st = rebuild_if_needed(s, tested, list_stale); /* 8 */
