@@ -7,6 +7,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* The rows of a run of particles, as a build finds them: the j and image
+ * code of each pair, row after row (the run's first row at 0). */
+struct gp_row_run_s {
+    int *j;
+    unsigned char *image;
+    int n, cap;
+};
+
 static int grow(void **ptr, size_t count, size_t size)
 {
     if (size && count > SIZE_MAX / size)
@@ -78,6 +86,11 @@ void gp_contacts_free(gp_contacts *c)
                    c->old_touch, c->cell_head, c->cell_next, c->sfrac};
     for (size_t k = 0; k < sizeof all / sizeof all[0]; k++)
         free(all[k]);
+    for (int t = 0; t < c->n_runs_cap; t++) {
+        free(c->runs[t].j);
+        free(c->runs[t].image);
+    }
+    free(c->runs);
     gp_near_free(&c->near);
     memset(c, 0, sizeof *c);
 }
@@ -106,9 +119,10 @@ static int image_code(const double *si, const double *sj)
     return code;
 }
 
-/* Appends pair (i, j) when j's nearest image is within the list cutoff. */
-static int consider_pair(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
-                         int i, int j)
+/* Appends pair (i, j) to the run when j's nearest image is within the list
+ * cutoff.  Returns 0, or -1 if out of memory. */
+static int consider_pair(const gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
+                         gp_row_run *run, int i, int j)
 {
     int code = image_code(&c->sfrac[3 * i], &c->sfrac[3 * j]);
     double dx = p->x[i] - (p->x[j] + shift[code][0]);
@@ -117,28 +131,34 @@ static int consider_pair(gp_contacts *c, const gp_particles *p, double shift[GP_
     double cut = c->list_cut;
     if (dx * dx + dy * dy + dz * dz >= cut * cut)
         return 0;
-    if (gp_contacts_reserve(c, c->n_pairs + 1))
-        return -1;
-    c->i[c->n_pairs] = i;
-    c->j[c->n_pairs] = j;
-    c->image[c->n_pairs] = (unsigned char)code;
-    c->n_pairs++;
+    if (run->n == run->cap) {
+        /* As gp_contacts_reserve: a run's pairs fit an int. */
+        if (run->cap > INT_MAX / 2)
+            return -1;
+        const int cap = run->cap ? 2 * run->cap : 1024;
+        if (grow((void **)&run->j, (size_t)cap, sizeof(int)) || grow((void **)&run->image, (size_t)cap, 1))
+            return -1;
+        run->cap = cap;
+    }
+    run->j[run->n] = j;
+    run->image[run->n] = (unsigned char)code;
+    run->n++;
     return 0;
 }
 
-static void sort_row(gp_contacts *c, int start, int end)
+static void sort_row(gp_row_run *run, int start, int end)
 {
     for (int a = start + 1; a < end; a++) {
-        int j = c->j[a];
-        unsigned char im = c->image[a];
+        int j = run->j[a];
+        unsigned char im = run->image[a];
         int b = a - 1;
-        while (b >= start && c->j[b] > j) {
-            c->j[b + 1] = c->j[b];
-            c->image[b + 1] = c->image[b];
+        while (b >= start && run->j[b] > j) {
+            run->j[b + 1] = run->j[b];
+            run->image[b + 1] = run->image[b];
             b--;
         }
-        c->j[b + 1] = j;
-        c->image[b + 1] = im;
+        run->j[b + 1] = j;
+        run->image[b + 1] = im;
     }
 }
 
@@ -183,9 +203,101 @@ static int cell_of(const double *s, const int nb[3])
     return (k[2] * nb[1] + k[1]) * nb[0] + k[0];
 }
 
-static int build_rows_binned(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
-                             const int nb[3])
+/* The rows of particles i0 .. i1 - 1 into run, each row sorted by j, and
+ * row[i] each one's start in the run. */
+static int rows_binned(const gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
+                       const int nb[3], gp_row_run *run, int i0, int i1)
 {
+    run->n = 0;
+    for (int i = i0; i < i1; i++) {
+        c->row[i] = run->n;
+        int k = cell_of(&c->sfrac[3 * i], nb);
+        int kx = k % nb[0], ky = (k / nb[0]) % nb[1], kz = k / (nb[0] * nb[1]);
+        for (int dz = -1; dz <= 1; dz++)
+            for (int dy = -1; dy <= 1; dy++)
+                for (int dx = -1; dx <= 1; dx++) {
+                    int cx = (kx + dx + nb[0]) % nb[0], cy = (ky + dy + nb[1]) % nb[1];
+                    int cz = (kz + dz + nb[2]) % nb[2];
+                    for (int j = c->cell_head[(cz * nb[1] + cy) * nb[0] + cx]; j >= 0; j = c->cell_next[j])
+                        if (j > i && consider_pair(c, p, shift, run, i, j))
+                            return -1;
+                }
+        sort_row(run, c->row[i], run->n);
+    }
+    return 0;
+}
+
+static int rows_all_pairs(const gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3],
+                          gp_row_run *run)
+{
+    run->n = 0;
+    for (int i = 0; i < c->n; i++) {
+        c->row[i] = run->n;
+        for (int j = i + 1; j < c->n; j++)
+            if (consider_pair(c, p, shift, run, i, j))
+                return -1;
+    }
+    return 0;
+}
+
+/* Particle i0 of run t of `runs` even runs of the n particles. */
+static int run_start(int n, int runs, int t)
+{
+    return (int)((long long)n * t / runs);
+}
+
+/* The list from the runs' rows, in particle order: each run's pairs go
+ * after the earlier runs', so the list is the one a single run gives.
+ * Returns 0, or -1 if out of memory. */
+static int concatenate_runs(gp_contacts *c, int runs)
+{
+    int off[GP_NEAR_MAX_PARTS + 1];
+    off[0] = 0;
+    for (int t = 0; t < runs; t++) {
+        if (c->runs[t].n > INT_MAX - 1 - off[t])
+            return -1;
+        off[t + 1] = off[t] + c->runs[t].n;
+    }
+    if (gp_contacts_reserve(c, off[runs] + 1))
+        return -1;
+#pragma omp parallel for num_threads(runs) schedule(static, 1) if (runs > 1)
+    for (int t = 0; t < runs; t++) {
+        const gp_row_run *run = &c->runs[t];
+        const int i0 = run_start(c->n, runs, t), i1 = run_start(c->n, runs, t + 1);
+        memcpy(c->j + off[t], run->j, (size_t)run->n * sizeof(int));
+        memcpy(c->image + off[t], run->image, (size_t)run->n);
+        for (int i = i0; i < i1; i++) {
+            c->row[i] += off[t];
+            const int end = i + 1 < i1 ? c->row[i + 1] + off[t] : off[t + 1];
+            for (int q = c->row[i]; q < end; q++)
+                c->i[q] = i;
+        }
+    }
+    c->n_pairs = off[runs];
+    c->row[c->n] = c->n_pairs;
+    return 0;
+}
+
+/* The rows of every particle, on up to `threads` threads (one run of
+ * particles each) when the grid has bins enough, else all pairs on one. */
+static int build_rows(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3], const int nb[3],
+                      int threads)
+{
+    const int binned = nb[0] >= 3 && nb[1] >= 3 && nb[2] >= 3;
+    int runs = binned && threads > 1 && c->n >= GP_PARALLEL_MIN ? threads : 1;
+    if (runs > GP_NEAR_MAX_PARTS)
+        runs = GP_NEAR_MAX_PARTS;
+    if (runs > c->n_runs_cap) {
+        if (grow((void **)&c->runs, (size_t)runs, sizeof *c->runs))
+            return -1;
+        memset(c->runs + c->n_runs_cap, 0, (size_t)(runs - c->n_runs_cap) * sizeof *c->runs);
+        c->n_runs_cap = runs;
+    }
+    if (!binned) {
+        if (rows_all_pairs(c, p, shift, &c->runs[0]))
+            return -1;
+        return concatenate_runs(c, 1);
+    }
     int ncell = nb[0] * nb[1] * nb[2];
     if (ncell > c->n_cells_cap) {
         if (grow((void **)&c->cell_head, (size_t)ncell, sizeof(int)))
@@ -200,35 +312,12 @@ static int build_rows_binned(gp_contacts *c, const gp_particles *p, double shift
         c->cell_next[i] = c->cell_head[k];
         c->cell_head[k] = i;
     }
-    for (int i = 0; i < c->n; i++) {
-        c->row[i] = c->n_pairs;
-        int k = cell_of(&c->sfrac[3 * i], nb);
-        int kx = k % nb[0], ky = (k / nb[0]) % nb[1], kz = k / (nb[0] * nb[1]);
-        for (int dz = -1; dz <= 1; dz++)
-            for (int dy = -1; dy <= 1; dy++)
-                for (int dx = -1; dx <= 1; dx++) {
-                    int cx = (kx + dx + nb[0]) % nb[0], cy = (ky + dy + nb[1]) % nb[1];
-                    int cz = (kz + dz + nb[2]) % nb[2];
-                    for (int j = c->cell_head[(cz * nb[1] + cy) * nb[0] + cx]; j >= 0; j = c->cell_next[j])
-                        if (j > i && consider_pair(c, p, shift, i, j))
-                            return -1;
-                }
-        sort_row(c, c->row[i], c->n_pairs);
-    }
-    c->row[c->n] = c->n_pairs;
-    return 0;
-}
-
-static int build_rows_all_pairs(gp_contacts *c, const gp_particles *p, double shift[GP_IMAGE_CODES][3])
-{
-    for (int i = 0; i < c->n; i++) {
-        c->row[i] = c->n_pairs;
-        for (int j = i + 1; j < c->n; j++)
-            if (consider_pair(c, p, shift, i, j))
-                return -1;
-    }
-    c->row[c->n] = c->n_pairs;
-    return 0;
+    int failed = 0;
+#pragma omp parallel for num_threads(runs) schedule(static, 1) reduction(| : failed) if (runs > 1)
+    for (int t = 0; t < runs; t++)
+        failed |= rows_binned(c, p, shift, nb, &c->runs[t], run_start(c->n, runs, t),
+                              run_start(c->n, runs, t + 1)) != 0;
+    return failed ? -1 : concatenate_runs(c, runs);
 }
 
 void gp_contacts_sync(gp_contacts *c)
@@ -388,7 +477,7 @@ static void transfer_histories(gp_contacts *c)
     }
 }
 
-int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
+int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box, int threads)
 {
     double w[3];
     gp_box_widths(box, w);
@@ -418,9 +507,7 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box)
     int nb[3];
     cell_grid(c, box, nb);
     c->n_pairs = 0;
-    int rc = (nb[0] >= 3 && nb[1] >= 3 && nb[2] >= 3) ? build_rows_binned(c, p, shift, nb)
-                                                      : build_rows_all_pairs(c, p, shift);
-    if (rc)
+    if (build_rows(c, p, shift, nb, threads))
         return -1;
     transfer_histories(c);
     c->box_at_build = *box;

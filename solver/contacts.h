@@ -17,6 +17,8 @@
 
 enum { GP_IMAGE_CODES = 27 }; /* images n with every |n_k| <= 1 */
 
+typedef struct gp_row_run_s gp_row_run;
+
 typedef struct gp_contacts_s {
     int n_pairs, capacity;
     int *i, *j;
@@ -32,6 +34,10 @@ typedef struct gp_contacts_s {
     unsigned char *old_touch;
     /* cell list */
     int *cell_head, *cell_next, n_cells_cap;
+    /* the rows of a build, a run of particles per thread, kept between
+     * builds so that their memory is touched once */
+    struct gp_row_run_s *runs;   /* n_runs_cap of them (contacts.c) */
+    int n_runs_cap;
     double *sfrac;               /* 3 n fractional coordinates at build */
     int n;                       /* particles */
     double skin, contact_cut, list_cut;
@@ -53,8 +59,9 @@ int gp_contacts_reserve(gp_contacts *c, int need);
  * and the near list with it.
  * The skin shrinks (for this list) when the cell is thinner than twice
  * the list cutoff.  Returns 0; -1 if out of memory; -2 if the cell is
- * thinner than twice the contact distance (no unique nearest image). */
-int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box);
+ * thinner than twice the contact distance (no unique nearest image).
+ * The rows are found on `threads` threads; the list is the same on any. */
+int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box, int threads);
 
 /* Writes the near list's histories (and, after a recording evaluation,
  * |F_n| and |F_t|) back into the list.  The force evaluation leaves them in

@@ -148,7 +148,7 @@ gp_sim_status gp_sim_rebuild(gp_sim *s)
         return GP_SIM_NOMEM;
     if (s->work_n != s->p.n && ensure_work(s))
         return GP_SIM_NOMEM;
-    int rc = gp_contacts_build(&s->contacts, &s->p, &s->box);
+    int rc = gp_contacts_build(&s->contacts, &s->p, &s->box, s->threads);
     if (rc == -1)
         return GP_SIM_NOMEM;
     if (rc == -2)

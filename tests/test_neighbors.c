@@ -68,7 +68,7 @@ static void test_list_matches_brute_force_in_random_triclinic_boxes(void **state
         s.box.xy = tilt[0] * side; /* no flip: keep the tilts as drawn */
         assert_int_equal(gp_contacts_init(&s.contacts, s.p.n, 0.5, s.skin), 0);
         gp_sim_wrap(&s);
-        assert_int_equal(gp_contacts_build(&s.contacts, &s.p, &s.box), 0);
+        assert_int_equal(gp_contacts_build(&s.contacts, &s.p, &s.box, 1), 0);
         int expected = 0;
         for (int i = 0; i < s.p.n; i++)
             for (int j = i + 1; j < s.p.n; j++) {
@@ -81,6 +81,48 @@ static void test_list_matches_brute_force_in_random_triclinic_boxes(void **state
         gp_sim_free(&s);
     }
     printf("  %ld pairs checked in 20 boxes\n", checked);
+    gsl_rng_free(rng);
+}
+
+/* The rows are found in runs of particles, one per thread, and joined in
+ * order: on 1, 2 and 3 threads (runs that end mid-cell, and a count that
+ * does not divide N) the list is the same, pair for pair and row for row,
+ * and still the brute-force one. */
+static void test_list_is_the_same_on_any_thread_count(void **state)
+{
+    (void)state;
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    gsl_rng_set(rng, 29);
+    const double tilt[3] = {0.31, -0.22, 0.17}, side = 17.0;
+    const int n = 2 * GP_PARALLEL_MIN + 1; /* above the parallel size, odd */
+    gp_sim s[3];
+    for (int k = 0; k < 3; k++) {
+        gsl_rng_set(rng, 29);
+        random_sim(&s[k], rng, n, side, tilt);
+        assert_int_equal(gp_contacts_init(&s[k].contacts, n, 0.5, s[k].skin), 0);
+        gp_sim_wrap(&s[k]);
+        assert_int_equal(gp_contacts_build(&s[k].contacts, &s[k].p, &s[k].box, k + 1), 0);
+    }
+    const gp_contacts *one = &s[0].contacts;
+    assert_true(one->n_pairs > n); /* a dense enough list to cross the runs' ends */
+    for (int k = 1; k < 3; k++) {
+        const gp_contacts *c = &s[k].contacts;
+        assert_int_equal(c->n_pairs, one->n_pairs);
+        assert_memory_equal(c->row, one->row, ((size_t)n + 1) * sizeof(int));
+        assert_memory_equal(c->i, one->i, (size_t)one->n_pairs * sizeof(int));
+        assert_memory_equal(c->j, one->j, (size_t)one->n_pairs * sizeof(int));
+        assert_memory_equal(c->image, one->image, (size_t)one->n_pairs);
+    }
+    /* Each pair's i is its row's, and a sample of rows is the brute-force one. */
+    for (int i = 0; i < n; i++)
+        for (int q = one->row[i]; q < one->row[i + 1]; q++)
+            assert_int_equal(one->i[q], i);
+    for (int i = 0; i < n; i += 97)
+        for (int j = i + 1; j < n; j++)
+            assert_int_equal(list_has_pair(one, i, j),
+                             nearest_image_distance(&s[0].box, &s[0].p, i, j) < one->list_cut);
+    for (int k = 0; k < 3; k++)
+        gp_sim_free(&s[k]);
     gsl_rng_free(rng);
 }
 
@@ -157,7 +199,7 @@ static void check_flip_keeps_forces(int which)
     }
     gp_box_update(&s.box);
     gp_sim_wrap(&s);
-    assert_int_equal(gp_contacts_build(&s.contacts, &s.p, &s.box), 0);
+    assert_int_equal(gp_contacts_build(&s.contacts, &s.p, &s.box, 1), 0);
     gp_force_compute(&s.law, &s.p, &s.contacts, &s.box, GP_FORCE_SETUP, 0, 1, 1, vir1);
     copy_forces(&s.p, after);
     int touching_after = 0;
@@ -193,6 +235,7 @@ static void test_yz_flip_changes_no_force(void **state)
 
 GP_TEST_MAIN("neighbors", NULL, NULL,
              cmocka_unit_test(test_list_matches_brute_force_in_random_triclinic_boxes),
+             cmocka_unit_test(test_list_is_the_same_on_any_thread_count),
              cmocka_unit_test(test_skin_criterion_never_misses_a_contact),
              cmocka_unit_test(test_xy_flip_changes_no_force),
              cmocka_unit_test(test_yz_flip_changes_no_force))
