@@ -21,8 +21,13 @@ typedef struct {
     long bytes; /* read so far */
 } reader;
 
+/* Says what is wrong in r's error, naming the file and line; a NULL r (a
+ * line checked on a worker thread, whose message is made again later in
+ * order) says nothing. */
 static int fail(reader *r, const char *fmt, ...)
 {
+    if (!r)
+        return -1;
     char msg[256];
     va_list ap;
     va_start(ap, fmt);
@@ -250,78 +255,171 @@ static int position_near_cell(reader *r, const gp_box *box, const double x[3])
     return 0;
 }
 
-static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms, long ntypes)
+/* A section's lines (Atoms, Velocities): read one by one as next_line
+ * reads them, trimmed, and kept; then each is parsed, on `threads` threads
+ * for a large section (strtod gives the same numbers on any).  A parse
+ * writes only its line's slot and says nothing (r NULL) on a worker; the
+ * first bad line in file order is parsed again on this thread to say what
+ * is wrong, so the message is the one a line-by-line reader gives, and so
+ * is a read error after it, which such a reader never reaches. */
+typedef int (*line_parse)(reader *r, const char *s, void *ctx, long k);
+
+enum { PARALLEL_LINES = 4096 };
+
+typedef struct {
+    char *text;       /* the lines, each NUL-terminated */
+    size_t used, cap;
+    size_t *at;       /* line k's text */
+    int *line;        /* and its line number */
+    long n;
+} section_lines;
+
+static int keep_line(section_lines *L, const char *s, int line)
 {
-    char buf[LINE_BUF];
-    long k = 0;
-    int got_line;
-    while (k < natoms && (got_line = next_line(r, f, buf)) != 0) {
-        if (got_line < 0)
+    const size_t len = strlen(s) + 1;
+    if (L->used + len > L->cap) {
+        size_t cap = L->cap ? L->cap : 1 << 16;
+        while (cap < L->used + len)
+            cap *= 2;
+        char *t = realloc(L->text, cap);
+        if (!t)
             return -1;
-        char *s = trim(buf);
-        if (*s == '\0')
-            continue;
-        double v[10];
-        int got = PARSE_NUMBERS(s, v, 7, 3);
-        if (got != 7 && got != 10)
-            return fail(r, "atom line needs 'id type diameter density x y z [ix iy iz]'");
-        if (!is_atom_id(v[0]))
-            return fail(r, "atom id must be a positive integer");
-        if (!(v[1] >= 1 && v[1] <= (double)ntypes && v[1] == floor(v[1])))
-            return fail(r, "atom type must be an integer 1..%ld (the header's atom types), got %g", ntypes, v[1]);
-        /* Image flags (write_data writes them) only say which periodic
-         * image x is of: the physics is the same, and x is kept as LAMMPS
-         * keeps it (setup wraps it into the cell, as read_data does). */
-        for (int a = 7; a < got; a++)
-            if (v[a] != floor(v[a]))
-                return fail(r, "image flags must be integers, got %g", v[a]);
-        if (!(v[2] > 0.0))
-            return fail(r, "diameter must be > 0, got %g", v[2]);
-        if (!(v[3] > 0.0))
-            return fail(r, "density must be > 0, got %g", v[3]);
-        if (position_near_cell(r, box, v + 4))
-            return -1;
-        rows[k].id = (long)v[0];
-        rows[k].diameter = v[2];
-        rows[k].density = v[3];
-        rows[k].x[0] = v[4];
-        rows[k].x[1] = v[5];
-        rows[k].x[2] = v[6];
-        k++;
+        L->text = t, L->cap = cap;
     }
-    if (k < natoms)
-        return fail(r, "Atoms section ends after %ld of %ld atoms", k, natoms);
+    memcpy(L->text + L->used, s, len);
+    L->at[L->n] = L->used, L->line[L->n] = line;
+    L->used += len;
+    L->n++;
     return 0;
 }
 
-static int read_velocities(reader *r, FILE *f, gp_particles *p)
+static int read_section(reader *r, FILE *f, const char *name, long count, int threads, line_parse parse,
+                        void *ctx)
 {
-    char buf[LINE_BUF];
-    long k = 0;
-    int got_line;
-    while (k < p->n && (got_line = next_line(r, f, buf)) != 0) {
-        if (got_line < 0)
-            return -1;
-        char *s = trim(buf);
-        if (*s == '\0')
-            continue;
-        double v[7];
-        if (PARSE_NUMBERS(s, v, 7, 0) != 7)
-            return fail(r, "velocity line needs 'id vx vy vz wx wy wz'");
-        int i = is_atom_id(v[0]) ? find_atom(p, (long)v[0]) : -1;
-        if (i < 0)
-            return fail(r, "velocity for unknown atom id %.17g", v[0]);
-        p->vx[i] = v[1];
-        p->vy[i] = v[2];
-        p->vz[i] = v[3];
-        p->wx[i] = v[4];
-        p->wy[i] = v[5];
-        p->wz[i] = v[6];
-        k++;
+    section_lines L = {NULL, 0, 0, malloc((size_t)count * sizeof(size_t)), malloc((size_t)count * sizeof(int)), 0};
+    char buf[LINE_BUF], read_err[512] = "";
+    int rc = 0, got_line;
+    if (!L.at || !L.line) {
+        rc = fail(r, "out of memory");
+        goto out;
     }
-    if (k < p->n)
-        return fail(r, "Velocities section ends after %ld of %d atoms", k, p->n);
+    while (L.n < count && (got_line = next_line(r, f, buf)) != 0) {
+        if (got_line < 0) {
+            snprintf(read_err, sizeof read_err, "%s", r->err);
+            break;
+        }
+        char *s = trim(buf);
+        if (*s != '\0' && keep_line(&L, s, r->line)) {
+            rc = fail(r, "out of memory");
+            goto out;
+        }
+    }
+    const int at_end = r->line;
+    long bad = L.n;
+    if (threads < 1 || L.n < PARALLEL_LINES)
+        threads = 1;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(min : bad) if (threads > 1)
+    for (long k = 0; k < L.n; k++)
+        if (k < bad && parse(NULL, L.text + L.at[k], ctx, k))
+            bad = k;
+    if (bad < L.n) {
+        r->line = L.line[bad];
+        rc = parse(r, L.text + L.at[bad], ctx, bad);
+    } else if (read_err[0]) {
+        snprintf(r->err, r->errlen, "%s", read_err);
+        rc = -1;
+    } else if (L.n < count) {
+        r->line = at_end;
+        rc = fail(r, "%s section ends after %ld of %ld atoms", name, L.n, count);
+    }
+out:
+    free(L.text);
+    free(L.at);
+    free(L.line);
+    return rc;
+}
+
+typedef struct {
+    const gp_box *box;
+    atom_row *rows;
+    long ntypes;
+} atoms_ctx;
+
+static int atom_line(reader *r, const char *s, void *ctx, long k)
+{
+    const atoms_ctx *a = ctx;
+    double v[10];
+    int got = PARSE_NUMBERS(s, v, 7, 3);
+    if (got != 7 && got != 10)
+        return fail(r, "atom line needs 'id type diameter density x y z [ix iy iz]'");
+    if (!is_atom_id(v[0]))
+        return fail(r, "atom id must be a positive integer");
+    if (!(v[1] >= 1 && v[1] <= (double)a->ntypes && v[1] == floor(v[1])))
+        return fail(r, "atom type must be an integer 1..%ld (the header's atom types), got %g", a->ntypes, v[1]);
+    /* Image flags (write_data writes them) only say which periodic
+     * image x is of: the physics is the same, and x is kept as LAMMPS
+     * keeps it (setup wraps it into the cell, as read_data does). */
+    for (int c = 7; c < got; c++)
+        if (v[c] != floor(v[c]))
+            return fail(r, "image flags must be integers, got %g", v[c]);
+    if (!(v[2] > 0.0))
+        return fail(r, "diameter must be > 0, got %g", v[2]);
+    if (!(v[3] > 0.0))
+        return fail(r, "density must be > 0, got %g", v[3]);
+    if (position_near_cell(r, a->box, v + 4))
+        return -1;
+    atom_row *row = &a->rows[k];
+    row->id = (long)v[0];
+    row->diameter = v[2];
+    row->density = v[3];
+    row->x[0] = v[4];
+    row->x[1] = v[5];
+    row->x[2] = v[6];
     return 0;
+}
+
+static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, long natoms, long ntypes,
+                      int threads)
+{
+    atoms_ctx a = {box, rows, ntypes};
+    return read_section(r, f, "Atoms", natoms, threads, atom_line, &a);
+}
+
+/* A velocity line's numbers go to a slot of their own (two lines may name
+ * one atom: the later wins, as it did line by line), and into the
+ * particles in file order after the parse. */
+typedef struct {
+    const gp_particles *p;
+    double (*v)[7];
+    int *atom;
+} velocities_ctx;
+
+static int velocity_line(reader *r, const char *s, void *ctx, long k)
+{
+    const velocities_ctx *c = ctx;
+    double *v = c->v[k];
+    if (parse_numbers(s, v, 7, 7, 0) != 7)
+        return fail(r, "velocity line needs 'id vx vy vz wx wy wz'");
+    int i = is_atom_id(v[0]) ? find_atom(c->p, (long)v[0]) : -1;
+    if (i < 0)
+        return fail(r, "velocity for unknown atom id %.17g", v[0]);
+    c->atom[k] = i;
+    return 0;
+}
+
+static int read_velocities(reader *r, FILE *f, gp_particles *p, int threads)
+{
+    velocities_ctx c = {p, malloc((size_t)p->n * sizeof *c.v), malloc((size_t)p->n * sizeof(int))};
+    int rc = !c.v || !c.atom ? fail(r, "out of memory") : read_section(r, f, "Velocities", p->n, threads, velocity_line, &c);
+    for (int k = 0; rc == 0 && k < p->n; k++) {
+        const int i = c.atom[k];
+        const double *v = c.v[k];
+        p->vx[i] = v[1], p->vy[i] = v[2], p->vz[i] = v[3];
+        p->wx[i] = v[4], p->wy[i] = v[5], p->wz[i] = v[6];
+    }
+    free(c.v);
+    free(c.atom);
+    return rc;
 }
 
 static int fill_particles(reader *r, atom_row *rows, long natoms, gp_particles *p)
@@ -343,7 +441,7 @@ static int fill_particles(reader *r, atom_row *rows, long natoms, gp_particles *
     return 0;
 }
 
-static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
+static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p, int threads)
 {
     data_header h = {0};
     char buf[LINE_BUF];
@@ -370,11 +468,11 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
                 rc = -1;
             else if (!(rows = calloc((size_t)h.natoms, sizeof *rows)))
                 rc = fail(r, "out of memory");
-            else if ((rc = read_atoms(r, f, box, rows, h.natoms, h.ntypes ? h.ntypes : 1)) == 0 &&
+            else if ((rc = read_atoms(r, f, box, rows, h.natoms, h.ntypes ? h.ntypes : 1, threads)) == 0 &&
                      (rc = fill_particles(r, rows, h.natoms, p)) == 0)
                 have_atoms = 1;
         } else if (strcmp(s, "Velocities") == 0) {
-            rc = have_atoms ? read_velocities(r, f, p) : fail(r, "Velocities section before Atoms");
+            rc = have_atoms ? read_velocities(r, f, p, threads) : fail(r, "Velocities section before Atoms");
         } else if (!have_atoms && (s[0] == '-' || s[0] == '.' || (s[0] >= '0' && s[0] <= '9'))) {
             rc = header_line(r, s, &h);
         } else {
@@ -392,13 +490,13 @@ static int read_body(reader *r, FILE *f, gp_box *box, gp_particles *p)
     return rc;
 }
 
-int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen)
+int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, int threads, char *err, size_t errlen)
 {
     reader r = {path, 0, err, errlen, 0, 0};
     FILE *f = gp_input_open(path, "data file", GP_LIMIT_DATA_BYTES, &r.size, err, errlen);
     if (!f)
         return -1;
-    int rc = read_body(&r, f, box, p);
+    int rc = read_body(&r, f, box, p, threads);
     fclose(f);
     return rc;
 }

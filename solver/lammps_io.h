@@ -16,9 +16,11 @@
  * Atom lines may end in image flags (ix iy iz, as write_data writes them):
  * x is kept as written, and the simulation's setup wraps it into the cell
  * as read_data does.  Only a regular file of at most GP_LIMIT_DATA_BYTES
- * with lines of at most GP_LIMIT_LINE_CHARS is read (gp_limits.h).  Returns
- * 0, or -1 with one line "FILE:LINE: what is wrong" in err. */
-int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, char *err, size_t errlen);
+ * with lines of at most GP_LIMIT_LINE_CHARS is read (gp_limits.h).  The
+ * Atoms and Velocities lines are parsed on `threads` threads; what is read
+ * does not depend on it.  Returns 0, or -1 with one line "FILE:LINE: what
+ * is wrong" in err (the first wrong line's, as read line by line). */
+int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, int threads, char *err, size_t errlen);
 
 /* Writes a data file that `lmp` read_data accepts (Atoms # sphere with
  * diameter and density, Velocities with angular velocities), atoms in id

@@ -255,7 +255,10 @@ int gp_validate_main(int argc, char **argv)
     gp_sim s;
     memset(&s, 0, sizeof s);
     char err[512];
-    if (gp_lammps_read_data(o.data, &s.box, &s.p, err, sizeof err)) {
+    /* The file is read on the run's threads (auto: the cores', as the
+     * particle count is not known yet). */
+    const int read_threads = o.threads < 0 ? gp_cores_available() : (int)o.threads;
+    if (gp_lammps_read_data(o.data, &s.box, &s.p, read_threads, err, sizeof err)) {
         fprintf(stderr, "granpack-solve: %s\n", err);
         return 2;
     }

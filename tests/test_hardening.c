@@ -175,11 +175,106 @@ static void assert_data_rejected(const char *name, const char *atom_line, const 
     gp_box box;
     gp_particles p;
     memset(&p, 0, sizeof p);
-    assert_int_equal(gp_lammps_read_data(path, &box, &p, err, sizeof err), -1);
+    assert_int_equal(gp_lammps_read_data(path, &box, &p, 1, err, sizeof err), -1);
     printf("  %s\n", err);
     assert_null(strchr(err, '\n'));
     assert_non_null(strstr(err, path));
     assert_non_null(strstr(err, why));
+}
+
+/* A data file of n atoms in a cell of side 40, ids in reverse order, with
+ * velocities (and a blank line and a comment among the atom lines); line
+ * `bad_atom` (an index, or -1) has diameter -1 and line `bad_velocity` an
+ * unknown id.  Returns the text (free it). */
+static char *big_data_text(int n, int bad_atom, int bad_velocity)
+{
+    size_t cap = (size_t)n * 200 + 1024, at = 0;
+    char *t = malloc(cap);
+    assert_non_null(t);
+    at += (size_t)snprintf(t + at, cap - at,
+                           "title\n\n%d atoms\n1 atom types\n0 40 xlo xhi\n0 40 ylo yhi\n0 40 zlo zhi\n\n"
+                           "Atoms # sphere\n\n", n);
+    for (int k = 0; k < n; k++) {
+        if (k == n / 2)
+            at += (size_t)snprintf(t + at, cap - at, "\n# a comment\n");
+        at += (size_t)snprintf(t + at, cap - at, "%d 1 %.17g 1 %.17g %.17g %.17g\n", n - k,
+                               k == bad_atom ? -1.0 : 0.9 + 1e-5 * k, 0.37 * k - 40.0 * (int)(0.37 * k / 40.0),
+                               1e-3 * k, 39.9 - 7e-3 * k);
+    }
+    at += (size_t)snprintf(t + at, cap - at, "\nVelocities\n\n");
+    for (int k = 0; k < n; k++)
+        at += (size_t)snprintf(t + at, cap - at, "%d %.17g -1e-3 0 0 %.17g 2.5\n",
+                               k == bad_velocity ? n + 7 : k + 1, 1e-4 * k, -3.25e-7 * k);
+    return t;
+}
+
+static void assert_same_particles(const gp_particles *a, const gp_particles *b)
+{
+    assert_int_equal(a->n, b->n);
+    const size_t bytes = (size_t)a->n * sizeof(double);
+    const double *fa[] = {a->x, a->y, a->z, a->vx, a->vy, a->vz, a->wx, a->wy, a->wz, a->radius, a->mass};
+    const double *fb[] = {b->x, b->y, b->z, b->vx, b->vy, b->vz, b->wx, b->wy, b->wz, b->radius, b->mass};
+    for (size_t f = 0; f < sizeof fa / sizeof fa[0]; f++)
+        assert_memory_equal(fa[f], fb[f], bytes);
+    assert_memory_equal(a->id, b->id, (size_t)a->n * sizeof a->id[0]);
+}
+
+/* A section of more than 4096 lines is parsed on the threads: what is read,
+ * and the error of a damaged file (the first wrong line's, in file order,
+ * whichever thread met it and whatever comes after), are the same on 1, 2
+ * and 3 threads. */
+static void test_data_file_reads_the_same_on_any_thread_count(void **state)
+{
+    (void)state;
+    const int n = 5000;
+    char path[512], err[3][512];
+    char *text = big_data_text(n, -1, -1);
+    write_file("big.data", text, path, sizeof path);
+    free(text);
+    gp_box box[3];
+    gp_particles p[3];
+    for (int t = 0; t < 3; t++) {
+        memset(&p[t], 0, sizeof p[t]);
+        assert_int_equal(gp_lammps_read_data(path, &box[t], &p[t], t + 1, err[t], sizeof err[t]), 0);
+    }
+    assert_int_equal(p[0].n, n);
+    assert_true(p[0].id[0] == 1 && p[0].vx[0] == 0.0 && p[0].wz[n - 1] == 2.5);
+    for (int t = 1; t < 3; t++) {
+        assert_memory_equal(&box[t], &box[0], sizeof box[0]);
+        assert_same_particles(&p[t], &p[0]);
+    }
+    for (int t = 0; t < 3; t++)
+        gp_particles_free(&p[t]);
+
+    /* Bad atom lines at k = 300 and 4700 (the first and the last thread's),
+     * then a bad velocity line: the message names the atom at 300 (line 12
+     * of the header and blanks plus 300, before the comment) on any count. */
+    const struct { int atom, velocity; const char *why; int line; } cases[] = {
+        {300, 10, "diameter must be > 0", 10 + 300 + 1},
+        {4700, 10, "diameter must be > 0", 10 + 4700 + 1 + 2},
+        {-1, 4999, "velocity for unknown atom id 5007", 10 + n + 2 + 3 + 4999 + 1},
+    };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        text = big_data_text(n, cases[c].atom, cases[c].velocity);
+        if (cases[c].atom == 300) {
+            char *second = strstr(text, "\n4300 1 "); /* atom index 700: a second bad line */
+            assert_non_null(second);
+            second[8] = '-';
+        }
+        write_file("bad-big.data", text, path, sizeof path);
+        free(text);
+        for (int t = 0; t < 3; t++) {
+            gp_particles q;
+            gp_box b;
+            memset(&q, 0, sizeof q);
+            assert_int_equal(gp_lammps_read_data(path, &b, &q, t + 1, err[t], sizeof err[t]), -1);
+            assert_string_equal(err[t], err[0]);
+        }
+        printf("  %s\n", err[0]);
+        char where[600];
+        snprintf(where, sizeof where, "%s:%d: %s", path, cases[c].line, cases[c].why);
+        assert_non_null(strstr(err[0], where));
+    }
 }
 
 /* LAMMPS splits a data file's lines on any whitespace: tabs between the
@@ -910,6 +1005,7 @@ GP_TEST_MAIN("hardening", make_dir, free_fixture,
              cmocka_unit_test(test_data_file_written_by_lmp_reads_positions),
              cmocka_unit_test(test_atom_lines_of_the_wrong_shape_are_rejected),
              cmocka_unit_test(test_data_file_with_tabs_reads),
+             cmocka_unit_test(test_data_file_reads_the_same_on_any_thread_count),
              cmocka_unit_test(test_keys_and_strings_of_control_characters_give_one_line),
              cmocka_unit_test(test_contacts_reserve_refuses_impossible_sizes),
              cmocka_unit_test(test_valid_checkpoint_resumes_with_the_same_result),

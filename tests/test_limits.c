@@ -271,7 +271,7 @@ static void expect_data_refused_at(const char *name, const char *text, int line,
     gp_box box;
     gp_particles p;
     memset(&p, 0, sizeof p);
-    assert_int_equal(gp_lammps_read_data(path, &box, &p, err, sizeof err), -1);
+    assert_int_equal(gp_lammps_read_data(path, &box, &p, 1, err, sizeof err), -1);
     assert_non_null(strstr(err, where));
 }
 

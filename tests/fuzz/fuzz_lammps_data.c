@@ -16,7 +16,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     fuzz_file(data, size, path, sizeof path);
     gp_sim s;
     memset(&s, 0, sizeof s);
-    if (gp_lammps_read_data(path, &s.box, &s.p, err, sizeof err) != 0) {
+    if (gp_lammps_read_data(path, &s.box, &s.p, 1, err, sizeof err) != 0) {
         fuzz_check_error("gp_lammps_read_data", err);
         return 0;
     }

@@ -17,7 +17,7 @@ void gp_test_read_data(const char *path, gp_box *box, gp_particles *p)
 {
     char err[512];
     memset(p, 0, sizeof *p);
-    int rc = gp_lammps_read_data(path, box, p, err, sizeof err);
+    int rc = gp_lammps_read_data(path, box, p, 1, err, sizeof err);
     if (rc)
         printf("  %s\n", err);
     assert_int_equal(rc, 0);

@@ -27,7 +27,7 @@ int main(int argc, char **argv)
     gp_box box;
     gp_particles p;
     char err[256];
-    if (gp_lammps_read_data(argv[1], &box, &p, err, sizeof err)) {
+    if (gp_lammps_read_data(argv[1], &box, &p, 1, err, sizeof err)) {
         fprintf(stderr, "analyze_packing: %s: %s\n", argv[1], err);
         return 2;
     }
