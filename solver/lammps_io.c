@@ -256,8 +256,8 @@ static int position_near_cell(reader *r, const gp_box *box, const double x[3])
 }
 
 /* A section's lines (Atoms, Velocities): read one by one as next_line
- * reads them, trimmed, and kept; then each is parsed, on `threads` threads
- * for a large section (strtod gives the same numbers on any).  A parse
+ * reads them, trimmed, and, for a large section on more than one thread,
+ * kept, then parsed on the threads (strtod gives the same numbers on any).  A parse
  * writes only its line's slot and says nothing (r NULL) on a worker; the
  * first bad line in file order is parsed again on this thread to say what
  * is wrong, so the message is the one a line-by-line reader gives, and so
@@ -293,9 +293,30 @@ static int keep_line(section_lines *L, const char *s, int line)
     return 0;
 }
 
+/* The threads a section of count lines is parsed on: one (line by line as
+ * it is read, with no copy kept) below PARALLEL_LINES. */
+static int section_threads(int threads, long count)
+{
+    return threads > 1 && count >= PARALLEL_LINES ? threads : 1;
+}
+
 static int read_section(reader *r, FILE *f, const char *name, long count, int threads, line_parse parse,
                         void *ctx)
 {
+    threads = section_threads(threads, count);
+    if (threads == 1) {
+        char buf[LINE_BUF];
+        long k = 0;
+        int got_line;
+        while (k < count && (got_line = next_line(r, f, buf)) != 0) {
+            if (got_line < 0)
+                return -1;
+            char *s = trim(buf);
+            if (*s != '\0' && parse(r, s, ctx, k++))
+                return -1;
+        }
+        return k < count ? fail(r, "%s section ends after %ld of %ld atoms", name, k, count) : 0;
+    }
     section_lines L = {NULL, 0, 0, malloc((size_t)count * sizeof(size_t)), malloc((size_t)count * sizeof(int)), 0};
     char buf[LINE_BUF], read_err[512] = "";
     int rc = 0, got_line;
@@ -316,9 +337,7 @@ static int read_section(reader *r, FILE *f, const char *name, long count, int th
     }
     const int at_end = r->line;
     long bad = L.n;
-    if (threads < 1 || L.n < PARALLEL_LINES)
-        threads = 1;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(min : bad) if (threads > 1)
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(min : bad)
     for (long k = 0; k < L.n; k++)
         if (k < bad && parse(NULL, L.text + L.at[k], ctx, k))
             bad = k;
@@ -385,38 +404,49 @@ static int read_atoms(reader *r, FILE *f, const gp_box *box, atom_row *rows, lon
     return read_section(r, f, "Atoms", natoms, threads, atom_line, &a);
 }
 
-/* A velocity line's numbers go to a slot of their own (two lines may name
- * one atom: the later wins, as it did line by line), and into the
- * particles in file order after the parse. */
+/* A velocity line's numbers go into the particles as the line is read,
+ * or, parsed on threads, to a slot of their own and into the particles in
+ * file order after the parse (two lines may name one atom: the later wins
+ * either way). */
 typedef struct {
-    const gp_particles *p;
-    double (*v)[7];
+    gp_particles *p;
+    double (*v)[7]; /* the slots, or NULL */
     int *atom;
 } velocities_ctx;
+
+static void set_velocity(gp_particles *p, int i, const double v[7])
+{
+    p->vx[i] = v[1], p->vy[i] = v[2], p->vz[i] = v[3];
+    p->wx[i] = v[4], p->wy[i] = v[5], p->wz[i] = v[6];
+}
 
 static int velocity_line(reader *r, const char *s, void *ctx, long k)
 {
     const velocities_ctx *c = ctx;
-    double *v = c->v[k];
+    double line[7], *v = c->v ? c->v[k] : line;
     if (parse_numbers(s, v, 7, 7, 0) != 7)
         return fail(r, "velocity line needs 'id vx vy vz wx wy wz'");
     int i = is_atom_id(v[0]) ? find_atom(c->p, (long)v[0]) : -1;
     if (i < 0)
         return fail(r, "velocity for unknown atom id %.17g", v[0]);
-    c->atom[k] = i;
+    if (c->v)
+        c->atom[k] = i;
+    else
+        set_velocity(c->p, i, v);
     return 0;
 }
 
 static int read_velocities(reader *r, FILE *f, gp_particles *p, int threads)
 {
-    velocities_ctx c = {p, malloc((size_t)p->n * sizeof *c.v), malloc((size_t)p->n * sizeof(int))};
-    int rc = !c.v || !c.atom ? fail(r, "out of memory") : read_section(r, f, "Velocities", p->n, threads, velocity_line, &c);
-    for (int k = 0; rc == 0 && k < p->n; k++) {
-        const int i = c.atom[k];
-        const double *v = c.v[k];
-        p->vx[i] = v[1], p->vy[i] = v[2], p->vz[i] = v[3];
-        p->wx[i] = v[4], p->wy[i] = v[5], p->wz[i] = v[6];
+    velocities_ctx c = {p, NULL, NULL};
+    const int slots = section_threads(threads, p->n) > 1;
+    if (slots && (!(c.v = malloc((size_t)p->n * sizeof *c.v)) || !(c.atom = malloc((size_t)p->n * sizeof(int))))) {
+        free(c.v);
+        return fail(r, "out of memory");
     }
+    int rc = read_section(r, f, "Velocities", p->n, threads, velocity_line, &c);
+    for (int k = 0; slots && rc == 0 && k < p->n; k++)
+        set_velocity(p, c.atom[k], c.v[k]);
     free(c.v);
     free(c.atom);
     return rc;
