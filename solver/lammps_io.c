@@ -257,41 +257,24 @@ static int position_near_cell(reader *r, const gp_box *box, const double x[3])
 
 /* A section's lines (Atoms, Velocities): read one by one as next_line
  * reads them, trimmed, and, for a large section on more than one thread,
- * kept, then parsed on the threads (strtod gives the same numbers on any).  A parse
+ * kept a chunk at a time and parsed on the threads (strtod gives the same
+ * numbers on any).  A parse
  * writes only its line's slot and says nothing (r NULL) on a worker; the
  * first bad line in file order is parsed again on this thread to say what
  * is wrong, so the message is the one a line-by-line reader gives, and so
  * is a read error after it, which such a reader never reaches. */
 typedef int (*line_parse)(reader *r, const char *s, void *ctx, long k);
 
-enum { PARALLEL_LINES = 4096 };
+enum { PARALLEL_LINES = 4096, CHUNK_LINES = 4096 };
 
+/* Lines of a section kept to be parsed on threads, CHUNK_LINES at a time
+ * (the same memory for every chunk: on some virtual machines each page
+ * touched for the first time costs as much as parsing a few lines). */
 typedef struct {
-    char *text;       /* the lines, each NUL-terminated */
-    size_t used, cap;
-    size_t *at;       /* line k's text */
-    int *line;        /* and its line number */
-    long n;
-} section_lines;
-
-static int keep_line(section_lines *L, const char *s, int line)
-{
-    const size_t len = strlen(s) + 1;
-    if (L->used + len > L->cap) {
-        size_t cap = L->cap ? L->cap : 1 << 16;
-        while (cap < L->used + len)
-            cap *= 2;
-        char *t = realloc(L->text, cap);
-        if (!t)
-            return -1;
-        L->text = t, L->cap = cap;
-    }
-    memcpy(L->text + L->used, s, len);
-    L->at[L->n] = L->used, L->line[L->n] = line;
-    L->used += len;
-    L->n++;
-    return 0;
-}
+    char text[CHUNK_LINES * LINE_BUF]; /* each NUL-terminated */
+    size_t at[CHUNK_LINES];            /* line m's text */
+    int line[CHUNK_LINES];             /* and its line number */
+} section_chunk;
 
 /* The threads a section of count lines is parsed on: one (line by line as
  * it is read, with no copy kept) below PARALLEL_LINES. */
@@ -303,11 +286,11 @@ static int section_threads(int threads, long count)
 static int read_section(reader *r, FILE *f, const char *name, long count, int threads, line_parse parse,
                         void *ctx)
 {
+    char buf[LINE_BUF];
+    int got_line = 1;
     threads = section_threads(threads, count);
     if (threads == 1) {
-        char buf[LINE_BUF];
         long k = 0;
-        int got_line;
         while (k < count && (got_line = next_line(r, f, buf)) != 0) {
             if (got_line < 0)
                 return -1;
@@ -317,44 +300,55 @@ static int read_section(reader *r, FILE *f, const char *name, long count, int th
         }
         return k < count ? fail(r, "%s section ends after %ld of %ld atoms", name, k, count) : 0;
     }
-    section_lines L = {NULL, 0, 0, malloc((size_t)count * sizeof(size_t)), malloc((size_t)count * sizeof(int)), 0};
-    char buf[LINE_BUF], read_err[512] = "";
-    int rc = 0, got_line;
-    if (!L.at || !L.line) {
-        rc = fail(r, "out of memory");
-        goto out;
-    }
-    while (L.n < count && (got_line = next_line(r, f, buf)) != 0) {
-        if (got_line < 0) {
-            snprintf(read_err, sizeof read_err, "%s", r->err);
+    section_chunk *ch = malloc(sizeof *ch);
+    if (!ch)
+        return fail(r, "out of memory");
+    char read_err[512] = "";
+    long k0 = 0; /* the chunk's first line's slot */
+    int rc = 0;
+    for (;;) {
+        int n = 0;
+        size_t used = 0;
+        while (n < CHUNK_LINES && k0 + n < count && (got_line = next_line(r, f, buf)) != 0) {
+            if (got_line < 0) {
+                snprintf(read_err, sizeof read_err, "%s", r->err);
+                break;
+            }
+            const char *s = trim(buf);
+            if (*s == '\0')
+                continue;
+            const size_t len = strlen(s) + 1;
+            memcpy(ch->text + used, s, len);
+            ch->at[n] = used, ch->line[n] = r->line;
+            used += len;
+            n++;
+        }
+        const int at_end = r->line;
+        int bad = n;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(min : bad)
+        for (int m = 0; m < n; m++)
+            if (m < bad && parse(NULL, ch->text + ch->at[m], ctx, k0 + m))
+                bad = m;
+        if (bad < n) {
+            r->line = ch->line[bad];
+            rc = parse(r, ch->text + ch->at[bad], ctx, k0 + bad);
             break;
         }
-        char *s = trim(buf);
-        if (*s != '\0' && keep_line(&L, s, r->line)) {
-            rc = fail(r, "out of memory");
-            goto out;
+        if (read_err[0]) {
+            snprintf(r->err, r->errlen, "%s", read_err);
+            rc = -1;
+            break;
+        }
+        k0 += n;
+        if (k0 == count)
+            break;
+        if (got_line == 0) {
+            r->line = at_end;
+            rc = fail(r, "%s section ends after %ld of %ld atoms", name, k0, count);
+            break;
         }
     }
-    const int at_end = r->line;
-    long bad = L.n;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(min : bad)
-    for (long k = 0; k < L.n; k++)
-        if (k < bad && parse(NULL, L.text + L.at[k], ctx, k))
-            bad = k;
-    if (bad < L.n) {
-        r->line = L.line[bad];
-        rc = parse(r, L.text + L.at[bad], ctx, bad);
-    } else if (read_err[0]) {
-        snprintf(r->err, r->errlen, "%s", read_err);
-        rc = -1;
-    } else if (L.n < count) {
-        r->line = at_end;
-        rc = fail(r, "%s section ends after %ld of %ld atoms", name, L.n, count);
-    }
-out:
-    free(L.text);
-    free(L.at);
-    free(L.line);
+    free(ch);
     return rc;
 }
 
