@@ -511,6 +511,7 @@ typedef struct {
     const char *key;          /* the job echo: which job a checkpoint belongs to */
     FILE *series;
     FILE *trajectory;         /* output.trajectory, or NULL */
+    char *trajectory_buffer;  /* its stdio buffer (gp_lammps_stream_buffer), or NULL */
     double wall_before;       /* wall seconds of earlier runs (from the checkpoint) */
     struct timespec t0;
 } run_state;
@@ -596,9 +597,6 @@ static int resume(run_state *r, gp_sim *s, gp_protocol_pos *pos, gp_outcome *out
     return 1;
 }
 
-/* The time series or the trajectory: a new file (resume_bytes < 0), or cut
- * back to its length at the checkpoint, which drops what a killed run wrote
- * after it. */
 /* The title line of a final packing's data file: what made it, so that a
  * file copied away from its folder still says which job it is.  Under
  * LAMMPS's 256-character line (read_data reads the title as one line). */
@@ -624,14 +622,19 @@ static const char *data_title(const gp_job *job, char *buf, size_t len)
     return buf;
 }
 
-static FILE *open_output(const char *path, long resume_bytes)
+/* The time series or the trajectory: a new file (resume_bytes < 0), or cut
+ * back to its length at the checkpoint, which drops what a killed run wrote
+ * after it; with buffer, given a frame-sized stdio buffer (*buffer, to free
+ * after it is closed). */
+static FILE *open_output(const char *path, long resume_bytes, char **buffer)
 {
-    if (resume_bytes < 0)
-        return fopen(path, "w");
-    FILE *f = fopen(path, "r+");
-    if (!f || ftruncate(fileno(f), resume_bytes) != 0 || fseek(f, resume_bytes, SEEK_SET) != 0) {
-        if (f)
-            fclose(f);
+    FILE *f = fopen(path, resume_bytes < 0 ? "w" : "r+");
+    if (f && buffer)
+        *buffer = gp_lammps_stream_buffer(f);
+    if (f && resume_bytes >= 0 && (ftruncate(fileno(f), resume_bytes) != 0 || fseek(f, resume_bytes, SEEK_SET) != 0)) {
+        const int e = errno;
+        fclose(f);
+        errno = e;
         return NULL;
     }
     return f;
@@ -681,7 +684,7 @@ static void output_failed(gp_outcome *out, const char *key, const char *path, in
 
 static int run_job(const job_args *a, const gp_job *job, const char *key)
 {
-    run_state r = {a, job, key, NULL, NULL, 0.0, {0, 0}};
+    run_state r = {a, job, key, NULL, NULL, NULL, 0.0, {0, 0}};
     clock_gettime(CLOCK_MONOTONIC, &r.t0);
     gp_sim s;
     gp_protocol_pos pos;
@@ -707,11 +710,11 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         return GP_SOLVE_EXIT_BAD_JOB;
     }
     s.governor = governed ? &governor : NULL;
-    if (job->time_series_path && !(r.series = open_output(job->time_series_path, series_bytes))) {
+    if (job->time_series_path && !(r.series = open_output(job->time_series_path, series_bytes, NULL))) {
         output_failed(&out, "output.time_series", job->time_series_path, errno);
         rc = 1;
     }
-    if (rc == 0 && job->trajectory_path && !(r.trajectory = open_output(job->trajectory_path, trajectory_bytes))) {
+    if (rc == 0 && job->trajectory_path && !(r.trajectory = open_output(job->trajectory_path, trajectory_bytes, &r.trajectory_buffer))) {
         output_failed(&out, "output.trajectory", job->trajectory_path, errno);
         rc = 1;
     }
@@ -736,6 +739,7 @@ static int run_job(const job_args *a, const gp_job *job, const char *key)
         output_failed(&out, "output.trajectory", job->trajectory_path, errno);
         rc = 1;
     }
+    free(r.trajectory_buffer);
     char title[DATA_TITLE_MAX];
     if (rc == 0 && job->final_data_path &&
         gp_lammps_write_data(job->final_data_path, &s.box, &s.p, data_title(job, title, sizeof title), s.threads)) {

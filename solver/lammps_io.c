@@ -527,9 +527,12 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, int thre
 
 /* Rows of a file in id order, formatted by `threads` threads into buffers
  * and written in order, so that the bytes do not depend on the thread count.
- * At most ROUND_ROWS rows are formatted at a time, so the buffers stay small
- * whatever N; below PARALLEL_ROWS no parallel region is opened. */
-enum { ROW_MAX = 512, ROUND_ROWS = 1 << 15, PARALLEL_ROWS = 4096 };
+ * At most ROUND_ROWS rows are formatted at a time into one buffer, so that
+ * it stays small whatever N and its pages, touched for the first time by
+ * the first round (on some virtual machines as costly as formatting a few
+ * rows each), serve every round; below PARALLEL_ROWS no parallel region is
+ * opened. */
+enum { ROW_MAX = 512, ROUND_ROWS = 1 << 12, PARALLEL_ROWS = 4096 };
 typedef int (*row_format)(char *buf, const gp_particles *p, int i);
 
 /* Writes n bytes in pieces smaller than a stdio buffer, so that they pass
@@ -600,6 +603,16 @@ static int dump_row(char *buf, const gp_particles *p, int i)
                     p->wz[i], p->fx[i], p->fy[i], p->fz[i], p->tx[i], p->ty[i], p->tz[i]);
 }
 
+char *gp_lammps_stream_buffer(FILE *f)
+{
+    char *buf = malloc(GP_LAMMPS_STREAM_BUFFER);
+    if (buf && setvbuf(f, buf, _IOFBF, GP_LAMMPS_STREAM_BUFFER) != 0) {
+        free(buf);
+        buf = NULL;
+    }
+    return buf;
+}
+
 int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title,
                          int threads)
 {
@@ -611,6 +624,7 @@ int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles
         free(order);
         return -1;
     }
+    char *buffer = gp_lammps_stream_buffer(f);
     fprintf(f, "LAMMPS data file: %s\n\n%d atoms\n1 atom types\n\n", title, p->n);
     fprintf(f, "%.17g %.17g xlo xhi\n%.17g %.17g ylo yhi\n%.17g %.17g zlo zhi\n", box->lo[0], box->hi[0],
             box->lo[1], box->hi[1], box->lo[2], box->hi[2]);
@@ -621,9 +635,9 @@ int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles
         rc = write_rows(f, p, order, threads, velocities_row);
     free(order);
     int bad = ferror(f);
-    if (fclose(f) != 0 || bad || rc)
-        return -1;
-    return 0;
+    bad |= fclose(f) != 0;
+    free(buffer);
+    return bad || rc ? -1 : 0;
 }
 
 int gp_lammps_write_dump_frame(FILE *f, long step, const gp_box *box, const gp_particles *p, int threads)

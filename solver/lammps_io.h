@@ -29,6 +29,14 @@ int gp_lammps_read_data(const char *path, gp_box *box, gp_particles *p, int thre
 int gp_lammps_write_data(const char *path, const gp_box *box, const gp_particles *p, const char *title,
                          int threads);
 
+/* Gives f, just opened and before any other operation on it, a buffer of
+ * GP_LAMMPS_STREAM_BUFFER bytes for the frames written to it: with stdio's
+ * own (a page), a frame of 32000 particles takes some 2400 write calls,
+ * each a trip into the kernel.  Returns the buffer, to free after fclose;
+ * NULL (out of memory) leaves f stdio's and is no error. */
+enum { GP_LAMMPS_STREAM_BUFFER = 1 << 20 };
+char *gp_lammps_stream_buffer(FILE *f);
+
 /* Appends one dump custom frame for timestep `step`, atoms in id order.
  * Formatted on `threads` threads, the same bytes on any count.  Returns 0,
  * or -1 if out of memory. */

@@ -200,6 +200,7 @@ static int write_outputs(const options *o, const gp_sim *s, FILE *dump, FILE *th
 static int run(const options *o, gp_sim *s)
 {
     FILE *dump = o->dump ? open_output(o->dump) : NULL;
+    char *dump_buffer = dump ? gp_lammps_stream_buffer(dump) : NULL;
     FILE *thermo = o->thermo ? open_output(o->thermo) : NULL;
     int rc = 0;
     if ((o->dump && !dump) || (o->thermo && !thermo))
@@ -241,6 +242,7 @@ static int run(const options *o, gp_sim *s)
     }
     if (dump && fclose(dump))
         rc = 1;
+    free(dump_buffer);
     if (thermo && fclose(thermo))
         rc = 1;
     return rc;
