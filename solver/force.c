@@ -124,7 +124,7 @@ static double seconds(void)
  * entries are shared out as the threads come (each share is independent),
  * and each thread's part is timed for the next layout's balance (near.h). */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
-                            const gp_pair_args *scatter, gp_pair_kernel kernel)
+                            const gp_pair_args *scatter, gp_pair_kernel kernel, const gp_force_then *then)
 {
     const int parts = nl->parts;
     if (!nl->state_fresh) {
@@ -144,6 +144,8 @@ static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *re
         const double start = seconds();
         part_forces(nl, p, scatter, kernel, t);
         nl->part_busy[t] += seconds() - start;
+        if (then)
+            then->run(then->ctx, nl->part_start[t], nl->part_start[t + 1]);
     }
 }
 
@@ -166,7 +168,8 @@ static int unbalanced(gp_near *nl)
 }
 
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
-                     gp_force_mode mode, int record, int threads, int layout, double virial[6])
+                     gp_force_mode mode, int record, int threads, int layout, double virial[6],
+                     const gp_force_then *then)
 {
     gp_near *nl = &c->near;
     if (layout < threads)
@@ -205,7 +208,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     double(*partial)[6] = (double(*)[6])nl->partial;
     if (parallel) {
 #pragma omp parallel num_threads(team)
-        parallel_passes(nl, p, &records, &scatter, kernel);
+        parallel_passes(nl, p, &records, &scatter, kernel, then);
         nl->relayout = unbalanced(nl);
     } else {
         /* No OpenMP region: its cost, at small sizes. */
@@ -214,6 +217,8 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
         zero_sums(nl, 0, p->n);
         kernel(&scatter, 0, nl->n, 0, nl->n_blocks, partial);
         copy_out_sums(nl, p, 0, p->n);
+        if (then)
+            then->run(then->ctx, 0, p->n);
     }
     nl->state_fresh = 0;
     /* The histories go back into the list only when something reads them

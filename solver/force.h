@@ -28,8 +28,18 @@ typedef enum {
  * list laid out in parts for `layout` threads (>= threads: a run whose
  * governor drops to fewer threads keeps its layout, so that a change costs
  * no rebuild); the numbers depend on neither, nor on the instruction-set
- * path (isa.h).  Returns 0, or -1 if out of memory. */
+ * path (isa.h).  With `then`, then->run(then->ctx, i0, i1) is called once
+ * for each run of particles [i0, i1) (whole GP_ROW_BLOCKs, the runs cover
+ * 0..n) as soon as their forces and torques are final, on the thread that
+ * computed them, while their data is in its cache: the time step's kick.
+ * Returns 0, or -1 if out of memory. */
+typedef struct {
+    void (*run)(void *ctx, int i0, int i1);
+    void *ctx;
+} gp_force_then;
+
 int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c, const gp_box *box,
-                     gp_force_mode mode, int record, int threads, int layout, double virial[6]);
+                     gp_force_mode mode, int record, int threads, int layout, double virial[6],
+                     const gp_force_then *then);
 
 #endif

@@ -174,11 +174,11 @@ static gp_sim_status rebuild_if_needed(gp_sim *s, int tested, int list_stale)
     return gp_sim_rebuild(s);
 }
 
-static gp_sim_status compute_forces(gp_sim *s, gp_force_mode mode)
+static gp_sim_status compute_forces(gp_sim *s, gp_force_mode mode, const gp_force_then *then)
 {
     const int layout = s->governor ? s->governor->max : s->threads;
     if (gp_force_compute(&s->law, &s->p, &s->contacts, &s->box, mode, s->record_forces, s->threads, layout,
-                         s->virial))
+                         s->virial, then))
         return GP_SIM_NOMEM;
     return GP_SIM_OK;
 }
@@ -196,7 +196,7 @@ gp_sim_status gp_sim_setup(gp_sim *s)
     s->kin_valid = 0;
     if (ensure_work(s))
         return GP_SIM_NOMEM;
-    return compute_forces(s, GP_FORCE_SETUP);
+    return compute_forces(s, GP_FORCE_SETUP, NULL);
 }
 
 void gp_sim_kinetic_tensor(gp_sim *s, double k[6])
@@ -234,7 +234,7 @@ gp_sim_status gp_sim_resetup(gp_sim *s)
     s->kin_valid = 0;
     gp_sim_status st = ensure_work(s) ? GP_SIM_NOMEM : gp_sim_rebuild(s);
     if (st == GP_SIM_OK)
-        st = compute_forces(s, GP_FORCE_SETUP);
+        st = compute_forces(s, GP_FORCE_SETUP, NULL);
     return st;
 }
 
@@ -274,14 +274,20 @@ static int passes_parallel(const gp_sim *s)
     return s->threads > 1 && s->p.n >= GP_PARALLEL_MIN;
 }
 
-/* Steps 3-5 and 6-7 over particles [i0, i1), a run of GP_PACK_RUN at a
- * time: each particle gets the same operations in the same order as in two
- * whole passes, but its data is read from memory once, not twice. */
+/* Particles of steps 3-5 and 6-7 at a time: whole runs of GP_PACK_RUN (the
+ * drift's skin tests are per run), few enough that their data stays in a
+ * core's cache between the two passes, many enough that each pass's call
+ * (which copies its constants) costs nothing. */
+enum { KICK_DRIFT_CHUNK = 16 * GP_PACK_RUN };
+
+/* Steps 3-5 and 6-7 over particles [i0, i1), a chunk at a time: each
+ * particle gets the same operations in the same order as in two whole
+ * passes, but its data comes from memory once, not twice. */
 static void kick_drift_range(const gp_step_passes *pass, const gp_pass_arrays *a, const gp_pass_consts *kick,
                              const gp_pass_consts *drift, int i0, int i1)
 {
-    for (int r0 = i0; r0 < i1; r0 += GP_PACK_RUN) {
-        const int r1 = r0 + GP_PACK_RUN < i1 ? r0 + GP_PACK_RUN : i1;
+    for (int r0 = i0; r0 < i1; r0 += KICK_DRIFT_CHUNK) {
+        const int r1 = r0 + KICK_DRIFT_CHUNK < i1 ? r0 + KICK_DRIFT_CHUNK : i1;
         pass->scale_kick_remap(a, kick, r0, r1);
         pass->drift_remap(a, drift, r0, r1);
     }
@@ -327,24 +333,22 @@ static void kick_scale_block(const gp_step_passes *pass, const gp_pass_arrays *a
     pass->kick_scale_kinetic(a, pc, i0, i1, kin[b]);
 }
 
-static void kick_scale_measure(gp_sim *s, const gp_step_passes *pass, const gp_pass_consts *pc)
+/* Steps 10-11 of particles [i0, i1) and their blocks' kinetic tensors, run
+ * by the force evaluation as soon as their forces are final
+ * (gp_force_then), on the thread that computed them. */
+typedef struct {
+    gp_sim *s;
+    const gp_step_passes *pass;
+    const gp_pass_consts *pc;
+} kick_ctx;
+
+static void kick_after_forces(void *ctx, int i0, int i1)
 {
-    const gp_pass_arrays a = {&s->p, s->dtfm, s->dtir};
-    double(*kin)[6] = (double(*)[6])s->kin_part;
-    const int n = s->p.n, n_blocks = (n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK;
-    if (passes_parallel(s)) {
-#pragma omp parallel for num_threads(s->threads) schedule(static, 1)
-        for (int t = 0; t < s->threads; t++) {
-            int i0, i1;
-            thread_range(s, t, &i0, &i1);
-            for (int b = i0 / GP_KINETIC_BLOCK; b * GP_KINETIC_BLOCK < i1; b++)
-                kick_scale_block(pass, &a, pc, kin, n, b);
-        }
-    } else {
-        for (int b = 0; b < n_blocks; b++)
-            kick_scale_block(pass, &a, pc, kin, n, b);
-    }
-    sum_kinetic_blocks(s, n_blocks);
+    const kick_ctx *k = ctx;
+    const gp_pass_arrays a = {&k->s->p, k->s->dtfm, k->s->dtir};
+    double(*kin)[6] = (double(*)[6])k->s->kin_part;
+    for (int b = i0 / GP_KINETIC_BLOCK; b * GP_KINETIC_BLOCK < i1; b++)
+        kick_scale_block(k->pass, &a, k->pc, kin, k->s->p.n, b);
 }
 
 /* The skin tests of the list and of the near list, for the drift pass to
@@ -415,12 +419,14 @@ static gp_sim_status step(gp_sim *s)
     gp_sim_status st = rebuild_if_needed(s, tested, list_stale); /* 8 */
     if (st != GP_SIM_OK)
         return st;
-    if ((st = compute_forces(s, GP_FORCE_STEP)) != GP_SIM_OK) /* 9 */
-        return st;
-    if (baro)
-        gp_barostat_velocity_scaling(b, &vs);
+    /* The scaling of step 11 is the one of step 3: nothing since has
+     * changed the barostat's rates. */
     pass_consts_set(&pc, s, &vs, &old);
-    kick_scale_measure(s, pass, &pc);                           /* 10, 11 */
+    kick_ctx kick_of = {s, pass, &pc};
+    const gp_force_then then = {kick_after_forces, &kick_of};
+    if ((st = compute_forces(s, GP_FORCE_STEP, &then)) != GP_SIM_OK) /* 9; 10, 11 as each part's are done */
+        return st;
+    sum_kinetic_blocks(s, (s->p.n + GP_KINETIC_BLOCK - 1) / GP_KINETIC_BLOCK);
     if (baro)
         gp_barostat_half_kick(b, &s->p, s->kin, s->virial, &s->box); /* 12-13: K, P(n+1); box half-kick */
     s->step++;

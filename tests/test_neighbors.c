@@ -185,7 +185,7 @@ static void check_flip_keeps_forces(int which)
         assert_int_equal(gp_sim_step(&s), GP_SIM_OK);
     double *before = malloc(sizeof(double) * 6 * s.p.n), *after = malloc(sizeof(double) * 6 * s.p.n);
     double vir0[6], vir1[6];
-    gp_force_compute(&s.law, &s.p, &s.contacts, &s.box, GP_FORCE_SETUP, 0, 1, 1, vir0);
+    gp_force_compute(&s.law, &s.p, &s.contacts, &s.box, GP_FORCE_SETUP, 0, 1, 1, vir0, NULL);
     copy_forces(&s.p, before);
     int touching = 0;
     for (int q = 0; q < s.contacts.n_pairs; q++)
@@ -200,7 +200,7 @@ static void check_flip_keeps_forces(int which)
     gp_box_update(&s.box);
     gp_sim_wrap(&s);
     assert_int_equal(gp_contacts_build(&s.contacts, &s.p, &s.box, 1), 0);
-    gp_force_compute(&s.law, &s.p, &s.contacts, &s.box, GP_FORCE_SETUP, 0, 1, 1, vir1);
+    gp_force_compute(&s.law, &s.p, &s.contacts, &s.box, GP_FORCE_SETUP, 0, 1, 1, vir1, NULL);
     copy_forces(&s.p, after);
     int touching_after = 0;
     for (int q = 0; q < s.contacts.n_pairs; q++)
