@@ -121,7 +121,9 @@ static double seconds(void)
 /* The evaluation on the team of a parallel region, one part per thread:
  * each thread packs its part's particles unless the step's drift pass did
  * (the same ranges: integrate.c), the cross
- * entries are shared out as the threads come (each share is independent),
+ * entries are shared out in equal runs of shares, the same runs at every
+ * evaluation (each share is independent; a thread's records then stay in
+ * its cache, which sharing them out as the threads came did not: 2-4 %),
  * and each thread's part is timed for the next layout's balance (near.h). */
 static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *records,
                             const gp_pair_args *scatter, gp_pair_kernel kernel, const gp_force_then *then)
@@ -135,7 +137,7 @@ static void parallel_passes(gp_near *nl, gp_particles *p, const gp_pair_args *re
     }
     const int c0 = nl->cross_begin[0], c1 = nl->cross_end[parts - 1];
     const int n_cross_chunks = (c1 - c0 + CROSS_CHUNK - 1) / CROSS_CHUNK;
-#pragma omp for schedule(dynamic, 1)
+#pragma omp for schedule(static)
     for (int b = 0; b < n_cross_chunks; b++)
         kernel(records, c0 + b * CROSS_CHUNK, c0 + (b + 1) * CROSS_CHUNK < c1 ? c0 + (b + 1) * CROSS_CHUNK : c1,
                0, 0, NULL);
