@@ -247,8 +247,9 @@ static int run_start(int n, int runs, int t)
 }
 
 /* The list from the runs' rows, in particle order: each run's pairs go
- * after the earlier runs', so the list is the one a single run gives.
- * Returns 0, or -1 if out of memory. */
+ * after the earlier runs', so the list is the one a single run gives (each
+ * pair's i follows, in transfer_histories).  Returns 0, or -1 if out of
+ * memory. */
 static int concatenate_runs(gp_contacts *c, int runs)
 {
     int off[GP_NEAR_MAX_PARTS + 1];
@@ -266,12 +267,8 @@ static int concatenate_runs(gp_contacts *c, int runs)
         const int i0 = run_start(c->n, runs, t), i1 = run_start(c->n, runs, t + 1);
         memcpy(c->j + off[t], run->j, (size_t)run->n * sizeof(int));
         memcpy(c->image + off[t], run->image, (size_t)run->n);
-        for (int i = i0; i < i1; i++) {
+        for (int i = i0; i < i1; i++)
             c->row[i] += off[t];
-            const int end = i + 1 < i1 ? c->row[i + 1] + off[t] : off[t + 1];
-            for (int q = c->row[i]; q < end; q++)
-                c->i[q] = i;
-        }
     }
     c->n_pairs = off[runs];
     c->row[c->n] = c->n_pairs;
@@ -455,9 +452,13 @@ static int save_old_list(gp_contacts *c)
     return 0;
 }
 
-/* Merges each new row with the old one (both sorted by j). */
-static void transfer_histories(gp_contacts *c)
+/* Merges each new row with the old one (both sorted by j), on `threads`
+ * threads: rows are independent. */
+static void transfer_histories(gp_contacts *c, int threads)
 {
+    if (threads < 1 || c->n < GP_PARALLEL_MIN)
+        threads = 1;
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
     for (int i = 0; i < c->n; i++) {
         int a = c->old_row[i], a_end = c->old_row[i + 1];
         for (int q = c->row[i]; q < c->row[i + 1]; q++) {
@@ -509,7 +510,7 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box, int th
     c->n_pairs = 0;
     if (build_rows(c, p, shift, nb, threads))
         return -1;
-    transfer_histories(c);
+    transfer_histories(c, threads);
     c->box_at_build = *box;
     c->builds++;
     return gp_near_build(&c->near, c, p, box);
