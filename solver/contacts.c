@@ -513,7 +513,7 @@ int gp_contacts_build(gp_contacts *c, gp_particles *p, const gp_box *box, int th
     transfer_histories(c, threads);
     c->box_at_build = *box;
     c->builds++;
-    return gp_near_build(&c->near, c, p, box);
+    return gp_near_build(&c->near, c, p, box, threads);
 }
 
 /* M = h_now h_build^-1 (upper triangular), as a full 3x3 row-major matrix. */

@@ -189,7 +189,7 @@ int gp_force_compute(const gp_contact_law *law, gp_particles *p, gp_contacts *c,
     }
     const int stale = gp_near_stale(nl, p, box, c->contact_cut, threads);
     nl->stale_known = 0; /* the drift pass's answer is for this evaluation only */
-    if (stale && gp_near_build(nl, c, p, box))
+    if (stale && gp_near_build(nl, c, p, box, threads))
         return -1;
     double shift[GP_IMAGE_CODES][3];
     gp_contacts_image_shifts(box, shift);

@@ -218,7 +218,7 @@ static void split(gp_near *nl, int n)
         nl->ccol[nl->ccol_start[nl->j[x] + 1]++] = x;
 }
 
-int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_box *box)
+int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_box *box, int threads)
 {
     const int n = p->n;
     gp_contacts_sync(c); /* the histories it is about to copy */
@@ -239,34 +239,60 @@ int gp_near_build(gp_near *nl, gp_contacts *c, const gp_particles *p, const gp_b
     double shift[GP_IMAGE_CODES][3];
     gp_contacts_image_shifts(box, shift);
 
-    int t = 0;
-    for (int k = 0; k < n; k++) {
-        if (k % GP_VIRIAL_ROWS == 0)
-            nl->block[k / GP_VIRIAL_ROWS] = t;
-        for (int q = c->row[k]; q < c->row[k + 1]; q++) {
-            const int j = c->j[q];
-            const double *s = shift[c->image[q]];
-            const double dx = p->x[k] - (p->x[j] + s[0]);
-            const double dy = p->y[k] - (p->y[j] + s[1]);
-            const double dz = p->z[k] - (p->z[j] + s[2]);
-            if (dx * dx + dy * dy + dz * dz >= cut2) {
-                c->sx[q] = c->sy[q] = c->sz[q] = 0.0;
-                c->touch[q] = 0;
-                continue;
-            }
-            nl->q[t] = q;
-            nl->i[t] = k;
-            nl->j[t] = j;
-            nl->image[t] = c->image[q];
-            nl->sx[t] = c->sx[q];
-            nl->sy[t] = c->sy[q];
-            nl->sz[t] = c->sz[q];
-            nl->touch[t] = c->touch[q];
-            t++;
+    /* Block by block of GP_VIRIAL_ROWS rows, on the threads: which pairs
+     * are near (their flags in scratch) and how many each block keeps, the
+     * blocks' starts, then each block's entries from its start; the entries
+     * are those of one pass in q order. */
+    if (threads < 1 || n < GP_PARALLEL_MIN)
+        threads = 1;
+    unsigned char *near = (unsigned char *)nl->scratch;
+    nl->block[0] = 0;
+#pragma omp parallel num_threads(threads) if (threads > 1)
+    {
+#pragma omp for schedule(static)
+        for (int b = 0; b < n_blocks; b++) {
+            int kept = 0;
+            const int k1 = (b + 1) * GP_VIRIAL_ROWS < n ? (b + 1) * GP_VIRIAL_ROWS : n;
+            for (int k = b * GP_VIRIAL_ROWS; k < k1; k++)
+                for (int q = c->row[k]; q < c->row[k + 1]; q++) {
+                    const int j = c->j[q];
+                    const double *s = shift[c->image[q]];
+                    const double dx = p->x[k] - (p->x[j] + s[0]);
+                    const double dy = p->y[k] - (p->y[j] + s[1]);
+                    const double dz = p->z[k] - (p->z[j] + s[2]);
+                    near[q] = dx * dx + dy * dy + dz * dz < cut2;
+                    kept += near[q];
+                    if (!near[q]) {
+                        c->sx[q] = c->sy[q] = c->sz[q] = 0.0;
+                        c->touch[q] = 0;
+                    }
+                }
+            nl->block[b + 1] = kept;
+        }
+#pragma omp single
+        for (int b = 0; b < n_blocks; b++)
+            nl->block[b + 1] += nl->block[b];
+#pragma omp for schedule(static)
+        for (int b = 0; b < n_blocks; b++) {
+            int t = nl->block[b];
+            const int k1 = (b + 1) * GP_VIRIAL_ROWS < n ? (b + 1) * GP_VIRIAL_ROWS : n;
+            for (int k = b * GP_VIRIAL_ROWS; k < k1; k++)
+                for (int q = c->row[k]; q < c->row[k + 1]; q++) {
+                    if (!near[q])
+                        continue;
+                    nl->q[t] = q;
+                    nl->i[t] = k;
+                    nl->j[t] = c->j[q];
+                    nl->image[t] = c->image[q];
+                    nl->sx[t] = c->sx[q];
+                    nl->sy[t] = c->sy[q];
+                    nl->sz[t] = c->sz[q];
+                    nl->touch[t] = c->touch[q];
+                    t++;
+                }
         }
     }
-    nl->block[n_blocks] = t;
-    nl->n = t;
+    nl->n = nl->block[n_blocks];
     split(nl, n);
 
     /* m_eff of every pair when all masses are equal (the pair formula, so bit

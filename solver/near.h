@@ -112,10 +112,11 @@ static inline void gp_near_pack(const gp_particles *p, double *restrict state, i
 
 struct gp_contacts_s;
 
-/* Builds the near list from the neighbour list c for the current positions;
+/* Builds the near list from the neighbour list c for the current positions,
+ * its pairs tested on `threads` threads (the list is the same on any);
  * pairs left out get their history ended (they do not touch now, and would
  * at this evaluation).  Returns 0, or -1 if out of memory. */
-int gp_near_build(gp_near *nl, struct gp_contacts_s *c, const gp_particles *p, const gp_box *box);
+int gp_near_build(gp_near *nl, struct gp_contacts_s *c, const gp_particles *p, const gp_box *box, int threads);
 
 /* Nonzero when a pair left out could now touch (or the list is not valid). */
 int gp_near_stale(const gp_near *nl, const gp_particles *p, const gp_box *box, double contact_cut,
