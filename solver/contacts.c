@@ -265,8 +265,10 @@ static int concatenate_runs(gp_contacts *c, int runs)
     for (int t = 0; t < runs; t++) {
         const gp_row_run *run = &c->runs[t];
         const int i0 = run_start(c->n, runs, t), i1 = run_start(c->n, runs, t + 1);
-        memcpy(c->j + off[t], run->j, (size_t)run->n * sizeof(int));
-        memcpy(c->image + off[t], run->image, (size_t)run->n);
+        if (run->n > 0) { /* a run that found no pair may have no arrays yet */
+            memcpy(c->j + off[t], run->j, (size_t)run->n * sizeof(int));
+            memcpy(c->image + off[t], run->image, (size_t)run->n);
+        }
         for (int i = i0; i < i1; i++)
             c->row[i] += off[t];
     }

@@ -258,11 +258,11 @@ static int position_near_cell(reader *r, const gp_box *box, const double x[3])
 /* A section's lines (Atoms, Velocities): read one by one as next_line
  * reads them, trimmed, and, for a large section on more than one thread,
  * kept a chunk at a time and parsed on the threads (strtod gives the same
- * numbers on any).  A parse
- * writes only its line's slot and says nothing (r NULL) on a worker; the
- * first bad line in file order is parsed again on this thread to say what
- * is wrong, so the message is the one a line-by-line reader gives, and so
- * is a read error after it, which such a reader never reaches. */
+ * numbers on any).  A parse writes only its line's slot and says nothing
+ * (r NULL) on a worker; the first bad line in file order is parsed again
+ * on this thread to say what is wrong, so the message is the one a
+ * line-by-line reader gives, and so is a read error after it, which such a
+ * reader never reaches. */
 typedef int (*line_parse)(reader *r, const char *s, void *ctx, long k);
 
 enum { PARALLEL_LINES = 4096, CHUNK_LINES = 4096 };
