@@ -18,8 +18,10 @@
 #
 # Then the whole process at N = 32000 (3000 steps, thermo every 100, the
 # dump at step 0 and a final one, on a quiet machine): 1 and 2 threads,
-# setup and output included.  Best of BENCH_REPEATS (default 3) each.  On a
-# machine with one core there is nothing to show.  Never fails on speed.
+# setup and output included, with bench/vm_probe's line before and after (how
+# this machine ran two threads of one process then).  Best of BENCH_REPEATS
+# (default 3) each.  On a machine with one core there is nothing to show.
+# Never fails on speed.
 set -uo pipefail
 cd "$(dirname "$0")/.." || exit 1
 . bench/lib.sh
@@ -30,7 +32,7 @@ if [ "$cores" -lt 2 ]; then
     echo "one core: no busy-machine table"
     exit 0
 fi
-if ! build/granpack-solve --help 2>&1 | grep -q GRANPACK_GOVERNOR; then
+if ! build/granpack-solve --help 2>&1 | grep GRANPACK_GOVERNOR >/dev/null; then
     echo "this granpack-solve has no governor: no busy-machine table"
     exit 0
 fi
@@ -118,6 +120,7 @@ done
 
 if d32=$(bench_packing 32000); then
     declare -A whole
+    vm_probe
     for ((r = 1; r <= REPEATS; r++)); do
         for t in 1 2; do
             timed default $t "$d32" 3000 --thermo "$BENCH_DIR/busy.thermo" --thermo-every 100 \
@@ -126,6 +129,7 @@ if d32=$(bench_packing 32000); then
             echo "  N = 32000, repeat $r/$REPEATS, $t thread(s): whole process ${WALL:-failed} s"
         done
     done
+    vm_probe
     rm -f "$BENCH_DIR/busy.thermo" "$BENCH_DIR/busy.dump"
     echo
     echo "N = 32000, 3000 steps, thermo every 100, dump at steps 0 and 3000, quiet: whole process, best of $REPEATS"

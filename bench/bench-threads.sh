@@ -8,7 +8,10 @@
 # and the first core's alone would flatter (or wrong) the threads.  Prints
 # particle-steps/s and the parallel efficiency speed(T) / (T speed(1)), and
 # on two cores also speed(2) over the two cores' one-thread speeds summed
-# (what two threads could at best do on cores that differ).
+# (what two threads could at best do on cores that differ).  Before and
+# after the runs, bench/vm_probe says how this machine runs two threads of
+# one process then: on a VM whose two CPUs trade cache lines slowly for
+# minutes at a time, two threads gain less for as long.
 # Measures; never fails on speed.
 set -uo pipefail
 cd "$(dirname "$0")/.." || exit 1
@@ -36,6 +39,7 @@ for n in 4000 32000; do
 done
 
 echo "timing granpack-solve --threads T on cores 0..T-1, $REPEATS interleaved repeats:"
+vm_probe
 for ((r = 1; r <= REPEATS; r++)); do
     for n in "${sizes[@]}"; do
         for t in "${use[@]}"; do
@@ -53,6 +57,7 @@ for ((r = 1; r <= REPEATS; r++)); do
     done
 done
 
+vm_probe
 echo
 echo "granpack-solve by threads, best of $REPEATS (efficiency = speed(T) / (T speed(1)), from the loop time;"
 echo "speed(1) is the faster core's)"

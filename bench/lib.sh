@@ -8,6 +8,9 @@
 #   lmp_time DATA STEPS  one timed run of each code; set LOOP and WALL (seconds,
 #                        or "" when the run failed or its output did not parse)
 #   best A B             the smaller of two times ("" counts as missing)
+#   vm_probe             one line: how this machine runs two threads of one
+#                        process right now (bench/vm_probe.c), beside the
+#                        two-thread rows (nothing on one core)
 #
 # Every timed process is pinned with taskset (one core unless asked for more)
 # and timed twice: its own loop figure, and the whole process (start, reading
@@ -31,6 +34,11 @@ mkdir -p "$BENCH_DIR"
 
 have() { command -v "$1" >/dev/null 2>&1; }
 
+vm_probe() {
+    [ "$(nproc 2>/dev/null || echo 1)" -gt 1 ] && [ -x "$BENCH_DIR/vm_probe" ] || return 0
+    pinned 0,1 "$BENCH_DIR/vm_probe" | sed 's/^/  /'
+}
+
 # pinned CPUS CMD...: run CMD on the cores CPUS ("0", "0,1"), if taskset exists.
 pinned() {
     local cpus=$1
@@ -39,8 +47,10 @@ pinned() {
 }
 
 # Does this granpack-solve know --threads?  (The scripts must run against
-# whatever engine is built.)
-gp_has_threads() { build/granpack-solve --help 2>&1 | grep -q -- '--threads'; }
+# whatever engine is built.)  grep reads the whole help: with -q it would stop
+# at the first match, and the solver, still writing, would die of SIGPIPE,
+# which pipefail reports as "no".
+gp_has_threads() { build/granpack-solve --help 2>&1 | grep -- '--threads' >/dev/null; }
 
 # LAMMPS data file: drop the three image-flag columns of the Atoms section,
 # which write_data writes and granpack-solve's reader (before its fix) could
