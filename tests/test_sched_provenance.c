@@ -136,9 +136,10 @@ static void test_results_of_two_solver_revisions_are_never_averaged_unnoticed(vo
     q = sched_fmt("SELECT count(*) FROM attempts WHERE outcome = 'stale' AND solver_revision = '%s'"
                   " AND json_extract(result, '$.provenance.revision') = '%s'", other, other);
     assert_int_equal(sched_sql_int(db, q), 2);
-    /* Nothing stale is left to requeue. */
-    assert_int_equal(sched_gp(db, this_env, &out, "retry", "--stale", (char *)NULL), 0);
+    /* Nothing stale is left to requeue: exit 1, as when retry finds no failed job. */
+    assert_int_equal(sched_gp(db, this_env, &out, "retry", "--stale", (char *)NULL), 1);
     assert_non_null(strstr(out, "requeued 0 jobs"));
+    assert_non_null(strstr(out, "no stale job to retry"));
     free(out);
 
     /* Rerun by this build: one revision, the table aggregates again. */

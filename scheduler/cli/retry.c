@@ -25,8 +25,9 @@ static const char usage[] =
     "A job that is not in a state to be requeued is skipped with a line saying why.\n";
 
 static const char epilogue[] =
-    "Exit status: 0, 1 when no job could be requeued or on a database error, 2 for a\n"
-    "bad or unknown job id or a --where that matches no job (nothing changed).\n";
+    "Exit status: 0, 1 when no job could be requeued (with --stale: none is stale) or\n"
+    "on a database error, 2 for a bad or unknown job id or a --where that matches no\n"
+    "job (nothing changed).\n";
 
 static const char *why_not_failed(gp_job_state st)
 {
@@ -70,6 +71,10 @@ static int retry_stale(const char *db, const char *campaign, const char *solver_
     } else {
         printf("requeued %lld job%s made by another solver revision than %s\n", changed,
                changed == 1 ? "" : "s", revision);
+        if (changed == 0) { /* as for the other forms: nothing requeued is exit 1 */
+            gp_cli_error("retry", "no stale job to retry (no done job of another revision than %s)", revision);
+            rc = GP_EXIT_FAIL;
+        }
     }
     gp_store_close(s);
     return rc;
