@@ -403,6 +403,22 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
     assert_non_null(second_p);
     assert_true(strtod(first_p + 6, NULL) < strtod(second_p + 6, NULL)); /* 0.001 before 0.01 */
     free(csv);
+    free(out);
+    /* A dropped point leaves the overlay and its CSV too. */
+    char *said = NULL;
+    assert_int_equal(sched_gp(f->db, NULL, &said, "drop", "--campaign", "demo", "--where", "pressure=1e-3", NULL),
+                     0);
+    free(said);
+    out = report(f, "demo");
+    csv = sched_read(path, NULL);
+    assert_non_null(csv);
+    rows = 0;
+    for (char *line = strchr(csv, '\n'); line && line[1]; line = strchr(line + 1, '\n')) {
+        rows++;
+        assert_null(strstr(line, "P_a = 0.001"));
+    }
+    assert_int_equal(rows, 21);
+    free(csv);
     free(path);
     free(out);
 }

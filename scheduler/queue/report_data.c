@@ -56,7 +56,7 @@ int gp_store_each_coarse_series(gp_store *s, long long campaign,
                                          " json_extract(result, '$.states[#-1].coarse_series')"
                                          " FROM jobs WHERE campaign = ?1 AND state = 'done' AND json_valid(result)"
                                          " AND json_type(result, '$.states[#-1].coarse_series') = 'object'"
-                                         " AND gp_intact(id) ORDER BY point, seed",
+                                         " AND " POINT_IN " AND gp_intact(id) ORDER BY point, seed",
                                       campaign);
     if (!st)
         return -1;
