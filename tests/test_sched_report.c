@@ -405,10 +405,7 @@ static void test_report_overlays_phi_t_of_one_seed_per_point(void **state)
     free(csv);
     free(out);
     /* A dropped point leaves the overlay and its CSV too. */
-    char *said = NULL;
-    assert_int_equal(sched_gp(f->db, NULL, &said, "drop", "--campaign", "demo", "--where", "pressure=1e-3", NULL),
-                     0);
-    free(said);
+    sched_gp_says(f->db, 0, "dropped 1 point", "drop", "--campaign", "demo", "--where", "pressure=1e-3", NULL);
     out = report(f, "demo");
     csv = sched_read(path, NULL);
     assert_non_null(csv);
